@@ -1,0 +1,99 @@
+"""A progress bar on stderr for long work (identification runs, replays, the demo).
+
+Writes nothing to stdout, so ``--json`` output stays clean. On a terminal it redraws one
+line; elsewhere (CI, pipes) it prints a line at every tenth of the work so logs stay short.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+__all__ = ["Progress"]
+
+
+class Progress:
+    """Count work done out of ``total`` and show it on ``stream`` (stderr by default).
+
+    Parameters
+    ----------
+    total
+        Units of work expected (> 0).
+    label
+        Text shown before the bar.
+    enabled
+        ``False`` silences the bar (for example with ``--quiet``).
+    """
+
+    def __init__(
+        self, total: float, label: str = "", *, enabled: bool = True, stream: TextIO | None = None
+    ):
+        if not total > 0:
+            raise ValueError(f"total must be > 0, got {total!r}")
+        self.total = float(total)
+        self.label = label
+        self.done = 0.0
+        self.enabled = enabled
+        self.stream = stream if stream is not None else sys.stderr
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._start = time.perf_counter()
+        self._last_decile = -1
+        self._last_draw = 0.0
+
+    def __enter__(self) -> Progress:
+        self._draw(force=True)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def update(self, n: float = 1.0) -> None:
+        """Add ``n`` units of finished work."""
+        self.done = min(self.total, self.done + n)
+        self._draw()
+
+    def set(self, done: float) -> None:
+        """Set the finished work to ``done`` units."""
+        self.done = min(self.total, max(0.0, float(done)))
+        self._draw()
+
+    def __call__(self, done: float, total: float | None = None) -> None:
+        """Use the bar as a ``progress(done, total)`` callback."""
+        if total is not None and total > 0:
+            self.total = float(total)
+        self.set(done)
+
+    def close(self) -> None:
+        """Draw the final state and end the line."""
+        if not self.enabled:
+            return
+        self._draw(force=True)
+        if self._tty:
+            self.stream.write("\n")
+            self.stream.flush()
+        self.enabled = False
+
+    def _line(self) -> str:
+        frac = self.done / self.total
+        width = 30
+        filled = int(round(frac * width))
+        elapsed = time.perf_counter() - self._start
+        bar = "#" * filled + "-" * (width - filled)
+        return f"{self.label} [{bar}] {100 * frac:5.1f}% {elapsed:6.1f} s"
+
+    def _draw(self, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if self._tty:
+            if force or now - self._last_draw > 0.1:
+                self.stream.write("\r" + self._line())
+                self.stream.flush()
+                self._last_draw = now
+            return
+        decile = int(10 * self.done / self.total)
+        if force or decile > self._last_decile:
+            self._last_decile = decile
+            self.stream.write(self._line() + "\n")
+            self.stream.flush()

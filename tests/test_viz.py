@@ -1,0 +1,101 @@
+"""Tests of twin.viz: what is logged reads back equal, with a blueprint, from the .rrd."""
+
+import mujoco
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from twin.trace import Trace
+from twin.viz import TIMELINE, Recording
+
+XML = """<mujoco><worldbody><geom type="plane" size="1 1 .1"/><site name="s0"/>
+<body name="upper" pos="0 0 .1"><joint name="j0" axis="0 0 1"/>
+<geom type="capsule" fromto="0 0 0 .2 0 0" size=".02"/><site name="s1" pos=".2 0 0"/>
+<body name="lower" pos=".2 0 0"><joint name="j1" axis="0 1 0"/>
+<geom type="box" size=".05 .02 .02"/><geom type="cylinder" size=".01 .03"/>
+<geom type="sphere" size=".01"/><site name="s2" pos=".1 0 0"/></body></body></worldbody>
+<tendon><spatial name="string"><site site="s0"/><site site="s1"/><site site="s2"/></spatial>
+</tendon></mujoco>"""
+
+
+def _column(store, entity, component):
+    values, times = [], []
+    for chunk in store.stream().filter(content=entity, components=[component]):
+        rb = chunk.to_record_batch()
+        names = rb.schema.names
+        values += rb.column(names.index(component)).to_pylist()
+        times += [t.total_seconds() for t in rb.column(names.index(TIMELINE)).to_pylist()]
+    order = np.argsort(times)
+    return np.asarray(times)[order], [values[i] for i in order]
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    model = mujoco.MjModel.from_xml_string(XML)
+    t = np.arange(200) * 0.01
+    q = np.column_stack([np.sin(t), 0.5 * np.cos(t)])
+    tr = Trace(["volts", "qpos[0]"])
+    for k in range(50):
+        tr.append(0.02 * k, (0.1 * k, 0.0))
+    rec = Recording(recording_id="test-viz")
+    rec.log_arm(model, t, q)
+    rec.series("joints/j0/angle_deg", t, np.degrees(q[:, 0]), name="j0")
+    rec.trace("boards", tr)
+    rec.events("replay/events", [0.5, 1.5], ["goal 1", "gripper open"])
+    path = rec.save(tmp_path_factory.mktemp("rrd") / "viz.rrd")
+    return model, t, q, RrdReader(path)
+
+
+def test_series_read_back_equal(recorded):
+    _, t, q, reader = recorded
+    times, values = _column(reader.store(), "/joints/j0/angle_deg", "Scalars:scalars")
+    np.testing.assert_allclose(times, t, atol=1e-9)
+    np.testing.assert_allclose(np.ravel(values), np.degrees(q[:, 0]), rtol=1e-12)
+    times, values = _column(reader.store(), "/boards/volts", "Scalars:scalars")
+    np.testing.assert_allclose(np.ravel(values), 0.1 * np.arange(50), rtol=1e-12)
+    assert "/boards/qpos_0" not in str(reader.store().schema())
+
+
+def test_body_poses_match_kinematics(recorded):
+    model, t, q, reader = recorded
+    data = mujoco.MjData(model)
+    times, trans = _column(reader.store(), "/arm/lower", "Transform3D:translation")
+    assert times.size == t.size
+    for k in (0, 77, 199):
+        data.qpos[:] = q[k]
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(np.ravel(trans[k]), data.xpos[2], atol=1e-6)
+    _, quats = _column(reader.store(), "/arm/lower", "Transform3D:quaternion")
+    data.qpos[:] = q[77]
+    mujoco.mj_kinematics(model, data)
+    np.testing.assert_allclose(np.ravel(quats[77]), data.xquat[2][[1, 2, 3, 0]], atol=1e-6)
+
+
+def test_string_path_and_static_geoms_and_blueprint(recorded):
+    _, t, _, reader = recorded
+    schema = str(reader.store().schema())
+    for col in (
+        "/arm/upper/geom_1:Capsules3D",
+        "/arm/lower/geom_2:Boxes3D",
+        "/arm/lower/geom_3:Cylinders3D",
+        "/arm/lower/geom_4:Ellipsoids3D",
+    ):
+        assert col in schema
+    _, strips = _column(reader.store(), "/arm/string", "LineStrips3D:strips")
+    assert len(strips) == t.size and len(strips[0][0]) == 3
+    _, text = _column(reader.store(), "/replay/events", "TextLog:text")
+    assert [x[0] for x in text] == ["goal 1", "gripper open"]
+    assert any(b.kind == "blueprint" for b in reader.blueprints())
+
+
+def test_bad_input():
+    rec = Recording()
+    with pytest.raises(ValueError, match="differ in length"):
+        rec.series("a/b", [0, 1], [1.0])
+    with pytest.raises(ValueError, match="not under arm"):
+        rec.series("arm/x", [0], [1.0])
+    with pytest.raises(ValueError, match="labels"):
+        rec.events("e", [0.0], [])
+    model = mujoco.MjModel.from_xml_string(XML)
+    with pytest.raises(ValueError, match="qpos must be"):
+        rec.log_arm(model, [0.0], np.zeros((1, 3)))

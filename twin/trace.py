@@ -1,0 +1,88 @@
+"""Sampled signals of a run, kept for plots and Rerun recordings.
+
+A :class:`Trace` is a growable table of float columns against simulated time. The
+scheduler appends one row at its trace rate; nothing here knows about MuJoCo or Rerun.
+The 3D arm is recomputed from logged ``qpos`` columns (see :func:`qpos_names`), so a
+trace need not carry body poses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["Trace", "qpos_names", "qpos_of"]
+
+
+def qpos_names(model) -> list[str]:
+    """Column names ``qpos[0]`` .. ``qpos[nq-1]`` for a MuJoCo model's generalised positions."""
+    return [f"qpos[{i}]" for i in range(model.nq)]
+
+
+def qpos_of(trace: Trace, nq: int) -> np.ndarray:
+    """The ``(T, nq)`` array of generalised positions recorded in ``trace``."""
+    return np.column_stack([trace.column(f"qpos[{i}]") for i in range(nq)])
+
+
+class Trace:
+    """A table of float signals sampled against simulated time (s).
+
+    Parameters
+    ----------
+    names
+        Column names, unique.
+    capacity
+        Initial number of rows; the table doubles when full, so nothing is lost.
+    """
+
+    def __init__(self, names: Sequence[str], capacity: int = 1024):
+        names = list(names)
+        if len(set(names)) != len(names):
+            raise ValueError("trace column names must be unique")
+        if capacity < 1:
+            raise ValueError(f"capacity must be >= 1, got {capacity}")
+        self.names = names
+        self._index = {name: i for i, name in enumerate(names)}
+        self._times = np.empty(capacity)
+        self._data = np.empty((capacity, len(names)))
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, t: float, values: Iterable[float]) -> None:
+        """Add one row at simulated time ``t`` (s); ``values`` in column order."""
+        if self._n == self._times.shape[0]:
+            self._grow()
+        row = self._data[self._n]
+        row[:] = values
+        self._times[self._n] = t
+        self._n += 1
+
+    def _grow(self) -> None:
+        cap = 2 * self._times.shape[0]
+        times = np.empty(cap)
+        times[: self._n] = self._times[: self._n]
+        data = np.empty((cap, len(self.names)))
+        data[: self._n] = self._data[: self._n]
+        self._times, self._data = times, data
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times (s), a view of the recorded rows."""
+        return self._times[: self._n]
+
+    def column(self, name: str) -> np.ndarray:
+        """One signal's samples."""
+        try:
+            return self._data[: self._n, self._index[name]]
+        except KeyError:
+            raise KeyError(f"no trace column {name!r}; columns are {self.names}") from None
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """All columns (copies) keyed by name, plus ``"time"``."""
+        out = {"time": self.times.copy()}
+        for name in self.names:
+            out[name] = self.column(name).copy()
+        return out

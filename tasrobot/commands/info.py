@@ -1,0 +1,94 @@
+"""``tasrobot info``: each DC joint of the twin measured the thesis's way, beside the thesis.
+
+    tasrobot info [--positions N] [--json]
+
+Runs the bench experiments of `twin.measure` on a fresh `twin.arm.Arm` (§4.5 fixture,
+open-loop step test with the Table 5.2-2 saturation voltage, slow breakaway ramps at
+``--positions`` points, pot at both ends of the range) and prints per joint the velocity
+constant k, the time constants T3, T4 of the modified plant (eqs 5.2-9..11), the largest
+breakaway voltage (Table 5.4-1's D), the feedback constant and the gravity disturbance
+voltage at home, each beside the thesis's figure (labelled ``thesis``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+__all__ = ["register", "run"]
+
+_ROWS = (
+    # key, label, unit, format, thesis key
+    ("k", "velocity constant k", "V/s/V", "{:.4f}", "k"),
+    ("T3", "time constant T3", "s", "{:.5f}", "T3"),
+    ("T4", "time constant T4", "s", "{:.5f}", "T4"),
+    ("breakaway_v_max", "dead-space D (max breakaway)", "V", "{:.2f}", "breakaway_v_max"),
+    ("pot_v_per_deg", "feedback constant", "V/deg", "{:.5f}", "pot_v_per_deg"),
+    ("pot_v_per_rad", "feedback constant", "V/rad", "{:.4f}", None),
+    ("ramp_slope_v_per_s", "ramp slope under Q", "V/s", "{:.3f}", None),
+    ("voltage_v", "step voltage Q", "V", "{:.2f}", None),
+    ("gravity_home_v", "gravity at home (Vd)", "V", "{:+.2f}", None),
+)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "info",
+        help="measure each DC joint of the twin the thesis's way, beside the thesis",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--positions", type=int, default=9, metavar="N",
+        help="breakaway positions per joint (2..200, default 9)",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def run(args) -> int:
+    from tasrobot.progress import Progress
+    from twin.arm import DC_JOINTS, Arm
+    from twin.measure import THESIS, measure_all
+
+    if not 2 <= args.positions <= 200:
+        raise ValueError(f"--positions must be in [2, 200], got {args.positions}")
+    arm = Arm()
+    total = len(DC_JOINTS) * (args.positions + 1)
+    with Progress(total, "measuring joints", enabled=not args.json) as bar:
+        res = measure_all(arm, positions=args.positions, progress=bar.update)
+    out = {}
+    for joint, m in res.items():
+        d = m.to_dict()
+        d["thesis"] = dict(THESIS[joint])
+        out[joint] = d
+    if args.json:
+        doc = {"timestep_s": arm.dt, **out}
+        print(json.dumps(_clean(doc), indent=2, allow_nan=False))
+        return 0
+    print(f"Tasrobot0 twin, DC joints measured the thesis's way (timestep {arm.dt * 1e3:g} ms)")
+    head = f"{'quantity':<30}{'unit':<8}" + "".join(
+        f"{j + ' twin':>14}{j + ' thesis':>16}" for j in res
+    )
+    print(head)
+    print("-" * len(head))
+    for key, label, unit, fmt, tkey in _ROWS:
+        line = f"{label:<30}{unit:<8}"
+        for joint in res:
+            v = out[joint][key]
+            line += f"{fmt.format(v) if v is not None else '-':>14}"
+            tv = out[joint]["thesis"].get(tkey) if tkey else None
+            line += f"{fmt.format(tv) if tv is not None else '':>16}"
+        print(line)
+    return 0

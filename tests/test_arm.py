@@ -1,0 +1,246 @@
+"""Tests of the physical twin twin.arm.Arm (ports, differential, string, fixture, state)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+import pytest
+
+from twin.arm import DC_JOINTS, JOINTS, Arm
+
+STEP = math.radians(0.6)
+
+
+@pytest.fixture
+def arm() -> Arm:
+    return Arm()
+
+
+# -- pots ------------------------------------------------------------------------------
+@pytest.mark.parametrize("i, range_deg", [(0, 270.0), (1, 90.0), (2, 90.0)])
+def test_pot_scale_is_20_v_over_the_range(arm, i, range_deg):
+    assert arm.pot_v_per_rad(i) == pytest.approx(20.0 / math.radians(range_deg), rel=1e-12)
+    lo, hi = arm.joint_range(DC_JOINTS[i])
+    for q, v in ((lo, -10.0), (0.5 * (lo + hi), 0.0), (hi, 10.0)):
+        arm.set_joint_angles({DC_JOINTS[i]: q})
+        assert arm.pot_voltage(i) == pytest.approx(v, abs=1e-9)
+
+
+def test_pot_index_is_checked(arm):
+    with pytest.raises(ValueError, match="i must be"):
+        arm.pot_voltage(3)
+    with pytest.raises(ValueError, match="i must be"):
+        arm.pot_v_per_rad(-1)
+
+
+def test_voltages_are_clipped_to_ctrlrange(arm):
+    arm.set_armature_voltages(100.0, -100.0, 3.0)
+    assert list(arm.data.ctrl[:3]) == [12.8, -12.8, 3.0]
+    arm.set_gripper_voltage(-50.0)
+    assert arm.data.ctrl[3] == -12.0
+
+
+# -- differential wrist (Table 3.2d(iii)-1) ----------------------------------------------
+@pytest.mark.parametrize(
+    "dirs, d_pitch, d_roll",
+    [((1, 1), 1.0, 0.0), ((-1, -1), -1.0, 0.0), ((1, -1), 0.0, 1.0), ((-1, 1), 0.0, -1.0),
+     ((1, 0), 0.5, 0.5), ((0, 1), 0.5, -0.5)],
+)  # fmt: skip
+def test_differential_wrist(arm, dirs, d_pitch, d_roll):
+    q0 = arm.joint_angles()
+    for _ in range(10):
+        arm.step_steppers(*dirs)
+        arm.step(50)  # 20 steps/s
+    arm.step(300)
+    dq = arm.joint_angles() - q0
+    assert dq[3] == pytest.approx(10 * d_pitch * STEP, abs=math.radians(0.05))
+    assert dq[4] == pytest.approx(10 * d_roll * STEP, abs=math.radians(0.05))
+    assert np.allclose(dq[:3], 0.0, atol=math.radians(0.05))
+
+
+def test_step_angle_comes_from_the_model(arm):
+    assert arm.step_angle_rad == pytest.approx(STEP, rel=1e-12)
+
+
+def test_bad_step_direction(arm):
+    with pytest.raises(ValueError, match="dir_b must be -1, 0 or \\+1"):
+        arm.step_steppers(1, 2)
+
+
+# -- gripper and string (§2.1c) ---------------------------------------------------------
+def _open(arm: Arm, seconds: float) -> None:
+    arm.set_gripper_voltage(12.0)
+    arm.step(int(seconds / arm.dt))
+    arm.set_gripper_voltage(0.0)
+    arm.step(200)
+
+
+def test_gripper_opens_and_closes_safely(arm):
+    assert arm.gripper_pot_voltage() == pytest.approx(0.0, abs=1e-12)
+    assert arm.jaw_opening < math.radians(0.5)
+    peak = 0.0
+    arm.set_gripper_voltage(12.0)
+    for _ in range(150):  # 1.5 s, into the open stop
+        arm.step(10)
+        peak = max(peak, arm.string_tension)
+    assert arm.jaw_opening > math.radians(39.0)
+    arm.set_gripper_voltage(-12.0)
+    for _ in range(300):
+        arm.step(10)
+        peak = max(peak, arm.string_tension)
+    assert arm.jaw_opening < math.radians(0.5)
+    assert arm.gripper_pot_voltage() == pytest.approx(0.0, abs=0.01)
+    assert 10.0 < peak < arm.damage_threshold_n
+    assert not arm.damaged
+
+
+def test_spool_held_elbow_moved_changes_the_opening(arm):
+    _open(arm, 0.75)
+    o0 = arm.jaw_opening
+    assert math.radians(15) < o0 < math.radians(35)
+    arm.set_armature_voltages(0.0, 0.0, 12.0)  # raise the elbow, gripper motor off
+    arm.step(300)
+    arm.set_armature_voltages(0.0, 0.0, 0.0)
+    arm.step(100)
+    assert arm.joint_angles()[2] > math.radians(8)
+    assert arm.jaw_opening < o0 - math.radians(5)  # this way the string slackens
+    assert not arm.damaged
+
+
+def test_large_move_with_gripper_open_damages_and_latches(arm):
+    _open(arm, 0.75)
+    arm.set_armature_voltages(0.0, 0.0, -12.0)
+    arm.step(10)
+    for _ in range(60):
+        arm.step(10)
+    assert arm.damaged
+    assert arm.string_tension > arm.damage_threshold_n
+    arm.set_armature_voltages(0.0, 0.0, 12.0)
+    arm.step(500)
+    assert arm.string_tension < arm.damage_threshold_n
+    assert arm.damaged  # latched
+    arm.reset()
+    assert not arm.damaged
+
+
+def test_closed_gripper_survives_any_arm_move(arm):
+    for v in (12.0, -12.0):
+        arm.set_armature_voltages(v, v, v)
+        for _ in range(100):
+            arm.step(10)
+            assert arm.string_tension == 0.0
+    assert not arm.damaged
+
+
+# -- fixture (§4.5) and gravity -----------------------------------------------------------
+@pytest.mark.parametrize("joint", DC_JOINTS)
+def test_fixture_removes_gravity_torque_exactly(arm, joint):
+    dof = arm.model.jnt_dofadr[mujoco.mj_name2id(arm.model, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+    arm.set_joint_angles({"body": 0.7, "shoulder": 0.3, "elbow": -0.4})
+    normal = arm.data.qfrc_bias[dof]
+    arm.set_fixture(joint)
+    assert arm.fixture == joint
+    assert abs(arm.data.qfrc_bias[dof]) < 1e-12
+    assert np.linalg.norm(arm.model.opt.gravity) == pytest.approx(9.81, rel=1e-12)
+    arm.set_fixture(None)
+    assert arm.data.qfrc_bias[dof] == pytest.approx(normal, abs=1e-12)
+    if joint != "body":
+        assert abs(normal) > 0.3  # N m: the shoulder and elbow carry the links
+
+
+def test_fixture_in_constructor_and_bad_name():
+    a = Arm(fixture="elbow")
+    assert a.fixture == "elbow"
+    with pytest.raises(ValueError, match="joint must be one of"):
+        a.set_fixture("pitch")
+
+
+def test_holds_still_at_zero_volts_under_gravity(arm):
+    """From rest at 0 V every pose of a 5 x 5 shoulder/elbow grid holds (static friction)."""
+    grid = np.linspace(-0.78, 0.78, 5)
+    for s in grid:
+        for e in grid:
+            arm.reset()
+            arm.set_joint_angles({"shoulder": float(s), "elbow": float(e)})
+            q0 = arm.joint_angles()
+            arm.step(500)
+            assert np.allclose(arm.joint_angles()[:3], q0[:3], atol=math.radians(0.05))
+
+
+def test_shoulder_released_while_moving_down_stops(arm):
+    arm.set_armature_voltages(0.0, -12.0, 0.0)
+    arm.step(150)
+    arm.set_armature_voltages(0.0, 0.0, 0.0)
+    q1 = arm.joint_angle(1)
+    arm.step(1500)
+    assert abs(arm.joint_velocities()[1]) < 1e-6
+    assert arm.joint_angle(1) - q1 > -math.radians(6)
+
+
+# -- state ------------------------------------------------------------------------------
+def _run(arm: Arm, rng: np.random.Generator, n: int) -> np.ndarray:
+    rows = []
+    for _ in range(n):
+        arm.set_armature_voltages(*rng.uniform(-12, 12, 3))
+        arm.set_gripper_voltage(float(rng.choice([-12.0, 0.0, 12.0])))
+        arm.step_steppers(int(rng.integers(-1, 2)), int(rng.integers(-1, 2)))
+        arm.step(20)
+        rows.append(np.concatenate([arm.data.qpos, arm.data.qvel, arm.data.act]))
+    return np.array(rows)
+
+
+def test_snapshot_restore_is_bit_exact(arm):
+    rng = np.random.default_rng(3)
+    _run(arm, rng, 20)
+    snap = arm.snapshot()
+    first = _run(arm, np.random.default_rng(5), 30)
+    arm.set_fixture("shoulder")
+    arm.restore(snap)
+    assert arm.fixture is None
+    second = _run(arm, np.random.default_rng(5), 30)
+    assert np.array_equal(first, second)
+
+
+def test_reset_keyframes(arm):
+    arm.reset("wrist_reference")
+    q = arm.joint_angles()
+    assert q[3] / STEP == pytest.approx(100, abs=1e-9)
+    assert q[4] / STEP == pytest.approx(150, abs=1e-9)
+    assert np.array_equal(arm.keyframe_angles("wrist_reference"), q)
+    with pytest.raises(ValueError, match="keyframe must be one of"):
+        arm.reset("nowhere")
+
+
+def test_set_joint_angles_checks_range(arm):
+    with pytest.raises(ValueError, match="shoulder angle must be in"):
+        arm.set_joint_angles({"shoulder": 2.0})
+    with pytest.raises(ValueError, match="joint names must be in"):
+        arm.set_joint_angles({"wrist": 0.0})
+
+
+def test_names_and_step_argument(arm):
+    assert JOINTS == ("body", "shoulder", "elbow", "pitch", "roll")
+    with pytest.raises(ValueError, match="n must be a positive"):
+        arm.step(0)
+    t0 = arm.time
+    arm.step(7)
+    assert arm.time == pytest.approx(t0 + 7 * arm.dt, abs=1e-12)
+
+
+def test_step_costs_at_most_125_percent_of_bare_mj_step(arm):
+    """Arm.step(n) against mujoco.mj_step(model, data, nstep=n), best of 5 (CPU time)."""
+    bare = mujoco.MjData(arm.model)
+    mujoco.mj_copyData(bare, arm.model, arm.data)
+    n = 2000
+    best_arm = best_bare = math.inf
+    for _ in range(5):
+        t = time.process_time()
+        mujoco.mj_step(arm.model, bare, nstep=n)
+        best_bare = min(best_bare, time.process_time() - t)
+        t = time.process_time()
+        arm.step(n)
+        best_arm = min(best_arm, time.process_time() - t)
+    assert best_arm <= 1.25 * best_bare

@@ -1,0 +1,347 @@
+"""The physical twin of the Tasrobot0 manipulator (thesis §2.1, §2.3, ch. 4, §4.5).
+
+`Arm` owns the compiled MJCF (``models/scene.xml``: the arm of ``models/tasrobot0.xml`` on
+its bench) and shows it as the controller unit sees the machine:
+
+Inputs
+    * armature voltages of the body, shoulder and elbow motors (V; native ``dcmotor``
+      actuators, clipped to their ``ctrlrange``, i.e. the power op-amp rails),
+    * the gripper-motor voltage (V; ``dcmotor`` on the spool),
+    * stepper steps of the two wrist shafts A and B (§2.1b, Table 3.2d(iii)-1): one step of
+      both shafts in the same direction turns pitch by one step angle (0.6°), opposite
+      directions turn roll by one step angle. The shafts are position actuators acting
+      directly on the fixed tendons ``shaft_a = pitch + roll`` and
+      ``shaft_b = pitch − roll``, so pitch = (a + b)/2 and roll = (a − b)/2 exactly.
+
+Outputs
+    * pot voltage of each DC joint: ``pot_span_v`` (20 V) over the compiled joint range,
+      ±10 V about mid-range (Table 5.4-1),
+    * gripper-motor pot voltage: 0 V with the spool at its closed stop, rising as it winds,
+    * the jaw opening (rad) and the string tension (N), from the MJCF sensors
+      ``jaw_opening`` and ``string_tension``,
+    * a latched damage flag: the gripper or arm is damaged once the string tension has
+      exceeded ``string_damage_tension_n`` (§2.1c: moving the arm with the gripper open can
+      open it further, and the string force then acts on the joints).
+
+Lab set-up
+    * `Arm.set_fixture` — the identification fixture of §4.5 (the joint's axis turned
+      vertical): implemented as gravity made parallel to that joint's axis at the current
+      pose, which removes every gravity torque about that axis exactly.
+
+All parameters are read from the compiled model: pot scales from ``jnt_range``, the step
+angle, pot spans and damage threshold from the MJCF ``<custom>`` numerics. There is no
+second copy of any parameter here.
+
+Twin-side additions to the MJCF (the one place; everything else is native MJCF):
+
+1. The damage latch: the ``string_tension`` sensor is compared with the threshold once at
+   the end of every `Arm.step` call (one scalar comparison). A tension spike shorter than
+   one call is only seen if it lasts to the call's end, so step in chunks no longer than
+   the events of interest while the gripper is open.
+2. The self-locking gripper gear (§2.1c: with the gripper motor off the spool is held, so
+   moving the arm changes the opening and can overload the string). The MJCF holds the
+   equality ``spool_lock`` (spool = locked position); `Arm.set_gripper_voltage` engages it
+   at the spool's current position when the voltage is 0 and releases it otherwise. MJCF
+   has no direction-dependent (non-back-drivable) friction, and a symmetric friction that
+   the motor can overcome could not hold a tension above the motor's own pull.
+
+Decisions (see models/README.md for the evidence):
+    * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
+      0…242, roll 0…450 (facts item 4); the ``wrist_reference`` keyframe is codes 100/150.
+    * DC joint angles are 0 at mid-range (pot 0 V), positive raising shoulder and elbow.
+    * The body's axis is already vertical, so its fixture leaves gravity as it is.
+    * The lock engages only for a voltage of exactly 0 (the 2-bit drive's "off").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from twin.paths import scene_path
+
+__all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "WRIST_JOINTS"]
+
+DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
+WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
+JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+@dataclass(frozen=True)
+class ArmSnapshot:
+    """Complete state of an `Arm`: MuJoCo integration state plus the twin's own state."""
+
+    state: np.ndarray
+    lock_position: float
+    damaged: bool
+    gravity: np.ndarray
+    fixture: str | None
+
+
+def _numeric(model: mujoco.MjModel, name: str) -> float:
+    """Value of the MJCF ``<custom><numeric name=...>`` element ``name``."""
+    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if nid < 0:
+        raise ValueError(f"model has no <numeric name='{name}'>; is it models/tasrobot0.xml?")
+    return float(model.numeric_data[model.numeric_adr[nid]])
+
+
+def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
+    i = mujoco.mj_name2id(model, obj, name)
+    if i < 0:
+        raise ValueError(f"model has no {obj.name[6:].lower()} named '{name}'")
+    return i
+
+
+class Arm:
+    """Tasrobot0 manipulator simulated in MuJoCo, seen through its electrical ports.
+
+    Parameters
+    ----------
+    model_path
+        MJCF file to load; default ``models/scene.xml`` (`twin.paths.scene_path`).
+    fixture
+        Name of a DC joint to mount in the §4.5 identification fixture, or None.
+    """
+
+    def __init__(self, model_path: str | Path | None = None, *, fixture: str | None = None):
+        path = Path(model_path) if model_path is not None else scene_path()
+        self.model = mujoco.MjModel.from_xml_path(str(path))
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        j = mujoco.mjtObj.mjOBJ_JOINT
+        a = mujoco.mjtObj.mjOBJ_ACTUATOR
+        s = mujoco.mjtObj.mjOBJ_SENSOR
+        self._jid = [_id(m, j, n) for n in JOINTS]
+        self._qadr = [int(m.jnt_qposadr[i]) for i in self._jid]
+        self._vadr = [int(m.jnt_dofadr[i]) for i in self._jid]
+        ctrl = [_id(m, a, n) for n in (*DC_JOINTS, "gripper", "stepper_a", "stepper_b")]
+        self._cadr = [int(m.actuator_ctrladr[i]) for i in ctrl]
+        self._clo = [float(m.actuator_ctrlrange[i, 0]) for i in ctrl[:4]]
+        self._chi = [float(m.actuator_ctrlrange[i, 1]) for i in ctrl[:4]]
+        lo = m.jnt_range[self._jid[:3], 0]
+        hi = m.jnt_range[self._jid[:3], 1]
+        span = _numeric(m, "pot_span_v")
+        self._pot_mid = [float(x) for x in (lo + hi) / 2]
+        self._pot_gain = [float(x) for x in span / (hi - lo)]
+        spool = _id(m, j, "spool")
+        self._spool_adr = int(m.jnt_qposadr[spool])
+        self._spool_lo = float(m.jnt_range[spool, 0])
+        self._gpot_gain = _numeric(m, "gripper_pot_span_v") / float(
+            m.jnt_range[spool, 1] - m.jnt_range[spool, 0]
+        )
+        self._step_rad = _numeric(m, "wrist_step_rad")
+        self.damage_threshold_n = _numeric(m, "string_damage_tension_n")
+        self._open_adr = int(m.sensor_adr[_id(m, s, "jaw_opening")])
+        self._tension_adr = int(m.sensor_adr[_id(m, s, "string_tension")])
+        self._lock = _id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "spool_lock")
+        self._gravity0 = m.opt.gravity.copy()
+        self._damaged = False
+        self._fixture: str | None = None
+        self.reset("home")
+        self.set_fixture(fixture)
+
+    # -- time ---------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """Physics timestep, s."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return float(self.data.time)
+
+    # -- inputs -------------------------------------------------------------------------
+    def set_armature_voltages(self, body: float, shoulder: float, elbow: float) -> None:
+        """Armature voltages of the three DC joint motors, V (clipped to the rails)."""
+        ctrl, lo, hi, adr = self.data.ctrl, self._clo, self._chi, self._cadr
+        ctrl[adr[0]] = min(max(body, lo[0]), hi[0])
+        ctrl[adr[1]] = min(max(shoulder, lo[1]), hi[1])
+        ctrl[adr[2]] = min(max(elbow, lo[2]), hi[2])
+
+    def set_gripper_voltage(self, v: float) -> None:
+        """Gripper-motor voltage, V (positive winds the spool, opening the jaws).
+
+        At 0 V the self-locking gear holds the spool where it is (twin-side addition 2).
+        """
+        d = self.data
+        d.ctrl[self._cadr[3]] = min(max(v, self._clo[3]), self._chi[3])
+        if v == 0.0:
+            if not d.eq_active[self._lock]:
+                self.model.eq_data[self._lock, 0] = d.qpos[self._spool_adr]
+                d.eq_active[self._lock] = 1
+        else:
+            d.eq_active[self._lock] = 0
+
+    def step_steppers(self, dir_a: int, dir_b: int) -> None:
+        """Move each wrist stepper shaft by one step in direction ``dir_a``/``dir_b``.
+
+        Each direction is -1, 0 or +1. ``(+1, +1)`` raises pitch by one step angle,
+        ``(+1, -1)`` turns roll by one step angle (Table 3.2d(iii)-1).
+        """
+        for name, d in (("dir_a", dir_a), ("dir_b", dir_b)):
+            if d not in (-1, 0, 1):
+                raise ValueError(f"{name} must be -1, 0 or +1, got {d!r}")
+        self.data.ctrl[self._cadr[4]] += dir_a * self._step_rad
+        self.data.ctrl[self._cadr[5]] += dir_b * self._step_rad
+
+    @property
+    def step_angle_rad(self) -> float:
+        """Wrist output angle per stepper step, rad (from the model)."""
+        return self._step_rad
+
+    # -- stepping -----------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` timesteps (``mujoco.mj_step`` plus the damage latch)."""
+        if n < 1:
+            raise ValueError(f"n must be a positive number of steps, got {n!r}")
+        mujoco.mj_step(self.model, self.data, nstep=n)
+        if self.data.sensordata[self._tension_adr] > self.damage_threshold_n:
+            self._damaged = True
+
+    # -- outputs ------------------------------------------------------------------------
+    def pot_voltage(self, i: int) -> float:
+        """Pot voltage of DC joint ``i`` (0 body, 1 shoulder, 2 elbow), V."""
+        if i not in (0, 1, 2):
+            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        return (self.data.qpos[self._qadr[i]] - self._pot_mid[i]) * self._pot_gain[i]
+
+    def pot_v_per_rad(self, i: int) -> float:
+        """Pot gain of DC joint ``i``, V/rad (span over the compiled joint range)."""
+        if i not in (0, 1, 2):
+            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        return self._pot_gain[i]
+
+    def gripper_pot_voltage(self) -> float:
+        """Gripper-motor pot voltage, V: 0 at the spool's closed stop, positive wound."""
+        return (self.data.qpos[self._spool_adr] - self._spool_lo) * self._gpot_gain
+
+    def joint_angles(self) -> np.ndarray:
+        """Angles of body, shoulder, elbow, pitch and roll, rad."""
+        return self.data.qpos[self._qadr].copy()
+
+    def joint_angle(self, i: int) -> float:
+        """Angle of joint ``i`` (0 body, 1 shoulder, 2 elbow, 3 pitch, 4 roll), rad."""
+        return float(self.data.qpos[self._qadr[i]])
+
+    def joint_range(self, joint: str) -> tuple[float, float]:
+        """Compiled range (low, high) of joint ``joint`` (body..roll), rad."""
+        if joint not in JOINTS:
+            raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        lo, hi = self.model.jnt_range[self._jid[JOINTS.index(joint)]]
+        return float(lo), float(hi)
+
+    def voltage_range(self, i: int) -> tuple[float, float]:
+        """Armature-voltage limits (the ``ctrlrange``) of DC joint ``i``, V."""
+        if i not in (0, 1, 2):
+            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        return self._clo[i], self._chi[i]
+
+    def joint_velocities(self) -> np.ndarray:
+        """Angular velocities of body, shoulder, elbow, pitch and roll, rad/s."""
+        return self.data.qvel[self._vadr].copy()
+
+    @property
+    def jaw_opening(self) -> float:
+        """Opening of each jaw about its pivot, rad (sensor ``jaw_opening``)."""
+        return float(self.data.sensordata[self._open_adr])
+
+    @property
+    def string_tension(self) -> float:
+        """Tension of the gripper string, N (sensor ``string_tension``; 0 when slack)."""
+        return float(self.data.sensordata[self._tension_adr])
+
+    @property
+    def damaged(self) -> bool:
+        """True once the string tension has exceeded `damage_threshold_n` (latched)."""
+        return self._damaged
+
+    # -- lab set-up ---------------------------------------------------------------------
+    @property
+    def fixture(self) -> str | None:
+        """The DC joint mounted in the identification fixture, or None."""
+        return self._fixture
+
+    def set_fixture(self, joint: str | None) -> None:
+        """Mount joint ``joint`` in the §4.5 fixture (gravity along its axis), or None.
+
+        The direction is taken from the joint's world axis at the current pose; the other
+        joints are expected to hold still while the fixture is in use (as on the bench).
+        """
+        m, d = self.model, self.data
+        if joint is None:
+            m.opt.gravity[:] = self._gravity0
+        else:
+            if joint not in DC_JOINTS:
+                raise ValueError(f"joint must be one of {DC_JOINTS} or None, got {joint!r}")
+            mujoco.mj_kinematics(m, d)
+            axis = d.xaxis[self._jid[JOINTS.index(joint)]]
+            g = float(np.linalg.norm(self._gravity0))
+            m.opt.gravity[:] = -g * axis / np.linalg.norm(axis)
+        self._fixture = joint
+        mujoco.mj_forward(m, d)
+
+    # -- state --------------------------------------------------------------------------
+    def snapshot(self) -> ArmSnapshot:
+        """Copy of the complete state (restoring it reproduces the run bit for bit)."""
+        m, d = self.model, self.data
+        state = np.empty(mujoco.mj_stateSize(m, _STATE))
+        mujoco.mj_getState(m, d, state, _STATE)
+        lock = float(m.eq_data[self._lock, 0])
+        return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture)
+
+    def restore(self, snap: ArmSnapshot) -> None:
+        """Return to a state taken by `snapshot`."""
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, snap.state, _STATE)
+        m.eq_data[self._lock, 0] = snap.lock_position
+        m.opt.gravity[:] = snap.gravity
+        self._damaged = snap.damaged
+        self._fixture = snap.fixture
+        mujoco.mj_forward(m, d)
+
+    def reset(self, keyframe: str = "home") -> None:
+        """Reset to an MJCF keyframe (``home`` or ``wrist_reference``); clears the damage."""
+        kid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+        if kid < 0:
+            names = [self.model.key(i).name for i in range(self.model.nkey)]
+            raise ValueError(f"keyframe must be one of {names}, got {keyframe!r}")
+        mujoco.mj_resetDataKeyframe(self.model, self.data, kid)
+        self.model.eq_data[self._lock, 0] = self.data.qpos[self._spool_adr]
+        self.data.eq_active[self._lock] = 1
+        self._damaged = False
+        mujoco.mj_forward(self.model, self.data)
+
+    def keyframe_angles(self, keyframe: str = "home") -> np.ndarray:
+        """Body..roll angles of an MJCF keyframe, rad."""
+        kid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+        if kid < 0:
+            names = [self.model.key(i).name for i in range(self.model.nkey)]
+            raise ValueError(f"keyframe must be one of {names}, got {keyframe!r}")
+        return self.model.key_qpos[kid][self._qadr].copy()
+
+    def set_joint_angles(self, angles: dict[str, float]) -> None:
+        """Place joints at angles (rad) with zero velocity, e.g. to set up a bench test.
+
+        The wrist shafts' targets follow the new pitch/roll so the steppers hold them.
+        """
+        m, d = self.model, self.data
+        for name, q in angles.items():
+            if name not in JOINTS:
+                raise ValueError(f"joint names must be in {JOINTS}, got {name!r}")
+            k = JOINTS.index(name)
+            lo, hi = m.jnt_range[self._jid[k]]
+            if not lo <= q <= hi:
+                raise ValueError(f"{name} angle must be in [{lo:.4f}, {hi:.4f}] rad, got {q}")
+            d.qpos[self._qadr[k]] = q
+            d.qvel[self._vadr[k]] = 0.0
+        p, r = d.qpos[self._qadr[3]], d.qpos[self._qadr[4]]
+        d.ctrl[self._cadr[4]] = p + r
+        d.ctrl[self._cadr[5]] = p - r
+        mujoco.mj_forward(m, d)

@@ -1,0 +1,98 @@
+"""Cost of the physical twin against bare MuJoCo, measured in the same run.
+
+The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
+house plan's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
+nstep=N)`` on the same model. Both are timed here back to back, alternating, and the
+best of several repeats is kept so that a busy machine inflates neither side.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import mujoco
+
+__all__ = ["PhysicalTwinBench", "bench_physical_twin", "bare_mujoco_seconds"]
+
+
+@dataclass
+class PhysicalTwinBench:
+    """Figures of the physical-twin benchmark.
+
+    Attributes
+    ----------
+    sim_seconds
+        Simulated time per repeat (s).
+    bare_wall_s
+        Wall time of bare ``mj_step`` for that simulated time (s, best repeat).
+    twin_wall_s
+        Wall time of the physical twin driven the way the controller unit drives it (s).
+    physical_twin_cost_ratio
+        ``twin_wall_s / bare_wall_s``.
+    physical_twin_realtime_factor
+        Simulated seconds per wall second of the physical twin.
+    bare_realtime_factor
+        The same for bare MuJoCo.
+    """
+
+    sim_seconds: float
+    bare_wall_s: float
+    twin_wall_s: float
+    physical_twin_cost_ratio: float
+    physical_twin_realtime_factor: float
+    bare_realtime_factor: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int) -> float:
+    """Wall time of ``mj_step(model, data, nstep=nsteps)`` (s)."""
+    t0 = time.perf_counter()
+    mujoco.mj_step(model, data, nstep=nsteps)
+    return time.perf_counter() - t0
+
+
+def bench_physical_twin(
+    sim_seconds: float = 5.0, repeats: int = 5, chunk_steps: int = 1
+) -> PhysicalTwinBench:
+    """Time the physical twin and bare MuJoCo on the same model.
+
+    The twin is driven as the controller unit drives it: new armature voltages every
+    ``chunk_steps`` physics steps, then ``Arm.step(chunk_steps)``. Bare MuJoCo runs the
+    same number of steps in one ``mj_step(..., nstep=N)`` call with constant controls.
+    """
+    from twin.arm import Arm
+
+    if sim_seconds <= 0 or repeats < 1 or chunk_steps < 1:
+        raise ValueError("sim_seconds > 0, repeats >= 1 and chunk_steps >= 1 are required")
+    arm = Arm()
+    nsteps = max(1, int(round(sim_seconds / arm.dt)))
+    nchunks = max(1, nsteps // chunk_steps)
+    nsteps = nchunks * chunk_steps
+    start = arm.snapshot()
+    bare_model = arm.model
+    bare_data = mujoco.MjData(bare_model)
+    best_bare = best_twin = float("inf")
+    for _ in range(repeats):
+        arm.restore(start)
+        mujoco.mj_copyData(bare_data, bare_model, arm.data)
+        bare_data.ctrl[:] = 0.0
+        best_bare = min(best_bare, bare_mujoco_seconds(bare_model, bare_data, nsteps))
+        arm.restore(start)
+        t0 = time.perf_counter()
+        for k in range(nchunks):
+            v = 0.5 if (k // 200) % 2 else -0.5
+            arm.set_armature_voltages(v, v, v)
+            arm.step(chunk_steps)
+        best_twin = min(best_twin, time.perf_counter() - t0)
+    sim = nsteps * arm.dt
+    return PhysicalTwinBench(
+        sim_seconds=sim,
+        bare_wall_s=best_bare,
+        twin_wall_s=best_twin,
+        physical_twin_cost_ratio=best_twin / best_bare,
+        physical_twin_realtime_factor=sim / best_twin,
+        bare_realtime_factor=sim / best_bare,
+    )

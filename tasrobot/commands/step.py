@@ -1,0 +1,136 @@
+"""``tasrobot step``: the thesis's joint step test on the twin, through its host door.
+
+    tasrobot step --joint body|shoulder|elbow --volts V [--gain A] [--lag T1 T2]
+                  [--fixture] [--open-loop] [--duration S] [--rrd FILE] [--json]
+
+Runs `twin.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
+``V`` volts on the joint, or with ``--open-loop`` the saturated ramp of eq. 5.2-8, and
+prints overshoot, rise time (first reaching the target), steady-state error, ramp slope
+and saturation voltage beside the thesis's figures (Tables 5.5-5 simulated and 5.5-6
+measured, Table 5.2-2; shown as labelled reference columns). ``--rrd`` saves a Rerun
+recording with the 3D arm and the board signals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+__all__ = ["register", "run"]
+
+# labelled reference columns (thesis tables; +5 V compensated steps, Table 5.2-2)
+_THESIS = {
+    "body": {"sim_os": 2.8, "sim_rise": 2.9, "meas_os": -1.0, "meas_rise": 2.5, "k": 0.185},
+    "shoulder": {"sim_os": 3.9, "sim_rise": 1.3, "meas_os": 3.4, "meas_rise": 1.3, "k": 0.658},
+    "elbow": {"sim_os": 9.7, "sim_rise": 1.0, "meas_os": 1.7, "meas_rise": 2.0, "k": 0.956},
+}
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "step",
+        help="run the thesis's step test (§5.2/5.5) on the twin through Twin.host",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--volts", type=float, default=5.0, help="step size, V (default 5)")
+    p.add_argument("--gain", type=float, default=None, metavar="A", help="amplifier gain A")
+    p.add_argument(
+        "--lag", type=float, nargs=2, default=None, metavar=("T1", "T2"),
+        help="lag network (T1 s + 1)/(T2 s + 1), s",
+    )  # fmt: skip
+    p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
+    p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")
+    p.add_argument("--duration", type=float, default=6.0, metavar="S", help="record S seconds")
+    p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _fmt(value, spec: str) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return format(value, spec)
+
+
+def run(args) -> int:
+    from tasrobot.progress import Progress
+    from twin.steptest import run_step_test
+    from twin.system import Twin
+
+    twin = Twin()
+    with Progress(1.0, f"step test {args.joint}", enabled=not args.json) as bar:
+        result = run_step_test(
+            twin,
+            joint=args.joint,
+            volts=args.volts,
+            gain=args.gain,
+            lag_s=tuple(args.lag) if args.lag else None,
+            fixture=args.fixture,
+            open_loop=args.open_loop,
+            duration_s=args.duration,
+            trace_rate_hz=100.0 if args.rrd else None,
+            progress=bar.set,
+        )
+    if args.rrd:
+        from twin.trace import qpos_of
+        from twin.viz import Recording
+
+        rec = Recording(app_id="tasrobot")
+        trace = twin.trace
+        rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
+        rec.trace("twin", trace)
+        rec.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
+        rec.save(args.rrd)
+    thesis = dict(_THESIS[args.joint])
+    if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
+        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
+            thesis[key] = None
+    if args.json:
+        doc = result.to_dict(series=False)
+        doc["thesis"] = {
+            "overshoot_pct_simulated_table_5_5_5": thesis["sim_os"],
+            "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],
+            "overshoot_pct_measured_table_5_5_6": thesis["meas_os"],
+            "rise_time_s_measured_table_5_5_6": thesis["meas_rise"],
+            "velocity_constant_table_5_2_2": thesis["k"],
+        }
+        if args.rrd:
+            doc["rrd"] = str(args.rrd)
+        print(json.dumps(_clean(doc), indent=2, allow_nan=False))
+        return 0
+    mode = "open-loop saturated ramp" if result.open_loop else "closed-loop step"
+    where = "fixture (§4.5)" if result.fixture else "normal orientation"
+    print(
+        f"Tasrobot0 twin, {args.joint} {mode} of {result.volts:+g} V, {where}; "
+        f"A = {result.gain:g}, lag ({result.lag_s[0]:g}s+1)/({result.lag_s[1]:g}s+1)"
+    )
+    rows = [
+        ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), thesis["sim_os"], thesis["meas_os"]),
+        ("rise time (first at target)", "s", _fmt(result.rise_time_s, ".3f"),
+         thesis["sim_rise"], thesis["meas_rise"]),
+        ("steady-state error", "deg", _fmt(result.steady_state_error_deg, ".3f"), None, None),
+        ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, None),
+        ("saturation Q", "V", _fmt(result.saturation_v, ".2f"), None, None),
+        ("velocity constant slope/Q", "1/s", _fmt(result.velocity_constant, ".4f"),
+         None, thesis["k"]),
+    ]  # fmt: skip
+    print(f"{'quantity':<30}{'unit':<6}{'twin':>10}{'thesis sim':>12}{'thesis meas':>13}")
+    for name, unit, value, sim, meas in rows:
+        print(f"{name:<30}{unit:<6}{value:>10}{_fmt(sim, 'g'):>12}{_fmt(meas, 'g'):>13}")
+    print("(thesis sim: Table 5.5-5; thesis meas: Table 5.5-6, and Table 5.2-2 for k)")
+    if args.rrd:
+        print(f"recording saved to {args.rrd}")
+    return 0

@@ -1,0 +1,187 @@
+"""Host I/O routines (thesis §7.1, App. B, Lab-pac calls of App. D): words, costs, errors."""
+
+import pytest
+
+from twin.host import HostCosts
+from twin.system import Twin
+
+
+@pytest.fixture(scope="module")
+def twin():
+    t = Twin()
+    t.host.stport()
+    return t
+
+
+def test_stport_programs_the_8255(twin):
+    assert twin.labmaster.ppi.mode_word == 0x90
+    assert twin.labmaster.ppi.port_a_input and not twin.labmaster.ppi.port_b_input
+
+
+@pytest.mark.parametrize(("latch", "register"), [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5)])
+def test_digout_loads_the_named_register(twin, latch, register):
+    before = list(twin.interface.registers)
+    code = 0x005 if latch == 5 else 0x2A0 + latch
+    twin.host.digout(code if latch != 5 else 0, latch)
+    regs = twin.interface.registers
+    assert regs[register] == (code if latch != 5 else 0)
+    assert [r for i, r in enumerate(regs) if i != register] == [
+        r for i, r in enumerate(before) if i != register
+    ]
+    if latch in (1, 3):  # put the wrist back where it was
+        twin.host.digout(before[register], latch)
+
+
+@pytest.mark.parametrize("latch", [6, 7])
+def test_unused_latches_load_nothing(twin, latch):
+    before = list(twin.interface.registers)
+    loads = twin.interface.loads
+    twin.host.digout(0x7FF, latch)
+    assert twin.interface.registers == before and twin.interface.loads == loads
+
+
+def test_negative_codes_are_masked_to_12_bits(twin):
+    twin.host.digout(-1024, 0)
+    assert twin.interface.registers[0] == 0xC00
+    assert twin.interface.dac_voltage(0) == pytest.approx(-5.0, abs=1e-12)
+    twin.host.digout(0, 0)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda h: h.digout(4096, 0), "cmd must be a 12-bit code in -2048..4095"),
+        (lambda h: h.digout(-2049, 0), "cmd"),
+        (lambda h: h.digout(1.5, 0), "cmd"),
+        (lambda h: h.digout(0, 8), "latch must be in 0..7"),
+        (lambda h: h.digout(0, -1), "latch"),
+        (lambda h: h.adin(16), "channel must be an ADC channel 0..15"),
+        (lambda h: h.adin(-1), "channel"),
+        (lambda h: h.positn([0, 0]), "cmdp must hold 3 codes"),
+        (lambda h: h.positn([0, 5000, 0]), r"cmdp\[1\]"),
+        (lambda h: h.wrist([0, 0, 0]), "cmdp must hold 2"),
+        (lambda h: h.armout([0] * 4), "cmdp must hold 5"),
+        (lambda h: h.daout(2, 0), "DAC channel 0 or 1"),
+        (lambda h: h.sttimeb(999), "clock_us must be in 1000..32767"),
+        (lambda h: h.beep(0), "delay must be in 1..32767"),
+        (lambda h: h.distat(8), "bit must be in 0..7"),
+        (lambda h: h.distat(0, port=1), "port must be 0"),
+        (lambda h: h.timrd(9), "timer must be 0..4"),
+    ],
+)
+def test_bad_input_names_argument_and_range(twin, call, match):
+    with pytest.raises(ValueError, match=match):
+        call(twin.host)
+
+
+def test_bad_positn_loads_nothing(twin):
+    before = list(twin.interface.registers)
+    with pytest.raises(ValueError):
+        twin.host.positn([100, 100, 99999])
+    assert twin.interface.registers == before
+
+
+def test_costs_advance_simulated_time():
+    t = Twin()
+    h = t.host
+    t0 = h.now
+    h.positn([10, 20, 30])
+    assert h.now - t0 == pytest.approx(549e-6, abs=1e-12)  # §6.5
+    t0 = h.now
+    h.wrist([121, 225])
+    assert h.now - t0 == pytest.approx(2 * 549e-6 / 3, abs=1e-12)
+    t0 = h.now
+    h.armout([0, 0, 0, 121, 225])
+    assert h.now - t0 == pytest.approx(5 * 549e-6 / 3, abs=1e-12)
+    t0 = h.now
+    h.adin(6)
+    assert h.now - t0 == pytest.approx(50e-6, abs=1e-12)
+    t0 = h.now
+    h.beep(3)
+    assert h.now - t0 == pytest.approx(0.3, abs=1e-12) and t.beeps[-1][1] == pytest.approx(0.3)
+    t.host.costs = HostCosts(latch_write_s=1e-3)
+    t0 = h.now
+    h.positn([0, 0, 0])
+    assert h.now - t0 == pytest.approx(3e-3, abs=1e-12)
+    with pytest.raises(ValueError, match="latch_write_s"):
+        HostCosts(latch_write_s=-1.0)
+
+
+def test_positn_writes_latches_0_2_4_and_wrist_3_1():
+    t = Twin()
+    h = t.host
+    h.stport()
+    h.positn([11, 22, 33])
+    h.wrist([130, 200])
+    regs = t.interface.registers
+    assert (regs[0], regs[2], regs[4]) == (11, 22, 33)
+    assert (regs[3], regs[1]) == (130, 200)
+    assert t.digital.commands == [130, 200]  # latch 3 pitch, latch 1 roll (facts item 1)
+
+
+def test_before_stport_no_register_loads():
+    # after Lab-pac INIT, ports A and B are inputs: DIGOUT's low byte floats and nothing
+    # sensible reaches the board until STPORT reprograms the 8255 (§7.1a)
+    t = Twin()
+    h = t.host
+    h.init()
+    loads = t.interface.loads
+    h.digout(0x123, 0)
+    assert t.interface.registers[0] != 0x123
+    h.stport()
+    h.digout(0x123, 0)
+    assert t.interface.registers[0] == 0x123 and t.interface.loads > loads
+
+
+def test_adin_channel_map_and_distat():
+    t = Twin()
+    h = t.host
+    h.stport()
+    for ch in (6, 7, 8):
+        assert h.adin(ch) == round(t.arm.pot_voltage(ch - 6) * 204.8)
+    t.teach_arm.set_pose([0.3, 0.2, -0.1, 1.0, 1.5])
+    for ch in range(5):
+        assert h.adin(ch) == round(t.teach_arm.pot_voltage(ch) * 204.8)
+    assert h.adin(5) == round(t.arm.gripper_pot_voltage() * 204.8)
+    assert h.adin(12) == 0
+    assert h.distat(7) == 1  # +5 V rail present
+    t.teach_arm.set_switches(grip=True)
+    assert h.distat(0) == 1 and h.distat(1) == 0 and h.distat() == 0x81
+    t.teach_arm.set_switches(grip=False, mem=True)
+    assert h.distat(1) == 1 and h.distat(0) == 0
+    t.power_off()
+    assert h.distat(7) == 0
+
+
+def test_esc_key_is_read_once():
+    t = Twin()
+    assert t.host.esc() is False
+    t.press_esc()
+    assert t.host.esc() is True
+    assert t.host.esc() is False
+
+
+def test_timer_and_sweeps_through_the_host():
+    t = Twin()
+    h = t.host
+    h.stport()
+    h.timst(0)
+    h.wait(1.2345)
+    assert h.timrd(0) == 1234
+    h.sttimeb(2000)
+    with pytest.raises(ValueError, match="intron"):
+        h.adswst([6, 7, 8, 999], 1, 6, wait=True)
+    h.intron()
+    data = h.adswst([6, 7, 8, 999], 1, 6, wait=True)
+    assert len(data) == 6
+    assert data[0] == round(t.arm.pot_voltage(0) * 204.8)
+    h.adswst([6], 2, 50, wait=False)
+    h.wait(0.0405)
+    assert h.adswab(0) == 10  # one sample every 2 clocks of 2 ms
+    h.adswab(1)
+    h.wait(0.1)
+    assert len(h.ad_buffer()) == 10
+    h.daswst(0, 1, [100, 200, 300])
+    h.wait(0.0065)
+    assert t.labmaster.dac_codes[0] == 300
+    h.introff()

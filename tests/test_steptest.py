@@ -1,0 +1,135 @@
+"""Step tests on the twin through Twin.host (thesis §5.2, §5.3, §5.5; Tables 5.2-2, 5.5-5, 5.5-6).
+
+Oracles: the band between the thesis's simulated (Table 5.5-5) and measured (Table 5.5-6)
+compensated responses, the 1° steady-state tolerance (§5.3), and the step-test velocity
+constants of Table 5.2-2 measured the thesis's way (open loop, saturated, eq. 5.2-8).
+"""
+
+import math
+
+import pytest
+
+from twin.steptest import run_step_test
+
+# joint: (max overshoot %, rise-time band s)
+REQUIREMENTS = {
+    "body": (3.8, (2.0, 3.5)),
+    "shoulder": (4.9, (1.0, 1.6)),
+    "elbow": (10.7, (0.8, 2.4)),
+}
+VELOCITY_CONSTANTS = {"body": 0.185, "shoulder": 0.658, "elbow": 0.956}  # Table 5.2-2
+
+
+@pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
+def test_plus_5v_step_in_normal_orientation_meets_the_thesis_band(joint):
+    # 10 s: with stiction and the lag network the joints may hunt once or twice before they
+    # stick for good, so "steady state" is read over the last 0.5 s of a long record
+    r = run_step_test(joint=joint, volts=5.0, duration_s=10.0)
+    max_os, (rise_lo, rise_hi) = REQUIREMENTS[joint]
+    assert abs(r.steady_state_error_deg) <= 1.0
+    assert r.overshoot_pct <= max_os
+    assert r.rise_time_s is not None and rise_lo <= r.rise_time_s <= rise_hi
+
+
+@pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
+def test_open_loop_saturated_ramp_gives_the_velocity_constant(joint):
+    r = run_step_test(joint=joint, volts=5.0, open_loop=True, fixture=True)
+    assert r.saturation_v == pytest.approx(
+        {"body": 12.0, "shoulder": 12.3, "elbow": 11.75}[joint], abs=1e-9
+    )
+    assert r.velocity_constant == pytest.approx(VELOCITY_CONSTANTS[joint], rel=0.05)
+    assert r.ramp_slope_v_per_s == pytest.approx(r.velocity_constant * r.saturation_v, rel=1e-9)
+
+
+def test_result_fields_and_series():
+    r = run_step_test(joint="elbow", volts=-3.0, duration_s=3.0, fixture=True)
+    d = r.to_dict()
+    for key in (
+        "overshoot_pct",
+        "rise_time_s",
+        "steady_state_error_deg",
+        "ramp_slope_v_per_s",
+        "saturation_v",
+        "times_s",
+        "pot_v",
+    ):
+        assert key in d
+    assert len(r.times_s) == len(r.pot_v) == 600
+    assert r.times_s[1] - r.times_s[0] == pytest.approx(0.005, abs=1e-12)
+    assert r.reference_v == pytest.approx(round(-3.0 * 204.8) / 204.8)
+    assert r.pot_v[-1] == pytest.approx(r.reference_v, abs=0.25)
+    assert r.ramp_slope_v_per_s < 0
+    assert "times_s" not in r.to_dict(series=False)
+
+
+# Table 5.5-3: simulated uncompensated steps (+5 V): overshoot %, rise time s
+TABLE_5_5_3 = {"body": (1.1, 2.4), "shoulder": (3.8, 0.8), "elbow": (5.8, 0.5)}
+
+
+@pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
+def test_lag_option_removing_the_network_reproduces_the_uncompensated_table(joint):
+    # a unity network (T1 = T2) is the board without its compensator; no gravity (fixture),
+    # as in the thesis's simulation
+    r = run_step_test(joint=joint, volts=5.0, duration_s=4.0, fixture=True, lag_s=(1.0, 1.0))
+    assert r.lag_s == (1.0, 1.0)
+    overshoot, rise = TABLE_5_5_3[joint]
+    assert r.overshoot_pct == pytest.approx(overshoot, abs=1.0)
+    assert r.rise_time_s == pytest.approx(rise, abs=0.15)
+
+
+def test_gain_option():
+    low = run_step_test(joint="body", volts=5.0, duration_s=4.0, fixture=True, gain=62.0)
+    assert low.gain == 62.0
+    # eq. 5.4-1: the error band scales with 1/A; the twin's body has little dead-space, so
+    # the check is on the dynamics: a lower gain leaves the amplifier saturated for less time
+    high = run_step_test(joint="body", volts=5.0, duration_s=4.0, fixture=True)
+    assert low.rise_time_s > high.rise_time_s
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="joint"):
+        run_step_test(joint="wrist")
+    with pytest.raises(ValueError, match="volts"):
+        run_step_test(joint="body", volts=12.0)
+    with pytest.raises(ValueError, match="duration_s"):
+        run_step_test(joint="body", duration_s=0.1)
+    assert math.isfinite(run_step_test(joint="body", volts=1.0, duration_s=0.5).overshoot_pct)
+
+
+def _cli(argv):
+    import argparse
+
+    from tasrobot.commands import step
+
+    parser = argparse.ArgumentParser()
+    step.register(parser.add_subparsers())
+    args = parser.parse_args(["step", *argv])
+    return args.func(args)
+
+
+def test_cli_json_and_rrd(tmp_path, capsys):
+    import json
+
+    from rerun.chunk import RrdReader
+
+    rrd = tmp_path / "step.rrd"
+    code = _cli(["--joint", "body", "--volts", "2", "--duration", "2", "--json", "--rrd", str(rrd)])
+    assert code == 0
+    doc = json.loads(capsys.readouterr().out)
+    for key in (
+        "overshoot_pct",
+        "rise_time_s",
+        "steady_state_error_deg",
+        "ramp_slope_v_per_s",
+        "saturation_v",
+    ):
+        assert key in doc
+    assert doc["thesis"]["velocity_constant_table_5_2_2"] == 0.185
+    schema = str(RrdReader(str(rrd)).store().schema())
+    assert "/arm/base" in schema and "body/reference_v" in schema and "register_0" in schema
+
+
+def test_cli_table(capsys):
+    assert _cli(["--joint", "elbow", "--volts", "3", "--open-loop", "--fixture"]) == 0
+    out = capsys.readouterr().out
+    assert "velocity constant slope/Q" in out and "0.956" in out

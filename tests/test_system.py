@@ -1,0 +1,209 @@
+"""The whole twin through Twin.host (thesis ch. 2-3, §2.2b, §7.2a ALIGN, GOPEN/GCLOSE)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from twin.system import Twin, bench_full_twin
+
+STEP = math.radians(0.6)
+
+
+def _actuator(t, name):
+    import mujoco
+
+    act = mujoco.mj_name2id(t.arm.model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+    return int(t.arm.model.actuator_ctrladr[act])
+
+
+def _shaft_codes(t):
+    """Pitch/roll in steps from the stepper shafts' positions (Table 3.2d(iii)-1)."""
+    a = t.arm.data.ctrl[_actuator(t, "stepper_a")]
+    b = t.arm.data.ctrl[_actuator(t, "stepper_b")]
+    pitch, roll = (a + b) / 2, (a - b) / 2
+    return (
+        (pitch - t.wrist_code0_rad[0]) / STEP,
+        (roll - t.wrist_code0_rad[1]) / STEP,
+    )
+
+
+@pytest.mark.parametrize(("n_pitch", "m_roll"), [(12, 8), (-6, 15), (9, -9)])
+def test_wrist_command_takes_n_plus_m_clock_periods_pitch_first(n_pitch, m_roll):
+    t = Twin()
+    h = t.host
+    h.stport()
+    p0, r0 = t.digital.counters
+    f = t.digital.frequency_hz
+    pitch_log, roll_log = [], []
+    t0 = h.now
+    h.wrist([p0 + n_pitch, r0 + m_roll])
+    while not t.digital.idle:
+        h.wait(0.005)
+        pitch_log.append(t.digital.counters[0])
+        roll_log.append(t.digital.counters[1])
+        sp, sr = _shaft_codes(t)
+        assert (sp, sr) == pytest.approx(tuple(t.digital.counters), abs=1e-9)
+    elapsed = h.now - t0
+    total = abs(n_pitch) + abs(m_roll)
+    assert elapsed * f == pytest.approx(total, abs=1.0 + 0.005 * f)
+    # pitch first: roll does not move until pitch has arrived
+    first_roll_move = next(i for i, r in enumerate(roll_log) if r != r0)
+    assert pitch_log[first_roll_move] == p0 + n_pitch
+    assert t.digital.counters == [p0 + n_pitch, r0 + m_roll]
+    h.wait(0.4)
+    angles = t.arm.joint_angles()
+    expected = t.wrist_angles_of(*t.digital.counters)
+    assert angles[3] == pytest.approx(expected[0], abs=math.radians(0.1))
+    assert angles[4] == pytest.approx(expected[1], abs=math.radians(0.1))
+
+
+def test_align_procedure_makes_codes_100_150_the_reference_pose():
+    t = Twin()
+    h = t.host
+    t.power_off()
+    t.arm.reset("wrist_reference")  # the operator brings the wrist to its reference
+    t.set_align_switch(True)
+    t.power_on()
+    h.stport()
+    assert h.distat(7) == 1
+    h.digout(100, 3)
+    h.digout(150, 1)
+    t.set_align_switch(False)
+    assert t.digital.counters == [100, 150]
+    ref = t.arm.keyframe_angles("wrist_reference")
+    assert t.wrist_angles_of(100, 150) == pytest.approx((ref[3], ref[4]), abs=1e-12)
+    assert _shaft_codes(t) == pytest.approx((100, 150), abs=1e-9)
+    h.wrist([110, 140])
+    h.wait(1.5)
+    angles = t.arm.joint_angles()
+    assert angles[3] == pytest.approx(ref[3] + 10 * STEP, abs=math.radians(0.1))
+    assert angles[4] == pytest.approx(ref[4] - 10 * STEP, abs=math.radians(0.1))
+
+
+def test_power_cycle_without_align_leaves_wrist_not_absolute():
+    t = Twin(seed=11)
+    t.power_off()
+    t.power_on()
+    counters = list(t.digital.counters)
+    assert counters != [121, 225] and all(0 <= c < 4096 for c in counters)
+    assert t.interface.registers == [0] * 6  # registers cleared at power-up
+    t.power_off()
+    t.host.positn([1000, 1000, 1000])
+    assert t.interface.registers == [0] * 6  # nothing latches without power
+
+
+def _gopen(h, igpot):
+    while True:  # GOPEN listing
+        h.digout(1, 5)
+        if igpot <= h.adin(5):
+            break
+    h.digout(0, 5)
+
+
+def _gclose(h):
+    while True:  # GCLOSE listing
+        h.digout(2, 5)
+        if h.adin(5) <= 0:
+            break
+    h.digout(0, 5)
+
+
+def test_gripper_opens_to_pot_target_and_closes_to_zero():
+    t = Twin()
+    h = t.host
+    h.stport()
+    h.wait(0.2)
+    closed_opening = t.arm.jaw_opening
+    # teaching (LEARN): the operator holds GRIP until the jaws are well open; the pot is read
+    h.digout(1, 5)
+    while t.arm.jaw_opening < closed_opening + math.radians(15):
+        h.wait(0.002)
+    h.digout(0, 5)
+    h.wait(0.3)
+    igpot = h.adin(5)
+    taught_opening = t.arm.jaw_opening
+    _gclose(h)
+    h.wait(0.3)
+    assert h.adin(5) <= 0
+    assert t.arm.jaw_opening == pytest.approx(closed_opening, abs=math.radians(0.5))
+    # replay (GO): GOPEN to the taught pot value reproduces the opening
+    _gopen(h, igpot)
+    h.wait(0.3)
+    assert h.adin(5) == pytest.approx(igpot, abs=8)
+    assert t.arm.jaw_opening == pytest.approx(taught_opening, abs=math.radians(1.5))
+    assert t.interface.registers[5] == 0 and t.arm.data.ctrl[_actuator(t, "gripper")] == 0.0
+    _gclose(h)
+    h.wait(0.3)
+    assert h.adin(5) <= 0
+    assert t.arm.jaw_opening == pytest.approx(closed_opening, abs=math.radians(0.5))
+    assert not t.arm.damaged
+
+
+def test_power_off_removes_all_drive():
+    t = Twin()
+    h = t.host
+    h.stport()
+    h.positn([1000, 0, 0])
+    h.wait(0.2)
+    assert abs(t.analog.channels[0].armature_v) > 1.0
+    t.power_off()
+    h.wait(0.05)
+    names = ("body", "shoulder", "elbow", "gripper")
+    assert [t.arm.data.ctrl[_actuator(t, n)] for n in names] == [0.0] * 4
+
+
+def test_loop_unaffected_by_the_board_rate():
+    # the analog board runs every k physics steps; k = 1 (1 kHz) and k = 2 (500 Hz) agree
+    results = []
+    for rate in (1000.0, 500.0):
+        t = Twin(analog_rate_hz=rate)
+        h = t.host
+        h.stport()
+        t.start_trace(200.0)
+        h.positn([0, 0, 1024])
+        h.wait(2.0)  # the rise and the first overshoot (later stick-slip is chaotic)
+        pot = t.trace.column("elbow/pot_v")
+        results.append(pot)
+    assert t.board_steps == 2
+    assert np.max(np.abs(results[0] - results[1])) < 0.05  # volts, of a 5 V step
+
+
+def test_trace_records_the_named_signals():
+    t = Twin()
+    h = t.host
+    h.stport()
+    tr = t.start_trace(100.0)
+    h.positn([500, 0, 0])
+    h.wrist([125, 225])
+    h.wait(1.0)
+    t.stop_trace()
+    n = len(tr)
+    assert n == pytest.approx(100, abs=2)
+    assert tr.column("register[0]")[-1] == 500
+    assert tr.column("body/reference_v")[-1] == pytest.approx(500 / 204.8, abs=1e-9)
+    assert tr.column("wrist/pitch_counter")[-1] == 125
+    assert tr.column("qpos[0]")[-1] == pytest.approx(t.arm.data.qpos[0], abs=0.05)
+    assert np.all(np.diff(tr.times) == pytest.approx(0.01, abs=1e-9))
+    h.wait(0.5)
+    assert len(tr) == n  # stopped
+
+
+def test_advance_rejects_bad_input_and_time_is_exact():
+    t = Twin()
+    with pytest.raises(ValueError, match="seconds"):
+        t.advance(-1.0)
+    t0 = t.time
+    for _ in range(1000):
+        t.advance(123e-6)
+    assert t.time - t0 == pytest.approx(0.123, abs=1e-12)
+    assert t.time - t.physics_time < t.dt + 1e-12
+    with pytest.raises(ValueError, match="rate_hz"):
+        t.set_analog_rate(5.0)
+
+
+def test_bench_full_twin_reports_its_figures():
+    d = bench_full_twin(4.0, repeats=1)
+    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
+    assert d["wrist_steps"] == 80  # the scenario's wrist move ran
+    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0

@@ -1,0 +1,274 @@
+"""The analog control board: three joint servo channels and the gripper drive (thesis §3.1, ch. 5).
+
+Blocks and ports (per DC joint, :class:`ServoChannel`)
+-------------------------------------------------------
+Inputs: reference voltage ``r`` (the joint DAC, §3.3b) and the joint pot voltage ``c``.
+Output: the armature voltage ``v_a`` to the joint motor. Stages, in the order that
+reproduces Table 5.5-5 (facts digest; eq. 5.2-2 and Fig. 5.2-1 put the saturation at the
+amplifier)::
+
+    e = r - c                                   (5.2-1)
+    u = clip(A·e, -Q_neg, +Q_pos)               (5.2-2)  instrumentation amp + saturation
+    w = Gc(s)·u,  Gc(s) = (T1·s + 1)/(T2·s + 1)  (3.1a-2)  lag network (the two inversions
+                                                           of 3.1a-1 and 3.1a-2 cancel)
+    v_a = clip(w, -Q_neg, +Q_pos)               type-165 power stage, unity gain
+
+Defaults: A = 124 / 70 / 54 (Table 5.5-1); Q = +12.00/-12.25, +12.30/-12.50,
++11.75/-12.80 V (Table 5.2-2); (T1, T2) = (0.47, 1), (1, 2.2), (0.47, 1.5) s (Table 5.5-4).
+All are settable, like changing components on the board. Because |Gc| <= 1 with a
+monotone step response for T1 <= T2, the final clip only acts for a lead network.
+
+Discretisation: the board is evaluated at its own rate ``1/h`` by the scheduler, which
+holds ``r`` and ``c`` over each interval and holds ``v_a`` until the next evaluation. The
+lag network is discretised exactly for that piecewise-constant input (zero-order hold,
+not bilinear): writing ``Gc = T1/T2 + (1 - T1/T2)/(T2·s + 1)`` with state ``x``,
+``x[k+1] = a·x[k] + (1 - a)·u[k]``, ``a = exp(-h/T2)``, ``w[k] = (T1/T2)·u[k] +
+(1 - T1/T2)·x[k]``.
+
+Identification mode (§4.2, §4.5): the feedback path is opened and the lag network
+bypassed; the drive comes from a Lab Master DAC channel through a settable gain (default
+16) into the saturating power stage, ``v_a = clip(G_id·v_dac, -Q_neg, +Q_pos)``. The gain
+16 is the facts digest's inference: the ZOH-correct gains of the identified models
+(2.961, 10.96, 14.90 s⁻¹) are about 16× the step-test velocity constants.
+
+Gripper drive (§3.1b, Table 3.1b-1): the 2-bit register drives the gripper motor through
+two gain-10 amplifiers pulled to the rails, so the motor sees ``+V_rail``, ``-V_rail`` or
+nothing. Facts item 2 decided by the listings: value 1 (BIT0) opens and value 2 (BIT1)
+closes, because GOPEN writes 1 and GCLOSE writes 2, LEARN opens with ``DIGOUT(1,5)`` and
+closes with ``DIGOUT(2,5)``, and SELFADJ closes with ``DIGOUT(2,5)``: three programs that
+ran the arm agree, so Table 3.1b-1's column headings are taken as swapped. 00 and 11 give
+no drive. Opening is positive armature voltage (the arm's gripper pot rises as it opens).
+The rail voltage defaults to 12 V (the measured op-amp saturation level, Table 5.2-2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = [
+    "JOINTS",
+    "DEFAULT_GAINS",
+    "DEFAULT_SATURATION_V",
+    "DEFAULT_LAG_S",
+    "DEFAULT_IDENTIFICATION_GAIN",
+    "ServoChannel",
+    "GripperDrive",
+    "AnalogBoard",
+]
+
+JOINTS = ("body", "shoulder", "elbow")
+DEFAULT_GAINS = (124.0, 70.0, 54.0)
+DEFAULT_SATURATION_V = ((12.00, 12.25), (12.30, 12.50), (11.75, 12.80))
+DEFAULT_LAG_S = ((0.47, 1.0), (1.0, 2.2), (0.47, 1.5))
+DEFAULT_IDENTIFICATION_GAIN = 16.0
+DEFAULT_GRIPPER_RAIL_V = 12.0
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not value > 0.0 or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    return value
+
+
+@dataclass
+class ServoChannel:
+    """One DC joint's closed-loop controller (Fig. 3.1a-1).
+
+    Attributes are the board's components; change them with the setters so the
+    discretisation is recomputed.
+    """
+
+    gain: float
+    sat_pos_v: float
+    sat_neg_v: float
+    lag_zero_s: float
+    lag_pole_s: float
+    identification: bool = False
+    identification_gain: float = DEFAULT_IDENTIFICATION_GAIN
+    identification_dac: int = 0
+    # state and signals (volts)
+    lag_state_v: float = 0.0
+    error_v: float = 0.0
+    amplified_v: float = 0.0  # output of the saturating amplifier (after the clip)
+    armature_v: float = 0.0
+    _a: float = 0.0
+    _r: float = 0.0
+    _h: float = 0.0
+
+    def configure_rate(self, h: float) -> None:
+        """Recompute the exact discretisation for board period ``h`` (s)."""
+        self._h = _positive("board period", h)
+        self._a = math.exp(-h / self.lag_pole_s)
+        self._r = self.lag_zero_s / self.lag_pole_s
+
+    def set_gain(self, gain: float) -> None:
+        """Amplifier gain A (V/V), > 0."""
+        self.gain = _positive("gain", gain)
+
+    def set_lag(self, zero_s: float, pole_s: float) -> None:
+        """Lag network (T1·s + 1)/(T2·s + 1): T1 = RC1, T2 = RC2, both > 0 (s)."""
+        self.lag_zero_s = _positive("lag zero time constant T1", zero_s)
+        self.lag_pole_s = _positive("lag pole time constant T2", pole_s)
+        if self._h > 0.0:
+            self.configure_rate(self._h)
+
+    def set_saturation(self, positive_v: float, negative_v: float) -> None:
+        """Saturation magnitudes (V) of the amplifier/power stage, both > 0."""
+        self.sat_pos_v = _positive("positive saturation", positive_v)
+        self.sat_neg_v = _positive("negative saturation magnitude", negative_v)
+
+    def reset(self, reference_v: float = 0.0, pot_v: float = 0.0) -> None:
+        """Discharge the lag capacitor to its steady state for the given signals."""
+        u = min(max(self.gain * (reference_v - pot_v), -self.sat_neg_v), self.sat_pos_v)
+        self.lag_state_v = u if not self.identification else 0.0
+        self.armature_v = 0.0
+
+    def update(self, reference_v: float, pot_v: float, id_dac_v: float) -> float:
+        """Advance one board period; return the armature voltage to hold (V)."""
+        qp = self.sat_pos_v
+        qn = -self.sat_neg_v
+        if self.identification:
+            u = self.identification_gain * id_dac_v
+            v = qp if u > qp else (qn if u < qn else u)
+            self.error_v = 0.0
+            self.amplified_v = v
+            self.armature_v = v
+            return v
+        e = reference_v - pot_v
+        u = self.gain * e
+        u = qp if u > qp else (qn if u < qn else u)
+        x = self.lag_state_v
+        w = self._r * u + (1.0 - self._r) * x
+        self.lag_state_v = self._a * x + (1.0 - self._a) * u
+        v = qp if w > qp else (qn if w < qn else w)
+        self.error_v = e
+        self.amplified_v = u
+        self.armature_v = v
+        return v
+
+
+class GripperDrive:
+    """The gripper motor's 2-bit drive (Fig. 3.1b-1, Table 3.1b-1; facts item 2 decided)."""
+
+    def __init__(self, rail_v: float = DEFAULT_GRIPPER_RAIL_V):
+        self.rail_v = _positive("gripper rail voltage", rail_v)
+
+    def voltage(self, register: int) -> float:
+        """Motor voltage for the register's two low bits: 1 opens (+rail), 2 closes (-rail)."""
+        bits = register & 0x3
+        if bits == 1:
+            return self.rail_v
+        if bits == 2:
+            return -self.rail_v
+        return 0.0
+
+
+class AnalogBoard:
+    """Three :class:`ServoChannel` s and the :class:`GripperDrive`.
+
+    Parameters
+    ----------
+    rate_hz
+        Board evaluation rate (Hz); the scheduler calls :meth:`update` at this rate.
+    """
+
+    def __init__(self, rate_hz: float = 500.0):
+        self.channels = [
+            ServoChannel(
+                gain=DEFAULT_GAINS[i],
+                sat_pos_v=DEFAULT_SATURATION_V[i][0],
+                sat_neg_v=DEFAULT_SATURATION_V[i][1],
+                lag_zero_s=DEFAULT_LAG_S[i][0],
+                lag_pole_s=DEFAULT_LAG_S[i][1],
+            )
+            for i in range(3)
+        ]
+        self.gripper = GripperDrive()
+        self.powered = False
+        self.set_rate(rate_hz)
+
+    def set_rate(self, rate_hz: float) -> None:
+        """Board rate (Hz), 10..100000."""
+        rate_hz = float(rate_hz)
+        if not 10.0 <= rate_hz <= 1e5:
+            raise ValueError(f"rate_hz must be in 10..100000 Hz, got {rate_hz}")
+        self.rate_hz = rate_hz
+        self.period_s = 1.0 / rate_hz
+        for ch in self.channels:
+            ch.configure_rate(self.period_s)
+
+    def channel(self, joint: int | str) -> ServoChannel:
+        """The servo channel of a joint (index 0..2 or name body/shoulder/elbow)."""
+        return self.channels[_joint_index(joint)]
+
+    def set_gain(self, joint: int | str, gain: float) -> None:
+        """Change a joint's amplifier gain A."""
+        self.channel(joint).set_gain(gain)
+
+    def set_lag(self, joint: int | str, zero_s: float, pole_s: float) -> None:
+        """Change a joint's lag network (T1·s + 1)/(T2·s + 1)."""
+        self.channel(joint).set_lag(zero_s, pole_s)
+
+    def set_identification(
+        self,
+        joint: int | str,
+        enabled: bool = True,
+        *,
+        dac_channel: int = 0,
+        gain: float = DEFAULT_IDENTIFICATION_GAIN,
+    ) -> None:
+        """Open a joint's feedback path and drive it from Lab Master DAC ``dac_channel``."""
+        if dac_channel not in (0, 1):
+            raise ValueError(f"dac_channel must be 0 or 1 (Lab Master DACs), got {dac_channel}")
+        ch = self.channel(joint)
+        ch.identification = bool(enabled)
+        ch.identification_dac = dac_channel
+        ch.identification_gain = _positive("identification gain", gain)
+        ch.lag_state_v = 0.0
+
+    def power_on(self) -> None:
+        """Energise the board (lag capacitors discharged)."""
+        self.powered = True
+        for ch in self.channels:
+            ch.lag_state_v = 0.0
+            ch.armature_v = 0.0
+
+    def power_off(self) -> None:
+        """De-energise: no armature voltage."""
+        self.powered = False
+        for ch in self.channels:
+            ch.armature_v = 0.0
+            ch.lag_state_v = 0.0
+
+    def update(
+        self,
+        references_v: tuple[float, float, float],
+        pots_v: tuple[float, float, float],
+        lab_dac_v: tuple[float, float],
+    ) -> tuple[float, float, float]:
+        """One board period for the three joints; returns armature voltages (V)."""
+        if not self.powered:
+            return (0.0, 0.0, 0.0)
+        c0, c1, c2 = self.channels
+        return (
+            c0.update(references_v[0], pots_v[0], lab_dac_v[c0.identification_dac]),
+            c1.update(references_v[1], pots_v[1], lab_dac_v[c1.identification_dac]),
+            c2.update(references_v[2], pots_v[2], lab_dac_v[c2.identification_dac]),
+        )
+
+    def gripper_voltage(self, register: int) -> float:
+        """Gripper motor voltage for the 2-bit register (0 when unpowered)."""
+        return self.gripper.voltage(register) if self.powered else 0.0
+
+
+def _joint_index(joint: int | str) -> int:
+    if isinstance(joint, str):
+        try:
+            return JOINTS.index(joint)
+        except ValueError:
+            raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}") from None
+    if not 0 <= int(joint) <= 2:
+        raise ValueError(f"joint must be 0..2 or one of {JOINTS}, got {joint}")
+    return int(joint)

@@ -1,0 +1,285 @@
+"""The host's only door to the arm: the thesis's I/O routines (thesis §7.1, App. B, App. D).
+
+:class:`Host` is what host software (identification experiments, host programs, step
+tests) calls. Each method does what its routine did on the IBM PC - the assembly
+routines STPORT, DIGOUT, POSITN, WRIST, ARMOUT, BEEP (App. B) as 8255 byte writes, the
+Lab-pac calls INIT, ADIN, ADSWST, DASWST, ADSWAB, DAOUT, STTIMEB, INTRON, INTROFF,
+DISTAT, TIMST, TIMRD, TIMRR (App. D, the LEARN/GO listings), and the keyboard's ESC -
+and then advances simulated time by a modelled host cost (:class:`HostCosts`), so the
+command rate matters as it did on the 8088/8087.
+
+Routines and their words (listings):
+
+* ``stport``: ``OUT 071FH, 090H`` (port A input, ports B and C output).
+* ``digout(cmd, latch)``: the word ``(cmd & 0x0FFF) | latch << 12`` written with G1 low,
+  with G1 high, with G1 low (§3.3a); CMD is masked to 12 bits exactly as ``OR AX,0F000H``
+  / ``AND AX,DX`` do, so two's complement codes -2048..-1 are accepted.
+* ``positn([b, s, e])``: latches 0, 2, 4. ``wrist([pitch, roll])``: latches 3, 1.
+  ``armout([b, s, e, p, r])``: 0, 2, 4, 3, 1.
+* ``beep(delay)``: the speaker sounds for ``delay`` × 0.1 s (§7.1d) and the host waits.
+
+Costs (decision): §6.5 gives 549 µs for computing one three-joint command set on the
+8088/8087; the default charges that to a POSITN call (183 µs per latch write, so DIGOUT
+183 µs, WRIST 366 µs, ARMOUT 915 µs), 50 µs to a conversion or a port read, 20 µs to a
+mode or timer call. All are settable.
+
+Bad input raises ``ValueError`` naming the argument and its allowed range: a command
+outside -2048..4095 (12 bits, signed or raw), a latch outside 0..7, an ADC channel that
+does not exist (0..15 on the installed board). Latches 6 and 7 decode to Y6/Y7, which
+clock no register: they load nothing, as on the board.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+from twin.interface_board import (
+    LATCH_BODY,
+    LATCH_ELBOW,
+    LATCH_PITCH,
+    LATCH_ROLL,
+    LATCH_SHOULDER,
+    PPI_COMMAND,
+    PPI_PORT_A,
+    PPI_PORT_B,
+    STPORT_MODE_WORD,
+)
+from twin.labmaster import check_code
+
+__all__ = ["HostCosts", "Host", "POSITN_LATCHES", "WRIST_LATCHES", "ARMOUT_LATCHES"]
+
+POSITN_LATCHES = (LATCH_BODY, LATCH_SHOULDER, LATCH_ELBOW)
+WRIST_LATCHES = (LATCH_PITCH, LATCH_ROLL)
+ARMOUT_LATCHES = POSITN_LATCHES + WRIST_LATCHES
+INIT_MODE_WORD = 0x92  # Lab-pac INIT: ports A and B input, port C output (decision)
+
+
+@dataclass
+class HostCosts:
+    """Modelled host computing time per call (s)."""
+
+    latch_write_s: float = 549e-6 / 3.0
+    adc_s: float = 50e-6
+    port_read_s: float = 50e-6
+    dac_s: float = 50e-6
+    call_s: float = 20e-6
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if not (value >= 0.0 and math.isfinite(value)):
+                raise ValueError(f"{name} must be a finite number >= 0 s, got {value}")
+
+    @property
+    def positn_s(self) -> float:
+        """Cost of one POSITN (three latch writes)."""
+        return 3 * self.latch_write_s
+
+
+def _check_int(name: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not hasattr(value, "__index__"):
+        raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {value!r}")
+    value = int(value)
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in {lo}..{hi}, got {value}")
+    return value
+
+
+class Host:
+    """The IBM PC's routines, bound to a :class:`twin.system.Twin`.
+
+    Parameters
+    ----------
+    twin
+        The twin whose Lab Master this host drives.
+    costs
+        Modelled computing times; defaults to :class:`HostCosts`.
+    """
+
+    def __init__(self, twin, costs: HostCosts | None = None):
+        self._twin = twin
+        self.costs = costs if costs is not None else HostCosts()
+        self._ppi = twin.labmaster.ppi
+        self._lab = twin.labmaster
+
+    @property
+    def now(self) -> float:
+        """Simulated time (s)."""
+        return self._twin.time
+
+    def wait(self, seconds: float) -> None:
+        """Let simulated time pass (the host busy-waits or computes), ``seconds`` >= 0."""
+        self._twin.advance(seconds)
+
+    # --- App. B assembly routines -----------------------------------------------------
+    def init(self) -> None:
+        """Lab-pac INIT: the 8255 as 16 inputs (ports A, B) and 8 outputs (port C)."""
+        self._ppi.write(PPI_COMMAND, INIT_MODE_WORD)
+        self._twin.advance(self.costs.call_s)
+
+    def stport(self) -> None:
+        """STPORT: 8255 mode word 0x90 (port A input, ports B and C output)."""
+        self._ppi.write(PPI_COMMAND, STPORT_MODE_WORD)
+        self._twin.advance(self.costs.call_s)
+
+    def _latch(self, cmd: int, latch: int) -> None:
+        word = (cmd & 0x0FFF) | (latch << 12)
+        ppi = self._ppi
+        ppi.write_word(PPI_PORT_B, word & 0x7FFF)
+        ppi.write_word(PPI_PORT_B, word | 0x8000)
+        ppi.write_word(PPI_PORT_B, word & 0x7FFF)
+
+    def digout(self, cmd: int, latch: int) -> None:
+        """DIGOUT(CMD, LATCH): one 12-bit command to one register (§7.1b)."""
+        cmd = check_code("cmd", cmd)
+        latch = _check_int("latch", latch, 0, 7)
+        self._latch(cmd, latch)
+        self._twin.advance(self.costs.latch_write_s)
+
+    def _out_array(self, name: str, cmds: Sequence[int], latches: tuple[int, ...]) -> None:
+        if len(cmds) != len(latches):
+            raise ValueError(f"{name} must hold {len(latches)} codes, got {len(cmds)}")
+        codes = [
+            c & 0xFFF if type(c) is int and -2048 <= c <= 4095 else check_code(f"{name}[{i}]", c)
+            for i, c in enumerate(cmds)
+        ]
+        write = self._ppi.write_word
+        for code, latch in zip(codes, latches, strict=True):
+            word = code | (latch << 12)
+            write(PPI_PORT_B, word)
+            write(PPI_PORT_B, word | 0x8000)
+            write(PPI_PORT_B, word)
+        self._twin.advance(len(latches) * self.costs.latch_write_s)
+
+    def positn(self, cmdp: Sequence[int]) -> None:
+        """POSITN(CMDP): body, shoulder, elbow codes to latches 0, 2, 4."""
+        self._out_array("cmdp", cmdp, POSITN_LATCHES)
+
+    def wrist(self, cmdp: Sequence[int]) -> None:
+        """WRIST(CMDP): pitch, roll codes to latches 3, 1."""
+        self._out_array("cmdp", cmdp, WRIST_LATCHES)
+
+    def armout(self, cmdp: Sequence[int]) -> None:
+        """ARMOUT(CMDP): body, shoulder, elbow, pitch, roll to latches 0, 2, 4, 3, 1."""
+        self._out_array("cmdp", cmdp, ARMOUT_LATCHES)
+
+    def beep(self, delay: int) -> None:
+        """BEEP(DELAY): sound for ``delay`` × 0.1 s (1..32767); the host waits meanwhile."""
+        delay = _check_int("delay", delay, 1, 32767)
+        self._twin.beeps.append((self._twin.time, 0.1 * delay))
+        self._twin.advance(0.1 * delay)
+
+    def esc(self) -> bool:
+        """ESC(PRESSED): True once for each ESC key press (the keyboard buffer is read)."""
+        pressed = self._twin.esc_pending
+        self._twin.esc_pending = False
+        self._twin.advance(self.costs.port_read_s)
+        return pressed
+
+    # --- Lab-pac --------------------------------------------------------------------------
+    def adin(self, channel: int) -> int:
+        """ADIN(CHANNEL, VALUE): one conversion; signed code -2048..2047 (±10 V)."""
+        code = self._lab.adc(channel)
+        self._twin.advance(self.costs.adc_s)
+        return code
+
+    def daout(self, channel: int, code: int) -> None:
+        """DAOUT(CHANNEL, CODE): Lab Master DAC 0 or 1, code -2048..4095 (12 bits)."""
+        self._lab.daout(channel, code)
+        self._twin.advance(self.costs.dac_s)
+
+    def distat(self, bit: int | None = None, port: int = 0) -> int:
+        """DISTAT(PORT, BIT, VALUE): port A's byte, or one bit of it (0 or 1).
+
+        Port A bits: 0 GRIP switch, 1 MEM switch, 7 the controller's +5 V rail.
+        """
+        if port != 0:
+            raise ValueError(f"port must be 0 (8255 port A, the only input port), got {port}")
+        byte = self._ppi.read(PPI_PORT_A)
+        self._twin.advance(self.costs.port_read_s)
+        if bit is None:
+            return byte
+        bit = _check_int("bit", bit, 0, 7)
+        return (byte >> bit) & 1
+
+    def sttimeb(self, clock_us: int) -> None:
+        """STTIMEB(CLOCK): interrupt clock period, 1,000..32,767 µs."""
+        self._lab.set_clock(clock_us, self._twin.time)
+        self._twin.lab_changed()
+        self._twin.advance(self.costs.call_s)
+
+    def intron(self) -> None:
+        """INTRON: enable the Lab Master's timer interrupts."""
+        self._lab.intron(self._twin.time)
+        self._twin.lab_changed()
+        self._twin.advance(self.costs.call_s)
+
+    def introff(self) -> None:
+        """INTROFF: disable the timer interrupts (sweeps pause)."""
+        self._lab.introff(self._twin.time)
+        self._twin.lab_changed()
+        self._twin.advance(self.costs.call_s)
+
+    def adswst(
+        self, channels: Sequence[int], interval: int, n: int, wait: bool = True
+    ) -> list[int] | None:
+        """ADSWST(CHANNELS, INTVAL, BUFFER, N, MODE): an A/D sweep of ``n`` samples.
+
+        One conversion every ``interval`` clocks, cycling through ``channels`` (a trailing
+        999, the listings' end marker, is accepted). With ``wait`` (MODE 1) the call
+        returns the filled buffer; otherwise it returns None at once and the sweep runs in
+        the background (poll :meth:`adswab`, read :meth:`ad_buffer`). Waiting needs the
+        interrupts enabled (:meth:`intron`), or it would never return.
+        """
+        lab = self._lab
+        lab.start_ad_sweep(channels, interval, n, self._twin.time)
+        self._twin.lab_changed()
+        self._twin.advance(self.costs.call_s)
+        if not wait:
+            return None
+        if not lab.interrupts:
+            raise ValueError("adswst(wait=True) needs interrupts enabled: call intron() first")
+        while not lab.ad_sweep_done():
+            self._twin.advance_through(lab.next_event_time())
+        return list(lab.ad_sweep.buffer)
+
+    def daswst(
+        self, channel: int, interval: int, codes: Sequence[int], cyclic: bool = False
+    ) -> None:
+        """DASWST(CHANNEL, INTVAL, ARRAY, N, ...): a D/A sweep, one code every ``interval``."""
+        self._lab.start_da_sweep(channel, interval, codes, self._twin.time, cyclic=cyclic)
+        self._twin.lab_changed()
+        self._twin.advance(self.costs.call_s)
+
+    def adswab(self, abort: int = 0) -> int:
+        """ADSWAB(MODE, N): 0 → samples taken so far; 1 → abort the sweep (returns count)."""
+        abort = _check_int("abort", abort, 0, 1)
+        if abort:
+            self._lab.abort_ad_sweep()
+            self._twin.lab_changed()
+        count = self._lab.ad_sweep_count()
+        self._twin.advance(self.costs.call_s)
+        return count
+
+    def ad_buffer(self) -> list[int]:
+        """The A/D sweep's buffer as filled so far (the Fortran array; no time passes)."""
+        sweep = self._lab.ad_sweep
+        return [] if sweep is None else list(sweep.buffer)
+
+    def timst(self, timer: int = 0) -> None:
+        """TIMST(TIMER): reset and start a millisecond real-time clock."""
+        self._lab.timst(timer, self._twin.time)
+        self._twin.advance(self.costs.call_s)
+
+    def timrd(self, timer: int = 0) -> int:
+        """TIMRD(TIMER, MS): elapsed ms as a 16-bit signed integer."""
+        value = self._lab.timrd(timer, self._twin.time)
+        self._twin.advance(self.costs.call_s)
+        return value
+
+    def timrr(self, timer: int = 0) -> float:
+        """TIMRR(TIMER, MS): elapsed ms as a real (no 16-bit wrap)."""
+        value = self._lab.timrr(timer, self._twin.time)
+        self._twin.advance(self.costs.call_s)
+        return value

@@ -1,0 +1,301 @@
+"""The interface circuit board and the Lab Master's 8255 PPI (thesis §3.3, §7.1a-b, App. B).
+
+Blocks and ports
+----------------
+``PPI8255``
+    The Lab Master's 8255 programmable parallel interface at 0x71C-0x71F (§3.3).
+    Inputs: byte writes to the data ports and to the command register 0x71F; port A pins
+    (a callable returning the byte on them). Output: the 16-bit word on the port B (bits
+    0-7) and port C (bits 8-15) pins, delivered to a listener on every change.
+``InterfaceBoard``
+    The 74LS138 decoder and the six 12-bit 74LS174 registers (§3.3a) plus the three
+    AD7541 joint DACs (§3.3b). Input: the 16-bit word. Outputs: register contents
+    (``registers``), the three DAC voltages (``dac_voltage``), and a load listener called
+    with ``(latch, code)`` each time a register is clocked.
+
+Equations and behaviour
+-----------------------
+Output word: bits 0-11 data, bits 12-14 the decoder select (A = bit 12, B = bit 13,
+C = bit 14), bit 15 the enable G1 (G2A, G2B held low; Table 3.3a-1). Decoder output
+``Y_n`` is low exactly when G1 is high and the select equals ``n``. Each 74LS174 register
+is clocked by the rising edge of its ``Y_n``, so it loads the data bits present at the
+moment ``Y_n`` returns high: that happens when G1 falls (the third step of §3.3a) or when
+the select changes while G1 is high (the transient §3.3a's sequence exists to avoid; the
+board model reproduces it because it follows the gates, not the intent). A word written
+with G1 low never loads anything. Outputs ``Y_6`` and ``Y_7`` drive no register (unused).
+
+Register/latch assignment (Table 3.3a-2 with facts item 1 decided by the listings): 0 body
+DAC, 1 wrist roll command, 2 shoulder DAC, 3 wrist pitch command, 4 elbow DAC, 5 gripper
+2-bit drive. Evidence: ALIGN sends pitch's reference 100 to latch 3 and roll's 150 to
+latch 1, and WRIST sends its first element (pitch) with ``AND AX,03FFFH`` (latch 3) and
+its second (roll) with ``AND AX,01FFFH`` (latch 1); the host programs that ran the arm
+are the better witness than Table 7.1b-1.
+
+AD7541 DAC with the MSB inverted (eqs. 3.3b-3/4): ``F = (code XOR 0x800) / 4096`` and
+``V = (1 - 2F)·Vref`` with ``Vref = -10 V``, so the 12-bit two's complement code ``c``
+gives ``V = 10·c/2048`` (Table 3.3b-2: 0x7FF → +9.99512 V, 0x001 → +4.883 mV, 0x000 → 0,
+0xC00 → -5 V, 0x800 → -10 V).
+
+8255 (Intel data sheet behaviour used): a command byte with bit 7 set is a mode word
+(mode 0 only is modelled; bit 4 port A input, bit 3 port C upper input, bit 1 port B
+input, bit 0 port C lower input) and resets every output latch to 0; bit 7 clear is the
+port C bit set/reset command. STPORT writes 0x90: A input, B and C outputs (§7.1a). A
+16-bit ``OUT DX,AX`` to 0x71D is two byte cycles, low byte to port B then high byte to
+port C, so the board sees the intermediate word (it matters only if G1 and the select
+sit in the same byte as changing data, which they do not: both are in port C). Pins of a
+port programmed as input are not driven; TTL inputs on the interface board then read
+high (decision: floating LS-TTL inputs float high). After a hardware reset all ports
+are inputs (data sheet).
+
+Power: the interface board is part of the controller unit. Unpowered, it neither decodes
+nor holds data; on power-up every 74LS174 register is cleared (decision: the thesis warns
+only about the wrist counters being arbitrary after power-up, §2.2b, so the joint
+registers must come up in a known state; the 74LS174 has a master reset, taken to be
+tied to the power-on reset), giving 0 V references and a de-energised gripper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+__all__ = [
+    "PPI_BASE",
+    "PPI_PORT_A",
+    "PPI_PORT_B",
+    "PPI_PORT_C",
+    "PPI_COMMAND",
+    "STPORT_MODE_WORD",
+    "LATCH_BODY",
+    "LATCH_ROLL",
+    "LATCH_SHOULDER",
+    "LATCH_PITCH",
+    "LATCH_ELBOW",
+    "LATCH_GRIPPER",
+    "DAC_LATCHES",
+    "N_REGISTERS",
+    "PPI8255",
+    "InterfaceBoard",
+    "dac_code_to_volts",
+    "to_twos_complement",
+]
+
+PPI_BASE = 0x71C
+PPI_PORT_A = 0x71C
+PPI_PORT_B = 0x71D
+PPI_PORT_C = 0x71E
+PPI_COMMAND = 0x71F
+STPORT_MODE_WORD = 0x90
+
+LATCH_BODY = 0
+LATCH_ROLL = 1
+LATCH_SHOULDER = 2
+LATCH_PITCH = 3
+LATCH_ELBOW = 4
+LATCH_GRIPPER = 5
+N_REGISTERS = 6
+DAC_LATCHES = (LATCH_BODY, LATCH_SHOULDER, LATCH_ELBOW)
+
+DAC_VREF_V = -10.0
+
+
+def to_twos_complement(code: int) -> int:
+    """Signed value (-2048..2047) of a 12-bit word."""
+    code &= 0xFFF
+    return code - 4096 if code & 0x800 else code
+
+
+def dac_code_to_volts(code: int, vref: float = DAC_VREF_V) -> float:
+    """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3)."""
+    f = ((code & 0xFFF) ^ 0x800) / 4096.0
+    return (1.0 - 2.0 * f) * vref
+
+
+class PPI8255:
+    """The 8255 parallel port of the Lab Master (mode 0).
+
+    Parameters
+    ----------
+    port_a_pins
+        Callable returning the byte on port A's pins (the switches and the +5 V rail).
+    on_output
+        Called with the 16-bit word on the port B/C pins whenever it changes.
+    """
+
+    def __init__(
+        self,
+        port_a_pins: Callable[[], int],
+        on_output: Callable[[int], None] | None = None,
+    ):
+        self._port_a_pins = port_a_pins
+        self._on_output = on_output
+        self.reset()
+
+    def reset(self) -> None:
+        """Hardware reset: every port an input, output latches cleared."""
+        self._a = self._b = self._c = 0
+        self._last_word: int | None = None
+        self._set_mode(0x9B)
+        self._emit()
+
+    def _set_mode(self, mode_word: int) -> None:
+        self.mode_word = mode_word
+        floating = 0
+        if mode_word & 0x02:
+            floating |= 0x00FF
+        if mode_word & 0x01:
+            floating |= 0x0F00
+        if mode_word & 0x08:
+            floating |= 0xF000
+        self._floating = floating
+        self._driven = 0xFFFF & ~floating
+
+    # direction of each port from the mode word
+    @property
+    def port_a_input(self) -> bool:
+        return bool(self.mode_word & 0x10)
+
+    @property
+    def port_b_input(self) -> bool:
+        return bool(self.mode_word & 0x02)
+
+    @property
+    def port_c_upper_input(self) -> bool:
+        return bool(self.mode_word & 0x08)
+
+    @property
+    def port_c_lower_input(self) -> bool:
+        return bool(self.mode_word & 0x01)
+
+    def output_word(self) -> int:
+        """The 16-bit word on the port B (low byte) and port C (high byte) pins."""
+        return (((self._c << 8) | self._b) & self._driven) | self._floating
+
+    def _emit(self) -> None:
+        word = (((self._c << 8) | self._b) & self._driven) | self._floating
+        if word != self._last_word:
+            self._last_word = word
+            if self._on_output is not None:
+                self._on_output(word)
+
+    def write(self, address: int, byte: int) -> None:
+        """An ``OUT`` byte cycle to ``address`` (0x71C-0x71F)."""
+        if not 0 <= byte <= 0xFF:
+            raise ValueError(f"byte must be in 0..255, got {byte}")
+        if address == PPI_COMMAND:
+            if byte & 0x80:
+                if byte & 0x64:
+                    raise ValueError(
+                        f"mode word 0x{byte:02X} selects mode 1 or 2; only mode 0 is modelled"
+                    )
+                self._a = self._b = self._c = 0
+                self._set_mode(byte)
+            else:
+                bit = (byte >> 1) & 0x7
+                if byte & 1:
+                    self._c |= 1 << bit
+                else:
+                    self._c &= ~(1 << bit) & 0xFF
+        elif address == PPI_PORT_A:
+            self._a = byte
+        elif address == PPI_PORT_B:
+            self._b = byte
+        elif address == PPI_PORT_C:
+            self._c = byte
+        else:
+            raise ValueError(
+                f"address must be one of 0x71C..0x71F (8255 on the Lab Master), got 0x{address:X}"
+            )
+        self._emit()
+
+    def write_word(self, address: int, word: int) -> None:
+        """A 16-bit ``OUT DX,AX``: low byte to ``address``, then high byte to ``address+1``."""
+        if not 0 <= word <= 0xFFFF:
+            raise ValueError(f"word must be in 0..0xFFFF, got {word}")
+        if address == PPI_PORT_B:  # the routines' case, two byte cycles without the checks
+            low, high = word & 0xFF, word >> 8
+            if low != self._b:
+                self._b = low
+                self._emit()
+            if high != self._c:
+                self._c = high
+                self._emit()
+            return
+        self.write(address, word & 0xFF)
+        self.write(address + 1, word >> 8)
+
+    def read(self, address: int) -> int:
+        """An ``IN`` byte cycle: input ports read their pins, output ports their latch."""
+        if address == PPI_PORT_A:
+            return (self._port_a_pins() & 0xFF) if self.port_a_input else self._a
+        if address == PPI_PORT_B:
+            return 0xFF if self.port_b_input else self._b
+        if address == PPI_PORT_C:
+            return self.output_word() >> 8
+        raise ValueError(f"address must be one of 0x71C..0x71E to read, got 0x{address:X}")
+
+
+class InterfaceBoard:
+    """Decoder, six 12-bit registers and three joint DACs (§3.3).
+
+    Parameters
+    ----------
+    on_load
+        Called with ``(latch, code)`` when a register is clocked.
+    """
+
+    def __init__(self, on_load: Callable[[int, int], None] | None = None):
+        self.on_load = on_load
+        self.powered = False
+        self.registers = [0] * N_REGISTERS
+        self._word = 0xFFFF
+        self.loads = 0
+
+    # decoder
+    @staticmethod
+    def decoder_outputs(word: int) -> tuple[int, ...]:
+        """Levels of Y0..Y7 (1 = high) for a 16-bit word (Table 3.3a-1)."""
+        if not word & 0x8000:
+            return (1,) * 8
+        sel = (word >> 12) & 0x7
+        return tuple(0 if n == sel else 1 for n in range(8))
+
+    def power_on(self) -> None:
+        """Energise the board: registers cleared (see module docstring)."""
+        self.powered = True
+        self.registers = [0] * N_REGISTERS
+
+    def power_off(self) -> None:
+        """De-energise: registers lose their contents, DACs give 0 V."""
+        self.powered = False
+        self.registers = [0] * N_REGISTERS
+
+    def apply_word(self, word: int) -> None:
+        """New level on the 16 input lines; clocks a register on its ``Y`` rising edge."""
+        old = self._word
+        self._word = word
+        if not self.powered:
+            return
+        if not old & 0x8000:
+            return  # every Y was high: no Y can rise
+        sel_old = (old >> 12) & 0x7
+        if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
+            return  # the same Y stays low
+        if sel_old < N_REGISTERS:
+            code = word & 0xFFF
+            self.registers[sel_old] = code
+            self.loads += 1
+            if self.on_load is not None:
+                self.on_load(sel_old, code)
+
+    @property
+    def word(self) -> int:
+        """The 16-bit word currently on the board's input lines."""
+        return self._word
+
+    def dac_voltage(self, joint: int) -> float:
+        """Output of joint DAC ``joint`` (0 body, 1 shoulder, 2 elbow), volts."""
+        if not 0 <= joint <= 2:
+            raise ValueError(f"joint must be 0, 1 or 2 (body, shoulder, elbow), got {joint}")
+        if not self.powered:
+            return 0.0
+        return dac_code_to_volts(self.registers[DAC_LATCHES[joint]])

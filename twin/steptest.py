@@ -1,0 +1,249 @@
+"""The thesis's joint step test, run on the twin through its host door (thesis §5.2, §5.3, §5.5).
+
+Closed loop (Tables 5.2-1, 5.5-5, 5.5-6): the joint rests at a 0 V reference, the host
+samples the arm pot with an A/D sweep (Lab-pac STTIMEB/ADSWST/INTRON), steps the
+reference to ``volts`` with POSITN and records the response. Open loop (the saturated
+ramp of §5.2, eq. 5.2-8): the joint's channel is put in identification mode (feedback
+opened, lag bypassed, drive from Lab Master DAC 0 through the identification gain) and
+the DAC is set so that the power stage saturates; the host polls the sweep as SYSID2
+does and stops the drive before the pot passes ``limit_v`` (the joint-limit guard of
+§4.5).
+
+Measured figures (host data only, plus the two lab constants the experimenter knows:
+the pot's V/rad and a meter on the power stage):
+
+* ``overshoot_pct``: ``(peak - |V|)/|V|·100`` of the pot change in the step's direction
+  (negative when the response never reaches the reference, as Table 5.5-6's body).
+* ``rise_time_s``: first time the pot reaches the reference (facts digest's definition).
+* ``steady_state_error_deg``: reference minus the mean pot over the last ``final_window_s``,
+  in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
+  network's memory a joint can stick, break free and stick again (stick-slip hunting)
+  for a few seconds, so give the run enough ``duration_s`` (10 s) for a final value.
+* ``ramp_slope_v_per_s``: least-squares slope of the pot. Closed loop: over the part of
+  the response between 20 % and 60 % of the step (the "linear portion" of Table 5.2-1).
+  Open loop: from 0.15 s after the drive starts to the end of the run.
+* ``saturation_v``: the saturating amplifier's output as a meter on the board reads it
+  (the largest magnitude seen, sampled every 20 ms), the Q of eq. 5.2-8; with the open-
+  loop slope it gives the velocity constant ``k = slope/Q`` (Table 5.2-2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from twin.analog_board import JOINTS
+
+__all__ = ["StepTestResult", "run_step_test"]
+
+ARM_POT_CHANNELS = (6, 7, 8)
+
+
+@dataclass
+class StepTestResult:
+    """Outcome of one step test (units in the names; time series for plots)."""
+
+    joint: str
+    volts: float
+    open_loop: bool
+    fixture: bool
+    gain: float
+    lag_s: tuple[float, float]
+    overshoot_pct: float
+    rise_time_s: float | None
+    steady_state_error_deg: float
+    ramp_slope_v_per_s: float
+    saturation_v: float
+    velocity_constant: float
+    sample_period_s: float
+    times_s: list[float] = field(repr=False)
+    pot_v: list[float] = field(repr=False)
+    reference_v: float = 0.0
+
+    def to_dict(self, series: bool = True) -> dict:
+        """JSON-ready dict; ``series=False`` drops the time series."""
+        d = asdict(self)
+        d["lag_s"] = list(self.lag_s)
+        if not series:
+            d.pop("times_s")
+            d.pop("pot_v")
+        return d
+
+
+def _fit_slope(t: np.ndarray, y: np.ndarray) -> float:
+    if t.size < 2:
+        return math.nan
+    a = np.vstack([t, np.ones_like(t)]).T
+    return float(np.linalg.lstsq(a, y, rcond=None)[0][0])
+
+
+def run_step_test(
+    twin=None,
+    *,
+    joint: str = "body",
+    volts: float = 5.0,
+    gain: float | None = None,
+    lag_s: tuple[float, float] | None = None,
+    fixture: bool = False,
+    open_loop: bool = False,
+    duration_s: float = 6.0,
+    sample_clock_us: int = 5000,
+    final_window_s: float = 0.5,
+    limit_v: float = 8.0,
+    trace_rate_hz: float | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> StepTestResult:
+    """Run the step test of §5.2/§5.5 on ``twin`` (a fresh default :class:`Twin` if None).
+
+    Parameters
+    ----------
+    joint
+        ``body``, ``shoulder`` or ``elbow``.
+    volts
+        Reference step (closed loop, |volts| <= 9.99) or DAC drive voltage (open loop).
+    gain, lag_s
+        Board components to fit before the test (amplifier gain A; lag ``(T1, T2)`` s).
+    fixture
+        Mount the joint in the §4.5 fixture (no gravity about its axis).
+    open_loop
+        Saturated ramp instead of the closed-loop step.
+    duration_s
+        Recording length after the step (s), 0.5..60.
+    sample_clock_us
+        A/D sweep clock (µs, 1,000..32,767), one sample per clock.
+    trace_rate_hz
+        Record the twin's trace at this rate (for Rerun), or None.
+    progress
+        Called with the fraction done (0..1) while the run proceeds.
+    """
+    if joint not in JOINTS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    volts = float(volts)
+    if not (0.0 < abs(volts) <= 9.99):
+        raise ValueError(f"volts must be non-zero and within ±9.99 V, got {volts}")
+    if not 0.5 <= duration_s <= 60.0:
+        raise ValueError(f"duration_s must be in 0.5..60 s, got {duration_s}")
+    if not 0.0 < limit_v < 10.0:
+        raise ValueError(f"limit_v must be in (0, 10) V, got {limit_v}")
+    if twin is None:
+        from twin.system import Twin
+
+        twin = Twin()
+    j = JOINTS.index(joint)
+    ch = twin.analog.channel(j)
+    if gain is not None:
+        ch.set_gain(gain)
+    if lag_s is not None:
+        if len(lag_s) != 2:
+            raise ValueError(f"lag_s must be (T1, T2) in s, got {lag_s!r}")
+        ch.set_lag(*lag_s)
+    twin.set_fixture(joint if fixture else None)
+    if trace_rate_hz is not None:
+        twin.start_trace(trace_rate_hz)
+
+    host = twin.host
+    host.stport()
+    host.positn([0, 0, 0])
+    host.wait(0.5)
+    period_s = sample_clock_us * 1e-6
+    n = max(2, int(round(duration_s / period_s)))
+    host.sttimeb(sample_clock_us)
+    host.intron()
+    armature_peak = 0.0
+    channel = ARM_POT_CHANNELS[j]
+
+    def poll_until(done: Callable[[], bool]) -> None:
+        nonlocal armature_peak
+        while not done():
+            host.wait(0.02)
+            armature_peak = max(armature_peak, abs(ch.amplified_v))
+            if progress is not None:
+                progress(min(1.0, len(host.ad_buffer()) / n))
+
+    if open_loop:
+        ch_dac = 0
+        twin.analog.set_identification(j, True, dac_channel=ch_dac)
+        host.adswst([channel], 1, n, wait=False)
+        t_step = host.now
+        code = round(volts * 204.8)
+        host.daout(ch_dac, max(-2048, min(2047, code)))
+        stop = {"limit": False}
+
+        def finished() -> bool:
+            count = host.adswab(0)
+            buf = host.ad_buffer()
+            if buf and abs(buf[-1]) / 204.8 > limit_v:
+                stop["limit"] = True
+                return True
+            return count >= n
+
+        poll_until(finished)
+        host.daout(ch_dac, 0)
+        host.adswab(1)
+        twin.analog.set_identification(j, False)
+    else:
+        host.adswst([channel], 1, n, wait=False)
+        t_step = host.now
+        cmd = [0, 0, 0]
+        cmd[j] = round(volts * 204.8)
+        host.positn(cmd)
+        poll_until(lambda: host.adswab(0) >= n)
+    host.introff()
+    if trace_rate_hz is not None:
+        twin.stop_trace()
+
+    codes = np.array(host.ad_buffer(), dtype=float)
+    pot = codes / 204.8
+    origin = twin.labmaster.clock_origin_s
+    times = origin + period_s * np.arange(1, codes.size + 1) - t_step
+    reference = round(volts * 204.8) / 204.8 if not open_loop else 0.0
+    sgn = 1.0 if volts > 0 else -1.0
+    kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
+    if open_loop:
+        mask = times >= 0.15
+        slope = _fit_slope(times[mask], pot[mask])
+        overshoot = math.nan
+        rise = None
+        ss_err = math.nan
+    else:
+        size = abs(reference)
+        rel = sgn * pot
+        peak = float(rel.max())
+        overshoot = (peak - size) / size * 100.0
+        reached = np.nonzero(rel >= size)[0]
+        rise = float(times[reached[0]]) if reached.size else None
+        tail = times >= times[-1] - final_window_s
+        ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
+        window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
+        first = np.nonzero(window)[0]
+        if first.size:
+            # the first contiguous run through 20..60 % (the rising ramp)
+            stop_i = first[0]
+            while stop_i + 1 < window.size and window[stop_i + 1]:
+                stop_i += 1
+            sel = slice(first[0], stop_i + 1)
+            slope = _fit_slope(times[sel], pot[sel])
+        else:
+            slope = math.nan
+    q = armature_peak
+    return StepTestResult(
+        joint=joint,
+        volts=volts,
+        open_loop=open_loop,
+        fixture=fixture,
+        gain=ch.gain if not open_loop else ch.identification_gain,
+        lag_s=(ch.lag_zero_s, ch.lag_pole_s),
+        overshoot_pct=overshoot,
+        rise_time_s=rise,
+        steady_state_error_deg=ss_err,
+        ramp_slope_v_per_s=slope,
+        saturation_v=q,
+        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
+        sample_period_s=period_s,
+        times_s=times.tolist(),
+        pot_v=pot.tolist(),
+        reference_v=reference,
+    )

@@ -1,0 +1,539 @@
+"""The whole twin: arm, controller unit, Lab Master, teach arm, one scheduler (thesis ch. 2-3).
+
+:class:`Twin` builds the physical arm (:class:`twin.arm.Arm`), the controller unit
+(interface, analog and digital boards, §3.1-3.3), the Lab Master (§2.2a) and the teach arm
+(§2.4), wires their ports together, and owns the only clock: simulated time. Host software
+reaches it through :attr:`Twin.host` (:class:`twin.host.Host`); lab actions that are
+physical (power switch, ALIGN switch, fixture, board components, teach-arm pose) are
+methods of the twin.
+
+Wiring (the house plan's diagram)::
+
+    Lab Master 8255 ports B/C ──word──▶ interface board ──latches──▶ DAC volts (0, 2, 4)
+                                                        ├─ latch 3/1 ─▶ digital board ─▶ steppers
+                                                        └─ latch 5 ───▶ gripper drive ─▶ motor
+    DAC volts, arm pot volts ──▶ analog board (every k physics steps) ──▶ armature volts
+    arm pots 6-8, gripper pot 5, teach pots 0-4 ──▶ Lab Master ADC
+    GRIP, MEM, +5 V rail ──▶ 8255 port A bits 0, 1, 7
+
+Scheduler. Time advances in whole physics steps (``Arm.dt``); the host's own clock
+(:attr:`Twin.time`) keeps the exact sum of its modelled costs, and the physics follows it
+to the last whole step. Events come from four sources, each with its own rate or
+timetable: the analog board every ``k = round(1/(analog_rate_hz·dt))`` physics steps
+(the physics is stepped with ``nstep`` up to the next event, so Python does no
+per-physics-step work), the digital board's clock edges only while a wrist axis is
+away from its command (event-driven; an idle 22 Hz clock costs nothing), the Lab Master
+timer only while a sweep runs, and the optional trace. Events between two physics steps
+are served at the next step (at most ``dt`` late). Register loads act at the host's
+instant.
+
+Board rate (decision): 500 Hz by default, i.e. the analog board every 2 physics steps at
+dt = 1 ms, the armature voltage held in between (zero-order hold, as the board's lag
+network is discretised for). The loop is unaffected: the slowest plant pole is
+1/0.0104 s (eq. 5.2-11) and the crossover a few rad/s, so a 1-2 ms hold adds well under
+1° of phase; measured, +5 V steps at 1 kHz and 500 Hz agree to 0.1 % in overshoot and
+within 5 ms in rise time (tests/test_system.py compares the elbow's rise at both rates).
+
+ALIGN at construction (``aligned=True``): the twin starts as the lab left it after the
+ALIGN program of §7.2a: power on with the ALIGN switch at ALIGN, the wrist codes of the
+present wrist pose (100/150 at the reference pose) written through the 8255 and the
+interface board, the switch back at OPERATE. Wrist code ``c`` is ``c`` steps of 0.6°
+above the joint's lower limit (decision: pitch 0..242 and roll 0..450 codes then cover
+the MJCF ranges, Table 7.2a-1 and §7.2a; the reference pose is pitch 100, roll 150).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from twin.analog_board import AnalogBoard
+from twin.digital_board import DigitalBoard
+from twin.interface_board import (
+    LATCH_BODY,
+    LATCH_ELBOW,
+    LATCH_GRIPPER,
+    LATCH_PITCH,
+    LATCH_ROLL,
+    LATCH_SHOULDER,
+    PPI_COMMAND,
+    PPI_PORT_B,
+    STPORT_MODE_WORD,
+    InterfaceBoard,
+    dac_code_to_volts,
+)
+from twin.labmaster import LabMaster
+from twin.teach_arm import WRIST_STEP_RAD, TeachArm
+
+__all__ = [
+    "ControllerUnit",
+    "Twin",
+    "FullTwinBench",
+    "bench_full_twin",
+    "REFERENCE_CODES",
+]
+
+REFERENCE_CODES = (100, 150)
+_NEVER = 1 << 62
+
+
+class ControllerUnit:
+    """The three boards of the controller unit (ch. 3) and its power switch state."""
+
+    def __init__(self, interface: InterfaceBoard, analog: AnalogBoard, digital: DigitalBoard):
+        self.interface = interface
+        self.analog = analog
+        self.digital = digital
+        self.powered = False
+
+
+class Twin:
+    """Tasrobot0 with its controller unit, Lab Master and teach arm.
+
+    Parameters
+    ----------
+    model_path
+        MJCF scene; ``None`` for the default (``Arm``'s default).
+    fixture
+        Identification fixture of §4.5 (``Arm.set_fixture``), or None.
+    analog_rate_hz
+        Analog board evaluation rate (Hz); rounded to a whole number of physics steps.
+    seed
+        Seed for the wrist counters' contents after a power-up.
+    powered
+        Start with the controller unit switched on.
+    aligned
+        Start as if ALIGN had been run at the present wrist pose (needs ``powered``).
+    host_costs
+        :class:`twin.host.HostCosts` for the host's modelled computing time.
+    wrist_hazards
+        Digital board evaluated at the gate level with the printed equations' hazards
+        (True) or as an idealised synchronous board (False); see :mod:`twin.digital_board`.
+    """
+
+    def __init__(
+        self,
+        model_path: str | Path | None = None,
+        *,
+        fixture: str | None = None,
+        analog_rate_hz: float = 500.0,
+        seed: int | None = 0,
+        powered: bool = True,
+        aligned: bool = True,
+        host_costs=None,
+        wrist_hazards: bool = True,
+    ):
+        from twin.arm import Arm
+        from twin.host import Host
+
+        self.arm = Arm(model_path, fixture=fixture) if model_path else Arm(fixture=fixture)
+        self.dt = float(self.arm.dt)
+        self._t0 = float(self.arm.time)
+        self._n = 0  # physics steps since construction
+        self._t = self._t0  # host time (s)
+
+        model = self.arm.model
+        import mujoco
+
+        def jrange(name: str) -> tuple[float, float]:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise ValueError(f"the model has no joint named {name!r}")
+            lo, hi = model.jnt_range[jid]
+            return float(lo), float(hi)
+
+        self.joint_ranges_rad = [jrange(n) for n in ("body", "shoulder", "elbow")]
+        self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
+
+        self.unit = ControllerUnit(
+            InterfaceBoard(on_load=self._on_load),
+            AnalogBoard(rate_hz=analog_rate_hz),
+            DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
+        )
+        self.teach_arm = TeachArm(self.joint_ranges_rad, self.wrist_code0_rad)
+        arm = self.arm
+        self.labmaster = LabMaster(
+            sources={
+                0: lambda: self.teach_arm.pot_voltage(0),
+                1: lambda: self.teach_arm.pot_voltage(1),
+                2: lambda: self.teach_arm.pot_voltage(2),
+                3: lambda: self.teach_arm.pot_voltage(3),
+                4: lambda: self.teach_arm.pot_voltage(4),
+                5: arm.gripper_pot_voltage,
+                6: lambda: arm.pot_voltage(0),
+                7: lambda: arm.pot_voltage(1),
+                8: lambda: arm.pot_voltage(2),
+            },
+            port_a_pins=self._port_a_pins,
+            on_ppi_output=self.unit.interface.apply_word,
+        )
+        self._refs = [0.0, 0.0, 0.0]
+        self._configure_board_rate(analog_rate_hz)
+        self._nd = self._nl = _NEVER
+        self._dig_time = self._lab_time = math.inf
+        self.trace = None
+        self._trace_every = 0
+        self._trace_next = 0
+        self._trace_fn: Callable[[], list[float]] | None = None
+        self.esc_pending = False
+        self.beeps: list[tuple[float, float]] = []
+        self.host = Host(self, costs=host_costs)
+        if powered:
+            self.power_on(aligned=aligned)
+        elif aligned:
+            raise ValueError("aligned=True needs powered=True (ALIGN is done with power on)")
+
+    # --- event times (kept with their physics-step index) ---------------------------
+    @property
+    def _dig_t(self) -> float:
+        return self._dig_time
+
+    @_dig_t.setter
+    def _dig_t(self, t: float) -> None:
+        self._dig_time = t
+        self._nd = self._step_of(t)
+
+    @property
+    def _lab_t(self) -> float:
+        return self._lab_time
+
+    @_lab_t.setter
+    def _lab_t(self, t: float) -> None:
+        self._lab_time = t
+        self._nl = self._step_of(t)
+
+    # --- configuration -------------------------------------------------------------
+    def _configure_board_rate(self, rate_hz: float) -> None:
+        k = max(1, round(1.0 / (float(rate_hz) * self.dt)))
+        self.board_steps = k
+        self.unit.analog.set_rate(1.0 / (k * self.dt))
+        self._board_next = self._n + k
+
+    def set_analog_rate(self, rate_hz: float) -> None:
+        """Analog board rate (Hz), rounded to a whole number of physics steps."""
+        if not 10.0 <= float(rate_hz) <= 1.0 / self.dt + 1e-9:
+            raise ValueError(f"rate_hz must be in 10..{1.0 / self.dt:g} Hz, got {rate_hz}")
+        self._configure_board_rate(rate_hz)
+
+    @property
+    def interface(self) -> InterfaceBoard:
+        return self.unit.interface
+
+    @property
+    def analog(self) -> AnalogBoard:
+        return self.unit.analog
+
+    @property
+    def digital(self) -> DigitalBoard:
+        return self.unit.digital
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) as the host sees it."""
+        return self._t
+
+    @property
+    def physics_time(self) -> float:
+        """Time of the physics state (s), at most one step behind :attr:`time`."""
+        return self._t0 + self._n * self.dt
+
+    # --- wiring callbacks ----------------------------------------------------------
+    def _on_load(self, latch: int, code: int) -> None:
+        if latch == LATCH_BODY:
+            self._refs[0] = dac_code_to_volts(code)
+        elif latch == LATCH_SHOULDER:
+            self._refs[1] = dac_code_to_volts(code)
+        elif latch == LATCH_ELBOW:
+            self._refs[2] = dac_code_to_volts(code)
+        elif latch == LATCH_PITCH:
+            self.unit.digital.set_command(0, code, self._t)
+            self._dig_t = self.unit.digital.next_event_time(self._t)
+        elif latch == LATCH_ROLL:
+            self.unit.digital.set_command(1, code, self._t)
+            self._dig_t = self.unit.digital.next_event_time(self._t)
+        elif latch == LATCH_GRIPPER:
+            self.arm.set_gripper_voltage(self.unit.analog.gripper_voltage(code))
+
+    def _on_step(self, dir_left: int, dir_right: int) -> None:
+        self.arm.step_steppers(dir_left, dir_right)
+
+    def _port_a_pins(self) -> int:
+        return self.teach_arm.switch_bits() | (0x80 if self.unit.powered else 0)
+
+    def lab_changed(self) -> None:
+        """Recompute the Lab Master's next timer event (after a sweep or interrupt change)."""
+        self._lab_t = self.labmaster.next_event_time()
+
+    # --- lab actions -----------------------------------------------------------------
+    def power_on(self, aligned: bool = False) -> None:
+        """Switch the controller unit on (registers cleared, wrist counters arbitrary).
+
+        With ``aligned`` the ALIGN procedure of §7.2a is carried out at the present wrist
+        pose (ALIGN switch on, codes written through the 8255, switch back to OPERATE).
+        """
+        unit = self.unit
+        unit.powered = True
+        unit.interface.power_on()
+        unit.analog.power_on()
+        if aligned:
+            unit.digital.set_align(True)
+        unit.digital.power_on(self._t)
+        self._refs = [0.0, 0.0, 0.0]
+        self.arm.set_gripper_voltage(0.0)
+        self._board_next = self._n + self.board_steps
+        if aligned:
+            angles = self.arm.joint_angles()
+            codes = self.wrist_codes_of(float(angles[3]), float(angles[4]))
+            ppi = self.labmaster.ppi
+            ppi.write(PPI_COMMAND, STPORT_MODE_WORD)
+            for latch, code in ((LATCH_PITCH, codes[0]), (LATCH_ROLL, codes[1])):
+                word = (latch << 12) | code
+                ppi.write_word(PPI_PORT_B, word)
+                ppi.write_word(PPI_PORT_B, word | 0x8000)
+                ppi.write_word(PPI_PORT_B, word)
+            unit.digital.set_align(False)
+        self._dig_t = unit.digital.next_event_time(self._t)
+
+    def power_off(self) -> None:
+        """Switch the controller unit off: no drive, registers and counters lost."""
+        unit = self.unit
+        unit.powered = False
+        unit.interface.power_off()
+        unit.analog.power_off()
+        unit.digital.power_off()
+        self._refs = [0.0, 0.0, 0.0]
+        self.arm.set_armature_voltages(0.0, 0.0, 0.0)
+        self.arm.set_gripper_voltage(0.0)
+        self._dig_t = math.inf
+
+    def set_align_switch(self, on: bool) -> None:
+        """The front-panel ALIGN switch: True = ALIGN (load), False = OPERATE."""
+        self.unit.digital.set_align(on)
+        self._dig_t = self.unit.digital.next_event_time(self._t)
+
+    def set_fixture(self, joint: str | None) -> None:
+        """Mount (joint name) or remove (None) the identification fixture of §4.5."""
+        self.arm.set_fixture(joint)
+
+    def press_esc(self) -> None:
+        """The operator presses ESC on the host keyboard (read by ``Host.esc``)."""
+        self.esc_pending = True
+
+    def wrist_codes_of(self, pitch_rad: float, roll_rad: float) -> tuple[int, int]:
+        """Wrist codes (pitch, roll) of wrist joint angles (rad)."""
+        return (
+            round((pitch_rad - self.wrist_code0_rad[0]) / WRIST_STEP_RAD),
+            round((roll_rad - self.wrist_code0_rad[1]) / WRIST_STEP_RAD),
+        )
+
+    def wrist_angles_of(self, pitch_code: int, roll_code: int) -> tuple[float, float]:
+        """Wrist joint angles (rad) at codes (pitch, roll)."""
+        return (
+            self.wrist_code0_rad[0] + pitch_code * WRIST_STEP_RAD,
+            self.wrist_code0_rad[1] + roll_code * WRIST_STEP_RAD,
+        )
+
+    # --- trace ---------------------------------------------------------------------------
+    def trace_names(self) -> list[str]:
+        """Column names of the trace: qpos, references, pots, armatures, registers, tension."""
+        from twin.trace import qpos_names
+
+        names = qpos_names(self.arm.model)
+        for j in ("body", "shoulder", "elbow"):
+            names += [f"{j}/reference_v", f"{j}/pot_v", f"{j}/armature_v"]
+        names += ["gripper/armature_v", "gripper/pot_v"]
+        names += [f"register[{i}]" for i in range(6)]
+        names += ["wrist/pitch_counter", "wrist/roll_counter", "string_tension_n"]
+        return names
+
+    def _trace_row(self) -> list[float]:
+        arm = self.arm
+        row = [float(x) for x in arm.data.qpos]
+        analog = self.unit.analog
+        for i in range(3):
+            row += [self._refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
+        row += [float(arm.data.ctrl[self._gripper_ctrl]), arm.gripper_pot_voltage()]
+        row += [float(r) for r in self.unit.interface.registers]
+        row += [float(c) for c in self.unit.digital.counters]
+        row.append(float(arm.string_tension))
+        return row
+
+    def start_trace(self, rate_hz: float = 100.0, capacity: int = 4096):
+        """Record a :class:`twin.trace.Trace` at ``rate_hz`` (rounded to whole steps)."""
+        import mujoco
+
+        from twin.trace import Trace
+
+        if not 0.0 < float(rate_hz) <= 1.0 / self.dt + 1e-9:
+            raise ValueError(f"rate_hz must be in (0, {1.0 / self.dt:g}] Hz, got {rate_hz}")
+        model = self.arm.model
+        act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")
+        self._gripper_ctrl = int(model.actuator_ctrladr[act])
+        self.trace = Trace(self.trace_names(), capacity)
+        self._trace_every = max(1, round(1.0 / (float(rate_hz) * self.dt)))
+        self._trace_next = self._n
+        return self.trace
+
+    def stop_trace(self):
+        """Stop recording; returns the trace (kept in :attr:`trace`)."""
+        self._trace_every = 0
+        return self.trace
+
+    # --- the scheduler -------------------------------------------------------------------
+    def _step_of(self, t: float) -> int:
+        if t == math.inf:
+            return _NEVER
+        return math.ceil((t - self._t0) / self.dt - 1e-6)
+
+    def advance(self, seconds: float) -> None:
+        """Advance simulated time by ``seconds`` (>= 0), serving every board event."""
+        seconds = float(seconds)
+        if not seconds >= 0.0 or not math.isfinite(seconds):
+            raise ValueError(f"seconds must be a finite number >= 0, got {seconds}")
+        self._t += seconds
+        n_target = int((self._t - self._t0) / self.dt + 1e-6)
+        if n_target <= self._n:
+            return  # within the present physics step: every due event has been served
+        arm = self.arm
+        analog = self.unit.analog
+        digital = self.unit.digital
+        labmaster = self.labmaster
+        refs = self._refs
+        lab_dac = labmaster.dac_volts
+        pot = arm.pot_voltage
+        set_v = arm.set_armature_voltages
+        k = self.board_steps
+        while True:
+            n = self._n
+            nb = self._board_next
+            nd = self._nd
+            nl = self._nl
+            nt = self._trace_next if self._trace_every else _NEVER
+            n_next = min(nb, nd, nl, nt, n_target)
+            if n_next > n:
+                arm.step(n_next - n)
+                self._n = n = n_next
+            served = False
+            if nd <= n:
+                t_e = self._dig_time
+                digital.clock_edge(t_e)
+                self._dig_t = digital.next_event_time(t_e)
+                served = True
+            if nl <= n:
+                labmaster.timer_event(self._lab_time)
+                self._lab_t = labmaster.next_event_time()
+                served = True
+            if nb <= n:
+                if analog.powered:
+                    v = analog.update(refs, (pot(0), pot(1), pot(2)), lab_dac)
+                    set_v(v[0], v[1], v[2])
+                self._board_next = nb + k
+                served = True
+            if nt <= n:
+                self.trace.append(self._t0 + n * self.dt, self._trace_row())
+                self._trace_next = nt + self._trace_every
+                served = True
+            if n >= n_target and not served:
+                break
+
+    def advance_through(self, t: float) -> None:
+        """Advance until the events due at time ``t`` (s, finite) have been served."""
+        if not math.isfinite(t):
+            raise ValueError(f"t must be a finite time (s), got {t}")
+        t_step = self._t0 + self._step_of(t) * self.dt
+        self.advance(max(0.0, t_step - self._t) + 1e-12)
+
+
+@dataclass
+class FullTwinBench:
+    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
+
+    Attributes
+    ----------
+    sim_seconds
+        Simulated seconds per repeat.
+    analog_rate_hz
+        Analog board rate used.
+    bare_wall_s, full_twin_wall_s
+        Best wall time over the repeats (s).
+    full_twin_cost_ratio
+        ``full_twin_wall_s / bare_wall_s``.
+    full_twin_realtime_factor
+        Simulated seconds per wall second of the full twin.
+    bare_realtime_factor
+        The same for bare MuJoCo.
+    wrist_steps
+        Wrist steps taken during one full-twin repeat (shows the digital board was busy).
+    """
+
+    sim_seconds: float
+    analog_rate_hz: float
+    bare_wall_s: float
+    full_twin_wall_s: float
+    full_twin_cost_ratio: float
+    full_twin_realtime_factor: float
+    bare_realtime_factor: float
+    wrist_steps: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def bench_full_twin(
+    seconds: float = 5.0,
+    repeats: int = 3,
+    analog_rate_hz: float = 500.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Time the full twin against bare ``mj_step`` on the same model, in the same run.
+
+    The full twin runs a servo scenario through the host: +2 V reference steps on the
+    three DC joints and a 40-step pitch plus 40-step roll wrist move, then
+    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
+    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two and
+    keep the best of each. ``progress(i, repeats)`` is called after each repeat.
+    Returns :meth:`FullTwinBench.to_dict`.
+    """
+    import mujoco
+
+    seconds = float(seconds)
+    if not seconds > 0.0 or repeats < 1:
+        raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
+    best_bare = best_twin = math.inf
+    steps_taken = 0
+    for i in range(repeats):
+        twin = Twin(analog_rate_hz=analog_rate_hz)
+        host = twin.host
+        host.stport()
+        model = twin.arm.model
+        data = mujoco.MjData(model)
+        mujoco.mj_copyData(data, model, twin.arm.data)
+        nsteps = max(1, round(seconds / twin.dt))
+        t0 = _time.perf_counter()
+        mujoco.mj_step(model, data, nstep=nsteps)
+        best_bare = min(best_bare, _time.perf_counter() - t0)
+
+        code = round(2.0 * 204.8)
+        p, r = twin.unit.digital.counters
+        t0 = _time.perf_counter()
+        host.positn([code, code, code])
+        host.wrist([p + 40, r + 40])
+        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - twin._t0)))
+        best_twin = min(best_twin, _time.perf_counter() - t0)
+        steps_taken = twin.unit.digital.steps_taken
+        if progress is not None:
+            progress(i + 1, repeats)
+    bench = FullTwinBench(
+        sim_seconds=seconds,
+        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
+        bare_wall_s=best_bare,
+        full_twin_wall_s=best_twin,
+        full_twin_cost_ratio=best_twin / best_bare,
+        full_twin_realtime_factor=seconds / best_twin,
+        bare_realtime_factor=seconds / best_bare,
+        wrist_steps=steps_taken,
+    )
+    return bench.to_dict()

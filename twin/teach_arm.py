@@ -1,0 +1,119 @@
+"""The teach arm: five pots and the GRIP/MEM micro-switches (thesis §2.4, App. B LEARN/SELFADJ).
+
+Ports
+-----
+Inputs (set from outside, e.g. by a scripted operator): the teach arm's pose, five joint
+angles in the manipulator's joint coordinates (rad: body, shoulder, elbow, pitch, roll),
+and the two switch states. Outputs: five pot voltages (Lab Master ADC channels 0-4) and
+the switch levels (8255 port A bits 0 and 1, 1 = pressed: LEARN opens the gripper while
+GRIP reads 1).
+
+Calibration
+-----------
+Body, shoulder and elbow pots have the manipulator's scale, 20 V over the joint range
+and ±10 V about mid-range (Table 5.4-1), so a teach-arm code sent unchanged by ARMOUT
+(LEARN) commands the manipulator to the same angle. The wrist pots follow the listings'
+conversions to step codes, ``WP = (WPPOT + 1242)/10.23724`` and ``WR = (WRPOT +
+1856)/8.06333`` (LEARN, SELFADJ): a pot reads ``(k·steps - offset)/204.8`` V where
+``steps`` counts 0.6° steps from the wrist's code-0 angle, which the twin passes in
+(the ALIGN reference pose less 100 pitch or 150 roll steps).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+__all__ = [
+    "WRIST_STEP_RAD",
+    "PITCH_CODES_PER_STEP",
+    "PITCH_OFFSET_CODES",
+    "ROLL_CODES_PER_STEP",
+    "ROLL_OFFSET_CODES",
+    "TeachArm",
+]
+
+WRIST_STEP_RAD = math.radians(0.6)
+PITCH_CODES_PER_STEP = 10.23724
+PITCH_OFFSET_CODES = 1242.0
+ROLL_CODES_PER_STEP = 8.06333
+ROLL_OFFSET_CODES = 1856.0
+CODES_PER_VOLT = 204.8
+
+
+class TeachArm:
+    """The operator's teach arm.
+
+    Parameters
+    ----------
+    joint_ranges_rad
+        ``(low, high)`` of body, shoulder and elbow (rad), the manipulator's ranges.
+    wrist_code0_rad
+        Pitch and roll angles (rad) at wrist code 0.
+    pose_rad
+        Initial pose (5 angles, rad); defaults to mid-range DC joints and the wrist at
+        codes 100/150 (the ALIGN reference).
+    """
+
+    def __init__(
+        self,
+        joint_ranges_rad: Sequence[tuple[float, float]],
+        wrist_code0_rad: tuple[float, float],
+        pose_rad: Sequence[float] | None = None,
+    ):
+        if len(joint_ranges_rad) != 3:
+            raise ValueError("joint_ranges_rad must give 3 (low, high) pairs")
+        self._mid = []
+        self._v_per_rad = []
+        for lo, hi in joint_ranges_rad:
+            if not hi > lo:
+                raise ValueError(f"joint range must have high > low, got ({lo}, {hi})")
+            self._mid.append(0.5 * (lo + hi))
+            self._v_per_rad.append(20.0 / (hi - lo))
+        self.ranges_rad = [tuple(map(float, r)) for r in joint_ranges_rad]
+        self.wrist_code0_rad = (float(wrist_code0_rad[0]), float(wrist_code0_rad[1]))
+        self.grip = False
+        self.mem = False
+        if pose_rad is None:
+            pose_rad = [
+                *self._mid,
+                self.wrist_code0_rad[0] + 100 * WRIST_STEP_RAD,
+                self.wrist_code0_rad[1] + 150 * WRIST_STEP_RAD,
+            ]
+        self.set_pose(pose_rad)
+
+    def set_pose(self, pose_rad: Sequence[float]) -> None:
+        """Move the teach arm: five angles (rad) body, shoulder, elbow, pitch, roll."""
+        pose = [float(x) for x in pose_rad]
+        if len(pose) != 5 or not all(math.isfinite(x) for x in pose):
+            raise ValueError(f"pose_rad must be 5 finite angles (rad), got {pose_rad!r}")
+        for i, (lo, hi) in enumerate(self.ranges_rad):
+            if not lo - 1e-9 <= pose[i] <= hi + 1e-9:
+                raise ValueError(
+                    f"pose_rad[{i}] must be within the joint range {lo:.4f}..{hi:.4f} rad, "
+                    f"got {pose[i]:.4f}"
+                )
+        self.pose_rad = pose
+
+    def set_switches(self, grip: bool | None = None, mem: bool | None = None) -> None:
+        """Press (True) or release (False) GRIP and/or MEM; None leaves a switch as it is."""
+        if grip is not None:
+            self.grip = bool(grip)
+        if mem is not None:
+            self.mem = bool(mem)
+
+    def pot_voltage(self, i: int) -> float:
+        """Pot ``i`` (0 body .. 4 roll), volts."""
+        if 0 <= i <= 2:
+            return (self.pose_rad[i] - self._mid[i]) * self._v_per_rad[i]
+        if i == 3:
+            steps = (self.pose_rad[3] - self.wrist_code0_rad[0]) / WRIST_STEP_RAD
+            return (PITCH_CODES_PER_STEP * steps - PITCH_OFFSET_CODES) / CODES_PER_VOLT
+        if i == 4:
+            steps = (self.pose_rad[4] - self.wrist_code0_rad[1]) / WRIST_STEP_RAD
+            return (ROLL_CODES_PER_STEP * steps - ROLL_OFFSET_CODES) / CODES_PER_VOLT
+        raise ValueError(f"pot index must be 0..4 (body, shoulder, elbow, pitch, roll), got {i}")
+
+    def switch_bits(self) -> int:
+        """Port A bits 0 (GRIP) and 1 (MEM)."""
+        return (1 if self.grip else 0) | (2 if self.mem else 0)

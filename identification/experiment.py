@@ -1,0 +1,348 @@
+"""SYSID2 on the twin: a PRBS excitation experiment on one joint (thesis §4.5, §4.7, App. D).
+
+Lab set-up (physical, on the :class:`twin.Twin` object, as the experimenter did it):
+
+1. the three joints brought to mid-range by their own servos (``POSITN`` with codes 0,
+   through the host) so the excited joint has room either way;
+2. the joint mounted in the §4.5 fixture (its axis vertical: no gravity torque);
+3. the joint's analog channel put in identification mode (§4.2: feedback path opened,
+   lag network bypassed, drive from a Lab Master DAC through the identification gain).
+
+Host program (through :attr:`Twin.host` only), as SYSID2: ``INTROFF``; ``DAOUT(DACHAN,
+0)``; ``STTIMEB(CLOCK)``; ``DASWST`` of the PRBS codes and ``ADSWST`` of the joint pot
+channel, both every ``INTVAL`` clocks; ``INTRON``; poll ``ADSWAB(0)`` until ``N`` samples,
+or stop as soon as a sample's magnitude exceeds the output limit; ``DAOUT(DACHAN, 0)``;
+``INTROFF``; ``ADSWAB(1)`` after a limit stop. The Lab Master converts before it outputs
+when both sweeps act on one clock, so ``y_k`` sees ``x_{k−1}`` and earlier (eq. 4.3-8).
+
+Decisions:
+
+* ``clock_s`` is the PRBS clock period, which is also the sampling interval T: SYSID2's
+  D/A and A/D sweeps run on the same ``INTVAL``. The AM9513 clock cannot exceed 32,767 µs,
+  so the 0.05 s of §4.7 is realised as CLOCK × INTVAL with the smallest INTVAL that makes
+  CLOCK an integer within 1,000..32,767 µs (0.05 s → 25,000 µs × 2; 0.02 s → 20,000 × 1).
+* Thesis settings (§4.7): 0.5 V for every joint; 0.05 s for body and shoulder; 0.02 s for
+  the elbow, as the text states (facts item 7: the printed 4.7-5c follows from 4.7-3 only
+  with T = 0.05 s; on the twin the record's own interval is always used for conversion).
+  Sample counts: 4095, 3133, 1426 (the records the thesis kept).
+* The default output limit is 1843 codes (9 V of the ±10 V pot span) so the joint stops
+  short of its end stops. SYSID2 polled continuously; here the host waits one sample
+  interval between polls and checks every new sample, so a stop is at most one sample
+  late, as SYSID2's.
+* SYSID2 added 7 to every sample (``Y(J)=Y(J)+7``), the real ADC's offset; the twin's ADC
+  has none, so the codes are stored as converted.
+* INIT (Lab-pac board initialisation) is not called: it would turn the 8255's ports B
+  and C into inputs and cut the PC from the controller unit's registers; the twin's Lab
+  Master needs no initialisation.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .prbs import PERIOD, prbs_codes
+from .record import ExperimentRecord
+
+__all__ = [
+    "JOINTS",
+    "THESIS_SETTINGS",
+    "DEFAULT_OUTPUT_LIMIT_CODE",
+    "ExperimentSettings",
+    "clock_timing",
+    "thesis_settings",
+    "twin_parameters",
+    "run_experiment",
+    "restart",
+]
+
+JOINTS = ("body", "shoulder", "elbow")
+#: Arm pot ADC channels of the DC joints (facts digest channel map).
+ARM_POT_CHANNELS = {"body": 6, "shoulder": 7, "elbow": 8}
+#: §4.7 settings per joint: (level V, clock period s, samples).
+THESIS_SETTINGS = {
+    "body": (0.5, 0.05, 4095),
+    "shoulder": (0.5, 0.05, 3133),
+    "elbow": (0.5, 0.02, 1426),
+}
+DEFAULT_OUTPUT_LIMIT_CODE = 1843
+CLOCK_MIN_US = 1000
+CLOCK_MAX_US = 32767
+
+
+def clock_timing(clock_s: float) -> tuple[int, int]:
+    """SYSID2's ``(CLOCK µs, INTVAL)`` for a PRBS/sampling period ``clock_s``.
+
+    Raises ValueError when no integer CLOCK in 1,000..32,767 µs and INTVAL ≤ 32,767 give
+    the period to the microsecond.
+    """
+    clock_s = float(clock_s)
+    if not (np.isfinite(clock_s) and 1e-3 <= clock_s <= 60.0):
+        raise ValueError(f"clock_s must be in 0.001..60 s, got {clock_s!r}")
+    total_us = round(clock_s * 1e6)
+    if abs(total_us - clock_s * 1e6) > 1e-3:
+        raise ValueError(f"clock_s must be a whole number of microseconds, got {clock_s!r}")
+    for interval in range(1, 32768):
+        if total_us % interval == 0 and CLOCK_MIN_US <= total_us // interval <= CLOCK_MAX_US:
+            return total_us // interval, interval
+        if total_us // interval < CLOCK_MIN_US:
+            break
+    raise ValueError(
+        f"clock_s = {clock_s} s cannot be made of CLOCK in {CLOCK_MIN_US}..{CLOCK_MAX_US} µs "
+        "times a whole INTVAL"
+    )
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """What the experimenter chooses for one run (SYSID1/SYSID2's questions).
+
+    Attributes
+    ----------
+    joint
+        ``body``, ``shoulder`` or ``elbow``.
+    level_v
+        PRBS level V1, 0 < V1 ≤ 10 V.
+    clock_s
+        PRBS clock period = sampling interval T (s).
+    samples
+        Samples requested (1..4095; SYSID2's N).
+    rotation
+        PRBS start delay (0..4094).
+    output_limit_code
+        Stop when |output code| exceeds this (1..2047), or None for no limit.
+    dac_channel
+        Lab Master DAC carrying the PRBS (0 or 1).
+    identification_gain
+        Gain of the analog board's identification path (V/V).
+    settle_s
+        Time allowed for the servos to bring the joints to mid-range first.
+    """
+
+    joint: str
+    level_v: float = 0.5
+    clock_s: float = 0.05
+    samples: int = PERIOD
+    rotation: int = 0
+    output_limit_code: int | None = DEFAULT_OUTPUT_LIMIT_CODE
+    dac_channel: int = 0
+    identification_gain: float = 16.0
+    settle_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.joint not in JOINTS:
+            raise ValueError(f"joint must be one of {JOINTS}, got {self.joint!r}")
+        level = float(self.level_v)
+        if not (np.isfinite(level) and 0.0 < level <= 10.0):
+            raise ValueError(f"level_v must satisfy 0 < level_v <= 10 V, got {self.level_v!r}")
+        clock_timing(self.clock_s)
+        s = self.samples
+        if isinstance(s, bool) or int(s) != s or not 1 <= s <= PERIOD:
+            raise ValueError(f"samples must be an integer in 1..{PERIOD}, got {s!r}")
+        r = self.rotation
+        if isinstance(r, bool) or int(r) != r or not 0 <= r < PERIOD:
+            raise ValueError(f"rotation must be an integer in 0..{PERIOD - 1}, got {r!r}")
+        lim = self.output_limit_code
+        if lim is not None and (isinstance(lim, bool) or int(lim) != lim or not 0 < lim <= 2047):
+            raise ValueError(f"output_limit_code must be in 1..2047 or None, got {lim!r}")
+        if self.dac_channel not in (0, 1):
+            raise ValueError(f"dac_channel must be 0 or 1, got {self.dac_channel!r}")
+        gain = float(self.identification_gain)
+        if not (np.isfinite(gain) and gain > 0):
+            raise ValueError(f"identification_gain must be > 0, got {gain!r}")
+        if not 0.0 <= float(self.settle_s) <= 60.0:
+            raise ValueError(f"settle_s must be in 0..60 s, got {self.settle_s!r}")
+
+    @property
+    def simulated_s(self) -> float:
+        """Simulated duration of the excitation (s)."""
+        return self.samples * self.clock_s
+
+    def to_dict(self) -> dict:
+        return {
+            "joint": self.joint,
+            "level_v": self.level_v,
+            "clock_s": self.clock_s,
+            "samples": self.samples,
+            "rotation": self.rotation,
+            "output_limit_code": self.output_limit_code,
+            "dac_channel": self.dac_channel,
+            "identification_gain": self.identification_gain,
+            "settle_s": self.settle_s,
+        }
+
+
+def thesis_settings(joint: str, **overrides) -> ExperimentSettings:
+    """§4.7's settings for ``joint``, with any field overridden (None keeps the thesis's)."""
+    if joint not in THESIS_SETTINGS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    level, clock, samples = THESIS_SETTINGS[joint]
+    base = {"level_v": level, "clock_s": clock, "samples": samples}
+    base.update({k: v for k, v in overrides.items() if v is not None})
+    return ExperimentSettings(joint=joint, **base)
+
+
+def twin_parameters(twin, joint: str) -> dict:
+    """The twin's parameters that bear on the joint's linear model, read from the model.
+
+    Armature resistance, inductance and motor constant of the joint's ``dcmotor``
+    (``actuator_gainprm`` = [R, K], ``actuator_dynprm[0]`` = L/R), gear, the total joint
+    inertia at the present pose (``mj_fullM``, which includes the rotor armature × gear²),
+    viscous damping (joint ``dof_damping`` + actuator ``damping`` × gear²), pot gain,
+    the analog channel's identification gain and saturation, and the physics timestep.
+    """
+    import mujoco
+
+    if joint not in JOINTS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    arm = twin.arm
+    m, d = arm.model, arm.data
+    aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
+    jid = int(m.actuator_trnid[aid, 0])
+    dof = int(m.jnt_dofadr[jid])
+    gear = float(m.actuator_gear[aid, 0])
+    resistance, motor_k = (float(v) for v in m.actuator_gainprm[aid, :2])
+    inductance = float(m.actuator_dynprm[aid, 0]) * resistance
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    ch = twin.analog.channel(joint)
+    i = JOINTS.index(joint)
+    return {
+        "joint": joint,
+        "resistance_ohm": resistance,
+        "inductance_h": inductance,
+        "motor_constant_nm_per_a": motor_k,
+        "gear": gear,
+        "inertia_kg_m2": float(full[dof, dof]),
+        "damping_nms_per_rad": float(m.dof_damping[dof] + m.actuator_damping[aid] * gear**2),
+        "pot_v_per_rad": float(arm.pot_v_per_rad(i)),
+        "identification_gain": float(ch.identification_gain),
+        "saturation_v": [float(ch.sat_pos_v), float(ch.sat_neg_v)],
+        "physics_dt_s": float(arm.dt),
+        "analog_rate_hz": float(twin.analog.rate_hz),
+        "fixture": arm.fixture,
+        "joint_angles_rad": [float(v) for v in arm.joint_angles()],
+    }
+
+
+def _prepare(twin, settings: ExperimentSettings) -> None:
+    """Lab set-up: joints to mid-range by their servos, fixture, identification mode."""
+    host = twin.host
+    twin.analog.set_identification(settings.joint, False)
+    host.stport()
+    host.positn([0, 0, 0])
+    host.wait(settings.settle_s)
+    twin.set_fixture(settings.joint)
+    twin.analog.set_identification(
+        settings.joint,
+        True,
+        dac_channel=settings.dac_channel,
+        gain=settings.identification_gain,
+    )
+
+
+def run_experiment(
+    twin,
+    settings: ExperimentSettings,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+    restore: bool = True,
+) -> ExperimentRecord:
+    """Run SYSID2 on ``twin`` with ``settings``; returns the record (possibly cut short).
+
+    Parameters
+    ----------
+    twin
+        A :class:`twin.Twin` (powered).
+    settings
+        The run's settings.
+    progress
+        ``progress(samples_done, samples_requested)`` after every sample.
+    restore
+        Afterwards put the channel back in servo mode and remove the fixture.
+    """
+    if not twin.unit.powered:
+        raise ValueError("the controller unit is switched off: call twin.power_on() first")
+    joint = settings.joint
+    clock_us, interval = clock_timing(settings.clock_s)
+    codes = prbs_codes(settings.level_v, PERIOD, settings.rotation)[: settings.samples]
+    adc_channel = ARM_POT_CHANNELS[joint]
+    dac = settings.dac_channel
+    limit = settings.output_limit_code
+    n = settings.samples
+
+    _prepare(twin, settings)
+    params = twin_parameters(twin, joint)
+    date = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
+    host = twin.host
+    period = clock_us * interval * 1e-6
+    host.introff()
+    host.daout(dac, 0)
+    host.sttimeb(clock_us)
+    host.daswst(dac, interval, [int(c) for c in codes])
+    host.adswst([adc_channel, 999], interval, n, wait=False)
+    host.intron()
+    stopped = False
+    seen = 0
+    count = 0
+    while count < n:
+        host.wait(period)
+        count = host.adswab(0)
+        if count > seen:
+            if limit is not None:
+                new = np.abs(np.asarray(host.ad_buffer()[seen:count]))
+                over = np.nonzero(new > limit)[0]
+                if over.size:
+                    count = seen + int(over[0]) + 1
+                    stopped = True
+                    break
+            seen = count
+            if progress is not None:
+                progress(count, n)
+    host.daout(dac, 0)
+    host.introff()
+    if stopped:
+        host.adswab(1)
+    outputs = np.asarray(host.ad_buffer()[:count], dtype=np.int32)
+    if progress is not None:
+        progress(n, n)
+    if restore:
+        twin.analog.set_identification(joint, False)
+        twin.set_fixture(None)
+    return ExperimentRecord(
+        joint=joint,
+        input_codes=codes[:count],
+        output_codes=outputs,
+        clock_us=clock_us,
+        interval_clocks=interval,
+        level_v=float(settings.level_v),
+        rotation=int(settings.rotation),
+        requested_samples=n,
+        output_limit_code=limit,
+        stopped_by_limit=stopped,
+        dac_channel=dac,
+        adc_channel=adc_channel,
+        date_utc=date,
+        twin_parameters=params,
+    )
+
+
+def restart(
+    twin,
+    settings: ExperimentSettings,
+    delay: int,
+    *,
+    progress: Callable[[float, float], None] | None = None,
+) -> tuple[ExperimentSettings, ExperimentRecord]:
+    """SYSID2's "try again" with the PRBS delayed by ``delay`` (1..4094) samples.
+
+    The new rotation is ``(settings.rotation + delay) mod 4095``; the joints are brought
+    back to mid-range before the run. Returns the new settings and record.
+    """
+    if isinstance(delay, bool) or int(delay) != delay or not 1 <= delay <= PERIOD - 1:
+        raise ValueError(f"delay must be an integer in 1..{PERIOD - 1}, got {delay!r}")
+    new = replace(settings, rotation=(settings.rotation + int(delay)) % PERIOD)
+    return new, run_experiment(twin, new, progress=progress)

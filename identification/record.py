@@ -1,0 +1,192 @@
+"""The identification experiment record (thesis §4.5; SYSID2's SYSIO.DAT and SYSID.DAT).
+
+SYSID2 kept the input/output code pairs in ``SYSIO.DAT`` and the conditions (level V1,
+clock, sampling interval, date and time) in ``SYSID.DAT``. :class:`ExperimentRecord` holds
+both plus what the twin adds (joint, channels, rotation, output limit, whether the limit
+stopped the run, and the twin's parameters) and saves to one file.
+
+File format (``.npz``, numpy's zip of arrays, read with ``numpy.load(allow_pickle=False)``):
+
+``format``
+    0-d string array, ``"tasrobot-identification-record/1"``.
+``input_codes``, ``output_codes``
+    ``int32`` arrays of equal length: the Lab Master DAC codes sent (PRBS) and the ADC
+    codes sampled from the joint pot, pair ``k`` as SYSID2's ``X(k), Y(k)`` (the sample
+    ``y_k`` is converted before ``x_k`` is output at the same clock).
+``meta``
+    0-d string array holding a JSON object with every other field of
+    :class:`ExperimentRecord` (``joint``, ``clock_us``, ``interval_clocks``, ``level_v``,
+    ``rotation``, ``requested_samples``, ``output_limit_code``, ``stopped_by_limit``,
+    ``dac_channel``, ``adc_channel``, ``date_utc`` (ISO 8601), ``twin_parameters``).
+
+An existing file is never overwritten unless ``overwrite=True`` (SYSID2 opened its files
+``STATUS='NEW'``, which fails if they exist): :class:`FileExistsError` otherwise.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT"]
+
+FORMAT = "tasrobot-identification-record/1"
+#: Lab Master code scale (2048 codes per 10 V), for the volts views.
+CODES_PER_VOLT = 204.8
+
+_META_FIELDS = (
+    "joint",
+    "clock_us",
+    "interval_clocks",
+    "level_v",
+    "rotation",
+    "requested_samples",
+    "output_limit_code",
+    "stopped_by_limit",
+    "dac_channel",
+    "adc_channel",
+    "date_utc",
+    "twin_parameters",
+)
+
+
+@dataclass
+class ExperimentRecord:
+    """One PRBS experiment on one joint (SYSID2's data and conditions).
+
+    Attributes
+    ----------
+    joint
+        ``body``, ``shoulder`` or ``elbow``.
+    input_codes, output_codes
+        DAC codes sent and ADC codes sampled, equal length.
+    clock_us
+        Lab Master interrupt clock period (µs, SYSID2's CLOCK).
+    interval_clocks
+        Clocks between samples (SYSID2's INTVAL).
+    level_v
+        PRBS level V1 (V).
+    rotation
+        Delay of the PRBS start (SYSID2's NSTART; 0 = as generated).
+    requested_samples
+        Samples asked for.
+    output_limit_code
+        Safety limit on |output code|, or None.
+    stopped_by_limit
+        True if the limit ended the run early.
+    dac_channel, adc_channel
+        Lab Master channels used.
+    date_utc
+        ISO 8601 date and time of the run.
+    twin_parameters
+        JSON-ready dict of the twin's set-up and model parameters.
+    """
+
+    joint: str
+    input_codes: np.ndarray
+    output_codes: np.ndarray
+    clock_us: int
+    interval_clocks: int
+    level_v: float
+    rotation: int = 0
+    requested_samples: int = 0
+    output_limit_code: int | None = None
+    stopped_by_limit: bool = False
+    dac_channel: int = 0
+    adc_channel: int = 6
+    date_utc: str = ""
+    twin_parameters: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.input_codes = np.asarray(self.input_codes, dtype=np.int32)
+        self.output_codes = np.asarray(self.output_codes, dtype=np.int32)
+        if self.input_codes.ndim != 1 or self.input_codes.shape != self.output_codes.shape:
+            raise ValueError(
+                "input_codes and output_codes must be 1-D arrays of equal length, got "
+                f"{self.input_codes.shape} and {self.output_codes.shape}"
+            )
+        if int(self.clock_us) <= 0 or int(self.interval_clocks) <= 0:
+            raise ValueError("clock_us and interval_clocks must be positive integers")
+
+    @property
+    def samples(self) -> int:
+        """Number of input/output pairs kept."""
+        return int(self.input_codes.size)
+
+    @property
+    def sample_interval_s(self) -> float:
+        """Sampling interval T = clock × interval (s)."""
+        return int(self.clock_us) * int(self.interval_clocks) / 1e6
+
+    @property
+    def input_v(self) -> np.ndarray:
+        """DAC output voltages (V)."""
+        return self.input_codes / CODES_PER_VOLT
+
+    @property
+    def output_v(self) -> np.ndarray:
+        """Pot voltages as sampled (V)."""
+        return self.output_codes / CODES_PER_VOLT
+
+    @property
+    def times_s(self) -> np.ndarray:
+        """Sample times from the first sample (s)."""
+        return np.arange(self.samples) * self.sample_interval_s
+
+    def meta(self) -> dict:
+        """Every field but the code arrays, JSON-ready."""
+        out = {name: getattr(self, name) for name in _META_FIELDS}
+        out["clock_us"] = int(out["clock_us"])
+        out["interval_clocks"] = int(out["interval_clocks"])
+        out["level_v"] = float(out["level_v"])
+        out["rotation"] = int(out["rotation"])
+        out["requested_samples"] = int(out["requested_samples"])
+        out["stopped_by_limit"] = bool(out["stopped_by_limit"])
+        if out["output_limit_code"] is not None:
+            out["output_limit_code"] = int(out["output_limit_code"])
+        return out
+
+    def to_dict(self) -> dict:
+        """Summary for JSON output (metadata, sample count and interval; no arrays)."""
+        out = self.meta()
+        out["samples"] = self.samples
+        out["sample_interval_s"] = self.sample_interval_s
+        return out
+
+    def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
+        """Write the record to ``path`` (``.npz``); refuses to replace a file unless asked."""
+        path = Path(path)
+        buf = io.BytesIO()
+        np.savez(
+            buf,
+            format=np.array(FORMAT),
+            input_codes=self.input_codes,
+            output_codes=self.output_codes,
+            meta=np.array(json.dumps(self.meta(), sort_keys=True)),
+        )
+        mode = "wb" if overwrite else "xb"
+        try:
+            with open(path, mode) as fh:
+                fh.write(buf.getvalue())
+        except FileExistsError:
+            raise FileExistsError(f"{path} exists; pass overwrite=True to replace it") from None
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> ExperimentRecord:
+        """Read a record written by :meth:`save`."""
+        path = Path(path)
+        with np.load(path, allow_pickle=False) as data:
+            names = set(data.files)
+            if "format" not in names or str(data["format"]) != FORMAT:
+                raise ValueError(f"{path} is not a {FORMAT} file")
+            meta = json.loads(str(data["meta"]))
+            return cls(
+                input_codes=data["input_codes"],
+                output_codes=data["output_codes"],
+                **{k: meta[k] for k in _META_FIELDS},
+            )

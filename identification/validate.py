@@ -1,0 +1,319 @@
+"""Validation of an identified ARX model (thesis §4.7, SYSID3's modelled output, eq. 4.7-4).
+
+* :func:`simulate` — the model's own output driven by the recorded input (SYSID3's
+  ``Y(J) = Σ THETA·X + Σ THETA·Y`` loop on the model's past outputs, not the measured
+  ones).
+* The output error ``y − ŷ`` is the equation error filtered by ``1/(1 − A1 z⁻¹ − A2 z⁻²
+  − A3 z⁻³)`` (eq. 4.7-4): with an integrator in the model a non-zero-mean equation error
+  accumulates, which is the drift of Fig. 4.7-2.
+* :func:`fit_percent` — NRMSE fit, ``100·(1 − ‖y − ŷ‖/‖y − mean(y)‖)`` (the figure
+  MATLAB's ``compare`` reports).
+* :func:`refine_output_error` — minimises the sum of squared output errors from the
+  least-squares estimate (the thesis used steepest descent and found a ~2% change; here
+  ``scipy.optimize.least_squares``, trust-region reflective) and reports how far each
+  parameter moved.
+* :func:`refine_integrator_model` — the same output-error fit inside the thesis's model
+  class (eq. 5.2-5): ``G(s) = k/(s(T3 s + 1)(T4 s + 1))`` sampled with a zero-order hold
+  (:func:`zoh_integrator_model`), so the result always has a real ZOH pre-image. Used
+  when the free ARX fit lands on poles with none (friction and quantisation can put a
+  fast pole on the negative real axis).
+
+Decision: SYSID3 starts the simulation from ``Y(1) = 0`` with no past input. That equals
+``initial="zero"`` here. The default ``initial="record"`` takes the first ``n`` simulated
+samples from the record (``n = max(na, nb+nk−1)``), so a record that does not start at
+code 0 (the joint rarely sits exactly mid-range) is not charged a constant offset that
+an integrating model keeps for ever.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from .arx import ArxModel, regressors
+
+__all__ = [
+    "Validation",
+    "OutputErrorRefinement",
+    "simulate",
+    "output_error",
+    "equation_error",
+    "fit_percent",
+    "validate",
+    "refine_output_error",
+    "zoh_integrator_model",
+    "refine_integrator_model",
+]
+
+
+def _check_initial(initial: str) -> None:
+    if initial not in ("record", "zero"):
+        raise ValueError(f"initial must be 'record' or 'zero', got {initial!r}")
+
+
+def simulate(
+    model: ArxModel, x: np.ndarray, y: np.ndarray | None = None, *, initial: str = "record"
+) -> np.ndarray:
+    """The model's simulated output for input ``x``.
+
+    Parameters
+    ----------
+    model
+        ARX model.
+    x
+        Input record.
+    y
+        Measured output (needed for ``initial="record"``).
+    initial
+        ``"record"``: the first ``model.order`` samples are the measured ones;
+        ``"zero"``: zero initial state and ``ŷ_0 = 0`` (SYSID3).
+    """
+    _check_initial(initial)
+    x = np.asarray(x, dtype=float)
+    num, den = model.filter_coefficients()
+    if initial == "zero":
+        return scipy.signal.lfilter(num, den, x)
+    if y is None:
+        raise ValueError("y is required for initial='record'")
+    y = np.asarray(y, dtype=float)
+    if y.shape != x.shape:
+        raise ValueError(f"x and y must have the same length, got {x.size} and {y.size}")
+    n = model.order
+    if x.size <= n:
+        raise ValueError(f"too few samples: {x.size} given, more than {n} needed")
+    zi = scipy.signal.lfiltic(num, den, y[:n][::-1], x[:n][::-1])
+    out = np.empty_like(x)
+    out[:n] = y[:n]
+    out[n:], _ = scipy.signal.lfilter(num, den, x[n:], zi=zi)
+    return out
+
+
+def output_error(
+    model: ArxModel, x: np.ndarray, y: np.ndarray, *, initial: str = "record"
+) -> np.ndarray:
+    """Output error ``y − ŷ`` (eq. 4.7-4)."""
+    return np.asarray(y, dtype=float) - simulate(model, x, y, initial=initial)
+
+
+def equation_error(model: ArxModel, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """A-posteriori equation error ``y_k − H_k θ`` of eq. 4.3-8 (zeros for the first n)."""
+    h, target = regressors(x, y, len(model.a), len(model.b), model.nk)
+    out = np.zeros(np.size(y))
+    out[model.order :] = target - h @ model.theta
+    return out
+
+
+def fit_percent(y: np.ndarray, y_model: np.ndarray) -> float:
+    """NRMSE fit in percent, 100 for a perfect match, 0 for the mean, negative if worse."""
+    y = np.asarray(y, dtype=float)
+    y_model = np.asarray(y_model, dtype=float)
+    spread = np.linalg.norm(y - y.mean())
+    if spread == 0.0:
+        raise ValueError("fit_percent needs a measured output that varies")
+    return float(100.0 * (1.0 - np.linalg.norm(y - y_model) / spread))
+
+
+@dataclass
+class Validation:
+    """Simulated output, both errors and the fit of one model on one record."""
+
+    simulated: np.ndarray
+    output_error: np.ndarray
+    equation_error: np.ndarray
+    fit_percent: float
+    equation_error_mean: float
+    equation_error_rms: float
+    output_error_rms: float
+
+    def to_dict(self) -> dict:
+        return {
+            "fit_percent": self.fit_percent,
+            "equation_error_mean": self.equation_error_mean,
+            "equation_error_rms": self.equation_error_rms,
+            "output_error_rms": self.output_error_rms,
+        }
+
+
+def validate(
+    model: ArxModel, x: np.ndarray, y: np.ndarray, *, initial: str = "record"
+) -> Validation:
+    """Simulate ``model`` on the record and collect the errors and the fit."""
+    sim = simulate(model, x, y, initial=initial)
+    y = np.asarray(y, dtype=float)
+    oe = y - sim
+    ee = equation_error(model, x, y)
+    tail = ee[model.order :]
+    return Validation(
+        simulated=sim,
+        output_error=oe,
+        equation_error=ee,
+        fit_percent=fit_percent(y, sim),
+        equation_error_mean=float(tail.mean()),
+        equation_error_rms=float(np.sqrt(np.mean(tail**2))),
+        output_error_rms=float(np.sqrt(np.mean(oe**2))),
+    )
+
+
+@dataclass
+class OutputErrorRefinement:
+    """Result of :func:`refine_output_error`.
+
+    ``change_percent[i]`` is ``100·(θ_i,OE − θ_i,LS)/|θ_i,LS|``; ``max_change_percent``
+    is the largest magnitude; ``norm_change_percent`` is ``100·‖Δθ‖/‖θ_LS‖``.
+    """
+
+    start: ArxModel
+    model: ArxModel
+    fit_before_percent: float
+    fit_after_percent: float
+    change_percent: np.ndarray
+    max_change_percent: float
+    norm_change_percent: float
+    evaluations: int
+    converged: bool
+    structure: str = "arx"
+
+    def to_dict(self) -> dict:
+        return {
+            "structure": self.structure,
+            "fit_before_percent": self.fit_before_percent,
+            "fit_after_percent": self.fit_after_percent,
+            "change_percent": self.change_percent.tolist(),
+            "max_change_percent": self.max_change_percent,
+            "norm_change_percent": self.norm_change_percent,
+            "evaluations": self.evaluations,
+            "converged": self.converged,
+            "model": self.model.to_dict(),
+        }
+
+
+def refine_output_error(
+    model: ArxModel,
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    initial: str = "record",
+    max_evaluations: int = 200,
+) -> OutputErrorRefinement:
+    """Minimise ``Σ (y − ŷ(θ))²`` starting from ``model`` (normally the LS estimate)."""
+    _check_initial(initial)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    nb = len(model.b)
+    theta0 = model.theta
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    big = 1e6 * (np.abs(y).max() + 1.0)
+
+    def make(theta: np.ndarray) -> ArxModel:
+        return ArxModel(b=theta[:nb].copy(), a=theta[nb:].copy(), dt=model.dt, nk=model.nk)
+
+    def residual(u: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            err = output_error(make(u * scale), x, y, initial=initial)
+        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
+
+    sol = scipy.optimize.least_squares(
+        residual, theta0 / scale, method="trf", x_scale="jac", max_nfev=max_evaluations
+    )
+    theta = sol.x * scale
+    refined = make(theta)
+    change = 100.0 * (theta - theta0) / np.abs(scale)
+    return OutputErrorRefinement(
+        start=model,
+        model=refined,
+        fit_before_percent=fit_percent(y, simulate(model, x, y, initial=initial)),
+        fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
+        change_percent=change,
+        max_change_percent=float(np.max(np.abs(change))),
+        norm_change_percent=float(100.0 * np.linalg.norm(theta - theta0) / np.linalg.norm(theta0)),
+        evaluations=int(sol.nfev),
+        converged=bool(sol.success),
+    )
+
+
+def zoh_integrator_model(k: float, t3: float, t4: float, dt: float) -> ArxModel:
+    """ZOH sampling of ``k/(s(T3 s + 1)(T4 s + 1))`` as an ARX(3,3,1) model (exact).
+
+    From the step response ``y(t) = k[t − (T3+T4) + (T3² e^{−t/T3} − T4² e^{−t/T4})/(T3−T4)]``:
+    ``G(z) = k[T/(z−1) − (T3+T4) + (T3²(z−1)/(z−c3) − T4²(z−1)/(z−c4))/(T3−T4)]`` with
+    ``c_i = e^{−T/T_i}``. Equal time constants are separated by 1e-7 relative.
+    """
+    if not (t3 > 0 and t4 > 0 and dt > 0):
+        raise ValueError(f"T3, T4 and dt must be > 0, got {t3}, {t4}, {dt}")
+    if abs(t3 - t4) < 1e-7 * max(t3, t4):
+        t4 = t3 * (1 + 1e-7)
+    c3, c4 = np.exp(-dt / t3), np.exp(-dt / t4)
+    z1 = np.array([1.0, -1.0])
+    p3 = np.array([1.0, -c3])
+    p4 = np.array([1.0, -c4])
+    den = np.polymul(z1, np.polymul(p3, p4))
+    z1sq = np.polymul(z1, z1)
+    num = np.polysub(dt * np.polymul(p3, p4), (t3 + t4) * den)
+    num = np.polyadd(num, t3**2 / (t3 - t4) * np.polymul(z1sq, p4))
+    num = np.polysub(num, t4**2 / (t3 - t4) * np.polymul(z1sq, p3))
+    num = k * np.r_[np.zeros(4 - len(num)), num]
+    return ArxModel(b=num[1:].copy(), a=-den[1:].copy(), dt=dt)
+
+
+def refine_integrator_model(
+    x: np.ndarray,
+    y: np.ndarray,
+    dt: float,
+    *,
+    start: tuple[float, float, float],
+    initial: str = "record",
+    reference: ArxModel | None = None,
+    max_evaluations: int = 200,
+) -> OutputErrorRefinement:
+    """Output-error fit of ``k/(s(T3 s+1)(T4 s+1))`` (ZOH-sampled) from ``start``.
+
+    Parameters
+    ----------
+    start
+        Initial ``(k, T3, T4)``, k in output units per input unit per second.
+    reference
+        The model the change is measured from (normally the least-squares estimate);
+        default the start model.
+    """
+    _check_initial(initial)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    k0, t30, t40 = (float(v) for v in start)
+    if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
+        raise ValueError(f"start must be (k, T3 > 0, T4 > 0), got {start!r}")
+    big = 1e6 * (np.abs(y).max() + 1.0)
+
+    def make(p: np.ndarray) -> ArxModel:
+        return zoh_integrator_model(p[0], np.exp(p[1]), np.exp(p[2]), dt)
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            err = output_error(make(p), x, y, initial=initial)
+        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
+
+    p0 = np.array([k0, np.log(t30), np.log(t40)])
+    sol = scipy.optimize.least_squares(
+        residual, p0, method="trf", x_scale="jac", max_nfev=max_evaluations
+    )
+    refined = make(sol.x)
+    ref = reference if reference is not None else make(p0)
+    theta0 = ref.theta
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    change = 100.0 * (refined.theta - theta0) / scale
+    return OutputErrorRefinement(
+        start=ref,
+        model=refined,
+        fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
+        fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
+        change_percent=change,
+        max_change_percent=float(np.max(np.abs(change))),
+        norm_change_percent=float(
+            100.0 * np.linalg.norm(refined.theta - theta0) / np.linalg.norm(theta0)
+        ),
+        evaluations=int(sol.nfev),
+        converged=bool(sol.success),
+        structure="zoh-integrator",
+    )

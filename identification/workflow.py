@@ -1,0 +1,572 @@
+"""The identification programme of §4.7 for one joint, and for the three (thesis ch. 4).
+
+:func:`identify_joint` runs, on a :class:`twin.Twin`: the SYSID2 experiment
+(:mod:`identification.experiment`) → SYSID3's recursive least squares from θ0 and P0 = p·I
+(:mod:`identification.arx`) → the model's simulated output, errors and fit, and the
+output-error refinement from the least-squares estimate (:mod:`identification.validate`,
+the thesis's steepest descent) → ZOH conversion with the pole next to z = 1 taken as an
+exact integrator (:mod:`identification.d2c`, App. C case 2, eq. 5.1-1) → comparison with
+
+* the twin's own linearised model: the joint's ``dcmotor`` read from the compiled MJCF,
+  ``θ/V = N·K/(s[(L s + R)(J s + b) + N²K²])`` with gear N, motor constant K, armature
+  resistance R and inductance L, joint inertia J (``mj_fullM`` at the experiment's pose,
+  rotor armature included) and viscous damping b, times the pot gain and the
+  identification gain. Dry friction (the LuGre dead-space) and cogging are left out: they
+  are the non-linearity the thesis linearises away (§4.2);
+* the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s (facts item 7), with
+  the ZOH-correct gain, labelled as the thesis's;
+* the velocity constant the thesis's step test (§5.2, Table 5.2-2) measures on the twin
+  (:func:`twin.measure.step_test`), times the identification gain.
+
+Decision and evidence (the fit step): on the twin, the ADC's ±½-code quantisation acts as
+white output noise and the dry friction as an input-dependent disturbance, and
+equation-error least squares is then biased: on a linear simulation of the body with
+quantised output the two fast poles came out near 0.44 and −0.29 instead of 0.38 and
+0.10, and −0.29 has no real ZOH pre-image; the free ARX(3,3,1) output-error refinement
+fixed that record but on the friction-laden twin it also lands on negative or
+near-cancelling poles. The reported model is therefore the output-error fit inside the
+thesis's own model class, ``k/(s(T3 s+1)(T4 s+1))`` sampled by ZOH (eq. 5.2-5; §5.1 treats
+the zeros as parametric errors), started from the refined ARX, from the RLS estimate and
+from a generic guess, best fit kept; it is an ARX(3,3,1) in eq. 4.3-8's
+parametrisation with an exact real pre-image. The RLS model and the free output-error
+ARX model are reported beside it with their conversions (or why there is none). The
+thesis saw only a ~2% change from its refinement.
+
+The dead-space explanation is measured, not assumed: dry friction costs a moving joint
+roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`` is about
+``k_linear·(1 − V_f/V)``. The step test drives with the saturation ``Q`` (≈12 V) and the
+PRBS with ``G_id·V1`` (8 V at 0.5 V), and each gives its own ``V_f``; both are reported.
+
+:func:`identify_joints` runs the three joints, in two worker processes by default (the
+machine has two cores), for the demo and the bench.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from . import arx, d2c, validate
+from .experiment import JOINTS, ExperimentSettings, run_experiment, thesis_settings
+from .record import ExperimentRecord
+
+__all__ = [
+    "THESIS_DISCRETE",
+    "THESIS_DT_S",
+    "LinearisedModel",
+    "IdentificationResult",
+    "linearised_model",
+    "thesis_reference",
+    "estimate",
+    "analyse_record",
+    "identify_joint",
+    "identify_joints",
+    "log_to_recording",
+]
+
+#: Eqs 4.7-1..3: numerator (z², z, 1) and poles of G(z), the thesis's reference only.
+THESIS_DISCRETE = {
+    "body": ([0.02507851, 0.03633119, 0.02122747], [0.9999464, 0.0972323, 0.3817543]),
+    "shoulder": ([0.08505298, 0.15495700, 0.08702245], [0.9998622, 0.2744630, 0.1776742]),
+    "elbow": ([0.12504890, 0.17420570, 0.05432743], [0.9990688, 0.5215821, 0.0080810]),
+}
+#: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c (facts item 7).
+THESIS_DT_S = 0.05
+
+Progress = Callable[[float, float], None]
+
+
+@dataclass(frozen=True)
+class LinearisedModel:
+    """The twin's joint, linearised: ``k/(s(T3 s + 1)(T4 s + 1))`` pot V per DAC V.
+
+    With complex poles ``T3``/``T4`` are None and ``form`` holds ``wn`` and ``zeta``.
+    """
+
+    k: float
+    T3: float | None
+    T4: float | None
+    identification_gain: float
+    tf: control.TransferFunction = field(repr=False)
+    form: d2c.ThesisForm | None = field(default=None, repr=False)
+
+    @property
+    def motor_k(self) -> float:
+        """Velocity constant per armature volt (pot V/s per V), ``k / G_id``."""
+        return self.k / self.identification_gain
+
+    def to_dict(self) -> dict:
+        out = {
+            "k": self.k,
+            "T3": self.T3,
+            "T4": self.T4,
+            "identification_gain": self.identification_gain,
+            "motor_k": self.motor_k,
+        }
+        if self.form is not None and self.T3 is None:
+            out.update({"wn": self.form.wn, "zeta": self.form.zeta})
+        return out
+
+
+def linearised_model(params: dict) -> LinearisedModel:
+    """The linear model from :func:`identification.experiment.twin_parameters`' dict."""
+    n = params["gear"]
+    kt = params["motor_constant_nm_per_a"]
+    r = params["resistance_ohm"]
+    ind = params["inductance_h"]
+    j = params["inertia_kg_m2"]
+    b = params["damping_nms_per_rad"]
+    g_id = params["identification_gain"]
+    quad = np.array([ind * j, ind * b + r * j, r * b + n * n * kt * kt])
+    k = g_id * params["pot_v_per_rad"] * n * kt / quad[2]
+    g = control.tf([k], np.polymul(quad / quad[2], [1.0, 0.0]))
+    form = d2c.thesis_form(g)
+    return LinearisedModel(
+        k=float(k), T3=form.T3, T4=form.T4, identification_gain=g_id, tf=g, form=form
+    )
+
+
+def thesis_reference(joint: str) -> dict:
+    """The thesis's model of ``joint``: eq. 4.7-x and its conversion (T = 0.05 s)."""
+    if joint not in THESIS_DISCRETE:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    num, poles = THESIS_DISCRETE[joint]
+    gz = control.tf(num, np.real(np.poly(poles)), THESIS_DT_S)
+    form = d2c.thesis_form(d2c.appendix_c(gz, integrator=True))
+    from twin.measure import THESIS as STEP_THESIS
+
+    return {
+        "source": f"thesis eq. 4.7-{JOINTS.index(joint) + 1} converted with "
+        f"T = {THESIS_DT_S:g} s (App. C case 2)",
+        "discrete_num": list(num),
+        "discrete_poles": list(poles),
+        **form.to_dict(),
+        "step_test_k": STEP_THESIS[joint]["k"],
+    }
+
+
+@dataclass
+class IdentificationResult:
+    """Everything one joint's identification produced (see the module docstring)."""
+
+    joint: str
+    settings: ExperimentSettings
+    record: ExperimentRecord
+    rls: arx.RlsResult
+    validation_rls: validate.Validation
+    refinement: validate.OutputErrorRefinement
+    validation: validate.Validation
+    discrete: arx.ArxModel
+    continuous: control.TransferFunction
+    form: d2c.ThesisForm
+    rls_form: d2c.ThesisForm | None
+    rls_conversion_error: str | None
+    arx_refinement: validate.OutputErrorRefinement
+    arx_form: d2c.ThesisForm | None
+    arx_conversion_error: str | None
+    linearised: LinearisedModel
+    step_test_k: float | None
+    thesis: dict
+    conversion_note: str | None
+    wall_s: float
+    simulated_s: float
+    window: float
+    p0: float
+
+    @property
+    def dt(self) -> float:
+        return self.record.sample_interval_s
+
+    def time_constant_errors(self) -> dict:
+        """Relative errors of T3, T4 against the twin's linear model and the thesis."""
+        lin, th, f = self.linearised, self.thesis, self.form
+
+        def rel(a: float | None, b: float | None) -> float | None:
+            return None if a is None or b is None else a / b - 1.0
+
+        return {
+            "T3_vs_twin": rel(f.T3, lin.T3),
+            "T4_vs_twin": rel(f.T4, lin.T4),
+            "T3_vs_thesis": rel(f.T3, th["T3"]),
+            "T4_vs_thesis": rel(f.T4, th["T4"]),
+        }
+
+    def gain_comparison(self) -> dict:
+        """Identified k against G_id × step-test k and the linear k; friction voltages."""
+        lin = self.linearised
+        g_id = lin.identification_gain
+        out: dict = {
+            "k_identified": self.form.k,
+            "k_linearised": lin.k,
+            "identified_over_linearised": self.form.k / lin.k,
+            "prbs_drive_v": g_id * self.settings.level_v,
+            "prbs_friction_v": g_id * self.settings.level_v * (1.0 - self.form.k / lin.k),
+        }
+        if self.step_test_k is not None:
+            from twin.measure import THESIS_STEP_VOLTAGE
+
+            q = THESIS_STEP_VOLTAGE[self.joint]
+            out.update(
+                {
+                    "step_test_k": self.step_test_k,
+                    "step_test_q_v": q,
+                    "gid_times_step_k": g_id * self.step_test_k,
+                    "identified_over_gid_step_k": self.form.k / (g_id * self.step_test_k),
+                    "step_friction_v": q * (1.0 - self.step_test_k / lin.motor_k),
+                }
+            )
+        return out
+
+    def dead_space_note(self) -> str:
+        """One paragraph: how far the dead-space moved the gain, and why."""
+        g = self.gain_comparison()
+        text = (
+            f"identified k = {g['k_identified']:.4g} is"
+            f" {100 * g['identified_over_linearised']:.1f}%"
+            f" of the twin's linear k = {g['k_linearised']:.4g}: moving under the PRBS drive"
+            f" of ±{g['prbs_drive_v']:.3g} V the joint behaves as if dry friction (the"
+            f" dead-space) took {g['prbs_friction_v']:.3g} V of it."
+        )
+        if "step_test_k" in g:
+            text += (
+                f" The step test drives with Q = {g['step_test_q_v']:.4g} V and loses"
+                f" {g['step_friction_v']:.3g} V, so its k = {g['step_test_k']:.4g} is"
+                f" {100 * (1 - g['step_test_k'] / self.linearised.motor_k):.1f}% below"
+                f" linear; identified/(G_id·k_step) = {g['identified_over_gid_step_k']:.3f}."
+                " The two gains differ because the friction's share of the drive differs"
+                " between the experiments (and with position along the range)."
+            )
+        return text
+
+    def to_dict(self) -> dict:
+        """JSON-ready result with the keys ``tasrobot identify --json`` promises."""
+        gd = self.discrete.tf()
+        gc = self.continuous
+        num_c = np.asarray(gc.num[0][0], dtype=float)
+        den_c = np.asarray(gc.den[0][0], dtype=float)
+        return {
+            "joint": self.joint,
+            "dt": self.dt,
+            "samples": self.record.samples,
+            "requested_samples": self.record.requested_samples,
+            "stopped_by_limit": self.record.stopped_by_limit,
+            "fit_percent": self.validation.fit_percent,
+            "fit_percent_rls": self.validation_rls.fit_percent,
+            "discrete": {
+                "num": np.asarray(gd.num[0][0], dtype=float).tolist(),
+                "den": np.asarray(gd.den[0][0], dtype=float).tolist(),
+                "B": self.discrete.b.tolist(),
+                "A": self.discrete.a.tolist(),
+            },
+            "discrete_rls": self.rls.model.to_dict(),
+            "continuous": {
+                "num": num_c.tolist(),
+                "den": den_c.tolist(),
+                "k": self.form.k,
+                "T3": self.form.T3,
+                "T4": self.form.T4,
+                "b1": self.form.b1,
+                "b2": self.form.b2,
+            },
+            "conversion_note": self.conversion_note,
+            "continuous_rls": None if self.rls_form is None else self.rls_form.to_dict(),
+            "continuous_rls_error": self.rls_conversion_error,
+            "discrete_arx_oe": self.arx_refinement.model.to_dict(),
+            "fit_percent_arx_oe": self.arx_refinement.fit_after_percent,
+            "continuous_arx_oe": None if self.arx_form is None else self.arx_form.to_dict(),
+            "continuous_arx_oe_error": self.arx_conversion_error,
+            "refinement": {k: v for k, v in self.refinement.to_dict().items() if k != "model"},
+            "twin_linearised": self.linearised.to_dict(),
+            "thesis": self.thesis,
+            "time_constant_errors": self.time_constant_errors(),
+            "gain": self.gain_comparison(),
+            "dead_space_note": self.dead_space_note(),
+            "settings": self.settings.to_dict(),
+            "window": self.window,
+            "p0": self.p0,
+            "p_diag_final": np.diag(self.rls.p_final).tolist(),
+            "record": self.record.to_dict(),
+            "wall_s": self.wall_s,
+            "simulated_s": self.simulated_s,
+        }
+
+
+def estimate(
+    record: ExperimentRecord, *, window: float = 1.0, p0: float = 100.0, theta0: float = 0.0
+) -> tuple[arx.RlsResult, validate.OutputErrorRefinement]:
+    """SYSID3's RLS on a record, then the output-error refinement from its estimate."""
+    x = record.input_codes.astype(float)
+    y = record.output_codes.astype(float)
+    rls = arx.recursive_least_squares(
+        x, y, record.sample_interval_s, window=window, theta0=theta0, p0=p0
+    )
+    return rls, validate.refine_output_error(rls.model, x, y)
+
+
+def identify_joint(
+    twin,
+    joint: str,
+    *,
+    settings: ExperimentSettings | None = None,
+    window: float = 1.0,
+    p0: float = 100.0,
+    step_test: bool = True,
+    progress: Progress | None = None,
+) -> IdentificationResult:
+    """The §4.7 programme for one joint on ``twin``.
+
+    Parameters
+    ----------
+    twin
+        A powered :class:`twin.Twin`.
+    joint
+        ``body``, ``shoulder`` or ``elbow``.
+    settings
+        Experiment settings; default :func:`thesis_settings` for the joint.
+    window, p0
+        RLS window factor δ and initial P = p0·I (θ0 = 0, as §4.7).
+    step_test
+        Also measure the step-test velocity constant on a separate arm (§5.2).
+    progress
+        ``progress(done, total)``; total is the sample count plus 3 (estimation,
+        refinement, conversion and comparison).
+    """
+    if joint not in JOINTS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    settings = settings if settings is not None else thesis_settings(joint)
+    if settings.joint != joint:
+        raise ValueError(f"settings are for {settings.joint!r}, not {joint!r}")
+    total = settings.samples + 3
+    t0 = time.perf_counter()
+    sim0 = twin.time
+
+    def exp_progress(done: float, _total: float) -> None:
+        if progress is not None:
+            progress(done, total)
+
+    record = run_experiment(twin, settings, progress=exp_progress)
+    return analyse_record(
+        record,
+        settings=settings,
+        window=window,
+        p0=p0,
+        step_test=step_test,
+        progress=progress,
+        simulated_s=twin.time - sim0,
+        _t0=t0,
+    )
+
+
+def analyse_record(
+    record: ExperimentRecord,
+    *,
+    settings: ExperimentSettings | None = None,
+    window: float = 1.0,
+    p0: float = 100.0,
+    step_test: bool = True,
+    progress: Progress | None = None,
+    simulated_s: float | None = None,
+    _t0: float | None = None,
+) -> IdentificationResult:
+    """Everything after the experiment: estimation, refinement, conversion, comparison.
+
+    Works on a saved :class:`~identification.record.ExperimentRecord` as well (its
+    ``twin_parameters`` give the linearised model); ``settings`` default to the record's.
+    """
+    t0 = time.perf_counter() if _t0 is None else _t0
+    joint = record.joint
+    if settings is None:
+        settings = ExperimentSettings(
+            joint=joint,
+            level_v=record.level_v,
+            clock_s=record.sample_interval_s,
+            samples=max(1, min(4095, record.requested_samples or record.samples)),
+            rotation=record.rotation,
+            output_limit_code=record.output_limit_code,
+            dac_channel=record.dac_channel,
+            identification_gain=record.twin_parameters.get("identification_gain", 16.0),
+        )
+    total = settings.samples + 3
+    simulated = record.samples * record.sample_interval_s if simulated_s is None else simulated_s
+    rls, refinement = estimate(record, window=window, p0=p0)
+    if progress is not None:
+        progress(settings.samples + 1, total)
+    x = record.input_codes.astype(float)
+    y = record.output_codes.astype(float)
+    val_rls = validate.validate(rls.model, x, y)
+    val = validate.validate(refinement.model, x, y)
+    if progress is not None:
+        progress(settings.samples + 2, total)
+    arx_oe = refinement
+    try:
+        arx_form = d2c.thesis_form(d2c.d2c(arx_oe.model.tf(), integrator=True))
+        arx_error = None
+    except ValueError as exc:
+        arx_form, arx_error = None, str(exc)
+    try:
+        rls_form = d2c.thesis_form(d2c.d2c(rls.model.tf(), integrator=True))
+        rls_error = None
+    except ValueError as exc:
+        rls_form, rls_error = None, str(exc)
+    # The reported model: output error inside the thesis's class (eq. 5.2-5), from the
+    # best of three starts (the refined ARX, the RLS estimate, a generic guess).
+    dt = record.sample_interval_s
+    starts = {_start_guess(arx_oe.model), _start_guess(rls.model), (1.0, dt / 4.0, dt)}
+    fits = [
+        validate.refine_integrator_model(x, y, dt, start=st, reference=rls.model) for st in starts
+    ]
+    refinement = max(fits, key=lambda f: f.fit_after_percent)
+    val = validate.validate(refinement.model, x, y)
+    continuous = d2c.d2c(refinement.model.tf(), integrator=True)
+    form = d2c.thesis_form(continuous)
+    model = refinement.model
+    note = (
+        "reported model: output-error fit of k/(s(T3 s+1)(T4 s+1)) (eq. 5.2-5; §5.1 treats "
+        f"the zeros as parametric errors), fit {refinement.fit_after_percent:.2f} %; the "
+        f"free ARX(3,3,1) output-error model fits {arx_oe.fit_after_percent:.2f} % and "
+        + (
+            f"converts to {arx_form}"
+            if arx_form is not None
+            else f"has no usable ZOH pre-image ({arx_error})"
+        )
+    )
+    lin = linearised_model(record.twin_parameters)
+    k_step = None
+    if step_test:
+        from twin.arm import Arm
+        from twin.measure import step_test as _step_test
+
+        k_step = float(_step_test(Arm(), joint).k)
+    if progress is not None:
+        progress(total, total)
+    return IdentificationResult(
+        joint=joint,
+        settings=settings,
+        record=record,
+        rls=rls,
+        validation_rls=val_rls,
+        refinement=refinement,
+        validation=val,
+        discrete=model,
+        continuous=continuous,
+        form=form,
+        rls_form=rls_form,
+        rls_conversion_error=rls_error,
+        arx_refinement=arx_oe,
+        arx_form=arx_form,
+        arx_conversion_error=arx_error,
+        linearised=lin,
+        step_test_k=k_step,
+        thesis=thesis_reference(joint),
+        conversion_note=note,
+        wall_s=time.perf_counter() - t0,
+        simulated_s=simulated,
+        window=window,
+        p0=p0,
+    )
+
+
+def _start_guess(model: arx.ArxModel) -> tuple[float, float, float]:
+    """Starting ``(k, T3, T4)`` for the structured fit from an ARX estimate.
+
+    k: the velocity constant ``N(1)/(q(1)·T)`` with ``q`` the denominator with its pole
+    nearest 1 divided out (App. C's F1/T, defined whatever the other poles are); T3, T4:
+    from the other two poles when they are real and in (0, 1), else T/4 and T.
+    """
+    num, den = model.filter_coefficients()
+    poles = np.roots(den)
+    i = int(np.argmin(np.abs(poles - 1.0)))
+    rest = np.delete(poles, i)
+    q1 = float(np.real(np.prod(1.0 - rest)))
+    k = float(np.sum(model.b)) / (q1 * model.dt) if q1 != 0.0 else 1.0
+    dt = model.dt
+    if np.all(np.abs(rest.imag) < 1e-12) and np.all((rest.real > 0) & (rest.real < 1)):
+        t3, t4 = np.sort(-dt / np.log(rest.real))
+        return k, float(t3), float(t4)
+    return k, dt / 4.0, dt
+
+
+def _identify_in_worker(
+    joint: str, overrides: dict, window: float, p0: float, results: bool
+) -> dict | IdentificationResult:
+    from twin.system import Twin
+
+    twin = Twin()
+    settings = thesis_settings(joint, **overrides)
+    res = identify_joint(twin, joint, settings=settings, window=window, p0=p0)
+    return res if results else res.to_dict()
+
+
+def identify_joints(
+    joints: Sequence[str] = JOINTS,
+    *,
+    overrides: dict | None = None,
+    window: float = 1.0,
+    p0: float = 100.0,
+    workers: int = 2,
+    progress: Callable[[str], None] | None = None,
+    results: bool = False,
+) -> dict:
+    """Identify several joints, each on a fresh default twin.
+
+    Returns ``{joint: result.to_dict()}``, or ``{joint: IdentificationResult}`` with
+    ``results=True`` (for :func:`log_to_recording`).
+
+    ``workers`` > 1 spreads the joints over that many processes (longest first);
+    ``progress(joint)`` is called as each finishes. ``overrides`` are passed to
+    :func:`thesis_settings` for every joint (e.g. ``{"samples": 600}``).
+    """
+    joints = list(joints)
+    for j in joints:
+        if j not in JOINTS:
+            raise ValueError(f"joints must be drawn from {JOINTS}, got {j!r}")
+    overrides = dict(overrides or {})
+    order = sorted(joints, key=lambda j: -thesis_settings(j, **overrides).simulated_s)
+    out: dict = {}
+    if workers <= 1 or len(joints) == 1:
+        for j in order:
+            out[j] = _identify_in_worker(j, overrides, window, p0, results)
+            if progress is not None:
+                progress(j)
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(joints))) as pool:
+            futures = {
+                j: pool.submit(_identify_in_worker, j, overrides, window, p0, results)
+                for j in order
+            }
+            for j in order:
+                out[j] = futures[j].result()
+                if progress is not None:
+                    progress(j)
+    return {j: out[j] for j in joints}
+
+
+def log_to_recording(result: IdentificationResult, rec, prefix: str | None = None) -> None:
+    """Log a result to a :class:`twin.viz.Recording` (as Figs 4.7-1 and 4.7-2 show it).
+
+    Entities under ``identification/<joint>/``: ``excitation_v``, ``measured_v``,
+    ``modelled_v`` (refined model) and ``modelled_rls_v``, ``equation_error_v`` (RLS
+    a-priori), ``output_error_v``, ``theta/<name>`` (the RLS histories, Fig. 4.7-1) and
+    ``p_diag/<name>`` (log10 of P's diagonal).
+    """
+    base = prefix or f"identification/{result.joint}"
+    record = result.record
+    t = record.times_s
+    scale = 1.0 / 204.8
+    rec.series(f"{base}/excitation_v", t, record.input_v)
+    rec.series(f"{base}/measured_v", t, record.output_v)
+    rec.series(f"{base}/modelled_v", t, result.validation.simulated * scale)
+    rec.series(f"{base}/modelled_rls_v", t, result.validation_rls.simulated * scale)
+    rec.series(f"{base}/equation_error_v", t, result.rls.equation_error * scale)
+    rec.series(f"{base}/output_error_v", t, result.validation.output_error * scale)
+    names = ["B1", "B2", "B3", "A1", "A2", "A3"]
+    th_t = result.rls.sample_index * record.sample_interval_s
+    for i, name in enumerate(names):
+        rec.series(f"{base}/theta/{name}", th_t, result.rls.theta_history[:, i])
+        pd = np.log10(np.maximum(result.rls.p_diag_history[:, i], 1e-300))
+        rec.series(f"{base}/p_diag/{name}", th_t, pd, name=f"log10 P[{name}]")

@@ -1,0 +1,81 @@
+"""``tasrobot d2c``: ZOH discrete-to-continuous conversion of any discrete model (§4.6, App. C).
+
+    tasrobot d2c --num B... --den A... --dt T [--integrator] [--json]
+
+``--num``/``--den`` are the coefficients of G(z) in descending powers of z (as
+python-control). The conversion is the matrix logarithm of
+:func:`identification.d2c.d2c`; ``--integrator`` takes the real pole nearest z = 1 as
+exactly 1. When the result has a pole at s = 0 and is third order, the thesis's form
+k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import control
+import numpy as np
+
+from identification import d2c as conv
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "d2c",
+        help="convert a discrete model to continuous time under a zero-order hold",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--num", type=float, nargs="+", required=True, help="numerator of G(z)")
+    p.add_argument("--den", type=float, nargs="+", required=True, help="denominator of G(z)")
+    p.add_argument("--dt", type=float, required=True, help="sampling interval T (s, > 0)")
+    p.add_argument(
+        "--integrator", action="store_true", help="take the real pole nearest z = 1 as 1"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _poly(coeffs: np.ndarray, var: str) -> str:
+    n = len(coeffs) - 1
+    terms = []
+    for i, c in enumerate(coeffs):
+        p = n - i
+        unit = "" if p == 0 else (var if p == 1 else f"{var}^{p}")
+        terms.append(f"{c:+.6g}{' ' + unit if unit else ''}")
+    return " ".join(terms)
+
+
+def convert(num, den, dt: float, integrator: bool = False) -> dict:
+    """The conversion as a JSON-ready dict: ``num``, ``den`` and, when defined, ``thesis_form``."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
+    g = control.tf(list(num), list(den), dt)
+    gc = conv.d2c(g, integrator=integrator)
+    out = {
+        "dt": dt,
+        "integrator": integrator,
+        "num": np.asarray(gc.num[0][0], dtype=float).tolist(),
+        "den": np.asarray(gc.den[0][0], dtype=float).tolist(),
+    }
+    try:
+        out["thesis_form"] = conv.thesis_form(gc).to_dict()
+    except ValueError:
+        pass
+    return out
+
+
+def run(args) -> int:
+    out = convert(args.num, args.den, args.dt, args.integrator)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"G(z) = ({_poly(np.asarray(args.num), 'z')}) / ({_poly(np.asarray(args.den), 'z')})"
+          f", T = {args.dt:g} s")  # fmt: skip
+    print(f"G(s) = ({_poly(np.asarray(out['num']), 's')}) / ({_poly(np.asarray(out['den']), 's')})")
+    if "thesis_form" in out:
+        print(f"thesis form (eq. 5.1-1): {conv.ThesisForm(**out['thesis_form'])}")
+    return 0

@@ -1,0 +1,108 @@
+"""SYSID2 on the twin (thesis §4.5, §4.7, App. D): timing, settings, the run, limit, restart.
+
+On-twin runs use a few hundred samples; the full §4.7 runs are in identification.bench.
+"""
+
+import numpy as np
+import pytest
+
+from identification import experiment, prbs
+
+
+@pytest.mark.parametrize(
+    "clock_s, expected",
+    [(0.05, (25000, 2)), (0.02, (20000, 1)), (0.001, (1000, 1)), (0.1, (25000, 4)),
+     (0.032767, (32767, 1)), (0.04, (20000, 2))],
+)  # fmt: skip
+def test_clock_timing(clock_s, expected):
+    clock_us, interval = experiment.clock_timing(clock_s)
+    assert (clock_us, interval) == expected
+    assert clock_us * interval == round(clock_s * 1e6)
+
+
+@pytest.mark.parametrize("clock_s", [0.0005, 0.05000005, float("nan"), 100.0])
+def test_clock_timing_rejects(clock_s):
+    with pytest.raises(ValueError, match="clock_s"):
+        experiment.clock_timing(clock_s)
+
+
+def test_thesis_settings():
+    body = experiment.thesis_settings("body")
+    assert (body.level_v, body.clock_s, body.samples) == (0.5, 0.05, 4095)
+    elbow = experiment.thesis_settings("elbow", samples=100)
+    assert (elbow.clock_s, elbow.samples) == (0.02, 100)
+    assert experiment.thesis_settings("shoulder").samples == 3133
+    assert body.simulated_s == pytest.approx(204.75)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"joint": "wrist"}, "joint"), ({"level_v": 0.0}, "level_v"), ({"level_v": 11}, "level_v"),
+     ({"samples": 4096}, "samples"), ({"samples": 0}, "samples"), ({"rotation": 4095}, "rotation"),
+     ({"output_limit_code": 2048}, "output_limit_code"), ({"dac_channel": 2}, "dac_channel"),
+     ({"identification_gain": -1}, "identification_gain")],
+)  # fmt: skip
+def test_settings_validation(kwargs, match):
+    base = {"joint": "body"}
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        experiment.ExperimentSettings(**base)
+
+
+@pytest.fixture(scope="module")
+def twin():
+    from twin.system import Twin
+
+    return Twin()
+
+
+def test_run_on_twin(twin):
+    s = experiment.thesis_settings("body", samples=160, settle_s=1.0)
+    seen = []
+    t0 = twin.time
+    rec = experiment.run_experiment(twin, s, progress=lambda d, n: seen.append((d, n)))
+    assert rec.samples == 160 and not rec.stopped_by_limit
+    assert np.array_equal(rec.input_codes, prbs.prbs_codes(0.5)[:160])
+    assert (rec.clock_us, rec.interval_clocks, rec.adc_channel) == (25000, 2, 6)
+    assert rec.sample_interval_s == pytest.approx(0.05)
+    # Simulated time: settling plus one sample interval per sample (plus host costs).
+    assert twin.time - t0 == pytest.approx(1.0 + 160 * 0.05, abs=0.1)
+    # Started at mid-range by the servo; the first 12 bits are ones, so it runs upward with
+    # a one-sample delay (the A/D converts before the D/A updates on a shared clock).
+    assert abs(rec.output_codes[0]) <= 3
+    assert np.all(np.diff(rec.output_codes[1:13]) > 0)
+    assert seen[-1] == (160, 160)
+    # Lab state restored: servo mode, no fixture.
+    assert not twin.analog.channel("body").identification
+    assert twin.arm.fixture is None
+    p = rec.twin_parameters
+    assert p["fixture"] == "body" and p["gear"] > 0 and p["inertia_kg_m2"] > 0
+    assert p["identification_gain"] == 16.0
+
+
+def test_output_limit_stops_and_reports(twin):
+    s = experiment.thesis_settings("body", samples=400, output_limit_code=60, settle_s=1.0)
+    rec = experiment.run_experiment(twin, s)
+    assert rec.stopped_by_limit
+    assert rec.samples < 400
+    assert abs(rec.output_codes[-1]) > 60
+    assert np.all(np.abs(rec.output_codes[:-1]) <= 60)
+    assert rec.requested_samples == 400
+
+
+def test_restart_rotates_the_sequence(twin):
+    s = experiment.thesis_settings("elbow", samples=50, settle_s=1.0)
+    new, rec = experiment.restart(twin, s, 100)
+    assert new.rotation == 100
+    assert np.array_equal(rec.input_codes, prbs.prbs_codes(0.5, rotation=100)[:50])
+    assert rec.rotation == 100 and rec.adc_channel == 8
+    with pytest.raises(ValueError, match="delay"):
+        experiment.restart(twin, s, 0)
+
+
+def test_unpowered_twin_is_refused():
+    from twin.system import Twin
+
+    off = Twin(powered=False, aligned=False)
+    with pytest.raises(ValueError, match="switched off"):
+        experiment.run_experiment(off, experiment.thesis_settings("body", samples=10))

@@ -1,0 +1,193 @@
+"""The §4.7 programme for one joint (thesis ch. 4): linear model, thesis reference, on-twin run.
+
+The on-twin run uses a reduced record; the full three-joint run with the thesis's settings
+is :func:`identification.bench.identification_bench`.
+"""
+
+import json
+
+import control
+import numpy as np
+import pytest
+
+from identification import workflow
+
+PARAMS = {
+    "gear": 500.0,
+    "motor_constant_nm_per_a": 0.0375572,
+    "resistance_ohm": 20.0,
+    "inductance_h": 0.303816,
+    "inertia_kg_m2": 1.2,
+    "damping_nms_per_rad": 1.25,
+    "pot_v_per_rad": 20 / np.radians(270),
+    "identification_gain": 16.0,
+}
+
+
+def _independent(p):
+    """Same plant built block by block with python-control (Fig. 4.1-3)."""
+    n, kt = p["gear"], p["motor_constant_nm_per_a"]
+    elec = control.tf([1.0], [p["inductance_h"], p["resistance_ohm"]])
+    mech = control.tf([1.0], [p["inertia_kg_m2"], p["damping_nms_per_rad"]])
+    speed = control.feedback(elec * n * kt * mech, n * kt)
+    return p["identification_gain"] * p["pot_v_per_rad"] * speed * control.tf([1.0], [1.0, 0.0])
+
+
+def test_linearised_model_matches_block_diagram():
+    lin = workflow.linearised_model(PARAMS)
+    ref = _independent(PARAMS)
+    w = np.logspace(-1, 3, 30)
+    assert np.allclose(lin.tf(1j * w), ref(1j * w), rtol=1e-9)
+    # k = lim s·G(s)
+    assert lin.k == pytest.approx(np.real((ref * control.tf([1.0, 0.0], [1.0]))(1e-9)), rel=1e-6)
+    poles = np.sort(np.real(control.poles(ref)))[:2]
+    assert sorted([lin.T3, lin.T4]) == pytest.approx(sorted(-1 / poles), rel=1e-9)
+    assert lin.motor_k == pytest.approx(lin.k / 16.0)
+
+
+def test_linearised_model_with_complex_poles():
+    p = dict(PARAMS, inertia_kg_m2=0.6, damping_nms_per_rad=0.1, inductance_h=2.0)
+    lin = workflow.linearised_model(p)
+    assert lin.T3 is None and lin.T4 is None
+    d = lin.to_dict()
+    assert d["wn"] > 0 and 0 < d["zeta"] < 1
+
+
+@pytest.mark.parametrize(
+    "joint, t3, t4, k",
+    [("body", 0.02145, 0.05192, 2.961), ("shoulder", 0.02893, 0.03867, 10.96),
+     ("elbow", 0.01038, 0.07682, 14.90)],
+)  # fmt: skip
+def test_thesis_reference(joint, t3, t4, k):
+    ref = workflow.thesis_reference(joint)
+    assert ref["T3"] == pytest.approx(t3, rel=5e-3)
+    assert ref["T4"] == pytest.approx(t4, rel=5e-3)
+    assert ref["k"] == pytest.approx(k, rel=1e-3)
+    assert "thesis eq. 4.7-" in ref["source"]
+
+
+def test_start_guess_from_thesis_model():
+    from identification import arx
+
+    num, poles = workflow.THESIS_DISCRETE["body"]
+    den = np.poly(poles)
+    model = arx.ArxModel(b=np.array(num), a=-den[1:], dt=0.05)
+    k, t3, t4 = workflow._start_guess(model)
+    assert k == pytest.approx(2.961, rel=1e-3)
+    assert (t3, t4) == pytest.approx((0.02145, 0.05192), rel=5e-3)
+
+
+class _FakeRecording:
+    def __init__(self):
+        self.paths = {}
+
+    def series(self, path, times, values, name=None, **kw):
+        assert len(times) == len(values)
+        self.paths[path] = len(values)
+
+
+@pytest.fixture(scope="module")
+def result():
+    from identification.experiment import thesis_settings
+    from twin.system import Twin
+
+    settings = thesis_settings("body", samples=500, settle_s=1.0)
+    seen = []
+    res = workflow.identify_joint(
+        Twin(), "body", settings=settings, progress=lambda d, n: seen.append((d, n))
+    )
+    res.seen = seen
+    return res
+
+
+def test_identify_joint_on_twin(result):
+    d = result.to_dict()
+    for key in ("joint", "dt", "samples", "fit_percent", "discrete", "continuous",
+                "twin_linearised"):  # fmt: skip
+        assert key in d
+    assert set(d["discrete"]) >= {"num", "den"}
+    assert set(d["continuous"]) == {"num", "den", "k", "T3", "T4", "b1", "b2"}
+    assert set(d["twin_linearised"]) >= {"k", "T3", "T4"}
+    json.dumps(d)
+    assert d["joint"] == "body" and d["samples"] == 500 and d["dt"] == pytest.approx(0.05)
+    assert d["fit_percent"] > 70.0
+    assert d["fit_percent_arx_oe"] >= d["fit_percent_rls"] - 1e-9
+    assert result.form.T3 > 0 and result.form.T4 >= result.form.T3
+    assert 0.3 < result.form.k / result.linearised.k < 1.2
+    assert result.seen[-1] == (503, 503)
+    # The continuous model, sampled again, is the discrete one with its pole next to 1
+    # made exactly 1 (the integrator option of the conversion).
+    from identification.d2c import snap_integrator
+
+    back = control.sample_system(result.continuous, result.dt, "zoh")
+    num, den = result.discrete.filter_coefficients()
+    assert np.allclose(back.den[0][0] / back.den[0][0][0], snap_integrator(den), atol=1e-8)
+    assert "dead-space" in result.dead_space_note()
+    assert result.simulated_s == pytest.approx(1.0 + 500 * 0.05, abs=0.2)
+
+
+def test_log_to_recording(result):
+    rec = _FakeRecording()
+    workflow.log_to_recording(result, rec)
+    base = "identification/body/"
+    for name in ("excitation_v", "measured_v", "modelled_v", "equation_error_v",
+                 "output_error_v", "theta/B1", "theta/A3", "p_diag/A1"):  # fmt: skip
+        assert base + name in rec.paths
+    assert rec.paths[base + "measured_v"] == 500
+    assert rec.paths[base + "theta/B1"] == 497
+
+
+def test_bad_joint():
+    with pytest.raises(ValueError, match="joint"):
+        workflow.thesis_reference("wrist")
+    with pytest.raises(ValueError, match="joints"):
+        workflow.identify_joints(["gripper"])
+
+
+def test_rerun_recording_reads_back(result, tmp_path):
+    from rerun.chunk import RrdReader
+
+    from twin.viz import Recording
+
+    rec = Recording()
+    workflow.log_to_recording(result, rec)
+    path = rec.save(tmp_path / "id.rrd")
+    schema = " ".join(str(c) for c in RrdReader(path).store().schema())
+    for name in ("excitation_v", "measured_v", "modelled_v", "equation_error_v",
+                 "output_error_v", "theta/A1", "p_diag/B3"):  # fmt: skip
+        assert f"/identification/body/{name}:Scalars:scalars" in schema
+
+
+def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
+    """The §4.7 analysis on a linear joint (the twin's linear model, ADC-quantised).
+
+    Issue 4's bounds: time constants within 10 % of the joint's linear model, gain within
+    20 %. Without dry friction the gain and the slow time constant come out far closer;
+    the fast one (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the
+    ADC's ±½-code quantisation (measured: −7 %).
+    """
+    from identification import prbs, validate
+    from identification.record import ExperimentRecord
+
+    lin = workflow.linearised_model(PARAMS)
+    truth = validate.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
+    x = prbs.prbs_codes(0.5)
+    y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
+    rec = ExperimentRecord("body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095,
+                           twin_parameters=dict(PARAMS))  # fmt: skip
+    res = workflow.analyse_record(rec, step_test=False)
+    assert res.form.T3 == pytest.approx(lin.T3, rel=0.10)
+    assert res.form.T4 == pytest.approx(lin.T4, rel=0.05)
+    assert res.form.k == pytest.approx(lin.k, rel=0.01)
+    assert res.validation.fit_percent > 99.0
+    assert abs(res.gain_comparison()["prbs_friction_v"]) < 0.1
+
+
+def test_identify_joints_two_workers_small():
+    out = workflow.identify_joints(
+        ["shoulder", "elbow"], overrides={"samples": 60, "settle_s": 0.2}, results=True
+    )
+    assert list(out) == ["shoulder", "elbow"]
+    for joint, res in out.items():
+        assert res.joint == joint and res.record.samples == 60
+        assert res.form.k > 0

@@ -1,0 +1,275 @@
+"""The ``design`` workflow: plant, gain, lag network, margins and steps of model and twin (ch. 5).
+
+For one DC joint:
+
+1. Plant: the thesis's (eqs 5.2-9..11 with Tables 5.2-2, 5.3-1, 5.4-1) or one identified on
+   the twin (:func:`identified_joint`, through ``identification.workflow``).
+2. Gain A: given, or the joint's (Table 5.5-1); the steady-state error report of
+   :mod:`controllers.gain` (eqs 5.3-1, 5.4-1) beside the thesis's printed values.
+3. Lag network (T1, T2): given, designed for a target phase margin
+   (:func:`controllers.lag.design_lag`), or the thesis's (Table 5.5-4).
+4. Margins: exact, and the thesis's asymptotic reading (:mod:`controllers.analysis`).
+5. Steps: the non-linear model (:mod:`controllers.loop_sim`) and, optionally, the twin
+   through ``Twin.host`` (:mod:`controllers.twin_steps`), beside Tables 5.5-5 / 5.5-6.
+
+:func:`demo_stage` is the design stage of ``tasrobot demo``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from controllers.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
+from controllers.gain import GainReport, gain_report
+from controllers.lag import design_lag
+from controllers.loop_sim import THESIS_SIM, StepCharacteristics, StepResponse, simulate_step
+from controllers.plants import (
+    JOINTS,
+    JointData,
+    joint_from_identified,
+    thesis_joint,
+    thesis_table_5_5_4_margins,
+    thesis_table_5_5_5,
+    thesis_table_5_5_6,
+)
+
+__all__ = ["DesignResult", "design", "identified_joint", "demo_stage"]
+
+
+@dataclass
+class DesignResult:
+    """Everything the ``design`` command reports for one joint."""
+
+    joint: JointData
+    gain: float
+    t1_s: float
+    t2_s: float
+    lag_source: str
+    exact: Margins
+    asymptotic: Margins
+    uncompensated_exact: Margins
+    gain_report: GainReport
+    model_step: StepCharacteristics
+    model_response: StepResponse = field(repr=False)
+    twin_step: StepCharacteristics | None = None
+    twin_response: Any = field(default=None, repr=False)
+
+    def thesis(self) -> dict[str, Any]:
+        """The thesis's reference values (Tables 5.5-4, 5.5-5, 5.5-6), labelled as such."""
+        name = self.joint.name
+        return {
+            "lag": {"T1": thesis_joint(name).t1_s, "T2": thesis_joint(name).t2_s},
+            "gain": thesis_joint(name).gain,
+            "margins_table_5_5_4": thesis_table_5_5_4_margins()[name],
+            "simulated_table_5_5_5": thesis_table_5_5_5()[name],
+            "measured_table_5_5_6": thesis_table_5_5_6()[name],
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        def clean(x: float) -> float | None:
+            return None if (isinstance(x, float) and not math.isfinite(x)) else x
+
+        return {
+            "joint": self.joint.name,
+            "plant": {
+                "source": self.joint.source,
+                "k": self.joint.k,
+                "ta_s": clean(self.joint.ta_s),
+                "tb_s": clean(self.joint.tb_s),
+                "wn_rad_s": self.joint.wn_rad_s,
+                "zeta": self.joint.zeta,
+            },
+            "gain": self.gain,
+            "lag": {"T1": self.t1_s, "T2": self.t2_s, "source": self.lag_source},
+            "margins": {
+                "gain_margin_db": clean(self.exact.gain_margin_db),
+                "phase_margin_deg": clean(self.exact.phase_margin_deg),
+                "gain_crossover_rad_s": clean(self.exact.gain_crossover_rad_s),
+                "phase_crossover_rad_s": clean(self.exact.phase_crossover_rad_s),
+                "asymptotic_gain_margin_db": clean(self.asymptotic.gain_margin_db),
+                "asymptotic_phase_margin_deg": clean(self.asymptotic.phase_margin_deg),
+                "uncompensated_gain_margin_db": clean(self.uncompensated_exact.gain_margin_db),
+                "uncompensated_phase_margin_deg": clean(self.uncompensated_exact.phase_margin_deg),
+            },
+            "steady_state": self.gain_report.to_dict(),
+            "model_step": {k: clean(v) for k, v in self.model_step.to_dict().items()},
+            "twin_step": (
+                None
+                if self.twin_step is None
+                else {k: clean(v) for k, v in self.twin_step.to_dict().items()}
+            ),
+            "thesis": self.thesis(),
+        }
+
+
+def identified_joint(
+    joint: str,
+    twin: Any = None,
+    progress: Callable[[float], None] | None = None,
+    *,
+    samples: int | None = None,
+) -> JointData:
+    """Identify ``joint`` on a twin (a fresh one if None) with ``identification.workflow``.
+
+    The identified plant's velocity constant and time constants replace the thesis's; the
+    non-linear data, gain and network stay the thesis's (Tables 5.2-2..5.5-4).  See
+    :func:`controllers.twin_steps.identify_plant`.
+    """
+    from controllers.twin_steps import identify_plant
+
+    fields = identify_plant(joint, twin=twin, progress=progress, samples=samples)
+    return joint_from_identified(joint, **fields)
+
+
+def design(
+    joint: str,
+    *,
+    plant: str = "thesis",
+    gain: float | None = None,
+    lag: tuple[float, float] | None = None,
+    target_pm_deg: float | None = None,
+    step_v: float = 5.0,
+    duration_s: float = 8.0,
+    run_twin: bool = True,
+    twin: Any = None,
+    joint_data: JointData | None = None,
+    identification_samples: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> DesignResult:
+    """Run the design workflow for ``joint`` (see the module docstring).
+
+    ``lag`` and ``target_pm_deg`` are exclusive; with neither, the thesis's network is used.
+    ``joint_data`` (optional) supplies an already-built plant record and skips ``plant``.
+    With ``plant="identified"`` the joint is identified on a fresh twin (so the twin that
+    runs the step is not disturbed), with ``identification_samples`` PRBS samples (default:
+    the thesis's experiment).
+    """
+    if joint not in JOINTS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if plant not in ("thesis", "identified"):
+        raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
+    if lag is not None and target_pm_deg is not None:
+        raise ValueError("give either lag=(T1, T2) or target_pm_deg, not both")
+    if gain is not None and not (gain > 0 and math.isfinite(gain)):
+        raise ValueError(f"gain must be a finite number > 0, got {gain}")
+
+    def report(frac: float) -> None:
+        if progress is not None:
+            progress(frac)
+
+    if joint_data is not None:
+        j = joint_data
+    elif plant == "identified":
+        j = identified_joint(
+            joint,
+            progress=None if progress is None else (lambda f: progress(0.2 * f)),
+            samples=identification_samples,
+        )
+    else:
+        j = thesis_joint(joint)
+    report(0.2)
+    a = j.gain if gain is None else float(gain)
+    if lag is not None:
+        t1, t2 = float(lag[0]), float(lag[1])
+        if t1 < 0 or t2 < 0:
+            raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
+        source = "given"
+    elif target_pm_deg is not None:
+        d = design_lag(j, target_pm_deg, gain=a)
+        t1, t2 = d.t1_s, d.t2_s
+        source = f"designed for PM {target_pm_deg:g} deg"
+    else:
+        t1, t2 = j.t1_s, j.t2_s
+        source = "thesis Table 5.5-4" if j.source == "thesis" else "thesis Table 5.5-4 network"
+    loop = joint_loop(j, gain=a, lag=(t1, t2))
+    resp = simulate_step(j, step_v, duration_s=duration_s, options=THESIS_SIM, gain=a, lag=(t1, t2))
+    report(0.4)
+    result = DesignResult(
+        joint=j,
+        gain=a,
+        t1_s=t1,
+        t2_s=t2,
+        lag_source=source,
+        exact=exact_margins(loop),
+        asymptotic=asymptotic_margins(loop),
+        uncompensated_exact=exact_margins(joint_loop(j, gain=a, compensated=False)),
+        gain_report=gain_report(j, a),
+        model_step=resp.characteristics,
+        model_response=resp,
+    )
+    if run_twin:
+        from controllers.twin_steps import twin_step
+
+        tr = twin_step(joint, step_v, gain=a, lag=(t1, t2), duration_s=duration_s, twin=twin)
+        result.twin_step = tr.characteristics
+        result.twin_response = tr
+    report(1.0)
+    return result
+
+
+def demo_stage(
+    twin: Any,
+    recording: Any = None,
+    *,
+    duration_s: float = 6.0,
+    identify: bool = True,
+    identification_samples: int | None = 600,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    """The design stage of ``tasrobot demo``: for each DC joint, from the plant to the
+    compensator and its +5 V step on the model and on ``twin`` (through ``Twin.host``).
+
+    With ``identify`` the plant is identified on a separate twin through
+    ``identification.workflow`` (if that module is missing or the identification fails,
+    and without ``identify``, the thesis's plant is used; the summary says which and why).
+    The network is the thesis's (Table 5.5-4); ``identification_samples`` keeps the demo
+    short (None: the thesis's experiment length).  ``recording`` (a ``twin.viz.Recording``)
+    receives, per joint, ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg`` on
+    the twin's time axis, and the arm's motion via ``log_arm``.  Returns a JSON-ready
+    summary dict.
+    """
+    summary: dict[str, Any] = {}
+    for i, name in enumerate(JOINTS):
+        jd = thesis_joint(name)
+        note = "thesis"
+        if identify:
+            try:
+                jd = identified_joint(name, samples=identification_samples)
+                note = jd.source
+            except (ImportError, ValueError, RuntimeError) as exc:
+                # the demo goes on with the thesis's plant and says why
+                note = f"thesis (identification failed: {exc})"
+        res = design(name, joint_data=jd, run_twin=True, twin=twin, duration_s=duration_s)
+        tr = res.twin_response
+        summary[name] = {
+            "plant_source": note,
+            "plant": {
+                "k": jd.k,
+                "ta_s": jd.ta_s if math.isfinite(jd.ta_s) else None,
+                "tb_s": jd.tb_s if math.isfinite(jd.tb_s) else None,
+                "wn_rad_s": jd.wn_rad_s,
+                "zeta": jd.zeta,
+            },
+            "gain": res.gain,
+            "lag": {"T1": res.t1_s, "T2": res.t2_s},
+            "phase_margin_deg": res.exact.phase_margin_deg,
+            "gain_margin_db": res.exact.gain_margin_db,
+            "model_step": res.model_step.to_dict(),
+            "twin_step": None if res.twin_step is None else res.twin_step.to_dict(),
+        }
+        if recording is not None:
+            t0 = tr.step_time_s if (tr is not None and math.isfinite(tr.step_time_s)) else 0.0
+            m = res.model_response
+            kb = jd.kb_v_per_deg
+            recording.series(f"design/{name}/model_deg", m.t + t0, m.c / kb)
+            recording.series(f"design/{name}/reference_deg", m.t + t0, m.r / kb)
+            if tr is not None:
+                recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
+                if tr.qpos is not None and tr.qpos_times is not None:
+                    recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos)
+        if progress is not None:
+            progress((i + 1) / len(JOINTS))
+    return summary

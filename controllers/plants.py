@@ -1,0 +1,379 @@
+"""The thesis's joint models and loop data, as labelled reference data (thesis ch. 5, §4.1-4.2).
+
+Everything in this module is *the thesis's* data, kept in one place and labelled as such, plus
+a way to build the same record from an identified model. Nothing here is computed from the
+twin; :func:`joint_from_identified` takes numbers from an identification result.
+
+Contents (thesis references):
+
+* Plants (eqs 5.2-9..5.2-11), armature voltage -> pot voltage::
+
+      G(s) = k / (s (Ta s + 1)(Tb s + 1))
+
+  body k = 0.185, Ta = 0.02145, Tb = 0.05192; shoulder 0.658, 0.02893, 0.03867;
+  elbow 0.956, 0.01038, 0.07682.
+* Amplifier saturation, Table 5.2-2 (+Q / -Q), and the per-direction velocity constants
+  estimated from the step tests (Table 5.2-2, columns "from +ve step", "from -ve step",
+  "average") with the linear-portion slopes of Table 5.2-1.
+* Dead-space voltage D, Table 5.4-1 (4.6 / 8.0 / 8.0 V), and the feedback constant
+  Kb = 20 V over the range of motion (270 / 90 / 90 degrees).  The thesis prints 0.07274 V/deg
+  for the body; 20/270 = 0.07407 (facts digest: typo).  :attr:`JointData.kb_v_per_deg` is
+  computed from the total feedback voltage and range; the printed value is kept beside it as
+  :attr:`JointData.kb_printed_v_per_deg`.
+* Disturbance voltage Vd, Table 5.3-1 (shoulder -1.73 V for a +5 V step, -2.98 V for -5 V;
+  elbow -0.34 / -2.26 V; body 0 V: its axis is vertical).
+* Amplifier gains A, Table 5.5-1 (124 / 70 / 54).
+* Lag networks, Table 5.5-4: Gc(s) = (T1 s + 1)/(T2 s + 1) with (T1, T2) = (0.47, 1),
+  (1, 2.2), (0.47, 1.5).  The circuit (eq 3.1a-2) is -(s R C1 + 1)/(s R C2 + 1); the sign
+  inversion is absorbed by the loop wiring, so the models here use the non-inverting form.
+* §5.6: the body's pulse transfer functions at minimum and maximum inertia (eqs 5.6-1, 5.6-2),
+  identified with the same technique as ch. 4 (sample time 0.05 s, §4.7).
+
+Decision (§5.6 plant scale): the §5.6 pulse transfer functions come from open-loop
+identification, like 4.7-1, whose velocity constant is about 16 times the step-test value
+(facts digest: the identification drove the motor through an amplifier gain of ~16).  The
+§5.6 models are therefore scaled by 1/16 (:data:`IDENTIFICATION_GAIN`) before they are used
+as armature-voltage plants.  Evidence: 4.7-1 with T = 0.05 s has k = 2.961 s^-1 and
+2.961/16 = 0.1851, the body's step-test constant 0.185.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import control
+import numpy as np
+
+__all__ = [
+    "JOINTS",
+    "IDENTIFICATION_GAIN",
+    "SECTION_5_6_SAMPLE_TIME_S",
+    "JointData",
+    "thesis_joint",
+    "joint_from_identified",
+    "plant_tf",
+    "lag_tf",
+    "body_inertia_pulse_tf",
+    "thesis_table_5_5_5",
+    "thesis_table_5_5_6",
+    "thesis_table_5_5_3",
+    "thesis_table_5_5_2",
+    "thesis_table_5_5_4_margins",
+    "thesis_table_5_5_1",
+    "thesis_table_5_4_1_min_gain",
+    "thesis_table_5_2_1_slopes",
+]
+
+JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
+
+#: Amplifier gain of the open-loop identification experiments (facts digest inference, §4.2).
+IDENTIFICATION_GAIN: float = 16.0
+
+#: Sample time of the body identification experiments (§4.7, reused for §5.6).
+SECTION_5_6_SAMPLE_TIME_S: float = 0.05
+
+
+@dataclass(frozen=True)
+class JointData:
+    """One DC joint's loop data.
+
+    Attributes
+    ----------
+    name : joint name (body, shoulder, elbow).
+    k : velocity constant of G(s), (V/s) per V.
+    ta_s, tb_s : plant time constants, s.
+    sat_pos_v, sat_neg_v : amplifier saturation, V (sat_neg_v < 0).
+    deadspace_v : dead-space half-width D, V.
+    vd_pos_v, vd_neg_v : disturbance voltage for positive / negative steps, V.
+    feedback_v, range_deg : total feedback voltage and range of motion.
+    kb_printed_v_per_deg : the feedback constant as printed in Table 5.4-1.
+    gain : amplifier gain A.
+    t1_s, t2_s : lag network zero and pole time constants, s.
+    source : where the numbers came from ("thesis" or a description of the identification).
+    wn_rad_s, zeta : set (both) for an identified plant whose two poles are complex:
+        G(s) = k / (s (s²/wn² + 2 zeta s/wn + 1)); ta_s and tb_s are then NaN.
+    """
+
+    name: str
+    k: float
+    ta_s: float
+    tb_s: float
+    sat_pos_v: float
+    sat_neg_v: float
+    deadspace_v: float
+    vd_pos_v: float
+    vd_neg_v: float
+    feedback_v: float
+    range_deg: float
+    kb_printed_v_per_deg: float
+    gain: float
+    t1_s: float
+    t2_s: float
+    source: str = "thesis"
+    wn_rad_s: float | None = None
+    zeta: float | None = None
+
+    def quadratic(self) -> tuple[float, float]:
+        """(p, q) of the plant's denominator s (p s² + q s + 1)."""
+        if self.wn_rad_s is not None and self.zeta is not None:
+            return 1.0 / self.wn_rad_s**2, 2.0 * self.zeta / self.wn_rad_s
+        return self.ta_s * self.tb_s, self.ta_s + self.tb_s
+
+    @property
+    def kb_v_per_deg(self) -> float:
+        """Feedback constant Kb = total feedback voltage / range of motion, V/deg."""
+        return self.feedback_v / self.range_deg
+
+    def plant(self) -> control.TransferFunction:
+        """G(s) = k / (s (Ta s + 1)(Tb s + 1)) (or the complex-pole form), armature V -> pot V."""
+        p, q = self.quadratic()
+        if not (self.k > 0 and p >= 0 and q > 0):
+            raise ValueError(f"plant needs k > 0 and stable poles, got k={self.k}, p={p}, q={q}")
+        return control.tf([self.k], [p, q, 1.0, 0.0])
+
+    def lag(self) -> control.TransferFunction:
+        """Gc(s) = (T1 s + 1) / (T2 s + 1)."""
+        return lag_tf(self.t1_s, self.t2_s)
+
+    def with_(self, **changes: Any) -> JointData:
+        """A copy with fields replaced (e.g. ``gain=100``)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["kb_v_per_deg"] = self.kb_v_per_deg
+        return d
+
+
+_THESIS: dict[str, JointData] = {
+    "body": JointData(
+        name="body",
+        k=0.185,
+        ta_s=0.02145,
+        tb_s=0.05192,
+        sat_pos_v=12.00,
+        sat_neg_v=-12.25,
+        deadspace_v=4.6,
+        vd_pos_v=0.0,
+        vd_neg_v=0.0,
+        feedback_v=20.0,
+        range_deg=270.0,
+        kb_printed_v_per_deg=0.07274,
+        gain=124.0,
+        t1_s=0.47,
+        t2_s=1.0,
+    ),
+    "shoulder": JointData(
+        name="shoulder",
+        k=0.658,
+        ta_s=0.02893,
+        tb_s=0.03867,
+        sat_pos_v=12.30,
+        sat_neg_v=-12.50,
+        deadspace_v=8.0,
+        vd_pos_v=-1.73,
+        vd_neg_v=-2.98,
+        feedback_v=20.0,
+        range_deg=90.0,
+        kb_printed_v_per_deg=0.22222,
+        gain=70.0,
+        t1_s=1.0,
+        t2_s=2.2,
+    ),
+    "elbow": JointData(
+        name="elbow",
+        k=0.956,
+        ta_s=0.01038,
+        tb_s=0.07682,
+        sat_pos_v=11.75,
+        sat_neg_v=-12.80,
+        deadspace_v=8.0,
+        vd_pos_v=-0.34,
+        vd_neg_v=-2.26,
+        feedback_v=20.0,
+        range_deg=90.0,
+        kb_printed_v_per_deg=0.22222,
+        gain=54.0,
+        t1_s=0.47,
+        t2_s=1.5,
+    ),
+}
+
+
+def _check_joint(joint: str) -> str:
+    if joint not in _THESIS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    return joint
+
+
+def thesis_joint(joint: str) -> JointData:
+    """The thesis's data for ``joint`` (eqs 5.2-9..11, Tables 5.2-2, 5.3-1, 5.4-1, 5.5-1, 5.5-4)."""
+    return _THESIS[_check_joint(joint)]
+
+
+def plant_tf(k: float, ta_s: float, tb_s: float) -> control.TransferFunction:
+    """k / (s (Ta s + 1)(Tb s + 1)) as a python-control transfer function."""
+    if not k > 0:
+        raise ValueError(f"k must be > 0, got {k}")
+    if ta_s < 0 or tb_s < 0:
+        raise ValueError(f"ta_s and tb_s must be >= 0, got {ta_s}, {tb_s}")
+    den = np.polymul(np.polymul([ta_s, 1.0], [tb_s, 1.0]), [1.0, 0.0])
+    return control.tf([k], den)
+
+
+def lag_tf(t1_s: float, t2_s: float) -> control.TransferFunction:
+    """(T1 s + 1)/(T2 s + 1); T1 = T2 = 0 gives the uncompensated unity network."""
+    if t1_s < 0 or t2_s < 0:
+        raise ValueError(f"T1 and T2 must be >= 0, got T1={t1_s}, T2={t2_s}")
+    return control.tf([t1_s, 1.0], [t2_s, 1.0])
+
+
+def joint_from_identified(
+    joint: str,
+    k: float,
+    ta_s: float = float("nan"),
+    tb_s: float = float("nan"),
+    *,
+    wn_rad_s: float | None = None,
+    zeta: float | None = None,
+    source: str = "identified",
+    **overrides: float,
+) -> JointData:
+    """The same record built from an identified plant k/(s(Ta s+1)(Tb s+1)), or, with
+    ``wn_rad_s`` and ``zeta``, k/(s(s²/wn² + 2 zeta s/wn + 1)).
+
+    The non-linear data (saturation, dead-space, disturbance), the feedback constant, the gain
+    and the lag network default to the thesis's and can be overridden by keyword (any
+    :class:`JointData` field).
+    """
+    base = thesis_joint(joint)
+    if (wn_rad_s is None) != (zeta is None):
+        raise ValueError("give both wn_rad_s and zeta, or neither")
+    if wn_rad_s is None:
+        plant_tf(k, ta_s, tb_s)  # validates
+    elif not (wn_rad_s > 0 and zeta > 0):
+        raise ValueError(f"wn_rad_s and zeta must be > 0, got {wn_rad_s}, {zeta}")
+    out = replace(
+        base,
+        k=float(k),
+        ta_s=float(ta_s),
+        tb_s=float(tb_s),
+        source=source,
+        wn_rad_s=None if wn_rad_s is None else float(wn_rad_s),
+        zeta=None if zeta is None else float(zeta),
+        **overrides,
+    )
+    out.plant()  # validates
+    return out
+
+
+# §5.6, eqs 5.6-1 and 5.6-2: (numerator, denominator) in descending powers of z, T = 0.05 s.
+_BODY_INERTIA_Z: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "min": ((0.0419657, 0.03937502, 0.0131784), (1.0, -1.387503, 0.3520289, 0.03551182)),
+    "max": ((0.01868824, 0.05040691, 0.03426383), (1.0, -1.458098, 0.5169129, -0.05875563)),
+}
+
+
+def body_inertia_pulse_tf(which: str, *, scaled: bool = True) -> control.TransferFunction:
+    """The body's §5.6 pulse transfer function at ``which`` = "min" or "max" inertia.
+
+    With ``scaled`` (default) the identification amplifier gain is divided out (see the module
+    docstring), giving an armature-voltage -> pot-voltage plant comparable with eq 5.2-9.
+    """
+    if which not in _BODY_INERTIA_Z:
+        raise ValueError(f"which must be 'min' or 'max', got {which!r}")
+    num, den = _BODY_INERTIA_Z[which]
+    scale = 1.0 / IDENTIFICATION_GAIN if scaled else 1.0
+    return control.tf(np.asarray(num) * scale, den, SECTION_5_6_SAMPLE_TIME_S)
+
+
+# ---------------------------------------------------------------- reference tables (thesis's)
+
+
+def thesis_table_5_5_5() -> dict[str, dict[str, float]]:
+    """Table 5.5-5, the thesis's simulated compensated +5 V steps (°/s, °/s², %, s)."""
+    return {
+        "body": dict(
+            acceleration_deg_s2=155, retardation_deg_s2=237, peak_velocity_deg_s=28.6,
+            overshoot_pct=2.8, rise_time_s=2.9, oscillation_time_s=1.0,
+        ),
+        "shoulder": dict(
+            acceleration_deg_s2=180, retardation_deg_s2=319, peak_velocity_deg_s=21.8,
+            overshoot_pct=3.9, rise_time_s=1.3, oscillation_time_s=2.1,
+        ),
+        "elbow": dict(
+            acceleration_deg_s2=155, retardation_deg_s2=311, peak_velocity_deg_s=27.8,
+            overshoot_pct=9.7, rise_time_s=1.0, oscillation_time_s=3.1,
+        ),
+    }  # fmt: skip
+
+
+def thesis_table_5_5_6() -> dict[str, dict[str, float]]:
+    """Table 5.5-6, the thesis's measured compensated steps."""
+    return {
+        "body": dict(overshoot_pct=-1.0, rise_time_s=2.5, oscillation_time_s=1.5),
+        "shoulder": dict(overshoot_pct=3.4, rise_time_s=1.3, oscillation_time_s=0.4),
+        "elbow": dict(overshoot_pct=1.7, rise_time_s=2.0, oscillation_time_s=1.3),
+    }
+
+
+def thesis_table_5_5_3() -> dict[str, dict[str, float]]:
+    """Table 5.5-3, the thesis's simulated uncompensated +5 V steps (">" entries as bounds)."""
+    return {
+        "body": dict(
+            acceleration_deg_s2=311, retardation_deg_s2=311, peak_velocity_deg_s=30,
+            overshoot_pct=1.1, rise_time_s=2.4, oscillation_time_s=0.5,
+        ),
+        "shoulder": dict(
+            acceleration_deg_s2=573, retardation_deg_s2=675, peak_velocity_deg_s=32,
+            overshoot_pct=3.8, rise_time_s=0.8, oscillation_time_s=4.2,
+        ),
+        "elbow": dict(
+            acceleration_deg_s2=675, retardation_deg_s2=675, peak_velocity_deg_s=49,
+            overshoot_pct=5.8, rise_time_s=0.5, oscillation_time_s=4.5,
+        ),
+    }  # fmt: skip
+
+
+def thesis_table_5_5_2() -> dict[str, dict[str, float | None]]:
+    """Table 5.5-2, uncompensated margins read by the thesis (shoulder: "unstable", None)."""
+    return {
+        "body": dict(phase_margin_deg=19.0, gain_margin_db=6.0),
+        "shoulder": dict(phase_margin_deg=None, gain_margin_db=None),
+        "elbow": dict(phase_margin_deg=14.0, gain_margin_db=5.0),
+    }
+
+
+def thesis_table_5_5_4_margins() -> dict[str, dict[str, float]]:
+    """Table 5.5-4, compensated margins read by the thesis."""
+    return {
+        "body": dict(phase_margin_deg=44.0, gain_margin_db=12.0),
+        "shoulder": dict(phase_margin_deg=22.0, gain_margin_db=5.0),
+        "elbow": dict(phase_margin_deg=30.0, gain_margin_db=15.0),
+    }
+
+
+def thesis_table_5_5_1() -> dict[str, dict[str, float]]:
+    """Table 5.5-1, the printed steady-state errors in degrees at the chosen gains."""
+    return {
+        "body": dict(deadspace_error_deg=0.50, disturbance_error_deg=0.0, total_error_deg=0.50),
+        "shoulder": dict(
+            deadspace_error_deg=0.51, disturbance_error_deg=0.19, total_error_deg=0.70
+        ),
+        "elbow": dict(deadspace_error_deg=0.67, disturbance_error_deg=0.19, total_error_deg=0.86),
+    }
+
+
+def thesis_table_5_4_1_min_gain() -> dict[str, float]:
+    """Table 5.4-1's printed minimum gains for 1 degree (facts: 36 is right for shoulder/elbow)."""
+    return {"body": 62.0, "shoulder": 18.0, "elbow": 18.0}
+
+
+def thesis_table_5_2_1_slopes() -> dict[str, dict[str, float]]:
+    """Table 5.2-1 linear-portion slopes (V/s) and Table 5.2-2 per-direction k estimates."""
+    return {
+        "body": dict(slope_pos=2.2, slope_neg=-2.3, k_pos=0.183, k_neg=0.187, k_avg=0.185),
+        "shoulder": dict(slope_pos=8.0, slope_neg=-8.3, k_pos=0.650, k_neg=0.665, k_avg=0.658),
+        "elbow": dict(slope_pos=11.0, slope_neg=-12.5, k_pos=0.936, k_neg=0.976, k_avg=0.956),
+    }

@@ -1,0 +1,127 @@
+"""``tasrobot design``: margins, network and steps of model and twin beside the thesis (ch. 5).
+
+    tasrobot design --joint body|shoulder|elbow [--plant thesis|identified] [--gain A]
+                    [--lag T1 T2] [--target-pm DEG] [--step V] [--no-twin]
+                    [--id-samples N] [--json]
+
+``--plant thesis`` uses eqs 5.2-9..11 with Tables 5.2-2 and 5.4-1; ``identified``
+identifies the joint on the twin first.  ``--lag`` and ``--target-pm`` are exclusive; with
+neither the thesis's network (Table 5.5-4) is used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "design",
+        help="compensator design: margins, lag network, model and twin steps (ch. 5)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--plant", default="thesis", choices=("thesis", "identified"))
+    p.add_argument("--gain", type=float, default=None, metavar="A", help="amplifier gain")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--lag", type=float, nargs=2, metavar=("T1", "T2"), help="lag network, s")
+    g.add_argument("--target-pm", type=float, default=None, metavar="DEG",
+                   help="design the lag network for this phase margin")  # fmt: skip
+    p.add_argument("--step", type=float, default=5.0, metavar="V", help="reference step, V")
+    p.add_argument("--no-twin", action="store_true", help="skip the step on the twin")
+    p.add_argument(
+        "--id-samples",
+        type=int,
+        default=None,
+        metavar="N",
+        help="PRBS samples for --plant identified (default: the thesis's experiment)",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run)
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        if not math.isfinite(x):
+            return "inf" if x > 0 else "nan"
+        return f"{x:.3g}" if abs(x) < 1000 else f"{x:.0f}"
+    return str(x)
+
+
+def _finite(obj):
+    """JSON has no inf/nan: replace them by None, recursively."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def run(args) -> int:
+    from controllers.design import design
+    from tasrobot.progress import Progress
+
+    with Progress(1.0, f"design {args.joint}", enabled=not args.json) as bar:
+        res = design(
+            args.joint,
+            plant=args.plant,
+            gain=args.gain,
+            lag=tuple(args.lag) if args.lag else None,
+            target_pm_deg=args.target_pm,
+            step_v=args.step,
+            run_twin=not args.no_twin,
+            identification_samples=args.id_samples,
+            progress=bar.set,
+        )
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(_finite(d), indent=2, allow_nan=False))
+        return 0
+    th = d["thesis"]
+    m = d["margins"]
+    print(f"joint {d['joint']}  plant {d['plant']['source']}  k={_fmt(d['plant']['k'])} "
+          f"Ta={_fmt(d['plant']['ta_s'])} Tb={_fmt(d['plant']['tb_s'])}"
+          + (f" wn={_fmt(d['plant']['wn_rad_s'])} zeta={_fmt(d['plant']['zeta'])}"
+             if d["plant"]["wn_rad_s"] is not None else ""))  # fmt: skip
+    print(f"gain A = {_fmt(d['gain'])}   lag ({d['lag']['source']}): "
+          f"T1 = {_fmt(d['lag']['T1'])} s, T2 = {_fmt(d['lag']['T2'])} s")  # fmt: skip
+    ss = d["steady_state"]
+    print(f"steady-state error bound {ss['total_error_deg']:.2f} deg "
+          f"(thesis {ss['thesis_total_error_deg']:.2f}); min gain for dead-space "
+          f"{ss['min_gain_deadspace']:.0f} "
+          f"(thesis prints {ss['thesis_min_gain_deadspace']:.0f})")  # fmt: skip
+    print()
+    print(f"{'margins':<28}{'exact':>10}{'asymptotic':>12}{'thesis':>10}")
+    print(f"{'  gain margin (dB)':<28}{_fmt(m['gain_margin_db']):>10}"
+          f"{_fmt(m['asymptotic_gain_margin_db']):>12}"
+          f"{_fmt(th['margins_table_5_5_4']['gain_margin_db']):>10}")  # fmt: skip
+    print(f"{'  phase margin (deg)':<28}{_fmt(m['phase_margin_deg']):>10}"
+          f"{_fmt(m['asymptotic_phase_margin_deg']):>12}"
+          f"{_fmt(th['margins_table_5_5_4']['phase_margin_deg']):>10}")  # fmt: skip
+    print()
+    rows = [
+        ("overshoot (%)", "overshoot_pct"),
+        ("rise time (s)", "rise_time_s"),
+        ("oscillation time (s)", "oscillation_time_s"),
+        ("peak velocity (deg/s)", "peak_velocity_deg_s"),
+        ("acceleration (deg/s^2)", "acceleration_deg_s2"),
+        ("retardation (deg/s^2)", "retardation_deg_s2"),
+    ]
+    twin = d["twin_step"] or {}
+    sim, meas = th["simulated_table_5_5_5"], th["measured_table_5_5_6"]
+    step_label = f"+{args.step:g} V step"
+    print(f"{step_label:<28}{'model':>10}{'twin':>10}{'thesis sim':>12}"
+          f"{'thesis meas':>12}")  # fmt: skip
+    for label, key in rows:
+        print(f"  {label:<26}{_fmt(d['model_step'][key]):>10}{_fmt(twin.get(key)):>10}"
+              f"{_fmt(sim.get(key)):>12}{_fmt(meas.get(key)):>12}")  # fmt: skip
+    return 0

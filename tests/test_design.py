@@ -1,0 +1,118 @@
+"""Tests for controllers.design and the `tasrobot design` command."""
+
+import json
+import math
+
+import pytest
+
+from controllers.design import design
+from controllers.plants import thesis_table_5_5_5
+
+
+@pytest.mark.parametrize("name", ["body", "shoulder", "elbow"])
+def test_design_thesis_defaults_reproduce_tables(name):
+    r = design(name, run_twin=False)
+    ref = thesis_table_5_5_5()[name]
+    assert r.model_step.overshoot_pct == pytest.approx(ref["overshoot_pct"], abs=1.5)
+    assert r.model_step.rise_time_s == pytest.approx(ref["rise_time_s"], rel=0.10)
+    assert r.lag_source.startswith("thesis")
+    d = r.to_dict()
+    assert d["thesis"]["simulated_table_5_5_5"] == ref
+
+
+def test_design_target_pm_and_given_lag():
+    r = design("elbow", target_pm_deg=45.0, run_twin=False)
+    assert r.exact.phase_margin_deg == pytest.approx(45.0, abs=1.0)
+    g = design("elbow", lag=(r.t1_s, r.t2_s), run_twin=False)
+    assert g.exact.phase_margin_deg == pytest.approx(r.exact.phase_margin_deg, abs=1e-9)
+    with pytest.raises(ValueError, match="either"):
+        design("elbow", lag=(1, 2), target_pm_deg=40.0, run_twin=False)
+
+
+def test_design_gain_changes_margins():
+    lo = design("body", gain=60.0, run_twin=False)
+    hi = design("body", gain=124.0, run_twin=False)
+    assert lo.exact.gain_margin_db == pytest.approx(
+        hi.exact.gain_margin_db + 20 * math.log10(124 / 60), abs=1e-6
+    )
+
+
+@pytest.mark.parametrize(
+    "kwargs", [dict(joint="wrist"), dict(joint="body", plant="guess"), dict(joint="body", gain=0)]
+)
+def test_bad_input(kwargs):
+    with pytest.raises(ValueError):
+        design(run_twin=False, **kwargs)
+
+
+def _run_cli(argv, capsys):
+    import argparse
+
+    from tasrobot.commands import design as cmd
+
+    p = argparse.ArgumentParser()
+    sub = p.add_subparsers()
+    cmd.register(sub)
+    args = p.parse_args(argv)
+    rc = args.func(args)
+    return rc, capsys.readouterr().out
+
+
+def test_cli_json_keys(capsys):
+    rc, out = _run_cli(["design", "--joint", "shoulder", "--json"], capsys)
+    assert rc == 0
+    d = json.loads(out)
+    assert d["gain"] == 70.0
+    assert set(d["lag"]) >= {"T1", "T2"}
+    assert set(d["margins"]) >= {
+        "gain_margin_db",
+        "phase_margin_deg",
+        "asymptotic_gain_margin_db",
+        "asymptotic_phase_margin_deg",
+    }
+    for key in ("model_step", "twin_step"):
+        assert {"overshoot_pct", "rise_time_s"} <= set(d[key])
+    assert d["margins"]["phase_margin_deg"] == pytest.approx(31.11, abs=0.05)
+
+
+def test_cli_table(capsys):
+    rc, out = _run_cli(
+        ["design", "--joint", "body", "--target-pm", "50", "--no-twin", "--gain", "100"], capsys
+    )
+    assert rc == 0
+    assert "designed for PM 50" in out and "phase margin" in out
+
+
+def test_demo_stage_summary_and_recording():
+    from controllers.design import demo_stage
+    from twin import Twin
+
+    class Rec:
+        def __init__(self):
+            self.paths = []
+
+        def series(self, path, times, values, name=None):
+            assert len(times) == len(values)
+            self.paths.append(path)
+
+        def log_arm(self, model, times, qpos):
+            assert len(times) == len(qpos)
+            self.paths.append("arm")
+
+    rec = Rec()
+    summary = demo_stage(Twin(), rec, duration_s=4.0, identify=False)
+    assert set(summary) == {"body", "shoulder", "elbow"}
+    assert summary["body"]["twin_step"]["rise_time_s"] > 0
+    assert "design/elbow/twin_deg" in rec.paths and "arm" in rec.paths
+
+
+def test_design_with_identified_plant():
+    pytest.importorskip("identification.workflow")
+    r = design("body", plant="identified", identification_samples=600, run_twin=False)
+    assert r.joint.source.startswith("identified")
+    # the twin is calibrated to the thesis: step-test k within 5 % of eq 5.2-9's 0.185
+    assert r.joint.k == pytest.approx(0.185, rel=0.05)
+    # two stable poles (real or a complex pair) on the motor's time scale
+    p, q = r.joint.quadratic()
+    assert p > 0 and 0.01 < q < 0.3
+    assert r.exact.phase_margin_deg > 0

@@ -1,0 +1,79 @@
+"""Tests for controllers.twin_steps: steps on the twin through Twin.host (issue 3 bands, §5.6)."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+twin_mod = pytest.importorskip("twin.system")
+pytest.importorskip("twin.steptest")
+
+from controllers.twin_steps import (  # noqa: E402
+    body_inertia_configurations,
+    twin_inertia_comparison,
+    twin_kb_v_per_deg,
+    twin_step,
+)
+
+# issue 3: the band between Table 5.5-5 (simulated) and Table 5.5-6 (measured)
+BANDS = {
+    "body": (3.8, 2.0, 3.5),
+    "shoulder": (4.9, 1.0, 1.6),
+    "elbow": (10.7, 0.8, 2.4),
+}
+
+
+@pytest.fixture(scope="module")
+def steps():
+    return {name: twin_step(name, 5.0, duration_s=6.0, trace_rate_hz=20.0) for name in BANDS}
+
+
+@pytest.mark.parametrize("name", list(BANDS))
+def test_twin_step_inside_issue_3_bands(steps, name):
+    os_max, rise_lo, rise_hi = BANDS[name]
+    ch = steps[name].characteristics
+    assert ch.overshoot_pct <= os_max
+    assert rise_lo <= ch.rise_time_s <= rise_hi
+    assert abs(ch.steady_state_error_deg) <= 1.0
+
+
+@pytest.mark.parametrize("name", list(BANDS))
+def test_characterise_agrees_with_steptest(steps, name):
+    # the boards helper's own figures from the same samples
+    s = steps[name]
+    assert s.characteristics.overshoot_pct == pytest.approx(s.steptest["overshoot_pct"], abs=1e-9)
+    assert s.characteristics.rise_time_s == pytest.approx(s.steptest["rise_time_s"], abs=0.006)
+
+
+def test_step_logs_qpos_for_the_arm_view(steps):
+    s = steps["elbow"]
+    assert s.qpos is not None and s.qpos.shape[0] == s.qpos_times.size > 10
+    assert np.all(np.diff(s.t) > 0) and s.t[0] == 0.0
+
+
+def test_twin_kb_is_20_v_over_range():
+    tw = twin_mod.Twin()
+    assert twin_kb_v_per_deg(tw, "body") == pytest.approx(20 / 270, rel=1e-6)
+    assert twin_kb_v_per_deg(tw, "shoulder") == pytest.approx(20 / 90, rel=1e-6)
+
+
+def test_inertia_configurations_bracket_the_home_pose():
+    tw = twin_mod.Twin()
+    cfg = body_inertia_configurations(tw, n=5)
+    assert cfg["max"]["inertia_kg_m2"] > cfg["min"]["inertia_kg_m2"]
+    for k in ("min", "max"):
+        assert -2048 <= cfg[k]["shoulder_code"] <= 2047
+    with pytest.raises(ValueError, match="n must"):
+        body_inertia_configurations(tw, n=1)
+
+
+def test_section_5_6_on_the_twin():
+    comp, cfg = twin_inertia_comparison(duration_s=5.0)
+    vc, vu = comp.variation("compensated"), comp.variation("uncompensated")
+    # overshoot is read from 12-bit ADC codes: 1 LSB = 0.098 % of a 5 V step
+    assert vc["overshoot_pct"] <= vu["overshoot_pct"] + 1e-9
+    assert vc["rise_time_rel"] < vu["rise_time_rel"]
+
+
+def test_bad_joint():
+    with pytest.raises(ValueError, match="joint"):
+        twin_step("wrist")

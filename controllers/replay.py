@@ -1,0 +1,491 @@
+"""Teach, compile and replay on the twin, and what a replay shows (thesis §7.2, ch. 8 Fig. 8-1).
+
+The workflow a user runs (``tasrobot teach``, ``compile``, ``replay``):
+
+* :func:`teach` - a scripted operator (:mod:`controllers.operator`) plays a session on the
+  twin's teach arm while LEARN (:func:`controllers.programs.learn`) runs on the host;
+* :func:`compile_recording` - TRIM then SMOOTH (:mod:`controllers.compiler`) into a job
+  file in BUFFER.JOB's layout;
+* :func:`replay` - GO (:func:`controllers.programs.go`) runs the job ``cycles`` times on a
+  twin recording a trace; the result compares planned with executed motion.
+
+What the summary measures (lab-side, from the twin's trace; angles from pot volts, so
+planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
+
+* ``goal_error_deg`` - per DC joint, the largest ``|executed - taught|`` over every goal
+  point visit, taken when GO leaves the goal point (after any gripper action; the
+  arrival instant of the last goal point of the job is followed by GO's closing
+  actions and taken at the end). Taught = the job's section end points.
+* ``repeatability_rms_deg`` - per joint, the cycle-to-cycle spread of the executed path
+  in steady cyclic operation: cycles 2..N sampled at the same 50 fractions of every
+  segment, ``sqrt(mean((x_c - mean_c x)^2))`` over samples and cycles (Fig. 8-1
+  overlays the repeated paths "after training"). Cycle 1 is reported apart as
+  ``first_cycle_rms_deg`` (its RMS distance from the steady mean path): it starts from
+  SELFADJ's rest, every later cycle from the end of the previous one, and the servo's
+  lag networks (time constants 1-2.2 s, Table 5.5-6) still hold the drive they needed
+  against the dead-space at that goal, so the shoulder starts its first section up to
+  about a second later in cycle 1 than in the cycles after it (measured on the twin;
+  cycles 2..N agree to a few thousandths of a degree). Decision: the steady cycles
+  define the repeatability; the first cycle's difference is shown, not hidden.
+* ``max_tracking_error_deg`` - per joint, the largest ``|planned - executed|`` during the
+  job's segments (the servo's lag behind the real-time polynomial).
+* ``wrist_register_error`` - the largest ``|counter - taught code|`` of pitch and roll at
+  the goal points; ``wrist_ok`` when both are 0.
+* ``gripper_ok`` - every gripper action GO took happened at the goal point where the
+  taught gripper value changes, in the taught order, and the gripper pot was at or above
+  the taught opening through every open section and at 0 at every closed segment start.
+* ``damage`` - the twin's latched string-damage flag.
+"""
+
+from __future__ import annotations
+
+import os
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from controllers.compiler import TrimReport, smooth_sets, trim_sets
+from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
+from controllers.operator import LabAssistant, Operator, attach, read_session
+from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+
+__all__ = [
+    "EXAMPLE_SESSION",
+    "teach",
+    "compile_recording",
+    "ReplaySummary",
+    "ReplayResult",
+    "replay",
+    "demo_stage",
+]
+
+#: The shipped pick-and-place session (``examples/pick_and_place.session``).
+EXAMPLE_SESSION = Path(__file__).resolve().parent.parent / "examples" / "pick_and_place.session"
+_JOINTS = ("body", "shoulder", "elbow")
+_CODES_PER_VOLT = 204.8
+
+
+def _new_twin():
+    from twin.system import Twin
+
+    return Twin()
+
+
+def teach(
+    session: str | os.PathLike,
+    out: str | os.PathLike,
+    *,
+    twin=None,
+    overwrite: bool | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    on_message: Callable[[str], None] | None = None,
+) -> tuple[LearnResult, object]:
+    """Run OPFILE and LEARN with the session's operator on ``twin`` (a fresh one if None).
+
+    ``overwrite`` overrides the session's ``answer overwrite``. Returns the LEARN result
+    and the twin.
+    """
+    ses = read_session(session)
+    out = Path(out)
+    consent = overwrite if overwrite is not None else ses.answer("overwrite", "no") == "yes"
+    path = opfile(out.name, out.parent, consent=lambda _p: bool(consent))
+    twin = twin if twin is not None else _new_twin()
+    handle = attach(Operator(ses), twin)
+    lab = LabAssistant(twin, handle)
+    console = Console(ses.answers, on_pause=lab.on_pause, on_message=on_message)
+    try:
+        result = learn(twin.host, path, console, progress=progress)
+    finally:
+        handle.detach()
+    return result, twin
+
+
+def compile_recording(
+    recording: str | os.PathLike,
+    *,
+    wrist_mode: str = "K",
+    job_path: str | os.PathLike | None = None,
+    trimmed_path: str | os.PathLike | None = None,
+    precision: str = "full",
+) -> tuple[Job, TrimReport, Path]:
+    """TRIM a recording (to ``<stem>.TRM`` beside it) and SMOOTH it (to ``BUFFER.JOB``).
+
+    The recording itself is left as LEARN wrote it (TRIM in the thesis rewrote it in
+    place; here the trimmed copy is a separate file in TRIM's layout).
+    """
+    recording = Path(recording)
+    rec = read_recording(recording)
+    sets, report = trim_sets(rec.sets)
+    trimmed = Path(trimmed_path) if trimmed_path else recording.with_suffix(".TRM")
+    write_recording(trimmed, Recording(sets, report.cyclic))
+    job, _ = smooth_sets(sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode)
+    out = Path(job_path) if job_path else recording.with_name("BUFFER.JOB")
+    write_job(out, job, precision=precision)
+    return job, report, out
+
+
+@dataclass
+class ReplaySummary:
+    """The numbers a replay shows (see the module docstring)."""
+
+    cycles: int
+    status: str
+    goal_error_deg: list[float]
+    repeatability_rms_deg: list[float]
+    first_cycle_rms_deg: list[float]
+    max_tracking_error_deg: list[float]
+    wrist_register_error: list[int]
+    wrist_ok: bool
+    gripper_ok: bool
+    gripper_events: list[str]
+    damage: bool
+    n_goal_visits: int
+    n_commands: int
+    sim_s: float
+    wall_s: float
+    command_sets_per_s: float
+    realtime_factor: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (NaN, e.g. the repeatability of a single cycle, becomes None)."""
+
+        def clean(v):
+            if isinstance(v, float) and not np.isfinite(v):
+                return None
+            if isinstance(v, list):
+                return [clean(x) for x in v]
+            return v
+
+        return {k: clean(v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class ReplayResult:
+    """A replay's summary and its data (trace, GO's log) for plots and Rerun."""
+
+    summary: ReplaySummary
+    job: Job
+    log: GoLog
+    times: np.ndarray
+    executed_deg: np.ndarray
+    planned_deg: np.ndarray
+    moving: np.ndarray
+    qpos: np.ndarray
+    wrist_counters: np.ndarray
+    gripper_pot_v: np.ndarray
+    tension_n: np.ndarray
+    goal_rows: list[dict] = field(default_factory=list)
+    cycle_paths_deg: np.ndarray | None = None
+
+    def save_rrd(self, path: str | os.PathLike, model) -> Path:
+        """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
+        from twin.viz import Recording as RerunRecording
+
+        rec = RerunRecording(app_id="tasrobot-replay")
+        t = self.times
+        rec.log_arm(model, t, self.qpos)
+        for j, name in enumerate(_JOINTS):
+            rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
+            rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
+            err = np.where(self.moving, self.planned_deg[:, j] - self.executed_deg[:, j], 0.0)
+            rec.series(f"joints/{name}/tracking_error_deg", t, err, name="error")
+        rec.series("wrist/pitch_register", t, self.wrist_counters[:, 0], name="pitch")
+        rec.series("wrist/roll_register", t, self.wrist_counters[:, 1], name="roll")
+        rec.series("gripper/pot_v", t, self.gripper_pot_v, name="gripper pot")
+        rec.series("gripper/string_tension_n", t, self.tension_n, name="string tension")
+        g = self.goal_rows
+        rec.events(
+            "goals/events",
+            [r["t_leave_s"] for r in g],
+            [f"goal: cycle {r['cycle'] + 1} section {r['section'] + 1}" for r in g],
+        )
+        for j, name in enumerate(_JOINTS):
+            rec.series(
+                f"joints/{name}/goal_deg",
+                [r["t_leave_s"] for r in g],
+                [r["taught_deg"][j] for r in g],
+                name="taught goal",
+                points=True,
+            )
+        ev = self.log.gripper
+        rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
+        return rec.save(path)
+
+
+def _pot_deg_per_volt(model) -> np.ndarray:
+    import mujoco
+
+    out = []
+    for name in _JOINTS:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        lo, hi = model.jnt_range[jid]
+        out.append(np.degrees(hi - lo) / 20.0)
+    return np.array(out)
+
+
+def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Planned DC joint codes at ``times`` and whether a segment was running.
+
+    Between segments (wrist and gripper commands) the plan holds the last segment's end;
+    before GO's first segment (SELFADJ) it is NaN.
+    """
+    planned = np.full((times.size, 3), np.nan)
+    moving = np.zeros(times.size, dtype=bool)
+    hold_from, hold = 0, None
+    for _cyc, k, s, t0, dur in sorted(log.segments, key=lambda r: r[3]):
+        coef = job.sections[k].coef[s]
+        a = int(np.searchsorted(times, t0, side="left"))
+        b = int(np.searchsorted(times, t0 + dur, side="right"))
+        if hold is not None:
+            planned[hold_from:a] = hold
+        tm = (times[a:b] - t0) * 1000.0
+        planned[a:b] = (tm[:, None] ** np.arange(6.0)) @ coef.T
+        moving[a:b] = True
+        hold = (coef * (dur * 1000.0) ** np.arange(6.0)).sum(axis=1)
+        hold_from = b
+    if hold is not None:
+        planned[hold_from:] = hold
+    return planned, moving
+
+
+def replay(
+    job: Job | str | os.PathLike,
+    *,
+    twin=None,
+    cycles: int = 5,
+    trace_rate_hz: float = 200.0,
+    progress: Callable[[int, int], None] | None = None,
+    console: Console | None = None,
+    dwell_s: float | None = 6.0,
+) -> tuple[ReplayResult, object]:
+    """Run GO for ``cycles`` cycles on ``twin`` (a fresh one if None) and measure it.
+
+    Returns the :class:`ReplayResult` and the twin.
+    """
+    if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 1:
+        raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
+    if not isinstance(job, Job):
+        job = read_job(job)
+    fresh = twin is None
+    twin = twin if twin is not None else _new_twin()
+    console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
+    if fresh:
+        # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist
+        # reference, so the arm's wrist and the teach arm's (read by SELFADJ) agree
+        align(twin.host, console)
+    trace = twin.start_trace(trace_rate_hz)
+    wall0 = _time.perf_counter()
+    result = go(twin.host, job, console, cycles=int(cycles), progress=progress, dwell_s=dwell_s)
+    wall = _time.perf_counter() - wall0
+    twin.stop_trace()
+    times = trace.times.copy()
+    model = twin.arm.model
+    k = _pot_deg_per_volt(model)
+    pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in _JOINTS])
+    executed = pot_v * k
+    planned_codes, moving = _planned_codes(job, result.log, times)
+    planned = planned_codes / _CODES_PER_VOLT * k
+    counters = np.column_stack(
+        [trace.column("wrist/pitch_counter"), trace.column("wrist/roll_counter")]
+    )
+    gpot = trace.column("gripper/pot_v").copy()
+    tension = trace.column("string_tension_n").copy()
+    from twin.trace import qpos_of
+
+    qpos = qpos_of(trace, model.nq)
+
+    def at(t: float) -> int:
+        return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 1))
+
+    # goal points
+    rows = []
+    goal_err = np.zeros(3)
+    wrist_err = np.zeros(2, dtype=int)
+    for cyc, sec, t_arr, t_leave in result.log.goals:
+        js = job.sections[sec]
+        taught_codes = js.goal_points()[1]
+        taught_deg = taught_codes / _CODES_PER_VOLT * k
+        i = at(t_leave)
+        err = executed[i] - taught_deg
+        goal_err = np.maximum(goal_err, np.abs(err))
+        wrist_taught = js.wrist[-1]
+        werr = np.abs(counters[i] - wrist_taught).astype(int)
+        wrist_err = np.maximum(wrist_err, werr)
+        rows.append(
+            {
+                "cycle": cyc,
+                "section": sec,
+                "t_arrive_s": t_arr,
+                "t_leave_s": t_leave,
+                "taught_deg": taught_deg.tolist(),
+                "executed_deg": executed[i].tolist(),
+                "wrist_register": counters[i].astype(int).tolist(),
+                "wrist_taught": [int(v) for v in wrist_taught],
+            }
+        )
+    # tracking during motion
+    track = np.zeros(3)
+    if moving.any():
+        track = np.nanmax(np.abs(planned[moving] - executed[moving]), axis=0)
+    # repeatability: every cycle sampled at the same fractions of each segment
+    frac = (np.arange(50) + 0.5) / 50.0
+    by_cycle: dict[int, list[np.ndarray]] = {}
+    for cyc, _sec, _s, t0, dur in sorted(result.log.segments, key=lambda r: r[3]):
+        ts = t0 + frac * dur
+        by_cycle.setdefault(cyc, []).append(
+            np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
+        )
+    full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < result.cycles]
+    paths = np.array(full) if full and all(p.shape == full[0].shape for p in full) else None
+    spread = np.full(3, np.nan)
+    first = np.full(3, np.nan)
+    if paths is not None and paths.shape[0] >= 3:
+        steady = paths[1:]
+        mean = steady.mean(axis=0)
+        spread = np.sqrt(((steady - mean) ** 2).mean(axis=(0, 1)))
+        first = np.sqrt(((paths[0] - mean) ** 2).mean(axis=0))
+    gripper_ok, labels = _check_gripper(job, result.log, times, gpot)
+    summary = ReplaySummary(
+        cycles=result.cycles,
+        status=result.status,
+        goal_error_deg=goal_err.tolist(),
+        repeatability_rms_deg=spread.tolist(),
+        first_cycle_rms_deg=first.tolist(),
+        max_tracking_error_deg=track.tolist(),
+        wrist_register_error=wrist_err.tolist(),
+        wrist_ok=bool(np.all(wrist_err == 0)),
+        gripper_ok=gripper_ok,
+        gripper_events=labels,
+        damage=bool(twin.arm.damaged),
+        n_goal_visits=len(rows),
+        n_commands=result.n_commands,
+        sim_s=result.sim_s,
+        wall_s=wall,
+        command_sets_per_s=result.n_commands / wall if wall > 0 else float("nan"),
+        realtime_factor=result.sim_s / wall if wall > 0 else float("nan"),
+    )
+    data = ReplayResult(
+        summary=summary,
+        job=job,
+        log=result.log,
+        times=times,
+        executed_deg=executed,
+        planned_deg=planned,
+        moving=moving,
+        qpos=qpos,
+        wrist_counters=counters,
+        gripper_pot_v=gpot,
+        tension_n=tension,
+        goal_rows=rows,
+        cycle_paths_deg=paths,
+    )
+    return data, twin
+
+
+def _check_gripper(
+    job: Job, log: GoLog, times: np.ndarray, gpot_v: np.ndarray
+) -> tuple[bool, list[str]]:
+    """Gripper actions at the right goal points, in order, and the jaws as taught."""
+    n_sec = len(job.sections)
+    expected: list[tuple[int, int, str]] = []
+    for cyc, k, _ta, _tl in log.goals:
+        now = job.sections[k].gripper
+        last = cyc == log.goals[-1][0] and k == log.goals[-1][1]
+        nxt = 0 if last else job.sections[(k + 1) % n_sec].gripper
+        if now != nxt:
+            if now != 0:
+                expected.append((cyc, k, "close"))
+            if nxt != 0:
+                expected.append((cyc, k, "open"))
+    actual = []
+    labels = []
+    goals = log.goals
+    for t, what, pot in log.gripper:
+        owner = None
+        for cyc, k, ta, tl in goals:
+            if ta - 1e-9 <= t <= tl + 1e-9:
+                owner = (cyc, k)
+                break
+        actual.append((owner[0], owner[1], what) if owner else (-1, -1, what))
+        where = f"goal {owner[1] + 1} of cycle {owner[0] + 1}" if owner else "outside a goal"
+        labels.append(f"{what} ({pot}) at {where}")
+    ok = actual == expected
+    # the jaws during the segments: open sections at/above the taught opening, closed
+    # sections start closed
+    for _cyc, k, s, t0, _dur in log.segments:
+        g = job.sections[k].gripper
+        i = int(np.clip(np.searchsorted(times, t0), 0, times.size - 1))
+        code = gpot_v[i] * _CODES_PER_VOLT
+        # pot volts in codes; GCLOSE stops at ADC code <= 0 (< 0.5), GOPEN at >= g (> g - 0.5)
+        if g == 0 and s == 0 and code >= 1.0:
+            ok = False
+        if g > 0 and code < g - 1.0:
+            ok = False
+    return ok, labels
+
+
+def demo_stage(
+    twin=None,
+    recording: str | os.PathLike | None = None,
+    workdir: str | os.PathLike | None = None,
+    *,
+    cycles: int = 5,
+    wrist_mode: str = "K",
+    rrd: str | os.PathLike | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> dict:
+    """The teach-and-replay stage of ``tasrobot demo``: teach, compile, replay; a summary.
+
+    ``recording`` = an existing ``.DAT`` recording to compile and replay (skips teaching);
+    ``None`` teaches the example session. ``workdir`` holds the files (a temporary
+    folder when None). ``twin`` is used for the replay (a fresh one when None; teaching
+    always uses its own fresh twin so the replay starts from the lab's rest state).
+    ``progress(done, total)`` reports stages (teach, compile, each cycle).
+    """
+    import tempfile
+
+    tmp = None
+    if workdir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="tasrobot-teach-")
+        workdir = tmp.name
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    total = float(cycles + 2)
+    out: dict = {}
+    try:
+        if recording is None:
+            rec_path = workdir / "PICK.DAT"
+            learned, _ = teach(EXAMPLE_SESSION, rec_path, overwrite=True)
+            out["teach"] = {
+                "session": EXAMPLE_SESSION.name,
+                "status": learned.status,
+                "n_taught": learned.n_taught,
+                "n_records": learned.n_records,
+                "end_point": learned.end_point,
+            }
+        else:
+            rec_path = Path(recording)
+        if progress is not None:
+            progress(1.0, total)
+        job, report, job_path = compile_recording(
+            rec_path, wrist_mode=wrist_mode, job_path=workdir / "BUFFER.JOB"
+        )
+        out["compile"] = {**report.to_dict(), **job.to_dict()}
+        if progress is not None:
+            progress(2.0, total)
+        result, tw = replay(
+            job,
+            twin=twin,
+            cycles=cycles,
+            progress=None if progress is None else (lambda d, _t: progress(2.0 + d, total)),
+        )
+        out["replay"] = result.summary.to_dict()
+        if rrd is not None:
+            out["rrd"] = str(result.save_rrd(rrd, tw.arm.model))
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return out

@@ -1,0 +1,61 @@
+"""``tasrobot compile``: TRIM and SMOOTH a recording into a job (§7.2c, ch. 6).
+
+    tasrobot compile FILE.DAT [--wrist K|A] [--out BUFFER.JOB] [--thesis-precision] [--json]
+
+TRIM (duplicates dropped, sections of 2 or >= 5 points, the cyclic flag) writes
+``FILE.TRM`` beside the recording, which is left as LEARN wrote it; SMOOTH plans every
+section (quintic, or quartic-cubic-quartic splines with one time scale from SMOOTH's
+asymmetric limits and the wrist time) and writes the job in BUFFER.JOB's layout
+(``--out``, default ``BUFFER.JOB`` beside the recording). ``--wrist K`` keeps every
+wrist point, ``A`` only those at the grip points. ``--thesis-precision`` writes the real
+fields E12.5 as SMOOTH did (default E25.17; see :mod:`controllers.jobfile`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from controllers.replay import compile_recording
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "compile",
+        help="TRIM and SMOOTH a recording into a job file (BUFFER.JOB)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("recording", help="recording written by `tasrobot teach` (XXX.DAT)")
+    p.add_argument("--wrist", choices=("K", "A"), default="K", help="wrist mode (default K)")
+    p.add_argument("--out", default=None, help="job file (default BUFFER.JOB beside it)")
+    p.add_argument("--thesis-precision", action="store_true", help="E12.5 reals as SMOOTH")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    job, report, path = compile_recording(
+        args.recording,
+        wrist_mode=args.wrist,
+        job_path=args.out,
+        precision="thesis" if args.thesis_precision else "full",
+    )
+    out = {"job": str(path), "trim": report.to_dict(), **job.to_dict()}
+    out["section_times_s"] = [float(s.times_ms.sum()) / 1000.0 for s in job.sections]
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"job            {path}")
+    print(f"from           {job.source}  (wrist mode {job.wrist_mode}, cyclic {job.cyclic})")
+    print(
+        f"trim           {report.n_original} sets, {report.n_deleted} repeated dropped, "
+        f"{report.n_inserted} inserted -> {report.n_sets}"
+    )
+    print(" section  points  gripper   time (s)")
+    for k, sec in enumerate(job.sections, start=1):
+        print(f"{k:8d}{sec.n_points:8d}{sec.gripper:9d}{out['section_times_s'][k - 1]:11.3f}")
+    print(f"path time      {job.duration_s:.2f} s")
+    return 0

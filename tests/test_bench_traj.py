@@ -1,0 +1,23 @@
+"""Tests of controllers.bench_traj: the figures exist and meet the issue's targets."""
+
+from __future__ import annotations
+
+import pytest
+
+from controllers.bench_traj import plan_50_points_ms, replay_command_sets_per_s
+
+
+def test_plan_50_points_within_5_ms() -> None:
+    ms = plan_50_points_ms(repeats=5)
+    assert 0.0 < ms <= 5.0
+
+
+def test_command_generation_at_least_10000_per_s() -> None:
+    assert replay_command_sets_per_s(seconds=0.3) >= 10_000
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="repeats"):
+        plan_50_points_ms(repeats=0)
+    with pytest.raises(ValueError, match="seconds"):
+        replay_command_sets_per_s(seconds=0)

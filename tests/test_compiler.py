@@ -1,0 +1,119 @@
+"""Tests of controllers.compiler: TRIM (with INSERT) and SMOOTH, against the App. B listings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.compiler import section_bounds, smooth, smooth_sets, trim, trim_sets
+from controllers.jobfile import Recording, read_job, read_recording, write_recording
+
+
+def s(b, sh, e, p=100, r=150, g=0):
+    return [b, sh, e, p, r, g]
+
+
+def test_duplicates_keep_the_later_set() -> None:
+    """TRIM compares body/shoulder/elbow only and keeps the newer of equal neighbours."""
+    sets = np.array([s(0, 0, 0), s(10, 0, 0, p=120), s(10, 0, 0, p=130, g=500), s(20, 0, 0, g=500)])
+    out, rep = trim_sets(sets)
+    assert rep.n_deleted == 1
+    assert rep.n_original == 4
+    np.testing.assert_array_equal(out[1], s(10, 0, 0, p=130, g=500))
+
+
+@pytest.mark.parametrize(
+    "group,inserted,n_section",
+    [(1, 0, 2), (2, 2, 5), (3, 1, 5), (4, 0, 5), (6, 0, 7)],
+)
+def test_sections_get_2_or_at_least_5_points(group, inserted, n_section) -> None:
+    closed = [s(100 * k, 10 * k, -20 * k) for k in range(group)]
+    goal = [s(100 * group, 10 * group, -20 * group, g=700)]
+    out, rep = trim_sets(np.array(closed + goal))
+    assert rep.n_inserted == inserted
+    bounds = section_bounds(out[:, 5])
+    assert [b - a + 1 for a, b in bounds] == [n_section]
+
+
+def test_insert_positions_and_fortran_halves() -> None:
+    """IDATA = 2: midpoints after set 1 and set 2; IDATA = 3: one after set 2; (a+b)/2 -> 0."""
+    sets = np.array([s(-3, 0, 0), s(0, 7, 0), s(11, 7, -5, g=9)])
+    out, _ = trim_sets(sets)
+    np.testing.assert_array_equal(
+        out[:, :3], [[-3, 0, 0], [-1, 3, 0], [0, 7, 0], [5, 7, -2], [11, 7, -5]]
+    )
+    assert list(out[:, 5]) == [0, 0, 0, 0, 9]
+    sets = np.array([s(0, 0, 0), s(10, 0, 0), s(20, 0, 0), s(31, 0, 0, g=9)])
+    out, _ = trim_sets(sets)
+    np.testing.assert_array_equal(out[:, 0], [0, 10, 15, 20, 31])
+
+
+def test_cyclic_flag_and_counts(tmp_path) -> None:
+    sets = np.array(
+        [
+            s(0, 0, 0),
+            s(0, 0, 0),
+            s(50, 50, 50),
+            s(80, 20, 0, g=600),
+            s(90, 20, 0, g=600),
+            s(0, 0, 0),
+        ]
+    )
+    path = tmp_path / "JOB1.DAT"
+    write_recording(path, Recording(sets))
+    out_path = tmp_path / "JOB1.TRM"
+    rep = trim(path, out_path)
+    assert rep.cyclic is True
+    assert (rep.n_original, rep.n_deleted) == (6, 1)
+    rec = read_recording(out_path)
+    assert rec.cyclic is True and len(rec) == rep.n_sets
+    # a trimmed file trims to itself
+    rep2 = trim(out_path, tmp_path / "AGAIN.TRM")
+    assert rep2.n_deleted == 0 and rep2.n_inserted == 0
+    np.testing.assert_array_equal(read_recording(tmp_path / "AGAIN.TRM").sets, rec.sets)
+
+
+def test_smooth_sections_and_gripper(tmp_path) -> None:
+    sets = np.array(
+        [
+            s(-200, 300, -100),
+            s(0, 100, 0, p=110),
+            s(250, -50, 120, p=120, r=160),
+            s(250, -50, 120, p=120, r=160, g=812),
+            s(300, 0, 200, p=120, r=160, g=812),
+            s(300, 0, 200, p=120, r=160),
+            s(-200, 300, -100),
+        ]
+    )
+    path = tmp_path / "PICK.DAT"
+    write_recording(path, Recording(sets))
+    trim(path, tmp_path / "PICK.TRM")
+    job = smooth(tmp_path / "PICK.TRM", tmp_path / "BUFFER.JOB", wrist_mode="K")
+    assert job.cyclic
+    assert [sec.gripper for sec in job.sections] == [0, 812, 0]
+    assert [sec.n_points for sec in job.sections] == [5, 2, 2]
+    back = read_job(tmp_path / "BUFFER.JOB")
+    assert back.source == "PICK.TRM"
+    # every section starts where the previous one ends
+    for a, b in zip(back.sections[:-1], back.sections[1:], strict=True):
+        np.testing.assert_allclose(a.goal_points()[1], b.goal_points()[0], atol=1e-6)
+    # wrist targets: K keeps N-1 per section; A keeps one
+    assert [sec.wrist.shape[0] for sec in back.sections] == [4, 1, 1]
+    job_a = smooth(tmp_path / "PICK.TRM", tmp_path / "A.JOB", wrist_mode="A")
+    assert [sec.wrist.shape[0] for sec in job_a.sections] == [1, 1, 1]
+    assert job_a.duration_s <= job.duration_s + 1e-12
+
+
+def test_smooth_refuses_untrimmed_and_bad_sections(tmp_path) -> None:
+    path = tmp_path / "RAW.DAT"
+    write_recording(
+        path, Recording(np.array([s(0, 0, 0), s(1, 0, 0), s(2, 0, 0), s(3, 0, 0, g=5)]))
+    )
+    with pytest.raises(ValueError, match="run TRIM"):
+        smooth(path)
+    with pytest.raises(ValueError, match="section 1 .*2 or at least 5"):
+        smooth_sets(np.array([s(0, 0, 0), s(1, 0, 0), s(2, 0, 0, g=5)]), cyclic=False)
+    with pytest.raises(ValueError, match="wrist_mode"):
+        smooth_sets(np.array([s(0, 0, 0), s(1, 0, 0)]), cyclic=False, wrist_mode="Z")
+    with pytest.raises(ValueError, match="at least 2"):
+        trim_sets(np.array([s(0, 0, 0)]))

@@ -1,0 +1,143 @@
+"""Tests of controllers.replay: teach the example, compile it, replay 5 cycles on the twin.
+
+The issue's acceptance figures: at every goal point each DC joint within 1 degree of the
+taught position and the wrist registers at the taught codes; cycle-to-cycle spread of
+each joint's path at most 0.2 degree RMS; the gripper opens and closes at the right goal
+points; no string damage; the largest tracking error reported per joint.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from controllers.jobfile import read_job, read_recording
+from controllers.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+from twin.viz import TIMELINE
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    work = tmp_path_factory.mktemp("replay")
+    learned, _ = teach(EXAMPLE_SESSION, work / "PICK.DAT", overwrite=True)
+    job, report, job_path = compile_recording(work / "PICK.DAT")
+    result, twin = replay(job_path, cycles=5)
+    return work, learned, job, report, result, twin
+
+
+def test_teach_and_compile(run) -> None:
+    work, learned, job, report, _, _ = run
+    assert learned.status == "done" and learned.n_taught == 8
+    sets = read_recording(work / "PICK.DAT").sets
+    assert np.array_equal(sets[0, :5], sets[-1, :5])  # end point replaced by the start
+    assert list(sets[:, 5] > 0) == [False, False, False, True, False, False, False, False]
+    assert report.cyclic and report.n_inserted == 2
+    assert [s.n_points for s in job.sections] == [5, 2, 5]
+    assert read_job(work / "BUFFER.JOB").to_dict() == job.to_dict()
+
+
+def test_goal_points_and_wrist(run) -> None:
+    s = run[4].summary
+    assert s.cycles == 5 and s.status == "done"
+    assert s.n_goal_visits == 15
+    assert max(s.goal_error_deg) < 1.0
+    assert s.wrist_ok and s.wrist_register_error == [0, 0]
+
+
+def test_gripper_and_damage(run) -> None:
+    s = run[4].summary
+    assert s.gripper_ok
+    assert s.gripper_events[0].startswith("open (")
+    assert s.gripper_events[0].endswith("at goal 1 of cycle 1")
+    reached = int(s.gripper_events[0].split("(")[1].split(")")[0])
+    assert run[2].sections[1].gripper <= reached <= run[2].sections[1].gripper + 30
+    assert s.gripper_events[1] == "close (0) at goal 2 of cycle 1"
+    assert len(s.gripper_events) == 10
+    assert not s.damage
+
+
+def test_every_closed_move_starts_closed(run) -> None:
+    """SELFADJ, the closed sections and GO's end: the gripper pot reads 0 at their start."""
+    result = run[4]
+    for _cyc, k, _s, t0, _d in result.log.segments:
+        if result.job.sections[k].gripper == 0:
+            i = np.searchsorted(result.times, t0)
+            assert result.gripper_pot_v[i] * 204.8 < 1.0
+    assert result.gripper_pot_v[-1] * 204.8 < 1.0
+
+
+def test_repeatability(run) -> None:
+    s = run[4].summary
+    assert all(np.isfinite(s.first_cycle_rms_deg))
+    assert max(s.repeatability_rms_deg) <= 0.2
+
+
+def test_tracking_error_reported(run) -> None:
+    result = run[4]
+    s = result.summary
+    assert len(s.max_tracking_error_deg) == 3 and all(v > 0 for v in s.max_tracking_error_deg)
+    # the figure is the largest |planned - executed| over the moving samples
+    err = np.abs(result.planned_deg - result.executed_deg)[result.moving].max(axis=0)
+    np.testing.assert_allclose(s.max_tracking_error_deg, err, rtol=1e-12)
+    assert json.loads(json.dumps(s.to_dict()))["cycles"] == 5
+
+
+def _column(store, entity, component):
+    values, times = [], []
+    for chunk in store.stream().filter(content=entity, components=[component]):
+        rb = chunk.to_record_batch()
+        names = rb.schema.names
+        values += rb.column(names.index(component)).to_pylist()
+        ns = rb.column(names.index(TIMELINE)).cast("int64").to_numpy(zero_copy_only=False)
+        times += list(ns / 1e9)
+    order = np.argsort(times)
+    return np.asarray(times)[order], [values[i] for i in order]
+
+
+def test_rerun_recording(run, tmp_path) -> None:
+    """Planned and executed joints, wrist registers and tension read back as logged."""
+    from rerun.chunk import RrdReader
+
+    result, twin = run[4], run[5]
+    store = RrdReader(result.save_rrd(tmp_path / "replay.rrd", twin.arm.model)).store()
+    for j, name in enumerate(("body", "shoulder", "elbow")):
+        t, v = _column(store, f"/joints/{name}/executed_deg", "Scalars:scalars")
+        np.testing.assert_allclose(t, result.times, atol=1e-9)
+        np.testing.assert_allclose(np.ravel(v), result.executed_deg[:, j], rtol=1e-12)
+        t, v = _column(store, f"/joints/{name}/planned_deg", "Scalars:scalars")
+        ok = np.isfinite(result.planned_deg[:, j])
+        np.testing.assert_allclose(np.ravel(v)[ok], result.planned_deg[ok, j], rtol=1e-12)
+    _, v = _column(store, "/wrist/roll_register", "Scalars:scalars")
+    np.testing.assert_array_equal(np.ravel(v), result.wrist_counters[:, 1])
+    _, v = _column(store, "/gripper/string_tension_n", "Scalars:scalars")
+    assert len(v) == result.times.size
+    t, labels = _column(store, "/gripper/events", "TextLog:text")
+    assert len(labels) == 10
+    assert [x[0].split()[0] for x in labels[:2]] == ["open", "close"]
+
+
+def test_replay_rejects_bad_cycles(run) -> None:
+    with pytest.raises(ValueError, match="cycles"):
+        replay(run[2], cycles=0)
+
+
+def test_demo_stage(tmp_path) -> None:
+    from controllers.replay import demo_stage
+
+    steps = []
+    out = demo_stage(
+        workdir=tmp_path,
+        cycles=3,
+        rrd=tmp_path / "demo.rrd",
+        progress=lambda d, t: steps.append((d, t)),
+    )
+    assert out["teach"]["n_taught"] == 8
+    assert out["compile"]["points_per_section"] == [5, 2, 5]
+    rep = out["replay"]
+    assert rep["cycles"] == 3 and not rep["damage"] and rep["gripper_ok"]
+    assert max(rep["goal_error_deg"]) < 1.0
+    assert (tmp_path / "demo.rrd").exists() and (tmp_path / "BUFFER.JOB").exists()
+    assert steps[-1] == (5.0, 5.0)
+    json.dumps(out)

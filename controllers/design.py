@@ -217,12 +217,15 @@ def demo_stage(
     duration_s: float = 6.0,
     identify: bool = True,
     identification_samples: int | None = 600,
+    identified: dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> dict[str, Any]:
     """The design stage of ``tasrobot demo``: for each DC joint, from the plant to the
     compensator and its +5 V step on the model and on ``twin`` (through ``Twin.host``).
 
-    With ``identify`` the plant is identified on a separate twin through
+    ``identified`` maps joints to ``identification.workflow.IdentificationResult``s made
+    earlier (the demo's identification stage); those joints use them directly.  Otherwise,
+    with ``identify`` the plant is identified on a separate twin through
     ``identification.workflow`` (if that module is missing or the identification fails,
     and without ``identify``, the thesis's plant is used; the summary says which and why).
     The network is the thesis's (Table 5.5-4); ``identification_samples`` keeps the demo
@@ -235,7 +238,15 @@ def demo_stage(
     for i, name in enumerate(JOINTS):
         jd = thesis_joint(name)
         note = "thesis"
-        if identify:
+        if identified is not None and name in identified:
+            from controllers.twin_steps import plant_fields
+
+            try:
+                jd = joint_from_identified(name, **plant_fields(identified[name]))
+                note = jd.source
+            except ValueError as exc:
+                note = f"thesis (the identified model is unusable: {exc})"
+        elif identify:
             try:
                 jd = identified_joint(name, samples=identification_samples)
                 note = jd.source

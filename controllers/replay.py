@@ -185,6 +185,11 @@ class ReplayResult:
         from twin.viz import Recording as RerunRecording
 
         rec = RerunRecording(app_id="tasrobot-replay")
+        self.log_to(rec, model)
+        return rec.save(path)
+
+    def log_to(self, rec, model) -> None:
+        """Log the replay into a ``twin.viz.Recording`` (see :meth:`save_rrd`)."""
         t = self.times
         rec.log_arm(model, t, self.qpos)
         for j, name in enumerate(_JOINTS):
@@ -212,7 +217,6 @@ class ReplayResult:
             )
         ev = self.log.gripper
         rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
-        return rec.save(path)
 
 
 def _pot_deg_per_volt(model) -> np.ndarray:
@@ -435,9 +439,13 @@ def demo_stage(
     cycles: int = 5,
     wrist_mode: str = "K",
     rrd: str | os.PathLike | None = None,
+    rerun=None,
     progress: Callable[[float, float], None] | None = None,
 ) -> dict:
     """The teach-and-replay stage of ``tasrobot demo``: teach, compile, replay; a summary.
+
+    ``rerun`` (a ``twin.viz.Recording``) receives the replay's recording; ``rrd`` writes
+    one of its own to that path instead.
 
     ``recording`` = an existing ``.DAT`` recording to compile and replay (skips teaching);
     ``None`` teaches the example session. ``workdir`` holds the files (a temporary
@@ -485,6 +493,8 @@ def demo_stage(
         out["replay"] = result.summary.to_dict()
         if rrd is not None:
             out["rrd"] = str(result.save_rrd(rrd, tw.arm.model))
+        if rerun is not None:
+            result.log_to(rerun, tw.arm.model)
     finally:
         if tmp is not None:
             tmp.cleanup()

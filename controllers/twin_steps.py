@@ -335,6 +335,16 @@ def identify_plant(
             progress(done / total)
 
     res = workflow.identify_joint(tw, joint, settings=settings, progress=prog)
+    return plant_fields(res)
+
+
+def plant_fields(res: Any) -> dict[str, Any]:
+    """The :func:`controllers.plants.joint_from_identified` keywords of an identification.
+
+    ``res`` is an ``identification.workflow.IdentificationResult``: its thesis-form time
+    constants (or ωn, ζ for a complex pair), and the step test's velocity constant when
+    the workflow measured one (otherwise the identified gain over the identification gain).
+    """
     form = res.form
     if res.step_test_k is not None and res.step_test_k > 0:
         k = float(res.step_test_k)

@@ -2,6 +2,7 @@
 
 import mujoco
 import numpy as np
+import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
@@ -24,7 +25,7 @@ def _column(store, entity, component):
         rb = chunk.to_record_batch()
         names = rb.schema.names
         values += rb.column(names.index(component)).to_pylist()
-        times += [t.total_seconds() for t in rb.column(names.index(TIMELINE)).to_pylist()]
+        times += list(rb.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy() * 1e-9)
     order = np.argsort(times)
     return np.asarray(times)[order], [values[i] for i in order]
 
@@ -99,3 +100,15 @@ def test_bad_input():
     model = mujoco.MjModel.from_xml_string(XML)
     with pytest.raises(ValueError, match="qpos must be"):
         rec.log_arm(model, [0.0], np.zeros((1, 3)))
+
+
+def test_time_offset_lays_stages_end_to_end(tmp_path):
+    rec = Recording(recording_id="offset")
+    rec.series("a/x", [0.0, 1.0], [1.0, 2.0])
+    assert rec.end_time == 1.0
+    rec.time_offset = rec.end_time + 0.5
+    rec.series("a/y", [0.0, 2.0], [3.0, 4.0])
+    assert rec.end_time == 3.5
+    reader = RrdReader(rec.save(tmp_path / "o.rrd"))
+    times, values = _column(reader.store(), "/a/y", "Scalars:scalars")
+    np.testing.assert_allclose(times, [1.5, 3.5], atol=1e-9)

@@ -129,8 +129,19 @@ class Recording:
         self._event_paths: list[str] = []
         self._has_arm = False
         self._arm_models: set[int] = set()
+        #: Seconds added to every time logged from now on, so that stages run on separate
+        #: twins (each starting at t = 0) can be laid end to end on one timeline.
+        self.time_offset = 0.0
+        #: The latest time logged so far (s, offset included).
+        self.end_time = 0.0
 
     # ------------------------------------------------------------------ logging
+    def _times(self, times: Sequence[float]) -> np.ndarray:
+        t = np.asarray(times, dtype=float).ravel() + self.time_offset
+        if t.size:
+            self.end_time = max(self.end_time, float(t.max()))
+        return t
+
     def series(
         self,
         path: str,
@@ -147,7 +158,7 @@ class Recording:
         path = path.strip("/")
         if not path or path.startswith("arm"):
             raise ValueError(f"series path must be non-empty and not under arm/, got {path!r}")
-        t = np.asarray(times, dtype=float).ravel()
+        t = self._times(times)
         v = np.asarray(values, dtype=float).ravel()
         if t.shape != v.shape:
             raise ValueError(f"times and values differ in length ({t.size} vs {v.size}) at {path}")
@@ -180,7 +191,7 @@ class Recording:
     def events(self, path: str, times: Sequence[float], labels: Sequence[str]) -> None:
         """Log text markers (goal points, gripper events) at simulated ``times``."""
         path = path.strip("/")
-        t = np.asarray(times, dtype=float).ravel()
+        t = self._times(times)
         labels = [str(x) for x in labels]
         if t.size != len(labels):
             raise ValueError(f"{t.size} times but {len(labels)} labels at {path}")
@@ -222,7 +233,7 @@ class Recording:
             Name of a spatial tendon whose path is drawn as a line strip (``None``: none).
         """
         q = np.atleast_2d(np.asarray(qpos, dtype=float))
-        t = np.asarray(times, dtype=float).ravel()
+        t = self._times(times)
         if q.shape != (t.size, model.nq):
             raise ValueError(f"qpos must be ({t.size}, {model.nq}), got {q.shape}")
         data = mujoco.MjData(model)

@@ -1,0 +1,150 @@
+"""A scripted exercise of the whole twin through the host's door (thesis §5.5, §3.2, §2.1c).
+
+The first stage of ``tasrobot demo``: with the servo loops closed and the thesis's gains
+and lag networks on the analog board, the host (only through :class:`twin.host.Host`)
+
+1. sends a reference step to each DC joint in turn and brings it back (POSITN, §7.1c);
+2. moves the wrist in pitch, then in roll, and back (WRIST; the digital board steps one
+   rotation at a time, pitch first, §3.2);
+3. opens the gripper to a pot target and closes it (GOPEN/GCLOSE of Appendix B);
+4. opens it again, moves the elbow a little with the gripper open — the steel string's
+   effective length changes with the arm's configuration, so the jaws move although the
+   gripper motor does not (§2.1c) — brings the elbow back and closes the gripper.
+
+The twin's trace records references, pot and armature voltages, register contents,
+string tension and ``qpos`` for the 3D view.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+from controllers.programs import gripper_close, gripper_open_to, settle
+
+__all__ = ["ExerciseResult", "CODES_PER_VOLT", "run_exercise"]
+
+#: Joint DAC and ADC codes per volt (2048 codes per 10 V, §3.3b).
+CODES_PER_VOLT = 204.8
+
+
+@dataclass
+class ExerciseResult:
+    """What the exercise did and what the twin reported.
+
+    Attributes
+    ----------
+    events
+        ``(time_s, label)`` of every stage, in order.
+    jaw_opening_rad
+        Jaw opening before and after the elbow move with the gripper open (rad).
+    gripper_pot_codes
+        Gripper pot code before and after that move (the motor did not turn).
+    damaged
+        Whether the twin reported string damage at any time.
+    final_pot_codes
+        Arm pot codes (body, shoulder, elbow) at the end.
+    """
+
+    events: list[tuple[float, str]] = field(default_factory=list)
+    jaw_opening_rad: tuple[float, float] = (0.0, 0.0)
+    gripper_pot_codes: tuple[int, int] = (0, 0)
+    damaged: bool = False
+    final_pot_codes: tuple[int, int, int] = (0, 0, 0)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def run_exercise(
+    twin,
+    *,
+    step_volts: tuple[float, float, float] = (3.0, 2.0, -2.0),
+    wrist_steps: tuple[int, int] = (30, 25),
+    gripper_open_code: int = 760,
+    elbow_move_volts: float = 0.5,
+    settle_s: float = 4.0,
+    progress: Callable[[float], None] | None = None,
+) -> ExerciseResult:
+    """Run the exercise on ``twin`` through ``twin.host`` and return what happened.
+
+    Parameters
+    ----------
+    twin
+        A powered, aligned :class:`twin.system.Twin` at its home pose.
+    step_volts
+        Reference step (V) for body, shoulder and elbow, each |V| <= 9.99.
+    wrist_steps
+        Pitch and roll excursion (steps of 0.6°) from the ALIGN reference codes.
+    gripper_open_code
+        Gripper pot code (ADC channel 5) that GOPEN opens to, 1..2047.
+    elbow_move_volts
+        Elbow reference change (V) made with the gripper open; small, as the thesis's
+        software allows only small moves with the gripper open.
+    settle_s
+        Longest wait for a joint to settle after each step (s).
+    """
+    if not all(abs(v) <= 9.99 for v in step_volts):
+        raise ValueError(f"step_volts must each be within ±9.99 V, got {step_volts}")
+    if not 1 <= gripper_open_code <= 2047:
+        raise ValueError(f"gripper_open_code must be in 1..2047, got {gripper_open_code}")
+    if not abs(elbow_move_volts) <= 2.0:
+        raise ValueError(f"elbow_move_volts must be within ±2 V, got {elbow_move_volts}")
+    host = twin.host
+    result = ExerciseResult()
+    n_stages = 9
+    done = 0
+
+    def mark(label: str) -> None:
+        nonlocal done
+        result.events.append((host.now, label))
+        done += 1
+        if progress is not None:
+            progress(min(1.0, done / n_stages))
+
+    host.stport()
+    start = [host.adin(6), host.adin(7), host.adin(8)]
+    host.positn(start)
+    mark("servo loops closed at the present pose")
+    for j, name in enumerate(("body", "shoulder", "elbow")):
+        goal = list(start)
+        goal[j] = start[j] + round(step_volts[j] * CODES_PER_VOLT)
+        host.positn(goal)
+        mark(f"{name} step {step_volts[j]:+.1f} V")
+        settle(host, goal, timeout_s=settle_s)
+        host.positn(start)
+        settle(host, start, timeout_s=settle_s)
+
+    pitch0, roll0 = twin.wrist_codes_of(*twin.arm.joint_angles()[3:5])
+    dp, dr = wrist_steps
+    host.wrist([pitch0 + dp, roll0 + dr])
+    mark(f"wrist to pitch {pitch0 + dp}, roll {roll0 + dr}")
+    host.wait((abs(dp) + abs(dr) + 4) / twin.digital.frequency_hz)
+    host.wrist([pitch0, roll0])
+    host.wait((abs(dp) + abs(dr) + 4) / twin.digital.frequency_hz)
+    mark("wrist back to its reference codes")
+
+    gripper_open_to(host, gripper_open_code)
+    mark("gripper open")
+    host.wait(0.5)
+    gripper_close(host)
+    mark("gripper closed")
+
+    gripper_open_to(host, gripper_open_code)
+    host.wait(0.5)
+    before = (twin.arm.jaw_opening, host.adin(5))
+    moved = list(start)
+    moved[2] = start[2] + round(elbow_move_volts * CODES_PER_VOLT)
+    host.positn(moved)
+    settle(host, moved, timeout_s=settle_s)
+    after = (twin.arm.jaw_opening, host.adin(5))
+    mark("elbow moved with the gripper open: the string changes the opening")
+    host.positn(start)
+    settle(host, start, timeout_s=settle_s)
+    gripper_close(host)
+    host.wait(0.5)
+    result.jaw_opening_rad = (before[0], after[0])
+    result.gripper_pot_codes = (before[1], after[1])
+    result.damaged = bool(twin.arm.damaged)
+    result.final_pot_codes = (host.adin(6), host.adin(7), host.adin(8))
+    return result

@@ -1,0 +1,108 @@
+"""``tasrobot bench``: the performance figures ``make bench`` prints.
+
+One ``name: value`` line per figure (``--json``: one object). Each cost is measured in
+the same run as its reference (bare ``mujoco.mj_step`` on the same model), so the ratios
+do not depend on how fast this machine is today. Targets, from the issues:
+
+- ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
+- ``full_twin_cost_ratio`` <= 2 (boards and physics over bare MuJoCo);
+- ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
+- ``rls_4095_ms`` <= 50;
+- ``plan_50_points_ms`` <= 5;
+- ``replay_command_sets_per_s`` >= 10,000.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+TARGETS = {
+    "physical_twin_cost_ratio": ("<=", 1.25),
+    "full_twin_cost_ratio": ("<=", 2.0),
+    "identification_wall_s": ("<=", 30.0),
+    "rls_4095_ms": ("<=", 50.0),
+    "plan_50_points_ms": ("<=", 5.0),
+    "replay_command_sets_per_s": (">=", 10_000.0),
+}
+
+GROUPS = ("physical", "full", "identification", "trajectory")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "bench",
+        help="measure the twin's cost against bare MuJoCo and the workbench's speed",
+        description=__doc__,
+    )
+    p.add_argument(
+        "--only",
+        default=",".join(GROUPS),
+        help=f"comma-separated subset of {','.join(GROUPS)} (default: all)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _flat(prefix: str, d: dict, out: dict) -> None:
+    for key, value in d.items():
+        if isinstance(value, dict):
+            _flat(f"{prefix}{key}.", value, out)
+        elif isinstance(value, bool | int | float | str) or value is None:
+            out[f"{prefix}{key}"] = value
+
+
+def run(args) -> int:
+    from tasrobot.progress import Progress
+
+    groups = [g.strip() for g in args.only.split(",") if g.strip()]
+    bad = [g for g in groups if g not in GROUPS]
+    if bad or not groups:
+        raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
+    figures: dict = {}
+    with Progress(len(groups), "bench", enabled=not args.json) as bar:
+        if "physical" in groups:
+            from twin.benchmark import bench_physical_twin
+
+            b = bench_physical_twin().to_dict()
+            figures["physical_twin_cost_ratio"] = b["physical_twin_cost_ratio"]
+            figures["physical_twin_realtime_factor"] = b["physical_twin_realtime_factor"]
+            figures["bare_mujoco_realtime_factor"] = b["bare_realtime_factor"]
+            figures["physical_twin_sim_s"] = b["sim_seconds"]
+            bar.update()
+        if "full" in groups:
+            from twin.system import bench_full_twin
+
+            _flat("", bench_full_twin(), figures)
+            bar.update()
+        if "identification" in groups:
+            from identification.bench import run_bench
+
+            _flat("", run_bench(), figures)
+            bar.update()
+        if "trajectory" in groups:
+            from controllers.bench_traj import bench_trajectory
+
+            _flat("", bench_trajectory(), figures)
+            bar.update()
+    verdicts = {}
+    for name, (op, limit) in TARGETS.items():
+        if name in figures and isinstance(figures[name], int | float):
+            value = float(figures[name])
+            ok = value <= limit if op == "<=" else value >= limit
+            verdicts[name] = {"target": f"{op} {limit:g}", "met": ok}
+    if args.json:
+        print(json.dumps({"figures": figures, "targets": verdicts}, indent=2, default=float))
+    else:
+        for name, value in figures.items():
+            if isinstance(value, float):
+                text = f"{value:.6g}" if math.isfinite(value) else str(value)
+            else:
+                text = str(value)
+            mark = ""
+            if name in verdicts:
+                v = verdicts[name]
+                mark = f"   (target {v['target']}: {'met' if v['met'] else 'NOT met'})"
+            sys.stdout.write(f"{name}: {text}{mark}\n")
+    return 0 if all(v["met"] for v in verdicts.values()) else 1

@@ -1,0 +1,235 @@
+"""``tasrobot demo``: the main job — exercise, identify, design, teach and replay.
+
+Wiring only: each stage is a library function; this module runs them in order, lays
+their recordings end to end on one ``sim_time`` timeline and writes one ``.rrd``.
+
+Stages (``--stages`` picks a subset, in this order):
+
+``exercise``  the twin driven through ``Twin.host``: reference steps with the servo
+              loops closed, a wrist move, a gripper cycle, the string coupling
+              (:mod:`controllers.exercise`);
+``identify``  the §4.7 identification of the three DC joints (:mod:`identification`);
+``design``    from the identified models to compensators, closed-loop steps of model
+              and twin (:mod:`controllers.design`);
+``replay``    teach the example pick-and-place session, compile it, replay it
+              (:mod:`controllers.replay`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+STAGES = ("exercise", "identify", "design", "replay")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="run the main job (exercise, identify, design, teach & replay) into demo.rrd",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--out", default="demo.rrd", help="recording to write (default demo.rrd)")
+    p.add_argument(
+        "--stages",
+        default=",".join(STAGES),
+        help=f"comma-separated subset of {','.join(STAGES)} (default: all)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="shorter experiments and three replay cycles (for tests and a first look)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def _stages(text: str) -> list[str]:
+    chosen = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in chosen if s not in STAGES]
+    if bad or not chosen:
+        raise ValueError(f"--stages must be a comma-separated subset of {STAGES}, got {text!r}")
+    return [s for s in STAGES if s in chosen]
+
+
+def run(args) -> int:
+    from tasrobot.progress import Progress
+    from twin.viz import Recording
+
+    stages = _stages(args.stages)
+    out = Path(args.out)
+    if out.exists() and not args.force and out.name != "demo.rrd":
+        raise FileExistsError(f"{out} exists; pass --force to overwrite it")
+    rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+    summary: dict = {"stages": stages}
+    wall0 = time.perf_counter()
+    quiet = bool(args.json)
+
+    for stage in stages:
+        t_stage = time.perf_counter()
+        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
+        with Progress(1.0, f"{stage:9s}", enabled=not quiet) as bar:
+            summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar)
+        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
+
+    path = rec.save(out)
+    summary["recording"] = str(path.resolve())
+    summary["wall_s"] = round(time.perf_counter() - wall0, 3)
+    summary["sim_time_s"] = round(rec.end_time, 3)
+    if args.json:
+        print(json.dumps(summary, indent=2, default=float))
+    else:
+        _print_summary(summary)
+    return 0
+
+
+# --------------------------------------------------------------------------- stages
+def _exercise(rec, quick: bool, bar) -> dict:
+    from controllers.exercise import run_exercise
+    from twin.system import Twin
+    from twin.trace import qpos_of
+
+    twin = Twin()
+    trace = twin.start_trace(50.0)
+    result = run_exercise(twin, progress=bar.set)
+    twin.stop_trace()
+    nq = twin.arm.model.nq
+    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq))
+    rec.trace("exercise", trace)
+    angles = trace_joint_angles_deg(twin, trace)
+    for name, values in angles.items():
+        rec.series(f"exercise/joints/{name}_deg", trace.times, values, name=name)
+    times, labels = zip(*result.events, strict=True) if result.events else ((), ())
+    rec.events("exercise/events", times, labels)
+    out = result.to_dict()
+    out.pop("events")
+    out["events"] = len(result.events)
+    out["sim_time_s"] = round(twin.time, 3)
+    return out
+
+
+def trace_joint_angles_deg(twin, trace) -> dict:
+    """Joint angles (°) of body..roll from a trace's qpos columns."""
+    import mujoco
+    import numpy as np
+
+    from twin.trace import qpos_of
+
+    model = twin.arm.model
+    q = qpos_of(trace, model.nq)
+    out = {}
+    for name in ("body", "shoulder", "elbow", "pitch", "roll"):
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        out[name] = np.degrees(q[:, model.jnt_qposadr[jid]])
+    return out
+
+
+def _identify(rec, quick: bool, bar) -> dict:
+    from identification.workflow import identify_joints, log_to_recording
+
+    overrides = {"samples": 600} if quick else {}
+    done = []
+
+    def tick(joint: str) -> None:
+        done.append(joint)
+        bar.set(len(done) / 3)
+
+    results = identify_joints(overrides=overrides, progress=tick, results=True)
+    out = {}
+    for joint, res in results.items():
+        log_to_recording(res, rec, prefix=f"identification/{joint}")
+        d = res.to_dict()
+        cont = d["continuous"]
+        out[joint] = {
+            "fit_percent": d["fit_percent"],
+            "samples": d["samples"],
+            "k": cont["k"],
+            "T3": cont["T3"],
+            "T4": cont["T4"],
+        }
+    _IDENTIFIED.clear()
+    _IDENTIFIED.update(results)
+    return out
+
+
+_IDENTIFIED: dict = {}
+
+
+def _design(rec, quick: bool, bar) -> dict:
+    from controllers.design import demo_stage
+    from twin.system import Twin
+
+    twin = Twin()
+    return demo_stage(
+        twin,
+        rec,
+        identified=_IDENTIFIED or None,
+        identification_samples=600 if quick else None,
+        duration_s=4.0 if quick else 6.0,
+        progress=bar.set,
+    )
+
+
+def _replay(rec, quick: bool, bar) -> dict:
+    from controllers.replay import demo_stage
+
+    with tempfile.TemporaryDirectory(prefix="tasrobot-demo-") as workdir:
+        return demo_stage(
+            rerun=rec,
+            workdir=workdir,
+            cycles=3 if quick else 5,
+            progress=lambda done, total=1.0: bar.set(done / total if total else done),
+        )
+
+
+STAGE_FUNCS = {
+    "exercise": _exercise,
+    "identify": _identify,
+    "design": _design,
+    "replay": _replay,
+}
+
+
+def _num(x, digits: int) -> str:
+    return "n/a" if x is None else f"{x:.{digits}f}"
+
+
+def _print_summary(summary: dict) -> None:
+    w = sys.stdout.write
+    w(f"tasrobot demo: wrote {summary['recording']}\n")
+    w(f"  stages {', '.join(summary['stages'])}; {summary['sim_time_s']:.1f} s simulated ")
+    w(f"in {summary['wall_s']:.1f} s wall\n")
+    if "exercise" in summary:
+        ex = summary["exercise"]
+        a, b = ex["jaw_opening_rad"]
+        w(f"  exercise: {ex['events']} stages; jaw opening {a * 57.29578:.2f}° -> ")
+        w(f"{b * 57.29578:.2f}° when the elbow moved with the gripper open; ")
+        w(f"damage {'YES' if ex['damaged'] else 'no'}\n")
+    if "identify" in summary:
+        for joint, r in summary["identify"].items():
+            if joint == "wall_s":
+                continue
+            w(f"  identify {joint:8s}: fit {r['fit_percent']:5.1f} %  k {r['k']:.4g}  ")
+            w(f"T3 {r['T3']:.4g} s  T4 {r['T4']:.4g} s\n")
+    if "design" in summary:
+        for joint, r in summary["design"].items():
+            if not isinstance(r, dict) or "gain" not in r:
+                continue
+            ts = r.get("twin_step") or {}
+            w(f"  design   {joint:8s}: A {r['gain']:g}  lag ({r['lag']['T1']:g}, ")
+            w(f"{r['lag']['T2']:g}) s  PM {r['phase_margin_deg']:.1f}°  twin overshoot ")
+            w(f"{ts.get('overshoot_pct', float('nan')):.1f} %  rise ")
+            w(f"{ts.get('rise_time_s', float('nan')):.2f} s\n")
+    if "replay" in summary:
+        r = summary["replay"].get("replay", {})
+        goal = ", ".join(_num(x, 2) for x in r.get("goal_error_deg", []))
+        spread = ", ".join(_num(x, 3) for x in r.get("repeatability_rms_deg", []))
+        w(f"  replay: {r.get('cycles')} cycles; largest goal error (°) {goal}; ")
+        w(f"spread RMS (°) {spread}; damage {'YES' if r.get('damage') else 'no'}\n")
+    w("  open it with: .venv/bin/rerun " + summary["recording"] + "\n")

@@ -1,0 +1,81 @@
+"""End-to-end tests of ``tasrobot demo``: the recording holds what the simulation did."""
+
+import json
+
+import numpy as np
+import pyarrow as pa
+from rerun.chunk import RrdReader
+
+from controllers.exercise import run_exercise
+from tasrobot.cli import main
+from tasrobot.commands.demo import trace_joint_angles_deg
+from twin.system import Twin
+from twin.viz import TIMELINE
+
+
+def _series(store, entity):
+    values, times = [], []
+    for chunk in store.stream().filter(content=entity, components=["Scalars:scalars"]):
+        rb = chunk.to_record_batch()
+        names = rb.schema.names
+        values += [v[0] for v in rb.column(names.index("Scalars:scalars")).to_pylist()]
+        times += list(rb.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy() * 1e-9)
+    order = np.argsort(times)
+    return np.asarray(times)[order], np.asarray(values)[order]
+
+
+def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
+    out = tmp_path / "demo.rrd"
+    assert main(["demo", "--quick", "--stages", "exercise", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["stages"] == ["exercise"]
+    assert summary["exercise"]["damaged"] is False
+    # the string coupling: the jaws moved while the gripper motor stood still
+    before, after = summary["exercise"]["jaw_opening_rad"]
+    assert abs(after - before) > np.radians(0.5)
+    pot_before, pot_after = summary["exercise"]["gripper_pot_codes"]
+    assert pot_before == pot_after
+
+    # the same exercise again on a fresh, identically seeded twin
+    twin = Twin()
+    trace = twin.start_trace(50.0)
+    run_exercise(twin)
+    twin.stop_trace()
+    expected = trace_joint_angles_deg(twin, trace)
+
+    store = RrdReader(out).store()
+    for name, values in expected.items():
+        times, logged = _series(store, f"/exercise/joints/{name}_deg")
+        np.testing.assert_allclose(times, trace.times, atol=1e-9)
+        np.testing.assert_allclose(logged, values, rtol=0, atol=1e-9)
+    schema = str(store.schema())
+    for entity in ("/arm/upper_arm:Transform3D", "/arm/string:LineStrips3D",
+                   "/exercise/body/reference_v", "/exercise/register_0", "/exercise/events"):
+        assert entity in schema
+
+
+def test_quick_demo_runs_every_stage(tmp_path, capsys):
+    out = tmp_path / "all.rrd"
+    assert main(["demo", "--quick", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["stages"] == ["exercise", "identify", "design", "replay"]
+    for joint in ("body", "shoulder", "elbow"):
+        assert 0.0 < summary["identify"][joint]["fit_percent"] <= 100.0
+        assert summary["design"][joint]["twin_step"]["overshoot_pct"] is not None
+    assert summary["replay"]["replay"]["damage"] is False
+    store = RrdReader(out).store()
+    schema = str(store.schema())
+    for entity in ("/identification/body", "/design/elbow/twin_deg", "/joints/body/planned_deg"):
+        assert entity in schema
+    # stages are laid end to end on one timeline
+    t_ex, _ = _series(store, "/exercise/joints/body_deg")
+    t_rep, _ = _series(store, "/joints/body/executed_deg")
+    assert t_rep.min() > t_ex.max()
+
+
+def test_existing_output_is_not_overwritten_without_force(tmp_path):
+    out = tmp_path / "mine.rrd"
+    out.write_bytes(b"keep me")
+    assert main(["demo", "--stages", "exercise", "--out", str(out)]) == 2
+    assert out.read_bytes() == b"keep me"
+    assert main(["demo", "--stages", "nonsense"]) == 2

@@ -27,8 +27,12 @@ def test_console_script_runs_and_bad_input_is_a_clean_error():
     exe = [sys.executable, "-m", "tasrobot.cli"]
     ok = subprocess.run([*exe, "--help"], capture_output=True, text=True, check=False)
     assert ok.returncode == 0 and "identify" in ok.stdout
-    bad = subprocess.run([*exe, "d2c", "--num", "1", "--den", "1", "-0.5", "--dt", "-1"],
-                         capture_output=True, text=True, check=False)
+    bad = subprocess.run(
+        [*exe, "d2c", "--num", "1", "--den", "1", "-0.5", "--dt", "-1"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert bad.returncode == 2
     assert "Traceback" not in bad.stderr
 

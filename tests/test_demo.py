@@ -49,8 +49,13 @@ def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
         np.testing.assert_allclose(times, trace.times, atol=1e-9)
         np.testing.assert_allclose(logged, values, rtol=0, atol=1e-9)
     schema = str(store.schema())
-    for entity in ("/arm/upper_arm:Transform3D", "/arm/string:LineStrips3D",
-                   "/exercise/body/reference_v", "/exercise/register_0", "/exercise/events"):
+    for entity in (
+        "/arm/upper_arm:Transform3D",
+        "/arm/string:LineStrips3D",
+        "/exercise/body/reference_v",
+        "/exercise/register_0",
+        "/exercise/events",
+    ):
         assert entity in schema
 
 

@@ -289,12 +289,18 @@ class Operator:
 
 
 class _Attachment:
-    """Keeps the operator in step with a twin's simulated time (see :meth:`Operator.attach`)."""
+    """The operator as a lab process of a twin (see :func:`attach`).
 
-    def __init__(self, operator: Operator, twin):
+    It acts at every switch and ESC instant of the session and, in between, every
+    ``pose_period_s`` so that the teach arm follows the scripted pose.
+    """
+
+    def __init__(self, operator: Operator, twin, pose_period_s: float = 0.002):
+        if not pose_period_s > 0.0:
+            raise ValueError(f"pose_period_s must be > 0 s, got {pose_period_s}")
         self.operator = operator
         self.twin = twin
-        self.original = twin.advance
+        self.pose_period_s = float(pose_period_s)
         self.playing = False
         self._edges: list[float] = []
 
@@ -302,56 +308,56 @@ class _Attachment:
         op = self.operator
         times = [op.t0 + e.time_s for e in op.session.events]
         times += [op.t0 + e.time_s + e.duration_s for e in op.session.events if e.duration_s]
+        times.append(op.t0 + op.session.duration_s)  # the final pose is applied too
         self._edges = sorted(set(times))
 
-    def advance(self, seconds: float) -> None:
-        twin = self.twin
+    # the lab-process protocol of twin.system.Twin
+    def next_time(self, t: float) -> float:
         if not self.playing:
-            self.original(seconds)
-            return
-        t_end = twin.time + float(seconds)
-        edges = self._edges
-        i = bisect_right(edges, twin.time)
-        while i < len(edges) and edges[i] < t_end:
-            self.original(edges[i] - twin.time)
-            self.sync()
-            i += 1
-        self.original(max(0.0, t_end - twin.time))
-        self.sync()
+            return math.inf
+        if self.operator.finished(t):
+            return math.inf
+        i = bisect_right(self._edges, t)
+        edge = self._edges[i] if i < len(self._edges) else math.inf
+        return min(edge, t + self.pose_period_s)
+
+    def act(self, t: float) -> None:
+        self.sync(t)
 
     def start(self) -> None:
         """Session time 0 is now: the operator starts playing."""
         self.operator.start(self.twin.time)
         self._make_edges()
         self.playing = True
-        self.sync()
+        self.sync(self.twin.time)
+        self.twin.remove_lab_process(self)
+        self.twin.add_lab_process(self)
 
     def detach(self) -> None:
-        """Stop playing and give the twin back its own ``advance``."""
+        """Stop playing and leave the twin."""
         self.playing = False
-        if "advance" in self.twin.__dict__:
-            del self.twin.advance
+        self.twin.remove_lab_process(self)
 
-    def sync(self) -> None:
+    def sync(self, t: float | None = None) -> None:
         twin, op = self.twin, self.operator
-        op.apply(twin.teach_arm, twin.time)
-        if op.esc_pressed(twin.time):
+        t = twin.time if t is None else t
+        op.apply(twin.teach_arm, t)
+        if op.esc_pressed(t):
             twin.press_esc()
 
 
-def attach(operator: Operator, twin) -> _Attachment:
+def attach(operator: Operator, twin, pose_period_s: float = 0.002) -> _Attachment:
     """Let ``operator`` act on ``twin`` as its simulated time passes.
 
-    The twin has no lab-event hook, so the instance's ``advance`` is wrapped: every
-    advance is split at the session's switch and ESC instants and the teach arm is set
-    after each piece (between events the pose is set at every host call, i.e. every
-    fraction of a millisecond while LEARN runs). The operator plays once
-    ``start()`` is called on the returned handle (LEARN's "READY TO BE TAUGHT" prompt);
-    ``detach()`` restores the twin.
+    The operator becomes a lab process of the twin (``Twin.add_lab_process``): the
+    scheduler serves it at the session's switch and ESC instants and every
+    ``pose_period_s`` in between, when it sets the teach arm's pose and switches. It plays
+    once ``start()`` is called on the returned handle (LEARN's "READY TO BE TAUGHT"
+    prompt); ``detach()`` takes it off the twin.
     """
-    att = _Attachment(operator, twin)
-    twin.advance = att.advance
+    att = _Attachment(operator, twin, pose_period_s)
     operator.apply(twin.teach_arm, twin.time)  # the pose before teaching starts
+    twin.add_lab_process(att)
     return att
 
 

@@ -18,12 +18,13 @@ Wiring (the house plan's diagram)::
 
 Scheduler. Time advances in whole physics steps (``Arm.dt``); the host's own clock
 (:attr:`Twin.time`) keeps the exact sum of its modelled costs, and the physics follows it
-to the last whole step. Events come from four sources, each with its own rate or
+to the last whole step. Events come from five sources, each with its own rate or
 timetable: the analog board every ``k = round(1/(analog_rate_hz·dt))`` physics steps
 (the physics is stepped with ``nstep`` up to the next event, so Python does no
 per-physics-step work), the digital board's clock edges only while a wrist axis is
 away from its command (event-driven; an idle 22 Hz clock costs nothing), the Lab Master
-timer only while a sweep runs, and the optional trace. Events between two physics steps
+timer only while a sweep runs, the optional trace, and lab-side processes such as the
+teach-arm operator (:meth:`Twin.add_lab_process`). Events between two physics steps
 are served at the next step (at most ``dt`` late). Register loads act at the host's
 instant.
 
@@ -180,6 +181,8 @@ class Twin:
         self._trace_fn: Callable[[], list[float]] | None = None
         self.esc_pending = False
         self.beeps: list[tuple[float, float]] = []
+        self._lab_procs: list[list] = []  # [physics-step index of next act, process]
+        self._nh = _NEVER
         self.host = Host(self, costs=host_costs)
         if powered:
             self.power_on(aligned=aligned)
@@ -382,6 +385,41 @@ class Twin:
         self._trace_every = 0
         return self.trace
 
+    # --- lab-side processes ---------------------------------------------------------------
+    def add_lab_process(self, process) -> None:
+        """Let a lab-side process act on the twin as simulated time passes.
+
+        A lab process is whatever acts on the twin from outside the host's door: the
+        operator at the teach arm, a person pressing ESC. It is one more event source of the
+        scheduler, with its own timetable: ``process.next_time(t)`` returns the next instant
+        (s) after ``t`` at which it wants to act (``math.inf`` for none), and
+        ``process.act(t)`` acts (sets the teach arm's pose and switches, presses a key).
+        Like the boards' events it is served at the first physics step at or after its
+        instant (at most ``dt`` late). It is asked for its first instant at once.
+        """
+        if not (
+            callable(getattr(process, "next_time", None))
+            and callable(getattr(process, "act", None))
+        ):
+            raise ValueError("a lab process needs next_time(t) and act(t) methods")
+        self._lab_procs.append([self._step_of(process.next_time(self._t)), process])
+        self._nh = min(p[0] for p in self._lab_procs)
+
+    def remove_lab_process(self, process) -> None:
+        """Stop serving ``process`` (a no-op if it is not attached)."""
+        self._lab_procs = [p for p in self._lab_procs if p[1] is not process]
+        self._nh = min((p[0] for p in self._lab_procs), default=_NEVER)
+
+    def _serve_lab(self, n: int) -> None:
+        t = self._t0 + n * self.dt
+        for entry in list(self._lab_procs):
+            if entry[0] <= n:
+                proc = entry[1]
+                proc.act(t)
+                # never twice in one step: the next act is at least one step later
+                entry[0] = max(n + 1, self._step_of(proc.next_time(t)))
+        self._nh = min((p[0] for p in self._lab_procs), default=_NEVER)
+
     # --- the scheduler -------------------------------------------------------------------
     def _step_of(self, t: float) -> int:
         if t == math.inf:
@@ -412,11 +450,15 @@ class Twin:
             nd = self._nd
             nl = self._nl
             nt = self._trace_next if self._trace_every else _NEVER
-            n_next = min(nb, nd, nl, nt, n_target)
+            nh = self._nh
+            n_next = min(nb, nd, nl, nt, nh, n_target)
             if n_next > n:
                 arm.step(n_next - n)
                 self._n = n = n_next
             served = False
+            if nh <= n:
+                self._serve_lab(n)
+                served = True
             if nd <= n:
                 t_e = self._dig_time
                 digital.clock_edge(t_e)

@@ -207,3 +207,37 @@ def test_bench_full_twin_reports_its_figures():
     assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
     assert d["wrist_steps"] == 80  # the scenario's wrist move ran
     assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0
+
+
+def test_lab_processes_are_served_on_their_timetable():
+    import math
+
+    from twin.system import Twin
+
+    tw = Twin()
+
+    class Clock:
+        def __init__(self):
+            self.acts = []
+
+        def next_time(self, t):
+            return math.inf if len(self.acts) >= 5 else t + 0.0105
+
+        def act(self, t):
+            self.acts.append(t)
+
+    clock = Clock()
+    t0 = tw.time
+    tw.add_lab_process(clock)
+    tw.advance(1.0)
+    assert len(clock.acts) == 5
+    gaps = [b - a for a, b in zip([t0, *clock.acts], clock.acts, strict=False)]
+    # each act comes at the first physics step at or after its instant
+    for gap in gaps:
+        assert 0.0105 - 1e-9 <= gap <= 0.0105 + tw.dt + 1e-9
+    tw.remove_lab_process(clock)
+    clock.acts.clear()
+    tw.advance(0.5)
+    assert clock.acts == []
+    with pytest.raises(ValueError, match="next_time"):
+        tw.add_lab_process(object())

@@ -14,9 +14,10 @@ do not depend on how fast this machine is today. Targets, from the issues:
 
 from __future__ import annotations
 
-import json
 import math
 import sys
+
+from tasrobot.output import print_json, progress_enabled
 
 TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
@@ -61,7 +62,7 @@ def run(args) -> int:
     if bad or not groups:
         raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
     figures: dict = {}
-    with Progress(len(groups), "bench", enabled=not args.json) as bar:
+    with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
         if "physical" in groups:
             from twin.benchmark import bench_physical_twin
 
@@ -93,7 +94,7 @@ def run(args) -> int:
             ok = value <= limit if op == "<=" else value >= limit
             verdicts[name] = {"target": f"{op} {limit:g}", "met": ok}
     if args.json:
-        print(json.dumps({"figures": figures, "targets": verdicts}, indent=2, default=float))
+        print_json({"figures": figures, "targets": verdicts})
     else:
         for name, value in figures.items():
             if isinstance(value, float):

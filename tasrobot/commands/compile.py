@@ -14,9 +14,9 @@ fields E12.5 as SMOOTH did (default E25.17; see :mod:`controllers.jobfile`).
 from __future__ import annotations
 
 import argparse
-import json
 
 from controllers.replay import compile_recording
+from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
@@ -46,7 +46,7 @@ def run(args) -> int:
     out = {"job": str(path), "trim": report.to_dict(), **job.to_dict()}
     out["section_times_s"] = [float(s.times_ms.sum()) / 1000.0 for s in job.sections]
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
     print(f"job            {path}")
     print(f"from           {job.source}  (wrist mode {job.wrist_mode}, cyclic {job.cyclic})")

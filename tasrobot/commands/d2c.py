@@ -12,12 +12,12 @@ k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
 from __future__ import annotations
 
 import argparse
-import json
 
 import control
 import numpy as np
 
 from identification import d2c as conv
+from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
@@ -71,7 +71,7 @@ def convert(num, den, dt: float, integrator: bool = False) -> dict:
 def run(args) -> int:
     out = convert(args.num, args.den, args.dt, args.integrator)
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0
     print(f"G(z) = ({_poly(np.asarray(args.num), 'z')}) / ({_poly(np.asarray(args.den), 'z')})"
           f", T = {args.dt:g} s")  # fmt: skip

@@ -18,11 +18,12 @@ Stages (``--stages`` picks a subset, in this order):
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from tasrobot.output import print_json, progress_enabled
 
 STAGES = ("exercise", "identify", "design", "replay")
 
@@ -69,12 +70,11 @@ def run(args) -> int:
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     summary: dict = {"stages": stages}
     wall0 = time.perf_counter()
-    quiet = bool(args.json)
 
     for stage in stages:
         t_stage = time.perf_counter()
         rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
-        with Progress(1.0, f"{stage:9s}", enabled=not quiet) as bar:
+        with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
             summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar)
         summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
 
@@ -83,7 +83,7 @@ def run(args) -> int:
     summary["wall_s"] = round(time.perf_counter() - wall0, 3)
     summary["sim_time_s"] = round(rec.end_time, 3)
     if args.json:
-        print(json.dumps(summary, indent=2, default=float))
+        print_json(summary)
     else:
         _print_summary(summary)
     return 0

@@ -12,8 +12,9 @@ neither the thesis's network (Table 5.5-4) is used.
 from __future__ import annotations
 
 import argparse
-import json
 import math
+
+from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
@@ -55,17 +56,6 @@ def _fmt(x) -> str:
     return str(x)
 
 
-def _finite(obj):
-    """JSON has no inf/nan: replace them by None, recursively."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def run(args) -> int:
     from controllers.design import design
     from tasrobot.progress import Progress
@@ -84,7 +74,7 @@ def run(args) -> int:
         )
     d = res.to_dict()
     if args.json:
-        print(json.dumps(_finite(d), indent=2, allow_nan=False))
+        print_json(d)
         return 0
     th = d["thesis"]
     m = d["margins"]

@@ -18,10 +18,10 @@ parameter histories as Fig. 4.7-1, P's diagonal); ``--record`` saves the experim
 from __future__ import annotations
 
 import argparse
-import json
-import math
-import sys
 from pathlib import Path
+
+from tasrobot.output import json_ready, print_json, progress_enabled
+from tasrobot.progress import Progress
 
 __all__ = ["register", "run"]
 
@@ -89,24 +89,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)  # fmt: skip
 
 
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _progress(total: int, label: str, enabled: bool):
-    try:
-        from tasrobot.progress import Progress
-    except ImportError:  # the lead's module is the normal path
-        return None
-    return Progress(total, label, enabled=enabled)
-
-
 def _fmt(v, spec: str = "{:.5g}") -> str:
     return "-" if v is None else spec.format(v)
 
@@ -167,17 +149,15 @@ def run(args) -> int:
     settings = thesis_settings(args.joint, **overrides)
     if args.record is not None and args.record.exists() and not args.overwrite:
         raise FileExistsError(f"{args.record} exists; pass --overwrite to replace it")
-    bar = _progress(settings.samples + 3, f"identify {args.joint}", enabled=sys.stderr.isatty()
-                    or not args.json)  # fmt: skip
+    bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
     twin = Twin()
     try:
         result = identify_joint(
             twin, args.joint, settings=settings, window=args.window, p0=args.p0,
-            progress=bar if bar is not None else _stderr_bar(settings.samples + 3),
+            progress=bar,
         )  # fmt: skip
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     if args.record is not None:
         result.record.save(args.record, overwrite=args.overwrite)
     if args.rrd is not None:
@@ -186,9 +166,9 @@ def run(args) -> int:
         rec = Recording()
         log_to_recording(result, rec)
         rec.save(args.rrd)
-    d = _clean(result.to_dict())
+    d = json_ready(result.to_dict())
     if args.json:
-        print(json.dumps(d))
+        print_json(d)
     else:
         _print_table(d)
         if args.rrd is not None:
@@ -196,16 +176,3 @@ def run(args) -> int:
         if args.record is not None:
             print(f"record: {args.record}")
     return 0
-
-
-def _stderr_bar(total: int):
-    """A minimal stderr bar, used only if ``tasrobot.progress`` is unavailable."""
-    state = {"decile": -1}
-
-    def update(done: float, _total: float | None = None) -> None:
-        decile = int(10 * done / total)
-        if decile > state["decile"]:
-            state["decile"] = decile
-            print(f"identify: {10 * decile}%", file=sys.stderr)
-
-    return update

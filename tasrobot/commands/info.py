@@ -13,8 +13,8 @@ voltage at home, each beside the thesis's figure (labelled ``thesis``).
 from __future__ import annotations
 
 import argparse
-import json
-import math
+
+from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
@@ -47,16 +47,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def run(args) -> int:
     from tasrobot.progress import Progress
     from twin.arm import DC_JOINTS, Arm
@@ -75,7 +65,7 @@ def run(args) -> int:
         out[joint] = d
     if args.json:
         doc = {"timestep_s": arm.dt, **out}
-        print(json.dumps(_clean(doc), indent=2, allow_nan=False))
+        print_json(doc)
         return 0
     print(f"Tasrobot0 twin, DC joints measured the thesis's way (timestep {arm.dt * 1e3:g} ms)")
     head = f"{'quantity':<30}{'unit':<8}" + "".join(

@@ -14,9 +14,9 @@ against executed joints, goal and gripper markers, wrist registers, string tensi
 from __future__ import annotations
 
 import argparse
-import json
 
 from controllers.replay import replay
+from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
 __all__ = ["register", "run"]
@@ -57,7 +57,7 @@ def run(args) -> int:
     if args.rrd:
         s["rrd"] = str(result.save_rrd(args.rrd, twin.arm.model))
     if args.json:
-        print(json.dumps(s))
+        print_json(s)
         return 0
     print(f"cycles {s['cycles']} ({s['status']}), {s['n_goal_visits']} goal-point visits")
     print(f"{'':28s}{'body':>10s}{'shoulder':>10s}{'elbow':>10s}")

@@ -14,8 +14,9 @@ recording with the 3D arm and the board signals.
 from __future__ import annotations
 
 import argparse
-import json
 import math
+
+from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
@@ -47,16 +48,6 @@ def register(subparsers) -> None:
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _fmt(value, spec: str) -> str:
@@ -109,7 +100,7 @@ def run(args) -> int:
         }
         if args.rrd:
             doc["rrd"] = str(args.rrd)
-        print(json.dumps(_clean(doc), indent=2, allow_nan=False))
+        print_json(doc)
         return 0
     mode = "open-loop saturated ramp" if result.open_loop else "closed-loop step"
     where = "fixture (§4.5)" if result.fixture else "normal orientation"

@@ -12,9 +12,9 @@ the session's ``answer overwrite yes``).
 from __future__ import annotations
 
 import argparse
-import json
 
 from controllers.replay import teach
+from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
 __all__ = ["register", "run"]
@@ -45,7 +45,7 @@ def run(args) -> int:
         )
     out = result.to_dict()
     if args.json:
-        print(json.dumps(out))
+        print_json(out)
         return 0 if result.status in ("done", "full") else 1
     print(f"recording      {out['path']}")
     print(f"status         {out['status']}")

@@ -21,11 +21,9 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 from controllers.programs import gripper_close, gripper_open_to, settle
+from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["ExerciseResult", "CODES_PER_VOLT", "run_exercise"]
-
-#: Joint DAC and ADC codes per volt (2048 codes per 10 V, §3.3b).
-CODES_PER_VOLT = 204.8
+__all__ = ["ExerciseResult", "run_exercise"]
 
 
 @dataclass

@@ -51,6 +51,7 @@ from controllers.compiler import TrimReport, smooth_sets, trim_sets
 from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
 from controllers.operator import LabAssistant, Operator, attach, read_session
 from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
     "EXAMPLE_SESSION",
@@ -65,7 +66,6 @@ __all__ = [
 #: The shipped pick-and-place session (``examples/pick_and_place.session``).
 EXAMPLE_SESSION = Path(__file__).resolve().parent.parent / "examples" / "pick_and_place.session"
 _JOINTS = ("body", "shoulder", "elbow")
-_CODES_PER_VOLT = 204.8
 
 
 def _new_twin():
@@ -291,7 +291,7 @@ def replay(
     pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in _JOINTS])
     executed = pot_v * k
     planned_codes, moving = _planned_codes(job, result.log, times)
-    planned = planned_codes / _CODES_PER_VOLT * k
+    planned = planned_codes / CODES_PER_VOLT * k
     counters = np.column_stack(
         [trace.column("wrist/pitch_counter"), trace.column("wrist/roll_counter")]
     )
@@ -311,7 +311,7 @@ def replay(
     for cyc, sec, t_arr, t_leave in result.log.goals:
         js = job.sections[sec]
         taught_codes = js.goal_points()[1]
-        taught_deg = taught_codes / _CODES_PER_VOLT * k
+        taught_deg = taught_codes / CODES_PER_VOLT * k
         i = at(t_leave)
         err = executed[i] - taught_deg
         goal_err = np.maximum(goal_err, np.abs(err))
@@ -422,7 +422,7 @@ def _check_gripper(
     for _cyc, k, s, t0, _dur in log.segments:
         g = job.sections[k].gripper
         i = int(np.clip(np.searchsorted(times, t0), 0, times.size - 1))
-        code = gpot_v[i] * _CODES_PER_VOLT
+        code = gpot_v[i] * CODES_PER_VOLT
         # pot volts in codes; GCLOSE stops at ADC code <= 0 (< 0.5), GOPEN at >= g (> g - 0.5)
         if g == 0 and s == 0 and code >= 1.0:
             ok = False

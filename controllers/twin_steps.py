@@ -37,6 +37,7 @@ import numpy as np
 
 from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
+from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
     "TwinStep",
@@ -50,7 +51,6 @@ __all__ = [
 
 _JOINTS = ("body", "shoulder", "elbow")
 _ARM_POT_CHANNELS = (6, 7, 8)
-_CODES_PER_V = 204.8  # 2048 codes per 10 V (contracts)
 
 
 @dataclass
@@ -200,7 +200,7 @@ def body_inertia_configurations(twin: Any, n: int = 7, margin_v: float = 1.0) ->
             q_s = lo[0] + (vsh + 10.0) * rad_per_v[0]
             q_e = lo[1] + (vel + 10.0) * rad_per_v[1]
             inertia = _body_axis_inertia(twin, q_s, q_e)
-            codes = (round(vsh * _CODES_PER_V), round(vel * _CODES_PER_V))
+            codes = (round(vsh * CODES_PER_VOLT), round(vel * CODES_PER_VOLT))
             if "min" not in best or inertia < best["min"][1]:
                 best["min"] = (codes, inertia)
             if "max" not in best or inertia > best["max"][1]:
@@ -244,22 +244,22 @@ def twin_body_step_at(
     n = max(2, int(round(duration_s / period)))
     host.sttimeb(sample_clock_us)
     host.intron()
-    c0 = host.adin(_ARM_POT_CHANNELS[0]) / _CODES_PER_V
+    c0 = host.adin(_ARM_POT_CHANNELS[0]) / CODES_PER_VOLT
     host.adswst([_ARM_POT_CHANNELS[0]], 1, n, wait=False)
     t_step = host.now
-    code = round(c0 * _CODES_PER_V + step_v * _CODES_PER_V)
+    code = round(c0 * CODES_PER_VOLT + step_v * CODES_PER_VOLT)
     host.positn([code, int(shoulder_code), int(elbow_code)])
     while host.adswab(0) < n:
         host.wait(0.05)
     host.introff()
     codes = np.asarray(host.ad_buffer()[:n], dtype=float)
-    pot = codes / _CODES_PER_V
+    pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s
     t = origin + period * np.arange(1, codes.size + 1) - t_step
     keep = t >= 0
     t = np.concatenate([[0.0], t[keep]])
     c = np.concatenate([[c0], pot[keep]])
-    ref = code / _CODES_PER_V
+    ref = code / CODES_PER_VOLT
     chs = characterise(t, c, ref - c0, twin_kb_v_per_deg(twin, "body"))
     return TwinStep("body", t, c, np.full(t.size, ref), chs)
 

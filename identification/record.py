@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
+from twin.labmaster import CODES_PER_VOLT
+
 __all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT"]
 
 FORMAT = "tasrobot-identification-record/1"
-#: Lab Master code scale (2048 codes per 10 V), for the volts views.
-CODES_PER_VOLT = 204.8
 
 _META_FIELDS = (
     "joint",

@@ -51,6 +51,8 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from twin.labmaster import CODES_PER_VOLT
+
 from . import arx, d2c, validate
 from .experiment import JOINTS, ExperimentSettings, run_experiment, thesis_settings
 from .record import ExperimentRecord
@@ -557,7 +559,7 @@ def log_to_recording(result: IdentificationResult, rec, prefix: str | None = Non
     base = prefix or f"identification/{result.joint}"
     record = result.record
     t = record.times_s
-    scale = 1.0 / 204.8
+    scale = 1.0 / CODES_PER_VOLT
     rec.series(f"{base}/excitation_v", t, record.input_v)
     rec.series(f"{base}/measured_v", t, record.output_v)
     rec.series(f"{base}/modelled_v", t, result.validation.simulated * scale)

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from twin.analog_board import JOINTS
+from twin.labmaster import CODES_PER_VOLT
 
 __all__ = ["StepTestResult", "run_step_test"]
 
@@ -168,14 +169,14 @@ def run_step_test(
         twin.analog.set_identification(j, True, dac_channel=ch_dac)
         host.adswst([channel], 1, n, wait=False)
         t_step = host.now
-        code = round(volts * 204.8)
+        code = round(volts * CODES_PER_VOLT)
         host.daout(ch_dac, max(-2048, min(2047, code)))
         stop = {"limit": False}
 
         def finished() -> bool:
             count = host.adswab(0)
             buf = host.ad_buffer()
-            if buf and abs(buf[-1]) / 204.8 > limit_v:
+            if buf and abs(buf[-1]) / CODES_PER_VOLT > limit_v:
                 stop["limit"] = True
                 return True
             return count >= n
@@ -188,7 +189,7 @@ def run_step_test(
         host.adswst([channel], 1, n, wait=False)
         t_step = host.now
         cmd = [0, 0, 0]
-        cmd[j] = round(volts * 204.8)
+        cmd[j] = round(volts * CODES_PER_VOLT)
         host.positn(cmd)
         poll_until(lambda: host.adswab(0) >= n)
     host.introff()
@@ -196,10 +197,10 @@ def run_step_test(
         twin.stop_trace()
 
     codes = np.array(host.ad_buffer(), dtype=float)
-    pot = codes / 204.8
+    pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s
     times = origin + period_s * np.arange(1, codes.size + 1) - t_step
-    reference = round(volts * 204.8) / 204.8 if not open_loop else 0.0
+    reference = round(volts * CODES_PER_VOLT) / CODES_PER_VOLT if not open_loop else 0.0
     sgn = 1.0 if volts > 0 else -1.0
     kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
     if open_loop:

@@ -66,7 +66,7 @@ from twin.interface_board import (
     InterfaceBoard,
     dac_code_to_volts,
 )
-from twin.labmaster import LabMaster
+from twin.labmaster import CODES_PER_VOLT, LabMaster
 from twin.teach_arm import WRIST_STEP_RAD, TeachArm
 
 __all__ = [
@@ -558,7 +558,7 @@ def bench_full_twin(
         mujoco.mj_step(model, data, nstep=nsteps)
         best_bare = min(best_bare, _time.perf_counter() - t0)
 
-        code = round(2.0 * 204.8)
+        code = round(2.0 * CODES_PER_VOLT)
         p, r = twin.unit.digital.counters
         t0 = _time.perf_counter()
         host.positn([code, code, code])

@@ -24,6 +24,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from twin.labmaster import CODES_PER_VOLT
+
 __all__ = [
     "WRIST_STEP_RAD",
     "PITCH_CODES_PER_STEP",
@@ -38,7 +40,6 @@ PITCH_CODES_PER_STEP = 10.23724
 PITCH_OFFSET_CODES = 1242.0
 ROLL_CODES_PER_STEP = 8.06333
 ROLL_OFFSET_CODES = 1856.0
-CODES_PER_VOLT = 204.8
 
 
 class TeachArm:

@@ -1,0 +1,32 @@
+"""Tests of twin.benchmark: the figures are consistent with each other and with MuJoCo."""
+
+import mujoco
+import pytest
+
+from twin.arm import Arm
+from twin.benchmark import bare_mujoco_seconds, bench_physical_twin
+
+
+def test_figures_are_self_consistent():
+    b = bench_physical_twin(sim_seconds=0.5, repeats=2, chunk_steps=2)
+    assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
+    assert b.physical_twin_cost_ratio == pytest.approx(b.twin_wall_s / b.bare_wall_s)
+    assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_wall_s)
+    assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_wall_s)
+    # both sides step the same model: the twin cannot be much cheaper than bare MuJoCo
+    assert b.physical_twin_cost_ratio > 0.7
+    assert set(b.to_dict()) >= {"physical_twin_cost_ratio", "physical_twin_realtime_factor"}
+
+
+def test_bare_timing_steps_the_model():
+    arm = Arm()
+    data = mujoco.MjData(arm.model)
+    assert bare_mujoco_seconds(arm.model, data, 100) > 0.0
+    assert data.time == pytest.approx(100 * arm.dt)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="sim_seconds"):
+        bench_physical_twin(sim_seconds=0.0)
+    with pytest.raises(ValueError, match="chunk_steps"):
+        bench_physical_twin(chunk_steps=0)

@@ -21,6 +21,12 @@
     <numeric name="wrist_step_rad" data="0.010471975511965976"/>
     <!-- string tension above which the gripper or arm is damaged, N (section 2.1c) -->
     <numeric name="string_damage_tension_n" data="80"/>
+    <!-- position-dependent static friction (twin-side addition 3 in twin/arm.py): a tight
+         spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
+         falling to the dcmotor's lugre static level over flank (rad); models/calibrate.py -->
+    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00827251"/>
+    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0125919"/>
+    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0137925"/>
   </custom>
 
   <default>
@@ -162,17 +168,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0378015 0.0378015" inductance="0.30696 0" armature="4.26371e-06"
-             damping="4.43219e-06" lugre="0.264611 0.00108296 0.00283511 0.00661527 10"
-             cogging="0.00189008 2 0"/>
-    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="25"
-             motorconst="0.0404286 0.0404286" inductance="0.400239 0" armature="2.90043e-06"
-             damping="3.2522e-06" lugre="0.5094 0.00128712 0.00242571 0.010188 8"
-             cogging="0.00242571 2 0"/>
+             motorconst="0.0416315 0.0416315" inductance="0.299995 0"
+             armature="6.29223e-06" damping="6.46097e-06"
+             lugre="0.166526 0.000259317 0.000624473 0.00416315 30"/>
+    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="26"
+             motorconst="0.0434609 0.0434609" inductance="0.417836 0"
+             armature="4.57337e-06" damping="4.92515e-06"
+             lugre="0.242378 0.000273147 0.000835786 0.00484756 24"/>
     <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="22"
-             motorconst="0.0328837 0.0328837" inductance="0.207783 0" armature="3.05002e-06"
-             damping="3.15399e-06" lugre="0.62778 0.00140713 0.00373679 0.00941671 6"
-             cogging="0.00224207 2 0"/>
+             motorconst="0.0396742 0.0396742" inductance="0.206617 0"
+             armature="6.36045e-06" damping="6.46442e-06"
+             lugre="0.24045 0.000311686 0.000541012 0.00360675 18"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

@@ -170,14 +170,57 @@ def test_holds_still_at_zero_volts_under_gravity(arm):
             assert np.allclose(arm.joint_angles()[:3], q0[:3], atol=math.radians(0.05))
 
 
-def test_shoulder_released_while_moving_down_stops(arm):
+def test_shoulder_released_while_moving_down_creeps_at_the_back_emf_limited_speed(arm):
+    """Gravity (~2 V) exceeds the Coulomb level (0.3 V): a moving shoulder at 0 V creeps on.
+
+    The shorted armature brakes it (eq 4.2-1 at V = 0): the speed settles near
+    k·(Vg − Vc)/Kp, about 0.1 rad/s, far below the 0.6 rad/s of a saturated drive.
+    """
     arm.set_armature_voltages(0.0, -12.0, 0.0)
     arm.step(150)
     arm.set_armature_voltages(0.0, 0.0, 0.0)
-    q1 = arm.joint_angle(1)
-    arm.step(1500)
-    assert abs(arm.joint_velocities()[1]) < 1e-6
-    assert arm.joint_angle(1) - q1 > -math.radians(6)
+    arm.step(300)
+    v = arm.joint_velocities()[1]
+    assert -0.15 < v < -0.05
+
+
+def test_static_friction_profile_is_applied_by_step(arm):
+    """Twin-side addition 3: the LuGre static level follows the joint angle."""
+    m = arm.model
+    for i, name in enumerate(DC_JOINTS):
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        nid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, f"static_profile_{name}")
+        centre, half, flank, peak = m.numeric_data[m.numeric_adr[nid] : m.numeric_adr[nid] + 4]
+        base = arm.static_friction_v(i, 0.0)
+        arm.reset()
+        arm.set_joint_angles({name: float(centre + 0.5 * half)})
+        arm.step(1)
+        assert m.actuator_biasprm[aid, 4] == pytest.approx(peak, rel=1e-12)
+        assert arm.static_friction_v(i) > 1.5 * base
+        # half-way down the flank: the smoothstep midpoint
+        mid = (arm.static_friction_v(i, centre - half) + arm.static_friction_v(i, 0.0)) / 2
+        assert arm.static_friction_v(i, centre - half - flank / 2) == pytest.approx(mid, rel=1e-9)
+        arm.reset()
+        arm.step(1)
+        r_ohm, k_t = m.actuator_gainprm[aid, :2]
+        assert m.actuator_biasprm[aid, 4] * r_ohm / k_t == pytest.approx(base, rel=1e-12)
+    with pytest.raises(ValueError, match="i must be 0"):
+        arm.static_friction_v(3)
+
+
+def test_shoulder_breaks_away_upward_at_home_below_the_lag_networks_first_drive(arm):
+    """Issue 3: through (s+1)/(2.2s+1) a saturated drive starts at 12.3/2.2 = 5.6 V.
+
+    Ramped at 0.5 V/s until the shoulder has moved 0.1° (normal orientation, gravity on):
+    static level + gravity voltage, with the little it takes to get moving.
+    """
+    q0 = arm.joint_angle(1)
+    v = 0.0
+    while abs(arm.joint_angle(1) - q0) < math.radians(0.1):
+        v += 0.0005
+        arm.set_armature_voltages(0.0, v, 0.0)
+        arm.step(1)
+    assert 4.0 < v < 5.2
 
 
 # -- state ------------------------------------------------------------------------------

@@ -63,15 +63,28 @@ def test_dc_actuators_are_native_dcmotors(model, name):
     assert model.actuator_biastype[aid] == mujoco.mjtBias.mjBIAS_DCMOTOR
 
 
-def test_dc_joint_friction_and_cogging_are_native(model):
+def _numeric(model: mujoco.MjModel, name: str) -> np.ndarray:
+    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    assert nid >= 0, name
+    adr, size = model.numeric_adr[nid], model.numeric_size[nid]
+    return model.numeric_data[adr : adr + size]
+
+
+def test_dc_joint_friction_is_native_lugre_with_a_static_profile(model):
     for name in DC:
         aid = _aid(model, name)
         # biasprm: cogging amplitude, poles, phase, Coulomb, static, Stribeck velocity
-        amp, poles, _, coulomb, static, stribeck = model.actuator_biasprm[aid, :6]
-        assert amp > 0 and poles >= 1
-        assert 0 < coulomb < static
+        amp, _, _, coulomb, static, stribeck = model.actuator_biasprm[aid, :6]
+        assert amp == 0.0  # no cogging: a conservative torque would distort the step test
+        r_ohm, k_t = model.actuator_gainprm[aid, :2]
+        assert 0.25 <= coulomb * r_ohm / k_t <= 0.5  # V at stall: low friction in motion
+        assert coulomb < static
         assert stribeck > 0
-        assert amp < static  # the detent torque alone never moves the joint
+        centre, half, flank, peak = _numeric(model, f"static_profile_{name}")
+        lo, hi = model.jnt_range[_jid(model, name)]
+        # the tight spot lies inside the range, clear of the step test's start (10 %)
+        assert lo + 0.1 * (hi - lo) <= centre - half - flank and centre + half + flank < 0
+        assert peak > 1.5 * static
 
 
 def test_electrical_time_constants_exceed_timestep(model):

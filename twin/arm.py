@@ -44,6 +44,20 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    at the spool's current position when the voltage is 0 and releases it otherwise. MJCF
    has no direction-dependent (non-back-drivable) friction, and a symmetric friction that
    the motor can overcome could not hold a tension above the motor's own pull.
+3. Position-dependent static friction of the DC joints (§4.1, §5.4: the dead-space varies
+   with joint position). MJCF's ``dcmotor`` LuGre static level is a constant
+   (``actuator_biasprm[:, 4]``); the MJCF gives its base value (the ``lugre`` attribute)
+   and a ``<numeric name="static_profile_<joint>" data="centre halfwidth flank peak"/>``
+   (rad, rad, rad, N·m on the motor side): a tight spot whose static level is ``peak``
+   within ``halfwidth`` of ``centre`` and falls smoothly (smoothstep) to the base over
+   ``flank`` beyond it. `Arm.step` sets each DC actuator's static level from its joint
+   position before ``mj_step`` every `STATIC_UPDATE_S` (5 ms = 5 timesteps) of simulated
+   time, on a fixed grid of timesteps (a step counter; long calls are split at the grid
+   points, short calls cost two integer operations), and at once after `reset` and
+   `set_joint_angles`; the levels and the counter are part of `ArmSnapshot`, so `restore`
+   reproduces a run bit for bit. A joint moves at most 0.2° in 5 ms
+   (0.62 rad/s top speed), against flanks of 5° or more. Code that calls ``mj_step`` on
+   `Arm.model` directly keeps the levels last set.
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
@@ -63,9 +77,11 @@ import numpy as np
 
 from twin.paths import scene_path
 
-__all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "WRIST_JOINTS"]
+__all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
 
 DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
+#: Simulated time between updates of the position-dependent static friction, s.
+STATIC_UPDATE_S = 0.005
 WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
 JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
@@ -81,6 +97,8 @@ class ArmSnapshot:
     damaged: bool
     gravity: np.ndarray
     fixture: str | None
+    static_levels: tuple[float, float, float]
+    static_steps_left: int
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
@@ -89,6 +107,15 @@ def _numeric(model: mujoco.MjModel, name: str) -> float:
     if nid < 0:
         raise ValueError(f"model has no <numeric name='{name}'>; is it models/tasrobot0.xml?")
     return float(model.numeric_data[model.numeric_adr[nid]])
+
+
+def _numerics(model: mujoco.MjModel, name: str, size: int) -> list[float]:
+    """The ``size`` values of the MJCF ``<custom><numeric name=...>`` element ``name``."""
+    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if nid < 0 or int(model.numeric_size[nid]) != size:
+        raise ValueError(f"model needs <numeric name='{name}'> with {size} values")
+    adr = int(model.numeric_adr[nid])
+    return [float(x) for x in model.numeric_data[adr : adr + size]]
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
@@ -141,6 +168,31 @@ class Arm:
         self._tension_adr = int(m.sensor_adr[_id(m, s, "string_tension")])
         self._lock = _id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "spool_lock")
         self._gravity0 = m.opt.gravity.copy()
+        # twin-side addition 3: position-dependent static friction (one place). Hot-path
+        # state is read and written through memoryviews of MuJoCo's own buffers (Python
+        # floats, no numpy scalar boxing): the per-call cost stays a few integer operations.
+        self._dc_aid = [int(i) for i in ctrl[:3]]
+        self._static_base = [float(m.actuator_biasprm[i, 4]) for i in self._dc_aid]
+        self._static_profile = []
+        nbias = m.actuator_biasprm.shape[1]
+        rows = []
+        for k, (n, base) in enumerate(zip(DC_JOINTS, self._static_base, strict=True)):
+            c, half, flank, peak = _numerics(m, f"static_profile_{n}", 4)
+            if not (half >= 0 and flank > 0 and peak >= base):
+                raise ValueError(
+                    f"static_profile_{n} needs halfwidth >= 0, flank > 0, "
+                    f"peak >= the lugre static level {base}"
+                )
+            self._static_profile.append((c, half + flank, 1.0 / flank, peak - base))
+            badr = self._dc_aid[k] * nbias + 4
+            rows.append((self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base))
+        self._static_rows = tuple(rows)
+        self._qpos_mv = memoryview(self.data.qpos)
+        self._bias_mv = memoryview(m.actuator_biasprm.reshape(-1))
+        self._sensor_mv = memoryview(self.data.sensordata)
+        self._ctrl_mv = memoryview(self.data.ctrl)
+        self._static_chunk = max(1, int(round(STATIC_UPDATE_S / float(m.opt.timestep))))
+        self._static_left = 0
         self._damaged = False
         self._fixture: str | None = None
         self.reset("home")
@@ -160,10 +212,12 @@ class Arm:
     # -- inputs -------------------------------------------------------------------------
     def set_armature_voltages(self, body: float, shoulder: float, elbow: float) -> None:
         """Armature voltages of the three DC joint motors, V (clipped to the rails)."""
-        ctrl, lo, hi, adr = self.data.ctrl, self._clo, self._chi, self._cadr
-        ctrl[adr[0]] = min(max(body, lo[0]), hi[0])
-        ctrl[adr[1]] = min(max(shoulder, lo[1]), hi[1])
-        ctrl[adr[2]] = min(max(elbow, lo[2]), hi[2])
+        ctrl, lo, hi, adr = self._ctrl_mv, self._clo, self._chi, self._cadr
+        ctrl[adr[0]] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
+        ctrl[adr[1]] = float(
+            lo[1] if shoulder < lo[1] else (hi[1] if shoulder > hi[1] else shoulder)
+        )
+        ctrl[adr[2]] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
 
     def set_gripper_voltage(self, v: float) -> None:
         """Gripper-motor voltage, V (positive winds the spool, opening the jaws).
@@ -198,12 +252,55 @@ class Arm:
 
     # -- stepping -----------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` timesteps (``mujoco.mj_step`` plus the damage latch)."""
+        """Advance the physics by ``n`` timesteps.
+
+        ``mujoco.mj_step`` plus the twin-side additions: the static-friction update
+        (addition 3, every `STATIC_UPDATE_S` of simulated time, on a fixed grid of
+        timesteps whatever the call sizes) and the damage latch (addition 1).
+        """
         if n < 1:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
-        mujoco.mj_step(self.model, self.data, nstep=n)
-        if self.data.sensordata[self._tension_adr] > self.damage_threshold_n:
+        m, d = self.model, self.data
+        left = self._static_left
+        while n > 0:
+            if left == 0:
+                self._update_static_friction()
+                left = self._static_chunk
+            k = n if n < left else left
+            mujoco.mj_step(m, d, nstep=k)
+            n -= k
+            left -= k
+        self._static_left = left
+        if self._sensor_mv[self._tension_adr] > self.damage_threshold_n:
             self._damaged = True
+
+    def _update_static_friction(self) -> None:
+        """Twin-side addition 3: each DC motor's LuGre static level from its joint angle."""
+        qpos, bias = self._qpos_mv, self._bias_mv
+        for adr, badr, base, c, edge, inv_flank, rise in self._static_rows:
+            x = (edge - abs(qpos[adr] - c)) * inv_flank
+            if x <= 0.0:
+                bias[badr] = base
+            elif x >= 1.0:
+                bias[badr] = base + rise
+            else:
+                bias[badr] = base + rise * x * x * (3.0 - 2.0 * x)
+        self._static_left = self._static_chunk
+
+    def static_friction_v(self, i: int, q: float | None = None) -> float:
+        """LuGre static level of DC joint ``i`` at angle ``q`` (default: the present one).
+
+        As an armature voltage at stall (torque × R / (N·K)), V; from the MJCF profile of
+        twin-side addition 3.
+        """
+        if i not in (0, 1, 2):
+            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        q = float(self.data.qpos[self._qadr[i]]) if q is None else float(q)
+        c, edge, inv_flank, rise = self._static_profile[i]
+        x = min(max((edge - abs(q - c)) * inv_flank, 0.0), 1.0)
+        level = self._static_base[i] + rise * x * x * (3.0 - 2.0 * x)
+        m, aid = self.model, self._dc_aid[i]
+        return float(level * m.actuator_gainprm[aid, 0] / m.actuator_gainprm[aid, 1])
 
     # -- outputs ------------------------------------------------------------------------
     def pot_voltage(self, i: int) -> float:
@@ -294,7 +391,9 @@ class Arm:
         state = np.empty(mujoco.mj_stateSize(m, _STATE))
         mujoco.mj_getState(m, d, state, _STATE)
         lock = float(m.eq_data[self._lock, 0])
-        return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture)
+        levels = tuple(float(m.actuator_biasprm[i, 4]) for i in self._dc_aid)
+        return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture,
+                           levels, self._static_left)  # fmt: skip
 
     def restore(self, snap: ArmSnapshot) -> None:
         """Return to a state taken by `snapshot`."""
@@ -304,6 +403,9 @@ class Arm:
         m.opt.gravity[:] = snap.gravity
         self._damaged = snap.damaged
         self._fixture = snap.fixture
+        for aid, level in zip(self._dc_aid, snap.static_levels, strict=True):
+            m.actuator_biasprm[aid, 4] = level
+        self._static_left = snap.static_steps_left
         mujoco.mj_forward(m, d)
 
     def reset(self, keyframe: str = "home") -> None:
@@ -317,6 +419,7 @@ class Arm:
         self.data.eq_active[self._lock] = 1
         self._damaged = False
         mujoco.mj_forward(self.model, self.data)
+        self._update_static_friction()
 
     def keyframe_angles(self, keyframe: str = "home") -> np.ndarray:
         """Body..roll angles of an MJCF keyframe, rad."""
@@ -345,3 +448,4 @@ class Arm:
         d.ctrl[self._cadr[4]] = p + r
         d.ctrl[self._cadr[5]] = p - r
         mujoco.mj_forward(m, d)
+        self._update_static_friction()

@@ -32,7 +32,7 @@ Decisions (thesis ambiguous):
       value. `fit_step` can add a dead time for records that need one; the thesis's form
       (no dead time) is the default and is what `tasrobot info` reports.
     * Breakaway is the voltage at which the joint has moved 0.1° from where it rested
-      (the LuGre pre-sliding displacement is about 0.01°), ramping at 4 V/s; the inductive
+      (the LuGre pre-sliding displacement is below 0.01°), ramping at 4 V/s; the inductive
       current lag at that rate is below 0.1 V.
 """
 
@@ -220,8 +220,8 @@ def breakaway_voltages(
     if not 2 <= positions <= 200:
         raise ValueError(f"positions must be in [2, 200], got {positions}")
     lo, hi = arm.joint_range(joint)
-    # golden-ratio spacing over the middle 80 % of the range, sorted: equally spaced points
-    # would all fall at one phase of the motor's cogging (the ranges are rational in pi)
+    # golden-ratio spacing over the middle 80 % of the range, sorted: no two runs with
+    # different counts share a regular grid, and any stretch of the range gets samples
     frac = np.sort(np.mod((np.arange(positions) + 0.5) * _GOLDEN, 1.0))
     qs = lo + (0.1 + 0.8 * frac) * (hi - lo)
     v_max = arm.voltage_range(i)[1]

@@ -12,8 +12,10 @@ does and stops the drive before the pot passes ``limit_v`` (the joint-limit guar
 Measured figures (host data only, plus the two lab constants the experimenter knows:
 the pot's V/rad and a meter on the power stage):
 
-* ``overshoot_pct``: ``(peak - |V|)/|V|·100`` of the pot change in the step's direction
-  (negative when the response never reaches the reference, as Table 5.5-6's body).
+* ``overshoot_pct``: ``(peak - S)/S·100`` of the pot change in the step's direction, where
+  ``S`` is the step the joint has to make: the reference minus the pot reading just
+  before the step (a joint held against gravity or dead-space does not start exactly at
+  0 V); negative when the response never reaches the reference, as Table 5.5-6's body.
 * ``rise_time_s``: first time the pot reaches the reference (facts digest's definition).
 * ``steady_state_error_deg``: reference minus the mean pot over the last ``final_window_s``,
   in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
@@ -186,6 +188,7 @@ def run_step_test(
         host.adswab(1)
         twin.analog.set_identification(j, False)
     else:
+        start_code = host.adin(channel)
         host.adswst([channel], 1, n, wait=False)
         t_step = host.now
         cmd = [0, 0, 0]
@@ -210,8 +213,9 @@ def run_step_test(
         rise = None
         ss_err = math.nan
     else:
-        size = abs(reference)
-        rel = sgn * pot
+        start_v = start_code / CODES_PER_VOLT
+        size = abs(reference - start_v)
+        rel = sgn * (pot - start_v)
         peak = float(rel.max())
         overshoot = (peak - size) / size * 100.0
         reached = np.nonzero(rel >= size)[0]

@@ -55,19 +55,23 @@ def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int)
 
 
 def bench_physical_twin(
-    sim_seconds: float = 5.0, repeats: int = 5, chunk_steps: int = 1
+    sim_seconds: float = 5.0, repeats: int = 5, chunk_steps: int | None = None
 ) -> PhysicalTwinBench:
     """Time the physical twin and bare MuJoCo on the same model.
 
     The twin is driven as the controller unit drives it: new armature voltages every
-    ``chunk_steps`` physics steps, then ``Arm.step(chunk_steps)``. Bare MuJoCo runs the
-    same number of steps in one ``mj_step(..., nstep=N)`` call with constant controls.
+    ``chunk_steps`` physics steps (default: the analog board's period at the twin's
+    default 500 Hz, i.e. 2 steps at dt = 1 ms), then ``Arm.step(chunk_steps)``. Bare
+    MuJoCo runs the same number of steps in one ``mj_step(..., nstep=N)`` call.
     """
     from twin.arm import Arm
+    from twin.system import DEFAULT_ANALOG_RATE_HZ
 
+    arm = Arm()
+    if chunk_steps is None:
+        chunk_steps = max(1, round(1.0 / (DEFAULT_ANALOG_RATE_HZ * arm.dt)))
     if sim_seconds <= 0 or repeats < 1 or chunk_steps < 1:
         raise ValueError("sim_seconds > 0, repeats >= 1 and chunk_steps >= 1 are required")
-    arm = Arm()
     nsteps = max(1, int(round(sim_seconds / arm.dt)))
     nchunks = max(1, nsteps // chunk_steps)
     nsteps = nchunks * chunk_steps

@@ -75,9 +75,12 @@ __all__ = [
     "FullTwinBench",
     "bench_full_twin",
     "REFERENCE_CODES",
+    "DEFAULT_ANALOG_RATE_HZ",
 ]
 
 REFERENCE_CODES = (100, 150)
+#: The analog board's default evaluation rate (Hz), see "Board rate" above.
+DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
 
 
@@ -120,7 +123,7 @@ class Twin:
         model_path: str | Path | None = None,
         *,
         fixture: str | None = None,
-        analog_rate_hz: float = 500.0,
+        analog_rate_hz: float = DEFAULT_ANALOG_RATE_HZ,
         seed: int | None = 0,
         powered: bool = True,
         aligned: bool = True,

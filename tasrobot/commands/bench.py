@@ -46,12 +46,14 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _flat(prefix: str, d: dict, out: dict) -> None:
+def _merge(prefix: str, d: dict, out: dict) -> None:
+    """Add the scalar figures of ``d`` to ``out``, each name starting with ``prefix``."""
     for key, value in d.items():
+        name = key if key.startswith(prefix) else prefix + key
         if isinstance(value, dict):
-            _flat(f"{prefix}{key}.", value, out)
+            _merge(name + ".", value, out)
         elif isinstance(value, bool | int | float | str) or value is None:
-            out[f"{prefix}{key}"] = value
+            out[name] = value
 
 
 def run(args) -> int:
@@ -66,26 +68,24 @@ def run(args) -> int:
         if "physical" in groups:
             from twin.benchmark import bench_physical_twin
 
-            b = bench_physical_twin().to_dict()
-            figures["physical_twin_cost_ratio"] = b["physical_twin_cost_ratio"]
-            figures["physical_twin_realtime_factor"] = b["physical_twin_realtime_factor"]
-            figures["bare_mujoco_realtime_factor"] = b["bare_realtime_factor"]
-            figures["physical_twin_sim_s"] = b["sim_seconds"]
+            _merge("physical_twin_", bench_physical_twin(repeats=7).to_dict(), figures)
             bar.update()
         if "full" in groups:
             from twin.system import bench_full_twin
 
-            _flat("", bench_full_twin(), figures)
+            _merge("full_twin_", bench_full_twin(repeats=5), figures)
             bar.update()
         if "identification" in groups:
             from identification.bench import run_bench
 
-            _flat("", run_bench(), figures)
+            _merge("", run_bench(), figures)
             bar.update()
         if "trajectory" in groups:
             from controllers.bench_traj import bench_trajectory
 
-            _flat("", bench_trajectory(), figures)
+            b = bench_trajectory()
+            _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
+            _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
             bar.update()
     verdicts = {}
     for name, (op, limit) in TARGETS.items():

@@ -31,6 +31,16 @@ Decisions:
   late, as SYSID2's.
 * SYSID2 added 7 to every sample (``Y(J)=Y(J)+7``), the real ADC's offset; the twin's ADC
   has none, so the codes are stored as converted.
+* Analog board rate during the experiment: 1 kHz (``analog_rate_hz``), the finest the
+  twin's scheduler offers (one physics step), instead of the twin's default 500 Hz. The
+  thesis's analog board is continuous; the twin evaluates it at discrete instants and
+  holds the armature voltage in between, so a DAC step reaches the motor up to one board
+  period late, and where in the period the clock falls is fixed for a run. That delay is
+  a fraction of T that the model class has no room for and the fit puts into the fast
+  time constant: on the elbow (T = 0.02 s, 2 ms = 10 % of T) the same estimator gives
+  T3 +23 % against the linear model at 500 Hz and −6 % at 1 kHz (body, shoulder at
+  T = 0.05 s: within a few %). The previous rate is restored afterwards with the
+  fixture. ``None`` keeps the twin's rate.
 * INIT (Lab-pac board initialisation) is not called: it would turn the 8255's ports B
   and C into inputs and cut the PC from the controller unit's registers; the twin's Lab
   Master needs no initialisation.
@@ -120,6 +130,9 @@ class ExperimentSettings:
         Gain of the analog board's identification path (V/V).
     settle_s
         Time allowed for the servos to bring the joints to mid-range first.
+    analog_rate_hz
+        Analog board evaluation rate during the run (10..1000 Hz at the twin's 1 ms
+        step), or None to keep the twin's (see the module docstring).
     """
 
     joint: str
@@ -131,6 +144,7 @@ class ExperimentSettings:
     dac_channel: int = 0
     identification_gain: float = 16.0
     settle_s: float = 2.0
+    analog_rate_hz: float | None = 1000.0
 
     def __post_init__(self) -> None:
         if self.joint not in JOINTS:
@@ -155,6 +169,9 @@ class ExperimentSettings:
             raise ValueError(f"identification_gain must be > 0, got {gain!r}")
         if not 0.0 <= float(self.settle_s) <= 60.0:
             raise ValueError(f"settle_s must be in 0..60 s, got {self.settle_s!r}")
+        rate = self.analog_rate_hz
+        if rate is not None and not (np.isfinite(float(rate)) and 10.0 <= float(rate) <= 1e5):
+            raise ValueError(f"analog_rate_hz must be in 10..100000 Hz or None, got {rate!r}")
 
     @property
     def simulated_s(self) -> float:
@@ -172,6 +189,7 @@ class ExperimentSettings:
             "dac_channel": self.dac_channel,
             "identification_gain": self.identification_gain,
             "settle_s": self.settle_s,
+            "analog_rate_hz": self.analog_rate_hz,
         }
 
 
@@ -262,7 +280,8 @@ def run_experiment(
     progress
         ``progress(samples_done, samples_requested)`` after every sample.
     restore
-        Afterwards put the channel back in servo mode and remove the fixture.
+        Afterwards put the channel back in servo mode, remove the fixture and restore
+        the analog board's rate.
     """
     if not twin.unit.powered:
         raise ValueError("the controller unit is switched off: call twin.power_on() first")
@@ -274,6 +293,9 @@ def run_experiment(
     limit = settings.output_limit_code
     n = settings.samples
 
+    rate_before = float(twin.analog.rate_hz)
+    if settings.analog_rate_hz is not None:
+        twin.set_analog_rate(settings.analog_rate_hz)
     _prepare(twin, settings)
     params = twin_parameters(twin, joint)
     date = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
@@ -312,6 +334,8 @@ def run_experiment(
     if restore:
         twin.analog.set_identification(joint, False)
         twin.set_fixture(None)
+        if settings.analog_rate_hz is not None:
+            twin.set_analog_rate(rate_before)
     return ExperimentRecord(
         joint=joint,
         input_codes=codes[:count],

@@ -16,7 +16,20 @@
   class (eq. 5.2-5): ``G(s) = k/(s(T3 s + 1)(T4 s + 1))`` sampled with a zero-order hold
   (:func:`zoh_integrator_model`), so the result always has a real ZOH pre-image. Used
   when the free ARX fit lands on poles with none (friction and quantisation can put a
-  fast pole on the negative real axis).
+  fast pole on the negative real axis). Option ``coulomb=True`` adds a Coulomb-friction
+  nuisance parameter (see below).
+* :func:`motion_sign` — the sign of the joint's motion over each hold interval, from the
+  measured output.
+
+Decision (the Coulomb nuisance term, a standard grey-box practice): dry friction acts on
+the moving joint as a drive offset of constant size opposing the motion, so the model
+becomes ``y = G(z)·(x − f·s)`` with ``s_k = sign(y_{k+1} − y_k)`` (the direction moved
+while ``x_k`` was held; 0 when the sampled output did not change, i.e. the joint was
+stuck) and ``f`` (input codes) fitted with k, T3, T4. Without it the fit explains the
+friction's drive loss at every PRBS reversal by the dynamics, and on the twin the fast
+time constant absorbs it (body T3 −51 %, elbow T3 +23 % against the linear model). ``s``
+is computed from the measured output, so the fit is output error in k, T3, T4 with a
+measured nuisance regressor, not a pure output-error model; ``f`` is reported.
 
 Decision: SYSID3 starts the simulation from ``Y(1) = 0`` with no past input. That equals
 ``initial="zero"`` here. The default ``initial="record"`` takes the first ``n`` simulated
@@ -46,6 +59,7 @@ __all__ = [
     "refine_output_error",
     "zoh_integrator_model",
     "refine_integrator_model",
+    "motion_sign",
 ]
 
 
@@ -175,10 +189,12 @@ class OutputErrorRefinement:
     evaluations: int
     converged: bool
     structure: str = "arx"
+    coulomb_codes: float | None = None
 
     def to_dict(self) -> dict:
         return {
             "structure": self.structure,
+            "coulomb_codes": self.coulomb_codes,
             "fit_before_percent": self.fit_before_percent,
             "fit_after_percent": self.fit_after_percent,
             "change_percent": self.change_percent.tolist(),
@@ -267,6 +283,7 @@ def refine_integrator_model(
     initial: str = "record",
     reference: ArxModel | None = None,
     max_evaluations: int = 200,
+    coulomb: bool = False,
 ) -> OutputErrorRefinement:
     """Output-error fit of ``k/(s(T3 s+1)(T4 s+1))`` (ZOH-sampled) from ``start``.
 
@@ -277,10 +294,14 @@ def refine_integrator_model(
     reference
         The model the change is measured from (normally the least-squares estimate);
         default the start model.
+    coulomb
+        Fit the drive as ``x − f·motion_sign(y)`` with the Coulomb level ``f`` (input
+        codes, started at 0) as a nuisance parameter; reported as ``coulomb_codes``.
     """
     _check_initial(initial)
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    sgn = motion_sign(y) if coulomb else np.zeros_like(x)
     k0, t30, t40 = (float(v) for v in start)
     if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
         raise ValueError(f"start must be (k, T3 > 0, T4 > 0), got {start!r}")
@@ -289,16 +310,20 @@ def refine_integrator_model(
     def make(p: np.ndarray) -> ArxModel:
         return zoh_integrator_model(p[0], np.exp(p[1]), np.exp(p[2]), dt)
 
+    def drive(p: np.ndarray) -> np.ndarray:
+        return x - p[3] * sgn if coulomb else x
+
     def residual(p: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
-            err = output_error(make(p), x, y, initial=initial)
+            err = output_error(make(p), drive(p), y, initial=initial)
         return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
 
-    p0 = np.array([k0, np.log(t30), np.log(t40)])
+    p0 = np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
     sol = scipy.optimize.least_squares(
         residual, p0, method="trf", x_scale="jac", max_nfev=max_evaluations
     )
     refined = make(sol.x)
+    u_fit = drive(sol.x)
     ref = reference if reference is not None else make(p0)
     theta0 = ref.theta
     scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
@@ -307,7 +332,7 @@ def refine_integrator_model(
         start=ref,
         model=refined,
         fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
-        fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
+        fit_after_percent=fit_percent(y, simulate(refined, u_fit, y, initial=initial)),
         change_percent=change,
         max_change_percent=float(np.max(np.abs(change))),
         norm_change_percent=float(
@@ -315,5 +340,17 @@ def refine_integrator_model(
         ),
         evaluations=int(sol.nfev),
         converged=bool(sol.success),
-        structure="zoh-integrator",
+        structure="zoh-integrator+coulomb" if coulomb else "zoh-integrator",
+        coulomb_codes=float(sol.x[3]) if coulomb else None,
     )
+
+
+def motion_sign(y: np.ndarray) -> np.ndarray:
+    """``s_k = sign(y_{k+1} − y_k)``, the direction moved while input ``k`` was held.
+
+    0 where the sampled output did not change (the joint stuck) and for the last sample.
+    """
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 1 or y.size < 2:
+        raise ValueError(f"y must be a 1-D record of at least 2 samples, got shape {y.shape}")
+    return np.r_[np.sign(np.diff(y)), 0.0]

@@ -32,6 +32,16 @@ parametrisation with an exact real pre-image. The RLS model and the free output-
 ARX model are reported beside it with their conversions (or why there is none). The
 thesis saw only a ~2% change from its refinement.
 
+Decision (Coulomb nuisance term, ``coulomb=``): :func:`validate.refine_integrator_model`
+can fit a Coulomb-friction drive offset beside k, T3, T4 (``y = G(z)(x − f·s)``, s the
+measured direction of motion). It is offered and off by default. On the twin's §4.7
+records it raises the fit (body 98.1 → 98.9 %) and brings k towards the linear k (0.93 →
+0.97), but it does not fix the fast time constant: at T = 0.05 s the cost is flat along
+T3 + T4 ≈ const (fixing the body's T3 anywhere in 0.4..1.5 × the linear value changes the
+fit by 0.03 points, with or without the term), and on the elbow it runs T3 towards 0 from
+every start. Fits whose model has no real ZOH pre-image (a time constant driven to ~0
+gives a pole at z = 0) are dropped from the starts before the best is kept.
+
 The dead-space explanation is measured, not assumed: dry friction costs a moving joint
 roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`` is about
 ``k_linear·(1 − V_f/V)``. The step test drives with the saturation ``Q`` (≈12 V) and the
@@ -319,6 +329,7 @@ def identify_joint(
     p0: float = 100.0,
     step_test: bool = True,
     progress: Progress | None = None,
+    coulomb: bool = False,
 ) -> IdentificationResult:
     """The §4.7 programme for one joint on ``twin``.
 
@@ -337,6 +348,10 @@ def identify_joint(
     progress
         ``progress(done, total)``; total is the sample count plus 3 (estimation,
         refinement, conversion and comparison).
+    coulomb
+        Fit the reported model with the Coulomb-friction nuisance term of
+        :func:`identification.validate.refine_integrator_model` (default off: see the
+        module docstring).
     """
     if joint not in JOINTS:
         raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
@@ -360,6 +375,7 @@ def identify_joint(
         step_test=step_test,
         progress=progress,
         simulated_s=twin.time - sim0,
+        coulomb=coulomb,
         _t0=t0,
     )
 
@@ -373,6 +389,7 @@ def analyse_record(
     step_test: bool = True,
     progress: Progress | None = None,
     simulated_s: float | None = None,
+    coulomb: bool = False,
     _t0: float | None = None,
 ) -> IdentificationResult:
     """Everything after the experiment: estimation, refinement, conversion, comparison.
@@ -392,6 +409,7 @@ def analyse_record(
             output_limit_code=record.output_limit_code,
             dac_channel=record.dac_channel,
             identification_gain=record.twin_parameters.get("identification_gain", 16.0),
+            analog_rate_hz=record.twin_parameters.get("analog_rate_hz"),
         )
     total = settings.samples + 3
     simulated = record.samples * record.sample_interval_s if simulated_s is None else simulated_s
@@ -420,11 +438,21 @@ def analyse_record(
     dt = record.sample_interval_s
     starts = {_start_guess(arx_oe.model), _start_guess(rls.model), (1.0, dt / 4.0, dt)}
     fits = [
-        validate.refine_integrator_model(x, y, dt, start=st, reference=rls.model) for st in starts
+        validate.refine_integrator_model(x, y, dt, start=st, reference=rls.model, coulomb=coulomb)
+        for st in starts
     ]
-    refinement = max(fits, key=lambda f: f.fit_after_percent)
+    # A start can run a time constant to ~0 (a pole at z = 0, no ZOH pre-image): such
+    # fits are dropped; the generic start always leaves at least one candidate in practice.
+    usable = []
+    for fit in fits:
+        try:
+            usable.append((fit, d2c.d2c(fit.model.tf(), integrator=True)))
+        except ValueError:
+            continue
+    if not usable:
+        raise ValueError("no structured output-error fit has a real ZOH pre-image")
+    refinement, continuous = max(usable, key=lambda fc: fc[0].fit_after_percent)
     val = validate.validate(refinement.model, x, y)
-    continuous = d2c.d2c(refinement.model.tf(), integrator=True)
     form = d2c.thesis_form(continuous)
     model = refinement.model
     note = (

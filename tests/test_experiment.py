@@ -40,7 +40,9 @@ def test_thesis_settings():
     [({"joint": "wrist"}, "joint"), ({"level_v": 0.0}, "level_v"), ({"level_v": 11}, "level_v"),
      ({"samples": 4096}, "samples"), ({"samples": 0}, "samples"), ({"rotation": 4095}, "rotation"),
      ({"output_limit_code": 2048}, "output_limit_code"), ({"dac_channel": 2}, "dac_channel"),
-     ({"identification_gain": -1}, "identification_gain")],
+     ({"identification_gain": -1}, "identification_gain"),
+     ({"analog_rate_hz": 5.0}, "analog_rate_hz"),
+     ({"analog_rate_hz": float("nan")}, "analog_rate_hz")],
 )  # fmt: skip
 def test_settings_validation(kwargs, match):
     base = {"joint": "body"}
@@ -78,6 +80,9 @@ def test_run_on_twin(twin):
     p = rec.twin_parameters
     assert p["fixture"] == "body" and p["gear"] > 0 and p["inertia_kg_m2"] > 0
     assert p["identification_gain"] == 16.0
+    # The analog board ran at 1 kHz during the experiment and is back at 500 Hz after it.
+    assert s.analog_rate_hz == 1000.0 and p["analog_rate_hz"] == pytest.approx(1000.0)
+    assert twin.analog.rate_hz == pytest.approx(500.0) and twin.board_steps == 2
 
 
 def test_output_limit_stops_and_reports(twin):
@@ -106,3 +111,13 @@ def test_unpowered_twin_is_refused():
     off = Twin(powered=False, aligned=False)
     with pytest.raises(ValueError, match="switched off"):
         experiment.run_experiment(off, experiment.thesis_settings("body", samples=10))
+
+
+def test_analog_rate_none_keeps_the_twins_rate(twin):
+    import dataclasses
+
+    s = experiment.thesis_settings("body", samples=20, settle_s=0.2)
+    s = dataclasses.replace(s, analog_rate_hz=None)
+    rec = experiment.run_experiment(twin, s)
+    assert rec.twin_parameters["analog_rate_hz"] == pytest.approx(500.0)
+    assert s.to_dict()["analog_rate_hz"] is None

@@ -137,3 +137,39 @@ def test_refine_integrator_model_recovers_time_constants():
         assert form.k == pytest.approx(3.4, rel=rel_k)
         assert sorted([form.T3, form.T4]) == pytest.approx([0.023, 0.041], rel=rel_t)
         assert ref.fit_after_percent > 99.5
+
+
+def test_motion_sign():
+    s = validate.motion_sign(np.array([0.0, 2.0, 2.0, 1.0, 5.0]))
+    assert s.tolist() == [1.0, 0.0, -1.0, 1.0, 0.0]
+    with pytest.raises(ValueError, match="y must be"):
+        validate.motion_sign(np.array([1.0]))
+
+
+def test_coulomb_nuisance_term_recovers_friction_and_time_constants():
+    # Data from y = G(z)(x - f·s) with s the sign of the motion of the data itself
+    # (fixed point of the implicit friction law, reached by iteration), f = 12 codes of
+    # a ±102-code PRBS. The plain fit is biased; the Coulomb term recovers the truth.
+    from identification import d2c
+
+    x = prbs.prbs_codes(0.5, 1500).astype(float)
+    truth = validate.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)
+    y = validate.simulate(truth, x, initial="zero")
+    for _ in range(50):
+        s = validate.motion_sign(y)
+        y_new = validate.simulate(truth, x - 12.0 * s, initial="zero")
+        if np.array_equal(validate.motion_sign(y_new), s):
+            y = y_new
+            break
+        y = y_new
+    assert np.array_equal(validate.motion_sign(y), s)
+    start = (3.0, 0.0125, 0.05)
+    plain = validate.refine_integrator_model(x, y, 0.05, start=start)
+    fitted = validate.refine_integrator_model(x, y, 0.05, start=start, coulomb=True)
+    assert fitted.structure == "zoh-integrator+coulomb" and plain.coulomb_codes is None
+    assert fitted.coulomb_codes == pytest.approx(12.0, rel=1e-4)
+    form = d2c.thesis_form(d2c.d2c(fitted.model.tf(), integrator=True))
+    assert form.k == pytest.approx(3.4, rel=1e-5)
+    assert sorted([form.T3, form.T4]) == pytest.approx([0.023, 0.041], rel=1e-4)
+    assert fitted.fit_after_percent > plain.fit_after_percent
+    assert fitted.to_dict()["coulomb_codes"] == fitted.coulomb_codes

@@ -8,9 +8,10 @@ from twin.benchmark import bare_mujoco_seconds, bench_physical_twin
 
 
 def test_figures_are_self_consistent():
-    b = bench_physical_twin(sim_seconds=0.5, repeats=2, chunk_steps=2)
+    b = bench_physical_twin(sim_seconds=0.5, repeats=3, chunk_steps=2)
     assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
-    assert b.physical_twin_cost_ratio == pytest.approx(b.twin_wall_s / b.bare_wall_s)
+    # the median of pair ratios stays near the ratio of the median times
+    assert b.physical_twin_cost_ratio == pytest.approx(b.twin_wall_s / b.bare_wall_s, rel=0.3)
     assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_wall_s)
     assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_wall_s)
     # both sides step the same model: the twin cannot be much cheaper than bare MuJoCo

@@ -2,12 +2,14 @@
 
 The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
 house plan's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
-nstep=N)`` on the same model. Both are timed here back to back, alternating, and the
-best of several repeats is kept so that a busy machine inflates neither side.
+nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
+median of the pairs' ratios: on a shared machine the speed of both sides drifts by tens
+of per cent between runs, but two runs a few milliseconds apart see the same machine.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 from dataclasses import asdict, dataclass
 
@@ -25,11 +27,12 @@ class PhysicalTwinBench:
     sim_seconds
         Simulated time per repeat (s).
     bare_wall_s
-        Wall time of bare ``mj_step`` for that simulated time (s, best repeat).
+        Wall time of bare ``mj_step`` for that simulated time (s, median repeat).
     twin_wall_s
-        Wall time of the physical twin driven the way the controller unit drives it (s).
+        Wall time of the physical twin driven the way the controller unit drives it (s,
+        median repeat).
     physical_twin_cost_ratio
-        ``twin_wall_s / bare_wall_s``.
+        Median over the repeats of (twin wall time / bare wall time) of back-to-back pairs.
     physical_twin_realtime_factor
         Simulated seconds per wall second of the physical twin.
     bare_realtime_factor
@@ -55,7 +58,7 @@ def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int)
 
 
 def bench_physical_twin(
-    sim_seconds: float = 5.0, repeats: int = 5, chunk_steps: int | None = None
+    sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None
 ) -> PhysicalTwinBench:
     """Time the physical twin and bare MuJoCo on the same model.
 
@@ -78,25 +81,28 @@ def bench_physical_twin(
     start = arm.snapshot()
     bare_model = arm.model
     bare_data = mujoco.MjData(bare_model)
-    best_bare = best_twin = float("inf")
+    bare_times, twin_times = [], []
     for _ in range(repeats):
         arm.restore(start)
         mujoco.mj_copyData(bare_data, bare_model, arm.data)
         bare_data.ctrl[:] = 0.0
-        best_bare = min(best_bare, bare_mujoco_seconds(bare_model, bare_data, nsteps))
+        bare_times.append(bare_mujoco_seconds(bare_model, bare_data, nsteps))
         arm.restore(start)
         t0 = time.perf_counter()
         for k in range(nchunks):
             v = 0.5 if (k // 200) % 2 else -0.5
             arm.set_armature_voltages(v, v, v)
             arm.step(chunk_steps)
-        best_twin = min(best_twin, time.perf_counter() - t0)
+        twin_times.append(time.perf_counter() - t0)
     sim = nsteps * arm.dt
+    bare = statistics.median(bare_times)
+    twin = statistics.median(twin_times)
+    ratio = statistics.median(t / b for t, b in zip(twin_times, bare_times, strict=True))
     return PhysicalTwinBench(
         sim_seconds=sim,
-        bare_wall_s=best_bare,
-        twin_wall_s=best_twin,
-        physical_twin_cost_ratio=best_twin / best_bare,
-        physical_twin_realtime_factor=sim / best_twin,
-        bare_realtime_factor=sim / best_bare,
+        bare_wall_s=bare,
+        twin_wall_s=twin,
+        physical_twin_cost_ratio=ratio,
+        physical_twin_realtime_factor=sim / twin,
+        bare_realtime_factor=sim / bare,
     )

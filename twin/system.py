@@ -46,6 +46,7 @@ the MJCF ranges, Table 7.2a-1 and §7.2a; the reference pose is pitch 100, roll 
 from __future__ import annotations
 
 import math
+import statistics
 import time as _time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -503,9 +504,9 @@ class FullTwinBench:
     analog_rate_hz
         Analog board rate used.
     bare_wall_s, full_twin_wall_s
-        Best wall time over the repeats (s).
+        Median wall time over the repeats (s).
     full_twin_cost_ratio
-        ``full_twin_wall_s / bare_wall_s``.
+        Median of the back-to-back pairs' ratios (full twin / bare).
     full_twin_realtime_factor
         Simulated seconds per wall second of the full twin.
     bare_realtime_factor
@@ -538,8 +539,10 @@ def bench_full_twin(
     The full twin runs a servo scenario through the host: +2 V reference steps on the
     three DC joints and a 40-step pitch plus 40-step roll wrist move, then
     ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
-    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two and
-    keep the best of each. ``progress(i, repeats)`` is called after each repeat.
+    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
+    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
+    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
+    is called after each repeat.
     Returns :meth:`FullTwinBench.to_dict`.
     """
     import mujoco
@@ -547,7 +550,8 @@ def bench_full_twin(
     seconds = float(seconds)
     if not seconds > 0.0 or repeats < 1:
         raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
-    best_bare = best_twin = math.inf
+    bare_times: list[float] = []
+    twin_times: list[float] = []
     steps_taken = 0
     for i in range(repeats):
         twin = Twin(analog_rate_hz=analog_rate_hz)
@@ -559,7 +563,7 @@ def bench_full_twin(
         nsteps = max(1, round(seconds / twin.dt))
         t0 = _time.perf_counter()
         mujoco.mj_step(model, data, nstep=nsteps)
-        best_bare = min(best_bare, _time.perf_counter() - t0)
+        bare_times.append(_time.perf_counter() - t0)
 
         code = round(2.0 * CODES_PER_VOLT)
         p, r = twin.unit.digital.counters
@@ -567,18 +571,22 @@ def bench_full_twin(
         host.positn([code, code, code])
         host.wrist([p + 40, r + 40])
         twin.advance(max(0.0, nsteps * twin.dt - (twin.time - twin._t0)))
-        best_twin = min(best_twin, _time.perf_counter() - t0)
+        twin_times.append(_time.perf_counter() - t0)
         steps_taken = twin.unit.digital.steps_taken
         if progress is not None:
             progress(i + 1, repeats)
+    median_bare = statistics.median(bare_times)
+    median_twin = statistics.median(twin_times)
     bench = FullTwinBench(
         sim_seconds=seconds,
         analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
-        bare_wall_s=best_bare,
-        full_twin_wall_s=best_twin,
-        full_twin_cost_ratio=best_twin / best_bare,
-        full_twin_realtime_factor=seconds / best_twin,
-        bare_realtime_factor=seconds / best_bare,
+        bare_wall_s=median_bare,
+        full_twin_wall_s=median_twin,
+        full_twin_cost_ratio=statistics.median(
+            t / b for t, b in zip(twin_times, bare_times, strict=True)
+        ),
+        full_twin_realtime_factor=seconds / median_twin,
+        bare_realtime_factor=seconds / median_bare,
         wrist_steps=steps_taken,
     )
     return bench.to_dict()

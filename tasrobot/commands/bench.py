@@ -68,12 +68,12 @@ def run(args) -> int:
         if "physical" in groups:
             from twin.benchmark import bench_physical_twin
 
-            _merge("physical_twin_", bench_physical_twin(repeats=7).to_dict(), figures)
+            _merge("physical_twin_", bench_physical_twin().to_dict(), figures)
             bar.update()
         if "full" in groups:
             from twin.system import bench_full_twin
 
-            _merge("full_twin_", bench_full_twin(repeats=5), figures)
+            _merge("full_twin_", bench_full_twin(), figures)
             bar.update()
         if "identification" in groups:
             from identification.bench import run_bench

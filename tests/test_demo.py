@@ -3,25 +3,18 @@
 import json
 
 import numpy as np
-import pyarrow as pa
 from rerun.chunk import RrdReader
 
 from controllers.exercise import run_exercise
 from tasrobot.cli import main
 from tasrobot.commands.demo import trace_joint_angles_deg
 from twin.system import Twin
-from twin.viz import TIMELINE
+from twin.viz import read_back
 
 
-def _series(store, entity):
-    values, times = [], []
-    for chunk in store.stream().filter(content=entity, components=["Scalars:scalars"]):
-        rb = chunk.to_record_batch()
-        names = rb.schema.names
-        values += [v[0] for v in rb.column(names.index("Scalars:scalars")).to_pylist()]
-        times += list(rb.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy() * 1e-9)
-    order = np.argsort(times)
-    return np.asarray(times)[order], np.asarray(values)[order]
+def _scalars(store, entity):
+    times, values = read_back(store, entity)
+    return times, np.array([v[0] for v in values])
 
 
 def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
@@ -45,7 +38,7 @@ def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
 
     store = RrdReader(out).store()
     for name, values in expected.items():
-        times, logged = _series(store, f"/exercise/joints/{name}_deg")
+        times, logged = _scalars(store, f"/exercise/joints/{name}_deg")
         np.testing.assert_allclose(times, trace.times, atol=1e-9)
         np.testing.assert_allclose(logged, values, rtol=0, atol=1e-9)
     schema = str(store.schema())
@@ -73,8 +66,8 @@ def test_quick_demo_runs_every_stage(tmp_path, capsys):
     for entity in ("/identification/body", "/design/elbow/twin_deg", "/joints/body/planned_deg"):
         assert entity in schema
     # stages are laid end to end on one timeline
-    t_ex, _ = _series(store, "/exercise/joints/body_deg")
-    t_rep, _ = _series(store, "/joints/body/executed_deg")
+    t_ex, _ = _scalars(store, "/exercise/joints/body_deg")
+    t_rep, _ = _scalars(store, "/joints/body/executed_deg")
     assert t_rep.min() > t_ex.max()
 
 

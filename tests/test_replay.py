@@ -15,7 +15,7 @@ import pytest
 
 from controllers.jobfile import read_job, read_recording
 from controllers.replay import EXAMPLE_SESSION, compile_recording, replay, teach
-from twin.viz import TIMELINE
+from twin.viz import read_back
 
 
 @pytest.fixture(scope="module")
@@ -84,18 +84,6 @@ def test_tracking_error_reported(run) -> None:
     assert json.loads(json.dumps(s.to_dict()))["cycles"] == 5
 
 
-def _column(store, entity, component):
-    values, times = [], []
-    for chunk in store.stream().filter(content=entity, components=[component]):
-        rb = chunk.to_record_batch()
-        names = rb.schema.names
-        values += rb.column(names.index(component)).to_pylist()
-        ns = rb.column(names.index(TIMELINE)).cast("int64").to_numpy(zero_copy_only=False)
-        times += list(ns / 1e9)
-    order = np.argsort(times)
-    return np.asarray(times)[order], [values[i] for i in order]
-
-
 def test_rerun_recording(run, tmp_path) -> None:
     """Planned and executed joints, wrist registers and tension read back as logged."""
     from rerun.chunk import RrdReader
@@ -103,17 +91,17 @@ def test_rerun_recording(run, tmp_path) -> None:
     result, twin = run[4], run[5]
     store = RrdReader(result.save_rrd(tmp_path / "replay.rrd", twin.arm.model)).store()
     for j, name in enumerate(("body", "shoulder", "elbow")):
-        t, v = _column(store, f"/joints/{name}/executed_deg", "Scalars:scalars")
+        t, v = read_back(store, f"/joints/{name}/executed_deg", "Scalars:scalars")
         np.testing.assert_allclose(t, result.times, atol=1e-9)
         np.testing.assert_allclose(np.ravel(v), result.executed_deg[:, j], rtol=1e-12)
-        t, v = _column(store, f"/joints/{name}/planned_deg", "Scalars:scalars")
+        t, v = read_back(store, f"/joints/{name}/planned_deg", "Scalars:scalars")
         ok = np.isfinite(result.planned_deg[:, j])
         np.testing.assert_allclose(np.ravel(v)[ok], result.planned_deg[ok, j], rtol=1e-12)
-    _, v = _column(store, "/wrist/roll_register", "Scalars:scalars")
+    _, v = read_back(store, "/wrist/roll_register", "Scalars:scalars")
     np.testing.assert_array_equal(np.ravel(v), result.wrist_counters[:, 1])
-    _, v = _column(store, "/gripper/string_tension_n", "Scalars:scalars")
+    _, v = read_back(store, "/gripper/string_tension_n", "Scalars:scalars")
     assert len(v) == result.times.size
-    t, labels = _column(store, "/gripper/events", "TextLog:text")
+    t, labels = read_back(store, "/gripper/events", "TextLog:text")
     assert len(labels) == 10
     assert [x[0].split()[0] for x in labels[:2]] == ["open", "close"]
 

@@ -2,12 +2,11 @@
 
 import mujoco
 import numpy as np
-import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
 from twin.trace import Trace
-from twin.viz import TIMELINE, Recording
+from twin.viz import Recording, read_back
 
 XML = """<mujoco><worldbody><geom type="plane" size="1 1 .1"/><site name="s0"/>
 <body name="upper" pos="0 0 .1"><joint name="j0" axis="0 0 1"/>
@@ -17,17 +16,6 @@ XML = """<mujoco><worldbody><geom type="plane" size="1 1 .1"/><site name="s0"/>
 <geom type="sphere" size=".01"/><site name="s2" pos=".1 0 0"/></body></body></worldbody>
 <tendon><spatial name="string"><site site="s0"/><site site="s1"/><site site="s2"/></spatial>
 </tendon></mujoco>"""
-
-
-def _column(store, entity, component):
-    values, times = [], []
-    for chunk in store.stream().filter(content=entity, components=[component]):
-        rb = chunk.to_record_batch()
-        names = rb.schema.names
-        values += rb.column(names.index(component)).to_pylist()
-        times += list(rb.column(names.index(TIMELINE)).cast(pa.int64()).to_numpy() * 1e-9)
-    order = np.argsort(times)
-    return np.asarray(times)[order], [values[i] for i in order]
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +37,10 @@ def recorded(tmp_path_factory):
 
 def test_series_read_back_equal(recorded):
     _, t, q, reader = recorded
-    times, values = _column(reader.store(), "/joints/j0/angle_deg", "Scalars:scalars")
+    times, values = read_back(reader.store(), "/joints/j0/angle_deg", "Scalars:scalars")
     np.testing.assert_allclose(times, t, atol=1e-9)
     np.testing.assert_allclose(np.ravel(values), np.degrees(q[:, 0]), rtol=1e-12)
-    times, values = _column(reader.store(), "/boards/volts", "Scalars:scalars")
+    times, values = read_back(reader.store(), "/boards/volts", "Scalars:scalars")
     np.testing.assert_allclose(np.ravel(values), 0.1 * np.arange(50), rtol=1e-12)
     assert "/boards/qpos_0" not in str(reader.store().schema())
 
@@ -60,13 +48,13 @@ def test_series_read_back_equal(recorded):
 def test_body_poses_match_kinematics(recorded):
     model, t, q, reader = recorded
     data = mujoco.MjData(model)
-    times, trans = _column(reader.store(), "/arm/lower", "Transform3D:translation")
+    times, trans = read_back(reader.store(), "/arm/lower", "Transform3D:translation")
     assert times.size == t.size
     for k in (0, 77, 199):
         data.qpos[:] = q[k]
         mujoco.mj_kinematics(model, data)
         np.testing.assert_allclose(np.ravel(trans[k]), data.xpos[2], atol=1e-6)
-    _, quats = _column(reader.store(), "/arm/lower", "Transform3D:quaternion")
+    _, quats = read_back(reader.store(), "/arm/lower", "Transform3D:quaternion")
     data.qpos[:] = q[77]
     mujoco.mj_kinematics(model, data)
     np.testing.assert_allclose(np.ravel(quats[77]), data.xquat[2][[1, 2, 3, 0]], atol=1e-6)
@@ -82,9 +70,9 @@ def test_string_path_and_static_geoms_and_blueprint(recorded):
         "/arm/lower/geom_4:Ellipsoids3D",
     ):
         assert col in schema
-    _, strips = _column(reader.store(), "/arm/string", "LineStrips3D:strips")
+    _, strips = read_back(reader.store(), "/arm/string", "LineStrips3D:strips")
     assert len(strips) == t.size and len(strips[0][0]) == 3
-    _, text = _column(reader.store(), "/replay/events", "TextLog:text")
+    _, text = read_back(reader.store(), "/replay/events", "TextLog:text")
     assert [x[0] for x in text] == ["goal 1", "gripper open"]
     assert any(b.kind == "blueprint" for b in reader.blueprints())
 
@@ -110,5 +98,5 @@ def test_time_offset_lays_stages_end_to_end(tmp_path):
     rec.series("a/y", [0.0, 2.0], [3.0, 4.0])
     assert rec.end_time == 3.5
     reader = RrdReader(rec.save(tmp_path / "o.rrd"))
-    times, values = _column(reader.store(), "/a/y", "Scalars:scalars")
+    times, values = read_back(reader.store(), "/a/y", "Scalars:scalars")
     np.testing.assert_allclose(times, [1.5, 3.5], atol=1e-9)

@@ -26,7 +26,7 @@ import rerun.blueprint as rrb
 
 from twin.trace import Trace
 
-__all__ = ["Recording", "TIMELINE"]
+__all__ = ["Recording", "TIMELINE", "read_back"]
 
 #: The timeline every logged sample is placed on (simulated time).
 TIMELINE = "sim_time"
@@ -335,3 +335,32 @@ class Recording:
         stream.flush()
         stream.disconnect()
         return path
+
+
+def read_back(store, entity: str, component: str = "Scalars:scalars"):
+    """One logged column of a saved recording, in time order.
+
+    Parameters
+    ----------
+    store
+        ``rerun.chunk.RrdReader(path).store()`` of a recording this module wrote.
+    entity
+        Entity path, e.g. ``"/joints/body/executed_deg"``.
+    component
+        Column, e.g. ``"Scalars:scalars"``, ``"Transform3D:translation"``, ``"TextLog:text"``.
+
+    Returns
+    -------
+    times, values
+        Sample times (s, float array) and the logged values (a list, one per sample).
+    """
+    values: list = []
+    times: list[float] = []
+    for chunk in store.stream().filter(content=entity, components=[component]):
+        rb = chunk.to_record_batch()
+        names = rb.schema.names
+        values += rb.column(names.index(component)).to_pylist()
+        ns = rb.column(names.index(TIMELINE)).cast("int64").to_numpy(zero_copy_only=False)
+        times += list(ns * 1e-9)
+    order = np.argsort(times, kind="stable")
+    return np.asarray(times)[order], [values[i] for i in order]

@@ -215,8 +215,8 @@ def _print_summary(summary: dict) -> None:
         for joint, r in summary["identify"].items():
             if joint == "wall_s":
                 continue
-            w(f"  identify {joint:8s}: fit {r['fit_percent']:5.1f} %  k {r['k']:.4g}  ")
-            w(f"T3 {r['T3']:.4g} s  T4 {r['T4']:.4g} s\n")
+            w(f"  identify {joint:8s}: fit {r['fit_percent']:5.1f} %  gain {r['k']:.4g} V/s/V ")
+            w(f"(through the x16 identification path)  T3 {r['T3']:.4g} s  T4 {r['T4']:.4g} s\n")
     if "design" in summary:
         for joint, r in summary["design"].items():
             if not isinstance(r, dict) or "gain" not in r:

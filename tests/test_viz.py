@@ -100,3 +100,20 @@ def test_time_offset_lays_stages_end_to_end(tmp_path):
     reader = RrdReader(rec.save(tmp_path / "o.rrd"))
     times, values = read_back(reader.store(), "/a/y", "Scalars:scalars")
     np.testing.assert_allclose(times, [1.5, 3.5], atol=1e-9)
+
+
+def test_blueprint_views_list_their_own_series_only():
+    rec = Recording()
+    for path in ("exercise/register_0", "exercise/body/pot_v", "exercise/body/armature_v"):
+        rec.series(path, [0.0], [1.0])
+    grid = rec.blueprint().root_container  # no arm, no events: the grid of plots
+    views = {v.name: list(v.contents) for v in grid.contents}
+    assert views == {
+        "exercise": ["/exercise/register_0"],
+        "exercise/body": ["/exercise/body/pot_v", "/exercise/body/armature_v"],
+    }
+
+
+def test_planes_are_left_to_the_viewer_grid(recorded):
+    _, _, _, reader = recorded
+    assert "/arm/geom_0" not in str(reader.store().schema())  # geom 0 is the plane

@@ -102,11 +102,7 @@ def _geom_archetype(model: mujoco.MjModel, geom: int):
             triangle_indices=model.mesh_face[f0 : f0 + nf],
             albedo_factor=color[0],
         )
-    if gtype == T.mjGEOM_PLANE:
-        half = [size[0] or 1.0, size[1] or 1.0, 0.001]
-        return rr.Boxes3D(
-            half_sizes=[half], centers=[pos], quaternions=[quat], colors=color, fill_mode="solid"
-        )
+    # planes (the floor) are left to the viewer's own ground grid
     return None
 
 
@@ -301,13 +297,16 @@ class Recording:
     # ------------------------------------------------------------------ output
     def blueprint(self) -> rrb.Blueprint:
         """The default blueprint: the 3D arm beside one time-series view per signal group."""
-        groups: list[str] = []
+        groups: dict[str, list[str]] = {}
         for path in self._series_paths:
             parts = path.split("/")
             group = "/".join(parts[:2]) if len(parts) > 2 else parts[0]
-            if group not in groups:
-                groups.append(group)
-        plots = [rrb.TimeSeriesView(origin=f"/{g}", name=g) for g in groups]
+            groups.setdefault(group, []).append(path)
+        # each view lists its own series, so a group's view never repeats a subgroup's
+        plots = [
+            rrb.TimeSeriesView(name=g, origin="/", contents=[f"/{p}" for p in paths])
+            for g, paths in groups.items()
+        ]
         logs = [rrb.TextLogView(origin=f"/{p}", name=p) for p in self._event_paths]
         left: list = []
         if self._has_arm:

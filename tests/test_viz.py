@@ -117,3 +117,20 @@ def test_blueprint_views_list_their_own_series_only():
 def test_planes_are_left_to_the_viewer_grid(recorded):
     _, _, _, reader = recorded
     assert "/arm/geom_0" not in str(reader.store().schema())  # geom 0 is the plane
+
+
+def test_each_plot_spans_its_own_samples():
+    rec = Recording()
+    rec.series("a/x", [1.0, 3.0], [1.0, 2.0])
+    rec.series("a/y", [2.0, 5.0], [1.0, 2.0])
+    rec.time_offset = 100.0
+    rec.series("b/z", [0.0, 2.5], [1.0, 2.0])
+    views = {v.name: v for v in rec.blueprint().root_container.contents}
+    spans = {
+        name: views[name].properties["TimeAxis"].view_range.as_arrow_array().to_pylist()[0]
+        for name in ("a", "b")
+    }
+    assert spans == {
+        "a": {"start": 1_000_000_000, "end": 5_000_000_000},
+        "b": {"start": 100_000_000_000, "end": 102_500_000_000},
+    }

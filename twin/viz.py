@@ -16,6 +16,7 @@ scratch ``MjData``, so traces need only carry ``qpos``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -23,6 +24,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.encodings import TimeRange
 
 from twin.trace import Trace
 
@@ -122,6 +124,7 @@ class Recording:
         self.recording_id = recording_id
         self._ops: list[_Op] = []
         self._series_paths: list[str] = []
+        self._spans: dict[str, tuple[float, float]] = {}  # path -> (first, last) time, s
         self._event_paths: list[str] = []
         self._has_arm = False
         self._arm_models: set[int] = set()
@@ -175,6 +178,9 @@ class Recording:
         self._ops.append(op)
         if path not in self._series_paths:
             self._series_paths.append(path)
+        if t.size:
+            lo, hi = self._spans.get(path, (math.inf, -math.inf))
+            self._spans[path] = (min(lo, float(t.min())), max(hi, float(t.max())))
 
     def trace(self, prefix: str, trace: Trace, include_qpos: bool = False) -> None:
         """Log every column of ``trace`` as a scalar series under ``prefix``."""
@@ -302,9 +308,16 @@ class Recording:
             parts = path.split("/")
             group = "/".join(parts[:2]) if len(parts) > 2 else parts[0]
             groups.setdefault(group, []).append(path)
-        # each view lists its own series, so a group's view never repeats a subgroup's
+        # each view lists its own series, so a group's view never repeats a subgroup's, and
+        # its time axis spans that group's samples (a stage logged late in a long recording
+        # is on screen without scrubbing)
         plots = [
-            rrb.TimeSeriesView(name=g, origin="/", contents=[f"/{p}" for p in paths])
+            rrb.TimeSeriesView(
+                name=g,
+                origin="/",
+                contents=[f"/{p}" for p in paths],
+                axis_x=self._time_axis(paths),
+            )
             for g, paths in groups.items()
         ]
         logs = [rrb.TextLogView(origin=f"/{p}", name=p) for p in self._event_paths]
@@ -322,6 +335,18 @@ class Recording:
         else:
             root = rrb.Spatial3DView(origin="/")
         return rrb.Blueprint(root, collapse_panels=True)
+
+    def _time_axis(self, paths: list[str]):
+        spans = [self._spans[p] for p in paths if p in self._spans]
+        if not spans:
+            return None
+        lo = min(a for a, _ in spans)
+        hi = max(b for _, b in spans)
+        if not hi > lo:
+            return None
+        start = rr.TimeRangeBoundary.absolute(seconds=lo)
+        end = rr.TimeRangeBoundary.absolute(seconds=hi)
+        return rrb.archetypes.TimeAxis(view_range=TimeRange(start=start, end=end))
 
     def save(self, path: str | Path) -> Path:
         """Write the recording (with its default blueprint) to ``path`` and return it."""

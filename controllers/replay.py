@@ -219,17 +219,6 @@ class ReplayResult:
         rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
 
 
-def _pot_deg_per_volt(model) -> np.ndarray:
-    import mujoco
-
-    out = []
-    for name in _JOINTS:
-        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        lo, hi = model.jnt_range[jid]
-        out.append(np.degrees(hi - lo) / 20.0)
-    return np.array(out)
-
-
 def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Planned DC joint codes at ``times`` and whether a segment was running.
 
@@ -287,7 +276,8 @@ def replay(
     twin.stop_trace()
     times = trace.times.copy()
     model = twin.arm.model
-    k = _pot_deg_per_volt(model)
+    # degrees per pot volt, from the compiled model through the arm (no second copy)
+    k = np.degrees(1.0 / np.array([twin.arm.pot_v_per_rad(i) for i in range(3)]))
     pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in _JOINTS])
     executed = pot_v * k
     planned_codes, moving = _planned_codes(job, result.log, times)

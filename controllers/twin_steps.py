@@ -38,6 +38,7 @@ import numpy as np
 from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
 from twin.labmaster import CODES_PER_VOLT
+from twin.steptest import ARM_POT_CHANNELS
 
 __all__ = [
     "TwinStep",
@@ -50,7 +51,6 @@ __all__ = [
 ]
 
 _JOINTS = ("body", "shoulder", "elbow")
-_ARM_POT_CHANNELS = (6, 7, 8)
 
 
 @dataclass
@@ -244,8 +244,8 @@ def twin_body_step_at(
     n = max(2, int(round(duration_s / period)))
     host.sttimeb(sample_clock_us)
     host.intron()
-    c0 = host.adin(_ARM_POT_CHANNELS[0]) / CODES_PER_VOLT
-    host.adswst([_ARM_POT_CHANNELS[0]], 1, n, wait=False)
+    c0 = host.adin(ARM_POT_CHANNELS[0]) / CODES_PER_VOLT
+    host.adswst([ARM_POT_CHANNELS[0]], 1, n, wait=False)
     t_step = host.now
     code = round(c0 * CODES_PER_VOLT + step_v * CODES_PER_VOLT)
     host.positn([code, int(shoulder_code), int(elbow_code)])

@@ -60,6 +60,8 @@ def test_quick_demo_runs_every_stage(tmp_path, capsys):
     for joint in ("body", "shoulder", "elbow"):
         assert 0.0 < summary["identify"][joint]["fit_percent"] <= 100.0
         assert summary["design"][joint]["twin_step"]["overshoot_pct"] is not None
+        # the design stage starts from the identification stage's models
+        assert summary["design"][joint]["plant_source"].startswith("identified on the twin")
     assert summary["replay"]["replay"]["damage"] is False
     store = RrdReader(out).store()
     schema = str(store.schema())

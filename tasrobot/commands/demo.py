@@ -69,13 +69,14 @@ def run(args) -> int:
         raise FileExistsError(f"{out} exists; pass --force to overwrite it")
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     summary: dict = {"stages": stages}
+    results: dict = {}  # what one stage hands to the next (the identified models)
     wall0 = time.perf_counter()
 
     for stage in stages:
         t_stage = time.perf_counter()
         rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
         with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
-            summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar)
+            summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
         summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
 
     path = rec.save(out)
@@ -90,7 +91,7 @@ def run(args) -> int:
 
 
 # --------------------------------------------------------------------------- stages
-def _exercise(rec, quick: bool, bar) -> dict:
+def _exercise(rec, quick: bool, bar, results: dict) -> dict:
     from controllers.exercise import run_exercise
     from twin.system import Twin
     from twin.trace import qpos_of
@@ -130,7 +131,7 @@ def trace_joint_angles_deg(twin, trace) -> dict:
     return out
 
 
-def _identify(rec, quick: bool, bar) -> dict:
+def _identify(rec, quick: bool, bar, results: dict) -> dict:
     from identification.workflow import identify_joints, log_to_recording
 
     overrides = {"samples": 600} if quick else {}
@@ -140,9 +141,9 @@ def _identify(rec, quick: bool, bar) -> dict:
         done.append(joint)
         bar.set(len(done) / 3)
 
-    results = identify_joints(overrides=overrides, progress=tick, results=True)
+    identified = identify_joints(overrides=overrides, progress=tick, results=True)
     out = {}
-    for joint, res in results.items():
+    for joint, res in identified.items():
         log_to_recording(res, rec, prefix=f"identification/{joint}")
         d = res.to_dict()
         cont = d["continuous"]
@@ -153,15 +154,11 @@ def _identify(rec, quick: bool, bar) -> dict:
             "T3": cont["T3"],
             "T4": cont["T4"],
         }
-    _IDENTIFIED.clear()
-    _IDENTIFIED.update(results)
+    results["identified"] = identified
     return out
 
 
-_IDENTIFIED: dict = {}
-
-
-def _design(rec, quick: bool, bar) -> dict:
+def _design(rec, quick: bool, bar, results: dict) -> dict:
     from controllers.design import demo_stage
     from twin.system import Twin
 
@@ -169,14 +166,14 @@ def _design(rec, quick: bool, bar) -> dict:
     return demo_stage(
         twin,
         rec,
-        identified=_IDENTIFIED or None,
+        identified=results.get("identified"),
         identification_samples=600 if quick else None,
         duration_s=4.0 if quick else 6.0,
         progress=bar.set,
     )
 
 
-def _replay(rec, quick: bool, bar) -> dict:
+def _replay(rec, quick: bool, bar, results: dict) -> dict:
     from controllers.replay import demo_stage
 
     with tempfile.TemporaryDirectory(prefix="tasrobot-demo-") as workdir:

@@ -234,19 +234,43 @@ def refine_output_error(
     sol = scipy.optimize.least_squares(
         residual, theta0 / scale, method="trf", x_scale="jac", max_nfev=max_evaluations
     )
-    theta = sol.x * scale
-    refined = make(theta)
-    change = 100.0 * (theta - theta0) / np.abs(scale)
-    return OutputErrorRefinement(
-        start=model,
-        model=refined,
+    refined = make(sol.x * scale)
+    return _refinement(
+        model,
+        refined,
         fit_before_percent=fit_percent(y, simulate(model, x, y, initial=initial)),
         fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
+        sol=sol,
+    )
+
+
+def _refinement(
+    start: ArxModel,
+    refined: ArxModel,
+    *,
+    fit_before_percent: float,
+    fit_after_percent: float,
+    sol: scipy.optimize.OptimizeResult,
+    **extra,
+) -> OutputErrorRefinement:
+    """The report of a refinement from ``start`` to ``refined``: how far each parameter moved
+    (per cent of its start value, of 1 where that is 0) and how the fit changed."""
+    theta0 = start.theta
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    change = 100.0 * (refined.theta - theta0) / scale
+    return OutputErrorRefinement(
+        start=start,
+        model=refined,
+        fit_before_percent=fit_before_percent,
+        fit_after_percent=fit_after_percent,
         change_percent=change,
         max_change_percent=float(np.max(np.abs(change))),
-        norm_change_percent=float(100.0 * np.linalg.norm(theta - theta0) / np.linalg.norm(theta0)),
+        norm_change_percent=float(
+            100.0 * np.linalg.norm(refined.theta - theta0) / np.linalg.norm(theta0)
+        ),
         evaluations=int(sol.nfev),
         converged=bool(sol.success),
+        **extra,
     )
 
 
@@ -325,21 +349,12 @@ def refine_integrator_model(
     refined = make(sol.x)
     u_fit = drive(sol.x)
     ref = reference if reference is not None else make(p0)
-    theta0 = ref.theta
-    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
-    change = 100.0 * (refined.theta - theta0) / scale
-    return OutputErrorRefinement(
-        start=ref,
-        model=refined,
+    return _refinement(
+        ref,
+        refined,
         fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
         fit_after_percent=fit_percent(y, simulate(refined, u_fit, y, initial=initial)),
-        change_percent=change,
-        max_change_percent=float(np.max(np.abs(change))),
-        norm_change_percent=float(
-            100.0 * np.linalg.norm(refined.theta - theta0) / np.linalg.norm(theta0)
-        ),
-        evaluations=int(sol.nfev),
-        converged=bool(sol.success),
+        sol=sol,
         structure="zoh-integrator+coulomb" if coulomb else "zoh-integrator",
         coulomb_codes=float(sol.x[3]) if coulomb else None,
     )

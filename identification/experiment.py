@@ -129,7 +129,10 @@ class ExperimentSettings:
     identification_gain
         Gain of the analog board's identification path (V/V).
     settle_s
-        Time allowed for the servos to bring the joints to mid-range first.
+        Time allowed for the servos to bring the joints to mid-range first, and again at
+        zero drive in the identification mode (so the armature current has decayed and
+        the joint is at rest when the PRBS starts: the record's first sample is a state
+        of rest, as the models assume).
     analog_rate_hz
         Analog board evaluation rate during the run (10..1000 Hz at the twin's 1 ms
         step), or None to keep the twin's (see the module docstring).
@@ -247,19 +250,27 @@ def twin_parameters(twin, joint: str) -> dict:
 
 
 def _prepare(twin, settings: ExperimentSettings) -> None:
-    """Lab set-up: joints to mid-range by their servos, fixture, identification mode."""
+    """Lab set-up (§4.5): fixture, joints to mid-range by their servos, then the joint at
+    rest at zero drive in the identification mode.
+
+    The fixture goes on first, as on the bench (the axis is turned before the run): a
+    servo that had been holding the link against gravity leaves an armature current that,
+    once gravity is gone, would set the joint moving just as the record starts.
+    """
     host = twin.host
     twin.analog.set_identification(settings.joint, False)
+    twin.set_fixture(settings.joint)
     host.stport()
     host.positn([0, 0, 0])
     host.wait(settings.settle_s)
-    twin.set_fixture(settings.joint)
+    host.daout(settings.dac_channel, 0)
     twin.analog.set_identification(
         settings.joint,
         True,
         dac_channel=settings.dac_channel,
         gain=settings.identification_gain,
     )
+    host.wait(settings.settle_s)
 
 
 def run_experiment(

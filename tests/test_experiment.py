@@ -67,8 +67,9 @@ def test_run_on_twin(twin):
     assert np.array_equal(rec.input_codes, prbs.prbs_codes(0.5)[:160])
     assert (rec.clock_us, rec.interval_clocks, rec.adc_channel) == (25000, 2, 6)
     assert rec.sample_interval_s == pytest.approx(0.05)
-    # Simulated time: settling plus one sample interval per sample (plus host costs).
-    assert twin.time - t0 == pytest.approx(1.0 + 160 * 0.05, abs=0.1)
+    # Simulated time: settling twice (servos to mid-range, then at rest at zero drive in
+    # the identification mode) plus one sample interval per sample (plus host costs).
+    assert twin.time - t0 == pytest.approx(2 * 1.0 + 160 * 0.05, abs=0.1)
     # Started at mid-range by the servo; the first 12 bits are ones, so it runs upward with
     # a one-sample delay (the A/D converts before the D/A updates on a shared clock).
     assert abs(rec.output_codes[0]) <= 3
@@ -121,3 +122,16 @@ def test_analog_rate_none_keeps_the_twins_rate(twin):
     rec = experiment.run_experiment(twin, s)
     assert rec.twin_parameters["analog_rate_hz"] == pytest.approx(500.0)
     assert s.to_dict()["analog_rate_hz"] is None
+
+
+def test_the_prbs_starts_with_the_joint_at_rest():
+    """The fixture goes on before the servos settle: no gravity-holding current is left to
+    set the shoulder moving when its drive is switched to the (zero) DAC."""
+    from twin.system import Twin
+
+    t = Twin()
+    s = experiment.thesis_settings("shoulder", samples=10, settle_s=2.0)
+    experiment._prepare(t, s)
+    assert t.analog.channel("shoulder").identification
+    assert abs(t.arm.joint_velocities()[1]) < 1e-4  # rad/s
+    assert abs(t.arm.data.act[t.arm.model.actuator("shoulder").actadr[0]]) < 1e-3  # A

@@ -123,7 +123,7 @@ def test_identify_joint_on_twin(result):
     num, den = result.discrete.filter_coefficients()
     assert np.allclose(back.den[0][0] / back.den[0][0][0], snap_integrator(den), atol=1e-8)
     assert "dead-space" in result.dead_space_note()
-    assert result.simulated_s == pytest.approx(1.0 + 500 * 0.05, abs=0.2)
+    assert result.simulated_s == pytest.approx(2 * 1.0 + 500 * 0.05, abs=0.2)
 
 
 def test_log_to_recording(result):

@@ -287,3 +287,56 @@ def test_step_costs_at_most_125_percent_of_bare_mj_step(arm):
         arm.step(n)
         best_arm = min(best_arm, time.process_time() - t)
     assert best_arm <= 1.25 * best_bare
+
+
+# -- known gap: the integrator's drive timing ----------------------------------------------
+@pytest.mark.xfail(
+    strict=True,
+    reason="MuJoCo's step uses the updated motor current for the velocity and the updated "
+    "velocity for the position: a voltage acts about one timestep early (issue 4 note)",
+)
+def test_a_zero_order_hold_drive_gives_the_exact_sampled_response(tmp_path):
+    """The frictionless body, driven by a 50 ms zero-order-hold PRBS of ±8 V through
+    `Arm.set_armature_voltages`, sampled every 50 ms, follows the exact ZOH sampling of
+    k/(s(T3 s+1)(T4 s+1)) from its own parameters to 0.05 ADC codes RMS.
+
+    Measured: 0.17 codes RMS, and a fit of that record gives T3 9 % short (the voltage acts
+    about one 1 ms timestep early; mjd_transitionFD shows the voltage-to-velocity term at
+    twice its exact value). Holding each new voltage for one timestep gave 0.014 codes.
+    """
+    import re
+    import shutil
+
+    from identification.prbs import prbs_codes
+    from identification.validate import simulate, zoh_integrator_model
+    from twin.paths import scene_path
+
+    for f in scene_path().parent.glob("*.xml"):
+        shutil.copy(f, tmp_path / f.name)
+    robot = tmp_path / "tasrobot0.xml"
+    robot.write_text(re.sub(r'\s+lugre="[^"]*"', "", robot.read_text()))
+    arm = Arm(tmp_path / "scene.xml", fixture="body")
+    m, d = arm.model, arm.data
+    aid, dof = m.actuator("body").id, int(m.jnt_dofadr[m.joint("body").id])
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    n, kt, r = (
+        float(m.actuator_gear[aid, 0]),
+        float(m.actuator_gainprm[aid, 1]),
+        float(m.actuator_gainprm[aid, 0]),
+    )
+    ind = float(m.actuator_dynprm[aid, 0]) * r  # dynprm[0] is L/R
+    j, b = full[dof, dof], float(m.dof_damping[dof] + m.actuator_damping[aid] * n * n)
+    quad = np.array([ind * j, ind * b + r * j, r * b + n * n * kt * kt])
+    t3, t4 = sorted(-1.0 / np.roots(quad / quad[2]).real)
+    codes_per_rad = arm.pot_v_per_rad(0) * 204.8
+    k = codes_per_rad * n * kt / quad[2]  # codes/s per V
+    volts = 8.0 * np.sign(prbs_codes(0.5)[:400])
+    q0, y = arm.joint_angle(0), []
+    for v in volts:
+        y.append((arm.joint_angle(0) - q0) * codes_per_rad)
+        arm.set_armature_voltages(float(v), 0.0, 0.0)
+        arm.step(50)
+    # y_k is read before x_k is applied: the ARX(3,3,1) model's one-sample delay
+    exact = simulate(zoh_integrator_model(k, t3, t4, 0.05), volts, initial="zero")
+    assert np.sqrt(np.mean((np.asarray(y) - exact) ** 2)) < 0.05

@@ -6,12 +6,17 @@ model is compared with the twin's linearised model and with eqs 4.7-5 (time cons
 within 10 %) and its gain with G_id × the step-test k (within 20 %).
 
 What the twin does not meet is marked ``xfail(strict=True)``, so the test turns red the day
-it starts to pass (then remove the mark). Evidence, measured on these records: for the
-body and the shoulder (T = 0.05 s, T3 ≈ 0.4·T) the output-error cost is flat along the
-valley T3 + T4 ≈ const — fixing T3 anywhere in 0.4..1.5 × the linear value and refitting
-k, T4 changes the fit by 0.03 percentage points (body) — while the dry friction leaves a
-residual of about 2 % of the output spread, so the friction, not the data's information,
-picks the split between T3 and T4.
+it starts to pass (then remove the mark). Evidence (issue 4 note, measured on these
+records): for the body and the shoulder (T = 0.05 s, T3 ≈ 0.4·T) the T3/T4 split rests on
+the first millisecond-scale detail after each PRBS switch, and two things of that size
+move it:
+
+* the integrator's drive timing — a voltage acts about one 1 ms timestep early
+  (``tests/test_arm.py::test_a_zero_order_hold_drive_gives_the_exact_sampled_response``);
+  on the frictionless twin it alone puts T3 at −9 / −13 / −11 % (body / shoulder / elbow),
+  and holding each new voltage for one timestep brings all three within 1.3 %;
+* the dead-space: with the friction back the body's T3 falls to about −50 % whichever
+  timing, because the breakaway and Coulomb friction act just where the velocity reverses.
 """
 
 import pytest
@@ -53,7 +58,7 @@ def test_time_constants_that_meet_the_bound(accept, joint, keys):
         assert abs(accept[joint][key]) <= 0.10, (joint, key, accept[joint][key])
 
 
-@pytest.mark.xfail(strict=True, reason="body T3 ≈ −54 %: T3/T4 split not identifiable, see doc")
+@pytest.mark.xfail(strict=True, reason="body T3 ≈ −54 %: the dead-space moves the split, see doc")
 def test_body_fast_time_constant(accept):
     assert abs(accept["body"]["T3_vs_twin"]) <= 0.10
     assert abs(accept["body"]["T3_vs_thesis"]) <= 0.10

@@ -45,6 +45,8 @@ from typing import Any
 import control
 import numpy as np
 
+from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+
 __all__ = [
     "JOINTS",
     "IDENTIFICATION_GAIN",
@@ -68,7 +70,7 @@ __all__ = [
 JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
 
 #: Amplifier gain of the open-loop identification experiments (facts digest inference, §4.2).
-IDENTIFICATION_GAIN: float = 16.0
+IDENTIFICATION_GAIN: float = DEFAULT_IDENTIFICATION_GAIN
 
 #: Sample time of the body identification experiments (§4.7, reused for §5.6).
 SECTION_5_6_SAMPLE_TIME_S: float = 0.05

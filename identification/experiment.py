@@ -54,6 +54,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+
 from .prbs import PERIOD, prbs_codes
 from .record import ExperimentRecord
 
@@ -145,7 +147,7 @@ class ExperimentSettings:
     rotation: int = 0
     output_limit_code: int | None = DEFAULT_OUTPUT_LIMIT_CODE
     dac_channel: int = 0
-    identification_gain: float = 16.0
+    identification_gain: float = DEFAULT_IDENTIFICATION_GAIN
     settle_s: float = 2.0
     analog_rate_hz: float | None = 1000.0
 
@@ -313,8 +315,7 @@ def run_experiment(
     host = twin.host
     period = clock_us * interval * 1e-6
     host.introff()
-    host.daout(dac, 0)
-    host.sttimeb(clock_us)
+    host.sttimeb(clock_us)  # the DAC is at 0 since _prepare
     host.daswst(dac, interval, [int(c) for c in codes])
     host.adswst([adc_channel, 999], interval, n, wait=False)
     host.intron()

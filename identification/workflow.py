@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
 
 from . import arx, d2c, validate
@@ -408,7 +409,9 @@ def analyse_record(
             rotation=record.rotation,
             output_limit_code=record.output_limit_code,
             dac_channel=record.dac_channel,
-            identification_gain=record.twin_parameters.get("identification_gain", 16.0),
+            identification_gain=record.twin_parameters.get(
+                "identification_gain", DEFAULT_IDENTIFICATION_GAIN
+            ),
             analog_rate_hz=record.twin_parameters.get("analog_rate_hz"),
         )
     total = settings.samples + 3

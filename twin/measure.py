@@ -44,6 +44,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from twin.analog_board import DEFAULT_SATURATION_V
 from twin.arm import DC_JOINTS, Arm
 
 __all__ = [
@@ -61,9 +62,11 @@ __all__ = [
     "step_test",
 ]
 
-#: Saturation voltages Q the thesis drove its step tests with (Table 5.2-2, positive).
-#: An experiment setting, not a model parameter.
-THESIS_STEP_VOLTAGE: dict[str, float] = {"body": 12.00, "shoulder": 12.30, "elbow": 11.75}
+#: Saturation voltages Q the thesis drove its step tests with (Table 5.2-2, positive): the
+#: analog board's default positive saturations. An experiment setting, not a model parameter.
+THESIS_STEP_VOLTAGE: dict[str, float] = {
+    j: DEFAULT_SATURATION_V[i][0] for i, j in enumerate(DC_JOINTS)
+}
 
 #: The thesis's figures for each joint, as reference columns and test oracles only:
 #: k and T3, T4 from eqs 5.2-9..11; D from Table 5.4-1; pot gain 20 V over the range

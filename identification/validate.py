@@ -18,8 +18,20 @@
   when the free ARX fit lands on poles with none (friction and quantisation can put a
   fast pole on the negative real axis). Option ``coulomb=True`` adds a Coulomb-friction
   nuisance parameter (see below).
+  Option ``error="increments"`` fits the output error of the sampled increments
+  ``Δy_k = y_{k+1} − y_k`` instead (see below).
 * :func:`motion_sign` — the sign of the joint's motion over each hold interval, from the
   measured output.
+
+Decision (the increment output error, ``error="increments"``): for an integrating plant
+the position-domain output error of eq. 4.7-4 adds up every small error in the joint's
+speed — a gain slightly off, the dead-space's loss of drive at each reversal — into a
+drift that grows over the record, and the fit then bends the poorly determined split
+between T3 and T4 to follow that drift (on the twin: body T3 about −50 %). The output
+error of the increments, ``Δy − Δŷ`` with ``ŷ`` simulated from rest on the input alone,
+is the same model's output error for the joint's sampled velocity: a speed error costs
+what it costs where it happens and is not carried on. The record must start at rest
+(the experiment waits for that, :mod:`identification.experiment`).
 
 Decision (the Coulomb nuisance term, a standard grey-box practice): dry friction acts on
 the moving joint as a drive offset of constant size opposing the motion, so the model
@@ -190,11 +202,13 @@ class OutputErrorRefinement:
     converged: bool
     structure: str = "arx"
     coulomb_codes: float | None = None
+    increment_fit_percent: float | None = None
 
     def to_dict(self) -> dict:
         return {
             "structure": self.structure,
             "coulomb_codes": self.coulomb_codes,
+            "increment_fit_percent": self.increment_fit_percent,
             "fit_before_percent": self.fit_before_percent,
             "fit_after_percent": self.fit_after_percent,
             "change_percent": self.change_percent.tolist(),
@@ -308,6 +322,7 @@ def refine_integrator_model(
     reference: ArxModel | None = None,
     max_evaluations: int = 200,
     coulomb: bool = False,
+    error: str = "output",
 ) -> OutputErrorRefinement:
     """Output-error fit of ``k/(s(T3 s+1)(T4 s+1))`` (ZOH-sampled) from ``start``.
 
@@ -321,10 +336,20 @@ def refine_integrator_model(
     coulomb
         Fit the drive as ``x − f·motion_sign(y)`` with the Coulomb level ``f`` (input
         codes, started at 0) as a nuisance parameter; reported as ``coulomb_codes``.
+    error
+        ``"output"``: the output error ``y − ŷ`` (eq. 4.7-4, ``initial`` as given);
+        ``"increments"``: the output error of the increments ``Δy − Δŷ``, ``ŷ`` simulated
+        from rest (module docstring). ``fit_after_percent`` is the position-domain fit
+        either way; ``increment_fit_percent`` is reported beside it.
     """
     _check_initial(initial)
+    if error not in ("output", "increments"):
+        raise ValueError(f"error must be 'output' or 'increments', got {error!r}")
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    if error == "increments" and x.size < 8:
+        raise ValueError(f"too few samples for an increment fit: {x.size} given, need 8")
+    dy = np.diff(y)
     sgn = motion_sign(y) if coulomb else np.zeros_like(x)
     k0, t30, t40 = (float(v) for v in start)
     if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
@@ -339,7 +364,10 @@ def refine_integrator_model(
 
     def residual(p: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
-            err = output_error(make(p), drive(p), y, initial=initial)
+            if error == "increments":
+                err = dy - np.diff(simulate(make(p), drive(p), initial="zero"))
+            else:
+                err = output_error(make(p), drive(p), y, initial=initial)
         return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
 
     p0 = np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
@@ -355,8 +383,10 @@ def refine_integrator_model(
         fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
         fit_after_percent=fit_percent(y, simulate(refined, u_fit, y, initial=initial)),
         sol=sol,
-        structure="zoh-integrator+coulomb" if coulomb else "zoh-integrator",
+        structure=("zoh-integrator+coulomb" if coulomb else "zoh-integrator")
+        + ("/increments" if error == "increments" else ""),
         coulomb_codes=float(sol.x[3]) if coulomb else None,
+        increment_fit_percent=fit_percent(dy, np.diff(simulate(refined, u_fit, initial="zero"))),
     )
 
 

@@ -139,6 +139,44 @@ def test_refine_integrator_model_recovers_time_constants():
         assert ref.fit_after_percent > 99.5
 
 
+def test_increment_output_error_recovers_the_model_and_resists_velocity_disturbances():
+    x = prbs.prbs_codes(0.5, 1500).astype(float)
+    truth = validate.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)
+    from identification import d2c
+
+    clean = validate.simulate(truth, x, initial="zero")
+    ref = validate.refine_integrator_model(x, clean, 0.05, start=(3.0, 0.0125, 0.05),
+                                           error="increments")  # fmt: skip
+    assert ref.structure == "zoh-integrator/increments"
+    form = d2c.thesis_form(d2c.d2c(ref.model.tf(), integrator=True))
+    assert form.k == pytest.approx(3.4, rel=1e-6)
+    assert sorted([form.T3, form.T4]) == pytest.approx([0.023, 0.041], rel=1e-4)
+    assert ref.increment_fit_percent > 99.9 and ref.fit_after_percent > 99.9
+    # A disturbance on the velocity (white in the increments, a random walk in position,
+    # like the dead-space's loss at each reversal): the position output error of eq. 4.7-4
+    # bends the model to follow the drift, the increment output error does not.
+    y = clean + np.cumsum(np.random.default_rng(1).normal(0.0, 2.0, x.size))
+    out = {}
+    for error in ("output", "increments"):
+        r = validate.refine_integrator_model(x, y, 0.05, start=(3.0, 0.0125, 0.05), error=error)
+        out[error] = d2c.thesis_form(d2c.d2c(r.model.tf(), integrator=True))
+    inc, pos = out["increments"], out["output"]
+    assert inc.k == pytest.approx(3.4, rel=0.02)
+    assert sorted([inc.T3, inc.T4]) == pytest.approx([0.023, 0.041], rel=0.06)
+    assert abs(pos.k / 3.4 - 1) > 3 * abs(inc.k / 3.4 - 1)
+    assert abs(max(pos.T3, pos.T4) / 0.041 - 1) > 0.3
+
+
+def test_increment_output_error_bad_arguments():
+    x = prbs.prbs_codes(0.5, 100).astype(float)
+    y = validate.simulate(validate.zoh_integrator_model(3.4, 0.023, 0.041, 0.05), x, initial="zero")
+    with pytest.raises(ValueError, match="error must be"):
+        validate.refine_integrator_model(x, y, 0.05, start=(3.0, 0.01, 0.05), error="velocity")
+    with pytest.raises(ValueError, match="too few samples"):
+        validate.refine_integrator_model(x[:5], y[:5], 0.05, start=(3.0, 0.01, 0.05),
+                                         error="increments")  # fmt: skip
+
+
 def test_motion_sign():
     s = validate.motion_sign(np.array([0.0, 2.0, 2.0, 1.0, 5.0]))
     assert s.tolist() == [1.0, 0.0, -1.0, 1.0, 0.0]

@@ -27,7 +27,7 @@ Decision (the increment output error, ``error="increments"``): for an integratin
 the position-domain output error of eq. 4.7-4 adds up every small error in the joint's
 speed — a gain slightly off, the dead-space's loss of drive at each reversal — into a
 drift that grows over the record, and the fit then bends the poorly determined split
-between T3 and T4 to follow that drift (on the twin: body T3 about −50 %). The output
+between T3 and T4 to follow that drift (on the twin: body T3 about −60 %). The output
 error of the increments, ``Δy − Δŷ`` with ``ŷ`` simulated from rest on the input alone,
 is the same model's output error for the joint's sampled velocity: a speed error costs
 what it costs where it happens and is not carried on. The record must start at rest

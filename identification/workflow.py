@@ -27,20 +27,27 @@ fixed that record but on the friction-laden twin it also lands on negative or
 near-cancelling poles. The reported model is therefore the output-error fit inside the
 thesis's own model class, ``k/(s(T3 s+1)(T4 s+1))`` sampled by ZOH (eq. 5.2-5; §5.1 treats
 the zeros as parametric errors), started from the refined ARX, from the RLS estimate and
-from a generic guess, best fit kept; it is an ARX(3,3,1) in eq. 4.3-8's
-parametrisation with an exact real pre-image. The RLS model and the free output-error
-ARX model are reported beside it with their conversions (or why there is none). The
-thesis saw only a ~2% change from its refinement.
+from a generic guess, best kept; it is an ARX(3,3,1) in eq. 4.3-8's parametrisation with
+an exact real pre-image. The RLS model and the free output-error ARX model are reported
+beside it with their conversions (or why there is none). The thesis saw only a ~2% change
+from its refinement.
+
+Decision (which output error): the reported fit minimises the output error of the
+sampled increments ``Δy − Δŷ`` (``validate.refine_integrator_model(error="increments")``,
+ŷ simulated from rest; the experiment starts at rest), not the position output error of
+eq. 4.7-4. The dead-space costs the joint a little speed at every reversal; in position
+those losses add up into a drift that the fit follows by bending the T3/T4 split (on the
+twin's body record: T3 −60 % of the linear model at a position fit of 97.6 %, against
++5 % from the increments). The position-domain fit of the same class, started from the
+reported model, is printed beside it (``continuous_position_oe`` and the note).
 
 Decision (Coulomb nuisance term, ``coulomb=``): :func:`validate.refine_integrator_model`
 can fit a Coulomb-friction drive offset beside k, T3, T4 (``y = G(z)(x − f·s)``, s the
-measured direction of motion). It is offered and off by default. On the twin's §4.7
-records it raises the fit (body 98.1 → 98.9 %) and brings k towards the linear k (0.93 →
-0.97), but it does not fix the fast time constant: at T = 0.05 s the cost is flat along
-T3 + T4 ≈ const (fixing the body's T3 anywhere in 0.4..1.5 × the linear value changes the
-fit by 0.03 points, with or without the term), and on the elbow it runs T3 towards 0 from
-every start. Fits whose model has no real ZOH pre-image (a time constant driven to ~0
-gives a pole at z = 0) are dropped from the starts before the best is kept.
+measured direction of motion). It is offered and off by default: on the twin's §4.7
+records it moves the slow time constants the wrong way (T4 against the linear model:
+body +3 %, shoulder +10 %, elbow +14 %, against −7 / −0 / −7 % without it). Fits whose
+model has no real ZOH pre-image (a time constant driven to ~0 gives a pole at z = 0) are
+dropped from the starts before the best is kept.
 
 The dead-space explanation is measured, not assumed: dry friction costs a moving joint
 roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`` is about
@@ -182,6 +189,8 @@ class IdentificationResult:
     arx_refinement: validate.OutputErrorRefinement
     arx_form: d2c.ThesisForm | None
     arx_conversion_error: str | None
+    position_refinement: validate.OutputErrorRefinement
+    position_form: d2c.ThesisForm | None
     linearised: LinearisedModel
     step_test_k: float | None
     thesis: dict
@@ -293,6 +302,10 @@ class IdentificationResult:
             "fit_percent_arx_oe": self.arx_refinement.fit_after_percent,
             "continuous_arx_oe": None if self.arx_form is None else self.arx_form.to_dict(),
             "continuous_arx_oe_error": self.arx_conversion_error,
+            "continuous_position_oe": None
+            if self.position_form is None
+            else self.position_form.to_dict(),
+            "fit_percent_position_oe": self.position_refinement.fit_after_percent,
             "refinement": {k: v for k, v in self.refinement.to_dict().items() if k != "model"},
             "twin_linearised": self.linearised.to_dict(),
             "thesis": self.thesis,
@@ -441,7 +454,9 @@ def analyse_record(
     dt = record.sample_interval_s
     starts = {_start_guess(arx_oe.model), _start_guess(rls.model), (1.0, dt / 4.0, dt)}
     fits = [
-        validate.refine_integrator_model(x, y, dt, start=st, reference=rls.model, coulomb=coulomb)
+        validate.refine_integrator_model(
+            x, y, dt, start=st, reference=rls.model, coulomb=coulomb, error="increments"
+        )
         for st in starts
     ]
     # A start can run a time constant to ~0 (a pole at z = 0, no ZOH pre-image): such
@@ -454,14 +469,33 @@ def analyse_record(
             continue
     if not usable:
         raise ValueError("no structured output-error fit has a real ZOH pre-image")
-    refinement, continuous = max(usable, key=lambda fc: fc[0].fit_after_percent)
+    refinement, continuous = max(usable, key=lambda fc: fc[0].increment_fit_percent)
     val = validate.validate(refinement.model, x, y)
     form = d2c.thesis_form(continuous)
     model = refinement.model
+    # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
+    # reported model: how far the accumulated drift pulls the T3/T4 split.
+    start = (form.k * 1.0, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
+    position = validate.refine_integrator_model(
+        x, y, dt, start=start, reference=rls.model, coulomb=coulomb
+    )
+    try:
+        position_form = d2c.thesis_form(d2c.d2c(position.model.tf(), integrator=True))
+    except ValueError:
+        position_form = None
     note = (
         "reported model: output-error fit of k/(s(T3 s+1)(T4 s+1)) (eq. 5.2-5; §5.1 treats "
-        f"the zeros as parametric errors), fit {refinement.fit_after_percent:.2f} %; the "
-        f"free ARX(3,3,1) output-error model fits {arx_oe.fit_after_percent:.2f} % and "
+        "the zeros as parametric errors) on the sampled increments (the joint's velocity), "
+        f"increment fit {refinement.increment_fit_percent:.2f} %, position fit "
+        f"{refinement.fit_after_percent:.2f} %; fitted on the position output error "
+        "(eq. 4.7-4) the same class gives "
+        + (
+            f"T3 = {position_form.T3:.4g} s, T4 = {position_form.T4:.4g} s"
+            if position_form is not None and position_form.T3 is not None
+            else "no real pair of time constants"
+        )
+        + f" (fit {position.fit_after_percent:.2f} %); the free ARX(3,3,1) output-error "
+        f"model fits {arx_oe.fit_after_percent:.2f} % and "
         + (
             f"converts to {arx_form}"
             if arx_form is not None
@@ -493,6 +527,8 @@ def analyse_record(
         arx_refinement=arx_oe,
         arx_form=arx_form,
         arx_conversion_error=arx_error,
+        position_refinement=position,
+        position_form=position_form,
         linearised=lin,
         step_test_k=k_step,
         thesis=thesis_reference(joint),

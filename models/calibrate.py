@@ -15,11 +15,16 @@ What it does (models/README.md, "DC joints", explains every choice):
    with real poles: a = 1/T3 + 1/T4, b = 1/(T3 T4), L = R/(a − β),
    N K = (Kp/k)(bL − Rβ)/(bL), J = (N K)²/(bL − Rβ), B = βJ; rotor armature
    (J − J_link)/N², motor damping B/N²; J_link from ``mj_fullM`` at the test pose.
-3. A fixed-point correction of the design (k, T3, T4), a few iterations: measure the
-   joint the thesis's way (``twin.measure.step_test``: fixture on, Table 5.2-2 saturation
-   from rest at 10 % of the range) and scale each design value by thesis/measured. The
-   design time constants are kept within ``POLE_BAND`` of the thesis's so that the twin's
-   linearised model stays the thesis's plant (issue 4) while the measured one matches.
+3. A fixed-point correction of the design (k, T3, T4), a few iterations, on the two
+   experiments with which the thesis measured the plant: the step test of §5.2
+   (``twin.measure.step_test``: fixture on, Table 5.2-2 saturation from rest at 10 % of
+   the range), which gave the thesis its k, and the PRBS identification of §4.7
+   (``identification.workflow.identify_joint``, the thesis's settings), which gave it
+   T3 and T4. The design k is scaled by thesis/step-test k. Friction biases the two
+   experiments' time constants in opposite directions (the step test's start from rest
+   lengthens them, the reversals of the PRBS shorten them), so each design time constant
+   is scaled by thesis/mean(step test, identification): the two then miss the thesis's
+   by equal and opposite amounts. ``POLE_BAND`` bounds how far the design may move.
 4. The tight spot's static level is scaled so that the largest breakaway voltage that
    ``twin.measure.breakaway_voltages`` finds equals Table 5.4-1's.
 """
@@ -38,8 +43,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from identification.workflow import identify_joint  # noqa: E402
 from twin.arm import DC_JOINTS, Arm  # noqa: E402
 from twin.measure import THESIS, breakaway_voltages, step_test  # noqa: E402
+from twin.system import Twin  # noqa: E402
 
 XML = ROOT / "models" / "tasrobot0.xml"
 SCENE = ROOT / "models" / "scene.xml"
@@ -49,7 +56,7 @@ SCENE = ROOT / "models" / "scene.xml"
 #: plateau half-width and flank as fractions of the half-range about mid-range.
 DESIGN: dict[str, dict[str, float]] = {
     "body": dict(R=20.0, N=500, beta=1.0, fc=0.3, fs=2.0, peak=4.6),
-    "shoulder": dict(R=26.0, N=400, beta=1.0, fc=0.5, fs=2.9, peak=8.0),
+    "shoulder": dict(R=26.0, N=400, beta=1.0, fc=0.15, fs=2.9, peak=8.0),
     "elbow": dict(R=22.0, N=300, beta=1.0, fc=0.3, fs=2.0, peak=8.0),
 }  # fmt: skip
 SPOT_CENTRE, SPOT_HALF, SPOT_FLANK = -0.55, 0.10, 0.14
@@ -59,7 +66,7 @@ STRIBECK_RAD_S = 0.06  # joint-side Stribeck velocity
 #: pre-sliding mode) lags the sliding start by several ms and splits the shoulder's close
 #: time constants by -18/+51 %; 0.1 keeps the step test within a few % of the linear plant.
 BRISTLE_DAMPING = 0.25
-POLE_BAND = 0.05  # design T3, T4 kept within 5 % of the thesis's
+POLE_BAND = 0.15  # design T3, T4 kept within 15 % of the thesis's
 PLACES = 6
 
 
@@ -141,12 +148,16 @@ def calibrate(joint: str, text: str, tmp: Path, iterations: int = 6) -> tuple[st
         q = derive(joint, *design, j_link, peak)
         text = render(text, joint, q)
         st = step_test(_arm(text, tmp), joint)
-        got = np.array([st.k, st.T3, st.T4])
-        print(f"{joint} it {it}: design {design} -> measured {got} "
-              f"({100 * (got / target - 1)} %)", flush=True)  # fmt: skip
-        if np.max(np.abs(got / target - 1)) < 0.005:
+        ident = identify_joint(Twin(tmp / "scene.xml"), joint, step_test=False).form
+        step = np.array([st.k, st.T3, st.T4])
+        both = np.array([st.k, 0.5 * (st.T3 + ident.T3), 0.5 * (st.T4 + ident.T4)])
+        print(f"{joint} it {it}: design {design} -> step test {step} "
+              f"({100 * (step / target - 1)} %), identified T3, T4 {ident.T3, ident.T4} "
+              f"({100 * (ident.T3 / target[1] - 1)}, {100 * (ident.T4 / target[2] - 1)} %)",
+              flush=True)  # fmt: skip
+        if np.max(np.abs(both / target - 1)) < 0.005 or it == iterations - 1:
             break
-        design = design * target / got
+        design = design * target / both
         design[1:] = np.clip(design[1:], target[1:] * (1 - POLE_BAND), target[1:] * (1 + POLE_BAND))
     for _ in range(4):  # the tight spot's level: largest breakaway = Table 5.4-1
         qs, pos, neg = breakaway_voltages(_arm(text, tmp), joint)
@@ -157,7 +168,8 @@ def calibrate(joint: str, text: str, tmp: Path, iterations: int = 6) -> tuple[st
         peak *= th["breakaway_v_max"] / d_max
         q = derive(joint, *design, j_link, peak)
         text = render(text, joint, q)
-    report = dict(design=design.tolist(), measured=[st.k, st.T3, st.T4], params=q, peak_v=peak,
+    report = dict(design=design.tolist(), measured=[st.k, st.T3, st.T4],
+                  identified=[ident.T3, ident.T4], params=q, peak_v=peak,
                   breakaway_max=d_max, j_link=j_link)  # fmt: skip
     return text, report
 

@@ -24,9 +24,9 @@
     <!-- position-dependent static friction (twin-side addition 3 in twin/arm.py): a tight
          spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
          falling to the dcmotor's lugre static level over flank (rad); models/calibrate.py -->
-    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00827251"/>
-    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0125919"/>
-    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0137925"/>
+    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00823317"/>
+    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0129433"/>
+    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0137134"/>
   </custom>
 
   <default>
@@ -168,17 +168,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0416315 0.0416315" inductance="0.299995 0"
-             armature="6.29223e-06" damping="6.46097e-06"
-             lugre="0.166526 0.000259317 0.000624473 0.00416315 30"/>
+             motorconst="0.0415324 0.0415324" inductance="0.293006 0"
+             armature="6.48253e-06" damping="6.65128e-06"
+             lugre="0.16613 0.000262794 0.000622986 0.00415324 30"/>
     <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="26"
-             motorconst="0.0434609 0.0434609" inductance="0.417836 0"
-             armature="4.57337e-06" damping="4.92515e-06"
-             lugre="0.242378 0.000273147 0.000835786 0.00484756 24"/>
+             motorconst="0.044716 0.044716" inductance="0.420058 0"
+             armature="4.92454e-06" damping="5.27632e-06"
+             lugre="0.249378 0.00028677 0.000257977 0.00498755 24"/>
     <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="22"
-             motorconst="0.0396742 0.0396742" inductance="0.206617 0"
-             armature="6.36045e-06" damping="6.46442e-06"
-             lugre="0.24045 0.000311686 0.000541012 0.00360675 18"/>
+             motorconst="0.0395032 0.0395032" inductance="0.197088 0"
+             armature="6.63774e-06" damping="6.74171e-06"
+             lugre="0.239413 0.000317614 0.00053868 0.0035912 18"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

@@ -38,6 +38,9 @@ def test_pot_index_is_checked(arm):
 
 def test_voltages_are_clipped_to_ctrlrange(arm):
     arm.set_armature_voltages(100.0, -100.0, 3.0)
+    assert arm.armature_voltages() == (12.8, -12.8, 3.0)
+    assert list(arm.data.ctrl[:3]) == [0.0, 0.0, 0.0]  # addition 4: they act a step later
+    arm.step()
     assert list(arm.data.ctrl[:3]) == [12.8, -12.8, 3.0]
     arm.set_gripper_voltage(-50.0)
     assert arm.data.ctrl[3] == -12.0
@@ -289,20 +292,15 @@ def test_step_costs_at_most_125_percent_of_bare_mj_step(arm):
     assert best_arm <= 1.25 * best_bare
 
 
-# -- known gap: the integrator's drive timing ----------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="MuJoCo's step uses the updated motor current for the velocity and the updated "
-    "velocity for the position: a voltage acts about one timestep early (issue 4 note)",
-)
+# -- twin-side addition 4: the drive timing --------------------------------------------
 def test_a_zero_order_hold_drive_gives_the_exact_sampled_response(tmp_path):
     """The frictionless body, driven by a 50 ms zero-order-hold PRBS of ±8 V through
     `Arm.set_armature_voltages`, sampled every 50 ms, follows the exact ZOH sampling of
-    k/(s(T3 s+1)(T4 s+1)) from its own parameters to 0.05 ADC codes RMS.
+    k/(s(T3 s+1)(T4 s+1)) from its own parameters to 0.05 ADC codes RMS (0.014 measured).
 
-    Measured: 0.17 codes RMS, and a fit of that record gives T3 9 % short (the voltage acts
-    about one 1 ms timestep early; mjd_transitionFD shows the voltage-to-velocity term at
-    twice its exact value). Holding each new voltage for one timestep gave 0.014 codes.
+    Without the one-timestep hold of twin-side addition 4 this was 0.17 codes, and a fit of
+    that record gave T3 9 % short: MuJoCo's step uses the updated current for the velocity
+    (mjd_transitionFD shows the voltage-to-velocity term at twice its exact value).
     """
     import re
     import shutil
@@ -340,3 +338,22 @@ def test_a_zero_order_hold_drive_gives_the_exact_sampled_response(tmp_path):
     # y_k is read before x_k is applied: the ARX(3,3,1) model's one-sample delay
     exact = simulate(zoh_integrator_model(k, t3, t4, 0.05), volts, initial="zero")
     assert np.sqrt(np.mean((np.asarray(y) - exact) ** 2)) < 0.05
+
+
+def test_a_new_drive_acts_from_the_second_timestep_and_survives_snapshots(arm):
+    """Twin-side addition 4: the first timestep after a change still runs on the old
+    voltage; a snapshot taken in between restores the pending voltage too."""
+    ref = Arm()
+    ref.set_armature_voltages(5.0, 0.0, 0.0)
+    ref.step(1)
+    ref_q1 = ref.joint_angle(0)
+    base = Arm()
+    base.step(1)
+    assert ref_q1 == base.joint_angle(0)  # nothing yet after one step
+    ref.step(9)
+    arm.set_armature_voltages(5.0, 0.0, 0.0)
+    snap = arm.snapshot()
+    arm.set_armature_voltages(0.0, 0.0, 0.0)
+    arm.restore(snap)
+    arm.step(10)
+    assert arm.joint_angle(0) == ref.joint_angle(0) != base.joint_angle(0)

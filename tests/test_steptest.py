@@ -68,9 +68,11 @@ TABLE_5_5_3 = {"body": (1.1, 2.4), "shoulder": (3.8, 0.8), "elbow": (5.8, 0.5)}
 
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
 def test_lag_option_removing_the_network_reproduces_the_uncompensated_table(joint):
-    # a unity network (T1 = T2) is the board without its compensator; no gravity (fixture),
-    # as in the thesis's simulation
-    r = run_step_test(joint=joint, volts=5.0, duration_s=4.0, fixture=True, lag_s=(1.0, 1.0))
+    # a unity network (T1 = T2) is the board without its compensator, in the normal
+    # orientation: the thesis's simulation carried the gravity disturbance Vd (its own plant
+    # in controllers.loop_sim gives the shoulder 3.83 % / 0.79 s with Vd, the table's
+    # 3.8 % / 0.8 s, and 5.11 % / 0.69 s without; test_the_fixture_step_is_the_plant_without_vd)
+    r = run_step_test(joint=joint, volts=5.0, duration_s=4.0, lag_s=(1.0, 1.0))
     assert r.lag_s == (1.0, 1.0)
     overshoot, rise = TABLE_5_5_3[joint]
     assert r.rise_time_s == pytest.approx(rise, abs=0.15)
@@ -81,6 +83,18 @@ def test_lag_option_removing_the_network_reproduces_the_uncompensated_table(join
         assert overshoot - 1.0 <= r.overshoot_pct <= overshoot + 3.0
     else:
         assert r.overshoot_pct == pytest.approx(overshoot, abs=1.0)
+
+
+def test_the_fixture_step_is_the_plant_without_vd():
+    """With the fixture (no gravity) the twin's uncompensated shoulder step is the thesis's
+    plant simulated without Vd (controllers.loop_sim, an independent model of the loop)."""
+    from controllers import loop_sim, plants
+
+    opts = loop_sim.LoopOptions(compensated=False, disturbance=False)
+    ref = loop_sim.simulate_step(plants.thesis_joint("shoulder"), 5.0, duration_s=4.0, options=opts)
+    r = run_step_test(joint="shoulder", volts=5.0, duration_s=4.0, fixture=True, lag_s=(1.0, 1.0))
+    assert r.overshoot_pct == pytest.approx(ref.characteristics.overshoot_pct, abs=0.5)
+    assert r.rise_time_s == pytest.approx(ref.characteristics.rise_time_s, abs=0.05)
 
 
 def test_gain_option():

@@ -13,6 +13,7 @@ from controllers.twin_steps import (  # noqa: E402
     twin_kb_v_per_deg,
     twin_step,
 )
+from twin.labmaster import CODES_PER_VOLT  # noqa: E402
 
 # issue 3: the band between Table 5.5-5 (simulated) and Table 5.5-6 (measured)
 BANDS = {
@@ -69,8 +70,11 @@ def test_inertia_configurations_bracket_the_home_pose():
 def test_section_5_6_on_the_twin():
     comp, cfg = twin_inertia_comparison(duration_s=5.0)
     vc, vu = comp.variation("compensated"), comp.variation("uncompensated")
-    # overshoot is read from 12-bit ADC codes: 1 LSB = 0.098 % of a 5 V step
-    assert vc["overshoot_pct"] <= vu["overshoot_pct"] + 1e-9
+    # overshoot is read from 12-bit ADC codes: 1 LSB = 0.098 % of a 5 V step, and the twin's
+    # inertia span (about 4 %) moves it by 0-1 LSB, so the overshoot claim is checked to
+    # one LSB; the rise time resolves the claim
+    lsb_pct = 100.0 / CODES_PER_VOLT / 5.0
+    assert vc["overshoot_pct"] <= vu["overshoot_pct"] + lsb_pct + 1e-9
     assert vc["rise_time_rel"] < vu["rise_time_rel"]
 
 

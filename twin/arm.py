@@ -59,6 +59,18 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    (0.62 rad/s top speed), against flanks of 5° or more. Code that calls ``mj_step`` on
    `Arm.model` directly keeps the levels last set.
 
+4. Drive timing: an armature voltage set by `Arm.set_armature_voltages` reaches the
+   ``dcmotor`` one timestep later (the first timestep of the next `Arm.step` still runs
+   on the previous voltage). MuJoCo's step updates the motor current first and then uses
+   the new current for the joint's velocity, and the new velocity for its position, so a
+   voltage set before the step moves the joint as if it had been applied about one
+   timestep early (measured on the frictionless arm: ``mjd_transitionFD`` gives the
+   current-to-velocity input term twice the exact zero-order-hold value; a 50 ms
+   zero-order-hold drive then reads back as T3 9 % too short). With the one-step hold the
+   sampled response of the arm matches the exact ZOH response of ``k/(s(T3 s+1)(T4 s+1))``
+   to 0.014 ADC codes RMS (``tests/test_arm.py``). The pending voltages are part of
+   `ArmSnapshot`. The gripper and the steppers are not delayed.
+
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
       0…242, roll 0…450 (facts item 4); the ``wrist_reference`` keyframe is codes 100/150.
@@ -99,6 +111,7 @@ class ArmSnapshot:
     fixture: str | None
     static_levels: tuple[float, float, float]
     static_steps_left: int
+    drive_pending: tuple[float, float, float] | None = None
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
@@ -195,6 +208,8 @@ class Arm:
         self._static_left = 0
         self._damaged = False
         self._fixture: str | None = None
+        self._drive = [0.0, 0.0, 0.0]  # addition 4: voltages set, acting from the next step
+        self._drive_due = False
         self.reset("home")
         self.set_fixture(fixture)
 
@@ -211,13 +226,19 @@ class Arm:
 
     # -- inputs -------------------------------------------------------------------------
     def set_armature_voltages(self, body: float, shoulder: float, elbow: float) -> None:
-        """Armature voltages of the three DC joint motors, V (clipped to the rails)."""
-        ctrl, lo, hi, adr = self._ctrl_mv, self._clo, self._chi, self._cadr
-        ctrl[adr[0]] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
-        ctrl[adr[1]] = float(
-            lo[1] if shoulder < lo[1] else (hi[1] if shoulder > hi[1] else shoulder)
-        )
-        ctrl[adr[2]] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
+        """Armature voltages of the three DC joint motors, V (clipped to the rails).
+
+        They act from the second timestep of the next `step` (twin-side addition 4).
+        """
+        lo, hi, p = self._clo, self._chi, self._drive
+        p[0] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
+        p[1] = float(lo[1] if shoulder < lo[1] else (hi[1] if shoulder > hi[1] else shoulder))
+        p[2] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
+        self._drive_due = True
+
+    def armature_voltages(self) -> tuple[float, float, float]:
+        """The armature voltages last set (V), whether or not they act yet (addition 4)."""
+        return (self._drive[0], self._drive[1], self._drive[2])
 
     def set_gripper_voltage(self, v: float) -> None:
         """Gripper-motor voltage, V (positive winds the spool, opening the jaws).
@@ -256,18 +277,24 @@ class Arm:
 
         ``mujoco.mj_step`` plus the twin-side additions: the static-friction update
         (addition 3, every `STATIC_UPDATE_S` of simulated time, on a fixed grid of
-        timesteps whatever the call sizes) and the damage latch (addition 1).
+        timesteps whatever the call sizes), the one-timestep drive hold (addition 4) and
+        the damage latch (addition 1).
         """
         if n < 1:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
         m, d = self.model, self.data
         left = self._static_left
+        due = self._drive_due
         while n > 0:
             if left == 0:
                 self._update_static_friction()
                 left = self._static_chunk
-            k = n if n < left else left
+            k = 1 if due else (n if n < left else left)
             mujoco.mj_step(m, d, nstep=k)
+            if due:  # twin-side addition 4: the new drive acts from the second timestep
+                ctrl, adr, p = self._ctrl_mv, self._cadr, self._drive
+                ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]] = p[0], p[1], p[2]
+                due = self._drive_due = False
             n -= k
             left -= k
         self._static_left = left
@@ -392,8 +419,9 @@ class Arm:
         mujoco.mj_getState(m, d, state, _STATE)
         lock = float(m.eq_data[self._lock, 0])
         levels = tuple(float(m.actuator_biasprm[i, 4]) for i in self._dc_aid)
+        pending = tuple(self._drive) if self._drive_due else None
         return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture,
-                           levels, self._static_left)  # fmt: skip
+                           levels, self._static_left, pending)  # fmt: skip
 
     def restore(self, snap: ArmSnapshot) -> None:
         """Return to a state taken by `snapshot`."""
@@ -406,6 +434,9 @@ class Arm:
         for aid, level in zip(self._dc_aid, snap.static_levels, strict=True):
             m.actuator_biasprm[aid, 4] = level
         self._static_left = snap.static_steps_left
+        applied = [float(d.ctrl[a]) for a in self._cadr[:3]]
+        self._drive[:] = list(snap.drive_pending) if snap.drive_pending else applied
+        self._drive_due = snap.drive_pending is not None
         mujoco.mj_forward(m, d)
 
     def reset(self, keyframe: str = "home") -> None:
@@ -415,6 +446,8 @@ class Arm:
             names = [self.model.key(i).name for i in range(self.model.nkey)]
             raise ValueError(f"keyframe must be one of {names}, got {keyframe!r}")
         mujoco.mj_resetDataKeyframe(self.model, self.data, kid)
+        self._drive[:] = [float(self.data.ctrl[a]) for a in self._cadr[:3]]
+        self._drive_due = False
         self.model.eq_data[self._lock, 0] = self.data.qpos[self._spool_adr]
         self.data.eq_active[self._lock] = 1
         self._damaged = False

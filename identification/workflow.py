@@ -53,6 +53,9 @@ The dead-space explanation is measured, not assumed: dry friction costs a moving
 roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`` is about
 ``k_linear·(1 − V_f/V)``. The step test drives with the saturation ``Q`` (≈12 V) and the
 PRBS with ``G_id·V1`` (8 V at 0.5 V), and each gives its own ``V_f``; both are reported.
+A level whose ``G_id·V1`` exceeds the amplifier's saturation (the analog board clips the
+drive, e.g. 1 V → 16 V against the elbow's 11.75 V) is flagged in the note with the
+largest linear level, and ``V_f`` is then taken against the clipped armature voltage.
 
 :func:`identify_joints` runs the three joints, in two worker processes by default (the
 machine has two cores), for the demo and the bench.
@@ -222,12 +225,24 @@ class IdentificationResult:
         """Identified k against G_id × step-test k and the linear k; friction voltages."""
         lin = self.linearised
         g_id = lin.identification_gain
+        ratio = self.form.k / lin.k
+        drive = g_id * abs(self.settings.level_v)
+        # The amplifier clips G_id·V1 at its saturations (analog board): the armature then
+        # sees less than the DAC code says, and the gain falls by the clipping too.
+        sat = self.record.twin_parameters.get("saturation_v")
+        if sat:
+            armature = 0.5 * (min(drive, abs(sat[0])) + min(drive, abs(sat[1])))
+        else:
+            armature = drive
         out: dict = {
             "k_identified": self.form.k,
             "k_linearised": lin.k,
-            "identified_over_linearised": self.form.k / lin.k,
-            "prbs_drive_v": g_id * self.settings.level_v,
-            "prbs_friction_v": g_id * self.settings.level_v * (1.0 - self.form.k / lin.k),
+            "identified_over_linearised": ratio,
+            "prbs_drive_v": drive,
+            "prbs_saturation_v": None if not sat else [abs(sat[0]), abs(sat[1])],
+            "prbs_drive_clipped": bool(armature < drive),
+            "prbs_armature_v": armature,
+            "prbs_friction_v": armature - drive * ratio,
         }
         if self.step_test_k is not None:
             from twin.measure import THESIS_STEP_VOLTAGE
@@ -251,9 +266,19 @@ class IdentificationResult:
             f"identified k = {g['k_identified']:.4g} is"
             f" {100 * g['identified_over_linearised']:.1f}%"
             f" of the twin's linear k = {g['k_linearised']:.4g}: moving under the PRBS drive"
-            f" of ±{g['prbs_drive_v']:.3g} V the joint behaves as if dry friction (the"
+            f" of ±{g['prbs_armature_v']:.3g} V the joint behaves as if dry friction (the"
             f" dead-space) took {g['prbs_friction_v']:.3g} V of it."
         )
+        if g["prbs_drive_clipped"]:
+            qp, qn = g["prbs_saturation_v"]
+            text += (
+                f" Warning: the PRBS asks for ±{g['prbs_drive_v']:.3g} V (G_id × V1), beyond"
+                f" the amplifier's saturation (+{qp:.4g} / −{qn:.4g} V), so the armature saw"
+                f" ±{g['prbs_armature_v']:.3g} V: the record is not linear in the DAC code and"
+                f" the gain is {100 * (1 - g['prbs_armature_v'] / g['prbs_drive_v']):.0f}%"
+                f" lower from the clipping alone; a level up to"
+                f" {min(qp, qn) / self.linearised.identification_gain:.3g} V keeps it linear."
+            )
         if "step_test_k" in g:
             text += (
                 f" The step test drives with Q = {g['step_test_q_v']:.4g} V and loses"

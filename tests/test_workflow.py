@@ -183,6 +183,43 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     assert abs(res.gain_comparison()["prbs_friction_v"]) < 0.1
 
 
+def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction():
+    """G_id·V1 = 8 V against a 4 V saturation: the armature sees half the DAC's drive, the
+    identified gain halves, and the note says so instead of calling it dead-space."""
+    from identification import prbs, validate
+    from identification.record import ExperimentRecord
+
+    params = dict(PARAMS, saturation_v=[4.0, 4.0])
+    lin = workflow.linearised_model(params)
+    truth = validate.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
+    x = prbs.prbs_codes(0.5)
+    y = np.round(validate.simulate(truth, 0.5 * x.astype(float), initial="zero"))
+    rec = ExperimentRecord("body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095,
+                           twin_parameters=params)  # fmt: skip
+    res = workflow.analyse_record(rec, step_test=False)
+    g = res.gain_comparison()
+    assert g["prbs_drive_clipped"] and g["prbs_armature_v"] == pytest.approx(4.0)
+    assert g["identified_over_linearised"] == pytest.approx(0.5, rel=0.01)
+    assert abs(g["prbs_friction_v"]) < 0.05
+    note = res.dead_space_note()
+    assert "Warning" in note and "0.25 V keeps it linear" in note
+    unclipped = workflow.analyse_record(
+        ExperimentRecord(
+            "body",
+            x,
+            y.astype(int),
+            25000,
+            2,
+            0.5,
+            requested_samples=4095,
+            twin_parameters=dict(PARAMS),
+        ),  # fmt: skip
+        step_test=False,
+    )
+    assert not unclipped.gain_comparison()["prbs_drive_clipped"]
+    assert "Warning" not in unclipped.dead_space_note()
+
+
 def test_identify_joints_two_workers_small():
     out = workflow.identify_joints(
         ["shoulder", "elbow"], overrides={"samples": 60, "settle_s": 0.2}, results=True

@@ -162,9 +162,10 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     """The §4.7 analysis on a linear joint (the twin's linear model, ADC-quantised).
 
     Issue 4's bounds: time constants within 10 % of the joint's linear model, gain within
-    20 %. Without dry friction the gain and the slow time constant come out far closer;
-    the fast one (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the
-    ADC's ±½-code quantisation (measured: −7 %).
+    20 %. Without dry friction the record is met far more closely: the fast time constant
+    (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the ADC's
+    ±½-code quantisation (measured with the increment fit: −1.1 %; the position-domain
+    fit gave −7 %).
     """
     from identification import prbs, validate
     from identification.record import ExperimentRecord
@@ -176,9 +177,9 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     rec = ExperimentRecord("body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095,
                            twin_parameters=dict(PARAMS))  # fmt: skip
     res = workflow.analyse_record(rec, step_test=False)
-    assert res.form.T3 == pytest.approx(lin.T3, rel=0.10)
-    assert res.form.T4 == pytest.approx(lin.T4, rel=0.05)
-    assert res.form.k == pytest.approx(lin.k, rel=0.01)
+    assert res.form.T3 == pytest.approx(lin.T3, rel=0.03)
+    assert res.form.T4 == pytest.approx(lin.T4, rel=0.02)
+    assert res.form.k == pytest.approx(lin.k, rel=0.001)
     assert res.validation.fit_percent > 99.0
     assert abs(res.gain_comparison()["prbs_friction_v"]) < 0.1
 

@@ -57,7 +57,7 @@ SCENE = ROOT / "models" / "scene.xml"
 DESIGN: dict[str, dict[str, float]] = {
     "body": dict(R=20.0, N=500, beta=1.0, fc=0.3, fs=2.0, peak=4.6),
     "shoulder": dict(R=26.0, N=400, beta=1.0, fc=0.15, fs=2.9, peak=8.0),
-    "elbow": dict(R=22.0, N=300, beta=1.0, fc=0.3, fs=2.0, peak=8.0),
+    "elbow": dict(R=22.0, N=300, beta=1.0, fc=0.15, fs=2.0, peak=8.0),
 }  # fmt: skip
 SPOT_CENTRE, SPOT_HALF, SPOT_FLANK = -0.55, 0.10, 0.14
 PRESLIDE_RAD = 5e-5  # joint-side pre-sliding displacement at the base static level

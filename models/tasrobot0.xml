@@ -24,9 +24,9 @@
     <!-- position-dependent static friction (twin-side addition 3 in twin/arm.py): a tight
          spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
          falling to the dcmotor's lugre static level over flank (rad); models/calibrate.py -->
-    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00823317"/>
-    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0129433"/>
-    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0137134"/>
+    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00823316"/>
+    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0129434"/>
+    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0139083"/>
   </custom>
 
   <default>
@@ -168,17 +168,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0415324 0.0415324" inductance="0.293006 0"
-             armature="6.48253e-06" damping="6.65128e-06"
+             motorconst="0.0415324 0.0415324" inductance="0.293005 0"
+             armature="6.48254e-06" damping="6.65128e-06"
              lugre="0.16613 0.000262794 0.000622986 0.00415324 30"/>
     <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="26"
-             motorconst="0.044716 0.044716" inductance="0.420058 0"
-             armature="4.92454e-06" damping="5.27632e-06"
-             lugre="0.249378 0.00028677 0.000257977 0.00498755 24"/>
+             motorconst="0.0447161 0.0447161" inductance="0.419623 0"
+             armature="4.92422e-06" damping="5.276e-06"
+             lugre="0.249378 0.000286762 0.000257978 0.00498757 24"/>
     <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="22"
-             motorconst="0.0395032 0.0395032" inductance="0.197088 0"
-             armature="6.63774e-06" damping="6.74171e-06"
-             lugre="0.239413 0.000317614 0.00053868 0.0035912 18"/>
+             motorconst="0.0400647 0.0400647" inductance="0.198622 0"
+             armature="6.74329e-06" damping="6.84726e-06"
+             lugre="0.242816 0.000322357 0.000273168 0.00364225 18"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

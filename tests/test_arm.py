@@ -174,7 +174,7 @@ def test_holds_still_at_zero_volts_under_gravity(arm):
 
 
 def test_shoulder_released_while_moving_down_creeps_at_the_back_emf_limited_speed(arm):
-    """Gravity (~2 V) exceeds the Coulomb level (0.3 V): a moving shoulder at 0 V creeps on.
+    """Gravity (~2 V) exceeds the Coulomb level (0.15 V): a moving shoulder at 0 V creeps on.
 
     The shorted armature brakes it (eq 4.2-1 at V = 0): the speed settles near
     k·(Vg − Vc)/Kp, about 0.1 rad/s, far below the 0.6 rad/s of a saturated drive.

@@ -61,3 +61,12 @@ def test_every_record_is_the_thesis_length_or_reports_the_limit(results):
         assert r["requested_samples"] == expected[joint]
         assert r["samples"] == expected[joint] or r["stopped_by_limit"]
         assert r["settings"]["analog_rate_hz"] == 1000.0
+
+
+def test_a_rotated_sequence_meets_the_same_bounds():
+    """SYSID2's restart with the sequence rotated: a different record, the same bounds."""
+    rotated = acceptance(identify_joints(workers=2, overrides={"rotation": 1500}))
+    for joint, e in rotated.items():
+        for key in ("T3_vs_twin", "T4_vs_twin", "T3_vs_thesis", "T4_vs_thesis"):
+            assert abs(e[key]) <= 0.10, (joint, key, e[key])
+        assert e["gain_within_20pct"], joint

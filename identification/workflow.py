@@ -500,7 +500,7 @@ def analyse_record(
     model = refinement.model
     # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
     # reported model: how far the accumulated drift pulls the T3/T4 split.
-    start = (form.k * 1.0, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
+    start = (form.k, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
     position = validate.refine_integrator_model(
         x, y, dt, start=start, reference=rls.model, coulomb=coulomb
     )

@@ -64,7 +64,8 @@ PRESLIDE_RAD = 5e-5  # joint-side pre-sliding displacement at the base static le
 STRIBECK_RAD_S = 0.06  # joint-side Stribeck velocity
 #: LuGre bristle damping sigma1 as a fraction of sqrt(sigma0 J): 1 (critical for the
 #: pre-sliding mode) lags the sliding start by several ms and splits the shoulder's close
-#: time constants by -18/+51 %; 0.1 keeps the step test within a few % of the linear plant.
+#: time constants by -18/+51 %; with the drive hold, 0.1 and 0.4 put the shoulder's
+#: step-test T3/T4 at +26/-11 % and +28/-9 % of the linear plant against +21/0 % at 0.25.
 BRISTLE_DAMPING = 0.25
 POLE_BAND = 0.15  # design T3, T4 kept within 15 % of the thesis's
 PLACES = 6

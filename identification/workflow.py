@@ -464,16 +464,8 @@ def analyse_record(
     if progress is not None:
         progress(settings.samples + 2, total)
     arx_oe = refinement
-    try:
-        arx_form = d2c.thesis_form(d2c.d2c(arx_oe.model.tf(), integrator=True))
-        arx_error = None
-    except ValueError as exc:
-        arx_form, arx_error = None, str(exc)
-    try:
-        rls_form = d2c.thesis_form(d2c.d2c(rls.model.tf(), integrator=True))
-        rls_error = None
-    except ValueError as exc:
-        rls_form, rls_error = None, str(exc)
+    arx_form, arx_error = _thesis_form_or_error(arx_oe.model)
+    rls_form, rls_error = _thesis_form_or_error(rls.model)
     # The reported model: output error inside the thesis's class (eq. 5.2-5), from the
     # best of three starts (the refined ARX, the RLS estimate, a generic guess).
     dt = record.sample_interval_s
@@ -504,10 +496,7 @@ def analyse_record(
     position = validate.refine_integrator_model(
         x, y, dt, start=start, reference=rls.model, coulomb=coulomb
     )
-    try:
-        position_form = d2c.thesis_form(d2c.d2c(position.model.tf(), integrator=True))
-    except ValueError:
-        position_form = None
+    position_form, _ = _thesis_form_or_error(position.model)
     note = (
         "reported model: output-error fit of k/(s(T3 s+1)(T4 s+1)) (eq. 5.2-5; §5.1 treats "
         "the zeros as parametric errors) on the sampled increments (the joint's velocity), "
@@ -563,6 +552,14 @@ def analyse_record(
         window=window,
         p0=p0,
     )
+
+
+def _thesis_form_or_error(model: arx.ArxModel) -> tuple[d2c.ThesisForm | None, str | None]:
+    """The thesis form of ``model``'s ZOH conversion with an integrator, or why there is none."""
+    try:
+        return d2c.thesis_form(d2c.d2c(model.tf(), integrator=True)), None
+    except ValueError as exc:
+        return None, str(exc)
 
 
 def _start_guess(model: arx.ArxModel) -> tuple[float, float, float]:

@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "d2c",
     "design",
     "teach",
+    "pendant",
     "compile",
     "replay",
     "bench",

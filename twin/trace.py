@@ -80,6 +80,16 @@ class Trace:
         except KeyError:
             raise KeyError(f"no trace column {name!r}; columns are {self.names}") from None
 
+    def rows(self, start: int, stop: int | None = None) -> Trace:
+        """A new trace holding copies of rows ``start:stop`` (for streaming a run in pieces)."""
+        stop = self._n if stop is None else min(int(stop), self._n)
+        start = max(0, min(int(start), stop))
+        out = Trace(self.names, max(1, stop - start))
+        out._times[: stop - start] = self._times[start:stop]
+        out._data[: stop - start] = self._data[start:stop]
+        out._n = stop - start
+        return out
+
     def as_dict(self) -> dict[str, np.ndarray]:
         """All columns (copies) keyed by name, plus ``"time"``."""
         out = {"time": self.times.copy()}

@@ -133,6 +133,8 @@ class Recording:
         self.time_offset = 0.0
         #: The latest time logged so far (s, offset included).
         self.end_time = 0.0
+        self._streamed = 0  # ops already sent by stream_to
+        self._streamed_layout: tuple | None = None
 
     # ------------------------------------------------------------------ logging
     def _times(self, times: Sequence[float]) -> np.ndarray:
@@ -347,6 +349,30 @@ class Recording:
         start = rr.TimeRangeBoundary.absolute(seconds=lo)
         end = rr.TimeRangeBoundary.absolute(seconds=hi)
         return rrb.archetypes.TimeAxis(view_range=TimeRange(start=start, end=end))
+
+    def stream_to(self, stream: rr.RecordingStream, *, final: bool = False) -> None:
+        """Send what was logged since the last call to a live ``stream`` (a viewer over gRPC).
+
+        Same entities as :meth:`save`. The blueprint goes out whenever the set of views
+        changes, with its time axes following the data while the run goes (a fixed range
+        taken mid-run would hide what comes later), and once more with ``final=True``,
+        as :meth:`save` would write it.
+        """
+        ops = self._ops[self._streamed :]
+        self._streamed = len(self._ops)
+        for op in ops:
+            op(stream)
+        layout = (tuple(self._series_paths), tuple(self._event_paths), self._has_arm)
+        if final or layout != self._streamed_layout:
+            self._streamed_layout = layout
+            spans = self._spans
+            if not final:
+                self._spans = {}  # no fixed time range while the data grows
+            try:
+                blueprint = self.blueprint()
+            finally:
+                self._spans = spans
+            stream.send_blueprint(blueprint, make_active=True, make_default=True)
 
     def save(self, path: str | Path) -> Path:
         """Write the recording (with its default blueprint) to ``path`` and return it."""

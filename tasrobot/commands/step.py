@@ -2,13 +2,16 @@
 
     tasrobot step --joint body|shoulder|elbow --volts V [--gain A] [--lag T1 T2]
                   [--fixture] [--open-loop] [--duration S] [--rrd FILE] [--json]
+                  [--live] [--connect URL] [--realtime [FACTOR]]
 
 Runs `twin.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
 ``V`` volts on the joint, or with ``--open-loop`` the saturated ramp of eq. 5.2-8, and
 prints overshoot, rise time (first reaching the target), steady-state error, ramp slope
 and saturation voltage beside the thesis's figures (Tables 5.5-5 simulated and 5.5-6
 measured, Table 5.2-2; shown as labelled reference columns). ``--rrd`` saves a Rerun
-recording with the 3D arm and the board signals.
+recording with the 3D arm and the board signals; ``--live`` streams the same entities to
+a Rerun viewer while the test runs (``--connect URL`` for a viewer already running) and
+``--realtime`` holds it to wall time.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
@@ -47,6 +51,7 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=float, default=6.0, metavar="S", help="record S seconds")
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_live_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -60,31 +65,39 @@ def run(args) -> int:
     from tasrobot.progress import Progress
     from twin.steptest import run_step_test
     from twin.system import Twin
+    from twin.viz import Recording
 
     twin = Twin()
-    with Progress(1.0, f"step test {args.joint}", enabled=not args.json) as bar:
-        result = run_step_test(
-            twin,
-            joint=args.joint,
-            volts=args.volts,
-            gain=args.gain,
-            lag_s=tuple(args.lag) if args.lag else None,
-            fixture=args.fixture,
-            open_loop=args.open_loop,
-            duration_s=args.duration,
-            trace_rate_hz=100.0 if args.rrd else None,
-            progress=bar.set,
-        )
-    if args.rrd:
-        from twin.trace import qpos_of
-        from twin.viz import Recording
+    rec = Recording(app_id="tasrobot")
+    live = LiveRun(args, rec)
+    try:
+        live.attach(twin, prefix="twin")
+        with Progress(1.0, f"step test {args.joint}", enabled=not args.json) as bar:
+            result = run_step_test(
+                twin,
+                joint=args.joint,
+                volts=args.volts,
+                gain=args.gain,
+                lag_s=tuple(args.lag) if args.lag else None,
+                fixture=args.fixture,
+                open_loop=args.open_loop,
+                duration_s=args.duration,
+                trace_rate_hz=100.0 if (args.rrd or live.streaming) else None,
+                progress=bar.set,
+            )
+        live.detach()
+        if args.rrd or live.streaming:
+            from twin.trace import qpos_of
 
-        rec = Recording(app_id="tasrobot")
-        trace = twin.trace
-        rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
-        rec.trace("twin", trace)
-        rec.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
-        rec.save(args.rrd)
+            out = live.final()
+            trace = twin.trace
+            out.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
+            out.trace("twin", trace)
+            out.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
+        if args.rrd:
+            rec.save(args.rrd)
+    finally:
+        live.close(quiet=args.json)
     thesis = dict(_THESIS[args.joint])
     if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
         for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
@@ -100,6 +113,8 @@ def run(args) -> int:
         }
         if args.rrd:
             doc["rrd"] = str(args.rrd)
+        if live.pace is not None:
+            doc["realtime"] = live.pace.to_dict()
         print_json(doc)
         return 0
     mode = "open-loop saturated ramp" if result.open_loop else "closed-loop step"

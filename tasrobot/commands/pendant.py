@@ -1,0 +1,147 @@
+"""``tasrobot pendant``: teach the twin from the keyboard, a terminal teach pendant (§7.2b).
+
+    tasrobot pendant --out FILE.DAT [--overwrite] [--end-point OPTION] [--speed N]
+                     [--live] [--connect URL] [--realtime [FACTOR]] [--json]
+
+The keyboard stands in for the teach arm (keys in :mod:`controllers.pendant`; the screen
+lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach arm, MEM
+records a set, GRIP opens a closed gripper for as long as it is held and closes an
+open one (recording a set either way), 45 sets bring the warning and 50 end teaching,
+ESC ends it. OPFILE asks before an existing recording is replaced (``--overwrite``
+answers yes); LEARN asks the end-point option when the last set is not the first
+(``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does, keeping the
+sets recorded so far, and exits with 130. The run is held to wall time (``--realtime
+FACTOR``, default 1); ``--live`` shows the arm moving in a Rerun viewer.
+
+The written file compiles (``tasrobot compile``) and replays (``tasrobot replay``) like
+any other LEARN recording. Needs a terminal of at least 72x22 (works over SSH and in
+tmux).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+from pathlib import Path
+
+from controllers.operator import END_POINT_OPTIONS
+from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.output import print_json
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "pendant",
+        help="teach the twin from the keyboard (a terminal teach pendant running LEARN)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
+    p.add_argument(
+        "--end-point",
+        choices=END_POINT_OPTIONS,
+        default=None,
+        help="answer LEARN's end-point question beforehand (default: ask)",
+    )
+    p.add_argument(
+        "--speed", type=int, choices=(1, 2, 3, 4), default=2, help="initial jog speed key"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    add_live_arguments(p)
+    p.set_defaults(func=run, realtime=1.0)
+
+
+def _check_terminal() -> None:
+    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+        raise ValueError("the pendant needs a terminal (stdin and stdout must be a tty)")
+    if not os.environ.get("TERM") or os.environ.get("TERM") == "dumb":
+        raise ValueError("the pendant needs a terminal that can draw (TERM is unset or dumb)")
+
+
+def _teach(stdscr, args, live: LiveRun, twin):
+    import curses
+
+    from controllers.operator import LabAssistant
+    from controllers.pendant import KeyboardTeachArm
+    from controllers.programs import learn, opfile
+    from tasrobot.pendant_tui import PendantConsole, PendantScreen
+
+    curses.raw()  # Ctrl-C arrives as a key: it ends LEARN as ESC does
+    operator = KeyboardTeachArm(twin, speed_index=args.speed - 1)
+    screen = PendantScreen(stdscr, operator, pace=live.ratio_now, paused=live.paused)
+
+    def on_sigint(_sig, _frame):  # a SIGINT from outside the terminal: the same as Ctrl-C
+        screen.interrupted = True
+        operator.esc()
+
+    signal.signal(signal.SIGINT, on_sigint)
+    operator.poll = screen.poll
+    out = Path(args.out)
+    screen.draw()
+    path = opfile(
+        out.name,
+        out.parent,
+        consent=lambda p: args.overwrite or screen.ask_yes_no(f"{p.name} EXISTS. OVERWRITE IT?"),
+    )
+    answers = {"end_point": args.end_point} if args.end_point else {}
+    console = PendantConsole(screen, answers, on_pause=LabAssistant(twin, operator).on_pause)
+    operator.attach()
+    try:
+        result = learn(twin.host, path, console, progress=lambda n, _m: operator.sets_recorded(n))
+    finally:
+        operator.detach()
+    return result, screen
+
+
+def run(args) -> int:
+    _check_terminal()
+    import curses
+
+    from tasrobot.pendant_tui import TerminalTooSmall
+    from twin.system import Twin
+    from twin.viz import Recording
+
+    os.environ.setdefault("ESCDELAY", "25")  # a lone ESC is ESC after 25 ms, not 1 s
+    for name in ("LINES", "COLUMNS"):  # curses then asks the terminal for its own size
+        os.environ.pop(name, None)
+    twin = Twin()
+    rec = Recording(app_id="tasrobot-pendant")
+    live = LiveRun(args, rec)
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        result, screen = curses.wrapper(_teach, args, live, twin)
+    except TerminalTooSmall as exc:
+        raise ValueError(str(exc)) from None
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        live.close(quiet=args.json)
+    _report(result, screen, args)
+    if screen.interrupted:
+        print("tasrobot pendant: interrupted; the sets recorded so far are kept", file=sys.stderr)
+        return 130
+    return 0 if result.status in ("done", "full") else 1
+
+
+def _report(result, screen, args) -> None:
+    out = result.to_dict()
+    out["interrupted"] = screen.interrupted
+    out["transcript"] = screen.log.lines
+    if args.json:
+        print_json(out)
+        return
+    print(f"recording      {out['path']}")
+    print(f"status         {out['status']}{' (Ctrl-C)' if screen.interrupted else ''}")
+    print(f"sets taught    {out['n_taught']}")
+    print(f"records        {out['n_records']} (end point: {out['end_point']})")
+    print(f"teaching time  {out['duration_s']:.1f} s simulated")
+    for w in out["warnings"]:
+        print(f"warning        {w}")
+    print("   #      body  shoulder     elbow     pitch      roll  grip")
+    for i, s in enumerate(out["sets"], start=1):
+        print(f"{i:4d}" + "".join(f"{v:10d}" for v in s[:5]) + f"{s[5]:6d}")

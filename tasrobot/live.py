@@ -15,8 +15,8 @@ from contextlib import ExitStack, contextmanager
 __all__ = ["add_live_arguments", "LiveRun"]
 
 
-def add_live_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--live``, ``--connect URL`` and ``--realtime [FACTOR]`` to ``parser``."""
+def add_live_arguments(parser: argparse.ArgumentParser, *, realtime: bool = True) -> None:
+    """Add ``--live``, ``--connect URL`` and (with ``realtime``) ``--realtime [FACTOR]``."""
     g = parser.add_argument_group("live view")
     g.add_argument(
         "--live",
@@ -30,6 +30,8 @@ def add_live_arguments(parser: argparse.ArgumentParser) -> None:
         help="stream to a running viewer instead: rerun+http://HOST:9876/proxy or a port "
         "(implies --live)",
     )
+    if not realtime:
+        return
     g.add_argument(
         "--realtime",
         nargs="?",

@@ -23,6 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json, progress_enabled
 
 STAGES = ("exercise", "identify", "design", "replay")
@@ -48,6 +49,9 @@ def register(subparsers) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    # --live streams each stage to the viewer as it finishes (the stages build their own
+    # twins, so there is no twin to pace: no --realtime here)
+    add_live_arguments(p, realtime=False)
     p.set_defaults(func=run)
 
 
@@ -71,13 +75,17 @@ def run(args) -> int:
     summary: dict = {"stages": stages}
     results: dict = {}  # what one stage hands to the next (the identified models)
     wall0 = time.perf_counter()
-
-    for stage in stages:
-        t_stage = time.perf_counter()
-        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
-        with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
-            summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
-        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
+    live = LiveRun(args, rec)
+    try:
+        for stage in stages:
+            t_stage = time.perf_counter()
+            rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
+            with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
+                summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
+            summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
+            live.flush()  # the stage's views appear in the viewer as it ends
+    finally:
+        live.close(quiet=True)
 
     path = rec.save(out)
     summary["recording"] = str(path.resolve())

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
 
@@ -77,6 +78,7 @@ def register(subparsers) -> None:
         help="output limit in ADC codes, 1..2047 (default 1843 = 9 V)",
     )
     p.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="Rerun recording")
+    add_live_arguments(p)
     p.add_argument(
         "--record",
         type=Path,
@@ -150,22 +152,29 @@ def run(args) -> int:
     if args.record is not None and args.record.exists() and not args.overwrite:
         raise FileExistsError(f"{args.record} exists; pass --overwrite to replace it")
     bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
-    twin = Twin()
-    try:
-        result = identify_joint(
-            twin, args.joint, settings=settings, window=args.window, p0=args.p0,
-            progress=bar,
-        )  # fmt: skip
-    finally:
-        bar.close()
-    if args.record is not None:
-        result.record.save(args.record, overwrite=args.overwrite)
-    if args.rrd is not None:
-        from twin.viz import Recording
+    from twin.viz import Recording
 
-        rec = Recording()
-        log_to_recording(result, rec)
-        rec.save(args.rrd)
+    twin = Twin()
+    rec = Recording()
+    live = LiveRun(args, rec)  # --live adds the 3D arm, streamed as the PRBS drives it
+    try:
+        live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        try:
+            result = identify_joint(
+                twin, args.joint, settings=settings, window=args.window, p0=args.p0,
+                progress=bar,
+            )  # fmt: skip
+        finally:
+            bar.close()
+        live.detach()
+        if args.record is not None:
+            result.record.save(args.record, overwrite=args.overwrite)
+        if args.rrd is not None or live.streaming:
+            log_to_recording(result, live.final())
+        if args.rrd is not None:
+            rec.save(args.rrd)
+    finally:
+        live.close(quiet=args.json)
     d = json_ready(result.to_dict())
     if args.json:
         print_json(d)

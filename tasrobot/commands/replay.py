@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 
 from controllers.replay import replay
+from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -36,11 +37,45 @@ def register(subparsers) -> None:
     )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_live_arguments(p)
     p.set_defaults(func=run)
 
 
 def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
     return f"{name:28s}" + "".join(fmt.format(v) for v in values)
+
+
+def _replay_live(args, bar):
+    """The replay with the live options: the arm streamed as GO moves it, paced if asked."""
+    from controllers.operator import LabAssistant
+    from controllers.programs import Console, align
+    from twin.system import Twin
+    from twin.viz import Recording
+
+    twin = Twin()
+    rec = Recording(app_id="tasrobot-replay")
+    live = LiveRun(args, rec)
+    try:
+        live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        align(twin.host, Console(on_pause=LabAssistant(twin).on_pause))  # as replay() does
+        with bar:
+            result, twin = replay(
+                args.job,
+                twin=twin,
+                cycles=args.cycles,
+                dwell_s=args.dwell,
+                progress=lambda d, _t: bar.set(d),
+            )
+        live.detach()
+        result.log_to(live.final(), twin.arm.model)
+        s = result.summary.to_dict()
+        if args.rrd:
+            s["rrd"] = str(rec.save(args.rrd))
+        if live.pace is not None:
+            s["realtime"] = live.pace.to_dict()
+    finally:
+        live.close(quiet=args.json)
+    return result, twin, s
 
 
 def run(args) -> int:
@@ -49,13 +84,16 @@ def run(args) -> int:
     if not args.dwell >= 0:
         raise ValueError(f"--dwell must be >= 0 s, got {args.dwell}")
     bar = Progress(args.cycles, "replay", enabled=not args.json)
-    with bar:
-        result, twin = replay(
-            args.job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
-        )
-    s = result.summary.to_dict()
-    if args.rrd:
-        s["rrd"] = str(result.save_rrd(args.rrd, twin.arm.model))
+    if args.live or args.connect or args.realtime is not None:
+        result, twin, s = _replay_live(args, bar)
+    else:
+        with bar:
+            result, twin = replay(
+                args.job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
+            )
+        s = result.summary.to_dict()
+        if args.rrd:
+            s["rrd"] = str(result.save_rrd(args.rrd, twin.arm.model))
     if args.json:
         print_json(s)
         return 0

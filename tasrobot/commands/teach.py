@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 
 from controllers.replay import teach
+from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -31,18 +32,29 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_live_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from twin.system import Twin
+    from twin.viz import Recording
+
     bar = Progress(50, "teach", enabled=not args.json)
-    with bar:
-        result, _ = teach(
-            args.session,
-            args.out,
-            overwrite=True if args.overwrite else None,
-            progress=lambda n, _total: bar.set(n),
-        )
+    twin = Twin()
+    live = LiveRun(args, Recording(app_id="tasrobot-teach"))  # --live: the arm following
+    try:
+        live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        with bar:
+            result, _ = teach(
+                args.session,
+                args.out,
+                twin=twin,
+                overwrite=True if args.overwrite else None,
+                progress=lambda n, _total: bar.set(n),
+            )
+    finally:
+        live.close(quiet=args.json)
     out = result.to_dict()
     if args.json:
         print_json(out)

@@ -26,9 +26,12 @@ Decisions:
    so a held key (the terminal's auto-repeat) moves the joint steadily and it stops
    within one jog of the key's release. Targets stop at the joint ranges (§2.1a for the
    DC joints, the wrist from its code-0 angle up).
-2. MEM is held until LEARN has recorded the set (at most 2 s), so a set is never lost
+2. MEM is held until LEARN has recorded the set (at most 2 s), so a set is not lost
    to a moment when LEARN is busy (BEEP, the gripper); LEARN records one set per press
-   (§7.2b), however long it is held.
+   (§7.2b), however long it is held. A press that LEARN first sees while it still
+   counts the previous one as held (MEM pressed during the 45-set warning's BEEP) is
+   released for 30 ms after 0.5 s and pressed again. A MEM or GRIP press while the last
+   one is not yet taken is refused with a hint.
 3. GRIP with the gripper closed is held for 0.25 s per press (a held key keeps it held:
    the jaws open for as long as the operator holds it, §7.2b), counted from when the
    jaws start to open; GRIP with the gripper open is held until LEARN has closed it
@@ -71,6 +74,8 @@ GRIP_KEYS = ("o",)
 GRIP_OPEN_HOLD_S = 0.25
 #: Longest a switch is held waiting for LEARN to see it (s).
 HOLD_LIMIT_S = 2.0
+#: MEM not taken after this long is released for MEM_GAP_S and pressed again (s).
+MEM_RETRY_S, MEM_GAP_S = 0.5, 0.03
 
 
 @dataclass(frozen=True)
@@ -123,6 +128,7 @@ class KeyboardTeachArm:
         self.gripper_open = False
         self._mem_until = -math.inf
         self._mem_waits_for: int | None = None
+        self._mem_down_at = -math.inf
         self._grip_until = -math.inf
         self._grip_closing_for: int | None = None
         self._grip_pending = False  # GRIP held, the jaws not yet moving
@@ -172,6 +178,7 @@ class KeyboardTeachArm:
         if self._busy(t):
             return "wait: LEARN has not taken the last switch yet"
         self._mem_until = t + HOLD_LIMIT_S
+        self._mem_down_at = t
         self._mem_waits_for = self.n_sets + 1
         return None
 
@@ -251,6 +258,13 @@ class KeyboardTeachArm:
                 self._grip_pending = self._opening = False
         grip = t < self._grip_until
         mem = t < self._mem_until
+        if mem and t - self._mem_down_at >= MEM_RETRY_S:
+            # LEARN was busy when MEM went down and took it for the last press still
+            # held: let go for a moment and press again
+            mem = t - self._mem_down_at < MEM_RETRY_S + MEM_GAP_S
+            if not mem and t - self._mem_down_at >= MEM_RETRY_S + 2 * MEM_GAP_S:
+                self._mem_down_at = t
+                mem = True
         self.twin.teach_arm.set_switches(grip=grip, mem=mem)
 
     # ----------------------------------------------------------------- display

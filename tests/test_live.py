@@ -16,7 +16,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from tasrobot.cli import main
-from twin.live import Pacer, display_available, grpc_url
+from twin.live import Pacer, bench_realtime, display_available, grpc_url
 from twin.system import Twin
 
 
@@ -66,17 +66,15 @@ def test_pacer_refuses_bad_factors(bad):
 
 
 def test_realtime_holds_wall_time_to_simulated_time_on_a_real_clock():
-    """--realtime's pacer on a real twin: 8 s simulated at x4 must take 2 s of wall time,
-    within 2 % (the 30 s run at x1 is `tasrobot bench`'s realtime figure)."""
-    twin = Twin()
-    pacer = Pacer(4.0).attach(twin)
+    """--realtime's pacer on a real twin and a real clock: 8 s simulated at x4 must take
+    2 s of wall time within 2 % (`tasrobot bench --only realtime` runs the 30 s at x1)."""
     w0 = time.perf_counter()
-    twin.advance(8.0)
+    rep = bench_realtime(sim_s=8.0, factor=4.0)
     wall = time.perf_counter() - w0
-    rep = pacer.detach()
-    assert wall == pytest.approx(2.0, rel=0.02)
-    assert abs(rep.error_pct) < 2.0
-    assert "ratio" in rep.line()
+    assert rep["sim_s"] == pytest.approx(8.0, abs=1e-6)
+    assert rep["wall_s"] == pytest.approx(2.0, rel=0.02)
+    assert rep["abs_error_pct"] < 2.0
+    assert wall >= rep["wall_s"]  # measured inside the call, not made up
 
 
 @pytest.mark.parametrize(

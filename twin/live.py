@@ -44,6 +44,7 @@ __all__ = [
     "LiveView",
     "grpc_url",
     "display_available",
+    "bench_realtime",
 ]
 
 _SCHEMES = ("rerun", "rerun+http", "rerun+https")
@@ -162,6 +163,24 @@ class Pacer:
         ahead = self._w0 + (t - self._t0) / self.factor - self._clock()
         if ahead > 0:
             self._sleep(ahead)
+
+
+def bench_realtime(sim_s: float = 30.0, factor: float = 1.0, chunk_s: float = 0.05) -> dict:
+    """``--realtime``'s figure: a powered twin held to ``factor`` x wall time for ``sim_s``.
+
+    The twin is advanced in ``chunk_s`` pieces, as a host program's calls advance it.
+    Returns the :class:`PaceReport` as a dict with ``abs_error_pct``, the deviation of the
+    wall time from ``sim_s / factor`` (the target is within 2 %).
+    """
+    from twin.system import Twin
+
+    twin = Twin()
+    pacer = Pacer(factor).attach(twin)
+    for _ in range(int(round(sim_s / chunk_s))):
+        twin.advance(chunk_s)
+    rep = pacer.detach().to_dict()
+    rep["abs_error_pct"] = abs(rep["error_pct"])
+    return rep
 
 
 # --------------------------------------------------------------------------- streaming ---

@@ -9,7 +9,9 @@ do not depend on how fast this machine is today. Targets, from the issues:
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
-- ``replay_command_sets_per_s`` >= 10,000.
+- ``replay_command_sets_per_s`` >= 10,000;
+- ``realtime_abs_error_pct`` <= 2 (``--realtime 1`` over 30 s simulated: how far the
+  wall time is from 30 s; this group takes 30 s of wall time by design).
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ TARGETS = {
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
     "replay_command_sets_per_s": (">=", 10_000.0),
+    "realtime_abs_error_pct": ("<=", 2.0),
 }
 
-GROUPS = ("physical", "full", "identification", "trajectory")
+GROUPS = ("physical", "full", "identification", "trajectory", "realtime")
 
 
 def register(subparsers) -> None:
@@ -86,6 +89,11 @@ def run(args) -> int:
             b = bench_trajectory()
             _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
             _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
+            bar.update()
+        if "realtime" in groups:
+            from twin.live import bench_realtime
+
+            _merge("realtime_", bench_realtime(), figures)
             bar.update()
     verdicts = {}
     for name, (op, limit) in TARGETS.items():

@@ -42,7 +42,8 @@ def register(subparsers) -> None:
 
 
 def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
-    return f"{name:28s}" + "".join(fmt.format(v) for v in values)
+    # None: not defined for this run (the repeatability of a job that runs once)
+    return f"{name:28s}" + "".join(f"{'-':>10s}" if v is None else fmt.format(v) for v in values)
 
 
 def _replay_live(args, bar):

@@ -99,3 +99,10 @@ def test_step_with_realtime_prints_the_ratio_on_stderr(capsys):
     assert main(["step", "--joint", "shoulder", "--duration", "0.5", "--realtime", "10"]) == 0
     err = capsys.readouterr().err
     assert "real time:" in err and "(asked 10)" in err
+
+
+def test_the_pendant_without_a_terminal_is_a_one_line_error(tmp_path, capsys):
+    assert main(["pendant", "--out", str(tmp_path / "X.DAT")]) == 2
+    err = capsys.readouterr().err
+    assert "needs a terminal" in err and "Traceback" not in err
+    assert not (tmp_path / "X.DAT").exists()

@@ -172,3 +172,20 @@ def test_an_existing_recording_is_kept_when_opfile_is_answered_no(tmp_path, pane
     text = pane.wait_for("EXIT=2")
     assert "already exists" in text
     assert out.read_text() == "keep me\n"
+
+
+def test_shrinking_the_terminal_mid_session_shows_a_notice_and_keys_still_work(
+    tmp_path, pane_factory
+):
+    out = tmp_path / "SMALL.DAT"
+    pane = pane_factory(_pendant(out, "--end-point", "ignore"))
+    pane.wait_for("TEACHING")
+    pane._tmux("resize-window", "-t", "p", "-x", "50", "-y", "12")
+    pane.wait_for("TERMINAL TOO SMALL: 50x12")
+    pane.keys("m")  # MEM still records while the notice is up
+    pane._tmux("resize-window", "-t", "p", "-x", "100", "-y", "30")
+    pane.wait_for(r"SETS\s+1/50")
+    pane.keys("Escape")
+    text = pane.wait_for("EXIT=1")  # one set is not enough for a job (LEARN says so)
+    assert "DATA RECORDED WILL NOT BE ENOUGH" in text or "not_enough" in text
+    assert read_recording(out).sets.shape == (1, 6)

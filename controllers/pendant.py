@@ -10,16 +10,14 @@ knows nothing about terminals (:mod:`tasrobot.pendant_tui` draws the screen).
 
 Keys (one press = one jog; a held key repeats):
 
-==========  =================================================================
-``q`` `a``  body + / -          ``w`` ``s``  shoulder + / -
-``e`` `d``  elbow + / -         ``r`` ``f``  pitch + / -     ``t`` ``g``  roll + / -
-``1``-``4`` jog speed 2, 5, 10, 20 °/s (a press moves the joint for 0.25 s at it)
-``m``/space MEM                 ``o``        GRIP (opens a closed gripper while held,
-                                             closes an open one)
-ESC         ESC (LEARN ends)
-==========  =================================================================
+- ``q``/``a`` body, ``w``/``s`` shoulder, ``e``/``d`` elbow, ``r``/``f`` pitch,
+  ``t``/``g`` roll, + / -;
+- ``1``-``4`` jog speed 2, 5, 10, 20 °/s (a press moves the joint for 0.25 s at it);
+- ``m`` or space: MEM; ``o``: GRIP (opens a closed gripper while held, closes an open
+  one); ESC (through :meth:`KeyboardTeachArm.esc`): LEARN ends.
 
-Decisions:
+Decisions (with their evidence in docs/thesis-notes.md, #pendant-keyboard-teach-arm and
+#pendant-switch-holds):
 
 1. A jog press moves the joint ``speed × 0.25 s`` at ``speed``; a press while the joint
    is still moving adds to its target but never more than one jog ahead of where it is,

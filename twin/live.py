@@ -1,9 +1,10 @@
 """A live twin: stream a run to a Rerun viewer as it goes, and hold simulated time to wall time.
 
-The twin's only clock is simulated time (§3.2's timer and the scheduler in
-:mod:`twin.system`); the people who watch the arm replay, or teach it from the keyboard
-as the operator of §2.4/§7.2b did with the teach arm, need it to move at the pace of a
-wall clock and to see it move while it does. Both are lab-side processes of the twin
+The twin's only clock is simulated time (the Lab Master's real-time clock that GO
+reads, §7.2d, and every board event of the scheduler in :mod:`twin.system`); the people
+who watch the arm replay, or teach it from the keyboard as the operator of §2.4/§7.2b
+did with the teach arm, need it to move at the pace of a wall clock and to see it move
+while it does. Both are lab-side processes of the twin
 (``Twin.add_lab_process``), outside the scheduler's loop:
 
 - :class:`Pacer` sleeps whenever simulated time runs ahead of ``factor`` × wall time and

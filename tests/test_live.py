@@ -114,6 +114,15 @@ def test_live_without_a_display_is_a_one_line_error(monkeypatch, capsys):
     assert "no display" in err and "--connect" in err and "Traceback" not in err
 
 
+def test_connecting_to_a_port_nobody_listens_on_is_a_one_line_error(capsys):
+    port = _free_port()
+    t0 = time.perf_counter()
+    assert main(["step", "--joint", "body", "--duration", "0.5", "--connect", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert "no viewer is listening" in err and "Traceback" not in err
+    assert time.perf_counter() - t0 < 10.0  # said before the run, not after a flush timeout
+
+
 def test_bad_connect_url_and_factor_exit_2(capsys):
     assert main(["step", "--joint", "body", "--connect", "http://x/proxy"]) == 2
     assert main(["step", "--joint", "body", "--realtime", "0"]) == 2

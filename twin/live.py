@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import socket
 import sys
 import time
 import uuid
@@ -220,6 +221,18 @@ def display_available(env: Mapping[str, str] | None = None) -> bool:
     return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
 
 
+def _check_listening(url: str, timeout_s: float = 3.0) -> None:
+    """A one-line error now, rather than a flush that times out after the run."""
+    u = urlparse(url)
+    try:
+        socket.create_connection((u.hostname, u.port), timeout_s).close()
+    except OSError as exc:
+        raise ValueError(
+            f"no viewer is listening at {url} ({exc.strerror or exc}); start one with "
+            "`rerun` or `rerun --web-viewer` first"
+        ) from None
+
+
 def _viewer_executable() -> str | None:
     here = Path(sys.executable).with_name("rerun")
     return str(here) if here.exists() else shutil.which("rerun")
@@ -250,6 +263,7 @@ class LiveView:
             )
         self.stream = rr.RecordingStream(recording.app_id, recording_id=recording.recording_id)
         if self.url is not None:
+            _check_listening(self.url)
             self.stream.connect_grpc(self.url)
         else:
             rr.spawn(executable_path=_viewer_executable(), recording=self.stream)
@@ -264,10 +278,14 @@ class LiveView:
         """Send the rest with the final blueprint and hang up (waits for the data to leave)."""
         if self.closed:
             return
-        self.flush(final=True)
-        self.stream.flush(timeout_sec=timeout_s)
-        self.stream.disconnect()
         self.closed = True
+        try:
+            self.recording.stream_to(self.stream, final=True)
+            self.stream.flush(timeout_sec=timeout_s)
+        except RuntimeError as exc:  # the viewer went away during the run
+            print(f"live view: not all data reached the viewer ({exc})", file=sys.stderr)
+        finally:
+            self.stream.disconnect()
 
 
 class TraceFeeder:

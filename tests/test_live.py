@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
 from tasrobot.cli import main
@@ -205,3 +206,35 @@ def test_a_live_step_test_streams_the_file_recordings_entities_over_grpc(
         assert live[ent] == pytest.approx(saved[ent], abs=1e-6), ent
     lo, hi = live["/twin/elbow/pot_v"]
     assert lo == pytest.approx(0.0, abs=0.02) and hi > 1.5
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_stream_to_sends_each_logged_sample_once(tmp_path):
+    """Recording.stream_to: what was logged since the last call, never twice, and the
+    whole recording by the end (the same rows as save writes)."""
+    from twin.viz import Recording
+
+    rec = Recording(recording_id="live-test")
+    stream = rr.RecordingStream("tasrobot", recording_id="live-test")
+    memory = stream.memory_recording()
+    rec.series("a/x", [0.0, 0.1], [1.0, 2.0])
+    rec.stream_to(stream)
+    rec.series("a/x", [0.2, 0.3], [3.0, 4.0])
+    rec.series("b/y", [0.2], [5.0])
+    rec.stream_to(stream)
+    rec.stream_to(stream, final=True)  # nothing new: only the final blueprint
+    stream.flush()
+    live = tmp_path / "live.rrd"
+    live.write_bytes(memory.drain_as_bytes())
+    saved = rec.save(tmp_path / "saved.rrd")
+
+    def rows(path, entity):
+        values = []
+        for chunk in RrdReader(str(path)).stream():
+            if chunk.entity_path == entity and "sim_time" in chunk.timeline_names:
+                rb = chunk.to_record_batch()
+                values += rb.column(rb.schema.names.index("Scalars:scalars")).to_pylist()
+        return sorted(v[0] for v in values)
+
+    assert rows(live, "/a/x") == rows(saved, "/a/x") == [1.0, 2.0, 3.0, 4.0]
+    assert rows(live, "/b/y") == rows(saved, "/b/y") == [5.0]

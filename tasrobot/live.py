@@ -93,6 +93,8 @@ class LiveRun:
         self._pacers: list = []
         self._reports: list = []
         self._prefixes: set[str] = set()
+        self._bar = None
+        self._bar_label = ""
 
     def attach(self, twin, *, prefix: str | None = "twin", trace_rate_hz: float | None = None):
         """Stream ``twin``'s trace (arm + ``prefix`` columns) and pace it, as asked."""
@@ -105,8 +107,16 @@ class LiveRun:
             if prefix is not None:
                 self._prefixes.add(prefix.strip("/"))
         if self.factor is not None:
-            self._pacers.append(Pacer(self.factor).attach(twin))
+            self._pacers.append(Pacer(self.factor, on_report=self._show).attach(twin))
         return twin
+
+    def show_on(self, bar) -> None:
+        """Show the achieved real-time ratio in progress bar ``bar``'s label as it goes."""
+        self._bar, self._bar_label = bar, bar.label
+
+    def _show(self, report) -> None:
+        if self._bar is not None and report.wall_s > 0:
+            self._bar.label = f"{self._bar_label} x{report.ratio:.2f} real time"
 
     def detach(self) -> None:
         """Send the attached twins' last rows and stop pacing them."""

@@ -46,6 +46,16 @@ def test_pacer_sleeps_exactly_what_simulated_time_runs_ahead():
     assert len(clock.slept) >= 99
 
 
+def test_pacer_reports_the_ratio_while_the_run_goes():
+    clock = FakeClock()
+    twin = Twin()
+    seen = []
+    Pacer(1.0, clock=clock, sleep=clock.sleep, on_report=seen.append).attach(twin)
+    twin.advance(3.0)
+    assert 5 <= len(seen) <= 8  # about twice a second of (fake) wall time
+    assert all(r.ratio == pytest.approx(1.0, abs=1e-6) for r in seen[1:])
+
+
 def test_pacer_never_speeds_up_a_slow_twin():
     clock = FakeClock()
     twin = Twin()

@@ -106,6 +106,9 @@ class Pacer:
         Simulated time between checks (s).
     clock, sleep
         Wall clock and sleep (replaceable in tests).
+    on_report
+        Called with the :class:`PaceReport` so far about twice a second of wall time
+        (to show the achieved ratio while the run goes).
     """
 
     def __init__(
@@ -114,6 +117,7 @@ class Pacer:
         period_s: float = 0.01,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
+        on_report: Callable[[PaceReport], None] | None = None,
     ):
         factor = float(factor)
         if not (factor > 0 and math.isfinite(factor)):
@@ -127,6 +131,8 @@ class Pacer:
         self._twin = None
         self._t0 = 0.0
         self._w0 = 0.0
+        self.on_report = on_report
+        self._last_report = -math.inf
 
     def attach(self, twin) -> Pacer:
         """Start pacing ``twin`` from now (its present time is wall time 0)."""
@@ -162,9 +168,14 @@ class Pacer:
         return t + self.period_s
 
     def act(self, t: float) -> None:
-        ahead = self._w0 + (t - self._t0) / self.factor - self._clock()
+        now = self._clock()
+        ahead = self._w0 + (t - self._t0) / self.factor - now
         if ahead > 0:
             self._sleep(ahead)
+            now = self._clock()
+        if self.on_report is not None and now - self._last_report >= 0.5:
+            self._last_report = now
+            self.on_report(PaceReport(self.factor, t - self._t0, now - self._w0))
 
 
 def bench_realtime(sim_s: float = 30.0, factor: float = 1.0, chunk_s: float = 0.05) -> dict:

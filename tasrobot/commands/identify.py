@@ -159,6 +159,7 @@ def run(args) -> int:
     live = LiveRun(args, rec)  # --live adds the 3D arm, streamed as the PRBS drives it
     try:
         live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        live.show_on(bar)
         try:
             result = identify_joint(
                 twin, args.joint, settings=settings, window=args.window, p0=args.p0,

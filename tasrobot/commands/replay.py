@@ -59,6 +59,7 @@ def _replay_live(args, bar):
     try:
         live.attach(twin, prefix=None, trace_rate_hz=50.0)
         align(twin.host, Console(on_pause=LabAssistant(twin).on_pause))  # as replay() does
+        live.show_on(bar)
         with bar:
             result, twin = replay(
                 args.job,

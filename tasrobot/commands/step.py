@@ -73,6 +73,7 @@ def run(args) -> int:
     try:
         live.attach(twin, prefix="twin")
         with Progress(1.0, f"step test {args.joint}", enabled=not args.json) as bar:
+            live.show_on(bar)
             result = run_step_test(
                 twin,
                 joint=args.joint,

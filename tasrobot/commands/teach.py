@@ -45,6 +45,7 @@ def run(args) -> int:
     live = LiveRun(args, Recording(app_id="tasrobot-teach"))  # --live: the arm following
     try:
         live.attach(twin, prefix=None, trace_rate_hz=50.0)
+        live.show_on(bar)
         with bar:
             result, _ = teach(
                 args.session,

@@ -15,8 +15,8 @@ while it does. Both are lab-side processes of the twin
   ``Recording.stream_to``: the same entities and blueprint as the saved file.
 
 :class:`LiveView` either spawns a viewer (where a display exists) or connects to a
-running one over gRPC (``rerun+http://HOST:PORT/proxy``, what ``rerun`` and ``rerun
---web-viewer`` listen on).
+running one over gRPC (``rerun+http://HOST:PORT/proxy``, what ``rerun``, ``rerun
+--web-viewer`` and, headless, ``rerun --serve-web`` listen on).
 """
 
 from __future__ import annotations
@@ -240,7 +240,7 @@ def _check_listening(url: str, timeout_s: float = 3.0) -> None:
     except OSError as exc:
         raise ValueError(
             f"no viewer is listening at {url} ({exc.strerror or exc}); start one with "
-            "`rerun` or `rerun --web-viewer` first"
+            "`rerun` or `rerun --serve-web` first"
         ) from None
 
 
@@ -269,8 +269,8 @@ class LiveView:
         self.url = grpc_url(connect) if connect is not None else None
         if self.url is None and not display_available():
             raise ValueError(
-                "--live found no display to open a viewer on; start one elsewhere "
-                "(`rerun` or `rerun --web-viewer`) and pass --connect rerun+http://HOST:9876/proxy"
+                "--live found no display to open a viewer on; start one (`rerun --serve-web` "
+                "here, or `rerun` on a desktop) and pass --connect rerun+http://HOST:9876/proxy"
             )
         self.stream = rr.RecordingStream(recording.app_id, recording_id=recording.recording_id)
         if self.url is not None:

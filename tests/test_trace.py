@@ -39,3 +39,16 @@ def test_qpos_columns_round_trip():
     tr.append(0.0, [1.0, 0.1, 0.2, 0.3])
     tr.append(0.5, [2.0, 0.4, 0.5, 0.6])
     np.testing.assert_array_equal(qpos_of(tr, 3), [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])
+
+
+def test_rows_copies_a_slice_that_later_appends_do_not_touch():
+    tr = Trace(["a", "b"], capacity=2)
+    for i in range(5):
+        tr.append(0.1 * i, [i, 10 * i])
+    part = tr.rows(1, 4)
+    np.testing.assert_allclose(part.times, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(part.column("b"), [10, 20, 30])
+    tr.append(0.5, [5, 50])
+    part.append(9.0, [0, 0])  # a copy: grows on its own
+    assert len(tr) == 6 and len(part) == 4
+    assert len(tr.rows(4)) == 2 and len(tr.rows(7, 9)) == 0

@@ -21,6 +21,7 @@ tmux).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -92,7 +93,13 @@ def _teach(stdscr, args, live: LiveRun, twin):
     console = PendantConsole(screen, answers, on_pause=LabAssistant(twin, operator).on_pause)
     operator.attach()
     try:
-        result = learn(twin.host, path, console, progress=lambda n, _m: operator.sets_recorded(n))
+        result = learn(
+            twin.host,
+            path,
+            console,
+            timeout_s=math.inf,  # a person at the keys: teaching ends at ESC, however long
+            progress=lambda n, _m: operator.sets_recorded(n),
+        )
     finally:
         operator.detach()
     return result, screen

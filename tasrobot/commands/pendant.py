@@ -84,11 +84,16 @@ def _teach(stdscr, args, live: LiveRun, twin):
     operator.poll = screen.poll
     out = Path(args.out)
     screen.draw()
-    path = opfile(
-        out.name,
-        out.parent,
-        consent=lambda p: args.overwrite or screen.ask_yes_no(f"{p.name} EXISTS. OVERWRITE IT?"),
-    )
+    try:
+        path = opfile(
+            out.name,
+            out.parent,
+            consent=lambda p: args.overwrite or screen.ask_yes_no(f"{p.name} EXISTS. OVERWRITE IT?"),
+        )
+    except FileExistsError:
+        if screen.interrupted:  # Ctrl-C at OPFILE's question: nothing taught, nothing written
+            raise KeyboardInterrupt from None
+        raise
     answers = {"end_point": args.end_point} if args.end_point else {}
     console = PendantConsole(screen, answers, on_pause=LabAssistant(twin, operator).on_pause)
     operator.attach()

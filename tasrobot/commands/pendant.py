@@ -84,12 +84,12 @@ def _teach(stdscr, args, live: LiveRun, twin):
     operator.poll = screen.poll
     out = Path(args.out)
     screen.draw()
+
+    def consent(existing: Path) -> bool:  # OPFILE's question
+        return args.overwrite or screen.ask_yes_no(f"{existing.name} EXISTS. OVERWRITE IT?")
+
     try:
-        path = opfile(
-            out.name,
-            out.parent,
-            consent=lambda p: args.overwrite or screen.ask_yes_no(f"{p.name} EXISTS. OVERWRITE IT?"),
-        )
+        path = opfile(out.name, out.parent, consent=consent)
     except FileExistsError:
         if screen.interrupted:  # Ctrl-C at OPFILE's question: nothing taught, nothing written
             raise KeyboardInterrupt from None

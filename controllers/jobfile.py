@@ -42,7 +42,11 @@ E12.5; the reader takes the field width from each line (line length / number of
 fields), so it reads either.
 
 A malformed file raises :class:`JobFileError` (a ``ValueError``) naming the file, the
-line and the problem.
+line and the problem: a field that is not a number, a code outside the joint's range
+(:func:`twin.code_ranges.code_ranges`, from the model), a real that is not finite, a
+file that is binary or not UTF-8 (:func:`twin.files.read_text`). The writers go through
+:mod:`twin.files`: the file is written whole or not at all, and an existing one is
+replaced only with ``overwrite=True``.
 """
 
 from __future__ import annotations
@@ -55,6 +59,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from twin.code_ranges import code_ranges
+from twin.files import read_text, write_text
 
 __all__ = [
     "JobFileError",
@@ -153,7 +160,22 @@ def parse_record(text: str, path: str | os.PathLike = "<string>", line: int = 1)
     for j in range(5):
         out[j] = _parse_int(body[5 + 10 * j : 15 + 10 * j], path, line, RECORD_FIELDS[j])
     out[5] = _parse_int(body[55:60], path, line, "gripper")
+    _check_codes(out, RECORD_FIELDS, path, line)
     return out
+
+
+def _check_codes(values, names: Sequence[str], path, line: int) -> None:
+    """Every code in its joint's range (the model's), or :class:`JobFileError`."""
+    ranges = code_ranges()
+    for name, v in zip(names, values, strict=True):
+        problem = ranges.check(name, int(v))
+        if problem:
+            raise JobFileError(path, line, problem)
+
+
+def _read_lines(path: Path) -> list[str]:
+    """The file's lines; a missing, binary or non-UTF-8 file is an error naming it."""
+    return read_text(path, "file").splitlines()
 
 
 @dataclass
@@ -189,7 +211,7 @@ class Recording:
 def read_recording(path: str | os.PathLike) -> Recording:
     """Read a LEARN recording or a TRIMmed one (flag line first)."""
     path = Path(path)
-    lines = path.read_text().splitlines()
+    lines = _read_lines(path)
     cyclic: bool | None = None
     start = 0
     if lines and len(lines[0].rstrip()) <= 5 and lines[0].strip():
@@ -207,16 +229,22 @@ def read_recording(path: str | os.PathLike) -> Recording:
     return Recording(np.array(sets), cyclic)
 
 
-def write_recording(path: str | os.PathLike, recording: Recording) -> Path:
-    """Write a recording: LEARN's layout if ``cyclic is None``, else TRIM's."""
+def write_recording(
+    path: str | os.PathLike, recording: Recording, *, overwrite: bool = False
+) -> Path:
+    """Write a recording: LEARN's layout if ``cyclic is None``, else TRIM's.
+
+    An existing file is replaced only with ``overwrite=True`` (:mod:`twin.files`).
+    """
     path = Path(path)
+    for i, s in enumerate(recording.sets):
+        _check_codes(s, RECORD_FIELDS, path, i + 1 + (recording.cyclic is not None))
     if recording.cyclic is None:
         rows = [format_learn_record(i + 1, s) for i, s in enumerate(recording.sets)]
     else:
         rows = [("T" if recording.cyclic else "F").rjust(5)]
         rows += [format_trim_record(s) for s in recording.sets]
-    path.write_text("".join(r + "\n" for r in rows))
-    return path
+    return write_text(path, "".join(r + "\n" for r in rows), overwrite=overwrite)
 
 
 def append_learn_record(path: str | os.PathLike, index: int, data_set: Sequence[int]) -> None:
@@ -271,6 +299,8 @@ def _parse_reals(text: str, count: int, path, line: int, what: str) -> np.ndarra
         if not _REAL_RE.match(f):
             raise JobFileError(path, line, f"{what}: field {i + 1} is not a number: {f.strip()!r}")
         out[i] = float(f.replace("D", "E").replace("d", "e"))
+        if not math.isfinite(out[i]):
+            raise JobFileError(path, line, f"{what}: field {i + 1} is not finite: {f.strip()!r}")
     return out
 
 
@@ -352,8 +382,13 @@ class Job:
         }
 
 
-def write_job(path: str | os.PathLike, job: Job, *, precision: str = "full") -> Path:
-    """Write ``job`` in BUFFER.JOB's layout (see the module docstring)."""
+def write_job(
+    path: str | os.PathLike, job: Job, *, precision: str = "full", overwrite: bool = False
+) -> Path:
+    """Write ``job`` in BUFFER.JOB's layout (see the module docstring).
+
+    An existing file is replaced only with ``overwrite=True`` (:mod:`twin.files`).
+    """
     if precision not in _PRECISION:
         raise ValueError(f"precision must be 'full' or 'thesis', got {precision!r}")
     rows = [" " * 20 + job.source]
@@ -379,15 +414,31 @@ def write_job(path: str | os.PathLike, job: Job, *, precision: str = "full") -> 
                 rows.append(_fmt_reals(sec.coef[n - 2, j, :5], precision))
         for t in sec.times_ms:
             rows.append(_fmt_reals([t], precision))
-    path = Path(path)
-    path.write_text("".join(r + "\n" for r in rows))
-    return path
+    return write_text(path, "".join(r + "\n" for r in rows), overwrite=overwrite)
+
+
+def _check_knots(section: JobSection, k: int, path, line: int) -> None:
+    """Every point of a section (segment starts and the end) inside the DC joints' ranges."""
+    knots = section.knot_positions()
+    if not np.all(np.isfinite(knots)):
+        raise JobFileError(path, line, f"section {k}: the coefficients give a non-finite point")
+    ranges = code_ranges()
+    for p, point in enumerate(knots, start=1):
+        for name, v in zip(RECORD_FIELDS[:3], point, strict=True):
+            lo, hi = ranges.of(name)
+            if not lo - 0.5 <= v <= hi + 0.5:
+                raise JobFileError(
+                    path,
+                    line,
+                    f"section {k} point {p}: {name} at {v:.1f} codes is outside the "
+                    f"joint's range {lo}..{hi}",
+                )
 
 
 class _Lines:
     def __init__(self, path: Path):
         self.path = path
-        self.lines = path.read_text().splitlines()
+        self.lines = _read_lines(path)
         self.i = 0
 
     def next(self, what: str) -> str:
@@ -432,6 +483,7 @@ def read_job(path: str | os.PathLike) -> Job:
     fast = _parse_logical(flags[:5], path, 2, "FAST")
     cyclic = _parse_logical(flags[5:10], path, 2, "CYCLIC")
     start = np.array(src.ints(5, 10, "the start point (5I10)"), dtype=np.int64)
+    _check_codes(start, RECORD_FIELDS[:5], path, src.i)
     (start_grip,) = src.ints(1, 10, "the start gripper state (I10)")
     if start_grip not in (0, 1):
         raise JobFileError(path, src.i, f"start gripper state must be 0 or 1, got {start_grip}")
@@ -439,16 +491,15 @@ def read_job(path: str | os.PathLike) -> Job:
     while not src.done:
         k = len(sections) + 1
         (grip,) = src.ints(1, 10, f"section {k} gripper opening (I10)")
+        _check_codes([grip], ["gripper"], path, src.i)
         (n,) = src.ints(1, 10, f"section {k} number of points (I10)")
         if n != 2 and not 5 <= n <= 200:
             raise JobFileError(path, src.i, f"section {k} has {n} points; allowed 2 or 5..200")
-        wrist = np.array(
-            [
-                src.ints(2, 10, f"section {k} wrist target (2I10)")
-                for _ in range(1 if fast else n - 1)
-            ],
-            dtype=np.int64,
-        )
+        wrist_rows = []
+        for _ in range(1 if fast else n - 1):
+            wrist_rows.append(src.ints(2, 10, f"section {k} wrist target (2I10)"))
+            _check_codes(wrist_rows[-1], ("pitch", "roll"), path, src.i)
+        wrist = np.array(wrist_rows, dtype=np.int64)
         coef = np.zeros((n - 1, 3, 6))
         if n == 2:
             for j in range(3):
@@ -464,7 +515,9 @@ def read_job(path: str | os.PathLike) -> Job:
         times = np.array([src.reals(1, f"section {k} segment time (ms)")[0] for _ in range(n - 1)])
         if np.any(times <= 0):
             raise JobFileError(path, src.i, f"section {k} has a segment time <= 0 ms")
-        sections.append(JobSection(int(grip), wrist, coef, times))
+        section = JobSection(int(grip), wrist, coef, times)
+        _check_knots(section, k, path, src.i)
+        sections.append(section)
     if not sections:
         raise JobFileError(path, src.i + 1, "no sections in the job")
     return Job(source, fast, cyclic, start, int(start_grip), sections)

@@ -64,7 +64,7 @@ def test_recording_round_trip_exact(tmp_path) -> None:
     back = read_recording(raw)
     assert back.cyclic is None
     np.testing.assert_array_equal(back.sets, SETS)
-    write_recording(raw, back)
+    write_recording(raw, back, overwrite=True)
     assert raw.read_text() == text  # byte for byte
     trimmed, rep = trim_sets(SETS)
     tr = tmp_path / "TASK.TRM"

@@ -29,6 +29,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,6 +42,7 @@ from controllers.jobfile import (
     write_recording,
 )
 from controllers.trajectory import SMOOTH_LIMITS, WRIST_MODES, Limits, Section, plan_section
+from twin.code_ranges import code_ranges
 
 __all__ = [
     "TrimReport",
@@ -49,6 +51,12 @@ __all__ = [
     "section_bounds",
     "smooth_sets",
     "smooth",
+    "SegmentExtremes",
+    "SectionOvershoot",
+    "segment_extremes",
+    "section_overshoots",
+    "PathRangeError",
+    "check_path_range",
 ]
 
 
@@ -145,11 +153,15 @@ def trim_sets(sets: np.ndarray) -> tuple[np.ndarray, TrimReport]:
     return result, report
 
 
-def trim(path: str | os.PathLike, out: str | os.PathLike | None = None) -> TrimReport:
-    """TRIM a recording file; writes TRIM's layout to ``out`` (default: back to ``path``)."""
+def trim(
+    path: str | os.PathLike, out: str | os.PathLike | None = None, *, overwrite: bool = False
+) -> TrimReport:
+    """TRIM a recording file; writes TRIM's layout to ``out`` (default: back to ``path``,
+    as the listing did, which needs ``overwrite=True``)."""
     rec = read_recording(path)
     sets, report = trim_sets(rec.sets)
-    write_recording(out if out is not None else path, Recording(sets, report.cyclic))
+    target = out if out is not None else path
+    write_recording(target, Recording(sets, report.cyclic), overwrite=overwrite)
     return report
 
 
@@ -218,6 +230,7 @@ def smooth(
     wrist_mode: str = "K",
     precision: str = "full",
     limits: Limits = SMOOTH_LIMITS,
+    overwrite: bool = False,
 ) -> Job:
     """SMOOTH a TRIMmed recording file into ``out`` (default ``BUFFER.JOB`` beside it)."""
     path = Path(path)
@@ -227,5 +240,102 @@ def smooth(
     job, _ = smooth_sets(
         rec.sets, cyclic=rec.cyclic, source=path.name, wrist_mode=wrist_mode, limits=limits
     )
-    write_job(out if out is not None else path.with_name("BUFFER.JOB"), job, precision=precision)
+    target = out if out is not None else path.with_name("BUFFER.JOB")
+    write_job(target, job, precision=precision, overwrite=overwrite)
     return job
+
+
+class SegmentExtremes(NamedTuple):
+    """The extreme positions of one joint over one planned segment (codes)."""
+
+    low: float
+    high: float
+    overshoot: float  # farthest excursion beyond the segment's two end points (>= 0)
+    step: float  # |end - start|
+
+
+class SectionOvershoot(NamedTuple):
+    """A section's largest spline overshoot per DC joint and where its path goes."""
+
+    section: int  # 1-based
+    overshoot_codes: tuple[float, float, float]
+    overshoot_pct_of_step: tuple[float | None, float | None, float | None]
+    low_codes: tuple[float, float, float]
+    high_codes: tuple[float, float, float]
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return self._asdict()
+
+
+def segment_extremes(coef: np.ndarray, duration_ms: float) -> SegmentExtremes:
+    """Extremes of ``x(t) = sum coef[i] t^i`` on ``0 <= t <= duration_ms`` (exact: roots of x')."""
+    c = np.trim_zeros(np.asarray(coef, dtype=float), "b")
+    if c.size == 0:
+        return SegmentExtremes(0.0, 0.0, 0.0, 0.0)
+    poly = np.polynomial.Polynomial(c)
+    ts = [0.0, float(duration_ms)]
+    if c.size > 2:
+        for r in poly.deriv().roots():
+            if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < duration_ms:
+                ts.append(float(r.real))
+    xs = poly(np.array(ts))
+    a, b = float(xs[0]), float(xs[1])
+    lo, hi = float(xs.min()), float(xs.max())
+    over = max(0.0, hi - max(a, b), min(a, b) - lo)
+    return SegmentExtremes(lo, hi, over, abs(b - a))
+
+
+def section_overshoots(job: Job) -> list[SectionOvershoot]:
+    """Per section and DC joint, the largest overshoot of the planned splines (§6.2b).
+
+    The quartic-cubic-quartic splines pass through every point but may swing past the
+    points between them; the overshoot of a segment is how far its path goes beyond both
+    of its end points, in codes and as a percentage of the segment's step (None for a
+    joint that does not move in that segment).
+    """
+    out = []
+    for k, sec in enumerate(job.sections, start=1):
+        over = np.zeros(3)
+        pct: list[float | None] = [None, None, None]
+        low = np.full(3, np.inf)
+        high = np.full(3, -np.inf)
+        for s in range(sec.coef.shape[0]):
+            for j in range(3):
+                e = segment_extremes(sec.coef[s, j], float(sec.times_ms[s]))
+                low[j], high[j] = min(low[j], e.low), max(high[j], e.high)
+                if e.overshoot >= over[j]:
+                    over[j] = e.overshoot
+                    if e.step > 0.5:
+                        pct[j] = 100.0 * e.overshoot / e.step
+        out.append(
+            SectionOvershoot(
+                k, tuple(over.tolist()), tuple(pct), tuple(low.tolist()), tuple(high.tolist())
+            )
+        )
+    return out
+
+
+class PathRangeError(ValueError):
+    """A planned path that leaves a joint's range (names the section and the joint)."""
+
+
+def check_path_range(job: Job) -> list[SectionOvershoot]:
+    """The sections' overshoots, or :class:`PathRangeError` if a path leaves a joint's range.
+
+    The ranges are the model's (:func:`twin.code_ranges.code_ranges`); the path is what GO
+    sends with POSITN, so a code past the range would drive the joint into its stop.
+    """
+    ranges = code_ranges()
+    report = section_overshoots(job)
+    for r in report:
+        for j, name in enumerate(("body", "shoulder", "elbow")):
+            lo, hi = ranges.of(name)
+            if r.low_codes[j] < lo - 0.5 or r.high_codes[j] > hi + 0.5:
+                reach = r.low_codes[j] if r.low_codes[j] < lo - 0.5 else r.high_codes[j]
+                raise PathRangeError(
+                    f"section {r.section}, {name}: the planned path reaches {reach:.1f} codes, "
+                    f"outside the joint's range {lo}..{hi} (spline overshoot "
+                    f"{r.overshoot_codes[j]:.1f} codes); teach points farther from the stop"
+                )
+    return report

@@ -35,6 +35,8 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from twin.files import read_text
+
 __all__ = [
     "JOINTS",
     "END_POINT_OPTIONS",
@@ -206,7 +208,7 @@ def parse_session(text: str, source: str = "<string>") -> Session:
 def read_session(path: str | os.PathLike) -> Session:
     """Read and parse a session file."""
     path = Path(path)
-    return parse_session(path.read_text(), str(path))
+    return parse_session(read_text(path, "session"), str(path))
 
 
 class Operator:

@@ -90,6 +90,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.jobfile import Job, append_learn_record, format_learn_record
+from twin.files import TargetExistsError, check_output_path, claim, write_text
 from controllers.trajectory import SMOOTH_LIMITS, Limits, plan_section
 from twin.interface_board import LATCH_GRIPPER, LATCH_PITCH, LATCH_ROLL
 
@@ -408,19 +409,35 @@ def opfile(
     workdir: str | os.PathLike = ".",
     *,
     consent: Callable[[Path], bool] | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """OPFILE: name the recording; writes ``NAME.JOB`` in ``workdir`` holding the name.
 
-    An existing recording is overwritten only if ``consent(path)`` returns True;
-    otherwise :class:`FileExistsError` names it (the listing asks for another name).
+    An existing recording is replaced only when ``overwrite`` (the command line's
+    ``--overwrite``) is given *and* OPFILE's question is answered yes (``consent(path)``);
+    without ``overwrite`` it is refused before the question is asked
+    (:class:`twin.files.TargetExistsError`), and a "no" refuses it too
+    (:class:`FileExistsError`; the listing asks for another name). ``NAME.JOB`` follows
+    the same rule unless it already names this recording. Nothing is written when a check
+    fails.
     """
     workdir = Path(workdir)
     path = Path(filename)
     if not path.is_absolute():
         path = workdir / path
-    if path.exists() and (consent is None or not consent(path)):
-        raise FileExistsError(f"{path} already exists; give another name or consent to overwrite")
-    (workdir / "NAME.JOB").write_text(f"{path.name}\n")
+    check_output_path(path, "recording")
+    if path.exists():
+        if not overwrite:
+            raise TargetExistsError(f"recording {str(path)!r} exists; pass --overwrite to replace it")
+        if consent is None or not consent(path):
+            raise FileExistsError(
+                f"recording {str(path)!r} exists and OPFILE's question to replace it was "
+                "answered no; give another name"
+            )
+    name_job = workdir / "NAME.JOB"
+    text = f"{path.name}\n"
+    if not (name_job.is_file() and name_job.read_bytes() == text.encode()):
+        write_text(name_job, text, overwrite=overwrite, what="OPFILE's name file")
     return path
 
 
@@ -486,12 +503,42 @@ def learn(
     limits: Limits = SMOOTH_LIMITS,
     timeout_s: float = 3600.0,
     progress: Callable[[int, int], None] | None = None,
+    overwrite: bool = False,
 ) -> LearnResult:
     """LEARN (§7.2b): the arm follows the teach arm; MEM and GRIP record data sets to ``path``.
 
-    ``path`` is created anew (OPFILE has already obtained consent to replace it).
-    ``progress(n_sets, 50)`` is called after every recorded set.
+    ``path`` is claimed first (:func:`twin.files.claim`: an existing file needs
+    ``overwrite``, which OPFILE has checked). The sets go to a temporary file beside it
+    as they are recorded (decision 1) and the finished recording is renamed into place,
+    so an error leaves an existing file as it was; Ctrl-C (``KeyboardInterrupt``) keeps
+    the sets recorded so far in ``path``. ``progress(n_sets, 50)`` is called after every
+    recorded set.
     """
+    with claim(path, overwrite=overwrite, what="recording") as target:
+        tmp = target.temp_path()
+        try:
+            result = _learn(host, tmp, console, limits, timeout_s, progress, target.path.name)
+        except KeyboardInterrupt:
+            target.commit(tmp)
+            raise
+        if result.status == "discarded":
+            target.discard(tmp)
+        else:
+            target.commit(tmp)
+        result.path = str(target.path)
+        return result
+
+
+def _learn(
+    host,
+    path: Path,
+    console: Console,
+    limits: Limits,
+    timeout_s: float,
+    progress: Callable[[int, int], None] | None,
+    name: str,
+) -> LearnResult:
+    """LEARN's body, recording into ``path`` (the claim's temporary file) named ``name``."""
     path = Path(path)
     host.init()
     host.introff()
@@ -578,8 +625,7 @@ def learn(
             status == "full"
             and console.ask("keep_full", "DO YOU WANT TO KEEP THE DATA ?", "yes") == "no"
         ):
-            path.unlink()
-            console.say(f"THE FILE {path.name} IS DISCARDED.")
+            console.say("THE RECORDING IS DISCARDED.")
             _close_if_open(host)
             return LearnResult(
                 str(path), "discarded", m, 0, option, sets, warnings, iterations, host.now - t0
@@ -592,7 +638,7 @@ def learn(
             sets = apply_end_point(sets, option)
         path.write_text("".join(format_learn_record(i + 1, s) + "\n" for i, s in enumerate(sets)))
         console.say(
-            f"ALL JOINT DATA ARE STORED IN THE FILE:- {path.name} TOTAL NO. OF RECORD = {len(sets)}"
+            f"ALL JOINT DATA ARE STORED IN THE FILE:- {name} TOTAL NO. OF RECORD = {len(sets)}"
         )
     _close_if_open(host)
     return LearnResult(

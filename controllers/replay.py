@@ -47,10 +47,19 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.compiler import TrimReport, smooth_sets, trim_sets
+from controllers.compiler import TrimReport, check_path_range, smooth_sets, trim_sets
 from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
-from controllers.operator import LabAssistant, Operator, attach, read_session
+from controllers.operator import (
+    JOINTS,
+    LabAssistant,
+    Operator,
+    Session,
+    SessionError,
+    attach,
+    read_session,
+)
 from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+from twin.files import FileRefusedError, claim
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
@@ -74,30 +83,63 @@ def _new_twin():
     return Twin()
 
 
+def check_session(ses: Session, twin) -> None:
+    """A session LEARN can finish on ``twin``, or :class:`SessionError` naming file and line.
+
+    Checked before anything is written: every pose and move inside the joint ranges of the
+    twin's arm (the teach arm has the manipulator's ranges, §2.4), and an ``esc`` press
+    (LEARN ends only at ESC, §7.2b; without one it would wait for its time limit).
+    """
+    for e in ses.events:
+        for j, value in e.targets_rad:
+            name = JOINTS[j]
+            lo, hi = twin.arm.joint_range(name)
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise SessionError(
+                    ses.source,
+                    e.line,
+                    f"{name} = {np.degrees(value):.4g} deg is outside the joint's range "
+                    f"{np.degrees(lo):.4g}..{np.degrees(hi):.4g} deg",
+                )
+    if not any(e.kind == "esc" for e in ses.events):
+        raise SessionError(
+            ses.source,
+            ses.events[-1].line,
+            "the session never presses esc; LEARN ends only at ESC (add e.g. "
+            f"'{ses.duration_s + 1:g} esc')",
+        )
+
+
 def teach(
     session: str | os.PathLike,
     out: str | os.PathLike,
     *,
     twin=None,
-    overwrite: bool | None = None,
+    overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_message: Callable[[str], None] | None = None,
 ) -> tuple[LearnResult, object]:
     """Run OPFILE and LEARN with the session's operator on ``twin`` (a fresh one if None).
 
-    ``overwrite`` overrides the session's ``answer overwrite``. Returns the LEARN result
-    and the twin.
+    The session is checked first (:func:`check_session`). An existing ``out`` is replaced
+    only with ``overwrite`` (``--overwrite``), and then only if the session's answer to
+    OPFILE's question (``answer overwrite``; yes when the session gives none) is yes.
+    Returns the LEARN result and the twin.
     """
     ses = read_session(session)
     out = Path(out)
-    consent = overwrite if overwrite is not None else ses.answer("overwrite", "no") == "yes"
-    path = opfile(out.name, out.parent, consent=lambda _p: bool(consent))
     twin = twin if twin is not None else _new_twin()
+    check_session(ses, twin)
+    consent = ses.answer("overwrite", "yes") == "yes"
+    path = opfile(out.name, out.parent, consent=lambda _p: consent, overwrite=overwrite)
     handle = attach(Operator(ses), twin)
     lab = LabAssistant(twin, handle)
     console = Console(ses.answers, on_pause=lab.on_pause, on_message=on_message)
+    timeout_s = ses.duration_s + 60.0
     try:
-        result = learn(twin.host, path, console, progress=progress)
+        result = learn(
+            twin.host, path, console, progress=progress, overwrite=overwrite, timeout_s=timeout_s
+        )
     finally:
         handle.detach()
     return result, twin
@@ -110,21 +152,39 @@ def compile_recording(
     job_path: str | os.PathLike | None = None,
     trimmed_path: str | os.PathLike | None = None,
     precision: str = "full",
+    overwrite: bool = False,
 ) -> tuple[Job, TrimReport, Path]:
     """TRIM a recording (to ``<stem>.TRM`` beside it) and SMOOTH it (to ``BUFFER.JOB``).
 
     The recording itself is left as LEARN wrote it (TRIM in the thesis rewrote it in
-    place; here the trimmed copy is a separate file in TRIM's layout).
+    place; here the trimmed copy is a separate file in TRIM's layout). Both outputs are
+    claimed before the work (:func:`twin.files.claim`): an existing one needs
+    ``overwrite``, and neither may be the recording itself. The planned path is checked
+    against the joints' ranges (:func:`controllers.compiler.check_path_range`).
     """
     recording = Path(recording)
-    rec = read_recording(recording)
-    sets, report = trim_sets(rec.sets)
     trimmed = Path(trimmed_path) if trimmed_path else recording.with_suffix(".TRM")
-    write_recording(trimmed, Recording(sets, report.cyclic))
-    job, _ = smooth_sets(sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode)
     out = Path(job_path) if job_path else recording.with_name("BUFFER.JOB")
-    write_job(out, job, precision=precision)
+    if _same_path(trimmed, out):
+        raise FileRefusedError(f"the job {str(out)!r} and the TRIM copy would be the same file")
+    reads = [recording]
+    with (
+        claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy") as t_trm,
+        claim(out, overwrite=overwrite, reads=reads, what="job file") as t_job,
+    ):
+        rec = read_recording(recording)
+        sets, report = trim_sets(rec.sets)
+        job, _ = smooth_sets(
+            sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode
+        )
+        check_path_range(job)
+        write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+        write_job(t_job.path, job, precision=precision, overwrite=overwrite)
     return job, report, out
+
+
+def _same_path(a: Path, b: Path) -> bool:
+    return a.absolute().resolve() == b.absolute().resolve()
 
 
 @dataclass

@@ -168,13 +168,9 @@ class ExperimentRecord:
             output_codes=self.output_codes,
             meta=np.array(json.dumps(self.meta(), sort_keys=True)),
         )
-        mode = "wb" if overwrite else "xb"
-        try:
-            with open(path, mode) as fh:
-                fh.write(buf.getvalue())
-        except FileExistsError:
-            raise FileExistsError(f"{path} exists; pass overwrite=True to replace it") from None
-        return path
+        from twin.files import write_bytes
+
+        return write_bytes(path, buf.getvalue(), overwrite=overwrite, what="record")
 
     @classmethod
     def load(cls, path: str | Path) -> ExperimentRecord:

@@ -28,37 +28,76 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the commands' docstrings as written and shows each option's default.
+
+    The default is added as ``(default: X)`` unless the help already states it, the
+    option has none (``None``) or it is a plain switch (``False``).
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text.lower()
+            or default in (None, False, argparse.SUPPRESS)
+            or not action.option_strings
+        ):
+            return text
+        if isinstance(default, list | tuple):
+            default = " ".join(str(v) for v in default)
+        return f"{text} (default: {default})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every available subcommand registered."""
     parser = argparse.ArgumentParser(
         prog="tasrobot",
         description=(
             "Tasrobot Twin: a MuJoCo digital twin and identification workbench for "
-            "Tasrobot0 (R. H. Y. Lam, 1987)."
+            "Tasrobot0 (R. H. Y. Lam, 1987). Exit status: 0 done, 2 bad input or a "
+            "refused file, 130 interrupted."
         ),
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         module = importlib.import_module(f"tasrobot.commands.{name}")
         module.register(sub)
+    for command in sub.choices.values():
+        command.formatter_class = HelpFormatter
     return parser
 
 
+def _error(command: str | None, exc: BaseException) -> int:
+    """One line on stderr, exit status 2 (bad input, a refused or unreadable file)."""
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
+        text = f"{exc.filename}: {text}"
+    where = f"tasrobot {command}" if command else "tasrobot"
+    print(f"{where}: error: {' '.join(text.split())}", file=sys.stderr)
+    return 2
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
+    """Entry point of the console script: exit 0 done, 2 bad input, 130 Ctrl-C.
+
+    Bad input (``ValueError``), a file that cannot be read or written (``OSError``: not
+    found, a directory, no permission, refused by :mod:`twin.files`) is one line on
+    stderr and exit 2; Ctrl-C at any moment, even while the modules load, is exit 130.
+    """
+    args = None
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print("tasrobot: interrupted", file=sys.stderr)
+        print("\ntasrobot: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, FileExistsError) as exc:
-        print(f"tasrobot {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, OSError) as exc:
+        return _error(getattr(args, "command", None), exc)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,6 +21,10 @@ the pot's V/rad and a meter on the power stage):
   in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
   network's memory a joint can stick, break free and stick again (stick-slip hunting)
   for a few seconds, so give the run enough ``duration_s`` (10 s) for a final value.
+* ``settled``: the pot moved by at most :data:`SETTLED_CHANGE_PCT` % of the step (peak to
+  peak, ``final_change_pct``) over the last ``final_window_s``. A run too short to settle
+  (the body needs about 3 s to rise) reports ``settled=False``: its overshoot and
+  steady-state error describe a joint still moving, not the step response.
 * ``ramp_slope_v_per_s``: least-squares slope of the pot. Closed loop: over the part of
   the response between 20 % and 60 % of the step (the "linear portion" of Table 5.2-1).
   Open loop: from 0.15 s after the drive starts to the end of the run.
@@ -43,6 +47,10 @@ from twin.labmaster import CODES_PER_VOLT
 __all__ = ["StepTestResult", "run_step_test"]
 
 ARM_POT_CHANNELS = (6, 7, 8)
+#: A closed-loop run has settled when the pot moves by at most this share of the step
+#: (peak to peak, %) over the final window; otherwise the overshoot and steady-state
+#: error are not results yet (the run was too short) and ``settled`` is False.
+SETTLED_CHANGE_PCT = 2.0
 
 
 @dataclass
@@ -65,6 +73,8 @@ class StepTestResult:
     times_s: list[float] = field(repr=False)
     pot_v: list[float] = field(repr=False)
     reference_v: float = 0.0
+    settled: bool = True
+    final_change_pct: float = 0.0
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
@@ -212,6 +222,7 @@ def run_step_test(
         overshoot = math.nan
         rise = None
         ss_err = math.nan
+        settled, final_change = True, 0.0
     else:
         start_v = start_code / CODES_PER_VOLT
         size = abs(reference - start_v)
@@ -222,6 +233,8 @@ def run_step_test(
         rise = float(times[reached[0]]) if reached.size else None
         tail = times >= times[-1] - final_window_s
         ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
+        final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
+        settled = final_change <= SETTLED_CHANGE_PCT
         window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
         first = np.nonzero(window)[0]
         if first.size:
@@ -251,4 +264,6 @@ def run_step_test(
         times_s=times.tolist(),
         pot_v=pot.tolist(),
         reference_v=reference,
+        settled=settled,
+        final_change_pct=final_change,
     )

@@ -348,17 +348,24 @@ class Recording:
         end = rr.TimeRangeBoundary.absolute(seconds=hi)
         return rrb.archetypes.TimeAxis(view_range=TimeRange(start=start, end=end))
 
-    def save(self, path: str | Path) -> Path:
-        """Write the recording (with its default blueprint) to ``path`` and return it."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        stream = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
-        stream.save(path, default_blueprint=self.blueprint())
-        for op in self._ops:
-            op(stream)
-        stream.flush()
-        stream.disconnect()
-        return path
+    def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
+        """Write the recording (with its default blueprint) to ``path`` and return it.
+
+        Through :mod:`twin.files`: an existing file needs ``overwrite``; the recording is
+        written beside it and renamed into place.
+        """
+        from twin.files import claim
+
+        def write(tmp: Path) -> None:
+            stream = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
+            stream.save(tmp, default_blueprint=self.blueprint())
+            for op in self._ops:
+                op(stream)
+            stream.flush()
+            stream.disconnect()
+
+        with claim(path, overwrite=overwrite, what="recording") as target:
+            return target.write_with(write)
 
 
 def read_back(store, entity: str, component: str = "Scalars:scalars"):

@@ -1,14 +1,18 @@
 """``tasrobot step``: the thesis's joint step test on the twin, through its host door.
 
     tasrobot step --joint body|shoulder|elbow --volts V [--gain A] [--lag T1 T2]
-                  [--fixture] [--open-loop] [--duration S] [--rrd FILE] [--json]
+                  [--fixture] [--open-loop] [--duration S] [--rrd FILE] [--overwrite]
+                  [--json]
 
 Runs `twin.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
 ``V`` volts on the joint, or with ``--open-loop`` the saturated ramp of eq. 5.2-8, and
 prints overshoot, rise time (first reaching the target), steady-state error, ramp slope
 and saturation voltage beside the thesis's figures (Tables 5.5-5 simulated and 5.5-6
 measured, Table 5.2-2; shown as labelled reference columns). ``--rrd`` saves a Rerun
-recording with the 3D arm and the board signals.
+recording with the 3D arm and the board signals (an existing file needs ``--overwrite``;
+it is checked before the test runs). A closed-loop run too short to settle (the pot still
+moving more than 2 % of the step over its last 0.5 s) shows no overshoot or
+steady-state error and says so (``settled`` false in ``--json``).
 """
 
 from __future__ import annotations
@@ -36,16 +40,25 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
-    p.add_argument("--volts", type=float, default=5.0, help="step size, V (default 5)")
-    p.add_argument("--gain", type=float, default=None, metavar="A", help="amplifier gain A")
+    p.add_argument(
+        "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
+    )
+    p.add_argument(
+        "--gain", type=float, default=None, metavar="A",
+        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
+    )  # fmt: skip
     p.add_argument(
         "--lag", type=float, nargs=2, default=None, metavar=("T1", "T2"),
-        help="lag network (T1 s + 1)/(T2 s + 1), s",
+        help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)",
     )  # fmt: skip
     p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
     p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")
-    p.add_argument("--duration", type=float, default=6.0, metavar="S", help="record S seconds")
+    p.add_argument(
+        "--duration", type=float, default=6.0, metavar="S",
+        help="record S seconds after the step, 0.5..60 (default 6)",
+    )  # fmt: skip
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -57,6 +70,15 @@ def _fmt(value, spec: str) -> str:
 
 
 def run(args) -> int:
+    from twin.files import claim
+
+    if args.rrd is None:
+        return _run(args, None)
+    with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording") as target:
+        return _run(args, target)
+
+
+def _run(args, rrd_target) -> int:
     from tasrobot.progress import Progress
     from twin.steptest import run_step_test
     from twin.system import Twin
@@ -84,7 +106,11 @@ def run(args) -> int:
         rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
         rec.trace("twin", trace)
         rec.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
-        rec.save(args.rrd)
+        rec.save(rrd_target.path, overwrite=args.overwrite)
+    unsettled = not result.open_loop and not result.settled
+    if unsettled:
+        result.overshoot_pct = math.nan
+        result.steady_state_error_deg = math.nan
     thesis = dict(_THESIS[args.joint])
     if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
         for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
@@ -122,6 +148,12 @@ def run(args) -> int:
     for name, unit, value, sim, meas in rows:
         print(f"{name:<30}{unit:<6}{value:>10}{_fmt(sim, 'g'):>12}{_fmt(meas, 'g'):>13}")
     print("(thesis sim: Table 5.5-5; thesis meas: Table 5.5-6, and Table 5.2-2 for k)")
+    if unsettled:
+        print(
+            f"not settled: the pot still moved {result.final_change_pct:.1f} % of the step in "
+            f"the last 0.5 s of {args.duration:g} s; overshoot and steady-state error need a "
+            "longer run (--duration)"
+        )
     if args.rrd:
         print(f"recording saved to {args.rrd}")
     return 0

@@ -304,10 +304,9 @@ def section_overshoots(job: Job) -> list[SectionOvershoot]:
             for j in range(3):
                 e = segment_extremes(sec.coef[s, j], float(sec.times_ms[s]))
                 low[j], high[j] = min(low[j], e.low), max(high[j], e.high)
-                if e.overshoot >= over[j]:
+                if e.overshoot > over[j]:
                     over[j] = e.overshoot
-                    if e.step > 0.5:
-                        pct[j] = 100.0 * e.overshoot / e.step
+                    pct[j] = 100.0 * e.overshoot / e.step if e.step > 0.5 else None
         out.append(
             SectionOvershoot(
                 k, tuple(over.tolist()), tuple(pct), tuple(low.tolist()), tuple(high.tolist())

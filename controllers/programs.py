@@ -90,8 +90,8 @@ from pathlib import Path
 import numpy as np
 
 from controllers.jobfile import Job, append_learn_record, format_learn_record
-from twin.files import TargetExistsError, check_output_path, claim, write_text
 from controllers.trajectory import SMOOTH_LIMITS, Limits, plan_section
+from twin.files import TargetExistsError, check_output_path, claim, write_text
 from twin.interface_board import LATCH_GRIPPER, LATCH_PITCH, LATCH_ROLL
 
 __all__ = [
@@ -428,7 +428,9 @@ def opfile(
     check_output_path(path, "recording")
     if path.exists():
         if not overwrite:
-            raise TargetExistsError(f"recording {str(path)!r} exists; pass --overwrite to replace it")
+            raise TargetExistsError(
+                f"recording {str(path)!r} exists; pass --overwrite to replace it"
+            )
         if consent is None or not consent(path):
             raise FileExistsError(
                 f"recording {str(path)!r} exists and OPFILE's question to replace it was "

@@ -208,6 +208,7 @@ class ReplaySummary:
     wall_s: float
     command_sets_per_s: float
     realtime_factor: float
+    hazards: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """JSON-ready form (NaN, e.g. the repeatability of a single cycle, becomes None)."""
@@ -240,13 +241,13 @@ class ReplayResult:
     goal_rows: list[dict] = field(default_factory=list)
     cycle_paths_deg: np.ndarray | None = None
 
-    def save_rrd(self, path: str | os.PathLike, model) -> Path:
+    def save_rrd(self, path: str | os.PathLike, model, *, overwrite: bool = False) -> Path:
         """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
         from twin.viz import Recording as RerunRecording
 
         rec = RerunRecording(app_id="tasrobot-replay")
         self.log_to(rec, model)
-        return rec.save(path)
+        return rec.save(path, overwrite=overwrite)
 
     def log_to(self, rec, model) -> None:
         """Log the replay into a ``twin.viz.Recording`` (see :meth:`save_rrd`)."""
@@ -420,6 +421,9 @@ def replay(
         wall_s=wall,
         command_sets_per_s=result.n_commands / wall if wall > 0 else float("nan"),
         realtime_factor=result.sim_s / wall if wall > 0 else float("nan"),
+        hazards=[
+            f"{h.message} (x{h.count}, first at {h.first_t_s:.3f} s)" for h in twin.host.hazards
+        ],
     )
     data = ReplayResult(
         summary=summary,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from collections.abc import Sequence
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -78,6 +79,11 @@ def _error(command: str | None, exc: BaseException) -> int:
     return 2
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings as one line each (``tasrobot: warning: ...``), never a source excerpt."""
+    print(f"tasrobot: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script: exit 0 done, 2 bad input, 130 Ctrl-C.
 
@@ -86,6 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     stderr and exit 2; Ctrl-C at any moment, even while the modules load, is exit 130.
     """
     args = None
+    warnings.showwarning = _show_warning
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

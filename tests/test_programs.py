@@ -99,10 +99,18 @@ def test_opfile_never_overwrites_without_consent(tmp_path) -> None:
     path.write_text("keep me")
     with pytest.raises(FileExistsError, match="TASK.DAT"):
         opfile("TASK.DAT", tmp_path)
-    with pytest.raises(FileExistsError):
-        opfile("TASK.DAT", tmp_path, consent=lambda p: False)
+    # a "yes" from the session never stands in for --overwrite
+    with pytest.raises(FileExistsError, match="--overwrite"):
+        opfile("TASK.DAT", tmp_path, consent=lambda p: True)
+    # with --overwrite, OPFILE's answer still decides
+    with pytest.raises(FileExistsError, match="answered no"):
+        opfile("TASK.DAT", tmp_path, consent=lambda p: False, overwrite=True)
     assert path.read_text() == "keep me"
-    assert opfile("TASK.DAT", tmp_path, consent=lambda p: True) == path
+    assert opfile("TASK.DAT", tmp_path, consent=lambda p: True, overwrite=True) == path
+    # NAME.JOB naming another recording is OPFILE's file too: not replaced without the flag
+    with pytest.raises(FileExistsError, match="NAME.JOB"):
+        opfile("OTHER.DAT", tmp_path)
+    assert (tmp_path / "NAME.JOB").read_text() == "TASK.DAT\n"
 
 
 def test_align_power_check_and_preset() -> None:

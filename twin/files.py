@@ -63,7 +63,7 @@ def _describe(path: Path, what: str) -> str:
 
 
 def check_output_path(path: str | os.PathLike, what: str = "output file") -> Path:
-    """``path`` as a :class:`Path` if it can name a file to write; else :class:`FileRefusedError`."""
+    """``path`` as a Path if it can name a file to write, else :class:`FileRefusedError`."""
     if path is None or str(path).strip() == "":
         raise FileRefusedError(f"{what}: the path is empty")
     p = Path(path)
@@ -86,6 +86,16 @@ def _same_file(a: Path, b: Path) -> bool:
     except OSError:
         pass
     return a.absolute().resolve() == b.absolute().resolve()
+
+
+def _file_mode(path: Path) -> int:
+    """The mode a new file gets from the umask, or the replaced file's mode."""
+    try:
+        return path.stat().st_mode & 0o777
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
 
 
 def _lock_path(path: Path) -> Path:
@@ -154,6 +164,7 @@ class Target:
         )
         os.close(fd)
         tmp = Path(name)
+        os.chmod(tmp, _file_mode(self.path))
         self._temps.append(tmp)
         return tmp
 
@@ -302,6 +313,5 @@ def read_text(path: str | os.PathLike, what: str = "file") -> str:
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         raise FileRefusedError(
-            f"{p}, line {line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
-            f"{exc.start})"
+            f"{p}, line {line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
         ) from None

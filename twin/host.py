@@ -25,13 +25,28 @@ mode or timer call. All are settable.
 
 Bad input raises ``ValueError`` naming the argument and its allowed range: a command
 outside -2048..4095 (12 bits, signed or raw), a latch outside 0..7, an ADC channel that
-does not exist (0..15 on the installed board). Latches 6 and 7 decode to Y6/Y7, which
-clock no register: they load nothing, as on the board.
+does not exist (0..15 on the installed board), a wait that is not a number of seconds
+>= 0. Latches 6 and 7 decode to Y6/Y7, which clock no register: they load nothing, as
+on the board.
+
+Hazards (twin-side, the twin says what the real arm would only show by moving): a
+command the hardware accepts but that would hurt the arm is carried out as the board
+would, and recorded in :attr:`Host.hazards` (one :class:`Hazard` per kind and joint, with
+a count) and as a :class:`HazardWarning`:
+
+* ``positn_wrap`` - a DC joint code 2048..4095: the 12-bit register keeps the bits, so
+  the DAC reads it as code - 4096 (2048 becomes -2048, a full-range jump of the joint);
+* ``wrist_stall`` - a pitch or roll target past the joint's stop (codes beyond the
+  range the model's joint allows, 0..242 / 0..450): the real steppers would stall
+  against the stop and lose steps, so the wrist register and the joint disagree from
+  then on (as the twin shows for string damage, the damage is reported, not hidden).
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
@@ -48,12 +63,43 @@ from twin.interface_board import (
 )
 from twin.labmaster import check_code
 
-__all__ = ["HostCosts", "Host", "POSITN_LATCHES", "WRIST_LATCHES", "ARMOUT_LATCHES"]
+__all__ = [
+    "HostCosts",
+    "Host",
+    "Hazard",
+    "HazardWarning",
+    "POSITN_LATCHES",
+    "WRIST_LATCHES",
+    "ARMOUT_LATCHES",
+]
 
 POSITN_LATCHES = (LATCH_BODY, LATCH_SHOULDER, LATCH_ELBOW)
 WRIST_LATCHES = (LATCH_PITCH, LATCH_ROLL)
 ARMOUT_LATCHES = POSITN_LATCHES + WRIST_LATCHES
 INIT_MODE_WORD = 0x92  # Lab-pac INIT: ports A and B input, port C output (decision)
+
+
+class HazardWarning(UserWarning):
+    """A command the arm would suffer from (see :class:`Hazard`)."""
+
+
+@dataclass
+class Hazard:
+    """A hazardous command the host sent: what, to which joint, first when, how often."""
+
+    kind: str  # "positn_wrap" or "wrist_stall"
+    joint: str
+    first_t_s: float
+    first_code: int
+    message: str
+    count: int = 1
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return asdict(self)
+
+
+_DC_NAMES = ("body", "shoulder", "elbow")
 
 
 @dataclass
@@ -102,6 +148,8 @@ class Host:
         self.costs = costs if costs is not None else HostCosts()
         self._ppi = twin.labmaster.ppi
         self._lab = twin.labmaster
+        self.hazards: list[Hazard] = []
+        self._wrist_max: tuple[int, int] | None = None
 
     @property
     def now(self) -> float:
@@ -110,7 +158,51 @@ class Host:
 
     def wait(self, seconds: float) -> None:
         """Let simulated time pass (the host busy-waits or computes), ``seconds`` >= 0."""
+        if (
+            isinstance(seconds, bool)
+            or not isinstance(seconds, numbers.Real)
+            or not (math.isfinite(seconds) and seconds >= 0)
+        ):
+            raise ValueError(f"seconds must be a finite number >= 0, got {seconds!r}")
         self._twin.advance(seconds)
+
+    # --- hazards ----------------------------------------------------------------------
+    def _hazard(self, kind: str, joint: str, code: int, message: str) -> None:
+        for h in self.hazards:
+            if h.kind == kind and h.joint == joint:
+                h.count += 1
+                return
+        self.hazards.append(Hazard(kind, joint, self.now, int(code), message))
+        warnings.warn(message, HazardWarning, stacklevel=5)
+
+    def _wrist_limits(self) -> tuple[int, int]:
+        if self._wrist_max is None:
+            arm = self._twin.arm
+            hi = (arm.joint_range("pitch")[1], arm.joint_range("roll")[1])
+            self._wrist_max = tuple(int(c) for c in self._twin.wrist_codes_of(*hi))
+        return self._wrist_max
+
+    def _check_hazards(self, cmds: Sequence[int], latches: tuple[int, ...]) -> None:
+        for c, latch in zip(cmds, latches, strict=True):
+            if latch in POSITN_LATCHES and c > 2047:
+                name = _DC_NAMES[POSITN_LATCHES.index(latch)]
+                self._hazard(
+                    "positn_wrap", name, c,
+                    f"{name} code {c} is past 2047: the 12-bit register reads it as "
+                    f"{c - 4096}, a jump of the joint to the other end of its range",
+                )  # fmt: skip
+            elif latch in WRIST_LATCHES:
+                k = WRIST_LATCHES.index(latch)
+                top = self._wrist_limits()[k]
+                name = ("pitch", "roll")[k]
+                code = c - 4096 if c > 2047 else c
+                if not 0 <= code <= top:
+                    self._hazard(
+                        "wrist_stall", name, code,
+                        f"{name} target {code} is past the stop (0..{top}): the stepper would "
+                        "stall against it and lose steps; the wrist register no longer "
+                        "matches the joint",
+                    )  # fmt: skip
 
     # --- App. B assembly routines -----------------------------------------------------
     def init(self) -> None:
@@ -144,6 +236,8 @@ class Host:
             c & 0xFFF if type(c) is int and -2048 <= c <= 4095 else check_code(f"{name}[{i}]", c)
             for i, c in enumerate(cmds)
         ]
+        if latches is not POSITN_LATCHES or max(cmds) > 2047:  # POSITN's hot path: one max
+            self._check_hazards([int(c) for c in cmds], latches)
         write = self._ppi.write_word
         for code, latch in zip(codes, latches, strict=True):
             word = code | (latch << 12)

@@ -1,6 +1,7 @@
 """``tasrobot compile``: TRIM and SMOOTH a recording into a job (§7.2c, ch. 6).
 
-    tasrobot compile FILE.DAT [--wrist K|A] [--out BUFFER.JOB] [--thesis-precision] [--json]
+    tasrobot compile FILE.DAT [--wrist K|A] [--out BUFFER.JOB] [--thesis-precision]
+                     [--overwrite] [--json]
 
 TRIM (duplicates dropped, sections of 2 or >= 5 points, the cyclic flag) writes
 ``FILE.TRM`` beside the recording, which is left as LEARN wrote it; SMOOTH plans every
@@ -9,12 +10,19 @@ asymmetric limits and the wrist time) and writes the job in BUFFER.JOB's layout
 (``--out``, default ``BUFFER.JOB`` beside the recording). ``--wrist K`` keeps every
 wrist point, ``A`` only those at the grip points. ``--thesis-precision`` writes the real
 fields E12.5 as SMOOTH did (default E25.17; see :mod:`controllers.jobfile`).
+
+Both outputs are checked before the work: an existing ``.TRM`` or job needs
+``--overwrite``, and neither may be the recording itself. The table gives each section's
+largest spline overshoot per joint (how far the planned path swings past the points
+between which it moves, in codes and % of that step); a planned path that leaves a
+joint's range is refused (exit 2, naming the section and the joint).
 """
 
 from __future__ import annotations
 
 import argparse
 
+from controllers.compiler import section_overshoots
 from controllers.replay import compile_recording
 from tasrobot.output import print_json
 
@@ -32,6 +40,7 @@ def register(subparsers) -> None:
     p.add_argument("--wrist", choices=("K", "A"), default="K", help="wrist mode (default K)")
     p.add_argument("--out", default=None, help="job file (default BUFFER.JOB beside it)")
     p.add_argument("--thesis-precision", action="store_true", help="E12.5 reals as SMOOTH")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing job or .TRM file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -42,9 +51,12 @@ def run(args) -> int:
         wrist_mode=args.wrist,
         job_path=args.out,
         precision="thesis" if args.thesis_precision else "full",
+        overwrite=args.overwrite,
     )
     out = {"job": str(path), "trim": report.to_dict(), **job.to_dict()}
     out["section_times_s"] = [float(s.times_ms.sum()) / 1000.0 for s in job.sections]
+    overshoots = section_overshoots(job)
+    out["overshoot"] = [o.to_dict() for o in overshoots]
     if args.json:
         print_json(out)
         return 0
@@ -54,8 +66,18 @@ def run(args) -> int:
         f"trim           {report.n_original} sets, {report.n_deleted} repeated dropped, "
         f"{report.n_inserted} inserted -> {report.n_sets}"
     )
-    print(" section  points  gripper   time (s)")
+    print(
+        " section  points  gripper   time (s)   overshoot, codes (% of step): body/shoulder/elbow"
+    )
     for k, sec in enumerate(job.sections, start=1):
-        print(f"{k:8d}{sec.n_points:8d}{sec.gripper:9d}{out['section_times_s'][k - 1]:11.3f}")
+        o = overshoots[k - 1]
+        cells = "  ".join(
+            f"{c:.1f}" + (f" ({p:.0f} %)" if p is not None and c >= 0.05 else "")
+            for c, p in zip(o.overshoot_codes, o.overshoot_pct_of_step, strict=True)
+        )
+        print(
+            f"{k:8d}{sec.n_points:8d}{sec.gripper:9d}{out['section_times_s'][k - 1]:11.3f}"
+            f"   {cells}"
+        )
     print(f"path time      {job.duration_s:.2f} s")
     return 0

@@ -1,12 +1,16 @@
 """``tasrobot d2c``: ZOH discrete-to-continuous conversion of any discrete model (§4.6, App. C).
 
-    tasrobot d2c --num B... --den A... --dt T [--integrator] [--json]
+    tasrobot d2c --num B... --den A... --dt T [--integrator [--integrator-tol E]] [--json]
 
 ``--num``/``--den`` are the coefficients of G(z) in descending powers of z (as
 python-control). The conversion is the matrix logarithm of
 :func:`identification.d2c.d2c`; ``--integrator`` takes the real pole nearest z = 1 as
-exactly 1. When the result has a pole at s = 0 and is third order, the thesis's form
-k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
+exactly 1, and refuses (exit 2) when that pole is farther than ``--integrator-tol``
+(default 0.02) from z = 1 or is not real: a pole that far is not a drifting integrator
+but a real dynamic (a stable pole at z = 0.98 is a time constant of 1 s at T = 0.02 s,
+slower than any of the joints' T3, T4) or an unstable one (z = 2), and snapping it would
+invent an integrator the data does not show. When the result has a pole at s = 0 and
+is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
 """
 
 from __future__ import annotations
@@ -19,7 +23,10 @@ import numpy as np
 from identification import d2c as conv
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "INTEGRATOR_TOL", "check_integrator_pole"]
+
+#: Default tolerance of ``--integrator``: the pole to snap must be within this of z = 1.
+INTEGRATOR_TOL = 0.02
 
 
 def register(subparsers) -> None:
@@ -35,6 +42,10 @@ def register(subparsers) -> None:
     p.add_argument(
         "--integrator", action="store_true", help="take the real pole nearest z = 1 as 1"
     )
+    p.add_argument(
+        "--integrator-tol", type=float, default=INTEGRATOR_TOL, metavar="E",
+        help="largest |z - 1| of the pole --integrator may snap, 0 < E < 1",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -49,10 +60,35 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
     return " ".join(terms)
 
 
-def convert(num, den, dt: float, integrator: bool = False) -> dict:
+def check_integrator_pole(den, tol: float = INTEGRATOR_TOL) -> complex:
+    """The pole nearest z = 1 of ``den``, or ValueError if it is not real or not within ``tol``."""
+    if not 0.0 < tol < 1.0:
+        raise ValueError(f"--integrator-tol must be in (0, 1), got {tol}")
+    poles = np.roots(np.asarray(den, dtype=float))
+    if poles.size == 0:
+        raise ValueError("--integrator needs a model with at least one pole")
+    p = poles[int(np.argmin(np.abs(poles - 1.0)))]
+    if abs(p.imag) > 1e-9 * max(1.0, abs(p)):
+        raise ValueError(f"--integrator: the pole nearest z = 1 ({p:.6g}) is not real")
+    if abs(p.real - 1.0) > tol:
+        raise ValueError(
+            f"--integrator: the real pole nearest z = 1 is z = {p.real:.6g}, "
+            f"|z - 1| = {abs(p.real - 1.0):.3g} > {tol:g} (--integrator-tol); it is not an "
+            "integrator, convert without --integrator"
+        )
+    return complex(p)
+
+
+def convert(
+    num, den, dt: float, integrator: bool = False, integrator_tol: float = INTEGRATOR_TOL
+) -> dict:
     """The conversion as a JSON-ready dict: ``num``, ``den`` and, when defined, ``thesis_form``."""
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+        raise ValueError("--num and --den must be finite numbers")
+    if integrator:
+        check_integrator_pole(den, integrator_tol)
     g = control.tf(list(num), list(den), dt)
     gc = conv.d2c(g, integrator=integrator)
     out = {
@@ -69,7 +105,7 @@ def convert(num, den, dt: float, integrator: bool = False) -> dict:
 
 
 def run(args) -> int:
-    out = convert(args.num, args.den, args.dt, args.integrator)
+    out = convert(args.num, args.den, args.dt, args.integrator, args.integrator_tol)
     if args.json:
         print_json(out)
         return 0

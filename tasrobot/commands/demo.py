@@ -46,7 +46,10 @@ def register(subparsers) -> None:
         action="store_true",
         help="shorter experiments and three replay cycles (for tests and a first look)",
     )
-    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.add_argument(
+        "--overwrite", "--force", dest="overwrite", action="store_true",
+        help="replace --out if it exists (a file named demo.rrd is always regenerated)",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -60,13 +63,18 @@ def _stages(text: str) -> list[str]:
 
 
 def run(args) -> int:
+    from twin.files import claim
+
+    stages = _stages(args.stages)
+    overwrite = args.overwrite or Path(args.out).name == "demo.rrd"
+    with claim(args.out, overwrite=overwrite, what="--out recording") as target:
+        return _run(args, stages, target)
+
+
+def _run(args, stages: list[str], target) -> int:
     from tasrobot.progress import Progress
     from twin.viz import Recording
 
-    stages = _stages(args.stages)
-    out = Path(args.out)
-    if out.exists() and not args.force and out.name != "demo.rrd":
-        raise FileExistsError(f"{out} exists; pass --force to overwrite it")
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     summary: dict = {"stages": stages}
     results: dict = {}  # what one stage hands to the next (the identified models)
@@ -79,7 +87,7 @@ def run(args) -> int:
             summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
         summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
 
-    path = rec.save(out)
+    path = rec.save(target.path, overwrite=target.overwrite)
     summary["recording"] = str(path.resolve())
     summary["wall_s"] = round(time.perf_counter() - wall0, 3)
     summary["sim_time_s"] = round(rec.end_time, 3)

@@ -12,12 +12,14 @@ continuous models, the fit, and the twin's own linearised model beside the thesi
 (labelled ``thesis``). Defaults are §4.7's settings for the joint. ``--rrd`` writes a
 Rerun recording (excitation, measured and modelled outputs, equation and output errors,
 parameter histories as Fig. 4.7-1, P's diagonal); ``--record`` saves the experiment record
-(:mod:`identification.record`; an existing file needs ``--overwrite``).
+(:mod:`identification.record`). An existing ``--record`` or ``--rrd`` file needs
+``--overwrite``; both are checked (and locked against a second run) before the experiment.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 from tasrobot.output import json_ready, print_json, progress_enabled
@@ -84,7 +86,9 @@ def register(subparsers) -> None:
         metavar="FILE",
         help="save the experiment record (.npz)",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --record")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --record or --rrd file"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)  # fmt: skip
 
@@ -140,15 +144,26 @@ def _print_table(d: dict) -> None:
 
 def run(args) -> int:
     from identification.experiment import thesis_settings
-    from identification.workflow import identify_joint, log_to_recording
-    from twin.system import Twin
+    from twin.files import claim
 
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
-    if args.record is not None and args.record.exists() and not args.overwrite:
-        raise FileExistsError(f"{args.record} exists; pass --overwrite to replace it")
+    with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
+        for flag in ("record", "rrd"):
+            path = getattr(args, flag)
+            if path is not None:
+                files.enter_context(claim(path, overwrite=args.overwrite, what=f"--{flag} file"))
+        if args.record is not None and args.rrd is not None and args.record == args.rrd:
+            raise ValueError("--record and --rrd name the same file")
+        return _run(args, settings)
+
+
+def _run(args, settings) -> int:
+    from identification.workflow import identify_joint, log_to_recording
+    from twin.system import Twin
+
     bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
     twin = Twin()
     try:
@@ -165,7 +180,7 @@ def run(args) -> int:
 
         rec = Recording()
         log_to_recording(result, rec)
-        rec.save(args.rrd)
+        rec.save(args.rrd, overwrite=args.overwrite)
     d = json_ready(result.to_dict())
     if args.json:
         print_json(d)

@@ -1,6 +1,6 @@
 """``tasrobot replay``: run a compiled job on the twin with GO and measure it (§7.2d, Fig. 8-1).
 
-    tasrobot replay JOB [--cycles N] [--dwell S] [--rrd FILE] [--json]
+    tasrobot replay JOB [--cycles N] [--dwell S] [--rrd FILE] [--overwrite] [--json]
 
 A fresh twin is ALIGNed (the initializing stage), GO brings the arm to the start with
 SELFADJ and repeats the job ``N`` times (default 5; a non-cyclic job runs once). The
@@ -8,16 +8,22 @@ summary gives, per DC joint (body, shoulder, elbow), the largest goal-point erro
 cycle-to-cycle repeatability (RMS, cycles 2..N) and the largest tracking error during
 motion, plus the wrist registers at the goal points, the gripper events and whether
 the twin reported string damage. ``--rrd`` saves a Rerun recording (3D arm, planned
-against executed joints, goal and gripper markers, wrist registers, string tension).
+against executed joints, goal and gripper markers, wrist registers, string tension); an
+existing file needs ``--overwrite`` and is checked before the replay starts. The
+repeatability needs at least three cycles (cycles 2..N); with fewer, or a non-cyclic
+job, it shows ``-``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 
+from controllers.jobfile import read_job
 from controllers.replay import replay
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
+from twin.files import claim
 
 __all__ = ["register", "run"]
 
@@ -30,32 +36,47 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
-    p.add_argument("--cycles", type=int, default=5, help="repetitions, >= 1 (default 5)")
+    p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
     p.add_argument(
-        "--dwell", type=float, default=6.0, help="dwell at goal points, s (default 6; 0 = GO)"
-    )
+        "--dwell", type=float, default=6.0,
+        help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
+    )  # fmt: skip
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
-    return f"{name:28s}" + "".join(fmt.format(v) for v in values)
+    """One table row; a value that is not a number (None, NaN) shows as ``-``."""
+    cells = []
+    for v in values:
+        ok = isinstance(v, int | float) and math.isfinite(v)
+        cells.append(fmt.format(v) if ok else f"{'-':>10s}")
+    return f"{name:28s}" + "".join(cells)
 
 
 def run(args) -> int:
-    if args.cycles < 1:
-        raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
-    if not args.dwell >= 0:
-        raise ValueError(f"--dwell must be >= 0 s, got {args.dwell}")
+    if not 1 <= args.cycles <= 1000:
+        raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
+    if not 0 <= args.dwell <= 60:
+        raise ValueError(f"--dwell must be in 0..60 s, got {args.dwell}")
+    job = read_job(args.job)
+    if args.rrd is None:
+        return _run(args, job, None)
+    with claim(args.rrd, overwrite=args.overwrite, reads=[args.job], what="--rrd recording") as t:
+        return _run(args, job, t)
+
+
+def _run(args, job, rrd_target) -> int:
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     with bar:
         result, twin = replay(
-            args.job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
+            job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
         )
     s = result.summary.to_dict()
-    if args.rrd:
-        s["rrd"] = str(result.save_rrd(args.rrd, twin.arm.model))
+    if rrd_target is not None:
+        s["rrd"] = str(result.save_rrd(rrd_target.path, twin.arm.model, overwrite=args.overwrite))
     if args.json:
         print_json(s)
         return 0
@@ -73,6 +94,8 @@ def run(args) -> int:
     for e in s["gripper_events"]:
         print(f"                            {e}")
     print(f"string damage               {'YES' if s['damage'] else 'no'}")
+    for h in s["hazards"]:
+        print(f"hazard                      {h}")
     print(
         f"commands                    {s['n_commands']} sets, "
         f"{s['command_sets_per_s']:.0f}/s wall, real-time factor {s['realtime_factor']:.2f}"

@@ -5,13 +5,19 @@
 A scripted operator (:mod:`controllers.operator`; format in its docstring, example in
 ``examples/pick_and_place.session``) moves the twin's teach arm and presses GRIP, MEM
 and ESC while OPFILE and LEARN run on the host. The recording is written in LEARN's
-``(I5,5I10,I5)`` records; an existing file is replaced only with ``--overwrite`` (or
-the session's ``answer overwrite yes``).
+``(I5,5I10,I5)`` records. The session is checked first (angles within the joints'
+ranges, an ``esc`` to end LEARN; errors name the session file and line). An existing
+recording (or an OPFILE name file ``NAME.JOB`` naming another recording) is replaced
+only with ``--overwrite``, and then only if the session's answer to OPFILE's question
+(``answer overwrite``, yes when absent) is yes; the recording is written beside the
+target and renamed into place, so an error leaves the old file as it was (Ctrl-C keeps
+the sets taught so far). Exit 2 when LEARN recorded fewer than two sets.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 from controllers.replay import teach
 from tasrobot.output import print_json
@@ -29,7 +35,9 @@ def register(subparsers) -> None:
     )
     p.add_argument("session", help="session file of timed teach-arm poses and switch presses")
     p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing recording and NAME.JOB"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -40,13 +48,21 @@ def run(args) -> int:
         result, _ = teach(
             args.session,
             args.out,
-            overwrite=True if args.overwrite else None,
+            overwrite=args.overwrite,
             progress=lambda n, _total: bar.set(n),
         )
     out = result.to_dict()
+    code = 0
+    if result.status == "not_enough":
+        print(
+            f"tasrobot teach: error: {args.session}: LEARN recorded {result.n_taught} set(s); "
+            "a job needs at least 2 (press mem or grip at two poses)",
+            file=sys.stderr,
+        )
+        code = 2
     if args.json:
         print_json(out)
-        return 0 if result.status in ("done", "full") else 1
+        return code
     print(f"recording      {out['path']}")
     print(f"status         {out['status']}")
     print(f"sets taught    {out['n_taught']}")
@@ -57,4 +73,4 @@ def run(args) -> int:
     print("   #      body  shoulder     elbow     pitch      roll  grip")
     for i, s in enumerate(out["sets"], start=1):
         print(f"{i:4d}" + "".join(f"{v:10d}" for v in s[:5]) + f"{s[5]:6d}")
-    return 0 if result.status in ("done", "full") else 1
+    return code

@@ -172,15 +172,24 @@ def compile_recording(
         claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy") as t_trm,
         claim(out, overwrite=overwrite, reads=reads, what="job file") as t_job,
     ):
-        rec = read_recording(recording)
+        sets, report, job = _trim_and_smooth(recording, wrist_mode)
+        write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+        write_job(t_job.path, job, precision=precision, overwrite=overwrite)
+    return job, report, out
+
+
+def _trim_and_smooth(recording: Path, wrist_mode: str) -> tuple[np.ndarray, TrimReport, Job]:
+    """Read, TRIM, SMOOTH and range-check; every refusal names the recording."""
+    rec = read_recording(recording)
+    try:
         sets, report = trim_sets(rec.sets)
         job, _ = smooth_sets(
             sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode
         )
         check_path_range(job)
-        write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
-        write_job(t_job.path, job, precision=precision, overwrite=overwrite)
-    return job, report, out
+    except ValueError as exc:
+        raise ValueError(f"{recording}: {exc}") from None
+    return sets, report, job
 
 
 def _same_path(a: Path, b: Path) -> bool:

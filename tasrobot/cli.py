@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -79,6 +80,16 @@ def _error(command: str | None, exc: BaseException) -> int:
     return 2
 
 
+def _refuse_empty(args: argparse.Namespace) -> None:
+    """An empty argument (``--out ''``, a blank file name) is bad input, not the folder ``.``."""
+    for name, value in vars(args).items():
+        if isinstance(value, str | os.PathLike) and str(value).strip() == "":
+            flag = (
+                name if name in ("session", "recording", "job") else "--" + name.replace("_", "-")
+            )
+            raise ValueError(f"{flag}: the value is empty")
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Warnings as one line each (``tasrobot: warning: ...``), never a source excerpt."""
     print(f"tasrobot: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
@@ -99,6 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return 2
+        _refuse_empty(args)
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print("\ntasrobot: interrupted", file=sys.stderr)

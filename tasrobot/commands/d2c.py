@@ -10,7 +10,8 @@ exactly 1, and refuses (exit 2) when that pole is farther than ``--integrator-to
 but a real dynamic (a stable pole at z = 0.98 is a time constant of 1 s at T = 0.02 s,
 slower than any of the joints' T3, T4) or an unstable one (z = 2), and snapping it would
 invent an integrator the data does not show. When the result has a pole at s = 0 and
-is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
+is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))
+(eq. 5.1-1) is printed as well.
 """
 
 from __future__ import annotations

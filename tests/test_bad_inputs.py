@@ -1,0 +1,104 @@
+"""The bad-input corpus (``tests/data/bad/``): each file, the error it must give, nothing changed.
+
+Every file is run through ``tasrobot`` (in process, through :func:`tasrobot.cli.main`):
+exit 2, one line on stderr naming the file (and the line, where there is one) with the
+expected problem, no traceback, and every file in the working folder byte-identical
+afterwards with no file added (no ``.TRM``, job, recording, temporary or lock).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from tasrobot.cli import main
+
+BAD = Path(__file__).parent / "data" / "bad"
+
+#: file -> (command, the error's text after "FILE, line N: " as a regex; line None = no line)
+CORPUS: dict[str, tuple[str, int | None, str]] = {
+    # recordings (compile)
+    "letters.DAT": ("compile", 1, r"record is 15 columns"),
+    "shoulder_99999999.DAT": ("compile", 2, r"shoulder code 99999999 is outside .* -2048\.\.2047"),
+    "gripper_99999.DAT": ("compile", 2, r"gripper code 99999 is outside .* 0\.\.2047"),
+    "pitch_300.DAT": ("compile", 2, r"pitch code 300 is outside .* 0\.\.242"),
+    "negative_roll.DAT": ("compile", 1, r"roll code -1 is outside .* 0\.\.450"),
+    "blank_between.DAT": ("compile", 2, r"blank line between records"),
+    "empty.DAT": ("compile", 1, r"no data sets"),
+    "long_line.DAT": ("compile", 1, r"at most 60"),
+    "short_line.DAT": ("compile", 1, r"six fields need 56 to 60"),
+    "binary.DAT": ("compile", 1, r"not a text file"),
+    "utf16.DAT": ("compile", 1, r"not a text file .*UTF-16"),
+    "latin1.DAT": ("compile", 4, r"not UTF-8 text"),
+    "bad_flag.DAT": ("compile", 1, r"cyclic flag is not a Fortran logical"),
+    "one_set.DAT": ("compile", None, r"a job needs at least 2 data sets"),
+    "all_same.DAT": ("compile", None, r"fewer than 2 remain"),
+    "overshoot_past_stop.DAT": (
+        "compile",
+        None,
+        r"section 1, body: the planned path reaches -20\d\d\.\d codes, outside .*-2048\.\.2047",
+    ),
+    # jobs (replay)
+    "start_out_of_range.JOB": ("replay", 3, r"body code 5000 is outside"),
+    "gripper_99999.JOB": ("replay", 5, r"gripper code 99999 is outside"),
+    "wrist_999.JOB": ("replay", 7, r"pitch code 999 is outside"),
+    "inf_coef.JOB": ("replay", 11, r"not finite: '1E999'"),
+    "knot_out_of_range.JOB": ("replay", 26, r"point 2: body at 99999\.0 codes is outside"),
+    "truncated.JOB": ("replay", 21, r"file ends where"),
+    "zero_time.JOB": ("replay", 26, r"segment time <= 0 ms"),
+    "three_points.JOB": ("replay", 6, r"3 points; allowed 2 or 5\.\.200"),
+    "start_grip_2.JOB": ("replay", 4, r"start gripper state must be 0 or 1"),
+    "bad_logical.JOB": ("replay", 2, r"CYCLIC is not a Fortran logical"),
+    "binary.JOB": ("replay", 1, r"not a text file"),
+    "nan_time.JOB": ("replay", 23, r"is not a number: 'NaN'"),
+    # sessions (teach)
+    "angle_out_of_range.session": ("teach", 3, r"body = 170 deg is outside .*-135\.\.135"),
+    "pitch_out_of_range.session": ("teach", 2, r"pitch = 200 deg is outside"),
+    "no_esc.session": ("teach", 4, r"never presses esc"),
+    "bad_time.session": ("teach", 2, r"event time is not a number"),
+    "decreasing_time.session": ("teach", 3, r"must not decrease"),
+    "utf16.session": ("teach", 1, r"not a text file"),
+    "unknown_joint.session": ("teach", 2, r"joint must be one of"),
+    "nan_angle.session": ("teach", 1, r"body must be finite"),
+}
+
+
+def _argv(command: str, path: Path, work: Path) -> list[str]:
+    if command == "compile":
+        return ["compile", str(path)]
+    if command == "replay":
+        return ["replay", str(path), "--cycles", "1", "--rrd", str(work / "r.rrd")]
+    return ["teach", str(path), "--out", str(work / "TAUGHT.DAT")]
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_every_corpus_file_is_in_the_table() -> None:
+    files = {p.name for p in BAD.iterdir() if p.name != "README.md"}
+    assert files == set(CORPUS)
+
+
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_bad_file_gives_its_error_and_changes_nothing(name, tmp_path, capsys) -> None:
+    command, line, problem = CORPUS[name]
+    work = tmp_path / "work"
+    work.mkdir()
+    path = work / name
+    shutil.copyfile(BAD / name, path)
+    (work / "KEEP.TXT").write_bytes(b"a file of the user's\n")
+    before = _snapshot(work)
+    code = main(_argv(command, path, work))
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"tasrobot {command}: error: ")
+    where = f"{path}, line {line}: " if line is not None else f"{path}: "
+    assert where in last, last
+    assert re.search(problem, last), last
+    assert _snapshot(work) == before

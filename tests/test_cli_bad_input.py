@@ -1,0 +1,132 @@
+"""Every ``tasrobot`` command on a bad input, as a user runs it: a subprocess in a folder of files.
+
+Each run must exit 2 with one ``tasrobot CMD: error: ...`` line, print no traceback,
+and leave every file that was there byte-identical with none added (no temporary, no
+lock). Then the things only a real process shows: two runs that want the same
+recording (the second is refused at its start, naming ``--overwrite`` or the lock, and
+the first one's file survives), and Ctrl-C while the command is still loading (exit 130).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controllers.jobfile import Recording, write_recording
+
+EXE = [sys.executable, "-c", "import sys; from tasrobot.cli import main; sys.exit(main())"]
+SESSION = """answer overwrite yes
+0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90
+0.5 mem 0.3
+1.0 move 1.0 body=15
+2.3 mem 0.3
+2.8 esc
+"""
+
+#: command -> (argv after "tasrobot", what the error line must contain)
+BAD_RUNS = {
+    "demo": (["demo", "--stages", "exercise", "--out", "MINE.rrd"], "--overwrite"),
+    "info": (["info", "--positions", "1"], "--positions"),
+    "step": (["step", "--joint", "body", "--rrd", "MINE.rrd"], "--overwrite"),
+    "identify": (["identify", "--joint", "body", "--record", "REC.npz"], "--overwrite"),
+    "d2c": (["d2c", "--num", "1", "--den", "1", "-2", "--dt", "0.1", "--integrator"], "z = 2"),
+    "design": (["design", "--joint", "body", "--gain", "-5", "--no-twin"], "gain"),
+    "teach": (["teach", "yes.session", "--out", "PICK.DAT"], "--overwrite"),
+    "compile": (["compile", "PICK.DAT", "--out", "PICK.DAT", "--overwrite"], "being read"),
+    "replay": (["replay", "BUFFER.JOB", "--rrd", "MINE.rrd"], "--overwrite"),
+    "bench": (["bench", "--only", "nothing"], "--only"),
+}
+
+
+def _folder(tmp_path: Path) -> Path:
+    work = tmp_path / "lab"
+    work.mkdir()
+    sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
+    write_recording(work / "PICK.DAT", Recording(sets))
+    (work / "yes.session").write_text(SESSION)
+    (work / "MINE.rrd").write_bytes(b"a recording the user keeps")
+    (work / "REC.npz").write_bytes(b"an identification record")
+    (work / "NAME.JOB").write_text("PICK.DAT\n")
+    from controllers.replay import compile_recording
+
+    compile_recording(work / "PICK.DAT")
+    return work
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def _run(argv, cwd, timeout=120) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    return subprocess.run(
+        [*EXE, *argv], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+    )
+
+
+def test_every_command_has_a_bad_run() -> None:
+    from tasrobot.cli import COMMANDS
+
+    assert set(BAD_RUNS) == set(COMMANDS)
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    return _folder(tmp_path_factory.mktemp("cli"))
+
+
+@pytest.mark.parametrize("command", sorted(BAD_RUNS))
+def test_bad_input_exits_2_without_traceback_and_changes_no_file(lab, command) -> None:
+    argv, needle = BAD_RUNS[command]
+    before = _snapshot(lab)
+    done = _run(argv, lab)
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr + done.stdout
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"tasrobot {command}: error: ") and needle in last, last
+    assert _snapshot(lab) == before
+
+
+def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:
+    argv = ["step", "--joint", "elbow", "--duration", "60", "--rrd", "SAME.rrd", "--json"]
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    first = subprocess.Popen([*EXE, *argv], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL)
+    lock = tmp_path / ".SAME.rrd.lock"
+    t0 = time.monotonic()
+    while not lock.exists() and first.poll() is None and time.monotonic() - t0 < 60:
+        time.sleep(0.05)
+    assert lock.exists(), "the first run never claimed its recording"
+    t1 = time.monotonic()
+    second = _run([*argv, "--overwrite"], tmp_path)
+    refused_after_s = time.monotonic() - t1
+    assert first.wait(timeout=120) == 0
+    assert second.returncode == 2 and "being written by another run" in second.stderr
+    assert "Traceback" not in second.stderr
+    # refused at its start, not after its own experiment (a step test of 60 s simulated)
+    assert first.returncode == 0 and refused_after_s < (time.monotonic() - t0)
+    assert (tmp_path / "SAME.rrd").stat().st_size > 1000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["SAME.rrd"]
+
+
+def test_ctrl_c_while_loading_exits_130_without_traceback(tmp_path) -> None:
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    proc = subprocess.Popen(
+        [*EXE, "step", "--joint", "body", "--duration", "10"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(0.6)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err

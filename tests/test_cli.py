@@ -53,3 +53,44 @@ def test_bench_json_reports_the_physical_ratio(capsys):
     with pytest.raises(ValueError, match="--only"):
         args.func(args)
     assert main(["bench", "--only", "nothing"]) == 2
+
+
+def test_d2c_integrator_refuses_a_pole_far_from_one(capsys):
+    # the unstable pole z = 2 must not become an integrator (it printed 10/s)
+    assert main(["d2c", "--num", "1", "--den", "1", "-2", "--dt", "0.1", "--integrator"]) == 2
+    err = capsys.readouterr().err
+    assert "z = 2" in err and "--integrator-tol" in err
+    assert main(["d2c", "--num", "1", "--den", "1", "-0.9", "--dt", "0.1", "--integrator"]) == 2
+    capsys.readouterr()
+    # a pole within the tolerance of z = 1 is an integrator: 1/(z - 1) at T is (1/T)/s
+    code = main(["d2c", "--num", "1", "--den", "1", "-0.999", "--dt", "0.1", "--integrator"])
+    assert code == 0 and "+10" in capsys.readouterr().out
+    argv = ["d2c", "--num", "1", "--den", "1", "-0.9", "--dt", "0.1", "--integrator"]
+    assert main([*argv, "--integrator-tol", "0.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["den"][-1] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("name", "needles"),
+    [
+        ("step", ["0.5..60", "default 6", "|V| <= 9.99", "--overwrite"]),
+        ("replay", ["1..1000", "default 5", "0..60 s", "--overwrite"]),
+        ("compile", ["default K", "--overwrite"]),
+        ("d2c", ["(default: 0.02)"]),
+        ("identify", ["0 < D <= 1", "(default 1)", "--overwrite"]),
+        ("demo", ["--overwrite", "default demo.rrd"]),
+        ("teach", ["--overwrite"]),
+    ],
+)
+def test_help_shows_ranges_and_defaults(name, needles, capsys):
+    with pytest.raises(SystemExit):
+        main([name, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for needle in needles:
+        assert needle in text, needle
+
+
+def test_every_error_is_one_line_and_warnings_too(capsys):
+    assert main(["replay", "no/such/BUFFER.JOB"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"tasrobot replay: error: file {'no/such/BUFFER.JOB'!r} does not exist"]

@@ -81,3 +81,110 @@ def test_compile_table_and_errors(tmp_path, capsys) -> None:
     bad.write_text("    1      -2x0\n")
     with pytest.raises(ValueError, match="BAD.DAT, line 1"):
         _run(["compile", str(bad)], capsys)
+
+
+def _main(argv, capsys):
+    from tasrobot.cli import main
+
+    code = main(argv)
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    return code, out
+
+
+@pytest.fixture(scope="module")
+def two_point_job(tmp_path_factory):
+    work = tmp_path_factory.mktemp("job")
+    sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0]])
+    write_recording(work / "LINE.DAT", Recording(sets))
+    from controllers.replay import compile_recording
+
+    compile_recording(work / "LINE.DAT")
+    return work / "BUFFER.JOB"
+
+
+@pytest.mark.parametrize("cycles", ["1", "2"])
+def test_replay_table_of_a_short_or_non_cyclic_job_and_its_recording(
+    two_point_job, tmp_path, capsys, cycles
+):
+    rrd = tmp_path / "line.rrd"
+    argv = ["replay", str(two_point_job), "--cycles", cycles, "--dwell", "0.5", "--rrd", str(rrd)]
+    code, out = _main(argv, capsys)
+    assert code == 0, out.err
+    row = next(line for line in out.out.splitlines() if line.startswith("repeatability"))
+    assert row.split()[-3:] == ["-", "-", "-"]  # needs cycles 2..N of a cyclic job
+    assert rrd.stat().st_size > 1000
+
+
+def test_compile_refuses_to_overwrite_or_to_write_onto_its_recording(tmp_path, capsys) -> None:
+    dat = tmp_path / "SELF.DAT"
+    sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
+    write_recording(dat, Recording(sets))
+    original = dat.read_bytes()
+    code, out = _main(["compile", str(dat), "--out", str(dat), "--overwrite"], capsys)
+    assert code == 2 and "being read" in out.err and dat.read_bytes() == original
+    assert _main(["compile", str(dat)], capsys)[0] == 0
+    job = (tmp_path / "BUFFER.JOB").read_bytes()
+    trm = (tmp_path / "SELF.TRM").read_bytes()
+    code, out = _main(["compile", str(dat), "--wrist", "A"], capsys)
+    assert code == 2 and "--overwrite" in out.err
+    assert (tmp_path / "BUFFER.JOB").read_bytes() == job
+    assert (tmp_path / "SELF.TRM").read_bytes() == trm
+    code, out = _main(["compile", str(tmp_path / "SELF.TRM"), "--overwrite"], capsys)
+    assert code == 2 and "being read" in out.err  # its .TRM would be itself
+    assert _main(["compile", str(dat), "--wrist", "A", "--overwrite"], capsys)[0] == 0
+    assert (tmp_path / "BUFFER.JOB").read_bytes() != job
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["BUFFER.JOB", "SELF.DAT", "SELF.TRM"]
+
+
+def test_teach_session_yes_does_not_replace_without_the_flag(tmp_path, capsys) -> None:
+    session = tmp_path / "yes.session"
+    session.write_text(SESSION.replace("answer overwrite no", "answer overwrite yes"))
+    out_file = tmp_path / "KEEP.DAT"
+    out_file.write_bytes(b"a recording taught yesterday\n")
+    code, out = _main(["teach", str(session), "--out", str(out_file)], capsys)
+    assert code == 2 and "--overwrite" in out.err
+    assert out_file.read_bytes() == b"a recording taught yesterday\n"
+    assert not (tmp_path / "NAME.JOB").exists()
+    # the flag and the session's yes: replaced; the session's no still refuses
+    assert _main(["teach", str(session), "--out", str(out_file), "--overwrite"], capsys)[0] == 0
+    assert len(out_file.read_text().splitlines()) == 2
+    session.write_text(SESSION)  # answer overwrite no
+    code, out = _main(["teach", str(session), "--out", str(out_file), "--overwrite"], capsys)
+    assert code == 2 and "answered no" in out.err
+
+
+def test_teach_error_later_in_the_session_leaves_the_old_recording(tmp_path, capsys) -> None:
+    out_file = tmp_path / "KEEP.DAT"
+    out_file.write_bytes(b"a recording taught yesterday\n")
+    bad = tmp_path / "late.session"
+    bad.write_text(SESSION + "3.0 move 1.0 elbow=80\n3.5 esc\n")  # elbow range is ±45°
+    code, out = _main(["teach", str(bad), "--out", str(out_file), "--overwrite"], capsys)
+    assert code == 2 and f"{bad}, line 7: elbow = 80 deg is outside" in out.err
+    assert out_file.read_bytes() == b"a recording taught yesterday\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["KEEP.DAT", "late.session"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["teach", "{s}", "--out", "{d}"],
+        ["teach", "{s}", "--out", ""],
+        ["compile", "{d}"],
+        ["compile", ""],
+        ["replay", "{d}"],
+        ["replay", "{j}", "--rrd", "{d}"],
+        ["replay", "{j}", "--rrd", ""],
+        ["step", "--joint", "body", "--rrd", "{d}"],
+        ["identify", "--joint", "body", "--rrd", "{d}"],
+        ["demo", "--stages", "exercise", "--out", "{d}"],
+    ],
+)
+def test_a_directory_or_an_empty_path_is_a_clean_error(two_point_job, tmp_path, capsys, argv):
+    session = tmp_path / "s.session"
+    session.write_text(SESSION)
+    fill = {"{s}": str(session), "{d}": str(tmp_path), "{j}": str(two_point_job)}
+    code, out = _main([fill.get(a, a) for a in argv], capsys)
+    assert code == 2
+    assert "directory" in out.err or "empty" in out.err, out.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.session"]

@@ -5,7 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.compiler import section_bounds, smooth, smooth_sets, trim, trim_sets
+from controllers.compiler import (
+    PathRangeError,
+    check_path_range,
+    section_bounds,
+    section_overshoots,
+    segment_extremes,
+    smooth,
+    smooth_sets,
+    trim,
+    trim_sets,
+)
 from controllers.jobfile import Recording, read_job, read_recording, write_recording
 
 
@@ -117,3 +127,61 @@ def test_smooth_refuses_untrimmed_and_bad_sections(tmp_path) -> None:
         smooth_sets(np.array([s(0, 0, 0), s(1, 0, 0)]), cyclic=False, wrist_mode="Z")
     with pytest.raises(ValueError, match="at least 2"):
         trim_sets(np.array([s(0, 0, 0)]))
+
+
+def _dense_extremes(coef, duration_ms, n=20001):
+    t = np.linspace(0.0, duration_ms, n)
+    x = np.polynomial.polynomial.polyval(t, coef)
+    return x.min(), x.max()
+
+
+def test_segment_extremes_match_dense_sampling_on_random_sections() -> None:
+    rng = np.random.default_rng(7)
+    pairs = overshooting = 0
+    for _ in range(40):
+        n = int(rng.integers(5, 9))
+        pts = np.zeros((n, 6), dtype=np.int64)
+        pts[:, :3] = rng.integers(-1500, 1500, (n, 3))
+        pts[:, 3:5] = (100, 150)
+        job, _ = smooth_sets(pts, cyclic=False)
+        for sec in job.sections:
+            for s in range(sec.coef.shape[0]):
+                for j in range(3):
+                    e = segment_extremes(sec.coef[s, j], sec.times_ms[s])
+                    lo, hi = _dense_extremes(sec.coef[s, j], sec.times_ms[s])
+                    assert e.low == pytest.approx(lo, abs=1e-3)
+                    assert e.high == pytest.approx(hi, abs=1e-3)
+                    pairs += 1
+                    overshooting += e.overshoot > 0.5
+    # the quartic-cubic-quartic splines overshoot often between points (§6.2b): measured
+    # here, about half of the segment-joint pairs of random sections of 5..8 points
+    assert 0.2 < overshooting / pairs < 0.8
+
+
+def test_a_joint_held_between_moves_swings_and_compile_reports_it() -> None:
+    # the shoulder is taught at 100 codes through the middle points, the others move
+    pts = np.array(
+        [
+            [0, 0, 0, 100, 150, 0],
+            [500, 100, 0, 100, 150, 0],
+            [1000, 100, 300, 100, 150, 0],
+            [1500, 100, -300, 100, 150, 0],
+            [0, 0, 0, 100, 150, 0],
+        ]
+    )
+    job, _ = smooth_sets(pts, cyclic=True)
+    (report,) = section_overshoots(job)
+    lo, hi = _dense_extremes(job.sections[0].coef[1, 1], job.sections[0].times_ms[1])
+    assert report.overshoot_codes[1] == pytest.approx(hi - 100.0, abs=1e-3)
+    assert report.overshoot_codes[1] > 10.0  # the hold at 100 is not a hold
+    assert report.overshoot_pct_of_step[1] is None  # no step in that segment
+    assert check_path_range(job) == [report]  # inside the range: reported, not refused
+
+
+def test_a_planned_path_past_the_stop_is_refused_naming_section_and_joint() -> None:
+    body = [-2040, -2040, -2040, -1900, -2040, -2040]
+    pts = np.array([[b, 0, 300 * min(k, 5 - k), 100, 150, 0] for k, b in enumerate(body)])
+    job, _ = smooth_sets(pts, cyclic=True)
+    assert all(min(s.knot_positions()[:, 0]) >= -2048 for s in job.sections)  # points inside
+    with pytest.raises(PathRangeError, match=r"section 1, body: .* -20[5-9]\d\.\d codes"):
+        check_path_range(job)

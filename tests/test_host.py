@@ -185,3 +185,42 @@ def test_timer_and_sweeps_through_the_host():
     h.wait(0.0065)
     assert t.labmaster.dac_codes[0] == 300
     h.introff()
+
+
+def test_positn_past_2047_wraps_and_is_reported_as_a_hazard():
+    from twin.host import HazardWarning
+
+    twin = Twin()
+    with pytest.warns(HazardWarning, match="body code 2048 .* -2048"):
+        twin.host.positn([2048, 0, 0])
+    # the board does what the 12-bit register holds: 0x800 is -2048, -10 V
+    assert twin.interface.registers[0] == 0x800
+    assert twin.interface.dac_voltage(0) == pytest.approx(-10.0, abs=1e-9)
+    twin.host.positn([2049, 0, 0])
+    (h,) = twin.host.hazards
+    assert (h.kind, h.joint, h.first_code, h.count) == ("positn_wrap", "body", 2048, 2)
+    twin.host.positn([2047, -2048, 0])
+    assert twin.host.hazards[0].count == 2  # in range: nothing new
+
+
+def test_wrist_target_past_the_stop_is_reported_as_a_stall():
+    from twin.host import HazardWarning
+
+    twin = Twin()
+    twin.host.stport()
+    twin.host.wrist([242, 450])  # the stops themselves are fine
+    assert twin.host.hazards == []
+    with pytest.warns(HazardWarning, match="pitch target 300 is past the stop"):
+        twin.host.wrist([300, 150])
+    with pytest.warns(HazardWarning, match="roll target -5"):
+        twin.host.armout([0, 0, 0, 100, -5])
+    assert [h.kind for h in twin.host.hazards] == ["wrist_stall", "wrist_stall"]
+
+
+@pytest.mark.parametrize("bad", ["1", True, -0.1, float("nan"), float("inf"), None])
+def test_wait_takes_only_seconds(bad):
+    twin = Twin()
+    t0 = twin.time
+    with pytest.raises(ValueError, match="seconds"):
+        twin.host.wait(bad)
+    assert twin.time == t0

@@ -153,3 +153,30 @@ def test_cli_table(capsys):
     assert _cli(["--joint", "elbow", "--volts", "3", "--open-loop", "--fixture"]) == 0
     out = capsys.readouterr().out
     assert "velocity constant slope/Q" in out and "0.956" in out
+
+
+def test_a_run_too_short_to_settle_is_flagged_not_reported(capsys):
+    # 1 s of the body's ~3 s rise: the pot still moves 16 % of the step in the last 0.5 s
+    short = run_step_test(joint="body", duration_s=1.0)
+    assert not short.settled and short.final_change_pct > 10.0
+    full = run_step_test(joint="body", duration_s=6.0)
+    assert full.settled and full.final_change_pct <= 2.0
+    assert _cli(["--joint", "body", "--duration", "1", "--json"]) == 0
+    import json
+
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["settled"] is False
+    assert doc["overshoot_pct"] is None and doc["steady_state_error_deg"] is None
+    assert _cli(["--joint", "body", "--duration", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "not settled" in out and "-73.7" not in out and "55.3" not in out
+
+
+def test_rrd_is_claimed_before_the_test_and_never_overwritten(tmp_path, capsys):
+    rrd = tmp_path / "mine.rrd"
+    rrd.write_bytes(b"keep")
+    with pytest.raises(FileExistsError, match="--overwrite"):
+        _cli(["--joint", "body", "--duration", "0.5", "--rrd", str(rrd)])
+    assert rrd.read_bytes() == b"keep"
+    assert _cli(["--joint", "body", "--duration", "0.5", "--rrd", str(rrd), "--overwrite"]) == 0
+    assert rrd.stat().st_size > 1000

@@ -542,7 +542,10 @@ def demo_stage(
         if progress is not None:
             progress(1.0, total)
         job, report, job_path = compile_recording(
-            rec_path, wrist_mode=wrist_mode, job_path=workdir / "BUFFER.JOB"
+            rec_path,
+            wrist_mode=wrist_mode,
+            job_path=workdir / "BUFFER.JOB",
+            trimmed_path=workdir / rec_path.with_suffix(".TRM").name,
         )
         out["compile"] = {**report.to_dict(), **job.to_dict()}
         if progress is not None:

@@ -185,8 +185,10 @@ def main() -> None:
         for joint in args.joints:
             text, rep = calibrate(joint, text, Path(d))
             print(joint, rep, flush=True)
-    if args.write:
-        XML.write_text(text)
+    if args.write:  # --write is the explicit flag; written whole, renamed into place
+        from twin.files import write_text
+
+        write_text(XML, text, overwrite=True, what="MJCF")
         print(f"wrote {XML}")
 
 

@@ -45,7 +45,13 @@ class Progress:
         self._draw(force=True)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, exc_type, *exc: object) -> None:
+        if exc_type is not None and self.enabled:  # an error or Ctrl-C: end the bar's line
+            if self._tty:  # only, so the message that follows stands on a line of its own
+                self.stream.write("\n")
+                self.stream.flush()
+            self.enabled = False
+            return
         self.close()
 
     def update(self, n: float = 1.0) -> None:

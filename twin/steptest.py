@@ -135,8 +135,11 @@ def run_step_test(
     if joint not in JOINTS:
         raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
     volts = float(volts)
-    if not (0.0 < abs(volts) <= 9.99):
-        raise ValueError(f"volts must be non-zero and within ±9.99 V, got {volts}")
+    if not (0.0 < abs(volts) <= 9.99) or round(abs(volts) * CODES_PER_VOLT) < 1:
+        raise ValueError(
+            f"volts must be at least one DAC code ({1 / CODES_PER_VOLT * 1e3:.2f} mV) and "
+            f"within ±9.99 V, got {volts}"
+        )
     if not 0.5 <= duration_s <= 60.0:
         raise ValueError(f"duration_s must be in 0.5..60 s, got {duration_s}")
     if not 0.0 < limit_v < 10.0:

@@ -108,14 +108,16 @@ def _print_table(d: dict) -> None:
     print("discrete model  G(z) = (B1 z^-1 + B2 z^-2 + B3 z^-3)/(1 - A1 z^-1 - A2 z^-2 - A3 z^-3)")
     print("  B = " + ", ".join(f"{v:.8f}" for v in b))
     print("  A = " + ", ".join(f"{v:.8f}" for v in a))
+    ref = d["refinement"]
     print(
-        f"  fit {d['fit_percent']:.2f} % (RLS before refinement {d['fit_percent_rls']:.2f} %); "
-        f"refinement moved θ by {d['refinement']['norm_change_percent']:.2f} % (norm), "
-        f"{d['refinement']['max_change_percent']:.1f} % (largest element)"
-    )
+        f"  fit {_fmt(d['fit_percent'], '{:.2f}')} % (RLS before refinement "
+        f"{_fmt(d['fit_percent_rls'], '{:.2f}')} %); refinement moved θ by "
+        f"{_fmt(ref['norm_change_percent'], '{:.2f}')} % (norm), "
+        f"{_fmt(ref['max_change_percent'], '{:.1f}')} % (largest element)"
+    )  # a value that is not a number (null in --json) prints as "-"
     if d["continuous_rls_error"]:
         print(f"  RLS model not convertible: {d['continuous_rls_error']}")
-    print(f"  free ARX output-error model: fit {d['fit_percent_arx_oe']:.2f} %")
+    print(f"  free ARX output-error model: fit {_fmt(d['fit_percent_arx_oe'], '{:.2f}')} %")
     if d["conversion_note"]:
         print(f"  note: {d['conversion_note']}")
     print("continuous model  k (b2 s^2 + b1 s + 1) / (s (T3 s + 1)(T4 s + 1))")

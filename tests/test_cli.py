@@ -94,3 +94,13 @@ def test_every_error_is_one_line_and_warnings_too(capsys):
     assert main(["replay", "no/such/BUFFER.JOB"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"tasrobot replay: error: file {'no/such/BUFFER.JOB'!r} does not exist"]
+
+
+def test_degenerate_numbers_are_refused_or_printed_not_tracebacks(capsys):
+    # below one DAC code the step is zero: it divided by zero
+    assert main(["step", "--joint", "body", "--volts", "1e-320"]) == 2
+    assert "one DAC code" in capsys.readouterr().err
+    # P0 = 1e-320: RLS never moves, its fit is NaN; the table printed None with :.2f
+    assert main(["identify", "--joint", "body", "--samples", "200", "--p0", "1e-320"]) == 0
+    out = capsys.readouterr().out
+    assert "RLS before refinement" in out

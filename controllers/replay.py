@@ -128,6 +128,8 @@ def teach(
     """
     ses = read_session(session)
     out = Path(out)
+    if out.exists() and _same_path(out, Path(session)):
+        raise FileRefusedError(f"recording {str(out)!r} is the session being read; choose another")
     twin = twin if twin is not None else _new_twin()
     check_session(ses, twin)
     consent = ses.answer("overwrite", "yes") == "yes"

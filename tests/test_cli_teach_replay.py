@@ -188,3 +188,12 @@ def test_a_directory_or_an_empty_path_is_a_clean_error(two_point_job, tmp_path, 
     assert code == 2
     assert "directory" in out.err or "empty" in out.err, out.err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.session"]
+
+
+def test_teach_never_writes_onto_its_session(tmp_path, capsys) -> None:
+    session = tmp_path / "yes.session"
+    session.write_text(SESSION.replace("answer overwrite no", "answer overwrite yes"))
+    before = session.read_bytes()
+    code, out = _main(["teach", str(session), "--out", str(session), "--overwrite"], capsys)
+    assert code == 2 and "session being read" in out.err
+    assert session.read_bytes() == before

@@ -27,20 +27,32 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
-    p.add_argument("--plant", default="thesis", choices=("thesis", "identified"))
-    p.add_argument("--gain", type=float, default=None, metavar="A", help="amplifier gain")
+    p.add_argument(
+        "--plant", default="thesis", choices=("thesis", "identified"),
+        help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",
+    )  # fmt: skip
+    p.add_argument(
+        "--gain", type=float, default=None, metavar="A",
+        help="amplifier gain, > 0 (default: the thesis's, Table 5.5-4)",
+    )  # fmt: skip
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--lag", type=float, nargs=2, metavar=("T1", "T2"), help="lag network, s")
+    g.add_argument(
+        "--lag", type=float, nargs=2, metavar=("T1", "T2"),
+        help="lag network, s, each >= 0 (default: the thesis's, Table 5.5-4)",
+    )  # fmt: skip
     g.add_argument("--target-pm", type=float, default=None, metavar="DEG",
                    help="design the lag network for this phase margin")  # fmt: skip
-    p.add_argument("--step", type=float, default=5.0, metavar="V", help="reference step, V")
+    p.add_argument(
+        "--step", type=float, default=5.0, metavar="V",
+        help="reference step, V, non-zero, |V| <= 9.99 (default 5)",
+    )  # fmt: skip
     p.add_argument("--no-twin", action="store_true", help="skip the step on the twin")
     p.add_argument(
         "--id-samples",
         type=int,
         default=None,
         metavar="N",
-        help="PRBS samples for --plant identified (default: the thesis's experiment)",
+        help="PRBS samples for --plant identified, 1..4095 (default: the thesis's experiment)",
     )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
@@ -59,6 +71,11 @@ def _fmt(x) -> str:
 def run(args) -> int:
     from controllers.design import design
     from tasrobot.progress import Progress
+
+    if not (math.isfinite(args.step) and 0 < abs(args.step) <= 9.99):
+        raise ValueError(f"--step must be non-zero and within ±9.99 V, got {args.step}")
+    if args.id_samples is not None and not 1 <= args.id_samples <= 4095:
+        raise ValueError(f"--id-samples must be in 1..4095, got {args.id_samples}")
 
     with Progress(1.0, f"design {args.joint}", enabled=not args.json) as bar:
         res = design(

@@ -143,3 +143,12 @@ def test_read_text_names_the_file_in_every_error(tmp_path) -> None:
     bom = tmp_path / "BOM.DAT"
     bom.write_bytes(b"\xef\xbb\xbf    T\n")
     assert read_text(bom) == "    T\n"
+
+
+def test_missing_folders_are_made_and_removed_again_if_nothing_was_written(tmp_path) -> None:
+    deep = tmp_path / "a" / "b" / "REC.rrd"
+    with claim(deep):
+        assert (tmp_path / "a" / "b").is_dir()
+    assert _listing(tmp_path) == []
+    write_text(deep, "x")
+    assert deep.read_text() == "x" and _listing(deep.parent) == ["REC.rrd"]

@@ -153,6 +153,7 @@ class Target:
     what: str = "output file"
     _lock: Path | None = field(default=None, repr=False)
     _temps: list[Path] = field(default_factory=list, repr=False)
+    _made_dirs: list[Path] = field(default_factory=list, repr=False)
     committed: bool = False
 
     # -- writing ------------------------------------------------------------------------
@@ -219,13 +220,19 @@ class Target:
         return f"{_describe(self.path, self.what)} exists; pass {self.flag} to replace it"
 
     def release(self) -> None:
-        """Drop temporaries and the lock (if this claim took it)."""
+        """Drop temporaries and the lock (if this claim took it), and any folder it made
+        for a file that was never written."""
         self.discard()
         if self._lock is not None:
             _HELD.pop(self.path.absolute().resolve(), None)
             with contextlib.suppress(FileNotFoundError):
                 self._lock.unlink()
             self._lock = None
+        if not self.committed:
+            for folder in self._made_dirs:  # deepest first
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+        self._made_dirs = []
 
     def __enter__(self) -> Target:
         return self
@@ -260,6 +267,7 @@ def claim(
     if p.exists() and not overwrite:
         raise TargetExistsError(f"{_describe(p, what)} exists; pass {flag} to replace it")
     target = Target(p, overwrite=overwrite, flag=flag, what=what)
+    target._made_dirs = [d for d in p.absolute().parents if not d.exists()]
     lock = _lock_path(p)
     _take_lock(lock, p, what)
     target._lock = lock

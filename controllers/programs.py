@@ -38,10 +38,13 @@ Programs and the listing details they keep:
 
 Decisions (evidence in brackets):
 
-1. LEARN writes each set to the recording as it is recorded, flushed, in its own
-   ``(I5,5I10,I5)`` layout, and rewrites the file at the end with the end-point option
-   applied (the listing keeps the sets in memory and writes them only at ESC, so an
-   interrupted session lost everything; the final file is the listing's, byte for byte).
+1. LEARN writes each set as it is recorded, flushed, in its own ``(I5,5I10,I5)`` layout,
+   and rewrites the file at the end with the end-point option applied (the listing keeps
+   the sets in memory and writes them only at ESC, so an interrupted session lost
+   everything; the final file is the listing's, byte for byte). The file written is a
+   temporary beside the recording (:mod:`twin.files`), renamed onto it at the end or on
+   Ctrl-C, so an error leaves an existing recording as it was and an interrupted
+   session keeps its sets.
 2. The 45-set warning comes after the 45th set (§7.2b "when 45 sets of data are
    recorded", and the message "ONLY 5 MORE MEMORIES LEFT"; the listing's ``M.NE.45``
    test fires one set early). At the 50th set teaching stops (BEEP(10)).
@@ -627,7 +630,7 @@ def _learn(
             status == "full"
             and console.ask("keep_full", "DO YOU WANT TO KEEP THE DATA ?", "yes") == "no"
         ):
-            console.say("THE RECORDING IS DISCARDED.")
+            console.say(f"THE FILE {name} IS DISCARDED.")
             _close_if_open(host)
             return LearnResult(
                 str(path), "discarded", m, 0, option, sets, warnings, iterations, host.now - t0

@@ -39,6 +39,7 @@ planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time as _time
 from collections.abc import Callable
@@ -159,23 +160,30 @@ def compile_recording(
     """TRIM a recording (to ``<stem>.TRM`` beside it) and SMOOTH it (to ``BUFFER.JOB``).
 
     The recording itself is left as LEARN wrote it (TRIM in the thesis rewrote it in
-    place; here the trimmed copy is a separate file in TRIM's layout). Both outputs are
-    claimed before the work (:func:`twin.files.claim`): an existing one needs
-    ``overwrite``, and neither may be the recording itself. The planned path is checked
-    against the joints' ranges (:func:`controllers.compiler.check_path_range`).
+    place; here the trimmed copy is a separate file in TRIM's layout; a recording that is
+    itself a ``.TRM`` gets no second copy). Both outputs are claimed before the work
+    (:func:`twin.files.claim`): an existing one needs ``overwrite``, and neither may be
+    the recording itself. The planned path is checked against the joints' ranges
+    (:func:`controllers.compiler.check_path_range`).
     """
     recording = Path(recording)
     trimmed = Path(trimmed_path) if trimmed_path else recording.with_suffix(".TRM")
+    if trimmed_path is None and recording.suffix.upper() == ".TRM":
+        trimmed = None
     out = Path(job_path) if job_path else recording.with_name("BUFFER.JOB")
-    if _same_path(trimmed, out):
+    if trimmed is not None and _same_path(trimmed, out):
         raise FileRefusedError(f"the job {str(out)!r} and the TRIM copy would be the same file")
     reads = [recording]
-    with (
-        claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy") as t_trm,
-        claim(out, overwrite=overwrite, reads=reads, what="job file") as t_job,
-    ):
+    with contextlib.ExitStack() as stack:
+        t_job = stack.enter_context(claim(out, overwrite=overwrite, reads=reads, what="job file"))
+        t_trm = None
+        if trimmed is not None:
+            t_trm = stack.enter_context(
+                claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy")
+            )
         sets, report, job = _trim_and_smooth(recording, wrist_mode)
-        write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+        if t_trm is not None:
+            write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
         write_job(t_job.path, job, precision=precision, overwrite=overwrite)
     return job, report, out
 

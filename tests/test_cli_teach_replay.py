@@ -130,8 +130,11 @@ def test_compile_refuses_to_overwrite_or_to_write_onto_its_recording(tmp_path, c
     assert code == 2 and "--overwrite" in out.err
     assert (tmp_path / "BUFFER.JOB").read_bytes() == job
     assert (tmp_path / "SELF.TRM").read_bytes() == trm
-    code, out = _main(["compile", str(tmp_path / "SELF.TRM"), "--overwrite"], capsys)
-    assert code == 2 and "being read" in out.err  # its .TRM would be itself
+    # a .TRM compiles without a second TRIM copy (which would be itself)
+    argv = ["compile", str(tmp_path / "SELF.TRM"), "--out", str(tmp_path / "T.JOB")]
+    assert _main(argv, capsys)[0] == 0
+    assert (tmp_path / "SELF.TRM").read_bytes() == trm
+    (tmp_path / "T.JOB").unlink()
     assert _main(["compile", str(dat), "--wrist", "A", "--overwrite"], capsys)[0] == 0
     assert (tmp_path / "BUFFER.JOB").read_bytes() != job
     assert sorted(p.name for p in tmp_path.iterdir()) == ["BUFFER.JOB", "SELF.DAT", "SELF.TRM"]

@@ -4,7 +4,8 @@
                      [--overwrite] [--json]
 
 TRIM (duplicates dropped, sections of 2 or >= 5 points, the cyclic flag) writes
-``FILE.TRM`` beside the recording, which is left as LEARN wrote it; SMOOTH plans every
+``FILE.TRM`` beside the recording, which is left as LEARN wrote it (a ``.TRM`` given
+as the recording gets no second copy); SMOOTH plans every
 section (quintic, or quartic-cubic-quartic splines with one time scale from SMOOTH's
 asymmetric limits and the wrist time) and writes the job in BUFFER.JOB's layout
 (``--out``, default ``BUFFER.JOB`` beside the recording). ``--wrist K`` keeps every

@@ -78,20 +78,35 @@ def test_every_command_has_a_bad_run() -> None:
 
 
 @pytest.fixture(scope="module")
-def lab(tmp_path_factory):
-    return _folder(tmp_path_factory.mktemp("cli"))
+def bad_runs(tmp_path_factory):
+    """Every bad run at once (they are independent), the folder before and after them."""
+    lab = _folder(tmp_path_factory.mktemp("cli"))
+    before = _snapshot(lab)
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    procs = {
+        name: subprocess.Popen(
+            [*EXE, *argv],
+            cwd=lab,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )  # fmt: skip
+        for name, (argv, _) in BAD_RUNS.items()
+    }
+    done = {name: (p.wait(timeout=300), *p.communicate()) for name, p in procs.items()}
+    return done, before, _snapshot(lab)
 
 
 @pytest.mark.parametrize("command", sorted(BAD_RUNS))
-def test_bad_input_exits_2_without_traceback_and_changes_no_file(lab, command) -> None:
-    argv, needle = BAD_RUNS[command]
-    before = _snapshot(lab)
-    done = _run(argv, lab)
-    assert done.returncode == 2, done.stderr
-    assert "Traceback" not in done.stderr + done.stdout
-    last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith(f"tasrobot {command}: error: ") and needle in last, last
-    assert _snapshot(lab) == before
+def test_bad_input_exits_2_without_traceback_and_changes_no_file(bad_runs, command) -> None:
+    done, before, after = bad_runs
+    code, out, err = done[command]
+    assert code == 2, err
+    assert "Traceback" not in err + out
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"tasrobot {command}: error: ") and BAD_RUNS[command][1] in last, last
+    assert after == before
 
 
 def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:

@@ -70,6 +70,7 @@ __all__ = [
     "ReplaySummary",
     "ReplayResult",
     "replay",
+    "load_job",
     "demo_stage",
 ]
 
@@ -324,6 +325,20 @@ def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray,
     return planned, moving
 
 
+def load_job(path: str | os.PathLike) -> Job:
+    """Read a job file and check its planned path against the joints' ranges.
+
+    A hand-edited job can pass the reader (every point in range) and still swing past a
+    stop between its points; that is refused here, naming the file, section and joint.
+    """
+    job = read_job(path)
+    try:
+        check_path_range(job)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return job
+
+
 def replay(
     job: Job | str | os.PathLike,
     *,
@@ -340,8 +355,8 @@ def replay(
     """
     if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
-    if not isinstance(job, Job):
-        job = read_job(job)
+    job = load_job(job) if not isinstance(job, Job) else job
+    check_path_range(job)
     fresh = twin is None
     twin = twin if twin is not None else _new_twin()
     console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)

@@ -54,6 +54,11 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
     "bad_logical.JOB": ("replay", 2, r"CYCLIC is not a Fortran logical"),
     "binary.JOB": ("replay", 1, r"not a text file"),
     "nan_time.JOB": ("replay", 23, r"is not a number: 'NaN'"),
+    "overshoot_between_points.JOB": (
+        "replay",
+        None,
+        r"section 1, body: the planned path reaches -2081\.2 codes, outside",
+    ),
     # sessions (teach)
     "angle_out_of_range.session": ("teach", 3, r"body = 170 deg is outside .*-135\.\.135"),
     "pitch_out_of_range.session": ("teach", 2, r"pitch = 200 deg is outside"),

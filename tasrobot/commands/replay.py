@@ -19,8 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from controllers.jobfile import read_job
-from controllers.replay import replay
+from controllers.replay import load_job, replay
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 from twin.files import claim
@@ -61,7 +60,7 @@ def run(args) -> int:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
     if not 0 <= args.dwell <= 60:
         raise ValueError(f"--dwell must be in 0..60 s, got {args.dwell}")
-    job = read_job(args.job)
+    job = load_job(args.job)
     if args.rrd is None:
         return _run(args, job, None)
     with claim(args.rrd, overwrite=args.overwrite, reads=[args.job], what="--rrd recording") as t:

@@ -24,6 +24,9 @@ from controllers.operator import JOINTS, parse_session
 from controllers.replay import check_session
 from twin.code_ranges import FIELDS, code_ranges
 
+# derandomize: the same examples on every run and machine, so the suite never turns red
+# by chance; a reader change that breaks the property still fails it (checked by
+# disabling the range and finiteness checks: both reader tests fail).
 SETTINGS = settings(
     max_examples=120,
     deadline=None,

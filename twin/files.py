@@ -31,7 +31,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -285,17 +285,6 @@ def write_bytes(path: str | os.PathLike, data: bytes, *, overwrite: bool = False
     """Claim ``path`` and write ``data`` to it all at once."""
     with claim(path, overwrite=overwrite, **kw) as t:
         return t.write_bytes(data)
-
-
-@contextlib.contextmanager
-def claims(*targets: Target) -> Iterator[tuple[Target, ...]]:
-    """Release every claim in ``targets`` on exit (``None`` entries are skipped)."""
-    try:
-        yield targets
-    finally:
-        for t in targets:
-            if t is not None:
-                t.release()
 
 
 def read_text(path: str | os.PathLike, what: str = "file") -> str:

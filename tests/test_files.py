@@ -101,7 +101,7 @@ def test_a_second_claim_is_refused_while_another_process_holds_the_lock(tmp_path
     finally:
         holder.kill()
         holder.wait()
-    # the holder died without releasing: its lock is stale and is taken over
+    # the holder died without releasing: the kernel dropped its lock, the file is free
     with claim(path) as t:
         t.write_bytes(b"mine")
     assert path.read_bytes() == b"mine" and _listing(tmp_path) == ["SAME.rrd"]

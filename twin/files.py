@@ -10,10 +10,10 @@ adds what a modern tool owes its user:
    ``overwrite`` is true (the message names the command-line flag, ``--overwrite``);
 3. **never write onto the file being read** - a target that is one of ``reads`` is
    refused, with or without the flag;
-4. **no clash between runs** - a claim takes a lock beside the target
-   (``.NAME.lock``, created exclusively, holding the process id), so a second run that
-   wants the same file is refused at its start, not after its work; a lock whose process
-   is gone is taken over;
+4. **no clash between runs** - a claim takes a lock beside the target (an exclusive
+   ``flock`` on ``.NAME.lock``, which holds the process id), so a second run that wants
+   the same file is refused at its start, not after its work; the kernel drops the lock
+   when its process ends, however it ends (POSIX);
 5. **all or nothing** - the content goes to a temporary file beside the target, which is
    renamed into place (``os.replace``, or a hard link when replacing is not allowed, so a
    file that appeared meanwhile is never clobbered); an error or Ctrl-C leaves the old
@@ -29,6 +29,7 @@ is also a ``FileExistsError``), so the command line turns it into one line and e
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import tempfile
 from collections.abc import Callable, Iterable
@@ -102,41 +103,41 @@ def _lock_path(path: Path) -> Path:
     return path.with_name(f".{path.name}.lock")
 
 
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
+def _holder(lock: Path) -> str:
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+        pid = lock.read_text().strip()
+    except OSError:
+        pid = ""
+    return f"process {pid}" if pid else "another process"
 
 
-def _take_lock(lock: Path, target: Path, what: str) -> None:
-    """Create ``lock`` exclusively (taking over a dead process's lock)."""
+def _take_lock(lock: Path, target: Path, what: str) -> int:
+    """Lock ``lock`` (an exclusive ``flock`` on it, created if needed); returns its fd.
+
+    The kernel drops a ``flock`` when its process ends, however it ends, so a crashed
+    run leaves no stale lock to take over. After locking, the file is checked to still be
+    the one at ``lock`` (another run may have released and removed it meanwhile).
+    """
     lock.parent.mkdir(parents=True, exist_ok=True)
-    for _ in range(2):
+    while True:
+        fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            try:
-                pid = int(lock.read_text().strip() or "0")
-            except (OSError, ValueError):
-                pid = 0
-            if _pid_alive(pid) and pid != os.getpid():
-                raise FileRefusedError(
-                    f"{_describe(target, what)} is being written by another run "
-                    f"(process {pid}, lock {lock.name}); wait for it or choose another file"
-                ) from None
-            with contextlib.suppress(FileNotFoundError):
-                lock.unlink()
-            continue
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{os.getpid()}\n")
-        return
-    raise FileRefusedError(f"{_describe(target, what)}: could not take the lock {lock}")
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise FileRefusedError(
+                f"{_describe(target, what)} is being written by another run "
+                f"({_holder(lock)}, lock {lock.name}); wait for it or choose another file"
+            ) from None
+        try:
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+            return fd
+        os.close(fd)  # the lock file was removed and maybe recreated: try again
 
 
 @dataclass
@@ -152,6 +153,7 @@ class Target:
     flag: str = "--overwrite"
     what: str = "output file"
     _lock: Path | None = field(default=None, repr=False)
+    _lock_fd: int | None = field(default=None, repr=False)
     _temps: list[Path] = field(default_factory=list, repr=False)
     _made_dirs: list[Path] = field(default_factory=list, repr=False)
     committed: bool = False
@@ -226,8 +228,10 @@ class Target:
         if self._lock is not None:
             _HELD.pop(self.path.absolute().resolve(), None)
             with contextlib.suppress(FileNotFoundError):
-                self._lock.unlink()
-            self._lock = None
+                self._lock.unlink()  # removed while still locked, then unlocked
+            if self._lock_fd is not None:
+                os.close(self._lock_fd)
+            self._lock, self._lock_fd = None, None
         if not self.committed:
             for folder in self._made_dirs:  # deepest first
                 with contextlib.suppress(OSError):
@@ -269,7 +273,7 @@ def claim(
     target = Target(p, overwrite=overwrite, flag=flag, what=what)
     target._made_dirs = [d for d in p.absolute().parents if not d.exists()]
     lock = _lock_path(p)
-    _take_lock(lock, p, what)
+    target._lock_fd = _take_lock(lock, p, what)
     target._lock = lock
     _HELD[key] = target
     return target

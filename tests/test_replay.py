@@ -129,3 +129,17 @@ def test_demo_stage(tmp_path) -> None:
     assert (tmp_path / "demo.rrd").exists() and (tmp_path / "BUFFER.JOB").exists()
     assert steps[-1] == (5.0, 5.0)
     json.dumps(out)
+
+
+def test_a_wrist_target_past_its_stop_is_a_hazard_in_the_summary() -> None:
+    from controllers.compiler import smooth_sets
+    from twin.host import HazardWarning
+
+    sets = np.array([[0, 0, 0, 100, 150, 0], [100, 0, 0, 100, 150, 0]])
+    job, _ = smooth_sets(sets, cyclic=False)
+    job.sections[0].wrist[:] = (300, 150)  # past pitch's stop (0..242), as a hand edit
+    with pytest.warns(HazardWarning, match="pitch target 300"):
+        result, _ = replay(job, cycles=1, dwell_s=0.0)
+    (hazard,) = result.summary.hazards
+    assert hazard.startswith("pitch target 300 is past the stop (0..242)")
+    assert result.summary.to_dict()["hazards"] == [hazard]

@@ -100,7 +100,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Bad input (``ValueError``), a file that cannot be read or written (``OSError``: not
     found, a directory, no permission, refused by :mod:`twin.files`) is one line on
-    stderr and exit 2; Ctrl-C at any moment, even while the modules load, is exit 130.
+    stderr and exit 2; Ctrl-C at any moment, even while the modules load, is exit 130;
+    anything else is a bug or a failed simulation: one line and exit 1
+    (``TASROBOT_DEBUG=1`` re-raises it with its traceback).
     """
     args = None
     warnings.showwarning = _show_warning
@@ -117,6 +119,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except (ValueError, OSError) as exc:
         return _error(getattr(args, "command", None), exc)
+    except Exception as exc:  # a bug or a failed simulation, not the user's input
+        if os.environ.get("TASROBOT_DEBUG"):
+            raise
+        command = getattr(args, "command", None)
+        where = f"tasrobot {command}" if command else "tasrobot"
+        text = " ".join(str(exc).split())
+        print(
+            f"{where}: internal error: {type(exc).__name__}: {text} "
+            "(TASROBOT_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

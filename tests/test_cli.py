@@ -104,3 +104,21 @@ def test_degenerate_numbers_are_refused_or_printed_not_tracebacks(capsys):
     assert main(["identify", "--joint", "body", "--samples", "200", "--p0", "1e-320"]) == 0
     out = capsys.readouterr().out
     assert "RLS before refinement" in out
+
+
+def test_an_internal_error_is_one_line_and_exit_1(monkeypatch, capsys):
+    from tasrobot.commands import d2c
+
+    def broken(_args):
+        raise TypeError("a bug")
+
+    monkeypatch.setattr(d2c, "run", broken)
+    argv = ["d2c", "--num", "1", "--den", "1", "-1", "--dt", "0.1"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err.strip() == (
+        "tasrobot d2c: internal error: TypeError: a bug (TASROBOT_DEBUG=1 shows the traceback)"
+    )
+    monkeypatch.setenv("TASROBOT_DEBUG", "1")
+    with pytest.raises(TypeError):
+        main(argv)

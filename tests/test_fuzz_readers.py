@@ -220,3 +220,37 @@ def test_session_reader_returns_a_playable_session_or_names_file_and_line(twin, 
         for j, value in e.targets_rad:
             lo, hi = twin.arm.joint_range(JOINTS[j])
             assert lo - 1e-9 <= value <= hi + 1e-9
+
+
+# --------------------------------------------------------------------------- compile ---
+
+_in_range_set = st.tuples(
+    st.integers(-2048, 2047),
+    st.integers(-2048, 2047),
+    st.integers(-2048, 2047),
+    st.integers(0, 242),
+    st.integers(0, 450),
+    st.sampled_from([0, 0, 0, 300, 2047]),
+)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(sets=st.lists(_in_range_set, min_size=1, max_size=12))
+def test_compile_of_any_readable_recording_gives_a_job_in_range_or_names_the_file(
+    tmp_path_factory, sets
+):
+    from controllers.compiler import check_path_range
+    from controllers.jobfile import Recording, write_recording
+    from controllers.replay import compile_recording
+
+    work = tmp_path_factory.mktemp("compile")
+    dat = work / "ANY.DAT"
+    write_recording(dat, Recording(np.array(sets)))
+    try:
+        job, _, path = compile_recording(dat)
+    except ValueError as exc:
+        assert str(exc).startswith(f"{dat}: "), str(exc)
+        assert sorted(p.name for p in work.iterdir()) == ["ANY.DAT"]  # nothing written
+        return
+    check_path_range(read_job(path))  # what was written reads back and stays in range
+    assert sorted(p.name for p in work.iterdir()) == ["ANY.DAT", "ANY.TRM", "BUFFER.JOB"]

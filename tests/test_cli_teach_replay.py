@@ -200,3 +200,14 @@ def test_teach_never_writes_onto_its_session(tmp_path, capsys) -> None:
     code, out = _main(["teach", str(session), "--out", str(session), "--overwrite"], capsys)
     assert code == 2 and "session being read" in out.err
     assert session.read_bytes() == before
+
+
+def test_teach_with_fewer_than_two_sets_exits_2_and_says_why(tmp_path, capsys) -> None:
+    session = tmp_path / "one.session"
+    session.write_text(
+        "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n0.5 mem 0.3\n1.5 esc\n"
+    )
+    code, out = _main(["teach", str(session), "--out", str(tmp_path / "ONE.DAT")], capsys)
+    assert code == 2
+    assert "LEARN recorded 1 set(s); a job needs at least 2" in out.err
+    assert "not_enough" in out.out  # the table still shows what was recorded

@@ -39,6 +39,7 @@ planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time as _time
 from collections.abc import Callable
@@ -47,10 +48,19 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.compiler import TrimReport, smooth_sets, trim_sets
+from controllers.compiler import TrimReport, check_path_range, smooth_sets, trim_sets
 from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
-from controllers.operator import LabAssistant, Operator, attach, read_session
+from controllers.operator import (
+    JOINTS,
+    LabAssistant,
+    Operator,
+    Session,
+    SessionError,
+    attach,
+    read_session,
+)
 from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+from twin.files import FileRefusedError, claim
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
@@ -60,6 +70,7 @@ __all__ = [
     "ReplaySummary",
     "ReplayResult",
     "replay",
+    "load_job",
     "demo_stage",
 ]
 
@@ -74,30 +85,65 @@ def _new_twin():
     return Twin()
 
 
+def check_session(ses: Session, twin) -> None:
+    """A session LEARN can finish on ``twin``, or :class:`SessionError` naming file and line.
+
+    Checked before anything is written: every pose and move inside the joint ranges of the
+    twin's arm (the teach arm has the manipulator's ranges, §2.4), and an ``esc`` press
+    (LEARN ends only at ESC, §7.2b; without one it would wait for its time limit).
+    """
+    for e in ses.events:
+        for j, value in e.targets_rad:
+            name = JOINTS[j]
+            lo, hi = twin.arm.joint_range(name)
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise SessionError(
+                    ses.source,
+                    e.line,
+                    f"{name} = {np.degrees(value):.4g} deg is outside the joint's range "
+                    f"{np.degrees(lo):.4g}..{np.degrees(hi):.4g} deg",
+                )
+    if not any(e.kind == "esc" for e in ses.events):
+        raise SessionError(
+            ses.source,
+            ses.events[-1].line,
+            "the session never presses esc; LEARN ends only at ESC (add e.g. "
+            f"'{ses.duration_s + 1:g} esc')",
+        )
+
+
 def teach(
     session: str | os.PathLike,
     out: str | os.PathLike,
     *,
     twin=None,
-    overwrite: bool | None = None,
+    overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_message: Callable[[str], None] | None = None,
 ) -> tuple[LearnResult, object]:
     """Run OPFILE and LEARN with the session's operator on ``twin`` (a fresh one if None).
 
-    ``overwrite`` overrides the session's ``answer overwrite``. Returns the LEARN result
-    and the twin.
+    The session is checked first (:func:`check_session`). An existing ``out`` is replaced
+    only with ``overwrite`` (``--overwrite``), and then only if the session's answer to
+    OPFILE's question (``answer overwrite``; yes when the session gives none) is yes.
+    Returns the LEARN result and the twin.
     """
     ses = read_session(session)
     out = Path(out)
-    consent = overwrite if overwrite is not None else ses.answer("overwrite", "no") == "yes"
-    path = opfile(out.name, out.parent, consent=lambda _p: bool(consent))
+    if out.exists() and _same_path(out, Path(session)):
+        raise FileRefusedError(f"recording {str(out)!r} is the session being read; choose another")
     twin = twin if twin is not None else _new_twin()
+    check_session(ses, twin)
+    consent = ses.answer("overwrite", "yes") == "yes"
+    path = opfile(out.name, out.parent, consent=lambda _p: consent, overwrite=overwrite)
     handle = attach(Operator(ses), twin)
     lab = LabAssistant(twin, handle)
     console = Console(ses.answers, on_pause=lab.on_pause, on_message=on_message)
+    timeout_s = ses.duration_s + 60.0
     try:
-        result = learn(twin.host, path, console, progress=progress)
+        result = learn(
+            twin.host, path, console, progress=progress, overwrite=overwrite, timeout_s=timeout_s
+        )
     finally:
         handle.detach()
     return result, twin
@@ -110,21 +156,55 @@ def compile_recording(
     job_path: str | os.PathLike | None = None,
     trimmed_path: str | os.PathLike | None = None,
     precision: str = "full",
+    overwrite: bool = False,
 ) -> tuple[Job, TrimReport, Path]:
     """TRIM a recording (to ``<stem>.TRM`` beside it) and SMOOTH it (to ``BUFFER.JOB``).
 
     The recording itself is left as LEARN wrote it (TRIM in the thesis rewrote it in
-    place; here the trimmed copy is a separate file in TRIM's layout).
+    place; here the trimmed copy is a separate file in TRIM's layout; a recording that is
+    itself a ``.TRM`` gets no second copy). Both outputs are claimed before the work
+    (:func:`twin.files.claim`): an existing one needs ``overwrite``, and neither may be
+    the recording itself. The planned path is checked against the joints' ranges
+    (:func:`controllers.compiler.check_path_range`).
     """
     recording = Path(recording)
-    rec = read_recording(recording)
-    sets, report = trim_sets(rec.sets)
     trimmed = Path(trimmed_path) if trimmed_path else recording.with_suffix(".TRM")
-    write_recording(trimmed, Recording(sets, report.cyclic))
-    job, _ = smooth_sets(sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode)
+    if trimmed_path is None and recording.suffix.upper() == ".TRM":
+        trimmed = None
     out = Path(job_path) if job_path else recording.with_name("BUFFER.JOB")
-    write_job(out, job, precision=precision)
+    if trimmed is not None and _same_path(trimmed, out):
+        raise FileRefusedError(f"the job {str(out)!r} and the TRIM copy would be the same file")
+    reads = [recording]
+    with contextlib.ExitStack() as stack:
+        t_job = stack.enter_context(claim(out, overwrite=overwrite, reads=reads, what="job file"))
+        t_trm = None
+        if trimmed is not None:
+            t_trm = stack.enter_context(
+                claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy")
+            )
+        sets, report, job = _trim_and_smooth(recording, wrist_mode)
+        if t_trm is not None:
+            write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+        write_job(t_job.path, job, precision=precision, overwrite=overwrite)
     return job, report, out
+
+
+def _trim_and_smooth(recording: Path, wrist_mode: str) -> tuple[np.ndarray, TrimReport, Job]:
+    """Read, TRIM, SMOOTH and range-check; every refusal names the recording."""
+    rec = read_recording(recording)
+    try:
+        sets, report = trim_sets(rec.sets)
+        job, _ = smooth_sets(
+            sets, cyclic=report.cyclic, source=recording.name, wrist_mode=wrist_mode
+        )
+        check_path_range(job)
+    except ValueError as exc:
+        raise ValueError(f"{recording}: {exc}") from None
+    return sets, report, job
+
+
+def _same_path(a: Path, b: Path) -> bool:
+    return a.absolute().resolve() == b.absolute().resolve()
 
 
 @dataclass
@@ -148,6 +228,7 @@ class ReplaySummary:
     wall_s: float
     command_sets_per_s: float
     realtime_factor: float
+    hazards: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """JSON-ready form (NaN, e.g. the repeatability of a single cycle, becomes None)."""
@@ -180,13 +261,13 @@ class ReplayResult:
     goal_rows: list[dict] = field(default_factory=list)
     cycle_paths_deg: np.ndarray | None = None
 
-    def save_rrd(self, path: str | os.PathLike, model) -> Path:
+    def save_rrd(self, path: str | os.PathLike, model, *, overwrite: bool = False) -> Path:
         """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
         from twin.viz import Recording as RerunRecording
 
         rec = RerunRecording(app_id="tasrobot-replay")
         self.log_to(rec, model)
-        return rec.save(path)
+        return rec.save(path, overwrite=overwrite)
 
     def log_to(self, rec, model) -> None:
         """Log the replay into a ``twin.viz.Recording`` (see :meth:`save_rrd`)."""
@@ -244,6 +325,20 @@ def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray,
     return planned, moving
 
 
+def load_job(path: str | os.PathLike) -> Job:
+    """Read a job file and check its planned path against the joints' ranges.
+
+    A hand-edited job can pass the reader (every point in range) and still swing past a
+    stop between its points; that is refused here, naming the file, section and joint.
+    """
+    job = read_job(path)
+    try:
+        check_path_range(job)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return job
+
+
 def replay(
     job: Job | str | os.PathLike,
     *,
@@ -260,8 +355,8 @@ def replay(
     """
     if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
-    if not isinstance(job, Job):
-        job = read_job(job)
+    job = load_job(job) if not isinstance(job, Job) else job
+    check_path_range(job)
     fresh = twin is None
     twin = twin if twin is not None else _new_twin()
     console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
@@ -360,6 +455,9 @@ def replay(
         wall_s=wall,
         command_sets_per_s=result.n_commands / wall if wall > 0 else float("nan"),
         realtime_factor=result.sim_s / wall if wall > 0 else float("nan"),
+        hazards=[
+            f"{h.message} (x{h.count}, first at {h.first_t_s:.3f} s)" for h in twin.host.hazards
+        ],
     )
     data = ReplayResult(
         summary=summary,
@@ -469,7 +567,10 @@ def demo_stage(
         if progress is not None:
             progress(1.0, total)
         job, report, job_path = compile_recording(
-            rec_path, wrist_mode=wrist_mode, job_path=workdir / "BUFFER.JOB"
+            rec_path,
+            wrist_mode=wrist_mode,
+            job_path=workdir / "BUFFER.JOB",
+            trimmed_path=workdir / rec_path.with_suffix(".TRM").name,
         )
         out["compile"] = {**report.to_dict(), **job.to_dict()}
         if progress is not None:

@@ -47,7 +47,10 @@ def register(subparsers) -> None:
         action="store_true",
         help="shorter experiments and three replay cycles (for tests and a first look)",
     )
-    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.add_argument(
+        "--overwrite", "--force", dest="overwrite", action="store_true",
+        help="replace --out if it exists (a file named demo.rrd is always regenerated)",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     # --live streams each stage to the viewer as it finishes (the stages build their own
     # twins, so there is no twin to pace: no --realtime here)
@@ -64,13 +67,18 @@ def _stages(text: str) -> list[str]:
 
 
 def run(args) -> int:
+    from twin.files import claim
+
+    stages = _stages(args.stages)
+    overwrite = args.overwrite or Path(args.out).name == "demo.rrd"
+    with claim(args.out, overwrite=overwrite, what="--out recording") as target:
+        return _run(args, stages, target)
+
+
+def _run(args, stages: list[str], target) -> int:
     from tasrobot.progress import Progress
     from twin.viz import Recording
 
-    stages = _stages(args.stages)
-    out = Path(args.out)
-    if out.exists() and not args.force and out.name != "demo.rrd":
-        raise FileExistsError(f"{out} exists; pass --force to overwrite it")
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     summary: dict = {"stages": stages}
     results: dict = {}  # what one stage hands to the next (the identified models)
@@ -87,7 +95,7 @@ def run(args) -> int:
     finally:
         live.close(quiet=True)
 
-    path = rec.save(out)
+    path = rec.save(target.path, overwrite=target.overwrite)
     summary["recording"] = str(path.resolve())
     summary["wall_s"] = round(time.perf_counter() - wall0, 3)
     summary["sim_time_s"] = round(rec.end_time, 3)

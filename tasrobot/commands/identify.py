@@ -12,12 +12,14 @@ continuous models, the fit, and the twin's own linearised model beside the thesi
 (labelled ``thesis``). Defaults are §4.7's settings for the joint. ``--rrd`` writes a
 Rerun recording (excitation, measured and modelled outputs, equation and output errors,
 parameter histories as Fig. 4.7-1, P's diagonal); ``--record`` saves the experiment record
-(:mod:`identification.record`; an existing file needs ``--overwrite``).
+(:mod:`identification.record`). An existing ``--record`` or ``--rrd`` file needs
+``--overwrite``; both are checked (and locked against a second run) before the experiment.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 
 from tasrobot.live import LiveRun, add_live_arguments
@@ -86,7 +88,9 @@ def register(subparsers) -> None:
         metavar="FILE",
         help="save the experiment record (.npz)",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --record")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --record or --rrd file"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)  # fmt: skip
 
@@ -106,14 +110,16 @@ def _print_table(d: dict) -> None:
     print("discrete model  G(z) = (B1 z^-1 + B2 z^-2 + B3 z^-3)/(1 - A1 z^-1 - A2 z^-2 - A3 z^-3)")
     print("  B = " + ", ".join(f"{v:.8f}" for v in b))
     print("  A = " + ", ".join(f"{v:.8f}" for v in a))
+    ref = d["refinement"]
     print(
-        f"  fit {d['fit_percent']:.2f} % (RLS before refinement {d['fit_percent_rls']:.2f} %); "
-        f"refinement moved θ by {d['refinement']['norm_change_percent']:.2f} % (norm), "
-        f"{d['refinement']['max_change_percent']:.1f} % (largest element)"
-    )
+        f"  fit {_fmt(d['fit_percent'], '{:.2f}')} % (RLS before refinement "
+        f"{_fmt(d['fit_percent_rls'], '{:.2f}')} %); refinement moved θ by "
+        f"{_fmt(ref['norm_change_percent'], '{:.2f}')} % (norm), "
+        f"{_fmt(ref['max_change_percent'], '{:.1f}')} % (largest element)"
+    )  # a value that is not a number (null in --json) prints as "-"
     if d["continuous_rls_error"]:
         print(f"  RLS model not convertible: {d['continuous_rls_error']}")
-    print(f"  free ARX output-error model: fit {d['fit_percent_arx_oe']:.2f} %")
+    print(f"  free ARX output-error model: fit {_fmt(d['fit_percent_arx_oe'], '{:.2f}')} %")
     if d["conversion_note"]:
         print(f"  note: {d['conversion_note']}")
     print("continuous model  k (b2 s^2 + b1 s + 1) / (s (T3 s + 1)(T4 s + 1))")
@@ -142,18 +148,28 @@ def _print_table(d: dict) -> None:
 
 def run(args) -> int:
     from identification.experiment import thesis_settings
-    from identification.workflow import identify_joint, log_to_recording
-    from twin.system import Twin
+    from twin.files import claim
 
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
-    if args.record is not None and args.record.exists() and not args.overwrite:
-        raise FileExistsError(f"{args.record} exists; pass --overwrite to replace it")
-    bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
+    with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
+        for flag in ("record", "rrd"):
+            path = getattr(args, flag)
+            if path is not None:
+                files.enter_context(claim(path, overwrite=args.overwrite, what=f"--{flag} file"))
+        if args.record is not None and args.rrd is not None and args.record == args.rrd:
+            raise ValueError("--record and --rrd name the same file")
+        return _run(args, settings)
+
+
+def _run(args, settings) -> int:
+    from identification.workflow import identify_joint, log_to_recording
+    from twin.system import Twin
     from twin.viz import Recording
 
+    bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
     twin = Twin()
     rec = Recording()
     live = LiveRun(args, rec)  # --live adds the 3D arm, streamed as the PRBS drives it
@@ -173,7 +189,7 @@ def run(args) -> int:
         if args.rrd is not None or live.streaming:
             log_to_recording(result, live.final())
         if args.rrd is not None:
-            rec.save(args.rrd)
+            rec.save(args.rrd, overwrite=args.overwrite)
     finally:
         live.close(quiet=args.json)
     d = json_ready(result.to_dict())

@@ -1,6 +1,6 @@
 """``tasrobot replay``: run a compiled job on the twin with GO and measure it (§7.2d, Fig. 8-1).
 
-    tasrobot replay JOB [--cycles N] [--dwell S] [--rrd FILE] [--json]
+    tasrobot replay JOB [--cycles N] [--dwell S] [--rrd FILE] [--overwrite] [--json]
 
 A fresh twin is ALIGNed (the initializing stage), GO brings the arm to the start with
 SELFADJ and repeats the job ``N`` times (default 5; a non-cyclic job runs once). The
@@ -8,17 +8,22 @@ summary gives, per DC joint (body, shoulder, elbow), the largest goal-point erro
 cycle-to-cycle repeatability (RMS, cycles 2..N) and the largest tracking error during
 motion, plus the wrist registers at the goal points, the gripper events and whether
 the twin reported string damage. ``--rrd`` saves a Rerun recording (3D arm, planned
-against executed joints, goal and gripper markers, wrist registers, string tension).
+against executed joints, goal and gripper markers, wrist registers, string tension); an
+existing file needs ``--overwrite`` and is checked before the replay starts. The
+repeatability needs at least three cycles (cycles 2..N); with fewer, or a non-cyclic
+job, it shows ``-``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 
-from controllers.replay import replay
+from controllers.replay import load_job, replay
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
+from twin.files import claim
 
 __all__ = ["register", "run"]
 
@@ -31,22 +36,28 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
-    p.add_argument("--cycles", type=int, default=5, help="repetitions, >= 1 (default 5)")
+    p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
     p.add_argument(
-        "--dwell", type=float, default=6.0, help="dwell at goal points, s (default 6; 0 = GO)"
-    )
+        "--dwell", type=float, default=6.0,
+        help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
+    )  # fmt: skip
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_live_arguments(p)
     p.set_defaults(func=run)
 
 
 def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
-    # None: not defined for this run (the repeatability of a job that runs once)
-    return f"{name:28s}" + "".join(f"{'-':>10s}" if v is None else fmt.format(v) for v in values)
+    """One table row; a value that is not a number (None, NaN) shows as ``-``."""
+    cells = []
+    for v in values:
+        ok = isinstance(v, int | float) and math.isfinite(v)
+        cells.append(fmt.format(v) if ok else f"{'-':>10s}")
+    return f"{name:28s}" + "".join(cells)
 
 
-def _replay_live(args, bar):
+def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as GO moves it, paced if asked."""
     from controllers.operator import LabAssistant
     from controllers.programs import Console, align
@@ -62,7 +73,7 @@ def _replay_live(args, bar):
         live.show_on(bar)
         with bar:
             result, twin = replay(
-                args.job,
+                job,
                 twin=twin,
                 cycles=args.cycles,
                 dwell_s=args.dwell,
@@ -71,8 +82,8 @@ def _replay_live(args, bar):
         live.detach()
         result.log_to(live.final(), twin.arm.model)
         s = result.summary.to_dict()
-        if args.rrd:
-            s["rrd"] = str(rec.save(args.rrd))
+        if rrd_target is not None:
+            s["rrd"] = str(rec.save(rrd_target.path, overwrite=args.overwrite))
         if live.pace is not None:
             s["realtime"] = live.pace.to_dict()
     finally:
@@ -81,21 +92,31 @@ def _replay_live(args, bar):
 
 
 def run(args) -> int:
-    if args.cycles < 1:
-        raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
-    if not args.dwell >= 0:
-        raise ValueError(f"--dwell must be >= 0 s, got {args.dwell}")
+    if not 1 <= args.cycles <= 1000:
+        raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
+    if not 0 <= args.dwell <= 60:
+        raise ValueError(f"--dwell must be in 0..60 s, got {args.dwell}")
+    job = load_job(args.job)
+    if args.rrd is None:
+        return _run(args, job, None)
+    with claim(args.rrd, overwrite=args.overwrite, reads=[args.job], what="--rrd recording") as t:
+        return _run(args, job, t)
+
+
+def _run(args, job, rrd_target) -> int:
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:
-        result, twin, s = _replay_live(args, bar)
+        result, twin, s = _replay_live(args, job, rrd_target, bar)
     else:
         with bar:
             result, twin = replay(
-                args.job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
+                job, cycles=args.cycles, dwell_s=args.dwell, progress=lambda d, _t: bar.set(d)
             )
         s = result.summary.to_dict()
-        if args.rrd:
-            s["rrd"] = str(result.save_rrd(args.rrd, twin.arm.model))
+        if rrd_target is not None:
+            s["rrd"] = str(
+                result.save_rrd(rrd_target.path, twin.arm.model, overwrite=args.overwrite)
+            )
     if args.json:
         print_json(s)
         return 0
@@ -113,6 +134,8 @@ def run(args) -> int:
     for e in s["gripper_events"]:
         print(f"                            {e}")
     print(f"string damage               {'YES' if s['damage'] else 'no'}")
+    for h in s["hazards"]:
+        print(f"hazard                      {h}")
     print(
         f"commands                    {s['n_commands']} sets, "
         f"{s['command_sets_per_s']:.0f}/s wall, real-time factor {s['realtime_factor']:.2f}"

@@ -163,14 +163,24 @@ def test_a_terminal_too_small_says_so(tmp_path, pane_factory):
     assert not (tmp_path / "X.DAT").exists()
 
 
-def test_an_existing_recording_is_kept_when_opfile_is_answered_no(tmp_path, pane_factory):
+def test_an_existing_recording_is_refused_without_overwrite(tmp_path, pane_factory):
     out = tmp_path / "OLD.DAT"
     out.write_text("keep me\n")
     pane = pane_factory(_pendant(out))
+    text = pane.wait_for("EXIT=2")
+    assert "exists; pass --overwrite to replace it" in text
+    assert "Traceback" not in text
+    assert out.read_text() == "keep me\n"
+
+
+def test_an_existing_recording_is_kept_when_opfile_is_answered_no(tmp_path, pane_factory):
+    out = tmp_path / "OLD.DAT"
+    out.write_text("keep me\n")
+    pane = pane_factory(_pendant(out, "--overwrite"))
     pane.wait_for("OLD.DAT EXISTS. OVERWRITE IT")
     pane.keys("n")
     text = pane.wait_for("EXIT=2")
-    assert "already exists" in text
+    assert "answered no; give another name" in text
     assert out.read_text() == "keep me\n"
 
 

@@ -7,8 +7,8 @@ The keyboard stands in for the teach arm (keys in :mod:`controllers.pendant`; th
 lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach arm, MEM
 records a set, GRIP opens a closed gripper for as long as it is held and closes an
 open one (recording a set either way), 45 sets bring the warning and 50 end teaching,
-ESC ends it. OPFILE asks before an existing recording is replaced (``--overwrite``
-answers yes); LEARN asks the end-point option when the last set is not the first
+ESC ends it. An existing recording is refused unless ``--overwrite`` is given, and then
+OPFILE asks before it is replaced (the answer decides); LEARN asks the end-point option when the last set is not the first
 (``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does, keeping the
 sets recorded so far, and exits with 130. The run is held to wall time (``--realtime
 FACTOR``, default 1); ``--live`` shows the arm moving in a Rerun viewer.
@@ -85,11 +85,11 @@ def _teach(stdscr, args, live: LiveRun, twin):
     out = Path(args.out)
     screen.draw()
 
-    def consent(existing: Path) -> bool:  # OPFILE's question
-        return args.overwrite or screen.ask_yes_no(f"{existing.name} EXISTS. OVERWRITE IT?")
+    def consent(existing: Path) -> bool:  # OPFILE's question, asked only with --overwrite
+        return screen.ask_yes_no(f"{existing.name} EXISTS. OVERWRITE IT?")
 
     try:
-        path = opfile(out.name, out.parent, consent=consent)
+        path = opfile(out.name, out.parent, consent=consent, overwrite=args.overwrite)
     except FileExistsError:
         if screen.interrupted:  # Ctrl-C at OPFILE's question: nothing taught, nothing written
             raise KeyboardInterrupt from None

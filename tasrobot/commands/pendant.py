@@ -8,8 +8,8 @@ lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach a
 records a set, GRIP opens a closed gripper for as long as it is held and closes an
 open one (recording a set either way), 45 sets bring the warning and 50 end teaching,
 ESC ends it. An existing recording is refused unless ``--overwrite`` is given, and then
-OPFILE asks before it is replaced (the answer decides); LEARN asks the end-point option when the last set is not the first
-(``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does, keeping the
+OPFILE asks before it is replaced (the answer decides); LEARN asks the end-point option
+when the last set is not the first (``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does, keeping the
 sets recorded so far, and exits with 130. The run is held to wall time (``--realtime
 FACTOR``, default 1); ``--live`` shows the arm moving in a Rerun viewer.
 

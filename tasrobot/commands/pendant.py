@@ -5,13 +5,14 @@
 
 The keyboard stands in for the teach arm (keys in :mod:`controllers.pendant`; the screen
 lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach arm, MEM
-records a set, GRIP opens a closed gripper for as long as it is held and closes an
-open one (recording a set either way), 45 sets bring the warning and 50 end teaching,
-ESC ends it. An existing recording is refused unless ``--overwrite`` is given, and then
+records a set, GRIP opens a closed gripper for as long as it is held and closes an open
+one (recording a set either way), 45 sets bring the warning and 50 end teaching, ESC
+ends it. An existing recording is refused unless ``--overwrite`` is given, and then
 OPFILE asks before it is replaced (the answer decides); LEARN asks the end-point option
-when the last set is not the first (``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does, keeping the
-sets recorded so far, and exits with 130. The run is held to wall time (``--realtime
-FACTOR``, default 1); ``--live`` shows the arm moving in a Rerun viewer.
+when the last set is not the first (``--end-point`` answers it beforehand). Ctrl-C ends
+teaching as ESC does, keeping the sets recorded so far, and exits with 130. The run is
+held to wall time (``--realtime FACTOR``, default 1); ``--live`` shows the arm moving in
+a Rerun viewer.
 
 The written file compiles (``tasrobot compile``) and replays (``tasrobot replay``) like
 any other LEARN recording. Needs a terminal of at least 72x22 (works over SSH and in

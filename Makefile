@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint clean screenshots
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# the demo's tabs and one replay in the real Rerun viewer, into docs/images/ (needs Xvfb and
+# Mesa's Vulkan driver: apt-get install xvfb mesa-vulkan-drivers; exits 3 without a display)
+screenshots: $(STAMP)
+	$(BIN)/python -m tasrobot.screenshots --out docs/images
 
 bench: $(STAMP)
 	$(BIN)/tasrobot bench

@@ -191,7 +191,9 @@ class ReplayResult:
     def log_to(self, rec, model) -> None:
         """Log the replay into a ``twin.viz.Recording`` (see :meth:`save_rrd`)."""
         t = self.times
-        rec.log_arm(model, t, self.qpos)
+        # the 3D arm at <= 50 frames a second: smooth to the eye, a quarter of the file
+        every = max(1, int(round(0.02 / np.median(np.diff(t))))) if t.size > 1 else 1
+        rec.log_arm(model, t[::every], self.qpos[::every], entity="replay/arm")
         for j, name in enumerate(_JOINTS):
             rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
             rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
@@ -217,6 +219,34 @@ class ReplayResult:
             )
         ev = self.log.gripper
         rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
+        self._log_paths_3d(rec, model)
+
+    def _log_paths_3d(self, rec, model) -> None:
+        """Goal points, the gripper's planned and executed paths, a ``cycle`` timeline."""
+        from twin.viz import GoalPoint
+
+        offset = np.radians(self.planned_deg - self.executed_deg)
+        starts: dict[int, float] = {}
+        for cyc, _k, _s, t0, _dur in self.log.segments:
+            starts[cyc] = min(t0, starts.get(cyc, np.inf))
+        goals = [
+            GoalPoint(
+                time_s=r["t_leave_s"],
+                cycle=r["cycle"],
+                section=r["section"],
+                offset_rad=np.radians(np.subtract(r["taught_deg"], r["executed_deg"])),
+            )
+            for r in self.goal_rows
+        ]
+        rec.log_replay_paths(
+            model,
+            self.times,
+            self.qpos,
+            offset,
+            cycle_starts_s=[starts[c] for c in sorted(starts)],
+            goals=goals,
+            gripper_events=[(e[0], e[1]) for e in self.log.gripper],
+        )
 
 
 def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from twin.trace import Trace
@@ -102,15 +103,26 @@ def test_time_offset_lays_stages_end_to_end(tmp_path):
     np.testing.assert_allclose(times, [1.5, 3.5], atol=1e-9)
 
 
+def _views(container) -> dict:
+    """Every time-series view under a blueprint container, by name, with its contents."""
+    out = {}
+    for c in getattr(container, "contents", []):
+        if isinstance(c, rrb.TimeSeriesView):
+            out[c.name] = c
+        else:
+            out.update(_views(c))
+    return out
+
+
 def test_blueprint_views_list_their_own_series_only():
     rec = Recording()
     for path in ("exercise/register_0", "exercise/body/pot_v", "exercise/body/armature_v"):
         rec.series(path, [0.0], [1.0])
-    grid = rec.blueprint().root_container  # no arm, no events: the grid of plots
-    views = {v.name: list(v.contents) for v in grid.contents}
+    views = {k: list(v.contents) for k, v in _views(rec.blueprint().root_container).items()}
     assert views == {
-        "exercise": ["/exercise/register_0"],
-        "exercise/body": ["/exercise/body/pot_v", "/exercise/body/armature_v"],
+        "body: reference and pot (V)": ["/exercise/body/pot_v"],
+        "armature drive (V)": ["/exercise/body/armature_v"],
+        "latch registers (code)": ["/exercise/register_0"],
     }
 
 
@@ -125,12 +137,12 @@ def test_each_plot_spans_its_own_samples():
     rec.series("a/y", [2.0, 5.0], [1.0, 2.0])
     rec.time_offset = 100.0
     rec.series("b/z", [0.0, 2.5], [1.0, 2.0])
-    views = {v.name: v for v in rec.blueprint().root_container.contents}
+    views = _views(rec.blueprint().root_container)
     spans = {
         name: views[name].properties["TimeAxis"].view_range.as_arrow_array().to_pylist()[0]
-        for name in ("a", "b")
+        for name in ("a (?)", "b (?)")
     }
     assert spans == {
-        "a": {"start": 1_000_000_000, "end": 5_000_000_000},
-        "b": {"start": 100_000_000_000, "end": 102_500_000_000},
+        "a (?)": {"start": 1_000_000_000, "end": 5_000_000_000},
+        "b (?)": {"start": 100_000_000_000, "end": 102_500_000_000},
     }

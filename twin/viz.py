@@ -8,7 +8,12 @@ saved, so the default blueprint can be built from what was actually logged:
   as static children; ``arm/string`` the gripper string's path through the links.
 - any other path (``joints/body/angle_deg``, ``boards/pitch_register`` ...) — scalar
   time series on the ``sim_time`` timeline (simulated seconds);
-- ``*/events`` — text markers (goal points, gripper events).
+- ``*/events`` — text markers (goal points, gripper events, cycles);
+- ``replay/paths/*`` — the replay in 3D: taught goal points, the gripper's planned and
+  executed paths (on ``sim_time`` and a ``cycle`` sequence) and the gripper's state.
+
+Every series carries its unit in its name and a colour by its role; the layout (one
+blueprint per job, a tab per stage in the demo) is :mod:`twin.viz_layout`'s.
 
 The 3D arm is recomputed from logged generalised positions with ``mj_kinematics`` on a
 scratch ``MjData``, so traces need only carry ``qpos``.
@@ -17,21 +22,43 @@ scratch ``MjData``, so traces need only carry ``qpos``.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from rerun.encodings import TimeRange
 
 from twin.trace import Trace
+from twin.viz_layout import (
+    ROLE_COLOURS,
+    ArmExtent,
+    Logged,
+    SeriesSpan,
+    blueprint_for,
+    colour_for,
+    has_unit,
+    series_label,
+)
 
-__all__ = ["Recording", "TIMELINE", "read_back"]
+__all__ = [
+    "CYCLE_TIMELINE",
+    "GoalPoint",
+    "Recording",
+    "TIMELINE",
+    "read_back",
+    "series_names",
+    "series_without_unit",
+]
 
 #: The timeline every logged sample is placed on (simulated time).
 TIMELINE = "sim_time"
+#: The sequence timeline of the replay's 3D paths: pick a cycle to see its path.
+CYCLE_TIMELINE = "cycle"
+_JOINTS = ("body", "shoulder", "elbow")
 
 _Op = Callable[[rr.RecordingStream], None]
 
@@ -108,6 +135,46 @@ def _geom_archetype(model: mujoco.MjModel, geom: int):
     return None
 
 
+class GoalPoint(NamedTuple):
+    """A taught goal point as the replay reached it, for the 3D view."""
+
+    time_s: float  #: when GO left it (s, simulated)
+    cycle: int  #: 0-based cycle
+    section: int  #: 0-based section of the job (goal k + 1)
+    offset_rad: Sequence[float]  #: taught minus executed body, shoulder, elbow angles
+
+
+_OPEN_COLOUR = (240, 228, 66)
+_CLOSED_COLOUR = (204, 121, 167)
+
+
+def _site_path(
+    model: mujoco.MjModel, qpos: np.ndarray, site: int, dc_adr: np.ndarray, offset: np.ndarray
+) -> np.ndarray:
+    """World positions of ``site`` over ``qpos`` rows with ``offset`` added to the DC joints."""
+    data = mujoco.MjData(model)
+    out = np.full((qpos.shape[0], 3), np.nan)
+    for k in range(qpos.shape[0]):
+        if not np.all(np.isfinite(offset[k])):
+            continue
+        data.qpos[:] = qpos[k]
+        data.qpos[dc_adr] += offset[k]
+        mujoco.mj_kinematics(model, data)
+        out[k] = data.site_xpos[site]
+    return out
+
+
+def _gripper_states(times: np.ndarray, events: Sequence[tuple[float, str]]) -> np.ndarray:
+    """Whether the gripper is open at ``times``, from its (time, "open"/"close") events."""
+    events = sorted(events)
+    is_open = np.zeros(times.size, dtype=bool)
+    if events:
+        is_open[:] = events[0][1] != "open"  # before the first event: the other state
+    for t, what in events:
+        is_open[times >= t] = what == "open"
+    return is_open
+
+
 class Recording:
     """A Rerun recording of a twin run, saved with a default blueprint.
 
@@ -123,11 +190,8 @@ class Recording:
         self.app_id = app_id
         self.recording_id = recording_id
         self._ops: list[_Op] = []
-        self._series_paths: list[str] = []
-        self._spans: dict[str, tuple[float, float]] = {}  # path -> (first, last) time, s
-        self._event_paths: list[str] = []
-        self._has_arm = False
-        self._arm_models: set[int] = set()
+        self._logged = Logged()  # what the layout is built from
+        self._arm_models: set[tuple[int, str]] = set()
         #: Seconds added to every time logged from now on, so that stages run on separate
         #: twins (each starting at t = 0) can be laid end to end on one timeline.
         self.time_offset = 0.0
@@ -153,6 +217,8 @@ class Recording:
         """Log a scalar time series at ``path`` (``times`` in simulated seconds).
 
         ``points=True`` draws markers instead of a line (for goal points and samples).
+        The legend name is ``name`` (or the path's leaf) with the unit the path's suffix
+        gives (``_deg`` °, ``_v`` V, ...); the colour, unless given, is its role's.
         """
         path = path.strip("/")
         if not path or path.startswith("arm"):
@@ -161,9 +227,12 @@ class Recording:
         v = np.asarray(values, dtype=float).ravel()
         if t.shape != v.shape:
             raise ValueError(f"times and values differ in length ({t.size} vs {v.size}) at {path}")
-        style_kw = {"names": name or path.rsplit("/", 1)[-1]}
+        style_kw = {"names": series_label(path, name)}
+        color = color if color is not None else colour_for(path)
         if color is not None:
             style_kw["colors"] = [list(color)]
+        if points:
+            style_kw["marker_sizes"] = [4.0]
         style = rr.SeriesPoints(**style_kw) if points else rr.SeriesLines(**style_kw)
 
         def op(stream: rr.RecordingStream) -> None:
@@ -176,11 +245,9 @@ class Recording:
                 )
 
         self._ops.append(op)
-        if path not in self._series_paths:
-            self._series_paths.append(path)
-        if t.size:
-            lo, hi = self._spans.get(path, (math.inf, -math.inf))
-            self._spans[path] = (min(lo, float(t.min())), max(hi, float(t.max())))
+        self._logged.series.setdefault(path, SeriesSpan()).extend(t, v)
+        if points:
+            self._logged.points.add(path)
 
     def trace(self, prefix: str, trace: Trace, include_qpos: bool = False) -> None:
         """Log every column of ``trace`` as a scalar series under ``prefix``."""
@@ -208,8 +275,19 @@ class Recording:
             )
 
         self._ops.append(op)
-        if path not in self._event_paths:
-            self._event_paths.append(path)
+        if path not in self._logged.events:
+            self._logged.events.append(path)
+
+    def document(self, path: str, markdown: str) -> None:
+        """Log a static Markdown note (a stage's summary table) at ``path``."""
+        path = path.strip("/")
+
+        def op(stream: rr.RecordingStream) -> None:
+            stream.log(path, rr.TextDocument(markdown, media_type="text/markdown"), static=True)
+
+        self._ops.append(op)
+        if path not in self._logged.documents:
+            self._logged.documents.append(path)
 
     def log_arm(
         self,
@@ -258,9 +336,11 @@ class Recording:
                 mujoco.mj_kinematics(model, data)
             xpos[k] = data.xpos
             xquat[k] = data.xquat
-        key = id(model)
+        entity = entity.strip("/")
+        key = (id(model), entity)
         first = key not in self._arm_models
         self._arm_models.add(key)
+        self._logged.arms.setdefault(entity, ArmExtent()).extend(xpos[:, 1:])
         geoms = []
         if first:
             for g in range(model.ngeom):
@@ -298,55 +378,137 @@ class Recording:
                 )
 
         self._ops.append(op)
-        self._has_arm = True
+
+    def log_replay_paths(
+        self,
+        model: mujoco.MjModel,
+        times: Sequence[float],
+        qpos: np.ndarray,
+        planned_offset_rad: np.ndarray,
+        cycle_starts_s: Sequence[float],
+        goals: Sequence[GoalPoint],
+        gripper_events: Sequence[tuple[float, str]],
+        entity: str = "replay/paths",
+        site: str = "grip_centre",
+        rate_hz: float = 10.0,
+    ) -> None:
+        """Log the replay in 3D: goal points, the gripper's planned and executed paths.
+
+        Parameters
+        ----------
+        model, times, qpos
+            The arm's model and the executed motion (``(T, nq)`` rows at ``times``, s).
+        planned_offset_rad
+            ``(T, 3)`` planned minus executed body, shoulder, elbow angles (NaN where GO
+            had no plan yet); the planned path is the executed pose with these added.
+        cycle_starts_s
+            When each cycle began (s): the ``cycle`` timeline's steps.
+        goals
+            The goal points reached (:class:`GoalPoint`); each section drawn once.
+        gripper_events
+            ``(time, "open" | "close")`` pairs; the gripper's marker shows its state.
+        entity, site, rate_hz
+            Root entity, the MJCF site followed, and the path's sampling rate (Hz).
+
+        ``entity/goals`` (Points3D) and ``entity/planned`` (LineStrips3D) are static;
+        ``entity/executed`` is the current cycle's path so far, on ``sim_time`` and on
+        the ``cycle`` sequence (select a cycle there to see its whole path);
+        ``entity/gripper`` a marker at the jaws, labelled and coloured open or closed.
+        """
+        t_all = np.asarray(times, dtype=float).ravel()
+        q = np.atleast_2d(np.asarray(qpos, dtype=float))
+        off = np.asarray(planned_offset_rad, dtype=float).reshape(-1, 3)
+        if not (q.shape[0] == off.shape[0] == t_all.size):
+            raise ValueError(
+                f"times, qpos and offsets differ: {t_all.size}, {q.shape}, {off.shape}"
+            )
+        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+        if sid < 0:
+            raise ValueError(f"the model has no site {site!r}")
+        adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in _JOINTS])
+        step = max(
+            1, int(round(1.0 / (rate_hz * np.median(np.diff(t_all))))) if t_all.size > 1 else 1
+        )
+        keep = np.arange(0, t_all.size, step)
+        t_k, q_k = t_all[keep], q[keep]
+        executed = _site_path(model, q_k, sid, adr, np.zeros((keep.size, 3)))
+        planned = _site_path(model, q_k, sid, adr, off[keep])
+        first = {}
+        for g in goals:  # one marker per taught point, where the first visit put it
+            first.setdefault(g.section, g)
+        goal_pos = []
+        for _sec, g in sorted(first.items()):
+            i = int(np.clip(np.searchsorted(t_all, g.time_s), 0, t_all.size - 1))
+            goal_pos.append(
+                _site_path(model, q[i : i + 1], sid, adr, np.atleast_2d(g.offset_rad))[0]
+            )
+        starts = np.sort(np.asarray(cycle_starts_s, dtype=float))
+        cyc = np.clip(np.searchsorted(starts, t_k, side="right"), 1, None)
+        strips = _growing_strips(executed, cyc)
+        is_open = _gripper_states(t_k, gripper_events)
+        t = self._times(t_k)
+        root = entity.strip("/")
+        self._logged.arms.setdefault(root, ArmExtent()).extend(executed)
+        goal_labels = [f"goal {sec + 1}" for sec in sorted(first)]
+
+        def op(stream: rr.RecordingStream) -> None:
+            if goal_pos:
+                stream.log(
+                    f"{root}/goals",
+                    rr.Points3D(
+                        goal_pos, radii=0.012, colors=ROLE_COLOURS["reference"],
+                        labels=goal_labels, show_labels=True,
+                    ),
+                    static=True,
+                )  # fmt: skip
+            pl = planned[np.all(np.isfinite(planned), axis=1)]
+            if len(pl) > 1:
+                stream.log(
+                    f"{root}/planned",
+                    rr.LineStrips3D([pl], radii=0.003, colors=ROLE_COLOURS["planned"],
+                                    labels=["planned"]),
+                    static=True,
+                )  # fmt: skip
+            if not t.size:
+                return
+            idx = [rr.TimeColumn(TIMELINE, duration=t), rr.TimeColumn(CYCLE_TIMELINE, sequence=cyc)]
+            stream.log(
+                f"{root}/executed",
+                rr.LineStrips3D.from_fields(colors=[ROLE_COLOURS["executed"]], radii=[0.004]),
+                static=True,
+            )
+            stream.send_columns(
+                f"{root}/executed", indexes=idx, columns=rr.LineStrips3D.columns(strips=strips)
+            )
+            colours = np.where(is_open[:, None], _OPEN_COLOUR, _CLOSED_COLOUR).astype(np.uint8)
+            stream.send_columns(
+                f"{root}/gripper",
+                indexes=idx,
+                columns=rr.Points3D.columns(
+                    positions=executed,
+                    colors=colours,
+                    labels=np.where(is_open, "gripper open", "gripper closed").tolist(),
+                    radii=np.full(t.size, 0.01),
+                ),
+            )
+            stream.log(f"{root}/gripper", rr.Points3D.from_fields(show_labels=True), static=True)
+
+        self._ops.append(op)
+        if root not in self._logged.scenes:
+            self._logged.scenes.append(root)
+        self.events(
+            "replay/cycles/events",
+            [float(x) for x in starts],
+            [f"cycle {k + 1} starts" for k in range(starts.size)],
+        )
 
     # ------------------------------------------------------------------ output
-    def blueprint(self) -> rrb.Blueprint:
-        """The default blueprint: the 3D arm beside one time-series view per signal group."""
-        groups: dict[str, list[str]] = {}
-        for path in self._series_paths:
-            parts = path.split("/")
-            group = "/".join(parts[:2]) if len(parts) > 2 else parts[0]
-            groups.setdefault(group, []).append(path)
-        # each view lists its own series, so a group's view never repeats a subgroup's, and
-        # its time axis spans that group's samples (a stage logged late in a long recording
-        # is on screen without scrubbing)
-        plots = [
-            rrb.TimeSeriesView(
-                name=g,
-                origin="/",
-                contents=[f"/{p}" for p in paths],
-                axis_x=self._time_axis(paths),
-            )
-            for g, paths in groups.items()
-        ]
-        logs = [rrb.TextLogView(origin=f"/{p}", name=p) for p in self._event_paths]
-        left: list = []
-        if self._has_arm:
-            left.append(rrb.Spatial3DView(origin="/arm", name="Tasrobot0"))
-        left.extend(logs)
-        right = [rrb.Grid(*plots)] if plots else []
-        if left and right:
-            root = rrb.Horizontal(rrb.Vertical(*left), *right, column_shares=[2, 3])
-        elif left:
-            root = rrb.Vertical(*left)
-        elif right:
-            root = right[0]
-        else:
-            root = rrb.Spatial3DView(origin="/")
-        return rrb.Blueprint(root, collapse_panels=True)
+    def blueprint(self, active: str | None = None) -> rrb.Blueprint:
+        """The default blueprint, built from what was logged (:mod:`twin.viz_layout`).
 
-    def _time_axis(self, paths: list[str]):
-        spans = [self._spans[p] for p in paths if p in self._spans]
-        if not spans:
-            return None
-        lo = min(a for a, _ in spans)
-        hi = max(b for _, b in spans)
-        if not hi > lo:
-            return None
-        start = rr.TimeRangeBoundary.absolute(seconds=lo)
-        end = rr.TimeRangeBoundary.absolute(seconds=hi)
-        return rrb.archetypes.TimeAxis(view_range=TimeRange(start=start, end=end))
+        A recording with several stages opens as one tab per stage (``active`` first).
+        """
+        return blueprint_for(self._logged, active=active)
 
     def save(self, path: str | Path) -> Path:
         """Write the recording (with its default blueprint) to ``path`` and return it."""
@@ -359,6 +521,42 @@ class Recording:
         stream.flush()
         stream.disconnect()
         return path
+
+
+def _growing_strips(points: np.ndarray, cycle: np.ndarray) -> list[np.ndarray]:
+    """At each sample, the path of its cycle from that cycle's start up to the sample."""
+    strips = []
+    start = 0
+    for k in range(points.shape[0]):
+        if k and cycle[k] != cycle[k - 1]:
+            start = k
+        seg = points[start : k + 1]
+        strips.append(seg[np.all(np.isfinite(seg), axis=1)])
+    return strips
+
+
+def series_names(store) -> dict[str, str]:
+    """Every scalar series in a saved recording and the name its legend shows.
+
+    ``store`` is ``rerun.chunk.RrdReader(path).store()``; a series logged without a name
+    maps to ``""``.
+    """
+    schema = str(store.schema())
+    paths = sorted(set(re.findall(r"(/[^\s:]+):Scalars:scalars", schema)))
+    out = {}
+    for path in paths:
+        name = ""
+        for component in ("SeriesLines:names", "SeriesPoints:names"):
+            if f"{path}:{component}" in schema:
+                _, values = read_back(store, path, component)
+                name = next((v[0] for v in values if v), name)
+        out[path] = name
+    return out
+
+
+def series_without_unit(store) -> list[str]:
+    """The scalar series of a saved recording whose name carries no unit (should be none)."""
+    return [p for p, name in series_names(store).items() if not has_unit(name)]
 
 
 def read_back(store, entity: str, component: str = "Scalars:scalars"):
@@ -376,7 +574,8 @@ def read_back(store, entity: str, component: str = "Scalars:scalars"):
     Returns
     -------
     times, values
-        Sample times (s, float array) and the logged values (a list, one per sample).
+        Sample times (s, float array) and the logged values (a list, one per sample);
+        a static value (a series' name or colour, a goal point) has the time NaN.
     """
     values: list = []
     times: list[float] = []
@@ -384,7 +583,10 @@ def read_back(store, entity: str, component: str = "Scalars:scalars"):
         rb = chunk.to_record_batch()
         names = rb.schema.names
         values += rb.column(names.index(component)).to_pylist()
-        ns = rb.column(names.index(TIMELINE)).cast("int64").to_numpy(zero_copy_only=False)
-        times += list(ns * 1e-9)
+        if TIMELINE in names:
+            ns = rb.column(names.index(TIMELINE)).cast("int64").to_numpy(zero_copy_only=False)
+            times += list(ns * 1e-9)
+        else:  # static
+            times += [math.nan] * rb.num_rows
     order = np.argsort(times, kind="stable")
     return np.asarray(times)[order], [values[i] for i in order]

@@ -60,25 +60,12 @@ def _stages(text: str) -> list[str]:
 
 
 def run(args) -> int:
-    from tasrobot.progress import Progress
-    from twin.viz import Recording
-
     stages = _stages(args.stages)
     out = Path(args.out)
     if out.exists() and not args.force and out.name != "demo.rrd":
         raise FileExistsError(f"{out} exists; pass --force to overwrite it")
-    rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
-    summary: dict = {"stages": stages}
-    results: dict = {}  # what one stage hands to the next (the identified models)
     wall0 = time.perf_counter()
-
-    for stage in stages:
-        t_stage = time.perf_counter()
-        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
-        with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
-            summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
-        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
-
+    rec, summary = record_demo(stages, args.quick, progress=progress_enabled(args))
     path = rec.save(out)
     summary["recording"] = str(path.resolve())
     summary["wall_s"] = round(time.perf_counter() - wall0, 3)
@@ -88,6 +75,23 @@ def run(args) -> int:
     else:
         _print_summary(summary)
     return 0
+
+
+def record_demo(stages: list[str], quick: bool, progress: bool = False):
+    """Run ``stages`` in order into one ``twin.viz.Recording``; return it and the summary."""
+    from tasrobot.progress import Progress
+    from twin.viz import Recording
+
+    rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+    summary: dict = {"stages": stages}
+    results: dict = {}  # what one stage hands to the next (the identified models)
+    for stage in stages:
+        t_stage = time.perf_counter()
+        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
+        with Progress(1.0, f"{stage:9s}", enabled=progress) as bar:
+            summary[stage] = STAGE_FUNCS[stage](rec, quick, bar, results)
+        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
+    return rec, summary
 
 
 # --------------------------------------------------------------------------- stages
@@ -101,7 +105,7 @@ def _exercise(rec, quick: bool, bar, results: dict) -> dict:
     result = run_exercise(twin, progress=bar.set)
     twin.stop_trace()
     nq = twin.arm.model.nq
-    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq))
+    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq), entity="exercise/arm")
     rec.trace("exercise", trace)
     angles = trace_joint_angles_deg(twin, trace)
     for name, values in angles.items():
@@ -163,7 +167,7 @@ def _design(rec, quick: bool, bar, results: dict) -> dict:
     from twin.system import Twin
 
     twin = Twin()
-    return demo_stage(
+    summary = demo_stage(
         twin,
         rec,
         identified=results.get("identified"),
@@ -171,6 +175,27 @@ def _design(rec, quick: bool, bar, results: dict) -> dict:
         duration_s=4.0 if quick else 6.0,
         progress=bar.set,
     )
+    rec.document("design/summary", design_table_markdown(summary))
+    return summary
+
+
+def design_table_markdown(summary: dict) -> str:
+    """The design stage's margins and twin steps as a Markdown table (for the viewer)."""
+    rows = [
+        "| joint | A | T1 (s) | T2 (s) | PM (°) | GM (dB) | overshoot (%) | rise (s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for joint, r in summary.items():
+        if not isinstance(r, dict) or "gain" not in r:
+            continue
+        ts = r.get("twin_step") or {}
+        gm = r.get("gain_margin_db")
+        rows.append(
+            f"| {joint} | {r['gain']:g} | {r['lag']['T1']:g} | {r['lag']['T2']:g} "
+            f"| {r['phase_margin_deg']:.1f} | {_num(gm, 1)} "
+            f"| {_num(ts.get('overshoot_pct'), 1)} | {_num(ts.get('rise_time_s'), 2)} |"
+        )
+    return "**Compensators and the twin's +5 V steps**\n\n" + "\n".join(rows) + "\n"
 
 
 def _replay(rec, quick: bool, bar, results: dict) -> dict:

@@ -22,8 +22,9 @@ Two sets of margins are given:
   by up to 13° (exact uncompensated shoulder: GM 2.4 dB, PM 7.9°, barely stable);
   test_analysis asserts these.
 
-Plot helpers (:func:`bode_plot`, :func:`step_plot`) import matplotlib lazily, so the module
-works without it.
+:func:`settling_time_s` reads the ±2 % settling time of a step.  Plot helpers
+(:func:`bode_plot`, with the margins written on it, and :func:`step_plot`) import matplotlib
+lazily, so the module works without it.
 """
 
 from __future__ import annotations
@@ -234,15 +235,82 @@ def bode_plot(
     ax_mag.axhline(0, color="k", lw=0.5)
     ax_phase.axhline(-180, color="k", lw=0.5)
     m = exact_margins(sys)
-    if math.isfinite(m.gain_crossover_rad_s):
-        ax_mag.axvline(m.gain_crossover_rad_s, color="g", lw=0.5)
-    if math.isfinite(m.phase_crossover_rad_s):
-        ax_phase.axvline(m.phase_crossover_rad_s, color="r", lw=0.5)
+    _annotate_margins(sys, m, ax_mag, ax_phase)
     ax_mag.set_ylabel("|L| (dB)")
-    ax_phase.set_ylabel("arg L (deg)")
+    ax_phase.set_ylabel("arg L (°)")
     ax_phase.set_xlabel("ω (rad/s)")
     ax_mag.legend(loc="lower left", fontsize="small")
     return ax_mag, ax_phase
+
+
+def _annotate_margins(sys, m: Margins, ax_mag: Any, ax_phase: Any) -> None:
+    """The exact margins drawn where they are read: a bar at each crossover, its value."""
+    wc, wp = m.gain_crossover_rad_s, m.phase_crossover_rad_s
+    box = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "alpha": 0.9}
+    if math.isfinite(wc):
+        ph_c = float(_unwrapped_phase_deg(sys, np.array([wc]))[0])
+        for ax in (ax_mag, ax_phase):
+            ax.axvline(wc, color="tab:green", lw=0.6, ls=":")
+        ax_phase.plot([wc, wc], [-180.0, ph_c], color="tab:green", lw=2.5)
+        ax_phase.annotate(
+            f"PM {m.phase_margin_deg:.1f}°\nat {wc:.3g} rad/s",
+            (wc, (ph_c - 180.0) / 2.0),
+            xytext=(-8, 0),
+            textcoords="offset points",
+            ha="right",
+            va="center",
+            fontsize="small",
+            color="tab:green",
+            bbox=box,
+        )
+    if math.isfinite(wp):
+        mag_p = float(20 * np.log10(np.abs(_freq(sys, np.array([wp])))[0]))
+        for ax in (ax_mag, ax_phase):
+            ax.axvline(wp, color="tab:red", lw=0.6, ls=":")
+        ax_mag.plot([wp, wp], [mag_p, 0.0], color="tab:red", lw=2.5)
+        ax_mag.annotate(
+            f"GM {m.gain_margin_db:.1f} dB\nat {wp:.3g} rad/s",
+            (wp, mag_p / 2.0),
+            xytext=(8, 0),
+            textcoords="offset points",
+            ha="left",
+            va="center",
+            fontsize="small",
+            color="tab:red",
+            bbox=box,
+        )
+
+
+def settling_time_s(t: Any, c: Any, final: float | None = None, band: float = 0.02) -> float:
+    """Time after which ``c`` stays within ±``band`` of ``final`` (its last value if None).
+
+    The band is relative to the step's size ``|final - c[0]|`` (the ±2 % criterion).
+    ``nan`` when the response never enters the band or the step has no size; 0 when it
+    starts inside it and stays there.
+    """
+    t = np.asarray(t, dtype=float)
+    c = np.asarray(c, dtype=float)
+    if t.shape != c.shape or t.size < 2:
+        raise ValueError(
+            f"t and c must be equal 1-D arrays of >= 2 samples, got {t.shape}, {c.shape}"
+        )
+    if not 0.0 < band < 1.0:
+        raise ValueError(f"band must be in (0, 1), got {band}")
+    final = float(c[-1]) if final is None else float(final)
+    size = abs(final - c[0])
+    if not size > 0.0:
+        return math.nan
+    outside = np.flatnonzero(np.abs(c - final) > band * size)
+    if outside.size == 0:
+        return float(t[0])
+    last = outside[-1]
+    if last == c.size - 1:
+        return math.nan
+    # linear interpolation of the last entry into the band
+    lim = band * size
+    e0, e1 = abs(c[last] - final), abs(c[last + 1] - final)
+    frac = (e0 - lim) / (e0 - e1) if e0 != e1 else 1.0
+    return float(t[last] + frac * (t[last + 1] - t[last]))
 
 
 def step_plot(responses: dict[str, Any], *, ax: Any = None, kb_v_per_deg: float | None = None):

@@ -280,9 +280,7 @@ def demo_stage(
             if tr is not None:
                 recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
                 if tr.qpos is not None and tr.qpos_times is not None:
-                    recording.log_arm(
-                        twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm"
-                    )
+                    recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
         if progress is not None:
             progress((i + 1) / len(JOINTS))
     return summary

@@ -118,13 +118,18 @@ def main(argv: list[str] | None = None) -> int:
         )
         return NO_DISPLAY
     if not rerun_binary().exists():
-        print(f"screenshots: no viewer at {rerun_binary()} (make .venv/.installed)", file=sys.stderr)
+        print(
+            f"screenshots: no viewer at {rerun_binary()} (make .venv/.installed)", file=sys.stderr
+        )
         return NO_DISPLAY
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="tasrobot-shots-") as tmp:
         work = Path(tmp)
         demo, blueprints, replay = record(work, args.quick)
-        jobs = [([demo, bp], args.out / f"demo_{tab}.png") for tab, bp in zip(TABS, blueprints)]
+        jobs = [
+            ([demo, bp], args.out / f"demo_{tab}.png")
+            for tab, bp in zip(TABS, blueprints, strict=True)
+        ]
         jobs.append(([replay], args.out / "replay.png"))
         for files, png in jobs:
             try:

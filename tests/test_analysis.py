@@ -95,3 +95,58 @@ def test_plots_draw():
     assert len(ax_m.lines) >= 2
     ax = step_plot({"body": simulate_step(thesis_joint("body"), duration_s=2.0)})
     assert len(ax.lines) >= 1
+
+
+def test_bode_plot_writes_the_exact_margins_on_the_axes():
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from controllers.analysis import bode_plot
+
+    loop = joint_loop(thesis_joint("shoulder"))
+    m = exact_margins(loop)
+    ax_m, ax_p = bode_plot(loop)
+    texts = [t.get_text() for t in ax_m.texts + ax_p.texts]
+    assert f"GM {m.gain_margin_db:.1f} dB\nat {m.phase_crossover_rad_s:.3g} rad/s" in texts
+    assert f"PM {m.phase_margin_deg:.1f}°\nat {m.gain_crossover_rad_s:.3g} rad/s" in texts
+
+
+def test_settling_time_of_a_first_order_step_is_tau_ln_50():
+    from controllers.analysis import settling_time_s
+
+    tau = 0.7
+    t = np.linspace(0.0, 10.0, 20001)
+    c = 3.0 * (1.0 - np.exp(-t / tau))
+    # exact: |c - 3| = 0.02 * 3  <=>  t = tau ln 50
+    assert settling_time_s(t, c, final=3.0) == pytest.approx(tau * math.log(50.0), abs=1e-4)
+    # a 5 % band and a downward step
+    assert settling_time_s(t, -c, final=-3.0, band=0.05) == pytest.approx(
+        tau * math.log(20.0), abs=1e-4
+    )
+
+
+def test_settling_time_of_an_underdamped_step_is_its_last_band_entry():
+    from controllers.analysis import settling_time_s
+
+    zeta, wn = 0.2, 4.0
+    sys = control.tf([wn**2], [1.0, 2 * zeta * wn, wn**2])
+    t = np.linspace(0.0, 12.0, 60001)
+    _, y = control.step_response(sys, t)
+    ts = settling_time_s(t, y, final=1.0)
+    after = t >= ts + 1e-3
+    assert np.all(np.abs(y[after] - 1.0) <= 0.02 + 1e-9)
+    assert np.abs(np.interp(ts, t, y) - 1.0) == pytest.approx(0.02, abs=1e-4)
+    # the envelope estimate 4/(zeta wn) bounds it from above
+    assert 0.5 * 4.0 / (zeta * wn) < ts <= 4.0 / (zeta * wn)
+
+
+def test_settling_time_bad_and_degenerate_input():
+    from controllers.analysis import settling_time_s
+
+    with pytest.raises(ValueError, match="equal 1-D"):
+        settling_time_s([0.0, 1.0], [0.0])
+    with pytest.raises(ValueError, match="band"):
+        settling_time_s([0.0, 1.0], [0.0, 1.0], band=0.0)
+    assert math.isnan(settling_time_s([0.0, 1.0], [1.0, 1.0]))  # no step
+    assert math.isnan(settling_time_s([0.0, 1.0, 2.0], [0.0, 1.0, 0.5], final=1.0))

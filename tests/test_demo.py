@@ -9,7 +9,7 @@ from controllers.exercise import run_exercise
 from tasrobot.cli import main
 from tasrobot.commands.demo import trace_joint_angles_deg
 from twin.system import Twin
-from twin.viz import read_back
+from twin.viz import read_back, series_without_unit
 
 
 def _scalars(store, entity):
@@ -43,8 +43,8 @@ def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
         np.testing.assert_allclose(logged, values, rtol=0, atol=1e-9)
     schema = str(store.schema())
     for entity in (
-        "/arm/upper_arm:Transform3D",
-        "/arm/string:LineStrips3D",
+        "/exercise/arm/upper_arm:Transform3D",
+        "/exercise/arm/string:LineStrips3D",
         "/exercise/body/reference_v",
         "/exercise/register_0",
         "/exercise/events",
@@ -66,6 +66,19 @@ def test_quick_demo_runs_every_stage(tmp_path, capsys):
     store = RrdReader(out).store()
     schema = str(store.schema())
     for entity in ("/identification/body", "/design/elbow/twin_deg", "/joints/body/planned_deg"):
+        assert entity in schema
+    # every stage's plots read at a glance: a unit on every series; each stage its own arm;
+    # the replay's goal points and gripper paths; the design's margins as a table
+    assert series_without_unit(store) == []
+    for entity in (
+        "/exercise/arm/upper_arm:Transform3D",
+        "/design/arm/upper_arm:Transform3D",
+        "/replay/arm/upper_arm:Transform3D",
+        "/replay/paths/goals:Points3D",
+        "/replay/paths/planned:LineStrips3D",
+        "/replay/paths/executed:LineStrips3D",
+        "/design/summary:TextDocument",
+    ):
         assert entity in schema
     # stages are laid end to end on one timeline
     t_ex, _ = _scalars(store, "/exercise/joints/body_deg")

@@ -19,16 +19,25 @@ def test_the_three_notebooks_are_there():
     assert EXPECTED <= {p.name for p in NOTEBOOKS}
 
 
+#: The notebooks run with the kernel's own default backend (MPLBACKEND unset) and with
+#: it set, as `make test` and a user's shell may have it.
+BACKENDS = (None, "Agg")
+
+
+@pytest.mark.parametrize("backend", BACKENDS, ids=["MPLBACKEND-unset", "MPLBACKEND-Agg"])
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
+def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     for cell in nb.cells:
         if cell.cell_type == "code":
             assert not cell.outputs, f"{path.name}: outputs are committed; clear them"
     monkeypatch.setenv("TASROBOT_NOTEBOOK_FAST", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+    if backend is None:
+        monkeypatch.delenv("MPLBACKEND", raising=False)
+    else:
+        monkeypatch.setenv("MPLBACKEND", backend)
     client = NotebookClient(
-        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+        nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
     )
     client.execute()
     errors = [
@@ -40,3 +49,37 @@ def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
     ]
     assert not errors, errors
     assert os.environ["TASROBOT_NOTEBOOK_FAST"] == "1"
+
+
+@pytest.mark.parametrize("name", ["02_compensator_tuning.ipynb", "03_teach_and_replay.ipynb"])
+def test_notebook_picks_the_inline_backend_first(name):
+    """An interactive MPLBACKEND (TkAgg with a display) made plt.show() wait for a window
+    that nobody closes; the notebooks choose the inline backend before any plot."""
+    nb = nbformat.read(NOTEBOOKS[0].parent / name, as_version=4)
+    first = next(c for c in nb.cells if c.cell_type == "code")
+    assert first.source.splitlines()[0].strip() == "%matplotlib inline"
+
+
+def test_notebook_02_does_not_wait_on_an_interactive_backend(tmp_path, monkeypatch):
+    """With TkAgg and a display (Xvfb), the case that hung, notebook 02 runs through."""
+    import shutil
+    import subprocess
+    import sys
+
+    pytest.importorskip("tkinter")
+    xvfb = shutil.which("xvfb-run")
+    if xvfb is None:
+        pytest.skip("needs xvfb-run (apt-get install xvfb) for a display TkAgg can open")
+    script = (
+        "import nbformat, sys\n"
+        "from nbclient import NotebookClient\n"
+        "nb = nbformat.read(sys.argv[1], as_version=4)\n"
+        "NotebookClient(nb, timeout=120, kernel_name='python3').execute()\n"
+    )
+    env = dict(os.environ, MPLBACKEND="TkAgg", TASROBOT_NOTEBOOK_FAST="1")
+    notebook = str(NOTEBOOKS[0].parent / "02_compensator_tuning.ipynb")
+    done = subprocess.run(
+        [xvfb, "-a", sys.executable, "-c", script, notebook],
+        env=env, capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]

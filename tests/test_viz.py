@@ -146,3 +146,44 @@ def test_each_plot_spans_its_own_samples():
         "a (?)": {"start": 1_000_000_000, "end": 5_000_000_000},
         "b (?)": {"start": 100_000_000_000, "end": 102_500_000_000},
     }
+
+
+def test_a_series_without_a_unit_is_reported(tmp_path):
+    from twin.viz import series_names, series_without_unit
+
+    rec = Recording(recording_id="units")
+    rec.series("joints/body/executed_deg", [0.0, 1.0], [1.0, 2.0], name="executed")
+    rec.series("misc/thing", [0.0, 1.0], [1.0, 2.0])
+    store = RrdReader(rec.save(tmp_path / "u.rrd")).store()
+    assert series_names(store) == {
+        "/joints/body/executed_deg": "executed (°)",
+        "/misc/thing": "thing",
+    }
+    assert series_without_unit(store) == ["/misc/thing"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["step", "--joint", "elbow", "--volts", "3", "--duration", "1.5"],
+        ["identify", "--joint", "elbow", "--samples", "200"],
+    ],
+    ids=["step", "identify"],
+)
+def test_every_scalar_of_a_job_recording_carries_a_unit(argv, tmp_path, capsys):
+    """Each single-job recording read back: a unit on every series, its arm where it moved."""
+    from tasrobot.cli import main
+    from twin.viz import series_names, series_without_unit
+
+    rrd = tmp_path / f"{argv[0]}.rrd"
+    assert main([*argv, "--json", "--rrd", str(rrd)]) == 0
+    capsys.readouterr()
+    store = RrdReader(rrd).store()
+    names = series_names(store)
+    assert len(names) >= 6
+    assert series_without_unit(store) == []
+    if argv[0] == "identify":
+        assert "/identification/elbow/theta/B1" in names
+        assert "/identification/elbow/p_diag/A3" in names
+    else:
+        assert "/arm/base:Transform3D" in str(store.schema())

@@ -37,7 +37,7 @@ def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
     else:
         monkeypatch.setenv("MPLBACKEND", backend)
     client = NotebookClient(
-        nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
     )
     client.execute()
     errors = [

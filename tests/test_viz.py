@@ -187,3 +187,8 @@ def test_every_scalar_of_a_job_recording_carries_a_unit(argv, tmp_path, capsys):
         assert "/identification/elbow/p_diag/A3" in names
     else:
         assert "/arm/base:Transform3D" in str(store.schema())
+        # the ADC's samples lie on the twin's pot trace (one time axis, not shifted)
+        t_adc, v_adc = read_back(store, "/step/elbow/pot_v")
+        t_pot, v_pot = read_back(store, "/twin/elbow/pot_v")
+        gap = np.interp(t_adc, t_pot, np.ravel(v_pot)) - np.ravel(v_adc)
+        assert np.max(np.abs(gap)) < 0.02  # V: a few ADC codes (2.44 mV each)

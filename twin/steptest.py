@@ -65,6 +65,8 @@ class StepTestResult:
     times_s: list[float] = field(repr=False)
     pot_v: list[float] = field(repr=False)
     reference_v: float = 0.0
+    #: The twin's time at the step (s): ``times_s`` count from it.
+    step_time_s: float = 0.0
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
@@ -251,4 +253,5 @@ def run_step_test(
         times_s=times.tolist(),
         pot_v=pot.tolist(),
         reference_v=reference,
+        step_time_s=float(t_step),
     )

@@ -421,7 +421,7 @@ def _camera(extent: ArmExtent | None):
     hi = extent.hi + 0.08
     centre = (lo + hi) / 2.0
     size = float(max(np.max(hi - lo), 0.3))
-    eye = centre + size * np.array([0.8, -1.1, 0.65])
+    eye = centre + size * np.array([0.7, -0.95, 0.55])
     return rrb.EyeControls3D(
         kind="Orbital", position=eye.tolist(), look_target=centre.tolist(), eye_up=[0, 0, 1]
     )
@@ -555,6 +555,7 @@ def _step_panels(paths: Sequence[str]) -> list[Panel]:
         panels.append(Panel("step", f"{j}: armature drive (V)", (f"twin/{j}/armature_v",)))
     panels += [
         Panel("other channels", "DC joints: pot (V)", ("twin/*/pot_v",), by_joint=True),
+        Panel("other channels", "references (V)", ("twin/*/reference_v",), by_joint=True),
         Panel("other channels", "armature drive (V)", ("twin/*/armature_v",), by_joint=True),
         Panel("other channels", "wrist counters (counts)", ("twin/wrist/*",), by_joint=True),
         Panel("other channels", "string tension (N)", ("twin/string_tension_n",)),

@@ -83,7 +83,9 @@ def run(args) -> int:
         trace = twin.trace
         rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
         rec.trace("twin", trace)
-        rec.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
+        # on the trace's time axis (the result's times count from the step)
+        t_adc = [t + result.step_time_s for t in result.times_s]
+        rec.series(f"step/{args.joint}/pot_v", t_adc, result.pot_v, name="pot (ADC)")
         rec.save(args.rrd)
     thesis = dict(_THESIS[args.joint])
     if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp

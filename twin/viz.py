@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
@@ -164,6 +165,30 @@ def _site_path(
     return out
 
 
+def _arm_poses(model: mujoco.MjModel, q: np.ndarray, string_tendon: str | None):
+    """Every body's world pose at each ``qpos`` row, and the string's path when named."""
+    data = mujoco.MjData(model)
+    xpos = np.empty((q.shape[0], model.nbody, 3))
+    xquat = np.empty((q.shape[0], model.nbody, 4))
+    tendon = -1
+    if string_tendon is not None:
+        tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, string_tendon)
+    strips: list[np.ndarray] = []
+    for k in range(q.shape[0]):
+        data.qpos[:] = q[k]
+        if tendon >= 0:
+            mujoco.mj_fwdPosition(model, data)
+            adr, num = data.ten_wrapadr[tendon], data.ten_wrapnum[tendon]
+            pts = data.wrap_xpos.reshape(-1, 3)[adr : adr + num]
+            keep = data.wrap_obj.ravel()[adr : adr + num] != -2  # -2 marks a pulley
+            strips.append(pts[keep].copy())
+        else:
+            mujoco.mj_kinematics(model, data)
+        xpos[k] = data.xpos
+        xquat[k] = data.xquat
+    return xpos, xquat, strips
+
+
 def _gripper_states(times: np.ndarray, events: Sequence[tuple[float, str]]) -> np.ndarray:
     """Whether the gripper is open at ``times``, from its (time, "open"/"close") events."""
     events = sorted(events)
@@ -173,6 +198,101 @@ def _gripper_states(times: np.ndarray, events: Sequence[tuple[float, str]]) -> n
     for t, what in events:
         is_open[times >= t] = what == "open"
     return is_open
+
+
+@dataclass
+class _ReplayScene:
+    """The replay's 3D scene, sampled for drawing (positions in m, world frame)."""
+
+    times: np.ndarray  #: sample times (s)
+    cycle: np.ndarray  #: 1-based cycle of each sample
+    cycle_starts: np.ndarray  #: when each cycle began (s)
+    executed: np.ndarray  #: (K, 3) jaws' centre as executed
+    planned: np.ndarray  #: (K, 3) jaws' centre as planned (NaN: no plan yet)
+    goals: np.ndarray  #: (G, 3) taught goal points
+    goal_labels: list[str]
+    is_open: np.ndarray | None = None  #: gripper open at each sample
+
+
+def _replay_scene(model, times, qpos, offset_rad, cycle_starts_s, goals, site, rate_hz):
+    """Sample the executed and planned paths of ``site`` and place the goal points."""
+    t_all = np.asarray(times, dtype=float).ravel()
+    q = np.atleast_2d(np.asarray(qpos, dtype=float))
+    off = np.asarray(offset_rad, dtype=float).reshape(-1, 3)
+    if not (q.shape[0] == off.shape[0] == t_all.size):
+        raise ValueError(f"times, qpos and offsets differ: {t_all.size}, {q.shape}, {off.shape}")
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+    if sid < 0:
+        raise ValueError(f"the model has no site {site!r}")
+    adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in _JOINTS])
+    dt = float(np.median(np.diff(t_all))) if t_all.size > 1 else 1.0
+    keep = np.arange(0, t_all.size, max(1, int(round(1.0 / (rate_hz * dt)))))
+    first: dict[int, GoalPoint] = {}
+    for g in goals:  # one marker per taught point, where the first visit put it
+        first.setdefault(g.section, g)
+    rows = [
+        int(np.clip(np.searchsorted(t_all, g.time_s), 0, t_all.size - 1)) for g in first.values()
+    ]
+    goal_pos = _site_path(
+        model, q[rows], sid, adr, np.array([g.offset_rad for g in first.values()])
+    )
+    starts = np.sort(np.asarray(cycle_starts_s, dtype=float))
+    t_k = t_all[keep]
+    return _ReplayScene(
+        times=t_k,
+        cycle=np.clip(np.searchsorted(starts, t_k, side="right"), 1, None),
+        cycle_starts=starts,
+        executed=_site_path(model, q[keep], sid, adr, np.zeros((keep.size, 3))),
+        planned=_site_path(model, q[keep], sid, adr, off[keep]),
+        goals=goal_pos.reshape(-1, 3),
+        goal_labels=[f"goal {sec + 1}" for sec in first],
+    )
+
+
+def _log_replay_scene(stream: rr.RecordingStream, root: str, scene: _ReplayScene) -> None:
+    """Send a replay scene: static goals and plan, the executed path and the gripper state."""
+    if scene.goals.size:
+        stream.log(
+            f"{root}/goals",
+            rr.Points3D(scene.goals, radii=0.012, colors=ROLE_COLOURS["reference"],
+                        labels=scene.goal_labels, show_labels=True),
+            static=True,
+        )  # fmt: skip
+    plan = scene.planned[np.all(np.isfinite(scene.planned), axis=1)]
+    if len(plan) > 1:
+        stream.log(
+            f"{root}/planned",
+            rr.LineStrips3D([plan], radii=0.003, colors=ROLE_COLOURS["planned"]),
+            static=True,
+        )  # fmt: skip
+    if not scene.times.size:
+        return
+    idx = [
+        rr.TimeColumn(TIMELINE, duration=scene.times),
+        rr.TimeColumn(CYCLE_TIMELINE, sequence=scene.cycle),
+    ]
+    stream.log(
+        f"{root}/executed",
+        rr.LineStrips3D.from_fields(colors=[ROLE_COLOURS["executed"]], radii=[0.004]),
+        static=True,
+    )
+    strips = _growing_strips(scene.executed, scene.cycle)
+    stream.send_columns(
+        f"{root}/executed", indexes=idx, columns=rr.LineStrips3D.columns(strips=strips)
+    )
+    is_open = scene.is_open if scene.is_open is not None else np.zeros(scene.times.size, bool)
+    colours = np.where(is_open[:, None], _OPEN_COLOUR, _CLOSED_COLOUR).astype(np.uint8)
+    stream.log(f"{root}/gripper", rr.Points3D.from_fields(show_labels=True), static=True)
+    stream.send_columns(
+        f"{root}/gripper",
+        indexes=idx,
+        columns=rr.Points3D.columns(
+            positions=scene.executed,
+            colors=colours,
+            labels=np.where(is_open, "gripper open", "gripper closed").tolist(),
+            radii=np.full(scene.times.size, 0.01),
+        ),
+    )
 
 
 class Recording:
@@ -316,26 +436,8 @@ class Recording:
         t = self._times(times)
         if q.shape != (t.size, model.nq):
             raise ValueError(f"qpos must be ({t.size}, {model.nq}), got {q.shape}")
-        data = mujoco.MjData(model)
         nb = model.nbody
-        xpos = np.empty((t.size, nb, 3))
-        xquat = np.empty((t.size, nb, 4))
-        tendon = -1
-        if string_tendon is not None:
-            tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, string_tendon)
-        strips: list[np.ndarray] = []
-        for k in range(t.size):
-            data.qpos[:] = q[k]
-            if tendon >= 0:
-                mujoco.mj_fwdPosition(model, data)
-                adr, num = data.ten_wrapadr[tendon], data.ten_wrapnum[tendon]
-                pts = data.wrap_xpos.reshape(-1, 3)[adr : adr + num]
-                keep = data.wrap_obj.ravel()[adr : adr + num] != -2  # -2 marks a pulley
-                strips.append(pts[keep].copy())
-            else:
-                mujoco.mj_kinematics(model, data)
-            xpos[k] = data.xpos
-            xquat[k] = data.xquat
+        xpos, xquat, strips = _arm_poses(model, q, string_tendon)
         entity = entity.strip("/")
         key = (id(model), entity)
         first = key not in self._arm_models
@@ -415,91 +517,20 @@ class Recording:
         the ``cycle`` sequence (select a cycle there to see its whole path);
         ``entity/gripper`` a marker at the jaws, labelled and coloured open or closed.
         """
-        t_all = np.asarray(times, dtype=float).ravel()
-        q = np.atleast_2d(np.asarray(qpos, dtype=float))
-        off = np.asarray(planned_offset_rad, dtype=float).reshape(-1, 3)
-        if not (q.shape[0] == off.shape[0] == t_all.size):
-            raise ValueError(
-                f"times, qpos and offsets differ: {t_all.size}, {q.shape}, {off.shape}"
-            )
-        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
-        if sid < 0:
-            raise ValueError(f"the model has no site {site!r}")
-        adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in _JOINTS])
-        step = max(
-            1, int(round(1.0 / (rate_hz * np.median(np.diff(t_all))))) if t_all.size > 1 else 1
+        scene = _replay_scene(
+            model, times, qpos, planned_offset_rad, cycle_starts_s, goals, site, rate_hz
         )
-        keep = np.arange(0, t_all.size, step)
-        t_k, q_k = t_all[keep], q[keep]
-        executed = _site_path(model, q_k, sid, adr, np.zeros((keep.size, 3)))
-        planned = _site_path(model, q_k, sid, adr, off[keep])
-        first = {}
-        for g in goals:  # one marker per taught point, where the first visit put it
-            first.setdefault(g.section, g)
-        goal_pos = []
-        for _sec, g in sorted(first.items()):
-            i = int(np.clip(np.searchsorted(t_all, g.time_s), 0, t_all.size - 1))
-            goal_pos.append(
-                _site_path(model, q[i : i + 1], sid, adr, np.atleast_2d(g.offset_rad))[0]
-            )
-        starts = np.sort(np.asarray(cycle_starts_s, dtype=float))
-        cyc = np.clip(np.searchsorted(starts, t_k, side="right"), 1, None)
-        strips = _growing_strips(executed, cyc)
-        is_open = _gripper_states(t_k, gripper_events)
-        t = self._times(t_k)
+        scene.is_open = _gripper_states(scene.times, gripper_events)
+        scene.times = self._times(scene.times)
         root = entity.strip("/")
-        self._logged.arms.setdefault(root, ArmExtent()).extend(executed)
-        goal_labels = [f"goal {sec + 1}" for sec in sorted(first)]
-
-        def op(stream: rr.RecordingStream) -> None:
-            if goal_pos:
-                stream.log(
-                    f"{root}/goals",
-                    rr.Points3D(
-                        goal_pos, radii=0.012, colors=ROLE_COLOURS["reference"],
-                        labels=goal_labels, show_labels=True,
-                    ),
-                    static=True,
-                )  # fmt: skip
-            pl = planned[np.all(np.isfinite(planned), axis=1)]
-            if len(pl) > 1:
-                stream.log(
-                    f"{root}/planned",
-                    rr.LineStrips3D([pl], radii=0.003, colors=ROLE_COLOURS["planned"],
-                                    labels=["planned"]),
-                    static=True,
-                )  # fmt: skip
-            if not t.size:
-                return
-            idx = [rr.TimeColumn(TIMELINE, duration=t), rr.TimeColumn(CYCLE_TIMELINE, sequence=cyc)]
-            stream.log(
-                f"{root}/executed",
-                rr.LineStrips3D.from_fields(colors=[ROLE_COLOURS["executed"]], radii=[0.004]),
-                static=True,
-            )
-            stream.send_columns(
-                f"{root}/executed", indexes=idx, columns=rr.LineStrips3D.columns(strips=strips)
-            )
-            colours = np.where(is_open[:, None], _OPEN_COLOUR, _CLOSED_COLOUR).astype(np.uint8)
-            stream.send_columns(
-                f"{root}/gripper",
-                indexes=idx,
-                columns=rr.Points3D.columns(
-                    positions=executed,
-                    colors=colours,
-                    labels=np.where(is_open, "gripper open", "gripper closed").tolist(),
-                    radii=np.full(t.size, 0.01),
-                ),
-            )
-            stream.log(f"{root}/gripper", rr.Points3D.from_fields(show_labels=True), static=True)
-
-        self._ops.append(op)
+        self._logged.arms.setdefault(root, ArmExtent()).extend(scene.executed)
+        self._ops.append(lambda stream: _log_replay_scene(stream, root, scene))
         if root not in self._logged.scenes:
             self._logged.scenes.append(root)
         self.events(
             "replay/cycles/events",
-            [float(x) for x in starts],
-            [f"cycle {k + 1} starts" for k in range(starts.size)],
+            [float(x) for x in scene.cycle_starts],
+            [f"cycle {k + 1} starts" for k in range(scene.cycle_starts.size)],
         )
 
     # ------------------------------------------------------------------ output

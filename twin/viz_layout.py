@@ -440,12 +440,15 @@ def _left(stage: str, logged: Logged):
             kw["eye_controls"] = cam
         parts.append(rrb.Spatial3DView(name="Tasrobot0 (3D)", origin="/", contents=contents, **kw))
     docs = [d for d in logged.documents if stage_of(d) == stage]
-    parts += [rrb.TextDocumentView(origin=f"/{d}", name=d.rsplit("/", 1)[0]) for d in docs]
+    notes: list = [rrb.TextDocumentView(origin=f"/{d}", name=d.rsplit("/", 1)[0]) for d in docs]
     events = [e for e in logged.events if stage_of(e) == stage]
-    parts += [rrb.TextLogView(origin=f"/{e}", name=_events_title(e)) for e in events]
+    notes += [rrb.TextLogView(origin=f"/{e}", name=_events_title(e)) for e in events]
+    if len(notes) > 1:  # the logs share one corner; the 3D view keeps the space
+        notes = [rrb.Tabs(*notes)]
+    parts += notes
     if not parts:
         return None
-    shares = [3.0 if isinstance(p, rrb.Spatial3DView) else 1.0 for p in parts]
+    shares = [2.0 if isinstance(p, rrb.Spatial3DView) else 1.0 for p in parts]
     return rrb.Vertical(*parts, row_shares=shares) if len(parts) > 1 else parts[0]
 
 

@@ -210,6 +210,26 @@ def design(
     return result
 
 
+def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
+    """Log one design's steps to a ``twin.viz.Recording`` (degrees, on the twin's clock).
+
+    ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg``; the arm's motion
+    under ``design/arm`` when the twin's step carried its qpos (``twin``: any twin of
+    the same model, for its geometry).
+    """
+    name = res.joint.name
+    tr = res.twin_response
+    t0 = tr.step_time_s if (tr is not None and math.isfinite(tr.step_time_s)) else 0.0
+    m = res.model_response
+    kb = res.joint.kb_v_per_deg
+    recording.series(f"design/{name}/model_deg", m.t + t0, m.c / kb)
+    recording.series(f"design/{name}/reference_deg", m.t + t0, m.r / kb)
+    if tr is not None:
+        recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
+        if twin is not None and tr.qpos is not None and tr.qpos_times is not None:
+            recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
+
+
 def demo_stage(
     twin: Any,
     recording: Any = None,
@@ -254,7 +274,6 @@ def demo_stage(
                 # the demo goes on with the thesis's plant and says why
                 note = f"thesis (identification failed: {exc})"
         res = design(name, joint_data=jd, run_twin=True, twin=twin, duration_s=duration_s)
-        tr = res.twin_response
         summary[name] = {
             "plant_source": note,
             "plant": {
@@ -272,15 +291,7 @@ def demo_stage(
             "twin_step": None if res.twin_step is None else res.twin_step.to_dict(),
         }
         if recording is not None:
-            t0 = tr.step_time_s if (tr is not None and math.isfinite(tr.step_time_s)) else 0.0
-            m = res.model_response
-            kb = jd.kb_v_per_deg
-            recording.series(f"design/{name}/model_deg", m.t + t0, m.c / kb)
-            recording.series(f"design/{name}/reference_deg", m.t + t0, m.r / kb)
-            if tr is not None:
-                recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
-                if tr.qpos is not None and tr.qpos_times is not None:
-                    recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
+            log_design(recording, res, twin)
         if progress is not None:
             progress((i + 1) / len(JOINTS))
     return summary

@@ -95,7 +95,7 @@ def test_demo_stage_summary_and_recording():
             assert len(times) == len(values)
             self.paths.append(path)
 
-        def log_arm(self, model, times, qpos):
+        def log_arm(self, model, times, qpos, entity="arm"):
             assert len(times) == len(qpos)
             self.paths.append("arm")
 

@@ -167,8 +167,9 @@ def test_a_series_without_a_unit_is_reported(tmp_path):
     [
         ["step", "--joint", "elbow", "--volts", "3", "--duration", "1.5"],
         ["identify", "--joint", "elbow", "--samples", "200"],
+        ["design", "--joint", "elbow"],
     ],
-    ids=["step", "identify"],
+    ids=["step", "identify", "design"],
 )
 def test_every_scalar_of_a_job_recording_carries_a_unit(argv, tmp_path, capsys):
     """Each single-job recording read back: a unit on every series, its arm where it moved."""
@@ -180,11 +181,15 @@ def test_every_scalar_of_a_job_recording_carries_a_unit(argv, tmp_path, capsys):
     capsys.readouterr()
     store = RrdReader(rrd).store()
     names = series_names(store)
-    assert len(names) >= 6
+    assert len(names) >= 3
     assert series_without_unit(store) == []
     if argv[0] == "identify":
         assert "/identification/elbow/theta/B1" in names
         assert "/identification/elbow/p_diag/A3" in names
+    elif argv[0] == "design":
+        assert set(names) == {f"/design/elbow/{n}_deg" for n in ("model", "reference", "twin")}
+        assert "/design/arm/upper_arm:Transform3D" in str(store.schema())
+        assert "/design/elbow/summary:TextDocument" in str(store.schema())
     else:
         assert "/arm/base:Transform3D" in str(store.schema())
         # the ADC's samples lie on the twin's pot trace (one time axis, not shifted)

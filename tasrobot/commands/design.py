@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from tasrobot.output import print_json
 
@@ -42,6 +43,10 @@ def register(subparsers) -> None:
         metavar="N",
         help="PRBS samples for --plant identified (default: the thesis's experiment)",
     )
+    p.add_argument(
+        "--rrd", type=Path, default=None, metavar="FILE",
+        help="write a Rerun recording: the steps of model and twin, the arm, the margins",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
 
@@ -72,6 +77,8 @@ def run(args) -> int:
             identification_samples=args.id_samples,
             progress=bar.set,
         )
+    if args.rrd is not None:
+        _save_rrd(args.rrd, res)
     d = res.to_dict()
     if args.json:
         print_json(d)
@@ -115,3 +122,25 @@ def run(args) -> int:
         print(f"  {label:<26}{_fmt(d['model_step'][key]):>10}{_fmt(twin.get(key)):>10}"
               f"{_fmt(sim.get(key)):>12}{_fmt(meas.get(key)):>12}")  # fmt: skip
     return 0
+
+
+def _save_rrd(path: Path, res) -> None:
+    """The design as a Rerun recording (its own layout: steps, 3D arm, margins table)."""
+    from controllers.design import log_design
+    from twin.system import Twin
+    from twin.viz import Recording
+
+    twin = Twin()  # the model's geometry for the arm (the step ran on the design's own twin)
+    rec = Recording(app_id="tasrobot")
+    log_design(rec, res, twin)
+    ex = res.exact
+    ts = res.twin_step
+    rec.document(
+        f"design/{res.joint.name}/summary",
+        "| A | T1 (s) | T2 (s) | PM (°) | GM (dB) | model overshoot (%) | twin overshoot (%) |\n"
+        "|---|---|---|---|---|---|---|\n"
+        f"| {res.gain:g} | {res.t1_s:g} | {res.t2_s:g} | {ex.phase_margin_deg:.1f} "
+        f"| {ex.gain_margin_db:.1f} | {res.model_step.overshoot_pct:.1f} "
+        f"| {'-' if ts is None else f'{ts.overshoot_pct:.1f}'} |\n",
+    )
+    rec.save(path)

@@ -1,8 +1,9 @@
 """``make screenshots``: the demo's tabs and one replay, rendered by the real Rerun viewer.
 
 The native viewer (``.venv/bin/rerun``) runs under Xvfb with Mesa's software Vulkan
-(lavapipe) and ``--screenshot-to``; one PNG per demo tab (exercise, identification,
-design, replay) and one of a replay recorded on its own land in ``docs/images/``.
+(lavapipe), driven through its client: each recording is opened, waited for until loaded,
+and captured; one PNG per demo tab (exercise, identification, design, replay) and one of
+a replay recorded on its own land in ``docs/images/``.
 
 What a machine needs (Debian/Ubuntu): ``apt-get install xvfb mesa-vulkan-drivers``. With
 a desktop (``DISPLAY`` set) Xvfb is not needed. Where no display can be had the command
@@ -16,9 +17,11 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,24 +61,87 @@ def rerun_binary() -> Path:
 
 def render(display: Display, files: list[Path], png: Path, workdir: Path) -> None:
     """Open ``files`` in the native viewer and save what its window shows to ``png``."""
+    render_all(display, [(files, png)], workdir)
+
+
+def render_all(display: Display, jobs: list[tuple[list[Path], Path]], workdir: Path) -> None:
+    """Render each ``(files, png)`` job in a native viewer, once it has loaded them.
+
+    Each viewer opens its files (a recording and, for a demo tab, the blueprint that makes
+    the tab active) under ``display`` on a free port and is driven through its own client
+    (``rerun.experimental.ViewerClient``): wait until nothing is loading, give the views a
+    moment to paint, take the screenshot. ``--screenshot-to`` alone took its picture while
+    large recordings were still being indexed (legends and plots still empty).
+    """
+    for files, png in jobs:
+        _render_one(display, files, png, workdir)
+
+
+def _render_one(display: Display, files: list[Path], png: Path, workdir: Path) -> None:
+    from rerun.experimental import ViewerClient
+
+    port = _free_port()
     env = dict(os.environ, XDG_RUNTIME_DIR=str(workdir), RUST_LOG="error")
     cmd = [
         *display.prefix,
         str(rerun_binary()),
-        "--new",  # never hand the files to a viewer that is already running
-        "--renderer",
-        "vulkan",
-        "--window-size",
-        f"{WINDOW[0]}x{WINDOW[1]}",
-        "--screenshot-to",
-        str(png),
+        "--port", str(port),
+        "--renderer", "vulkan",
+        "--window-size", f"{WINDOW[0]}x{WINDOW[1]}",
         *map(str, files),
-    ]
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
-    if done.returncode != 0 or not png.exists():
-        tail = (done.stderr or done.stdout).strip().splitlines()[-3:]
-        raise RuntimeError(f"the viewer made no screenshot ({done.returncode}): {' | '.join(tail)}")
-    _shrink(png)
+    ]  # fmt: skip
+    log = (workdir / "viewer.log").open("w")
+    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        client = _connect(ViewerClient, port, proc)
+        _wait_loaded(client)
+        time.sleep(SETTLE_S)  # let every view query and paint its data
+        png.write_bytes(client.take_screenshot())
+        _shrink(png)
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        log.close()
+
+
+#: Seconds the views get to paint after the viewer reports everything loaded.
+SETTLE_S = 4.0
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _connect(client_cls, port: int, proc: subprocess.Popen, timeout_s: float = 90.0):
+    """The viewer's client, once the viewer answers (it starts in a few seconds)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the viewer exited with {proc.returncode} before answering")
+        try:
+            client = client_cls.connect(f"rerun+http://127.0.0.1:{port}/proxy")
+            client.get_state()
+            return client
+        except Exception as exc:  # the viewer's server is not up yet
+            if time.monotonic() > deadline:
+                raise RuntimeError(
+                    f"the viewer did not answer in {timeout_s:.0f} s: {exc}"
+                ) from exc
+            time.sleep(1.0)
+
+
+def _wait_loaded(client, timeout_s: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while client.get_state().loading:
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"the viewer was still loading after {timeout_s:.0f} s")
+        time.sleep(0.5)
 
 
 def _shrink(png: Path) -> None:
@@ -131,12 +197,16 @@ def main(argv: list[str] | None = None) -> int:
             for tab, bp in zip(TABS, blueprints, strict=True)
         ]
         jobs.append(([replay], args.out / "replay.png"))
-        for files, png in jobs:
-            try:
-                render(display, files, work / png.name, work)
-            except (RuntimeError, subprocess.TimeoutExpired) as exc:
-                print(f"screenshots: {png.name}: {exc}", file=sys.stderr)
-                return NO_DISPLAY
+        shots = [(files, work / png.name) for files, png in jobs]
+        try:
+            render_all(display, shots, work)
+        except (RuntimeError, subprocess.TimeoutExpired) as exc:
+            print(f"screenshots: {exc} (log: the viewer's output above)", file=sys.stderr)
+            log = work / "viewer.log"
+            if log.exists():
+                sys.stderr.write("".join(log.read_text().splitlines(True)[-5:]))
+            return NO_DISPLAY
+        for _, png in jobs:
             shutil.move(work / png.name, png)
             print(f"screenshots: {png} (through {display.why})")
     return 0

@@ -145,11 +145,13 @@ def _wait_loaded(client, timeout_s: float = 120.0) -> None:
 
 
 def _shrink(png: Path) -> None:
-    """Scale a HiDPI capture down to the window's logical size (keeps the PNGs small)."""
+    """Scale a HiDPI capture down to the window's logical size, in a 256-colour palette."""
     from PIL import Image
 
     with Image.open(png) as im:
         small = im.convert("RGB").resize(WINDOW, Image.Resampling.LANCZOS)
+    # the viewer's dark theme has few colours: a 256-colour palette halves the file
+    small = small.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
     small.save(png, optimize=True)
 
 

@@ -67,8 +67,8 @@ def render(display: Display, files: list[Path], png: Path, workdir: Path) -> Non
 def render_all(display: Display, jobs: list[tuple[list[Path], Path]], workdir: Path) -> None:
     """Render each ``(files, png)`` job in a native viewer, once it has loaded them.
 
-    Each viewer opens its files (a recording and, for a demo tab, the blueprint that makes
-    the tab active) under ``display`` on a free port and is driven through its own client
+    Each viewer opens its files (a recording that opens on its tab) under ``display`` on a
+    free port, with a home of its own, and is driven through its own client
     (``rerun.experimental.ViewerClient``): wait until nothing is loading, give the views a
     moment to paint, take the screenshot. ``--screenshot-to`` alone took its picture while
     large recordings were still being indexed (legends and plots still empty).
@@ -81,7 +81,14 @@ def _render_one(display: Display, files: list[Path], png: Path, workdir: Path) -
     from rerun.experimental import ViewerClient
 
     port = _free_port()
-    env = dict(os.environ, XDG_RUNTIME_DIR=str(workdir), RUST_LOG="error")
+    # a home of its own: no layout the viewer kept from an earlier session takes over
+    home = workdir / "viewer-home"
+    home.mkdir(exist_ok=True)
+    env = dict(
+        os.environ, HOME=str(home), XDG_CONFIG_HOME=str(home / ".config"),
+        XDG_DATA_HOME=str(home / ".local/share"), XDG_CACHE_HOME=str(home / ".cache"),
+        XDG_RUNTIME_DIR=str(workdir), RUST_LOG="error",
+    )  # fmt: skip
     cmd = [
         *display.prefix,
         str(rerun_binary()),
@@ -155,21 +162,19 @@ def _shrink(png: Path) -> None:
     small.save(png, optimize=True)
 
 
-def record(workdir: Path, quick: bool) -> tuple[Path, list[Path], Path]:
-    """The demo's recording, one blueprint per tab, and a replay recorded on its own."""
+def record(workdir: Path, quick: bool) -> tuple[list[Path], Path]:
+    """The demo's recording once per tab (opening on it), and a replay recorded on its own."""
     from controllers.replay import demo_stage
     from tasrobot.commands.demo import STAGES, record_demo
 
     rec, _ = record_demo(list(STAGES), quick)
-    demo = rec.save(workdir / "demo.rrd")
-    blueprints = []
-    for tab in TABS:
-        path = workdir / f"demo_{tab}.rbl"
-        rec.blueprint(active=tab).save(rec.app_id, path)
-        blueprints.append(path)
+    demos = []
+    for tab in TABS:  # one copy per tab, each opening on its tab
+        rec.active_tab = tab
+        demos.append(rec.save(workdir / f"demo_{tab}.rrd"))
     replay = workdir / "replay.rrd"
     demo_stage(workdir=workdir / "replay", cycles=2 if quick else 3, rrd=replay)
-    return demo, blueprints, replay
+    return demos, replay
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -193,11 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="tasrobot-shots-") as tmp:
         work = Path(tmp)
-        demo, blueprints, replay = record(work, args.quick)
-        jobs = [
-            ([demo, bp], args.out / f"demo_{tab}.png")
-            for tab, bp in zip(TABS, blueprints, strict=True)
-        ]
+        demos, replay = record(work, args.quick)
+        jobs = [([d], args.out / f"demo_{tab}.png") for tab, d in zip(TABS, demos, strict=True)]
         jobs.append(([replay], args.out / "replay.png"))
         shots = [(files, work / png.name) for files, png in jobs]
         try:

@@ -317,6 +317,8 @@ class Recording:
         self.time_offset = 0.0
         #: The latest time logged so far (s, offset included).
         self.end_time = 0.0
+        #: The tab a recording with several stages opens on (``None``: the first).
+        self.active_tab: str | None = None
 
     # ------------------------------------------------------------------ logging
     def _times(self, times: Sequence[float]) -> np.ndarray:
@@ -542,11 +544,14 @@ class Recording:
         return blueprint_for(self._logged, active=active)
 
     def save(self, path: str | Path) -> Path:
-        """Write the recording (with its default blueprint) to ``path`` and return it."""
+        """Write the recording (with its blueprint, made active) to ``path`` and return it."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         stream = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
-        stream.save(path, default_blueprint=self.blueprint())
+        stream.save(path)
+        # active, not only default: a viewer that kept an older layout of this app shows
+        # this recording's own
+        stream.send_blueprint(self.blueprint(self.active_tab), make_active=True)
         for op in self._ops:
             op(stream)
         stream.flush()

@@ -311,8 +311,12 @@ def _overrides(paths: Sequence[str], by_joint: bool, logged: Logged) -> dict:
         if by_joint:
             joint = _joint_of(p)
             kw["colors"] = [JOINT_COLOURS[joint] if joint else _OTHER[i % len(_OTHER)]]
-        style = rr.SeriesPoints if p in logged.points else rr.SeriesLines
-        out[f"/{p}"] = style.from_fields(**kw)
+        if p in logged.points:
+            out[f"/{p}"] = rr.SeriesPoints.from_fields(**kw)
+        else:
+            # where samples outnumber pixels keep each column's min and max, so a PRBS or a
+            # switching drive stays a full-height band and no error peak is averaged away
+            out[f"/{p}"] = rr.SeriesLines.from_fields(aggregation_policy="MinMax", **kw)
     return out
 
 

@@ -246,9 +246,11 @@ def _joint_of(path: str) -> str | None:
     return None
 
 
-def _time_axis(spans: Sequence[SeriesSpan]):
+def _time_axis(spans: Sequence[SeriesSpan], window_s: float | None = None):
     lo = min((s.t_lo for s in spans), default=math.inf)
     hi = max((s.t_hi for s in spans), default=-math.inf)
+    if window_s is not None:
+        hi = min(hi, lo + window_s)
     if not hi > lo:
         return None
     start = rr.TimeRangeBoundary.absolute(seconds=lo)
@@ -326,15 +328,20 @@ def time_series_view(
     logged: Logged,
     by_joint: bool = False,
     settled: bool = False,
+    window_s: float | None = None,
 ):
-    """One plot: ``paths`` under ``title`` (which names the unit), own time and value axes."""
+    """One plot: ``paths`` under ``title`` (which names the unit), own time and value axes.
+
+    ``window_s``: show only the first seconds of the samples (a PRBS that flips faster than
+    the screen's pixels).
+    """
     spans = [logged.series[p] for p in paths]
     rows = len(paths) if len(paths) > 1 else 0
     kw = {}
     y = _value_axis(spans, rows, settled)
     if y is not None:
         kw["axis_y"] = y
-    x = _time_axis(spans)
+    x = _time_axis(spans, window_s)
     if x is not None:
         kw["axis_x"] = x
     return rrb.TimeSeriesView(
@@ -355,6 +362,7 @@ class Panel:
     title: str
     patterns: tuple[str, ...]
     by_joint: bool = False
+    window_s: float | None = None
 
 
 def _expand(panels: Iterable[Panel], **names: Sequence[str]) -> list[Panel]:
@@ -373,6 +381,7 @@ def _expand(panels: Iterable[Panel], **names: Sequence[str]) -> list[Panel]:
                     panel.title.format(**sub),
                     tuple(p.format(**sub) for p in panel.patterns),
                     panel.by_joint,
+                    panel.window_s,
                 )
             )
     return out
@@ -392,7 +401,9 @@ def _place(panels: Sequence[Panel], paths: Sequence[str], logged: Logged) -> dic
         mine = list(dict.fromkeys(mine))
         if mine:
             taken.update(mine)
-            view = time_series_view(panel.title, mine, logged, panel.by_joint)
+            view = time_series_view(
+                panel.title, mine, logged, panel.by_joint, window_s=panel.window_s
+            )
             sections.setdefault(panel.section, []).append(view)
     rest: dict[str, list[str]] = {}
     for p in paths:
@@ -479,7 +490,8 @@ _IDENTIFICATION = [
           "identification/{j}/modelled_v", "identification/{j}/modelled_rls_v")),
     Panel("{j}", "{j}: output and equation errors (V)", ("identification/{j}/output_error_v",
           "identification/{j}/equation_error_v")),
-    Panel("{j}", "{j}: PRBS drive (V)", ("identification/{j}/excitation_v",)),
+    Panel("{j}", "{j}: PRBS drive, first 10 s (V)", ("identification/{j}/excitation_v",),
+          window_s=10.0),
     Panel("{j}", "{j}: log10 of P's diagonal (–)", ("identification/{j}/p_diag/*",)),
     Panel("{j}", "{j}: residual autocorrelation (–)", (
           "identification/{j}/residuals/autocorrelation",

@@ -193,7 +193,10 @@ class ReplayResult:
         t = self.times
         # the 3D arm at <= 50 frames a second: smooth to the eye, a quarter of the file
         every = max(1, int(round(0.02 / np.median(np.diff(t))))) if t.size > 1 else 1
-        rec.log_arm(model, t[::every], self.qpos[::every], entity="replay/arm")
+        t_arm = t[::every]
+        starts = self._cycle_starts()
+        cycle = np.clip(np.searchsorted(starts, t_arm, side="right"), 1, None) if starts else None
+        rec.log_arm(model, t_arm, self.qpos[::every], entity="replay/arm", cycle=cycle)
         for j, name in enumerate(_JOINTS):
             rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
             rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
@@ -221,14 +224,18 @@ class ReplayResult:
         rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
         self._log_paths_3d(rec, model)
 
+    def _cycle_starts(self) -> list[float]:
+        """When each cycle's first segment began (s), in cycle order."""
+        starts: dict[int, float] = {}
+        for cyc, _k, _s, t0, _dur in self.log.segments:
+            starts[cyc] = min(t0, starts.get(cyc, np.inf))
+        return [starts[c] for c in sorted(starts)]
+
     def _log_paths_3d(self, rec, model) -> None:
         """Goal points, the gripper's planned and executed paths, a ``cycle`` timeline."""
         from twin.viz import GoalPoint
 
         offset = np.radians(self.planned_deg - self.executed_deg)
-        starts: dict[int, float] = {}
-        for cyc, _k, _s, t0, _dur in self.log.segments:
-            starts[cyc] = min(t0, starts.get(cyc, np.inf))
         goals = [
             GoalPoint(
                 time_s=r["t_leave_s"],
@@ -243,7 +250,7 @@ class ReplayResult:
             self.times,
             self.qpos,
             offset,
-            cycle_starts_s=[starts[c] for c in sorted(starts)],
+            cycle_starts_s=self._cycle_starts(),
             goals=goals,
             gripper_events=[(e[0], e[1]) for e in self.log.gripper],
         )

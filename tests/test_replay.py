@@ -165,6 +165,13 @@ def test_replay_recording_holds_goal_points_and_3d_paths(run, tmp_path) -> None:
         if "cycle" in rb.schema.names:
             cycles |= set(rb.column(rb.schema.names.index("cycle")).to_pylist())
     assert cycles == {1, 2, 3, 4, 5}
+    # the arm is on the cycle timeline too (else it would fall apart when a cycle is picked)
+    arm_cycles = set()
+    for chunk in store.stream().filter(content="/replay/arm/upper_arm"):
+        rb = chunk.to_record_batch()
+        if "cycle" in rb.schema.names:
+            arm_cycles |= set(rb.column(rb.schema.names.index("cycle")).to_pylist())
+    assert arm_cycles == {1, 2, 3, 4, 5}
     # the gripper's marker says open and closed
     _, states = read_back(store, "/replay/paths/gripper", "Points3D:labels")
     assert {s[0] for s in states} == {"gripper open", "gripper closed"}

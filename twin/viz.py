@@ -418,6 +418,7 @@ class Recording:
         qpos: np.ndarray,
         entity: str = "arm",
         string_tendon: str | None = "string",
+        cycle: Sequence[int] | None = None,
     ) -> None:
         """Log the 3D arm: static geoms once per body, world poses of every body per sample.
 
@@ -433,6 +434,9 @@ class Recording:
             Root entity of the arm.
         string_tendon
             Name of a spatial tendon whose path is drawn as a line strip (``None``: none).
+        cycle
+            The replay cycle (1-based) of each sample: the poses are also placed on the
+            ``cycle`` timeline, where the arm stands at each cycle's last pose.
         """
         q = np.atleast_2d(np.asarray(qpos, dtype=float))
         t = self._times(times)
@@ -461,6 +465,8 @@ class Recording:
             if not t.size:
                 return
             idx = [rr.TimeColumn(TIMELINE, duration=t)]
+            if cycle is not None:
+                idx.append(rr.TimeColumn(CYCLE_TIMELINE, sequence=np.asarray(cycle)))
             for b in range(1, nb):
                 stream.send_columns(
                     f"{entity}/{_body_name(model, b)}",

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from twin.trace import Trace
@@ -102,15 +103,26 @@ def test_time_offset_lays_stages_end_to_end(tmp_path):
     np.testing.assert_allclose(times, [1.5, 3.5], atol=1e-9)
 
 
+def _views(container) -> dict:
+    """Every time-series view under a blueprint container, by name, with its contents."""
+    out = {}
+    for c in getattr(container, "contents", []):
+        if isinstance(c, rrb.TimeSeriesView):
+            out[c.name] = c
+        else:
+            out.update(_views(c))
+    return out
+
+
 def test_blueprint_views_list_their_own_series_only():
     rec = Recording()
     for path in ("exercise/register_0", "exercise/body/pot_v", "exercise/body/armature_v"):
         rec.series(path, [0.0], [1.0])
-    grid = rec.blueprint().root_container  # no arm, no events: the grid of plots
-    views = {v.name: list(v.contents) for v in grid.contents}
+    views = {k: list(v.contents) for k, v in _views(rec.blueprint().root_container).items()}
     assert views == {
-        "exercise": ["/exercise/register_0"],
-        "exercise/body": ["/exercise/body/pot_v", "/exercise/body/armature_v"],
+        "body: reference and pot (V)": ["/exercise/body/pot_v"],
+        "armature drive (V)": ["/exercise/body/armature_v"],
+        "latch registers (code)": ["/exercise/register_0"],
     }
 
 
@@ -125,12 +137,63 @@ def test_each_plot_spans_its_own_samples():
     rec.series("a/y", [2.0, 5.0], [1.0, 2.0])
     rec.time_offset = 100.0
     rec.series("b/z", [0.0, 2.5], [1.0, 2.0])
-    views = {v.name: v for v in rec.blueprint().root_container.contents}
+    views = _views(rec.blueprint().root_container)
     spans = {
         name: views[name].properties["TimeAxis"].view_range.as_arrow_array().to_pylist()[0]
-        for name in ("a", "b")
+        for name in ("a (?)", "b (?)")
     }
     assert spans == {
-        "a": {"start": 1_000_000_000, "end": 5_000_000_000},
-        "b": {"start": 100_000_000_000, "end": 102_500_000_000},
+        "a (?)": {"start": 1_000_000_000, "end": 5_000_000_000},
+        "b (?)": {"start": 100_000_000_000, "end": 102_500_000_000},
     }
+
+
+def test_a_series_without_a_unit_is_reported(tmp_path):
+    from twin.viz import series_names, series_without_unit
+
+    rec = Recording(recording_id="units")
+    rec.series("joints/body/executed_deg", [0.0, 1.0], [1.0, 2.0], name="executed")
+    rec.series("misc/thing", [0.0, 1.0], [1.0, 2.0])
+    store = RrdReader(rec.save(tmp_path / "u.rrd")).store()
+    assert series_names(store) == {
+        "/joints/body/executed_deg": "executed (°)",
+        "/misc/thing": "thing",
+    }
+    assert series_without_unit(store) == ["/misc/thing"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["step", "--joint", "elbow", "--volts", "3", "--duration", "1.5"],
+        ["identify", "--joint", "elbow", "--samples", "200"],
+        ["design", "--joint", "elbow"],
+    ],
+    ids=["step", "identify", "design"],
+)
+def test_every_scalar_of_a_job_recording_carries_a_unit(argv, tmp_path, capsys):
+    """Each single-job recording read back: a unit on every series, its arm where it moved."""
+    from tasrobot.cli import main
+    from twin.viz import series_names, series_without_unit
+
+    rrd = tmp_path / f"{argv[0]}.rrd"
+    assert main([*argv, "--json", "--rrd", str(rrd)]) == 0
+    capsys.readouterr()
+    store = RrdReader(rrd).store()
+    names = series_names(store)
+    assert len(names) >= 3
+    assert series_without_unit(store) == []
+    if argv[0] == "identify":
+        assert "/identification/elbow/theta/B1" in names
+        assert "/identification/elbow/p_diag/A3" in names
+    elif argv[0] == "design":
+        assert set(names) == {f"/design/elbow/{n}_deg" for n in ("model", "reference", "twin")}
+        assert "/design/arm/upper_arm:Transform3D" in str(store.schema())
+        assert "/design/elbow/summary:TextDocument" in str(store.schema())
+    else:
+        assert "/arm/base:Transform3D" in str(store.schema())
+        # the ADC's samples lie on the twin's pot trace (one time axis, not shifted)
+        t_adc, v_adc = read_back(store, "/step/elbow/pot_v")
+        t_pot, v_pot = read_back(store, "/twin/elbow/pot_v")
+        gap = np.interp(t_adc, t_pot, np.ravel(v_pot)) - np.ravel(v_adc)
+        assert np.max(np.abs(gap)) < 0.02  # V: a few ADC codes (2.44 mV each)

@@ -76,6 +76,9 @@ class StepTestResult:
     settled: bool = True
     final_change_pct: float = 0.0
 
+    #: The twin's time at the step (s): ``times_s`` count from it.
+    step_time_s: float = 0.0
+
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
         d = asdict(self)
@@ -269,4 +272,5 @@ def run_step_test(
         reference_v=reference,
         settled=settled,
         final_change_pct=final_change,
+        step_time_s=float(t_step),
     )

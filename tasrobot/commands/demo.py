@@ -76,25 +76,17 @@ def run(args) -> int:
 
 
 def _run(args, stages: list[str], target) -> int:
-    from tasrobot.progress import Progress
     from twin.viz import Recording
 
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
-    summary: dict = {"stages": stages}
-    results: dict = {}  # what one stage hands to the next (the identified models)
     wall0 = time.perf_counter()
     live = LiveRun(args, rec)
-    try:
-        for stage in stages:
-            t_stage = time.perf_counter()
-            rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
-            with Progress(1.0, f"{stage:9s}", enabled=progress_enabled(args)) as bar:
-                summary[stage] = STAGE_FUNCS[stage](rec, args.quick, bar, results)
-            summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
-            live.flush()  # the stage's views appear in the viewer as it ends
+    try:  # each stage's views appear in a live viewer as the stage ends
+        _, summary = record_demo(
+            stages, args.quick, progress=progress_enabled(args), rec=rec, after_stage=live.flush
+        )
     finally:
         live.close(quiet=True)
-
     path = rec.save(target.path, overwrite=target.overwrite)
     summary["recording"] = str(path.resolve())
     summary["wall_s"] = round(time.perf_counter() - wall0, 3)
@@ -104,6 +96,32 @@ def _run(args, stages: list[str], target) -> int:
     else:
         _print_summary(summary)
     return 0
+
+
+def record_demo(
+    stages: list[str], quick: bool, progress: bool = False, *, rec=None, after_stage=None
+):
+    """Run ``stages`` in order into one ``twin.viz.Recording``; return it and the summary.
+
+    ``rec``: the recording to log into (a new one when None); ``after_stage()`` is called
+    as each stage ends (a live view flushes there).
+    """
+    from tasrobot.progress import Progress
+    from twin.viz import Recording
+
+    if rec is None:
+        rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+    summary: dict = {"stages": stages}
+    results: dict = {}  # what one stage hands to the next (the identified models)
+    for stage in stages:
+        t_stage = time.perf_counter()
+        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
+        with Progress(1.0, f"{stage:9s}", enabled=progress) as bar:
+            summary[stage] = STAGE_FUNCS[stage](rec, quick, bar, results)
+        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
+        if after_stage is not None:
+            after_stage()
+    return rec, summary
 
 
 # --------------------------------------------------------------------------- stages
@@ -117,7 +135,7 @@ def _exercise(rec, quick: bool, bar, results: dict) -> dict:
     result = run_exercise(twin, progress=bar.set)
     twin.stop_trace()
     nq = twin.arm.model.nq
-    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq))
+    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq), entity="exercise/arm")
     rec.trace("exercise", trace)
     angles = trace_joint_angles_deg(twin, trace)
     for name, values in angles.items():
@@ -179,7 +197,7 @@ def _design(rec, quick: bool, bar, results: dict) -> dict:
     from twin.system import Twin
 
     twin = Twin()
-    return demo_stage(
+    summary = demo_stage(
         twin,
         rec,
         identified=results.get("identified"),
@@ -187,6 +205,27 @@ def _design(rec, quick: bool, bar, results: dict) -> dict:
         duration_s=4.0 if quick else 6.0,
         progress=bar.set,
     )
+    rec.document("design/summary", design_table_markdown(summary))
+    return summary
+
+
+def design_table_markdown(summary: dict) -> str:
+    """The design stage's margins and twin steps as a Markdown table (for the viewer)."""
+    rows = [
+        "| joint | A | T1 (s) | T2 (s) | PM (°) | GM (dB) | overshoot (%) | rise (s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for joint, r in summary.items():
+        if not isinstance(r, dict) or "gain" not in r:
+            continue
+        ts = r.get("twin_step") or {}
+        gm = r.get("gain_margin_db")
+        rows.append(
+            f"| {joint} | {r['gain']:g} | {r['lag']['T1']:g} | {r['lag']['T2']:g} "
+            f"| {r['phase_margin_deg']:.1f} | {_num(gm, 1)} "
+            f"| {_num(ts.get('overshoot_pct'), 1)} | {_num(ts.get('rise_time_s'), 2)} |"
+        )
+    return "**Compensators and the twin's +5 V steps**\n\n" + "\n".join(rows) + "\n"
 
 
 def _replay(rec, quick: bool, bar, results: dict) -> dict:

@@ -115,7 +115,9 @@ def _run(args, rrd_target) -> int:
             trace = twin.trace
             out.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
             out.trace("twin", trace)
-            out.series(f"step/{args.joint}/pot_v", result.times_s, result.pot_v, name="pot (ADC)")
+            # on the trace's time axis (the result's times count from the step)
+            t_adc = [t + result.step_time_s for t in result.times_s]
+            out.series(f"step/{args.joint}/pot_v", t_adc, result.pot_v, name="pot (ADC)")
         if rrd_target is not None:
             rec.save(rrd_target.path, overwrite=args.overwrite)
     finally:

@@ -12,21 +12,22 @@ import math
 import sys
 from typing import Any, TextIO
 
-import numpy as np
-
 __all__ = ["json_ready", "print_json", "progress_enabled"]
 
 
 def json_ready(obj: Any) -> Any:
     """``obj`` with non-finite floats as ``None`` and numpy values as Python ones."""
+    if type(obj).__module__ == "numpy":  # numpy is only imported when numpy values come in
+        import numpy as np
+
+        if isinstance(obj, np.ndarray):
+            return json_ready(obj.tolist())
+        if isinstance(obj, np.generic):
+            obj = obj.item()
     if isinstance(obj, dict):
         return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [json_ready(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_ready(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj

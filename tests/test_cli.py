@@ -53,3 +53,14 @@ def test_bench_json_reports_the_physical_ratio(capsys):
     with pytest.raises(ValueError, match="--only"):
         args.func(args)
     assert main(["bench", "--only", "nothing"]) == 2
+
+
+def test_help_imports_no_library():
+    """``tasrobot --help`` loads only the command modules: no numpy, mujoco, control, dask."""
+    code = (
+        "import sys, tasrobot.cli as c; c.build_parser(); "
+        "print(','.join(m for m in ('numpy', 'mujoco', 'control', 'scipy', 'dask', 'twin', "
+        "'controllers', 'identification', 'sweep') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 
-from controllers.replay import compile_recording
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
@@ -37,6 +36,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from controllers.replay import compile_recording
+
     job, report, path = compile_recording(
         args.recording,
         wrist_mode=args.wrist,

@@ -12,12 +12,12 @@ k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1) is printed as well.
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-import control
-import numpy as np
-
-from identification import d2c as conv
 from tasrobot.output import print_json
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["register", "run"]
 
@@ -51,6 +51,11 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
 
 def convert(num, den, dt: float, integrator: bool = False) -> dict:
     """The conversion as a JSON-ready dict: ``num``, ``den`` and, when defined, ``thesis_form``."""
+    import control
+    import numpy as np
+
+    from identification import d2c as conv
+
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
     g = control.tf(list(num), list(den), dt)
@@ -69,6 +74,10 @@ def convert(num, den, dt: float, integrator: bool = False) -> dict:
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from identification import d2c as conv
+
     out = convert(args.num, args.den, args.dt, args.integrator)
     if args.json:
         print_json(out)

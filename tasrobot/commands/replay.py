@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 
-from controllers.replay import replay
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -44,6 +43,8 @@ def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
 
 
 def run(args) -> int:
+    from controllers.replay import replay
+
     if args.cycles < 1:
         raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
     if not args.dwell >= 0:

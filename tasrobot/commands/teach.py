@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 
-from controllers.replay import teach
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -35,6 +34,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from controllers.replay import teach
+
     bar = Progress(50, "teach", enabled=not args.json)
     with bar:
         result, _ = teach(

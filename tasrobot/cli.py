@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "teach",
     "compile",
     "replay",
+    "sweep",
     "bench",
 )
 

@@ -147,11 +147,22 @@ class Arm:
         MJCF file to load; default ``models/scene.xml`` (`twin.paths.scene_path`).
     fixture
         Name of a DC joint to mount in the §4.5 identification fixture, or None.
+    model
+        An already compiled model to own instead of loading ``model_path`` (e.g. one of
+        :func:`twin.variants.scaled_model`); the arm edits it, so give each arm its own.
     """
 
-    def __init__(self, model_path: str | Path | None = None, *, fixture: str | None = None):
-        path = Path(model_path) if model_path is not None else scene_path()
-        self.model = mujoco.MjModel.from_xml_path(str(path))
+    def __init__(
+        self,
+        model_path: str | Path | None = None,
+        *,
+        fixture: str | None = None,
+        model: mujoco.MjModel | None = None,
+    ):
+        if model is None:
+            path = Path(model_path) if model_path is not None else scene_path()
+            model = mujoco.MjModel.from_xml_path(str(path))
+        self.model = model
         self.data = mujoco.MjData(self.model)
         m = self.model
         j = mujoco.mjtObj.mjOBJ_JOINT

@@ -162,6 +162,14 @@ class LabMaster:
             )
         return channel
 
+    def set_source(self, channel: int, source: Callable[[], float]) -> None:
+        """Connect ``source`` (a callable returning volts) to multiplexer input ``channel``."""
+        self._sources[self.check_channel(channel)] = source
+
+    def source(self, channel: int) -> Callable[[], float] | None:
+        """The callable connected to input ``channel``, or None when unconnected."""
+        return self._sources.get(self.check_channel(channel))
+
     def input_voltage(self, channel: int) -> float:
         """Voltage at a multiplexer input (0 V when unconnected)."""
         src = self._sources.get(channel)

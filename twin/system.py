@@ -117,6 +117,9 @@ class Twin:
     wrist_hazards
         Digital board evaluated at the gate level with the printed equations' hazards
         (True) or as an idealised synchronous board (False); see :mod:`twin.digital_board`.
+    model
+        A compiled ``MjModel`` to use instead of loading ``model_path`` (for example a
+        variant of :func:`twin.variants.scaled_model`); the twin owns and edits it.
     """
 
     def __init__(
@@ -130,11 +133,12 @@ class Twin:
         aligned: bool = True,
         host_costs=None,
         wrist_hazards: bool = True,
+        model=None,
     ):
         from twin.arm import Arm
         from twin.host import Host
 
-        self.arm = Arm(model_path, fixture=fixture) if model_path else Arm(fixture=fixture)
+        self.arm = Arm(model_path, fixture=fixture, model=model)
         self.dt = float(self.arm.dt)
         self._t0 = float(self.arm.time)
         self._n = 0  # physics steps since construction

@@ -1,0 +1,111 @@
+"""What a sweep shows: per figure and axis value, mean, spread, min, max; and PNG plots.
+
+:func:`summarise` groups the runs that worked by each axis value in turn and gives, for
+every figure, the count, mean, sample standard deviation (the spread; NaN for one run),
+min and max of its finite values. :func:`plot` draws one PNG per figure beside the table:
+one panel per axis, every run as a dot, the mean ± one standard deviation as a line and
+band; with two axes the other axis's values are separate lines, so a figure's dependence
+on one axis can be read for each value of the other (for example T3 against the PRBS
+level at each friction scale).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sweep.runs import ResultRow
+
+__all__ = ["SummaryRow", "summarise", "plot"]
+
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """One figure's statistics over the runs at one value of one axis."""
+
+    figure: str
+    axis: str
+    value: object
+    n: int
+    mean: float
+    std: float
+    min: float
+    max: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _stats(values: list[float]) -> tuple[int, float, float, float, float]:
+    v = np.asarray([x for x in values if math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return 0, math.nan, math.nan, math.nan, math.nan
+    std = float(v.std(ddof=1)) if v.size > 1 else math.nan
+    return int(v.size), float(v.mean()), std, float(v.min()), float(v.max())
+
+
+def summarise(rows: list[ResultRow], spec) -> list[SummaryRow]:
+    """Statistics of every figure at every value of every axis (all runs without axes)."""
+    ok = [r for r in rows if not r.error]
+    axes = spec.axes or {"(all runs)": ["all"]}
+    out = []
+    for figure in spec.figures:
+        for axis, values in axes.items():
+            for value in values:
+                group = [r for r in ok if axis not in spec.axes or r.params.get(axis) == value]
+                n, mean, std, lo, hi = _stats([r.figures.get(figure, math.nan) for r in group])
+                out.append(SummaryRow(figure, axis, value, n, mean, std, lo, hi))
+    return out
+
+
+def _panel(ax, rows: list[ResultRow], figure: str, axis: str, other: str | None, spec) -> None:
+    groups = spec.axes[other] if other else [None]
+    for g in groups:
+        sel = [r for r in rows if other is None or r.params.get(other) == g]
+        xs = [float(r.params[axis]) for r in sel]
+        ys = [r.figures.get(figure, math.nan) for r in sel]
+        label = None if other is None else f"{other} = {g:g}"
+        dots = ax.plot(xs, ys, "o", alpha=0.45, ms=4, label=label)
+        line = []
+        for v in spec.axes[axis]:
+            _, mean, std, _, _ = _stats([y for x, y in zip(xs, ys, strict=True) if x == v])
+            line.append((float(v), mean, 0.0 if math.isnan(std) else std))
+        line.sort()
+        x, m, s = (np.array(c) for c in zip(*line, strict=True))
+        ax.plot(x, m, "-", color=dots[0].get_color())
+        ax.fill_between(x, m - s, m + s, color=dots[0].get_color(), alpha=0.15)
+    ax.set_xlabel(axis)
+    ax.set_ylabel(figure)
+    ax.grid(True, alpha=0.3)
+    if other is not None:
+        ax.legend(fontsize=7)
+
+
+def plot(rows: list[ResultRow], spec, out: str | Path) -> list[Path]:
+    """One PNG per figure in folder ``out`` (numeric axes only); returns the files."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if not r.error]
+    numeric = [a for a, v in spec.axes.items() if all(isinstance(x, int | float) for x in v)]
+    if not ok or not numeric:
+        return []
+    files = []
+    for figure in spec.figures:
+        fig, axs = plt.subplots(1, len(numeric), figsize=(4.8 * len(numeric), 3.6), squeeze=False)
+        for ax, axis in zip(axs[0], numeric, strict=True):
+            others = [a for a in numeric if a != axis]
+            other = others[0] if len(numeric) == 2 else None
+            _panel(ax, ok, figure, axis, other, spec)
+        fig.suptitle(f"{spec.name}: {figure} ({len(ok)} runs)")
+        fig.tight_layout()
+        path = Path(out) / f"{figure}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        files.append(path)
+    return files

@@ -1,0 +1,197 @@
+"""One run of a sweep: a spec row in, a result row out (pure, seeded; §4.7, §5.5, §7.2d).
+
+:func:`run_row` builds a twin from the row's plant factors (:func:`twin.variants.build_twin`,
+seeded with the row's seed), runs the row's experiment through the workbench's own
+libraries (``identification.workflow``, ``controllers.twin_steps``, ``controllers.design``,
+``controllers.replay``) and returns a :class:`ResultRow` with the figures. It depends on
+nothing but its argument, so a row gives the same figures on any worker, and it never
+raises: a failing run is a row whose ``error`` says why.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+from sweep.spec import PLANT_KEYS, RunRow
+
+__all__ = ["ResultRow", "run_row", "project_version"]
+
+
+@dataclass(frozen=True)
+class ResultRow:
+    """The outcome of one run: its row, figures (NaN when not defined) and error, if any."""
+
+    index: int
+    key: str
+    seed: int
+    experiment: str
+    params: dict[str, Any]
+    figures: dict[str, float]
+    error: str | None
+    wall_s: float
+    version: str = field(default="")
+
+
+def project_version() -> str:
+    """The installed project's version (``pyproject.toml``)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tasrobot-twin")
+    except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
+        return "unknown"
+
+
+def _num(x: Any) -> float:
+    return float("nan") if x is None else float(x)
+
+
+def _twin(row: RunRow, **kwargs):
+    from twin.variants import PlantScales, build_twin
+
+    scales = PlantScales(
+        **{k: float(row.param(k, PLANT_KEYS[k].default)) for k in PLANT_KEYS if k != "sensor_noise"}
+    )
+    noise = float(row.param("sensor_noise", 0.0))
+    return build_twin(scales, sensor_noise_v=noise, noise_seed=row.seed, seed=row.seed, **kwargs)
+
+
+def _lag(row: RunRow) -> tuple[float, float] | None:
+    t1, t2 = row.param("lag_t1"), row.param("lag_t2")
+    if t1 is None and t2 is None:
+        return None
+    if t1 is None or t2 is None:
+        raise ValueError("lag_t1 and lag_t2 go together")
+    return float(t1), float(t2)
+
+
+def _identify(row: RunRow) -> dict[str, float]:
+    from identification.experiment import thesis_settings
+    from identification.workflow import identify_joint
+
+    joint = row.param("joint", "body")
+    settings = thesis_settings(
+        joint,
+        level_v=row.param("level"),
+        clock_s=row.param("clock"),
+        samples=row.param("samples"),
+        rotation=row.param("rotation"),
+    )
+    res = identify_joint(_twin(row), joint, settings=settings, step_test=False)
+    err = res.time_constant_errors()
+    pct = {k: (None if v is None else 100.0 * v) for k, v in err.items()}
+    return {
+        "k": res.form.k,
+        "T3_s": _num(res.form.T3),
+        "T4_s": _num(res.form.T4),
+        "T3_true_s": _num(res.linearised.T3),
+        "T4_true_s": _num(res.linearised.T4),
+        "T3_error_pct": _num(pct["T3_vs_twin"]),
+        "T4_error_pct": _num(pct["T4_vs_twin"]),
+        "fit_pct": res.validation.fit_percent,
+        "simulated_s": res.simulated_s,
+    }
+
+
+def _step(row: RunRow) -> dict[str, float]:
+    from controllers.twin_steps import twin_body_step_at, twin_step
+
+    joint = row.param("joint", "body")
+    volts = float(row.param("volts", 5.0))
+    duration = float(row.param("duration", 6.0))
+    gain = row.param("gain")
+    sh, el = row.param("shoulder_code"), row.param("elbow_code")
+    twin = _twin(row)
+    if sh is not None or el is not None:
+        if joint != "body":
+            raise ValueError("shoulder_code/elbow_code set the body's inertia: joint must be body")
+        res = twin_body_step_at(
+            twin, int(sh or 0), int(el or 0), step_v=volts, lag=_lag(row), gain=gain,
+            duration_s=duration,
+        )  # fmt: skip
+    else:
+        res = twin_step(
+            joint, volts, gain=gain, lag=_lag(row), duration_s=duration, twin=twin,
+            trace_rate_hz=None,
+        )  # fmt: skip
+    ch = res.characteristics
+    return {
+        "overshoot_pct": ch.overshoot_pct,
+        "rise_time_s": ch.rise_time_s,
+        "oscillation_time_s": ch.oscillation_time_s,
+        "steady_state_error_deg": ch.steady_state_error_deg,
+        "final_value_v": ch.final_value_v,
+    }
+
+
+def _design(row: RunRow) -> dict[str, float]:
+    from controllers.design import design
+
+    joint = row.param("joint", "body")
+    res = design(
+        joint, gain=row.param("gain"), lag=_lag(row), step_v=float(row.param("volts", 5.0)),
+        twin=_twin(row),
+    )  # fmt: skip
+    twin = res.twin_step
+    return {
+        "phase_margin_deg": res.exact.phase_margin_deg,
+        "gain_margin_db": res.exact.gain_margin_db,
+        "crossover_rad_s": res.exact.gain_crossover_rad_s,
+        "model_overshoot_pct": res.model_step.overshoot_pct,
+        "model_rise_time_s": res.model_step.rise_time_s,
+        "twin_overshoot_pct": _num(None if twin is None else twin.overshoot_pct),
+        "twin_rise_time_s": _num(None if twin is None else twin.rise_time_s),
+    }
+
+
+def _replay(row: RunRow) -> dict[str, float]:
+    from controllers.operator import LabAssistant
+    from controllers.programs import Console, align
+    from controllers.replay import replay
+
+    twin = _twin(row)
+    align(twin.host, Console(on_pause=LabAssistant(twin).on_pause))
+    res, _ = replay(row.param("job"), twin=twin, cycles=int(row.param("cycles", 2)))
+    s = res.summary
+
+    def worst(values: list[float]) -> float:
+        finite = [abs(v) for v in values if v is not None and math.isfinite(v)]
+        return max(finite) if finite else float("nan")
+
+    return {
+        "goal_error_max_deg": worst(s.goal_error_deg),
+        "repeatability_max_deg": worst(s.repeatability_rms_deg),
+        "tracking_error_max_deg": worst(s.max_tracking_error_deg),
+        "damage": float(s.damage),
+        "sim_s": s.sim_s,
+    }
+
+
+_RUNNERS = {"identify": _identify, "step": _step, "design": _design, "replay": _replay}
+
+
+def run_row(row: RunRow) -> ResultRow:
+    """Run one row; a failure is a row with ``error`` set and NaN figures."""
+    t0 = time.perf_counter()
+    try:
+        figures = {k: float(v) for k, v in _RUNNERS[row.experiment](row).items()}
+        error = None
+    except Exception as exc:  # noqa: BLE001 - a failing run is a result, not a lost sweep
+        figures = {}
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        error = f"{type(exc).__name__}: {exc} ({last.filename.rsplit('/', 1)[-1]}:{last.lineno})"
+    return ResultRow(
+        index=row.index,
+        key=row.key,
+        seed=row.seed,
+        experiment=row.experiment,
+        params=dict(row.params),
+        figures=figures,
+        error=error,
+        wall_s=time.perf_counter() - t0,
+        version=project_version(),
+    )

@@ -1,0 +1,291 @@
+"""A sweep's spec: the experiment, its axes and its figures, read from TOML and checked.
+
+A spec names one experiment of the workbench (``identify``: §4.7's identification;
+``step``: the §5.5 compensated step on the twin; ``design``: ch. 5's margins and model
+step beside the twin's; ``replay``: GO on a taught job, §7.2d), fixed settings, the axes
+to vary and the figures to collect::
+
+    [sweep]
+    name = "t3t4-level-friction"
+    experiment = "identify"
+    seed = 1                      # seeds the random draws and every run
+    repeats = 1                   # runs per grid point (each with its own seed)
+    figures = ["T3_s", "T4_s", "k"]
+
+    [settings]                    # the same for every run
+    joint = "body"
+    samples = 511
+
+    [axes]
+    level = [0.25, 0.5, 1.0]                      # grid values
+    friction = [0.5, 1.0, 2.0]
+    rotation = { random = "integers", low = 0, high = 4094, n = 3 }   # seeded draws
+
+The runs are the product of the axes (each random axis contributes its ``n`` draws,
+drawn once from the spec's seed), times ``repeats``. Every key is checked against the
+experiment's table of keys (type and range) before any run starts; a bad key is one
+``SpecError`` naming it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "EXPERIMENTS",
+    "SpecError",
+    "Key",
+    "RunRow",
+    "SweepSpec",
+    "load_spec",
+    "parse_spec",
+]
+
+
+class SpecError(ValueError):
+    """A spec that cannot be run; the message names the offending key."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One setting an axis may vary: its type, range and default."""
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    default: Any = None
+
+    def check(self, name: str, value: Any) -> Any:
+        """``value`` converted to the key's type, or a :class:`SpecError` naming ``name``."""
+        if self.kind is str:
+            if value not in self.choices:
+                raise SpecError(f"{name} must be one of {list(self.choices)}, got {value!r}")
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SpecError(f"{name} must be a number, got {value!r}")
+        if self.kind is int and value != int(value):
+            raise SpecError(f"{name} must be an integer, got {value!r}")
+        value = self.kind(value)
+        if not self.low <= value <= self.high:
+            raise SpecError(f"{name} must be in {self.low:g}..{self.high:g}, got {value!r}")
+        return value
+
+
+_JOINT = Key(str, choices=("body", "shoulder", "elbow"), default="body")
+#: Twin parameters every experiment accepts (scale factors on the MJCF, pot noise in V).
+PLANT_KEYS: dict[str, Key] = {
+    "friction": Key(float, 0.1, 10.0, default=1.0),
+    "link_mass": Key(float, 0.1, 10.0, default=1.0),
+    "armature": Key(float, 0.1, 10.0, default=1.0),
+    "motor_constant": Key(float, 0.1, 10.0, default=1.0),
+    "sensor_noise": Key(float, 0.0, 1.0, default=0.0),
+}
+_SERVO_KEYS: dict[str, Key] = {
+    "joint": _JOINT,
+    "volts": Key(float, -9.99, 9.99, default=5.0),
+    "gain": Key(float, 1.0, 1000.0),
+    "lag_t1": Key(float, 0.0, 20.0),
+    "lag_t2": Key(float, 0.0, 20.0),
+    "duration": Key(float, 0.5, 30.0, default=6.0),
+}
+#: Per experiment: its settings (besides PLANT_KEYS) and the figures it measures.
+EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
+    "identify": (
+        {
+            "joint": _JOINT,
+            "level": Key(float, 0.01, 10.0),
+            "clock": Key(float, 0.001, 1.0),
+            "rotation": Key(int, 0, 4094, default=0),
+            "samples": Key(int, 16, 4095),
+        },
+        ("k", "T3_s", "T4_s", "T3_true_s", "T4_true_s", "T3_error_pct", "T4_error_pct",
+         "fit_pct", "simulated_s"),
+    ),  # fmt: skip
+    "step": (
+        {**_SERVO_KEYS, "shoulder_code": Key(int, -2047, 2047), "elbow_code": Key(int, -2047, 2047)},
+        ("overshoot_pct", "rise_time_s", "oscillation_time_s", "steady_state_error_deg",
+         "final_value_v"),
+    ),
+    "design": (
+        {k: v for k, v in _SERVO_KEYS.items() if k != "duration"},
+        ("phase_margin_deg", "gain_margin_db", "crossover_rad_s", "model_overshoot_pct",
+         "model_rise_time_s", "twin_overshoot_pct", "twin_rise_time_s"),
+    ),  # fmt: skip
+    "replay": (
+        {"job": Key(str, choices=()), "cycles": Key(int, 1, 50, default=2)},
+        ("goal_error_max_deg", "repeatability_max_deg", "tracking_error_max_deg",
+         "damage", "sim_s"),
+    ),  # fmt: skip
+}
+
+
+@dataclass(frozen=True)
+class RunRow:
+    """One run of a sweep: its index, parameters, seed and the key that names it."""
+
+    index: int
+    experiment: str
+    params: tuple[tuple[str, Any], ...]
+    seed: int
+    key: str
+
+    def param(self, name: str, default: Any = None) -> Any:
+        return dict(self.params).get(name, default)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A checked spec (see the module docstring)."""
+
+    name: str
+    experiment: str
+    seed: int
+    repeats: int
+    figures: tuple[str, ...]
+    settings: dict[str, Any]
+    axes: dict[str, list[Any]]
+    source: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def n_runs(self) -> int:
+        return self.repeats * int(np.prod([len(v) for v in self.axes.values()] or [1]))
+
+    def rows(self) -> list[RunRow]:
+        """Every run, in a fixed order (the product of the axes, then the repeats)."""
+        names = list(self.axes)
+        out = []
+        combos = itertools.product(*(self.axes[n] for n in names), range(self.repeats))
+        for index, combo in enumerate(combos):
+            params = {**self.settings, **dict(zip(names, combo[:-1], strict=True))}
+            items = tuple(sorted(params.items()))
+            text = json.dumps([self.experiment, index, items, combo[-1], self.seed], default=str)
+            digest = hashlib.sha256(text.encode()).hexdigest()
+            seed = int(digest[:8], 16)
+            out.append(RunRow(index, self.experiment, items, seed, digest[:16]))
+        return out
+
+
+def _keys_of(experiment: str) -> dict[str, Key]:
+    return {**EXPERIMENTS[experiment][0], **PLANT_KEYS}
+
+
+def _check_value(experiment: str, name: str, value: Any, base: Path | None) -> Any:
+    keys = _keys_of(experiment)
+    if name not in keys:
+        raise SpecError(
+            f"unknown key {name!r} for experiment {experiment!r}; known: {', '.join(sorted(keys))}"
+        )
+    if experiment == "replay" and name == "job":
+        path = Path(str(value))
+        path = path if path.is_absolute() or base is None else base / path
+        if not path.is_file():
+            raise SpecError(f"job must be an existing job file, got {str(value)!r}")
+        return str(path.resolve())
+    return keys[name].check(name, value)
+
+
+def _axis_values(
+    experiment: str, name: str, raw: Any, rng: np.random.Generator, base: Path | None
+) -> list[Any]:
+    if isinstance(raw, list):
+        if not raw:
+            raise SpecError(f"axes.{name} must list at least one value")
+        values = [_check_value(experiment, name, v, base) for v in raw]
+        if len(set(map(str, values))) != len(values):
+            raise SpecError(f"axes.{name} lists a value twice (use sweep.repeats for repeats)")
+        return values
+    if isinstance(raw, dict) and "random" in raw:
+        kind = raw["random"]
+        try:
+            low, high, n = raw["low"], raw["high"], int(raw["n"])
+        except (KeyError, TypeError, ValueError):
+            raise SpecError(f"axes.{name} random draws need low, high and n") from None
+        if not 1 <= n <= 10_000:
+            raise SpecError(f"axes.{name}.n must be in 1..10000, got {n}")
+        for bound in (low, high):
+            _check_value(experiment, name, bound, base)
+        if kind == "uniform":
+            draws = [float(x) for x in rng.uniform(low, high, n)]
+        elif kind == "integers":
+            draws = [int(x) for x in rng.integers(int(low), int(high), n, endpoint=True)]
+        else:
+            raise SpecError(f"axes.{name}.random must be 'uniform' or 'integers', got {kind!r}")
+        return [_check_value(experiment, name, v, base) for v in draws]
+    raise SpecError(f"axes.{name} must be a list of values or a table with random = ...")
+
+
+def _check_figures(experiment: str, figures: Any) -> tuple[str, ...]:
+    known = EXPERIMENTS[experiment][1]
+    if figures is None:
+        return known
+    if not isinstance(figures, list) or not figures:
+        raise SpecError("sweep.figures must be a non-empty list of figure names")
+    for f in figures:
+        if f not in known:
+            raise SpecError(f"unknown figure {f!r} for {experiment!r}; known: {', '.join(known)}")
+    return tuple(figures)
+
+
+def _int_field(table: dict, name: str, default: int, low: int, high: int) -> int:
+    value = table.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise SpecError(f"sweep.{name} must be an integer in {low}..{high}, got {value!r}")
+    return value
+
+
+def parse_spec(data: dict[str, Any], base: Path | None = None) -> SweepSpec:
+    """Check a spec's tables (as ``tomllib`` reads them); relative paths are from ``base``."""
+    unknown = set(data) - {"sweep", "settings", "axes"}
+    if unknown:
+        raise SpecError(f"unknown table {sorted(unknown)[0]!r}; a spec has sweep, settings, axes")
+    head = data.get("sweep")
+    if not isinstance(head, dict):
+        raise SpecError("the spec needs a [sweep] table with experiment = ...")
+    extra = set(head) - {"name", "experiment", "seed", "repeats", "figures"}
+    if extra:
+        raise SpecError(f"unknown key sweep.{sorted(extra)[0]}")
+    experiment = head.get("experiment")
+    if experiment not in EXPERIMENTS:
+        raise SpecError(
+            f"sweep.experiment must be one of {', '.join(EXPERIMENTS)}, got {experiment!r}"
+        )
+    seed = _int_field(head, "seed", 0, 0, 2**31 - 1)
+    repeats = _int_field(head, "repeats", 1, 1, 1000)
+    figures = _check_figures(experiment, head.get("figures"))
+    settings = {
+        k: _check_value(experiment, k, v, base) for k, v in dict(data.get("settings", {})).items()
+    }
+    rng = np.random.default_rng(seed)
+    axes_raw = data.get("axes", {})
+    if not isinstance(axes_raw, dict):
+        raise SpecError("[axes] must be a table of axis = values")
+    axes = {}
+    for name in axes_raw:
+        if name in settings:
+            raise SpecError(f"{name} is both a setting and an axis")
+        axes[name] = _axis_values(experiment, name, axes_raw[name], rng, base)
+    if experiment == "replay" and "job" not in settings and "job" not in axes:
+        raise SpecError("experiment 'replay' needs settings.job (a compiled job file)")
+    name = str(head.get("name", "sweep"))
+    return SweepSpec(name, experiment, seed, repeats, figures, settings, axes, source=data)
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and check a TOML spec file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError(f"{path}: not a TOML file: {exc}") from None
+    return parse_spec(data, base=path.parent)

@@ -1,0 +1,100 @@
+"""``tasrobot sweep``: many runs of one experiment over a grid or random draws, on Dask.
+
+    tasrobot sweep SPEC [--workers N] [--scheduler ADDRESS] [--out DIR] [--json]
+
+SPEC is a TOML file (see ``examples/*.sweep.toml`` and :mod:`sweep.spec`). The runs go to
+an embedded Dask ``LocalCluster`` (``--workers``, default the core count) or to an
+existing scheduler (``--scheduler tcp://host:8786``). ``--out`` (default ``sweep-NAME``
+beside the spec) receives ``results.parquet`` (one row per run), one PNG per figure and
+the finished rows; the same command again computes only the rows missing there, so an
+interrupted sweep loses nothing that finished. Prints the summary: mean, spread, min and
+max of each figure at each axis value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from tasrobot.output import print_json, progress_enabled
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sweep",
+        help="run an experiment over a grid of settings and twin parameters on Dask",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("spec", help="sweep spec (TOML)")
+    p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    p.add_argument("--out", default=None, help="output folder (default: sweep-NAME by the spec)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float):
+        return "-" if not math.isfinite(x) else f"{x:.4g}"
+    return str(x)
+
+
+def _print_summary(outcome, summary, out: Path, plots: list[Path]) -> None:
+    print(
+        f"{outcome.n_runs} runs: {outcome.n_computed} computed, {outcome.n_reused} reused, "
+        f"{outcome.n_failed} failed; {outcome.workers} workers, {outcome.wall_s:.1f} s"
+    )
+    header = f"{'figure':<22}{'axis':<16}{'value':>10}{'n':>5}{'mean':>12}{'spread':>12}"
+    print(header + f"{'min':>12}{'max':>12}")
+    for s in summary:
+        cells = (_fmt(s.value), s.n, _fmt(s.mean), _fmt(s.std), _fmt(s.min), _fmt(s.max))
+        print(f"{s.figure:<22}{s.axis:<16}" + "".join(f"{c:>{w}}" for c, w in
+              zip(cells, (10, 5, 12, 12, 12, 12), strict=True)))  # fmt: skip
+    for r in outcome.rows:
+        if r.error:
+            print(f"run {r.index} failed: {r.error}")
+    print(f"table          {out / 'results.parquet'}")
+    for p in plots:
+        print(f"plot           {p}")
+
+
+def run(args) -> int:
+    from sweep.engine import run_sweep
+    from sweep.report import plot, summarise
+    from sweep.spec import load_spec
+    from tasrobot.progress import Progress
+
+    spec = load_spec(args.spec)  # every key checked before any run
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    out = Path(args.out) if args.out else Path(args.spec).parent / f"sweep-{spec.name}"
+    with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
+        outcome = run_sweep(
+            spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar
+        )
+    summary = summarise(outcome.rows, spec)
+    plots = [] if args.no_plots else plot(outcome.rows, spec, out)
+    if args.json:
+        print_json(
+            {
+                "spec": spec.name,
+                "experiment": spec.experiment,
+                "out": str(out),
+                "n_runs": outcome.n_runs,
+                "n_computed": outcome.n_computed,
+                "n_reused": outcome.n_reused,
+                "n_failed": outcome.n_failed,
+                "workers": outcome.workers,
+                "wall_s": outcome.wall_s,
+                "summary": [s.to_dict() for s in summary],
+                "plots": [str(p) for p in plots],
+            }
+        )
+    else:
+        _print_summary(outcome, summary, out, plots)
+    return 0

@@ -118,7 +118,9 @@ def _client(workers: int, scheduler: str | None):
 def _compute(client, todo: list[RunRow], out: Path, done: Callable[[ResultRow], None]) -> None:
     from distributed import as_completed
 
-    futures = [client.submit(run_row, row, key=f"tasrobot-run-{row.key}", pure=False) for row in todo]
+    futures = [
+        client.submit(run_row, row, key=f"tasrobot-run-{row.key}", pure=False) for row in todo
+    ]
     try:
         for future in as_completed(futures):
             if future.status != "finished":
@@ -130,9 +132,7 @@ def _compute(client, todo: list[RunRow], out: Path, done: Callable[[ResultRow], 
         client.cancel(futures)
 
 
-def _run_on_dask(
-    n_workers: int, scheduler: str | None, todo: list[RunRow], out: Path, done
-) -> int:
+def _run_on_dask(n_workers: int, scheduler: str | None, todo: list[RunRow], out: Path, done) -> int:
     """Compute ``todo`` on a cluster; returns the number of workers it had."""
     client, cluster = _client(n_workers, scheduler)
     try:
@@ -185,7 +185,8 @@ def run_sweep(
             n_workers = _run_on_dask(n_workers, scheduler, todo, out, done)
     finally:  # interrupted or not, the table holds every finished row
         keys = {r.key for r in rows}
-        finished = sorted((r for k, r in read_rows(out).items() if k in keys), key=lambda r: r.index)
+        kept = [r for k, r in read_rows(out).items() if k in keys]
+        finished = sorted(kept, key=lambda r: r.index)
         write_table(finished, spec, out / TABLE_FILE)
     wall = time.perf_counter() - t0
     return SweepOutcome(
@@ -199,4 +200,3 @@ def run_sweep(
         runs_wall_s=sum(r.wall_s for r in computed),
         complete=len(finished) == total,
     )
-

@@ -105,10 +105,10 @@ def _step(row: RunRow) -> dict[str, float]:
     duration = float(row.param("duration", 6.0))
     gain = row.param("gain")
     sh, el = row.param("shoulder_code"), row.param("elbow_code")
+    if (sh is not None or el is not None) and joint != "body":
+        raise ValueError("shoulder_code/elbow_code set the body's inertia: joint must be body")
     twin = _twin(row)
     if sh is not None or el is not None:
-        if joint != "body":
-            raise ValueError("shoulder_code/elbow_code set the body's inertia: joint must be body")
         res = twin_body_step_at(
             twin, int(sh or 0), int(el or 0), step_v=volts, lag=_lag(row), gain=gain,
             duration_s=duration,

@@ -80,6 +80,7 @@ class Key:
         return value
 
 
+_CODE = Key(int, -2047, 2047)
 _JOINT = Key(str, choices=("body", "shoulder", "elbow"), default="body")
 #: Twin parameters every experiment accepts (scale factors on the MJCF, pot noise in V).
 PLANT_KEYS: dict[str, Key] = {
@@ -107,23 +108,49 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "rotation": Key(int, 0, 4094, default=0),
             "samples": Key(int, 16, 4095),
         },
-        ("k", "T3_s", "T4_s", "T3_true_s", "T4_true_s", "T3_error_pct", "T4_error_pct",
-         "fit_pct", "simulated_s"),
+        (
+            "k",
+            "T3_s",
+            "T4_s",
+            "T3_true_s",
+            "T4_true_s",
+            "T3_error_pct",
+            "T4_error_pct",
+            "fit_pct",
+            "simulated_s",
+        ),
     ),  # fmt: skip
     "step": (
-        {**_SERVO_KEYS, "shoulder_code": Key(int, -2047, 2047), "elbow_code": Key(int, -2047, 2047)},
-        ("overshoot_pct", "rise_time_s", "oscillation_time_s", "steady_state_error_deg",
-         "final_value_v"),
+        {**_SERVO_KEYS, "shoulder_code": _CODE, "elbow_code": _CODE},
+        (
+            "overshoot_pct",
+            "rise_time_s",
+            "oscillation_time_s",
+            "steady_state_error_deg",
+            "final_value_v",
+        ),
     ),
     "design": (
         {k: v for k, v in _SERVO_KEYS.items() if k != "duration"},
-        ("phase_margin_deg", "gain_margin_db", "crossover_rad_s", "model_overshoot_pct",
-         "model_rise_time_s", "twin_overshoot_pct", "twin_rise_time_s"),
+        (
+            "phase_margin_deg",
+            "gain_margin_db",
+            "crossover_rad_s",
+            "model_overshoot_pct",
+            "model_rise_time_s",
+            "twin_overshoot_pct",
+            "twin_rise_time_s",
+        ),
     ),  # fmt: skip
     "replay": (
         {"job": Key(str, choices=()), "cycles": Key(int, 1, 50, default=2)},
-        ("goal_error_max_deg", "repeatability_max_deg", "tracking_error_max_deg",
-         "damage", "sim_s"),
+        (
+            "goal_error_max_deg",
+            "repeatability_max_deg",
+            "tracking_error_max_deg",
+            "damage",
+            "sim_s",
+        ),
     ),  # fmt: skip
 }
 

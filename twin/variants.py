@@ -64,7 +64,7 @@ class PlantScales:
         for f in fields(self):
             value = getattr(self, f.name)
             if not (isinstance(value, int | float) and lo <= value <= hi):
-                raise ValueError(f"{f.name} scale must be a number in {lo:g}..{hi:g}, got {value!r}")
+                raise ValueError(f"{f.name} scale must be in {lo:g}..{hi:g}, got {value!r}")
 
     @property
     def nominal(self) -> bool:

@@ -74,9 +74,7 @@ def run(args) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     out = Path(args.out) if args.out else Path(args.spec).parent / f"sweep-{spec.name}"
     with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
-        outcome = run_sweep(
-            spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar
-        )
+        outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
     summary = summarise(outcome.rows, spec)
     plots = [] if args.no_plots else plot(outcome.rows, spec, out)
     if args.json:

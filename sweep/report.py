@@ -3,10 +3,11 @@
 :func:`summarise` groups the runs that worked by each axis value in turn and gives, for
 every figure, the count, mean, sample standard deviation (the spread; NaN for one run),
 min and max of its finite values. :func:`plot` draws one PNG per figure beside the table:
-one panel per axis, every run as a dot, the mean ± one standard deviation as a line and
-band; with two axes the other axis's values are separate lines, so a figure's dependence
-on one axis can be read for each value of the other (for example T3 against the PRBS
-level at each friction scale).
+one panel per numeric axis, every run as a dot, the mean ± one standard deviation as a
+line and band; the values of another axis (a text axis first, such as the lag network, or
+else the next numeric one, if it has at most 8 values) are separate lines, so a figure's
+dependence on one axis can be read for each value of the other (for example T3 against
+the PRBS level at each friction scale).
 """
 
 from __future__ import annotations
@@ -67,7 +68,13 @@ def _panel(ax, rows: list[ResultRow], figure: str, axis: str, other: str | None,
         sel = [r for r in rows if other is None or r.params.get(other) == g]
         xs = [float(r.params[axis]) for r in sel]
         ys = [r.figures.get(figure, math.nan) for r in sel]
-        label = None if other is None else f"{other} = {g:g}"
+        label = (
+            None
+            if other is None
+            else f"{other} = {g:g}"
+            if isinstance(g, float)
+            else f"{other} = {g}"
+        )
         dots = ax.plot(xs, ys, "o", alpha=0.45, ms=4, label=label)
         line = []
         for v in spec.axes[axis]:
@@ -84,6 +91,16 @@ def _panel(ax, rows: list[ResultRow], figure: str, axis: str, other: str | None,
         ax.legend(fontsize=7)
 
 
+def _group_axis(spec, axis: str) -> str | None:
+    """The axis whose values are separate lines in ``axis``'s panel: a text axis first."""
+    others = sorted((a for a in spec.axes if a != axis), key=lambda a: a not in _text_axes(spec))
+    return others[0] if others and len(spec.axes[others[0]]) <= 8 else None
+
+
+def _text_axes(spec) -> list[str]:
+    return [a for a, v in spec.axes.items() if not all(isinstance(x, int | float) for x in v)]
+
+
 def plot(rows: list[ResultRow], spec, out: str | Path) -> list[Path]:
     """One PNG per figure in folder ``out`` (numeric axes only); returns the files."""
     import matplotlib
@@ -92,16 +109,14 @@ def plot(rows: list[ResultRow], spec, out: str | Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     ok = [r for r in rows if not r.error]
-    numeric = [a for a, v in spec.axes.items() if all(isinstance(x, int | float) for x in v)]
+    numeric = [a for a in spec.axes if a not in _text_axes(spec)]
     if not ok or not numeric:
         return []
     files = []
     for figure in spec.figures:
         fig, axs = plt.subplots(1, len(numeric), figsize=(4.8 * len(numeric), 3.6), squeeze=False)
         for ax, axis in zip(axs[0], numeric, strict=True):
-            others = [a for a in numeric if a != axis]
-            other = others[0] if len(numeric) == 2 else None
-            _panel(ax, ok, figure, axis, other, spec)
+            _panel(ax, ok, figure, axis, _group_axis(spec, axis), spec)
         fig.suptitle(f"{spec.name}: {figure} ({len(ok)} runs)")
         fig.tight_layout()
         path = Path(out) / f"{figure}.png"

@@ -107,16 +107,20 @@ def _step(row: RunRow) -> dict[str, float]:
     sh, el = row.param("shoulder_code"), row.param("elbow_code")
     if (sh is not None or el is not None) and joint != "body":
         raise ValueError("shoulder_code/elbow_code set the body's inertia: joint must be body")
+    compensated = row.param("network", "thesis") == "thesis"
+    lag = _lag(row)
+    if lag is not None and not compensated:
+        raise ValueError("network = 'none' takes no lag_t1/lag_t2")
     twin = _twin(row)
     if sh is not None or el is not None:
         res = twin_body_step_at(
-            twin, int(sh or 0), int(el or 0), step_v=volts, lag=_lag(row), gain=gain,
-            duration_s=duration,
+            twin, int(sh or 0), int(el or 0), step_v=volts, lag=lag, gain=gain,
+            duration_s=duration, compensated=compensated,
         )  # fmt: skip
     else:
         res = twin_step(
-            joint, volts, gain=gain, lag=_lag(row), duration_s=duration, twin=twin,
-            trace_rate_hz=None,
+            joint, volts, gain=gain, lag=lag if compensated else (0.0, 0.0), duration_s=duration,
+            twin=twin, trace_rate_hz=None,
         )  # fmt: skip
     ch = res.characteristics
     return {

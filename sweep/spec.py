@@ -81,6 +81,8 @@ class Key:
 
 
 _CODE = Key(int, -2047, 2047)
+#: The lag network on the board: the thesis's (or lag_t1/lag_t2 when given) or none (a wire).
+_NETWORK = Key(str, choices=("thesis", "none"), default="thesis")
 _JOINT = Key(str, choices=("body", "shoulder", "elbow"), default="body")
 #: Twin parameters every experiment accepts (scale factors on the MJCF, pot noise in V).
 PLANT_KEYS: dict[str, Key] = {
@@ -121,7 +123,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
         ),
     ),  # fmt: skip
     "step": (
-        {**_SERVO_KEYS, "shoulder_code": _CODE, "elbow_code": _CODE},
+        {**_SERVO_KEYS, "shoulder_code": _CODE, "elbow_code": _CODE, "network": _NETWORK},
         (
             "overshoot_pct",
             "rise_time_s",

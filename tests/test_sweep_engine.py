@@ -1,0 +1,118 @@
+"""Tests of sweep.engine on Dask: same spec same table, resumable, an external cluster."""
+
+import json
+
+import pyarrow.parquet as pq
+import pytest
+
+from sweep.engine import ROWS_DIR, read_rows, run_sweep
+from sweep.spec import parse_spec
+from sweep.table import TABLE_FILE
+
+SPEC = {
+    "sweep": {"name": "tiny", "experiment": "identify", "seed": 11, "figures": ["k", "T3_s"]},
+    "settings": {"joint": "elbow", "samples": 64, "clock": 0.02},
+    "axes": {"level": [0.5, 1.0], "friction": [0.5, 1.5]},
+}
+
+
+def _table(folder):
+    """The table without the wall times (the only column that is not a result)."""
+    return pq.read_table(folder / TABLE_FILE).drop_columns(["wall_s"])
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref")
+    outcome = run_sweep(parse_spec(SPEC), out, workers=2)
+    return out, outcome
+
+
+def test_a_sweep_gives_one_row_per_run_with_spec_version_and_seed(reference):
+    out, outcome = reference
+    assert outcome.complete and outcome.n_computed == 4 and outcome.n_failed == 0
+    table = pq.read_table(out / TABLE_FILE)
+    assert table.num_rows == 4
+    assert {"index", "seed", "version", "error", "level", "friction", "k", "T3_s"} <= set(
+        table.column_names
+    )
+    assert json.loads(table.schema.metadata[b"tasrobot.sweep.spec"]) == SPEC
+    cols = table.to_pydict()
+    assert cols["index"] == [0, 1, 2, 3] and all(e is None for e in cols["error"])
+    # the identified elbow time constant is the twin's order of magnitude (T3 ~ 10 ms)
+    assert all(0.003 < t < 0.03 for t in cols["T3_s"])
+
+
+def test_the_same_spec_twice_gives_identical_tables(reference, tmp_path):
+    out, _ = reference
+    again = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    assert again.n_computed == 4
+    assert _table(tmp_path).equals(_table(out))
+
+
+def test_an_interrupted_sweep_keeps_its_rows_and_the_rerun_computes_only_the_rest(
+    reference, tmp_path
+):
+    out, _ = reference
+    seen = []
+
+    def interrupt_after_two(done, total):
+        seen.append(done)
+        if done >= 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(parse_spec(SPEC), tmp_path, workers=1, progress=interrupt_after_two)
+    kept = read_rows(tmp_path)
+    assert 2 <= len(kept) < 4
+    assert pq.read_table(tmp_path / TABLE_FILE).num_rows == len(kept)  # kept in the table too
+    rerun = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    assert rerun.n_reused == len(kept) and rerun.n_computed == 4 - len(kept)
+    assert _table(tmp_path).equals(_table(out))
+    nothing = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    assert nothing.n_computed == 0 and nothing.n_reused == 4
+
+
+def test_a_folder_of_another_sweep_is_refused(reference):
+    out, _ = reference
+    other = {**SPEC, "axes": {"level": [0.25]}}
+    with pytest.raises(FileExistsError, match="another sweep"):
+        run_sweep(parse_spec(other), out, workers=1)
+
+
+def test_a_failing_run_is_a_row_with_its_error(tmp_path):
+    spec = parse_spec(
+        {
+            "sweep": {"name": "bad", "experiment": "step"},
+            "settings": {"joint": "elbow", "duration": 0.5},
+            "axes": {"shoulder_code": [0, 100]},
+        }
+    )
+    outcome = run_sweep(spec, tmp_path, workers=1)
+    assert outcome.complete and outcome.n_failed == 2
+    assert all("joint must be body" in r.error for r in outcome.rows)
+    assert len(list((tmp_path / ROWS_DIR).glob("*.json"))) == 2
+
+
+def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys):
+    from distributed import LocalCluster
+
+    from tasrobot.cli import main
+
+    spec_file = tmp_path / "tiny.toml"
+    spec_file.write_text(
+        '[sweep]\nname = "ext"\nexperiment = "identify"\nseed = 2\nfigures = ["k"]\n'
+        '[settings]\njoint = "elbow"\nsamples = 64\nclock = 0.02\n'
+        "[axes]\nlevel = [0.5, 1.0]\n"
+    )
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        code = main(
+            ["sweep", str(spec_file), "--scheduler", cluster.scheduler_address,
+             "--out", str(tmp_path / "o"), "--json", "--no-plots"]
+        )  # fmt: skip
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["n_computed"] == 2 and report["n_failed"] == 0 and report["workers"] == 1
+    assert pq.read_table(tmp_path / "o" / TABLE_FILE).num_rows == 2

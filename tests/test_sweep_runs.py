@@ -1,0 +1,49 @@
+"""Tests of sweep.runs: each experiment's figures against the libraries run directly."""
+
+import pytest
+
+from sweep.runs import run_row
+from sweep.spec import parse_spec
+
+
+def _row(data):
+    return parse_spec(data).rows()[0]
+
+
+def test_a_step_row_gives_the_figures_of_the_same_step_run_directly():
+    from controllers.twin_steps import twin_step
+    from twin import Twin
+
+    row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "elbow", "volts": 3.0}})
+    res = run_row(row)
+    assert res.error is None
+    direct = twin_step("elbow", 3.0, duration_s=6.0, twin=Twin(seed=row.seed), trace_rate_hz=None)
+    assert res.figures["overshoot_pct"] == pytest.approx(direct.characteristics.overshoot_pct)
+    assert res.figures["rise_time_s"] == pytest.approx(direct.characteristics.rise_time_s)
+
+
+def test_the_uncompensated_body_step_is_faster_and_overshoots_less_than_the_compensated():
+    base = {"joint": "body", "shoulder_code": 1843, "elbow_code": 1843, "duration": 5.0}
+    comp = run_row(_row({"sweep": {"experiment": "step"}, "settings": base}))
+    wire = run_row(_row({"sweep": {"experiment": "step"}, "settings": {**base, "network": "none"}}))
+    assert comp.error is None and wire.error is None
+    # the lag network (T1 < T2) slows the saturated ramp's end and adds overshoot (§5.5)
+    assert wire.figures["rise_time_s"] < comp.figures["rise_time_s"]
+    assert wire.figures["overshoot_pct"] < comp.figures["overshoot_pct"]
+
+
+def test_a_design_row_gives_the_thesis_network_margins():
+    from controllers.design import design
+
+    res = run_row(_row({"sweep": {"experiment": "design"}, "settings": {"joint": "elbow"}}))
+    direct = design("elbow", run_twin=False)
+    assert res.error is None
+    assert res.figures["phase_margin_deg"] == pytest.approx(direct.exact.phase_margin_deg)
+    assert res.figures["model_overshoot_pct"] == pytest.approx(direct.model_step.overshoot_pct)
+    assert res.figures["twin_overshoot_pct"] > 0
+
+
+def test_bad_combinations_are_error_rows_not_exceptions():
+    row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "body", "lag_t1": 0.5}})
+    res = run_row(row)
+    assert res.figures == {} and "lag_t1 and lag_t2 go together" in res.error

@@ -347,6 +347,15 @@ class Arm:
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         return (self.data.qpos[self._qadr[i]] - self._pot_mid[i]) * self._pot_gain[i]
 
+    def dc_pot_voltages(self) -> tuple[float, float, float]:
+        """Pot voltages of body, shoulder and elbow, V (as `pot_voltage`, in one call)."""
+        q, a, mid, g = self._qpos_mv, self._qadr, self._pot_mid, self._pot_gain
+        return (
+            (q[a[0]] - mid[0]) * g[0],
+            (q[a[1]] - mid[1]) * g[1],
+            (q[a[2]] - mid[2]) * g[2],
+        )
+
     def pot_v_per_rad(self, i: int) -> float:
         """Pot gain of DC joint ``i``, V/rad (span over the compiled joint range)."""
         if i not in (0, 1, 2):

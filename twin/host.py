@@ -43,8 +43,8 @@ from twin.interface_board import (
     LATCH_SHOULDER,
     PPI_COMMAND,
     PPI_PORT_A,
-    PPI_PORT_B,
     STPORT_MODE_WORD,
+    load_latches,
 )
 from twin.labmaster import check_code
 
@@ -125,10 +125,7 @@ class Host:
 
     def _latch(self, cmd: int, latch: int) -> None:
         word = (cmd & 0x0FFF) | (latch << 12)
-        ppi = self._ppi
-        ppi.write_word(PPI_PORT_B, word & 0x7FFF)
-        ppi.write_word(PPI_PORT_B, word | 0x8000)
-        ppi.write_word(PPI_PORT_B, word & 0x7FFF)
+        load_latches(self._ppi, (word & 0x7FFF,))
 
     def digout(self, cmd: int, latch: int) -> None:
         """DIGOUT(CMD, LATCH): one 12-bit command to one register (§7.1b)."""
@@ -144,12 +141,9 @@ class Host:
             c & 0xFFF if type(c) is int and -2048 <= c <= 4095 else check_code(f"{name}[{i}]", c)
             for i, c in enumerate(cmds)
         ]
-        write = self._ppi.write_word
-        for code, latch in zip(codes, latches, strict=True):
-            word = code | (latch << 12)
-            write(PPI_PORT_B, word)
-            write(PPI_PORT_B, word | 0x8000)
-            write(PPI_PORT_B, word)
+        load_latches(
+            self._ppi, [code | (latch << 12) for code, latch in zip(codes, latches, strict=True)]
+        )
         self._twin.advance(len(latches) * self.costs.latch_write_s)
 
     def positn(self, cmdp: Sequence[int]) -> None:

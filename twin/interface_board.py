@@ -56,7 +56,7 @@ tied to the power-on reset), giving 0 V references and a de-energised gripper.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 __all__ = [
     "PPI_BASE",
@@ -77,6 +77,8 @@ __all__ = [
     "InterfaceBoard",
     "dac_code_to_volts",
     "to_twos_complement",
+    "write_port_b_words",
+    "load_latches",
 ]
 
 PPI_BASE = 0x71C
@@ -299,3 +301,108 @@ class InterfaceBoard:
         if not self.powered:
             return 0.0
         return dac_code_to_volts(self.registers[DAC_LATCHES[joint]])
+
+
+def write_port_b_words(ppi: PPI8255, words: Sequence[int]) -> None:
+    """Exactly ``for w in words: ppi.write_word(PPI_PORT_B, w)``, at a fraction of the cost.
+
+    The host routines write three words per latch (G1 low, high, low: §3.3a), and GO
+    sends a command set every few hundred microseconds (§6.5), so the byte-by-byte
+    emulation is the twin's hot path. This evaluates the same two byte cycles per word
+    (low byte to port B, high byte to port C), the same pin word after each changed byte
+    and, when the 8255's listener is an :class:`InterfaceBoard`, the same decoder and
+    register logic as :meth:`InterfaceBoard.apply_word`, with the state in locals. Every
+    intermediate word reaches the board in the same order, a register is clocked at the
+    same byte cycle, and the load listener is called with the PPI and board states
+    written back first, so what it sees is what the per-byte path shows.
+    """
+    listener = ppi._on_output
+    board = getattr(listener, "__self__", None)
+    if not isinstance(board, InterfaceBoard) or (
+        getattr(listener, "__func__", None) is not InterfaceBoard.apply_word
+    ):
+        for w in words:
+            ppi.write_word(PPI_PORT_B, w)
+        return
+    b, c, last = ppi._b, ppi._c, ppi._last_word
+    driven, floating = ppi._driven, ppi._floating
+    old = board._word
+    for w in words:
+        if not 0 <= w <= 0xFFFF:
+            ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
+            raise ValueError(f"word must be in 0..0xFFFF, got {w}")
+        low, high = w & 0xFF, w >> 8
+        if low != b:  # first byte cycle: port B
+            b = low
+            word = (((c << 8) | b) & driven) | floating
+            if word != last:
+                last = word
+                if old & 0x8000:  # only a Y that is low can rise
+                    ppi._b, ppi._c, ppi._last_word = b, c, last
+                    _decode(board, old, word)
+                    b, c, last = ppi._b, ppi._c, ppi._last_word
+                old = board._word = word
+        if high != c:  # second byte cycle: port C
+            c = high
+            word = (((c << 8) | b) & driven) | floating
+            if word != last:
+                last = word
+                if old & 0x8000:
+                    ppi._b, ppi._c, ppi._last_word = b, c, last
+                    _decode(board, old, word)
+                    b, c, last = ppi._b, ppi._c, ppi._last_word
+                old = board._word = word
+    ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
+
+
+def _decode(board: InterfaceBoard, old: int, word: int) -> None:
+    """The board's response to ``old`` → ``word`` with G1 high in ``old`` (as ``apply_word``)."""
+    board._word = word
+    if not board.powered:
+        return
+    sel_old = (old >> 12) & 0x7
+    if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
+        return  # the same Y stays low
+    if sel_old < N_REGISTERS:
+        _clock_register(board, sel_old, word & 0xFFF)
+
+
+def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
+    """A register's ``Y`` rose: it loads ``code`` (as :meth:`InterfaceBoard.apply_word`)."""
+    board.registers[latch] = code
+    board.loads += 1
+    if board.on_load is not None:
+        board.on_load(latch, code)
+
+
+def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
+    """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
+
+    Exactly ``write_port_b_words(ppi, [w, w | 0x8000, w, ...])``. In the state every
+    routine leaves behind - the 8255 in mode 0 with ports B and C outputs (STPORT), the
+    board's last word with G1 low - the outcome of one triple is known without the byte
+    cycles: the first word's bytes reach the board with G1 low (no ``Y`` is low, nothing
+    loads), G1 rising loads nothing either, and G1 falling clocks the register the word
+    selects with its data bits, leaving the word on the pins. Those states are checked
+    first (an unpowered board follows its pins and loads nothing); anything else (another
+    mode, G1 left high) goes through :func:`write_port_b_words`.
+    """
+    listener = ppi._on_output
+    board = getattr(listener, "__self__", None)
+    old = ppi._last_word
+    if (
+        not isinstance(board, InterfaceBoard)
+        or getattr(listener, "__func__", None) is not InterfaceBoard.apply_word
+        or ppi._driven != 0xFFFF
+        or board._word != old
+        or old & 0x8000
+        or not all(0 <= w < 0x8000 for w in words)
+    ):
+        write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
+        return
+    for w in words:
+        ppi._b, ppi._c = w & 0xFF, w >> 8
+        ppi._last_word = board._word = w
+        latch = w >> 12
+        if board.powered and latch < N_REGISTERS:
+            _clock_register(board, latch, w & 0xFFF)

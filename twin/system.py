@@ -449,7 +449,7 @@ class Twin:
         labmaster = self.labmaster
         refs = self._refs
         lab_dac = labmaster.dac_volts
-        pot = arm.pot_voltage
+        pots = arm.dc_pot_voltages
         set_v = arm.set_armature_voltages
         k = self.board_steps
         while True:
@@ -478,7 +478,7 @@ class Twin:
                 served = True
             if nb <= n:
                 if analog.powered:
-                    v = analog.update(refs, (pot(0), pot(1), pot(2)), lab_dac)
+                    v = analog.update(refs, pots(), lab_dac)
                     set_v(v[0], v[1], v[2])
                 self._board_next = nb + k
                 served = True
@@ -486,8 +486,14 @@ class Twin:
                 self.trace.append(self._t0 + n * self.dt, self._trace_row())
                 self._trace_next = nt + self._trace_every
                 served = True
-            if n >= n_target and not served:
-                break
+            if n >= n_target:
+                # what the next pass would find: an event made due at this step by one
+                # just served is served there; otherwise the advance is done
+                if not served:
+                    break
+                nt = self._trace_next if self._trace_every else _NEVER
+                if min(self._board_next, self._nd, self._nl, nt, self._nh) > n:
+                    break
 
     def advance_through(self, t: float) -> None:
         """Advance until the events due at time ``t`` (s, finite) have been served."""

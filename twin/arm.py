@@ -364,7 +364,7 @@ class Arm:
 
     def gripper_pot_voltage(self) -> float:
         """Gripper-motor pot voltage, V: 0 at the spool's closed stop, positive wound."""
-        return (self.data.qpos[self._spool_adr] - self._spool_lo) * self._gpot_gain
+        return (self._qpos_mv[self._spool_adr] - self._spool_lo) * self._gpot_gain
 
     def joint_angles(self) -> np.ndarray:
         """Angles of body, shoulder, elbow, pitch and roll, rad."""

@@ -137,13 +137,12 @@ class Host:
     def _out_array(self, name: str, cmds: Sequence[int], latches: tuple[int, ...]) -> None:
         if len(cmds) != len(latches):
             raise ValueError(f"{name} must hold {len(latches)} codes, got {len(cmds)}")
-        codes = [
-            c & 0xFFF if type(c) is int and -2048 <= c <= 4095 else check_code(f"{name}[{i}]", c)
-            for i, c in enumerate(cmds)
-        ]
-        load_latches(
-            self._ppi, [code | (latch << 12) for code, latch in zip(codes, latches, strict=True)]
-        )
+        words = []
+        for i, c in enumerate(cmds):  # every code checked before any is written
+            if type(c) is not int or not -2048 <= c <= 4095:
+                c = check_code(f"{name}[{i}]", c)
+            words.append((c & 0xFFF) | (latches[i] << 12))
+        load_latches(self._ppi, words)
         self._twin.advance(len(latches) * self.costs.latch_write_s)
 
     def positn(self, cmdp: Sequence[int]) -> None:

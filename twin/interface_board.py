@@ -130,6 +130,12 @@ class PPI8255:
     ):
         self._port_a_pins = port_a_pins
         self._on_output = on_output
+        # the board behind the pins when the listener is an InterfaceBoard's apply_word
+        # (the fast paths write_port_b_words and load_latches evaluate it inline)
+        board = getattr(on_output, "__self__", None)
+        func = getattr(on_output, "__func__", None)
+        self._board = board if isinstance(board, InterfaceBoard) and (
+            func is InterfaceBoard.apply_word) else None  # fmt: skip
         self.reset()
 
     def reset(self) -> None:
@@ -316,11 +322,8 @@ def write_port_b_words(ppi: PPI8255, words: Sequence[int]) -> None:
     same byte cycle, and the load listener is called with the PPI and board states
     written back first, so what it sees is what the per-byte path shows.
     """
-    listener = ppi._on_output
-    board = getattr(listener, "__self__", None)
-    if not isinstance(board, InterfaceBoard) or (
-        getattr(listener, "__func__", None) is not InterfaceBoard.apply_word
-    ):
+    board = ppi._board
+    if board is None:
         for w in words:
             ppi.write_word(PPI_PORT_B, w)
         return
@@ -387,16 +390,14 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
     first (an unpowered board follows its pins and loads nothing); anything else (another
     mode, G1 left high) goes through :func:`write_port_b_words`.
     """
-    listener = ppi._on_output
-    board = getattr(listener, "__self__", None)
+    board = ppi._board
     old = ppi._last_word
     if (
-        not isinstance(board, InterfaceBoard)
-        or getattr(listener, "__func__", None) is not InterfaceBoard.apply_word
+        board is None
         or ppi._driven != 0xFFFF
         or board._word != old
         or old & 0x8000
-        or not all(0 <= w < 0x8000 for w in words)
+        or not (words and min(words) >= 0 and max(words) < 0x8000)
     ):
         write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
         return
@@ -404,5 +405,9 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
         ppi._b, ppi._c = w & 0xFF, w >> 8
         ppi._last_word = board._word = w
         latch = w >> 12
-        if board.powered and latch < N_REGISTERS:
-            _clock_register(board, latch, w & 0xFFF)
+        if board.powered and latch < N_REGISTERS:  # as _clock_register, inline
+            code = w & 0xFFF
+            board.registers[latch] = code
+            board.loads += 1
+            if board.on_load is not None:
+                board.on_load(latch, code)

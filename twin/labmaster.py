@@ -176,8 +176,12 @@ class LabMaster:
         return src() if src is not None else 0.0
 
     def adc(self, channel: int) -> int:
-        """One conversion of ``channel``."""
-        return volts_to_adc_code(self.input_voltage(self.check_channel(channel)))
+        """One conversion of ``channel`` (as ``volts_to_adc_code(input_voltage(channel))``)."""
+        if type(channel) is not int or not 0 <= channel < N_ADC_CHANNELS:
+            channel = self.check_channel(channel)
+        src = self._sources.get(channel)
+        code = math.floor((src() if src is not None else 0.0) * CODES_PER_VOLT + 0.5)
+        return -2048 if code < -2048 else (2047 if code > 2047 else code)
 
     def daout(self, channel: int, code: int) -> float:
         """Write a DAC channel (0 or 1); returns its new output voltage."""

@@ -83,6 +83,8 @@ REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
+#: The joint DACs' output for every 12-bit code (``dac_code_to_volts``, looked up on a load).
+_DAC_VOLTS = tuple(dac_code_to_volts(c) for c in range(4096))
 
 
 class ControllerUnit:
@@ -185,7 +187,7 @@ class Twin:
         self._dig_time = self._lab_time = math.inf
         self.trace = None
         self._trace_every = 0
-        self._trace_next = 0
+        self._trace_next = _NEVER  # the physics step of the next trace row (none: not tracing)
         self._trace_fn: Callable[[], list[float]] | None = None
         self.esc_pending = False
         self.beeps: list[tuple[float, float]] = []
@@ -254,11 +256,11 @@ class Twin:
     # --- wiring callbacks ----------------------------------------------------------
     def _on_load(self, latch: int, code: int) -> None:
         if latch == LATCH_BODY:
-            self._refs[0] = dac_code_to_volts(code)
+            self._refs[0] = _DAC_VOLTS[code]
         elif latch == LATCH_SHOULDER:
-            self._refs[1] = dac_code_to_volts(code)
+            self._refs[1] = _DAC_VOLTS[code]
         elif latch == LATCH_ELBOW:
-            self._refs[2] = dac_code_to_volts(code)
+            self._refs[2] = _DAC_VOLTS[code]
         elif latch == LATCH_PITCH:
             self.unit.digital.set_command(0, code, self._t)
             self._dig_t = self.unit.digital.next_event_time(self._t)
@@ -391,6 +393,7 @@ class Twin:
     def stop_trace(self):
         """Stop recording; returns the trace (kept in :attr:`trace`)."""
         self._trace_every = 0
+        self._trace_next = _NEVER
         return self.trace
 
     # --- lab-side processes ---------------------------------------------------------------
@@ -436,8 +439,9 @@ class Twin:
 
     def advance(self, seconds: float) -> None:
         """Advance simulated time by ``seconds`` (>= 0), serving every board event."""
-        seconds = float(seconds)
-        if not seconds >= 0.0 or not math.isfinite(seconds):
+        if type(seconds) is not float:
+            seconds = float(seconds)
+        if not 0.0 <= seconds < math.inf:  # also refuses NaN
             raise ValueError(f"seconds must be a finite number >= 0, got {seconds}")
         self._t += seconds
         n_target = int((self._t - self._t0) / self.dt + 1e-6)
@@ -457,7 +461,7 @@ class Twin:
             nb = self._board_next
             nd = self._nd
             nl = self._nl
-            nt = self._trace_next if self._trace_every else _NEVER
+            nt = self._trace_next
             nh = self._nh
             n_next = min(nb, nd, nl, nt, nh, n_target)
             if n_next > n:
@@ -491,8 +495,8 @@ class Twin:
                 # just served is served there; otherwise the advance is done
                 if not served:
                     break
-                nt = self._trace_next if self._trace_every else _NEVER
-                if min(self._board_next, self._nd, self._nl, nt, self._nh) > n:
+                due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)
+                if due > n:
                     break
 
     def advance_through(self, t: float) -> None:

@@ -157,3 +157,59 @@ def test_ppi_bad_input():
         ppi.write(PPI_PORT_B, 256)
     with pytest.raises(ValueError, match="mode"):
         ppi.write(PPI_COMMAND, 0xA0)
+
+
+def _pair(powered=True, mode=0x90):
+    """Two identical PPI + board pairs recording every load."""
+    out = []
+    for _ in range(2):
+        loads = []
+        board = InterfaceBoard(on_load=lambda latch, code, loads=loads: loads.append((latch, code)))
+        if powered:
+            board.power_on()
+        ppi = PPI8255(lambda: 0xFF, board.apply_word)
+        ppi.write(0x71F, mode)
+        out.append((ppi, board, loads))
+    return out
+
+
+def _state(ppi, board, loads):
+    return (ppi._b, ppi._c, ppi.output_word(), board.word, list(board.registers), board.loads,
+            list(loads))  # fmt: skip
+
+
+@pytest.mark.parametrize("powered", [True, False])
+@pytest.mark.parametrize("mode", [0x90, 0x92, 0x80])
+def test_fast_word_writes_match_the_byte_by_byte_path(powered, mode):
+    """write_port_b_words and load_latches give the state and loads of write_word calls."""
+    import random
+
+    from twin.interface_board import load_latches, write_port_b_words
+
+    rng = random.Random(16)
+    (p1, b1, l1), (p2, b2, l2) = _pair(powered, mode)
+    for _ in range(300):
+        kind = rng.random()
+        if kind < 0.4:  # arbitrary words: G1 left high, select changed while high
+            words = [rng.randrange(0x10000) for _ in range(rng.randrange(1, 6))]
+            for w in words:
+                p1.write_word(0x71D, w)
+            write_port_b_words(p2, words)
+        else:  # the routines' triples (G1 low, high, low)
+            words = [rng.randrange(0x1000) | (rng.randrange(8) << 12) for _ in range(3)]
+            for w in words:
+                for x in (w, w | 0x8000, w):
+                    p1.write_word(0x71D, x)
+            load_latches(p2, words)
+        assert _state(p1, b1, l1) == _state(p2, b2, l2)
+    assert powered == (len(l1) > 0)
+
+
+def test_fast_writes_refuse_a_bad_word_like_write_word():
+    from twin.interface_board import write_port_b_words
+
+    (p1, b1, l1), (p2, b2, l2) = _pair()
+    with pytest.raises(ValueError, match="0..0xFFFF"):
+        write_port_b_words(p2, [0x1234, 0x10000])
+    p1.write_word(0x71D, 0x1234)
+    assert _state(p1, b1, l1) == _state(p2, b2, l2)

@@ -8,6 +8,8 @@
   polynomials, send POSITN) against a host that only keeps the clock, so the figure is
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
   8088/8087 managed one set per 549 µs, about 1,800/s, §6.5).
+* :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
+  time, the median of back-to-back pairs. Target <= 2.5.
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
   physics, host costs): simulated seconds per wall second, beside bare MuJoCo's
   ``mj_step`` on the same model for the same simulated time, and the command sets per
@@ -29,6 +31,7 @@ __all__ = [
     "plan_50_points_ms",
     "replay_command_sets_per_s",
     "replay_realtime_factor",
+    "replay_cost_ratio",
     "bench_trajectory",
     "BENCH_SETS",
 ]
@@ -108,24 +111,18 @@ def replay_command_sets_per_s(seconds: float = 1.0) -> float:
 
 def replay_realtime_factor(cycles: int = 2) -> dict:
     """Replay the bench job ``cycles`` times on a twin; real-time factors and command rate."""
-    import mujoco
-
+    from twin.benchmark import BareReference
     from twin.system import Twin
 
     sets, rep = trim_sets(BENCH_SETS)
     job, _ = smooth_sets(sets, cyclic=rep.cyclic, source="BENCH")
     twin = Twin()
-    model = twin.arm.model
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, twin.arm.data)
+    reference = BareReference(twin)
     t0 = time.perf_counter()
     result = go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
     wall = time.perf_counter() - t0
     sim = twin.time
-    nsteps = max(1, round(sim / twin.dt))
-    t0 = time.perf_counter()
-    mujoco.mj_step(model, data, nstep=nsteps)
-    bare = time.perf_counter() - t0
+    bare = reference.seconds(round(sim / twin.dt))
     return {
         "replay_sim_s": sim,
         "replay_wall_s": wall,
@@ -135,15 +132,46 @@ def replay_realtime_factor(cycles: int = 2) -> dict:
     }
 
 
+def replay_cost_ratio(cycles: int = 2, repeats: int = 5) -> float:
+    """Median over back-to-back pairs of (GO replay wall time / bare ``mj_step`` wall time).
+
+    Each pair replays the bench job ``cycles`` times on a fresh twin and steps bare MuJoCo
+    on the same model from the same start for the same simulated time; the ratio of a
+    pair does not depend on how busy the machine is, as long as it stays the same for the
+    second or so of the pair. Target <= 2.5.
+    """
+    import statistics
+
+    from twin.benchmark import BareReference
+    from twin.system import Twin
+
+    if repeats < 1 or cycles < 1:
+        raise ValueError(f"cycles and repeats must be >= 1, got {cycles}, {repeats}")
+    sets, rep = trim_sets(BENCH_SETS)
+    job, _ = smooth_sets(sets, cyclic=rep.cyclic, source="BENCH")
+    ratios = []
+    for _ in range(repeats):
+        twin = Twin()
+        bare = BareReference(twin)
+        t0 = time.perf_counter()
+        go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
+        wall = time.perf_counter() - t0
+        ratios.append(wall / bare.seconds(round(twin.time / twin.dt)))
+    return statistics.median(ratios)
+
+
 def bench_trajectory(progress: Callable[[int, int], None] | None = None) -> dict:
     """All figures of this module as one dict (for ``tasrobot bench``)."""
     out = {"plan_50_points_ms": plan_50_points_ms()}
     if progress is not None:
-        progress(1, 3)
+        progress(1, 4)
     out["replay_command_sets_per_s"] = replay_command_sets_per_s()
     if progress is not None:
-        progress(2, 3)
+        progress(2, 4)
     out.update(replay_realtime_factor())
     if progress is not None:
-        progress(3, 3)
+        progress(3, 4)
+    out["replay_cost_ratio"] = replay_cost_ratio()
+    if progress is not None:
+        progress(4, 4)
     return out

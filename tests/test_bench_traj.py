@@ -21,3 +21,13 @@ def test_bad_arguments() -> None:
         plan_50_points_ms(repeats=0)
     with pytest.raises(ValueError, match="seconds"):
         replay_command_sets_per_s(seconds=0)
+
+
+def test_replay_cost_ratio_is_a_measured_ratio_above_one():
+    from controllers.bench_traj import replay_cost_ratio
+
+    # the replay runs the same physics as bare MuJoCo plus the boards and GO: it costs more
+    ratio = replay_cost_ratio(cycles=1, repeats=1)
+    assert 1.0 < ratio < 50.0
+    with pytest.raises(ValueError, match="repeats"):
+        replay_cost_ratio(repeats=0)

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import mujoco
 
-__all__ = ["PhysicalTwinBench", "bench_physical_twin", "bare_mujoco_seconds"]
+__all__ = ["PhysicalTwinBench", "BareReference", "bench_physical_twin", "bare_mujoco_seconds"]
 
 
 @dataclass
@@ -55,6 +55,26 @@ def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int)
     t0 = time.perf_counter()
     mujoco.mj_step(model, data, nstep=nsteps)
     return time.perf_counter() - t0
+
+
+class BareReference:
+    """Bare MuJoCo on a twin's model, from the twin's state when this was made.
+
+    For paired timings above ``twin/`` (which does not import MuJoCo): make it before the
+    twin runs, then :meth:`seconds` times ``mj_step(model, data, nstep=N)`` from there.
+    """
+
+    def __init__(self, twin) -> None:
+        self._model = twin.arm.model
+        self._data = mujoco.MjData(self._model)
+        mujoco.mj_copyData(self._data, self._model, twin.arm.data)
+        self._start = mujoco.MjData(self._model)
+        mujoco.mj_copyData(self._start, self._model, twin.arm.data)
+
+    def seconds(self, nsteps: int) -> float:
+        """Wall time (s) of ``nsteps`` bare steps from the saved state (restored first)."""
+        mujoco.mj_copyData(self._data, self._model, self._start)
+        return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)))
 
 
 def bench_physical_twin(

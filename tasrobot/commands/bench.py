@@ -5,11 +5,15 @@ the same run as its reference (bare ``mujoco.mj_step`` on the same model), so th
 do not depend on how fast this machine is today. Targets, from the issues:
 
 - ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
-- ``full_twin_cost_ratio`` <= 2 (boards and physics over bare MuJoCo);
+- ``full_twin_cost_ratio`` <= 1.3 (boards and physics over bare MuJoCo);
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
-- ``replay_command_sets_per_s`` >= 10,000.
+- ``replay_command_sets_per_s`` >= 10,000;
+- ``replay_cost_ratio`` <= 2.5 (a GO replay over bare MuJoCo, same simulated time);
+- ``sweep_speedup_2_workers`` >= 1.7 and ``sweep_overhead_pct`` <= 5 (16 identification
+  runs on Dask, two workers against one; needs two free cores);
+- ``cli_help_s`` <= 0.3 (``tasrobot --help``, a fresh interpreter each time).
 """
 
 from __future__ import annotations
@@ -21,14 +25,18 @@ from tasrobot.output import print_json, progress_enabled
 
 TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
-    "full_twin_cost_ratio": ("<=", 2.0),
+    "full_twin_cost_ratio": ("<=", 1.3),
     "identification_wall_s": ("<=", 30.0),
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
     "replay_command_sets_per_s": (">=", 10_000.0),
+    "replay_cost_ratio": ("<=", 2.5),
+    "sweep_speedup_2_workers": (">=", 1.7),
+    "sweep_overhead_pct": ("<=", 5.0),
+    "cli_help_s": ("<=", 0.3),
 }
 
-GROUPS = ("physical", "full", "identification", "trajectory")
+GROUPS = ("physical", "full", "identification", "trajectory", "sweep", "cli")
 
 
 def register(subparsers) -> None:
@@ -54,6 +62,23 @@ def _merge(prefix: str, d: dict, out: dict) -> None:
             _merge(name + ".", value, out)
         elif isinstance(value, bool | int | float | str) or value is None:
             out[name] = value
+
+
+def cli_help_seconds(repeats: int = 5) -> float:
+    """Median wall time (s) of ``tasrobot --help`` in a fresh interpreter."""
+    import statistics
+    import subprocess
+    import time
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("tasrobot")
+    cmd = [str(script)] if script.is_file() else [sys.executable, "-m", "tasrobot.cli"]
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([*cmd, "--help"], capture_output=True, check=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 def run(args) -> int:
@@ -86,6 +111,14 @@ def run(args) -> int:
             b = bench_trajectory()
             _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
             _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
+            bar.update()
+        if "sweep" in groups:
+            from sweep.bench import bench_sweep
+
+            _merge("", bench_sweep(), figures)
+            bar.update()
+        if "cli" in groups:
+            figures["cli_help_s"] = cli_help_seconds()
             bar.update()
     verdicts = {}
     for name, (op, limit) in TARGETS.items():

@@ -72,7 +72,7 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
-@dataclass
+@dataclass(slots=True)  # slots: the scheduler reads and writes these every board period
 class ServoChannel:
     """One DC joint's closed-loop controller (Fig. 3.1a-1).
 

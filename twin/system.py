@@ -455,6 +455,7 @@ class Twin:
         lab_dac = labmaster.dac_volts
         pots = arm.dc_pot_voltages
         set_v = arm.set_armature_voltages
+        c0, c1, c2 = analog.channels
         k = self.board_steps
         while True:
             n = self._n
@@ -481,9 +482,13 @@ class Twin:
                 self._lab_t = labmaster.next_event_time()
                 served = True
             if nb <= n:
-                if analog.powered:
-                    v = analog.update(refs, pots(), lab_dac)
-                    set_v(v[0], v[1], v[2])
+                if analog.powered:  # AnalogBoard.update, its three channels called here
+                    p0, p1, p2 = pots()
+                    set_v(
+                        c0.update(refs[0], p0, lab_dac[c0.identification_dac]),
+                        c1.update(refs[1], p1, lab_dac[c1.identification_dac]),
+                        c2.update(refs[2], p2, lab_dac[c2.identification_dac]),
+                    )
                 self._board_next = nb + k
                 served = True
             if nt <= n:

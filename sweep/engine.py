@@ -97,6 +97,27 @@ def read_rows(out: str | Path) -> dict[str, ResultRow]:
     return found
 
 
+def _quiet_ctrl_c_plugin():
+    """A worker plugin: the embedded cluster's workers ignore Ctrl-C.
+
+    A terminal's Ctrl-C reaches every process of the foreground group; the sweep's own
+    process handles it (keeps the finished rows, closes the cluster, exits 130), so its
+    worker processes leave it alone instead of dying with tracebacks. They stop when the
+    cluster closes them.
+    """
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreCtrlC(WorkerPlugin):
+        def setup(self, worker) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreCtrlC()
+
+
 def _client(workers: int, scheduler: str | None):
     from distributed import Client, LocalCluster
 
@@ -110,9 +131,11 @@ def _client(workers: int, scheduler: str | None):
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
-        silence_logs=40,
+        silence_logs=50,  # logging.CRITICAL: a run that fails is a row, not a log line
     )
-    return Client(cluster), cluster
+    client = Client(cluster)
+    client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
+    return client, cluster
 
 
 def _compute(client, todo: list[RunRow], out: Path, done: Callable[[ResultRow], None]) -> None:

@@ -26,7 +26,7 @@ from sweep.runs import ResultRow, run_row
 from sweep.spec import RunRow, SweepSpec
 from sweep.table import TABLE_FILE, write_table
 
-__all__ = ["SweepOutcome", "run_sweep", "read_rows", "SPEC_FILE", "ROWS_DIR"]
+__all__ = ["SweepOutcome", "prepare_folder", "run_sweep", "read_rows", "SPEC_FILE", "ROWS_DIR"]
 
 SPEC_FILE = "spec.json"
 ROWS_DIR = "rows"
@@ -59,7 +59,9 @@ def _spec_record(spec: SweepSpec) -> dict:
     return {"name": spec.name, "experiment": spec.experiment, "source": spec.source}
 
 
-def _prepare_folder(out: Path, spec: SweepSpec) -> None:
+def prepare_folder(out: str | Path, spec: SweepSpec) -> None:
+    """Make (or check) a sweep folder: refuses one that holds another spec's rows."""
+    out = Path(out)
     record = _spec_record(spec)
     out.mkdir(parents=True, exist_ok=True)
     (out / ROWS_DIR).mkdir(exist_ok=True)
@@ -185,7 +187,7 @@ def run_sweep(
     (``KeyboardInterrupt``) keeps what finished and re-raises.
     """
     out = Path(out)
-    _prepare_folder(out, spec)
+    prepare_folder(out, spec)
     rows = spec.rows()
     have = read_rows(out)
     todo = [r for r in rows if r.key not in have]

@@ -207,19 +207,22 @@ def _keys_of(experiment: str) -> dict[str, Key]:
     return {**EXPERIMENTS[experiment][0], **PLANT_KEYS}
 
 
-def _check_value(experiment: str, name: str, value: Any, base: Path | None) -> Any:
+def _check_value(
+    experiment: str, name: str, value: Any, base: Path | None, table: str = "settings"
+) -> Any:
     keys = _keys_of(experiment)
     if name not in keys:
         raise SpecError(
-            f"unknown key {name!r} for experiment {experiment!r}; known: {', '.join(sorted(keys))}"
+            f"unknown key {table}.{name} for experiment {experiment!r}; "
+            f"known: {', '.join(sorted(keys))}"
         )
     if experiment == "replay" and name == "job":
         path = Path(str(value))
         path = path if path.is_absolute() or base is None else base / path
         if not path.is_file():
-            raise SpecError(f"job must be an existing job file, got {str(value)!r}")
+            raise SpecError(f"{table}.job must be an existing job file, got {str(value)!r}")
         return str(path.resolve())
-    return keys[name].check(name, value)
+    return keys[name].check(f"{table}.{name}", value)
 
 
 def _axis_values(
@@ -228,7 +231,7 @@ def _axis_values(
     if isinstance(raw, list):
         if not raw:
             raise SpecError(f"axes.{name} must list at least one value")
-        values = [_check_value(experiment, name, v, base) for v in raw]
+        values = [_check_value(experiment, name, v, base, "axes") for v in raw]
         if len(set(map(str, values))) != len(values):
             raise SpecError(f"axes.{name} lists a value twice (use sweep.repeats for repeats)")
         return values
@@ -241,14 +244,14 @@ def _axis_values(
         if not 1 <= n <= 10_000:
             raise SpecError(f"axes.{name}.n must be in 1..10000, got {n}")
         for bound in (low, high):
-            _check_value(experiment, name, bound, base)
+            _check_value(experiment, name, bound, base, "axes")
         if kind == "uniform":
             draws = [float(x) for x in rng.uniform(low, high, n)]
         elif kind == "integers":
             draws = [int(x) for x in rng.integers(int(low), int(high), n, endpoint=True)]
         else:
             raise SpecError(f"axes.{name}.random must be 'uniform' or 'integers', got {kind!r}")
-        return [_check_value(experiment, name, v, base) for v in draws]
+        return [_check_value(experiment, name, v, base, "axes") for v in draws]
     raise SpecError(f"axes.{name} must be a list of values or a table with random = ...")
 
 

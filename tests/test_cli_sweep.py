@@ -14,7 +14,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 @pytest.mark.parametrize(
     ("text", "named"),
     [
-        ('[sweep]\nexperiment = "identify"\n[axes]\nleval = [1.0]\n', "'leval'"),
+        ('[sweep]\nexperiment = "identify"\n[axes]\nleval = [1.0]\n', "axes.leval"),
         ('[sweep]\nexperiment = "identify"\n[axes]\nlevel = [1.0, 50.0]\n', "level must be in"),
         ('[sweep]\nexperiment = "juggle"\n', "sweep.experiment"),
     ],

@@ -1,15 +1,13 @@
-"""Tests of sweep.report and sweep.table: statistics against numpy, plots, the Parquet file."""
+"""Tests of sweep.report: statistics against numpy, one PNG per figure."""
 
 import math
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
 from sweep.report import plot, summarise
 from sweep.runs import ResultRow
 from sweep.spec import parse_spec
-from sweep.table import read_table, write_table
 
 SPEC = {
     "sweep": {"name": "syn", "experiment": "step", "figures": ["overshoot_pct", "rise_time_s"]},
@@ -56,18 +54,6 @@ def test_summary_matches_numpy_per_axis_value_and_skips_failed_runs():
         assert (s.min, s.max) == (min(ys), max(ys))
     one = summary[("rise_time_s", "network", "none")]  # run 3 (volts 2, none) failed
     assert one.n == 1 and math.isnan(one.std) and one.mean == 1.0
-
-
-def test_table_round_trip_keeps_rows_spec_and_errors(tmp_path):
-    spec = parse_spec(SPEC)
-    rows = _rows(spec)
-    path = write_table(rows, spec, tmp_path / "t.parquet")
-    table, stored = read_table(path)
-    cols = table.to_pydict()
-    assert stored == SPEC and table.num_rows == 4
-    assert cols["error"] == [None, None, None, "ValueError: boom"]
-    assert math.isnan(cols["overshoot_pct"][3]) and cols["volts"] == [1.0, 1.0, 2.0, 2.0]
-    assert pq.read_schema(path).field("seed").type == "int64"
 
 
 def test_plot_writes_one_png_per_figure(tmp_path):

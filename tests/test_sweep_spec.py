@@ -46,8 +46,8 @@ def test_uniform_draws_stay_in_their_bounds():
 @pytest.mark.parametrize(
     ("over", "named"),
     [
-        ({"axes": {"levle": [0.5]}}, "'levle'"),
-        ({"axes": {"level": [0.5, 25.0]}}, "level must be in"),
+        ({"axes": {"levle": [0.5]}}, "unknown key axes.levle"),
+        ({"axes": {"level": [0.5, 25.0]}}, "axes.level must be in"),
         ({"axes": {"friction": [0.0]}}, "friction must be in"),
         ({"axes": {"rotation": [1.5]}}, "rotation must be an integer"),
         ({"axes": {"level": [0.5, 0.5]}}, "axes.level lists a value twice"),

@@ -64,7 +64,7 @@ def _print_summary(outcome, summary, out: Path, plots: list[Path]) -> None:
 
 
 def run(args) -> int:
-    from sweep.engine import run_sweep
+    from sweep.engine import prepare_folder, run_sweep
     from sweep.report import plot, summarise
     from sweep.spec import load_spec
     from tasrobot.progress import Progress
@@ -73,6 +73,7 @@ def run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     out = Path(args.out) if args.out else Path(args.spec).parent / f"sweep-{spec.name}"
+    prepare_folder(out, spec)
     with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
         outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
     summary = summarise(outcome.rows, spec)

@@ -47,3 +47,17 @@ def test_bad_combinations_are_error_rows_not_exceptions():
     row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "body", "lag_t1": 0.5}})
     res = run_row(row)
     assert res.figures == {} and "lag_t1 and lag_t2 go together" in res.error
+
+
+def test_a_replay_row_measures_the_taught_job_and_more_friction_misses_the_goals(tmp_path):
+    from controllers.replay import EXAMPLE_SESSION, compile_recording, teach
+
+    teach(EXAMPLE_SESSION, tmp_path / "PICK.DAT", overwrite=True)
+    _, _, job = compile_recording(tmp_path / "PICK.DAT")
+    base = {"sweep": {"experiment": "replay"}, "settings": {"job": str(job), "cycles": 1}}
+    nominal = run_row(_row(base))
+    rough = run_row(_row({**base, "axes": {"friction": [3.0]}}))
+    assert nominal.error is None and rough.error is None
+    assert nominal.figures["sim_s"] > 5 and nominal.figures["damage"] == 0.0
+    # three times the dead-space (§4.1, §5.4) leaves the arm further from its goal points
+    assert rough.figures["goal_error_max_deg"] > 2 * nominal.figures["goal_error_max_deg"]

@@ -4,8 +4,8 @@
 
 SPEC is a TOML file (see ``examples/*.sweep.toml`` and :mod:`sweep.spec`). The runs go to
 an embedded Dask ``LocalCluster`` (``--workers``, default the core count) or to an
-existing scheduler (``--scheduler tcp://host:8786``). ``--out`` (default ``sweep-NAME``
-beside the spec) receives ``results.parquet`` (one row per run), one PNG per figure and
+existing scheduler (``--scheduler tcp://host:8786``). ``--out`` (default ``sweep-NAME`` in
+the current folder) receives ``results.parquet`` (one row per run), one PNG per figure and
 the finished rows; the same command again computes only the rows missing there, so an
 interrupted sweep loses nothing that finished. Prints the summary: mean, spread, min and
 max of each figure at each axis value.
@@ -32,7 +32,7 @@ def register(subparsers) -> None:
     p.add_argument("spec", help="sweep spec (TOML)")
     p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
-    p.add_argument("--out", default=None, help="output folder (default: sweep-NAME by the spec)")
+    p.add_argument("--out", default=None, help="output folder (default: ./sweep-NAME)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -72,7 +72,7 @@ def run(args) -> int:
     spec = load_spec(args.spec)  # every key checked before any run
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    out = Path(args.out) if args.out else Path(args.spec).parent / f"sweep-{spec.name}"
+    out = Path(args.out) if args.out else Path(f"sweep-{spec.name}")
     prepare_folder(out, spec)
     with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
         outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar)

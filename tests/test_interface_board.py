@@ -213,3 +213,25 @@ def test_fast_writes_refuse_a_bad_word_like_write_word():
         write_port_b_words(p2, [0x1234, 0x10000])
     p1.write_word(0x71D, 0x1234)
     assert _state(p1, b1, l1) == _state(p2, b2, l2)
+
+
+def test_dac_targets_get_the_volts_the_load_listener_would_have_been_given():
+    """With ``dac_targets`` a DAC load writes its volts there; other latches still call."""
+    import random
+
+    from twin.interface_board import load_latches
+
+    rng = random.Random(3)
+    (p1, b1, l1), (p2, b2, l2) = _pair()
+    refs = [0.0, 0.0, 0.0]
+    b2.dac_targets = refs
+    for _ in range(200):
+        words = [rng.randrange(0x1000) | (rng.randrange(8) << 12) for _ in range(3)]
+        for w in words:
+            for x in (w, w | 0x8000, w):
+                p1.write_word(0x71D, x)
+        load_latches(p2, words)
+        assert (p1.output_word(), b1.word, b1.registers, b1.loads) == (
+            p2.output_word(), b2.word, b2.registers, b2.loads)  # fmt: skip
+        assert refs == [dac_code_to_volts(b1.registers[n]) for n in (0, 2, 4)]
+        assert [x for x in l1 if x[0] not in (0, 2, 4)] == l2

@@ -79,6 +79,7 @@ __all__ = [
     "to_twos_complement",
     "write_port_b_words",
     "load_latches",
+    "DAC_VOLTS",
 ]
 
 PPI_BASE = 0x71C
@@ -110,6 +111,12 @@ def dac_code_to_volts(code: int, vref: float = DAC_VREF_V) -> float:
     """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3)."""
     f = ((code & 0xFFF) ^ 0x800) / 4096.0
     return (1.0 - 2.0 * f) * vref
+
+
+#: The joint DACs' output (V) for every 12-bit code, as :func:`dac_code_to_volts` gives it.
+DAC_VOLTS: tuple[float, ...] = tuple(dac_code_to_volts(c) for c in range(4096))
+#: The joint (0 body, 1 shoulder, 2 elbow) whose DAC each latch feeds, -1 for none.
+_DAC_JOINT = tuple(DAC_LATCHES.index(n) if n in DAC_LATCHES else -1 for n in range(8))
 
 
 class PPI8255:
@@ -249,10 +256,18 @@ class InterfaceBoard:
     ----------
     on_load
         Called with ``(latch, code)`` when a register is clocked.
+
+    Attributes
+    ----------
+    dac_targets
+        Optional list of three floats (body, shoulder, elbow) that the joint DACs drive:
+        when set, a load of a DAC latch writes the DAC's output volts there instead of
+        calling ``on_load`` (the twin's servo references, without a call per load).
     """
 
     def __init__(self, on_load: Callable[[int, int], None] | None = None):
         self.on_load = on_load
+        self.dac_targets: list[float] | None = None
         self.powered = False
         self.registers = [0] * N_REGISTERS
         self._word = 0xFFFF
@@ -289,11 +304,7 @@ class InterfaceBoard:
         if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
             return  # the same Y stays low
         if sel_old < N_REGISTERS:
-            code = word & 0xFFF
-            self.registers[sel_old] = code
-            self.loads += 1
-            if self.on_load is not None:
-                self.on_load(sel_old, code)
+            _clock_register(self, sel_old, word & 0xFFF)
 
     @property
     def word(self) -> int:
@@ -371,10 +382,13 @@ def _decode(board: InterfaceBoard, old: int, word: int) -> None:
 
 
 def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
-    """A register's ``Y`` rose: it loads ``code`` (as :meth:`InterfaceBoard.apply_word`)."""
+    """A register's ``Y`` rose: it loads ``code``; its DAC or the load listener follows."""
     board.registers[latch] = code
     board.loads += 1
-    if board.on_load is not None:
+    joint = _DAC_JOINT[latch]
+    if joint >= 0 and board.dac_targets is not None:
+        board.dac_targets[joint] = DAC_VOLTS[code]
+    elif board.on_load is not None:
         board.on_load(latch, code)
 
 
@@ -401,13 +415,21 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
     ):
         write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
         return
+    targets = board.dac_targets
     for w in words:
-        ppi._b, ppi._c = w & 0xFF, w >> 8
-        ppi._last_word = board._word = w
         latch = w >> 12
         if board.powered and latch < N_REGISTERS:  # as _clock_register, inline
             code = w & 0xFFF
             board.registers[latch] = code
             board.loads += 1
+            joint = _DAC_JOINT[latch]
+            if joint >= 0 and targets is not None:
+                targets[joint] = DAC_VOLTS[code]  # nothing outside sees the pins meanwhile
+                continue
             if board.on_load is not None:
+                ppi._b, ppi._c = w & 0xFF, w >> 8
+                ppi._last_word = board._word = w
                 board.on_load(latch, code)
+    w = words[-1]
+    ppi._b, ppi._c = w & 0xFF, w >> 8
+    ppi._last_word = board._word = w

@@ -55,6 +55,7 @@ from pathlib import Path
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
+    DAC_VOLTS,
     LATCH_BODY,
     LATCH_ELBOW,
     LATCH_GRIPPER,
@@ -65,7 +66,6 @@ from twin.interface_board import (
     PPI_PORT_B,
     STPORT_MODE_WORD,
     InterfaceBoard,
-    dac_code_to_volts,
 )
 from twin.labmaster import CODES_PER_VOLT, LabMaster
 from twin.teach_arm import WRIST_STEP_RAD, TeachArm
@@ -83,8 +83,7 @@ REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
-#: The joint DACs' output for every 12-bit code (``dac_code_to_volts``, looked up on a load).
-_DAC_VOLTS = tuple(dac_code_to_volts(c) for c in range(4096))
+_DAC_VOLTS = DAC_VOLTS
 
 
 class ControllerUnit:
@@ -181,7 +180,8 @@ class Twin:
             port_a_pins=self._port_a_pins,
             on_ppi_output=self.unit.interface.apply_word,
         )
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs = [0.0, 0.0, 0.0]  # the joint DACs' volts (the board writes them on a load)
+        self.unit.interface.dac_targets = self._refs
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
         self._dig_time = self._lab_time = math.inf
@@ -294,7 +294,7 @@ class Twin:
         if aligned:
             unit.digital.set_align(True)
         unit.digital.power_on(self._t)
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._board_next = self._n + self.board_steps
         if aligned:
@@ -317,7 +317,7 @@ class Twin:
         unit.interface.power_off()
         unit.analog.power_off()
         unit.digital.power_off()
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_armature_voltages(0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._dig_t = math.inf

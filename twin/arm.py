@@ -98,6 +98,7 @@ WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
 JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_mj_step = mujoco.mj_step  # (model, data, nstep), bound once: Arm.step calls it every step
 
 
 @dataclass(frozen=True)
@@ -301,7 +302,7 @@ class Arm:
                 self._update_static_friction()
                 left = self._static_chunk
             k = 1 if due else (n if n < left else left)
-            mujoco.mj_step(m, d, nstep=k)
+            _mj_step(m, d, k)
             if due:  # twin-side addition 4: the new drive acts from the second timestep
                 ctrl, adr, p = self._ctrl_mv, self._cadr, self._drive
                 ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]] = p[0], p[1], p[2]

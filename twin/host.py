@@ -53,6 +53,9 @@ __all__ = ["HostCosts", "Host", "POSITN_LATCHES", "WRIST_LATCHES", "ARMOUT_LATCH
 POSITN_LATCHES = (LATCH_BODY, LATCH_SHOULDER, LATCH_ELBOW)
 WRIST_LATCHES = (LATCH_PITCH, LATCH_ROLL)
 ARMOUT_LATCHES = POSITN_LATCHES + WRIST_LATCHES
+_POSITN_SHIFTS = tuple(n << 12 for n in POSITN_LATCHES)
+_WRIST_SHIFTS = tuple(n << 12 for n in WRIST_LATCHES)
+_ARMOUT_SHIFTS = tuple(n << 12 for n in ARMOUT_LATCHES)
 INIT_MODE_WORD = 0x92  # Lab-pac INIT: ports A and B input, port C output (decision)
 
 
@@ -105,8 +108,8 @@ class Host:
 
     @property
     def now(self) -> float:
-        """Simulated time (s)."""
-        return self._twin.time
+        """Simulated time (s) (the twin's host clock, read directly: GO polls it)."""
+        return self._twin._t
 
     def wait(self, seconds: float) -> None:
         """Let simulated time pass (the host busy-waits or computes), ``seconds`` >= 0."""
@@ -134,28 +137,29 @@ class Host:
         self._latch(cmd, latch)
         self._twin.advance(self.costs.latch_write_s)
 
-    def _out_array(self, name: str, cmds: Sequence[int], latches: tuple[int, ...]) -> None:
-        if len(cmds) != len(latches):
-            raise ValueError(f"{name} must hold {len(latches)} codes, got {len(cmds)}")
+    def _out_array(self, name: str, cmds: Sequence[int], shifts: tuple[int, ...]) -> None:
+        """Write ``cmds`` to the latches ``shifts`` (latch << 12), three words each."""
+        if len(cmds) != len(shifts):
+            raise ValueError(f"{name} must hold {len(shifts)} codes, got {len(cmds)}")
         words = []
         for i, c in enumerate(cmds):  # every code checked before any is written
             if type(c) is not int or not -2048 <= c <= 4095:
                 c = check_code(f"{name}[{i}]", c)
-            words.append((c & 0xFFF) | (latches[i] << 12))
+            words.append((c & 0xFFF) | shifts[i])
         load_latches(self._ppi, words)
-        self._twin.advance(len(latches) * self.costs.latch_write_s)
+        self._twin.advance(len(shifts) * self.costs.latch_write_s)
 
     def positn(self, cmdp: Sequence[int]) -> None:
         """POSITN(CMDP): body, shoulder, elbow codes to latches 0, 2, 4."""
-        self._out_array("cmdp", cmdp, POSITN_LATCHES)
+        self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
     def wrist(self, cmdp: Sequence[int]) -> None:
         """WRIST(CMDP): pitch, roll codes to latches 3, 1."""
-        self._out_array("cmdp", cmdp, WRIST_LATCHES)
+        self._out_array("cmdp", cmdp, _WRIST_SHIFTS)
 
     def armout(self, cmdp: Sequence[int]) -> None:
         """ARMOUT(CMDP): body, shoulder, elbow, pitch, roll to latches 0, 2, 4, 3, 1."""
-        self._out_array("cmdp", cmdp, ARMOUT_LATCHES)
+        self._out_array("cmdp", cmdp, _ARMOUT_SHIFTS)
 
     def beep(self, delay: int) -> None:
         """BEEP(DELAY): sound for ``delay`` × 0.1 s (1..32767); the host waits meanwhile."""
@@ -273,6 +277,6 @@ class Host:
 
     def timrr(self, timer: int = 0) -> float:
         """TIMRR(TIMER, MS): elapsed ms as a real (no 16-bit wrap)."""
-        value = self._lab.timrr(timer, self._twin.time)
+        value = self._lab.timrr(timer, self._twin._t)
         self._twin.advance(self.costs.call_s)
         return value

@@ -337,6 +337,8 @@ class LabMaster:
 
     def timrr(self, timer: int, t: float) -> float:
         """TIMRR: milliseconds since TIMST, as a real."""
+        if type(timer) is int and timer in self._timers:  # started, so a valid timer
+            return math.floor((t - self._timers[timer]) * 1000.0 + 1e-9) * 1.0
         self._check_timer(timer)
         if timer not in self._timers:
             raise ValueError(f"timer {timer} was never started with timst({timer})")

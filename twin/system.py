@@ -83,6 +83,7 @@ REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
+_INF = math.inf
 _DAC_VOLTS = DAC_VOLTS
 
 
@@ -182,6 +183,10 @@ class Twin:
         )
         self._refs = [0.0, 0.0, 0.0]  # the joint DACs' volts (the board writes them on a load)
         self.unit.interface.dac_targets = self._refs
+        analog = self.unit.analog
+        # what a board event uses, fetched once (none of these objects is ever replaced)
+        self._board_wiring = (analog, *analog.channels, self._refs, self.labmaster.dac_volts,
+                              arm.dc_pot_voltages, arm.set_armature_voltages)  # fmt: skip
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
         self._dig_time = self._lab_time = math.inf
@@ -441,22 +446,14 @@ class Twin:
         """Advance simulated time by ``seconds`` (>= 0), serving every board event."""
         if type(seconds) is not float:
             seconds = float(seconds)
-        if not 0.0 <= seconds < math.inf:  # also refuses NaN
+        if not 0.0 <= seconds < _INF:  # also refuses NaN
             raise ValueError(f"seconds must be a finite number >= 0, got {seconds}")
-        self._t += seconds
-        n_target = int((self._t - self._t0) / self.dt + 1e-6)
+        t = self._t + seconds
+        self._t = t
+        n_target = int((t - self._t0) / self.dt + 1e-6)
         if n_target <= self._n:
             return  # within the present physics step: every due event has been served
         arm = self.arm
-        analog = self.unit.analog
-        digital = self.unit.digital
-        labmaster = self.labmaster
-        refs = self._refs
-        lab_dac = labmaster.dac_volts
-        pots = arm.dc_pot_voltages
-        set_v = arm.set_armature_voltages
-        c0, c1, c2 = analog.channels
-        k = self.board_steps
         while True:
             n = self._n
             nb = self._board_next
@@ -473,15 +470,18 @@ class Twin:
                 self._serve_lab(n)
                 served = True
             if nd <= n:
+                digital = self.unit.digital
                 t_e = self._dig_time
                 digital.clock_edge(t_e)
                 self._dig_t = digital.next_event_time(t_e)
                 served = True
             if nl <= n:
+                labmaster = self.labmaster
                 labmaster.timer_event(self._lab_time)
                 self._lab_t = labmaster.next_event_time()
                 served = True
             if nb <= n:
+                analog, c0, c1, c2, refs, lab_dac, pots, set_v = self._board_wiring
                 if analog.powered:  # AnalogBoard.update, its three channels called here
                     p0, p1, p2 = pots()
                     set_v(
@@ -489,7 +489,7 @@ class Twin:
                         c1.update(refs[1], p1, lab_dac[c1.identification_dac]),
                         c2.update(refs[2], p2, lab_dac[c2.identification_dac]),
                     )
-                self._board_next = nb + k
+                self._board_next = nb + self.board_steps
                 served = True
             if nt <= n:
                 self.trace.append(self._t0 + n * self.dt, self._trace_row())

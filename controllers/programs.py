@@ -190,7 +190,7 @@ def wrist_codes(pitch_pot: int, roll_pot: int) -> tuple[int, int]:
 
 def _nint(x: float) -> int:
     """Fortran NINT: nearest integer, halves away from zero."""
-    return int(math.floor(abs(x) + 0.5)) * (1 if x >= 0 else -1)
+    return math.floor(x + 0.5) if x >= 0 else -math.floor(0.5 - x)
 
 
 class WristDeadBand:

@@ -465,7 +465,7 @@ class Twin:
             if n_next > n:
                 arm.step(n_next - n)
                 self._n = n = n_next
-            served = False
+            served = False  # a lab process, wrist clock edge or Lab Master timer event
             if nh <= n:
                 self._serve_lab(n)
                 served = True
@@ -490,14 +490,15 @@ class Twin:
                         c2.update(refs[2], p2, lab_dac[c2.identification_dac]),
                     )
                 self._board_next = nb + self.board_steps
-                served = True
             if nt <= n:
                 self.trace.append(self._t0 + n * self.dt, self._trace_row())
                 self._trace_next = nt + self._trace_every
-                served = True
             if n >= n_target:
                 # what the next pass would find: an event made due at this step by one
-                # just served is served there; otherwise the advance is done
+                # just served is served there; otherwise the advance is done. Only a lab
+                # process, a clock edge or a timer event can make one due (the board's and
+                # the trace's next events are a whole period away and they reschedule
+                # nothing else), so after those alone there is nothing to look for.
                 if not served:
                     break
                 due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)

@@ -98,6 +98,7 @@ WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
 JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_mj_step = mujoco.mj_step  # (model, data, nstep), bound once: Arm.step calls it every step
 
 
 @dataclass(frozen=True)
@@ -147,11 +148,22 @@ class Arm:
         MJCF file to load; default ``models/scene.xml`` (`twin.paths.scene_path`).
     fixture
         Name of a DC joint to mount in the §4.5 identification fixture, or None.
+    model
+        An already compiled model to own instead of loading ``model_path`` (e.g. one of
+        :func:`twin.variants.scaled_model`); the arm edits it, so give each arm its own.
     """
 
-    def __init__(self, model_path: str | Path | None = None, *, fixture: str | None = None):
-        path = Path(model_path) if model_path is not None else scene_path()
-        self.model = mujoco.MjModel.from_xml_path(str(path))
+    def __init__(
+        self,
+        model_path: str | Path | None = None,
+        *,
+        fixture: str | None = None,
+        model: mujoco.MjModel | None = None,
+    ):
+        if model is None:
+            path = Path(model_path) if model_path is not None else scene_path()
+            model = mujoco.MjModel.from_xml_path(str(path))
+        self.model = model
         self.data = mujoco.MjData(self.model)
         m = self.model
         j = mujoco.mjtObj.mjOBJ_JOINT
@@ -290,7 +302,7 @@ class Arm:
                 self._update_static_friction()
                 left = self._static_chunk
             k = 1 if due else (n if n < left else left)
-            mujoco.mj_step(m, d, nstep=k)
+            _mj_step(m, d, k)
             if due:  # twin-side addition 4: the new drive acts from the second timestep
                 ctrl, adr, p = self._ctrl_mv, self._cadr, self._drive
                 ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]] = p[0], p[1], p[2]
@@ -336,6 +348,15 @@ class Arm:
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         return (self.data.qpos[self._qadr[i]] - self._pot_mid[i]) * self._pot_gain[i]
 
+    def dc_pot_voltages(self) -> tuple[float, float, float]:
+        """Pot voltages of body, shoulder and elbow, V (as `pot_voltage`, in one call)."""
+        q, a, mid, g = self._qpos_mv, self._qadr, self._pot_mid, self._pot_gain
+        return (
+            (q[a[0]] - mid[0]) * g[0],
+            (q[a[1]] - mid[1]) * g[1],
+            (q[a[2]] - mid[2]) * g[2],
+        )
+
     def pot_v_per_rad(self, i: int) -> float:
         """Pot gain of DC joint ``i``, V/rad (span over the compiled joint range)."""
         if i not in (0, 1, 2):
@@ -344,7 +365,7 @@ class Arm:
 
     def gripper_pot_voltage(self) -> float:
         """Gripper-motor pot voltage, V: 0 at the spool's closed stop, positive wound."""
-        return (self.data.qpos[self._spool_adr] - self._spool_lo) * self._gpot_gain
+        return (self._qpos_mv[self._spool_adr] - self._spool_lo) * self._gpot_gain
 
     def joint_angles(self) -> np.ndarray:
         """Angles of body, shoulder, elbow, pitch and roll, rad."""

@@ -162,14 +162,26 @@ class LabMaster:
             )
         return channel
 
+    def set_source(self, channel: int, source: Callable[[], float]) -> None:
+        """Connect ``source`` (a callable returning volts) to multiplexer input ``channel``."""
+        self._sources[self.check_channel(channel)] = source
+
+    def source(self, channel: int) -> Callable[[], float] | None:
+        """The callable connected to input ``channel``, or None when unconnected."""
+        return self._sources.get(self.check_channel(channel))
+
     def input_voltage(self, channel: int) -> float:
         """Voltage at a multiplexer input (0 V when unconnected)."""
         src = self._sources.get(channel)
         return src() if src is not None else 0.0
 
     def adc(self, channel: int) -> int:
-        """One conversion of ``channel``."""
-        return volts_to_adc_code(self.input_voltage(self.check_channel(channel)))
+        """One conversion of ``channel`` (as ``volts_to_adc_code(input_voltage(channel))``)."""
+        if type(channel) is not int or not 0 <= channel < N_ADC_CHANNELS:
+            channel = self.check_channel(channel)
+        src = self._sources.get(channel)
+        code = math.floor((src() if src is not None else 0.0) * CODES_PER_VOLT + 0.5)
+        return -2048 if code < -2048 else (2047 if code > 2047 else code)
 
     def daout(self, channel: int, code: int) -> float:
         """Write a DAC channel (0 or 1); returns its new output voltage."""
@@ -325,6 +337,8 @@ class LabMaster:
 
     def timrr(self, timer: int, t: float) -> float:
         """TIMRR: milliseconds since TIMST, as a real."""
+        if type(timer) is int and timer in self._timers:  # started, so a valid timer
+            return math.floor((t - self._timers[timer]) * 1000.0 + 1e-9) * 1.0
         self._check_timer(timer)
         if timer not in self._timers:
             raise ValueError(f"timer {timer} was never started with timst({timer})")

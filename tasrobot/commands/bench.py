@@ -2,14 +2,18 @@
 
 One ``name: value`` line per figure (``--json``: one object). Each cost is measured in
 the same run as its reference (bare ``mujoco.mj_step`` on the same model), so the ratios
-do not depend on how fast this machine is today. Targets, from the issues:
+do not depend on how fast this machine is today. The targets:
 
 - ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
-- ``full_twin_cost_ratio`` <= 2 (boards and physics over bare MuJoCo);
+- ``full_twin_cost_ratio`` <= 1.3 (boards and physics over bare MuJoCo);
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
 - ``replay_command_sets_per_s`` >= 10,000;
+- ``replay_cost_ratio`` <= 2.5 (a GO replay over bare MuJoCo, same simulated time);
+- ``sweep_speedup_2_workers`` >= 1.7 and ``sweep_overhead_pct`` <= 5 (16 identification
+  runs on Dask, two workers against one; needs two free cores);
+- ``cli_help_s`` <= 0.3 (``tasrobot --help``, a fresh interpreter each time);
 - ``realtime_abs_error_pct`` <= 2 (``--realtime 1`` over 30 s simulated: how far the
   wall time is from 30 s; this group takes 30 s of wall time by design).
 """
@@ -23,15 +27,19 @@ from tasrobot.output import print_json, progress_enabled
 
 TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
-    "full_twin_cost_ratio": ("<=", 2.0),
+    "full_twin_cost_ratio": ("<=", 1.3),
     "identification_wall_s": ("<=", 30.0),
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
     "replay_command_sets_per_s": (">=", 10_000.0),
     "realtime_abs_error_pct": ("<=", 2.0),
+    "replay_cost_ratio": ("<=", 2.5),
+    "sweep_speedup_2_workers": (">=", 1.7),
+    "sweep_overhead_pct": ("<=", 5.0),
+    "cli_help_s": ("<=", 0.3),
 }
 
-GROUPS = ("physical", "full", "identification", "trajectory", "realtime")
+GROUPS = ("physical", "full", "identification", "trajectory", "sweep", "cli", "realtime")
 
 
 def register(subparsers) -> None:
@@ -57,6 +65,23 @@ def _merge(prefix: str, d: dict, out: dict) -> None:
             _merge(name + ".", value, out)
         elif isinstance(value, bool | int | float | str) or value is None:
             out[name] = value
+
+
+def cli_help_seconds(repeats: int = 5) -> float:
+    """Median wall time (s) of ``tasrobot --help`` in a fresh interpreter."""
+    import statistics
+    import subprocess
+    import time
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("tasrobot")
+    cmd = [str(script)] if script.is_file() else [sys.executable, "-m", "tasrobot.cli"]
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([*cmd, "--help"], capture_output=True, check=True)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 def run(args) -> int:
@@ -89,6 +114,14 @@ def run(args) -> int:
             b = bench_trajectory()
             _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
             _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
+            bar.update()
+        if "sweep" in groups:
+            from sweep.bench import bench_sweep
+
+            _merge("", bench_sweep(), figures)
+            bar.update()
+        if "cli" in groups:
+            figures["cli_help_s"] = cli_help_seconds()
             bar.update()
         if "realtime" in groups:
             from twin.live import bench_realtime

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from controllers.replay import load_job, replay
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -104,6 +103,8 @@ def run(args) -> int:
 
 
 def _run(args, job, rrd_target) -> int:
+    from controllers.replay import replay
+
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:
         result, twin, s = _replay_live(args, job, rrd_target, bar)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.replay import teach
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -45,6 +44,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from controllers.replay import teach
     from twin.system import Twin
     from twin.viz import Recording
 

@@ -60,6 +60,7 @@ def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as GO moves it, paced if asked."""
     from controllers.operator import LabAssistant
     from controllers.programs import Console, align
+    from controllers.replay import replay
     from twin.system import Twin
     from twin.viz import Recording
 
@@ -91,6 +92,8 @@ def _replay_live(args, job, rrd_target, bar):
 
 
 def run(args) -> int:
+    from controllers.replay import load_job
+
     if not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
     if not 0 <= args.dwell <= 60:

@@ -209,46 +209,17 @@ def thesis_settings(joint: str, **overrides) -> ExperimentSettings:
 
 
 def twin_parameters(twin, joint: str) -> dict:
-    """The twin's parameters that bear on the joint's linear model, read from the model.
+    """The twin's parameters that bear on the joint's model, read from the compiled MJCF.
 
-    Armature resistance, inductance and motor constant of the joint's ``dcmotor``
-    (``actuator_gainprm`` = [R, K], ``actuator_dynprm[0]`` = L/R), gear, the total joint
-    inertia at the present pose (``mj_fullM``, which includes the rotor armature × gear²),
-    viscous damping (joint ``dof_damping`` + actuator ``damping`` × gear²), pot gain,
-    the analog channel's identification gain and saturation, and the physics timestep.
+    :func:`twin.plant.joint_parameters` (motor electrics, gear, total inertia at the
+    present pose, viscous damping, LuGre levels, pot gain, the identification path's gain
+    and saturation) as the JSON-ready dict the record keeps.
     """
-    import mujoco
+    from twin.plant import joint_parameters
 
     if joint not in JOINTS:
         raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
-    arm = twin.arm
-    m, d = arm.model, arm.data
-    aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
-    jid = int(m.actuator_trnid[aid, 0])
-    dof = int(m.jnt_dofadr[jid])
-    gear = float(m.actuator_gear[aid, 0])
-    resistance, motor_k = (float(v) for v in m.actuator_gainprm[aid, :2])
-    inductance = float(m.actuator_dynprm[aid, 0]) * resistance
-    full = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, d, full)
-    ch = twin.analog.channel(joint)
-    i = JOINTS.index(joint)
-    return {
-        "joint": joint,
-        "resistance_ohm": resistance,
-        "inductance_h": inductance,
-        "motor_constant_nm_per_a": motor_k,
-        "gear": gear,
-        "inertia_kg_m2": float(full[dof, dof]),
-        "damping_nms_per_rad": float(m.dof_damping[dof] + m.actuator_damping[aid] * gear**2),
-        "pot_v_per_rad": float(arm.pot_v_per_rad(i)),
-        "identification_gain": float(ch.identification_gain),
-        "saturation_v": [float(ch.sat_pos_v), float(ch.sat_neg_v)],
-        "physics_dt_s": float(arm.dt),
-        "analog_rate_hz": float(twin.analog.rate_hz),
-        "fixture": arm.fixture,
-        "joint_angles_rad": [float(v) for v in arm.joint_angles()],
-    }
+    return joint_parameters(twin, joint).to_dict()
 
 
 def _prepare(twin, settings: ExperimentSettings) -> None:

@@ -19,6 +19,12 @@ File format (``.npz``, numpy's zip of arrays, read with ``numpy.load(allow_pickl
     ``rotation``, ``requested_samples``, ``output_limit_code``, ``stopped_by_limit``,
     ``dac_channel``, ``adc_channel``, ``date_utc`` (ISO 8601), ``twin_parameters``).
 
+CSV (what a real bench logs; :func:`load_csv`, read only): a header line
+``time_s,input_code,output_code`` then one row per sample — the clock instant (s, uniform
+to the microsecond), the DAC code sent at it and the ADC code converted just before it
+(SYSID2's ``X(k), Y(k)``); lines starting with ``#`` are comments. The joint is given by
+the caller, the level is taken from the largest input code.
+
 An existing file is never overwritten unless ``overwrite=True`` (SYSID2 opened its files
 ``STATUS='NEW'``, which fails if they exist): :class:`FileExistsError` otherwise.
 """
@@ -34,7 +40,9 @@ import numpy as np
 
 from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT"]
+__all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT", "CSV_HEADER", "load_csv", "load_any"]
+
+CSV_HEADER = "time_s,input_code,output_code"
 
 FORMAT = "tasrobot-identification-record/1"
 
@@ -180,7 +188,13 @@ class ExperimentRecord:
     def load(cls, path: str | Path) -> ExperimentRecord:
         """Read a record written by :meth:`save`."""
         path = Path(path)
-        with np.load(path, allow_pickle=False) as data:
+        if not path.is_file():
+            raise FileNotFoundError(f"record {path} does not exist")
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{path} is not a {FORMAT} file ({exc.__class__.__name__})") from None
+        with data:
             names = set(data.files)
             if "format" not in names or str(data["format"]) != FORMAT:
                 raise ValueError(f"{path} is not a {FORMAT} file")
@@ -190,3 +204,56 @@ class ExperimentRecord:
                 output_codes=data["output_codes"],
                 **{k: meta[k] for k in _META_FIELDS},
             )
+
+
+def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
+    """A record from a CSV of clock, input and output codes (module docstring)."""
+    from .experiment import JOINTS, clock_timing
+
+    if joint not in JOINTS:
+        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"record {path} does not exist")
+    lines = [ln.strip() for ln in path.read_text(errors="replace").splitlines()]
+    lines = [ln for ln in lines if ln and not ln.startswith("#")]
+    if not lines or lines[0].replace(" ", "") != CSV_HEADER:
+        raise ValueError(f"{path}: the first line must be {CSV_HEADER!r}")
+    try:
+        rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], dtype=float)
+    except ValueError:
+        raise ValueError(f"{path}: every row must be three numbers") from None
+    if rows.ndim != 2 or rows.shape[0] < 2 or rows.shape[1] != 3:
+        raise ValueError(f"{path}: need at least two rows of three columns")
+    steps = np.diff(rows[:, 0])
+    dt = float(np.median(steps))
+    if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-6:
+        raise ValueError(f"{path}: the clock column must be uniform (to 1 µs)")
+    clock_us, interval = clock_timing(round(dt * 1e6) / 1e6)
+    codes = rows[:, 1:]
+    if np.any(codes != np.round(codes)) or np.any(np.abs(codes) > 2048):
+        raise ValueError(f"{path}: codes must be integers in -2048..2047")
+    x = codes[:, 0].astype(np.int32)
+    return ExperimentRecord(
+        joint=joint,
+        input_codes=x,
+        output_codes=codes[:, 1].astype(np.int32),
+        clock_us=clock_us,
+        interval_clocks=interval,
+        level_v=float(np.max(np.abs(x))) / CODES_PER_VOLT,
+        requested_samples=int(x.size),
+        date_utc="",
+    )
+
+
+def load_any(path: str | Path, joint: str | None = None) -> ExperimentRecord:
+    """A record from the project's ``.npz`` or, for a ``.csv`` name, :func:`load_csv`."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        if joint is None:
+            raise ValueError("a CSV record needs --joint")
+        return load_csv(path, joint)
+    rec = ExperimentRecord.load(path)
+    if joint is not None and rec.joint != joint:
+        raise ValueError(f"{path} is a record of the {rec.joint}, not the {joint}")
+    return rec

@@ -66,7 +66,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import control
 import numpy as np
@@ -75,6 +75,7 @@ from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
 
 from . import arx, d2c, validate
+from .assess import BlackboxAssessment, assess_blackbox
 from .experiment import JOINTS, ExperimentSettings, run_experiment, thesis_settings
 from .record import ExperimentRecord
 
@@ -102,6 +103,9 @@ THESIS_DISCRETE = {
 THESIS_DT_S = 0.05
 
 Progress = Callable[[float, float], None]
+#: Fewest samples an identification accepts (the residual tests use 25 lags).
+MIN_SAMPLES = 64
+METHODS = ("thesis", "greybox", "both")
 
 
 @dataclass(frozen=True)
@@ -173,6 +177,20 @@ def thesis_reference(joint: str) -> dict:
     }
 
 
+@dataclass(frozen=True)
+class FreshValidation:
+    """MATLAB's ``compare`` on a second experiment: the reported model's fit there."""
+
+    rotation: int | None
+    fit_percent: float
+    greybox_fit_percent: float | None
+    record: ExperimentRecord
+    simulated: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"fit_percent": self.fit_percent, "rotation": self.rotation}
+
+
 @dataclass
 class IdentificationResult:
     """Everything one joint's identification produced (see the module docstring)."""
@@ -202,6 +220,10 @@ class IdentificationResult:
     simulated_s: float
     window: float
     p0: float
+    method: str = "thesis"
+    assessment: BlackboxAssessment | None = None
+    fresh_validation: FreshValidation | None = None
+    greybox: object | None = None  # identification.greybox.GreyboxResult
 
     @property
     def dt(self) -> float:
@@ -290,6 +312,34 @@ class IdentificationResult:
             )
         return text
 
+    def warnings(self) -> list[str]:
+        """Everything the user should not miss: the split, the residuals, the data."""
+        out = list(self.assessment.warnings) if self.assessment is not None else []
+        if self.assessment is None:
+            out.append("the reported model has no real T3, T4: no intervals")
+        if self.record.stopped_by_limit:
+            out.append(
+                f"the output limit stopped the record at {self.record.samples} of "
+                f"{self.record.requested_samples} samples"
+            )
+        if self.gain_comparison()["prbs_drive_clipped"]:
+            out.append("the PRBS drive is clipped by the amplifier (see the dead-space note)")
+        gb = self.greybox
+        if gb is not None and not (
+            gb.residuals.autocorrelation_ok and gb.residuals.cross_correlation_ok
+        ):
+            out.append(
+                "grey-box residuals fail the 99 % whiteness or input-correlation test: the "
+                "physical model misses part of this plant; its intervals are optimistic"
+            )
+        fv = self.fresh_validation
+        if fv is not None and fv.fit_percent < self.validation.fit_percent - 5.0:
+            out.append(
+                f"the model fits the fresh record {fv.fit_percent:.1f} % against "
+                f"{self.validation.fit_percent:.1f} % on its own: it does not generalise"
+            )
+        return out
+
     def to_dict(self) -> dict:
         """JSON-ready result with the keys ``tasrobot identify --json`` promises."""
         gd = self.discrete.tf()
@@ -344,6 +394,14 @@ class IdentificationResult:
             "record": self.record.to_dict(),
             "wall_s": self.wall_s,
             "simulated_s": self.simulated_s,
+            "method": self.method,
+            "uncertainty": None
+            if self.assessment is None
+            else self.assessment.uncertainty.to_dict(),
+            "residuals": None if self.assessment is None else self.assessment.residuals.to_dict(),
+            "validation": None if self.fresh_validation is None else self.fresh_validation.to_dict(),
+            "greybox": None if self.greybox is None else self.greybox.to_dict(),
+            "warnings": self.warnings(),
         }
 
 
@@ -369,6 +427,9 @@ def identify_joint(
     step_test: bool = True,
     progress: Progress | None = None,
     coulomb: bool = False,
+    method: str = "thesis",
+    validation_rotation: int | None = None,
+    greybox_start=None,
 ) -> IdentificationResult:
     """The §4.7 programme for one joint on ``twin``.
 
@@ -391,6 +452,11 @@ def identify_joint(
         Fit the reported model with the Coulomb-friction nuisance term of
         :func:`identification.validate.refine_integrator_model` (default off: see the
         module docstring).
+    method, greybox_start
+        As :func:`analyse_record` (the grey-box starts from the twin's own model).
+    validation_rotation
+        Run a second experiment with this PRBS rotation (same settings otherwise) and
+        report the model's fit on it (MATLAB's ``compare``); None for none.
     """
     if joint not in JOINTS:
         raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
@@ -406,6 +472,9 @@ def identify_joint(
             progress(done, total)
 
     record = run_experiment(twin, settings, progress=exp_progress)
+    fresh = None
+    if validation_rotation is not None:
+        fresh = run_experiment(twin, replace(settings, rotation=int(validation_rotation)))
     return analyse_record(
         record,
         settings=settings,
@@ -415,6 +484,9 @@ def identify_joint(
         progress=progress,
         simulated_s=twin.time - sim0,
         coulomb=coulomb,
+        method=method,
+        validation_record=fresh,
+        greybox_start=greybox_start,
         _t0=t0,
     )
 
@@ -429,13 +501,34 @@ def analyse_record(
     progress: Progress | None = None,
     simulated_s: float | None = None,
     coulomb: bool = False,
+    method: str = "thesis",
+    validation_record: ExperimentRecord | None = None,
+    model_parameters: dict | None = None,
+    greybox_start=None,
     _t0: float | None = None,
 ) -> IdentificationResult:
     """Everything after the experiment: estimation, refinement, conversion, comparison.
 
     Works on a saved :class:`~identification.record.ExperimentRecord` as well (its
     ``twin_parameters`` give the linearised model); ``settings`` default to the record's.
+
+    ``method``: ``"thesis"`` (the black-box of §4.7 with its uncertainty and residual
+    tests), ``"greybox"`` or ``"both"`` (also the friction-aware grey-box of
+    :mod:`identification.greybox`, started from ``model_parameters`` — a
+    :meth:`twin.plant.JointParameters.to_dict` dict, default the record's — and
+    ``greybox_start``, optional :class:`twin.plant.GreyboxValues`; default the black-box
+    model's J, b, L). ``validation_record``: a second experiment on the same joint, on
+    which the reported model's fit is measured (MATLAB's ``compare``).
     """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"the record has {record.samples} samples; identification needs at least "
+            f"{MIN_SAMPLES}"
+        )
+    if validation_record is not None and validation_record.joint != record.joint:
+        raise ValueError("the validation record is for another joint")
     t0 = time.perf_counter() if _t0 is None else _t0
     joint = record.joint
     if settings is None:
@@ -523,6 +616,13 @@ def analyse_record(
         from twin.measure import step_test as _step_test
 
         k_step = float(_step_test(Arm(), joint).k)
+    assessment = assess_blackbox(x, y, dt, form.k, form.T3, form.T4)
+    gb = None
+    if method != "thesis":
+        gb = _run_greybox(record, model_parameters, greybox_start, form)
+    fresh = None
+    if validation_record is not None:
+        fresh = _fresh_validation(model, validation_record, gb, model_parameters)
     if progress is not None:
         progress(total, total)
     return IdentificationResult(
@@ -551,7 +651,44 @@ def analyse_record(
         simulated_s=simulated,
         window=window,
         p0=p0,
+        method=method,
+        assessment=assessment,
+        fresh_validation=fresh,
+        greybox=gb,
     )
+
+
+def _run_greybox(record: ExperimentRecord, model_parameters, start, form: d2c.ThesisForm):
+    """The grey-box fit, started from the black-box model's J, b, L unless told."""
+    from twin.plant import JointParameters
+
+    from . import greybox
+
+    params = JointParameters.from_dict(model_parameters or record.twin_parameters)
+    if start is None and form.T3 is not None:
+        start = greybox.start_from_linear(params, form.k, form.T3, form.T4)
+    return greybox.fit_greybox(record, params, start_values=start)
+
+
+def _fresh_validation(
+    model: arx.ArxModel, rec: ExperimentRecord, gb, model_parameters
+) -> FreshValidation:
+    """The reported (and grey-box) model simulated on a second record."""
+    x = rec.input_codes.astype(float)
+    y = rec.output_codes.astype(float)
+    val = validate.validate(model, x, y)
+    gb_fit = None
+    if gb is not None:
+        from twin.plant import JointPlant
+
+        from .greybox import grey_values
+
+        sim = JointPlant(gb.fitted).simulate(
+            [grey_values(gb.fitted)], rec.input_codes,
+            sample_interval_s=rec.sample_interval_s, codes_per_volt=CODES_PER_VOLT,
+        )[0]  # fmt: skip
+        gb_fit = validate.fit_percent(y, sim + y[0])
+    return FreshValidation(rec.rotation, val.fit_percent, gb_fit, rec, val.simulated)
 
 
 def _thesis_form_or_error(model: arx.ArxModel) -> tuple[d2c.ThesisForm | None, str | None]:

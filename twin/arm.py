@@ -151,6 +151,7 @@ class Arm:
 
     def __init__(self, model_path: str | Path | None = None, *, fixture: str | None = None):
         path = Path(model_path) if model_path is not None else scene_path()
+        self.model_path = str(path)
         self.model = mujoco.MjModel.from_xml_path(str(path))
         self.data = mujoco.MjData(self.model)
         m = self.model

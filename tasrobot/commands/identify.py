@@ -1,6 +1,8 @@
-"""``tasrobot identify``: the §4.7 identification of one DC joint on the twin (ch. 4, App. D).
+"""``tasrobot identify``: the §4.7 identification of one DC joint (ch. 4, App. D).
 
-    tasrobot identify --joint body|shoulder|elbow [--level V] [--clock S] [--samples N]
+    tasrobot identify --joint body|shoulder|elbow [--model SCENE.xml] [--from FILE]
+                      [--method thesis|greybox|both] [--validation-rotation R]
+                      [--validation-record FILE] [--level V] [--clock S] [--samples N]
                       [--window D] [--p0 P] [--rrd FILE] [--record FILE] [--overwrite]
                       [--json]
 
@@ -9,10 +11,26 @@ Runs SYSID2 on a fresh twin through its host (PRBS of level ``V`` volts clocked 
 limit), SYSID3's recursive least squares (window factor ``D``, P0 = ``P``·I, θ0 = 0), the
 output-error refinement, and the ZOH conversion (App. C case 2); prints the discrete and
 continuous models, the fit, and the twin's own linearised model beside the thesis's
-(labelled ``thesis``). Defaults are §4.7's settings for the joint. ``--rrd`` writes a
-Rerun recording (excitation, measured and modelled outputs, equation and output errors,
-parameter histories as Fig. 4.7-1, P's diagonal); ``--record`` saves the experiment record
-(:mod:`identification.record`; an existing file needs ``--overwrite``).
+(labelled ``thesis``). Defaults are §4.7's settings for the joint.
+
+What it adds to the thesis: the 95 % intervals of k, T3, T4, T3+T4 and T3·T4 (the fit's
+covariance), the residual tests of MATLAB's ``resid``, the fit on a second experiment
+with another PRBS rotation (``--validation-rotation``, default the first plus 2048), and
+with ``--method greybox|both`` (default ``both``) the friction-aware grey-box model of the
+joint with its intervals and the k, T3, T4 it implies; warnings when the T3/T4 split is not
+identifiable, the poles look complex or the residuals are coloured.
+
+``--model`` identifies another plant (any MJCF scene with the arm's joints and motors,
+e.g. a copy with changed motor or link parameters). ``--from FILE`` analyses a saved
+record (``--record``'s ``.npz``, or a CSV ``time_s,input_code,output_code`` as a bench
+logs it; :mod:`identification.record`) without running the twin; the grey-box and the
+linear column then take their physical parameters from ``--model`` (default the
+project's model) and ``--validation-record`` gives the fresh data.
+
+``--rrd`` writes a Rerun recording (excitation, measured and modelled outputs, equation
+and output errors, parameter histories as Fig. 4.7-1, P's diagonal, the residual
+correlations); ``--record`` saves the experiment record (an existing file needs
+``--overwrite``).
 """
 
 from __future__ import annotations
@@ -34,6 +52,40 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument(
+        "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
+    )
+    p.add_argument(
+        "--from",
+        dest="from_file",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="analyse a saved record (.npz or .csv) instead of running the twin",
+    )
+    p.add_argument(
+        "--method",
+        choices=("thesis", "greybox", "both"),
+        default="both",
+        help="black-box of §4.7, friction-aware grey-box, or both (default)",
+    )
+    p.add_argument(
+        "--validation-rotation",
+        type=int,
+        default=None,
+        metavar="R",
+        help="PRBS rotation of the fresh validation run (default: the first + 2048)",
+    )
+    p.add_argument(
+        "--no-validation", action="store_true", help="skip the fresh validation experiment"
+    )
+    p.add_argument(
+        "--validation-record",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="with --from: a second record of the same joint to validate on",
+    )
     p.add_argument(
         "--level",
         type=float,
@@ -136,26 +188,123 @@ def _print_table(d: dict) -> None:
         )
     print("  thesis column: " + th["source"])
     print("dead-space: " + d["dead_space_note"])  # fmt: skip
+    _print_truth(d)
+
+
+def _ci(u: dict | None, key: str) -> str:
+    if u is None:
+        return "-"
+    lo, hi = u[key]["ci95"]
+    return f"{u[key]['value']:.5g} [{lo:.5g}, {hi:.5g}]"
+
+
+def _print_truth(d: dict) -> None:
+    """Intervals, residual tests, fresh validation, grey-box and warnings."""
+    u, g = d["uncertainty"], d["greybox"]
+    gu = None if g is None else g.get("uncertainty")
+    print("how sure (95 % intervals)")
+    print(f"  {'':14}{'black-box (thesis class)':>34}{'grey-box linear':>34}")
+    rows = (("k", "k"), ("T3 (s)", "T3"), ("T4 (s)", "T4"))
+    rows += (("T3+T4 (s)", "T3_plus_T4"), ("T3*T4 (s^2)", "T3_times_T4"))
+    for label, key in rows:
+        print(f"  {label:14}{_ci(u, key):>34}{_ci(gu, key):>34}")
+    r = d["residuals"]
+    if r is not None:
+        ok = {True: "pass", False: "FAIL"}
+        print(
+            f"residual tests (99 %, bound {r['autocorrelation_bound']:.3g}): whiteness "
+            f"{ok[r['autocorrelation_ok']]}, input-residual {ok[r['cross_correlation_ok']]}"
+        )
+    v = d["validation"]
+    if v is not None:
+        print(
+            f"fresh data (rotation {v['rotation']}): fit {v['fit_percent']:.2f} % "
+            f"(estimation {d['fit_percent']:.2f} %)"
+        )
+    if g is not None:
+        print(f"grey-box (friction-aware physical model): fit {g['fit_percent']:.2f} %")
+        for name, p in g["parameters"].items():
+            lo, hi = p["ci95"]
+            print(f"  {name:22}{p['value']:>12.5g}  [{lo:.5g}, {hi:.5g}]")
+    for w in d["warnings"]:
+        print(f"warning: {w}")
+
+
+def _validation_rotation(args, settings) -> int | None:
+    if args.no_validation:
+        return None
+    r = args.validation_rotation
+    if r is None:
+        return (settings.rotation + 2048) % 4095
+    if not 0 <= r < 4095:
+        raise ValueError(f"--validation-rotation must be in 0..4094, got {r}")
+    return r
+
+
+def _check_model(args) -> None:
+    from twin.plant import check_model_file
+
+    if args.model is not None:
+        check_model_file(args.model)
+
+
+def _from_file(args, bar):
+    """Analyse ``--from``: the record, the model's parameters, an optional second record."""
+    from identification.record import load_any
+    from identification.workflow import analyse_record
+    from twin.plant import model_joint_parameters
+
+    record = load_any(args.from_file, args.joint)
+    params = None
+    if args.model is not None or not record.twin_parameters:
+        from twin.paths import scene_path
+
+        params = model_joint_parameters(args.model or scene_path(), args.joint).to_dict()
+        if not record.twin_parameters:
+            record.twin_parameters = params
+    fresh = None
+    if args.validation_record is not None:
+        fresh = load_any(args.validation_record, args.joint)
+    return analyse_record(
+        record, window=args.window, p0=args.p0, method=args.method,
+        validation_record=fresh, model_parameters=params, progress=bar,
+        step_test=args.model is None,
+    )  # fmt: skip
+
+
+def _on_twin(args, bar, settings):
+    from identification.workflow import identify_joint
+    from twin.system import Twin
+
+    twin = Twin(model_path=args.model) if args.model is not None else Twin()
+    return identify_joint(
+        twin, args.joint, settings=settings, window=args.window, p0=args.p0, progress=bar,
+        method=args.method, validation_rotation=_validation_rotation(args, settings),
+        step_test=args.model is None,
+    )  # fmt: skip
 
 
 def run(args) -> int:
     from identification.experiment import thesis_settings
-    from identification.workflow import identify_joint, log_to_recording
-    from twin.system import Twin
+    from identification.workflow import log_to_recording
 
+    _check_model(args)
+    if args.validation_record is not None and args.from_file is None:
+        raise ValueError("--validation-record needs --from")
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
-    if args.record is not None and args.record.exists() and not args.overwrite:
-        raise FileExistsError(f"{args.record} exists; pass --overwrite to replace it")
-    bar = Progress(settings.samples + 3, f"identify {args.joint}", enabled=progress_enabled(args))
-    twin = Twin()
+    for path in (args.record, args.rrd):
+        if path is not None and path.exists() and not args.overwrite:
+            raise FileExistsError(f"{path} exists; pass --overwrite to replace it")
+    total = settings.samples + 3
+    bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))
     try:
-        result = identify_joint(
-            twin, args.joint, settings=settings, window=args.window, p0=args.p0,
-            progress=bar,
-        )  # fmt: skip
+        if args.from_file is not None:
+            result = _from_file(args, bar)
+        else:
+            result = _on_twin(args, bar, settings)
     finally:
         bar.close()
     if args.record is not None:

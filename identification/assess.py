@@ -1,0 +1,130 @@
+"""How far to trust the reported black-box model of §4.7 (eq. 5.2-5's class).
+
+The reported model (:mod:`identification.workflow`) is the output-error fit of
+``k/(s(T3 s+1)(T4 s+1))`` on the sampled increments. :func:`assess_blackbox` gives it
+
+* the covariance of ``(k, ln T3, ln T4)`` from the Jacobian of the increment residual
+  (central differences of the exact ZOH model) and the residuals
+  (:func:`identification.uncertainty.covariance`), and the 95 % intervals of k, T3, T4,
+  T3 + T4 and T3·T4;
+* the residual tests of MATLAB's ``resid`` on the increment residual whitened by a
+  first-order moving-average noise model ``e_k = w_k − c·w_{k−1}`` (c fitted in [0, 1)).
+  Decision and evidence: the ADC's ±½-code quantisation is white in position, so its
+  increments have a lag-1 autocorrelation of −0.5 and a plant the model describes exactly
+  fails a plain whiteness test of the increment residual (frictionless body: −0.4997,
+  ``tests/test_assess.py``); with the one-parameter noise model, fitted as a
+  Box–Jenkins model's would be, the frictionless twin passes both tests (c ≈ 0.98) and
+  the friction-laden fit fails the input–residual test (the dry friction's error follows
+  the input);
+* the warnings: the T3/T4 split not identifiable (intervals overlap or ln T3, ln T4
+  correlated beyond ±0.95), a pole pair better described as complex (the same fit with a
+  free denominator ``a2 s² + a1 s + 1``, started from the reported one, lands on
+  ``a1² < 4 a2`` with a smaller cost), and coloured residuals (the intervals then measure
+  the estimate's spread, not the bias a model error leaves).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from . import uncertainty as unc
+from . import validate
+from .arx import ArxModel
+
+__all__ = ["BlackboxAssessment", "assess_blackbox", "whiten_ma1", "increment_residual"]
+
+
+@dataclass(frozen=True)
+class BlackboxAssessment:
+    """Uncertainty, residual tests and warnings of one reported model."""
+
+    uncertainty: unc.ModelUncertainty
+    residuals: unc.ResidualAnalysis
+    noise_ma1: float
+    complex_better: bool
+    warnings: tuple[str, ...]
+
+
+def increment_residual(x: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray) -> np.ndarray:
+    """``Δy − Δŷ`` of ``k/(s(T3 s+1)(T4 s+1))`` at ``theta = (k, ln T3, ln T4)``, ŷ from rest."""
+    m = validate.zoh_integrator_model(theta[0], np.exp(theta[1]), np.exp(theta[2]), dt)
+    return np.diff(y) - np.diff(validate.simulate(m, x, initial="zero"))
+
+
+def whiten_ma1(e: np.ndarray) -> tuple[np.ndarray, float]:
+    """``w`` with ``e_k = w_k − c·w_{k−1}``, c in [0, 0.999] minimising ``var(w)``."""
+    e = np.asarray(e, dtype=float)
+
+    def filt(c: float) -> np.ndarray:
+        return scipy.signal.lfilter([1.0], [1.0, -c], e)
+
+    best = scipy.optimize.minimize_scalar(
+        lambda c: float(np.var(filt(c))), bounds=(0.0, 0.999), method="bounded"
+    )
+    return filt(float(best.x)), float(best.x)
+
+
+def _second_order(k: float, a1: float, a2: float, dt: float) -> ArxModel:
+    """ZOH sampling of ``k/(s(a2 s² + a1 s + 1))`` as an ARX(3,3,1) model."""
+    num, den, _ = scipy.signal.cont2discrete(([k], [a2, a1, 1.0, 0.0]), dt, method="zoh")
+    num = np.atleast_1d(np.squeeze(num))
+    num = np.r_[np.zeros(4 - num.size), num] / den[0]
+    return ArxModel(b=num[1:].copy(), a=-(den[1:] / den[0]).copy(), dt=dt)
+
+
+def _complex_better(x: np.ndarray, y: np.ndarray, dt: float, k: float, t3: float, t4: float) -> bool:
+    """Does a free denominator fit better with complex poles (module docstring)?"""
+    dy = np.diff(y)
+
+    def res(p: np.ndarray) -> np.ndarray:
+        m = _second_order(p[0], np.exp(p[1]), np.exp(p[2]), dt)
+        with np.errstate(all="ignore"):
+            return np.nan_to_num(dy - np.diff(validate.simulate(m, x, initial="zero")), nan=1e6)
+
+    p0 = np.array([k, np.log(t3 + t4), np.log(t3 * t4)])
+    sol = scipy.optimize.least_squares(res, p0, method="trf", x_scale="jac", max_nfev=60)
+    a1, a2 = np.exp(sol.x[1]), np.exp(sol.x[2])
+    cost0 = 0.5 * float(res(p0) @ res(p0))
+    return bool(a1 * a1 < 4.0 * a2 and sol.cost < cost0 * (1 - 1e-6))
+
+
+def assess_blackbox(
+    x: np.ndarray, y: np.ndarray, dt: float, k: float, t3: float | None, t4: float | None
+) -> BlackboxAssessment | None:
+    """The assessment of the reported model on its record, or None without real T3, T4."""
+    if t3 is None or t4 is None:
+        return None
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    theta = np.array([k, np.log(t3), np.log(t4)])
+
+    def res(p: np.ndarray) -> np.ndarray:
+        return increment_residual(x, y, dt, p)
+
+    e = res(theta)
+    jac = unc.jacobian_fd(res, theta)
+    cov = unc.covariance(jac, e)
+    u = unc.model_uncertainty(k, t3, t4, cov, e.size)
+    w, c = whiten_ma1(e)
+    ra = unc.residual_analysis(w, x[:-1])
+    cplx = _complex_better(x, y, dt, k, t3, t4)
+    warnings = unc.split_warnings(u, complex_better=cplx)
+    if not (ra.autocorrelation_ok and ra.cross_correlation_ok):
+        failed = [
+            name
+            for name, ok in (
+                ("autocorrelation", ra.autocorrelation_ok),
+                ("input-residual cross-correlation", ra.cross_correlation_ok),
+            )
+            if not ok
+        ]
+        warnings.append(
+            "black-box residuals fail the " + " and ".join(failed) + " test (99 %): the "
+            "model class misses part of the plant (dry friction, delay or an unmodelled "
+            "mode); its intervals give the spread, not that bias"
+        )
+    return BlackboxAssessment(u, ra, c, cplx, tuple(warnings))

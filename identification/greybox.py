@@ -1,0 +1,268 @@
+"""A friction-aware grey-box estimate of one DC joint (thesis §4.2, §4.7, §5.2).
+
+The thesis linearises the joint (§4.2) and fits ``k/(s(T3 s+1)(T4 s+1))`` to the PRBS
+record; the dry friction it linearises away biases that fit (k 2–11 % low on the twin and
+on altered plants, and a wrong T3/T4 split on some). Here the joint is fitted as the
+physical model it is: the motor's electrics (R, K, L), the gear N, the total inertia J,
+viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
+identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
+:class:`twin.plant.JointPlant` — a single-joint MJCF built with MjSpec from the joint's
+parameters and rolled out natively (``mujoco.rollout``, several parameter sets per call).
+
+Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
+level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``
+on the position output error ``y − y_0 − ŷ`` in ADC codes, the Jacobian from forward
+differences evaluated in one batched rollout. Fixed at the starting model's values: R, K,
+N (a motor's nameplate; with J, b, L free they are not separately identifiable from an
+input–output record: k, T3, T4 fix three combinations), the pot gain and the board.
+Intervals: :func:`identification.uncertainty.covariance` (Jacobian and residuals), 95 %
+symmetric in the logarithm; the linear model they imply, ``k = G_id·pot·N K/(R b + N²K²)``
+with the poles of ``(L s + R)(J s + b) + N²K²``, by the delta method.
+
+Decision (why not ``mujoco.sysid``): MuJoCo's grey-box toolbox (``Parameter``,
+``build_residual_fn``, ``optimize``, ``calculate_intervals``) rolls out the MJCF with a
+recorded ``ctrl`` and compares sensors at the physics rate. The §4.7 record is
+board-in-the-loop: DAC codes held for 50 ms, scaled and clipped by the analog board,
+delayed by the board's sampling and the twin's drive hold, and a pot sampled once per
+interval; and the arm's own MJCF costs ~13 µs a step against ~1.5 µs for the one-joint
+model. Writing the residual as a custom rollout of the one-joint model would use little
+of the toolbox but pull in its extra's dependencies (plotly, imageio-ffmpeg, jinja2, …),
+so this module is least squares over MjSpec-built copies, with the same covariance
+formula (``s²(JᵀJ)⁻¹`` on white residuals; :mod:`identification.uncertainty`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.optimize
+import scipy.stats
+
+from twin.labmaster import CODES_PER_VOLT
+from twin.plant import GreyboxValues, JointParameters, JointPlant, with_values
+
+from . import uncertainty as unc
+from .record import ExperimentRecord
+from .validate import fit_percent
+
+__all__ = [
+    "GreyboxResult",
+    "PARAMETER_NAMES",
+    "fit_greybox",
+    "grey_values",
+    "physical_linear",
+    "start_from_linear",
+]
+
+#: The fitted parameters, in the order of the parameter vector.
+PARAMETER_NAMES = ("inertia_kg_m2", "damping_nms_per_rad", "inductance_h", "coulomb_v")
+MIN_SAMPLES = 64
+
+
+def _values(phi: np.ndarray) -> GreyboxValues:
+    return GreyboxValues(*(float(v) for v in np.exp(phi)))
+
+
+def grey_values(p: JointParameters) -> GreyboxValues:
+    """The fitted parameters' values held in ``p``."""
+    return GreyboxValues(p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v)
+
+
+def physical_linear(p: JointParameters) -> tuple[float, float | None, float | None]:
+    """``(k, T3, T4)`` of the physical parameters' linear model (T3 ≤ T4; None if complex)."""
+    n, kt, r = p.gear, p.motor_constant_nm_per_a, p.resistance_ohm
+    quad = np.array(
+        [
+            p.inductance_h * p.inertia_kg_m2,
+            p.inductance_h * p.damping_nms_per_rad + r * p.inertia_kg_m2,
+            r * p.damping_nms_per_rad + n * n * kt * kt,
+        ]
+    )
+    k = p.identification_gain * p.pot_v_per_rad * n * kt / quad[2]
+    disc = quad[1] ** 2 - 4 * quad[0] * quad[2]
+    if disc < 0:
+        return float(k), None, None
+    roots = np.roots(quad / quad[2])
+    t3, t4 = sorted(float(t) for t in -1.0 / roots.real)
+    return float(k), t3, t4
+
+
+def start_from_linear(
+    p: JointParameters, k: float, t3: float, t4: float
+) -> GreyboxValues | None:
+    """J, b, L that give the linear model ``(k, T3, T4)`` with ``p``'s R, K, N (F_c kept).
+
+    ``c = R b + N²K² = G_id·pot·N K/k``; ``L J = c·T3T4`` and ``L b + R J = c(T3+T4)``: J
+    is the larger root of ``R J² − c σ J + c π b = 0`` (the mechanical time constant is
+    the slow one). None when the numbers admit no positive solution.
+    """
+    n, kt, r = p.gear, p.motor_constant_nm_per_a, p.resistance_ohm
+    c = p.identification_gain * p.pot_v_per_rad * n * kt / k
+    b = (c - n * n * kt * kt) / r
+    sigma, pi = t3 + t4, t3 * t4
+    if b <= 0:
+        return None
+    disc = (c * sigma) ** 2 - 4 * r * c * pi * b
+    if disc < 0:
+        return None
+    j = (c * sigma + np.sqrt(disc)) / (2 * r)
+    ind = c * pi / j
+    return GreyboxValues(float(j), float(b), float(ind), max(p.coulomb_v, 1e-3))
+
+
+@dataclass(frozen=True)
+class GreyboxResult:
+    """The fitted physical parameters, their intervals and the linear model they imply."""
+
+    parameters: dict[str, unc.Interval]
+    start: GreyboxValues
+    fitted: JointParameters
+    linear_k: float
+    linear_T3: float | None
+    linear_T4: float | None
+    linear_uncertainty: unc.ModelUncertainty | None
+    fit_percent: float
+    residuals: unc.ResidualAnalysis
+    simulated: np.ndarray
+    evaluations: int
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        """The ``greybox`` block of ``tasrobot identify --json``."""
+        return {
+            "parameters": {
+                name: {"value": iv.value, "ci95": list(iv.ci95)}
+                for name, iv in self.parameters.items()
+            },
+            "linear": {"k": self.linear_k, "T3": self.linear_T3, "T4": self.linear_T4},
+            "fit_percent": self.fit_percent,
+            "uncertainty": None
+            if self.linear_uncertainty is None
+            else self.linear_uncertainty.to_dict(),
+        }
+
+
+class _Problem:
+    """The least-squares problem, caching one batched rollout for ``fun`` and ``jac``."""
+
+    STEP = 3e-3  # forward-difference step in ln(parameter)
+
+    def __init__(self, plant: JointPlant, record: ExperimentRecord, *, increments: bool):
+        self.plant = plant
+        self.increments = increments
+        self.x = record.input_codes
+        self.y = record.output_codes.astype(float) - float(record.output_codes[0])
+        self.dt = record.sample_interval_s
+        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.evaluations = 0
+
+    def _rollout(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = phi.tobytes()
+        if key not in self.cache:
+            sets = [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in range(phi.size)]
+            sim = self.plant.simulate(
+                [_values(s) for s in sets],
+                self.x,
+                sample_interval_s=self.dt,
+                codes_per_volt=CODES_PER_VOLT,
+            )
+            self.evaluations += 1
+            if self.increments:
+                sim = np.diff(sim, axis=1)
+                res = np.diff(self.y)[None, :] - sim
+            else:
+                res = self.y[None, :] - sim
+            jac = -(sim[1:] - sim[0]).T / self.STEP
+            self.cache = {key: (res[0], jac)}
+        return self.cache[key]
+
+    def fun(self, phi: np.ndarray) -> np.ndarray:
+        return self._rollout(phi)[0]
+
+    def jac(self, phi: np.ndarray) -> np.ndarray:
+        return self._rollout(phi)[1]
+
+
+def _linear_uncertainty(
+    fitted: JointParameters, phi: np.ndarray, cov_phi: np.ndarray, n: int, base: JointParameters
+) -> unc.ModelUncertainty | None:
+    """Delta method from the covariance of ln(parameters) to (k, ln T3, ln T4)."""
+    k, t3, t4 = physical_linear(fitted)
+    if t3 is None:
+        return None
+
+    def g(p: np.ndarray) -> np.ndarray:
+        kk, a, b = physical_linear(with_values(base, _values(p)))
+        if a is None:
+            return np.array([kk, np.nan, np.nan])
+        return np.array([kk, np.log(a), np.log(b)])
+
+    grad = np.column_stack(
+        [(g(phi + 1e-6 * e) - g(phi - 1e-6 * e)) / 2e-6 for e in np.eye(phi.size)]
+    )
+    if not np.all(np.isfinite(grad)):
+        return None
+    return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n)
+
+
+def fit_greybox(
+    record: ExperimentRecord,
+    start: JointParameters,
+    *,
+    start_values: GreyboxValues | None = None,
+    max_evaluations: int = 12,
+    increments: bool = False,
+) -> GreyboxResult:
+    """Fit the grey-box model to ``record`` from the physical parameters ``start``.
+
+    ``start`` supplies the fixed parameters (R, K, N, pot gain, board) and, unless
+    ``start_values`` is given, the starting J, b, L, F_c.
+    """
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"the record has {record.samples} samples; the grey-box needs at least {MIN_SAMPLES}"
+        )
+    if start.joint != record.joint:
+        raise ValueError(f"the model's parameters are for {start.joint!r}, not {record.joint!r}")
+    t0 = time.perf_counter()
+    plant = JointPlant(replace(start, coulomb_v=max(start.coulomb_v, 1e-3)))
+    v0 = start_values if start_values is not None else plant.start_values()
+    phi0 = np.log([v0.inertia_kg_m2, v0.damping_nms_per_rad, v0.inductance_h, v0.coulomb_v])
+    prob = _Problem(plant, record, increments=increments)
+    sol = scipy.optimize.least_squares(
+        prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
+    )
+    res, jac = prob.fun(sol.x), prob.jac(sol.x)
+    cov = unc.covariance(jac, res)
+    t = float(scipy.stats.t.ppf(0.975, max(res.size - sol.x.size, 1)))
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    values = np.exp(sol.x)
+    params = {
+        name: unc.Interval(
+            float(v), float(v * s), (float(v * np.exp(-t * s)), float(v * np.exp(t * s)))
+        )
+        for name, v, s in zip(PARAMETER_NAMES, values, sd, strict=True)
+    }
+    fitted = with_values(plant.params, _values(sol.x))
+    k, t3, t4 = physical_linear(fitted)
+    y = record.output_codes.astype(float)
+    sim = plant.simulate(
+        [_values(sol.x)], record.input_codes, sample_interval_s=prob.dt,
+        codes_per_volt=CODES_PER_VOLT,
+    )[0]  # fmt: skip
+    return GreyboxResult(
+        parameters=params,
+        start=v0,
+        fitted=fitted,
+        linear_k=k,
+        linear_T3=t3,
+        linear_T4=t4,
+        linear_uncertainty=_linear_uncertainty(fitted, sol.x, cov, res.size, plant.params),
+        fit_percent=fit_percent(y, sim + y[0]),
+        residuals=unc.residual_analysis(res, record.input_codes[: res.size].astype(float)),
+        simulated=sim + y[0],
+        evaluations=prob.evaluations,
+        wall_s=time.perf_counter() - t0,
+    )

@@ -1,0 +1,252 @@
+"""How sure an output-error fit can be: covariance, intervals, residual tests (§4.7, §4.3).
+
+The thesis reports its models without uncertainty (eqs 4.7-1..5). This module adds what a
+user of MATLAB's System Identification Toolbox expects (``present``/``getcov``,
+``resid``), for any least-squares output-error fit ``min Σ e_k(θ)²``:
+
+* :func:`covariance` — the parameter covariance from the Jacobian ``J = ∂e/∂θ`` at the
+  optimum and the residual variance ``s² = e·e/(n − p)``: ``s²(JᵀJ)⁻¹`` (white residuals),
+  or, when the residuals are coloured, the Newey–West sandwich
+  ``(JᵀJ)⁻¹ (Σ_|l|≤L w_l Σ_k J_kᵀ e_k e_{k+l} J_{k+l}) (JᵀJ)⁻¹`` (Bartlett weights
+  ``w_l = 1 − |l|/(L+1)``). The output-error estimate stays consistent under coloured
+  noise but ``s²(JᵀJ)⁻¹`` then understates its spread; the sandwich does not (Ljung,
+  *System Identification*, 2nd ed., §9.3, the asymptotic covariance of a prediction-error
+  estimate with a mis-specified noise model). Decision: the sandwich is always used, with
+  ``L = 4·(n/100)^(2/9)`` lags; on white residuals it equals the classical figure within
+  its own sampling error.
+* :func:`model_uncertainty` — the 95 % intervals of k, T3, T4 and of the well-conditioned
+  combinations T3 + T4 and T3·T4 (the denominator ``T3T4 s² + (T3+T4) s + 1``), by the
+  delta method from the covariance of ``(k, ln T3, ln T4)``, with the Student-t quantile.
+* :func:`split_warnings` — the warnings that the split between T3 and T4 is not
+  identifiable (their intervals overlap, or the correlation of ln T3 and ln T4 is beyond
+  ±0.95, i.e. the data fix only their sum and product), and that the pole pair is
+  better described as complex (the fit ran the two time constants together).
+* :func:`residual_analysis` — MATLAB's ``resid``: the normalised autocorrelation of the
+  residuals at lags 1..M and the input–residual cross-correlation at lags −M..M
+  (M = 25), each with the 99 % bound ``2.58/√n``; a test passes when at most
+  ``⌈0.01·(number of lags)⌉ + 1`` of its lags are outside the bound (under whiteness each
+  lag is outside with probability 1 %).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats
+
+__all__ = [
+    "Interval",
+    "ModelUncertainty",
+    "ResidualAnalysis",
+    "covariance",
+    "jacobian_fd",
+    "model_uncertainty",
+    "split_warnings",
+    "residual_analysis",
+    "Z99",
+    "RESID_LAGS",
+]
+
+#: Two-sided 99 % normal quantile (MATLAB resid's default confidence).
+Z99 = float(scipy.stats.norm.ppf(0.995))
+RESID_LAGS = 25
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A value, its standard deviation and its 95 % interval."""
+
+    value: float
+    std: float
+    ci95: tuple[float, float]
+
+    def contains(self, x: float) -> bool:
+        return self.ci95[0] <= x <= self.ci95[1]
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "std": self.std, "ci95": list(self.ci95)}
+
+
+def jacobian_fd(
+    residual: Callable[[np.ndarray], np.ndarray], theta: np.ndarray, rel_step: float = 1e-6
+) -> np.ndarray:
+    """Central finite-difference Jacobian of ``residual`` at ``theta`` (n × p)."""
+    theta = np.asarray(theta, dtype=float)
+    cols = []
+    for i in range(theta.size):
+        h = rel_step * max(abs(theta[i]), 1.0)
+        up, dn = theta.copy(), theta.copy()
+        up[i] += h
+        dn[i] -= h
+        cols.append((residual(up) - residual(dn)) / (2 * h))
+    return np.column_stack(cols)
+
+
+def covariance(jac: np.ndarray, resid: np.ndarray, *, lags: int | None = None) -> np.ndarray:
+    """Newey–West sandwich covariance of a least-squares estimate (module docstring)."""
+    jac = np.asarray(jac, dtype=float)
+    e = np.asarray(resid, dtype=float)
+    n, p = jac.shape
+    if n <= p:
+        raise ValueError(f"need more residuals than parameters, got {n} for {p}")
+    if lags is None:
+        lags = int(math.floor(4.0 * (n / 100.0) ** (2.0 / 9.0)))
+    bread = np.linalg.pinv(jac.T @ jac)
+    g = jac * e[:, None]
+    meat = g.T @ g
+    for lag in range(1, lags + 1):
+        w = 1.0 - lag / (lags + 1.0)
+        c = g[lag:].T @ g[:-lag]
+        meat += w * (c + c.T)
+    meat *= n / (n - p)
+    return bread @ meat @ bread
+
+
+@dataclass(frozen=True)
+class ModelUncertainty:
+    """Intervals of ``k/(s(T3 s+1)(T4 s+1))`` and the correlation of ln T3, ln T4."""
+
+    k: Interval
+    T3: Interval
+    T4: Interval
+    T3_plus_T4: Interval
+    T3_times_T4: Interval
+    log_t_correlation: float
+    dof: int
+
+    def to_dict(self) -> dict:
+        return {
+            "k": self.k.to_dict(),
+            "T3": self.T3.to_dict(),
+            "T4": self.T4.to_dict(),
+            "T3_plus_T4": self.T3_plus_T4.to_dict(),
+            "T3_times_T4": self.T3_times_T4.to_dict(),
+        }
+
+
+def _interval(value: float, grad: np.ndarray, cov: np.ndarray, t: float) -> Interval:
+    var = float(grad @ cov @ grad)
+    std = math.sqrt(max(var, 0.0))
+    return Interval(float(value), std, (float(value - t * std), float(value + t * std)))
+
+
+def _log_interval(value: float, log_std: float, t: float) -> Interval:
+    """An interval symmetric in the logarithm (a time constant stays positive)."""
+    lo, hi = value * math.exp(-t * log_std), value * math.exp(t * log_std)
+    return Interval(float(value), float(value * log_std), (float(lo), float(hi)))
+
+
+def model_uncertainty(k: float, t3: float, t4: float, cov_log: np.ndarray, n: int) -> ModelUncertainty:
+    """Intervals from the covariance of ``(k, ln T3, ln T4)`` estimated on ``n`` residuals.
+
+    T3 and T4 get intervals symmetric in their logarithm; k, T3+T4 and T3·T4 by the
+    delta method (the product's in its logarithm too).
+    """
+    cov = np.asarray(cov_log, dtype=float)
+    dof = max(n - 3, 1)
+    t = float(scipy.stats.t.ppf(0.975, dof))
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    corr = float(cov[1, 2] / (sd[1] * sd[2])) if sd[1] > 0 and sd[2] > 0 else 0.0
+    k_i = _interval(k, np.array([1.0, 0.0, 0.0]), cov, t)
+    s_i = _interval(t3 + t4, np.array([0.0, t3, t4]), cov, t)
+    log_p_sd = math.sqrt(max(float(np.array([0, 1, 1]) @ cov @ np.array([0, 1, 1])), 0.0))
+    return ModelUncertainty(
+        k=k_i,
+        T3=_log_interval(t3, float(sd[1]), t),
+        T4=_log_interval(t4, float(sd[2]), t),
+        T3_plus_T4=s_i,
+        T3_times_T4=_log_interval(t3 * t4, log_p_sd, t),
+        log_t_correlation=corr,
+        dof=dof,
+    )
+
+
+def split_warnings(u: ModelUncertainty, *, complex_better: bool = False) -> list[str]:
+    """Warnings about the T3/T4 split of ``u`` (module docstring)."""
+    out = []
+    overlap = u.T3.ci95[1] >= u.T4.ci95[0]
+    if overlap or abs(u.log_t_correlation) > 0.95:
+        why = (
+            "their 95 % intervals overlap"
+            if overlap
+            else f"ln T3 and ln T4 are correlated {u.log_t_correlation:+.3f}"
+        )
+        out.append(
+            f"T3/T4 split not identifiable ({why}): trust T3+T4 = "
+            f"{u.T3_plus_T4.value:.4g} s and T3*T4 = {u.T3_times_T4.value:.4g} s^2, "
+            "not the two time constants"
+        )
+    if complex_better:
+        out.append(
+            "the pole pair is better described as complex: the fit ran T3 and T4 together; "
+            "read the model as wn, zeta"
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class ResidualAnalysis:
+    """MATLAB ``resid``: correlations with their 99 % bounds and the two tests."""
+
+    lags: np.ndarray
+    autocorrelation: np.ndarray
+    cross_lags: np.ndarray
+    cross_correlation: np.ndarray
+    bound: float
+    autocorrelation_ok: bool
+    cross_correlation_ok: bool
+
+    def to_dict(self) -> dict:
+        return {
+            "autocorrelation_ok": self.autocorrelation_ok,
+            "cross_correlation_ok": self.cross_correlation_ok,
+            "lags": self.lags.tolist(),
+            "autocorrelation": self.autocorrelation.tolist(),
+            "autocorrelation_bound": self.bound,
+            "cross_lags": self.cross_lags.tolist(),
+            "cross_correlation": self.cross_correlation.tolist(),
+            "cross_correlation_bound": self.bound,
+        }
+
+
+def _passes(values: np.ndarray, bound: float) -> bool:
+    allowed = math.ceil(0.01 * values.size) + 1
+    return int(np.sum(np.abs(values) > bound)) <= allowed
+
+
+def residual_analysis(e: np.ndarray, u: np.ndarray, *, lags: int = RESID_LAGS) -> ResidualAnalysis:
+    """Whiteness of ``e`` and its independence of the input ``u`` (equal lengths)."""
+    e = np.asarray(e, dtype=float) - np.mean(e)
+    u = np.asarray(u, dtype=float) - np.mean(u)
+    n = e.size
+    if u.size != n:
+        raise ValueError(f"e and u must have equal lengths, got {n} and {u.size}")
+    if n <= 2 * lags:
+        raise ValueError(f"too few samples for {lags} lags: {n}")
+    ree0 = float(e @ e) / n
+    ruu0 = float(u @ u) / n
+    if ree0 == 0.0 or ruu0 == 0.0:
+        raise ValueError("residual analysis needs a varying residual and input")
+    tau = np.arange(1, lags + 1)
+    auto = np.array([float(e[t:] @ e[:-t]) / n / ree0 for t in tau])
+    cl = np.arange(-lags, lags + 1)
+    # r_eu(τ) = E[e(t+τ) u(t)]: τ > 0 is the input's effect on later residuals.
+    cross = np.array(
+        [
+            (float(e[t:] @ u[: n - t]) if t >= 0 else float(e[: n + t] @ u[-t:])) / n
+            for t in cl
+        ]
+    ) / math.sqrt(ree0 * ruu0)
+    bound = Z99 / math.sqrt(n)
+    return ResidualAnalysis(
+        lags=tau,
+        autocorrelation=auto,
+        cross_lags=cl,
+        cross_correlation=cross,
+        bound=bound,
+        autocorrelation_ok=_passes(auto, bound),
+        cross_correlation_ok=_passes(cross, bound),
+    )

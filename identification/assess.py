@@ -7,8 +7,11 @@ The reported model (:mod:`identification.workflow`) is the output-error fit of
   (central differences of the exact ZOH model) and the residuals
   (:func:`identification.uncertainty.covariance`), and the 95 % intervals of k, T3, T4,
   T3 + T4 and T3·T4;
-* the residual tests of MATLAB's ``resid`` on the increment residual whitened by a
-  first-order moving-average noise model ``e_k = w_k − c·w_{k−1}`` (c fitted in [0, 1)).
+* the residual tests of MATLAB's ``resid``: whiteness of the increment residual whitened
+  by a first-order moving-average noise model ``e_k = w_k − c·w_{k−1}`` (c fitted in
+  [0, 1)), and the input–residual cross-correlation of the increment residual itself
+  (the whitening filter, near an integrator, would smear a short record's PRBS
+  structure into a spurious spike: lag 14 on the frictionless body).
   Decision and evidence: the ADC's ±½-code quantisation is white in position, so its
   increments have a lag-1 autocorrelation of −0.5 and a plant the model describes exactly
   fails a plain whiteness test of the increment residual (frictionless body: −0.4997,
@@ -17,7 +20,8 @@ The reported model (:mod:`identification.workflow`) is the output-error fit of
   the friction-laden fit fails the input–residual test (the dry friction's error follows
   the input);
 * the warnings: the T3/T4 split not identifiable (intervals overlap or ln T3, ln T4
-  correlated beyond ±0.95), a pole pair better described as complex (the same fit with a
+  correlated beyond ±0.98, or the residual tests fail, so the intervals cannot establish
+  it), a pole pair better described as complex (the same fit with a
   free denominator ``a2 s² + a1 s + 1``, started from the reported one, lands on
   ``a1² < 4 a2`` with a smaller cost), and coloured residuals (the intervals then measure
   the estimate's spread, not the bias a model error leaves).
@@ -110,10 +114,11 @@ def assess_blackbox(
     cov = unc.covariance(jac, e)
     u = unc.model_uncertainty(k, t3, t4, cov, e.size)
     w, c = whiten_ma1(e)
-    ra = unc.residual_analysis(w, x[:-1])
+    ra = unc.residual_analysis(w, x[:-1], cross_residual=e)
     cplx = _complex_better(x, y, dt, k, t3, t4)
-    warnings = unc.split_warnings(u, complex_better=cplx)
-    if not (ra.autocorrelation_ok and ra.cross_correlation_ok):
+    white = ra.autocorrelation_ok and ra.cross_correlation_ok
+    warnings = unc.split_warnings(u, complex_better=cplx, residuals_white=white)
+    if not white:
         failed = [
             name
             for name, ok in (
@@ -125,6 +130,6 @@ def assess_blackbox(
         warnings.append(
             "black-box residuals fail the " + " and ".join(failed) + " test (99 %): the "
             "model class misses part of the plant (dry friction, delay or an unmodelled "
-            "mode); its intervals give the spread, not that bias"
+            "mode); k, T3, T4 carry a bias its intervals do not show (see the grey-box)"
         )
     return BlackboxAssessment(u, ra, c, cplx, tuple(warnings))

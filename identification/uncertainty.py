@@ -19,13 +19,15 @@ user of MATLAB's System Identification Toolbox expects (``present``/``getcov``,
   delta method from the covariance of ``(k, ln T3, ln T4)``, with the Student-t quantile.
 * :func:`split_warnings` — the warnings that the split between T3 and T4 is not
   identifiable (their intervals overlap, or the correlation of ln T3 and ln T4 is beyond
-  ±0.95, i.e. the data fix only their sum and product), and that the pole pair is
+  ±0.98, i.e. the data fix only their sum and product), and that the pole pair is
   better described as complex (the fit ran the two time constants together).
 * :func:`residual_analysis` — MATLAB's ``resid``: the normalised autocorrelation of the
   residuals at lags 1..M and the input–residual cross-correlation at lags −M..M
   (M = 25), each with the 99 % bound ``2.58/√n``; a test passes when at most
   ``⌈0.01·(number of lags)⌉ + 1`` of its lags are outside the bound (under whiteness each
-  lag is outside with probability 1 %).
+  lag is outside with probability 1 %) and none is outside the family-wise 99 % bound
+  (Bonferroni over the lags, ``z(1 − 0.005/m)/√n``): one large spike fails as surely as
+  many small ones.
 """
 
 from __future__ import annotations
@@ -53,6 +55,8 @@ __all__ = [
 #: Two-sided 99 % normal quantile (MATLAB resid's default confidence).
 Z99 = float(scipy.stats.norm.ppf(0.995))
 RESID_LAGS = 25
+#: |corr(ln T3, ln T4)| beyond which only T3 + T4 and T3·T4 are determined.
+CORRELATION_LIMIT = 0.98
 
 
 @dataclass(frozen=True)
@@ -135,7 +139,8 @@ def _interval(value: float, grad: np.ndarray, cov: np.ndarray, t: float) -> Inte
 
 def _log_interval(value: float, log_std: float, t: float) -> Interval:
     """An interval symmetric in the logarithm (a time constant stays positive)."""
-    lo, hi = value * math.exp(-t * log_std), value * math.exp(t * log_std)
+    spread = min(t * log_std, 700.0)  # a merged pair can have a huge log spread
+    lo, hi = value * math.exp(-spread), value * math.exp(spread)
     return Interval(float(value), float(value * log_std), (float(lo), float(hi)))
 
 
@@ -164,16 +169,23 @@ def model_uncertainty(k: float, t3: float, t4: float, cov_log: np.ndarray, n: in
     )
 
 
-def split_warnings(u: ModelUncertainty, *, complex_better: bool = False) -> list[str]:
-    """Warnings about the T3/T4 split of ``u`` (module docstring)."""
+def split_warnings(
+    u: ModelUncertainty, *, complex_better: bool = False, residuals_white: bool = True
+) -> list[str]:
+    """Warnings about the T3/T4 split of ``u`` (module docstring).
+
+    With coloured residuals (``residuals_white=False``) the intervals cannot establish
+    the split, so it is reported as not identifiable from this record.
+    """
     out = []
     overlap = u.T3.ci95[1] >= u.T4.ci95[0]
-    if overlap or abs(u.log_t_correlation) > 0.95:
-        why = (
-            "their 95 % intervals overlap"
-            if overlap
-            else f"ln T3 and ln T4 are correlated {u.log_t_correlation:+.3f}"
-        )
+    if overlap or abs(u.log_t_correlation) > CORRELATION_LIMIT or not residuals_white:
+        if overlap:
+            why = "their 95 % intervals overlap"
+        elif abs(u.log_t_correlation) > CORRELATION_LIMIT:
+            why = f"ln T3 and ln T4 are correlated {u.log_t_correlation:+.3f}"
+        else:
+            why = "the residuals are coloured, so the intervals cannot establish it"
         out.append(
             f"T3/T4 split not identifiable ({why}): trust T3+T4 = "
             f"{u.T3_plus_T4.value:.4g} s and T3*T4 = {u.T3_times_T4.value:.4g} s^2, "
@@ -214,13 +226,24 @@ class ResidualAnalysis:
 
 def _passes(values: np.ndarray, bound: float) -> bool:
     allowed = math.ceil(0.01 * values.size) + 1
-    return int(np.sum(np.abs(values) > bound)) <= allowed
+    family = float(scipy.stats.norm.ppf(1.0 - 0.005 / values.size)) / Z99 * bound
+    mags = np.abs(values)
+    return int(np.sum(mags > bound)) <= allowed and bool(np.all(mags <= family))
 
 
-def residual_analysis(e: np.ndarray, u: np.ndarray, *, lags: int = RESID_LAGS) -> ResidualAnalysis:
-    """Whiteness of ``e`` and its independence of the input ``u`` (equal lengths)."""
+def residual_analysis(
+    e: np.ndarray,
+    u: np.ndarray,
+    *,
+    lags: int = RESID_LAGS,
+    cross_residual: np.ndarray | None = None,
+) -> ResidualAnalysis:
+    """Whiteness of ``e`` and the independence of the input ``u`` (equal lengths) from
+    ``cross_residual`` (default ``e``; the unwhitened residual when ``e`` was whitened)."""
     e = np.asarray(e, dtype=float) - np.mean(e)
     u = np.asarray(u, dtype=float) - np.mean(u)
+    ec = e if cross_residual is None else np.asarray(cross_residual, dtype=float)
+    ec = ec - np.mean(ec)
     n = e.size
     if u.size != n:
         raise ValueError(f"e and u must have equal lengths, got {n} and {u.size}")
@@ -234,12 +257,15 @@ def residual_analysis(e: np.ndarray, u: np.ndarray, *, lags: int = RESID_LAGS) -
     auto = np.array([float(e[t:] @ e[:-t]) / n / ree0 for t in tau])
     cl = np.arange(-lags, lags + 1)
     # r_eu(τ) = E[e(t+τ) u(t)]: τ > 0 is the input's effect on later residuals.
+    if ec.size != n:
+        raise ValueError(f"cross_residual must have {n} samples, got {ec.size}")
+    rcc0 = float(ec @ ec) / n
     cross = np.array(
         [
-            (float(e[t:] @ u[: n - t]) if t >= 0 else float(e[: n + t] @ u[-t:])) / n
+            (float(ec[t:] @ u[: n - t]) if t >= 0 else float(ec[: n + t] @ u[-t:])) / n
             for t in cl
         ]
-    ) / math.sqrt(ree0 * ruu0)
+    ) / math.sqrt(rcc0 * ruu0)
     bound = Z99 / math.sqrt(n)
     return ResidualAnalysis(
         lags=tau,

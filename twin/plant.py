@@ -59,9 +59,11 @@ __all__ = [
 
 DC_JOINTS = ("body", "shoulder", "elbow")
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
-#: the board evaluates on the step after the clock (1 kHz in identification) and the arm
-#: holds a new voltage one timestep (twin/arm.py, addition 4). Measured in tests/test_plant.py.
-DRIVE_DELAY_STEPS = 2
+#: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
+#: 1 kHz during identification. Measured on the twin's body record with the true
+#: parameters: 0.290 codes RMS at a delay of 1 step, 0.338 at 0 and 2 (0.289 is the ADC's
+#: own ±½-code quantisation); tests/test_plant.py.
+DRIVE_DELAY_STEPS = 1
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,100 @@
+"""Tests of twin.plant: joint parameters, altered copies, the true linear model, the
+one-joint grey-box plant against the twin."""
+
+import numpy as np
+import pytest
+
+from identification.experiment import run_experiment, thesis_settings
+from identification.record import CODES_PER_VOLT
+from identification.workflow import linearised_model
+from twin.plant import (
+    JointParameters,
+    JointPlant,
+    PlantChanges,
+    check_model_file,
+    joint_parameters,
+    linear_model_fd,
+    model_joint_parameters,
+    write_altered_model,
+)
+from twin.system import Twin
+
+
+@pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
+def test_finite_differences_of_the_mjcf_agree_with_the_motor_formula(joint):
+    fd = linear_model_fd(None, joint)
+    formula = linearised_model(model_joint_parameters(None or _scene(), joint).to_dict())
+    assert fd.k == pytest.approx(formula.k, rel=1e-4)
+    assert fd.T3 == pytest.approx(formula.T3, rel=1e-3)
+    assert fd.T4 == pytest.approx(formula.T4, rel=1e-3)
+
+
+def _scene():
+    from twin.paths import scene_path
+
+    return scene_path()
+
+
+def test_altered_copy_changes_exactly_what_was_asked(tmp_path):
+    base = model_joint_parameters(_scene(), "body")
+    path = write_altered_model(
+        PlantChanges(joint="body", resistance=1.5, inductance=2.0, damping=3.0),
+        tmp_path / "a.xml",
+    )
+    p = model_joint_parameters(path, "body")
+    assert p.resistance_ohm == pytest.approx(1.5 * base.resistance_ohm, rel=1e-5)
+    assert p.inductance_h == pytest.approx(2.0 * base.inductance_h, rel=1e-5)
+    assert p.damping_nms_per_rad == pytest.approx(3.0 * base.damping_nms_per_rad, rel=1e-5)
+    assert p.inertia_kg_m2 == pytest.approx(base.inertia_kg_m2, rel=1e-5)
+    assert p.gear == base.gear
+    # the friction torque is unchanged; its armature-volt equivalent scales with R
+    assert p.coulomb_v / p.resistance_ohm == pytest.approx(
+        base.coulomb_v / base.resistance_ohm, rel=1e-5
+    )
+    heavy = model_joint_parameters(
+        write_altered_model(PlantChanges(joint="body", link_mass=20.0), tmp_path / "m.xml"),
+        "body",
+    )
+    assert heavy.inertia_kg_m2 > 1.2 * base.inertia_kg_m2
+    smooth = model_joint_parameters(
+        write_altered_model(PlantChanges(joint="body", friction=False), tmp_path / "f.xml"),
+        "body",
+    )
+    assert smooth.coulomb_v == 0.0 and smooth.static_v == 0.0
+
+
+def test_parameters_round_trip_through_the_record_dict():
+    p = joint_parameters(Twin(), "shoulder")
+    assert JointParameters.from_dict(p.to_dict()) == p
+    with pytest.raises(ValueError, match="lack"):
+        JointParameters.from_dict({"joint": "body"})
+
+
+def test_bad_model_files_are_one_line_errors(tmp_path):
+    bad = tmp_path / "x.xml"
+    bad.write_text("not xml at all")
+    with pytest.raises(ValueError, match="not an MJCF"):
+        check_model_file(bad)
+    with pytest.raises(ValueError, match="does not exist"):
+        check_model_file(tmp_path / "none.xml")
+    with pytest.raises(ValueError, match="factor"):
+        PlantChanges(joint="body", gear=0.0)
+
+
+def test_one_joint_plant_reproduces_the_twin_record_to_the_quantisation():
+    """The grey-box model at the twin's own parameters: the residual is the ADC's ±½ code
+    (1/√12 = 0.289 codes RMS), and the drive delay of one physics step is the best."""
+    twin = Twin()
+    rec = run_experiment(twin, thesis_settings("body", samples=1200))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    y = rec.output_codes - rec.output_codes[0]
+    rms = {}
+    for delay in (0, 1, 2):
+        plant = JointPlant(p, delay_steps=delay)
+        sim = plant.simulate(
+            [plant.start_values()], rec.input_codes,
+            sample_interval_s=rec.sample_interval_s, codes_per_volt=CODES_PER_VOLT,
+        )[0]  # fmt: skip
+        rms[delay] = float(np.sqrt(np.mean((y - sim) ** 2)))
+    assert rms[1] < 0.33
+    assert rms[1] < rms[0] and rms[1] < rms[2]

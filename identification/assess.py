@@ -80,7 +80,9 @@ def _second_order(k: float, a1: float, a2: float, dt: float) -> ArxModel:
     return ArxModel(b=num[1:].copy(), a=-(den[1:] / den[0]).copy(), dt=dt)
 
 
-def _complex_better(x: np.ndarray, y: np.ndarray, dt: float, k: float, t3: float, t4: float) -> bool:
+def _complex_better(
+    x: np.ndarray, y: np.ndarray, dt: float, k: float, t3: float, t4: float
+) -> bool:
     """Does a free denominator fit better with complex poles (module docstring)?"""
     dy = np.diff(y)
 

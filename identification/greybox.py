@@ -11,10 +11,16 @@ parameters and rolled out natively (``mujoco.rollout``, several parameter sets p
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
 level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``
-on the position output error ``y − y_0 − ŷ`` in ADC codes, the Jacobian from forward
-differences evaluated in one batched rollout. Fixed at the starting model's values: R, K,
-N (a motor's nameplate; with J, b, L free they are not separately identifiable from an
-input–output record: k, T3, T4 fix three combinations), the pot gain and the board.
+on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, at
+most 12 batched evaluations), the Jacobian from forward differences evaluated in one
+batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
+and the model's F_c. Known limit: viscous damping and the Coulomb level trade against
+each other (both take drive from a moving joint), and a start well off on both lands in
+a local minimum (twin body, 1200 samples, start J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V:
+b +34 %, F_c −46 %, complex poles, fit 99.24 % against 99.70 % from the black-box start).
+Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
+they are not separately identifiable from an input–output record: k, T3, T4 fix three
+combinations), the pot gain and the board.
 Intervals: :func:`identification.uncertainty.covariance` (Jacobian and residuals), 95 %
 symmetric in the logarithm; the linear model they imply, ``k = G_id·pot·N K/(R b + N²K²)``
 with the poles of ``(L s + R)(J s + b) + N²K²``, by the delta method.
@@ -89,9 +95,7 @@ def physical_linear(p: JointParameters) -> tuple[float, float | None, float | No
     return float(k), t3, t4
 
 
-def start_from_linear(
-    p: JointParameters, k: float, t3: float, t4: float
-) -> GreyboxValues | None:
+def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> GreyboxValues | None:
     """J, b, L that give the linear model ``(k, T3, T4)`` with ``p``'s R, K, N (F_c kept).
 
     ``c = R b + N²K² = G_id·pot·N K/k``; ``L J = c·T3T4`` and ``L b + R J = c(T3+T4)``: J

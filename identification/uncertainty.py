@@ -144,7 +144,9 @@ def _log_interval(value: float, log_std: float, t: float) -> Interval:
     return Interval(float(value), float(value * log_std), (float(lo), float(hi)))
 
 
-def model_uncertainty(k: float, t3: float, t4: float, cov_log: np.ndarray, n: int) -> ModelUncertainty:
+def model_uncertainty(
+    k: float, t3: float, t4: float, cov_log: np.ndarray, n: int
+) -> ModelUncertainty:
     """Intervals from the covariance of ``(k, ln T3, ln T4)`` estimated on ``n`` residuals.
 
     T3 and T4 get intervals symmetric in their logarithm; k, T3+T4 and T3·T4 by the
@@ -261,10 +263,7 @@ def residual_analysis(
         raise ValueError(f"cross_residual must have {n} samples, got {ec.size}")
     rcc0 = float(ec @ ec) / n
     cross = np.array(
-        [
-            (float(ec[t:] @ u[: n - t]) if t >= 0 else float(ec[: n + t] @ u[-t:])) / n
-            for t in cl
-        ]
+        [(float(ec[t:] @ u[: n - t]) if t >= 0 else float(ec[: n + t] @ u[-t:])) / n for t in cl]
     ) / math.sqrt(rcc0 * ruu0)
     bound = Z99 / math.sqrt(n)
     return ResidualAnalysis(

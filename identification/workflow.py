@@ -399,7 +399,9 @@ class IdentificationResult:
             if self.assessment is None
             else self.assessment.uncertainty.to_dict(),
             "residuals": None if self.assessment is None else self.assessment.residuals.to_dict(),
-            "validation": None if self.fresh_validation is None else self.fresh_validation.to_dict(),
+            "validation": None
+            if self.fresh_validation is None
+            else self.fresh_validation.to_dict(),
             "greybox": None if self.greybox is None else self.greybox.to_dict(),
             "warnings": self.warnings(),
         }
@@ -524,8 +526,7 @@ def analyse_record(
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if record.samples < MIN_SAMPLES:
         raise ValueError(
-            f"the record has {record.samples} samples; identification needs at least "
-            f"{MIN_SAMPLES}"
+            f"the record has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
         )
     if validation_record is not None and validation_record.joint != record.joint:
         raise ValueError("the validation record is for another joint")

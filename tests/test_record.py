@@ -72,3 +72,50 @@ def test_bad_files_and_fields(tmp_path):
         ExperimentRecord("body", np.zeros(3), np.zeros(4), 25000, 2, 0.5)
     with pytest.raises(ValueError, match="positive"):
         ExperimentRecord("body", np.zeros(3), np.zeros(3), 0, 2, 0.5)
+
+
+def _write_csv(path, rec, *, header="time_s,input_code,output_code"):
+    t = rec.times_s
+    lines = ["# a bench log", header]
+    lines += [
+        f"{a:.6f},{x},{y}" for a, x, y in zip(t, rec.input_codes, rec.output_codes, strict=True)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_csv_record_reads_back_the_codes_and_the_clock(tmp_path):
+    from identification.record import load_any, load_csv
+
+    rec = _record()
+    _write_csv(tmp_path / "r.csv", rec)
+    back = load_csv(tmp_path / "r.csv", "shoulder")
+    assert np.array_equal(back.input_codes, rec.input_codes)
+    assert np.array_equal(back.output_codes, rec.output_codes)
+    assert back.sample_interval_s == pytest.approx(0.05)
+    assert back.level_v == pytest.approx(102 / 204.8)
+    assert load_any(tmp_path / "r.csv", "shoulder").samples == rec.samples
+    with pytest.raises(ValueError, match="needs --joint"):
+        load_any(tmp_path / "r.csv")
+
+
+def test_bad_csv_and_npz_files_are_clear_errors(tmp_path):
+    from identification.record import load_any, load_csv
+
+    rec = _record()
+    _write_csv(tmp_path / "h.csv", rec, header="t,x,y")
+    with pytest.raises(ValueError, match="first line"):
+        load_csv(tmp_path / "h.csv", "body")
+    (tmp_path / "j.csv").write_text("time_s,input_code,output_code\n0,1,2\n0.05,1\n")
+    with pytest.raises(ValueError, match="three"):
+        load_csv(tmp_path / "j.csv", "body")
+    (tmp_path / "u.csv").write_text("time_s,input_code,output_code\n0,1,2\n0.05,1,2\n0.2,1,2\n")
+    with pytest.raises(ValueError, match="uniform"):
+        load_csv(tmp_path / "u.csv", "body")
+    (tmp_path / "n.npz").write_text("not a zip")
+    with pytest.raises(ValueError, match="is not a"):
+        load_any(tmp_path / "n.npz")
+    with pytest.raises(FileNotFoundError):
+        load_any(tmp_path / "missing.npz")
+    rec.save(tmp_path / "s.npz")
+    with pytest.raises(ValueError, match="not the body"):
+        load_any(tmp_path / "s.npz", "body")

@@ -1,0 +1,94 @@
+"""``tasrobot identify`` end to end: the JSON contract, --from, --model and bad input."""
+
+import json
+
+import pytest
+
+from tasrobot.cli import main
+from twin.plant import PlantChanges, write_altered_model
+
+NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "warnings"}
+OLD_KEYS = {"joint", "dt", "fit_percent", "continuous", "twin_linearised", "thesis", "gain"}
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """One short elbow run on the twin, thesis method, record saved."""
+    d = tmp_path_factory.mktemp("id")
+    path = d / "elbow.npz"
+    out = _json(["identify", "--joint", "elbow", "--method", "thesis", "--samples", "800",
+                 "--record", str(path)])  # fmt: skip
+    return path, out
+
+
+def _json(argv):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main([*argv, "--json"])
+    assert code == 0
+    return json.loads(buf.getvalue())
+
+
+def test_json_keeps_todays_keys_and_adds_exactly_the_new_ones(saved):
+    _, d = saved
+    assert OLD_KEYS <= set(d) and NEW_KEYS <= set(d)
+    for key in ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4"):
+        block = d["uncertainty"][key]
+        assert set(block) == {"value", "std", "ci95"}
+        lo, hi = block["ci95"]
+        assert lo <= block["value"] <= hi
+    assert d["uncertainty"]["k"]["value"] == pytest.approx(d["continuous"]["k"])
+    r = d["residuals"]
+    assert isinstance(r["autocorrelation_ok"], bool) and isinstance(r["cross_correlation_ok"], bool)
+    assert len(r["autocorrelation"]) == 25 and r["autocorrelation_bound"] > 0
+    assert d["validation"]["rotation"] == 2048 and d["validation"]["fit_percent"] <= 100
+    assert d["greybox"] is None and isinstance(d["warnings"], list)
+
+
+def test_from_a_saved_record_reproduces_the_twin_run(saved):
+    path, d = saved
+    again = _json(["identify", "--joint", "elbow", "--from", str(path), "--method", "thesis"])
+    assert again["continuous"]["k"] == pytest.approx(d["continuous"]["k"], rel=1e-9)
+    assert again["validation"] is None
+
+
+def test_from_a_csv_with_a_model_and_the_table(saved, tmp_path, capsys):
+    from identification.record import ExperimentRecord
+
+    rec = ExperimentRecord.load(saved[0])
+    rows = ["time_s,input_code,output_code"]
+    rows += [
+        f"{t:.6f},{x},{y}"
+        for t, x, y in zip(rec.times_s, rec.input_codes, rec.output_codes, strict=True)
+    ]
+    (tmp_path / "bench.csv").write_text("\n".join(rows) + "\n")
+    code = main(["identify", "--joint", "elbow", "--from", str(tmp_path / "bench.csv"),
+                 "--method", "thesis"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "how sure (95 % intervals)" in out and "residual tests" in out
+
+
+def test_bad_input_is_exit_code_2_with_one_line(tmp_path, capsys):
+    notxml = tmp_path / "m.xml"
+    notxml.write_text("<mujoco><worldbody><body><joint/></body></worldbody")
+    assert main(["identify", "--joint", "body", "--model", str(notxml)]) == 2
+    assert "not an MJCF" in capsys.readouterr().err
+    short = tmp_path / "short.csv"
+    short.write_text("time_s,input_code,output_code\n" + "".join(
+        f"{0.05 * i:.2f},{102 * (-1) ** i},{i}\n" for i in range(20)))  # fmt: skip
+    assert main(["identify", "--joint", "body", "--from", str(short)]) == 2
+    err = capsys.readouterr().err
+    assert "at least" in err and "Traceback" not in err
+    # a scene whose elbow motor is renamed: a joint missing from the model
+    text = write_altered_model(PlantChanges(), tmp_path / "a.xml").read_text()
+    assert '<general name="elbow"' in text
+    (tmp_path / "noelbow.xml").write_text(
+        text.replace('<general name="elbow"', '<general name="e2"')
+    )
+    assert main(["identify", "--joint", "elbow", "--model", str(tmp_path / "noelbow.xml")]) == 2
+    assert "elbow" in capsys.readouterr().err
+    assert main(["identify", "--joint", "body", "--validation-record", "x.npz"]) == 2

@@ -1,0 +1,61 @@
+"""Tests of identification.greybox: the physical↔linear maps are exact inverses, and the
+fit recovers a plant from a perturbed start."""
+
+import numpy as np
+import pytest
+
+from identification.experiment import run_experiment, thesis_settings
+from identification.greybox import fit_greybox, physical_linear, start_from_linear
+from identification.record import ExperimentRecord
+from identification.workflow import linearised_model
+from twin.plant import JointParameters, joint_parameters, linear_model_fd
+from twin.system import Twin
+
+
+@pytest.fixture(scope="module")
+def params():
+    return joint_parameters(Twin(), "body")
+
+
+def test_physical_linear_is_the_motor_formula_and_start_inverts_it(params):
+    k, t3, t4 = physical_linear(params)
+    ref = linearised_model(params.to_dict())
+    assert (k, t3, t4) == pytest.approx((ref.k, ref.T3, ref.T4), rel=1e-9)
+    v = start_from_linear(params, k, t3, t4)
+    assert v.inertia_kg_m2 == pytest.approx(params.inertia_kg_m2, rel=1e-9)
+    assert v.damping_nms_per_rad == pytest.approx(params.damping_nms_per_rad, rel=1e-9)
+    assert v.inductance_h == pytest.approx(params.inductance_h, rel=1e-9)
+    assert start_from_linear(params, 1e3, t3, t4) is None  # would need b < 0
+
+
+def test_fit_from_the_black_box_start_recovers_the_twin():
+    """Twin body record (1200 samples), friction on: the grey-box started from the
+    black-box's J, b, L (the workflow's start; the black-box k is ~7 % low) gives k, T3, T4
+    within 5 % of the MJCF's finite-difference truth and J, F_c close to the MJCF's."""
+    from identification.workflow import analyse_record
+
+    rec = run_experiment(Twin(), thesis_settings("body", samples=1200))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    res = analyse_record(rec, step_test=False, method="greybox")
+    g = res.greybox
+    truth = linear_model_fd(None, "body")
+    assert abs(res.form.k / truth.k - 1) > 0.02  # the black-box start is biased
+    assert g.linear_k == pytest.approx(truth.k, rel=0.05)
+    assert g.linear_T3 == pytest.approx(truth.T3, rel=0.05)
+    assert g.linear_T4 == pytest.approx(truth.T4, rel=0.05)
+    assert g.parameters["inertia_kg_m2"].value == pytest.approx(p.inertia_kg_m2, rel=0.05)
+    assert g.parameters["coulomb_v"].value == pytest.approx(p.coulomb_v, rel=0.3)
+    assert g.fit_percent > 99.0
+    d = g.to_dict()
+    assert set(d) >= {"parameters", "linear", "fit_percent"}
+    assert set(d["parameters"]["inductance_h"]) == {"value", "ci95"}
+    assert res.to_dict()["greybox"]["linear"]["k"] == pytest.approx(g.linear_k)
+
+
+def test_too_short_or_wrong_joint_records_are_refused(params):
+    short = ExperimentRecord("body", np.ones(10), np.zeros(10), 25000, 2, 0.5)
+    with pytest.raises(ValueError, match="at least"):
+        fit_greybox(short, params)
+    other = ExperimentRecord("elbow", np.ones(100), np.zeros(100), 20000, 1, 0.5)
+    with pytest.raises(ValueError, match="not 'elbow'"):
+        fit_greybox(other, params)

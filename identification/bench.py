@@ -8,6 +8,9 @@
   ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds,
   and the acceptance figures of issue 4 (time constants within 10 % of the twin's
   linearised model and of eqs 4.7-5; gain within 20 % of G_id × the step-test k).
+* :func:`greybox_bench` — the friction-aware grey-box fit (:mod:`identification.greybox`)
+  of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated):
+  ``identification_greybox_wall_s`` (target ≤ 30 s), the experiment excluded.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 from . import arx, prbs, validate
 from .workflow import identify_joints
 
-__all__ = ["rls_bench", "identification_bench", "acceptance", "run_bench"]
+__all__ = ["rls_bench", "identification_bench", "greybox_bench", "acceptance", "run_bench"]
 
 
 def rls_bench(repeats: int = 5) -> dict:
@@ -77,11 +80,35 @@ def identification_bench(
     }
 
 
+def greybox_bench() -> dict:
+    """Wall time of the grey-box fit of the body's §4.7 record (started from the black-box)."""
+    from twin.plant import JointParameters
+    from twin.system import Twin
+
+    from .experiment import run_experiment, thesis_settings
+    from .greybox import fit_greybox, start_from_linear
+    from .workflow import analyse_record
+
+    record = run_experiment(Twin(), thesis_settings("body"))
+    form = analyse_record(record, step_test=False).form
+    params = JointParameters.from_dict(record.twin_parameters)
+    start = start_from_linear(params, form.k, form.T3, form.T4)
+    t0 = time.perf_counter()
+    g = fit_greybox(record, params, start_values=start)
+    return {
+        "identification_greybox_wall_s": time.perf_counter() - t0,
+        "identification_greybox_evaluations": g.evaluations,
+        "identification_greybox_simulated_s": record.samples * record.sample_interval_s,
+    }
+
+
 def run_bench(progress: Callable[[str], None] | None = None) -> dict:
     """Flat ``name: value`` figures for ``tasrobot bench``."""
     rls = rls_bench()
     ident = identification_bench(progress=progress)
+    grey = greybox_bench()
     return {
+        "identification_greybox_wall_s": grey["identification_greybox_wall_s"],
         "rls_4095_ms": rls["rls_4095_ms"],
         "rls_4095_simulated_s": rls["rls_4095_simulated_s"],
         "identification_wall_s": ident["identification_wall_s"],

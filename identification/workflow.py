@@ -103,8 +103,8 @@ THESIS_DISCRETE = {
 THESIS_DT_S = 0.05
 
 Progress = Callable[[float, float], None]
-#: Fewest samples an identification accepts (the residual tests use 25 lags).
-MIN_SAMPLES = 64
+#: Fewest samples an identification accepts (the residual tests need > 50 increments).
+MIN_SAMPLES = 52
 METHODS = ("thesis", "greybox", "both")
 
 
@@ -781,7 +781,11 @@ def log_to_recording(result: IdentificationResult, rec, prefix: str | None = Non
     Entities under ``identification/<joint>/``: ``excitation_v``, ``measured_v``,
     ``modelled_v`` (refined model) and ``modelled_rls_v``, ``equation_error_v`` (RLS
     a-priori), ``output_error_v``, ``theta/<name>`` (the RLS histories, Fig. 4.7-1) and
-    ``p_diag/<name>`` (log10 of P's diagonal).
+    ``p_diag/<name>`` (log10 of P's diagonal); with an assessment the residual tests as
+    ``residuals/autocorrelation``, ``residuals/autocorrelation_bound``,
+    ``residuals/cross_correlation`` and ``residuals/cross_correlation_bound`` against the
+    lag in seconds (lag × T on the time axis: the Recording's one timeline); with a
+    grey-box fit ``modelled_greybox_v``.
     """
     base = prefix or f"identification/{result.joint}"
     record = result.record
@@ -799,3 +803,16 @@ def log_to_recording(result: IdentificationResult, rec, prefix: str | None = Non
         rec.series(f"{base}/theta/{name}", th_t, result.rls.theta_history[:, i])
         pd = np.log10(np.maximum(result.rls.p_diag_history[:, i], 1e-300))
         rec.series(f"{base}/p_diag/{name}", th_t, pd, name=f"log10 P[{name}]")
+    if result.greybox is not None:
+        rec.series(f"{base}/modelled_greybox_v", t, result.greybox.simulated * scale)
+    if result.assessment is not None:
+        _log_residuals(rec, f"{base}/residuals", result.assessment.residuals, result.dt)
+
+
+def _log_residuals(rec, base: str, r, dt: float) -> None:
+    """MATLAB ``resid``'s two plots as series against lag × T (s), with the 99 % bounds."""
+    lag_s, cross_s = r.lags * dt, r.cross_lags * dt
+    rec.series(f"{base}/autocorrelation", lag_s, r.autocorrelation, points=True)
+    rec.series(f"{base}/autocorrelation_bound", lag_s, np.full(lag_s.size, r.bound))
+    rec.series(f"{base}/cross_correlation", cross_s, r.cross_correlation, points=True)
+    rec.series(f"{base}/cross_correlation_bound", cross_s, np.full(cross_s.size, r.bound))

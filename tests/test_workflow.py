@@ -135,6 +135,10 @@ def test_log_to_recording(result):
         assert base + name in rec.paths
     assert rec.paths[base + "measured_v"] == 500
     assert rec.paths[base + "theta/B1"] == 497
+    for name in ("autocorrelation", "autocorrelation_bound"):
+        assert rec.paths[base + "residuals/" + name] == 25
+    for name in ("cross_correlation", "cross_correlation_bound"):
+        assert rec.paths[base + "residuals/" + name] == 51
 
 
 def test_bad_joint():

@@ -7,6 +7,7 @@ do not depend on how fast this machine is today. Targets, from the issues:
 - ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
 - ``full_twin_cost_ratio`` <= 2 (boards and physics over bare MuJoCo);
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
+- ``identification_greybox_wall_s`` <= 30 (the grey-box fit of one joint's §4.7 record);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
 - ``replay_command_sets_per_s`` >= 10,000.
@@ -23,6 +24,7 @@ TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
     "full_twin_cost_ratio": ("<=", 2.0),
     "identification_wall_s": ("<=", 30.0),
+    "identification_greybox_wall_s": ("<=", 30.0),
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
     "replay_command_sets_per_s": (">=", 10_000.0),

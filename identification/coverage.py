@@ -102,11 +102,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plants", type=int, default=3)
     ap.add_argument("--rotations", type=int, default=20)
     ap.add_argument("--no-greybox", action="store_true")
+    ap.add_argument("--plant-index", type=int, default=None, help="only this plant (0..2)")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, ch in enumerate(ALTERED_BODIES[: args.plants]):
+            if args.plant_index is not None and i != args.plant_index:
+                continue
             path = str(write_altered_model(ch, Path(tmp) / f"plant{i}.xml"))
             for j in range(args.rotations):
                 run = asdict(coverage_run(path, i, 1 + 197 * j, not args.no_greybox))

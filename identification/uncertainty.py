@@ -188,11 +188,14 @@ def split_warnings(
             why = f"ln T3 and ln T4 are correlated {u.log_t_correlation:+.3f}"
         else:
             why = "the residuals are coloured, so the intervals cannot establish it"
-        out.append(
-            f"T3/T4 split not identifiable ({why}): trust T3+T4 = "
-            f"{u.T3_plus_T4.value:.4g} s and T3*T4 = {u.T3_times_T4.value:.4g} s^2, "
-            "not the two time constants"
-        )
+        if residuals_white:
+            advice = (
+                f"trust T3+T4 = {u.T3_plus_T4.value:.4g} s and T3*T4 = "
+                f"{u.T3_times_T4.value:.4g} s^2, not the two time constants"
+            )
+        else:
+            advice = "read T3, T4 (and k) as indicative; the grey-box models what is missing"
+        out.append(f"T3/T4 split not identifiable ({why}): {advice}")
     if complex_better:
         out.append(
             "the pole pair is better described as complex: the fit ran T3 and T4 together; "

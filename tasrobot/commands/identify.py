@@ -203,11 +203,11 @@ def _print_truth(d: dict) -> None:
     u, g = d["uncertainty"], d["greybox"]
     gu = None if g is None else g.get("uncertainty")
     print("how sure (95 % intervals)")
-    print(f"  {'':14}{'black-box (thesis class)':>34}{'grey-box linear':>34}")
+    print(f"  {'':14}{'black-box (thesis class)':>38}{'grey-box linear':>38}")
     rows = (("k", "k"), ("T3 (s)", "T3"), ("T4 (s)", "T4"))
     rows += (("T3+T4 (s)", "T3_plus_T4"), ("T3*T4 (s^2)", "T3_times_T4"))
     for label, key in rows:
-        print(f"  {label:14}{_ci(u, key):>34}{_ci(gu, key):>34}")
+        print(f"  {label:14}{_ci(u, key):>38}{_ci(gu, key):>38}")
     r = d["residuals"]
     if r is not None:
         ok = {True: "pass", False: "FAIL"}

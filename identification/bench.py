@@ -93,10 +93,13 @@ def greybox_bench() -> dict:
     form = analyse_record(record, step_test=False).form
     params = JointParameters.from_dict(record.twin_parameters)
     start = start_from_linear(params, form.k, form.T3, form.T4)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     g = fit_greybox(record, params, start_values=start)
     return {
         "identification_greybox_wall_s": time.perf_counter() - t0,
+        # CPU seconds of this process (rollout threads included): on a loaded machine the
+        # wall time is inflated, the CPU time is not.
+        "identification_greybox_cpu_s": time.process_time() - c0,
         "identification_greybox_evaluations": g.evaluations,
         "identification_greybox_simulated_s": record.samples * record.sample_interval_s,
     }

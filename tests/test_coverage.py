@@ -19,9 +19,15 @@ def plants(tmp_path_factory):
 
 
 def test_each_altered_plant_moves_T3_or_T4_by_30_percent(plants):
+    """The truth from finite differences of the MJCF, checked against the motor formula."""
+    from identification.workflow import linearised_model
+    from twin.plant import model_joint_parameters
+
     th = thesis_reference("body")
     for path in plants:
         lp = linear_model_fd(path, "body")
+        formula = linearised_model(model_joint_parameters(path, "body").to_dict())
+        assert (lp.k, lp.T3, lp.T4) == pytest.approx((formula.k, formula.T3, formula.T4), rel=1e-3)
         assert lp.T3 is not None
         moved = max(abs(lp.T3 / th["T3"] - 1), abs(lp.T4 / th["T4"] - 1))
         assert moved >= 0.30, (path, lp)

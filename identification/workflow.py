@@ -522,30 +522,10 @@ def analyse_record(
     model's J, b, L). ``validation_record``: a second experiment on the same joint, on
     which the reported model's fit is measured (MATLAB's ``compare``).
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if record.samples < MIN_SAMPLES:
-        raise ValueError(
-            f"the record has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
-        )
-    if validation_record is not None and validation_record.joint != record.joint:
-        raise ValueError("the validation record is for another joint")
+    _check_inputs(record, method, validation_record)
     t0 = time.perf_counter() if _t0 is None else _t0
     joint = record.joint
-    if settings is None:
-        settings = ExperimentSettings(
-            joint=joint,
-            level_v=record.level_v,
-            clock_s=record.sample_interval_s,
-            samples=max(1, min(4095, record.requested_samples or record.samples)),
-            rotation=record.rotation,
-            output_limit_code=record.output_limit_code,
-            dac_channel=record.dac_channel,
-            identification_gain=record.twin_parameters.get(
-                "identification_gain", DEFAULT_IDENTIFICATION_GAIN
-            ),
-            analog_rate_hz=record.twin_parameters.get("analog_rate_hz"),
-        )
+    settings = settings if settings is not None else _record_settings(record)
     total = settings.samples + 3
     simulated = record.samples * record.sample_interval_s if simulated_s is None else simulated_s
     rls, refinement = estimate(record, window=window, p0=p0)
@@ -560,27 +540,8 @@ def analyse_record(
     arx_oe = refinement
     arx_form, arx_error = _thesis_form_or_error(arx_oe.model)
     rls_form, rls_error = _thesis_form_or_error(rls.model)
-    # The reported model: output error inside the thesis's class (eq. 5.2-5), from the
-    # best of three starts (the refined ARX, the RLS estimate, a generic guess).
     dt = record.sample_interval_s
-    starts = {_start_guess(arx_oe.model), _start_guess(rls.model), (1.0, dt / 4.0, dt)}
-    fits = [
-        validate.refine_integrator_model(
-            x, y, dt, start=st, reference=rls.model, coulomb=coulomb, error="increments"
-        )
-        for st in starts
-    ]
-    # A start can run a time constant to ~0 (a pole at z = 0, no ZOH pre-image): such
-    # fits are dropped; the generic start always leaves at least one candidate in practice.
-    usable = []
-    for fit in fits:
-        try:
-            usable.append((fit, d2c.d2c(fit.model.tf(), integrator=True)))
-        except ValueError:
-            continue
-    if not usable:
-        raise ValueError("no structured output-error fit has a real ZOH pre-image")
-    refinement, continuous = max(usable, key=lambda fc: fc[0].increment_fit_percent)
+    refinement, continuous = _reported_fit(x, y, dt, arx_oe.model, rls.model, coulomb)
     val = validate.validate(refinement.model, x, y)
     form = d2c.thesis_form(continuous)
     model = refinement.model
@@ -591,25 +552,7 @@ def analyse_record(
         x, y, dt, start=start, reference=rls.model, coulomb=coulomb
     )
     position_form, _ = _thesis_form_or_error(position.model)
-    note = (
-        "reported model: output-error fit of k/(s(T3 s+1)(T4 s+1)) (eq. 5.2-5; §5.1 treats "
-        "the zeros as parametric errors) on the sampled increments (the joint's velocity), "
-        f"increment fit {refinement.increment_fit_percent:.2f} %, position fit "
-        f"{refinement.fit_after_percent:.2f} %; fitted on the position output error "
-        "(eq. 4.7-4) the same class gives "
-        + (
-            f"T3 = {position_form.T3:.4g} s, T4 = {position_form.T4:.4g} s"
-            if position_form is not None and position_form.T3 is not None
-            else "no real pair of time constants"
-        )
-        + f" (fit {position.fit_after_percent:.2f} %); the free ARX(3,3,1) output-error "
-        f"model fits {arx_oe.fit_after_percent:.2f} % and "
-        + (
-            f"converts to {arx_form}"
-            if arx_form is not None
-            else f"has no usable ZOH pre-image ({arx_error})"
-        )
-    )
+    note = _conversion_note(refinement, position, position_form, arx_oe, arx_form, arx_error)
     lin = linearised_model(record.twin_parameters)
     k_step = None
     if step_test:
@@ -656,6 +599,79 @@ def analyse_record(
         assessment=assessment,
         fresh_validation=fresh,
         greybox=gb,
+    )
+
+
+def _check_inputs(record: ExperimentRecord, method: str, validation_record) -> None:
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"the record has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
+        )
+    if validation_record is not None and validation_record.joint != record.joint:
+        raise ValueError("the validation record is for another joint")
+
+
+def _record_settings(record: ExperimentRecord) -> ExperimentSettings:
+    """The settings a saved record was taken with."""
+    return ExperimentSettings(
+        joint=record.joint,
+        level_v=record.level_v,
+        clock_s=record.sample_interval_s,
+        samples=max(1, min(4095, record.requested_samples or record.samples)),
+        rotation=record.rotation,
+        output_limit_code=record.output_limit_code,
+        dac_channel=record.dac_channel,
+        identification_gain=record.twin_parameters.get(
+            "identification_gain", DEFAULT_IDENTIFICATION_GAIN
+        ),
+        analog_rate_hz=record.twin_parameters.get("analog_rate_hz"),
+    )
+
+
+def _reported_fit(x, y, dt: float, arx_model, rls_model, coulomb: bool):
+    """The reported model: output error inside the thesis's class (eq. 5.2-5), from the best
+    of three starts (the refined ARX, the RLS estimate, a generic guess)."""
+    starts = {_start_guess(arx_model), _start_guess(rls_model), (1.0, dt / 4.0, dt)}
+    fits = [
+        validate.refine_integrator_model(
+            x, y, dt, start=st, reference=rls_model, coulomb=coulomb, error="increments"
+        )
+        for st in starts
+    ]
+    # A start can run a time constant to ~0 (a pole at z = 0, no ZOH pre-image): such
+    # fits are dropped; the generic start always leaves at least one candidate in practice.
+    usable = []
+    for fit in fits:
+        try:
+            usable.append((fit, d2c.d2c(fit.model.tf(), integrator=True)))
+        except ValueError:
+            continue
+    if not usable:
+        raise ValueError("no structured output-error fit has a real ZOH pre-image")
+    return max(usable, key=lambda fc: fc[0].increment_fit_percent)
+
+
+def _conversion_note(refinement, position, position_form, arx_oe, arx_form, arx_error) -> str:
+    return (
+        "reported model: output-error fit of k/(s(T3 s+1)(T4 s+1)) (eq. 5.2-5; §5.1 treats "
+        "the zeros as parametric errors) on the sampled increments (the joint's velocity), "
+        f"increment fit {refinement.increment_fit_percent:.2f} %, position fit "
+        f"{refinement.fit_after_percent:.2f} %; fitted on the position output error "
+        "(eq. 4.7-4) the same class gives "
+        + (
+            f"T3 = {position_form.T3:.4g} s, T4 = {position_form.T4:.4g} s"
+            if position_form is not None and position_form.T3 is not None
+            else "no real pair of time constants"
+        )
+        + f" (fit {position.fit_after_percent:.2f} %); the free ARX(3,3,1) output-error "
+        f"model fits {arx_oe.fit_after_percent:.2f} % and "
+        + (
+            f"converts to {arx_form}"
+            if arx_form is not None
+            else f"has no usable ZOH pre-image ({arx_error})"
+        )
     )
 
 

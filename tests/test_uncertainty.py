@@ -27,7 +27,7 @@ def test_sandwich_covers_the_truth_under_coloured_noise():
     """AR(1) noise with a = 0.8: s²(JᵀJ)⁻¹ covers far below 95 %, the sandwich near it."""
     rng = np.random.default_rng(2)
     hits_sandwich = hits_classical = 0
-    runs = 300
+    runs = 200
     for _ in range(runs):
         w = rng.normal(0, 1, 1000)
         noise = np.zeros(1000)

@@ -248,13 +248,19 @@ def _check_model(args) -> None:
         check_model_file(args.model)
 
 
-def _from_file(args, bar):
-    """Analyse ``--from``: the record, the model's parameters, an optional second record."""
+def _load_from(args):
+    """``--from``: the record, the model's parameters (or None), an optional second record."""
     from identification.record import load_any
-    from identification.workflow import analyse_record
     from twin.plant import model_joint_parameters
 
+    from identification.workflow import MIN_SAMPLES
+
     record = load_any(args.from_file, args.joint)
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"{args.from_file} has {record.samples} samples; identification needs at least "
+            f"{MIN_SAMPLES}"
+        )
     params = None
     if args.model is not None or not record.twin_parameters:
         from twin.paths import scene_path
@@ -265,6 +271,13 @@ def _from_file(args, bar):
     fresh = None
     if args.validation_record is not None:
         fresh = load_any(args.validation_record, args.joint)
+    return record, params, fresh
+
+
+def _from_file(args, bar, loaded):
+    from identification.workflow import analyse_record
+
+    record, params, fresh = loaded
     return analyse_record(
         record, window=args.window, p0=args.p0, method=args.method,
         validation_record=fresh, model_parameters=params, progress=bar,
@@ -272,15 +285,14 @@ def _from_file(args, bar):
     )  # fmt: skip
 
 
-def _on_twin(args, bar, settings):
+def _on_twin(args, bar, settings, rotation):
     from identification.workflow import identify_joint
     from twin.system import Twin
 
     twin = Twin(model_path=args.model) if args.model is not None else Twin()
     return identify_joint(
         twin, args.joint, settings=settings, window=args.window, p0=args.p0, progress=bar,
-        method=args.method, validation_rotation=_validation_rotation(args, settings),
-        step_test=args.model is None,
+        method=args.method, validation_rotation=rotation, step_test=args.model is None,
     )  # fmt: skip
 
 
@@ -298,13 +310,15 @@ def run(args) -> int:
     for path in (args.record, args.rrd):
         if path is not None and path.exists() and not args.overwrite:
             raise FileExistsError(f"{path} exists; pass --overwrite to replace it")
+    loaded = _load_from(args) if args.from_file is not None else None
+    rotation = _validation_rotation(args, settings) if loaded is None else None
     total = settings.samples + 3
     bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))
     try:
-        if args.from_file is not None:
-            result = _from_file(args, bar)
+        if loaded is not None:
+            result = _from_file(args, bar, loaded)
         else:
-            result = _on_twin(args, bar, settings)
+            result = _on_twin(args, bar, settings, rotation)
     finally:
         bar.close()
     if args.record is not None:

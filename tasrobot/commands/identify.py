@@ -251,9 +251,8 @@ def _check_model(args) -> None:
 def _load_from(args):
     """``--from``: the record, the model's parameters (or None), an optional second record."""
     from identification.record import load_any
-    from twin.plant import model_joint_parameters
-
     from identification.workflow import MIN_SAMPLES
+    from twin.plant import model_joint_parameters
 
     record = load_any(args.from_file, args.joint)
     if record.samples < MIN_SAMPLES:

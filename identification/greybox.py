@@ -17,7 +17,12 @@ batched rollout. Started from the black-box model's J, b, L (:func:`start_from_l
 and the model's F_c. Known limit: viscous damping and the Coulomb level trade against
 each other (both take drive from a moving joint), and a start well off on both lands in
 a local minimum (twin body, 1200 samples, start J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V:
-b +34 %, F_c −46 %, complex poles, fit 99.24 % against 99.70 % from the black-box start).
+b +34 %, F_c −46 %, complex poles, fit 99.24 % against 99.70 % from the black-box start);
+from the black-box start itself 4 of 24 PRBS rotations on the altered bodies of
+:mod:`identification.coverage` landed in one too (T3 −21 … −38 %), all four with failed
+residual tests and no good fit failing them. So the workflow refits from the model's own
+values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
+fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
@@ -57,6 +62,7 @@ __all__ = [
     "GreyboxResult",
     "PARAMETER_NAMES",
     "fit_greybox",
+    "fit_greybox_restarting",
     "grey_values",
     "physical_linear",
     "start_from_linear",
@@ -132,6 +138,12 @@ class GreyboxResult:
     simulated: np.ndarray
     evaluations: int
     wall_s: float
+    cost: float = float("nan")
+    start_name: str = "given"
+
+    @property
+    def residuals_white(self) -> bool:
+        return self.residuals.autocorrelation_ok and self.residuals.cross_correlation_ok
 
     def to_dict(self) -> dict:
         """The ``greybox`` block of ``tasrobot identify --json``."""
@@ -142,6 +154,7 @@ class GreyboxResult:
             },
             "linear": {"k": self.linear_k, "T3": self.linear_T3, "T4": self.linear_T4},
             "fit_percent": self.fit_percent,
+            "start": self.start_name,
             "uncertainty": None
             if self.linear_uncertainty is None
             else self.linear_uncertainty.to_dict(),
@@ -269,4 +282,24 @@ def fit_greybox(
         simulated=sim + y[0],
         evaluations=prob.evaluations,
         wall_s=time.perf_counter() - t0,
+        cost=float(sol.cost),
     )
+
+
+def fit_greybox_restarting(
+    record: ExperimentRecord, start: JointParameters, *, start_values: GreyboxValues | None
+) -> GreyboxResult:
+    """:func:`fit_greybox` from ``start_values`` (the black-box's J, b, L); if its residual
+    tests fail, again from the model's own values (``start``), keeping the lower cost.
+
+    Evidence: over 24 PRBS rotations on three altered bodies the black-box start landed
+    4 times in a local minimum (T3 −21 … −38 %), each time with failed residual tests, and
+    never with passed ones (module docstring).
+    """
+    first = fit_greybox(record, start, start_values=start_values)
+    first = replace(first, start_name="black-box" if start_values is not None else "model")
+    if first.residuals_white or start_values is None:
+        return first
+    second = replace(fit_greybox(record, start), start_name="model")
+    best = min((first, second), key=lambda g: g.cost)
+    return replace(best, wall_s=first.wall_s + second.wall_s)

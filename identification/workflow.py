@@ -676,7 +676,9 @@ def _conversion_note(refinement, position, position_form, arx_oe, arx_form, arx_
 
 
 def _run_greybox(record: ExperimentRecord, model_parameters, start, form: d2c.ThesisForm):
-    """The grey-box fit, started from the black-box model's J, b, L unless told."""
+    """The grey-box fit, started from the black-box model's J, b, L unless told; when its
+    residual tests fail, fitted again from the model's own values and the better kept
+    (:func:`identification.greybox.fit_greybox_restarting`)."""
     from twin.plant import JointParameters
 
     from . import greybox
@@ -684,7 +686,7 @@ def _run_greybox(record: ExperimentRecord, model_parameters, start, form: d2c.Th
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
     if start is None and form.T3 is not None:
         start = greybox.start_from_linear(params, form.k, form.T3, form.T4)
-    return greybox.fit_greybox(record, params, start_values=start)
+    return greybox.fit_greybox_restarting(record, params, start_values=start)
 
 
 def _fresh_validation(

@@ -59,3 +59,23 @@ def test_too_short_or_wrong_joint_records_are_refused(params):
     other = ExperimentRecord("elbow", np.ones(100), np.zeros(100), 20000, 1, 0.5)
     with pytest.raises(ValueError, match="not 'elbow'"):
         fit_greybox(other, params)
+
+
+@pytest.mark.slow
+def test_a_start_in_the_wrong_valley_is_caught_by_the_residual_tests_and_refitted():
+    """From J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V the fit lands in a local minimum with
+    complex poles; its residual tests fail, and the refit from the model's values wins."""
+    from identification.greybox import fit_greybox_restarting
+    from twin.plant import GreyboxValues
+
+    rec = run_experiment(Twin(), thesis_settings("body", samples=1200))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    bad = GreyboxValues(
+        p.inertia_kg_m2 * 1.1, p.damping_nms_per_rad * 1.25, p.inductance_h * 0.9, 0.2
+    )
+    first = fit_greybox(rec, p, start_values=bad, max_evaluations=20)
+    assert not first.residuals_white
+    g = fit_greybox_restarting(rec, p, start_values=bad)
+    assert g.start_name == "model" and g.residuals_white
+    truth = linear_model_fd(None, "body")
+    assert g.linear_T3 == pytest.approx(truth.T3, rel=0.05)

@@ -394,7 +394,6 @@ class IdentificationResult:
             "record": self.record.to_dict(),
             "wall_s": self.wall_s,
             "simulated_s": self.simulated_s,
-            "method": self.method,
             "uncertainty": None
             if self.assessment is None
             else self.assessment.uncertainty.to_dict(),

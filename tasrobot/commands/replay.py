@@ -22,7 +22,6 @@ import math
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
-from twin.files import claim
 
 __all__ = ["register", "run"]
 
@@ -93,6 +92,7 @@ def _replay_live(args, job, rrd_target, bar):
 
 def run(args) -> int:
     from controllers.replay import load_job
+    from twin.files import claim
 
     if not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")

@@ -7,7 +7,7 @@
   :func:`controllers.programs.stream_segment`: read the clock, evaluate three segment
   polynomials, send POSITN) against a host that only keeps the clock, so the figure is
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
-  8088/8087 managed one set per 549 µs, about 1,800/s, §6.5).
+  8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
   physics, host costs): simulated seconds per wall second, beside bare MuJoCo's
   ``mj_step`` on the same model for the same simulated time, and the command sets per

@@ -27,7 +27,7 @@ from controllers.gain import GainReport, gain_report
 from controllers.lag import design_lag
 from controllers.loop_sim import THESIS_SIM, StepCharacteristics, StepResponse, simulate_step
 from controllers.plants import (
-    JOINTS,
+    DC_JOINTS,
     JointData,
     joint_from_identified,
     thesis_joint,
@@ -147,8 +147,8 @@ def design(
     runs the step is not disturbed), with ``identification_samples`` PRBS samples (default:
     the thesis's experiment).
     """
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     if plant not in ("thesis", "identified"):
         raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
     if lag is not None and target_pm_deg is not None:
@@ -235,7 +235,7 @@ def demo_stage(
     summary dict.
     """
     summary: dict[str, Any] = {}
-    for i, name in enumerate(JOINTS):
+    for i, name in enumerate(DC_JOINTS):
         jd = thesis_joint(name)
         note = "thesis"
         if identified is not None and name in identified:
@@ -282,5 +282,5 @@ def demo_stage(
                 if tr.qpos is not None and tr.qpos_times is not None:
                     recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos)
         if progress is not None:
-            progress((i + 1) / len(JOINTS))
+            progress((i + 1) / len(DC_JOINTS))
     return summary

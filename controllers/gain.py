@@ -6,14 +6,13 @@ Steady-state errors in degrees at amplifier gain A, with Kb the feedback constan
     ε2 = D / (A Kb)        dead-space voltage                   (5.4-1)
     ε  = ε1 + ε2           total maximum error                  (§5.5, Table 5.5-1)
 
-The worst disturbance of the two step directions is used (Table 5.3-1: |Vd| = 2.98 V
-shoulder, 2.26 V elbow), which reproduces §5.3's minimum gains 13 and 10 and Table 5.5-1's
-0.19° columns.  Minimum gains are rounded *up* to the next integer (a smaller gain would
-exceed the tolerance).
+The worst disturbance of the two step directions of Table 5.3-1 is used, which reproduces
+§5.3's minimum gains 13 and 10 and Table 5.5-1's 0.19° columns. Minimum gains are rounded
+*up* to the next integer (a smaller gain would exceed the tolerance).
 
 Where the thesis's printed numbers differ from the computation, :class:`GainReport` carries
-both: Table 5.4-1 prints Kb = 0.07274 V/deg for the body (20/270 = 0.07407) and minimum gains
-18 for shoulder and elbow (8.0 V / (0.22222 V/deg · 1°) = 36).
+both: Table 5.4-1's printed Kb for the body is not 20/270 (docs/thesis-notes.md#kb-body) and its
+minimum gains 18 for shoulder and elbow should read 36 (docs/thesis-notes.md#min-gain-36).
 """
 
 from __future__ import annotations

@@ -4,37 +4,31 @@ Everything in this module is *the thesis's* data, kept in one place and labelled
 a way to build the same record from an identified model. Nothing here is computed from the
 twin; :func:`joint_from_identified` takes numbers from an identification result.
 
-Contents (thesis references):
+Contents (thesis references; the numbers themselves are in :mod:`thesis`):
 
 * Plants (eqs 5.2-9..5.2-11), armature voltage -> pot voltage::
 
       G(s) = k / (s (Ta s + 1)(Tb s + 1))
 
-  body k = 0.185, Ta = 0.02145, Tb = 0.05192; shoulder 0.658, 0.02893, 0.03867;
-  elbow 0.956, 0.01038, 0.07682.
 * Amplifier saturation, Table 5.2-2 (+Q / -Q), and the per-direction velocity constants
   estimated from the step tests (Table 5.2-2, columns "from +ve step", "from -ve step",
   "average") with the linear-portion slopes of Table 5.2-1.
-* Dead-space voltage D, Table 5.4-1 (4.6 / 8.0 / 8.0 V), and the feedback constant
-  Kb = 20 V over the range of motion (270 / 90 / 90 degrees).  The thesis prints 0.07274 V/deg
-  for the body; 20/270 = 0.07407 (facts digest: typo).  :attr:`JointData.kb_v_per_deg` is
-  computed from the total feedback voltage and range; the printed value is kept beside it as
-  :attr:`JointData.kb_printed_v_per_deg`.
-* Disturbance voltage Vd, Table 5.3-1 (shoulder -1.73 V for a +5 V step, -2.98 V for -5 V;
-  elbow -0.34 / -2.26 V; body 0 V: its axis is vertical).
-* Amplifier gains A, Table 5.5-1 (124 / 70 / 54).
-* Lag networks, Table 5.5-4: Gc(s) = (T1 s + 1)/(T2 s + 1) with (T1, T2) = (0.47, 1),
-  (1, 2.2), (0.47, 1.5).  The circuit (eq 3.1a-2) is -(s R C1 + 1)/(s R C2 + 1); the sign
-  inversion is absorbed by the loop wiring, so the models here use the non-inverting form.
+* Dead-space voltage D, Table 5.4-1, and the feedback constant Kb = 20 V over the range of
+  motion. :attr:`JointData.kb_v_per_deg` is computed from the total feedback voltage and
+  range; the printed value (wrong for the body, docs/thesis-notes.md#kb-body) is kept
+  beside it as :attr:`JointData.kb_printed_v_per_deg`.
+* Disturbance voltage Vd, Table 5.3-1 (the body's axis is vertical: 0 V).
+* Amplifier gains A, Table 5.5-1.
+* Lag networks, Table 5.5-4: Gc(s) = (T1 s + 1)/(T2 s + 1). The circuit (eq 3.1a-2) is
+  -(s R C1 + 1)/(s R C2 + 1); the sign inversion is absorbed by the loop wiring, so the
+  models here use the non-inverting form.
 * §5.6: the body's pulse transfer functions at minimum and maximum inertia (eqs 5.6-1, 5.6-2),
-  identified with the same technique as ch. 4 (sample time 0.05 s, §4.7).
+  identified with the same technique as ch. 4 (sample time of §4.7).
 
 Decision (§5.6 plant scale): the §5.6 pulse transfer functions come from open-loop
 identification, like 4.7-1, whose velocity constant is about 16 times the step-test value
-(facts digest: the identification drove the motor through an amplifier gain of ~16).  The
-§5.6 models are therefore scaled by 1/16 (:data:`IDENTIFICATION_GAIN`) before they are used
-as armature-voltage plants.  Evidence: 4.7-1 with T = 0.05 s has k = 2.961 s^-1 and
-2.961/16 = 0.1851, the body's step-test constant 0.185.
+(docs/thesis-notes.md#identification-gain-16). The §5.6 models are therefore scaled by
+1/16 (:data:`IDENTIFICATION_GAIN`) before they are used as armature-voltage plants.
 """
 
 from __future__ import annotations
@@ -45,10 +39,11 @@ from typing import Any
 import control
 import numpy as np
 
-from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+import thesis
+from thesis import DC_JOINTS
 
 __all__ = [
-    "JOINTS",
+    "DC_JOINTS",
     "IDENTIFICATION_GAIN",
     "SECTION_5_6_SAMPLE_TIME_S",
     "JointData",
@@ -67,13 +62,12 @@ __all__ = [
     "thesis_table_5_2_1_slopes",
 ]
 
-JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
-
-#: Amplifier gain of the open-loop identification experiments (facts digest inference, §4.2).
-IDENTIFICATION_GAIN: float = DEFAULT_IDENTIFICATION_GAIN
+#: Amplifier gain of the open-loop identification experiments (an inference, §4.2,
+#: docs/thesis-notes.md#identification-gain-16).
+IDENTIFICATION_GAIN: float = thesis.IDENTIFICATION_GAIN
 
 #: Sample time of the body identification experiments (§4.7, reused for §5.6).
-SECTION_5_6_SAMPLE_TIME_S: float = 0.05
+SECTION_5_6_SAMPLE_TIME_S: float = thesis.SECTION_5_6_SAMPLE_TIME_S
 
 
 @dataclass(frozen=True)
@@ -148,64 +142,34 @@ class JointData:
         return d
 
 
-_THESIS: dict[str, JointData] = {
-    "body": JointData(
-        name="body",
-        k=0.185,
-        ta_s=0.02145,
-        tb_s=0.05192,
-        sat_pos_v=12.00,
-        sat_neg_v=-12.25,
-        deadspace_v=4.6,
-        vd_pos_v=0.0,
-        vd_neg_v=0.0,
-        feedback_v=20.0,
-        range_deg=270.0,
-        kb_printed_v_per_deg=0.07274,
-        gain=124.0,
-        t1_s=0.47,
-        t2_s=1.0,
-    ),
-    "shoulder": JointData(
-        name="shoulder",
-        k=0.658,
-        ta_s=0.02893,
-        tb_s=0.03867,
-        sat_pos_v=12.30,
-        sat_neg_v=-12.50,
-        deadspace_v=8.0,
-        vd_pos_v=-1.73,
-        vd_neg_v=-2.98,
-        feedback_v=20.0,
-        range_deg=90.0,
-        kb_printed_v_per_deg=0.22222,
-        gain=70.0,
-        t1_s=1.0,
-        t2_s=2.2,
-    ),
-    "elbow": JointData(
-        name="elbow",
-        k=0.956,
-        ta_s=0.01038,
-        tb_s=0.07682,
-        sat_pos_v=11.75,
-        sat_neg_v=-12.80,
-        deadspace_v=8.0,
-        vd_pos_v=-0.34,
-        vd_neg_v=-2.26,
-        feedback_v=20.0,
-        range_deg=90.0,
-        kb_printed_v_per_deg=0.22222,
-        gain=54.0,
-        t1_s=0.47,
-        t2_s=1.5,
-    ),
-}
+def _thesis_joint_data(joint: str) -> JointData:
+    plant, sat = thesis.PLANTS[joint], thesis.SATURATION_V[joint]
+    vd, ds, lag = thesis.DISTURBANCE_V[joint], thesis.DEAD_SPACE[joint], thesis.LAG_NETWORKS[joint]
+    return JointData(
+        name=joint,
+        k=plant.k,
+        ta_s=plant.t3_s,
+        tb_s=plant.t4_s,
+        sat_pos_v=sat.pos_v,
+        sat_neg_v=-sat.neg_v,
+        deadspace_v=ds.deadspace_v,
+        vd_pos_v=vd.pos_v,
+        vd_neg_v=vd.neg_v,
+        feedback_v=ds.feedback_v,
+        range_deg=ds.range_deg,
+        kb_printed_v_per_deg=ds.kb_printed_v_per_deg,
+        gain=thesis.AMPLIFIER_GAIN[joint],
+        t1_s=lag.t1_s,
+        t2_s=lag.t2_s,
+    )
+
+
+_THESIS: dict[str, JointData] = {j: _thesis_joint_data(j) for j in DC_JOINTS}
 
 
 def _check_joint(joint: str) -> str:
     if joint not in _THESIS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     return joint
 
 
@@ -270,112 +234,61 @@ def joint_from_identified(
     return out
 
 
-# §5.6, eqs 5.6-1 and 5.6-2: (numerator, denominator) in descending powers of z, T = 0.05 s.
-_BODY_INERTIA_Z: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
-    "min": ((0.0419657, 0.03937502, 0.0131784), (1.0, -1.387503, 0.3520289, 0.03551182)),
-    "max": ((0.01868824, 0.05040691, 0.03426383), (1.0, -1.458098, 0.5169129, -0.05875563)),
-}
-
-
 def body_inertia_pulse_tf(which: str, *, scaled: bool = True) -> control.TransferFunction:
     """The body's §5.6 pulse transfer function at ``which`` = "min" or "max" inertia.
 
     With ``scaled`` (default) the identification amplifier gain is divided out (see the module
     docstring), giving an armature-voltage -> pot-voltage plant comparable with eq 5.2-9.
     """
-    if which not in _BODY_INERTIA_Z:
+    if which not in thesis.EQ_5_6_BODY_INERTIA:
         raise ValueError(f"which must be 'min' or 'max', got {which!r}")
-    num, den = _BODY_INERTIA_Z[which]
+    z = thesis.EQ_5_6_BODY_INERTIA[which]
     scale = 1.0 / IDENTIFICATION_GAIN if scaled else 1.0
-    return control.tf(np.asarray(num) * scale, den, SECTION_5_6_SAMPLE_TIME_S)
+    return control.tf(np.asarray(z.num) * scale, list(z.den), SECTION_5_6_SAMPLE_TIME_S)
 
 
 # ---------------------------------------------------------------- reference tables (thesis's)
 
 
+def _table(rows) -> dict[str, dict]:
+    return {j: asdict(row) for j, row in rows.items()}
+
+
 def thesis_table_5_5_5() -> dict[str, dict[str, float]]:
     """Table 5.5-5, the thesis's simulated compensated +5 V steps (°/s, °/s², %, s)."""
-    return {
-        "body": dict(
-            acceleration_deg_s2=155, retardation_deg_s2=237, peak_velocity_deg_s=28.6,
-            overshoot_pct=2.8, rise_time_s=2.9, oscillation_time_s=1.0,
-        ),
-        "shoulder": dict(
-            acceleration_deg_s2=180, retardation_deg_s2=319, peak_velocity_deg_s=21.8,
-            overshoot_pct=3.9, rise_time_s=1.3, oscillation_time_s=2.1,
-        ),
-        "elbow": dict(
-            acceleration_deg_s2=155, retardation_deg_s2=311, peak_velocity_deg_s=27.8,
-            overshoot_pct=9.7, rise_time_s=1.0, oscillation_time_s=3.1,
-        ),
-    }  # fmt: skip
+    return _table(thesis.TABLE_5_5_5)
 
 
 def thesis_table_5_5_6() -> dict[str, dict[str, float]]:
     """Table 5.5-6, the thesis's measured compensated steps."""
-    return {
-        "body": dict(overshoot_pct=-1.0, rise_time_s=2.5, oscillation_time_s=1.5),
-        "shoulder": dict(overshoot_pct=3.4, rise_time_s=1.3, oscillation_time_s=0.4),
-        "elbow": dict(overshoot_pct=1.7, rise_time_s=2.0, oscillation_time_s=1.3),
-    }
+    return _table(thesis.TABLE_5_5_6)
 
 
 def thesis_table_5_5_3() -> dict[str, dict[str, float]]:
     """Table 5.5-3, the thesis's simulated uncompensated +5 V steps (">" entries as bounds)."""
-    return {
-        "body": dict(
-            acceleration_deg_s2=311, retardation_deg_s2=311, peak_velocity_deg_s=30,
-            overshoot_pct=1.1, rise_time_s=2.4, oscillation_time_s=0.5,
-        ),
-        "shoulder": dict(
-            acceleration_deg_s2=573, retardation_deg_s2=675, peak_velocity_deg_s=32,
-            overshoot_pct=3.8, rise_time_s=0.8, oscillation_time_s=4.2,
-        ),
-        "elbow": dict(
-            acceleration_deg_s2=675, retardation_deg_s2=675, peak_velocity_deg_s=49,
-            overshoot_pct=5.8, rise_time_s=0.5, oscillation_time_s=4.5,
-        ),
-    }  # fmt: skip
+    return _table(thesis.TABLE_5_5_3)
 
 
 def thesis_table_5_5_2() -> dict[str, dict[str, float | None]]:
     """Table 5.5-2, uncompensated margins read by the thesis (shoulder: "unstable", None)."""
-    return {
-        "body": dict(phase_margin_deg=19.0, gain_margin_db=6.0),
-        "shoulder": dict(phase_margin_deg=None, gain_margin_db=None),
-        "elbow": dict(phase_margin_deg=14.0, gain_margin_db=5.0),
-    }
+    return _table(thesis.TABLE_5_5_2_MARGINS)
 
 
 def thesis_table_5_5_4_margins() -> dict[str, dict[str, float]]:
     """Table 5.5-4, compensated margins read by the thesis."""
-    return {
-        "body": dict(phase_margin_deg=44.0, gain_margin_db=12.0),
-        "shoulder": dict(phase_margin_deg=22.0, gain_margin_db=5.0),
-        "elbow": dict(phase_margin_deg=30.0, gain_margin_db=15.0),
-    }
+    return _table(thesis.TABLE_5_5_4_MARGINS)
 
 
 def thesis_table_5_5_1() -> dict[str, dict[str, float]]:
     """Table 5.5-1, the printed steady-state errors in degrees at the chosen gains."""
-    return {
-        "body": dict(deadspace_error_deg=0.50, disturbance_error_deg=0.0, total_error_deg=0.50),
-        "shoulder": dict(
-            deadspace_error_deg=0.51, disturbance_error_deg=0.19, total_error_deg=0.70
-        ),
-        "elbow": dict(deadspace_error_deg=0.67, disturbance_error_deg=0.19, total_error_deg=0.86),
-    }
+    return _table(thesis.TABLE_5_5_1_ERRORS_DEG)
 
 
 def thesis_table_5_4_1_min_gain() -> dict[str, float]:
-    """Table 5.4-1's printed minimum gains for 1 degree (facts: 36 is right for shoulder/elbow)."""
-    return {"body": 62.0, "shoulder": 18.0, "elbow": 18.0}
+    """Table 5.4-1's printed minimum gains for 1 degree (docs/thesis-notes.md#min-gain-36)."""
+    return dict(thesis.TABLE_5_4_1_MIN_GAIN)
 
 
 def thesis_table_5_2_1_slopes() -> dict[str, dict[str, float]]:
     """Table 5.2-1 linear-portion slopes (V/s) and Table 5.2-2 per-direction k estimates."""
-    return {
-        "body": dict(slope_pos=2.2, slope_neg=-2.3, k_pos=0.183, k_neg=0.187, k_avg=0.185),
-        "shoulder": dict(slope_pos=8.0, slope_neg=-8.3, k_pos=0.650, k_neg=0.665, k_avg=0.658),
-        "elbow": dict(slope_pos=11.0, slope_neg=-12.5, k_pos=0.936, k_neg=0.976, k_avg=0.956),
-    }
+    return _table(thesis.TABLE_5_2_1_2_SLOPES)

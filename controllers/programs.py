@@ -22,7 +22,7 @@ Programs and the listing details they keep:
   never overwritten unless the console consents.
 * :func:`learn` - SELFADJ to the teach arm, then the loop: ESC ends; sample the five
   teach pots (ADSWST, 1 kHz clock STTIMEB(2000)), convert the wrist pots to step codes
-  ``NINT((WPPOT+1242)/10.23724)``, ``NINT((WRPOT+1856)/8.06333)`` clamped at 0 and
+  eqs 7.2b-1/7.2b-2 as the listing computes them (:mod:`thesis`), clamped at 0 and
   changed only when they move by 2 or more (the ±1 dead-band), DISTAT GRIP and MEM,
   ARMOUT; GRIP with the gripper closed opens it for as long as the switch is held
   (DIGOUT(1,5)) and records the pot reading, GRIP with it open closes it (DIGOUT(2,5)
@@ -92,6 +92,7 @@ from pathlib import Path
 
 import numpy as np
 
+import thesis
 from controllers.jobfile import Job, append_learn_record, format_learn_record
 from controllers.trajectory import SMOOTH_LIMITS, Limits, plan_section
 from twin.files import TargetExistsError, check_output_path, claim, write_text
@@ -187,8 +188,9 @@ class Console:
 
 def wrist_codes(pitch_pot: int, roll_pot: int) -> tuple[int, int]:
     """Teach-arm wrist pot codes to step codes (7.2b-1/2 as in LEARN/SELFADJ), clamped at 0."""
-    p = _nint((pitch_pot + 1242) / 10.23724)
-    r = _nint((roll_pot + 1856) / 8.06333)
+    pitch, roll = thesis.EQ_7_2B_1_PITCH, thesis.EQ_7_2B_2_ROLL
+    p = _nint((pitch_pot + pitch.offset_codes) / pitch.codes_per_step)
+    r = _nint((roll_pot + roll.offset_codes) / roll.codes_per_step)
     return max(p, 0), max(r, 0)
 
 

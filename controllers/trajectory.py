@@ -53,6 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import thesis
+
 __all__ = [
     "Limits",
     "SMOOTH_LIMITS",
@@ -112,11 +114,11 @@ class Limits:
 #: The limits set in SMOOTH and SELFADJ (App. B), body/shoulder/elbow, in joint codes/s
 #: and codes/s^2; the wrist rate 20 steps/s of SMOOTH's time constraint.
 SMOOTH_LIMITS = Limits(
-    v_max=(574.0, 1140.0, 1200.0),
-    v_min=(-574.0, -3280.0, -1800.0),
-    a_max=(2332.0, 8497.0, 7596.0),
-    a_min=(-2332.0, -11015.0, -7452.0),
-    wrist_steps_per_s=20.0,
+    v_max=thesis.SMOOTH_LIMITS.v_max,
+    v_min=thesis.SMOOTH_LIMITS.v_min,
+    a_max=thesis.SMOOTH_LIMITS.a_max,
+    a_min=thesis.SMOOTH_LIMITS.a_min,
+    wrist_steps_per_s=thesis.SMOOTH_LIMITS.wrist_steps_per_s,
 )
 
 _SQRT3 = np.sqrt(3.0)

@@ -22,9 +22,10 @@ Decisions:
   so the 0.05 s of §4.7 is realised as CLOCK × INTVAL with the smallest INTVAL that makes
   CLOCK an integer within 1,000..32,767 µs (0.05 s → 25,000 µs × 2; 0.02 s → 20,000 × 1).
 * Thesis settings (§4.7): 0.5 V for every joint; 0.05 s for body and shoulder; 0.02 s for
-  the elbow, as the text states (facts item 7: the printed 4.7-5c follows from 4.7-3 only
-  with T = 0.05 s; on the twin the record's own interval is always used for conversion).
-  Sample counts: 4095, 3133, 1426 (the records the thesis kept).
+  the elbow, as the text states (docs/thesis-notes.md#elbow-clock: the printed 4.7-5c follows
+  from 4.7-3 only with T = 0.05 s; on the twin the record's own interval is always used for
+  conversion). Sample counts: those of the records the thesis kept
+  (``thesis.SECTION_4_7_SETTINGS``).
 * The default output limit is 1843 codes (9 V of the ±10 V pot span) so the joint stops
   short of its end stops. SYSID2 polled continuously; here the host waits one sample
   interval between polls and checks every new sample, so a stop is at most one sample
@@ -54,6 +55,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+import thesis
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 
 from .prbs import PERIOD, prbs_codes
@@ -72,13 +74,11 @@ __all__ = [
 ]
 
 JOINTS = ("body", "shoulder", "elbow")
-#: Arm pot ADC channels of the DC joints (facts digest channel map).
+#: Arm pot ADC channels of the DC joints (the listings' channel map, App. B).
 ARM_POT_CHANNELS = {"body": 6, "shoulder": 7, "elbow": 8}
 #: §4.7 settings per joint: (level V, clock period s, samples).
 THESIS_SETTINGS = {
-    "body": (0.5, 0.05, 4095),
-    "shoulder": (0.5, 0.05, 3133),
-    "elbow": (0.5, 0.02, 1426),
+    j: (s.level_v, s.clock_s, s.samples) for j, s in thesis.SECTION_4_7_SETTINGS.items()
 }
 DEFAULT_OUTPUT_LIMIT_CODE = 1843
 CLOCK_MIN_US = 1000

@@ -54,7 +54,7 @@ roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`
 ``k_linear·(1 − V_f/V)``. The step test drives with the saturation ``Q`` (≈12 V) and the
 PRBS with ``G_id·V1`` (8 V at 0.5 V), and each gives its own ``V_f``; both are reported.
 A level whose ``G_id·V1`` exceeds the amplifier's saturation (the analog board clips the
-drive, e.g. 1 V → 16 V against the elbow's 11.75 V) is flagged in the note with the
+drive, e.g. 1 V → 16 V against the elbow's saturation) is flagged in the note with the
 largest linear level, and ``V_f`` is then taken against the clipped armature voltage.
 
 :func:`identify_joints` runs the three joints, in two worker processes by default (the
@@ -71,6 +71,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+import thesis
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
 
@@ -93,13 +94,10 @@ __all__ = [
 ]
 
 #: Eqs 4.7-1..3: numerator (z², z, 1) and poles of G(z), the thesis's reference only.
-THESIS_DISCRETE = {
-    "body": ([0.02507851, 0.03633119, 0.02122747], [0.9999464, 0.0972323, 0.3817543]),
-    "shoulder": ([0.08505298, 0.15495700, 0.08702245], [0.9998622, 0.2744630, 0.1776742]),
-    "elbow": ([0.12504890, 0.17420570, 0.05432743], [0.9990688, 0.5215821, 0.0080810]),
-}
-#: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c (facts item 7).
-THESIS_DT_S = 0.05
+THESIS_DISCRETE = {j: (list(m.num), list(m.poles)) for j, m in thesis.EQ_4_7_DISCRETE.items()}
+#: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c
+#: (docs/thesis-notes.md#elbow-clock).
+THESIS_DT_S = thesis.EQ_4_7_CONVERSION_DT_S
 
 Progress = Callable[[float, float], None]
 

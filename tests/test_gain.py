@@ -8,10 +8,10 @@ from controllers.gain import (
     gain_report,
     minimum_gain,
 )
-from controllers.plants import JOINTS, thesis_joint, thesis_table_5_5_1
+from controllers.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_1
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 def test_table_5_5_1_errors_reproduce(name):
     ref = thesis_table_5_5_1()[name]
     r = gain_report(thesis_joint(name))
@@ -51,7 +51,7 @@ def test_error_scales_inversely_with_gain():
 
 
 def test_min_gain_meets_tolerance_and_one_less_does_not():
-    for name in JOINTS:
+    for name in DC_JOINTS:
         j = thesis_joint(name)
         a = minimum_gain(j, 0.5)
         tot = deadspace_error_deg(j, a) + disturbance_error_deg(j, a)

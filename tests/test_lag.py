@@ -4,10 +4,10 @@ import control
 import pytest
 
 from controllers.lag import design_lag, evaluate_lag
-from controllers.plants import JOINTS, thesis_joint
+from controllers.plants import DC_JOINTS, thesis_joint
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 @pytest.mark.parametrize("target", [35.0, 45.0, 60.0])
 @pytest.mark.parametrize("zero_ratio", [4.0, 10.0])
 def test_design_meets_target_pm(name, target, zero_ratio):

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from controllers.loop_sim import LoopOptions, characterise, simulate_step
-from controllers.plants import JOINTS, thesis_joint, thesis_table_5_5_5
+from controllers.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_5
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 def test_table_5_5_5_reproduced(name):
     ref = thesis_table_5_5_5()[name]
     ch = simulate_step(thesis_joint(name), 5.0, duration_s=8.0).characteristics
@@ -35,7 +35,7 @@ def test_saturation_after_lag_does_not_reproduce():
     assert ch.overshoot_pct > 15.0
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_velocity_constant_from_saturated_ramp(name, sign):
     # Table 5.2-2: k = slope/Q, from an uncompensated step without gravity (axis vertical)
@@ -71,7 +71,7 @@ def test_linear_lag_loop_matches_python_control():
 
 def test_deadspace_steady_state_within_bound():
     # eq 5.4-1: the threshold leaves at most D/(A Kb) degrees of error
-    for name in JOINTS:
+    for name in DC_JOINTS:
         j = thesis_joint(name)
         ch = simulate_step(
             j, 5.0, duration_s=20.0, options=LoopOptions(deadspace=True, disturbance=False)
@@ -147,7 +147,7 @@ def test_characterise_smoothed_derivatives_of_quantised_data():
     assert ch.peak_velocity_deg_s == pytest.approx(10.0, rel=0.05)
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 def test_characterise_sampled_like_the_twin(name):
     # the model's step sampled as the twin's host sees it (5 ms, 12-bit codes)
     j = thesis_joint(name)

@@ -6,7 +6,7 @@ import pytest
 
 from controllers import plants
 from controllers.plants import (
-    JOINTS,
+    DC_JOINTS,
     body_inertia_pulse_tf,
     joint_from_identified,
     lag_tf,
@@ -37,7 +37,7 @@ def test_body_kb_is_20_over_270_not_printed():
     assert j.kb_printed_v_per_deg == 0.07274
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 def test_plant_tf_matches_poles_and_velocity_constant(name):
     j = thesis_joint(name)
     g = j.plant()

@@ -4,8 +4,8 @@ Blocks and ports (per DC joint, :class:`ServoChannel`)
 -------------------------------------------------------
 Inputs: reference voltage ``r`` (the joint DAC, §3.3b) and the joint pot voltage ``c``.
 Output: the armature voltage ``v_a`` to the joint motor. Stages, in the order that
-reproduces Table 5.5-5 (facts digest; eq. 5.2-2 and Fig. 5.2-1 put the saturation at the
-amplifier)::
+reproduces Table 5.5-5 (docs/thesis-notes.md#saturation-before-lag; eq. 5.2-2 and Fig. 5.2-1
+put the saturation at the amplifier)::
 
     e = r - c                                   (5.2-1)
     u = clip(A·e, -Q_neg, +Q_pos)               (5.2-2)  instrumentation amp + saturation
@@ -13,9 +13,8 @@ amplifier)::
                                                            of 3.1a-1 and 3.1a-2 cancel)
     v_a = clip(w, -Q_neg, +Q_pos)               type-165 power stage, unity gain
 
-Defaults: A = 124 / 70 / 54 (Table 5.5-1); Q = +12.00/-12.25, +12.30/-12.50,
-+11.75/-12.80 V (Table 5.2-2); (T1, T2) = (0.47, 1), (1, 2.2), (0.47, 1.5) s (Table 5.5-4).
-All are settable, like changing components on the board. Because |Gc| <= 1 with a
+Defaults, read from :mod:`thesis`: A of Table 5.5-1, Q of Table 5.2-2, (T1, T2) of Table
+5.5-4. All are settable, like changing components on the board. Because |Gc| <= 1 with a
 monotone step response for T1 <= T2, the final clip only acts for a lead network.
 
 Discretisation: the board is evaluated at its own rate ``1/h`` by the scheduler, which
@@ -26,18 +25,19 @@ not bilinear): writing ``Gc = T1/T2 + (1 - T1/T2)/(T2·s + 1)`` with state ``x``
 (1 - T1/T2)·x[k]``.
 
 Identification mode (§4.2, §4.5): the feedback path is opened and the lag network
-bypassed; the drive comes from a Lab Master DAC channel through a settable gain (default
-16) into the saturating power stage, ``v_a = clip(G_id·v_dac, -Q_neg, +Q_pos)``. The gain
-16 is the facts digest's inference: the ZOH-correct gains of the identified models
-(2.961, 10.96, 14.90 s⁻¹) are about 16× the step-test velocity constants.
+bypassed; the drive comes from a Lab Master DAC channel through a settable gain G_id
+into the saturating power stage, ``v_a = clip(G_id·v_dac, -Q_neg, +Q_pos)``. The default
+G_id = 16 is an inference (docs/thesis-notes.md#identification-gain-16): the ZOH-correct
+gains of the identified models are about 16× the step-test velocity constants.
 
 Gripper drive (§3.1b, Table 3.1b-1): the 2-bit register drives the gripper motor through
 two gain-10 amplifiers pulled to the rails, so the motor sees ``+V_rail``, ``-V_rail`` or
-nothing. Facts item 2 decided by the listings: value 1 (BIT0) opens and value 2 (BIT1)
-closes, because GOPEN writes 1 and GCLOSE writes 2, LEARN opens with ``DIGOUT(1,5)`` and
-closes with ``DIGOUT(2,5)``, and SELFADJ closes with ``DIGOUT(2,5)``: three programs that
-ran the arm agree, so Table 3.1b-1's column headings are taken as swapped. 00 and 11 give
-no drive. Opening is positive armature voltage (the arm's gripper pot rises as it opens).
+nothing. Decided by the listings (docs/thesis-notes.md#gripper-bits): value 1 (BIT0)
+opens and value 2 (BIT1) closes, because GOPEN writes 1 and GCLOSE writes 2, LEARN opens
+with ``DIGOUT(1,5)`` and closes with ``DIGOUT(2,5)``, and SELFADJ closes with
+``DIGOUT(2,5)``: three programs that ran the arm agree, so Table 3.1b-1's column headings
+are taken as swapped. 00 and 11 give no drive. Opening is positive armature voltage (the
+arm's gripper pot rises as it opens).
 The rail voltage defaults to 12 V (the measured op-amp saturation level, Table 5.2-2).
 """
 
@@ -46,8 +46,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import thesis
+from thesis import DC_JOINTS
+
 __all__ = [
-    "JOINTS",
+    "DC_JOINTS",
     "DEFAULT_GAINS",
     "DEFAULT_SATURATION_V",
     "DEFAULT_LAG_S",
@@ -57,11 +60,16 @@ __all__ = [
     "AnalogBoard",
 ]
 
-JOINTS = ("body", "shoulder", "elbow")
-DEFAULT_GAINS = (124.0, 70.0, 54.0)
-DEFAULT_SATURATION_V = ((12.00, 12.25), (12.30, 12.50), (11.75, 12.80))
-DEFAULT_LAG_S = ((0.47, 1.0), (1.0, 2.2), (0.47, 1.5))
-DEFAULT_IDENTIFICATION_GAIN = 16.0
+#: Table 5.5-1's gains A, body/shoulder/elbow.
+DEFAULT_GAINS = tuple(thesis.AMPLIFIER_GAIN[j] for j in DC_JOINTS)
+#: Table 5.2-2's saturations (+Q, |-Q|), V.
+DEFAULT_SATURATION_V = tuple(
+    (thesis.SATURATION_V[j].pos_v, thesis.SATURATION_V[j].neg_v) for j in DC_JOINTS
+)
+#: Table 5.5-4's lag networks (T1, T2), s.
+DEFAULT_LAG_S = tuple((thesis.LAG_NETWORKS[j].t1_s, thesis.LAG_NETWORKS[j].t2_s) for j in DC_JOINTS)
+#: The inferred identification gain G_id (docs/thesis-notes.md#identification-gain-16).
+DEFAULT_IDENTIFICATION_GAIN = thesis.IDENTIFICATION_GAIN
 DEFAULT_GRIPPER_RAIL_V = 12.0
 
 
@@ -150,7 +158,10 @@ class ServoChannel:
 
 
 class GripperDrive:
-    """The gripper motor's 2-bit drive (Fig. 3.1b-1, Table 3.1b-1; facts item 2 decided)."""
+    """The gripper motor's 2-bit drive (Fig. 3.1b-1, Table 3.1b-1).
+
+    Which bit opens: docs/thesis-notes.md#gripper-bits.
+    """
 
     def __init__(self, rail_v: float = DEFAULT_GRIPPER_RAIL_V):
         self.rail_v = _positive("gripper rail voltage", rail_v)
@@ -266,9 +277,9 @@ class AnalogBoard:
 def _joint_index(joint: int | str) -> int:
     if isinstance(joint, str):
         try:
-            return JOINTS.index(joint)
+            return DC_JOINTS.index(joint)
         except ValueError:
-            raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}") from None
+            raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}") from None
     if not 0 <= int(joint) <= 2:
-        raise ValueError(f"joint must be 0..2 or one of {JOINTS}, got {joint}")
+        raise ValueError(f"joint must be 0..2 or one of {DC_JOINTS}, got {joint}")
     return int(joint)

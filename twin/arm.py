@@ -87,11 +87,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from thesis import DC_JOINTS
 from twin.paths import scene_path
 
 __all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
 
-DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
 #: Simulated time between updates of the position-dependent static friction, s.
 STATIC_UPDATE_S = 0.005
 WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")

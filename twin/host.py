@@ -18,10 +18,10 @@ Routines and their words (listings):
   ``armout([b, s, e, p, r])``: 0, 2, 4, 3, 1.
 * ``beep(delay)``: the speaker sounds for ``delay`` × 0.1 s (§7.1d) and the host waits.
 
-Costs (decision): §6.5 gives 549 µs for computing one three-joint command set on the
-8088/8087; the default charges that to a POSITN call (183 µs per latch write, so DIGOUT
-183 µs, WRIST 366 µs, ARMOUT 915 µs), 50 µs to a conversion or a port read, 20 µs to a
-mode or timer call. All are settable.
+Costs (decision): §6.5 gives the time for computing one three-joint command set on the
+8088/8087 (``thesis.SECTION_6_5_COMMAND_SET_S``); the default charges that to a POSITN
+call (a third per latch write, so DIGOUT one third, WRIST two, ARMOUT five), 50 µs to a
+conversion or a port read, 20 µs to a mode or timer call. All are settable.
 
 Bad input raises ``ValueError`` naming the argument and its allowed range: a command
 outside -2048..4095 (12 bits, signed or raw), a latch outside 0..7, an ADC channel that
@@ -50,6 +50,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
+import thesis
 from twin.interface_board import (
     LATCH_BODY,
     LATCH_ELBOW,
@@ -106,7 +107,7 @@ _DC_NAMES = ("body", "shoulder", "elbow")
 class HostCosts:
     """Modelled host computing time per call (s)."""
 
-    latch_write_s: float = 549e-6 / 3.0
+    latch_write_s: float = thesis.SECTION_6_5_COMMAND_SET_S / 3.0
     adc_s: float = 50e-6
     port_read_s: float = 50e-6
     dac_s: float = 50e-6

@@ -44,7 +44,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from twin.analog_board import DEFAULT_SATURATION_V
+import thesis
 from twin.arm import DC_JOINTS, Arm
 
 __all__ = [
@@ -64,21 +64,21 @@ __all__ = [
 
 #: Saturation voltages Q the thesis drove its step tests with (Table 5.2-2, positive): the
 #: analog board's default positive saturations. An experiment setting, not a model parameter.
-THESIS_STEP_VOLTAGE: dict[str, float] = {
-    j: DEFAULT_SATURATION_V[i][0] for i, j in enumerate(DC_JOINTS)
-}
+THESIS_STEP_VOLTAGE: dict[str, float] = {j: thesis.SATURATION_V[j].pos_v for j in DC_JOINTS}
 
 #: The thesis's figures for each joint, as reference columns and test oracles only:
 #: k and T3, T4 from eqs 5.2-9..11; D from Table 5.4-1; pot gain 20 V over the range
-#: (Table 5.4-1, body 20/270 V/deg: facts digest).
+#: (Table 5.4-1, the body's corrected 20/270 V/deg: docs/thesis-notes.md#kb-body).
 THESIS: dict[str, dict[str, float]] = {
-    "body": {"k": 0.185, "T3": 0.02145, "T4": 0.05192, "breakaway_v_max": 4.6,
-             "pot_v_per_deg": 20 / 270},
-    "shoulder": {"k": 0.658, "T3": 0.02893, "T4": 0.03867, "breakaway_v_max": 8.0,
-                 "pot_v_per_deg": 20 / 90},
-    "elbow": {"k": 0.956, "T3": 0.01038, "T4": 0.07682, "breakaway_v_max": 8.0,
-              "pot_v_per_deg": 20 / 90},
-}  # fmt: skip
+    j: {
+        "k": thesis.PLANTS[j].k,
+        "T3": thesis.PLANTS[j].t3_s,
+        "T4": thesis.PLANTS[j].t4_s,
+        "breakaway_v_max": thesis.DEAD_SPACE[j].deadspace_v,
+        "pot_v_per_deg": thesis.DEAD_SPACE[j].kb_v_per_deg,
+    }
+    for j in DC_JOINTS
+}
 
 _RAMP_START_S = 0.5
 _START_FRACTION = 0.1  # start 10 % of the range above the low stop

@@ -41,7 +41,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from twin.analog_board import JOINTS
+from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = ["StepTestResult", "run_step_test"]
@@ -132,8 +132,8 @@ def run_step_test(
     progress
         Called with the fraction done (0..1) while the run proceeds.
     """
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     volts = float(volts)
     if not (0.0 < abs(volts) <= 9.99) or round(abs(volts) * CODES_PER_VOLT) < 1:
         raise ValueError(
@@ -148,7 +148,7 @@ def run_step_test(
         from twin.system import Twin
 
         twin = Twin()
-    j = JOINTS.index(joint)
+    j = DC_JOINTS.index(joint)
     ch = twin.analog.channel(j)
     if gain is not None:
         ch.set_gain(gain)

@@ -13,10 +13,10 @@ Calibration
 Body, shoulder and elbow pots have the manipulator's scale, 20 V over the joint range
 and ±10 V about mid-range (Table 5.4-1), so a teach-arm code sent unchanged by ARMOUT
 (LEARN) commands the manipulator to the same angle. The wrist pots follow the listings'
-conversions to step codes, ``WP = (WPPOT + 1242)/10.23724`` and ``WR = (WRPOT +
-1856)/8.06333`` (LEARN, SELFADJ): a pot reads ``(k·steps - offset)/204.8`` V where
-``steps`` counts 0.6° steps from the wrist's code-0 angle, which the twin passes in
-(the ALIGN reference pose less 100 pitch or 150 roll steps).
+conversions to step codes of eqs 7.2b-1/7.2b-2 as LEARN and SELFADJ compute them
+(``thesis.EQ_7_2B_1_PITCH``, ``thesis.EQ_7_2B_2_ROLL``): a pot reads
+``(k·steps - offset)/204.8`` V where ``steps`` counts wrist steps from the wrist's code-0
+angle, which the twin passes in (the ALIGN reference pose less 100 pitch or 150 roll steps).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import thesis
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
@@ -36,10 +37,10 @@ __all__ = [
 ]
 
 WRIST_STEP_RAD = math.radians(0.6)
-PITCH_CODES_PER_STEP = 10.23724
-PITCH_OFFSET_CODES = 1242.0
-ROLL_CODES_PER_STEP = 8.06333
-ROLL_OFFSET_CODES = 1856.0
+PITCH_CODES_PER_STEP = thesis.EQ_7_2B_1_PITCH.codes_per_step
+PITCH_OFFSET_CODES = thesis.EQ_7_2B_1_PITCH.offset_codes
+ROLL_CODES_PER_STEP = thesis.EQ_7_2B_2_ROLL.codes_per_step
+ROLL_OFFSET_CODES = thesis.EQ_7_2B_2_ROLL.offset_codes
 
 
 class TeachArm:

@@ -56,7 +56,7 @@ def register(subparsers) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="samples, 1..4095 (default: thesis 4095/3133/1426)",
+        help="samples, 1..4095 (default: the thesis's, §4.7)",
     )
     p.add_argument(
         "--window",

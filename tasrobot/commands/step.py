@@ -27,12 +27,19 @@ from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
-# labelled reference columns (thesis tables; +5 V compensated steps, Table 5.2-2)
-_THESIS = {
-    "body": {"sim_os": 2.8, "sim_rise": 2.9, "meas_os": -1.0, "meas_rise": 2.5, "k": 0.185},
-    "shoulder": {"sim_os": 3.9, "sim_rise": 1.3, "meas_os": 3.4, "meas_rise": 1.3, "k": 0.658},
-    "elbow": {"sim_os": 9.7, "sim_rise": 1.0, "meas_os": 1.7, "meas_rise": 2.0, "k": 0.956},
-}
+
+def _thesis_columns(joint: str) -> dict[str, float]:
+    """Labelled reference columns: Tables 5.5-5 (simulated), 5.5-6 (measured), 5.2-2 (k)."""
+    import thesis
+
+    sim, meas = thesis.TABLE_5_5_5[joint], thesis.TABLE_5_5_6[joint]
+    return {
+        "sim_os": sim.overshoot_pct,
+        "sim_rise": sim.rise_time_s,
+        "meas_os": meas.overshoot_pct,
+        "meas_rise": meas.rise_time_s,
+        "k": thesis.PLANTS[joint].k,
+    }
 
 
 def register(subparsers) -> None:
@@ -124,7 +131,7 @@ def _run(args, rrd_target) -> int:
     if unsettled:
         result.overshoot_pct = math.nan
         result.steady_state_error_deg = math.nan
-    thesis = dict(_THESIS[args.joint])
+    thesis = _thesis_columns(args.joint)
     if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
         for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
             thesis[key] = None

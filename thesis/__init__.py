@@ -1,0 +1,467 @@
+"""The thesis's numbers, once: R. H. Y. Lam's 1987 tables and equation constants as data.
+
+Plain frozen data (frozen dataclasses in read-only mappings keyed by joint name), with
+the section, table or equation each value comes from in its name or docstring. This
+module imports nothing from the project, so every layer reads it: the analog board's
+defaults, the identification settings of §4.7, the reference columns of ``tasrobot
+info``/``step``/``design``/``identify`` and the tests' oracles.
+
+What the thesis prints is kept as printed; where a printed value is wrong or ambiguous
+the decision is in ``docs/thesis-notes.md`` (anchors cited beside the value), and the
+corrected value sits beside the printed one, named as such. Model constants that the
+MJCF holds (joint ranges, pot span, the reference codes 100/150, the 0.6° wrist step)
+are not here: they are read from the compiled model through ``twin.arm.Arm``. Values
+that are the project's inferences rather than the thesis's are marked *inference*.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+__all__ = [
+    "DC_JOINTS",
+    "Plant",
+    "PLANTS",
+    "Saturation",
+    "SATURATION_V",
+    "StepTestSlopes",
+    "TABLE_5_2_1_2_SLOPES",
+    "Disturbance",
+    "DISTURBANCE_V",
+    "DeadSpace",
+    "DEAD_SPACE",
+    "TABLE_5_4_1_MIN_GAIN",
+    "AMPLIFIER_GAIN",
+    "SteadyStateError",
+    "TABLE_5_5_1_ERRORS_DEG",
+    "LagNetwork",
+    "LAG_NETWORKS",
+    "Margins",
+    "TABLE_5_5_2_MARGINS",
+    "TABLE_5_5_4_MARGINS",
+    "SimulatedStep",
+    "TABLE_5_5_3",
+    "TABLE_5_5_5",
+    "MeasuredStep",
+    "TABLE_5_5_6",
+    "PulseTF",
+    "EQ_5_6_BODY_INERTIA",
+    "SECTION_5_6_SAMPLE_TIME_S",
+    "IdentificationSettings",
+    "SECTION_4_7_SETTINGS",
+    "EQ_4_7_DISCRETE",
+    "ContinuousModel",
+    "EQ_4_7_5_CONTINUOUS",
+    "EQ_4_7_CONVERSION_DT_S",
+    "IDENTIFICATION_GAIN",
+    "SmoothLimits",
+    "SMOOTH_LIMITS",
+    "WristPotConversion",
+    "EQ_7_2B_1_PITCH",
+    "EQ_7_2B_2_ROLL",
+    "EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP",
+    "TABLE_7_2A_1_WRIST_CODES",
+    "SECTION_6_5_COMMAND_SET_S",
+]
+
+
+def _frozen(d: dict):
+    return MappingProxyType(d)
+
+
+#: The three DC joints, in the latch/channel order of the listings (Table 7.1b-1).
+DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
+
+
+# ------------------------------------------------------------------ ch. 5: the DC joints
+
+
+@dataclass(frozen=True)
+class Plant:
+    """G(s) = k / (s (T3 s + 1)(T4 s + 1)), armature V -> pot V (eqs 5.2-9..5.2-11).
+
+    ``k`` is the velocity constant (V/s per V, Table 5.2-2), ``t3_s``/``t4_s`` the time
+    constants taken from the identified models 4.7-5a..c.
+    """
+
+    k: float
+    t3_s: float
+    t4_s: float
+
+
+#: Eqs 5.2-9 (body), 5.2-10 (shoulder), 5.2-11 (elbow).
+PLANTS = _frozen(
+    {
+        "body": Plant(k=0.185, t3_s=0.02145, t4_s=0.05192),
+        "shoulder": Plant(k=0.658, t3_s=0.02893, t4_s=0.03867),
+        "elbow": Plant(k=0.956, t3_s=0.01038, t4_s=0.07682),
+    }
+)
+
+
+@dataclass(frozen=True)
+class Saturation:
+    """The amplifier's saturation, Table 5.2-2: +Q and the magnitude of -Q, V."""
+
+    pos_v: float
+    neg_v: float
+
+
+#: Table 5.2-2, "saturation voltage".
+SATURATION_V = _frozen(
+    {
+        "body": Saturation(pos_v=12.00, neg_v=12.25),
+        "shoulder": Saturation(pos_v=12.30, neg_v=12.50),
+        "elbow": Saturation(pos_v=11.75, neg_v=12.80),
+    }
+)
+
+
+@dataclass(frozen=True)
+class StepTestSlopes:
+    """Table 5.2-1's linear-portion slopes (V/s) and Table 5.2-2's k per direction."""
+
+    slope_pos: float
+    slope_neg: float
+    k_pos: float
+    k_neg: float
+    k_avg: float
+
+
+#: Tables 5.2-1 and 5.2-2 (k = slope / Q; ``k_avg`` is the k of eqs 5.2-9..11).
+TABLE_5_2_1_2_SLOPES = _frozen(
+    {
+        j: StepTestSlopes(sp, sn, kp, kn, PLANTS[j].k)
+        for j, (sp, sn, kp, kn) in {
+            "body": (2.2, -2.3, 0.183, 0.187),
+            "shoulder": (8.0, -8.3, 0.650, 0.665),
+            "elbow": (11.0, -12.5, 0.936, 0.976),
+        }.items()
+    }
+)
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Gravity's equivalent disturbance voltage Vd for a +5 V / -5 V step, V (Table 5.3-1)."""
+
+    pos_v: float
+    neg_v: float
+
+
+#: Table 5.3-1 (the body's axis is vertical: no disturbance).
+DISTURBANCE_V = _frozen(
+    {
+        "body": Disturbance(pos_v=0.0, neg_v=0.0),
+        "shoulder": Disturbance(pos_v=-1.73, neg_v=-2.98),
+        "elbow": Disturbance(pos_v=-0.34, neg_v=-2.26),
+    }
+)
+
+
+@dataclass(frozen=True)
+class DeadSpace:
+    """Table 5.4-1: dead-space voltage D, the feedback voltage over the range of motion,
+    and the feedback constant Kb as printed (V/deg).
+
+    The body's printed Kb 0.07274 is not 20/270 = 0.07407 (docs/thesis-notes.md#kb-body).
+    """
+
+    deadspace_v: float
+    feedback_v: float
+    range_deg: float
+    kb_printed_v_per_deg: float
+
+    @property
+    def kb_v_per_deg(self) -> float:
+        """Kb = feedback voltage / range of motion, V/deg (the corrected value)."""
+        return self.feedback_v / self.range_deg
+
+
+#: Table 5.4-1.
+DEAD_SPACE = _frozen(
+    {
+        "body": DeadSpace(4.6, 20.0, 270.0, 0.07274),
+        "shoulder": DeadSpace(8.0, 20.0, 90.0, 0.22222),
+        "elbow": DeadSpace(8.0, 20.0, 90.0, 0.22222),
+    }
+)
+
+#: Table 5.4-1's printed minimum gains for a 1° dead-space error (shoulder and elbow
+#: should read 36: docs/thesis-notes.md#min-gain-36).
+TABLE_5_4_1_MIN_GAIN = _frozen({"body": 62.0, "shoulder": 18.0, "elbow": 18.0})
+
+#: Table 5.5-1: the chosen amplifier gains A.
+AMPLIFIER_GAIN = _frozen({"body": 124.0, "shoulder": 70.0, "elbow": 54.0})
+
+
+@dataclass(frozen=True)
+class SteadyStateError:
+    """Table 5.5-1's printed steady-state errors at the chosen gains, degrees."""
+
+    deadspace_error_deg: float
+    disturbance_error_deg: float
+    total_error_deg: float
+
+
+#: Table 5.5-1.
+TABLE_5_5_1_ERRORS_DEG = _frozen(
+    {
+        "body": SteadyStateError(0.50, 0.0, 0.50),
+        "shoulder": SteadyStateError(0.51, 0.19, 0.70),
+        "elbow": SteadyStateError(0.67, 0.19, 0.86),
+    }
+)
+
+
+@dataclass(frozen=True)
+class LagNetwork:
+    """Gc(s) = (T1 s + 1)/(T2 s + 1), Table 5.5-4 (the circuit of eq. 3.1a-2)."""
+
+    t1_s: float
+    t2_s: float
+
+
+#: Table 5.5-4.
+LAG_NETWORKS = _frozen(
+    {
+        "body": LagNetwork(0.47, 1.0),
+        "shoulder": LagNetwork(1.0, 2.2),
+        "elbow": LagNetwork(0.47, 1.5),
+    }
+)
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Phase and gain margins as the thesis read them off Bode asymptotes (None: "unstable")."""
+
+    phase_margin_deg: float | None
+    gain_margin_db: float | None
+
+
+#: Table 5.5-2, uncompensated, at the gains of Table 5.5-1.
+TABLE_5_5_2_MARGINS = _frozen(
+    {
+        "body": Margins(19.0, 6.0),
+        "shoulder": Margins(None, None),
+        "elbow": Margins(14.0, 5.0),
+    }
+)
+
+#: Table 5.5-4, compensated.
+TABLE_5_5_4_MARGINS = _frozen(
+    {
+        "body": Margins(44.0, 12.0),
+        "shoulder": Margins(22.0, 5.0),
+        "elbow": Margins(30.0, 15.0),
+    }
+)
+
+
+@dataclass(frozen=True)
+class SimulatedStep:
+    """A +5 V step the thesis simulated (°/s², °/s, %, s; "%/SEC" read as °/s)."""
+
+    acceleration_deg_s2: float
+    retardation_deg_s2: float
+    peak_velocity_deg_s: float
+    overshoot_pct: float
+    rise_time_s: float
+    oscillation_time_s: float
+
+
+#: Table 5.5-3, uncompensated (">" entries kept as the bound).
+TABLE_5_5_3 = _frozen(
+    {
+        "body": SimulatedStep(311, 311, 30, 1.1, 2.4, 0.5),
+        "shoulder": SimulatedStep(573, 675, 32, 3.8, 0.8, 4.2),
+        "elbow": SimulatedStep(675, 675, 49, 5.8, 0.5, 4.5),
+    }
+)
+
+#: Table 5.5-5, compensated.
+TABLE_5_5_5 = _frozen(
+    {
+        "body": SimulatedStep(155, 237, 28.6, 2.8, 2.9, 1.0),
+        "shoulder": SimulatedStep(180, 319, 21.8, 3.9, 1.3, 2.1),
+        "elbow": SimulatedStep(155, 311, 27.8, 9.7, 1.0, 3.1),
+    }
+)
+
+
+@dataclass(frozen=True)
+class MeasuredStep:
+    """A compensated step measured on the arm (%, s)."""
+
+    overshoot_pct: float
+    rise_time_s: float
+    oscillation_time_s: float
+
+
+#: Table 5.5-6.
+TABLE_5_5_6 = _frozen(
+    {
+        "body": MeasuredStep(-1.0, 2.5, 1.5),
+        "shoulder": MeasuredStep(3.4, 1.3, 0.4),
+        "elbow": MeasuredStep(1.7, 2.0, 1.3),
+    }
+)
+
+
+@dataclass(frozen=True)
+class PulseTF:
+    """A pulse transfer function: numerator and denominator in descending powers of z."""
+
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+
+
+#: §5.6, eqs 5.6-1 (minimum inertia) and 5.6-2 (maximum): the body, identified open loop.
+EQ_5_6_BODY_INERTIA = _frozen(
+    {
+        "min": PulseTF((0.0419657, 0.03937502, 0.0131784), (1.0, -1.387503, 0.3520289, 0.03551182)),
+        "max": PulseTF(
+            (0.01868824, 0.05040691, 0.03426383), (1.0, -1.458098, 0.5169129, -0.05875563)
+        ),
+    }
+)
+
+#: Sample time of eqs 5.6-1/5.6-2 (the body's §4.7 clock).
+SECTION_5_6_SAMPLE_TIME_S: float = 0.05
+
+
+# ------------------------------------------------------------- ch. 4: identification
+
+
+@dataclass(frozen=True)
+class IdentificationSettings:
+    """One §4.7 experiment: PRBS level (V), clock period (s) and the samples kept."""
+
+    level_v: float
+    clock_s: float
+    samples: int
+
+
+#: §4.7 (the elbow's 0.02 s clock: docs/thesis-notes.md#elbow-clock).
+SECTION_4_7_SETTINGS = _frozen(
+    {
+        "body": IdentificationSettings(0.5, 0.05, 4095),
+        "shoulder": IdentificationSettings(0.5, 0.05, 3133),
+        "elbow": IdentificationSettings(0.5, 0.02, 1426),
+    }
+)
+
+
+@dataclass(frozen=True)
+class DiscreteModel:
+    """Eqs 4.7-1..3: G(z)'s numerator (z², z, 1) and its three poles."""
+
+    num: tuple[float, float, float]
+    poles: tuple[float, float, float]
+
+
+#: Eqs 4.7-1 (body), 4.7-2 (shoulder), 4.7-3 (elbow).
+EQ_4_7_DISCRETE = _frozen(
+    {
+        "body": DiscreteModel(
+            (0.02507851, 0.03633119, 0.02122747), (0.9999464, 0.0972323, 0.3817543)
+        ),
+        "shoulder": DiscreteModel(
+            (0.08505298, 0.15495700, 0.08702245), (0.9998622, 0.2744630, 0.1776742)
+        ),
+        "elbow": DiscreteModel(
+            (0.12504890, 0.17420570, 0.05432743), (0.9990688, 0.5215821, 0.0080810)
+        ),
+    }
+)
+
+#: The interval with which eqs 4.7-1..3 give eqs 4.7-5a..c, for all three joints
+#: (docs/thesis-notes.md#elbow-clock).
+EQ_4_7_CONVERSION_DT_S: float = 0.05
+
+
+@dataclass(frozen=True)
+class ContinuousModel:
+    """Eqs 4.7-5a..c: (b2 s² + b1 s + b0)/(s (T3 s + 1)(T4 s + 1)) as converted.
+
+    ``b1`` with the sign Appendix C gives (the body's printed "+" is a typo,
+    docs/thesis-notes.md#appendix-c); ``k_printed`` is the printed gain, ``k_zoh`` the
+    gain a ZOH-correct conversion gives (docs/thesis-notes.md#identified-k-1-over-t).
+    """
+
+    b2: float
+    b1: float
+    t3_s: float
+    t4_s: float
+    k_printed: float
+    k_zoh: float
+
+
+#: Eqs 4.7-5a..c (T3, T4 are those of eqs 5.2-9..11).
+EQ_4_7_5_CONTINUOUS = _frozen(
+    {
+        j: ContinuousModel(b2, b1, PLANTS[j].t3_s, PLANTS[j].t4_s, kp, kz)
+        for j, (b2, b1, kp, kz) in {
+            "body": (0.000423, -0.01055, 0.141, 2.961),
+            "shoulder": (0.000394, -0.01240, 0.493, 10.96),
+            "elbow": (0.000304, -0.00772, 0.692, 14.90),
+        }.items()
+    }
+)
+
+#: *Inference*, not printed: the gain between the Lab Master DAC and the power stage in
+#: the open-loop experiments of §4.2/§4.5 (``k_zoh / k`` ≈ 16 for all three joints,
+#: docs/thesis-notes.md#identification-gain-16).
+IDENTIFICATION_GAIN: float = 16.0
+
+
+# ------------------------------------------------------- ch. 6, 7: trajectories and LEARN
+
+
+@dataclass(frozen=True)
+class SmoothLimits:
+    """SMOOTH's and SELFADJ's limits (App. B), body/shoulder/elbow, joint codes/s and
+    codes/s², and the wrist rate of SMOOTH's time constraint (steps/s, §6.3)."""
+
+    v_max: tuple[float, float, float]
+    v_min: tuple[float, float, float]
+    a_max: tuple[float, float, float]
+    a_min: tuple[float, float, float]
+    wrist_steps_per_s: float
+
+
+#: App. B, SMOOTH and SELFADJ.
+SMOOTH_LIMITS = SmoothLimits(
+    v_max=(574.0, 1140.0, 1200.0),
+    v_min=(-574.0, -3280.0, -1800.0),
+    a_max=(2332.0, 8497.0, 7596.0),
+    a_min=(-2332.0, -11015.0, -7452.0),
+    wrist_steps_per_s=20.0,
+)
+
+
+@dataclass(frozen=True)
+class WristPotConversion:
+    """Teach-arm wrist pot code -> step code, ``NINT((pot + offset) / per_step)``."""
+
+    offset_codes: float
+    codes_per_step: float
+
+
+#: Eq. 7.2b-1 as LEARN and SELFADJ compute it (App. B).
+EQ_7_2B_1_PITCH = WristPotConversion(offset_codes=1242.0, codes_per_step=10.23724)
+#: Eq. 7.2b-2 as LEARN and SELFADJ compute it (App. B); the text prints 8.066
+#: (docs/thesis-notes.md#roll-8-066).
+EQ_7_2B_2_ROLL = WristPotConversion(offset_codes=1856.0, codes_per_step=8.06333)
+#: Eq. 7.2b-2's divisor as the text prints it (the listings' value is used).
+EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP: float = 8.066
+
+#: Table 7.2a-1: (minimum, reference, maximum) wrist codes as printed. The twin's ranges
+#: come from the MJCF; roll's printed maximum 300 is not enforced
+#: (docs/thesis-notes.md#wrist-ranges, #roll-max-300).
+TABLE_7_2A_1_WRIST_CODES = _frozen({"pitch": (0, 100, 242), "roll": (0, 150, 300)})
+
+#: §6.5: the 8088/8087 host's time to compute one three-joint command set, s.
+SECTION_6_5_COMMAND_SET_S: float = 549e-6

@@ -11,16 +11,13 @@ Two sets of margins are given:
 * :func:`exact_margins` — from the exact frequency response: the gain crossover (|L| = 1)
   and phase crossover (arg L = -180°) are found by root bracketing on a log-spaced grid and
   refined with ``scipy.optimize.brentq``; tested against ``control.margin``.
-* :func:`asymptotic_margins` — **the thesis's method** (facts digest: Tables 5.5-2/5.5-4
-  were read off hand-drawn Bode plots): the magnitude is the straight-line asymptote (each
-  factor (T s + 1) taken as 1 below its corner 1/T and T·ω above; the integrator as 1/ω),
-  the phase is the exact phase.  Crossovers are then read where the asymptote crosses 0 dB and
-  where the phase crosses -180°.  Decision and evidence: with asymptotic magnitude and exact
-  phase the six loops of Tables 5.5-2/5.5-4 come out within 1 dB and 4.5° of the printed
-  margins (body 6.2 dB / 18.2° against 6 dB / 19°, compensated body 12.0 dB / 41.9° against
-  12 dB / 44°, uncompensated shoulder unstable as printed), while the exact margins differ
-  by up to 13° (exact uncompensated shoulder: GM 2.4 dB, PM 7.9°, barely stable);
-  test_analysis asserts these.
+* :func:`asymptotic_margins` — **the thesis's method** (Tables 5.5-2/5.5-4 were read off
+  hand-drawn Bode plots): the magnitude is the straight-line asymptote (each factor
+  (T s + 1) taken as 1 below its corner 1/T and T·ω above; the integrator as 1/ω), the
+  phase is the exact phase.  Crossovers are then read where the asymptote crosses 0 dB
+  and where the phase crosses -180°.  This reproduces the printed margins where the exact
+  ones do not (the figures: docs/thesis-notes.md#asymptotic-margins; test_analysis
+  asserts them).
 
 Plot helpers (:func:`bode_plot`, :func:`step_plot`) import matplotlib lazily, so the module
 works without it.

@@ -36,7 +36,7 @@ import numpy as np
 from controllers.jobfile import (
     Job,
     JobSection,
-    Recording,
+    LearnRecording,
     read_recording,
     write_job,
     write_recording,
@@ -161,7 +161,7 @@ def trim(
     rec = read_recording(path)
     sets, report = trim_sets(rec.sets)
     target = out if out is not None else path
-    write_recording(target, Recording(sets, report.cyclic), overwrite=overwrite)
+    write_recording(target, LearnRecording(sets, report.cyclic), overwrite=overwrite)
     return report
 
 

@@ -65,7 +65,7 @@ from twin.files import read_text, write_text
 
 __all__ = [
     "JobFileError",
-    "Recording",
+    "LearnRecording",
     "JobSection",
     "Job",
     "RECORD_FIELDS",
@@ -179,7 +179,7 @@ def _read_lines(path: Path) -> list[str]:
 
 
 @dataclass
-class Recording:
+class LearnRecording:
     """Data sets of a taught task.
 
     Attributes
@@ -208,7 +208,7 @@ class Recording:
         return {"cyclic": self.cyclic, "sets": self.sets.tolist()}
 
 
-def read_recording(path: str | os.PathLike) -> Recording:
+def read_recording(path: str | os.PathLike) -> LearnRecording:
     """Read a LEARN recording or a TRIMmed one (flag line first)."""
     path = Path(path)
     lines = _read_lines(path)
@@ -226,11 +226,11 @@ def read_recording(path: str | os.PathLike) -> Recording:
         sets.append(parse_record(lines[i], path, i + 1))
     if not sets:
         raise JobFileError(path, max(1, len(lines)), "no data sets in the file")
-    return Recording(np.array(sets), cyclic)
+    return LearnRecording(np.array(sets), cyclic)
 
 
 def write_recording(
-    path: str | os.PathLike, recording: Recording, *, overwrite: bool = False
+    path: str | os.PathLike, recording: LearnRecording, *, overwrite: bool = False
 ) -> Path:
     """Write a recording: LEARN's layout if ``cyclic is None``, else TRIM's.
 

@@ -14,10 +14,10 @@ Block diagram simulated (per DC joint; all signals in volts)::
     m = v if |v| > D else 0                     (dead-space, Table 5.4-1; off by default)
     C(s) = G(s) M(s),  G(s) = k/(s(Ta s+1)(Tb s+1))   (5.2-5, 5.2-9..11)
 
-Decisions (evidence in the facts digest and the tests):
+Decisions (evidence in docs/thesis-notes.md and the tests):
 
 * The saturation acts *before* the lag network.  Only this order reproduces Table 5.5-5
-  (facts digest; test_loop_sim asserts the overshoots and rise times).
+  (docs/thesis-notes.md#saturation-before-lag; test_loop_sim asserts the figures).
 * Dead-space is a static-friction *threshold*: below D the motor gets nothing, above D it gets
   the whole voltage.  A subtractive dead zone (v - D sign v) would lower the saturated ramp
   slope to k(Q - D) and Table 5.2-2's k = slope/Q would not be recovered; Table 5.3-1's Vd is
@@ -25,11 +25,9 @@ Decisions (evidence in the facts digest and the tests):
   the steady-state bound D/(A Kb) of eq 5.4-1.
 * Where Vd enters.  Fig. 5.3-1 draws Vd at the motor's input; but the Table 5.5-5 steps
   are reproduced only with Vd summed into the saturated amplifier output, *before* the lag
-  network (default ``disturbance_at="lag_input"``): shoulder 3.8 % / 1.30 s against the
-  table's 3.9 % / 1.3 s, elbow 9.8 % / 1.02 s against 9.7 % / 1.0 s.  With Vd at the motor
-  input the shoulder gives 3.5 % / 1.43 s; without Vd (the facts digest's recomputation)
-  4.9 % / 1.15 s, outside 10 % of the table's rise time.  In steady state the two places
-  are equivalent (Gc(0) = 1), so eqs 5.3-1/5.4-1 are unaffected.  The body has Vd = 0.
+  network (default ``disturbance_at="lag_input"``; the figures both ways are in
+  docs/thesis-notes.md#disturbance-before-lag).  In steady state the two places are
+  equivalent (Gc(0) = 1), so eqs 5.3-1/5.4-1 are unaffected.  The body has Vd = 0.
 * The thesis's compensated simulations are taken as made without dead-space
   (:data:`THESIS_SIM`): with the threshold on, the shoulder and elbow stop short of the
   target and "rise" at 1.9-3 s, far from the table.  Dead-space is switchable
@@ -43,15 +41,15 @@ Step characteristics (:class:`StepCharacteristics`), for a step of size R from c
 
 * overshoot_pct = 100 (max c - R)/R (negative if the target is never reached, as the
   thesis's measured body step, Table 5.5-6: -1.0 %).
-* rise_time_s = first time c reaches R ("first reaching the target", issue 3), linearly
-  interpolated between samples; if it never does, the time of the response's peak.
+* rise_time_s = first time c reaches R ("first reaching the target",
+  docs/thesis-notes.md#rise-time), linearly interpolated between samples; if it never does, the time
+  of the response's peak.
 * oscillation_time_s ("transient oscillation time"): from the rise time to the last time the
   output is outside a band of +-``band_pct`` (default 0.2 %) of R about its final value; 0 if
   it never leaves the band after rising.  The final value is the mean over the last 5 % of the
   run.  The thesis does not define it; this is the time spent oscillating about the target
-  after first reaching it.  The band was chosen against Table 5.5-5: 0.2 % gives body 1.0 s,
-  shoulder 2.0 s, elbow 1.35 s against the table's 1.0 / 2.1 / 3.1 s (2 % gives 0.3 / 0.2 /
-  0.4 s), and 0.5 s for the uncompensated body against Table 5.5-3's 0.5 s.
+  after first reaching it.  The band was chosen against Table 5.5-5
+  (docs/thesis-notes.md#oscillation-time; ``test_loop_sim`` asserts the figures).
 * peak_velocity_deg_s, acceleration_deg_s2 (max of d²c/dt² in the direction of the step) and
   retardation_deg_s2 (max of the deceleration, reported positive), all converted from V to
   degrees with Kb (Table 5.4-1, 20 V / range); "%/SEC" in Tables 5.5-3/5.5-5 means °/s.

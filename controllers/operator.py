@@ -35,6 +35,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from thesis import JOINTS
 from twin.files import read_text
 
 __all__ = [
@@ -50,7 +51,6 @@ __all__ = [
     "LabAssistant",
 ]
 
-JOINTS = ("body", "shoulder", "elbow", "pitch", "roll")
 #: LEARN's end-point options (§7.2b): keep as is, replace the last set by the first,
 #: append the first set (an arbitrary route back), return by the same route reversed.
 END_POINT_OPTIONS = ("ignore", "replace", "append", "reverse")

@@ -43,6 +43,7 @@ import math
 from dataclasses import dataclass
 
 from controllers.programs import wrist_codes
+from thesis import JOINTS
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
@@ -54,7 +55,6 @@ __all__ = [
     "PendantState",
 ]
 
-JOINTS = ("body", "shoulder", "elbow", "pitch", "roll")
 #: key -> (joint index, direction)
 JOG_KEYS = {
     "q": (0, 1), "a": (0, -1),

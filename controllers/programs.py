@@ -17,7 +17,8 @@ Programs and the listing details they keep:
 * :func:`align` - the operator brings the wrist to its reference lines, sets the ALIGN
   switch and switches the power on; DISTAT bit 7 is polled until the +5 V rail is seen
   (``NO POWER IS DETECTED``), then DIGOUT(100, 3) and DIGOUT(150, 1) preset pitch and
-  roll (facts item 1: the listing's latches), then the switch goes back to OPERATE.
+  roll (docs/thesis-notes.md#wrist-latches: the listing's latches), then the switch goes back to
+  OPERATE.
 * :func:`opfile` - writes NAME.JOB holding the recording's name; an existing recording is
   never overwritten unless the console consents.
 * :func:`learn` - SELFADJ to the teach arm, then the loop: ESC ends; sample the five

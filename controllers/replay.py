@@ -49,7 +49,14 @@ from pathlib import Path
 import numpy as np
 
 from controllers.compiler import TrimReport, check_path_range, smooth_sets, trim_sets
-from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
+from controllers.jobfile import (
+    Job,
+    LearnRecording,
+    read_job,
+    read_recording,
+    write_job,
+    write_recording,
+)
 from controllers.operator import (
     JOINTS,
     LabAssistant,
@@ -60,6 +67,7 @@ from controllers.operator import (
     read_session,
 )
 from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+from thesis import DC_JOINTS
 from twin.files import FileRefusedError, claim
 from twin.labmaster import CODES_PER_VOLT
 
@@ -76,7 +84,6 @@ __all__ = [
 
 #: The shipped pick-and-place session (``examples/pick_and_place.session``).
 EXAMPLE_SESSION = Path(__file__).resolve().parent.parent / "examples" / "pick_and_place.session"
-_JOINTS = ("body", "shoulder", "elbow")
 
 
 def _new_twin():
@@ -184,7 +191,7 @@ def compile_recording(
             )
         sets, report, job = _trim_and_smooth(recording, wrist_mode)
         if t_trm is not None:
-            write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+            write_recording(t_trm.path, LearnRecording(sets, report.cyclic), overwrite=overwrite)
         write_job(t_job.path, job, precision=precision, overwrite=overwrite)
     return job, report, out
 
@@ -263,9 +270,9 @@ class ReplayResult:
 
     def save_rrd(self, path: str | os.PathLike, model, *, overwrite: bool = False) -> Path:
         """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
-        from twin.viz import Recording as RerunRecording
+        from twin.viz import Recording
 
-        rec = RerunRecording(app_id="tasrobot-replay")
+        rec = Recording(app_id="tasrobot-replay")
         self.log_to(rec, model)
         return rec.save(path, overwrite=overwrite)
 
@@ -273,7 +280,7 @@ class ReplayResult:
         """Log the replay into a ``twin.viz.Recording`` (see :meth:`save_rrd`)."""
         t = self.times
         rec.log_arm(model, t, self.qpos)
-        for j, name in enumerate(_JOINTS):
+        for j, name in enumerate(DC_JOINTS):
             rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
             rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
             err = np.where(self.moving, self.planned_deg[:, j] - self.executed_deg[:, j], 0.0)
@@ -288,7 +295,7 @@ class ReplayResult:
             [r["t_leave_s"] for r in g],
             [f"goal: cycle {r['cycle'] + 1} section {r['section'] + 1}" for r in g],
         )
-        for j, name in enumerate(_JOINTS):
+        for j, name in enumerate(DC_JOINTS):
             rec.series(
                 f"joints/{name}/goal_deg",
                 [r["t_leave_s"] for r in g],
@@ -373,7 +380,7 @@ def replay(
     model = twin.arm.model
     # degrees per pot volt, from the compiled model through the arm (no second copy)
     k = np.degrees(1.0 / np.array([twin.arm.pot_v_per_rad(i) for i in range(3)]))
-    pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in _JOINTS])
+    pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in DC_JOINTS])
     executed = pot_v * k
     planned_codes, moving = _planned_codes(job, result.log, times)
     planned = planned_codes / CODES_PER_VOLT * k

@@ -37,8 +37,8 @@ import numpy as np
 
 from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
-from twin.labmaster import CODES_PER_VOLT
-from twin.steptest import ARM_POT_CHANNELS
+from thesis import DC_JOINTS
+from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 
 __all__ = [
     "TwinStep",
@@ -49,8 +49,6 @@ __all__ = [
     "twin_inertia_comparison",
     "identify_plant",
 ]
-
-_JOINTS = ("body", "shoulder", "elbow")
 
 
 @dataclass
@@ -85,13 +83,13 @@ def _make_twin(twin: Any) -> Any:
 
 def twin_kb_v_per_deg(twin: Any, joint: str) -> float:
     """The twin's pot constant for ``joint``, V/deg."""
-    return float(twin.arm.pot_v_per_rad(_JOINTS.index(joint))) * math.pi / 180.0
+    return float(twin.arm.pot_v_per_rad(DC_JOINTS.index(joint))) * math.pi / 180.0
 
 
 def _check_joint(joint: str) -> int:
-    if joint not in _JOINTS:
-        raise ValueError(f"joint must be one of {_JOINTS}, got {joint!r}")
-    return _JOINTS.index(joint)
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    return DC_JOINTS.index(joint)
 
 
 def _qpos_from_trace(
@@ -244,8 +242,8 @@ def twin_body_step_at(
     n = max(2, int(round(duration_s / period)))
     host.sttimeb(sample_clock_us)
     host.intron()
-    c0 = host.adin(ARM_POT_CHANNELS[0]) / CODES_PER_VOLT
-    host.adswst([ARM_POT_CHANNELS[0]], 1, n, wait=False)
+    c0 = host.adin(ARM_POT_CHANNELS["body"]) / CODES_PER_VOLT
+    host.adswst([ARM_POT_CHANNELS["body"]], 1, n, wait=False)
     t_step = host.now
     code = round(c0 * CODES_PER_VOLT + step_v * CODES_PER_VOLT)
     host.positn([code, int(shoulder_code), int(elbow_code)])

@@ -6,7 +6,7 @@
 * :func:`identification_bench` — the three-joint §4.7 programme (experiments on fresh
   twins, estimation, refinement, conversion, comparison) with the thesis's settings:
   ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds,
-  and the acceptance figures of issue 4 (time constants within 10 % of the twin's
+  and the project's acceptance figures (time constants within 10 % of the twin's
   linearised model and of eqs 4.7-5; gain within 20 % of G_id × the step-test k).
 """
 
@@ -44,7 +44,7 @@ def rls_bench(repeats: int = 5) -> dict:
 
 
 def acceptance(results: dict[str, dict]) -> dict:
-    """Issue 4's checks on :func:`identify_joints` results: errors and pass flags."""
+    """The acceptance checks on :func:`identify_joints` results: errors and pass flags."""
     out: dict = {}
     for joint, r in results.items():
         errs = r["time_constant_errors"]

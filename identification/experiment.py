@@ -56,13 +56,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 import thesis
+from thesis import DC_JOINTS
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+from twin.labmaster import ARM_POT_CHANNELS
 
 from .prbs import PERIOD, prbs_codes
 from .record import ExperimentRecord
 
 __all__ = [
-    "JOINTS",
+    "DC_JOINTS",
     "THESIS_SETTINGS",
     "DEFAULT_OUTPUT_LIMIT_CODE",
     "ExperimentSettings",
@@ -73,9 +75,6 @@ __all__ = [
     "restart",
 ]
 
-JOINTS = ("body", "shoulder", "elbow")
-#: Arm pot ADC channels of the DC joints (the listings' channel map, App. B).
-ARM_POT_CHANNELS = {"body": 6, "shoulder": 7, "elbow": 8}
 #: §4.7 settings per joint: (level V, clock period s, samples).
 THESIS_SETTINGS = {
     j: (s.level_v, s.clock_s, s.samples) for j, s in thesis.SECTION_4_7_SETTINGS.items()
@@ -152,8 +151,8 @@ class ExperimentSettings:
     analog_rate_hz: float | None = 1000.0
 
     def __post_init__(self) -> None:
-        if self.joint not in JOINTS:
-            raise ValueError(f"joint must be one of {JOINTS}, got {self.joint!r}")
+        if self.joint not in DC_JOINTS:
+            raise ValueError(f"joint must be one of {DC_JOINTS}, got {self.joint!r}")
         level = float(self.level_v)
         if not (np.isfinite(level) and 0.0 < level <= 10.0):
             raise ValueError(f"level_v must satisfy 0 < level_v <= 10 V, got {self.level_v!r}")
@@ -201,7 +200,7 @@ class ExperimentSettings:
 def thesis_settings(joint: str, **overrides) -> ExperimentSettings:
     """§4.7's settings for ``joint``, with any field overridden (None keeps the thesis's)."""
     if joint not in THESIS_SETTINGS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     level, clock, samples = THESIS_SETTINGS[joint]
     base = {"level_v": level, "clock_s": clock, "samples": samples}
     base.update({k: v for k, v in overrides.items() if v is not None})
@@ -219,8 +218,8 @@ def twin_parameters(twin, joint: str) -> dict:
     """
     import mujoco
 
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     arm = twin.arm
     m, d = arm.model, arm.data
     aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
@@ -232,7 +231,7 @@ def twin_parameters(twin, joint: str) -> dict:
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
     ch = twin.analog.channel(joint)
-    i = JOINTS.index(joint)
+    i = DC_JOINTS.index(joint)
     return {
         "joint": joint,
         "resistance_ohm": resistance,

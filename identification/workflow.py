@@ -13,8 +13,8 @@ exact integrator (:mod:`identification.d2c`, App. C case 2, eq. 5.1-1) → compa
   rotor armature included) and viscous damping b, times the pot gain and the
   identification gain. Dry friction (the LuGre dead-space) and cogging are left out: they
   are the non-linearity the thesis linearises away (§4.2);
-* the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s (facts item 7), with
-  the ZOH-correct gain, labelled as the thesis's;
+* the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s
+  (docs/thesis-notes.md#elbow-clock), with the ZOH-correct gain, labelled as the thesis's;
 * the velocity constant the thesis's step test (§5.2, Table 5.2-2) measures on the twin
   (:func:`twin.measure.step_test`), times the identification gain.
 
@@ -76,7 +76,7 @@ from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
 
 from . import arx, d2c, validate
-from .experiment import JOINTS, ExperimentSettings, run_experiment, thesis_settings
+from .experiment import DC_JOINTS, ExperimentSettings, run_experiment, thesis_settings
 from .record import ExperimentRecord
 
 __all__ = [
@@ -155,14 +155,14 @@ def linearised_model(params: dict) -> LinearisedModel:
 def thesis_reference(joint: str) -> dict:
     """The thesis's model of ``joint``: eq. 4.7-x and its conversion (T = 0.05 s)."""
     if joint not in THESIS_DISCRETE:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     num, poles = THESIS_DISCRETE[joint]
     gz = control.tf(num, np.real(np.poly(poles)), THESIS_DT_S)
     form = d2c.thesis_form(d2c.appendix_c(gz, integrator=True))
     from twin.measure import THESIS as STEP_THESIS
 
     return {
-        "source": f"thesis eq. 4.7-{JOINTS.index(joint) + 1} converted with "
+        "source": f"thesis eq. 4.7-{DC_JOINTS.index(joint) + 1} converted with "
         f"T = {THESIS_DT_S:g} s (App. C case 2)",
         "discrete_num": list(num),
         "discrete_poles": list(poles),
@@ -390,8 +390,8 @@ def identify_joint(
         :func:`identification.validate.refine_integrator_model` (default off: see the
         module docstring).
     """
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     settings = settings if settings is not None else thesis_settings(joint)
     if settings.joint != joint:
         raise ValueError(f"settings are for {settings.joint!r}, not {joint!r}")
@@ -592,7 +592,7 @@ def _identify_in_worker(
 
 
 def identify_joints(
-    joints: Sequence[str] = JOINTS,
+    joints: Sequence[str] = DC_JOINTS,
     *,
     overrides: dict | None = None,
     window: float = 1.0,
@@ -612,8 +612,8 @@ def identify_joints(
     """
     joints = list(joints)
     for j in joints:
-        if j not in JOINTS:
-            raise ValueError(f"joints must be drawn from {JOINTS}, got {j!r}")
+        if j not in DC_JOINTS:
+            raise ValueError(f"joints must be drawn from {DC_JOINTS}, got {j!r}")
     overrides = dict(overrides or {})
     order = sorted(joints, key=lambda j: -thesis_settings(j, **overrides).simulated_s)
     out: dict = {}

@@ -15,14 +15,14 @@ from controllers.analysis import (
     loop_tf,
 )
 from controllers.plants import (
-    JOINTS,
+    DC_JOINTS,
     thesis_joint,
     thesis_table_5_5_2,
     thesis_table_5_5_4_margins,
 )
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 @pytest.mark.parametrize("compensated", [False, True])
 def test_exact_margins_agree_with_control_margin(name, compensated):
     loop = joint_loop(thesis_joint(name), compensated=compensated)
@@ -50,7 +50,7 @@ def test_uncompensated_shoulder_barely_stable_exactly():
     assert m.gain_margin_db == pytest.approx(2.36, abs=0.05)
 
 
-@pytest.mark.parametrize("name", JOINTS)
+@pytest.mark.parametrize("name", DC_JOINTS)
 @pytest.mark.parametrize("compensated", [False, True])
 def test_asymptotic_margins_reproduce_thesis_tables(name, compensated):
     table = thesis_table_5_5_4_margins() if compensated else thesis_table_5_5_2()

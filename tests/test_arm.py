@@ -212,7 +212,7 @@ def test_static_friction_profile_is_applied_by_step(arm):
 
 
 def test_shoulder_breaks_away_upward_at_home_below_the_lag_networks_first_drive(arm):
-    """Issue 3: through (s+1)/(2.2s+1) a saturated drive starts at 12.3/2.2 = 5.6 V.
+    """Through the shoulder's (s+1)/(2.2s+1) a saturated drive starts at 12.3/2.2 = 5.6 V.
 
     Ramped at 0.5 V/s until the shoulder has moved 0.1° (normal orientation, gravity on):
     static level + gravity voltage, with the little it takes to get moving.

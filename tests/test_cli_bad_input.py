@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.jobfile import Recording, write_recording
+from controllers.jobfile import LearnRecording, write_recording
 
 EXE = [sys.executable, "-c", "import sys; from tasrobot.cli import main; sys.exit(main())"]
 SESSION = """answer overwrite yes
@@ -49,7 +49,7 @@ def _folder(tmp_path: Path) -> Path:
     work = tmp_path / "lab"
     work.mkdir()
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
-    write_recording(work / "PICK.DAT", Recording(sets))
+    write_recording(work / "PICK.DAT", LearnRecording(sets))
     (work / "yes.session").write_text(SESSION)
     (work / "MINE.rrd").write_bytes(b"a recording the user keeps")
     (work / "REC.npz").write_bytes(b"an identification record")

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from controllers.jobfile import Recording, read_job, write_recording
+from controllers.jobfile import LearnRecording, read_job, write_recording
 from tasrobot.commands import compile as compile_cmd
 from tasrobot.commands import replay as replay_cmd
 from tasrobot.commands import teach as teach_cmd
@@ -72,7 +72,7 @@ def test_teach_compile_replay_json(tmp_path, capsys) -> None:
 def test_compile_table_and_errors(tmp_path, capsys) -> None:
     dat = tmp_path / "T.DAT"
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
-    write_recording(dat, Recording(sets))
+    write_recording(dat, LearnRecording(sets))
     code, out = _run(["compile", str(dat), "--out", str(tmp_path / "X.JOB")], capsys)
     assert code == 0 and "section" in out.out and (tmp_path / "X.JOB").exists()
     with pytest.raises(ValueError, match="--cycles"):
@@ -96,7 +96,7 @@ def _main(argv, capsys):
 def two_point_job(tmp_path_factory):
     work = tmp_path_factory.mktemp("job")
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0]])
-    write_recording(work / "LINE.DAT", Recording(sets))
+    write_recording(work / "LINE.DAT", LearnRecording(sets))
     from controllers.replay import compile_recording
 
     compile_recording(work / "LINE.DAT")
@@ -119,7 +119,7 @@ def test_replay_table_of_a_short_or_non_cyclic_job_and_its_recording(
 def test_compile_refuses_to_overwrite_or_to_write_onto_its_recording(tmp_path, capsys) -> None:
     dat = tmp_path / "SELF.DAT"
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
-    write_recording(dat, Recording(sets))
+    write_recording(dat, LearnRecording(sets))
     original = dat.read_bytes()
     code, out = _main(["compile", str(dat), "--out", str(dat), "--overwrite"], capsys)
     assert code == 2 and "being read" in out.err and dat.read_bytes() == original

@@ -16,7 +16,7 @@ from controllers.compiler import (
     trim,
     trim_sets,
 )
-from controllers.jobfile import Recording, read_job, read_recording, write_recording
+from controllers.jobfile import LearnRecording, read_job, read_recording, write_recording
 
 
 def s(b, sh, e, p=100, r=150, g=0):
@@ -70,7 +70,7 @@ def test_cyclic_flag_and_counts(tmp_path) -> None:
         ]
     )
     path = tmp_path / "JOB1.DAT"
-    write_recording(path, Recording(sets))
+    write_recording(path, LearnRecording(sets))
     out_path = tmp_path / "JOB1.TRM"
     rep = trim(path, out_path)
     assert rep.cyclic is True
@@ -96,7 +96,7 @@ def test_smooth_sections_and_gripper(tmp_path) -> None:
         ]
     )
     path = tmp_path / "PICK.DAT"
-    write_recording(path, Recording(sets))
+    write_recording(path, LearnRecording(sets))
     trim(path, tmp_path / "PICK.TRM")
     job = smooth(tmp_path / "PICK.TRM", tmp_path / "BUFFER.JOB", wrist_mode="K")
     assert job.cyclic
@@ -117,7 +117,7 @@ def test_smooth_sections_and_gripper(tmp_path) -> None:
 def test_smooth_refuses_untrimmed_and_bad_sections(tmp_path) -> None:
     path = tmp_path / "RAW.DAT"
     write_recording(
-        path, Recording(np.array([s(0, 0, 0), s(1, 0, 0), s(2, 0, 0), s(3, 0, 0, g=5)]))
+        path, LearnRecording(np.array([s(0, 0, 0), s(1, 0, 0), s(2, 0, 0), s(3, 0, 0, g=5)]))
     )
     with pytest.raises(ValueError, match="run TRIM"):
         smooth(path)

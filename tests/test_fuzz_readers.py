@@ -240,12 +240,12 @@ def test_compile_of_any_readable_recording_gives_a_job_in_range_or_names_the_fil
     tmp_path_factory, sets
 ):
     from controllers.compiler import check_path_range
-    from controllers.jobfile import Recording, write_recording
+    from controllers.jobfile import LearnRecording, write_recording
     from controllers.replay import compile_recording
 
     work = tmp_path_factory.mktemp("compile")
     dat = work / "ANY.DAT"
-    write_recording(dat, Recording(np.array(sets)))
+    write_recording(dat, LearnRecording(np.array(sets)))
     try:
         job, _, path = compile_recording(dat)
     except ValueError as exc:

@@ -116,7 +116,7 @@ def test_positn_writes_latches_0_2_4_and_wrist_3_1():
     regs = t.interface.registers
     assert (regs[0], regs[2], regs[4]) == (11, 22, 33)
     assert (regs[3], regs[1]) == (130, 200)
-    assert t.digital.commands == [130, 200]  # latch 3 pitch, latch 1 roll (facts item 1)
+    assert t.digital.commands == [130, 200]  # latch 3 pitch, latch 1 roll: #wrist-latches
 
 
 def test_before_stport_no_register_loads():

@@ -1,4 +1,4 @@
-"""Issue 4's acceptance on the twin: the §4.7 identification of the three joints.
+"""The acceptance on the twin: the §4.7 identification of the three joints.
 
 Thesis settings (§4.7): body, shoulder ±0.5 V PRBS at 0.05 s (4095, 3133 samples), elbow
 0.5 V at 0.02 s (1426 samples), identification gain 16. Each joint's reported continuous

@@ -8,7 +8,7 @@ import pytest
 from controllers.compiler import smooth_sets, trim_sets
 from controllers.jobfile import (
     JobFileError,
-    Recording,
+    LearnRecording,
     append_learn_record,
     format_e,
     format_learn_record,
@@ -58,7 +58,7 @@ def test_learn_record_layout(index, data, text) -> None:
 
 def test_recording_round_trip_exact(tmp_path) -> None:
     raw = tmp_path / "TASK.DAT"
-    write_recording(raw, Recording(SETS))
+    write_recording(raw, LearnRecording(SETS))
     text = raw.read_text()
     assert text.splitlines()[2] == format_learn_record(3, SETS[2])
     back = read_recording(raw)
@@ -68,7 +68,7 @@ def test_recording_round_trip_exact(tmp_path) -> None:
     assert raw.read_text() == text  # byte for byte
     trimmed, rep = trim_sets(SETS)
     tr = tmp_path / "TASK.TRM"
-    write_recording(tr, Recording(trimmed, rep.cyclic))
+    write_recording(tr, LearnRecording(trimmed, rep.cyclic))
     lines = tr.read_text().splitlines()
     assert lines[0] == "    T"
     assert all(line[:5] == "     " for line in lines[1:])
@@ -211,4 +211,4 @@ def test_bad_arguments(tmp_path) -> None:
     with pytest.raises(ValueError, match="I10"):
         format_learn_record(1, [12345678901, 0, 0, 0, 0, 0])
     with pytest.raises(ValueError, match=r"\(k, 6\)"):
-        Recording(np.zeros((3, 5)))
+        LearnRecording(np.zeros((3, 5)))

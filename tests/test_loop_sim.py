@@ -28,8 +28,9 @@ def test_oscillation_time_definition_against_table(name, expected):
 
 
 def test_saturation_after_lag_does_not_reproduce():
-    # facts digest: with the saturation after the lag network, overshoot is 20-37 %.
-    # Equivalent here: no saturation before the lag, then the lag's output is far larger.
+    # docs/thesis-notes.md#saturation-before-lag: with the saturation after the lag network,
+    # overshoot is 20-37 %. Equivalent here: no saturation before the lag, then the lag's output is
+    # far larger.
     j = thesis_joint("elbow")
     ch = simulate_step(j, 5.0, options=LoopOptions(saturation=False)).characteristics
     assert ch.overshoot_pct > 15.0

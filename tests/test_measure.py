@@ -117,7 +117,7 @@ def test_gravity_voltage_is_zero_in_the_fixture():
 
 @pytest.mark.parametrize("joint, clock_s", [("body", 0.05), ("shoulder", 0.05), ("elbow", 0.02)])
 def test_identification_prbs_keeps_the_joint_moving(joint, clock_s):
-    """±0.5 V PRBS through the identification gain of ~16 (±8 V, §4.7; facts digest)."""
+    """±0.5 V PRBS through the identification gain of ~16 (±8 V, §4.7; the G_id inference)."""
     arm = Arm(fixture=joint)
     i = DC_JOINTS.index(joint)
     rng = np.random.default_rng(11)

@@ -1,4 +1,4 @@
-"""Tests for controllers.twin_steps: steps on the twin through Twin.host (issue 3 bands, §5.6)."""
+"""Tests for controllers.twin_steps: steps on the twin through Twin.host (§5.5 bands, §5.6)."""
 
 import numpy as np
 import pytest
@@ -15,7 +15,7 @@ from controllers.twin_steps import (  # noqa: E402
 )
 from twin.labmaster import CODES_PER_VOLT  # noqa: E402
 
-# issue 3: the band between Table 5.5-5 (simulated) and Table 5.5-6 (measured)
+# the band between Table 5.5-5 (simulated) and Table 5.5-6 (measured)
 BANDS = {
     "body": (3.8, 2.0, 3.5),
     "shoulder": (4.9, 1.0, 1.6),

@@ -161,7 +161,7 @@ def test_rerun_recording_reads_back(result, tmp_path):
 def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     """The §4.7 analysis on a linear joint (the twin's linear model, ADC-quantised).
 
-    Issue 4's bounds: time constants within 10 % of the joint's linear model, gain within
+    The acceptance bounds: time constants within 10 % of the joint's linear model, gain within
     20 %. Without dry friction the record is met far more closely: the fast time constant
     (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the ADC's
     ±½-code quantisation (measured with the increment fit: −1.1 %; the position-domain

@@ -21,6 +21,8 @@ from types import MappingProxyType
 
 __all__ = [
     "DC_JOINTS",
+    "WRIST_JOINTS",
+    "JOINTS",
     "Plant",
     "PLANTS",
     "Saturation",
@@ -72,6 +74,10 @@ def _frozen(d: dict):
 
 #: The three DC joints, in the latch/channel order of the listings (Table 7.1b-1).
 DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
+#: The two wrist axes driven by the steppers (§2.1b).
+WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
+#: The five axes (§2.1), in the order of a LEARN data set (§7.2b).
+JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
 
 # ------------------------------------------------------------------ ch. 5: the DC joints

@@ -73,7 +73,8 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
-      0…242, roll 0…450 (facts item 4); the ``wrist_reference`` keyframe is codes 100/150.
+      0…242, roll 0…450 (docs/thesis-notes.md#wrist-ranges); the ``wrist_reference`` keyframe is
+      codes 100/150.
     * DC joint angles are 0 at mid-range (pot 0 V), positive raising shoulder and elbow.
     * The body's axis is already vertical, so its fixture leaves gravity as it is.
     * The lock engages only for a voltage of exactly 0 (the 2-bit drive's "off").
@@ -87,15 +88,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from thesis import DC_JOINTS
+from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
 from twin.paths import scene_path
 
 __all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
 
 #: Simulated time between updates of the position-dependent static friction, s.
 STATIC_UPDATE_S = 0.005
-WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
-JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 

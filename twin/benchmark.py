@@ -1,7 +1,7 @@
 """Cost of the physical twin against bare MuJoCo, measured in the same run.
 
 The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
-house plan's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
+project's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
 nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
 median of the pairs' ratios: on a shared machine the speed of both sides drifts by tens
 of per cent between runs, but two runs a few milliseconds apart see the same machine.

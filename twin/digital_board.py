@@ -30,10 +30,10 @@ direction the pitch counter counts up. With the equations, D3 (roll counter coun
 gives DIRL = 0, DIRR = 1, i.e. shafts (+1, -1), so the twin's positive roll is the
 direction of count-up. Table 3.2d(iii)-3's remarks call the D2 row "roll clockwise" while
 its DIRL/DIRR values (1, 0) are "roll anticlockwise" in Table 3.2d(iii)-2; the levels and
-the equations agree, the remark column is taken as swapped for the roll rows. Facts item
-6: the second ``0 0 1 1`` row of Table 3.2d(iii)-3 is ``0 0 1 0`` (D1 alone, pitch
-clockwise), which is what the equations give; ``D0·D1`` and ``D2·D3`` cannot occur
-(a comparator cannot report both above and below).
+the equations agree, the remark column is taken as swapped for the roll rows. Decided
+(docs/thesis-notes.md#digital-truth-table): the second ``0 0 1 1`` row of Table
+3.2d(iii)-3 is ``0 0 1 0`` (D1 alone, pitch clockwise), which is what the equations give;
+``D0·D1`` and ``D2·D3`` cannot occur (a comparator cannot report both above and below).
 
 Timing is event-driven and exact at the gate level. Nothing happens at a clock edge
 while both axes are at their commands (every output is held high), so an idle board

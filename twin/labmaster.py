@@ -47,6 +47,7 @@ __all__ = [
     "volts_to_adc_code",
     "dac_code_to_volts_lab",
     "LabMaster",
+    "ARM_POT_CHANNELS",
 ]
 
 ADC_CHANNELS = {
@@ -60,6 +61,8 @@ ADC_CHANNELS = {
     7: "arm shoulder pot",
     8: "arm elbow pot",
 }
+#: The manipulator's pot channels of the DC joints (the listings' channel map, App. B).
+ARM_POT_CHANNELS: dict[str, int] = {"body": 6, "shoulder": 7, "elbow": 8}
 N_ADC_CHANNELS = 16
 CLOCK_MIN_US = 1000
 CLOCK_MAX_US = 32767

@@ -1,6 +1,6 @@
 """Where the project's MJCF lives (the ``models/`` folder at the top of the tree).
 
-The models are data, not code, so they stay in ``models/`` as the house plan lays out;
+The models are data, not code, so they stay in ``models/`` as the layout of README.md has it;
 the package is installed in editable mode by ``make``, and ``TASROBOT_MODELS`` may point
 elsewhere (for instance at a copy of the folder beside a wheel install).
 """

@@ -16,7 +16,7 @@ the pot's V/rad and a meter on the power stage):
   ``S`` is the step the joint has to make: the reference minus the pot reading just
   before the step (a joint held against gravity or dead-space does not start exactly at
   0 V); negative when the response never reaches the reference, as Table 5.5-6's body.
-* ``rise_time_s``: first time the pot reaches the reference (facts digest's definition).
+* ``rise_time_s``: first time the pot reaches the reference (docs/thesis-notes.md#rise-time).
 * ``steady_state_error_deg``: reference minus the mean pot over the last ``final_window_s``,
   in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
   network's memory a joint can stick, break free and stick again (stick-slip hunting)
@@ -42,11 +42,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from thesis import DC_JOINTS
-from twin.labmaster import CODES_PER_VOLT
+from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 
 __all__ = ["StepTestResult", "run_step_test"]
 
-ARM_POT_CHANNELS = (6, 7, 8)
 #: A closed-loop run has settled when the pot moves by at most this share of the step
 #: (peak to peak, %) over the final window; otherwise the overshoot and steady-state
 #: error are not results yet (the run was too short) and ``settled`` is False.
@@ -169,7 +168,7 @@ def run_step_test(
     host.sttimeb(sample_clock_us)
     host.intron()
     armature_peak = 0.0
-    channel = ARM_POT_CHANNELS[j]
+    channel = ARM_POT_CHANNELS[joint]
 
     def poll_until(done: Callable[[], bool]) -> None:
         nonlocal armature_peak

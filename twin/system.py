@@ -7,7 +7,7 @@ reaches it through :attr:`Twin.host` (:class:`twin.host.Host`); lab actions that
 physical (power switch, ALIGN switch, fixture, board components, teach-arm pose) are
 methods of the twin.
 
-Wiring (the house plan's diagram)::
+Wiring::
 
     Lab Master 8255 ports B/C ──word──▶ interface board ──latches──▶ DAC volts (0, 2, 4)
                                                         ├─ latch 3/1 ─▶ digital board ─▶ steppers

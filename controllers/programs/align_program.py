@@ -1,0 +1,53 @@
+"""ALIGN (§7.2a, App. B): the wrist's reference pose and the counters' preset."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controllers.programs.common import REFERENCE_CODES
+from controllers.programs.console import Console
+from twin.interface_board import LATCH_PITCH, LATCH_ROLL
+
+__all__ = ["AlignResult", "align"]
+
+
+@dataclass
+class AlignResult:
+    """What ALIGN did."""
+
+    waited_for_power: bool
+    codes: tuple[int, int]
+    time_s: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "waited_for_power": self.waited_for_power,
+            "codes": list(self.codes),
+            "time_s": self.time_s,
+        }
+
+
+def align(host, console: Console, *, timeout_s: float = 600.0, poll_s: float = 0.01) -> AlignResult:
+    """ALIGN (§7.2a): set the wrist reference and preset the counters to 100 and 150."""
+    host.init()
+    host.introff()
+    host.stport()
+    console.say("PLEASE FOLLOW THE INSTRUCTIONS EXACTLY.")
+    console.pause("BRING THE GRIPPERS TO THEIR REFERENCE POSITIONS.")
+    console.pause("SWITCH THE ALIGN SWITCH TO ON POSITION.")
+    console.pause("SWITCH ON THE POWER SUPPLY OF THE ARMS.")
+    waited = False
+    t0 = host.now
+    if host.distat(7) == 0:
+        console.say("NO POWER IS DETECTED. PLEASE CHECK POWER SUPPLY.")
+        waited = True
+        while host.distat(7) == 0:
+            if host.now - t0 > timeout_s:
+                raise TimeoutError(f"ALIGN: no power detected within {timeout_s} s")
+            host.wait(poll_s)
+    host.digout(REFERENCE_CODES[0], LATCH_PITCH)
+    host.digout(REFERENCE_CODES[1], LATCH_ROLL)
+    console.pause("SWITCH THE ALIGN SWITCH BACK TO OPERATE POSITION.")
+    console.say("ALIGNMENT PROCESS FINISHED.")
+    return AlignResult(waited, REFERENCE_CODES, host.now)

@@ -1,0 +1,229 @@
+"""GO (§7.2d, App. B): execute a compiled job against the real-time clock."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.jobfile import Job
+from controllers.programs.common import (
+    REFERENCE_CODES,
+    _nint,
+    gripper_close,
+    gripper_open_to,
+    settle,
+)
+from controllers.programs.console import Console
+from controllers.programs.selfadj_program import SelfAdjResult, selfadj
+from controllers.trajectory import SMOOTH_LIMITS, Limits
+
+__all__ = ["GoLog", "GoResult", "go", "prepare_segments", "stream_segment"]
+
+_ESC_EVERY_MS = 50.0
+
+
+@dataclass
+class GoLog:
+    """What GO sent, for comparing planned with executed motion (times are simulated s).
+
+    ``segments`` rows: ``(cycle, section, segment, t_start_s, duration_s)``; the segment's
+    coefficients are those of the job. ``goals``: ``(cycle, section, t_arrive_s,
+    t_leave_s)`` at every section end. ``gripper``: ``(t_s, "open"/"close", pot_code)``.
+    ``wrist``: ``(t_s, pitch, roll)`` for every WRIST command. ``stopped_s``: when ESC
+    stopped the job (None if it ran to the end).
+    """
+
+    segments: list[tuple[int, int, int, float, float]] = field(default_factory=list)
+    goals: list[tuple[int, int, float, float]] = field(default_factory=list)
+    gripper: list[tuple[float, str, int]] = field(default_factory=list)
+    wrist: list[tuple[float, int, int]] = field(default_factory=list)
+    cycle_starts: list[float] = field(default_factory=list)
+    stopped_s: float | None = None
+
+
+@dataclass
+class GoResult:
+    """What GO did."""
+
+    status: str  # "done" or "emergency_stop"
+    cycles: int
+    n_commands: int
+    wall_s: float
+    sim_s: float
+    log: GoLog
+    selfadj: SelfAdjResult | None = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (without the log)."""
+        return {
+            "status": self.status,
+            "cycles": self.cycles,
+            "n_commands": self.n_commands,
+            "wall_s": self.wall_s,
+            "sim_s": self.sim_s,
+        }
+
+
+def _set_gripper(host, current: int, wanted: int, log: GoLog) -> int:
+    if wanted == current:
+        return current
+    if current != 0:
+        gripper_close(host)
+        log.gripper.append((host.now, "close", 0))
+    if wanted != 0:
+        _, reached = gripper_open_to(host, wanted)
+        log.gripper.append((host.now, "open", int(reached)))
+    return wanted
+
+
+def prepare_segments(section) -> list[tuple[list[list[float]], float]]:
+    """A job section's segments as Horner coefficient lists (t in ms) and end times (ms)."""
+    segs = []
+    for s in range(section.coef.shape[0]):
+        c = section.coef[s]
+        deg = int(np.max(np.nonzero(np.any(c != 0.0, axis=0))[0], initial=0))
+        polys = [list(map(float, c[j, : deg + 1]))[::-1] for j in range(3)]
+        segs.append((polys, float(section.times_ms[s])))
+    return segs
+
+
+def stream_segment(host, polys: list[list[float]], tout_ms: float) -> tuple[int, bool]:
+    """GO's inner loop for one segment: read TIMRR, evaluate, POSITN, until ``tout_ms``.
+
+    The clock was started (TIMST) by the caller. The segment's end point is sent once its
+    time is up (decision 6); ESC is polled every 50 ms of segment time (decision 4).
+    Returns the number of command sets sent and whether ESC stopped the segment.
+    """
+    positn, timrr = host.positn, host.timrr
+    n = 0
+    next_esc = _ESC_EVERY_MS
+    while True:
+        t = timrr(0)
+        if t > tout_ms:
+            t = tout_ms
+        cmd = []
+        for p in polys:
+            acc = 0.0
+            for c in p:
+                acc = acc * t + c
+            cmd.append(_nint(acc))
+        positn(cmd)
+        n += 1
+        if t >= tout_ms:
+            return n, False
+        if t >= next_esc:
+            next_esc += _ESC_EVERY_MS
+            if host.esc():
+                return n, True
+
+
+def go(
+    host,
+    job: Job,
+    console: Console,
+    *,
+    cycles: int = 1,
+    realign: bool = False,
+    limits: Limits = SMOOTH_LIMITS,
+    max_cycles: int = 1000,
+    settle_tol_deg: float = 0.8,
+    settle_timeout_s: float = 10.0,
+    dwell_s: float | None = 6.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> GoResult:
+    """GO (§7.2d): execute a compiled job ``cycles`` times (cyclic jobs; 0 = until ESC).
+
+    ``max_cycles`` bounds ``cycles = 0`` on a twin nobody stops. ``dwell_s`` (or, with
+    ``dwell_s=None``, ``settle_tol_deg`` and ``settle_timeout_s``) sets the wait at goal
+    points (decision 8). ``progress(done,
+    total)`` is called after every cycle (``total`` = 0 when unbounded).
+    """
+    import time as _time
+
+    if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 0:
+        raise ValueError(f"cycles must be an integer >= 0 (0 = until stopped), got {cycles!r}")
+    wall0 = _time.perf_counter()
+    host.init()
+    host.introff()
+    host.stport()
+    console.say(f"JOB DATA IS FROM:- {job.source}")
+    if realign:
+        console.pause(
+            "RESET THE WRIST: POWER OFF, WRIST TO THE REFERENCE LINES, ALIGN ON, POWER ON."
+        )
+        host.wrist(list(REFERENCE_CODES))
+        console.pause("WRIST REFERENCE POSITION SET. SWITCH ALIGNMENT SWITCH BACK TO OP. POSITION.")
+    n_times = int(cycles) if job.cyclic else 1
+    limit = n_times if n_times > 0 else max_cycles
+    sa = selfadj(host, [int(v) for v in job.start], limits=limits)
+    console.pause("THE ROBOT IS READY TO GO.")
+    console.say("ROBOT IS IN OPERATION. PRESS ESC-BUTTON FOR EMERGENCY STOP.")
+    t_sim0 = host.now
+    log = GoLog()
+    grip = 0
+    n_cmd = 0
+    status = "done"
+    done_cycles = 0
+    timst = host.timst
+    # real-time coefficient lists per section / segment / joint (t in ms)
+    prepared = [prepare_segments(sec) for sec in job.sections]
+    stop = False
+    for cycle in range(limit):
+        log.cycle_starts.append(host.now)
+        for k, sec in enumerate(job.sections):
+            grip = _set_gripper(host, grip, sec.gripper, log)
+            for s, (polys, tout) in enumerate(prepared[k]):
+                if host.esc():
+                    stop = True
+                    break
+                if job.fast:
+                    if s == 0:
+                        w = [int(v) for v in sec.wrist[0]]
+                        host.wrist(w)
+                        log.wrist.append((host.now, *w))
+                else:
+                    w = [int(v) for v in sec.wrist[s]]
+                    host.wrist(w)
+                    log.wrist.append((host.now, *w))
+                timst(0)
+                t_seg0 = host.now
+                sent, stop = stream_segment(host, polys, tout)
+                n_cmd += sent
+                log.segments.append((cycle, k, s, t_seg0, tout / 1000.0))
+                if stop:
+                    break
+            if stop:
+                break
+            t_arrive = host.now
+            if dwell_s is None:
+                settle(
+                    host, sec.goal_points()[1], tol_deg=settle_tol_deg, timeout_s=settle_timeout_s
+                )
+            elif dwell_s > 0:
+                host.wait(dwell_s)
+            log.goals.append((cycle, k, t_arrive, t_arrive))
+        if stop:
+            status = "emergency_stop"
+            log.stopped_s = host.now
+            console.say("EMERGENCY STOP.")
+            break
+        done_cycles += 1
+        if progress is not None:
+            progress(done_cycles, n_times)
+    # the time each goal point is left: the next section's first command (after gripper action)
+    goals = log.goals
+    seg_starts = {(c, k): t for c, k, s, t, _ in log.segments if s == 0}
+    for i, (c, k, ta, _) in enumerate(goals):
+        nxt = (c, k + 1) if k + 1 < len(job.sections) else (c + 1, 0)
+        goals[i] = (c, k, ta, seg_starts.get(nxt, ta))
+    if host.adin(5) > 0:
+        gripper_close(host)
+        log.gripper.append((host.now, "close", 0))
+    if goals and goals[-1][3] == goals[-1][2]:
+        c, k, ta, _ = goals[-1]
+        goals[-1] = (c, k, ta, host.now)
+    return GoResult(
+        status, done_cycles, n_cmd, _time.perf_counter() - wall0, host.now - t_sim0, log, sa
+    )

@@ -145,6 +145,37 @@ def go(
     if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 0:
         raise ValueError(f"cycles must be an integer >= 0 (0 = until stopped), got {cycles!r}")
     wall0 = _time.perf_counter()
+    _get_ready(host, job, console, realign)
+    n_times = int(cycles) if job.cyclic else 1
+    sa = selfadj(host, [int(v) for v in job.start], limits=limits)
+    console.pause("THE ROBOT IS READY TO GO.")
+    console.say("ROBOT IS IN OPERATION. PRESS ESC-BUTTON FOR EMERGENCY STOP.")
+    run = _Run(host, job, host.now, [prepare_segments(sec) for sec in job.sections])
+    run.wait_at_goal = _goal_wait(host, dwell_s, settle_tol_deg, settle_timeout_s)
+    status, done_cycles = _run_cycles(run, console, n_times or max_cycles, n_times, progress)
+    _goals_left(run)
+    return GoResult(
+        status, done_cycles, run.n_cmd, _time.perf_counter() - wall0, host.now - run.t_sim0,
+        run.log, sa,
+    )  # fmt: skip
+
+
+@dataclass
+class _Run:
+    """GO's state over a job: the job, its prepared segments, the gripper, the log."""
+
+    host: object
+    job: Job
+    t_sim0: float
+    prepared: list[list[tuple[list[list[float]], float]]]
+    log: GoLog = field(default_factory=GoLog)
+    grip: int = 0
+    n_cmd: int = 0
+    wait_at_goal: Callable[[object], None] = field(default=lambda sec: None)
+
+
+def _get_ready(host, job: Job, console: Console, realign: bool) -> None:
+    """Set up the ports, name the job, and re-align the wrist if asked."""
     host.init()
     host.introff()
     host.stport()
@@ -155,68 +186,65 @@ def go(
         )
         host.wrist(list(REFERENCE_CODES))
         console.pause("WRIST REFERENCE POSITION SET. SWITCH ALIGNMENT SWITCH BACK TO OP. POSITION.")
-    n_times = int(cycles) if job.cyclic else 1
-    limit = n_times if n_times > 0 else max_cycles
-    sa = selfadj(host, [int(v) for v in job.start], limits=limits)
-    console.pause("THE ROBOT IS READY TO GO.")
-    console.say("ROBOT IS IN OPERATION. PRESS ESC-BUTTON FOR EMERGENCY STOP.")
-    t_sim0 = host.now
-    log = GoLog()
-    grip = 0
-    n_cmd = 0
-    status = "done"
+
+
+def _goal_wait(host, dwell_s: float | None, tol_deg: float, timeout_s: float):
+    """The wait at a goal point (decision 8): a dwell, none, or :func:`settle`."""
+    if dwell_s is None:
+        return lambda sec: settle(host, sec.goal_points()[1], tol_deg=tol_deg, timeout_s=timeout_s)
+    if dwell_s > 0:
+        return lambda sec: host.wait(dwell_s)
+    return lambda sec: None
+
+
+def _run_cycles(run: _Run, console: Console, limit: int, n_times: int, progress) -> tuple[str, int]:
+    """The repeat loop: every section of every cycle, until done or ESC."""
     done_cycles = 0
-    timst = host.timst
-    # real-time coefficient lists per section / segment / joint (t in ms)
-    prepared = [prepare_segments(sec) for sec in job.sections]
-    stop = False
     for cycle in range(limit):
-        log.cycle_starts.append(host.now)
-        for k, sec in enumerate(job.sections):
-            grip = _set_gripper(host, grip, sec.gripper, log)
-            for s, (polys, tout) in enumerate(prepared[k]):
-                if host.esc():
-                    stop = True
-                    break
-                if job.fast:
-                    if s == 0:
-                        w = [int(v) for v in sec.wrist[0]]
-                        host.wrist(w)
-                        log.wrist.append((host.now, *w))
-                else:
-                    w = [int(v) for v in sec.wrist[s]]
-                    host.wrist(w)
-                    log.wrist.append((host.now, *w))
-                timst(0)
-                t_seg0 = host.now
-                sent, stop = stream_segment(host, polys, tout)
-                n_cmd += sent
-                log.segments.append((cycle, k, s, t_seg0, tout / 1000.0))
-                if stop:
-                    break
-            if stop:
-                break
-            t_arrive = host.now
-            if dwell_s is None:
-                settle(
-                    host, sec.goal_points()[1], tol_deg=settle_tol_deg, timeout_s=settle_timeout_s
-                )
-            elif dwell_s > 0:
-                host.wait(dwell_s)
-            log.goals.append((cycle, k, t_arrive, t_arrive))
-        if stop:
-            status = "emergency_stop"
-            log.stopped_s = host.now
+        run.log.cycle_starts.append(run.host.now)
+        if _run_cycle(run, cycle):
+            run.log.stopped_s = run.host.now
             console.say("EMERGENCY STOP.")
-            break
+            return "emergency_stop", done_cycles
         done_cycles += 1
         if progress is not None:
             progress(done_cycles, n_times)
-    # the time each goal point is left: the next section's first command (after gripper action)
+    return "done", done_cycles
+
+
+def _run_cycle(run: _Run, cycle: int) -> bool:
+    """One pass over the job's sections; True if ESC stopped it."""
+    host, log = run.host, run.log
+    for k, sec in enumerate(run.job.sections):
+        run.grip = _set_gripper(host, run.grip, sec.gripper, log)
+        for s, (polys, tout) in enumerate(run.prepared[k]):
+            if host.esc():
+                return True
+            if not run.job.fast or s == 0:
+                w = [int(v) for v in sec.wrist[s]]
+                host.wrist(w)
+                log.wrist.append((host.now, *w))
+            host.timst(0)
+            t_seg0 = host.now
+            sent, stop = stream_segment(host, polys, tout)
+            run.n_cmd += sent
+            log.segments.append((cycle, k, s, t_seg0, tout / 1000.0))
+            if stop:
+                return True
+        t_arrive = host.now
+        run.wait_at_goal(sec)
+        log.goals.append((cycle, k, t_arrive, t_arrive))
+    return False
+
+
+def _goals_left(run: _Run) -> None:
+    """The time each goal point is left: the next section's first command (after the
+    gripper action); the gripper closed at the end, which is when the last one is left."""
+    host, log = run.host, run.log
     goals = log.goals
     seg_starts = {(c, k): t for c, k, s, t, _ in log.segments if s == 0}
     for i, (c, k, ta, _) in enumerate(goals):
-        nxt = (c, k + 1) if k + 1 < len(job.sections) else (c + 1, 0)
+        nxt = (c, k + 1) if k + 1 < len(run.job.sections) else (c + 1, 0)
         goals[i] = (c, k, ta, seg_starts.get(nxt, ta))
     if host.adin(5) > 0:
         gripper_close(host)
@@ -224,6 +252,3 @@ def go(
     if goals and goals[-1][3] == goals[-1][2]:
         c, k, ta, _ = goals[-1]
         goals[-1] = (c, k, ta, host.now)
-    return GoResult(
-        status, done_cycles, n_cmd, _time.perf_counter() - wall0, host.now - t_sim0, log, sa
-    )

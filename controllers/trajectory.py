@@ -367,105 +367,15 @@ def plan_section(
     if wrist_mode not in WRIST_MODES:
         raise ValueError(f"wrist_mode must be 'K' or 'A', got {wrist_mode!r}")
     pts = _check_points(points, limits)
-    n, m = pts.shape
-    w = None
-    if wrist is not None:
-        w = np.asarray(wrist, dtype=float)
-        if w.shape != (n, 2):
-            raise ValueError(f"wrist must have shape ({n}, 2) like points; got {w.shape}")
+    w = _check_wrist(wrist, pts.shape[0])
     step = np.diff(pts, axis=0)
-    alpha = np.sqrt((step**2).sum(axis=1))  # 6.2a-4
-    zero = np.flatnonzero(alpha == 0.0)
-    if zero.size:
-        k = int(zero[0])
-        raise ValueError(
-            f"points {k + 1} and {k + 2} are identical (alpha = 0, SPLINE's dummy data); "
-            "run TRIM first"
-        )
-    coef = np.zeros((n - 1, m, 6))
-    vel = np.zeros((n, m))
-    if n == 2:
-        kinds: tuple[str, ...] = ("quintic",)
-        a2 = alpha[0]
-        dx = step[0]
-        coef[0, :, 0] = pts[0]
-        coef[0, :, 3] = 10 * dx / a2**3  # 6.2c-6
-        coef[0, :, 4] = -15 * dx / a2**4  # 6.2c-7
-        coef[0, :, 5] = 6 * dx / a2**5  # 6.2c-8
+    alpha = _alphas(step)
+    if pts.shape[0] == 2:
+        coef, vel, kinds = _quintic(pts, step, alpha)
     else:
-        kinds = ("first",) + ("cubic",) * (n - 3) + ("last",)
-        # Tridiagonal rows (SPLINE listing): unknowns X'_2..X'_{n-1}; T(j) = alpha[j-2].
-        n2 = n - 2
-        T = alpha
-        sub = np.empty(n2)
-        diag = np.empty(n2)
-        sup = np.empty(n2)
-        rhs = np.empty((n2, m))
-        diag[0] = 2 * T[0] + 3 * T[1]
-        sup[0] = T[0]
-        sub[0] = 0.0
-        rhs[0] = 3 * (T[0] ** 2 * step[1] + 2 * T[1] ** 2 * step[0]) / (T[0] * T[1])
-        if n2 > 2:
-            i = np.arange(1, n2 - 1)  # rows 2..N2-1 (1-based): segments i, i+1
-            sub[i] = T[i + 1]
-            diag[i] = 2 * (T[i] + T[i + 1])
-            sup[i] = T[i]
-            rhs[i] = (
-                3
-                * (T[i, None] ** 2 * step[i + 1] + T[i + 1, None] ** 2 * step[i])
-                / (T[i] * T[i + 1])[:, None]
-            )
-        sub[n2 - 1] = T[n - 2]
-        diag[n2 - 1] = 3 * T[n - 3] + 2 * T[n - 2]
-        sup[n2 - 1] = 0.0
-        rhs[n2 - 1] = (
-            3
-            * (2 * T[n - 3] ** 2 * step[n - 2] + T[n - 2] ** 2 * step[n - 3])
-            / (T[n - 3] * T[n - 2])
-        )
-        vel[1:-1] = solve_tridiagonal(sub, diag, sup, rhs)
-        # First segment (6.2b-4..8).
-        a2, v2 = T[0], vel[1]
-        coef[0, :, 0] = pts[0]
-        coef[0, :, 3] = 4 * step[0] / a2**3 - v2 / a2**2
-        coef[0, :, 4] = -3 * step[0] / a2**4 + v2 / a2**3
-        # Cubic segments (6.2a-3), segments 1..n-3 (0-based).
-        s = np.arange(1, n - 2)
-        al = T[s][:, None]
-        vk, vk1 = vel[s], vel[s + 1]
-        coef[s, :, 0] = pts[s]
-        coef[s, :, 1] = vk
-        coef[s, :, 2] = (3 * step[s] / al - 2 * vk - vk1) / al
-        coef[s, :, 3] = (-2 * step[s] / al + vk + vk1) / al**2
-        # Last segment (6.2b-13..17).
-        an, vn1, dn = T[-1], vel[-2], step[-1]
-        coef[-1, :, 0] = pts[-2]
-        coef[-1, :, 1] = vn1
-        coef[-1, :, 2] = (6 * dn - 3 * vn1 * an) / an**2
-        coef[-1, :, 3] = (-8 * dn + 3 * vn1 * an) / an**3
-        coef[-1, :, 4] = (3 * dn - vn1 * an) / an**4
-    # Maxima (Table 6.4-1 with both signed extrema, decision 2).
-    cand = segment_extrema(coef, alpha, kinds)
-    _, v_c, a_c = _poly_derivs(coef, cand)
-    peaks = {
-        "v_max": np.maximum(v_c.max(axis=(0, 2)), 0.0),
-        "v_min": np.minimum(v_c.min(axis=(0, 2)), 0.0),
-        "a_max": np.maximum(a_c.max(axis=(0, 2)), 0.0),
-        "a_min": np.minimum(a_c.min(axis=(0, 2)), 0.0),
-    }
-    factors = {
-        "S_v1": float(np.max(peaks["v_max"] / np.asarray(limits.v_max))),
-        "S_v2": float(np.max(peaks["v_min"] / np.asarray(limits.v_min))),
-        "S_a1": float(np.sqrt(np.max(peaks["a_max"] / np.asarray(limits.a_max)))),
-        "S_a2": float(np.sqrt(np.max(peaks["a_min"] / np.asarray(limits.a_min)))),
-        "S_T": 0.0,
-    }
-    if w is not None:
-        rate = limits.wrist_steps_per_s
-        if wrist_mode == "K":  # 6.3-8
-            factors["S_T"] = float(np.max(np.abs(np.diff(w, axis=0)).sum(axis=1) / rate / alpha))
-        else:  # 6.3-9
-            factors["S_T"] = float(np.abs(w[-1] - w[0]).sum() / rate / alpha.sum())
+        coef, vel, kinds = _spline(pts, step, alpha)
+    peaks = _peaks(coef, alpha, kinds)
+    factors = _scale_factors(peaks, limits, w, alpha, wrist_mode)
     binding = max(factors, key=factors.__getitem__)
     scale = factors[binding]
     if not scale > 0:
@@ -484,3 +394,126 @@ def plan_section(
         peaks=peaks,
         limits=limits,
     )
+
+
+def _check_wrist(wrist, n: int) -> np.ndarray | None:
+    if wrist is None:
+        return None
+    w = np.asarray(wrist, dtype=float)
+    if w.shape != (n, 2):
+        raise ValueError(f"wrist must have shape ({n}, 2) like points; got {w.shape}")
+    return w
+
+
+def _alphas(step: np.ndarray) -> np.ndarray:
+    """Segment parameters: the Euclidean norm of each step (6.2a-4), none zero."""
+    alpha = np.sqrt((step**2).sum(axis=1))
+    zero = np.flatnonzero(alpha == 0.0)
+    if zero.size:
+        k = int(zero[0])
+        raise ValueError(
+            f"points {k + 1} and {k + 2} are identical (alpha = 0, SPLINE's dummy data); "
+            "run TRIM first"
+        )
+    return alpha
+
+
+def _quintic(pts: np.ndarray, step: np.ndarray, alpha: np.ndarray):
+    """A two-point section: one quintic from rest to rest (6.2c)."""
+    m = pts.shape[1]
+    coef = np.zeros((1, m, 6))
+    a2, dx = alpha[0], step[0]
+    coef[0, :, 0] = pts[0]
+    coef[0, :, 3] = 10 * dx / a2**3  # 6.2c-6
+    coef[0, :, 4] = -15 * dx / a2**4  # 6.2c-7
+    coef[0, :, 5] = 6 * dx / a2**5  # 6.2c-8
+    return coef, np.zeros((2, m)), ("quintic",)
+
+
+def _knot_velocities(step: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """The tridiagonal system for X'_2..X'_{n-1} (rows of the SPLINE listing), solved."""
+    n2, m = T.size - 1, step.shape[1]
+    n = n2 + 2
+    sub, diag, sup = np.empty(n2), np.empty(n2), np.empty(n2)
+    rhs = np.empty((n2, m))
+    diag[0] = 2 * T[0] + 3 * T[1]
+    sup[0] = T[0]
+    sub[0] = 0.0
+    rhs[0] = 3 * (T[0] ** 2 * step[1] + 2 * T[1] ** 2 * step[0]) / (T[0] * T[1])
+    if n2 > 2:
+        i = np.arange(1, n2 - 1)  # rows 2..N2-1 (1-based): segments i, i+1
+        sub[i] = T[i + 1]
+        diag[i] = 2 * (T[i] + T[i + 1])
+        sup[i] = T[i]
+        rhs[i] = (
+            3
+            * (T[i, None] ** 2 * step[i + 1] + T[i + 1, None] ** 2 * step[i])
+            / (T[i] * T[i + 1])[:, None]
+        )
+    sub[n2 - 1] = T[n - 2]
+    diag[n2 - 1] = 3 * T[n - 3] + 2 * T[n - 2]
+    sup[n2 - 1] = 0.0
+    rhs[n2 - 1] = (
+        3 * (2 * T[n - 3] ** 2 * step[n - 2] + T[n - 2] ** 2 * step[n - 3]) / (T[n - 3] * T[n - 2])
+    )
+    return solve_tridiagonal(sub, diag, sup, rhs)
+
+
+def _spline(pts: np.ndarray, step: np.ndarray, T: np.ndarray):
+    """A section of n >= 5 points: quartic first and last segments, cubics between (6.2b)."""
+    n, m = pts.shape
+    coef = np.zeros((n - 1, m, 6))
+    vel = np.zeros((n, m))
+    vel[1:-1] = _knot_velocities(step, T)
+    # First segment (6.2b-4..8).
+    a2, v2 = T[0], vel[1]
+    coef[0, :, 0] = pts[0]
+    coef[0, :, 3] = 4 * step[0] / a2**3 - v2 / a2**2
+    coef[0, :, 4] = -3 * step[0] / a2**4 + v2 / a2**3
+    # Cubic segments (6.2a-3), segments 1..n-3 (0-based).
+    s = np.arange(1, n - 2)
+    al = T[s][:, None]
+    vk, vk1 = vel[s], vel[s + 1]
+    coef[s, :, 0] = pts[s]
+    coef[s, :, 1] = vk
+    coef[s, :, 2] = (3 * step[s] / al - 2 * vk - vk1) / al
+    coef[s, :, 3] = (-2 * step[s] / al + vk + vk1) / al**2
+    # Last segment (6.2b-13..17).
+    an, vn1, dn = T[-1], vel[-2], step[-1]
+    coef[-1, :, 0] = pts[-2]
+    coef[-1, :, 1] = vn1
+    coef[-1, :, 2] = (6 * dn - 3 * vn1 * an) / an**2
+    coef[-1, :, 3] = (-8 * dn + 3 * vn1 * an) / an**3
+    coef[-1, :, 4] = (3 * dn - vn1 * an) / an**4
+    kinds: tuple[str, ...] = ("first",) + ("cubic",) * (n - 3) + ("last",)
+    return coef, vel, kinds
+
+
+def _peaks(coef: np.ndarray, alpha: np.ndarray, kinds) -> dict[str, np.ndarray]:
+    """Signed velocity and acceleration extrema (Table 6.4-1 with both extrema, decision 2)."""
+    cand = segment_extrema(coef, alpha, kinds)
+    _, v_c, a_c = _poly_derivs(coef, cand)
+    return {
+        "v_max": np.maximum(v_c.max(axis=(0, 2)), 0.0),
+        "v_min": np.minimum(v_c.min(axis=(0, 2)), 0.0),
+        "a_max": np.maximum(a_c.max(axis=(0, 2)), 0.0),
+        "a_min": np.minimum(a_c.min(axis=(0, 2)), 0.0),
+    }
+
+
+def _scale_factors(peaks, limits: Limits, w, alpha: np.ndarray, wrist_mode: str):
+    """The time-scale factors of §6.3: velocity, acceleration and wrist time."""
+    factors = {
+        "S_v1": float(np.max(peaks["v_max"] / np.asarray(limits.v_max))),
+        "S_v2": float(np.max(peaks["v_min"] / np.asarray(limits.v_min))),
+        "S_a1": float(np.sqrt(np.max(peaks["a_max"] / np.asarray(limits.a_max)))),
+        "S_a2": float(np.sqrt(np.max(peaks["a_min"] / np.asarray(limits.a_min)))),
+        "S_T": 0.0,
+    }
+    if w is not None:
+        rate = limits.wrist_steps_per_s
+        if wrist_mode == "K":  # 6.3-8
+            factors["S_T"] = float(np.max(np.abs(np.diff(w, axis=0)).sum(axis=1) / rate / alpha))
+        else:  # 6.3-9
+            factors["S_T"] = float(np.abs(w[-1] - w[0]).sum() / rate / alpha.sum())
+    return factors

@@ -364,85 +364,26 @@ def replay(
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
     job = load_job(job) if not isinstance(job, Job) else job
     check_path_range(job)
-    fresh = twin is None
-    twin = twin if twin is not None else _new_twin()
-    console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
-    if fresh:
-        # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist
-        # reference, so the arm's wrist and the teach arm's (read by SELFADJ) agree
-        align(twin.host, console)
-    trace = twin.start_trace(trace_rate_hz)
-    wall0 = _time.perf_counter()
-    result = go(twin.host, job, console, cycles=int(cycles), progress=progress, dwell_s=dwell_s)
-    wall = _time.perf_counter() - wall0
-    twin.stop_trace()
+    twin, result, trace, wall = _run_go(
+        job, twin, int(cycles), trace_rate_hz, progress, console, dwell_s
+    )
     times = trace.times.copy()
-    model = twin.arm.model
     # degrees per pot volt, from the compiled model through the arm (no second copy)
     k = np.degrees(1.0 / np.array([twin.arm.pot_v_per_rad(i) for i in range(3)]))
-    pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in DC_JOINTS])
-    executed = pot_v * k
+    executed = np.column_stack([trace.column(f"{j}/pot_v") for j in DC_JOINTS]) * k
     planned_codes, moving = _planned_codes(job, result.log, times)
     planned = planned_codes / CODES_PER_VOLT * k
     counters = np.column_stack(
         [trace.column("wrist/pitch_counter"), trace.column("wrist/roll_counter")]
     )
     gpot = trace.column("gripper/pot_v").copy()
-    tension = trace.column("string_tension_n").copy()
     from twin.trace import qpos_of
 
-    qpos = qpos_of(trace, model.nq)
-
-    def at(t: float) -> int:
-        return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 1))
-
-    # goal points
-    rows = []
-    goal_err = np.zeros(3)
-    wrist_err = np.zeros(2, dtype=int)
-    for cyc, sec, t_arr, t_leave in result.log.goals:
-        js = job.sections[sec]
-        taught_codes = js.goal_points()[1]
-        taught_deg = taught_codes / CODES_PER_VOLT * k
-        i = at(t_leave)
-        err = executed[i] - taught_deg
-        goal_err = np.maximum(goal_err, np.abs(err))
-        wrist_taught = js.wrist[-1]
-        werr = np.abs(counters[i] - wrist_taught).astype(int)
-        wrist_err = np.maximum(wrist_err, werr)
-        rows.append(
-            {
-                "cycle": cyc,
-                "section": sec,
-                "t_arrive_s": t_arr,
-                "t_leave_s": t_leave,
-                "taught_deg": taught_deg.tolist(),
-                "executed_deg": executed[i].tolist(),
-                "wrist_register": counters[i].astype(int).tolist(),
-                "wrist_taught": [int(v) for v in wrist_taught],
-            }
-        )
-    # tracking during motion
+    rows, goal_err, wrist_err = _goal_rows(job, result.log, times, executed, counters, k)
     track = np.zeros(3)
-    if moving.any():
+    if moving.any():  # tracking during motion
         track = np.nanmax(np.abs(planned[moving] - executed[moving]), axis=0)
-    # repeatability: every cycle sampled at the same fractions of each segment
-    frac = (np.arange(50) + 0.5) / 50.0
-    by_cycle: dict[int, list[np.ndarray]] = {}
-    for cyc, _sec, _s, t0, dur in sorted(result.log.segments, key=lambda r: r[3]):
-        ts = t0 + frac * dur
-        by_cycle.setdefault(cyc, []).append(
-            np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
-        )
-    full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < result.cycles]
-    paths = np.array(full) if full and all(p.shape == full[0].shape for p in full) else None
-    spread = np.full(3, np.nan)
-    first = np.full(3, np.nan)
-    if paths is not None and paths.shape[0] >= 3:
-        steady = paths[1:]
-        mean = steady.mean(axis=0)
-        spread = np.sqrt(((steady - mean) ** 2).mean(axis=(0, 1)))
-        first = np.sqrt(((paths[0] - mean) ** 2).mean(axis=0))
+    paths, spread, first = _repeatability(result.log, times, executed, result.cycles)
     gripper_ok, labels = _check_gripper(job, result.log, times, gpot)
     summary = ReplaySummary(
         cycles=result.cycles,
@@ -474,14 +415,81 @@ def replay(
         executed_deg=executed,
         planned_deg=planned,
         moving=moving,
-        qpos=qpos,
+        qpos=qpos_of(trace, twin.arm.model.nq),
         wrist_counters=counters,
         gripper_pot_v=gpot,
-        tension_n=tension,
+        tension_n=trace.column("string_tension_n").copy(),
         goal_rows=rows,
         cycle_paths_deg=paths,
     )
     return data, twin
+
+
+def _run_go(job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s):
+    """GO on ``twin`` (a fresh, ALIGNed one if None) with the trace running; its wall time."""
+    fresh = twin is None
+    twin = twin if twin is not None else _new_twin()
+    console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
+    if fresh:
+        # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist
+        # reference, so the arm's wrist and the teach arm's (read by SELFADJ) agree
+        align(twin.host, console)
+    trace = twin.start_trace(trace_rate_hz)
+    wall0 = _time.perf_counter()
+    result = go(twin.host, job, console, cycles=cycles, progress=progress, dwell_s=dwell_s)
+    wall = _time.perf_counter() - wall0
+    twin.stop_trace()
+    return twin, result, trace, wall
+
+
+def _goal_rows(job: Job, log: GoLog, times, executed, counters, k):
+    """Each goal-point visit as it was left: taught against executed, and the largest
+    joint and wrist-register errors over all visits."""
+    rows = []
+    goal_err = np.zeros(3)
+    wrist_err = np.zeros(2, dtype=int)
+    for cyc, sec, t_arr, t_leave in log.goals:
+        js = job.sections[sec]
+        taught_deg = js.goal_points()[1] / CODES_PER_VOLT * k
+        i = int(np.clip(np.searchsorted(times, t_leave, side="right") - 1, 0, times.size - 1))
+        goal_err = np.maximum(goal_err, np.abs(executed[i] - taught_deg))
+        wrist_taught = js.wrist[-1]
+        wrist_err = np.maximum(wrist_err, np.abs(counters[i] - wrist_taught).astype(int))
+        rows.append(
+            {
+                "cycle": cyc,
+                "section": sec,
+                "t_arrive_s": t_arr,
+                "t_leave_s": t_leave,
+                "taught_deg": taught_deg.tolist(),
+                "executed_deg": executed[i].tolist(),
+                "wrist_register": counters[i].astype(int).tolist(),
+                "wrist_taught": [int(v) for v in wrist_taught],
+            }
+        )
+    return rows, goal_err, wrist_err
+
+
+def _repeatability(log: GoLog, times, executed, n_cycles: int):
+    """Every cycle sampled at the same fractions of each segment: the paths, the RMS spread
+    of cycles 2.. about their mean, and the first cycle's RMS distance from it."""
+    frac = (np.arange(50) + 0.5) / 50.0
+    by_cycle: dict[int, list[np.ndarray]] = {}
+    for cyc, _sec, _s, t0, dur in sorted(log.segments, key=lambda r: r[3]):
+        ts = t0 + frac * dur
+        by_cycle.setdefault(cyc, []).append(
+            np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
+        )
+    full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < n_cycles]
+    paths = np.array(full) if full and all(p.shape == full[0].shape for p in full) else None
+    spread = np.full(3, np.nan)
+    first = np.full(3, np.nan)
+    if paths is not None and paths.shape[0] >= 3:
+        steady = paths[1:]
+        mean = steady.mean(axis=0)
+        spread = np.sqrt(((steady - mean) ** 2).mean(axis=(0, 1)))
+        first = np.sqrt(((paths[0] - mean) ** 2).mean(axis=0))
+    return paths, spread, first
 
 
 def _check_gripper(

@@ -24,6 +24,7 @@ import numpy as np
 from controllers.compiler import smooth_sets, trim_sets
 from controllers.programs import Console, go, prepare_segments, stream_segment
 from controllers.trajectory import plan_section
+from twin.code_ranges import model_codes
 
 __all__ = [
     "plan_50_points_ms",
@@ -51,7 +52,8 @@ BENCH_SETS = np.array(
 def _points_50(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     pts = np.clip(np.cumsum(rng.uniform(-300, 300, (50, 3)), axis=0), -2047, 2047)
-    wrist = np.clip(np.cumsum(rng.integers(-10, 11, (50, 2)), axis=0) + [100, 150], 0, 300)
+    start = list(model_codes().reference_codes)  # a walk from the ALIGN reference
+    wrist = np.clip(np.cumsum(rng.integers(-10, 11, (50, 2)), axis=0) + start, 0, 300)
     return pts, wrist
 
 

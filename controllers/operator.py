@@ -375,18 +375,20 @@ class LabAssistant:
         self,
         twin,
         attachment: _Attachment | None = None,
-        reference_codes: tuple[int, int] = (100, 150),
+        reference_codes: tuple[int, int] | None = None,
     ):
         self.twin = twin
         self.attachment = attachment
-        self.reference_codes = reference_codes
+        self.reference_codes = (
+            twin.arm.wrist_reference_codes() if reference_codes is None else reference_codes
+        )
         self.actions: list[tuple[float, str]] = []
 
     def _act(self, what: str) -> None:
         self.actions.append((self.twin.time, what))
 
     def wrist_to_reference(self) -> None:
-        """Turn the wrist by hand to its reference lines (codes 100/150 of the twin)."""
+        """Turn the wrist by hand to its reference lines (the model's ``wrist_reference``)."""
         p, r = self.twin.wrist_angles_of(*self.reference_codes)
         self.twin.arm.set_joint_angles({"pitch": p, "roll": r})
         self._act("wrist to reference")

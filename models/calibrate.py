@@ -52,12 +52,13 @@ XML = ROOT / "models" / "tasrobot0.xml"
 SCENE = ROOT / "models" / "scene.xml"
 
 #: Assumptions (models/README.md): R ohm, gear N, beta = B/J 1/s; friction in volts at
-#: stall: Coulomb fc, base static fs, tight-spot static peak; the tight spot's centre,
-#: plateau half-width and flank as fractions of the half-range about mid-range.
+#: stall: Coulomb fc, base static fs; the tight spot's static peak starts at the thesis's
+#: dead-space D (Table 5.4-1) and is calibrated from there. The tight spot's centre,
+#: plateau half-width and flank are fractions of the half-range about mid-range.
 DESIGN: dict[str, dict[str, float]] = {
-    "body": dict(R=20.0, N=500, beta=1.0, fc=0.3, fs=2.0, peak=4.6),
-    "shoulder": dict(R=26.0, N=400, beta=1.0, fc=0.15, fs=2.9, peak=8.0),
-    "elbow": dict(R=22.0, N=300, beta=1.0, fc=0.15, fs=2.0, peak=8.0),
+    "body": dict(R=20.0, N=500, beta=1.0, fc=0.3, fs=2.0),
+    "shoulder": dict(R=26.0, N=400, beta=1.0, fc=0.15, fs=2.9),
+    "elbow": dict(R=22.0, N=300, beta=1.0, fc=0.15, fs=2.0),
 }  # fmt: skip
 SPOT_CENTRE, SPOT_HALF, SPOT_FLANK = -0.55, 0.10, 0.14
 PRESLIDE_RAD = 5e-5  # joint-side pre-sliding displacement at the base static level
@@ -89,8 +90,10 @@ def derive(joint: str, k: float, t3: float, t4: float, j_link: float, peak: floa
     """dcmotor parameters for design (k, T3, T4) and the friction of `DESIGN`."""
     p = DESIGN[joint]
     r, n, beta = p["R"], p["N"], p["beta"]
-    half = np.radians(135.0 if joint == "body" else 45.0)
-    kp = 20.0 / (2 * half)
+    arm = Arm()
+    lo, hi = arm.joint_range(joint)
+    half = (hi - lo) / 2  # the joint ranges and the pot span are the model's inputs
+    kp = arm.pot_v_per_rad(DC_JOINTS.index(joint))
     a, b = 1 / t3 + 1 / t4, 1 / (t3 * t4)
     ind = r / (a - beta)
     nk = kp / k * (b * ind - r * beta) / (b * ind)
@@ -143,7 +146,7 @@ def calibrate(joint: str, text: str, tmp: Path, iterations: int = 6) -> tuple[st
     target = np.array([th["k"], th["T3"], th["T4"]])
     q_fc = DESIGN[joint]["fc"]
     design = target * np.array([12.0 / (12.0 - q_fc), 1.0, 1.0])
-    peak = DESIGN[joint]["peak"]
+    peak = THESIS[joint]["breakaway_v_max"]
     j_link = link_inertia(joint)
     for it in range(iterations):
         q = derive(joint, *design, j_link, peak)

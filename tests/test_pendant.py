@@ -10,7 +10,8 @@ import pytest
 from controllers.jobfile import read_recording
 from controllers.operator import LabAssistant
 from controllers.pendant import JOG_S, SPEEDS_DEG_S, KeyboardTeachArm
-from controllers.programs import CODES_PER_DEG, MAX_SETS, WARN_SETS, Console, learn, opfile
+from controllers.programs import MAX_SETS, WARN_SETS, Console, learn, opfile
+from twin.code_ranges import model_codes
 from twin.system import Twin
 
 
@@ -91,8 +92,8 @@ def test_mem_and_grip_record_the_sets_learn_is_meant_to_record(tmp_path):
     assert result.status == "done" and result.n_taught == 5
     np.testing.assert_array_equal(sets, result.sets)
     jog = SPEEDS_DEG_S[1] * JOG_S  # the default speed, one jog
-    assert sets[0, 0] == pytest.approx(jog * CODES_PER_DEG[0], abs=1)
-    assert sets[1, 1] == pytest.approx(jog * CODES_PER_DEG[1], abs=1)
+    assert sets[0, 0] == pytest.approx(jog * model_codes().codes_per_deg[0], abs=1)
+    assert sets[1, 1] == pytest.approx(jog * model_codes().codes_per_deg[1], abs=1)
     # GRIP with the gripper closed opens it and records the opening; MEM keeps it; GRIP
     # again closes it and records 0 (§7.2b)
     assert sets[2, 5] > 0 and sets[3, 5] == sets[2, 5] and sets[4, 5] == 0

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from controllers.jobfile import read_recording
-from controllers.programs import CODES_PER_DEG
 from controllers.replay import compile_recording, replay
+from twin.code_ranges import model_codes
 
 TMUX = shutil.which("tmux")
 pytestmark = pytest.mark.skipif(TMUX is None, reason="tmux is not installed (apt install tmux)")
@@ -124,8 +124,8 @@ def test_pendant_teaches_a_job_that_replays_within_a_degree(tmp_path, pane_facto
     sets = read_recording(out).sets
     assert sets.shape == (6, 6)
     body, shoulder = sets[:, 0], sets[:, 1]
-    jog_body = 1.25 * CODES_PER_DEG[0]  # one jog: 0.25 s at 5 °/s
-    jog_shoulder = 1.25 * CODES_PER_DEG[1]
+    jog_body = 1.25 * model_codes().codes_per_deg[0]  # one jog: 0.25 s at 5 °/s
+    jog_shoulder = 1.25 * model_codes().codes_per_deg[1]
     np.testing.assert_allclose(body, np.array([2, 2, 2, 2, 1, 1]) * jog_body, atol=2)
     np.testing.assert_allclose(shoulder, np.array([0, 2, 2, 2, 2, 1]) * jog_shoulder, atol=2)
     assert sets[-1, 0] == int(re.search(r"^body\s+\S+\s+(-?\d+)", shown, re.M).group(1))
@@ -152,7 +152,7 @@ def test_ctrl_c_keeps_the_sets_and_exits_130(tmp_path, pane_factory):
     assert "status         done (Ctrl-C)" in text
     sets = read_recording(out).sets
     assert sets.shape == (2, 6)
-    assert sets[1, 2] - sets[0, 2] == pytest.approx(1.25 * CODES_PER_DEG[2], abs=2)
+    assert sets[1, 2] - sets[0, 2] == pytest.approx(1.25 * model_codes().codes_per_deg[2], abs=2)
 
 
 def test_a_terminal_too_small_says_so(tmp_path, pane_factory):

@@ -4,7 +4,10 @@ import math
 
 import pytest
 
-from twin.teach_arm import WRIST_STEP_RAD, TeachArm
+from twin.teach_arm import TeachArm
+
+WRIST_STEP_RAD = math.radians(0.6)  # the shipped model's step (checked below)
+MODEL = dict(step_rad=WRIST_STEP_RAD, pot_span_v=20.0, reference_codes=(100, 150))
 
 RANGES = [
     (-math.radians(135), math.radians(135)),
@@ -14,7 +17,7 @@ RANGES = [
 
 
 def _arm():
-    return TeachArm(RANGES, (0.0, 0.0))
+    return TeachArm(RANGES, (0.0, 0.0), **MODEL)
 
 
 def _learn_codes(wppot_code, wrpot_code):
@@ -42,7 +45,7 @@ def test_wrist_pots_read_back_through_the_learn_conversion(pitch, roll):
 
 
 def test_default_pose_is_mid_range_and_wrist_reference():
-    t = TeachArm(RANGES, (0.1, 0.2))
+    t = TeachArm(RANGES, (0.1, 0.2), **MODEL)
     assert t.pose_rad[:3] == [0.0, 0.0, 0.0]
     assert t.pose_rad[3] == pytest.approx(0.1 + 100 * WRIST_STEP_RAD)
     assert t.pose_rad[4] == pytest.approx(0.2 + 150 * WRIST_STEP_RAD)
@@ -68,4 +71,22 @@ def test_bad_input():
     with pytest.raises(ValueError, match="pot index"):
         t.pot_voltage(5)
     with pytest.raises(ValueError, match="high > low"):
-        TeachArm([(1.0, 0.0)] * 3, (0.0, 0.0))
+        TeachArm([(1.0, 0.0)] * 3, (0.0, 0.0), **MODEL)
+    with pytest.raises(ValueError, match="step_rad"):
+        TeachArm(RANGES, (0.0, 0.0), **{**MODEL, "step_rad": 0.0})
+
+
+def test_the_twins_teach_arm_takes_the_models_constants():
+    """Step angle, pot span and the reference pose come from the MJCF through Arm."""
+    from twin.system import Twin
+
+    twin = Twin()
+    arm, teach = twin.arm, twin.teach_arm
+    assert teach.step_rad == arm.step_angle_rad == pytest.approx(WRIST_STEP_RAD, rel=1e-15)
+    assert arm.wrist_reference_codes() == MODEL["reference_codes"]
+    assert arm.pot_span_v == MODEL["pot_span_v"]
+    ref = arm.keyframe_angles("wrist_reference")
+    assert twin.wrist_codes_of(ref[3], ref[4]) == arm.wrist_reference_codes()
+    assert arm.wrist_angle("roll", arm.wrist_code("roll", ref[4])) == pytest.approx(ref[4])
+    with pytest.raises(ValueError, match="joint must be one of"):
+        arm.wrist_code("elbow", 0.0)

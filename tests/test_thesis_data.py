@@ -184,3 +184,47 @@ def test_roll_maximum_300_is_not_enforced() -> None:
     assert ranges.of("roll")[1] > printed_max
     assert ranges.check("roll", printed_max + 100) is None
     assert ranges.check("roll", ranges.of("roll")[1] + 1) is not None
+
+
+def test_model_constants_are_read_from_the_model_not_repeated() -> None:
+    """Joint ranges, pot span, the wrist step and the reference codes live in the MJCF and
+    are read through ``Arm``: no library module writes them again."""
+    patterns = {
+        "the wrist step": re.compile(r"radians\(0\.6\)|0\.6 \* (math|np)\.pi"),
+        "the reference codes": re.compile(r"= \(100, 150\)|\[100, 150\]|\b1[05]0 \* WRIST"),
+        "the DC joint ranges": re.compile(r"270\.0, 90\.0, 90\.0|radians\(135|radians\(45"),
+        "the pot span": re.compile(r"(?<![\w.])20(\.0)? / \(|20 / 270|20 / 90"),
+    }
+    hits = []
+    for path in _library_files():
+        if path.parts[-2] == "thesis":
+            continue
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            code = line.split("#", 1)[0]
+            for what, pattern in patterns.items():
+                if pattern.search(code):
+                    hits.append(f"{path.relative_to(ROOT)}:{n}: {what}: {line.strip()}")
+    assert hits == []
+
+
+def test_arm_reads_the_model_constants() -> None:
+    from twin.arm import Arm
+    from twin.code_ranges import model_codes
+
+    arm = Arm()
+    ref = arm.keyframe_angles("wrist_reference")
+    lo_p, _ = arm.joint_range("pitch")
+    assert arm.wrist_reference_codes() == (
+        round((ref[3] - lo_p) / arm.step_angle_rad),
+        round((ref[4] - arm.joint_range("roll")[0]) / arm.step_angle_rad),
+    )
+    codes = model_codes()
+    assert codes.reference_codes == arm.wrist_reference_codes()
+    for i, joint in enumerate(thesis.DC_JOINTS):
+        lo, hi = arm.joint_range(joint)
+        span_deg = np.degrees(hi - lo)
+        assert codes.codes_per_deg[i] == pytest.approx(arm.pot_span_v * 204.8 / span_deg)
+        # Table 5.4-1: 20 V over the range
+        assert arm.pot_span_v / span_deg == pytest.approx(
+            thesis.DEAD_SPACE[joint].kb_v_per_deg, rel=1e-12
+        )

@@ -165,7 +165,7 @@ class Arm:
         self._chi = [float(m.actuator_ctrlrange[i, 1]) for i in ctrl[:4]]
         lo = m.jnt_range[self._jid[:3], 0]
         hi = m.jnt_range[self._jid[:3], 1]
-        span = _numeric(m, "pot_span_v")
+        span = self._pot_span_v = _numeric(m, "pot_span_v")
         self._pot_mid = [float(x) for x in (lo + hi) / 2]
         self._pot_gain = [float(x) for x in span / (hi - lo)]
         spool = _id(m, j, "spool")
@@ -269,6 +269,33 @@ class Arm:
     def step_angle_rad(self) -> float:
         """Wrist output angle per stepper step, rad (from the model)."""
         return self._step_rad
+
+    @property
+    def pot_span_v(self) -> float:
+        """Voltage a DC joint's pot spans over its range, V (the model's ``pot_span_v``)."""
+        return self._pot_span_v
+
+    def wrist_code(self, joint: str, angle_rad: float) -> int:
+        """The stepper code of wrist ``joint`` (pitch, roll) at ``angle_rad``: steps from
+        the lower stop (§7.2a)."""
+        lo, _ = self.joint_range(self._wrist(joint))
+        return round((angle_rad - lo) / self._step_rad)
+
+    def wrist_angle(self, joint: str, code: int) -> float:
+        """The angle of wrist ``joint`` (pitch, roll) at stepper code ``code``, rad."""
+        lo, _ = self.joint_range(self._wrist(joint))
+        return lo + code * self._step_rad
+
+    def wrist_reference_codes(self) -> tuple[int, int]:
+        """ALIGN's preset codes (pitch, roll): the ``wrist_reference`` keyframe's pose."""
+        q = self.keyframe_angles("wrist_reference")
+        return self.wrist_code("pitch", q[3]), self.wrist_code("roll", q[4])
+
+    @staticmethod
+    def _wrist(joint: str) -> str:
+        if joint not in WRIST_JOINTS:
+            raise ValueError(f"joint must be one of {WRIST_JOINTS}, got {joint!r}")
+        return joint
 
     # -- stepping -----------------------------------------------------------------------
     def step(self, n: int = 1) -> None:

@@ -20,7 +20,7 @@ import functools
 import math
 from typing import NamedTuple
 
-__all__ = ["CodeRanges", "code_ranges", "FIELDS"]
+__all__ = ["CodeRanges", "code_ranges", "FIELDS", "ModelCodes", "model_codes"]
 
 FIELDS = ("body", "shoulder", "elbow", "pitch", "roll", "gripper")
 ADC_MIN, ADC_MAX = -2048, 2047
@@ -73,3 +73,26 @@ def code_ranges(model_path: str | None = None) -> CodeRanges:
     grip_hi = min(ADC_MAX, int(math.floor(numeric("gripper_pot_span_v") * CODES_PER_VOLT)))
     dc = (ADC_MIN, ADC_MAX)
     return CodeRanges(dc, dc, dc, wrist["pitch"], wrist["roll"], (0, grip_hi))
+
+
+class ModelCodes(NamedTuple):
+    """The codes the host programs of ch. 7 work in, from the compiled model (via ``Arm``).
+
+    ``codes_per_deg``: pot (and DAC) codes per degree of body, shoulder, elbow (``pot_span_v``
+    over the joint range, 204.8 codes per volt); ``reference_codes``: ALIGN's preset for
+    pitch and roll, the wrist codes of the ``wrist_reference`` keyframe (§7.2a).
+    """
+
+    codes_per_deg: tuple[float, float, float]
+    reference_codes: tuple[int, int]
+
+
+@functools.lru_cache(maxsize=4)
+def model_codes(model_path: str | None = None) -> ModelCodes:
+    """The :class:`ModelCodes` of the arm in ``model_path`` (default: the project's scene)."""
+    from twin.arm import Arm
+    from twin.labmaster import CODES_PER_VOLT
+
+    arm = Arm(model_path)
+    per_deg = tuple(arm.pot_v_per_rad(i) * CODES_PER_VOLT * math.pi / 180.0 for i in range(3))
+    return ModelCodes(per_deg, arm.wrist_reference_codes())

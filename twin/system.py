@@ -68,18 +68,16 @@ from twin.interface_board import (
     dac_code_to_volts,
 )
 from twin.labmaster import CODES_PER_VOLT, LabMaster
-from twin.teach_arm import WRIST_STEP_RAD, TeachArm
+from twin.teach_arm import TeachArm
 
 __all__ = [
     "ControllerUnit",
     "Twin",
     "FullTwinBench",
     "bench_full_twin",
-    "REFERENCE_CODES",
     "DEFAULT_ANALOG_RATE_HZ",
 ]
 
-REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
@@ -158,7 +156,13 @@ class Twin:
             AnalogBoard(rate_hz=analog_rate_hz),
             DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
         )
-        self.teach_arm = TeachArm(self.joint_ranges_rad, self.wrist_code0_rad)
+        self.teach_arm = TeachArm(
+            self.joint_ranges_rad,
+            self.wrist_code0_rad,
+            step_rad=self.arm.step_angle_rad,
+            pot_span_v=self.arm.pot_span_v,
+            reference_codes=self.arm.wrist_reference_codes(),
+        )
         arm = self.arm
         self.labmaster = LabMaster(
             sources={
@@ -331,17 +335,11 @@ class Twin:
 
     def wrist_codes_of(self, pitch_rad: float, roll_rad: float) -> tuple[int, int]:
         """Wrist codes (pitch, roll) of wrist joint angles (rad)."""
-        return (
-            round((pitch_rad - self.wrist_code0_rad[0]) / WRIST_STEP_RAD),
-            round((roll_rad - self.wrist_code0_rad[1]) / WRIST_STEP_RAD),
-        )
+        return self.arm.wrist_code("pitch", pitch_rad), self.arm.wrist_code("roll", roll_rad)
 
     def wrist_angles_of(self, pitch_code: int, roll_code: int) -> tuple[float, float]:
         """Wrist joint angles (rad) at codes (pitch, roll)."""
-        return (
-            self.wrist_code0_rad[0] + pitch_code * WRIST_STEP_RAD,
-            self.wrist_code0_rad[1] + roll_code * WRIST_STEP_RAD,
-        )
+        return self.arm.wrist_angle("pitch", pitch_code), self.arm.wrist_angle("roll", roll_code)
 
     # --- trace ---------------------------------------------------------------------------
     def trace_names(self) -> list[str]:

@@ -28,7 +28,6 @@ import thesis
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
-    "WRIST_STEP_RAD",
     "PITCH_CODES_PER_STEP",
     "PITCH_OFFSET_CODES",
     "ROLL_CODES_PER_STEP",
@@ -36,7 +35,6 @@ __all__ = [
     "TeachArm",
 ]
 
-WRIST_STEP_RAD = math.radians(0.6)
 PITCH_CODES_PER_STEP = thesis.EQ_7_2B_1_PITCH.codes_per_step
 PITCH_OFFSET_CODES = thesis.EQ_7_2B_1_PITCH.offset_codes
 ROLL_CODES_PER_STEP = thesis.EQ_7_2B_2_ROLL.codes_per_step
@@ -52,17 +50,30 @@ class TeachArm:
         ``(low, high)`` of body, shoulder and elbow (rad), the manipulator's ranges.
     wrist_code0_rad
         Pitch and roll angles (rad) at wrist code 0.
+    step_rad
+        The wrist's angle per step code, rad (the manipulator's, from its model).
+    pot_span_v
+        Voltage each DC pot spans over its range, V (the manipulator's pots: §2.4).
+    reference_codes
+        The ALIGN reference pose's wrist codes (pitch, roll).
     pose_rad
         Initial pose (5 angles, rad); defaults to mid-range DC joints and the wrist at
-        codes 100/150 (the ALIGN reference).
+        ``reference_codes``.
     """
 
     def __init__(
         self,
         joint_ranges_rad: Sequence[tuple[float, float]],
         wrist_code0_rad: tuple[float, float],
+        *,
+        step_rad: float,
+        pot_span_v: float,
+        reference_codes: tuple[int, int],
         pose_rad: Sequence[float] | None = None,
     ):
+        if not (step_rad > 0 and pot_span_v > 0):
+            raise ValueError(f"step_rad and pot_span_v must be > 0, got {step_rad}, {pot_span_v}")
+        self.step_rad = float(step_rad)
         if len(joint_ranges_rad) != 3:
             raise ValueError("joint_ranges_rad must give 3 (low, high) pairs")
         self._mid = []
@@ -71,7 +82,7 @@ class TeachArm:
             if not hi > lo:
                 raise ValueError(f"joint range must have high > low, got ({lo}, {hi})")
             self._mid.append(0.5 * (lo + hi))
-            self._v_per_rad.append(20.0 / (hi - lo))
+            self._v_per_rad.append(pot_span_v / (hi - lo))
         self.ranges_rad = [tuple(map(float, r)) for r in joint_ranges_rad]
         self.wrist_code0_rad = (float(wrist_code0_rad[0]), float(wrist_code0_rad[1]))
         self.grip = False
@@ -79,8 +90,8 @@ class TeachArm:
         if pose_rad is None:
             pose_rad = [
                 *self._mid,
-                self.wrist_code0_rad[0] + 100 * WRIST_STEP_RAD,
-                self.wrist_code0_rad[1] + 150 * WRIST_STEP_RAD,
+                self.wrist_code0_rad[0] + reference_codes[0] * self.step_rad,
+                self.wrist_code0_rad[1] + reference_codes[1] * self.step_rad,
             ]
         self.set_pose(pose_rad)
 
@@ -109,10 +120,10 @@ class TeachArm:
         if 0 <= i <= 2:
             return (self.pose_rad[i] - self._mid[i]) * self._v_per_rad[i]
         if i == 3:
-            steps = (self.pose_rad[3] - self.wrist_code0_rad[0]) / WRIST_STEP_RAD
+            steps = (self.pose_rad[3] - self.wrist_code0_rad[0]) / self.step_rad
             return (PITCH_CODES_PER_STEP * steps - PITCH_OFFSET_CODES) / CODES_PER_VOLT
         if i == 4:
-            steps = (self.pose_rad[4] - self.wrist_code0_rad[1]) / WRIST_STEP_RAD
+            steps = (self.pose_rad[4] - self.wrist_code0_rad[1]) / self.step_rad
             return (ROLL_CODES_PER_STEP * steps - ROLL_OFFSET_CODES) / CODES_PER_VOLT
         raise ValueError(f"pot index must be 0..4 (body, shoulder, elbow, pitch, roll), got {i}")
 

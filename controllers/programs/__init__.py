@@ -48,7 +48,9 @@ Decisions (evidence in brackets):
    session keeps its sets.
 2. The 45-set warning comes after the 45th set (§7.2b "when 45 sets of data are
    recorded", and the message "ONLY 5 MORE MEMORIES LEFT"; the listing's ``M.NE.45``
-   test fires one set early). At the 50th set teaching stops (BEEP(10)).
+   test fires one set early). At the 50th set teaching stops (BEEP(10)). The beeps last
+   what the listing asks, not the 5 s / 10 s of the text
+   (docs/thesis-notes.md#beep-durations).
 3. LEARN with fewer than 2 sets ends with ``status="not_enough"`` instead of restarting
    (a scripted operator cannot be asked again); the sets are kept in the file.
 4. GO checks ESC at every segment start (the listing) and every 50 ms of motion (so a
@@ -65,21 +67,13 @@ Decisions (evidence in brackets):
    simulated time with ``RuntimeError``/``TimeoutError`` instead of hanging.
 8. GO dwells ``dwell_s`` (default 6 s) at every goal point before any gripper action
    or the next section; the listing goes straight on. The position servo lags its
-   moving command (no velocity control, §2.2b): on the twin, arriving without a dwell
-   leaves the elbow several degrees short of the goal point when the next section
-   starts, and opening the gripper before the arm has arrived is a move with an open
-   gripper (§2.1c). The dwell also sets how alike the cycles start: the lag networks
-   (time constants 1-2.2 s, Table 5.5-6) keep part of the drive of the last move, and
-   a joint resting in its dead-space starts the next move earlier or later with it.
-   Measured on the example (6 cycles, RMS spread of cycles 2..6 of the shoulder, the
-   worst joint): dwell 1 s 0.73°, 3 s 0.69°, 4 s 0.49°, 5 s 0.013°, 6 s 0.007°, 8 s
-   0.016°, 10 s 0.02°; a threshold wait (:func:`settle`, whose exit instant changes
-   from cycle to cycle) 1-3°. 6 s is 2.7 times the slowest lag time constant (the
-   shoulder's 2.2 s), which leaves about 7 % of the last move's drive.
-   ``dwell_s=None`` selects :func:`settle` (poll the arm pots until within
-   ``settle_tol_deg`` of the goal, or still for 3 s, or ``settle_timeout_s``); ``0``
-   is the listing. Pot codes per degree come from the
-   joint ranges of §2.1a (20 V over 270°, 90°, 90°: ``4096/range`` codes/°).
+   moving command (no velocity control, §2.2b), and opening the gripper before the arm
+   has arrived is a move with an open gripper (§2.1c); the dwell also sets how alike
+   the cycles start. Why 6 s, with the measurements both ways:
+   docs/thesis-notes.md#go-dwell. ``dwell_s=None`` selects :func:`settle` (poll the arm
+   pots until within ``settle_tol_deg`` of the goal, or still for 3 s, or
+   ``settle_timeout_s``); ``0`` is the listing. Pot codes per degree come from the
+   compiled model (:func:`twin.code_ranges.model_codes`: the pot span over the range).
 9. GOPEN stops driving when the gripper pot stops rising (see :func:`gripper_open_to`).
 
 Layout: one module per program, behind these names: :mod:`.console` (the screen and
@@ -90,9 +84,7 @@ GCLOSE/GOPEN, the settle wait), :mod:`.selfadj_program`, :mod:`.align_program`,
 
 from controllers.programs.align_program import AlignResult, align
 from controllers.programs.common import (
-    CODES_PER_DEG,
     MAX_SETS,
-    REFERENCE_CODES,
     WARN_SETS,
     WristDeadBand,
     gripper_close,
@@ -127,7 +119,5 @@ __all__ = [
     "stream_segment",
     "MAX_SETS",
     "WARN_SETS",
-    "REFERENCE_CODES",
-    "CODES_PER_DEG",
     "settle",
 ]

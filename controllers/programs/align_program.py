@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from controllers.programs.common import REFERENCE_CODES
 from controllers.programs.console import Console
+from twin.code_ranges import model_codes
 from twin.interface_board import LATCH_PITCH, LATCH_ROLL
 
 __all__ = ["AlignResult", "align"]
@@ -46,8 +46,9 @@ def align(host, console: Console, *, timeout_s: float = 600.0, poll_s: float = 0
             if host.now - t0 > timeout_s:
                 raise TimeoutError(f"ALIGN: no power detected within {timeout_s} s")
             host.wait(poll_s)
-    host.digout(REFERENCE_CODES[0], LATCH_PITCH)
-    host.digout(REFERENCE_CODES[1], LATCH_ROLL)
+    pitch, roll = model_codes().reference_codes
+    host.digout(pitch, LATCH_PITCH)
+    host.digout(roll, LATCH_ROLL)
     console.pause("SWITCH THE ALIGN SWITCH BACK TO OPERATE POSITION.")
     console.say("ALIGNMENT PROCESS FINISHED.")
-    return AlignResult(waited, REFERENCE_CODES, host.now)
+    return AlignResult(waited, (pitch, roll), host.now)

@@ -12,13 +12,12 @@ import math
 from collections.abc import Sequence
 
 import thesis
+from twin.code_ranges import model_codes
 from twin.interface_board import LATCH_GRIPPER
 
 __all__ = [
     "MAX_SETS",
     "WARN_SETS",
-    "CODES_PER_DEG",
-    "REFERENCE_CODES",
     "GRIP_OFF",
     "GRIP_OPEN",
     "GRIP_CLOSE",
@@ -31,12 +30,6 @@ __all__ = [
 
 MAX_SETS = 50
 WARN_SETS = 45
-#: Joint ranges of body, shoulder and elbow (§2.1a), degrees; the pots span 20 V over them.
-JOINT_RANGE_DEG = (270.0, 90.0, 90.0)
-#: Pot (and DAC) codes per degree of each DC joint: 20 V = 4096 codes over the range.
-CODES_PER_DEG = tuple(4096.0 / r for r in JOINT_RANGE_DEG)
-#: ALIGN's preset codes for pitch and roll (§7.2a, Table 7.2a-1).
-REFERENCE_CODES = (100, 150)
 GRIP_OFF, GRIP_OPEN, GRIP_CLOSE = 0, 1, 2
 
 
@@ -125,7 +118,7 @@ def settle(
     Returns the time waited (s) and the last pot codes (decision 8).
     """
     t0 = host.now
-    tol = [tol_deg * c for c in CODES_PER_DEG]
+    tol = [tol_deg * c for c in model_codes().codes_per_deg]
     last = [host.adin(6), host.adin(7), host.adin(8)]
     t_still = host.now
     while True:

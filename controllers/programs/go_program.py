@@ -9,7 +9,6 @@ import numpy as np
 
 from controllers.jobfile import Job
 from controllers.programs.common import (
-    REFERENCE_CODES,
     _nint,
     gripper_close,
     gripper_open_to,
@@ -18,6 +17,7 @@ from controllers.programs.common import (
 from controllers.programs.console import Console
 from controllers.programs.selfadj_program import SelfAdjResult, selfadj
 from controllers.trajectory import SMOOTH_LIMITS, Limits
+from twin.code_ranges import model_codes
 
 __all__ = ["GoLog", "GoResult", "go", "prepare_segments", "stream_segment"]
 
@@ -184,7 +184,7 @@ def _get_ready(host, job: Job, console: Console, realign: bool) -> None:
         console.pause(
             "RESET THE WRIST: POWER OFF, WRIST TO THE REFERENCE LINES, ALIGN ON, POWER ON."
         )
-        host.wrist(list(REFERENCE_CODES))
+        host.wrist(list(model_codes().reference_codes))
         console.pause("WRIST REFERENCE POSITION SET. SWITCH ALIGNMENT SWITCH BACK TO OP. POSITION.")
 
 

@@ -1,0 +1,85 @@
+"""The README's layout and rules, kept true: layers, test files, Rerun, the layout block."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: README "Layout": tasrobot -> controllers -> identification -> twin -> thesis.
+LAYERS = ("thesis", "twin", "identification", "controllers", "tasrobot")
+#: Modules whose test file is named differently (a package has one test file; the
+#: command modules are tested end to end through the CLI).
+TESTED_AS = {
+    "thesis/__init__.py": "test_thesis_data.py",
+    "identification/bench.py": "test_identification_bench.py",
+    "tasrobot/live.py": "test_cli_live.py",
+}
+
+
+def _modules(*packages: str) -> list[Path]:
+    return sorted(
+        p
+        for pkg in packages
+        for p in (ROOT / pkg).rglob("*.py")
+        if p.name != "__init__.py" or p.parent.name == "thesis"
+    )
+
+
+def _imported_packages(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_layers_import_downward_only() -> None:
+    """Every import of a project package, at any depth of a module, goes down the layers."""
+    upward = []
+    for path in _modules(*LAYERS):
+        own = LAYERS.index(path.relative_to(ROOT).parts[0])
+        for pkg in _imported_packages(path) & set(LAYERS):
+            if LAYERS.index(pkg) > own:
+                upward.append(f"{path.relative_to(ROOT)} imports {pkg}")
+    assert upward == []
+
+
+def test_only_viz_and_live_import_rerun() -> None:
+    users = sorted(
+        str(p.relative_to(ROOT)) for p in _modules(*LAYERS) if "rerun" in _imported_packages(p)
+    )
+    assert users == ["twin/live.py", "twin/viz.py"]
+
+
+def test_one_test_file_per_library_module() -> None:
+    missing = []
+    for path in _modules(*LAYERS):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith("tasrobot/commands/"):
+            continue  # tested through the CLI (tests/test_cli*.py and the feature tests)
+        if rel.startswith("controllers/programs/"):
+            expected = "test_programs.py"
+        else:
+            expected = TESTED_AS.get(rel, f"test_{path.stem}.py")
+        if not (ROOT / "tests" / expected).is_file():
+            missing.append(f"{rel}: tests/{expected}")
+    assert missing == []
+
+
+def test_readme_layout_names_every_module() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = readme.split("## Layout", 1)[1].split("```", 2)[1]
+    unnamed = []
+    for path in _modules("twin", "identification", "controllers", "tasrobot"):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith(("tasrobot/commands/", "controllers/programs/")):
+            continue  # "one module per command in commands/", "programs/"
+        if not re.search(rf"\b{re.escape(path.name)}", block):
+            unnamed.append(rel)
+    assert unnamed == []
+    assert "thesis/" in block and "programs/" in block

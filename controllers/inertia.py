@@ -22,11 +22,11 @@ reduces the effect of the inertia variation).
 
 Decision (how "vary less" is measured): overshoot by its change in percentage points, rise
 time by its change *relative to the mean rise time*.  Evidence: the rise time of a +5 V step
-is dominated by the saturated ramp (slope k·Q, and k differs by 5 % between the two models),
-and the compensated loop is slower overall; the absolute changes are nearly equal (0.089 s
-compensated, 0.087 s uncompensated), the relative ones are not (3.5 % against 4.2 %), and the
-overshoot change is 0.85 against 1.12 points.  The measured numbers are in the report, not
-hidden: :meth:`InertiaComparison.to_dict` gives all three measures.
+is dominated by the saturated ramp (slope k·Q, and k differs between the two models), and
+the compensated loop is slower overall, so the absolute changes are nearly equal while the
+relative ones are not (the figures: docs/thesis-notes.md#inertia-variation).  The measured
+numbers are in the report, not hidden: :meth:`InertiaComparison.to_dict` gives all three
+measures.
 """
 
 from __future__ import annotations

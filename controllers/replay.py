@@ -22,11 +22,10 @@ planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
   overlays the repeated paths "after training"). Cycle 1 is reported apart as
   ``first_cycle_rms_deg`` (its RMS distance from the steady mean path): it starts from
   SELFADJ's rest, every later cycle from the end of the previous one, and the servo's
-  lag networks (time constants 1-2.2 s, Table 5.5-6) still hold the drive they needed
-  against the dead-space at that goal, so the shoulder starts its first section up to
-  about a second later in cycle 1 than in the cycles after it (measured on the twin;
-  cycles 2..N agree to a few thousandths of a degree). Decision: the steady cycles
-  define the repeatability; the first cycle's difference is shown, not hidden.
+  lag networks (Table 5.5-4) still hold the drive they needed against the dead-space at
+  that goal, so the shoulder starts its first section later in cycle 1 than in the
+  cycles after it (docs/thesis-notes.md#first-cycle). Decision: the steady cycles define
+  the repeatability; the first cycle's difference is shown, not hidden.
 * ``max_tracking_error_deg`` - per joint, the largest ``|planned - executed|`` during the
   job's segments (the servo's lag behind the real-time polynomial).
 * ``wrist_register_error`` - the largest ``|counter - taught code|`` of pitch and roll at

@@ -64,12 +64,10 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    on the previous voltage). MuJoCo's step updates the motor current first and then uses
    the new current for the joint's velocity, and the new velocity for its position, so a
    voltage set before the step moves the joint as if it had been applied about one
-   timestep early (measured on the frictionless arm: ``mjd_transitionFD`` gives the
-   current-to-velocity input term twice the exact zero-order-hold value; a 50 ms
-   zero-order-hold drive then reads back as T3 9 % too short). With the one-step hold the
-   sampled response of the arm matches the exact ZOH response of ``k/(s(T3 s+1)(T4 s+1))``
-   to 0.014 ADC codes RMS (``tests/test_arm.py``). The pending voltages are part of
-   `ArmSnapshot`. The gripper and the steppers are not delayed.
+   timestep early. With the one-step hold the sampled response of the arm is the exact
+   ZOH response of ``k/(s(T3 s+1)(T4 s+1))`` (the figures both ways:
+   docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The pending
+   voltages are part of `ArmSnapshot`. The gripper and the steppers are not delayed.
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes

@@ -4,27 +4,22 @@ import control
 import numpy as np
 import pytest
 
+import thesis
 from identification import d2c
 
-T = 0.05
-# Eqs 4.7-1..3 (numerator, poles) and 4.7-5a..c (b2, b1, T3, T4), b1 signs as the facts
-# digest recomputes (the body's printed + is a typo), and the ZOH-correct gains k.
+T = thesis.EQ_4_7_CONVERSION_DT_S
+# Eqs 4.7-1..3 (numerator, poles) and 4.7-5a..c (b2, b1, T3, T4), b1 signs as Appendix C
+# gives them (the body's printed + is a typo, docs/thesis-notes.md#appendix-c), and the
+# ZOH-correct gains k.
 THESIS = {
-    "body": (
-        [0.02507851, 0.03633119, 0.02122747],
-        [0.9999464, 0.0972323, 0.3817543],
-        (0.000423, -0.01055, 0.02145, 0.05192, 2.961),
-    ),
-    "shoulder": (
-        [0.08505298, 0.15495700, 0.08702245],
-        [0.9998622, 0.2744630, 0.1776742],
-        (0.000394, -0.01240, 0.02893, 0.03867, 10.96),
-    ),
-    "elbow": (
-        [0.12504890, 0.17420570, 0.05432743],
-        [0.9990688, 0.5215821, 0.0080810],
-        (0.000304, -0.00772, 0.01038, 0.07682, 14.90),
-    ),
+    j: (
+        list(m.num),
+        list(m.poles),
+        (c.b2, c.b1, c.t3_s, c.t4_s, c.k_zoh),
+    )
+    for j, m, c in (
+        (j, thesis.EQ_4_7_DISCRETE[j], thesis.EQ_4_7_5_CONTINUOUS[j]) for j in thesis.DC_JOINTS
+    )
 }
 
 

@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+import thesis
 from controllers.design import design
 from controllers.plants import thesis_table_5_5_5
 
@@ -110,8 +111,8 @@ def test_design_with_identified_plant():
     pytest.importorskip("identification.workflow")
     r = design("body", plant="identified", identification_samples=600, run_twin=False)
     assert r.joint.source.startswith("identified")
-    # the twin is calibrated to the thesis: step-test k within 5 % of eq 5.2-9's 0.185
-    assert r.joint.k == pytest.approx(0.185, rel=0.05)
+    # the twin is calibrated to the thesis: step-test k within 5 % of eq 5.2-9's
+    assert r.joint.k == pytest.approx(thesis.PLANTS["body"].k, rel=0.05)
     # two stable poles (real or a complex pair) on the motor's time scale
     p, q = r.joint.quadratic()
     assert p > 0 and 0.01 < q < 0.3

@@ -9,6 +9,7 @@ import math
 
 import pytest
 
+import thesis
 from twin.steptest import run_step_test
 
 # joint: (max overshoot %, rise-time band s)
@@ -17,7 +18,7 @@ REQUIREMENTS = {
     "shoulder": (4.9, (1.0, 1.6)),
     "elbow": (10.7, (0.8, 2.4)),
 }
-VELOCITY_CONSTANTS = {"body": 0.185, "shoulder": 0.658, "elbow": 0.956}  # Table 5.2-2
+VELOCITY_CONSTANTS = {j: p.k for j, p in thesis.PLANTS.items()}  # Table 5.2-2
 
 
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
@@ -144,7 +145,7 @@ def test_cli_json_and_rrd(tmp_path, capsys):
         "saturation_v",
     ):
         assert key in doc
-    assert doc["thesis"]["velocity_constant_table_5_2_2"] == 0.185
+    assert doc["thesis"]["velocity_constant_table_5_2_2"] == thesis.PLANTS["body"].k
     schema = str(RrdReader(str(rrd)).store().schema())
     assert "/arm/base" in schema and "body/reference_v" in schema and "register_0" in schema
 
@@ -152,7 +153,7 @@ def test_cli_json_and_rrd(tmp_path, capsys):
 def test_cli_table(capsys):
     assert _cli(["--joint", "elbow", "--volts", "3", "--open-loop", "--fixture"]) == 0
     out = capsys.readouterr().out
-    assert "velocity constant slope/Q" in out and "0.956" in out
+    assert "velocity constant slope/Q" in out and str(thesis.PLANTS["elbow"].k) in out
 
 
 def test_a_run_too_short_to_settle_is_flagged_not_reported(capsys):

@@ -10,6 +10,7 @@ import control
 import numpy as np
 import pytest
 
+import thesis
 from identification import workflow
 
 PARAMS = {
@@ -55,9 +56,8 @@ def test_linearised_model_with_complex_poles():
 
 @pytest.mark.parametrize(
     "joint, t3, t4, k",
-    [("body", 0.02145, 0.05192, 2.961), ("shoulder", 0.02893, 0.03867, 10.96),
-     ("elbow", 0.01038, 0.07682, 14.90)],
-)  # fmt: skip
+    [(j, c.t3_s, c.t4_s, c.k_zoh) for j, c in thesis.EQ_4_7_5_CONTINUOUS.items()],
+)
 def test_thesis_reference(joint, t3, t4, k):
     ref = workflow.thesis_reference(joint)
     assert ref["T3"] == pytest.approx(t3, rel=5e-3)

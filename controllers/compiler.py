@@ -42,6 +42,7 @@ from controllers.jobfile import (
     write_recording,
 )
 from controllers.trajectory import SMOOTH_LIMITS, WRIST_MODES, Limits, Section, plan_section
+from thesis import DC_JOINTS
 from twin.code_ranges import code_ranges
 
 __all__ = [
@@ -328,7 +329,7 @@ def check_path_range(job: Job) -> list[SectionOvershoot]:
     ranges = code_ranges()
     report = section_overshoots(job)
     for r in report:
-        for j, name in enumerate(("body", "shoulder", "elbow")):
+        for j, name in enumerate(DC_JOINTS):
             lo, hi = ranges.of(name)
             if r.low_codes[j] < lo - 0.5 or r.high_codes[j] > hi + 0.5:
                 reach = r.low_codes[j] if r.low_codes[j] < lo - 0.5 else r.high_codes[j]

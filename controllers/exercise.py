@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 from controllers.programs import gripper_close, gripper_open_to, settle
+from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 
 __all__ = ["ExerciseResult", "run_exercise"]
@@ -104,7 +105,7 @@ def run_exercise(
     start = [host.adin(6), host.adin(7), host.adin(8)]
     host.positn(start)
     mark("servo loops closed at the present pose")
-    for j, name in enumerate(("body", "shoulder", "elbow")):
+    for j, name in enumerate(DC_JOINTS):
         goal = list(start)
         goal[j] = start[j] + round(step_volts[j] * CODES_PER_VOLT)
         host.positn(goal)

@@ -60,6 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
+from thesis import DATA_SET_FIELDS
 from twin.code_ranges import code_ranges
 from twin.files import read_text, write_text
 
@@ -68,7 +69,6 @@ __all__ = [
     "LearnRecording",
     "JobSection",
     "Job",
-    "RECORD_FIELDS",
     "format_learn_record",
     "format_trim_record",
     "parse_record",
@@ -81,7 +81,6 @@ __all__ = [
 ]
 
 #: Columns of a data set (LEARN's JOINT(1..6, M)).
-RECORD_FIELDS = ("body", "shoulder", "elbow", "pitch", "roll", "gripper")
 
 _INT_RE = re.compile(r"^\s*[-+]?\d+\s*$")
 _REAL_RE = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([EeDd][-+]?\d+)?\s*$")
@@ -130,10 +129,10 @@ def format_learn_record(index: int, data_set: Sequence[int]) -> str:
     """One LEARN record, ``(I5,5I10,I5)``: number, five joint codes, gripper pot."""
     vals = [int(v) for v in data_set]
     if len(vals) != 6:
-        raise ValueError(f"data_set must have 6 codes {RECORD_FIELDS}; got {len(vals)}")
+        raise ValueError(f"data_set must have 6 codes {DATA_SET_FIELDS}; got {len(vals)}")
     return (
         _fmt_int(index, 5, "record number")
-        + "".join(_fmt_int(v, 10, RECORD_FIELDS[j]) for j, v in enumerate(vals[:5]))
+        + "".join(_fmt_int(v, 10, DATA_SET_FIELDS[j]) for j, v in enumerate(vals[:5]))
         + _fmt_int(vals[5], 5, "gripper")
     )
 
@@ -158,9 +157,9 @@ def parse_record(text: str, path: str | os.PathLike = "<string>", line: int = 1)
     body = body.ljust(60)
     out = np.empty(6, dtype=np.int64)
     for j in range(5):
-        out[j] = _parse_int(body[5 + 10 * j : 15 + 10 * j], path, line, RECORD_FIELDS[j])
+        out[j] = _parse_int(body[5 + 10 * j : 15 + 10 * j], path, line, DATA_SET_FIELDS[j])
     out[5] = _parse_int(body[55:60], path, line, "gripper")
-    _check_codes(out, RECORD_FIELDS, path, line)
+    _check_codes(out, DATA_SET_FIELDS, path, line)
     return out
 
 
@@ -238,7 +237,7 @@ def write_recording(
     """
     path = Path(path)
     for i, s in enumerate(recording.sets):
-        _check_codes(s, RECORD_FIELDS, path, i + 1 + (recording.cyclic is not None))
+        _check_codes(s, DATA_SET_FIELDS, path, i + 1 + (recording.cyclic is not None))
     if recording.cyclic is None:
         rows = [format_learn_record(i + 1, s) for i, s in enumerate(recording.sets)]
     else:
@@ -393,7 +392,7 @@ def write_job(
         raise ValueError(f"precision must be 'full' or 'thesis', got {precision!r}")
     rows = [" " * 20 + job.source]
     rows.append(("T" if job.fast else "F").rjust(5) + ("T" if job.cyclic else "F").rjust(5))
-    rows.append("".join(_fmt_int(v, 10, RECORD_FIELDS[j]) for j, v in enumerate(job.start)))
+    rows.append("".join(_fmt_int(v, 10, DATA_SET_FIELDS[j]) for j, v in enumerate(job.start)))
     rows.append(_fmt_int(job.start_grip, 10, "start gripper state"))
     for sec in job.sections:
         n = sec.n_points
@@ -424,7 +423,7 @@ def _check_knots(section: JobSection, k: int, path, line: int) -> None:
         raise JobFileError(path, line, f"section {k}: the coefficients give a non-finite point")
     ranges = code_ranges()
     for p, point in enumerate(knots, start=1):
-        for name, v in zip(RECORD_FIELDS[:3], point, strict=True):
+        for name, v in zip(DATA_SET_FIELDS[:3], point, strict=True):
             lo, hi = ranges.of(name)
             if not lo - 0.5 <= v <= hi + 0.5:
                 raise JobFileError(
@@ -483,7 +482,7 @@ def read_job(path: str | os.PathLike) -> Job:
     fast = _parse_logical(flags[:5], path, 2, "FAST")
     cyclic = _parse_logical(flags[5:10], path, 2, "CYCLIC")
     start = np.array(src.ints(5, 10, "the start point (5I10)"), dtype=np.int64)
-    _check_codes(start, RECORD_FIELDS[:5], path, src.i)
+    _check_codes(start, DATA_SET_FIELDS[:5], path, src.i)
     (start_grip,) = src.ints(1, 10, "the start gripper state (I10)")
     if start_grip not in (0, 1):
         raise JobFileError(path, src.i, f"start gripper state must be 0 or 1, got {start_grip}")

@@ -22,7 +22,8 @@ from controllers.compiler import smooth_sets, trim_sets
 from controllers.jobfile import format_learn_record, read_job, read_recording, write_job
 from controllers.operator import JOINTS, parse_session
 from controllers.replay import check_session
-from twin.code_ranges import FIELDS, code_ranges
+from thesis import DATA_SET_FIELDS as FIELDS
+from twin.code_ranges import code_ranges
 
 # derandomize: the same examples on every run and machine, so the suite never turns red
 # by chance; a reader change that breaks the property still fails it (checked by

@@ -23,6 +23,7 @@ __all__ = [
     "DC_JOINTS",
     "WRIST_JOINTS",
     "JOINTS",
+    "DATA_SET_FIELDS",
     "Plant",
     "PLANTS",
     "Saturation",
@@ -78,6 +79,8 @@ DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
 WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
 #: The five axes (§2.1), in the order of a LEARN data set (§7.2b).
 JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
+#: The six fields of a LEARN data set: the five joints' codes and the gripper pot (§7.2b).
+DATA_SET_FIELDS: tuple[str, ...] = JOINTS + ("gripper",)
 
 
 # ------------------------------------------------------------------ ch. 5: the DC joints

@@ -20,9 +20,8 @@ import functools
 import math
 from typing import NamedTuple
 
-__all__ = ["CodeRanges", "code_ranges", "FIELDS", "ModelCodes", "model_codes"]
+__all__ = ["CodeRanges", "code_ranges", "ModelCodes", "model_codes"]
 
-FIELDS = ("body", "shoulder", "elbow", "pitch", "roll", "gripper")
 ADC_MIN, ADC_MAX = -2048, 2047
 
 
@@ -37,7 +36,7 @@ class CodeRanges(NamedTuple):
     gripper: tuple[int, int]
 
     def of(self, name: str) -> tuple[int, int]:
-        """The range of field ``name`` (one of :data:`FIELDS`)."""
+        """The range of field ``name`` (one of ``thesis.DATA_SET_FIELDS``)."""
         return getattr(self, name)
 
     def check(self, name: str, value: int) -> str | None:

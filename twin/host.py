@@ -51,6 +51,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import thesis
+from thesis import DC_JOINTS
 from twin.interface_board import (
     LATCH_BODY,
     LATCH_ELBOW,
@@ -98,9 +99,6 @@ class Hazard:
     def to_dict(self) -> dict:
         """JSON-ready form."""
         return asdict(self)
-
-
-_DC_NAMES = ("body", "shoulder", "elbow")
 
 
 @dataclass
@@ -186,7 +184,7 @@ class Host:
     def _check_hazards(self, cmds: Sequence[int], latches: tuple[int, ...]) -> None:
         for c, latch in zip(cmds, latches, strict=True):
             if latch in POSITN_LATCHES and c > 2047:
-                name = _DC_NAMES[POSITN_LATCHES.index(latch)]
+                name = DC_JOINTS[POSITN_LATCHES.index(latch)]
                 self._hazard(
                     "positn_wrap", name, c,
                     f"{name} code {c} is past 2047: the 12-bit register reads it as "

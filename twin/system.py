@@ -52,6 +52,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from thesis import DC_JOINTS
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
@@ -148,7 +149,7 @@ class Twin:
             lo, hi = model.jnt_range[jid]
             return float(lo), float(hi)
 
-        self.joint_ranges_rad = [jrange(n) for n in ("body", "shoulder", "elbow")]
+        self.joint_ranges_rad = [jrange(n) for n in DC_JOINTS]
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
 
         self.unit = ControllerUnit(
@@ -347,7 +348,7 @@ class Twin:
         from twin.trace import qpos_names
 
         names = qpos_names(self.arm.model)
-        for j in ("body", "shoulder", "elbow"):
+        for j in DC_JOINTS:
             names += [f"{j}/reference_v", f"{j}/pot_v", f"{j}/armature_v"]
         names += ["gripper/armature_v", "gripper/pot_v"]
         names += [f"register[{i}]" for i in range(6)]

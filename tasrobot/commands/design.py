@@ -15,6 +15,7 @@ import argparse
 import math
 
 from tasrobot.output import print_json
+from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -26,7 +27,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
         "--plant", default="thesis", choices=("thesis", "identified"),
         help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",

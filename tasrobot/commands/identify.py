@@ -25,6 +25,7 @@ from pathlib import Path
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
+from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -36,7 +37,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
         "--level",
         type=float,

@@ -24,6 +24,7 @@ import math
 
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
+from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -49,7 +50,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )

@@ -7,7 +7,7 @@
   :func:`controllers.programs.stream_segment`: read the clock, evaluate three segment
   polynomials, send POSITN) against a host that only keeps the clock, so the figure is
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
-  8088/8087 managed one set per 549 µs, about 1,800/s, §6.5).
+  8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
   time, the median of back-to-back pairs. Target <= 2.5.
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
@@ -26,6 +26,7 @@ import numpy as np
 from controllers.compiler import smooth_sets, trim_sets
 from controllers.programs import Console, go, prepare_segments, stream_segment
 from controllers.trajectory import plan_section
+from twin.code_ranges import model_codes
 
 __all__ = [
     "plan_50_points_ms",
@@ -54,7 +55,8 @@ BENCH_SETS = np.array(
 def _points_50(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     pts = np.clip(np.cumsum(rng.uniform(-300, 300, (50, 3)), axis=0), -2047, 2047)
-    wrist = np.clip(np.cumsum(rng.integers(-10, 11, (50, 2)), axis=0) + [100, 150], 0, 300)
+    start = list(model_codes().reference_codes)  # a walk from the ALIGN reference
+    wrist = np.clip(np.cumsum(rng.integers(-10, 11, (50, 2)), axis=0) + start, 0, 300)
     return pts, wrist
 
 

@@ -22,11 +22,10 @@ planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
   overlays the repeated paths "after training"). Cycle 1 is reported apart as
   ``first_cycle_rms_deg`` (its RMS distance from the steady mean path): it starts from
   SELFADJ's rest, every later cycle from the end of the previous one, and the servo's
-  lag networks (time constants 1-2.2 s, Table 5.5-6) still hold the drive they needed
-  against the dead-space at that goal, so the shoulder starts its first section up to
-  about a second later in cycle 1 than in the cycles after it (measured on the twin;
-  cycles 2..N agree to a few thousandths of a degree). Decision: the steady cycles
-  define the repeatability; the first cycle's difference is shown, not hidden.
+  lag networks (Table 5.5-4) still hold the drive they needed against the dead-space at
+  that goal, so the shoulder starts its first section later in cycle 1 than in the
+  cycles after it (docs/thesis-notes.md#first-cycle). Decision: the steady cycles define
+  the repeatability; the first cycle's difference is shown, not hidden.
 * ``max_tracking_error_deg`` - per joint, the largest ``|planned - executed|`` during the
   job's segments (the servo's lag behind the real-time polynomial).
 * ``wrist_register_error`` - the largest ``|counter - taught code|`` of pitch and roll at
@@ -49,7 +48,14 @@ from pathlib import Path
 import numpy as np
 
 from controllers.compiler import TrimReport, check_path_range, smooth_sets, trim_sets
-from controllers.jobfile import Job, Recording, read_job, read_recording, write_job, write_recording
+from controllers.jobfile import (
+    Job,
+    LearnRecording,
+    read_job,
+    read_recording,
+    write_job,
+    write_recording,
+)
 from controllers.operator import (
     JOINTS,
     LabAssistant,
@@ -60,6 +66,7 @@ from controllers.operator import (
     read_session,
 )
 from controllers.programs import Console, GoLog, LearnResult, align, go, learn, opfile
+from thesis import DC_JOINTS
 from twin.files import FileRefusedError, claim
 from twin.labmaster import CODES_PER_VOLT
 
@@ -76,7 +83,6 @@ __all__ = [
 
 #: The shipped pick-and-place session (``examples/pick_and_place.session``).
 EXAMPLE_SESSION = Path(__file__).resolve().parent.parent / "examples" / "pick_and_place.session"
-_JOINTS = ("body", "shoulder", "elbow")
 
 
 def _new_twin():
@@ -184,7 +190,7 @@ def compile_recording(
             )
         sets, report, job = _trim_and_smooth(recording, wrist_mode)
         if t_trm is not None:
-            write_recording(t_trm.path, Recording(sets, report.cyclic), overwrite=overwrite)
+            write_recording(t_trm.path, LearnRecording(sets, report.cyclic), overwrite=overwrite)
         write_job(t_job.path, job, precision=precision, overwrite=overwrite)
     return job, report, out
 
@@ -263,9 +269,9 @@ class ReplayResult:
 
     def save_rrd(self, path: str | os.PathLike, model, *, overwrite: bool = False) -> Path:
         """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
-        from twin.viz import Recording as RerunRecording
+        from twin.viz import Recording
 
-        rec = RerunRecording(app_id="tasrobot-replay")
+        rec = Recording(app_id="tasrobot-replay")
         self.log_to(rec, model)
         return rec.save(path, overwrite=overwrite)
 
@@ -278,7 +284,7 @@ class ReplayResult:
         starts = self._cycle_starts()
         cycle = np.clip(np.searchsorted(starts, t_arm, side="right"), 1, None) if starts else None
         rec.log_arm(model, t_arm, self.qpos[::every], entity="replay/arm", cycle=cycle)
-        for j, name in enumerate(_JOINTS):
+        for j, name in enumerate(DC_JOINTS):
             rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
             rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
             err = np.where(self.moving, self.planned_deg[:, j] - self.executed_deg[:, j], 0.0)
@@ -293,7 +299,7 @@ class ReplayResult:
             [r["t_leave_s"] for r in g],
             [f"goal: cycle {r['cycle'] + 1} section {r['section'] + 1}" for r in g],
         )
-        for j, name in enumerate(_JOINTS):
+        for j, name in enumerate(DC_JOINTS):
             rec.series(
                 f"joints/{name}/goal_deg",
                 [r["t_leave_s"] for r in g],
@@ -394,85 +400,26 @@ def replay(
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
     job = load_job(job) if not isinstance(job, Job) else job
     check_path_range(job)
-    fresh = twin is None
-    twin = twin if twin is not None else _new_twin()
-    console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
-    if fresh:
-        # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist
-        # reference, so the arm's wrist and the teach arm's (read by SELFADJ) agree
-        align(twin.host, console)
-    trace = twin.start_trace(trace_rate_hz)
-    wall0 = _time.perf_counter()
-    result = go(twin.host, job, console, cycles=int(cycles), progress=progress, dwell_s=dwell_s)
-    wall = _time.perf_counter() - wall0
-    twin.stop_trace()
+    twin, result, trace, wall = _run_go(
+        job, twin, int(cycles), trace_rate_hz, progress, console, dwell_s
+    )
     times = trace.times.copy()
-    model = twin.arm.model
     # degrees per pot volt, from the compiled model through the arm (no second copy)
     k = np.degrees(1.0 / np.array([twin.arm.pot_v_per_rad(i) for i in range(3)]))
-    pot_v = np.column_stack([trace.column(f"{j}/pot_v") for j in _JOINTS])
-    executed = pot_v * k
+    executed = np.column_stack([trace.column(f"{j}/pot_v") for j in DC_JOINTS]) * k
     planned_codes, moving = _planned_codes(job, result.log, times)
     planned = planned_codes / CODES_PER_VOLT * k
     counters = np.column_stack(
         [trace.column("wrist/pitch_counter"), trace.column("wrist/roll_counter")]
     )
     gpot = trace.column("gripper/pot_v").copy()
-    tension = trace.column("string_tension_n").copy()
     from twin.trace import qpos_of
 
-    qpos = qpos_of(trace, model.nq)
-
-    def at(t: float) -> int:
-        return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 1))
-
-    # goal points
-    rows = []
-    goal_err = np.zeros(3)
-    wrist_err = np.zeros(2, dtype=int)
-    for cyc, sec, t_arr, t_leave in result.log.goals:
-        js = job.sections[sec]
-        taught_codes = js.goal_points()[1]
-        taught_deg = taught_codes / CODES_PER_VOLT * k
-        i = at(t_leave)
-        err = executed[i] - taught_deg
-        goal_err = np.maximum(goal_err, np.abs(err))
-        wrist_taught = js.wrist[-1]
-        werr = np.abs(counters[i] - wrist_taught).astype(int)
-        wrist_err = np.maximum(wrist_err, werr)
-        rows.append(
-            {
-                "cycle": cyc,
-                "section": sec,
-                "t_arrive_s": t_arr,
-                "t_leave_s": t_leave,
-                "taught_deg": taught_deg.tolist(),
-                "executed_deg": executed[i].tolist(),
-                "wrist_register": counters[i].astype(int).tolist(),
-                "wrist_taught": [int(v) for v in wrist_taught],
-            }
-        )
-    # tracking during motion
+    rows, goal_err, wrist_err = _goal_rows(job, result.log, times, executed, counters, k)
     track = np.zeros(3)
-    if moving.any():
+    if moving.any():  # tracking during motion
         track = np.nanmax(np.abs(planned[moving] - executed[moving]), axis=0)
-    # repeatability: every cycle sampled at the same fractions of each segment
-    frac = (np.arange(50) + 0.5) / 50.0
-    by_cycle: dict[int, list[np.ndarray]] = {}
-    for cyc, _sec, _s, t0, dur in sorted(result.log.segments, key=lambda r: r[3]):
-        ts = t0 + frac * dur
-        by_cycle.setdefault(cyc, []).append(
-            np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
-        )
-    full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < result.cycles]
-    paths = np.array(full) if full and all(p.shape == full[0].shape for p in full) else None
-    spread = np.full(3, np.nan)
-    first = np.full(3, np.nan)
-    if paths is not None and paths.shape[0] >= 3:
-        steady = paths[1:]
-        mean = steady.mean(axis=0)
-        spread = np.sqrt(((steady - mean) ** 2).mean(axis=(0, 1)))
-        first = np.sqrt(((paths[0] - mean) ** 2).mean(axis=0))
+    paths, spread, first = _repeatability(result.log, times, executed, result.cycles)
     gripper_ok, labels = _check_gripper(job, result.log, times, gpot)
     summary = ReplaySummary(
         cycles=result.cycles,
@@ -504,14 +451,81 @@ def replay(
         executed_deg=executed,
         planned_deg=planned,
         moving=moving,
-        qpos=qpos,
+        qpos=qpos_of(trace, twin.arm.model.nq),
         wrist_counters=counters,
         gripper_pot_v=gpot,
-        tension_n=tension,
+        tension_n=trace.column("string_tension_n").copy(),
         goal_rows=rows,
         cycle_paths_deg=paths,
     )
     return data, twin
+
+
+def _run_go(job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s):
+    """GO on ``twin`` (a fresh, ALIGNed one if None) with the trace running; its wall time."""
+    fresh = twin is None
+    twin = twin if twin is not None else _new_twin()
+    console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
+    if fresh:
+        # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist
+        # reference, so the arm's wrist and the teach arm's (read by SELFADJ) agree
+        align(twin.host, console)
+    trace = twin.start_trace(trace_rate_hz)
+    wall0 = _time.perf_counter()
+    result = go(twin.host, job, console, cycles=cycles, progress=progress, dwell_s=dwell_s)
+    wall = _time.perf_counter() - wall0
+    twin.stop_trace()
+    return twin, result, trace, wall
+
+
+def _goal_rows(job: Job, log: GoLog, times, executed, counters, k):
+    """Each goal-point visit as it was left: taught against executed, and the largest
+    joint and wrist-register errors over all visits."""
+    rows = []
+    goal_err = np.zeros(3)
+    wrist_err = np.zeros(2, dtype=int)
+    for cyc, sec, t_arr, t_leave in log.goals:
+        js = job.sections[sec]
+        taught_deg = js.goal_points()[1] / CODES_PER_VOLT * k
+        i = int(np.clip(np.searchsorted(times, t_leave, side="right") - 1, 0, times.size - 1))
+        goal_err = np.maximum(goal_err, np.abs(executed[i] - taught_deg))
+        wrist_taught = js.wrist[-1]
+        wrist_err = np.maximum(wrist_err, np.abs(counters[i] - wrist_taught).astype(int))
+        rows.append(
+            {
+                "cycle": cyc,
+                "section": sec,
+                "t_arrive_s": t_arr,
+                "t_leave_s": t_leave,
+                "taught_deg": taught_deg.tolist(),
+                "executed_deg": executed[i].tolist(),
+                "wrist_register": counters[i].astype(int).tolist(),
+                "wrist_taught": [int(v) for v in wrist_taught],
+            }
+        )
+    return rows, goal_err, wrist_err
+
+
+def _repeatability(log: GoLog, times, executed, n_cycles: int):
+    """Every cycle sampled at the same fractions of each segment: the paths, the RMS spread
+    of cycles 2.. about their mean, and the first cycle's RMS distance from it."""
+    frac = (np.arange(50) + 0.5) / 50.0
+    by_cycle: dict[int, list[np.ndarray]] = {}
+    for cyc, _sec, _s, t0, dur in sorted(log.segments, key=lambda r: r[3]):
+        ts = t0 + frac * dur
+        by_cycle.setdefault(cyc, []).append(
+            np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
+        )
+    full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < n_cycles]
+    paths = np.array(full) if full and all(p.shape == full[0].shape for p in full) else None
+    spread = np.full(3, np.nan)
+    first = np.full(3, np.nan)
+    if paths is not None and paths.shape[0] >= 3:
+        steady = paths[1:]
+        mean = steady.mean(axis=0)
+        spread = np.sqrt(((steady - mean) ** 2).mean(axis=(0, 1)))
+        first = np.sqrt(((paths[0] - mean) ** 2).mean(axis=0))
+    return paths, spread, first
 
 
 def _check_gripper(

@@ -13,8 +13,8 @@ exact integrator (:mod:`identification.d2c`, App. C case 2, eq. 5.1-1) → compa
   rotor armature included) and viscous damping b, times the pot gain and the
   identification gain. Dry friction (the LuGre dead-space) and cogging are left out: they
   are the non-linearity the thesis linearises away (§4.2);
-* the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s (facts item 7), with
-  the ZOH-correct gain, labelled as the thesis's;
+* the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s
+  (docs/thesis-notes.md#elbow-clock), with the ZOH-correct gain, labelled as the thesis's;
 * the velocity constant the thesis's step test (§5.2, Table 5.2-2) measures on the twin
   (:func:`twin.measure.step_test`), times the identification gain.
 
@@ -54,7 +54,7 @@ roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`
 ``k_linear·(1 − V_f/V)``. The step test drives with the saturation ``Q`` (≈12 V) and the
 PRBS with ``G_id·V1`` (8 V at 0.5 V), and each gives its own ``V_f``; both are reported.
 A level whose ``G_id·V1`` exceeds the amplifier's saturation (the analog board clips the
-drive, e.g. 1 V → 16 V against the elbow's 11.75 V) is flagged in the note with the
+drive, e.g. 1 V → 16 V against the elbow's saturation) is flagged in the note with the
 largest linear level, and ``V_f`` is then taken against the clipped armature voltage.
 
 :func:`identify_joints` runs the three joints, in two worker processes by default (the
@@ -71,12 +71,13 @@ from dataclasses import dataclass, field, replace
 import control
 import numpy as np
 
+import thesis
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
 
 from . import arx, d2c, validate
 from .assess import BlackboxAssessment, assess_blackbox
-from .experiment import JOINTS, ExperimentSettings, run_experiment, thesis_settings
+from .experiment import DC_JOINTS, ExperimentSettings, run_experiment, thesis_settings
 from .record import ExperimentRecord
 
 __all__ = [
@@ -94,13 +95,10 @@ __all__ = [
 ]
 
 #: Eqs 4.7-1..3: numerator (z², z, 1) and poles of G(z), the thesis's reference only.
-THESIS_DISCRETE = {
-    "body": ([0.02507851, 0.03633119, 0.02122747], [0.9999464, 0.0972323, 0.3817543]),
-    "shoulder": ([0.08505298, 0.15495700, 0.08702245], [0.9998622, 0.2744630, 0.1776742]),
-    "elbow": ([0.12504890, 0.17420570, 0.05432743], [0.9990688, 0.5215821, 0.0080810]),
-}
-#: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c (facts item 7).
-THESIS_DT_S = 0.05
+THESIS_DISCRETE = {j: (list(m.num), list(m.poles)) for j, m in thesis.EQ_4_7_DISCRETE.items()}
+#: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c
+#: (docs/thesis-notes.md#elbow-clock).
+THESIS_DT_S = thesis.EQ_4_7_CONVERSION_DT_S
 
 Progress = Callable[[float, float], None]
 #: Fewest samples an identification accepts (the residual tests need > 50 increments).
@@ -161,14 +159,14 @@ def linearised_model(params: dict) -> LinearisedModel:
 def thesis_reference(joint: str) -> dict:
     """The thesis's model of ``joint``: eq. 4.7-x and its conversion (T = 0.05 s)."""
     if joint not in THESIS_DISCRETE:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     num, poles = THESIS_DISCRETE[joint]
     gz = control.tf(num, np.real(np.poly(poles)), THESIS_DT_S)
     form = d2c.thesis_form(d2c.appendix_c(gz, integrator=True))
     from twin.measure import THESIS as STEP_THESIS
 
     return {
-        "source": f"thesis eq. 4.7-{JOINTS.index(joint) + 1} converted with "
+        "source": f"thesis eq. 4.7-{DC_JOINTS.index(joint) + 1} converted with "
         f"T = {THESIS_DT_S:g} s (App. C case 2)",
         "discrete_num": list(num),
         "discrete_poles": list(poles),
@@ -459,8 +457,8 @@ def identify_joint(
         Run a second experiment with this PRBS rotation (same settings otherwise) and
         report the model's fit on it (MATLAB's ``compare``); None for none.
     """
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     settings = settings if settings is not None else thesis_settings(joint)
     if settings.joint != joint:
         raise ValueError(f"settings are for {settings.joint!r}, not {joint!r}")
@@ -749,7 +747,7 @@ def _identify_in_worker(
 
 
 def identify_joints(
-    joints: Sequence[str] = JOINTS,
+    joints: Sequence[str] = DC_JOINTS,
     *,
     overrides: dict | None = None,
     window: float = 1.0,
@@ -769,8 +767,8 @@ def identify_joints(
     """
     joints = list(joints)
     for j in joints:
-        if j not in JOINTS:
-            raise ValueError(f"joints must be drawn from {JOINTS}, got {j!r}")
+        if j not in DC_JOINTS:
+            raise ValueError(f"joints must be drawn from {DC_JOINTS}, got {j!r}")
     overrides = dict(overrides or {})
     order = sorted(joints, key=lambda j: -thesis_settings(j, **overrides).simulated_s)
     out: dict = {}

@@ -10,6 +10,7 @@ import control
 import numpy as np
 import pytest
 
+import thesis
 from identification import workflow
 
 PARAMS = {
@@ -55,9 +56,8 @@ def test_linearised_model_with_complex_poles():
 
 @pytest.mark.parametrize(
     "joint, t3, t4, k",
-    [("body", 0.02145, 0.05192, 2.961), ("shoulder", 0.02893, 0.03867, 10.96),
-     ("elbow", 0.01038, 0.07682, 14.90)],
-)  # fmt: skip
+    [(j, c.t3_s, c.t4_s, c.k_zoh) for j, c in thesis.EQ_4_7_5_CONTINUOUS.items()],
+)
 def test_thesis_reference(joint, t3, t4, k):
     ref = workflow.thesis_reference(joint)
     assert ref["T3"] == pytest.approx(t3, rel=5e-3)
@@ -165,7 +165,7 @@ def test_rerun_recording_reads_back(result, tmp_path):
 def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     """The §4.7 analysis on a linear joint (the twin's linear model, ADC-quantised).
 
-    Issue 4's bounds: time constants within 10 % of the joint's linear model, gain within
+    The acceptance bounds: time constants within 10 % of the joint's linear model, gain within
     20 %. Without dry friction the record is met far more closely: the fast time constant
     (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the ADC's
     ±½-code quantisation (measured with the increment fit: −1.1 %; the position-domain

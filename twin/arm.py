@@ -64,16 +64,15 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    on the previous voltage). MuJoCo's step updates the motor current first and then uses
    the new current for the joint's velocity, and the new velocity for its position, so a
    voltage set before the step moves the joint as if it had been applied about one
-   timestep early (measured on the frictionless arm: ``mjd_transitionFD`` gives the
-   current-to-velocity input term twice the exact zero-order-hold value; a 50 ms
-   zero-order-hold drive then reads back as T3 9 % too short). With the one-step hold the
-   sampled response of the arm matches the exact ZOH response of ``k/(s(T3 s+1)(T4 s+1))``
-   to 0.014 ADC codes RMS (``tests/test_arm.py``). The pending voltages are part of
-   `ArmSnapshot`. The gripper and the steppers are not delayed.
+   timestep early. With the one-step hold the sampled response of the arm is the exact
+   ZOH response of ``k/(s(T3 s+1)(T4 s+1))`` (the figures both ways:
+   docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The pending
+   voltages are part of `ArmSnapshot`. The gripper and the steppers are not delayed.
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
-      0…242, roll 0…450 (facts item 4); the ``wrist_reference`` keyframe is codes 100/150.
+      0…242, roll 0…450 (docs/thesis-notes.md#wrist-ranges); the ``wrist_reference`` keyframe is
+      codes 100/150.
     * DC joint angles are 0 at mid-range (pot 0 V), positive raising shoulder and elbow.
     * The body's axis is already vertical, so its fixture leaves gravity as it is.
     * The lock engages only for a voltage of exactly 0 (the 2-bit drive's "off").
@@ -87,15 +86,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
 from twin.paths import scene_path
 
 __all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
 
-DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
 #: Simulated time between updates of the position-dependent static friction, s.
 STATIC_UPDATE_S = 0.005
-WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
-JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _mj_step = mujoco.mj_step  # (model, data, nstep), bound once: Arm.step calls it every step
@@ -180,7 +177,7 @@ class Arm:
         self._chi = [float(m.actuator_ctrlrange[i, 1]) for i in ctrl[:4]]
         lo = m.jnt_range[self._jid[:3], 0]
         hi = m.jnt_range[self._jid[:3], 1]
-        span = _numeric(m, "pot_span_v")
+        span = self._pot_span_v = _numeric(m, "pot_span_v")
         self._pot_mid = [float(x) for x in (lo + hi) / 2]
         self._pot_gain = [float(x) for x in span / (hi - lo)]
         spool = _id(m, j, "spool")
@@ -284,6 +281,33 @@ class Arm:
     def step_angle_rad(self) -> float:
         """Wrist output angle per stepper step, rad (from the model)."""
         return self._step_rad
+
+    @property
+    def pot_span_v(self) -> float:
+        """Voltage a DC joint's pot spans over its range, V (the model's ``pot_span_v``)."""
+        return self._pot_span_v
+
+    def wrist_code(self, joint: str, angle_rad: float) -> int:
+        """The stepper code of wrist ``joint`` (pitch, roll) at ``angle_rad``: steps from
+        the lower stop (§7.2a)."""
+        lo, _ = self.joint_range(self._wrist(joint))
+        return round((angle_rad - lo) / self._step_rad)
+
+    def wrist_angle(self, joint: str, code: int) -> float:
+        """The angle of wrist ``joint`` (pitch, roll) at stepper code ``code``, rad."""
+        lo, _ = self.joint_range(self._wrist(joint))
+        return lo + code * self._step_rad
+
+    def wrist_reference_codes(self) -> tuple[int, int]:
+        """ALIGN's preset codes (pitch, roll): the ``wrist_reference`` keyframe's pose."""
+        q = self.keyframe_angles("wrist_reference")
+        return self.wrist_code("pitch", q[3]), self.wrist_code("roll", q[4])
+
+    @staticmethod
+    def _wrist(joint: str) -> str:
+        if joint not in WRIST_JOINTS:
+            raise ValueError(f"joint must be one of {WRIST_JOINTS}, got {joint!r}")
+        return joint
 
     # -- stepping -----------------------------------------------------------------------
     def step(self, n: int = 1) -> None:

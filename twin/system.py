@@ -7,7 +7,7 @@ reaches it through :attr:`Twin.host` (:class:`twin.host.Host`); lab actions that
 physical (power switch, ALIGN switch, fixture, board components, teach-arm pose) are
 methods of the twin.
 
-Wiring (the house plan's diagram)::
+Wiring::
 
     Lab Master 8255 ports B/C ──word──▶ interface board ──latches──▶ DAC volts (0, 2, 4)
                                                         ├─ latch 3/1 ─▶ digital board ─▶ steppers
@@ -31,9 +31,9 @@ instant.
 Board rate (decision): 500 Hz by default, i.e. the analog board every 2 physics steps at
 dt = 1 ms, the armature voltage held in between (zero-order hold, as the board's lag
 network is discretised for). The loop is unaffected: the slowest plant pole is
-1/0.0104 s (eq. 5.2-11) and the crossover a few rad/s, so a 1-2 ms hold adds well under
-1° of phase; measured, +5 V steps at 1 kHz and 500 Hz agree to 0.1 % in overshoot and
-within 5 ms in rise time (tests/test_system.py compares the elbow's rise at both rates).
+1/T3 of eq. 5.2-11 and the crossover a few rad/s, so a 1-2 ms hold adds well under 1° of
+phase (docs/thesis-notes.md#board-rate; tests/test_system.py compares the elbow's rise at
+both rates).
 
 ALIGN at construction (``aligned=True``): the twin starts as the lab left it after the
 ALIGN program of §7.2a: power on with the ALIGN switch at ALIGN, the wrist codes of the
@@ -52,6 +52,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from thesis import DC_JOINTS
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
@@ -68,18 +69,16 @@ from twin.interface_board import (
     InterfaceBoard,
 )
 from twin.labmaster import CODES_PER_VOLT, LabMaster
-from twin.teach_arm import WRIST_STEP_RAD, TeachArm
+from twin.teach_arm import TeachArm
 
 __all__ = [
     "ControllerUnit",
     "Twin",
     "FullTwinBench",
     "bench_full_twin",
-    "REFERENCE_CODES",
     "DEFAULT_ANALOG_RATE_HZ",
 ]
 
-REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
@@ -156,7 +155,7 @@ class Twin:
             lo, hi = model.jnt_range[jid]
             return float(lo), float(hi)
 
-        self.joint_ranges_rad = [jrange(n) for n in ("body", "shoulder", "elbow")]
+        self.joint_ranges_rad = [jrange(n) for n in DC_JOINTS]
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
 
         self.unit = ControllerUnit(
@@ -164,7 +163,13 @@ class Twin:
             AnalogBoard(rate_hz=analog_rate_hz),
             DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
         )
-        self.teach_arm = TeachArm(self.joint_ranges_rad, self.wrist_code0_rad)
+        self.teach_arm = TeachArm(
+            self.joint_ranges_rad,
+            self.wrist_code0_rad,
+            step_rad=self.arm.step_angle_rad,
+            pot_span_v=self.arm.pot_span_v,
+            reference_codes=self.arm.wrist_reference_codes(),
+        )
         arm = self.arm
         self.labmaster = LabMaster(
             sources={
@@ -342,17 +347,11 @@ class Twin:
 
     def wrist_codes_of(self, pitch_rad: float, roll_rad: float) -> tuple[int, int]:
         """Wrist codes (pitch, roll) of wrist joint angles (rad)."""
-        return (
-            round((pitch_rad - self.wrist_code0_rad[0]) / WRIST_STEP_RAD),
-            round((roll_rad - self.wrist_code0_rad[1]) / WRIST_STEP_RAD),
-        )
+        return self.arm.wrist_code("pitch", pitch_rad), self.arm.wrist_code("roll", roll_rad)
 
     def wrist_angles_of(self, pitch_code: int, roll_code: int) -> tuple[float, float]:
         """Wrist joint angles (rad) at codes (pitch, roll)."""
-        return (
-            self.wrist_code0_rad[0] + pitch_code * WRIST_STEP_RAD,
-            self.wrist_code0_rad[1] + roll_code * WRIST_STEP_RAD,
-        )
+        return self.arm.wrist_angle("pitch", pitch_code), self.arm.wrist_angle("roll", roll_code)
 
     # --- trace ---------------------------------------------------------------------------
     def trace_names(self) -> list[str]:
@@ -360,7 +359,7 @@ class Twin:
         from twin.trace import qpos_names
 
         names = qpos_names(self.arm.model)
-        for j in ("body", "shoulder", "elbow"):
+        for j in DC_JOINTS:
             names += [f"{j}/reference_v", f"{j}/pot_v", f"{j}/armature_v"]
         names += ["gripper/armature_v", "gripper/pot_v"]
         names += [f"register[{i}]" for i in range(6)]

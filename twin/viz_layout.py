@@ -32,6 +32,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.encodings import TimeRange
 
+from thesis import DC_JOINTS
+
 __all__ = [
     "ArmExtent",
     "Logged",
@@ -77,7 +79,6 @@ PARAMETER_COLOURS: dict[str, tuple[int, int, int]] = {
 }
 _OTHER = [(86, 180, 233), (230, 159, 0), (204, 121, 167), (0, 200, 140), (240, 228, 66)]
 
-JOINTS = ("body", "shoulder", "elbow")
 PARAMETERS = ("B1", "B2", "B3", "A1", "A2", "A3")
 
 _STAGE_OF_PREFIX = {
@@ -516,7 +517,7 @@ _REPLAY = [
 
 def _joints_in(paths: Sequence[str], prefix: str) -> list[str]:
     found = {p.split("/")[1] for p in paths if p.startswith(prefix) and p.count("/") >= 2}
-    return [j for j in (*JOINTS, "pitch", "roll", "gripper") if j in found]
+    return [j for j in (*DC_JOINTS, "pitch", "roll", "gripper") if j in found]
 
 
 def _identification_layout(paths: Sequence[str], logged: Logged):
@@ -552,11 +553,11 @@ def _stage_right(stage: str, paths: Sequence[str], logged: Logged):
     if stage == "identification":
         return _identification_layout(paths, logged)
     if stage == "exercise":
-        return _right(_place(_expand(_EXERCISE, j=JOINTS), paths, logged))
+        return _right(_place(_expand(_EXERCISE, j=DC_JOINTS), paths, logged))
     if stage == "design":
-        return _right(_place(_expand(_DESIGN, j=JOINTS), paths, logged), columns=1)
+        return _right(_place(_expand(_DESIGN, j=DC_JOINTS), paths, logged), columns=1)
     if stage == "replay":
-        return _right(_place(_expand(_REPLAY, j=JOINTS), paths, logged))
+        return _right(_place(_expand(_REPLAY, j=DC_JOINTS), paths, logged))
     if stage == "step":
         return _right(_place(_step_panels(paths), paths, logged))
     return _right(_place([], paths, logged))
@@ -564,7 +565,7 @@ def _stage_right(stage: str, paths: Sequence[str], logged: Logged):
 
 def _step_panels(paths: Sequence[str]) -> list[Panel]:
     """The stepped joint's reference, pot and drive first; the trace's other columns after."""
-    stepped = _joints_in(paths, "step/") or list(JOINTS)
+    stepped = _joints_in(paths, "step/") or list(DC_JOINTS)
     panels = []
     for j in stepped:
         panels.append(

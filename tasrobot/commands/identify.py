@@ -44,6 +44,7 @@ from pathlib import Path
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
+from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -55,7 +56,7 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
         "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
     )
@@ -109,7 +110,7 @@ def register(subparsers) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="samples, 1..4095 (default: thesis 4095/3133/1426)",
+        help="samples, 1..4095 (default: the thesis's, §4.7)",
     )
     p.add_argument(
         "--window",

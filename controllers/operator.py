@@ -35,7 +35,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from thesis import JOINTS
+from thesis import JOINTS, LEARN_END_POINT_OPTIONS
 from twin.files import read_text
 
 __all__ = [
@@ -53,7 +53,7 @@ __all__ = [
 
 #: LEARN's end-point options (§7.2b): keep as is, replace the last set by the first,
 #: append the first set (an arbitrary route back), return by the same route reversed.
-END_POINT_OPTIONS = ("ignore", "replace", "append", "reverse")
+END_POINT_OPTIONS = LEARN_END_POINT_OPTIONS
 _ANSWERS = {
     "end_point": END_POINT_OPTIONS,
     "overwrite": ("yes", "no"),

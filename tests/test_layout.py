@@ -8,7 +8,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: README "Layout": tasrobot -> controllers -> identification -> twin -> thesis.
-LAYERS = ("thesis", "twin", "identification", "controllers", "tasrobot")
+LAYERS = ("thesis", "twin", "identification", "controllers", "sweep", "tasrobot")
 #: Modules whose test file is named differently (a package has one test file; the
 #: command modules are tested end to end through the CLI).
 TESTED_AS = {
@@ -50,10 +50,17 @@ def test_layers_import_downward_only() -> None:
 
 
 def test_only_viz_and_live_import_rerun() -> None:
+    """Rerun logging and layout live in twin/ (viz, its layout, the live stream); the one
+    other user drives the viewer program itself to take the screenshots."""
     users = sorted(
         str(p.relative_to(ROOT)) for p in _modules(*LAYERS) if "rerun" in _imported_packages(p)
     )
-    assert users == ["twin/live.py", "twin/viz.py"]
+    assert users == [
+        "tasrobot/screenshots.py",
+        "twin/live.py",
+        "twin/viz.py",
+        "twin/viz_layout.py",
+    ]
 
 
 def test_one_test_file_per_library_module() -> None:
@@ -64,6 +71,8 @@ def test_one_test_file_per_library_module() -> None:
             continue  # tested through the CLI (tests/test_cli*.py and the feature tests)
         if rel.startswith("controllers/programs/"):
             expected = "test_programs.py"
+        elif rel.startswith("sweep/"):  # the sweep package's files are named after it
+            expected = f"test_sweep_{path.stem}.py"
         else:
             expected = TESTED_AS.get(rel, f"test_{path.stem}.py")
         if not (ROOT / "tests" / expected).is_file():

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 __all__ = [
+    "LEARN_END_POINT_OPTIONS",
     "DC_JOINTS",
     "WRIST_JOINTS",
     "JOINTS",
@@ -466,6 +467,11 @@ EQ_7_2B_1_PITCH = WristPotConversion(offset_codes=1242.0, codes_per_step=10.2372
 EQ_7_2B_2_ROLL = WristPotConversion(offset_codes=1856.0, codes_per_step=8.06333)
 #: Eq. 7.2b-2's divisor as the text prints it (the listings' value is used).
 EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP: float = 8.066
+
+#: §7.2b: LEARN's end-point options when the last set is not the first: keep the route
+#: as taught, replace the last set by the first, append the first, or return by the same
+#: route reversed.
+LEARN_END_POINT_OPTIONS: tuple[str, ...] = ("ignore", "replace", "append", "reverse")
 
 #: Table 7.2a-1: (minimum, reference, maximum) wrist codes as printed. The twin's ranges
 #: come from the MJCF; roll's printed maximum 300 is not enforced

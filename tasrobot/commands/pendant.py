@@ -28,9 +28,9 @@ import signal
 import sys
 from pathlib import Path
 
-from controllers.operator import END_POINT_OPTIONS
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
+from thesis import LEARN_END_POINT_OPTIONS
 
 __all__ = ["register", "run"]
 
@@ -46,7 +46,7 @@ def register(subparsers) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
     p.add_argument(
         "--end-point",
-        choices=END_POINT_OPTIONS,
+        choices=LEARN_END_POINT_OPTIONS,
         default=None,
         help="answer LEARN's end-point question beforehand (default: ask)",
     )

@@ -42,6 +42,8 @@ BAD_RUNS = {
     "compile": (["compile", "PICK.DAT", "--out", "PICK.DAT", "--overwrite"], "being read"),
     "replay": (["replay", "BUFFER.JOB", "--rrd", "MINE.rrd"], "--overwrite"),
     "bench": (["bench", "--only", "nothing"], "--only"),
+    "pendant": (["pendant", "--out", "PICK.DAT"], "needs a terminal"),
+    "sweep": (["sweep", "bad.sweep.toml"], "unknown table 'experiment'"),
 }
 
 
@@ -51,6 +53,7 @@ def _folder(tmp_path: Path) -> Path:
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
     write_recording(work / "PICK.DAT", LearnRecording(sets))
     (work / "yes.session").write_text(SESSION)
+    (work / "bad.sweep.toml").write_text('experiment = "identify"\n')  # not in a table
     (work / "MINE.rrd").write_bytes(b"a recording the user keeps")
     (work / "REC.npz").write_bytes(b"an identification record")
     (work / "NAME.JOB").write_text("PICK.DAT\n")

@@ -251,6 +251,7 @@ def run_experiment(
     *,
     progress: Callable[[float, float], None] | None = None,
     restore: bool = True,
+    on_start: Callable[[float], None] | None = None,
 ) -> ExperimentRecord:
     """Run SYSID2 on ``twin`` with ``settings``; returns the record (possibly cut short).
 
@@ -265,6 +266,9 @@ def run_experiment(
     restore
         Afterwards put the channel back in servo mode, remove the fixture and restore
         the analog board's rate.
+    on_start
+        ``on_start(t0)`` as the sweeps start: ``t0`` is the twin's time (s) of the record's
+        first sample, the zero of :attr:`ExperimentRecord.times_s`.
     """
     if not twin.unit.powered:
         raise ValueError("the controller unit is switched off: call twin.power_on() first")
@@ -289,6 +293,8 @@ def run_experiment(
     host.daswst(dac, interval, [int(c) for c in codes])
     host.adswst([adc_channel, 999], interval, n, wait=False)
     host.intron()
+    if on_start is not None:
+        on_start(twin.labmaster.next_event_time())  # both sweeps act first at this clock
     stopped = False
     seen = 0
     count = 0

@@ -74,6 +74,7 @@ import numpy as np
 import thesis
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
+from twin.trace import ArmMotion
 
 from . import arx, d2c, validate
 from .assess import BlackboxAssessment, assess_blackbox
@@ -222,6 +223,9 @@ class IdentificationResult:
     assessment: BlackboxAssessment | None = None
     fresh_validation: FreshValidation | None = None
     greybox: object | None = None  # identification.greybox.GreyboxResult
+    #: The arm's motion during the experiment (``identify_joint(motion_rate_hz=...)``),
+    #: on the record's clock; not part of :meth:`to_dict`.
+    motion: ArmMotion | None = None
 
     @property
     def dt(self) -> float:
@@ -429,6 +433,7 @@ def identify_joint(
     method: str = "thesis",
     validation_rotation: int | None = None,
     greybox_start=None,
+    motion_rate_hz: float | None = None,
 ) -> IdentificationResult:
     """The §4.7 programme for one joint on ``twin``.
 
@@ -456,6 +461,9 @@ def identify_joint(
     validation_rotation
         Run a second experiment with this PRBS rotation (same settings otherwise) and
         report the model's fit on it (MATLAB's ``compare``); None for none.
+    motion_rate_hz
+        Also keep the arm's motion during the experiment at this rate (Hz) as the result's
+        ``motion`` (it replaces any trace the twin was recording); None for none.
     """
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
@@ -470,11 +478,11 @@ def identify_joint(
         if progress is not None:
             progress(done, total)
 
-    record = run_experiment(twin, settings, progress=exp_progress)
+    record, motion = _run_with_motion(twin, settings, exp_progress, motion_rate_hz)
     fresh = None
     if validation_rotation is not None:
         fresh = run_experiment(twin, replace(settings, rotation=int(validation_rotation)))
-    return analyse_record(
+    result = analyse_record(
         record,
         settings=settings,
         window=window,
@@ -488,6 +496,26 @@ def identify_joint(
         greybox_start=greybox_start,
         _t0=t0,
     )
+    result.motion = motion
+    return result
+
+
+def _run_with_motion(
+    twin, settings: ExperimentSettings, progress: Progress, rate_hz: float | None
+) -> tuple[ExperimentRecord, ArmMotion | None]:
+    """The experiment, with the arm's qpos traced at ``rate_hz`` from its first sample."""
+    if rate_hz is None:
+        return run_experiment(twin, settings, progress=progress), None
+    starts: list[float] = []
+
+    def on_start(t_first: float) -> None:
+        starts.append(t_first)
+        twin.start_trace(rate_hz)
+
+    record = run_experiment(twin, settings, progress=progress, on_start=on_start)
+    trace = twin.stop_trace()
+    last_s = (record.samples - 1) * record.sample_interval_s
+    return record, ArmMotion.from_trace(trace, starts[0], starts[0] + last_s)
 
 
 def analyse_record(
@@ -736,13 +764,20 @@ def _start_guess(model: arx.ArxModel) -> tuple[float, float, float]:
 
 
 def _identify_in_worker(
-    joint: str, overrides: dict, window: float, p0: float, results: bool
+    joint: str,
+    overrides: dict,
+    window: float,
+    p0: float,
+    results: bool,
+    motion_rate_hz: float | None = None,
 ) -> dict | IdentificationResult:
     from twin.system import Twin
 
     twin = Twin()
     settings = thesis_settings(joint, **overrides)
-    res = identify_joint(twin, joint, settings=settings, window=window, p0=p0)
+    res = identify_joint(
+        twin, joint, settings=settings, window=window, p0=p0, motion_rate_hz=motion_rate_hz
+    )
     return res if results else res.to_dict()
 
 
@@ -755,6 +790,7 @@ def identify_joints(
     workers: int = 2,
     progress: Callable[[str], None] | None = None,
     results: bool = False,
+    motion_rate_hz: float | None = None,
 ) -> dict:
     """Identify several joints, each on a fresh default twin.
 
@@ -764,6 +800,8 @@ def identify_joints(
     ``workers`` > 1 spreads the joints over that many processes (longest first);
     ``progress(joint)`` is called as each finishes. ``overrides`` are passed to
     :func:`thesis_settings` for every joint (e.g. ``{"samples": 600}``).
+    ``motion_rate_hz``: each result also keeps the arm's motion at that rate (as
+    :func:`identify_joint`; with ``results=True``, for :func:`log_to_recording`).
     """
     joints = list(joints)
     for j in joints:
@@ -774,13 +812,15 @@ def identify_joints(
     out: dict = {}
     if workers <= 1 or len(joints) == 1:
         for j in order:
-            out[j] = _identify_in_worker(j, overrides, window, p0, results)
+            out[j] = _identify_in_worker(j, overrides, window, p0, results, motion_rate_hz)
             if progress is not None:
                 progress(j)
     else:
         with ProcessPoolExecutor(max_workers=min(workers, len(joints))) as pool:
             futures = {
-                j: pool.submit(_identify_in_worker, j, overrides, window, p0, results)
+                j: pool.submit(
+                    _identify_in_worker, j, overrides, window, p0, results, motion_rate_hz
+                )
                 for j in order
             }
             for j in order:
@@ -790,7 +830,9 @@ def identify_joints(
     return {j: out[j] for j in joints}
 
 
-def log_to_recording(result: IdentificationResult, rec, prefix: str | None = None) -> None:
+def log_to_recording(
+    result: IdentificationResult, rec, prefix: str | None = None, model=None
+) -> None:
     """Log a result to a :class:`twin.viz.Recording` (as Figs 4.7-1 and 4.7-2 show it).
 
     Entities under ``identification/<joint>/``: ``excitation_v``, ``measured_v``,
@@ -800,7 +842,9 @@ def log_to_recording(result: IdentificationResult, rec, prefix: str | None = Non
     ``residuals/autocorrelation``, ``residuals/autocorrelation_bound``,
     ``residuals/cross_correlation`` and ``residuals/cross_correlation_bound`` against the
     lag in seconds (lag × T on the time axis: the Recording's one timeline); with a
-    grey-box fit ``modelled_greybox_v``.
+    grey-box fit ``modelled_greybox_v``; with the result's ``motion`` and the twin's
+    ``model`` (a MuJoCo ``MjModel``, from the caller) the 3D arm in the §4.5 fixture as
+    ``arm`` (without ``model`` the motion is not drawn).
     """
     base = prefix or f"identification/{result.joint}"
     record = result.record
@@ -822,6 +866,8 @@ def log_to_recording(result: IdentificationResult, rec, prefix: str | None = Non
         rec.series(f"{base}/modelled_greybox_v", t, result.greybox.simulated * scale)
     if result.assessment is not None:
         _log_residuals(rec, f"{base}/residuals", result.assessment.residuals, result.dt)
+    if result.motion is not None and model is not None:
+        rec.log_arm(model, result.motion.times_s, result.motion.qpos, entity=f"{base}/arm")
 
 
 def _log_residuals(rec, base: str, r, dt: float) -> None:

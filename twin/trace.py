@@ -9,10 +9,11 @@ trace need not carry body poses.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Trace", "qpos_names", "qpos_of"]
+__all__ = ["ArmMotion", "Trace", "qpos_names", "qpos_of"]
 
 
 def qpos_names(model) -> list[str]:
@@ -23,6 +24,29 @@ def qpos_names(model) -> list[str]:
 def qpos_of(trace: Trace, nq: int) -> np.ndarray:
     """The ``(T, nq)`` array of generalised positions recorded in ``trace``."""
     return np.column_stack([trace.column(f"qpos[{i}]") for i in range(nq)])
+
+
+@dataclass(frozen=True)
+class ArmMotion:
+    """The arm's generalised positions during a run, on the run's own clock.
+
+    Plain arrays only, so that it crosses a process boundary (an identification run in a
+    worker) and is drawn later with :meth:`twin.viz.Recording.log_arm`.
+    """
+
+    #: Sample times (s) from the run's start.
+    times_s: np.ndarray
+    #: ``(T, nq)`` generalised positions at those times.
+    qpos: np.ndarray
+
+    @classmethod
+    def from_trace(cls, trace: Trace, start_s: float, stop_s: float) -> ArmMotion:
+        """The ``qpos`` rows of ``trace`` from ``start_s`` to ``stop_s`` (s, inclusive),
+        their times counted from ``start_s``."""
+        nq = sum(name.startswith("qpos[") for name in trace.names)
+        t = trace.times
+        keep = (t >= start_s - 1e-9) & (t <= stop_s + 1e-9)
+        return cls(t[keep] - start_s, qpos_of(trace, nq)[keep])
 
 
 class Trace:

@@ -446,15 +446,12 @@ def _camera(extent: ArmExtent | None):
 def _left(stage: str, logged: Logged):
     """The stage's 3D view (its arm, paths and goal points) over its event logs."""
     roots = [a for a in logged.arms if stage_of(a) == stage or (stage == "step" and a == "arm")]
+    if stage == "identification":  # each joint's arm stands in its own sub-tab
+        roots = []
     scenes = [s for s in logged.scenes if stage_of(s) == stage]
     parts: list = []
     if roots or scenes:
-        contents = [f"/{r}/**" for r in roots] + [f"/{s}/**" for s in scenes]
-        kw = {}
-        cam = _camera(logged.arms.get(roots[0])) if roots else None
-        if cam is not None:
-            kw["eye_controls"] = cam
-        parts.append(rrb.Spatial3DView(name="Tasrobot0 (3D)", origin="/", contents=contents, **kw))
+        parts.append(_arm_view("Tasrobot0 (3D)", roots, scenes, logged))
     docs = [d for d in logged.documents if stage_of(d) == stage]
     notes: list = [rrb.TextDocumentView(origin=f"/{d}", name=d.rsplit("/", 1)[0]) for d in docs]
     events = [e for e in logged.events if stage_of(e) == stage]
@@ -466,6 +463,16 @@ def _left(stage: str, logged: Logged):
         return None
     shares = [2.0 if isinstance(p, rrb.Spatial3DView) else 1.0 for p in parts]
     return rrb.Vertical(*parts, row_shares=shares) if len(parts) > 1 else parts[0]
+
+
+def _arm_view(name: str, roots: Sequence[str], scenes: Sequence[str], logged: Logged):
+    """A 3D view of the arms at ``roots`` and the 3D extras at ``scenes``, framed."""
+    contents = [f"/{r}/**" for r in roots] + [f"/{s}/**" for s in scenes]
+    kw = {}
+    cam = _camera(logged.arms.get(roots[0])) if roots else None
+    if cam is not None:
+        kw["eye_controls"] = cam
+    return rrb.Spatial3DView(name=name, origin="/", contents=contents, **kw)
 
 
 def _events_title(path: str) -> str:
@@ -521,7 +528,8 @@ def _joints_in(paths: Sequence[str], prefix: str) -> list[str]:
 
 
 def _identification_layout(paths: Sequence[str], logged: Logged):
-    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1)."""
+    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1),
+    beside the joint's arm in the §4.5 fixture when the recording holds it."""
     tabs = []
     for j in _joints_in(paths, "identification/"):
         mine = [p for p in paths if p.startswith(f"identification/{j}/")]
@@ -540,7 +548,13 @@ def _identification_layout(paths: Sequence[str], logged: Logged):
             rows.append(_grid(params, name="parameters", columns=3))
         if rest:
             rows.append(rrb.Horizontal(*rest))
-        tabs.append(rrb.Vertical(*rows, name=j))
+        arm = f"identification/{j}/arm"
+        if arm in logged.arms:  # the joint's PRBS run, gravity along its axis (§4.5)
+            view = _arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
+            plots = rrb.Vertical(*rows)
+            tabs.append(rrb.Horizontal(view, plots, column_shares=[1.0, 2.0], name=j))
+        else:
+            tabs.append(rrb.Vertical(*rows, name=j))
     leftovers = [p for p in paths if p.count("/") < 2 or p.split("/")[1] not in JOINT_COLOURS]
     if leftovers:
         tabs.append(_right(_place([], leftovers, logged)))

@@ -167,6 +167,7 @@ def trace_joint_angles_deg(twin, trace) -> dict:
 
 def _identify(rec, quick: bool, bar, results: dict) -> dict:
     from identification.workflow import identify_joints, log_to_recording
+    from twin.system import Twin
 
     overrides = {"samples": 600} if quick else {}
     done = []
@@ -175,10 +176,13 @@ def _identify(rec, quick: bool, bar, results: dict) -> dict:
         done.append(joint)
         bar.set(len(done) / 3)
 
-    identified = identify_joints(overrides=overrides, progress=tick, results=True)
+    identified = identify_joints(
+        overrides=overrides, progress=tick, results=True, motion_rate_hz=25.0
+    )
+    model = Twin().arm.model  # the geometry of the arm each run moved
     out = {}
     for joint, res in identified.items():
-        log_to_recording(res, rec, prefix=f"identification/{joint}")
+        log_to_recording(res, rec, prefix=f"identification/{joint}", model=model)
         d = res.to_dict()
         cont = d["continuous"]
         out[joint] = {

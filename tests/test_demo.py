@@ -86,6 +86,22 @@ def test_quick_demo_runs_every_stage(tmp_path, capsys):
     assert t_rep.min() > t_ex.max()
 
 
+def test_the_identification_stage_draws_each_joint_arm_on_its_timeline(tmp_path, capsys):
+    out = tmp_path / "identify.rrd"
+    assert main(["demo", "--quick", "--stages", "identify", "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    store = RrdReader(out).store()
+    for joint in ("body", "shoulder", "elbow"):
+        t_pot, _ = _scalars(store, f"/identification/{joint}/measured_v")
+        times, poses = read_back(
+            store, f"/identification/{joint}/arm/upper_arm", "Transform3D:translation"
+        )
+        assert len(times) > 100, joint
+        # the arm moves on the plots' timeline, within the experiment's span
+        assert t_pot.min() <= times.min() and times.max() <= t_pot.max() + 1e-9, joint
+        assert times.max() - times.min() > 0.9 * (t_pot.max() - t_pot.min()), joint
+
+
 def test_existing_output_is_not_overwritten_without_force(tmp_path):
     out = tmp_path / "mine.rrd"
     out.write_bytes(b"keep me")

@@ -52,3 +52,14 @@ def test_rows_copies_a_slice_that_later_appends_do_not_touch():
     part.append(9.0, [0, 0])  # a copy: grows on its own
     assert len(tr) == 6 and len(part) == 4
     assert len(tr.rows(4)) == 2 and len(tr.rows(7, 9)) == 0
+
+
+def test_arm_motion_keeps_the_qpos_rows_of_a_span_on_its_own_clock():
+    from twin.trace import ArmMotion
+
+    tr = Trace(["qpos[0]", "qpos[1]", "pot_v"], capacity=4)
+    for k in range(10):
+        tr.append(1.0 + 0.1 * k, (k, -k, 9.0))
+    m = ArmMotion.from_trace(tr, start_s=1.2, stop_s=1.5)
+    np.testing.assert_allclose(m.times_s, [0.0, 0.1, 0.2, 0.3], atol=1e-12)
+    np.testing.assert_array_equal(m.qpos, [[2, -2], [3, -3], [4, -4], [5, -5]])

@@ -186,3 +186,31 @@ def test_a_parameter_history_is_scaled_to_where_it_settles():
     view = _plots(rec.blueprint().root_container)["θ B1 (–)"]
     lo, hi = view.properties["ScalarAxis"].range.as_arrow_array().to_pylist()[0]
     assert lo < 0.5 < hi and hi < 2.0  # not stretched to the transient's 10.5
+
+
+def test_each_identification_sub_tab_shows_its_joint_arm_in_the_fixture():
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body name="link" pos="0 0 .1"><joint name="j" axis="0 1 0"/>'
+        '<geom type="capsule" fromto="0 0 0 .3 0 0" size=".02"/></body></worldbody></mujoco>'
+    )
+    rec = _demo_like()
+    rec.time_offset = 3.0
+    t = np.linspace(0.0, 2.0, 50)
+    for joint in ("body", "shoulder"):
+        rec.series(f"identification/{joint}/measured_v", t, np.sin(t))
+        rec.log_arm(model, t, np.sin(t)[:, None], entity=f"identification/{joint}/arm")
+    root = rec.blueprint().root_container
+    ident = next(c for c in root.contents if c.name == "identification")
+    tabs = next(v for v in _walk(ident) if isinstance(v, rrb.Tabs))
+    assert [c.name for c in tabs.contents] == ["body", "shoulder"]
+    for joint, tab in zip(("body", "shoulder"), tabs.contents, strict=True):
+        views = [v for v in _walk(tab) if isinstance(v, rrb.Spatial3DView)]
+        assert len(views) == 1, joint
+        assert views[0].name == f"arm ({joint} in the §4.5 fixture)"
+        assert list(views[0].contents) == [f"/identification/{joint}/arm/**"]
+        assert "EyeControls3D" in views[0].properties  # framed on the arm it swept
+        assert f"{joint}: pot, measured and model (V)" in _plots(tab)
+    # no stage-wide 3D view holding all the joints' arms at once
+    assert sum(isinstance(v, rrb.Spatial3DView) for v in _walk(ident)) == 2

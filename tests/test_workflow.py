@@ -124,6 +124,37 @@ def test_identify_joint_on_twin(result):
     assert np.allclose(back.den[0][0] / back.den[0][0][0], snap_integrator(den), atol=1e-8)
     assert "dead-space" in result.dead_space_note()
     assert result.simulated_s == pytest.approx(2 * 1.0 + 500 * 0.05, abs=0.2)
+    assert result.motion is None  # kept only when asked for
+
+
+def test_the_arm_motion_lines_up_with_the_record_and_changes_nothing_else():
+    from identification.experiment import thesis_settings
+    from twin.system import Twin
+    from twin.viz import Recording
+
+    settings = thesis_settings("shoulder", samples=200, settle_s=0.5)
+    kw = {"settings": settings, "step_test": False}
+    plain = workflow.identify_joint(Twin(), "shoulder", **kw)
+    twin = Twin()
+    res = workflow.identify_joint(twin, "shoulder", motion_rate_hz=25.0, **kw)
+    m, t = res.motion, res.record.times_s
+    # on the record's clock, from its first sample to its last, at the asked rate
+    step = np.diff(m.times_s)
+    np.testing.assert_allclose(step, 1 / 25.0, atol=twin.dt)
+    assert 0.0 <= m.times_s[0] < step[0] and t[-1] - step[0] < m.times_s[-1] <= t[-1]
+    assert m.qpos.shape == (m.times_s.size, twin.arm.model.nq)
+    assert np.ptp(m.qpos, axis=0).max() > 0.05  # the PRBS moved the shoulder
+    # the result's report is the same with or without the motion
+    a, b = plain.to_dict(), res.to_dict()
+    for d in (a, b):
+        d.pop("wall_s"), d["record"].pop("date_utc", None)
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    # drawn only with the caller's model
+    rec = Recording()
+    workflow.log_to_recording(res, rec)
+    assert "identification/shoulder/arm" not in rec._logged.arms
+    workflow.log_to_recording(res, rec, model=twin.arm.model)
+    assert "identification/shoulder/arm" in rec._logged.arms
 
 
 def test_log_to_recording(result):
@@ -227,9 +258,14 @@ def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction():
 
 def test_identify_joints_two_workers_small():
     out = workflow.identify_joints(
-        ["shoulder", "elbow"], overrides={"samples": 60, "settle_s": 0.2}, results=True
+        ["shoulder", "elbow"],
+        overrides={"samples": 60, "settle_s": 0.2},
+        results=True,
+        motion_rate_hz=20.0,
     )
     assert list(out) == ["shoulder", "elbow"]
     for joint, res in out.items():
         assert res.joint == joint and res.record.samples == 60
+        # the motion crossed the process boundary, within the record's span
+        assert 0.0 <= res.motion.times_s[0] and res.motion.times_s[-1] <= res.record.times_s[-1]
         assert res.form.k > 0

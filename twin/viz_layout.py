@@ -8,7 +8,8 @@ the viewer's layout, so a recording always opens on views built from what it hol
   (``step/``, ``twin/``); a recording with several stages (``tasrobot demo``) opens as one
   tab per stage, a single-job recording on its stage's layout alone;
 - each stage shows its own 3D arm (with the replay's goal points and gripper paths) beside
-  a few plots; every plot has its unit in the title and its time axis on its own samples;
+  a few plots (the identification stage one arm per joint, in its sub-tab); every plot
+  has its unit in the title and its time axis on its own samples;
 - one colour per **role**, the same in every view: reference (grey), planned (sky blue),
   executed / measured / twin (orange), model (green), error (red), drive (yellow);
 - legends only where a plot holds more than one series, in the top-right corner of a band
@@ -528,8 +529,9 @@ def _joints_in(paths: Sequence[str], prefix: str) -> list[str]:
 
 
 def _identification_layout(paths: Sequence[str], logged: Logged):
-    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1),
-    beside the joint's arm in the §4.5 fixture when the recording holds it."""
+    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1);
+    when the recording holds the joint's arm in the §4.5 fixture, the arm over the PRBS
+    drive on the left."""
     tabs = []
     for j in _joints_in(paths, "identification/"):
         mine = [p for p in paths if p.startswith(f"identification/{j}/")]
@@ -543,18 +545,21 @@ def _identification_layout(paths: Sequence[str], logged: Logged):
                           logged)  # fmt: skip
         views = [v for vs in sections.values() for v in vs]
         fit, rest = views[:2], views[2:]
+        arm = f"identification/{j}/arm"
+        drive = [v for v in rest if v.name.startswith(f"{j}: PRBS")]
+        if arm in logged.arms:  # the arm as the PRBS drives it, over the drive (§4.5)
+            rest = [v for v in rest if v not in drive]
         rows = [rrb.Horizontal(*fit)] if fit else []
         if params:
             rows.append(_grid(params, name="parameters", columns=3))
         if rest:
             rows.append(rrb.Horizontal(*rest))
-        arm = f"identification/{j}/arm"
-        if arm in logged.arms:  # the joint's PRBS run, gravity along its axis (§4.5)
-            view = _arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
-            plots = rrb.Vertical(*rows)
-            tabs.append(rrb.Horizontal(view, plots, column_shares=[1.0, 2.0], name=j))
-        else:
+        if arm not in logged.arms:
             tabs.append(rrb.Vertical(*rows, name=j))
+            continue
+        view = _arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
+        left = rrb.Vertical(view, *drive, row_shares=[2.0, 1.0][: 1 + len(drive)])
+        tabs.append(rrb.Horizontal(left, rrb.Vertical(*rows), column_shares=[1.0, 2.0], name=j))
     leftovers = [p for p in paths if p.count("/") < 2 or p.split("/")[1] not in JOINT_COLOURS]
     if leftovers:
         tabs.append(_right(_place([], leftovers, logged)))

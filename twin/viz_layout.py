@@ -8,7 +8,8 @@ the viewer's layout, so a recording always opens on views built from what it hol
   (``step/``, ``twin/``); a recording with several stages (``tasrobot demo``) opens as one
   tab per stage, a single-job recording on its stage's layout alone;
 - each stage shows its own 3D arm (with the replay's goal points and gripper paths) beside
-  a few plots; every plot has its unit in the title and its time axis on its own samples;
+  a few plots (the identification stage one arm per joint, in its sub-tab); every plot
+  has its unit in the title and its time axis on its own samples;
 - one colour per **role**, the same in every view: reference (grey), planned (sky blue),
   executed / measured / twin (orange), model (green), error (red), drive (yellow);
 - legends only where a plot holds more than one series, in the top-right corner of a band
@@ -446,15 +447,12 @@ def _camera(extent: ArmExtent | None):
 def _left(stage: str, logged: Logged):
     """The stage's 3D view (its arm, paths and goal points) over its event logs."""
     roots = [a for a in logged.arms if stage_of(a) == stage or (stage == "step" and a == "arm")]
+    if stage == "identification":  # each joint's arm stands in its own sub-tab
+        roots = []
     scenes = [s for s in logged.scenes if stage_of(s) == stage]
     parts: list = []
     if roots or scenes:
-        contents = [f"/{r}/**" for r in roots] + [f"/{s}/**" for s in scenes]
-        kw = {}
-        cam = _camera(logged.arms.get(roots[0])) if roots else None
-        if cam is not None:
-            kw["eye_controls"] = cam
-        parts.append(rrb.Spatial3DView(name="Tasrobot0 (3D)", origin="/", contents=contents, **kw))
+        parts.append(_arm_view("Tasrobot0 (3D)", roots, scenes, logged))
     docs = [d for d in logged.documents if stage_of(d) == stage]
     notes: list = [rrb.TextDocumentView(origin=f"/{d}", name=d.rsplit("/", 1)[0]) for d in docs]
     events = [e for e in logged.events if stage_of(e) == stage]
@@ -466,6 +464,16 @@ def _left(stage: str, logged: Logged):
         return None
     shares = [2.0 if isinstance(p, rrb.Spatial3DView) else 1.0 for p in parts]
     return rrb.Vertical(*parts, row_shares=shares) if len(parts) > 1 else parts[0]
+
+
+def _arm_view(name: str, roots: Sequence[str], scenes: Sequence[str], logged: Logged):
+    """A 3D view of the arms at ``roots`` and the 3D extras at ``scenes``, framed."""
+    contents = [f"/{r}/**" for r in roots] + [f"/{s}/**" for s in scenes]
+    kw = {}
+    cam = _camera(logged.arms.get(roots[0])) if roots else None
+    if cam is not None:
+        kw["eye_controls"] = cam
+    return rrb.Spatial3DView(name=name, origin="/", contents=contents, **kw)
 
 
 def _events_title(path: str) -> str:
@@ -521,7 +529,9 @@ def _joints_in(paths: Sequence[str], prefix: str) -> list[str]:
 
 
 def _identification_layout(paths: Sequence[str], logged: Logged):
-    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1)."""
+    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1);
+    when the recording holds the joint's arm in the §4.5 fixture, the arm over the PRBS
+    drive on the left."""
     tabs = []
     for j in _joints_in(paths, "identification/"):
         mine = [p for p in paths if p.startswith(f"identification/{j}/")]
@@ -535,12 +545,21 @@ def _identification_layout(paths: Sequence[str], logged: Logged):
                           logged)  # fmt: skip
         views = [v for vs in sections.values() for v in vs]
         fit, rest = views[:2], views[2:]
+        arm = f"identification/{j}/arm"
+        drive = [v for v in rest if v.name.startswith(f"{j}: PRBS")]
+        if arm in logged.arms:  # the arm as the PRBS drives it, over the drive (§4.5)
+            rest = [v for v in rest if v not in drive]
         rows = [rrb.Horizontal(*fit)] if fit else []
         if params:
             rows.append(_grid(params, name="parameters", columns=3))
         if rest:
             rows.append(rrb.Horizontal(*rest))
-        tabs.append(rrb.Vertical(*rows, name=j))
+        if arm not in logged.arms:
+            tabs.append(rrb.Vertical(*rows, name=j))
+            continue
+        view = _arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
+        left = rrb.Vertical(view, *drive, row_shares=[2.0, 1.0][: 1 + len(drive)])
+        tabs.append(rrb.Horizontal(left, rrb.Vertical(*rows), column_shares=[1.0, 2.0], name=j))
     leftovers = [p for p in paths if p.count("/") < 2 or p.split("/")[1] not in JOINT_COLOURS]
     if leftovers:
         tabs.append(_right(_place([], leftovers, logged)))

@@ -120,7 +120,7 @@ def test_several_stages_open_as_tabs_with_their_own_plots():
     # each parameter on its own scale, log10 P apart
     assert list(plots["θ B1 (–)"].contents) == ["/identification/body/theta/B1"]
     assert list(plots["θ A1 (–)"].contents) == ["/identification/body/theta/A1"]
-    assert list(plots["body: log10 of P's diagonal (–)"].contents) == [
+    assert list(plots["body: log10 P diagonal (–)"].contents) == [
         "/identification/body/p_diag/B1"
     ]
     # the replay plot's time axis is the replay's own
@@ -161,7 +161,7 @@ def test_residual_correlations_get_their_own_plot_when_logged():
     for name in ("autocorrelation", "autocorrelation_bound"):
         rec.series(f"identification/body/residuals/{name}", lag, np.exp(-lag))
     plots = _plots(rec.blueprint().root_container)
-    assert list(plots["body: residual autocorrelation (–)"].contents) == [
+    assert list(plots["body: resid. autocorr. (–)"].contents) == [
         "/identification/body/residuals/autocorrelation",
         "/identification/body/residuals/autocorrelation_bound",
     ]

@@ -501,11 +501,11 @@ _IDENTIFICATION = [
           "identification/{j}/equation_error_v")),
     Panel("{j}", "{j}: PRBS drive, first 10 s (V)", ("identification/{j}/excitation_v",),
           window_s=10.0),
-    Panel("{j}", "{j}: log10 of P's diagonal (–)", ("identification/{j}/p_diag/*",)),
-    Panel("{j}", "{j}: residual autocorrelation (–)", (
+    Panel("{j}", "{j}: log10 P diagonal (–)", ("identification/{j}/p_diag/*",)),
+    Panel("{j}", "{j}: resid. autocorr. (–)", (
           "identification/{j}/residuals/autocorrelation",
           "identification/{j}/residuals/autocorrelation_bound")),
-    Panel("{j}", "{j}: residual-input cross-correlation (–)", (
+    Panel("{j}", "{j}: input–resid. corr. (–)", (
           "identification/{j}/residuals/cross_correlation",
           "identification/{j}/residuals/cross_correlation_bound")),
 ]  # fmt: skip

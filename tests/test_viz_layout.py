@@ -120,9 +120,7 @@ def test_several_stages_open_as_tabs_with_their_own_plots():
     # each parameter on its own scale, log10 P apart
     assert list(plots["θ B1 (–)"].contents) == ["/identification/body/theta/B1"]
     assert list(plots["θ A1 (–)"].contents) == ["/identification/body/theta/A1"]
-    assert list(plots["body: log10 P diagonal (–)"].contents) == [
-        "/identification/body/p_diag/B1"
-    ]
+    assert list(plots["body: log10 P diagonal (–)"].contents) == ["/identification/body/p_diag/B1"]
     # the replay plot's time axis is the replay's own
     span = plots["body angle (°)"].properties["TimeAxis"].view_range.as_arrow_array()
     assert span.to_pylist()[0] == {"start": 6_000_000_000, "end": 8_000_000_000}

@@ -15,8 +15,10 @@ says so and exits 3, writing nothing.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -98,7 +100,11 @@ def _render_one(display: Display, files: list[Path], png: Path, workdir: Path) -
         *map(str, files),
     ]  # fmt: skip
     log = (workdir / "viewer.log").open("w")
-    proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+    # a process group of its own: xvfb-run and the rerun wrapper each start a child, and
+    # ending only the first process left the viewer itself running
+    proc = subprocess.Popen(
+        cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
     try:
         client = _connect(ViewerClient, port, proc)
         _wait_loaded(client)
@@ -106,13 +112,29 @@ def _render_one(display: Display, files: list[Path], png: Path, workdir: Path) -
         png.write_bytes(client.take_screenshot())
         _shrink(png)
     finally:
-        proc.terminate()
+        _end_group(proc)
+        log.close()
+
+
+def _end_group(proc: subprocess.Popen) -> None:
+    """Stop ``proc`` and every process it started (its session's process group)."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
         try:
             proc.wait(timeout=10)
+            break
         except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        log.close()
+            continue
+    deadline = time.monotonic() + 10.0  # the group's last members (the viewer) too
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.1)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
 
 
 #: Seconds the views get to paint after the viewer reports everything loaded.

@@ -1,6 +1,7 @@
 """Tests of tasrobot.screenshots: the display it finds, its refusal without one, one render."""
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,3 +70,13 @@ def test_the_real_viewer_renders_a_recording(tmp_path):
         pixels = np.asarray(im.convert("RGB"), dtype=float)
     # something was drawn: the dark theme with lines and text, not one flat colour
     assert pixels.std() > 5.0
+    # and the viewer is gone: no process still has the recording open
+    left = [p.name for p in Path("/proc").iterdir() if p.name.isdigit() and str(rrd) in _cmdline(p)]
+    assert left == []
+
+
+def _cmdline(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""

@@ -24,6 +24,38 @@ def test_the_three_notebooks_are_there():
 BACKENDS = (None, "Agg")
 
 
+#: Seconds a cell may take (the slowest, in the notebooks' fast mode, takes well under a
+#: minute on two loaded cores).
+CELL_TIMEOUT_S = 180
+
+
+def _execute(path: Path, workdir: Path):
+    """Run the notebook in a fresh kernel; a cell that times out is run once more.
+
+    nbclient can miss the reply to a cell that builds ipywidgets and wait out the cell's
+    whole timeout with the kernel idle (seen here on notebook 02 about once in four
+    suite runs; reported upstream as jupyter/nbclient pull 311). A second fresh kernel is
+    the workaround; an error in a cell is never retried.
+    """
+    from nbclient.exceptions import CellTimeoutError
+
+    for attempt in (1, 2):
+        nb = nbformat.read(path, as_version=4)
+        client = NotebookClient(
+            nb,
+            timeout=CELL_TIMEOUT_S,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(workdir)}},
+        )
+        try:
+            client.execute()
+            return nb
+        except CellTimeoutError:
+            if attempt == 2:
+                raise
+    raise AssertionError("unreachable")
+
+
 @pytest.mark.parametrize("backend", BACKENDS, ids=["MPLBACKEND-unset", "MPLBACKEND-Agg"])
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
@@ -36,10 +68,7 @@ def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
         monkeypatch.delenv("MPLBACKEND", raising=False)
     else:
         monkeypatch.setenv("MPLBACKEND", backend)
-    client = NotebookClient(
-        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    )
-    client.execute()
+    nb = _execute(path, tmp_path)
     errors = [
         out
         for cell in nb.cells

@@ -108,24 +108,20 @@ def replay_command_sets_per_s(seconds: float = 1.0) -> float:
 
 def replay_realtime_factor(cycles: int = 2) -> dict:
     """Replay the bench job ``cycles`` times on a twin; real-time factors and command rate."""
-    import mujoco
-
+    from twin.benchmark import bare_physics_seconds
     from twin.system import Twin
 
     sets, rep = trim_sets(BENCH_SETS)
     job, _ = smooth_sets(sets, cyclic=rep.cyclic, source="BENCH")
     twin = Twin()
-    model = twin.arm.model
-    data = mujoco.MjData(model)
-    mujoco.mj_copyData(data, model, twin.arm.data)
+    start = twin.arm.snapshot()
     t0 = time.perf_counter()
     result = go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
     wall = time.perf_counter() - t0
     sim = twin.time
     nsteps = max(1, round(sim / twin.dt))
-    t0 = time.perf_counter()
-    mujoco.mj_step(model, data, nstep=nsteps)
-    bare = time.perf_counter() - t0
+    twin.arm.restore(start)  # bare MuJoCo from the replay's starting state
+    bare = bare_physics_seconds(twin.arm, nsteps)
     return {
         "replay_sim_s": sim,
         "replay_wall_s": wall,

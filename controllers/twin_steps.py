@@ -18,7 +18,7 @@ Decisions:
 
 * Choosing the inertia configurations is lab preparation, not host software: the
   experimenter knows the arm.  The body-axis inertia is evaluated from the twin's own MJCF
-  (``mujoco.mj_fullM`` on a scratch ``MjData``; the twin's state is not touched) over a grid
+  (``Arm.joint_inertia``, on a scratch copy; the twin's state is not touched) over a grid
   of shoulder/elbow pot codes; the arm is then moved there *through the host* (POSITN).
 * "Uncompensated" on the twin is the lag network replaced by a wire, fitted as T1 = T2
   (Gc = 1), because the board's setter accepts only positive time constants.
@@ -155,29 +155,10 @@ def twin_step(
     t, c = t[keep], c[keep]
     ref = float(res.reference_v)
     ch = characterise(t, c, ref - c0, twin_kb_v_per_deg(tw, joint))
-    qt, qp, t_step = _qpos_from_trace(
-        tw.trace if trace_rate_hz else None, tw.arm.model.nq, joint, step_v
-    )
+    qt, qp, t_step = _qpos_from_trace(tw.trace if trace_rate_hz else None, tw.arm.nq, joint, step_v)
     return TwinStep(
         joint, t, c, np.full(t.size, ref), ch, res.to_dict(series=False), qt, qp, t_step
     )
-
-
-def _body_axis_inertia(twin: Any, shoulder_rad: float, elbow_rad: float) -> float:
-    import mujoco
-
-    model = twin.arm.model
-    data = mujoco.MjData(model)
-    data.qpos[:] = twin.arm.data.qpos
-    for name, val in (("shoulder", shoulder_rad), ("elbow", elbow_rad)):
-        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        data.qpos[model.jnt_qposadr[jid]] = val
-    mujoco.mj_forward(model, data)
-    full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, full)
-    jb = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "body")
-    dof = model.jnt_dofadr[jb]
-    return float(full[dof, dof])
 
 
 def body_inertia_configurations(twin: Any, n: int = 7, margin_v: float = 1.0) -> dict[str, Any]:
@@ -199,7 +180,7 @@ def body_inertia_configurations(twin: Any, n: int = 7, margin_v: float = 1.0) ->
             # pot: 0 V at mid-range, ±10 V at the ends
             q_s = lo[0] + (vsh + 10.0) * rad_per_v[0]
             q_e = lo[1] + (vel + 10.0) * rad_per_v[1]
-            inertia = _body_axis_inertia(twin, q_s, q_e)
+            inertia = arm.joint_inertia("body", {"shoulder": q_s, "elbow": q_e})
             codes = (round(vsh * CODES_PER_VOLT), round(vel * CODES_PER_VOLT))
             if "min" not in best or inertia < best["min"][1]:
                 best["min"] = (codes, inertia)

@@ -357,3 +357,44 @@ def test_a_new_drive_acts_from_the_second_timestep_and_survives_snapshots(arm):
     arm.restore(snap)
     arm.step(10)
     assert arm.joint_angle(0) == ref.joint_angle(0) != base.joint_angle(0)
+
+
+@pytest.mark.parametrize("joint", JOINTS)
+def test_joint_inertia_is_the_inverse_dynamics_response_and_leaves_the_state(arm, joint):
+    """Arm.joint_inertia (mj_fullM's diagonal) against recursive Newton-Euler: the force
+    ``mj_inverse`` needs for a unit acceleration of the joint, minus the bias at rest."""
+    pose = {"shoulder": 0.3, "elbow": -0.4}
+    before = arm.snapshot()
+    inertia = arm.joint_inertia(joint, pose)
+    np.testing.assert_array_equal(arm.snapshot().state, before.state)
+    m = arm.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = arm.data.qpos
+    for name, q in pose.items():
+        d.qpos[arm.qpos_index(name)] = q
+    dof = int(m.jnt_dofadr[m.joint(joint).id])
+    forces = []
+    for acc in (0.0, 1.0):
+        d.qvel[:] = 0.0
+        d.qacc[:] = 0.0
+        d.qacc[dof] = acc
+        mujoco.mj_inverse(m, d)
+        forces.append(float(d.qfrc_inverse[dof]))
+    assert inertia == pytest.approx(forces[1] - forces[0], rel=1e-9)
+    assert inertia > 0
+
+
+def test_qpos_index_and_angles_of_qpos(arm):
+    assert arm.nq == arm.model.nq
+    arm.set_joint_angles({"shoulder": 0.2, "pitch": arm.joint_range("pitch")[0] + 0.1})
+    rows = np.vstack([arm.data.qpos, arm.data.qpos])
+    angles = arm.angles_of_qpos(rows)
+    assert list(angles) == list(JOINTS)
+    np.testing.assert_array_equal(angles["shoulder"], [0.2, 0.2])
+    for k, joint in enumerate(JOINTS):
+        assert arm.qpos_index(joint) == int(arm.model.joint(joint).qposadr[0])
+        assert angles[joint][0] == arm.joint_angles()[k]
+    with pytest.raises(ValueError, match="joint must be one of"):
+        arm.qpos_index("wrist")
+    with pytest.raises(ValueError, match="joint must be one of"):
+        arm.joint_inertia("spool")

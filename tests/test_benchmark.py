@@ -1,6 +1,7 @@
 """Tests of twin.benchmark: the figures are consistent with each other and with MuJoCo."""
 
 import mujoco
+import numpy as np
 import pytest
 
 from twin.arm import Arm
@@ -31,3 +32,15 @@ def test_bad_arguments():
         bench_physical_twin(sim_seconds=0.0)
     with pytest.raises(ValueError, match="chunk_steps"):
         bench_physical_twin(chunk_steps=0)
+
+
+def test_bare_physics_seconds_steps_a_copy_of_the_arms_state():
+    from twin.benchmark import bare_physics_seconds
+
+    arm = Arm()
+    arm.set_armature_voltages(3.0, 0.0, 0.0)
+    arm.step(5)
+    before = arm.snapshot()
+    wall = bare_physics_seconds(arm, 200)
+    assert wall > 0
+    np.testing.assert_array_equal(arm.snapshot().state, before.state)

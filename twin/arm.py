@@ -482,3 +482,40 @@ class Arm:
         d.ctrl[self._cadr[5]] = p - r
         mujoco.mj_forward(m, d)
         self._update_static_friction()
+
+    # -- model lookups for the upper layers (they never import mujoco) ------------------
+    @property
+    def nq(self) -> int:
+        """Length of the model's ``qpos`` (the width of a trace's qpos columns)."""
+        return int(self.model.nq)
+
+    def qpos_index(self, joint: str) -> int:
+        """Index of ``joint`` (body..roll) in ``qpos`` and in a trace's qpos columns."""
+        if joint not in JOINTS:
+            raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        return self._qadr[JOINTS.index(joint)]
+
+    def angles_of_qpos(self, qpos: np.ndarray) -> dict[str, np.ndarray]:
+        """Body..roll angles (rad) from rows of ``qpos`` (shape (n, nq)), one array each."""
+        q = np.asarray(qpos, dtype=float).reshape(-1, self.nq)
+        return {name: q[:, adr].copy() for name, adr in zip(JOINTS, self._qadr, strict=True)}
+
+    def joint_inertia(self, joint: str, angles: dict[str, float] | None = None) -> float:
+        """Total inertia about ``joint``'s axis (kg m²), the diagonal of ``mj_fullM``.
+
+        At the present pose with ``angles`` (rad, by joint name) put in place; it includes
+        the rotor armature × gear². Evaluated on a scratch ``MjData``: the arm's state is
+        not touched.
+        """
+        if joint not in JOINTS:
+            raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+        dof = self._vadr[JOINTS.index(joint)]
+        m = self.model
+        data = mujoco.MjData(m)
+        data.qpos[:] = self.data.qpos
+        for name, q in (angles or {}).items():
+            data.qpos[self.qpos_index(name)] = q
+        mujoco.mj_forward(m, data)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, data, full)
+        return float(full[dof, dof])

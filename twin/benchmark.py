@@ -15,7 +15,12 @@ from dataclasses import asdict, dataclass
 
 import mujoco
 
-__all__ = ["PhysicalTwinBench", "bench_physical_twin", "bare_mujoco_seconds"]
+__all__ = [
+    "PhysicalTwinBench",
+    "bench_physical_twin",
+    "bare_mujoco_seconds",
+    "bare_physics_seconds",
+]
 
 
 @dataclass
@@ -55,6 +60,15 @@ def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int)
     t0 = time.perf_counter()
     mujoco.mj_step(model, data, nstep=nsteps)
     return time.perf_counter() - t0
+
+
+def bare_physics_seconds(arm, nsteps: int) -> float:
+    """Wall time (s) of bare ``mj_step(model, data, nstep=nsteps)`` on ``arm``'s model from a
+    copy of its present state: the baseline every twin benchmark is measured against (the
+    arm's own state is not touched)."""
+    data = mujoco.MjData(arm.model)
+    mujoco.mj_copyData(data, arm.model, arm.data)
+    return bare_mujoco_seconds(arm.model, data, int(nsteps))
 
 
 def bench_physical_twin(

@@ -1,7 +1,8 @@
 """``tasrobot demo``: the main job — exercise, identify, design, teach and replay.
 
-Wiring only: each stage is a library function; this module runs them in order, lays
-their recordings end to end on one ``sim_time`` timeline and writes one ``.rrd``.
+Wiring only: each stage is a library function of :mod:`controllers.demo_stages`, which
+runs them in order and lays their recordings end to end on one ``sim_time`` timeline;
+this module parses, calls it, writes the one ``.rrd`` and prints the summary.
 
 Stages (``--stages`` picks a subset, in this order):
 
@@ -19,13 +20,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json, progress_enabled
 
+# the stages' names, without importing the library at parse time (the CLI loads lazily);
+# tests/test_demo.py checks they are controllers.demo_stages.STAGES
 STAGES = ("exercise", "identify", "design", "replay")
 
 
@@ -76,14 +78,21 @@ def run(args) -> int:
 
 
 def _run(args, stages: list[str], target) -> int:
+    from controllers.demo_stages import record_demo
+    from tasrobot.progress import Progress
     from twin.viz import Recording
 
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     wall0 = time.perf_counter()
     live = LiveRun(args, rec)
     try:  # each stage's views appear in a live viewer as the stage ends
+        enabled = progress_enabled(args)
         _, summary = record_demo(
-            stages, args.quick, progress=progress_enabled(args), rec=rec, after_stage=live.flush
+            stages,
+            args.quick,
+            rec=rec,
+            progress=lambda stage: Progress(1.0, f"{stage:9s}", enabled=enabled),
+            after_stage=live.flush,
         )
     finally:
         live.close(quiet=True)
@@ -96,156 +105,6 @@ def _run(args, stages: list[str], target) -> int:
     else:
         _print_summary(summary)
     return 0
-
-
-def record_demo(
-    stages: list[str], quick: bool, progress: bool = False, *, rec=None, after_stage=None
-):
-    """Run ``stages`` in order into one ``twin.viz.Recording``; return it and the summary.
-
-    ``rec``: the recording to log into (a new one when None); ``after_stage()`` is called
-    as each stage ends (a live view flushes there).
-    """
-    from tasrobot.progress import Progress
-    from twin.viz import Recording
-
-    if rec is None:
-        rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
-    summary: dict = {"stages": stages}
-    results: dict = {}  # what one stage hands to the next (the identified models)
-    for stage in stages:
-        t_stage = time.perf_counter()
-        rec.time_offset = rec.end_time + (1.0 if rec.end_time else 0.0)
-        with Progress(1.0, f"{stage:9s}", enabled=progress) as bar:
-            summary[stage] = STAGE_FUNCS[stage](rec, quick, bar, results)
-        summary[stage]["wall_s"] = round(time.perf_counter() - t_stage, 3)
-        if after_stage is not None:
-            after_stage()
-    return rec, summary
-
-
-# --------------------------------------------------------------------------- stages
-def _exercise(rec, quick: bool, bar, results: dict) -> dict:
-    from controllers.exercise import run_exercise
-    from twin.system import Twin
-    from twin.trace import qpos_of
-
-    twin = Twin()
-    trace = twin.start_trace(50.0)
-    result = run_exercise(twin, progress=bar.set)
-    twin.stop_trace()
-    nq = twin.arm.model.nq
-    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, nq), entity="exercise/arm")
-    rec.trace("exercise", trace)
-    angles = trace_joint_angles_deg(twin, trace)
-    for name, values in angles.items():
-        rec.series(f"exercise/joints/{name}_deg", trace.times, values, name=name)
-    times, labels = zip(*result.events, strict=True) if result.events else ((), ())
-    rec.events("exercise/events", times, labels)
-    out = result.to_dict()
-    out.pop("events")
-    out["events"] = len(result.events)
-    out["sim_time_s"] = round(twin.time, 3)
-    return out
-
-
-def trace_joint_angles_deg(twin, trace) -> dict:
-    """Joint angles (°) of body..roll from a trace's qpos columns."""
-    import mujoco
-    import numpy as np
-
-    from twin.trace import qpos_of
-
-    model = twin.arm.model
-    q = qpos_of(trace, model.nq)
-    out = {}
-    for name in ("body", "shoulder", "elbow", "pitch", "roll"):
-        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        out[name] = np.degrees(q[:, model.jnt_qposadr[jid]])
-    return out
-
-
-def _identify(rec, quick: bool, bar, results: dict) -> dict:
-    from identification.workflow import identify_joints, log_to_recording
-
-    overrides = {"samples": 600} if quick else {}
-    done = []
-
-    def tick(joint: str) -> None:
-        done.append(joint)
-        bar.set(len(done) / 3)
-
-    identified = identify_joints(overrides=overrides, progress=tick, results=True)
-    out = {}
-    for joint, res in identified.items():
-        log_to_recording(res, rec, prefix=f"identification/{joint}")
-        d = res.to_dict()
-        cont = d["continuous"]
-        out[joint] = {
-            "fit_percent": d["fit_percent"],
-            "samples": d["samples"],
-            "k": cont["k"],
-            "T3": cont["T3"],
-            "T4": cont["T4"],
-        }
-    results["identified"] = identified
-    return out
-
-
-def _design(rec, quick: bool, bar, results: dict) -> dict:
-    from controllers.design import demo_stage
-    from twin.system import Twin
-
-    twin = Twin()
-    summary = demo_stage(
-        twin,
-        rec,
-        identified=results.get("identified"),
-        identification_samples=600 if quick else None,
-        duration_s=4.0 if quick else 6.0,
-        progress=bar.set,
-    )
-    rec.document("design/summary", design_table_markdown(summary))
-    return summary
-
-
-def design_table_markdown(summary: dict) -> str:
-    """The design stage's margins and twin steps as a Markdown table (for the viewer)."""
-    rows = [
-        "| joint | A | T1 (s) | T2 (s) | PM (°) | GM (dB) | overshoot (%) | rise (s) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for joint, r in summary.items():
-        if not isinstance(r, dict) or "gain" not in r:
-            continue
-        ts = r.get("twin_step") or {}
-        gm = r.get("gain_margin_db")
-        rows.append(
-            f"| {joint} | {r['gain']:g} | {r['lag']['T1']:g} | {r['lag']['T2']:g} "
-            f"| {r['phase_margin_deg']:.1f} | {_num(gm, 1)} "
-            f"| {_num(ts.get('overshoot_pct'), 1)} | {_num(ts.get('rise_time_s'), 2)} |"
-        )
-    return "**Compensators and the twin's +5 V steps**\n\n" + "\n".join(rows) + "\n"
-
-
-def _replay(rec, quick: bool, bar, results: dict) -> dict:
-    from controllers.replay import demo_stage
-
-    with tempfile.TemporaryDirectory(prefix="tasrobot-demo-") as workdir:
-        return demo_stage(
-            rerun=rec,
-            workdir=workdir,
-            cycles=3 if quick else 5,
-            progress=lambda done, total=1.0: bar.set(done / total if total else done),
-        )
-
-
-STAGE_FUNCS = {
-    "exercise": _exercise,
-    "identify": _identify,
-    "design": _design,
-    "replay": _replay,
-}
 
 
 def _num(x, digits: int) -> str:

@@ -38,13 +38,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from twin.analog_board import JOINTS
 from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["StepTestResult", "run_step_test"]
+__all__ = ["StepMetrics", "StepTestResult", "run_step_test"]
 
 ARM_POT_CHANNELS = (6, 7, 8)
 #: A closed-loop run has settled when the pot moves by at most this share of the step
@@ -135,6 +136,67 @@ def run_step_test(
     progress
         Called with the fraction done (0..1) while the run proceeds.
     """
+    _check_arguments(joint, volts, duration_s, limit_v)
+    volts = float(volts)
+    if twin is None:
+        from twin.system import Twin
+
+        twin = Twin()
+    j = JOINTS.index(joint)
+    ch = _fit_components(twin, joint, gain, lag_s, fixture)
+    if trace_rate_hz is not None:
+        twin.start_trace(trace_rate_hz)
+    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[j], duration_s, sample_clock_us, progress)
+    if open_loop:
+        start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
+    else:
+        start_code, t_step = _step_closed_loop(twin.host, sweep, j, volts)
+    twin.host.introff()
+    if trace_rate_hz is not None:
+        twin.stop_trace()
+
+    codes = np.array(twin.host.ad_buffer(), dtype=float)
+    pot = codes / CODES_PER_VOLT
+    origin = twin.labmaster.clock_origin_s
+    times = origin + sweep.period_s * np.arange(1, codes.size + 1) - t_step
+    reference = round(volts * CODES_PER_VOLT) / CODES_PER_VOLT if not open_loop else 0.0
+    if open_loop:
+        m = _open_loop_metrics(times, pot)
+    else:
+        kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
+        m = _closed_loop_metrics(
+            times, pot, start_code / CODES_PER_VOLT, reference, volts, kb_v_per_deg,
+            final_window_s,
+        )  # fmt: skip
+    q = sweep.armature_peak
+    return StepTestResult(
+        joint=joint,
+        volts=volts,
+        open_loop=open_loop,
+        fixture=fixture,
+        gain=ch.gain if not open_loop else ch.identification_gain,
+        lag_s=(ch.lag_zero_s, ch.lag_pole_s),
+        overshoot_pct=m.overshoot_pct,
+        rise_time_s=m.rise_time_s,
+        steady_state_error_deg=m.steady_state_error_deg,
+        ramp_slope_v_per_s=m.ramp_slope_v_per_s,
+        saturation_v=q,
+        velocity_constant=(
+            abs(m.ramp_slope_v_per_s) / q
+            if q > 0 and math.isfinite(m.ramp_slope_v_per_s)
+            else math.nan
+        ),
+        sample_period_s=sweep.period_s,
+        times_s=times.tolist(),
+        pot_v=pot.tolist(),
+        reference_v=reference,
+        settled=m.settled,
+        final_change_pct=m.final_change_pct,
+        step_time_s=float(t_step),
+    )
+
+
+def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float) -> None:
     if joint not in JOINTS:
         raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
     volts = float(volts)
@@ -147,12 +209,12 @@ def run_step_test(
         raise ValueError(f"duration_s must be in 0.5..60 s, got {duration_s}")
     if not 0.0 < limit_v < 10.0:
         raise ValueError(f"limit_v must be in (0, 10) V, got {limit_v}")
-    if twin is None:
-        from twin.system import Twin
 
-        twin = Twin()
-    j = JOINTS.index(joint)
-    ch = twin.analog.channel(j)
+
+def _fit_components(twin, joint: str, gain, lag_s, fixture: bool):
+    """The experimenter's preparation: gain and lag fitted on the joint's channel, the
+    fixture mounted or not. Returns the channel."""
+    ch = twin.analog.channel(JOINTS.index(joint))
     if gain is not None:
         ch.set_gain(gain)
     if lag_s is not None:
@@ -160,117 +222,118 @@ def run_step_test(
             raise ValueError(f"lag_s must be (T1, T2) in s, got {lag_s!r}")
         ch.set_lag(*lag_s)
     twin.set_fixture(joint if fixture else None)
-    if trace_rate_hz is not None:
-        twin.start_trace(trace_rate_hz)
+    return ch
 
-    host = twin.host
-    host.stport()
-    host.positn([0, 0, 0])
-    host.wait(0.5)
-    period_s = sample_clock_us * 1e-6
-    n = max(2, int(round(duration_s / period_s)))
-    host.sttimeb(sample_clock_us)
-    host.intron()
-    armature_peak = 0.0
-    channel = ARM_POT_CHANNELS[j]
 
-    def poll_until(done: Callable[[], bool]) -> None:
-        nonlocal armature_peak
+class _Sweep:
+    """The host's A/D sweep of one pot channel (STTIMEB, INTRON, ADSWST, polled with
+    ADSWAB every 20 ms), after the arm has rested 0.5 s at a 0 V reference; it keeps the
+    power stage's largest output as a meter on the board would."""
+
+    def __init__(self, twin, ch, channel: int, duration_s, sample_clock_us, progress):
+        self.host, self.ch, self.channel, self.progress = twin.host, ch, channel, progress
+        self.host.stport()
+        self.host.positn([0, 0, 0])
+        self.host.wait(0.5)
+        self.period_s = sample_clock_us * 1e-6
+        self.n = max(2, int(round(duration_s / self.period_s)))
+        self.host.sttimeb(sample_clock_us)
+        self.host.intron()
+        self.armature_peak = 0.0
+
+    def start(self) -> float:
+        """ADSWST without waiting; the host's time at the start (the step's time)."""
+        self.host.adswst([self.channel], 1, self.n, wait=False)
+        return self.host.now
+
+    def poll_until(self, done: Callable[[], bool]) -> None:
+        host = self.host
         while not done():
             host.wait(0.02)
-            armature_peak = max(armature_peak, abs(ch.amplified_v))
-            if progress is not None:
-                progress(min(1.0, len(host.ad_buffer()) / n))
+            self.armature_peak = max(self.armature_peak, abs(self.ch.amplified_v))
+            if self.progress is not None:
+                self.progress(min(1.0, len(host.ad_buffer()) / self.n))
 
-    if open_loop:
-        ch_dac = 0
-        twin.analog.set_identification(j, True, dac_channel=ch_dac)
-        host.adswst([channel], 1, n, wait=False)
-        t_step = host.now
-        code = round(volts * CODES_PER_VOLT)
-        host.daout(ch_dac, max(-2048, min(2047, code)))
-        stop = {"limit": False}
 
-        def finished() -> bool:
-            count = host.adswab(0)
-            buf = host.ad_buffer()
-            if buf and abs(buf[-1]) / CODES_PER_VOLT > limit_v:
-                stop["limit"] = True
-                return True
-            return count >= n
+def _drive_open_loop(twin, sweep: _Sweep, j: int, volts: float, limit_v: float) -> float:
+    """The saturated ramp: DAC 0 drives the channel's identification path until the sweep
+    is full or the pot passes ``limit_v``. Returns the step's time."""
+    host = twin.host
+    ch_dac = 0
+    twin.analog.set_identification(j, True, dac_channel=ch_dac)
+    t_step = sweep.start()
+    code = round(volts * CODES_PER_VOLT)
+    host.daout(ch_dac, max(-2048, min(2047, code)))
 
-        poll_until(finished)
-        host.daout(ch_dac, 0)
-        host.adswab(1)
-        twin.analog.set_identification(j, False)
-    else:
-        start_code = host.adin(channel)
-        host.adswst([channel], 1, n, wait=False)
-        t_step = host.now
-        cmd = [0, 0, 0]
-        cmd[j] = round(volts * CODES_PER_VOLT)
-        host.positn(cmd)
-        poll_until(lambda: host.adswab(0) >= n)
-    host.introff()
-    if trace_rate_hz is not None:
-        twin.stop_trace()
+    def finished() -> bool:
+        count = host.adswab(0)
+        buf = host.ad_buffer()
+        if buf and abs(buf[-1]) / CODES_PER_VOLT > limit_v:
+            return True
+        return count >= sweep.n
 
-    codes = np.array(host.ad_buffer(), dtype=float)
-    pot = codes / CODES_PER_VOLT
-    origin = twin.labmaster.clock_origin_s
-    times = origin + period_s * np.arange(1, codes.size + 1) - t_step
-    reference = round(volts * CODES_PER_VOLT) / CODES_PER_VOLT if not open_loop else 0.0
+    sweep.poll_until(finished)
+    host.daout(ch_dac, 0)
+    host.adswab(1)
+    twin.analog.set_identification(j, False)
+    return t_step
+
+
+def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float) -> tuple[int, float]:
+    """The reference step with POSITN. Returns the pot code just before it and its time."""
+    start_code = host.adin(sweep.channel)
+    t_step = sweep.start()
+    cmd = [0, 0, 0]
+    cmd[j] = round(volts * CODES_PER_VOLT)
+    host.positn(cmd)
+    sweep.poll_until(lambda: host.adswab(0) >= sweep.n)
+    return start_code, t_step
+
+
+class StepMetrics(NamedTuple):
+    """The step test's measured figures (module doc), before they join the result."""
+
+    overshoot_pct: float
+    rise_time_s: float | None
+    steady_state_error_deg: float
+    ramp_slope_v_per_s: float
+    settled: bool
+    final_change_pct: float
+
+
+def _open_loop_metrics(times: np.ndarray, pot: np.ndarray) -> StepMetrics:
+    mask = times >= 0.15
+    return StepMetrics(math.nan, None, math.nan, _fit_slope(times[mask], pot[mask]), True, 0.0)
+
+
+def _closed_loop_metrics(
+    times, pot, start_v: float, reference: float, volts: float, kb_v_per_deg: float,
+    final_window_s: float,
+) -> StepMetrics:  # fmt: skip
     sgn = 1.0 if volts > 0 else -1.0
-    kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
-    if open_loop:
-        mask = times >= 0.15
-        slope = _fit_slope(times[mask], pot[mask])
-        overshoot = math.nan
-        rise = None
-        ss_err = math.nan
-        settled, final_change = True, 0.0
-    else:
-        start_v = start_code / CODES_PER_VOLT
-        size = abs(reference - start_v)
-        rel = sgn * (pot - start_v)
-        peak = float(rel.max())
-        overshoot = (peak - size) / size * 100.0
-        reached = np.nonzero(rel >= size)[0]
-        rise = float(times[reached[0]]) if reached.size else None
-        tail = times >= times[-1] - final_window_s
-        ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
-        final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
-        settled = final_change <= SETTLED_CHANGE_PCT
-        window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
-        first = np.nonzero(window)[0]
-        if first.size:
-            # the first contiguous run through 20..60 % (the rising ramp)
-            stop_i = first[0]
-            while stop_i + 1 < window.size and window[stop_i + 1]:
-                stop_i += 1
-            sel = slice(first[0], stop_i + 1)
-            slope = _fit_slope(times[sel], pot[sel])
-        else:
-            slope = math.nan
-    q = armature_peak
-    return StepTestResult(
-        joint=joint,
-        volts=volts,
-        open_loop=open_loop,
-        fixture=fixture,
-        gain=ch.gain if not open_loop else ch.identification_gain,
-        lag_s=(ch.lag_zero_s, ch.lag_pole_s),
-        overshoot_pct=overshoot,
-        rise_time_s=rise,
-        steady_state_error_deg=ss_err,
-        ramp_slope_v_per_s=slope,
-        saturation_v=q,
-        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
-        sample_period_s=period_s,
-        times_s=times.tolist(),
-        pot_v=pot.tolist(),
-        reference_v=reference,
-        settled=settled,
-        final_change_pct=final_change,
-        step_time_s=float(t_step),
-    )
+    size = abs(reference - start_v)
+    rel = sgn * (pot - start_v)
+    peak = float(rel.max())
+    overshoot = (peak - size) / size * 100.0
+    reached = np.nonzero(rel >= size)[0]
+    rise = float(times[reached[0]]) if reached.size else None
+    tail = times >= times[-1] - final_window_s
+    ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
+    final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
+    settled = final_change <= SETTLED_CHANGE_PCT
+    slope = _rising_ramp_slope(times, pot, rel, size)
+    return StepMetrics(overshoot, rise, ss_err, slope, settled, final_change)
+
+
+def _rising_ramp_slope(times, pot, rel, size: float) -> float:
+    """Slope over the first contiguous run through 20..60 % of the step (the rising ramp,
+    Table 5.2-1's "linear portion")."""
+    window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
+    first = np.nonzero(window)[0]
+    if not first.size:
+        return math.nan
+    stop_i = first[0]
+    while stop_i + 1 < window.size and window[stop_i + 1]:
+        stop_i += 1
+    sel = slice(first[0], stop_i + 1)
+    return _fit_slope(times[sel], pot[sel])

@@ -180,3 +180,24 @@ def test_rrd_is_claimed_before_the_test_and_never_overwritten(tmp_path, capsys):
     assert rrd.read_bytes() == b"keep"
     assert _cli(["--joint", "body", "--duration", "0.5", "--rrd", str(rrd), "--overwrite"]) == 0
     assert rrd.stat().st_size > 1000
+
+
+def test_log_step_test_puts_the_adc_samples_on_the_traces_time_axis(tmp_path):
+    import numpy as np
+    from rerun.chunk import RrdReader
+
+    from twin.steptest import log_step_test
+    from twin.system import Twin
+    from twin.viz import Recording, read_back
+
+    twin = Twin()
+    r = run_step_test(twin, joint="elbow", volts=2.0, duration_s=0.5, trace_rate_hz=100.0)
+    rec = Recording(app_id="tasrobot_test")
+    log_step_test(rec, twin, r)
+    store = RrdReader(rec.save(tmp_path / "step.rrd")).store()
+    times, values = read_back(store, "/step/elbow/pot_v")
+    np.testing.assert_allclose(times, np.array(r.times_s) + r.step_time_s, atol=1e-9)
+    np.testing.assert_allclose([v[0] for v in values], r.pot_v, atol=1e-6)
+    # the step happens inside the trace, which started before the 0.5 s rest
+    assert twin.trace.times[0] < r.step_time_s < twin.trace.times[-1]
+    assert "/arm/upper_arm:Transform3D" in str(store.schema())

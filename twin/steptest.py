@@ -45,7 +45,7 @@ import numpy as np
 from twin.analog_board import JOINTS
 from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["StepMetrics", "StepTestResult", "run_step_test"]
+__all__ = ["StepMetrics", "StepTestResult", "log_step_test", "run_step_test"]
 
 ARM_POT_CHANNELS = (6, 7, 8)
 #: A closed-loop run has settled when the pot moves by at most this share of the step
@@ -337,3 +337,16 @@ def _rising_ramp_slope(times, pot, rel, size: float) -> float:
         stop_i += 1
     sel = slice(first[0], stop_i + 1)
     return _fit_slope(times[sel], pot[sel])
+
+
+def log_step_test(rec, twin, result: StepTestResult) -> None:
+    """Log a step test run with a trace (``trace_rate_hz``) into a ``twin.viz.Recording``
+    or a live view: the 3D arm, the twin's trace, and the host's ADC samples of the pot on
+    the trace's time axis (the result's times count from the step)."""
+    from twin.trace import qpos_of
+
+    trace = twin.trace
+    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.nq))
+    rec.trace("twin", trace)
+    t_adc = [t + result.step_time_s for t in result.times_s]
+    rec.series(f"step/{result.joint}/pot_v", t_adc, result.pot_v, name="pot (ADC)")

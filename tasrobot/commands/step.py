@@ -83,8 +83,26 @@ def run(args) -> int:
 
 
 def _run(args, rrd_target) -> int:
+    result, live = _measure(args, rrd_target)
+    unsettled = not result.open_loop and not result.settled
+    if unsettled:
+        result.overshoot_pct = math.nan
+        result.steady_state_error_deg = math.nan
+    thesis = dict(_THESIS[args.joint])
+    if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
+        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
+            thesis[key] = None
+    if args.json:
+        _print_json(args, result, thesis, live)
+    else:
+        _print_table(args, result, thesis, unsettled)
+    return 0
+
+
+def _measure(args, rrd_target):
+    """The step test on a fresh twin, logged to --rrd and/or a live view."""
     from tasrobot.progress import Progress
-    from twin.steptest import run_step_test
+    from twin.steptest import log_step_test, run_step_test
     from twin.system import Twin
     from twin.viz import Recording
 
@@ -109,42 +127,31 @@ def _run(args, rrd_target) -> int:
             )
         live.detach()
         if args.rrd or live.streaming:
-            from twin.trace import qpos_of
-
-            out = live.final()
-            trace = twin.trace
-            out.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.model.nq))
-            out.trace("twin", trace)
-            # on the trace's time axis (the result's times count from the step)
-            t_adc = [t + result.step_time_s for t in result.times_s]
-            out.series(f"step/{args.joint}/pot_v", t_adc, result.pot_v, name="pot (ADC)")
+            log_step_test(live.final(), twin, result)
         if rrd_target is not None:
             rec.save(rrd_target.path, overwrite=args.overwrite)
     finally:
         live.close(quiet=args.json)
-    unsettled = not result.open_loop and not result.settled
-    if unsettled:
-        result.overshoot_pct = math.nan
-        result.steady_state_error_deg = math.nan
-    thesis = dict(_THESIS[args.joint])
-    if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
-        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
-            thesis[key] = None
-    if args.json:
-        doc = result.to_dict(series=False)
-        doc["thesis"] = {
-            "overshoot_pct_simulated_table_5_5_5": thesis["sim_os"],
-            "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],
-            "overshoot_pct_measured_table_5_5_6": thesis["meas_os"],
-            "rise_time_s_measured_table_5_5_6": thesis["meas_rise"],
-            "velocity_constant_table_5_2_2": thesis["k"],
-        }
-        if args.rrd:
-            doc["rrd"] = str(args.rrd)
-        if live.pace is not None:
-            doc["realtime"] = live.pace.to_dict()
-        print_json(doc)
-        return 0
+    return result, live
+
+
+def _print_json(args, result, thesis: dict, live) -> None:
+    doc = result.to_dict(series=False)
+    doc["thesis"] = {
+        "overshoot_pct_simulated_table_5_5_5": thesis["sim_os"],
+        "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],
+        "overshoot_pct_measured_table_5_5_6": thesis["meas_os"],
+        "rise_time_s_measured_table_5_5_6": thesis["meas_rise"],
+        "velocity_constant_table_5_2_2": thesis["k"],
+    }
+    if args.rrd:
+        doc["rrd"] = str(args.rrd)
+    if live.pace is not None:
+        doc["realtime"] = live.pace.to_dict()
+    print_json(doc)
+
+
+def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
     mode = "open-loop saturated ramp" if result.open_loop else "closed-loop step"
     where = "fixture (§4.5)" if result.fixture else "normal orientation"
     print(
@@ -173,4 +180,3 @@ def _run(args, rrd_target) -> int:
         )
     if args.rrd:
         print(f"recording saved to {args.rrd}")
-    return 0

@@ -82,28 +82,50 @@ def run_exercise(
     settle_s
         Longest wait for a joint to settle after each step (s).
     """
+    _check_arguments(step_volts, gripper_open_code, elbow_move_volts)
+    host = twin.host
+    result = ExerciseResult()
+    mark = _Marks(host, result.events, n_stages=9, progress=progress)
+    host.stport()
+    start = [host.adin(6), host.adin(7), host.adin(8)]
+    host.positn(start)
+    mark("servo loops closed at the present pose")
+    _reference_steps(host, start, step_volts, settle_s, mark)
+    _wrist_move(twin, wrist_steps, mark)
+    _gripper_cycle(host, gripper_open_code, mark)
+    before, after = _string_coupling(
+        twin, start, gripper_open_code, elbow_move_volts, settle_s, mark
+    )
+    result.jaw_opening_rad = (before[0], after[0])
+    result.gripper_pot_codes = (before[1], after[1])
+    result.damaged = bool(twin.arm.damaged)
+    result.final_pot_codes = (host.adin(6), host.adin(7), host.adin(8))
+    return result
+
+
+def _check_arguments(step_volts, gripper_open_code: int, elbow_move_volts: float) -> None:
     if not all(abs(v) <= 9.99 for v in step_volts):
         raise ValueError(f"step_volts must each be within ±9.99 V, got {step_volts}")
     if not 1 <= gripper_open_code <= 2047:
         raise ValueError(f"gripper_open_code must be in 1..2047, got {gripper_open_code}")
     if not abs(elbow_move_volts) <= 2.0:
         raise ValueError(f"elbow_move_volts must be within ±2 V, got {elbow_move_volts}")
-    host = twin.host
-    result = ExerciseResult()
-    n_stages = 9
-    done = 0
 
-    def mark(label: str) -> None:
-        nonlocal done
-        result.events.append((host.now, label))
-        done += 1
-        if progress is not None:
-            progress(min(1.0, done / n_stages))
 
-    host.stport()
-    start = [host.adin(6), host.adin(7), host.adin(8)]
-    host.positn(start)
-    mark("servo loops closed at the present pose")
+class _Marks:
+    """Each stage's end as an event (host time, label), and the fraction done."""
+
+    def __init__(self, host, events: list, n_stages: int, progress):
+        self.host, self.events, self.n_stages, self.progress = host, events, n_stages, progress
+
+    def __call__(self, label: str) -> None:
+        self.events.append((self.host.now, label))
+        if self.progress is not None:
+            self.progress(min(1.0, len(self.events) / self.n_stages))
+
+
+def _reference_steps(host, start: list[int], step_volts, settle_s: float, mark) -> None:
+    """A reference step on each DC joint in turn, and back (§5.5's servo loops)."""
     for j, name in enumerate(("body", "shoulder", "elbow")):
         goal = list(start)
         goal[j] = start[j] + round(step_volts[j] * CODES_PER_VOLT)
@@ -113,6 +135,10 @@ def run_exercise(
         host.positn(start)
         settle(host, start, timeout_s=settle_s)
 
+
+def _wrist_move(twin, wrist_steps: tuple[int, int], mark) -> None:
+    """Pitch and roll out from their present codes and back (WRIST, §7.2a)."""
+    host = twin.host
     pitch0, roll0 = twin.wrist_codes_of(*twin.arm.joint_angles()[3:5])
     dp, dr = wrist_steps
     host.wrist([pitch0 + dp, roll0 + dr])
@@ -122,17 +148,25 @@ def run_exercise(
     host.wait((abs(dp) + abs(dr) + 4) / twin.digital.frequency_hz)
     mark("wrist back to its reference codes")
 
+
+def _gripper_cycle(host, gripper_open_code: int, mark) -> None:
     gripper_open_to(host, gripper_open_code)
     mark("gripper open")
     host.wait(0.5)
     gripper_close(host)
     mark("gripper closed")
 
+
+def _string_coupling(twin, start, gripper_open_code: int, elbow_v: float, settle_s, mark):
+    """An elbow move with the gripper open (§2.1c): the steel string changes the jaw
+    opening while the gripper motor stands still. Returns (opening rad, gripper pot code)
+    before and after the move."""
+    host = twin.host
     gripper_open_to(host, gripper_open_code)
     host.wait(0.5)
     before = (twin.arm.jaw_opening, host.adin(5))
     moved = list(start)
-    moved[2] = start[2] + round(elbow_move_volts * CODES_PER_VOLT)
+    moved[2] = start[2] + round(elbow_v * CODES_PER_VOLT)
     host.positn(moved)
     settle(host, moved, timeout_s=settle_s)
     after = (twin.arm.jaw_opening, host.adin(5))
@@ -141,8 +175,4 @@ def run_exercise(
     settle(host, start, timeout_s=settle_s)
     gripper_close(host)
     host.wait(0.5)
-    result.jaw_opening_rad = (before[0], after[0])
-    result.gripper_pot_codes = (before[1], after[1])
-    result.damaged = bool(twin.arm.damaged)
-    result.final_pot_codes = (host.adin(6), host.adin(7), host.adin(8))
-    return result
+    return before, after

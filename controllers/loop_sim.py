@@ -67,7 +67,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -186,6 +186,39 @@ def simulate_step(
     ``gain`` and ``lag`` = (T1, T2) override the joint's; ``options.compensated = False``
     removes the lag network.  ``progress`` is called with the fraction done (every 10 %).
     """
+    loop = _loop_blocks(joint, step_v, duration_s, options, gain, lag)
+    ap, bp = _plant_matrices(joint.k, *joint.quadratic())
+    phi, gam = _zoh(ap, bp, options.dt_s)
+    n = int(round(duration_s / options.dt_s)) + 1
+    t = np.arange(n) * options.dt_s
+    r = float(step_v)
+    cs, vs, acs, ss, us, ms = _run_loop(loop, phi, gam, r, n, progress)
+    resp = StepResponse(t=t, r=np.full(n, r), c=cs, velocity=vs, acceleration=acs, s=ss, u=us, m=ms)
+    resp.characteristics = characterise(
+        t, cs, r, joint.kb_v_per_deg, velocity=vs, acceleration=acs, band_pct=band_pct
+    )
+    return resp
+
+
+class _LoopBlocks(NamedTuple):
+    """The loop's blocks other than the plant, discretised: amplifier gain A and
+    saturations, the lag network's update (state pole ``lphi``, input ``lgam``, direct
+    share ``ld`` = T1/T2), the disturbance voltage at the lag's input or at the motor, and
+    the dead-space."""
+
+    gain: float
+    sat_pos_v: float
+    sat_neg_v: float
+    lphi: float
+    lgam: float
+    ld: float
+    vd_lag_v: float
+    vd_motor_v: float
+    deadspace_v: float
+
+
+def _loop_blocks(joint, step_v, duration_s, options, gain, lag) -> _LoopBlocks:
+    """The arguments checked and the blocks fitted as ``options`` asks."""
     if not (abs(step_v) > 0 and abs(step_v) <= 20):
         raise ValueError(f"step_v must be non-zero and within +-20 V, got {step_v}")
     if not (0.1 <= duration_s <= 600):
@@ -201,9 +234,6 @@ def simulate_step(
         raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
     if not options.compensated:
         t1 = t2 = 0.0
-
-    ap, bp = _plant_matrices(joint.k, *joint.quadratic())
-    phi, gam = _zoh(ap, bp, dt)
     # lag network: x' = (s - x)/T2, u = (T1/T2) s + (1 - T1/T2) x
     if t2 > 0:
         lphi = math.exp(-dt / t2)
@@ -215,22 +245,19 @@ def simulate_step(
     vd = (joint.vd_pos_v if step_v > 0 else joint.vd_neg_v) if options.disturbance else 0.0
     vd_lag, vd_motor = (vd, 0.0) if options.disturbance_at == "lag_input" else (0.0, vd)
     dz = joint.deadspace_v if options.deadspace else 0.0
+    return _LoopBlocks(a_gain, qp, qn, lphi, lgam, ld, vd_lag, vd_motor, dz)
 
-    n = int(round(duration_s / dt)) + 1
-    t = np.arange(n) * dt
-    cs = np.empty(n)
-    vs = np.empty(n)
-    acs = np.empty(n)
-    ss = np.empty(n)
-    us = np.empty(n)
-    ms = np.empty(n)
+
+def _run_loop(loop: _LoopBlocks, phi, gam, r: float, n: int, progress):
+    """``n`` steps of the discretised loop from rest; the c, c', c'', s, u, m histories."""
+    a_gain, qp, qn, lphi, lgam, ld, vd_lag, vd_motor, dz = loop
+    cs, vs, acs, ss, us, ms = (np.empty(n) for _ in range(6))
     p00, p01, p02 = phi[0]
     p10, p11, p12 = phi[1]
     p20, p21, p22 = phi[2]
     g0, g1, g2 = gam
     x0 = x1 = x2 = 0.0
     xl = 0.0
-    r = float(step_v)
     tick = max(1, n // 10)
     for i in range(n):
         e = r - x0
@@ -243,12 +270,7 @@ def simulate_step(
         u = ld * w + (1.0 - ld) * xl
         v = u + vd_motor
         m = v if abs(v) > dz else 0.0
-        cs[i] = x0
-        vs[i] = x1
-        acs[i] = x2
-        ss[i] = s
-        us[i] = u
-        ms[i] = m
+        cs[i], vs[i], acs[i], ss[i], us[i], ms[i] = x0, x1, x2, s, u, m
         x0, x1, x2 = (
             p00 * x0 + p01 * x1 + p02 * x2 + g0 * m,
             p10 * x0 + p11 * x1 + p12 * x2 + g1 * m,
@@ -259,11 +281,7 @@ def simulate_step(
             progress(i / n)
     if progress is not None:
         progress(1.0)
-    resp = StepResponse(t=t, r=np.full(n, r), c=cs, velocity=vs, acceleration=acs, s=ss, u=us, m=ms)
-    resp.characteristics = characterise(
-        t, cs, r, joint.kb_v_per_deg, velocity=vs, acceleration=acs, band_pct=band_pct
-    )
-    return resp
+    return cs, vs, acs, ss, us, ms
 
 
 def _smoothed_derivatives(

@@ -319,23 +319,7 @@ def run_experiment(
     host.daswst(dac, interval, [int(c) for c in codes])
     host.adswst([adc_channel, 999], interval, n, wait=False)
     host.intron()
-    stopped = False
-    seen = 0
-    count = 0
-    while count < n:
-        host.wait(period)
-        count = host.adswab(0)
-        if count > seen:
-            if limit is not None:
-                new = np.abs(np.asarray(host.ad_buffer()[seen:count]))
-                over = np.nonzero(new > limit)[0]
-                if over.size:
-                    count = seen + int(over[0]) + 1
-                    stopped = True
-                    break
-            seen = count
-            if progress is not None:
-                progress(count, n)
+    count, stopped = _poll_sweep(host, n, period, limit, progress)
     host.daout(dac, 0)
     host.introff()
     if stopped:
@@ -344,10 +328,7 @@ def run_experiment(
     if progress is not None:
         progress(n, n)
     if restore:
-        twin.analog.set_identification(joint, False)
-        twin.set_fixture(None)
-        if settings.analog_rate_hz is not None:
-            twin.set_analog_rate(rate_before)
+        _restore(twin, settings, rate_before)
     return ExperimentRecord(
         joint=joint,
         input_codes=codes[:count],
@@ -364,6 +345,36 @@ def run_experiment(
         date_utc=date,
         twin_parameters=params,
     )
+
+
+def _poll_sweep(host, n: int, period: float, limit, progress) -> tuple[int, bool]:
+    """SYSID2's wait for the sweep: every sample period, the samples so far; stop at the
+    first output past ``limit`` (the joint-limit guard of §4.5). Returns the samples kept
+    and whether the guard stopped the run."""
+    seen = 0
+    count = 0
+    while count < n:
+        host.wait(period)
+        count = host.adswab(0)
+        if count <= seen:
+            continue
+        if limit is not None:
+            new = np.abs(np.asarray(host.ad_buffer()[seen:count]))
+            over = np.nonzero(new > limit)[0]
+            if over.size:
+                return seen + int(over[0]) + 1, True
+        seen = count
+        if progress is not None:
+            progress(count, n)
+    return count, False
+
+
+def _restore(twin, settings: ExperimentSettings, rate_before: float) -> None:
+    """The channel back in servo mode, the fixture off, the board's rate as it was."""
+    twin.analog.set_identification(settings.joint, False)
+    twin.set_fixture(None)
+    if settings.analog_rate_hz is not None:
+        twin.set_analog_rate(rate_before)
 
 
 def restart(

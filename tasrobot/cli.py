@@ -27,6 +27,7 @@ COMMANDS: tuple[str, ...] = (
     "pendant",
     "compile",
     "replay",
+    "sweep",
     "bench",
 )
 

@@ -34,13 +34,15 @@ def test_bad_arguments():
         bench_physical_twin(chunk_steps=0)
 
 
-def test_bare_physics_seconds_steps_a_copy_of_the_arms_state():
-    from twin.benchmark import bare_physics_seconds
+def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
+    from twin.benchmark import BareReference
+    from twin.system import Twin
 
-    arm = Arm()
-    arm.set_armature_voltages(3.0, 0.0, 0.0)
-    arm.step(5)
-    before = arm.snapshot()
-    wall = bare_physics_seconds(arm, 200)
-    assert wall > 0
-    np.testing.assert_array_equal(arm.snapshot().state, before.state)
+    twin = Twin()
+    reference = BareReference(twin)
+    before = twin.arm.snapshot()
+    assert reference.seconds(200) > 0
+    assert reference._data.time == pytest.approx(200 * twin.dt)  # 200 steps, not more
+    assert reference.seconds(100) > 0
+    assert reference._data.time == pytest.approx(100 * twin.dt)  # from the start again
+    np.testing.assert_array_equal(twin.arm.snapshot().state, before.state)

@@ -122,3 +122,14 @@ def test_an_internal_error_is_one_line_and_exit_1(monkeypatch, capsys):
     monkeypatch.setenv("TASROBOT_DEBUG", "1")
     with pytest.raises(TypeError):
         main(argv)
+
+
+def test_help_imports_no_library():
+    """``tasrobot --help`` loads only the command modules: no numpy, mujoco, control, dask."""
+    code = (
+        "import sys, tasrobot.cli as c; c.build_parser(); "
+        "print(','.join(m for m in ('numpy', 'mujoco', 'control', 'scipy', 'dask', 'twin', "
+        "'controllers', 'identification', 'sweep') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

@@ -55,6 +55,7 @@ from pathlib import Path
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
+    DAC_VOLTS,
     LATCH_BODY,
     LATCH_ELBOW,
     LATCH_GRIPPER,
@@ -65,7 +66,6 @@ from twin.interface_board import (
     PPI_PORT_B,
     STPORT_MODE_WORD,
     InterfaceBoard,
-    dac_code_to_volts,
 )
 from twin.labmaster import CODES_PER_VOLT, LabMaster
 from twin.teach_arm import WRIST_STEP_RAD, TeachArm
@@ -83,6 +83,8 @@ REFERENCE_CODES = (100, 150)
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
+_INF = math.inf
+_DAC_VOLTS = DAC_VOLTS
 
 
 class ControllerUnit:
@@ -117,6 +119,9 @@ class Twin:
     wrist_hazards
         Digital board evaluated at the gate level with the printed equations' hazards
         (True) or as an idealised synchronous board (False); see :mod:`twin.digital_board`.
+    model
+        A compiled ``MjModel`` to use instead of loading ``model_path`` (for example a
+        variant of :func:`twin.variants.scaled_model`); the twin owns and edits it.
     """
 
     def __init__(
@@ -130,11 +135,12 @@ class Twin:
         aligned: bool = True,
         host_costs=None,
         wrist_hazards: bool = True,
+        model=None,
     ):
         from twin.arm import Arm
         from twin.host import Host
 
-        self.arm = Arm(model_path, fixture=fixture) if model_path else Arm(fixture=fixture)
+        self.arm = Arm(model_path, fixture=fixture, model=model)
         self.dt = float(self.arm.dt)
         self._t0 = float(self.arm.time)
         self._n = 0  # physics steps since construction
@@ -175,13 +181,18 @@ class Twin:
             port_a_pins=self._port_a_pins,
             on_ppi_output=self.unit.interface.apply_word,
         )
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs = [0.0, 0.0, 0.0]  # the joint DACs' volts (the board writes them on a load)
+        self.unit.interface.dac_targets = self._refs
+        analog = self.unit.analog
+        # what a board event uses, fetched once (none of these objects is ever replaced)
+        self._board_wiring = (analog, *analog.channels, self._refs, self.labmaster.dac_volts,
+                              arm.dc_pot_voltages, arm.set_armature_voltages)  # fmt: skip
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
         self._dig_time = self._lab_time = math.inf
         self.trace = None
         self._trace_every = 0
-        self._trace_next = 0
+        self._trace_next = _NEVER  # the physics step of the next trace row (none: not tracing)
         self._trace_fn: Callable[[], list[float]] | None = None
         self.esc_pending = False
         self.beeps: list[tuple[float, float]] = []
@@ -250,11 +261,11 @@ class Twin:
     # --- wiring callbacks ----------------------------------------------------------
     def _on_load(self, latch: int, code: int) -> None:
         if latch == LATCH_BODY:
-            self._refs[0] = dac_code_to_volts(code)
+            self._refs[0] = _DAC_VOLTS[code]
         elif latch == LATCH_SHOULDER:
-            self._refs[1] = dac_code_to_volts(code)
+            self._refs[1] = _DAC_VOLTS[code]
         elif latch == LATCH_ELBOW:
-            self._refs[2] = dac_code_to_volts(code)
+            self._refs[2] = _DAC_VOLTS[code]
         elif latch == LATCH_PITCH:
             self.unit.digital.set_command(0, code, self._t)
             self._dig_t = self.unit.digital.next_event_time(self._t)
@@ -288,7 +299,7 @@ class Twin:
         if aligned:
             unit.digital.set_align(True)
         unit.digital.power_on(self._t)
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._board_next = self._n + self.board_steps
         if aligned:
@@ -311,7 +322,7 @@ class Twin:
         unit.interface.power_off()
         unit.analog.power_off()
         unit.digital.power_off()
-        self._refs = [0.0, 0.0, 0.0]
+        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_armature_voltages(0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._dig_t = math.inf
@@ -387,6 +398,7 @@ class Twin:
     def stop_trace(self):
         """Stop recording; returns the trace (kept in :attr:`trace`)."""
         self._trace_every = 0
+        self._trace_next = _NEVER
         return self.trace
 
     # --- lab-side processes ---------------------------------------------------------------
@@ -432,58 +444,66 @@ class Twin:
 
     def advance(self, seconds: float) -> None:
         """Advance simulated time by ``seconds`` (>= 0), serving every board event."""
-        seconds = float(seconds)
-        if not seconds >= 0.0 or not math.isfinite(seconds):
+        if type(seconds) is not float:
+            seconds = float(seconds)
+        if not 0.0 <= seconds < _INF:  # also refuses NaN
             raise ValueError(f"seconds must be a finite number >= 0, got {seconds}")
-        self._t += seconds
-        n_target = int((self._t - self._t0) / self.dt + 1e-6)
+        t = self._t + seconds
+        self._t = t
+        n_target = int((t - self._t0) / self.dt + 1e-6)
         if n_target <= self._n:
             return  # within the present physics step: every due event has been served
         arm = self.arm
-        analog = self.unit.analog
-        digital = self.unit.digital
-        labmaster = self.labmaster
-        refs = self._refs
-        lab_dac = labmaster.dac_volts
-        pot = arm.pot_voltage
-        set_v = arm.set_armature_voltages
-        k = self.board_steps
         while True:
             n = self._n
             nb = self._board_next
             nd = self._nd
             nl = self._nl
-            nt = self._trace_next if self._trace_every else _NEVER
+            nt = self._trace_next
             nh = self._nh
             n_next = min(nb, nd, nl, nt, nh, n_target)
             if n_next > n:
                 arm.step(n_next - n)
                 self._n = n = n_next
-            served = False
+            served = False  # a lab process, wrist clock edge or Lab Master timer event
             if nh <= n:
                 self._serve_lab(n)
                 served = True
             if nd <= n:
+                digital = self.unit.digital
                 t_e = self._dig_time
                 digital.clock_edge(t_e)
                 self._dig_t = digital.next_event_time(t_e)
                 served = True
             if nl <= n:
+                labmaster = self.labmaster
                 labmaster.timer_event(self._lab_time)
                 self._lab_t = labmaster.next_event_time()
                 served = True
             if nb <= n:
-                if analog.powered:
-                    v = analog.update(refs, (pot(0), pot(1), pot(2)), lab_dac)
-                    set_v(v[0], v[1], v[2])
-                self._board_next = nb + k
-                served = True
+                analog, c0, c1, c2, refs, lab_dac, pots, set_v = self._board_wiring
+                if analog.powered:  # AnalogBoard.update, its three channels called here
+                    p0, p1, p2 = pots()
+                    set_v(
+                        c0.update(refs[0], p0, lab_dac[c0.identification_dac]),
+                        c1.update(refs[1], p1, lab_dac[c1.identification_dac]),
+                        c2.update(refs[2], p2, lab_dac[c2.identification_dac]),
+                    )
+                self._board_next = nb + self.board_steps
             if nt <= n:
                 self.trace.append(self._t0 + n * self.dt, self._trace_row())
                 self._trace_next = nt + self._trace_every
-                served = True
-            if n >= n_target and not served:
-                break
+            if n >= n_target:
+                # what the next pass would find: an event made due at this step by one
+                # just served is served there; otherwise the advance is done. Only a lab
+                # process, a clock edge or a timer event can make one due (the board's and
+                # the trace's next events are a whole period away and they reschedule
+                # nothing else), so after those alone there is nothing to look for.
+                if not served:
+                    break
+                due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)
+                if due > n:
+                    break
 
     def advance_through(self, t: float) -> None:
         """Advance until the events due at time ``t`` (s, finite) have been served."""

@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import argparse
 
-from controllers.compiler import section_overshoots
-from controllers.replay import compile_recording
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
@@ -47,6 +45,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from controllers.compiler import section_overshoots
+    from controllers.replay import compile_recording
+
     job, report, path = compile_recording(
         args.recording,
         wrist_mode=args.wrist,

@@ -17,12 +17,12 @@ is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-import control
-import numpy as np
-
-from identification import d2c as conv
 from tasrobot.output import print_json
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["register", "run", "INTEGRATOR_TOL", "check_integrator_pole"]
 
@@ -63,6 +63,8 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
 
 def check_integrator_pole(den, tol: float = INTEGRATOR_TOL) -> complex:
     """The pole nearest z = 1 of ``den``, or ValueError if it is not real or not within ``tol``."""
+    import numpy as np
+
     if not 0.0 < tol < 1.0:
         raise ValueError(f"--integrator-tol must be in (0, 1), got {tol}")
     poles = np.roots(np.asarray(den, dtype=float))
@@ -84,6 +86,11 @@ def convert(
     num, den, dt: float, integrator: bool = False, integrator_tol: float = INTEGRATOR_TOL
 ) -> dict:
     """The conversion as a JSON-ready dict: ``num``, ``den`` and, when defined, ``thesis_form``."""
+    import control
+    import numpy as np
+
+    from identification import d2c as conv
+
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
     if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
@@ -106,6 +113,10 @@ def convert(
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from identification import d2c as conv
+
     out = convert(args.num, args.den, args.dt, args.integrator, args.integrator_tol)
     if args.json:
         print_json(out)

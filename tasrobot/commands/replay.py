@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from controllers.replay import load_job, replay
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -61,6 +60,7 @@ def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as GO moves it, paced if asked."""
     from controllers.operator import LabAssistant
     from controllers.programs import Console, align
+    from controllers.replay import replay
     from twin.system import Twin
     from twin.viz import Recording
 
@@ -92,6 +92,8 @@ def _replay_live(args, job, rrd_target, bar):
 
 
 def run(args) -> int:
+    from controllers.replay import load_job
+
     if not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
     if not 0 <= args.dwell <= 60:
@@ -104,6 +106,8 @@ def run(args) -> int:
 
 
 def _run(args, job, rrd_target) -> int:
+    from controllers.replay import replay
+
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:
         result, twin, s = _replay_live(args, job, rrd_target, bar)

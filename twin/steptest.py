@@ -168,7 +168,12 @@ def run_step_test(
             times, pot, start_code / CODES_PER_VOLT, reference, volts, kb_v_per_deg,
             final_window_s,
         )  # fmt: skip
+    return _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
+
+
+def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step):
     q = sweep.armature_peak
+    slope = m.ramp_slope_v_per_s
     return StepTestResult(
         joint=joint,
         volts=volts,
@@ -179,13 +184,9 @@ def run_step_test(
         overshoot_pct=m.overshoot_pct,
         rise_time_s=m.rise_time_s,
         steady_state_error_deg=m.steady_state_error_deg,
-        ramp_slope_v_per_s=m.ramp_slope_v_per_s,
+        ramp_slope_v_per_s=slope,
         saturation_v=q,
-        velocity_constant=(
-            abs(m.ramp_slope_v_per_s) / q
-            if q > 0 and math.isfinite(m.ramp_slope_v_per_s)
-            else math.nan
-        ),
+        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
         sample_period_s=sweep.period_s,
         times_s=times.tolist(),
         pot_v=pot.tolist(),

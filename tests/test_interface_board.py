@@ -215,16 +215,17 @@ def test_fast_writes_refuse_a_bad_word_like_write_word():
     assert _state(p1, b1, l1) == _state(p2, b2, l2)
 
 
-def test_dac_targets_get_the_volts_the_load_listener_would_have_been_given():
-    """With ``dac_targets`` a DAC load writes its volts there; other latches still call."""
+def test_dac_volts_are_the_volts_the_load_listener_would_have_been_given():
+    """A DAC load writes its volts into ``dac_volts``; with ``report_dac_loads=False`` only
+    the other latches call the listener."""
     import random
 
     from twin.interface_board import load_latches
 
     rng = random.Random(3)
     (p1, b1, l1), (p2, b2, l2) = _pair()
-    refs = [0.0, 0.0, 0.0]
-    b2.dac_targets = refs
+    b2.report_dac_loads = False
+    refs = b2.dac_volts
     for _ in range(200):
         words = [rng.randrange(0x1000) | (rng.randrange(8) << 12) for _ in range(3)]
         for w in words:
@@ -234,4 +235,8 @@ def test_dac_targets_get_the_volts_the_load_listener_would_have_been_given():
         assert (p1.output_word(), b1.word, b1.registers, b1.loads) == (
             p2.output_word(), b2.word, b2.registers, b2.loads)  # fmt: skip
         assert refs == [dac_code_to_volts(b1.registers[n]) for n in (0, 2, 4)]
+        assert b1.dac_volts == refs and refs is b2.dac_volts
+        assert refs == [b1.dac_voltage(j) for j in range(3)]
         assert [x for x in l1 if x[0] not in (0, 2, 4)] == l2
+    b2.power_off()
+    assert b2.dac_volts == [0.0, 0.0, 0.0] and refs is b2.dac_volts

@@ -156,3 +156,25 @@ def test_sweep_argument_checks():
         lab.start_ad_sweep([0, 40], 1, 5, 0.0)
     with pytest.raises(ValueError, match="codes"):
         lab.start_da_sweep(0, 1, [], 0.0)
+
+
+def test_every_timetable_change_is_announced_with_the_new_next_event():
+    """STTIMEB, INTRON, INTROFF, ADSWST, DASWST and ADSWAB(1) each tell the listener, which
+    then finds the next event the call made; reading or converting does not."""
+    seen = []
+    lab = LabMaster({0: lambda: 1.0}, lambda: 0xFF)
+    lab.on_timetable_change = lambda: seen.append(lab.next_event_time())
+    lab.set_clock(2000, 0.0)
+    lab.start_ad_sweep([0], 3, 4, 0.0)
+    assert seen == [math.inf, math.inf]  # interrupts off: nothing is due
+    lab.intron(0.0)
+    assert seen[-1] == pytest.approx(0.006)  # the third clock of 2 ms
+    lab.start_da_sweep(0, 1, [10, 20], 0.0)
+    assert seen[-1] == pytest.approx(0.002)
+    lab.introff(0.001)
+    assert seen[-1] == math.inf
+    lab.intron(0.001)
+    lab.abort_ad_sweep()
+    assert len(seen) == 7
+    lab.adc(0), lab.daout(1, 5), lab.ad_sweep_count()
+    assert len(seen) == 7

@@ -297,19 +297,16 @@ class Host:
     def sttimeb(self, clock_us: int) -> None:
         """STTIMEB(CLOCK): interrupt clock period, 1,000..32,767 µs."""
         self._lab.set_clock(clock_us, self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def intron(self) -> None:
         """INTRON: enable the Lab Master's timer interrupts."""
         self._lab.intron(self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def introff(self) -> None:
         """INTROFF: disable the timer interrupts (sweeps pause)."""
         self._lab.introff(self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def adswst(
@@ -325,7 +322,6 @@ class Host:
         """
         lab = self._lab
         lab.start_ad_sweep(channels, interval, n, self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
         if not wait:
             return None
@@ -340,7 +336,6 @@ class Host:
     ) -> None:
         """DASWST(CHANNEL, INTVAL, ARRAY, N, ...): a D/A sweep, one code every ``interval``."""
         self._lab.start_da_sweep(channel, interval, codes, self._twin.time, cyclic=cyclic)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def adswab(self, abort: int = 0) -> int:
@@ -348,7 +343,6 @@ class Host:
         abort = _check_int("abort", abort, 0, 1)
         if abort:
             self._lab.abort_ad_sweep()
-            self._twin.lab_changed()
         count = self._lab.ad_sweep_count()
         self._twin.advance(self.costs.call_s)
         return count

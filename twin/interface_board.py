@@ -256,18 +256,27 @@ class InterfaceBoard:
     ----------
     on_load
         Called with ``(latch, code)`` when a register is clocked.
+    report_dac_loads
+        Also call ``on_load`` for the three DAC latches. A twin that reads the DACs'
+        outputs from :attr:`dac_volts` passes False (no call per servo reference load).
 
     Attributes
     ----------
-    dac_targets
-        Optional list of three floats (body, shoulder, elbow) that the joint DACs drive:
-        when set, a load of a DAC latch writes the DAC's output volts there instead of
-        calling ``on_load`` (the twin's servo references, without a call per load).
+    dac_volts
+        The three joint DACs' outputs (body, shoulder, elbow), V: written when a DAC latch
+        loads, 0 V while the board is off or just powered. The list is never replaced, so
+        a reader may hold it.
     """
 
-    def __init__(self, on_load: Callable[[int, int], None] | None = None):
+    def __init__(
+        self,
+        on_load: Callable[[int, int], None] | None = None,
+        *,
+        report_dac_loads: bool = True,
+    ):
         self.on_load = on_load
-        self.dac_targets: list[float] | None = None
+        self.report_dac_loads = bool(report_dac_loads)
+        self.dac_volts: list[float] = [0.0, 0.0, 0.0]
         self.powered = False
         self.registers = [0] * N_REGISTERS
         self._word = 0xFFFF
@@ -286,11 +295,13 @@ class InterfaceBoard:
         """Energise the board: registers cleared (see module docstring)."""
         self.powered = True
         self.registers = [0] * N_REGISTERS
+        self.dac_volts[:] = (0.0, 0.0, 0.0)
 
     def power_off(self) -> None:
         """De-energise: registers lose their contents, DACs give 0 V."""
         self.powered = False
         self.registers = [0] * N_REGISTERS
+        self.dac_volts[:] = (0.0, 0.0, 0.0)
 
     def apply_word(self, word: int) -> None:
         """New level on the 16 input lines; clocks a register on its ``Y`` rising edge."""
@@ -386,9 +397,11 @@ def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
     board.registers[latch] = code
     board.loads += 1
     joint = _DAC_JOINT[latch]
-    if joint >= 0 and board.dac_targets is not None:
-        board.dac_targets[joint] = DAC_VOLTS[code]
-    elif board.on_load is not None:
+    if joint >= 0:
+        board.dac_volts[joint] = DAC_VOLTS[code]
+        if not board.report_dac_loads:
+            return
+    if board.on_load is not None:
         board.on_load(latch, code)
 
 
@@ -415,7 +428,8 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
     ):
         write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
         return
-    targets = board.dac_targets
+    targets = board.dac_volts
+    quiet_dacs = not board.report_dac_loads
     for w in words:
         latch = w >> 12
         if board.powered and latch < N_REGISTERS:  # as _clock_register, inline
@@ -423,9 +437,10 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
             board.registers[latch] = code
             board.loads += 1
             joint = _DAC_JOINT[latch]
-            if joint >= 0 and targets is not None:
-                targets[joint] = DAC_VOLTS[code]  # nothing outside sees the pins meanwhile
-                continue
+            if joint >= 0:
+                targets[joint] = DAC_VOLTS[code]
+                if quiet_dacs:
+                    continue  # nothing outside sees the pins meanwhile
             if board.on_load is not None:
                 ppi._b, ppi._c = w & 0xFF, w >> 8
                 ppi._last_word = board._word = w

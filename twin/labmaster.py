@@ -124,6 +124,10 @@ class LabMaster:
         Callable returning the byte on port A's pins.
     on_ppi_output
         Listener for the 16-bit word on ports B/C (the interface board).
+    on_timetable_change
+        Called after every call that can move the next timer event (STTIMEB, INTRON,
+        INTROFF, a sweep started or aborted): the scheduler asks :meth:`next_event_time`
+        then, so no caller has to tell it.
     """
 
     def __init__(
@@ -131,6 +135,7 @@ class LabMaster:
         sources: dict[int, Callable[[], float]],
         port_a_pins: Callable[[], int],
         on_ppi_output: Callable[[int], None] | None = None,
+        on_timetable_change: Callable[[], None] | None = None,
     ):
         for ch in sources:
             if not 0 <= ch < N_ADC_CHANNELS:
@@ -145,6 +150,11 @@ class LabMaster:
         self.ad_sweep: _AdSweep | None = None
         self.da_sweep: _DaSweep | None = None
         self._timers: dict[int, float] = {}
+        self.on_timetable_change = on_timetable_change
+
+    def _timetable_changed(self) -> None:
+        if self.on_timetable_change is not None:
+            self.on_timetable_change()
 
     # --- ADC / DAC ---------------------------------------------------------------
     @staticmethod
@@ -208,6 +218,7 @@ class LabMaster:
             if sw is not None and sw.next_k is not None:
                 sw.next_k = sw.interval
                 sw.remaining_clocks = sw.interval
+        self._timetable_changed()
 
     @property
     def clock_period_s(self) -> float:
@@ -231,6 +242,7 @@ class LabMaster:
             for sw in (self.ad_sweep, self.da_sweep):
                 if sw is not None:
                     self._arm(sw, t)
+        self._timetable_changed()
 
     def introff(self, t: float) -> None:
         """Disable the timer interrupts (sweeps pause)."""
@@ -239,6 +251,7 @@ class LabMaster:
             for sw in (self.ad_sweep, self.da_sweep):
                 if sw is not None:
                     self._disarm(sw, t)
+        self._timetable_changed()
 
     @staticmethod
     def _check_interval(interval: int) -> int:
@@ -264,6 +277,7 @@ class LabMaster:
         self.ad_sweep = _AdSweep(chans, interval, int(n))
         if self.interrupts:
             self._arm(self.ad_sweep, t)
+        self._timetable_changed()
 
     def start_da_sweep(
         self, channel: int, interval: int, codes: Sequence[int], t: float, cyclic: bool = False
@@ -278,6 +292,7 @@ class LabMaster:
         self.da_sweep = _DaSweep(channel, interval, checked, cyclic)
         if self.interrupts:
             self._arm(self.da_sweep, t)
+        self._timetable_changed()
 
     def ad_sweep_count(self) -> int:
         """ADSWAB(0): samples taken so far by the A/D sweep."""
@@ -291,6 +306,7 @@ class LabMaster:
         if self.ad_sweep is not None:
             self.ad_sweep.next_k = None
             self.ad_sweep.n = len(self.ad_sweep.buffer)
+        self._timetable_changed()
 
     def next_event_time(self) -> float:
         """Time of the next clock at which a sweep acts, or inf."""

@@ -55,13 +55,9 @@ from pathlib import Path
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
-    DAC_VOLTS,
-    LATCH_BODY,
-    LATCH_ELBOW,
     LATCH_GRIPPER,
     LATCH_PITCH,
     LATCH_ROLL,
-    LATCH_SHOULDER,
     PPI_COMMAND,
     PPI_PORT_B,
     STPORT_MODE_WORD,
@@ -84,7 +80,6 @@ REFERENCE_CODES = (100, 150)
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
 _INF = math.inf
-_DAC_VOLTS = DAC_VOLTS
 
 
 class ControllerUnit:
@@ -160,7 +155,7 @@ class Twin:
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
 
         self.unit = ControllerUnit(
-            InterfaceBoard(on_load=self._on_load),
+            InterfaceBoard(on_load=self._on_load, report_dac_loads=False),
             AnalogBoard(rate_hz=analog_rate_hz),
             DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
         )
@@ -180,12 +175,12 @@ class Twin:
             },
             port_a_pins=self._port_a_pins,
             on_ppi_output=self.unit.interface.apply_word,
+            on_timetable_change=self._lab_timetable_changed,
         )
-        self._refs = [0.0, 0.0, 0.0]  # the joint DACs' volts (the board writes them on a load)
-        self.unit.interface.dac_targets = self._refs
         analog = self.unit.analog
         # what a board event uses, fetched once (none of these objects is ever replaced)
-        self._board_wiring = (analog, *analog.channels, self._refs, self.labmaster.dac_volts,
+        self._board_wiring = (analog, *analog.channels, self.unit.interface.dac_volts,
+                              self.labmaster.dac_volts,
                               arm.dc_pot_voltages, arm.set_armature_voltages)  # fmt: skip
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
@@ -260,13 +255,9 @@ class Twin:
 
     # --- wiring callbacks ----------------------------------------------------------
     def _on_load(self, latch: int, code: int) -> None:
-        if latch == LATCH_BODY:
-            self._refs[0] = _DAC_VOLTS[code]
-        elif latch == LATCH_SHOULDER:
-            self._refs[1] = _DAC_VOLTS[code]
-        elif latch == LATCH_ELBOW:
-            self._refs[2] = _DAC_VOLTS[code]
-        elif latch == LATCH_PITCH:
+        # the joint DACs' loads do not call here: the analog board's references are the
+        # interface board's own ``dac_volts``
+        if latch == LATCH_PITCH:
             self.unit.digital.set_command(0, code, self._t)
             self._dig_t = self.unit.digital.next_event_time(self._t)
         elif latch == LATCH_ROLL:
@@ -281,8 +272,8 @@ class Twin:
     def _port_a_pins(self) -> int:
         return self.teach_arm.switch_bits() | (0x80 if self.unit.powered else 0)
 
-    def lab_changed(self) -> None:
-        """Recompute the Lab Master's next timer event (after a sweep or interrupt change)."""
+    def _lab_timetable_changed(self) -> None:
+        """The Lab Master's timetable moved (it says so itself): ask it for its next event."""
         self._lab_t = self.labmaster.next_event_time()
 
     # --- lab actions -----------------------------------------------------------------
@@ -299,7 +290,6 @@ class Twin:
         if aligned:
             unit.digital.set_align(True)
         unit.digital.power_on(self._t)
-        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._board_next = self._n + self.board_steps
         if aligned:
@@ -322,7 +312,6 @@ class Twin:
         unit.interface.power_off()
         unit.analog.power_off()
         unit.digital.power_off()
-        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_armature_voltages(0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._dig_t = math.inf
@@ -371,8 +360,9 @@ class Twin:
         arm = self.arm
         row = [float(x) for x in arm.data.qpos]
         analog = self.unit.analog
+        refs = self.unit.interface.dac_volts
         for i in range(3):
-            row += [self._refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
+            row += [refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
         row += [float(arm.data.ctrl[self._gripper_ctrl]), arm.gripper_pot_voltage()]
         row += [float(r) for r in self.unit.interface.registers]
         row += [float(c) for c in self.unit.digital.counters]

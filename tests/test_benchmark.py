@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from twin.arm import Arm
-from twin.benchmark import bare_mujoco_seconds, bench_physical_twin
+from twin.benchmark import bare_mujoco_seconds, bench_full_twin, bench_physical_twin
 
 
 def test_figures_are_self_consistent():
@@ -46,3 +46,10 @@ def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
     assert reference.seconds(100) > 0
     assert reference._data.time == pytest.approx(100 * twin.dt)  # from the start again
     np.testing.assert_array_equal(twin.arm.snapshot().state, before.state)
+
+
+def test_bench_full_twin_reports_its_figures():
+    d = bench_full_twin(4.0, repeats=1)
+    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
+    assert d["wrist_steps"] == 80  # the scenario's wrist move ran
+    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0

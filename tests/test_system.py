@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from twin.system import Twin, bench_full_twin
+from twin.system import Twin
 
 STEP = math.radians(0.6)
 
@@ -200,13 +200,6 @@ def test_advance_rejects_bad_input_and_time_is_exact():
     assert t.time - t.physics_time < t.dt + 1e-12
     with pytest.raises(ValueError, match="rate_hz"):
         t.set_analog_rate(5.0)
-
-
-def test_bench_full_twin_reports_its_figures():
-    d = bench_full_twin(4.0, repeats=1)
-    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
-    assert d["wrist_steps"] == 80  # the scenario's wrist move ran
-    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0
 
 
 def test_lab_processes_are_served_on_their_timetable():

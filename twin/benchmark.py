@@ -1,21 +1,33 @@
 """Cost of the physical twin against bare MuJoCo, measured in the same run.
 
 The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
-house plan's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
+project's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
 nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
 median of the pairs' ratios: on a shared machine the speed of both sides drifts by tens
 of per cent between runs, but two runs a few milliseconds apart see the same machine.
+
+The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
+servo scenario) is measured the same way against :class:`BareReference`, the one
+bare-physics baseline every benchmark above ``twin/`` uses too.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import mujoco
 
-__all__ = ["PhysicalTwinBench", "BareReference", "bench_physical_twin", "bare_mujoco_seconds"]
+__all__ = [
+    "PhysicalTwinBench",
+    "FullTwinBench",
+    "BareReference",
+    "bench_physical_twin",
+    "bench_full_twin",
+    "bare_mujoco_seconds",
+]
 
 
 @dataclass
@@ -126,3 +138,99 @@ def bench_physical_twin(
         physical_twin_realtime_factor=sim / twin,
         bare_realtime_factor=sim / bare,
     )
+
+
+@dataclass
+class FullTwinBench:
+    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
+
+    Attributes
+    ----------
+    sim_seconds
+        Simulated seconds per repeat.
+    analog_rate_hz
+        Analog board rate used.
+    bare_wall_s, full_twin_wall_s
+        Median wall time over the repeats (s).
+    full_twin_cost_ratio
+        Median of the back-to-back pairs' ratios (full twin / bare).
+    full_twin_realtime_factor
+        Simulated seconds per wall second of the full twin.
+    bare_realtime_factor
+        The same for bare MuJoCo.
+    wrist_steps
+        Wrist steps taken during one full-twin repeat (shows the digital board was busy).
+    """
+
+    sim_seconds: float
+    analog_rate_hz: float
+    bare_wall_s: float
+    full_twin_wall_s: float
+    full_twin_cost_ratio: float
+    full_twin_realtime_factor: float
+    bare_realtime_factor: float
+    wrist_steps: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def bench_full_twin(
+    seconds: float = 5.0,
+    repeats: int = 3,
+    analog_rate_hz: float = 500.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Time the full twin against bare ``mj_step`` on the same model, in the same run.
+
+    The full twin runs a servo scenario through the host: +2 V reference steps on the
+    three DC joints and a 40-step pitch plus 40-step roll wrist move, then
+    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
+    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
+    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
+    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
+    is called after each repeat.
+    Returns :meth:`FullTwinBench.to_dict`.
+    """
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.system import Twin
+
+    seconds = float(seconds)
+    if not seconds > 0.0 or repeats < 1:
+        raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
+    bare_times: list[float] = []
+    twin_times: list[float] = []
+    steps_taken = 0
+    for i in range(repeats):
+        twin = Twin(analog_rate_hz=analog_rate_hz)
+        t_start = twin.time
+        host = twin.host
+        host.stport()
+        nsteps = max(1, round(seconds / twin.dt))
+        bare_times.append(BareReference(twin).seconds(nsteps))
+
+        code = round(2.0 * CODES_PER_VOLT)
+        p, r = twin.unit.digital.counters
+        t0 = time.perf_counter()
+        host.positn([code, code, code])
+        host.wrist([p + 40, r + 40])
+        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
+        twin_times.append(time.perf_counter() - t0)
+        steps_taken = twin.unit.digital.steps_taken
+        if progress is not None:
+            progress(i + 1, repeats)
+    median_bare = statistics.median(bare_times)
+    median_twin = statistics.median(twin_times)
+    bench = FullTwinBench(
+        sim_seconds=seconds,
+        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
+        bare_wall_s=median_bare,
+        full_twin_wall_s=median_twin,
+        full_twin_cost_ratio=statistics.median(
+            t / b for t, b in zip(twin_times, bare_times, strict=True)
+        ),
+        full_twin_realtime_factor=seconds / median_twin,
+        bare_realtime_factor=seconds / median_bare,
+        wrist_steps=steps_taken,
+    )
+    return bench.to_dict()

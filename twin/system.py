@@ -46,10 +46,7 @@ the MJCF ranges, Table 7.2a-1 and §7.2a; the reference pose is pitch 100, roll 
 from __future__ import annotations
 
 import math
-import statistics
-import time as _time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from twin.analog_board import AnalogBoard
@@ -63,14 +60,12 @@ from twin.interface_board import (
     STPORT_MODE_WORD,
     InterfaceBoard,
 )
-from twin.labmaster import CODES_PER_VOLT, LabMaster
+from twin.labmaster import LabMaster
 from twin.teach_arm import WRIST_STEP_RAD, TeachArm
 
 __all__ = [
     "ControllerUnit",
     "Twin",
-    "FullTwinBench",
-    "bench_full_twin",
     "REFERENCE_CODES",
     "DEFAULT_ANALOG_RATE_HZ",
 ]
@@ -501,102 +496,3 @@ class Twin:
             raise ValueError(f"t must be a finite time (s), got {t}")
         t_step = self._t0 + self._step_of(t) * self.dt
         self.advance(max(0.0, t_step - self._t) + 1e-12)
-
-
-@dataclass
-class FullTwinBench:
-    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
-
-    Attributes
-    ----------
-    sim_seconds
-        Simulated seconds per repeat.
-    analog_rate_hz
-        Analog board rate used.
-    bare_wall_s, full_twin_wall_s
-        Median wall time over the repeats (s).
-    full_twin_cost_ratio
-        Median of the back-to-back pairs' ratios (full twin / bare).
-    full_twin_realtime_factor
-        Simulated seconds per wall second of the full twin.
-    bare_realtime_factor
-        The same for bare MuJoCo.
-    wrist_steps
-        Wrist steps taken during one full-twin repeat (shows the digital board was busy).
-    """
-
-    sim_seconds: float
-    analog_rate_hz: float
-    bare_wall_s: float
-    full_twin_wall_s: float
-    full_twin_cost_ratio: float
-    full_twin_realtime_factor: float
-    bare_realtime_factor: float
-    wrist_steps: int
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-def bench_full_twin(
-    seconds: float = 5.0,
-    repeats: int = 3,
-    analog_rate_hz: float = 500.0,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict:
-    """Time the full twin against bare ``mj_step`` on the same model, in the same run.
-
-    The full twin runs a servo scenario through the host: +2 V reference steps on the
-    three DC joints and a 40-step pitch plus 40-step roll wrist move, then
-    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
-    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
-    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
-    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
-    is called after each repeat.
-    Returns :meth:`FullTwinBench.to_dict`.
-    """
-    import mujoco
-
-    seconds = float(seconds)
-    if not seconds > 0.0 or repeats < 1:
-        raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
-    bare_times: list[float] = []
-    twin_times: list[float] = []
-    steps_taken = 0
-    for i in range(repeats):
-        twin = Twin(analog_rate_hz=analog_rate_hz)
-        host = twin.host
-        host.stport()
-        model = twin.arm.model
-        data = mujoco.MjData(model)
-        mujoco.mj_copyData(data, model, twin.arm.data)
-        nsteps = max(1, round(seconds / twin.dt))
-        t0 = _time.perf_counter()
-        mujoco.mj_step(model, data, nstep=nsteps)
-        bare_times.append(_time.perf_counter() - t0)
-
-        code = round(2.0 * CODES_PER_VOLT)
-        p, r = twin.unit.digital.counters
-        t0 = _time.perf_counter()
-        host.positn([code, code, code])
-        host.wrist([p + 40, r + 40])
-        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - twin._t0)))
-        twin_times.append(_time.perf_counter() - t0)
-        steps_taken = twin.unit.digital.steps_taken
-        if progress is not None:
-            progress(i + 1, repeats)
-    median_bare = statistics.median(bare_times)
-    median_twin = statistics.median(twin_times)
-    bench = FullTwinBench(
-        sim_seconds=seconds,
-        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
-        bare_wall_s=median_bare,
-        full_twin_wall_s=median_twin,
-        full_twin_cost_ratio=statistics.median(
-            t / b for t, b in zip(twin_times, bare_times, strict=True)
-        ),
-        full_twin_realtime_factor=seconds / median_twin,
-        bare_realtime_factor=seconds / median_bare,
-        wrist_steps=steps_taken,
-    )
-    return bench.to_dict()

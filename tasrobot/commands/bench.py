@@ -99,7 +99,7 @@ def run(args) -> int:
             _merge("physical_twin_", bench_physical_twin().to_dict(), figures)
             bar.update()
         if "full" in groups:
-            from twin.system import bench_full_twin
+            from twin.benchmark import bench_full_twin
 
             _merge("full_twin_", bench_full_twin(), figures)
             bar.update()

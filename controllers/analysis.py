@@ -30,7 +30,7 @@ lazily, so the module works without it.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import control
@@ -38,6 +38,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from controllers.plants import JointData, lag_tf, plant_tf
+from twin.records import Record
 
 __all__ = [
     "Margins",
@@ -52,7 +53,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Margins:
+class Margins(Record):
     """Gain and phase margins with their crossover frequencies (rad/s).
 
     ``gain_margin_db`` is ``inf`` when the phase never reaches -180°; ``phase_margin_deg`` is
@@ -70,10 +71,7 @@ class Margins:
         """Both margins positive (minimum-phase loop with one integrator)."""
         return self.gain_margin_db > 0 and self.phase_margin_deg > 0
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["stable"] = self.stable
-        return d
+    derived = ("stable",)
 
 
 def loop_tf(

@@ -43,6 +43,7 @@ from controllers.jobfile import (
 )
 from controllers.trajectory import SMOOTH_LIMITS, WRIST_MODES, Limits, Section, plan_section
 from twin.code_ranges import code_ranges
+from twin.records import Record, record_dict
 
 __all__ = [
     "TrimReport",
@@ -61,7 +62,7 @@ __all__ = [
 
 
 @dataclass
-class TrimReport:
+class TrimReport(Record):
     """What TRIM did (its closing message)."""
 
     n_original: int
@@ -69,10 +70,6 @@ class TrimReport:
     n_inserted: int
     cyclic: bool
     n_sets: int
-
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return dict(self.__dict__)
 
 
 def _fortran_half(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -264,8 +261,8 @@ class SectionOvershoot(NamedTuple):
     high_codes: tuple[float, float, float]
 
     def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return self._asdict()
+        """JSON-ready form (:func:`twin.records.record_dict`)."""
+        return record_dict(self)
 
 
 def segment_extremes(coef: np.ndarray, duration_ms: float) -> SegmentExtremes:

@@ -18,16 +18,17 @@ string tension and ``qpos`` for the 3D view.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from controllers.programs import gripper_close, gripper_open_to, settle
 from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
 
 __all__ = ["ExerciseResult", "run_exercise"]
 
 
 @dataclass
-class ExerciseResult:
+class ExerciseResult(Record):
     """What the exercise did and what the twin reported.
 
     Attributes
@@ -49,9 +50,6 @@ class ExerciseResult:
     gripper_pot_codes: tuple[int, int] = (0, 0)
     damaged: bool = False
     final_pot_codes: tuple[int, int, int] = (0, 0, 0)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def run_exercise(

@@ -39,13 +39,14 @@ as armature-voltage plants.  Evidence: 4.7-1 with T = 0.05 s has k = 2.961 s^-1 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import control
 import numpy as np
 
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+from twin.records import Record
 
 __all__ = [
     "JOINTS",
@@ -77,7 +78,7 @@ SECTION_5_6_SAMPLE_TIME_S: float = 0.05
 
 
 @dataclass(frozen=True)
-class JointData:
+class JointData(Record):
     """One DC joint's loop data.
 
     Attributes
@@ -142,10 +143,7 @@ class JointData:
         """A copy with fields replaced (e.g. ``gain=100``)."""
         return replace(self, **changes)
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["kb_v_per_deg"] = self.kb_v_per_deg
-        return d
+    derived = ("kb_v_per_deg",)
 
 
 _THESIS: dict[str, JointData] = {

@@ -16,9 +16,11 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import mujoco
+
+from twin.records import Record
 
 __all__ = [
     "PhysicalTwinBench",
@@ -31,7 +33,7 @@ __all__ = [
 
 
 @dataclass
-class PhysicalTwinBench:
+class PhysicalTwinBench(Record):
     """Figures of the physical-twin benchmark.
 
     Attributes
@@ -57,9 +59,6 @@ class PhysicalTwinBench:
     physical_twin_cost_ratio: float
     physical_twin_realtime_factor: float
     bare_realtime_factor: float
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int) -> float:
@@ -141,7 +140,7 @@ def bench_physical_twin(
 
 
 @dataclass
-class FullTwinBench:
+class FullTwinBench(Record):
     """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
 
     Attributes
@@ -170,9 +169,6 @@ class FullTwinBench:
     full_twin_realtime_factor: float
     bare_realtime_factor: float
     wrist_steps: int
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def bench_full_twin(

@@ -62,6 +62,7 @@ from twin.interface_board import (
     load_latches,
 )
 from twin.labmaster import check_code
+from twin.records import Record
 
 __all__ = [
     "HostCosts",
@@ -87,7 +88,7 @@ class HazardWarning(UserWarning):
 
 
 @dataclass
-class Hazard:
+class Hazard(Record):
     """A hazardous command the host sent: what, to which joint, first when, how often."""
 
     kind: str  # "positn_wrap" or "wrist_stall"
@@ -96,10 +97,6 @@ class Hazard:
     first_code: int
     message: str
     count: int = 1
-
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return asdict(self)
 
 
 _DC_NAMES = ("body", "shoulder", "elbow")

@@ -1,0 +1,72 @@
+"""Tests of twin.records: one to_dict for the result records."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+import pytest
+
+from tasrobot.output import json_ready
+from twin.records import Record, record_dict
+
+
+@dataclass
+class _Inner(Record):
+    a: float
+    b: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class _Outer(Record):
+    name: str
+    inner: _Inner
+    values: list = field(default_factory=list)
+
+    @property
+    def total(self) -> float:
+        return self.inner.a + sum(self.values)
+
+    derived = ("total",)
+
+
+class _Pair(NamedTuple):
+    x: float
+    y: tuple[float, float]
+
+
+def test_fields_in_order_nested_records_copied_then_derived() -> None:
+    rec = _Outer("r", _Inner(1.5, (2, 3)), [1.0, np.float64(2.0)])
+    d = rec.to_dict()
+    assert list(d) == ["name", "inner", "values", "total"]
+    assert d["inner"] == {"a": 1.5, "b": (2, 3)}
+    assert d["total"] == 4.5
+    d["values"].append(9.0)  # a copy: the record is not changed through its dict
+    assert rec.values == [1.0, 2.0]
+
+
+def test_namedtuples_and_the_one_json_form() -> None:
+    d = record_dict(_Pair(math.nan, (1.0, math.inf)))
+    assert d["y"] == (1.0, math.inf)
+    text = json.dumps(json_ready(d), allow_nan=False)
+    assert json.loads(text) == {"x": None, "y": [1.0, None]}
+
+
+def test_a_non_record_is_refused() -> None:
+    with pytest.raises(TypeError, match="dataclass or NamedTuple"):
+        record_dict({"a": 1})
+    with pytest.raises(TypeError):
+        record_dict(_Inner)  # the class, not a record
+
+
+def test_the_project_records_keep_their_keys() -> None:
+    from controllers.analysis import Margins
+    from controllers.plants import thesis_joint
+
+    m = Margins(6.0, 40.0, 3.0, 1.0, "exact")
+    assert m.to_dict()["stable"] is True and list(m.to_dict())[-1] == "stable"
+    j = thesis_joint("elbow")
+    assert j.to_dict()["kb_v_per_deg"] == j.kb_v_per_deg

@@ -160,8 +160,10 @@ class Arm:
         fixture: str | None = None,
         model: mujoco.MjModel | None = None,
     ):
+        path = Path(model_path) if model_path is not None else scene_path()
+        #: The MJCF the model came from (``None`` for a compiled ``model`` handed in).
+        self.model_path = str(path) if model is None else None
         if model is None:
-            path = Path(model_path) if model_path is not None else scene_path()
             model = mujoco.MjModel.from_xml_path(str(path))
         self.model = model
         self.data = mujoco.MjData(self.model)

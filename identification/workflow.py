@@ -67,6 +67,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from typing import Any, NamedTuple
 
 import control
 import numpy as np
@@ -527,31 +528,11 @@ def analyse_record(
     settings = settings if settings is not None else _record_settings(record)
     total = settings.samples + 3
     simulated = record.samples * record.sample_interval_s if simulated_s is None else simulated_s
-    rls, refinement = estimate(record, window=window, p0=p0)
-    if progress is not None:
-        progress(settings.samples + 1, total)
+    fit = _fit_models(record, window, p0, coulomb, progress, settings.samples, total)
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
-    val_rls = validate.validate(rls.model, x, y)
-    val = validate.validate(refinement.model, x, y)
-    if progress is not None:
-        progress(settings.samples + 2, total)
-    arx_oe = refinement
-    arx_form, arx_error = _thesis_form_or_error(arx_oe.model)
-    rls_form, rls_error = _thesis_form_or_error(rls.model)
     dt = record.sample_interval_s
-    refinement, continuous = _reported_fit(x, y, dt, arx_oe.model, rls.model, coulomb)
-    val = validate.validate(refinement.model, x, y)
-    form = d2c.thesis_form(continuous)
-    model = refinement.model
-    # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
-    # reported model: how far the accumulated drift pulls the T3/T4 split.
-    start = (form.k, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
-    position = validate.refine_integrator_model(
-        x, y, dt, start=start, reference=rls.model, coulomb=coulomb
-    )
-    position_form, _ = _thesis_form_or_error(position.model)
-    note = _conversion_note(refinement, position, position_form, arx_oe, arx_form, arx_error)
+    form, model = fit.form, fit.refinement.model
     lin = linearised_model(record.twin_parameters)
     k_step = None
     if step_test:
@@ -572,24 +553,24 @@ def analyse_record(
         joint=joint,
         settings=settings,
         record=record,
-        rls=rls,
-        validation_rls=val_rls,
-        refinement=refinement,
-        validation=val,
+        rls=fit.rls,
+        validation_rls=fit.validation_rls,
+        refinement=fit.refinement,
+        validation=fit.validation,
         discrete=model,
-        continuous=continuous,
+        continuous=fit.continuous,
         form=form,
-        rls_form=rls_form,
-        rls_conversion_error=rls_error,
-        arx_refinement=arx_oe,
-        arx_form=arx_form,
-        arx_conversion_error=arx_error,
-        position_refinement=position,
-        position_form=position_form,
+        rls_form=fit.rls_form,
+        rls_conversion_error=fit.rls_error,
+        arx_refinement=fit.arx_oe,
+        arx_form=fit.arx_form,
+        arx_conversion_error=fit.arx_error,
+        position_refinement=fit.position,
+        position_form=fit.position_form,
         linearised=lin,
         step_test_k=k_step,
         thesis=thesis_reference(joint),
-        conversion_note=note,
+        conversion_note=fit.note,
         wall_s=time.perf_counter() - t0,
         simulated_s=simulated,
         window=window,
@@ -599,6 +580,56 @@ def analyse_record(
         fresh_validation=fresh,
         greybox=gb,
     )
+
+
+class _Fit(NamedTuple):
+    """SYSID3's estimates of one record and the models made from them."""
+
+    rls: arx.RlsResult
+    validation_rls: Any
+    arx_oe: validate.OutputErrorRefinement
+    arx_form: Any
+    arx_error: Any
+    rls_form: Any
+    rls_error: Any
+    refinement: Any
+    continuous: Any
+    validation: Any
+    form: Any
+    position: Any
+    position_form: Any
+    note: Any
+
+
+def _fit_models(record, window, p0, coulomb, progress, samples: int, total: int) -> _Fit:
+    """RLS and the output-error refinement, the reported fit and its thesis form, and
+    beside it the position-output-error fit of eq. 4.7-4."""
+    rls, refinement = estimate(record, window=window, p0=p0)
+    if progress is not None:
+        progress(samples + 1, total)
+    x = record.input_codes.astype(float)
+    y = record.output_codes.astype(float)
+    val_rls = validate.validate(rls.model, x, y)
+    val = validate.validate(refinement.model, x, y)
+    if progress is not None:
+        progress(samples + 2, total)
+    arx_oe = refinement
+    arx_form, arx_error = _thesis_form_or_error(arx_oe.model)
+    rls_form, rls_error = _thesis_form_or_error(rls.model)
+    dt = record.sample_interval_s
+    refinement, continuous = _reported_fit(x, y, dt, arx_oe.model, rls.model, coulomb)
+    val = validate.validate(refinement.model, x, y)
+    form = d2c.thesis_form(continuous)
+    # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
+    # reported model: how far the accumulated drift pulls the T3/T4 split.
+    start = (form.k, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
+    position = validate.refine_integrator_model(
+        x, y, dt, start=start, reference=rls.model, coulomb=coulomb
+    )
+    position_form, _ = _thesis_form_or_error(position.model)
+    note = _conversion_note(refinement, position, position_form, arx_oe, arx_form, arx_error)
+    return _Fit(rls, val_rls, arx_oe, arx_form, arx_error, rls_form, rls_error, refinement,
+                continuous, val, form, position, position_form, note)  # fmt: skip
 
 
 def _check_inputs(record: ExperimentRecord, method: str, validation_record) -> None:

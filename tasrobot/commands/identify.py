@@ -55,6 +55,14 @@ def register(subparsers) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    _add_source_arguments(p)
+    _add_experiment_arguments(p)
+    _add_output_arguments(p)
+    p.set_defaults(func=run)  # fmt: skip
+
+
+def _add_source_arguments(p) -> None:
+    """The joint, the plant or saved record, the method and the validation data."""
     p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
     p.add_argument(
         "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
@@ -90,6 +98,10 @@ def register(subparsers) -> None:
         metavar="FILE",
         help="with --from: a second record of the same joint to validate on",
     )
+
+
+def _add_experiment_arguments(p) -> None:
+    """SYSID2's PRBS and sampling, and SYSID3's RLS settings."""
     p.add_argument(
         "--level",
         type=float,
@@ -132,6 +144,10 @@ def register(subparsers) -> None:
         metavar="CODE",
         help="output limit in ADC codes, 1..2047 (default 1843 = 9 V)",
     )
+
+
+def _add_output_arguments(p) -> None:
+    """Recordings, the saved record, --overwrite and --json."""
     p.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="Rerun recording")
     add_live_arguments(p)
     p.add_argument(
@@ -145,7 +161,6 @@ def register(subparsers) -> None:
         "--overwrite", action="store_true", help="replace an existing --record or --rrd file"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)  # fmt: skip
 
 
 def _fmt(v, spec: str = "{:.5g}") -> str:

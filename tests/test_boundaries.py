@@ -11,8 +11,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: Packages above ``twin/``: they reach the arm through ``twin`` (``Arm``, ``Twin``,
 #: ``twin.benchmark``), never through ``mujoco``.
-UPPER = ("identification", "controllers", "tasrobot")
-LIBRARIES = ("twin", "identification", "controllers", "tasrobot")
+UPPER = ("identification", "controllers", "sweep", "tasrobot")
+LIBRARIES = ("twin", "identification", "controllers", "sweep", "tasrobot")
+#: Where ``mujoco`` may be imported: the twin, the models' tooling, the tests.
+MUJOCO_ALLOWED = ("twin", "models", "tests")
 MAX_LINES = 80
 MAX_NESTING = 4
 _BLOCKS = (ast.If, ast.For, ast.AsyncFor, ast.While, ast.With, ast.AsyncWith, ast.Try, ast.Match)
@@ -66,6 +68,20 @@ def test_no_mujoco_import_above_twin() -> None:
         for path in _sources(*UPPER)
         for line in _imports_mujoco(ast.parse(path.read_text(encoding="utf-8")))
     ]
+    assert found == []
+
+
+def test_no_mujoco_import_anywhere_else_in_the_project() -> None:
+    """Every Python file of the repository outside twin/, models/ and tests/ (scripts,
+    notebooks' helpers, new packages) reaches MuJoCo through the twin as well."""
+    skip = {".venv", ".git", "build", "dist"}
+    found = []
+    for path in sorted(ROOT.rglob("*.py")):
+        parts = path.relative_to(ROOT).parts
+        if parts[0] in skip or parts[0] in MUJOCO_ALLOWED or parts[0].startswith("."):
+            continue
+        if _imports_mujoco(ast.parse(path.read_text(encoding="utf-8"))):
+            found.append(path.relative_to(ROOT).as_posix())
     assert found == []
 
 

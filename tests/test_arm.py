@@ -398,3 +398,11 @@ def test_qpos_index_and_angles_of_qpos(arm):
         arm.qpos_index("wrist")
     with pytest.raises(ValueError, match="joint must be one of"):
         arm.joint_inertia("spool")
+
+
+def test_gripper_voltage_reads_back_the_clipped_setting(arm):
+    lo, hi = arm.model.actuator("gripper").ctrlrange
+    arm.set_gripper_voltage(1.5)
+    assert arm.gripper_voltage == 1.5
+    arm.set_gripper_voltage(1e3)
+    assert arm.gripper_voltage == float(hi)

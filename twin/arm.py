@@ -254,6 +254,11 @@ class Arm:
         """The armature voltages last set (V), whether or not they act yet (addition 4)."""
         return (self._drive[0], self._drive[1], self._drive[2])
 
+    @property
+    def gripper_voltage(self) -> float:
+        """The gripper motor's voltage as set (after the clip to its ctrlrange), V."""
+        return float(self.data.ctrl[self._cadr[3]])
+
     def set_gripper_voltage(self, v: float) -> None:
         """Gripper-motor voltage, V (positive winds the spool, opening the jaws).
 

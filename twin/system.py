@@ -136,16 +136,7 @@ class Twin:
         self._n = 0  # physics steps since construction
         self._t = self._t0  # host time (s)
 
-        model = self.arm.model
-        import mujoco
-
-        def jrange(name: str) -> tuple[float, float]:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if jid < 0:
-                raise ValueError(f"the model has no joint named {name!r}")
-            lo, hi = model.jnt_range[jid]
-            return float(lo), float(hi)
-
+        jrange = self.arm.joint_range
         self.joint_ranges_rad = [jrange(n) for n in ("body", "shoulder", "elbow")]
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
 
@@ -358,7 +349,7 @@ class Twin:
         refs = self.unit.interface.dac_volts
         for i in range(3):
             row += [refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
-        row += [float(arm.data.ctrl[self._gripper_ctrl]), arm.gripper_pot_voltage()]
+        row += [arm.gripper_voltage, arm.gripper_pot_voltage()]
         row += [float(r) for r in self.unit.interface.registers]
         row += [float(c) for c in self.unit.digital.counters]
         row.append(float(arm.string_tension))
@@ -366,15 +357,11 @@ class Twin:
 
     def start_trace(self, rate_hz: float = 100.0, capacity: int = 4096):
         """Record a :class:`twin.trace.Trace` at ``rate_hz`` (rounded to whole steps)."""
-        import mujoco
 
         from twin.trace import Trace
 
         if not 0.0 < float(rate_hz) <= 1.0 / self.dt + 1e-9:
             raise ValueError(f"rate_hz must be in (0, {1.0 / self.dt:g}] Hz, got {rate_hz}")
-        model = self.arm.model
-        act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")
-        self._gripper_ctrl = int(model.actuator_ctrladr[act])
         self.trace = Trace(self.trace_names(), capacity)
         self._trace_every = max(1, round(1.0 / (float(rate_hz) * self.dt)))
         self._trace_next = self._n

@@ -8,9 +8,9 @@
 * §5.6 on the twin — :func:`body_inertia_configurations` chooses the shoulder/elbow pot codes
   at which the body's effective inertia is smallest and largest, :func:`twin_body_step_at`
   moves the arm there with POSITN and steps the body, and :func:`twin_inertia_comparison`
-  repeats this compensated and uncompensated.  ``run_step_test`` always holds the other two
-  joints at 0 V, so the step at an inertia configuration is run here with the same host
-  calls (POSITN, STTIMEB, ADSWST, INTRON, ADSWAB) but the other joints held at their codes.
+  repeats this compensated and uncompensated.  The step is the one sampler,
+  ``run_step_test``, with the other two joints held at their codes and the body stepped
+  from where it rests.
 * :func:`identify_plant` — the joint's plant k/(s(Ta s+1)(Tb s+1)) from
   ``identification.workflow`` (the identification helper's), for ``design --plant identified``.
 
@@ -38,7 +38,7 @@ import numpy as np
 from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
 from twin.labmaster import CODES_PER_VOLT
-from twin.steptest import ARM_POT_CHANNELS
+from twin.steptest import run_step_test
 
 __all__ = [
     "TwinStep",
@@ -130,7 +130,6 @@ def twin_step(
 
     ``lag`` = (T1, T2); T1 = T2 = 0 means uncompensated (fitted as a wire, T1 = T2 = 1 s).
     """
-    from twin.steptest import run_step_test
 
     _check_joint(joint)
     tw = _make_twin(twin)
@@ -205,43 +204,27 @@ def twin_body_step_at(
     settle_s: float = 3.0,
     sample_clock_us: int = 5000,
 ) -> TwinStep:
-    """Move shoulder/elbow to the given codes (POSITN), then step the body by ``step_v``."""
-    if not (0 < abs(step_v) <= 9.99):
-        raise ValueError(f"step_v must be non-zero and within ±9.99 V, got {step_v}")
-    if not 0.5 <= duration_s <= 60:
-        raise ValueError(f"duration_s must be in 0.5..60 s, got {duration_s}")
-    ch = twin.analog.channel(0)
-    if gain is not None:
-        ch.set_gain(gain)
-    if not compensated:
-        ch.set_lag(1.0, 1.0)
-    elif lag is not None:
-        ch.set_lag(*lag)
-    host = twin.host
-    host.stport()
-    host.positn([0, int(shoulder_code), int(elbow_code)])
-    host.wait(settle_s)
-    period = sample_clock_us * 1e-6
-    n = max(2, int(round(duration_s / period)))
-    host.sttimeb(sample_clock_us)
-    host.intron()
-    c0 = host.adin(ARM_POT_CHANNELS[0]) / CODES_PER_VOLT
-    host.adswst([ARM_POT_CHANNELS[0]], 1, n, wait=False)
-    t_step = host.now
-    code = round(c0 * CODES_PER_VOLT + step_v * CODES_PER_VOLT)
-    host.positn([code, int(shoulder_code), int(elbow_code)])
-    while host.adswab(0) < n:
-        host.wait(0.05)
-    host.introff()
-    codes = np.asarray(host.ad_buffer()[:n], dtype=float)
-    pot = codes / CODES_PER_VOLT
-    origin = twin.labmaster.clock_origin_s
-    t = origin + period * np.arange(1, codes.size + 1) - t_step
+    """Move shoulder/elbow to the given codes (POSITN), then step the body by ``step_v``
+    from where it rests: :func:`twin.steptest.run_step_test` with the other joints held."""
+    res = run_step_test(
+        twin,
+        joint="body",
+        volts=step_v,
+        gain=gain,
+        lag_s=(1.0, 1.0) if not compensated else lag,
+        duration_s=duration_s,
+        sample_clock_us=sample_clock_us,
+        hold_codes={"shoulder": int(shoulder_code), "elbow": int(elbow_code)},
+        rest_s=settle_s,
+        from_rest=True,
+        poll_s=0.05,
+    )
+    t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
+    c = np.concatenate([[res.start_v], np.asarray(res.pot_v, dtype=float)])
     keep = t >= 0
-    t = np.concatenate([[0.0], t[keep]])
-    c = np.concatenate([[c0], pot[keep]])
-    ref = code / CODES_PER_VOLT
-    chs = characterise(t, c, ref - c0, twin_kb_v_per_deg(twin, "body"))
+    t, c = t[keep], c[keep]
+    ref = float(res.reference_v)
+    chs = characterise(t, c, ref - res.start_v, twin_kb_v_per_deg(twin, "body"))
     return TwinStep("body", t, c, np.full(t.size, ref), chs)
 
 

@@ -201,3 +201,25 @@ def test_log_step_test_puts_the_adc_samples_on_the_traces_time_axis(tmp_path):
     # the step happens inside the trace, which started before the 0.5 s rest
     assert twin.trace.times[0] < r.step_time_s < twin.trace.times[-1]
     assert "/arm/upper_arm:Transform3D" in str(store.schema())
+
+
+def test_a_step_from_rest_with_the_other_joints_held_at_their_codes():
+    """§5.6's body step: shoulder and elbow held at chosen codes, the body stepped from
+    where it rests; the held joints' pots stay at their codes (within the servos' error)."""
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.system import Twin
+
+    twin = Twin()
+    r = run_step_test(
+        twin, joint="body", volts=2.0, duration_s=3.0, rest_s=2.0, from_rest=True,
+        hold_codes={"shoulder": 600, "elbow": -900}, poll_s=0.05,
+    )  # fmt: skip
+    assert r.reference_v == pytest.approx(r.start_v + 2.0, abs=1.0 / CODES_PER_VOLT)
+    assert math.isfinite(r.overshoot_pct) and r.rise_time_s is not None
+    for j, (ch, code) in enumerate(((7, 600), (8, -900)), start=1):
+        # the references stay at the held codes; the pots follow within the servo's error
+        # against gravity and dead-space (the elbow's is 0.3 V here)
+        assert twin.unit.interface.dac_volts[j] == pytest.approx(code / CODES_PER_VOLT, abs=0.01)
+        assert abs(twin.host.adin(ch) - code) <= 0.5 * CODES_PER_VOLT
+    with pytest.raises(ValueError, match="other DC joints"):
+        run_step_test(joint="body", hold_codes={"body": 10})

@@ -79,6 +79,8 @@ class StepTestResult:
 
     #: The twin's time at the step (s): ``times_s`` count from it.
     step_time_s: float = 0.0
+    #: The pot just before the step (V; closed loop), the reading the step is measured from.
+    start_v: float = math.nan
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
@@ -112,6 +114,10 @@ def run_step_test(
     limit_v: float = 8.0,
     trace_rate_hz: float | None = None,
     progress: Callable[[float], None] | None = None,
+    hold_codes: dict[str, int] | None = None,
+    rest_s: float = 0.5,
+    from_rest: bool = False,
+    poll_s: float = 0.02,
 ) -> StepTestResult:
     """Run the step test of §5.2/§5.5 on ``twin`` (a fresh default :class:`Twin` if None).
 
@@ -135,6 +141,12 @@ def run_step_test(
         Record the twin's trace at this rate (for Rerun), or None.
     progress
         Called with the fraction done (0..1) while the run proceeds.
+    hold_codes, rest_s
+        POSITN codes of the other DC joints, held throughout (default 0), and the rest
+        before the step (s): §5.6 steps the body with the arm at a chosen inertia.
+    from_rest, poll_s
+        Closed loop: the reference is the pot at rest plus ``volts`` (not ``volts``
+        itself); the host polls the sweep every ``poll_s`` s.
     """
     _check_arguments(joint, volts, duration_s, limit_v)
     volts = float(volts)
@@ -146,11 +158,18 @@ def run_step_test(
     ch = _fit_components(twin, joint, gain, lag_s, fixture)
     if trace_rate_hz is not None:
         twin.start_trace(trace_rate_hz)
-    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[j], duration_s, sample_clock_us, progress)
+    rest = [0, 0, 0]
+    for name, code in (hold_codes or {}).items():
+        if name == joint or name not in JOINTS:
+            raise ValueError(f"hold_codes names the other DC joints, got {name!r}")
+        rest[JOINTS.index(name)] = int(code)
+    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[j], duration_s, sample_clock_us, progress,
+                   rest, rest_s, poll_s)  # fmt: skip
     if open_loop:
         start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
+        cmd_code = 0
     else:
-        start_code, t_step = _step_closed_loop(twin.host, sweep, j, volts)
+        start_code, t_step, cmd_code = _step_closed_loop(twin.host, sweep, j, volts, from_rest)
     twin.host.introff()
     if trace_rate_hz is not None:
         twin.stop_trace()
@@ -159,7 +178,7 @@ def run_step_test(
     pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s
     times = origin + sweep.period_s * np.arange(1, codes.size + 1) - t_step
-    reference = round(volts * CODES_PER_VOLT) / CODES_PER_VOLT if not open_loop else 0.0
+    reference = cmd_code / CODES_PER_VOLT if not open_loop else 0.0
     if open_loop:
         m = _open_loop_metrics(times, pot)
     else:
@@ -168,7 +187,10 @@ def run_step_test(
             times, pot, start_code / CODES_PER_VOLT, reference, volts, kb_v_per_deg,
             final_window_s,
         )  # fmt: skip
-    return _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
+    res = _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
+    if not open_loop:
+        res.start_v = start_code / CODES_PER_VOLT
+    return res
 
 
 def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step):
@@ -231,11 +253,15 @@ class _Sweep:
     ADSWAB every 20 ms), after the arm has rested 0.5 s at a 0 V reference; it keeps the
     power stage's largest output as a meter on the board would."""
 
-    def __init__(self, twin, ch, channel: int, duration_s, sample_clock_us, progress):
+    def __init__(
+        self, twin, ch, channel: int, duration_s, sample_clock_us, progress, rest, rest_s,
+        poll_s,
+    ):  # fmt: skip
         self.host, self.ch, self.channel, self.progress = twin.host, ch, channel, progress
+        self.rest, self.poll_s = rest, poll_s
         self.host.stport()
-        self.host.positn([0, 0, 0])
-        self.host.wait(0.5)
+        self.host.positn(list(rest))
+        self.host.wait(rest_s)
         self.period_s = sample_clock_us * 1e-6
         self.n = max(2, int(round(duration_s / self.period_s)))
         self.host.sttimeb(sample_clock_us)
@@ -250,7 +276,7 @@ class _Sweep:
     def poll_until(self, done: Callable[[], bool]) -> None:
         host = self.host
         while not done():
-            host.wait(0.02)
+            host.wait(self.poll_s)
             self.armature_peak = max(self.armature_peak, abs(self.ch.amplified_v))
             if self.progress is not None:
                 self.progress(min(1.0, len(host.ad_buffer()) / self.n))
@@ -280,15 +306,19 @@ def _drive_open_loop(twin, sweep: _Sweep, j: int, volts: float, limit_v: float) 
     return t_step
 
 
-def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float) -> tuple[int, float]:
-    """The reference step with POSITN. Returns the pot code just before it and its time."""
+def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float, from_rest: bool):
+    """The reference step with POSITN (the other joints held at their rest codes). Returns
+    the pot code just before it, the step's time and the joint's new code."""
     start_code = host.adin(sweep.channel)
     t_step = sweep.start()
-    cmd = [0, 0, 0]
-    cmd[j] = round(volts * CODES_PER_VOLT)
+    cmd = list(sweep.rest)
+    if from_rest:
+        cmd[j] = round(start_code / CODES_PER_VOLT * CODES_PER_VOLT + volts * CODES_PER_VOLT)
+    else:
+        cmd[j] = round(volts * CODES_PER_VOLT)
     host.positn(cmd)
     sweep.poll_until(lambda: host.adswab(0) >= sweep.n)
-    return start_code, t_step
+    return start_code, t_step, cmd[j]
 
 
 class StepMetrics(NamedTuple):

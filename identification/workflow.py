@@ -534,19 +534,11 @@ def analyse_record(
     dt = record.sample_interval_s
     form, model = fit.form, fit.refinement.model
     lin = linearised_model(record.twin_parameters)
-    k_step = None
-    if step_test:
-        from twin.arm import Arm
-        from twin.measure import step_test as _step_test
-
-        k_step = float(_step_test(Arm(), joint).k)
+    k_step = _step_test_k(joint) if step_test else None
     assessment = assess_blackbox(x, y, dt, form.k, form.T3, form.T4)
-    gb = None
-    if method != "thesis":
-        gb = _run_greybox(record, model_parameters, greybox_start, form)
-    fresh = None
-    if validation_record is not None:
-        fresh = _fresh_validation(model, validation_record, gb, model_parameters)
+    gb, fresh = _greybox_and_fresh(
+        record, method, model_parameters, greybox_start, form, model, validation_record
+    )
     if progress is not None:
         progress(total, total)
     return IdentificationResult(
@@ -580,6 +572,27 @@ def analyse_record(
         fresh_validation=fresh,
         greybox=gb,
     )
+
+
+def _greybox_and_fresh(
+    record, method, model_parameters, greybox_start, form, model, validation_record
+):
+    """The grey-box when ``method`` asks for it, and the fit on a fresh record if given."""
+    gb = None
+    if method != "thesis":
+        gb = _run_greybox(record, model_parameters, greybox_start, form)
+    fresh = None
+    if validation_record is not None:
+        fresh = _fresh_validation(model, validation_record, gb, model_parameters)
+    return gb, fresh
+
+
+def _step_test_k(joint: str) -> float:
+    """The velocity constant from §5.2's saturated-ramp step test, on a separate arm."""
+    from twin.arm import Arm
+    from twin.measure import step_test
+
+    return float(step_test(Arm(), joint).k)
 
 
 class _Fit(NamedTuple):

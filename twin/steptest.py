@@ -158,11 +158,7 @@ def run_step_test(
     ch = _fit_components(twin, joint, gain, lag_s, fixture)
     if trace_rate_hz is not None:
         twin.start_trace(trace_rate_hz)
-    rest = [0, 0, 0]
-    for name, code in (hold_codes or {}).items():
-        if name == joint or name not in JOINTS:
-            raise ValueError(f"hold_codes names the other DC joints, got {name!r}")
-        rest[JOINTS.index(name)] = int(code)
+    rest = _rest_codes(joint, hold_codes)
     sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[j], duration_s, sample_clock_us, progress,
                    rest, rest_s, poll_s)  # fmt: skip
     if open_loop:
@@ -174,6 +170,23 @@ def run_step_test(
     if trace_rate_hz is not None:
         twin.stop_trace()
 
+    return _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s,
+                    start_code, t_step, cmd_code)  # fmt: skip
+
+
+def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:
+    rest = [0, 0, 0]
+    for name, code in (hold_codes or {}).items():
+        if name == joint or name not in JOINTS:
+            raise ValueError(f"hold_codes names the other DC joints, got {name!r}")
+        rest[JOINTS.index(name)] = int(code)
+    return rest
+
+
+def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code,
+             t_step, cmd_code) -> StepTestResult:  # fmt: skip
+    """The host's samples on the step's time axis, their metrics, the result."""
+    j = JOINTS.index(joint)
     codes = np.array(twin.host.ad_buffer(), dtype=float)
     pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s

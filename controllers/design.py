@@ -27,7 +27,7 @@ from controllers.gain import GainReport, gain_report
 from controllers.lag import design_lag
 from controllers.loop_sim import THESIS_SIM, StepCharacteristics, StepResponse, simulate_step
 from controllers.plants import (
-    JOINTS,
+    DC_JOINTS,
     JointData,
     joint_from_identified,
     thesis_joint,
@@ -147,8 +147,8 @@ def design(
     runs the step is not disturbed), with ``identification_samples`` PRBS samples (default:
     the thesis's experiment).
     """
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     if plant not in ("thesis", "identified"):
         raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
     if lag is not None and target_pm_deg is not None:
@@ -236,6 +236,22 @@ def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
             recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
 
 
+def _choose_lag(
+    j: JointData, gain: float, lag: tuple[float, float] | None, target_pm_deg: float | None
+) -> tuple[float, float, str]:
+    """The lag network: given, designed for a phase margin, or the thesis's (Table 5.5-4)."""
+    if lag is not None:
+        t1, t2 = float(lag[0]), float(lag[1])
+        if t1 < 0 or t2 < 0:
+            raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
+        return t1, t2, "given"
+    if target_pm_deg is not None:
+        d = design_lag(j, target_pm_deg, gain=gain)
+        return d.t1_s, d.t2_s, f"designed for PM {target_pm_deg:g} deg"
+    source = "thesis Table 5.5-4" if j.source == "thesis" else "thesis Table 5.5-4 network"
+    return j.t1_s, j.t2_s, source
+
+
 def demo_stage(
     twin: Any,
     recording: Any = None,
@@ -261,7 +277,7 @@ def demo_stage(
     summary dict.
     """
     summary: dict[str, Any] = {}
-    for i, name in enumerate(JOINTS):
+    for i, name in enumerate(DC_JOINTS):
         jd = thesis_joint(name)
         note = "thesis"
         if identified is not None and name in identified:
@@ -299,5 +315,5 @@ def demo_stage(
         if recording is not None:
             log_design(recording, res, twin)
         if progress is not None:
-            progress((i + 1) / len(JOINTS))
+            progress((i + 1) / len(DC_JOINTS))
     return summary

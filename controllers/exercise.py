@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from controllers.programs import gripper_close, gripper_open_to, settle
+from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 from twin.records import Record
 
@@ -124,7 +125,7 @@ class _Marks:
 
 def _reference_steps(host, start: list[int], step_volts, settle_s: float, mark) -> None:
     """A reference step on each DC joint in turn, and back (§5.5's servo loops)."""
-    for j, name in enumerate(("body", "shoulder", "elbow")):
+    for j, name in enumerate(DC_JOINTS):
         goal = list(start)
         goal[j] = start[j] + round(step_volts[j] * CODES_PER_VOLT)
         host.positn(goal)

@@ -37,6 +37,7 @@ import numpy as np
 
 from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
+from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 from twin.steptest import run_step_test
 
@@ -49,8 +50,6 @@ __all__ = [
     "twin_inertia_comparison",
     "identify_plant",
 ]
-
-_JOINTS = ("body", "shoulder", "elbow")
 
 
 @dataclass
@@ -85,13 +84,13 @@ def _make_twin(twin: Any) -> Any:
 
 def twin_kb_v_per_deg(twin: Any, joint: str) -> float:
     """The twin's pot constant for ``joint``, V/deg."""
-    return float(twin.arm.pot_v_per_rad(_JOINTS.index(joint))) * math.pi / 180.0
+    return float(twin.arm.pot_v_per_rad(DC_JOINTS.index(joint))) * math.pi / 180.0
 
 
 def _check_joint(joint: str) -> int:
-    if joint not in _JOINTS:
-        raise ValueError(f"joint must be one of {_JOINTS}, got {joint!r}")
-    return _JOINTS.index(joint)
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    return DC_JOINTS.index(joint)
 
 
 def _qpos_from_trace(

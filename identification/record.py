@@ -204,10 +204,10 @@ class ExperimentRecord:
 
 def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
     """A record from a CSV of clock, input and output codes (module docstring)."""
-    from .experiment import JOINTS, clock_timing
+    from .experiment import DC_JOINTS, clock_timing
 
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"record {path} does not exist")

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.jobfile import Recording, write_recording
+from controllers.jobfile import LearnRecording, write_recording
 
 EXE = [sys.executable, "-c", "import sys; from tasrobot.cli import main; sys.exit(main())"]
 SESSION = """answer overwrite yes
@@ -42,6 +42,8 @@ BAD_RUNS = {
     "compile": (["compile", "PICK.DAT", "--out", "PICK.DAT", "--overwrite"], "being read"),
     "replay": (["replay", "BUFFER.JOB", "--rrd", "MINE.rrd"], "--overwrite"),
     "bench": (["bench", "--only", "nothing"], "--only"),
+    "pendant": (["pendant", "--out", "PICK.DAT"], "needs a terminal"),
+    "sweep": (["sweep", "bad.sweep.toml"], "unknown table 'experiment'"),
 }
 
 
@@ -49,8 +51,9 @@ def _folder(tmp_path: Path) -> Path:
     work = tmp_path / "lab"
     work.mkdir()
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0], [0, 0, 0, 100, 150, 0]])
-    write_recording(work / "PICK.DAT", Recording(sets))
+    write_recording(work / "PICK.DAT", LearnRecording(sets))
     (work / "yes.session").write_text(SESSION)
+    (work / "bad.sweep.toml").write_text('experiment = "identify"\n')  # not in a table
     (work / "MINE.rrd").write_bytes(b"a recording the user keeps")
     (work / "REC.npz").write_bytes(b"an identification record")
     (work / "NAME.JOB").write_text("PICK.DAT\n")

@@ -22,7 +22,8 @@ from controllers.compiler import smooth_sets, trim_sets
 from controllers.jobfile import format_learn_record, read_job, read_recording, write_job
 from controllers.operator import JOINTS, parse_session
 from controllers.replay import check_session
-from twin.code_ranges import FIELDS, code_ranges
+from thesis import DATA_SET_FIELDS as FIELDS
+from twin.code_ranges import code_ranges
 
 # derandomize: the same examples on every run and machine, so the suite never turns red
 # by chance; a reader change that breaks the property still fails it (checked by
@@ -240,12 +241,12 @@ def test_compile_of_any_readable_recording_gives_a_job_in_range_or_names_the_fil
     tmp_path_factory, sets
 ):
     from controllers.compiler import check_path_range
-    from controllers.jobfile import Recording, write_recording
+    from controllers.jobfile import LearnRecording, write_recording
     from controllers.replay import compile_recording
 
     work = tmp_path_factory.mktemp("compile")
     dat = work / "ANY.DAT"
-    write_recording(dat, Recording(np.array(sets)))
+    write_recording(dat, LearnRecording(np.array(sets)))
     try:
         job, _, path = compile_recording(dat)
     except ValueError as exc:

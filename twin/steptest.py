@@ -16,7 +16,7 @@ the pot's V/rad and a meter on the power stage):
   ``S`` is the step the joint has to make: the reference minus the pot reading just
   before the step (a joint held against gravity or dead-space does not start exactly at
   0 V); negative when the response never reaches the reference, as Table 5.5-6's body.
-* ``rise_time_s``: first time the pot reaches the reference (facts digest's definition).
+* ``rise_time_s``: first time the pot reaches the reference (docs/thesis-notes.md#rise-time).
 * ``steady_state_error_deg``: reference minus the mean pot over the last ``final_window_s``,
   in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
   network's memory a joint can stick, break free and stick again (stick-slip hunting)
@@ -42,12 +42,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from twin.analog_board import JOINTS
-from twin.labmaster import CODES_PER_VOLT
+from thesis import DC_JOINTS
+from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 
 __all__ = ["StepMetrics", "StepTestResult", "log_step_test", "run_step_test"]
 
-ARM_POT_CHANNELS = (6, 7, 8)
 #: A closed-loop run has settled when the pot moves by at most this share of the step
 #: (peak to peak, %) over the final window; otherwise the overshoot and steady-state
 #: error are not results yet (the run was too short) and ``settled`` is False.
@@ -154,12 +153,12 @@ def run_step_test(
         from twin.system import Twin
 
         twin = Twin()
-    j = JOINTS.index(joint)
+    j = DC_JOINTS.index(joint)
     ch = _fit_components(twin, joint, gain, lag_s, fixture)
     if trace_rate_hz is not None:
         twin.start_trace(trace_rate_hz)
     rest = _rest_codes(joint, hold_codes)
-    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[j], duration_s, sample_clock_us, progress,
+    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], duration_s, sample_clock_us, progress,
                    rest, rest_s, poll_s)  # fmt: skip
     if open_loop:
         start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
@@ -177,16 +176,16 @@ def run_step_test(
 def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:
     rest = [0, 0, 0]
     for name, code in (hold_codes or {}).items():
-        if name == joint or name not in JOINTS:
+        if name == joint or name not in DC_JOINTS:
             raise ValueError(f"hold_codes names the other DC joints, got {name!r}")
-        rest[JOINTS.index(name)] = int(code)
+        rest[DC_JOINTS.index(name)] = int(code)
     return rest
 
 
 def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code,
              t_step, cmd_code) -> StepTestResult:  # fmt: skip
     """The host's samples on the step's time axis, their metrics, the result."""
-    j = JOINTS.index(joint)
+    j = DC_JOINTS.index(joint)
     codes = np.array(twin.host.ad_buffer(), dtype=float)
     pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s
@@ -233,8 +232,8 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
 
 
 def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float) -> None:
-    if joint not in JOINTS:
-        raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     volts = float(volts)
     if not (0.0 < abs(volts) <= 9.99) or round(abs(volts) * CODES_PER_VOLT) < 1:
         raise ValueError(
@@ -250,7 +249,7 @@ def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float
 def _fit_components(twin, joint: str, gain, lag_s, fixture: bool):
     """The experimenter's preparation: gain and lag fitted on the joint's channel, the
     fixture mounted or not. Returns the channel."""
-    ch = twin.analog.channel(JOINTS.index(joint))
+    ch = twin.analog.channel(DC_JOINTS.index(joint))
     if gain is not None:
         ch.set_gain(gain)
     if lag_s is not None:

@@ -44,6 +44,7 @@ from pathlib import Path
 from tasrobot.live import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
+from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -63,7 +64,7 @@ def register(subparsers) -> None:
 
 def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
-    p.add_argument("--joint", required=True, choices=("body", "shoulder", "elbow"))
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
         "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
     )
@@ -121,7 +122,7 @@ def _add_experiment_arguments(p) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="samples, 1..4095 (default: thesis 4095/3133/1426)",
+        help="samples, 1..4095 (default: the thesis's, §4.7)",
     )
     p.add_argument(
         "--window",

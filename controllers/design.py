@@ -199,23 +199,6 @@ def design(
     return result
 
 
-def _choose_lag(
-    j: JointData, gain: float, lag: tuple[float, float] | None, target_pm_deg: float | None
-) -> tuple[float, float, str]:
-    """The lag network (T1, T2) s and where it came from: given, designed for a phase
-    margin (§5.5), or the thesis's Table 5.5-4 network."""
-    if lag is not None:
-        t1, t2 = float(lag[0]), float(lag[1])
-        if t1 < 0 or t2 < 0:
-            raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
-        return t1, t2, "given"
-    if target_pm_deg is not None:
-        d = design_lag(j, target_pm_deg, gain=gain)
-        return d.t1_s, d.t2_s, f"designed for PM {target_pm_deg:g} deg"
-    source = "thesis Table 5.5-4" if j.source == "thesis" else "thesis Table 5.5-4 network"
-    return j.t1_s, j.t2_s, source
-
-
 def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
     """Log one design's steps to a ``twin.viz.Recording`` (degrees, on the twin's clock).
 

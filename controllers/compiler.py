@@ -44,6 +44,7 @@ from controllers.jobfile import (
 from controllers.trajectory import SMOOTH_LIMITS, WRIST_MODES, Limits, Section, plan_section
 from thesis import DC_JOINTS
 from twin.code_ranges import code_ranges
+from twin.records import Record, record_dict
 
 __all__ = [
     "TrimReport",
@@ -62,7 +63,7 @@ __all__ = [
 
 
 @dataclass
-class TrimReport:
+class TrimReport(Record):
     """What TRIM did (its closing message)."""
 
     n_original: int
@@ -70,10 +71,6 @@ class TrimReport:
     n_inserted: int
     cyclic: bool
     n_sets: int
-
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return dict(self.__dict__)
 
 
 def _fortran_half(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -265,8 +262,8 @@ class SectionOvershoot(NamedTuple):
     high_codes: tuple[float, float, float]
 
     def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return self._asdict()
+        """JSON-ready form (:func:`twin.records.record_dict`)."""
+        return record_dict(self)
 
 
 def segment_extremes(coef: np.ndarray, duration_ms: float) -> SegmentExtremes:

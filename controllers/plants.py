@@ -41,6 +41,7 @@ import numpy as np
 
 import thesis
 from thesis import DC_JOINTS
+from twin.records import Record
 
 __all__ = [
     "DC_JOINTS",
@@ -71,7 +72,7 @@ SECTION_5_6_SAMPLE_TIME_S: float = thesis.SECTION_5_6_SAMPLE_TIME_S
 
 
 @dataclass(frozen=True)
-class JointData:
+class JointData(Record):
     """One DC joint's loop data.
 
     Attributes
@@ -136,10 +137,7 @@ class JointData:
         """A copy with fields replaced (e.g. ``gain=100``)."""
         return replace(self, **changes)
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["kb_v_per_deg"] = self.kb_v_per_deg
-        return d
+    derived = ("kb_v_per_deg",)
 
 
 def _thesis_joint_data(joint: str) -> JointData:

@@ -1,10 +1,11 @@
 """Tests of twin.benchmark: the figures are consistent with each other and with MuJoCo."""
 
 import mujoco
+import numpy as np
 import pytest
 
 from twin.arm import Arm
-from twin.benchmark import bare_mujoco_seconds, bench_physical_twin
+from twin.benchmark import bare_mujoco_seconds, bench_full_twin, bench_physical_twin
 
 
 def test_figures_are_self_consistent():
@@ -31,3 +32,24 @@ def test_bad_arguments():
         bench_physical_twin(sim_seconds=0.0)
     with pytest.raises(ValueError, match="chunk_steps"):
         bench_physical_twin(chunk_steps=0)
+
+
+def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
+    from twin.benchmark import BareReference
+    from twin.system import Twin
+
+    twin = Twin()
+    reference = BareReference(twin)
+    before = twin.arm.snapshot()
+    assert reference.seconds(200) > 0
+    assert reference._data.time == pytest.approx(200 * twin.dt)  # 200 steps, not more
+    assert reference.seconds(100) > 0
+    assert reference._data.time == pytest.approx(100 * twin.dt)  # from the start again
+    np.testing.assert_array_equal(twin.arm.snapshot().state, before.state)
+
+
+def test_bench_full_twin_reports_its_figures():
+    d = bench_full_twin(4.0, repeats=1)
+    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
+    assert d["wrist_steps"] == 80  # the scenario's wrist move ran
+    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0

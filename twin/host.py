@@ -64,6 +64,7 @@ from twin.interface_board import (
     load_latches,
 )
 from twin.labmaster import check_code
+from twin.records import Record
 
 __all__ = [
     "HostCosts",
@@ -89,7 +90,7 @@ class HazardWarning(UserWarning):
 
 
 @dataclass
-class Hazard:
+class Hazard(Record):
     """A hazardous command the host sent: what, to which joint, first when, how often."""
 
     kind: str  # "positn_wrap" or "wrist_stall"
@@ -98,10 +99,6 @@ class Hazard:
     first_code: int
     message: str
     count: int = 1
-
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return asdict(self)
 
 
 @dataclass
@@ -296,19 +293,16 @@ class Host:
     def sttimeb(self, clock_us: int) -> None:
         """STTIMEB(CLOCK): interrupt clock period, 1,000..32,767 µs."""
         self._lab.set_clock(clock_us, self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def intron(self) -> None:
         """INTRON: enable the Lab Master's timer interrupts."""
         self._lab.intron(self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def introff(self) -> None:
         """INTROFF: disable the timer interrupts (sweeps pause)."""
         self._lab.introff(self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def adswst(
@@ -324,7 +318,6 @@ class Host:
         """
         lab = self._lab
         lab.start_ad_sweep(channels, interval, n, self._twin.time)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
         if not wait:
             return None
@@ -339,7 +332,6 @@ class Host:
     ) -> None:
         """DASWST(CHANNEL, INTVAL, ARRAY, N, ...): a D/A sweep, one code every ``interval``."""
         self._lab.start_da_sweep(channel, interval, codes, self._twin.time, cyclic=cyclic)
-        self._twin.lab_changed()
         self._twin.advance(self.costs.call_s)
 
     def adswab(self, abort: int = 0) -> int:
@@ -347,7 +339,6 @@ class Host:
         abort = _check_int("abort", abort, 0, 1)
         if abort:
             self._lab.abort_ad_sweep()
-            self._twin.lab_changed()
         count = self._lab.ad_sweep_count()
         self._twin.advance(self.costs.call_s)
         return count

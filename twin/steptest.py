@@ -38,13 +38,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 
-__all__ = ["StepTestResult", "run_step_test"]
+__all__ = ["StepMetrics", "StepTestResult", "log_step_test", "run_step_test"]
 
 #: A closed-loop run has settled when the pot moves by at most this share of the step
 #: (peak to peak, %) over the final window; otherwise the overshoot and steady-state
@@ -77,6 +78,8 @@ class StepTestResult:
 
     #: The twin's time at the step (s): ``times_s`` count from it.
     step_time_s: float = 0.0
+    #: The pot just before the step (V; closed loop), the reading the step is measured from.
+    start_v: float = math.nan
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
@@ -110,6 +113,10 @@ def run_step_test(
     limit_v: float = 8.0,
     trace_rate_hz: float | None = None,
     progress: Callable[[float], None] | None = None,
+    hold_codes: dict[str, int] | None = None,
+    rest_s: float = 0.5,
+    from_rest: bool = False,
+    poll_s: float = 0.02,
 ) -> StepTestResult:
     """Run the step test of §5.2/§5.5 on ``twin`` (a fresh default :class:`Twin` if None).
 
@@ -133,7 +140,98 @@ def run_step_test(
         Record the twin's trace at this rate (for Rerun), or None.
     progress
         Called with the fraction done (0..1) while the run proceeds.
+    hold_codes, rest_s
+        POSITN codes of the other DC joints, held throughout (default 0), and the rest
+        before the step (s): §5.6 steps the body with the arm at a chosen inertia.
+    from_rest, poll_s
+        Closed loop: the reference is the pot at rest plus ``volts`` (not ``volts``
+        itself); the host polls the sweep every ``poll_s`` s.
     """
+    _check_arguments(joint, volts, duration_s, limit_v)
+    volts = float(volts)
+    if twin is None:
+        from twin.system import Twin
+
+        twin = Twin()
+    j = DC_JOINTS.index(joint)
+    ch = _fit_components(twin, joint, gain, lag_s, fixture)
+    if trace_rate_hz is not None:
+        twin.start_trace(trace_rate_hz)
+    rest = _rest_codes(joint, hold_codes)
+    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], duration_s, sample_clock_us, progress,
+                   rest, rest_s, poll_s)  # fmt: skip
+    if open_loop:
+        start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
+        cmd_code = 0
+    else:
+        start_code, t_step, cmd_code = _step_closed_loop(twin.host, sweep, j, volts, from_rest)
+    twin.host.introff()
+    if trace_rate_hz is not None:
+        twin.stop_trace()
+
+    return _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s,
+                    start_code, t_step, cmd_code)  # fmt: skip
+
+
+def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:
+    rest = [0, 0, 0]
+    for name, code in (hold_codes or {}).items():
+        if name == joint or name not in DC_JOINTS:
+            raise ValueError(f"hold_codes names the other DC joints, got {name!r}")
+        rest[DC_JOINTS.index(name)] = int(code)
+    return rest
+
+
+def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code,
+             t_step, cmd_code) -> StepTestResult:  # fmt: skip
+    """The host's samples on the step's time axis, their metrics, the result."""
+    j = DC_JOINTS.index(joint)
+    codes = np.array(twin.host.ad_buffer(), dtype=float)
+    pot = codes / CODES_PER_VOLT
+    origin = twin.labmaster.clock_origin_s
+    times = origin + sweep.period_s * np.arange(1, codes.size + 1) - t_step
+    reference = cmd_code / CODES_PER_VOLT if not open_loop else 0.0
+    if open_loop:
+        m = _open_loop_metrics(times, pot)
+    else:
+        kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
+        m = _closed_loop_metrics(
+            times, pot, start_code / CODES_PER_VOLT, reference, volts, kb_v_per_deg,
+            final_window_s,
+        )  # fmt: skip
+    res = _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
+    if not open_loop:
+        res.start_v = start_code / CODES_PER_VOLT
+    return res
+
+
+def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step):
+    q = sweep.armature_peak
+    slope = m.ramp_slope_v_per_s
+    return StepTestResult(
+        joint=joint,
+        volts=volts,
+        open_loop=open_loop,
+        fixture=fixture,
+        gain=ch.gain if not open_loop else ch.identification_gain,
+        lag_s=(ch.lag_zero_s, ch.lag_pole_s),
+        overshoot_pct=m.overshoot_pct,
+        rise_time_s=m.rise_time_s,
+        steady_state_error_deg=m.steady_state_error_deg,
+        ramp_slope_v_per_s=slope,
+        saturation_v=q,
+        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
+        sample_period_s=sweep.period_s,
+        times_s=times.tolist(),
+        pot_v=pot.tolist(),
+        reference_v=reference,
+        settled=m.settled,
+        final_change_pct=m.final_change_pct,
+        step_time_s=float(t_step),
+    )
+
+
+def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float) -> None:
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     volts = float(volts)
@@ -146,12 +244,12 @@ def run_step_test(
         raise ValueError(f"duration_s must be in 0.5..60 s, got {duration_s}")
     if not 0.0 < limit_v < 10.0:
         raise ValueError(f"limit_v must be in (0, 10) V, got {limit_v}")
-    if twin is None:
-        from twin.system import Twin
 
-        twin = Twin()
-    j = DC_JOINTS.index(joint)
-    ch = twin.analog.channel(j)
+
+def _fit_components(twin, joint: str, gain, lag_s, fixture: bool):
+    """The experimenter's preparation: gain and lag fitted on the joint's channel, the
+    fixture mounted or not. Returns the channel."""
+    ch = twin.analog.channel(DC_JOINTS.index(joint))
     if gain is not None:
         ch.set_gain(gain)
     if lag_s is not None:
@@ -159,117 +257,139 @@ def run_step_test(
             raise ValueError(f"lag_s must be (T1, T2) in s, got {lag_s!r}")
         ch.set_lag(*lag_s)
     twin.set_fixture(joint if fixture else None)
-    if trace_rate_hz is not None:
-        twin.start_trace(trace_rate_hz)
+    return ch
 
-    host = twin.host
-    host.stport()
-    host.positn([0, 0, 0])
-    host.wait(0.5)
-    period_s = sample_clock_us * 1e-6
-    n = max(2, int(round(duration_s / period_s)))
-    host.sttimeb(sample_clock_us)
-    host.intron()
-    armature_peak = 0.0
-    channel = ARM_POT_CHANNELS[joint]
 
-    def poll_until(done: Callable[[], bool]) -> None:
-        nonlocal armature_peak
+class _Sweep:
+    """The host's A/D sweep of one pot channel (STTIMEB, INTRON, ADSWST, polled with
+    ADSWAB every 20 ms), after the arm has rested 0.5 s at a 0 V reference; it keeps the
+    power stage's largest output as a meter on the board would."""
+
+    def __init__(
+        self, twin, ch, channel: int, duration_s, sample_clock_us, progress, rest, rest_s,
+        poll_s,
+    ):  # fmt: skip
+        self.host, self.ch, self.channel, self.progress = twin.host, ch, channel, progress
+        self.rest, self.poll_s = rest, poll_s
+        self.host.stport()
+        self.host.positn(list(rest))
+        self.host.wait(rest_s)
+        self.period_s = sample_clock_us * 1e-6
+        self.n = max(2, int(round(duration_s / self.period_s)))
+        self.host.sttimeb(sample_clock_us)
+        self.host.intron()
+        self.armature_peak = 0.0
+
+    def start(self) -> float:
+        """ADSWST without waiting; the host's time at the start (the step's time)."""
+        self.host.adswst([self.channel], 1, self.n, wait=False)
+        return self.host.now
+
+    def poll_until(self, done: Callable[[], bool]) -> None:
+        host = self.host
         while not done():
-            host.wait(0.02)
-            armature_peak = max(armature_peak, abs(ch.amplified_v))
-            if progress is not None:
-                progress(min(1.0, len(host.ad_buffer()) / n))
+            host.wait(self.poll_s)
+            self.armature_peak = max(self.armature_peak, abs(self.ch.amplified_v))
+            if self.progress is not None:
+                self.progress(min(1.0, len(host.ad_buffer()) / self.n))
 
-    if open_loop:
-        ch_dac = 0
-        twin.analog.set_identification(j, True, dac_channel=ch_dac)
-        host.adswst([channel], 1, n, wait=False)
-        t_step = host.now
-        code = round(volts * CODES_PER_VOLT)
-        host.daout(ch_dac, max(-2048, min(2047, code)))
-        stop = {"limit": False}
 
-        def finished() -> bool:
-            count = host.adswab(0)
-            buf = host.ad_buffer()
-            if buf and abs(buf[-1]) / CODES_PER_VOLT > limit_v:
-                stop["limit"] = True
-                return True
-            return count >= n
+def _drive_open_loop(twin, sweep: _Sweep, j: int, volts: float, limit_v: float) -> float:
+    """The saturated ramp: DAC 0 drives the channel's identification path until the sweep
+    is full or the pot passes ``limit_v``. Returns the step's time."""
+    host = twin.host
+    ch_dac = 0
+    twin.analog.set_identification(j, True, dac_channel=ch_dac)
+    t_step = sweep.start()
+    code = round(volts * CODES_PER_VOLT)
+    host.daout(ch_dac, max(-2048, min(2047, code)))
 
-        poll_until(finished)
-        host.daout(ch_dac, 0)
-        host.adswab(1)
-        twin.analog.set_identification(j, False)
+    def finished() -> bool:
+        count = host.adswab(0)
+        buf = host.ad_buffer()
+        if buf and abs(buf[-1]) / CODES_PER_VOLT > limit_v:
+            return True
+        return count >= sweep.n
+
+    sweep.poll_until(finished)
+    host.daout(ch_dac, 0)
+    host.adswab(1)
+    twin.analog.set_identification(j, False)
+    return t_step
+
+
+def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float, from_rest: bool):
+    """The reference step with POSITN (the other joints held at their rest codes). Returns
+    the pot code just before it, the step's time and the joint's new code."""
+    start_code = host.adin(sweep.channel)
+    t_step = sweep.start()
+    cmd = list(sweep.rest)
+    if from_rest:
+        cmd[j] = round(start_code / CODES_PER_VOLT * CODES_PER_VOLT + volts * CODES_PER_VOLT)
     else:
-        start_code = host.adin(channel)
-        host.adswst([channel], 1, n, wait=False)
-        t_step = host.now
-        cmd = [0, 0, 0]
         cmd[j] = round(volts * CODES_PER_VOLT)
-        host.positn(cmd)
-        poll_until(lambda: host.adswab(0) >= n)
-    host.introff()
-    if trace_rate_hz is not None:
-        twin.stop_trace()
+    host.positn(cmd)
+    sweep.poll_until(lambda: host.adswab(0) >= sweep.n)
+    return start_code, t_step, cmd[j]
 
-    codes = np.array(host.ad_buffer(), dtype=float)
-    pot = codes / CODES_PER_VOLT
-    origin = twin.labmaster.clock_origin_s
-    times = origin + period_s * np.arange(1, codes.size + 1) - t_step
-    reference = round(volts * CODES_PER_VOLT) / CODES_PER_VOLT if not open_loop else 0.0
+
+class StepMetrics(NamedTuple):
+    """The step test's measured figures (module doc), before they join the result."""
+
+    overshoot_pct: float
+    rise_time_s: float | None
+    steady_state_error_deg: float
+    ramp_slope_v_per_s: float
+    settled: bool
+    final_change_pct: float
+
+
+def _open_loop_metrics(times: np.ndarray, pot: np.ndarray) -> StepMetrics:
+    mask = times >= 0.15
+    return StepMetrics(math.nan, None, math.nan, _fit_slope(times[mask], pot[mask]), True, 0.0)
+
+
+def _closed_loop_metrics(
+    times, pot, start_v: float, reference: float, volts: float, kb_v_per_deg: float,
+    final_window_s: float,
+) -> StepMetrics:  # fmt: skip
     sgn = 1.0 if volts > 0 else -1.0
-    kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
-    if open_loop:
-        mask = times >= 0.15
-        slope = _fit_slope(times[mask], pot[mask])
-        overshoot = math.nan
-        rise = None
-        ss_err = math.nan
-        settled, final_change = True, 0.0
-    else:
-        start_v = start_code / CODES_PER_VOLT
-        size = abs(reference - start_v)
-        rel = sgn * (pot - start_v)
-        peak = float(rel.max())
-        overshoot = (peak - size) / size * 100.0
-        reached = np.nonzero(rel >= size)[0]
-        rise = float(times[reached[0]]) if reached.size else None
-        tail = times >= times[-1] - final_window_s
-        ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
-        final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
-        settled = final_change <= SETTLED_CHANGE_PCT
-        window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
-        first = np.nonzero(window)[0]
-        if first.size:
-            # the first contiguous run through 20..60 % (the rising ramp)
-            stop_i = first[0]
-            while stop_i + 1 < window.size and window[stop_i + 1]:
-                stop_i += 1
-            sel = slice(first[0], stop_i + 1)
-            slope = _fit_slope(times[sel], pot[sel])
-        else:
-            slope = math.nan
-    q = armature_peak
-    return StepTestResult(
-        joint=joint,
-        volts=volts,
-        open_loop=open_loop,
-        fixture=fixture,
-        gain=ch.gain if not open_loop else ch.identification_gain,
-        lag_s=(ch.lag_zero_s, ch.lag_pole_s),
-        overshoot_pct=overshoot,
-        rise_time_s=rise,
-        steady_state_error_deg=ss_err,
-        ramp_slope_v_per_s=slope,
-        saturation_v=q,
-        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
-        sample_period_s=period_s,
-        times_s=times.tolist(),
-        pot_v=pot.tolist(),
-        reference_v=reference,
-        settled=settled,
-        final_change_pct=final_change,
-        step_time_s=float(t_step),
-    )
+    size = abs(reference - start_v)
+    rel = sgn * (pot - start_v)
+    peak = float(rel.max())
+    overshoot = (peak - size) / size * 100.0
+    reached = np.nonzero(rel >= size)[0]
+    rise = float(times[reached[0]]) if reached.size else None
+    tail = times >= times[-1] - final_window_s
+    ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
+    final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
+    settled = final_change <= SETTLED_CHANGE_PCT
+    slope = _rising_ramp_slope(times, pot, rel, size)
+    return StepMetrics(overshoot, rise, ss_err, slope, settled, final_change)
+
+
+def _rising_ramp_slope(times, pot, rel, size: float) -> float:
+    """Slope over the first contiguous run through 20..60 % of the step (the rising ramp,
+    Table 5.2-1's "linear portion")."""
+    window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
+    first = np.nonzero(window)[0]
+    if not first.size:
+        return math.nan
+    stop_i = first[0]
+    while stop_i + 1 < window.size and window[stop_i + 1]:
+        stop_i += 1
+    sel = slice(first[0], stop_i + 1)
+    return _fit_slope(times[sel], pot[sel])
+
+
+def log_step_test(rec, twin, result: StepTestResult) -> None:
+    """Log a step test run with a trace (``trace_rate_hz``) into a ``twin.viz.Recording``
+    or a live view: the 3D arm, the twin's trace, and the host's ADC samples of the pot on
+    the trace's time axis (the result's times count from the step)."""
+    from twin.trace import qpos_of
+
+    trace = twin.trace
+    rec.log_arm(twin.arm.model, trace.times, qpos_of(trace, twin.arm.nq))
+    rec.trace("twin", trace)
+    t_adc = [t + result.step_time_s for t in result.times_s]
+    rec.series(f"step/{result.joint}/pot_v", t_adc, result.pot_v, name="pot (ADC)")

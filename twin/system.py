@@ -46,36 +46,27 @@ the MJCF ranges, Table 7.2a-1 and §7.2a; the reference pose is pitch 100, roll 
 from __future__ import annotations
 
 import math
-import statistics
-import time as _time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from thesis import DC_JOINTS
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
-    DAC_VOLTS,
-    LATCH_BODY,
-    LATCH_ELBOW,
     LATCH_GRIPPER,
     LATCH_PITCH,
     LATCH_ROLL,
-    LATCH_SHOULDER,
     PPI_COMMAND,
     PPI_PORT_B,
     STPORT_MODE_WORD,
     InterfaceBoard,
 )
-from twin.labmaster import CODES_PER_VOLT, LabMaster
+from twin.labmaster import LabMaster
 from twin.teach_arm import TeachArm
 
 __all__ = [
     "ControllerUnit",
     "Twin",
-    "FullTwinBench",
-    "bench_full_twin",
     "DEFAULT_ANALOG_RATE_HZ",
 ]
 
@@ -83,7 +74,6 @@ __all__ = [
 DEFAULT_ANALOG_RATE_HZ = 500.0
 _NEVER = 1 << 62
 _INF = math.inf
-_DAC_VOLTS = DAC_VOLTS
 
 
 class ControllerUnit:
@@ -145,21 +135,12 @@ class Twin:
         self._n = 0  # physics steps since construction
         self._t = self._t0  # host time (s)
 
-        model = self.arm.model
-        import mujoco
-
-        def jrange(name: str) -> tuple[float, float]:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if jid < 0:
-                raise ValueError(f"the model has no joint named {name!r}")
-            lo, hi = model.jnt_range[jid]
-            return float(lo), float(hi)
-
+        jrange = self.arm.joint_range
         self.joint_ranges_rad = [jrange(n) for n in DC_JOINTS]
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
 
         self.unit = ControllerUnit(
-            InterfaceBoard(on_load=self._on_load),
+            InterfaceBoard(on_load=self._on_load, report_dac_loads=False),
             AnalogBoard(rate_hz=analog_rate_hz),
             DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
         )
@@ -185,12 +166,12 @@ class Twin:
             },
             port_a_pins=self._port_a_pins,
             on_ppi_output=self.unit.interface.apply_word,
+            on_timetable_change=self._lab_timetable_changed,
         )
-        self._refs = [0.0, 0.0, 0.0]  # the joint DACs' volts (the board writes them on a load)
-        self.unit.interface.dac_targets = self._refs
         analog = self.unit.analog
         # what a board event uses, fetched once (none of these objects is ever replaced)
-        self._board_wiring = (analog, *analog.channels, self._refs, self.labmaster.dac_volts,
+        self._board_wiring = (analog, *analog.channels, self.unit.interface.dac_volts,
+                              self.labmaster.dac_volts,
                               arm.dc_pot_voltages, arm.set_armature_voltages)  # fmt: skip
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
@@ -265,13 +246,9 @@ class Twin:
 
     # --- wiring callbacks ----------------------------------------------------------
     def _on_load(self, latch: int, code: int) -> None:
-        if latch == LATCH_BODY:
-            self._refs[0] = _DAC_VOLTS[code]
-        elif latch == LATCH_SHOULDER:
-            self._refs[1] = _DAC_VOLTS[code]
-        elif latch == LATCH_ELBOW:
-            self._refs[2] = _DAC_VOLTS[code]
-        elif latch == LATCH_PITCH:
+        # the joint DACs' loads do not call here: the analog board's references are the
+        # interface board's own ``dac_volts``
+        if latch == LATCH_PITCH:
             self.unit.digital.set_command(0, code, self._t)
             self._dig_t = self.unit.digital.next_event_time(self._t)
         elif latch == LATCH_ROLL:
@@ -286,8 +263,8 @@ class Twin:
     def _port_a_pins(self) -> int:
         return self.teach_arm.switch_bits() | (0x80 if self.unit.powered else 0)
 
-    def lab_changed(self) -> None:
-        """Recompute the Lab Master's next timer event (after a sweep or interrupt change)."""
+    def _lab_timetable_changed(self) -> None:
+        """The Lab Master's timetable moved (it says so itself): ask it for its next event."""
         self._lab_t = self.labmaster.next_event_time()
 
     # --- lab actions -----------------------------------------------------------------
@@ -304,7 +281,6 @@ class Twin:
         if aligned:
             unit.digital.set_align(True)
         unit.digital.power_on(self._t)
-        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._board_next = self._n + self.board_steps
         if aligned:
@@ -327,7 +303,6 @@ class Twin:
         unit.interface.power_off()
         unit.analog.power_off()
         unit.digital.power_off()
-        self._refs[:] = (0.0, 0.0, 0.0)
         self.arm.set_armature_voltages(0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
         self._dig_t = math.inf
@@ -370,9 +345,10 @@ class Twin:
         arm = self.arm
         row = [float(x) for x in arm.data.qpos]
         analog = self.unit.analog
+        refs = self.unit.interface.dac_volts
         for i in range(3):
-            row += [self._refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
-        row += [float(arm.data.ctrl[self._gripper_ctrl]), arm.gripper_pot_voltage()]
+            row += [refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
+        row += [arm.gripper_voltage, arm.gripper_pot_voltage()]
         row += [float(r) for r in self.unit.interface.registers]
         row += [float(c) for c in self.unit.digital.counters]
         row.append(float(arm.string_tension))
@@ -380,15 +356,11 @@ class Twin:
 
     def start_trace(self, rate_hz: float = 100.0, capacity: int = 4096):
         """Record a :class:`twin.trace.Trace` at ``rate_hz`` (rounded to whole steps)."""
-        import mujoco
 
         from twin.trace import Trace
 
         if not 0.0 < float(rate_hz) <= 1.0 / self.dt + 1e-9:
             raise ValueError(f"rate_hz must be in (0, {1.0 / self.dt:g}] Hz, got {rate_hz}")
-        model = self.arm.model
-        act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "gripper")
-        self._gripper_ctrl = int(model.actuator_ctrladr[act])
         self.trace = Trace(self.trace_names(), capacity)
         self._trace_every = max(1, round(1.0 / (float(rate_hz) * self.dt)))
         self._trace_next = self._n
@@ -510,102 +482,3 @@ class Twin:
             raise ValueError(f"t must be a finite time (s), got {t}")
         t_step = self._t0 + self._step_of(t) * self.dt
         self.advance(max(0.0, t_step - self._t) + 1e-12)
-
-
-@dataclass
-class FullTwinBench:
-    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
-
-    Attributes
-    ----------
-    sim_seconds
-        Simulated seconds per repeat.
-    analog_rate_hz
-        Analog board rate used.
-    bare_wall_s, full_twin_wall_s
-        Median wall time over the repeats (s).
-    full_twin_cost_ratio
-        Median of the back-to-back pairs' ratios (full twin / bare).
-    full_twin_realtime_factor
-        Simulated seconds per wall second of the full twin.
-    bare_realtime_factor
-        The same for bare MuJoCo.
-    wrist_steps
-        Wrist steps taken during one full-twin repeat (shows the digital board was busy).
-    """
-
-    sim_seconds: float
-    analog_rate_hz: float
-    bare_wall_s: float
-    full_twin_wall_s: float
-    full_twin_cost_ratio: float
-    full_twin_realtime_factor: float
-    bare_realtime_factor: float
-    wrist_steps: int
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-def bench_full_twin(
-    seconds: float = 5.0,
-    repeats: int = 3,
-    analog_rate_hz: float = 500.0,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict:
-    """Time the full twin against bare ``mj_step`` on the same model, in the same run.
-
-    The full twin runs a servo scenario through the host: +2 V reference steps on the
-    three DC joints and a 40-step pitch plus 40-step roll wrist move, then
-    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
-    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
-    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
-    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
-    is called after each repeat.
-    Returns :meth:`FullTwinBench.to_dict`.
-    """
-    import mujoco
-
-    seconds = float(seconds)
-    if not seconds > 0.0 or repeats < 1:
-        raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
-    bare_times: list[float] = []
-    twin_times: list[float] = []
-    steps_taken = 0
-    for i in range(repeats):
-        twin = Twin(analog_rate_hz=analog_rate_hz)
-        host = twin.host
-        host.stport()
-        model = twin.arm.model
-        data = mujoco.MjData(model)
-        mujoco.mj_copyData(data, model, twin.arm.data)
-        nsteps = max(1, round(seconds / twin.dt))
-        t0 = _time.perf_counter()
-        mujoco.mj_step(model, data, nstep=nsteps)
-        bare_times.append(_time.perf_counter() - t0)
-
-        code = round(2.0 * CODES_PER_VOLT)
-        p, r = twin.unit.digital.counters
-        t0 = _time.perf_counter()
-        host.positn([code, code, code])
-        host.wrist([p + 40, r + 40])
-        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - twin._t0)))
-        twin_times.append(_time.perf_counter() - t0)
-        steps_taken = twin.unit.digital.steps_taken
-        if progress is not None:
-            progress(i + 1, repeats)
-    median_bare = statistics.median(bare_times)
-    median_twin = statistics.median(twin_times)
-    bench = FullTwinBench(
-        sim_seconds=seconds,
-        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
-        bare_wall_s=median_bare,
-        full_twin_wall_s=median_twin,
-        full_twin_cost_ratio=statistics.median(
-            t / b for t, b in zip(twin_times, bare_times, strict=True)
-        ),
-        full_twin_realtime_factor=seconds / median_twin,
-        bare_realtime_factor=seconds / median_bare,
-        wrist_steps=steps_taken,
-    )
-    return bench.to_dict()

@@ -308,14 +308,16 @@ class ReplayResult:
                 points=True,
             )
         ev = self.log.gripper
-        rec.events("gripper/events", [e[0] for e in ev], [f"{e[1]} ({e[2]})" for e in ev])
+        rec.events(
+            "gripper/events", [e.t_s for e in ev], [f"{e.action} ({e.pot_code})" for e in ev]
+        )
         self._log_paths_3d(rec, model)
 
     def _cycle_starts(self) -> list[float]:
         """When each cycle's first segment began (s), in cycle order."""
         starts: dict[int, float] = {}
-        for cyc, _k, _s, t0, _dur in self.log.segments:
-            starts[cyc] = min(t0, starts.get(cyc, np.inf))
+        for seg in self.log.segments:
+            starts[seg.cycle] = min(seg.t_start_s, starts.get(seg.cycle, np.inf))
         return [starts[c] for c in sorted(starts)]
 
     def _log_paths_3d(self, rec, model) -> None:
@@ -339,7 +341,7 @@ class ReplayResult:
             offset,
             cycle_starts_s=self._cycle_starts(),
             goals=goals,
-            gripper_events=[(e[0], e[1]) for e in self.log.gripper],
+            gripper_events=[(e.t_s, e.action) for e in self.log.gripper],
         )
 
 
@@ -352,8 +354,9 @@ def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray,
     planned = np.full((times.size, 3), np.nan)
     moving = np.zeros(times.size, dtype=bool)
     hold_from, hold = 0, None
-    for _cyc, k, s, t0, dur in sorted(log.segments, key=lambda r: r[3]):
-        coef = job.sections[k].coef[s]
+    for seg in sorted(log.segments, key=lambda r: r.t_start_s):
+        coef = job.sections[seg.section].coef[seg.segment]
+        t0, dur = seg.t_start_s, seg.duration_s
         a = int(np.searchsorted(times, t0, side="left"))
         b = int(np.searchsorted(times, t0 + dur, side="right"))
         if hold is not None:
@@ -484,8 +487,9 @@ def _goal_rows(job: Job, log: GoLog, times, executed, counters, k):
     rows = []
     goal_err = np.zeros(3)
     wrist_err = np.zeros(2, dtype=int)
-    for cyc, sec, t_arr, t_leave in log.goals:
-        js = job.sections[sec]
+    for visit in log.goals:
+        js = job.sections[visit.section]
+        t_leave = visit.t_leave_s
         taught_deg = js.goal_points()[1] / CODES_PER_VOLT * k
         i = int(np.clip(np.searchsorted(times, t_leave, side="right") - 1, 0, times.size - 1))
         goal_err = np.maximum(goal_err, np.abs(executed[i] - taught_deg))
@@ -493,9 +497,9 @@ def _goal_rows(job: Job, log: GoLog, times, executed, counters, k):
         wrist_err = np.maximum(wrist_err, np.abs(counters[i] - wrist_taught).astype(int))
         rows.append(
             {
-                "cycle": cyc,
-                "section": sec,
-                "t_arrive_s": t_arr,
+                "cycle": visit.cycle,
+                "section": visit.section,
+                "t_arrive_s": visit.t_arrive_s,
                 "t_leave_s": t_leave,
                 "taught_deg": taught_deg.tolist(),
                 "executed_deg": executed[i].tolist(),
@@ -511,9 +515,9 @@ def _repeatability(log: GoLog, times, executed, n_cycles: int):
     of cycles 2.. about their mean, and the first cycle's RMS distance from it."""
     frac = (np.arange(50) + 0.5) / 50.0
     by_cycle: dict[int, list[np.ndarray]] = {}
-    for cyc, _sec, _s, t0, dur in sorted(log.segments, key=lambda r: r[3]):
-        ts = t0 + frac * dur
-        by_cycle.setdefault(cyc, []).append(
+    for seg in sorted(log.segments, key=lambda r: r.t_start_s):
+        ts = seg.t_start_s + frac * seg.duration_s
+        by_cycle.setdefault(seg.cycle, []).append(
             np.column_stack([np.interp(ts, times, executed[:, j]) for j in range(3)])
         )
     full = [np.vstack(v) for c, v in sorted(by_cycle.items()) if c < n_cycles]
@@ -534,9 +538,10 @@ def _check_gripper(
     """Gripper actions at the right goal points, in order, and the jaws as taught."""
     n_sec = len(job.sections)
     expected: list[tuple[int, int, str]] = []
-    for cyc, k, _ta, _tl in log.goals:
+    for visit in log.goals:
+        cyc, k = visit.cycle, visit.section
         now = job.sections[k].gripper
-        last = cyc == log.goals[-1][0] and k == log.goals[-1][1]
+        last = (cyc, k) == (log.goals[-1].cycle, log.goals[-1].section)
         nxt = 0 if last else job.sections[(k + 1) % n_sec].gripper
         if now != nxt:
             if now != 0:
@@ -546,24 +551,26 @@ def _check_gripper(
     actual = []
     labels = []
     goals = log.goals
-    for t, what, pot in log.gripper:
+    for ev in log.gripper:
         owner = None
-        for cyc, k, ta, tl in goals:
-            if ta - 1e-9 <= t <= tl + 1e-9:
-                owner = (cyc, k)
+        for visit in goals:
+            if visit.t_arrive_s - 1e-9 <= ev.t_s <= visit.t_leave_s + 1e-9:
+                owner = visit
                 break
-        actual.append((owner[0], owner[1], what) if owner else (-1, -1, what))
-        where = f"goal {owner[1] + 1} of cycle {owner[0] + 1}" if owner else "outside a goal"
-        labels.append(f"{what} ({pot}) at {where}")
+        actual.append((owner.cycle, owner.section, ev.action) if owner else (-1, -1, ev.action))
+        where = (
+            f"goal {owner.section + 1} of cycle {owner.cycle + 1}" if owner else "outside a goal"
+        )
+        labels.append(f"{ev.action} ({ev.pot_code}) at {where}")
     ok = actual == expected
     # the jaws during the segments: open sections at/above the taught opening, closed
     # sections start closed
-    for _cyc, k, s, t0, _dur in log.segments:
-        g = job.sections[k].gripper
-        i = int(np.clip(np.searchsorted(times, t0), 0, times.size - 1))
+    for seg in log.segments:
+        g = job.sections[seg.section].gripper
+        i = int(np.clip(np.searchsorted(times, seg.t_start_s), 0, times.size - 1))
         code = gpot_v[i] * CODES_PER_VOLT
         # pot volts in codes; GCLOSE stops at ADC code <= 0 (< 0.5), GOPEN at >= g (> g - 0.5)
-        if g == 0 and s == 0 and code >= 1.0:
+        if g == 0 and seg.segment == 0 and code >= 1.0:
             ok = False
         if g > 0 and code < g - 1.0:
             ok = False

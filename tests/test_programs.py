@@ -273,7 +273,10 @@ def test_go_emergency_stop_and_gripper_closed_at_end() -> None:
     assert result.status == "emergency_stop" and result.cycles == 0
     t_esc = handle.operator.t0 + 1.0
     assert t_esc <= result.log.stopped_s <= t_esc + 0.06  # within one 50 ms ESC poll
-    assert result.log.stopped_s < result.log.segments[0][3] + job.sections[0].times_ms.sum() / 1e3
+    assert (
+        result.log.stopped_s
+        < result.log.segments[0].t_start_s + job.sections[0].times_ms.sum() / 1e3
+    )
     assert twin.host.adin(5) <= 0
 
 

@@ -61,9 +61,9 @@ def test_gripper_and_damage(run) -> None:
 def test_every_closed_move_starts_closed(run) -> None:
     """SELFADJ, the closed sections and GO's end: the gripper pot reads 0 at their start."""
     result = run[4]
-    for _cyc, k, _s, t0, _d in result.log.segments:
-        if result.job.sections[k].gripper == 0:
-            i = np.searchsorted(result.times, t0)
+    for seg in result.log.segments:
+        if result.job.sections[seg.section].gripper == 0:
+            i = np.searchsorted(result.times, seg.t_start_s)
             assert result.gripper_pot_v[i] * 204.8 < 1.0
     assert result.gripper_pot_v[-1] * 204.8 < 1.0
 

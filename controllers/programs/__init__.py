@@ -93,7 +93,17 @@ from controllers.programs.common import (
     wrist_codes,
 )
 from controllers.programs.console import Console
-from controllers.programs.go_program import GoLog, GoResult, go, prepare_segments, stream_segment
+from controllers.programs.go_program import (
+    GoalVisit,
+    GoLog,
+    GoResult,
+    GoSegment,
+    GripperEvent,
+    WristCommand,
+    go,
+    prepare_segments,
+    stream_segment,
+)
 from controllers.programs.learn_program import LearnResult, apply_end_point, learn
 from controllers.programs.opfile_program import opfile
 from controllers.programs.selfadj_program import SelfAdjResult, selfadj
@@ -114,6 +124,10 @@ __all__ = [
     "apply_end_point",
     "GoResult",
     "GoLog",
+    "GoSegment",
+    "GoalVisit",
+    "GripperEvent",
+    "WristCommand",
     "go",
     "prepare_segments",
     "stream_segment",

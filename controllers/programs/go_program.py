@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,26 +20,73 @@ from controllers.programs.selfadj_program import SelfAdjResult, selfadj
 from controllers.trajectory import SMOOTH_LIMITS, Limits
 from twin.code_ranges import model_codes
 
-__all__ = ["GoLog", "GoResult", "go", "prepare_segments", "stream_segment"]
+__all__ = [
+    "GoLog",
+    "GoResult",
+    "GoSegment",
+    "GoalVisit",
+    "GripperEvent",
+    "WristCommand",
+    "go",
+    "prepare_segments",
+    "stream_segment",
+]
 
 _ESC_EVERY_MS = 50.0
+
+
+class GoSegment(NamedTuple):
+    """One streamed segment: its job position and when it ran (simulated s).
+
+    The segment's coefficients are those of the job (``job.sections[section].coef[segment]``).
+    """
+
+    cycle: int
+    section: int
+    segment: int
+    t_start_s: float
+    duration_s: float
+
+
+class GoalVisit(NamedTuple):
+    """A section end: when GO arrived at its goal point and when it left (simulated s)."""
+
+    cycle: int
+    section: int
+    t_arrive_s: float
+    t_leave_s: float
+
+
+class GripperEvent(NamedTuple):
+    """A gripper command: when (simulated s), ``"open"``/``"close"``, the pot code reached."""
+
+    t_s: float
+    action: str
+    pot_code: int
+
+
+class WristCommand(NamedTuple):
+    """A WRIST command: when (simulated s) and the pitch and roll register values."""
+
+    t_s: float
+    pitch: int
+    roll: int
 
 
 @dataclass
 class GoLog:
     """What GO sent, for comparing planned with executed motion (times are simulated s).
 
-    ``segments`` rows: ``(cycle, section, segment, t_start_s, duration_s)``; the segment's
-    coefficients are those of the job. ``goals``: ``(cycle, section, t_arrive_s,
-    t_leave_s)`` at every section end. ``gripper``: ``(t_s, "open"/"close", pot_code)``.
-    ``wrist``: ``(t_s, pitch, roll)`` for every WRIST command. ``stopped_s``: when ESC
-    stopped the job (None if it ran to the end).
+    ``segments``: every streamed :class:`GoSegment`. ``goals``: a :class:`GoalVisit` at
+    every section end. ``gripper``: every :class:`GripperEvent`. ``wrist``: every
+    :class:`WristCommand`. ``stopped_s``: when ESC stopped the job (None if it ran to the
+    end).
     """
 
-    segments: list[tuple[int, int, int, float, float]] = field(default_factory=list)
-    goals: list[tuple[int, int, float, float]] = field(default_factory=list)
-    gripper: list[tuple[float, str, int]] = field(default_factory=list)
-    wrist: list[tuple[float, int, int]] = field(default_factory=list)
+    segments: list[GoSegment] = field(default_factory=list)
+    goals: list[GoalVisit] = field(default_factory=list)
+    gripper: list[GripperEvent] = field(default_factory=list)
+    wrist: list[WristCommand] = field(default_factory=list)
     cycle_starts: list[float] = field(default_factory=list)
     stopped_s: float | None = None
 
@@ -71,10 +119,10 @@ def _set_gripper(host, current: int, wanted: int, log: GoLog) -> int:
         return current
     if current != 0:
         gripper_close(host)
-        log.gripper.append((host.now, "close", 0))
+        log.gripper.append(GripperEvent(host.now, "close", 0))
     if wanted != 0:
         _, reached = gripper_open_to(host, wanted)
-        log.gripper.append((host.now, "open", int(reached)))
+        log.gripper.append(GripperEvent(host.now, "open", int(reached)))
     return wanted
 
 
@@ -223,17 +271,17 @@ def _run_cycle(run: _Run, cycle: int) -> bool:
             if not run.job.fast or s == 0:
                 w = [int(v) for v in sec.wrist[s]]
                 host.wrist(w)
-                log.wrist.append((host.now, *w))
+                log.wrist.append(WristCommand(host.now, *w))
             host.timst(0)
             t_seg0 = host.now
             sent, stop = stream_segment(host, polys, tout)
             run.n_cmd += sent
-            log.segments.append((cycle, k, s, t_seg0, tout / 1000.0))
+            log.segments.append(GoSegment(cycle, k, s, t_seg0, tout / 1000.0))
             if stop:
                 return True
         t_arrive = host.now
         run.wait_at_goal(sec)
-        log.goals.append((cycle, k, t_arrive, t_arrive))
+        log.goals.append(GoalVisit(cycle, k, t_arrive, t_arrive))
     return False
 
 
@@ -242,13 +290,13 @@ def _goals_left(run: _Run) -> None:
     gripper action); the gripper closed at the end, which is when the last one is left."""
     host, log = run.host, run.log
     goals = log.goals
-    seg_starts = {(c, k): t for c, k, s, t, _ in log.segments if s == 0}
-    for i, (c, k, ta, _) in enumerate(goals):
+    seg_starts = {(g.cycle, g.section): g.t_start_s for g in log.segments if g.segment == 0}
+    for i, visit in enumerate(goals):
+        c, k = visit.cycle, visit.section
         nxt = (c, k + 1) if k + 1 < len(run.job.sections) else (c + 1, 0)
-        goals[i] = (c, k, ta, seg_starts.get(nxt, ta))
+        goals[i] = visit._replace(t_leave_s=seg_starts.get(nxt, visit.t_arrive_s))
     if host.adin(5) > 0:
         gripper_close(host)
-        log.gripper.append((host.now, "close", 0))
-    if goals and goals[-1][3] == goals[-1][2]:
-        c, k, ta, _ = goals[-1]
-        goals[-1] = (c, k, ta, host.now)
+        log.gripper.append(GripperEvent(host.now, "close", 0))
+    if goals and goals[-1].t_leave_s == goals[-1].t_arrive_s:
+        goals[-1] = goals[-1]._replace(t_leave_s=host.now)

@@ -69,6 +69,7 @@ from controllers.programs import Console, GoLog, LearnResult, align, go, learn, 
 from thesis import DC_JOINTS
 from twin.files import FileRefusedError, claim
 from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
 
 __all__ = [
     "EXAMPLE_SESSION",
@@ -214,7 +215,7 @@ def _same_path(a: Path, b: Path) -> bool:
 
 
 @dataclass
-class ReplaySummary:
+class ReplaySummary(Record):
     """The numbers a replay shows (see the module docstring)."""
 
     cycles: int
@@ -236,17 +237,8 @@ class ReplaySummary:
     realtime_factor: float
     hazards: list[str] = field(default_factory=list)
 
-    def to_dict(self) -> dict:
-        """JSON-ready form (NaN, e.g. the repeatability of a single cycle, becomes None)."""
-
-        def clean(v):
-            if isinstance(v, float) and not np.isfinite(v):
-                return None
-            if isinstance(v, list):
-                return [clean(x) for x in v]
-            return v
-
-        return {k: clean(v) for k, v in self.__dict__.items()}
+    #: NaN (e.g. the repeatability of a single cycle) is None.
+    json_none_for_nan = True
 
 
 @dataclass

@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import thesis
+from twin.records import Record
 
 __all__ = [
     "Limits",
@@ -70,7 +71,7 @@ WRIST_MODES = ("K", "A")
 
 
 @dataclass(frozen=True)
-class Limits:
+class Limits(Record):
     """Asymmetric joint limits (6.3): velocity max/min and acceleration max/min.
 
     Arrays have one entry per planned joint; ``*_max > 0`` and ``*_min < 0``, in the
@@ -100,15 +101,7 @@ class Limits:
         """Number of planned joints."""
         return len(self.v_max)
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return {
-            "v_max": list(self.v_max),
-            "v_min": list(self.v_min),
-            "a_max": list(self.a_max),
-            "a_min": list(self.a_min),
-            "wrist_steps_per_s": self.wrist_steps_per_s,
-        }
+    json_lists = ("v_max", "v_min", "a_max", "a_min")
 
 
 #: The limits set in SMOOTH and SELFADJ (App. B), body/shoulder/elbow, in joint codes/s

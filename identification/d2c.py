@@ -37,6 +37,8 @@ import control
 import numpy as np
 import scipy.linalg
 
+from twin.records import Record
+
 __all__ = [
     "ThesisForm",
     "d2c",
@@ -54,7 +56,7 @@ _REAL_TOL = 1e-9  # imaginary part below which a pole counts as real (relative t
 
 
 @dataclass(frozen=True)
-class ThesisForm:
+class ThesisForm(Record):
     """Eq. 5.1-1: ``k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))``.
 
     With a complex pole pair, ``T3``/``T4`` are ``None`` and the denominator is
@@ -68,17 +70,6 @@ class ThesisForm:
     T4: float | None
     wn: float | None = None
     zeta: float | None = None
-
-    def to_dict(self) -> dict:
-        return {
-            "k": self.k,
-            "b2": self.b2,
-            "b1": self.b1,
-            "T3": self.T3,
-            "T4": self.T4,
-            "wn": self.wn,
-            "zeta": self.zeta,
-        }
 
     def __str__(self) -> str:
         num = f"{self.k:.5g}*({self.b2:.4g} s^2 {self.b1:+.4g} s + 1)"

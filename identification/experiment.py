@@ -59,6 +59,7 @@ import thesis
 from thesis import DC_JOINTS
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import ARM_POT_CHANNELS
+from twin.records import Record
 
 from .prbs import PERIOD, prbs_codes
 from .record import ExperimentRecord
@@ -108,7 +109,7 @@ def clock_timing(clock_s: float) -> tuple[int, int]:
 
 
 @dataclass(frozen=True)
-class ExperimentSettings:
+class ExperimentSettings(Record):
     """What the experimenter chooses for one run (SYSID1/SYSID2's questions).
 
     Attributes
@@ -181,20 +182,6 @@ class ExperimentSettings:
     def simulated_s(self) -> float:
         """Simulated duration of the excitation (s)."""
         return self.samples * self.clock_s
-
-    def to_dict(self) -> dict:
-        return {
-            "joint": self.joint,
-            "level_v": self.level_v,
-            "clock_s": self.clock_s,
-            "samples": self.samples,
-            "rotation": self.rotation,
-            "output_limit_code": self.output_limit_code,
-            "dac_channel": self.dac_channel,
-            "identification_gain": self.identification_gain,
-            "settle_s": self.settle_s,
-            "analog_rate_hz": self.analog_rate_hz,
-        }
 
 
 def thesis_settings(joint: str, **overrides) -> ExperimentSettings:

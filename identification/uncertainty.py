@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
+from twin.records import Record
+
 __all__ = [
     "Interval",
     "ModelUncertainty",
@@ -60,7 +62,7 @@ CORRELATION_LIMIT = 0.98
 
 
 @dataclass(frozen=True)
-class Interval:
+class Interval(Record):
     """A value, its standard deviation and its 95 % interval."""
 
     value: float
@@ -70,8 +72,7 @@ class Interval:
     def contains(self, x: float) -> bool:
         return self.ci95[0] <= x <= self.ci95[1]
 
-    def to_dict(self) -> dict:
-        return {"value": self.value, "std": self.std, "ci95": list(self.ci95)}
+    json_lists = ("ci95",)
 
 
 def jacobian_fd(

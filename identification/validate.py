@@ -58,6 +58,8 @@ import numpy as np
 import scipy.optimize
 import scipy.signal
 
+from twin.records import Record
+
 from .arx import ArxModel, regressors
 
 __all__ = [
@@ -143,7 +145,7 @@ def fit_percent(y: np.ndarray, y_model: np.ndarray) -> float:
 
 
 @dataclass
-class Validation:
+class Validation(Record):
     """Simulated output, both errors and the fit of one model on one record."""
 
     simulated: np.ndarray
@@ -154,13 +156,7 @@ class Validation:
     equation_error_rms: float
     output_error_rms: float
 
-    def to_dict(self) -> dict:
-        return {
-            "fit_percent": self.fit_percent,
-            "equation_error_mean": self.equation_error_mean,
-            "equation_error_rms": self.equation_error_rms,
-            "output_error_rms": self.output_error_rms,
-        }
+    json_omit = ("simulated", "output_error", "equation_error")
 
 
 def validate(

@@ -19,12 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from sweep.runs import ResultRow
+from twin.records import Record
 
 __all__ = ["SummaryRow", "summarise", "plot"]
 
 
 @dataclass(frozen=True)
-class SummaryRow:
+class SummaryRow(Record):
     """One figure's statistics over the runs at one value of one axis."""
 
     figure: str
@@ -35,9 +36,6 @@ class SummaryRow:
     std: float
     min: float
     max: float
-
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
 
 
 def _stats(values: list[float]) -> tuple[int, float, float, float, float]:

@@ -70,3 +70,32 @@ def test_the_project_records_keep_their_keys() -> None:
     assert m.to_dict()["stable"] is True and list(m.to_dict())[-1] == "stable"
     j = thesis_joint("elbow")
     assert j.to_dict()["kb_v_per_deg"] == j.kb_v_per_deg
+
+
+@dataclass
+class _Declared(Record):
+    t1_s: float
+    codes: tuple[int, int]
+    series: np.ndarray
+    errors: list
+    log: list = field(default_factory=list)
+
+    json_omit = ("log",)
+    json_rename = {"t1_s": "T1"}
+    json_lists = ("codes", "series")
+    json_none_for_nan = ("errors",)
+
+
+def test_a_record_declares_its_json_differences() -> None:
+    """Omitted fields, renamed keys, plain lists and NaN as None, declared on the class."""
+    rec = _Declared(0.5, (1, 2), np.array([1.0, 2.0]), [math.nan, 3.0], [("x", 1)])
+    d = rec.to_dict()
+    assert list(d) == ["T1", "codes", "series", "errors"]
+    assert d["codes"] == [1, 2] and d["series"] == [1.0, 2.0]
+    assert type(d["series"]) is list
+    assert d["errors"] == [None, 3.0]
+
+
+def test_every_non_finite_float_as_none_when_declared_for_all() -> None:
+    d = record_dict(_Pair(math.nan, (1.0, 2.0)), none_for_nan=True)
+    assert d == {"x": None, "y": (1.0, 2.0)}

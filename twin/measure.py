@@ -39,13 +39,14 @@ Decisions (thesis ambiguous):
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
 import thesis
 from twin.arm import DC_JOINTS, Arm
+from twin.records import Record
 
 __all__ = [
     "JointMeasurement",
@@ -280,7 +281,7 @@ def gravity_voltage(arm: Arm, joint: str) -> float:
 
 
 @dataclass
-class JointMeasurement:
+class JointMeasurement(Record):
     """A DC joint measured the thesis's way."""
 
     joint: str
@@ -302,13 +303,9 @@ class JointMeasurement:
         """Feedback constant, V/° (as Table 5.4-1 states it)."""
         return self.pot_v_per_rad * np.pi / 180
 
-    def to_dict(self) -> dict:
-        """Plain JSON-ready dict (NaN breakaways become None)."""
-        d = asdict(self)
-        for key in ("breakaway_positive_v", "breakaway_negative_v"):
-            d[key] = [None if np.isnan(v) else v for v in d[key]]
-        d["pot_v_per_deg"] = self.pot_v_per_deg
-        return d
+    derived = ("pot_v_per_deg",)
+    #: NaN: no breakaway found at that position.
+    json_none_for_nan = ("breakaway_positive_v", "breakaway_negative_v")
 
 
 def measure_joint(

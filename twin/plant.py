@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import tempfile
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
@@ -42,6 +42,7 @@ import numpy as np
 import scipy.linalg
 
 from twin.paths import scene_path
+from twin.records import Record
 
 __all__ = [
     "DC_JOINTS",
@@ -67,7 +68,7 @@ DRIVE_DELAY_STEPS = 1
 
 
 @dataclass(frozen=True)
-class JointParameters:
+class JointParameters(Record):
     """The joint's physical parameters at the experiment's pose (SI, joint side).
 
     ``inertia_kg_m2`` is the total inertia about the joint (link at the pose plus the rotor
@@ -98,11 +99,7 @@ class JointParameters:
     stribeck: float = 0.0
     model_path: str | None = None
 
-    def to_dict(self) -> dict:
-        out = asdict(self)
-        out["saturation_v"] = list(self.saturation_v)
-        out["joint_angles_rad"] = list(self.joint_angles_rad)
-        return out
+    json_lists = ("saturation_v", "joint_angles_rad")
 
     @classmethod
     def from_dict(cls, d: dict) -> JointParameters:

@@ -7,25 +7,20 @@ from dataclasses import dataclass
 from controllers.programs.console import Console
 from twin.code_ranges import model_codes
 from twin.interface_board import LATCH_PITCH, LATCH_ROLL
+from twin.records import Record
 
 __all__ = ["AlignResult", "align"]
 
 
 @dataclass
-class AlignResult:
+class AlignResult(Record):
     """What ALIGN did."""
 
     waited_for_power: bool
     codes: tuple[int, int]
     time_s: float
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return {
-            "waited_for_power": self.waited_for_power,
-            "codes": list(self.codes),
-            "time_s": self.time_s,
-        }
+    json_lists = ("codes",)
 
 
 def align(host, console: Console, *, timeout_s: float = 600.0, poll_s: float = 0.01) -> AlignResult:

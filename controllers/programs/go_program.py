@@ -19,6 +19,7 @@ from controllers.programs.console import Console
 from controllers.programs.selfadj_program import SelfAdjResult, selfadj
 from controllers.trajectory import SMOOTH_LIMITS, Limits
 from twin.code_ranges import model_codes
+from twin.records import Record
 
 __all__ = [
     "GoLog",
@@ -92,7 +93,7 @@ class GoLog:
 
 
 @dataclass
-class GoResult:
+class GoResult(Record):
     """What GO did."""
 
     status: str  # "done" or "emergency_stop"
@@ -103,15 +104,7 @@ class GoResult:
     log: GoLog
     selfadj: SelfAdjResult | None = None
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary (without the log)."""
-        return {
-            "status": self.status,
-            "cycles": self.cycles,
-            "n_commands": self.n_commands,
-            "wall_s": self.wall_s,
-            "sim_s": self.sim_s,
-        }
+    json_omit = ("log", "selfadj")  # a summary, without the log
 
 
 def _set_gripper(host, current: int, wanted: int, log: GoLog) -> int:

@@ -26,6 +26,7 @@ from controllers.programs.selfadj_program import selfadj
 from controllers.trajectory import SMOOTH_LIMITS, Limits
 from twin.files import claim
 from twin.interface_board import LATCH_GRIPPER
+from twin.records import Record
 
 __all__ = ["LearnResult", "apply_end_point", "learn"]
 
@@ -61,7 +62,7 @@ def apply_end_point(sets: np.ndarray, option: str) -> np.ndarray:
 
 
 @dataclass
-class LearnResult:
+class LearnResult(Record):
     """What LEARN recorded."""
 
     path: str
@@ -74,11 +75,7 @@ class LearnResult:
     loop_iterations: int = 0
     duration_s: float = 0.0
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        d = dict(self.__dict__)
-        d["sets"] = self.sets.tolist()
-        return d
+    json_lists = ("sets",)
 
 
 def learn(

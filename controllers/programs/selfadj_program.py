@@ -9,12 +9,13 @@ import numpy as np
 
 from controllers.programs.common import _nint, _sample, gripper_close, wrist_codes
 from controllers.trajectory import SMOOTH_LIMITS, Limits, plan_section
+from twin.records import Record
 
 __all__ = ["SelfAdjResult", "selfadj"]
 
 
 @dataclass
-class SelfAdjResult:
+class SelfAdjResult(Record):
     """What SELFADJ did."""
 
     start: list[int]
@@ -23,10 +24,6 @@ class SelfAdjResult:
     moved: bool
     duration_s: float
     n_commands: int
-
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return dict(self.__dict__)
 
 
 def selfadj(

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from types import MappingProxyType
 
 import numpy as np
 from scipy.optimize import brentq
@@ -33,12 +33,13 @@ from scipy.optimize import brentq
 from controllers.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
 from controllers.loop_sim import THESIS_SIM, LoopOptions, StepCharacteristics, simulate_step
 from controllers.plants import JointData
+from twin.records import Record
 
 __all__ = ["LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
 
 
 @dataclass(frozen=True)
-class LagDesign:
+class LagDesign(Record):
     """A designed lag network and the margins it gives."""
 
     t1_s: float
@@ -48,19 +49,11 @@ class LagDesign:
     crossover_rad_s: float
     margins: Margins
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "T1": self.t1_s,
-            "T2": self.t2_s,
-            "gain": self.gain,
-            "target_pm_deg": self.target_pm_deg,
-            "crossover_rad_s": self.crossover_rad_s,
-            "margins": self.margins.to_dict(),
-        }
+    json_rename = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})  # the thesis' names
 
 
 @dataclass(frozen=True)
-class LagEvaluation:
+class LagEvaluation(Record):
     """Margins (exact and the thesis's asymptotic reading) and the non-linear step."""
 
     t1_s: float
@@ -70,15 +63,7 @@ class LagEvaluation:
     asymptotic: Margins
     step: StepCharacteristics
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "T1": self.t1_s,
-            "T2": self.t2_s,
-            "gain": self.gain,
-            "exact": self.exact.to_dict(),
-            "asymptotic": self.asymptotic.to_dict(),
-            "step": self.step.to_dict(),
-        }
+    json_rename = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})
 
 
 def _plant_response(joint: JointData, gain: float, w: float) -> complex:

@@ -65,12 +65,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
 
 from controllers.plants import JointData
+from twin.records import Record
 
 __all__ = [
     "LoopOptions",
@@ -124,7 +125,7 @@ class StepCharacteristics:
 
 
 @dataclass
-class StepResponse:
+class StepResponse(Record):
     """Time histories of one simulated step (volts; velocity/acceleration in V/s, V/s²)."""
 
     t: np.ndarray
@@ -137,13 +138,8 @@ class StepResponse:
     m: np.ndarray
     characteristics: StepCharacteristics = field(init=False)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "t": self.t.tolist(),
-            "c": self.c.tolist(),
-            "u": self.u.tolist(),
-            "characteristics": self.characteristics.to_dict(),
-        }
+    json_omit = ("r", "velocity", "acceleration", "s", "m")
+    json_lists = ("t", "c", "u")
 
 
 def _zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -39,6 +39,7 @@ from controllers.inertia import InertiaComparison
 from controllers.loop_sim import StepCharacteristics, characterise
 from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
 from twin.steptest import run_step_test
 
 __all__ = [
@@ -53,7 +54,7 @@ __all__ = [
 
 
 @dataclass
-class TwinStep:
+class TwinStep(Record):
     """One step measured on the twin (pot volts against time from the step)."""
 
     joint: str
@@ -66,12 +67,7 @@ class TwinStep:
     qpos: np.ndarray | None = None
     step_time_s: float = float("nan")  # twin time of the step (from the trace), s
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "joint": self.joint,
-            "characteristics": self.characteristics.to_dict(),
-            "steptest": self.steptest,
-        }
+    json_omit = ("t", "c", "r", "qpos_times", "qpos", "step_time_s")
 
 
 def _make_twin(twin: Any) -> Any:

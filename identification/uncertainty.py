@@ -111,7 +111,7 @@ def covariance(jac: np.ndarray, resid: np.ndarray, *, lags: int | None = None) -
 
 
 @dataclass(frozen=True)
-class ModelUncertainty:
+class ModelUncertainty(Record):
     """Intervals of ``k/(s(T3 s+1)(T4 s+1))`` and the correlation of ln T3, ln T4."""
 
     k: Interval
@@ -122,14 +122,7 @@ class ModelUncertainty:
     log_t_correlation: float
     dof: int
 
-    def to_dict(self) -> dict:
-        return {
-            "k": self.k.to_dict(),
-            "T3": self.T3.to_dict(),
-            "T4": self.T4.to_dict(),
-            "T3_plus_T4": self.T3_plus_T4.to_dict(),
-            "T3_times_T4": self.T3_times_T4.to_dict(),
-        }
+    json_omit = ("log_t_correlation", "dof")
 
 
 def _interval(value: float, grad: np.ndarray, cov: np.ndarray, t: float) -> Interval:

@@ -36,6 +36,7 @@ from urllib.parse import urlparse
 
 import rerun as rr
 
+from twin.records import record_dict
 from twin.trace import qpos_of
 from twin.viz import Recording
 
@@ -82,13 +83,7 @@ class PaceReport(NamedTuple):
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
-        return {
-            "factor": self.factor,
-            "sim_s": self.sim_s,
-            "wall_s": self.wall_s,
-            "ratio": self.ratio,
-            "error_pct": self.error_pct,
-        }
+        return record_dict(self, ("ratio", "error_pct"))
 
 
 class Pacer:

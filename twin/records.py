@@ -1,6 +1,7 @@
 """Result records: one ``to_dict`` for every dataclass or NamedTuple that crosses a module.
 
-A record's JSON form is its fields by name (nested records and containers copied as
+A record's JSON form is its fields by name (a field holding a record by that record's
+own ``to_dict``, other nested dataclasses and containers copied as
 :func:`dataclasses.asdict` copies them) plus the derived values it names in
 ``derived`` (properties such as a margin's ``stable``). ``tasrobot.output.json_ready``
 then makes the one strict JSON document every ``--json`` prints (non-finite floats as
@@ -64,6 +65,9 @@ def record_dict(
     for name, value in fields.items():
         if name in omit:
             continue
+        own = getattr(record, name)
+        if hasattr(own, "to_dict") and not isinstance(own, type):
+            value = own.to_dict()
         if name in lists:
             value = _as_list(value)
         if none_for_nan is True or (none_for_nan and name in none_for_nan):

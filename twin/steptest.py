@@ -37,13 +37,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
+from twin.records import record_dict
 
 __all__ = ["StepMetrics", "StepTestResult", "log_step_test", "run_step_test"]
 
@@ -83,12 +84,8 @@ class StepTestResult:
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
-        d = asdict(self)
-        d["lag_s"] = list(self.lag_s)
-        if not series:
-            d.pop("times_s")
-            d.pop("pot_v")
-        return d
+        omit = () if series else ("times_s", "pot_v")
+        return record_dict(self, omit=omit, lists=("lag_s",))
 
 
 def _fit_slope(t: np.ndarray, y: np.ndarray) -> float:

@@ -97,8 +97,7 @@ def exercise_stage(rec, quick: bool, set_progress, results: dict) -> dict:
     angles = trace_joint_angles_deg(twin, trace)
     for name, values in angles.items():
         rec.series(f"exercise/joints/{name}_deg", trace.times, values, name=name)
-    times, labels = zip(*result.events, strict=True) if result.events else ((), ())
-    rec.events("exercise/events", times, labels)
+    rec.events("exercise/events", [e.t_s for e in result.events], [e.label for e in result.events])
     out = result.to_dict()
     out.pop("events")
     out["events"] = len(result.events)

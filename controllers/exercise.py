@@ -19,13 +19,21 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from controllers.programs import gripper_close, gripper_open_to, settle
 from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 from twin.records import Record
 
-__all__ = ["ExerciseResult", "run_exercise"]
+__all__ = ["ExerciseResult", "StageEvent", "run_exercise"]
+
+
+class StageEvent(NamedTuple):
+    """The end of an exercise stage: host time (s) and the stage's label."""
+
+    t_s: float
+    label: str
 
 
 @dataclass
@@ -35,7 +43,7 @@ class ExerciseResult(Record):
     Attributes
     ----------
     events
-        ``(time_s, label)`` of every stage, in order.
+        A :class:`StageEvent` for every stage, in order.
     jaw_opening_rad
         Jaw opening before and after the elbow move with the gripper open (rad).
     gripper_pot_codes
@@ -46,7 +54,7 @@ class ExerciseResult(Record):
         Arm pot codes (body, shoulder, elbow) at the end.
     """
 
-    events: list[tuple[float, str]] = field(default_factory=list)
+    events: list[StageEvent] = field(default_factory=list)
     jaw_opening_rad: tuple[float, float] = (0.0, 0.0)
     gripper_pot_codes: tuple[int, int] = (0, 0)
     damaged: bool = False
@@ -118,7 +126,7 @@ class _Marks:
         self.host, self.events, self.n_stages, self.progress = host, events, n_stages, progress
 
     def __call__(self, label: str) -> None:
-        self.events.append((self.host.now, label))
+        self.events.append(StageEvent(self.host.now, label))
         if self.progress is not None:
             self.progress(min(1.0, len(self.events) / self.n_stages))
 

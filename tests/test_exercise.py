@@ -18,12 +18,12 @@ def exercised():
 
 def test_every_stage_happens_in_order(exercised):
     twin, result, done = exercised
-    labels = [label for _, label in result.events]
+    labels = [e.label for e in result.events]
     assert labels[0].startswith("servo loops closed")
     assert [lbl.split()[0] for lbl in labels[1:4]] == ["body", "shoulder", "elbow"]
     assert any(lbl.startswith("wrist to") for lbl in labels)
     assert labels.index("gripper open") < labels.index("gripper closed")
-    times = [t for t, _ in result.events]
+    times = [e.t_s for e in result.events]
     assert times == sorted(times)
     assert done[-1] == pytest.approx(1.0)
 

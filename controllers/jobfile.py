@@ -63,6 +63,7 @@ import numpy as np
 from thesis import DATA_SET_FIELDS
 from twin.code_ranges import code_ranges
 from twin.files import read_text, write_text
+from twin.records import Record
 
 __all__ = [
     "JobFileError",
@@ -178,7 +179,7 @@ def _read_lines(path: Path) -> list[str]:
 
 
 @dataclass
-class LearnRecording:
+class LearnRecording(Record):
     """Data sets of a taught task.
 
     Attributes
@@ -202,9 +203,8 @@ class LearnRecording:
     def __len__(self) -> int:
         return self.sets.shape[0]
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return {"cyclic": self.cyclic, "sets": self.sets.tolist()}
+    json_lists = ("sets",)
+    json_order = ("cyclic", "sets")
 
 
 def read_recording(path: str | os.PathLike) -> LearnRecording:

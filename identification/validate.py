@@ -180,7 +180,7 @@ def validate(
 
 
 @dataclass
-class OutputErrorRefinement:
+class OutputErrorRefinement(Record):
     """Result of :func:`refine_output_error`.
 
     ``change_percent[i]`` is ``100·(θ_i,OE − θ_i,LS)/|θ_i,LS|``; ``max_change_percent``
@@ -200,20 +200,21 @@ class OutputErrorRefinement:
     coulomb_codes: float | None = None
     increment_fit_percent: float | None = None
 
-    def to_dict(self) -> dict:
-        return {
-            "structure": self.structure,
-            "coulomb_codes": self.coulomb_codes,
-            "increment_fit_percent": self.increment_fit_percent,
-            "fit_before_percent": self.fit_before_percent,
-            "fit_after_percent": self.fit_after_percent,
-            "change_percent": self.change_percent.tolist(),
-            "max_change_percent": self.max_change_percent,
-            "norm_change_percent": self.norm_change_percent,
-            "evaluations": self.evaluations,
-            "converged": self.converged,
-            "model": self.model.to_dict(),
-        }
+    json_omit = ("start",)
+    json_lists = ("change_percent",)
+    json_order = (
+        "structure",
+        "coulomb_codes",
+        "increment_fit_percent",
+        "fit_before_percent",
+        "fit_after_percent",
+        "change_percent",
+        "max_change_percent",
+        "norm_change_percent",
+        "evaluations",
+        "converged",
+        "model",
+    )
 
 
 def refine_output_error(

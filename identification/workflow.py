@@ -75,6 +75,7 @@ import numpy as np
 import thesis
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
 from twin.trace import ArmMotion
 
 from . import arx, d2c, validate
@@ -178,7 +179,7 @@ def thesis_reference(joint: str) -> dict:
 
 
 @dataclass(frozen=True)
-class FreshValidation:
+class FreshValidation(Record):
     """MATLAB's ``compare`` on a second experiment: the reported model's fit there."""
 
     rotation: int | None
@@ -187,8 +188,8 @@ class FreshValidation:
     record: ExperimentRecord
     simulated: np.ndarray
 
-    def to_dict(self) -> dict:
-        return {"fit_percent": self.fit_percent, "rotation": self.rotation}
+    json_omit = ("greybox_fit_percent", "record", "simulated")
+    json_order = ("fit_percent", "rotation")
 
 
 @dataclass

@@ -99,3 +99,8 @@ def test_a_record_declares_its_json_differences() -> None:
 def test_every_non_finite_float_as_none_when_declared_for_all() -> None:
     d = record_dict(_Pair(math.nan, (1.0, 2.0)), none_for_nan=True)
     assert d == {"x": None, "y": (1.0, 2.0)}
+
+
+def test_a_declared_key_order_comes_first() -> None:
+    d = record_dict(_Pair(1.0, (2.0, 3.0)), order=("y",))
+    assert list(d) == ["y", "x"]

@@ -14,7 +14,9 @@ the one conversion reads (never a special case per caller):
 * ``json_rename``: field name -> JSON key (the thesis' ``T1`` for ``t1_s``);
 * ``json_lists``: fields given as plain lists (tuples, numpy arrays);
 * ``json_none_for_nan``: fields (or ``True`` for all) whose non-finite floats, also
-  inside lists, are ``None`` already in ``to_dict()``.
+  inside lists, are ``None`` already in ``to_dict()``;
+* ``json_order``: the JSON keys to put first, in this order (a published key order that
+  is not the field order); the others follow in field order.
 """
 
 from __future__ import annotations
@@ -50,10 +52,12 @@ def record_dict(
     rename: Mapping[str, str] = _NO_RENAME,
     lists: tuple[str, ...] = (),
     none_for_nan: bool | tuple[str, ...] = (),
+    order: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """The fields of a dataclass or NamedTuple ``record`` by name, then ``derived``.
 
-    ``omit``, ``rename``, ``lists`` and ``none_for_nan`` as the module doc describes.
+    ``omit``, ``rename``, ``lists``, ``none_for_nan`` and ``order`` as the module doc
+    describes.
     """
     if is_dataclass(record) and not isinstance(record, type):
         fields = asdict(record)
@@ -75,6 +79,8 @@ def record_dict(
         out[rename.get(name, name)] = value
     for name in derived:
         out[name] = getattr(record, name)
+    if order:
+        out = {**{key: out[key] for key in order}, **out}
     return out
 
 
@@ -92,6 +98,8 @@ class Record:
     json_lists: ClassVar[tuple[str, ...]] = ()
     #: Fields (``True``: all) whose non-finite floats become ``None``.
     json_none_for_nan: ClassVar[bool | tuple[str, ...]] = ()
+    #: JSON keys first, in this order.
+    json_order: ClassVar[tuple[str, ...]] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: the fields by name, then the ``derived`` values."""
@@ -103,4 +111,5 @@ class Record:
             rename=cls.json_rename,
             lists=cls.json_lists,
             none_for_nan=cls.json_none_for_nan,
+            order=cls.json_order,
         )

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
+from twin.records import Record
+
 __all__ = [
     "Interval",
     "ModelUncertainty",
@@ -60,7 +62,7 @@ CORRELATION_LIMIT = 0.98
 
 
 @dataclass(frozen=True)
-class Interval:
+class Interval(Record):
     """A value, its standard deviation and its 95 % interval."""
 
     value: float
@@ -70,8 +72,7 @@ class Interval:
     def contains(self, x: float) -> bool:
         return self.ci95[0] <= x <= self.ci95[1]
 
-    def to_dict(self) -> dict:
-        return {"value": self.value, "std": self.std, "ci95": list(self.ci95)}
+    json_lists = ("ci95",)
 
 
 def jacobian_fd(
@@ -110,7 +111,7 @@ def covariance(jac: np.ndarray, resid: np.ndarray, *, lags: int | None = None) -
 
 
 @dataclass(frozen=True)
-class ModelUncertainty:
+class ModelUncertainty(Record):
     """Intervals of ``k/(s(T3 s+1)(T4 s+1))`` and the correlation of ln T3, ln T4."""
 
     k: Interval
@@ -121,14 +122,7 @@ class ModelUncertainty:
     log_t_correlation: float
     dof: int
 
-    def to_dict(self) -> dict:
-        return {
-            "k": self.k.to_dict(),
-            "T3": self.T3.to_dict(),
-            "T4": self.T4.to_dict(),
-            "T3_plus_T4": self.T3_plus_T4.to_dict(),
-            "T3_times_T4": self.T3_times_T4.to_dict(),
-        }
+    json_omit = ("log_t_correlation", "dof")
 
 
 def _interval(value: float, grad: np.ndarray, cov: np.ndarray, t: float) -> Interval:

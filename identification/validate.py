@@ -58,6 +58,8 @@ import numpy as np
 import scipy.optimize
 import scipy.signal
 
+from twin.records import Record
+
 from .arx import ArxModel, regressors
 
 __all__ = [
@@ -143,7 +145,7 @@ def fit_percent(y: np.ndarray, y_model: np.ndarray) -> float:
 
 
 @dataclass
-class Validation:
+class Validation(Record):
     """Simulated output, both errors and the fit of one model on one record."""
 
     simulated: np.ndarray
@@ -154,13 +156,7 @@ class Validation:
     equation_error_rms: float
     output_error_rms: float
 
-    def to_dict(self) -> dict:
-        return {
-            "fit_percent": self.fit_percent,
-            "equation_error_mean": self.equation_error_mean,
-            "equation_error_rms": self.equation_error_rms,
-            "output_error_rms": self.output_error_rms,
-        }
+    json_omit = ("simulated", "output_error", "equation_error")
 
 
 def validate(
@@ -184,7 +180,7 @@ def validate(
 
 
 @dataclass
-class OutputErrorRefinement:
+class OutputErrorRefinement(Record):
     """Result of :func:`refine_output_error`.
 
     ``change_percent[i]`` is ``100·(θ_i,OE − θ_i,LS)/|θ_i,LS|``; ``max_change_percent``
@@ -204,20 +200,21 @@ class OutputErrorRefinement:
     coulomb_codes: float | None = None
     increment_fit_percent: float | None = None
 
-    def to_dict(self) -> dict:
-        return {
-            "structure": self.structure,
-            "coulomb_codes": self.coulomb_codes,
-            "increment_fit_percent": self.increment_fit_percent,
-            "fit_before_percent": self.fit_before_percent,
-            "fit_after_percent": self.fit_after_percent,
-            "change_percent": self.change_percent.tolist(),
-            "max_change_percent": self.max_change_percent,
-            "norm_change_percent": self.norm_change_percent,
-            "evaluations": self.evaluations,
-            "converged": self.converged,
-            "model": self.model.to_dict(),
-        }
+    json_omit = ("start",)
+    json_lists = ("change_percent",)
+    json_order = (
+        "structure",
+        "coulomb_codes",
+        "increment_fit_percent",
+        "fit_before_percent",
+        "fit_after_percent",
+        "change_percent",
+        "max_change_percent",
+        "norm_change_percent",
+        "evaluations",
+        "converged",
+        "model",
+    )
 
 
 def refine_output_error(

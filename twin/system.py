@@ -432,14 +432,7 @@ class Twin:
             nl = self._nl
             nt = self._trace_next
             nh = self._nh
-            stop = min(nd, nl, nt, nh, n_target)
-            if nb < stop:
-                # a stretch of board events alone: each is at a step where nothing else is
-                # due and before the target, and serving one reschedules only the board,
-                # so the general pass below would do exactly this, one event at a time
-                self._serve_board_stretch(n, nb, stop)
-                continue
-            n_next = nb if nb < stop else stop
+            n_next = min(nb, nd, nl, nt, nh, n_target)
             if n_next > n:
                 arm.step(n_next - n)
                 self._n = n = n_next
@@ -482,63 +475,6 @@ class Twin:
                 due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)
                 if due > n:
                     break
-
-    def _serve_board_stretch(self, n: int, nb: int, stop: int) -> None:
-        """Step to and serve each board event at steps ``nb, nb + k, ...`` below ``stop``.
-
-        The general pass of :meth:`advance` for steps where only the board is due, with
-        what it looks up fetched once for the stretch, and with `Arm.step`,
-        `Arm.dc_pot_voltages` and `Arm.set_armature_voltages` done here for the common
-        case (the same operations on the same values): a step that crosses no
-        static-friction update (twin-side addition 3) with a new drive pending (addition
-        4) is one timestep, the drive, the rest; any other goes to `Arm.step`.
-        """
-        from twin.arm import _mj_step
-
-        arm = self.arm
-        step = arm.step
-        k = self.board_steps
-        analog, c0, c1, c2, refs, lab_dac, _, _ = self._board_wiring
-        u0, u1, u2 = c0.update, c1.update, c2.update
-        m, d = arm.model, arm.data
-        ctrl, p = arm._ctrl_mv, arm._drive
-        a0, a1, a2 = arm._cadr[0], arm._cadr[1], arm._cadr[2]
-        q, sensor, tension = arm._qpos_mv, arm._sensor_mv, arm._tension_adr
-        qa0, qa1, qa2 = arm._qadr[0], arm._qadr[1], arm._qadr[2]
-        mid0, mid1, mid2 = arm._pot_mid[0], arm._pot_mid[1], arm._pot_mid[2]
-        g0, g1, g2 = arm._pot_gain[0], arm._pot_gain[1], arm._pot_gain[2]
-        lo0, lo1, lo2 = arm._clo[0], arm._clo[1], arm._clo[2]
-        hi0, hi1, hi2 = arm._chi[0], arm._chi[1], arm._chi[2]
-        threshold = arm.damage_threshold_n
-        try:
-            while nb < stop:
-                if nb > n:
-                    s = nb - n
-                    left = arm._static_left
-                    if arm._drive_due and s <= left:  # Arm.step(s), this case
-                        _mj_step(m, d, 1)
-                        ctrl[a0], ctrl[a1], ctrl[a2] = p[0], p[1], p[2]
-                        arm._drive_due = False
-                        if s > 1:
-                            _mj_step(m, d, s - 1)
-                        arm._static_left = left - s
-                        if sensor[tension] > threshold:
-                            arm._damaged = True
-                    else:
-                        step(s)
-                    n = nb
-                if analog.powered:  # AnalogBoard.update, its three channels called here
-                    v0 = u0(refs[0], (q[qa0] - mid0) * g0, lab_dac[c0.identification_dac])
-                    v1 = u1(refs[1], (q[qa1] - mid1) * g1, lab_dac[c1.identification_dac])
-                    v2 = u2(refs[2], (q[qa2] - mid2) * g2, lab_dac[c2.identification_dac])
-                    p[0] = float(lo0 if v0 < lo0 else (hi0 if v0 > hi0 else v0))
-                    p[1] = float(lo1 if v1 < lo1 else (hi1 if v1 > hi1 else v1))
-                    p[2] = float(lo2 if v2 < lo2 else (hi2 if v2 > hi2 else v2))
-                    arm._drive_due = True
-                nb += k
-        finally:
-            self._n = n
-            self._board_next = nb
 
     def advance_through(self, t: float) -> None:
         """Advance until the events due at time ``t`` (s, finite) have been served."""

@@ -40,7 +40,6 @@ from twin.files import read_text
 
 __all__ = [
     "JOINTS",
-    "END_POINT_OPTIONS",
     "SessionError",
     "Event",
     "Session",
@@ -53,9 +52,8 @@ __all__ = [
 
 #: LEARN's end-point options (§7.2b): keep as is, replace the last set by the first,
 #: append the first set (an arbitrary route back), return by the same route reversed.
-END_POINT_OPTIONS = LEARN_END_POINT_OPTIONS
 _ANSWERS = {
-    "end_point": END_POINT_OPTIONS,
+    "end_point": LEARN_END_POINT_OPTIONS,
     "overwrite": ("yes", "no"),
     "keep_full": ("yes", "no"),
 }

@@ -41,6 +41,7 @@ from twin.records import Record
 
 __all__ = [
     "ThesisForm",
+    "check_integrator_pole",
     "d2c",
     "appendix_c",
     "appendix_c_case1",
@@ -387,3 +388,22 @@ def eq_4_3_4(
     b2 = -k * a * (beta - 1) / b**2 - 2 * alpha * k * dt / b - 2 * d * eps
     b3 = -k * a * (alpha - beta) / b**2 + beta * k * dt / b + d * eps
     return np.array([b1, b2, b3]), np.array([2 * alpha + 1, -(2 * alpha + beta), beta])
+
+
+def check_integrator_pole(den, tol: float) -> complex:
+    """The pole nearest z = 1 of ``den``, or ValueError if it is not real or not within ``tol``."""
+    if not 0.0 < tol < 1.0:
+        raise ValueError(f"--integrator-tol must be in (0, 1), got {tol}")
+    poles = np.roots(np.asarray(den, dtype=float))
+    if poles.size == 0:
+        raise ValueError("--integrator needs a model with at least one pole")
+    p = poles[int(np.argmin(np.abs(poles - 1.0)))]
+    if abs(p.imag) > 1e-9 * max(1.0, abs(p)):
+        raise ValueError(f"--integrator: the pole nearest z = 1 ({p:.6g}) is not real")
+    if abs(p.real - 1.0) > tol:
+        raise ValueError(
+            f"--integrator: the real pole nearest z = 1 is z = {p.real:.6g}, "
+            f"|z - 1| = {abs(p.real - 1.0):.3g} > {tol:g} (--integrator-tol); it is not an "
+            "integrator, convert without --integrator"
+        )
+    return complex(p)

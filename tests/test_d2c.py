@@ -198,3 +198,15 @@ def test_eq_4_3_4_with_corrected_d_is_exact_zoh(k, a, b):
     # and the inverse gives the plant back
     back = d2c.d2c(control.tf(bs, np.r_[1.0, -as_], T), integrator=True)
     _assert_same(back, control.tf([k], [1.0, a, b, 0.0]), 1e-8)
+
+
+def test_check_integrator_pole_snaps_only_a_real_pole_near_one():
+    from identification.d2c import check_integrator_pole
+
+    assert check_integrator_pole([1.0, -0.999], 0.02) == pytest.approx(0.999)
+    with pytest.raises(ValueError, match="z = 2"):
+        check_integrator_pole([1.0, -2.0], 0.02)
+    with pytest.raises(ValueError, match="not real"):
+        check_integrator_pole([1.0, -2.0, 1.01], 0.5)  # z = 1 ± 0.1j
+    with pytest.raises(ValueError, match="integrator-tol"):
+        check_integrator_pole([1.0, -1.0], 1.5)

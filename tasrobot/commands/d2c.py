@@ -24,7 +24,7 @@ from tasrobot.output import print_json
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["register", "run", "INTEGRATOR_TOL", "check_integrator_pole"]
+__all__ = ["register", "run", "INTEGRATOR_TOL"]
 
 #: Default tolerance of ``--integrator``: the pole to snap must be within this of z = 1.
 INTEGRATOR_TOL = 0.02
@@ -61,27 +61,6 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
     return " ".join(terms)
 
 
-def check_integrator_pole(den, tol: float = INTEGRATOR_TOL) -> complex:
-    """The pole nearest z = 1 of ``den``, or ValueError if it is not real or not within ``tol``."""
-    import numpy as np
-
-    if not 0.0 < tol < 1.0:
-        raise ValueError(f"--integrator-tol must be in (0, 1), got {tol}")
-    poles = np.roots(np.asarray(den, dtype=float))
-    if poles.size == 0:
-        raise ValueError("--integrator needs a model with at least one pole")
-    p = poles[int(np.argmin(np.abs(poles - 1.0)))]
-    if abs(p.imag) > 1e-9 * max(1.0, abs(p)):
-        raise ValueError(f"--integrator: the pole nearest z = 1 ({p:.6g}) is not real")
-    if abs(p.real - 1.0) > tol:
-        raise ValueError(
-            f"--integrator: the real pole nearest z = 1 is z = {p.real:.6g}, "
-            f"|z - 1| = {abs(p.real - 1.0):.3g} > {tol:g} (--integrator-tol); it is not an "
-            "integrator, convert without --integrator"
-        )
-    return complex(p)
-
-
 def convert(
     num, den, dt: float, integrator: bool = False, integrator_tol: float = INTEGRATOR_TOL
 ) -> dict:
@@ -96,7 +75,7 @@ def convert(
     if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
         raise ValueError("--num and --den must be finite numbers")
     if integrator:
-        check_integrator_pole(den, integrator_tol)
+        conv.check_integrator_pole(den, integrator_tol)
     g = control.tf(list(num), list(den), dt)
     gc = conv.d2c(g, integrator=integrator)
     out = {

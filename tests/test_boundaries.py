@@ -11,8 +11,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: Packages above ``twin/``: they reach the arm through ``twin`` (``Arm``, ``Twin``,
 #: ``twin.benchmark``), never through ``mujoco``.
-UPPER = ("identification", "controllers", "sweep", "tasrobot")
-LIBRARIES = ("twin", "identification", "controllers", "sweep", "tasrobot")
+UPPER = ("identification", "controllers", "calibration", "sweep", "tasrobot")
+LIBRARIES = ("twin", "identification", "controllers", "calibration", "sweep", "tasrobot")
 #: Where ``mujoco`` may be imported: the twin, the models' tooling, the tests.
 MUJOCO_ALLOWED = ("twin", "models", "tests")
 MAX_LINES = 80

@@ -8,7 +8,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: README "Layout": tasrobot -> controllers -> identification -> twin -> thesis.
-LAYERS = ("thesis", "twin", "identification", "controllers", "sweep", "tasrobot")
+LAYERS = (
+    "thesis",
+    "twin",
+    "identification",
+    "controllers",
+    "calibration",
+    "sweep",
+    "tasrobot",
+)
 #: Modules whose test file is named differently (a package has one test file; the
 #: command modules are tested end to end through the CLI).
 TESTED_AS = {
@@ -71,8 +79,8 @@ def test_one_test_file_per_library_module() -> None:
             continue  # tested through the CLI (tests/test_cli*.py and the feature tests)
         if rel.startswith("controllers/programs/"):
             expected = "test_programs.py"
-        elif rel.startswith("sweep/"):  # the sweep package's files are named after it
-            expected = f"test_sweep_{path.stem}.py"
+        elif rel.startswith(("sweep/", "calibration/")):  # named after their package
+            expected = f"test_{rel.split('/')[0]}_{path.stem}.py"
         else:
             expected = TESTED_AS.get(rel, f"test_{path.stem}.py")
         if not (ROOT / "tests" / expected).is_file():

@@ -13,8 +13,8 @@ the one conversion reads (never a special case per caller):
 * ``json_omit``: fields left out (internal arrays, logs);
 * ``json_rename``: field name -> JSON key (the thesis' ``T1`` for ``t1_s``);
 * ``json_lists``: fields given as plain lists (tuples, numpy arrays);
-* ``json_none_for_nan``: fields (or ``True`` for all) whose non-finite floats, also
-  inside lists, are ``None`` already in ``to_dict()``;
+* ``json_none_for_nan``: fields or derived values (or ``True`` for all) whose non-finite
+  floats, also inside lists, are ``None`` already in ``to_dict()``;
 * ``json_order``: the JSON keys to put first, in this order (a published key order that
   is not the field order); the others follow in field order.
 """
@@ -78,7 +78,10 @@ def record_dict(
             value = _none_for_nan(value)
         out[rename.get(name, name)] = value
     for name in derived:
-        out[name] = getattr(record, name)
+        value = getattr(record, name)
+        if none_for_nan is True or (none_for_nan and name in none_for_nan):
+            value = _none_for_nan(value)
+        out[name] = value
     if order:
         out = {**{key: out[key] for key in order}, **out}
     return out

@@ -1,0 +1,75 @@
+"""One measured figure of the thesis beside the twin's (the calibration objective's unit).
+
+A `Figure` names where the thesis gives the value (table, equation or section), the
+joint and direction it belongs to, the thesis's value and the twin's, and how the one
+objective weighs their difference: the residual is ``(twin - thesis) / scale``, where
+``scale`` is the tolerance the figure is held to (a relative band times the thesis's
+value, or an absolute band such as 1°), so a residual of ±1 sits on the bound and the
+objective is the weighted sum of squared residuals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+from twin.records import Record
+
+__all__ = ["Figure", "objective"]
+
+
+@dataclass(frozen=True)
+class Figure(Record):
+    """One figure: the thesis's value, the twin's, and its place in the objective.
+
+    ``key`` is unique within a report (for instance ``"k.body.up"``); ``source`` is the
+    thesis's table, equation or section (``"Table 5.2-2"``); ``joint`` and ``direction``
+    (``"up"``/``"down"``/``None``) place it; ``scale`` is the band in the figure's
+    ``unit`` that a residual of 1 stands for; ``weight`` its weight in the objective (0:
+    reported only). ``bound_only`` figures count only when they pass their bound (an
+    overshoot "at most", a steady-state error "within").
+    """
+
+    key: str
+    source: str
+    joint: str | None
+    direction: str | None
+    unit: str
+    thesis: float
+    twin: float
+    scale: float
+    weight: float = 1.0
+    bound_only: bool = False
+
+    derived: ClassVar[tuple[str, ...]] = ("residual", "within_band")
+    json_none_for_nan: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.scale) and self.scale > 0):
+            raise ValueError(f"figure {self.key}: scale must be a positive number")
+        if not (math.isfinite(self.weight) and self.weight >= 0):
+            raise ValueError(f"figure {self.key}: weight must be a non-negative number")
+
+    @property
+    def residual(self) -> float:
+        """``(twin - thesis) / scale``; for a ``bound_only`` figure 0 inside the bound."""
+        r = (self.twin - self.thesis) / self.scale
+        if self.bound_only:
+            return max(0.0, r)
+        return r
+
+    @property
+    def within_band(self) -> bool:
+        """Whether the twin's value lies within the figure's band (|residual| <= 1)."""
+        return math.isfinite(self.twin) and abs(self.residual) <= 1.0 + 1e-9
+
+
+def objective(figures: list[Figure] | tuple[Figure, ...]) -> float:
+    """The weighted sum of squared residuals; a figure the twin could not measure
+    (non-finite) counts as a residual of 10 (a failed experiment is far off, not free)."""
+    total = 0.0
+    for f in figures:
+        r = f.residual if math.isfinite(f.twin) else 10.0
+        total += f.weight * r * r
+    return total

@@ -1,0 +1,56 @@
+"""The calibration's figure record: residuals, bounds, the objective and its JSON form."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from calibration.figure import Figure, objective
+
+
+def _fig(twin: float, **kw) -> Figure:
+    base = dict(
+        key="k.body.up",
+        source="Table 5.2-2",
+        joint="body",
+        direction="up",
+        unit="1/s",
+        thesis=1.0,
+        twin=twin,
+        scale=0.05,
+    )
+    base.update(kw)
+    return Figure(**base)
+
+
+def test_residual_is_the_difference_in_units_of_the_band() -> None:
+    assert _fig(1.05).residual == pytest.approx(1.0)
+    assert _fig(0.9).residual == pytest.approx(-2.0)
+    assert _fig(1.05).within_band and not _fig(1.051).within_band
+
+
+def test_a_bound_only_figure_counts_only_past_its_bound() -> None:
+    under = _fig(0.5, bound_only=True, thesis=3.8, scale=0.38)
+    assert under.residual == 0.0 and under.within_band
+    over = _fig(4.56, bound_only=True, thesis=3.8, scale=0.38)
+    assert over.residual == pytest.approx(2.0)
+
+
+def test_objective_weighs_squares_and_charges_a_failed_measurement() -> None:
+    figs = [_fig(1.1), _fig(1.05, weight=3.0), _fig(math.nan, key="x")]
+    assert objective(figs) == pytest.approx(4.0 + 3.0 + 100.0)
+    assert objective([_fig(1.0, weight=0.0)]) == 0.0
+
+
+@pytest.mark.parametrize("bad", [dict(scale=0.0), dict(scale=math.inf), dict(weight=-1.0)])
+def test_bad_scale_or_weight_is_refused(bad: dict) -> None:
+    with pytest.raises(ValueError, match="k.body.up"):
+        _fig(1.0, **bad)
+
+
+def test_json_form_names_the_residual_and_has_no_nan() -> None:
+    d = _fig(math.nan).to_dict()
+    assert d["twin"] is None and d["key"] == "k.body.up" and "within_band" in d
+    json.dumps(d, allow_nan=False)

@@ -25,7 +25,7 @@ from typing import Any
 from controllers.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
 from controllers.gain import GainReport, gain_report
 from controllers.lag import design_lag
-from controllers.loop_sim import THESIS_SIM, StepCharacteristics, StepResponse, simulate_step
+from controllers.loop_sim import THESIS_SIM, StepResponse, simulate_step
 from controllers.plants import (
     DC_JOINTS,
     JointData,
@@ -35,6 +35,7 @@ from controllers.plants import (
     thesis_table_5_5_5,
     thesis_table_5_5_6,
 )
+from twin.steptest import StepCharacteristics
 
 __all__ = ["DesignResult", "design", "identified_joint", "demo_stage"]
 

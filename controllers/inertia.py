@@ -38,7 +38,6 @@ from typing import Any
 import control
 import numpy as np
 
-from controllers.loop_sim import StepCharacteristics, characterise
 from controllers.plants import (
     SECTION_5_6_SAMPLE_TIME_S,
     JointData,
@@ -46,6 +45,7 @@ from controllers.plants import (
     lag_tf,
     thesis_joint,
 )
+from twin.steptest import StepCharacteristics, step_metrics
 
 __all__ = [
     "discrete_lag",
@@ -122,7 +122,8 @@ def simulate_discrete_step(
         x = pa @ x + pb * u
         xl = la @ xl + lb * s
     t = np.arange(n) * dt
-    return t, y, characterise(t, y, step_v, joint.kb_v_per_deg)
+    kb = joint.kb_v_per_deg
+    return t, y, step_metrics(t, y, reference_v=step_v, start_v=0.0, kb_v_per_deg=kb)
 
 
 def step_variation(a: StepCharacteristics, b: StepCharacteristics) -> dict[str, float]:

@@ -31,9 +31,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from controllers.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
-from controllers.loop_sim import THESIS_SIM, LoopOptions, StepCharacteristics, simulate_step
+from controllers.loop_sim import THESIS_SIM, LoopOptions, simulate_step
 from controllers.plants import JointData
 from twin.records import Record
+from twin.steptest import StepCharacteristics
 
 __all__ = ["LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
 

@@ -37,34 +37,20 @@ Decisions (evidence in docs/thesis-notes.md and the tests):
   result does not depend on an ODE solver's tolerance and a 10 s step costs ~10^4 scalar
   updates (fast enough for notebook sliders).
 
-Step characteristics (:class:`StepCharacteristics`), for a step of size R from c = 0:
-
-* overshoot_pct = 100 (max c - R)/R (negative if the target is never reached, as the
-  thesis's measured body step, Table 5.5-6: -1.0 %).
-* rise_time_s = first time c reaches R ("first reaching the target",
-  docs/thesis-notes.md#rise-time), linearly interpolated between samples; if it never does, the time
-  of the response's peak.
-* oscillation_time_s ("transient oscillation time"): from the rise time to the last time the
-  output is outside a band of +-``band_pct`` (default 0.2 %) of R about its final value; 0 if
-  it never leaves the band after rising.  The final value is the mean over the last 5 % of the
-  run.  The thesis does not define it; this is the time spent oscillating about the target
-  after first reaching it.  The band was chosen against Table 5.5-5
-  (docs/thesis-notes.md#oscillation-time; ``test_loop_sim`` asserts the figures).
-* peak_velocity_deg_s, acceleration_deg_s2 (max of d²c/dt² in the direction of the step) and
-  retardation_deg_s2 (max of the deceleration, reported positive), all converted from V to
-  degrees with Kb (Table 5.4-1, 20 V / range); "%/SEC" in Tables 5.5-3/5.5-5 means °/s.
-  Derivatives come from the plant's state (exact), not from differencing the output.
-* ramp_slope_v_per_s: Table 5.2-1's "linear portion slope": the least-squares slope of c over
-  the contiguous stretch around the velocity peak where dc/dt stays within 2 % of that peak.
-  In an uncompensated step at the thesis's gains that stretch is the saturated ramp (the
-  amplifier stays saturated beyond 95 % of the step), so slope/Q recovers k (Table 5.2-2).
+Step characteristics (:class:`StepCharacteristics`) are :func:`twin.steptest.step_metrics`
+of the simulated output, the one definition the twin's step tests use
+(docs/thesis-notes.md#two-step-metrics), with the velocity and acceleration from the
+plant's state (exact), not from differencing the output. In an uncompensated step at the
+thesis's gains the "linear portion" (velocity within 2 % of its peak) is the saturated
+ramp (the amplifier stays saturated beyond 95 % of the step), so slope/Q recovers k
+(Table 5.2-2).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -72,14 +58,13 @@ import scipy.linalg
 
 from controllers.plants import JointData
 from twin.records import Record
+from twin.steptest import StepCharacteristics, step_metrics
 
 __all__ = [
     "LoopOptions",
     "THESIS_SIM",
-    "StepCharacteristics",
     "StepResponse",
     "simulate_step",
-    "characterise",
 ]
 
 
@@ -103,25 +88,6 @@ class LoopOptions:
 
 #: Configuration that reproduces the thesis's simulated Table 5.5-5 (see module docstring).
 THESIS_SIM = LoopOptions()
-
-
-@dataclass(frozen=True)
-class StepCharacteristics:
-    """The thesis's step characteristics (Tables 5.5-3, 5.5-5), units in the names."""
-
-    step_v: float
-    overshoot_pct: float
-    rise_time_s: float
-    oscillation_time_s: float
-    peak_velocity_deg_s: float
-    acceleration_deg_s2: float
-    retardation_deg_s2: float
-    final_value_v: float
-    steady_state_error_deg: float
-    ramp_slope_v_per_s: float
-
-    def to_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in asdict(self).items()}
 
 
 @dataclass
@@ -188,9 +154,10 @@ def simulate_step(
     r = float(step_v)
     cs, vs, acs, ss, us, ms = _run_loop(loop, phi, gam, r, n, progress)
     resp = StepResponse(t=t, r=np.full(n, r), c=cs, velocity=vs, acceleration=acs, s=ss, u=us, m=ms)
-    resp.characteristics = characterise(
-        t, cs, r, joint.kb_v_per_deg, velocity=vs, acceleration=acs, band_pct=band_pct
-    )
+    resp.characteristics = step_metrics(
+        t, cs, reference_v=r, start_v=0.0, kb_v_per_deg=joint.kb_v_per_deg, velocity=vs,
+        acceleration=acs, band_pct=band_pct,
+    )  # fmt: skip
     return resp
 
 
@@ -276,116 +243,3 @@ def _run_loop(loop: _LoopBlocks, phi, gam, r: float, n: int, progress):
     if progress is not None:
         progress(1.0)
     return cs, vs, acs, ss, us, ms
-
-
-def _smoothed_derivatives(
-    t: np.ndarray, c: np.ndarray, smooth_s: float
-) -> tuple[np.ndarray, np.ndarray]:
-    from scipy.signal import savgol_filter
-
-    dt = float(np.median(np.diff(t)))
-    if not dt > 0:
-        raise ValueError("t must be increasing")
-
-    def window(seconds: float) -> int:
-        win = max(5, int(round(seconds / dt)) | 1)  # odd, at least 5 samples
-        return min(win, c.size if c.size % 2 else c.size - 1)
-
-    vel = savgol_filter(c, window(smooth_s), 2, deriv=1, delta=dt)
-    acc = savgol_filter(c, window(3 * smooth_s), 2, deriv=2, delta=dt)
-    return vel, acc
-
-
-def _linear_portion_slope(t: np.ndarray, y: np.ndarray, vel: np.ndarray) -> float:
-    """Least-squares slope of y over the contiguous run around the velocity peak where the
-    velocity stays within 2 % of that peak (the "linear portion" of Table 5.2-1)."""
-    i_pk = int(np.argmax(vel))
-    v_pk = float(vel[i_pk])
-    if not v_pk > 0:
-        return float("nan")
-    ok = vel >= 0.98 * v_pk
-    lo = i_pk
-    while lo > 0 and ok[lo - 1]:
-        lo -= 1
-    hi = i_pk
-    while hi < ok.size - 1 and ok[hi + 1]:
-        hi += 1
-    if hi - lo < 2:
-        return v_pk
-    return float(np.polyfit(t[lo : hi + 1], y[lo : hi + 1], 1)[0])
-
-
-def characterise(
-    t: np.ndarray,
-    c: np.ndarray,
-    step_v: float,
-    kb_v_per_deg: float,
-    *,
-    velocity: np.ndarray | None = None,
-    acceleration: np.ndarray | None = None,
-    band_pct: float = 0.2,
-    smooth_s: float = 0.03,
-) -> StepCharacteristics:
-    """Step characteristics of a response ``c`` (V) to a step ``step_v`` from c(0) (see module doc).
-
-    Works on any sampled response (model or twin); without ``velocity``/``acceleration`` the
-    derivatives come from Savitzky-Golay filters (quadratic; window ``smooth_s`` seconds for the
-    velocity, three times that for the acceleration), so the 1-LSB steps of ADC-sampled data
-    (twin) do not dominate them.  Default 0.03 s, chosen on the model's own steps sampled
-    like the twin's (5 ms, 12-bit codes): peak velocity within 2 %, acceleration and
-    retardation within 20 % of the exact values; a 0.1 s window halves the brief
-    acceleration peak, 0.02 s lets the quantisation noise through.
-    """
-    t = np.asarray(t, dtype=float)
-    c = np.asarray(c, dtype=float)
-    if t.ndim != 1 or t.shape != c.shape or t.size < 5:
-        raise ValueError("t and c must be 1-D arrays of the same length (>= 5 samples)")
-    if step_v == 0:
-        raise ValueError("step_v must be non-zero")
-    if not kb_v_per_deg > 0:
-        raise ValueError(f"kb_v_per_deg must be > 0, got {kb_v_per_deg}")
-    if not 0 < band_pct < 50:
-        raise ValueError(f"band_pct must be in (0, 50), got {band_pct}")
-    if not smooth_s > 0:
-        raise ValueError(f"smooth_s must be > 0, got {smooth_s}")
-    sgn = 1.0 if step_v > 0 else -1.0
-    y = sgn * (c - c[0])  # normalised so the step is positive
-    big_r = abs(step_v)
-    if velocity is None or acceleration is None:
-        v_est, a_est = _smoothed_derivatives(t, c, smooth_s)
-        velocity = v_est if velocity is None else velocity
-        acceleration = a_est if acceleration is None else acceleration
-    vel = sgn * np.asarray(velocity, dtype=float)
-    acc = sgn * np.asarray(acceleration, dtype=float)
-
-    peak_idx = int(np.argmax(y))
-    overshoot = 100.0 * (y[peak_idx] - big_r) / big_r
-    reached = np.nonzero(y >= big_r)[0]
-    rise_idx = int(reached[0]) if reached.size else peak_idx
-    rise_time = float(t[rise_idx] - t[0])
-    if reached.size and rise_idx > 0 and y[rise_idx] > y[rise_idx - 1]:
-        # linear interpolation of the crossing between samples
-        frac = (big_r - y[rise_idx - 1]) / (y[rise_idx] - y[rise_idx - 1])
-        rise_time = float(t[rise_idx - 1] + frac * (t[rise_idx] - t[rise_idx - 1]) - t[0])
-
-    tail = max(1, int(0.05 * y.size))
-    final = float(np.mean(y[-tail:]))
-    band = band_pct / 100.0 * big_r
-    outside = np.nonzero(np.abs(y[rise_idx:] - final) > band)[0]
-    osc = float(t[rise_idx + outside[-1]] - t[rise_idx]) if outside.size else 0.0
-
-    slope = _linear_portion_slope(t, y, vel)
-
-    kb = kb_v_per_deg
-    return StepCharacteristics(
-        step_v=float(step_v),
-        overshoot_pct=float(overshoot),
-        rise_time_s=rise_time,
-        oscillation_time_s=osc,
-        peak_velocity_deg_s=float(np.max(vel)) / kb,
-        acceleration_deg_s2=float(np.max(acc)) / kb,
-        retardation_deg_s2=float(-np.min(acc)) / kb,
-        final_value_v=sgn * final + float(c[0]),
-        steady_state_error_deg=(big_r - final) / kb,
-        ramp_slope_v_per_s=sgn * slope,
-    )

@@ -3,8 +3,8 @@
 * :func:`twin_step` — a closed-loop reference step on one DC joint with given board
   components (gain A, lag (T1, T2)), run by the boards helper's
   :func:`twin.steptest.run_step_test` (host calls only: STPORT, POSITN, an A/D sweep), and
-  characterised with :func:`controllers.loop_sim.characterise` so model and twin are
-  measured the same way.
+  characterised with :func:`twin.steptest.step_metrics`, the one definition the model's
+  steps and the step test use, so model and twin are measured the same way.
 * §5.6 on the twin — :func:`body_inertia_configurations` chooses the shoulder/elbow pot codes
   at which the body's effective inertia is smallest and largest, :func:`twin_body_step_at`
   moves the arm there with POSITN and steps the body, and :func:`twin_inertia_comparison`
@@ -36,11 +36,10 @@ from typing import Any
 import numpy as np
 
 from controllers.inertia import InertiaComparison
-from controllers.loop_sim import StepCharacteristics, characterise
 from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
 from twin.records import Record
-from twin.steptest import run_step_test
+from twin.steptest import StepCharacteristics, StepTestResult, run_step_test, step_metrics
 
 __all__ = [
     "TwinStep",
@@ -142,17 +141,24 @@ def twin_step(
         trace_rate_hz=trace_rate_hz,
         progress=progress,
     )
-    t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
-    c0 = float(res.pot_v[0]) if res.pot_v else 0.0
-    c = np.concatenate([[c0], np.asarray(res.pot_v, dtype=float)])
-    keep = t >= 0
-    t, c = t[keep], c[keep]
-    ref = float(res.reference_v)
-    ch = characterise(t, c, ref - c0, twin_kb_v_per_deg(tw, joint))
+    t, c, ch = _measured(res, twin_kb_v_per_deg(tw, joint))
     qt, qp, t_step = _qpos_from_trace(tw.trace if trace_rate_hz else None, tw.arm.nq, joint, step_v)
+    ref = float(res.reference_v)
     return TwinStep(
         joint, t, c, np.full(t.size, ref), ch, res.to_dict(series=False), qt, qp, t_step
     )
+
+
+def _measured(res: StepTestResult, kb_v_per_deg: float):
+    """The step test's host samples from the step on, headed by the pot just before it at
+    t = 0, and their characteristics (:func:`twin.steptest.step_metrics` of the samples, as
+    the step test itself reads them)."""
+    times = np.asarray(res.times_s, dtype=float)
+    pot = np.asarray(res.pot_v, dtype=float)
+    keep = times >= 0
+    ch = step_metrics(times[keep], pot[keep], reference_v=float(res.reference_v),
+                      start_v=res.start_v, kb_v_per_deg=kb_v_per_deg)  # fmt: skip
+    return np.concatenate([[0.0], times[keep]]), np.concatenate([[res.start_v], pot[keep]]), ch
 
 
 def body_inertia_configurations(twin: Any, n: int = 7, margin_v: float = 1.0) -> dict[str, Any]:
@@ -214,13 +220,8 @@ def twin_body_step_at(
         from_rest=True,
         poll_s=0.05,
     )
-    t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
-    c = np.concatenate([[res.start_v], np.asarray(res.pot_v, dtype=float)])
-    keep = t >= 0
-    t, c = t[keep], c[keep]
-    ref = float(res.reference_v)
-    chs = characterise(t, c, ref - res.start_v, twin_kb_v_per_deg(twin, "body"))
-    return TwinStep("body", t, c, np.full(t.size, ref), chs)
+    t, c, chs = _measured(res, twin_kb_v_per_deg(twin, "body"))
+    return TwinStep("body", t, c, np.full(t.size, float(res.reference_v)), chs)
 
 
 def twin_inertia_comparison(

@@ -4,8 +4,9 @@ import control
 import numpy as np
 import pytest
 
-from controllers.loop_sim import LoopOptions, characterise, simulate_step
+from controllers.loop_sim import LoopOptions, simulate_step
 from controllers.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_5
+from twin.steptest import step_metrics
 
 
 @pytest.mark.parametrize("name", DC_JOINTS)
@@ -89,18 +90,30 @@ def test_disturbance_steady_state_error():
     )
 
 
-def test_characterise_analytic_ramp_and_definitions():
+def test_step_metrics_analytic_ramp_and_definitions():
     t = np.linspace(0, 4, 4001)
     c = np.minimum(t, 2.0) * 2.5  # reaches 5 V at t = 2 s exactly, slope 2.5 V/s
-    ch = characterise(t, c, 5.0, 0.1)
+    ch = step_metrics(t, c, reference_v=5.0, kb_v_per_deg=0.1)
     assert ch.rise_time_s == pytest.approx(2.0, abs=1e-9)
     assert ch.overshoot_pct == pytest.approx(0.0, abs=1e-9)
     assert ch.ramp_slope_v_per_s == pytest.approx(2.5, rel=1e-6)
     assert ch.peak_velocity_deg_s == pytest.approx(25.0, rel=1e-3)
-    # damped oscillation about the target: oscillation time ends when inside the 2 % band
+    # damped oscillation about the target: oscillation time ends when inside the 2 % band,
+    # the envelope 5 e^-t falls to 0.1 V at t = ln 50 = 3.91 s (a record long enough to
+    # settle: the final value is the mean over its last 0.5 s)
+    t = np.linspace(0, 8, 8001)
     y = 5.0 * (1 - np.exp(-t) * np.cos(2 * np.pi * t))
-    ch2 = characterise(t, y, 5.0, 0.1, band_pct=2.0)
-    assert 2.5 < ch2.rise_time_s + ch2.oscillation_time_s < 4.0
+    ch2 = step_metrics(t, y, reference_v=5.0, kb_v_per_deg=0.1, band_pct=2.0)
+    assert ch2.settled and ch2.reached
+    assert 2.5 < ch2.rise_time_s + ch2.oscillation_time_s < np.log(50.0)
+    # stopping short: negative overshoot against the reference, the peak's time as rise
+    short = step_metrics(t, 4.9 * (1 - np.exp(-t)), reference_v=5.0, kb_v_per_deg=0.1)
+    peak = 4.9 * (1 - np.exp(-8.0))
+    assert short.overshoot_pct == pytest.approx((peak - 5.0) / 5.0 * 100, rel=1e-9)
+    assert not short.reached
+    assert short.rise_time_s == pytest.approx(8.0)
+    final = 4.9 - 4.9 * (np.exp(-7.5) - np.exp(-8.0)) / 0.5  # mean over the last 0.5 s
+    assert short.steady_state_error_deg == pytest.approx((5.0 - final) / 0.1, abs=1e-3)
 
 
 def test_negative_step_is_mirror_without_asymmetry():
@@ -139,23 +152,23 @@ def test_bad_input(kwargs):
         LoopOptions(disturbance_at="nowhere")
 
 
-def test_characterise_smoothed_derivatives_of_quantised_data():
+def test_step_metrics_smoothed_derivatives_of_quantised_data():
     # an ADC-quantised (1 LSB = 10/2048 V) parabola sampled every 5 ms: 10 V/s² within 20 %
     t = np.arange(0, 1, 0.005)
     c = np.round(5 * t**2 * 204.8) / 204.8
-    ch = characterise(t, c, 5.0, 1.0)
+    ch = step_metrics(t, c, reference_v=5.0, kb_v_per_deg=1.0)
     assert ch.acceleration_deg_s2 == pytest.approx(10.0, rel=0.2)
     assert ch.peak_velocity_deg_s == pytest.approx(10.0, rel=0.05)
 
 
 @pytest.mark.parametrize("name", DC_JOINTS)
-def test_characterise_sampled_like_the_twin(name):
+def test_step_metrics_sampled_like_the_twin(name):
     # the model's step sampled as the twin's host sees it (5 ms, 12-bit codes)
     j = thesis_joint(name)
     r = simulate_step(j, 5.0, duration_s=6.0)
     exact = r.characteristics
     c = np.round(r.c[::5] * 204.8) / 204.8
-    ch = characterise(r.t[::5], c, 5.0, j.kb_v_per_deg)
+    ch = step_metrics(r.t[::5], c, reference_v=5.0, kb_v_per_deg=j.kb_v_per_deg)
     assert ch.peak_velocity_deg_s == pytest.approx(exact.peak_velocity_deg_s, rel=0.03)
     assert ch.acceleration_deg_s2 == pytest.approx(exact.acceleration_deg_s2, rel=0.2)
     assert ch.retardation_deg_s2 == pytest.approx(exact.retardation_deg_s2, rel=0.2)

@@ -7,10 +7,11 @@ constants of Table 5.2-2 measured the thesis's way (open loop, saturated, eq. 5.
 
 import math
 
+import numpy as np
 import pytest
 
 import thesis
-from twin.steptest import run_step_test
+from twin.steptest import run_step_test, step_metrics
 
 # joint: (max overshoot %, rise-time band s)
 REQUIREMENTS = {
@@ -224,3 +225,22 @@ def test_a_step_from_rest_with_the_other_joints_held_at_their_codes():
         assert abs(twin.host.adin(ch) - code) <= 0.5 * CODES_PER_VOLT
     with pytest.raises(ValueError, match="other DC joints"):
         run_step_test(joint="body", hold_codes={"body": 10})
+
+
+def test_step_metrics_is_measured_from_the_start_and_mirrors_a_negative_step():
+    # docs/thesis-notes.md#two-step-metrics: S = reference - start; a mirrored response from
+    # another start gives the same figures, the steady-state error signed reference - final
+    t = np.linspace(0.0, 6.0, 1201)
+    y = 1.0 - np.exp(-2.0 * t) * (np.cos(4.0 * t) + 0.5 * np.sin(4.0 * t))
+    up = step_metrics(t, 0.5 + 4.0 * y, reference_v=4.6, start_v=0.5, kb_v_per_deg=0.1)
+    down = step_metrics(t, 0.5 - 4.0 * y, reference_v=-3.6, start_v=0.5, kb_v_per_deg=0.1)
+    assert up.step_v == pytest.approx(4.1) and down.step_v == pytest.approx(-4.1)
+    for key in ("overshoot_pct", "rise_time_s", "oscillation_time_s", "peak_velocity_deg_s"):
+        assert getattr(down, key) == pytest.approx(getattr(up, key), rel=1e-9), key
+    assert up.ramp_slope_v_per_s == pytest.approx(-down.ramp_slope_v_per_s, rel=1e-9)
+    assert up.steady_state_error_deg == pytest.approx(-down.steady_state_error_deg, rel=1e-9)
+    # the response passes 4.1 V (S) only where 4 y = 4.1: the interpolated crossing
+    first = np.nonzero(4.0 * y >= 4.1)[0][0]
+    assert t[first - 1] < up.rise_time_s <= t[first] and up.reached and up.settled
+    with pytest.raises(ValueError, match="differ"):
+        step_metrics(t, y, reference_v=0.0, kb_v_per_deg=0.1)

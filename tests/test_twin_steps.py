@@ -38,11 +38,14 @@ def test_twin_step_inside_issue_3_bands(steps, name):
 
 
 @pytest.mark.parametrize("name", list(BANDS))
-def test_characterise_agrees_with_steptest(steps, name):
-    # the boards helper's own figures from the same samples
-    s = steps[name]
-    assert s.characteristics.overshoot_pct == pytest.approx(s.steptest["overshoot_pct"], abs=1e-9)
-    assert s.characteristics.rise_time_s == pytest.approx(s.steptest["rise_time_s"], abs=0.006)
+def test_one_definition_with_the_step_test(steps, name):
+    # docs/thesis-notes.md#two-step-metrics: the step test's own figures of the same samples
+    s, ch = steps[name].steptest, steps[name].characteristics
+    for key in ("overshoot_pct", "rise_time_s", "steady_state_error_deg", "ramp_slope_v_per_s",
+                "oscillation_time_s", "final_change_pct", "settled"):  # fmt: skip
+        assert getattr(ch, key) == s[key], key
+    # the step is measured from the pot just before it, the first point of the plotted series
+    assert steps[name].c[0] == s["start_v"] and ch.step_v == s["reference_v"] - s["start_v"]
 
 
 def test_step_logs_qpos_for_the_arm_view(steps):

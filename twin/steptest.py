@@ -10,24 +10,23 @@ does and stops the drive before the pot passes ``limit_v`` (the joint-limit guar
 §4.5).
 
 Measured figures (host data only, plus the two lab constants the experimenter knows:
-the pot's V/rad and a meter on the power stage):
+the pot's V/rad and a meter on the power stage). Closed loop, the step's characteristics
+are :func:`step_metrics` of the host's samples, the one definition the model's
+simulated steps (``controllers.loop_sim``) and the twin's design steps
+(``controllers.twin_steps``) use too (docs/thesis-notes.md#two-step-metrics): the step
+``S`` is the reference minus the pot reading just before the step (a joint held against
+gravity or dead-space does not start exactly at 0 V); overshoot against the reference
+(negative when the response never reaches it, as Table 5.5-6's body); rise time at the
+interpolated first crossing of the reference; steady-state error and ``settled`` over the
+last ``final_window_s``; the transient oscillation time. With dead-space and the lag
+network's memory a joint can stick, break free and stick again (stick-slip hunting) for a
+few seconds, so give the run enough ``duration_s`` (10 s) for a final value; a run too
+short to settle (the body needs about 3 s to rise) reports ``settled=False``: its
+overshoot and steady-state error describe a joint still moving, not the step response.
 
-* ``overshoot_pct``: ``(peak - S)/S·100`` of the pot change in the step's direction, where
-  ``S`` is the step the joint has to make: the reference minus the pot reading just
-  before the step (a joint held against gravity or dead-space does not start exactly at
-  0 V); negative when the response never reaches the reference, as Table 5.5-6's body.
-* ``rise_time_s``: first time the pot reaches the reference (docs/thesis-notes.md#rise-time).
-* ``steady_state_error_deg``: reference minus the mean pot over the last ``final_window_s``,
-  in degrees via the pot constant (Table 5.4-1's K_b). With dead-space and the lag
-  network's memory a joint can stick, break free and stick again (stick-slip hunting)
-  for a few seconds, so give the run enough ``duration_s`` (10 s) for a final value.
-* ``settled``: the pot moved by at most :data:`SETTLED_CHANGE_PCT` % of the step (peak to
-  peak, ``final_change_pct``) over the last ``final_window_s``. A run too short to settle
-  (the body needs about 3 s to rise) reports ``settled=False``: its overshoot and
-  steady-state error describe a joint still moving, not the step response.
-* ``ramp_slope_v_per_s``: least-squares slope of the pot. Closed loop: over the part of
-  the response between 20 % and 60 % of the step (the "linear portion" of Table 5.2-1).
-  Open loop: from 0.15 s after the drive starts to the end of the run.
+* ``ramp_slope_v_per_s``: closed loop, Table 5.2-1's "linear portion slope"
+  (:func:`step_metrics`). Open loop: the least-squares slope of the pot from 0.15 s after
+  the drive starts to the end of the run.
 * ``saturation_v``: the saturating amplifier's output as a meter on the board reads it
   (the largest magnitude seen, sampled every 20 ms), the Q of eq. 5.2-8; with the open-
   loop slope it gives the velocity constant ``k = slope/Q`` (Table 5.2-2).
@@ -38,20 +37,32 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
-from twin.records import record_dict
+from twin.records import Record, record_dict
 
-__all__ = ["StepMetrics", "StepTestResult", "log_step_test", "run_step_test"]
+__all__ = [
+    "StepCharacteristics",
+    "StepTestResult",
+    "log_step_test",
+    "run_step_test",
+    "step_metrics",
+]
 
 #: A closed-loop run has settled when the pot moves by at most this share of the step
 #: (peak to peak, %) over the final window; otherwise the overshoot and steady-state
 #: error are not results yet (the run was too short) and ``settled`` is False.
 SETTLED_CHANGE_PCT = 2.0
+#: The final value is the mean over this last stretch of a run (s).
+FINAL_WINDOW_S = 0.5
+#: Half-width of the band about the final value that ends the transient oscillation time
+#: (% of the step; docs/thesis-notes.md#oscillation-time).
+BAND_PCT = 0.2
+#: Smoothing (s) of the sampled velocity on which the ramp's "linear portion" is found.
+RAMP_SMOOTH_S = 0.1
 
 
 @dataclass
@@ -81,6 +92,8 @@ class StepTestResult:
     step_time_s: float = 0.0
     #: The pot just before the step (V; closed loop), the reading the step is measured from.
     start_v: float = math.nan
+    #: Transient oscillation time (s; closed loop, :func:`step_metrics`).
+    oscillation_time_s: float = math.nan
 
     def to_dict(self, series: bool = True) -> dict:
         """JSON-ready dict; ``series=False`` drops the time series."""
@@ -106,7 +119,7 @@ def run_step_test(
     open_loop: bool = False,
     duration_s: float = 6.0,
     sample_clock_us: int = 5000,
-    final_window_s: float = 0.5,
+    final_window_s: float = FINAL_WINDOW_S,
     limit_v: float = 8.0,
     trace_rate_hz: float | None = None,
     progress: Callable[[float], None] | None = None,
@@ -188,14 +201,11 @@ def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, 
     origin = twin.labmaster.clock_origin_s
     times = origin + sweep.period_s * np.arange(1, codes.size + 1) - t_step
     reference = cmd_code / CODES_PER_VOLT if not open_loop else 0.0
-    if open_loop:
-        m = _open_loop_metrics(times, pot)
-    else:
+    m = None
+    if not open_loop:
         kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
-        m = _closed_loop_metrics(
-            times, pot, start_code / CODES_PER_VOLT, reference, volts, kb_v_per_deg,
-            final_window_s,
-        )  # fmt: skip
+        m = step_metrics(times, pot, reference_v=reference, start_v=start_code / CODES_PER_VOLT,
+                         kb_v_per_deg=kb_v_per_deg, final_window_s=final_window_s)  # fmt: skip
     res = _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
     if not open_loop:
         res.start_v = start_code / CODES_PER_VOLT
@@ -203,8 +213,10 @@ def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, 
 
 
 def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step):
+    """The result record; ``m`` the closed loop's characteristics (None: the open-loop
+    ramp, whose slope is fitted from 0.15 s after the drive starts, eq. 5.2-8)."""
     q = sweep.armature_peak
-    slope = m.ramp_slope_v_per_s
+    slope = m.ramp_slope_v_per_s if m is not None else _fit_slope(*_after(times, pot, 0.15))
     return StepTestResult(
         joint=joint,
         volts=volts,
@@ -212,9 +224,9 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
         fixture=fixture,
         gain=ch.gain if not open_loop else ch.identification_gain,
         lag_s=(ch.lag_zero_s, ch.lag_pole_s),
-        overshoot_pct=m.overshoot_pct,
-        rise_time_s=m.rise_time_s,
-        steady_state_error_deg=m.steady_state_error_deg,
+        overshoot_pct=m.overshoot_pct if m is not None else math.nan,
+        rise_time_s=m.rise_time_s if m is not None else None,
+        steady_state_error_deg=m.steady_state_error_deg if m is not None else math.nan,
         ramp_slope_v_per_s=slope,
         saturation_v=q,
         velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
@@ -222,10 +234,16 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
         times_s=times.tolist(),
         pot_v=pot.tolist(),
         reference_v=reference,
-        settled=m.settled,
-        final_change_pct=m.final_change_pct,
+        settled=m.settled if m is not None else True,
+        final_change_pct=m.final_change_pct if m is not None else 0.0,
         step_time_s=float(t_step),
+        oscillation_time_s=m.oscillation_time_s if m is not None else math.nan,
     )
+
+
+def _after(times: np.ndarray, pot: np.ndarray, t0_s: float) -> tuple[np.ndarray, np.ndarray]:
+    mask = times >= t0_s
+    return times[mask], pot[mask]
 
 
 def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float) -> None:
@@ -330,53 +348,184 @@ def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float, from_rest: bool
     return start_code, t_step, cmd[j]
 
 
-class StepMetrics(NamedTuple):
-    """The step test's measured figures (module doc), before they join the result."""
+@dataclass(frozen=True)
+class StepCharacteristics(Record):
+    """A step response's characteristics (Tables 5.2-1, 5.5-3, 5.5-5, 5.5-6; definitions in
+    :func:`step_metrics`), units in the names."""
 
+    step_v: float
     overshoot_pct: float
-    rise_time_s: float | None
+    rise_time_s: float
+    oscillation_time_s: float
+    peak_velocity_deg_s: float
+    acceleration_deg_s2: float
+    retardation_deg_s2: float
+    final_value_v: float
     steady_state_error_deg: float
     ramp_slope_v_per_s: float
-    settled: bool
-    final_change_pct: float
+    #: The response reached the reference (else ``rise_time_s`` is the time of its peak).
+    reached: bool = True
+    #: Peak-to-peak change over the final window, % of the step.
+    final_change_pct: float = 0.0
+    #: ``final_change_pct`` at most :data:`SETTLED_CHANGE_PCT`.
+    settled: bool = True
 
 
-def _open_loop_metrics(times: np.ndarray, pot: np.ndarray) -> StepMetrics:
-    mask = times >= 0.15
-    return StepMetrics(math.nan, None, math.nan, _fit_slope(times[mask], pot[mask]), True, 0.0)
+def step_metrics(
+    times_s,
+    response_v,
+    *,
+    reference_v: float,
+    start_v: float | None = None,
+    kb_v_per_deg: float,
+    final_window_s: float = FINAL_WINDOW_S,
+    band_pct: float = BAND_PCT,
+    velocity=None,
+    acceleration=None,
+    smooth_s: float = 0.03,
+) -> StepCharacteristics:
+    """The one definition of a step response's characteristics (model or twin, §5.2, §5.5).
+
+    ``times_s`` count from the step (the reference changes at t = 0), ``response_v`` is
+    the joint's pot (or the model's output) at those times, ``start_v`` the response just
+    before the step (default the first sample). The step is ``S = reference_v - start_v``
+    and ``y = sign(S)·(response - start_v)`` the response in the step's direction:
+
+    * overshoot_pct = 100 (max y - |S|)/|S|: measured against the reference, not the final
+      value, so a response that stops short is negative (Table 5.5-6's body, -1.0 %;
+      Table 5.2-1's "-0 %"; docs/thesis-notes.md#two-step-metrics).
+    * rise_time_s: the first time the response reaches the reference, the crossing
+      interpolated linearly between samples (the tables were read off plotted curves,
+      docs/thesis-notes.md#rise-time); a response that never reaches it gives the time of
+      its peak (``reached`` False; Table 5.5-6's body has a rise time).
+    * final_value_v: the mean response over the last ``final_window_s`` (0.5 s);
+      steady_state_error_deg = (reference - final value)/Kb (§5.3, §5.4); the run has
+      ``settled`` when the response moved by at most :data:`SETTLED_CHANGE_PCT` % of the
+      step (peak to peak, ``final_change_pct``) in that window.
+    * oscillation_time_s ("transient oscillation time", Tables 5.5-3/5/6): from the rise
+      time to the last sample outside ±``band_pct`` % of the step about the final value;
+      0 if it never leaves the band (docs/thesis-notes.md#oscillation-time).
+    * peak_velocity_deg_s, acceleration_deg_s2, retardation_deg_s2: the largest velocity,
+      acceleration and deceleration in the step's direction, in degrees via Kb ("%/SEC"
+      in Tables 5.5-3/5.5-5 is °/s). ``velocity``/``acceleration`` (V/s, V/s²) are used
+      when given (a model's exact states); otherwise Savitzky-Golay derivatives
+      (quadratic, window ``smooth_s`` for the velocity and three times it for the
+      acceleration), so the 1-LSB steps of ADC samples do not dominate them.
+    * ramp_slope_v_per_s: Table 5.2-1's "linear portion slope", the least-squares slope
+      of the response over the contiguous stretch around the velocity peak where the
+      velocity stays within 2 % of that peak; without a given ``velocity`` that stretch
+      is found on the velocity smoothed over :data:`RAMP_SMOOTH_S` (0.1 s), since the
+      quantisation noise of a 0.03 s derivative of ADC samples exceeds 2 % of a slow
+      joint's ramp.
+    """
+    t, c = _checked_series(times_s, response_v, kb_v_per_deg, band_pct, smooth_s)
+    start = float(c[0]) if start_v is None else float(start_v)
+    step = float(reference_v) - start
+    if step == 0:
+        raise ValueError("the reference must differ from the start")
+    sgn = 1.0 if step > 0 else -1.0
+    size = abs(step)
+    y = sgn * (c - start)
+    vel, acc, ramp_vel = (sgn * d for d in _derivatives(t, c, velocity, acceleration, smooth_s))
+    peak_i = int(np.argmax(y))
+    rise, rise_i, reached = _rise(t, y, size, peak_i)
+    tail = t >= t[-1] - final_window_s
+    final = float(np.mean(y[tail]))
+    final_change = float(np.ptp(y[tail])) / size * 100.0
+    outside = np.nonzero(np.abs(y[rise_i:] - final) > band_pct / 100.0 * size)[0]
+    osc = max(0.0, float(t[rise_i + outside[-1]]) - rise) if outside.size else 0.0
+    kb = float(kb_v_per_deg)
+    return StepCharacteristics(
+        step_v=step,
+        overshoot_pct=float(100.0 * (y[peak_i] - size) / size),
+        rise_time_s=rise,
+        oscillation_time_s=osc,
+        peak_velocity_deg_s=float(np.max(vel)) / kb,
+        acceleration_deg_s2=float(np.max(acc)) / kb,
+        retardation_deg_s2=float(-np.min(acc)) / kb,
+        final_value_v=start + sgn * final,
+        steady_state_error_deg=(float(reference_v) - (start + sgn * final)) / kb,
+        ramp_slope_v_per_s=sgn * _linear_portion_slope(t, y, ramp_vel),
+        reached=reached,
+        final_change_pct=final_change,
+        settled=final_change <= SETTLED_CHANGE_PCT,
+    )
 
 
-def _closed_loop_metrics(
-    times, pot, start_v: float, reference: float, volts: float, kb_v_per_deg: float,
-    final_window_s: float,
-) -> StepMetrics:  # fmt: skip
-    sgn = 1.0 if volts > 0 else -1.0
-    size = abs(reference - start_v)
-    rel = sgn * (pot - start_v)
-    peak = float(rel.max())
-    overshoot = (peak - size) / size * 100.0
-    reached = np.nonzero(rel >= size)[0]
-    rise = float(times[reached[0]]) if reached.size else None
-    tail = times >= times[-1] - final_window_s
-    ss_err = float((reference - pot[tail].mean()) / kb_v_per_deg)
-    final_change = float(np.ptp(pot[tail])) / size * 100.0 if size > 0 else math.inf
-    settled = final_change <= SETTLED_CHANGE_PCT
-    slope = _rising_ramp_slope(times, pot, rel, size)
-    return StepMetrics(overshoot, rise, ss_err, slope, settled, final_change)
+def _checked_series(times_s, response_v, kb_v_per_deg, band_pct, smooth_s):
+    t = np.asarray(times_s, dtype=float)
+    c = np.asarray(response_v, dtype=float)
+    if t.ndim != 1 or t.shape != c.shape or t.size < 5:
+        raise ValueError("times and response must be 1-D arrays of the same length (>= 5)")
+    if not kb_v_per_deg > 0:
+        raise ValueError(f"kb_v_per_deg must be > 0, got {kb_v_per_deg}")
+    if not 0 < band_pct < 50:
+        raise ValueError(f"band_pct must be in (0, 50), got {band_pct}")
+    if not smooth_s > 0:
+        raise ValueError(f"smooth_s must be > 0, got {smooth_s}")
+    return t, c
 
 
-def _rising_ramp_slope(times, pot, rel, size: float) -> float:
-    """Slope over the first contiguous run through 20..60 % of the step (the rising ramp,
-    Table 5.2-1's "linear portion")."""
-    window = (rel >= 0.2 * size) & (rel <= 0.6 * size)
-    first = np.nonzero(window)[0]
-    if not first.size:
+def _rise(t: np.ndarray, y: np.ndarray, size: float, peak_i: int) -> tuple[float, int, bool]:
+    """Rise time (crossing interpolated between samples, from t = 0), the first sample at
+    or past the target, and whether it was reached; the peak's when it never is."""
+    reached = np.nonzero(y >= size)[0]
+    if not reached.size:
+        return float(t[peak_i]), peak_i, False
+    i = int(reached[0])
+    if i == 0 or not y[i] > y[i - 1]:
+        return float(t[i]), i, True
+    frac = (size - y[i - 1]) / (y[i] - y[i - 1])
+    return float(t[i - 1] + frac * (t[i] - t[i - 1])), i, True
+
+
+def _derivatives(t, c, velocity, acceleration, smooth_s: float):
+    """Velocity, acceleration (given or smoothed) and the velocity the ramp's linear
+    portion is found on (given, or smoothed over :data:`RAMP_SMOOTH_S`)."""
+    ramp_vel = velocity
+    if velocity is None:
+        ramp_vel = _smoothed_derivatives(t, c, RAMP_SMOOTH_S)[0]
+    if velocity is None or acceleration is None:
+        v_est, a_est = _smoothed_derivatives(t, c, smooth_s)
+        velocity = v_est if velocity is None else velocity
+        acceleration = a_est if acceleration is None else acceleration
+    return (np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float),
+            np.asarray(ramp_vel, dtype=float))  # fmt: skip
+
+
+def _smoothed_derivatives(t: np.ndarray, c: np.ndarray, smooth_s: float):
+    from scipy.signal import savgol_filter
+
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0:
+        raise ValueError("times must be increasing")
+
+    def window(seconds: float) -> int:
+        win = max(5, int(round(seconds / dt)) | 1)  # odd, at least 5 samples
+        return min(win, c.size if c.size % 2 else c.size - 1)
+
+    vel = savgol_filter(c, window(smooth_s), 2, deriv=1, delta=dt)
+    acc = savgol_filter(c, window(3 * smooth_s), 2, deriv=2, delta=dt)
+    return vel, acc
+
+
+def _linear_portion_slope(t: np.ndarray, y: np.ndarray, vel: np.ndarray) -> float:
+    """Least-squares slope of y over the contiguous run around the velocity peak where the
+    velocity stays within 2 % of that peak (the "linear portion" of Table 5.2-1)."""
+    i_pk = int(np.argmax(vel))
+    v_pk = float(vel[i_pk])
+    if not v_pk > 0:
         return math.nan
-    stop_i = first[0]
-    while stop_i + 1 < window.size and window[stop_i + 1]:
-        stop_i += 1
-    sel = slice(first[0], stop_i + 1)
-    return _fit_slope(times[sel], pot[sel])
+    ok = vel >= 0.98 * v_pk
+    lo = i_pk
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    hi = i_pk
+    while hi < ok.size - 1 and ok[hi + 1]:
+        hi += 1
+    if hi - lo < 2:
+        return v_pk
+    return float(np.polyfit(t[lo : hi + 1], y[lo : hi + 1], 1)[0])
 
 
 def log_step_test(rec, twin, result: StepTestResult) -> None:

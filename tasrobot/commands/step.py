@@ -6,15 +6,17 @@
 
 Runs `twin.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
 ``V`` volts on the joint, or with ``--open-loop`` the saturated ramp of eq. 5.2-8, and
-prints overshoot, rise time (first reaching the target), steady-state error, ramp slope
-and saturation voltage beside the thesis's figures (Tables 5.5-5 simulated and 5.5-6
-measured, Table 5.2-2; shown as labelled reference columns). ``--rrd`` saves a Rerun
+prints overshoot, rise time (first reaching the target, or the peak's time when it never
+does), transient oscillation time, steady-state error, ramp slope and saturation
+voltage (one definition for model and twin, ``twin.steptest.step_metrics``) beside the
+thesis's figures (Tables 5.5-5 simulated and 5.5-6 measured, Table 5.2-2; shown as
+labelled reference columns). ``--rrd`` saves a Rerun
 recording with the 3D arm and the board signals (an existing file needs ``--overwrite``;
 it is checked before the test runs); ``--live`` streams the same entities to a Rerun
 viewer while the test runs (``--connect URL`` for a viewer already running) and
 ``--realtime`` holds it to wall time. A closed-loop run too short to settle (the pot still
-moving more than 2 % of the step over its last 0.5 s) shows no overshoot or
-steady-state error and says so (``settled`` false in ``--json``).
+moving more than 2 % of the step over its last 0.5 s) shows no overshoot, oscillation
+time or steady-state error and says so (``settled`` false in ``--json``).
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ def _thesis_columns(joint: str) -> dict[str, float]:
         "sim_rise": sim.rise_time_s,
         "meas_os": meas.overshoot_pct,
         "meas_rise": meas.rise_time_s,
+        "sim_osc": sim.oscillation_time_s,
+        "meas_osc": meas.oscillation_time_s,
         "k": thesis.PLANTS[joint].k,
     }
 
@@ -96,9 +100,10 @@ def _run(args, rrd_target) -> int:
     if unsettled:
         result.overshoot_pct = math.nan
         result.steady_state_error_deg = math.nan
+        result.oscillation_time_s = math.nan
     thesis = _thesis_columns(args.joint)
     if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
-        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise"):
+        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise", "sim_osc", "meas_osc"):
             thesis[key] = None
     if args.json:
         _print_json(args, result, thesis, live)
@@ -150,6 +155,8 @@ def _print_json(args, result, thesis: dict, live) -> None:
         "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],
         "overshoot_pct_measured_table_5_5_6": thesis["meas_os"],
         "rise_time_s_measured_table_5_5_6": thesis["meas_rise"],
+        "oscillation_time_s_simulated_table_5_5_5": thesis["sim_osc"],
+        "oscillation_time_s_measured_table_5_5_6": thesis["meas_osc"],
         "velocity_constant_table_5_2_2": thesis["k"],
     }
     if args.rrd:
@@ -170,6 +177,8 @@ def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
         ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), thesis["sim_os"], thesis["meas_os"]),
         ("rise time (first at target)", "s", _fmt(result.rise_time_s, ".3f"),
          thesis["sim_rise"], thesis["meas_rise"]),
+        ("transient oscillation time", "s", _fmt(result.oscillation_time_s, ".3f"),
+         thesis["sim_osc"], thesis["meas_osc"]),
         ("steady-state error", "deg", _fmt(result.steady_state_error_deg, ".3f"), None, None),
         ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, None),
         ("saturation Q", "V", _fmt(result.saturation_v, ".2f"), None, None),
@@ -183,7 +192,8 @@ def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
     if unsettled:
         print(
             f"not settled: the pot still moved {result.final_change_pct:.1f} % of the step in "
-            f"the last 0.5 s of {args.duration:g} s; overshoot and steady-state error need a "
+            f"the last 0.5 s of {args.duration:g} s; overshoot, oscillation time and "
+            "steady-state error need a "
             "longer run (--duration)"
         )
     if args.rrd:

@@ -44,7 +44,7 @@ from controllers.jobfile import (
 from controllers.trajectory import SMOOTH_LIMITS, WRIST_MODES, Limits, Section, plan_section
 from thesis import DC_JOINTS
 from twin.code_ranges import code_ranges
-from twin.records import Record, record_dict
+from twin.records import Record
 
 __all__ = [
     "TrimReport",
@@ -252,7 +252,8 @@ class SegmentExtremes(NamedTuple):
     step: float  # |end - start|
 
 
-class SectionOvershoot(NamedTuple):
+@dataclass(frozen=True)
+class SectionOvershoot(Record):
     """A section's largest spline overshoot per DC joint and where its path goes."""
 
     section: int  # 1-based
@@ -260,10 +261,6 @@ class SectionOvershoot(NamedTuple):
     overshoot_pct_of_step: tuple[float | None, float | None, float | None]
     low_codes: tuple[float, float, float]
     high_codes: tuple[float, float, float]
-
-    def to_dict(self) -> dict:
-        """JSON-ready form (:func:`twin.records.record_dict`)."""
-        return record_dict(self)
 
 
 def segment_extremes(coef: np.ndarray, duration_ms: float) -> SegmentExtremes:

@@ -35,13 +35,56 @@ from controllers.plants import (
     thesis_table_5_5_5,
     thesis_table_5_5_6,
 )
+from twin.records import Record
 from twin.steptest import StepCharacteristics
 
 __all__ = ["DesignResult", "design", "identified_joint", "demo_stage"]
 
 
+@dataclass(frozen=True)
+class PlantSummary(Record):
+    """The plant a design used (``design --json``'s ``plant``)."""
+
+    source: str
+    k: float
+    ta_s: float
+    tb_s: float
+    wn_rad_s: float | None
+    zeta: float | None
+
+    json_none_for_nan = ("ta_s", "tb_s")
+
+
+@dataclass(frozen=True)
+class LagSummary(Record):
+    """The lag network (T1 s + 1)/(T2 s + 1) a design used, and where it came from."""
+
+    t1_s: float
+    t2_s: float
+    source: str
+
+    json_rename = {"t1_s": "T1", "t2_s": "T2"}
+
+
+@dataclass(frozen=True)
+class MarginSummary(Record):
+    """Exact margins of the compensated loop, its asymptotic ones and the uncompensated
+    loop's exact ones (``design --json``'s ``margins``)."""
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    gain_crossover_rad_s: float
+    phase_crossover_rad_s: float
+    asymptotic_gain_margin_db: float
+    asymptotic_phase_margin_deg: float
+    uncompensated_gain_margin_db: float
+    uncompensated_phase_margin_deg: float
+
+    json_none_for_nan = True
+
+
 @dataclass
-class DesignResult:
+class DesignResult(Record):
     """Everything the ``design`` command reports for one joint."""
 
     joint: JointData
@@ -69,41 +112,31 @@ class DesignResult:
             "measured_table_5_5_6": thesis_table_5_5_6()[name],
         }
 
-    def to_dict(self) -> dict[str, Any]:
-        def clean(x: float) -> float | None:
-            return None if (isinstance(x, float) and not math.isfinite(x)) else x
+    @property
+    def plant_summary(self) -> PlantSummary:
+        j = self.joint
+        return PlantSummary(j.source, j.k, j.ta_s, j.tb_s, j.wn_rad_s, j.zeta)
 
-        return {
-            "joint": self.joint.name,
-            "plant": {
-                "source": self.joint.source,
-                "k": self.joint.k,
-                "ta_s": clean(self.joint.ta_s),
-                "tb_s": clean(self.joint.tb_s),
-                "wn_rad_s": self.joint.wn_rad_s,
-                "zeta": self.joint.zeta,
-            },
-            "gain": self.gain,
-            "lag": {"T1": self.t1_s, "T2": self.t2_s, "source": self.lag_source},
-            "margins": {
-                "gain_margin_db": clean(self.exact.gain_margin_db),
-                "phase_margin_deg": clean(self.exact.phase_margin_deg),
-                "gain_crossover_rad_s": clean(self.exact.gain_crossover_rad_s),
-                "phase_crossover_rad_s": clean(self.exact.phase_crossover_rad_s),
-                "asymptotic_gain_margin_db": clean(self.asymptotic.gain_margin_db),
-                "asymptotic_phase_margin_deg": clean(self.asymptotic.phase_margin_deg),
-                "uncompensated_gain_margin_db": clean(self.uncompensated_exact.gain_margin_db),
-                "uncompensated_phase_margin_deg": clean(self.uncompensated_exact.phase_margin_deg),
-            },
-            "steady_state": self.gain_report.to_dict(),
-            "model_step": {k: clean(v) for k, v in self.model_step.to_dict().items()},
-            "twin_step": (
-                None
-                if self.twin_step is None
-                else {k: clean(v) for k, v in self.twin_step.to_dict().items()}
-            ),
-            "thesis": self.thesis(),
-        }
+    @property
+    def lag_summary(self) -> LagSummary:
+        return LagSummary(self.t1_s, self.t2_s, self.lag_source)
+
+    @property
+    def margin_summary(self) -> MarginSummary:
+        e, a, u = self.exact, self.asymptotic, self.uncompensated_exact
+        return MarginSummary(
+            e.gain_margin_db, e.phase_margin_deg, e.gain_crossover_rad_s,
+            e.phase_crossover_rad_s, a.gain_margin_db, a.phase_margin_deg,
+            u.gain_margin_db, u.phase_margin_deg,
+        )  # fmt: skip
+
+    #: JSON: the joint by name, the plant, network and margins as blocks, the steps.
+    json_omit = ("joint", "t1_s", "t2_s", "lag_source", "exact", "asymptotic",
+                 "uncompensated_exact", "model_response", "twin_response")  # fmt: skip
+    json_rename = {"gain_report": "steady_state"}
+    json_from = {"joint": "joint.name", "plant": "plant_summary", "lag": "lag_summary",
+                 "margins": "margin_summary", "thesis": "thesis"}  # fmt: skip
+    json_order = ("joint", "plant", "gain", "lag", "margins", "steady_state")
 
 
 def identified_joint(

@@ -18,10 +18,10 @@ minimum gains 18 for shoulder and elbow should read 36 (docs/thesis-notes.md#min
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 from controllers.plants import JointData, thesis_table_5_4_1_min_gain, thesis_table_5_5_1
+from twin.records import Record
 
 __all__ = [
     "GainReport",
@@ -77,7 +77,15 @@ def minimum_gain(
 
 
 @dataclass(frozen=True)
-class GainReport:
+class Difference(Record):
+    """A figure computed and as the thesis prints it."""
+
+    computed: float
+    thesis: float
+
+
+@dataclass(frozen=True)
+class GainReport(Record):
     """Gain selection for one joint; ``thesis_*`` fields are the thesis's printed values."""
 
     joint: str
@@ -116,12 +124,13 @@ class GainReport:
         }
         return {k: (c, t) for k, (c, t, tol) in pairs.items() if abs(c - t) > tol}
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["differences"] = {
-            k: {"computed": c, "thesis": t} for k, (c, t) in self.differences().items()
-        }
-        return d
+    @property
+    def differences_block(self) -> dict[str, Difference]:
+        """:meth:`differences` as records (the JSON's ``differences``)."""
+        return {k: Difference(c, t) for k, (c, t) in self.differences().items()}
+
+    derived = ("differences_block",)
+    json_rename = {"differences_block": "differences"}
 
 
 def gain_report(

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import control
 import numpy as np
@@ -45,6 +44,7 @@ from controllers.plants import (
     lag_tf,
     thesis_joint,
 )
+from twin.records import Record
 from twin.steptest import StepCharacteristics, step_metrics
 
 __all__ = [
@@ -147,7 +147,7 @@ def claim_holds(compensated: dict[str, float], uncompensated: dict[str, float]) 
 
 
 @dataclass(frozen=True)
-class InertiaComparison:
+class InertiaComparison(Record):
     """Steps on the min/max-inertia models, compensated and uncompensated."""
 
     compensated: dict[str, StepCharacteristics]
@@ -165,16 +165,13 @@ class InertiaComparison:
         """§5.6's claim: overshoot and (relative) rise-time variation smaller compensated."""
         return claim_holds(self.variation("compensated"), self.variation("uncompensated"))
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "compensated": {k: v.to_dict() for k, v in self.compensated.items()},
-            "uncompensated": {k: v.to_dict() for k, v in self.uncompensated.items()},
-            "variation": {
-                "compensated": self.variation("compensated"),
-                "uncompensated": self.variation("uncompensated"),
-            },
-            "compensator_reduces_variation": self.compensator_reduces_variation,
-        }
+    @property
+    def variations(self) -> dict[str, dict[str, float]]:
+        """:meth:`variation` of both, compensated first (the JSON's ``variation``)."""
+        return {w: self.variation(w) for w in ("compensated", "uncompensated")}
+
+    derived = ("variations", "compensator_reduces_variation")
+    json_rename = {"variations": "variation"}
 
 
 def inertia_comparison(

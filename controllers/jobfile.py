@@ -347,7 +347,7 @@ class JobSection:
 
 
 @dataclass
-class Job:
+class Job(Record):
     """A compiled task (BUFFER.JOB)."""
 
     source: str
@@ -367,18 +367,29 @@ class Job:
         """Planned path time of one cycle (s), without gripper actions."""
         return float(sum(s.times_ms.sum() for s in self.sections)) / 1000.0
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary."""
-        return {
-            "source": self.source,
-            "wrist_mode": self.wrist_mode,
-            "cyclic": self.cyclic,
-            "start": [int(v) for v in self.start],
-            "n_sections": len(self.sections),
-            "points_per_section": [s.n_points for s in self.sections],
-            "gripper_per_section": [int(s.gripper) for s in self.sections],
-            "duration_s": self.duration_s,
-        }
+    @property
+    def start_codes(self) -> list[int]:
+        """The start set's codes as integers."""
+        return [int(v) for v in self.start]
+
+    @property
+    def n_sections(self) -> int:
+        return len(self.sections)
+
+    @property
+    def points_per_section(self) -> list[int]:
+        return [s.n_points for s in self.sections]
+
+    @property
+    def gripper_per_section(self) -> list[int]:
+        return [int(s.gripper) for s in self.sections]
+
+    #: JSON: a summary (the sections by their sizes and grips).
+    json_omit = ("fast", "start", "start_grip", "sections")
+    derived = ("wrist_mode", "start_codes", "n_sections", "points_per_section",
+               "gripper_per_section", "duration_s")  # fmt: skip
+    json_rename = {"start_codes": "start"}
+    json_order = ("source", "wrist_mode", "cyclic")
 
 
 def write_job(

@@ -203,7 +203,7 @@ def segment_extrema(coef: np.ndarray, alpha: np.ndarray, kinds: Sequence[str]) -
 
 
 @dataclass
-class Section:
+class Section(Record):
     """A planned section: polynomial segments in ``alpha`` and their time scale.
 
     Attributes
@@ -300,19 +300,11 @@ class Section:
             return np.abs(np.diff(self.wrist, axis=0)).sum(axis=1) / rate
         return np.array([np.abs(self.wrist[-1] - self.wrist[0]).sum() / rate])
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary (no coefficients)."""
-        return {
-            "n_points": self.n_points,
-            "kinds": list(self.kinds),
-            "alpha": self.alpha.tolist(),
-            "scale_s": self.scale_s,
-            "durations_s": self.durations_s.tolist(),
-            "duration_s": self.duration_s,
-            "factors": dict(self.factors),
-            "binding": self.binding,
-            "wrist_mode": self.wrist_mode,
-        }
+    #: JSON: a summary (no points, coefficients or limits).
+    json_omit = ("points", "knot_velocities", "coef", "wrist", "peaks", "limits", "_t_knots")
+    json_lists = ("kinds", "alpha")
+    derived = ("n_points", "durations_s", "duration_s")
+    json_order = ("n_points", "kinds", "alpha", "scale_s", "durations_s", "duration_s")
 
 
 def _check_points(points: np.ndarray | Sequence, limits: Limits) -> np.ndarray:

@@ -145,7 +145,7 @@ def twin_step(
     qt, qp, t_step = _qpos_from_trace(tw.trace if trace_rate_hz else None, tw.arm.nq, joint, step_v)
     ref = float(res.reference_v)
     return TwinStep(
-        joint, t, c, np.full(t.size, ref), ch, res.to_dict(series=False), qt, qp, t_step
+        joint, t, c, np.full(t.size, ref), ch, res.to_dict(omit=res.SERIES), qt, qp, t_step
     )
 
 

@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
+from twin.records import Record
+
 __all__ = [
     "ArxModel",
     "RlsResult",
@@ -53,7 +55,7 @@ MAX_CONDITION = 1e10
 
 
 @dataclass(frozen=True)
-class ArxModel:
+class ArxModel(Record):
     """An ARX model in the thesis's sign convention.
 
     Attributes
@@ -99,21 +101,25 @@ class ArxModel:
         # Multiplying by z**n turns the z⁻¹ coefficients into descending powers of z.
         return control.tf(num, den, self.dt)
 
-    def to_dict(self) -> dict:
-        """JSON-ready form: θ, and num/den in descending powers of z."""
-        num, den = self.filter_coefficients()
-        return {
-            "dt": self.dt,
-            "nk": self.nk,
-            "B": self.b.tolist(),
-            "A": self.a.tolist(),
-            "num": num.tolist(),
-            "den": den.tolist(),
-        }
+    @property
+    def num(self) -> np.ndarray:
+        """Numerator in descending powers of z (:meth:`filter_coefficients`)."""
+        return self.filter_coefficients()[0]
+
+    @property
+    def den(self) -> np.ndarray:
+        """Denominator in descending powers of z (:meth:`filter_coefficients`)."""
+        return self.filter_coefficients()[1]
+
+    #: JSON: θ as B and A, then num/den in descending powers of z.
+    json_rename = {"b": "B", "a": "A"}
+    json_lists = ("b", "a")
+    json_order = ("dt", "nk", "B", "A")
+    derived = ("num", "den")
 
 
 @dataclass
-class RlsResult:
+class RlsResult(Record):
     """The outcome of :func:`recursive_least_squares`.
 
     Attributes
@@ -144,14 +150,20 @@ class RlsResult:
     window: float
     extra: dict = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
-        """JSON-ready summary (final values, not the histories)."""
-        return {
-            "model": self.model.to_dict(),
-            "window": self.window,
-            "updates": int(self.theta_history.shape[0]),
-            "p_diag_final": np.diag(self.p_final).tolist(),
-        }
+    @property
+    def updates(self) -> int:
+        """Number of updates made."""
+        return int(self.theta_history.shape[0])
+
+    @property
+    def p_diag_final(self) -> np.ndarray:
+        """The final P's diagonal."""
+        return np.diag(self.p_final)
+
+    #: JSON: the final values, not the histories.
+    json_omit = ("theta_history", "p_diag_history", "equation_error", "p_final",
+                 "sample_index", "extra")  # fmt: skip
+    derived = ("updates", "p_diag_final")
 
 
 def _check_orders(na: int, nb: int, nk: int) -> None:

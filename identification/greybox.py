@@ -53,6 +53,7 @@ import scipy.stats
 
 from twin.labmaster import CODES_PER_VOLT
 from twin.plant import GreyboxValues, JointParameters, JointPlant, with_values
+from twin.records import Record
 
 from . import uncertainty as unc
 from .record import ExperimentRecord
@@ -123,7 +124,16 @@ def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> Gre
 
 
 @dataclass(frozen=True)
-class GreyboxResult:
+class ImpliedLinear(Record):
+    """The linear model k/(s(T3 s + 1)(T4 s + 1)) a grey-box fit implies."""
+
+    k: float
+    T3: float | None
+    T4: float | None
+
+
+@dataclass(frozen=True)
+class GreyboxResult(Record):
     """The fitted physical parameters, their intervals and the linear model they imply."""
 
     parameters: dict[str, unc.Interval]
@@ -145,20 +155,22 @@ class GreyboxResult:
     def residuals_white(self) -> bool:
         return self.residuals.autocorrelation_ok and self.residuals.cross_correlation_ok
 
-    def to_dict(self) -> dict:
-        """The ``greybox`` block of ``tasrobot identify --json``."""
-        return {
-            "parameters": {
-                name: {"value": iv.value, "ci95": list(iv.ci95)}
-                for name, iv in self.parameters.items()
-            },
-            "linear": {"k": self.linear_k, "T3": self.linear_T3, "T4": self.linear_T4},
-            "fit_percent": self.fit_percent,
-            "start": self.start_name,
-            "uncertainty": None
-            if self.linear_uncertainty is None
-            else self.linear_uncertainty.to_dict(),
-        }
+    @property
+    def parameter_values(self) -> dict[str, dict]:
+        """Each physical parameter's value and 95 % interval."""
+        return {name: iv.to_dict(omit=("std",)) for name, iv in self.parameters.items()}
+
+    @property
+    def linear(self) -> ImpliedLinear:
+        return ImpliedLinear(self.linear_k, self.linear_T3, self.linear_T4)
+
+    #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
+    json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
+                 "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
+                 "cost", "start_name")  # fmt: skip
+    json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
+                 "uncertainty": "linear_uncertainty"}  # fmt: skip
+    json_order = ("parameters", "linear", "fit_percent")
 
 
 class _Problem:

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
 
 __all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT", "CSV_HEADER", "load_csv", "load_any"]
 
@@ -63,7 +64,7 @@ _META_FIELDS = (
 
 
 @dataclass
-class ExperimentRecord:
+class ExperimentRecord(Record):
     """One PRBS experiment on one joint (SYSID2's data and conditions).
 
     Attributes
@@ -119,6 +120,13 @@ class ExperimentRecord:
             )
         if int(self.clock_us) <= 0 or int(self.interval_clocks) <= 0:
             raise ValueError("clock_us and interval_clocks must be positive integers")
+        # the conditions as the JSON and the saved file give them (numpy values come in)
+        for name in ("clock_us", "interval_clocks", "rotation", "requested_samples"):
+            setattr(self, name, int(getattr(self, name)))
+        self.level_v = float(self.level_v)
+        self.stopped_by_limit = bool(self.stopped_by_limit)
+        if self.output_limit_code is not None:
+            self.output_limit_code = int(self.output_limit_code)
 
     @property
     def samples(self) -> int:
@@ -145,25 +153,13 @@ class ExperimentRecord:
         """Sample times from the first sample (s)."""
         return np.arange(self.samples) * self.sample_interval_s
 
-    def meta(self) -> dict:
-        """Every field but the code arrays, JSON-ready."""
-        out = {name: getattr(self, name) for name in _META_FIELDS}
-        out["clock_us"] = int(out["clock_us"])
-        out["interval_clocks"] = int(out["interval_clocks"])
-        out["level_v"] = float(out["level_v"])
-        out["rotation"] = int(out["rotation"])
-        out["requested_samples"] = int(out["requested_samples"])
-        out["stopped_by_limit"] = bool(out["stopped_by_limit"])
-        if out["output_limit_code"] is not None:
-            out["output_limit_code"] = int(out["output_limit_code"])
-        return out
+    #: JSON: the metadata, sample count and interval; no arrays.
+    json_omit = ("input_codes", "output_codes")
+    derived = ("samples", "sample_interval_s")
 
-    def to_dict(self) -> dict:
-        """Summary for JSON output (metadata, sample count and interval; no arrays)."""
-        out = self.meta()
-        out["samples"] = self.samples
-        out["sample_interval_s"] = self.sample_interval_s
-        return out
+    def meta(self) -> dict:
+        """Every field but the code arrays, JSON-ready (what :meth:`save` stores)."""
+        return self.to_dict(omit=self.derived)
 
     def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
         """Write the record to ``path`` (``.npz``); refuses to replace a file unless asked."""

@@ -199,7 +199,7 @@ def split_warnings(
 
 
 @dataclass(frozen=True)
-class ResidualAnalysis:
+class ResidualAnalysis(Record):
     """MATLAB ``resid``: correlations with their 99 % bounds and the two tests."""
 
     lags: np.ndarray
@@ -210,17 +210,12 @@ class ResidualAnalysis:
     autocorrelation_ok: bool
     cross_correlation_ok: bool
 
-    def to_dict(self) -> dict:
-        return {
-            "autocorrelation_ok": self.autocorrelation_ok,
-            "cross_correlation_ok": self.cross_correlation_ok,
-            "lags": self.lags.tolist(),
-            "autocorrelation": self.autocorrelation.tolist(),
-            "autocorrelation_bound": self.bound,
-            "cross_lags": self.cross_lags.tolist(),
-            "cross_correlation": self.cross_correlation.tolist(),
-            "cross_correlation_bound": self.bound,
-        }
+    #: JSON: the tests first, each correlation with its bound (the one bound twice).
+    json_lists = ("lags", "autocorrelation", "cross_lags", "cross_correlation")
+    json_rename = {"bound": "autocorrelation_bound"}
+    json_from = {"cross_correlation_bound": "bound"}
+    json_order = ("autocorrelation_ok", "cross_correlation_ok", "lags", "autocorrelation",
+                  "autocorrelation_bound", "cross_lags", "cross_correlation")  # fmt: skip
 
 
 def _passes(values: np.ndarray, bound: float) -> bool:

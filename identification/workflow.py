@@ -110,7 +110,7 @@ METHODS = ("thesis", "greybox", "both")
 
 
 @dataclass(frozen=True)
-class LinearisedModel:
+class LinearisedModel(Record):
     """The twin's joint, linearised: ``k/(s(T3 s + 1)(T4 s + 1))`` pot V per DAC V.
 
     With complex poles ``T3``/``T4`` are None and ``form`` holds ``wn`` and ``zeta``.
@@ -128,17 +128,16 @@ class LinearisedModel:
         """Velocity constant per armature volt (pot V/s per V), ``k / G_id``."""
         return self.k / self.identification_gain
 
-    def to_dict(self) -> dict:
-        out = {
-            "k": self.k,
-            "T3": self.T3,
-            "T4": self.T4,
-            "identification_gain": self.identification_gain,
-            "motor_k": self.motor_k,
-        }
-        if self.form is not None and self.T3 is None:
-            out.update({"wn": self.form.wn, "zeta": self.form.zeta})
-        return out
+    @property
+    def complex_form(self) -> d2c.ThesisForm | None:
+        """The thesis form when the poles are a complex pair (``T3`` None), else None."""
+        return self.form if self.T3 is None else None
+
+    #: JSON: the fields and ``motor_k``; ``wn`` and ``zeta`` only for a complex pair.
+    json_omit = ("tf", "form")
+    derived = ("motor_k",)
+    json_from = {"wn": "complex_form.wn", "zeta": "complex_form.zeta"}
+    json_omit_none = ("wn", "zeta")
 
 
 def linearised_model(params: dict) -> LinearisedModel:
@@ -192,8 +191,33 @@ class FreshValidation(Record):
     json_order = ("fit_percent", "rotation")
 
 
+@dataclass(frozen=True)
+class DiscreteSummary(Record):
+    """A discrete model as ``identify --json`` gives it: G(z) in descending powers of z
+    and the ARX parameters θ = [B, A] (eq. 4.3-8)."""
+
+    num: list[float]
+    den: list[float]
+    B: list[float]
+    A: list[float]
+
+
+@dataclass(frozen=True)
+class ContinuousSummary(Record):
+    """A continuous model as ``identify --json`` gives it: G(s) in descending powers of s
+    and its thesis form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1)) (eq. 5.1-1)."""
+
+    num: list[float]
+    den: list[float]
+    k: float
+    T3: float | None
+    T4: float | None
+    b1: float
+    b2: float
+
+
 @dataclass
-class IdentificationResult:
+class IdentificationResult(Record):
     """Everything one joint's identification produced (see the module docstring)."""
 
     joint: str
@@ -344,70 +368,71 @@ class IdentificationResult:
             )
         return out
 
-    def to_dict(self) -> dict:
-        """JSON-ready result with the keys ``tasrobot identify --json`` promises."""
+    @property
+    def discrete_summary(self) -> DiscreteSummary:
+        """The reported discrete model: G(z) in descending powers of z, and θ."""
         gd = self.discrete.tf()
-        gc = self.continuous
-        num_c = np.asarray(gc.num[0][0], dtype=float)
-        den_c = np.asarray(gc.den[0][0], dtype=float)
-        return {
-            "joint": self.joint,
-            "dt": self.dt,
-            "samples": self.record.samples,
-            "requested_samples": self.record.requested_samples,
-            "stopped_by_limit": self.record.stopped_by_limit,
-            "fit_percent": self.validation.fit_percent,
-            "fit_percent_rls": self.validation_rls.fit_percent,
-            "discrete": {
-                "num": np.asarray(gd.num[0][0], dtype=float).tolist(),
-                "den": np.asarray(gd.den[0][0], dtype=float).tolist(),
-                "B": self.discrete.b.tolist(),
-                "A": self.discrete.a.tolist(),
-            },
-            "discrete_rls": self.rls.model.to_dict(),
-            "continuous": {
-                "num": num_c.tolist(),
-                "den": den_c.tolist(),
-                "k": self.form.k,
-                "T3": self.form.T3,
-                "T4": self.form.T4,
-                "b1": self.form.b1,
-                "b2": self.form.b2,
-            },
-            "conversion_note": self.conversion_note,
-            "continuous_rls": None if self.rls_form is None else self.rls_form.to_dict(),
-            "continuous_rls_error": self.rls_conversion_error,
-            "discrete_arx_oe": self.arx_refinement.model.to_dict(),
-            "fit_percent_arx_oe": self.arx_refinement.fit_after_percent,
-            "continuous_arx_oe": None if self.arx_form is None else self.arx_form.to_dict(),
-            "continuous_arx_oe_error": self.arx_conversion_error,
-            "continuous_position_oe": None
-            if self.position_form is None
-            else self.position_form.to_dict(),
-            "fit_percent_position_oe": self.position_refinement.fit_after_percent,
-            "refinement": {k: v for k, v in self.refinement.to_dict().items() if k != "model"},
-            "twin_linearised": self.linearised.to_dict(),
-            "thesis": self.thesis,
-            "time_constant_errors": self.time_constant_errors(),
-            "gain": self.gain_comparison(),
-            "dead_space_note": self.dead_space_note(),
-            "settings": self.settings.to_dict(),
-            "window": self.window,
-            "p0": self.p0,
-            "p_diag_final": np.diag(self.rls.p_final).tolist(),
-            "record": self.record.to_dict(),
-            "wall_s": self.wall_s,
-            "simulated_s": self.simulated_s,
-            "uncertainty": None
-            if self.assessment is None
-            else self.assessment.uncertainty.to_dict(),
-            "residuals": None if self.assessment is None else self.assessment.residuals.to_dict(),
-            "validation": None
-            if self.fresh_validation is None
-            else self.fresh_validation.to_dict(),
-            "greybox": None if self.greybox is None else self.greybox.to_dict(),
-            "warnings": self.warnings(),
-        }
+        num, den = (np.asarray(p[0][0], dtype=float).tolist() for p in (gd.num, gd.den))
+        return DiscreteSummary(num, den, self.discrete.b.tolist(), self.discrete.a.tolist())
+
+    @property
+    def continuous_summary(self) -> ContinuousSummary:
+        """The reported continuous model: G(s) and its thesis form (eq. 5.1-1)."""
+        gc, f = self.continuous, self.form
+        num, den = (np.asarray(p[0][0], dtype=float).tolist() for p in (gc.num, gc.den))
+        return ContinuousSummary(num, den, f.k, f.T3, f.T4, f.b1, f.b2)
+
+    @property
+    def refinement_summary(self) -> dict:
+        """The output-error refinement without its model (given as ``discrete``)."""
+        return self.refinement.to_dict(omit=("model",))
+
+    #: JSON: the keys ``tasrobot identify --json`` promises, gathered from the parts.
+    json_omit = (
+        "settings", "record", "rls", "validation_rls", "refinement", "validation", "discrete",
+        "continuous", "form", "rls_form", "rls_conversion_error", "arx_refinement",
+        "arx_form", "arx_conversion_error", "position_refinement", "position_form",
+        "linearised", "step_test_k", "method", "assessment", "fresh_validation", "greybox",
+        "motion", "thesis", "conversion_note", "wall_s", "simulated_s", "window", "p0",
+    )  # fmt: skip
+    json_from = {
+        "dt": "dt",
+        "samples": "record.samples",
+        "requested_samples": "record.requested_samples",
+        "stopped_by_limit": "record.stopped_by_limit",
+        "fit_percent": "validation.fit_percent",
+        "fit_percent_rls": "validation_rls.fit_percent",
+        "discrete": "discrete_summary",
+        "discrete_rls": "rls.model",
+        "continuous": "continuous_summary",
+        "conversion_note": "conversion_note",
+        "continuous_rls": "rls_form",
+        "continuous_rls_error": "rls_conversion_error",
+        "discrete_arx_oe": "arx_refinement.model",
+        "fit_percent_arx_oe": "arx_refinement.fit_after_percent",
+        "continuous_arx_oe": "arx_form",
+        "continuous_arx_oe_error": "arx_conversion_error",
+        "continuous_position_oe": "position_form",
+        "fit_percent_position_oe": "position_refinement.fit_after_percent",
+        "refinement": "refinement_summary",
+        "twin_linearised": "linearised",
+        "thesis": "thesis",
+        "time_constant_errors": "time_constant_errors",
+        "gain": "gain_comparison",
+        "dead_space_note": "dead_space_note",
+        "settings": "settings",
+        "window": "window",
+        "p0": "p0",
+        "p_diag_final": "rls.p_diag_final",
+        "record": "record",
+        "wall_s": "wall_s",
+        "simulated_s": "simulated_s",
+        "uncertainty": "assessment.uncertainty",
+        "residuals": "assessment.residuals",
+        "validation": "fresh_validation",
+        "greybox": "greybox",
+        "warnings": "warnings",
+    }
 
 
 def estimate(

@@ -104,3 +104,67 @@ def test_every_non_finite_float_as_none_when_declared_for_all() -> None:
 def test_a_declared_key_order_comes_first() -> None:
     d = record_dict(_Pair(1.0, (2.0, 3.0)), order=("y",))
     assert list(d) == ["y", "x"]
+
+
+def test_no_record_writes_its_own_to_dict() -> None:
+    """One JSON conversion: no module but twin/records.py defines a ``to_dict``."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    skip = {".venv", ".git", "build", "dist", "tests"}
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if rel.parts[0] in skip or rel.parts[0].startswith(".") or rel == Path("twin/records.py"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == "to_dict":
+                found.append(f"{rel.as_posix()}:{node.lineno}")
+    assert found == []
+
+
+@dataclass
+class _Part(Record):
+    n: int
+    bound: float
+    series: np.ndarray
+
+
+@dataclass
+class _Whole(Record):
+    part: _Part | None
+    parts: dict
+    x: float = 1.0
+    note: str | None = None
+
+    @property
+    def grid(self) -> np.ndarray:
+        return np.arange(3.0)
+
+    def doubled(self) -> float:
+        return 2 * self.x
+
+    derived = ("grid",)
+    json_from = {"n": "part.n", "twice": "doubled", "again": "part.bound", "optional": "note"}
+    json_omit_none = ("optional",)
+    json_omit = ("parts",)
+
+
+def test_values_from_paths_aliases_optional_keys_and_types() -> None:
+    """``json_from`` follows attribute paths (methods called, None along the way gives
+    None), nested records convert by their own to_dict also inside containers, numpy
+    arrays among derived values become lists, ints stay ints, ``json_omit_none`` drops an
+    empty optional key and ``to_dict(omit=...)`` a key for one caller."""
+    part = _Part(3, 0.5, np.array([1.0]))
+    whole = _Whole(part, {"a": part})
+    d = whole.to_dict()
+    assert list(d) == ["part", "x", "note", "grid", "n", "twice", "again"]
+    assert d["n"] == 3 and type(d["n"]) is int and d["twice"] == 2.0 and d["again"] == 0.5
+    assert d["grid"] == [0.0, 1.0, 2.0] and type(d["grid"]) is list
+    assert d["part"] == {"n": 3, "bound": 0.5, "series": part.series}
+    assert whole.to_dict(omit=("grid",)).keys() == d.keys() - {"grid"}
+    empty = _Whole(None, {}, note="kept").to_dict()
+    assert empty["n"] is None and empty["again"] is None and empty["optional"] == "kept"
+    nested = record_dict(_Whole(None, {"a": part}), omit=())
+    assert nested["parts"] == {"a": part.to_dict()}

@@ -61,7 +61,7 @@ def test_result_fields_and_series():
     assert r.reference_v == pytest.approx(round(-3.0 * 204.8) / 204.8)
     assert r.pot_v[-1] == pytest.approx(r.reference_v, abs=0.25)
     assert r.ramp_slope_v_per_s < 0
-    assert "times_s" not in r.to_dict(series=False)
+    assert "times_s" not in r.to_dict(omit=r.SERIES)
 
 
 # Table 5.5-3: simulated uncompensated steps (+5 V): overshoot %, rise time s

@@ -30,13 +30,13 @@ import time
 import uuid
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 from urllib.parse import urlparse
 
 import rerun as rr
 
-from twin.records import record_dict
+from twin.records import Record
 from twin.trace import qpos_of
 from twin.viz import Recording
 
@@ -56,7 +56,8 @@ _SCHEMES = ("rerun", "rerun+http", "rerun+https")
 # --------------------------------------------------------------------------- pacing ---
 
 
-class PaceReport(NamedTuple):
+@dataclass(frozen=True)
+class PaceReport(Record):
     """What a :class:`Pacer` achieved: simulated and wall seconds since it started."""
 
     factor: float
@@ -81,9 +82,7 @@ class PaceReport(NamedTuple):
             f"ratio {self.ratio:.3f} (asked {self.factor:g})"
         )
 
-    def to_dict(self) -> dict:
-        """JSON-ready form."""
-        return record_dict(self, ("ratio", "error_pct"))
+    derived = ("ratio", "error_pct")
 
 
 class Pacer:

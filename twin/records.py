@@ -1,29 +1,43 @@
-"""Result records: one ``to_dict`` for every dataclass or NamedTuple that crosses a module.
+"""Result records: one ``to_dict`` for every dataclass that crosses a module.
 
 A record's JSON form is its fields by name (a field holding a record by that record's
-own ``to_dict``, other nested dataclasses and containers copied as
-:func:`dataclasses.asdict` copies them) plus the derived values it names in
-``derived`` (properties such as a margin's ``stable``). ``tasrobot.output.json_ready``
-then makes the one strict JSON document every ``--json`` prints (non-finite floats as
-``null``, numpy values as Python ones), so no record cleans its own values.
+own ``to_dict``, also inside lists, tuples and dicts; other nested dataclasses as
+:func:`dataclasses.asdict` copies them; every other value copied) plus the derived
+values it names in ``derived`` (properties such as a margin's ``stable``).
+``tasrobot.output.json_ready`` then makes the one strict JSON document every ``--json``
+prints (non-finite floats as ``null``, numpy values as Python ones), so no record cleans
+its own values. Values keep their type: an ``int`` field stays an ``int``, a ``float``
+a ``float`` (a record whose JSON needs another type converts the field when it is made).
 
 A record whose JSON form differs from its fields declares how, as class attributes
 the one conversion reads (never a special case per caller):
 
 * ``json_omit``: fields left out (internal arrays, logs);
-* ``json_rename``: field name -> JSON key (the thesis' ``T1`` for ``t1_s``);
+* ``json_rename``: field or derived name -> JSON key (the thesis' ``T1`` for ``t1_s``);
 * ``json_lists``: fields given as plain lists (tuples, numpy arrays);
+* ``json_from``: JSON keys, after the fields and ``derived``, whose values come from a
+  dotted path of attributes (``"record.samples"``: the ``samples`` of the ``record``
+  field; a method on the path is called without arguments; a ``None`` on the way gives
+  ``None``). It gives a value computed elsewhere, a nested block (a record or a dict of
+  records), or one field under a second key;
+* ``json_omit_none``: keys left out when their value is ``None`` (an optional block);
 * ``json_none_for_nan``: fields or derived values (or ``True`` for all) whose non-finite
   floats, also inside lists, are ``None`` already in ``to_dict()``;
 * ``json_order``: the JSON keys to put first, in this order (a published key order that
   is not the field order); the others follow in field order.
+
+Derived values and ``json_from`` values are converted as fields are, and numpy arrays
+among them become lists. ``to_dict(omit=...)`` leaves further keys out for one caller's
+summary (the step test without its time series).
 """
 
 from __future__ import annotations
 
+import copy
+import inspect
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, is_dataclass
+from dataclasses import asdict, fields, is_dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
 
@@ -44,6 +58,52 @@ def _as_list(value: Any) -> Any:
     return value.tolist() if hasattr(value, "tolist") else list(value)
 
 
+def _converted(value: Any) -> Any:
+    """A field's JSON-ready copy: records by their ``to_dict``, containers element-wise."""
+    if hasattr(value, "to_dict") and not isinstance(value, type):
+        return value.to_dict()
+    if is_dataclass(value) and not isinstance(value, type):
+        return asdict(value)
+    if isinstance(value, dict):
+        return {k: _converted(v) for k, v in value.items()}
+    if isinstance(value, tuple) and hasattr(value, "_fields"):
+        return type(value)(*[_converted(v) for v in value])
+    if isinstance(value, list | tuple):
+        return type(value)(_converted(v) for v in value)
+    return copy.deepcopy(value)
+
+
+def _derived_value(value: Any) -> Any:
+    """A derived value's JSON-ready form: as a field's, with numpy arrays as lists."""
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist") and value.ndim > 0:
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: _derived_value(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_derived_value(v) for v in value]
+    return _converted(value)
+
+
+def _follow(record: Any, path: str) -> Any:
+    """The value at the dotted attribute ``path`` of ``record`` (methods called)."""
+    value = record
+    for name in path.split("."):
+        if value is None:
+            return None
+        value = getattr(value, name)
+        if inspect.ismethod(value):
+            value = value()
+    return value
+
+
+def _field_names(record: Any) -> tuple[str, ...]:
+    if is_dataclass(record) and not isinstance(record, type):
+        return tuple(f.name for f in fields(record))
+    if hasattr(record, "_asdict"):
+        return tuple(record._fields)
+    raise TypeError(f"a record is a dataclass or NamedTuple, got {type(record).__name__}")
+
+
 def record_dict(
     record: Any,
     derived: tuple[str, ...] = (),
@@ -53,61 +113,67 @@ def record_dict(
     lists: tuple[str, ...] = (),
     none_for_nan: bool | tuple[str, ...] = (),
     order: tuple[str, ...] = (),
+    sources: Mapping[str, str] = _NO_RENAME,
+    omit_none: tuple[str, ...] = (),
 ) -> dict[str, Any]:
-    """The fields of a dataclass or NamedTuple ``record`` by name, then ``derived``.
+    """The fields of a dataclass or NamedTuple ``record`` by name, then ``derived``, then
+    the ``sources`` (``json_from``) keys.
 
-    ``omit``, ``rename``, ``lists``, ``none_for_nan`` and ``order`` as the module doc
-    describes.
+    ``omit``, ``rename``, ``lists``, ``none_for_nan``, ``order`` and ``omit_none`` as the
+    module doc describes.
     """
-    if is_dataclass(record) and not isinstance(record, type):
-        fields = asdict(record)
-    elif hasattr(record, "_asdict"):
-        fields = dict(record._asdict())
-    else:
-        raise TypeError(f"a record is a dataclass or NamedTuple, got {type(record).__name__}")
+
+    def nan_free(name: str, value: Any) -> Any:
+        if none_for_nan is True or (none_for_nan and name in none_for_nan):
+            return _none_for_nan(value)
+        return value
+
     out: dict[str, Any] = {}
-    for name, value in fields.items():
+    for name in _field_names(record):
         if name in omit:
             continue
-        own = getattr(record, name)
-        if hasattr(own, "to_dict") and not isinstance(own, type):
-            value = own.to_dict()
+        value = _converted(getattr(record, name))
         if name in lists:
             value = _as_list(value)
-        if none_for_nan is True or (none_for_nan and name in none_for_nan):
-            value = _none_for_nan(value)
-        out[rename.get(name, name)] = value
+        out[rename.get(name, name)] = nan_free(name, value)
     for name in derived:
-        value = getattr(record, name)
-        if none_for_nan is True or (none_for_nan and name in none_for_nan):
-            value = _none_for_nan(value)
-        out[name] = value
+        out[rename.get(name, name)] = nan_free(name, _derived_value(getattr(record, name)))
+    for key, path in sources.items():
+        out[key] = nan_free(key, _derived_value(_follow(record, path)))
+    for key in omit_none:
+        if out.get(key, 0) is None:
+            del out[key]
     if order:
-        out = {**{key: out[key] for key in order}, **out}
+        out = {**{key: out[key] for key in order if key in out}, **out}
     return out
 
 
 class Record:
-    """Mixin giving a dataclass or NamedTuple its JSON-ready ``to_dict`` (module doc)."""
+    """Mixin giving a dataclass its JSON-ready ``to_dict`` (module doc)."""
 
     __slots__ = ()
     #: Properties added after the fields, in this order.
     derived: ClassVar[tuple[str, ...]] = ()
     #: Fields left out of the JSON form.
     json_omit: ClassVar[tuple[str, ...]] = ()
-    #: Field name -> JSON key.
+    #: Field or derived name -> JSON key.
     json_rename: ClassVar[Mapping[str, str]] = _NO_RENAME
     #: Fields given as plain lists.
     json_lists: ClassVar[tuple[str, ...]] = ()
+    #: JSON key -> dotted attribute path of its value, after the fields and ``derived``.
+    json_from: ClassVar[Mapping[str, str]] = _NO_RENAME
+    #: Keys left out when their value is ``None``.
+    json_omit_none: ClassVar[tuple[str, ...]] = ()
     #: Fields (``True``: all) whose non-finite floats become ``None``.
     json_none_for_nan: ClassVar[bool | tuple[str, ...]] = ()
     #: JSON keys first, in this order.
     json_order: ClassVar[tuple[str, ...]] = ()
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form: the fields by name, then the ``derived`` values."""
+    def to_dict(self, *, omit: tuple[str, ...] = ()) -> dict[str, Any]:
+        """JSON-ready form: the fields by name, then the ``derived`` and ``json_from``
+        values; ``omit`` leaves these keys out too."""
         cls = type(self)
-        return record_dict(
+        out = record_dict(
             self,
             cls.derived,
             omit=cls.json_omit,
@@ -115,4 +181,9 @@ class Record:
             lists=cls.json_lists,
             none_for_nan=cls.json_none_for_nan,
             order=cls.json_order,
+            sources=cls.json_from,
+            omit_none=cls.json_omit_none,
         )
+        for key in omit:
+            out.pop(key, None)
+        return out

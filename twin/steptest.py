@@ -37,12 +37,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
-from twin.records import Record, record_dict
+from twin.records import Record
 
 __all__ = [
     "StepCharacteristics",
@@ -66,7 +67,7 @@ RAMP_SMOOTH_S = 0.1
 
 
 @dataclass
-class StepTestResult:
+class StepTestResult(Record):
     """Outcome of one step test (units in the names; time series for plots)."""
 
     joint: str
@@ -95,10 +96,9 @@ class StepTestResult:
     #: Transient oscillation time (s; closed loop, :func:`step_metrics`).
     oscillation_time_s: float = math.nan
 
-    def to_dict(self, series: bool = True) -> dict:
-        """JSON-ready dict; ``series=False`` drops the time series."""
-        omit = () if series else ("times_s", "pot_v")
-        return record_dict(self, omit=omit, lists=("lag_s",))
+    json_lists = ("lag_s",)
+    #: The time series, left out of a summary (``to_dict(omit=StepTestResult.SERIES)``).
+    SERIES: ClassVar[tuple[str, ...]] = ("times_s", "pot_v")
 
 
 def _fit_slope(t: np.ndarray, y: np.ndarray) -> float:
@@ -369,6 +369,8 @@ class StepCharacteristics(Record):
     final_change_pct: float = 0.0
     #: ``final_change_pct`` at most :data:`SETTLED_CHANGE_PCT`.
     settled: bool = True
+
+    json_none_for_nan = True
 
 
 def step_metrics(

@@ -149,7 +149,7 @@ def _measure(args, rrd_target):
 
 
 def _print_json(args, result, thesis: dict, live) -> None:
-    doc = result.to_dict(series=False)
+    doc = result.to_dict(omit=result.SERIES)
     doc["thesis"] = {
         "overshoot_pct_simulated_table_5_5_5": thesis["sim_os"],
         "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],

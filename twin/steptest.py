@@ -41,6 +41,9 @@ from typing import ClassVar
 
 import numpy as np
 
+# imported with the module, not inside a (paced) run: scipy.signal takes ~0.5 s to load
+from scipy.signal import savgol_filter
+
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 from twin.records import Record
@@ -496,8 +499,6 @@ def _derivatives(t, c, velocity, acceleration, smooth_s: float):
 
 
 def _smoothed_derivatives(t: np.ndarray, c: np.ndarray, smooth_s: float):
-    from scipy.signal import savgol_filter
-
     dt = float(np.median(np.diff(t)))
     if not dt > 0:
         raise ValueError("times must be increasing")

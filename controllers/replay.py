@@ -44,6 +44,7 @@ import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -84,6 +85,9 @@ __all__ = [
 
 #: The shipped pick-and-place session (``examples/pick_and_place.session``).
 EXAMPLE_SESSION = Path(__file__).resolve().parent.parent / "examples" / "pick_and_place.session"
+
+if TYPE_CHECKING:
+    from twin.system import Twin
 
 
 def _new_twin():
@@ -386,17 +390,20 @@ def replay(
     progress: Callable[[int, int], None] | None = None,
     console: Console | None = None,
     dwell_s: float | None = 6.0,
+    on_twin: Callable[[Twin], None] | None = None,
 ) -> tuple[ReplayResult, object]:
     """Run GO for ``cycles`` cycles on ``twin`` (a fresh one if None) and measure it.
 
-    Returns the :class:`ReplayResult` and the twin.
+    ``on_twin`` is called with the twin before anything runs on it (on a fresh twin,
+    before the initializing stage's ALIGN): where a live view attaches to stream the
+    whole run. Returns the :class:`ReplayResult` and the twin.
     """
     if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
     job = load_job(job) if not isinstance(job, Job) else job
     check_path_range(job)
     twin, result, trace, wall = _run_go(
-        job, twin, int(cycles), trace_rate_hz, progress, console, dwell_s
+        job, twin, int(cycles), trace_rate_hz, progress, console, dwell_s, on_twin
     )
     times = trace.times.copy()
     # degrees per pot volt, from the compiled model through the arm (no second copy)
@@ -456,10 +463,13 @@ def replay(
     return data, twin
 
 
-def _run_go(job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s):
+def _run_go(job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s,
+            on_twin=None):  # fmt: skip
     """GO on ``twin`` (a fresh, ALIGNed one if None) with the trace running; its wall time."""
     fresh = twin is None
     twin = twin if twin is not None else _new_twin()
+    if on_twin is not None:
+        on_twin(twin)
     console = console if console is not None else Console(on_pause=LabAssistant(twin).on_pause)
     if fresh:
         # the initializing stage first (TASROBOT.BAT, Fig. 7.2-1): ALIGN sets the wrist

@@ -56,27 +56,26 @@ def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
 
 
 def _replay_live(args, job, rrd_target, bar):
-    """The replay with the live options: the arm streamed as GO moves it, paced if asked."""
-    from controllers.operator import LabAssistant
-    from controllers.programs import Console, align
+    """The replay with the live options: the arm streamed as ALIGN and GO move it, paced
+    if asked (the view attaches to replay()'s fresh twin before it runs)."""
     from controllers.replay import replay
-    from twin.system import Twin
     from twin.viz import Recording
 
-    twin = Twin()
     rec = Recording(app_id="tasrobot-replay")
     live = LiveRun(args, rec)
-    try:
+
+    def attach(twin) -> None:
         live.attach(twin, prefix=None, trace_rate_hz=50.0)
-        align(twin.host, Console(on_pause=LabAssistant(twin).on_pause))  # as replay() does
         live.show_on(bar)
+
+    try:
         with bar:
             result, twin = replay(
                 job,
-                twin=twin,
                 cycles=args.cycles,
                 dwell_s=args.dwell,
                 progress=lambda d, _t: bar.set(d),
+                on_twin=attach,
             )
         live.detach()
         result.log_to(live.final(), twin.arm.model)

@@ -38,7 +38,7 @@ from controllers.plants import (
 from twin.records import Record
 from twin.steptest import StepCharacteristics
 
-__all__ = ["DesignResult", "design", "identified_joint", "demo_stage"]
+__all__ = ["DesignResult", "design", "identified_joint", "demo_stage", "save_design_recording"]
 
 
 @dataclass(frozen=True)
@@ -251,6 +251,28 @@ def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
         recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
         if twin is not None and tr.qpos is not None and tr.qpos_times is not None:
             recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
+
+
+def save_design_recording(path, res: DesignResult, *, overwrite: bool = False) -> None:
+    """The design as a Rerun recording of its own layout: :func:`log_design` (the arm from
+    a fresh twin's geometry; the step ran on the design's own twin) and the margins and
+    overshoots as a table."""
+    from twin.system import Twin
+    from twin.viz import Recording
+
+    rec = Recording(app_id="tasrobot")
+    log_design(rec, res, Twin())
+    ex = res.exact
+    ts = res.twin_step
+    rec.document(
+        f"design/{res.joint.name}/summary",
+        "| A | T1 (s) | T2 (s) | PM (°) | GM (dB) | model overshoot (%) | twin overshoot (%) |\n"
+        "|---|---|---|---|---|---|---|\n"
+        f"| {res.gain:g} | {res.t1_s:g} | {res.t2_s:g} | {ex.phase_margin_deg:.1f} "
+        f"| {ex.gain_margin_db:.1f} | {res.model_step.overshoot_pct:.1f} "
+        f"| {'-' if ts is None else f'{ts.overshoot_pct:.1f}'} |\n",
+    )
+    rec.save(path, overwrite=overwrite)
 
 
 def _choose_lag(

@@ -61,48 +61,21 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
     return " ".join(terms)
 
 
-def convert(
-    num, den, dt: float, integrator: bool = False, integrator_tol: float = INTEGRATOR_TOL
-) -> dict:
-    """The conversion as a JSON-ready dict: ``num``, ``den`` and, when defined, ``thesis_form``."""
-    import control
-    import numpy as np
-
-    from identification import d2c as conv
-
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-        raise ValueError("--num and --den must be finite numbers")
-    if integrator:
-        conv.check_integrator_pole(den, integrator_tol)
-    g = control.tf(list(num), list(den), dt)
-    gc = conv.d2c(g, integrator=integrator)
-    out = {
-        "dt": dt,
-        "integrator": integrator,
-        "num": np.asarray(gc.num[0][0], dtype=float).tolist(),
-        "den": np.asarray(gc.den[0][0], dtype=float).tolist(),
-    }
-    try:
-        out["thesis_form"] = conv.thesis_form(gc).to_dict()
-    except ValueError:
-        pass
-    return out
-
-
 def run(args) -> int:
     import numpy as np
 
     from identification import d2c as conv
 
-    out = convert(args.num, args.den, args.dt, args.integrator, args.integrator_tol)
+    res = conv.zoh_conversion(
+        args.num, args.den, args.dt, integrator=args.integrator,
+        integrator_tol=args.integrator_tol,
+    )  # fmt: skip
     if args.json:
-        print_json(out)
+        print_json(res.to_dict())
         return 0
     print(f"G(z) = ({_poly(np.asarray(args.num), 'z')}) / ({_poly(np.asarray(args.den), 'z')})"
           f", T = {args.dt:g} s")  # fmt: skip
-    print(f"G(s) = ({_poly(np.asarray(out['num']), 's')}) / ({_poly(np.asarray(out['den']), 's')})")
-    if "thesis_form" in out:
-        print(f"thesis form (eq. 5.1-1): {conv.ThesisForm(**out['thesis_form'])}")
+    print(f"G(s) = ({_poly(np.asarray(res.num), 's')}) / ({_poly(np.asarray(res.den), 's')})")
+    if res.thesis_form is not None:
+        print(f"thesis form (eq. 5.1-1): {res.thesis_form}")
     return 0

@@ -89,7 +89,7 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    from controllers.design import design
+    from controllers.design import design, save_design_recording
     from tasrobot.progress import Progress
 
     with Progress(1.0, f"design {args.joint}", enabled=not args.json) as bar:
@@ -105,7 +105,7 @@ def _run(args) -> int:
             progress=bar.set,
         )
     if args.rrd is not None:
-        _save_rrd(args.rrd, res, overwrite=args.overwrite)
+        save_design_recording(args.rrd, res, overwrite=args.overwrite)
     d = res.to_dict()
     if args.json:
         print_json(d)
@@ -149,25 +149,3 @@ def _run(args) -> int:
         print(f"  {label:<26}{_fmt(d['model_step'][key]):>10}{_fmt(twin.get(key)):>10}"
               f"{_fmt(sim.get(key)):>12}{_fmt(meas.get(key)):>12}")  # fmt: skip
     return 0
-
-
-def _save_rrd(path: Path, res, *, overwrite: bool) -> None:
-    """The design as a Rerun recording (its own layout: steps, 3D arm, margins table)."""
-    from controllers.design import log_design
-    from twin.system import Twin
-    from twin.viz import Recording
-
-    twin = Twin()  # the model's geometry for the arm (the step ran on the design's own twin)
-    rec = Recording(app_id="tasrobot")
-    log_design(rec, res, twin)
-    ex = res.exact
-    ts = res.twin_step
-    rec.document(
-        f"design/{res.joint.name}/summary",
-        "| A | T1 (s) | T2 (s) | PM (°) | GM (dB) | model overshoot (%) | twin overshoot (%) |\n"
-        "|---|---|---|---|---|---|---|\n"
-        f"| {res.gain:g} | {res.t1_s:g} | {res.t2_s:g} | {ex.phase_margin_deg:.1f} "
-        f"| {ex.gain_margin_db:.1f} | {res.model_step.overshoot_pct:.1f} "
-        f"| {'-' if ts is None else f'{ts.overshoot_pct:.1f}'} |\n",
-    )
-    rec.save(path, overwrite=overwrite)

@@ -91,6 +91,8 @@ __all__ = [
     "linearised_model",
     "thesis_reference",
     "estimate",
+    "SavedExperiment",
+    "load_saved",
     "analyse_record",
     "identify_joint",
     "identify_joints",
@@ -543,6 +545,41 @@ def _run_with_motion(
     trace = twin.stop_trace()
     last_s = (record.samples - 1) * record.sample_interval_s
     return record, ArmMotion.from_trace(trace, starts[0], starts[0] + last_s)
+
+
+class SavedExperiment(NamedTuple):
+    """A saved experiment ready for :func:`analyse_record` (:func:`load_saved`)."""
+
+    record: ExperimentRecord
+    #: The model's joint parameters (:meth:`twin.plant.JointParameters.to_dict`), or None
+    #: to use the record's own.
+    model_parameters: dict | None
+    #: A second experiment on the same joint, for the fit on fresh data, or None.
+    validation_record: ExperimentRecord | None
+
+
+def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedExperiment:
+    """A record (``.npz`` or CSV, :func:`identification.record.load_any`) to analyse: at
+    least :data:`MIN_SAMPLES` samples; the joint's parameters from ``model`` (an MJCF
+    scene, default the project's) when given or when the record carries none (a bench
+    CSV), which the record then takes as its ``twin_parameters``."""
+    from twin.paths import scene_path
+    from twin.plant import model_joint_parameters
+
+    from .record import load_any
+
+    record = load_any(path, joint)
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"{path} has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
+        )
+    params = None
+    if model is not None or not record.twin_parameters:
+        params = model_joint_parameters(model or scene_path(), joint).to_dict()
+        if not record.twin_parameters:
+            record.twin_parameters = params
+    fresh = load_any(validation_path, joint) if validation_path is not None else None
+    return SavedExperiment(record, params, fresh)
 
 
 def analyse_record(

@@ -7,7 +7,8 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: README "Layout": tasrobot -> controllers -> identification -> twin -> thesis.
+#: README "Layout": tasrobot -> sweep -> calibration -> controllers -> identification -> twin
+#: -> thesis.
 LAYERS = (
     "thesis",
     "twin",
@@ -92,7 +93,9 @@ def test_readme_layout_names_every_module() -> None:
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     block = readme.split("## Layout", 1)[1].split("```", 2)[1]
     unnamed = []
-    for path in _modules("twin", "identification", "controllers", "tasrobot"):
+    for path in _modules(
+        "twin", "identification", "controllers", "calibration", "sweep", "tasrobot"
+    ):
         rel = path.relative_to(ROOT).as_posix()
         if rel.startswith(("tasrobot/commands/", "controllers/programs/")):
             continue  # "one module per command in commands/", "programs/"
@@ -100,3 +103,10 @@ def test_readme_layout_names_every_module() -> None:
             unnamed.append(rel)
     assert unnamed == []
     assert "thesis/" in block and "programs/" in block
+
+
+def test_readme_names_the_layers_in_the_checked_order() -> None:
+    """The README's "Layers import downward only" sentence is the order tested above."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    sentence = readme.split("Layers import downward only:", 1)[1].split("(and", 1)[0]
+    assert re.findall(r"`(\w+)`", sentence) == list(reversed(LAYERS))

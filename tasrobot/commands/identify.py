@@ -273,39 +273,13 @@ def _check_model(args) -> None:
         check_model_file(args.model)
 
 
-def _load_from(args):
-    """``--from``: the record, the model's parameters (or None), an optional second record."""
-    from identification.record import load_any
-    from identification.workflow import MIN_SAMPLES
-    from twin.plant import model_joint_parameters
-
-    record = load_any(args.from_file, args.joint)
-    if record.samples < MIN_SAMPLES:
-        raise ValueError(
-            f"{args.from_file} has {record.samples} samples; identification needs at least "
-            f"{MIN_SAMPLES}"
-        )
-    params = None
-    if args.model is not None or not record.twin_parameters:
-        from twin.paths import scene_path
-
-        params = model_joint_parameters(args.model or scene_path(), args.joint).to_dict()
-        if not record.twin_parameters:
-            record.twin_parameters = params
-    fresh = None
-    if args.validation_record is not None:
-        fresh = load_any(args.validation_record, args.joint)
-    return record, params, fresh
-
-
 def _from_file(args, bar, loaded):
     from identification.workflow import analyse_record
 
-    record, params, fresh = loaded
     return analyse_record(
-        record, window=args.window, p0=args.p0, method=args.method,
-        validation_record=fresh, model_parameters=params, progress=bar,
-        step_test=args.model is None,
+        loaded.record, window=args.window, p0=args.p0, method=args.method,
+        validation_record=loaded.validation_record, model_parameters=loaded.model_parameters,
+        progress=bar, step_test=args.model is None,
     )  # fmt: skip
 
 
@@ -350,7 +324,12 @@ def _run(args, settings) -> int:
     from identification.workflow import log_to_recording
     from twin.viz import Recording
 
-    loaded = _load_from(args) if args.from_file is not None else None
+    loaded = None
+    if args.from_file is not None:
+        from identification.workflow import load_saved
+
+        loaded = load_saved(args.from_file, args.joint, model=args.model,
+                            validation_path=args.validation_record)  # fmt: skip
     rotation = _validation_rotation(args, settings) if loaded is None else None
     total = settings.samples + 3
     bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))

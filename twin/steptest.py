@@ -98,6 +98,8 @@ class StepTestResult(Record):
     start_v: float = math.nan
     #: Transient oscillation time (s; closed loop, :func:`step_metrics`).
     oscillation_time_s: float = math.nan
+    #: The pot reached the reference (closed loop; else ``rise_time_s`` is its peak's time).
+    reached: bool = True
 
     json_lists = ("lag_s",)
     #: The time series, left out of a summary (``to_dict(omit=StepTestResult.SERIES)``).
@@ -241,6 +243,7 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
         final_change_pct=m.final_change_pct if m is not None else 0.0,
         step_time_s=float(t_step),
         oscillation_time_s=m.oscillation_time_s if m is not None else math.nan,
+        reached=m.reached if m is not None else True,
     )
 
 

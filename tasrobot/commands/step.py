@@ -175,7 +175,8 @@ def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
     )
     rows = [
         ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), thesis["sim_os"], thesis["meas_os"]),
-        ("rise time (first at target)", "s", _fmt(result.rise_time_s, ".3f"),
+        ("rise time (first at target)" if result.reached else "rise time (peak, short)", "s",
+         _fmt(result.rise_time_s, ".3f"),
          thesis["sim_rise"], thesis["meas_rise"]),
         ("transient oscillation time", "s", _fmt(result.oscillation_time_s, ".3f"),
          thesis["sim_osc"], thesis["meas_osc"]),

@@ -33,12 +33,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import control
 import numpy as np
 
-from controllers.loop_sim import StepCharacteristics, characterise
 from controllers.plants import (
     SECTION_5_6_SAMPLE_TIME_S,
     JointData,
@@ -46,6 +44,8 @@ from controllers.plants import (
     lag_tf,
     thesis_joint,
 )
+from twin.records import Record
+from twin.steptest import StepCharacteristics, step_metrics
 
 __all__ = [
     "discrete_lag",
@@ -122,7 +122,8 @@ def simulate_discrete_step(
         x = pa @ x + pb * u
         xl = la @ xl + lb * s
     t = np.arange(n) * dt
-    return t, y, characterise(t, y, step_v, joint.kb_v_per_deg)
+    kb = joint.kb_v_per_deg
+    return t, y, step_metrics(t, y, reference_v=step_v, start_v=0.0, kb_v_per_deg=kb)
 
 
 def step_variation(a: StepCharacteristics, b: StepCharacteristics) -> dict[str, float]:
@@ -146,7 +147,7 @@ def claim_holds(compensated: dict[str, float], uncompensated: dict[str, float]) 
 
 
 @dataclass(frozen=True)
-class InertiaComparison:
+class InertiaComparison(Record):
     """Steps on the min/max-inertia models, compensated and uncompensated."""
 
     compensated: dict[str, StepCharacteristics]
@@ -164,16 +165,13 @@ class InertiaComparison:
         """§5.6's claim: overshoot and (relative) rise-time variation smaller compensated."""
         return claim_holds(self.variation("compensated"), self.variation("uncompensated"))
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "compensated": {k: v.to_dict() for k, v in self.compensated.items()},
-            "uncompensated": {k: v.to_dict() for k, v in self.uncompensated.items()},
-            "variation": {
-                "compensated": self.variation("compensated"),
-                "uncompensated": self.variation("uncompensated"),
-            },
-            "compensator_reduces_variation": self.compensator_reduces_variation,
-        }
+    @property
+    def variations(self) -> dict[str, dict[str, float]]:
+        """:meth:`variation` of both, compensated first (the JSON's ``variation``)."""
+        return {w: self.variation(w) for w in ("compensated", "uncompensated")}
+
+    derived = ("variations", "compensator_reduces_variation")
+    json_rename = {"variations": "variation"}
 
 
 def inertia_comparison(

@@ -31,6 +31,12 @@ __all__ = [
     "SATURATION_V",
     "StepTestSlopes",
     "TABLE_5_2_1_2_SLOPES",
+    "DirectionalOvershoot",
+    "TABLE_5_2_1_OVERSHOOT_PCT",
+    "SimulatedDirectionalStep",
+    "TABLE_5_2_3",
+    "DirectionalSlopes",
+    "TABLE_5_3_1_SLOPES",
     "Disturbance",
     "DISTURBANCE_V",
     "DeadSpace",
@@ -59,6 +65,9 @@ __all__ = [
     "EQ_4_7_5_CONTINUOUS",
     "EQ_4_7_CONVERSION_DT_S",
     "IDENTIFICATION_GAIN",
+    "SECTION_4_7_P_DIAG_RANGE",
+    "SECTION_4_7_REFINEMENT_CHANGE",
+    "SECTION_4_7_LIMIT_STOPPED",
     "SmoothLimits",
     "SMOOTH_LIMITS",
     "WristPotConversion",
@@ -153,6 +162,47 @@ TABLE_5_2_1_2_SLOPES = _frozen(
 
 
 @dataclass(frozen=True)
+class DirectionalOvershoot:
+    """A +5 V and a -5 V step's percentage overshoot, %."""
+
+    pos_pct: float
+    neg_pct: float
+
+
+#: Table 5.2-1's measured overshoots (the body's "- 0 %" read as 0).
+TABLE_5_2_1_OVERSHOOT_PCT = _frozen(
+    {
+        "body": DirectionalOvershoot(0.0, 0.0),
+        "shoulder": DirectionalOvershoot(6.2, 2.4),
+        "elbow": DirectionalOvershoot(0.0, 8.2),
+    }
+)
+
+
+@dataclass(frozen=True)
+class SimulatedDirectionalStep:
+    """Table 5.2-3: the simulated ±5 V steps' linear-region slopes (V/s) and overshoots (%)."""
+
+    slope_pos: float
+    slope_neg: float
+    overshoot_pos_pct: float
+    overshoot_neg_pct: float
+
+
+#: Table 5.2-3 (TUTSIM simulation of eqs 5.2-9..11 with the saturations).
+TABLE_5_2_3 = _frozen(
+    {
+        j: SimulatedDirectionalStep(sp, sn, op, on)
+        for j, (sp, sn, op, on) in {
+            "body": (2.12, -2.17, 1.0, 1.0),
+            "shoulder": (7.60, -8.50, 4.8, 4.8),
+            "elbow": (11.09, -11.09, 7.2, 7.6),
+        }.items()
+    }
+)
+
+
+@dataclass(frozen=True)
 class Disturbance:
     """Gravity's equivalent disturbance voltage Vd for a +5 V / -5 V step, V (Table 5.3-1)."""
 
@@ -166,6 +216,24 @@ DISTURBANCE_V = _frozen(
         "body": Disturbance(pos_v=0.0, neg_v=0.0),
         "shoulder": Disturbance(pos_v=-1.73, neg_v=-2.98),
         "elbow": Disturbance(pos_v=-0.34, neg_v=-2.26),
+    }
+)
+
+
+@dataclass(frozen=True)
+class DirectionalSlopes:
+    """A +5 V and a -5 V step's linear-portion slopes, V/s."""
+
+    slope_pos: float
+    slope_neg: float
+
+
+#: Table 5.3-1's slopes in the normal orientation (V/s, +5 V and -5 V steps), from which
+#: its Vd are "effective input minus saturation" (k of eqs 5.2-10/5.2-11).
+TABLE_5_3_1_SLOPES = _frozen(
+    {
+        "shoulder": DirectionalSlopes(6.96, -10.19),
+        "elbow": DirectionalSlopes(11.11, -14.30),
     }
 )
 
@@ -425,6 +493,19 @@ EQ_4_7_5_CONTINUOUS = _frozen(
 #: the open-loop experiments of §4.2/§4.5 (``k_zoh / k`` ≈ 16 for all three joints,
 #: docs/thesis-notes.md#identification-gain-16).
 IDENTIFICATION_GAIN: float = 16.0
+
+#: §4.7: "the final values of the diagonal elements of the P matrix are in the order of
+#: 10^-9 to 10^-5" (body; the shoulder's and elbow's "in the same order"), in codes.
+SECTION_4_7_P_DIAG_RANGE: tuple[float, float] = (1e-9, 1e-5)
+
+#: §4.7: the steepest-descent refinement's optimum "differ[s] only by about 2 %" from the
+#: least-squares estimate.
+SECTION_4_7_REFINEMENT_CHANGE: float = 0.02
+
+#: §4.7: whether the record stopped at the output limit. The elbow's was "terminated for
+#: tendency to exceed its limits"; the body's ran the whole 4095; the shoulder's 3133
+#: is not explained (taken as a limit stop: fewer than the 4095 requested).
+SECTION_4_7_LIMIT_STOPPED = _frozen({"body": False, "shoulder": True, "elbow": True})
 
 
 # ------------------------------------------------------- ch. 6, 7: trajectories and LEARN

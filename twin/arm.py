@@ -69,6 +69,10 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The pending
    voltages are part of `ArmSnapshot`. The gripper and the steppers are not delayed.
 
+5. A constant drive-side torque per DC joint (`twin.drive_offset`: the MJCF numeric
+   ``drive_offset_v``, V at the armature; absent = none), written into ``qfrc_applied``
+   at every `reset` and carried by snapshots (docs/thesis-notes.md#drive-offset).
+
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
       0…242, roll 0…450 (docs/thesis-notes.md#wrist-ranges); the ``wrist_reference`` keyframe is
@@ -87,6 +91,7 @@ import mujoco
 import numpy as np
 
 from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
+from twin.drive_offset import drive_offsets
 from twin.paths import scene_path
 
 __all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
@@ -211,6 +216,10 @@ class Arm:
             badr = self._dc_aid[k] * nbias + 4
             rows.append((self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base))
         self._static_rows = tuple(rows)
+        # twin-side addition 5: the constant drive-side torques (zero without the numeric)
+        self._offsets = tuple(
+            o for o in drive_offsets(m, self._dc_aid, self._vadr[:3]) if o.torque_nm
+        )
         self._qpos_mv = memoryview(self.data.qpos)
         self._bias_mv = memoryview(m.actuator_biasprm.reshape(-1))
         self._sensor_mv = memoryview(self.data.sensordata)
@@ -498,6 +507,8 @@ class Arm:
             names = [self.model.key(i).name for i in range(self.model.nkey)]
             raise ValueError(f"keyframe must be one of {names}, got {keyframe!r}")
         mujoco.mj_resetDataKeyframe(self.model, self.data, kid)
+        for offset in self._offsets:
+            self.data.qfrc_applied[offset.dof_adr] = offset.torque_nm
         self._drive[:] = [float(self.data.ctrl[a]) for a in self._cadr[:3]]
         self._drive_due = False
         self.model.eq_data[self._lock, 0] = self.data.qpos[self._spool_adr]

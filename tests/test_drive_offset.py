@@ -1,0 +1,74 @@
+"""The twin's constant drive-side torque (twin/drive_offset.py, docs/thesis-notes.md#drive-offset)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from twin.arm import Arm
+from twin.drive_offset import MAX_OFFSET_V, NUMERIC
+from twin.paths import scene_path
+
+
+def _scene(tmp_path, values) -> str:
+    """A copy of the project's scene with ``drive_offset_v`` set (None: unedited)."""
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    if values is not None:
+        num = spec.add_numeric()
+        num.name = NUMERIC
+        num.data = list(values)
+    path = tmp_path / "scene.xml"
+    path.write_text(spec.to_xml())
+    return str(path)
+
+
+def _run(arm: Arm, volts: tuple[float, float, float], steps: int = 400) -> np.ndarray:
+    arm.set_fixture("shoulder")
+    arm.set_armature_voltages(*volts)
+    arm.step(steps)
+    return arm.data.qpos.copy()
+
+
+def test_without_the_numeric_the_twin_is_unchanged(tmp_path) -> None:
+    plain = Arm(_scene(tmp_path, None))
+    zeros = Arm(_scene(tmp_path, (0.0, 0.0, 0.0)))
+    assert not np.any(plain.data.qfrc_applied) and not np.any(zeros.data.qfrc_applied)
+    np.testing.assert_array_equal(_run(plain, (3.0, -4.0, 5.0)), _run(zeros, (3.0, -4.0, 5.0)))
+
+
+def test_the_offset_is_the_armature_voltage_whose_stall_torque_it_is(tmp_path) -> None:
+    """The torque applied equals the motor's torque held at the offset voltage, at stall."""
+    offsets = (0.5, -0.3, 0.8)
+    arm = Arm(_scene(tmp_path, offsets))
+    ref = Arm(_scene(tmp_path, None))
+    ref.set_fixture("shoulder")
+    ref.set_armature_voltages(*offsets)  # below every breakaway: the joints stay put
+    ref.step(300)  # 0.3 s: the currents have settled (L/R <= 16 ms)
+    m = arm.model
+    for k, name in enumerate(("body", "shoulder", "elbow")):
+        dof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]
+        assert arm.data.qfrc_applied[dof] != 0.0
+        assert abs(ref.data.qvel[dof]) < 1e-3  # pre-sliding creep only: back-emf < 1 %
+        stall = ref.data.qfrc_actuator[dof]
+        assert arm.data.qfrc_applied[dof] == pytest.approx(stall, rel=1e-2), name
+        assert np.sign(stall) == np.sign(offsets[k])
+
+
+def test_reset_and_restore_keep_the_torques(tmp_path) -> None:
+    arm = Arm(_scene(tmp_path, (0.2, -0.2, 0.1)))
+    applied = arm.data.qfrc_applied.copy()
+    snap = arm.snapshot()
+    arm.data.qfrc_applied[:] = 0.0
+    arm.restore(snap)
+    np.testing.assert_array_equal(arm.data.qfrc_applied, applied)
+    arm.data.qfrc_applied[:] = 0.0
+    arm.reset("home")
+    np.testing.assert_array_equal(arm.data.qfrc_applied, applied)
+
+
+@pytest.mark.parametrize("values", [(0.1, 0.2), (0.0, 0.0, 2.5), (-3.0, 0.0, 0.0)])
+def test_a_bad_numeric_is_refused(tmp_path, values) -> None:
+    with pytest.raises(ValueError, match=NUMERIC):
+        Arm(_scene(tmp_path, values))
+    assert MAX_OFFSET_V < 2.5

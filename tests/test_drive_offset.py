@@ -48,11 +48,13 @@ def test_the_offset_is_the_armature_voltage_whose_stall_torque_it_is(tmp_path) -
     m = arm.model
     for k, name in enumerate(("body", "shoulder", "elbow")):
         dof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]
-        assert arm.data.qfrc_applied[dof] != 0.0
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
         assert abs(ref.data.qvel[dof]) < 1e-3  # pre-sliding creep only: back-emf < 1 %
-        stall = ref.data.qfrc_actuator[dof]
+        # the dcmotor's states are (LuGre bristle, armature current): motor torque N·K·I
+        current = ref.data.act[m.actuator_actadr[aid] + m.actuator_actnum[aid] - 1]
+        stall = m.actuator_gear[aid, 0] * m.actuator_gainprm[aid, 1] * current
         assert arm.data.qfrc_applied[dof] == pytest.approx(stall, rel=1e-2), name
-        assert np.sign(stall) == np.sign(offsets[k])
+        assert np.sign(arm.data.qfrc_applied[dof]) == np.sign(offsets[k])
 
 
 def test_reset_and_restore_keep_the_torques(tmp_path) -> None:

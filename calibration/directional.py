@@ -1,0 +1,300 @@
+"""The direction-dependent step figures: Tables 5.2-1, 5.2-2 (both directions), 5.3-1, 5.2-3.
+
+The experiments, each a ±5 V reference step of one DC joint, uncompensated (the lag
+network a wire), at Table 5.4-1's minimum dead-space gains (computed: 63 / 36 / 36,
+docs/thesis-notes.md#min-gain-36):
+
+* **Table 5.2-1 / 5.2-2** — on the twin, in the §4.5 fixture (no gravity about the
+  axis): the linear-portion slope and the overshoot of each direction; k = slope / Q with
+  the board's saturation Q of that direction (eq. 5.2-8), the thesis's way.
+* **Table 5.3-1** — on the twin, shoulder and elbow in the normal orientation: the slope
+  of each direction and the disturbance voltage the thesis deduces from it, ``Vd =
+  slope / k_avg − (±Q)``, with the twin's own k_avg from the fixture runs.
+* **Table 5.2-3** — the thesis's own simulation: eqs 5.2-9..11 with Table 5.2-2's
+  saturations through :func:`controllers.loop_sim.simulate_step` (no twin involved).
+
+Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
+
+* The gain of Tables 5.2-1 and 5.2-3 is not printed. The minimum gains reproduce Table
+  5.2-3's overshoots (body 1.0 %, shoulder 4.8 %, elbow 7.5 % against 1.0 / 4.8 / 7.2 %);
+  Table 5.5-1's gains give the body 1.4 %. The twin is stepped at the same gains, since
+  the thesis compares the two tables.
+* Slopes and overshoots are measured by :func:`controllers.loop_sim.characterise` (the
+  linear portion: the stretch around the velocity peak within 2 % of it), on the twin's
+  host record (velocity smoothed over :data:`SLOPE_SMOOTH_S`) and on the simulation
+  (exact velocity) alike.
+* Bands (a residual of 1): k 5 % (Table 5.2-2, the calibration's target); slopes 15 %;
+  overshoot 15 % of the thesis's value or 1 percentage point, whichever is larger (the
+  tables print 0 % and one decimal read off a plot); k's direction asymmetry
+  ``k− / k+ − 1`` 15 % of the thesis's or the reading resolution of its two 2-digit
+  slopes (±0.05 V/s each), whichever is larger; Vd 15 % of the thesis's or the Vd that
+  a 2 % slope reading error makes (``0.02·|slope|/k``), whichever is larger — the
+  elbow's +5 V Vd is the small difference of 11.6 V and 11.75 V.
+* Weights (:data:`WEIGHTS`): k both directions and Vd 1 (the calibration's figures);
+  k's asymmetry 0.5 (it can only be met with the twin's drive offset,
+  :mod:`twin.drive_offset`); the overshoots 0.25 (measured off plots, and the twin's
+  overshoot is set mostly by the thesis's plant); the slopes 0 (k and Vd carry them);
+  Table 5.2-3 0 (the thesis against itself: no twin parameter moves it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+import thesis
+from calibration.figure import Figure
+from controllers.gain import minimum_gain
+from controllers.loop_sim import LoopOptions, characterise, simulate_step
+from controllers.plants import thesis_joint
+from controllers.twin_steps import twin_kb_v_per_deg
+from twin.records import Record
+from twin.steptest import run_step_test
+
+__all__ = [
+    "STEP_V",
+    "WEIGHTS",
+    "StepFigures",
+    "DirectionalDetails",
+    "step_gain",
+    "measure_details",
+    "figures",
+    "measure_figures",
+]
+
+#: Size of the reference steps, V (Tables 5.2-1, 5.2-3, 5.3-1).
+STEP_V = 5.0
+#: Recording length after each step, s (the body rises in about 2.3 s).
+DURATION_S = 6.0
+#: Velocity smoothing window for the twin's host record, s: on the thesis's plant sampled
+#: as the twin is (5 ms, 12-bit codes) it gives the exact linear-portion slope within
+#: 0.2 % for every joint and direction (the default 0.03 s: the body's 12 % low, its
+#: 2-code steps per sample shorten the stretch within 2 % of the peak).
+SLOPE_SMOOTH_S = 0.1
+#: Wire in place of the lag network (the board's setter needs T1 = T2 > 0).
+_WIRE_S = (1.0, 1.0)
+#: Weight of each kind of figure in the one objective (see the module docstring).
+WEIGHTS = {
+    "k": 1.0,
+    "k_asymmetry": 0.5,
+    "vd": 1.0,
+    "overshoot": 0.25,
+    "slope": 0.0,
+    "simulated": 0.0,
+}
+_DIRECTIONS = (("up", 1.0), ("down", -1.0))
+
+
+class StepFigures(NamedTuple):
+    """One step's measured figures: slope (V/s, signed) and overshoot (%)."""
+
+    slope_v_per_s: float
+    overshoot_pct: float
+
+
+@dataclass(frozen=True)
+class DirectionalDetails(Record):
+    """One joint's direction figures (units in the names; ``None`` where not measured).
+
+    ``fixture_*``: the twin in the §4.5 fixture; ``normal_*``: the twin with gravity
+    (shoulder, elbow); ``simulated_*``: the thesis's plant through the loop simulation.
+    ``q_pos_v``/``q_neg_v``: the board's saturations (magnitudes); ``k_*`` = fixture slope
+    / Q; ``vd_*_v`` = normal slope / k_avg − (±Q).
+    """
+
+    joint: str
+    gain: float
+    q_pos_v: float
+    q_neg_v: float
+    fixture_up: StepFigures
+    fixture_down: StepFigures
+    simulated_up: StepFigures
+    simulated_down: StepFigures
+    normal_up: StepFigures | None
+    normal_down: StepFigures | None
+
+    derived = ("k_up", "k_down", "k_avg", "k_asymmetry", "vd_up_v", "vd_down_v")
+
+    @property
+    def k_up(self) -> float:
+        return self.fixture_up.slope_v_per_s / self.q_pos_v
+
+    @property
+    def k_down(self) -> float:
+        return -self.fixture_down.slope_v_per_s / self.q_neg_v
+
+    @property
+    def k_avg(self) -> float:
+        """Table 5.2-2's "average" column."""
+        return 0.5 * (self.k_up + self.k_down)
+
+    @property
+    def k_asymmetry(self) -> float:
+        """``k− / k+ − 1`` (Table 5.2-2: 0.022 / 0.023 / 0.043)."""
+        return self.k_down / self.k_up - 1.0
+
+    @property
+    def vd_up_v(self) -> float | None:
+        if self.normal_up is None:
+            return None
+        return self.normal_up.slope_v_per_s / self.k_avg - self.q_pos_v
+
+    @property
+    def vd_down_v(self) -> float | None:
+        if self.normal_down is None:
+            return None
+        return self.normal_down.slope_v_per_s / self.k_avg + self.q_neg_v
+
+
+def step_gain(joint: str) -> float:
+    """The steps' amplifier gain: Table 5.4-1's minimum for the dead-space (eq. 5.4-1)."""
+    return minimum_gain(thesis_joint(joint), deadspace=True, disturbance=False)
+
+
+def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool) -> StepFigures:
+    """One uncompensated step on a fresh twin, measured as the simulation is."""
+    from twin.system import Twin
+
+    tw = Twin(model_path=model_path)
+    res = run_step_test(tw, joint=joint, volts=volts, gain=step_gain(joint), lag_s=_WIRE_S,
+                        fixture=fixture, duration_s=DURATION_S)  # fmt: skip
+    c = np.asarray(res.pot_v, dtype=float)
+    t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
+    c0 = float(res.start_v)
+    c = np.concatenate([[c0], c]) - c0
+    ch = characterise(t, c, res.reference_v - c0, twin_kb_v_per_deg(tw, joint),
+                      smooth_s=SLOPE_SMOOTH_S)  # fmt: skip
+    return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
+
+
+def _simulated_step(joint: str, volts: float) -> StepFigures:
+    """Table 5.2-3's experiment on the thesis's plant: no disturbance, no lag network."""
+    options = LoopOptions(compensated=False, disturbance=False)
+    resp = simulate_step(thesis_joint(joint), volts, duration_s=DURATION_S, options=options,
+                         gain=step_gain(joint))  # fmt: skip
+    ch = resp.characteristics
+    return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
+
+
+def _saturations(model_path: Path | None, joint: str) -> tuple[float, float]:
+    from twin.system import Twin
+
+    ch = Twin(model_path=model_path, powered=False, aligned=False).analog.channel(joint)
+    return float(ch.sat_pos_v), float(ch.sat_neg_v)
+
+
+def _check_joints(joints: tuple[str, ...]) -> None:
+    if not joints:
+        raise ValueError("joints must name at least one DC joint")
+    for j in joints:
+        if j not in thesis.DC_JOINTS:
+            raise ValueError(f"joint must be one of {thesis.DC_JOINTS}, got {j!r}")
+
+
+def measure_details(
+    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+) -> list[DirectionalDetails]:
+    """Every direction experiment for ``joints`` on the MJCF scene ``model_path``."""
+    _check_joints(joints)
+    out = []
+    for j in joints:
+        steps = {}
+        for name, sign in _DIRECTIONS:
+            v = sign * STEP_V
+            steps[f"fixture_{name}"] = _twin_step(model_path, j, v, fixture=True)
+            steps[f"simulated_{name}"] = _simulated_step(j, v)
+            gravity = j in thesis.TABLE_5_3_1_SLOPES
+            steps[f"normal_{name}"] = _twin_step(model_path, j, v, False) if gravity else None
+        q_pos, q_neg = _saturations(model_path, j)
+        out.append(DirectionalDetails(j, step_gain(j), q_pos, q_neg, **steps))
+    return out
+
+
+def _fig(key, source, joint, direction, unit, ref, twin, scale, kind) -> Figure:
+    return Figure(key=key, source=source, joint=joint, direction=direction, unit=unit,
+                  thesis=float(ref), twin=float(twin), scale=float(scale),
+                  weight=WEIGHTS[kind])  # fmt: skip
+
+
+def _overshoot_scale(ref: float) -> float:
+    return max(0.15 * abs(ref), 1.0)
+
+
+def _fixture_figures(d: DirectionalDetails) -> list[Figure]:
+    """Tables 5.2-1 and 5.2-2 for one joint."""
+    j = d.joint
+    t = thesis.TABLE_5_2_1_2_SLOPES[j]
+    os_ = thesis.TABLE_5_2_1_OVERSHOOT_PCT[j]
+    asym = t.k_neg / t.k_pos - 1.0
+    reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
+    return [
+        _fig(f"k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, "k"),
+        _fig(f"k.{j}.down", "Table 5.2-2", j, "down", "1/s", t.k_neg, d.k_down,
+             0.05 * t.k_neg, "k"),
+        _fig(f"k_asymmetry.{j}", "Table 5.2-2", j, None, "1", asym, d.k_asymmetry,
+             max(0.15 * abs(asym), reading), "k_asymmetry"),
+        _fig(f"slope.{j}.up", "Table 5.2-1", j, "up", "V/s", t.slope_pos,
+             d.fixture_up.slope_v_per_s, 0.15 * abs(t.slope_pos), "slope"),
+        _fig(f"slope.{j}.down", "Table 5.2-1", j, "down", "V/s", t.slope_neg,
+             d.fixture_down.slope_v_per_s, 0.15 * abs(t.slope_neg), "slope"),
+        _fig(f"overshoot.{j}.up", "Table 5.2-1", j, "up", "%", os_.pos_pct,
+             d.fixture_up.overshoot_pct, _overshoot_scale(os_.pos_pct), "overshoot"),
+        _fig(f"overshoot.{j}.down", "Table 5.2-1", j, "down", "%", os_.neg_pct,
+             d.fixture_down.overshoot_pct, _overshoot_scale(os_.neg_pct), "overshoot"),
+    ]  # fmt: skip
+
+
+def _gravity_figures(d: DirectionalDetails) -> list[Figure]:
+    """Table 5.3-1 for the shoulder or elbow."""
+    j = d.joint
+    if d.normal_up is None or d.normal_down is None:
+        return []
+    slopes, vd = thesis.TABLE_5_3_1_SLOPES[j], thesis.DISTURBANCE_V[j]
+    k = thesis.PLANTS[j].k
+    out = []
+    for name, slope_ref, vd_ref, step, vd_twin in (
+        ("up", slopes.slope_pos, vd.pos_v, d.normal_up, d.vd_up_v),
+        ("down", slopes.slope_neg, vd.neg_v, d.normal_down, d.vd_down_v),
+    ):
+        vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
+        out.append(_fig(f"gravity_slope.{j}.{name}", "Table 5.3-1", j, name, "V/s", slope_ref,
+                        step.slope_v_per_s, 0.15 * abs(slope_ref), "slope"))  # fmt: skip
+        out.append(_fig(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin,
+                        vd_scale, "vd"))  # fmt: skip
+    return out
+
+
+def _simulated_figures(d: DirectionalDetails) -> list[Figure]:
+    """Table 5.2-3: the thesis's simulation reproduced by the project's."""
+    j = d.joint
+    t = thesis.TABLE_5_2_3[j]
+    out = []
+    for name, slope_ref, os_ref, step in (
+        ("up", t.slope_pos, t.overshoot_pos_pct, d.simulated_up),
+        ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
+    ):
+        out.append(_fig(f"simulated_slope.{j}.{name}", "Table 5.2-3", j, name, "V/s", slope_ref,
+                        step.slope_v_per_s, 0.15 * abs(slope_ref), "simulated"))  # fmt: skip
+        out.append(_fig(f"simulated_overshoot.{j}.{name}", "Table 5.2-3", j, name, "%", os_ref,
+                        step.overshoot_pct, 0.15 * abs(os_ref), "simulated"))  # fmt: skip
+    return out
+
+
+def figures(details: list[DirectionalDetails]) -> list[Figure]:
+    """The :class:`calibration.figure.Figure` list of measured details."""
+    out: list[Figure] = []
+    for d in details:
+        out += _fixture_figures(d) + _gravity_figures(d) + _simulated_figures(d)
+    return out
+
+
+def measure_figures(
+    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+) -> list[Figure]:
+    """Tables 5.2-1, 5.2-2, 5.3-1 on the twin of ``model_path`` (None: the project's
+    scene) and Table 5.2-3 from the thesis's model, as figures."""
+    return figures(measure_details(model_path, joints))

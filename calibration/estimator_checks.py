@@ -1,0 +1,316 @@
+"""The thesis's own estimator on the twin: does it behave as §4.7 reports? (§4.5-4.7, App. C).
+
+For each DC joint, the §4.7 identification at the thesis's settings
+(:func:`identification.experiment.thesis_settings`: 0.5 V, 0.05 / 0.05 / 0.02 s,
+4095 / 3133 / 1426 samples, the 1843-code output limit) on a twin of the given MJCF, then
+SYSID3's recursive least squares (θ0 = 0, P0 = 100·I) and the output-error refinement
+from its estimate (:func:`identification.workflow.estimate`). What §4.7 reports, and
+what is measured here:
+
+* the RLS model converts by Appendix C into eq. 5.1-1's form with real T3, T4: its two
+  poles other than the integrator are real and positive. Measured: the pole class
+  (``convertible`` / ``negative real``, which Appendix C cannot convert / ``complex``,
+  which case 4 converts but to no real T3, T4) and the *pole defect*, how far the worst
+  pole is from a convertible one (−Re p of a negative real pole, |Im p| of a complex
+  pair; 0 when it converts);
+* the refinement moves the estimate "only by about 2 %": the norm change of θ (%) and,
+  where both models convert, the largest change of k, T3, T4 (eq. 5.1-1, %);
+* P's final diagonal lies "in the order of 10⁻⁹ to 10⁻⁵": the decades by which its
+  largest and smallest elements lie outside that range (0 inside; ≤ 1 is "within a
+  decade");
+* the record runs to the thesis's sample count, or stops at the output limit, the reason
+  the thesis gives for the elbow ("terminated for tendency to exceed its limits").
+
+Each becomes a :class:`calibration.figure.Figure` with the thesis's value, the twin's
+and a band (:func:`figures`). Weights (:data:`WEIGHTS`): all 0, reported only. Decision
+and evidence (docs/thesis-notes.md#rls-quantisation): the RLS pole and P's size are set
+by the ADC's ±½-code quantisation and the PRBS, not by the parameters the calibration
+fits — the thesis's own eqs 4.7-1..3 taken as the plant and sampled by the 12-bit ADC
+give the body and elbow a negative real pole too (:func:`thesis_model_record`), and
+scaling the twin's friction by 0.1..3 leaves the body's at −0.4..−0.2; a weight would
+pull the fit towards figures no plausible friction reaches.
+
+:func:`thesis_model_record` is the investigation's reference plant: eqs 4.7-1..3 (the
+integrator made exact) driven by the same PRBS, with optional ADC quantisation, an
+equation-error (drive-torque) noise and a constant drive offset, stopped at the same
+output limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+import thesis
+from calibration.figure import Figure
+from identification import arx, d2c
+from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
+from identification.prbs import PERIOD, prbs_codes
+from identification.workflow import estimate
+from twin.labmaster import CODES_PER_VOLT
+from twin.records import Record
+
+__all__ = [
+    "WEIGHTS",
+    "POLE_CLASSES",
+    "EstimatorCheck",
+    "SyntheticRecord",
+    "pole_class",
+    "check_record",
+    "thesis_model_record",
+    "measure_checks",
+    "figures",
+    "measure_figures",
+]
+
+#: Weight of each figure kind in the one objective (all reported only: module docstring).
+WEIGHTS = {"pole": 0.0, "refinement": 0.0, "p_diag": 0.0, "samples": 0.0}
+POLE_CLASSES = ("convertible", "negative real", "complex")
+#: Band of the pole defect: a pole 0.01 below zero (or 0.01 off the real axis) is 1.
+POLE_SCALE = 0.01
+#: "A few per cent": the refinement's shift passes up to 2 % + 3 %.
+SHIFT_SCALE_PCT = 3.0
+_REAL_TOL = 1e-9
+
+
+def pole_class(model: arx.ArxModel) -> tuple[str, float, np.ndarray]:
+    """(class, defect, the two poles besides the one nearest z = 1) of an ARX(3,3,1) model."""
+    poles = np.roots(np.concatenate([[1.0], -np.asarray(model.a, dtype=float)]))
+    rest = np.delete(poles, int(np.argmin(np.abs(poles - 1.0))))
+    imag = np.abs(rest.imag)
+    if np.any(imag > _REAL_TOL * np.maximum(np.abs(rest), 1e-300)):
+        return "complex", float(imag.max()), rest
+    low = float(rest.real.min())
+    if low <= 0.0:
+        return "negative real", -low, rest
+    return "convertible", 0.0, rest
+
+
+def _appendix_c_form(model: arx.ArxModel) -> d2c.ThesisForm | None:
+    """Eq. 5.1-1 of the model by Appendix C with the integrator made exact, or None."""
+    try:
+        form = d2c.thesis_form(d2c.appendix_c(model.tf(), integrator=True))
+    except ValueError:
+        return None
+    return form if form.T3 is not None else None
+
+
+def _decades_outside(values: np.ndarray) -> float:
+    lo, hi = thesis.SECTION_4_7_P_DIAG_RANGE
+    logs = np.log10(np.abs(values))
+    return float(max(0.0, logs.max() - math.log10(hi), math.log10(lo) - logs.min()))
+
+
+def _pct(new: float | None, old: float | None) -> float:
+    if new is None or old is None or old == 0.0:
+        return math.nan
+    return 100.0 * (new / old - 1.0)
+
+
+@dataclass(frozen=True)
+class EstimatorCheck(Record):
+    """One joint's §4.7 estimator behaviour (figures measured; thesis values beside them).
+
+    ``rls_theta`` is SYSID3's final θ = [B1, B2, B3, A1, A2, A3] (eq. 4.3-8);
+    ``rls_poles`` the two poles besides the integrator (as ``[re, im]`` pairs);
+    ``rls_form``/``refined_form`` the Appendix C conversions (None when a pole has no
+    real pre-image); ``theta_shift_pct`` is 100·‖Δθ‖/‖θ_LS‖ of the refinement.
+    """
+
+    joint: str
+    samples: int
+    requested_samples: int
+    thesis_samples: int
+    stopped_by_limit: bool
+    thesis_stopped_by_limit: bool
+    output_limit_code: int | None
+    pole_class: str
+    pole_defect: float
+    rls_theta: tuple[float, ...]
+    sample_interval_s: float
+    rls_poles: tuple[tuple[float, float], ...]
+    rls_form: d2c.ThesisForm | None
+    refined_pole_class: str
+    refined_form: d2c.ThesisForm | None
+    theta_shift_pct: float
+    theta_max_shift_pct: float
+    p_diag_final: tuple[float, ...]
+
+    derived = ("stop_reason", "count_ok", "model_shift_pct", "p_decades_outside",
+               "p_within_decade")  # fmt: skip
+    json_lists = ("rls_theta", "rls_poles", "p_diag_final")
+    json_none_for_nan = True
+
+    def rls_model(self) -> arx.ArxModel:
+        """SYSID3's final estimate as an ARX(3,3,1) model."""
+        theta = np.asarray(self.rls_theta, dtype=float)
+        return arx.ArxModel(b=theta[:3], a=theta[3:], dt=self.sample_interval_s)
+
+    @property
+    def stop_reason(self) -> str:
+        if self.stopped_by_limit:
+            return f"output past ±{self.output_limit_code} codes at sample {self.samples}"
+        return f"ran the {self.samples} samples requested"
+
+    @property
+    def count_ok(self) -> bool:
+        """The thesis's count reached, or stopped at the limit (the thesis's reason)."""
+        return self.samples >= self.thesis_samples or self.stopped_by_limit
+
+    @property
+    def model_shift_pct(self) -> float:
+        """Largest |change| of k, T3, T4 by the refinement (%); NaN unless both convert."""
+        a, b = self.rls_form, self.refined_form
+        if a is None or b is None:
+            return math.nan
+        return max(abs(_pct(b.k, a.k)), abs(_pct(b.T3, a.T3)), abs(_pct(b.T4, a.T4)))
+
+    @property
+    def p_decades_outside(self) -> float:
+        """Decades by which P's final diagonal leaves §4.7's 1e-9..1e-5 (0 inside)."""
+        return _decades_outside(np.asarray(self.p_diag_final))
+
+    @property
+    def p_within_decade(self) -> bool:
+        return self.p_decades_outside <= 1.0
+
+
+@dataclass(frozen=True)
+class SyntheticRecord(Record):
+    """A record of :func:`thesis_model_record`: PRBS codes in, ADC codes out."""
+
+    joint: str
+    input_codes: np.ndarray
+    output_codes: np.ndarray
+    requested_samples: int
+    stopped_by_limit: bool
+    output_limit_code: int | None
+    sample_interval_s: float
+
+    json_lists = ("input_codes", "output_codes")
+
+
+def check_record(record, joint: str | None = None) -> EstimatorCheck:
+    """The §4.7 figures of one record (an :class:`~identification.record.ExperimentRecord`
+    or a :class:`SyntheticRecord`)."""
+    joint = record.joint if joint is None else joint
+    rls, refinement = estimate(record)
+    cls, defect, rest = pole_class(rls.model)
+    refined_cls, _, _ = pole_class(refinement.model)
+    return EstimatorCheck(
+        joint=joint,
+        samples=int(record.output_codes.size),
+        requested_samples=int(record.requested_samples),
+        thesis_samples=thesis.SECTION_4_7_SETTINGS[joint].samples,
+        stopped_by_limit=bool(record.stopped_by_limit),
+        thesis_stopped_by_limit=thesis.SECTION_4_7_LIMIT_STOPPED[joint],
+        output_limit_code=record.output_limit_code,
+        pole_class=cls,
+        pole_defect=defect,
+        rls_theta=tuple(float(v) for v in rls.model.theta),
+        sample_interval_s=float(record.sample_interval_s),
+        rls_poles=tuple((float(p.real), float(p.imag)) for p in rest),
+        rls_form=_appendix_c_form(rls.model),
+        refined_pole_class=refined_cls,
+        refined_form=_appendix_c_form(refinement.model),
+        theta_shift_pct=float(refinement.norm_change_percent),
+        theta_max_shift_pct=float(refinement.max_change_percent),
+        p_diag_final=tuple(float(v) for v in np.diag(rls.p_final)),
+    )
+
+
+def thesis_model_record(
+    joint: str,
+    *,
+    quantise: bool = True,
+    torque_noise_codes: float = 0.0,
+    drive_offset_v: float = 0.0,
+    samples: int | None = None,
+    limit_code: int | None = DEFAULT_OUTPUT_LIMIT_CODE,
+    seed: int = 0,
+) -> SyntheticRecord:
+    """SYSID2's record of the thesis's own model of ``joint`` (eqs 4.7-1..3, integrator 1).
+
+    ``y_k`` sees ``x_{k−1}`` and earlier (eq. 4.3-8). Options: ``quantise`` rounds to ADC
+    codes; ``torque_noise_codes`` adds white equation-error noise (codes per sample,
+    filtered by 1/A(z): a random drive torque); ``drive_offset_v`` adds a constant
+    armature voltage (through the identification gain: ``V_o / G_id`` at the DAC). The
+    record stops at the first sample past ``limit_code``, as SYSID2.
+    """
+    if joint not in thesis.EQ_4_7_DISCRETE:
+        raise ValueError(f"joint must be one of {thesis.DC_JOINTS}, got {joint!r}")
+    n = thesis.SECTION_4_7_SETTINGS[joint].samples if samples is None else int(samples)
+    if not 2 <= n <= PERIOD:
+        raise ValueError(f"samples must be in 2..{PERIOD}, got {samples!r}")
+    model = thesis.EQ_4_7_DISCRETE[joint]
+    den = np.real(np.poly([1.0, *model.poles[1:]]))
+    x = prbs_codes(thesis.SECTION_4_7_SETTINGS[joint].level_v, PERIOD, 0)[:n].astype(float)
+    drive = x + drive_offset_v / thesis.IDENTIFICATION_GAIN * CODES_PER_VOLT
+    y = scipy.signal.lfilter(np.concatenate([[0.0], model.num]), den, drive)
+    if torque_noise_codes:
+        noise = torque_noise_codes * np.random.default_rng(seed).standard_normal(n)
+        y = y + scipy.signal.lfilter([1.0], den, noise)
+    if quantise:
+        y = np.round(y)
+    count, stopped = n, False
+    if limit_code is not None:
+        over = np.nonzero(np.abs(y) > limit_code)[0]
+        if over.size:
+            count, stopped = int(over[0]) + 1, True
+    return SyntheticRecord(joint, x[:count].astype(np.int64), y[:count], n, stopped,
+                           limit_code, thesis.SECTION_4_7_SETTINGS[joint].clock_s)  # fmt: skip
+
+
+def measure_checks(
+    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+) -> list[EstimatorCheck]:
+    """The §4.7 identification of each of ``joints`` on a fresh twin of ``model_path``."""
+    from twin.system import Twin
+
+    if not joints:
+        raise ValueError("joints must name at least one DC joint")
+    out = []
+    for j in joints:
+        if j not in thesis.DC_JOINTS:
+            raise ValueError(f"joint must be one of {thesis.DC_JOINTS}, got {j!r}")
+        record = run_experiment(Twin(model_path=model_path), thesis_settings(j))
+        out.append(check_record(record))
+    return out
+
+
+def _fig(key, source, joint, unit, ref, twin, scale, kind, bound_only=True) -> Figure:
+    return Figure(key=key, source=source, joint=joint, direction=None, unit=unit,
+                  thesis=float(ref), twin=float(twin), scale=float(scale),
+                  weight=WEIGHTS[kind], bound_only=bound_only)  # fmt: skip
+
+
+def figures(checks: list[EstimatorCheck]) -> list[Figure]:
+    """The :class:`calibration.figure.Figure` list of measured checks."""
+    shift = 100.0 * thesis.SECTION_4_7_REFINEMENT_CHANGE
+    out = []
+    for c in checks:
+        j = c.joint
+        out += [
+            _fig(f"rls.pole_defect.{j}", "§4.7, App. C", j, "1", 0.0, c.pole_defect,
+                 POLE_SCALE, "pole"),
+            _fig(f"refinement.theta_shift.{j}", "§4.7", j, "%", shift, c.theta_shift_pct,
+                 SHIFT_SCALE_PCT, "refinement"),
+            _fig(f"refinement.model_shift.{j}", "§4.7, eq. 5.1-1", j, "%", shift,
+                 c.model_shift_pct, SHIFT_SCALE_PCT, "refinement"),
+            _fig(f"rls.p_diag_decades_outside.{j}", "§4.7", j, "decades", 0.0,
+                 c.p_decades_outside, 1.0, "p_diag"),
+            _fig(f"record.samples.{j}", "§4.7", j, "samples", c.thesis_samples, c.samples,
+                 0.1 * c.thesis_samples, "samples", bound_only=False),
+        ]  # fmt: skip
+    return out
+
+
+def measure_figures(
+    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+) -> list[Figure]:
+    """§4.7's estimator figures on the twin of ``model_path`` (None: the project's scene)."""
+    return figures(measure_checks(model_path, joints))

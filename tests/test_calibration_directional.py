@@ -1,0 +1,145 @@
+"""The direction figures of Tables 5.2-1, 5.2-2, 5.3-1 and 5.2-3 (calibration/directional.py;
+docs/thesis-notes.md#directional-gains, #drive-offset, #table-5-3-1-elbow)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import thesis
+from calibration import directional as dr
+from controllers.loop_sim import LoopOptions, characterise, simulate_step
+from controllers.plants import thesis_joint
+from twin.drive_offset import NUMERIC
+from twin.labmaster import CODES_PER_VOLT
+from twin.paths import scene_path
+
+#: Table 5.2-2's k pairs read as one k and a constant drive offset (V at the armature):
+#: slope± = k·(±Q± + V_o) (docs/thesis-notes.md#drive-offset).
+OFFSETS_V = (-0.128, -0.142, -0.257)
+
+
+def _offset_scene(tmp_path, values) -> str:
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    num = spec.add_numeric()
+    num.name = NUMERIC
+    num.data = list(values)
+    path = tmp_path / "scene.xml"
+    path.write_text(spec.to_xml())
+    return str(path)
+
+
+def test_the_step_gains_are_table_5_4_1_minimum_gains() -> None:
+    """63 / 36 / 36: the dead-space minimum of eq. 5.4-1 (the body's 62 with the printed Kb;
+    the shoulder's and elbow's corrected from 18, docs/thesis-notes.md#min-gain-36)."""
+    assert [dr.step_gain(j) for j in thesis.DC_JOINTS] == [63.0, 36.0, 36.0]
+
+
+def test_table_5_2_3_is_reproduced_within_15_percent() -> None:
+    """The thesis's own simulation, through the project's loop simulation: every slope and
+    overshoot within 15 % (the Table 5.5-1 gains give the body 1.4 % overshoot, 40 % off)."""
+    for joint in thesis.DC_JOINTS:
+        t = thesis.TABLE_5_2_3[joint]
+        for volts, slope_ref, os_ref in ((5.0, t.slope_pos, t.overshoot_pos_pct),
+                                         (-5.0, t.slope_neg, t.overshoot_neg_pct)):  # fmt: skip
+            step = dr._simulated_step(joint, volts)
+            assert step.slope_v_per_s == pytest.approx(slope_ref, rel=0.15), (joint, volts)
+            assert step.overshoot_pct == pytest.approx(os_ref, rel=0.15), (joint, volts)
+    opts = LoopOptions(compensated=False, disturbance=False)
+    table_gain = simulate_step(thesis_joint("body"), 5.0, duration_s=dr.DURATION_S, options=opts)
+    assert table_gain.characteristics.overshoot_pct > 1.3
+
+
+def test_the_twins_slope_measurement_is_exact_on_the_thesis_plant() -> None:
+    """The thesis's plant sampled as the twin's host samples it (5 ms, 12-bit codes) and
+    measured with the twin's smoothing gives the exact linear-portion slope to 0.5 %."""
+    for joint in thesis.DC_JOINTS:
+        for volts in (5.0, -5.0):
+            opts = LoopOptions(compensated=False, disturbance=False)
+            r = simulate_step(thesis_joint(joint), volts, duration_s=dr.DURATION_S,
+                              options=opts, gain=dr.step_gain(joint))  # fmt: skip
+            t, c = r.t[::5], np.round(r.c[::5] * CODES_PER_VOLT) / CODES_PER_VOLT
+            got = characterise(t, c, volts, 0.2, smooth_s=dr.SLOPE_SMOOTH_S).ramp_slope_v_per_s
+            assert got == pytest.approx(r.characteristics.ramp_slope_v_per_s, rel=5e-3)
+
+
+@pytest.fixture(scope="module")
+def details() -> list[dr.DirectionalDetails]:
+    return dr.measure_details(None)
+
+
+def test_the_twins_velocity_constants_meet_table_5_2_2(details) -> None:
+    """The calibration's target: the average k within 5 % of Table 5.2-2's."""
+    for d in details:
+        assert d.k_avg == pytest.approx(thesis.PLANTS[d.joint].k, rel=0.05), d.joint
+        assert d.q_pos_v == thesis.SATURATION_V[d.joint].pos_v
+        assert d.q_neg_v == thesis.SATURATION_V[d.joint].neg_v
+
+
+def test_without_an_offset_the_twin_is_symmetric(details) -> None:
+    """A symmetric friction leaves k− / k+ − 1 below 1 % (Table 5.2-2: 2.2 / 2.3 / 4.3 %)."""
+    for d in details:
+        assert abs(d.k_asymmetry) < 0.01, d.joint
+
+
+def test_figures_carry_the_tables_and_the_measurements(details) -> None:
+    figs = dr.figures(details)
+    by_key = {f.key: f for f in figs}
+    assert len(by_key) == len(figs) == 7 * 3 + 4 * 2 + 4 * 3
+    for d in details:
+        j = d.joint
+        t = thesis.TABLE_5_2_1_2_SLOPES[j]
+        assert (by_key[f"k.{j}.up"].thesis, by_key[f"k.{j}.down"].thesis) == (t.k_pos, t.k_neg)
+        assert by_key[f"k.{j}.up"].twin == d.k_up and by_key[f"k.{j}.down"].twin == d.k_down
+        assert by_key[f"overshoot.{j}.down"].thesis == thesis.TABLE_5_2_1_OVERSHOOT_PCT[j].neg_pct
+        assert by_key[f"simulated_slope.{j}.up"].thesis == thesis.TABLE_5_2_3[j].slope_pos
+    for j in ("shoulder", "elbow"):
+        vd = thesis.DISTURBANCE_V[j]
+        assert (by_key[f"vd.{j}.up"].thesis, by_key[f"vd.{j}.down"].thesis) == (vd.pos_v, vd.neg_v)
+    assert "vd.body.up" not in by_key
+    assert {f.weight for f in figs if f.source == "Table 5.2-3"} == {0.0}
+    assert all(f.unit and f.scale > 0 for f in figs)
+
+
+def test_vd_is_the_thesis_deduction_from_the_slopes(details) -> None:
+    """Vd = slope / k_avg − (±Q), §5.3: on Table 5.3-1's own shoulder row that gives the
+    printed −1.73 / −2.98 (its elbow row does not: docs/thesis-notes.md#table-5-3-1-elbow)."""
+    k = thesis.PLANTS["shoulder"].k
+    s, q = thesis.TABLE_5_3_1_SLOPES["shoulder"], thesis.SATURATION_V["shoulder"]
+    assert s.slope_pos / k - q.pos_v == pytest.approx(
+        thesis.DISTURBANCE_V["shoulder"].pos_v, abs=0.02
+    )
+    assert s.slope_neg / k + q.neg_v == pytest.approx(
+        thesis.DISTURBANCE_V["shoulder"].neg_v, abs=0.02
+    )
+    e, qe = thesis.TABLE_5_3_1_SLOPES["elbow"], thesis.SATURATION_V["elbow"]
+    k_e = thesis.PLANTS["elbow"].k
+    assert abs(e.slope_pos / k_e - qe.pos_v - thesis.DISTURBANCE_V["elbow"].pos_v) > 0.15
+    for d in details:
+        if d.normal_up is not None:
+            assert d.vd_up_v == pytest.approx(d.normal_up.slope_v_per_s / d.k_avg - d.q_pos_v)
+            assert d.vd_up_v < 0 and d.vd_down_v < 0  # gravity pulls the links down
+
+
+def test_a_drive_offset_gives_table_5_2_2_its_direction_dependence(tmp_path, details) -> None:
+    """The twin-side offset of Table 5.2-2's size gives k− / k+ as slope± = k(±Q± + V_o)
+    predicts (within 15 %), and shifts both Vd of Table 5.3-1 by V_o (within 0.05 V)."""
+    shifted = dr.measure_details(_offset_scene(tmp_path, OFFSETS_V))
+    for plain, d, vo in zip(details, shifted, OFFSETS_V, strict=True):
+        predicted = (1.0 - vo / d.q_neg_v) / (1.0 + vo / d.q_pos_v) - 1.0
+        assert d.k_asymmetry == pytest.approx(predicted, rel=0.15), d.joint
+        t = thesis.TABLE_5_2_1_2_SLOPES[d.joint]
+        assert d.k_asymmetry == pytest.approx(t.k_neg / t.k_pos - 1.0, rel=0.15), d.joint
+        if d.normal_up is not None:
+            assert d.vd_up_v - plain.vd_up_v == pytest.approx(vo, abs=0.05)
+            assert d.vd_down_v - plain.vd_down_v == pytest.approx(vo, abs=0.05)
+        # it barely moves the overshoots: Table 5.2-1's asymmetry is not this mechanism
+        assert abs(d.fixture_up.overshoot_pct - plain.fixture_up.overshoot_pct) < 1.0
+
+
+def test_bad_joints_are_refused() -> None:
+    with pytest.raises(ValueError):
+        dr.measure_details(None, ("pitch",))
+    with pytest.raises(ValueError):
+        dr.measure_figures(None, ())

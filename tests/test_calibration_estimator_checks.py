@@ -1,0 +1,159 @@
+"""§4.7's estimator behaviour, on the thesis's own models and on the twin
+(calibration/estimator_checks.py; docs/thesis-notes.md#rls-quantisation)."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import thesis
+from calibration import estimator_checks as ec
+from identification import arx, d2c
+from twin.drive_offset import NUMERIC
+from twin.paths import scene_path
+
+
+def _arx(poles, dt: float = 0.05) -> arx.ArxModel:
+    a = -np.real(np.poly(poles))[1:]
+    return arx.ArxModel(b=np.array([0.02, 0.03, 0.02]), a=a, dt=dt)
+
+
+@pytest.mark.parametrize(
+    ("poles", "cls", "defect"),
+    [
+        ((1.0, 0.4, 0.1), "convertible", 0.0),
+        ((0.9999, 0.4, -0.27), "negative real", 0.27),
+        ((1.0, 0.2 + 0.03j, 0.2 - 0.03j), "complex", 0.03),
+        ((1.0, 0.4, 0.0), "negative real", 0.0),
+    ],
+)
+def test_pole_class_names_the_appendix_c_obstacle(poles, cls, defect) -> None:
+    got, d, rest = ec.pole_class(_arx(poles))
+    assert got == cls and d == pytest.approx(defect, abs=1e-9)
+    assert len(rest) == 2
+
+
+def test_the_thesis_model_without_quantisation_recovers_eqs_4_7_1_to_5() -> None:
+    """The reference plant is eqs 4.7-1..3: RLS recovers its poles, Appendix C eq. 4.7-5."""
+    for joint in thesis.DC_JOINTS:
+        rec = ec.thesis_model_record(joint, quantise=False, limit_code=None)
+        check = ec.check_record(rec)
+        printed = sorted(thesis.EQ_4_7_DISCRETE[joint].poles[1:])
+        assert sorted(p[0] for p in check.rls_poles) == pytest.approx(
+            printed, abs=1e-4
+        )  # P0 = 100·I's prior
+        assert check.pole_class == "convertible" and check.theta_shift_pct < 0.01
+        # the ZOH-correct form of eq. 4.7-5 at the 0.05 s it was converted with
+        # (docs/thesis-notes.md#elbow-clock): T3, T4 as printed
+        gz = check.rls_form
+        assert gz is not None
+        model = thesis.EQ_4_7_5_CONTINUOUS[joint]
+        if rec.sample_interval_s == thesis.EQ_4_7_CONVERSION_DT_S:
+            assert (gz.T3, gz.T4) == pytest.approx((model.t3_s, model.t4_s), rel=2e-3)
+            assert gz.k == pytest.approx(model.k_zoh, rel=2e-3)
+
+
+def test_quantisation_alone_gives_the_thesis_model_a_negative_pole() -> None:
+    """The errata's evidence: the 12-bit ADC turns the printed body and elbow models'
+    small pole negative; the shoulder's (0.178) survives."""
+    classes = {j: ec.check_record(ec.thesis_model_record(j)).pole_class for j in thesis.DC_JOINTS}
+    assert classes == {"body": "negative real", "shoulder": "convertible", "elbow": "negative real"}
+
+
+def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p_but_not_the_refinement() -> None:
+    """What plant would behave as §4.7 reports: ARX-type noise of 10 codes per sample
+    makes the body's RLS model convert and P reach §4.7's range, but the refinement then
+    moves θ by far more than 2 %."""
+    check = ec.check_record(
+        ec.thesis_model_record("body", torque_noise_codes=10.0, samples=2000, seed=1)
+    )
+    assert check.pole_class == "convertible" and check.p_within_decade
+    assert check.theta_shift_pct > 10.0
+    quiet = ec.check_record(ec.thesis_model_record("body"))
+    assert not quiet.p_within_decade and quiet.p_decades_outside > 1.0
+
+
+def test_the_integrated_prbs_reaches_the_limit_before_the_thesis_counts() -> None:
+    """Rotation 0, the 1843-code limit: the thesis's shoulder and elbow models stop at
+    752 and 182 samples; the body's runs 4095. A drive offset of Table 5.2-2's size lets
+    the elbow run its 1426 (docs/thesis-notes.md#drive-offset)."""
+    counts = {j: ec.thesis_model_record(j).output_codes.size for j in thesis.DC_JOINTS}
+    assert counts == {"body": 4095, "shoulder": 752, "elbow": 182}
+    offset = ec.thesis_model_record("elbow", drive_offset_v=-0.257)
+    assert offset.output_codes.size == 1426 and not offset.stopped_by_limit
+    check = ec.check_record(offset)
+    assert check.pole_class == "convertible" and check.count_ok
+
+
+def test_decades_outside_the_section_4_7_range() -> None:
+    assert ec._decades_outside(np.array([1e-9, 1e-5])) == 0.0
+    assert ec._decades_outside(np.array([1e-8, 1e-3])) == pytest.approx(2.0)
+    assert ec._decades_outside(np.array([1e-11, 1e-6])) == pytest.approx(2.0)
+
+
+@pytest.fixture(scope="module")
+def twin_checks() -> list[ec.EstimatorCheck]:
+    return ec.measure_checks(None)
+
+
+def test_the_twin_checks_are_consistent_with_their_records(twin_checks) -> None:
+    for c in twin_checks:
+        assert c.pole_class in ec.POLE_CLASSES
+        assert (c.pole_defect == 0.0) == (c.pole_class == "convertible")
+        assert c.stopped_by_limit == (c.samples < c.requested_samples)
+        assert c.requested_samples == thesis.SECTION_4_7_SETTINGS[c.joint].samples
+        assert c.count_ok  # the thesis's count, or a stop at the limit (its reason)
+        assert len(c.p_diag_final) == 6 and all(p > 0 for p in c.p_diag_final)
+        if c.pole_class == "convertible":
+            assert c.rls_form is not None
+        else:  # no eq. 5.1-1 form with real T3, T4 (App. C refuses, or case 4's pair)
+            try:
+                form = d2c.thesis_form(d2c.appendix_c(c.rls_model().tf(), integrator=True))
+            except ValueError:
+                continue
+            assert c.pole_class == "complex" and form.T3 is None
+
+
+def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> None:
+    figs = ec.figures(twin_checks)
+    assert len(figs) == 5 * len(twin_checks)
+    by_key = {f.key: f for f in figs}
+    assert len(by_key) == len(figs)
+    for c in twin_checks:
+        j = c.joint
+        assert by_key[f"rls.pole_defect.{j}"].twin == c.pole_defect
+        assert by_key[f"record.samples.{j}"].thesis == thesis.SECTION_4_7_SETTINGS[j].samples
+        assert by_key[f"record.samples.{j}"].twin == c.samples
+        shift = by_key[f"refinement.theta_shift.{j}"]
+        assert shift.thesis == 100 * thesis.SECTION_4_7_REFINEMENT_CHANGE
+        assert shift.twin == c.theta_shift_pct
+        assert by_key[f"rls.p_diag_decades_outside.{j}"].within_band == c.p_within_decade
+        model = by_key[f"refinement.model_shift.{j}"]
+        assert math.isnan(model.twin) == (c.rls_form is None or c.refined_form is None)
+    assert all(f.weight == 0.0 for f in figs)
+    assert c.to_dict()["stop_reason"] == c.stop_reason
+
+
+def test_a_drive_offset_lets_the_twins_elbow_drift(tmp_path, twin_checks) -> None:
+    """The twin-side offset drifts the integrating joint under the PRBS (§4.7's drifts)."""
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    num = spec.add_numeric()
+    num.name = NUMERIC
+    num.data = [0.0, 0.0, 1.5]
+    path = tmp_path / "scene.xml"
+    path.write_text(spec.to_xml())
+    plain = next(c for c in twin_checks if c.joint == "elbow")
+    drifting = ec.measure_checks(path, ("elbow",))[0]
+    assert drifting.samples < plain.samples or drifting.stopped_by_limit
+
+
+def test_bad_joints_are_refused() -> None:
+    with pytest.raises(ValueError):
+        ec.measure_checks(None, ("wrist",))
+    with pytest.raises(ValueError):
+        ec.measure_checks(None, ())
+    with pytest.raises(ValueError):
+        ec.thesis_model_record("elbow", samples=1)

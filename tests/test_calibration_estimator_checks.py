@@ -59,8 +59,11 @@ def test_the_thesis_model_without_quantisation_recovers_eqs_4_7_1_to_5() -> None
 def test_quantisation_alone_gives_the_thesis_model_a_negative_pole() -> None:
     """The errata's evidence: the 12-bit ADC turns the printed body and elbow models'
     small pole negative; the shoulder's (0.178) survives."""
-    classes = {j: ec.check_record(ec.thesis_model_record(j)).pole_class for j in thesis.DC_JOINTS}
+    checks = {j: ec.check_record(ec.thesis_model_record(j)) for j in thesis.DC_JOINTS}
+    classes = {j: c.pole_class for j, c in checks.items()}
     assert classes == {"body": "negative real", "shoulder": "convertible", "elbow": "negative real"}
+    # ... while the refinement moves θ by §4.7's "about 2 %" (docs/thesis-notes.md#refinement-shift)
+    assert checks["body"].theta_shift_pct < 2.5 and checks["shoulder"].theta_shift_pct < 2.5
 
 
 def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p_but_not_the_refinement() -> None:

@@ -138,6 +138,37 @@ def test_a_drive_offset_gives_table_5_2_2_its_direction_dependence(tmp_path, det
         assert abs(d.fixture_up.overshoot_pct - plain.fixture_up.overshoot_pct) < 1.0
 
 
+def _friction_scene(tmp_path, coulomb_scale: float, spot_deg: float | None) -> str:
+    """The elbow's Coulomb level scaled, or its static tight spot moved to ``spot_deg``."""
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    act = spec.actuator("elbow")
+    act.biasprm[3] *= coulomb_scale
+    act.biasprm[4] = max(act.biasprm[4], act.biasprm[3])
+    num = spec.numeric("static_profile_elbow")
+    data = list(num.data)
+    if spot_deg is not None:
+        data[:3] = [np.radians(spot_deg), 0.02, 0.05]
+    data[3] = max(data[3], act.biasprm[4])
+    num.data = data
+    path = tmp_path / f"c{coulomb_scale}_{spot_deg}.xml"
+    path.write_text(spec.to_xml())
+    return str(path)
+
+
+def test_friction_in_motion_or_at_the_target_does_not_remove_the_elbows_overshoot(
+    tmp_path, details
+) -> None:
+    """Table 5.2-1's elbow 0 % (+5 V): a tight spot at the target changes the overshoot by
+    < 0.1 point; ten times the Coulomb level costs k > 8 % and leaves > 4 % overshoot
+    (docs/thesis-notes.md#table-5-2-1-overshoot)."""
+    plain = next(d for d in details if d.joint == "elbow").fixture_up
+    spot = dr._twin_step(_friction_scene(tmp_path, 1.0, 22.5), "elbow", 5.0, True)
+    assert abs(spot.overshoot_pct - plain.overshoot_pct) < 0.1
+    heavy = dr._twin_step(_friction_scene(tmp_path, 10.0, None), "elbow", 5.0, True)
+    assert heavy.overshoot_pct > 4.0
+    assert heavy.slope_v_per_s < 0.92 * plain.slope_v_per_s
+
+
 def test_bad_joints_are_refused() -> None:
     with pytest.raises(ValueError):
         dr.measure_details(None, ("pitch",))

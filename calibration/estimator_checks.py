@@ -27,7 +27,7 @@ and evidence (docs/thesis-notes.md#rls-quantisation): the RLS pole and P's size 
 by the ADC's ±½-code quantisation and the PRBS, not by the parameters the calibration
 fits — the thesis's own eqs 4.7-1..3 taken as the plant and sampled by the 12-bit ADC
 give the body and elbow a negative real pole too (:func:`thesis_model_record`), and
-scaling the twin's friction by 0.1..3 leaves the body's at −0.4..−0.2; a weight would
+scaling the twin's friction by 0.1..3 leaves the body's at −0.39..−0.16; a weight would
 pull the fit towards figures no plausible friction reaches.
 
 :func:`thesis_model_record` is the investigation's reference plant: eqs 4.7-1..3 (the
@@ -194,13 +194,26 @@ class SyntheticRecord(Record):
     json_lists = ("input_codes", "output_codes")
 
 
-def check_record(record, joint: str | None = None) -> EstimatorCheck:
+def check_record(record, joint: str | None = None, *, refine: bool = True) -> EstimatorCheck:
     """The §4.7 figures of one record (an :class:`~identification.record.ExperimentRecord`
-    or a :class:`SyntheticRecord`)."""
+    or a :class:`SyntheticRecord`); ``refine=False`` skips the refinement (its figures are
+    then NaN and its class that of the RLS model)."""
     joint = record.joint if joint is None else joint
-    rls, refinement = estimate(record)
+    if refine:
+        rls, refinement = estimate(record)
+    else:
+        x, y = record.input_codes.astype(float), record.output_codes.astype(float)
+        rls = arx.recursive_least_squares(x, y, record.sample_interval_s, p0=100.0)
+        refinement = None
+    return _check(record, joint, rls, refinement)
+
+
+def _check(record, joint: str, rls: arx.RlsResult, refinement) -> EstimatorCheck:
+    """The record's figures from SYSID3's estimate and its refinement (None: skipped)."""
     cls, defect, rest = pole_class(rls.model)
-    refined_cls, _, _ = pole_class(refinement.model)
+    refined = rls.model if refinement is None else refinement.model
+    refined_cls, _, _ = pole_class(refined)
+    no_shift = refinement is None
     return EstimatorCheck(
         joint=joint,
         samples=int(record.output_codes.size),
@@ -216,9 +229,9 @@ def check_record(record, joint: str | None = None) -> EstimatorCheck:
         rls_poles=tuple((float(p.real), float(p.imag)) for p in rest),
         rls_form=_appendix_c_form(rls.model),
         refined_pole_class=refined_cls,
-        refined_form=_appendix_c_form(refinement.model),
-        theta_shift_pct=float(refinement.norm_change_percent),
-        theta_max_shift_pct=float(refinement.max_change_percent),
+        refined_form=None if no_shift else _appendix_c_form(refined),
+        theta_shift_pct=math.nan if no_shift else float(refinement.norm_change_percent),
+        theta_max_shift_pct=math.nan if no_shift else float(refinement.max_change_percent),
         p_diag_final=tuple(float(v) for v in np.diag(rls.p_final)),
     )
 

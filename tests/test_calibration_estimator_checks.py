@@ -66,17 +66,21 @@ def test_quantisation_alone_gives_the_thesis_model_a_negative_pole() -> None:
     assert checks["body"].theta_shift_pct < 2.5 and checks["shoulder"].theta_shift_pct < 2.5
 
 
-def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p_but_not_the_refinement() -> None:
-    """What plant would behave as §4.7 reports: ARX-type noise of 10 codes per sample
-    makes the body's RLS model convert and P reach §4.7's range, but the refinement then
-    moves θ by far more than 2 %."""
-    check = ec.check_record(
-        ec.thesis_model_record("body", torque_noise_codes=10.0, samples=2000, seed=1)
-    )
+def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p() -> None:
+    """What plant would behave as §4.7 reports: ARX-type noise of 10 codes per sample (a
+    random drive torque) makes the body's RLS model convert and P reach §4.7's range."""
+    noisy = ec.thesis_model_record("body", torque_noise_codes=10.0, seed=1)
+    check = ec.check_record(noisy, refine=False)
     assert check.pole_class == "convertible" and check.p_within_decade
-    assert check.theta_shift_pct > 10.0
-    quiet = ec.check_record(ec.thesis_model_record("body"))
+    assert math.isnan(check.theta_shift_pct) and check.refined_form is None
+    quiet = ec.check_record(ec.thesis_model_record("body"), refine=False)
     assert not quiet.p_within_decade and quiet.p_decades_outside > 1.0
+
+
+@pytest.mark.slow
+def test_with_that_noise_the_refinement_moves_far_more_than_2_percent() -> None:
+    noisy = ec.thesis_model_record("body", torque_noise_codes=10.0, seed=1)
+    assert ec.check_record(noisy).theta_shift_pct > 10.0
 
 
 def test_the_integrated_prbs_reaches_the_limit_before_the_thesis_counts() -> None:

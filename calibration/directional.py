@@ -58,6 +58,7 @@ from twin.steptest import run_step_test
 __all__ = [
     "STEP_V",
     "WEIGHTS",
+    "Weights",
     "StepFigures",
     "DirectionalDetails",
     "step_gain",
@@ -77,15 +78,21 @@ DURATION_S = 6.0
 SLOPE_SMOOTH_S = 0.1
 #: Wire in place of the lag network (the board's setter needs T1 = T2 > 0).
 _WIRE_S = (1.0, 1.0)
-#: Weight of each kind of figure in the one objective (see the module docstring).
-WEIGHTS = {
-    "k": 1.0,
-    "k_asymmetry": 0.5,
-    "vd": 1.0,
-    "overshoot": 0.25,
-    "slope": 0.0,
-    "simulated": 0.0,
-}
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weight of each kind of figure in the one objective (see the module docstring)."""
+
+    k: float = 1.0
+    k_asymmetry: float = 0.5
+    vd: float = 1.0
+    overshoot: float = 0.25
+    slope: float = 0.0
+    simulated: float = 0.0
+
+
+WEIGHTS = Weights()
 _DIRECTIONS = (("up", 1.0), ("down", -1.0))
 
 
@@ -214,17 +221,17 @@ def measure_details(
     return out
 
 
-def _fig(key, source, joint, direction, unit, ref, twin, scale, kind) -> Figure:
+def _fig(key, source, joint, direction, unit, ref, twin, scale, weight) -> Figure:
     return Figure(key=key, source=source, joint=joint, direction=direction, unit=unit,
                   thesis=float(ref), twin=float(twin), scale=float(scale),
-                  weight=WEIGHTS[kind])  # fmt: skip
+                  weight=weight)  # fmt: skip
 
 
 def _overshoot_scale(ref: float) -> float:
     return max(0.15 * abs(ref), 1.0)
 
 
-def _fixture_figures(d: DirectionalDetails) -> list[Figure]:
+def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Tables 5.2-1 and 5.2-2 for one joint."""
     j = d.joint
     t = thesis.TABLE_5_2_1_2_SLOPES[j]
@@ -232,23 +239,23 @@ def _fixture_figures(d: DirectionalDetails) -> list[Figure]:
     asym = t.k_neg / t.k_pos - 1.0
     reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
     return [
-        _fig(f"k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, "k"),
+        _fig(f"k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, w.k),
         _fig(f"k.{j}.down", "Table 5.2-2", j, "down", "1/s", t.k_neg, d.k_down,
-             0.05 * t.k_neg, "k"),
+             0.05 * t.k_neg, w.k),
         _fig(f"k_asymmetry.{j}", "Table 5.2-2", j, None, "1", asym, d.k_asymmetry,
-             max(0.15 * abs(asym), reading), "k_asymmetry"),
+             max(0.15 * abs(asym), reading), w.k_asymmetry),
         _fig(f"slope.{j}.up", "Table 5.2-1", j, "up", "V/s", t.slope_pos,
-             d.fixture_up.slope_v_per_s, 0.15 * abs(t.slope_pos), "slope"),
+             d.fixture_up.slope_v_per_s, 0.15 * abs(t.slope_pos), w.slope),
         _fig(f"slope.{j}.down", "Table 5.2-1", j, "down", "V/s", t.slope_neg,
-             d.fixture_down.slope_v_per_s, 0.15 * abs(t.slope_neg), "slope"),
+             d.fixture_down.slope_v_per_s, 0.15 * abs(t.slope_neg), w.slope),
         _fig(f"overshoot.{j}.up", "Table 5.2-1", j, "up", "%", os_.pos_pct,
-             d.fixture_up.overshoot_pct, _overshoot_scale(os_.pos_pct), "overshoot"),
+             d.fixture_up.overshoot_pct, _overshoot_scale(os_.pos_pct), w.overshoot),
         _fig(f"overshoot.{j}.down", "Table 5.2-1", j, "down", "%", os_.neg_pct,
-             d.fixture_down.overshoot_pct, _overshoot_scale(os_.neg_pct), "overshoot"),
+             d.fixture_down.overshoot_pct, _overshoot_scale(os_.neg_pct), w.overshoot),
     ]  # fmt: skip
 
 
-def _gravity_figures(d: DirectionalDetails) -> list[Figure]:
+def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Table 5.3-1 for the shoulder or elbow."""
     j = d.joint
     if d.normal_up is None or d.normal_down is None:
@@ -262,13 +269,13 @@ def _gravity_figures(d: DirectionalDetails) -> list[Figure]:
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
         out.append(_fig(f"gravity_slope.{j}.{name}", "Table 5.3-1", j, name, "V/s", slope_ref,
-                        step.slope_v_per_s, 0.15 * abs(slope_ref), "slope"))  # fmt: skip
+                        step.slope_v_per_s, 0.15 * abs(slope_ref), w.slope))  # fmt: skip
         out.append(_fig(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin,
-                        vd_scale, "vd"))  # fmt: skip
+                        vd_scale, w.vd))  # fmt: skip
     return out
 
 
-def _simulated_figures(d: DirectionalDetails) -> list[Figure]:
+def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Table 5.2-3: the thesis's simulation reproduced by the project's."""
     j = d.joint
     t = thesis.TABLE_5_2_3[j]
@@ -278,23 +285,27 @@ def _simulated_figures(d: DirectionalDetails) -> list[Figure]:
         ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
     ):
         out.append(_fig(f"simulated_slope.{j}.{name}", "Table 5.2-3", j, name, "V/s", slope_ref,
-                        step.slope_v_per_s, 0.15 * abs(slope_ref), "simulated"))  # fmt: skip
+                        step.slope_v_per_s, 0.15 * abs(slope_ref), w.simulated))  # fmt: skip
         out.append(_fig(f"simulated_overshoot.{j}.{name}", "Table 5.2-3", j, name, "%", os_ref,
-                        step.overshoot_pct, 0.15 * abs(os_ref), "simulated"))  # fmt: skip
+                        step.overshoot_pct, 0.15 * abs(os_ref), w.simulated))  # fmt: skip
     return out
 
 
-def figures(details: list[DirectionalDetails]) -> list[Figure]:
+def figures(details: list[DirectionalDetails], weights: Weights = WEIGHTS) -> list[Figure]:
     """The :class:`calibration.figure.Figure` list of measured details."""
     out: list[Figure] = []
     for d in details:
-        out += _fixture_figures(d) + _gravity_figures(d) + _simulated_figures(d)
+        out += _fixture_figures(d, weights) + _gravity_figures(d, weights)
+        out += _simulated_figures(d, weights)
     return out
 
 
 def measure_figures(
-    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+    model_path: Path | None = None,
+    joints: tuple[str, ...] = thesis.DC_JOINTS,
+    *,
+    weights: Weights = WEIGHTS,
 ) -> list[Figure]:
     """Tables 5.2-1, 5.2-2, 5.3-1 on the twin of ``model_path`` (None: the project's
     scene) and Table 5.2-3 from the thesis's model, as figures."""
-    return figures(measure_details(model_path, joints))
+    return figures(measure_details(model_path, joints), weights)

@@ -56,6 +56,7 @@ from twin.records import Record
 
 __all__ = [
     "WEIGHTS",
+    "Weights",
     "POLE_CLASSES",
     "EstimatorCheck",
     "SyntheticRecord",
@@ -67,8 +68,18 @@ __all__ = [
     "measure_figures",
 ]
 
-#: Weight of each figure kind in the one objective (all reported only: module docstring).
-WEIGHTS = {"pole": 0.0, "refinement": 0.0, "p_diag": 0.0, "samples": 0.0}
+
+@dataclass(frozen=True)
+class Weights:
+    """Weight of each figure kind in the one objective (all reported only: module docstring)."""
+
+    pole: float = 0.0
+    refinement: float = 0.0
+    p_diag: float = 0.0
+    samples: float = 0.0
+
+
+WEIGHTS = Weights()
 POLE_CLASSES = ("convertible", "negative real", "complex")
 #: Band of the pole defect: a pole 0.01 below zero (or 0.01 off the real axis) is 1.
 POLE_SCALE = 0.01
@@ -295,35 +306,39 @@ def measure_checks(
     return out
 
 
-def _fig(key, source, joint, unit, ref, twin, scale, kind, bound_only=True) -> Figure:
+def _fig(key, source, joint, unit, ref, twin, scale, weight, bound_only=True) -> Figure:
     return Figure(key=key, source=source, joint=joint, direction=None, unit=unit,
                   thesis=float(ref), twin=float(twin), scale=float(scale),
-                  weight=WEIGHTS[kind], bound_only=bound_only)  # fmt: skip
+                  weight=weight, bound_only=bound_only)  # fmt: skip
 
 
-def figures(checks: list[EstimatorCheck]) -> list[Figure]:
+def figures(checks: list[EstimatorCheck], weights: Weights = WEIGHTS) -> list[Figure]:
     """The :class:`calibration.figure.Figure` list of measured checks."""
+    w = weights
     shift = 100.0 * thesis.SECTION_4_7_REFINEMENT_CHANGE
     out = []
     for c in checks:
         j = c.joint
         out += [
             _fig(f"rls.pole_defect.{j}", "§4.7, App. C", j, "1", 0.0, c.pole_defect,
-                 POLE_SCALE, "pole"),
+                 POLE_SCALE, w.pole),
             _fig(f"refinement.theta_shift.{j}", "§4.7", j, "%", shift, c.theta_shift_pct,
-                 SHIFT_SCALE_PCT, "refinement"),
+                 SHIFT_SCALE_PCT, w.refinement),
             _fig(f"refinement.model_shift.{j}", "§4.7, eq. 5.1-1", j, "%", shift,
-                 c.model_shift_pct, SHIFT_SCALE_PCT, "refinement"),
+                 c.model_shift_pct, SHIFT_SCALE_PCT, w.refinement),
             _fig(f"rls.p_diag_decades_outside.{j}", "§4.7", j, "decades", 0.0,
-                 c.p_decades_outside, 1.0, "p_diag"),
+                 c.p_decades_outside, 1.0, w.p_diag),
             _fig(f"record.samples.{j}", "§4.7", j, "samples", c.thesis_samples, c.samples,
-                 0.1 * c.thesis_samples, "samples", bound_only=False),
+                 0.1 * c.thesis_samples, w.samples, bound_only=False),
         ]  # fmt: skip
     return out
 
 
 def measure_figures(
-    model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
+    model_path: Path | None = None,
+    joints: tuple[str, ...] = thesis.DC_JOINTS,
+    *,
+    weights: Weights = WEIGHTS,
 ) -> list[Figure]:
     """§4.7's estimator figures on the twin of ``model_path`` (None: the project's scene)."""
-    return figures(measure_checks(model_path, joints))
+    return figures(measure_checks(model_path, joints), weights)

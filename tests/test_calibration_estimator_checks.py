@@ -141,6 +141,9 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
         model = by_key[f"refinement.model_shift.{j}"]
         assert math.isnan(model.twin) == (c.rls_form is None or c.refined_form is None)
     assert all(f.weight == 0.0 for f in figs)
+    assert {f.weight for f in ec.figures(twin_checks, ec.Weights(pole=1.0)) if "pole" in f.key} == {
+        1.0
+    }
     assert c.to_dict()["stop_reason"] == c.stop_reason
 
 

@@ -53,6 +53,7 @@ from identification.prbs import PERIOD, prbs_codes
 from identification.workflow import estimate
 from twin.labmaster import CODES_PER_VOLT
 from twin.records import Record
+from twin.system import Twin
 
 __all__ = [
     "WEIGHTS",
@@ -293,8 +294,6 @@ def measure_checks(
     model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
 ) -> list[EstimatorCheck]:
     """The §4.7 identification of each of ``joints`` on a fresh twin of ``model_path``."""
-    from twin.system import Twin
-
     if not joints:
         raise ValueError("joints must name at least one DC joint")
     out = []

@@ -12,8 +12,10 @@ import pytest
 import thesis
 from calibration import estimator_checks as ec
 from identification import arx, d2c
+from identification.experiment import run_experiment, thesis_settings
 from twin.drive_offset import NUMERIC
 from twin.paths import scene_path
+from twin.system import Twin
 
 
 def _arx(poles, dt: float = 0.05) -> arx.ArxModel:
@@ -147,17 +149,23 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
     assert c.to_dict()["stop_reason"] == c.stop_reason
 
 
-def test_a_drive_offset_lets_the_twins_elbow_drift(tmp_path, twin_checks) -> None:
-    """The twin-side offset drifts the integrating joint under the PRBS (§4.7's drifts)."""
+def test_table_5_2_2s_drive_offset_lengthens_the_twins_shoulder_record(
+    tmp_path, twin_checks
+) -> None:
+    """The offset Table 5.2-2 implies (−0.142 V, docs/thesis-notes.md#drive-offset) drifts
+    the shoulder against the PRBS's own wander, so its record runs longer before the limit
+    (today's MJCF: 1024 → 1607 samples, the RLS model then converts)."""
     spec = mujoco.MjSpec.from_file(str(scene_path()))
     num = spec.add_numeric()
     num.name = NUMERIC
-    num.data = [0.0, 0.0, 1.5]
+    num.data = [0.0, -0.142, 0.0]
     path = tmp_path / "scene.xml"
     path.write_text(spec.to_xml())
-    plain = next(c for c in twin_checks if c.joint == "elbow")
-    drifting = ec.measure_checks(path, ("elbow",))[0]
-    assert drifting.samples < plain.samples or drifting.stopped_by_limit
+    plain = next(c for c in twin_checks if c.joint == "shoulder")
+    drifting = ec.check_record(
+        run_experiment(Twin(model_path=path), thesis_settings("shoulder")), refine=False
+    )
+    assert plain.stopped_by_limit and drifting.samples > plain.samples + 200
 
 
 def test_bad_joints_are_refused() -> None:

@@ -152,8 +152,8 @@ class EstimatorCheck(Record):
     theta_max_shift_pct: float
     p_diag_final: tuple[float, ...]
 
-    derived = ("stop_reason", "count_ok", "model_shift_pct", "p_decades_outside",
-               "p_within_decade")  # fmt: skip
+    derived = ("stop_reason", "count_ok", "k_shift_pct", "t3_shift_pct", "t4_shift_pct",
+               "model_shift_pct", "p_decades_outside", "p_within_decade")  # fmt: skip
     json_lists = ("rls_theta", "rls_poles", "p_diag_final")
     json_none_for_nan = True
 
@@ -173,13 +173,32 @@ class EstimatorCheck(Record):
         """The thesis's count reached, or stopped at the limit (the thesis's reason)."""
         return self.samples >= self.thesis_samples or self.stopped_by_limit
 
-    @property
-    def model_shift_pct(self) -> float:
-        """Largest |change| of k, T3, T4 by the refinement (%); NaN unless both convert."""
+    def _shift(self, name: str) -> float:
         a, b = self.rls_form, self.refined_form
         if a is None or b is None:
             return math.nan
-        return max(abs(_pct(b.k, a.k)), abs(_pct(b.T3, a.T3)), abs(_pct(b.T4, a.T4)))
+        return _pct(getattr(b, name), getattr(a, name))
+
+    @property
+    def k_shift_pct(self) -> float:
+        """The refinement's change of k (eq. 5.1-1), %; NaN unless both models convert."""
+        return self._shift("k")
+
+    @property
+    def t3_shift_pct(self) -> float:
+        """The refinement's change of T3, %; NaN unless both models convert."""
+        return self._shift("T3")
+
+    @property
+    def t4_shift_pct(self) -> float:
+        """The refinement's change of T4, %; NaN unless both models convert."""
+        return self._shift("T4")
+
+    @property
+    def model_shift_pct(self) -> float:
+        """Largest |change| of k, T3, T4 by the refinement (%); NaN unless both convert."""
+        shifts = np.abs([self.k_shift_pct, self.t3_shift_pct, self.t4_shift_pct])
+        return math.nan if np.isnan(shifts).any() else float(shifts.max())
 
     @property
     def p_decades_outside(self) -> float:

@@ -48,6 +48,9 @@ def test_the_thesis_model_without_quantisation_recovers_eqs_4_7_1_to_5() -> None
             printed, abs=1e-4
         )  # P0 = 100·I's prior
         assert check.pole_class == "convertible" and check.theta_shift_pct < 0.01
+        assert abs(check.k_shift_pct) < 0.01 and abs(check.t3_shift_pct) < 0.01
+        assert check.model_shift_pct == max(abs(check.k_shift_pct), abs(check.t3_shift_pct),
+                                            abs(check.t4_shift_pct))  # fmt: skip
         # the ZOH-correct form of eq. 4.7-5 at the 0.05 s it was converted with
         # (docs/thesis-notes.md#elbow-clock): T3, T4 as printed
         gz = check.rls_form

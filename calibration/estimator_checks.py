@@ -3,8 +3,9 @@
 For each DC joint, the §4.7 identification at the thesis's settings
 (:func:`identification.experiment.thesis_settings`: 0.5 V, 0.05 / 0.05 / 0.02 s,
 4095 / 3133 / 1426 samples, the 1843-code output limit) on a twin of the given MJCF, then
-SYSID3's recursive least squares (θ0 = 0, P0 = 100·I) and the output-error refinement
-from its estimate (:func:`identification.workflow.estimate`). What §4.7 reports, and
+SYSID3's recursive least squares (θ0 = 0, P0 = 100·I) and the two refinements of its
+estimate: §4.7's steepest descent on the output error (:func:`steepest_descent`) and the
+output-error optimum (:func:`identification.workflow.estimate`). What §4.7 reports, and
 what is measured here:
 
 * the RLS model converts by Appendix C into eq. 5.1-1's form with real T3, T4: its two
@@ -13,8 +14,12 @@ what is measured here:
   which case 4 converts but to no real T3, T4) and the *pole defect*, how far the worst
   pole is from a convertible one (−Re p of a negative real pole, |Im p| of a complex
   pair; 0 when it converts);
-* the refinement moves the estimate "only by about 2 %": the norm change of θ (%) and,
-  where both models convert, the largest change of k, T3, T4 (eq. 5.1-1, %);
+* the steepest-descent refinement "differ[s] only by about 2 %" from the estimate, with
+  "no significant improvement in the degree of match": its norm change of θ (%) and,
+  where both models convert, the largest change of k, T3, T4 (eq. 5.1-1, %), with the fit
+  before and after; beside it the shift to the output-error optimum, which is what the
+  project's identification reports (docs/thesis-notes.md#refinement-shift: the two
+  differ by an order of magnitude and more, because the problem is ill-conditioned);
 * P's final diagonal lies "in the order of 10⁻⁹ to 10⁻⁵": the decades by which its
   largest and smallest elements lie outside that range (0 inside; ≤ 1 is "within a
   decade");
@@ -41,13 +46,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import scipy.signal
 
 import thesis
 from calibration.figure import Figure
-from identification import arx, d2c
+from identification import arx, d2c, validate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
 from identification.prbs import PERIOD, prbs_codes
 from identification.workflow import estimate
@@ -87,6 +93,9 @@ POLE_SCALE = 0.01
 #: "A few per cent": the refinement's shift passes up to 2 % + 3 %.
 SHIFT_SCALE_PCT = 3.0
 _REAL_TOL = 1e-9
+#: Steepest descent (§4.7's refinement): iterations and the gradient's difference step.
+SD_ITERATIONS = 100
+SD_DELTA = 1e-7
 
 
 def pole_class(model: arx.ArxModel) -> tuple[str, float, np.ndarray]:
@@ -100,6 +109,78 @@ def pole_class(model: arx.ArxModel) -> tuple[str, float, np.ndarray]:
     if low <= 0.0:
         return "negative real", -low, rest
     return "convertible", 0.0, rest
+
+
+class SteepestDescent(NamedTuple):
+    """§4.7's refinement as the thesis ran it: steepest descent on the output error."""
+
+    model: arx.ArxModel
+    iterations: int
+    cost_ratio: float
+    theta_shift_pct: float
+    theta_max_shift_pct: float
+    fit_before_percent: float
+    fit_after_percent: float
+
+
+def _output_cost(theta: np.ndarray, x: np.ndarray, y: np.ndarray, dt: float) -> float:
+    model = arx.ArxModel(b=theta[:3], a=theta[3:], dt=dt)
+    with np.errstate(all="ignore"):
+        err = validate.output_error(model, x, y)
+    cost = float(err @ err)
+    return cost if math.isfinite(cost) else math.inf
+
+
+def steepest_descent(
+    model: arx.ArxModel, x: np.ndarray, y: np.ndarray, *, iterations: int = SD_ITERATIONS
+) -> SteepestDescent:
+    """Steepest descent on Σ(y − ŷ)² from ``model`` (§4.7: "a steepest-descent method using
+    the least squares estimates as the starting point").
+
+    The thesis gives no step rule or iteration count. Here: the gradient by central
+    differences (δ = 1e-7 on each θ_i), a first step of 0.1 % of ‖θ‖ along −∇, halved
+    until the cost falls (backtracking), ``iterations`` steps or until no step helps.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    theta0 = np.asarray(model.theta, dtype=float)
+    theta = theta0.copy()
+    cost0 = cost = _output_cost(theta, x, y, model.dt)
+    done = 0
+    while done < iterations:
+        grad = np.array([(_output_cost(theta + h, x, y, model.dt)
+                          - _output_cost(theta - h, x, y, model.dt)) / (2 * SD_DELTA)
+                         for h in np.eye(theta.size) * SD_DELTA])  # fmt: skip
+        theta, cost, moved = _line_search(theta, grad, cost, x, y, model.dt)
+        if not moved:
+            break
+        done += 1
+    refined = arx.ArxModel(b=theta[:3], a=theta[3:], dt=model.dt)
+    change = theta - theta0
+    return SteepestDescent(
+        model=refined,
+        iterations=done,
+        cost_ratio=cost / cost0 if cost0 > 0 else 1.0,
+        theta_shift_pct=float(100 * np.linalg.norm(change) / np.linalg.norm(theta0)),
+        theta_max_shift_pct=float(100 * np.max(np.abs(change / theta0))),
+        fit_before_percent=validate.fit_percent(y, validate.simulate(model, x, y)),
+        fit_after_percent=validate.fit_percent(y, validate.simulate(refined, x, y)),
+    )
+
+
+def _line_search(theta, grad, cost, x, y, dt) -> tuple[np.ndarray, float, bool]:
+    """One backtracking step along −grad: (θ, cost, whether it moved)."""
+    norm = float(np.linalg.norm(grad))
+    if not (math.isfinite(norm) and norm > 0):
+        return theta, cost, False
+    t = 1e-3 * float(np.linalg.norm(theta)) / norm
+    while t > 1e-20:
+        trial = theta - t * grad
+        c = _output_cost(trial, x, y, dt)
+        if c < cost:
+            return trial, c, True
+        t *= 0.5
+    return theta, cost, False
 
 
 def _appendix_c_form(model: arx.ArxModel) -> d2c.ThesisForm | None:
@@ -129,8 +210,12 @@ class EstimatorCheck(Record):
 
     ``rls_theta`` is SYSID3's final θ = [B1, B2, B3, A1, A2, A3] (eq. 4.3-8);
     ``rls_poles`` the two poles besides the integrator (as ``[re, im]`` pairs);
-    ``rls_form``/``refined_form`` the Appendix C conversions (None when a pole has no
-    real pre-image); ``theta_shift_pct`` is 100·‖Δθ‖/‖θ_LS‖ of the refinement.
+    ``rls_form``/``descent_form``/``optimum_form`` the Appendix C conversions (None when a
+    pole has no real pre-image). Two refinements from the RLS estimate: ``descent_*``,
+    §4.7's steepest descent (:func:`steepest_descent`), whose shift is the one §4.7
+    reports; ``optimum_*``, the output-error optimum
+    (:func:`identification.validate.refine_output_error`, trust-region least squares).
+    A shift is 100·‖Δθ‖/‖θ_LS‖ (``*_max_*``: the largest element's, %).
     """
 
     joint: str
@@ -146,10 +231,16 @@ class EstimatorCheck(Record):
     sample_interval_s: float
     rls_poles: tuple[tuple[float, float], ...]
     rls_form: d2c.ThesisForm | None
-    refined_pole_class: str
-    refined_form: d2c.ThesisForm | None
+    descent_iterations: int
+    descent_form: d2c.ThesisForm | None
     theta_shift_pct: float
     theta_max_shift_pct: float
+    descent_fit_before_percent: float
+    descent_fit_after_percent: float
+    optimum_pole_class: str
+    optimum_form: d2c.ThesisForm | None
+    optimum_theta_shift_pct: float
+    optimum_theta_max_shift_pct: float
     p_diag_final: tuple[float, ...]
 
     derived = ("stop_reason", "count_ok", "k_shift_pct", "t3_shift_pct", "t4_shift_pct",
@@ -174,29 +265,29 @@ class EstimatorCheck(Record):
         return self.samples >= self.thesis_samples or self.stopped_by_limit
 
     def _shift(self, name: str) -> float:
-        a, b = self.rls_form, self.refined_form
+        a, b = self.rls_form, self.descent_form
         if a is None or b is None:
             return math.nan
         return _pct(getattr(b, name), getattr(a, name))
 
     @property
     def k_shift_pct(self) -> float:
-        """The refinement's change of k (eq. 5.1-1), %; NaN unless both models convert."""
+        """The descent's change of k (eq. 5.1-1), %; NaN unless both models convert."""
         return self._shift("k")
 
     @property
     def t3_shift_pct(self) -> float:
-        """The refinement's change of T3, %; NaN unless both models convert."""
+        """The descent's change of T3, %; NaN unless both models convert."""
         return self._shift("T3")
 
     @property
     def t4_shift_pct(self) -> float:
-        """The refinement's change of T4, %; NaN unless both models convert."""
+        """The descent's change of T4, %; NaN unless both models convert."""
         return self._shift("T4")
 
     @property
     def model_shift_pct(self) -> float:
-        """Largest |change| of k, T3, T4 by the refinement (%); NaN unless both convert."""
+        """Largest |change| of k, T3, T4 by the descent (%); NaN unless both convert."""
         shifts = np.abs([self.k_shift_pct, self.t3_shift_pct, self.t4_shift_pct])
         return math.nan if np.isnan(shifts).any() else float(shifts.max())
 
@@ -227,24 +318,45 @@ class SyntheticRecord(Record):
 
 def check_record(record, joint: str | None = None, *, refine: bool = True) -> EstimatorCheck:
     """The §4.7 figures of one record (an :class:`~identification.record.ExperimentRecord`
-    or a :class:`SyntheticRecord`); ``refine=False`` skips the refinement (its figures are
-    then NaN and its class that of the RLS model)."""
+    or a :class:`SyntheticRecord`); ``refine=False`` skips both refinements (their
+    figures are then NaN, their classes the RLS model's)."""
     joint = record.joint if joint is None else joint
+    x, y = record.input_codes.astype(float), record.output_codes.astype(float)
     if refine:
-        rls, refinement = estimate(record)
+        rls, optimum = estimate(record)
+        descent = steepest_descent(rls.model, x, y)
     else:
-        x, y = record.input_codes.astype(float), record.output_codes.astype(float)
         rls = arx.recursive_least_squares(x, y, record.sample_interval_s, p0=100.0)
-        refinement = None
-    return _check(record, joint, rls, refinement)
+        optimum = descent = None
+    return _check(record, joint, rls, descent, optimum)
 
 
-def _check(record, joint: str, rls: arx.RlsResult, refinement) -> EstimatorCheck:
-    """The record's figures from SYSID3's estimate and its refinement (None: skipped)."""
+def _refinement_fields(rls: arx.RlsResult, descent, optimum) -> dict:
+    """The two refinements' figures (NaN and the RLS model's class when skipped)."""
+    if descent is None or optimum is None:
+        cls, _, _ = pole_class(rls.model)
+        return dict(descent_iterations=0, descent_form=None, theta_shift_pct=math.nan,
+                    theta_max_shift_pct=math.nan, descent_fit_before_percent=math.nan,
+                    descent_fit_after_percent=math.nan, optimum_pole_class=cls,
+                    optimum_form=None, optimum_theta_shift_pct=math.nan,
+                    optimum_theta_max_shift_pct=math.nan)  # fmt: skip
+    return dict(
+        descent_iterations=descent.iterations,
+        descent_form=_appendix_c_form(descent.model),
+        theta_shift_pct=descent.theta_shift_pct,
+        theta_max_shift_pct=descent.theta_max_shift_pct,
+        descent_fit_before_percent=descent.fit_before_percent,
+        descent_fit_after_percent=descent.fit_after_percent,
+        optimum_pole_class=pole_class(optimum.model)[0],
+        optimum_form=_appendix_c_form(optimum.model),
+        optimum_theta_shift_pct=float(optimum.norm_change_percent),
+        optimum_theta_max_shift_pct=float(optimum.max_change_percent),
+    )
+
+
+def _check(record, joint: str, rls: arx.RlsResult, descent, optimum) -> EstimatorCheck:
+    """The record's figures from SYSID3's estimate and its two refinements."""
     cls, defect, rest = pole_class(rls.model)
-    refined = rls.model if refinement is None else refinement.model
-    refined_cls, _, _ = pole_class(refined)
-    no_shift = refinement is None
     return EstimatorCheck(
         joint=joint,
         samples=int(record.output_codes.size),
@@ -259,11 +371,8 @@ def _check(record, joint: str, rls: arx.RlsResult, refinement) -> EstimatorCheck
         sample_interval_s=float(record.sample_interval_s),
         rls_poles=tuple((float(p.real), float(p.imag)) for p in rest),
         rls_form=_appendix_c_form(rls.model),
-        refined_pole_class=refined_cls,
-        refined_form=None if no_shift else _appendix_c_form(refined),
-        theta_shift_pct=math.nan if no_shift else float(refinement.norm_change_percent),
-        theta_max_shift_pct=math.nan if no_shift else float(refinement.max_change_percent),
         p_diag_final=tuple(float(v) for v in np.diag(rls.p_final)),
+        **_refinement_fields(rls, descent, optimum),
     )
 
 
@@ -344,6 +453,8 @@ def figures(checks: list[EstimatorCheck], weights: Weights = WEIGHTS) -> list[Fi
                  SHIFT_SCALE_PCT, w.refinement),
             _fig(f"refinement.model_shift.{j}", "§4.7, eq. 5.1-1", j, "%", shift,
                  c.model_shift_pct, SHIFT_SCALE_PCT, w.refinement),
+            _fig(f"refinement.optimum_shift.{j}", "§4.7", j, "%", shift,
+                 c.optimum_theta_shift_pct, SHIFT_SCALE_PCT, w.refinement),
             _fig(f"rls.p_diag_decades_outside.{j}", "§4.7", j, "decades", 0.0,
                  c.p_decades_outside, 1.0, w.p_diag),
             _fig(f"record.samples.{j}", "§4.7", j, "samples", c.thesis_samples, c.samples,

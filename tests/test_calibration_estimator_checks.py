@@ -48,6 +48,7 @@ def test_the_thesis_model_without_quantisation_recovers_eqs_4_7_1_to_5() -> None
             printed, abs=1e-4
         )  # P0 = 100·I's prior
         assert check.pole_class == "convertible" and check.theta_shift_pct < 0.01
+        assert check.optimum_theta_shift_pct < 0.01
         assert abs(check.k_shift_pct) < 0.01 and abs(check.t3_shift_pct) < 0.01
         assert check.model_shift_pct == max(abs(check.k_shift_pct), abs(check.t3_shift_pct),
                                             abs(check.t4_shift_pct))  # fmt: skip
@@ -67,8 +68,9 @@ def test_quantisation_alone_gives_the_thesis_model_a_negative_pole() -> None:
     checks = {j: ec.check_record(ec.thesis_model_record(j)) for j in thesis.DC_JOINTS}
     classes = {j: c.pole_class for j, c in checks.items()}
     assert classes == {"body": "negative real", "shoulder": "convertible", "elbow": "negative real"}
-    # ... while the refinement moves θ by §4.7's "about 2 %" (docs/thesis-notes.md#refinement-shift)
-    assert checks["body"].theta_shift_pct < 2.5 and checks["shoulder"].theta_shift_pct < 2.5
+    # ... while the optimum is within §4.7's "about 2 %" (docs/thesis-notes.md#refinement-shift)
+    assert checks["body"].optimum_theta_shift_pct < 2.5
+    assert checks["shoulder"].optimum_theta_shift_pct < 2.5
 
 
 def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p() -> None:
@@ -77,7 +79,7 @@ def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p() -> None:
     noisy = ec.thesis_model_record("body", torque_noise_codes=10.0, seed=1)
     check = ec.check_record(noisy, refine=False)
     assert check.pole_class == "convertible" and check.p_within_decade
-    assert math.isnan(check.theta_shift_pct) and check.refined_form is None
+    assert math.isnan(check.theta_shift_pct) and check.descent_form is None
     quiet = ec.check_record(ec.thesis_model_record("body"), refine=False)
     assert not quiet.p_within_decade and quiet.p_decades_outside > 1.0
 
@@ -85,7 +87,7 @@ def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p() -> None:
 @pytest.mark.slow
 def test_with_that_noise_the_refinement_moves_far_more_than_2_percent() -> None:
     noisy = ec.thesis_model_record("body", torque_noise_codes=10.0, seed=1)
-    assert ec.check_record(noisy).theta_shift_pct > 10.0
+    assert ec.check_record(noisy).optimum_theta_shift_pct > 10.0
 
 
 def test_the_integrated_prbs_reaches_the_limit_before_the_thesis_counts() -> None:
@@ -98,6 +100,25 @@ def test_the_integrated_prbs_reaches_the_limit_before_the_thesis_counts() -> Non
     assert offset.output_codes.size == 1426 and not offset.stopped_by_limit
     check = ec.check_record(offset)
     assert check.pole_class == "convertible" and check.count_ok
+
+
+def test_steepest_descent_lowers_the_output_error_and_stops_where_no_step_helps() -> None:
+    """§4.7's method on a quantised record of the printed shoulder model: the cost falls,
+    θ moves little; from the exact optimum of a noise-free record it does not move."""
+    rec = ec.thesis_model_record("shoulder")
+    x, y = rec.input_codes.astype(float), rec.output_codes.astype(float)
+    ls = arx.recursive_least_squares(x, y, rec.sample_interval_s, p0=100.0).model
+    sd = ec.steepest_descent(ls, x, y, iterations=20)
+    assert sd.cost_ratio < 1.0 and sd.iterations >= 1
+    assert sd.fit_after_percent >= sd.fit_before_percent
+    assert sd.theta_shift_pct < 2.0
+    exact = ec.thesis_model_record("shoulder", quantise=False, limit_code=None)
+    xe, ye = exact.input_codes.astype(float), exact.output_codes.astype(float)
+    model = thesis.EQ_4_7_DISCRETE["shoulder"]
+    den = np.real(np.poly([1.0, *model.poles[1:]]))
+    truth = arx.ArxModel(b=np.array(model.num), a=-den[1:], dt=0.05)
+    still = ec.steepest_descent(truth, xe, ye, iterations=5)
+    assert still.theta_shift_pct < 1e-6 and still.cost_ratio == pytest.approx(1.0, abs=1e-6)
 
 
 def test_decades_outside_the_section_4_7_range() -> None:
@@ -131,7 +152,7 @@ def test_the_twin_checks_are_consistent_with_their_records(twin_checks) -> None:
 
 def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> None:
     figs = ec.figures(twin_checks)
-    assert len(figs) == 5 * len(twin_checks)
+    assert len(figs) == 6 * len(twin_checks)
     by_key = {f.key: f for f in figs}
     assert len(by_key) == len(figs)
     for c in twin_checks:
@@ -144,7 +165,10 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
         assert shift.twin == c.theta_shift_pct
         assert by_key[f"rls.p_diag_decades_outside.{j}"].within_band == c.p_within_decade
         model = by_key[f"refinement.model_shift.{j}"]
-        assert math.isnan(model.twin) == (c.rls_form is None or c.refined_form is None)
+        assert math.isnan(model.twin) == (c.rls_form is None or c.descent_form is None)
+        assert by_key[f"refinement.optimum_shift.{j}"].twin == c.optimum_theta_shift_pct
+        # §4.7's method moves the estimate little and improves the fit
+        assert c.descent_fit_after_percent >= c.descent_fit_before_percent
     assert all(f.weight == 0.0 for f in figs)
     assert {f.weight for f in ec.figures(twin_checks, ec.Weights(pole=1.0)) if "pole" in f.key} == {
         1.0

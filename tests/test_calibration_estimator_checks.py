@@ -84,6 +84,18 @@ def test_a_drive_torque_noise_restores_the_pole_and_shrinks_p() -> None:
     assert not quiet.p_within_decade and quiet.p_decades_outside > 1.0
 
 
+def test_table_5_2_2s_offset_with_a_smaller_torque_noise_gives_section_4_7s_estimates() -> None:
+    """The plant closest to §4.7 found: the printed models with the drive offset Table 5.2-2
+    implies and a drive-torque noise of 3 codes per sample: all three RLS models convert,
+    P within a decade of §4.7's range, the elbow's record its 1426 samples."""
+    for joint, offset_v in zip(thesis.DC_JOINTS, (-0.128, -0.142, -0.257), strict=True):
+        rec = ec.thesis_model_record(joint, drive_offset_v=offset_v, torque_noise_codes=3.0, seed=0)
+        check = ec.check_record(rec, refine=False)
+        assert check.pole_class == "convertible" and check.p_within_decade, joint
+        if joint == "elbow":
+            assert check.samples == 1426 and not check.stopped_by_limit
+
+
 @pytest.mark.slow
 def test_with_that_noise_the_refinement_moves_far_more_than_2_percent() -> None:
     noisy = ec.thesis_model_record("body", torque_noise_codes=10.0, seed=1)

@@ -42,7 +42,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
@@ -96,7 +95,8 @@ WEIGHTS = Weights()
 _DIRECTIONS = (("up", 1.0), ("down", -1.0))
 
 
-class StepFigures(NamedTuple):
+@dataclass(frozen=True)
+class StepFigures(Record):
     """One step's measured figures: slope (V/s, signed) and overshoot (%)."""
 
     slope_v_per_s: float

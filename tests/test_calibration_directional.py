@@ -3,6 +3,8 @@ docs/thesis-notes.md#directional-gains, #drive-offset, #table-5-3-1-elbow)."""
 
 from __future__ import annotations
 
+import json
+
 import mujoco
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ import thesis
 from calibration import directional as dr
 from controllers.loop_sim import LoopOptions, characterise, simulate_step
 from controllers.plants import thesis_joint
+from tasrobot.output import json_ready
 from twin.drive_offset import NUMERIC
 from twin.labmaster import CODES_PER_VOLT
 from twin.paths import scene_path
@@ -75,6 +78,13 @@ def test_the_twins_velocity_constants_meet_table_5_2_2(details) -> None:
         assert d.k_avg == pytest.approx(thesis.PLANTS[d.joint].k, rel=0.05), d.joint
         assert d.q_pos_v == thesis.SATURATION_V[d.joint].pos_v
         assert d.q_neg_v == thesis.SATURATION_V[d.joint].neg_v
+
+
+def test_the_details_are_json_by_name(details) -> None:
+    d = json.loads(json.dumps(json_ready(details[0].to_dict())))
+    assert d["fixture_up"]["slope_v_per_s"] == details[0].fixture_up.slope_v_per_s
+    assert d["k_avg"] == details[0].k_avg and d["joint"] == "body"
+    assert d["normal_up"] is None and d["vd_up_v"] is None
 
 
 def test_without_an_offset_the_twin_is_symmetric(details) -> None:

@@ -19,7 +19,7 @@ Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
   5.2-3's overshoots (body 1.0 %, shoulder 4.8 %, elbow 7.5 % against 1.0 / 4.8 / 7.2 %);
   Table 5.5-1's gains give the body 1.4 %. The twin is stepped at the same gains, since
   the thesis compares the two tables.
-* Slopes and overshoots are measured by :func:`controllers.loop_sim.characterise` (the
+* Slopes and overshoots are measured by :func:`twin.steptest.step_metrics` (the
   linear portion: the stretch around the velocity peak within 2 % of it), on the twin's
   host record (velocity smoothed over :data:`SLOPE_SMOOTH_S`) and on the simulation
   (exact velocity) alike.
@@ -48,11 +48,11 @@ import numpy as np
 import thesis
 from calibration.figure import Figure
 from controllers.gain import minimum_gain
-from controllers.loop_sim import LoopOptions, characterise, simulate_step
+from controllers.loop_sim import LoopOptions, simulate_step
 from controllers.plants import thesis_joint
 from controllers.twin_steps import twin_kb_v_per_deg
 from twin.records import Record
-from twin.steptest import run_step_test
+from twin.steptest import run_step_test, step_metrics
 
 __all__ = [
     "STEP_V",
@@ -173,7 +173,8 @@ def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool)
     t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
     c0 = float(res.start_v)
     c = np.concatenate([[c0], c]) - c0
-    ch = characterise(t, c, res.reference_v - c0, twin_kb_v_per_deg(tw, joint),
+    kb = twin_kb_v_per_deg(tw, joint)
+    ch = step_metrics(t, c, reference_v=res.reference_v - c0, start_v=0.0, kb_v_per_deg=kb,
                       smooth_s=SLOPE_SMOOTH_S)  # fmt: skip
     return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
 

@@ -11,12 +11,13 @@ import pytest
 
 import thesis
 from calibration import directional as dr
-from controllers.loop_sim import LoopOptions, characterise, simulate_step
+from controllers.loop_sim import LoopOptions, simulate_step
 from controllers.plants import thesis_joint
 from tasrobot.output import json_ready
 from twin.drive_offset import NUMERIC
 from twin.labmaster import CODES_PER_VOLT
 from twin.paths import scene_path
+from twin.steptest import step_metrics
 
 #: Table 5.2-2's k pairs read as one k and a constant drive offset (V at the armature):
 #: slope± = k·(±Q± + V_o) (docs/thesis-notes.md#drive-offset).
@@ -63,7 +64,9 @@ def test_the_twins_slope_measurement_is_exact_on_the_thesis_plant() -> None:
             r = simulate_step(thesis_joint(joint), volts, duration_s=dr.DURATION_S,
                               options=opts, gain=dr.step_gain(joint))  # fmt: skip
             t, c = r.t[::5], np.round(r.c[::5] * CODES_PER_VOLT) / CODES_PER_VOLT
-            got = characterise(t, c, volts, 0.2, smooth_s=dr.SLOPE_SMOOTH_S).ramp_slope_v_per_s
+            got = step_metrics(
+                t, c, reference_v=volts, start_v=0.0, kb_v_per_deg=0.2, smooth_s=dr.SLOPE_SMOOTH_S
+            ).ramp_slope_v_per_s
             assert got == pytest.approx(r.characteristics.ramp_slope_v_per_s, rel=5e-3)
 
 

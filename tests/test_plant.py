@@ -98,3 +98,25 @@ def test_one_joint_plant_reproduces_the_twin_record_to_the_quantisation():
         rms[delay] = float(np.sqrt(np.mean((y - sim) ** 2)))
     assert rms[1] < 0.33
     assert rms[1] < rms[0] and rms[1] < rms[2]
+
+
+def test_the_truth_is_taken_at_the_records_pose(tmp_path):
+    """A link mass × 20 body sags on its servos (shoulder on its stop): at the record's
+    pose the body's inertia is 0.3 % below home's, and the finite-difference truth there
+    agrees with the motor formula there."""
+    path = write_altered_model(PlantChanges(joint="body", link_mass=20.0), tmp_path / "m.xml")
+    rec = run_experiment(Twin(model_path=path), thesis_settings("body", samples=100))
+    pose = rec.twin_parameters["joint_angles_rad"]
+    at_home = linear_model_fd(path, "body")
+    at_pose = linear_model_fd(path, "body", joint_angles_rad=pose)
+    at_pose_params = model_joint_parameters(path, "body", joint_angles_rad=pose)
+    formula = linearised_model(at_pose_params.to_dict())
+    assert (at_pose.k, at_pose.T3, at_pose.T4) == pytest.approx(
+        (formula.k, formula.T3, formula.T4), rel=1e-4
+    )
+    assert rec.twin_parameters["inertia_kg_m2"] == pytest.approx(
+        at_pose_params.inertia_kg_m2, rel=1e-6
+    )
+    assert at_pose.T4 < at_home.T4 * (1 - 0.002)
+    with pytest.raises(ValueError, match="finite angles"):
+        linear_model_fd(path, "body", joint_angles_rad=[0.0, 0.0])

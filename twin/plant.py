@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -193,9 +194,16 @@ def check_model_file(path: str | Path) -> Path:
     return path
 
 
-def model_joint_parameters(model_path: str | Path, joint: str) -> JointParameters:
-    """The parameters of ``joint`` in the MJCF at ``model_path``, on a fresh twin at the
-    experiment's pose (mid-range, fixture on), as :mod:`identification.experiment` sets up.
+def model_joint_parameters(
+    model_path: str | Path, joint: str, *, joint_angles_rad: Sequence[float] | None = None
+) -> JointParameters:
+    """The parameters of ``joint`` in the MJCF at ``model_path``, on a fresh twin with the
+    fixture on, at the pose ``joint_angles_rad`` (body..roll, rad; default the MJCF's
+    ``home`` keyframe).
+
+    The pose matters: the joint's inertia is the diagonal of the mass matrix there, and
+    the experiment's pose is where the servos left the other joints (a heavy arm sags;
+    the record's ``twin_parameters`` hold it). docs/thesis-notes.md#identification-pose.
     """
     from twin.system import Twin
 
@@ -204,7 +212,27 @@ def model_joint_parameters(model_path: str | Path, joint: str) -> JointParameter
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     twin = Twin(model_path=path)
     twin.set_fixture(joint)
+    if joint_angles_rad is not None:
+        _place(twin.arm, joint_angles_rad)
     return joint_parameters(twin, joint)
+
+
+def _place(arm, joint_angles_rad: Sequence[float]) -> None:
+    """Put ``arm``'s joints (body..roll) at ``joint_angles_rad`` at rest, as they are.
+
+    Unlike ``Arm.set_joint_angles`` no range check: a joint the servos left pressed on its
+    end stop sits a few µrad past the range in the record.
+    """
+    from twin.arm import JOINTS
+
+    angles = [float(q) for q in joint_angles_rad]
+    if len(angles) != len(JOINTS) or not all(math.isfinite(q) for q in angles):
+        raise ValueError(f"joint_angles_rad must be {len(JOINTS)} finite angles, got {angles}")
+    m, d = arm.model, arm.data
+    for name, q in zip(JOINTS, angles, strict=True):
+        d.qpos[arm.qpos_index(name)] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
 
 
 # -- altered copies of the MJCF -------------------------------------------------------------
@@ -213,8 +241,10 @@ class PlantChanges:
     """Factors applied to one joint's parameters in an MjSpec copy (1 = unchanged).
 
     ``link_mass`` scales the mass and inertia of every body the joint moves;
-    ``friction=False`` removes the LuGre friction of all DC motors (and the
-    position-dependent static levels).
+    ``coulomb`` and ``static`` scale the joint's LuGre Coulomb and static levels (the
+    static one with the peak of its position-dependent profile), another friction to
+    test a method on; ``friction=False`` removes the LuGre friction of all DC motors (and
+    the position-dependent static levels).
     """
 
     joint: str = "body"
@@ -224,12 +254,19 @@ class PlantChanges:
     damping: float = 1.0
     gear: float = 1.0
     link_mass: float = 1.0
+    coulomb: float = 1.0
+    static: float = 1.0
     friction: bool = True
+
+    FACTORS = (
+        "resistance", "inductance", "armature", "damping", "gear", "link_mass", "coulomb",
+        "static",
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
         if self.joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {self.joint!r}")
-        for name in ("resistance", "inductance", "armature", "damping", "gear", "link_mass"):
+        for name in self.FACTORS:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} factor must be > 0, got {v!r}")
@@ -272,6 +309,21 @@ def _remove_friction(spec: mujoco.MjSpec) -> None:
             num.data = data
 
 
+def _scale_friction(spec: mujoco.MjSpec, joint: str, coulomb: float, static: float) -> None:
+    """The joint's LuGre Coulomb level × ``coulomb``, static level and profile peak ×
+    ``static`` (the peak never below the new static level)."""
+    a = spec.actuator(joint)
+    bias = np.array(a.biasprm, dtype=float)
+    bias[3] *= coulomb
+    bias[4] *= static
+    a.biasprm = bias
+    num = spec.numeric(f"static_profile_{joint}")
+    if num is not None:
+        data = np.array(num.data, dtype=float)
+        data[3] = max(data[3] * static, bias[4])
+        num.data = data
+
+
 def altered_spec(changes: PlantChanges, base: str | Path | None = None) -> mujoco.MjSpec:
     """The MjSpec of ``base`` (default ``models/scene.xml``) with ``changes`` applied."""
     spec = mujoco.MjSpec.from_file(str(base if base is not None else scene_path()))
@@ -291,6 +343,8 @@ def altered_spec(changes: PlantChanges, base: str | Path | None = None) -> mujoc
     j.damping = np.asarray(j.damping, dtype=float) * changes.damping
     if changes.link_mass != 1.0:
         _scale_links(spec, changes.joint, changes.link_mass)
+    if changes.coulomb != 1.0 or changes.static != 1.0:
+        _scale_friction(spec, changes.joint, changes.coulomb, changes.static)
     if not changes.friction:
         _remove_friction(spec)
     return spec
@@ -323,12 +377,20 @@ class LinearPlant:
 
 
 def linear_model_fd(
-    model_path: str | Path | None, joint: str, *, identification_gain: float | None = None
+    model_path: str | Path | None,
+    joint: str,
+    *,
+    identification_gain: float | None = None,
+    joint_angles_rad: Sequence[float] | None = None,
 ) -> LinearPlant:
     """The joint's linear model from ``mjd_transitionFD`` on the frictionless copy.
 
-    At the experiment's pose (home, fixture on), the other joints held by giving them a
-    huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and ``A_c = logm(A_d)/dt``;
+    At the pose ``joint_angles_rad`` (body..roll, rad; default ``home``), fixture on —
+    give the experiment's pose (a record's ``twin_parameters["joint_angles_rad"]``) for
+    the truth of that experiment: a heavy arm sags on its servos, and the body's inertia
+    moves with the reach (link mass × 20: −0.3 % between home and the record's pose,
+    docs/thesis-notes.md#identification-pose). The other joints are held by giving them
+    a huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and ``A_c = logm(A_d)/dt``;
     the velocity constant from the steady state of the (velocity, current) subsystem.
     """
     from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
@@ -342,6 +404,8 @@ def linear_model_fd(
         spec.compile()
         path.write_text(spec.to_xml())
         arm = Arm(path, fixture=joint)
+    if joint_angles_rad is not None:
+        _place(arm, joint_angles_rad)
     m, d = arm.model, arm.data
     aid = _id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint, "actuator")
     jid = int(m.actuator_trnid[aid, 0])

@@ -14,6 +14,18 @@ user of MATLAB's System Identification Toolbox expects (``present``/``getcov``,
   estimate with a mis-specified noise model). Decision: the sandwich is always used, with
   ``L = 4·(n/100)^(2/9)`` lags; on white residuals it equals the classical figure within
   its own sampling error.
+* :func:`block_jackknife_covariance` — the covariance that also holds a model
+  discrepancy: the record cut into B contiguous blocks (default 5), the estimate
+  re-solved without each block (one Gauss–Newton step from the optimum, exact for a
+  linear model), the delete-one-block jackknife variance with the Student-t quantile of
+  B − 1 degrees of freedom ("fixed-b" inference, Kiefer & Vogelsang 2005). An error the
+  model leaves in the residuals that drifts over seconds (a friction it does not model,
+  the pose it sweeps) is correlated far beyond the sandwich's lags, and the sandwich
+  then understates the spread; a block 12 s long holds that correlation inside it.
+  On white residuals it agrees with the sandwich in expectation and is wider only by
+  the t quantile (2.78 against 1.96 for B = 5). :func:`wider` takes, key by key, the
+  hull of two sets of intervals: the grey-box reports the wider of the two.
+  docs/thesis-notes.md#identification-discrepancy.
 * :func:`model_uncertainty` — the 95 % intervals of k, T3, T4 and of the well-conditioned
   combinations T3 + T4 and T3·T4 (the denominator ``T3T4 s² + (T3+T4) s + 1``), by the
   delta method from the covariance of ``(k, ln T3, ln T4)``, with the Student-t quantile.
@@ -46,7 +58,9 @@ __all__ = [
     "ModelUncertainty",
     "ResidualAnalysis",
     "covariance",
+    "block_jackknife_covariance",
     "jacobian_fd",
+    "wider",
     "model_uncertainty",
     "split_warnings",
     "residual_analysis",
@@ -110,6 +124,35 @@ def covariance(jac: np.ndarray, resid: np.ndarray, *, lags: int | None = None) -
     return bread @ meat @ bread
 
 
+#: Blocks of the jackknife (5 × 240 samples of the §4.7 body record, 12 s each).
+JACKKNIFE_BLOCKS = 5
+
+
+def block_jackknife_covariance(
+    jac: np.ndarray, resid: np.ndarray, *, blocks: int = JACKKNIFE_BLOCKS
+) -> np.ndarray:
+    """Delete-one-block jackknife covariance of a least-squares optimum (module docstring).
+
+    ``jac = ∂e/∂θ`` and ``resid = e`` at the optimum; each block's deletion moves the
+    estimate by the Gauss–Newton step ``−(J₋ᵦᵀJ₋ᵦ)⁻¹ J₋ᵦᵀ e₋ᵦ``. Use with ``blocks − 1``
+    degrees of freedom.
+    """
+    jac = np.asarray(jac, dtype=float)
+    e = np.asarray(resid, dtype=float)
+    n, p = jac.shape
+    if blocks < 2 or n < blocks * (p + 1):
+        raise ValueError(f"need at least {p + 1} residuals in each of {blocks} blocks, got {n}")
+    keep = np.ones(n, dtype=bool)
+    steps = []
+    for block in np.array_split(np.arange(n), blocks):
+        keep[:] = True
+        keep[block] = False
+        steps.append(np.linalg.lstsq(jac[keep], -e[keep], rcond=None)[0])
+    d = np.array(steps)
+    d -= d.mean(axis=0)
+    return (blocks - 1) / blocks * (d.T @ d)
+
+
 @dataclass(frozen=True)
 class ModelUncertainty(Record):
     """Intervals of ``k/(s(T3 s+1)(T4 s+1))`` and the correlation of ln T3, ln T4."""
@@ -139,15 +182,16 @@ def _log_interval(value: float, log_std: float, t: float) -> Interval:
 
 
 def model_uncertainty(
-    k: float, t3: float, t4: float, cov_log: np.ndarray, n: int
+    k: float, t3: float, t4: float, cov_log: np.ndarray, n: int, *, dof: int | None = None
 ) -> ModelUncertainty:
-    """Intervals from the covariance of ``(k, ln T3, ln T4)`` estimated on ``n`` residuals.
+    """Intervals from the covariance of ``(k, ln T3, ln T4)`` estimated on ``n`` residuals
+    (Student-t with ``dof`` degrees of freedom, default ``n − 3``).
 
     T3 and T4 get intervals symmetric in their logarithm; k, T3+T4 and T3·T4 by the
     delta method (the product's in its logarithm too).
     """
     cov = np.asarray(cov_log, dtype=float)
-    dof = max(n - 3, 1)
+    dof = max(n - 3, 1) if dof is None else max(int(dof), 1)
     t = float(scipy.stats.t.ppf(0.975, dof))
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = float(cov[1, 2] / (sd[1] * sd[2])) if sd[1] > 0 and sd[2] > 0 else 0.0
@@ -163,6 +207,19 @@ def model_uncertainty(
         log_t_correlation=corr,
         dof=dof,
     )
+
+
+def _hull(a: Interval, b: Interval) -> Interval:
+    return Interval(
+        a.value, max(a.std, b.std), (min(a.ci95[0], b.ci95[0]), max(a.ci95[1], b.ci95[1]))
+    )
+
+
+def wider(a: ModelUncertainty, b: ModelUncertainty) -> ModelUncertainty:
+    """Key by key the hull of ``a``'s and ``b``'s intervals (values, correlation: ``a``'s)."""
+    keys = ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4")
+    hulls = {key: _hull(getattr(a, key), getattr(b, key)) for key in keys}
+    return ModelUncertainty(**hulls, log_t_correlation=a.log_t_correlation, dof=min(a.dof, b.dof))
 
 
 def split_warnings(

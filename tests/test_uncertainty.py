@@ -3,6 +3,8 @@ Monte-Carlo coverage."""
 
 import numpy as np
 import pytest
+import scipy.signal
+import scipy.stats
 
 from identification import uncertainty as unc
 
@@ -78,3 +80,52 @@ def test_residual_tests_pass_white_noise_and_fail_coloured_or_input_driven():
     assert leaky.cross_correlation[list(leaky.cross_lags).index(2)] > 0.2
     with pytest.raises(ValueError, match="equal lengths"):
         unc.residual_analysis(np.ones(100), np.ones(99))
+
+
+def _drift(rng, n, a=0.98):
+    """A slowly drifting error (AR(1), a = 0.98: correlated over ~50 samples, far beyond
+    the sandwich's 6 lags, well inside a 240-sample block) plus white noise: what an
+    unmodelled friction leaves in an output-error residual."""
+    w = rng.normal(0, 1, n + 200)
+    slow = scipy.signal.lfilter([1.0], [1.0, -a], w)[200:]
+    return 0.1 * slow + rng.normal(0, 0.3, n)
+
+
+def test_block_jackknife_covers_a_drifting_error_where_the_sandwich_does_not():
+    """A slowly drifting residual error: the sandwich (its default lags) covers the slope
+    far below 95 % (0.38 measured), the 5-block jackknife with t(4) at 90 % or more."""
+    rng = np.random.default_rng(7)
+    t4 = scipy.stats.t.ppf(0.975, 4)
+    hits_nw = hits_jk = 0
+    runs = 300
+    for _ in range(runs):
+        x, theta, est, e = _regression(rng, 1200, _drift(rng, 1200))
+        sd_nw = np.sqrt(unc.covariance(-x, e)[1, 1])
+        sd_jk = np.sqrt(unc.block_jackknife_covariance(-x, e)[1, 1])
+        hits_nw += abs(est[1] - theta[1]) < 1.96 * sd_nw
+        hits_jk += abs(est[1] - theta[1]) < t4 * sd_jk
+    assert hits_nw / runs < 0.6
+    assert hits_jk / runs >= 0.90
+
+
+def test_block_jackknife_agrees_with_the_classical_covariance_on_white_noise():
+    rng = np.random.default_rng(8)
+    x, _, _, e = _regression(rng, 6000, rng.normal(0, 0.3, 6000))
+    classical = (e @ e / (e.size - 2)) * np.linalg.inv(x.T @ x)
+    jk = unc.block_jackknife_covariance(-x, e, blocks=60)
+    assert np.sqrt(np.diag(jk)) == pytest.approx(np.sqrt(np.diag(classical)), rel=0.2)
+    with pytest.raises(ValueError, match="blocks"):
+        unc.block_jackknife_covariance(-x[:8], e[:8])
+
+
+def test_wider_is_the_hull_of_two_sets_of_intervals():
+    a = unc.model_uncertainty(3.0, 0.02, 0.05, np.diag([1e-4, 1e-4, 1e-4]), 4000)
+    b = unc.model_uncertainty(3.0, 0.02, 0.05, np.diag([4e-6, 4e-4, 1e-6]), 4000, dof=4)
+    w = unc.wider(a, b)
+    for key in ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4"):
+        ia, ib, iw = getattr(a, key), getattr(b, key), getattr(w, key)
+        assert iw.ci95[0] == min(ia.ci95[0], ib.ci95[0])
+        assert iw.ci95[1] == max(ia.ci95[1], ib.ci95[1])
+        assert iw.value == ia.value
+    assert w.k.ci95 == a.k.ci95  # a's k is the wider
+    assert w.T3.ci95 == b.T3.ci95  # b's T3 is the wider (and its t has 4 dof)

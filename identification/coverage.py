@@ -3,18 +3,26 @@
 For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of the
 plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
-(:func:`twin.plant.linear_model_fd`, independent of any estimator). Slow (a grey-box fit
-per run): run by ``tests/test_coverage.py`` (marked ``slow``) or by hand::
+(:func:`twin.plant.linear_model_fd`, independent of any estimator) at the pose the
+record was taken in (a heavy arm sags on its servos; the truth at ``home`` was −0.4 % off
+in T4 for the heavy body, docs/thesis-notes.md#identification-pose). Reported per plant
+and overall, over all runs and over the runs whose grey-box residual tests passed (a run
+they flag carries a warning), with the median relative half-width of the intervals, so a
+coverage bought with a useless width shows. Slow (a grey-box fit per run): run by
+``tests/test_coverage.py`` (marked ``slow``) or by hand, runs spread over worker
+processes::
 
-    .venv/bin/python -m identification.coverage --plants 3 --rotations 20 --out cov.jsonl
+    .venv/bin/python -m identification.coverage --rotations 20 --workers 2 --out cov.jsonl
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 import tempfile
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -23,34 +31,68 @@ from twin.plant import PlantChanges, linear_model_fd, write_altered_model
 from .experiment import thesis_settings
 from .workflow import identify_joint
 
-__all__ = ["ALTERED_BODIES", "CoverageRun", "coverage_run", "summarise", "main"]
+__all__ = [
+    "ALTERED_BODIES",
+    "CoverageRun",
+    "coverage_run",
+    "rotations",
+    "summarise",
+    "summary_table",
+    "main",
+]
 
-#: Three altered bodies whose true T3 or T4 move by 30 % or more from the thesis's
+#: Four altered bodies whose true T3 or T4 move by 30 % or more from the thesis's
 #: (tests/test_coverage.py checks the move): R × 1.5 (T3 −50 %), link mass × 20
-#: (T4 +73 %), rotor armature × 2 (T4 +143 %).
+#: (T4 +73 %), rotor armature × 2 (T4 +143 %), and a plant with another friction —
+#: damping × 2, armature × 1.5 (T4 +62 %) with the Coulomb level × 1.5 and the static
+#: level × 0.5 (static/Coulomb 6.7 → 2.2), on which the method was not tuned.
 ALTERED_BODIES = (
     PlantChanges(joint="body", resistance=1.5),
     PlantChanges(joint="body", link_mass=20.0),
     PlantChanges(joint="body", armature=2.0),
+    PlantChanges(joint="body", damping=2.0, armature=1.5, coulomb=1.5, static=0.5),
 )
+PLANT_NAMES = ("R x 1.5", "link mass x 20", "armature x 2", "other friction")
 KEYS = ("k", "T3_plus_T4", "T3_times_T4")
+METHODS = ("blackbox", "greybox", "greybox_noise_only")
 
 
 @dataclass(frozen=True)
 class CoverageRun:
-    """One run: which truths each method's 95 % intervals hold, and the relative errors."""
+    """One run: which truths each method's 95 % intervals hold, their relative
+    half-widths, the relative errors and whether the grey-box residual tests flagged it."""
 
     plant: int
     rotation: int
+    joint_angles_rad: list
+    truth: dict
     blackbox_holds: dict
     greybox_holds: dict | None
+    greybox_noise_only_holds: dict | None
+    blackbox_halfwidth: dict
+    greybox_halfwidth: dict | None
+    greybox_noise_only_halfwidth: dict | None
     blackbox_error: dict
     greybox_error: dict | None
+    greybox_flagged: bool | None
     warnings: list
+
+
+def rotations(count: int) -> list[int]:
+    """The PRBS rotations of a study of ``count`` runs: 1 + 197·j."""
+    return [1 + 197 * j for j in range(count)]
 
 
 def _holds(u, truth: dict) -> dict:
     return {k: bool(getattr(u, k).contains(truth[k])) for k in KEYS}
+
+
+def _halfwidths(u) -> dict:
+    out = {}
+    for k in KEYS:
+        iv = getattr(u, k)
+        out[k] = (iv.ci95[1] - iv.ci95[0]) / 2 / abs(iv.value)
+    return out
 
 
 def _errors(k, t3, t4, truth: dict) -> dict:
@@ -59,65 +101,152 @@ def _errors(k, t3, t4, truth: dict) -> dict:
     return {"k": k / truth["k"] - 1, "T3": t3 / truth["T3"] - 1, "T4": t4 / truth["T4"] - 1}
 
 
+def _truth(model_path: str, angles: list) -> dict:
+    lp = linear_model_fd(model_path, "body", joint_angles_rad=angles)
+    return {
+        "k": lp.k, "T3": lp.T3, "T4": lp.T4,
+        "T3_plus_T4": lp.T3 + lp.T4, "T3_times_T4": lp.T3 * lp.T4,
+    }  # fmt: skip
+
+
 def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> CoverageRun:
     """Identify the body of ``model_path`` with PRBS rotation ``rotation``."""
     from twin.system import Twin
 
-    lp = linear_model_fd(model_path, "body")
-    truth = {
-        "k": lp.k, "T3": lp.T3, "T4": lp.T4,
-        "T3_plus_T4": lp.T3 + lp.T4, "T3_times_T4": lp.T3 * lp.T4,
-    }  # fmt: skip
     settings = thesis_settings("body", rotation=rotation)
     r = identify_joint(
         Twin(model_path=model_path), "body", settings=settings, step_test=False,
         method="both" if greybox else "thesis",
     )  # fmt: skip
+    angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
+    truth = _truth(model_path, angles)
+    bu = r.assessment.uncertainty
     g = r.greybox
     gu = None if g is None else g.linear_uncertainty
+    nu = None if g is None else g.noise_uncertainty
     return CoverageRun(
         plant=plant,
         rotation=rotation,
-        blackbox_holds=_holds(r.assessment.uncertainty, truth),
+        joint_angles_rad=angles,
+        truth=truth,
+        blackbox_holds=_holds(bu, truth),
         greybox_holds=None if gu is None else _holds(gu, truth),
+        greybox_noise_only_holds=None if nu is None else _holds(nu, truth),
+        blackbox_halfwidth=_halfwidths(bu),
+        greybox_halfwidth=None if gu is None else _halfwidths(gu),
+        greybox_noise_only_halfwidth=None if nu is None else _halfwidths(nu),
         blackbox_error=_errors(r.form.k, r.form.T3, r.form.T4, truth),
         greybox_error=None if g is None else _errors(g.linear_k, g.linear_T3, g.linear_T4, truth),
+        greybox_flagged=None if g is None else not g.residuals_white,
         warnings=r.warnings(),
     )
 
 
-def summarise(runs: list[dict]) -> dict:
-    """Fraction of runs whose intervals hold each truth, per method."""
-    out = {}
-    for method in ("blackbox", "greybox"):
-        rows = [r[f"{method}_holds"] for r in runs if r.get(f"{method}_holds")]
-        if rows:
-            out[method] = {k: sum(r[k] for r in rows) / len(rows) for k in KEYS}
-            out[method]["runs"] = len(rows)
+def _cover(runs: list[dict], method: str) -> dict | None:
+    rows = [r for r in runs if r.get(f"{method}_holds")]
+    if not rows:
+        return None
+    out: dict = {"runs": len(rows)}
+    for k in KEYS:
+        out[k] = sum(r[f"{method}_holds"][k] for r in rows) / len(rows)
+        out[f"{k}_median_halfwidth"] = statistics.median(r[f"{method}_halfwidth"][k] for r in rows)
     return out
+
+
+def _block(runs: list[dict]) -> dict:
+    out = {m: _cover(runs, m) for m in METHODS}
+    clean = [r for r in runs if r.get("greybox_flagged") is False]
+    out["greybox_unflagged"] = _cover(clean, "greybox")
+    return {k: v for k, v in out.items() if v is not None}
+
+
+def summarise(runs: list[dict]) -> dict:
+    """Coverage per method (fraction of runs whose intervals hold each truth) and the
+    median relative half-width, overall and per plant; the grey-box also over the runs
+    its residual tests did not flag (``greybox_unflagged``)."""
+    plants = sorted({r["plant"] for r in runs})
+    out = _block(runs)
+    out["per_plant"] = {p: _block([r for r in runs if r["plant"] == p]) for p in plants}
+    return out
+
+
+def summary_table(summary: dict) -> str:
+    """A Markdown table of :func:`summarise`'s figures (coverage %, median half-width %)."""
+    head = (
+        "| plant | runs | black-box held k / T3+T4 / T3·T4 | grey-box held (all runs) | "
+        "grey-box held (runs not flagged) | grey-box median ± (%) | noise-only held |\n"
+        "|---|---|---|---|---|---|---|"
+    )
+
+    def pct(c: dict | None) -> str:
+        if c is None:
+            return "-"
+        return " / ".join(f"{100 * c[k]:.0f}" for k in KEYS) + f" ({c['runs']})"
+
+    def width(c: dict | None) -> str:
+        if c is None:
+            return "-"
+        return " / ".join(f"{100 * c[f'{k}_median_halfwidth']:.2g}" for k in KEYS)
+
+    rows = [head]
+    blocks = [(PLANT_NAMES[p], b) for p, b in summary["per_plant"].items()]
+    for name, b in [*blocks, ("all", summary)]:
+        runs = b["blackbox"]["runs"]
+        rows.append(
+            f"| {name} | {runs} | {pct(b.get('blackbox'))} | {pct(b.get('greybox'))} | "
+            f"{pct(b.get('greybox_unflagged'))} | {width(b.get('greybox'))} | "
+            f"{pct(b.get('greybox_noise_only'))} |"
+        )
+    return "\n".join(rows)
+
+
+def _job(args: tuple[str, int, int, bool]) -> dict:
+    return asdict(coverage_run(*args))
+
+
+def run_study(
+    paths: list[str], plants: list[int], count: int, *, greybox: bool, workers: int, out: Path
+):
+    """Every (plant, rotation) run, ``workers`` at a time; each appended to ``out``."""
+    jobs = [(paths[i], i, rot, greybox) for i in plants for rot in rotations(count)]
+    runs = []
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = [pool.submit(_job, j) for j in jobs]
+        for fut in as_completed(futures):
+            run = fut.result()
+            runs.append(run)
+            with open(out, "a") as fh:
+                fh.write(json.dumps(run) + "\n")
+            print(len(runs), "/", len(jobs), run["plant"], run["rotation"],
+                  run["greybox_holds"], run["greybox_flagged"], file=sys.stderr)  # fmt: skip
+    return runs
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plants", type=int, default=3)
     ap.add_argument("--rotations", type=int, default=20)
     ap.add_argument("--no-greybox", action="store_true")
-    ap.add_argument("--plant-index", type=int, default=None, help="only this plant (0..2)")
+    ap.add_argument("--plant-index", type=int, action="append", help="only these plants")
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--summarise", action="store_true", help="only summarise --out")
     args = ap.parse_args(argv)
-    runs = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for i, ch in enumerate(ALTERED_BODIES[: args.plants]):
-            if args.plant_index is not None and i != args.plant_index:
-                continue
-            path = str(write_altered_model(ch, Path(tmp) / f"plant{i}.xml"))
-            for j in range(args.rotations):
-                run = asdict(coverage_run(path, i, 1 + 197 * j, not args.no_greybox))
-                runs.append(run)
-                with open(args.out, "a") as fh:
-                    fh.write(json.dumps(run) + "\n")
-                print(i, j, run["blackbox_holds"], run["greybox_holds"], file=sys.stderr)
-    print(json.dumps(summarise(runs), indent=2))
+    if args.summarise:
+        runs = [json.loads(line) for line in args.out.read_text().splitlines() if line]
+    else:
+        plants = args.plant_index or list(range(len(ALTERED_BODIES)))
+        with tempfile.TemporaryDirectory() as tmp:
+            paths = [
+                str(write_altered_model(ch, Path(tmp) / f"plant{i}.xml"))
+                for i, ch in enumerate(ALTERED_BODIES)
+            ]
+            runs = run_study(
+                paths, plants, args.rotations, greybox=not args.no_greybox,
+                workers=args.workers, out=args.out,
+            )  # fmt: skip
+    summary = summarise(runs)
+    print(json.dumps(summary, indent=2))
+    print(summary_table(summary))
     return 0
 
 

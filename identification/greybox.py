@@ -26,9 +26,15 @@ fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
-Intervals: :func:`identification.uncertainty.covariance` (Jacobian and residuals), 95 %
-symmetric in the logarithm; the linear model they imply, ``k = G_id·pot·N K/(R b + N²K²)``
-with the poles of ``(L s + R)(J s + b) + N²K²``, by the delta method.
+Intervals: 95 %, symmetric in the logarithm, the wider (key by key) of two: the
+Newey–West sandwich :func:`identification.uncertainty.covariance` (Jacobian and residuals:
+the noise's share) and the 5-block jackknife
+:func:`identification.uncertainty.block_jackknife_covariance` with t(4) (the share of a
+model discrepancy that drifts along the record: the position-dependent static friction,
+the quantiser, the sweep of the pose, which the one-joint plant leaves out); the linear
+model they imply, ``k = G_id·pot·N K/(R b + N²K²)`` with the poles of
+``(L s + R)(J s + b) + N²K²``, by the delta method. ``noise_uncertainty`` keeps the
+sandwich's alone. Evidence: docs/thesis-notes.md#identification-discrepancy.
 
 Decision (why not ``mujoco.sysid``): MuJoCo's grey-box toolbox (``Parameter``,
 ``build_residual_fn``, ``optimize``, ``calculate_intervals``) rolls out the MJCF with a
@@ -44,6 +50,7 @@ formula (``s²(JᵀJ)⁻¹`` on white residuals; :mod:`identification.uncertaint
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -71,6 +78,10 @@ __all__ = [
 #: The fitted parameters, in the order of the parameter vector.
 PARAMETER_NAMES = ("inertia_kg_m2", "damping_nms_per_rad", "inductance_h", "coulomb_v")
 MIN_SAMPLES = 64
+INTERVAL_METHOD = (
+    f"wider of the Newey-West sandwich and a {unc.JACKKNIFE_BLOCKS}-block jackknife "
+    f"(t, {unc.JACKKNIFE_BLOCKS - 1} dof) of the residual"
+)
 
 
 def _values(phi: np.ndarray) -> GreyboxValues:
@@ -140,6 +151,9 @@ class GreyboxResult:
     wall_s: float
     cost: float = float("nan")
     start_name: str = "given"
+    #: The sandwich's intervals alone (noise only; ``linear_uncertainty`` also holds the
+    #: jackknife's, which is what the table and ``uncertainty`` report).
+    noise_uncertainty: unc.ModelUncertainty | None = None
 
     @property
     def residuals_white(self) -> bool:
@@ -158,6 +172,10 @@ class GreyboxResult:
             "uncertainty": None
             if self.linear_uncertainty is None
             else self.linear_uncertainty.to_dict(),
+            "uncertainty_noise_only": None
+            if self.noise_uncertainty is None
+            else self.noise_uncertainty.to_dict(),
+            "interval_method": INTERVAL_METHOD,
         }
 
 
@@ -203,7 +221,12 @@ class _Problem:
 
 
 def _linear_uncertainty(
-    fitted: JointParameters, phi: np.ndarray, cov_phi: np.ndarray, n: int, base: JointParameters
+    fitted: JointParameters,
+    phi: np.ndarray,
+    cov_phi: np.ndarray,
+    n: int,
+    base: JointParameters,
+    dof: int | None = None,
 ) -> unc.ModelUncertainty | None:
     """Delta method from the covariance of ln(parameters) to (k, ln T3, ln T4)."""
     k, t3, t4 = physical_linear(fitted)
@@ -221,7 +244,7 @@ def _linear_uncertainty(
     )
     if not np.all(np.isfinite(grad)):
         return None
-    return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n)
+    return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n, dof=dof)
 
 
 def fit_greybox(
@@ -253,16 +276,12 @@ def fit_greybox(
     )
     res, jac = prob.fun(sol.x), prob.jac(sol.x)
     cov = unc.covariance(jac, res)
-    t = float(scipy.stats.t.ppf(0.975, max(res.size - sol.x.size, 1)))
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    values = np.exp(sol.x)
-    params = {
-        name: unc.Interval(
-            float(v), float(v * s), (float(v * np.exp(-t * s)), float(v * np.exp(t * s)))
-        )
-        for name, v, s in zip(PARAMETER_NAMES, values, sd, strict=True)
-    }
+    cov_jk = unc.block_jackknife_covariance(jac, res)
+    dof_jk = unc.JACKKNIFE_BLOCKS - 1
+    params = _parameter_intervals(sol.x, cov, cov_jk, res.size, dof_jk)
     fitted = with_values(plant.params, _values(sol.x))
+    noise = _linear_uncertainty(fitted, sol.x, cov, res.size, plant.params)
+    drift = _linear_uncertainty(fitted, sol.x, cov_jk, res.size, plant.params, dof=dof_jk)
     k, t3, t4 = physical_linear(fitted)
     y = record.output_codes.astype(float)
     sim = plant.simulate(
@@ -276,14 +295,33 @@ def fit_greybox(
         linear_k=k,
         linear_T3=t3,
         linear_T4=t4,
-        linear_uncertainty=_linear_uncertainty(fitted, sol.x, cov, res.size, plant.params),
+        linear_uncertainty=None if noise is None or drift is None else unc.wider(noise, drift),
         fit_percent=fit_percent(y, sim + y[0]),
         residuals=unc.residual_analysis(res, record.input_codes[: res.size].astype(float)),
         simulated=sim + y[0],
         evaluations=prob.evaluations,
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
+        noise_uncertainty=noise,
     )
+
+
+def _parameter_intervals(
+    phi: np.ndarray, cov: np.ndarray, cov_jk: np.ndarray, n: int, dof_jk: int
+) -> dict[str, unc.Interval]:
+    """95 % intervals of the physical parameters, symmetric in ln: the wider of the
+    sandwich's (t, n − p dof) and the jackknife's (t, ``dof_jk``)."""
+    out = {}
+    t_nw = float(scipy.stats.t.ppf(0.975, max(n - phi.size, 1)))
+    t_jk = float(scipy.stats.t.ppf(0.975, dof_jk))
+    sd_nw = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd_jk = np.sqrt(np.maximum(np.diag(cov_jk), 0.0))
+    for i, name in enumerate(PARAMETER_NAMES):
+        v = float(np.exp(phi[i]))
+        half = max(t_nw * sd_nw[i], t_jk * sd_jk[i])
+        sd = max(sd_nw[i], sd_jk[i])
+        out[name] = unc.Interval(v, float(v * sd), (v * math.exp(-half), v * math.exp(half)))
+    return out
 
 
 def fit_greybox_restarting(

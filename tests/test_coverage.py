@@ -1,12 +1,13 @@
 """Identification on altered plants: the true linear model from the MJCF, the grey-box
 within 10 %, the black-box within 10 % or warning, and the intervals' coverage.
 
-The grey-box checks and the coverage study (≥ 20 PRBS rotations × 3 plants) are slow and
-marked ``slow`` (``.venv/bin/python -m pytest -m slow tests/test_coverage.py``)."""
+The grey-box checks and the coverage study (20 PRBS rotations × 4 plants, two worker
+processes) are slow and marked ``slow``
+(``.venv/bin/python -m pytest -m slow tests/test_coverage.py``)."""
 
 import pytest
 
-from identification.coverage import ALTERED_BODIES, coverage_run, summarise
+from identification.coverage import ALTERED_BODIES, summarise
 from identification.workflow import identify_joint, thesis_reference
 from twin.plant import linear_model_fd, write_altered_model
 from twin.system import Twin
@@ -62,16 +63,48 @@ def test_grey_box_on_altered_plants_is_within_10_percent(plants, index):
     _check(r, truth)
 
 
-@pytest.mark.slow
-def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants):
-    from dataclasses import asdict
+def _run(plant, holds, flagged, width=0.01):
+    keys = ("k", "T3_plus_T4", "T3_times_T4")
+    return {
+        "plant": plant,
+        "blackbox_holds": dict.fromkeys(keys, False),
+        "blackbox_halfwidth": dict.fromkeys(keys, 0.001),
+        "greybox_holds": dict.fromkeys(keys, holds),
+        "greybox_halfwidth": dict.fromkeys(keys, width),
+        "greybox_noise_only_holds": dict.fromkeys(keys, False),
+        "greybox_noise_only_halfwidth": dict.fromkeys(keys, width / 3),
+        "greybox_flagged": flagged,
+    }
 
-    runs = [
-        asdict(coverage_run(path, i, 1 + 197 * j, True))
-        for i, path in enumerate(plants)
-        for j in range(20)
-    ]
-    cover = summarise(runs)["greybox"]
-    assert cover["runs"] == 60
-    for key in ("k", "T3_plus_T4", "T3_times_T4"):
-        assert cover[key] >= 0.90, cover
+
+def test_summary_counts_all_runs_and_the_unflagged_ones_per_plant():
+    from identification.coverage import summary_table
+
+    runs = [_run(0, True, False, 0.01), _run(0, False, True, 0.03), _run(1, True, False, 0.02)]
+    s = summarise(runs)
+    assert s["greybox"]["runs"] == 3 and s["greybox"]["k"] == pytest.approx(2 / 3)
+    assert s["greybox_unflagged"]["runs"] == 2 and s["greybox_unflagged"]["k"] == 1.0
+    assert s["greybox"]["k_median_halfwidth"] == pytest.approx(0.02)
+    assert s["per_plant"][0]["greybox"]["T3_times_T4"] == 0.5
+    assert s["per_plant"][1]["greybox_unflagged"]["runs"] == 1
+    assert s["blackbox"]["k"] == 0.0 and s["greybox_noise_only"]["k"] == 0.0
+    table = summary_table(s)
+    assert "| all | 3 |" in table and "67 / 67 / 67 (3)" in table
+
+
+@pytest.mark.slow
+def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_path):
+    """20 PRBS rotations on each of the four plants, the truth at each record's pose: the
+    grey-box's reported intervals hold k, T3+T4, T3·T4 in ≥ 90 % of all runs and of the
+    unflagged ones, and stay narrow (median half-width ≤ 2 %)."""
+    from identification.coverage import run_study
+
+    indices = list(range(len(plants)))
+    runs = run_study(plants, indices, 20, greybox=True, workers=2, out=tmp_path / "c.jsonl")
+    s = summarise(runs)
+    for block in ("greybox", "greybox_unflagged"):
+        cover = s[block]
+        for key in ("k", "T3_plus_T4", "T3_times_T4"):
+            assert cover[key] >= 0.90, (block, cover)
+            assert cover[f"{key}_median_halfwidth"] <= 0.02, (block, cover)
+    assert s["greybox"]["runs"] == 80

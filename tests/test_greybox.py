@@ -50,6 +50,11 @@ def test_fit_from_the_black_box_start_recovers_the_twin():
     assert set(d) >= {"parameters", "linear", "fit_percent"}
     assert set(d["parameters"]["inductance_h"]) == {"value", "ci95"}
     assert res.to_dict()["greybox"]["linear"]["k"] == pytest.approx(g.linear_k)
+    # the reported intervals hold the noise-only (sandwich) ones and say how they are made
+    assert "jackknife" in d["interval_method"]
+    for key in ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4"):
+        rep, noise = d["uncertainty"][key]["ci95"], d["uncertainty_noise_only"][key]["ci95"]
+        assert rep[0] <= noise[0] <= noise[1] <= rep[1]
 
 
 def test_too_short_or_wrong_joint_records_are_refused(params):

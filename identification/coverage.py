@@ -76,6 +76,8 @@ class CoverageRun:
     greybox_error: dict | None
     greybox_flagged: bool | None
     warnings: list
+    #: Share of the record's samples in the static friction's tight spot (greybox.tight_spot).
+    tight_spot_share: float | None = None
 
 
 def rotations(count: int) -> list[int]:
@@ -139,6 +141,7 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
         greybox_error=None if g is None else _errors(g.linear_k, g.linear_T3, g.linear_T4, truth),
         greybox_flagged=None if g is None else not g.residuals_white,
         warnings=r.warnings(),
+        tight_spot_share=None if g is None or g.tight_spot is None else g.tight_spot.share,
     )
 
 

@@ -23,6 +23,12 @@ from the black-box start itself 4 of 24 PRBS rotations on the altered bodies of
 residual tests and no good fit failing them. So the workflow refits from the model's own
 values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
 fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
+Left out: the twin's position-dependent static friction (``twin/arm.py``, addition 3; the
+body's static level doubles around −1.30 rad). A PRBS rotation whose drift takes the
+joint there (R × 1.5, rotation 1774: 60 % of the samples) gives a record the one-joint
+plant cannot describe (cost 10³ times a clean run's, T3 −38 %) from any start;
+:func:`tight_spot` finds such a record from its own codes and the MJCF's profile, and the
+workflow warns (docs/thesis-notes.md#identification-tight-spot).
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
@@ -52,14 +58,21 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import scipy.optimize
 import scipy.stats
 
 from twin.labmaster import CODES_PER_VOLT
-from twin.plant import GreyboxValues, JointParameters, JointPlant, with_values
+from twin.plant import (
+    DC_JOINTS,
+    GreyboxValues,
+    JointParameters,
+    JointPlant,
+    static_level_v,
+    with_values,
+)
 
 from . import uncertainty as unc
 from .record import ExperimentRecord
@@ -73,6 +86,8 @@ __all__ = [
     "grey_values",
     "physical_linear",
     "start_from_linear",
+    "tight_spot",
+    "TightSpot",
 ]
 
 #: The fitted parameters, in the order of the parameter vector.
@@ -133,6 +148,45 @@ def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> Gre
     return GreyboxValues(float(j), float(b), float(ind), max(p.coulomb_v, 1e-3))
 
 
+#: Share of the samples above which a record "enters the tight spot" (a warning).
+TIGHT_SPOT_SHARE = 0.01
+
+
+@dataclass(frozen=True)
+class TightSpot:
+    """Where the record took the joint against the model's position-dependent static
+    friction (``twin/arm.py``'s addition 3), which the one-joint plant leaves out: the
+    share of samples where the static level is raised by more than a tenth of its rise,
+    the angles visited and the highest static level met (armature volts)."""
+
+    share: float
+    lo_rad: float
+    hi_rad: float
+    base_v: float
+    highest_v: float
+
+    @property
+    def entered(self) -> bool:
+        return self.share > TIGHT_SPOT_SHARE
+
+
+def tight_spot(record: ExperimentRecord, params: JointParameters) -> TightSpot | None:
+    """The record's angles (start pose plus the pot codes) against the static profile of
+    ``params``; None without a start pose or a profile."""
+    i = DC_JOINTS.index(params.joint)
+    if len(params.joint_angles_rad) <= i or len(params.static_profile) < 4:
+        return None
+    y = record.output_codes.astype(float)
+    q = params.joint_angles_rad[i] + (y - y[0]) / (CODES_PER_VOLT * params.pot_v_per_rad)
+    level = static_level_v(params, q)
+    rise = params.static_profile[3] - params.static_v
+    raised = level > params.static_v + 0.1 * rise if rise > 0 else np.zeros(q.shape, bool)
+    return TightSpot(
+        float(np.mean(raised)), float(q.min()), float(q.max()), params.static_v,
+        float(level.max()),
+    )  # fmt: skip
+
+
 @dataclass(frozen=True)
 class GreyboxResult:
     """The fitted physical parameters, their intervals and the linear model they imply."""
@@ -154,6 +208,7 @@ class GreyboxResult:
     #: The sandwich's intervals alone (noise only; ``linear_uncertainty`` also holds the
     #: jackknife's, which is what the table and ``uncertainty`` report).
     noise_uncertainty: unc.ModelUncertainty | None = None
+    tight_spot: TightSpot | None = None
 
     @property
     def residuals_white(self) -> bool:
@@ -176,6 +231,7 @@ class GreyboxResult:
             if self.noise_uncertainty is None
             else self.noise_uncertainty.to_dict(),
             "interval_method": INTERVAL_METHOD,
+            "tight_spot": None if self.tight_spot is None else asdict(self.tight_spot),
         }
 
 
@@ -303,6 +359,7 @@ def fit_greybox(
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
         noise_uncertainty=noise,
+        tight_spot=tight_spot(record, plant.params),
     )
 
 

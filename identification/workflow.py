@@ -334,7 +334,18 @@ class IdentificationResult:
         ):
             out.append(
                 "grey-box residuals fail the 99 % whiteness or input-correlation test: the "
-                "physical model misses part of this plant; its intervals are optimistic"
+                "physical model misses part of this plant (or the fit stopped in a local "
+                "minimum); its intervals may not hold the plant's k, T3, T4 — read them as "
+                "indicative (docs/thesis-notes.md#identification-coverage)"
+            )
+        ts = None if gb is None else gb.tight_spot
+        if ts is not None and ts.entered:
+            out.append(
+                f"the record took the joint to {ts.lo_rad:.3f}..{ts.hi_rad:.3f} rad, "
+                f"{100 * ts.share:.0f} % of its samples where the model's static friction "
+                f"rises with position (to {ts.highest_v:.3g} V against {ts.base_v:.3g} V), "
+                "which the grey-box leaves out: expect a bias its intervals may not hold; "
+                "another PRBS rotation or a start further from that spot avoids it"
             )
         fv = self.fresh_validation
         if fv is not None and fv.fit_percent < self.validation.fit_percent - 5.0:

@@ -84,3 +84,28 @@ def test_a_start_in_the_wrong_valley_is_caught_by_the_residual_tests_and_refitte
     assert g.start_name == "model" and g.residuals_white
     truth = linear_model_fd(None, "body")
     assert g.linear_T3 == pytest.approx(truth.T3, rel=0.05)
+
+
+def test_tight_spot_finds_a_record_that_enters_the_raised_static_friction(params):
+    """The twin's body has its static level doubled around −1.30 rad (twin/arm.py,
+    addition 3): a record drifting from 0 to −1.2 rad enters it, one staying near 0 not."""
+    from identification.greybox import tight_spot
+    from twin.arm import Arm
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.plant import static_level_v
+
+    assert len(params.static_profile) == 4
+    arm = Arm()
+    for q in (0.0, -1.0, -1.2, -1.4):  # the same profile as the arm applies
+        assert static_level_v(params, np.array([q]))[0] == pytest.approx(
+            arm.static_friction_v(0, q), rel=1e-9
+        )
+    per_rad = CODES_PER_VOLT * params.pot_v_per_rad
+    q0 = params.joint_angles_rad[0]
+    drift = np.round(np.linspace(0.0, -1.2 - q0, 400) * per_rad).astype(int)
+    rec = ExperimentRecord("body", np.ones(400), drift, 25000, 2, 0.5)
+    ts = tight_spot(rec, params)
+    assert ts.entered and 0.05 < ts.share < 0.6
+    assert ts.lo_rad == pytest.approx(-1.2, abs=2e-3) and ts.highest_v > 1.5 * ts.base_v
+    still = ExperimentRecord("body", np.ones(400), np.zeros(400, int), 25000, 2, 0.5)
+    assert not tight_spot(still, params).entered

@@ -13,9 +13,10 @@ Everything the identification layer needs from MuJoCo, behind typed records, so 
   different plant to identify.
 * :func:`linear_model_fd` — the joint's true linear model ``k/(s(T3 s+1)(T4 s+1))``
   computed independently of any estimator: ``mujoco.mjd_transitionFD`` on the
-  frictionless copy at the experiment's pose, the other joints held (their inertia made
-  huge, as their servos hold them during §4.5's experiment), with a 10 µs timestep so the
-  finite-difference transition is the continuous model to O(dt).
+  frictionless copy at a given pose (the experiment's is in its record: a heavy arm sags
+  on its servos), the other joints held (their inertia made huge, as their servos hold
+  them during §4.5's experiment), with a 10 µs timestep so the finite-difference
+  transition is the continuous model to O(dt).
 * :class:`JointPlant` — a single-joint MJCF built with MjSpec from the same parameters
   (a hinge with the joint's total inertia and damping, driven by a copy of its native
   ``dcmotor`` with the LuGre dry friction), rolled out natively with ``mujoco.rollout``
@@ -57,6 +58,7 @@ __all__ = [
     "write_altered_model",
     "linear_model_fd",
     "check_model_file",
+    "static_level_v",
 ]
 
 DC_JOINTS = ("body", "shoulder", "elbow")
@@ -99,8 +101,12 @@ class JointParameters(Record):
     lugre_damping: float = 0.0
     stribeck: float = 0.0
     model_path: str | None = None
+    #: Twin-side addition 3 (``twin/arm.py``): the position-dependent static level as the
+    #: MJCF's ``static_profile_<joint>`` holds it — centre, half-width and flank (rad),
+    #: peak (armature volts at stall); empty when the model has none.
+    static_profile: tuple[float, ...] = ()
 
-    json_lists = ("saturation_v", "joint_angles_rad")
+    json_lists = ("saturation_v", "joint_angles_rad", "static_profile")
 
     @classmethod
     def from_dict(cls, d: dict) -> JointParameters:
@@ -112,6 +118,7 @@ class JointParameters(Record):
         kw = {k: v for k, v in d.items() if k in names}
         kw["saturation_v"] = tuple(float(v) for v in kw.get("saturation_v", (12.8, 12.8)))
         kw["joint_angles_rad"] = tuple(float(v) for v in kw.get("joint_angles_rad", ()))
+        kw["static_profile"] = tuple(float(v) for v in kw.get("static_profile", ()))
         kw.setdefault("physics_dt_s", 0.001)
         kw.setdefault("analog_rate_hz", 1000.0)
         kw.setdefault("fixture", d.get("joint"))
@@ -157,8 +164,30 @@ def _read_parameters(
         lugre_damping=float(m.actuator_dynprm[aid, 6]),
         stribeck=float(m.actuator_biasprm[aid, 5]),
         physics_dt_s=float(m.opt.timestep),
+        static_profile=_static_profile(m, joint, to_volts),
         **board,
     )
+
+
+def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[float, ...]:
+    """``(centre, half-width, flank, peak V)`` of ``static_profile_<joint>``, or ()."""
+    nid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, f"static_profile_{joint}")
+    if nid < 0 or int(m.numeric_size[nid]) < 4:
+        return ()
+    adr = int(m.numeric_adr[nid])
+    c, half, flank, peak = (float(v) for v in m.numeric_data[adr : adr + 4])
+    return (c, half, flank, peak * to_volts)
+
+
+def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:
+    """The joint's LuGre static level (armature volts) at ``angles_rad``, as ``twin/arm.py``
+    sets it (addition 3: the base level, rising smoothly to the peak over the flank)."""
+    q = np.asarray(angles_rad, dtype=float)
+    if not params.static_profile:
+        return np.full(q.shape, params.static_v)
+    c, half, flank, peak = params.static_profile
+    x = np.clip((half + flank - np.abs(q - c)) / flank, 0.0, 1.0)
+    return params.static_v + (peak - params.static_v) * x * x * (3.0 - 2.0 * x)
 
 
 def joint_parameters(twin, joint: str) -> JointParameters:

@@ -223,16 +223,27 @@ def _ci(u: dict | None, key: str) -> str:
     return f"{u[key]['value']:.5g} [{lo:.5g}, {hi:.5g}]"
 
 
+def _half(u: dict | None, key: str) -> str:
+    """The relative half-width of an interval, ``±x.xx %``."""
+    if u is None:
+        return "-"
+    lo, hi = u[key]["ci95"]
+    return f"±{50 * (hi - lo) / abs(u[key]['value']):.2g} %"
+
+
 def _print_truth(d: dict) -> None:
     """Intervals, residual tests, fresh validation, grey-box and warnings."""
     u, g = d["uncertainty"], d["greybox"]
     gu = None if g is None else g.get("uncertainty")
+    gn = None if g is None else g.get("uncertainty_noise_only")
     print("how sure (95 % intervals)")
-    print(f"  {'':14}{'black-box (thesis class)':>38}{'grey-box linear':>38}")
+    print(f"  {'':14}{'black-box (thesis class)':>38}{'grey-box linear':>38}{'noise only':>12}")
     rows = (("k", "k"), ("T3 (s)", "T3"), ("T4 (s)", "T4"))
     rows += (("T3+T4 (s)", "T3_plus_T4"), ("T3*T4 (s^2)", "T3_times_T4"))
     for label, key in rows:
-        print(f"  {label:14}{_ci(u, key):>38}{_ci(gu, key):>38}")
+        print(f"  {label:14}{_ci(u, key):>38}{_ci(gu, key):>38}{_half(gn, key):>12}")
+    if gu is not None:
+        print(f"  grey-box intervals: {g['interval_method']}; 'noise only' is the sandwich's ±")
     r = d["residuals"]
     if r is not None:
         ok = {True: "pass", False: "FAIL"}

@@ -53,10 +53,11 @@ def test_black_box_on_an_altered_plant_is_within_10_percent_or_warns(plants):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [0, 1, 2])
+@pytest.mark.parametrize("index", [0, 1, 2, 3])
 def test_grey_box_on_altered_plants_is_within_10_percent(plants, index):
-    truth = linear_model_fd(plants[index], "body")
     r = identify_joint(Twin(model_path=plants[index]), "body", step_test=False, method="both")
+    pose = r.record.twin_parameters["joint_angles_rad"]
+    truth = linear_model_fd(plants[index], "body", joint_angles_rad=pose)
     g = r.greybox
     assert _within(g.linear_k, truth.k) and _within(g.linear_T3, truth.T3)
     assert _within(g.linear_T4, truth.T4)

@@ -4,13 +4,13 @@ For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of 
 plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
 (:func:`twin.plant.linear_model_fd`, independent of any estimator) at the pose the
-record was taken in (a heavy arm sags on its servos; the truth at ``home`` was −0.4 % off
-in T4 for the heavy body, docs/thesis-notes.md#identification-pose). Reported per plant
-and overall, over all runs and over the runs whose grey-box residual tests passed (a run
-they flag carries a warning), with the median relative half-width of the intervals, so a
-coverage bought with a useless width shows. Slow (a grey-box fit per run): run by
-``tests/test_coverage.py`` (marked ``slow``) or by hand, runs spread over worker
-processes::
+record was taken in (a heavy arm sags on its servos: against the truth at ``home`` the
+heavy body's T4 came out 0.3–0.5 % short, docs/thesis-notes.md#identification-pose).
+Reported per plant and overall, over all runs and over the runs whose grey-box residual
+tests passed (a run they flag carries a warning), with the median relative half-width
+of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box
+fit per run): run by ``tests/test_coverage.py`` (marked ``slow``) or by hand, the runs
+spread over worker processes::
 
     .venv/bin/python -m identification.coverage --rotations 20 --workers 2 --out cov.jsonl
 """

@@ -300,7 +300,10 @@ def _load_from(args):
     if args.model is not None or not record.twin_parameters:
         from twin.paths import scene_path
 
-        params = model_joint_parameters(args.model or scene_path(), args.joint).to_dict()
+        pose = (record.twin_parameters or {}).get("joint_angles_rad") or None
+        params = model_joint_parameters(
+            args.model or scene_path(), args.joint, joint_angles_rad=pose
+        ).to_dict()
         if not record.twin_parameters:
             record.twin_parameters = params
     fresh = None

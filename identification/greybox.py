@@ -23,12 +23,24 @@ from the black-box start itself 4 of 24 PRBS rotations on the altered bodies of
 residual tests and no good fit failing them. So the workflow refits from the model's own
 values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
 fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
+Left out: the twin's position-dependent static friction (``twin/arm.py``, addition 3; the
+body's static level doubles around −1.30 rad). A PRBS rotation whose drift takes the
+joint there (R × 1.5, rotation 1774: 60 % of the samples) gives a record the one-joint
+plant cannot describe (cost 10³ times a clean run's, T3 −38 %) from any start;
+:func:`tight_spot` finds such a record from its own codes and the MJCF's profile, and the
+workflow warns (docs/thesis-notes.md#identification-tight-spot).
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
-Intervals: :func:`identification.uncertainty.covariance` (Jacobian and residuals), 95 %
-symmetric in the logarithm; the linear model they imply, ``k = G_id·pot·N K/(R b + N²K²)``
-with the poles of ``(L s + R)(J s + b) + N²K²``, by the delta method.
+Intervals: 95 %, symmetric in the logarithm, the wider (key by key) of two: the
+Newey–West sandwich :func:`identification.uncertainty.covariance` (Jacobian and residuals:
+the noise's share) and the 5-block jackknife
+:func:`identification.uncertainty.block_jackknife_covariance` with t(4) (the share of a
+model discrepancy that drifts along the record: the position-dependent static friction,
+the quantiser, the sweep of the pose, which the one-joint plant leaves out); the linear
+model they imply, ``k = G_id·pot·N K/(R b + N²K²)`` with the poles of
+``(L s + R)(J s + b) + N²K²``, by the delta method. ``noise_uncertainty`` keeps the
+sandwich's alone. Evidence: docs/thesis-notes.md#identification-discrepancy.
 
 Decision (why not ``mujoco.sysid``): MuJoCo's grey-box toolbox (``Parameter``,
 ``build_residual_fn``, ``optimize``, ``calculate_intervals``) rolls out the MJCF with a
@@ -44,6 +56,7 @@ formula (``s²(JᵀJ)⁻¹`` on white residuals; :mod:`identification.uncertaint
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -52,7 +65,14 @@ import scipy.optimize
 import scipy.stats
 
 from twin.labmaster import CODES_PER_VOLT
-from twin.plant import GreyboxValues, JointParameters, JointPlant, with_values
+from twin.plant import (
+    DC_JOINTS,
+    GreyboxValues,
+    JointParameters,
+    JointPlant,
+    static_level_v,
+    with_values,
+)
 from twin.records import Record
 
 from . import uncertainty as unc
@@ -67,11 +87,17 @@ __all__ = [
     "grey_values",
     "physical_linear",
     "start_from_linear",
+    "tight_spot",
+    "TightSpot",
 ]
 
 #: The fitted parameters, in the order of the parameter vector.
 PARAMETER_NAMES = ("inertia_kg_m2", "damping_nms_per_rad", "inductance_h", "coulomb_v")
 MIN_SAMPLES = 64
+INTERVAL_METHOD = (
+    f"wider of the Newey-West sandwich and a {unc.JACKKNIFE_BLOCKS}-block jackknife "
+    f"(t, {unc.JACKKNIFE_BLOCKS - 1} dof) of the residual"
+)
 
 
 def _values(phi: np.ndarray) -> GreyboxValues:
@@ -123,6 +149,45 @@ def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> Gre
     return GreyboxValues(float(j), float(b), float(ind), max(p.coulomb_v, 1e-3))
 
 
+#: Share of the samples above which a record "enters the tight spot" (a warning).
+TIGHT_SPOT_SHARE = 0.01
+
+
+@dataclass(frozen=True)
+class TightSpot:
+    """Where the record took the joint against the model's position-dependent static
+    friction (``twin/arm.py``'s addition 3), which the one-joint plant leaves out: the
+    share of samples where the static level is raised by more than a tenth of its rise,
+    the angles visited and the highest static level met (armature volts)."""
+
+    share: float
+    lo_rad: float
+    hi_rad: float
+    base_v: float
+    highest_v: float
+
+    @property
+    def entered(self) -> bool:
+        return self.share > TIGHT_SPOT_SHARE
+
+
+def tight_spot(record: ExperimentRecord, params: JointParameters) -> TightSpot | None:
+    """The record's angles (start pose plus the pot codes) against the static profile of
+    ``params``; None without a start pose or a profile."""
+    i = DC_JOINTS.index(params.joint)
+    if len(params.joint_angles_rad) <= i or len(params.static_profile) < 4:
+        return None
+    y = record.output_codes.astype(float)
+    q = params.joint_angles_rad[i] + (y - y[0]) / (CODES_PER_VOLT * params.pot_v_per_rad)
+    level = static_level_v(params, q)
+    rise = params.static_profile[3] - params.static_v
+    raised = level > params.static_v + 0.1 * rise if rise > 0 else np.zeros(q.shape, bool)
+    return TightSpot(
+        float(np.mean(raised)), float(q.min()), float(q.max()), params.static_v,
+        float(level.max()),
+    )  # fmt: skip
+
+
 @dataclass(frozen=True)
 class ImpliedLinear(Record):
     """The linear model k/(s(T3 s + 1)(T4 s + 1)) a grey-box fit implies."""
@@ -150,6 +215,10 @@ class GreyboxResult(Record):
     wall_s: float
     cost: float = float("nan")
     start_name: str = "given"
+    #: The sandwich's intervals alone (noise only; ``linear_uncertainty`` also holds the
+    #: jackknife's, which is what the table and ``uncertainty`` report).
+    noise_uncertainty: unc.ModelUncertainty | None = None
+    tight_spot: TightSpot | None = None
 
     @property
     def residuals_white(self) -> bool:
@@ -161,16 +230,23 @@ class GreyboxResult(Record):
         return {name: iv.to_dict(omit=("std",)) for name, iv in self.parameters.items()}
 
     @property
+    def interval_method(self) -> str:
+        return INTERVAL_METHOD
+
+    @property
     def linear(self) -> ImpliedLinear:
         return ImpliedLinear(self.linear_k, self.linear_T3, self.linear_T4)
 
     #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
-                 "cost", "start_name")  # fmt: skip
+                 "cost", "start_name", "noise_uncertainty", "tight_spot")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
-                 "uncertainty": "linear_uncertainty"}  # fmt: skip
-    json_order = ("parameters", "linear", "fit_percent")
+                 "uncertainty": "linear_uncertainty",
+                 "uncertainty_noise_only": "noise_uncertainty",
+                 "interval_method": "interval_method", "tight_spot": "tight_spot"}  # fmt: skip
+    json_order = ("parameters", "linear", "fit_percent", "start", "uncertainty",
+                  "uncertainty_noise_only", "interval_method", "tight_spot")  # fmt: skip
 
 
 class _Problem:
@@ -215,7 +291,12 @@ class _Problem:
 
 
 def _linear_uncertainty(
-    fitted: JointParameters, phi: np.ndarray, cov_phi: np.ndarray, n: int, base: JointParameters
+    fitted: JointParameters,
+    phi: np.ndarray,
+    cov_phi: np.ndarray,
+    n: int,
+    base: JointParameters,
+    dof: int | None = None,
 ) -> unc.ModelUncertainty | None:
     """Delta method from the covariance of ln(parameters) to (k, ln T3, ln T4)."""
     k, t3, t4 = physical_linear(fitted)
@@ -233,7 +314,7 @@ def _linear_uncertainty(
     )
     if not np.all(np.isfinite(grad)):
         return None
-    return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n)
+    return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n, dof=dof)
 
 
 def fit_greybox(
@@ -265,16 +346,12 @@ def fit_greybox(
     )
     res, jac = prob.fun(sol.x), prob.jac(sol.x)
     cov = unc.covariance(jac, res)
-    t = float(scipy.stats.t.ppf(0.975, max(res.size - sol.x.size, 1)))
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    values = np.exp(sol.x)
-    params = {
-        name: unc.Interval(
-            float(v), float(v * s), (float(v * np.exp(-t * s)), float(v * np.exp(t * s)))
-        )
-        for name, v, s in zip(PARAMETER_NAMES, values, sd, strict=True)
-    }
+    cov_jk = unc.block_jackknife_covariance(jac, res)
+    dof_jk = unc.JACKKNIFE_BLOCKS - 1
+    params = _parameter_intervals(sol.x, cov, cov_jk, res.size, dof_jk)
     fitted = with_values(plant.params, _values(sol.x))
+    noise = _linear_uncertainty(fitted, sol.x, cov, res.size, plant.params)
+    drift = _linear_uncertainty(fitted, sol.x, cov_jk, res.size, plant.params, dof=dof_jk)
     k, t3, t4 = physical_linear(fitted)
     y = record.output_codes.astype(float)
     sim = plant.simulate(
@@ -288,14 +365,34 @@ def fit_greybox(
         linear_k=k,
         linear_T3=t3,
         linear_T4=t4,
-        linear_uncertainty=_linear_uncertainty(fitted, sol.x, cov, res.size, plant.params),
+        linear_uncertainty=None if noise is None or drift is None else unc.wider(noise, drift),
         fit_percent=fit_percent(y, sim + y[0]),
         residuals=unc.residual_analysis(res, record.input_codes[: res.size].astype(float)),
         simulated=sim + y[0],
         evaluations=prob.evaluations,
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
+        noise_uncertainty=noise,
+        tight_spot=tight_spot(record, plant.params),
     )
+
+
+def _parameter_intervals(
+    phi: np.ndarray, cov: np.ndarray, cov_jk: np.ndarray, n: int, dof_jk: int
+) -> dict[str, unc.Interval]:
+    """95 % intervals of the physical parameters, symmetric in ln: the wider of the
+    sandwich's (t, n − p dof) and the jackknife's (t, ``dof_jk``)."""
+    out = {}
+    t_nw = float(scipy.stats.t.ppf(0.975, max(n - phi.size, 1)))
+    t_jk = float(scipy.stats.t.ppf(0.975, dof_jk))
+    sd_nw = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd_jk = np.sqrt(np.maximum(np.diag(cov_jk), 0.0))
+    for i, name in enumerate(PARAMETER_NAMES):
+        v = float(np.exp(phi[i]))
+        half = max(t_nw * sd_nw[i], t_jk * sd_jk[i])
+        sd = max(sd_nw[i], sd_jk[i])
+        out[name] = unc.Interval(v, float(v * sd), (v * math.exp(-half), v * math.exp(half)))
+    return out
 
 
 def fit_greybox_restarting(

@@ -360,7 +360,18 @@ class IdentificationResult(Record):
         ):
             out.append(
                 "grey-box residuals fail the 99 % whiteness or input-correlation test: the "
-                "physical model misses part of this plant; its intervals are optimistic"
+                "physical model misses part of this plant (or the fit stopped in a local "
+                "minimum); its intervals may not hold the plant's k, T3, T4 — read them as "
+                "indicative (docs/thesis-notes.md#identification-coverage)"
+            )
+        ts = None if gb is None else gb.tight_spot
+        if ts is not None and ts.entered:
+            out.append(
+                f"the record took the joint to {ts.lo_rad:.3f}..{ts.hi_rad:.3f} rad, "
+                f"{100 * ts.share:.0f} % of its samples where the model's static friction "
+                f"rises with position (to {ts.highest_v:.3g} V against {ts.base_v:.3g} V), "
+                "which the grey-box leaves out: expect a bias its intervals may not hold; "
+                "another PRBS rotation or a start further from that spot avoids it"
             )
         fv = self.fresh_validation
         if fv is not None and fv.fit_percent < self.validation.fit_percent - 5.0:
@@ -561,8 +572,9 @@ class SavedExperiment(NamedTuple):
 def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedExperiment:
     """A record (``.npz`` or CSV, :func:`identification.record.load_any`) to analyse: at
     least :data:`MIN_SAMPLES` samples; the joint's parameters from ``model`` (an MJCF
-    scene, default the project's) when given or when the record carries none (a bench
-    CSV), which the record then takes as its ``twin_parameters``."""
+    scene, default the project's; at the record's own pose when it names one) when given
+    or when the record carries none (a bench CSV), which the record then takes as its
+    ``twin_parameters``."""
     from twin.paths import scene_path
     from twin.plant import model_joint_parameters
 
@@ -575,7 +587,11 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
         )
     params = None
     if model is not None or not record.twin_parameters:
-        params = model_joint_parameters(model or scene_path(), joint).to_dict()
+        # the model's parameters at the record's own pose, when the record has one
+        pose = (record.twin_parameters or {}).get("joint_angles_rad") or None
+        params = model_joint_parameters(
+            model or scene_path(), joint, joint_angles_rad=pose
+        ).to_dict()
         if not record.twin_parameters:
             record.twin_parameters = params
     fresh = load_any(validation_path, joint) if validation_path is not None else None

@@ -13,9 +13,10 @@ Everything the identification layer needs from MuJoCo, behind typed records, so 
   different plant to identify.
 * :func:`linear_model_fd` — the joint's true linear model ``k/(s(T3 s+1)(T4 s+1))``
   computed independently of any estimator: ``mujoco.mjd_transitionFD`` on the
-  frictionless copy at the experiment's pose, the other joints held (their inertia made
-  huge, as their servos hold them during §4.5's experiment), with a 10 µs timestep so the
-  finite-difference transition is the continuous model to O(dt).
+  frictionless copy at a given pose (the experiment's is in its record: a heavy arm sags
+  on its servos), the other joints held (their inertia made huge, as their servos hold
+  them during §4.5's experiment), with a 10 µs timestep so the finite-difference
+  transition is the continuous model to O(dt).
 * :class:`JointPlant` — a single-joint MJCF built with MjSpec from the same parameters
   (a hinge with the joint's total inertia and damping, driven by a copy of its native
   ``dcmotor`` with the LuGre dry friction), rolled out natively with ``mujoco.rollout``
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -56,6 +58,7 @@ __all__ = [
     "write_altered_model",
     "linear_model_fd",
     "check_model_file",
+    "static_level_v",
 ]
 
 DC_JOINTS = ("body", "shoulder", "elbow")
@@ -98,8 +101,12 @@ class JointParameters(Record):
     lugre_damping: float = 0.0
     stribeck: float = 0.0
     model_path: str | None = None
+    #: Twin-side addition 3 (``twin/arm.py``): the position-dependent static level as the
+    #: MJCF's ``static_profile_<joint>`` holds it — centre, half-width and flank (rad),
+    #: peak (armature volts at stall); empty when the model has none.
+    static_profile: tuple[float, ...] = ()
 
-    json_lists = ("saturation_v", "joint_angles_rad")
+    json_lists = ("saturation_v", "joint_angles_rad", "static_profile")
 
     @classmethod
     def from_dict(cls, d: dict) -> JointParameters:
@@ -111,6 +118,7 @@ class JointParameters(Record):
         kw = {k: v for k, v in d.items() if k in names}
         kw["saturation_v"] = tuple(float(v) for v in kw.get("saturation_v", (12.8, 12.8)))
         kw["joint_angles_rad"] = tuple(float(v) for v in kw.get("joint_angles_rad", ()))
+        kw["static_profile"] = tuple(float(v) for v in kw.get("static_profile", ()))
         kw.setdefault("physics_dt_s", 0.001)
         kw.setdefault("analog_rate_hz", 1000.0)
         kw.setdefault("fixture", d.get("joint"))
@@ -156,8 +164,30 @@ def _read_parameters(
         lugre_damping=float(m.actuator_dynprm[aid, 6]),
         stribeck=float(m.actuator_biasprm[aid, 5]),
         physics_dt_s=float(m.opt.timestep),
+        static_profile=_static_profile(m, joint, to_volts),
         **board,
     )
+
+
+def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[float, ...]:
+    """``(centre, half-width, flank, peak V)`` of ``static_profile_<joint>``, or ()."""
+    nid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, f"static_profile_{joint}")
+    if nid < 0 or int(m.numeric_size[nid]) < 4:
+        return ()
+    adr = int(m.numeric_adr[nid])
+    c, half, flank, peak = (float(v) for v in m.numeric_data[adr : adr + 4])
+    return (c, half, flank, peak * to_volts)
+
+
+def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:
+    """The joint's LuGre static level (armature volts) at ``angles_rad``, as ``twin/arm.py``
+    sets it (addition 3: the base level, rising smoothly to the peak over the flank)."""
+    q = np.asarray(angles_rad, dtype=float)
+    if not params.static_profile:
+        return np.full(q.shape, params.static_v)
+    c, half, flank, peak = params.static_profile
+    x = np.clip((half + flank - np.abs(q - c)) / flank, 0.0, 1.0)
+    return params.static_v + (peak - params.static_v) * x * x * (3.0 - 2.0 * x)
 
 
 def joint_parameters(twin, joint: str) -> JointParameters:
@@ -193,9 +223,16 @@ def check_model_file(path: str | Path) -> Path:
     return path
 
 
-def model_joint_parameters(model_path: str | Path, joint: str) -> JointParameters:
-    """The parameters of ``joint`` in the MJCF at ``model_path``, on a fresh twin at the
-    experiment's pose (mid-range, fixture on), as :mod:`identification.experiment` sets up.
+def model_joint_parameters(
+    model_path: str | Path, joint: str, *, joint_angles_rad: Sequence[float] | None = None
+) -> JointParameters:
+    """The parameters of ``joint`` in the MJCF at ``model_path``, on a fresh twin with the
+    fixture on, at the pose ``joint_angles_rad`` (body..roll, rad; default the MJCF's
+    ``home`` keyframe).
+
+    The pose matters: the joint's inertia is the diagonal of the mass matrix there, and
+    the experiment's pose is where the servos left the other joints (a heavy arm sags;
+    the record's ``twin_parameters`` hold it). docs/thesis-notes.md#identification-pose.
     """
     from twin.system import Twin
 
@@ -204,7 +241,27 @@ def model_joint_parameters(model_path: str | Path, joint: str) -> JointParameter
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     twin = Twin(model_path=path)
     twin.set_fixture(joint)
+    if joint_angles_rad is not None:
+        _place(twin.arm, joint_angles_rad)
     return joint_parameters(twin, joint)
+
+
+def _place(arm, joint_angles_rad: Sequence[float]) -> None:
+    """Put ``arm``'s joints (body..roll) at ``joint_angles_rad`` at rest, as they are.
+
+    Unlike ``Arm.set_joint_angles`` no range check: a joint the servos left pressed on its
+    end stop sits a few µrad past the range in the record.
+    """
+    from twin.arm import JOINTS
+
+    angles = [float(q) for q in joint_angles_rad]
+    if len(angles) != len(JOINTS) or not all(math.isfinite(q) for q in angles):
+        raise ValueError(f"joint_angles_rad must be {len(JOINTS)} finite angles, got {angles}")
+    m, d = arm.model, arm.data
+    for name, q in zip(JOINTS, angles, strict=True):
+        d.qpos[arm.qpos_index(name)] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)
 
 
 # -- altered copies of the MJCF -------------------------------------------------------------
@@ -213,8 +270,10 @@ class PlantChanges:
     """Factors applied to one joint's parameters in an MjSpec copy (1 = unchanged).
 
     ``link_mass`` scales the mass and inertia of every body the joint moves;
-    ``friction=False`` removes the LuGre friction of all DC motors (and the
-    position-dependent static levels).
+    ``coulomb`` and ``static`` scale the joint's LuGre Coulomb and static levels (the
+    static one with the peak of its position-dependent profile), another friction to
+    test a method on; ``friction=False`` removes the LuGre friction of all DC motors (and
+    the position-dependent static levels).
     """
 
     joint: str = "body"
@@ -224,12 +283,19 @@ class PlantChanges:
     damping: float = 1.0
     gear: float = 1.0
     link_mass: float = 1.0
+    coulomb: float = 1.0
+    static: float = 1.0
     friction: bool = True
+
+    FACTORS = (
+        "resistance", "inductance", "armature", "damping", "gear", "link_mass", "coulomb",
+        "static",
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
         if self.joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {self.joint!r}")
-        for name in ("resistance", "inductance", "armature", "damping", "gear", "link_mass"):
+        for name in self.FACTORS:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} factor must be > 0, got {v!r}")
@@ -272,6 +338,21 @@ def _remove_friction(spec: mujoco.MjSpec) -> None:
             num.data = data
 
 
+def _scale_friction(spec: mujoco.MjSpec, joint: str, coulomb: float, static: float) -> None:
+    """The joint's LuGre Coulomb level × ``coulomb``, static level and profile peak ×
+    ``static`` (the peak never below the new static level)."""
+    a = spec.actuator(joint)
+    bias = np.array(a.biasprm, dtype=float)
+    bias[3] *= coulomb
+    bias[4] *= static
+    a.biasprm = bias
+    num = spec.numeric(f"static_profile_{joint}")
+    if num is not None:
+        data = np.array(num.data, dtype=float)
+        data[3] = max(data[3] * static, bias[4])
+        num.data = data
+
+
 def altered_spec(changes: PlantChanges, base: str | Path | None = None) -> mujoco.MjSpec:
     """The MjSpec of ``base`` (default ``models/scene.xml``) with ``changes`` applied."""
     spec = mujoco.MjSpec.from_file(str(base if base is not None else scene_path()))
@@ -291,6 +372,8 @@ def altered_spec(changes: PlantChanges, base: str | Path | None = None) -> mujoc
     j.damping = np.asarray(j.damping, dtype=float) * changes.damping
     if changes.link_mass != 1.0:
         _scale_links(spec, changes.joint, changes.link_mass)
+    if changes.coulomb != 1.0 or changes.static != 1.0:
+        _scale_friction(spec, changes.joint, changes.coulomb, changes.static)
     if not changes.friction:
         _remove_friction(spec)
     return spec
@@ -323,12 +406,20 @@ class LinearPlant:
 
 
 def linear_model_fd(
-    model_path: str | Path | None, joint: str, *, identification_gain: float | None = None
+    model_path: str | Path | None,
+    joint: str,
+    *,
+    identification_gain: float | None = None,
+    joint_angles_rad: Sequence[float] | None = None,
 ) -> LinearPlant:
     """The joint's linear model from ``mjd_transitionFD`` on the frictionless copy.
 
-    At the experiment's pose (home, fixture on), the other joints held by giving them a
-    huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and ``A_c = logm(A_d)/dt``;
+    At the pose ``joint_angles_rad`` (body..roll, rad; default ``home``), fixture on —
+    give the experiment's pose (a record's ``twin_parameters["joint_angles_rad"]``) for
+    the truth of that experiment: a heavy arm sags on its servos, and the body's inertia
+    moves with the reach (link mass × 20: −0.3 % between home and the record's pose,
+    docs/thesis-notes.md#identification-pose). The other joints are held by giving them
+    a huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and ``A_c = logm(A_d)/dt``;
     the velocity constant from the steady state of the (velocity, current) subsystem.
     """
     from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
@@ -342,6 +433,8 @@ def linear_model_fd(
         spec.compile()
         path.write_text(spec.to_xml())
         arm = Arm(path, fixture=joint)
+    if joint_angles_rad is not None:
+        _place(arm, joint_angles_rad)
     m, d = arm.model, arm.data
     aid = _id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint, "actuator")
     jid = int(m.actuator_trnid[aid, 0])

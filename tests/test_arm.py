@@ -36,12 +36,19 @@ def test_pot_index_is_checked(arm):
         arm.pot_v_per_rad(-1)
 
 
+def _acting_drive(arm: Arm) -> list[float]:
+    """The DC motors' voltages the next timestep runs on (MuJoCo's delayed ``ctrl``)."""
+    m, d = arm.model, arm.data
+    return [float(mujoco.mj_readCtrl(m, d, i, d.time, np.zeros(1), 0)[0]) for i in range(3)]
+
+
 def test_voltages_are_clipped_to_ctrlrange(arm):
     arm.set_armature_voltages(100.0, -100.0, 3.0)
     assert arm.armature_voltages() == (12.8, -12.8, 3.0)
-    assert list(arm.data.ctrl[:3]) == [0.0, 0.0, 0.0]  # addition 4: they act a step later
-    arm.step()
     assert list(arm.data.ctrl[:3]) == [12.8, -12.8, 3.0]
+    assert _acting_drive(arm) == [0.0, 0.0, 0.0]  # addition 4: they act a step later
+    arm.step()
+    assert _acting_drive(arm) == [12.8, -12.8, 3.0]
     arm.set_gripper_voltage(-50.0)
     assert arm.data.ctrl[3] == -12.0
 

@@ -44,6 +44,7 @@ The rail voltage defaults to 12 V (the measured op-amp saturation level, Table 5
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import thesis
@@ -104,12 +105,16 @@ class ServoChannel:
     _a: float = 0.0
     _r: float = 0.0
     _h: float = 0.0
+    _a1: float = 1.0  # 1 - _a
+    _r1: float = 1.0  # 1 - _r
 
     def configure_rate(self, h: float) -> None:
         """Recompute the exact discretisation for board period ``h`` (s)."""
         self._h = _positive("board period", h)
         self._a = math.exp(-h / self.lag_pole_s)
         self._r = self.lag_zero_s / self.lag_pole_s
+        self._a1 = 1.0 - self._a
+        self._r1 = 1.0 - self._r
 
     def set_gain(self, gain: float) -> None:
         """Amplifier gain A (V/V), > 0."""
@@ -148,8 +153,8 @@ class ServoChannel:
         u = self.gain * e
         u = qp if u > qp else (qn if u < qn else u)
         x = self.lag_state_v
-        w = self._r * u + (1.0 - self._r) * x
-        self.lag_state_v = self._a * x + (1.0 - self._a) * u
+        w = self._r * u + self._r1 * x
+        self.lag_state_v = self._a * x + self._a1 * u
         v = qp if w > qp else (qn if w < qn else w)
         self.error_v = e
         self.amplified_v = u
@@ -268,6 +273,28 @@ class AnalogBoard:
             c1.update(references_v[1], pots_v[1], lab_dac_v[c1.identification_dac]),
             c2.update(references_v[2], pots_v[2], lab_dac_v[c2.identification_dac]),
         )
+
+    def servo_function(
+        self, references_v: Sequence[float], lab_dac_v: Sequence[float]
+    ) -> Callable[[float, float, float], tuple[float, float, float]]:
+        """`update` of a powered board as one function of the three pot voltages.
+
+        ``references_v`` and ``lab_dac_v`` are the live sequences the board reads (the
+        interface board's joint DAC volts, the Lab Master's DAC volts), looked up at each
+        call; the channels' bound ``update`` methods are fetched once (the channels are
+        never replaced). For the scheduler, which calls it every board period.
+        """
+        c0, c1, c2 = self.channels
+        u0, u1, u2 = c0.update, c1.update, c2.update
+
+        def servo(p0: float, p1: float, p2: float) -> tuple[float, float, float]:
+            return (
+                u0(references_v[0], p0, lab_dac_v[c0.identification_dac]),
+                u1(references_v[1], p1, lab_dac_v[c1.identification_dac]),
+                u2(references_v[2], p2, lab_dac_v[c2.identification_dac]),
+            )
+
+        return servo
 
     def gripper_voltage(self, register: int) -> float:
         """Gripper motor voltage for the 2-bit register (0 when unpowered)."""

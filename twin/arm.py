@@ -66,8 +66,14 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    voltage set before the step moves the joint as if it had been applied about one
    timestep early. With the one-step hold the sampled response of the arm is the exact
    ZOH response of ``k/(s(T3 s+1)(T4 s+1))`` (the figures both ways:
-   docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The pending
-   voltages are part of `ArmSnapshot`. The gripper and the steppers are not delayed.
+   docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The hold is
+   MuJoCo's own actuator delay, added when the arm compiles its MJCF
+   (:func:`add_drive_delay`: ``nsample = 1``, ``delay = timestep`` on the three DC
+   actuators): a one-sample history buffer, read before it is written, so each timestep
+   runs on the ``ctrl`` of the timestep before, whatever the call sizes, bit for bit the
+   same as stepping once, setting the voltage and stepping on
+   (docs/thesis-notes.md#native-drive-delay). The buffer is part of the MuJoCo state, so
+   `snapshot` keeps a pending voltage. The gripper and the steppers are not delayed.
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
@@ -80,6 +86,7 @@ Decisions (see models/README.md for the evidence):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,7 +96,16 @@ import numpy as np
 from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
 from twin.paths import scene_path
 
-__all__ = ["Arm", "ArmSnapshot", "DC_JOINTS", "JOINTS", "STATIC_UPDATE_S", "WRIST_JOINTS"]
+__all__ = [
+    "Arm",
+    "ArmSnapshot",
+    "DC_JOINTS",
+    "JOINTS",
+    "STATIC_UPDATE_S",
+    "WRIST_JOINTS",
+    "add_drive_delay",
+    "compile_arm_model",
+]
 
 #: Simulated time between updates of the position-dependent static friction, s.
 STATIC_UPDATE_S = 0.005
@@ -109,7 +125,6 @@ class ArmSnapshot:
     fixture: str | None
     static_levels: tuple[float, float, float]
     static_steps_left: int
-    drive_pending: tuple[float, float, float] | None = None
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
@@ -129,6 +144,34 @@ def _numerics(model: mujoco.MjModel, name: str, size: int) -> list[float]:
     return [float(x) for x in model.numeric_data[adr : adr + size]]
 
 
+def add_drive_delay(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """Twin-side addition 4 on an MJCF spec: the DC motors' one-timestep drive hold.
+
+    MuJoCo's actuator delay with a one-sample history (``nsample = 1``, ``delay`` one
+    timestep): the sample is read before it is written, so a timestep always runs on the
+    ``ctrl`` of the timestep before it. Returns ``spec``, edited.
+    """
+    for name in DC_JOINTS:
+        act = spec.actuator(name)
+        if act is None:
+            raise ValueError(f"model has no actuator named '{name}'; is it models/tasrobot0.xml?")
+        act.nsample = 1
+        act.delay = float(spec.option.timestep)
+    return spec
+
+
+def compile_arm_model(path: str | Path) -> mujoco.MjModel:
+    """The MJCF at ``path`` compiled as `Arm` runs it (with :func:`add_drive_delay`)."""
+    return add_drive_delay(mujoco.MjSpec.from_file(str(path))).compile()
+
+
+def _has_drive_delay(model: mujoco.MjModel) -> bool:
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in DC_JOINTS]
+    return all(
+        i >= 0 and model.actuator_history[i, 0] == 1 and model.actuator_delay[i] > 0 for i in ids
+    )
+
+
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
@@ -146,8 +189,10 @@ class Arm:
     fixture
         Name of a DC joint to mount in the §4.5 identification fixture, or None.
     model
-        An already compiled model to own instead of loading ``model_path`` (e.g. one of
-        :func:`twin.variants.scaled_model`); the arm edits it, so give each arm its own.
+        An already compiled model to own instead of compiling ``model_path``; it must
+        carry the drive hold (:func:`compile_arm_model`, :func:`add_drive_delay`). The arm
+        edits it, so give each arm its own. With a ``model_path`` too, that is the MJCF it
+        was compiled from (what `model_path` reports and `bare_model` compiles).
     """
 
     def __init__(
@@ -157,11 +202,18 @@ class Arm:
         fixture: str | None = None,
         model: mujoco.MjModel | None = None,
     ):
-        path = Path(model_path) if model_path is not None else scene_path()
-        #: The MJCF the model came from (``None`` for a compiled ``model`` handed in).
-        self.model_path = str(path) if model is None else None
         if model is None:
-            model = mujoco.MjModel.from_xml_path(str(path))
+            path = Path(model_path) if model_path is not None else scene_path()
+            model = compile_arm_model(path)
+        else:
+            path = Path(model_path) if model_path is not None else None
+            if not _has_drive_delay(model):
+                raise ValueError(
+                    "a compiled model needs the drive hold of twin-side addition 4: compile "
+                    "it with twin.arm.compile_arm_model or add_drive_delay"
+                )
+        #: The MJCF the model came from (``None`` for a compiled ``model`` without one).
+        self.model_path = str(path) if path is not None else None
         self.model = model
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -219,8 +271,6 @@ class Arm:
         self._static_left = 0
         self._damaged = False
         self._fixture: str | None = None
-        self._drive = [0.0, 0.0, 0.0]  # addition 4: voltages set, acting from the next step
-        self._drive_due = False
         self.reset("home")
         self.set_fixture(fixture)
 
@@ -241,15 +291,17 @@ class Arm:
 
         They act from the second timestep of the next `step` (twin-side addition 4).
         """
-        lo, hi, p = self._clo, self._chi, self._drive
-        p[0] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
-        p[1] = float(lo[1] if shoulder < lo[1] else (hi[1] if shoulder > hi[1] else shoulder))
-        p[2] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
-        self._drive_due = True
+        lo, hi, ctrl, adr = self._clo, self._chi, self._ctrl_mv, self._cadr
+        ctrl[adr[0]] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
+        ctrl[adr[1]] = float(
+            lo[1] if shoulder < lo[1] else (hi[1] if shoulder > hi[1] else shoulder)
+        )
+        ctrl[adr[2]] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
 
     def armature_voltages(self) -> tuple[float, float, float]:
         """The armature voltages last set (V), whether or not they act yet (addition 4)."""
-        return (self._drive[0], self._drive[1], self._drive[2])
+        ctrl, adr = self._ctrl_mv, self._cadr
+        return (ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]])
 
     @property
     def gripper_voltage(self) -> float:
@@ -320,29 +372,73 @@ class Arm:
 
         ``mujoco.mj_step`` plus the twin-side additions: the static-friction update
         (addition 3, every `STATIC_UPDATE_S` of simulated time, on a fixed grid of
-        timesteps whatever the call sizes), the one-timestep drive hold (addition 4) and
-        the damage latch (addition 1).
+        timesteps whatever the call sizes) and the damage latch (addition 1); the drive
+        hold (addition 4) is MuJoCo's own.
         """
         if n < 1:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
         m, d = self.model, self.data
         left = self._static_left
-        due = self._drive_due
         while n > 0:
             if left == 0:
                 self._update_static_friction()
                 left = self._static_chunk
-            k = 1 if due else (n if n < left else left)
+            k = n if n < left else left
             _mj_step(m, d, k)
-            if due:  # twin-side addition 4: the new drive acts from the second timestep
-                ctrl, adr, p = self._ctrl_mv, self._cadr, self._drive
-                ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]] = p[0], p[1], p[2]
-                due = self._drive_due = False
             n -= k
             left -= k
         self._static_left = left
         if self._sensor_mv[self._tension_adr] > self.damage_threshold_n:
             self._damaged = True
+
+    def step_servo(
+        self,
+        first: int,
+        period: int,
+        count: int,
+        servo: Callable[[float, float, float], tuple[float, float, float]],
+    ) -> None:
+        """Run ``count`` periods of a servo on the DC joints.
+
+        Step ``first`` timesteps (0 or more), then set the armature voltages that
+        ``servo(body, shoulder, elbow pot voltages)`` returns; then again each ``period``
+        timesteps later, ``count`` times in all. The same operations, on the same values
+        and in the same order, as calling `step`, `dc_pot_voltages` and
+        `set_armature_voltages` in turn (the scheduler's stretches of board events where
+        nothing else is due), with what they look up fetched once. ``servo`` returns
+        Python floats (it is the analog board's, `twin.analog_board.AnalogBoard.servo_function`).
+        """
+        if first < 0 or period < 1 or count < 0:
+            raise ValueError(
+                f"need first >= 0, period >= 1, count >= 0, got {first, period, count}"
+            )
+        m, d, chunk = self.model, self.data, self._static_chunk
+        q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr
+        qa0, qa1, qa2 = self._qadr[0], self._qadr[1], self._qadr[2]
+        a0, a1, a2 = self._cadr[0], self._cadr[1], self._cadr[2]
+        (mid0, mid1, mid2), (g0, g1, g2) = self._pot_mid, self._pot_gain
+        (lo0, lo1, lo2, _), (hi0, hi1, hi2, _) = self._clo, self._chi
+        left, s, threshold = self._static_left, first, self.damage_threshold_n
+        try:
+            for _ in range(count):
+                stepped = s > 0
+                while s > 0:  # step(s)
+                    if left == 0:
+                        self._update_static_friction()
+                        left = chunk
+                    k = s if s < left else left
+                    _mj_step(m, d, k)
+                    s -= k
+                    left -= k
+                if stepped and sensor[tension] > threshold:
+                    self._damaged = True
+                v0, v1, v2 = servo((q[qa0] - mid0) * g0, (q[qa1] - mid1) * g1, (q[qa2] - mid2) * g2)
+                ctrl[a0] = lo0 if v0 < lo0 else (hi0 if v0 > hi0 else v0)
+                ctrl[a1] = lo1 if v1 < lo1 else (hi1 if v1 > hi1 else v1)
+                ctrl[a2] = lo2 if v2 < lo2 else (hi2 if v2 > hi2 else v2)
+                s = period
+        finally:
+            self._static_left = left
 
     def _update_static_friction(self) -> None:
         """Twin-side addition 3: each DC motor's LuGre static level from its joint angle."""
@@ -471,9 +567,8 @@ class Arm:
         mujoco.mj_getState(m, d, state, _STATE)
         lock = float(m.eq_data[self._lock, 0])
         levels = tuple(float(m.actuator_biasprm[i, 4]) for i in self._dc_aid)
-        pending = tuple(self._drive) if self._drive_due else None
         return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture,
-                           levels, self._static_left, pending)  # fmt: skip
+                           levels, self._static_left)  # fmt: skip
 
     def restore(self, snap: ArmSnapshot) -> None:
         """Return to a state taken by `snapshot`."""
@@ -486,9 +581,6 @@ class Arm:
         for aid, level in zip(self._dc_aid, snap.static_levels, strict=True):
             m.actuator_biasprm[aid, 4] = level
         self._static_left = snap.static_steps_left
-        applied = [float(d.ctrl[a]) for a in self._cadr[:3]]
-        self._drive[:] = list(snap.drive_pending) if snap.drive_pending else applied
-        self._drive_due = snap.drive_pending is not None
         mujoco.mj_forward(m, d)
 
     def reset(self, keyframe: str = "home") -> None:
@@ -497,9 +589,10 @@ class Arm:
         if kid < 0:
             names = [self.model.key(i).name for i in range(self.model.nkey)]
             raise ValueError(f"keyframe must be one of {names}, got {keyframe!r}")
-        mujoco.mj_resetDataKeyframe(self.model, self.data, kid)
-        self._drive[:] = [float(self.data.ctrl[a]) for a in self._cadr[:3]]
-        self._drive_due = False
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, kid)
+        for aid, adr in zip(self._dc_aid, self._cadr, strict=False):  # no drive pending
+            mujoco.mj_initCtrlHistory(m, d, aid, None, d.ctrl[adr : adr + 1])
         self.model.eq_data[self._lock, 0] = self.data.qpos[self._spool_adr]
         self.data.eq_active[self._lock] = 1
         self._damaged = False
@@ -534,6 +627,28 @@ class Arm:
         d.ctrl[self._cadr[5]] = p - r
         mujoco.mj_forward(m, d)
         self._update_static_friction()
+
+    def bare_copy(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """Bare MuJoCo where the arm stands, for timing ``mj_step`` against the twin.
+
+        The arm's MJCF compiled as written (no drive-delay buffer), with the values the
+        twin-side additions have put in the model (static levels, the spool lock's
+        position, gravity) and an ``MjData`` holding the arm's state (everything but the
+        delay buffer). Needs `model_path`.
+        """
+        if self.model_path is None:
+            raise ValueError("the bare model is compiled from the arm's MJCF: model_path is None")
+        m = mujoco.MjModel.from_xml_path(self.model_path)
+        m.actuator_biasprm[:] = self.model.actuator_biasprm
+        m.eq_data[:] = self.model.eq_data
+        m.opt.gravity[:] = self.model.opt.gravity
+        sig = int(_STATE) & ~int(mujoco.mjtState.mjSTATE_HISTORY)
+        state = np.empty(mujoco.mj_stateSize(self.model, sig))
+        mujoco.mj_getState(self.model, self.data, state, sig)
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, state, sig)
+        mujoco.mj_forward(m, d)
+        return m, d
 
     # -- model lookups for the upper layers (they never import mujoco) ------------------
     @property

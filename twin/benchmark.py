@@ -73,14 +73,14 @@ class BareReference:
 
     For paired timings above ``twin/`` (which does not import MuJoCo): make it before the
     twin runs, then :meth:`seconds` times ``mj_step(model, data, nstep=N)`` from there.
+    The model is the twin's MJCF as written (:meth:`twin.arm.Arm.bare_copy`: without the
+    twin's drive-delay buffer, which costs ``mj_step`` about 1 % more instructions), so
+    the baseline is what bare MuJoCo does with the same arm.
     """
 
     def __init__(self, twin) -> None:
-        self._model = twin.arm.model
+        self._model, self._start = twin.arm.bare_copy()
         self._data = mujoco.MjData(self._model)
-        mujoco.mj_copyData(self._data, self._model, twin.arm.data)
-        self._start = mujoco.MjData(self._model)
-        mujoco.mj_copyData(self._start, self._model, twin.arm.data)
 
     def seconds(self, nsteps: int) -> float:
         """Wall time (s) of ``nsteps`` bare steps from the saved state (restored first)."""
@@ -110,12 +110,12 @@ def bench_physical_twin(
     nchunks = max(1, nsteps // chunk_steps)
     nsteps = nchunks * chunk_steps
     start = arm.snapshot()
-    bare_model = arm.model
+    bare_model, bare_start = arm.bare_copy()
     bare_data = mujoco.MjData(bare_model)
     bare_times, twin_times = [], []
     for _ in range(repeats):
         arm.restore(start)
-        mujoco.mj_copyData(bare_data, bare_model, arm.data)
+        mujoco.mj_copyData(bare_data, bare_model, bare_start)
         bare_data.ctrl[:] = 0.0
         bare_times.append(bare_mujoco_seconds(bare_model, bare_data, nsteps))
         arm.restore(start)

@@ -109,8 +109,10 @@ class Twin:
         Digital board evaluated at the gate level with the printed equations' hazards
         (True) or as an idealised synchronous board (False); see :mod:`twin.digital_board`.
     model
-        A compiled ``MjModel`` to use instead of loading ``model_path`` (for example a
-        variant of :func:`twin.variants.scaled_model`); the twin owns and edits it.
+        A compiled ``MjModel`` to use instead of compiling ``model_path`` (for example a
+        variant of :func:`twin.variants.build_twin`), with the drive hold of
+        :func:`twin.arm.add_drive_delay`; ``model_path`` then names the MJCF it came from.
+        The twin owns and edits it.
     """
 
     def __init__(
@@ -168,11 +170,10 @@ class Twin:
             on_ppi_output=self.unit.interface.apply_word,
             on_timetable_change=self._lab_timetable_changed,
         )
-        analog = self.unit.analog
         # what a board event uses, fetched once (none of these objects is ever replaced)
-        self._board_wiring = (analog, *analog.channels, self.unit.interface.dac_volts,
-                              self.labmaster.dac_volts,
-                              arm.dc_pot_voltages, arm.set_armature_voltages)  # fmt: skip
+        self._servo = self.unit.analog.servo_function(
+            self.unit.interface.dac_volts, self.labmaster.dac_volts
+        )
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
         self._dig_time = self._lab_time = math.inf
@@ -425,6 +426,7 @@ class Twin:
         if n_target <= self._n:
             return  # within the present physics step: every due event has been served
         arm = self.arm
+        analog = self.unit.analog
         while True:
             n = self._n
             nb = self._board_next
@@ -432,7 +434,11 @@ class Twin:
             nl = self._nl
             nt = self._trace_next
             nh = self._nh
-            n_next = min(nb, nd, nl, nt, nh, n_target)
+            stop = min(nd, nl, nt, nh, n_target)
+            if n <= nb < stop and analog.powered:
+                self._serve_board_stretch(n, nb, stop)
+                continue
+            n_next = nb if nb < stop else stop
             if n_next > n:
                 arm.step(n_next - n)
                 self._n = n = n_next
@@ -452,14 +458,8 @@ class Twin:
                 self._lab_t = labmaster.next_event_time()
                 served = True
             if nb <= n:
-                analog, c0, c1, c2, refs, lab_dac, pots, set_v = self._board_wiring
-                if analog.powered:  # AnalogBoard.update, its three channels called here
-                    p0, p1, p2 = pots()
-                    set_v(
-                        c0.update(refs[0], p0, lab_dac[c0.identification_dac]),
-                        c1.update(refs[1], p1, lab_dac[c1.identification_dac]),
-                        c2.update(refs[2], p2, lab_dac[c2.identification_dac]),
-                    )
+                if analog.powered:
+                    arm.set_armature_voltages(*self._servo(*arm.dc_pot_voltages()))
                 self._board_next = nb + self.board_steps
             if nt <= n:
                 self.trace.append(self._t0 + n * self.dt, self._trace_row())
@@ -475,6 +475,20 @@ class Twin:
                 due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)
                 if due > n:
                     break
+
+    def _serve_board_stretch(self, n: int, nb: int, stop: int) -> None:
+        """Serve the board events at steps ``nb, nb + k, ...`` before step ``stop``.
+
+        Nothing else is due before ``stop`` and a board event reschedules only the board,
+        so the general pass of :meth:`advance` would serve exactly these, one per pass:
+        `Arm.step_servo` does the same steps, pot readings and drive settings in one call.
+        """
+        k = self.board_steps
+        count = (stop - 1 - nb) // k + 1
+        self.arm.step_servo(nb - n, k, count, self._servo)
+        last = nb + (count - 1) * k
+        self._n = last
+        self._board_next = last + k
 
     def advance_through(self, t: float) -> None:
         """Advance until the events due at time ``t`` (s, finite) have been served."""

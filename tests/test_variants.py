@@ -75,3 +75,20 @@ def test_scales_out_of_range_are_refused(bad):
         PlantScales(**bad)
     with pytest.raises(ValueError, match="sensor_noise_v"):
         build_twin(sensor_noise_v=2.0)
+
+
+def test_a_variants_twin_names_its_own_mjcf_and_runs_on_the_exact_scaled_model():
+    """`Arm.model_path` of a scaled twin is the variant's MJCF (what identification records
+    carry): it compiles to the scaled model within MuJoCo's 6 printed digits, while the
+    twin runs on the exact one; nominal scales name the scene itself."""
+    from twin.variants import variant_mjcf
+
+    scales = PlantScales(friction=2.0, armature=0.5)
+    twin = build_twin(scales)
+    assert twin.arm.model_path == str(variant_mjcf(scales))
+    assert build_twin().arm.model_path == str(scene_path())
+    exact = scaled_model(scales)
+    written = mujoco.MjModel.from_xml_path(twin.arm.model_path)
+    for name in ("actuator_gainprm", "actuator_armature", "numeric_data", "body_mass"):
+        np.testing.assert_allclose(getattr(written, name), getattr(exact, name), rtol=1e-5)
+        np.testing.assert_array_equal(getattr(twin.arm.model, name)[:], getattr(exact, name))

@@ -5,8 +5,11 @@ friction, a heavier link, another motor, a noisier pot, ยง4.1's dead-space and ย
 inertia variation) needs twins whose MJCF differs from ``models/scene.xml`` by known
 factors. :func:`scaled_model` edits a copy of the scene with ``mujoco.MjSpec`` and
 compiles it (an unedited spec compiles bit for bit to the model ``from_xml_path`` gives,
-so all-ones factors reproduce the nominal twin exactly); :func:`build_twin` wraps it in
-a :class:`twin.system.Twin` and optionally adds measurement noise on the arm pots.
+so all-ones factors reproduce the nominal twin exactly); :func:`variant_mjcf` writes that
+MJCF to a file, so a variant's twin has an MJCF of its own (`twin.arm.Arm.model_path`,
+which identification records carry and the grey-box and the true linear model start
+from); :func:`build_twin` makes a :class:`twin.system.Twin` on it and optionally adds
+measurement noise on the arm pots.
 
 Factors (:class:`PlantScales`), each a scale on the MJCF's own numbers:
 
@@ -30,16 +33,28 @@ smooth, the noise of a lab set-up is picked up on the long cable to the Lab Mast
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import tempfile
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from twin.arm import add_drive_delay
 from twin.paths import scene_path
 
-__all__ = ["PlantScales", "SCALE_RANGE", "NOISE_RANGE_V", "scaled_model", "build_twin"]
+__all__ = [
+    "PlantScales",
+    "SCALE_RANGE",
+    "NOISE_RANGE_V",
+    "scaled_model",
+    "scaled_spec",
+    "variant_mjcf",
+    "build_twin",
+]
 
 #: Allowed range of every scale factor (a tenth to ten times the MJCF's value).
 SCALE_RANGE = (0.1, 10.0)
@@ -104,11 +119,43 @@ def _scale_spec(spec: mujoco.MjSpec, scales: PlantScales) -> None:
                 geom.density *= scales.link_mass
 
 
-def scaled_model(scales: PlantScales | None = None, path: str | Path | None = None):
-    """The scene's ``MjModel`` with ``scales`` applied (a fresh model on every call)."""
+def scaled_spec(scales: PlantScales | None = None, path: str | Path | None = None):
+    """The scene's ``MjSpec`` with ``scales`` applied (a fresh spec on every call)."""
     spec = mujoco.MjSpec.from_file(str(path if path is not None else scene_path()))
     _scale_spec(spec, scales if scales is not None else PlantScales())
-    return spec.compile()
+    return spec
+
+
+def scaled_model(scales: PlantScales | None = None, path: str | Path | None = None):
+    """The scene's ``MjModel`` with ``scales`` applied (a fresh model on every call)."""
+    return scaled_spec(scales, path).compile()
+
+
+def variant_mjcf(scales: PlantScales | None = None) -> Path:
+    """An MJCF file of the scene with ``scales`` applied: ``models/scene.xml`` itself for
+    nominal scales, else one self-contained file per variant in the temporary directory.
+
+    The file is named by the digest of its text and written atomically, so the runs of a
+    sweep (worker processes on one machine included) share one file per variant, and a
+    file found there is that variant. MuJoCo writes numbers to 6 significant digits, so it
+    compiles to :func:`scaled_model` within 1e-5 relative; the twin of :func:`build_twin`
+    runs on the exact compiled spec and reports this file as its `model_path`.
+    """
+    scales = scales if scales is not None else PlantScales()
+    return scene_path() if scales.nominal else _write_variant(scaled_spec(scales))
+
+
+def _write_variant(spec: mujoco.MjSpec) -> Path:
+    spec.compile()  # to_xml writes the compiled spec
+    text = spec.to_xml()
+    folder = Path(tempfile.gettempdir()) / "tasrobot-variants"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{hashlib.sha256(text.encode()).hexdigest()[:24]}.xml"
+    if not path.is_file():
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    return path
 
 
 def _noisy(source, sigma_v: float, rng: np.random.Generator):
@@ -127,7 +174,8 @@ def build_twin(
     noise_seed: int = 0,
     **twin_kwargs,
 ):
-    """A :class:`twin.system.Twin` on :func:`scaled_model`, with pot noise if asked for.
+    """A :class:`twin.system.Twin` on :func:`scaled_model` (its `model_path` the
+    :func:`variant_mjcf` file), with pot noise if asked for.
 
     ``twin_kwargs`` go to ``Twin`` (``fixture``, ``seed``, ...). ``sensor_noise_v`` (V
     RMS, in ``NOISE_RANGE_V``) is drawn from ``numpy.random.default_rng(noise_seed)``.
@@ -137,7 +185,10 @@ def build_twin(
     lo, hi = NOISE_RANGE_V
     if not lo <= float(sensor_noise_v) <= hi:
         raise ValueError(f"sensor_noise_v must be in {lo:g}..{hi:g} V, got {sensor_noise_v!r}")
-    twin = Twin(model=scaled_model(scales), **twin_kwargs)
+    scales = scales if scales is not None else PlantScales()
+    spec = scaled_spec(scales)
+    path = scene_path() if scales.nominal else _write_variant(spec)
+    twin = Twin(model_path=path, model=add_drive_delay(spec).compile(), **twin_kwargs)
     if sensor_noise_v > 0.0:
         rng = np.random.default_rng(noise_seed)
         lab = twin.labmaster

@@ -81,9 +81,11 @@ def _identify(row: RunRow) -> dict[str, float]:
         samples=row.param("samples"),
         rotation=row.param("rotation"),
     )
-    res = identify_joint(_twin(row), joint, settings=settings, step_test=False)
+    method = row.param("method", "thesis")
+    res = identify_joint(_twin(row), joint, settings=settings, step_test=False, method=method)
     err = res.time_constant_errors()
     pct = {k: (None if v is None else 100.0 * v) for k, v in err.items()}
+    gb = res.greybox
     return {
         "k": res.form.k,
         "T3_s": _num(res.form.T3),
@@ -94,6 +96,11 @@ def _identify(row: RunRow) -> dict[str, float]:
         "T4_error_pct": _num(pct["T4_vs_twin"]),
         "fit_pct": res.validation.fit_percent,
         "simulated_s": res.simulated_s,
+        # the plant the grey-box starts from: the record's parameters, read from the twin
+        "model_inertia_kg_m2": res.record.twin_parameters["inertia_kg_m2"],
+        "greybox_inertia_kg_m2": _num(None if gb is None else gb.fitted.inertia_kg_m2),
+        "greybox_T3_s": _num(None if gb is None else gb.linear_T3),
+        "greybox_T4_s": _num(None if gb is None else gb.linear_T4),
     }
 
 

@@ -109,6 +109,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "clock": Key(float, 0.001, 1.0),
             "rotation": Key(int, 0, 4094, default=0),
             "samples": Key(int, 16, 4095),
+            "method": Key(str, choices=("thesis", "greybox", "both"), default="thesis"),
         },
         (
             "k",
@@ -120,6 +121,10 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "T4_error_pct",
             "fit_pct",
             "simulated_s",
+            "model_inertia_kg_m2",
+            "greybox_inertia_kg_m2",
+            "greybox_T3_s",
+            "greybox_T4_s",
         ),
     ),  # fmt: skip
     "step": (

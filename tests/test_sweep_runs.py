@@ -61,3 +61,28 @@ def test_a_replay_row_measures_the_taught_job_and_more_friction_misses_the_goals
     assert nominal.figures["sim_s"] > 5 and nominal.figures["damage"] == 0.0
     # three times the dead-space (§4.1, §5.4) leaves the arm further from its goal points
     assert rough.figures["goal_error_max_deg"] > 2 * nominal.figures["goal_error_max_deg"]
+
+
+def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant():
+    """A heavier rotor (armature × 2) raises the body's inertia by the rotor's own J·N²;
+    the grey-box row starts from that plant's parameters and lands on it, not on the
+    nominal scene's."""
+    import mujoco
+
+    from twin.variants import scaled_model
+
+    def row(armature):
+        settings = {"joint": "body", "samples": 255, "method": "greybox", "armature": armature}
+        res = run_row(_row({"sweep": {"experiment": "identify"}, "settings": settings}))
+        assert res.error is None
+        return res.figures
+
+    nominal, heavy = row(1.0), row(2.0)
+    m = scaled_model()
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "body")
+    rotor = float(m.actuator_armature[body] * m.actuator_gear[body, 0] ** 2)
+    j_nominal, j_heavy = nominal["model_inertia_kg_m2"], heavy["model_inertia_kg_m2"]
+    # (the pose the servos leave the links at differs by a hair between the two plants)
+    assert j_heavy - j_nominal == pytest.approx(rotor, rel=1e-4)
+    assert heavy["greybox_inertia_kg_m2"] == pytest.approx(j_heavy, rel=0.05)
+    assert abs(heavy["greybox_inertia_kg_m2"] - j_nominal) > 0.5 * rotor

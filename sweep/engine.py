@@ -120,7 +120,15 @@ def _quiet_ctrl_c_plugin():
     return IgnoreCtrlC()
 
 
+#: How the embedded cluster's nannies start their worker processes: forked from a
+#: fork server (one clean process, started once per sweep process, that has imported
+#: ``distributed``) instead of Dask's default ``spawn``, where every worker is a fresh
+#: interpreter importing ``distributed`` itself. docs/thesis-notes.md#sweep-overhead.
+WORKER_START_METHOD = "forkserver"
+
+
 def _client(workers: int, scheduler: str | None):
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -128,13 +136,14 @@ def _client(workers: int, scheduler: str | None):
             return Client(scheduler, timeout="10s"), None
         except OSError as exc:
             raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=50,  # logging.CRITICAL: a run that fails is a row, not a log line
-    )
+    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=50,  # logging.CRITICAL: a run that fails is a row, not a log line
+        )
     client = Client(cluster)
     client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
     return client, cluster

@@ -116,3 +116,24 @@ def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["n_computed"] == 2 and report["n_failed"] == 0 and report["workers"] == 1
     assert pq.read_table(tmp_path / "o" / TABLE_FILE).num_rows == 2
+
+
+def test_the_embedded_clusters_workers_are_forked_from_a_fork_server():
+    """Each worker process is a child of the fork server, not of this process (spawned
+    workers are this process's children), and the cluster closes without waiting."""
+    import os
+    import time
+
+    from sweep.engine import _client
+
+    client, cluster = _client(1, None)
+    try:
+        parents = set(client.run(os.getppid).values())
+        pids = set(client.run(os.getpid).values())
+    finally:
+        client.close()
+        t0 = time.perf_counter()
+        cluster.close()
+        close_s = time.perf_counter() - t0
+    assert os.getpid() not in parents and not parents & pids
+    assert close_s < 5.0

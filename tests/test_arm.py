@@ -413,3 +413,43 @@ def test_gripper_voltage_reads_back_the_clipped_setting(arm):
     assert arm.gripper_voltage == 1.5
     arm.set_gripper_voltage(1e3)
     assert arm.gripper_voltage == float(hi)
+
+
+def test_step_servo_is_step_pots_and_drive_in_turn_bit_for_bit():
+    """`Arm.step_servo` against `step`, `dc_pot_voltages`, `set_armature_voltages` called
+    in turn, with a servo that saturates and a start at 0 and 3 steps: identical states."""
+
+    def servo(p0, p1, p2):
+        return (-40.0 * p0 + 1.0, 30.0 * p1 - 0.5, 7.0 - 90.0 * p2)
+
+    for first, period, count in ((0, 2, 300), (3, 5, 120), (1, 1, 200)):
+        a, b = Arm(), Arm()
+        a.step_servo(first, period, count, servo)
+        s = first
+        for _ in range(count):
+            if s > 0:
+                b.step(s)
+            b.set_armature_voltages(*servo(*b.dc_pot_voltages()))
+            s = period
+        assert np.array_equal(a.snapshot().state, b.snapshot().state)
+        assert a.snapshot().static_steps_left == b.snapshot().static_steps_left
+        assert a.armature_voltages() == b.armature_voltages()
+
+
+def test_a_compiled_model_needs_the_drive_hold_and_the_bare_copy_has_none():
+    from twin.arm import compile_arm_model
+    from twin.paths import scene_path
+
+    with pytest.raises(ValueError, match="drive hold"):
+        Arm(model=mujoco.MjModel.from_xml_path(str(scene_path())))
+    arm = Arm(model=compile_arm_model(scene_path()))
+    assert arm.model_path is None
+    with pytest.raises(ValueError, match="model_path"):
+        arm.bare_copy()
+    arm = Arm()
+    arm.set_armature_voltages(3.0, -2.0, 1.0)
+    arm.step(7)
+    m, d = arm.bare_copy()
+    assert m.nhistory == 0 and arm.model.nhistory > 0
+    assert np.array_equal(d.qpos, arm.data.qpos) and np.array_equal(d.act, arm.data.act)
+    assert np.array_equal(m.actuator_biasprm, arm.model.actuator_biasprm)

@@ -342,7 +342,9 @@ def linear_model_fd(
         spec.compile()
         path.write_text(spec.to_xml())
         arm = Arm(path, fixture=joint)
-    m, d = arm.model, arm.data
+        # the MJCF's physics at the arm's pose and fixture, without the twin's drive-delay
+        # buffer (mjd_transitionFD does not take delays)
+        m, d = arm.bare_copy()
     aid = _id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint, "actuator")
     jid = int(m.actuator_trnid[aid, 0])
     dof = int(m.jnt_dofadr[jid])

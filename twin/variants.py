@@ -135,7 +135,7 @@ def variant_mjcf(scales: PlantScales | None = None) -> Path:
     """An MJCF file of the scene with ``scales`` applied: ``models/scene.xml`` itself for
     nominal scales, else one self-contained file per variant in the temporary directory.
 
-    The file is named by the digest of its text and written atomically, so the runs of a
+    The file is named by a hash of its text and written atomically, so the runs of a
     sweep (worker processes on one machine included) share one file per variant, and a
     file found there is that variant. MuJoCo writes numbers to 6 significant digits, so it
     compiles to :func:`scaled_model` within 1e-5 relative; the twin of :func:`build_twin`

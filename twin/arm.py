@@ -50,7 +50,10 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    and a ``<numeric name="static_profile_<joint>" data="centre halfwidth flank peak"/>``
    (rad, rad, rad, N·m on the motor side): a tight spot whose static level is ``peak``
    within ``halfwidth`` of ``centre`` and falls smoothly (smoothstep) to the base over
-   ``flank`` beyond it. `Arm.step` sets each DC actuator's static level from its joint
+   ``flank`` beyond it. The Coulomb level follows in proportion (a tight spot is a larger
+   normal load in the gear mesh, which raises the sliding friction with the sticking one:
+   the static-to-Coulomb ratio of the ``lugre`` attribute holds at every position).
+   `Arm.step` sets each DC actuator's static and Coulomb levels from its joint
    position before ``mj_step`` every `STATIC_UPDATE_S` (5 ms = 5 timesteps) of simulated
    time, on a fixed grid of timesteps (a step counter; long calls are split at the grid
    points, short calls cost two integer operations), and at once after `reset` and
@@ -197,6 +200,7 @@ class Arm:
         # floats, no numpy scalar boxing): the per-call cost stays a few integer operations.
         self._dc_aid = [int(i) for i in ctrl[:3]]
         self._static_base = [float(m.actuator_biasprm[i, 4]) for i in self._dc_aid]
+        self._coulomb_base = [float(m.actuator_biasprm[i, 3]) for i in self._dc_aid]
         self._static_profile = []
         nbias = m.actuator_biasprm.shape[1]
         rows = []
@@ -209,7 +213,10 @@ class Arm:
                 )
             self._static_profile.append((c, half + flank, 1.0 / flank, peak - base))
             badr = self._dc_aid[k] * nbias + 4
-            rows.append((self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base))
+            ratio = self._coulomb_base[k] / base if base > 0 else 0.0  # Coulomb per static
+            rows.append(
+                (self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base, ratio)
+            )
         self._static_rows = tuple(rows)
         self._qpos_mv = memoryview(self.data.qpos)
         self._bias_mv = memoryview(m.actuator_biasprm.reshape(-1))
@@ -345,16 +352,19 @@ class Arm:
             self._damaged = True
 
     def _update_static_friction(self) -> None:
-        """Twin-side addition 3: each DC motor's LuGre static level from its joint angle."""
+        """Twin-side addition 3: each DC motor's LuGre static level from its joint angle,
+        and its Coulomb level in proportion (``biasprm`` 4 and 3)."""
         qpos, bias = self._qpos_mv, self._bias_mv
-        for adr, badr, base, c, edge, inv_flank, rise in self._static_rows:
+        for adr, badr, base, c, edge, inv_flank, rise, ratio in self._static_rows:
             x = (edge - abs(qpos[adr] - c)) * inv_flank
             if x <= 0.0:
-                bias[badr] = base
+                level = base
             elif x >= 1.0:
-                bias[badr] = base + rise
+                level = base + rise
             else:
-                bias[badr] = base + rise * x * x * (3.0 - 2.0 * x)
+                level = base + rise * x * x * (3.0 - 2.0 * x)
+            bias[badr] = level
+            bias[badr - 1] = level * ratio
         self._static_left = self._static_chunk
 
     def static_friction_v(self, i: int, q: float | None = None) -> float:
@@ -371,6 +381,12 @@ class Arm:
         level = self._static_base[i] + rise * x * x * (3.0 - 2.0 * x)
         m, aid = self.model, self._dc_aid[i]
         return float(level * m.actuator_gainprm[aid, 0] / m.actuator_gainprm[aid, 1])
+
+    def coulomb_friction_v(self, i: int, q: float | None = None) -> float:
+        """LuGre Coulomb level of DC joint ``i`` at angle ``q`` (default: the present one),
+        as an armature voltage at stall, V: the static level of `static_friction_v` times
+        the ``lugre`` attribute's Coulomb-to-static ratio (twin-side addition 3)."""
+        return self.static_friction_v(i, q) * self._static_rows[i][7]
 
     # -- outputs ------------------------------------------------------------------------
     def pot_voltage(self, i: int) -> float:
@@ -483,8 +499,9 @@ class Arm:
         m.opt.gravity[:] = snap.gravity
         self._damaged = snap.damaged
         self._fixture = snap.fixture
-        for aid, level in zip(self._dc_aid, snap.static_levels, strict=True):
+        for k, (aid, level) in enumerate(zip(self._dc_aid, snap.static_levels, strict=True)):
             m.actuator_biasprm[aid, 4] = level
+            m.actuator_biasprm[aid, 3] = level * self._static_rows[k][7]
         self._static_left = snap.static_steps_left
         applied = [float(d.ctrl[a]) for a in self._cadr[:3]]
         self._drive[:] = list(snap.drive_pending) if snap.drive_pending else applied

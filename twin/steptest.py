@@ -114,6 +114,7 @@ def run_step_test(
     rest_s: float = 0.5,
     from_rest: bool = False,
     poll_s: float = 0.02,
+    start_v: float = 0.0,
 ) -> StepTestResult:
     """Run the step test of §5.2/§5.5 on ``twin`` (a fresh default :class:`Twin` if None).
 
@@ -143,8 +144,13 @@ def run_step_test(
     from_rest, poll_s
         Closed loop: the reference is the pot at rest plus ``volts`` (not ``volts``
         itself); the host polls the sweep every ``poll_s`` s.
+    start_v
+        Closed loop: the joint's reference during the rest (V, default 0: mid-range); the
+        step goes from it to ``start_v + volts`` (steps from points along the range).
     """
     _check_arguments(joint, volts, duration_s, limit_v)
+    if not open_loop and not abs(float(start_v) + float(volts)) <= 9.99:
+        raise ValueError(f"start_v + volts must be within ±9.99 V, got {start_v} + {volts}")
     volts = float(volts)
     if twin is None:
         from twin.system import Twin
@@ -155,6 +161,8 @@ def run_step_test(
     if trace_rate_hz is not None:
         twin.start_trace(trace_rate_hz)
     rest = _rest_codes(joint, hold_codes)
+    if not open_loop:
+        rest[j] = round(float(start_v) * CODES_PER_VOLT)
     sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], duration_s, sample_clock_us, progress,
                    rest, rest_s, poll_s)  # fmt: skip
     if open_loop:
@@ -324,7 +332,7 @@ def _step_closed_loop(host, sweep: _Sweep, j: int, volts: float, from_rest: bool
     if from_rest:
         cmd[j] = round(start_code / CODES_PER_VOLT * CODES_PER_VOLT + volts * CODES_PER_VOLT)
     else:
-        cmd[j] = round(volts * CODES_PER_VOLT)
+        cmd[j] = sweep.rest[j] + round(volts * CODES_PER_VOLT)
     host.positn(cmd)
     sweep.poll_until(lambda: host.adswab(0) >= sweep.n)
     return start_code, t_step, cmd[j]

@@ -28,7 +28,9 @@ class Figure(Record):
     (``"up"``/``"down"``/``None``) place it; ``scale`` is the band in the figure's
     ``unit`` that a residual of 1 stands for; ``weight`` its weight in the objective (0:
     reported only). ``bound_only`` figures count only when they pass their bound (an
-    overshoot "at most", a steady-state error "within").
+    overshoot "at most", a steady-state error "within"). ``scale_below`` (optional) is
+    the band below the thesis's value where it differs from the band above (a rise time
+    within 0.8..2.4 s about 2.0 s); None: the band is symmetric.
     """
 
     key: str
@@ -41,6 +43,7 @@ class Figure(Record):
     scale: float
     weight: float = 1.0
     bound_only: bool = False
+    scale_below: float | None = None
 
     derived: ClassVar[tuple[str, ...]] = ("residual", "within_band")
     json_none_for_nan: ClassVar[bool] = True
@@ -50,19 +53,29 @@ class Figure(Record):
             raise ValueError(f"figure {self.key}: scale must be a positive number")
         if not (math.isfinite(self.weight) and self.weight >= 0):
             raise ValueError(f"figure {self.key}: weight must be a non-negative number")
+        below = self.scale_below
+        if below is not None and not (math.isfinite(below) and below > 0):
+            raise ValueError(f"figure {self.key}: scale_below must be a positive number")
 
     @property
     def residual(self) -> float:
         """``(twin - thesis) / scale``; for a ``bound_only`` figure 0 inside the bound."""
-        r = (self.twin - self.thesis) / self.scale
+        diff = self.twin - self.thesis
+        scale = self.scale_below if diff < 0 and self.scale_below is not None else self.scale
+        r = diff / scale
         if self.bound_only:
             return max(0.0, r)
         return r
 
     @property
     def within_band(self) -> bool:
-        """Whether the twin's value lies within the figure's band (|residual| <= 1)."""
-        return math.isfinite(self.twin) and abs(self.residual) <= 1.0 + 1e-9
+        """Whether the twin's value lies within the figure's band (|residual| <= 1); a
+        ``bound_only`` figure's band is its bound (the twin at or below it)."""
+        if not math.isfinite(self.twin):
+            return False
+        if self.bound_only:
+            return self.residual <= 1e-9
+        return abs(self.residual) <= 1.0 + 1e-9
 
 
 def objective(figures: list[Figure] | tuple[Figure, ...]) -> float:

@@ -37,6 +37,8 @@ __all__ = [
     "SPOT",
     "derive",
     "free_vector",
+    "params_of_model",
+    "recover",
     "with_free",
 ]
 
@@ -46,9 +48,11 @@ PRESLIDE_RAD = 5e-5
 #: Bristle damping σ1 as a fraction of √(σ0 J) (models/README.md, "bristle damping").
 BRISTLE_DAMPING = 0.25
 #: The tight spot's centre, plateau half-width and flank as fractions of the half-range
-#: about mid-range (assumption: one tight spot below mid-range, §5.4 "the dead-space
-#: varies with position"; inside the middle 80 % where Table 5.4-1 is measured).
-SPOT = (-0.55, 0.10, 0.14)
+#: about mid-range (assumption, §5.4: "static friction in a joint is not constant"): one
+#: narrow spot a little below mid-range, 5.4°/10.8° (body) and 1.8°/3.6° (shoulder,
+#: elbow). Both saturated ramps of Table 5.2-2 cross it whole, inside their fitted
+#: stretch, so it lowers their k alike (models/README.md, "tight spot").
+SPOT = (-0.2, 0.04, 0.08)
 
 
 class Bound(NamedTuple):
@@ -141,7 +145,8 @@ def free_vector(design: JointDesign) -> list[float]:
 def with_free(design: JointDesign, x) -> JointDesign:
     """``design`` with its free parameters set from ``x`` (`FREE` order), clipped to the
     bounds."""
-    v = {name: min(max(float(xi), b.lo), b.hi) for (name, b), xi in zip(FREE.items(), x)}
+    pairs = zip(FREE.items(), x, strict=True)
+    v = {name: min(max(float(xi), b.lo), b.hi) for (name, b), xi in pairs}
     friction = replace(design.friction, static_v=v["static_v"], ratio=v["ratio"],
                        stribeck_rad_s=v["stribeck_rad_s"])  # fmt: skip
     friction = replace(friction, peak_v=max(friction.peak_v, friction.static_v))
@@ -180,3 +185,44 @@ def derive(
         r_ohm=r, gear=n, k_nm_per_a=nk / n, inductance_h=ind, armature=(j - j_link) / n**2,
         damping=beta * j / n**2, lugre=lugre, profile=profile, j_total=j, nk=nk,
     )  # fmt: skip
+
+
+def params_of_model(model, joint: str) -> MotorParams:
+    """The `MotorParams` a compiled model holds for ``joint`` (``dcmotor`` + profile);
+    ``j_total`` and ``nk`` are left NaN (they need the link inertia: `recover`)."""
+    act = model.actuator(joint)
+    r, k = float(act.gainprm[0]), float(act.gainprm[1])
+    dyn, bias = act.dynprm, act.biasprm
+    lugre = (float(dyn[5]), float(dyn[6]), float(bias[3]), float(bias[4]), float(bias[5]))
+    profile = tuple(float(x) for x in model.numeric(f"static_profile_{joint}").data)
+    return MotorParams(
+        r_ohm=r, gear=float(act.gear[0]), k_nm_per_a=k, inductance_h=r * float(dyn[0]),
+        armature=float(model.actuator_armature[act.id]),
+        damping=float(model.actuator_damping[act.id]), lugre=lugre,
+        profile=profile, j_total=math.nan, nk=math.nan,
+    )  # fmt: skip
+
+
+def recover(joint: str, q: MotorParams, *, j_link: float, pot_v_per_rad: float) -> JointDesign:
+    """The `JointDesign` whose `derive` gives ``q``: eq 4.2-1 forward (module docstring).
+
+    With J = armature·N² + J_link, B = damping·N², N K: a = R/L + B/J,
+    b = (R B + (N K)²)/(J L), k = Kp N K/(R B + (N K)²); T3 ≤ T4 are the roots of
+    s² + a s + b (real for every calibrated joint).
+    """
+    n, r = q.gear, q.r_ohm
+    j = q.armature * n**2 + j_link
+    b_visc = q.damping * n**2
+    nk = q.k_nm_per_a * n
+    a = r / q.inductance_h + b_visc / j
+    b = (r * b_visc + nk**2) / (j * q.inductance_h)
+    disc = a * a - 4 * b
+    if disc < 0:
+        raise ValueError(f"{joint}: the model's poles are complex (no T3, T4)")
+    p_fast, p_slow = (a + math.sqrt(disc)) / 2, (a - math.sqrt(disc)) / 2
+    per_volt = nk / r
+    s0, _, fc, fs, vs = q.lugre
+    peak = q.profile[3] * n / per_volt
+    friction = FrictionDesign(fs * n / per_volt, fs / fc, vs / n, peak)
+    k = pot_v_per_rad * nk / (r * b_visc + nk**2)
+    return JointDesign(joint, k, 1 / p_fast, 1 / p_slow, r, n, b_visc / j, friction)

@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "identify",
     "d2c",
     "design",
+    "calibrate",
     "teach",
     "pendant",
     "compile",

@@ -54,3 +54,17 @@ def test_json_form_names_the_residual_and_has_no_nan() -> None:
     d = _fig(math.nan).to_dict()
     assert d["twin"] is None and d["key"] == "k.body.up" and "within_band" in d
     json.dumps(d, allow_nan=False)
+
+
+def test_a_bound_only_figure_is_within_its_band_only_at_or_below_the_bound() -> None:
+    assert _fig(3.8, bound_only=True, thesis=3.8, scale=0.38).within_band
+    assert not _fig(3.9, bound_only=True, thesis=3.8, scale=0.38).within_band
+
+
+def test_a_band_may_differ_below_the_thesis_value() -> None:
+    rise = _fig(0.8, thesis=2.0, scale=0.4, scale_below=1.2)
+    assert rise.residual == pytest.approx(-1.0) and rise.within_band
+    assert _fig(2.4, thesis=2.0, scale=0.4, scale_below=1.2).residual == pytest.approx(1.0)
+    assert not _fig(0.7, thesis=2.0, scale=0.4, scale_below=1.2).within_band
+    with pytest.raises(ValueError, match="scale_below"):
+        _fig(1.0, scale_below=0.0)

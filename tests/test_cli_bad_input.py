@@ -44,6 +44,7 @@ BAD_RUNS = {
     "bench": (["bench", "--only", "nothing"], "--only"),
     "pendant": (["pendant", "--out", "PICK.DAT"], "needs a terminal"),
     "sweep": (["sweep", "bad.sweep.toml"], "unknown table 'experiment'"),
+    "calibrate": (["calibrate", "--write", "--out", "MINE.rrd"], "--overwrite"),
 }
 
 

@@ -1,0 +1,368 @@
+"""The one calibration: each DC joint fitted to all the thesis's figures (§4.7, §5.2-5.5, §8.1).
+
+Per joint, two kinds of parameter (`calibration.parameters`):
+
+* **Inverted** (deterministic, a fixed-point step on the figure that measures each):
+  the design k × thesis/measured k (mean of the two ramps, Table 5.2-2), each design
+  time constant × thesis/identified (eqs 4.7-5, kept within `POLE_BAND` of the
+  thesis's), the tight spot's static level × Table 5.4-1's D/measured D, and R by the
+  least-squares scale of the gravity voltages onto Table 5.3-1's (R scales the gravity
+  voltage and nothing else: N K, J, L/R and the friction voltages do not depend on it).
+* **Fitted** by ``scipy.optimize.least_squares`` (trust-region reflective, bounded, a
+  forward-difference Jacobian with steps of a tenth of each bound's width, large enough
+  to see through stick-slip's small discontinuities): the base static level, the
+  static-to-Coulomb ratio and the Stribeck velocity, on the weighted residuals of every
+  figure of `FIT_SOURCES`. ``mujoco.sysid`` was not used: it fits trajectories, and
+  these figures (an overshoot, a breakaway voltage, a limit cycle's amplitude) are
+  functionals of whole experiments; the best design seen is kept (the objective is
+  noisy at the scale of a stick-slip event).
+
+The joints are independent (each figure runs one joint, the others held at home), so
+`calibrate` fits them in parallel processes. The teach-and-replay figures
+(`calibration.measured.replay_figures`) need the whole arm: they are measured once on
+the result and reported in the same objective.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+import thesis
+from calibration import measured
+from calibration.figure import Figure, objective
+from calibration.parameters import (
+    FREE,
+    FrictionDesign,
+    JointDesign,
+    MotorParams,
+    derive,
+    free_vector,
+    with_free,
+)
+from calibration.write import candidate_scene, model_text, render
+from twin.arm import DC_JOINTS, Arm
+
+__all__ = [
+    "Calibration",
+    "FIT_SOURCES",
+    "JointFit",
+    "POLE_BAND",
+    "REPORT_SOURCES",
+    "START",
+    "calibrate",
+    "correct",
+    "fit_joint",
+    "joint_constants",
+    "motor_params",
+    "start_design",
+]
+
+#: Figure sources of the fit, each ``(model_path, joints) -> list[Figure]`` (one joint
+#: at a time). Sources of other modules join here with one line.
+FIT_SOURCES: tuple[measured.Source, ...] = (
+    measured.ramp_figures,
+    measured.identification_figures,
+    measured.deadspace_figures,
+    measured.gravity_figures,
+    measured.step_figures,
+)
+#: Sources measured once on the calibrated model (the whole arm) and reported with it.
+REPORT_SOURCES: tuple[measured.Source, ...] = (measured.replay_figures,)
+
+#: The design time constants stay within this share of the thesis's T3, T4.
+POLE_BAND = 0.25
+#: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
+#: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
+START: dict[str, dict[str, float]] = {
+    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.5, ratio=1.5,
+                 stribeck_rad_s=0.06),
+    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.5, ratio=1.5,
+                     stribeck_rad_s=0.06),
+    "elbow": dict(gear=300, viscous_per_s=1.0, r_ohm=22.0, static_v=1.5, ratio=1.5,
+                  stribeck_rad_s=0.06),
+}  # fmt: skip
+
+Progress = Callable[[int], None]
+
+
+@dataclass(frozen=True)
+class JointFit:
+    """One joint's calibration: its design, MJCF numbers, figures and cost."""
+
+    joint: str
+    design: JointDesign
+    params: MotorParams
+    figures: tuple[Figure, ...]
+    objective: float
+    evaluations: int
+    cpu_s: float
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The calibrated model text, each joint's fit and the whole-arm figures."""
+
+    text: str
+    fits: tuple[JointFit, ...]
+    arm_figures: tuple[Figure, ...]
+
+    @property
+    def figures(self) -> tuple[Figure, ...]:
+        """Every figure of the calibration, joint by joint, then the whole arm's."""
+        return tuple(f for fit in self.fits for f in fit.figures) + self.arm_figures
+
+    @property
+    def objective(self) -> float:
+        """The one objective over every figure (`calibration.figure.objective`)."""
+        return objective(self.figures)
+
+
+def start_design(joint: str) -> JointDesign:
+    """The fit's start: the thesis's plant, `START`'s constants, the tight spot at D."""
+    s = START[joint]
+    plant = thesis.PLANTS[joint]
+    friction = FrictionDesign(s["static_v"], s["ratio"], s["stribeck_rad_s"],
+                              thesis.DEAD_SPACE[joint].deadspace_v)  # fmt: skip
+    q = thesis.SATURATION_V[joint].pos_v
+    k = plant.k * q / (q - friction.coulomb_v)  # the ramp loses the Coulomb level
+    return JointDesign(joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"],
+                       s["viscous_per_s"], friction)  # fmt: skip
+
+
+def joint_constants(joint: str, model_path: Path | None = None) -> tuple[float, float, float]:
+    """(link inertia at the step test's pose kg m², pot gain V/rad, half range rad)."""
+    arm = Arm(model_path)
+    arm.model.actuator_armature[:] = 0.0
+    lo, hi = arm.joint_range(joint)
+    inertia = arm.joint_inertia(joint, {joint: lo + 0.1 * (hi - lo)})
+    return inertia, arm.pot_v_per_rad(DC_JOINTS.index(joint)), 0.5 * (hi - lo)
+
+
+def motor_params(design: JointDesign, constants: tuple[float, float, float]) -> MotorParams:
+    """`calibration.parameters.derive` with the joint's constants."""
+    j_link, kp, half = constants
+    return derive(design, j_link=j_link, pot_v_per_rad=kp, half_range_rad=half)
+
+
+def _measure(design: JointDesign, base_text: str, constants, folder: Path) -> list[Figure]:
+    text = render(base_text, design.joint, motor_params(design, constants))
+    scene = candidate_scene(text, folder)
+    figures: list[Figure] = []
+    for source in FIT_SOURCES:
+        figures.extend(source(scene, (design.joint,)))
+    return figures
+
+
+def _value(figures: list[Figure], prefix: str) -> list[tuple[float, float]]:
+    return [(f.thesis, f.twin) for f in figures if f.key.startswith(prefix)]
+
+
+def _ratio(pairs: list[tuple[float, float]]) -> float:
+    th = sum(t for t, _ in pairs)
+    tw = sum(w for _, w in pairs)
+    return th / tw if pairs and math.isfinite(tw) and tw > 0 else 1.0
+
+
+def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
+    """One fixed-point step of the inverted parameters (module docstring)."""
+    joint, plant = design.joint, thesis.PLANTS[design.joint]
+    k = design.k * _ratio(_value(figures, f"k.{joint}."))
+    t3 = design.t3_s * _ratio(_value(figures, f"T3.{joint}"))
+    t4 = design.t4_s * _ratio(_value(figures, f"T4.{joint}"))
+    t3 = min(max(t3, plant.t3_s * (1 - POLE_BAND)), plant.t3_s * (1 + POLE_BAND))
+    t4 = min(max(t4, plant.t4_s * (1 - POLE_BAND)), plant.t4_s * (1 + POLE_BAND))
+    peak = design.friction.peak_v * _ratio(_value(figures, f"D.{joint}"))
+    peak = max(peak, design.friction.static_v)
+    r = design.r_ohm
+    grav = [f for f in figures if f.key.startswith(f"Vd.{joint}.") and math.isfinite(f.twin)]
+    if grav and sum((f.twin / f.scale) ** 2 for f in grav) > 0:
+        # the scale s minimising the figures' own residuals sum(((s w - t)/scale)²)
+        scale = sum(f.thesis * f.twin / f.scale**2 for f in grav) / sum(
+            (f.twin / f.scale) ** 2 for f in grav
+        )
+        r = min(max(r * scale, FREE["r_ohm"].lo), FREE["r_ohm"].hi)
+    friction = replace(design.friction, peak_v=peak)
+    return replace(design, k=k, t3_s=t3, t4_s=t4, r_ohm=r, friction=friction)
+
+
+#: The fitted free parameters (a subset of `FREE`: R is inverted, β is an assumption).
+FITTED = ("static_v", "ratio", "stribeck_rad_s")
+
+
+class _Budget(Exception):
+    """The fit's evaluation budget is spent."""
+
+
+class _Search:
+    """Least squares over `FITTED` in unit coordinates; remembers the best design."""
+
+    def __init__(self, design, base_text, constants, folder, budget, progress):
+        self.design, self.base_text, self.constants = design, base_text, constants
+        self.folder, self.budget, self.progress = folder, budget, progress
+        self.names = list(FREE)
+        self.best: tuple[float, JointDesign, list[Figure]] | None = None
+        self.evaluations = 0
+
+    def _design(self, u: np.ndarray) -> JointDesign:
+        x = free_vector(self.design)
+        for name, ui in zip(FITTED, u, strict=True):
+            b = FREE[name]
+            x[self.names.index(name)] = b.lo + float(ui) * (b.hi - b.lo)
+        return with_free(self.design, x)
+
+    def evaluate(self, design: JointDesign) -> list[Figure]:
+        if self.evaluations >= self.budget:
+            raise _Budget
+        figures = _measure(design, self.base_text, self.constants, self.folder)
+        self.evaluations += 1
+        if self.progress is not None:
+            self.progress(1)
+        value = objective(figures)
+        if self.best is None or value < self.best[0]:
+            self.best = (value, design, figures)
+        return figures
+
+    def residuals(self, u: np.ndarray) -> np.ndarray:
+        figures = self.evaluate(self._design(u))
+        return np.array([math.sqrt(f.weight) * (f.residual if math.isfinite(f.twin) else 10.0)
+                         for f in figures])  # fmt: skip
+
+    def run(self) -> None:
+        x = free_vector(self.design)
+        u0 = []
+        for name in FITTED:
+            b = FREE[name]
+            u0.append((x[self.names.index(name)] - b.lo) / (b.hi - b.lo))
+        try:
+            least_squares(self.residuals, np.clip(u0, 0.0, 1.0), bounds=(0.0, 1.0),
+                          diff_step=0.1, x_scale=1.0, max_nfev=self.budget)  # fmt: skip
+        except _Budget:
+            pass
+
+
+def fit_joint(
+    joint: str,
+    *,
+    base_text: str | None = None,
+    rounds: int = 2,
+    budget: int = 8,
+    progress: Progress | None = None,
+) -> JointFit:
+    """Calibrate one joint: ``rounds`` of (fixed-point step, least squares with at most
+    ``budget`` evaluations), then a last fixed-point step measured once more."""
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    t0 = time.process_time()
+    base_text = model_text() if base_text is None else base_text
+    constants = joint_constants(joint)
+    design, evaluations = start_design(joint), 0
+    with tempfile.TemporaryDirectory(prefix=f"calibrate-{joint}-") as tmp:
+        folder = Path(tmp)
+        for _ in range(rounds):
+            search = _Search(design, base_text, constants, folder, budget + 1, progress)
+            design = correct(design, search.evaluate(design))
+            search.design = design
+            search.run()
+            evaluations += search.evaluations
+            design = search.best[1] if search.best else design
+        last = _Search(design, base_text, constants, folder, 2, progress)
+        design = correct(design, last.evaluate(design))
+        figures = last.evaluate(design)
+        evaluations += last.evaluations
+    return JointFit(joint, design, motor_params(design, constants), tuple(figures),
+                    objective(figures), evaluations, time.process_time() - t0)  # fmt: skip
+
+
+def _fit_in_worker(args) -> JointFit:
+    joint, base_text, rounds, budget, queue = args
+    report = (lambda n: queue.put(n)) if queue is not None else None
+    return fit_joint(joint, base_text=base_text, rounds=rounds, budget=budget, progress=report)
+
+
+def evaluations_per_joint(rounds: int = 2, budget: int = 8) -> int:
+    """The largest number of experiment sets one joint's fit runs (for a progress bar)."""
+    return rounds * (budget + 1) + 2
+
+
+def calibrate(
+    joints: tuple[str, ...] = DC_JOINTS,
+    *,
+    workers: int = 2,
+    rounds: int = 2,
+    budget: int = 8,
+    progress: Progress | None = None,
+    report_sources: tuple[measured.Source, ...] = REPORT_SOURCES,
+) -> Calibration:
+    """Fit ``joints`` (in ``workers`` processes), render them into the model text and
+    measure the whole-arm figures on the result."""
+    for joint in joints:
+        if joint not in DC_JOINTS:
+            raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    base_text = model_text()
+    fits = _run_fits(joints, base_text, workers, rounds, budget, progress)
+    text = base_text
+    for fit in fits:
+        text = render(text, fit.joint, fit.params)
+    arm_figures: list[Figure] = []
+    with tempfile.TemporaryDirectory(prefix="calibrate-arm-") as tmp:
+        scene = candidate_scene(text, Path(tmp))
+        for source in report_sources:
+            arm_figures.extend(source(scene, joints))
+    return Calibration(text, tuple(fits), tuple(arm_figures))
+
+
+def _run_fits(joints, base_text, workers, rounds, budget, progress) -> list[JointFit]:
+    if workers <= 1 or len(joints) == 1:
+        return [fit_joint(j, base_text=base_text, rounds=rounds, budget=budget,
+                          progress=progress) for j in joints]  # fmt: skip
+    import multiprocessing as mp
+    import queue as queue_mod
+
+    with mp.Manager() as manager:
+        q = manager.Queue()
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            jobs = [pool.submit(_fit_in_worker, (j, base_text, rounds, budget, q)) for j in joints]
+            while not all(job.done() for job in jobs):
+                try:
+                    n = q.get(timeout=0.2)
+                except queue_mod.Empty:
+                    continue
+                if progress is not None:
+                    progress(n)
+            return [job.result() for job in jobs]
+
+
+def check(
+    joints: tuple[str, ...] = DC_JOINTS,
+    *,
+    model_path: Path | None = None,
+    progress: Progress | None = None,
+) -> Calibration:
+    """Every figure of `FIT_SOURCES` and `REPORT_SOURCES` on a model as it is (no fit)."""
+    figures: list[Figure] = []
+    for joint in joints:
+        if joint not in DC_JOINTS:
+            raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+        for source in FIT_SOURCES:
+            figures.extend(source(model_path, (joint,)))
+        if progress is not None:
+            progress(1)
+    for source in REPORT_SOURCES:
+        figures.extend(source(model_path, joints))
+    if progress is not None:
+        progress(1)
+    text = (
+        model_text()
+        if model_path is None
+        else (Path(model_path).parent / "tasrobot0.xml").read_text()
+    )
+    return Calibration(text, (), tuple(figures))

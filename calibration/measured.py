@@ -1,0 +1,257 @@
+"""Each experiment the thesis measured, on a candidate model, as `Figure`s (§4.7, §5.2-5.5, §8.1).
+
+Every source here has the one signature of the calibration's registry,
+``source(model_path, joints) -> list[Figure]`` (``model_path``: an MJCF scene, ``None``
+for the project's), and measures the twin the way the project's own tools do:
+
+`ramp_figures`
+    Table 5.2-2's k from the saturated ramps, both directions (`twin.measure.step_test`:
+    fixture on, ±Q of Table 5.2-2 from rest); band 5 %.
+`identification_figures`
+    Eqs 4.7-5's T3, T4 as the project's §4.7 identification measures them
+    (`identification.workflow.identify_joint`, the thesis's settings); band 10 %.
+`deadspace_figures`
+    Table 5.4-1's D, the largest breakaway voltage over the range
+    (`twin.measure.breakaway_voltages`); band 15 %.
+`gravity_figures`
+    Table 5.3-1's Vd for the +5 V and −5 V steps: gravity's equivalent voltage
+    (`twin.measure.gravity_voltage`) with the joint at the step's target; band 15 %.
+`step_figures`
+    The compensated closed loop through the host door (`twin.steptest.run_step_test`,
+    thesis gains and lag networks, normal orientation, 30 s): Table 5.5-6's overshoot,
+    rise time and transient oscillation time of the +5 V step from mid-range, the −5 V
+    overshoot (at most 15 %), §8.1's steady state within 1°, and no limit cycle: the last
+    10 s of each ±5 V step from three points along the range within ±1° of the target.
+`replay_figures`
+    The teach-and-replay of the example session (`controllers.replay`), 5 cycles: the
+    largest goal error (≤ 1°) and repeatability (≤ 0.2° RMS) per DC joint.
+
+The bands of the +5 V figures are those between Tables 5.5-5 and 5.5-6 (the thesis's
+simulation and measurement of the same step): overshoot at most 1 percentage point above
+the larger of the two, rise time from 0.8 × the smaller to 1.2 × the larger (rounded
+outwards to the tables' 0.1 s). A figure's
+``scale`` puts its residual ±1 on its band (`calibration.figure`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+import thesis
+from calibration.figure import Figure
+from twin.arm import DC_JOINTS, Arm
+
+__all__ = [
+    "LIMIT_CYCLE_STARTS_V",
+    "Source",
+    "STEP_DURATION_S",
+    "deadspace_figures",
+    "gravity_figures",
+    "identification_figures",
+    "overshoot_bound_pct",
+    "ramp_figures",
+    "replay_figures",
+    "rise_band_s",
+    "step_figures",
+]
+
+Source = Callable[[Path | None, tuple[str, ...]], list[Figure]]
+
+#: Closed-loop step length and the tail that must stay within ±1° (the issue's 30 s / 10 s).
+STEP_DURATION_S = 30.0
+TAIL_S = 10.0
+#: The three start references along the range (V) from which ±5 V steps are taken.
+LIMIT_CYCLE_STARTS_V = (-4.5, 0.0, 4.5)
+STEP_V = 5.0
+NEG_OVERSHOOT_MAX_PCT = 15.0
+STEADY_STATE_MAX_DEG = 1.0
+
+
+def overshoot_bound_pct(joint: str) -> float:
+    """The +5 V overshoot's upper bound: the larger of Tables 5.5-5 and 5.5-6, + 1 pp."""
+    return (
+        max(thesis.TABLE_5_5_5[joint].overshoot_pct, thesis.TABLE_5_5_6[joint].overshoot_pct) + 1.0
+    )
+
+
+def rise_band_s(joint: str) -> tuple[float, float]:
+    """The +5 V rise time's band: 0.8 × the smaller to 1.2 × the larger of the two tables,
+    rounded outwards to the tables' 0.1 s."""
+    a, b = thesis.TABLE_5_5_5[joint].rise_time_s, thesis.TABLE_5_5_6[joint].rise_time_s
+    return math.floor(8.0 * min(a, b) + 1e-9) / 10.0, math.ceil(12.0 * max(a, b) - 1e-9) / 10.0
+
+
+def _arm(model_path: Path | None) -> Arm:
+    return Arm(model_path)
+
+
+def _twin(model_path: Path | None):
+    from twin.system import Twin
+
+    return Twin(model_path)
+
+
+def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """Table 5.2-2's k, each direction, from the saturated ramps."""
+    from twin.measure import step_test
+
+    arm, out = _arm(model_path), []
+    for joint in joints:
+        sat, th = thesis.SATURATION_V[joint], thesis.TABLE_5_2_1_2_SLOPES[joint]
+        for direction, q, k in (("up", sat.pos_v, th.k_pos), ("down", -sat.neg_v, th.k_neg)):
+            st = step_test(arm, joint, q)
+            out.append(Figure(f"k.{joint}.{direction}", "Table 5.2-2", joint, direction,
+                              "V/s/V", k, st.k, 0.05 * k))  # fmt: skip
+    return out
+
+
+def identification_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """Eqs 4.7-5's T3 and T4 as the §4.7 identification measures them on the twin."""
+    from identification.workflow import identify_joint
+
+    out = []
+    for joint in joints:
+        form = identify_joint(_twin(model_path), joint, step_test=False).form
+        plant = thesis.PLANTS[joint]
+        for name, th, tw in (("T3", plant.t3_s, form.T3), ("T4", plant.t4_s, form.T4)):
+            value = math.nan if tw is None else float(tw)
+            out.append(Figure(f"{name}.{joint}", "eqs 4.7-5", joint, None, "s", th, value,
+                              0.10 * th))  # fmt: skip
+    return out
+
+
+def deadspace_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """Table 5.4-1's D: the largest breakaway voltage over the range, both directions."""
+    from twin.measure import breakaway_voltages
+
+    arm, out = _arm(model_path), []
+    for joint in joints:
+        _, pos, neg = breakaway_voltages(arm, joint)
+        both = np.concatenate([pos, neg])
+        d = float(np.nanmax(both)) if np.isfinite(both).any() else math.nan
+        th = thesis.DEAD_SPACE[joint].deadspace_v
+        out.append(Figure(f"D.{joint}", "Table 5.4-1", joint, None, "V", th, d, 0.15 * th))
+    return out
+
+
+def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """Table 5.3-1's Vd of the ±5 V steps: gravity's voltage at each step's target pose."""
+    from twin.measure import gravity_voltage
+
+    arm, out = _arm(model_path), []
+    for joint in joints:
+        dist = thesis.DISTURBANCE_V[joint]
+        if dist.pos_v == 0.0 and dist.neg_v == 0.0:
+            continue  # the body's axis is vertical: nothing to measure
+        kp = arm.pot_v_per_rad(DC_JOINTS.index(joint))
+        for direction, volts, th in (("up", STEP_V, dist.pos_v), ("down", -STEP_V, dist.neg_v)):
+            arm.reset("home")
+            arm.set_joint_angles({joint: volts / kp})
+            vd = gravity_voltage(arm, joint)
+            out.append(Figure(f"Vd.{joint}.{direction}", "Table 5.3-1", joint, direction, "V",
+                              th, vd, 0.15 * abs(th)))  # fmt: skip
+    return out
+
+
+def _step(model_path: Path | None, joint: str, start_v: float, volts: float):
+    from twin.steptest import run_step_test
+
+    lag = thesis.LAG_NETWORKS[joint]
+    return run_step_test(_twin(model_path), joint=joint, volts=volts, start_v=start_v,
+                         duration_s=STEP_DURATION_S, gain=thesis.AMPLIFIER_GAIN[joint],
+                         lag_s=(lag.t1_s, lag.t2_s))  # fmt: skip
+
+
+def _tail_deviation_deg(res, kb_v_per_deg: float) -> float:
+    t, pot = np.asarray(res.times_s), np.asarray(res.pot_v)
+    tail = t >= t[-1] - TAIL_S
+    return float(np.max(np.abs(pot[tail] - res.reference_v)) / kb_v_per_deg)
+
+
+def _oscillation_time_s(res, kb_v_per_deg: float) -> float:
+    from controllers.loop_sim import characterise
+
+    t = np.asarray(res.times_s)
+    c = np.asarray(res.pot_v) - res.start_v
+    ch = characterise(t, c, res.reference_v - res.start_v, kb_v_per_deg)
+    return float(ch.oscillation_time_s)
+
+
+def _home_step_figures(joint: str, up, down, kb: float) -> list[Figure]:
+    """Table 5.5-6's +5 V figures, the −5 V overshoot and §8.1's steady state."""
+    meas = thesis.TABLE_5_5_6[joint]
+    lo, hi = rise_band_s(joint)
+    rise = math.nan if up.rise_time_s is None else float(up.rise_time_s)
+    os_bound = overshoot_bound_pct(joint)
+    figs = [
+        Figure(f"overshoot.{joint}.up", "Table 5.5-6", joint, "up", "%", meas.overshoot_pct,
+               up.overshoot_pct, os_bound - meas.overshoot_pct, weight=2.0),
+        Figure(f"rise.{joint}.up", "Table 5.5-6", joint, "up", "s", meas.rise_time_s, rise,
+               hi - meas.rise_time_s, scale_below=meas.rise_time_s - lo),
+        Figure(f"oscillation.{joint}.up", "Table 5.5-6", joint, "up", "s",
+               meas.oscillation_time_s, _oscillation_time_s(up, kb), 1.0, weight=0.5),
+        Figure(f"overshoot.{joint}.down", "issue bound (-5 V)", joint, "down", "%",
+               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, 1.5, weight=2.0, bound_only=True),
+    ]  # fmt: skip
+    for direction, res in (("up", up), ("down", down)):
+        figs.append(Figure(f"steady_state.{joint}.{direction}", "§8.1", joint, direction, "deg",
+                           STEADY_STATE_MAX_DEG, abs(res.steady_state_error_deg), 0.25,
+                           weight=2.0, bound_only=True))  # fmt: skip
+    return figs
+
+
+def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """The compensated ±5 V steps (module docstring); 6 runs of 30 s per joint."""
+    out = []
+    for joint in joints:
+        kb = Arm(model_path).pot_v_per_rad(DC_JOINTS.index(joint)) * math.pi / 180.0
+        runs = {}
+        for start in LIMIT_CYCLE_STARTS_V:
+            for volts in (STEP_V, -STEP_V):
+                res = _step(model_path, joint, start, volts)
+                runs[start, volts] = res
+                direction = "up" if volts > 0 else "down"
+                out.append(Figure(f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
+                                  "§8.1, Table 5.5-6", joint, direction, "deg", 1.0,
+                                  _tail_deviation_deg(res, kb), 0.25, weight=3.0,
+                                  bound_only=True))  # fmt: skip
+        out.extend(_home_step_figures(joint, runs[0.0, STEP_V], runs[0.0, -STEP_V], kb))
+    return out
+
+
+def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """The example teach-and-replay, 5 cycles: goal error and repeatability per joint."""
+    import tempfile
+
+    from controllers.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+
+    with tempfile.TemporaryDirectory() as work:
+        teach(EXAMPLE_SESSION, Path(work) / "PICK.DAT", overwrite=True)
+        _, _, job_path = compile_recording(Path(work) / "PICK.DAT")
+        result, _ = replay(job_path, twin=_twin(model_path), cycles=5, trace_rate_hz=50.0)
+    s = result.summary
+    out = []
+    for joint in joints:
+        i = DC_JOINTS.index(joint)
+        out.append(
+            Figure(
+                f"goal_error.{joint}",
+                "§8.1 (replay)",
+                joint,
+                None,
+                "deg",
+                1.0,
+                float(s.goal_error_deg[i]),
+                0.1,
+                weight=2.0,
+                bound_only=True,
+            )
+        )
+        out.append(Figure(f"repeatability.{joint}", "§8.1 (replay)", joint, None, "deg", 0.2,
+                          float(s.repeatability_rms_deg[i]), 0.02, weight=2.0,
+                          bound_only=True))  # fmt: skip
+    return out

@@ -1,0 +1,182 @@
+"""``tasrobot calibrate``: fit the DC joints of the MJCF to every figure the thesis measured.
+
+    tasrobot calibrate [--joint J] [--check] [--rounds R] [--budget N] [--workers W]
+                       [--write [--out FILE] [--overwrite]] [--json]
+
+Runs the one calibration of `calibration.fit` (Tables 5.2-2, 5.3-1, 5.4-1, 5.5-6, eqs
+4.7-5, §8.1, the replay's goal accuracy and repeatability) and prints each figure beside
+the thesis's value with the twin's and the residual in units of its band, then each
+joint's fitted design and MJCF numbers. ``--check`` measures the figures of the model as
+it is, without fitting. The MJCF is written only with ``--write`` (to
+``models/tasrobot0.xml`` unless ``--out``; an existing file needs ``--overwrite``, and is
+claimed before the work starts).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from tasrobot.output import print_json
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate",
+        help="fit the DC joints' motor and friction to every figure the thesis measured",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--joint",
+        choices=("body", "shoulder", "elbow"),
+        action="append",
+        help="calibrate only this joint (repeatable; default all three)",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="measure the figures of the model as it is, without fitting",
+    )
+    p.add_argument(
+        "--rounds",
+        type=int,
+        default=2,
+        metavar="R",
+        help="fixed-point and least-squares rounds per joint (0..5)",
+    )
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=8,
+        metavar="N",
+        help="experiment sets per least-squares round (1..50)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=2, metavar="W", help="processes, one joint each (1..3)"
+    )
+    p.add_argument("--write", action="store_true", help="write the calibrated MJCF")
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="where --write writes (default models/tasrobot0.xml)",
+    )
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)  # fmt: skip
+
+
+def _check(args) -> tuple[str, ...]:
+    if not 0 <= args.rounds <= 5:
+        raise ValueError(f"--rounds must be in 0..5, got {args.rounds}")
+    if not 1 <= args.budget <= 50:
+        raise ValueError(f"--budget must be in 1..50, got {args.budget}")
+    if not 1 <= args.workers <= 3:
+        raise ValueError(f"--workers must be in 1..3, got {args.workers}")
+    if args.check and args.write:
+        raise ValueError("--check measures the model as it is: it has nothing to --write")
+    if (args.out is not None or args.overwrite) and not args.write:
+        raise ValueError("--out and --overwrite go with --write")
+    joints = tuple(dict.fromkeys(args.joint or ("body", "shoulder", "elbow")))
+    return joints
+
+
+def _target(args):
+    from twin.files import claim
+    from twin.paths import scene_path
+
+    out = args.out if args.out is not None else scene_path().parent / "tasrobot0.xml"
+    return claim(out, overwrite=args.overwrite, what="MJCF")
+
+
+def _figure_rows(figures) -> list[str]:
+    head = (f"{'figure':<34}{'source':<20}{'unit':<7}{'thesis':>10}{'twin':>10}"
+            f"{'residual':>10}{'weight':>8}  band")  # fmt: skip
+    lines = [head, "-" * len(head)]
+    for f in figures:
+        twin = f"{f.twin:10.4g}" if f.twin == f.twin else f"{'-':>10}"
+        bound = "<= " if f.bound_only else ""
+        lines.append(
+            f"{f.key:<34}{f.source[:19]:<20}{f.unit:<7}{bound + format(f.thesis, '.4g'):>10}"
+            f"{twin}{f.residual:>+10.2f}{f.weight:>8.1f}  {'in' if f.within_band else 'OUT'}"
+        )
+    return lines
+
+
+def _param_rows(fits) -> list[str]:
+    lines = []
+    for fit in fits:
+        d, q, fr = fit.design, fit.params, fit.design.friction
+        lines.append(
+            f"{fit.joint}: design k {d.k:.5g} V/s/V, T3 {d.t3_s:.5g} s, T4 {d.t4_s:.5g} s, "
+            f"R {d.r_ohm:.4g} ohm, N {d.gear:g}, B/J {d.viscous_per_s:g}/s; static "
+            f"{fr.static_v:.3g} V, static/Coulomb {fr.ratio:.3g}, Stribeck "
+            f"{fr.stribeck_rad_s:.3g} rad/s, tight spot {fr.peak_v:.3g} V"
+        )
+        lines.append(
+            f"    MJCF: K {q.k_nm_per_a:.6g} N m/A, L {q.inductance_h:.6g} H, armature "
+            f"{q.armature:.6g}, damping {q.damping:.6g}, lugre "
+            f"{' '.join(f'{x:.6g}' for x in q.lugre)}; objective {fit.objective:.3g} "
+            f"({fit.evaluations} experiment sets, {fit.cpu_s:.0f} s CPU)"
+        )
+    return lines
+
+
+def _document(cal, fits, wall_s: float, written) -> dict:
+    from dataclasses import asdict
+
+    return {
+        "objective": cal.objective,
+        "figures": [f.to_dict() for f in cal.figures],
+        "joints": {
+            fit.joint: {"design": asdict(fit.design), "params": fit.params._asdict(),
+                        "objective": fit.objective, "evaluations": fit.evaluations,
+                        "cpu_s": fit.cpu_s}
+            for fit in fits
+        },
+        "wall_s": wall_s,
+        "written": None if written is None else str(written),
+    }  # fmt: skip
+
+
+def run(args) -> int:
+    joints = _check(args)
+    target = _target(args) if args.write else None
+    try:
+        return _run(args, joints, target)
+    finally:
+        if target is not None:
+            target.release()
+
+
+def _run(args, joints, target) -> int:
+    from calibration import fit as calfit
+    from tasrobot.progress import Progress
+
+    t0 = time.perf_counter()
+    if args.check:
+        total = len(joints) + 1
+        with Progress(total, "measuring figures", enabled=not args.json) as bar:
+            cal = calfit.check(joints, progress=bar.update)
+    else:
+        total = len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget) + 1
+        with Progress(total, "calibrating", enabled=not args.json) as bar:
+            cal = calfit.calibrate(joints, workers=args.workers, rounds=args.rounds,
+                                   budget=args.budget, progress=bar.update)  # fmt: skip
+            bar.update(total)
+    written = target.write_text(cal.text) if target is not None else None
+    wall = time.perf_counter() - t0
+    if args.json:
+        print_json(_document(cal, cal.fits, wall, written))
+        return 0
+    what = "measured" if args.check else "calibrated"
+    print(f"Tasrobot0 twin {what} against the thesis ({', '.join(joints)}; {wall:.0f} s)")
+    print("\n".join(_figure_rows(cal.figures)))
+    print(f"objective (weighted sum of squared residuals): {cal.objective:.4g}")
+    if not args.check:
+        print("\n".join(_param_rows(cal.fits)))
+    print(f"wrote {written}" if written else "MJCF not written (pass --write to write it)")
+    return 0

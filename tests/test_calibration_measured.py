@@ -1,0 +1,82 @@
+"""The calibration's figure sources on the committed MJCF, held to the thesis's bounds.
+
+The bands are the issue's: +5 V overshoot at most the larger of Tables 5.5-5 and 5.5-6
+plus 1 pp, rise time between 0.8 × and 1.2 × the two tables; −5 V overshoot at most
+15 %; §8.1 steady state within 1°; no limit cycle (the last 10 s of a 30 s step within
+±1° of the target) from three points along the range, both directions, every DC joint.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import thesis
+from calibration import measured
+from twin.arm import DC_JOINTS
+
+#: The issue's bands (body / shoulder / elbow), an oracle independent of the formulas.
+ISSUE_OVERSHOOT_MAX = {"body": 3.8, "shoulder": 4.9, "elbow": 10.7}
+ISSUE_RISE_BAND = {"body": (2.0, 3.5), "shoulder": (1.0, 1.6), "elbow": (0.8, 2.4)}
+
+
+@pytest.mark.parametrize("joint", DC_JOINTS)
+def test_bands_are_those_between_tables_5_5_5_and_5_5_6(joint) -> None:
+    assert measured.overshoot_bound_pct(joint) == pytest.approx(ISSUE_OVERSHOOT_MAX[joint])
+    lo, hi = measured.rise_band_s(joint)
+    assert (lo, hi) == pytest.approx(ISSUE_RISE_BAND[joint], abs=1e-9)
+
+
+@pytest.fixture(scope="module")
+def steps():
+    return {j: measured.step_figures(None, (j,)) for j in DC_JOINTS}
+
+
+@pytest.mark.parametrize("joint", DC_JOINTS)
+def test_no_limit_cycle_from_three_points_both_directions(joint, steps) -> None:
+    tails = [f for f in steps[joint] if f.key.startswith("limit_cycle.")]
+    assert len(tails) == 2 * len(measured.LIMIT_CYCLE_STARTS_V)
+    assert {f.direction for f in tails} == {"up", "down"}
+    for f in tails:
+        assert f.twin <= 1.0, f"{f.key}: the last 10 s leave the target by {f.twin:.2f} deg"
+
+
+@pytest.mark.parametrize("joint", DC_JOINTS)
+def test_compensated_steps_within_the_thesis_bands(joint, steps) -> None:
+    by_key = {f.key: f for f in steps[joint]}
+    up, down = by_key[f"overshoot.{joint}.up"], by_key[f"overshoot.{joint}.down"]
+    assert up.twin <= ISSUE_OVERSHOOT_MAX[joint]
+    assert down.twin <= 15.0
+    lo, hi = ISSUE_RISE_BAND[joint]
+    assert lo <= by_key[f"rise.{joint}.up"].twin <= hi
+    for direction in ("up", "down"):
+        assert by_key[f"steady_state.{joint}.{direction}"].twin <= 1.0  # §8.1
+    assert math.isfinite(by_key[f"oscillation.{joint}.up"].twin)
+    assert all(f.within_band for f in (up, down, by_key[f"rise.{joint}.up"]))
+
+
+def test_ramp_deadspace_and_gravity_figures_on_the_committed_model() -> None:
+    figs = (measured.ramp_figures(None, DC_JOINTS) + measured.deadspace_figures(None, DC_JOINTS)
+            + measured.gravity_figures(None, DC_JOINTS))  # fmt: skip
+    by_key = {f.key: f for f in figs}
+    assert len(by_key) == len(figs)  # unique keys
+    for joint in DC_JOINTS:
+        k = thesis.TABLE_5_2_1_2_SLOPES[joint]
+        assert by_key[f"k.{joint}.up"].twin == pytest.approx(k.k_pos, rel=0.05)
+        assert by_key[f"k.{joint}.down"].twin == pytest.approx(k.k_neg, rel=0.05)
+        d = thesis.DEAD_SPACE[joint].deadspace_v
+        assert by_key[f"D.{joint}"].twin == pytest.approx(d, rel=0.15)
+    assert "Vd.body.up" not in by_key  # the body's axis is vertical: no figure
+    for direction, th in (("up", -1.73), ("down", -2.98)):
+        assert by_key[f"Vd.shoulder.{direction}"].twin == pytest.approx(th, rel=0.15)
+    # the twin's forearm is level at mid-range, so its gravity voltage is the same at
+    # ±5 V; Table 5.3-1's −0.34 / −2.26 V are not both reachable (models/README.md)
+    up, down = by_key["Vd.elbow.up"].twin, by_key["Vd.elbow.down"].twin
+    assert up == pytest.approx(down, rel=0.02) and -2.26 < up < -0.34
+
+
+def test_identification_figures_are_eqs_4_7_5_within_10_percent() -> None:
+    figs = measured.identification_figures(None, ("elbow",))
+    assert [f.key for f in figs] == ["T3.elbow", "T4.elbow"]
+    assert all(f.source == "eqs 4.7-5" and f.within_band for f in figs)

@@ -1,0 +1,65 @@
+"""``tasrobot calibrate`` as a user runs it: the JSON keys, bad input, the write policy."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tasrobot.cli import main
+
+
+def test_check_json_gives_every_figure_with_thesis_twin_and_residual(capsys) -> None:
+    assert main(["calibrate", "--check", "--joint", "elbow", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert {"objective", "figures", "joints", "wall_s", "written"} <= set(doc)
+    assert doc["written"] is None and doc["objective"] >= 0
+    keys = {f["key"] for f in doc["figures"]}
+    for key in (
+        "k.elbow.up",
+        "k.elbow.down",
+        "T3.elbow",
+        "T4.elbow",
+        "D.elbow",
+        "Vd.elbow.up",
+        "overshoot.elbow.up",
+        "rise.elbow.up",
+        "oscillation.elbow.up",
+        "overshoot.elbow.down",
+        "steady_state.elbow.down",
+        "limit_cycle.elbow.down.+0.0V",
+        "goal_error.elbow",
+        "repeatability.elbow",
+    ):
+        assert key in keys, key  # fmt: skip
+    for f in doc["figures"]:
+        assert {"source", "thesis", "twin", "residual", "weight", "within_band"} <= set(f)
+
+
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["--rounds", "9"], "--rounds"),
+        (["--workers", "0"], "--workers"),
+        (["--check", "--write"], "--check"),
+        (["--overwrite"], "--write"),
+    ],
+)
+def test_bad_options_are_one_line_and_exit_2(argv, says, capsys) -> None:
+    assert main(["calibrate", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0] and err[0].startswith("tasrobot calibrate: error:")
+
+
+def test_unknown_joint_exits_2(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["calibrate", "--joint", "wrist"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'wrist'" in capsys.readouterr().err
+
+
+def test_write_without_overwrite_is_refused_before_any_work(tmp_path, capsys) -> None:
+    out = tmp_path / "arm.xml"
+    out.write_text("mine")
+    assert main(["calibrate", "--write", "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err and out.read_text() == "mine"

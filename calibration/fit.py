@@ -79,7 +79,7 @@ FIT_SOURCES: tuple[measured.Source, ...] = (
 REPORT_SOURCES: tuple[measured.Source, ...] = (measured.replay_figures,)
 
 #: The design time constants stay within this share of the thesis's T3, T4.
-POLE_BAND = 0.25
+POLE_BAND = 0.3
 #: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
 #: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
 START: dict[str, dict[str, float]] = {
@@ -180,6 +180,7 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
     t4 = design.t4_s * _ratio(_value(figures, f"T4.{joint}"))
     t3 = min(max(t3, plant.t3_s * (1 - POLE_BAND)), plant.t3_s * (1 + POLE_BAND))
     t4 = min(max(t4, plant.t4_s * (1 - POLE_BAND)), plant.t4_s * (1 + POLE_BAND))
+    t3, t4 = min(t3, t4), max(t3, t4)  # the identification reports T3 <= T4
     peak = design.friction.peak_v * _ratio(_value(figures, f"D.{joint}"))
     peak = max(peak, design.friction.static_v)
     r = design.r_ohm

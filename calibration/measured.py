@@ -157,13 +157,19 @@ def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fi
     return out
 
 
+#: Rest at a start point away from mid-range before its step (s): the servo's move there
+#: from home (up to 4.5 V, about 2 s for the body) and its settling.
+START_REST_S = 8.0
+
+
 def _step(model_path: Path | None, joint: str, start_v: float, volts: float):
     from twin.steptest import run_step_test
 
     lag = thesis.LAG_NETWORKS[joint]
+    rest = 0.5 if start_v == 0.0 else START_REST_S
     return run_step_test(_twin(model_path), joint=joint, volts=volts, start_v=start_v,
                          duration_s=STEP_DURATION_S, gain=thesis.AMPLIFIER_GAIN[joint],
-                         lag_s=(lag.t1_s, lag.t2_s))  # fmt: skip
+                         lag_s=(lag.t1_s, lag.t2_s), rest_s=rest)  # fmt: skip
 
 
 def _tail_deviation_deg(res, kb_v_per_deg: float) -> float:
@@ -191,11 +197,11 @@ def _home_step_figures(joint: str, up, down, kb: float) -> list[Figure]:
         Figure(f"overshoot.{joint}.up", "Table 5.5-6", joint, "up", "%", meas.overshoot_pct,
                up.overshoot_pct, os_bound - meas.overshoot_pct, weight=2.0),
         Figure(f"rise.{joint}.up", "Table 5.5-6", joint, "up", "s", meas.rise_time_s, rise,
-               hi - meas.rise_time_s, scale_below=meas.rise_time_s - lo),
+               hi - meas.rise_time_s, weight=2.0, scale_below=meas.rise_time_s - lo),
         Figure(f"oscillation.{joint}.up", "Table 5.5-6", joint, "up", "s",
                meas.oscillation_time_s, _oscillation_time_s(up, kb), 1.0, weight=0.5),
-        Figure(f"overshoot.{joint}.down", "issue bound (-5 V)", joint, "down", "%",
-               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, 1.5, weight=2.0, bound_only=True),
+        Figure(f"overshoot.{joint}.down", "§5.5 (-5 V)", joint, "down", "%",
+               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, 0.5, weight=10.0, bound_only=True),
     ]  # fmt: skip
     for direction, res in (("up", up), ("down", down)):
         figs.append(Figure(f"steady_state.{joint}.{direction}", "§8.1", joint, direction, "deg",

@@ -23,10 +23,11 @@
     <numeric name="string_damage_tension_n" data="80"/>
     <!-- position-dependent static friction (twin-side addition 3 in twin/arm.py): a tight
          spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
-         falling to the dcmotor's lugre static level over flank (rad); models/calibrate.py -->
-    <numeric name="static_profile_body" data="-1.29591 0.235619 0.329867 0.00823316"/>
-    <numeric name="static_profile_shoulder" data="-0.431969 0.0785398 0.109956 0.0129434"/>
-    <numeric name="static_profile_elbow" data="-0.431969 0.0785398 0.109956 0.0139083"/>
+         falling to the dcmotor's lugre static level over flank (rad); the Coulomb level
+         follows in proportion; tasrobot calibrate writes them (models/README.md) -->
+    <numeric name="static_profile_body" data="-0.471239 0.0942478 0.188496 0.00753667"/>
+    <numeric name="static_profile_shoulder" data="-0.15708 0.0314159 0.0628319 0.0103331"/>
+    <numeric name="static_profile_elbow" data="-0.15708 0.0314159 0.0628319 0.0290849"/>
   </custom>
 
   <default>
@@ -168,17 +169,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0415324 0.0415324" inductance="0.293005 0"
-             armature="6.48254e-06" damping="6.65128e-06"
-             lugre="0.16613 0.000262794 0.000622986 0.00415324 30"/>
-    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="26"
-             motorconst="0.0447161 0.0447161" inductance="0.419623 0"
-             armature="4.92422e-06" damping="5.276e-06"
-             lugre="0.249378 0.000286762 0.000257978 0.00498757 24"/>
-    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="22"
-             motorconst="0.0400647 0.0400647" inductance="0.198622 0"
-             armature="6.74329e-06" damping="6.84726e-06"
-             lugre="0.242816 0.000322357 0.000273168 0.00364225 18"/>
+             motorconst="0.0381714 0.0381714" inductance="0.319914 0"
+             armature="6.49253e-06" damping="6.66127e-06"
+             lugre="0.109867 0.000213871 0.00212732 0.00274667 36.5352"/>
+    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="27.7177"
+             motorconst="0.0378377 0.0378377" inductance="0.496179 0"
+             armature="3.71306e-06" damping="4.06484e-06"
+             lugre="0.106869 0.000164774 0.00145035 0.00213739 26.2279"/>
+    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="8.69619"
+             motorconst="0.0329404 0.0329404" inductance="0.0885983 0"
+             armature="1.53121e-05" damping="1.5416e-05"
+             lugre="0.673877 0.000805781 0.00572558 0.0101082 6.23998"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

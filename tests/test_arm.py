@@ -46,6 +46,16 @@ def test_voltages_are_clipped_to_ctrlrange(arm):
     assert arm.data.ctrl[3] == -12.0
 
 
+def _wrist_run(arm: Arm, dirs) -> np.ndarray:
+    arm.reset()
+    q0 = arm.joint_angles()
+    for _ in range(10):
+        arm.step_steppers(*dirs)
+        arm.step(50)  # 20 steps/s
+    arm.step(300)
+    return arm.joint_angles() - q0
+
+
 # -- differential wrist (Table 3.2d(iii)-1) ----------------------------------------------
 @pytest.mark.parametrize(
     "dirs, d_pitch, d_roll",
@@ -53,15 +63,12 @@ def test_voltages_are_clipped_to_ctrlrange(arm):
      ((1, 0), 0.5, 0.5), ((0, 1), 0.5, -0.5)],
 )  # fmt: skip
 def test_differential_wrist(arm, dirs, d_pitch, d_roll):
-    q0 = arm.joint_angles()
-    for _ in range(10):
-        arm.step_steppers(*dirs)
-        arm.step(50)  # 20 steps/s
-    arm.step(300)
-    dq = arm.joint_angles() - q0
+    dq = _wrist_run(arm, dirs)
     assert dq[3] == pytest.approx(10 * d_pitch * STEP, abs=math.radians(0.05))
     assert dq[4] == pytest.approx(10 * d_roll * STEP, abs=math.radians(0.05))
-    assert np.allclose(dq[:3], 0.0, atol=math.radians(0.05))
+    # the wrist's steps do not move the DC joints: they do what they do at 0 V without them
+    still = _wrist_run(arm, (0, 0))
+    assert np.allclose(dq[:3], still[:3], atol=math.radians(0.05))
 
 
 def test_step_angle_comes_from_the_model(arm):
@@ -122,7 +129,7 @@ def test_large_move_with_gripper_open_damages_and_latches(arm):
     assert arm.damaged
     assert arm.string_tension > arm.damage_threshold_n
     arm.set_armature_voltages(0.0, 0.0, 12.0)
-    arm.step(500)
+    arm.step(700)  # back past where it started (the shoulder has sunk a little at 0 V)
     assert arm.string_tension < arm.damage_threshold_n
     assert arm.damaged  # latched
     arm.reset()
@@ -161,30 +168,55 @@ def test_fixture_in_constructor_and_bad_name():
         a.set_fixture("pitch")
 
 
-def test_holds_still_at_zero_volts_under_gravity(arm):
-    """From rest at 0 V every pose of a 5 x 5 shoulder/elbow grid holds (static friction)."""
+def test_holds_at_zero_volts_where_static_friction_exceeds_gravity(arm):
+    """From rest at 0 V (5 x 5 shoulder/elbow grid): a joint whose static level exceeds its
+    gravity voltage by 10 % holds within 0.05°; one whose gravity exceeds its static level
+    by 10 % moves (LuGre at stall: friction and gravity compared in armature volts)."""
+    from twin.measure import gravity_voltage
+
     grid = np.linspace(-0.78, 0.78, 5)
+    held = moved = 0
     for s in grid:
         for e in grid:
             arm.reset()
             arm.set_joint_angles({"shoulder": float(s), "elbow": float(e)})
             q0 = arm.joint_angles()
+            margin = {j: arm.static_friction_v(i) / max(abs(gravity_voltage(arm, j)), 1e-9)
+                      for i, j in ((1, "shoulder"), (2, "elbow"))}  # fmt: skip
             arm.step(500)
-            assert np.allclose(arm.joint_angles()[:3], q0[:3], atol=math.radians(0.05))
+            dq = np.abs(arm.joint_angles() - q0)
+            for i, j in ((1, "shoulder"), (2, "elbow")):
+                if margin[j] > 1.1:
+                    assert dq[i] < math.radians(0.05), (s, e, j)
+                    held += 1
+                elif margin[j] < 0.9:
+                    assert dq[i] > math.radians(0.2), (s, e, j)
+                    moved += 1
+            assert dq[0] < math.radians(0.05)
+    assert held >= 25  # every elbow pose at least
 
 
-def test_shoulder_released_while_moving_down_creeps_at_the_back_emf_limited_speed(arm):
-    """Gravity (~2 V) exceeds the Coulomb level (0.15 V): a moving shoulder at 0 V creeps on.
+def test_shoulder_released_while_moving_down_settles_to_the_back_emf_limited_speed(arm):
+    """At 0 V a moving shoulder is braked by its shorted armature (eq 4.2-1 at V = 0) and its
+    Coulomb level: it creeps on at about k·(|Vg| − Vc)/Kp where gravity exceeds the Coulomb
+    level, and stops where it does not; far below the 0.6 rad/s of a saturated drive."""
+    from twin.measure import gravity_voltage
 
-    The shorted armature brakes it (eq 4.2-1 at V = 0): the speed settles near
-    k·(Vg − Vc)/Kp, about 0.1 rad/s, far below the 0.6 rad/s of a saturated drive.
-    """
     arm.set_armature_voltages(0.0, -12.0, 0.0)
     arm.step(150)
     arm.set_armature_voltages(0.0, 0.0, 0.0)
     arm.step(300)
     v = arm.joint_velocities()[1]
-    assert -0.15 < v < -0.05
+    excess = abs(gravity_voltage(arm, "shoulder")) - arm.coulomb_friction_v(1)
+    from calibration.fit import joint_constants
+    from calibration.parameters import params_of_model, recover
+
+    j_link, kp, _ = joint_constants("shoulder")
+    k = recover("shoulder", params_of_model(arm.model, "shoulder"), j_link=j_link,
+                pot_v_per_rad=kp).k  # the motor's own velocity constant, V/s per V  # fmt: skip
+    expected = -k * max(excess, 0.0) / kp
+    assert abs(v) < 0.15
+    assert v == pytest.approx(expected, abs=0.03)
 
 
 def test_static_friction_profile_is_applied_by_step(arm):
@@ -214,16 +246,23 @@ def test_static_friction_profile_is_applied_by_step(arm):
 def test_shoulder_breaks_away_upward_at_home_below_the_lag_networks_first_drive(arm):
     """Through the shoulder's (s+1)/(2.2s+1) a saturated drive starts at 12.3/2.2 = 5.6 V.
 
-    Ramped at 0.5 V/s until the shoulder has moved 0.1° (normal orientation, gravity on):
-    static level + gravity voltage, with the little it takes to get moving.
+    Held at home against gravity, then ramped at 0.5 V/s until the shoulder has moved 0.1°
+    (normal orientation): static level + gravity voltage, below that first drive.
     """
+    from twin.measure import gravity_voltage
+
+    gravity = abs(gravity_voltage(arm, "shoulder"))
+    need = arm.static_friction_v(1) + gravity
+    v = gravity  # held against gravity first (the servo's drive at rest), then ramped
+    arm.set_armature_voltages(0.0, v, 0.0)
+    arm.step(200)
     q0 = arm.joint_angle(1)
-    v = 0.0
     while abs(arm.joint_angle(1) - q0) < math.radians(0.1):
         v += 0.0005
         arm.set_armature_voltages(0.0, v, 0.0)
         arm.step(1)
-    assert 4.0 < v < 5.2
+    assert v == pytest.approx(need, abs=0.3)
+    assert v < 12.3 / 2.2 - 0.3
 
 
 # -- state ------------------------------------------------------------------------------

@@ -22,14 +22,14 @@ def test_correct_scales_each_inverted_parameter_by_its_figure() -> None:
     plant = thesis.PLANTS["shoulder"]
     figures = [
         _fig("k.shoulder.up", 0.65, 0.60), _fig("k.shoulder.down", 0.665, 0.615),
-        _fig("T3.shoulder", plant.t3_s, 0.5 * plant.t3_s),  # far off: clipped to the band
+        _fig("T3.shoulder", plant.t3_s, 2.0 * plant.t3_s),  # far off: clipped to the band
         _fig("T4.shoulder", plant.t4_s, 1.1 * plant.t4_s),
         _fig("D.shoulder", 8.0, 10.0),
         _fig("Vd.shoulder.up", -1.73, -0.865), _fig("Vd.shoulder.down", -2.98, -1.49),
     ]  # fmt: skip
     new = fit.correct(d, figures)
     assert new.k == pytest.approx(d.k * (0.65 + 0.665) / (0.60 + 0.615))
-    assert new.t3_s == pytest.approx(plant.t3_s * (1 + fit.POLE_BAND))
+    assert new.t3_s == pytest.approx(plant.t3_s * (1 - fit.POLE_BAND))
     assert new.t4_s == pytest.approx(d.t4_s / 1.1)
     assert new.friction.peak_v == pytest.approx(d.friction.peak_v * 0.8)
     assert new.r_ohm == pytest.approx(min(2.0 * d.r_ohm, 40.0))

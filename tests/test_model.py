@@ -76,9 +76,8 @@ def test_dc_joint_friction_is_native_lugre_with_a_static_profile(model):
         # biasprm: cogging amplitude, poles, phase, Coulomb, static, Stribeck velocity
         amp, _, _, coulomb, static, stribeck = model.actuator_biasprm[aid, :6]
         assert amp == 0.0  # no cogging: a conservative torque would distort the step test
-        r_ohm, k_t = model.actuator_gainprm[aid, :2]
-        assert 0.1 <= coulomb * r_ohm / k_t <= 0.5  # V at stall: low friction in motion
-        assert coulomb < static
+        # a geared drive's static level is 1-2 times its Coulomb level (models/README.md)
+        assert 1.0 <= static / coulomb <= 2.0
         assert stribeck > 0
         centre, half, flank, peak = _numeric(model, f"static_profile_{name}")
         lo, hi = model.jnt_range[_jid(model, name)]

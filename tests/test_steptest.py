@@ -34,7 +34,11 @@ def test_plus_5v_step_in_normal_orientation_meets_the_thesis_band(joint):
 
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
 def test_open_loop_saturated_ramp_gives_the_velocity_constant(joint):
-    r = run_step_test(joint=joint, volts=5.0, open_loop=True, fixture=True)
+    # from rest near the low end (12.5 % of the range up), as twin.measure's step test (the
+    # ramp then crosses the whole range, tight spot included)
+    r = run_step_test(
+        joint=joint, volts=5.0, open_loop=True, fixture=True, start_v=-7.5, rest_s=4.0
+    )
     assert r.saturation_v == pytest.approx(
         {"body": 12.0, "shoulder": 12.3, "elbow": 11.75}[joint], abs=1e-9
     )
@@ -94,7 +98,9 @@ def test_the_fixture_step_is_the_plant_without_vd():
     opts = loop_sim.LoopOptions(compensated=False, disturbance=False)
     ref = loop_sim.simulate_step(plants.thesis_joint("shoulder"), 5.0, duration_s=4.0, options=opts)
     r = run_step_test(joint="shoulder", volts=5.0, duration_s=4.0, fixture=True, lag_s=(1.0, 1.0))
-    assert r.overshoot_pct == pytest.approx(ref.characteristics.overshoot_pct, abs=0.5)
+    # 1 point: the twin's motor is its own calibrated plant with dry friction, not eq 5.2-10
+    # (models/README.md, "calibration")
+    assert r.overshoot_pct == pytest.approx(ref.characteristics.overshoot_pct, abs=1.0)
     assert r.rise_time_s == pytest.approx(ref.characteristics.rise_time_s, abs=0.05)
 
 

@@ -145,12 +145,15 @@ def run_step_test(
         Closed loop: the reference is the pot at rest plus ``volts`` (not ``volts``
         itself); the host polls the sweep every ``poll_s`` s.
     start_v
-        Closed loop: the joint's reference during the rest (V, default 0: mid-range); the
-        step goes from it to ``start_v + volts`` (steps from points along the range).
+        The joint's reference during the rest (V, default 0: mid-range). Closed loop: the
+        step goes from it to ``start_v + volts`` (steps from points along the range); open
+        loop: the drive starts from the pot there (within ``limit_v``).
     """
     _check_arguments(joint, volts, duration_s, limit_v)
     if not open_loop and not abs(float(start_v) + float(volts)) <= 9.99:
         raise ValueError(f"start_v + volts must be within ±9.99 V, got {start_v} + {volts}")
+    if open_loop and not abs(float(start_v)) < limit_v:
+        raise ValueError(f"start_v must be within ±limit_v ({limit_v} V), got {start_v}")
     volts = float(volts)
     if twin is None:
         from twin.system import Twin
@@ -161,8 +164,7 @@ def run_step_test(
     if trace_rate_hz is not None:
         twin.start_trace(trace_rate_hz)
     rest = _rest_codes(joint, hold_codes)
-    if not open_loop:
-        rest[j] = round(float(start_v) * CODES_PER_VOLT)
+    rest[j] = round(float(start_v) * CODES_PER_VOLT)
     sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], duration_s, sample_clock_us, progress,
                    rest, rest_s, poll_s)  # fmt: skip
     if open_loop:

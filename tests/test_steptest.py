@@ -230,3 +230,14 @@ def test_a_step_from_rest_with_the_other_joints_held_at_their_codes():
         assert abs(twin.host.adin(ch) - code) <= 0.5 * CODES_PER_VOLT
     with pytest.raises(ValueError, match="other DC joints"):
         run_step_test(joint="body", hold_codes={"body": 10})
+
+
+def test_a_step_from_a_start_point_along_the_range():
+    """``start_v``: the joint rests at that reference, then steps by ``volts`` from it."""
+    r = run_step_test(joint="elbow", volts=5.0, start_v=-4.5, rest_s=4.0, duration_s=6.0)
+    kb = 20.0 / 90.0  # V/deg, Table 5.4-1's pot constant
+    assert r.reference_v == pytest.approx(0.5, abs=0.01)  # two codes rounded
+    assert r.start_v == pytest.approx(-4.5, abs=1.0 * kb)  # at rest within 1° of it
+    assert abs(r.steady_state_error_deg) <= 1.0
+    with pytest.raises(ValueError, match="start_v"):
+        run_step_test(joint="elbow", volts=5.0, start_v=6.0)

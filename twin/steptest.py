@@ -150,10 +150,7 @@ def run_step_test(
         loop: the drive starts from the pot there (within ``limit_v``).
     """
     _check_arguments(joint, volts, duration_s, limit_v)
-    if not open_loop and not abs(float(start_v) + float(volts)) <= 9.99:
-        raise ValueError(f"start_v + volts must be within ±9.99 V, got {start_v} + {volts}")
-    if open_loop and not abs(float(start_v)) < limit_v:
-        raise ValueError(f"start_v must be within ±limit_v ({limit_v} V), got {start_v}")
+    _check_start(start_v, volts, open_loop, limit_v)
     volts = float(volts)
     if twin is None:
         from twin.system import Twin
@@ -178,6 +175,13 @@ def run_step_test(
 
     return _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s,
                     start_code, t_step, cmd_code)  # fmt: skip
+
+
+def _check_start(start_v: float, volts: float, open_loop: bool, limit_v: float) -> None:
+    if not open_loop and not abs(float(start_v) + float(volts)) <= 9.99:
+        raise ValueError(f"start_v + volts must be within ±9.99 V, got {start_v} + {volts}")
+    if open_loop and not abs(float(start_v)) < limit_v:
+        raise ValueError(f"start_v must be within ±limit_v ({limit_v} V), got {start_v}")
 
 
 def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:

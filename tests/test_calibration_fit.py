@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import pytest
 
 import thesis
@@ -73,7 +71,7 @@ def test_a_calibration_from_scratch_reproduces_the_committed_mjcf() -> None:
     committed = Arm().model
     for joint_fit in cal.fits:
         q = params_of_model(committed, joint_fit.joint)
-        again = replace(joint_fit.params, j_total=q.j_total, nk=q.nk)
+        again = joint_fit.params
         for name in ("r_ohm", "k_nm_per_a", "inductance_h", "armature", "damping"):
             assert getattr(again, name) == pytest.approx(getattr(q, name), rel=1e-5)
         assert again.lugre == pytest.approx(q.lugre, rel=1e-5)

@@ -240,8 +240,8 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     asym = t.k_neg / t.k_pos - 1.0
     reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
     return [
-        _fig(f"k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, w.k),
-        _fig(f"k.{j}.down", "Table 5.2-2", j, "down", "1/s", t.k_neg, d.k_down,
+        _fig(f"step_k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, w.k),
+        _fig(f"step_k.{j}.down", "Table 5.2-2", j, "down", "1/s", t.k_neg, d.k_down,
              0.05 * t.k_neg, w.k),
         _fig(f"k_asymmetry.{j}", "Table 5.2-2", j, None, "1", asym, d.k_asymmetry,
              max(0.15 * abs(asym), reading), w.k_asymmetry),
@@ -249,9 +249,9 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
              d.fixture_up.slope_v_per_s, 0.15 * abs(t.slope_pos), w.slope),
         _fig(f"slope.{j}.down", "Table 5.2-1", j, "down", "V/s", t.slope_neg,
              d.fixture_down.slope_v_per_s, 0.15 * abs(t.slope_neg), w.slope),
-        _fig(f"overshoot.{j}.up", "Table 5.2-1", j, "up", "%", os_.pos_pct,
+        _fig(f"step_overshoot.{j}.up", "Table 5.2-1", j, "up", "%", os_.pos_pct,
              d.fixture_up.overshoot_pct, _overshoot_scale(os_.pos_pct), w.overshoot),
-        _fig(f"overshoot.{j}.down", "Table 5.2-1", j, "down", "%", os_.neg_pct,
+        _fig(f"step_overshoot.{j}.down", "Table 5.2-1", j, "down", "%", os_.neg_pct,
              d.fixture_down.overshoot_pct, _overshoot_scale(os_.neg_pct), w.overshoot),
     ]  # fmt: skip
 

@@ -103,9 +103,9 @@ def test_figures_carry_the_tables_and_the_measurements(details) -> None:
     for d in details:
         j = d.joint
         t = thesis.TABLE_5_2_1_2_SLOPES[j]
-        assert (by_key[f"k.{j}.up"].thesis, by_key[f"k.{j}.down"].thesis) == (t.k_pos, t.k_neg)
-        assert by_key[f"k.{j}.up"].twin == d.k_up and by_key[f"k.{j}.down"].twin == d.k_down
-        assert by_key[f"overshoot.{j}.down"].thesis == thesis.TABLE_5_2_1_OVERSHOOT_PCT[j].neg_pct
+        assert (by_key[f"step_k.{j}.up"].thesis, by_key[f"step_k.{j}.down"].thesis) == (t.k_pos, t.k_neg)
+        assert by_key[f"step_k.{j}.up"].twin == d.k_up and by_key[f"step_k.{j}.down"].twin == d.k_down
+        assert by_key[f"step_overshoot.{j}.down"].thesis == thesis.TABLE_5_2_1_OVERSHOOT_PCT[j].neg_pct
         assert by_key[f"simulated_slope.{j}.up"].thesis == thesis.TABLE_5_2_3[j].slope_pos
     for j in ("shoulder", "elbow"):
         vd = thesis.DISTURBANCE_V[j]

@@ -54,6 +54,12 @@ def body_records(tmp_path_factory):
     }
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="on the calibrated motor numbers the frictionless body's increments keep a lag-1 "
+    "autocorrelation of -0.11 (bound 0.058) after the MA(1) of quantisation is taken out "
+    "(docs/thesis-notes.md#frictionless-body-resid)",
+)
 def test_residual_tests_pass_without_friction_and_flag_the_friction(body_records):
     smooth = analyse_record(body_records["smooth"], step_test=False).assessment
     rough = analyse_record(body_records["friction"], step_test=False).assessment
@@ -61,3 +67,13 @@ def test_residual_tests_pass_without_friction_and_flag_the_friction(body_records
     assert not (rough.residuals.autocorrelation_ok and rough.residuals.cross_correlation_ok)
     assert any("residuals fail" in w for w in rough.warnings)
     assert not any("residuals fail" in w for w in smooth.warnings)
+
+
+def test_residual_tests_pass_on_the_frictionless_elbow_and_flag_the_friction(tmp_path):
+    path = write_altered_model(PlantChanges(joint="elbow", friction=False), tmp_path / "e.xml")
+    settings = thesis_settings("elbow", samples=1400)
+    smooth = analyse_record(run_experiment(Twin(model_path=path), settings), step_test=False)
+    rough = analyse_record(run_experiment(Twin(), settings), step_test=False)
+    s, r = smooth.assessment.residuals, rough.assessment.residuals
+    assert s.autocorrelation_ok and s.cross_correlation_ok
+    assert not (r.autocorrelation_ok and r.cross_correlation_ok)

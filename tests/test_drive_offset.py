@@ -44,7 +44,8 @@ def test_the_offset_is_the_armature_voltage_whose_stall_torque_it_is(tmp_path) -
     arm = Arm(_scene(tmp_path, offsets))
     ref = Arm(_scene(tmp_path, None))
     ref.set_fixture("shoulder")
-    ref.set_armature_voltages(*offsets)  # below every breakaway: the joints stay put
+    ref.model.dof_armature[:] += 1e6  # the joints held at stall: no back-emf, whatever friction
+    ref.set_armature_voltages(*offsets)
     ref.step(300)  # 0.3 s: the currents have settled (L/R <= 16 ms)
     m = arm.model
     for k, name in enumerate(("body", "shoulder", "elbow")):

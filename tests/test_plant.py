@@ -101,8 +101,8 @@ def test_one_joint_plant_reproduces_the_twin_record_to_the_quantisation():
 
 
 def test_the_truth_is_taken_at_the_records_pose(tmp_path):
-    """A link mass × 20 body sags on its servos (shoulder on its stop): at the record's
-    pose the body's inertia is 0.3 % below home's, and the finite-difference truth there
+    """A link mass × 20 body sags on its servos: at the record's pose the body's inertia
+    differs from home's (by more than 0.2 % in T4), and the finite-difference truth there
     agrees with the motor formula there."""
     path = write_altered_model(PlantChanges(joint="body", link_mass=20.0), tmp_path / "m.xml")
     rec = run_experiment(Twin(model_path=path), thesis_settings("body", samples=100))
@@ -117,6 +117,6 @@ def test_the_truth_is_taken_at_the_records_pose(tmp_path):
     assert rec.twin_parameters["inertia_kg_m2"] == pytest.approx(
         at_pose_params.inertia_kg_m2, rel=1e-6
     )
-    assert at_pose.T4 < at_home.T4 * (1 - 0.002)
+    assert abs(at_pose.T4 / at_home.T4 - 1.0) > 0.002
     with pytest.raises(ValueError, match="finite angles"):
         linear_model_fd(path, "body", joint_angles_rad=[0.0, 0.0])

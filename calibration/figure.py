@@ -59,7 +59,10 @@ class Figure(Record):
 
     @property
     def residual(self) -> float:
-        """``(twin - thesis) / scale``; for a ``bound_only`` figure 0 inside the bound."""
+        """``(twin - thesis) / scale``; for a ``bound_only`` figure 0 inside the bound; NaN
+        when the twin could not measure the figure (`objective` charges it 10)."""
+        if not math.isfinite(self.twin):
+            return math.nan
         diff = self.twin - self.thesis
         scale = self.scale_below if diff < 0 and self.scale_below is not None else self.scale
         r = diff / scale

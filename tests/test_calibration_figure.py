@@ -68,3 +68,9 @@ def test_a_band_may_differ_below_the_thesis_value() -> None:
     assert not _fig(0.7, thesis=2.0, scale=0.4, scale_below=1.2).within_band
     with pytest.raises(ValueError, match="scale_below"):
         _fig(1.0, scale_below=0.0)
+
+
+def test_an_unmeasured_bound_only_figure_has_no_residual_and_is_out_of_band() -> None:
+    f = _fig(math.nan, bound_only=True)
+    assert math.isnan(f.residual) and not f.within_band
+    assert objective([f]) == pytest.approx(100.0)

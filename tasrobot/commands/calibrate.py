@@ -98,10 +98,11 @@ def _figure_rows(figures) -> list[str]:
     lines = [head, "-" * len(head)]
     for f in figures:
         twin = f"{f.twin:10.4g}" if f.twin == f.twin else f"{'-':>10}"
+        residual = f"{f.residual:>+10.2f}" if f.residual == f.residual else f"{'-':>10}"
         bound = "<= " if f.bound_only else ""
         lines.append(
             f"{f.key:<34}{f.source[:19]:<20}{f.unit:<7}{bound + format(f.thesis, '.4g'):>10}"
-            f"{twin}{f.residual:>+10.2f}{f.weight:>8.1f}  {'in' if f.within_band else 'OUT'}"
+            f"{twin}{residual}{f.weight:>8.1f}  {'in' if f.within_band else 'OUT'}"
         )
     return lines
 

@@ -113,6 +113,7 @@ __all__ = [
     "WRIST_JOINTS",
     "add_drive_delay",
     "compile_arm_model",
+    "tight_spot_level",
 ]
 
 #: Simulated time between updates of the position-dependent static friction, s.
@@ -120,6 +121,14 @@ STATIC_UPDATE_S = 0.005
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _mj_step = mujoco.mj_step  # (model, data, nstep), bound once: Arm.step calls it every step
+
+
+def tight_spot_level(q, base: float, centre: float, halfwidth: float, flank: float, peak: float):
+    """Twin-side addition 3's static level at angle ``q`` (rad; a float or an array): ``peak``
+    within ``halfwidth`` of ``centre``, falling smoothly (smoothstep) to ``base`` over
+    ``flank`` beyond it. `Arm` steps the same formula inline on its hot path."""
+    x = np.clip((halfwidth + flank - np.abs(q - centre)) / flank, 0.0, 1.0)
+    return base + (peak - base) * x * x * (3.0 - 2.0 * x)
 
 
 @dataclass(frozen=True)
@@ -276,9 +285,8 @@ class Arm:
         """Twin-side addition 3's table: each DC joint's base levels and tight spot."""
         self._static_base = [float(m.actuator_biasprm[i, 4]) for i in self._dc_aid]
         self._coulomb_base = [float(m.actuator_biasprm[i, 3]) for i in self._dc_aid]
-        self._static_profile = []
         nbias = m.actuator_biasprm.shape[1]
-        rows = []
+        rows, profiles = [], []
         for k, (n, base) in enumerate(zip(DC_JOINTS, self._static_base, strict=True)):
             c, half, flank, peak = _numerics(m, f"static_profile_{n}", 4)
             if not (half >= 0 and flank > 0 and peak >= base):
@@ -286,13 +294,14 @@ class Arm:
                     f"static_profile_{n} needs halfwidth >= 0, flank > 0, "
                     f"peak >= the lugre static level {base}"
                 )
-            self._static_profile.append((c, half + flank, 1.0 / flank, peak - base))
+            profiles.append((c, half, flank, peak))
             badr = self._dc_aid[k] * nbias + 4
             ratio = self._coulomb_base[k] / base if base > 0 else 0.0  # Coulomb per static
             rows.append(
                 (self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base, ratio)
             )
-        self._static_rows = tuple(rows)
+        self._static_rows = tuple(rows)  # the hot path's form of the same profiles
+        self._static_profile = tuple(profiles)
 
     # -- time ---------------------------------------------------------------------------
     @property
@@ -485,9 +494,8 @@ class Arm:
         if i not in (0, 1, 2):
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         q = float(self.data.qpos[self._qadr[i]]) if q is None else float(q)
-        c, edge, inv_flank, rise = self._static_profile[i]
-        x = min(max((edge - abs(q - c)) * inv_flank, 0.0), 1.0)
-        level = self._static_base[i] + rise * x * x * (3.0 - 2.0 * x)
+        c, half, flank, peak = self._static_profile[i]
+        level = tight_spot_level(q, self._static_base[i], c, half, flank, peak)
         m, aid = self.model, self._dc_aid[i]
         return float(level * m.actuator_gainprm[aid, 0] / m.actuator_gainprm[aid, 1])
 

@@ -182,12 +182,12 @@ def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[flo
 def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:
     """The joint's LuGre static level (armature volts) at ``angles_rad``, as ``twin/arm.py``
     sets it (addition 3: the base level, rising smoothly to the peak over the flank)."""
+    from twin.arm import tight_spot_level
+
     q = np.asarray(angles_rad, dtype=float)
     if not params.static_profile:
         return np.full(q.shape, params.static_v)
-    c, half, flank, peak = params.static_profile
-    x = np.clip((half + flank - np.abs(q - c)) / flank, 0.0, 1.0)
-    return params.static_v + (peak - params.static_v) * x * x * (3.0 - 2.0 * x)
+    return tight_spot_level(q, params.static_v, *params.static_profile)
 
 
 def joint_parameters(twin, joint: str) -> JointParameters:

@@ -224,3 +224,42 @@ def test_wait_takes_only_seconds(bad):
     with pytest.raises(ValueError, match="seconds"):
         twin.host.wait(bad)
     assert twin.time == t0
+
+
+def test_positn_fast_path_is_the_general_path():
+    """POSITN's straight path for in-range ints (load_joint_dacs) against the general
+    array path WRIST and ARMOUT take: the same registers, DAC volts, pins, loads, hazards
+    and time, for in-range, numpy, wrapping (2048..4095) and negative codes, before and
+    after STPORT."""
+    import warnings
+
+    import numpy as np
+
+    from twin.host import _POSITN_SHIFTS
+
+    rng = np.random.default_rng(5)
+    a, b = Twin(), Twin()
+    for i in range(400):
+        if i == 200:
+            a.host.stport()
+            b.host.stport()
+        codes = [int(c) for c in rng.integers(-2048, 2048, 3)]
+        if i % 9 == 4:
+            codes[i % 3] = int(rng.integers(2048, 4096))  # a hazard: general path
+        if i % 11 == 5:
+            codes = list(np.asarray(codes, dtype=np.int64))  # numpy ints
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            a.host.positn(codes)
+            b.host._out_array("cmdp", codes, _POSITN_SHIFTS)
+        ia, ib = a.interface, b.interface
+        assert (ia.registers, ia.dac_volts, ia.word, ia.loads) == (
+            ib.registers, ib.dac_volts, ib.word, ib.loads)  # fmt: skip
+        assert a.labmaster.ppi.output_word() == b.labmaster.ppi.output_word()
+        assert a.time == b.time
+    assert [(h.kind, h.joint, h.count) for h in a.host.hazards] == [
+        (h.kind, h.joint, h.count) for h in b.host.hazards
+    ]
+    assert a.host.hazards and np.array_equal(a.arm.data.qpos, b.arm.data.qpos)
+    with pytest.raises(ValueError, match="cmdp"):
+        a.host.positn([0, 0])

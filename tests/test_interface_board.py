@@ -240,3 +240,34 @@ def test_dac_volts_are_the_volts_the_load_listener_would_have_been_given():
         assert [x for x in l1 if x[0] not in (0, 2, 4)] == l2
     b2.power_off()
     assert b2.dac_volts == [0.0, 0.0, 0.0] and refs is b2.dac_volts
+
+
+@pytest.mark.parametrize("powered", [True, False])
+@pytest.mark.parametrize("mode", [0x90, 0x92])
+@pytest.mark.parametrize("quiet", [True, False])
+def test_positn_loads_match_load_latches_and_the_byte_by_byte_path(powered, mode, quiet):
+    """load_joint_dacs gives the state, loads and listener calls of the three triples
+    written byte by byte, from states the routines leave and from ones they do not (G1
+    left high, another mode, unpowered, DAC loads reported or quiet)."""
+    import random
+
+    from twin.interface_board import load_joint_dacs
+
+    rng = random.Random(7)
+    (p1, b1, l1), (p2, b2, l2) = _pair(powered, mode)
+    b1.report_dac_loads = b2.report_dac_loads = not quiet
+    for i in range(300):
+        if i % 7 == 3:  # leave G1 high on the pins (the routines never do)
+            w = rng.randrange(0x8000, 0x10000)
+            p1.write_word(0x71D, w)
+            p2.write_word(0x71D, w)
+        codes = [rng.randrange(0x1000) for _ in range(3)]
+        for latch, code in zip((0, 2, 4), codes, strict=True):
+            w = (latch << 12) | code
+            for x in (w, w | 0x8000, w):
+                p1.write_word(0x71D, x)
+        load_joint_dacs(p2, *codes)
+        assert _state(p1, b1, l1) == _state(p2, b2, l2)
+        assert b1.dac_volts == b2.dac_volts
+    if powered:
+        assert b2.dac_volts == [dac_code_to_volts(b2.registers[n]) for n in (0, 2, 4)]

@@ -295,3 +295,41 @@ def test_go_realigns_the_wrist_and_repeats() -> None:
     assert twin.unit.digital.counters == [100, 150]
     pitch, _ = twin.wrist_angles_of(100, 150)
     assert twin.arm.joint_angles()[3] == pytest.approx(pitch, abs=np.radians(0.61))
+
+
+def test_stream_segment_sends_nint_of_the_horner_values():
+    """GO's written-out inner loop against Horner's rule and ``_nint`` (Fortran NINT, halves
+    away from zero) per joint: the same command sets, the end point sent once its time is
+    up, on polynomials that land on halves, negatives and large values."""
+    from controllers.programs import stream_segment
+    from controllers.programs.common import _nint
+
+    class Host:
+        def __init__(self):
+            self.ms, self.sent = -1.0, []
+
+        def timrr(self, timer):
+            self.ms += 0.5
+            return self.ms
+
+        def positn(self, cmd):
+            self.sent.append(list(cmd))
+
+        def esc(self):
+            return False
+
+    polys = [[0.5, 2.5], [-0.25, 1.0, -2.5], [1e-3, -0.2, 3.0, 1500.5]]  # Horner order
+    host = Host()
+    n, stopped = stream_segment(host, polys, 40.2)
+    expected = []
+    for k in range(n):
+        t = min(-0.5 + 0.5 * k, 40.2)
+        values = []
+        for p in polys:
+            acc = 0.0
+            for c in p:
+                acc = acc * t + c
+            values.append(_nint(acc))
+        expected.append(values)
+    assert not stopped and n == 83 and host.sent == expected
+    assert expected[1] == [3, -3, 1501]  # t = 0: the halves round away from zero

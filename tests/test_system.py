@@ -234,3 +234,25 @@ def test_lab_processes_are_served_on_their_timetable():
     assert clock.acts == []
     with pytest.raises(ValueError, match="next_time"):
         tw.add_lab_process(object())
+
+
+@pytest.mark.parametrize("rate_hz", [250.0, 500.0, 1000.0])
+def test_advancing_in_pieces_is_advancing_at_once(rate_hz):
+    """The scheduler's board stretches reach up to an advance's own target step: a twin
+    advanced in pieces (some ending exactly on a board event, some inside a step, during a
+    wrist move and a servo step) ends bit for bit where one advance of the same total
+    takes it, with the board events served on the same steps."""
+    rng = np.random.default_rng(int(rate_hz))
+    a, b = Twin(analog_rate_hz=rate_hz), Twin(analog_rate_hz=rate_hz)
+    for tw in (a, b):
+        tw.host.stport()
+        tw.host.positn([400, -300, 500])
+        tw.host.wrist([130, 190])
+    dt = a.dt
+    for _ in range(600):
+        a.advance(float(rng.choice([dt, 2 * dt, 0.3 * dt, 0.57e-3, 3.5 * dt])))
+    b.advance(a.time - b.time)  # to the same host time in one call
+    assert a.time == pytest.approx(b.time, abs=1e-12) and a.physics_time == b.physics_time
+    assert np.array_equal(a.arm.snapshot().state, b.arm.snapshot().state)
+    assert a.arm.armature_voltages() == b.arm.armature_voltages()
+    assert a.digital.counters == b.digital.counters and a.digital.steps_taken > 0

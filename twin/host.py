@@ -61,6 +61,7 @@ from twin.interface_board import (
     PPI_COMMAND,
     PPI_PORT_A,
     STPORT_MODE_WORD,
+    load_joint_dacs,
     load_latches,
 )
 from twin.labmaster import check_code
@@ -240,7 +241,21 @@ class Host:
         self._twin.advance(len(shifts) * self.costs.latch_write_s)
 
     def positn(self, cmdp: Sequence[int]) -> None:
-        """POSITN(CMDP): body, shoulder, elbow codes to latches 0, 2, 4."""
+        """POSITN(CMDP): body, shoulder, elbow codes to latches 0, 2, 4.
+
+        GO sends one every few hundred microseconds (§6.5): three in-range ``int`` codes
+        (-2048..2047, no hazard to check) go straight to the board's three DAC latches,
+        anything else through the general path of WRIST and ARMOUT.
+        """
+        if len(cmdp) == 3:
+            b, s, e = cmdp
+            if (
+                type(b) is int and type(s) is int and type(e) is int
+                and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047
+            ):  # fmt: skip
+                load_joint_dacs(self._ppi, b & 0xFFF, s & 0xFFF, e & 0xFFF)
+                self._twin.advance(3 * self.costs.latch_write_s)
+                return
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
     def wrist(self, cmdp: Sequence[int]) -> None:

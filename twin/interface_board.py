@@ -79,6 +79,7 @@ __all__ = [
     "to_twos_complement",
     "write_port_b_words",
     "load_latches",
+    "load_joint_dacs",
     "DAC_VOLTS",
 ]
 
@@ -446,5 +447,41 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
                 ppi._last_word = board._word = w
                 board.on_load(latch, code)
     w = words[-1]
+    ppi._b, ppi._c = w & 0xFF, w >> 8
+    ppi._last_word = board._word = w
+
+
+def load_joint_dacs(ppi: PPI8255, body: int, shoulder: int, elbow: int) -> None:
+    """POSITN's three loads: exactly ``load_latches(ppi, (body, 0x2000 | shoulder, 0x4000 |
+    elbow))`` for 12-bit codes (0..0xFFF), the words of latches 0, 2 and 4 (§3.3a, §7.1b).
+
+    In the state :func:`load_latches` evaluates in one pass, with the board powered and its
+    DAC loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
+    three triples load the three registers and DACs and leave the elbow's word on the pins,
+    and nothing can see the pins in between; anything else goes through :func:`load_latches`.
+    """
+    board = ppi._board
+    old = ppi._last_word
+    if (
+        board is None
+        or ppi._driven != 0xFFFF
+        or board._word != old
+        or old & 0x8000
+        or board.report_dac_loads
+        or not board.powered
+        or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
+    ):
+        load_latches(ppi, (body | LATCH_BODY << 12, shoulder | LATCH_SHOULDER << 12,
+                           elbow | LATCH_ELBOW << 12))  # fmt: skip
+        return
+    registers, volts = board.registers, board.dac_volts
+    registers[LATCH_BODY] = body
+    registers[LATCH_SHOULDER] = shoulder
+    registers[LATCH_ELBOW] = elbow
+    board.loads += 3
+    volts[0] = DAC_VOLTS[body]
+    volts[1] = DAC_VOLTS[shoulder]
+    volts[2] = DAC_VOLTS[elbow]
+    w = elbow | LATCH_ELBOW << 12
     ppi._b, ppi._c = w & 0xFF, w >> 8
     ppi._last_word = board._word = w

@@ -434,9 +434,14 @@ class Twin:
             nl = self._nl
             nt = self._trace_next
             nh = self._nh
-            stop = min(nd, nl, nt, nh, n_target)
-            if n <= nb < stop and analog.powered:
-                self._serve_board_stretch(n, nb, stop)
+            others = min(nd, nl, nt, nh)
+            stop = others if others < n_target else n_target
+            # board events before the next other event, up to the target's step itself
+            end = others if others <= n_target else n_target + 1
+            if n <= nb < end and analog.powered:
+                self._serve_board_stretch(n, nb, end)
+                if self._n == n_target:
+                    return  # nothing else is due there (others > n_target)
                 continue
             n_next = nb if nb < stop else stop
             if n_next > n:

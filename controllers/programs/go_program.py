@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -10,7 +11,6 @@ import numpy as np
 
 from controllers.jobfile import Job
 from controllers.programs.common import (
-    _nint,
     gripper_close,
     gripper_open_to,
     settle,
@@ -135,22 +135,33 @@ def stream_segment(host, polys: list[list[float]], tout_ms: float) -> tuple[int,
 
     The clock was started (TIMST) by the caller. The segment's end point is sent once its
     time is up (decision 6); ESC is polled every 50 ms of segment time (decision 4).
-    Returns the number of command sets sent and whether ESC stopped the segment.
+    ``polys`` are the body, shoulder and elbow polynomials (Horner order, t in ms); each
+    is evaluated by Horner's rule and rounded with NINT (``_nint``, written out: this is
+    the twin's hottest loop). Returns the number of command sets sent and whether ESC
+    stopped the segment.
     """
-    positn, timrr = host.positn, host.timrr
+    positn, timrr, floor = host.positn, host.timrr, math.floor
+    p0, p1, p2 = polys
     n = 0
     next_esc = _ESC_EVERY_MS
     while True:
         t = timrr(0)
         if t > tout_ms:
             t = tout_ms
-        cmd = []
-        for p in polys:
-            acc = 0.0
-            for c in p:
-                acc = acc * t + c
-            cmd.append(_nint(acc))
-        positn(cmd)
+        a0 = a1 = a2 = 0.0
+        for c in p0:
+            a0 = a0 * t + c
+        for c in p1:
+            a1 = a1 * t + c
+        for c in p2:
+            a2 = a2 * t + c
+        positn(
+            [
+                floor(a0 + 0.5) if a0 >= 0 else -floor(0.5 - a0),
+                floor(a1 + 0.5) if a1 >= 0 else -floor(0.5 - a1),
+                floor(a2 + 0.5) if a2 >= 0 else -floor(0.5 - a2),
+            ]
+        )
         n += 1
         if t >= tout_ms:
             return n, False

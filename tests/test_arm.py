@@ -475,6 +475,31 @@ def test_step_servo_is_step_pots_and_drive_in_turn_bit_for_bit():
         assert a.armature_voltages() == b.armature_voltages()
 
 
+def test_a_bound_servo_stepper_called_per_event_is_one_step_servo_call():
+    """`Arm.servo_stepper` as the scheduler uses it - one board event per call, across the
+    static-friction grid and with steps in between - against one `step_servo` call and
+    against `step` with the servo by hand: identical states, friction grid positions and
+    drives."""
+
+    def servo(p0, p1, p2):
+        return (-40.0 * p0 + 1.0, 30.0 * p1 - 0.5, 7.0 - 90.0 * p2)
+
+    a, b, c = Arm(), Arm(), Arm()
+    run = a.servo_stepper(servo)
+    for _ in range(250):
+        run(2, 2, 1)
+    b.step_servo(2, 2, 250, servo)
+    for _ in range(250):
+        c.step(2)
+        c.set_armature_voltages(*servo(*c.dc_pot_voltages()))
+    for other in (b, c):
+        assert np.array_equal(a.snapshot().state, other.snapshot().state)
+        assert a.snapshot().static_steps_left == other.snapshot().static_steps_left
+        assert a.armature_voltages() == other.armature_voltages()
+    with pytest.raises(ValueError, match="period >= 1"):
+        run(0, 0, 1)
+
+
 def test_a_compiled_model_needs_the_drive_hold_and_the_bare_copy_has_none():
     from twin.arm import compile_arm_model
     from twin.paths import scene_path

@@ -437,37 +437,56 @@ class Arm:
         nothing else is due), with what they look up fetched once. ``servo`` returns
         Python floats (it is the analog board's, `twin.analog_board.AnalogBoard.servo_function`).
         """
-        if first < 0 or period < 1 or count < 0:
-            raise ValueError(
-                f"need first >= 0, period >= 1, count >= 0, got {first, period, count}"
-            )
+        self.servo_stepper(servo)(first, period, count)
+
+    def servo_stepper(
+        self, servo: Callable[[float, float, float], tuple[float, float, float]]
+    ) -> Callable[[int, int, int], None]:
+        """`step_servo` with ``servo`` bound: ``run(first, period, count)``.
+
+        What the stretch looks up (the model, MuJoCo's buffers, the joints' addresses, pot
+        scales and drive limits, none of which an arm ever replaces) is fetched here once,
+        so a scheduler serving one board event at a time pays no set-up per call; the
+        static-friction grid position and the damage threshold are read at each call.
+        """
         m, d, chunk = self.model, self.data, self._static_chunk
         q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr
         qa0, qa1, qa2 = self._qadr[0], self._qadr[1], self._qadr[2]
         a0, a1, a2 = self._cadr[0], self._cadr[1], self._cadr[2]
         (mid0, mid1, mid2), (g0, g1, g2) = self._pot_mid, self._pot_gain
         (lo0, lo1, lo2, _), (hi0, hi1, hi2, _) = self._clo, self._chi
-        left, s, threshold = self._static_left, first, self.damage_threshold_n
-        try:
-            for _ in range(count):
-                stepped = s > 0
-                while s > 0:  # step(s)
-                    if left == 0:
-                        self._update_static_friction()
-                        left = chunk
-                    k = s if s < left else left
-                    _mj_step(m, d, k)
-                    s -= k
-                    left -= k
-                if stepped and sensor[tension] > threshold:
-                    self._damaged = True
-                v0, v1, v2 = servo((q[qa0] - mid0) * g0, (q[qa1] - mid1) * g1, (q[qa2] - mid2) * g2)
-                ctrl[a0] = lo0 if v0 < lo0 else (hi0 if v0 > hi0 else v0)
-                ctrl[a1] = lo1 if v1 < lo1 else (hi1 if v1 > hi1 else v1)
-                ctrl[a2] = lo2 if v2 < lo2 else (hi2 if v2 > hi2 else v2)
-                s = period
-        finally:
-            self._static_left = left
+        update_static = self._update_static_friction
+
+        def run(first: int, period: int, count: int) -> None:
+            if first < 0 or period < 1 or count < 0:
+                raise ValueError(
+                    f"need first >= 0, period >= 1, count >= 0, got {first, period, count}"
+                )
+            left, s, threshold = self._static_left, first, self.damage_threshold_n
+            try:
+                for _ in range(count):
+                    stepped = s > 0
+                    while s > 0:  # step(s)
+                        if left == 0:
+                            update_static()
+                            left = chunk
+                        k = s if s < left else left
+                        _mj_step(m, d, k)
+                        s -= k
+                        left -= k
+                    if stepped and sensor[tension] > threshold:
+                        self._damaged = True
+                    v0, v1, v2 = servo(
+                        (q[qa0] - mid0) * g0, (q[qa1] - mid1) * g1, (q[qa2] - mid2) * g2
+                    )
+                    ctrl[a0] = lo0 if v0 < lo0 else (hi0 if v0 > hi0 else v0)
+                    ctrl[a1] = lo1 if v1 < lo1 else (hi1 if v1 > hi1 else v1)
+                    ctrl[a2] = lo2 if v2 < lo2 else (hi2 if v2 > hi2 else v2)
+                    s = period
+            finally:
+                self._static_left = left
+
+        return run
 
     def _update_static_friction(self) -> None:
         """Twin-side addition 3: each DC motor's LuGre static level from its joint angle,

@@ -174,6 +174,7 @@ class Twin:
         self._servo = self.unit.analog.servo_function(
             self.unit.interface.dac_volts, self.labmaster.dac_volts
         )
+        self._servo_run = self.arm.servo_stepper(self._servo)  # Arm.step_servo, bound
         self._configure_board_rate(analog_rate_hz)
         self._nd = self._nl = _NEVER
         self._dig_time = self._lab_time = math.inf
@@ -435,13 +436,20 @@ class Twin:
             nt = self._trace_next
             nh = self._nh
             others = min(nd, nl, nt, nh)
+            if others > n_target and nb > n and analog.powered:
+                # only the board is due up to the target, at nb, nb + k, ... (a general
+                # pass per event would serve exactly these): its stretch, then the steps
+                # left to the target, where nothing is due
+                if nb <= n_target:
+                    self._serve_board_stretch(n, nb, n_target + 1)
+                    n = self._n
+                if n < n_target:
+                    arm.step(n_target - n)
+                    self._n = n_target
+                return
             stop = others if others < n_target else n_target
-            # board events before the next other event, up to the target's step itself
-            end = others if others <= n_target else n_target + 1
-            if n <= nb < end and analog.powered:
-                self._serve_board_stretch(n, nb, end)
-                if self._n == n_target:
-                    return  # nothing else is due there (others > n_target)
+            if n <= nb < stop and analog.powered:
+                self._serve_board_stretch(n, nb, stop)
                 continue
             n_next = nb if nb < stop else stop
             if n_next > n:
@@ -490,7 +498,7 @@ class Twin:
         """
         k = self.board_steps
         count = (stop - 1 - nb) // k + 1
-        self.arm.step_servo(nb - n, k, count, self._servo)
+        self._servo_run(nb - n, k, count)
         last = nb + (count - 1) * k
         self._n = last
         self._board_next = last + k

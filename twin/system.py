@@ -494,7 +494,8 @@ class Twin:
 
         Nothing else is due before ``stop`` and a board event reschedules only the board,
         so the general pass of :meth:`advance` would serve exactly these, one per pass:
-        `Arm.step_servo` does the same steps, pot readings and drive settings in one call.
+        `Arm.step_servo` (bound once, `Arm.servo_stepper`) does the same steps, pot
+        readings and drive settings in one call.
         """
         k = self.board_steps
         count = (stop - 1 - nb) // k + 1

@@ -5,20 +5,29 @@ Per joint, two kinds of parameter (`calibration.parameters`):
 * **Inverted** (deterministic, a fixed-point step on the figure that measures each):
   the design k × thesis/measured k (mean of the two ramps, Table 5.2-2), each design
   time constant × thesis/identified (eqs 4.7-5, kept within `POLE_BAND` of the
-  thesis's), the tight spot's static level × Table 5.4-1's D/measured D, and R by the
-  least-squares scale of the gravity voltages onto Table 5.3-1's (R scales the gravity
-  voltage and nothing else: N K, J, L/R and the friction voltages do not depend on it).
-* **Fitted** by ``scipy.optimize.least_squares`` (trust-region reflective, bounded, a
-  forward-difference Jacobian with steps of a tenth of each bound's width, large enough
-  to see through stick-slip's small discontinuities): the base static level, the
-  static-to-Coulomb ratio and the Stribeck velocity, on the weighted residuals of every
-  figure of `FIT_SOURCES`. ``mujoco.sysid`` was not used: it fits trajectories, and
-  these figures (an overshoot, a breakaway voltage, a limit cycle's amplitude) are
-  functionals of whole experiments; the best design seen is kept (the objective is
-  noisy at the scale of a stick-slip event).
+  thesis's), the tight spot's static level × Table 5.4-1's D/measured D, and R × Table 5.3-1's
+  gravity voltage of the +5 V step over the measured one (R scales the gravity voltage
+  and nothing else: N K, J, L/R and the friction voltages do not depend on it; the
+  −5 V value is reported, not inverted: the elbow's row cannot be met both ways,
+  docs/thesis-notes.md#elbow-gravity-table-5-3-1).
+* **Fitted**: the base static level, the one friction parameter the figures see
+  (`FITTED`), on the one objective over every figure of `FIT_SOURCES` (the weighted
+  sum of squared residuals), by scipy's bounded scalar minimisation (Brent's method:
+  golden sections where the parabola fails, no derivative, so the objective's small
+  steps, an ADC code of an overshoot or a stick-slip event, do not mislead it). Every
+  round searches the whole bound (the best level moves as the inverted parameters
+  converge: the elbow's from 2.0 V to 2.5 V); the best design seen is kept. The
+  static-to-Coulomb ratio, the Stribeck velocity and β are held at `START`'s values:
+  the figures are nearly indifferent to them, and fitted they made the result depend
+  on where the fit started (docs/thesis-notes.md#calibration-reproducibility).
+  ``mujoco.sysid`` was not used: it fits trajectories, and these figures (an
+  overshoot, a breakaway voltage, a limit cycle's amplitude) are functionals of whole
+  experiments.
 
-The joints are independent (each figure runs one joint, the others held at home), so
-`calibrate` fits them in parallel processes. The teach-and-replay figures
+The joints are nearly independent (each figure runs one joint, the others servoed at
+home), so `calibrate` fits them in parallel processes, every fit from `START`; it then
+repeats the pass with the others at the numbers the first found (``passes``), the joint
+fixed point, so the result does not depend on the text it started from. The teach-and-replay figures
 (`calibration.measured.replay_figures`) need the whole arm: they are measured once on
 the result and reported in the same objective.
 """
@@ -33,8 +42,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import minimize_scalar
 
 import thesis
 from calibration import directional, estimator_checks, measured
@@ -87,15 +95,25 @@ REPORT_SOURCES: tuple[measured.Source, ...] = (
 
 #: The design time constants stay within this share of the thesis's T3, T4.
 POLE_BAND = 0.3
+#: Held fixed, not fitted (docs/thesis-notes.md#calibration-reproducibility): the figures
+#: barely see the dry friction's shape, so a fitted ratio and Stribeck velocity wandered
+#: by up to 23 % and 86 % between runs. Static over Coulomb level: 2, the top of
+#: lubricated gear trains' 1..2 (`calibration.parameters.FREE`), the value the elbow's
+#: identified T4 needs (its sliding level as low as the range allows:
+#: docs/thesis-notes.md#elbow-t4-pull). Joint-side Stribeck velocity: 0.02 rad/s, 3 % of
+#: the joints' top speed, the low end of its bound (a 0.01..0.05 rad/s scan moved no
+#: figure past its band).
+RATIO = 2.0
+STRIBECK_RAD_S = 0.02
 #: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
 #: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
 START: dict[str, dict[str, float]] = {
-    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.5, ratio=1.5,
-                 stribeck_rad_s=0.06),
-    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.5, ratio=1.5,
-                     stribeck_rad_s=0.06),
-    "elbow": dict(gear=300, viscous_per_s=1.0, r_ohm=22.0, static_v=1.5, ratio=1.5,
-                  stribeck_rad_s=0.06),
+    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.5, ratio=RATIO,
+                 stribeck_rad_s=STRIBECK_RAD_S),
+    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.5, ratio=RATIO,
+                     stribeck_rad_s=STRIBECK_RAD_S),
+    "elbow": dict(gear=300, viscous_per_s=1.0, r_ohm=22.0, static_v=1.5, ratio=RATIO,
+                  stribeck_rad_s=STRIBECK_RAD_S),
 }  # fmt: skip
 
 Progress = Callable[[int], None]
@@ -191,19 +209,22 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
     peak = design.friction.peak_v * _ratio(_value(figures, f"D.{joint}"))
     peak = max(peak, design.friction.static_v)
     r = design.r_ohm
-    grav = [f for f in figures if f.key.startswith(f"Vd.{joint}.") and math.isfinite(f.twin)]
-    if grav and sum((f.twin / f.scale) ** 2 for f in grav) > 0:
-        # the scale s minimising the figures' own residuals sum(((s w - t)/scale)²)
-        scale = sum(f.thesis * f.twin / f.scale**2 for f in grav) / sum(
-            (f.twin / f.scale) ** 2 for f in grav
-        )
-        r = min(max(r * scale, FREE["r_ohm"].lo), FREE["r_ohm"].hi)
+    up = [f for f in figures if f.key == f"Vd.{joint}.up" and math.isfinite(f.twin)]
+    if up and up[0].twin != 0.0:
+        # the +5 V step's gravity voltage onto Table 5.3-1's (R scales it and nothing else)
+        r = min(max(r * up[0].thesis / up[0].twin, FREE["r_ohm"].lo), FREE["r_ohm"].hi)
     friction = replace(design.friction, peak_v=peak)
     return replace(design, k=k, t3_s=t3, t4_s=t4, r_ohm=r, friction=friction)
 
 
-#: The fitted free parameters (a subset of `FREE`: R is inverted, β is an assumption).
-FITTED = ("static_v", "ratio", "stribeck_rad_s")
+#: The fitted free parameter (a subset of `FREE`: R is inverted; β, the ratio and the
+#: Stribeck velocity are assumptions, `START`).
+FITTED = ("static_v",)
+
+
+#: The search's resolution on the base static level, V: below what any figure resolves
+#: (the −5 V overshoot moves one ADC code, 0.1 pp, per about 0.05 V of it).
+XATOL = 0.02
 
 
 class _Budget(Exception):
@@ -211,7 +232,8 @@ class _Budget(Exception):
 
 
 class _Search:
-    """Least squares over `FITTED` in unit coordinates; remembers the best design."""
+    """A bounded scalar search over `FITTED` (Brent's method, scipy's ``minimize_scalar``)
+    on the one objective; remembers the best design seen."""
 
     def __init__(self, design, base_text, constants, folder, budget, progress):
         self.design, self.base_text, self.constants = design, base_text, constants
@@ -220,11 +242,9 @@ class _Search:
         self.best: tuple[float, JointDesign, list[Figure]] | None = None
         self.evaluations = 0
 
-    def _design(self, u: np.ndarray) -> JointDesign:
+    def _design(self, value: float) -> JointDesign:
         x = free_vector(self.design)
-        for name, ui in zip(FITTED, u, strict=True):
-            b = FREE[name]
-            x[self.names.index(name)] = b.lo + float(ui) * (b.hi - b.lo)
+        x[self.names.index(FITTED[0])] = float(value)
         return with_free(self.design, x)
 
     def evaluate(self, design: JointDesign) -> list[Figure]:
@@ -239,20 +259,15 @@ class _Search:
             self.best = (value, design, figures)
         return figures
 
-    def residuals(self, u: np.ndarray) -> np.ndarray:
-        figures = self.evaluate(self._design(u))
-        return np.array([math.sqrt(f.weight) * (f.residual if math.isfinite(f.twin) else 10.0)
-                         for f in figures])  # fmt: skip
+    def cost(self, value: float) -> float:
+        return objective(self.evaluate(self._design(value)))
 
     def run(self) -> None:
-        x = free_vector(self.design)
-        u0 = []
-        for name in FITTED:
-            b = FREE[name]
-            u0.append((x[self.names.index(name)] - b.lo) / (b.hi - b.lo))
+        """Search the whole bound, to `XATOL` or the budget."""
+        b = FREE[FITTED[0]]
         try:
-            least_squares(self.residuals, np.clip(u0, 0.0, 1.0), bounds=(0.0, 1.0),
-                          diff_step=0.1, x_scale=1.0, max_nfev=self.budget)  # fmt: skip
+            minimize_scalar(self.cost, bounds=(b.lo, b.hi), method="bounded",
+                            options=dict(xatol=XATOL, maxiter=self.budget))  # fmt: skip
         except _Budget:
             pass
 
@@ -261,12 +276,14 @@ def fit_joint(
     joint: str,
     *,
     base_text: str | None = None,
-    rounds: int = 2,
+    rounds: int = 3,
     budget: int = 8,
     progress: Progress | None = None,
 ) -> JointFit:
-    """Calibrate one joint: ``rounds`` of (fixed-point step, least squares with at most
-    ``budget`` evaluations), then a last fixed-point step measured once more."""
+    """Calibrate one joint from `START`: ``rounds`` of (fixed-point step, a search of the
+    base static level with at most ``budget`` evaluations, keeping the best design it
+    saw), then a last fixed-point step, kept unless it raises the objective (on the
+    elbow it tipped the −5 V overshoot past its bound by one ADC code)."""
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     t0 = time.process_time()
@@ -278,13 +295,13 @@ def fit_joint(
         for _ in range(rounds):
             search = _Search(design, base_text, constants, folder, budget + 1, progress)
             design = correct(design, search.evaluate(design))
-            search.design = design
+            search.design, search.best = design, None  # the search starts from the step
             search.run()
             evaluations += search.evaluations
             design = search.best[1] if search.best else design
         last = _Search(design, base_text, constants, folder, 2, progress)
-        design = correct(design, last.evaluate(design))
-        figures = last.evaluate(design)
+        last.evaluate(correct(design, last.evaluate(design)))
+        _, design, figures = last.best  # the step is kept unless it raises the objective
         evaluations += last.evaluations
     return JointFit(joint, design, motor_params(design, constants), tuple(figures),
                     objective(figures), evaluations, time.process_time() - t0)  # fmt: skip
@@ -296,30 +313,36 @@ def _fit_in_worker(args) -> JointFit:
     return fit_joint(joint, base_text=base_text, rounds=rounds, budget=budget, progress=report)
 
 
-def evaluations_per_joint(rounds: int = 2, budget: int = 8) -> int:
+def evaluations_per_joint(rounds: int = 3, budget: int = 8, passes: int = 1) -> int:
     """The largest number of experiment sets one joint's fit runs (for a progress bar)."""
-    return rounds * (budget + 1) + 2
+    return passes * (rounds * (budget + 1) + 2)
 
 
 def calibrate(
     joints: tuple[str, ...] = DC_JOINTS,
     *,
     workers: int = 2,
-    rounds: int = 2,
+    rounds: int = 3,
     budget: int = 8,
+    passes: int = 1,
     progress: Progress | None = None,
     report_sources: tuple[measured.Source, ...] = REPORT_SOURCES,
+    base_text: str | None = None,
 ) -> Calibration:
-    """Fit ``joints`` (in ``workers`` processes), render them into the model text and
+    """Fit ``joints`` (in ``workers`` processes) from `START`, ``passes`` times, each pass
+    with the other joints at the numbers of the pass before (the first: at those of
+    ``base_text``, default the project's MJCF); render them into the model text and
     measure the whole-arm figures on the result."""
     for joint in joints:
         if joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    base_text = model_text()
-    fits = _run_fits(joints, base_text, workers, rounds, budget, progress)
-    text = base_text
-    for fit in fits:
-        text = render(text, fit.joint, fit.params)
+    if passes < 1:
+        raise ValueError(f"passes must be at least 1, got {passes}")
+    text = model_text() if base_text is None else base_text
+    for _ in range(passes):
+        fits = _run_fits(joints, text, workers, rounds, budget, progress)
+        for fit in fits:
+            text = render(text, fit.joint, fit.params)
     arm_figures: list[Figure] = []
     with tempfile.TemporaryDirectory(prefix="calibrate-arm-") as tmp:
         scene = candidate_scene(text, Path(tmp))

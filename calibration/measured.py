@@ -68,6 +68,9 @@ TAIL_S = 10.0
 LIMIT_CYCLE_STARTS_V = (-4.5, 0.0, 4.5)
 STEP_V = 5.0
 NEG_OVERSHOOT_MAX_PCT = 15.0
+#: The −5 V overshoot's band past its bound, pp: one ADC code on a 5 V step (0.1 pp), so
+#: that the fit does not trade the bound for a time constant.
+NEG_OVERSHOOT_BAND_PP = 0.1
 STEADY_STATE_MAX_DEG = 1.0
 
 
@@ -192,7 +195,8 @@ def _home_step_figures(joint: str, up, down, kb: float) -> list[Figure]:
         Figure(f"oscillation.{joint}.up", "Table 5.5-6", joint, "up", "s",
                meas.oscillation_time_s, up.oscillation_time_s, 1.0, weight=0.5),
         Figure(f"overshoot.{joint}.down", "§5.5 (-5 V)", joint, "down", "%",
-               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, 0.5, weight=10.0, bound_only=True),
+               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, NEG_OVERSHOOT_BAND_PP, weight=10.0,
+               bound_only=True),
     ]  # fmt: skip
     for direction, res in (("up", up), ("down", down)):
         figs.append(Figure(f"steady_state.{joint}.{direction}", "§8.1", joint, direction, "deg",

@@ -25,9 +25,9 @@
          spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
          falling to the dcmotor's lugre static level over flank (rad); the Coulomb level
          follows in proportion; tasrobot calibrate writes them (models/README.md) -->
-    <numeric name="static_profile_body" data="-0.471239 0.0942478 0.188496 0.00753667"/>
-    <numeric name="static_profile_shoulder" data="-0.15708 0.0314159 0.0628319 0.0103331"/>
-    <numeric name="static_profile_elbow" data="-0.15708 0.0314159 0.0628319 0.0290849"/>
+    <numeric name="static_profile_body" data="-0.471239 0.0942478 0.188496 0.00820619"/>
+    <numeric name="static_profile_shoulder" data="-0.15708 0.0314159 0.0628319 0.0104491"/>
+    <numeric name="static_profile_elbow" data="-0.15708 0.0314159 0.0628319 0.0323578"/>
   </custom>
 
   <default>
@@ -169,17 +169,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0381714 0.0381714" inductance="0.319914 0"
-             armature="6.49253e-06" damping="6.66127e-06"
-             lugre="0.109867 0.000213871 0.00212732 0.00274667 36.5352"/>
-    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="27.7177"
-             motorconst="0.0378377 0.0378377" inductance="0.496179 0"
-             armature="3.71306e-06" damping="4.06484e-06"
-             lugre="0.106869 0.000164774 0.00145035 0.00213739 26.2279"/>
-    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="8.69619"
-             motorconst="0.0329404 0.0329404" inductance="0.0885983 0"
-             armature="1.53121e-05" damping="1.5416e-05"
-             lugre="0.673877 0.000805781 0.00572558 0.0101082 6.23998"/>
+             motorconst="0.0399966 0.0399966" inductance="0.312242 0"
+             armature="6.60364e-06" damping="6.77239e-06"
+             lugre="0.105553 0.000211371 0.00131941 0.00263881 10"/>
+    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="28.9575"
+             motorconst="0.0392328 0.0392328" inductance="0.524793 0"
+             armature="3.71849e-06" damping="4.07027e-06"
+             lugre="0.133798 0.000184491 0.00133798 0.00267595 8"/>
+    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="8.14511"
+             motorconst="0.0340932 0.0340932" inductance="0.0810975 0"
+             armature="1.74818e-05" damping="1.75857e-05"
+             lugre="0.68871 0.000870039 0.00516533 0.0103307 6"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

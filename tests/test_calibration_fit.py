@@ -7,7 +7,7 @@ import pytest
 import thesis
 from calibration import fit, measured
 from calibration.figure import Figure
-from calibration.parameters import params_of_model
+from calibration.parameters import params_of_model, recover
 from twin.arm import DC_JOINTS, Arm
 
 
@@ -64,24 +64,52 @@ def test_a_small_fit_runs_end_to_end_and_renders_the_joint(monkeypatch) -> None:
     )
 
 
-#: Figures outside their band on the committed model too (docs/thesis-notes.md#elbow-t4-pull,
-#: #elbow-gravity-table-5-3-1).
-KNOWN_OUT = {"T4.elbow", "Vd.elbow.down"}
+#: Figures outside their band on the committed model too
+#: (docs/thesis-notes.md#elbow-gravity-table-5-3-1).
+KNOWN_OUT = {"Vd.elbow.down"}
+#: How close a rebuild must come to the committed MJCF's numbers (docs/thesis-notes.md
+#: #calibration-reproducibility): the search resolves the base static level to 0.02 V of
+#: 1.5..3 V, and each fixed-point step leaves a residual of about 1 %.
+REBUILD_REL = 0.03
+
+
+def _committed_design(joint: str):
+    j_link, kp, _ = fit.joint_constants(joint)
+    return recover(joint, params_of_model(Arm().model, joint), j_link=j_link, pot_v_per_rad=kp)
+
+
+def test_the_committed_elbow_is_a_fixed_point_of_its_inversion(tmp_path) -> None:
+    """One experiment set on the committed elbow (about 5 s): its figures, measured, move
+    no inverted parameter by more than 2 % (the fit ends on a fixed-point step), every
+    fitted figure is in its band but the known one, and the parameters held fixed are
+    `fit.START`'s."""
+    design = _committed_design("elbow")
+    constants = fit.joint_constants("elbow")
+    figures = fit._measure(design, fit.model_text(), constants, tmp_path)
+    again = fit.correct(design, figures)
+    for name in ("k", "t3_s", "t4_s", "r_ohm"):
+        assert getattr(again, name) == pytest.approx(getattr(design, name), rel=0.02), name
+    assert again.friction.peak_v == pytest.approx(design.friction.peak_v, rel=0.02)
+    start = fit.START["elbow"]
+    assert design.friction.ratio == pytest.approx(start["ratio"], rel=1e-4)
+    assert design.friction.stribeck_rad_s == pytest.approx(start["stribeck_rad_s"], rel=1e-4)
+    assert design.viscous_per_s == pytest.approx(start["viscous_per_s"], rel=1e-4)
+    out = {f.key for f in figures if f.weight > 0 and not f.within_band}
+    assert out <= KNOWN_OUT | {"oscillation.elbow.up"}, out
 
 
 @pytest.mark.slow
 def test_a_calibration_from_scratch_reproduces_the_committed_mjcf() -> None:
-    """The whole fit (about 3-8 minutes). Measured on a re-run from the committed model:
-    the motor numbers within 4 %, every figure in its band but the two known ones; the
-    dry friction's split between its levels and the Stribeck velocity is not pinned down
-    by the figures (the shoulder's levels moved 23 %, the Stribeck velocities up to 86 %:
-    docs/thesis-notes.md#calibration-reproducibility)."""
-    cal = fit.calibrate(DC_JOINTS, workers=2, report_sources=())
+    """The whole fit from `fit.START` (about 3-6 minutes on two cores), one pass with the
+    other joints at the committed numbers: every MJCF number of every DC joint within
+    `REBUILD_REL` of the committed one, every figure in its band but the known ones."""
+    cal = fit.calibrate(DC_JOINTS, workers=2, passes=1, report_sources=())
     committed = Arm().model
     for joint_fit in cal.fits:
         q, again = params_of_model(committed, joint_fit.joint), joint_fit.params
         for name in ("r_ohm", "k_nm_per_a", "inductance_h", "armature", "damping"):
-            assert getattr(again, name) == pytest.approx(getattr(q, name), rel=0.05), name
-        assert again.profile == pytest.approx(q.profile, rel=0.05)
+            assert getattr(again, name) == pytest.approx(getattr(q, name), rel=REBUILD_REL), name
+        assert again.lugre == pytest.approx(q.lugre, rel=REBUILD_REL)
+        assert again.profile == pytest.approx(q.profile, rel=REBUILD_REL)
         out = {f.key for f in joint_fit.figures if not f.within_band}
         assert out <= KNOWN_OUT | {f"oscillation.{joint_fit.joint}.up"}, out

@@ -41,6 +41,7 @@ def test_check_json_gives_every_figure_with_thesis_twin_and_residual(capsys) -> 
     [
         (["--rounds", "9"], "--rounds"),
         (["--workers", "0"], "--workers"),
+        (["--passes", "0"], "--passes"),
         (["--check", "--write"], "--check"),
         (["--overwrite"], "--write"),
     ],

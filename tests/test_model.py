@@ -76,8 +76,9 @@ def test_dc_joint_friction_is_native_lugre_with_a_static_profile(model):
         # biasprm: cogging amplitude, poles, phase, Coulomb, static, Stribeck velocity
         amp, _, _, coulomb, static, stribeck = model.actuator_biasprm[aid, :6]
         assert amp == 0.0  # no cogging: a conservative torque would distort the step test
-        # a geared drive's static level is 1-2 times its Coulomb level (models/README.md)
-        assert 1.0 <= static / coulomb <= 2.0
+        # a geared drive's static level is 1-2 times its Coulomb level (models/README.md);
+        # the MJCF holds 6 significant figures, so a ratio of 2 reads up to 2 (1 + 1e-5)
+        assert 1.0 <= static / coulomb <= 2.0 * (1 + 1e-5)
         assert stribeck > 0
         centre, half, flank, peak = _numeric(model, f"static_profile_{name}")
         lo, hi = model.jnt_range[_jid(model, name)]

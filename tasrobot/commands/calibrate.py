@@ -1,6 +1,6 @@
 """``tasrobot calibrate``: fit the DC joints of the MJCF to every figure the thesis measured.
 
-    tasrobot calibrate [--joint J] [--check] [--rounds R] [--budget N] [--workers W]
+    tasrobot calibrate [--joint J] [--check] [--rounds R] [--budget N] [--passes P] [--workers W]
                        [--write [--out FILE] [--overwrite]] [--json]
 
 Runs the one calibration of `calibration.fit` (Tables 5.2-2, 5.3-1, 5.4-1, 5.5-6, eqs
@@ -43,7 +43,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--rounds",
         type=int,
-        default=2,
+        default=3,
         metavar="R",
         help="fixed-point and least-squares rounds per joint (0..5)",
     )
@@ -53,6 +53,13 @@ def register(subparsers) -> None:
         default=8,
         metavar="N",
         help="experiment sets per least-squares round (1..50)",
+    )
+    p.add_argument(
+        "--passes",
+        type=int,
+        default=1,
+        metavar="P",
+        help="passes over the joints, each with the others at the last pass's numbers (1..4)",
     )
     p.add_argument(
         "--workers", type=int, default=2, metavar="W", help="processes, one joint each (1..3)"
@@ -74,6 +81,8 @@ def _check(args) -> tuple[str, ...]:
         raise ValueError(f"--rounds must be in 0..5, got {args.rounds}")
     if not 1 <= args.budget <= 50:
         raise ValueError(f"--budget must be in 1..50, got {args.budget}")
+    if not 1 <= args.passes <= 4:
+        raise ValueError(f"--passes must be in 1..4, got {args.passes}")
     if not 1 <= args.workers <= 3:
         raise ValueError(f"--workers must be in 1..3, got {args.workers}")
     if args.check and args.write:
@@ -163,10 +172,13 @@ def _run(args, joints, target) -> int:
         with Progress(total, "measuring figures", enabled=not args.json) as bar:
             cal = calfit.check(joints, progress=bar.update)
     else:
-        total = len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget) + 1
+        total = (
+            len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget, args.passes) + 1
+        )
         with Progress(total, "calibrating", enabled=not args.json) as bar:
             cal = calfit.calibrate(joints, workers=args.workers, rounds=args.rounds,
-                                   budget=args.budget, progress=bar.update)  # fmt: skip
+                                   budget=args.budget, passes=args.passes,
+                                   progress=bar.update)  # fmt: skip
             bar.update(total)
     written = target.write_text(cal.text) if target is not None else None
     wall = time.perf_counter() - t0

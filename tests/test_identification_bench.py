@@ -44,10 +44,9 @@ def test_gain_near_gid_times_step_test_k(accept, joint):
     assert abs(ratio - 1.0) <= GAIN_BAND[joint]
 
 
-#: Eqs 4.7-5 within 10 %, except the elbow's T4: the calibration's one documented pull
-#: (docs/thesis-notes.md#elbow-t4-pull: less dry friction would shorten it less, and let
-#: the −5 V step overshoot past 15 %).
-THESIS_BAND = {("elbow", "T4"): 0.15}
+#: Eqs 4.7-5 within 10 %, every joint, both time constants (the elbow's T4 with its −5 V
+#: overshoot within 15 %: docs/thesis-notes.md#elbow-t4-pull).
+THESIS_BAND: dict[tuple[str, str], float] = {}
 #: Against the twin's own linearised motor: the dry friction (static 1.4-1.8 × Coulomb,
 #: models/README.md) biases the equation-error estimate short, up to a third for the
 #: elbow's T4 (docs/thesis-notes.md#identified-vs-linear).

@@ -10,9 +10,10 @@ Per joint, two kinds of parameter (`calibration.parameters`):
   and nothing else: N K, J, L/R and the friction voltages do not depend on it; the
   −5 V value is reported, not inverted: the elbow's row cannot be met both ways,
   docs/thesis-notes.md#elbow-gravity-table-5-3-1).
-* **Fitted**: the base static level, the one friction parameter the figures see
-  (`FITTED`), on the one objective over every figure of `FIT_SOURCES` (the weighted
-  sum of squared residuals), by scipy's bounded scalar minimisation (Brent's method:
+* **Fitted**: the elbow's base static level, the one friction parameter its figures pin
+  (`FITTED`; the body's and shoulder's are held, their figures flat over half a volt
+  and more), on the one objective over every figure of `FIT_SOURCES` (the weighted sum
+  of squared residuals), by scipy's bounded scalar minimisation (Brent's method:
   golden sections where the parabola fails, no derivative, so the objective's small
   steps, an ADC code of an overshoot or a stick-slip event, do not mislead it). Every
   round searches the whole bound (the best level moves as the inverted parameters
@@ -26,10 +27,10 @@ Per joint, two kinds of parameter (`calibration.parameters`):
 
 The joints are nearly independent (each figure runs one joint, the others servoed at
 home), so `calibrate` fits them in parallel processes, every fit from `START`; it then
-repeats the pass with the others at the numbers the first found (``passes``), the joint
-fixed point, so the result does not depend on the text it started from. The teach-and-replay figures
-(`calibration.measured.replay_figures`) need the whole arm: they are measured once on
-the result and reported in the same objective.
+repeats the pass with the others at the numbers the first found (``passes``), towards
+the joint fixed point, so the result depends little on the text it started from. The
+teach-and-replay figures (`calibration.measured.replay_figures`) need the whole arm:
+they are measured once on the result and reported in the same objective.
 """
 
 from __future__ import annotations
@@ -108,9 +109,9 @@ STRIBECK_RAD_S = 0.02
 #: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
 #: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
 START: dict[str, dict[str, float]] = {
-    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.5, ratio=RATIO,
+    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.4, ratio=RATIO,
                  stribeck_rad_s=STRIBECK_RAD_S),
-    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.5, ratio=RATIO,
+    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.85, ratio=RATIO,
                      stribeck_rad_s=STRIBECK_RAD_S),
     "elbow": dict(gear=300, viscous_per_s=1.0, r_ohm=22.0, static_v=1.5, ratio=RATIO,
                   stribeck_rad_s=STRIBECK_RAD_S),
@@ -217,9 +218,15 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
     return replace(design, k=k, t3_s=t3, t4_s=t4, r_ohm=r, friction=friction)
 
 
-#: The fitted free parameter (a subset of `FREE`: R is inverted; β, the ratio and the
-#: Stribeck velocity are assumptions, `START`).
-FITTED = ("static_v",)
+#: The fitted free parameter per joint (a subset of `FREE`: R is inverted; β, the ratio
+#: and the Stribeck velocity are assumptions, `START`). Only the elbow's base static level
+#: is pinned by its figures (the −5 V overshoot's bound below it, the identified T4 above:
+#: docs/thesis-notes.md#elbow-t4-pull); every body figure stays in its band over
+#: 0.8–2.0 V and every shoulder figure over about 1.65–2.1 V, where the objective is flat
+#: and bumpy at the scale of a stick-slip event, so a search there landed 0.15–0.3 V
+#: apart on re-runs. Theirs are held at `START`'s, the middle of those ranges
+#: (docs/thesis-notes.md#calibration-reproducibility).
+FITTED: dict[str, tuple[str, ...]] = {"body": (), "shoulder": (), "elbow": ("static_v",)}
 
 
 #: The search's resolution on the base static level, V: below what any figure resolves
@@ -232,7 +239,8 @@ class _Budget(Exception):
 
 
 class _Search:
-    """A bounded scalar search over `FITTED` (Brent's method, scipy's ``minimize_scalar``)
+    """A bounded scalar search over the joint's `FITTED` parameter (Brent's method, scipy's
+    ``minimize_scalar``)
     on the one objective; remembers the best design seen."""
 
     def __init__(self, design, base_text, constants, folder, budget, progress):
@@ -244,7 +252,7 @@ class _Search:
 
     def _design(self, value: float) -> JointDesign:
         x = free_vector(self.design)
-        x[self.names.index(FITTED[0])] = float(value)
+        x[self.names.index(FITTED[self.design.joint][0])] = float(value)
         return with_free(self.design, x)
 
     def evaluate(self, design: JointDesign) -> list[Figure]:
@@ -263,8 +271,11 @@ class _Search:
         return objective(self.evaluate(self._design(value)))
 
     def run(self) -> None:
-        """Search the whole bound, to `XATOL` or the budget."""
-        b = FREE[FITTED[0]]
+        """Search the whole bound, to `XATOL` or the budget (nothing when the joint has no
+        fitted parameter)."""
+        if not FITTED[self.design.joint]:
+            return
+        b = FREE[FITTED[self.design.joint][0]]
         try:
             minimize_scalar(self.cost, bounds=(b.lo, b.hi), method="bounded",
                             options=dict(xatol=XATOL, maxiter=self.budget))  # fmt: skip

@@ -25,9 +25,9 @@
          spot at centre (rad), static level peak (N m, motor side) within halfwidth (rad),
          falling to the dcmotor's lugre static level over flank (rad); the Coulomb level
          follows in proportion; tasrobot calibrate writes them (models/README.md) -->
-    <numeric name="static_profile_body" data="-0.471239 0.0942478 0.188496 0.00820619"/>
-    <numeric name="static_profile_shoulder" data="-0.15708 0.0314159 0.0628319 0.0104491"/>
-    <numeric name="static_profile_elbow" data="-0.15708 0.0314159 0.0628319 0.0323578"/>
+    <numeric name="static_profile_body" data="-0.471239 0.0942478 0.188496 0.00816519"/>
+    <numeric name="static_profile_shoulder" data="-0.15708 0.0314159 0.0628319 0.0104744"/>
+    <numeric name="static_profile_elbow" data="-0.15708 0.0314159 0.0628319 0.0323647"/>
   </custom>
 
   <default>
@@ -169,17 +169,17 @@
 
   <actuator>
     <dcmotor name="body" ctrlrange="-12.8 12.8" joint="body" gear="500" resistance="20"
-             motorconst="0.0399966 0.0399966" inductance="0.312242 0"
-             armature="6.60364e-06" damping="6.77239e-06"
-             lugre="0.105553 0.000211371 0.00131941 0.00263881 10"/>
-    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="28.9575"
-             motorconst="0.0392328 0.0392328" inductance="0.524793 0"
-             armature="3.71849e-06" damping="4.07027e-06"
-             lugre="0.133798 0.000184491 0.00133798 0.00267595 8"/>
-    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="8.14511"
-             motorconst="0.0340932 0.0340932" inductance="0.0810975 0"
-             armature="1.74818e-05" damping="1.75857e-05"
-             lugre="0.68871 0.000870039 0.00516533 0.0103307 6"/>
+             motorconst="0.0398368 0.0398368" inductance="0.310888 0"
+             armature="6.59131e-06" damping="6.76006e-06"
+             lugre="0.111543 0.000217088 0.00139429 0.00278858 10"/>
+    <dcmotor name="shoulder" ctrlrange="-12.8 12.8" joint="shoulder" gear="400" resistance="29.0275"
+             motorconst="0.0393968 0.0393968" inductance="0.520816 0"
+             armature="3.73867e-06" damping="4.09045e-06"
+             lugre="0.125543 0.000179152 0.00125543 0.00251086 8"/>
+    <dcmotor name="elbow" ctrlrange="-12.8 12.8" joint="elbow" gear="300" resistance="8.14595"
+             motorconst="0.034087 0.034087" inductance="0.0819079 0"
+             armature="1.74929e-05" damping="1.75968e-05"
+             lugre="0.709299 0.000883226 0.00531974 0.0106395 6"/>
     <dcmotor name="gripper" joint="spool" gear="20000" resistance="72"
              motorconst="0.015 0.015" armature="2e-8" ctrlrange="-12 12"/>
     <position name="stepper_a" class="stepper" tendon="shaft_a"/>

@@ -98,6 +98,18 @@ def test_the_committed_elbow_is_a_fixed_point_of_its_inversion(tmp_path) -> None
     assert out <= KNOWN_OUT | {"oscillation.elbow.up"}, out
 
 
+@pytest.mark.parametrize("joint", [j for j in DC_JOINTS if not fit.FITTED[j]])
+def test_a_joint_without_a_fitted_parameter_holds_starts_friction(joint) -> None:
+    """The body's and shoulder's base static levels are held (their figures are flat over
+    half a volt and more): the committed MJCF holds `fit.START`'s, with its ratio and
+    Stribeck velocity."""
+    f = _committed_design(joint).friction
+    start = fit.START[joint]
+    assert f.static_v == pytest.approx(start["static_v"], rel=1e-4)
+    assert f.ratio == pytest.approx(start["ratio"], rel=1e-4)
+    assert f.stribeck_rad_s == pytest.approx(start["stribeck_rad_s"], rel=1e-4)
+
+
 @pytest.mark.slow
 def test_a_calibration_from_scratch_reproduces_the_committed_mjcf() -> None:
     """The whole fit from `fit.START` (about 3-6 minutes on two cores), one pass with the

@@ -90,11 +90,11 @@ def rotated():
     "joint",
     [
         pytest.param("body", marks=pytest.mark.xfail(
-            strict=True, reason="rotation 1500: the body's T3 comes out about -37 % "
+            strict=True, reason="rotation 1500: the body's T3 comes out about -20 % "
             "(docs/thesis-notes.md#identification-rotation)")),
         "shoulder",
         pytest.param("elbow", marks=pytest.mark.xfail(
-            strict=True, reason="rotation 1500: the elbow's T3 comes out about -25 % "
+            strict=True, reason="rotation 1500: the elbow's T3 and T4 come out about -19 / -29 % "
             "(docs/thesis-notes.md#identification-rotation)")),
     ],
 )  # fmt: skip

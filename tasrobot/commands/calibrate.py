@@ -45,14 +45,14 @@ def register(subparsers) -> None:
         type=int,
         default=3,
         metavar="R",
-        help="fixed-point and least-squares rounds per joint (0..5)",
+        help="fixed-point and search rounds per joint (0..5)",
     )
     p.add_argument(
         "--budget",
         type=int,
         default=8,
         metavar="N",
-        help="experiment sets per least-squares round (1..50)",
+        help="experiment sets per search round (1..50)",
     )
     p.add_argument(
         "--passes",

@@ -84,7 +84,7 @@ def details() -> list[dr.DirectionalDetails]:
             marks=pytest.mark.xfail(
                 strict=True,
                 reason="from home the shoulder's steps miss the tight spot the calibration's "
-                "ramp from 10 % of the range crosses: k +7.5 % "
+                "ramp from 10 % of the range crosses: k +5.1 % "
                 "(docs/thesis-notes.md#directional-tight-spot)",
             ),
         ),

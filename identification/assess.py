@@ -8,17 +8,26 @@ The reported model (:mod:`identification.workflow`) is the output-error fit of
   (:func:`identification.uncertainty.covariance`), and the 95 % intervals of k, T3, T4,
   T3 + T4 and T3·T4;
 * the residual tests of MATLAB's ``resid``: whiteness of the increment residual whitened
-  by a first-order moving-average noise model ``e_k = w_k − c·w_{k−1}`` (c fitted in
-  [0, 1)), and the input–residual cross-correlation of the increment residual itself
-  (the whitening filter, near an integrator, would smear a short record's PRBS
-  structure into a spurious spike: lag 14 on the frictionless body).
-  Decision and evidence: the ADC's ±½-code quantisation is white in position, so its
-  increments have a lag-1 autocorrelation of −0.5 and a plant the model describes exactly
-  fails a plain whiteness test of the increment residual (frictionless body: −0.4997,
-  ``tests/test_assess.py``); with the one-parameter noise model, fitted as a
-  Box–Jenkins model's would be, the frictionless twin passes both tests (c ≈ 0.98) and
-  the friction-laden fit fails the input–residual test (the dry friction's error follows
-  the input);
+  by the noise model of the ADC's quantisation, and the input–residual cross-correlation
+  of the increment residual itself (a whitening filter near an integrator would smear a
+  short record's PRBS structure into a spurious spike: lag 14 on the frictionless body).
+  The noise model, derived (docs/thesis-notes.md#frictionless-body-resid): the position
+  codes are ``y_k = round(s_k)``, so on a plant the model describes the increment residual
+  is ``Δq_k`` with ``q_k = round(s_k) − s_k`` — white in increments it is not (lag 1
+  −0.5), and white in position it is not either when the joint moves at a steady speed:
+  for a position whose fraction of a code is equidistributed along the record,
+  ``E[q(z) q(z+δ)] = ½ B₂(frac δ) = ½(f² − f + 1/6)`` (B₂ the Bernoulli polynomial), so
+  a ramp of 0.3 codes per sample has lag-1 correlation 1 − 6·0.3·0.7 = −0.26. The test
+  therefore (1) undoes the differencing with a fitted first-order moving average
+  ``e_k = v_k − c·v_{k−1}`` (c in [0, 0.999], ≈ 1 when quantisation dominates), (2)
+  whitens ``v`` with the order-25 autoregressive innovations filter (Levinson) of the
+  covariance ``c_q(τ) = mean_k ½ B₂(frac(ŷ_{k+τ} − ŷ_k))`` predicted from the model's own
+  output ŷ in codes, plus white noise of the variance of ``v`` beyond ``c_q(0)`` (a sensor
+  noise or a model error, which the filter must not whiten away), and (3) tests the
+  result with the usual 99 % bound. Under the null hypothesis the filtered residual is
+  the innovation of a process whose covariance the filter matches, hence white; a model
+  error (dry friction) or coloured noise adds variance the white share absorbs, so the
+  filter nears the identity and their colour shows;
 * the warnings: the T3/T4 split not identifiable (intervals overlap or ln T3, ln T4
   correlated beyond ±0.98, or the residual tests fail, so the intervals cannot establish
   it), a pole pair better described as complex (the same fit with a
@@ -32,6 +41,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
@@ -39,7 +49,18 @@ from . import uncertainty as unc
 from . import validate
 from .arx import ArxModel
 
-__all__ = ["BlackboxAssessment", "assess_blackbox", "whiten_ma1", "increment_residual"]
+#: Order of the quantisation noise model's autoregressive whitening filter: the residual
+#: tests' lags (``uncertainty.RESID_LAGS``), so every tested lag's predicted covariance is in it.
+QUANTISER_ORDER = unc.RESID_LAGS
+
+__all__ = [
+    "BlackboxAssessment",
+    "assess_blackbox",
+    "increment_residual",
+    "quantiser_covariance",
+    "whiten_ma1",
+    "whiten_quantised",
+]
 
 
 @dataclass(frozen=True)
@@ -48,15 +69,21 @@ class BlackboxAssessment:
 
     uncertainty: unc.ModelUncertainty
     residuals: unc.ResidualAnalysis
+    #: The fitted moving-average coefficient c of the increment residual (≈ 1: quantisation).
     noise_ma1: float
     complex_better: bool
     warnings: tuple[str, ...]
 
 
+def model_output(x: np.ndarray, dt: float, theta: np.ndarray) -> np.ndarray:
+    """ŷ of ``k/(s(T3 s+1)(T4 s+1))`` at ``theta = (k, ln T3, ln T4)`` from rest."""
+    m = validate.zoh_integrator_model(theta[0], np.exp(theta[1]), np.exp(theta[2]), dt)
+    return validate.simulate(m, x, initial="zero")
+
+
 def increment_residual(x: np.ndarray, y: np.ndarray, dt: float, theta: np.ndarray) -> np.ndarray:
     """``Δy − Δŷ`` of ``k/(s(T3 s+1)(T4 s+1))`` at ``theta = (k, ln T3, ln T4)``, ŷ from rest."""
-    m = validate.zoh_integrator_model(theta[0], np.exp(theta[1]), np.exp(theta[2]), dt)
-    return np.diff(y) - np.diff(validate.simulate(m, x, initial="zero"))
+    return np.diff(y) - np.diff(model_output(x, dt, theta))
 
 
 def whiten_ma1(e: np.ndarray) -> tuple[np.ndarray, float]:
@@ -70,6 +97,33 @@ def whiten_ma1(e: np.ndarray) -> tuple[np.ndarray, float]:
         lambda c: float(np.var(filt(c))), bounds=(0.0, 0.999), method="bounded"
     )
     return filt(float(best.x)), float(best.x)
+
+
+def quantiser_covariance(y_codes: np.ndarray, lags: int) -> np.ndarray:
+    """``c_q(τ)``, τ = 0..lags: the covariance of the rounding error of a signal that follows
+    ``y_codes`` (the model's output, in ADC codes) from an equidistributed fraction of a
+    code, ``mean_k ½ B₂(frac(y_{k+τ} − y_k))`` (module docstring); ``c_q(0) = 1/12``."""
+    y = np.asarray(y_codes, dtype=float)
+    out = np.empty(lags + 1)
+    for tau in range(lags + 1):
+        f = y[tau:] - y[: y.size - tau]
+        f = f - np.floor(f)
+        out[tau] = 0.5 * float(np.mean(f * f - f + 1.0 / 6.0))
+    return out
+
+
+def whiten_quantised(
+    v: np.ndarray, y_codes: np.ndarray, order: int = QUANTISER_ORDER
+) -> np.ndarray:
+    """``v`` (a position-domain residual) through the innovations filter of the
+    quantisation's covariance plus white noise of ``v``'s excess variance; the first
+    ``order`` samples (the filter's start) are dropped."""
+    v = np.asarray(v, dtype=float) - np.mean(v)
+    cov = quantiser_covariance(y_codes, order)
+    excess = float(v @ v) / v.size - cov[0]
+    cov[0] += max(excess, 1e-3 * cov[0])
+    a = scipy.linalg.solve_toeplitz(cov[:order], cov[1 : order + 1])
+    return scipy.signal.lfilter(np.r_[1.0, -a], [1.0], v)[order:]
 
 
 def _second_order(k: float, a1: float, a2: float, dt: float) -> ArxModel:
@@ -115,8 +169,10 @@ def assess_blackbox(
     jac = unc.jacobian_fd(res, theta)
     cov = unc.covariance(jac, e)
     u = unc.model_uncertainty(k, t3, t4, cov, e.size)
-    w, c = whiten_ma1(e)
-    ra = unc.residual_analysis(w, x[:-1], cross_residual=e)
+    v, c = whiten_ma1(e)
+    w = whiten_quantised(v, model_output(x, dt, theta))
+    skip = QUANTISER_ORDER
+    ra = unc.residual_analysis(w, x[skip:-1], cross_residual=e[skip:])
     cplx = _complex_better(x, y, dt, k, t3, t4)
     white = ra.autocorrelation_ok and ra.cross_correlation_ok
     warnings = unc.split_warnings(u, complex_better=cplx, residuals_white=white)

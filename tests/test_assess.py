@@ -1,8 +1,12 @@
 """Tests of identification.assess: on an exact model the intervals hold the truth and the
-residuals are white; on the twin the residual tests tell friction from none."""
+residuals are white; on the twin (body, shoulder, elbow, altered bodies) the residual tests
+tell friction from none, and coloured sensor noise from white."""
+
+import dataclasses
 
 import numpy as np
 import pytest
+import scipy.signal
 
 from identification import assess, validate
 from identification.experiment import run_experiment, thesis_settings
@@ -54,12 +58,6 @@ def body_records(tmp_path_factory):
     }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="on the calibrated motor numbers the frictionless body's increments keep a lag-1 "
-    "autocorrelation of -0.11 (bound 0.058) after the MA(1) of quantisation is taken out "
-    "(docs/thesis-notes.md#frictionless-body-resid)",
-)
 def test_residual_tests_pass_without_friction_and_flag_the_friction(body_records):
     smooth = analyse_record(body_records["smooth"], step_test=False).assessment
     rough = analyse_record(body_records["friction"], step_test=False).assessment
@@ -69,11 +67,62 @@ def test_residual_tests_pass_without_friction_and_flag_the_friction(body_records
     assert not any("residuals fail" in w for w in smooth.warnings)
 
 
-def test_residual_tests_pass_on_the_frictionless_elbow_and_flag_the_friction(tmp_path):
-    path = write_altered_model(PlantChanges(joint="elbow", friction=False), tmp_path / "e.xml")
-    settings = thesis_settings("elbow", samples=1400)
-    smooth = analyse_record(run_experiment(Twin(model_path=path), settings), step_test=False)
-    rough = analyse_record(run_experiment(Twin(), settings), step_test=False)
-    s, r = smooth.assessment.residuals, rough.assessment.residuals
-    assert s.autocorrelation_ok and s.cross_correlation_ok
-    assert not (r.autocorrelation_ok and r.cross_correlation_ok)
+def _tests_pass(record) -> bool:
+    r = analyse_record(record, step_test=False).assessment.residuals
+    return r.autocorrelation_ok and r.cross_correlation_ok
+
+
+@pytest.mark.parametrize("joint", ["shoulder", "elbow"])
+def test_residual_tests_pass_on_the_frictionless_joint_and_flag_the_friction(tmp_path, joint):
+    path = write_altered_model(PlantChanges(joint=joint, friction=False), tmp_path / "j.xml")
+    settings = thesis_settings(joint, samples=1400)
+    assert _tests_pass(run_experiment(Twin(model_path=path), settings))
+    assert not _tests_pass(run_experiment(Twin(), settings))
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [dict(resistance=1.5), dict(link_mass=20.0), dict(armature=2.0)],
+    ids=["R x 1.5", "link mass x 20", "armature x 2"],
+)
+def test_residual_tests_on_altered_bodies_pass_without_friction_and_flag_it(tmp_path, changes):
+    """Plants the noise model was not derived on: T3 or T4 moved by 30 % or more."""
+    smooth = write_altered_model(PlantChanges(friction=False, **changes), tmp_path / "s.xml")
+    rough = write_altered_model(PlantChanges(**changes), tmp_path / "r.xml")
+    settings = thesis_settings("body", samples=1200)
+    assert _tests_pass(run_experiment(Twin(model_path=smooth), settings))
+    assert not _tests_pass(run_experiment(Twin(model_path=rough), settings))
+
+
+def _with_sensor_noise(record, std_codes: float, a: float, seed: int = 0):
+    """The record's codes plus AR(1) noise (pole ``a``, std ``std_codes``), re-rounded."""
+    rng = np.random.default_rng(seed)
+    w = rng.normal(0.0, std_codes * np.sqrt(1 - a * a), record.samples)
+    noise = scipy.signal.lfilter([1.0], [1.0, -a], w)
+    codes = np.round(record.output_codes + noise).astype(record.output_codes.dtype)
+    return dataclasses.replace(record, output_codes=codes)
+
+
+def test_coloured_noise_fails_the_whiteness_test_and_white_noise_does_not(body_records):
+    """The test can fail: a frictionless record with an AR(1) sensor noise (a = 0.5, 0.3
+    codes) is flagged; the same noise made white passes (the quantisation filter does not
+    whiten away, nor invent, a colour)."""
+    smooth = body_records["smooth"]
+    coloured = analyse_record(_with_sensor_noise(smooth, 0.3, 0.5), step_test=False)
+    white = analyse_record(_with_sensor_noise(smooth, 0.3, 0.0), step_test=False)
+    assert not coloured.assessment.residuals.autocorrelation_ok
+    assert white.assessment.residuals.autocorrelation_ok
+
+
+def test_quantiser_covariance_of_a_ramp_is_the_bernoulli_polynomial():
+    """A ramp of 0.3 codes a sample, rounded from random starts: the rounding error's
+    lag-τ covariance is ½ B₂(frac 0.3 τ), lag 1: (1 − 6·0.3·0.7)/12 = −0.26/12."""
+    ramp = 0.3 * np.arange(4000)
+    c = assess.quantiser_covariance(ramp, 3)
+    assert c[0] == pytest.approx(1 / 12, rel=1e-9)
+    assert c[1] == pytest.approx(-0.26 / 12, rel=1e-9)
+    rng = np.random.default_rng(1)
+    q = np.concatenate([np.round(ramp + p) - (ramp + p) for p in rng.random(20)])
+    q = q.reshape(20, -1)
+    measured = [float(np.mean(q[:, t:] * q[:, : q.shape[1] - t])) for t in range(4)]
+    assert measured == pytest.approx(c, abs=2e-3)

@@ -85,11 +85,15 @@ def rotations(count: int) -> list[int]:
     return [1 + 197 * j for j in range(count)]
 
 
-def _holds(u, truth: dict) -> dict:
+def _holds(u, truth: dict) -> dict | None:
+    if u is None:
+        return None
     return {k: bool(getattr(u, k).contains(truth[k])) for k in KEYS}
 
 
-def _halfwidths(u) -> dict:
+def _halfwidths(u) -> dict | None:
+    if u is None:
+        return None
     out = {}
     for k in KEYS:
         iv = getattr(u, k)
@@ -132,11 +136,11 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
         joint_angles_rad=angles,
         truth=truth,
         blackbox_holds=_holds(bu, truth),
-        greybox_holds=None if gu is None else _holds(gu, truth),
-        greybox_noise_only_holds=None if nu is None else _holds(nu, truth),
+        greybox_holds=_holds(gu, truth),
+        greybox_noise_only_holds=_holds(nu, truth),
         blackbox_halfwidth=_halfwidths(bu),
-        greybox_halfwidth=None if gu is None else _halfwidths(gu),
-        greybox_noise_only_halfwidth=None if nu is None else _halfwidths(nu),
+        greybox_halfwidth=_halfwidths(gu),
+        greybox_noise_only_halfwidth=_halfwidths(nu),
         blackbox_error=_errors(r.form.k, r.form.T3, r.form.T4, truth),
         greybox_error=None if g is None else _errors(g.linear_k, g.linear_T3, g.linear_T4, truth),
         greybox_flagged=None if g is None else not g.residuals_white,
@@ -145,14 +149,23 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     )
 
 
+def _ran(run: dict, method: str) -> bool:
+    """Did ``method`` run (a grey-box run always has its residual verdict)?"""
+    return method == "blackbox" or run.get("greybox_flagged") is not None
+
+
 def _cover(runs: list[dict], method: str) -> dict | None:
-    rows = [r for r in runs if r.get(f"{method}_holds")]
+    """Coverage over the runs ``method`` ran in; a run whose model has no intervals (its
+    fit landed on complex poles) holds nothing and is counted as ``no_interval``."""
+    rows = [r for r in runs if _ran(r, method)]
     if not rows:
         return None
-    out: dict = {"runs": len(rows)}
+    with_iv = [r for r in rows if r.get(f"{method}_holds")]
+    out: dict = {"runs": len(rows), "no_interval": len(rows) - len(with_iv)}
     for k in KEYS:
-        out[k] = sum(r[f"{method}_holds"][k] for r in rows) / len(rows)
-        out[f"{k}_median_halfwidth"] = statistics.median(r[f"{method}_halfwidth"][k] for r in rows)
+        out[k] = sum(r[f"{method}_holds"][k] for r in with_iv) / len(rows)
+        widths = [r[f"{method}_halfwidth"][k] for r in with_iv]
+        out[f"{k}_median_halfwidth"] = statistics.median(widths) if widths else None
     return out
 
 
@@ -184,10 +197,11 @@ def summary_table(summary: dict) -> str:
     def pct(c: dict | None) -> str:
         if c is None:
             return "-"
-        return " / ".join(f"{100 * c[k]:.0f}" for k in KEYS) + f" ({c['runs']})"
+        none = f", {c['no_interval']} without intervals" if c.get("no_interval") else ""
+        return " / ".join(f"{100 * c[k]:.0f}" for k in KEYS) + f" ({c['runs']}{none})"
 
     def width(c: dict | None) -> str:
-        if c is None:
+        if c is None or c["k_median_halfwidth"] is None:
             return "-"
         return " / ".join(f"{100 * c[f'{k}_median_halfwidth']:.2g}" for k in KEYS)
 

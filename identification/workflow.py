@@ -109,6 +109,9 @@ Progress = Callable[[float, float], None]
 #: Fewest samples an identification accepts (the residual tests need > 50 increments).
 MIN_SAMPLES = 52
 METHODS = ("thesis", "greybox", "both")
+#: A black-box k, T3 or T4 this far (relative) from the grey-box's, and outside its 95 %
+#: interval, is warned as unreliable (docs/thesis-notes.md#identification-split-warning).
+BLACKBOX_DISAGREE = 0.02
 
 
 @dataclass(frozen=True)
@@ -364,6 +367,14 @@ class IdentificationResult(Record):
                 "minimum); its intervals may not hold the plant's k, T3, T4 — read them as "
                 "indicative (docs/thesis-notes.md#identification-coverage)"
             )
+        disagree = self._blackbox_against_greybox()
+        if disagree:
+            out.append(
+                "black-box " + ", ".join(name for name, _ in disagree) + " unreliable: "
+                + ", ".join(f"{name} {100 * d:+.0f} %" for name, d in disagree)
+                + " from the grey-box's, outside its 95 % intervals — read them from the "
+                "grey-box (the black-box's model class has no dry friction)"
+            )  # fmt: skip
         ts = None if gb is None else gb.tight_spot
         if ts is not None and ts.entered:
             out.append(
@@ -379,6 +390,23 @@ class IdentificationResult(Record):
                 f"the model fits the fresh record {fv.fit_percent:.1f} % against "
                 f"{self.validation.fit_percent:.1f} % on its own: it does not generalise"
             )
+        return out
+
+    def _blackbox_against_greybox(self) -> list[tuple[str, float]]:
+        """The black-box's k, T3, T4 that lie outside the grey-box's 95 % intervals and
+        differ from the grey-box's value by more than ``BLACKBOX_DISAGREE`` (a difference
+        the intervals resolve but a user need not act on is not warned), each with its
+        relative difference; none without both models."""
+        gb, f = self.greybox, self.form
+        u = None if gb is None else gb.linear_uncertainty
+        if u is None or f.T3 is None:
+            return []
+        pairs = (("k", f.k, u.k), ("T3", f.T3, u.T3), ("T4", f.T4, u.T4))
+        out = []
+        for name, value, iv in pairs:
+            d = value / iv.value - 1.0
+            if abs(d) > BLACKBOX_DISAGREE and not iv.contains(value):
+                out.append((name, d))
         return out
 
     @property

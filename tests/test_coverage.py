@@ -5,6 +5,8 @@ The grey-box checks and the coverage study (20 PRBS rotations × 4 plants, two w
 processes) are slow and marked ``slow``
 (``.venv/bin/python -m pytest -m slow tests/test_coverage.py``)."""
 
+import re
+
 import pytest
 
 from identification.coverage import ALTERED_BODIES, summarise
@@ -38,18 +40,39 @@ def _within(a, b, tol=0.10):
     return a is not None and abs(a / b - 1) <= tol
 
 
+def _unreliable(warnings: list[str]) -> set[str]:
+    """The quantities the warnings call unreliable ("black-box k, T3 unreliable: ...")."""
+    names: set[str] = set()
+    for w in warnings:
+        m = re.match(r"black-box ([\w, ]+?) unreliable", w)
+        if m:
+            names |= set(m.group(1).split(", "))
+    return names
+
+
 def _check(result, truth):
+    """Each of the black-box's k, T3, T4 more than 10 % off the truth is named unreliable
+    in a warning (k included: a split warning alone would not tell the user k is wrong)."""
     bb = result.form
-    ok = all(_within(v, t) for v, t in ((bb.k, truth.k), (bb.T3, truth.T3), (bb.T4, truth.T4)))
-    warned = any("split not identifiable" in w for w in result.warnings())
-    assert ok or warned, (bb, truth, result.warnings())
+    pairs = (("k", bb.k, truth.k), ("T3", bb.T3, truth.T3), ("T4", bb.T4, truth.T4))
+    off = {name for name, v, t in pairs if not _within(v, t)}
+    assert off <= _unreliable(result.warnings()), (bb, truth, result.warnings())
 
 
-def test_black_box_on_an_altered_plant_is_within_10_percent_or_warns(plants):
-    """R × 1.5, friction on: the black-box k is ~14 % low, so it must carry the warning."""
-    truth = linear_model_fd(plants[0], "body")
-    r = identify_joint(Twin(model_path=plants[0]), "body", step_test=False)
+@pytest.mark.parametrize("index", [0, 1, 2, 3])
+def test_black_box_on_an_altered_plant_is_within_10_percent_or_warns(plants, index):
+    """Friction on, the thesis's method alone: the black-box k is 9–40 % low on these
+    plants, so its warnings must name k (and any time constant off by 10 %) unreliable."""
+    r = identify_joint(Twin(model_path=plants[index]), "body", step_test=False)
+    pose = r.record.twin_parameters["joint_angles_rad"]
+    truth = linear_model_fd(plants[index], "body", joint_angles_rad=pose)
+    assert not _within(r.form.k, truth.k)  # the case the warning is for
     _check(r, truth)
+
+
+def test_unreliable_names_are_read_from_the_warnings():
+    ws = ["T3/T4 split not identifiable (...)", "black-box k, T4 unreliable: k -34 %, ..."]
+    assert _unreliable(ws) == {"k", "T4"} and _unreliable(ws[:1]) == set()
 
 
 @pytest.mark.slow
@@ -70,8 +93,8 @@ def _run(plant, holds, flagged, width=0.01):
         "plant": plant,
         "blackbox_holds": dict.fromkeys(keys, False),
         "blackbox_halfwidth": dict.fromkeys(keys, 0.001),
-        "greybox_holds": dict.fromkeys(keys, holds),
-        "greybox_halfwidth": dict.fromkeys(keys, width),
+        "greybox_holds": None if holds is None else dict.fromkeys(keys, holds),
+        "greybox_halfwidth": None if holds is None else dict.fromkeys(keys, width),
         "greybox_noise_only_holds": dict.fromkeys(keys, False),
         "greybox_noise_only_halfwidth": dict.fromkeys(keys, width / 3),
         "greybox_flagged": flagged,
@@ -91,6 +114,19 @@ def test_summary_counts_all_runs_and_the_unflagged_ones_per_plant():
     assert s["blackbox"]["k"] == 0.0 and s["greybox_noise_only"]["k"] == 0.0
     table = summary_table(s)
     assert "| all | 3 |" in table and "67 / 67 / 67 (3)" in table
+
+
+def test_a_run_whose_grey_box_has_no_intervals_counts_as_a_miss():
+    """A grey-box fit that lands on complex poles has no k, T3+T4, T3·T4 intervals: the run
+    holds nothing (it is not dropped from the count)."""
+    from identification.coverage import summary_table
+
+    runs = [_run(0, True, False), _run(0, None, True)]
+    s = summarise(runs)
+    assert s["greybox"]["runs"] == 2 and s["greybox"]["no_interval"] == 1
+    assert s["greybox"]["k"] == 0.5 and s["greybox"]["k_median_halfwidth"] == 0.01
+    assert s["greybox_unflagged"]["k"] == 1.0
+    assert "50 / 50 / 50 (2, 1 without intervals)" in summary_table(s)
 
 
 @pytest.mark.slow

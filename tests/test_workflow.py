@@ -269,3 +269,26 @@ def test_identify_joints_two_workers_small():
         # the motion crossed the process boundary, within the record's span
         assert 0.0 <= res.motion.times_s[0] and res.motion.times_s[-1] <= res.record.times_s[-1]
         assert res.form.k > 0
+
+
+def test_a_black_box_value_outside_the_grey_box_interval_is_named_unreliable():
+    """k −34 % from the grey-box's and outside its interval is warned; T3 +1 % inside a
+    wide interval and T4 +1.5 % just outside a narrow one (under 2 %) are not."""
+    from types import SimpleNamespace
+
+    from identification.uncertainty import Interval
+    from identification.workflow import IdentificationResult
+
+    def iv(v, half):
+        return Interval(v, half / 1.96, (v * (1 - half), v * (1 + half)))
+
+    gb = SimpleNamespace(linear_uncertainty=SimpleNamespace(
+        k=iv(3.0, 0.01), T3=iv(0.02, 0.05), T4=iv(0.06, 0.001)))  # fmt: skip
+    form = SimpleNamespace(k=3.0 * 0.66, T3=0.02 * 1.01, T4=0.06 * 1.015)
+    r = SimpleNamespace(greybox=gb, form=form)
+    got = IdentificationResult._blackbox_against_greybox(r)
+    assert [n for n, _ in got] == ["k"] and got[0][1] == pytest.approx(-0.34)
+    assert (
+        IdentificationResult._blackbox_against_greybox(SimpleNamespace(greybox=None, form=form))
+        == []
+    )

@@ -29,6 +29,7 @@ from pathlib import Path
 from twin.plant import PlantChanges, linear_model_fd, write_altered_model
 
 from .experiment import thesis_settings
+from .greybox import TIGHT_SPOT_SHARE
 from .workflow import identify_joint
 
 __all__ = [
@@ -173,13 +174,17 @@ def _block(runs: list[dict]) -> dict:
     out = {m: _cover(runs, m) for m in METHODS}
     clean = [r for r in runs if r.get("greybox_flagged") is False]
     out["greybox_unflagged"] = _cover(clean, "greybox")
+    clear = [r for r in runs if (r.get("tight_spot_share") or 0.0) <= TIGHT_SPOT_SHARE]
+    out["greybox_clear_of_tight_spot"] = _cover(clear, "greybox")
     return {k: v for k, v in out.items() if v is not None}
 
 
 def summarise(runs: list[dict]) -> dict:
     """Coverage per method (fraction of runs whose intervals hold each truth) and the
     median relative half-width, overall and per plant; the grey-box also over the runs
-    its residual tests did not flag (``greybox_unflagged``)."""
+    its residual tests did not flag (``greybox_unflagged``) and over the records that
+    stayed out of the static friction's tight spot, which the grey-box leaves out
+    (``greybox_clear_of_tight_spot``: the runs without the tight-spot warning)."""
     plants = sorted({r["plant"] for r in runs})
     out = _block(runs)
     out["per_plant"] = {p: _block([r for r in runs if r["plant"] == p]) for p in plants}
@@ -190,8 +195,9 @@ def summary_table(summary: dict) -> str:
     """A Markdown table of :func:`summarise`'s figures (coverage %, median half-width %)."""
     head = (
         "| plant | runs | black-box held k / T3+T4 / T3·T4 | grey-box held (all runs) | "
-        "grey-box held (runs not flagged) | grey-box median ± (%) | noise-only held |\n"
-        "|---|---|---|---|---|---|---|"
+        "grey-box held (runs not flagged) | grey-box held (clear of the tight spot) | "
+        "grey-box median ± (%) | noise-only held |\n"
+        "|---|---|---|---|---|---|---|---|"
     )
 
     def pct(c: dict | None) -> str:
@@ -211,7 +217,8 @@ def summary_table(summary: dict) -> str:
         runs = b["blackbox"]["runs"]
         rows.append(
             f"| {name} | {runs} | {pct(b.get('blackbox'))} | {pct(b.get('greybox'))} | "
-            f"{pct(b.get('greybox_unflagged'))} | {width(b.get('greybox'))} | "
+            f"{pct(b.get('greybox_unflagged'))} | {pct(b.get('greybox_clear_of_tight_spot'))} | "
+            f"{width(b.get('greybox'))} | "
             f"{pct(b.get('greybox_noise_only'))} |"
         )
     return "\n".join(rows)

@@ -129,6 +129,17 @@ def test_a_run_whose_grey_box_has_no_intervals_counts_as_a_miss():
     assert "50 / 50 / 50 (2, 1 without intervals)" in summary_table(s)
 
 
+def test_runs_clear_of_the_tight_spot_are_summarised_apart():
+    runs = [_run(0, True, False), _run(0, False, True), _run(0, True, True)]
+    runs[1]["tight_spot_share"] = 0.2  # the warned record, beyond the 1 % share
+    runs[2]["tight_spot_share"] = 0.005
+    s = summarise(runs)
+    assert s["greybox_clear_of_tight_spot"]["runs"] == 2
+    assert s["greybox_clear_of_tight_spot"]["k"] == 1.0 and s["greybox"]["k"] == pytest.approx(
+        2 / 3
+    )
+
+
 @pytest.mark.slow
 def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_path):
     """20 PRBS rotations on each of the four plants, the truth at each record's pose: the

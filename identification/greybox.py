@@ -23,12 +23,16 @@ from the black-box start itself 4 of 24 PRBS rotations on the altered bodies of
 residual tests and no good fit failing them. So the workflow refits from the model's own
 values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
 fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
-Left out: the twin's position-dependent static friction (``twin/arm.py``, addition 3; the
-body's static level doubles around −1.30 rad). A PRBS rotation whose drift takes the
-joint there (R × 1.5, rotation 1774: 60 % of the samples) gives a record the one-joint
-plant cannot describe (cost 10³ times a clean run's, T3 −38 %) from any start;
-:func:`tight_spot` finds such a record from its own codes and the MJCF's profile, and the
-workflow warns (docs/thesis-notes.md#identification-tight-spot).
+The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
+and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
+record's start angle, and its levels are set from the angle every 5 ms as the twin sets
+them (:class:`twin.plant.JointPlant`, Python-stepped). Before, a PRBS rotation whose drift
+took the joint there (R × 1.5, rotation 1380: 66 % of the samples) gave a record the
+one-joint plant could not describe (60 codes RMS at the twin's own parameters, against
+the quantisation's 0.29 now) from any start. :func:`tight_spot` still measures from the
+record's codes and the MJCF's profile how much of the record was spent there, and the
+workflow says so (docs/thesis-notes.md#identification-tight-spot): the profile is the
+MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
@@ -36,8 +40,8 @@ Intervals: 95 %, symmetric in the logarithm, the wider (key by key) of two: the
 Newey–West sandwich :func:`identification.uncertainty.covariance` (Jacobian and residuals:
 the noise's share) and the 5-block jackknife
 :func:`identification.uncertainty.block_jackknife_covariance` with t(4) (the share of a
-model discrepancy that drifts along the record: the position-dependent static friction,
-the quantiser, the sweep of the pose, which the one-joint plant leaves out); the linear
+model discrepancy that drifts along the record: the quantiser, the sweep of the pose,
+which the one-joint plant leaves out); the linear
 model they imply, ``k = G_id·pot·N K/(R b + N²K²)`` with the poles of
 ``(L s + R)(J s + b) + N²K²``, by the delta method. ``noise_uncertainty`` keeps the
 sandwich's alone. Evidence: docs/thesis-notes.md#identification-discrepancy.
@@ -317,6 +321,12 @@ def _linear_uncertainty(
     return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n, dof=dof)
 
 
+def _start_angle(params: JointParameters) -> float | None:
+    """The joint's angle at the record's start (its pose), None if the pose is unknown."""
+    i = DC_JOINTS.index(params.joint)
+    return float(params.joint_angles_rad[i]) if len(params.joint_angles_rad) > i else None
+
+
 def fit_greybox(
     record: ExperimentRecord,
     start: JointParameters,
@@ -337,7 +347,9 @@ def fit_greybox(
     if start.joint != record.joint:
         raise ValueError(f"the model's parameters are for {start.joint!r}, not {record.joint!r}")
     t0 = time.perf_counter()
-    plant = JointPlant(replace(start, coulomb_v=max(start.coulomb_v, 1e-3)))
+    plant = JointPlant(
+        replace(start, coulomb_v=max(start.coulomb_v, 1e-3)), start_angle_rad=_start_angle(start)
+    )
     v0 = start_values if start_values is not None else plant.start_values()
     phi0 = np.log([v0.inertia_kg_m2, v0.damping_nms_per_rad, v0.inductance_h, v0.coulomb_v])
     prob = _Problem(plant, record, increments=increments)

@@ -380,9 +380,10 @@ class IdentificationResult(Record):
             out.append(
                 f"the record took the joint to {ts.lo_rad:.3f}..{ts.hi_rad:.3f} rad, "
                 f"{100 * ts.share:.0f} % of its samples where the model's static friction "
-                f"rises with position (to {ts.highest_v:.3g} V against {ts.base_v:.3g} V), "
-                "which the grey-box leaves out: expect a bias its intervals may not hold; "
-                "another PRBS rotation or a start further from that spot avoids it"
+                f"rises with position (to {ts.highest_v:.3g} V against {ts.base_v:.3g} V): "
+                "the grey-box follows the MJCF's profile of it, the black-box cannot; if "
+                "the arm's tight spot differs from the model's, expect a bias — another "
+                "PRBS rotation or a start further from that spot avoids it"
             )
         fv = self.fresh_validation
         if fv is not None and fv.fit_percent < self.validation.fit_percent - 5.0:

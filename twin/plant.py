@@ -26,9 +26,11 @@ Everything the identification layer needs from MuJoCo, behind typed records, so 
   twin's one-timestep drive hold and board sampling as a delay of whole physics steps).
 
 What the single-joint plant leaves out (stated, and measured in ``tests/test_plant.py``):
-the position-dependent static friction of ``twin/arm.py`` (addition 3; the joint is
-given the MJCF's base static level), the held joints' residual motion, and the ADC's
-quantisation (the simulated pot voltage is compared with the codes directly).
+the held joints' residual motion and the ADC's quantisation (the simulated pot voltage is
+compared with the codes directly). The position-dependent static friction of
+``twin/arm.py`` (addition 3) is followed when the plant is given the record's start angle
+(``JointPlant(start_angle_rad=...)``; Python-stepped, as ``mujoco.rollout`` cannot
+change ``biasprm`` during a rollout); without it the joint has the MJCF's base level.
 """
 
 from __future__ import annotations
@@ -487,10 +489,28 @@ class JointPlant:
     damping with its square root, as ``models/README.md`` derives them).
     """
 
-    def __init__(self, params: JointParameters, *, delay_steps: int = DRIVE_DELAY_STEPS):
+    def __init__(
+        self,
+        params: JointParameters,
+        *,
+        delay_steps: int = DRIVE_DELAY_STEPS,
+        start_angle_rad: float | None = None,
+    ):
+        """``start_angle_rad``: the joint's angle at the record's start; given, and with a
+        static profile that rises, the static and Coulomb levels follow the angle as
+        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``), stepped in Python instead
+        of ``mujoco.rollout`` (about 3 times slower)."""
         self.params = params
         self.delay_steps = int(delay_steps)
         self._data: list[mujoco.MjData] | None = None
+        profile = params.static_profile
+        rises = len(profile) >= 4 and params.static_v > 0 and profile[3] > params.static_v
+        self.start_angle_rad = start_angle_rad if rises else None
+
+    @property
+    def position_dependent(self) -> bool:
+        """Does the plant follow the MJCF's position-dependent static friction?"""
+        return self.start_angle_rad is not None
 
     def start_values(self) -> GreyboxValues:
         p = self.params
@@ -569,6 +589,8 @@ class JointPlant:
         v_arm = np.repeat(self.armature_voltages(input_codes, codes_per_volt), per)
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
+        if self.position_dependent:
+            return self._step_with_profile(models, ctrl, n, per) * p.pot_v_per_rad * codes_per_volt
         if self._data is None:
             self._data = [mujoco.MjData(models[0]) for _ in range(2)]
         m0 = models[0]
@@ -583,6 +605,38 @@ class JointPlant:
         q = np.zeros((len(values), n))
         q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
         return q * p.pot_v_per_rad * codes_per_volt
+
+    def _step_with_profile(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample with the static and Coulomb levels scaled
+        by the profile's ``level(q) / base`` every ``STATIC_UPDATE_S``, as the twin does
+        (``twin.arm.tight_spot_level``, the Coulomb level in proportion)."""
+        from twin.arm import STATIC_UPDATE_S, tight_spot_level
+
+        p = self.params
+        centre, half, flank, _ = p.static_profile
+        reach = half + flank
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        steps = n * per
+        cuts = sorted(
+            set(range(0, steps, every)) | set(range(self.delay_steps, steps, per)) | {steps}
+        )
+        q = np.zeros((len(models), n))
+        for j, m in enumerate(models):
+            d = mujoco.MjData(m)
+            base = m.actuator_biasprm[0, 3:5].copy()
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                if a % every == 0:
+                    angle = self.start_angle_rad + float(d.qpos[0])
+                    near = abs(angle - centre) < reach
+                    level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
+                    m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
+                d.ctrl[0] = ctrl[a]
+                mujoco.mj_step(m, d, b - a)
+                if b % per == 0 and b < steps:
+                    q[j, b // per] = d.qpos[0]
+        return q
 
 
 def with_values(params: JointParameters, v: GreyboxValues) -> JointParameters:

@@ -11,6 +11,7 @@ from twin.plant import (
     JointParameters,
     JointPlant,
     PlantChanges,
+    altered_spec,
     check_model_file,
     joint_parameters,
     linear_model_fd,
@@ -120,3 +121,33 @@ def test_the_truth_is_taken_at_the_records_pose(tmp_path):
     assert abs(at_pose.T4 / at_home.T4 - 1.0) > 0.002
     with pytest.raises(ValueError, match="finite angles"):
         linear_model_fd(path, "body", joint_angles_rad=[0.0, 0.0])
+
+
+def test_the_plant_follows_the_static_friction_profile_of_a_record_in_the_tight_spot(tmp_path):
+    """The body's tight spot moved onto its start angle (whatever the calibration puts
+    there): the twin's record spends most of its samples in it; the one-joint plant given
+    the start angle reproduces it to the quantisation, the base-level plant does not."""
+    spec = altered_spec(PlantChanges(joint="body"))
+    profile = spec.numeric("static_profile_body")
+    data = list(profile.data)
+    data[0] = 0.0  # the centre, rad: the body's angle at the record's start
+    profile.data = data
+    path = tmp_path / "spot.xml"
+    spec.compile()
+    path.write_text(spec.to_xml())
+    rec = run_experiment(Twin(model_path=path), thesis_settings("body", samples=600))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    assert p.static_profile[3] > 1.5 * p.static_v  # the spot raises the static level
+    # read at its base, not at the raised level the joint rests in
+    assert p.static_v == pytest.approx(model_joint_parameters(_scene(), "body").static_v)
+    y = rec.output_codes - rec.output_codes[0]
+    rms = {}
+    for start in (None, p.joint_angles_rad[0]):
+        plant = JointPlant(p, start_angle_rad=start)
+        sim = plant.simulate(
+            [plant.start_values()], rec.input_codes,
+            sample_interval_s=rec.sample_interval_s, codes_per_volt=CODES_PER_VOLT,
+        )[0]  # fmt: skip
+        rms[start is not None] = float(np.sqrt(np.mean((y - sim) ** 2)))
+    assert rms[True] < 0.33, rms
+    assert rms[False] > 3 * rms[True], rms

@@ -207,9 +207,24 @@ def joint_parameters(twin, joint: str) -> JointParameters:
         "model_path": getattr(arm, "model_path", None),
     }
     i = DC_JOINTS.index(joint)
-    return _read_parameters(
+    params = _read_parameters(
         arm.model, arm.data, joint, pot_v_per_rad=arm.pot_v_per_rad(i), board=board
     )
+    return _base_friction(params, arm, i)
+
+
+def _base_friction(params: JointParameters, arm, i: int) -> JointParameters:
+    """``params`` with the static and Coulomb levels at their base, not at the present
+    angle: a joint resting in its tight spot has the raised levels in ``biasprm``, and the
+    profile is applied on top of the base (``JointPlant``, ``static_level_v``)."""
+    if len(params.static_profile) < 4 or params.static_v <= 0:
+        return params
+    centre, half, flank, _ = params.static_profile
+    base_v = arm.static_friction_v(i, centre + half + flank + 1.0)  # outside the spot
+    factor = base_v / params.static_v
+    if abs(factor - 1.0) <= 1e-12:
+        return params
+    return replace(params, static_v=base_v, coulomb_v=params.coulomb_v * factor)
 
 
 def check_model_file(path: str | Path) -> Path:

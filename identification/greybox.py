@@ -175,14 +175,22 @@ class TightSpot:
         return self.share > TIGHT_SPOT_SHARE
 
 
+def _record_angles(record: ExperimentRecord, params: JointParameters) -> np.ndarray | None:
+    """The joint's angle at every sample: the start pose plus the pot codes (None without
+    a start pose)."""
+    i = DC_JOINTS.index(params.joint)
+    if len(params.joint_angles_rad) <= i:
+        return None
+    y = record.output_codes.astype(float)
+    return params.joint_angles_rad[i] + (y - y[0]) / (CODES_PER_VOLT * params.pot_v_per_rad)
+
+
 def tight_spot(record: ExperimentRecord, params: JointParameters) -> TightSpot | None:
     """The record's angles (start pose plus the pot codes) against the static profile of
     ``params``; None without a start pose or a profile."""
-    i = DC_JOINTS.index(params.joint)
-    if len(params.joint_angles_rad) <= i or len(params.static_profile) < 4:
+    q = _record_angles(record, params)
+    if q is None or len(params.static_profile) < 4:
         return None
-    y = record.output_codes.astype(float)
-    q = params.joint_angles_rad[i] + (y - y[0]) / (CODES_PER_VOLT * params.pot_v_per_rad)
     level = static_level_v(params, q)
     rise = params.static_profile[3] - params.static_v
     raised = level > params.static_v + 0.1 * rise if rise > 0 else np.zeros(q.shape, bool)
@@ -321,10 +329,22 @@ def _linear_uncertainty(
     return unc.model_uncertainty(k, t3, t4, grad @ cov_phi @ grad.T, n, dof=dof)
 
 
-def _start_angle(params: JointParameters) -> float | None:
-    """The joint's angle at the record's start (its pose), None if the pose is unknown."""
-    i = DC_JOINTS.index(params.joint)
-    return float(params.joint_angles_rad[i]) if len(params.joint_angles_rad) > i else None
+#: How close (rad) the record must come to the static profile's reach for the grey-box
+#: plant to follow the profile; further away the base level is exact and the native
+#: rollout (bit for bit the same trajectory) is cheaper.
+PROFILE_MARGIN_RAD = 0.1
+
+
+def _start_angle(record: ExperimentRecord, params: JointParameters) -> float | None:
+    """The joint's angle at the record's start when the record comes within
+    ``PROFILE_MARGIN_RAD`` of the static profile's reach, else None (no profile needed)."""
+    q = _record_angles(record, params)
+    if q is None or len(params.static_profile) < 4:
+        return None
+    centre, half, flank, _ = params.static_profile
+    if float(np.min(np.abs(q - centre))) > half + flank + PROFILE_MARGIN_RAD:
+        return None
+    return float(q[0])
 
 
 def fit_greybox(
@@ -348,7 +368,8 @@ def fit_greybox(
         raise ValueError(f"the model's parameters are for {start.joint!r}, not {record.joint!r}")
     t0 = time.perf_counter()
     plant = JointPlant(
-        replace(start, coulomb_v=max(start.coulomb_v, 1e-3)), start_angle_rad=_start_angle(start)
+        replace(start, coulomb_v=max(start.coulomb_v, 1e-3)),
+        start_angle_rad=_start_angle(record, start),
     )
     v0 = start_values if start_values is not None else plant.start_values()
     phi0 = np.log([v0.inertia_kg_m2, v0.damping_nms_per_rad, v0.inductance_h, v0.coulomb_v])

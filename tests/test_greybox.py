@@ -1,6 +1,8 @@
 """Tests of identification.greybox: the physical↔linear maps are exact inverses, and the
 fit recovers a plant from a perturbed start."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -109,3 +111,23 @@ def test_tight_spot_finds_a_record_that_enters_the_raised_static_friction(params
     assert ts.lo_rad == pytest.approx(-1.2, abs=2e-3) and ts.highest_v > 1.5 * ts.base_v
     still = ExperimentRecord("body", np.ones(400), np.zeros(400, int), 25000, 2, 0.5)
     assert not tight_spot(still, params).entered
+
+
+def test_the_plant_follows_the_profile_only_for_a_record_near_the_tight_spot(params):
+    """A record that reaches the profile's centre gets the position-dependent plant (its
+    start angle); one resting far from the spot the native rollout (None), whose
+    trajectory is then the same bit for bit."""
+    from identification.greybox import PROFILE_MARGIN_RAD, _start_angle
+    from twin.labmaster import CODES_PER_VOLT
+
+    centre, half, flank, _ = params.static_profile
+    per_rad = CODES_PER_VOLT * params.pot_v_per_rad
+    q0 = params.joint_angles_rad[0]
+    to_centre = np.round(np.linspace(0.0, centre - q0, 400) * per_rad).astype(int)
+    near = ExperimentRecord("body", np.ones(400), to_centre, 25000, 2, 0.5)
+    assert _start_angle(near, params) == pytest.approx(q0)
+    still = ExperimentRecord("body", np.ones(400), np.zeros(400, int), 25000, 2, 0.5)
+    away = -np.sign(centre - q0) * (half + flank + 2 * PROFILE_MARGIN_RAD)  # the other side
+    spot_far = (q0 + away, *params.static_profile[1:])
+    assert _start_angle(still, replace(params, static_profile=spot_far)) is None
+    assert _start_angle(near, replace(params, static_profile=spot_far)) is None

@@ -58,6 +58,7 @@ __all__ = [
     "assess_blackbox",
     "increment_residual",
     "quantiser_covariance",
+    "quantiser_order",
     "whiten_ma1",
     "whiten_quantised",
 ]
@@ -112,6 +113,13 @@ def quantiser_covariance(y_codes: np.ndarray, lags: int) -> np.ndarray:
     return out
 
 
+def quantiser_order(n: int) -> int:
+    """The whitening filter's order for ``n`` residuals: ``QUANTISER_ORDER``, or less on a
+    short record, so that the ``n − order`` samples left still exceed twice the tested lags
+    (0, no quantisation filter, on a record of the workflow's minimum length)."""
+    return max(0, min(QUANTISER_ORDER, n - 2 * unc.RESID_LAGS - 1))
+
+
 def whiten_quantised(
     v: np.ndarray, y_codes: np.ndarray, order: int = QUANTISER_ORDER
 ) -> np.ndarray:
@@ -119,6 +127,8 @@ def whiten_quantised(
     quantisation's covariance plus white noise of ``v``'s excess variance; the first
     ``order`` samples (the filter's start) are dropped."""
     v = np.asarray(v, dtype=float) - np.mean(v)
+    if order < 1:
+        return v
     cov = quantiser_covariance(y_codes, order)
     excess = float(v @ v) / v.size - cov[0]
     cov[0] += max(excess, 1e-3 * cov[0])
@@ -170,9 +180,9 @@ def assess_blackbox(
     cov = unc.covariance(jac, e)
     u = unc.model_uncertainty(k, t3, t4, cov, e.size)
     v, c = whiten_ma1(e)
-    w = whiten_quantised(v, model_output(x, dt, theta))
-    skip = QUANTISER_ORDER
-    ra = unc.residual_analysis(w, x[skip:-1], cross_residual=e[skip:])
+    order = quantiser_order(e.size)
+    w = whiten_quantised(v, model_output(x, dt, theta), order)
+    ra = unc.residual_analysis(w, x[order:-1], cross_residual=e[order:])
     cplx = _complex_better(x, y, dt, k, t3, t4)
     white = ra.autocorrelation_ok and ra.cross_correlation_ok
     warnings = unc.split_warnings(u, complex_better=cplx, residuals_white=white)

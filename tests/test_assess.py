@@ -126,3 +126,16 @@ def test_quantiser_covariance_of_a_ramp_is_the_bernoulli_polynomial():
     q = q.reshape(20, -1)
     measured = [float(np.mean(q[:, t:] * q[:, : q.shape[1] - t])) for t in range(4)]
     assert measured == pytest.approx(c, abs=2e-3)
+
+
+@pytest.mark.parametrize("n", [52, 60, 80, 200])
+def test_short_records_get_a_shorter_quantisation_filter(n):
+    """The workflow accepts 52 samples: the filter shrinks (to none) so that the tested
+    residual keeps more than twice the 25 lags."""
+    x = prbs_codes(0.5, n, 0).astype(float)
+    m = validate.zoh_integrator_model(3.0, 0.02, 0.05, 0.05)
+    y = np.round(validate.simulate(m, x, initial="zero") + 0.3)
+    a = assess.assess_blackbox(x, y, 0.05, 3.0, 0.02, 0.05)
+    order = assess.quantiser_order(n - 1)
+    assert order == min(25, max(0, n - 1 - 51))
+    assert a.residuals.lags.size == 25 and a.residuals.cross_lags.size == 51

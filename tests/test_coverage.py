@@ -144,15 +144,17 @@ def test_runs_clear_of_the_tight_spot_are_summarised_apart():
 def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_path):
     """20 PRBS rotations on each of the four plants, the truth at each record's pose: the
     grey-box's reported intervals hold k, T3+T4, T3·T4 in ≥ 90 % of all runs and of the
-    unflagged ones, and stay narrow (median half-width ≤ 2 %)."""
+    unflagged ones, on every plant, and stay narrow (median half-width ≤ 2 %)."""
     from identification.coverage import run_study
 
     indices = list(range(len(plants)))
     runs = run_study(plants, indices, 20, greybox=True, workers=2, out=tmp_path / "c.jsonl")
     s = summarise(runs)
-    for block in ("greybox", "greybox_unflagged"):
-        cover = s[block]
-        for key in ("k", "T3_plus_T4", "T3_times_T4"):
-            assert cover[key] >= 0.90, (block, cover)
-            assert cover[f"{key}_median_halfwidth"] <= 0.02, (block, cover)
+    blocks = [("all", s)] + [(f"plant {p}", b) for p, b in s["per_plant"].items()]
+    for name, b in blocks:  # every plant, as well as overall
+        for block in ("greybox", "greybox_unflagged"):
+            cover = b[block]
+            for key in ("k", "T3_plus_T4", "T3_times_T4"):
+                assert cover[key] >= 0.90, (name, block, cover)
+                assert cover[f"{key}_median_halfwidth"] <= 0.02, (name, block, cover)
     assert s["greybox"]["runs"] == 80

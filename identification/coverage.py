@@ -127,7 +127,7 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     )  # fmt: skip
     angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
     truth = _truth(model_path, angles)
-    bu = r.assessment.uncertainty
+    bu = None if r.assessment is None else r.assessment.uncertainty  # None: complex poles
     g = r.greybox
     gu = None if g is None else g.linear_uncertainty
     nu = None if g is None else g.noise_uncertainty
@@ -237,7 +237,12 @@ def run_study(
     with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
         futures = [pool.submit(_job, j) for j in jobs]
         for fut in as_completed(futures):
-            run = fut.result()
+            try:
+                run = fut.result()
+            except BaseException:
+                # Stop at once: leaving the pool would otherwise wait for every other job.
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             runs.append(run)
             with open(out, "a") as fh:
                 fh.write(json.dumps(run) + "\n")

@@ -158,3 +158,21 @@ def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_pa
                 assert cover[key] >= 0.90, (name, block, cover)
                 assert cover[f"{key}_median_halfwidth"] <= 0.02, (name, block, cover)
     assert s["greybox"]["runs"] == 80
+
+
+def _failing_job(args):
+    if args[2] == 198:
+        raise RuntimeError("a run that fails")
+    return {**_run(args[1], True, False), "rotation": args[2]}
+
+
+def test_a_failing_run_stops_the_study_at_once_and_says_why(tmp_path, monkeypatch):
+    """A job that raises ends the study with its error, instead of the pool running every
+    other job first while nothing is recorded."""
+    import identification.coverage as cov
+
+    monkeypatch.setattr(cov, "_job", _failing_job)
+    with pytest.raises(RuntimeError, match="a run that fails"):
+        cov.run_study(["p"], [0], 40, greybox=True, workers=1, out=tmp_path / "c.jsonl")
+    done = (tmp_path / "c.jsonl").read_text().splitlines()
+    assert len(done) == 1  # rotation 1 recorded, 198 failed, the other 38 cancelled

@@ -228,12 +228,22 @@ def _job(args: tuple[str, int, int, bool]) -> dict:
     return asdict(coverage_run(*args))
 
 
+def _read_runs(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
 def run_study(
     paths: list[str], plants: list[int], count: int, *, greybox: bool, workers: int, out: Path
 ):
-    """Every (plant, rotation) run, ``workers`` at a time; each appended to ``out``."""
+    """Every (plant, rotation) run not already in ``out``, ``workers`` at a time; each
+    appended to ``out`` as it finishes (so a study cut short resumes where it stopped).
+    Returns the runs of ``out`` for ``plants``, earlier ones included."""
+    done = _read_runs(out) if out.exists() else []
+    have = {(r["plant"], r["rotation"]) for r in done}
     jobs = [(paths[i], i, rot, greybox) for i in plants for rot in rotations(count)]
-    runs = []
+    jobs = [j for j in jobs if (j[1], j[2]) not in have]
+    runs = [r for r in done if r["plant"] in plants]
+    done_here = list(runs)
     with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
         futures = [pool.submit(_job, j) for j in jobs]
         for fut in as_completed(futures):
@@ -246,7 +256,7 @@ def run_study(
             runs.append(run)
             with open(out, "a") as fh:
                 fh.write(json.dumps(run) + "\n")
-            print(len(runs), "/", len(jobs), run["plant"], run["rotation"],
+            print(len(runs) - len(done_here), "/", len(jobs), run["plant"], run["rotation"],
                   run["greybox_holds"], run["greybox_flagged"], file=sys.stderr)  # fmt: skip
     return runs
 
@@ -261,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--summarise", action="store_true", help="only summarise --out")
     args = ap.parse_args(argv)
     if args.summarise:
-        runs = [json.loads(line) for line in args.out.read_text().splitlines() if line]
+        runs = _read_runs(args.out)
     else:
         plants = args.plant_index or list(range(len(ALTERED_BODIES)))
         with tempfile.TemporaryDirectory() as tmp:

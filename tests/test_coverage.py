@@ -176,3 +176,20 @@ def test_a_failing_run_stops_the_study_at_once_and_says_why(tmp_path, monkeypatc
         cov.run_study(["p"], [0], 40, greybox=True, workers=1, out=tmp_path / "c.jsonl")
     done = (tmp_path / "c.jsonl").read_text().splitlines()
     assert len(done) == 1  # rotation 1 recorded, 198 failed, the other 38 cancelled
+
+
+def _fake_job(args):
+    return {**_run(args[1], True, False), "rotation": args[2]}
+
+
+def test_a_study_resumes_where_its_output_stopped(tmp_path, monkeypatch):
+    import json
+
+    import identification.coverage as cov
+
+    out = tmp_path / "c.jsonl"
+    out.write_text(json.dumps({**_run(0, True, False), "rotation": 1}) + "\n")
+    monkeypatch.setattr(cov, "_job", _fake_job)
+    runs = cov.run_study(["p"], [0], 3, greybox=True, workers=1, out=out)
+    assert sorted(r["rotation"] for r in runs) == [1, 198, 395]
+    assert len(out.read_text().splitlines()) == 3

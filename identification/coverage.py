@@ -79,6 +79,8 @@ class CoverageRun:
     warnings: list
     #: Share of the record's samples in the static friction's tight spot (greybox.tight_spot).
     tight_spot_share: float | None = None
+    #: Why the identification gave no model (a miss for both methods), else None.
+    error: str | None = None
 
 
 def rotations(count: int) -> list[int]:
@@ -121,10 +123,13 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     from twin.system import Twin
 
     settings = thesis_settings("body", rotation=rotation)
-    r = identify_joint(
-        Twin(model_path=model_path), "body", settings=settings, step_test=False,
-        method="both" if greybox else "thesis",
-    )  # fmt: skip
+    try:
+        r = identify_joint(
+            Twin(model_path=model_path), "body", settings=settings, step_test=False,
+            method="both" if greybox else "thesis",
+        )  # fmt: skip
+    except ValueError as exc:  # the workflow's refusal (e.g. no real ZOH pre-image)
+        return _failed_run(plant, rotation, greybox, str(exc))
     angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
     truth = _truth(model_path, angles)
     bu = None if r.assessment is None else r.assessment.uncertainty  # None: complex poles
@@ -153,6 +158,18 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
 def _ran(run: dict, method: str) -> bool:
     """Did ``method`` run (a grey-box run always has its residual verdict)?"""
     return method == "blackbox" or run.get("greybox_flagged") is not None
+
+
+def _failed_run(plant: int, rotation: int, greybox: bool, why: str) -> CoverageRun:
+    """A run whose identification refused the record: no model, so it holds nothing
+    (the grey-box counted as run and flagged, so that it is a miss there too)."""
+    return CoverageRun(
+        plant=plant, rotation=rotation, joint_angles_rad=[], truth={},
+        blackbox_holds=None, greybox_holds=None, greybox_noise_only_holds=None,
+        blackbox_halfwidth=None, greybox_halfwidth=None, greybox_noise_only_halfwidth=None,
+        blackbox_error=None, greybox_error=None, greybox_flagged=True if greybox else None,
+        warnings=[why], error=why,
+    )  # fmt: skip
 
 
 def _cover(runs: list[dict], method: str) -> dict | None:

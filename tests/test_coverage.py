@@ -193,3 +193,15 @@ def test_a_study_resumes_where_its_output_stopped(tmp_path, monkeypatch):
     runs = cov.run_study(["p"], [0], 3, greybox=True, workers=1, out=out)
     assert sorted(r["rotation"] for r in runs) == [1, 198, 395]
     assert len(out.read_text().splitlines()) == 3
+
+
+def test_a_run_the_workflow_refuses_is_a_miss_for_both_methods():
+    from dataclasses import asdict
+
+    from identification.coverage import _failed_run
+
+    bad = asdict(_failed_run(0, 1774, True, "no structured output-error fit has a real pre-image"))
+    s = summarise([_run(0, True, False), bad])
+    assert s["blackbox"]["runs"] == 2 and s["greybox"]["runs"] == 2
+    assert s["greybox"]["k"] == 0.5 and s["greybox"]["no_interval"] == 1
+    assert s["greybox_unflagged"]["runs"] == 1

@@ -29,6 +29,7 @@ from pathlib import Path
 from twin.plant import PlantChanges, linear_model_fd, write_altered_model
 
 from .experiment import thesis_settings
+from .greybox import TIGHT_SPOT_SHARE
 from .workflow import identify_joint
 
 __all__ = [
@@ -78,6 +79,8 @@ class CoverageRun:
     warnings: list
     #: Share of the record's samples in the static friction's tight spot (greybox.tight_spot).
     tight_spot_share: float | None = None
+    #: Why the identification gave no model (a miss for both methods), else None.
+    error: str | None = None
 
 
 def rotations(count: int) -> list[int]:
@@ -85,11 +88,15 @@ def rotations(count: int) -> list[int]:
     return [1 + 197 * j for j in range(count)]
 
 
-def _holds(u, truth: dict) -> dict:
+def _holds(u, truth: dict) -> dict | None:
+    if u is None:
+        return None
     return {k: bool(getattr(u, k).contains(truth[k])) for k in KEYS}
 
 
-def _halfwidths(u) -> dict:
+def _halfwidths(u) -> dict | None:
+    if u is None:
+        return None
     out = {}
     for k in KEYS:
         iv = getattr(u, k)
@@ -116,13 +123,16 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     from twin.system import Twin
 
     settings = thesis_settings("body", rotation=rotation)
-    r = identify_joint(
-        Twin(model_path=model_path), "body", settings=settings, step_test=False,
-        method="both" if greybox else "thesis",
-    )  # fmt: skip
+    try:
+        r = identify_joint(
+            Twin(model_path=model_path), "body", settings=settings, step_test=False,
+            method="both" if greybox else "thesis",
+        )  # fmt: skip
+    except ValueError as exc:  # the workflow's refusal (e.g. no real ZOH pre-image)
+        return _failed_run(plant, rotation, greybox, str(exc))
     angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
     truth = _truth(model_path, angles)
-    bu = r.assessment.uncertainty
+    bu = None if r.assessment is None else r.assessment.uncertainty  # None: complex poles
     g = r.greybox
     gu = None if g is None else g.linear_uncertainty
     nu = None if g is None else g.noise_uncertainty
@@ -132,11 +142,11 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
         joint_angles_rad=angles,
         truth=truth,
         blackbox_holds=_holds(bu, truth),
-        greybox_holds=None if gu is None else _holds(gu, truth),
-        greybox_noise_only_holds=None if nu is None else _holds(nu, truth),
+        greybox_holds=_holds(gu, truth),
+        greybox_noise_only_holds=_holds(nu, truth),
         blackbox_halfwidth=_halfwidths(bu),
-        greybox_halfwidth=None if gu is None else _halfwidths(gu),
-        greybox_noise_only_halfwidth=None if nu is None else _halfwidths(nu),
+        greybox_halfwidth=_halfwidths(gu),
+        greybox_noise_only_halfwidth=_halfwidths(nu),
         blackbox_error=_errors(r.form.k, r.form.T3, r.form.T4, truth),
         greybox_error=None if g is None else _errors(g.linear_k, g.linear_T3, g.linear_T4, truth),
         greybox_flagged=None if g is None else not g.residuals_white,
@@ -145,14 +155,35 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     )
 
 
+def _ran(run: dict, method: str) -> bool:
+    """Did ``method`` run (a grey-box run always has its residual verdict)?"""
+    return method == "blackbox" or run.get("greybox_flagged") is not None
+
+
+def _failed_run(plant: int, rotation: int, greybox: bool, why: str) -> CoverageRun:
+    """A run whose identification refused the record: no model, so it holds nothing
+    (the grey-box counted as run and flagged, so that it is a miss there too)."""
+    return CoverageRun(
+        plant=plant, rotation=rotation, joint_angles_rad=[], truth={},
+        blackbox_holds=None, greybox_holds=None, greybox_noise_only_holds=None,
+        blackbox_halfwidth=None, greybox_halfwidth=None, greybox_noise_only_halfwidth=None,
+        blackbox_error=None, greybox_error=None, greybox_flagged=True if greybox else None,
+        warnings=[why], error=why,
+    )  # fmt: skip
+
+
 def _cover(runs: list[dict], method: str) -> dict | None:
-    rows = [r for r in runs if r.get(f"{method}_holds")]
+    """Coverage over the runs ``method`` ran in; a run whose model has no intervals (its
+    fit landed on complex poles) holds nothing and is counted as ``no_interval``."""
+    rows = [r for r in runs if _ran(r, method)]
     if not rows:
         return None
-    out: dict = {"runs": len(rows)}
+    with_iv = [r for r in rows if r.get(f"{method}_holds")]
+    out: dict = {"runs": len(rows), "no_interval": len(rows) - len(with_iv)}
     for k in KEYS:
-        out[k] = sum(r[f"{method}_holds"][k] for r in rows) / len(rows)
-        out[f"{k}_median_halfwidth"] = statistics.median(r[f"{method}_halfwidth"][k] for r in rows)
+        out[k] = sum(r[f"{method}_holds"][k] for r in with_iv) / len(rows)
+        widths = [r[f"{method}_halfwidth"][k] for r in with_iv]
+        out[f"{k}_median_halfwidth"] = statistics.median(widths) if widths else None
     return out
 
 
@@ -160,13 +191,17 @@ def _block(runs: list[dict]) -> dict:
     out = {m: _cover(runs, m) for m in METHODS}
     clean = [r for r in runs if r.get("greybox_flagged") is False]
     out["greybox_unflagged"] = _cover(clean, "greybox")
+    clear = [r for r in runs if (r.get("tight_spot_share") or 0.0) <= TIGHT_SPOT_SHARE]
+    out["greybox_clear_of_tight_spot"] = _cover(clear, "greybox")
     return {k: v for k, v in out.items() if v is not None}
 
 
 def summarise(runs: list[dict]) -> dict:
     """Coverage per method (fraction of runs whose intervals hold each truth) and the
     median relative half-width, overall and per plant; the grey-box also over the runs
-    its residual tests did not flag (``greybox_unflagged``)."""
+    its residual tests did not flag (``greybox_unflagged``) and over the records that
+    stayed out of the static friction's tight spot, which the grey-box leaves out
+    (``greybox_clear_of_tight_spot``: the runs without the tight-spot warning)."""
     plants = sorted({r["plant"] for r in runs})
     out = _block(runs)
     out["per_plant"] = {p: _block([r for r in runs if r["plant"] == p]) for p in plants}
@@ -177,17 +212,19 @@ def summary_table(summary: dict) -> str:
     """A Markdown table of :func:`summarise`'s figures (coverage %, median half-width %)."""
     head = (
         "| plant | runs | black-box held k / T3+T4 / T3·T4 | grey-box held (all runs) | "
-        "grey-box held (runs not flagged) | grey-box median ± (%) | noise-only held |\n"
-        "|---|---|---|---|---|---|---|"
+        "grey-box held (runs not flagged) | grey-box held (clear of the tight spot) | "
+        "grey-box median ± (%) | noise-only held |\n"
+        "|---|---|---|---|---|---|---|---|"
     )
 
     def pct(c: dict | None) -> str:
         if c is None:
             return "-"
-        return " / ".join(f"{100 * c[k]:.0f}" for k in KEYS) + f" ({c['runs']})"
+        none = f", {c['no_interval']} without intervals" if c.get("no_interval") else ""
+        return " / ".join(f"{100 * c[k]:.0f}" for k in KEYS) + f" ({c['runs']}{none})"
 
     def width(c: dict | None) -> str:
-        if c is None:
+        if c is None or c["k_median_halfwidth"] is None:
             return "-"
         return " / ".join(f"{100 * c[f'{k}_median_halfwidth']:.2g}" for k in KEYS)
 
@@ -197,7 +234,8 @@ def summary_table(summary: dict) -> str:
         runs = b["blackbox"]["runs"]
         rows.append(
             f"| {name} | {runs} | {pct(b.get('blackbox'))} | {pct(b.get('greybox'))} | "
-            f"{pct(b.get('greybox_unflagged'))} | {width(b.get('greybox'))} | "
+            f"{pct(b.get('greybox_unflagged'))} | {pct(b.get('greybox_clear_of_tight_spot'))} | "
+            f"{width(b.get('greybox'))} | "
             f"{pct(b.get('greybox_noise_only'))} |"
         )
     return "\n".join(rows)
@@ -207,20 +245,35 @@ def _job(args: tuple[str, int, int, bool]) -> dict:
     return asdict(coverage_run(*args))
 
 
+def _read_runs(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
 def run_study(
     paths: list[str], plants: list[int], count: int, *, greybox: bool, workers: int, out: Path
 ):
-    """Every (plant, rotation) run, ``workers`` at a time; each appended to ``out``."""
+    """Every (plant, rotation) run not already in ``out``, ``workers`` at a time; each
+    appended to ``out`` as it finishes (so a study cut short resumes where it stopped).
+    Returns the runs of ``out`` for ``plants``, earlier ones included."""
+    done = _read_runs(out) if out.exists() else []
+    have = {(r["plant"], r["rotation"]) for r in done}
     jobs = [(paths[i], i, rot, greybox) for i in plants for rot in rotations(count)]
-    runs = []
+    jobs = [j for j in jobs if (j[1], j[2]) not in have]
+    runs = [r for r in done if r["plant"] in plants]
+    done_here = list(runs)
     with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
         futures = [pool.submit(_job, j) for j in jobs]
         for fut in as_completed(futures):
-            run = fut.result()
+            try:
+                run = fut.result()
+            except BaseException:
+                # Stop at once: leaving the pool would otherwise wait for every other job.
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             runs.append(run)
             with open(out, "a") as fh:
                 fh.write(json.dumps(run) + "\n")
-            print(len(runs), "/", len(jobs), run["plant"], run["rotation"],
+            print(len(runs) - len(done_here), "/", len(jobs), run["plant"], run["rotation"],
                   run["greybox_holds"], run["greybox_flagged"], file=sys.stderr)  # fmt: skip
     return runs
 
@@ -235,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--summarise", action="store_true", help="only summarise --out")
     args = ap.parse_args(argv)
     if args.summarise:
-        runs = [json.loads(line) for line in args.out.read_text().splitlines() if line]
+        runs = _read_runs(args.out)
     else:
         plants = args.plant_index or list(range(len(ALTERED_BODIES)))
         with tempfile.TemporaryDirectory() as tmp:

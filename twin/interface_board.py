@@ -406,6 +406,18 @@ def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
         board.on_load(latch, code)
 
 
+def _in_routine_state(ppi: PPI8255) -> bool:
+    """The state every routine leaves behind (STPORT's mode 0, ports B and C outputs, the
+    board's last word on the pins with G1 low), in which a load's outcome is known."""
+    board = ppi._board
+    return (
+        board is not None
+        and ppi._driven == 0xFFFF
+        and board._word == ppi._last_word
+        and not ppi._last_word & 0x8000
+    )
+
+
 def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
     """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
 
@@ -419,14 +431,7 @@ def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
     mode, G1 left high) goes through :func:`write_port_b_words`.
     """
     board = ppi._board
-    old = ppi._last_word
-    if (
-        board is None
-        or ppi._driven != 0xFFFF
-        or board._word != old
-        or old & 0x8000
-        or not (words and min(words) >= 0 and max(words) < 0x8000)
-    ):
+    if not _in_routine_state(ppi) or not (words and min(words) >= 0 and max(words) < 0x8000):
         write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
         return
     targets = board.dac_volts
@@ -461,12 +466,8 @@ def load_joint_dacs(ppi: PPI8255, body: int, shoulder: int, elbow: int) -> None:
     and nothing can see the pins in between; anything else goes through :func:`load_latches`.
     """
     board = ppi._board
-    old = ppi._last_word
     if (
-        board is None
-        or ppi._driven != 0xFFFF
-        or board._word != old
-        or old & 0x8000
+        not _in_routine_state(ppi)
         or board.report_dac_loads
         or not board.powered
         or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 import warnings
 from collections.abc import Sequence
@@ -98,6 +99,24 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"tasrobot: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
 
 
+class _Interrupts:
+    """Ctrl-C as Python's own handler raises it, remembered: a SIGINT that lands inside a
+    C extension's initialisation comes out as ``ImportError: initialization failed``, not
+    as ``KeyboardInterrupt``, and is still the user's Ctrl-C (exit 130)."""
+
+    seen = False
+
+    @classmethod
+    def handler(cls, signum, frame) -> None:
+        cls.seen = True
+        raise KeyboardInterrupt
+
+
+def _interrupted() -> int:
+    print("\ntasrobot: interrupted", file=sys.stderr)
+    return 130
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script: exit 0 done, 2 bad input, 130 Ctrl-C.
 
@@ -109,6 +128,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = None
     warnings.showwarning = _show_warning
+    _Interrupts.seen = False
+    if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _Interrupts.handler):
+        signal.signal(signal.SIGINT, _Interrupts.handler)
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -118,11 +140,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         _refuse_empty(args)
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print("\ntasrobot: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted()
     except (ValueError, OSError) as exc:
+        if _Interrupts.seen:
+            return _interrupted()
         return _error(getattr(args, "command", None), exc)
     except Exception as exc:  # a bug or a failed simulation, not the user's input
+        if _Interrupts.seen:
+            return _interrupted()
         if os.environ.get("TASROBOT_DEBUG"):
             raise
         command = getattr(args, "command", None)

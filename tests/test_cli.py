@@ -133,3 +133,48 @@ def test_help_imports_no_library():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def _parser_whose_command_does(func):
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="tasrobot")
+    parser.set_defaults(func=func, command="step")
+    return parser
+
+
+def _ctrl_c_inside_an_extensions_init(args):
+    """What a SIGINT during a C extension's initialisation gives: Python's handler raises
+    KeyboardInterrupt inside the init, which reports it as an ImportError."""
+    import os
+    import signal
+    import time
+
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)
+    except KeyboardInterrupt:
+        raise ImportError("initialization failed") from None
+    return 0
+
+
+def test_ctrl_c_turned_into_an_import_error_is_still_exit_130(monkeypatch, capsys):
+    import tasrobot.cli as cli
+
+    monkeypatch.setattr(
+        cli, "build_parser", lambda: _parser_whose_command_does(_ctrl_c_inside_an_extensions_init)
+    )
+    assert main([]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "internal error" not in err
+
+
+def test_an_import_error_without_ctrl_c_is_an_internal_error(monkeypatch, capsys):
+    import tasrobot.cli as cli
+
+    def broken(args):
+        raise ImportError("initialization failed")
+
+    monkeypatch.setattr(cli, "build_parser", lambda: _parser_whose_command_does(broken))
+    assert main([]) == 1
+    assert "internal error: ImportError" in capsys.readouterr().err

@@ -102,6 +102,7 @@ import numpy as np
 
 from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
 from twin.drive_offset import drive_offsets
+from twin.numerics import numeric_values
 from twin.paths import scene_path
 
 __all__ = [
@@ -146,19 +147,18 @@ class ArmSnapshot:
 
 def _numeric(model: mujoco.MjModel, name: str) -> float:
     """Value of the MJCF ``<custom><numeric name=...>`` element ``name``."""
-    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
-    if nid < 0:
+    values = numeric_values(model, name)
+    if values is None:
         raise ValueError(f"model has no <numeric name='{name}'>; is it models/tasrobot0.xml?")
-    return float(model.numeric_data[model.numeric_adr[nid]])
+    return values[0]
 
 
 def _numerics(model: mujoco.MjModel, name: str, size: int) -> list[float]:
     """The ``size`` values of the MJCF ``<custom><numeric name=...>`` element ``name``."""
-    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
-    if nid < 0 or int(model.numeric_size[nid]) != size:
+    values = numeric_values(model, name)
+    if values is None or len(values) != size:
         raise ValueError(f"model needs <numeric name='{name}'> with {size} values")
-    adr = int(model.numeric_adr[nid])
-    return [float(x) for x in model.numeric_data[adr : adr + size]]
+    return values
 
 
 def add_drive_delay(spec: mujoco.MjSpec) -> mujoco.MjSpec:

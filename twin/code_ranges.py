@@ -52,13 +52,13 @@ def code_ranges(model_path: str | None = None) -> CodeRanges:
     """The code ranges of the arm in ``model_path`` (default: the project's scene)."""
     import mujoco
 
+    from twin.numerics import numeric_values
     from twin.paths import scene_path
 
     m = mujoco.MjModel.from_xml_path(str(model_path or scene_path()))
 
     def numeric(name: str) -> float:
-        nid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, name)
-        return float(m.numeric_data[m.numeric_adr[nid]])
+        return numeric_values(m, name)[0]
 
     def span(joint: str) -> float:
         jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)

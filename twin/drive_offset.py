@@ -26,6 +26,8 @@ from typing import NamedTuple
 
 import mujoco
 
+from twin.numerics import numeric_values
+
 __all__ = ["NUMERIC", "DriveOffset", "drive_offsets", "MAX_OFFSET_V"]
 
 #: Name of the MJCF numeric holding the three offsets (V at the armature).
@@ -44,13 +46,11 @@ class DriveOffset(NamedTuple):
 
 
 def _values(model: mujoco.MjModel, count: int) -> list[float]:
-    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, NUMERIC)
-    if nid < 0:
+    values = numeric_values(model, NUMERIC)
+    if values is None:
         return [0.0] * count
-    if int(model.numeric_size[nid]) != count:
+    if len(values) != count:
         raise ValueError(f"<numeric name='{NUMERIC}'> needs {count} values (body shoulder elbow)")
-    adr = int(model.numeric_adr[nid])
-    values = [float(v) for v in model.numeric_data[adr : adr + count]]
     for v in values:
         if not (math.isfinite(v) and abs(v) <= MAX_OFFSET_V):
             raise ValueError(f"{NUMERIC} values must be within ±{MAX_OFFSET_V} V, got {values}")

@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 import scipy.linalg
 
+from twin.numerics import numeric_values
 from twin.paths import scene_path
 from twin.records import Record
 
@@ -173,11 +174,10 @@ def _read_parameters(
 
 def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[float, ...]:
     """``(centre, half-width, flank, peak V)`` of ``static_profile_<joint>``, or ()."""
-    nid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, f"static_profile_{joint}")
-    if nid < 0 or int(m.numeric_size[nid]) < 4:
+    values = numeric_values(m, f"static_profile_{joint}")
+    if values is None or len(values) < 4:
         return ()
-    adr = int(m.numeric_adr[nid])
-    c, half, flank, peak = (float(v) for v in m.numeric_data[adr : adr + 4])
+    c, half, flank, peak = values[:4]
     return (c, half, flank, peak * to_volts)
 
 

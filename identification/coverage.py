@@ -246,7 +246,18 @@ def _job(args: tuple[str, int, int, bool]) -> dict:
 
 
 def _read_runs(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    runs = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            run = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}:{number}: not a coverage run ({exc.msg})") from None
+        if not isinstance(run, dict) or not {"plant", "rotation"} <= run.keys():
+            raise ValueError(f"{path}:{number}: not a coverage run (no plant and rotation)")
+        runs.append(run)
+    return runs
 
 
 def run_study(
@@ -287,6 +298,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--summarise", action="store_true", help="only summarise --out")
     args = ap.parse_args(argv)
+    try:
+        return _study(args)
+    except (OSError, ValueError) as exc:
+        print(f"identification.coverage: {exc}", file=sys.stderr)
+        return 2
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if args.rotations < 1 or args.workers < 1:
+        raise ValueError("--rotations and --workers must be at least 1")
+    bad = [i for i in args.plant_index or [] if not 0 <= i < len(ALTERED_BODIES)]
+    if bad:
+        raise ValueError(f"--plant-index must be 0..{len(ALTERED_BODIES) - 1}, got {bad}")
+
+
+def _study(args: argparse.Namespace) -> int:
+    _check_args(args)
     if args.summarise:
         runs = _read_runs(args.out)
     else:

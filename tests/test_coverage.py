@@ -205,3 +205,24 @@ def test_a_run_the_workflow_refuses_is_a_miss_for_both_methods():
     assert s["blackbox"]["runs"] == 2 and s["greybox"]["runs"] == 2
     assert s["greybox"]["k"] == 0.5 and s["greybox"]["no_interval"] == 1
     assert s["greybox_unflagged"]["runs"] == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "args", "message"),
+    [
+        (None, [], "No such file"),
+        ("not json\n", [], "study.jsonl:1: not a coverage run"),
+        ('{"plant": 0}\n', [], "no plant and rotation"),
+        ("", ["--plant-index", "4"], "--plant-index must be 0..3"),
+        ("", ["--rotations", "0"], "at least 1"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, text, args, message):
+    from identification.coverage import main
+
+    out = tmp_path / "study.jsonl"
+    if text is not None:
+        out.write_text(text)
+    assert main(["--summarise", "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1

@@ -9,7 +9,7 @@ from twin.benchmark import bare_mujoco_seconds, bench_full_twin, bench_physical_
 
 
 def test_figures_are_self_consistent():
-    b = bench_physical_twin(sim_seconds=0.5, repeats=3, chunk_steps=2)
+    b = bench_physical_twin(sim_seconds=0.5, repeats=7, chunk_steps=2)
     assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
     # the median of pair ratios stays near the ratio of the median times
     assert b.physical_twin_cost_ratio == pytest.approx(b.twin_wall_s / b.bare_wall_s, rel=0.3)

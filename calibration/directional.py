@@ -11,7 +11,7 @@ docs/thesis-notes.md#min-gain-36):
   of each direction and the disturbance voltage the thesis deduces from it, ``Vd =
   slope / k_avg − (±Q)``, with the twin's own k_avg from the fixture runs.
 * **Table 5.2-3** — the thesis's own simulation: eqs 5.2-9..11 with Table 5.2-2's
-  saturations through :func:`controllers.loop_sim.simulate_step` (no twin involved).
+  saturations through :func:`controllers.compensation.loop_sim.simulate_step` (no twin involved).
 
 Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
 
@@ -19,7 +19,7 @@ Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
   5.2-3's overshoots (body 1.0 %, shoulder 4.8 %, elbow 7.5 % against 1.0 / 4.8 / 7.2 %);
   Table 5.5-1's gains give the body 1.4 %. The twin is stepped at the same gains, since
   the thesis compares the two tables.
-* Slopes and overshoots are measured by :func:`twin.steptest.step_metrics` (the
+* Slopes and overshoots are measured by :func:`lab.steptest.step_metrics` (the
   linear portion: the stretch around the velocity peak within 2 % of it), on the twin's
   host record (velocity smoothed over :data:`SLOPE_SMOOTH_S`) and on the simulation
   (exact velocity) alike.
@@ -47,12 +47,12 @@ import numpy as np
 
 import thesis
 from calibration.figure import Figure
-from controllers.gain import minimum_gain
-from controllers.loop_sim import LoopOptions, simulate_step
-from controllers.plants import thesis_joint
-from controllers.twin_steps import twin_kb_v_per_deg
-from twin.records import Record
-from twin.steptest import run_step_test, step_metrics
+from controllers.compensation.gain import minimum_gain
+from controllers.compensation.loop_sim import LoopOptions, simulate_step
+from controllers.compensation.plants import thesis_joint
+from controllers.compensation.twin_steps import twin_kb_v_per_deg
+from lab.steptest import run_step_test, step_metrics
+from records import Record
 
 __all__ = [
     "STEP_V",

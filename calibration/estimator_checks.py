@@ -57,8 +57,8 @@ from identification import arx, d2c, validate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
 from identification.prbs import PERIOD, prbs_codes
 from identification.workflow import estimate
+from records import Record
 from twin.labmaster import CODES_PER_VOLT
-from twin.records import Record
 from twin.system import Twin
 
 __all__ = [
@@ -317,7 +317,7 @@ class SyntheticRecord(Record):
 
 
 def check_record(record, joint: str | None = None, *, refine: bool = True) -> EstimatorCheck:
-    """The §4.7 figures of one record (an :class:`~identification.record.ExperimentRecord`
+    """The §4.7 figures of one record (an :class:`~identification.record_file.ExperimentRecord`
     or a :class:`SyntheticRecord`); ``refine=False`` skips both refinements (their
     figures are then NaN, their classes the RLS model's)."""
     joint = record.joint if joint is None else joint

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from twin.records import Record
+from records import Record
 
 __all__ = ["Figure", "objective"]
 

@@ -5,25 +5,25 @@ Every source here has the one signature of the calibration's registry,
 for the project's), and measures the twin the way the project's own tools do:
 
 `ramp_figures`
-    Table 5.2-2's k from the saturated ramps, both directions (`twin.measure.step_test`:
+    Table 5.2-2's k from the saturated ramps, both directions (`lab.characterise.step_test`:
     fixture on, ±Q of Table 5.2-2 from rest); band 5 %.
 `identification_figures`
     Eqs 4.7-5's T3, T4 as the project's §4.7 identification measures them
     (`identification.workflow.identify_joint`, the thesis's settings); band 10 %.
 `deadspace_figures`
     Table 5.4-1's D, the largest breakaway voltage over the range
-    (`twin.measure.breakaway_voltages`); band 15 %.
+    (`lab.characterise.breakaway_voltages`); band 15 %.
 `gravity_figures`
     Table 5.3-1's Vd for the +5 V and −5 V steps: gravity's equivalent voltage
-    (`twin.measure.gravity_voltage`) with the joint at the step's target; band 15 %.
+    (`lab.characterise.gravity_voltage`) with the joint at the step's target; band 15 %.
 `step_figures`
-    The compensated closed loop through the host door (`twin.steptest.run_step_test`,
+    The compensated closed loop through the host door (`lab.steptest.run_step_test`,
     thesis gains and lag networks, normal orientation, 30 s): Table 5.5-6's overshoot,
     rise time and transient oscillation time of the +5 V step from mid-range, the −5 V
     overshoot (at most 15 %), §8.1's steady state within 1°, and no limit cycle: the last
     10 s of each ±5 V step from three points along the range within ±1° of the target.
 `replay_figures`
-    The teach-and-replay of the example session (`controllers.replay`), 5 cycles: the
+    The teach-and-replay of the example session (`controllers.trajectory.replay`), 5 cycles: the
     largest goal error (≤ 1°) and repeatability (≤ 0.2° RMS) per DC joint.
 
 The bands of the +5 V figures are those between Tables 5.5-5 and 5.5-6 (the thesis's
@@ -100,7 +100,7 @@ def _twin(model_path: Path | None):
 
 def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
     """Table 5.2-2's k, each direction, from the saturated ramps."""
-    from twin.measure import step_test
+    from lab.characterise import step_test
 
     arm, out = _arm(model_path), []
     for joint in joints:
@@ -129,7 +129,7 @@ def identification_figures(model_path: Path | None, joints: tuple[str, ...]) -> 
 
 def deadspace_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
     """Table 5.4-1's D: the largest breakaway voltage over the range, both directions."""
-    from twin.measure import breakaway_voltages
+    from lab.characterise import breakaway_voltages
 
     arm, out = _arm(model_path), []
     for joint in joints:
@@ -143,7 +143,7 @@ def deadspace_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[
 
 def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
     """Table 5.3-1's Vd of the ±5 V steps: gravity's voltage at each step's target pose."""
-    from twin.measure import gravity_voltage
+    from lab.characterise import gravity_voltage
 
     arm, out = _arm(model_path), []
     for joint in joints:
@@ -166,7 +166,7 @@ START_REST_S = 8.0
 
 
 def _step(model_path: Path | None, joint: str, start_v: float, volts: float):
-    from twin.steptest import run_step_test
+    from lab.steptest import run_step_test
 
     lag = thesis.LAG_NETWORKS[joint]
     rest = 0.5 if start_v == 0.0 else START_REST_S
@@ -228,7 +228,12 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
     """The example teach-and-replay, 5 cycles: goal error and repeatability per joint."""
     import tempfile
 
-    from controllers.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+    from controllers.trajectory.replay import (
+        EXAMPLE_SESSION,
+        compile_recording,
+        replay,
+        teach,
+    )
 
     with tempfile.TemporaryDirectory() as work:
         teach(EXAMPLE_SESSION, Path(work) / "PICK.DAT", overwrite=True)

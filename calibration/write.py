@@ -6,7 +6,7 @@ a `calibration.parameters.MotorParams`, to :data:`PLACES` significant figures (t
 of the file is left byte for byte). `candidate_scene` puts a text beside a copy of the
 scene in a folder, so every experiment loads a candidate the way it loads the project's
 model. `write_model` writes the result through the project's one file policy
-(`twin.files.write_text`: refused without ``overwrite`` when the file exists, written
+(`files.write_text`: refused without ``overwrite`` when the file exists, written
 whole to a temporary and renamed into place).
 """
 
@@ -16,8 +16,8 @@ import re
 from pathlib import Path
 
 from calibration.parameters import MotorParams
-from twin.files import write_text
-from twin.paths import scene_path
+from files import write_text
+from twin.mjcf.paths import scene_path
 
 __all__ = ["PLACES", "candidate_scene", "model_text", "render", "write_model"]
 
@@ -68,5 +68,5 @@ def candidate_scene(text: str, folder: Path) -> Path:
 
 
 def write_model(path: Path, text: str, *, overwrite: bool) -> Path:
-    """Write ``text`` to ``path`` under the project's file policy (`twin.files`)."""
+    """Write ``text`` to ``path`` under the project's file policy (`files`)."""
     return write_text(path, text, overwrite=overwrite, what="MJCF")

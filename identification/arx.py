@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from twin.records import Record
+from records import Record
 
 __all__ = [
     "ArxModel",

@@ -45,9 +45,9 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from . import uncertainty as unc
-from . import validate
-from .arx import ArxModel
+from identification import uncertainty as unc
+from identification import validate
+from identification.arx import ArxModel
 
 #: Order of the quantisation noise model's autoregressive whitening filter: the residual
 #: tests' lags (``uncertainty.RESID_LAGS``), so every tested lag's predicted covariance is in it.

@@ -3,7 +3,7 @@
 For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of the
 plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
-(:func:`twin.plant.linear_model_fd`, independent of any estimator) at the pose the
+(:func:`twin.modelling.joint.linear_model_fd`, independent of any estimator) at the pose the
 record was taken in (a heavy arm sags on its servos: against the truth at ``home`` the
 heavy body's T4 came out 0.3–0.5 % short, docs/thesis-notes.md#identification-pose).
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
@@ -26,11 +26,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from twin.plant import PlantChanges, linear_model_fd, write_altered_model
-
-from .experiment import thesis_settings
-from .greybox import TIGHT_SPOT_SHARE
-from .workflow import identify_joint
+from identification.experiment import thesis_settings
+from identification.greybox import TIGHT_SPOT_SHARE
+from identification.workflow import identify_joint
+from twin.modelling.joint import PlantChanges, linear_model_fd, write_altered_model
 
 __all__ = [
     "ALTERED_BODIES",

@@ -37,7 +37,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from twin.records import Record
+from records import Record
 
 __all__ = [
     "Conversion",

@@ -56,13 +56,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 import thesis
+from identification.prbs import PERIOD, prbs_codes
+from identification.record_file import ExperimentRecord
+from records import Record
 from thesis import DC_JOINTS
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import ARM_POT_CHANNELS
-from twin.records import Record
-
-from .prbs import PERIOD, prbs_codes
-from .record import ExperimentRecord
 
 __all__ = [
     "DC_JOINTS",
@@ -197,11 +196,11 @@ def thesis_settings(joint: str, **overrides) -> ExperimentSettings:
 def twin_parameters(twin, joint: str) -> dict:
     """The twin's parameters that bear on the joint's model, read from the compiled MJCF.
 
-    :func:`twin.plant.joint_parameters` (motor electrics, gear, total inertia at the
+    :func:`twin.modelling.joint.joint_parameters` (motor electrics, gear, total inertia at the
     present pose, viscous damping, LuGre levels, pot gain, the identification path's gain
     and saturation) as the JSON-ready dict the record keeps.
     """
-    from twin.plant import joint_parameters
+    from twin.modelling.joint import joint_parameters
 
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")

@@ -6,7 +6,7 @@ on altered plants, and a wrong T3/T4 split on some). Here the joint is fitted as
 physical model it is: the motor's electrics (R, K, L), the gear N, the total inertia J,
 viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
 identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
-:class:`twin.plant.JointPlant` — a single-joint MJCF built with MjSpec from the joint's
+:class:`twin.modelling.joint.JointPlant` — a single-joint MJCF built with MjSpec from the joint's
 parameters and rolled out natively (``mujoco.rollout``, several parameter sets per call).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
@@ -26,7 +26,7 @@ fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
 record's start angle, and its levels are set from the angle every 5 ms as the twin sets
-them (:class:`twin.plant.JointPlant`, Python-stepped). Before, a PRBS rotation whose drift
+them (:class:`twin.modelling.joint.JointPlant`, Python-stepped). Before, a PRBS rotation whose drift
 took the joint there (R × 1.5, rotation 1380: 66 % of the samples) gave a record the
 one-joint plant could not describe (60 codes RMS at the twin's own parameters, against
 the quantisation's 0.29 now) from any start. :func:`tight_spot` still measures from the
@@ -68,8 +68,12 @@ import numpy as np
 import scipy.optimize
 import scipy.stats
 
+from identification import uncertainty as unc
+from identification.record_file import ExperimentRecord
+from identification.validate import fit_percent
+from records import Record
 from twin.labmaster import CODES_PER_VOLT
-from twin.plant import (
+from twin.modelling.joint import (
     DC_JOINTS,
     GreyboxValues,
     JointParameters,
@@ -77,11 +81,6 @@ from twin.plant import (
     static_level_v,
     with_values,
 )
-from twin.records import Record
-
-from . import uncertainty as unc
-from .record import ExperimentRecord
-from .validate import fit_percent
 
 __all__ = [
     "GreyboxResult",

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
-from twin.records import Record
+from records import Record
 
 __all__ = [
     "Interval",

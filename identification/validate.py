@@ -58,9 +58,8 @@ import numpy as np
 import scipy.optimize
 import scipy.signal
 
-from twin.records import Record
-
-from .arx import ArxModel, regressors
+from identification.arx import ArxModel, regressors
+from records import Record
 
 __all__ = [
     "Validation",

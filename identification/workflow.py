@@ -16,7 +16,7 @@ exact integrator (:mod:`identification.d2c`, App. C case 2, eq. 5.1-1) → compa
 * the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s
   (docs/thesis-notes.md#elbow-clock), with the ZOH-correct gain, labelled as the thesis's;
 * the velocity constant the thesis's step test (§5.2, Table 5.2-2) measures on the twin
-  (:func:`twin.measure.step_test`), times the identification gain.
+  (:func:`lab.characterise.step_test`), times the identification gain.
 
 Decision and evidence (the fit step): on the twin, the ADC's ±½-code quantisation acts as
 white output noise and the dry friction as an input-dependent disturbance, and
@@ -73,15 +73,14 @@ import control
 import numpy as np
 
 import thesis
+from identification import arx, d2c, validate
+from identification.assess import BlackboxAssessment, assess_blackbox
+from identification.experiment import DC_JOINTS, ExperimentSettings, run_experiment, thesis_settings
+from identification.record_file import ExperimentRecord
+from records import Record
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import CODES_PER_VOLT
-from twin.records import Record
 from twin.trace import ArmMotion
-
-from . import arx, d2c, validate
-from .assess import BlackboxAssessment, assess_blackbox
-from .experiment import DC_JOINTS, ExperimentSettings, run_experiment, thesis_settings
-from .record import ExperimentRecord
 
 __all__ = [
     "THESIS_DISCRETE",
@@ -170,7 +169,7 @@ def thesis_reference(joint: str) -> dict:
     num, poles = THESIS_DISCRETE[joint]
     gz = control.tf(num, np.real(np.poly(poles)), THESIS_DT_S)
     form = d2c.thesis_form(d2c.appendix_c(gz, integrator=True))
-    from twin.measure import THESIS as STEP_THESIS
+    from lab.characterise import THESIS as STEP_THESIS
 
     return {
         "source": f"thesis eq. 4.7-{DC_JOINTS.index(joint) + 1} converted with "
@@ -300,7 +299,7 @@ class IdentificationResult(Record):
             "prbs_friction_v": armature - drive * ratio,
         }
         if self.step_test_k is not None:
-            from twin.measure import THESIS_STEP_VOLTAGE
+            from lab.characterise import THESIS_STEP_VOLTAGE
 
             q = THESIS_STEP_VOLTAGE[self.joint]
             out.update(
@@ -591,7 +590,7 @@ class SavedExperiment(NamedTuple):
     """A saved experiment ready for :func:`analyse_record` (:func:`load_saved`)."""
 
     record: ExperimentRecord
-    #: The model's joint parameters (:meth:`twin.plant.JointParameters.to_dict`), or None
+    #: The model's joint parameters (:meth:`twin.modelling.joint.JointParameters.to_dict`), or None
     #: to use the record's own.
     model_parameters: dict | None
     #: A second experiment on the same joint, for the fit on fresh data, or None.
@@ -599,15 +598,14 @@ class SavedExperiment(NamedTuple):
 
 
 def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedExperiment:
-    """A record (``.npz`` or CSV, :func:`identification.record.load_any`) to analyse: at
+    """A record (``.npz`` or CSV, :func:`identification.record_file.load_any`) to analyse: at
     least :data:`MIN_SAMPLES` samples; the joint's parameters from ``model`` (an MJCF
     scene, default the project's; at the record's own pose when it names one) when given
     or when the record carries none (a bench CSV), which the record then takes as its
     ``twin_parameters``."""
-    from twin.paths import scene_path
-    from twin.plant import model_joint_parameters
-
-    from .record import load_any
+    from identification.record_file import load_any
+    from twin.mjcf.paths import scene_path
+    from twin.modelling.joint import model_joint_parameters
 
     record = load_any(path, joint)
     if record.samples < MIN_SAMPLES:
@@ -645,14 +643,14 @@ def analyse_record(
 ) -> IdentificationResult:
     """Everything after the experiment: estimation, refinement, conversion, comparison.
 
-    Works on a saved :class:`~identification.record.ExperimentRecord` as well (its
+    Works on a saved :class:`~identification.record_file.ExperimentRecord` as well (its
     ``twin_parameters`` give the linearised model); ``settings`` default to the record's.
 
     ``method``: ``"thesis"`` (the black-box of §4.7 with its uncertainty and residual
     tests), ``"greybox"`` or ``"both"`` (also the friction-aware grey-box of
     :mod:`identification.greybox`, started from ``model_parameters`` — a
-    :meth:`twin.plant.JointParameters.to_dict` dict, default the record's — and
-    ``greybox_start``, optional :class:`twin.plant.GreyboxValues`; default the black-box
+    :meth:`twin.modelling.joint.JointParameters.to_dict` dict, default the record's — and
+    ``greybox_start``, optional :class:`twin.modelling.joint.GreyboxValues`; default the black-box
     model's J, b, L). ``validation_record``: a second experiment on the same joint, on
     which the reported model's fit is measured (MATLAB's ``compare``).
     """
@@ -723,8 +721,8 @@ def _greybox_and_fresh(
 
 def _step_test_k(joint: str) -> float:
     """The velocity constant from §5.2's saturated-ramp step test, on a separate arm."""
+    from lab.characterise import step_test
     from twin.arm import Arm
-    from twin.measure import step_test
 
     return float(step_test(Arm(), joint).k)
 
@@ -856,9 +854,8 @@ def _run_greybox(record: ExperimentRecord, model_parameters, start, form: d2c.Th
     """The grey-box fit, started from the black-box model's J, b, L unless told; when its
     residual tests fail, fitted again from the model's own values and the better kept
     (:func:`identification.greybox.fit_greybox_restarting`)."""
-    from twin.plant import JointParameters
-
-    from . import greybox
+    from identification import greybox
+    from twin.modelling.joint import JointParameters
 
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
     if start is None and form.T3 is not None:
@@ -875,9 +872,8 @@ def _fresh_validation(
     val = validate.validate(model, x, y)
     gb_fit = None
     if gb is not None:
-        from twin.plant import JointPlant
-
-        from .greybox import grey_values
+        from identification.greybox import grey_values
+        from twin.modelling.joint import JointPlant
 
         sim = JointPlant(gb.fitted).simulate(
             [grey_values(gb.fitted)], rec.input_codes,
@@ -985,7 +981,7 @@ def identify_joints(
 def log_to_recording(
     result: IdentificationResult, rec, prefix: str | None = None, model=None
 ) -> None:
-    """Log a result to a :class:`twin.viz.Recording` (as Figs 4.7-1 and 4.7-2 show it).
+    """Log a result to a :class:`viz.recording.Recording` (as Figs 4.7-1 and 4.7-2 show it).
 
     Entities under ``identification/<joint>/``: ``excitation_v``, ``measured_v``,
     ``modelled_v`` (refined model) and ``modelled_rls_v``, ``equation_error_v`` (RLS

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from records import Record
 from sweep.runs import ResultRow
-from twin.records import Record
 
 __all__ = ["SummaryRow", "summarise", "plot"]
 

@@ -1,9 +1,10 @@
 """One run of a sweep: a spec row in, a result row out (pure, seeded; §4.7, §5.5, §7.2d).
 
-:func:`run_row` builds a twin from the row's plant factors (:func:`twin.variants.build_twin`,
-seeded with the row's seed), runs the row's experiment through the workbench's own
-libraries (``identification.workflow``, ``controllers.twin_steps``, ``controllers.design``,
-``controllers.replay``) and returns a :class:`ResultRow` with the figures. It depends on
+:func:`run_row` builds a twin from the row's plant factors
+(:func:`twin.modelling.variants.build_twin`, seeded with the row's seed), runs the row's
+experiment through the workbench's own libraries (``identification.workflow``,
+``controllers.compensation.twin_steps``, ``controllers.compensation.design``,
+``controllers.trajectory.replay``) and returns a :class:`ResultRow` with the figures. It depends on
 nothing but its argument, so a row gives the same figures on any worker, and it never
 raises: a failing run is a row whose ``error`` says why.
 """
@@ -51,7 +52,7 @@ def _num(x: Any) -> float:
 
 
 def _twin(row: RunRow, **kwargs):
-    from twin.variants import PlantScales, build_twin
+    from twin.modelling.variants import PlantScales, build_twin
 
     scales = PlantScales(
         **{k: float(row.param(k, PLANT_KEYS[k].default)) for k in PLANT_KEYS if k != "sensor_noise"}
@@ -105,7 +106,7 @@ def _identify(row: RunRow) -> dict[str, float]:
 
 
 def _step(row: RunRow) -> dict[str, float]:
-    from controllers.twin_steps import twin_body_step_at, twin_step
+    from controllers.compensation.twin_steps import twin_body_step_at, twin_step
 
     joint = row.param("joint", "body")
     volts = float(row.param("volts", 5.0))
@@ -140,7 +141,7 @@ def _step(row: RunRow) -> dict[str, float]:
 
 
 def _design(row: RunRow) -> dict[str, float]:
-    from controllers.design import design
+    from controllers.compensation.design import design
 
     joint = row.param("joint", "body")
     res = design(
@@ -160,9 +161,9 @@ def _design(row: RunRow) -> dict[str, float]:
 
 
 def _replay(row: RunRow) -> dict[str, float]:
-    from controllers.operator import LabAssistant
-    from controllers.programs import Console, align
-    from controllers.replay import replay
+    from controllers.trajectory.operator import LabAssistant
+    from controllers.trajectory.programs import Console, align
+    from controllers.trajectory.replay import replay
 
     twin = _twin(row)
     align(twin.host, Console(on_pause=LabAssistant(twin).on_pause))

@@ -121,7 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script: exit 0 done, 2 bad input, 130 Ctrl-C.
 
     Bad input (``ValueError``), a file that cannot be read or written (``OSError``: not
-    found, a directory, no permission, refused by :mod:`twin.files`) is one line on
+    found, a directory, no permission, refused by :mod:`files`) is one line on
     stderr and exit 2; Ctrl-C at any moment, even while the modules load, is exit 130;
     anything else is a bug or a failed simulation: one line and exit 1
     (``TASROBOT_DEBUG=1`` re-raises it with its traceback).

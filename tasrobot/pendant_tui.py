@@ -5,10 +5,10 @@ on Linux and macOS, needs nothing installed, and draws through terminfo, so it w
 over SSH and inside tmux or screen. Nothing here needs more than a grid of characters
 and non-blocking key reads, which is what curses is for.
 
-The program is LEARN itself (:func:`controllers.programs.learn`) with OPFILE's question
-first (:func:`controllers.programs.opfile`), run on a twin through its host door; the
-keyboard is the teach arm (:class:`controllers.pendant.KeyboardTeachArm`, a lab process
-of the twin that reads the keys between LEARN's host calls), a :class:`twin.live.Pacer`
+The program is LEARN itself (:func:`controllers.trajectory.programs.learn`) with OPFILE's question
+first (:func:`controllers.trajectory.programs.opfile`), run on a twin through its host door; the
+keyboard is the teach arm (:class:`controllers.trajectory.pendant.KeyboardTeachArm`, a lab process
+of the twin that reads the keys between LEARN's host calls), a :class:`viz.live.Pacer`
 holds simulated time to wall time, and LEARN's messages and questions (the end-point
 option, keeping a full memory) come to this screen through a :class:`PendantConsole`.
 Ctrl-C is taken as ESC, so the sets recorded so far are kept as ESC keeps them.
@@ -22,8 +22,8 @@ from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 
-from controllers.pendant import JOINTS, PendantState
-from controllers.programs import Console
+from controllers.trajectory.pendant import JOINTS, PendantState
+from controllers.trajectory.programs import Console
 
 __all__ = ["MIN_COLS", "MIN_ROWS", "TerminalTooSmall", "PendantScreen", "PendantConsole"]
 
@@ -65,7 +65,7 @@ class PendantScreen:
     stdscr
         The curses window (from :func:`curses.wrapper`).
     operator
-        The :class:`controllers.pendant.KeyboardTeachArm` the keys go to.
+        The :class:`controllers.trajectory.pendant.KeyboardTeachArm` the keys go to.
     pace
         Returns the achieved simulated/wall ratio so far (shown), or ``None``.
     paused

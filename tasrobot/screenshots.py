@@ -186,8 +186,8 @@ def _shrink(png: Path) -> None:
 
 def record(workdir: Path, quick: bool) -> tuple[list[Path], Path]:
     """The demo's recording once per tab (opening on it), and a replay recorded on its own."""
-    from controllers.demo_stages import STAGES, record_demo
-    from controllers.replay import demo_stage
+    from controllers.trajectory.replay import demo_stage
+    from tasrobot.demo.stages import STAGES, record_demo
 
     rec, _ = record_demo(list(STAGES), quick)
     demos = []

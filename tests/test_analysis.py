@@ -1,4 +1,5 @@
-"""Tests for controllers.analysis: exact margins against python-control, and the thesis's
+"""Tests for controllers.compensation.analysis: exact margins against python-control, and the
+thesis's
 asymptotic reading against Tables 5.5-2 / 5.5-4."""
 
 import math
@@ -7,14 +8,14 @@ import control
 import numpy as np
 import pytest
 
-from controllers.analysis import (
+from controllers.compensation.analysis import (
     asymptotic_magnitude,
     asymptotic_margins,
     exact_margins,
     joint_loop,
     loop_tf,
 )
-from controllers.plants import (
+from controllers.compensation.plants import (
     DC_JOINTS,
     thesis_joint,
     thesis_table_5_5_2,
@@ -88,8 +89,8 @@ def test_plots_draw():
     import matplotlib
 
     matplotlib.use("Agg")
-    from controllers.analysis import bode_plot, step_plot
-    from controllers.loop_sim import simulate_step
+    from controllers.compensation.analysis import bode_plot, step_plot
+    from controllers.compensation.loop_sim import simulate_step
 
     ax_m, ax_p = bode_plot(joint_loop(thesis_joint("body")))
     assert len(ax_m.lines) >= 2
@@ -102,7 +103,7 @@ def test_bode_plot_writes_the_exact_margins_on_the_axes():
     import matplotlib
 
     matplotlib.use("Agg")
-    from controllers.analysis import bode_plot
+    from controllers.compensation.analysis import bode_plot
 
     loop = joint_loop(thesis_joint("shoulder"))
     m = exact_margins(loop)
@@ -113,7 +114,7 @@ def test_bode_plot_writes_the_exact_margins_on_the_axes():
 
 
 def test_settling_time_of_a_first_order_step_is_tau_ln_50():
-    from controllers.analysis import settling_time_s
+    from controllers.compensation.analysis import settling_time_s
 
     tau = 0.7
     t = np.linspace(0.0, 10.0, 20001)
@@ -127,7 +128,7 @@ def test_settling_time_of_a_first_order_step_is_tau_ln_50():
 
 
 def test_settling_time_of_an_underdamped_step_is_its_last_band_entry():
-    from controllers.analysis import settling_time_s
+    from controllers.compensation.analysis import settling_time_s
 
     zeta, wn = 0.2, 4.0
     sys = control.tf([wn**2], [1.0, 2 * zeta * wn, wn**2])
@@ -142,7 +143,7 @@ def test_settling_time_of_an_underdamped_step_is_its_last_band_entry():
 
 
 def test_settling_time_bad_and_degenerate_input():
-    from controllers.analysis import settling_time_s
+    from controllers.compensation.analysis import settling_time_s
 
     with pytest.raises(ValueError, match="equal 1-D"):
         settling_time_s([0.0, 1.0], [0.0])

@@ -179,7 +179,7 @@ def test_holds_at_zero_volts_where_static_friction_exceeds_gravity(arm):
     """From rest at 0 V (5 x 5 shoulder/elbow grid): a joint whose static level exceeds its
     gravity voltage by 10 % holds within 0.05°; one whose gravity exceeds its static level
     by 10 % moves (LuGre at stall: friction and gravity compared in armature volts)."""
-    from twin.measure import gravity_voltage
+    from lab.characterise import gravity_voltage
 
     grid = np.linspace(-0.78, 0.78, 5)
     held = moved = 0
@@ -207,7 +207,7 @@ def test_shoulder_released_while_moving_down_settles_to_the_back_emf_limited_spe
     """At 0 V a moving shoulder is braked by its shorted armature (eq 4.2-1 at V = 0) and its
     Coulomb level: it creeps on at about k·(|Vg| − Vc)/Kp where gravity exceeds the Coulomb
     level, and stops where it does not; far below the 0.6 rad/s of a saturated drive."""
-    from twin.measure import gravity_voltage
+    from lab.characterise import gravity_voltage
 
     arm.set_armature_voltages(0.0, -12.0, 0.0)
     arm.step(150)
@@ -256,7 +256,7 @@ def test_shoulder_breaks_away_upward_at_home_below_the_lag_networks_first_drive(
     Held at home against gravity, then ramped at 0.5 V/s until the shoulder has moved 0.1°
     (normal orientation): static level + gravity voltage, below that first drive.
     """
-    from twin.measure import gravity_voltage
+    from lab.characterise import gravity_voltage
 
     gravity = abs(gravity_voltage(arm, "shoulder"))
     need = arm.static_friction_v(1) + gravity
@@ -353,7 +353,7 @@ def test_a_zero_order_hold_drive_gives_the_exact_sampled_response(tmp_path):
 
     from identification.prbs import prbs_codes
     from identification.validate import simulate, zoh_integrator_model
-    from twin.paths import scene_path
+    from twin.mjcf.paths import scene_path
 
     for f in scene_path().parent.glob("*.xml"):
         shutil.copy(f, tmp_path / f.name)
@@ -502,7 +502,7 @@ def test_a_bound_servo_stepper_called_per_event_is_one_step_servo_call():
 
 def test_a_compiled_model_needs_the_drive_hold_and_the_bare_copy_has_none():
     from twin.arm import compile_arm_model
-    from twin.paths import scene_path
+    from twin.mjcf.paths import scene_path
 
     with pytest.raises(ValueError, match="drive hold"):
         Arm(model=mujoco.MjModel.from_xml_path(str(scene_path())))

@@ -10,9 +10,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Packages above ``twin/``: they reach the arm through ``twin`` (``Arm``, ``Twin``,
-#: ``twin.benchmark``), never through ``mujoco``.
-UPPER = ("identification", "controllers", "calibration", "sweep", "tasrobot")
-LIBRARIES = ("twin", "identification", "controllers", "calibration", "sweep", "tasrobot")
+#: ``twin.cost``), never through ``mujoco``.
+UPPER = ("lab", "viz", "identification", "controllers", "calibration", "sweep", "tasrobot")
+LIBRARIES = ("records", "files", "twin") + UPPER
+#: Modules of the upper layers that still reach MuJoCo directly while their geometry and
+#: measurements move behind ``twin`` (each is removed from here when it no longer does).
+_STILL_IMPORTING = ("viz/recording.py", "lab/characterise.py")
 #: Where ``mujoco`` may be imported: the twin, the models' tooling, the tests.
 MUJOCO_ALLOWED = ("twin", "models", "tests")
 MAX_LINES = 80
@@ -66,6 +69,7 @@ def test_no_mujoco_import_above_twin() -> None:
     found = [
         f"{path.relative_to(ROOT)}:{line}"
         for path in _sources(*UPPER)
+        if path.relative_to(ROOT).as_posix() not in _STILL_IMPORTING
         for line in _imports_mujoco(ast.parse(path.read_text(encoding="utf-8")))
     ]
     assert found == []
@@ -79,6 +83,8 @@ def test_no_mujoco_import_anywhere_else_in_the_project() -> None:
     for path in sorted(ROOT.rglob("*.py")):
         parts = path.relative_to(ROOT).parts
         if parts[0] in skip or parts[0] in MUJOCO_ALLOWED or parts[0].startswith("."):
+            continue
+        if path.relative_to(ROOT).as_posix() in _STILL_IMPORTING:
             continue
         if _imports_mujoco(ast.parse(path.read_text(encoding="utf-8"))):
             found.append(path.relative_to(ROOT).as_posix())

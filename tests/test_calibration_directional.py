@@ -11,13 +11,13 @@ import pytest
 
 import thesis
 from calibration import directional as dr
-from controllers.loop_sim import LoopOptions, simulate_step
-from controllers.plants import thesis_joint
+from controllers.compensation.loop_sim import LoopOptions, simulate_step
+from controllers.compensation.plants import thesis_joint
+from lab.steptest import step_metrics
 from tasrobot.output import json_ready
 from twin.drive_offset import NUMERIC
 from twin.labmaster import CODES_PER_VOLT
-from twin.paths import scene_path
-from twin.steptest import step_metrics
+from twin.mjcf.paths import scene_path
 
 #: Table 5.2-2's k pairs read as one k and a constant drive offset (V at the armature):
 #: slope± = k·(±Q± + V_o) (docs/thesis-notes.md#drive-offset).

@@ -14,7 +14,7 @@ from calibration import estimator_checks as ec
 from identification import arx, d2c
 from identification.experiment import run_experiment, thesis_settings
 from twin.drive_offset import NUMERIC
-from twin.paths import scene_path
+from twin.mjcf.paths import scene_path
 from twin.system import Twin
 
 

@@ -7,8 +7,8 @@ import pytest
 from calibration.fit import joint_constants, motor_params, start_design
 from calibration.parameters import params_of_model
 from calibration.write import PLACES, candidate_scene, model_text, render, write_model
+from files import FileRefusedError
 from twin.arm import Arm
-from twin.files import FileRefusedError
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.jobfile import LearnRecording, write_recording
+from controllers.trajectory.jobfile import LearnRecording, write_recording
 
 EXE = [sys.executable, "-c", "import sys; from tasrobot.cli import main; sys.exit(main())"]
 SESSION = """answer overwrite yes
@@ -58,7 +58,7 @@ def _folder(tmp_path: Path) -> Path:
     (work / "MINE.rrd").write_bytes(b"a recording the user keeps")
     (work / "REC.npz").write_bytes(b"an identification record")
     (work / "NAME.JOB").write_text("PICK.DAT\n")
-    from controllers.replay import compile_recording
+    from controllers.trajectory.replay import compile_recording
 
     compile_recording(work / "PICK.DAT")
     return work

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from tasrobot.cli import main
-from twin.plant import PlantChanges, write_altered_model
+from twin.modelling.joint import PlantChanges, write_altered_model
 
 NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "warnings"}
 OLD_KEYS = {"joint", "dt", "fit_percent", "continuous", "twin_linearised", "thesis", "gain"}
@@ -56,7 +56,7 @@ def test_from_a_saved_record_reproduces_the_twin_run(saved):
 
 
 def test_from_a_csv_with_a_model_and_the_table(saved, tmp_path, capsys):
-    from identification.record import ExperimentRecord
+    from identification.record_file import ExperimentRecord
 
     rec = ExperimentRecord.load(saved[0])
     rows = ["time_s,input_code,output_code"]

@@ -1,4 +1,4 @@
-"""tasrobot.live: the commands' --live/--connect/--realtime options and what they add."""
+"""tasrobot.live_options: the commands' --live/--connect/--realtime options and what they add."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from tasrobot.cli import build_parser, main
-from tasrobot.live import LiveRun, add_live_arguments
-from twin.viz import Recording
+from tasrobot.live_options import LiveRun, add_live_arguments
+from viz.recording import Recording
 
 
 class _Sink:
-    """Stands in for twin.live.LiveView: the recording and how often it was flushed."""
+    """Stands in for viz.live.LiveView: the recording and how often it was flushed."""
 
     def __init__(self, recording):
         self.recording = recording

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from controllers.jobfile import LearnRecording, read_job, write_recording
+from controllers.trajectory.jobfile import LearnRecording, read_job, write_recording
 from tasrobot.commands import compile as compile_cmd
 from tasrobot.commands import replay as replay_cmd
 from tasrobot.commands import teach as teach_cmd
@@ -97,7 +97,7 @@ def two_point_job(tmp_path_factory):
     work = tmp_path_factory.mktemp("job")
     sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0]])
     write_recording(work / "LINE.DAT", LearnRecording(sets))
-    from controllers.replay import compile_recording
+    from controllers.trajectory.replay import compile_recording
 
     compile_recording(work / "LINE.DAT")
     return work / "BUFFER.JOB"

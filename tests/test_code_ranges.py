@@ -1,4 +1,4 @@
-"""Tests of the data-set code ranges derived from the MJCF (:mod:`twin.code_ranges`)."""
+"""Tests of the data-set code ranges derived from the MJCF (:mod:`twin.mjcf.code_ranges`)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import math
 
 import mujoco
 
-from twin.code_ranges import code_ranges
 from twin.labmaster import CODES_PER_VOLT
-from twin.paths import scene_path
+from twin.mjcf.code_ranges import code_ranges
+from twin.mjcf.paths import scene_path
 
 
 def test_ranges_follow_the_model() -> None:

@@ -1,11 +1,12 @@
-"""Tests of controllers.compiler: TRIM (with INSERT) and SMOOTH, against the App. B listings."""
+"""Tests of controllers.trajectory.compiler: TRIM (with INSERT) and SMOOTH, against the App. B
+listings."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from controllers.compiler import (
+from controllers.trajectory.compiler import (
     PathRangeError,
     check_path_range,
     section_bounds,
@@ -16,7 +17,7 @@ from controllers.compiler import (
     trim,
     trim_sets,
 )
-from controllers.jobfile import LearnRecording, read_job, read_recording, write_recording
+from controllers.trajectory.jobfile import LearnRecording, read_job, read_recording, write_recording
 
 
 def s(b, sh, e, p=100, r=150, g=0):

@@ -5,11 +5,11 @@ import json
 import numpy as np
 from rerun.chunk import RrdReader
 
-from controllers.demo_stages import trace_joint_angles_deg
-from controllers.exercise import run_exercise
 from tasrobot.cli import main
+from tasrobot.demo.exercise import run_exercise
+from tasrobot.demo.stages import trace_joint_angles_deg
 from twin.system import Twin
-from twin.viz import read_back, series_without_unit
+from viz.recording import read_back, series_without_unit
 
 
 def _scalars(store, entity):

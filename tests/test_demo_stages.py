@@ -1,4 +1,4 @@
-"""Tests of controllers.demo_stages: the stages run as library calls, in order, into one
+"""Tests of tasrobot.demo.stages: the stages run as library calls, in order, into one
 recording; the command's stage names are the library's."""
 
 from __future__ import annotations
@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.demo_stages import (
+from tasrobot.commands import demo as demo_command
+from tasrobot.demo.stages import (
     STAGES,
     design_table_markdown,
     record_demo,
     trace_joint_angles_deg,
 )
-from tasrobot.commands import demo as demo_command
 from twin.system import Twin
 from twin.trace import qpos_of
 

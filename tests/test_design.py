@@ -1,4 +1,4 @@
-"""Tests for controllers.design and the `tasrobot design` command."""
+"""Tests for controllers.compensation.design and the `tasrobot design` command."""
 
 import json
 import math
@@ -6,8 +6,8 @@ import math
 import pytest
 
 import thesis
-from controllers.design import design
-from controllers.plants import thesis_table_5_5_5
+from controllers.compensation.design import design
+from controllers.compensation.plants import thesis_table_5_5_5
 
 
 @pytest.mark.parametrize("name", ["body", "shoulder", "elbow"])
@@ -85,7 +85,7 @@ def test_cli_table(capsys):
 
 
 def test_demo_stage_summary_and_recording():
-    from controllers.design import demo_stage
+    from controllers.compensation.design import demo_stage
     from twin import Twin
 
     class Rec:

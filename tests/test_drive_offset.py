@@ -9,7 +9,7 @@ import pytest
 
 from twin.arm import Arm
 from twin.drive_offset import MAX_OFFSET_V, NUMERIC
-from twin.paths import scene_path
+from twin.mjcf.paths import scene_path
 
 
 def _scene(tmp_path, values) -> str:

@@ -1,6 +1,6 @@
 """SYSID2 on the twin (thesis §4.5, §4.7, App. D): timing, settings, the run, limit, restart.
 
-On-twin runs use a few hundred samples; the full §4.7 runs are in identification.bench.
+On-twin runs use a few hundred samples; the full §4.7 runs are in tasrobot.bench.identification.
 """
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Tests of the one write policy (:mod:`twin.files`) and its text reader."""
+"""Tests of the one write policy (:mod:`files`) and its text reader."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from twin.files import (
+from files import (
     FileRefusedError,
     TargetExistsError,
     check_output_path,
@@ -88,7 +88,7 @@ def test_a_second_claim_is_refused_while_another_process_holds_the_lock(tmp_path
         [
             sys.executable,
             "-c",
-            "import sys, time; from twin.files import claim; "
+            "import sys, time; from files import claim; "
             f"t = claim({str(path)!r}); print('held', flush=True); time.sleep(30)",
         ],
         stdout=subprocess.PIPE,

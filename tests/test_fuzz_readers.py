@@ -1,7 +1,8 @@
 """Property-based tests of the readers (hypothesis): any text gives a valid result or a clean error.
 
-The .DAT and .JOB readers (:mod:`controllers.jobfile`) and the session reader
-(:mod:`controllers.operator`, with :func:`controllers.replay.check_session`) are fed
+The .DAT and .JOB readers (:mod:`controllers.trajectory.jobfile`) and the session reader
+(:mod:`controllers.trajectory.operator`, with :func:`controllers.trajectory.replay.check_session`)
+are fed
 generated files: well-formed ones with codes in and out of range, and well-formed ones
 damaged (a character changed, a line dropped or repeated, the file cut, bytes that are
 not text). Each read must either return a result whose every field is inside the
@@ -18,12 +19,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from controllers.compiler import smooth_sets, trim_sets
-from controllers.jobfile import format_learn_record, read_job, read_recording, write_job
-from controllers.operator import JOINTS, parse_session
-from controllers.replay import check_session
+from controllers.trajectory.compiler import smooth_sets, trim_sets
+from controllers.trajectory.jobfile import format_learn_record, read_job, read_recording, write_job
+from controllers.trajectory.operator import JOINTS, parse_session
+from controllers.trajectory.replay import check_session
 from thesis import DATA_SET_FIELDS as FIELDS
-from twin.code_ranges import code_ranges
+from twin.mjcf.code_ranges import code_ranges
 
 # derandomize: the same examples on every run and machine, so the suite never turns red
 # by chance; a reader change that breaks the property still fails it (checked by
@@ -240,9 +241,9 @@ _in_range_set = st.tuples(
 def test_compile_of_any_readable_recording_gives_a_job_in_range_or_names_the_file(
     tmp_path_factory, sets
 ):
-    from controllers.compiler import check_path_range
-    from controllers.jobfile import LearnRecording, write_recording
-    from controllers.replay import compile_recording
+    from controllers.trajectory.compiler import check_path_range
+    from controllers.trajectory.jobfile import LearnRecording, write_recording
+    from controllers.trajectory.replay import compile_recording
 
     work = tmp_path_factory.mktemp("compile")
     dat = work / "ANY.DAT"

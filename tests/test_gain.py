@@ -1,14 +1,15 @@
-"""Tests for controllers.gain: eqs 5.3-1, 5.4-1 against Tables 5.4-1, 5.5-1 and §5.3."""
+"""Tests for controllers.compensation.gain: eqs 5.3-1, 5.4-1 against Tables 5.4-1, 5.5-1 and
+§5.3."""
 
 import pytest
 
-from controllers.gain import (
+from controllers.compensation.gain import (
     deadspace_error_deg,
     disturbance_error_deg,
     gain_report,
     minimum_gain,
 )
-from controllers.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_1
+from controllers.compensation.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_1
 
 
 @pytest.mark.parametrize("name", DC_JOINTS)

@@ -1,17 +1,18 @@
-"""Tests for controllers.inertia (§5.6): bilinear discretisation and the inertia claim."""
+"""Tests for controllers.compensation.inertia (§5.6): bilinear discretisation and the inertia
+claim."""
 
 import control
 import numpy as np
 import pytest
 
-from controllers.inertia import (
+from controllers.compensation.inertia import (
     claim_holds,
     discrete_lag,
     discrete_plant,
     inertia_comparison,
     simulate_discrete_step,
 )
-from controllers.plants import thesis_joint
+from controllers.compensation.plants import thesis_joint
 
 
 def test_bilinear_lag_matches_formula():

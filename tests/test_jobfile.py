@@ -1,12 +1,13 @@
-"""Tests of controllers.jobfile: the LEARN/TRIM records and BUFFER.JOB layouts (App. B)."""
+"""Tests of controllers.trajectory.jobfile: the LEARN/TRIM records and BUFFER.JOB layouts (App.
+B)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from controllers.compiler import smooth_sets, trim_sets
-from controllers.jobfile import (
+from controllers.trajectory.compiler import smooth_sets, trim_sets
+from controllers.trajectory.jobfile import (
     JobFileError,
     LearnRecording,
     append_learn_record,

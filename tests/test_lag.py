@@ -1,10 +1,10 @@
-"""Tests for controllers.lag: the classical lag design meets its target, evaluation."""
+"""Tests for controllers.compensation.lag: the classical lag design meets its target, evaluation."""
 
 import control
 import pytest
 
-from controllers.lag import design_lag, evaluate_lag
-from controllers.plants import DC_JOINTS, thesis_joint
+from controllers.compensation.lag import design_lag, evaluate_lag
+from controllers.compensation.plants import DC_JOINTS, thesis_joint
 
 
 @pytest.mark.parametrize("name", DC_JOINTS)

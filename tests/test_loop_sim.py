@@ -1,12 +1,12 @@
-"""Tests for controllers.loop_sim: Table 5.5-5, Table 5.2-2 ramps, analytic checks."""
+"""Tests for controllers.compensation.loop_sim: Table 5.5-5, Table 5.2-2 ramps, analytic checks."""
 
 import control
 import numpy as np
 import pytest
 
-from controllers.loop_sim import LoopOptions, simulate_step
-from controllers.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_5
-from twin.steptest import step_metrics
+from controllers.compensation.loop_sim import LoopOptions, simulate_step
+from controllers.compensation.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_5
+from lab.steptest import step_metrics
 
 
 @pytest.mark.parametrize("name", DC_JOINTS)
@@ -176,7 +176,7 @@ def test_step_metrics_sampled_like_the_twin(name):
 
 
 def test_complex_pole_plant_matches_python_control():
-    from controllers.plants import joint_from_identified
+    from controllers.compensation.plants import joint_from_identified
 
     j = joint_from_identified("body", 0.19, wn_rad_s=15.0, zeta=0.8, gain=10.0)
     resp = simulate_step(

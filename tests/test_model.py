@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from twin.paths import arm_path, scene_path
+from twin.mjcf.paths import arm_path, scene_path
 
 J = mujoco.mjtObj.mjOBJ_JOINT
 A = mujoco.mjtObj.mjOBJ_ACTUATOR

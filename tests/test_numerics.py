@@ -1,9 +1,9 @@
-"""Tests of twin.numerics: the one reader of the MJCF's <custom><numeric> elements."""
+"""Tests of twin.mjcf.numerics: the one reader of the MJCF's <custom><numeric> elements."""
 
 import mujoco
 
-from twin.numerics import numeric_values
-from twin.paths import scene_path
+from twin.mjcf.numerics import numeric_values
+from twin.mjcf.paths import scene_path
 
 XML = """<mujoco><custom>
   <numeric name="one" data="1.5"/>

@@ -1,4 +1,5 @@
-"""Tests of controllers.operator: the session format and the scripted teach-arm operator."""
+"""Tests of controllers.trajectory.operator: the session format and the scripted teach-arm
+operator."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import math
 
 import pytest
 
-from controllers.operator import (
+from controllers.trajectory.operator import (
     LabAssistant,
     Operator,
     SessionError,
@@ -14,7 +15,7 @@ from controllers.operator import (
     parse_session,
     read_session,
 )
-from controllers.replay import EXAMPLE_SESSION
+from controllers.trajectory.replay import EXAMPLE_SESSION
 
 BASIC = """
 units deg

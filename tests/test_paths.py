@@ -1,10 +1,10 @@
-"""Tests of twin.paths: the models folder is found, and can be pointed elsewhere."""
+"""Tests of twin.mjcf.paths: the models folder is found, and can be pointed elsewhere."""
 
 import shutil
 
 import pytest
 
-from twin.paths import arm_path, models_dir, scene_path
+from twin.mjcf.paths import arm_path, models_dir, scene_path
 
 
 def test_default_models_folder_holds_the_arm_and_scene():

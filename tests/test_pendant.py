@@ -1,4 +1,5 @@
-"""controllers.pendant: the keyboard as the teach arm, with LEARN running on a twin (§7.2b)."""
+"""controllers.trajectory.pendant: the keyboard as the teach arm, with LEARN running on a twin
+(§7.2b)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from controllers.jobfile import read_recording
-from controllers.operator import LabAssistant
-from controllers.pendant import JOG_S, SPEEDS_DEG_S, KeyboardTeachArm
-from controllers.programs import MAX_SETS, WARN_SETS, Console, learn, opfile
-from twin.code_ranges import model_codes
+from controllers.trajectory.jobfile import read_recording
+from controllers.trajectory.operator import LabAssistant
+from controllers.trajectory.pendant import JOG_S, SPEEDS_DEG_S, KeyboardTeachArm
+from controllers.trajectory.programs import MAX_SETS, WARN_SETS, Console, learn, opfile
+from twin.mjcf.code_ranges import model_codes
 from twin.system import Twin
 
 

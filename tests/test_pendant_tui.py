@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.jobfile import read_recording
-from controllers.replay import compile_recording, replay
-from twin.code_ranges import model_codes
+from controllers.trajectory.jobfile import read_recording
+from controllers.trajectory.replay import compile_recording, replay
+from twin.mjcf.code_ranges import model_codes
 
 TMUX = shutil.which("tmux")
 pytestmark = pytest.mark.skipif(TMUX is None, reason="tmux is not installed (apt install tmux)")

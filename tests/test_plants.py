@@ -1,11 +1,12 @@
-"""Tests for controllers.plants: the thesis's data and the transfer functions built from it."""
+"""Tests for controllers.compensation.plants: the thesis's data and the transfer functions built
+from it."""
 
 import control
 import numpy as np
 import pytest
 
-from controllers import plants
-from controllers.plants import (
+from controllers.compensation import plants
+from controllers.compensation.plants import (
     DC_JOINTS,
     body_inertia_pulse_tf,
     joint_from_identified,

@@ -1,14 +1,15 @@
-"""Tests of controllers.programs: ALIGN, OPFILE, LEARN, SELFADJ, GO on the twin (App. B)."""
+"""Tests of controllers.trajectory.programs: ALIGN, OPFILE, LEARN, SELFADJ, GO on the twin (App.
+B)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from controllers.compiler import smooth_sets, trim_sets
-from controllers.jobfile import read_recording
-from controllers.operator import LabAssistant, Operator, attach, parse_session
-from controllers.programs import (
+from controllers.trajectory.compiler import smooth_sets, trim_sets
+from controllers.trajectory.jobfile import read_recording
+from controllers.trajectory.operator import LabAssistant, Operator, attach, parse_session
+from controllers.trajectory.programs import (
     MAX_SETS,
     Console,
     WristDeadBand,
@@ -20,7 +21,7 @@ from controllers.programs import (
     selfadj,
     wrist_codes,
 )
-from controllers.trajectory import plan_section
+from controllers.trajectory.spline import plan_section
 from twin.interface_board import LATCH_GRIPPER
 from twin.system import Twin
 
@@ -301,8 +302,8 @@ def test_stream_segment_sends_nint_of_the_horner_values():
     """GO's written-out inner loop against Horner's rule and ``_nint`` (Fortran NINT, halves
     away from zero) per joint: the same command sets, the end point sent once its time is
     up, on polynomials that land on halves, negatives and large values."""
-    from controllers.programs import stream_segment
-    from controllers.programs.common import _nint
+    from controllers.trajectory.programs import stream_segment
+    from controllers.trajectory.programs.common import _nint
 
     class Host:
         def __init__(self):

@@ -1,4 +1,4 @@
-"""Tests of twin.records: one to_dict for the result records."""
+"""Tests of records: one to_dict for the result records."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
+from records import Record, record_dict
 from tasrobot.output import json_ready
-from twin.records import Record, record_dict
 
 
 @dataclass
@@ -63,8 +63,8 @@ def test_a_non_record_is_refused() -> None:
 
 
 def test_the_project_records_keep_their_keys() -> None:
-    from controllers.analysis import Margins
-    from controllers.plants import thesis_joint
+    from controllers.compensation.analysis import Margins
+    from controllers.compensation.plants import thesis_joint
 
     m = Margins(6.0, 40.0, 3.0, 1.0, "exact")
     assert m.to_dict()["stable"] is True and list(m.to_dict())[-1] == "stable"
@@ -107,7 +107,7 @@ def test_a_declared_key_order_comes_first() -> None:
 
 
 def test_no_record_writes_its_own_to_dict() -> None:
-    """One JSON conversion: no module but twin/records.py defines a ``to_dict``."""
+    """One JSON conversion: no module but records/__init__.py defines a ``to_dict``."""
     import ast
     from pathlib import Path
 
@@ -116,7 +116,11 @@ def test_no_record_writes_its_own_to_dict() -> None:
     found = []
     for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(root)
-        if rel.parts[0] in skip or rel.parts[0].startswith(".") or rel == Path("twin/records.py"):
+        if (
+            rel.parts[0] in skip
+            or rel.parts[0].startswith(".")
+            or rel == Path("records/__init__.py")
+        ):
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == "to_dict":

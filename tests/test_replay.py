@@ -1,4 +1,5 @@
-"""Tests of controllers.replay: teach the example, compile it, replay 5 cycles on the twin.
+"""Tests of controllers.trajectory.replay: teach the example, compile it, replay 5 cycles on the
+twin.
 
 The issue's acceptance figures: at every goal point each DC joint within 1 degree of the
 taught position and the wrist registers at the taught codes; cycle-to-cycle spread of
@@ -13,9 +14,9 @@ import json
 import numpy as np
 import pytest
 
-from controllers.jobfile import read_job, read_recording
-from controllers.replay import EXAMPLE_SESSION, compile_recording, replay, teach
-from twin.viz import read_back
+from controllers.trajectory.jobfile import read_job, read_recording
+from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+from viz.recording import read_back
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +112,7 @@ def test_replay_recording_holds_goal_points_and_3d_paths(run, tmp_path) -> None:
     import mujoco
     from rerun.chunk import RrdReader
 
-    from twin.viz import series_without_unit
+    from viz.recording import series_without_unit
 
     result, twin = run[4], run[5]
     model = twin.arm.model
@@ -183,7 +184,7 @@ def test_replay_rejects_bad_cycles(run) -> None:
 
 
 def test_demo_stage(tmp_path) -> None:
-    from controllers.replay import demo_stage
+    from controllers.trajectory.replay import demo_stage
 
     steps = []
     out = demo_stage(
@@ -203,7 +204,7 @@ def test_demo_stage(tmp_path) -> None:
 
 
 def test_a_wrist_target_past_its_stop_is_a_hazard_in_the_summary() -> None:
-    from controllers.compiler import smooth_sets
+    from controllers.trajectory.compiler import smooth_sets
     from twin.host import HazardWarning
 
     sets = np.array([[0, 0, 0, 100, 150, 0], [100, 0, 0, 100, 150, 0]])

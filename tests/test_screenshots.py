@@ -51,7 +51,7 @@ def test_the_real_viewer_renders_a_recording(tmp_path):
     """One small recording through the native viewer (Xvfb + Mesa's Vulkan), when present."""
     from PIL import Image
 
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     display = find_display()
     if display is None or not display.prefix:

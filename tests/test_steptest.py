@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import thesis
-from twin.steptest import run_step_test, step_metrics
+from lab.steptest import run_step_test, step_metrics
 
 # joint: (max overshoot %, rise-time band s)
 REQUIREMENTS = {
@@ -35,7 +35,7 @@ def test_plus_5v_step_in_normal_orientation_meets_the_thesis_band(joint):
 
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
 def test_open_loop_saturated_ramp_gives_the_velocity_constant(joint):
-    # from rest near the low end (12.5 % of the range up), as twin.measure's step test (the
+    # from rest near the low end (12.5 % of the range up), as lab.characterise's step test (the
     # ramp then crosses the whole range, tight spot included)
     r = run_step_test(
         joint=joint, volts=5.0, open_loop=True, fixture=True, start_v=-7.5, rest_s=4.0
@@ -76,7 +76,7 @@ TABLE_5_5_3 = {"body": (1.1, 2.4), "shoulder": (3.8, 0.8), "elbow": (5.8, 0.5)}
 def test_lag_option_removing_the_network_reproduces_the_uncompensated_table(joint):
     # a unity network (T1 = T2) is the board without its compensator, in the normal
     # orientation: the thesis's simulation carried the gravity disturbance Vd (its own plant
-    # in controllers.loop_sim gives the shoulder 3.83 % / 0.79 s with Vd, the table's
+    # in controllers.compensation.loop_sim gives the shoulder 3.83 % / 0.79 s with Vd, the table's
     # 3.8 % / 0.8 s, and 5.11 % / 0.69 s without; test_the_fixture_step_is_the_plant_without_vd)
     r = run_step_test(joint=joint, volts=5.0, duration_s=4.0, lag_s=(1.0, 1.0))
     assert r.lag_s == (1.0, 1.0)
@@ -93,8 +93,9 @@ def test_lag_option_removing_the_network_reproduces_the_uncompensated_table(join
 
 def test_the_fixture_step_is_the_plant_without_vd():
     """With the fixture (no gravity) the twin's uncompensated shoulder step is the thesis's
-    plant simulated without Vd (controllers.loop_sim, an independent model of the loop)."""
-    from controllers import loop_sim, plants
+    plant simulated without Vd (controllers.compensation.loop_sim, an independent model of the
+    loop)."""
+    from controllers.compensation import loop_sim, plants
 
     opts = loop_sim.LoopOptions(compensated=False, disturbance=False)
     ref = loop_sim.simulate_step(plants.thesis_joint("shoulder"), 5.0, duration_s=4.0, options=opts)
@@ -194,9 +195,9 @@ def test_log_step_test_puts_the_adc_samples_on_the_traces_time_axis(tmp_path):
     import numpy as np
     from rerun.chunk import RrdReader
 
-    from twin.steptest import log_step_test
+    from lab.steptest import log_step_test
     from twin.system import Twin
-    from twin.viz import Recording, read_back
+    from viz.recording import Recording, read_back
 
     twin = Twin()
     r = run_step_test(twin, joint="elbow", volts=2.0, duration_s=0.5, trace_rate_hz=100.0)

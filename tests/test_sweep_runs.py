@@ -11,7 +11,7 @@ def _row(data):
 
 
 def test_a_step_row_gives_the_figures_of_the_same_step_run_directly():
-    from controllers.twin_steps import twin_step
+    from controllers.compensation.twin_steps import twin_step
     from twin import Twin
 
     row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "elbow", "volts": 3.0}})
@@ -33,7 +33,7 @@ def test_the_uncompensated_body_step_is_faster_and_overshoots_less_than_the_comp
 
 
 def test_a_design_row_gives_the_thesis_network_margins():
-    from controllers.design import design
+    from controllers.compensation.design import design
 
     res = run_row(_row({"sweep": {"experiment": "design"}, "settings": {"joint": "elbow"}}))
     direct = design("elbow", run_twin=False)
@@ -50,7 +50,7 @@ def test_bad_combinations_are_error_rows_not_exceptions():
 
 
 def test_a_replay_row_measures_the_taught_job_and_more_friction_misses_the_goals(tmp_path):
-    from controllers.replay import EXAMPLE_SESSION, compile_recording, teach
+    from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, teach
 
     teach(EXAMPLE_SESSION, tmp_path / "PICK.DAT", overwrite=True)
     _, _, job = compile_recording(tmp_path / "PICK.DAT")
@@ -69,7 +69,7 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
     nominal scene's."""
     import mujoco
 
-    from twin.variants import scaled_model
+    from twin.modelling.variants import scaled_model
 
     def row(armature):
         settings = {"joint": "body", "samples": 255, "method": "greybox", "armature": armature}

@@ -159,7 +159,7 @@ def test_identified_gains_are_about_16_times_the_step_test_k() -> None:
 
 def test_learn_uses_the_listings_roll_divisor() -> None:
     """docs/thesis-notes.md#roll-8-066: LEARN divides by 8.06333, not the text's 8.066."""
-    from controllers.programs import wrist_codes
+    from controllers.trajectory.programs import wrist_codes
 
     roll = thesis.EQ_7_2B_2_ROLL
     text = thesis.EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP
@@ -177,7 +177,7 @@ def test_learn_uses_the_listings_roll_divisor() -> None:
 
 def test_roll_maximum_300_is_not_enforced() -> None:
     """docs/thesis-notes.md#roll-max-300: roll codes past Table 7.2a-1's 300 are accepted."""
-    from twin.code_ranges import code_ranges
+    from twin.mjcf.code_ranges import code_ranges
 
     ranges = code_ranges()
     printed_max = thesis.TABLE_7_2A_1_WRIST_CODES["roll"][2]
@@ -209,7 +209,7 @@ def test_model_constants_are_read_from_the_model_not_repeated() -> None:
 
 def test_arm_reads_the_model_constants() -> None:
     from twin.arm import Arm
-    from twin.code_ranges import model_codes
+    from twin.mjcf.code_ranges import model_codes
 
     arm = Arm()
     ref = arm.keyframe_angles("wrist_reference")

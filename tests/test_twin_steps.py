@@ -1,13 +1,14 @@
-"""Tests for controllers.twin_steps: steps on the twin through Twin.host (§5.5 bands, §5.6)."""
+"""Tests for controllers.compensation.twin_steps: steps on the twin through Twin.host (§5.5 bands,
+§5.6)."""
 
 import numpy as np
 import pytest
 
 pytest.importorskip("mujoco")
 twin_mod = pytest.importorskip("twin.system")
-pytest.importorskip("twin.steptest")
+pytest.importorskip("lab.steptest")
 
-from controllers.twin_steps import (  # noqa: E402
+from controllers.compensation.twin_steps import (  # noqa: E402
     body_inertia_configurations,
     twin_inertia_comparison,
     twin_kb_v_per_deg,

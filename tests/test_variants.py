@@ -1,11 +1,11 @@
-"""Tests of twin.variants: scaled MJCF copies and the seeded pot noise."""
+"""Tests of twin.modelling.variants: scaled MJCF copies and the seeded pot noise."""
 
 import mujoco
 import numpy as np
 import pytest
 
-from twin.paths import scene_path
-from twin.variants import PlantScales, build_twin, scaled_model
+from twin.mjcf.paths import scene_path
+from twin.modelling.variants import PlantScales, build_twin, scaled_model
 
 
 def _arrays(m):
@@ -81,7 +81,7 @@ def test_a_variants_twin_names_its_own_mjcf_and_runs_on_the_exact_scaled_model()
     """`Arm.model_path` of a scaled twin is the variant's MJCF (what identification records
     carry): it compiles to the scaled model within MuJoCo's 6 printed digits, while the
     twin runs on the exact one; nominal scales name the scene itself."""
-    from twin.variants import variant_mjcf
+    from twin.modelling.variants import variant_mjcf
 
     scales = PlantScales(friction=2.0, armature=0.5)
     twin = build_twin(scales)

@@ -1,11 +1,10 @@
-"""Tests of twin.viz_layout: units, roles, colours, and blueprints built from what was logged."""
+"""Tests of viz.layout: units, roles, colours, and blueprints built from what was logged."""
 
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
 
-from twin.viz import Recording
-from twin.viz_layout import (
+from viz.layout import (
     JOINT_COLOURS,
     PARAMETER_COLOURS,
     ROLE_COLOURS,
@@ -16,6 +15,7 @@ from twin.viz_layout import (
     stage_of,
     unit_of,
 )
+from viz.recording import Recording
 
 
 def _walk(node):

@@ -1,7 +1,7 @@
 """The §4.7 programme for one joint (thesis ch. 4): linear model, thesis reference, on-twin run.
 
 The on-twin run uses a reduced record; the full three-joint run with the thesis's settings
-is :func:`identification.bench.identification_bench`.
+is :func:`tasrobot.bench.identification.identification_bench`.
 """
 
 import json
@@ -130,7 +130,7 @@ def test_identify_joint_on_twin(result):
 def test_the_arm_motion_lines_up_with_the_record_and_changes_nothing_else():
     from identification.experiment import thesis_settings
     from twin.system import Twin
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     settings = thesis_settings("shoulder", samples=200, settle_s=0.5)
     kw = {"settings": settings, "step_test": False}
@@ -182,7 +182,7 @@ def test_bad_joint():
 def test_rerun_recording_reads_back(result, tmp_path):
     from rerun.chunk import RrdReader
 
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     rec = Recording()
     workflow.log_to_recording(result, rec)
@@ -203,7 +203,7 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     fit gave −7 %).
     """
     from identification import prbs, validate
-    from identification.record import ExperimentRecord
+    from identification.record_file import ExperimentRecord
 
     lin = workflow.linearised_model(PARAMS)
     truth = validate.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
@@ -223,7 +223,7 @@ def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction():
     """G_id·V1 = 8 V against a 4 V saturation: the armature sees half the DAC's drive, the
     identified gain halves, and the note says so instead of calling it dead-space."""
     from identification import prbs, validate
-    from identification.record import ExperimentRecord
+    from identification.record_file import ExperimentRecord
 
     params = dict(PARAMS, saturation_v=[4.0, 4.0])
     lin = workflow.linearised_model(params)

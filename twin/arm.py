@@ -102,8 +102,8 @@ import numpy as np
 
 from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
 from twin.drive_offset import drive_offsets
-from twin.numerics import numeric_values
-from twin.paths import scene_path
+from twin.mjcf.numerics import numeric_values
+from twin.mjcf.paths import scene_path
 
 __all__ = [
     "Arm",
@@ -202,7 +202,7 @@ class Arm:
     Parameters
     ----------
     model_path
-        MJCF file to load; default ``models/scene.xml`` (`twin.paths.scene_path`).
+        MJCF file to load; default ``models/scene.xml`` (`twin.mjcf.paths.scene_path`).
     fixture
         Name of a DC joint to mount in the §4.5 identification fixture, or None.
     model

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import mujoco
 
-from twin.numerics import numeric_values
+from twin.mjcf.numerics import numeric_values
 
 __all__ = ["NUMERIC", "DriveOffset", "drive_offsets", "MAX_OFFSET_V"]
 

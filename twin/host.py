@@ -51,6 +51,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import thesis
+from records import Record
 from thesis import DC_JOINTS
 from twin.interface_board import (
     LATCH_BODY,
@@ -65,7 +66,6 @@ from twin.interface_board import (
     load_latches,
 )
 from twin.labmaster import check_code
-from twin.records import Record
 
 __all__ = [
     "HostCosts",

@@ -110,7 +110,7 @@ class Twin:
         (True) or as an idealised synchronous board (False); see :mod:`twin.digital_board`.
     model
         A compiled ``MjModel`` to use instead of compiling ``model_path`` (for example a
-        variant of :func:`twin.variants.build_twin`), with the drive hold of
+        variant of :func:`twin.modelling.variants.build_twin`), with the drive hold of
         :func:`twin.arm.add_drive_delay`; ``model_path`` then names the MJCF it came from.
         The twin owns and edits it.
     """

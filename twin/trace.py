@@ -31,7 +31,7 @@ class ArmMotion:
     """The arm's generalised positions during a run, on the run's own clock.
 
     Plain arrays only, so that it crosses a process boundary (an identification run in a
-    worker) and is drawn later with :meth:`twin.viz.Recording.log_arm`.
+    worker) and is drawn later with :meth:`viz.recording.Recording.log_arm`.
     """
 
     #: Sample times (s) from the run's start.

@@ -96,29 +96,29 @@ def run(args) -> int:
     figures: dict = {}
     with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
         if "physical" in groups:
-            from twin.benchmark import bench_physical_twin
+            from twin.cost import bench_physical_twin
 
             _merge("physical_twin_", bench_physical_twin().to_dict(), figures)
             bar.update()
         if "full" in groups:
-            from twin.benchmark import bench_full_twin
+            from twin.cost import bench_full_twin
 
             _merge("full_twin_", bench_full_twin(), figures)
             bar.update()
         if "identification" in groups:
-            from identification.bench import run_bench
+            from tasrobot.bench.identification import run_bench
 
             _merge("", run_bench(), figures)
             bar.update()
         if "trajectory" in groups:
-            from controllers.bench_traj import bench_trajectory
+            from tasrobot.bench.trajectory import bench_trajectory
 
             b = bench_trajectory()
             _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
             _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
             bar.update()
         if "sweep" in groups:
-            from sweep.bench import bench_sweep
+            from tasrobot.bench.sweep import bench_sweep
 
             _merge("", bench_sweep(), figures)
             bar.update()
@@ -126,7 +126,7 @@ def run(args) -> int:
             figures["cli_help_s"] = cli_help_seconds()
             bar.update()
         if "realtime" in groups:
-            from twin.live import bench_realtime
+            from viz.live import bench_realtime
 
             _merge("realtime_", bench_realtime(), figures)
             bar.update()

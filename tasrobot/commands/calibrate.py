@@ -94,8 +94,8 @@ def _check(args) -> tuple[str, ...]:
 
 
 def _target(args):
-    from twin.files import claim
-    from twin.paths import scene_path
+    from files import claim
+    from twin.mjcf.paths import scene_path
 
     out = args.out if args.out is not None else scene_path().parent / "tasrobot0.xml"
     return claim(out, overwrite=args.overwrite, what="MJCF")

@@ -10,7 +10,7 @@ section (quintic, or quartic-cubic-quartic splines with one time scale from SMOO
 asymmetric limits and the wrist time) and writes the job in BUFFER.JOB's layout
 (``--out``, default ``BUFFER.JOB`` beside the recording). ``--wrist K`` keeps every
 wrist point, ``A`` only those at the grip points. ``--thesis-precision`` writes the real
-fields E12.5 as SMOOTH did (default E25.17; see :mod:`controllers.jobfile`).
+fields E12.5 as SMOOTH did (default E25.17; see :mod:`controllers.trajectory.jobfile`).
 
 Both outputs are checked before the work: an existing ``.TRM`` or job needs
 ``--overwrite``, and neither may be the recording itself. The table gives each section's
@@ -45,8 +45,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from controllers.compiler import section_overshoots
-    from controllers.replay import compile_recording
+    from controllers.trajectory.compiler import section_overshoots
+    from controllers.trajectory.replay import compile_recording
 
     job, report, path = compile_recording(
         args.recording,

@@ -1,6 +1,6 @@
 """``tasrobot demo``: the main job — exercise, identify, design, teach and replay.
 
-Wiring only: each stage is a library function of :mod:`controllers.demo_stages`, which
+Wiring only: each stage is a library function of :mod:`tasrobot.demo.stages`, which
 runs them in order and lays their recordings end to end on one ``sim_time`` timeline;
 this module parses, calls it, writes the one ``.rrd`` and prints the summary.
 
@@ -8,12 +8,12 @@ Stages (``--stages`` picks a subset, in this order):
 
 ``exercise``  the twin driven through ``Twin.host``: reference steps with the servo
               loops closed, a wrist move, a gripper cycle, the string coupling
-              (:mod:`controllers.exercise`);
+              (:mod:`tasrobot.demo.exercise`);
 ``identify``  the §4.7 identification of the three DC joints (:mod:`identification`);
 ``design``    from the identified models to compensators, closed-loop steps of model
-              and twin (:mod:`controllers.design`);
+              and twin (:mod:`controllers.compensation.design`);
 ``replay``    teach the example pick-and-place session, compile it, replay it
-              (:mod:`controllers.replay`).
+              (:mod:`controllers.trajectory.replay`).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ import sys
 import time
 from pathlib import Path
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json, progress_enabled
 
 # the stages' names, without importing the library at parse time (the CLI loads lazily);
-# tests/test_demo.py checks they are controllers.demo_stages.STAGES
+# tests/test_demo.py checks they are tasrobot.demo.stages.STAGES
 STAGES = ("exercise", "identify", "design", "replay")
 
 
@@ -69,7 +69,7 @@ def _stages(text: str) -> list[str]:
 
 
 def run(args) -> int:
-    from twin.files import claim
+    from files import claim
 
     stages = _stages(args.stages)
     overwrite = args.overwrite or Path(args.out).name == "demo.rrd"
@@ -78,9 +78,9 @@ def run(args) -> int:
 
 
 def _run(args, stages: list[str], target) -> int:
-    from controllers.demo_stages import record_demo
+    from tasrobot.demo.stages import record_demo
     from tasrobot.progress import Progress
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     wall0 = time.perf_counter()

@@ -76,7 +76,7 @@ def _fmt(x) -> str:
 
 
 def run(args) -> int:
-    from twin.files import claim
+    from files import claim
 
     if not (math.isfinite(args.step) and 0 < abs(args.step) <= 9.99):
         raise ValueError(f"--step must be non-zero and within ±9.99 V, got {args.step}")
@@ -89,7 +89,7 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    from controllers.design import design, save_design_recording
+    from controllers.compensation.design import design, save_design_recording
     from tasrobot.progress import Progress
 
     with Progress(1.0, f"design {args.joint}", enabled=not args.json) as bar:

@@ -23,7 +23,7 @@ identifiable, the poles look complex or the residuals are coloured.
 ``--model`` identifies another plant (any MJCF scene with the arm's joints and motors,
 e.g. a copy with changed motor or link parameters). ``--from FILE`` analyses a saved
 record (``--record``'s ``.npz``, or a CSV ``time_s,input_code,output_code`` as a bench
-logs it; :mod:`identification.record`) without running the twin; the grey-box and the
+logs it; :mod:`identification.record_file`) without running the twin; the grey-box and the
 linear column then take their physical parameters from ``--model`` (default the
 project's model) and ``--validation-record`` gives the fresh data.
 
@@ -41,7 +41,7 @@ import argparse
 import contextlib
 from pathlib import Path
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
 from thesis import DC_JOINTS
@@ -278,7 +278,7 @@ def _validation_rotation(args, settings) -> int | None:
 
 
 def _check_model(args) -> None:
-    from twin.plant import check_model_file
+    from twin.modelling.joint import check_model_file
 
     if args.model is not None:
         check_model_file(args.model)
@@ -308,8 +308,8 @@ def _on_twin(args, bar, settings, rotation, live):
 
 
 def run(args) -> int:
+    from files import claim
     from identification.experiment import thesis_settings
-    from twin.files import claim
 
     _check_model(args)
     if args.validation_record is not None and args.from_file is None:
@@ -333,7 +333,7 @@ def run(args) -> int:
 
 def _run(args, settings) -> int:
     from identification.workflow import log_to_recording
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     loaded = None
     if args.from_file is not None:

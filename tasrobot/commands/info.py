@@ -2,7 +2,7 @@
 
     tasrobot info [--positions N] [--json]
 
-Runs the bench experiments of `twin.measure` on a fresh `twin.arm.Arm` (§4.5 fixture,
+Runs the bench experiments of `lab.characterise` on a fresh `twin.arm.Arm` (§4.5 fixture,
 open-loop step test with the Table 5.2-2 saturation voltage, slow breakaway ramps at
 ``--positions`` points, pot at both ends of the range) and prints per joint the velocity
 constant k, the time constants T3, T4 of the modified plant (eqs 5.2-9..11), the largest
@@ -48,9 +48,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    from lab.characterise import THESIS, measure_all
     from tasrobot.progress import Progress
     from twin.arm import DC_JOINTS, Arm
-    from twin.measure import THESIS, measure_all
 
     if not 2 <= args.positions <= 200:
         raise ValueError(f"--positions must be in [2, 200], got {args.positions}")

@@ -3,7 +3,7 @@
     tasrobot pendant --out FILE.DAT [--overwrite] [--end-point OPTION] [--speed N]
                      [--live] [--connect URL] [--realtime [FACTOR]] [--json]
 
-The keyboard stands in for the teach arm (keys in :mod:`controllers.pendant`; the screen
+The keyboard stands in for the teach arm (keys in :mod:`controllers.trajectory.pendant`; the screen
 lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach arm, MEM
 records a set, GRIP opens a closed gripper for as long as it is held and closes an open
 one (recording a set either way), 45 sets bring the warning and 50 end teaching, ESC
@@ -28,7 +28,7 @@ import signal
 import sys
 from pathlib import Path
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import LEARN_END_POINT_OPTIONS
 
@@ -68,9 +68,9 @@ def _check_terminal() -> None:
 def _teach(stdscr, args, live: LiveRun, twin):
     import curses
 
-    from controllers.operator import LabAssistant
-    from controllers.pendant import KeyboardTeachArm
-    from controllers.programs import learn, opfile
+    from controllers.trajectory.operator import LabAssistant
+    from controllers.trajectory.pendant import KeyboardTeachArm
+    from controllers.trajectory.programs import learn, opfile
     from tasrobot.pendant_tui import PendantConsole, PendantScreen
 
     curses.raw()  # Ctrl-C arrives as a key: it ends LEARN as ESC does
@@ -117,7 +117,7 @@ def run(args) -> int:
 
     from tasrobot.pendant_tui import TerminalTooSmall
     from twin.system import Twin
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     os.environ.setdefault("ESCDELAY", "25")  # a lone ESC is ESC after 25 ms, not 1 s
     for name in ("LINES", "COLUMNS"):  # curses then asks the terminal for its own size

@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -58,8 +58,8 @@ def _row(name: str, values, fmt: str = "{:10.3f}") -> str:
 def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as ALIGN and GO move it, paced
     if asked (the view attaches to replay()'s fresh twin before it runs)."""
-    from controllers.replay import replay
-    from twin.viz import Recording
+    from controllers.trajectory.replay import replay
+    from viz.recording import Recording
 
     rec = Recording(app_id="tasrobot-replay")
     live = LiveRun(args, rec)
@@ -90,8 +90,8 @@ def _replay_live(args, job, rrd_target, bar):
 
 
 def run(args) -> int:
-    from controllers.replay import load_job
-    from twin.files import claim
+    from controllers.trajectory.replay import load_job
+    from files import claim
 
     if not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
@@ -105,7 +105,7 @@ def run(args) -> int:
 
 
 def _run(args, job, rrd_target) -> int:
-    from controllers.replay import replay
+    from controllers.trajectory.replay import replay
 
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:

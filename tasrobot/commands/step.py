@@ -4,11 +4,11 @@
                   [--fixture] [--open-loop] [--duration S] [--rrd FILE] [--overwrite]
                   [--json] [--live] [--connect URL] [--realtime [FACTOR]]
 
-Runs `twin.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
+Runs `lab.steptest.run_step_test` (§5.2, §5.3, §5.5): a closed-loop reference step of
 ``V`` volts on the joint, or with ``--open-loop`` the saturated ramp of eq. 5.2-8, and
 prints overshoot, rise time (first reaching the target, or the peak's time when it never
 does), transient oscillation time, steady-state error, ramp slope and saturation
-voltage (one definition for model and twin, ``twin.steptest.step_metrics``) beside the
+voltage (one definition for model and twin, ``lab.steptest.step_metrics``) beside the
 thesis's figures (Tables 5.5-5 simulated and 5.5-6 measured, Table 5.2-2; shown as
 labelled reference columns). ``--rrd`` saves a Rerun
 recording with the 3D arm and the board signals (an existing file needs ``--overwrite``;
@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import DC_JOINTS
 
@@ -86,7 +86,7 @@ def _fmt(value, spec: str) -> str:
 
 
 def run(args) -> int:
-    from twin.files import claim
+    from files import claim
 
     if args.rrd is None:
         return _run(args, None)
@@ -114,10 +114,10 @@ def _run(args, rrd_target) -> int:
 
 def _measure(args, rrd_target):
     """The step test on a fresh twin, logged to --rrd and/or a live view."""
+    from lab.steptest import log_step_test, run_step_test
     from tasrobot.progress import Progress
-    from twin.steptest import log_step_test, run_step_test
     from twin.system import Twin
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     twin = Twin()
     rec = Recording(app_id="tasrobot")

@@ -2,7 +2,7 @@
 
     tasrobot teach SESSION --out FILE.DAT [--overwrite] [--json]
 
-A scripted operator (:mod:`controllers.operator`; format in its docstring, example in
+A scripted operator (:mod:`controllers.trajectory.operator`; format in its docstring, example in
 ``examples/pick_and_place.session``) moves the twin's teach arm and presses GRIP, MEM
 and ESC while OPFILE and LEARN run on the host. The recording is written in LEARN's
 ``(I5,5I10,I5)`` records. The session is checked first (angles within the joints'
@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from tasrobot.live import LiveRun, add_live_arguments
+from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
@@ -44,9 +44,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from controllers.replay import teach
+    from controllers.trajectory.replay import teach
     from twin.system import Twin
-    from twin.viz import Recording
+    from viz.recording import Recording
 
     bar = Progress(50, "teach", enabled=not args.json)
     twin = Twin()

@@ -1,0 +1,358 @@
+"""The ``design`` workflow: plant, gain, lag network, margins and steps of model and twin (ch. 5).
+
+For one DC joint:
+
+1. Plant: the thesis's (eqs 5.2-9..11 with Tables 5.2-2, 5.3-1, 5.4-1) or one identified on
+   the twin (:func:`identified_joint`, through ``identification.workflow``).
+2. Gain A: given, or the joint's (Table 5.5-1); the steady-state error report of
+   :mod:`controllers.compensation.gain` (eqs 5.3-1, 5.4-1) beside the thesis's printed values.
+3. Lag network (T1, T2): given, designed for a target phase margin
+   (:func:`controllers.compensation.lag.design_lag`), or the thesis's (Table 5.5-4).
+4. Margins: exact, and the thesis's asymptotic reading (:mod:`controllers.compensation.analysis`).
+5. Steps: the non-linear model (:mod:`controllers.compensation.loop_sim`) and, optionally, the twin
+   through ``Twin.host`` (:mod:`controllers.compensation.twin_steps`), beside Tables 5.5-5 / 5.5-6.
+
+:func:`demo_stage` is the design stage of ``tasrobot demo``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from controllers.compensation.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
+from controllers.compensation.gain import GainReport, gain_report
+from controllers.compensation.lag import design_lag
+from controllers.compensation.loop_sim import THESIS_SIM, StepResponse, simulate_step
+from controllers.compensation.plants import (
+    DC_JOINTS,
+    JointData,
+    joint_from_identified,
+    thesis_joint,
+    thesis_table_5_5_4_margins,
+    thesis_table_5_5_5,
+    thesis_table_5_5_6,
+)
+from lab.steptest import StepCharacteristics
+from records import Record
+
+__all__ = ["DesignResult", "design", "identified_joint", "demo_stage", "save_design_recording"]
+
+
+@dataclass(frozen=True)
+class PlantSummary(Record):
+    """The plant a design used (``design --json``'s ``plant``)."""
+
+    source: str
+    k: float
+    ta_s: float
+    tb_s: float
+    wn_rad_s: float | None
+    zeta: float | None
+
+    json_none_for_nan = ("ta_s", "tb_s")
+
+
+@dataclass(frozen=True)
+class LagSummary(Record):
+    """The lag network (T1 s + 1)/(T2 s + 1) a design used, and where it came from."""
+
+    t1_s: float
+    t2_s: float
+    source: str
+
+    json_rename = {"t1_s": "T1", "t2_s": "T2"}
+
+
+@dataclass(frozen=True)
+class MarginSummary(Record):
+    """Exact margins of the compensated loop, its asymptotic ones and the uncompensated
+    loop's exact ones (``design --json``'s ``margins``)."""
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    gain_crossover_rad_s: float
+    phase_crossover_rad_s: float
+    asymptotic_gain_margin_db: float
+    asymptotic_phase_margin_deg: float
+    uncompensated_gain_margin_db: float
+    uncompensated_phase_margin_deg: float
+
+    json_none_for_nan = True
+
+
+@dataclass
+class DesignResult(Record):
+    """Everything the ``design`` command reports for one joint."""
+
+    joint: JointData
+    gain: float
+    t1_s: float
+    t2_s: float
+    lag_source: str
+    exact: Margins
+    asymptotic: Margins
+    uncompensated_exact: Margins
+    gain_report: GainReport
+    model_step: StepCharacteristics
+    model_response: StepResponse = field(repr=False)
+    twin_step: StepCharacteristics | None = None
+    twin_response: Any = field(default=None, repr=False)
+
+    def thesis(self) -> dict[str, Any]:
+        """The thesis's reference values (Tables 5.5-4, 5.5-5, 5.5-6), labelled as such."""
+        name = self.joint.name
+        return {
+            "lag": {"T1": thesis_joint(name).t1_s, "T2": thesis_joint(name).t2_s},
+            "gain": thesis_joint(name).gain,
+            "margins_table_5_5_4": thesis_table_5_5_4_margins()[name],
+            "simulated_table_5_5_5": thesis_table_5_5_5()[name],
+            "measured_table_5_5_6": thesis_table_5_5_6()[name],
+        }
+
+    @property
+    def plant_summary(self) -> PlantSummary:
+        j = self.joint
+        return PlantSummary(j.source, j.k, j.ta_s, j.tb_s, j.wn_rad_s, j.zeta)
+
+    @property
+    def lag_summary(self) -> LagSummary:
+        return LagSummary(self.t1_s, self.t2_s, self.lag_source)
+
+    @property
+    def margin_summary(self) -> MarginSummary:
+        e, a, u = self.exact, self.asymptotic, self.uncompensated_exact
+        return MarginSummary(
+            e.gain_margin_db, e.phase_margin_deg, e.gain_crossover_rad_s,
+            e.phase_crossover_rad_s, a.gain_margin_db, a.phase_margin_deg,
+            u.gain_margin_db, u.phase_margin_deg,
+        )  # fmt: skip
+
+    #: JSON: the joint by name, the plant, network and margins as blocks, the steps.
+    json_omit = ("joint", "t1_s", "t2_s", "lag_source", "exact", "asymptotic",
+                 "uncompensated_exact", "model_response", "twin_response")  # fmt: skip
+    json_rename = {"gain_report": "steady_state"}
+    json_from = {"joint": "joint.name", "plant": "plant_summary", "lag": "lag_summary",
+                 "margins": "margin_summary", "thesis": "thesis"}  # fmt: skip
+    json_order = ("joint", "plant", "gain", "lag", "margins", "steady_state")
+
+
+def identified_joint(
+    joint: str,
+    twin: Any = None,
+    progress: Callable[[float], None] | None = None,
+    *,
+    samples: int | None = None,
+) -> JointData:
+    """Identify ``joint`` on a twin (a fresh one if None) with ``identification.workflow``.
+
+    The identified plant's velocity constant and time constants replace the thesis's; the
+    non-linear data, gain and network stay the thesis's (Tables 5.2-2..5.5-4).  See
+    :func:`controllers.compensation.twin_steps.identify_plant`.
+    """
+    from controllers.compensation.twin_steps import identify_plant
+
+    fields = identify_plant(joint, twin=twin, progress=progress, samples=samples)
+    return joint_from_identified(joint, **fields)
+
+
+def design(
+    joint: str,
+    *,
+    plant: str = "thesis",
+    gain: float | None = None,
+    lag: tuple[float, float] | None = None,
+    target_pm_deg: float | None = None,
+    step_v: float = 5.0,
+    duration_s: float = 8.0,
+    run_twin: bool = True,
+    twin: Any = None,
+    joint_data: JointData | None = None,
+    identification_samples: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> DesignResult:
+    """Run the design workflow for ``joint`` (see the module docstring).
+
+    ``lag`` and ``target_pm_deg`` are exclusive; with neither, the thesis's network is used.
+    ``joint_data`` (optional) supplies an already-built plant record and skips ``plant``.
+    With ``plant="identified"`` the joint is identified on a fresh twin (so the twin that
+    runs the step is not disturbed), with ``identification_samples`` PRBS samples (default:
+    the thesis's experiment).
+    """
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    if plant not in ("thesis", "identified"):
+        raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
+    if lag is not None and target_pm_deg is not None:
+        raise ValueError("give either lag=(T1, T2) or target_pm_deg, not both")
+    if gain is not None and not (gain > 0 and math.isfinite(gain)):
+        raise ValueError(f"gain must be a finite number > 0, got {gain}")
+
+    def report(frac: float) -> None:
+        if progress is not None:
+            progress(frac)
+
+    if joint_data is not None:
+        j = joint_data
+    elif plant == "identified":
+        j = identified_joint(
+            joint,
+            progress=None if progress is None else (lambda f: progress(0.2 * f)),
+            samples=identification_samples,
+        )
+    else:
+        j = thesis_joint(joint)
+    report(0.2)
+    a = j.gain if gain is None else float(gain)
+    t1, t2, source = _choose_lag(j, a, lag, target_pm_deg)
+    loop = joint_loop(j, gain=a, lag=(t1, t2))
+    resp = simulate_step(j, step_v, duration_s=duration_s, options=THESIS_SIM, gain=a, lag=(t1, t2))
+    report(0.4)
+    result = DesignResult(
+        joint=j,
+        gain=a,
+        t1_s=t1,
+        t2_s=t2,
+        lag_source=source,
+        exact=exact_margins(loop),
+        asymptotic=asymptotic_margins(loop),
+        uncompensated_exact=exact_margins(joint_loop(j, gain=a, compensated=False)),
+        gain_report=gain_report(j, a),
+        model_step=resp.characteristics,
+        model_response=resp,
+    )
+    if run_twin:
+        from controllers.compensation.twin_steps import twin_step
+
+        tr = twin_step(joint, step_v, gain=a, lag=(t1, t2), duration_s=duration_s, twin=twin)
+        result.twin_step = tr.characteristics
+        result.twin_response = tr
+    report(1.0)
+    return result
+
+
+def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
+    """Log one design's steps to a ``viz.recording.Recording`` (degrees, on the twin's clock).
+
+    ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg``; the arm's motion
+    under ``design/arm`` when the twin's step carried its qpos (``twin``: any twin of
+    the same model, for its geometry).
+    """
+    name = res.joint.name
+    tr = res.twin_response
+    t0 = tr.step_time_s if (tr is not None and math.isfinite(tr.step_time_s)) else 0.0
+    m = res.model_response
+    kb = res.joint.kb_v_per_deg
+    recording.series(f"design/{name}/model_deg", m.t + t0, m.c / kb)
+    recording.series(f"design/{name}/reference_deg", m.t + t0, m.r / kb)
+    if tr is not None:
+        recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
+        if twin is not None and tr.qpos is not None and tr.qpos_times is not None:
+            recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
+
+
+def save_design_recording(path, res: DesignResult, *, overwrite: bool = False) -> None:
+    """The design as a Rerun recording of its own layout: :func:`log_design` (the arm from
+    a fresh twin's geometry; the step ran on the design's own twin) and the margins and
+    overshoots as a table."""
+    from twin.system import Twin
+    from viz.recording import Recording
+
+    rec = Recording(app_id="tasrobot")
+    log_design(rec, res, Twin())
+    ex = res.exact
+    ts = res.twin_step
+    rec.document(
+        f"design/{res.joint.name}/summary",
+        "| A | T1 (s) | T2 (s) | PM (°) | GM (dB) | model overshoot (%) | twin overshoot (%) |\n"
+        "|---|---|---|---|---|---|---|\n"
+        f"| {res.gain:g} | {res.t1_s:g} | {res.t2_s:g} | {ex.phase_margin_deg:.1f} "
+        f"| {ex.gain_margin_db:.1f} | {res.model_step.overshoot_pct:.1f} "
+        f"| {'-' if ts is None else f'{ts.overshoot_pct:.1f}'} |\n",
+    )
+    rec.save(path, overwrite=overwrite)
+
+
+def _choose_lag(
+    j: JointData, gain: float, lag: tuple[float, float] | None, target_pm_deg: float | None
+) -> tuple[float, float, str]:
+    """The lag network: given, designed for a phase margin, or the thesis's (Table 5.5-4)."""
+    if lag is not None:
+        t1, t2 = float(lag[0]), float(lag[1])
+        if t1 < 0 or t2 < 0:
+            raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
+        return t1, t2, "given"
+    if target_pm_deg is not None:
+        d = design_lag(j, target_pm_deg, gain=gain)
+        return d.t1_s, d.t2_s, f"designed for PM {target_pm_deg:g} deg"
+    source = "thesis Table 5.5-4" if j.source == "thesis" else "thesis Table 5.5-4 network"
+    return j.t1_s, j.t2_s, source
+
+
+def demo_stage(
+    twin: Any,
+    recording: Any = None,
+    *,
+    duration_s: float = 6.0,
+    identify: bool = True,
+    identification_samples: int | None = 600,
+    identified: dict[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    """The design stage of ``tasrobot demo``: for each DC joint, from the plant to the
+    compensator and its +5 V step on the model and on ``twin`` (through ``Twin.host``).
+
+    ``identified`` maps joints to ``identification.workflow.IdentificationResult``s made
+    earlier (the demo's identification stage); those joints use them directly.  Otherwise,
+    with ``identify`` the plant is identified on a separate twin through
+    ``identification.workflow`` (if that module is missing or the identification fails,
+    and without ``identify``, the thesis's plant is used; the summary says which and why).
+    The network is the thesis's (Table 5.5-4); ``identification_samples`` keeps the demo
+    short (None: the thesis's experiment length).  ``recording`` (a ``viz.recording.Recording``)
+    receives, per joint, ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg`` on
+    the twin's time axis, and the arm's motion via ``log_arm``.  Returns a JSON-ready
+    summary dict.
+    """
+    summary: dict[str, Any] = {}
+    for i, name in enumerate(DC_JOINTS):
+        jd = thesis_joint(name)
+        note = "thesis"
+        if identified is not None and name in identified:
+            from controllers.compensation.twin_steps import plant_fields
+
+            try:
+                jd = joint_from_identified(name, **plant_fields(identified[name]))
+                note = jd.source
+            except ValueError as exc:
+                note = f"thesis (the identified model is unusable: {exc})"
+        elif identify:
+            try:
+                jd = identified_joint(name, samples=identification_samples)
+                note = jd.source
+            except (ImportError, ValueError, RuntimeError) as exc:
+                # the demo goes on with the thesis's plant and says why
+                note = f"thesis (identification failed: {exc})"
+        res = design(name, joint_data=jd, run_twin=True, twin=twin, duration_s=duration_s)
+        summary[name] = {
+            "plant_source": note,
+            "plant": {
+                "k": jd.k,
+                "ta_s": jd.ta_s if math.isfinite(jd.ta_s) else None,
+                "tb_s": jd.tb_s if math.isfinite(jd.tb_s) else None,
+                "wn_rad_s": jd.wn_rad_s,
+                "zeta": jd.zeta,
+            },
+            "gain": res.gain,
+            "lag": {"T1": res.t1_s, "T2": res.t2_s},
+            "phase_margin_deg": res.exact.phase_margin_deg,
+            "gain_margin_db": res.exact.gain_margin_db,
+            "model_step": res.model_step.to_dict(),
+            "twin_step": None if res.twin_step is None else res.twin_step.to_dict(),
+        }
+        if recording is not None:
+            log_design(recording, res, twin)
+        if progress is not None:
+            progress((i + 1) / len(DC_JOINTS))
+    return summary

@@ -1,0 +1,118 @@
+"""Bench figures of the identification workbench for ``tasrobot bench`` (thesis §4.7).
+
+* :func:`rls_bench` — RLS (SYSID3, window 1, P0 = 100·I) over a 4,095-sample record:
+  ``rls_4095_ms`` (target ≤ 50 ms), beside the 204.75 s of real time the record spans at
+  T = 0.05 s, and the literal covariance-form loop's time for comparison.
+* :func:`identification_bench` — the three-joint §4.7 programme (experiments on fresh
+  twins, estimation, refinement, conversion, comparison) with the thesis's settings:
+  ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds,
+  and the project's acceptance figures (time constants within 10 % of the twin's
+  linearised model and of eqs 4.7-5; gain within 20 % of G_id × the step-test k).
+* :func:`greybox_bench` — the friction-aware grey-box fit (:mod:`identification.greybox`)
+  of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated):
+  ``identification_greybox_wall_s`` (target ≤ 30 s), the experiment excluded.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from identification import arx, prbs, validate
+from identification.workflow import identify_joints
+
+__all__ = ["rls_bench", "identification_bench", "greybox_bench", "acceptance", "run_bench"]
+
+
+def rls_bench(repeats: int = 5) -> dict:
+    """Best-of-``repeats`` time of RLS over 4,095 samples (a body-like record)."""
+    x = prbs.prbs_codes(0.5).astype(float)
+    model = validate.zoh_integrator_model(3.0, 0.0215, 0.0519, 0.05)
+    y = np.round(validate.simulate(model, x, initial="zero"))
+    best = best_loop = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        arx.recursive_least_squares(x, y, 0.05, p0=100.0)
+        best = min(best, time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    arx.recursive_least_squares(x, y, 0.05, p0=100.0, method="covariance")
+    best_loop = time.perf_counter() - t0
+    return {
+        "rls_4095_ms": 1e3 * best,
+        "rls_4095_simulated_s": 4095 * 0.05,
+        "rls_4095_covariance_loop_ms": 1e3 * best_loop,
+    }
+
+
+def acceptance(results: dict[str, dict]) -> dict:
+    """The acceptance checks on :func:`identify_joints` results: errors and pass flags."""
+    out: dict = {}
+    for joint, r in results.items():
+        errs = r["time_constant_errors"]
+        gain = r["gain"]
+        t_errs = [abs(v) if v is not None else np.inf for v in errs.values()]
+        ratio = gain.get("identified_over_gid_step_k")
+        out[joint] = {
+            **{k: v for k, v in errs.items()},
+            "gain_over_gid_step_k": ratio,
+            "time_constants_within_10pct": bool(max(t_errs) <= 0.10),
+            "gain_within_20pct": bool(ratio is not None and abs(ratio - 1.0) <= 0.20),
+        }
+    return out
+
+
+def identification_bench(
+    workers: int = 2, overrides: dict | None = None, progress: Callable[[str], None] | None = None
+) -> dict:
+    """Wall time of the three-joint §4.7 identification, with the acceptance figures."""
+    t0 = time.perf_counter()
+    results = identify_joints(workers=workers, overrides=overrides, progress=progress)
+    wall = time.perf_counter() - t0
+    return {
+        "identification_wall_s": wall,
+        "identification_simulated_s": float(sum(r["simulated_s"] for r in results.values())),
+        "workers": workers,
+        "per_joint_wall_s": {j: r["wall_s"] for j, r in results.items()},
+        "acceptance": acceptance(results),
+        "results": results,
+    }
+
+
+def greybox_bench() -> dict:
+    """Wall time of the grey-box fit of the body's §4.7 record (started from the black-box)."""
+    from identification.experiment import run_experiment, thesis_settings
+    from identification.greybox import fit_greybox, start_from_linear
+    from identification.workflow import analyse_record
+    from twin.modelling.joint import JointParameters
+    from twin.system import Twin
+
+    record = run_experiment(Twin(), thesis_settings("body"))
+    form = analyse_record(record, step_test=False).form
+    params = JointParameters.from_dict(record.twin_parameters)
+    start = start_from_linear(params, form.k, form.T3, form.T4)
+    t0, c0 = time.perf_counter(), time.process_time()
+    g = fit_greybox(record, params, start_values=start)
+    return {
+        "identification_greybox_wall_s": time.perf_counter() - t0,
+        # CPU seconds of this process (rollout threads included): on a loaded machine the
+        # wall time is inflated, the CPU time is not.
+        "identification_greybox_cpu_s": time.process_time() - c0,
+        "identification_greybox_evaluations": g.evaluations,
+        "identification_greybox_simulated_s": record.samples * record.sample_interval_s,
+    }
+
+
+def run_bench(progress: Callable[[str], None] | None = None) -> dict:
+    """Flat ``name: value`` figures for ``tasrobot bench``."""
+    rls = rls_bench()
+    ident = identification_bench(progress=progress)
+    grey = greybox_bench()
+    return {
+        "identification_greybox_wall_s": grey["identification_greybox_wall_s"],
+        "rls_4095_ms": rls["rls_4095_ms"],
+        "rls_4095_simulated_s": rls["rls_4095_simulated_s"],
+        "identification_wall_s": ident["identification_wall_s"],
+        "identification_simulated_s": ident["identification_simulated_s"],
+    }

@@ -1,0 +1,1 @@
+"""The main job: the exercise and the four stages of ``tasrobot demo``."""

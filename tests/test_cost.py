@@ -1,0 +1,55 @@
+"""Tests of twin.cost: the figures are consistent with each other and with MuJoCo."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from twin.arm import Arm
+from twin.cost import bare_mujoco_seconds, bench_full_twin, bench_physical_twin
+
+
+def test_figures_are_self_consistent():
+    b = bench_physical_twin(sim_seconds=0.5, repeats=7, chunk_steps=2)
+    assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
+    # the median of pair ratios stays near the ratio of the median times
+    assert b.physical_twin_cost_ratio == pytest.approx(b.twin_wall_s / b.bare_wall_s, rel=0.3)
+    assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_wall_s)
+    assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_wall_s)
+    # both sides step the same model: the twin cannot be much cheaper than bare MuJoCo
+    assert b.physical_twin_cost_ratio > 0.7
+    assert set(b.to_dict()) >= {"physical_twin_cost_ratio", "physical_twin_realtime_factor"}
+
+
+def test_bare_timing_steps_the_model():
+    arm = Arm()
+    data = mujoco.MjData(arm.model)
+    assert bare_mujoco_seconds(arm.model, data, 100) > 0.0
+    assert data.time == pytest.approx(100 * arm.dt)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="sim_seconds"):
+        bench_physical_twin(sim_seconds=0.0)
+    with pytest.raises(ValueError, match="chunk_steps"):
+        bench_physical_twin(chunk_steps=0)
+
+
+def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
+    from twin.cost import BareReference
+    from twin.system import Twin
+
+    twin = Twin()
+    reference = BareReference(twin)
+    before = twin.arm.snapshot()
+    assert reference.seconds(200) > 0
+    assert reference._data.time == pytest.approx(200 * twin.dt)  # 200 steps, not more
+    assert reference.seconds(100) > 0
+    assert reference._data.time == pytest.approx(100 * twin.dt)  # from the start again
+    np.testing.assert_array_equal(twin.arm.snapshot().state, before.state)
+
+
+def test_bench_full_twin_reports_its_figures():
+    d = bench_full_twin(4.0, repeats=1)
+    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_wall_s"}
+    assert d["wrist_steps"] == 80  # the scenario's wrist move ran
+    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 1.0

@@ -1,0 +1,232 @@
+"""Cost of the physical twin against bare MuJoCo, measured in the same run.
+
+The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
+project's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
+nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
+median of the pairs' ratios: on a shared machine the speed of both sides drifts by tens
+of per cent between runs, but two runs a few milliseconds apart see the same machine.
+
+The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
+servo scenario) is measured the same way against :class:`BareReference`, the one
+bare-physics baseline every benchmark above ``twin/`` uses too.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+
+from records import Record
+
+__all__ = [
+    "PhysicalTwinBench",
+    "FullTwinBench",
+    "BareReference",
+    "bench_physical_twin",
+    "bench_full_twin",
+    "bare_mujoco_seconds",
+]
+
+
+@dataclass
+class PhysicalTwinBench(Record):
+    """Figures of the physical-twin benchmark.
+
+    Attributes
+    ----------
+    sim_seconds
+        Simulated time per repeat (s).
+    bare_wall_s
+        Wall time of bare ``mj_step`` for that simulated time (s, median repeat).
+    twin_wall_s
+        Wall time of the physical twin driven the way the controller unit drives it (s,
+        median repeat).
+    physical_twin_cost_ratio
+        Median over the repeats of (twin wall time / bare wall time) of back-to-back pairs.
+    physical_twin_realtime_factor
+        Simulated seconds per wall second of the physical twin.
+    bare_realtime_factor
+        The same for bare MuJoCo.
+    """
+
+    sim_seconds: float
+    bare_wall_s: float
+    twin_wall_s: float
+    physical_twin_cost_ratio: float
+    physical_twin_realtime_factor: float
+    bare_realtime_factor: float
+
+
+def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int) -> float:
+    """Wall time of ``mj_step(model, data, nstep=nsteps)`` (s)."""
+    t0 = time.perf_counter()
+    mujoco.mj_step(model, data, nstep=nsteps)
+    return time.perf_counter() - t0
+
+
+class BareReference:
+    """Bare MuJoCo on a twin's model, from the twin's state when this was made.
+
+    For paired timings above ``twin/`` (which does not import MuJoCo): make it before the
+    twin runs, then :meth:`seconds` times ``mj_step(model, data, nstep=N)`` from there.
+    The model is the twin's MJCF as written (:meth:`twin.arm.Arm.bare_copy`: without the
+    twin's drive-delay buffer, which costs ``mj_step`` about 1 % more instructions), so
+    the baseline is what bare MuJoCo does with the same arm.
+    """
+
+    def __init__(self, twin) -> None:
+        self._model, self._start = twin.arm.bare_copy()
+        self._data = mujoco.MjData(self._model)
+
+    def seconds(self, nsteps: int) -> float:
+        """Wall time (s) of ``nsteps`` bare steps from the saved state (restored first)."""
+        mujoco.mj_copyData(self._data, self._model, self._start)
+        return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)))
+
+
+def bench_physical_twin(
+    sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None
+) -> PhysicalTwinBench:
+    """Time the physical twin and bare MuJoCo on the same model.
+
+    The twin is driven as the controller unit drives it: new armature voltages every
+    ``chunk_steps`` physics steps (default: the analog board's period at the twin's
+    default 500 Hz, i.e. 2 steps at dt = 1 ms), then ``Arm.step(chunk_steps)``. Bare
+    MuJoCo runs the same number of steps in one ``mj_step(..., nstep=N)`` call.
+    """
+    from twin.arm import Arm
+    from twin.system import DEFAULT_ANALOG_RATE_HZ
+
+    arm = Arm()
+    if chunk_steps is None:
+        chunk_steps = max(1, round(1.0 / (DEFAULT_ANALOG_RATE_HZ * arm.dt)))
+    if sim_seconds <= 0 or repeats < 1 or chunk_steps < 1:
+        raise ValueError("sim_seconds > 0, repeats >= 1 and chunk_steps >= 1 are required")
+    nsteps = max(1, int(round(sim_seconds / arm.dt)))
+    nchunks = max(1, nsteps // chunk_steps)
+    nsteps = nchunks * chunk_steps
+    start = arm.snapshot()
+    bare_model, bare_start = arm.bare_copy()
+    bare_data = mujoco.MjData(bare_model)
+    bare_times, twin_times = [], []
+    for _ in range(repeats):
+        arm.restore(start)
+        mujoco.mj_copyData(bare_data, bare_model, bare_start)
+        bare_data.ctrl[:] = 0.0
+        bare_times.append(bare_mujoco_seconds(bare_model, bare_data, nsteps))
+        arm.restore(start)
+        t0 = time.perf_counter()
+        for k in range(nchunks):
+            v = 0.5 if (k // 200) % 2 else -0.5
+            arm.set_armature_voltages(v, v, v)
+            arm.step(chunk_steps)
+        twin_times.append(time.perf_counter() - t0)
+    sim = nsteps * arm.dt
+    bare = statistics.median(bare_times)
+    twin = statistics.median(twin_times)
+    ratio = statistics.median(t / b for t, b in zip(twin_times, bare_times, strict=True))
+    return PhysicalTwinBench(
+        sim_seconds=sim,
+        bare_wall_s=bare,
+        twin_wall_s=twin,
+        physical_twin_cost_ratio=ratio,
+        physical_twin_realtime_factor=sim / twin,
+        bare_realtime_factor=sim / bare,
+    )
+
+
+@dataclass
+class FullTwinBench(Record):
+    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
+
+    Attributes
+    ----------
+    sim_seconds
+        Simulated seconds per repeat.
+    analog_rate_hz
+        Analog board rate used.
+    bare_wall_s, full_twin_wall_s
+        Median wall time over the repeats (s).
+    full_twin_cost_ratio
+        Median of the back-to-back pairs' ratios (full twin / bare).
+    full_twin_realtime_factor
+        Simulated seconds per wall second of the full twin.
+    bare_realtime_factor
+        The same for bare MuJoCo.
+    wrist_steps
+        Wrist steps taken during one full-twin repeat (shows the digital board was busy).
+    """
+
+    sim_seconds: float
+    analog_rate_hz: float
+    bare_wall_s: float
+    full_twin_wall_s: float
+    full_twin_cost_ratio: float
+    full_twin_realtime_factor: float
+    bare_realtime_factor: float
+    wrist_steps: int
+
+
+def bench_full_twin(
+    seconds: float = 5.0,
+    repeats: int = 3,
+    analog_rate_hz: float = 500.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Time the full twin against bare ``mj_step`` on the same model, in the same run.
+
+    The full twin runs a servo scenario through the host: +2 V reference steps on the
+    three DC joints and a 40-step pitch plus 40-step roll wrist move, then
+    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
+    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
+    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
+    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
+    is called after each repeat.
+    Returns :meth:`FullTwinBench.to_dict`.
+    """
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.system import Twin
+
+    seconds = float(seconds)
+    if not seconds > 0.0 or repeats < 1:
+        raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
+    bare_times: list[float] = []
+    twin_times: list[float] = []
+    steps_taken = 0
+    for i in range(repeats):
+        twin = Twin(analog_rate_hz=analog_rate_hz)
+        t_start = twin.time
+        host = twin.host
+        host.stport()
+        nsteps = max(1, round(seconds / twin.dt))
+        bare_times.append(BareReference(twin).seconds(nsteps))
+
+        code = round(2.0 * CODES_PER_VOLT)
+        p, r = twin.unit.digital.counters
+        t0 = time.perf_counter()
+        host.positn([code, code, code])
+        host.wrist([p + 40, r + 40])
+        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
+        twin_times.append(time.perf_counter() - t0)
+        steps_taken = twin.unit.digital.steps_taken
+        if progress is not None:
+            progress(i + 1, repeats)
+    median_bare = statistics.median(bare_times)
+    median_twin = statistics.median(twin_times)
+    bench = FullTwinBench(
+        sim_seconds=seconds,
+        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
+        bare_wall_s=median_bare,
+        full_twin_wall_s=median_twin,
+        full_twin_cost_ratio=statistics.median(
+            t / b for t, b in zip(twin_times, bare_times, strict=True)
+        ),
+        full_twin_realtime_factor=seconds / median_twin,
+        bare_realtime_factor=seconds / median_bare,
+        wrist_steps=steps_taken,
+    )
+    return bench.to_dict()

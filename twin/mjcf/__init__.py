@@ -1,0 +1,1 @@
+"""The MJCF's reader: where the model lives, its named numerics, its code ranges."""

@@ -1,0 +1,1 @@
+"""The Rerun views: entities, blueprints and live streaming of the twin's runs."""

@@ -214,7 +214,7 @@ class EstimatorCheck(Record):
     pole has no real pre-image). Two refinements from the RLS estimate: ``descent_*``,
     §4.7's steepest descent (:func:`steepest_descent`), whose shift is the one §4.7
     reports; ``optimum_*``, the output-error optimum
-    (:func:`identification.validate.refine_output_error`, trust-region least squares).
+    (:func:`identification.refinement.refine_output_error`, trust-region least squares).
     A shift is 100·‖Δθ‖/‖θ_LS‖ (``*_max_*``: the largest element's, %).
     """
 

@@ -45,8 +45,8 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
+from identification import refinement, validate
 from identification import uncertainty as unc
-from identification import validate
 from identification.arx import ArxModel
 
 #: Order of the quantisation noise model's autoregressive whitening filter: the residual
@@ -78,7 +78,7 @@ class BlackboxAssessment:
 
 def model_output(x: np.ndarray, dt: float, theta: np.ndarray) -> np.ndarray:
     """ŷ of ``k/(s(T3 s+1)(T4 s+1))`` at ``theta = (k, ln T3, ln T4)`` from rest."""
-    m = validate.zoh_integrator_model(theta[0], np.exp(theta[1]), np.exp(theta[2]), dt)
+    m = refinement.zoh_integrator_model(theta[0], np.exp(theta[1]), np.exp(theta[2]), dt)
     return validate.simulate(m, x, initial="zero")
 
 

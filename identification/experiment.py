@@ -62,6 +62,7 @@ from records import Record
 from thesis import DC_JOINTS
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 from twin.labmaster import ARM_POT_CHANNELS
+from twin.trace import ArmMotion
 
 __all__ = [
     "DC_JOINTS",
@@ -72,6 +73,7 @@ __all__ = [
     "thesis_settings",
     "twin_parameters",
     "run_experiment",
+    "run_experiment_with_motion",
     "restart",
 ]
 
@@ -355,3 +357,41 @@ def restart(
         raise ValueError(f"delay must be an integer in 1..{PERIOD - 1}, got {delay!r}")
     new = replace(settings, rotation=(settings.rotation + int(delay)) % PERIOD)
     return new, run_experiment(twin, new, progress=progress)
+
+
+def run_experiment_with_motion(
+    twin,
+    settings: ExperimentSettings,
+    progress: Callable[[float, float], None] | None,
+    rate_hz: float | None,
+) -> tuple[ExperimentRecord, ArmMotion | None]:
+    """The experiment, with the arm's qpos traced at ``rate_hz`` from its first sample.
+
+    Parameters
+    ----------
+    twin
+        A powered :class:`twin.Twin` (its trace, if any, is replaced).
+    settings : ExperimentSettings
+        As :func:`run_experiment`.
+    progress : callable or None
+        As :func:`run_experiment`.
+    rate_hz : float or None
+        Trace rate (Hz); None for the experiment alone.
+
+    Returns
+    -------
+    tuple of ExperimentRecord and ArmMotion or None
+        The record and the arm's motion on the record's clock (None without a rate).
+    """
+    if rate_hz is None:
+        return run_experiment(twin, settings, progress=progress), None
+    starts: list[float] = []
+
+    def on_start(t_first: float) -> None:
+        starts.append(t_first)
+        twin.start_trace(rate_hz)
+
+    record = run_experiment(twin, settings, progress=progress, on_start=on_start)
+    trace = twin.stop_trace()
+    last_s = (record.samples - 1) * record.sample_interval_s
+    return record, ArmMotion.from_trace(trace, starts[0], starts[0] + last_s)

@@ -87,6 +87,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "fit_greybox",
     "fit_greybox_restarting",
+    "fit_greybox_from_blackbox",
     "grey_values",
     "physical_linear",
     "start_from_linear",
@@ -444,3 +445,42 @@ def fit_greybox_restarting(
     second = replace(fit_greybox(record, start), start_name="model")
     best = min((first, second), key=lambda g: g.cost)
     return replace(best, wall_s=first.wall_s + second.wall_s)
+
+
+def fit_greybox_from_blackbox(
+    record: ExperimentRecord,
+    model_parameters: dict | None,
+    start: GreyboxValues | None,
+    *,
+    k: float,
+    t3: float | None,
+    t4: float | None,
+) -> GreyboxResult:
+    """The grey-box fit, started from the black-box model's J, b, L unless told; when its
+    residual tests fail, fitted again from the model's own values and the better kept
+    (:func:`fit_greybox_restarting`).
+
+    Parameters
+    ----------
+    record : ExperimentRecord
+        The experiment.
+    model_parameters : dict or None
+        The model's joint parameters (:meth:`JointParameters.to_dict`); None for the
+        record's own ``twin_parameters``.
+    start : GreyboxValues or None
+        Start values; None to start from the black-box model (:func:`start_from_linear`).
+    k : float
+        The black-box velocity constant (pot V/s per DAC V).
+    t3, t4 : float or None
+        Its time constants (s); None when its poles are complex (then the model's own
+        values are the start).
+
+    Returns
+    -------
+    GreyboxResult
+        The kept fit.
+    """
+    params = JointParameters.from_dict(model_parameters or record.twin_parameters)
+    if start is None and t3 is not None:
+        start = start_from_linear(params, k, t3, t4)
+    return fit_greybox_restarting(record, params, start_values=start)

@@ -8,40 +8,10 @@
   accumulates, which is the drift of Fig. 4.7-2.
 * :func:`fit_percent` — NRMSE fit, ``100·(1 − ‖y − ŷ‖/‖y − mean(y)‖)`` (the figure
   MATLAB's ``compare`` reports).
-* :func:`refine_output_error` — minimises the sum of squared output errors from the
-  least-squares estimate (the thesis used steepest descent and found a ~2% change; here
-  ``scipy.optimize.least_squares``, trust-region reflective) and reports how far each
-  parameter moved.
-* :func:`refine_integrator_model` — the same output-error fit inside the thesis's model
-  class (eq. 5.2-5): ``G(s) = k/(s(T3 s + 1)(T4 s + 1))`` sampled with a zero-order hold
-  (:func:`zoh_integrator_model`), so the result always has a real ZOH pre-image. Used
-  when the free ARX fit lands on poles with none (friction and quantisation can put a
-  fast pole on the negative real axis). Option ``coulomb=True`` adds a Coulomb-friction
-  nuisance parameter (see below).
-  Option ``error="increments"`` fits the output error of the sampled increments
-  ``Δy_k = y_{k+1} − y_k`` instead (see below).
-* :func:`motion_sign` — the sign of the joint's motion over each hold interval, from the
-  measured output.
+* :func:`validate` — the simulated output, both errors and the fit as one
+  :class:`Validation` record.
 
-Decision (the increment output error, ``error="increments"``): for an integrating plant
-the position-domain output error of eq. 4.7-4 adds up every small error in the joint's
-speed — a gain slightly off, the dead-space's loss of drive at each reversal — into a
-drift that grows over the record, and the fit then bends the poorly determined split
-between T3 and T4 to follow that drift (on the twin: body T3 about −60 %). The output
-error of the increments, ``Δy − Δŷ`` with ``ŷ`` simulated from rest on the input alone,
-is the same model's output error for the joint's sampled velocity: a speed error costs
-what it costs where it happens and is not carried on. The record must start at rest
-(the experiment waits for that, :mod:`identification.experiment`).
-
-Decision (the Coulomb nuisance term, a standard grey-box practice): dry friction acts on
-the moving joint as a drive offset of constant size opposing the motion, so the model
-becomes ``y = G(z)·(x − f·s)`` with ``s_k = sign(y_{k+1} − y_k)`` (the direction moved
-while ``x_k`` was held; 0 when the sampled output did not change, i.e. the joint was
-stuck) and ``f`` (input codes) fitted with k, T3, T4. Without it the fit explains the
-friction's drive loss at every PRBS reversal by the dynamics, and on the twin the fast
-time constant absorbs it (body T3 −51 %, elbow T3 +23 % against the linear model). ``s``
-is computed from the measured output, so the fit is output error in k, T3, T4 with a
-measured nuisance regressor, not a pure output-error model; ``f`` is reported.
+The refinement of a model by its output error is :mod:`identification.refinement`.
 
 Decision: SYSID3 starts the simulation from ``Y(1) = 0`` with no past input. That equals
 ``initial="zero"`` here. The default ``initial="record"`` takes the first ``n`` simulated
@@ -55,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 import scipy.signal
 
 from identification.arx import ArxModel, regressors
@@ -63,20 +32,23 @@ from records import Record
 
 __all__ = [
     "Validation",
-    "OutputErrorRefinement",
+    "check_initial",
     "simulate",
     "output_error",
     "equation_error",
     "fit_percent",
     "validate",
-    "refine_output_error",
-    "zoh_integrator_model",
-    "refine_integrator_model",
-    "motion_sign",
 ]
 
 
-def _check_initial(initial: str) -> None:
+def check_initial(initial: str) -> None:
+    """Raise ``ValueError`` unless ``initial`` names a simulation start.
+
+    Parameters
+    ----------
+    initial : str
+        ``"record"`` or ``"zero"`` (:func:`simulate`).
+    """
     if initial not in ("record", "zero"):
         raise ValueError(f"initial must be 'record' or 'zero', got {initial!r}")
 
@@ -98,7 +70,7 @@ def simulate(
         ``"record"``: the first ``model.order`` samples are the measured ones;
         ``"zero"``: zero initial state and ``ŷ_0 = 0`` (SYSID3).
     """
-    _check_initial(initial)
+    check_initial(initial)
     x = np.asarray(x, dtype=float)
     num, den = model.filter_coefficients()
     if initial == "zero":
@@ -176,222 +148,3 @@ def validate(
         equation_error_rms=float(np.sqrt(np.mean(tail**2))),
         output_error_rms=float(np.sqrt(np.mean(oe**2))),
     )
-
-
-@dataclass
-class OutputErrorRefinement(Record):
-    """Result of :func:`refine_output_error`.
-
-    ``change_percent[i]`` is ``100·(θ_i,OE − θ_i,LS)/|θ_i,LS|``; ``max_change_percent``
-    is the largest magnitude; ``norm_change_percent`` is ``100·‖Δθ‖/‖θ_LS‖``.
-    """
-
-    start: ArxModel
-    model: ArxModel
-    fit_before_percent: float
-    fit_after_percent: float
-    change_percent: np.ndarray
-    max_change_percent: float
-    norm_change_percent: float
-    evaluations: int
-    converged: bool
-    structure: str = "arx"
-    coulomb_codes: float | None = None
-    increment_fit_percent: float | None = None
-
-    json_omit = ("start",)
-    json_lists = ("change_percent",)
-    json_order = (
-        "structure",
-        "coulomb_codes",
-        "increment_fit_percent",
-        "fit_before_percent",
-        "fit_after_percent",
-        "change_percent",
-        "max_change_percent",
-        "norm_change_percent",
-        "evaluations",
-        "converged",
-        "model",
-    )
-
-
-def refine_output_error(
-    model: ArxModel,
-    x: np.ndarray,
-    y: np.ndarray,
-    *,
-    initial: str = "record",
-    max_evaluations: int = 200,
-) -> OutputErrorRefinement:
-    """Minimise ``Σ (y − ŷ(θ))²`` starting from ``model`` (normally the LS estimate)."""
-    _check_initial(initial)
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    nb = len(model.b)
-    theta0 = model.theta
-    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
-    big = 1e6 * (np.abs(y).max() + 1.0)
-
-    def make(theta: np.ndarray) -> ArxModel:
-        return ArxModel(b=theta[:nb].copy(), a=theta[nb:].copy(), dt=model.dt, nk=model.nk)
-
-    def residual(u: np.ndarray) -> np.ndarray:
-        with np.errstate(all="ignore"):
-            err = output_error(make(u * scale), x, y, initial=initial)
-        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
-
-    sol = scipy.optimize.least_squares(
-        residual, theta0 / scale, method="trf", x_scale="jac", max_nfev=max_evaluations
-    )
-    refined = make(sol.x * scale)
-    return _refinement(
-        model,
-        refined,
-        fit_before_percent=fit_percent(y, simulate(model, x, y, initial=initial)),
-        fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
-        sol=sol,
-    )
-
-
-def _refinement(
-    start: ArxModel,
-    refined: ArxModel,
-    *,
-    fit_before_percent: float,
-    fit_after_percent: float,
-    sol: scipy.optimize.OptimizeResult,
-    **extra,
-) -> OutputErrorRefinement:
-    """The report of a refinement from ``start`` to ``refined``: how far each parameter moved
-    (per cent of its start value, of 1 where that is 0) and how the fit changed."""
-    theta0 = start.theta
-    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
-    change = 100.0 * (refined.theta - theta0) / scale
-    return OutputErrorRefinement(
-        start=start,
-        model=refined,
-        fit_before_percent=fit_before_percent,
-        fit_after_percent=fit_after_percent,
-        change_percent=change,
-        max_change_percent=float(np.max(np.abs(change))),
-        norm_change_percent=float(
-            100.0 * np.linalg.norm(refined.theta - theta0) / np.linalg.norm(theta0)
-        ),
-        evaluations=int(sol.nfev),
-        converged=bool(sol.success),
-        **extra,
-    )
-
-
-def zoh_integrator_model(k: float, t3: float, t4: float, dt: float) -> ArxModel:
-    """ZOH sampling of ``k/(s(T3 s + 1)(T4 s + 1))`` as an ARX(3,3,1) model (exact).
-
-    From the step response ``y(t) = k[t − (T3+T4) + (T3² e^{−t/T3} − T4² e^{−t/T4})/(T3−T4)]``:
-    ``G(z) = k[T/(z−1) − (T3+T4) + (T3²(z−1)/(z−c3) − T4²(z−1)/(z−c4))/(T3−T4)]`` with
-    ``c_i = e^{−T/T_i}``. Equal time constants are separated by 1e-7 relative.
-    """
-    if not (t3 > 0 and t4 > 0 and dt > 0):
-        raise ValueError(f"T3, T4 and dt must be > 0, got {t3}, {t4}, {dt}")
-    if abs(t3 - t4) < 1e-7 * max(t3, t4):
-        t4 = t3 * (1 + 1e-7)
-    c3, c4 = np.exp(-dt / t3), np.exp(-dt / t4)
-    z1 = np.array([1.0, -1.0])
-    p3 = np.array([1.0, -c3])
-    p4 = np.array([1.0, -c4])
-    den = np.polymul(z1, np.polymul(p3, p4))
-    z1sq = np.polymul(z1, z1)
-    num = np.polysub(dt * np.polymul(p3, p4), (t3 + t4) * den)
-    num = np.polyadd(num, t3**2 / (t3 - t4) * np.polymul(z1sq, p4))
-    num = np.polysub(num, t4**2 / (t3 - t4) * np.polymul(z1sq, p3))
-    num = k * np.r_[np.zeros(4 - len(num)), num]
-    return ArxModel(b=num[1:].copy(), a=-den[1:].copy(), dt=dt)
-
-
-def refine_integrator_model(
-    x: np.ndarray,
-    y: np.ndarray,
-    dt: float,
-    *,
-    start: tuple[float, float, float],
-    initial: str = "record",
-    reference: ArxModel | None = None,
-    max_evaluations: int = 200,
-    coulomb: bool = False,
-    error: str = "output",
-) -> OutputErrorRefinement:
-    """Output-error fit of ``k/(s(T3 s+1)(T4 s+1))`` (ZOH-sampled) from ``start``.
-
-    Parameters
-    ----------
-    start
-        Initial ``(k, T3, T4)``, k in output units per input unit per second.
-    reference
-        The model the change is measured from (normally the least-squares estimate);
-        default the start model.
-    coulomb
-        Fit the drive as ``x − f·motion_sign(y)`` with the Coulomb level ``f`` (input
-        codes, started at 0) as a nuisance parameter; reported as ``coulomb_codes``.
-    error
-        ``"output"``: the output error ``y − ŷ`` (eq. 4.7-4, ``initial`` as given);
-        ``"increments"``: the output error of the increments ``Δy − Δŷ``, ``ŷ`` simulated
-        from rest (module docstring). ``fit_after_percent`` is the position-domain fit
-        either way; ``increment_fit_percent`` is reported beside it.
-    """
-    _check_initial(initial)
-    if error not in ("output", "increments"):
-        raise ValueError(f"error must be 'output' or 'increments', got {error!r}")
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if error == "increments" and x.size < 8:
-        raise ValueError(f"too few samples for an increment fit: {x.size} given, need 8")
-    dy = np.diff(y)
-    sgn = motion_sign(y) if coulomb else np.zeros_like(x)
-    k0, t30, t40 = (float(v) for v in start)
-    if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
-        raise ValueError(f"start must be (k, T3 > 0, T4 > 0), got {start!r}")
-    big = 1e6 * (np.abs(y).max() + 1.0)
-
-    def make(p: np.ndarray) -> ArxModel:
-        return zoh_integrator_model(p[0], np.exp(p[1]), np.exp(p[2]), dt)
-
-    def drive(p: np.ndarray) -> np.ndarray:
-        return x - p[3] * sgn if coulomb else x
-
-    def residual(p: np.ndarray) -> np.ndarray:
-        with np.errstate(all="ignore"):
-            if error == "increments":
-                err = dy - np.diff(simulate(make(p), drive(p), initial="zero"))
-            else:
-                err = output_error(make(p), drive(p), y, initial=initial)
-        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
-
-    p0 = np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
-    sol = scipy.optimize.least_squares(
-        residual, p0, method="trf", x_scale="jac", max_nfev=max_evaluations
-    )
-    refined = make(sol.x)
-    u_fit = drive(sol.x)
-    ref = reference if reference is not None else make(p0)
-    return _refinement(
-        ref,
-        refined,
-        fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
-        fit_after_percent=fit_percent(y, simulate(refined, u_fit, y, initial=initial)),
-        sol=sol,
-        structure=("zoh-integrator+coulomb" if coulomb else "zoh-integrator")
-        + ("/increments" if error == "increments" else ""),
-        coulomb_codes=float(sol.x[3]) if coulomb else None,
-        increment_fit_percent=fit_percent(dy, np.diff(simulate(refined, u_fit, initial="zero"))),
-    )
-
-
-def motion_sign(y: np.ndarray) -> np.ndarray:
-    """``s_k = sign(y_{k+1} − y_k)``, the direction moved while input ``k`` was held.
-
-    0 where the sampled output did not change (the joint stuck) and for the last sample.
-    """
-    y = np.asarray(y, dtype=float)
-    if y.ndim != 1 or y.size < 2:
-        raise ValueError(f"y must be a 1-D record of at least 2 samples, got shape {y.shape}")
-    return np.r_[np.sign(np.diff(y)), 0.0]

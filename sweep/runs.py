@@ -51,6 +51,11 @@ def _num(x: Any) -> float:
     return float("nan") if x is None else float(x)
 
 
+def _percent(x: float | None) -> float | None:
+    """A relative error (fraction) in per cent; None stays None."""
+    return None if x is None else 100.0 * x
+
+
 def _twin(row: RunRow, **kwargs):
     from twin.modelling.variants import PlantScales, build_twin
 
@@ -85,7 +90,6 @@ def _identify(row: RunRow) -> dict[str, float]:
     method = row.param("method", "thesis")
     res = identify_joint(_twin(row), joint, settings=settings, step_test=False, method=method)
     err = res.time_constant_errors()
-    pct = {k: (None if v is None else 100.0 * v) for k, v in err.items()}
     gb = res.greybox
     return {
         "k": res.form.k,
@@ -93,8 +97,8 @@ def _identify(row: RunRow) -> dict[str, float]:
         "T4_s": _num(res.form.T4),
         "T3_true_s": _num(res.linearised.T3),
         "T4_true_s": _num(res.linearised.T4),
-        "T3_error_pct": _num(pct["T3_vs_twin"]),
-        "T4_error_pct": _num(pct["T4_vs_twin"]),
+        "T3_error_pct": _num(_percent(err.T3_vs_twin)),
+        "T4_error_pct": _num(_percent(err.T4_vs_twin)),
         "fit_pct": res.validation.fit_percent,
         "simulated_s": res.simulated_s,
         # the plant the grey-box starts from: the record's parameters, read from the twin

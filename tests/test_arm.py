@@ -352,7 +352,8 @@ def test_a_zero_order_hold_drive_gives_the_exact_sampled_response(tmp_path):
     import shutil
 
     from identification.prbs import prbs_codes
-    from identification.validate import simulate, zoh_integrator_model
+    from identification.refinement import zoh_integrator_model
+    from identification.validate import simulate
     from twin.mjcf.paths import scene_path
 
     for f in scene_path().parent.glob("*.xml"):

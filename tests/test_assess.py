@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from identification import assess, validate
+from identification import assess, refinement, validate
 from identification.experiment import run_experiment, thesis_settings
 from identification.prbs import prbs_codes
 from identification.workflow import analyse_record
@@ -19,9 +19,9 @@ from twin.system import Twin
 def test_exact_model_with_quantised_output_is_covered_and_white():
     k, t3, t4, dt = 3.0, 0.02, 0.05, 0.05
     x = prbs_codes(0.5, 4095, 0).astype(float)
-    y_true = validate.simulate(validate.zoh_integrator_model(k, t3, t4, dt), x, initial="zero")
+    y_true = validate.simulate(refinement.zoh_integrator_model(k, t3, t4, dt), x, initial="zero")
     y = np.round(y_true / 1.0 * 1.0 + 0.3)  # ADC codes with a fractional start
-    fit = validate.refine_integrator_model(x, y, dt, start=(2.5, 0.03, 0.04), error="increments")
+    fit = refinement.refine_integrator_model(x, y, dt, start=(2.5, 0.03, 0.04), error="increments")
     form = __import__("identification.d2c", fromlist=["d2c"])
     f = form.thesis_form(form.d2c(fit.model.tf(), integrator=True))
     a = assess.assess_blackbox(x, y, dt, f.k, f.T3, f.T4)
@@ -37,7 +37,7 @@ def test_complex_pair_is_detected():
     x = prbs_codes(0.5, 2000, 0).astype(float)
     y = validate.simulate(assess._second_order(k, 2 * zeta / wn, 1 / wn**2, dt), x, initial="zero")
     y = np.round(y)
-    fit = validate.refine_integrator_model(x, y, dt, start=(2.5, 0.02, 0.06), error="increments")
+    fit = refinement.refine_integrator_model(x, y, dt, start=(2.5, 0.02, 0.06), error="increments")
     from identification import d2c
 
     f = d2c.thesis_form(d2c.d2c(fit.model.tf(), integrator=True))
@@ -137,7 +137,7 @@ def test_short_records_get_a_shorter_quantisation_filter(n):
     """The workflow accepts 52 samples: the filter shrinks (to none) so that the tested
     residual keeps more than twice the 25 lags."""
     x = prbs_codes(0.5, n, 0).astype(float)
-    m = validate.zoh_integrator_model(3.0, 0.02, 0.05, 0.05)
+    m = refinement.zoh_integrator_model(3.0, 0.02, 0.05, 0.05)
     y = np.round(validate.simulate(m, x, initial="zero") + 0.3)
     a = assess.assess_blackbox(x, y, 0.05, 3.0, 0.02, 0.05)
     order = assess.quantiser_order(n - 1)

@@ -5,7 +5,7 @@ Thesis settings (§4.7): body, shoulder ±0.5 V PRBS at 0.05 s (4095, 3133 sampl
 model is compared with the twin's linearised model and with eqs 4.7-5 (time constants
 within 10 %) and its gain with G_id × the step-test k (within 20 %).
 
-Why these records meet it (the evidence is in the identification/validate.py and
+Why these records meet it (the evidence is in the identification/refinement.py and
 twin/arm.py docstrings): the twin's drive acts on the exact zero-order-hold timing
 (twin-side addition 4 in ``twin/arm.py``; without it a voltage acted one 1 ms timestep
 early and the frictionless twin's T3 came out −9 / −13 / −11 %), and the reported model is

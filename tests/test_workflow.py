@@ -1,5 +1,8 @@
 """The §4.7 programme for one joint (thesis ch. 4): linear model, thesis reference, on-twin run.
 
+The steps are tested in their modules' files (test_estimation, test_findings, test_result,
+test_figures, test_saved, test_fresh_validation); here the entry points.
+
 The on-twin run uses a reduced record; the full three-joint run with the thesis's settings
 is :func:`tasrobot.bench.identification.identification_bench`.
 """
@@ -66,26 +69,6 @@ def test_thesis_reference(joint, t3, t4, k):
     assert "thesis eq. 4.7-" in ref["source"]
 
 
-def test_start_guess_from_thesis_model():
-    from identification import arx
-
-    num, poles = workflow.THESIS_DISCRETE["body"]
-    den = np.poly(poles)
-    model = arx.ArxModel(b=np.array(num), a=-den[1:], dt=0.05)
-    k, t3, t4 = workflow._start_guess(model)
-    assert k == pytest.approx(2.961, rel=1e-3)
-    assert (t3, t4) == pytest.approx((0.02145, 0.05192), rel=5e-3)
-
-
-class _FakeRecording:
-    def __init__(self):
-        self.paths = {}
-
-    def series(self, path, times, values, name=None, **kw):
-        assert len(times) == len(values)
-        self.paths[path] = len(values)
-
-
 @pytest.fixture(scope="module")
 def result():
     from identification.experiment import thesis_settings
@@ -102,8 +85,8 @@ def result():
 
 def test_identify_joint_on_twin(result):
     d = result.to_dict()
-    for key in ("joint", "dt", "samples", "fit_percent", "discrete", "continuous",
-                "twin_linearised"):  # fmt: skip
+    keys = ("joint", "dt", "samples", "fit_percent", "discrete", "continuous", "twin_linearised")
+    for key in keys:
         assert key in d
     assert set(d["discrete"]) >= {"num", "den"}
     assert set(d["continuous"]) == {"num", "den", "k", "T3", "T4", "b1", "b2"}
@@ -157,40 +140,11 @@ def test_the_arm_motion_lines_up_with_the_record_and_changes_nothing_else():
     assert "identification/shoulder/arm" in rec._logged.arms
 
 
-def test_log_to_recording(result):
-    rec = _FakeRecording()
-    workflow.log_to_recording(result, rec)
-    base = "identification/body/"
-    for name in ("excitation_v", "measured_v", "modelled_v", "equation_error_v",
-                 "output_error_v", "theta/B1", "theta/A3", "p_diag/A1"):  # fmt: skip
-        assert base + name in rec.paths
-    assert rec.paths[base + "measured_v"] == 500
-    assert rec.paths[base + "theta/B1"] == 497
-    for name in ("autocorrelation", "autocorrelation_bound"):
-        assert rec.paths[base + "residuals/" + name] == 25
-    for name in ("cross_correlation", "cross_correlation_bound"):
-        assert rec.paths[base + "residuals/" + name] == 51
-
-
 def test_bad_joint():
     with pytest.raises(ValueError, match="joint"):
         workflow.thesis_reference("wrist")
     with pytest.raises(ValueError, match="joints"):
         workflow.identify_joints(["gripper"])
-
-
-def test_rerun_recording_reads_back(result, tmp_path):
-    from rerun.chunk import RrdReader
-
-    from viz.recording import Recording
-
-    rec = Recording()
-    workflow.log_to_recording(result, rec)
-    path = rec.save(tmp_path / "id.rrd")
-    schema = " ".join(str(c) for c in RrdReader(path).store().schema())
-    for name in ("excitation_v", "measured_v", "modelled_v", "equation_error_v",
-                 "output_error_v", "theta/A1", "p_diag/B3"):  # fmt: skip
-        assert f"/identification/body/{name}:Scalars:scalars" in schema
 
 
 def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
@@ -199,61 +153,24 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     The acceptance bounds: time constants within 10 % of the joint's linear model, gain within
     20 %. Without dry friction the record is met far more closely: the fast time constant
     (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the ADC's
-    ±½-code quantisation (measured with the increment fit: −1.1 %; the position-domain
-    fit gave −7 %).
+    ±½-code quantisation, hence its wider bound here.
     """
-    from identification import prbs, validate
+    from identification import prbs, refinement, validate
     from identification.record_file import ExperimentRecord
 
     lin = workflow.linearised_model(PARAMS)
-    truth = validate.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
+    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
     x = prbs.prbs_codes(0.5)
     y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
-    rec = ExperimentRecord("body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095,
-                           twin_parameters=dict(PARAMS))  # fmt: skip
+    rec = ExperimentRecord(
+        "body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095, twin_parameters=dict(PARAMS)
+    )
     res = workflow.analyse_record(rec, step_test=False)
     assert res.form.T3 == pytest.approx(lin.T3, rel=0.03)
     assert res.form.T4 == pytest.approx(lin.T4, rel=0.02)
     assert res.form.k == pytest.approx(lin.k, rel=0.001)
     assert res.validation.fit_percent > 99.0
-    assert abs(res.gain_comparison()["prbs_friction_v"]) < 0.1
-
-
-def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction():
-    """G_id·V1 = 8 V against a 4 V saturation: the armature sees half the DAC's drive, the
-    identified gain halves, and the note says so instead of calling it dead-space."""
-    from identification import prbs, validate
-    from identification.record_file import ExperimentRecord
-
-    params = dict(PARAMS, saturation_v=[4.0, 4.0])
-    lin = workflow.linearised_model(params)
-    truth = validate.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
-    x = prbs.prbs_codes(0.5)
-    y = np.round(validate.simulate(truth, 0.5 * x.astype(float), initial="zero"))
-    rec = ExperimentRecord("body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095,
-                           twin_parameters=params)  # fmt: skip
-    res = workflow.analyse_record(rec, step_test=False)
-    g = res.gain_comparison()
-    assert g["prbs_drive_clipped"] and g["prbs_armature_v"] == pytest.approx(4.0)
-    assert g["identified_over_linearised"] == pytest.approx(0.5, rel=0.01)
-    assert abs(g["prbs_friction_v"]) < 0.05
-    note = res.dead_space_note()
-    assert "Warning" in note and "0.25 V keeps it linear" in note
-    unclipped = workflow.analyse_record(
-        ExperimentRecord(
-            "body",
-            x,
-            y.astype(int),
-            25000,
-            2,
-            0.5,
-            requested_samples=4095,
-            twin_parameters=dict(PARAMS),
-        ),  # fmt: skip
-        step_test=False,
-    )
-    assert not unclipped.gain_comparison()["prbs_drive_clipped"]
-    assert "Warning" not in unclipped.dead_space_note()
+    assert abs(res.gain_comparison().prbs_friction_v) < 0.1
 
 
 def test_identify_joints_two_workers_small():
@@ -269,26 +186,3 @@ def test_identify_joints_two_workers_small():
         # the motion crossed the process boundary, within the record's span
         assert 0.0 <= res.motion.times_s[0] and res.motion.times_s[-1] <= res.record.times_s[-1]
         assert res.form.k > 0
-
-
-def test_a_black_box_value_outside_the_grey_box_interval_is_named_unreliable():
-    """k −34 % from the grey-box's and outside its interval is warned; T3 +1 % inside a
-    wide interval and T4 +1.5 % just outside a narrow one (under 2 %) are not."""
-    from types import SimpleNamespace
-
-    from identification.uncertainty import Interval
-    from identification.workflow import IdentificationResult
-
-    def iv(v, half):
-        return Interval(v, half / 1.96, (v * (1 - half), v * (1 + half)))
-
-    gb = SimpleNamespace(linear_uncertainty=SimpleNamespace(
-        k=iv(3.0, 0.01), T3=iv(0.02, 0.05), T4=iv(0.06, 0.001)))  # fmt: skip
-    form = SimpleNamespace(k=3.0 * 0.66, T3=0.02 * 1.01, T4=0.06 * 1.015)
-    r = SimpleNamespace(greybox=gb, form=form)
-    got = IdentificationResult._blackbox_against_greybox(r)
-    assert [n for n, _ in got] == ["k"] and got[0][1] == pytest.approx(-0.34)
-    assert (
-        IdentificationResult._blackbox_against_greybox(SimpleNamespace(greybox=None, form=form))
-        == []
-    )

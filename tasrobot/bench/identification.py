@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from identification import arx, prbs, validate
+from identification import arx, prbs, refinement, validate
 from identification.workflow import identify_joints
 
 __all__ = ["rls_bench", "identification_bench", "greybox_bench", "acceptance", "run_bench"]
@@ -29,7 +29,7 @@ __all__ = ["rls_bench", "identification_bench", "greybox_bench", "acceptance", "
 def rls_bench(repeats: int = 5) -> dict:
     """Best-of-``repeats`` time of RLS over 4,095 samples (a body-like record)."""
     x = prbs.prbs_codes(0.5).astype(float)
-    model = validate.zoh_integrator_model(3.0, 0.0215, 0.0519, 0.05)
+    model = refinement.zoh_integrator_model(3.0, 0.0215, 0.0519, 0.05)
     y = np.round(validate.simulate(model, x, initial="zero"))
     best = best_loop = np.inf
     for _ in range(repeats):

@@ -1,0 +1,104 @@
+"""A saved experiment, ready for :func:`identification.workflow.analyse_record` (thesis §4.7).
+
+A record written by ``tasrobot identify --save`` or a bench CSV
+(:mod:`identification.record_file`), with the model's joint parameters it is compared
+against and an optional second record for the fit on fresh data; and the experiment
+settings a saved record was taken with.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from identification.estimation import MIN_SAMPLES
+from identification.experiment import ExperimentSettings
+from identification.record_file import ExperimentRecord
+from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
+
+__all__ = ["SavedExperiment", "load_saved", "record_settings"]
+
+
+class SavedExperiment(NamedTuple):
+    """A saved experiment ready for :func:`analyse_record` (:func:`load_saved`)."""
+
+    record: ExperimentRecord
+    #: The model's joint parameters (:meth:`twin.modelling.joint.JointParameters.to_dict`), or None
+    #: to use the record's own.
+    model_parameters: dict | None
+    #: A second experiment on the same joint, for the fit on fresh data, or None.
+    validation_record: ExperimentRecord | None
+
+
+def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedExperiment:
+    """A record (``.npz`` or CSV, :func:`identification.record_file.load_any`) to analyse: at
+    least :data:`~identification.estimation.MIN_SAMPLES` samples; the joint's parameters
+    from ``model`` (an MJCF scene, default the project's; at the record's own pose when it
+    names one) when given or when the record carries none (a bench CSV), which the record
+    then takes as its ``twin_parameters``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The record's file.
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+    model : str or Path, optional
+        An MJCF scene whose joint parameters the record is compared against.
+    validation_path : str or Path, optional
+        A second record of the joint, for the fit on fresh data.
+
+    Returns
+    -------
+    SavedExperiment
+        The record, the model's parameters (None to use the record's) and the second
+        record (or None).
+    """
+    from identification.record_file import load_any
+    from twin.mjcf.paths import scene_path
+    from twin.modelling.joint import model_joint_parameters
+
+    record = load_any(path, joint)
+    if record.samples < MIN_SAMPLES:
+        raise ValueError(
+            f"{path} has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
+        )
+    params = None
+    if model is not None or not record.twin_parameters:
+        # the model's parameters at the record's own pose, when the record has one
+        pose = (record.twin_parameters or {}).get("joint_angles_rad") or None
+        params = model_joint_parameters(
+            model or scene_path(), joint, joint_angles_rad=pose
+        ).to_dict()
+        if not record.twin_parameters:
+            record.twin_parameters = params
+    fresh = load_any(validation_path, joint) if validation_path is not None else None
+    return SavedExperiment(record, params, fresh)
+
+
+def record_settings(record: ExperimentRecord) -> ExperimentSettings:
+    """The settings a saved record was taken with.
+
+    Parameters
+    ----------
+    record : ExperimentRecord
+        A record, from the twin or from a file.
+
+    Returns
+    -------
+    ExperimentSettings
+        Its joint, level (V), clock (s), sample count, rotation, limit, channel, gain and
+        analog board rate.
+    """
+    return ExperimentSettings(
+        joint=record.joint,
+        level_v=record.level_v,
+        clock_s=record.sample_interval_s,
+        samples=max(1, min(4095, record.requested_samples or record.samples)),
+        rotation=record.rotation,
+        output_limit_code=record.output_limit_code,
+        dac_channel=record.dac_channel,
+        identification_gain=record.twin_parameters.get(
+            "identification_gain", DEFAULT_IDENTIFICATION_GAIN
+        ),
+        analog_rate_hz=record.twin_parameters.get("analog_rate_hz"),
+    )

@@ -163,7 +163,14 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     x = prbs.prbs_codes(0.5)
     y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
     rec = ExperimentRecord(
-        "body", x, y.astype(int), 25000, 2, 0.5, requested_samples=4095, twin_parameters=dict(PARAMS)
+        "body",
+        x,
+        y.astype(int),
+        25000,
+        2,
+        0.5,
+        requested_samples=4095,
+        twin_parameters=dict(PARAMS),
     )
     res = workflow.analyse_record(rec, step_test=False)
     assert res.form.T3 == pytest.approx(lin.T3, rel=0.03)

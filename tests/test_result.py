@@ -1,0 +1,73 @@
+"""The record of one joint's identification and its JSON form (thesis §4.7, eq. 5.1-1)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from identification import prbs, refinement, validate, workflow
+from identification.record_file import ExperimentRecord
+from identification.result import IdentificationResult
+
+PARAMS = {
+    "gear": 500.0,
+    "motor_constant_nm_per_a": 0.0375572,
+    "resistance_ohm": 20.0,
+    "inductance_h": 0.303816,
+    "inertia_kg_m2": 1.2,
+    "damping_nms_per_rad": 1.25,
+    "pot_v_per_rad": 20 / np.radians(270),
+    "identification_gain": 16.0,
+}
+
+#: The keys ``tasrobot identify --json`` promises for one joint, in order.
+KEYS = [
+    "joint", "dt", "samples", "requested_samples", "stopped_by_limit", "fit_percent",
+    "fit_percent_rls", "discrete", "discrete_rls", "continuous", "conversion_note",
+    "continuous_rls", "continuous_rls_error", "discrete_arx_oe", "fit_percent_arx_oe",
+    "continuous_arx_oe", "continuous_arx_oe_error", "continuous_position_oe",
+    "fit_percent_position_oe", "refinement", "twin_linearised", "thesis",
+    "time_constant_errors", "gain", "dead_space_note", "settings", "window", "p0",
+    "p_diag_final", "record", "wall_s", "simulated_s", "uncertainty", "residuals",
+    "validation", "greybox", "warnings",
+]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def result() -> IdentificationResult:
+    """The analysis of a 300-sample friction-free body record."""
+    lin = workflow.linearised_model(PARAMS)
+    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
+    x = prbs.prbs_codes(0.5, 300)
+    y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
+    rec = ExperimentRecord(
+        "body", x, y.astype(int), 25000, 2, 0.5, requested_samples=300, twin_parameters=PARAMS
+    )
+    return workflow.analyse_record(rec, step_test=False)
+
+
+def test_the_json_keys_and_their_sources(result):
+    d = result.to_dict()
+    assert list(d) == KEYS
+    json.dumps(d)
+    assert d["dt"] == result.dt == 0.05 and d["samples"] == 300
+    assert d["gain"] == result.gain_comparison().to_dict()
+    assert d["time_constant_errors"] == result.time_constant_errors().to_dict()
+    assert d["warnings"] == result.warnings() and d["dead_space_note"] == result.dead_space_note()
+    assert d["fit_percent"] == result.validation.fit_percent
+    assert d["validation"] is None and d["greybox"] is None
+    assert "model" not in d["refinement"] and d["refinement"]["structure"].startswith("zoh")
+
+
+def test_the_summaries_are_the_reported_models(result):
+    s = result.discrete_summary
+    assert s.B == result.discrete.b.tolist() and s.A == result.discrete.a.tolist()
+    num, den = result.discrete.filter_coefficients()
+    np.testing.assert_allclose(np.array(s.den) / s.den[0], den, rtol=1e-12)
+    got_num = np.trim_zeros(np.array(s.num), "f") / s.den[0]
+    np.testing.assert_allclose(got_num, np.trim_zeros(num, "f"), rtol=1e-12)
+    c = result.continuous_summary
+    f = result.form
+    assert (c.k, c.T3, c.T4, c.b1, c.b2) == (f.k, f.T3, f.T4, f.b1, f.b2)
+    # k/(s(T3 s+1)(T4 s+1))·(b2 s² + b1 s + 1): the denominator's s³ term is T3·T4
+    assert c.den[0] / c.den[2] == pytest.approx(f.T3 * f.T4, rel=1e-6)

@@ -196,9 +196,10 @@ def assess_blackbox(
             if not ok
         ]
         warnings.append(
-            "black-box k, T3, T4 unreliable: its residuals fail the " + " and ".join(failed)
+            "black-box k, T3, T4 unreliable: its residuals fail the "
+            + " and ".join(failed)
             + " test (99 %), so the model class misses part of the plant (dry friction, "
             "delay or an unmodelled mode) and the gain and time constants carry a bias its "
             "intervals do not show (see the grey-box)"
-        )  # fmt: skip
+        )
     return BlackboxAssessment(u, ra, c, cplx, tuple(warnings))

@@ -112,9 +112,12 @@ def _errors(k, t3, t4, truth: dict) -> dict:
 def _truth(model_path: str, angles: list) -> dict:
     lp = linear_model_fd(model_path, "body", joint_angles_rad=angles)
     return {
-        "k": lp.k, "T3": lp.T3, "T4": lp.T4,
-        "T3_plus_T4": lp.T3 + lp.T4, "T3_times_T4": lp.T3 * lp.T4,
-    }  # fmt: skip
+        "k": lp.k,
+        "T3": lp.T3,
+        "T4": lp.T4,
+        "T3_plus_T4": lp.T3 + lp.T4,
+        "T3_times_T4": lp.T3 * lp.T4,
+    }
 
 
 def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> CoverageRun:
@@ -124,9 +127,12 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
     settings = thesis_settings("body", rotation=rotation)
     try:
         r = identify_joint(
-            Twin(model_path=model_path), "body", settings=settings, step_test=False,
+            Twin(model_path=model_path),
+            "body",
+            settings=settings,
+            step_test=False,
             method="both" if greybox else "thesis",
-        )  # fmt: skip
+        )
     except ValueError as exc:  # the workflow's refusal (e.g. no real ZOH pre-image)
         return _failed_run(plant, rotation, greybox, str(exc))
     angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
@@ -163,12 +169,22 @@ def _failed_run(plant: int, rotation: int, greybox: bool, why: str) -> CoverageR
     """A run whose identification refused the record: no model, so it holds nothing
     (the grey-box counted as run and flagged, so that it is a miss there too)."""
     return CoverageRun(
-        plant=plant, rotation=rotation, joint_angles_rad=[], truth={},
-        blackbox_holds=None, greybox_holds=None, greybox_noise_only_holds=None,
-        blackbox_halfwidth=None, greybox_halfwidth=None, greybox_noise_only_halfwidth=None,
-        blackbox_error=None, greybox_error=None, greybox_flagged=True if greybox else None,
-        warnings=[why], error=why,
-    )  # fmt: skip
+        plant=plant,
+        rotation=rotation,
+        joint_angles_rad=[],
+        truth={},
+        blackbox_holds=None,
+        greybox_holds=None,
+        greybox_noise_only_holds=None,
+        blackbox_halfwidth=None,
+        greybox_halfwidth=None,
+        greybox_noise_only_halfwidth=None,
+        blackbox_error=None,
+        greybox_error=None,
+        greybox_flagged=True if greybox else None,
+        warnings=[why],
+        error=why,
+    )
 
 
 def _cover(runs: list[dict], method: str) -> dict | None:
@@ -283,8 +299,16 @@ def run_study(
             runs.append(run)
             with open(out, "a") as fh:
                 fh.write(json.dumps(run) + "\n")
-            print(len(runs) - len(done_here), "/", len(jobs), run["plant"], run["rotation"],
-                  run["greybox_holds"], run["greybox_flagged"], file=sys.stderr)  # fmt: skip
+            print(
+                len(runs) - len(done_here),
+                "/",
+                len(jobs),
+                run["plant"],
+                run["rotation"],
+                run["greybox_holds"],
+                run["greybox_flagged"],
+                file=sys.stderr,
+            )
     return runs
 
 
@@ -324,9 +348,13 @@ def _study(args: argparse.Namespace) -> int:
                 for i, ch in enumerate(ALTERED_BODIES)
             ]
             runs = run_study(
-                paths, plants, args.rotations, greybox=not args.no_greybox,
-                workers=args.workers, out=args.out,
-            )  # fmt: skip
+                paths,
+                plants,
+                args.rotations,
+                greybox=not args.no_greybox,
+                workers=args.workers,
+                out=args.out,
+            )
     summary = summarise(runs)
     print(json.dumps(summary, indent=2))
     print(summary_table(summary))

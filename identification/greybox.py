@@ -195,9 +195,12 @@ def tight_spot(record: ExperimentRecord, params: JointParameters) -> TightSpot |
     rise = params.static_profile[3] - params.static_v
     raised = level > params.static_v + 0.1 * rise if rise > 0 else np.zeros(q.shape, bool)
     return TightSpot(
-        float(np.mean(raised)), float(q.min()), float(q.max()), params.static_v,
+        float(np.mean(raised)),
+        float(q.min()),
+        float(q.max()),
+        params.static_v,
         float(level.max()),
-    )  # fmt: skip
+    )
 
 
 @dataclass(frozen=True)
@@ -388,9 +391,11 @@ def fit_greybox(
     k, t3, t4 = physical_linear(fitted)
     y = record.output_codes.astype(float)
     sim = plant.simulate(
-        [_values(sol.x)], record.input_codes, sample_interval_s=prob.dt,
+        [_values(sol.x)],
+        record.input_codes,
+        sample_interval_s=prob.dt,
         codes_per_volt=CODES_PER_VOLT,
-    )[0]  # fmt: skip
+    )[0]
     return GreyboxResult(
         parameters=params,
         start=v0,

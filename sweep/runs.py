@@ -126,14 +126,25 @@ def _step(row: RunRow) -> dict[str, float]:
     twin = _twin(row)
     if sh is not None or el is not None:
         res = twin_body_step_at(
-            twin, int(sh or 0), int(el or 0), step_v=volts, lag=lag, gain=gain,
-            duration_s=duration, compensated=compensated,
-        )  # fmt: skip
+            twin,
+            int(sh or 0),
+            int(el or 0),
+            step_v=volts,
+            lag=lag,
+            gain=gain,
+            duration_s=duration,
+            compensated=compensated,
+        )
     else:
         res = twin_step(
-            joint, volts, gain=gain, lag=lag if compensated else (0.0, 0.0), duration_s=duration,
-            twin=twin, trace_rate_hz=None,
-        )  # fmt: skip
+            joint,
+            volts,
+            gain=gain,
+            lag=lag if compensated else (0.0, 0.0),
+            duration_s=duration,
+            twin=twin,
+            trace_rate_hz=None,
+        )
     ch = res.characteristics
     return {
         "overshoot_pct": ch.overshoot_pct,
@@ -149,9 +160,12 @@ def _design(row: RunRow) -> dict[str, float]:
 
     joint = row.param("joint", "body")
     res = design(
-        joint, gain=row.param("gain"), lag=_lag(row), step_v=float(row.param("volts", 5.0)),
+        joint,
+        gain=row.param("gain"),
+        lag=_lag(row),
+        step_v=float(row.param("volts", 5.0)),
         twin=_twin(row),
-    )  # fmt: skip
+    )
     twin = res.twin_step
     return {
         "phase_margin_deg": res.exact.phase_margin_deg,

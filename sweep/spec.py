@@ -126,7 +126,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "greybox_T3_s",
             "greybox_T4_s",
         ),
-    ),  # fmt: skip
+    ),
     "step": (
         {**_SERVO_KEYS, "shoulder_code": _CODE, "elbow_code": _CODE, "network": _NETWORK},
         (
@@ -148,7 +148,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "twin_overshoot_pct",
             "twin_rise_time_s",
         ),
-    ),  # fmt: skip
+    ),
     "replay": (
         {"job": Key(str, choices=()), "cycles": Key(int, 1, 50, default=2)},
         (
@@ -158,7 +158,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "damage",
             "sim_s",
         ),
-    ),  # fmt: skip
+    ),
 }
 
 

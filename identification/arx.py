@@ -20,9 +20,9 @@ y_{k−1}, y_{k−2}, y_{k−3}]`` (eqs 4.3-9, 4.3-18). Orders ``na``, ``nb`` an
   Sherman–Morrison equivalent of SYSID3's update) vectorised over the record; the
   literal loop is ``method="covariance"``. Decision and evidence: on a 4095-sample
   PRBS record the information form agrees with batch least squares (δ = 1) and with
-  exponentially weighted least squares solved directly (δ = 0.98) to ~1e-10, while the
-  literal loop drifts by 0.4% after 1000 samples at δ = 0.98 (round-off growing as
-  δ⁻ᵏ in weakly excited directions); it is also ~3× faster (the 50 ms bench).
+  exponentially weighted least squares solved directly (δ = 0.98) to round-off, while the
+  literal loop drifts away from them at δ < 1 (round-off growing as δ⁻ᵏ in weakly
+  excited directions); it is also faster (the bench times both).
 
 Decisions: the regressors are built from samples ``k = n..N−1`` (0-based; ``n = max(na,
 nb+nk−1)``), as SYSID3's ``DO 80 M=4,N``. Bad data raise :class:`ValueError`: fewer than

@@ -4,8 +4,8 @@ For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of 
 plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
 (:func:`twin.modelling.joint.linear_model_fd`, independent of any estimator) at the pose the
-record was taken in (a heavy arm sags on its servos: against the truth at ``home`` the
-heavy body's T4 came out 0.3–0.5 % short, docs/thesis-notes.md#identification-pose).
+record was taken in (a heavy arm sags on its servos, so the truth at ``home`` is not the
+truth of the record, docs/thesis-notes.md#identification-pose).
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
 tests passed (a run they flag carries a warning), with the median relative half-width
 of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box
@@ -42,10 +42,10 @@ __all__ = [
 ]
 
 #: Four altered bodies whose true T3 or T4 move by 30 % or more from the thesis's
-#: (tests/test_coverage.py checks the move): R × 1.5 (T3 −50 %), link mass × 20
-#: (T4 +73 %), rotor armature × 2 (T4 +143 %), and a plant with another friction —
-#: damping × 2, armature × 1.5 (T4 +62 %) with the Coulomb level × 1.5 and the static
-#: level × 0.5 (static/Coulomb 6.7 → 2.2), on which the method was not tuned.
+#: (tests/test_coverage.py checks the move): R × 1.5 (T3), link mass × 20 (T4), rotor
+#: armature × 2 (T4), and a plant with another friction — damping × 2, armature × 1.5
+#: (T4) with the Coulomb level × 1.5 and the static level × 0.5 (a lower static/Coulomb
+#: ratio), on which the method was not tuned.
 ALTERED_BODIES = (
     PlantChanges(joint="body", resistance=1.5),
     PlantChanges(joint="body", link_mass=20.0),

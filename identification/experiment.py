@@ -38,10 +38,8 @@ Decisions:
   holds the armature voltage in between, so a DAC step reaches the motor up to one board
   period late, and where in the period the clock falls is fixed for a run. That delay is
   a fraction of T that the model class has no room for and the fit puts into the fast
-  time constant: on the elbow (T = 0.02 s, 2 ms = 10 % of T) the same estimator gives
-  T3 +23 % against the linear model at 500 Hz and −6 % at 1 kHz (body, shoulder at
-  T = 0.05 s: within a few %). The previous rate is restored afterwards with the
-  fixture. ``None`` keeps the twin's rate.
+  time constant, most on the elbow (T = 0.02 s, where one 500 Hz period is 10 % of T).
+  The previous rate is restored afterwards with the fixture. ``None`` keeps the twin's rate.
 * INIT (Lab-pac board initialisation) is not called: it would turn the 8255's ports B
   and C into inputs and cut the PC from the controller unit's registers; the twin's Lab
   Master needs no initialisation.

@@ -1,8 +1,8 @@
 """A friction-aware grey-box estimate of one DC joint (thesis §4.2, §4.7, §5.2).
 
 The thesis linearises the joint (§4.2) and fits ``k/(s(T3 s+1)(T4 s+1))`` to the PRBS
-record; the dry friction it linearises away biases that fit (k 2–11 % low on the twin and
-on altered plants, and a wrong T3/T4 split on some). Here the joint is fitted as the
+record; the dry friction it linearises away biases that fit (k low on the twin and on
+altered plants, and a wrong T3/T4 split on some). Here the joint is fitted as the
 physical model it is: the motor's electrics (R, K, L), the gear N, the total inertia J,
 viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
 identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
@@ -16,23 +16,21 @@ most 12 batched evaluations), the Jacobian from forward differences evaluated in
 batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
 and the model's F_c. Known limit: viscous damping and the Coulomb level trade against
 each other (both take drive from a moving joint), and a start well off on both lands in
-a local minimum (twin body, 1200 samples, start J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V:
-b +34 %, F_c −46 %, complex poles, fit 99.24 % against 99.70 % from the black-box start);
-from the black-box start itself 4 of 24 PRBS rotations on the altered bodies of
-:mod:`identification.coverage` landed in one too (T3 −21 … −38 %), all four with failed
-residual tests and no good fit failing them. So the workflow refits from the model's own
+a local minimum (b and F_c far off, complex poles, a lower fit than from the black-box
+start); from the black-box start itself some PRBS rotations on the altered bodies of
+:mod:`identification.coverage` landed in one too, each with failed residual tests and no
+good fit failing them. So the workflow refits from the model's own
 values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
 fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
 record's start angle, and its levels are set from the angle every 5 ms as the twin sets
 them (:class:`twin.modelling.joint.JointPlant`, Python-stepped). Before, a PRBS rotation whose drift
-took the joint there (R × 1.5, rotation 1380: 66 % of the samples) gave a record the
-one-joint plant could not describe (60 codes RMS at the twin's own parameters, against
-the quantisation's 0.29 now) from any start. :func:`tight_spot` still measures from the
-record's codes and the MJCF's profile how much of the record was spent there, and the
-workflow says so (docs/thesis-notes.md#identification-tight-spot): the profile is the
-MJCF's, and an arm whose tight spot differs would bias the fit.
+took the joint there (on the R × 1.5 body) gave a record the one-joint plant could not
+describe from any start, even at the twin's own parameters. :func:`tight_spot` still
+measures from the record's codes and the MJCF's profile how much of the record was spent
+there, and the workflow says so (docs/thesis-notes.md#identification-tight-spot): the
+profile is the MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board.
@@ -439,9 +437,9 @@ def fit_greybox_restarting(
     """:func:`fit_greybox` from ``start_values`` (the black-box's J, b, L); if its residual
     tests fail, again from the model's own values (``start``), keeping the lower cost.
 
-    Evidence: over 24 PRBS rotations on three altered bodies the black-box start landed
-    4 times in a local minimum (T3 −21 … −38 %), each time with failed residual tests, and
-    never with passed ones (module docstring).
+    Evidence: over PRBS rotations on the altered bodies the black-box start sometimes
+    landed in a local minimum, each time with failed residual tests, and never with
+    passed ones (module docstring).
     """
     first = fit_greybox(record, start, start_values=start_values)
     first = replace(first, start_name="black-box" if start_values is not None else "model")

@@ -118,7 +118,7 @@ def refine_output_error(
     def residual(u: np.ndarray) -> np.ndarray:
         with np.errstate(all="ignore"):
             err = output_error(make(u * scale), x, y, initial=initial)
-        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
+        return _bounded(err, big)
 
     sol = scipy.optimize.least_squares(
         residual, theta0 / scale, method="trf", x_scale="jac", max_nfev=max_evaluations
@@ -131,6 +131,12 @@ def refine_output_error(
         fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
         sol=sol,
     )
+
+
+def _bounded(err: np.ndarray, big: float) -> np.ndarray:
+    """``err`` with non-finite values and magnitudes beyond ``big`` replaced by ``±big``: an
+    unstable trial model costs much but keeps the least-squares solver's arithmetic finite."""
+    return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
 
 
 def _refinement(
@@ -243,7 +249,7 @@ def refine_integrator_model(
                 err = dy - np.diff(simulate(make(p), drive(p), initial="zero"))
             else:
                 err = output_error(make(p), drive(p), y, initial=initial)
-        return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
+        return _bounded(err, big)
 
     p0 = np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
     sol = scipy.optimize.least_squares(

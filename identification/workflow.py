@@ -237,11 +237,7 @@ def identify_joint(
     IdentificationResult
         Everything the programme produced (times in s, gains in pot V/s per DAC V).
     """
-    if joint not in DC_JOINTS:
-        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    settings = settings if settings is not None else thesis_settings(joint)
-    if settings.joint != joint:
-        raise ValueError(f"settings are for {settings.joint!r}, not {joint!r}")
+    settings = _joint_settings(joint, settings)
     total = settings.samples + 3
     t0 = time.perf_counter()
     sim0 = twin.time
@@ -272,6 +268,16 @@ def identify_joint(
     return result
 
 
+def _joint_settings(joint: str, settings: ExperimentSettings | None) -> ExperimentSettings:
+    """``settings`` (default the thesis's for ``joint``), refused for another joint."""
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    settings = settings if settings is not None else thesis_settings(joint)
+    if settings.joint != joint:
+        raise ValueError(f"settings are for {settings.joint!r}, not {joint!r}")
+    return settings
+
+
 def analyse_record(
     record: ExperimentRecord,
     *,
@@ -298,18 +304,11 @@ def analyse_record(
     record : ExperimentRecord
         The experiment, at least :data:`MIN_SAMPLES` samples.
     settings : ExperimentSettings, optional
-        The settings it was taken with; default the record's own
-        (:func:`identification.saved.record_settings`).
-    window, p0 : float
-        RLS window factor δ and initial P = p0·I.
-    step_test : bool
-        Also measure the step-test velocity constant on a separate arm (§5.2).
-    progress : callable, optional
-        ``progress(done, total)`` as :func:`identify_joint`.
+        The settings it was taken with; default the record's own.
+    window, p0, step_test, progress, coulomb
+        As :func:`identify_joint`.
     simulated_s : float, optional
         Simulated time the experiment took (s); default the record's length.
-    coulomb : bool
-        Fit the reported model with the Coulomb nuisance term.
     method : str
         ``"thesis"`` (the black-box of §4.7 with its uncertainty and residual tests),
         ``"greybox"`` or ``"both"`` (also the friction-aware grey-box of

@@ -36,6 +36,22 @@ def log_to_recording(
     grey-box fit ``modelled_greybox_v``; with the result's ``motion`` and the twin's
     ``model`` (a MuJoCo ``MjModel``, from the caller) the 3D arm in the §4.5 fixture as
     ``arm`` (without ``model`` the motion is not drawn).
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        One joint's identification.
+    rec : Recording
+        Where to log (anything with the Recording's ``series`` and ``log_arm``).
+    prefix : str, optional
+        The entities' root; default ``identification/<joint>``.
+    model : mujoco.MjModel, optional
+        The twin's model, to draw the arm's motion.
+
+    Returns
+    -------
+    None
+        Values in V (codes / :data:`twin.labmaster.CODES_PER_VOLT`) against time in s.
     """
     base = prefix or f"identification/{result.joint}"
     record = result.record

@@ -103,7 +103,24 @@ def refine_output_error(
     initial: str = "record",
     max_evaluations: int = 200,
 ) -> OutputErrorRefinement:
-    """Minimise ``Σ (y − ŷ(θ))²`` starting from ``model`` (normally the LS estimate)."""
+    """Minimise ``Σ (y − ŷ(θ))²`` starting from ``model`` (normally the LS estimate).
+
+    Parameters
+    ----------
+    model : ArxModel
+        The start (input and output in the record's units, codes here).
+    x, y : numpy.ndarray
+        The record's input and measured output.
+    initial : str
+        The simulation's start, as :func:`identification.validate.simulate`.
+    max_evaluations : int
+        Most residual evaluations the solver may make.
+
+    Returns
+    -------
+    OutputErrorRefinement
+        The refined model, the fits before and after (%) and each parameter's change (%).
+    """
     check_initial(initial)
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -175,6 +192,20 @@ def zoh_integrator_model(k: float, t3: float, t4: float, dt: float) -> ArxModel:
     From the step response ``y(t) = k[t − (T3+T4) + (T3² e^{−t/T3} − T4² e^{−t/T4})/(T3−T4)]``:
     ``G(z) = k[T/(z−1) − (T3+T4) + (T3²(z−1)/(z−c3) − T4²(z−1)/(z−c4))/(T3−T4)]`` with
     ``c_i = e^{−T/T_i}``. Equal time constants are separated by 1e-7 relative.
+
+    Parameters
+    ----------
+    k : float
+        Velocity constant (output units per input unit per second).
+    t3, t4 : float
+        Time constants (s), > 0.
+    dt : float
+        Sample interval (s), > 0.
+
+    Returns
+    -------
+    ArxModel
+        The sampled model, ``nk = 1``.
     """
     if not (t3 > 0 and t4 > 0 and dt > 0):
         raise ValueError(f"T3, T4 and dt must be > 0, got {t3}, {t4}, {dt}")
@@ -209,19 +240,33 @@ def refine_integrator_model(
 
     Parameters
     ----------
-    start
-        Initial ``(k, T3, T4)``, k in output units per input unit per second.
-    reference
+    x, y : numpy.ndarray
+        The record's input and measured output.
+    dt : float
+        Sample interval (s).
+    start : tuple of float
+        Initial ``(k, T3, T4)``, k in output units per input unit per second, T3, T4 in s.
+    initial : str
+        The simulation's start, as :func:`identification.validate.simulate`.
+    reference : ArxModel, optional
         The model the change is measured from (normally the least-squares estimate);
         default the start model.
-    coulomb
+    max_evaluations : int
+        Most residual evaluations the solver may make.
+    coulomb : bool
         Fit the drive as ``x − f·motion_sign(y)`` with the Coulomb level ``f`` (input
         codes, started at 0) as a nuisance parameter; reported as ``coulomb_codes``.
-    error
+    error : str
         ``"output"``: the output error ``y − ŷ`` (eq. 4.7-4, ``initial`` as given);
         ``"increments"``: the output error of the increments ``Δy − Δŷ``, ``ŷ`` simulated
         from rest (module docstring). ``fit_after_percent`` is the position-domain fit
         either way; ``increment_fit_percent`` is reported beside it.
+
+    Returns
+    -------
+    OutputErrorRefinement
+        The fitted model (an ARX(3,3,1) with an exact ZOH pre-image), its fits (%) and its
+        change from ``reference`` (%).
     """
     check_initial(initial)
     if error not in ("output", "increments"):
@@ -275,6 +320,16 @@ def motion_sign(y: np.ndarray) -> np.ndarray:
     """``s_k = sign(y_{k+1} − y_k)``, the direction moved while input ``k`` was held.
 
     0 where the sampled output did not change (the joint stuck) and for the last sample.
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        The measured output, at least 2 samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        −1, 0 or +1 per sample.
     """
     y = np.asarray(y, dtype=float)
     if y.ndim != 1 or y.size < 2:

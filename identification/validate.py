@@ -60,15 +60,20 @@ def simulate(
 
     Parameters
     ----------
-    model
+    model : ArxModel
         ARX model.
-    x
+    x : numpy.ndarray
         Input record.
-    y
+    y : numpy.ndarray, optional
         Measured output (needed for ``initial="record"``).
-    initial
+    initial : str
         ``"record"``: the first ``model.order`` samples are the measured ones;
         ``"zero"``: zero initial state and ``ŷ_0 = 0`` (SYSID3).
+
+    Returns
+    -------
+    numpy.ndarray
+        The simulated output ŷ, in the units of ``y``.
     """
     check_initial(initial)
     x = np.asarray(x, dtype=float)
@@ -93,12 +98,40 @@ def simulate(
 def output_error(
     model: ArxModel, x: np.ndarray, y: np.ndarray, *, initial: str = "record"
 ) -> np.ndarray:
-    """Output error ``y − ŷ`` (eq. 4.7-4)."""
+    """Output error ``y − ŷ`` (eq. 4.7-4).
+
+    Parameters
+    ----------
+    model : ArxModel
+        The model (input and output in the record's units, codes here).
+    x, y : numpy.ndarray
+        The record's input and measured output.
+    initial : str
+        The simulation's start, as :func:`simulate`.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``y − ŷ``, in the units of ``y``.
+    """
     return np.asarray(y, dtype=float) - simulate(model, x, y, initial=initial)
 
 
 def equation_error(model: ArxModel, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """A-posteriori equation error ``y_k − H_k θ`` of eq. 4.3-8 (zeros for the first n)."""
+    """A-posteriori equation error ``y_k − H_k θ`` of eq. 4.3-8 (zeros for the first n).
+
+    Parameters
+    ----------
+    model : ArxModel
+        The model.
+    x, y : numpy.ndarray
+        The record's input and measured output.
+
+    Returns
+    -------
+    numpy.ndarray
+        The equation error, in the units of ``y``, one per sample.
+    """
     h, target = regressors(x, y, len(model.a), len(model.b), model.nk)
     out = np.zeros(np.size(y))
     out[model.order :] = target - h @ model.theta
@@ -106,7 +139,20 @@ def equation_error(model: ArxModel, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def fit_percent(y: np.ndarray, y_model: np.ndarray) -> float:
-    """NRMSE fit in percent, 100 for a perfect match, 0 for the mean, negative if worse."""
+    """NRMSE fit in percent, 100 for a perfect match, 0 for the mean, negative if worse.
+
+    Parameters
+    ----------
+    y : numpy.ndarray
+        The measured output (must vary).
+    y_model : numpy.ndarray
+        The model's output, same units.
+
+    Returns
+    -------
+    float
+        ``100·(1 − ‖y − ŷ‖/‖y − mean(y)‖)`` (%).
+    """
     y = np.asarray(y, dtype=float)
     y_model = np.asarray(y_model, dtype=float)
     spread = np.linalg.norm(y - y.mean())
@@ -133,7 +179,22 @@ class Validation(Record):
 def validate(
     model: ArxModel, x: np.ndarray, y: np.ndarray, *, initial: str = "record"
 ) -> Validation:
-    """Simulate ``model`` on the record and collect the errors and the fit."""
+    """Simulate ``model`` on the record and collect the errors and the fit.
+
+    Parameters
+    ----------
+    model : ArxModel
+        The model (input and output in the record's units, codes here).
+    x, y : numpy.ndarray
+        The record's input and measured output.
+    initial : str
+        The simulation's start, as :func:`simulate`.
+
+    Returns
+    -------
+    Validation
+        The simulated output, both errors, the fit (%) and the errors' mean and RMS.
+    """
     sim = simulate(model, x, y, initial=initial)
     y = np.asarray(y, dtype=float)
     oe = y - sim

@@ -511,14 +511,28 @@ def identify_joints(
 ) -> dict:
     """Identify several joints, each on a fresh default twin.
 
-    Returns ``{joint: result.to_dict()}``, or ``{joint: IdentificationResult}`` with
-    ``results=True`` (for :func:`log_to_recording`).
+    Parameters
+    ----------
+    joints : sequence of str
+        Drawn from ``body``, ``shoulder``, ``elbow``.
+    overrides : dict, optional
+        Passed to :func:`thesis_settings` for every joint (e.g. ``{"samples": 600}``).
+    window, p0 : float
+        As :func:`identify_joint`.
+    workers : int
+        > 1 spreads the joints over that many processes (longest first).
+    progress : callable, optional
+        ``progress(joint)``, called as each finishes.
+    results : bool
+        Return the results themselves (for :func:`log_to_recording`), not their JSON.
+    motion_rate_hz : float, optional
+        Each result also keeps the arm's motion at that rate (Hz), as :func:`identify_joint`.
 
-    ``workers`` > 1 spreads the joints over that many processes (longest first);
-    ``progress(joint)`` is called as each finishes. ``overrides`` are passed to
-    :func:`thesis_settings` for every joint (e.g. ``{"samples": 600}``).
-    ``motion_rate_hz``: each result also keeps the arm's motion at that rate (as
-    :func:`identify_joint`; with ``results=True``, for :func:`log_to_recording`).
+    Returns
+    -------
+    dict
+        ``{joint: result.to_dict()}``, or ``{joint: IdentificationResult}`` with
+        ``results=True``, in the order of ``joints``.
     """
     joints = list(joints)
     for j in joints:

@@ -135,3 +135,14 @@ def test_the_prbs_starts_with_the_joint_at_rest():
     assert t.analog.channel("shoulder").identification
     assert abs(t.arm.joint_velocities()[1]) < 1e-4  # rad/s
     assert abs(t.arm.data.act[t.arm.model.actuator("shoulder").actadr[0]]) < 1e-3  # A
+
+
+def test_run_experiment_with_motion_traces_the_arm_on_the_records_clock(twin):
+    s = experiment.thesis_settings("body", samples=60, settle_s=0.5)
+    rec, motion = experiment.run_experiment_with_motion(twin, s, None, None)
+    assert motion is None and rec.samples == 60
+    rec, motion = experiment.run_experiment_with_motion(twin, s, None, 20.0)
+    assert rec.samples == 60
+    assert 0.0 <= motion.times_s[0] < 0.05 + 1e-9
+    assert rec.times_s[-1] - 0.05 - 1e-9 < motion.times_s[-1] <= rec.times_s[-1] + 1e-9
+    assert motion.qpos.shape == (motion.times_s.size, twin.arm.model.nq)

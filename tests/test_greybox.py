@@ -131,3 +131,35 @@ def test_the_plant_follows_the_profile_only_for_a_record_near_the_tight_spot(par
     spot_far = (q0 + away, *params.static_profile[1:])
     assert _start_angle(still, replace(params, static_profile=spot_far)) is None
     assert _start_angle(near, replace(params, static_profile=spot_far)) is None
+
+
+def test_the_fit_starts_from_the_black_box_unless_told_or_complex(params, monkeypatch):
+    """:func:`fit_greybox_from_blackbox` hands :func:`fit_greybox_restarting` the model's
+    parameters (the record's, or those given) and the start inverted from the black-box's
+    k, T3, T4 — none when they are complex, the caller's when given."""
+    from identification import greybox
+
+    calls = []
+
+    def fake(record, start, *, start_values):
+        calls.append((start, start_values))
+        return "fitted"
+
+    monkeypatch.setattr(greybox, "fit_greybox_restarting", fake)
+    n = 100
+    rec = ExperimentRecord(
+        "body", np.zeros(n, int), np.zeros(n, int), 25000, 2, 0.5, twin_parameters=params.to_dict()
+    )
+    k, t3, t4 = physical_linear(params)
+    assert greybox.fit_greybox_from_blackbox(rec, None, None, k=k, t3=t3, t4=t4) == "fitted"
+    model, start = calls[-1]
+    assert model.inertia_kg_m2 == params.inertia_kg_m2
+    assert start.inertia_kg_m2 == pytest.approx(params.inertia_kg_m2, rel=1e-9)
+    assert start.damping_nms_per_rad == pytest.approx(params.damping_nms_per_rad, rel=1e-9)
+    greybox.fit_greybox_from_blackbox(rec, None, None, k=k, t3=None, t4=None)
+    assert calls[-1][1] is None
+    given = greybox.grey_values(params)
+    heavier = dict(params.to_dict(), inertia_kg_m2=2 * params.inertia_kg_m2)
+    greybox.fit_greybox_from_blackbox(rec, heavier, given, k=k, t3=t3, t4=t4)
+    model, start = calls[-1]
+    assert start is given and model.inertia_kg_m2 == 2 * params.inertia_kg_m2

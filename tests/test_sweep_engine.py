@@ -109,9 +109,17 @@ def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys):
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
         code = main(
-            ["sweep", str(spec_file), "--scheduler", cluster.scheduler_address,
-             "--out", str(tmp_path / "o"), "--json", "--no-plots"]
-        )  # fmt: skip
+            [
+                "sweep",
+                str(spec_file),
+                "--scheduler",
+                cluster.scheduler_address,
+                "--out",
+                str(tmp_path / "o"),
+                "--json",
+                "--no-plots",
+            ]
+        )
     assert code == 0
     report = json.loads(capsys.readouterr().out)
     assert report["n_computed"] == 2 and report["n_failed"] == 0 and report["workers"] == 1

@@ -33,7 +33,7 @@ def _rows(spec):
                 error,
                 0.1,
                 "0.1.0",
-            )  # fmt: skip
+            )
         )
     return out
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from records import Record
 from sweep.runs import ResultRow
+from sweep.spec import SweepSpec
 
 __all__ = ["SummaryRow", "summarise", "plot"]
 
@@ -46,8 +47,21 @@ def _stats(values: list[float]) -> tuple[int, float, float, float, float]:
     return int(v.size), float(v.mean()), std, float(v.min()), float(v.max())
 
 
-def summarise(rows: list[ResultRow], spec) -> list[SummaryRow]:
-    """Statistics of every figure at every value of every axis (all runs without axes)."""
+def summarise(rows: list[ResultRow], spec: SweepSpec) -> list[SummaryRow]:
+    """Statistics of every figure at every value of every axis (all runs without axes).
+
+    Parameters
+    ----------
+    rows : list of ResultRow
+        The runs (those with an error are left out).
+    spec : SweepSpec
+        The sweep (its axes and figures).
+
+    Returns
+    -------
+    list of SummaryRow
+        One per figure, axis and axis value, in the spec's order.
+    """
     ok = [r for r in rows if not r.error]
     axes = spec.axes or {"(all runs)": ["all"]}
     out = []
@@ -60,7 +74,9 @@ def summarise(rows: list[ResultRow], spec) -> list[SummaryRow]:
     return out
 
 
-def _panel(ax, rows: list[ResultRow], figure: str, axis: str, other: str | None, spec) -> None:
+def _panel(
+    ax, rows: list[ResultRow], figure: str, axis: str, other: str | None, spec: SweepSpec
+) -> None:
     groups = spec.axes[other] if other else [None]
     for g in groups:
         sel = [r for r in rows if other is None or r.params.get(other) == g]
@@ -89,18 +105,33 @@ def _panel(ax, rows: list[ResultRow], figure: str, axis: str, other: str | None,
         ax.legend(fontsize=7)
 
 
-def _group_axis(spec, axis: str) -> str | None:
+def _group_axis(spec: SweepSpec, axis: str) -> str | None:
     """The axis whose values are separate lines in ``axis``'s panel: a text axis first."""
     others = sorted((a for a in spec.axes if a != axis), key=lambda a: a not in _text_axes(spec))
     return others[0] if others and len(spec.axes[others[0]]) <= 8 else None
 
 
-def _text_axes(spec) -> list[str]:
+def _text_axes(spec: SweepSpec) -> list[str]:
     return [a for a, v in spec.axes.items() if not all(isinstance(x, int | float) for x in v)]
 
 
-def plot(rows: list[ResultRow], spec, out: str | Path) -> list[Path]:
-    """One PNG per figure in folder ``out`` (numeric axes only); returns the files."""
+def plot(rows: list[ResultRow], spec: SweepSpec, out: str | Path) -> list[Path]:
+    """One PNG per figure in folder ``out`` (numeric axes only).
+
+    Parameters
+    ----------
+    rows : list of ResultRow
+        The runs (those with an error are left out).
+    spec : SweepSpec
+        The sweep (its name, axes and figures).
+    out : str or Path
+        The folder the PNGs go to.
+
+    Returns
+    -------
+    list of Path
+        The files written (none without a run that worked or a numeric axis).
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -13,22 +13,44 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sweep.runs import ResultRow
+from sweep.spec import SweepSpec
 
-__all__ = ["TABLE_FILE", "META_KEY", "write_table", "read_table", "table_columns"]
+__all__ = ["TABLE_FILE", "META_KEY", "StoredTable", "write_table", "read_table", "table_columns"]
 
 TABLE_FILE = "results.parquet"
 META_KEY = b"tasrobot.sweep.spec"
 _FIXED = ("index", "key", "seed", "experiment", "version", "error", "wall_s")
 
 
-def table_columns(rows: list[ResultRow], spec) -> dict[str, list[Any]]:
-    """The table's columns as lists (parameters, then the spec's figures)."""
+class StoredTable(NamedTuple):
+    """A written table and the spec stored with it (:func:`read_table`)."""
+
+    table: pa.Table
+    #: The spec as it was given (its TOML tables), from the schema's metadata.
+    spec: dict[str, Any]
+
+
+def table_columns(rows: list[ResultRow], spec: SweepSpec) -> dict[str, list[Any]]:
+    """The table's columns as lists (parameters, then the spec's figures).
+
+    Parameters
+    ----------
+    rows : list of ResultRow
+        The runs, in table order.
+    spec : SweepSpec
+        The sweep (its settings, axes and figures name the columns).
+
+    Returns
+    -------
+    dict of str to list
+        Column name → one value per run (figures NaN where a run did not define them).
+    """
     params = sorted({k for r in rows for k in r.params} | set(spec.settings) | set(spec.axes))
     cols: dict[str, list[Any]] = {name: [] for name in _FIXED}
     for name in (*params, *spec.figures):
@@ -43,8 +65,23 @@ def table_columns(rows: list[ResultRow], spec) -> dict[str, list[Any]]:
     return cols
 
 
-def write_table(rows: list[ResultRow], spec, path: str | Path) -> Path:
-    """Write ``rows`` (already sorted) as Parquet at ``path``, atomically."""
+def write_table(rows: list[ResultRow], spec: SweepSpec, path: str | Path) -> Path:
+    """Write ``rows`` (already sorted) as Parquet at ``path``, atomically.
+
+    Parameters
+    ----------
+    rows : list of ResultRow
+        The runs, in table order.
+    spec : SweepSpec
+        The sweep; its source is stored in the schema's metadata.
+    path : str or Path
+        The Parquet file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     cols = table_columns(rows, spec)
     arrays = {}
@@ -62,8 +99,19 @@ def write_table(rows: list[ResultRow], spec, path: str | Path) -> Path:
     return path
 
 
-def read_table(path: str | Path) -> tuple[pa.Table, dict]:
-    """A written table and the spec stored with it."""
+def read_table(path: str | Path) -> StoredTable:
+    """A written table and the spec stored with it.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file :func:`write_table` wrote.
+
+    Returns
+    -------
+    StoredTable
+        The table and the stored spec (empty when the metadata has none).
+    """
     table = pq.read_table(path)
     meta = table.schema.metadata or {}
-    return table, json.loads(meta.get(META_KEY, b"{}"))
+    return StoredTable(table, json.loads(meta.get(META_KEY, b"{}")))

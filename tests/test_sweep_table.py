@@ -29,9 +29,11 @@ def _rows(spec):
 def test_table_round_trip_keeps_rows_spec_and_errors(tmp_path):
     spec = parse_spec(SPEC)
     path = write_table(_rows(spec), spec, tmp_path / "t.parquet")
-    table, stored = read_table(path)
+    stored_table = read_table(path)
+    table, stored = stored_table
     cols = table.to_pydict()
     assert stored == SPEC and table.num_rows == 4
+    assert stored_table.spec == SPEC and stored_table.table.equals(table)
     assert cols["error"] == [None, None, None, "ValueError: boom"]
     assert cols["overshoot_pct"][:3] == [10.0, 11.0, 12.0] and math.isnan(cols["overshoot_pct"][3])
     assert cols["volts"] == [1.0, 1.0, 2.0, 2.0] and cols["network"][:2] == ["thesis", "none"]

@@ -33,7 +33,7 @@ def test_table_round_trip_keeps_rows_spec_and_errors(tmp_path):
     table, stored = stored_table
     cols = table.to_pydict()
     assert stored == SPEC and table.num_rows == 4
-    assert stored_table.spec == SPEC and stored_table.table.equals(table)
+    assert stored_table.spec is stored and stored_table.table is table
     assert cols["error"] == [None, None, None, "ValueError: boom"]
     assert cols["overshoot_pct"][:3] == [10.0, 11.0, 12.0] and math.isnan(cols["overshoot_pct"][3])
     assert cols["volts"] == [1.0, 1.0, 2.0, 2.0] and cols["network"][:2] == ["thesis", "none"]

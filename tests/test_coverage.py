@@ -61,8 +61,8 @@ def _check(result, truth):
 
 @pytest.mark.parametrize("index", [0, 1, 2, 3])
 def test_black_box_on_an_altered_plant_is_within_10_percent_or_warns(plants, index):
-    """Friction on, the thesis's method alone: the black-box k is 9–40 % low on these
-    plants, so its warnings must name k (and any time constant off by 10 %) unreliable."""
+    """Friction on, the thesis's method alone: the black-box k is low on these plants, so
+    its warnings must name k (and any time constant off by 10 %) unreliable."""
     r = identify_joint(Twin(model_path=plants[index]), "body", step_test=False)
     pose = r.record.twin_parameters["joint_angles_rad"]
     truth = linear_model_fd(plants[index], "body", joint_angles_rad=pose)

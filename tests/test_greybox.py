@@ -32,7 +32,7 @@ def test_physical_linear_is_the_motor_formula_and_start_inverts_it(params):
 
 def test_fit_from_the_black_box_start_recovers_the_twin():
     """Twin body record (1200 samples), friction on: the grey-box started from the
-    black-box's J, b, L (the workflow's start; the black-box k is ~7 % low) gives k, T3, T4
+    black-box's J, b, L (the workflow's start; the black-box k is low) gives k, T3, T4
     within 5 % of the MJCF's finite-difference truth and J, F_c close to the MJCF's."""
     from identification.workflow import analyse_record
 

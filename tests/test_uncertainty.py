@@ -93,7 +93,7 @@ def _drift(rng, n, a=0.98):
 
 def test_block_jackknife_covers_a_drifting_error_where_the_sandwich_does_not():
     """A slowly drifting residual error: the sandwich (its default lags) covers the slope
-    far below 95 % (0.38 measured), the 5-block jackknife with t(4) at 90 % or more."""
+    far below 95 %, the 5-block jackknife with t(4) at 90 % or more."""
     rng = np.random.default_rng(7)
     t4 = scipy.stats.t.ppf(0.975, 4)
     hits_nw = hits_jk = 0

@@ -121,7 +121,25 @@ def _truth(model_path: str, angles: list) -> dict:
 
 
 def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> CoverageRun:
-    """Identify the body of ``model_path`` with PRBS rotation ``rotation``."""
+    """Identify the body of ``model_path`` with PRBS rotation ``rotation``.
+
+    Parameters
+    ----------
+    model_path : str
+        The plant's MJCF scene.
+    plant : int
+        The plant's index (for the report).
+    rotation : int
+        The PRBS rotation (samples, 0..4094).
+    greybox : bool
+        Also fit the grey-box (``method="both"``).
+
+    Returns
+    -------
+    CoverageRun
+        Which truths each method's intervals hold and how wide they are; a refused
+        record gives a run that holds nothing.
+    """
     from twin.system import Twin
 
     settings = thesis_settings("body", rotation=rotation)
@@ -280,7 +298,28 @@ def run_study(
 ):
     """Every (plant, rotation) run not already in ``out``, ``workers`` at a time; each
     appended to ``out`` as it finishes (so a study cut short resumes where it stopped).
-    Returns the runs of ``out`` for ``plants``, earlier ones included."""
+
+    Parameters
+    ----------
+    paths : list of str
+        The plants' MJCF scenes, by plant index.
+    plants : list of int
+        The plants to run.
+    count : int
+        PRBS rotations per plant (:func:`rotations`).
+    greybox : bool
+        Also fit the grey-box.
+    workers : int
+        Processes at a time.
+    out : Path
+        The JSON-lines file of runs (appended to, read to resume).
+
+    Returns
+    -------
+    list of dict
+        The runs of ``out`` for ``plants`` (each a :class:`CoverageRun` as a dict), earlier ones
+        included.
+    """
     done = _read_runs(out) if out.exists() else []
     have = {(r["plant"], r["rotation"]) for r in done}
     jobs = [(paths[i], i, rot, greybox) for i in plants for rot in rotations(count)]

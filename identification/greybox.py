@@ -440,6 +440,20 @@ def fit_greybox_restarting(
     Evidence: over PRBS rotations on the altered bodies the black-box start sometimes
     landed in a local minimum, each time with failed residual tests, and never with
     passed ones (module docstring).
+
+    Parameters
+    ----------
+    record : ExperimentRecord
+        The experiment.
+    start : JointParameters
+        The model's joint parameters (the fixed ones, and the second start).
+    start_values : GreyboxValues or None
+        The first start; None to start from ``start`` alone.
+
+    Returns
+    -------
+    GreyboxResult
+        The fit with the lower cost (``start_name`` says which start; ``wall_s`` both).
     """
     first = fit_greybox(record, start, start_values=start_values)
     first = replace(first, start_name="black-box" if start_values is not None else "model")

@@ -249,8 +249,7 @@ def refine_integrator_model(
     initial : str
         The simulation's start, as :func:`identification.validate.simulate`.
     reference : ArxModel, optional
-        The model the change is measured from (normally the least-squares estimate);
-        default the start model.
+        The model the change is measured from (normally the LS estimate); default the start.
     max_evaluations : int
         Most residual evaluations the solver may make.
     coulomb : bool
@@ -265,21 +264,13 @@ def refine_integrator_model(
     Returns
     -------
     OutputErrorRefinement
-        The fitted model (an ARX(3,3,1) with an exact ZOH pre-image), its fits (%) and its
-        change from ``reference`` (%).
+        The fit (an ARX(3,3,1) with a real ZOH pre-image), its fits and change (%).
     """
     check_initial(initial)
-    if error not in ("output", "increments"):
-        raise ValueError(f"error must be 'output' or 'increments', got {error!r}")
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if error == "increments" and x.size < 8:
-        raise ValueError(f"too few samples for an increment fit: {x.size} given, need 8")
+    x, y = _integrator_record(x, y, error)
     dy = np.diff(y)
     sgn = motion_sign(y) if coulomb else np.zeros_like(x)
-    k0, t30, t40 = (float(v) for v in start)
-    if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
-        raise ValueError(f"start must be (k, T3 > 0, T4 > 0), got {start!r}")
+    p0 = _integrator_start(start, coulomb)
     big = 1e6 * (np.abs(y).max() + 1.0)
 
     def make(p: np.ndarray) -> ArxModel:
@@ -296,7 +287,6 @@ def refine_integrator_model(
                 err = output_error(make(p), drive(p), y, initial=initial)
         return _bounded(err, big)
 
-    p0 = np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
     sol = scipy.optimize.least_squares(
         residual, p0, method="trf", x_scale="jac", max_nfev=max_evaluations
     )
@@ -314,6 +304,25 @@ def refine_integrator_model(
         coulomb_codes=float(sol.x[3]) if coulomb else None,
         increment_fit_percent=fit_percent(dy, np.diff(simulate(refined, u_fit, initial="zero"))),
     )
+
+
+def _integrator_record(x: np.ndarray, y: np.ndarray, error: str) -> tuple[np.ndarray, np.ndarray]:
+    """The record as floats, refused for an unknown ``error`` or too short an increment fit."""
+    if error not in ("output", "increments"):
+        raise ValueError(f"error must be 'output' or 'increments', got {error!r}")
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if error == "increments" and x.size < 8:
+        raise ValueError(f"too few samples for an increment fit: {x.size} given, need 8")
+    return x, y
+
+
+def _integrator_start(start: tuple[float, float, float], coulomb: bool) -> np.ndarray:
+    """The fit's parameter vector ``[k, ln T3, ln T4(, f = 0)]`` at ``start``."""
+    k0, t30, t40 = (float(v) for v in start)
+    if not (t30 > 0 and t40 > 0 and np.isfinite(k0)):
+        raise ValueError(f"start must be (k, T3 > 0, T4 > 0), got {start!r}")
+    return np.array([k0, np.log(t30), np.log(t40)] + ([0.0] if coulomb else []))
 
 
 def motion_sign(y: np.ndarray) -> np.ndarray:

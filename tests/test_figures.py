@@ -1,34 +1,14 @@
 """One joint's identification as Rerun entities (thesis §4.7, Figs 4.7-1 and 4.7-2)."""
 
-import numpy as np
 import pytest
 
-from identification import figures, prbs, refinement, validate, workflow
-from identification.record_file import ExperimentRecord
-
-PARAMS = {
-    "gear": 500.0,
-    "motor_constant_nm_per_a": 0.0375572,
-    "resistance_ohm": 20.0,
-    "inductance_h": 0.303816,
-    "inertia_kg_m2": 1.2,
-    "damping_nms_per_rad": 1.25,
-    "pot_v_per_rad": 20 / np.radians(270),
-    "identification_gain": 16.0,
-}
+from identification import figures, workflow
 
 
 @pytest.fixture(scope="module")
-def result():
+def result(linear_record):
     """The analysis of a 500-sample friction-free body record."""
-    lin = workflow.linearised_model(PARAMS)
-    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
-    x = prbs.prbs_codes(0.5, 500)
-    y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
-    rec = ExperimentRecord(
-        "body", x, y.astype(int), 25000, 2, 0.5, requested_samples=500, twin_parameters=PARAMS
-    )
-    return workflow.analyse_record(rec, step_test=False)
+    return workflow.analyse_record(linear_record(500), step_test=False)
 
 
 class _FakeRecording:

@@ -2,23 +2,10 @@
 
 from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
-from identification import findings, prbs, refinement, validate, workflow
-from identification.record_file import ExperimentRecord
+from identification import findings, workflow
 from identification.uncertainty import Interval
-
-PARAMS = {
-    "gear": 500.0,
-    "motor_constant_nm_per_a": 0.0375572,
-    "resistance_ohm": 20.0,
-    "inductance_h": 0.303816,
-    "inertia_kg_m2": 1.2,
-    "damping_nms_per_rad": 1.25,
-    "pot_v_per_rad": 20 / np.radians(270),
-    "identification_gain": 16.0,
-}
 
 #: The keys of the ``gain`` block of ``identify --json``, in order.
 GAIN_KEYS = [
@@ -109,35 +96,21 @@ def test_warnings_name_a_stopped_record_and_a_clipped_drive():
     assert len(findings.warnings(r)) == 1
 
 
-def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction():
+def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction(
+    linear_record, body_params
+):
     """G_id·V1 = 8 V against a 4 V saturation: the armature sees half the DAC's drive, the
     identified gain halves, and the note says so instead of calling it dead-space."""
-    params = dict(PARAMS, saturation_v=[4.0, 4.0])
-    lin = workflow.linearised_model(params)
-    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
-    x = prbs.prbs_codes(0.5)
-    y = np.round(validate.simulate(truth, 0.5 * x.astype(float), initial="zero"))
-
-    def record(parameters):
-        return ExperimentRecord(
-            "body",
-            x,
-            y.astype(int),
-            25000,
-            2,
-            0.5,
-            requested_samples=4095,
-            twin_parameters=parameters,
-        )
-
-    res = workflow.analyse_record(record(params), step_test=False)
+    clipped = dict(body_params, saturation_v=[4.0, 4.0])
+    res = workflow.analyse_record(linear_record(4095, clipped, drive=0.5), step_test=False)
     g = res.gain_comparison()
     assert g.prbs_drive_clipped and g.prbs_armature_v == pytest.approx(4.0)
     assert g.identified_over_linearised == pytest.approx(0.5, rel=0.01)
     assert abs(g.prbs_friction_v) < 0.05
     note = res.dead_space_note()
     assert "Warning" in note and "0.25 V keeps it linear" in note
-    unclipped = workflow.analyse_record(record(dict(PARAMS)), step_test=False)
+    unclipped = linear_record(4095, body_params, drive=0.5)
+    unclipped = workflow.analyse_record(unclipped, step_test=False)
     assert not unclipped.gain_comparison().prbs_drive_clipped
     assert "Warning" not in unclipped.dead_space_note()
 

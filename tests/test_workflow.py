@@ -16,17 +16,6 @@ import pytest
 import thesis
 from identification import workflow
 
-PARAMS = {
-    "gear": 500.0,
-    "motor_constant_nm_per_a": 0.0375572,
-    "resistance_ohm": 20.0,
-    "inductance_h": 0.303816,
-    "inertia_kg_m2": 1.2,
-    "damping_nms_per_rad": 1.25,
-    "pot_v_per_rad": 20 / np.radians(270),
-    "identification_gain": 16.0,
-}
-
 
 def _independent(p):
     """Same plant built block by block with python-control (Fig. 4.1-3)."""
@@ -37,9 +26,9 @@ def _independent(p):
     return p["identification_gain"] * p["pot_v_per_rad"] * speed * control.tf([1.0], [1.0, 0.0])
 
 
-def test_linearised_model_matches_block_diagram():
-    lin = workflow.linearised_model(PARAMS)
-    ref = _independent(PARAMS)
+def test_linearised_model_matches_block_diagram(body_params):
+    lin = workflow.linearised_model(body_params)
+    ref = _independent(body_params)
     w = np.logspace(-1, 3, 30)
     assert np.allclose(lin.tf(1j * w), ref(1j * w), rtol=1e-9)
     # k = lim s·G(s)
@@ -49,8 +38,8 @@ def test_linearised_model_matches_block_diagram():
     assert lin.motor_k == pytest.approx(lin.k / 16.0)
 
 
-def test_linearised_model_with_complex_poles():
-    p = dict(PARAMS, inertia_kg_m2=0.6, damping_nms_per_rad=0.1, inductance_h=2.0)
+def test_linearised_model_with_complex_poles(body_params):
+    p = dict(body_params, inertia_kg_m2=0.6, damping_nms_per_rad=0.1, inductance_h=2.0)
     lin = workflow.linearised_model(p)
     assert lin.T3 is None and lin.T4 is None
     d = lin.to_dict()
@@ -147,7 +136,9 @@ def test_bad_joint():
         workflow.identify_joints(["gripper"])
 
 
-def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
+def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds(
+    linear_record, body_params
+):
     """The §4.7 analysis on a linear joint (the twin's linear model, ADC-quantised).
 
     The acceptance bounds: time constants within 10 % of the joint's linear model, gain within
@@ -155,23 +146,8 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds():
     (pole e^(−T/T3) ≈ 0.12 at T = 0.05 s) is the least identifiable under the ADC's
     ±½-code quantisation, hence its wider bound here.
     """
-    from identification import prbs, refinement, validate
-    from identification.record_file import ExperimentRecord
-
-    lin = workflow.linearised_model(PARAMS)
-    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
-    x = prbs.prbs_codes(0.5)
-    y = np.round(validate.simulate(truth, x.astype(float), initial="zero"))
-    rec = ExperimentRecord(
-        "body",
-        x,
-        y.astype(int),
-        25000,
-        2,
-        0.5,
-        requested_samples=4095,
-        twin_parameters=dict(PARAMS),
-    )
+    lin = workflow.linearised_model(body_params)
+    rec = linear_record(4095, body_params)
     res = workflow.analyse_record(rec, step_test=False)
     assert res.form.T3 == pytest.approx(lin.T3, rel=0.03)
     assert res.form.T4 == pytest.approx(lin.T4, rel=0.02)

@@ -1,0 +1,47 @@
+"""Shared test data: a DC joint's parameters and the friction-free §4.7 record of it."""
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+#: A body joint's parameters (SI; pot 20 V over 270°; G_id 16), as
+#: :func:`identification.experiment.twin_parameters` gives them.
+BODY_PARAMS = {
+    "gear": 500.0,
+    "motor_constant_nm_per_a": 0.0375572,
+    "resistance_ohm": 20.0,
+    "inductance_h": 0.303816,
+    "inertia_kg_m2": 1.2,
+    "damping_nms_per_rad": 1.25,
+    "pot_v_per_rad": 20 / np.radians(270),
+    "identification_gain": 16.0,
+}
+
+
+@pytest.fixture
+def body_params() -> dict:
+    """A fresh copy of :data:`BODY_PARAMS`."""
+    return dict(BODY_PARAMS)
+
+
+@pytest.fixture(scope="session")
+def linear_record() -> Callable:
+    """``linear_record(n, params=BODY_PARAMS, drive=1.0)``: an ADC-quantised record of the
+    joint's linear model (ZOH at T = 0.05 s) under the first ``n`` codes of the 0.5 V
+    PRBS, the armature seeing ``drive`` × the DAC's code; ``params`` are its
+    ``twin_parameters``."""
+    from identification import prbs, refinement, validate, workflow
+    from identification.record_file import ExperimentRecord
+
+    def make(n: int, params: dict | None = None, drive: float = 1.0) -> ExperimentRecord:
+        params = dict(BODY_PARAMS) if params is None else params
+        lin = workflow.linearised_model(params)
+        truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.05)
+        x = prbs.prbs_codes(0.5, n)
+        y = np.round(validate.simulate(truth, drive * x.astype(float), initial="zero"))
+        return ExperimentRecord(
+            "body", x, y.astype(int), 25000, 2, 0.5, requested_samples=n, twin_parameters=params
+        )
+
+    return make

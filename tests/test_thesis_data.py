@@ -1,7 +1,7 @@
 """Tests of thesis/: the thesis's numbers written once, and the decisions that rest on them.
 
-Each decision tested here is written in docs/thesis-notes.md under the anchor named in the
-test's docstring.
+Each decision tested here is written in docs/thesis-errata.md or docs/decisions.md under
+the anchor named in the test's docstring.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def test_each_plant_constant_is_written_in_one_library_module() -> None:
 
 
 def test_no_file_cites_a_document_outside_the_repository() -> None:
-    """Code, tests and docs cite docs/thesis-notes.md and the thesis's sections only."""
+    """Code, tests and docs cite the project's own docs and the thesis's sections only."""
     words = ["facts " + "item", "facts " + "digest", "house " + "plan", "the " + "digest"]
     pattern = re.compile("|".join(words) + r"|\bissues? \d+|\bissue-\d+", re.IGNORECASE)
     hits = []
@@ -81,19 +81,28 @@ def test_no_file_cites_a_document_outside_the_repository() -> None:
 
 
 def test_every_cited_anchor_exists() -> None:
-    """Every anchor of docs/thesis-notes.md cited in the project is defined on the page."""
-    notes = (ROOT / "docs" / "thesis-notes.md").read_text(encoding="utf-8")
-    anchors = set(re.findall(r'<a id="([^"]+)"></a>', notes))
-    cited = re.compile(r"thesis-notes\.md#([A-Za-z0-9_-]+)")
+    """Every anchor of docs/thesis-errata.md and docs/decisions.md cited is defined there.
+
+    A citation names its page (``thesis-errata.md#anchor`` or ``decisions.md#anchor``); the
+    former page's ``thesis-notes.md#anchor`` is accepted for an id on either.
+    """
+    pages = {"thesis-errata": "thesis-errata.md", "decisions": "decisions.md"}
+    defined = {}
+    for key, name in pages.items():
+        text = (ROOT / "docs" / name).read_text(encoding="utf-8")
+        defined[key] = set(re.findall(r'<a id="([^"]+)"></a>', text))
+        assert len(defined[key]) == len(re.findall(r'<a id="', text)), f"{name}: an id twice"
+    assert not defined["thesis-errata"] & defined["decisions"], "an id on both pages"
+    defined["thesis-notes"] = defined["thesis-errata"] | defined["decisions"]
+    cited = re.compile(r"(thesis-notes|thesis-errata|decisions)\.md#([A-Za-z0-9_-]+)")
     missing = []
     for path in _project_files():
         if path.suffix not in (".py", ".md", ".ipynb", ".xml", ".session"):
             continue
-        for anchor in cited.findall(path.read_text(encoding="utf-8", errors="replace")):
-            if anchor not in anchors | {"anchor"}:  # "anchor": the page says how to cite
-                missing.append(f"{path.relative_to(ROOT)}: #{anchor}")
+        for page, anchor in cited.findall(path.read_text(encoding="utf-8", errors="replace")):
+            if anchor not in defined[page] | {"anchor"}:  # "anchor": how to cite
+                missing.append(f"{path.relative_to(ROOT)}: {page}.md#{anchor}")
     assert missing == []
-    assert len(anchors) == len(re.findall(r'<a id="', notes)), "an anchor is defined twice"
 
 
 def test_thesis_imports_nothing_of_the_project() -> None:

@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean screenshots
+.PHONY: demo test bench lint clean screenshots measurements
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ screenshots: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/tasrobot bench
+
+# every twin figure the docs quote, measured into docs/measurements/ (stamped; ONLY=NAME[,NAME]
+# regenerates some of them)
+measurements: $(STAMP)
+	$(BIN)/python -m tasrobot.measurements --out docs/measurements $(if $(ONLY),--only $(ONLY))
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1021,7 +1021,30 @@ def _calibration() -> list[Section]:
                 rows,
             )
         )
+    sections.insert(2, _by_joint_section(figures, _FAMILIES[0][1]))
     return sections
+
+
+def _by_joint_section(figures: list[dict], prefixes: tuple[str, ...]) -> Section:
+    table: dict[tuple[str, str, str], dict[str, dict]] = {}
+    for f in figures:
+        if f["joint"] in JOINTS and f["key"].startswith(prefixes):
+            name = ".".join(p for p in f["key"].split(".") if p != f["joint"])
+            table.setdefault((name, f["source"], f["unit"]), {})[f["joint"]] = f
+    rows = []
+    for (name, source, unit), by_joint in table.items():
+        row = [name, source, unit]
+        for j in JOINTS:
+            f = by_joint.get(j)
+            row += [None, None] if f is None else [f["thesis"], f["twin"]]
+        rows.append(row)
+    return Section(
+        "Fitted figures by joint",
+        "The fitted figures above, one row per figure and the joints side by side (the "
+        "thesis's value is a bound where the figure above says so).",
+        ["figure", "source", "unit"] + [f"{j} {w}" for j in JOINTS for w in ("thesis", "twin")],
+        rows,
+    )
 
 
 def _figure_row(f: dict) -> list:

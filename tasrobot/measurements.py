@@ -197,7 +197,7 @@ def render_markdown(topic: Topic, s: Stamp, sections: Sequence[Section]) -> str:
     for sec in sections:
         lines += [f"## {sec.title}", "", sec.note, ""]
         if sec.columns:
-            lines.append("| " + " | ".join(sec.columns) + " |")
+            lines.append("| " + " | ".join(_cell(c) for c in sec.columns) + " |")
             lines.append("|" + "---|" * len(sec.columns))
             lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in sec.rows]
             lines.append("")
@@ -491,15 +491,15 @@ def _residual_section(docs: dict) -> Section:
     return Section(
         "Residual tests",
         "The black-box model's residual tests (99 %): whitened autocorrelation and "
-        "input-residual cross-correlation, each passed or failed, the largest |r| beside "
+        "input-residual cross-correlation, each passed or failed, the largest abs(r) beside "
         "its bound (the grey-box's verdict is among the warnings below).",
         [
             "joint",
             "autocorrelation passes",
-            "largest |r|",
+            "largest abs(r)",
             "bound",
             "cross-correlation passes",
-            "largest |r|",
+            "largest abs(r)",
             "bound",
         ],
         rows,
@@ -873,13 +873,9 @@ def _replay() -> list[Section]:
 
     session = ROOT / "examples" / "pick_and_place.session"
     with tempfile.TemporaryDirectory(prefix="tasrobot-measurements-") as tmp:
-        cwd = os.getcwd()
-        os.chdir(tmp)  # LEARN writes NAME.JOB beside the recording's folder
-        try:
-            teach(session, Path(tmp) / "PICK.DAT")
-            job, _report, _ = compile_recording(Path(tmp) / "PICK.DAT", wrist_mode="K")
-        finally:
-            os.chdir(cwd)
+        recording = Path(tmp) / "PICK.DAT"  # OPFILE's NAME.JOB and BUFFER.JOB go beside it
+        teach(session, recording)
+        job, _report, _ = compile_recording(recording, wrist_mode="K")
     main_run = replay(job, cycles=5)[0].summary.to_dict()
     scan = {d: replay(job, cycles=6, dwell_s=d)[0].summary.to_dict() for d in _DWELLS}
     return [

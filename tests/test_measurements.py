@@ -27,7 +27,7 @@ def _fake_sections() -> list[ms.Section]:
         ms.Section(
             "Board rate",
             "A sentence on what was measured.",
-            ["joint", "value", "flag", "missing"],
+            ["joint", "value", "flag", "largest |r|"],
             [["body", 0.123456, True, None], ["elbow|x", math.nan, False, 3]],
         ),
         ms.Section("A run too short to settle", "No table.", [], []),
@@ -111,7 +111,7 @@ def test_markdown_opens_with_the_title_and_stamp_then_one_heading_per_section() 
         "## Board rate",
         "## A run too short to settle",
     ]
-    assert "| joint | value | flag | missing |" in lines
+    assert "| joint | value | flag | largest \\|r\\| |" in lines  # a header too
     assert "| body | 0.1235 | yes | — |" in lines
     assert "| elbow\\|x | — | no | 3 |" in lines  # a "|" in a cell does not split it
 

@@ -7,15 +7,11 @@ dry friction a geared DC drive can have (`FrictionDesign`: a static level, a
 static-to-Coulomb ratio, a Stribeck velocity and a tight spot whose static level is
 ``peak_v``), all as armature voltages at stall where they are forces.
 
-`derive` inverts eq 4.2-1, y/V = K'/(s(s² + a s + b)), for the design (real poles; the
-derivation is in models/README.md, "DC joints")::
-
-    a = 1/T3 + 1/T4,  b = 1/(T3 T4),  L = R/(a − β),
-    N K = (Kp/k)(bL − Rβ)/(bL),  J = (N K)²/(bL − Rβ),  B = βJ,
-    rotor armature = (J − J_link)/N²,  motor damping = B/N²,
-
-and turns the friction voltages into the motor-side torques of ``dcmotor lugre`` (× N K
-/ R / N). `FREE` names the design's free parameters and their bounds, each justified in
+`derive` inverts eq 4.2-1 for the design with R, N and β fixed
+(:func:`identification.dc_motor.given_viscous_ratio`; the derivation is in
+models/README.md, "DC joints"), then rotor armature = (J − J_link)/N², motor damping =
+B/N², and turns the friction voltages into the motor-side torques of ``dcmotor lugre``
+(× N K / R / N). `FREE` names the design's free parameters and their bounds, each justified in
 its `Bound`'s ``why``; the fit (`calibration.fit`) moves them, and scales k, T3, T4 and
 the tight spot's level by the experiments that measure them.
 """
@@ -25,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
+
+from identification import dc_motor
 
 __all__ = [
     "BRISTLE_DAMPING",
@@ -137,8 +135,13 @@ class MotorParams(NamedTuple):
 def free_vector(design: JointDesign) -> list[float]:
     """The design's free parameters in `FREE` order."""
     f = design.friction
-    values = dict(r_ohm=design.r_ohm, static_v=f.static_v, ratio=f.ratio,
-                  stribeck_rad_s=f.stribeck_rad_s, viscous_per_s=design.viscous_per_s)  # fmt: skip
+    values = dict(
+        r_ohm=design.r_ohm,
+        static_v=f.static_v,
+        ratio=f.ratio,
+        stribeck_rad_s=f.stribeck_rad_s,
+        viscous_per_s=design.viscous_per_s,
+    )
     return [values[name] for name in FREE]
 
 
@@ -147,30 +150,39 @@ def with_free(design: JointDesign, x) -> JointDesign:
     bounds."""
     pairs = zip(FREE.items(), x, strict=True)
     v = {name: min(max(float(xi), b.lo), b.hi) for (name, b), xi in pairs}
-    friction = replace(design.friction, static_v=v["static_v"], ratio=v["ratio"],
-                       stribeck_rad_s=v["stribeck_rad_s"])  # fmt: skip
+    friction = replace(
+        design.friction,
+        static_v=v["static_v"],
+        ratio=v["ratio"],
+        stribeck_rad_s=v["stribeck_rad_s"],
+    )
     friction = replace(friction, peak_v=max(friction.peak_v, friction.static_v))
-    return replace(design, r_ohm=v["r_ohm"], viscous_per_s=v["viscous_per_s"],
-                   friction=friction)  # fmt: skip
+    return replace(design, r_ohm=v["r_ohm"], viscous_per_s=v["viscous_per_s"], friction=friction)
 
 
 def derive(
     design: JointDesign, *, j_link: float, pot_v_per_rad: float, half_range_rad: float
 ) -> MotorParams:
-    """The MJCF numbers of ``design`` (the inversion of the module docstring).
+    """The MJCF numbers of ``design``: eq 4.2-1 inverted (module docstring).
 
     ``j_link`` is the link inertia about the joint at the step test's pose (kg m², rotor
     armature zeroed), ``pot_v_per_rad`` the pot gain Kp and ``half_range_rad`` half the
     joint's range (the tight spot's place is given in fractions of it).
     """
-    r, n, beta = design.r_ohm, design.gear, design.viscous_per_s
-    a = 1.0 / design.t3_s + 1.0 / design.t4_s
-    b = 1.0 / (design.t3_s * design.t4_s)
-    if not a > beta:
-        raise ValueError(f"{design.joint}: viscous ratio {beta} must be below a = {a:.3g}/s")
-    ind = r / (a - beta)
-    nk = pot_v_per_rad / design.k * (b * ind - r * beta) / (b * ind)
-    j = nk**2 / (b * ind - r * beta)
+    r, n = design.r_ohm, design.gear
+    try:
+        motor = dc_motor.given_viscous_ratio(
+            design.k,
+            design.t3_s,
+            design.t4_s,
+            resistance_ohm=r,
+            gear=n,
+            viscous_per_s=design.viscous_per_s,
+            gain=pot_v_per_rad,
+        )
+    except ValueError as exc:
+        raise ValueError(f"{design.joint}: {exc}") from None
+    j, nk = motor.inertia_kg_m2, motor.motor_constant_nm_per_a * n
     if not j > j_link:
         raise ValueError(f"{design.joint}: the design needs J {j:.4g} > link inertia {j_link:.4g}")
     per_volt = nk / r  # joint torque per armature volt at stall
@@ -182,9 +194,17 @@ def derive(
     centre, half, flank = (x * half_range_rad for x in SPOT)
     profile = (centre, half, flank, f.peak_v * per_volt / n)
     return MotorParams(
-        r_ohm=r, gear=n, k_nm_per_a=nk / n, inductance_h=ind, armature=(j - j_link) / n**2,
-        damping=beta * j / n**2, lugre=lugre, profile=profile, j_total=j, nk=nk,
-    )  # fmt: skip
+        r_ohm=r,
+        gear=n,
+        k_nm_per_a=motor.motor_constant_nm_per_a,
+        inductance_h=motor.inductance_h,
+        armature=(j - j_link) / n**2,
+        damping=motor.damping_nms_per_rad / n**2,
+        lugre=lugre,
+        profile=profile,
+        j_total=j,
+        nk=nk,
+    )
 
 
 def params_of_model(model, joint: str) -> MotorParams:
@@ -196,33 +216,50 @@ def params_of_model(model, joint: str) -> MotorParams:
     lugre = (float(dyn[5]), float(dyn[6]), float(bias[3]), float(bias[4]), float(bias[5]))
     profile = tuple(float(x) for x in model.numeric(f"static_profile_{joint}").data)
     return MotorParams(
-        r_ohm=r, gear=float(act.gear[0]), k_nm_per_a=k, inductance_h=r * float(dyn[0]),
+        r_ohm=r,
+        gear=float(act.gear[0]),
+        k_nm_per_a=k,
+        inductance_h=r * float(dyn[0]),
         armature=float(model.actuator_armature[act.id]),
-        damping=float(model.actuator_damping[act.id]), lugre=lugre,
-        profile=profile, j_total=math.nan, nk=math.nan,
-    )  # fmt: skip
+        damping=float(model.actuator_damping[act.id]),
+        lugre=lugre,
+        profile=profile,
+        j_total=math.nan,
+        nk=math.nan,
+    )
 
 
 def recover(joint: str, q: MotorParams, *, j_link: float, pot_v_per_rad: float) -> JointDesign:
-    """The `JointDesign` whose `derive` gives ``q``: eq 4.2-1 forward (module docstring).
+    """The `JointDesign` whose `derive` gives ``q``: eq 4.2-1 forward
+    (:func:`identification.dc_motor.forward`) with J = armature·N² + J_link and
+    B = damping·N² (T3 ≤ T4 real for every calibrated joint).
 
-    With J = armature·N² + J_link, B = damping·N², N K: a = R/L + B/J,
-    b = (R B + (N K)²)/(J L), k = Kp N K/(R B + (N K)²); T3 ≤ T4 are the roots of
-    s² + a s + b (real for every calibrated joint).
+    Parameters
+    ----------
+    joint : str
+        The DC joint.
+    q : MotorParams
+        Its MJCF numbers.
+    j_link : float
+        Link inertia about the joint, kg·m².
+    pot_v_per_rad : float
+        The pot gain Kp, V/rad.
+
+    Returns
+    -------
+    JointDesign
+        k (1/s), T3, T4 (s), R, N, β and the friction.
     """
     n, r = q.gear, q.r_ohm
     j = q.armature * n**2 + j_link
     b_visc = q.damping * n**2
     nk = q.k_nm_per_a * n
-    a = r / q.inductance_h + b_visc / j
-    b = (r * b_visc + nk**2) / (j * q.inductance_h)
-    disc = a * a - 4 * b
-    if disc < 0:
+    motor = dc_motor.DCMotor(r, q.inductance_h, q.k_nm_per_a, n, j, b_visc)
+    linear = dc_motor.forward(motor, pot_v_per_rad)
+    if linear.T3 is None:
         raise ValueError(f"{joint}: the model's poles are complex (no T3, T4)")
-    p_fast, p_slow = (a + math.sqrt(disc)) / 2, (a - math.sqrt(disc)) / 2
     per_volt = nk / r
     s0, _, fc, fs, vs = q.lugre
     peak = q.profile[3] * n / per_volt
     friction = FrictionDesign(fs * n / per_volt, fs / fc, vs / n, peak)
-    k = pot_v_per_rad * nk / (r * b_visc + nk**2)
-    return JointDesign(joint, k, 1 / p_fast, 1 / p_slow, r, n, b_visc / j, friction)
+    return JointDesign(joint, linear.k, linear.T3, linear.T4, r, n, b_visc / j, friction)

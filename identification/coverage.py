@@ -3,7 +3,7 @@
 For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of the
 plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
-(:func:`twin.modelling.joint.linear_model_fd`, independent of any estimator) at the pose the
+(:func:`twin.modelling.true_linear.linear_model_fd`, independent of any estimator) at the pose the
 record was taken in (a heavy arm sags on its servos: against the truth at ``home`` the
 heavy body's T4 came out 0.3–0.5 % short, docs/thesis-notes.md#identification-pose).
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
@@ -29,7 +29,8 @@ from pathlib import Path
 from identification.experiment import thesis_settings
 from identification.greybox import TIGHT_SPOT_SHARE
 from identification.workflow import identify_joint
-from twin.modelling.joint import PlantChanges, linear_model_fd, write_altered_model
+from twin.modelling.altered import PlantChanges, write_altered_model
+from twin.modelling.true_linear import linear_model_fd
 
 __all__ = [
     "ALTERED_BODIES",

@@ -196,11 +196,12 @@ def thesis_settings(joint: str, **overrides) -> ExperimentSettings:
 def twin_parameters(twin, joint: str) -> dict:
     """The twin's parameters that bear on the joint's model, read from the compiled MJCF.
 
-    :func:`twin.modelling.joint.joint_parameters` (motor electrics, gear, total inertia at the
+    :func:`twin.modelling.joint_parameters.joint_parameters` (motor electrics, gear, total
+    inertia at the
     present pose, viscous damping, LuGre levels, pot gain, the identification path's gain
     and saturation) as the JSON-ready dict the record keeps.
     """
-    from twin.modelling.joint import joint_parameters
+    from twin.modelling.joint_parameters import joint_parameters
 
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")

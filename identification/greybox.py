@@ -6,8 +6,9 @@ on altered plants, and a wrong T3/T4 split on some). Here the joint is fitted as
 physical model it is: the motor's electrics (R, K, L), the gear N, the total inertia J,
 viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
 identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
-:class:`twin.modelling.joint.JointPlant` — a single-joint MJCF built with MjSpec from the joint's
-parameters and rolled out natively (``mujoco.rollout``, several parameter sets per call).
+:class:`twin.modelling.single_joint.JointPlant` — a single-joint MJCF built with MjSpec from
+the joint's parameters and rolled out natively (``mujoco.rollout``, several parameter sets
+per call).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
 level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``
@@ -26,7 +27,8 @@ fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
 record's start angle, and its levels are set from the angle every 5 ms as the twin sets
-them (:class:`twin.modelling.joint.JointPlant`, Python-stepped). Before, a PRBS rotation whose drift
+them (:class:`twin.modelling.single_joint.JointPlant`, Python-stepped). Before, a PRBS
+rotation whose drift
 took the joint there (R × 1.5, rotation 1380: 66 % of the samples) gave a record the
 one-joint plant could not describe (60 codes RMS at the twin's own parameters, against
 the quantisation's 0.29 now) from any start. :func:`tight_spot` still measures from the
@@ -68,19 +70,14 @@ import numpy as np
 import scipy.optimize
 import scipy.stats
 
+from identification import dc_motor
 from identification import uncertainty as unc
 from identification.record_file import ExperimentRecord
 from identification.validate import fit_percent
 from records import Record
 from twin.labmaster import CODES_PER_VOLT
-from twin.modelling.joint import (
-    DC_JOINTS,
-    GreyboxValues,
-    JointParameters,
-    JointPlant,
-    static_level_v,
-    with_values,
-)
+from twin.modelling.joint_parameters import DC_JOINTS, JointParameters, static_level_v
+from twin.modelling.single_joint import GreyboxValues, JointPlant, with_values
 
 __all__ = [
     "GreyboxResult",
@@ -112,44 +109,58 @@ def grey_values(p: JointParameters) -> GreyboxValues:
     return GreyboxValues(p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v)
 
 
-def physical_linear(p: JointParameters) -> tuple[float, float | None, float | None]:
-    """``(k, T3, T4)`` of the physical parameters' linear model (T3 ≤ T4; None if complex)."""
-    n, kt, r = p.gear, p.motor_constant_nm_per_a, p.resistance_ohm
-    quad = np.array(
-        [
-            p.inductance_h * p.inertia_kg_m2,
-            p.inductance_h * p.damping_nms_per_rad + r * p.inertia_kg_m2,
-            r * p.damping_nms_per_rad + n * n * kt * kt,
-        ]
+def _motor(p: JointParameters) -> dc_motor.DCMotor:
+    """The physical parameters of eq. 4.2-1 from ``p``."""
+    return dc_motor.DCMotor(
+        p.resistance_ohm,
+        p.inductance_h,
+        p.motor_constant_nm_per_a,
+        p.gear,
+        p.inertia_kg_m2,
+        p.damping_nms_per_rad,
     )
-    k = p.identification_gain * p.pot_v_per_rad * n * kt / quad[2]
-    disc = quad[1] ** 2 - 4 * quad[0] * quad[2]
-    if disc < 0:
-        return float(k), None, None
-    roots = np.roots(quad / quad[2])
-    t3, t4 = sorted(float(t) for t in -1.0 / roots.real)
-    return float(k), t3, t4
+
+
+def physical_linear(p: JointParameters) -> tuple[float, float | None, float | None]:
+    """``(k, T3, T4)`` of the physical parameters' linear model, eq. 4.2-1
+    (:func:`identification.dc_motor.forward`; T3 ≤ T4 s, None if complex; k pot V/s per
+    DAC V)."""
+    form = dc_motor.forward(_motor(p), p.identification_gain * p.pot_v_per_rad)
+    return form.k, form.T3, form.T4
 
 
 def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> GreyboxValues | None:
-    """J, b, L that give the linear model ``(k, T3, T4)`` with ``p``'s R, K, N (F_c kept).
+    """J, b, L that give the linear model ``(k, T3, T4)`` with ``p``'s R, K, N (F_c kept):
+    eq. 4.2-1 inverted (:func:`identification.dc_motor.given_motor`).
 
-    ``c = R b + N²K² = G_id·pot·N K/k``; ``L J = c·T3T4`` and ``L b + R J = c(T3+T4)``: J
-    is the larger root of ``R J² − c σ J + c π b = 0`` (the mechanical time constant is
-    the slow one). None when the numbers admit no positive solution.
+    Parameters
+    ----------
+    p : JointParameters
+        The joint's parameters (R, K, N, the gains and the Coulomb level are used).
+    k : float
+        Pot V/s per DAC V.
+    t3, t4 : float
+        The time constants (s).
+
+    Returns
+    -------
+    GreyboxValues or None
+        The start values, or None when the numbers admit no positive solution.
     """
-    n, kt, r = p.gear, p.motor_constant_nm_per_a, p.resistance_ohm
-    c = p.identification_gain * p.pot_v_per_rad * n * kt / k
-    b = (c - n * n * kt * kt) / r
-    sigma, pi = t3 + t4, t3 * t4
-    if b <= 0:
+    motor = dc_motor.given_motor(
+        k,
+        t3,
+        t4,
+        resistance_ohm=p.resistance_ohm,
+        motor_constant_nm_per_a=p.motor_constant_nm_per_a,
+        gear=p.gear,
+        gain=p.identification_gain * p.pot_v_per_rad,
+    )
+    if motor is None:
         return None
-    disc = (c * sigma) ** 2 - 4 * r * c * pi * b
-    if disc < 0:
-        return None
-    j = (c * sigma + np.sqrt(disc)) / (2 * r)
-    ind = c * pi / j
-    return GreyboxValues(float(j), float(b), float(ind), max(p.coulomb_v, 1e-3))
+    return GreyboxValues(
+        motor.inertia_kg_m2, motor.damping_nms_per_rad, motor.inductance_h, max(p.coulomb_v, 1e-3)
+    )
 
 
 #: Share of the samples above which a record "enters the tight spot" (a warning).

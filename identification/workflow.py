@@ -73,7 +73,7 @@ import control
 import numpy as np
 
 import thesis
-from identification import arx, d2c, validate
+from identification import arx, d2c, dc_motor, validate
 from identification.assess import BlackboxAssessment, assess_blackbox
 from identification.experiment import DC_JOINTS, ExperimentSettings, run_experiment, thesis_settings
 from identification.record_file import ExperimentRecord
@@ -145,20 +145,34 @@ class LinearisedModel(Record):
 
 
 def linearised_model(params: dict) -> LinearisedModel:
-    """The linear model from :func:`identification.experiment.twin_parameters`' dict."""
-    n = params["gear"]
-    kt = params["motor_constant_nm_per_a"]
-    r = params["resistance_ohm"]
-    ind = params["inductance_h"]
-    j = params["inertia_kg_m2"]
-    b = params["damping_nms_per_rad"]
+    """The linear model of eq. 4.2-1 (:func:`identification.dc_motor.forward`) from
+    :func:`identification.experiment.twin_parameters`' dict.
+
+    Parameters
+    ----------
+    params : dict
+        The twin parameters (SI; ``identification_gain`` and ``pot_v_per_rad`` V/rad).
+
+    Returns
+    -------
+    LinearisedModel
+        ``k`` (pot V/s per DAC V), T3, T4 (s) and the transfer function.
+    """
+    motor = dc_motor.DCMotor(
+        params["resistance_ohm"],
+        params["inductance_h"],
+        params["motor_constant_nm_per_a"],
+        params["gear"],
+        params["inertia_kg_m2"],
+        params["damping_nms_per_rad"],
+    )
     g_id = params["identification_gain"]
-    quad = np.array([ind * j, ind * b + r * j, r * b + n * n * kt * kt])
-    k = g_id * params["pot_v_per_rad"] * n * kt / quad[2]
-    g = control.tf([k], np.polymul(quad / quad[2], [1.0, 0.0]))
+    linear = dc_motor.forward(motor, g_id * params["pot_v_per_rad"])
+    quad = np.array(linear.denominator)
+    g = control.tf([linear.k], np.polymul(quad / quad[2], [1.0, 0.0]))
     form = d2c.thesis_form(g)
     return LinearisedModel(
-        k=float(k), T3=form.T3, T4=form.T4, identification_gain=g_id, tf=g, form=form
+        k=linear.k, T3=form.T3, T4=form.T4, identification_gain=g_id, tf=g, form=form
     )
 
 
@@ -590,8 +604,9 @@ class SavedExperiment(NamedTuple):
     """A saved experiment ready for :func:`analyse_record` (:func:`load_saved`)."""
 
     record: ExperimentRecord
-    #: The model's joint parameters (:meth:`twin.modelling.joint.JointParameters.to_dict`), or None
-    #: to use the record's own.
+    #: The model's joint parameters
+    #: (:meth:`twin.modelling.joint_parameters.JointParameters.to_dict`), or None to use
+    #: the record's own.
     model_parameters: dict | None
     #: A second experiment on the same joint, for the fit on fresh data, or None.
     validation_record: ExperimentRecord | None
@@ -605,7 +620,7 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
     ``twin_parameters``."""
     from identification.record_file import load_any
     from twin.mjcf.paths import scene_path
-    from twin.modelling.joint import model_joint_parameters
+    from twin.modelling.joint_parameters import model_joint_parameters
 
     record = load_any(path, joint)
     if record.samples < MIN_SAMPLES:
@@ -649,8 +664,9 @@ def analyse_record(
     ``method``: ``"thesis"`` (the black-box of §4.7 with its uncertainty and residual
     tests), ``"greybox"`` or ``"both"`` (also the friction-aware grey-box of
     :mod:`identification.greybox`, started from ``model_parameters`` — a
-    :meth:`twin.modelling.joint.JointParameters.to_dict` dict, default the record's — and
-    ``greybox_start``, optional :class:`twin.modelling.joint.GreyboxValues`; default the black-box
+    :meth:`twin.modelling.joint_parameters.JointParameters.to_dict` dict, default the record's — and
+    ``greybox_start``, optional :class:`twin.modelling.single_joint.GreyboxValues`; default
+    the black-box
     model's J, b, L). ``validation_record``: a second experiment on the same joint, on
     which the reported model's fit is measured (MATLAB's ``compare``).
     """
@@ -855,7 +871,7 @@ def _run_greybox(record: ExperimentRecord, model_parameters, start, form: d2c.Th
     residual tests fail, fitted again from the model's own values and the better kept
     (:func:`identification.greybox.fit_greybox_restarting`)."""
     from identification import greybox
-    from twin.modelling.joint import JointParameters
+    from twin.modelling.joint_parameters import JointParameters
 
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
     if start is None and form.T3 is not None:
@@ -873,7 +889,7 @@ def _fresh_validation(
     gb_fit = None
     if gb is not None:
         from identification.greybox import grey_values
-        from twin.modelling.joint import JointPlant
+        from twin.modelling.single_joint import JointPlant
 
         sim = JointPlant(gb.fitted).simulate(
             [grey_values(gb.fitted)], rec.input_codes,

@@ -12,7 +12,7 @@ from identification import assess, validate
 from identification.experiment import run_experiment, thesis_settings
 from identification.prbs import prbs_codes
 from identification.workflow import analyse_record
-from twin.modelling.joint import PlantChanges, write_altered_model
+from twin.modelling.altered import PlantChanges, write_altered_model
 from twin.system import Twin
 
 

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from tasrobot.cli import main
-from twin.modelling.joint import PlantChanges, write_altered_model
+from twin.modelling.altered import PlantChanges, write_altered_model
 
 NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "warnings"}
 OLD_KEYS = {"joint", "dt", "fit_percent", "continuous", "twin_linearised", "thesis", "gain"}

@@ -11,7 +11,8 @@ import pytest
 
 from identification.coverage import ALTERED_BODIES, summarise
 from identification.workflow import identify_joint, thesis_reference
-from twin.modelling.joint import linear_model_fd, write_altered_model
+from twin.modelling.altered import write_altered_model
+from twin.modelling.true_linear import linear_model_fd
 from twin.system import Twin
 
 
@@ -24,7 +25,7 @@ def plants(tmp_path_factory):
 def test_each_altered_plant_moves_T3_or_T4_by_30_percent(plants):
     """The truth from finite differences of the MJCF, checked against the motor formula."""
     from identification.workflow import linearised_model
-    from twin.modelling.joint import model_joint_parameters
+    from twin.modelling.joint_parameters import model_joint_parameters
 
     th = thesis_reference("body")
     for path in plants:

@@ -10,7 +10,8 @@ from identification.experiment import run_experiment, thesis_settings
 from identification.greybox import fit_greybox, physical_linear, start_from_linear
 from identification.record_file import ExperimentRecord
 from identification.workflow import linearised_model
-from twin.modelling.joint import JointParameters, joint_parameters, linear_model_fd
+from twin.modelling.joint_parameters import JointParameters, joint_parameters
+from twin.modelling.true_linear import linear_model_fd
 from twin.system import Twin
 
 
@@ -73,7 +74,7 @@ def test_a_start_in_the_wrong_valley_is_caught_by_the_residual_tests_and_refitte
     """From J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V the fit lands in a local minimum with
     complex poles; its residual tests fail, and the refit from the model's values wins."""
     from identification.greybox import fit_greybox_restarting
-    from twin.modelling.joint import GreyboxValues
+    from twin.modelling.single_joint import GreyboxValues
 
     rec = run_experiment(Twin(), thesis_settings("body", samples=1200))
     p = JointParameters.from_dict(rec.twin_parameters)
@@ -94,7 +95,7 @@ def test_tight_spot_finds_a_record_that_enters_the_raised_static_friction(params
     from identification.greybox import tight_spot
     from twin.arm import Arm
     from twin.labmaster import CODES_PER_VOLT
-    from twin.modelling.joint import static_level_v
+    from twin.modelling.joint_parameters import static_level_v
 
     assert len(params.static_profile) == 4
     arm = Arm()

@@ -85,7 +85,7 @@ def greybox_bench() -> dict:
     from identification.experiment import run_experiment, thesis_settings
     from identification.greybox import fit_greybox, start_from_linear
     from identification.workflow import analyse_record
-    from twin.modelling.joint import JointParameters
+    from twin.modelling.joint_parameters import JointParameters
     from twin.system import Twin
 
     record = run_experiment(Twin(), thesis_settings("body"))

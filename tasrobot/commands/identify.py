@@ -278,7 +278,7 @@ def _validation_rotation(args, settings) -> int | None:
 
 
 def _check_model(args) -> None:
-    from twin.modelling.joint import check_model_file
+    from twin.modelling.joint_parameters import check_model_file
 
     if args.model is not None:
         check_model_file(args.model)

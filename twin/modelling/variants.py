@@ -34,16 +34,16 @@ smooth, the noise of a lab set-up is picked up on the long cable to the Lab Mast
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import tempfile
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from twin.arm import add_drive_delay
+from twin.labmaster import ARM_POT_CHANNELS
+from twin.mjcf.editor import DC_JOINTS, Edit, edited_spec
 from twin.mjcf.paths import scene_path
 
 __all__ = [
@@ -52,6 +52,7 @@ __all__ = [
     "NOISE_RANGE_V",
     "scaled_model",
     "scaled_spec",
+    "scale_edits",
     "variant_mjcf",
     "build_twin",
 ]
@@ -60,9 +61,6 @@ __all__ = [
 SCALE_RANGE = (0.1, 10.0)
 #: Allowed range of the pot noise, V RMS (the ADC's LSB is 4.9 mV).
 NOISE_RANGE_V = (0.0, 1.0)
-_DC = ("body", "shoulder", "elbow")
-_PROFILE_PEAK = 3  # index of the peak in static_profile_<joint> (centre halfwidth flank peak)
-_ARM_POT_CHANNELS = (6, 7, 8)
 
 
 @dataclass(frozen=True)
@@ -87,43 +85,42 @@ class PlantScales:
         return all(v == 1.0 for v in asdict(self).values())
 
 
-def _moving_geoms(spec: mujoco.MjSpec) -> list:
-    """Geoms of the body column and every body below it."""
-    found, stack = [], [spec.body("body_link")]
-    while stack:
-        body = stack.pop()
-        found.extend(body.geoms)
-        stack.extend(body.bodies)
-    return found
+#: Each factor of :class:`PlantScales` and the editor's quantity it scales on every DC joint.
+_QUANTITIES = {
+    "friction": ("coulomb", "static"),
+    "link_mass": ("link_mass",),
+    "armature": ("armature",),
+    "motor_constant": ("motor_constant",),
+}
 
 
-def _scale_spec(spec: mujoco.MjSpec, scales: PlantScales) -> None:
-    for name in _DC:
-        act = spec.actuator(name)
-        if scales.friction != 1.0:
-            act.biasprm[3] *= scales.friction
-            act.biasprm[4] *= scales.friction
-            num = spec.numeric(f"static_profile_{name}")
-            data = list(num.data)
-            data[_PROFILE_PEAK] *= scales.friction
-            num.data = data
-        if scales.armature != 1.0:
-            act.armature *= scales.armature
-        if scales.motor_constant != 1.0:
-            act.gainprm[1] *= scales.motor_constant
-    if scales.link_mass != 1.0:
-        for geom in _moving_geoms(spec):
-            if math.isfinite(geom.mass):
-                geom.mass *= scales.link_mass
-            else:
-                geom.density *= scales.link_mass
+def scale_edits(scales: PlantScales) -> list[Edit]:
+    """The changes of ``scales`` in the editor's vocabulary (:mod:`twin.mjcf.editor`).
+
+    Parameters
+    ----------
+    scales : PlantScales
+        The factors.
+
+    Returns
+    -------
+    list of Edit
+        The factors other than 1, on every DC joint (``link_mass`` on the body joint: the
+        body column and everything it carries).
+    """
+    out = []
+    for name, quantities in _QUANTITIES.items():
+        factor = getattr(scales, name)
+        if factor == 1.0:
+            continue
+        joints = ("body",) if name == "link_mass" else DC_JOINTS
+        out += [Edit(q, j, scale=factor) for j in joints for q in quantities]
+    return out
 
 
 def scaled_spec(scales: PlantScales | None = None, path: str | Path | None = None):
     """The scene's ``MjSpec`` with ``scales`` applied (a fresh spec on every call)."""
-    spec = mujoco.MjSpec.from_file(str(path if path is not None else scene_path()))
-    _scale_spec(spec, scales if scales is not None else PlantScales())
-    return spec
+    return edited_spec(scale_edits(scales if scales is not None else PlantScales()), path)
 
 
 def scaled_model(scales: PlantScales | None = None, path: str | Path | None = None):
@@ -145,7 +142,7 @@ def variant_mjcf(scales: PlantScales | None = None) -> Path:
     return scene_path() if scales.nominal else _write_variant(scaled_spec(scales))
 
 
-def _write_variant(spec: mujoco.MjSpec) -> Path:
+def _write_variant(spec) -> Path:
     spec.compile()  # to_xml writes the compiled spec
     text = spec.to_xml()
     folder = Path(tempfile.gettempdir()) / "tasrobot-variants"
@@ -192,6 +189,6 @@ def build_twin(
     if sensor_noise_v > 0.0:
         rng = np.random.default_rng(noise_seed)
         lab = twin.labmaster
-        for ch in _ARM_POT_CHANNELS:
+        for ch in ARM_POT_CHANNELS.values():
             lab.set_source(ch, _noisy(lab.source(ch), float(sensor_noise_v), rng))
     return twin

@@ -1,0 +1,22 @@
+"""Tests of twin.modelling.joint_parameters: the record dict and the model-file check."""
+
+import pytest
+
+from twin.modelling.joint_parameters import JointParameters, check_model_file, joint_parameters
+from twin.system import Twin
+
+
+def test_parameters_round_trip_through_the_record_dict():
+    p = joint_parameters(Twin(), "shoulder")
+    assert JointParameters.from_dict(p.to_dict()) == p
+    with pytest.raises(ValueError, match="lack"):
+        JointParameters.from_dict({"joint": "body"})
+
+
+def test_bad_model_files_are_one_line_errors(tmp_path):
+    bad = tmp_path / "x.xml"
+    bad.write_text("not xml at all")
+    with pytest.raises(ValueError, match="not an MJCF"):
+        check_model_file(bad)
+    with pytest.raises(ValueError, match="does not exist"):
+        check_model_file(tmp_path / "none.xml")

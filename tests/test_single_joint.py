@@ -1,0 +1,62 @@
+"""Tests of twin.modelling.single_joint: the one-joint grey-box plant against the twin's
+records, with and without the tight spot."""
+
+import numpy as np
+import pytest
+
+from identification.experiment import run_experiment, thesis_settings
+from identification.record_file import CODES_PER_VOLT
+from twin.mjcf.paths import scene_path
+from twin.modelling.altered import PlantChanges, altered_spec
+from twin.modelling.joint_parameters import JointParameters, model_joint_parameters
+from twin.modelling.single_joint import JointPlant
+from twin.system import Twin
+
+
+def test_one_joint_plant_reproduces_the_twin_record_to_the_quantisation():
+    """The grey-box model at the twin's own parameters: the residual is the ADC's ±½ code
+    (1/√12 = 0.289 codes RMS), and the drive delay of one physics step is the best."""
+    twin = Twin()
+    rec = run_experiment(twin, thesis_settings("body", samples=1200))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    y = rec.output_codes - rec.output_codes[0]
+    rms = {}
+    for delay in (0, 1, 2):
+        plant = JointPlant(p, delay_steps=delay)
+        sim = plant.simulate(
+            [plant.start_values()], rec.input_codes,
+            sample_interval_s=rec.sample_interval_s, codes_per_volt=CODES_PER_VOLT,
+        )[0]  # fmt: skip
+        rms[delay] = float(np.sqrt(np.mean((y - sim) ** 2)))
+    assert rms[1] < 0.33
+    assert rms[1] < rms[0] and rms[1] < rms[2]
+
+
+def test_the_plant_follows_the_static_friction_profile_of_a_record_in_the_tight_spot(tmp_path):
+    """The body's tight spot moved onto its start angle (whatever the calibration puts
+    there): the twin's record spends most of its samples in it; the one-joint plant given
+    the start angle reproduces it to the quantisation, the base-level plant does not."""
+    spec = altered_spec(PlantChanges(joint="body"))
+    profile = spec.numeric("static_profile_body")
+    data = list(profile.data)
+    data[0] = 0.0  # the centre, rad: the body's angle at the record's start
+    profile.data = data
+    path = tmp_path / "spot.xml"
+    spec.compile()
+    path.write_text(spec.to_xml())
+    rec = run_experiment(Twin(model_path=path), thesis_settings("body", samples=600))
+    p = JointParameters.from_dict(rec.twin_parameters)
+    assert p.static_profile[3] > 1.5 * p.static_v  # the spot raises the static level
+    # read at its base, not at the raised level the joint rests in
+    assert p.static_v == pytest.approx(model_joint_parameters(scene_path(), "body").static_v)
+    y = rec.output_codes - rec.output_codes[0]
+    rms = {}
+    for start in (None, p.joint_angles_rad[0]):
+        plant = JointPlant(p, start_angle_rad=start)
+        sim = plant.simulate(
+            [plant.start_values()], rec.input_codes,
+            sample_interval_s=rec.sample_interval_s, codes_per_volt=CODES_PER_VOLT,
+        )[0]  # fmt: skip
+        rms[start is not None] = float(np.sqrt(np.mean((y - sim) ** 2)))
+    assert rms[True] < 0.33, rms
+    assert rms[False] > 3 * rms[True], rms

@@ -1,0 +1,243 @@
+"""A DC joint's physical parameters, read from the compiled MJCF (thesis §4.2, §4.5, §4.7).
+
+:class:`JointParameters` and :func:`joint_parameters`: the joint's parameters at the
+experiment's pose (motor electrics, gear, inertia, damping, dry friction, pot gain) plus the
+analog board's identification path (gain and saturation), read from a compiled MJCF; saved
+in every experiment record as a JSON dict (``to_dict``). :func:`model_joint_parameters`
+reads them from an MJCF file on a fresh twin; :func:`static_level_v` is the joint's static
+friction level along a path, as ``twin/arm.py`` sets it (addition 3).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+import thesis
+from records import Record
+from twin.mjcf.numerics import numeric_values
+
+__all__ = [
+    "DC_JOINTS",
+    "JointParameters",
+    "joint_parameters",
+    "model_joint_parameters",
+    "check_model_file",
+    "place_joints",
+    "static_level_v",
+]
+
+DC_JOINTS = thesis.DC_JOINTS
+
+
+@dataclass(frozen=True)
+class JointParameters(Record):
+    """The joint's physical parameters at the experiment's pose (SI, joint side).
+
+    ``inertia_kg_m2`` is the total inertia about the joint (link at the pose plus the rotor
+    armature × gear²); ``damping_nms_per_rad`` the total viscous damping (joint plus motor
+    × gear²). ``coulomb_v`` and ``static_v`` are the LuGre Coulomb and static levels as
+    armature volts at stall (torque × R / (N K)); ``lugre_stiffness`` and
+    ``lugre_damping`` the bristle constants as the MJCF holds them (motor side).
+    """
+
+    joint: str
+    resistance_ohm: float
+    inductance_h: float
+    motor_constant_nm_per_a: float
+    gear: float
+    inertia_kg_m2: float
+    damping_nms_per_rad: float
+    pot_v_per_rad: float
+    identification_gain: float
+    saturation_v: tuple[float, float]
+    physics_dt_s: float
+    analog_rate_hz: float
+    fixture: str | None
+    joint_angles_rad: tuple[float, ...]
+    coulomb_v: float = 0.0
+    static_v: float = 0.0
+    lugre_stiffness: float = 0.0
+    lugre_damping: float = 0.0
+    stribeck: float = 0.0
+    model_path: str | None = None
+    #: Twin-side addition 3 (``twin/arm.py``): the position-dependent static level as the
+    #: MJCF's ``static_profile_<joint>`` holds it — centre, half-width and flank (rad),
+    #: peak (armature volts at stall); empty when the model has none.
+    static_profile: tuple[float, ...] = ()
+
+    json_lists = ("saturation_v", "joint_angles_rad", "static_profile")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> JointParameters:
+        """From :meth:`to_dict`'s dict (a record's ``twin_parameters``)."""
+        names = {f for f in cls.__dataclass_fields__}
+        missing = [n for n in ("joint", "resistance_ohm", "gear", "inertia_kg_m2") if n not in d]
+        if missing:
+            raise ValueError(f"twin parameters lack {', '.join(missing)}")
+        kw = {k: v for k, v in d.items() if k in names}
+        kw["saturation_v"] = tuple(float(v) for v in kw.get("saturation_v", (12.8, 12.8)))
+        kw["joint_angles_rad"] = tuple(float(v) for v in kw.get("joint_angles_rad", ()))
+        kw["static_profile"] = tuple(float(v) for v in kw.get("static_profile", ()))
+        kw.setdefault("physics_dt_s", 0.001)
+        kw.setdefault("analog_rate_hz", 1000.0)
+        kw.setdefault("fixture", d.get("joint"))
+        return cls(**kw)
+
+    @property
+    def torque_per_volt(self) -> float:
+        """Stall torque per armature volt at the joint, N K / R (N·m/V)."""
+        return self.gear * self.motor_constant_nm_per_a / self.resistance_ohm
+
+
+def _id(m: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:
+    i = mujoco.mj_name2id(m, obj, name)
+    if i < 0:
+        raise ValueError(f"the model has no {what} named {name!r}")
+    return i
+
+
+def _read_parameters(
+    m: mujoco.MjModel, d: mujoco.MjData, joint: str, *, pot_v_per_rad: float, board: dict
+) -> JointParameters:
+    """The joint's parameters from the compiled model at ``d``'s pose."""
+    aid = _id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint, "actuator")
+    jid = int(m.actuator_trnid[aid, 0])
+    dof = int(m.jnt_dofadr[jid])
+    gear = float(m.actuator_gear[aid, 0])
+    resistance, motor_k = (float(v) for v in m.actuator_gainprm[aid, :2])
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    to_volts = resistance / motor_k  # motor-side torque -> armature volts at stall
+    return JointParameters(
+        joint=joint,
+        resistance_ohm=resistance,
+        inductance_h=float(m.actuator_dynprm[aid, 0]) * resistance,
+        motor_constant_nm_per_a=motor_k,
+        gear=gear,
+        inertia_kg_m2=float(full[dof, dof]),
+        damping_nms_per_rad=float(m.dof_damping[dof] + m.actuator_damping[aid] * gear**2),
+        pot_v_per_rad=float(pot_v_per_rad),
+        coulomb_v=float(m.actuator_biasprm[aid, 3]) * to_volts,
+        static_v=float(m.actuator_biasprm[aid, 4]) * to_volts,
+        lugre_stiffness=float(m.actuator_dynprm[aid, 5]),
+        lugre_damping=float(m.actuator_dynprm[aid, 6]),
+        stribeck=float(m.actuator_biasprm[aid, 5]),
+        physics_dt_s=float(m.opt.timestep),
+        static_profile=_static_profile(m, joint, to_volts),
+        **board,
+    )
+
+
+def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[float, ...]:
+    """``(centre, half-width, flank, peak V)`` of ``static_profile_<joint>``, or ()."""
+    values = numeric_values(m, f"static_profile_{joint}")
+    if values is None or len(values) < 4:
+        return ()
+    c, half, flank, peak = values[:4]
+    return (c, half, flank, peak * to_volts)
+
+
+def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:
+    """The joint's LuGre static level (armature volts) at ``angles_rad``, as ``twin/arm.py``
+    sets it (addition 3: the base level, rising smoothly to the peak over the flank)."""
+    from twin.arm import tight_spot_level
+
+    q = np.asarray(angles_rad, dtype=float)
+    if not params.static_profile:
+        return np.full(q.shape, params.static_v)
+    return tight_spot_level(q, params.static_v, *params.static_profile)
+
+
+def joint_parameters(twin, joint: str) -> JointParameters:
+    """The parameters of ``joint`` on a :class:`twin.Twin` as it stands (pose, board)."""
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    arm = twin.arm
+    ch = twin.analog.channel(joint)
+    board = {
+        "identification_gain": float(ch.identification_gain),
+        "saturation_v": (float(ch.sat_pos_v), float(ch.sat_neg_v)),
+        "analog_rate_hz": float(twin.analog.rate_hz),
+        "fixture": arm.fixture,
+        "joint_angles_rad": tuple(float(v) for v in arm.joint_angles()),
+        "model_path": getattr(arm, "model_path", None),
+    }
+    i = DC_JOINTS.index(joint)
+    params = _read_parameters(
+        arm.model, arm.data, joint, pot_v_per_rad=arm.pot_v_per_rad(i), board=board
+    )
+    return _base_friction(params, arm, i)
+
+
+def _base_friction(params: JointParameters, arm, i: int) -> JointParameters:
+    """``params`` with the static and Coulomb levels at their base, not at the present
+    angle: a joint resting in its tight spot has the raised levels in ``biasprm``, and the
+    profile is applied on top of the base (``JointPlant``, ``static_level_v``)."""
+    if len(params.static_profile) < 4 or params.static_v <= 0:
+        return params
+    centre, half, flank, _ = params.static_profile
+    base_v = arm.static_friction_v(i, centre + half + flank + 1.0)  # outside the spot
+    factor = base_v / params.static_v
+    if abs(factor - 1.0) <= 1e-12:
+        return params
+    return replace(params, static_v=base_v, coulomb_v=params.coulomb_v * factor)
+
+
+def check_model_file(path: str | Path) -> Path:
+    """``path`` if it is an MJCF file MuJoCo compiles; ValueError (one line) otherwise."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"model {path} does not exist")
+    try:
+        mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # MuJoCo raises ValueError with the parser's message
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"{path} is not an MJCF model MuJoCo can compile: {first}") from None
+    return path
+
+
+def model_joint_parameters(
+    model_path: str | Path, joint: str, *, joint_angles_rad: Sequence[float] | None = None
+) -> JointParameters:
+    """The parameters of ``joint`` in the MJCF at ``model_path``, on a fresh twin with the
+    fixture on, at the pose ``joint_angles_rad`` (body..roll, rad; default the MJCF's
+    ``home`` keyframe).
+
+    The pose matters: the joint's inertia is the diagonal of the mass matrix there, and
+    the experiment's pose is where the servos left the other joints (a heavy arm sags;
+    the record's ``twin_parameters`` hold it). docs/thesis-notes.md#identification-pose.
+    """
+    from twin.system import Twin
+
+    path = check_model_file(model_path)
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    twin = Twin(model_path=path)
+    twin.set_fixture(joint)
+    if joint_angles_rad is not None:
+        place_joints(twin.arm, joint_angles_rad)
+    return joint_parameters(twin, joint)
+
+
+def place_joints(arm, joint_angles_rad: Sequence[float]) -> None:
+    """Put ``arm``'s joints (body..roll) at ``joint_angles_rad`` at rest, as they are.
+
+    Unlike ``Arm.set_joint_angles`` no range check: a joint the servos left pressed on its
+    end stop sits a few µrad past the range in the record.
+    """
+    from twin.arm import JOINTS
+
+    angles = [float(q) for q in joint_angles_rad]
+    if len(angles) != len(JOINTS) or not all(math.isfinite(q) for q in angles):
+        raise ValueError(f"joint_angles_rad must be {len(JOINTS)} finite angles, got {angles}")
+    m, d = arm.model, arm.data
+    for name, q in zip(JOINTS, angles, strict=True):
+        d.qpos[arm.qpos_index(name)] = q
+    d.qvel[:] = 0.0
+    mujoco.mj_forward(m, d)

@@ -1,0 +1,222 @@
+"""The grey-box's single-joint plant: one DC joint as its own MJCF (thesis §4.2, §4.7).
+
+:class:`JointPlant` is a single-joint MJCF built with MjSpec from a joint's
+:class:`twin.modelling.joint_parameters.JointParameters` (a hinge with the joint's total
+inertia and damping, driven by a copy of its native ``dcmotor`` with the LuGre dry
+friction), rolled out natively with ``mujoco.rollout`` for several parameter sets at once:
+the grey-box model of :mod:`identification.greybox`. The analog board's identification path
+is applied to the DAC codes here (gain, clip at the saturations, hold over the sample
+interval, the twin's one-timestep drive hold and board sampling as a delay of whole physics
+steps).
+
+What the single-joint plant leaves out (stated, and measured in
+``tests/test_single_joint.py``): the held joints' residual motion and the ADC's quantisation
+(the simulated pot voltage is compared with the codes directly). The position-dependent
+static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
+record's start angle (``JointPlant(start_angle_rad=...)``; Python-stepped, as
+``mujoco.rollout`` cannot change ``biasprm`` during a rollout); without it the joint has the
+MJCF's base level.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from twin.modelling.joint_parameters import JointParameters
+
+__all__ = ["DRIVE_DELAY_STEPS", "GreyboxValues", "JointPlant", "with_values"]
+
+#: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
+#: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
+#: 1 kHz during identification. The delay that fits the twin's body record best
+#: (tests/test_single_joint.py).
+DRIVE_DELAY_STEPS = 1
+
+
+@dataclass(frozen=True)
+class GreyboxValues:
+    """The fitted physical parameters of one grey-box evaluation (SI, joint side)."""
+
+    inertia_kg_m2: float
+    damping_nms_per_rad: float
+    inductance_h: float
+    coulomb_v: float
+
+
+class JointPlant:
+    """The joint as a single-hinge MJCF (MjSpec) driven through the identification path.
+
+    Fixed from ``params``: resistance, motor constant, gear, pot gain, identification gain
+    and saturation, the static-to-Coulomb ratio and bristle constants of the LuGre
+    friction. Free (:class:`GreyboxValues`): total inertia, viscous damping, inductance,
+    Coulomb level (the static level and bristle stiffness scale with it, the bristle
+    damping with its square root, as ``models/README.md`` derives them).
+    """
+
+    def __init__(
+        self,
+        params: JointParameters,
+        *,
+        delay_steps: int = DRIVE_DELAY_STEPS,
+        start_angle_rad: float | None = None,
+    ):
+        """``start_angle_rad``: the joint's angle at the record's start; given, and with a
+        static profile that rises, the static and Coulomb levels follow the angle as
+        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``), stepped in Python instead
+        of ``mujoco.rollout`` (about 3 times slower)."""
+        self.params = params
+        self.delay_steps = int(delay_steps)
+        self._data: list[mujoco.MjData] | None = None
+        profile = params.static_profile
+        rises = len(profile) >= 4 and params.static_v > 0 and profile[3] > params.static_v
+        self.start_angle_rad = start_angle_rad if rises else None
+
+    @property
+    def position_dependent(self) -> bool:
+        """Does the plant follow the MJCF's position-dependent static friction?"""
+        return self.start_angle_rad is not None
+
+    def start_values(self) -> GreyboxValues:
+        p = self.params
+        return GreyboxValues(
+            p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, max(p.coulomb_v, 1e-3)
+        )
+
+    def build(self, v: GreyboxValues) -> mujoco.MjModel:
+        """The compiled single-joint model for values ``v``."""
+        p = self.params
+        spec = mujoco.MjSpec()
+        spec.option.timestep = p.physics_dt_s
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.option.gravity = [0.0, 0.0, 0.0]
+        body = spec.worldbody.add_body(name="link")
+        body.mass = 1e-6
+        body.inertia = [1e-12, 1e-12, 1e-12]
+        body.explicitinertial = True
+        body.add_joint(
+            name="joint",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0, 0, 1],
+            armature=v.inertia_kg_m2,
+            damping=v.damping_nms_per_rad,
+        )
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], mass=0, density=0)
+        act = spec.add_actuator(name="motor", target="joint")
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.dyntype = mujoco.mjtDyn.mjDYN_DCMOTOR
+        act.gaintype = mujoco.mjtGain.mjGAIN_DCMOTOR
+        act.biastype = mujoco.mjtBias.mjBIAS_DCMOTOR
+        r, kt = p.resistance_ohm, p.motor_constant_nm_per_a
+        scale = v.coulomb_v / p.coulomb_v if p.coulomb_v > 0 else 0.0
+        act.actdim = 2 if p.lugre_stiffness * scale > 0 else 1
+        act.actearly = True
+        act.gear = [p.gear, 0, 0, 0, 0, 0]
+        dyn = np.zeros(10)
+        dyn[0] = v.inductance_h / r
+        dyn[5] = p.lugre_stiffness * scale
+        dyn[6] = p.lugre_damping * math.sqrt(scale)
+        act.dynprm = dyn
+        gain = np.zeros(10)
+        gain[:2] = (r, kt)
+        act.gainprm = gain
+        bias = np.zeros(10)
+        bias[3] = v.coulomb_v * kt / r
+        bias[4] = p.static_v * scale * kt / r
+        bias[5] = p.stribeck
+        act.biasprm = bias
+        return spec.compile()
+
+    def armature_voltages(self, input_codes: np.ndarray, codes_per_volt: float) -> np.ndarray:
+        """The armature voltage per sample: G_id × DAC V, clipped at the saturations."""
+        p = self.params
+        u = p.identification_gain * np.asarray(input_codes, dtype=float) / codes_per_volt
+        return np.clip(u, -p.saturation_v[1], p.saturation_v[0])
+
+    def simulate(
+        self,
+        values: list[GreyboxValues],
+        input_codes: np.ndarray,
+        *,
+        sample_interval_s: float,
+        codes_per_volt: float,
+    ) -> np.ndarray:
+        """Pot codes (unquantised, from 0 at rest) at every sample, one row per value set.
+
+        Sample ``k`` is taken at the clock instant before input ``k`` is applied (SYSID2
+        converts ``y_k`` before it outputs ``x_k``), so the first sample is 0.
+        """
+        p = self.params
+        per = int(round(sample_interval_s / p.physics_dt_s))
+        if per < 1 or abs(per * p.physics_dt_s - sample_interval_s) > 1e-9:
+            raise ValueError("the sample interval must be a whole number of physics steps")
+        n = len(input_codes)
+        v_arm = np.repeat(self.armature_voltages(input_codes, codes_per_volt), per)
+        ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
+        models = [self.build(v) for v in values]
+        if self.position_dependent:
+            return self._step_with_profile(models, ctrl, n, per) * p.pot_v_per_rad * codes_per_volt
+        if self._data is None:
+            self._data = [mujoco.MjData(models[0]) for _ in range(2)]
+        m0 = models[0]
+        state0 = np.zeros(mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        from mujoco import rollout
+
+        state, _ = rollout.rollout(
+            models, self._data, state0, ctrl.reshape(1, -1, 1), persistent_pool=False
+        )
+        # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
+        # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
+        q = np.zeros((len(values), n))
+        q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
+        return q * p.pot_v_per_rad * codes_per_volt
+
+    def _step_with_profile(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample with the static and Coulomb levels scaled
+        by the profile's ``level(q) / base`` every ``STATIC_UPDATE_S``, as the twin does
+        (``twin.arm.tight_spot_level``, the Coulomb level in proportion)."""
+        from twin.arm import STATIC_UPDATE_S, tight_spot_level
+
+        p = self.params
+        centre, half, flank, _ = p.static_profile
+        reach = half + flank
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        steps = n * per
+        cuts = sorted(
+            set(range(0, steps, every)) | set(range(self.delay_steps, steps, per)) | {steps}
+        )
+        q = np.zeros((len(models), n))
+        for j, m in enumerate(models):
+            d = mujoco.MjData(m)
+            base = m.actuator_biasprm[0, 3:5].copy()
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                if a % every == 0:
+                    angle = self.start_angle_rad + float(d.qpos[0])
+                    near = abs(angle - centre) < reach
+                    level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
+                    m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
+                d.ctrl[0] = ctrl[a]
+                mujoco.mj_step(m, d, b - a)
+                if b % per == 0 and b < steps:
+                    q[j, b // per] = d.qpos[0]
+        return q
+
+
+def with_values(params: JointParameters, v: GreyboxValues) -> JointParameters:
+    """``params`` with the grey-box values in place (static level scaled with Coulomb)."""
+    scale = v.coulomb_v / params.coulomb_v if params.coulomb_v > 0 else 0.0
+    return replace(
+        params,
+        inertia_kg_m2=v.inertia_kg_m2,
+        damping_nms_per_rad=v.damping_nms_per_rad,
+        inductance_h=v.inductance_h,
+        coulomb_v=v.coulomb_v,
+        static_v=params.static_v * scale,
+        lugre_stiffness=params.lugre_stiffness * scale,
+        lugre_damping=params.lugre_damping * math.sqrt(scale),
+    )

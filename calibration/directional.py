@@ -167,23 +167,37 @@ def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool)
     from twin.system import Twin
 
     tw = Twin(model_path=model_path)
-    res = run_step_test(tw, joint=joint, volts=volts, gain=step_gain(joint), lag_s=_WIRE_S,
-                        fixture=fixture, duration_s=DURATION_S)  # fmt: skip
+    res = run_step_test(
+        tw,
+        joint=joint,
+        volts=volts,
+        gain=step_gain(joint),
+        lag_s=_WIRE_S,
+        fixture=fixture,
+        duration_s=DURATION_S,
+    )
     c = np.asarray(res.pot_v, dtype=float)
     t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])
     c0 = float(res.start_v)
     c = np.concatenate([[c0], c]) - c0
     kb = twin_kb_v_per_deg(tw, joint)
-    ch = step_metrics(t, c, reference_v=res.reference_v - c0, start_v=0.0, kb_v_per_deg=kb,
-                      smooth_s=SLOPE_SMOOTH_S)  # fmt: skip
+    ch = step_metrics(
+        t,
+        c,
+        reference_v=res.reference_v - c0,
+        start_v=0.0,
+        kb_v_per_deg=kb,
+        smooth_s=SLOPE_SMOOTH_S,
+    )
     return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
 
 
 def _simulated_step(joint: str, volts: float) -> StepFigures:
     """Table 5.2-3's experiment on the thesis's plant: no disturbance, no lag network."""
     options = LoopOptions(compensated=False, disturbance=False)
-    resp = simulate_step(thesis_joint(joint), volts, duration_s=DURATION_S, options=options,
-                         gain=step_gain(joint))  # fmt: skip
+    resp = simulate_step(
+        thesis_joint(joint), volts, duration_s=DURATION_S, options=options, gain=step_gain(joint)
+    )
     ch = resp.characteristics
     return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
 
@@ -223,13 +237,30 @@ def measure_details(
 
 
 def _fig(key, source, joint, direction, unit, ref, twin, scale, weight) -> Figure:
-    return Figure(key=key, source=source, joint=joint, direction=direction, unit=unit,
-                  thesis=float(ref), twin=float(twin), scale=float(scale),
-                  weight=weight)  # fmt: skip
+    return Figure(
+        key=key,
+        source=source,
+        joint=joint,
+        direction=direction,
+        unit=unit,
+        thesis=float(ref),
+        twin=float(twin),
+        scale=float(scale),
+        weight=weight,
+    )
 
 
 def _overshoot_scale(ref: float) -> float:
     return max(0.15 * abs(ref), 1.0)
+
+
+def _pair(kind, source, joint, unit, refs, twins, scales, weight) -> list[Figure]:
+    """The ``up`` and ``down`` figures of one quantity (each argument a pair)."""
+    rows = zip(("up", "down"), refs, twins, scales, strict=True)
+    return [
+        _fig(f"{kind}.{joint}.{way}", source, joint, way, unit, ref, twin, scale, weight)
+        for way, ref, twin, scale in rows
+    ]
 
 
 def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
@@ -239,21 +270,46 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     os_ = thesis.TABLE_5_2_1_OVERSHOOT_PCT[j]
     asym = t.k_neg / t.k_pos - 1.0
     reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
+    up, down = d.fixture_up, d.fixture_down
+    k_scales = (0.05 * t.k_pos, 0.05 * t.k_neg)
+    slopes = (t.slope_pos, t.slope_neg)
+    overshoots = (os_.pos_pct, os_.neg_pct)
     return [
-        _fig(f"step_k.{j}.up", "Table 5.2-2", j, "up", "1/s", t.k_pos, d.k_up, 0.05 * t.k_pos, w.k),
-        _fig(f"step_k.{j}.down", "Table 5.2-2", j, "down", "1/s", t.k_neg, d.k_down,
-             0.05 * t.k_neg, w.k),
-        _fig(f"k_asymmetry.{j}", "Table 5.2-2", j, None, "1", asym, d.k_asymmetry,
-             max(0.15 * abs(asym), reading), w.k_asymmetry),
-        _fig(f"slope.{j}.up", "Table 5.2-1", j, "up", "V/s", t.slope_pos,
-             d.fixture_up.slope_v_per_s, 0.15 * abs(t.slope_pos), w.slope),
-        _fig(f"slope.{j}.down", "Table 5.2-1", j, "down", "V/s", t.slope_neg,
-             d.fixture_down.slope_v_per_s, 0.15 * abs(t.slope_neg), w.slope),
-        _fig(f"step_overshoot.{j}.up", "Table 5.2-1", j, "up", "%", os_.pos_pct,
-             d.fixture_up.overshoot_pct, _overshoot_scale(os_.pos_pct), w.overshoot),
-        _fig(f"step_overshoot.{j}.down", "Table 5.2-1", j, "down", "%", os_.neg_pct,
-             d.fixture_down.overshoot_pct, _overshoot_scale(os_.neg_pct), w.overshoot),
-    ]  # fmt: skip
+        *_pair(
+            "step_k", "Table 5.2-2", j, "1/s", (t.k_pos, t.k_neg), (d.k_up, d.k_down), k_scales, w.k
+        ),
+        _fig(
+            f"k_asymmetry.{j}",
+            "Table 5.2-2",
+            j,
+            None,
+            "1",
+            asym,
+            d.k_asymmetry,
+            max(0.15 * abs(asym), reading),
+            w.k_asymmetry,
+        ),
+        *_pair(
+            "slope",
+            "Table 5.2-1",
+            j,
+            "V/s",
+            slopes,
+            (up.slope_v_per_s, down.slope_v_per_s),
+            [0.15 * abs(x) for x in slopes],
+            w.slope,
+        ),
+        *_pair(
+            "step_overshoot",
+            "Table 5.2-1",
+            j,
+            "%",
+            overshoots,
+            (up.overshoot_pct, down.overshoot_pct),
+            [_overshoot_scale(x) for x in overshoots],
+            w.overshoot,
+        ),
+    ]
 
 
 def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
@@ -269,10 +325,22 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         ("down", slopes.slope_neg, vd.neg_v, d.normal_down, d.vd_down_v),
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
-        out.append(_fig(f"gravity_slope.{j}.{name}", "Table 5.3-1", j, name, "V/s", slope_ref,
-                        step.slope_v_per_s, 0.15 * abs(slope_ref), w.slope))  # fmt: skip
-        out.append(_fig(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin,
-                        vd_scale, w.vd))  # fmt: skip
+        out.append(
+            _fig(
+                f"gravity_slope.{j}.{name}",
+                "Table 5.3-1",
+                j,
+                name,
+                "V/s",
+                slope_ref,
+                step.slope_v_per_s,
+                0.15 * abs(slope_ref),
+                w.slope,
+            )
+        )
+        out.append(
+            _fig(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd)
+        )
     return out
 
 
@@ -285,10 +353,32 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         ("up", t.slope_pos, t.overshoot_pos_pct, d.simulated_up),
         ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
     ):
-        out.append(_fig(f"simulated_slope.{j}.{name}", "Table 5.2-3", j, name, "V/s", slope_ref,
-                        step.slope_v_per_s, 0.15 * abs(slope_ref), w.simulated))  # fmt: skip
-        out.append(_fig(f"simulated_overshoot.{j}.{name}", "Table 5.2-3", j, name, "%", os_ref,
-                        step.overshoot_pct, 0.15 * abs(os_ref), w.simulated))  # fmt: skip
+        out.append(
+            _fig(
+                f"simulated_slope.{j}.{name}",
+                "Table 5.2-3",
+                j,
+                name,
+                "V/s",
+                slope_ref,
+                step.slope_v_per_s,
+                0.15 * abs(slope_ref),
+                w.simulated,
+            )
+        )
+        out.append(
+            _fig(
+                f"simulated_overshoot.{j}.{name}",
+                "Table 5.2-3",
+                j,
+                name,
+                "%",
+                os_ref,
+                step.overshoot_pct,
+                0.15 * abs(os_ref),
+                w.simulated,
+            )
+        )
     return out
 
 

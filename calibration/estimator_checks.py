@@ -148,9 +148,13 @@ def steepest_descent(
     cost0 = cost = _output_cost(theta, x, y, model.dt)
     done = 0
     while done < iterations:
-        grad = np.array([(_output_cost(theta + h, x, y, model.dt)
-                          - _output_cost(theta - h, x, y, model.dt)) / (2 * SD_DELTA)
-                         for h in np.eye(theta.size) * SD_DELTA])  # fmt: skip
+        grad = np.array(
+            [
+                (_output_cost(theta + h, x, y, model.dt) - _output_cost(theta - h, x, y, model.dt))
+                / (2 * SD_DELTA)
+                for h in np.eye(theta.size) * SD_DELTA
+            ]
+        )
         theta, cost, moved = _line_search(theta, grad, cost, x, y, model.dt)
         if not moved:
             break
@@ -243,8 +247,16 @@ class EstimatorCheck(Record):
     optimum_theta_max_shift_pct: float
     p_diag_final: tuple[float, ...]
 
-    derived = ("stop_reason", "count_ok", "k_shift_pct", "t3_shift_pct", "t4_shift_pct",
-               "model_shift_pct", "p_decades_outside", "p_within_decade")  # fmt: skip
+    derived = (
+        "stop_reason",
+        "count_ok",
+        "k_shift_pct",
+        "t3_shift_pct",
+        "t4_shift_pct",
+        "model_shift_pct",
+        "p_decades_outside",
+        "p_within_decade",
+    )
     json_lists = ("rls_theta", "rls_poles", "p_diag_final")
     json_none_for_nan = True
 
@@ -335,11 +347,18 @@ def _refinement_fields(rls: arx.RlsResult, descent, optimum) -> dict:
     """The two refinements' figures (NaN and the RLS model's class when skipped)."""
     if descent is None or optimum is None:
         cls, _, _ = pole_class(rls.model)
-        return dict(descent_iterations=0, descent_form=None, theta_shift_pct=math.nan,
-                    theta_max_shift_pct=math.nan, descent_fit_before_percent=math.nan,
-                    descent_fit_after_percent=math.nan, optimum_pole_class=cls,
-                    optimum_form=None, optimum_theta_shift_pct=math.nan,
-                    optimum_theta_max_shift_pct=math.nan)  # fmt: skip
+        return dict(
+            descent_iterations=0,
+            descent_form=None,
+            theta_shift_pct=math.nan,
+            theta_max_shift_pct=math.nan,
+            descent_fit_before_percent=math.nan,
+            descent_fit_after_percent=math.nan,
+            optimum_pole_class=cls,
+            optimum_form=None,
+            optimum_theta_shift_pct=math.nan,
+            optimum_theta_max_shift_pct=math.nan,
+        )
     return dict(
         descent_iterations=descent.iterations,
         descent_form=_appendix_c_form(descent.model),
@@ -414,8 +433,15 @@ def thesis_model_record(
         over = np.nonzero(np.abs(y) > limit_code)[0]
         if over.size:
             count, stopped = int(over[0]) + 1, True
-    return SyntheticRecord(joint, x[:count].astype(np.int64), y[:count], n, stopped,
-                           limit_code, thesis.SECTION_4_7_SETTINGS[joint].clock_s)  # fmt: skip
+    return SyntheticRecord(
+        joint,
+        x[:count].astype(np.int64),
+        y[:count],
+        n,
+        stopped,
+        limit_code,
+        thesis.SECTION_4_7_SETTINGS[joint].clock_s,
+    )
 
 
 def measure_checks(
@@ -434,33 +460,67 @@ def measure_checks(
 
 
 def _fig(key, source, joint, unit, ref, twin, scale, weight, bound_only=True) -> Figure:
-    return Figure(key=key, source=source, joint=joint, direction=None, unit=unit,
-                  thesis=float(ref), twin=float(twin), scale=float(scale),
-                  weight=weight, bound_only=bound_only)  # fmt: skip
+    return Figure(
+        key=key,
+        source=source,
+        joint=joint,
+        direction=None,
+        unit=unit,
+        thesis=float(ref),
+        twin=float(twin),
+        scale=float(scale),
+        weight=weight,
+        bound_only=bound_only,
+    )
+
+
+def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
+    """The figures of one joint's check: key, source, unit, thesis, twin, scale, weight."""
+    rows = [
+        ("rls.pole_defect", "§4.7, App. C", "1", 0.0, c.pole_defect, POLE_SCALE, w.pole),
+        ("refinement.theta_shift", "§4.7", "%", shift, c.theta_shift_pct, SHIFT_SCALE_PCT,
+         w.refinement),
+        ("refinement.model_shift", "§4.7, eq. 5.1-1", "%", shift, c.model_shift_pct,
+         SHIFT_SCALE_PCT, w.refinement),
+        ("refinement.optimum_shift", "§4.7", "%", shift, c.optimum_theta_shift_pct,
+         SHIFT_SCALE_PCT, w.refinement),
+        ("rls.p_diag_decades_outside", "§4.7", "decades", 0.0, c.p_decades_outside, 1.0,
+         w.p_diag),
+    ]  # fmt: skip
+    out = [_fig(f"{key}.{c.joint}", source, c.joint, *rest) for key, source, *rest in rows]
+    samples = c.thesis_samples
+    last = _fig(
+        f"record.samples.{c.joint}",
+        "§4.7",
+        c.joint,
+        "samples",
+        samples,
+        c.samples,
+        0.1 * samples,
+        w.samples,
+        bound_only=False,
+    )
+    out.append(last)
+    return out
 
 
 def figures(checks: list[EstimatorCheck], weights: Weights = WEIGHTS) -> list[Figure]:
-    """The :class:`calibration.figure.Figure` list of measured checks."""
-    w = weights
+    """The :class:`calibration.figure.Figure` list of measured checks.
+
+    Parameters
+    ----------
+    checks : list of EstimatorCheck
+        The measured checks, one per joint.
+    weights : Weights
+        The figures' weights.
+
+    Returns
+    -------
+    list of Figure
+        Six figures per joint.
+    """
     shift = 100.0 * thesis.SECTION_4_7_REFINEMENT_CHANGE
-    out = []
-    for c in checks:
-        j = c.joint
-        out += [
-            _fig(f"rls.pole_defect.{j}", "§4.7, App. C", j, "1", 0.0, c.pole_defect,
-                 POLE_SCALE, w.pole),
-            _fig(f"refinement.theta_shift.{j}", "§4.7", j, "%", shift, c.theta_shift_pct,
-                 SHIFT_SCALE_PCT, w.refinement),
-            _fig(f"refinement.model_shift.{j}", "§4.7, eq. 5.1-1", j, "%", shift,
-                 c.model_shift_pct, SHIFT_SCALE_PCT, w.refinement),
-            _fig(f"refinement.optimum_shift.{j}", "§4.7", j, "%", shift,
-                 c.optimum_theta_shift_pct, SHIFT_SCALE_PCT, w.refinement),
-            _fig(f"rls.p_diag_decades_outside.{j}", "§4.7", j, "decades", 0.0,
-                 c.p_decades_outside, 1.0, w.p_diag),
-            _fig(f"record.samples.{j}", "§4.7", j, "samples", c.thesis_samples, c.samples,
-                 0.1 * c.thesis_samples, w.samples, bound_only=False),
-        ]  # fmt: skip
-    return out
+    return [f for c in checks for f in _joint_figures(c, weights, shift)]
 
 
 def measure_figures(

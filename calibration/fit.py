@@ -156,12 +156,14 @@ def start_design(joint: str) -> JointDesign:
     """The fit's start: the thesis's plant, `START`'s constants, the tight spot at D."""
     s = START[joint]
     plant = thesis.PLANTS[joint]
-    friction = FrictionDesign(s["static_v"], s["ratio"], s["stribeck_rad_s"],
-                              thesis.DEAD_SPACE[joint].deadspace_v)  # fmt: skip
+    friction = FrictionDesign(
+        s["static_v"], s["ratio"], s["stribeck_rad_s"], thesis.DEAD_SPACE[joint].deadspace_v
+    )
     q = thesis.SATURATION_V[joint].pos_v
     k = plant.k * q / (q - friction.coulomb_v)  # the ramp loses the Coulomb level
-    return JointDesign(joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"],
-                       s["viscous_per_s"], friction)  # fmt: skip
+    return JointDesign(
+        joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"], s["viscous_per_s"], friction
+    )
 
 
 def joint_constants(joint: str, model_path: Path | None = None) -> tuple[float, float, float]:
@@ -277,8 +279,12 @@ class _Search:
             return
         b = FREE[FITTED[self.design.joint][0]]
         try:
-            minimize_scalar(self.cost, bounds=(b.lo, b.hi), method="bounded",
-                            options=dict(xatol=XATOL, maxiter=self.budget))  # fmt: skip
+            minimize_scalar(
+                self.cost,
+                bounds=(b.lo, b.hi),
+                method="bounded",
+                options=dict(xatol=XATOL, maxiter=self.budget),
+            )
         except _Budget:
             pass
 
@@ -314,8 +320,15 @@ def fit_joint(
         last.evaluate(correct(design, last.evaluate(design)))
         _, design, figures = last.best  # the step is kept unless it raises the objective
         evaluations += last.evaluations
-    return JointFit(joint, design, motor_params(design, constants), tuple(figures),
-                    objective(figures), evaluations, time.process_time() - t0)  # fmt: skip
+    return JointFit(
+        joint,
+        design,
+        motor_params(design, constants),
+        tuple(figures),
+        objective(figures),
+        evaluations,
+        time.process_time() - t0,
+    )
 
 
 def _fit_in_worker(args) -> JointFit:
@@ -364,8 +377,10 @@ def calibrate(
 
 def _run_fits(joints, base_text, workers, rounds, budget, progress) -> list[JointFit]:
     if workers <= 1 or len(joints) == 1:
-        return [fit_joint(j, base_text=base_text, rounds=rounds, budget=budget,
-                          progress=progress) for j in joints]  # fmt: skip
+        return [
+            fit_joint(j, base_text=base_text, rounds=rounds, budget=budget, progress=progress)
+            for j in joints
+        ]
     import multiprocessing as mp
     import queue as queue_mod
 

@@ -107,8 +107,18 @@ def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
         sat, th = thesis.SATURATION_V[joint], thesis.TABLE_5_2_1_2_SLOPES[joint]
         for direction, q, k in (("up", sat.pos_v, th.k_pos), ("down", -sat.neg_v, th.k_neg)):
             st = step_test(arm, joint, q)
-            out.append(Figure(f"k.{joint}.{direction}", "Table 5.2-2", joint, direction,
-                              "V/s/V", k, st.k, 0.05 * k))  # fmt: skip
+            out.append(
+                Figure(
+                    f"k.{joint}.{direction}",
+                    "Table 5.2-2",
+                    joint,
+                    direction,
+                    "V/s/V",
+                    k,
+                    st.k,
+                    0.05 * k,
+                )
+            )
     return out
 
 
@@ -122,8 +132,9 @@ def identification_figures(model_path: Path | None, joints: tuple[str, ...]) -> 
         plant = thesis.PLANTS[joint]
         for name, th, tw in (("T3", plant.t3_s, form.T3), ("T4", plant.t4_s, form.T4)):
             value = math.nan if tw is None else float(tw)
-            out.append(Figure(f"{name}.{joint}", "eqs 4.7-5", joint, None, "s", th, value,
-                              0.10 * th))  # fmt: skip
+            out.append(
+                Figure(f"{name}.{joint}", "eqs 4.7-5", joint, None, "s", th, value, 0.10 * th)
+            )
     return out
 
 
@@ -155,8 +166,18 @@ def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fi
             arm.reset("home")
             arm.set_joint_angles({joint: volts / kp})
             vd = gravity_voltage(arm, joint)
-            out.append(Figure(f"Vd.{joint}.{direction}", "Table 5.3-1", joint, direction, "V",
-                              th, vd, 0.15 * abs(th)))  # fmt: skip
+            out.append(
+                Figure(
+                    f"Vd.{joint}.{direction}",
+                    "Table 5.3-1",
+                    joint,
+                    direction,
+                    "V",
+                    th,
+                    vd,
+                    0.15 * abs(th),
+                )
+            )
     return out
 
 
@@ -170,9 +191,16 @@ def _step(model_path: Path | None, joint: str, start_v: float, volts: float):
 
     lag = thesis.LAG_NETWORKS[joint]
     rest = 0.5 if start_v == 0.0 else START_REST_S
-    return run_step_test(_twin(model_path), joint=joint, volts=volts, start_v=start_v,
-                         duration_s=STEP_DURATION_S, gain=thesis.AMPLIFIER_GAIN[joint],
-                         lag_s=(lag.t1_s, lag.t2_s), rest_s=rest)  # fmt: skip
+    return run_step_test(
+        _twin(model_path),
+        joint=joint,
+        volts=volts,
+        start_v=start_v,
+        duration_s=STEP_DURATION_S,
+        gain=thesis.AMPLIFIER_GAIN[joint],
+        lag_s=(lag.t1_s, lag.t2_s),
+        rest_s=rest,
+    )
 
 
 def _tail_deviation_deg(res, kb_v_per_deg: float) -> float:
@@ -188,21 +216,73 @@ def _home_step_figures(joint: str, up, down, kb: float) -> list[Figure]:
     rise = math.nan if up.rise_time_s is None else float(up.rise_time_s)
     os_bound = overshoot_bound_pct(joint)
     figs = [
-        Figure(f"overshoot.{joint}.up", "Table 5.5-6", joint, "up", "%", meas.overshoot_pct,
-               up.overshoot_pct, os_bound - meas.overshoot_pct, weight=2.0),
-        Figure(f"rise.{joint}.up", "Table 5.5-6", joint, "up", "s", meas.rise_time_s, rise,
-               hi - meas.rise_time_s, weight=2.0, scale_below=meas.rise_time_s - lo),
-        Figure(f"oscillation.{joint}.up", "Table 5.5-6", joint, "up", "s",
-               meas.oscillation_time_s, up.oscillation_time_s, 1.0, weight=0.5),
-        Figure(f"overshoot.{joint}.down", "§5.5 (-5 V)", joint, "down", "%",
-               NEG_OVERSHOOT_MAX_PCT, down.overshoot_pct, NEG_OVERSHOOT_BAND_PP, weight=10.0,
-               bound_only=True),
-    ]  # fmt: skip
-    for direction, res in (("up", up), ("down", down)):
-        figs.append(Figure(f"steady_state.{joint}.{direction}", "§8.1", joint, direction, "deg",
-                           STEADY_STATE_MAX_DEG, abs(res.steady_state_error_deg), 0.25,
-                           weight=2.0, bound_only=True))  # fmt: skip
-    return figs
+        Figure(
+            f"overshoot.{joint}.up",
+            "Table 5.5-6",
+            joint,
+            "up",
+            "%",
+            meas.overshoot_pct,
+            up.overshoot_pct,
+            os_bound - meas.overshoot_pct,
+            weight=2.0,
+        ),
+        Figure(
+            f"rise.{joint}.up",
+            "Table 5.5-6",
+            joint,
+            "up",
+            "s",
+            meas.rise_time_s,
+            rise,
+            hi - meas.rise_time_s,
+            weight=2.0,
+            scale_below=meas.rise_time_s - lo,
+        ),
+        Figure(
+            f"oscillation.{joint}.up",
+            "Table 5.5-6",
+            joint,
+            "up",
+            "s",
+            meas.oscillation_time_s,
+            up.oscillation_time_s,
+            1.0,
+            weight=0.5,
+        ),
+        Figure(
+            f"overshoot.{joint}.down",
+            "§5.5 (-5 V)",
+            joint,
+            "down",
+            "%",
+            NEG_OVERSHOOT_MAX_PCT,
+            down.overshoot_pct,
+            NEG_OVERSHOOT_BAND_PP,
+            weight=10.0,
+            bound_only=True,
+        ),
+    ]
+    return figs + _steady_state_figures(joint, up, down)
+
+
+def _steady_state_figures(joint: str, up, down) -> list[Figure]:
+    """§8.1's steady-state bound after the +5 V and the −5 V step."""
+    return [
+        Figure(
+            f"steady_state.{joint}.{direction}",
+            "§8.1",
+            joint,
+            direction,
+            "deg",
+            STEADY_STATE_MAX_DEG,
+            abs(res.steady_state_error_deg),
+            0.25,
+            weight=2.0,
+            bound_only=True,
+        )
+        for direction, res in (("up", up), ("down", down))
+    ]
 
 
 def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
@@ -216,10 +296,20 @@ def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
                 res = _step(model_path, joint, start, volts)
                 runs[start, volts] = res
                 direction = "up" if volts > 0 else "down"
-                out.append(Figure(f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
-                                  "§8.1, Table 5.5-6", joint, direction, "deg", 1.0,
-                                  _tail_deviation_deg(res, kb), 0.25, weight=3.0,
-                                  bound_only=True))  # fmt: skip
+                out.append(
+                    Figure(
+                        f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
+                        "§8.1, Table 5.5-6",
+                        joint,
+                        direction,
+                        "deg",
+                        1.0,
+                        _tail_deviation_deg(res, kb),
+                        0.25,
+                        weight=3.0,
+                        bound_only=True,
+                    )
+                )
         out.extend(_home_step_figures(joint, runs[0.0, STEP_V], runs[0.0, -STEP_V], kb))
     return out
 
@@ -257,7 +347,18 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
                 bound_only=True,
             )
         )
-        out.append(Figure(f"repeatability.{joint}", "§8.1 (replay)", joint, None, "deg", 0.2,
-                          float(s.repeatability_rms_deg[i]), 0.02, weight=2.0,
-                          bound_only=True))  # fmt: skip
+        out.append(
+            Figure(
+                f"repeatability.{joint}",
+                "§8.1 (replay)",
+                joint,
+                None,
+                "deg",
+                0.2,
+                float(s.repeatability_rms_deg[i]),
+                0.02,
+                weight=2.0,
+                bound_only=True,
+            )
+        )
     return out

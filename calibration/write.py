@@ -34,26 +34,53 @@ def _g(x: float) -> str:
     return f"{x:.{PLACES}g}"
 
 
+def _element(text: str, pattern: str, what: str) -> re.Match:
+    """The one match of ``pattern`` in ``text``; ValueError naming ``what`` otherwise."""
+    found = list(re.finditer(pattern, text, flags=re.S))
+    if len(found) != 1:
+        raise ValueError(f"the model text has no single {what}")
+    return found[0]
+
+
 def render(text: str, joint: str, q: MotorParams) -> str:
-    """``text`` with ``joint``'s ``dcmotor`` and static profile set to ``q``."""
+    """``text`` with ``joint``'s ``dcmotor`` and static profile set to ``q``.
+
+    The element's ``ctrlrange`` (the drive's rails, a model number the calibration does
+    not choose) is kept as the text has it.
+
+    Parameters
+    ----------
+    text : str
+        The text of ``tasrobot0.xml``.
+    joint : str
+        The DC joint.
+    q : MotorParams
+        Its new numbers (Ω, H, N·m/A, kg·m², N·m·s/rad, the LuGre constants, the profile).
+
+    Returns
+    -------
+    str
+        The new text, every other byte as it was.
+    """
+    old = _element(text, rf'<dcmotor name="{joint}" .*?/>', f"<dcmotor name='{joint}'>")
+    rails = re.search(r'ctrlrange="([^"]*)"', old.group(0))
+    if rails is None:
+        raise ValueError(f"the model's <dcmotor name='{joint}'> has no ctrlrange")
     k = _g(q.k_nm_per_a)
     motor = (
-        f'<dcmotor name="{joint}" ctrlrange="-12.8 12.8" joint="{joint}" gear="{q.gear:g}" '
-        f'resistance="{_g(q.r_ohm)}"\n             motorconst="{k} {k}" '
+        f'<dcmotor name="{joint}" ctrlrange="{rails.group(1)}" joint="{joint}" '
+        f'gear="{q.gear:g}" resistance="{_g(q.r_ohm)}"\n             motorconst="{k} {k}" '
         f'inductance="{_g(q.inductance_h)} 0"\n'
         f'             armature="{_g(q.armature)}" damping="{_g(q.damping)}"\n'
         f'             lugre="{" ".join(_g(x) for x in q.lugre)}"/>'
     )
-    text, n = re.subn(rf'<dcmotor name="{joint}" .*?/>', motor, text, flags=re.S)
-    if n != 1:
-        raise ValueError(f"the model text has no single <dcmotor name='{joint}'>")
+    text = text[: old.start()] + motor + text[old.end() :]
+    what = f"<numeric name='static_profile_{joint}'>"
+    old = _element(text, rf'<numeric name="static_profile_{joint}" [^>]*/>', what)
     numeric = (
         f'<numeric name="static_profile_{joint}" data="{" ".join(_g(x) for x in q.profile)}"/>'
     )
-    text, n = re.subn(rf'<numeric name="static_profile_{joint}" [^>]*/>', numeric, text)
-    if n != 1:
-        raise ValueError(f"the model text has no <numeric name='static_profile_{joint}'>")
-    return text
+    return text[: old.start()] + numeric + text[old.end() :]
 
 
 def candidate_scene(text: str, folder: Path) -> Path:

@@ -810,7 +810,7 @@ def _record_settings(record: ExperimentRecord) -> ExperimentSettings:
         joint=record.joint,
         level_v=record.level_v,
         clock_s=record.sample_interval_s,
-        samples=max(1, min(4095, record.requested_samples or record.samples)),
+        samples=max(1, min(thesis.SYSID_MAX_SAMPLES, record.requested_samples or record.samples)),
         rotation=record.rotation,
         output_limit_code=record.output_limit_code,
         dac_channel=record.dac_channel,

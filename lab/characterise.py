@@ -181,8 +181,10 @@ def step_test(
     """Drive ``joint`` with ``voltage_v`` (default Table 5.2-2) from rest; fit k, T3, T4."""
     i = _check_joint(joint)
     q_v = THESIS_STEP_VOLTAGE[joint] if voltage_v is None else float(voltage_v)
-    if not 1.0 <= abs(q_v) <= 12.8:
-        raise ValueError(f"voltage_v must have magnitude in [1, 12.8] V, got {q_v}")
+    v_lo, v_hi = arm.voltage_range(i)
+    rail = v_hi if q_v > 0 else -v_lo
+    if not 1.0 <= abs(q_v) <= rail:
+        raise ValueError(f"voltage_v must have magnitude in [1, {rail:g}] V, got {q_v}")
     if not 0.8 <= duration_s <= 10.0:
         raise ValueError(f"duration_s must be in [0.8, 10] s, got {duration_s}")
     lo, hi = arm.joint_range(joint)
@@ -261,23 +263,11 @@ def feedback_constant(arm: Arm, joint: str) -> float:
 
 
 def gravity_voltage(arm: Arm, joint: str) -> float:
-    """Armature voltage whose stall torque equals the gravity torque on ``joint``, V.
-
-    At the arm's current pose and gravity (so 0 in the fixture); the stall torque per volt
-    N·Kt/R is read from the compiled ``dcmotor`` (gainprm = R, K; gear). This is the
-    equivalent disturbance voltage Vd of Fig. 4.1-4 and §5.3 (sign: positive gravity
-    torque pulls the joint towards positive angles).
-    """
-    import mujoco
-
-    i = _check_joint(joint)
-    m, d = arm.model, arm.data
-    aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
-    r_ohm, k_nm_per_a = m.actuator_gainprm[aid, 0], m.actuator_gainprm[aid, 1]
-    per_volt = m.actuator_gear[aid, 0] * k_nm_per_a / r_ohm
-    mujoco.mj_forward(m, d)
-    dof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, DC_JOINTS[i])]
-    return float(-d.qfrc_bias[dof] / per_volt)
+    """Armature voltage whose stall torque equals the gravity torque on ``joint``, V: the
+    equivalent disturbance voltage Vd of Fig. 4.1-4 and §5.3, at the arm's present pose
+    (:meth:`twin.arm.Arm.gravity_voltage`; 0 in the fixture)."""
+    _check_joint(joint)
+    return arm.gravity_voltage(joint)
 
 
 @dataclass

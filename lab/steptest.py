@@ -180,8 +180,17 @@ def run_step_test(
         twin.start_trace(trace_rate_hz)
     rest = _rest_codes(joint, hold_codes)
     rest[j] = round(float(start_v) * CODES_PER_VOLT)
-    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], duration_s, sample_clock_us, progress,
-                   rest, rest_s, poll_s)  # fmt: skip
+    sweep = _Sweep(
+        twin,
+        ch,
+        ARM_POT_CHANNELS[joint],
+        duration_s,
+        sample_clock_us,
+        progress,
+        rest,
+        rest_s,
+        poll_s,
+    )
     if open_loop:
         start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
         cmd_code = 0
@@ -191,8 +200,19 @@ def run_step_test(
     if trace_rate_hz is not None:
         twin.stop_trace()
 
-    return _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s,
-                    start_code, t_step, cmd_code)  # fmt: skip
+    return _analyse(
+        twin,
+        sweep,
+        ch,
+        joint,
+        volts,
+        open_loop,
+        fixture,
+        final_window_s,
+        start_code,
+        t_step,
+        cmd_code,
+    )
 
 
 def _check_start(start_v: float, volts: float, open_loop: bool, limit_v: float) -> None:
@@ -211,8 +231,9 @@ def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:
     return rest
 
 
-def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code,
-             t_step, cmd_code) -> StepTestResult:  # fmt: skip
+def _analyse(
+    twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code, t_step, cmd_code
+) -> StepTestResult:
     """The host's samples on the step's time axis, their metrics, the result."""
     j = DC_JOINTS.index(joint)
     codes = np.array(twin.host.ad_buffer(), dtype=float)
@@ -223,8 +244,14 @@ def _analyse(twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, 
     m = None
     if not open_loop:
         kb_v_per_deg = twin.arm.pot_v_per_rad(j) * math.pi / 180.0
-        m = step_metrics(times, pot, reference_v=reference, start_v=start_code / CODES_PER_VOLT,
-                         kb_v_per_deg=kb_v_per_deg, final_window_s=final_window_s)  # fmt: skip
+        m = step_metrics(
+            times,
+            pot,
+            reference_v=reference,
+            start_v=start_code / CODES_PER_VOLT,
+            kb_v_per_deg=kb_v_per_deg,
+            final_window_s=final_window_s,
+        )
     res = _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
     if not open_loop:
         res.start_v = start_code / CODES_PER_VOLT
@@ -301,9 +328,17 @@ class _Sweep:
     power stage's largest output as a meter on the board would."""
 
     def __init__(
-        self, twin, ch, channel: int, duration_s, sample_clock_us, progress, rest, rest_s,
+        self,
+        twin,
+        ch,
+        channel: int,
+        duration_s,
+        sample_clock_us,
+        progress,
+        rest,
+        rest_s,
         poll_s,
-    ):  # fmt: skip
+    ):
         self.host, self.ch, self.channel, self.progress = twin.host, ch, channel, progress
         self.rest, self.poll_s = rest, poll_s
         self.host.stport()
@@ -511,8 +546,11 @@ def _derivatives(t, c, velocity, acceleration, smooth_s: float):
         v_est, a_est = _smoothed_derivatives(t, c, smooth_s)
         velocity = v_est if velocity is None else velocity
         acceleration = a_est if acceleration is None else acceleration
-    return (np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float),
-            np.asarray(ramp_vel, dtype=float))  # fmt: skip
+    return (
+        np.asarray(velocity, dtype=float),
+        np.asarray(acceleration, dtype=float),
+        np.asarray(ramp_vel, dtype=float),
+    )
 
 
 def _smoothed_derivatives(t: np.ndarray, c: np.ndarray, smooth_s: float):

@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+import thesis
+
 __all__ = [
     "EXPERIMENTS",
     "SpecError",
@@ -108,7 +110,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "level": Key(float, 0.01, 10.0),
             "clock": Key(float, 0.001, 1.0),
             "rotation": Key(int, 0, 4094, default=0),
-            "samples": Key(int, 16, 4095),
+            "samples": Key(int, 16, thesis.SYSID_MAX_SAMPLES),
             "method": Key(str, choices=("thesis", "greybox", "both"), default="thesis"),
         },
         (

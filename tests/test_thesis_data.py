@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import io
 import re
 import subprocess
+import tokenize
 from pathlib import Path
 
 import control
@@ -22,22 +24,49 @@ from identification import d2c
 ROOT = Path(__file__).resolve().parents[1]
 LIBRARIES = ("thesis", "twin", "identification", "controllers", "tasrobot", "models")
 
-#: The thesis's constants that must be written in exactly one library module: the plants
-#: of eqs 5.2-9..11, the gains of Table 5.5-1, the saturations of Table 5.2-2, Vd of
-#: Table 5.3-1, Table 5.4-1's printed Kb, the identified gains of eqs 4.7-5, LEARN's wrist
-#: conversions (eqs 7.2b-1/2) and SMOOTH's limits.
-ONCE = (
-    "0.02145", "0.05192", "0.02893", "0.03867", "0.01038", "0.07682",
-    "0.185", "0.658", "0.956", "124.0", "70.0", "54.0",
-    "12.25", "12.80", "11.75", "1.73", "2.98", "2.26", "0.07274", "0.22222",
-    "2.961", "10.96", "14.90", "0.141", "0.493", "0.692",
-    "10.23724", "8.06333", "1242", "1856", "11015", "8497", "7596", "3133", "1426",
-    "0.02507851", "0.0419657",
+#: Every library package: each number of thesis/ is written in thesis/ and nowhere else.
+ONCE_LIBRARIES = (
+    "thesis", "records", "files", "twin", "lab", "viz", "identification", "controllers",
+    "calibration", "sweep", "tasrobot",
 )  # fmt: skip
+#: A thesis number is distinctive from this many significant digits on (12.8 is, 12.0 and
+#: 16.0 are not: such round numbers are written for many reasons).
+ONCE_MIN_DIGITS = 3
+#: Files that may write a thesis number, and why (file, value): the reason.
+ONCE_EXCLUDED = {
+    ("twin/labmaster.py", 4095.0): "the top raw code of a 12-bit word (2**12 - 1), the "
+    "converter's range check, not SYSID2's record length",
+    ("twin/host.py", 4095.0): "the top raw code of a 12-bit word (2**12 - 1), the host "
+    "routines' range check, not SYSID2's record length",
+}
 
 
-def _library_files() -> list[Path]:
-    return sorted(p for lib in LIBRARIES for p in (ROOT / lib).rglob("*.py"))
+def _numbers(path: Path) -> dict[float, list[int]]:
+    """The decimal number literals of ``path``'s code (not its strings or comments; a hex
+    or binary literal is a bit pattern) and the lines they are on."""
+    out: dict[float, list[int]] = {}
+    for tok in tokenize.generate_tokens(io.StringIO(path.read_text(encoding="utf-8")).readline):
+        text = tok.string.lower()
+        if tok.type != tokenize.NUMBER or text.startswith(("0x", "0b", "0o")) or "j" in text:
+            continue
+        out.setdefault(float(text.replace("_", "")), []).append(tok.start[0])
+    return out
+
+
+def _digits(value: float) -> int:
+    """Significant digits of ``value`` as Python writes it shortest (12.80 → 3)."""
+    mantissa = repr(abs(value)).lower().split("e")[0].replace(".", "")
+    return len(mantissa.strip("0"))
+
+
+def _guarded() -> set[float]:
+    """Every distinctive number literal of thesis/."""
+    numbers = _numbers(ROOT / "thesis" / "__init__.py")
+    return {v for v in numbers if _digits(v) >= ONCE_MIN_DIGITS}
+
+
+def _library_files(libraries=LIBRARIES) -> list[Path]:
+    return sorted(p for lib in libraries for p in (ROOT / lib).rglob("*.py"))
 
 
 def _project_files() -> list[Path]:
@@ -55,13 +84,28 @@ def _literal(number: str) -> re.Pattern:
     return re.compile(rf"(?<![\d.]){re.escape(number)}(?![\d])")
 
 
-def test_each_plant_constant_is_written_in_one_library_module() -> None:
-    """docs/thesis-notes.md#thesis-data: each constant in one module, and that is thesis/."""
-    texts = {p: p.read_text(encoding="utf-8") for p in _library_files()}
-    for number in ONCE:
-        pattern = _literal(number)
-        where = [str(p.relative_to(ROOT)) for p, t in texts.items() if pattern.search(t)]
-        assert where == ["thesis/__init__.py"], f"{number} is written in {where}"
+def test_each_thesis_number_is_written_in_thesis_only() -> None:
+    """docs/thesis-notes.md#thesis-data: every distinctive number of thesis/ is written
+    there and read from there by every other library module."""
+    guarded = _guarded()
+    assert {0.02145, 0.05192, 12.8, 4095.0, 0.0419657} <= guarded  # the scan finds them
+    assert 12.0 not in guarded and 16.0 not in guarded
+    hits = []
+    for path in _library_files(ONCE_LIBRARIES):
+        rel = str(path.relative_to(ROOT))
+        if rel.startswith("thesis/"):
+            continue
+        for value, lines in _numbers(path).items():
+            if value in guarded and (rel, value) not in ONCE_EXCLUDED:
+                hits.append(f"{rel}:{lines[0]}: {value!r}")
+    assert hits == []
+
+
+def test_the_once_guard_sees_a_literal_in_code_not_in_a_string(tmp_path) -> None:
+    probe = tmp_path / "probe.py"
+    probe.write_text('"""12.8 V"""\nX = 12.80  # 0.02145\nY = 0x9B\n', encoding="utf-8")
+    assert _numbers(probe) == {12.8: [2]}
+    assert _digits(12.0) == 2 and _digits(0.0419657) == 6 and _digits(4095.0) == 4
 
 
 def test_no_file_cites_a_document_outside_the_repository() -> None:

@@ -21,6 +21,8 @@ from types import MappingProxyType
 
 __all__ = [
     "LEARN_END_POINT_OPTIONS",
+    "ADC_CHANNELS",
+    "ARM_POT_CHANNELS",
     "DC_JOINTS",
     "WRIST_JOINTS",
     "JOINTS",
@@ -60,6 +62,7 @@ __all__ = [
     "SECTION_5_6_SAMPLE_TIME_S",
     "IdentificationSettings",
     "SECTION_4_7_SETTINGS",
+    "SYSID_MAX_SAMPLES",
     "EQ_4_7_DISCRETE",
     "ContinuousModel",
     "EQ_4_7_5_CONTINUOUS",
@@ -91,6 +94,22 @@ WRIST_JOINTS: tuple[str, ...] = ("pitch", "roll")
 JOINTS: tuple[str, ...] = DC_JOINTS + WRIST_JOINTS
 #: The six fields of a LEARN data set: the five joints' codes and the gripper pot (§7.2b).
 DATA_SET_FIELDS: tuple[str, ...] = JOINTS + ("gripper",)
+#: The Lab Master's ADC channels as the listings read them (App. B's channel map).
+ADC_CHANNELS = _frozen(
+    {
+        0: "teach body pot",
+        1: "teach shoulder pot",
+        2: "teach elbow pot",
+        3: "teach pitch pot",
+        4: "teach roll pot",
+        5: "gripper motor pot",
+        6: "arm body pot",
+        7: "arm shoulder pot",
+        8: "arm elbow pot",
+    }
+)
+#: The manipulator's pot channel of each DC joint (App. B's channel map).
+ARM_POT_CHANNELS = _frozen({"body": 6, "shoulder": 7, "elbow": 8})
 
 
 # ------------------------------------------------------------------ ch. 5: the DC joints
@@ -421,6 +440,10 @@ class IdentificationSettings:
     clock_s: float
     samples: int
 
+
+#: App. B, SYSID2: the record's arrays are ``DIMENSION PRBS(4095),Y(4095)`` and ``N=4095``,
+#: one period of the 12-stage PRBS (§4.4): the most samples one experiment takes.
+SYSID_MAX_SAMPLES: int = 4095
 
 #: §4.7 (the elbow's 0.02 s clock: docs/thesis-notes.md#elbow-clock).
 SECTION_4_7_SETTINGS = _frozen(

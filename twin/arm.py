@@ -745,3 +745,31 @@ class Arm:
         full = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, data, full)
         return float(full[dof, dof])
+
+    def gravity_voltage(self, joint: str) -> float:
+        """Armature voltage whose stall torque equals the gravity torque on DC ``joint``.
+
+        At the arm's present pose and gravity (so 0 in the fixture); the stall torque per
+        volt N·Kt/R is read from the compiled ``dcmotor`` (gainprm = R, K; gear): the
+        equivalent disturbance voltage Vd of Fig. 4.1-4 and §5.3 (sign: positive gravity
+        torque pulls the joint towards positive angles).
+
+        Parameters
+        ----------
+        joint : str
+            ``body``, ``shoulder`` or ``elbow``.
+
+        Returns
+        -------
+        float
+            The voltage, V.
+        """
+        if joint not in DC_JOINTS:
+            raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+        m, d = self.model, self.data
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, joint)
+        r_ohm, k_nm_per_a = m.actuator_gainprm[aid, 0], m.actuator_gainprm[aid, 1]
+        per_volt = m.actuator_gear[aid, 0] * k_nm_per_a / r_ohm
+        mujoco.mj_forward(m, d)
+        dof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+        return float(-d.qfrc_bias[dof] / per_volt)

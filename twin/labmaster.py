@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
+import thesis
 from twin.interface_board import PPI8255
 
 __all__ = [
@@ -50,19 +51,10 @@ __all__ = [
     "ARM_POT_CHANNELS",
 ]
 
-ADC_CHANNELS = {
-    0: "teach body pot",
-    1: "teach shoulder pot",
-    2: "teach elbow pot",
-    3: "teach pitch pot",
-    4: "teach roll pot",
-    5: "gripper motor pot",
-    6: "arm body pot",
-    7: "arm shoulder pot",
-    8: "arm elbow pot",
-}
-#: The manipulator's pot channels of the DC joints (the listings' channel map, App. B).
-ARM_POT_CHANNELS: dict[str, int] = {"body": 6, "shoulder": 7, "elbow": 8}
+#: The listings' channel map (App. B), from ``thesis/``.
+ADC_CHANNELS = thesis.ADC_CHANNELS
+#: The manipulator's pot channels of the DC joints, from ``thesis/``.
+ARM_POT_CHANNELS = thesis.ARM_POT_CHANNELS
 N_ADC_CHANNELS = 16
 CLOCK_MIN_US = 1000
 CLOCK_MAX_US = 32767

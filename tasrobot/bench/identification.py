@@ -41,7 +41,7 @@ def rls_bench(repeats: int = 5) -> dict:
     best_loop = time.perf_counter() - t0
     return {
         "rls_4095_ms": 1e3 * best,
-        "rls_4095_simulated_s": 4095 * 0.05,
+        "rls_4095_simulated_s": len(x) * 0.05,
         "rls_4095_covariance_loop_ms": 1e3 * best_loop,
     }
 

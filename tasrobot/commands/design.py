@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 
 from tasrobot.output import print_json
-from thesis import DC_JOINTS
+from thesis import DC_JOINTS, SYSID_MAX_SAMPLES
 
 __all__ = ["register", "run"]
 
@@ -80,8 +80,9 @@ def run(args) -> int:
 
     if not (math.isfinite(args.step) and 0 < abs(args.step) <= 9.99):
         raise ValueError(f"--step must be non-zero and within ±9.99 V, got {args.step}")
-    if args.id_samples is not None and not 1 <= args.id_samples <= 4095:
-        raise ValueError(f"--id-samples must be in 1..4095, got {args.id_samples}")
+    top = SYSID_MAX_SAMPLES
+    if args.id_samples is not None and not 1 <= args.id_samples <= top:
+        raise ValueError(f"--id-samples must be in 1..{top}, got {args.id_samples}")
     if args.rrd is None:
         return _run(args)
     with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording"):  # before the work

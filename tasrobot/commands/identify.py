@@ -269,11 +269,13 @@ def _print_truth(d: dict) -> None:
 def _validation_rotation(args, settings) -> int | None:
     if args.no_validation:
         return None
+    from identification.prbs import PERIOD
+
     r = args.validation_rotation
     if r is None:
-        return (settings.rotation + 2048) % 4095
-    if not 0 <= r < 4095:
-        raise ValueError(f"--validation-rotation must be in 0..4094, got {r}")
+        return (settings.rotation + 2048) % PERIOD
+    if not 0 <= r < PERIOD:
+        raise ValueError(f"--validation-rotation must be in 0..{PERIOD - 1}, got {r}")
     return r
 
 

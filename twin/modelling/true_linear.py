@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 import scipy.linalg
 
+import thesis
 from twin.mjcf.editor import Edit, edited_spec, write_edited
 from twin.modelling.joint_parameters import DC_JOINTS, place_joints
 
@@ -35,7 +36,7 @@ class LinearPlant:
     T3: float | None
     T4: float | None
     poles: tuple[complex, ...] = field(repr=False)
-    identification_gain: float = 16.0
+    identification_gain: float = thesis.IDENTIFICATION_GAIN
 
 
 def linear_model_fd(

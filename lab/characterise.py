@@ -8,12 +8,10 @@ Step test (§5.2, Table 5.2-2)
     The armature is driven open loop with the amplifier's saturation voltage Q from rest
     near the low end of the range. After the transient the pot voltage rises as a ramp;
     its slope divided by Q is the velocity constant k (V/s per V). The transient is fitted
-    (``scipy.optimize.least_squares``) to the exact step response of the modified plant
-    k/(s(T3 s + 1)(T4 s + 1)) (eqs 5.2-9..11),
-
-        y(t) − y(0) = k·Q·[t − (T3 + T4) + (T3² e^(−t/T3) − T4² e^(−t/T4)) / (T3 − T4)],
-
-    with k fixed at the ramp value; T3 ≤ T4 is reported.
+    to the exact step response of the modified plant k/(s(T3 s + 1)(T4 s + 1)) (eqs
+    5.2-9..11) with k fixed at the ramp value; T3 ≤ T4 is reported. The analysis is the
+    open-loop step test's one (:mod:`lab.open_loop`), shared with the host-door driver
+    of :mod:`lab.steptest`.
 Dead-space (§5.4, Table 5.4-1)
     At several positions over the range the voltage is ramped slowly from 0 in each
     direction until the joint breaks away; the largest magnitude is the dead-space voltage
@@ -42,9 +40,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
 
 import thesis
+from lab.open_loop import fit_ramp, fit_transient, step_response, velocity_constant
 from records import Record
 from twin.arm import DC_JOINTS, Arm
 
@@ -90,19 +88,6 @@ _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 Progress = Callable[[int], None]
 
 
-def step_response(t: np.ndarray, k: float, q: float, t3: float, t4: float) -> np.ndarray:
-    """Exact response of k/(s(T3 s+1)(T4 s+1)) to a step of height q, from rest at t = 0."""
-    t = np.asarray(t, dtype=float)
-    if t3 <= 0 or t4 <= 0:
-        raise ValueError(f"time constants must be positive, got T3={t3}, T4={t4}")
-    if abs(t3 - t4) < 1e-9 * max(t3, t4):
-        tau = 0.5 * (t3 + t4)
-        shape = t - 2 * tau + (t + 2 * tau) * np.exp(-t / tau)
-    else:
-        shape = t - (t3 + t4) + (t3**2 * np.exp(-t / t3) - t4**2 * np.exp(-t / t4)) / (t3 - t4)
-    return k * q * shape
-
-
 @dataclass
 class StepTest:
     """Result of one open-loop step test (§5.2)."""
@@ -142,33 +127,32 @@ def _place(arm: Arm, joint: str, q: float) -> None:
 def fit_step(
     t: np.ndarray, y: np.ndarray, q_v: float, *, fit_dead_time: bool = False
 ) -> tuple[float, float, float, float, float, float]:
-    """Fit a step-test record: ramp slope, k = slope/Q, then T3 ≤ T4 of the transient.
+    """Fit a step-test record with the open-loop analysis (:mod:`lab.open_loop`): the ramp
+    from 0.5 s, k = slope/Q, then T3 ≤ T4 of the transient.
 
-    ``t`` (s, from the step) and ``y`` (pot V) are the record; returns (slope V/s, k, T3,
-    T4, dead time s (0 unless ``fit_dead_time``), rms residual V).
+    Parameters
+    ----------
+    t : array
+        Times from the step, s.
+    y : array
+        The pot, V.
+    q_v : float
+        The drive Q, V.
+    fit_dead_time : bool
+        Fit a dead time too.
+
+    Returns
+    -------
+    tuple
+        (slope V/s, k 1/s, T3 s, T4 s, dead time s (0 unless ``fit_dead_time``), rms
+        residual V).
     """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ramp = t >= _RAMP_START_S
-    if ramp.sum() < 50:
+    ramp = fit_ramp(t, y, _RAMP_START_S)
+    if ramp.samples < 50:
         raise ValueError("record too short for a ramp fit: need 50 samples after 0.5 s")
-    slope, intercept = np.polyfit(t[ramp], y[ramp], 1)
-    k = slope / q_v
-    t_sum = max((y[0] - intercept) / slope, 1e-3)  # ramp asymptote crosses y0 at T3 + T4
-    dy = y - y[0]
-
-    def resid(p: np.ndarray) -> np.ndarray:
-        td = p[2] if fit_dead_time else 0.0
-        return step_response(np.maximum(t - td, 0.0), k, q_v, p[0], p[1]) - dy
-
-    x0 = [0.3 * t_sum, 0.7 * t_sum] + ([0.1 * t_sum] if fit_dead_time else [])
-    lo_b = [1e-4, 1e-4] + ([0.0] if fit_dead_time else [])
-    hi_b = [1.0, 1.0] + ([0.2] if fit_dead_time else [])
-    fit = least_squares(resid, x0=x0, bounds=(lo_b, hi_b), x_scale=0.01)
-    t3, t4 = sorted(float(x) for x in fit.x[:2])
-    td = float(fit.x[2]) if fit_dead_time else 0.0
-    rms = float(np.sqrt(np.mean(fit.fun**2)))
-    return float(slope), float(k), t3, t4, td, rms
+    tr = fit_transient(t, y, q_v, ramp, fit_dead_time=fit_dead_time)
+    k = velocity_constant(ramp.slope_v_per_s, q_v)
+    return ramp.slope_v_per_s, k, tr.t3_s, tr.t4_s, tr.dead_time_s, tr.rms_v
 
 
 def step_test(

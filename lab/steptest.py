@@ -26,7 +26,8 @@ overshoot and steady-state error describe a joint still moving, not the step res
 
 * ``ramp_slope_v_per_s``: closed loop, Table 5.2-1's "linear portion slope"
   (:func:`step_metrics`). Open loop: the least-squares slope of the pot from 0.15 s after
-  the drive starts to the end of the run.
+  the drive starts to the end of the run (:func:`lab.open_loop.fit_ramp`, the open-loop
+  step test's one analysis, shared with :func:`lab.characterise.step_test`).
 * ``saturation_v``: the saturating amplifier's output as a meter on the board reads it
   (the largest magnitude seen, sampled every 20 ms), the Q of eq. 5.2-8; with the open-
   loop slope it gives the velocity constant ``k = slope/Q`` (Table 5.2-2).
@@ -37,13 +38,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 # imported with the module, not inside a (paced) run: scipy.signal takes ~0.5 s to load
 from scipy.signal import savgol_filter
 
+from lab.open_loop import fit_ramp, velocity_constant
 from records import Record
 from thesis import DC_JOINTS
 from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
@@ -67,6 +69,10 @@ FINAL_WINDOW_S = 0.5
 BAND_PCT = 0.2
 #: Smoothing (s) of the sampled velocity on which the ramp's "linear portion" is found.
 RAMP_SMOOTH_S = 0.1
+#: Open loop: the ramp is fitted from this long after the drive starts to the end of the
+#: run (s; this driver's setting, as `tasrobot step --open-loop` has always reported it;
+#: the arm-side driver, lab.characterise, fits from 0.5 s).
+OPEN_LOOP_RAMP_FROM_S = 0.15
 
 
 @dataclass
@@ -106,11 +112,23 @@ class StepTestResult(Record):
     SERIES: ClassVar[tuple[str, ...]] = ("times_s", "pot_v")
 
 
-def _fit_slope(t: np.ndarray, y: np.ndarray) -> float:
-    if t.size < 2:
-        return math.nan
-    a = np.vstack([t, np.ones_like(t)]).T
-    return float(np.linalg.lstsq(a, y, rcond=None)[0][0])
+class _Run(NamedTuple):
+    """What one run measures: the joint, the step or drive, the loop, the fixture."""
+
+    joint: str
+    volts: float
+    open_loop: bool
+    fixture: bool
+    final_window_s: float
+
+
+class _Timing(NamedTuple):
+    """The sweep's length and clock, the rest before the step and the host's polling."""
+
+    duration_s: float
+    sample_clock_us: int
+    rest_s: float
+    poll_s: float
 
 
 def run_step_test(
@@ -180,17 +198,8 @@ def run_step_test(
         twin.start_trace(trace_rate_hz)
     rest = _rest_codes(joint, hold_codes)
     rest[j] = round(float(start_v) * CODES_PER_VOLT)
-    sweep = _Sweep(
-        twin,
-        ch,
-        ARM_POT_CHANNELS[joint],
-        duration_s,
-        sample_clock_us,
-        progress,
-        rest,
-        rest_s,
-        poll_s,
-    )
+    timing = _Timing(duration_s, sample_clock_us, rest_s, poll_s)
+    sweep = _Sweep(twin, ch, ARM_POT_CHANNELS[joint], timing, progress, rest)
     if open_loop:
         start_code, t_step = 0, _drive_open_loop(twin, sweep, j, volts, limit_v)
         cmd_code = 0
@@ -200,19 +209,8 @@ def run_step_test(
     if trace_rate_hz is not None:
         twin.stop_trace()
 
-    return _analyse(
-        twin,
-        sweep,
-        ch,
-        joint,
-        volts,
-        open_loop,
-        fixture,
-        final_window_s,
-        start_code,
-        t_step,
-        cmd_code,
-    )
+    run = _Run(joint, volts, open_loop, fixture, final_window_s)
+    return _analyse(twin, sweep, ch, run, start_code, t_step, cmd_code)
 
 
 def _check_start(start_v: float, volts: float, open_loop: bool, limit_v: float) -> None:
@@ -231,11 +229,10 @@ def _rest_codes(joint: str, hold_codes: dict[str, int] | None) -> list[int]:
     return rest
 
 
-def _analyse(
-    twin, sweep, ch, joint, volts, open_loop, fixture, final_window_s, start_code, t_step, cmd_code
-) -> StepTestResult:
+def _analyse(twin, sweep, ch, run: _Run, start_code, t_step, cmd_code) -> StepTestResult:
     """The host's samples on the step's time axis, their metrics, the result."""
-    j = DC_JOINTS.index(joint)
+    open_loop = run.open_loop
+    j = DC_JOINTS.index(run.joint)
     codes = np.array(twin.host.ad_buffer(), dtype=float)
     pot = codes / CODES_PER_VOLT
     origin = twin.labmaster.clock_origin_s
@@ -250,24 +247,29 @@ def _analyse(
             reference_v=reference,
             start_v=start_code / CODES_PER_VOLT,
             kb_v_per_deg=kb_v_per_deg,
-            final_window_s=final_window_s,
+            final_window_s=run.final_window_s,
         )
-    res = _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step)
+    res = _result(run, ch, sweep, m, times, pot, reference, t_step)
     if not open_loop:
         res.start_v = start_code / CODES_PER_VOLT
     return res
 
 
-def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, reference, t_step):
+def _result(run: _Run, ch, sweep, m, times, pot, reference, t_step) -> StepTestResult:
     """The result record; ``m`` the closed loop's characteristics (None: the open-loop
-    ramp, whose slope is fitted from 0.15 s after the drive starts, eq. 5.2-8)."""
+    ramp, the one analysis of :mod:`lab.open_loop` from :data:`OPEN_LOOP_RAMP_FROM_S`,
+    eq. 5.2-8)."""
     q = sweep.armature_peak
-    slope = m.ramp_slope_v_per_s if m is not None else _fit_slope(*_after(times, pot, 0.15))
+    open_loop = run.open_loop
+    if m is not None:
+        slope = m.ramp_slope_v_per_s
+    else:
+        slope = fit_ramp(times, pot, OPEN_LOOP_RAMP_FROM_S).slope_v_per_s
     return StepTestResult(
-        joint=joint,
-        volts=volts,
+        joint=run.joint,
+        volts=run.volts,
         open_loop=open_loop,
-        fixture=fixture,
+        fixture=run.fixture,
         gain=ch.gain if not open_loop else ch.identification_gain,
         lag_s=(ch.lag_zero_s, ch.lag_pole_s),
         overshoot_pct=m.overshoot_pct if m is not None else math.nan,
@@ -275,7 +277,7 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
         steady_state_error_deg=m.steady_state_error_deg if m is not None else math.nan,
         ramp_slope_v_per_s=slope,
         saturation_v=q,
-        velocity_constant=abs(slope) / q if q > 0 and math.isfinite(slope) else math.nan,
+        velocity_constant=velocity_constant(slope, q),
         sample_period_s=sweep.period_s,
         times_s=times.tolist(),
         pot_v=pot.tolist(),
@@ -286,11 +288,6 @@ def _result(joint, volts, open_loop, fixture, ch, sweep, m, times, pot, referenc
         oscillation_time_s=m.oscillation_time_s if m is not None else math.nan,
         reached=m.reached if m is not None else True,
     )
-
-
-def _after(times: np.ndarray, pot: np.ndarray, t0_s: float) -> tuple[np.ndarray, np.ndarray]:
-    mask = times >= t0_s
-    return times[mask], pot[mask]
 
 
 def _check_arguments(joint: str, volts: float, duration_s: float, limit_v: float) -> None:
@@ -327,26 +324,15 @@ class _Sweep:
     ADSWAB every 20 ms), after the arm has rested 0.5 s at a 0 V reference; it keeps the
     power stage's largest output as a meter on the board would."""
 
-    def __init__(
-        self,
-        twin,
-        ch,
-        channel: int,
-        duration_s,
-        sample_clock_us,
-        progress,
-        rest,
-        rest_s,
-        poll_s,
-    ):
+    def __init__(self, twin, ch, channel: int, timing: _Timing, progress, rest):
         self.host, self.ch, self.channel, self.progress = twin.host, ch, channel, progress
-        self.rest, self.poll_s = rest, poll_s
+        self.rest, self.poll_s = rest, timing.poll_s
         self.host.stport()
         self.host.positn(list(rest))
-        self.host.wait(rest_s)
-        self.period_s = sample_clock_us * 1e-6
-        self.n = max(2, int(round(duration_s / self.period_s)))
-        self.host.sttimeb(sample_clock_us)
+        self.host.wait(timing.rest_s)
+        self.period_s = timing.sample_clock_us * 1e-6
+        self.n = max(2, int(round(timing.duration_s / self.period_s)))
+        self.host.sttimeb(timing.sample_clock_us)
         self.host.intron()
         self.armature_peak = 0.0
 

@@ -16,8 +16,8 @@ docs/thesis-notes.md#min-gain-36):
 Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
 
 * The gain of Tables 5.2-1 and 5.2-3 is not printed. The minimum gains reproduce Table
-  5.2-3's overshoots (body 1.0 %, shoulder 4.8 %, elbow 7.5 % against 1.0 / 4.8 / 7.2 %);
-  Table 5.5-1's gains give the body 1.4 %. The twin is stepped at the same gains, since
+  5.2-3's overshoots more closely than Table 5.5-1's gains do (the figures are in
+  docs/thesis-notes.md#directional-gains). The twin is stepped at the same gains, since
   the thesis compares the two tables.
 * Slopes and overshoots are measured by :func:`lab.steptest.step_metrics` (the
   linear portion: the stretch around the velocity peak within 2 % of it), on the twin's
@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 import thesis
-from calibration.figure import Figure
+from calibration.figure import Figure, measured_figure
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
@@ -68,12 +68,13 @@ __all__ = [
 
 #: Size of the reference steps, V (Tables 5.2-1, 5.2-3, 5.3-1).
 STEP_V = 5.0
-#: Recording length after each step, s (the body rises in about 2.3 s).
+#: Recording length after each step, s (long enough for the slowest joint, the body, to
+#: rise and settle).
 DURATION_S = 6.0
 #: Velocity smoothing window for the twin's host record, s: on the thesis's plant sampled
-#: as the twin is (5 ms, 12-bit codes) it gives the exact linear-portion slope within
-#: 0.2 % for every joint and direction (the default 0.03 s: the body's 12 % low, its
-#: 2-code steps per sample shorten the stretch within 2 % of the peak).
+#: as the twin is (5 ms, 12-bit codes) it gives the exact linear-portion slope for every
+#: joint and direction, where the default 0.03 s does not (the body's 2-code steps per
+#: sample shorten the stretch within 2 % of the peak; tests/test_calibration_directional.py).
 SLOPE_SMOOTH_S = 0.1
 #: Wire in place of the lag network (the board's setter needs T1 = T2 > 0).
 _WIRE_S = (1.0, 1.0)
@@ -236,20 +237,6 @@ def measure_details(
     return out
 
 
-def _fig(key, source, joint, direction, unit, ref, twin, scale, weight) -> Figure:
-    return Figure(
-        key=key,
-        source=source,
-        joint=joint,
-        direction=direction,
-        unit=unit,
-        thesis=float(ref),
-        twin=float(twin),
-        scale=float(scale),
-        weight=weight,
-    )
-
-
 def _overshoot_scale(ref: float) -> float:
     return max(0.15 * abs(ref), 1.0)
 
@@ -258,7 +245,7 @@ def _pair(kind, source, joint, unit, refs, twins, scales, weight) -> list[Figure
     """The ``up`` and ``down`` figures of one quantity (each argument a pair)."""
     rows = zip(("up", "down"), refs, twins, scales, strict=True)
     return [
-        _fig(f"{kind}.{joint}.{way}", source, joint, way, unit, ref, twin, scale, weight)
+        measured_figure(f"{kind}.{joint}.{way}", source, joint, way, unit, ref, twin, scale, weight)
         for way, ref, twin, scale in rows
     ]
 
@@ -278,7 +265,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         *_pair(
             "step_k", "Table 5.2-2", j, "1/s", (t.k_pos, t.k_neg), (d.k_up, d.k_down), k_scales, w.k
         ),
-        _fig(
+        measured_figure(
             f"k_asymmetry.{j}",
             "Table 5.2-2",
             j,
@@ -326,7 +313,7 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
         out.append(
-            _fig(
+            measured_figure(
                 f"gravity_slope.{j}.{name}",
                 "Table 5.3-1",
                 j,
@@ -339,7 +326,9 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             )
         )
         out.append(
-            _fig(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd)
+            measured_figure(
+                f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd
+            )
         )
     return out
 
@@ -354,7 +343,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
     ):
         out.append(
-            _fig(
+            measured_figure(
                 f"simulated_slope.{j}.{name}",
                 "Table 5.2-3",
                 j,
@@ -367,7 +356,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             )
         )
         out.append(
-            _fig(
+            measured_figure(
                 f"simulated_overshoot.{j}.{name}",
                 "Table 5.2-3",
                 j,

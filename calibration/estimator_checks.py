@@ -31,9 +31,9 @@ and a band (:func:`figures`). Weights (:data:`WEIGHTS`): all 0, reported only. D
 and evidence (docs/thesis-notes.md#rls-quantisation): the RLS pole and P's size are set
 by the ADC's ±½-code quantisation and the PRBS, not by the parameters the calibration
 fits — the thesis's own eqs 4.7-1..3 taken as the plant and sampled by the 12-bit ADC
-give the body and elbow a negative real pole too (:func:`thesis_model_record`), and
-scaling the twin's friction by 0.1..3 leaves the body's at −0.39..−0.16; a weight would
-pull the fit towards figures no plausible friction reaches.
+give the body and elbow a negative real pole too (:func:`thesis_model_record`), and no
+plausible scaling of the twin's friction moves the body's off the negative axis; a weight
+would pull the fit towards figures no plausible friction reaches.
 
 :func:`thesis_model_record` is the investigation's reference plant: eqs 4.7-1..3 (the
 integrator made exact) driven by the same PRBS, with optional ADC quantisation, an
@@ -52,7 +52,7 @@ import numpy as np
 import scipy.signal
 
 import thesis
-from calibration.figure import Figure
+from calibration.figure import Figure, measured_figure
 from identification import arx, d2c, validate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
 from identification.prbs import PERIOD, prbs_codes
@@ -460,17 +460,9 @@ def measure_checks(
 
 
 def _fig(key, source, joint, unit, ref, twin, scale, weight, bound_only=True) -> Figure:
-    return Figure(
-        key=key,
-        source=source,
-        joint=joint,
-        direction=None,
-        unit=unit,
-        thesis=float(ref),
-        twin=float(twin),
-        scale=float(scale),
-        weight=weight,
-        bound_only=bound_only,
+    """A §4.7 figure: no direction, a bound unless said otherwise."""
+    return measured_figure(
+        key, source, joint, None, unit, ref, twin, scale, weight, bound_only=bound_only
     )
 
 

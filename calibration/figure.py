@@ -16,7 +16,7 @@ from typing import ClassVar
 
 from records import Record
 
-__all__ = ["Figure", "objective"]
+__all__ = ["Figure", "measured_figure", "objective"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,50 @@ class Figure(Record):
         if self.bound_only:
             return self.residual <= 1e-9
         return abs(self.residual) <= 1.0 + 1e-9
+
+
+def measured_figure(
+    key: str,
+    source: str,
+    joint: str | None,
+    direction: str | None,
+    unit: str,
+    thesis: float,
+    twin: float,
+    scale: float,
+    weight: float = 1.0,
+    **extra,
+) -> Figure:
+    """A `Figure` from measured numbers of any numeric type (numpy scalars included).
+
+    Parameters
+    ----------
+    key, source, joint, direction, unit : str or None
+        As `Figure`'s fields.
+    thesis, twin, scale : float
+        The thesis's value, the twin's, the band (in ``unit``).
+    weight : float
+        The weight in the objective.
+    **extra
+        ``bound_only`` and ``scale_below``, as `Figure`'s.
+
+    Returns
+    -------
+    Figure
+        The figure, its numbers as Python floats.
+    """
+    return Figure(
+        key=key,
+        source=source,
+        joint=joint,
+        direction=direction,
+        unit=unit,
+        thesis=float(thesis),
+        twin=float(twin),
+        scale=float(scale),
+        weight=weight,
+        **extra,
+    )
 
 
 def objective(figures: list[Figure] | tuple[Figure, ...]) -> float:

@@ -98,7 +98,7 @@ REPORT_SOURCES: tuple[measured.Source, ...] = (
 POLE_BAND = 0.3
 #: Held fixed, not fitted (docs/thesis-notes.md#calibration-reproducibility): the figures
 #: barely see the dry friction's shape, so a fitted ratio and Stribeck velocity wandered
-#: by up to 23 % and 86 % between runs. Static over Coulomb level: 2, the top of
+#: widely between runs. Static over Coulomb level: 2, the top of
 #: lubricated gear trains' 1..2 (`calibration.parameters.FREE`), the value the elbow's
 #: identified T4 needs (its sliding level as low as the range allows:
 #: docs/thesis-notes.md#elbow-t4-pull). Joint-side Stribeck velocity: 0.02 rad/s, 3 % of
@@ -223,16 +223,15 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
 #: The fitted free parameter per joint (a subset of `FREE`: R is inverted; β, the ratio
 #: and the Stribeck velocity are assumptions, `START`). Only the elbow's base static level
 #: is pinned by its figures (the −5 V overshoot's bound below it, the identified T4 above:
-#: docs/thesis-notes.md#elbow-t4-pull); every body figure stays in its band over
-#: 0.8–2.0 V and every shoulder figure over about 1.65–2.1 V, where the objective is flat
-#: and bumpy at the scale of a stick-slip event, so a search there landed 0.15–0.3 V
-#: apart on re-runs. Theirs are held at `START`'s, the middle of those ranges
-#: (docs/thesis-notes.md#calibration-reproducibility).
+#: docs/thesis-notes.md#elbow-t4-pull); every body and shoulder figure stays in its band
+#: over a wide range of it, where the objective is flat and bumpy at the scale of a
+#: stick-slip event, so a search there landed apart on re-runs. Theirs are held at
+#: `START`'s, the middle of those ranges (docs/thesis-notes.md#calibration-reproducibility).
 FITTED: dict[str, tuple[str, ...]] = {"body": (), "shoulder": (), "elbow": ("static_v",)}
 
 
 #: The search's resolution on the base static level, V: below what any figure resolves
-#: (the −5 V overshoot moves one ADC code, 0.1 pp, per about 0.05 V of it).
+#: (the −5 V overshoot moves by one ADC code over a wider step of it).
 XATOL = 0.02
 
 

@@ -182,7 +182,7 @@ def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fi
 
 
 #: Rest at a start point away from mid-range before its step (s): the servo's move there
-#: from home (up to 4.5 V, about 2 s for the body) and its settling.
+#: from home (up to 4.5 V) and its settling.
 START_REST_S = 8.0
 
 
@@ -330,35 +330,27 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
         _, _, job_path = compile_recording(Path(work) / "PICK.DAT")
         result, _ = replay(job_path, twin=_twin(model_path), cycles=5, trace_rate_hz=50.0)
     s = result.summary
+    # §8.1's replay bounds: key, the bound (deg), the summary's figure, the band (deg)
+    bounds = (
+        ("goal_error", 1.0, s.goal_error_deg, 0.1),
+        ("repeatability", 0.2, s.repeatability_rms_deg, 0.02),
+    )  # fmt: skip
     out = []
     for joint in joints:
         i = DC_JOINTS.index(joint)
-        out.append(
+        out += [
             Figure(
-                f"goal_error.{joint}",
+                f"{key}.{joint}",
                 "§8.1 (replay)",
                 joint,
                 None,
                 "deg",
-                1.0,
-                float(s.goal_error_deg[i]),
-                0.1,
+                bound,
+                float(values[i]),
+                band,
                 weight=2.0,
                 bound_only=True,
             )
-        )
-        out.append(
-            Figure(
-                f"repeatability.{joint}",
-                "§8.1 (replay)",
-                joint,
-                None,
-                "deg",
-                0.2,
-                float(s.repeatability_rms_deg[i]),
-                0.02,
-                weight=2.0,
-                bound_only=True,
-            )
-        )
+            for key, bound, values, band in bounds
+        ]
     return out

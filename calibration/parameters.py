@@ -168,6 +168,22 @@ def derive(
     ``j_link`` is the link inertia about the joint at the step test's pose (kg m², rotor
     armature zeroed), ``pot_v_per_rad`` the pot gain Kp and ``half_range_rad`` half the
     joint's range (the tight spot's place is given in fractions of it).
+
+    Parameters
+    ----------
+    design : JointDesign
+        The design (k 1/s, T3 and T4 s, R Ω, N, β 1/s, the friction in V).
+    j_link : float
+        Link inertia about the joint, kg·m².
+    pot_v_per_rad : float
+        Kp, V/rad.
+    half_range_rad : float
+        Half the joint's range, rad.
+
+    Returns
+    -------
+    MotorParams
+        The MJCF numbers (``dcmotor`` and the static profile).
     """
     r, n = design.r_ohm, design.gear
     try:

@@ -162,7 +162,26 @@ def step_test(
     duration_s: float = 2.0,
     fit_dead_time: bool = False,
 ) -> StepTest:
-    """Drive ``joint`` with ``voltage_v`` (default Table 5.2-2) from rest; fit k, T3, T4."""
+    """Drive ``joint`` with ``voltage_v`` (default Table 5.2-2) from rest; fit k, T3, T4.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm (left in the fixture, at rest).
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+    voltage_v : float, optional
+        The drive Q, V (magnitude 1 V up to the drive's rail, the MJCF's ``ctrlrange``).
+    duration_s : float
+        Longest record, s (0.8..10; the run stops short of the far end stop).
+    fit_dead_time : bool
+        Fit a dead time too.
+
+    Returns
+    -------
+    StepTest
+        The record and its ramp slope (V/s), k (1/s), T3, T4 (s), dead time (s), rms (V).
+    """
     i = _check_joint(joint)
     q_v = THESIS_STEP_VOLTAGE[joint] if voltage_v is None else float(voltage_v)
     v_lo, v_hi = arm.voltage_range(i)
@@ -249,7 +268,20 @@ def feedback_constant(arm: Arm, joint: str) -> float:
 def gravity_voltage(arm: Arm, joint: str) -> float:
     """Armature voltage whose stall torque equals the gravity torque on ``joint``, V: the
     equivalent disturbance voltage Vd of Fig. 4.1-4 and §5.3, at the arm's present pose
-    (:meth:`twin.arm.Arm.gravity_voltage`; 0 in the fixture)."""
+    (:meth:`twin.arm.Arm.gravity_voltage`; 0 in the fixture).
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm, at the pose to evaluate.
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+
+    Returns
+    -------
+    float
+        Vd, V.
+    """
     _check_joint(joint)
     return arm.gravity_voltage(joint)
 

@@ -21,7 +21,7 @@ interpolated first crossing of the reference; steady-state error and ``settled``
 last ``final_window_s``; the transient oscillation time. With dead-space and the lag
 network's memory a joint can stick, break free and stick again (stick-slip hunting) for a
 few seconds, so give the run enough ``duration_s`` (10 s) for a final value; a run too
-short to settle (the body needs about 3 s to rise) reports ``settled=False``: its
+short to settle (the body is the slowest to rise) reports ``settled=False``: its
 overshoot and steady-state error describe a joint still moving, not the step response.
 
 * ``ramp_slope_v_per_s``: closed loop, Table 5.2-1's "linear portion slope"
@@ -42,7 +42,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-# imported with the module, not inside a (paced) run: scipy.signal takes ~0.5 s to load
+# imported with the module, not inside a (paced) run: scipy.signal is slow to load
 from scipy.signal import savgol_filter
 
 from lab.open_loop import fit_ramp, velocity_constant

@@ -20,3 +20,13 @@ def test_bad_model_files_are_one_line_errors(tmp_path):
         check_model_file(bad)
     with pytest.raises(ValueError, match="does not exist"):
         check_model_file(tmp_path / "none.xml")
+
+
+def test_a_record_without_saturations_has_the_boards_of_table_5_2_2():
+    import thesis
+
+    p = joint_parameters(Twin(), "elbow").to_dict()
+    assert JointParameters.from_dict(p).saturation_v == tuple(p["saturation_v"])
+    del p["saturation_v"]
+    sat = thesis.SATURATION_V["elbow"]
+    assert JointParameters.from_dict(p).saturation_v == (sat.pos_v, sat.neg_v)

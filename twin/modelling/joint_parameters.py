@@ -147,7 +147,20 @@ def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[flo
 
 def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:
     """The joint's LuGre static level (armature volts) at ``angles_rad``, as ``twin/arm.py``
-    sets it (addition 3: the base level, rising smoothly to the peak over the flank)."""
+    sets it (addition 3: the base level, rising smoothly to the peak over the flank).
+
+    Parameters
+    ----------
+    params : JointParameters
+        The joint's parameters (base static level and profile).
+    angles_rad : array
+        Joint angles, rad.
+
+    Returns
+    -------
+    array
+        The static level at each angle, armature V at stall.
+    """
     from twin.arm import tight_spot_level
 
     q = np.asarray(angles_rad, dtype=float)
@@ -157,7 +170,20 @@ def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarra
 
 
 def joint_parameters(twin, joint: str) -> JointParameters:
-    """The parameters of ``joint`` on a :class:`twin.Twin` as it stands (pose, board)."""
+    """The parameters of ``joint`` on a :class:`twin.Twin` as it stands (pose, board).
+
+    Parameters
+    ----------
+    twin : twin.system.Twin
+        The twin, at the experiment's pose and fixture.
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+
+    Returns
+    -------
+    JointParameters
+        The parameters (SI, joint side; friction levels at their base, armature V).
+    """
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     arm = twin.arm
@@ -192,7 +218,18 @@ def _base_friction(params: JointParameters, arm, i: int) -> JointParameters:
 
 
 def check_model_file(path: str | Path) -> Path:
-    """``path`` if it is an MJCF file MuJoCo compiles; ValueError (one line) otherwise."""
+    """``path`` if it is an MJCF file MuJoCo compiles; ValueError (one line) otherwise.
+
+    Parameters
+    ----------
+    path : path
+        The MJCF file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"model {path} does not exist")
@@ -214,6 +251,20 @@ def model_joint_parameters(
     The pose matters: the joint's inertia is the diagonal of the mass matrix there, and
     the experiment's pose is where the servos left the other joints (a heavy arm sags;
     the record's ``twin_parameters`` hold it). docs/thesis-notes.md#identification-pose.
+
+    Parameters
+    ----------
+    model_path : path
+        The MJCF file.
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+    joint_angles_rad : sequence of float, optional
+        The pose, rad (body..roll).
+
+    Returns
+    -------
+    JointParameters
+        The parameters (SI, joint side).
     """
     from twin.system import Twin
 
@@ -232,6 +283,13 @@ def place_joints(arm, joint_angles_rad: Sequence[float]) -> None:
 
     Unlike ``Arm.set_joint_angles`` no range check: a joint the servos left pressed on its
     end stop sits a few µrad past the range in the record.
+
+    Parameters
+    ----------
+    arm : twin.arm.Arm
+        The arm.
+    joint_angles_rad : sequence of float
+        Body..roll angles, rad.
     """
     from twin.arm import JOINTS
 

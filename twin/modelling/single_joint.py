@@ -67,7 +67,7 @@ class JointPlant:
         """``start_angle_rad``: the joint's angle at the record's start; given, and with a
         static profile that rises, the static and Coulomb levels follow the angle as
         ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``), stepped in Python instead
-        of ``mujoco.rollout`` (about 3 times slower)."""
+        of ``mujoco.rollout`` (slower)."""
         self.params = params
         self.delay_steps = int(delay_steps)
         self._data: list[mujoco.MjData] | None = None

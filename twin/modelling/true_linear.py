@@ -55,6 +55,22 @@ def linear_model_fd(
     held by giving them a huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and
     ``A_c = logm(A_d)/dt``; the velocity constant from the steady state of the (velocity,
     current) subsystem.
+
+    Parameters
+    ----------
+    model_path : path or None
+        The MJCF (None: ``models/scene.xml``).
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+    identification_gain : float, optional
+        G_id (default the analog board's, thesis/).
+    joint_angles_rad : sequence of float, optional
+        The pose, rad (body..roll).
+
+    Returns
+    -------
+    LinearPlant
+        k (pot V/s per DAC V), T3 ≤ T4 (s; None if complex) and the poles (1/s).
     """
     from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
     from twin.arm import Arm

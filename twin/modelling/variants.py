@@ -119,12 +119,38 @@ def scale_edits(scales: PlantScales) -> list[Edit]:
 
 
 def scaled_spec(scales: PlantScales | None = None, path: str | Path | None = None):
-    """The scene's ``MjSpec`` with ``scales`` applied (a fresh spec on every call)."""
+    """The scene's ``MjSpec`` with ``scales`` applied (a fresh spec on every call).
+
+    Parameters
+    ----------
+    scales : PlantScales, optional
+        The factors (default all 1).
+    path : path, optional
+        The MJCF (default ``models/scene.xml``).
+
+    Returns
+    -------
+    mujoco.MjSpec
+        The edited spec (not compiled).
+    """
     return edited_spec(scale_edits(scales if scales is not None else PlantScales()), path)
 
 
 def scaled_model(scales: PlantScales | None = None, path: str | Path | None = None):
-    """The scene's ``MjModel`` with ``scales`` applied (a fresh model on every call)."""
+    """The scene's ``MjModel`` with ``scales`` applied (a fresh model on every call).
+
+    Parameters
+    ----------
+    scales : PlantScales, optional
+        The factors (default all 1).
+    path : path, optional
+        The MJCF (default ``models/scene.xml``).
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled model.
+    """
     return scaled_spec(scales, path).compile()
 
 

@@ -1,1 +1,2 @@
-"""The MJCF's reader: where the model lives, its named numerics, its code ranges."""
+"""The MJCF's reader and its one editor: where the model lives, its named numerics, its code
+ranges, and named changes on an MjSpec (editor.py)."""

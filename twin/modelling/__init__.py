@@ -1,1 +1,2 @@
-"""MuJoCo modelling tools: a joint's parameters and linear model, altered and scaled copies."""
+"""MuJoCo modelling tools: a joint's parameters, its true linear model, the grey-box's
+single-joint plant, altered and scaled copies (through twin.mjcf.editor)."""

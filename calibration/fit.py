@@ -98,7 +98,7 @@ REPORT_SOURCES: tuple[measured.Source, ...] = (
 POLE_BAND = 0.3
 #: Held fixed, not fitted (docs/thesis-notes.md#calibration-reproducibility): the figures
 #: barely see the dry friction's shape, so a fitted ratio and Stribeck velocity wandered
-#: by up to 23 % and 86 % between runs. Static over Coulomb level: 2, the top of
+#: widely between runs. Static over Coulomb level: 2, the top of
 #: lubricated gear trains' 1..2 (`calibration.parameters.FREE`), the value the elbow's
 #: identified T4 needs (its sliding level as low as the range allows:
 #: docs/thesis-notes.md#elbow-t4-pull). Joint-side Stribeck velocity: 0.02 rad/s, 3 % of
@@ -156,12 +156,14 @@ def start_design(joint: str) -> JointDesign:
     """The fit's start: the thesis's plant, `START`'s constants, the tight spot at D."""
     s = START[joint]
     plant = thesis.PLANTS[joint]
-    friction = FrictionDesign(s["static_v"], s["ratio"], s["stribeck_rad_s"],
-                              thesis.DEAD_SPACE[joint].deadspace_v)  # fmt: skip
+    friction = FrictionDesign(
+        s["static_v"], s["ratio"], s["stribeck_rad_s"], thesis.DEAD_SPACE[joint].deadspace_v
+    )
     q = thesis.SATURATION_V[joint].pos_v
     k = plant.k * q / (q - friction.coulomb_v)  # the ramp loses the Coulomb level
-    return JointDesign(joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"],
-                       s["viscous_per_s"], friction)  # fmt: skip
+    return JointDesign(
+        joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"], s["viscous_per_s"], friction
+    )
 
 
 def joint_constants(joint: str, model_path: Path | None = None) -> tuple[float, float, float]:
@@ -221,16 +223,15 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
 #: The fitted free parameter per joint (a subset of `FREE`: R is inverted; β, the ratio
 #: and the Stribeck velocity are assumptions, `START`). Only the elbow's base static level
 #: is pinned by its figures (the −5 V overshoot's bound below it, the identified T4 above:
-#: docs/thesis-notes.md#elbow-t4-pull); every body figure stays in its band over
-#: 0.8–2.0 V and every shoulder figure over about 1.65–2.1 V, where the objective is flat
-#: and bumpy at the scale of a stick-slip event, so a search there landed 0.15–0.3 V
-#: apart on re-runs. Theirs are held at `START`'s, the middle of those ranges
-#: (docs/thesis-notes.md#calibration-reproducibility).
+#: docs/thesis-notes.md#elbow-t4-pull); every body and shoulder figure stays in its band
+#: over a wide range of it, where the objective is flat and bumpy at the scale of a
+#: stick-slip event, so a search there landed apart on re-runs. Theirs are held at
+#: `START`'s, the middle of those ranges (docs/thesis-notes.md#calibration-reproducibility).
 FITTED: dict[str, tuple[str, ...]] = {"body": (), "shoulder": (), "elbow": ("static_v",)}
 
 
 #: The search's resolution on the base static level, V: below what any figure resolves
-#: (the −5 V overshoot moves one ADC code, 0.1 pp, per about 0.05 V of it).
+#: (the −5 V overshoot moves by one ADC code over a wider step of it).
 XATOL = 0.02
 
 
@@ -277,8 +278,12 @@ class _Search:
             return
         b = FREE[FITTED[self.design.joint][0]]
         try:
-            minimize_scalar(self.cost, bounds=(b.lo, b.hi), method="bounded",
-                            options=dict(xatol=XATOL, maxiter=self.budget))  # fmt: skip
+            minimize_scalar(
+                self.cost,
+                bounds=(b.lo, b.hi),
+                method="bounded",
+                options=dict(xatol=XATOL, maxiter=self.budget),
+            )
         except _Budget:
             pass
 
@@ -314,8 +319,15 @@ def fit_joint(
         last.evaluate(correct(design, last.evaluate(design)))
         _, design, figures = last.best  # the step is kept unless it raises the objective
         evaluations += last.evaluations
-    return JointFit(joint, design, motor_params(design, constants), tuple(figures),
-                    objective(figures), evaluations, time.process_time() - t0)  # fmt: skip
+    return JointFit(
+        joint,
+        design,
+        motor_params(design, constants),
+        tuple(figures),
+        objective(figures),
+        evaluations,
+        time.process_time() - t0,
+    )
 
 
 def _fit_in_worker(args) -> JointFit:
@@ -364,8 +376,10 @@ def calibrate(
 
 def _run_fits(joints, base_text, workers, rounds, budget, progress) -> list[JointFit]:
     if workers <= 1 or len(joints) == 1:
-        return [fit_joint(j, base_text=base_text, rounds=rounds, budget=budget,
-                          progress=progress) for j in joints]  # fmt: skip
+        return [
+            fit_joint(j, base_text=base_text, rounds=rounds, budget=budget, progress=progress)
+            for j in joints
+        ]
     import multiprocessing as mp
     import queue as queue_mod
 

@@ -63,7 +63,7 @@ def fresh_validation(
     gb_fit = None
     if gb is not None:
         from identification.greybox import grey_values
-        from twin.modelling.joint import JointPlant
+        from twin.modelling.single_joint import JointPlant
 
         sim = JointPlant(gb.fitted).simulate(
             [grey_values(gb.fitted)],

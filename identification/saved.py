@@ -22,7 +22,8 @@ class SavedExperiment(NamedTuple):
     """A saved experiment ready for :func:`analyse_record` (:func:`load_saved`)."""
 
     record: ExperimentRecord
-    #: The model's joint parameters (:meth:`twin.modelling.joint.JointParameters.to_dict`), or None
+    #: The model's joint parameters
+    #: (:meth:`twin.modelling.joint_parameters.JointParameters.to_dict`), or None
     #: to use the record's own.
     model_parameters: dict | None
     #: A second experiment on the same joint, for the fit on fresh data, or None.
@@ -55,7 +56,7 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
     """
     from identification.record_file import load_any
     from twin.mjcf.paths import scene_path
-    from twin.modelling.joint import model_joint_parameters
+    from twin.modelling.joint_parameters import model_joint_parameters
 
     record = load_any(path, joint)
     if record.samples < MIN_SAMPLES:

@@ -70,7 +70,7 @@ import control
 import numpy as np
 
 import thesis
-from identification import d2c
+from identification import d2c, dc_motor
 from identification.assess import BlackboxAssessment, assess_blackbox
 from identification.estimation import MIN_SAMPLES, ModelFits, estimate, fit_models
 from identification.experiment import (
@@ -89,7 +89,7 @@ from records import Record
 
 if TYPE_CHECKING:
     from identification.greybox import GreyboxResult
-    from twin.modelling.joint import GreyboxValues
+    from twin.modelling.single_joint import GreyboxValues
 
 __all__ = [
     "THESIS_DISCRETE",
@@ -151,20 +151,34 @@ class LinearisedModel(Record):
 
 
 def linearised_model(params: dict) -> LinearisedModel:
-    """The linear model from :func:`identification.experiment.twin_parameters`' dict."""
-    n = params["gear"]
-    kt = params["motor_constant_nm_per_a"]
-    r = params["resistance_ohm"]
-    ind = params["inductance_h"]
-    j = params["inertia_kg_m2"]
-    b = params["damping_nms_per_rad"]
+    """The linear model of eq. 4.2-1 (:func:`identification.dc_motor.forward`) from
+    :func:`identification.experiment.twin_parameters`' dict.
+
+    Parameters
+    ----------
+    params : dict
+        The twin parameters (SI; ``identification_gain`` and ``pot_v_per_rad`` V/rad).
+
+    Returns
+    -------
+    LinearisedModel
+        ``k`` (pot V/s per DAC V), T3, T4 (s) and the transfer function.
+    """
+    motor = dc_motor.DCMotor(
+        params["resistance_ohm"],
+        params["inductance_h"],
+        params["motor_constant_nm_per_a"],
+        params["gear"],
+        params["inertia_kg_m2"],
+        params["damping_nms_per_rad"],
+    )
     g_id = params["identification_gain"]
-    quad = np.array([ind * j, ind * b + r * j, r * b + n * n * kt * kt])
-    k = g_id * params["pot_v_per_rad"] * n * kt / quad[2]
-    g = control.tf([k], np.polymul(quad / quad[2], [1.0, 0.0]))
+    linear = dc_motor.forward(motor, g_id * params["pot_v_per_rad"])
+    quad = np.array(linear.denominator)
+    g = control.tf([linear.k], np.polymul(quad / quad[2], [1.0, 0.0]))
     form = d2c.thesis_form(g)
     return LinearisedModel(
-        k=float(k), T3=form.T3, T4=form.T4, identification_gain=g_id, tf=g, form=form
+        k=linear.k, T3=form.T3, T4=form.T4, identification_gain=g_id, tf=g, form=form
     )
 
 
@@ -317,7 +331,7 @@ def analyse_record(
         A second experiment on the same joint, on which the reported model's fit is
         measured (MATLAB's ``compare``).
     model_parameters : dict, optional
-        The grey-box's model: a :meth:`twin.modelling.joint.JointParameters.to_dict`
+        The grey-box's model: a :meth:`twin.modelling.joint_parameters.JointParameters.to_dict`
         dict; default the record's.
     greybox_start : GreyboxValues, optional
         The grey-box's start; default the black-box model's J, b, L.

@@ -306,7 +306,7 @@ def _joints() -> list[Section]:
 
 
 def _linear_section() -> Section:
-    from twin.modelling.joint import linear_model_fd
+    from twin.modelling.true_linear import linear_model_fd
 
     rows = []
     for j in JOINTS:
@@ -330,7 +330,7 @@ def _linear_section() -> Section:
     return Section(
         "Linear motor model",
         "The frictionless MJCF's true linear model at home, fixture on "
-        "(`twin.modelling.joint.linear_model_fd`), armature volts to pot volts, beside "
+        "(`twin.modelling.true_linear.linear_model_fd`), armature volts to pot volts, beside "
         "eqs 5.2-9..11.",
         [
             "joint",

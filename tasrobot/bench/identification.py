@@ -41,7 +41,7 @@ def rls_bench(repeats: int = 5) -> dict:
     best_loop = time.perf_counter() - t0
     return {
         "rls_4095_ms": 1e3 * best,
-        "rls_4095_simulated_s": 4095 * 0.05,
+        "rls_4095_simulated_s": len(x) * 0.05,
         "rls_4095_covariance_loop_ms": 1e3 * best_loop,
     }
 
@@ -85,7 +85,7 @@ def greybox_bench() -> dict:
     from identification.experiment import run_experiment, thesis_settings
     from identification.greybox import fit_greybox, start_from_linear
     from identification.workflow import analyse_record
-    from twin.modelling.joint import JointParameters
+    from twin.modelling.joint_parameters import JointParameters
     from twin.system import Twin
 
     record = run_experiment(Twin(), thesis_settings("body"))

@@ -13,6 +13,7 @@ from typing import NamedTuple
 from identification.estimation import MIN_SAMPLES
 from identification.experiment import ExperimentSettings
 from identification.record_file import ExperimentRecord
+from thesis import SYSID_MAX_SAMPLES
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 
 __all__ = ["SavedExperiment", "load_saved", "record_settings"]
@@ -94,7 +95,7 @@ def record_settings(record: ExperimentRecord) -> ExperimentSettings:
         joint=record.joint,
         level_v=record.level_v,
         clock_s=record.sample_interval_s,
-        samples=max(1, min(4095, record.requested_samples or record.samples)),
+        samples=max(1, min(SYSID_MAX_SAMPLES, record.requested_samples or record.samples)),
         rotation=record.rotation,
         output_limit_code=record.output_limit_code,
         dac_channel=record.dac_channel,

@@ -376,10 +376,11 @@ def _identify(joint: str, **kw) -> dict:
 
 def _identification() -> list[Section]:
     from identification.experiment import thesis_settings
+    from identification.prbs import PERIOD
 
     docs = {}
     for j in JOINTS:
-        rotation = (thesis_settings(j).rotation + 2048) % 4095
+        rotation = (thesis_settings(j).rotation + 2048) % PERIOD
         docs[j] = _identify(j, method="both", validation_rotation=rotation)
     rotated = {}
     for j in JOINTS:

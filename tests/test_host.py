@@ -227,7 +227,7 @@ def test_wait_takes_only_seconds(bad):
 
 
 def test_positn_fast_path_is_the_general_path():
-    """POSITN's straight path for in-range ints (load_joint_dacs) against the general
+    """POSITN's straight path for in-range ints (PPI8255.load_joint_dacs) against the general
     array path WRIST and ARMOUT take: the same registers, DAC volts, pins, loads, hazards
     and time, for in-range, numpy, wrapping (2048..4095) and negative codes, before and
     after STPORT."""
@@ -253,8 +253,8 @@ def test_positn_fast_path_is_the_general_path():
             a.host.positn(codes)
             b.host._out_array("cmdp", codes, _POSITN_SHIFTS)
         ia, ib = a.interface, b.interface
-        assert (ia.registers, ia.dac_volts, ia.word, ia.loads) == (
-            ib.registers, ib.dac_volts, ib.word, ib.loads)  # fmt: skip
+        seen_a = (ia.registers, ia.dac_volts, ia.word, ia.loads)
+        assert seen_a == (ib.registers, ib.dac_volts, ib.word, ib.loads)
         assert a.labmaster.ppi.output_word() == b.labmaster.ppi.output_word()
         assert a.time == b.time
     assert [(h.kind, h.joint, h.count) for h in a.host.hazards] == [

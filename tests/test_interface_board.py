@@ -174,17 +174,16 @@ def _pair(powered=True, mode=0x90):
 
 
 def _state(ppi, board, loads):
-    return (ppi._b, ppi._c, ppi.output_word(), board.word, list(board.registers), board.loads,
-            list(loads))  # fmt: skip
+    # the port latches as well as the pins: in mode 0x92 port B's latch is not on the pins
+    latches = (ppi._b, ppi._c)
+    return (latches, ppi.output_word(), board.word, list(board.registers), board.loads, list(loads))
 
 
 @pytest.mark.parametrize("powered", [True, False])
 @pytest.mark.parametrize("mode", [0x90, 0x92, 0x80])
 def test_fast_word_writes_match_the_byte_by_byte_path(powered, mode):
-    """write_port_b_words and load_latches give the state and loads of write_word calls."""
+    """PPI8255.write_port_b_words and load_latches give the state and loads of write_word calls."""
     import random
-
-    from twin.interface_board import load_latches, write_port_b_words
 
     rng = random.Random(16)
     (p1, b1, l1), (p2, b2, l2) = _pair(powered, mode)
@@ -194,23 +193,21 @@ def test_fast_word_writes_match_the_byte_by_byte_path(powered, mode):
             words = [rng.randrange(0x10000) for _ in range(rng.randrange(1, 6))]
             for w in words:
                 p1.write_word(0x71D, w)
-            write_port_b_words(p2, words)
+            p2.write_port_b_words(words)
         else:  # the routines' triples (G1 low, high, low)
             words = [rng.randrange(0x1000) | (rng.randrange(8) << 12) for _ in range(3)]
             for w in words:
                 for x in (w, w | 0x8000, w):
                     p1.write_word(0x71D, x)
-            load_latches(p2, words)
+            p2.load_latches(words)
         assert _state(p1, b1, l1) == _state(p2, b2, l2)
     assert powered == (len(l1) > 0)
 
 
 def test_fast_writes_refuse_a_bad_word_like_write_word():
-    from twin.interface_board import write_port_b_words
-
     (p1, b1, l1), (p2, b2, l2) = _pair()
     with pytest.raises(ValueError, match="0..0xFFFF"):
-        write_port_b_words(p2, [0x1234, 0x10000])
+        p2.write_port_b_words([0x1234, 0x10000])
     p1.write_word(0x71D, 0x1234)
     assert _state(p1, b1, l1) == _state(p2, b2, l2)
 
@@ -219,8 +216,6 @@ def test_dac_volts_are_the_volts_the_load_listener_would_have_been_given():
     """A DAC load writes its volts into ``dac_volts``; with ``report_dac_loads=False`` only
     the other latches call the listener."""
     import random
-
-    from twin.interface_board import load_latches
 
     rng = random.Random(3)
     (p1, b1, l1), (p2, b2, l2) = _pair()
@@ -231,9 +226,9 @@ def test_dac_volts_are_the_volts_the_load_listener_would_have_been_given():
         for w in words:
             for x in (w, w | 0x8000, w):
                 p1.write_word(0x71D, x)
-        load_latches(p2, words)
-        assert (p1.output_word(), b1.word, b1.registers, b1.loads) == (
-            p2.output_word(), b2.word, b2.registers, b2.loads)  # fmt: skip
+        p2.load_latches(words)
+        seen1 = (p1.output_word(), b1.word, b1.registers, b1.loads)
+        assert seen1 == (p2.output_word(), b2.word, b2.registers, b2.loads)
         assert refs == [dac_code_to_volts(b1.registers[n]) for n in (0, 2, 4)]
         assert b1.dac_volts == refs and refs is b2.dac_volts
         assert refs == [b1.dac_voltage(j) for j in range(3)]
@@ -246,12 +241,10 @@ def test_dac_volts_are_the_volts_the_load_listener_would_have_been_given():
 @pytest.mark.parametrize("mode", [0x90, 0x92])
 @pytest.mark.parametrize("quiet", [True, False])
 def test_positn_loads_match_load_latches_and_the_byte_by_byte_path(powered, mode, quiet):
-    """load_joint_dacs gives the state, loads and listener calls of the three triples
+    """PPI8255.load_joint_dacs gives the state, loads and listener calls of the three triples
     written byte by byte, from states the routines leave and from ones they do not (G1
     left high, another mode, unpowered, DAC loads reported or quiet)."""
     import random
-
-    from twin.interface_board import load_joint_dacs
 
     rng = random.Random(7)
     (p1, b1, l1), (p2, b2, l2) = _pair(powered, mode)
@@ -266,7 +259,7 @@ def test_positn_loads_match_load_latches_and_the_byte_by_byte_path(powered, mode
             w = (latch << 12) | code
             for x in (w, w | 0x8000, w):
                 p1.write_word(0x71D, x)
-        load_joint_dacs(p2, *codes)
+        p2.load_joint_dacs(*codes)
         assert _state(p1, b1, l1) == _state(p2, b2, l2)
         assert b1.dac_volts == b2.dac_volts
     if powered:

@@ -62,8 +62,6 @@ from twin.interface_board import (
     PPI_COMMAND,
     PPI_PORT_A,
     STPORT_MODE_WORD,
-    load_joint_dacs,
-    load_latches,
 )
 from twin.labmaster import check_code
 
@@ -186,23 +184,23 @@ class Host:
         for c, latch in zip(cmds, latches, strict=True):
             if latch in POSITN_LATCHES and c > 2047:
                 name = DC_JOINTS[POSITN_LATCHES.index(latch)]
-                self._hazard(
-                    "positn_wrap", name, c,
+                message = (
                     f"{name} code {c} is past 2047: the 12-bit register reads it as "
-                    f"{c - 4096}, a jump of the joint to the other end of its range",
-                )  # fmt: skip
+                    f"{c - 4096}, a jump of the joint to the other end of its range"
+                )
+                self._hazard("positn_wrap", name, c, message)
             elif latch in WRIST_LATCHES:
                 k = WRIST_LATCHES.index(latch)
                 top = self._wrist_limits()[k]
                 name = ("pitch", "roll")[k]
                 code = c - 4096 if c > 2047 else c
                 if not 0 <= code <= top:
-                    self._hazard(
-                        "wrist_stall", name, code,
+                    message = (
                         f"{name} target {code} is past the stop (0..{top}): the stepper would "
                         "stall against it and lose steps; the wrist register no longer "
-                        "matches the joint",
-                    )  # fmt: skip
+                        "matches the joint"
+                    )
+                    self._hazard("wrist_stall", name, code, message)
 
     # --- App. B assembly routines -----------------------------------------------------
     def init(self) -> None:
@@ -217,7 +215,7 @@ class Host:
 
     def _latch(self, cmd: int, latch: int) -> None:
         word = (cmd & 0x0FFF) | (latch << 12)
-        load_latches(self._ppi, (word & 0x7FFF,))
+        self._ppi.load_latches((word & 0x7FFF,))
 
     def digout(self, cmd: int, latch: int) -> None:
         """DIGOUT(CMD, LATCH): one 12-bit command to one register (§7.1b)."""
@@ -237,7 +235,7 @@ class Host:
             words.append((c & 0xFFF) | shifts[i])
         if shifts is not _POSITN_SHIFTS or max(cmds) > 2047:  # POSITN's hot path: one max
             self._check_hazards([int(c) for c in cmds], tuple(s >> 12 for s in shifts))
-        load_latches(self._ppi, words)
+        self._ppi.load_latches(words)
         self._twin.advance(len(shifts) * self.costs.latch_write_s)
 
     def positn(self, cmdp: Sequence[int]) -> None:
@@ -249,11 +247,9 @@ class Host:
         """
         if len(cmdp) == 3:
             b, s, e = cmdp
-            if (
-                type(b) is int and type(s) is int and type(e) is int
-                and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047
-            ):  # fmt: skip
-                load_joint_dacs(self._ppi, b & 0xFFF, s & 0xFFF, e & 0xFFF)
+            ints = type(b) is int and type(s) is int and type(e) is int
+            if ints and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047:
+                self._ppi.load_joint_dacs(b & 0xFFF, s & 0xFFF, e & 0xFFF)
                 self._twin.advance(3 * self.costs.latch_write_s)
                 return
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)

@@ -77,9 +77,6 @@ __all__ = [
     "InterfaceBoard",
     "dac_code_to_volts",
     "to_twos_complement",
-    "write_port_b_words",
-    "load_latches",
-    "load_joint_dacs",
     "DAC_VOLTS",
 ]
 
@@ -138,12 +135,7 @@ class PPI8255:
     ):
         self._port_a_pins = port_a_pins
         self._on_output = on_output
-        # the board behind the pins when the listener is an InterfaceBoard's apply_word
-        # (the fast paths write_port_b_words and load_latches evaluate it inline)
-        board = getattr(on_output, "__self__", None)
-        func = getattr(on_output, "__func__", None)
-        self._board = board if isinstance(board, InterfaceBoard) and (
-            func is InterfaceBoard.apply_word) else None  # fmt: skip
+        self._board = _board_behind(on_output)
         self.reset()
 
     def reset(self) -> None:
@@ -249,6 +241,98 @@ class PPI8255:
             return self.output_word() >> 8
         raise ValueError(f"address must be one of 0x71C..0x71E to read, got 0x{address:X}")
 
+    # --- the routines' writes (§3.3a, App. B) ------------------------------------------
+    def write_port_b_words(self, words: Sequence[int]) -> None:
+        """``write_word(PPI_PORT_B, w)`` for each word in turn (two byte cycles each).
+
+        Parameters
+        ----------
+        words
+            16-bit words (0..0xFFFF); a bad one raises ``ValueError`` after the words
+            before it are written, as the same ``write_word`` calls would.
+        """
+        for w in words:
+            self.write_word(PPI_PORT_B, w)
+
+    def _in_routine_state(self) -> bool:
+        """The state every routine leaves behind (STPORT's mode 0, ports B and C outputs,
+        the board's last word on the pins with G1 low), in which a load's outcome is known."""
+        board = self._board
+        return (
+            board is not None
+            and self._driven == 0xFFFF
+            and board.word == self._last_word
+            and not self._last_word & 0x8000
+        )
+
+    def _hold_pins(self, word: int) -> None:
+        """Ports B and C left holding ``word`` (G1 low) and the board following it."""
+        self._b, self._c = word & 0xFF, word >> 8
+        self._last_word = word
+        self._board.apply_word(word)  # G1 low before and after: nothing can load
+
+    def load_latches(self, words: Sequence[int]) -> None:
+        """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
+
+        Exactly ``write_port_b_words([w, w | 0x8000, w, ...])``. In the state every routine
+        leaves behind - the 8255 in mode 0 with ports B and C outputs (STPORT), the board's
+        last word with G1 low - the outcome of one triple is known without the byte cycles:
+        the first word's bytes reach the board with G1 low (no ``Y`` is low, nothing loads),
+        G1 rising loads nothing either, and G1 falling clocks the register the word selects
+        with its data bits (:meth:`InterfaceBoard.clock_register`), leaving the word on the
+        pins. Anything else (another mode, G1 left high, a word with G1 set) goes through
+        :meth:`write_port_b_words`.
+
+        Parameters
+        ----------
+        words
+            Words ``latch << 12 | code`` with G1 (bit 15) low, latch 0..7, code 0..0xFFF.
+        """
+        if not self._in_routine_state() or not (words and min(words) >= 0 and max(words) < 0x8000):
+            self.write_port_b_words([x for w in words for x in (w, w | 0x8000, w)])
+            return
+        board = self._board
+        for w in words:
+            self._hold_pins(w)
+            latch = w >> 12
+            if board.powered and latch < N_REGISTERS:
+                board.clock_register(latch, w & 0xFFF)
+
+    def load_joint_dacs(self, body: int, shoulder: int, elbow: int) -> None:
+        """POSITN's three loads: exactly ``load_latches((body, 0x2000 | shoulder, 0x4000 |
+        elbow))``, the words of latches 0, 2 and 4 (§3.3a, §7.1b).
+
+        In the routine state of :meth:`load_latches`, with the board powered and its DAC
+        loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
+        three triples load the three registers and DACs and leave the elbow's word on the
+        pins, and nothing can see the pins in between; anything else goes through
+        :meth:`load_latches`.
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            12-bit codes, 0..0xFFF (two's complement of the joint reference, Table 3.3b-2).
+        """
+        board = self._board
+        words = (
+            body | LATCH_BODY << 12,
+            shoulder | LATCH_SHOULDER << 12,
+            elbow | LATCH_ELBOW << 12,
+        )
+        if (
+            not self._in_routine_state()
+            or board.report_dac_loads
+            or not board.powered
+            or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
+        ):
+            self.load_latches(words)
+            return
+        clock = board.clock_register
+        clock(LATCH_BODY, body)
+        clock(LATCH_SHOULDER, shoulder)
+        clock(LATCH_ELBOW, elbow)
+        self._hold_pins(words[2])
+
 
 class InterfaceBoard:
     """Decoder, six 12-bit registers and three joint DACs (§3.3).
@@ -316,7 +400,33 @@ class InterfaceBoard:
         if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
             return  # the same Y stays low
         if sel_old < N_REGISTERS:
-            _clock_register(self, sel_old, word & 0xFFF)
+            self.clock_register(sel_old, word & 0xFFF)
+
+    def clock_register(self, latch: int, code: int) -> None:
+        """Register ``latch``'s ``Y`` rose: it loads ``code``; its DAC or the load listener follows.
+
+        The one latch write of the board (§3.3a-b): :meth:`apply_word` calls it when the
+        decoder clocks a register, and the 8255's routine-state paths
+        (:meth:`PPI8255.load_latches`, :meth:`PPI8255.load_joint_dacs`) when they know the
+        outcome of a G1 pulse without its byte cycles. The caller has checked that the board
+        is powered.
+
+        Parameters
+        ----------
+        latch
+            Register 0..5 (Table 3.3a-2).
+        code
+            The 12 data bits, 0..0xFFF.
+        """
+        self.registers[latch] = code
+        self.loads += 1
+        joint = _DAC_JOINT[latch]
+        if joint >= 0:
+            self.dac_volts[joint] = DAC_VOLTS[code]
+            if not self.report_dac_loads:
+                return
+        if self.on_load is not None:
+            self.on_load(latch, code)
 
     @property
     def word(self) -> int:
@@ -332,157 +442,11 @@ class InterfaceBoard:
         return dac_code_to_volts(self.registers[DAC_LATCHES[joint]])
 
 
-def write_port_b_words(ppi: PPI8255, words: Sequence[int]) -> None:
-    """Exactly ``for w in words: ppi.write_word(PPI_PORT_B, w)``, at a fraction of the cost.
-
-    The host routines write three words per latch (G1 low, high, low: §3.3a), and GO
-    sends a command set every few hundred microseconds (§6.5), so the byte-by-byte
-    emulation is the twin's hot path. This evaluates the same two byte cycles per word
-    (low byte to port B, high byte to port C), the same pin word after each changed byte
-    and, when the 8255's listener is an :class:`InterfaceBoard`, the same decoder and
-    register logic as :meth:`InterfaceBoard.apply_word`, with the state in locals. Every
-    intermediate word reaches the board in the same order, a register is clocked at the
-    same byte cycle, and the load listener is called with the PPI and board states
-    written back first, so what it sees is what the per-byte path shows.
-    """
-    board = ppi._board
-    if board is None:
-        for w in words:
-            ppi.write_word(PPI_PORT_B, w)
-        return
-    b, c, last = ppi._b, ppi._c, ppi._last_word
-    driven, floating = ppi._driven, ppi._floating
-    old = board._word
-    for w in words:
-        if not 0 <= w <= 0xFFFF:
-            ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
-            raise ValueError(f"word must be in 0..0xFFFF, got {w}")
-        low, high = w & 0xFF, w >> 8
-        if low != b:  # first byte cycle: port B
-            b = low
-            word = (((c << 8) | b) & driven) | floating
-            if word != last:
-                last = word
-                if old & 0x8000:  # only a Y that is low can rise
-                    ppi._b, ppi._c, ppi._last_word = b, c, last
-                    _decode(board, old, word)
-                    b, c, last = ppi._b, ppi._c, ppi._last_word
-                old = board._word = word
-        if high != c:  # second byte cycle: port C
-            c = high
-            word = (((c << 8) | b) & driven) | floating
-            if word != last:
-                last = word
-                if old & 0x8000:
-                    ppi._b, ppi._c, ppi._last_word = b, c, last
-                    _decode(board, old, word)
-                    b, c, last = ppi._b, ppi._c, ppi._last_word
-                old = board._word = word
-    ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
-
-
-def _decode(board: InterfaceBoard, old: int, word: int) -> None:
-    """The board's response to ``old`` → ``word`` with G1 high in ``old`` (as ``apply_word``)."""
-    board._word = word
-    if not board.powered:
-        return
-    sel_old = (old >> 12) & 0x7
-    if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
-        return  # the same Y stays low
-    if sel_old < N_REGISTERS:
-        _clock_register(board, sel_old, word & 0xFFF)
-
-
-def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
-    """A register's ``Y`` rose: it loads ``code``; its DAC or the load listener follows."""
-    board.registers[latch] = code
-    board.loads += 1
-    joint = _DAC_JOINT[latch]
-    if joint >= 0:
-        board.dac_volts[joint] = DAC_VOLTS[code]
-        if not board.report_dac_loads:
-            return
-    if board.on_load is not None:
-        board.on_load(latch, code)
-
-
-def _in_routine_state(ppi: PPI8255) -> bool:
-    """The state every routine leaves behind (STPORT's mode 0, ports B and C outputs, the
-    board's last word on the pins with G1 low), in which a load's outcome is known."""
-    board = ppi._board
-    return (
-        board is not None
-        and ppi._driven == 0xFFFF
-        and board._word == ppi._last_word
-        and not ppi._last_word & 0x8000
-    )
-
-
-def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
-    """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
-
-    Exactly ``write_port_b_words(ppi, [w, w | 0x8000, w, ...])``. In the state every
-    routine leaves behind - the 8255 in mode 0 with ports B and C outputs (STPORT), the
-    board's last word with G1 low - the outcome of one triple is known without the byte
-    cycles: the first word's bytes reach the board with G1 low (no ``Y`` is low, nothing
-    loads), G1 rising loads nothing either, and G1 falling clocks the register the word
-    selects with its data bits, leaving the word on the pins. Those states are checked
-    first (an unpowered board follows its pins and loads nothing); anything else (another
-    mode, G1 left high) goes through :func:`write_port_b_words`.
-    """
-    board = ppi._board
-    if not _in_routine_state(ppi) or not (words and min(words) >= 0 and max(words) < 0x8000):
-        write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
-        return
-    targets = board.dac_volts
-    quiet_dacs = not board.report_dac_loads
-    for w in words:
-        latch = w >> 12
-        if board.powered and latch < N_REGISTERS:  # as _clock_register, inline
-            code = w & 0xFFF
-            board.registers[latch] = code
-            board.loads += 1
-            joint = _DAC_JOINT[latch]
-            if joint >= 0:
-                targets[joint] = DAC_VOLTS[code]
-                if quiet_dacs:
-                    continue  # nothing outside sees the pins meanwhile
-            if board.on_load is not None:
-                ppi._b, ppi._c = w & 0xFF, w >> 8
-                ppi._last_word = board._word = w
-                board.on_load(latch, code)
-    w = words[-1]
-    ppi._b, ppi._c = w & 0xFF, w >> 8
-    ppi._last_word = board._word = w
-
-
-def load_joint_dacs(ppi: PPI8255, body: int, shoulder: int, elbow: int) -> None:
-    """POSITN's three loads: exactly ``load_latches(ppi, (body, 0x2000 | shoulder, 0x4000 |
-    elbow))`` for 12-bit codes (0..0xFFF), the words of latches 0, 2 and 4 (§3.3a, §7.1b).
-
-    In the state :func:`load_latches` evaluates in one pass, with the board powered and its
-    DAC loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
-    three triples load the three registers and DACs and leave the elbow's word on the pins,
-    and nothing can see the pins in between; anything else goes through :func:`load_latches`.
-    """
-    board = ppi._board
-    if (
-        not _in_routine_state(ppi)
-        or board.report_dac_loads
-        or not board.powered
-        or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
-    ):
-        load_latches(ppi, (body | LATCH_BODY << 12, shoulder | LATCH_SHOULDER << 12,
-                           elbow | LATCH_ELBOW << 12))  # fmt: skip
-        return
-    registers, volts = board.registers, board.dac_volts
-    registers[LATCH_BODY] = body
-    registers[LATCH_SHOULDER] = shoulder
-    registers[LATCH_ELBOW] = elbow
-    board.loads += 3
-    volts[0] = DAC_VOLTS[body]
-    volts[1] = DAC_VOLTS[shoulder]
-    volts[2] = DAC_VOLTS[elbow]
-    w = elbow | LATCH_ELBOW << 12
-    ppi._b, ppi._c = w & 0xFF, w >> 8
-    ppi._last_word = board._word = w
+def _board_behind(on_output: Callable[[int], None] | None) -> InterfaceBoard | None:
+    """The board behind the pins when the 8255's listener is an InterfaceBoard's
+    ``apply_word`` (the routine-state paths of :class:`PPI8255` then load its registers)."""
+    board = getattr(on_output, "__self__", None)
+    func = getattr(on_output, "__func__", None)
+    if isinstance(board, InterfaceBoard) and func is InterfaceBoard.apply_word:
+        return board
+    return None

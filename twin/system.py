@@ -46,12 +46,22 @@ the MJCF ranges, Table 7.2a-1 and §7.2a; the reference pose is pitch 100, roll 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 from thesis import DC_JOINTS
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
+from twin.events import (
+    EventSource,
+    LabMasterTimer,
+    LabProcesses,
+    ServoBoard,
+    StepClock,
+    TraceSampler,
+    WristClock,
+)
 from twin.interface_board import (
     LATCH_GRIPPER,
     LATCH_PITCH,
@@ -63,6 +73,7 @@ from twin.interface_board import (
 )
 from twin.labmaster import LabMaster
 from twin.teach_arm import TeachArm
+from twin.wiring import CONNECTIONS, Port, port, sources_of
 
 __all__ = [
     "ControllerUnit",
@@ -72,8 +83,35 @@ __all__ = [
 
 #: The analog board's default evaluation rate (Hz), see "Board rate" above.
 DEFAULT_ANALOG_RATE_HZ = 500.0
-_NEVER = 1 << 62
 _INF = math.inf
+#: The latches whose loads the twin receives (the joint DACs' are read from the board).
+_LATCH_NAMES = ((LATCH_PITCH, "pitch"), (LATCH_ROLL, "roll"), (LATCH_GRIPPER, "gripper"))
+#: The wires the boards' own code carries (the servo board event, the gripper drive, the
+#: port A pins): sink -> source, checked against the table when a twin is wired.
+_FIXED_WIRES = {
+    **{f"analog.pot_{j}": f"arm.pot_{j}" for j in DC_JOINTS},
+    **{f"arm.motor_{j}": f"analog.armature_{j}" for j in DC_JOINTS},
+    "arm.gripper_motor": "analog.gripper_drive",
+}
+
+
+def _check_fixed_wires() -> None:
+    """Refuse a table whose fixed wires (:data:`_FIXED_WIRES`, port A) differ from the code's."""
+    for sink, source in _FIXED_WIRES.items():
+        if sources_of(sink) != (port(source),):
+            raise ValueError(
+                f"twin.wiring must wire {source} to {sink} (the boards' own code does)"
+            )
+    if set(sources_of("labmaster.port_a")) != {port("teach_arm.switches"), port("unit.power_rail")}:
+        raise ValueError("twin.wiring must wire the teach-arm switches and the +5 V rail to port A")
+
+
+def _live_buffer(buffers: dict[Port, tuple[list[float], int]], sinks: Sequence[str]) -> list[float]:
+    """The one live buffer whose elements 0, 1, ... the table wires to ``sinks`` in order."""
+    held = [buffers[src] for sink in sinks for src in sources_of(sink)]
+    if len(held) != len(sinks) or any(h != (held[0][0], i) for i, h in enumerate(held)):
+        raise ValueError(f"{', '.join(sinks)} must be wired to one DAC buffer's outputs in order")
+    return held[0][0]
 
 
 class ControllerUnit:
@@ -131,20 +169,32 @@ class Twin:
         from twin.arm import Arm
         from twin.host import Host
 
+        if aligned and not powered:
+            raise ValueError("aligned=True needs powered=True (ALIGN is done with power on)")
         self.arm = Arm(model_path, fixture=fixture, model=model)
         self.dt = float(self.arm.dt)
         self._t0 = float(self.arm.time)
         self._n = 0  # physics steps since construction
         self._t = self._t0  # host time (s)
+        self._build_blocks(analog_rate_hz, seed, wrist_hazards)
+        self._wire()
+        self._build_scheduler(analog_rate_hz)
+        self.esc_pending = False
+        self.beeps: list[tuple[float, float]] = []
+        self.host = Host(self, costs=host_costs)
+        if powered:
+            self.power_on(aligned=aligned)
 
+    # --- construction ----------------------------------------------------------------
+    def _build_blocks(self, analog_rate_hz: float, seed: int | None, wrist_hazards: bool) -> None:
+        """The controller unit's boards and the teach arm (the Lab Master comes with the wires)."""
         jrange = self.arm.joint_range
         self.joint_ranges_rad = [jrange(n) for n in DC_JOINTS]
         self.wrist_code0_rad = (jrange("pitch")[0], jrange("roll")[0])
-
         self.unit = ControllerUnit(
             InterfaceBoard(on_load=self._on_load, report_dac_loads=False),
             AnalogBoard(rate_hz=analog_rate_hz),
-            DigitalBoard(on_step=self._on_step, seed=seed, hazards=wrist_hazards),
+            DigitalBoard(seed=seed, hazards=wrist_hazards),
         )
         self.teach_arm = TeachArm(
             self.joint_ranges_rad,
@@ -153,76 +203,110 @@ class Twin:
             pot_span_v=self.arm.pot_span_v,
             reference_codes=self.arm.wrist_reference_codes(),
         )
-        arm = self.arm
+
+    def _wire(self) -> None:
+        """Connect the blocks as :data:`twin.wiring.CONNECTIONS` declares.
+
+        The wires whose receiver is called when the source changes (the 8255's word, the
+        wrist and gripper latches, the STEP line) get the receiver :meth:`_receivers`
+        names for their sink; the ADC's inputs get the output each wire names; the servo
+        channels read the live DAC buffers the table wires to them. The wires the boards'
+        own code carries (pots into the servo channels, armatures out, the gripper drive,
+        port A) are checked against the table.
+        """
+        _check_fixed_wires()
+        receivers = self._receivers()
+
+        def receiver(source: str):
+            (sink,) = [c.sink for c in CONNECTIONS if c.source == port(source)]
+            return receivers[sink]
+
         self.labmaster = LabMaster(
-            sources={
-                0: lambda: self.teach_arm.pot_voltage(0),
-                1: lambda: self.teach_arm.pot_voltage(1),
-                2: lambda: self.teach_arm.pot_voltage(2),
-                3: lambda: self.teach_arm.pot_voltage(3),
-                4: lambda: self.teach_arm.pot_voltage(4),
-                5: arm.gripper_pot_voltage,
-                6: lambda: arm.pot_voltage(0),
-                7: lambda: arm.pot_voltage(1),
-                8: lambda: arm.pot_voltage(2),
-            },
+            sources=self._adc_sources(),
             port_a_pins=self._port_a_pins,
-            on_ppi_output=self.unit.interface.apply_word,
-            on_timetable_change=self._lab_timetable_changed,
+            on_ppi_output=receiver("labmaster.ppi_word"),
         )
-        # what a board event uses, fetched once (none of these objects is ever replaced)
+        self._latch_receivers = {
+            latch: receiver(f"interface.latch_{name}") for latch, name in _LATCH_NAMES
+        }
+        self.unit.digital.on_step = receiver("digital.step")
+        buffers = self._live_outputs()
         self._servo = self.unit.analog.servo_function(
-            self.unit.interface.dac_volts, self.labmaster.dac_volts
+            _live_buffer(buffers, [f"analog.reference_{j}" for j in DC_JOINTS]),
+            _live_buffer(buffers, ["analog.identification_0", "analog.identification_1"]),
         )
-        self._servo_run = self.arm.servo_stepper(self._servo)  # Arm.step_servo, bound
-        self._configure_board_rate(analog_rate_hz)
-        self._nd = self._nl = _NEVER
-        self._dig_time = self._lab_time = math.inf
+
+    def _receivers(self) -> dict:
+        """The inputs driven when their source changes: sink port -> receiver."""
+        return {
+            port("interface.word"): self.unit.interface.apply_word,
+            port("digital.pitch_command"): partial(self._command_wrist, 0),
+            port("digital.roll_command"): partial(self._command_wrist, 1),
+            port("analog.gripper_register"): self._drive_gripper,
+            port("arm.steppers"): self.arm.step_steppers,
+        }
+
+    def _adc_sources(self) -> dict[int, Callable[[], float]]:
+        """The Lab Master ADC's inputs: channel -> the output (V) the table wires to it."""
+        arm, teach = self.arm, self.teach_arm
+        outputs = {
+            **{port(f"teach_arm.pot_{i}"): partial(teach.pot_voltage, i) for i in range(5)},
+            port("arm.gripper_pot"): arm.gripper_pot_voltage,
+            **{port(f"arm.pot_{j}"): partial(arm.pot_voltage, i) for i, j in enumerate(DC_JOINTS)},
+        }
+        sources = {}
+        for c in CONNECTIONS:
+            if c.sink.block == "labmaster" and c.sink.name.startswith("adc_"):
+                sources[int(c.sink.name[4:])] = outputs[c.source]
+        return sources
+
+    def _live_outputs(self) -> dict:
+        """The outputs held in a live buffer a reader may keep: port -> (buffer, index)."""
+        dacs, lab = self.unit.interface.dac_volts, self.labmaster.dac_volts
+        return {
+            **{port(f"interface.dac_{j}"): (dacs, i) for i, j in enumerate(DC_JOINTS)},
+            port("labmaster.dac_0"): (lab, 0),
+            port("labmaster.dac_1"): (lab, 1),
+        }
+
+    def _build_scheduler(self, analog_rate_hz: float) -> None:
+        """The clock and the event sources, in the order their events at one step are served."""
+        self._clock = clock = StepClock(self._t0, self.dt)
+        self._lab_procs = LabProcesses(clock)
+        self._wrist = WristClock(self.unit.digital, clock)
+        self._timer = LabMasterTimer(self.labmaster, clock)
+        self.labmaster.on_timetable_change = self._timer.reschedule
+        self._board = ServoBoard(self.unit.analog, self.arm, self._servo, clock)
+        self._board.configure(analog_rate_hz, self._n)
+        self._tracer = TraceSampler(clock, self._trace_row)
         self.trace = None
-        self._trace_every = 0
-        self._trace_next = _NEVER  # the physics step of the next trace row (none: not tracing)
-        self._trace_fn: Callable[[], list[float]] | None = None
-        self.esc_pending = False
-        self.beeps: list[tuple[float, float]] = []
-        self._lab_procs: list[list] = []  # [physics-step index of next act, process]
-        self._nh = _NEVER
-        self.host = Host(self, costs=host_costs)
-        if powered:
-            self.power_on(aligned=aligned)
-        elif aligned:
-            raise ValueError("aligned=True needs powered=True (ALIGN is done with power on)")
-
-    # --- event times (kept with their physics-step index) ---------------------------
-    @property
-    def _dig_t(self) -> float:
-        return self._dig_time
-
-    @_dig_t.setter
-    def _dig_t(self, t: float) -> None:
-        self._dig_time = t
-        self._nd = self._step_of(t)
-
-    @property
-    def _lab_t(self) -> float:
-        return self._lab_time
-
-    @_lab_t.setter
-    def _lab_t(self, t: float) -> None:
-        self._lab_time = t
-        self._nl = self._step_of(t)
+        #: Every event source, in serving order (each satisfies :class:`twin.events.EventSource`).
+        self.event_sources: tuple[EventSource, ...] = (
+            self._lab_procs,
+            self._wrist,
+            self._timer,
+            self._board,
+            self._tracer,
+        )
+        self._others = tuple(s for s in self.event_sources if s is not self._board)
 
     # --- configuration -------------------------------------------------------------
-    def _configure_board_rate(self, rate_hz: float) -> None:
-        k = max(1, round(1.0 / (float(rate_hz) * self.dt)))
-        self.board_steps = k
-        self.unit.analog.set_rate(1.0 / (k * self.dt))
-        self._board_next = self._n + k
+    @property
+    def board_steps(self) -> int:
+        """Physics steps per analog board evaluation."""
+        return self._board.steps
 
     def set_analog_rate(self, rate_hz: float) -> None:
-        """Analog board rate (Hz), rounded to a whole number of physics steps."""
+        """Analog board rate (Hz), rounded to a whole number of physics steps.
+
+        Parameters
+        ----------
+        rate_hz
+            Rate (Hz), 10 Hz up to one evaluation per physics step.
+        """
         if not 10.0 <= float(rate_hz) <= 1.0 / self.dt + 1e-9:
             raise ValueError(f"rate_hz must be in 10..{1.0 / self.dt:g} Hz, got {rate_hz}")
-        self._configure_board_rate(rate_hz)
+        self._board.configure(rate_hz, self._n)
 
     @property
     def interface(self) -> InterfaceBoard:
@@ -246,28 +330,26 @@ class Twin:
         """Time of the physics state (s), at most one step behind :attr:`time`."""
         return self._t0 + self._n * self.dt
 
-    # --- wiring callbacks ----------------------------------------------------------
+    # --- the receivers of the wires ------------------------------------------------
     def _on_load(self, latch: int, code: int) -> None:
-        # the joint DACs' loads do not call here: the analog board's references are the
-        # interface board's own ``dac_volts``
-        if latch == LATCH_PITCH:
-            self.unit.digital.set_command(0, code, self._t)
-            self._dig_t = self.unit.digital.next_event_time(self._t)
-        elif latch == LATCH_ROLL:
-            self.unit.digital.set_command(1, code, self._t)
-            self._dig_t = self.unit.digital.next_event_time(self._t)
-        elif latch == LATCH_GRIPPER:
-            self.arm.set_gripper_voltage(self.unit.analog.gripper_voltage(code))
+        """A wrist or gripper latch loaded (the joint DACs' loads do not call here: the
+        servo channels read the interface board's own ``dac_volts``)."""
+        receive = self._latch_receivers.get(latch)
+        if receive is not None:
+            receive(code)
 
-    def _on_step(self, dir_left: int, dir_right: int) -> None:
-        self.arm.step_steppers(dir_left, dir_right)
+    def _command_wrist(self, axis: int, code: int) -> None:
+        """A wrist command register loaded at the host's instant (axis 0 pitch, 1 roll)."""
+        self.unit.digital.set_command(axis, code, self._t)
+        self._wrist.reschedule(self._t)
+
+    def _drive_gripper(self, code: int) -> None:
+        """The gripper register loaded: the drive's voltage on the gripper motor."""
+        self.arm.set_gripper_voltage(self.unit.analog.gripper_voltage(code))
 
     def _port_a_pins(self) -> int:
+        """The byte on the 8255's port A pins: the teach arm's switches and the +5 V rail."""
         return self.teach_arm.switch_bits() | (0x80 if self.unit.powered else 0)
-
-    def _lab_timetable_changed(self) -> None:
-        """The Lab Master's timetable moved (it says so itself): ask it for its next event."""
-        self._lab_t = self.labmaster.next_event_time()
 
     # --- lab actions -----------------------------------------------------------------
     def power_on(self, aligned: bool = False) -> None:
@@ -284,7 +366,7 @@ class Twin:
             unit.digital.set_align(True)
         unit.digital.power_on(self._t)
         self.arm.set_gripper_voltage(0.0)
-        self._board_next = self._n + self.board_steps
+        self._board.restart(self._n)
         if aligned:
             angles = self.arm.joint_angles()
             codes = self.wrist_codes_of(float(angles[3]), float(angles[4]))
@@ -296,7 +378,7 @@ class Twin:
                 ppi.write_word(PPI_PORT_B, word | 0x8000)
                 ppi.write_word(PPI_PORT_B, word)
             unit.digital.set_align(False)
-        self._dig_t = unit.digital.next_event_time(self._t)
+        self._wrist.reschedule(self._t)
 
     def power_off(self) -> None:
         """Switch the controller unit off: no drive, registers and counters lost."""
@@ -307,12 +389,12 @@ class Twin:
         unit.digital.power_off()
         self.arm.set_armature_voltages(0.0, 0.0, 0.0)
         self.arm.set_gripper_voltage(0.0)
-        self._dig_t = math.inf
+        self._wrist.stop()
 
     def set_align_switch(self, on: bool) -> None:
         """The front-panel ALIGN switch: True = ALIGN (load), False = OPERATE."""
         self.unit.digital.set_align(on)
-        self._dig_t = self.unit.digital.next_event_time(self._t)
+        self._wrist.reschedule(self._t)
 
     def set_fixture(self, joint: str | None) -> None:
         """Mount (joint name) or remove (None) the identification fixture of §4.5."""
@@ -364,14 +446,12 @@ class Twin:
         if not 0.0 < float(rate_hz) <= 1.0 / self.dt + 1e-9:
             raise ValueError(f"rate_hz must be in (0, {1.0 / self.dt:g}] Hz, got {rate_hz}")
         self.trace = Trace(self.trace_names(), capacity)
-        self._trace_every = max(1, round(1.0 / (float(rate_hz) * self.dt)))
-        self._trace_next = self._n
+        self._tracer.start(self.trace, max(1, round(1.0 / (float(rate_hz) * self.dt))), self._n)
         return self.trace
 
     def stop_trace(self):
         """Stop recording; returns the trace (kept in :attr:`trace`)."""
-        self._trace_every = 0
-        self._trace_next = _NEVER
+        self._tracer.stop()
         return self.trace
 
     # --- lab-side processes ---------------------------------------------------------------
@@ -385,38 +465,33 @@ class Twin:
         ``process.act(t)`` acts (sets the teach arm's pose and switches, presses a key).
         Like the boards' events it is served at the first physics step at or after its
         instant (at most ``dt`` late). It is asked for its first instant at once.
+
+        Parameters
+        ----------
+        process
+            An object with ``next_time(t)`` and ``act(t)`` (times in s).
         """
-        if not (
-            callable(getattr(process, "next_time", None))
-            and callable(getattr(process, "act", None))
-        ):
-            raise ValueError("a lab process needs next_time(t) and act(t) methods")
-        self._lab_procs.append([self._step_of(process.next_time(self._t)), process])
-        self._nh = min(p[0] for p in self._lab_procs)
+        self._lab_procs.add(process, self._t)
 
     def remove_lab_process(self, process) -> None:
         """Stop serving ``process`` (a no-op if it is not attached)."""
-        self._lab_procs = [p for p in self._lab_procs if p[1] is not process]
-        self._nh = min((p[0] for p in self._lab_procs), default=_NEVER)
-
-    def _serve_lab(self, n: int) -> None:
-        t = self._t0 + n * self.dt
-        for entry in list(self._lab_procs):
-            if entry[0] <= n:
-                proc = entry[1]
-                proc.act(t)
-                # never twice in one step: the next act is at least one step later
-                entry[0] = max(n + 1, self._step_of(proc.next_time(t)))
-        self._nh = min((p[0] for p in self._lab_procs), default=_NEVER)
+        self._lab_procs.remove(process)
 
     # --- the scheduler -------------------------------------------------------------------
-    def _step_of(self, t: float) -> int:
-        if t == math.inf:
-            return _NEVER
-        return math.ceil((t - self._t0) / self.dt - 1e-6)
-
     def advance(self, seconds: float) -> None:
-        """Advance simulated time by ``seconds`` (>= 0), serving every board event."""
+        """Advance simulated time by ``seconds``, serving every event due meanwhile.
+
+        Each pass steps the physics to the first due event and serves every source due
+        at that step, in the order of :attr:`event_sources`. Where only the analog board
+        is due up to the next other event (or the target), its stretch goes through
+        :meth:`twin.events.ServoBoard.serve_stretch` at once (the passes would serve
+        exactly those events).
+
+        Parameters
+        ----------
+        seconds
+            Simulated time to let pass (s), finite and >= 0.
+        """
         if type(seconds) is not float:
             seconds = float(seconds)
         if not 0.0 <= seconds < _INF:  # also refuses NaN
@@ -426,87 +501,53 @@ class Twin:
         n_target = int((t - self._t0) / self.dt + 1e-6)
         if n_target <= self._n:
             return  # within the present physics step: every due event has been served
-        arm = self.arm
-        analog = self.unit.analog
+        board, others = self._board, self._others
         while True:
             n = self._n
-            nb = self._board_next
-            nd = self._nd
-            nl = self._nl
-            nt = self._trace_next
-            nh = self._nh
-            others = min(nd, nl, nt, nh)
-            if others > n_target and nb > n and analog.powered:
-                # only the board is due up to the target, at nb, nb + k, ... (a general
-                # pass per event would serve exactly these): its stretch, then the steps
-                # left to the target, where nothing is due
-                if nb <= n_target:
-                    self._serve_board_stretch(n, nb, n_target + 1)
-                    n = self._n
-                if n < n_target:
-                    arm.step(n_target - n)
-                    self._n = n_target
+            nb = board.next_step
+            first = min([s.next_step for s in others])
+            if first > n_target and nb > n and board.powered:
+                self._finish_with_board(n, nb, n_target)
                 return
-            stop = others if others < n_target else n_target
-            if n <= nb < stop and analog.powered:
-                self._serve_board_stretch(n, nb, stop)
+            stop = first if first < n_target else n_target
+            if n <= nb < stop and board.powered:
+                self._n = board.serve_stretch(n, stop)
                 continue
             n_next = nb if nb < stop else stop
             if n_next > n:
-                arm.step(n_next - n)
+                self.arm.step(n_next - n)
                 self._n = n = n_next
-            served = False  # a lab process, wrist clock edge or Lab Master timer event
-            if nh <= n:
-                self._serve_lab(n)
-                served = True
-            if nd <= n:
-                digital = self.unit.digital
-                t_e = self._dig_time
-                digital.clock_edge(t_e)
-                self._dig_t = digital.next_event_time(t_e)
-                served = True
-            if nl <= n:
-                labmaster = self.labmaster
-                labmaster.timer_event(self._lab_time)
-                self._lab_t = labmaster.next_event_time()
-                served = True
-            if nb <= n:
-                if analog.powered:
-                    arm.set_armature_voltages(*self._servo(*arm.dc_pot_voltages()))
-                self._board_next = nb + self.board_steps
-            if nt <= n:
-                self.trace.append(self._t0 + n * self.dt, self._trace_row())
-                self._trace_next = nt + self._trace_every
-            if n >= n_target:
-                # what the next pass would find: an event made due at this step by one
-                # just served is served there; otherwise the advance is done. Only a lab
-                # process, a clock edge or a timer event can make one due (the board's and
-                # the trace's next events are a whole period away and they reschedule
-                # nothing else), so after those alone there is nothing to look for.
-                if not served:
-                    break
-                due = min(self._board_next, self._nd, self._nl, self._trace_next, self._nh)
-                if due > n:
-                    break
+            if self._serve_due(n) and n >= n_target:
+                break
 
-    def _serve_board_stretch(self, n: int, nb: int, stop: int) -> None:
-        """Serve the board events at steps ``nb, nb + k, ...`` before step ``stop``.
+    def _finish_with_board(self, n: int, nb: int, n_target: int) -> None:
+        """Only the board is due up to ``n_target``: its stretch, then the steps left."""
+        if nb <= n_target:
+            n = self._n = self._board.serve_stretch(n, n_target + 1)
+        if n < n_target:
+            self.arm.step(n_target - n)
+            self._n = n_target
 
-        Nothing else is due before ``stop`` and a board event reschedules only the board,
-        so the general pass of :meth:`advance` would serve exactly these, one per pass:
-        `Arm.step_servo` (bound once, `Arm.servo_stepper`) does the same steps, pot
-        readings and drive settings in one call.
+    def _serve_due(self, n: int) -> bool:
+        """Serve every source due at step ``n`` (as due when the pass began), in order.
+
+        Returns
+        -------
+        bool
+            Whether the advance may stop at ``n``: nothing served can have made an
+            event due at ``n`` (only a source with ``reschedules_others`` can; the board's
+            and the trace's next events are a whole period away), or nothing is due.
         """
-        k = self.board_steps
-        count = (stop - 1 - nb) // k + 1
-        self._servo_run(nb - n, k, count)
-        last = nb + (count - 1) * k
-        self._n = last
-        self._board_next = last + k
+        due = [s for s in self.event_sources if s.next_step <= n]
+        rescheduled = False
+        for source in due:
+            source.fire(n)
+            rescheduled = rescheduled or source.reschedules_others
+        return not rescheduled or min([s.next_step for s in self.event_sources]) > n
 
     def advance_through(self, t: float) -> None:
         """Advance until the events due at time ``t`` (s, finite) have been served."""
         if not math.isfinite(t):
             raise ValueError(f"t must be a finite time (s), got {t}")
-        t_step = self._t0 + self._step_of(t) * self.dt
+        t_step = self._t0 + self._clock.step_of(t) * self.dt
         self.advance(max(0.0, t_step - self._t) + 1e-12)

@@ -256,3 +256,100 @@ def test_advancing_in_pieces_is_advancing_at_once(rate_hz):
     assert np.array_equal(a.arm.snapshot().state, b.arm.snapshot().state)
     assert a.arm.armature_voltages() == b.arm.armature_voltages()
     assert a.digital.counters == b.digital.counters and a.digital.steps_taken > 0
+
+
+class _GeneralTwin(Twin):
+    """A twin scheduled by the hand-coded scheduler the event-source loop replaced, with
+    only its general pass (no board stretch): at each pass step to the first due event,
+    then serve lab processes, the wrist clock, the Lab Master timer, the board and the
+    trace, each if it was due when the pass began; stop at the target once nothing served
+    can have made an event due. Every source's firing is logged as (step, kind)."""
+
+    def __init__(self, *args, **kwargs):
+        self.fired = []
+        super().__init__(*args, **kwargs)
+        for source in self.event_sources:
+            fire, kind = source.fire, type(source).__name__
+
+            def logged(n, fire=fire, kind=kind):
+                self.fired.append((n, kind))
+                fire(n)
+
+            source.fire = logged
+
+    def advance(self, seconds):
+        self._t = t = self._t + float(seconds)
+        n_target = int((t - self._t0) / self.dt + 1e-6)
+        lab, wrist, timer, board, tracer = self.event_sources
+        while n_target > self._n:
+            n = self._n
+            nh, nd, nl, nb, nt = (s.next_step for s in self.event_sources)
+            n_next = min(nh, nd, nl, nb, nt, n_target)
+            if n_next > n:
+                self.arm.step(n_next - n)
+                self._n = n = n_next
+            served = False
+            passes = ((nh, lab), (nd, wrist), (nl, timer), (nb, board), (nt, tracer))
+            for due, source in passes:
+                if due <= n:
+                    source.fire(n)
+                    served = served or source in (lab, wrist, timer)
+            if n >= n_target and (not served or min(s.next_step for s in self.event_sources) > n):
+                break
+
+
+class _Operator:
+    """A lab process: toggles the teach arm's GRIP switch every 7.3 ms."""
+
+    def __init__(self, twin):
+        self.twin, self.grip = twin, False
+
+    def next_time(self, t):
+        return t + 0.0073
+
+    def act(self, t):
+        self.grip = not self.grip
+        self.twin.teach_arm.set_switches(grip=self.grip)
+
+
+def _busy_run(twin, rate_hz, trace_hz):
+    """Every source busy: operator, wrist move, A/D sweep, servo steps, trace."""
+    host = twin.host
+    twin.start_trace(trace_hz)
+    twin.add_lab_process(_Operator(twin))
+    host.stport()
+    host.sttimeb(1000)
+    host.intron()
+    host.adswst([6, 7, 8], 3, 300, wait=False)
+    for k, codes in enumerate(([400, -300, 500], [-200, 250, -100], [0, 0, 0])):
+        host.positn(codes)
+        host.wrist([100 + 7 * (k + 1), 150 - 5 * (k + 1)])
+        for _ in range(40):
+            host.adin(5)
+            twin.advance(0.0037)
+        twin.advance(0.3)
+    twin.stop_trace()
+    return twin.trace
+
+
+@pytest.mark.parametrize("rate_hz,trace_hz", [(500.0, 1000.0), (250.0, 333.0), (1000.0, 90.0)])
+def test_the_event_source_loop_is_the_hand_coded_scheduler_bit_for_bit(rate_hz, trace_hz):
+    """Differential: the scheduler (event-source loop with its board stretches) against
+    the hand-coded general pass it replaced, on a run where every source is busy: the same
+    trace, physics state, registers and A/D buffer, bit for bit, and the general pass's
+    events in the hand-coded order (at one step: lab, wrist, timer, board, trace)."""
+    a = Twin(analog_rate_hz=rate_hz)
+    b = _GeneralTwin(analog_rate_hz=rate_hz)
+    ta, tb = _busy_run(a, rate_hz, trace_hz), _busy_run(b, rate_hz, trace_hz)
+    assert np.array_equal(ta.times, tb.times) and len(ta) > 100
+    for name in ta.names:
+        assert np.array_equal(ta.column(name), tb.column(name)), name
+    assert np.array_equal(a.arm.snapshot().state, b.arm.snapshot().state)
+    assert a.labmaster.ad_sweep.buffer == b.labmaster.ad_sweep.buffer
+    assert len(b.labmaster.ad_sweep.buffer) == 300
+    assert a.digital.counters == b.digital.counters and a.digital.steps_taken > 0
+    order = ["LabProcesses", "WristClock", "LabMasterTimer", "ServoBoard", "TraceSampler"]
+    kinds = {kind for _, kind in b.fired}
+    assert kinds == set(order)  # every source fired
+    keys = [(n, order.index(kind)) for n, kind in b.fired]
+    assert keys == sorted(keys)

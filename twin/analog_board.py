@@ -27,8 +27,8 @@ not bilinear): writing ``Gc = T1/T2 + (1 - T1/T2)/(T2·s + 1)`` with state ``x``
 Identification mode (§4.2, §4.5): the feedback path is opened and the lag network
 bypassed; the drive comes from a Lab Master DAC channel through a settable gain G_id
 into the saturating power stage, ``v_a = clip(G_id·v_dac, -Q_neg, +Q_pos)``. The default
-G_id = 16 is an inference (docs/thesis-notes.md#identification-gain-16): the ZOH-correct
-gains of the identified models are about 16× the step-test velocity constants.
+G_id = 16 is an inference from the identified models' gains against the step-test
+velocity constants (docs/thesis-notes.md#identification-gain-16).
 
 Gripper drive (§3.1b, Table 3.1b-1): the 2-bit register drives the gripper motor through
 two gain-10 amplifiers pulled to the rails, so the motor sees ``+V_rail``, ``-V_rail`` or

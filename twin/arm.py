@@ -58,8 +58,8 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    time, on a fixed grid of timesteps (a step counter; long calls are split at the grid
    points, short calls cost two integer operations), and at once after `reset` and
    `set_joint_angles`; the levels and the counter are part of `ArmSnapshot`, so `restore`
-   reproduces a run bit for bit. A joint moves at most 0.2° in 5 ms
-   (0.62 rad/s top speed), against flanks of 5° or more. Code that calls ``mj_step`` on
+   reproduces a run bit for bit. The interval is short against the profiles' flanks (a
+   joint at its top speed crosses a small part of a flank in it). Code that calls ``mj_step`` on
    `Arm.model` directly keeps the levels last set.
 
 4. Drive timing: an armature voltage set by `Arm.set_armature_voltages` reaches the
@@ -189,6 +189,21 @@ def _has_drive_delay(model: mujoco.MjModel) -> bool:
     )
 
 
+def _own_model(
+    model_path: str | Path | None, model: mujoco.MjModel | None
+) -> tuple[mujoco.MjModel, Path | None]:
+    """The model an `Arm` owns and the MJCF it came from (see `Arm`'s parameters)."""
+    if model is None:
+        path = Path(model_path) if model_path is not None else scene_path()
+        return compile_arm_model(path), path
+    if not _has_drive_delay(model):
+        raise ValueError(
+            "a compiled model needs the drive hold of twin-side addition 4: compile "
+            "it with twin.arm.compile_arm_model or add_drive_delay"
+        )
+    return model, Path(model_path) if model_path is not None else None
+
+
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
@@ -219,48 +234,14 @@ class Arm:
         fixture: str | None = None,
         model: mujoco.MjModel | None = None,
     ):
-        if model is None:
-            path = Path(model_path) if model_path is not None else scene_path()
-            model = compile_arm_model(path)
-        else:
-            path = Path(model_path) if model_path is not None else None
-            if not _has_drive_delay(model):
-                raise ValueError(
-                    "a compiled model needs the drive hold of twin-side addition 4: compile "
-                    "it with twin.arm.compile_arm_model or add_drive_delay"
-                )
+        model, path = _own_model(model_path, model)
         #: The MJCF the model came from (``None`` for a compiled ``model`` without one).
         self.model_path = str(path) if path is not None else None
         self.model = model
         self.data = mujoco.MjData(self.model)
         m = self.model
-        j = mujoco.mjtObj.mjOBJ_JOINT
-        a = mujoco.mjtObj.mjOBJ_ACTUATOR
-        s = mujoco.mjtObj.mjOBJ_SENSOR
-        self._jid = [_id(m, j, n) for n in JOINTS]
-        self._qadr = [int(m.jnt_qposadr[i]) for i in self._jid]
-        self._vadr = [int(m.jnt_dofadr[i]) for i in self._jid]
-        ctrl = [_id(m, a, n) for n in (*DC_JOINTS, "gripper", "stepper_a", "stepper_b")]
-        self._cadr = [int(m.actuator_ctrladr[i]) for i in ctrl]
-        self._clo = [float(m.actuator_ctrlrange[i, 0]) for i in ctrl[:4]]
-        self._chi = [float(m.actuator_ctrlrange[i, 1]) for i in ctrl[:4]]
-        lo = m.jnt_range[self._jid[:3], 0]
-        hi = m.jnt_range[self._jid[:3], 1]
-        span = self._pot_span_v = _numeric(m, "pot_span_v")
-        self._pot_mid = [float(x) for x in (lo + hi) / 2]
-        self._pot_gain = [float(x) for x in span / (hi - lo)]
-        spool = _id(m, j, "spool")
-        self._spool_adr = int(m.jnt_qposadr[spool])
-        self._spool_lo = float(m.jnt_range[spool, 0])
-        self._gpot_gain = _numeric(m, "gripper_pot_span_v") / float(
-            m.jnt_range[spool, 1] - m.jnt_range[spool, 0]
-        )
-        self._step_rad = _numeric(m, "wrist_step_rad")
-        self.damage_threshold_n = _numeric(m, "string_damage_tension_n")
-        self._open_adr = int(m.sensor_adr[_id(m, s, "jaw_opening")])
-        self._tension_adr = int(m.sensor_adr[_id(m, s, "string_tension")])
-        self._lock = _id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "spool_lock")
-        self._gravity0 = m.opt.gravity.copy()
+        ctrl = self._init_addresses(m)
+        self._init_scales(m)
         # twin-side addition 3: position-dependent static friction (one place). Hot-path
         # state is read and written through memoryviews of MuJoCo's own buffers (Python
         # floats, no numpy scalar boxing): the per-call cost stays a few integer operations.
@@ -280,6 +261,42 @@ class Arm:
         self._fixture: str | None = None
         self.reset("home")
         self.set_fixture(fixture)
+
+    def _init_addresses(self, m: mujoco.MjModel) -> list[int]:
+        """The joints', actuators' and sensors' addresses; returns the actuator ids (DC
+        joints, gripper, steppers A and B)."""
+        j = mujoco.mjtObj.mjOBJ_JOINT
+        a = mujoco.mjtObj.mjOBJ_ACTUATOR
+        s = mujoco.mjtObj.mjOBJ_SENSOR
+        self._jid = [_id(m, j, n) for n in JOINTS]
+        self._qadr = [int(m.jnt_qposadr[i]) for i in self._jid]
+        self._vadr = [int(m.jnt_dofadr[i]) for i in self._jid]
+        ctrl = [_id(m, a, n) for n in (*DC_JOINTS, "gripper", "stepper_a", "stepper_b")]
+        self._cadr = [int(m.actuator_ctrladr[i]) for i in ctrl]
+        self._clo = [float(m.actuator_ctrlrange[i, 0]) for i in ctrl[:4]]
+        self._chi = [float(m.actuator_ctrlrange[i, 1]) for i in ctrl[:4]]
+        spool = _id(m, j, "spool")
+        self._spool_adr = int(m.jnt_qposadr[spool])
+        self._open_adr = int(m.sensor_adr[_id(m, s, "jaw_opening")])
+        self._tension_adr = int(m.sensor_adr[_id(m, s, "string_tension")])
+        self._lock = _id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "spool_lock")
+        return ctrl
+
+    def _init_scales(self, m: mujoco.MjModel) -> None:
+        """The pots' scales, the step angle and the damage threshold, from the MJCF."""
+        lo = m.jnt_range[self._jid[:3], 0]
+        hi = m.jnt_range[self._jid[:3], 1]
+        span = self._pot_span_v = _numeric(m, "pot_span_v")
+        self._pot_mid = [float(x) for x in (lo + hi) / 2]
+        self._pot_gain = [float(x) for x in span / (hi - lo)]
+        spool = _id(m, mujoco.mjtObj.mjOBJ_JOINT, "spool")
+        self._spool_lo = float(m.jnt_range[spool, 0])
+        self._gpot_gain = _numeric(m, "gripper_pot_span_v") / float(
+            m.jnt_range[spool, 1] - m.jnt_range[spool, 0]
+        )
+        self._step_rad = _numeric(m, "wrist_step_rad")
+        self.damage_threshold_n = _numeric(m, "string_damage_tension_n")
+        self._gravity0 = m.opt.gravity.copy()
 
     def _init_static_friction(self, m: mujoco.MjModel) -> None:
         """Twin-side addition 3's table: each DC joint's base levels and tight spot."""
@@ -623,8 +640,10 @@ class Arm:
         mujoco.mj_getState(m, d, state, _STATE)
         lock = float(m.eq_data[self._lock, 0])
         levels = tuple(float(m.actuator_biasprm[i, 4]) for i in self._dc_aid)
-        return ArmSnapshot(state, lock, self._damaged, m.opt.gravity.copy(), self._fixture,
-                           levels, self._static_left)  # fmt: skip
+        gravity = m.opt.gravity.copy()
+        return ArmSnapshot(
+            state, lock, self._damaged, gravity, self._fixture, levels, self._static_left
+        )
 
     def restore(self, snap: ArmSnapshot) -> None:
         """Return to a state taken by `snapshot`."""

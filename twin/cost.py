@@ -3,8 +3,8 @@
 The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
 project's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
 nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
-median of the pairs' ratios: on a shared machine the speed of both sides drifts by tens
-of per cent between runs, but two runs a few milliseconds apart see the same machine.
+median of the pairs' ratios: on a shared machine the speed of both sides drifts between
+runs, but two runs a few milliseconds apart see the same machine.
 
 The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
 servo scenario) is measured the same way against :class:`BareReference`, the one
@@ -74,8 +74,8 @@ class BareReference:
     For paired timings above ``twin/`` (which does not import MuJoCo): make it before the
     twin runs, then :meth:`seconds` times ``mj_step(model, data, nstep=N)`` from there.
     The model is the twin's MJCF as written (:meth:`twin.arm.Arm.bare_copy`: without the
-    twin's drive-delay buffer, which costs ``mj_step`` about 1 % more instructions), so
-    the baseline is what bare MuJoCo does with the same arm.
+    twin's drive-delay buffer, which is part of the twin's cost), so the baseline is what
+    bare MuJoCo does with the same arm.
     """
 
     def __init__(self, twin) -> None:

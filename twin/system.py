@@ -7,7 +7,8 @@ reaches it through :attr:`Twin.host` (:class:`twin.host.Host`); lab actions that
 physical (power switch, ALIGN switch, fixture, board components, teach-arm pose) are
 methods of the twin.
 
-Wiring::
+Wiring: the twin wires itself from the one table of named connections,
+:data:`twin.wiring.CONNECTIONS` (walk it with :func:`twin.wiring.path`)::
 
     Lab Master 8255 ports B/C ──word──▶ interface board ──latches──▶ DAC volts (0, 2, 4)
                                                         ├─ latch 3/1 ─▶ digital board ─▶ steppers
@@ -18,7 +19,8 @@ Wiring::
 
 Scheduler. Time advances in whole physics steps (``Arm.dt``); the host's own clock
 (:attr:`Twin.time`) keeps the exact sum of its modelled costs, and the physics follows it
-to the last whole step. Events come from five sources, each with its own rate or
+to the last whole step. Events come from five sources (:attr:`Twin.event_sources`), each
+answering through the protocol :class:`twin.events.EventSource`, each with its own rate or
 timetable: the analog board every ``k = round(1/(analog_rate_hz·dt))`` physics steps
 (the physics is stepped with ``nstep`` up to the next event, so Python does no
 per-physics-step work), the digital board's clock edges only while a wrist axis is

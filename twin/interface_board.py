@@ -314,24 +314,27 @@ class PPI8255:
             12-bit codes, 0..0xFFF (two's complement of the joint reference, Table 3.3b-2).
         """
         board = self._board
-        words = (
-            body | LATCH_BODY << 12,
-            shoulder | LATCH_SHOULDER << 12,
-            elbow | LATCH_ELBOW << 12,
-        )
+        last = self._last_word
         if (
-            not self._in_routine_state()
+            board is None
+            or self._driven != 0xFFFF
+            or last & 0x8000
+            or board.word != last
             or board.report_dac_loads
             or not board.powered
             or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
-        ):
+        ):  # not the routine state of load_latches with quiet DACs: the three triples
+            words = (body, shoulder | LATCH_SHOULDER << 12, elbow | LATCH_ELBOW << 12)
             self.load_latches(words)
             return
         clock = board.clock_register
         clock(LATCH_BODY, body)
         clock(LATCH_SHOULDER, shoulder)
         clock(LATCH_ELBOW, elbow)
-        self._hold_pins(words[2])
+        w = elbow | LATCH_ELBOW << 12
+        self._b, self._c = w & 0xFF, w >> 8
+        self._last_word = w
+        board.apply_word(w)  # G1 low before and after: nothing more loads
 
 
 class InterfaceBoard:

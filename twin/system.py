@@ -503,32 +503,33 @@ class Twin:
         n_target = int((t - self._t0) / self.dt + 1e-6)
         if n_target <= self._n:
             return  # within the present physics step: every due event has been served
-        board, others = self._board, self._others
+        board, analog, arm = self._board, self.unit.analog, self.arm
+        # the sources other than the board, read as attributes: the check below runs at
+        # every advance that crosses a step (the differential test in tests/test_system.py
+        # holds it to the general pass)
+        lab, wrist, timer, tracer = self._others
         while True:
             n = self._n
             nb = board.next_step
-            first = min([s.next_step for s in others])
-            if first > n_target and nb > n and board.powered:
-                self._finish_with_board(n, nb, n_target)
+            first = min(lab.next_step, wrist.next_step, timer.next_step, tracer.next_step)
+            if first > n_target and nb > n and analog.powered:
+                # only the board is due up to the target: its stretch, then the steps left
+                if nb <= n_target:
+                    n = self._n = board.serve_stretch(n, n_target + 1)
+                if n < n_target:
+                    arm.step(n_target - n)
+                    self._n = n_target
                 return
             stop = first if first < n_target else n_target
-            if n <= nb < stop and board.powered:
+            if n <= nb < stop and analog.powered:
                 self._n = board.serve_stretch(n, stop)
                 continue
             n_next = nb if nb < stop else stop
             if n_next > n:
-                self.arm.step(n_next - n)
+                arm.step(n_next - n)
                 self._n = n = n_next
             if self._serve_due(n) and n >= n_target:
                 break
-
-    def _finish_with_board(self, n: int, nb: int, n_target: int) -> None:
-        """Only the board is due up to ``n_target``: its stretch, then the steps left."""
-        if nb <= n_target:
-            n = self._n = self._board.serve_stretch(n, n_target + 1)
-        if n < n_target:
-            self.arm.step(n_target - n)
-            self._n = n_target
 
     def _serve_due(self, n: int) -> bool:
         """Serve every source due at step ``n`` (as due when the pass began), in order.

@@ -54,11 +54,23 @@ class EventSource(Protocol):
     reschedules_others: bool
 
     def next_event_time(self) -> float:
-        """Instant of the next event (s), ``math.inf`` for none."""
+        """Instant of the next event.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` for none.
+        """
         ...
 
     def fire(self, n: int) -> None:
-        """Serve the event due at physics step ``n`` and schedule the next one."""
+        """Serve the event due at physics step ``n`` and schedule the next one.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at (the event's step or the first after its instant).
+        """
         ...
 
 
@@ -78,13 +90,36 @@ class StepClock:
         self.dt = dt
 
     def step_of(self, t: float) -> int:
-        """The first physics step at or after ``t`` (s); :data:`NEVER` for ``inf``."""
+        """The first physics step at or after ``t``.
+
+        Parameters
+        ----------
+        t
+            Time (s), or ``math.inf``.
+
+        Returns
+        -------
+        int
+            The step index (an instant within ``1e-6`` steps of a step is that step);
+            :data:`NEVER` for ``inf``.
+        """
         if t == math.inf:
             return NEVER
         return math.ceil((t - self.t0) / self.dt - 1e-6)
 
     def time_of(self, n: int) -> float:
-        """Time (s) of physics step ``n``."""
+        """The time of physics step ``n``.
+
+        Parameters
+        ----------
+        n
+            Step index.
+
+        Returns
+        -------
+        float
+            ``t0 + n·dt`` (s).
+        """
         return self.t0 + n * self.dt
 
 
@@ -104,7 +139,15 @@ class LabProcesses:
         self.next_step = NEVER
 
     def add(self, process, t: float) -> None:
-        """Attach ``process``, asking it at once for its first instant after ``t`` (s)."""
+        """Attach ``process``, asking it at once for its first instant.
+
+        Parameters
+        ----------
+        process
+            An object with ``next_time(t)`` and ``act(t)`` (times in s).
+        t
+            The present time (s).
+        """
         if not (
             callable(getattr(process, "next_time", None))
             and callable(getattr(process, "act", None))
@@ -114,16 +157,34 @@ class LabProcesses:
         self.next_step = min(e[0] for e in self._entries)
 
     def remove(self, process) -> None:
-        """Detach ``process`` (a no-op if it is not attached)."""
+        """Detach ``process`` (a no-op if it is not attached).
+
+        Parameters
+        ----------
+        process
+            A process given to :meth:`add`.
+        """
         self._entries = [e for e in self._entries if e[1] is not process]
         self.next_step = min((e[0] for e in self._entries), default=NEVER)
 
     def next_event_time(self) -> float:
-        """Time (s) of the step at which the next process acts, ``math.inf`` for none."""
+        """The time of the step at which the next process acts.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` for none.
+        """
         return math.inf if self.next_step == NEVER else self._clock.time_of(self.next_step)
 
     def fire(self, n: int) -> None:
-        """Let every process due at step ``n`` act, then ask each for its next instant."""
+        """Let every process due at step ``n`` act, then ask each for its next instant.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at.
+        """
         step_of = self._clock.step_of
         t = self._clock.time_of(n)
         for entry in list(self._entries):
@@ -155,11 +216,23 @@ class WristClock:
         self.next_step = NEVER
 
     def next_event_time(self) -> float:
-        """Time (s) of the next rising edge that can act, ``math.inf`` for none."""
+        """The time of the next rising edge that can act.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` for none.
+        """
         return self._t
 
     def reschedule(self, t: float) -> None:
-        """Ask the board for its next acting edge after ``t`` (s): its state changed."""
+        """Ask the board for its next acting edge: its state changed.
+
+        Parameters
+        ----------
+        t
+            The present time (s); the edge is strictly after it.
+        """
         self._t = t_e = self._digital.next_event_time(t)
         self.next_step = self._clock.step_of(t_e)
 
@@ -169,7 +242,13 @@ class WristClock:
         self.next_step = NEVER
 
     def fire(self, n: int) -> None:
-        """The edge due at step ``n``: the board acts at the edge's own instant."""
+        """The edge due at step ``n``: the board acts at the edge's own instant.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at.
+        """
         t_e = self._t
         self._digital.clock_edge(t_e)
         self.reschedule(t_e)
@@ -196,7 +275,13 @@ class LabMasterTimer:
         self.next_step = NEVER
 
     def next_event_time(self) -> float:
-        """Time (s) of the next tick at which a sweep acts, ``math.inf`` for none."""
+        """The time of the next tick at which a sweep acts.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` for none.
+        """
         return self._t
 
     def reschedule(self) -> None:
@@ -205,7 +290,13 @@ class LabMasterTimer:
         self.next_step = self._clock.step_of(t)
 
     def fire(self, n: int) -> None:
-        """The tick due at step ``n``, served at the tick's own instant."""
+        """The tick due at step ``n``, served at the tick's own instant.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at.
+        """
         self._labmaster.timer_event(self._t)
         self.reschedule()
 
@@ -246,22 +337,48 @@ class ServoBoard:
         return self._analog.powered
 
     def configure(self, rate_hz: float, n: int) -> None:
-        """Rate (Hz) rounded to whole physics steps; the next event one period after step ``n``."""
+        """Set the board's rate; the next event one period after step ``n``.
+
+        Parameters
+        ----------
+        rate_hz
+            Rate (Hz), rounded to a whole number of physics steps per evaluation.
+        n
+            The physics step the arm is at.
+        """
         k = max(1, round(1.0 / (float(rate_hz) * self._clock.dt)))
         self.steps = k
         self._analog.set_rate(1.0 / (k * self._clock.dt))
         self.next_step = n + k
 
     def restart(self, n: int) -> None:
-        """The board switched on at step ``n``: its first event one period later."""
+        """The board switched on: its first event one period later.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at.
+        """
         self.next_step = n + self.steps
 
     def next_event_time(self) -> float:
-        """Time (s) of the next board evaluation."""
+        """The time of the next board evaluation.
+
+        Returns
+        -------
+        float
+            Time (s).
+        """
         return self._clock.time_of(self.next_step)
 
     def fire(self, n: int) -> None:
-        """The evaluation due at step ``n`` (the arm's physics is at step ``n``)."""
+        """The evaluation due at step ``n``.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at (the event's step).
+        """
         if self._analog.powered:
             arm = self._arm
             arm.set_armature_voltages(*self._servo(*arm.dc_pot_voltages()))
@@ -317,7 +434,17 @@ class TraceSampler:
         self.next_step = NEVER
 
     def start(self, trace, every: int, n: int) -> None:
-        """Append to ``trace`` every ``every`` steps, the first row at step ``n``."""
+        """Append a row to ``trace`` every ``every`` steps.
+
+        Parameters
+        ----------
+        trace
+            The :class:`twin.trace.Trace` to fill.
+        every
+            Physics steps between rows (>= 1).
+        n
+            The step of the first row.
+        """
         self.trace = trace
         self.every = every
         self.next_step = n
@@ -328,10 +455,22 @@ class TraceSampler:
         self.next_step = NEVER
 
     def next_event_time(self) -> float:
-        """Time (s) of the next row, ``math.inf`` when not tracing."""
+        """The time of the next row.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` when not tracing.
+        """
         return math.inf if self.next_step == NEVER else self._clock.time_of(self.next_step)
 
     def fire(self, n: int) -> None:
-        """The row due at step ``n``."""
+        """The row due at step ``n``.
+
+        Parameters
+        ----------
+        n
+            The physics step the arm is at.
+        """
         self.trace.append(self._clock.time_of(n), self._row())
         self.next_step += self.every

@@ -357,8 +357,11 @@ class Twin:
     def power_on(self, aligned: bool = False) -> None:
         """Switch the controller unit on (registers cleared, wrist counters arbitrary).
 
-        With ``aligned`` the ALIGN procedure of §7.2a is carried out at the present wrist
-        pose (ALIGN switch on, codes written through the 8255, switch back to OPERATE).
+        Parameters
+        ----------
+        aligned
+            Carry out the ALIGN procedure of §7.2a at the present wrist pose (ALIGN switch
+            on, codes written through the 8255, switch back to OPERATE).
         """
         unit = self.unit
         unit.powered = True
@@ -394,12 +397,24 @@ class Twin:
         self._wrist.stop()
 
     def set_align_switch(self, on: bool) -> None:
-        """The front-panel ALIGN switch: True = ALIGN (load), False = OPERATE."""
+        """The front-panel ALIGN switch.
+
+        Parameters
+        ----------
+        on
+            True = ALIGN (the counters load their commands), False = OPERATE.
+        """
         self.unit.digital.set_align(on)
         self._wrist.reschedule(self._t)
 
     def set_fixture(self, joint: str | None) -> None:
-        """Mount (joint name) or remove (None) the identification fixture of §4.5."""
+        """Mount or remove the identification fixture of §4.5.
+
+        Parameters
+        ----------
+        joint
+            A DC joint's name to mount it on, or None to remove it.
+        """
         self.arm.set_fixture(joint)
 
     def press_esc(self) -> None:
@@ -407,16 +422,46 @@ class Twin:
         self.esc_pending = True
 
     def wrist_codes_of(self, pitch_rad: float, roll_rad: float) -> tuple[int, int]:
-        """Wrist codes (pitch, roll) of wrist joint angles (rad)."""
+        """Wrist codes of wrist joint angles.
+
+        Parameters
+        ----------
+        pitch_rad, roll_rad
+            Joint angles (rad).
+
+        Returns
+        -------
+        tuple of int
+            (pitch, roll) codes, steps of the step angle above each joint's lower limit.
+        """
         return self.arm.wrist_code("pitch", pitch_rad), self.arm.wrist_code("roll", roll_rad)
 
     def wrist_angles_of(self, pitch_code: int, roll_code: int) -> tuple[float, float]:
-        """Wrist joint angles (rad) at codes (pitch, roll)."""
+        """Wrist joint angles at wrist codes.
+
+        Parameters
+        ----------
+        pitch_code, roll_code
+            Codes (steps above each joint's lower limit).
+
+        Returns
+        -------
+        tuple of float
+            (pitch, roll) angles (rad).
+        """
         return self.arm.wrist_angle("pitch", pitch_code), self.arm.wrist_angle("roll", roll_code)
 
     # --- trace ---------------------------------------------------------------------------
     def trace_names(self) -> list[str]:
-        """Column names of the trace: qpos, references, pots, armatures, registers, tension."""
+        """Column names of the trace.
+
+        Returns
+        -------
+        list of str
+            qpos, then each DC joint's reference, pot and armature (V), the gripper's
+            armature and pot (V), the six registers, the two wrist counters and the string
+            tension (N).
+        """
         from twin.trace import qpos_names
 
         names = qpos_names(self.arm.model)
@@ -441,7 +486,20 @@ class Twin:
         return row
 
     def start_trace(self, rate_hz: float = 100.0, capacity: int = 4096):
-        """Record a :class:`twin.trace.Trace` at ``rate_hz`` (rounded to whole steps)."""
+        """Record a :class:`twin.trace.Trace` from the present step.
+
+        Parameters
+        ----------
+        rate_hz
+            Row rate (Hz), rounded to a whole number of physics steps per row.
+        capacity
+            Rows allocated at first (the trace grows as needed).
+
+        Returns
+        -------
+        twin.trace.Trace
+            The trace being filled (also :attr:`trace`).
+        """
 
         from twin.trace import Trace
 
@@ -452,7 +510,13 @@ class Twin:
         return self.trace
 
     def stop_trace(self):
-        """Stop recording; returns the trace (kept in :attr:`trace`)."""
+        """Stop recording.
+
+        Returns
+        -------
+        twin.trace.Trace or None
+            The trace (kept in :attr:`trace`).
+        """
         self._tracer.stop()
         return self.trace
 
@@ -476,7 +540,13 @@ class Twin:
         self._lab_procs.add(process, self._t)
 
     def remove_lab_process(self, process) -> None:
-        """Stop serving ``process`` (a no-op if it is not attached)."""
+        """Stop serving ``process`` (a no-op if it is not attached).
+
+        Parameters
+        ----------
+        process
+            A process given to :meth:`add_lab_process`.
+        """
         self._lab_procs.remove(process)
 
     # --- the scheduler -------------------------------------------------------------------
@@ -549,7 +619,13 @@ class Twin:
         return not rescheduled or min([s.next_step for s in self.event_sources]) > n
 
     def advance_through(self, t: float) -> None:
-        """Advance until the events due at time ``t`` (s, finite) have been served."""
+        """Advance until the events due at time ``t`` have been served.
+
+        Parameters
+        ----------
+        t
+            Time (s), finite; the advance ends at the first physics step at or after it.
+        """
         if not math.isfinite(t):
             raise ValueError(f"t must be a finite time (s), got {t}")
         t_step = self._t0 + self._clock.step_of(t) * self.dt

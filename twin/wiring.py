@@ -61,7 +61,17 @@ class Passage(NamedTuple):
 
 
 def port(text: str) -> Port:
-    """The :class:`Port` named ``"block.port"``."""
+    """The :class:`Port` named ``"block.port"``.
+
+    Parameters
+    ----------
+    text
+        ``"block.port"``, e.g. ``"arm.pot_body"``.
+
+    Returns
+    -------
+    Port
+    """
     block, _, name = text.partition(".")
     if not block or not name:
         raise ValueError(f"a port is named 'block.port', got {text!r}")

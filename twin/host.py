@@ -155,7 +155,13 @@ class Host:
         return self._twin._t
 
     def wait(self, seconds: float) -> None:
-        """Let simulated time pass (the host busy-waits or computes), ``seconds`` >= 0."""
+        """Let simulated time pass (the host busy-waits or computes).
+
+        Parameters
+        ----------
+        seconds
+            Time to pass (s), finite and >= 0.
+        """
         if (
             isinstance(seconds, bool)
             or not isinstance(seconds, numbers.Real)
@@ -218,7 +224,15 @@ class Host:
         self._ppi.load_latches((word & 0x7FFF,))
 
     def digout(self, cmd: int, latch: int) -> None:
-        """DIGOUT(CMD, LATCH): one 12-bit command to one register (§7.1b)."""
+        """DIGOUT(CMD, LATCH): one 12-bit command to one register (§7.1b).
+
+        Parameters
+        ----------
+        cmd
+            Command code, -2048..4095 (masked to 12 bits).
+        latch
+            Register 0..7 (6 and 7 load nothing).
+        """
         cmd = check_code("cmd", cmd)
         latch = _check_int("latch", latch, 0, 7)
         self._latch(cmd, latch)
@@ -244,6 +258,11 @@ class Host:
         GO sends one every few hundred microseconds (§6.5): three in-range ``int`` codes
         (-2048..2047, no hazard to check) go straight to the board's three DAC latches,
         anything else through the general path of WRIST and ARMOUT.
+
+        Parameters
+        ----------
+        cmdp
+            Three codes, -2048..4095 (10 V per 2048 codes at the joint DACs).
         """
         if len(cmdp) == 3:
             b, s, e = cmdp
@@ -255,21 +274,45 @@ class Host:
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
     def wrist(self, cmdp: Sequence[int]) -> None:
-        """WRIST(CMDP): pitch, roll codes to latches 3, 1."""
+        """WRIST(CMDP): pitch, roll codes to latches 3, 1.
+
+        Parameters
+        ----------
+        cmdp
+            Two wrist codes (steps of the step angle above each joint's lower stop).
+        """
         self._out_array("cmdp", cmdp, _WRIST_SHIFTS)
 
     def armout(self, cmdp: Sequence[int]) -> None:
-        """ARMOUT(CMDP): body, shoulder, elbow, pitch, roll to latches 0, 2, 4, 3, 1."""
+        """ARMOUT(CMDP): body, shoulder, elbow, pitch, roll to latches 0, 2, 4, 3, 1.
+
+        Parameters
+        ----------
+        cmdp
+            Five codes, as :meth:`positn` and :meth:`wrist` take them.
+        """
         self._out_array("cmdp", cmdp, _ARMOUT_SHIFTS)
 
     def beep(self, delay: int) -> None:
-        """BEEP(DELAY): sound for ``delay`` × 0.1 s (1..32767); the host waits meanwhile."""
+        """BEEP(DELAY): the speaker sounds; the host waits meanwhile.
+
+        Parameters
+        ----------
+        delay
+            Duration in tenths of a second, 1..32767.
+        """
         delay = _check_int("delay", delay, 1, 32767)
         self._twin.beeps.append((self._twin.time, 0.1 * delay))
         self._twin.advance(0.1 * delay)
 
     def esc(self) -> bool:
-        """ESC(PRESSED): True once for each ESC key press (the keyboard buffer is read)."""
+        """ESC(PRESSED): True once for each ESC key press (the keyboard buffer is read).
+
+        Returns
+        -------
+        bool
+            Whether an ESC press was pending.
+        """
         pressed = self._twin.esc_pending
         self._twin.esc_pending = False
         self._twin.advance(self.costs.port_read_s)
@@ -277,20 +320,51 @@ class Host:
 
     # --- Lab-pac --------------------------------------------------------------------------
     def adin(self, channel: int) -> int:
-        """ADIN(CHANNEL, VALUE): one conversion; signed code -2048..2047 (±10 V)."""
+        """ADIN(CHANNEL, VALUE): one conversion.
+
+        Parameters
+        ----------
+        channel
+            ADC channel 0..15 (0-4 teach arm, 5 gripper pot, 6-8 arm pots).
+
+        Returns
+        -------
+        int
+            Signed code -2048..2047 (±10 V, 204.8 codes per volt).
+        """
         code = self._lab.adc(channel)
         self._twin.advance(self.costs.adc_s)
         return code
 
     def daout(self, channel: int, code: int) -> None:
-        """DAOUT(CHANNEL, CODE): Lab Master DAC 0 or 1, code -2048..4095 (12 bits)."""
+        """DAOUT(CHANNEL, CODE): a Lab Master DAC.
+
+        Parameters
+        ----------
+        channel
+            DAC 0 or 1.
+        code
+            Code -2048..4095 (12 bits, the joint DACs' scale).
+        """
         self._lab.daout(channel, code)
         self._twin.advance(self.costs.dac_s)
 
     def distat(self, bit: int | None = None, port: int = 0) -> int:
-        """DISTAT(PORT, BIT, VALUE): port A's byte, or one bit of it (0 or 1).
+        """DISTAT(PORT, BIT, VALUE): port A's byte, or one bit of it.
 
         Port A bits: 0 GRIP switch, 1 MEM switch, 7 the controller's +5 V rail.
+
+        Parameters
+        ----------
+        bit
+            Bit 0..7, or None for the whole byte.
+        port
+            Must be 0 (port A, the only input port).
+
+        Returns
+        -------
+        int
+            The byte (0..255), or the bit (0 or 1).
         """
         if port != 0:
             raise ValueError(f"port must be 0 (8255 port A, the only input port), got {port}")
@@ -302,7 +376,13 @@ class Host:
         return (byte >> bit) & 1
 
     def sttimeb(self, clock_us: int) -> None:
-        """STTIMEB(CLOCK): interrupt clock period, 1,000..32,767 µs."""
+        """STTIMEB(CLOCK): the interrupt clock's period.
+
+        Parameters
+        ----------
+        clock_us
+            Period (µs), 1,000..32,767.
+        """
         self._lab.set_clock(clock_us, self._twin.time)
         self._twin.advance(self.costs.call_s)
 
@@ -326,6 +406,22 @@ class Host:
         returns the filled buffer; otherwise it returns None at once and the sweep runs in
         the background (poll :meth:`adswab`, read :meth:`ad_buffer`). Waiting needs the
         interrupts enabled (:meth:`intron`), or it would never return.
+
+        Parameters
+        ----------
+        channels
+            ADC channels 0..15, converted in turn.
+        interval
+            Clocks between conversions, 1..32,767.
+        n
+            Samples to take.
+        wait
+            Return only when the buffer is full (MODE 1).
+
+        Returns
+        -------
+        list of int or None
+            The buffer's codes (-2048..2047) with ``wait``, else None.
         """
         lab = self._lab
         lab.start_ad_sweep(channels, interval, n, self._twin.time)
@@ -341,12 +437,35 @@ class Host:
     def daswst(
         self, channel: int, interval: int, codes: Sequence[int], cyclic: bool = False
     ) -> None:
-        """DASWST(CHANNEL, INTVAL, ARRAY, N, ...): a D/A sweep, one code every ``interval``."""
+        """DASWST(CHANNEL, INTVAL, ARRAY, N, ...): a D/A sweep, one code every ``interval`` clocks.
+
+        Parameters
+        ----------
+        channel
+            DAC 0 or 1.
+        interval
+            Clocks between codes, 1..32,767.
+        codes
+            The codes to write in turn (-2048..4095).
+        cyclic
+            Start again from the first code after the last.
+        """
         self._lab.start_da_sweep(channel, interval, codes, self._twin.time, cyclic=cyclic)
         self._twin.advance(self.costs.call_s)
 
     def adswab(self, abort: int = 0) -> int:
-        """ADSWAB(MODE, N): 0 → samples taken so far; 1 → abort the sweep (returns count)."""
+        """ADSWAB(MODE, N): the A/D sweep's count, or abort it.
+
+        Parameters
+        ----------
+        abort
+            0: report the samples taken so far; 1: abort the sweep.
+
+        Returns
+        -------
+        int
+            Samples taken.
+        """
         abort = _check_int("abort", abort, 0, 1)
         if abort:
             self._lab.abort_ad_sweep()
@@ -355,23 +474,57 @@ class Host:
         return count
 
     def ad_buffer(self) -> list[int]:
-        """The A/D sweep's buffer as filled so far (the Fortran array; no time passes)."""
+        """The A/D sweep's buffer as filled so far (the Fortran array; no time passes).
+
+        Returns
+        -------
+        list of int
+            Codes, -2048..2047.
+        """
         sweep = self._lab.ad_sweep
         return [] if sweep is None else list(sweep.buffer)
 
     def timst(self, timer: int = 0) -> None:
-        """TIMST(TIMER): reset and start a millisecond real-time clock."""
+        """TIMST(TIMER): reset and start a millisecond real-time clock.
+
+        Parameters
+        ----------
+        timer
+            Timer number.
+        """
         self._lab.timst(timer, self._twin.time)
         self._twin.advance(self.costs.call_s)
 
     def timrd(self, timer: int = 0) -> int:
-        """TIMRD(TIMER, MS): elapsed ms as a 16-bit signed integer."""
+        """TIMRD(TIMER, MS): elapsed time as a 16-bit signed integer.
+
+        Parameters
+        ----------
+        timer
+            Timer number.
+
+        Returns
+        -------
+        int
+            Milliseconds, wrapped to -32768..32767.
+        """
         value = self._lab.timrd(timer, self._twin.time)
         self._twin.advance(self.costs.call_s)
         return value
 
     def timrr(self, timer: int = 0) -> float:
-        """TIMRR(TIMER, MS): elapsed ms as a real (no 16-bit wrap)."""
+        """TIMRR(TIMER, MS): elapsed time as a real (no 16-bit wrap).
+
+        Parameters
+        ----------
+        timer
+            Timer number.
+
+        Returns
+        -------
+        float
+            Milliseconds.
+        """
         value = self._lab.timrr(timer, self._twin._t)
         self._twin.advance(self.costs.call_s)
         return value

@@ -100,13 +100,37 @@ DAC_VREF_V = -10.0
 
 
 def to_twos_complement(code: int) -> int:
-    """Signed value (-2048..2047) of a 12-bit word."""
+    """Signed value of a 12-bit word.
+
+    Parameters
+    ----------
+    code
+        The word (bits above 11 are ignored).
+
+    Returns
+    -------
+    int
+        -2048..2047.
+    """
     code &= 0xFFF
     return code - 4096 if code & 0x800 else code
 
 
 def dac_code_to_volts(code: int, vref: float = DAC_VREF_V) -> float:
-    """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3)."""
+    """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3).
+
+    Parameters
+    ----------
+    code
+        12-bit code (bits above 11 are ignored).
+    vref
+        Reference voltage (V), -10 V on the board.
+
+    Returns
+    -------
+    float
+        Output (V), ``10·c/2048`` for signed code ``c`` at the board's reference.
+    """
     f = ((code & 0xFFF) ^ 0x800) / 4096.0
     return (1.0 - 2.0 * f) * vref
 
@@ -175,7 +199,13 @@ class PPI8255:
         return bool(self.mode_word & 0x01)
 
     def output_word(self) -> int:
-        """The 16-bit word on the port B (low byte) and port C (high byte) pins."""
+        """The word on the port B (low byte) and port C (high byte) pins.
+
+        Returns
+        -------
+        int
+            16 bits; the pins of a port programmed as input read high.
+        """
         return (((self._c << 8) | self._b) & self._driven) | self._floating
 
     def _emit(self) -> None:
@@ -186,7 +216,15 @@ class PPI8255:
                 self._on_output(word)
 
     def write(self, address: int, byte: int) -> None:
-        """An ``OUT`` byte cycle to ``address`` (0x71C-0x71F)."""
+        """An ``OUT`` byte cycle.
+
+        Parameters
+        ----------
+        address
+            0x71C..0x71F (ports A, B, C, command register).
+        byte
+            0..255.
+        """
         if not 0 <= byte <= 0xFF:
             raise ValueError(f"byte must be in 0..255, got {byte}")
         if address == PPI_COMMAND:
@@ -216,7 +254,15 @@ class PPI8255:
         self._emit()
 
     def write_word(self, address: int, word: int) -> None:
-        """A 16-bit ``OUT DX,AX``: low byte to ``address``, then high byte to ``address+1``."""
+        """A 16-bit ``OUT DX,AX``: low byte to ``address``, then high byte to ``address+1``.
+
+        Parameters
+        ----------
+        address
+            The low byte's port address (0x71C..0x71E).
+        word
+            0..0xFFFF.
+        """
         if not 0 <= word <= 0xFFFF:
             raise ValueError(f"word must be in 0..0xFFFF, got {word}")
         if address == PPI_PORT_B:  # the routines' case, two byte cycles without the checks
@@ -232,7 +278,18 @@ class PPI8255:
         self.write(address + 1, word >> 8)
 
     def read(self, address: int) -> int:
-        """An ``IN`` byte cycle: input ports read their pins, output ports their latch."""
+        """An ``IN`` byte cycle: input ports read their pins, output ports their latch.
+
+        Parameters
+        ----------
+        address
+            0x71C..0x71E (ports A, B, C).
+
+        Returns
+        -------
+        int
+            The byte, 0..255.
+        """
         if address == PPI_PORT_A:
             return (self._port_a_pins() & 0xFF) if self.port_a_input else self._a
         if address == PPI_PORT_B:
@@ -373,7 +430,18 @@ class InterfaceBoard:
     # decoder
     @staticmethod
     def decoder_outputs(word: int) -> tuple[int, ...]:
-        """Levels of Y0..Y7 (1 = high) for a 16-bit word (Table 3.3a-1)."""
+        """Levels of the 74LS138's outputs for a word (Table 3.3a-1).
+
+        Parameters
+        ----------
+        word
+            16-bit word on the board's input lines.
+
+        Returns
+        -------
+        tuple of int
+            Y0..Y7, 1 = high.
+        """
         if not word & 0x8000:
             return (1,) * 8
         sel = (word >> 12) & 0x7
@@ -392,7 +460,13 @@ class InterfaceBoard:
         self.dac_volts[:] = (0.0, 0.0, 0.0)
 
     def apply_word(self, word: int) -> None:
-        """New level on the 16 input lines; clocks a register on its ``Y`` rising edge."""
+        """New level on the 16 input lines; clocks a register on its ``Y`` rising edge.
+
+        Parameters
+        ----------
+        word
+            16-bit word (bits 0-11 data, 12-14 select, 15 G1).
+        """
         old = self._word
         self._word = word
         if not self.powered:
@@ -437,7 +511,18 @@ class InterfaceBoard:
         return self._word
 
     def dac_voltage(self, joint: int) -> float:
-        """Output of joint DAC ``joint`` (0 body, 1 shoulder, 2 elbow), volts."""
+        """Output of a joint DAC.
+
+        Parameters
+        ----------
+        joint
+            0 body, 1 shoulder, 2 elbow.
+
+        Returns
+        -------
+        float
+            Output (V), 0 V while the board is off.
+        """
         if not 0 <= joint <= 2:
             raise ValueError(f"joint must be 0, 1 or 2 (body, shoulder, elbow), got {joint}")
         if not self.powered:

@@ -70,13 +70,35 @@ CODES_PER_VOLT = 204.8
 
 
 def volts_to_adc_code(volts: float) -> int:
-    """12-bit bipolar conversion, ±10 V full scale, nearest code."""
+    """12-bit bipolar conversion, ±10 V full scale, nearest code.
+
+    Parameters
+    ----------
+    volts
+        Input (V).
+
+    Returns
+    -------
+    int
+        Code -2048..2047 (204.8 codes per volt, clipped).
+    """
     code = math.floor(volts * CODES_PER_VOLT + 0.5)
     return -2048 if code < -2048 else (2047 if code > 2047 else code)
 
 
 def dac_code_to_volts_lab(code: int) -> float:
-    """Lab Master DAC output for a 12-bit two's complement code."""
+    """Lab Master DAC output for a 12-bit two's complement code.
+
+    Parameters
+    ----------
+    code
+        12-bit code (bits above 11 are ignored).
+
+    Returns
+    -------
+    float
+        Output (V), -10..+9.995 V.
+    """
     code &= 0xFFF
     if code & 0x800:
         code -= 4096
@@ -84,7 +106,20 @@ def dac_code_to_volts_lab(code: int) -> float:
 
 
 def check_code(name: str, code: int) -> int:
-    """Validate a 12-bit code (-2048..4095: signed or raw) and return it masked to 12 bits."""
+    """Validate a 12-bit code (-2048..4095: signed or raw) and return it masked to 12 bits.
+
+    Parameters
+    ----------
+    name
+        The argument's name, for the error message.
+    code
+        An integer code.
+
+    Returns
+    -------
+    int
+        0..0xFFF.
+    """
     if type(code) is int and -2048 <= code <= 4095:
         return code & 0xFFF
     if isinstance(code, bool) or not hasattr(code, "__index__"):
@@ -162,7 +197,18 @@ class LabMaster:
     # --- ADC / DAC ---------------------------------------------------------------
     @staticmethod
     def check_channel(channel: int) -> int:
-        """Validate an ADC channel number (0..15)."""
+        """Validate an ADC channel number.
+
+        Parameters
+        ----------
+        channel
+            An integer 0..15.
+
+        Returns
+        -------
+        int
+            The channel.
+        """
         if type(channel) is int and 0 <= channel < N_ADC_CHANNELS:
             return channel
         if isinstance(channel, bool) or not hasattr(channel, "__index__"):
@@ -176,20 +222,61 @@ class LabMaster:
         return channel
 
     def set_source(self, channel: int, source: Callable[[], float]) -> None:
-        """Connect ``source`` (a callable returning volts) to multiplexer input ``channel``."""
+        """Connect a voltage source to a multiplexer input.
+
+        Parameters
+        ----------
+        channel
+            ADC channel 0..15.
+        source
+            Returns the input's voltage (V).
+        """
         self._sources[self.check_channel(channel)] = source
 
     def source(self, channel: int) -> Callable[[], float] | None:
-        """The callable connected to input ``channel``, or None when unconnected."""
+        """The callable connected to an input.
+
+        Parameters
+        ----------
+        channel
+            ADC channel 0..15.
+
+        Returns
+        -------
+        callable or None
+            The source (returning V), None when unconnected.
+        """
         return self._sources.get(self.check_channel(channel))
 
     def input_voltage(self, channel: int) -> float:
-        """Voltage at a multiplexer input (0 V when unconnected)."""
+        """Voltage at a multiplexer input.
+
+        Parameters
+        ----------
+        channel
+            ADC channel 0..15.
+
+        Returns
+        -------
+        float
+            Volts (0 V when unconnected).
+        """
         src = self._sources.get(channel)
         return src() if src is not None else 0.0
 
     def adc(self, channel: int) -> int:
-        """One conversion of ``channel`` (as ``volts_to_adc_code(input_voltage(channel))``)."""
+        """One conversion of ``channel`` (as ``volts_to_adc_code(input_voltage(channel))``).
+
+        Parameters
+        ----------
+        channel
+            ADC channel 0..15.
+
+        Returns
+        -------
+        int
+            Code -2048..2047.
+        """
         if type(channel) is not int or not 0 <= channel < N_ADC_CHANNELS:
             channel = self.check_channel(channel)
         src = self._sources.get(channel)
@@ -197,7 +284,20 @@ class LabMaster:
         return -2048 if code < -2048 else (2047 if code > 2047 else code)
 
     def daout(self, channel: int, code: int) -> float:
-        """Write a DAC channel (0 or 1); returns its new output voltage."""
+        """Write a DAC channel.
+
+        Parameters
+        ----------
+        channel
+            DAC 0 or 1.
+        code
+            12-bit code (-2048..4095).
+
+        Returns
+        -------
+        float
+            The DAC's new output (V).
+        """
         if channel not in (0, 1):
             raise ValueError(f"channel must be a Lab Master DAC channel 0 or 1, got {channel}")
         code = check_code("code", code)
@@ -207,7 +307,15 @@ class LabMaster:
 
     # --- timer ---------------------------------------------------------------------
     def set_clock(self, period_us: int, t: float) -> None:
-        """STTIMEB: interrupt clock period in µs (1,000..32,767), restarted at ``t``."""
+        """STTIMEB: the interrupt clock's period, restarted at ``t``.
+
+        Parameters
+        ----------
+        period_us
+            Period (µs), 1,000..32,767.
+        t
+            Time (s) of the call.
+        """
         if isinstance(period_us, bool) or not hasattr(period_us, "__index__"):
             raise ValueError(f"clock_us must be an integer, got {period_us!r}")
         period_us = int(period_us)
@@ -239,7 +347,13 @@ class LabMaster:
         sw.next_k = None
 
     def intron(self, t: float) -> None:
-        """Enable the timer interrupts (sweeps progress)."""
+        """Enable the timer interrupts (sweeps progress).
+
+        Parameters
+        ----------
+        t
+            Time (s) of the call.
+        """
         if not self.interrupts:
             self.interrupts = True
             for sw in (self.ad_sweep, self.da_sweep):
@@ -248,7 +362,13 @@ class LabMaster:
         self._timetable_changed()
 
     def introff(self, t: float) -> None:
-        """Disable the timer interrupts (sweeps pause)."""
+        """Disable the timer interrupts (sweeps pause).
+
+        Parameters
+        ----------
+        t
+            Time (s) of the call.
+        """
         if self.interrupts:
             self.interrupts = False
             for sw in (self.ad_sweep, self.da_sweep):
@@ -266,7 +386,19 @@ class LabMaster:
         return interval
 
     def start_ad_sweep(self, channels: Sequence[int], interval: int, n: int, t: float) -> None:
-        """ADSWST: sample ``channels`` in turn every ``interval`` clocks into ``n`` samples."""
+        """ADSWST: sample ``channels`` in turn every ``interval`` clocks into ``n`` samples.
+
+        Parameters
+        ----------
+        channels
+            ADC channels 0..15 (a trailing 999, the listings' end marker, is dropped).
+        interval
+            Clocks between conversions, 1..32,767.
+        n
+            Samples to take.
+        t
+            Time (s) of the call.
+        """
         chans = [int(c) for c in channels]
         if chans and chans[-1] == 999:
             chans = chans[:-1]  # the listings' end-of-list marker
@@ -285,7 +417,21 @@ class LabMaster:
     def start_da_sweep(
         self, channel: int, interval: int, codes: Sequence[int], t: float, cyclic: bool = False
     ) -> None:
-        """DASWST: write ``codes`` to DAC ``channel``, one every ``interval`` clocks."""
+        """DASWST: write ``codes`` to DAC ``channel``, one every ``interval`` clocks.
+
+        Parameters
+        ----------
+        channel
+            DAC 0 or 1.
+        interval
+            Clocks between codes, 1..32,767.
+        codes
+            12-bit codes written in turn.
+        t
+            Time (s) of the call.
+        cyclic
+            Start again from the first code after the last.
+        """
         if channel not in (0, 1):
             raise ValueError(f"channel must be a Lab Master DAC channel 0 or 1, got {channel}")
         interval = self._check_interval(interval)
@@ -298,10 +444,21 @@ class LabMaster:
         self._timetable_changed()
 
     def ad_sweep_count(self) -> int:
-        """ADSWAB(0): samples taken so far by the A/D sweep."""
+        """ADSWAB(0): samples taken so far by the A/D sweep.
+
+        Returns
+        -------
+        int
+        """
         return 0 if self.ad_sweep is None else len(self.ad_sweep.buffer)
 
     def ad_sweep_done(self) -> bool:
+        """Whether an A/D sweep has filled its buffer.
+
+        Returns
+        -------
+        bool
+        """
         return self.ad_sweep is not None and len(self.ad_sweep.buffer) >= self.ad_sweep.n
 
     def abort_ad_sweep(self) -> None:
@@ -312,7 +469,13 @@ class LabMaster:
         self._timetable_changed()
 
     def next_event_time(self) -> float:
-        """Time of the next clock at which a sweep acts, or inf."""
+        """Time of the next clock at which a sweep acts.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` when no sweep acts.
+        """
         if not self.interrupts:
             return math.inf
         k = None
@@ -324,7 +487,13 @@ class LabMaster:
         return self.clock_origin_s + k * self.clock_period_s
 
     def timer_event(self, t: float) -> None:
-        """Service the acting clock at ``t``."""
+        """Service the acting clock.
+
+        Parameters
+        ----------
+        t
+            Its time (s), from :meth:`next_event_time`.
+        """
         k = self._clock_index(t + 0.5 * self.clock_period_s)
         ad, da = self.ad_sweep, self.da_sweep
         if ad is not None and ad.next_k is not None and ad.next_k <= k:
@@ -350,12 +519,33 @@ class LabMaster:
 
     # --- real-time clock -------------------------------------------------------------
     def timst(self, timer: int, t: float) -> None:
-        """TIMST: reset and start real-time clock ``timer`` (0..4)."""
+        """TIMST: reset and start a real-time clock.
+
+        Parameters
+        ----------
+        timer
+            Timer 0..4.
+        t
+            Time (s) of the call.
+        """
         self._check_timer(timer)
         self._timers[timer] = t
 
     def timrr(self, timer: int, t: float) -> float:
-        """TIMRR: milliseconds since TIMST, as a real."""
+        """TIMRR: milliseconds since TIMST, as a real.
+
+        Parameters
+        ----------
+        timer
+            Timer 0..4, started.
+        t
+            Time (s) of the call.
+
+        Returns
+        -------
+        float
+            Whole milliseconds.
+        """
         if type(timer) is int and timer in self._timers:  # started, so a valid timer
             return math.floor((t - self._timers[timer]) * 1000.0 + 1e-9) * 1.0
         self._check_timer(timer)
@@ -364,7 +554,20 @@ class LabMaster:
         return math.floor((t - self._timers[timer]) * 1000.0 + 1e-9) * 1.0
 
     def timrd(self, timer: int, t: float) -> int:
-        """TIMRD: milliseconds since TIMST as a 16-bit signed integer (wraps at 32,767)."""
+        """TIMRD: milliseconds since TIMST as a 16-bit signed integer (wraps at 32,767).
+
+        Parameters
+        ----------
+        timer
+            Timer 0..4, started.
+        t
+            Time (s) of the call.
+
+        Returns
+        -------
+        int
+            -32768..32767.
+        """
         ms = int(self.timrr(timer, t))
         return ((ms + 32768) % 65536) - 32768
 

@@ -128,3 +128,26 @@ def test_unpowered_board_gives_no_drive():
     b = AnalogBoard()
     assert b.update((5.0, 5.0, 5.0), (0.0, 0.0, 0.0), (0.0, 0.0)) == (0.0, 0.0, 0.0)
     assert b.gripper_voltage(1) == 0.0
+
+
+def test_servo_function_is_update_bit_for_bit():
+    """The scheduler's bound servo (AnalogBoard.servo_function) against update on a twin
+    board, over changing references, Lab Master DAC volts and identification modes: the
+    same armature voltages and channel states, bit for bit."""
+    import random
+
+    rng = random.Random(11)
+    fast, general = _board(), _board()
+    refs, lab = [0.0, 0.0, 0.0], [0.0, 0.0]
+    servo = fast.servo_function(refs, lab)
+    for k in range(2000):
+        if k % 97 == 5:
+            joint, on, dac = rng.randrange(3), rng.random() < 0.5, rng.randrange(2)
+            for b in (fast, general):
+                b.set_identification(joint, on, dac_channel=dac)
+        refs[:] = [rng.uniform(-9, 9) for _ in range(3)]  # the live buffers change in place
+        lab[:] = [rng.uniform(-9, 9) for _ in range(2)]
+        pots = tuple(rng.uniform(-10, 10) for _ in range(3))
+        assert servo(*pots) == general.update(tuple(refs), pots, tuple(lab))
+        states = [(c.lag_state_v, c.armature_v) for c in fast.channels]
+        assert states == [(c.lag_state_v, c.armature_v) for c in general.channels]

@@ -109,7 +109,13 @@ class ServoChannel:
     _r1: float = 1.0  # 1 - _r
 
     def configure_rate(self, h: float) -> None:
-        """Recompute the exact discretisation for board period ``h`` (s)."""
+        """Recompute the exact discretisation for a board period.
+
+        Parameters
+        ----------
+        h
+            Board period (s), > 0.
+        """
         self._h = _positive("board period", h)
         self._a = math.exp(-h / self.lag_pole_s)
         self._r = self.lag_zero_s / self.lag_pole_s
@@ -117,29 +123,66 @@ class ServoChannel:
         self._r1 = 1.0 - self._r
 
     def set_gain(self, gain: float) -> None:
-        """Amplifier gain A (V/V), > 0."""
+        """Set the amplifier gain.
+
+        Parameters
+        ----------
+        gain
+            A (V/V), > 0.
+        """
         self.gain = _positive("gain", gain)
 
     def set_lag(self, zero_s: float, pole_s: float) -> None:
-        """Lag network (T1·s + 1)/(T2·s + 1): T1 = RC1, T2 = RC2, both > 0 (s)."""
+        """Set the lag network (T1·s + 1)/(T2·s + 1): T1 = RC1, T2 = RC2.
+
+        Parameters
+        ----------
+        zero_s, pole_s
+            T1 and T2 (s), both > 0.
+        """
         self.lag_zero_s = _positive("lag zero time constant T1", zero_s)
         self.lag_pole_s = _positive("lag pole time constant T2", pole_s)
         if self._h > 0.0:
             self.configure_rate(self._h)
 
     def set_saturation(self, positive_v: float, negative_v: float) -> None:
-        """Saturation magnitudes (V) of the amplifier/power stage, both > 0."""
+        """Set the saturation magnitudes of the amplifier/power stage.
+
+        Parameters
+        ----------
+        positive_v, negative_v
+            Q_pos and Q_neg (V), both > 0.
+        """
         self.sat_pos_v = _positive("positive saturation", positive_v)
         self.sat_neg_v = _positive("negative saturation magnitude", negative_v)
 
     def reset(self, reference_v: float = 0.0, pot_v: float = 0.0) -> None:
-        """Discharge the lag capacitor to its steady state for the given signals."""
+        """Discharge the lag capacitor to its steady state for the given signals.
+
+        Parameters
+        ----------
+        reference_v, pot_v
+            Reference and pot voltages (V) held from now on.
+        """
         u = min(max(self.gain * (reference_v - pot_v), -self.sat_neg_v), self.sat_pos_v)
         self.lag_state_v = u if not self.identification else 0.0
         self.armature_v = 0.0
 
     def update(self, reference_v: float, pot_v: float, id_dac_v: float) -> float:
-        """Advance one board period; return the armature voltage to hold (V)."""
+        """Advance one board period.
+
+        Parameters
+        ----------
+        reference_v, pot_v
+            Reference and pot voltages (V), held over the period.
+        id_dac_v
+            The Lab Master DAC's output (V), used in identification mode.
+
+        Returns
+        -------
+        float
+            The armature voltage to hold (V).
+        """
         qp = self.sat_pos_v
         qn = -self.sat_neg_v
         if self.identification:
@@ -172,7 +215,18 @@ class GripperDrive:
         self.rail_v = _positive("gripper rail voltage", rail_v)
 
     def voltage(self, register: int) -> float:
-        """Motor voltage for the register's two low bits: 1 opens (+rail), 2 closes (-rail)."""
+        """Motor voltage for the register's two low bits: 1 opens (+rail), 2 closes (-rail).
+
+        Parameters
+        ----------
+        register
+            The gripper register (latch 5); bits above 1 are ignored.
+
+        Returns
+        -------
+        float
+            +rail, -rail or 0 (V).
+        """
         bits = register & 0x3
         if bits == 1:
             return self.rail_v
@@ -206,7 +260,13 @@ class AnalogBoard:
         self.set_rate(rate_hz)
 
     def set_rate(self, rate_hz: float) -> None:
-        """Board rate (Hz), 10..100000."""
+        """Set the board's evaluation rate.
+
+        Parameters
+        ----------
+        rate_hz
+            Rate (Hz), 10..100000.
+        """
         rate_hz = float(rate_hz)
         if not 10.0 <= rate_hz <= 1e5:
             raise ValueError(f"rate_hz must be in 10..100000 Hz, got {rate_hz}")
@@ -216,15 +276,41 @@ class AnalogBoard:
             ch.configure_rate(self.period_s)
 
     def channel(self, joint: int | str) -> ServoChannel:
-        """The servo channel of a joint (index 0..2 or name body/shoulder/elbow)."""
+        """The servo channel of a joint.
+
+        Parameters
+        ----------
+        joint
+            Index 0..2 or name body/shoulder/elbow.
+
+        Returns
+        -------
+        ServoChannel
+        """
         return self.channels[_joint_index(joint)]
 
     def set_gain(self, joint: int | str, gain: float) -> None:
-        """Change a joint's amplifier gain A."""
+        """Change a joint's amplifier gain A.
+
+        Parameters
+        ----------
+        joint
+            Index 0..2 or name.
+        gain
+            A (V/V), > 0.
+        """
         self.channel(joint).set_gain(gain)
 
     def set_lag(self, joint: int | str, zero_s: float, pole_s: float) -> None:
-        """Change a joint's lag network (T1·s + 1)/(T2·s + 1)."""
+        """Change a joint's lag network (T1·s + 1)/(T2·s + 1).
+
+        Parameters
+        ----------
+        joint
+            Index 0..2 or name.
+        zero_s, pole_s
+            T1 and T2 (s), both > 0.
+        """
         self.channel(joint).set_lag(zero_s, pole_s)
 
     def set_identification(
@@ -235,7 +321,19 @@ class AnalogBoard:
         dac_channel: int = 0,
         gain: float = DEFAULT_IDENTIFICATION_GAIN,
     ) -> None:
-        """Open a joint's feedback path and drive it from Lab Master DAC ``dac_channel``."""
+        """Open a joint's feedback path and drive it from a Lab Master DAC (§4.2, §4.5).
+
+        Parameters
+        ----------
+        joint
+            Index 0..2 or name.
+        enabled
+            Identification mode on (True) or the servo loop closed again (False).
+        dac_channel
+            Lab Master DAC 0 or 1.
+        gain
+            G_id (V/V), > 0.
+        """
         if dac_channel not in (0, 1):
             raise ValueError(f"dac_channel must be 0 or 1 (Lab Master DACs), got {dac_channel}")
         ch = self.channel(joint)
@@ -264,7 +362,20 @@ class AnalogBoard:
         pots_v: tuple[float, float, float],
         lab_dac_v: tuple[float, float],
     ) -> tuple[float, float, float]:
-        """One board period for the three joints; returns armature voltages (V)."""
+        """One board period for the three joints.
+
+        Parameters
+        ----------
+        references_v, pots_v
+            The three joints' reference and pot voltages (V).
+        lab_dac_v
+            The Lab Master DACs' outputs (V).
+
+        Returns
+        -------
+        tuple of float
+            Armature voltages (V), zeros while the board is off.
+        """
         if not self.powered:
             return (0.0, 0.0, 0.0)
         c0, c1, c2 = self.channels
@@ -283,6 +394,19 @@ class AnalogBoard:
         interface board's joint DAC volts, the Lab Master's DAC volts), looked up at each
         call; the channels' bound ``update`` methods are fetched once (the channels are
         never replaced). For the scheduler, which calls it every board period.
+
+        Parameters
+        ----------
+        references_v
+            The joint DACs' outputs (V), a live sequence of three.
+        lab_dac_v
+            The Lab Master DACs' outputs (V), a live sequence of two.
+
+        Returns
+        -------
+        callable
+            ``servo(body, shoulder, elbow pot volts) -> armature volts`` (V), exactly
+            :meth:`update` of a powered board on the buffers' present values.
         """
         c0, c1, c2 = self.channels
         u0, u1, u2 = c0.update, c1.update, c2.update
@@ -297,7 +421,18 @@ class AnalogBoard:
         return servo
 
     def gripper_voltage(self, register: int) -> float:
-        """Gripper motor voltage for the 2-bit register (0 when unpowered)."""
+        """Gripper motor voltage for the 2-bit register.
+
+        Parameters
+        ----------
+        register
+            The gripper register (latch 5).
+
+        Returns
+        -------
+        float
+            Volts (0 when unpowered).
+        """
         return self.gripper.voltage(register) if self.powered else 0.0
 
 

@@ -76,14 +76,38 @@ C_FARAD = 1.5e-6
 
 
 def clock_frequency_hz(r3_ohm: float = R3_OHM, c_farad: float = C_FARAD) -> float:
-    """Clock generator frequency, eq. 3.2d(i)-1."""
+    """Clock generator frequency, eq. 3.2d(i)-1.
+
+    Parameters
+    ----------
+    r3_ohm, c_farad
+        R3 (Ω) and C (F), both > 0.
+
+    Returns
+    -------
+    float
+        ``1/(1.386·R3·C)`` (Hz).
+    """
     if not (r3_ohm > 0 and c_farad > 0):
         raise ValueError(f"r3_ohm and c_farad must be > 0, got {r3_ohm}, {c_farad}")
     return 1.0 / (1.386 * r3_ohm * c_farad)
 
 
 def pulse_generator(e0: int, e1: int, clk: int) -> tuple[int, int, int]:
-    """``(P0, P1, STEP)`` from eqs. 3.2d(ii)-1..3."""
+    """The pulse generator, eqs. 3.2d(ii)-1..3.
+
+    Parameters
+    ----------
+    e0, e1
+        Comparator equal outputs of pitch and roll (0 or 1).
+    clk
+        Clock level (0 or 1).
+
+    Returns
+    -------
+    tuple of int
+        ``(P0, P1, STEP)``.
+    """
     p0 = e0 | clk
     p1 = (1 - e0) | e1 | clk
     step = (e0 & e1) | clk
@@ -91,7 +115,18 @@ def pulse_generator(e0: int, e1: int, clk: int) -> tuple[int, int, int]:
 
 
 def direction_generator(d0: int, d1: int, d2: int, d3: int) -> tuple[int, int, int, int]:
-    """``(DIRL, DIRR, U0, U1)`` from eqs. 3.2d(iii)-1..4."""
+    """The direction generator, eqs. 3.2d(iii)-1..4.
+
+    Parameters
+    ----------
+    d0, d1, d2, d3
+        Comparator outputs (0 or 1).
+
+    Returns
+    -------
+    tuple of int
+        ``(DIRL, DIRR, U0, U1)``.
+    """
     nd1 = 1 - d1
     dirl = d0 | (nd1 & d2)
     dirr = d0 | (d3 & nd1)
@@ -99,7 +134,18 @@ def direction_generator(d0: int, d1: int, d2: int, d3: int) -> tuple[int, int, i
 
 
 def comparator(command: int, counter: int) -> tuple[int, int, int]:
-    """``(equal, counter_above, counter_below)`` of a 12-bit magnitude comparator."""
+    """A 12-bit magnitude comparator of command against counter.
+
+    Parameters
+    ----------
+    command, counter
+        12-bit codes.
+
+    Returns
+    -------
+    tuple of int
+        ``(equal, counter_above, counter_below)``, each 0 or 1.
+    """
     return (
         int(command == counter),
         int(counter > command),
@@ -146,25 +192,59 @@ class DigitalBoard:
         self.spurious_counts = 0
 
     def set_clock_components(self, r3_ohm: float, c_farad: float) -> None:
-        """Change R3 and C of the clock generator."""
+        """Change R3 and C of the clock generator.
+
+        Parameters
+        ----------
+        r3_ohm, c_farad
+            R3 (Ω) and C (F), both > 0.
+        """
         self.frequency_hz = clock_frequency_hz(r3_ohm, c_farad)
         self.period_s = 1.0 / self.frequency_hz
         self.r3_ohm, self.c_farad = r3_ohm, c_farad
 
     # --- signals -------------------------------------------------------------------
     def clock_level(self, t: float) -> int:
-        """CLK at time ``t``: high in the first half of each period from the power-up."""
+        """CLK: high in the first half of each period from the power-up.
+
+        Parameters
+        ----------
+        t
+            Time (s).
+
+        Returns
+        -------
+        int
+            0 or 1.
+        """
         phase = (t - self.clock_origin_s) / self.period_s
         return 1 if phase - math.floor(phase) < 0.5 else 0
 
     def comparator_outputs(self) -> tuple[int, int, int, int, int, int]:
-        """``(E0, E1, D0, D1, D2, D3)``."""
+        """The two comparators' outputs.
+
+        Returns
+        -------
+        tuple of int
+            ``(E0, E1, D0, D1, D2, D3)``.
+        """
         e0, d0, d1 = comparator(self.commands[0], self.counters[0])
         e1, d2, d3 = comparator(self.commands[1], self.counters[1])
         return e0, e1, d0, d1, d2, d3
 
     def outputs(self, clk: int) -> tuple[int, int, int]:
-        """``(P0, P1, STEP)`` for the present comparator state and clock level."""
+        """The pulse generator's outputs for the present comparator state.
+
+        Parameters
+        ----------
+        clk
+            Clock level (0 or 1).
+
+        Returns
+        -------
+        tuple of int
+            ``(P0, P1, STEP)``.
+        """
         e0, e1, *_ = self.comparator_outputs()
         return pulse_generator(e0, e1, clk)
 
@@ -175,7 +255,18 @@ class DigitalBoard:
 
     # --- events --------------------------------------------------------------------
     def next_event_time(self, t: float) -> float:
-        """Time of the next rising clock edge strictly after ``t`` that can act, or inf."""
+        """Time of the next rising clock edge strictly after ``t`` that can act.
+
+        Parameters
+        ----------
+        t
+            Time (s).
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` while off, at ALIGN or idle.
+        """
         if not self.powered or self.align or self.idle:
             return math.inf
         k = math.floor((t - self.clock_origin_s) / self.period_s + 1e-9) + 1
@@ -195,14 +286,30 @@ class DigitalBoard:
                 self.counts[axis] += 1
 
     def clock_edge(self, t: float) -> None:
-        """Process the rising clock edge at ``t`` (from :meth:`next_event_time`)."""
+        """Process the rising clock edge at ``t`` (from :meth:`next_event_time`).
+
+        Parameters
+        ----------
+        t
+            Time (s) of the edge.
+        """
         if not self.powered or self.align:
             return
         before = self.outputs(0)
         self._fire(before, (1, 1, 1))
 
     def set_command(self, axis: int, code: int, t: float) -> None:
-        """A command register (axis 0 pitch, 1 roll) loaded with ``code`` at time ``t``."""
+        """A command register loaded.
+
+        Parameters
+        ----------
+        axis
+            0 pitch, 1 roll.
+        code
+            12-bit code (bits above 11 are ignored).
+        t
+            Time (s) of the load.
+        """
         if axis not in (0, 1):
             raise ValueError(f"axis must be 0 (pitch) or 1 (roll), got {axis}")
         code &= 0xFFF
@@ -224,13 +331,27 @@ class DigitalBoard:
             self.spurious_counts += 1
 
     def set_align(self, on: bool) -> None:
-        """Front-panel ALIGN switch: True = load (counters follow commands), False = operate."""
+        """The front-panel ALIGN switch.
+
+        Parameters
+        ----------
+        on
+            True = load (counters follow commands), False = operate.
+        """
         self.align = bool(on)
         if self.align and self.powered:
             self.counters = list(self.commands)
 
     def power_on(self, t: float, commands: tuple[int, int] = (0, 0)) -> None:
-        """Energise at ``t``: clock starts, counters arbitrary unless ALIGN is on."""
+        """Energise: the clock starts, counters arbitrary unless ALIGN is on.
+
+        Parameters
+        ----------
+        t
+            Time (s) of the power-up (the clock's origin).
+        commands
+            The command registers' contents (12-bit codes).
+        """
         self.powered = True
         self.clock_origin_s = t
         self.commands = [commands[0] & 0xFFF, commands[1] & 0xFFF]
@@ -246,5 +367,11 @@ class DigitalBoard:
         self.counters = [0, 0]
 
     def preset(self, counters: tuple[int, int]) -> None:
-        """Set the counters directly (the twin's 'ALIGN already done' at construction)."""
+        """Set the counters directly (the twin's 'ALIGN already done' at construction).
+
+        Parameters
+        ----------
+        counters
+            (pitch, roll) 12-bit codes.
+        """
         self.counters = [counters[0] & 0xFFF, counters[1] & 0xFFF]

@@ -96,7 +96,13 @@ class TeachArm:
         self.set_pose(pose_rad)
 
     def set_pose(self, pose_rad: Sequence[float]) -> None:
-        """Move the teach arm: five angles (rad) body, shoulder, elbow, pitch, roll."""
+        """Move the teach arm.
+
+        Parameters
+        ----------
+        pose_rad
+            Five angles (rad): body, shoulder, elbow, pitch, roll.
+        """
         pose = [float(x) for x in pose_rad]
         if len(pose) != 5 or not all(math.isfinite(x) for x in pose):
             raise ValueError(f"pose_rad must be 5 finite angles (rad), got {pose_rad!r}")
@@ -109,14 +115,31 @@ class TeachArm:
         self.pose_rad = pose
 
     def set_switches(self, grip: bool | None = None, mem: bool | None = None) -> None:
-        """Press (True) or release (False) GRIP and/or MEM; None leaves a switch as it is."""
+        """Press (True) or release (False) GRIP and/or MEM.
+
+        Parameters
+        ----------
+        grip, mem
+            The switches' new states; None leaves a switch as it is.
+        """
         if grip is not None:
             self.grip = bool(grip)
         if mem is not None:
             self.mem = bool(mem)
 
     def pot_voltage(self, i: int) -> float:
-        """Pot ``i`` (0 body .. 4 roll), volts."""
+        """A pot's voltage.
+
+        Parameters
+        ----------
+        i
+            Pot 0 body .. 4 roll.
+
+        Returns
+        -------
+        float
+            Volts.
+        """
         if 0 <= i <= 2:
             return (self.pose_rad[i] - self._mid[i]) * self._v_per_rad[i]
         if i == 3:
@@ -128,5 +151,11 @@ class TeachArm:
         raise ValueError(f"pot index must be 0..4 (body, shoulder, elbow, pitch, roll), got {i}")
 
     def switch_bits(self) -> int:
-        """Port A bits 0 (GRIP) and 1 (MEM)."""
+        """The switches' levels on port A.
+
+        Returns
+        -------
+        int
+            Bit 0 GRIP, bit 1 MEM (1 = pressed).
+        """
         return (1 if self.grip else 0) | (2 if self.mem else 0)

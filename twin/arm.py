@@ -125,9 +125,25 @@ _mj_step = mujoco.mj_step  # (model, data, nstep), bound once: Arm.step calls it
 
 
 def tight_spot_level(q, base: float, centre: float, halfwidth: float, flank: float, peak: float):
-    """Twin-side addition 3's static level at angle ``q`` (rad; a float or an array): ``peak``
-    within ``halfwidth`` of ``centre``, falling smoothly (smoothstep) to ``base`` over
-    ``flank`` beyond it. `Arm` steps the same formula inline on its hot path."""
+    """Twin-side addition 3's static level at angle ``q``.
+
+    ``peak`` within ``halfwidth`` of ``centre``, falling smoothly (smoothstep) to ``base``
+    over ``flank`` beyond it. `Arm` steps the same formula inline on its hot path.
+
+    Parameters
+    ----------
+    q
+        Joint angle (rad; a float or an array).
+    base, peak
+        Static levels away from and at the tight spot (N·m, motor side).
+    centre, halfwidth, flank
+        The tight spot's centre, half-width and flank (rad).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The static level (N·m), shaped as ``q``.
+    """
     x = np.clip((halfwidth + flank - np.abs(q - centre)) / flank, 0.0, 1.0)
     return base + (peak - base) * x * x * (3.0 - 2.0 * x)
 
@@ -166,7 +182,17 @@ def add_drive_delay(spec: mujoco.MjSpec) -> mujoco.MjSpec:
 
     MuJoCo's actuator delay with a one-sample history (``nsample = 1``, ``delay`` one
     timestep): the sample is read before it is written, so a timestep always runs on the
-    ``ctrl`` of the timestep before it. Returns ``spec``, edited.
+    ``ctrl`` of the timestep before it.
+
+    Parameters
+    ----------
+    spec
+        The arm's MJCF spec (actuators named after the DC joints).
+
+    Returns
+    -------
+    mujoco.MjSpec
+        ``spec``, edited.
     """
     for name in DC_JOINTS:
         act = spec.actuator(name)
@@ -178,7 +204,17 @@ def add_drive_delay(spec: mujoco.MjSpec) -> mujoco.MjSpec:
 
 
 def compile_arm_model(path: str | Path) -> mujoco.MjModel:
-    """The MJCF at ``path`` compiled as `Arm` runs it (with :func:`add_drive_delay`)."""
+    """The MJCF at ``path`` compiled as `Arm` runs it (with :func:`add_drive_delay`).
+
+    Parameters
+    ----------
+    path
+        MJCF file.
+
+    Returns
+    -------
+    mujoco.MjModel
+    """
     return add_drive_delay(mujoco.MjSpec.from_file(str(path))).compile()
 
 
@@ -333,9 +369,14 @@ class Arm:
 
     # -- inputs -------------------------------------------------------------------------
     def set_armature_voltages(self, body: float, shoulder: float, elbow: float) -> None:
-        """Armature voltages of the three DC joint motors, V (clipped to the rails).
+        """Armature voltages of the three DC joint motors (clipped to the rails).
 
         They act from the second timestep of the next `step` (twin-side addition 4).
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            Volts.
         """
         lo, hi, ctrl, adr = self._clo, self._chi, self._ctrl_mv, self._cadr
         ctrl[adr[0]] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
@@ -345,7 +386,13 @@ class Arm:
         ctrl[adr[2]] = float(lo[2] if elbow < lo[2] else (hi[2] if elbow > hi[2] else elbow))
 
     def armature_voltages(self) -> tuple[float, float, float]:
-        """The armature voltages last set (V), whether or not they act yet (addition 4)."""
+        """The armature voltages last set, whether or not they act yet (addition 4).
+
+        Returns
+        -------
+        tuple of float
+            Body, shoulder, elbow (V).
+        """
         ctrl, adr = self._ctrl_mv, self._cadr
         return (ctrl[adr[0]], ctrl[adr[1]], ctrl[adr[2]])
 
@@ -355,9 +402,14 @@ class Arm:
         return float(self.data.ctrl[self._cadr[3]])
 
     def set_gripper_voltage(self, v: float) -> None:
-        """Gripper-motor voltage, V (positive winds the spool, opening the jaws).
+        """Gripper-motor voltage (positive winds the spool, opening the jaws).
 
         At 0 V the self-locking gear holds the spool where it is (twin-side addition 2).
+
+        Parameters
+        ----------
+        v
+            Volts (clipped to the actuator's ctrlrange).
         """
         d = self.data
         d.ctrl[self._cadr[3]] = min(max(v, self._clo[3]), self._chi[3])
@@ -369,10 +421,15 @@ class Arm:
             d.eq_active[self._lock] = 0
 
     def step_steppers(self, dir_a: int, dir_b: int) -> None:
-        """Move each wrist stepper shaft by one step in direction ``dir_a``/``dir_b``.
+        """Move each wrist stepper shaft by one step.
 
-        Each direction is -1, 0 or +1. ``(+1, +1)`` raises pitch by one step angle,
-        ``(+1, -1)`` turns roll by one step angle (Table 3.2d(iii)-1).
+        ``(+1, +1)`` raises pitch by one step angle, ``(+1, -1)`` turns roll by one step
+        angle (Table 3.2d(iii)-1).
+
+        Parameters
+        ----------
+        dir_a, dir_b
+            Directions of shafts A and B: -1, 0 or +1.
         """
         for name, d in (("dir_a", dir_a), ("dir_b", dir_b)):
             if d not in (-1, 0, 1):
@@ -391,18 +448,49 @@ class Arm:
         return self._pot_span_v
 
     def wrist_code(self, joint: str, angle_rad: float) -> int:
-        """The stepper code of wrist ``joint`` (pitch, roll) at ``angle_rad``: steps from
-        the lower stop (§7.2a)."""
+        """The stepper code of a wrist joint at an angle: steps from the lower stop (§7.2a).
+
+        Parameters
+        ----------
+        joint
+            ``pitch`` or ``roll``.
+        angle_rad
+            Joint angle (rad).
+
+        Returns
+        -------
+        int
+            The nearest code.
+        """
         lo, _ = self.joint_range(self._wrist(joint))
         return round((angle_rad - lo) / self._step_rad)
 
     def wrist_angle(self, joint: str, code: int) -> float:
-        """The angle of wrist ``joint`` (pitch, roll) at stepper code ``code``, rad."""
+        """The angle of a wrist joint at a stepper code.
+
+        Parameters
+        ----------
+        joint
+            ``pitch`` or ``roll``.
+        code
+            Steps from the lower stop.
+
+        Returns
+        -------
+        float
+            Angle (rad).
+        """
         lo, _ = self.joint_range(self._wrist(joint))
         return lo + code * self._step_rad
 
     def wrist_reference_codes(self) -> tuple[int, int]:
-        """ALIGN's preset codes (pitch, roll): the ``wrist_reference`` keyframe's pose."""
+        """ALIGN's preset codes: the ``wrist_reference`` keyframe's pose.
+
+        Returns
+        -------
+        tuple of int
+            (pitch, roll) codes.
+        """
         q = self.keyframe_angles("wrist_reference")
         return self.wrist_code("pitch", q[3]), self.wrist_code("roll", q[4])
 
@@ -420,6 +508,11 @@ class Arm:
         (addition 3, every `STATIC_UPDATE_S` of simulated time, on a fixed grid of
         timesteps whatever the call sizes) and the damage latch (addition 1); the drive
         hold (addition 4) is MuJoCo's own.
+
+        Parameters
+        ----------
+        n
+            Timesteps, >= 1.
         """
         if n < 1:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
@@ -453,6 +546,17 @@ class Arm:
         `set_armature_voltages` in turn (the scheduler's stretches of board events where
         nothing else is due), with what they look up fetched once. ``servo`` returns
         Python floats (it is the analog board's, `twin.analog_board.AnalogBoard.servo_function`).
+
+        Parameters
+        ----------
+        first
+            Timesteps before the first servo evaluation, >= 0.
+        period
+            Timesteps between evaluations, >= 1.
+        count
+            Evaluations, >= 0.
+        servo
+            ``servo(body, shoulder, elbow pot volts) -> armature volts`` (V).
         """
         self.servo_stepper(servo)(first, period, count)
 
@@ -465,6 +569,16 @@ class Arm:
         scales and drive limits, none of which an arm ever replaces) is fetched here once,
         so a scheduler serving one board event at a time pays no set-up per call; the
         static-friction grid position and the damage threshold are read at each call.
+
+        Parameters
+        ----------
+        servo
+            ``servo(body, shoulder, elbow pot volts) -> armature volts`` (V).
+
+        Returns
+        -------
+        callable
+            ``run(first, period, count)``, as `step_servo` (timesteps).
         """
         m, d, chunk = self.model, self.data, self._static_chunk
         q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr
@@ -522,10 +636,21 @@ class Arm:
         self._static_left = self._static_chunk
 
     def static_friction_v(self, i: int, q: float | None = None) -> float:
-        """LuGre static level of DC joint ``i`` at angle ``q`` (default: the present one).
+        """LuGre static level of a DC joint, as an armature voltage at stall.
 
-        As an armature voltage at stall (torque × R / (N·K)), V; from the MJCF profile of
-        twin-side addition 3.
+        The torque × R / (N·K), from the MJCF profile of twin-side addition 3.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+        q
+            Joint angle (rad); default the present one.
+
+        Returns
+        -------
+        float
+            Volts.
         """
         if i not in (0, 1, 2):
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
@@ -536,20 +661,51 @@ class Arm:
         return float(level * m.actuator_gainprm[aid, 0] / m.actuator_gainprm[aid, 1])
 
     def coulomb_friction_v(self, i: int, q: float | None = None) -> float:
-        """LuGre Coulomb level of DC joint ``i`` at angle ``q`` (default: the present one),
-        as an armature voltage at stall, V: the static level of `static_friction_v` times
-        the ``lugre`` attribute's Coulomb-to-static ratio (twin-side addition 3)."""
+        """LuGre Coulomb level of a DC joint, as an armature voltage at stall.
+
+        The static level of `static_friction_v` times the ``lugre`` attribute's
+        Coulomb-to-static ratio (twin-side addition 3).
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+        q
+            Joint angle (rad); default the present one.
+
+        Returns
+        -------
+        float
+            Volts.
+        """
         return self.static_friction_v(i, q) * self._static_rows[i][7]
 
     # -- outputs ------------------------------------------------------------------------
     def pot_voltage(self, i: int) -> float:
-        """Pot voltage of DC joint ``i`` (0 body, 1 shoulder, 2 elbow), V."""
+        """Pot voltage of a DC joint.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+
+        Returns
+        -------
+        float
+            Volts (±10 V about mid-range).
+        """
         if i not in (0, 1, 2):
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         return (self.data.qpos[self._qadr[i]] - self._pot_mid[i]) * self._pot_gain[i]
 
     def dc_pot_voltages(self) -> tuple[float, float, float]:
-        """Pot voltages of body, shoulder and elbow, V (as `pot_voltage`, in one call)."""
+        """Pot voltages of body, shoulder and elbow (as `pot_voltage`, in one call).
+
+        Returns
+        -------
+        tuple of float
+            Volts.
+        """
         q, a, mid, g = self._qpos_mv, self._qadr, self._pot_mid, self._pot_gain
         return (
             (q[a[0]] - mid[0]) * g[0],
@@ -558,38 +714,100 @@ class Arm:
         )
 
     def pot_v_per_rad(self, i: int) -> float:
-        """Pot gain of DC joint ``i``, V/rad (span over the compiled joint range)."""
+        """Pot gain of a DC joint (span over the compiled joint range).
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+
+        Returns
+        -------
+        float
+            V/rad.
+        """
         if i not in (0, 1, 2):
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         return self._pot_gain[i]
 
     def gripper_pot_voltage(self) -> float:
-        """Gripper-motor pot voltage, V: 0 at the spool's closed stop, positive wound."""
+        """Gripper-motor pot voltage: 0 at the spool's closed stop, positive wound.
+
+        Returns
+        -------
+        float
+            Volts.
+        """
         return (self._qpos_mv[self._spool_adr] - self._spool_lo) * self._gpot_gain
 
     def joint_angles(self) -> np.ndarray:
-        """Angles of body, shoulder, elbow, pitch and roll, rad."""
+        """Angles of body, shoulder, elbow, pitch and roll.
+
+        Returns
+        -------
+        numpy.ndarray
+            Five angles (rad), a copy.
+        """
         return self.data.qpos[self._qadr].copy()
 
     def joint_angle(self, i: int) -> float:
-        """Angle of joint ``i`` (0 body, 1 shoulder, 2 elbow, 3 pitch, 4 roll), rad."""
+        """Angle of one joint.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow, 3 pitch, 4 roll.
+
+        Returns
+        -------
+        float
+            Radians.
+        """
         return float(self.data.qpos[self._qadr[i]])
 
     def joint_range(self, joint: str) -> tuple[float, float]:
-        """Compiled range (low, high) of joint ``joint`` (body..roll), rad."""
+        """Compiled range of a joint.
+
+        Parameters
+        ----------
+        joint
+            ``body`` .. ``roll``.
+
+        Returns
+        -------
+        tuple of float
+            (low, high), rad.
+        """
         if joint not in JOINTS:
             raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
         lo, hi = self.model.jnt_range[self._jid[JOINTS.index(joint)]]
         return float(lo), float(hi)
 
     def voltage_range(self, i: int) -> tuple[float, float]:
-        """Armature-voltage limits (the ``ctrlrange``) of DC joint ``i``, V."""
+        """Armature-voltage limits (the ``ctrlrange``) of a DC joint.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+
+        Returns
+        -------
+        tuple of float
+            (low, high), V.
+        """
         if i not in (0, 1, 2):
             raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
         return self._clo[i], self._chi[i]
 
     def joint_velocities(self) -> np.ndarray:
-        """Angular velocities of body, shoulder, elbow, pitch and roll, rad/s."""
+        """Angular velocities of body, shoulder, elbow, pitch and roll.
+
+        Returns
+        -------
+        numpy.ndarray
+            Five velocities (rad/s), a copy.
+        """
         return self.data.qvel[self._vadr].copy()
 
     @property
@@ -614,10 +832,15 @@ class Arm:
         return self._fixture
 
     def set_fixture(self, joint: str | None) -> None:
-        """Mount joint ``joint`` in the §4.5 fixture (gravity along its axis), or None.
+        """Mount a joint in the §4.5 fixture (gravity along its axis), or remove it.
 
         The direction is taken from the joint's world axis at the current pose; the other
         joints are expected to hold still while the fixture is in use (as on the bench).
+
+        Parameters
+        ----------
+        joint
+            A DC joint's name, or None to remove the fixture.
         """
         m, d = self.model, self.data
         if joint is None:
@@ -634,7 +857,12 @@ class Arm:
 
     # -- state --------------------------------------------------------------------------
     def snapshot(self) -> ArmSnapshot:
-        """Copy of the complete state (restoring it reproduces the run bit for bit)."""
+        """Copy of the complete state (restoring it reproduces the run bit for bit).
+
+        Returns
+        -------
+        ArmSnapshot
+        """
         m, d = self.model, self.data
         state = np.empty(mujoco.mj_stateSize(m, _STATE))
         mujoco.mj_getState(m, d, state, _STATE)
@@ -646,7 +874,13 @@ class Arm:
         )
 
     def restore(self, snap: ArmSnapshot) -> None:
-        """Return to a state taken by `snapshot`."""
+        """Return to a state taken by `snapshot`.
+
+        Parameters
+        ----------
+        snap
+            An `ArmSnapshot` of this arm.
+        """
         m, d = self.model, self.data
         mujoco.mj_setState(m, d, snap.state, _STATE)
         m.eq_data[self._lock, 0] = snap.lock_position
@@ -660,7 +894,13 @@ class Arm:
         mujoco.mj_forward(m, d)
 
     def reset(self, keyframe: str = "home") -> None:
-        """Reset to an MJCF keyframe (``home`` or ``wrist_reference``); clears the damage."""
+        """Reset to an MJCF keyframe; clears the damage.
+
+        Parameters
+        ----------
+        keyframe
+            ``home`` or ``wrist_reference``.
+        """
         kid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
         if kid < 0:
             names = [self.model.key(i).name for i in range(self.model.nkey)]
@@ -678,7 +918,18 @@ class Arm:
         self._update_static_friction()
 
     def keyframe_angles(self, keyframe: str = "home") -> np.ndarray:
-        """Body..roll angles of an MJCF keyframe, rad."""
+        """Body..roll angles of an MJCF keyframe.
+
+        Parameters
+        ----------
+        keyframe
+            ``home`` or ``wrist_reference``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Five angles (rad).
+        """
         kid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, keyframe)
         if kid < 0:
             names = [self.model.key(i).name for i in range(self.model.nkey)]
@@ -686,9 +937,14 @@ class Arm:
         return self.model.key_qpos[kid][self._qadr].copy()
 
     def set_joint_angles(self, angles: dict[str, float]) -> None:
-        """Place joints at angles (rad) with zero velocity, e.g. to set up a bench test.
+        """Place joints at angles with zero velocity, e.g. to set up a bench test.
 
         The wrist shafts' targets follow the new pitch/roll so the steppers hold them.
+
+        Parameters
+        ----------
+        angles
+            Angle (rad) by joint name; joints not named stay where they are.
         """
         m, d = self.model, self.data
         for name, q in angles.items():
@@ -713,6 +969,11 @@ class Arm:
         twin-side additions have put in the model (static levels, the spool lock's
         position, gravity) and an ``MjData`` holding the arm's state (everything but the
         delay buffer). Needs `model_path`.
+
+        Returns
+        -------
+        tuple
+            ``(MjModel, MjData)``.
         """
         if self.model_path is None:
             raise ValueError("the bare model is compiled from the arm's MJCF: model_path is None")
@@ -735,22 +996,54 @@ class Arm:
         return int(self.model.nq)
 
     def qpos_index(self, joint: str) -> int:
-        """Index of ``joint`` (body..roll) in ``qpos`` and in a trace's qpos columns."""
+        """Index of a joint in ``qpos`` and in a trace's qpos columns.
+
+        Parameters
+        ----------
+        joint
+            ``body`` .. ``roll``.
+
+        Returns
+        -------
+        int
+        """
         if joint not in JOINTS:
             raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
         return self._qadr[JOINTS.index(joint)]
 
     def angles_of_qpos(self, qpos: np.ndarray) -> dict[str, np.ndarray]:
-        """Body..roll angles (rad) from rows of ``qpos`` (shape (n, nq)), one array each."""
+        """Body..roll angles from rows of ``qpos``.
+
+        Parameters
+        ----------
+        qpos
+            Rows of generalised positions, shape (n, nq).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            One array of angles (rad) per joint name.
+        """
         q = np.asarray(qpos, dtype=float).reshape(-1, self.nq)
         return {name: q[:, adr].copy() for name, adr in zip(JOINTS, self._qadr, strict=True)}
 
     def joint_inertia(self, joint: str, angles: dict[str, float] | None = None) -> float:
-        """Total inertia about ``joint``'s axis (kg m²), the diagonal of ``mj_fullM``.
+        """Total inertia about a joint's axis, the diagonal of ``mj_fullM``.
 
-        At the present pose with ``angles`` (rad, by joint name) put in place; it includes
-        the rotor armature × gear². Evaluated on a scratch ``MjData``: the arm's state is
-        not touched.
+        At the present pose with ``angles`` put in place; it includes the rotor armature ×
+        gear². Evaluated on a scratch ``MjData``: the arm's state is not touched.
+
+        Parameters
+        ----------
+        joint
+            ``body`` .. ``roll``.
+        angles
+            Angles (rad) by joint name put in place first; None for the present pose.
+
+        Returns
+        -------
+        float
+            kg·m².
         """
         if joint not in JOINTS:
             raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")

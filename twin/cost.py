@@ -62,7 +62,20 @@ class PhysicalTwinBench(Record):
 
 
 def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int) -> float:
-    """Wall time of ``mj_step(model, data, nstep=nsteps)`` (s)."""
+    """Wall time of ``mj_step(model, data, nstep=nsteps)``.
+
+    Parameters
+    ----------
+    model, data
+        The bare model and its data (stepped in place).
+    nsteps
+        Physics steps.
+
+    Returns
+    -------
+    float
+        Seconds (wall clock).
+    """
     t0 = time.perf_counter()
     mujoco.mj_step(model, data, nstep=nsteps)
     return time.perf_counter() - t0
@@ -83,7 +96,18 @@ class BareReference:
         self._data = mujoco.MjData(self._model)
 
     def seconds(self, nsteps: int) -> float:
-        """Wall time (s) of ``nsteps`` bare steps from the saved state (restored first)."""
+        """Wall time of bare steps from the saved state (restored first).
+
+        Parameters
+        ----------
+        nsteps
+            Physics steps (at least 1 is run).
+
+        Returns
+        -------
+        float
+            Seconds (wall clock).
+        """
         mujoco.mj_copyData(self._data, self._model, self._start)
         return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)))
 
@@ -97,6 +121,19 @@ def bench_physical_twin(
     ``chunk_steps`` physics steps (default: the analog board's period at the twin's
     default 500 Hz, i.e. 2 steps at dt = 1 ms), then ``Arm.step(chunk_steps)``. Bare
     MuJoCo runs the same number of steps in one ``mj_step(..., nstep=N)`` call.
+
+    Parameters
+    ----------
+    sim_seconds
+        Simulated time per repeat (s).
+    repeats
+        Back-to-back pairs timed.
+    chunk_steps
+        Physics steps between voltage settings; None for the analog board's period.
+
+    Returns
+    -------
+    PhysicalTwinBench
     """
     from twin.arm import Arm
     from twin.system import DEFAULT_ANALOG_RATE_HZ
@@ -184,9 +221,23 @@ def bench_full_twin(
     ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
     ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
     ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
-    between runs, not within a pair), the wall times the medians. ``progress(i, repeats)``
-    is called after each repeat.
-    Returns :meth:`FullTwinBench.to_dict`.
+    between runs, not within a pair), the wall times the medians.
+
+    Parameters
+    ----------
+    seconds
+        Simulated time per repeat (s), > 0.
+    repeats
+        Back-to-back pairs timed, >= 1.
+    analog_rate_hz
+        The twin's analog board rate (Hz).
+    progress
+        Called ``progress(i, repeats)`` after each repeat.
+
+    Returns
+    -------
+    dict
+        :meth:`FullTwinBench.to_dict`.
     """
     from twin.labmaster import CODES_PER_VOLT
     from twin.system import Twin

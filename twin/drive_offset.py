@@ -62,8 +62,19 @@ def drive_offsets(
 ) -> tuple[DriveOffset, ...]:
     """The DC joints' constant torques from the model's ``drive_offset_v`` (zeros if absent).
 
-    ``actuator_ids`` are the joints' ``dcmotor`` actuators, ``dof_adrs`` their dofs, in
-    the order body, shoulder, elbow.
+    Parameters
+    ----------
+    model
+        The compiled arm model.
+    actuator_ids
+        The joints' ``dcmotor`` actuators, body, shoulder, elbow.
+    dof_adrs
+        Their dofs, in the same order.
+
+    Returns
+    -------
+    tuple of DriveOffset
+        One per joint: its dof, the offset (V) and the torque it gives (N·m).
     """
     values = _values(model, len(actuator_ids))
     out = []

@@ -17,12 +17,36 @@ __all__ = ["ArmMotion", "Trace", "qpos_names", "qpos_of"]
 
 
 def qpos_names(model) -> list[str]:
-    """Column names ``qpos[0]`` .. ``qpos[nq-1]`` for a MuJoCo model's generalised positions."""
+    """Column names for a MuJoCo model's generalised positions.
+
+    Parameters
+    ----------
+    model
+        A compiled ``MjModel``.
+
+    Returns
+    -------
+    list of str
+        ``qpos[0]`` .. ``qpos[nq-1]``.
+    """
     return [f"qpos[{i}]" for i in range(model.nq)]
 
 
 def qpos_of(trace: Trace, nq: int) -> np.ndarray:
-    """The ``(T, nq)`` array of generalised positions recorded in ``trace``."""
+    """The generalised positions recorded in ``trace``.
+
+    Parameters
+    ----------
+    trace
+        A trace with the ``qpos[i]`` columns.
+    nq
+        The model's number of generalised positions.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(T, nq)``.
+    """
     return np.column_stack([trace.column(f"qpos[{i}]") for i in range(nq)])
 
 
@@ -41,8 +65,19 @@ class ArmMotion:
 
     @classmethod
     def from_trace(cls, trace: Trace, start_s: float, stop_s: float) -> ArmMotion:
-        """The ``qpos`` rows of ``trace`` from ``start_s`` to ``stop_s`` (s, inclusive),
-        their times counted from ``start_s``."""
+        """The ``qpos`` rows of ``trace`` between two times, their times counted from the first.
+
+        Parameters
+        ----------
+        trace
+            A trace with the ``qpos[i]`` columns.
+        start_s, stop_s
+            The window (s, inclusive).
+
+        Returns
+        -------
+        ArmMotion
+        """
         nq = sum(name.startswith("qpos[") for name in trace.names)
         t = trace.times
         keep = (t >= start_s - 1e-9) & (t <= stop_s + 1e-9)
@@ -76,7 +111,15 @@ class Trace:
         return self._n
 
     def append(self, t: float, values: Iterable[float]) -> None:
-        """Add one row at simulated time ``t`` (s); ``values`` in column order."""
+        """Add one row.
+
+        Parameters
+        ----------
+        t
+            Simulated time (s).
+        values
+            One value per column, in column order.
+        """
         if self._n == self._times.shape[0]:
             self._grow()
         row = self._data[self._n]
@@ -98,14 +141,37 @@ class Trace:
         return self._times[: self._n]
 
     def column(self, name: str) -> np.ndarray:
-        """One signal's samples."""
+        """One signal's samples.
+
+        Parameters
+        ----------
+        name
+            A column name.
+
+        Returns
+        -------
+        numpy.ndarray
+            A view of the samples so far.
+        """
         try:
             return self._data[: self._n, self._index[name]]
         except KeyError:
             raise KeyError(f"no trace column {name!r}; columns are {self.names}") from None
 
     def rows(self, start: int, stop: int | None = None) -> Trace:
-        """A new trace holding copies of rows ``start:stop`` (for streaming a run in pieces)."""
+        """A new trace holding copies of rows ``start:stop`` (for streaming a run in pieces).
+
+        Parameters
+        ----------
+        start
+            First row.
+        stop
+            Row after the last; None for the end.
+
+        Returns
+        -------
+        Trace
+        """
         stop = self._n if stop is None else min(int(stop), self._n)
         start = max(0, min(int(start), stop))
         out = Trace(self.names, max(1, stop - start))
@@ -115,7 +181,12 @@ class Trace:
         return out
 
     def as_dict(self) -> dict[str, np.ndarray]:
-        """All columns (copies) keyed by name, plus ``"time"``."""
+        """All columns (copies) keyed by name, plus ``"time"``.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+        """
         out = {"time": self.times.copy()}
         for name in self.names:
             out[name] = self.column(name).copy()

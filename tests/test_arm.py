@@ -188,8 +188,10 @@ def test_holds_at_zero_volts_where_static_friction_exceeds_gravity(arm):
             arm.reset()
             arm.set_joint_angles({"shoulder": float(s), "elbow": float(e)})
             q0 = arm.joint_angles()
-            margin = {j: arm.static_friction_v(i) / max(abs(gravity_voltage(arm, j)), 1e-9)
-                      for i, j in ((1, "shoulder"), (2, "elbow"))}  # fmt: skip
+            margin = {
+                j: arm.static_friction_v(i) / max(abs(gravity_voltage(arm, j)), 1e-9)
+                for i, j in ((1, "shoulder"), (2, "elbow"))
+            }
             arm.step(500)
             dq = np.abs(arm.joint_angles() - q0)
             for i, j in ((1, "shoulder"), (2, "elbow")):
@@ -219,8 +221,9 @@ def test_shoulder_released_while_moving_down_settles_to_the_back_emf_limited_spe
     from calibration.parameters import params_of_model, recover
 
     j_link, kp, _ = joint_constants("shoulder")
-    k = recover("shoulder", params_of_model(arm.model, "shoulder"), j_link=j_link,
-                pot_v_per_rad=kp).k  # the motor's own velocity constant, V/s per V  # fmt: skip
+    params = params_of_model(arm.model, "shoulder")
+    # the motor's own velocity constant, V/s per V
+    k = recover("shoulder", params, j_link=j_link, pot_v_per_rad=kp).k
     expected = -k * max(excess, 0.0) / kp
     assert abs(v) < 0.15
     assert v == pytest.approx(expected, abs=0.03)

@@ -264,3 +264,25 @@ def test_positn_loads_match_load_latches_and_the_byte_by_byte_path(powered, mode
         assert b1.dac_volts == b2.dac_volts
     if powered:
         assert b2.dac_volts == [dac_code_to_volts(b2.registers[n]) for n in (0, 2, 4)]
+
+
+def test_clock_joint_dacs_is_clock_register_of_the_three_dac_latches():
+    """The board's unrolled POSITN loads against the one latch write, latch by latch."""
+    import random
+
+    rng = random.Random(5)
+    general, fast = InterfaceBoard(report_dac_loads=False), InterfaceBoard(report_dac_loads=False)
+    for b in (general, fast):
+        b.power_on()
+    for _ in range(300):
+        codes = [rng.randrange(0x1000) for _ in range(3)]
+        for latch, code in zip((0, 2, 4), codes, strict=True):
+            general.clock_register(latch, code)
+        general.apply_word(0x4000 | codes[2])  # the elbow's word, G1 low: loads nothing more
+        fast.clock_joint_dacs(*codes)
+        assert (general.registers, general.dac_volts, general.loads, general.word) == (
+            fast.registers,
+            fast.dac_volts,
+            fast.loads,
+            fast.word,
+        )

@@ -384,14 +384,10 @@ class PPI8255:
             words = (body, shoulder | LATCH_SHOULDER << 12, elbow | LATCH_ELBOW << 12)
             self.load_latches(words)
             return
-        clock = board.clock_register
-        clock(LATCH_BODY, body)
-        clock(LATCH_SHOULDER, shoulder)
-        clock(LATCH_ELBOW, elbow)
         w = elbow | LATCH_ELBOW << 12
         self._b, self._c = w & 0xFF, w >> 8
         self._last_word = w
-        board.apply_word(w)  # G1 low before and after: nothing more loads
+        board.clock_joint_dacs(body, shoulder, elbow)
 
 
 class InterfaceBoard:
@@ -504,6 +500,33 @@ class InterfaceBoard:
                 return
         if self.on_load is not None:
             self.on_load(latch, code)
+
+    def clock_joint_dacs(self, body: int, shoulder: int, elbow: int) -> None:
+        """POSITN's three G1 pulses in the routine state, DAC loads quiet: exactly
+        ``clock_register`` of latches 0, 2 and 4 in turn, the lines left at the elbow's
+        word (G1 low).
+
+        The hot path of GO (a command set every few hundred microseconds, §6.5), so the
+        three loads are unrolled here rather than three calls; with ``report_dac_loads``
+        False :meth:`clock_register` would call no listener for them either.
+        ``tests/test_interface_board.py`` holds it to the byte-by-byte path. The caller
+        (:meth:`PPI8255.load_joint_dacs`) has checked the routine state, the power and the
+        quiet DAC loads.
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            12-bit codes, 0..0xFFF.
+        """
+        registers, volts = self.registers, self.dac_volts
+        registers[LATCH_BODY] = body
+        registers[LATCH_SHOULDER] = shoulder
+        registers[LATCH_ELBOW] = elbow
+        self.loads += 3
+        volts[0] = DAC_VOLTS[body]
+        volts[1] = DAC_VOLTS[shoulder]
+        volts[2] = DAC_VOLTS[elbow]
+        self._word = elbow | LATCH_ELBOW << 12
 
     @property
     def word(self) -> int:

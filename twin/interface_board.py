@@ -77,9 +77,6 @@ __all__ = [
     "InterfaceBoard",
     "dac_code_to_volts",
     "to_twos_complement",
-    "write_port_b_words",
-    "load_latches",
-    "load_joint_dacs",
     "DAC_VOLTS",
 ]
 
@@ -103,13 +100,37 @@ DAC_VREF_V = -10.0
 
 
 def to_twos_complement(code: int) -> int:
-    """Signed value (-2048..2047) of a 12-bit word."""
+    """Signed value of a 12-bit word.
+
+    Parameters
+    ----------
+    code
+        The word (bits above 11 are ignored).
+
+    Returns
+    -------
+    int
+        -2048..2047.
+    """
     code &= 0xFFF
     return code - 4096 if code & 0x800 else code
 
 
 def dac_code_to_volts(code: int, vref: float = DAC_VREF_V) -> float:
-    """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3)."""
+    """AD7541 output for a 12-bit two's complement code with the MSB inverted (eq. 3.3b-3).
+
+    Parameters
+    ----------
+    code
+        12-bit code (bits above 11 are ignored).
+    vref
+        Reference voltage (V), -10 V on the board.
+
+    Returns
+    -------
+    float
+        Output (V), ``10·c/2048`` for signed code ``c`` at the board's reference.
+    """
     f = ((code & 0xFFF) ^ 0x800) / 4096.0
     return (1.0 - 2.0 * f) * vref
 
@@ -138,12 +159,7 @@ class PPI8255:
     ):
         self._port_a_pins = port_a_pins
         self._on_output = on_output
-        # the board behind the pins when the listener is an InterfaceBoard's apply_word
-        # (the fast paths write_port_b_words and load_latches evaluate it inline)
-        board = getattr(on_output, "__self__", None)
-        func = getattr(on_output, "__func__", None)
-        self._board = board if isinstance(board, InterfaceBoard) and (
-            func is InterfaceBoard.apply_word) else None  # fmt: skip
+        self._board = _board_behind(on_output)
         self.reset()
 
     def reset(self) -> None:
@@ -183,7 +199,13 @@ class PPI8255:
         return bool(self.mode_word & 0x01)
 
     def output_word(self) -> int:
-        """The 16-bit word on the port B (low byte) and port C (high byte) pins."""
+        """The word on the port B (low byte) and port C (high byte) pins.
+
+        Returns
+        -------
+        int
+            16 bits; the pins of a port programmed as input read high.
+        """
         return (((self._c << 8) | self._b) & self._driven) | self._floating
 
     def _emit(self) -> None:
@@ -194,7 +216,15 @@ class PPI8255:
                 self._on_output(word)
 
     def write(self, address: int, byte: int) -> None:
-        """An ``OUT`` byte cycle to ``address`` (0x71C-0x71F)."""
+        """An ``OUT`` byte cycle.
+
+        Parameters
+        ----------
+        address
+            0x71C..0x71F (ports A, B, C, command register).
+        byte
+            0..255.
+        """
         if not 0 <= byte <= 0xFF:
             raise ValueError(f"byte must be in 0..255, got {byte}")
         if address == PPI_COMMAND:
@@ -224,7 +254,15 @@ class PPI8255:
         self._emit()
 
     def write_word(self, address: int, word: int) -> None:
-        """A 16-bit ``OUT DX,AX``: low byte to ``address``, then high byte to ``address+1``."""
+        """A 16-bit ``OUT DX,AX``: low byte to ``address``, then high byte to ``address+1``.
+
+        Parameters
+        ----------
+        address
+            The low byte's port address (0x71C..0x71E).
+        word
+            0..0xFFFF.
+        """
         if not 0 <= word <= 0xFFFF:
             raise ValueError(f"word must be in 0..0xFFFF, got {word}")
         if address == PPI_PORT_B:  # the routines' case, two byte cycles without the checks
@@ -240,7 +278,18 @@ class PPI8255:
         self.write(address + 1, word >> 8)
 
     def read(self, address: int) -> int:
-        """An ``IN`` byte cycle: input ports read their pins, output ports their latch."""
+        """An ``IN`` byte cycle: input ports read their pins, output ports their latch.
+
+        Parameters
+        ----------
+        address
+            0x71C..0x71E (ports A, B, C).
+
+        Returns
+        -------
+        int
+            The byte, 0..255.
+        """
         if address == PPI_PORT_A:
             return (self._port_a_pins() & 0xFF) if self.port_a_input else self._a
         if address == PPI_PORT_B:
@@ -248,6 +297,97 @@ class PPI8255:
         if address == PPI_PORT_C:
             return self.output_word() >> 8
         raise ValueError(f"address must be one of 0x71C..0x71E to read, got 0x{address:X}")
+
+    # --- the routines' writes (§3.3a, App. B) ------------------------------------------
+    def write_port_b_words(self, words: Sequence[int]) -> None:
+        """``write_word(PPI_PORT_B, w)`` for each word in turn (two byte cycles each).
+
+        Parameters
+        ----------
+        words
+            16-bit words (0..0xFFFF); a bad one raises ``ValueError`` after the words
+            before it are written, as the same ``write_word`` calls would.
+        """
+        for w in words:
+            self.write_word(PPI_PORT_B, w)
+
+    def _in_routine_state(self) -> bool:
+        """The state every routine leaves behind (STPORT's mode 0, ports B and C outputs,
+        the board's last word on the pins with G1 low), in which a load's outcome is known."""
+        board = self._board
+        return (
+            board is not None
+            and self._driven == 0xFFFF
+            and board.word == self._last_word
+            and not self._last_word & 0x8000
+        )
+
+    def _hold_pins(self, word: int) -> None:
+        """Ports B and C left holding ``word`` (G1 low) and the board following it."""
+        self._b, self._c = word & 0xFF, word >> 8
+        self._last_word = word
+        self._board.apply_word(word)  # G1 low before and after: nothing can load
+
+    def load_latches(self, words: Sequence[int]) -> None:
+        """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
+
+        Exactly ``write_port_b_words([w, w | 0x8000, w, ...])``. In the state every routine
+        leaves behind - the 8255 in mode 0 with ports B and C outputs (STPORT), the board's
+        last word with G1 low - the outcome of one triple is known without the byte cycles:
+        the first word's bytes reach the board with G1 low (no ``Y`` is low, nothing loads),
+        G1 rising loads nothing either, and G1 falling clocks the register the word selects
+        with its data bits (:meth:`InterfaceBoard.clock_register`), leaving the word on the
+        pins. Anything else (another mode, G1 left high, a word with G1 set) goes through
+        :meth:`write_port_b_words`.
+
+        Parameters
+        ----------
+        words
+            Words ``latch << 12 | code`` with G1 (bit 15) low, latch 0..7, code 0..0xFFF.
+        """
+        if not self._in_routine_state() or not (words and min(words) >= 0 and max(words) < 0x8000):
+            self.write_port_b_words([x for w in words for x in (w, w | 0x8000, w)])
+            return
+        board = self._board
+        for w in words:
+            self._hold_pins(w)
+            latch = w >> 12
+            if board.powered and latch < N_REGISTERS:
+                board.clock_register(latch, w & 0xFFF)
+
+    def load_joint_dacs(self, body: int, shoulder: int, elbow: int) -> None:
+        """POSITN's three loads: exactly ``load_latches((body, 0x2000 | shoulder, 0x4000 |
+        elbow))``, the words of latches 0, 2 and 4 (§3.3a, §7.1b).
+
+        In the routine state of :meth:`load_latches`, with the board powered and its DAC
+        loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
+        three triples load the three registers and DACs and leave the elbow's word on the
+        pins, and nothing can see the pins in between; anything else goes through
+        :meth:`load_latches`.
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            12-bit codes, 0..0xFFF (two's complement of the joint reference, Table 3.3b-2).
+        """
+        board = self._board
+        last = self._last_word
+        if (
+            board is None
+            or self._driven != 0xFFFF
+            or last & 0x8000
+            or board.word != last
+            or board.report_dac_loads
+            or not board.powered
+            or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
+        ):  # not the routine state of load_latches with quiet DACs: the three triples
+            words = (body, shoulder | LATCH_SHOULDER << 12, elbow | LATCH_ELBOW << 12)
+            self.load_latches(words)
+            return
+        w = elbow | LATCH_ELBOW << 12
+        self._b, self._c = w & 0xFF, w >> 8
+        self._last_word = w
+        board.clock_joint_dacs(body, shoulder, elbow)
 
 
 class InterfaceBoard:
@@ -286,7 +426,18 @@ class InterfaceBoard:
     # decoder
     @staticmethod
     def decoder_outputs(word: int) -> tuple[int, ...]:
-        """Levels of Y0..Y7 (1 = high) for a 16-bit word (Table 3.3a-1)."""
+        """Levels of the 74LS138's outputs for a word (Table 3.3a-1).
+
+        Parameters
+        ----------
+        word
+            16-bit word on the board's input lines.
+
+        Returns
+        -------
+        tuple of int
+            Y0..Y7, 1 = high.
+        """
         if not word & 0x8000:
             return (1,) * 8
         sel = (word >> 12) & 0x7
@@ -305,7 +456,13 @@ class InterfaceBoard:
         self.dac_volts[:] = (0.0, 0.0, 0.0)
 
     def apply_word(self, word: int) -> None:
-        """New level on the 16 input lines; clocks a register on its ``Y`` rising edge."""
+        """New level on the 16 input lines; clocks a register on its ``Y`` rising edge.
+
+        Parameters
+        ----------
+        word
+            16-bit word (bits 0-11 data, 12-14 select, 15 G1).
+        """
         old = self._word
         self._word = word
         if not self.powered:
@@ -316,7 +473,60 @@ class InterfaceBoard:
         if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
             return  # the same Y stays low
         if sel_old < N_REGISTERS:
-            _clock_register(self, sel_old, word & 0xFFF)
+            self.clock_register(sel_old, word & 0xFFF)
+
+    def clock_register(self, latch: int, code: int) -> None:
+        """Register ``latch``'s ``Y`` rose: it loads ``code``; its DAC or the load listener follows.
+
+        The one latch write of the board (§3.3a-b): :meth:`apply_word` calls it when the
+        decoder clocks a register, and the 8255's routine-state paths
+        (:meth:`PPI8255.load_latches`, :meth:`PPI8255.load_joint_dacs`) when they know the
+        outcome of a G1 pulse without its byte cycles. The caller has checked that the board
+        is powered.
+
+        Parameters
+        ----------
+        latch
+            Register 0..5 (Table 3.3a-2).
+        code
+            The 12 data bits, 0..0xFFF.
+        """
+        self.registers[latch] = code
+        self.loads += 1
+        joint = _DAC_JOINT[latch]
+        if joint >= 0:
+            self.dac_volts[joint] = DAC_VOLTS[code]
+            if not self.report_dac_loads:
+                return
+        if self.on_load is not None:
+            self.on_load(latch, code)
+
+    def clock_joint_dacs(self, body: int, shoulder: int, elbow: int) -> None:
+        """POSITN's three G1 pulses in the routine state, DAC loads quiet: exactly
+        ``clock_register`` of latches 0, 2 and 4 in turn, the lines left at the elbow's
+        word (G1 low).
+
+        The hot path of GO (a command set every few hundred microseconds, §6.5), so the
+        three loads are unrolled here rather than three calls; with ``report_dac_loads``
+        False :meth:`clock_register` would call no listener for them either.
+        ``tests/test_interface_board.py`` holds it to the byte-by-byte path. The caller
+        (:meth:`PPI8255.load_joint_dacs`) has checked the routine state, the power and the
+        quiet DAC loads.
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            12-bit codes, 0..0xFFF.
+        """
+        registers, volts = self.registers, self.dac_volts
+        registers[LATCH_BODY] = body
+        registers[LATCH_SHOULDER] = shoulder
+        registers[LATCH_ELBOW] = elbow
+        self.loads += 3
+        volts[0] = DAC_VOLTS[body]
+        volts[1] = DAC_VOLTS[shoulder]
+        volts[2] = DAC_VOLTS[elbow]
+        self._word = elbow | LATCH_ELBOW << 12
 
     @property
     def word(self) -> int:
@@ -324,7 +534,18 @@ class InterfaceBoard:
         return self._word
 
     def dac_voltage(self, joint: int) -> float:
-        """Output of joint DAC ``joint`` (0 body, 1 shoulder, 2 elbow), volts."""
+        """Output of a joint DAC.
+
+        Parameters
+        ----------
+        joint
+            0 body, 1 shoulder, 2 elbow.
+
+        Returns
+        -------
+        float
+            Output (V), 0 V while the board is off.
+        """
         if not 0 <= joint <= 2:
             raise ValueError(f"joint must be 0, 1 or 2 (body, shoulder, elbow), got {joint}")
         if not self.powered:
@@ -332,157 +553,11 @@ class InterfaceBoard:
         return dac_code_to_volts(self.registers[DAC_LATCHES[joint]])
 
 
-def write_port_b_words(ppi: PPI8255, words: Sequence[int]) -> None:
-    """Exactly ``for w in words: ppi.write_word(PPI_PORT_B, w)``, at a fraction of the cost.
-
-    The host routines write three words per latch (G1 low, high, low: §3.3a), and GO
-    sends a command set every few hundred microseconds (§6.5), so the byte-by-byte
-    emulation is the twin's hot path. This evaluates the same two byte cycles per word
-    (low byte to port B, high byte to port C), the same pin word after each changed byte
-    and, when the 8255's listener is an :class:`InterfaceBoard`, the same decoder and
-    register logic as :meth:`InterfaceBoard.apply_word`, with the state in locals. Every
-    intermediate word reaches the board in the same order, a register is clocked at the
-    same byte cycle, and the load listener is called with the PPI and board states
-    written back first, so what it sees is what the per-byte path shows.
-    """
-    board = ppi._board
-    if board is None:
-        for w in words:
-            ppi.write_word(PPI_PORT_B, w)
-        return
-    b, c, last = ppi._b, ppi._c, ppi._last_word
-    driven, floating = ppi._driven, ppi._floating
-    old = board._word
-    for w in words:
-        if not 0 <= w <= 0xFFFF:
-            ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
-            raise ValueError(f"word must be in 0..0xFFFF, got {w}")
-        low, high = w & 0xFF, w >> 8
-        if low != b:  # first byte cycle: port B
-            b = low
-            word = (((c << 8) | b) & driven) | floating
-            if word != last:
-                last = word
-                if old & 0x8000:  # only a Y that is low can rise
-                    ppi._b, ppi._c, ppi._last_word = b, c, last
-                    _decode(board, old, word)
-                    b, c, last = ppi._b, ppi._c, ppi._last_word
-                old = board._word = word
-        if high != c:  # second byte cycle: port C
-            c = high
-            word = (((c << 8) | b) & driven) | floating
-            if word != last:
-                last = word
-                if old & 0x8000:
-                    ppi._b, ppi._c, ppi._last_word = b, c, last
-                    _decode(board, old, word)
-                    b, c, last = ppi._b, ppi._c, ppi._last_word
-                old = board._word = word
-    ppi._b, ppi._c, ppi._last_word, board._word = b, c, last, old
-
-
-def _decode(board: InterfaceBoard, old: int, word: int) -> None:
-    """The board's response to ``old`` → ``word`` with G1 high in ``old`` (as ``apply_word``)."""
-    board._word = word
-    if not board.powered:
-        return
-    sel_old = (old >> 12) & 0x7
-    if word & 0x8000 and ((word >> 12) & 0x7) == sel_old:
-        return  # the same Y stays low
-    if sel_old < N_REGISTERS:
-        _clock_register(board, sel_old, word & 0xFFF)
-
-
-def _clock_register(board: InterfaceBoard, latch: int, code: int) -> None:
-    """A register's ``Y`` rose: it loads ``code``; its DAC or the load listener follows."""
-    board.registers[latch] = code
-    board.loads += 1
-    joint = _DAC_JOINT[latch]
-    if joint >= 0:
-        board.dac_volts[joint] = DAC_VOLTS[code]
-        if not board.report_dac_loads:
-            return
-    if board.on_load is not None:
-        board.on_load(latch, code)
-
-
-def _in_routine_state(ppi: PPI8255) -> bool:
-    """The state every routine leaves behind (STPORT's mode 0, ports B and C outputs, the
-    board's last word on the pins with G1 low), in which a load's outcome is known."""
-    board = ppi._board
-    return (
-        board is not None
-        and ppi._driven == 0xFFFF
-        and board._word == ppi._last_word
-        and not ppi._last_word & 0x8000
-    )
-
-
-def load_latches(ppi: PPI8255, words: Sequence[int]) -> None:
-    """Each word (G1 low) written as the routines do: low, with G1 high, low again (§3.3a).
-
-    Exactly ``write_port_b_words(ppi, [w, w | 0x8000, w, ...])``. In the state every
-    routine leaves behind - the 8255 in mode 0 with ports B and C outputs (STPORT), the
-    board's last word with G1 low - the outcome of one triple is known without the byte
-    cycles: the first word's bytes reach the board with G1 low (no ``Y`` is low, nothing
-    loads), G1 rising loads nothing either, and G1 falling clocks the register the word
-    selects with its data bits, leaving the word on the pins. Those states are checked
-    first (an unpowered board follows its pins and loads nothing); anything else (another
-    mode, G1 left high) goes through :func:`write_port_b_words`.
-    """
-    board = ppi._board
-    if not _in_routine_state(ppi) or not (words and min(words) >= 0 and max(words) < 0x8000):
-        write_port_b_words(ppi, [x for w in words for x in (w, w | 0x8000, w)])
-        return
-    targets = board.dac_volts
-    quiet_dacs = not board.report_dac_loads
-    for w in words:
-        latch = w >> 12
-        if board.powered and latch < N_REGISTERS:  # as _clock_register, inline
-            code = w & 0xFFF
-            board.registers[latch] = code
-            board.loads += 1
-            joint = _DAC_JOINT[latch]
-            if joint >= 0:
-                targets[joint] = DAC_VOLTS[code]
-                if quiet_dacs:
-                    continue  # nothing outside sees the pins meanwhile
-            if board.on_load is not None:
-                ppi._b, ppi._c = w & 0xFF, w >> 8
-                ppi._last_word = board._word = w
-                board.on_load(latch, code)
-    w = words[-1]
-    ppi._b, ppi._c = w & 0xFF, w >> 8
-    ppi._last_word = board._word = w
-
-
-def load_joint_dacs(ppi: PPI8255, body: int, shoulder: int, elbow: int) -> None:
-    """POSITN's three loads: exactly ``load_latches(ppi, (body, 0x2000 | shoulder, 0x4000 |
-    elbow))`` for 12-bit codes (0..0xFFF), the words of latches 0, 2 and 4 (§3.3a, §7.1b).
-
-    In the state :func:`load_latches` evaluates in one pass, with the board powered and its
-    DAC loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
-    three triples load the three registers and DACs and leave the elbow's word on the pins,
-    and nothing can see the pins in between; anything else goes through :func:`load_latches`.
-    """
-    board = ppi._board
-    if (
-        not _in_routine_state(ppi)
-        or board.report_dac_loads
-        or not board.powered
-        or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
-    ):
-        load_latches(ppi, (body | LATCH_BODY << 12, shoulder | LATCH_SHOULDER << 12,
-                           elbow | LATCH_ELBOW << 12))  # fmt: skip
-        return
-    registers, volts = board.registers, board.dac_volts
-    registers[LATCH_BODY] = body
-    registers[LATCH_SHOULDER] = shoulder
-    registers[LATCH_ELBOW] = elbow
-    board.loads += 3
-    volts[0] = DAC_VOLTS[body]
-    volts[1] = DAC_VOLTS[shoulder]
-    volts[2] = DAC_VOLTS[elbow]
-    w = elbow | LATCH_ELBOW << 12
-    ppi._b, ppi._c = w & 0xFF, w >> 8
-    ppi._last_word = board._word = w
+def _board_behind(on_output: Callable[[int], None] | None) -> InterfaceBoard | None:
+    """The board behind the pins when the 8255's listener is an InterfaceBoard's
+    ``apply_word`` (the routine-state paths of :class:`PPI8255` then load its registers)."""
+    board = getattr(on_output, "__self__", None)
+    func = getattr(on_output, "__func__", None)
+    if isinstance(board, InterfaceBoard) and func is InterfaceBoard.apply_word:
+        return board
+    return None

@@ -50,7 +50,7 @@ from calibration.figure import Figure
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
-from controllers.compensation.twin_steps import twin_kb_v_per_deg
+from controllers.compensation.steps_on_twin import twin_kb_v_per_deg
 from lab.steptest import run_step_test, step_metrics
 from records import Record
 

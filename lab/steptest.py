@@ -13,7 +13,8 @@ Measured figures (host data only, plus the two lab constants the experimenter kn
 the pot's V/rad and a meter on the power stage). Closed loop, the step's characteristics
 are :func:`step_metrics` of the host's samples, the one definition the model's
 simulated steps (``controllers.compensation.loop_sim``) and the twin's design steps
-(``controllers.compensation.twin_steps``) use too (docs/thesis-notes.md#two-step-metrics): the step
+(``controllers.compensation.steps_on_twin``) use too
+(docs/thesis-notes.md#two-step-metrics): the step
 ``S`` is the reference minus the pot reading just before the step (a joint held against
 gravity or dead-space does not start exactly at 0 V); overshoot against the reference
 (negative when the response never reaches it, as Table 5.5-6's body); rise time at the

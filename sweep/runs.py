@@ -3,7 +3,7 @@
 :func:`run_row` builds a twin from the row's plant factors
 (:func:`twin.modelling.variants.build_twin`, seeded with the row's seed), runs the row's
 experiment through the workbench's own libraries (``identification.workflow``,
-``controllers.compensation.twin_steps``, ``controllers.compensation.design``,
+``controllers.compensation.steps_on_twin``, ``controllers.compensation.design``,
 ``controllers.trajectory.replay``) and returns a :class:`ResultRow` with the figures. It depends on
 nothing but its argument, so a row gives the same figures on any worker, and it never
 raises: a failing run is a row whose ``error`` says why.
@@ -106,7 +106,7 @@ def _identify(row: RunRow) -> dict[str, float]:
 
 
 def _step(row: RunRow) -> dict[str, float]:
-    from controllers.compensation.twin_steps import twin_body_step_at, twin_step
+    from controllers.compensation.steps_on_twin import twin_body_step_at, twin_step
 
     joint = row.param("joint", "body")
     volts = float(row.param("volts", 5.0))

@@ -186,8 +186,8 @@ def _shrink(png: Path) -> None:
 
 def record(workdir: Path, quick: bool) -> tuple[list[Path], Path]:
     """The demo's recording once per tab (opening on it), and a replay recorded on its own."""
-    from controllers.trajectory.replay import demo_stage
     from tasrobot.demo.stages import STAGES, record_demo
+    from tasrobot.demo.teach_replay import teach_compile_replay
 
     rec, _ = record_demo(list(STAGES), quick)
     demos = []
@@ -195,7 +195,7 @@ def record(workdir: Path, quick: bool) -> tuple[list[Path], Path]:
         rec.active_tab = tab
         demos.append(rec.save(workdir / f"demo_{tab}.rrd"))
     replay = workdir / "replay.rrd"
-    demo_stage(workdir=workdir / "replay", cycles=2 if quick else 3, rrd=replay)
+    teach_compile_replay(workdir=workdir / "replay", cycles=2 if quick else 3, rrd=replay)
     return demos, replay
 
 

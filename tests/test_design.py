@@ -84,29 +84,6 @@ def test_cli_table(capsys):
     assert "designed for PM 50" in out and "phase margin" in out
 
 
-def test_demo_stage_summary_and_recording():
-    from controllers.compensation.design import demo_stage
-    from twin import Twin
-
-    class Rec:
-        def __init__(self):
-            self.paths = []
-
-        def series(self, path, times, values, name=None):
-            assert len(times) == len(values)
-            self.paths.append(path)
-
-        def log_arm(self, model, times, qpos, entity="arm"):
-            assert len(times) == len(qpos)
-            self.paths.append("arm")
-
-    rec = Rec()
-    summary = demo_stage(Twin(), rec, duration_s=4.0, identify=False)
-    assert set(summary) == {"body", "shoulder", "elbow"}
-    assert summary["body"]["twin_step"]["rise_time_s"] > 0
-    assert "design/elbow/twin_deg" in rec.paths and "arm" in rec.paths
-
-
 def test_design_with_identified_plant():
     pytest.importorskip("identification.workflow")
     r = design("body", plant="identified", identification_samples=600, run_twin=False)

@@ -11,7 +11,7 @@ def _row(data):
 
 
 def test_a_step_row_gives_the_figures_of_the_same_step_run_directly():
-    from controllers.compensation.twin_steps import twin_step
+    from controllers.compensation.steps_on_twin import twin_step
     from twin import Twin
 
     row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "elbow", "volts": 3.0}})

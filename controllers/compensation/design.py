@@ -10,9 +10,10 @@ For one DC joint:
    (:func:`controllers.compensation.lag.design_lag`), or the thesis's (Table 5.5-4).
 4. Margins: exact, and the thesis's asymptotic reading (:mod:`controllers.compensation.analysis`).
 5. Steps: the non-linear model (:mod:`controllers.compensation.loop_sim`) and, optionally, the twin
-   through ``Twin.host`` (:mod:`controllers.compensation.twin_steps`), beside Tables 5.5-5 / 5.5-6.
+   through ``Twin.host`` (:mod:`controllers.compensation.steps_on_twin`), beside Tables
+   5.5-5 / 5.5-6.
 
-:func:`demo_stage` is the design stage of ``tasrobot demo``.
+The :class:`DesignResult` is handed up: the application logs it to Rerun and prints it.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from controllers.compensation.plants import (
 from lab.steptest import StepCharacteristics
 from records import Record
 
-__all__ = ["DesignResult", "design", "identified_joint", "demo_stage", "save_design_recording"]
+__all__ = ["DesignResult", "design", "identified_joint"]
 
 
 @dataclass(frozen=True)
@@ -150,9 +151,9 @@ def identified_joint(
 
     The identified plant's velocity constant and time constants replace the thesis's; the
     non-linear data, gain and network stay the thesis's (Tables 5.2-2..5.5-4).  See
-    :func:`controllers.compensation.twin_steps.identify_plant`.
+    :func:`controllers.compensation.steps_on_twin.identify_plant`.
     """
-    from controllers.compensation.twin_steps import identify_plant
+    from controllers.compensation.steps_on_twin import identify_plant
 
     fields = identify_plant(joint, twin=twin, progress=progress, samples=samples)
     return joint_from_identified(joint, **fields)
@@ -224,55 +225,13 @@ def design(
         model_response=resp,
     )
     if run_twin:
-        from controllers.compensation.twin_steps import twin_step
+        from controllers.compensation.steps_on_twin import twin_step
 
         tr = twin_step(joint, step_v, gain=a, lag=(t1, t2), duration_s=duration_s, twin=twin)
         result.twin_step = tr.characteristics
         result.twin_response = tr
     report(1.0)
     return result
-
-
-def log_design(recording: Any, res: DesignResult, twin: Any = None) -> None:
-    """Log one design's steps to a ``viz.recording.Recording`` (degrees, on the twin's clock).
-
-    ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg``; the arm's motion
-    under ``design/arm`` when the twin's step carried its qpos (``twin``: any twin of
-    the same model, for its geometry).
-    """
-    name = res.joint.name
-    tr = res.twin_response
-    t0 = tr.step_time_s if (tr is not None and math.isfinite(tr.step_time_s)) else 0.0
-    m = res.model_response
-    kb = res.joint.kb_v_per_deg
-    recording.series(f"design/{name}/model_deg", m.t + t0, m.c / kb)
-    recording.series(f"design/{name}/reference_deg", m.t + t0, m.r / kb)
-    if tr is not None:
-        recording.series(f"design/{name}/twin_deg", tr.t + t0, tr.c / kb)
-        if twin is not None and tr.qpos is not None and tr.qpos_times is not None:
-            recording.log_arm(twin.arm.model, tr.qpos_times, tr.qpos, entity="design/arm")
-
-
-def save_design_recording(path, res: DesignResult, *, overwrite: bool = False) -> None:
-    """The design as a Rerun recording of its own layout: :func:`log_design` (the arm from
-    a fresh twin's geometry; the step ran on the design's own twin) and the margins and
-    overshoots as a table."""
-    from twin.system import Twin
-    from viz.recording import Recording
-
-    rec = Recording(app_id="tasrobot")
-    log_design(rec, res, Twin())
-    ex = res.exact
-    ts = res.twin_step
-    rec.document(
-        f"design/{res.joint.name}/summary",
-        "| A | T1 (s) | T2 (s) | PM (°) | GM (dB) | model overshoot (%) | twin overshoot (%) |\n"
-        "|---|---|---|---|---|---|---|\n"
-        f"| {res.gain:g} | {res.t1_s:g} | {res.t2_s:g} | {ex.phase_margin_deg:.1f} "
-        f"| {ex.gain_margin_db:.1f} | {res.model_step.overshoot_pct:.1f} "
-        f"| {'-' if ts is None else f'{ts.overshoot_pct:.1f}'} |\n",
-    )
-    rec.save(path, overwrite=overwrite)
 
 
 def _choose_lag(
@@ -289,70 +248,3 @@ def _choose_lag(
         return d.t1_s, d.t2_s, f"designed for PM {target_pm_deg:g} deg"
     source = "thesis Table 5.5-4" if j.source == "thesis" else "thesis Table 5.5-4 network"
     return j.t1_s, j.t2_s, source
-
-
-def demo_stage(
-    twin: Any,
-    recording: Any = None,
-    *,
-    duration_s: float = 6.0,
-    identify: bool = True,
-    identification_samples: int | None = 600,
-    identified: dict[str, Any] | None = None,
-    progress: Callable[[float], None] | None = None,
-) -> dict[str, Any]:
-    """The design stage of ``tasrobot demo``: for each DC joint, from the plant to the
-    compensator and its +5 V step on the model and on ``twin`` (through ``Twin.host``).
-
-    ``identified`` maps joints to ``identification.workflow.IdentificationResult``s made
-    earlier (the demo's identification stage); those joints use them directly.  Otherwise,
-    with ``identify`` the plant is identified on a separate twin through
-    ``identification.workflow`` (if that module is missing or the identification fails,
-    and without ``identify``, the thesis's plant is used; the summary says which and why).
-    The network is the thesis's (Table 5.5-4); ``identification_samples`` keeps the demo
-    short (None: the thesis's experiment length).  ``recording`` (a ``viz.recording.Recording``)
-    receives, per joint, ``design/<joint>/model_deg``, ``reference_deg`` and ``twin_deg`` on
-    the twin's time axis, and the arm's motion via ``log_arm``.  Returns a JSON-ready
-    summary dict.
-    """
-    summary: dict[str, Any] = {}
-    for i, name in enumerate(DC_JOINTS):
-        jd = thesis_joint(name)
-        note = "thesis"
-        if identified is not None and name in identified:
-            from controllers.compensation.twin_steps import plant_fields
-
-            try:
-                jd = joint_from_identified(name, **plant_fields(identified[name]))
-                note = jd.source
-            except ValueError as exc:
-                note = f"thesis (the identified model is unusable: {exc})"
-        elif identify:
-            try:
-                jd = identified_joint(name, samples=identification_samples)
-                note = jd.source
-            except (ImportError, ValueError, RuntimeError) as exc:
-                # the demo goes on with the thesis's plant and says why
-                note = f"thesis (identification failed: {exc})"
-        res = design(name, joint_data=jd, run_twin=True, twin=twin, duration_s=duration_s)
-        summary[name] = {
-            "plant_source": note,
-            "plant": {
-                "k": jd.k,
-                "ta_s": jd.ta_s if math.isfinite(jd.ta_s) else None,
-                "tb_s": jd.tb_s if math.isfinite(jd.tb_s) else None,
-                "wn_rad_s": jd.wn_rad_s,
-                "zeta": jd.zeta,
-            },
-            "gain": res.gain,
-            "lag": {"T1": res.t1_s, "T2": res.t2_s},
-            "phase_margin_deg": res.exact.phase_margin_deg,
-            "gain_margin_db": res.exact.gain_margin_db,
-            "model_step": res.model_step.to_dict(),
-            "twin_step": None if res.twin_step is None else res.twin_step.to_dict(),
-        }
-        if recording is not None:
-            log_design(recording, res, twin)
-        if progress is not None:
-            progress((i + 1) / len(DC_JOINTS))
-    return summary

@@ -2,15 +2,14 @@
 
 The workflow a user runs (``tasrobot teach``, ``compile``, ``replay``):
 
-* :func:`teach` - a scripted operator (:mod:`controllers.trajectory.operator`) plays a session on
-the
-  twin's teach arm while LEARN (:func:`controllers.trajectory.programs.learn`) runs on the host;
-* :func:`compile_recording` - TRIM then SMOOTH (:mod:`controllers.trajectory.compiler`) into a job
-  file in BUFFER.JOB's
-  layout;
-* :func:`replay` - GO (:func:`controllers.trajectory.programs.go`) runs the job ``cycles`` times on
-a
-  twin recording a trace; the result compares planned with executed motion.
+* :func:`teach` - a scripted operator (:mod:`controllers.trajectory.operator`) plays a
+  session on the twin's teach arm while LEARN (:func:`controllers.trajectory.programs.learn`)
+  runs on the host;
+* :func:`compile_recording` - TRIM then SMOOTH (:mod:`controllers.trajectory.compiler`) into
+  a job file in BUFFER.JOB's layout;
+* :func:`replay` - GO (:func:`controllers.trajectory.programs.go`) runs the job ``cycles``
+  times on a twin recording a trace; the result compares planned with executed motion
+  (:class:`ReplayResult`, which the application logs to Rerun).
 
 What the summary measures (lab-side, from the twin's trace; angles from pot volts, so
 planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
@@ -96,7 +95,6 @@ __all__ = [
     "ReplayResult",
     "replay",
     "load_job",
-    "demo_stage",
 ]
 
 #: The shipped pick-and-place session (``examples/pick_and_place.session``).
@@ -279,82 +277,12 @@ class ReplayResult:
     goal_rows: list[dict] = field(default_factory=list)
     cycle_paths_deg: np.ndarray | None = None
 
-    def save_rrd(self, path: str | os.PathLike, model, *, overwrite: bool = False) -> Path:
-        """Write a Rerun recording: 3D arm, planned vs executed, markers, wrist, tension."""
-        from viz.recording import Recording
-
-        rec = Recording(app_id="tasrobot-replay")
-        self.log_to(rec, model)
-        return rec.save(path, overwrite=overwrite)
-
-    def log_to(self, rec, model) -> None:
-        """Log the replay into a ``viz.recording.Recording`` (see :meth:`save_rrd`)."""
-        t = self.times
-        # the 3D arm at <= 50 frames a second: smooth to the eye, a quarter of the file
-        every = max(1, int(round(0.02 / np.median(np.diff(t))))) if t.size > 1 else 1
-        t_arm = t[::every]
-        starts = self._cycle_starts()
-        cycle = np.clip(np.searchsorted(starts, t_arm, side="right"), 1, None) if starts else None
-        rec.log_arm(model, t_arm, self.qpos[::every], entity="replay/arm", cycle=cycle)
-        for j, name in enumerate(DC_JOINTS):
-            rec.series(f"joints/{name}/planned_deg", t, self.planned_deg[:, j], name="planned")
-            rec.series(f"joints/{name}/executed_deg", t, self.executed_deg[:, j], name="executed")
-            err = np.where(self.moving, self.planned_deg[:, j] - self.executed_deg[:, j], 0.0)
-            rec.series(f"joints/{name}/tracking_error_deg", t, err, name="error")
-        rec.series("wrist/pitch_register", t, self.wrist_counters[:, 0], name="pitch")
-        rec.series("wrist/roll_register", t, self.wrist_counters[:, 1], name="roll")
-        rec.series("gripper/pot_v", t, self.gripper_pot_v, name="gripper pot")
-        rec.series("gripper/string_tension_n", t, self.tension_n, name="string tension")
-        g = self.goal_rows
-        rec.events(
-            "goals/events",
-            [r["t_leave_s"] for r in g],
-            [f"goal: cycle {r['cycle'] + 1} section {r['section'] + 1}" for r in g],
-        )
-        for j, name in enumerate(DC_JOINTS):
-            rec.series(
-                f"joints/{name}/goal_deg",
-                [r["t_leave_s"] for r in g],
-                [r["taught_deg"][j] for r in g],
-                name="taught goal",
-                points=True,
-            )
-        ev = self.log.gripper
-        rec.events(
-            "gripper/events", [e.t_s for e in ev], [f"{e.action} ({e.pot_code})" for e in ev]
-        )
-        self._log_paths_3d(rec, model)
-
-    def _cycle_starts(self) -> list[float]:
+    def cycle_starts(self) -> list[float]:
         """When each cycle's first segment began (s), in cycle order."""
         starts: dict[int, float] = {}
         for seg in self.log.segments:
             starts[seg.cycle] = min(seg.t_start_s, starts.get(seg.cycle, np.inf))
         return [starts[c] for c in sorted(starts)]
-
-    def _log_paths_3d(self, rec, model) -> None:
-        """Goal points, the gripper's planned and executed paths, a ``cycle`` timeline."""
-        from viz.recording import GoalPoint
-
-        offset = np.radians(self.planned_deg - self.executed_deg)
-        goals = [
-            GoalPoint(
-                time_s=r["t_leave_s"],
-                cycle=r["cycle"],
-                section=r["section"],
-                offset_rad=np.radians(np.subtract(r["taught_deg"], r["executed_deg"])),
-            )
-            for r in self.goal_rows
-        ]
-        rec.log_replay_paths(
-            model,
-            self.times,
-            self.qpos,
-            offset,
-            cycle_starts_s=self._cycle_starts(),
-            goals=goals,
-            gripper_events=[(e.t_s, e.action) for e in self.log.gripper],
-        )
 
 
 def _planned_codes(job: Job, log: GoLog, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -593,76 +521,3 @@ def _check_gripper(
         if g > 0 and code < g - 1.0:
             ok = False
     return ok, labels
-
-
-def demo_stage(
-    twin=None,
-    recording: str | os.PathLike | None = None,
-    workdir: str | os.PathLike | None = None,
-    *,
-    cycles: int = 5,
-    wrist_mode: str = "K",
-    rrd: str | os.PathLike | None = None,
-    rerun=None,
-    progress: Callable[[float, float], None] | None = None,
-) -> dict:
-    """The teach-and-replay stage of ``tasrobot demo``: teach, compile, replay; a summary.
-
-    ``rerun`` (a ``viz.recording.Recording``) receives the replay's recording; ``rrd`` writes
-    one of its own to that path instead.
-
-    ``recording`` = an existing ``.DAT`` recording to compile and replay (skips teaching);
-    ``None`` teaches the example session. ``workdir`` holds the files (a temporary
-    folder when None). ``twin`` is used for the replay (a fresh one when None; teaching
-    always uses its own fresh twin so the replay starts from the lab's rest state).
-    ``progress(done, total)`` reports stages (teach, compile, each cycle).
-    """
-    import tempfile
-
-    tmp = None
-    if workdir is None:
-        tmp = tempfile.TemporaryDirectory(prefix="tasrobot-teach-")
-        workdir = tmp.name
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    total = float(cycles + 2)
-    out: dict = {}
-    try:
-        if recording is None:
-            rec_path = workdir / "PICK.DAT"
-            learned, _ = teach(EXAMPLE_SESSION, rec_path, overwrite=True)
-            out["teach"] = {
-                "session": EXAMPLE_SESSION.name,
-                "status": learned.status,
-                "n_taught": learned.n_taught,
-                "n_records": learned.n_records,
-                "end_point": learned.end_point,
-            }
-        else:
-            rec_path = Path(recording)
-        if progress is not None:
-            progress(1.0, total)
-        job, report, job_path = compile_recording(
-            rec_path,
-            wrist_mode=wrist_mode,
-            job_path=workdir / "BUFFER.JOB",
-            trimmed_path=workdir / rec_path.with_suffix(".TRM").name,
-        )
-        out["compile"] = {**report.to_dict(), **job.to_dict()}
-        if progress is not None:
-            progress(2.0, total)
-        result, tw = replay(
-            job,
-            twin=twin,
-            cycles=cycles,
-            progress=None if progress is None else (lambda d, _t: progress(2.0 + d, total)),
-        )
-        out["replay"] = result.summary.to_dict()
-        if rrd is not None:
-            out["rrd"] = str(result.save_rrd(rrd, tw.arm.model))
-        if rerun is not None:
-            result.log_to(rerun, tw.arm.model)
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
-    return out

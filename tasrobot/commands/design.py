@@ -89,8 +89,9 @@ def run(args) -> int:
 
 
 def _run(args) -> int:
-    from controllers.compensation.design import design, save_design_recording
+    from controllers.compensation.design import design
     from tasrobot.progress import Progress
+    from tasrobot.recordings import save_design_recording
 
     with Progress(1.0, f"design {args.joint}", enabled=not args.json) as bar:
         res = design(

@@ -59,6 +59,7 @@ def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as ALIGN and GO move it, paced
     if asked (the view attaches to replay()'s fresh twin before it runs)."""
     from controllers.trajectory.replay import replay
+    from tasrobot.recordings import log_replay
     from viz.recording import Recording
 
     rec = Recording(app_id="tasrobot-replay")
@@ -78,7 +79,7 @@ def _replay_live(args, job, rrd_target, bar):
                 on_twin=attach,
             )
         live.detach()
-        result.log_to(live.final(), twin.arm.model)
+        log_replay(live.final(), result, twin.arm.model)
         s = result.summary.to_dict()
         if rrd_target is not None:
             s["rrd"] = str(rec.save(rrd_target.path, overwrite=args.overwrite))
@@ -106,6 +107,7 @@ def run(args) -> int:
 
 def _run(args, job, rrd_target) -> int:
     from controllers.trajectory.replay import replay
+    from tasrobot.recordings import save_replay_recording
 
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:
@@ -117,9 +119,10 @@ def _run(args, job, rrd_target) -> int:
             )
         s = result.summary.to_dict()
         if rrd_target is not None:
-            s["rrd"] = str(
-                result.save_rrd(rrd_target.path, twin.arm.model, overwrite=args.overwrite)
+            written = save_replay_recording(
+                rrd_target.path, result, twin.arm.model, overwrite=args.overwrite
             )
+            s["rrd"] = str(written)
     if args.json:
         print_json(s)
         return 0

@@ -7,9 +7,9 @@ and the §2.1 wrist and gripper, §4.7 identification, §5.5 design, §7.2 teach
 * :func:`identify_stage` — the §4.7 identification of the three DC joints
   (:func:`identification.workflow.identify_joints`);
 * :func:`design_stage` — from the identified models to compensators
-  (:func:`controllers.compensation.design.demo_stage`) and their table;
+  (:func:`tasrobot.demo.compensators.design_joints`) and their table;
 * :func:`replay_stage` — teach, compile and replay the example session
-  (:func:`controllers.trajectory.replay.demo_stage`);
+  (:func:`tasrobot.demo.teach_replay.teach_compile_replay`);
 * :func:`record_demo` — the chosen stages in order, each handing the next what it needs.
 
 Every stage takes ``(rec, quick, set_progress, results)``: the recording, the short
@@ -148,11 +148,11 @@ def identify_stage(rec, quick: bool, set_progress, results: dict) -> dict:
 
 def design_stage(rec, quick: bool, set_progress, results: dict) -> dict:
     """Compensators from the identified models (or the thesis's), model and twin steps."""
-    from controllers.compensation.design import demo_stage
+    from tasrobot.demo.compensators import design_joints
     from twin.system import Twin
 
     twin = Twin()
-    summary = demo_stage(
+    summary = design_joints(
         twin,
         rec,
         identified=results.get("identified"),
@@ -185,10 +185,10 @@ def design_table_markdown(summary: dict) -> str:
 
 def replay_stage(rec, quick: bool, set_progress, results: dict) -> dict:
     """Teach the example session, compile it and replay it (3 cycles quick, else 5)."""
-    from controllers.trajectory.replay import demo_stage
+    from tasrobot.demo.teach_replay import teach_compile_replay
 
     with tempfile.TemporaryDirectory(prefix="tasrobot-demo-") as workdir:
-        return demo_stage(
+        return teach_compile_replay(
             rerun=rec,
             workdir=workdir,
             cycles=3 if quick else 5,

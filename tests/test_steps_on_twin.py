@@ -1,5 +1,5 @@
-"""Tests for controllers.compensation.twin_steps: steps on the twin through Twin.host (§5.5 bands,
-§5.6)."""
+"""Tests for controllers.compensation.steps_on_twin: steps on the twin through Twin.host
+(§5.5 bands, §5.6)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ pytest.importorskip("mujoco")
 twin_mod = pytest.importorskip("twin.system")
 pytest.importorskip("lab.steptest")
 
-from controllers.compensation.twin_steps import (  # noqa: E402
+from controllers.compensation.steps_on_twin import (  # noqa: E402
     body_inertia_configurations,
     twin_inertia_comparison,
     twin_kb_v_per_deg,

@@ -79,10 +79,10 @@ def save_design_recording(path: str | os.PathLike, res: Any, *, overwrite: bool 
         The arm is drawn with a fresh twin's geometry (the step ran on the design's own
         twin); the table gives A, T1, T2 (s), PM (°), GM (dB) and both overshoots (%).
     """
+    from tasrobot.layouts import new_recording
     from twin.system import Twin
-    from viz.recording import Recording
 
-    rec = Recording(app_id="tasrobot")
+    rec = new_recording(app_id="tasrobot")
     log_design(rec, res, Twin())
     ex = res.exact
     ts = res.twin_step
@@ -118,9 +118,9 @@ def save_replay_recording(
     Path
         The file written.
     """
-    from viz.recording import Recording
+    from tasrobot.layouts import new_recording
 
-    rec = Recording(app_id="tasrobot-replay")
+    rec = new_recording(app_id="tasrobot-replay")
     log_replay(rec, result, model)
     return rec.save(path, overwrite=overwrite)
 

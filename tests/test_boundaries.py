@@ -15,7 +15,7 @@ UPPER = ("lab", "viz", "identification", "controllers", "calibration", "sweep", 
 LIBRARIES = ("records", "files", "twin") + UPPER
 #: Modules of the upper layers that still reach MuJoCo directly while their geometry and
 #: measurements move behind ``twin`` (each is removed from here when it no longer does).
-_STILL_IMPORTING = ("viz/recording.py", "lab/characterise.py")
+_STILL_IMPORTING = ("lab/characterise.py",)
 #: Where ``mujoco`` may be imported: the twin, the models' tooling, the tests.
 MUJOCO_ALLOWED = ("twin", "models", "tests")
 MAX_LINES = 80

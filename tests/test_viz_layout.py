@@ -1,15 +1,14 @@
-"""Tests of viz.layout: units, roles, colours, and blueprints built from what was logged."""
+"""Tests of viz.layout: units, roles and blueprints from what was logged and the declared stages."""
 
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
 
 from viz.layout import (
-    JOINT_COLOURS,
-    PARAMETER_COLOURS,
     ROLE_COLOURS,
+    Panel,
+    Stage,
     colour_for,
-    has_unit,
     series_label,
     short_name,
     stage_of,
@@ -17,9 +16,26 @@ from viz.layout import (
 )
 from viz.recording import Recording
 
+#: Two stages as a caller would declare them; nothing in viz knows these names.
+TUNING = Stage(
+    name="tuning",
+    prefixes=("tuning", "probe"),
+    joints=("body", "elbow"),
+    panels=(
+        Panel(
+            "loops", "{j}: reference and pot (V)", ("tuning/{j}/reference_v", "tuning/{j}/pot_v")
+        ),
+        Panel("loops", "drive (V)", ("tuning/*/drive_v",), by_joint=True),
+    ),
+    units={"/gains/": "–"},
+    colours={"/gains/": {"kp": (1, 2, 3)}},
+    names={"*/pot_v": "pot reading"},
+    event_titles={"marks": "marked points"},
+)
+CUSTOM = Stage(name="custom", prefixes=("custom",), layout=lambda paths, logged: rrb.Grid())
+
 
 def _walk(node):
-    """Every view and container below a blueprint node (depth first)."""
     yield node
     for c in getattr(node, "contents", None) or []:
         yield from _walk(c)
@@ -29,186 +45,78 @@ def _plots(node) -> dict:
     return {v.name: v for v in _walk(node) if isinstance(v, rrb.TimeSeriesView)}
 
 
-@pytest.mark.parametrize(
-    "path, unit",
-    [
-        ("joints/body/executed_deg", "°"),
-        ("joints/body/speed_deg_s", "°/s"),
-        ("exercise/body/pot_v", "V"),
-        ("design/elbow/rise_s", "s"),
-        ("gripper/string_tension_n", "N"),
-        ("wrist/pitch_register", "counts"),
-        ("twin/wrist/roll_counter", "counts"),
-        ("exercise/register_3", "code"),
-        ("identification/body/theta/B1", "–"),
-        ("identification/body/p_diag/A3", "–"),
-        ("identification/body/residuals/autocorrelation_bound", "–"),
-        ("a/b/something", None),
-    ],
-)
-def test_unit_from_the_path(path, unit):
-    assert unit_of(path) == unit
+def test_units_from_the_suffix_and_from_the_stage():
+    assert unit_of("a/b/speed_deg_s") == "°/s"
+    assert unit_of("a/b/angle_deg") == "°"
+    assert unit_of("a/register_3") == "code"
+    assert unit_of("a/pitch_counter") == "counts"
+    assert unit_of("tuning/gains/kp") is None  # undeclared: no unit
+    assert unit_of("tuning/gains/kp", [TUNING]) == "–"
+    assert unit_of("other/gains/kp", [TUNING]) is None  # not the stage's path
+    assert series_label("tuning/gains/kp", None, [TUNING]) == "kp (–)"
+    assert series_label("x/y/pot_v", "pot (V)") == "pot (V)"  # the unit once
 
 
-def test_series_names_carry_their_unit_once():
-    assert series_label("joints/body/executed_deg", "executed") == "executed (°)"
-    assert series_label("step/body/pot_v", "pot (V)") == "pot (V)"  # not "pot (V) (V)"
-    assert series_label("design/body/model_deg", None) == "model (°)"
-    assert series_label("identification/body/modelled_rls_v", None) == "model, RLS (V)"
-    assert not has_unit(series_label("a/b/something", None))
-    assert short_name("joints/shoulder/tracking_error_deg", by_joint=True) == "shoulder (°)"
+def test_colours_by_role_unless_the_stage_gives_one():
+    assert colour_for("a/b/planned_deg") == ROLE_COLOURS["planned"]
+    assert colour_for("a/b/tracking_error_deg") == ROLE_COLOURS["error"]
+    assert colour_for("tuning/gains/kp", [TUNING]) == (1, 2, 3)
+    assert colour_for("tuning/gains/ki", [TUNING]) is None  # the stage's table, no fallback
+    assert colour_for("tuning/gains/kp") is None
 
 
-def test_one_colour_per_role_and_the_roles_apart():
-    assert colour_for("joints/body/planned_deg") == colour_for("exercise/x/planned_deg")
-    assert colour_for("design/body/model_deg") == ROLE_COLOURS["model"]
-    assert colour_for("identification/body/modelled_v") == ROLE_COLOURS["model"]
-    assert colour_for("identification/body/measured_v") == ROLE_COLOURS["executed"]
-    assert colour_for("design/body/twin_deg") == ROLE_COLOURS["executed"]
-    assert colour_for("design/body/reference_deg") == ROLE_COLOURS["reference"]
-    assert colour_for("joints/body/tracking_error_deg") == ROLE_COLOURS["error"]
-    # equation and output errors share a plot: two reds apart
-    assert colour_for("identification/body/equation_error_v") != colour_for(
-        "identification/body/output_error_v"
-    )
-    # the five main roles: pairwise at least 80 apart in RGB
-    main = [ROLE_COLOURS[r] for r in ("reference", "planned", "executed", "model", "error")]
-    for i, a in enumerate(main):
-        for b in main[i + 1 :]:
-            assert np.linalg.norm(np.subtract(a, b)) > 80
-    # a parameter has one colour in its history and in P's diagonal
-    for name, colour in PARAMETER_COLOURS.items():
-        assert colour_for(f"identification/body/theta/{name}") == colour
-        assert colour_for(f"identification/body/p_diag/{name}") == colour
-    # joint colours do not reuse the planned and executed colours
-    assert not {ROLE_COLOURS["planned"], ROLE_COLOURS["executed"]} & set(JOINT_COLOURS.values())
+def test_stages_and_names_as_declared():
+    assert stage_of("/tuning/body/pot_v", [TUNING]) == "tuning"
+    assert stage_of("probe/x", [TUNING]) == "tuning"
+    assert stage_of("tuning/body/pot_v") == "other"
+    assert short_name("tuning/body/pot_v", stages=[TUNING]) == "pot reading (V)"
+    assert short_name("tuning/body/pot_v") == "pot (V)"
+    assert short_name("tuning/elbow/drive_v", True, [TUNING]) == "elbow (V)"
 
 
-def test_stages_from_the_prefix():
-    assert stage_of("/exercise/body/pot_v") == "exercise"
-    assert stage_of("joints/body/planned_deg") == "replay"
-    assert stage_of("replay/paths/goals") == "replay"
-    assert stage_of("identification/body/theta/B1") == "identification"
-    assert stage_of("twin/body/pot_v") == "step"
-    assert stage_of("nowhere/x") == "other"
-
-
-def _demo_like() -> Recording:
-    rec = Recording()
-    t = np.linspace(0.0, 2.0, 50)
-    rec.series("exercise/body/reference_v", t, np.ones_like(t))
-    rec.series("exercise/body/pot_v", t, t / 2)
-    rec.time_offset = 3.0
-    for name in ("measured_v", "modelled_v", "theta/B1", "theta/A1", "p_diag/B1"):
-        rec.series(f"identification/body/{name}", t, np.exp(-t))
-    rec.time_offset = 6.0
-    rec.series("joints/body/planned_deg", t, t)
-    rec.series("joints/body/executed_deg", t, t * 0.98)
-    rec.series("joints/body/tracking_error_deg", t, t * 0.02)
+def _logged_in_both(rec: Recording) -> Recording:
+    t = np.linspace(0.0, 1.0, 11)
+    for j in ("body", "elbow"):
+        rec.series(f"tuning/{j}/reference_v", t, np.ones_like(t))
+        rec.series(f"tuning/{j}/pot_v", t, t)
+        rec.series(f"tuning/{j}/drive_v", t, t)
+    rec.events("tuning/marks/events", [0.5], ["half way"])
+    rec.series("elsewhere/level_v", t, t)
     return rec
 
 
-def test_several_stages_open_as_tabs_with_their_own_plots():
-    rec = _demo_like()
+def test_tabs_in_declared_order_with_the_stage_panels_and_the_rest_as_other():
+    rec = _logged_in_both(Recording(stages=[TUNING]))
     root = rec.blueprint().root_container
-    assert isinstance(root, rrb.Tabs)
-    assert [c.name for c in root.contents] == ["exercise", "identification", "replay"]
-    # the tracking error in a plot of its own, every title with its unit
-    plots = _plots(root)
-    assert list(plots["tracking error (°)"].contents) == ["/joints/body/tracking_error_deg"]
-    assert all(has_unit(name) for name in plots), list(plots)
-    # each parameter on its own scale, log10 P apart
-    assert list(plots["θ B1 (–)"].contents) == ["/identification/body/theta/B1"]
-    assert list(plots["θ A1 (–)"].contents) == ["/identification/body/theta/A1"]
-    assert list(plots["body: log10 P diagonal (–)"].contents) == ["/identification/body/p_diag/B1"]
-    # the replay plot's time axis is the replay's own
-    span = plots["body angle (°)"].properties["TimeAxis"].view_range.as_arrow_array()
-    assert span.to_pylist()[0] == {"start": 6_000_000_000, "end": 8_000_000_000}
-
-
-def test_active_tab_and_an_unknown_one():
-    rec = _demo_like()
-    assert rec.blueprint(active="replay").root_container.active_tab == 2
-    with pytest.raises(ValueError, match="no tab 'design'"):
-        rec.blueprint(active="design")
-
-
-def test_a_single_job_opens_on_its_own_layout():
-    rec = Recording()
-    rec.series("step/elbow/pot_v", [0.0, 1.0], [0.0, 1.0], name="pot (ADC)")
-    rec.series("twin/elbow/reference_v", [0.0, 1.0], [1.0, 1.0])
-    rec.series("twin/elbow/pot_v", [0.0, 1.0], [0.0, 1.0])
-    rec.series("twin/body/pot_v", [0.0, 1.0], [0.0, 0.0])
-    root = rec.blueprint().root_container
-    # no tab per stage: the step's own sections (the stepped joint first)
-    assert [c.name for c in root.contents] == ["step", "other channels"]
-    plots = _plots(root)
+    assert [c.name for c in root.contents] == ["tuning", "other"]
+    plots = _plots(root.contents[0])
     assert list(plots["elbow: reference and pot (V)"].contents) == [
-        "/twin/elbow/reference_v",
-        "/twin/elbow/pot_v",
-        "/step/elbow/pot_v",
+        "/tuning/elbow/reference_v",
+        "/tuning/elbow/pot_v",
     ]
-    assert list(plots["DC joints: pot (V)"].contents) == ["/twin/body/pot_v"]
+    assert list(plots["drive (V)"].contents) == ["/tuning/body/drive_v", "/tuning/elbow/drive_v"]
+    logs = [v for v in _walk(root.contents[0]) if isinstance(v, rrb.TextLogView)]
+    assert [v.name for v in logs] == ["marked points"]
+    assert list(_plots(root.contents[1])) == ["elsewhere (V)"]
+    with pytest.raises(ValueError, match="no tab 'custom'"):
+        rec.blueprint(active="custom")
 
 
-def test_residual_correlations_get_their_own_plot_when_logged():
-    rec = Recording()
-    lag = np.arange(20.0)
-    rec.series("identification/body/measured_v", lag, lag)
-    assert not any("correlation" in n for n in _plots(rec.blueprint().root_container))
-    for name in ("autocorrelation", "autocorrelation_bound"):
-        rec.series(f"identification/body/residuals/{name}", lag, np.exp(-lag))
-    plots = _plots(rec.blueprint().root_container)
-    assert list(plots["body: resid. autocorr. (–)"].contents) == [
-        "/identification/body/residuals/autocorrelation",
-        "/identification/body/residuals/autocorrelation_bound",
-    ]
-
-
-def test_legends_only_where_several_series_share_a_plot():
-    rec = _demo_like()
-    plots = _plots(rec.blueprint().root_container)
-
-    def legend_visible(view) -> bool:
-        return bool(view.properties["PlotLegend"].visible.as_arrow_array().to_pylist()[0])
-
-    assert legend_visible(plots["body angle (°)"])
-    assert not legend_visible(plots["tracking error (°)"])
-
-
-def test_a_parameter_history_is_scaled_to_where_it_settles():
-    rec = Recording()
-    t = np.linspace(0.0, 100.0, 1001)
-    theta = 0.5 + 10.0 * np.exp(-t)  # a large early transient, settling at 0.5
-    rec.series("identification/body/theta/B1", t, theta)
-    view = _plots(rec.blueprint().root_container)["θ B1 (–)"]
-    lo, hi = view.properties["ScalarAxis"].range.as_arrow_array().to_pylist()[0]
-    assert lo < 0.5 < hi and hi < 2.0  # not stretched to the transient's 10.5
-
-
-def test_each_identification_sub_tab_shows_its_joint_arm_in_the_fixture():
-    import mujoco
-
-    model = mujoco.MjModel.from_xml_string(
-        '<mujoco><worldbody><body name="link" pos="0 0 .1"><joint name="j" axis="0 1 0"/>'
-        '<geom type="capsule" fromto="0 0 0 .3 0 0" size=".02"/></body></worldbody></mujoco>'
-    )
-    rec = _demo_like()
-    rec.time_offset = 3.0
-    t = np.linspace(0.0, 2.0, 50)
-    for joint in ("body", "shoulder"):
-        rec.series(f"identification/{joint}/measured_v", t, np.sin(t))
-        rec.log_arm(model, t, np.sin(t)[:, None], entity=f"identification/{joint}/arm")
+def test_undeclared_the_same_paths_are_one_generic_layout():
+    rec = _logged_in_both(Recording())
     root = rec.blueprint().root_container
-    ident = next(c for c in root.contents if c.name == "identification")
-    tabs = next(v for v in _walk(ident) if isinstance(v, rrb.Tabs))
-    assert [c.name for c in tabs.contents] == ["body", "shoulder"]
-    for joint, tab in zip(("body", "shoulder"), tabs.contents, strict=True):
-        views = [v for v in _walk(tab) if isinstance(v, rrb.Spatial3DView)]
-        assert len(views) == 1, joint
-        assert views[0].name == f"arm ({joint} in the §4.5 fixture)"
-        assert list(views[0].contents) == [f"/identification/{joint}/arm/**"]
-        assert "EyeControls3D" in views[0].properties  # framed on the arm it swept
-        assert f"{joint}: pot, measured and model (V)" in _plots(tab)
-    # no stage-wide 3D view holding all the joints' arms at once
-    assert sum(isinstance(v, rrb.Spatial3DView) for v in _walk(ident)) == 2
+    assert not isinstance(root, rrb.Tabs)  # one stage: other
+    titles = set(_plots(root))
+    assert "tuning/body (V)" in titles and "elbow: reference and pot (V)" not in titles
+
+
+def test_a_stage_with_a_layout_of_its_own_and_a_later_declaration():
+    rec = Recording(stages=[TUNING])
+    rec.declare(CUSTOM)
+    rec.series("custom/x_v", [0.0, 1.0], [0.0, 1.0])
+    rec.series("tuning/body/pot_v", [0.0, 1.0], [0.0, 1.0])
+    root = rec.blueprint(active="custom").root_container
+    assert [c.name for c in root.contents] == ["tuning", "custom"]
+    assert root.active_tab == 1
+    custom = root.contents[1]
+    assert any(isinstance(v, rrb.Grid) and not v.contents for v in _walk(custom))

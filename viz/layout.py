@@ -1,32 +1,31 @@
-"""Layouts of the Rerun views: roles, colours, units and one blueprint per job.
+"""Layouts of the Rerun views: roles, colours, units and one blueprint per recording.
 
 :mod:`viz.recording` buffers what a job logs; this module turns the logged entity paths into
 the viewer's layout, so a recording always opens on views built from what it holds:
 
-- a **stage** per top-level prefix: ``exercise/``, ``identification/``, ``design/``, the
-  replay (``joints/``, ``wrist/``, ``gripper/``, ``goals/``, ``replay/``) and the step test
-  (``step/``, ``twin/``); a recording with several stages (``tasrobot demo``) opens as one
-  tab per stage, a single-job recording on its stage's layout alone;
-- each stage shows its own 3D arm (with the replay's goal points and gripper paths) beside
-  a few plots (the identification stage one arm per joint, in its sub-tab); every plot
-  has its unit in the title and its time axis on its own samples;
+- a **stage** per part of a job, as its caller declares it (:class:`Stage`: the top-level
+  path prefixes it owns, its plots as :class:`Panel`s or a layout of its own, the units,
+  colours and legend names of its series); a recording with several stages opens as one
+  tab per stage, in the order they were declared, a single-stage recording on its stage's
+  layout alone; paths no stage owns fall into ``other``;
+- each stage shows its own 3D arm beside its plots; every plot has its unit in the title
+  and its time axis on its own samples;
 - one colour per **role**, the same in every view: reference (grey), planned (sky blue),
   executed / measured / twin (orange), model (green), error (red), drive (yellow);
 - legends only where a plot holds more than one series, in the top-right corner of a band
   of head-room kept free of data.
 
-The identification stage is laid out as the thesis's Figs 4.7-1 and 4.7-2 (§4.7): pot
-output measured against the model's, each RLS parameter's history on its own scale, log10
-of P's diagonal, and the residual correlations with their bounds when they were logged.
+Nothing here names a job: the application declares its stages (``tasrobot.layouts``).
 """
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -37,13 +36,24 @@ from thesis import DC_JOINTS
 
 __all__ = [
     "ArmExtent",
+    "JOINT_COLOURS",
     "Logged",
+    "Panel",
     "ROLE_COLOURS",
     "SeriesSpan",
+    "Stage",
+    "arm_view",
     "blueprint_for",
     "colour_for",
+    "expand_panels",
+    "grid",
+    "joints_in",
+    "place_panels",
+    "sections_view",
     "series_label",
+    "short_name",
     "stage_of",
+    "time_series_view",
     "unit_of",
 ]
 
@@ -69,34 +79,9 @@ JOINT_COLOURS: dict[str, tuple[int, int, int]] = {
     "roll": (255, 200, 140),
     "gripper": (120, 220, 230),
 }
-#: Colours of the six RLS parameters, the same in their histories and in P's diagonal.
-PARAMETER_COLOURS: dict[str, tuple[int, int, int]] = {
-    "B1": (86, 180, 233),
-    "B2": (230, 159, 0),
-    "B3": (0, 200, 140),
-    "A1": (240, 228, 66),
-    "A2": (204, 121, 167),
-    "A3": (255, 255, 255),
-}
 _OTHER = [(86, 180, 233), (230, 159, 0), (204, 121, 167), (0, 200, 140), (240, 228, 66)]
-
-PARAMETERS = ("B1", "B2", "B3", "A1", "A2", "A3")
-
-_STAGE_OF_PREFIX = {
-    "exercise": "exercise",
-    "identification": "identification",
-    "design": "design",
-    "joints": "replay",
-    "wrist": "replay",
-    "gripper": "replay",
-    "goals": "replay",
-    "replay": "replay",
-    "step": "step",
-    "twin": "step",
-    "arm": "step",
-}
-#: Tab order and tab names of a recording with several stages.
-STAGE_ORDER = ("exercise", "identification", "design", "replay", "step", "other")
+#: The name of the stage that holds every path no declared stage owns.
+OTHER = "other"
 _UNIT_RE = re.compile(r"\((°|°/s|V|s|N|counts|code|%|–|rad)\)")
 
 
@@ -143,9 +128,72 @@ class ArmExtent:
             self.hi = np.maximum(self.hi, p.max(axis=0))
 
 
+@dataclass(frozen=True)
+class Panel:
+    """A plot in a stage's layout: a title (with its unit) and the paths it shows.
+
+    ``section`` names the sub-tab it stands in; ``patterns`` are ``fnmatch`` patterns over
+    the logged paths (a path goes to the first panel that matches it); ``by_joint``
+    colours and names the series by joint; ``window_s`` shows only the first seconds.
+    """
+
+    section: str
+    title: str
+    patterns: tuple[str, ...]
+    by_joint: bool = False
+    window_s: float | None = None
+
+
+#: A stage's own layout of its plots: ``(paths, logged) -> container``.
+StageLayout = Callable[[Sequence[str], "Logged"], Any]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One part of a job as its caller declares it: what it logs and how its tab looks.
+
+    Parameters
+    ----------
+    name
+        The tab's name.
+    prefixes
+        The top-level entity paths the stage owns (``exercise``, ``joints`` ...).
+    panels
+        Its plots; a title or pattern naming ``{j}`` stands for one panel per ``joints``.
+    joints
+        The values of ``{j}``.
+    columns
+        Columns of its grids (``None``: by the number of plots).
+    layout
+        A layout of its own for the right-hand side instead of ``panels``.
+    arms_in_layout
+        Its ``layout`` draws the stage's arms itself (no stage-wide 3D view).
+    units
+        Path fragments whose series carry this unit (``{"/theta/": "–"}``).
+    colours
+        Path fragments whose series take their colour by leaf (``{"/theta/": {"B1": ...}}``).
+    names
+        ``fnmatch`` patterns over paths and the legend name of the series they match.
+    event_titles
+        The title of an event log by its group (the path's parent's last part).
+    """
+
+    name: str
+    prefixes: tuple[str, ...]
+    panels: tuple[Panel, ...] = ()
+    joints: tuple[str, ...] = ()
+    columns: int | None = None
+    layout: StageLayout | None = None
+    arms_in_layout: bool = False
+    units: Mapping[str, str] = field(default_factory=dict)
+    colours: Mapping[str, Mapping[str, tuple[int, int, int]]] = field(default_factory=dict)
+    names: Mapping[str, str] = field(default_factory=dict)
+    event_titles: Mapping[str, str] = field(default_factory=dict)
+
+
 @dataclass
 class Logged:
-    """Everything a recording logged, as the layout sees it."""
+    """Everything a recording logged, as the layout sees it, and its declared stages."""
 
     series: dict[str, SeriesSpan] = field(default_factory=dict)
     events: list[str] = field(default_factory=list)
@@ -153,33 +201,71 @@ class Logged:
     arms: dict[str, ArmExtent] = field(default_factory=dict)
     scenes: list[str] = field(default_factory=list)  # 3D extras (paths, goal points)
     points: set[str] = field(default_factory=set)  # series drawn as markers
+    stages: tuple[Stage, ...] = ()
 
 
 # --------------------------------------------------------------------------- roles, units
-def stage_of(path: str) -> str:
-    """The stage a logged entity path belongs to (``exercise``, ``replay``, ...)."""
-    return _STAGE_OF_PREFIX.get(path.strip("/").split("/", 1)[0], "other")
+def _stage(path: str, stages: Sequence[Stage]) -> Stage | None:
+    top = path.strip("/").split("/", 1)[0]
+    return next((s for s in stages if top in s.prefixes), None)
 
 
-def unit_of(path: str) -> str | None:
-    """The unit of the series at ``path``, from its name (``None`` when unknown)."""
+def stage_of(path: str, stages: Sequence[Stage] = ()) -> str:
+    """The name of the declared stage a logged entity path belongs to (else ``other``).
+
+    Parameters
+    ----------
+    path
+        An entity path.
+    stages
+        The declared stages.
+
+    Returns
+    -------
+    str
+        The stage's name, or ``other``.
+    """
+    stage = _stage(path, stages)
+    return stage.name if stage is not None else OTHER
+
+
+_SUFFIX_UNITS = (
+    ("_deg_s", "°/s"),
+    ("_deg", "°"),
+    ("_rad", "rad"),
+    ("_v", "V"),
+    ("_s", "s"),
+    ("_n", "N"),
+    ("_pct", "%"),
+)
+
+
+def unit_of(path: str, stages: Sequence[Stage] = ()) -> str | None:
+    """The unit of the series at ``path``: its stage's, else from its name's suffix.
+
+    Parameters
+    ----------
+    path
+        An entity path (``joints/body/executed_deg``: °).
+    stages
+        The declared stages (their ``units`` by path fragment come first).
+
+    Returns
+    -------
+    str or None
+        The unit, ``None`` when unknown.
+    """
     p = path.strip("/")
+    stage = _stage(p, stages)
+    for fragment, unit in (stage.units if stage is not None else {}).items():
+        if fragment in p:
+            return unit
     leaf = p.rsplit("/", 1)[-1].lower()
-    if "/theta/" in p or "/p_diag/" in p or "/residuals/" in p:
-        return "–"  # RLS parameters, log10 of P's diagonal, correlations: dimensionless
     if leaf.startswith("register"):
         return "code"
     if leaf.endswith("_counter") or leaf.endswith("_register"):
         return "counts"
-    for suffix, unit in (
-        ("_deg_s", "°/s"),
-        ("_deg", "°"),
-        ("_rad", "rad"),
-        ("_v", "V"),
-        ("_s", "s"),
-        ("_n", "N"),
-        ("_pct", "%"),
-    ):
+    for suffix, unit in _SUFFIX_UNITS:
         if leaf.endswith(suffix):
             return unit
     return None
@@ -190,12 +276,27 @@ def has_unit(text: str) -> bool:
     return bool(_UNIT_RE.search(text))
 
 
-def series_label(path: str, name: str | None) -> str:
-    """The legend name of a series: the caller's name (or the leaf), with its unit."""
+def series_label(path: str, name: str | None, stages: Sequence[Stage] = ()) -> str:
+    """The legend name of a series: the caller's name (or the leaf), with its unit.
+
+    Parameters
+    ----------
+    path
+        The series' entity path.
+    name
+        The caller's name (``None``: :func:`short_name`).
+    stages
+        The declared stages.
+
+    Returns
+    -------
+    str
+        The name with its unit in parentheses, once.
+    """
     if not name:
-        return short_name(path)
+        return short_name(path, stages=stages)
     label = name
-    unit = unit_of(path)
+    unit = unit_of(path, stages)
     if unit is not None and not has_unit(label):
         label = f"{label} ({unit})"
     return label
@@ -230,11 +331,26 @@ def role_of(path: str) -> str | None:
     return None
 
 
-def colour_for(path: str) -> tuple[int, int, int] | None:
-    """The role colour of the series at ``path`` (``None``: the view picks one)."""
+def colour_for(path: str, stages: Sequence[Stage] = ()) -> tuple[int, int, int] | None:
+    """The colour of the series at ``path``: its stage's by leaf, else its role's.
+
+    Parameters
+    ----------
+    path
+        The series' entity path.
+    stages
+        The declared stages.
+
+    Returns
+    -------
+    tuple of int or None
+        RGB, ``None`` when the view picks one.
+    """
     p = path.strip("/")
-    if "/theta/" in p or "/p_diag/" in p:
-        return PARAMETER_COLOURS.get(p.rsplit("/", 1)[-1])
+    stage = _stage(p, stages)
+    for fragment, table in (stage.colours if stage is not None else {}).items():
+        if fragment in p:
+            return table.get(p.rsplit("/", 1)[-1])
     role = role_of(path)
     return ROLE_COLOURS[role] if role is not None else None
 
@@ -281,29 +397,37 @@ def _value_axis(spans: Sequence[SeriesSpan], legend_rows: int, settled: bool = F
     return rrb.ScalarAxis(range=(lo - 0.06 * span, top), zoom_lock=False)
 
 
-_SHORT = {
-    "modelled": "model",
-    "modelled rls": "model, RLS",
-    "goal": "taught goal",
-    "equation error": "equation error (RLS)",
-    "autocorrelation bound": "bound",
-    "cross correlation bound": "bound",
-    "cross correlation": "cross-correlation",
-}
 _UNIT_SUFFIX = re.compile(r"_(deg_s|deg|rad|v|s|n|pct)$")
 
 
-def short_name(path: str, by_joint: bool = False) -> str:
-    """A series' name inside its view, where the title already says what is plotted."""
+def short_name(path: str, by_joint: bool = False, stages: Sequence[Stage] = ()) -> str:
+    """A series' name inside its view, where the title already says what is plotted.
+
+    Parameters
+    ----------
+    path
+        The series' entity path.
+    by_joint
+        Name it by its joint (a view of one quantity over the joints).
+    stages
+        The declared stages (their ``names`` by path pattern come first).
+
+    Returns
+    -------
+    str
+        The name with its unit.
+    """
     p = path.strip("/")
-    unit = unit_of(p)
+    unit = unit_of(p, stages)
+    stage = _stage(p, stages)
+    named = (stage.names if stage is not None else {}).items()
+    given = next((n for pattern, n in named if fnmatchcase(p, pattern)), None)
     if by_joint and _joint_of(p):
         name = _joint_of(p)
-    elif p.startswith("step/"):
-        name = "pot, ADC samples"
+    elif given is not None:
+        name = given
     else:
-        leaf = _UNIT_SUFFIX.sub("", p.rsplit("/", 1)[-1]).replace("_", " ")
-        name = _SHORT.get(leaf, leaf)
+        name = _UNIT_SUFFIX.sub("", p.rsplit("/", 1)[-1]).replace("_", " ")
     return f"{name} ({unit})" if unit else name
 
 
@@ -311,7 +435,7 @@ def _overrides(paths: Sequence[str], by_joint: bool, logged: Logged) -> dict:
     """Per-series names (and, by joint, colours) inside one view."""
     out = {}
     for i, p in enumerate(paths):
-        kw: dict = {"names": [short_name(p, by_joint)]}
+        kw: dict = {"names": [short_name(p, by_joint, logged.stages)]}
         if by_joint:
             joint = _joint_of(p)
             kw["colors"] = [JOINT_COLOURS[joint] if joint else _OTHER[i % len(_OTHER)]]
@@ -334,8 +458,25 @@ def time_series_view(
 ):
     """One plot: ``paths`` under ``title`` (which names the unit), own time and value axes.
 
-    ``window_s``: show only the first seconds of the samples (a PRBS that flips faster than
-    the screen's pixels).
+    Parameters
+    ----------
+    title
+        The plot's title, with its unit.
+    paths
+        The logged series it shows.
+    logged
+        What the recording logged.
+    by_joint
+        Name and colour the series by joint.
+    settled
+        Scale the values to where a converging history settles (its last 90 %).
+    window_s
+        Show only the first seconds of the samples (s; a PRBS that flips faster than the
+        screen's pixels).
+
+    Returns
+    -------
+    rerun.blueprint.TimeSeriesView
     """
     spans = [logged.series[p] for p in paths]
     rows = len(paths) if len(paths) > 1 else 0
@@ -356,19 +497,20 @@ def time_series_view(
     )
 
 
-@dataclass(frozen=True)
-class Panel:
-    """A plot in a stage's layout: a title (with its unit) and the paths it shows."""
+def expand_panels(panels: Iterable[Panel], **names: Sequence[str]) -> list[Panel]:
+    """Panels whose title names ``{key}`` (``{j}``: joint), one per value of ``names[key]``.
 
-    section: str
-    title: str
-    patterns: tuple[str, ...]
-    by_joint: bool = False
-    window_s: float | None = None
+    Parameters
+    ----------
+    panels
+        The panels.
+    **names
+        The values of each placeholder.
 
-
-def _expand(panels: Iterable[Panel], **names: Sequence[str]) -> list[Panel]:
-    """Panels whose title or patterns name ``{j}`` (joint) or ``{p}`` (parameter), one each."""
+    Returns
+    -------
+    list of Panel
+    """
     out = []
     for panel in panels:
         key = next((k for k in names if "{" + k + "}" in panel.title), None)
@@ -389,8 +531,24 @@ def _expand(panels: Iterable[Panel], **names: Sequence[str]) -> list[Panel]:
     return out
 
 
-def _place(panels: Sequence[Panel], paths: Sequence[str], logged: Logged) -> dict[str, list]:
-    """Views per section: each path in the first panel matching it, the rest by group."""
+def place_panels(panels: Sequence[Panel], paths: Sequence[str], logged: Logged) -> dict[str, list]:
+    """Views per section: each path in the first panel matching it, the rest by group.
+
+    Parameters
+    ----------
+    panels
+        The stage's panels (expanded).
+    paths
+        The stage's logged series.
+    logged
+        What the recording logged.
+
+    Returns
+    -------
+    dict
+        Section name to its views; paths no panel matched go to ``more``, one view per
+        parent path.
+    """
     taken: set[str] = set()
     sections: dict[str, list] = {}
     for panel in panels:
@@ -412,22 +570,29 @@ def _place(panels: Sequence[Panel], paths: Sequence[str], logged: Logged) -> dic
         if p not in taken:
             rest.setdefault(p.rsplit("/", 1)[0] if "/" in p else p, []).append(p)
     for group, ps in rest.items():
-        units = sorted({unit_of(p) or "?" for p in ps})
+        units = sorted({unit_of(p, logged.stages) or "?" for p in ps})
         title = f"{group} ({', '.join(units)})"
         sections.setdefault("more", []).append(time_series_view(title, ps, logged))
     return sections
 
 
-def _grid(views: Sequence, name: str | None = None, columns: int | None = None):
+def grid(views: Sequence, name: str | None = None, columns: int | None = None):
+    """A grid of ``views`` (1, 2 or 3 columns by their number unless ``columns``)."""
     cols = columns or (1 if len(views) <= 2 else 2 if len(views) <= 6 else 3)
     return rrb.Grid(*views, grid_columns=cols, name=name)
 
 
-def _right(sections: Mapping[str, list], columns: int | None = None):
+def sections_view(sections: Mapping[str, list], columns: int | None = None):
     """One grid, or tabs of grids when a stage has several sections."""
     if len(sections) == 1:
-        return _grid(next(iter(sections.values())), columns=columns)
-    return rrb.Tabs(*[_grid(v, name=k, columns=columns) for k, v in sections.items()])
+        return grid(next(iter(sections.values())), columns=columns)
+    return rrb.Tabs(*[grid(v, name=k, columns=columns) for k, v in sections.items()])
+
+
+def joints_in(paths: Sequence[str], prefix: str) -> list[str]:
+    """The joints (in the arm's order) that have a path ``<prefix><joint>/...``."""
+    found = {p.split("/")[1] for p in paths if p.startswith(prefix) and p.count("/") >= 2}
+    return [j for j in (*DC_JOINTS, "pitch", "roll", "gripper") if j in found]
 
 
 def _camera(extent: ArmExtent | None):
@@ -444,19 +609,21 @@ def _camera(extent: ArmExtent | None):
     )
 
 
-def _left(stage: str, logged: Logged):
+def _left(stage: Stage | None, name: str, logged: Logged):
     """The stage's 3D view (its arm, paths and goal points) over its event logs."""
-    roots = [a for a in logged.arms if stage_of(a) == stage or (stage == "step" and a == "arm")]
-    if stage == "identification":  # each joint's arm stands in its own sub-tab
+    stages = logged.stages
+    roots = [a for a in logged.arms if stage_of(a, stages) == name]
+    if stage is not None and stage.arms_in_layout:
         roots = []
-    scenes = [s for s in logged.scenes if stage_of(s) == stage]
+    scenes = [s for s in logged.scenes if stage_of(s, stages) == name]
     parts: list = []
     if roots or scenes:
-        parts.append(_arm_view("Tasrobot0 (3D)", roots, scenes, logged))
-    docs = [d for d in logged.documents if stage_of(d) == stage]
+        parts.append(arm_view("Tasrobot0 (3D)", roots, scenes, logged))
+    docs = [d for d in logged.documents if stage_of(d, stages) == name]
     notes: list = [rrb.TextDocumentView(origin=f"/{d}", name=d.rsplit("/", 1)[0]) for d in docs]
-    events = [e for e in logged.events if stage_of(e) == stage]
-    notes += [rrb.TextLogView(origin=f"/{e}", name=_events_title(e)) for e in events]
+    titles = stage.event_titles if stage is not None else {}
+    events = [e for e in logged.events if stage_of(e, stages) == name]
+    notes += [rrb.TextLogView(origin=f"/{e}", name=_events_title(e, titles)) for e in events]
     if len(notes) > 1:  # the logs share one corner; the 3D view keeps the space
         notes = [rrb.Tabs(*notes)]
     parts += notes
@@ -466,8 +633,24 @@ def _left(stage: str, logged: Logged):
     return rrb.Vertical(*parts, row_shares=shares) if len(parts) > 1 else parts[0]
 
 
-def _arm_view(name: str, roots: Sequence[str], scenes: Sequence[str], logged: Logged):
-    """A 3D view of the arms at ``roots`` and the 3D extras at ``scenes``, framed."""
+def arm_view(name: str, roots: Sequence[str], scenes: Sequence[str], logged: Logged):
+    """A 3D view of the arms at ``roots`` and the 3D extras at ``scenes``, framed.
+
+    Parameters
+    ----------
+    name
+        The view's title.
+    roots
+        Entities of logged arms (the camera frames the first one's sweep).
+    scenes
+        Entities of 3D extras (paths, goal points).
+    logged
+        What the recording logged.
+
+    Returns
+    -------
+    rerun.blueprint.Spatial3DView
+    """
     contents = [f"/{r}/**" for r in roots] + [f"/{s}/**" for s in scenes]
     kw = {}
     cam = _camera(logged.arms.get(roots[0])) if roots else None
@@ -476,144 +659,48 @@ def _arm_view(name: str, roots: Sequence[str], scenes: Sequence[str], logged: Lo
     return rrb.Spatial3DView(name=name, origin="/", contents=contents, **kw)
 
 
-def _events_title(path: str) -> str:
+def _events_title(path: str, titles: Mapping[str, str]) -> str:
     group = path.strip("/").rsplit("/", 1)[0].rsplit("/", 1)[-1]
-    return {"goals": "goal points", "cycles": "cycles (click one to go there)"}.get(
-        group, f"{group} events"
-    )
+    return titles.get(group, f"{group} events")
 
 
 # --------------------------------------------------------------------------- stages
-_EXERCISE = [
-    Panel("servo loops", "{j}: reference and pot (V)", ("exercise/{j}/reference_v",
-          "exercise/{j}/pot_v")),
-    Panel("servo loops", "armature drive (V)", ("exercise/*/armature_v",), by_joint=True),
-    Panel("wrist and gripper", "joint angles (°)", ("exercise/joints/*_deg",), by_joint=True),
-    Panel("wrist and gripper", "wrist counters (counts)", ("exercise/wrist/*",), by_joint=True),
-    Panel("wrist and gripper", "gripper pot (V)", ("exercise/gripper/pot_v",)),
-    Panel("wrist and gripper", "string tension (N)", ("exercise/string_tension_n",)),
-    Panel("latch registers", "latch registers (code)", ("exercise/register_*",)),
-]  # fmt: skip
-_IDENTIFICATION = [
-    Panel("{j}", "{j}: pot, measured and model (V)", ("identification/{j}/measured_v",
-          "identification/{j}/modelled_v", "identification/{j}/modelled_rls_v")),
-    Panel("{j}", "{j}: output and equation errors (V)", ("identification/{j}/output_error_v",
-          "identification/{j}/equation_error_v")),
-    Panel("{j}", "{j}: PRBS drive, first 10 s (V)", ("identification/{j}/excitation_v",),
-          window_s=10.0),
-    Panel("{j}", "{j}: log10 P diagonal (–)", ("identification/{j}/p_diag/*",)),
-    Panel("{j}", "{j}: resid. autocorr. (–)", (
-          "identification/{j}/residuals/autocorrelation",
-          "identification/{j}/residuals/autocorrelation_bound")),
-    Panel("{j}", "{j}: input–resid. corr. (–)", (
-          "identification/{j}/residuals/cross_correlation",
-          "identification/{j}/residuals/cross_correlation_bound")),
-]  # fmt: skip
-_DESIGN = [
-    Panel("steps", "{j}: +5 V step, model and twin (°)", ("design/{j}/reference_deg",
-          "design/{j}/model_deg", "design/{j}/twin_deg")),
-]  # fmt: skip
-_REPLAY = [
-    Panel("motion", "{j} angle (°)", ("joints/{j}/planned_deg",
-          "joints/{j}/executed_deg", "joints/{j}/goal_deg")),
-    Panel("motion", "tracking error (°)", ("joints/*/tracking_error_deg",), by_joint=True),
-    Panel("wrist and gripper", "wrist registers (counts)", ("wrist/*",), by_joint=True),
-    Panel("wrist and gripper", "gripper pot (V)", ("gripper/pot_v",)),
-    Panel("wrist and gripper", "string tension (N)", ("gripper/string_tension_n",)),
-]  # fmt: skip
+def _stage_right(stage: Stage | None, paths: Sequence[str], logged: Logged):
+    if stage is not None and stage.layout is not None:
+        return stage.layout(paths, logged)
+    if stage is not None and stage.panels:
+        panels = expand_panels(stage.panels, j=stage.joints)
+        return sections_view(place_panels(panels, paths, logged), columns=stage.columns)
+    return sections_view(place_panels([], paths, logged))
 
 
-def _joints_in(paths: Sequence[str], prefix: str) -> list[str]:
-    found = {p.split("/")[1] for p in paths if p.startswith(prefix) and p.count("/") >= 2}
-    return [j for j in (*DC_JOINTS, "pitch", "roll", "gripper") if j in found]
+def stage_view(name: str, logged: Logged, tab: str | None = None):
+    """The container of one stage: its 3D arm and logs on the left, its plots on the right.
 
+    Parameters
+    ----------
+    name
+        The stage's name (``other``: the paths no stage owns).
+    logged
+        What the recording logged, with its declared stages.
+    tab
+        The container's name as a tab (``None``: not a tab).
 
-def _identification_layout(paths: Sequence[str], logged: Logged):
-    """Per joint: fit on top, the six parameter histories and log10 P below (Fig. 4.7-1);
-    when the recording holds the joint's arm in the §4.5 fixture, the arm over the PRBS
-    drive on the left."""
-    tabs = []
-    for j in _joints_in(paths, "identification/"):
-        mine = [p for p in paths if p.startswith(f"identification/{j}/")]
-        theta = [f"identification/{j}/theta/{n}" for n in PARAMETERS]
-        theta = [p for p in theta if p in logged.series]
-        params = [
-            time_series_view(f"θ {p.rsplit('/', 1)[-1]} (–)", [p], logged, settled=True)
-            for p in theta
-        ]
-        sections = _place(_expand(_IDENTIFICATION, j=[j]), [p for p in mine if p not in theta],
-                          logged)  # fmt: skip
-        views = [v for vs in sections.values() for v in vs]
-        fit, rest = views[:2], views[2:]
-        arm = f"identification/{j}/arm"
-        drive = [v for v in rest if v.name.startswith(f"{j}: PRBS")]
-        if arm in logged.arms:  # the arm as the PRBS drives it, over the drive (§4.5)
-            rest = [v for v in rest if v not in drive]
-        rows = [rrb.Horizontal(*fit)] if fit else []
-        if params:
-            rows.append(_grid(params, name="parameters", columns=3))
-        if rest:
-            rows.append(rrb.Horizontal(*rest))
-        if arm not in logged.arms:
-            tabs.append(rrb.Vertical(*rows, name=j))
-            continue
-        view = _arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
-        left = rrb.Vertical(view, *drive, row_shares=[2.0, 1.0][: 1 + len(drive)])
-        tabs.append(rrb.Horizontal(left, rrb.Vertical(*rows), column_shares=[1.0, 2.0], name=j))
-    leftovers = [p for p in paths if p.count("/") < 2 or p.split("/")[1] not in JOINT_COLOURS]
-    if leftovers:
-        tabs.append(_right(_place([], leftovers, logged)))
-    if len(tabs) == 1:
-        return tabs[0]
-    return rrb.Tabs(*tabs)
-
-
-def _stage_right(stage: str, paths: Sequence[str], logged: Logged):
-    if stage == "identification":
-        return _identification_layout(paths, logged)
-    if stage == "exercise":
-        return _right(_place(_expand(_EXERCISE, j=DC_JOINTS), paths, logged))
-    if stage == "design":
-        return _right(_place(_expand(_DESIGN, j=DC_JOINTS), paths, logged), columns=1)
-    if stage == "replay":
-        return _right(_place(_expand(_REPLAY, j=DC_JOINTS), paths, logged))
-    if stage == "step":
-        return _right(_place(_step_panels(paths), paths, logged))
-    return _right(_place([], paths, logged))
-
-
-def _step_panels(paths: Sequence[str]) -> list[Panel]:
-    """The stepped joint's reference, pot and drive first; the trace's other columns after."""
-    stepped = _joints_in(paths, "step/") or list(DC_JOINTS)
-    panels = []
-    for j in stepped:
-        panels.append(
-            Panel("step", f"{j}: reference and pot (V)",
-                  (f"twin/{j}/reference_v", f"twin/{j}/pot_v", f"step/{j}/pot_v"))
-        )  # fmt: skip
-        panels.append(Panel("step", f"{j}: armature drive (V)", (f"twin/{j}/armature_v",)))
-    panels += [
-        Panel("other channels", "DC joints: pot (V)", ("twin/*/pot_v",), by_joint=True),
-        Panel("other channels", "references (V)", ("twin/*/reference_v",), by_joint=True),
-        Panel("other channels", "armature drive (V)", ("twin/*/armature_v",), by_joint=True),
-        Panel("other channels", "wrist counters (counts)", ("twin/wrist/*",), by_joint=True),
-        Panel("other channels", "string tension (N)", ("twin/string_tension_n",)),
-        Panel("latch registers", "latch registers (code)", ("twin/register_*",)),
-    ]
-    return panels
-
-
-def stage_view(stage: str, logged: Logged, name: str | None = None):
-    """The container of one stage: its 3D arm and logs on the left, its plots on the right."""
-    paths = [p for p in logged.series if stage_of(p) == stage]
-    left = _left(stage, logged)
+    Returns
+    -------
+    rerun.blueprint container or None
+        ``None`` when the stage logged nothing.
+    """
+    stage = next((s for s in logged.stages if s.name == name), None)
+    paths = [p for p in logged.series if stage_of(p, logged.stages) == name]
+    left = _left(stage, name, logged)
     right = _stage_right(stage, paths, logged) if paths else None
     if left is not None and right is not None:
-        return rrb.Horizontal(left, right, column_shares=[2.0, 3.0], name=name)
+        return rrb.Horizontal(left, right, column_shares=[2.0, 3.0], name=tab)
     only = left if left is not None else right
     if only is None:
         return None
-    return rrb.Horizontal(only, name=name) if name else only
+    return rrb.Horizontal(only, name=tab) if tab else only
 
 
 def blueprint_for(
@@ -621,13 +708,30 @@ def blueprint_for(
 ) -> rrb.Blueprint:
     """The default blueprint: one tab per stage (or the single stage's layout).
 
-    ``active`` names the tab that opens first (the screenshots use it). ``play_state``
-    ``"Following"`` opens the time cursor at the end of the recording, where every stage's
-    arm stands at its last pose and the replay's executed path is complete.
+    Parameters
+    ----------
+    logged
+        What the recording logged, with its declared stages (tabs in their order,
+        ``other`` last).
+    active
+        The tab that opens first (the screenshots use it).
+    play_state
+        ``"Following"`` opens the time cursor at the end of the recording, where every
+        stage's arm stands at its last pose and the replay's executed path is complete.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+
+    Raises
+    ------
+    ValueError
+        ``active`` is not one of the tabs.
     """
-    present = {stage_of(p) for p in (*logged.series, *logged.events, *logged.arms)}
-    present |= {stage_of(p) for p in (*logged.scenes, *logged.documents)}
-    stages = [s for s in STAGE_ORDER if s in present]
+    logs = (*logged.series, *logged.events, *logged.arms, *logged.scenes, *logged.documents)
+    present = {stage_of(p, logged.stages) for p in logs}
+    order = [*dict.fromkeys(s.name for s in logged.stages), OTHER]
+    stages = [s for s in order if s in present]
     panels = [
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
@@ -638,7 +742,7 @@ def blueprint_for(
     if len(stages) == 1:
         root = stage_view(stages[0], logged)
     else:
-        tabs = [(s, stage_view(s, logged, name=s)) for s in stages]
+        tabs = [(s, stage_view(s, logged, tab=s)) for s in stages]
         tabs = [(s, t) for s, t in tabs if t is not None]
         names = [s for s, _ in tabs]
         if active is not None and active not in names:

@@ -15,8 +15,9 @@ saved, so the default blueprint can be built from what was actually logged:
 Every series carries its unit in its name and a colour by its role; the layout (one
 blueprint per job, a tab per stage in the demo) is :mod:`viz.layout`'s.
 
-The 3D arm is recomputed from logged generalised positions with ``mj_kinematics`` on a
-scratch ``MjData``, so traces need only carry ``qpos``.
+The 3D arm is drawn from the plain records of :mod:`twin.geometry` (each geom's shape and
+pose, each body's world pose for the logged generalised positions), so traces need only
+carry ``qpos``.
 """
 
 from __future__ import annotations
@@ -26,19 +27,20 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
-import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from twin.geometry import BodyPoses, GeomShape, body_names, body_poses, geom_shapes, site_positions
 from twin.trace import Trace
 from viz.layout import (
     ROLE_COLOURS,
     ArmExtent,
     Logged,
     SeriesSpan,
+    Stage,
     blueprint_for,
     colour_for,
     has_unit,
@@ -59,7 +61,6 @@ __all__ = [
 TIMELINE = "sim_time"
 #: The sequence timeline of the replay's 3D paths: pick a cycle to see its path.
 CYCLE_TIMELINE = "cycle"
-_JOINTS = ("body", "shoulder", "elbow")
 
 _Op = Callable[[rr.RecordingStream], None]
 
@@ -68,38 +69,28 @@ def _wxyz_to_xyzw(quat: np.ndarray) -> np.ndarray:
     return np.asarray(quat)[..., [1, 2, 3, 0]]
 
 
-def _rgba(model: mujoco.MjModel, geom: int) -> list[int]:
-    mat = model.geom_matid[geom]
-    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom]
-    return [int(round(255 * float(c))) for c in rgba]
+def _rgba(shape: GeomShape) -> list[int]:
+    return [int(round(255 * c)) for c in shape.rgba]
 
 
-def _body_name(model: mujoco.MjModel, body: int) -> str:
-    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body)
-    return name or f"body_{body}"
-
-
-def _geom_archetype(model: mujoco.MjModel, geom: int):
-    """A static Rerun archetype drawing geom ``geom`` in its body's frame, or ``None``."""
-    gtype = model.geom_type[geom]
-    size = model.geom_size[geom]
-    pos = model.geom_pos[geom]
-    quat = _wxyz_to_xyzw(model.geom_quat[geom])
-    color = [_rgba(model, geom)]
-    T = mujoco.mjtGeom
-    if gtype == T.mjGEOM_BOX:
+def _geom_archetype(shape: GeomShape):
+    """A static Rerun archetype drawing one geom in its body's frame, or ``None``."""
+    size, pos = shape.size, shape.pos
+    quat = _wxyz_to_xyzw(shape.quat)
+    color = [_rgba(shape)]
+    if shape.kind == "box":
         return rr.Boxes3D(
             half_sizes=[size], centers=[pos], quaternions=[quat], colors=color, fill_mode="solid"
         )
-    if gtype == T.mjGEOM_SPHERE:
+    if shape.kind == "sphere":
         return rr.Ellipsoids3D(
             half_sizes=[[size[0]] * 3], centers=[pos], colors=color, fill_mode="solid"
         )
-    if gtype == T.mjGEOM_ELLIPSOID:
+    if shape.kind == "ellipsoid":
         return rr.Ellipsoids3D(
             half_sizes=[size], centers=[pos], quaternions=[quat], colors=color, fill_mode="solid"
         )
-    if gtype == T.mjGEOM_CYLINDER:
+    if shape.kind == "cylinder":
         return rr.Cylinders3D(
             lengths=[2 * size[1]],
             radii=[size[0]],
@@ -108,11 +99,9 @@ def _geom_archetype(model: mujoco.MjModel, geom: int):
             colors=color,
             fill_mode="solid",
         )
-    if gtype == T.mjGEOM_CAPSULE:
+    if shape.kind == "capsule":
         # Rerun's capsule runs from its origin along +z; MuJoCo's is centred on the geom.
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[geom])
-        start = pos - rot.reshape(3, 3) @ np.array([0.0, 0.0, size[1]])
+        start = pos - shape.rotation @ np.array([0.0, 0.0, size[1]])
         return rr.Capsules3D(
             lengths=[2 * size[1]],
             radii=[size[0]],
@@ -120,16 +109,10 @@ def _geom_archetype(model: mujoco.MjModel, geom: int):
             quaternions=[quat],
             colors=color,
         )
-    if gtype == T.mjGEOM_MESH:
-        mesh = model.geom_dataid[geom]
-        v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
-        f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[geom])
-        verts = model.mesh_vert[v0 : v0 + nv] @ rot.reshape(3, 3).T + pos
+    if shape.kind == "mesh":
         return rr.Mesh3D(
-            vertex_positions=verts,
-            triangle_indices=model.mesh_face[f0 : f0 + nf],
+            vertex_positions=shape.vertices,
+            triangle_indices=shape.faces,
             albedo_factor=color[0],
         )
     # planes (the floor) are left to the viewer's own ground grid
@@ -149,46 +132,6 @@ _OPEN_COLOUR = (240, 228, 66)
 _CLOSED_COLOUR = (204, 121, 167)
 
 
-def _site_path(
-    model: mujoco.MjModel, qpos: np.ndarray, site: int, dc_adr: np.ndarray, offset: np.ndarray
-) -> np.ndarray:
-    """World positions of ``site`` over ``qpos`` rows with ``offset`` added to the DC joints."""
-    data = mujoco.MjData(model)
-    out = np.full((qpos.shape[0], 3), np.nan)
-    for k in range(qpos.shape[0]):
-        if not np.all(np.isfinite(offset[k])):
-            continue
-        data.qpos[:] = qpos[k]
-        data.qpos[dc_adr] += offset[k]
-        mujoco.mj_kinematics(model, data)
-        out[k] = data.site_xpos[site]
-    return out
-
-
-def _arm_poses(model: mujoco.MjModel, q: np.ndarray, string_tendon: str | None):
-    """Every body's world pose at each ``qpos`` row, and the string's path when named."""
-    data = mujoco.MjData(model)
-    xpos = np.empty((q.shape[0], model.nbody, 3))
-    xquat = np.empty((q.shape[0], model.nbody, 4))
-    tendon = -1
-    if string_tendon is not None:
-        tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, string_tendon)
-    strips: list[np.ndarray] = []
-    for k in range(q.shape[0]):
-        data.qpos[:] = q[k]
-        if tendon >= 0:
-            mujoco.mj_fwdPosition(model, data)
-            adr, num = data.ten_wrapadr[tendon], data.ten_wrapnum[tendon]
-            pts = data.wrap_xpos.reshape(-1, 3)[adr : adr + num]
-            keep = data.wrap_obj.ravel()[adr : adr + num] != -2  # -2 marks a pulley
-            strips.append(pts[keep].copy())
-        else:
-            mujoco.mj_kinematics(model, data)
-        xpos[k] = data.xpos
-        xquat[k] = data.xquat
-    return xpos, xquat, strips
-
-
 def _gripper_states(times: np.ndarray, events: Sequence[tuple[float, str]]) -> np.ndarray:
     """Whether the gripper is open at ``times``, from its (time, "open"/"close") events."""
     events = sorted(events)
@@ -198,6 +141,63 @@ def _gripper_states(times: np.ndarray, events: Sequence[tuple[float, str]]) -> n
     for t, what in events:
         is_open[times >= t] = what == "open"
     return is_open
+
+
+@dataclass
+class _ArmScene:
+    """An arm to send: its bodies' names, static geoms and poses over time (m, s)."""
+
+    entity: str
+    names: list[str]  #: body names by index (0: the world)
+    geoms: list[tuple[int, int, Any]]  #: (body, geom, archetype) of the drawable geoms
+    poses: BodyPoses
+    times: np.ndarray
+    cycle: np.ndarray | None
+
+
+def _geom_archetypes(shapes: Sequence[GeomShape]) -> list[tuple[int, int, Any]]:
+    """(body, geom, archetype) of every geom Rerun can draw."""
+    out = []
+    for shape in shapes:
+        arch = _geom_archetype(shape)
+        if arch is not None:
+            out.append((shape.body, shape.geom, arch))
+    return out
+
+
+def _log_arm_scene(stream: rr.RecordingStream, scene: _ArmScene, first: bool) -> None:
+    """Send an arm: its frame and geoms the first time, then each body's poses and the string."""
+    entity, names = scene.entity, scene.names
+    if first:
+        stream.log(entity, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for body, g, arch in scene.geoms:
+            base = entity if body == 0 else f"{entity}/{names[body]}"
+            stream.log(f"{base}/geom_{g}", arch, static=True)
+    if not scene.times.size:
+        return
+    idx = [rr.TimeColumn(TIMELINE, duration=scene.times)]
+    if scene.cycle is not None:
+        idx.append(rr.TimeColumn(CYCLE_TIMELINE, sequence=scene.cycle))
+    xpos, xquat = scene.poses.xpos, scene.poses.xquat
+    for b in range(1, xpos.shape[1]):
+        stream.send_columns(
+            f"{entity}/{names[b]}",
+            indexes=idx,
+            columns=rr.Transform3D.columns(
+                translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
+            ),
+        )
+    if scene.poses.string:
+        stream.log(
+            f"{entity}/string",
+            rr.LineStrips3D.from_fields(colors=[[230, 230, 240]], radii=[0.0015]),
+            static=True,
+        )
+        stream.send_columns(
+            f"{entity}/string",
+            indexes=idx,
+            columns=rr.LineStrips3D.columns(strips=scene.poses.string),
+        )
 
 
 @dataclass
@@ -221,10 +221,6 @@ def _replay_scene(model, times, qpos, offset_rad, cycle_starts_s, goals, site, r
     off = np.asarray(offset_rad, dtype=float).reshape(-1, 3)
     if not (q.shape[0] == off.shape[0] == t_all.size):
         raise ValueError(f"times, qpos and offsets differ: {t_all.size}, {q.shape}, {off.shape}")
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
-    if sid < 0:
-        raise ValueError(f"the model has no site {site!r}")
-    adr = np.array([model.jnt_qposadr[model.joint(j).id] for j in _JOINTS])
     dt = float(np.median(np.diff(t_all))) if t_all.size > 1 else 1.0
     keep = np.arange(0, t_all.size, max(1, int(round(1.0 / (rate_hz * dt)))))
     first: dict[int, GoalPoint] = {}
@@ -233,8 +229,8 @@ def _replay_scene(model, times, qpos, offset_rad, cycle_starts_s, goals, site, r
     rows = [
         int(np.clip(np.searchsorted(t_all, g.time_s), 0, t_all.size - 1)) for g in first.values()
     ]
-    goal_pos = _site_path(
-        model, q[rows], sid, adr, np.array([g.offset_rad for g in first.values()])
+    goal_pos = site_positions(
+        model, q[rows], site, np.array([g.offset_rad for g in first.values()])
     )
     starts = np.sort(np.asarray(cycle_starts_s, dtype=float))
     t_k = t_all[keep]
@@ -242,8 +238,8 @@ def _replay_scene(model, times, qpos, offset_rad, cycle_starts_s, goals, site, r
         times=t_k,
         cycle=np.clip(np.searchsorted(starts, t_k, side="right"), 1, None),
         cycle_starts=starts,
-        executed=_site_path(model, q[keep], sid, adr, np.zeros((keep.size, 3))),
-        planned=_site_path(model, q[keep], sid, adr, off[keep]),
+        executed=site_positions(model, q[keep], site, np.zeros((keep.size, 3))),
+        planned=site_positions(model, q[keep], site, off[keep]),
         goals=goal_pos.reshape(-1, 3),
         goal_labels=[f"goal {sec + 1}" for sec in first],
     )
@@ -254,17 +250,22 @@ def _log_replay_scene(stream: rr.RecordingStream, root: str, scene: _ReplayScene
     if scene.goals.size:
         stream.log(
             f"{root}/goals",
-            rr.Points3D(scene.goals, radii=0.012, colors=ROLE_COLOURS["reference"],
-                        labels=scene.goal_labels, show_labels=True),
+            rr.Points3D(
+                scene.goals,
+                radii=0.012,
+                colors=ROLE_COLOURS["reference"],
+                labels=scene.goal_labels,
+                show_labels=True,
+            ),
             static=True,
-        )  # fmt: skip
+        )
     plan = scene.planned[np.all(np.isfinite(scene.planned), axis=1)]
     if len(plan) > 1:
         stream.log(
             f"{root}/planned",
             rr.LineStrips3D([plan], radii=0.003, colors=ROLE_COLOURS["planned"]),
             static=True,
-        )  # fmt: skip
+        )
     if not scene.times.size:
         return
     idx = [
@@ -304,13 +305,22 @@ class Recording:
         Rerun application id.
     recording_id
         Fixed id (for reproducible files); a fresh one when ``None``.
+    stages
+        The stages of the job, as its caller declares them (:class:`viz.layout.Stage`):
+        which paths each owns, its layout, its series' units, colours and names. Declared
+        before the stage logs; paths no stage owns are laid out as ``other``.
     """
 
-    def __init__(self, app_id: str = "tasrobot", recording_id: str | None = None):
+    def __init__(
+        self,
+        app_id: str = "tasrobot",
+        recording_id: str | None = None,
+        stages: Sequence[Stage] = (),
+    ):
         self.app_id = app_id
         self.recording_id = recording_id
         self._ops: list[_Op] = []
-        self._logged = Logged()  # what the layout is built from
+        self._logged = Logged(stages=tuple(stages))  # what the layout is built from
         self._arm_models: set[tuple[int, str]] = set()
         #: Seconds added to every time logged from now on, so that stages run on separate
         #: twins (each starting at t = 0) can be laid end to end on one timeline.
@@ -323,6 +333,16 @@ class Recording:
         self.active_tab: str | None = None
 
     # ------------------------------------------------------------------ logging
+    def declare(self, *stages: Stage) -> None:
+        """Add stages (:class:`viz.layout.Stage`) after those given at construction.
+
+        Parameters
+        ----------
+        *stages
+            Stages, in the order their tabs open; each is declared before it logs.
+        """
+        self._logged.stages = (*self._logged.stages, *stages)
+
     def _times(self, times: Sequence[float]) -> np.ndarray:
         t = np.asarray(times, dtype=float).ravel() + self.time_offset
         if t.size:
@@ -351,8 +371,9 @@ class Recording:
         v = np.asarray(values, dtype=float).ravel()
         if t.shape != v.shape:
             raise ValueError(f"times and values differ in length ({t.size} vs {v.size}) at {path}")
-        style_kw = {"names": series_label(path, name)}
-        color = color if color is not None else colour_for(path)
+        stages = self._logged.stages
+        style_kw = {"names": series_label(path, name, stages)}
+        color = color if color is not None else colour_for(path, stages)
         if color is not None:
             style_kw["colors"] = [list(color)]
         if points:
@@ -415,7 +436,7 @@ class Recording:
 
     def log_arm(
         self,
-        model: mujoco.MjModel,
+        model: Any,
         times: Sequence[float],
         qpos: np.ndarray,
         entity: str = "arm",
@@ -427,11 +448,12 @@ class Recording:
         Parameters
         ----------
         model
-            The compiled model the ``qpos`` rows belong to.
+            The compiled model the ``qpos`` rows belong to (``Arm.model``), read through
+            :mod:`twin.geometry`.
         times
             Sample times (s).
         qpos
-            ``(T, nq)`` generalised positions.
+            ``(T, nq)`` generalised positions (rad, m).
         entity
             Root entity of the arm.
         string_tendon
@@ -439,61 +461,34 @@ class Recording:
         cycle
             The replay cycle (1-based) of each sample: the poses are also placed on the
             ``cycle`` timeline, where the arm stands at each cycle's last pose.
+
+        Returns
+        -------
+        None
         """
         q = np.atleast_2d(np.asarray(qpos, dtype=float))
         t = self._times(times)
-        if q.shape != (t.size, model.nq):
-            raise ValueError(f"qpos must be ({t.size}, {model.nq}), got {q.shape}")
-        nb = model.nbody
-        xpos, xquat, strips = _arm_poses(model, q, string_tendon)
+        poses = body_poses(model, q, string_tendon)  # refuses a row of the wrong width
+        if q.shape[0] != t.size:
+            raise ValueError(f"qpos must be ({t.size}, nq), got {q.shape}")
         entity = entity.strip("/")
         key = (id(model), entity)
         first = key not in self._arm_models
         self._arm_models.add(key)
-        self._logged.arms.setdefault(entity, ArmExtent()).extend(xpos[:, 1:])
-        geoms = []
-        if first:
-            for g in range(model.ngeom):
-                arch = _geom_archetype(model, g)
-                if arch is not None:
-                    geoms.append((int(model.geom_bodyid[g]), g, arch))
-
-        def op(stream: rr.RecordingStream) -> None:
-            if first:
-                stream.log(entity, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-                for body, g, arch in geoms:
-                    base = entity if body == 0 else f"{entity}/{_body_name(model, body)}"
-                    stream.log(f"{base}/geom_{g}", arch, static=True)
-            if not t.size:
-                return
-            idx = [rr.TimeColumn(TIMELINE, duration=t)]
-            if cycle is not None:
-                idx.append(rr.TimeColumn(CYCLE_TIMELINE, sequence=np.asarray(cycle)))
-            for b in range(1, nb):
-                stream.send_columns(
-                    f"{entity}/{_body_name(model, b)}",
-                    indexes=idx,
-                    columns=rr.Transform3D.columns(
-                        translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
-                    ),
-                )
-            if strips:
-                stream.log(
-                    f"{entity}/string",
-                    rr.LineStrips3D.from_fields(colors=[[230, 230, 240]], radii=[0.0015]),
-                    static=True,
-                )
-                stream.send_columns(
-                    f"{entity}/string",
-                    indexes=idx,
-                    columns=rr.LineStrips3D.columns(strips=strips),
-                )
-
-        self._ops.append(op)
+        self._logged.arms.setdefault(entity, ArmExtent()).extend(poses.xpos[:, 1:])
+        scene = _ArmScene(
+            entity=entity,
+            names=body_names(model),
+            geoms=_geom_archetypes(geom_shapes(model)) if first else [],
+            poses=poses,
+            times=t,
+            cycle=None if cycle is None else np.asarray(cycle),
+        )
+        self._ops.append(lambda stream: _log_arm_scene(stream, scene, first))
 
     def log_replay_paths(
         self,
-        model: mujoco.MjModel,
+        model: Any,
         times: Sequence[float],
         qpos: np.ndarray,
         planned_offset_rad: np.ndarray,

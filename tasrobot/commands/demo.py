@@ -79,10 +79,10 @@ def run(args) -> int:
 
 def _run(args, stages: list[str], target) -> int:
     from tasrobot.demo.stages import record_demo
+    from tasrobot.layouts import new_recording
     from tasrobot.progress import Progress
-    from viz.recording import Recording
 
-    rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+    rec = new_recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     wall0 = time.perf_counter()
     live = LiveRun(args, rec)
     try:  # each stage's views appear in a live viewer as the stage ends

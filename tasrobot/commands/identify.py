@@ -333,7 +333,7 @@ def run(args) -> int:
 
 def _run(args, settings) -> int:
     from identification.workflow import log_to_recording
-    from viz.recording import Recording
+    from tasrobot.layouts import new_recording
 
     loaded = None
     if args.from_file is not None:
@@ -344,7 +344,7 @@ def _run(args, settings) -> int:
     rotation = _validation_rotation(args, settings) if loaded is None else None
     total = settings.samples + 3
     bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))
-    rec = Recording()
+    rec = new_recording()
     live = LiveRun(args, rec)  # --live adds the 3D arm, streamed as the PRBS drives it
     try:
         try:

@@ -115,15 +115,15 @@ def run(args) -> int:
     _check_terminal()
     import curses
 
+    from tasrobot.layouts import new_recording
     from tasrobot.pendant_tui import TerminalTooSmall
     from twin.system import Twin
-    from viz.recording import Recording
 
     os.environ.setdefault("ESCDELAY", "25")  # a lone ESC is ESC after 25 ms, not 1 s
     for name in ("LINES", "COLUMNS"):  # curses then asks the terminal for its own size
         os.environ.pop(name, None)
     twin = Twin()
-    rec = Recording(app_id="tasrobot-pendant")
+    rec = new_recording(app_id="tasrobot-pendant")
     live = LiveRun(args, rec)
     previous = signal.getsignal(signal.SIGINT)
     try:

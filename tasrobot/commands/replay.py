@@ -59,10 +59,10 @@ def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as ALIGN and GO move it, paced
     if asked (the view attaches to replay()'s fresh twin before it runs)."""
     from controllers.trajectory.replay import replay
+    from tasrobot.layouts import new_recording
     from tasrobot.recordings import log_replay
-    from viz.recording import Recording
 
-    rec = Recording(app_id="tasrobot-replay")
+    rec = new_recording(app_id="tasrobot-replay")
     live = LiveRun(args, rec)
 
     def attach(twin) -> None:

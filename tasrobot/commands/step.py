@@ -115,12 +115,12 @@ def _run(args, rrd_target) -> int:
 def _measure(args, rrd_target):
     """The step test on a fresh twin, logged to --rrd and/or a live view."""
     from lab.steptest import log_step_test, run_step_test
+    from tasrobot.layouts import new_recording
     from tasrobot.progress import Progress
     from twin.system import Twin
-    from viz.recording import Recording
 
     twin = Twin()
-    rec = Recording(app_id="tasrobot")
+    rec = new_recording(app_id="tasrobot")
     live = LiveRun(args, rec)
     try:
         live.attach(twin, prefix="twin")

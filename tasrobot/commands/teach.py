@@ -45,12 +45,12 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from controllers.trajectory.replay import teach
+    from tasrobot.layouts import new_recording
     from twin.system import Twin
-    from viz.recording import Recording
 
     bar = Progress(50, "teach", enabled=not args.json)
     twin = Twin()
-    live = LiveRun(args, Recording(app_id="tasrobot-teach"))  # --live: the arm following
+    live = LiveRun(args, new_recording(app_id="tasrobot-teach"))  # --live: the arm following
     try:
         live.attach(twin, prefix=None, trace_rate_hz=50.0)
         live.show_on(bar)

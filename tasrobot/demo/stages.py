@@ -61,13 +61,13 @@ def record_demo(
     context manager whose value has ``set(fraction)`` (a progress bar), or None for none;
     ``after_stage()`` is called as each stage ends (a live view flushes there).
     """
-    from viz.recording import Recording
+    from tasrobot.layouts import new_recording
 
     bad = [s for s in stages if s not in STAGES]
     if bad:
         raise ValueError(f"stages must be among {STAGES}, got {bad}")
     if rec is None:
-        rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+        rec = new_recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     summary: dict = {"stages": list(stages)}
     results: dict = {}  # what one stage hands to the next (the identified models)
     for stage in stages:

@@ -87,18 +87,25 @@ def _render_one(display: Display, files: list[Path], png: Path, workdir: Path) -
     home = workdir / "viewer-home"
     home.mkdir(exist_ok=True)
     env = dict(
-        os.environ, HOME=str(home), XDG_CONFIG_HOME=str(home / ".config"),
-        XDG_DATA_HOME=str(home / ".local/share"), XDG_CACHE_HOME=str(home / ".cache"),
-        XDG_RUNTIME_DIR=str(workdir), RUST_LOG="error",
-    )  # fmt: skip
+        os.environ,
+        HOME=str(home),
+        XDG_CONFIG_HOME=str(home / ".config"),
+        XDG_DATA_HOME=str(home / ".local/share"),
+        XDG_CACHE_HOME=str(home / ".cache"),
+        XDG_RUNTIME_DIR=str(workdir),
+        RUST_LOG="error",
+    )
     cmd = [
         *display.prefix,
         str(rerun_binary()),
-        "--port", str(port),
-        "--renderer", "vulkan",
-        "--window-size", f"{WINDOW[0]}x{WINDOW[1]}",
+        "--port",
+        str(port),
+        "--renderer",
+        "vulkan",
+        "--window-size",
+        f"{WINDOW[0]}x{WINDOW[1]}",
         *map(str, files),
-    ]  # fmt: skip
+    ]
     log = (workdir / "viewer.log").open("w")
     # a process group of its own: xvfb-run and the rerun wrapper each start a child, and
     # ending only the first process left the viewer itself running

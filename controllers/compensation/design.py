@@ -126,17 +126,36 @@ class DesignResult(Record):
     def margin_summary(self) -> MarginSummary:
         e, a, u = self.exact, self.asymptotic, self.uncompensated_exact
         return MarginSummary(
-            e.gain_margin_db, e.phase_margin_deg, e.gain_crossover_rad_s,
-            e.phase_crossover_rad_s, a.gain_margin_db, a.phase_margin_deg,
-            u.gain_margin_db, u.phase_margin_deg,
-        )  # fmt: skip
+            e.gain_margin_db,
+            e.phase_margin_deg,
+            e.gain_crossover_rad_s,
+            e.phase_crossover_rad_s,
+            a.gain_margin_db,
+            a.phase_margin_deg,
+            u.gain_margin_db,
+            u.phase_margin_deg,
+        )
 
     #: JSON: the joint by name, the plant, network and margins as blocks, the steps.
-    json_omit = ("joint", "t1_s", "t2_s", "lag_source", "exact", "asymptotic",
-                 "uncompensated_exact", "model_response", "twin_response")  # fmt: skip
+    json_omit = (
+        "joint",
+        "t1_s",
+        "t2_s",
+        "lag_source",
+        "exact",
+        "asymptotic",
+        "uncompensated_exact",
+        "model_response",
+        "twin_response",
+    )
     json_rename = {"gain_report": "steady_state"}
-    json_from = {"joint": "joint.name", "plant": "plant_summary", "lag": "lag_summary",
-                 "margins": "margin_summary", "thesis": "thesis"}  # fmt: skip
+    json_from = {
+        "joint": "joint.name",
+        "plant": "plant_summary",
+        "lag": "lag_summary",
+        "margins": "margin_summary",
+        "thesis": "thesis",
+    }
     json_order = ("joint", "plant", "gain", "lag", "margins", "steady_state")
 
 
@@ -176,20 +195,35 @@ def design(
 ) -> DesignResult:
     """Run the design workflow for ``joint`` (see the module docstring).
 
-    ``lag`` and ``target_pm_deg`` are exclusive; with neither, the thesis's network is used.
-    ``joint_data`` (optional) supplies an already-built plant record and skips ``plant``.
-    With ``plant="identified"`` the joint is identified on a fresh twin (so the twin that
-    runs the step is not disturbed), with ``identification_samples`` PRBS samples (default:
-    the thesis's experiment).
+    Parameters
+    ----------
+    joint
+        A DC joint.
+    plant
+        ``"thesis"`` (eqs 5.2-9..11) or ``"identified"``: identified on a fresh twin (so
+        the twin that runs the step is not disturbed) with ``identification_samples`` PRBS
+        samples (default: the thesis's experiment).
+    gain
+        The amplifier gain A (default: the joint's, Table 5.5-1).
+    lag, target_pm_deg
+        The network (T1, T2) in s, or a phase margin (°) to design it for; exclusive, and
+        with neither the thesis's network (Table 5.5-4).
+    step_v, duration_s
+        The reference step (V) and its length (s).
+    run_twin, twin
+        Also step the twin (``twin``, a fresh one when ``None``) through ``Twin.host``.
+    joint_data
+        An already-built plant record; skips ``plant``.
+    identification_samples
+        See ``plant``.
+    progress
+        Called with the fraction done.
+
+    Returns
+    -------
+    DesignResult
     """
-    if joint not in DC_JOINTS:
-        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    if plant not in ("thesis", "identified"):
-        raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
-    if lag is not None and target_pm_deg is not None:
-        raise ValueError("give either lag=(T1, T2) or target_pm_deg, not both")
-    if gain is not None and not (gain > 0 and math.isfinite(gain)):
-        raise ValueError(f"gain must be a finite number > 0, got {gain}")
+    _check_arguments(joint, plant, gain, lag, target_pm_deg)
 
     def report(frac: float) -> None:
         if progress is not None:
@@ -232,6 +266,24 @@ def design(
         result.twin_response = tr
     report(1.0)
     return result
+
+
+def _check_arguments(
+    joint: str,
+    plant: str,
+    gain: float | None,
+    lag: tuple[float, float] | None,
+    target_pm_deg: float | None,
+) -> None:
+    """A ``ValueError`` naming the first argument :func:`design` cannot use."""
+    if joint not in DC_JOINTS:
+        raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
+    if plant not in ("thesis", "identified"):
+        raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
+    if lag is not None and target_pm_deg is not None:
+        raise ValueError("give either lag=(T1, T2) or target_pm_deg, not both")
+    if gain is not None and not (gain > 0 and math.isfinite(gain)):
+        raise ValueError(f"gain must be a finite number > 0, got {gain}")
 
 
 def _choose_lag(

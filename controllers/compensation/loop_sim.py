@@ -155,9 +155,15 @@ def simulate_step(
     cs, vs, acs, ss, us, ms = _run_loop(loop, phi, gam, r, n, progress)
     resp = StepResponse(t=t, r=np.full(n, r), c=cs, velocity=vs, acceleration=acs, s=ss, u=us, m=ms)
     resp.characteristics = step_metrics(
-        t, cs, reference_v=r, start_v=0.0, kb_v_per_deg=joint.kb_v_per_deg, velocity=vs,
-        acceleration=acs, band_pct=band_pct,
-    )  # fmt: skip
+        t,
+        cs,
+        reference_v=r,
+        start_v=0.0,
+        kb_v_per_deg=joint.kb_v_per_deg,
+        velocity=vs,
+        acceleration=acs,
+        band_pct=band_pct,
+    )
     return resp
 
 

@@ -156,8 +156,13 @@ def _measured(res: StepTestResult, kb_v_per_deg: float):
     times = np.asarray(res.times_s, dtype=float)
     pot = np.asarray(res.pot_v, dtype=float)
     keep = times >= 0
-    ch = step_metrics(times[keep], pot[keep], reference_v=float(res.reference_v),
-                      start_v=res.start_v, kb_v_per_deg=kb_v_per_deg)  # fmt: skip
+    ch = step_metrics(
+        times[keep],
+        pot[keep],
+        reference_v=float(res.reference_v),
+        start_v=res.start_v,
+        kb_v_per_deg=kb_v_per_deg,
+    )
     return np.concatenate([[0.0], times[keep]]), np.concatenate([[res.start_v], pot[keep]]), ch
 
 

@@ -85,12 +85,43 @@ def _fortran_half(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def trim_sets(sets: np.ndarray) -> tuple[np.ndarray, TrimReport]:
-    """TRIM applied to ``(k, 6)`` data sets; returns the trimmed sets and the report."""
+    """TRIM applied to ``(k, 6)`` data sets (§7.2c).
+
+    Parameters
+    ----------
+    sets
+        ``(k, 6)`` data sets as LEARN recorded them (codes).
+
+    Returns
+    -------
+    sets, report
+        The trimmed sets (repeats of a DC position removed, short sections filled with
+        midpoints) and the :class:`TrimReport`.
+    """
     sets = np.asarray(sets, dtype=np.int64)
     if sets.ndim != 2 or sets.shape[1] != 6:
         raise ValueError(f"sets must be a (k, 6) array; got shape {sets.shape}")
     if sets.shape[0] < 2:
         raise ValueError(f"a job needs at least 2 data sets, got {sets.shape[0]}")
+    td = _drop_repeats(sets)
+    n_trim = td.shape[0]
+    cyclic = bool(np.array_equal(td[0, :5], td[-1, :5]))
+    if n_trim < 2:
+        raise ValueError("after removing repeated sets fewer than 2 remain; reteach the task")
+    out, inserted = _fill_sections(td)
+    result = np.array(out, dtype=np.int64)
+    report = TrimReport(
+        n_original=int(sets.shape[0]),
+        n_deleted=int(sets.shape[0] - n_trim),
+        n_inserted=inserted,
+        cyclic=cyclic,
+        n_sets=int(result.shape[0]),
+    )
+    return result, report
+
+
+def _drop_repeats(sets: np.ndarray) -> np.ndarray:
+    """Of each run of sets at one DC position, the last (TRIM's first pass)."""
     kept = []
     old = sets[0]
     for data in sets[1:]:
@@ -100,19 +131,15 @@ def trim_sets(sets: np.ndarray) -> tuple[np.ndarray, TrimReport]:
         kept.append(old)
         old = data
     kept.append(old)
-    td = np.array(kept)
-    n_trim = td.shape[0]
-    cyclic = bool(np.array_equal(td[0, :5], td[-1, :5]))
-    if n_trim < 2:
-        raise ValueError("after removing repeated sets fewer than 2 remain; reteach the task")
+    return np.array(kept)
 
-    def insert(j: int) -> np.ndarray:
-        mid = _fortran_half(td[j, :5], td[j + 1, :5])
-        return np.concatenate([mid, td[j, 5:6]])
 
+def _fill_sections(td: np.ndarray) -> tuple[list[np.ndarray], int]:
+    """TRIM's second pass: each section (a run at one gripper value) with at least four
+    points, midpoints inserted where it has two or three; the sets and how many went in."""
     out: list[np.ndarray] = []
     inserted = 0
-    last_i = n_trim - 1
+    last_i = td.shape[0] - 1
     j = 0
     while True:
         jbase = j
@@ -127,34 +154,35 @@ def trim_sets(sets: np.ndarray) -> tuple[np.ndarray, TrimReport]:
                 last = True
                 break
             idata += 1
-        out.append(td[jbase])
-        if idata >= 4:
-            out.extend(td[jbase + 1 : jbase + idata])
-        elif idata == 3:
-            out.append(td[jbase + 1])
-            out.append(insert(jbase + 1))
-            out.append(td[jbase + 2])
-            inserted += 1
-        elif idata == 2:
-            out.append(insert(jbase))
-            out.append(td[jbase + 1])
-            out.append(insert(jbase + 1))
-            inserted += 2
+        rows, added = _section_points(td, jbase, idata)
+        out += rows
+        inserted += added
         if last:
             break
         j += 1
         if j == last_i:
             break
     out.append(td[last_i])
-    result = np.array(out, dtype=np.int64)
-    report = TrimReport(
-        n_original=int(sets.shape[0]),
-        n_deleted=int(sets.shape[0] - n_trim),
-        n_inserted=inserted,
-        cyclic=cyclic,
-        n_sets=int(result.shape[0]),
-    )
-    return result, report
+    return out, inserted
+
+
+def _section_points(td: np.ndarray, jbase: int, idata: int) -> tuple[list[np.ndarray], int]:
+    """The sets of one section of ``idata`` points from ``jbase`` (without its end point)
+    and how many midpoints were inserted."""
+
+    def insert(j: int) -> np.ndarray:
+        mid = _fortran_half(td[j, :5], td[j + 1, :5])
+        return np.concatenate([mid, td[j, 5:6]])
+
+    rows = [td[jbase]]
+    if idata >= 4:
+        rows.extend(td[jbase + 1 : jbase + idata])
+        return rows, 0
+    if idata == 3:
+        return rows + [td[jbase + 1], insert(jbase + 1), td[jbase + 2]], 1
+    if idata == 2:
+        return rows + [insert(jbase), td[jbase + 1], insert(jbase + 1)], 2
+    return rows, 0
 
 
 def trim(

@@ -386,8 +386,14 @@ class Job(Record):
 
     #: JSON: a summary (the sections by their sizes and grips).
     json_omit = ("fast", "start", "start_grip", "sections")
-    derived = ("wrist_mode", "start_codes", "n_sections", "points_per_section",
-               "gripper_per_section", "duration_s")  # fmt: skip
+    derived = (
+        "wrist_mode",
+        "start_codes",
+        "n_sections",
+        "points_per_section",
+        "gripper_per_section",
+        "duration_s",
+    )
     json_rename = {"start_codes": "start"}
     json_order = ("source", "wrist_mode", "cyclic")
 

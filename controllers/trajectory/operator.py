@@ -123,7 +123,25 @@ def _float(text: str, path: str, line: int, what: str) -> float:
 
 
 def parse_session(text: str, source: str = "<string>") -> Session:
-    """Parse a session file's text (format in the module docstring)."""
+    """Parse a session file's text (format in the module docstring).
+
+    Parameters
+    ----------
+    text
+        The file's text.
+    source
+        Its name, for the errors.
+
+    Returns
+    -------
+    Session
+        Its events (angles in rad, times in s) and answers.
+
+    Raises
+    ------
+    SessionError
+        The first line that cannot be used, with the file and line.
+    """
     scale = math.pi / 180.0
     events: list[Event] = []
     answers: dict[str, str] = {}
@@ -135,72 +153,100 @@ def parse_session(text: str, source: str = "<string>") -> Session:
             continue
         head = words[0].lower()
         if head == "units":
-            if len(words) != 2 or words[1].lower() not in ("deg", "rad"):
-                raise SessionError(source, ln, "units must be 'deg' or 'rad'")
-            if events:
-                raise SessionError(source, ln, "units must come before the first event")
-            scale = math.pi / 180.0 if words[1].lower() == "deg" else 1.0
+            scale = _parse_units(words, source, ln, bool(events))
             continue
         if head == "answer":
-            if len(words) != 3 or words[1] not in _ANSWERS:
-                raise SessionError(
-                    source, ln, f"answer needs a key of {sorted(_ANSWERS)} and a value"
-                )
-            if words[2].lower() not in _ANSWERS[words[1]]:
-                raise SessionError(
-                    source,
-                    ln,
-                    f"answer {words[1]} must be one of {_ANSWERS[words[1]]}, got {words[2]!r}",
-                )
-            answers[words[1]] = words[2].lower()
+            key, value = _parse_answer(words, source, ln)
+            answers[key] = value
             continue
-        t = _float(words[0], source, ln, "event time")
-        if t < 0:
-            raise SessionError(source, ln, f"event time must be >= 0 s, got {t}")
-        if t < last_t:
-            raise SessionError(source, ln, f"event times must not decrease ({t} after {last_t})")
-        if len(words) < 2 or words[1].lower() not in _EVENTS:
-            raise SessionError(source, ln, f"event must be one of {_EVENTS}")
-        kind = words[1].lower()
-        args = words[2:]
-        duration = 0.0
-        if kind in ("move", "mem", "grip"):
-            default = {"mem": "0.3", "grip": "0.5"}.get(kind)
-            if not args and default is None:
-                raise SessionError(source, ln, "move needs a duration in s")
-            dtext = args[0] if args and "=" not in args[0] else default
-            if dtext is None:
-                raise SessionError(source, ln, "move needs a duration in s before the joints")
-            if args and "=" not in args[0]:
-                args = args[1:]
-            duration = _float(dtext, source, ln, f"{kind} duration")
-            if not duration > 0:
-                raise SessionError(source, ln, f"{kind} duration must be > 0 s, got {duration}")
-        targets: list[tuple[int, float]] = []
-        if kind in ("pose", "move"):
-            for a in args:
-                if "=" not in a:
-                    raise SessionError(source, ln, f"expected JOINT=ANGLE, got {a!r}")
-                name, val = a.split("=", 1)
-                if name not in JOINTS:
-                    raise SessionError(source, ln, f"joint must be one of {JOINTS}, got {name!r}")
-                targets.append((JOINTS.index(name), _float(val, source, ln, name) * scale))
-            if kind == "pose" and len({j for j, _ in targets}) != 5 and not events:
-                raise SessionError(source, ln, "the first pose must give all five joints")
-            if not targets:
-                raise SessionError(source, ln, f"{kind} names no joint")
-            if t < busy_until - 1e-12:
-                raise SessionError(source, ln, f"{kind} at {t} s overlaps the move before it")
-            busy_until = t + duration
-        elif args:
-            raise SessionError(source, ln, f"unexpected arguments for {kind}: {' '.join(args)}")
-        if not events and kind != "pose":
-            raise SessionError(source, ln, "the first event must be a pose")
-        events.append(Event(t, kind, duration, tuple(targets), ln))
-        last_t = t
+        event = _parse_event(words, source, ln, scale, events, last_t, busy_until)
+        if event.kind in ("pose", "move"):
+            busy_until = event.time_s + event.duration_s
+        events.append(event)
+        last_t = event.time_s
     if not events:
         raise SessionError(source, max(1, len(text.splitlines())), "no events in the session")
     return Session(events, answers, source)
+
+
+def _parse_units(words: list[str], source: str, ln: int, after_events: bool) -> float:
+    """A ``units deg|rad`` line: radians per unit."""
+    if len(words) != 2 or words[1].lower() not in ("deg", "rad"):
+        raise SessionError(source, ln, "units must be 'deg' or 'rad'")
+    if after_events:
+        raise SessionError(source, ln, "units must come before the first event")
+    return math.pi / 180.0 if words[1].lower() == "deg" else 1.0
+
+
+def _parse_answer(words: list[str], source: str, ln: int) -> tuple[str, str]:
+    """An ``answer KEY VALUE`` line: the key and its (lower-case) value."""
+    if len(words) != 3 or words[1] not in _ANSWERS:
+        raise SessionError(source, ln, f"answer needs a key of {sorted(_ANSWERS)} and a value")
+    if words[2].lower() not in _ANSWERS[words[1]]:
+        raise SessionError(
+            source,
+            ln,
+            f"answer {words[1]} must be one of {_ANSWERS[words[1]]}, got {words[2]!r}",
+        )
+    return words[1], words[2].lower()
+
+
+def _parse_event(words, source, ln, scale, events, last_t, busy_until) -> Event:
+    """A ``TIME EVENT [DURATION] [JOINT=ANGLE ...]`` line (see the module docstring)."""
+    t = _float(words[0], source, ln, "event time")
+    if t < 0:
+        raise SessionError(source, ln, f"event time must be >= 0 s, got {t}")
+    if t < last_t:
+        raise SessionError(source, ln, f"event times must not decrease ({t} after {last_t})")
+    if len(words) < 2 or words[1].lower() not in _EVENTS:
+        raise SessionError(source, ln, f"event must be one of {_EVENTS}")
+    kind = words[1].lower()
+    duration, args = _parse_duration(kind, words[2:], source, ln)
+    targets: list[tuple[int, float]] = []
+    if kind in ("pose", "move"):
+        targets = _parse_targets(kind, args, source, ln, scale, first=not events)
+        if t < busy_until - 1e-12:
+            raise SessionError(source, ln, f"{kind} at {t} s overlaps the move before it")
+    elif args:
+        raise SessionError(source, ln, f"unexpected arguments for {kind}: {' '.join(args)}")
+    if not events and kind != "pose":
+        raise SessionError(source, ln, "the first event must be a pose")
+    return Event(t, kind, duration, tuple(targets), ln)
+
+
+def _parse_duration(kind: str, args: list[str], source: str, ln: int):
+    """A move's, mem's or grip's duration (s; mem and grip have defaults) and the rest."""
+    if kind not in ("move", "mem", "grip"):
+        return 0.0, args
+    default = {"mem": "0.3", "grip": "0.5"}.get(kind)
+    if not args and default is None:
+        raise SessionError(source, ln, "move needs a duration in s")
+    dtext = args[0] if args and "=" not in args[0] else default
+    if dtext is None:
+        raise SessionError(source, ln, "move needs a duration in s before the joints")
+    if args and "=" not in args[0]:
+        args = args[1:]
+    duration = _float(dtext, source, ln, f"{kind} duration")
+    if not duration > 0:
+        raise SessionError(source, ln, f"{kind} duration must be > 0 s, got {duration}")
+    return duration, args
+
+
+def _parse_targets(kind, args, source, ln, scale, *, first: bool) -> list[tuple[int, float]]:
+    """A pose's or move's ``JOINT=ANGLE`` words: (joint index, angle in rad)."""
+    targets: list[tuple[int, float]] = []
+    for a in args:
+        if "=" not in a:
+            raise SessionError(source, ln, f"expected JOINT=ANGLE, got {a!r}")
+        name, val = a.split("=", 1)
+        if name not in JOINTS:
+            raise SessionError(source, ln, f"joint must be one of {JOINTS}, got {name!r}")
+        targets.append((JOINTS.index(name), _float(val, source, ln, name) * scale))
+    if kind == "pose" and len({j for j, _ in targets}) != 5 and first:
+        raise SessionError(source, ln, "the first pose must give all five joints")
+    if not targets:
+        raise SessionError(source, ln, f"{kind} names no joint")
+    return targets
 
 
 def read_session(path: str | os.PathLike) -> Session:

@@ -338,9 +338,30 @@ def replay(
 ) -> tuple[ReplayResult, object]:
     """Run GO for ``cycles`` cycles on ``twin`` (a fresh one if None) and measure it.
 
-    ``on_twin`` is called with the twin before anything runs on it (on a fresh twin,
-    before the initializing stage's ALIGN): where a live view attaches to stream the
-    whole run. Returns the :class:`ReplayResult` and the twin.
+    Parameters
+    ----------
+    job
+        The job, or the path of a job file (:func:`load_job`).
+    twin
+        The twin (a fresh one, ALIGNed first, when ``None``).
+    cycles
+        GO's cycles, an integer >= 1.
+    trace_rate_hz
+        The trace's sampling rate (Hz).
+    progress
+        ``progress(done, total)`` as GO's cycles go.
+    console
+        The operator's console (a lab assistant's when ``None``).
+    dwell_s
+        The dwell at goal points (s; ``None``: GO's own).
+    on_twin
+        Called with the twin before anything runs on it (on a fresh twin, before the
+        initializing stage's ALIGN): where a live view attaches to stream the whole run.
+
+    Returns
+    -------
+    result, twin
+        The :class:`ReplayResult` (angles in °, times in s) and the twin.
     """
     if isinstance(cycles, bool) or int(cycles) != cycles or cycles < 1:
         raise ValueError(f"cycles must be an integer >= 1 for a measured replay, got {cycles!r}")
@@ -349,6 +370,13 @@ def replay(
     twin, result, trace, wall = _run_go(
         job, twin, int(cycles), trace_rate_hz, progress, console, dwell_s, on_twin
     )
+    return _measure(job, twin, result, trace, wall), twin
+
+
+def _measure(job: Job, twin, result, trace, wall: float) -> ReplayResult:
+    """The replay's figures (see the module docstring) from GO's log and the trace."""
+    from twin.trace import qpos_of
+
     times = trace.times.copy()
     # degrees per pot volt, from the compiled model through the arm (no second copy)
     k = np.degrees(1.0 / np.array([twin.arm.pot_v_per_rad(i) for i in range(3)]))
@@ -359,8 +387,6 @@ def replay(
         [trace.column("wrist/pitch_counter"), trace.column("wrist/roll_counter")]
     )
     gpot = trace.column("gripper/pot_v").copy()
-    from twin.trace import qpos_of
-
     rows, goal_err, wrist_err = _goal_rows(job, result.log, times, executed, counters, k)
     track = np.zeros(3)
     if moving.any():  # tracking during motion
@@ -389,7 +415,7 @@ def replay(
             f"{h.message} (x{h.count}, first at {h.first_t_s:.3f} s)" for h in twin.host.hazards
         ],
     )
-    data = ReplayResult(
+    return ReplayResult(
         summary=summary,
         job=job,
         log=result.log,
@@ -404,11 +430,11 @@ def replay(
         goal_rows=rows,
         cycle_paths_deg=paths,
     )
-    return data, twin
 
 
-def _run_go(job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s,
-            on_twin=None):  # fmt: skip
+def _run_go(
+    job: Job, twin, cycles: int, trace_rate_hz: float, progress, console, dwell_s, on_twin=None
+):
     """GO on ``twin`` (a fresh, ALIGNed one if None) with the trace running; its wall time."""
     fresh = twin is None
     twin = twin if twin is not None else _new_twin()

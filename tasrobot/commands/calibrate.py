@@ -73,7 +73,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)  # fmt: skip
+    p.set_defaults(func=run)
 
 
 def _check(args) -> tuple[str, ...]:
@@ -102,8 +102,10 @@ def _target(args):
 
 
 def _figure_rows(figures) -> list[str]:
-    head = (f"{'figure':<34}{'source':<20}{'unit':<7}{'thesis':>10}{'twin':>10}"
-            f"{'residual':>10}{'weight':>8}  band")  # fmt: skip
+    head = (
+        f"{'figure':<34}{'source':<20}{'unit':<7}{'thesis':>10}{'twin':>10}"
+        f"{'residual':>10}{'weight':>8}  band"
+    )
     lines = [head, "-" * len(head)]
     for f in figures:
         twin = f"{f.twin:10.4g}" if f.twin == f.twin else f"{'-':>10}"
@@ -142,14 +144,18 @@ def _document(cal, fits, wall_s: float, written) -> dict:
         "objective": cal.objective,
         "figures": [f.to_dict() for f in cal.figures],
         "joints": {
-            fit.joint: {"design": asdict(fit.design), "params": fit.params._asdict(),
-                        "objective": fit.objective, "evaluations": fit.evaluations,
-                        "cpu_s": fit.cpu_s}
+            fit.joint: {
+                "design": asdict(fit.design),
+                "params": fit.params._asdict(),
+                "objective": fit.objective,
+                "evaluations": fit.evaluations,
+                "cpu_s": fit.cpu_s,
+            }
             for fit in fits
         },
         "wall_s": wall_s,
         "written": None if written is None else str(written),
-    }  # fmt: skip
+    }
 
 
 def run(args) -> int:
@@ -176,9 +182,14 @@ def _run(args, joints, target) -> int:
             len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget, args.passes) + 1
         )
         with Progress(total, "calibrating", enabled=not args.json) as bar:
-            cal = calfit.calibrate(joints, workers=args.workers, rounds=args.rounds,
-                                   budget=args.budget, passes=args.passes,
-                                   progress=bar.update)  # fmt: skip
+            cal = calfit.calibrate(
+                joints,
+                workers=args.workers,
+                rounds=args.rounds,
+                budget=args.budget,
+                passes=args.passes,
+                progress=bar.update,
+            )
             bar.update(total)
     written = target.write_text(cal.text) if target is not None else None
     wall = time.perf_counter() - t0

@@ -44,9 +44,12 @@ def register(subparsers) -> None:
         "--integrator", action="store_true", help="take the real pole nearest z = 1 as 1"
     )
     p.add_argument(
-        "--integrator-tol", type=float, default=INTEGRATOR_TOL, metavar="E",
+        "--integrator-tol",
+        type=float,
+        default=INTEGRATOR_TOL,
+        metavar="E",
         help="largest |z - 1| of the pole --integrator may snap, 0 < E < 1",
-    )  # fmt: skip
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -67,14 +70,19 @@ def run(args) -> int:
     from identification import d2c as conv
 
     res = conv.zoh_conversion(
-        args.num, args.den, args.dt, integrator=args.integrator,
+        args.num,
+        args.den,
+        args.dt,
+        integrator=args.integrator,
         integrator_tol=args.integrator_tol,
-    )  # fmt: skip
+    )
     if args.json:
         print_json(res.to_dict())
         return 0
-    print(f"G(z) = ({_poly(np.asarray(args.num), 'z')}) / ({_poly(np.asarray(args.den), 'z')})"
-          f", T = {args.dt:g} s")  # fmt: skip
+    print(
+        f"G(z) = ({_poly(np.asarray(args.num), 'z')}) / ({_poly(np.asarray(args.den), 'z')})"
+        f", T = {args.dt:g} s"
+    )
     print(f"G(s) = ({_poly(np.asarray(res.num), 's')}) / ({_poly(np.asarray(res.den), 's')})")
     if res.thesis_form is not None:
         print(f"thesis form (eq. 5.1-1): {res.thesis_form}")

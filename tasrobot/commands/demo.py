@@ -50,9 +50,12 @@ def register(subparsers) -> None:
         help="shorter experiments and three replay cycles (for tests and a first look)",
     )
     p.add_argument(
-        "--overwrite", "--force", dest="overwrite", action="store_true",
+        "--overwrite",
+        "--force",
+        dest="overwrite",
+        action="store_true",
         help="replace --out if it exists (a file named demo.rrd is always regenerated)",
-    )  # fmt: skip
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     # --live streams each stage to the viewer as it finishes (the stages build their own
     # twins, so there is no twin to pace: no --realtime here)

@@ -29,25 +29,48 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    _add_design_arguments(p)
+    _add_output_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _add_design_arguments(p) -> None:
+    """The plant, gain, network and step the design uses."""
     p.add_argument(
-        "--plant", default="thesis", choices=("thesis", "identified"),
+        "--plant",
+        default="thesis",
+        choices=("thesis", "identified"),
         help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",
-    )  # fmt: skip
+    )
     p.add_argument(
-        "--gain", type=float, default=None, metavar="A",
+        "--gain",
+        type=float,
+        default=None,
+        metavar="A",
         help="amplifier gain, > 0 (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
+    )
     g = p.add_mutually_exclusive_group()
     g.add_argument(
-        "--lag", type=float, nargs=2, metavar=("T1", "T2"),
+        "--lag",
+        type=float,
+        nargs=2,
+        metavar=("T1", "T2"),
         help="lag network, s, each >= 0 (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
-    g.add_argument("--target-pm", type=float, default=None, metavar="DEG",
-                   help="design the lag network for this phase margin")  # fmt: skip
+    )
+    g.add_argument(
+        "--target-pm",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="design the lag network for this phase margin",
+    )
     p.add_argument(
-        "--step", type=float, default=5.0, metavar="V",
+        "--step",
+        type=float,
+        default=5.0,
+        metavar="V",
         help="reference step, V, non-zero, |V| <= 9.99 (default 5)",
-    )  # fmt: skip
+    )
     p.add_argument("--no-twin", action="store_true", help="skip the step on the twin")
     p.add_argument(
         "--id-samples",
@@ -56,13 +79,19 @@ def register(subparsers) -> None:
         metavar="N",
         help="PRBS samples for --plant identified, 1..4095 (default: the thesis's experiment)",
     )
+
+
+def _add_output_arguments(p) -> None:
+    """Where the design goes: a Rerun recording, JSON."""
     p.add_argument(
-        "--rrd", type=Path, default=None, metavar="FILE",
+        "--rrd",
+        type=Path,
+        default=None,
+        metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
-    )  # fmt: skip
+    )
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=run)
 
 
 def _fmt(x) -> str:
@@ -111,42 +140,72 @@ def _run(args) -> int:
     if args.json:
         print_json(d)
         return 0
-    th = d["thesis"]
-    m = d["margins"]
-    print(f"joint {d['joint']}  plant {d['plant']['source']}  k={_fmt(d['plant']['k'])} "
-          f"Ta={_fmt(d['plant']['ta_s'])} Tb={_fmt(d['plant']['tb_s'])}"
-          + (f" wn={_fmt(d['plant']['wn_rad_s'])} zeta={_fmt(d['plant']['zeta'])}"
-             if d["plant"]["wn_rad_s"] is not None else ""))  # fmt: skip
-    print(f"gain A = {_fmt(d['gain'])}   lag ({d['lag']['source']}): "
-          f"T1 = {_fmt(d['lag']['T1'])} s, T2 = {_fmt(d['lag']['T2'])} s")  # fmt: skip
-    ss = d["steady_state"]
-    print(f"steady-state error bound {ss['total_error_deg']:.2f} deg "
-          f"(thesis {ss['thesis_total_error_deg']:.2f}); min gain for dead-space "
-          f"{ss['min_gain_deadspace']:.0f} "
-          f"(thesis prints {ss['thesis_min_gain_deadspace']:.0f})")  # fmt: skip
+    _print_plant(d)
     print()
-    print(f"{'margins':<28}{'exact':>10}{'asymptotic':>12}{'thesis':>10}")
-    print(f"{'  gain margin (dB)':<28}{_fmt(m['gain_margin_db']):>10}"
-          f"{_fmt(m['asymptotic_gain_margin_db']):>12}"
-          f"{_fmt(th['margins_table_5_5_4']['gain_margin_db']):>10}")  # fmt: skip
-    print(f"{'  phase margin (deg)':<28}{_fmt(m['phase_margin_deg']):>10}"
-          f"{_fmt(m['asymptotic_phase_margin_deg']):>12}"
-          f"{_fmt(th['margins_table_5_5_4']['phase_margin_deg']):>10}")  # fmt: skip
+    _print_margins(d["margins"], d["thesis"])
     print()
-    rows = [
-        ("overshoot (%)", "overshoot_pct"),
-        ("rise time (s)", "rise_time_s"),
-        ("oscillation time (s)", "oscillation_time_s"),
-        ("peak velocity (deg/s)", "peak_velocity_deg_s"),
-        ("acceleration (deg/s^2)", "acceleration_deg_s2"),
-        ("retardation (deg/s^2)", "retardation_deg_s2"),
-    ]
-    twin = d["twin_step"] or {}
-    sim, meas = th["simulated_table_5_5_5"], th["measured_table_5_5_6"]
-    step_label = f"+{args.step:g} V step"
-    print(f"{step_label:<28}{'model':>10}{'twin':>10}{'thesis sim':>12}"
-          f"{'thesis meas':>12}")  # fmt: skip
-    for label, key in rows:
-        print(f"  {label:<26}{_fmt(d['model_step'][key]):>10}{_fmt(twin.get(key)):>10}"
-              f"{_fmt(sim.get(key)):>12}{_fmt(meas.get(key)):>12}")  # fmt: skip
+    _print_steps(d, args.step)
     return 0
+
+
+_STEP_ROWS = (
+    ("overshoot (%)", "overshoot_pct"),
+    ("rise time (s)", "rise_time_s"),
+    ("oscillation time (s)", "oscillation_time_s"),
+    ("peak velocity (deg/s)", "peak_velocity_deg_s"),
+    ("acceleration (deg/s^2)", "acceleration_deg_s2"),
+    ("retardation (deg/s^2)", "retardation_deg_s2"),
+)
+
+
+def _print_plant(d: dict) -> None:
+    """The plant, gain, network and steady-state error beside the thesis's."""
+    print(
+        f"joint {d['joint']}  plant {d['plant']['source']}  k={_fmt(d['plant']['k'])} "
+        f"Ta={_fmt(d['plant']['ta_s'])} Tb={_fmt(d['plant']['tb_s'])}"
+        + (
+            f" wn={_fmt(d['plant']['wn_rad_s'])} zeta={_fmt(d['plant']['zeta'])}"
+            if d["plant"]["wn_rad_s"] is not None
+            else ""
+        )
+    )
+    print(
+        f"gain A = {_fmt(d['gain'])}   lag ({d['lag']['source']}): "
+        f"T1 = {_fmt(d['lag']['T1'])} s, T2 = {_fmt(d['lag']['T2'])} s"
+    )
+    ss = d["steady_state"]
+    print(
+        f"steady-state error bound {ss['total_error_deg']:.2f} deg "
+        f"(thesis {ss['thesis_total_error_deg']:.2f}); min gain for dead-space "
+        f"{ss['min_gain_deadspace']:.0f} "
+        f"(thesis prints {ss['thesis_min_gain_deadspace']:.0f})"
+    )
+
+
+def _print_margins(m: dict, th: dict) -> None:
+    """Exact and asymptotic margins beside Table 5.5-4's."""
+    print(f"{'margins':<28}{'exact':>10}{'asymptotic':>12}{'thesis':>10}")
+    print(
+        f"{'  gain margin (dB)':<28}{_fmt(m['gain_margin_db']):>10}"
+        f"{_fmt(m['asymptotic_gain_margin_db']):>12}"
+        f"{_fmt(th['margins_table_5_5_4']['gain_margin_db']):>10}"
+    )
+    print(
+        f"{'  phase margin (deg)':<28}{_fmt(m['phase_margin_deg']):>10}"
+        f"{_fmt(m['asymptotic_phase_margin_deg']):>12}"
+        f"{_fmt(th['margins_table_5_5_4']['phase_margin_deg']):>10}"
+    )
+
+
+def _print_steps(d: dict, step_v: float) -> None:
+    """The model's and the twin's step beside Tables 5.5-5 and 5.5-6."""
+    twin = d["twin_step"] or {}
+    th = d["thesis"]
+    sim, meas = th["simulated_table_5_5_5"], th["measured_table_5_5_6"]
+    step_label = f"+{step_v:g} V step"
+    print(f"{step_label:<28}{'model':>10}{'twin':>10}{'thesis sim':>12}{'thesis meas':>12}")
+    for label, key in _STEP_ROWS:
+        print(
+            f"  {label:<26}{_fmt(d['model_step'][key]):>10}{_fmt(twin.get(key)):>10}"
+            f"{_fmt(sim.get(key)):>12}{_fmt(meas.get(key)):>12}"
+        )

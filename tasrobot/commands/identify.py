@@ -59,7 +59,7 @@ def register(subparsers) -> None:
     _add_source_arguments(p)
     _add_experiment_arguments(p)
     _add_output_arguments(p)
-    p.set_defaults(func=run)  # fmt: skip
+    p.set_defaults(func=run)
 
 
 def _add_source_arguments(p) -> None:
@@ -212,7 +212,7 @@ def _print_table(d: dict) -> None:
             f"{g['identified_over_gid_step_k']:.3f}"
         )
     print("  thesis column: " + th["source"])
-    print("dead-space: " + d["dead_space_note"])  # fmt: skip
+    print("dead-space: " + d["dead_space_note"])
     _print_truth(d)
 
 
@@ -288,10 +288,15 @@ def _from_file(args, bar, loaded):
     from identification.workflow import analyse_record
 
     return analyse_record(
-        loaded.record, window=args.window, p0=args.p0, method=args.method,
-        validation_record=loaded.validation_record, model_parameters=loaded.model_parameters,
-        progress=bar, step_test=args.model is None,
-    )  # fmt: skip
+        loaded.record,
+        window=args.window,
+        p0=args.p0,
+        method=args.method,
+        validation_record=loaded.validation_record,
+        model_parameters=loaded.model_parameters,
+        progress=bar,
+        step_test=args.model is None,
+    )
 
 
 def _on_twin(args, bar, settings, rotation, live):
@@ -302,9 +307,16 @@ def _on_twin(args, bar, settings, rotation, live):
     live.attach(twin, prefix=None, trace_rate_hz=50.0)
     live.show_on(bar)
     return identify_joint(
-        twin, args.joint, settings=settings, window=args.window, p0=args.p0, progress=bar,
-        method=args.method, validation_rotation=rotation, step_test=args.model is None,
-    )  # fmt: skip
+        twin,
+        args.joint,
+        settings=settings,
+        window=args.window,
+        p0=args.p0,
+        progress=bar,
+        method=args.method,
+        validation_rotation=rotation,
+        step_test=args.model is None,
+    )
 
 
 def run(args) -> int:
@@ -339,8 +351,9 @@ def _run(args, settings) -> int:
     if args.from_file is not None:
         from identification.workflow import load_saved
 
-        loaded = load_saved(args.from_file, args.joint, model=args.model,
-                            validation_path=args.validation_record)  # fmt: skip
+        loaded = load_saved(
+            args.from_file, args.joint, model=args.model, validation_path=args.validation_record
+        )
     rotation = _validation_rotation(args, settings) if loaded is None else None
     total = settings.samples + 3
     bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))

@@ -40,9 +40,12 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
-        "--positions", type=int, default=9, metavar="N",
+        "--positions",
+        type=int,
+        default=9,
+        metavar="N",
         help="breakaway positions per joint (2..200, default 9)",
-    )  # fmt: skip
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 

@@ -36,9 +36,11 @@ def register(subparsers) -> None:
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
     p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
     p.add_argument(
-        "--dwell", type=float, default=6.0,
+        "--dwell",
+        type=float,
+        default=6.0,
         help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
-    )  # fmt: skip
+    )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")

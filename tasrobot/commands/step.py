@@ -59,19 +59,29 @@ def register(subparsers) -> None:
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
     p.add_argument(
-        "--gain", type=float, default=None, metavar="A",
+        "--gain",
+        type=float,
+        default=None,
+        metavar="A",
         help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
+    )
     p.add_argument(
-        "--lag", type=float, nargs=2, default=None, metavar=("T1", "T2"),
+        "--lag",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("T1", "T2"),
         help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
+    )
     p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
     p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")
     p.add_argument(
-        "--duration", type=float, default=6.0, metavar="S",
+        "--duration",
+        type=float,
+        default=6.0,
+        metavar="S",
         help="record S seconds after the step, 0.5..60 (default 6)",
-    )  # fmt: skip
+    )
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -53,8 +53,10 @@ def _print_summary(outcome, summary, out: Path, plots: list[Path]) -> None:
     print(header + f"{'min':>12}{'max':>12}")
     for s in summary:
         cells = (_fmt(s.value), s.n, _fmt(s.mean), _fmt(s.std), _fmt(s.min), _fmt(s.max))
-        print(f"{s.figure:<23} {s.axis:<14} " + "".join(f"{c:>{w}}" for c, w in
-              zip(cells, (10, 5, 12, 12, 12, 12), strict=True)))  # fmt: skip
+        print(
+            f"{s.figure:<23} {s.axis:<14} "
+            + "".join(f"{c:>{w}}" for c, w in zip(cells, (10, 5, 12, 12, 12, 12), strict=True))
+        )
     for r in outcome.rows:
         if r.error:
             print(f"run {r.index} failed: {r.error}")

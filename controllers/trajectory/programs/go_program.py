@@ -207,9 +207,14 @@ def go(
     status, done_cycles = _run_cycles(run, console, n_times or max_cycles, n_times, progress)
     _goals_left(run)
     return GoResult(
-        status, done_cycles, run.n_cmd, _time.perf_counter() - wall0, host.now - run.t_sim0,
-        run.log, sa,
-    )  # fmt: skip
+        status,
+        done_cycles,
+        run.n_cmd,
+        _time.perf_counter() - wall0,
+        host.now - run.t_sim0,
+        run.log,
+        sa,
+    )
 
 
 @dataclass

@@ -135,9 +135,16 @@ class _Teaching:
 
     def result(self, status: str, option: str, sets: np.ndarray, n_records: int) -> LearnResult:
         return LearnResult(
-            str(self.path), status, len(self.sets), n_records, option, sets, self.warnings,
-            self.iterations, self.host.now - self.t0,
-        )  # fmt: skip
+            str(self.path),
+            status,
+            len(self.sets),
+            n_records,
+            option,
+            sets,
+            self.warnings,
+            self.iterations,
+            self.host.now - self.t0,
+        )
 
 
 def _learn(

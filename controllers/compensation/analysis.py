@@ -241,39 +241,33 @@ def bode_plot(
 def _annotate_margins(sys, m: Margins, ax_mag: Any, ax_phase: Any) -> None:
     """The exact margins drawn where they are read: a bar at each crossover, its value."""
     wc, wp = m.gain_crossover_rad_s, m.phase_crossover_rad_s
-    box = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "alpha": 0.9}
     if math.isfinite(wc):
         ph_c = float(_unwrapped_phase_deg(sys, np.array([wc]))[0])
-        for ax in (ax_mag, ax_phase):
-            ax.axvline(wc, color="tab:green", lw=0.6, ls=":")
-        ax_phase.plot([wc, wc], [-180.0, ph_c], color="tab:green", lw=2.5)
-        ax_phase.annotate(
-            f"PM {m.phase_margin_deg:.1f}°\nat {wc:.3g} rad/s",
-            (wc, (ph_c - 180.0) / 2.0),
-            xytext=(-8, 0),
-            textcoords="offset points",
-            ha="right",
-            va="center",
-            fontsize="small",
-            color="tab:green",
-            bbox=box,
-        )
+        text = f"PM {m.phase_margin_deg:.1f}°\nat {wc:.3g} rad/s"
+        _mark_crossover((ax_mag, ax_phase), ax_phase, wc, (-180.0, ph_c), text, "tab:green", -1)
     if math.isfinite(wp):
         mag_p = float(20 * np.log10(np.abs(_freq(sys, np.array([wp])))[0]))
-        for ax in (ax_mag, ax_phase):
-            ax.axvline(wp, color="tab:red", lw=0.6, ls=":")
-        ax_mag.plot([wp, wp], [mag_p, 0.0], color="tab:red", lw=2.5)
-        ax_mag.annotate(
-            f"GM {m.gain_margin_db:.1f} dB\nat {wp:.3g} rad/s",
-            (wp, mag_p / 2.0),
-            xytext=(8, 0),
-            textcoords="offset points",
-            ha="left",
-            va="center",
-            fontsize="small",
-            color="tab:red",
-            bbox=box,
-        )
+        text = f"GM {m.gain_margin_db:.1f} dB\nat {wp:.3g} rad/s"
+        _mark_crossover((ax_mag, ax_phase), ax_mag, wp, (mag_p, 0.0), text, "tab:red", 1)
+
+
+def _mark_crossover(axes, ax, w: float, span: tuple[float, float], text: str, colour, side):
+    """A dotted line at ``w`` (rad/s) on ``axes``, a bar over ``span`` on ``ax`` and its
+    value beside it (``side`` +1: to the right, -1: to the left)."""
+    for a in axes:
+        a.axvline(w, color=colour, lw=0.6, ls=":")
+    ax.plot([w, w], list(span), color=colour, lw=2.5)
+    ax.annotate(
+        text,
+        (w, (span[0] + span[1]) / 2.0),
+        xytext=(8 * side, 0),
+        textcoords="offset points",
+        ha="left" if side > 0 else "right",
+        va="center",
+        fontsize="small",
+        color=colour,
+        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "alpha": 0.9},
+    )
 
 
 def settling_time_s(t: Any, c: Any, final: float | None = None, band: float = 0.02) -> float:

@@ -207,4 +207,6 @@ def _log_paths_3d(rec: Any, result: Any, model: Any) -> None:
         cycle_starts_s=result.cycle_starts(),
         goals=goals,
         gripper_events=[(e.t_s, e.action) for e in result.log.gripper],
+        entity="replay/paths",
+        cycle_events="replay/cycles/events",
     )

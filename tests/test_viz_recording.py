@@ -115,14 +115,28 @@ def _views(container) -> dict:
 
 
 def test_blueprint_views_list_their_own_series_only():
-    rec = Recording()
-    for path in ("exercise/register_0", "exercise/body/pot_v", "exercise/body/armature_v"):
+    from viz.layout import Panel, Stage
+
+    bench = Stage(
+        name="bench",
+        prefixes=("bench",),
+        joints=("body", "elbow"),
+        panels=(
+            Panel(
+                "loops", "{j}: reference and pot (V)", ("bench/{j}/reference_v", "bench/{j}/pot_v")
+            ),
+            Panel("loops", "armature drive (V)", ("bench/*/armature_v",), by_joint=True),
+            Panel("registers", "latch registers (code)", ("bench/register_*",)),
+        ),
+    )
+    rec = Recording(stages=[bench])
+    for path in ("bench/register_0", "bench/body/pot_v", "bench/body/armature_v"):
         rec.series(path, [0.0], [1.0])
     views = {k: list(v.contents) for k, v in _views(rec.blueprint().root_container).items()}
     assert views == {
-        "body: reference and pot (V)": ["/exercise/body/pot_v"],
-        "armature drive (V)": ["/exercise/body/armature_v"],
-        "latch registers (code)": ["/exercise/register_0"],
+        "body: reference and pot (V)": ["/bench/body/pot_v"],
+        "armature drive (V)": ["/bench/body/armature_v"],
+        "latch registers (code)": ["/bench/register_0"],
     }
 
 

@@ -577,20 +577,59 @@ def place_panels(panels: Sequence[Panel], paths: Sequence[str], logged: Logged) 
 
 
 def grid(views: Sequence, name: str | None = None, columns: int | None = None):
-    """A grid of ``views`` (1, 2 or 3 columns by their number unless ``columns``)."""
+    """A grid of ``views``.
+
+    Parameters
+    ----------
+    views
+        The views.
+    name
+        The grid's name (as a tab).
+    columns
+        Its columns (``None``: 1, 2 or 3 by the number of views).
+
+    Returns
+    -------
+    rerun.blueprint.Grid
+    """
     cols = columns or (1 if len(views) <= 2 else 2 if len(views) <= 6 else 3)
     return rrb.Grid(*views, grid_columns=cols, name=name)
 
 
 def sections_view(sections: Mapping[str, list], columns: int | None = None):
-    """One grid, or tabs of grids when a stage has several sections."""
+    """One grid, or tabs of grids when a stage has several sections.
+
+    Parameters
+    ----------
+    sections
+        Section name to its views (:func:`place_panels`).
+    columns
+        Columns of each grid (``None``: by the number of views).
+
+    Returns
+    -------
+    rerun.blueprint.Grid or rerun.blueprint.Tabs
+    """
     if len(sections) == 1:
         return grid(next(iter(sections.values())), columns=columns)
     return rrb.Tabs(*[grid(v, name=k, columns=columns) for k, v in sections.items()])
 
 
 def joints_in(paths: Sequence[str], prefix: str) -> list[str]:
-    """The joints (in the arm's order) that have a path ``<prefix><joint>/...``."""
+    """The joints that have a path ``<prefix><joint>/...``.
+
+    Parameters
+    ----------
+    paths
+        Logged paths.
+    prefix
+        The part before the joint's name (``"step/"``).
+
+    Returns
+    -------
+    list of str
+        The joints in the arm's order (body, shoulder, elbow, pitch, roll, gripper).
+    """
     found = {p.split("/")[1] for p in paths if p.startswith(prefix) and p.count("/") >= 2}
     return [j for j in (*DC_JOINTS, "pitch", "roll", "gripper") if j in found]
 

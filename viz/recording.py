@@ -1,19 +1,19 @@
-"""Rerun views of the twin: the one module that owns the entity layout and blueprints.
+"""Rerun recordings of the twin: what a job logs, buffered, saved with its blueprint (§2.1).
 
 Everything is buffered and sent column-wise with ``send_columns`` when the recording is
 saved, so the default blueprint can be built from what was actually logged:
 
-- ``arm/<body>`` — each MuJoCo body's world pose over time, with its geoms (from the
-  MJCF's own geoms: boxes, capsules, cylinders, spheres, ellipsoids, meshes) logged once
-  as static children; ``arm/string`` the gripper string's path through the links.
+- ``<entity>/<body>`` (``arm`` by default) — each MuJoCo body's world pose over time, with
+  its geoms (boxes, capsules, cylinders, spheres, ellipsoids, meshes) logged once as
+  static children; ``<entity>/string`` the gripper string's path through the links;
 - any other path (``joints/body/angle_deg``, ``boards/pitch_register`` ...) — scalar
   time series on the ``sim_time`` timeline (simulated seconds);
-- ``*/events`` — text markers (goal points, gripper events, cycles);
-- ``replay/paths/*`` — the replay in 3D: taught goal points, the gripper's planned and
+- ``*/events`` — text markers; documents — static Markdown notes;
+- a taught path in 3D at the caller's entity: the goal points, the gripper's planned and
   executed paths (on ``sim_time`` and a ``cycle`` sequence) and the gripper's state.
 
 Every series carries its unit in its name and a colour by its role; the layout (one
-blueprint per job, a tab per stage in the demo) is :mod:`viz.layout`'s.
+blueprint per recording, a tab per declared stage) is :mod:`viz.layout`'s.
 
 The 3D arm is drawn from the plain records of :mod:`twin.geometry` (each geom's shape and
 pose, each body's world pose for the logged generalised positions), so traces need only
@@ -495,7 +495,9 @@ class Recording:
         cycle_starts_s: Sequence[float],
         goals: Sequence[GoalPoint],
         gripper_events: Sequence[tuple[float, str]],
-        entity: str = "replay/paths",
+        *,
+        entity: str,
+        cycle_events: str,
         site: str = "grip_centre",
         rate_hz: float = 10.0,
     ) -> None:
@@ -514,8 +516,16 @@ class Recording:
             The goal points reached (:class:`GoalPoint`); each section drawn once.
         gripper_events
             ``(time, "open" | "close")`` pairs; the gripper's marker shows its state.
-        entity, site, rate_hz
-            Root entity, the MJCF site followed, and the path's sampling rate (Hz).
+        entity
+            Root entity of the scene (the caller's).
+        cycle_events
+            Entity of the "cycle k starts" markers (the caller's).
+        site, rate_hz
+            The MJCF site followed, and the path's sampling rate (Hz).
+
+        Returns
+        -------
+        None
 
         ``entity/goals`` (Points3D) and ``entity/planned`` (LineStrips3D) are static;
         ``entity/executed`` is the current cycle's path so far, on ``sim_time`` and on
@@ -533,7 +543,7 @@ class Recording:
         if root not in self._logged.scenes:
             self._logged.scenes.append(root)
         self.events(
-            "replay/cycles/events",
+            cycle_events,
             [float(x) for x in scene.cycle_starts],
             [f"cycle {k + 1} starts" for k in range(scene.cycle_starts.size)],
         )

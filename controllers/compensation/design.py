@@ -197,25 +197,13 @@ def design(
 
     Parameters
     ----------
-    joint
-        A DC joint.
-    plant
-        ``"thesis"`` (eqs 5.2-9..11) or ``"identified"``: identified on a fresh twin (so
-        the twin that runs the step is not disturbed) with ``identification_samples`` PRBS
-        samples (default: the thesis's experiment).
-    gain
-        The amplifier gain A (default: the joint's, Table 5.5-1).
-    lag, target_pm_deg
-        The network (T1, T2) in s, or a phase margin (°) to design it for; exclusive, and
-        with neither the thesis's network (Table 5.5-4).
-    step_v, duration_s
-        The reference step (V) and its length (s).
-    run_twin, twin
-        Also step the twin (``twin``, a fresh one when ``None``) through ``Twin.host``.
-    joint_data
-        An already-built plant record; skips ``plant``.
-    identification_samples
-        See ``plant``.
+    joint, plant, joint_data, identification_samples
+        The DC joint and its plant (:func:`_plant`).
+    gain, lag, target_pm_deg
+        Gain A (default Table 5.5-1's); network (T1, T2) in s or a phase margin (°) to
+        design it for, exclusive (neither: Table 5.5-4's).
+    step_v, duration_s, run_twin, twin
+        The step (V, s), also on ``twin`` (fresh when ``None``) through ``Twin.host``.
     progress
         Called with the fraction done.
 
@@ -229,16 +217,7 @@ def design(
         if progress is not None:
             progress(frac)
 
-    if joint_data is not None:
-        j = joint_data
-    elif plant == "identified":
-        j = identified_joint(
-            joint,
-            progress=None if progress is None else (lambda f: progress(0.2 * f)),
-            samples=identification_samples,
-        )
-    else:
-        j = thesis_joint(joint)
+    j = _plant(joint, plant, joint_data, identification_samples, progress)
     report(0.2)
     a = j.gain if gain is None else float(gain)
     t1, t2, source = _choose_lag(j, a, lag, target_pm_deg)
@@ -266,6 +245,27 @@ def design(
         result.twin_response = tr
     report(1.0)
     return result
+
+
+def _plant(
+    joint: str,
+    plant: str,
+    joint_data: JointData | None,
+    samples: int | None,
+    progress: Callable[[float], None] | None,
+) -> JointData:
+    """The plant: ``joint_data`` when given, else the thesis's (eqs 5.2-9..11) or, with
+    ``plant="identified"``, one identified on a fresh twin (so that the twin that runs the
+    step is not disturbed) with ``samples`` PRBS samples (default: the thesis's)."""
+    if joint_data is not None:
+        return joint_data
+    if plant == "identified":
+        return identified_joint(
+            joint,
+            progress=None if progress is None else (lambda f: progress(0.2 * f)),
+            samples=samples,
+        )
+    return thesis_joint(joint)
 
 
 def _check_arguments(

@@ -21,8 +21,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import rerun.blueprint as rrb
-
 from thesis import DC_JOINTS
 from viz.layout import (
     JOINT_COLOURS,
@@ -35,6 +33,9 @@ from viz.layout import (
     joints_in,
     place_panels,
     sections_view,
+    side_by_side,
+    stacked,
+    tabs,
     time_series_view,
 )
 
@@ -140,27 +141,27 @@ def _identification_tab(j: str, paths: Sequence[str], logged: Logged):
     drive = [v for v in rest if v.name.startswith(f"{j}: PRBS")]
     if arm in logged.arms:  # the arm as the PRBS drives it, over the drive (§4.5)
         rest = [v for v in rest if v not in drive]
-    rows = [rrb.Horizontal(*fit)] if fit else []
+    rows = [side_by_side(*fit)] if fit else []
     if params:
         rows.append(grid(params, name="parameters", columns=3))
     if rest:
-        rows.append(rrb.Horizontal(*rest))
+        rows.append(side_by_side(*rest))
     if arm not in logged.arms:
-        return rrb.Vertical(*rows, name=j)
+        return stacked(*rows, name=j)
     view = arm_view(f"arm ({j} in the §4.5 fixture)", [arm], [], logged)
-    left = rrb.Vertical(view, *drive, row_shares=[2.0, 1.0][: 1 + len(drive)])
-    return rrb.Horizontal(left, rrb.Vertical(*rows), column_shares=[1.0, 2.0], name=j)
+    left = stacked(view, *drive, shares=[2.0, 1.0][: 1 + len(drive)])
+    return side_by_side(left, stacked(*rows), shares=[1.0, 2.0], name=j)
 
 
 def _identification_layout(paths: Sequence[str], logged: Logged):
     """A sub-tab per identified joint (:func:`_identification_tab`), the rest after."""
-    tabs = [_identification_tab(j, paths, logged) for j in joints_in(paths, "identification/")]
+    parts = [_identification_tab(j, paths, logged) for j in joints_in(paths, "identification/")]
     leftovers = [p for p in paths if p.count("/") < 2 or p.split("/")[1] not in JOINT_COLOURS]
     if leftovers:
-        tabs.append(sections_view(place_panels([], leftovers, logged)))
-    if len(tabs) == 1:
-        return tabs[0]
-    return rrb.Tabs(*tabs)
+        parts.append(sections_view(place_panels([], leftovers, logged)))
+    if len(parts) == 1:
+        return parts[0]
+    return tabs(*parts)
 
 
 IDENTIFICATION = Stage(

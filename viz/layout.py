@@ -52,7 +52,10 @@ __all__ = [
     "sections_view",
     "series_label",
     "short_name",
+    "side_by_side",
+    "stacked",
     "stage_of",
+    "tabs",
     "time_series_view",
     "unit_of",
 ]
@@ -594,6 +597,21 @@ def grid(views: Sequence, name: str | None = None, columns: int | None = None):
     """
     cols = columns or (1 if len(views) <= 2 else 2 if len(views) <= 6 else 3)
     return rrb.Grid(*views, grid_columns=cols, name=name)
+
+
+def side_by_side(*parts, shares: Sequence[float] | None = None, name: str | None = None):
+    """Views or containers in a row, ``shares`` of the width each (``None``: equal)."""
+    return rrb.Horizontal(*parts, column_shares=shares, name=name)
+
+
+def stacked(*parts, shares: Sequence[float] | None = None, name: str | None = None):
+    """Views or containers in a column, ``shares`` of the height each (``None``: equal)."""
+    return rrb.Vertical(*parts, row_shares=shares, name=name)
+
+
+def tabs(*parts):
+    """Views or containers as tabs, the first open."""
+    return rrb.Tabs(*parts)
 
 
 def sections_view(sections: Mapping[str, list], columns: int | None = None):

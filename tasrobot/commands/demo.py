@@ -50,9 +50,12 @@ def register(subparsers) -> None:
         help="shorter experiments and three replay cycles (for tests and a first look)",
     )
     p.add_argument(
-        "--overwrite", "--force", dest="overwrite", action="store_true",
+        "--overwrite",
+        "--force",
+        dest="overwrite",
+        action="store_true",
         help="replace --out if it exists (a file named demo.rrd is always regenerated)",
-    )  # fmt: skip
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     # --live streams each stage to the viewer as it finishes (the stages build their own
     # twins, so there is no twin to pace: no --realtime here)
@@ -79,10 +82,10 @@ def run(args) -> int:
 
 def _run(args, stages: list[str], target) -> int:
     from tasrobot.demo.stages import record_demo
+    from tasrobot.layouts import new_recording
     from tasrobot.progress import Progress
-    from viz.recording import Recording
 
-    rec = Recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
+    rec = new_recording(app_id="tasrobot_demo", recording_id="tasrobot-demo")
     wall0 = time.perf_counter()
     live = LiveRun(args, rec)
     try:  # each stage's views appear in a live viewer as the stage ends

@@ -36,9 +36,11 @@ def register(subparsers) -> None:
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
     p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
     p.add_argument(
-        "--dwell", type=float, default=6.0,
+        "--dwell",
+        type=float,
+        default=6.0,
         help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
-    )  # fmt: skip
+    )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -59,9 +61,10 @@ def _replay_live(args, job, rrd_target, bar):
     """The replay with the live options: the arm streamed as ALIGN and GO move it, paced
     if asked (the view attaches to replay()'s fresh twin before it runs)."""
     from controllers.trajectory.replay import replay
-    from viz.recording import Recording
+    from tasrobot.layouts import new_recording
+    from tasrobot.recordings import log_replay
 
-    rec = Recording(app_id="tasrobot-replay")
+    rec = new_recording(app_id="tasrobot-replay")
     live = LiveRun(args, rec)
 
     def attach(twin) -> None:
@@ -78,7 +81,7 @@ def _replay_live(args, job, rrd_target, bar):
                 on_twin=attach,
             )
         live.detach()
-        result.log_to(live.final(), twin.arm.model)
+        log_replay(live.final(), result, twin.arm.model)
         s = result.summary.to_dict()
         if rrd_target is not None:
             s["rrd"] = str(rec.save(rrd_target.path, overwrite=args.overwrite))
@@ -106,6 +109,7 @@ def run(args) -> int:
 
 def _run(args, job, rrd_target) -> int:
     from controllers.trajectory.replay import replay
+    from tasrobot.recordings import save_replay_recording
 
     bar = Progress(args.cycles, "replay", enabled=not args.json)
     if args.live or args.connect or args.realtime is not None:
@@ -117,9 +121,10 @@ def _run(args, job, rrd_target) -> int:
             )
         s = result.summary.to_dict()
         if rrd_target is not None:
-            s["rrd"] = str(
-                result.save_rrd(rrd_target.path, twin.arm.model, overwrite=args.overwrite)
+            written = save_replay_recording(
+                rrd_target.path, result, twin.arm.model, overwrite=args.overwrite
             )
+            s["rrd"] = str(written)
     if args.json:
         print_json(s)
         return 0

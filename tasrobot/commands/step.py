@@ -59,19 +59,29 @@ def register(subparsers) -> None:
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
     p.add_argument(
-        "--gain", type=float, default=None, metavar="A",
+        "--gain",
+        type=float,
+        default=None,
+        metavar="A",
         help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
+    )
     p.add_argument(
-        "--lag", type=float, nargs=2, default=None, metavar=("T1", "T2"),
+        "--lag",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("T1", "T2"),
         help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)",
-    )  # fmt: skip
+    )
     p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
     p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")
     p.add_argument(
-        "--duration", type=float, default=6.0, metavar="S",
+        "--duration",
+        type=float,
+        default=6.0,
+        metavar="S",
         help="record S seconds after the step, 0.5..60 (default 6)",
-    )  # fmt: skip
+    )
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -115,12 +125,12 @@ def _run(args, rrd_target) -> int:
 def _measure(args, rrd_target):
     """The step test on a fresh twin, logged to --rrd and/or a live view."""
     from lab.steptest import log_step_test, run_step_test
+    from tasrobot.layouts import new_recording
     from tasrobot.progress import Progress
     from twin.system import Twin
-    from viz.recording import Recording
 
     twin = Twin()
-    rec = Recording(app_id="tasrobot")
+    rec = new_recording(app_id="tasrobot")
     live = LiveRun(args, rec)
     try:
         live.attach(twin, prefix="twin")

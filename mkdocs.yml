@@ -7,6 +7,12 @@ site_description: MuJoCo digital twin and identification workbench for Tasrobot0
 docs_dir: docs
 site_dir: site
 strict: true
+# links written for the repository (../models/README.md, docs/x.md from README.md) made
+# links of the site; README.md, CHANGELOG.md and models/README.md become pages under repo/
+hooks:
+  - docs/hooks/repo_links.py
+exclude_docs: |
+  hooks/
 
 theme:
   name: material
@@ -68,6 +74,9 @@ nav:
       - Calibration: calibration.md
       - Sweeps: sweeps.md
       - Live viewer and keyboard pendant: live.md
+  - The thesis and the project:
+      - Thesis errata: thesis-errata.md
+      - Decisions: decisions.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

@@ -74,6 +74,25 @@ def test_a_file_outside_the_site_is_refused_as_a_page(repo: Path) -> None:
         _hook().rewrite_links("", "tests/test_arm.py", repo)
 
 
+@pytest.mark.parametrize(
+    ("html", "expected"),
+    [
+        (
+            "see :func:<code>identification.d2c.d2c</code>.",
+            'see <autoref identifier="identification.d2c.d2c" optional>'
+            "<code>identification.d2c.d2c</code></autoref>.",
+        ),
+        (
+            ":meth:<code>~twin.arm.Arm.step()</code>",
+            '<autoref identifier="twin.arm.Arm.step" optional><code>step</code></autoref>',
+        ),
+        ("a <code>plain</code> name and an :unknown:<code>role</code>", None),
+    ],
+)
+def test_a_docstring_role_becomes_an_optional_cross_reference(html: str, expected) -> None:
+    assert _hook().roles_to_autorefs(html) == (html if expected is None else expected)
+
+
 def test_the_manual_builds_strict(tmp_path: Path) -> None:
     """``mkdocs build --strict``: every link, anchor and public docstring is sound."""
     if importlib.util.find_spec("mkdocs") is None:

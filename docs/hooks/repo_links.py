@@ -12,6 +12,12 @@ relative link by where its target is in the repository:
 * any other file of the repository (a test, a module, an example): its path as code,
   since the site does not hold it;
 * a file that does not exist: left as written, so the strict build fails on it.
+
+The docstrings cross-reference in reST roles (``:func:`identification.d2c.d2c```), which
+Markdown renders as the role's name beside the code. :func:`roles_to_autorefs` turns each
+into a cross-reference of mkdocs-autorefs, marked optional: a name the reference
+documents becomes a link to its entry, any other (a short name, a private helper) stays
+code, without a warning.
 """
 
 from __future__ import annotations
@@ -27,6 +33,10 @@ SITE_PREFIX = "repo/"
 #: An inline link or image ``[text](target)``; the target has no space or parenthesis.
 _LINK = re.compile(r"(?P<bang>!?)\[(?P<text>[^\]]*)\]\((?P<target>[^)\s]+)\)")
 _FENCE = re.compile(r"^(```|~~~)")
+#: A reST role before the code it names, as the API pages' HTML has it.
+_ROLE = re.compile(
+    r":(?:py:)?(?:mod|func|class|meth|attr|data|obj|exc|const):<code>(?P<tilde>~?)(?P<name>[^<]+?)(?:\(\))?</code>"
+)
 
 
 def site_uri(repo_path: str) -> str | None:
@@ -97,6 +107,29 @@ def _rewrite_line(line: str, page_repo_path: str, page_uri: str, repo_root: Path
     return _LINK.sub(one, line)
 
 
+def roles_to_autorefs(html: str) -> str:
+    """Turn the reST roles of rendered docstrings into optional cross-references.
+
+    Parameters
+    ----------
+    html
+        A page's HTML as rendered from Markdown.
+
+    Returns
+    -------
+    str
+        The HTML with each ``:role:<code>name</code>`` replaced by an optional autoref to
+        ``name`` showing ``<code>name</code>`` (the last part only for ``~name``).
+    """
+
+    def one(m: re.Match[str]) -> str:
+        name = m.group("name")
+        shown = name.rsplit(".", 1)[-1] if m.group("tilde") else name
+        return f'<autoref identifier="{name}" optional><code>{shown}</code></autoref>'
+
+    return _ROLE.sub(one, html)
+
+
 def on_files(files, config):
     """Add the outside pages that exist to the site, under ``repo/``."""
     from mkdocs.structure.files import File
@@ -115,3 +148,8 @@ def on_page_markdown(markdown, page, config, files):
     uri = page.file.src_uri
     repo_path = uri.removeprefix(SITE_PREFIX) if uri.startswith(SITE_PREFIX) else "docs/" + uri
     return rewrite_links(markdown, repo_path, root)
+
+
+def on_page_content(html, page, config, files):
+    """Make the docstrings' reST roles cross-references (:func:`roles_to_autorefs`)."""
+    return roles_to_autorefs(html)

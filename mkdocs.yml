@@ -77,6 +77,8 @@ nav:
   - The thesis and the project:
       - Thesis errata: thesis-errata.md
       - Decisions: decisions.md
+      - The model (MJCF): repo/models/README.md
+      - Changelog: repo/CHANGELOG.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

@@ -79,6 +79,15 @@ nav:
       - Decisions: decisions.md
       - The model (MJCF): repo/models/README.md
       - Changelog: repo/CHANGELOG.md
+  - Measurements (generated):
+      - The joints: measurements/joints.md
+      - Identification: measurements/identification.md
+      - Step tests: measurements/steps.md
+      - Design: measurements/design.md
+      - Teach and replay: measurements/replay.md
+      - Calibration: measurements/calibration.md
+      - Benchmark: measurements/bench.md
+      - Test suite: measurements/suite.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

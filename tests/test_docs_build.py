@@ -51,6 +51,13 @@ def test_the_readme_links_into_docs_from_its_place_in_the_site(repo: Path) -> No
     assert out == "![arm](../index.md) [api](../api/twin.md#twin.arm) [models](models/README.md)"
 
 
+def test_a_link_naming_an_api_entry_goes_to_its_anchor(repo: Path) -> None:
+    md = "[`twin.arm.Arm`](api/twin.md) [`lab.x`](api/twin.md) [twin](api/twin.md)"
+    out = _hook().rewrite_links(md, "docs/index.md", repo)
+    # only a dotted name of the page's own package names an entry
+    assert out == "[`twin.arm.Arm`](api/twin.md#twin.arm.Arm) " + md.split(" ", 1)[1]
+
+
 def test_a_page_in_a_subfolder_links_up(repo: Path) -> None:
     out = _hook().rewrite_links("[readme](../../README.md)", "docs/api/twin.md", repo)
     assert out == "[readme](../repo/README.md)"

@@ -13,6 +13,11 @@ relative link by where its target is in the repository:
   since the site does not hold it;
 * a file that does not exist: left as written, so the strict build fails on it.
 
+A link whose text is a dotted name in code, to that name's package page of the API
+reference (``[`twin.arm.Arm`](api/twin.md)``), is a link to the name's entry there
+(``api/twin.md#twin.arm.Arm``): the Markdown stays a plain link to a file, and the strict
+build checks that the reference documents the name.
+
 The docstrings cross-reference in reST roles (``:func:`identification.d2c.d2c```), which
 Markdown renders as the role's name beside the code. :func:`roles_to_autorefs` turns each
 into a cross-reference of mkdocs-autorefs, marked optional: a name the reference
@@ -33,6 +38,9 @@ SITE_PREFIX = "repo/"
 #: An inline link or image ``[text](target)``; the target has no space or parenthesis.
 _LINK = re.compile(r"(?P<bang>!?)\[(?P<text>[^\]]*)\]\((?P<target>[^)\s]+)\)")
 _FENCE = re.compile(r"^(```|~~~)")
+#: The API reference's pages, one per package; an entry's anchor is its dotted name.
+API_PREFIX = "api/"
+_API_NAME = re.compile(r"`([a-z_]\w*(?:\.\w+)*)`")
 #: A reST role before the code it names, as the API pages' HTML has it.
 _ROLE = re.compile(
     r":(?:py:)?(?:mod|func|class|meth|attr|data|obj|exc|const):<code>(?P<tilde>~?)(?P<name>[^<]+?)(?:\(\))?</code>"
@@ -102,9 +110,19 @@ def _rewrite_line(line: str, page_repo_path: str, page_uri: str, repo_root: Path
         if uri is None:
             return f"{m.group('text')} (`{repo_target}`)" if m.group("text") else f"`{repo_target}`"
         rel = posixpath.relpath(uri, posixpath.dirname(page_uri) or ".")
+        anchor = anchor or _api_anchor(uri, m.group("text"))
         return f"{m.group('bang')}[{m.group('text')}]({rel}{'#' + anchor if anchor else ''})"
 
     return _LINK.sub(one, line)
+
+
+def _api_anchor(uri: str, text: str) -> str:
+    """The API entry a link names: ``[`twin.arm.Arm`](api/twin.md)`` -> ``twin.arm.Arm``."""
+    name = _API_NAME.fullmatch(text)
+    package = posixpath.splitext(uri.removeprefix(API_PREFIX))[0]
+    if not uri.startswith(API_PREFIX) or name is None or name.group(1).split(".")[0] != package:
+        return ""
+    return name.group(1)
 
 
 def roles_to_autorefs(html: str) -> str:

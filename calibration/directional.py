@@ -2,7 +2,7 @@
 
 The experiments, each a ±5 V reference step of one DC joint, uncompensated (the lag
 network a wire), at Table 5.4-1's minimum dead-space gains (computed: 63 / 36 / 36,
-docs/thesis-notes.md#min-gain-36):
+docs/thesis-errata.md#min-gain-36):
 
 * **Table 5.2-1 / 5.2-2** — on the twin, in the §4.5 fixture (no gravity about the
   axis): the linear-portion slope and the overshoot of each direction; k = slope / Q with
@@ -13,11 +13,11 @@ docs/thesis-notes.md#min-gain-36):
 * **Table 5.2-3** — the thesis's own simulation: eqs 5.2-9..11 with Table 5.2-2's
   saturations through :func:`controllers.compensation.loop_sim.simulate_step` (no twin involved).
 
-Decisions (docs/thesis-notes.md#directional-gains, #table-5-3-1-elbow):
+Decisions (docs/thesis-errata.md#directional-gains, #table-5-3-1-elbow):
 
 * The gain of Tables 5.2-1 and 5.2-3 is not printed. The minimum gains reproduce Table
   5.2-3's overshoots more closely than Table 5.5-1's gains do (the figures are in
-  docs/thesis-notes.md#directional-gains). The twin is stepped at the same gains, since
+  docs/thesis-errata.md#directional-gains). The twin is stepped at the same gains, since
   the thesis compares the two tables.
 * Slopes and overshoots are measured by :func:`lab.steptest.step_metrics` (the
   linear portion: the stretch around the velocity peak within 2 % of it), on the twin's

@@ -18,7 +18,7 @@ what is measured here:
   "no significant improvement in the degree of match": its norm change of θ (%) and,
   where both models convert, the largest change of k, T3, T4 (eq. 5.1-1, %), with the fit
   before and after; beside it the shift to the output-error optimum, which is what the
-  project's identification reports (docs/thesis-notes.md#refinement-shift: the two
+  project's identification reports (docs/thesis-errata.md#refinement-shift: the two
   differ by an order of magnitude and more, because the problem is ill-conditioned);
 * P's final diagonal lies "in the order of 10⁻⁹ to 10⁻⁵": the decades by which its
   largest and smallest elements lie outside that range (0 inside; ≤ 1 is "within a
@@ -28,7 +28,7 @@ what is measured here:
 
 Each becomes a :class:`calibration.figure.Figure` with the thesis's value, the twin's
 and a band (:func:`figures`). Weights (:data:`WEIGHTS`): all 0, reported only. Decision
-and evidence (docs/thesis-notes.md#rls-quantisation): the RLS pole and P's size are set
+and evidence (docs/thesis-errata.md#rls-quantisation): the RLS pole and P's size are set
 by the ADC's ±½-code quantisation and the PRBS, not by the parameters the calibration
 fits — the thesis's own eqs 4.7-1..3 taken as the plant and sampled by the 12-bit ADC
 give the body and elbow a negative real pole too (:func:`thesis_model_record`), and no

@@ -9,7 +9,7 @@ Per joint, two kinds of parameter (`calibration.parameters`):
   gravity voltage of the +5 V step over the measured one (R scales the gravity voltage
   and nothing else: N K, J, L/R and the friction voltages do not depend on it; the
   −5 V value is reported, not inverted: the elbow's row cannot be met both ways,
-  docs/thesis-notes.md#elbow-gravity-table-5-3-1).
+  docs/decisions.md#elbow-gravity-table-5-3-1).
 * **Fitted**: the elbow's base static level, the one friction parameter its figures pin
   (`FITTED`; the body's and shoulder's are held, their figures flat over half a volt
   and more), on the one objective over every figure of `FIT_SOURCES` (the weighted sum
@@ -20,7 +20,7 @@ Per joint, two kinds of parameter (`calibration.parameters`):
   converge: the elbow's from 2.0 V to 2.5 V); the best design seen is kept. The
   static-to-Coulomb ratio, the Stribeck velocity and β are held at `START`'s values:
   the figures are nearly indifferent to them, and fitted they made the result depend
-  on where the fit started (docs/thesis-notes.md#calibration-reproducibility).
+  on where the fit started (docs/decisions.md#calibration-reproducibility).
   ``mujoco.sysid`` was not used: it fits trajectories, and these figures (an
   overshoot, a breakaway voltage, a limit cycle's amplitude) are functionals of whole
   experiments.
@@ -87,7 +87,7 @@ FIT_SOURCES: tuple[measured.Source, ...] = (
 #: Sources measured once on the calibrated model (the whole arm) and reported with it.
 #: The thesis's own estimator (§4.7) and the direction figures (Tables 5.2-1..3, 5.3-1)
 #: are reported, not fitted: quantisation and the PRBS set the first
-#: (docs/thesis-notes.md#rls-quantisation), the drive offset the second's asymmetry.
+#: (docs/thesis-errata.md#rls-quantisation), the drive offset the second's asymmetry.
 REPORT_SOURCES: tuple[measured.Source, ...] = (
     measured.replay_figures,
     estimator_checks.measure_figures,
@@ -96,12 +96,12 @@ REPORT_SOURCES: tuple[measured.Source, ...] = (
 
 #: The design time constants stay within this share of the thesis's T3, T4.
 POLE_BAND = 0.3
-#: Held fixed, not fitted (docs/thesis-notes.md#calibration-reproducibility): the figures
+#: Held fixed, not fitted (docs/decisions.md#calibration-reproducibility): the figures
 #: barely see the dry friction's shape, so a fitted ratio and Stribeck velocity wandered
 #: widely between runs. Static over Coulomb level: 2, the top of
 #: lubricated gear trains' 1..2 (`calibration.parameters.FREE`), the value the elbow's
 #: identified T4 needs (its sliding level as low as the range allows:
-#: docs/thesis-notes.md#elbow-t4-pull). Joint-side Stribeck velocity: 0.02 rad/s, 3 % of
+#: docs/decisions.md#elbow-t4-pull). Joint-side Stribeck velocity: 0.02 rad/s, 3 % of
 #: the joints' top speed, the low end of its bound (a 0.01..0.05 rad/s scan moved no
 #: figure past its band).
 RATIO = 2.0
@@ -223,10 +223,10 @@ def correct(design: JointDesign, figures: list[Figure]) -> JointDesign:
 #: The fitted free parameter per joint (a subset of `FREE`: R is inverted; β, the ratio
 #: and the Stribeck velocity are assumptions, `START`). Only the elbow's base static level
 #: is pinned by its figures (the −5 V overshoot's bound below it, the identified T4 above:
-#: docs/thesis-notes.md#elbow-t4-pull); every body and shoulder figure stays in its band
+#: docs/decisions.md#elbow-t4-pull); every body and shoulder figure stays in its band
 #: over a wide range of it, where the objective is flat and bumpy at the scale of a
 #: stick-slip event, so a search there landed apart on re-runs. Theirs are held at
-#: `START`'s, the middle of those ranges (docs/thesis-notes.md#calibration-reproducibility).
+#: `START`'s, the middle of those ranges (docs/decisions.md#calibration-reproducibility).
 FITTED: dict[str, tuple[str, ...]] = {"body": (), "shoulder": (), "elbow": ("static_v",)}
 
 

@@ -11,7 +11,7 @@ The reported model (:mod:`identification.workflow`) is the output-error fit of
   by the noise model of the ADC's quantisation, and the input–residual cross-correlation
   of the increment residual itself (a whitening filter near an integrator would smear a
   short record's PRBS structure into a spurious spike: lag 14 on the frictionless body).
-  The noise model, derived (docs/thesis-notes.md#frictionless-body-resid): the position
+  The noise model, derived (docs/decisions.md#frictionless-body-resid): the position
   codes are ``y_k = round(s_k)``, so on a plant the model describes the increment residual
   is ``Δq_k`` with ``q_k = round(s_k) − s_k`` — white in increments it is not (lag 1
   −0.5), and white in position it is not either when the joint moves at a steady speed:

@@ -5,7 +5,7 @@ plant at the thesis's settings, the black-box and (optionally) the grey-box fits
 whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
 (:func:`twin.modelling.true_linear.linear_model_fd`, independent of any estimator) at the pose the
 record was taken in (a heavy arm sags on its servos, so the truth at ``home`` is not the
-truth of the record, docs/thesis-notes.md#identification-pose).
+truth of the record, docs/decisions.md#identification-pose).
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
 tests passed (a run they flag carries a warning), with the median relative half-width
 of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box

@@ -8,7 +8,7 @@ Given ``G(z)`` that is the ZOH sampling (eq. 4.3-1) of some ``G(s)``, recover ``
   negative real axis; otherwise :class:`ValueError`.
 * :func:`appendix_c` — the four closed forms of Appendix C for a third-order
   ``G(z) = (B1 z⁻¹ + B2 z⁻² + B3 z⁻³)/(1 − A1 z⁻¹ − A2 z⁻² − A3 z⁻³)`` (C-1), with the
-  corrections of docs/thesis-notes.md#appendix-c: numerators are ``b2 s² + b1 s + b0``
+  corrections of docs/thesis-errata.md#appendix-c: numerators are ``b2 s² + b1 s + b0``
   (C-4, C-8, C-13, C-17), the factors are ``(s + a_i)`` with ``a_i = −ln(c_i)/T``, case 1's
   ``b2`` has the opposite sign, case 2's ``b2 = F1/T − a2F2 − a3F3``, case 3's
   ``F3 = (B3 + C2C3F0 + C2F1)/C3`` and its quadratic factor is ``z² − C1z + C2``
@@ -20,7 +20,7 @@ case 2 (C-7, C-9) to poles at 0.99995, 0.99986 and 0.99907 (§4.7). The result t
 an exact pole at ``s = 0`` and :func:`thesis_form` gives eq. 5.1-1,
 ``k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))``, with ``T3 ≤ T4`` (the thesis's order in
 4.7-5a..c). The gain is ``k = F1/T``: the thesis's printed k equal ``F1`` without the
-``1/T`` (docs/thesis-notes.md#identified-k-1-over-t); this module keeps the ZOH-correct value.
+``1/T`` (docs/thesis-errata.md#identified-k-1-over-t); this module keeps the ZOH-correct value.
 
 :func:`eq_4_3_4` is the thesis's forward map (eqs 4.3-4, 4.3-5) from
 ``K/(s(s² + a s + b))`` (eq. 4.2-1, complex poles) to the ideal discrete parameters,

@@ -22,7 +22,7 @@ Decisions:
   so the 0.05 s of §4.7 is realised as CLOCK × INTVAL with the smallest INTVAL that makes
   CLOCK an integer within 1,000..32,767 µs (0.05 s → 25,000 µs × 2; 0.02 s → 20,000 × 1).
 * Thesis settings (§4.7): 0.5 V for every joint; 0.05 s for body and shoulder; 0.02 s for
-  the elbow, as the text states (docs/thesis-notes.md#elbow-clock: the printed 4.7-5c follows
+  the elbow, as the text states (docs/thesis-errata.md#elbow-clock: the printed 4.7-5c follows
   from 4.7-3 only with T = 0.05 s; on the twin the record's own interval is always used for
   conversion). Sample counts: those of the records the thesis kept
   (``thesis.SECTION_4_7_SETTINGS``).

@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 #: A black-box k, T3 or T4 this far (relative) from the grey-box's, and outside its 95 %
-#: interval, is warned as unreliable (docs/thesis-notes.md#identification-split-warning).
+#: interval, is warned as unreliable (docs/decisions.md#identification-split-warning).
 BLACKBOX_DISAGREE = 0.02
 
 
@@ -254,7 +254,7 @@ def _greybox_warnings(result: IdentificationResult) -> list[str]:
             "grey-box residuals fail the 99 % whiteness or input-correlation test: the "
             "physical model misses part of this plant (or the fit stopped in a local "
             "minimum); its intervals may not hold the plant's k, T3, T4 — read them as "
-            "indicative (docs/thesis-notes.md#identification-coverage)"
+            "indicative (docs/decisions.md#identification-coverage)"
         )
     disagree = blackbox_against_greybox(result)
     if disagree:

@@ -31,7 +31,7 @@ whose drift
 took the joint there (on the R × 1.5 body) gave a record the one-joint plant could not
 describe from any start, even at the twin's own parameters. :func:`tight_spot` still
 measures from the record's codes and the MJCF's profile how much of the record was spent
-there, and the workflow says so (docs/thesis-notes.md#identification-tight-spot): the
+there, and the workflow says so (docs/decisions.md#identification-tight-spot): the
 profile is the MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
@@ -44,7 +44,7 @@ model discrepancy that drifts along the record: the quantiser, the sweep of the 
 which the one-joint plant leaves out); the linear
 model they imply, ``k = G_id·pot·N K/(R b + N²K²)`` with the poles of
 ``(L s + R)(J s + b) + N²K²``, by the delta method. ``noise_uncertainty`` keeps the
-sandwich's alone. Evidence: docs/thesis-notes.md#identification-discrepancy.
+sandwich's alone. Evidence: docs/decisions.md#identification-discrepancy.
 
 Decision (why not ``mujoco.sysid``): MuJoCo's grey-box toolbox (``Parameter``,
 ``build_residual_fn``, ``optimize``, ``calculate_intervals``) rolls out the MJCF with a

@@ -25,7 +25,7 @@ user of MATLAB's System Identification Toolbox expects (``present``/``getcov``,
   On white residuals it agrees with the sandwich in expectation and is wider only by
   the t quantile (2.78 against 1.96 for B = 5). :func:`wider` takes, key by key, the
   hull of two sets of intervals: the grey-box reports the wider of the two.
-  docs/thesis-notes.md#identification-discrepancy.
+  docs/decisions.md#identification-discrepancy.
 * :func:`model_uncertainty` — the 95 % intervals of k, T3, T4 and of the well-conditioned
   combinations T3 + T4 and T3·T4 (the denominator ``T3T4 s² + (T3+T4) s + 1``), by the
   delta method from the covariance of ``(k, ln T3, ln T4)``, with the Student-t quantile.

@@ -24,7 +24,7 @@ conversion with the pole next to z = 1 taken as an exact integrator
   identification gain. Dry friction (the LuGre dead-space) and cogging are left out: they
   are the non-linearity the thesis linearises away (§4.2);
 * the thesis's result: eqs 4.7-1..3 converted here with T = 0.05 s
-  (docs/thesis-notes.md#elbow-clock), with the ZOH-correct gain, labelled as the thesis's;
+  (docs/thesis-errata.md#elbow-clock), with the ZOH-correct gain, labelled as the thesis's;
 * the velocity constant the thesis's step test (§5.2, Table 5.2-2) measures on the twin
   (:func:`lab.characterise.step_test`), times the identification gain.
 
@@ -111,7 +111,7 @@ __all__ = [
 #: Eqs 4.7-1..3: numerator (z², z, 1) and poles of G(z), the thesis's reference only.
 THESIS_DISCRETE = {j: (list(m.num), list(m.poles)) for j, m in thesis.EQ_4_7_DISCRETE.items()}
 #: Sampling interval with which eqs 4.7-1..3 give eqs 4.7-5a..c
-#: (docs/thesis-notes.md#elbow-clock).
+#: (docs/thesis-errata.md#elbow-clock).
 THESIS_DT_S = thesis.EQ_4_7_CONVERSION_DT_S
 
 Progress = Callable[[float, float], None]

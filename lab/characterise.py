@@ -67,7 +67,7 @@ THESIS_STEP_VOLTAGE: dict[str, float] = {j: thesis.SATURATION_V[j].pos_v for j i
 
 #: The thesis's figures for each joint, as reference columns and test oracles only:
 #: k and T3, T4 from eqs 5.2-9..11; D from Table 5.4-1; pot gain 20 V over the range
-#: (Table 5.4-1, the body's corrected 20/270 V/deg: docs/thesis-notes.md#kb-body).
+#: (Table 5.4-1, the body's corrected 20/270 V/deg: docs/thesis-errata.md#kb-body).
 THESIS: dict[str, dict[str, float]] = {
     j: {
         "k": thesis.PLANTS[j].k,

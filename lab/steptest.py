@@ -14,7 +14,7 @@ the pot's V/rad and a meter on the power stage). Closed loop, the step's charact
 are :func:`step_metrics` of the host's samples, the one definition the model's
 simulated steps (``controllers.compensation.loop_sim``) and the twin's design steps
 (``controllers.compensation.steps_on_twin``) use too
-(docs/thesis-notes.md#two-step-metrics): the step
+(docs/thesis-errata.md#two-step-metrics): the step
 ``S`` is the reference minus the pot reading just before the step (a joint held against
 gravity or dead-space does not start exactly at 0 V); overshoot against the reference
 (negative when the response never reaches it, as Table 5.5-6's body); rise time at the
@@ -66,7 +66,7 @@ SETTLED_CHANGE_PCT = 2.0
 #: The final value is the mean over this last stretch of a run (s).
 FINAL_WINDOW_S = 0.5
 #: Half-width of the band about the final value that ends the transient oscillation time
-#: (% of the step; docs/thesis-notes.md#oscillation-time).
+#: (% of the step; docs/thesis-errata.md#oscillation-time).
 BAND_PCT = 0.2
 #: Smoothing (s) of the sampled velocity on which the ramp's "linear portion" is found.
 RAMP_SMOOTH_S = 0.1
@@ -437,10 +437,10 @@ def step_metrics(
 
     * overshoot_pct = 100 (max y - |S|)/|S|: measured against the reference, not the final
       value, so a response that stops short is negative (Table 5.5-6's body, -1.0 %;
-      Table 5.2-1's "-0 %"; docs/thesis-notes.md#two-step-metrics).
+      Table 5.2-1's "-0 %"; docs/thesis-errata.md#two-step-metrics).
     * rise_time_s: the first time the response reaches the reference, the crossing
       interpolated linearly between samples (the tables were read off plotted curves,
-      docs/thesis-notes.md#rise-time); a response that never reaches it gives the time of
+      docs/thesis-errata.md#rise-time); a response that never reaches it gives the time of
       its peak (``reached`` False; Table 5.5-6's body has a rise time).
     * final_value_v: the mean response over the last ``final_window_s`` (0.5 s);
       steady_state_error_deg = (reference - final value)/Kb (§5.3, §5.4); the run has
@@ -448,7 +448,7 @@ def step_metrics(
       step (peak to peak, ``final_change_pct``) in that window.
     * oscillation_time_s ("transient oscillation time", Tables 5.5-3/5/6): from the rise
       time to the last sample outside ±``band_pct`` % of the step about the final value;
-      0 if it never leaves the band (docs/thesis-notes.md#oscillation-time).
+      0 if it never leaves the band (docs/thesis-errata.md#oscillation-time).
     * peak_velocity_deg_s, acceleration_deg_s2, retardation_deg_s2: the largest velocity,
       acceleration and deceleration in the step's direction, in degrees via Kb ("%/SEC"
       in Tables 5.5-3/5.5-5 is °/s). ``velocity``/``acceleration`` (V/s, V/s²) are used

@@ -123,7 +123,7 @@ def _quiet_ctrl_c_plugin():
 #: How the embedded cluster's nannies start their worker processes: forked from a
 #: fork server (one clean process, started once per sweep process, that has imported
 #: ``distributed``) instead of Dask's default ``spawn``, where every worker is a fresh
-#: interpreter importing ``distributed`` itself. docs/thesis-notes.md#sweep-overhead.
+#: interpreter importing ``distributed`` itself. docs/decisions.md#sweep-overhead.
 WORKER_START_METHOD = "forkserver"
 
 

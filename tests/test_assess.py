@@ -52,7 +52,7 @@ def body_records(tmp_path_factory):
         PlantChanges(joint="body", friction=False), tmp_path_factory.mktemp("p") / "s.xml"
     )
     # The thesis's own record (4095 samples): at 2000 the committed MJCF's friction-laden
-    # body still passes both tests (docs/thesis-notes.md#frictionless-body-resid).
+    # body still passes both tests (docs/decisions.md#frictionless-body-resid).
     settings = thesis_settings("body")
     return {
         "smooth": run_experiment(Twin(model_path=path), settings),
@@ -92,7 +92,7 @@ def test_residual_tests_on_altered_bodies_pass_without_friction_and_flag_it(tmp_
     smooth = write_altered_model(PlantChanges(friction=False, **changes), tmp_path / "s.xml")
     rough = write_altered_model(PlantChanges(**changes), tmp_path / "r.xml")
     # 2000 samples: at 1200 the frictionless armature x 2 fails the autocorrelation test
-    # on the committed MJCF (docs/thesis-notes.md#frictionless-body-resid).
+    # on the committed MJCF (docs/decisions.md#frictionless-body-resid).
     settings = thesis_settings("body", samples=2000)
     assert _tests_pass(run_experiment(Twin(model_path=smooth), settings))
     assert not _tests_pass(run_experiment(Twin(model_path=rough), settings))

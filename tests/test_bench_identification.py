@@ -34,7 +34,7 @@ def accept(results):
 
 #: The identified gain over G_id × the step test's k: within 20 %, the elbow's within 30 %
 #: (its Coulomb level, 1.5 V, is a fifth of the ±8 V the PRBS drives it with:
-#: docs/thesis-notes.md#identified-vs-linear).
+#: docs/decisions.md#identified-vs-linear).
 GAIN_BAND = {"body": 0.20, "shoulder": 0.20, "elbow": 0.30}
 
 
@@ -45,11 +45,11 @@ def test_gain_near_gid_times_step_test_k(accept, joint):
 
 
 #: Eqs 4.7-5 within 10 %, every joint, both time constants (the elbow's T4 with its −5 V
-#: overshoot within 15 %: docs/thesis-notes.md#elbow-t4-pull).
+#: overshoot within 15 %: docs/decisions.md#elbow-t4-pull).
 THESIS_BAND: dict[tuple[str, str], float] = {}
 #: Against the twin's own linearised motor: the dry friction (static 1.4-1.8 × Coulomb,
 #: models/README.md) biases the equation-error estimate short, up to a third for the
-#: elbow's T4 (docs/thesis-notes.md#identified-vs-linear).
+#: elbow's T4 (docs/decisions.md#identified-vs-linear).
 LINEAR_BAND = 0.35
 
 
@@ -91,11 +91,11 @@ def rotated():
     [
         pytest.param("body", marks=pytest.mark.xfail(
             strict=True, reason="rotation 1500: the body's T3 comes out about -20 % "
-            "(docs/thesis-notes.md#identification-rotation)")),
+            "(docs/decisions.md#identification-rotation)")),
         "shoulder",
         pytest.param("elbow", marks=pytest.mark.xfail(
             strict=True, reason="rotation 1500: the elbow's T3 and T4 come out about -19 / -29 % "
-            "(docs/thesis-notes.md#identification-rotation)")),
+            "(docs/decisions.md#identification-rotation)")),
     ],
 )  # fmt: skip
 def test_a_rotated_sequence_meets_the_same_bounds(rotated, joint):

@@ -1,5 +1,5 @@
 """The direction figures of Tables 5.2-1, 5.2-2, 5.3-1 and 5.2-3 (calibration/directional.py;
-docs/thesis-notes.md#directional-gains, #drive-offset, #table-5-3-1-elbow)."""
+docs/thesis-errata.md#directional-gains, #drive-offset, #table-5-3-1-elbow)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from twin.labmaster import CODES_PER_VOLT
 from twin.mjcf.paths import scene_path
 
 #: Table 5.2-2's k pairs read as one k and a constant drive offset (V at the armature):
-#: slope± = k·(±Q± + V_o) (docs/thesis-notes.md#drive-offset).
+#: slope± = k·(±Q± + V_o) (docs/thesis-errata.md#drive-offset).
 OFFSETS_V = (-0.128, -0.142, -0.257)
 
 
@@ -36,7 +36,7 @@ def _offset_scene(tmp_path, values) -> str:
 
 def test_the_step_gains_are_table_5_4_1_minimum_gains() -> None:
     """63 / 36 / 36: the dead-space minimum of eq. 5.4-1 (the body's 62 with the printed Kb;
-    the shoulder's and elbow's corrected from 18, docs/thesis-notes.md#min-gain-36)."""
+    the shoulder's and elbow's corrected from 18, docs/thesis-errata.md#min-gain-36)."""
     assert [dr.step_gain(j) for j in thesis.DC_JOINTS] == [63.0, 36.0, 36.0]
 
 
@@ -85,7 +85,7 @@ def details() -> list[dr.DirectionalDetails]:
                 strict=True,
                 reason="from home the shoulder's steps miss the tight spot the calibration's "
                 "ramp from 10 % of the range crosses: k +5.1 % "
-                "(docs/thesis-notes.md#directional-tight-spot)",
+                "(docs/decisions.md#directional-tight-spot)",
             ),
         ),
         "elbow",
@@ -122,7 +122,7 @@ def _no_tight_spot_scene(tmp_path) -> str:
 def test_without_an_offset_the_twins_asymmetry_is_its_tight_spot(tmp_path) -> None:
     """With the tight spots flat, a symmetric friction leaves k− / k+ − 1 below 1 %
     (Table 5.2-2: 2.2 / 2.3 / 4.3 %); the −5 V steps from home cross the tight spot
-    (docs/thesis-notes.md#directional-tight-spot)."""
+    (docs/decisions.md#directional-tight-spot)."""
     for d in dr.measure_details(_no_tight_spot_scene(tmp_path)):
         assert abs(d.k_asymmetry) < 0.01, d.joint
 
@@ -158,7 +158,7 @@ def test_figures_carry_the_tables_and_the_measurements(details) -> None:
 
 def test_vd_is_the_thesis_deduction_from_the_slopes(details) -> None:
     """Vd = slope / k_avg − (±Q), §5.3: on Table 5.3-1's own shoulder row that gives the
-    printed −1.73 / −2.98 (its elbow row does not: docs/thesis-notes.md#table-5-3-1-elbow)."""
+    printed −1.73 / −2.98 (its elbow row does not: docs/thesis-errata.md#table-5-3-1-elbow)."""
     k = thesis.PLANTS["shoulder"].k
     s, q = thesis.TABLE_5_3_1_SLOPES["shoulder"], thesis.SATURATION_V["shoulder"]
     assert s.slope_pos / k - q.pos_v == pytest.approx(
@@ -179,7 +179,7 @@ def test_vd_is_the_thesis_deduction_from_the_slopes(details) -> None:
 def test_a_drive_offset_gives_table_5_2_2_its_direction_dependence(tmp_path, details) -> None:
     """The twin-side offset of Table 5.2-2's size adds to k− / k+ what slope± = k(±Q± + V_o)
     predicts (within 15 % of the prediction, over the tight spot's own asymmetry:
-    docs/thesis-notes.md#directional-tight-spot), and shifts both Vd of Table 5.3-1 by V_o
+    docs/decisions.md#directional-tight-spot), and shifts both Vd of Table 5.3-1 by V_o
     (within 0.1 V)."""
     shifted = dr.measure_details(_offset_scene(tmp_path, OFFSETS_V))
     for plain, d, vo in zip(details, shifted, OFFSETS_V, strict=True):
@@ -216,7 +216,7 @@ def test_friction_in_motion_or_at_the_target_does_not_remove_the_elbows_overshoo
     """Table 5.2-1's elbow 0 % (+5 V): a tight spot at the target (its Coulomb level raised
     with its static one) either leaves the overshoot or stops the joint short of the
     target, never near 0 %; twice the calibrated Coulomb level costs k > 8 %
-    and leaves > 4 % overshoot (docs/thesis-notes.md#table-5-2-1-overshoot)."""
+    and leaves > 4 % overshoot (docs/thesis-errata.md#table-5-2-1-overshoot)."""
     plain = next(d for d in details if d.joint == "elbow").fixture_up
     spot = dr._twin_step(_friction_scene(tmp_path, 1.0, 22.5), "elbow", 5.0, True)
     assert abs(spot.overshoot_pct) > 4.0

@@ -1,5 +1,5 @@
 """§4.7's estimator behaviour, on the thesis's own models and on the twin
-(calibration/estimator_checks.py; docs/thesis-notes.md#rls-quantisation)."""
+(calibration/estimator_checks.py; docs/thesis-errata.md#rls-quantisation)."""
 
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def test_the_thesis_model_without_quantisation_recovers_eqs_4_7_1_to_5() -> None
         assert check.model_shift_pct == max(abs(check.k_shift_pct), abs(check.t3_shift_pct),
                                             abs(check.t4_shift_pct))  # fmt: skip
         # the ZOH-correct form of eq. 4.7-5 at the 0.05 s it was converted with
-        # (docs/thesis-notes.md#elbow-clock): T3, T4 as printed
+        # (docs/thesis-errata.md#elbow-clock): T3, T4 as printed
         gz = check.rls_form
         assert gz is not None
         model = thesis.EQ_4_7_5_CONTINUOUS[joint]
@@ -68,7 +68,7 @@ def test_quantisation_alone_gives_the_thesis_model_a_negative_pole() -> None:
     checks = {j: ec.check_record(ec.thesis_model_record(j)) for j in thesis.DC_JOINTS}
     classes = {j: c.pole_class for j, c in checks.items()}
     assert classes == {"body": "negative real", "shoulder": "convertible", "elbow": "negative real"}
-    # ... while the optimum is within §4.7's "about 2 %" (docs/thesis-notes.md#refinement-shift)
+    # ... while the optimum is within §4.7's "about 2 %" (docs/thesis-errata.md#refinement-shift)
     assert checks["body"].optimum_theta_shift_pct < 2.5
     assert checks["shoulder"].optimum_theta_shift_pct < 2.5
 
@@ -105,7 +105,7 @@ def test_with_that_noise_the_refinement_moves_far_more_than_2_percent() -> None:
 def test_the_integrated_prbs_reaches_the_limit_before_the_thesis_counts() -> None:
     """Rotation 0, the 1843-code limit: the thesis's shoulder and elbow models stop at
     752 and 182 samples; the body's runs 4095. A drive offset of Table 5.2-2's size lets
-    the elbow run its 1426 (docs/thesis-notes.md#drive-offset)."""
+    the elbow run its 1426 (docs/thesis-errata.md#drive-offset)."""
     counts = {j: ec.thesis_model_record(j).output_codes.size for j in thesis.DC_JOINTS}
     assert counts == {"body": 4095, "shoulder": 752, "elbow": 182}
     offset = ec.thesis_model_record("elbow", drive_offset_v=-0.257)
@@ -191,7 +191,7 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
 def test_table_5_2_2s_drive_offset_lengthens_the_twins_shoulder_record(
     tmp_path, twin_checks
 ) -> None:
-    """The offset Table 5.2-2 implies (−0.142 V, docs/thesis-notes.md#drive-offset) drifts
+    """The offset Table 5.2-2 implies (−0.142 V, docs/thesis-errata.md#drive-offset) drifts
     the shoulder against the PRBS's own wander, so its record runs longer before the limit
     (today's MJCF: 1024 → 1607 samples, the RLS model then converts)."""
     spec = mujoco.MjSpec.from_file(str(scene_path()))

@@ -78,7 +78,7 @@ def test_ramp_deadspace_and_gravity_figures_on_the_committed_model() -> None:
 
 def test_identification_figures_are_eqs_4_7_5() -> None:
     """T3 and T4 within their 10 % bands, the elbow's T4 too (its former pull against the
-    −5 V overshoot: docs/thesis-notes.md#elbow-t4-pull)."""
+    −5 V overshoot: docs/decisions.md#elbow-t4-pull)."""
     t3, t4 = measured.identification_figures(None, ("elbow",))
     assert (t3.key, t4.key) == ("T3.elbow", "T4.elbow") and t3.source == "eqs 4.7-5"
     assert t3.within_band and t4.within_band

@@ -83,7 +83,7 @@ def test_step_test_lag_is_the_thesis_plant_lengthened_by_the_breakaway(measured,
     `tests/test_bench_identification.py`); a step from rest waits on the static friction,
     which the fit of k/(s(T3 s+1)(T4 s+1)) reads as a longer lag, and the design motor is
     slower than the thesis's where its friction shortens the identified T4
-    (docs/thesis-notes.md#identified-vs-linear); the shoulder's, on a design T4 only 6 %
+    (docs/decisions.md#identified-vs-linear); the shoulder's, on a design T4 only 6 %
     long, reads within 1 % of the thesis's."""
     m, th = measured[joint], THESIS[joint]
     lag, lag_thesis = m.T3 + m.T4, th["T3"] + th["T4"]

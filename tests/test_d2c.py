@@ -9,7 +9,7 @@ from identification import d2c
 
 T = thesis.EQ_4_7_CONVERSION_DT_S
 # Eqs 4.7-1..3 (numerator, poles) and 4.7-5a..c (b2, b1, T3, T4), b1 signs as Appendix C
-# gives them (the body's printed + is a typo, docs/thesis-notes.md#appendix-c), and the
+# gives them (the body's printed + is a typo, docs/thesis-errata.md#appendix-c), and the
 # ZOH-correct gains k.
 THESIS = {
     j: (

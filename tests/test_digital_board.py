@@ -26,7 +26,7 @@ TABLE_3_2D_II_1 = {
 }
 
 # Table 3.2d(iii)-3 rows with defined outputs: (D3, D2, D1, D0) -> (DIRL, DIRR).
-# docs/thesis-notes.md#digital-truth-table: the second "0 0 1 1" row is 0 0 1 0 (pitch clockwise),
+# docs/thesis-errata.md#digital-truth-table: the second "0 0 1 1" row is 0 0 1 0 (pitch clockwise),
 # as the equations say.
 TABLE_3_2D_III_3 = {
     (0, 0, 0, 1): (1, 1),

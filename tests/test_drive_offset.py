@@ -1,5 +1,5 @@
 """The twin's constant drive-side torque (twin/drive_offset.py;
-docs/thesis-notes.md#drive-offset)."""
+docs/thesis-errata.md#drive-offset)."""
 
 from __future__ import annotations
 

@@ -50,7 +50,7 @@ def test_compensator_reduces_inertia_effect():
     assert c.compensator_reduces_variation
     assert vu["overshoot_pct"] == pytest.approx(1.12, abs=0.05)
     assert vc["overshoot_pct"] == pytest.approx(0.85, abs=0.05)
-    # docs/thesis-notes.md#inertia-variation: absolute rise-time changes nearly equal,
+    # docs/thesis-errata.md#inertia-variation: absolute rise-time changes nearly equal,
     # relative ones not
     assert vc["rise_time_s"] == pytest.approx(0.089, abs=0.002)
     assert vu["rise_time_s"] == pytest.approx(0.087, abs=0.002)

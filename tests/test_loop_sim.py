@@ -29,7 +29,7 @@ def test_oscillation_time_definition_against_table(name, expected):
 
 
 def test_saturation_after_lag_does_not_reproduce():
-    # docs/thesis-notes.md#saturation-before-lag: with the saturation after the lag network,
+    # docs/thesis-errata.md#saturation-before-lag: with the saturation after the lag network,
     # overshoot is 20-37 %. Equivalent here: no saturation before the lag, then the lag's output is
     # far larger.
     j = thesis_joint("elbow")

@@ -40,7 +40,7 @@ def test_twin_step_inside_issue_3_bands(steps, name):
 
 @pytest.mark.parametrize("name", list(BANDS))
 def test_one_definition_with_the_step_test(steps, name):
-    # docs/thesis-notes.md#two-step-metrics: the step test's own figures of the same samples
+    # docs/thesis-errata.md#two-step-metrics: the step test's own figures of the same samples
     s, ch = steps[name].steptest, steps[name].characteristics
     for key in ("overshoot_pct", "rise_time_s", "steady_state_error_deg", "ramp_slope_v_per_s",
                 "oscillation_time_s", "final_change_pct", "settled"):  # fmt: skip

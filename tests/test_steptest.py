@@ -235,7 +235,7 @@ def test_a_step_from_rest_with_the_other_joints_held_at_their_codes():
 
 
 def test_step_metrics_is_measured_from_the_start_and_mirrors_a_negative_step():
-    # docs/thesis-notes.md#two-step-metrics: S = reference - start; a mirrored response from
+    # docs/thesis-errata.md#two-step-metrics: S = reference - start; a mirrored response from
     # another start gives the same figures, the steady-state error signed reference - final
     t = np.linspace(0.0, 6.0, 1201)
     y = 1.0 - np.exp(-2.0 * t) * (np.cos(4.0 * t) + 0.5 * np.sin(4.0 * t))

@@ -85,7 +85,7 @@ def _literal(number: str) -> re.Pattern:
 
 
 def test_each_thesis_number_is_written_in_thesis_only() -> None:
-    """docs/thesis-notes.md#thesis-data: every distinctive number of thesis/ is written
+    """docs/decisions.md#thesis-data: every distinctive number of thesis/ is written
     there and read from there by every other library module."""
     guarded = _guarded()
     assert {0.02145, 0.05192, 12.8, 4095.0, 0.0419657} <= guarded  # the scan finds them
@@ -127,8 +127,7 @@ def test_no_file_cites_a_document_outside_the_repository() -> None:
 def test_every_cited_anchor_exists() -> None:
     """Every anchor of docs/thesis-errata.md and docs/decisions.md cited is defined there.
 
-    A citation names its page (``thesis-errata.md#anchor`` or ``decisions.md#anchor``); the
-    former page's ``thesis-notes.md#anchor`` is accepted for an id on either.
+    A citation names its page (``thesis-errata.md#anchor`` or ``decisions.md#anchor``).
     """
     pages = {"thesis-errata": "thesis-errata.md", "decisions": "decisions.md"}
     defined = {}
@@ -137,8 +136,7 @@ def test_every_cited_anchor_exists() -> None:
         defined[key] = set(re.findall(r'<a id="([^"]+)"></a>', text))
         assert len(defined[key]) == len(re.findall(r'<a id="', text)), f"{name}: an id twice"
     assert not defined["thesis-errata"] & defined["decisions"], "an id on both pages"
-    defined["thesis-notes"] = defined["thesis-errata"] | defined["decisions"]
-    cited = re.compile(r"(thesis-notes|thesis-errata|decisions)\.md#([A-Za-z0-9_-]+)")
+    cited = re.compile(r"(thesis-errata|decisions)\.md#([A-Za-z0-9_-]+)")
     missing = []
     for path in _project_files():
         if path.suffix not in (".py", ".md", ".ipynb", ".xml", ".session"):
@@ -179,7 +177,7 @@ def _convert(joint: str, dt_s: float) -> d2c.ThesisForm:
 
 
 def test_elbow_model_needs_0_05_s() -> None:
-    """docs/thesis-notes.md#elbow-clock: eq. 4.7-3 gives 4.7-5c only with T = 0.05 s."""
+    """docs/thesis-errata.md#elbow-clock: eq. 4.7-3 gives 4.7-5c only with T = 0.05 s."""
     plant = thesis.PLANTS["elbow"]
     at_005 = _convert("elbow", thesis.EQ_4_7_CONVERSION_DT_S)
     assert at_005.T3 == pytest.approx(plant.t3_s, rel=2e-3)
@@ -190,7 +188,7 @@ def test_elbow_model_needs_0_05_s() -> None:
 
 
 def test_printed_identified_gains_are_f1_and_5_to_10_pct_low() -> None:
-    """docs/thesis-notes.md#identified-k-1-over-t: printed k ~ F1 = k T, 4.8-10.1 % below."""
+    """docs/thesis-errata.md#identified-k-1-over-t: printed k ~ F1 = k T, 4.8-10.1 % below."""
     dt = thesis.EQ_4_7_CONVERSION_DT_S
     shortfall = {}
     for joint, printed in thesis.EQ_4_7_5_CONTINUOUS.items():
@@ -201,7 +199,7 @@ def test_printed_identified_gains_are_f1_and_5_to_10_pct_low() -> None:
 
 
 def test_identified_gains_are_about_16_times_the_step_test_k() -> None:
-    """docs/thesis-notes.md#identification-gain-16: k_zoh / k = 16.0, 16.7, 15.6."""
+    """docs/thesis-errata.md#identification-gain-16: k_zoh / k = 16.0, 16.7, 15.6."""
     ratios = {
         j: _convert(j, thesis.EQ_4_7_CONVERSION_DT_S).k / thesis.PLANTS[j].k
         for j in thesis.DC_JOINTS
@@ -211,7 +209,7 @@ def test_identified_gains_are_about_16_times_the_step_test_k() -> None:
 
 
 def test_learn_uses_the_listings_roll_divisor() -> None:
-    """docs/thesis-notes.md#roll-8-066: LEARN divides by 8.06333, not the text's 8.066."""
+    """docs/thesis-errata.md#roll-8-066: LEARN divides by 8.06333, not the text's 8.066."""
     from controllers.trajectory.programs import wrist_codes
 
     roll = thesis.EQ_7_2B_2_ROLL
@@ -229,7 +227,7 @@ def test_learn_uses_the_listings_roll_divisor() -> None:
 
 
 def test_roll_maximum_300_is_not_enforced() -> None:
-    """docs/thesis-notes.md#roll-max-300: roll codes past Table 7.2a-1's 300 are accepted."""
+    """docs/thesis-errata.md#roll-max-300: roll codes past Table 7.2a-1's 300 are accepted."""
     from twin.mjcf.code_ranges import code_ranges
 
     ranges = code_ranges()

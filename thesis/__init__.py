@@ -7,7 +7,7 @@ defaults, the identification settings of §4.7, the reference columns of ``tasro
 info``/``step``/``design``/``identify`` and the tests' oracles.
 
 What the thesis prints is kept as printed; where a printed value is wrong or ambiguous
-the decision is in ``docs/thesis-notes.md`` (anchors cited beside the value), and the
+the decision is in ``docs/thesis-errata.md`` (anchors cited beside the value), and the
 corrected value sits beside the printed one, named as such. Model constants that the
 MJCF holds (joint ranges, pot span, the reference codes 100/150, the 0.6° wrist step)
 are not here: they are read from the compiled model through ``twin.arm.Arm``. Values
@@ -262,7 +262,7 @@ class DeadSpace:
     """Table 5.4-1: dead-space voltage D, the feedback voltage over the range of motion,
     and the feedback constant Kb as printed (V/deg).
 
-    The body's printed Kb 0.07274 is not 20/270 = 0.07407 (docs/thesis-notes.md#kb-body).
+    The body's printed Kb 0.07274 is not 20/270 = 0.07407 (docs/thesis-errata.md#kb-body).
     """
 
     deadspace_v: float
@@ -286,7 +286,7 @@ DEAD_SPACE = _frozen(
 )
 
 #: Table 5.4-1's printed minimum gains for a 1° dead-space error (shoulder and elbow
-#: should read 36: docs/thesis-notes.md#min-gain-36).
+#: should read 36: docs/thesis-errata.md#min-gain-36).
 TABLE_5_4_1_MIN_GAIN = _frozen({"body": 62.0, "shoulder": 18.0, "elbow": 18.0})
 
 #: Table 5.5-1: the chosen amplifier gains A.
@@ -445,7 +445,7 @@ class IdentificationSettings:
 #: one period of the 12-stage PRBS (§4.4): the most samples one experiment takes.
 SYSID_MAX_SAMPLES: int = 4095
 
-#: §4.7 (the elbow's 0.02 s clock: docs/thesis-notes.md#elbow-clock).
+#: §4.7 (the elbow's 0.02 s clock: docs/thesis-errata.md#elbow-clock).
 SECTION_4_7_SETTINGS = _frozen(
     {
         "body": IdentificationSettings(0.5, 0.05, 4095),
@@ -479,7 +479,7 @@ EQ_4_7_DISCRETE = _frozen(
 )
 
 #: The interval with which eqs 4.7-1..3 give eqs 4.7-5a..c, for all three joints
-#: (docs/thesis-notes.md#elbow-clock).
+#: (docs/thesis-errata.md#elbow-clock).
 EQ_4_7_CONVERSION_DT_S: float = 0.05
 
 
@@ -488,8 +488,8 @@ class ContinuousModel:
     """Eqs 4.7-5a..c: (b2 s² + b1 s + b0)/(s (T3 s + 1)(T4 s + 1)) as converted.
 
     ``b1`` with the sign Appendix C gives (the body's printed "+" is a typo,
-    docs/thesis-notes.md#appendix-c); ``k_printed`` is the printed gain, ``k_zoh`` the
-    gain a ZOH-correct conversion gives (docs/thesis-notes.md#identified-k-1-over-t).
+    docs/thesis-errata.md#appendix-c); ``k_printed`` is the printed gain, ``k_zoh`` the
+    gain a ZOH-correct conversion gives (docs/thesis-errata.md#identified-k-1-over-t).
     """
 
     b2: float
@@ -514,7 +514,7 @@ EQ_4_7_5_CONTINUOUS = _frozen(
 
 #: *Inference*, not printed: the gain between the Lab Master DAC and the power stage in
 #: the open-loop experiments of §4.2/§4.5 (``k_zoh / k`` ≈ 16 for all three joints,
-#: docs/thesis-notes.md#identification-gain-16).
+#: docs/thesis-errata.md#identification-gain-16).
 IDENTIFICATION_GAIN: float = 16.0
 
 #: §4.7: "the final values of the diagonal elements of the P matrix are in the order of
@@ -567,7 +567,7 @@ class WristPotConversion:
 #: Eq. 7.2b-1 as LEARN and SELFADJ compute it (App. B).
 EQ_7_2B_1_PITCH = WristPotConversion(offset_codes=1242.0, codes_per_step=10.23724)
 #: Eq. 7.2b-2 as LEARN and SELFADJ compute it (App. B); the text prints 8.066
-#: (docs/thesis-notes.md#roll-8-066).
+#: (docs/thesis-errata.md#roll-8-066).
 EQ_7_2B_2_ROLL = WristPotConversion(offset_codes=1856.0, codes_per_step=8.06333)
 #: Eq. 7.2b-2's divisor as the text prints it (the listings' value is used).
 EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP: float = 8.066
@@ -579,7 +579,7 @@ LEARN_END_POINT_OPTIONS: tuple[str, ...] = ("ignore", "replace", "append", "reve
 
 #: Table 7.2a-1: (minimum, reference, maximum) wrist codes as printed. The twin's ranges
 #: come from the MJCF; roll's printed maximum 300 is not enforced
-#: (docs/thesis-notes.md#wrist-ranges, #roll-max-300).
+#: (docs/thesis-errata.md#wrist-ranges, #roll-max-300).
 TABLE_7_2A_1_WRIST_CODES = _frozen({"pitch": (0, 100, 242), "roll": (0, 150, 300)})
 
 #: §6.5: the 8088/8087 host's time to compute one three-joint command set, s.

@@ -4,7 +4,7 @@ Blocks and ports (per DC joint, :class:`ServoChannel`)
 -------------------------------------------------------
 Inputs: reference voltage ``r`` (the joint DAC, §3.3b) and the joint pot voltage ``c``.
 Output: the armature voltage ``v_a`` to the joint motor. Stages, in the order that
-reproduces Table 5.5-5 (docs/thesis-notes.md#saturation-before-lag; eq. 5.2-2 and Fig. 5.2-1
+reproduces Table 5.5-5 (docs/thesis-errata.md#saturation-before-lag; eq. 5.2-2 and Fig. 5.2-1
 put the saturation at the amplifier)::
 
     e = r - c                                   (5.2-1)
@@ -28,11 +28,11 @@ Identification mode (§4.2, §4.5): the feedback path is opened and the lag netw
 bypassed; the drive comes from a Lab Master DAC channel through a settable gain G_id
 into the saturating power stage, ``v_a = clip(G_id·v_dac, -Q_neg, +Q_pos)``. The default
 G_id = 16 is an inference from the identified models' gains against the step-test
-velocity constants (docs/thesis-notes.md#identification-gain-16).
+velocity constants (docs/thesis-errata.md#identification-gain-16).
 
 Gripper drive (§3.1b, Table 3.1b-1): the 2-bit register drives the gripper motor through
 two gain-10 amplifiers pulled to the rails, so the motor sees ``+V_rail``, ``-V_rail`` or
-nothing. Decided by the listings (docs/thesis-notes.md#gripper-bits): value 1 (BIT0)
+nothing. Decided by the listings (docs/thesis-errata.md#gripper-bits): value 1 (BIT0)
 opens and value 2 (BIT1) closes, because GOPEN writes 1 and GCLOSE writes 2, LEARN opens
 with ``DIGOUT(1,5)`` and closes with ``DIGOUT(2,5)``, and SELFADJ closes with
 ``DIGOUT(2,5)``: three programs that ran the arm agree, so Table 3.1b-1's column headings
@@ -69,7 +69,7 @@ DEFAULT_SATURATION_V = tuple(
 )
 #: Table 5.5-4's lag networks (T1, T2), s.
 DEFAULT_LAG_S = tuple((thesis.LAG_NETWORKS[j].t1_s, thesis.LAG_NETWORKS[j].t2_s) for j in DC_JOINTS)
-#: The inferred identification gain G_id (docs/thesis-notes.md#identification-gain-16).
+#: The inferred identification gain G_id (docs/thesis-errata.md#identification-gain-16).
 DEFAULT_IDENTIFICATION_GAIN = thesis.IDENTIFICATION_GAIN
 DEFAULT_GRIPPER_RAIL_V = 12.0
 
@@ -208,7 +208,7 @@ class ServoChannel:
 class GripperDrive:
     """The gripper motor's 2-bit drive (Fig. 3.1b-1, Table 3.1b-1).
 
-    Which bit opens: docs/thesis-notes.md#gripper-bits.
+    Which bit opens: docs/thesis-errata.md#gripper-bits.
     """
 
     def __init__(self, rail_v: float = DEFAULT_GRIPPER_RAIL_V):

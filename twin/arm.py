@@ -69,22 +69,22 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    voltage set before the step moves the joint as if it had been applied about one
    timestep early. With the one-step hold the sampled response of the arm is the exact
    ZOH response of ``k/(s(T3 s+1)(T4 s+1))`` (the figures both ways:
-   docs/thesis-notes.md#drive-timing; ``tests/test_arm.py`` asserts them). The hold is
+   docs/decisions.md#drive-timing; ``tests/test_arm.py`` asserts them). The hold is
    MuJoCo's own actuator delay, added when the arm compiles its MJCF
    (:func:`add_drive_delay`: ``nsample = 1``, ``delay = timestep`` on the three DC
    actuators): a one-sample history buffer, read before it is written, so each timestep
    runs on the ``ctrl`` of the timestep before, whatever the call sizes, bit for bit the
    same as stepping once, setting the voltage and stepping on
-   (docs/thesis-notes.md#native-drive-delay). The buffer is part of the MuJoCo state, so
+   (docs/decisions.md#native-drive-delay). The buffer is part of the MuJoCo state, so
    `snapshot` keeps a pending voltage. The gripper and the steppers are not delayed.
 
 5. A constant drive-side torque per DC joint (`twin.drive_offset`: the MJCF numeric
    ``drive_offset_v``, V at the armature; absent = none), written into ``qfrc_applied``
-   at every `reset` and carried by snapshots (docs/thesis-notes.md#drive-offset).
+   at every `reset` and carried by snapshots (docs/thesis-errata.md#drive-offset).
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
-      0…242, roll 0…450 (docs/thesis-notes.md#wrist-ranges); the ``wrist_reference`` keyframe is
+      0…242, roll 0…450 (docs/thesis-errata.md#wrist-ranges); the ``wrist_reference`` keyframe is
       codes 100/150.
     * DC joint angles are 0 at mid-range (pot 0 V), positive raising shoulder and elbow.
     * The body's axis is already vertical, so its fixture leaves gravity as it is.

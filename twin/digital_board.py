@@ -31,7 +31,7 @@ gives DIRL = 0, DIRR = 1, i.e. shafts (+1, -1), so the twin's positive roll is t
 direction of count-up. Table 3.2d(iii)-3's remarks call the D2 row "roll clockwise" while
 its DIRL/DIRR values (1, 0) are "roll anticlockwise" in Table 3.2d(iii)-2; the levels and
 the equations agree, the remark column is taken as swapped for the roll rows. Decided
-(docs/thesis-notes.md#digital-truth-table): the second ``0 0 1 1`` row of Table
+(docs/thesis-errata.md#digital-truth-table): the second ``0 0 1 1`` row of Table
 3.2d(iii)-3 is ``0 0 1 0`` (D1 alone, pitch clockwise), which is what the equations give;
 ``D0·D1`` and ``D2·D3`` cannot occur (a comparator cannot report both above and below).
 

@@ -5,7 +5,7 @@ the +ve step: 1.022 / 1.023 / 1.043), and eqs 4.7-1..3 print leaky integrator po
 (0.99995 / 0.99986 / 0.99907) beside the "significant drifts" of Fig. 4.7-2. Both are
 what a constant torque on the joint does: it adds to a saturated drive in one direction
 and takes from it in the other (slope± = k·(±Q± + V_o)), and it integrates under the
-PRBS into a drift (docs/thesis-notes.md#drive-offset). Physical sources of that size (a
+PRBS into a drift (docs/thesis-errata.md#drive-offset). Physical sources of that size (a
 few tenths of a volt at the armature) are the wiring harness's spring torque over a
 ramp, a brush-position offset of the motor, or the residual gravity of a fixture a few
 degrees off vertical; the twin lumps them into one constant per joint.

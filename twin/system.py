@@ -34,7 +34,7 @@ Board rate (decision): 500 Hz by default, i.e. the analog board every 2 physics 
 dt = 1 ms, the armature voltage held in between (zero-order hold, as the board's lag
 network is discretised for). The loop is unaffected: the slowest plant pole is
 1/T3 of eq. 5.2-11 and the crossover a few rad/s, so a 1-2 ms hold adds well under 1° of
-phase (docs/thesis-notes.md#board-rate; tests/test_system.py compares the elbow's rise at
+phase (docs/decisions.md#board-rate; tests/test_system.py compares the elbow's rise at
 both rates).
 
 ALIGN at construction (``aligned=True``): the twin starts as the lab left it after the

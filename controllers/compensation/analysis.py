@@ -16,7 +16,7 @@ Two sets of margins are given:
   (T s + 1) taken as 1 below its corner 1/T and T·ω above; the integrator as 1/ω), the
   phase is the exact phase.  Crossovers are then read where the asymptote crosses 0 dB
   and where the phase crosses -180°.  This reproduces the printed margins where the exact
-  ones do not (the figures: docs/thesis-notes.md#asymptotic-margins; test_analysis
+  ones do not (the figures: docs/thesis-errata.md#asymptotic-margins; test_analysis
   asserts them).
 
 :func:`settling_time_s` reads the ±2 % settling time of a step.  Plot helpers

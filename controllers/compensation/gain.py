@@ -11,8 +11,8 @@ The worst disturbance of the two step directions of Table 5.3-1 is used, which r
 *up* to the next integer (a smaller gain would exceed the tolerance).
 
 Where the thesis's printed numbers differ from the computation, :class:`GainReport` carries
-both: Table 5.4-1's printed Kb for the body is not 20/270 (docs/thesis-notes.md#kb-body) and its
-minimum gains 18 for shoulder and elbow should read 36 (docs/thesis-notes.md#min-gain-36).
+both: Table 5.4-1's printed Kb for the body is not 20/270 (docs/thesis-errata.md#kb-body) and its
+minimum gains 18 for shoulder and elbow should read 36 (docs/thesis-errata.md#min-gain-36).
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ Decision (how "vary less" is measured): overshoot by its change in percentage po
 time by its change *relative to the mean rise time*.  Evidence: the rise time of a +5 V step
 is dominated by the saturated ramp (slope k·Q, and k differs between the two models), and
 the compensated loop is slower overall, so the absolute changes are nearly equal while the
-relative ones are not (the figures: docs/thesis-notes.md#inertia-variation).  The measured
+relative ones are not (the figures: docs/thesis-errata.md#inertia-variation).  The measured
 numbers are in the report, not hidden: :meth:`InertiaComparison.to_dict` gives all three
 measures.
 """

@@ -14,10 +14,10 @@ Block diagram simulated (per DC joint; all signals in volts)::
     m = v if |v| > D else 0                     (dead-space, Table 5.4-1; off by default)
     C(s) = G(s) M(s),  G(s) = k/(s(Ta s+1)(Tb s+1))   (5.2-5, 5.2-9..11)
 
-Decisions (evidence in docs/thesis-notes.md and the tests):
+Decisions (evidence in docs/thesis-errata.md and the tests):
 
 * The saturation acts *before* the lag network.  Only this order reproduces Table 5.5-5
-  (docs/thesis-notes.md#saturation-before-lag; test_loop_sim asserts the figures).
+  (docs/thesis-errata.md#saturation-before-lag; test_loop_sim asserts the figures).
 * Dead-space is a static-friction *threshold*: below D the motor gets nothing, above D it gets
   the whole voltage.  A subtractive dead zone (v - D sign v) would lower the saturated ramp
   slope to k(Q - D) and Table 5.2-2's k = slope/Q would not be recovered; Table 5.3-1's Vd is
@@ -26,7 +26,7 @@ Decisions (evidence in docs/thesis-notes.md and the tests):
 * Where Vd enters.  Fig. 5.3-1 draws Vd at the motor's input; but the Table 5.5-5 steps
   are reproduced only with Vd summed into the saturated amplifier output, *before* the lag
   network (default ``disturbance_at="lag_input"``; the figures both ways are in
-  docs/thesis-notes.md#disturbance-before-lag).  In steady state the two places are
+  docs/thesis-errata.md#disturbance-before-lag).  In steady state the two places are
   equivalent (Gc(0) = 1), so eqs 5.3-1/5.4-1 are unaffected.  The body has Vd = 0.
 * The thesis's compensated simulations are taken as made without dead-space
   (:data:`THESIS_SIM`): with the threshold on, the shoulder and elbow stop short of the
@@ -39,7 +39,7 @@ Decisions (evidence in docs/thesis-notes.md and the tests):
 
 Step characteristics (:class:`StepCharacteristics`) are :func:`lab.steptest.step_metrics`
 of the simulated output, the one definition the twin's step tests use
-(docs/thesis-notes.md#two-step-metrics), with the velocity and acceleration from the
+(docs/thesis-errata.md#two-step-metrics), with the velocity and acceleration from the
 plant's state (exact), not from differencing the output. In an uncompensated step at the
 thesis's gains the "linear portion" (velocity within 2 % of its peak) is the saturated
 ramp (the amplifier stays saturated beyond 95 % of the step), so slope/Q recovers k

@@ -15,7 +15,7 @@ Contents (thesis references; the numbers themselves are in :mod:`thesis`):
   "average") with the linear-portion slopes of Table 5.2-1.
 * Dead-space voltage D, Table 5.4-1, and the feedback constant Kb = 20 V over the range of
   motion. :attr:`JointData.kb_v_per_deg` is computed from the total feedback voltage and
-  range; the printed value (wrong for the body, docs/thesis-notes.md#kb-body) is kept
+  range; the printed value (wrong for the body, docs/thesis-errata.md#kb-body) is kept
   beside it as :attr:`JointData.kb_printed_v_per_deg`.
 * Disturbance voltage Vd, Table 5.3-1 (the body's axis is vertical: 0 V).
 * Amplifier gains A, Table 5.5-1.
@@ -27,7 +27,7 @@ Contents (thesis references; the numbers themselves are in :mod:`thesis`):
 
 Decision (§5.6 plant scale): the §5.6 pulse transfer functions come from open-loop
 identification, like 4.7-1, whose velocity constant is about 16 times the step-test value
-(docs/thesis-notes.md#identification-gain-16). The §5.6 models are therefore scaled by
+(docs/thesis-errata.md#identification-gain-16). The §5.6 models are therefore scaled by
 1/16 (:data:`IDENTIFICATION_GAIN`) before they are used as armature-voltage plants.
 """
 
@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 #: Amplifier gain of the open-loop identification experiments (an inference, §4.2,
-#: docs/thesis-notes.md#identification-gain-16).
+#: docs/thesis-errata.md#identification-gain-16).
 IDENTIFICATION_GAIN: float = thesis.IDENTIFICATION_GAIN
 
 #: Sample time of the body identification experiments (§4.7, reused for §5.6).
@@ -283,7 +283,7 @@ def thesis_table_5_5_1() -> dict[str, dict[str, float]]:
 
 
 def thesis_table_5_4_1_min_gain() -> dict[str, float]:
-    """Table 5.4-1's printed minimum gains for 1 degree (docs/thesis-notes.md#min-gain-36)."""
+    """Table 5.4-1's printed minimum gains for 1 degree (docs/thesis-errata.md#min-gain-36)."""
     return dict(thesis.TABLE_5_4_1_MIN_GAIN)
 
 

@@ -16,7 +16,7 @@ Keys (one press = one jog; a held key repeats):
 - ``m`` or space: MEM; ``o``: GRIP (opens a closed gripper while held, closes an open
   one); ESC (through :meth:`KeyboardTeachArm.esc`): LEARN ends.
 
-Decisions (with their evidence in docs/thesis-notes.md, #pendant-keyboard-teach-arm and
+Decisions (with their evidence in docs/decisions.md#pendant-keyboard-teach-arm and
 #pendant-switch-holds):
 
 1. A jog press moves the joint ``speed × 0.25 s`` at ``speed``; a press while the joint

@@ -26,7 +26,7 @@ planned and executed share one scale, ``deg = V / (V/rad of the joint's pot)``):
   SELFADJ's rest, every later cycle from the end of the previous one, and the servo's
   lag networks (Table 5.5-4) still hold the drive they needed against the dead-space at
   that goal, so the shoulder starts its first section later in cycle 1 than in the
-  cycles after it (docs/thesis-notes.md#first-cycle). Decision: the steady cycles define
+  cycles after it (docs/decisions.md#first-cycle). Decision: the steady cycles define
   the repeatability; the first cycle's difference is shown, not hidden.
 * ``max_tracking_error_deg`` - per joint, the largest ``|planned - executed|`` during the
   job's segments (the servo's lag behind the real-time polynomial).

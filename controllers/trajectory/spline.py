@@ -25,7 +25,7 @@ time is in seconds.
 Decisions where the thesis is ambiguous (evidence in brackets):
 
 1. The tridiagonal rows are taken from the SPLINE listing, not the printed 6.2b-19,
-   whose first/last rows and right-hand sides are garbled (docs/thesis-notes.md#appendix-c). First
+   whose first/last rows and right-hand sides are garbled (docs/thesis-errata.md#appendix-c). First
    row: ``(2 a_2 + 3 a_3) X'_2 + a_2 X'_3 = 3/(a_2 a_3) [a_2^2 (X_3-X_2) + 2 a_3^2 (X_2-X_1)]``;
    last row: ``a_n X'_{n-2} + (3 a_{n-1} + 2 a_n) X'_{n-1}
    = 3/(a_{n-1} a_n) [2 a_{n-1}^2 (X_n-X_{n-1}) + a_n^2 (X_{n-1}-X_{n-2})]``; both follow

@@ -250,7 +250,7 @@ def model_joint_parameters(
 
     The pose matters: the joint's inertia is the diagonal of the mass matrix there, and
     the experiment's pose is where the servos left the other joints (a heavy arm sags;
-    the record's ``twin_parameters`` hold it). docs/thesis-notes.md#identification-pose.
+    the record's ``twin_parameters`` hold it). docs/decisions.md#identification-pose.
 
     Parameters
     ----------

@@ -51,7 +51,7 @@ def linear_model_fd(
     At the pose ``joint_angles_rad`` (body..roll, rad; default ``home``), fixture on —
     give the experiment's pose (a record's ``twin_parameters["joint_angles_rad"]``) for
     the truth of that experiment: a heavy arm sags on its servos, and the body's inertia
-    moves with the reach (docs/thesis-notes.md#identification-pose). The other joints are
+    moves with the reach (docs/decisions.md#identification-pose). The other joints are
     held by giving them a huge armature; timestep 10 µs, so ``A_d = exp(A_c·dt)`` and
     ``A_c = logm(A_d)/dt``; the velocity constant from the steady state of the (velocity,
     current) subsystem.

@@ -17,7 +17,7 @@ Programs and the listing details they keep:
 * :func:`align` - the operator brings the wrist to its reference lines, sets the ALIGN
   switch and switches the power on; DISTAT bit 7 is polled until the +5 V rail is seen
   (``NO POWER IS DETECTED``), then DIGOUT(100, 3) and DIGOUT(150, 1) preset pitch and
-  roll (docs/thesis-notes.md#wrist-latches: the listing's latches), then the switch goes back to
+  roll (docs/thesis-errata.md#wrist-latches: the listing's latches), then the switch goes back to
   OPERATE.
 * :func:`opfile` - writes NAME.JOB holding the recording's name; an existing recording is
   never overwritten unless the console consents.
@@ -50,7 +50,7 @@ Decisions (evidence in brackets):
    recorded", and the message "ONLY 5 MORE MEMORIES LEFT"; the listing's ``M.NE.45``
    test fires one set early). At the 50th set teaching stops (BEEP(10)). The beeps last
    what the listing asks, not the 5 s / 10 s of the text
-   (docs/thesis-notes.md#beep-durations).
+   (docs/thesis-errata.md#beep-durations).
 3. LEARN with fewer than 2 sets ends with ``status="not_enough"`` instead of restarting
    (a scripted operator cannot be asked again); the sets are kept in the file.
 4. GO checks ESC at every segment start (the listing) and every 50 ms of motion (so a
@@ -70,7 +70,7 @@ Decisions (evidence in brackets):
    moving command (no velocity control, §2.2b), and opening the gripper before the arm
    has arrived is a move with an open gripper (§2.1c); the dwell also sets how alike
    the cycles start. Why 6 s, with the measurements both ways:
-   docs/thesis-notes.md#go-dwell. ``dwell_s=None`` selects :func:`settle` (poll the arm
+   docs/decisions.md#go-dwell. ``dwell_s=None`` selects :func:`settle` (poll the arm
    pots until within ``settle_tol_deg`` of the goal, or still for 3 s, or
    ``settle_timeout_s``); ``0`` is the listing. Pot codes per degree come from the
    compiled model (:func:`twin.mjcf.code_ranges.model_codes`: the pot span over the range).

@@ -117,7 +117,8 @@ def test_identification_mode_opens_loop_and_bypasses_lag():
 
 @pytest.mark.parametrize(("register", "volts"), [(0, 0.0), (1, 12.0), (2, -12.0), (3, 0.0)])
 def test_gripper_two_bit_drive(register, volts):
-    # docs/thesis-errata.md#gripper-bits: GOPEN writes 1 (opens), GCLOSE writes 2 (closes); 00 and 11
+    # docs/thesis-errata.md#gripper-bits: GOPEN writes 1 (opens), GCLOSE writes 2 (closes); 00 and
+    # 11
     # no action
     g = GripperDrive()
     assert g.voltage(register) == volts

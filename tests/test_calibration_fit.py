@@ -68,7 +68,8 @@ def test_a_small_fit_runs_end_to_end_and_renders_the_joint(monkeypatch) -> None:
 #: (docs/decisions.md#elbow-gravity-table-5-3-1).
 KNOWN_OUT = {"Vd.elbow.down"}
 #: How close a rebuild must come to the committed MJCF's numbers
-#: (docs/decisions.md#calibration-reproducibility): the search resolves the base static level to 0.02 V of
+#: (docs/decisions.md#calibration-reproducibility): the search resolves the base static level to
+#: 0.02 V of
 #: 1.5..3 V, and each fixed-point step leaves a residual of about 1 %.
 REBUILD_REL = 0.03
 

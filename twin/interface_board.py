@@ -25,7 +25,8 @@ board model reproduces it because it follows the gates, not the intent). A word 
 with G1 low never loads anything. Outputs ``Y_6`` and ``Y_7`` drive no register (unused).
 
 Register/latch assignment (Table 3.3a-2, decided by the listings:
-docs/thesis-errata.md#wrist-latches): 0 body DAC, 1 wrist roll command, 2 shoulder DAC, 3 wrist pitch
+docs/thesis-errata.md#wrist-latches): 0 body DAC, 1 wrist roll command, 2 shoulder DAC, 3 wrist
+pitch
 command, 4 elbow DAC, 5 gripper 2-bit drive. Evidence: ALIGN sends pitch's reference 100 to latch 3
 and roll's 150 to latch 1, and WRIST sends its first element (pitch) with ``AND AX,03FFFH`` (latch
 3) and its second (roll) with ``AND AX,01FFFH`` (latch 1); the host programs that ran the arm

@@ -1,9 +1,13 @@
-"""The house rules a test can keep: MuJoCo stays below the host door, and every library
-function reads as named steps (at most 80 lines, control flow nested at most 4 deep)."""
+"""The house rules a test can keep: MuJoCo stays below the host door, every library
+function reads as named steps (at most 60 lines not counting its docstring, control flow
+nested at most 4 deep), and ``# fmt: skip`` marks only literal data tables. Each checker
+is shown to catch a planted bad example."""
 
 from __future__ import annotations
 
 import ast
+import io
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -18,7 +22,8 @@ LIBRARIES = ("records", "files", "twin") + UPPER
 _STILL_IMPORTING = ("viz/recording.py", "lab/characterise.py")
 #: Where ``mujoco`` may be imported: the twin, the models' tooling, the tests.
 MUJOCO_ALLOWED = ("twin", "models", "tests")
-MAX_LINES = 80
+#: A library function's lines from ``def`` to its end, its docstring not counted.
+MAX_LINES = 60
 MAX_NESTING = 4
 _BLOCKS = (ast.If, ast.For, ast.AsyncFor, ast.While, ast.With, ast.AsyncWith, ast.Try, ast.Match)
 _SCOPES = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)
@@ -98,13 +103,50 @@ def test_the_mujoco_check_sees_every_form_of_import() -> None:
     assert _imports_mujoco(ast.parse("import mujoco_menagerie\nx = 'import mujoco'")) == []
 
 
-def test_library_functions_are_at_most_80_lines() -> None:
+def length(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    """Lines of ``fn`` from its ``def`` to its last line, its docstring not counted
+    (decorators are not counted either; nested functions count in the outer one)."""
+    lines = fn.end_lineno - fn.lineno + 1
+    first = fn.body[0]
+    if (
+        isinstance(first, ast.Expr)
+        and isinstance(first.value, ast.Constant)
+        and isinstance(first.value.value, str)
+    ):
+        lines -= first.end_lineno - first.lineno + 1
+    return lines
+
+
+def test_library_functions_are_at_most_60_lines_without_the_docstring() -> None:
     long = [
-        f"{rel}:{fn.lineno} {fn.name} ({fn.end_lineno - fn.lineno + 1} lines)"
+        f"{rel}:{fn.lineno} {fn.name} ({length(fn)} lines)"
         for rel, fn in _functions(*LIBRARIES)
-        if fn.end_lineno - fn.lineno + 1 > MAX_LINES
+        if length(fn) > MAX_LINES
     ]
     assert long == []
+
+
+def _function_text(body_lines: int, docstring_lines: int = 0) -> str:
+    doc = ['    """A docstring', *["    more of it"] * max(0, docstring_lines - 2), '    """']
+    body = [f"    x{i} = {i}" for i in range(body_lines - 2)] + ["    return x0"]
+    return "\n".join(["def f():", *(doc if docstring_lines else []), *body]) + "\n"
+
+
+@pytest.mark.parametrize(
+    ("body_lines", "docstring_lines", "expected"),
+    [(60, 0, 60), (61, 0, 61), (60, 30, 60), (61, 30, 61), (10, 2, 10)],
+)
+def test_length_counts_the_def_and_body_not_the_docstring(
+    body_lines: int, docstring_lines: int, expected: int
+) -> None:
+    fn = ast.parse(_function_text(body_lines, docstring_lines)).body[0]
+    assert length(fn) == expected
+    assert (length(fn) > MAX_LINES) == (expected > MAX_LINES)
+
+
+def test_a_one_line_docstring_is_not_counted() -> None:
+    fn = ast.parse('def f():\n    """Doc."""\n    return 1\n').body[0]
+    assert length(fn) == 2
 
 
 def test_library_functions_nest_at_most_4_deep() -> None:
@@ -131,3 +173,125 @@ def test_library_functions_nest_at_most_4_deep() -> None:
 )  # fmt: skip
 def test_nesting_is_measured_as_a_reader_sees_it(text: str, depth: int) -> None:
     assert nesting(ast.parse(text).body[0]) == depth
+
+
+# -- `# fmt: skip` only on literal data tables ------------------------------------------
+def _is_literal(node: ast.AST, row: bool = True) -> bool:
+    """A literal of numbers/strings (a negative number too), or a tuple/list/set/dict of
+    such; inside a table a row may be a call with literal arguments (``Panel("a", ...)``)."""
+    if isinstance(node, ast.Constant):
+        return True
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        return isinstance(node.operand, ast.Constant)
+    if isinstance(node, ast.Tuple | ast.List | ast.Set):
+        return all(_is_literal(e) for e in node.elts)
+    if isinstance(node, ast.Dict):
+        return all(k is not None and _is_literal(k) for k in node.keys) and all(
+            _is_literal(v) for v in node.values
+        )
+    if row and isinstance(node, ast.Call) and isinstance(node.func, ast.Name | ast.Attribute):
+        return all(_is_literal(a, row=False) for a in node.args) and all(
+            k.arg is not None and _is_literal(k.value, row=False) for k in node.keywords
+        )
+    return False
+
+
+def _is_table(node: ast.AST) -> bool:
+    """An assignment of a literal container, or a call whose arguments are literals and
+    one of them a container (a table handed to a call, e.g. a decorator's cases)."""
+    if isinstance(node, ast.Assign | ast.AnnAssign):
+        value = node.value
+        return isinstance(value, ast.Tuple | ast.List | ast.Set | ast.Dict) and _is_literal(value)
+    call = node.value if isinstance(node, ast.Expr) else node
+    if not isinstance(call, ast.Call):
+        return False
+    args = [*call.args, *(k.value for k in call.keywords)]
+    return all(_is_literal(a, row=False) for a in args) and any(
+        isinstance(a, ast.Tuple | ast.List | ast.Set | ast.Dict) for a in args
+    )
+
+
+def _skip_lines(text: str) -> list[int]:
+    tokens = tokenize.generate_tokens(io.StringIO(text).readline)
+    return [
+        t.start[0]
+        for t in tokens
+        if t.type == tokenize.COMMENT and t.string.lstrip("#").strip().startswith("fmt: skip")
+    ]
+
+
+def _skipped_node(tree: ast.AST, line: int) -> ast.AST | None:
+    """The innermost statement (or decorator) ending on ``line``: what the comment skips."""
+    ends = [
+        n
+        for n in ast.walk(tree)
+        if isinstance(n, ast.stmt)
+        and n.end_lineno == line
+        or any(d.end_lineno == line for d in getattr(n, "decorator_list", ()))
+    ]
+    decorators = [d for n in ends for d in getattr(n, "decorator_list", ()) if d.end_lineno == line]
+    if decorators:
+        return decorators[0]
+    return max(ends, key=lambda n: n.lineno, default=None)
+
+
+def misused_fmt_skips(text: str) -> list[int]:
+    """Lines of ``# fmt: skip`` comments in ``text`` that do not end a literal data table.
+
+    Parameters
+    ----------
+    text : str
+        A module's source.
+
+    Returns
+    -------
+    list of int
+        1-based line numbers, in order.
+    """
+    tree = ast.parse(text)
+    return [ln for ln in _skip_lines(text) if not _is_table(_skipped_node(tree, ln) or tree)]
+
+
+def test_fmt_skip_only_on_literal_data_tables() -> None:
+    found = [
+        f"{path.relative_to(ROOT).as_posix()}:{line}"
+        for path in _sources(*LIBRARIES, "thesis")
+        for line in misused_fmt_skips(path.read_text(encoding="utf-8"))
+    ]
+    assert found == []
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "TABLE = (\n    (1, 2.5, 'a'),\n    (-3, 4, 'b'),\n)  # fmt: skip\n",
+        "NAMES: tuple[str, ...] = ('a', 'b',\n    'c')  # fmt: skip\n",
+        "MAP = {'a': (1, 2), 'b': [3, -4.5]}  # fmt: skip\n",
+        "PANELS = [\n    Panel('a', 'b', ('c',)),\n    Panel('d', 'e', ('f',)),\n]  # fmt: skip\n",
+        "@mark.parametrize('x', [(1, 2),\n    (3, 4)])  # fmt: skip\ndef f(x):\n    pass\n",
+        "class C:\n    json_omit = ('a', 'b',\n                 'c')  # fmt: skip\n",
+    ],
+)
+def test_fmt_skip_on_a_data_table_passes(text: str) -> None:
+    assert misused_fmt_skips(text) == []
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "def f(a, b,\n      c):  # fmt: skip\n    return a\n",
+        "def f(a):\n    return g(a, 1,\n             2)  # fmt: skip\n",
+        "x = g(a, b,\n      c)  # fmt: skip\n",
+        "x = {'k': a.k, 'T3': a.T3,\n     'T4': a.T4}  # fmt: skip\n",
+        "if (a and\n        b):  # fmt: skip\n    pass\n",
+        "for i in range(3):\n    total = [i, 2 * i,\n             3]  # fmt: skip\n",
+        "x = (1,  # fmt: skip\n     2)\n",
+        "print(a, b,\n      file=c)  # fmt: skip\n",
+    ],
+)
+def test_fmt_skip_on_code_is_found(text: str) -> None:
+    assert misused_fmt_skips(text) != []
+
+
+def test_a_fmt_skip_inside_a_string_is_not_a_comment() -> None:
+    assert misused_fmt_skips("x = g('# fmt: skip')\n") == []

@@ -1,10 +1,13 @@
-"""The README's layout and rules, kept true: layers, test files, Rerun, the layout block."""
+"""The README's layout and rules, kept true: layers (relative imports resolved, an upward
+import caught on planted examples), test files, Rerun, the layout block."""
 
 from __future__ import annotations
 
 import ast
 import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: README "Layout", bottom to top: each package's rank; packages of one rank are siblings
@@ -44,26 +47,113 @@ def _modules(*packages: str) -> list[Path]:
     )
 
 
-def _imported_packages(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    out = set()
-    for node in ast.walk(tree):
+def imported_modules(rel: str, text: str) -> set[str]:
+    """Absolute names of the modules a module imports, at any depth of it; a relative
+    import (``from . import x``, ``from ..x import y``) resolved against the module's
+    package, as Python resolves it.
+
+    Parameters
+    ----------
+    rel : str
+        The module's path from the repository root (``twin/mjcf/paths.py``).
+    text : str
+        Its source.
+
+    Returns
+    -------
+    set of str
+        Dotted module names; one that climbs above the root starts with ``"<above>"``.
+    """
+    parts = rel.removesuffix(".py").split("/")
+    package = parts[:-1]  # a package's __init__ and its modules share one package
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(text)):
         if isinstance(node, ast.Import):
-            out.update(a.name.split(".")[0] for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            out.add(node.module.split(".")[0])
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level == 0:
+                out.add(node.module or "")
+                continue
+            up = node.level - 1
+            base = package[: len(package) - up] if up <= len(package) else ["<above>"]
+            if node.module:
+                out.add(".".join([*base, node.module]))
+            else:  # ``from . import x``: x is a module of that package
+                out.update(".".join([*base, a.name]) for a in node.names)
     return out
+
+
+def _imported_packages(path: Path) -> set[str]:
+    rel = path.relative_to(ROOT).as_posix()
+    text = path.read_text(encoding="utf-8")
+    return {name.split(".")[0] for name in imported_modules(rel, text)}
+
+
+def upward_imports(rel: str, text: str) -> list[str]:
+    """``module imports package`` for each import of module ``rel`` that is not downward:
+    a package of a higher rank, a sibling of the same rank, or a climb above the root."""
+    home = rel.split("/")[0]
+    upward = []
+    for pkg in sorted({name.split(".")[0] for name in imported_modules(rel, text)}):
+        if pkg == "<above>":
+            upward.append(f"{rel} imports above the root")
+        elif pkg in RANK and pkg != home and RANK[pkg] >= RANK[home]:
+            upward.append(f"{rel} imports {pkg}")
+    return upward
 
 
 def test_layers_import_downward_only() -> None:
     """Every import of a project package, at any depth of a module, goes down the layers."""
-    upward = []
-    for path in _modules(*LAYERS):
-        home = path.relative_to(ROOT).parts[0]
-        for pkg in _imported_packages(path) & set(LAYERS):
-            if RANK[pkg] > RANK[home] or (RANK[pkg] == RANK[home] and pkg != home):
-                upward.append(f"{path.relative_to(ROOT)} imports {pkg}")
+    upward = [
+        line
+        for path in _modules(*LAYERS)
+        for line in upward_imports(
+            path.relative_to(ROOT).as_posix(), path.read_text(encoding="utf-8")
+        )
+    ]
     assert upward == []
+
+
+@pytest.mark.parametrize(
+    ("rel", "text"),
+    [
+        ("twin/arm.py", "from identification import arx\n"),
+        ("lab/steptest.py", "def f():\n    import tasrobot.cli\n"),
+        ("viz/live.py", "from lab.steptest import run_step_test\n"),  # a sibling
+        ("records/x.py", "from files import claim\n"),  # a sibling of rank 1
+        ("lab/steptest.py", "from ..identification import arx\n"),
+        ("controllers/compensation/gain.py", "from ...calibration import fit\n"),
+        ("twin/mjcf/paths.py", "from .... import tasrobot\n"),
+        ("thesis/__init__.py", "from .. import twin\n"),
+    ],
+)
+def test_an_upward_import_is_found(rel: str, text: str) -> None:
+    assert upward_imports(rel, text) != []
+
+
+@pytest.mark.parametrize(
+    ("rel", "text"),
+    [
+        ("identification/arx.py", "from twin.system import Twin\nimport numpy\n"),
+        ("twin/mjcf/paths.py", "from .. import arm\nfrom ..modelling.joint import x\n"),
+        ("tasrobot/commands/step.py", "from . import design\nfrom ..output import p\n"),
+        ("controllers/trajectory/replay.py", "from ..compensation import plants\n"),
+        ("tasrobot/cli.py", "from calibration import fit\nimport sweep.engine\n"),
+    ],
+)
+def test_a_downward_import_passes(rel: str, text: str) -> None:
+    assert upward_imports(rel, text) == []
+
+
+def test_relative_imports_resolve_against_the_modules_package() -> None:
+    text = "from . import a\nfrom .b import c\nfrom .. import d\nfrom ..e.f import g\n"
+    assert imported_modules("twin/mjcf/paths.py", text) == {
+        "twin.mjcf.a",
+        "twin.mjcf.b",
+        "twin.d",
+        "twin.e.f",
+    }
+    assert imported_modules("twin/mjcf/__init__.py", "from . import paths\n") == {"twin.mjcf.paths"}
 
 
 def test_only_viz_and_live_import_rerun() -> None:

@@ -40,13 +40,15 @@ def test_the_example_specs_are_valid(name):
     assert spec.n_runs >= 20
 
 
-def test_sweep_command_prints_a_summary_and_json(tmp_path, capsys):
+def test_sweep_command_prints_a_summary_and_json(tmp_path, capsys, dask_scheduler):
     spec = tmp_path / "s.toml"
     spec.write_text(
         '[sweep]\nname = "c"\nexperiment = "design"\nfigures = ["phase_margin_deg"]\n'
         '[settings]\njoint = "shoulder"\n[axes]\ngain = [35.0, 70.0]\n'
     )
-    assert main(["sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "o")]) == 0
+    assert (
+        main(["sweep", str(spec), "--scheduler", dask_scheduler, "--out", str(tmp_path / "o")]) == 0
+    )
     text = capsys.readouterr().out
     assert "2 runs: 2 computed" in text and "phase_margin_deg" in text
     assert (tmp_path / "o" / "phase_margin_deg.png").is_file()

@@ -22,9 +22,9 @@ def _table(folder):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+def reference(tmp_path_factory, dask_scheduler):
     out = tmp_path_factory.mktemp("ref")
-    outcome = run_sweep(parse_spec(SPEC), out, workers=2)
+    outcome = run_sweep(parse_spec(SPEC), out, scheduler=dask_scheduler)
     return out, outcome
 
 
@@ -43,15 +43,15 @@ def test_a_sweep_gives_one_row_per_run_with_spec_version_and_seed(reference):
     assert all(0.003 < t < 0.03 for t in cols["T3_s"])
 
 
-def test_the_same_spec_twice_gives_identical_tables(reference, tmp_path):
+def test_the_same_spec_twice_gives_identical_tables(reference, tmp_path, dask_scheduler):
     out, _ = reference
-    again = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    again = run_sweep(parse_spec(SPEC), tmp_path, scheduler=dask_scheduler)
     assert again.n_computed == 4
     assert _table(tmp_path).equals(_table(out))
 
 
 def test_an_interrupted_sweep_keeps_its_rows_and_the_rerun_computes_only_the_rest(
-    reference, tmp_path
+    reference, tmp_path, dask_scheduler
 ):
     out, _ = reference
     seen = []
@@ -62,14 +62,16 @@ def test_an_interrupted_sweep_keeps_its_rows_and_the_rerun_computes_only_the_res
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(parse_spec(SPEC), tmp_path, workers=1, progress=interrupt_after_two)
+        run_sweep(
+            parse_spec(SPEC), tmp_path, scheduler=dask_scheduler, progress=interrupt_after_two
+        )
     kept = read_rows(tmp_path)
     assert 2 <= len(kept) < 4
     assert pq.read_table(tmp_path / TABLE_FILE).num_rows == len(kept)  # kept in the table too
-    rerun = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    rerun = run_sweep(parse_spec(SPEC), tmp_path, scheduler=dask_scheduler)
     assert rerun.n_reused == len(kept) and rerun.n_computed == 4 - len(kept)
     assert _table(tmp_path).equals(_table(out))
-    nothing = run_sweep(parse_spec(SPEC), tmp_path, workers=1)
+    nothing = run_sweep(parse_spec(SPEC), tmp_path, scheduler=dask_scheduler)
     assert nothing.n_computed == 0 and nothing.n_reused == 4
 
 
@@ -80,7 +82,7 @@ def test_a_folder_of_another_sweep_is_refused(reference):
         run_sweep(parse_spec(other), out, workers=1)
 
 
-def test_a_failing_run_is_a_row_with_its_error(tmp_path):
+def test_a_failing_run_is_a_row_with_its_error(tmp_path, dask_scheduler):
     spec = parse_spec(
         {
             "sweep": {"name": "bad", "experiment": "step"},
@@ -88,14 +90,16 @@ def test_a_failing_run_is_a_row_with_its_error(tmp_path):
             "axes": {"shoulder_code": [0, 100]},
         }
     )
-    outcome = run_sweep(spec, tmp_path, workers=1)
+    outcome = run_sweep(spec, tmp_path, scheduler=dask_scheduler)
     assert outcome.complete and outcome.n_failed == 2
     assert all("joint must be body" in r.error for r in outcome.rows)
     assert len(list((tmp_path / ROWS_DIR).glob("*.json"))) == 2
 
 
-def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys):
-    from distributed import LocalCluster
+def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys, dask_scheduler):
+    """``--scheduler`` runs the rows on a cluster this process did not start (the test
+    run's shared one) and reports that cluster's worker count."""
+    from distributed import Client
 
     from tasrobot.cli import main
 
@@ -105,24 +109,25 @@ def test_a_sweep_runs_on_a_separately_started_local_cluster(tmp_path, capsys):
         '[settings]\njoint = "elbow"\nsamples = 64\nclock = 0.02\n'
         "[axes]\nlevel = [0.5, 1.0]\n"
     )
-    with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster:
-        code = main(
-            ["sweep", str(spec_file), "--scheduler", cluster.scheduler_address,
-             "--out", str(tmp_path / "o"), "--json", "--no-plots"]
-        )  # fmt: skip
+    code = main(
+        ["sweep", str(spec_file), "--scheduler", dask_scheduler,
+         "--out", str(tmp_path / "o"), "--json", "--no-plots"]
+    )  # fmt: skip
     assert code == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["n_computed"] == 2 and report["n_failed"] == 0 and report["workers"] == 1
+    with Client(dask_scheduler, timeout="10s") as client:
+        workers = len(client.scheduler_info()["workers"])
+    assert report["n_computed"] == 2 and report["n_failed"] == 0 and report["workers"] == workers
     assert pq.read_table(tmp_path / "o" / TABLE_FILE).num_rows == 2
 
 
 def test_the_embedded_clusters_workers_are_forked_from_a_fork_server():
     """Each worker process is a child of the fork server, not of this process (spawned
-    workers are this process's children), and the cluster closes without waiting."""
+    workers are this process's children), and the cluster closes (how long that takes is
+    ``sweep_cluster_close_s`` of ``tasrobot bench``)."""
     import os
-    import time
+
+    from distributed.core import Status
 
     from sweep.engine import _client
 
@@ -132,8 +137,6 @@ def test_the_embedded_clusters_workers_are_forked_from_a_fork_server():
         pids = set(client.run(os.getpid).values())
     finally:
         client.close()
-        t0 = time.perf_counter()
         cluster.close()
-        close_s = time.perf_counter() - t0
     assert os.getpid() not in parents and not parents & pids
-    assert close_s < 5.0
+    assert cluster.status == Status.closed

@@ -19,9 +19,12 @@ def test_the_three_notebooks_are_there():
     assert EXPECTED <= {p.name for p in NOTEBOOKS}
 
 
-#: The notebooks run with the kernel's own default backend (MPLBACKEND unset) and with
-#: it set, as `make test` and a user's shell may have it.
-BACKENDS = (None, "Agg")
+#: Notebook 01 takes its matplotlib backend from the environment: it runs with the
+#: kernel's own default (MPLBACKEND unset) and with MPLBACKEND=Agg, as `make test` and a
+#: user's shell may have it. Notebooks 02 and 03 choose the inline backend in their first
+#: line (test_notebook_picks_the_inline_backend_first), so the environment's cannot reach
+#: them: they run once, with the kernel's default.
+RUNS = [(p.name, None) for p in NOTEBOOKS] + [("01_identification.ipynb", "Agg")]
 
 
 #: Seconds a cell may take (the slowest, in the notebooks' fast mode, takes well under a
@@ -56,19 +59,44 @@ def _execute(path: Path, workdir: Path):
     raise AssertionError("unreachable")
 
 
-@pytest.mark.parametrize("backend", BACKENDS, ids=["MPLBACKEND-unset", "MPLBACKEND-Agg"])
+@pytest.fixture(
+    scope="module", params=RUNS, ids=[f"{n}-MPLBACKEND-{b or 'unset'}" for n, b in RUNS]
+)
+def executed(request, tmp_path_factory):
+    """(name, backend, notebook as executed): each run of ``RUNS`` once, in fast mode."""
+    name, backend = request.param
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TASROBOT_NOTEBOOK_FAST", "1")
+        if backend is None:
+            mp.delenv("MPLBACKEND", raising=False)
+        else:
+            mp.setenv("MPLBACKEND", backend)
+        nb = _execute(NOTEBOOKS[0].parent / name, tmp_path_factory.mktemp("nb"))
+    return name, backend, nb
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
+def test_no_outputs_are_committed(path):
     nb = nbformat.read(path, as_version=4)
     for cell in nb.cells:
         if cell.cell_type == "code":
             assert not cell.outputs, f"{path.name}: outputs are committed; clear them"
-    monkeypatch.setenv("TASROBOT_NOTEBOOK_FAST", "1")
-    if backend is None:
-        monkeypatch.delenv("MPLBACKEND", raising=False)
-    else:
-        monkeypatch.setenv("MPLBACKEND", backend)
-    nb = _execute(path, tmp_path)
+
+
+def _pins_inline(path: Path) -> bool:
+    nb = nbformat.read(path, as_version=4)
+    first = next(c for c in nb.cells if c.cell_type == "code")
+    return first.source.splitlines()[0].strip() == "%matplotlib inline"
+
+
+def test_every_notebook_runs_and_under_both_backends_unless_it_pins_inline():
+    backends = {p.name: {b for n, b in RUNS if n == p.name} for p in NOTEBOOKS}
+    for path in NOTEBOOKS:
+        assert backends[path.name] == ({None} if _pins_inline(path) else {None, "Agg"}), path.name
+
+
+def test_notebook_runs_top_to_bottom(executed):
+    name, _, nb = executed
     errors = [
         out
         for cell in nb.cells
@@ -76,8 +104,9 @@ def test_notebook_runs_top_to_bottom(path, backend, tmp_path, monkeypatch):
         for out in cell.get("outputs", [])
         if out.get("output_type") == "error"
     ]
-    assert not errors, errors
-    assert os.environ["TASROBOT_NOTEBOOK_FAST"] == "1"
+    assert not errors, (name, errors)
+    executed_cells = [c for c in nb.cells if c.cell_type == "code" and c.source.strip()]
+    assert executed_cells and all(c.get("execution_count") for c in executed_cells), name
 
 
 @pytest.mark.parametrize("name", ["02_compensator_tuning.ipynb", "03_teach_and_replay.ipynb"])

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import mujoco
 import numpy as np
@@ -320,22 +319,6 @@ def test_names_and_step_argument(arm):
     t0 = arm.time
     arm.step(7)
     assert arm.time == pytest.approx(t0 + 7 * arm.dt, abs=1e-12)
-
-
-def test_step_costs_at_most_125_percent_of_bare_mj_step(arm):
-    """Arm.step(n) against mujoco.mj_step(model, data, nstep=n), best of 5 (CPU time)."""
-    bare = mujoco.MjData(arm.model)
-    mujoco.mj_copyData(bare, arm.model, arm.data)
-    n = 2000
-    best_arm = best_bare = math.inf
-    for _ in range(5):
-        t = time.process_time()
-        mujoco.mj_step(arm.model, bare, nstep=n)
-        best_bare = min(best_bare, time.process_time() - t)
-        t = time.process_time()
-        arm.step(n)
-        best_arm = min(best_arm, time.process_time() - t)
-    assert best_arm <= 1.25 * best_bare
 
 
 # -- twin-side addition 4: the drive timing --------------------------------------------

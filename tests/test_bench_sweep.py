@@ -50,3 +50,32 @@ def test_a_failed_bench_run_is_an_error_not_a_figure(monkeypatch):
 def test_bench_sweep_refuses_a_run_count_it_has_no_rotations_for():
     with pytest.raises(ValueError, match="runs must be in 2..16"):
         bench_sweep(runs=17)
+
+
+def test_cluster_close_s_times_the_close_of_the_engines_cluster(monkeypatch):
+    """The figure is the close's own time on the engine's embedded cluster (faked here:
+    a clock that the close advances by 1.25 s)."""
+    import sweep.engine
+
+    clock = SimpleNamespace(now=100.0)
+    done = []
+
+    class Cluster:
+        def close(self):
+            clock.now += 1.25
+            done.append("cluster")
+
+    class Client:
+        def run(self, fn):
+            return {"worker": fn()}
+
+        def close(self):
+            done.append("client")
+
+    started = []
+    monkeypatch.setattr(
+        sweep.engine, "_client", lambda n, s: started.append((n, s)) or (Client(), Cluster())
+    )
+    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: clock.now))
+    assert bench.cluster_close_s() == pytest.approx(1.25, abs=1e-12)
+    assert started == [(1, None)] and done == ["client", "cluster"]

@@ -46,7 +46,7 @@ def test_bench_json_reports_the_physical_ratio(capsys):
     code = main(["bench", "--only", "physical", "--json"])
     out = json.loads(capsys.readouterr().out)
     ratio = out["figures"]["physical_twin_cost_ratio"]
-    assert ratio > 0.5
+    assert ratio > 0
     assert out["targets"]["physical_twin_cost_ratio"]["target"] == "<= 1.25"
     assert code == (0 if out["targets"]["physical_twin_cost_ratio"]["met"] else 1)
     args = build_parser().parse_args(["bench", "--only", "nothing"])

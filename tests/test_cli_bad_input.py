@@ -122,14 +122,13 @@ def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:
     while not lock.exists() and first.poll() is None and time.monotonic() - t0 < 60:
         time.sleep(0.05)
     assert lock.exists(), "the first run never claimed its recording"
-    t1 = time.monotonic()
     second = _run([*argv, "--overwrite"], tmp_path)
-    refused_after_s = time.monotonic() - t1
+    still_running = first.poll() is None
     assert first.wait(timeout=120) == 0
     assert second.returncode == 2 and "being written by another run" in second.stderr
     assert "Traceback" not in second.stderr
-    # refused at its start, not after its own experiment (a step test of 60 s simulated)
-    assert first.returncode == 0 and refused_after_s < (time.monotonic() - t0)
+    # refused at its start, while the first still runs, printing no result of its own
+    assert still_running and second.stdout == ""
     assert (tmp_path / "SAME.rrd").stat().st_size > 1000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["SAME.rrd"]
 

@@ -124,14 +124,6 @@ def test_negative_step_is_mirror_without_asymmetry():
     assert n.rise_time_s == pytest.approx(p.rise_time_s, abs=1e-9)
 
 
-def test_fast_enough_for_sliders():
-    import time
-
-    t0 = time.perf_counter()
-    simulate_step(thesis_joint("elbow"), 5.0, duration_s=8.0)
-    assert time.perf_counter() - t0 < 0.5
-
-
 def test_progress_callback_and_to_dict():
     seen = []
     r = simulate_step(thesis_joint("body"), 5.0, duration_s=1.0, progress=seen.append)

@@ -8,6 +8,8 @@
 * ``sweep_overhead_pct`` - the engine's own cost in the two-worker sweep: its wall time
   beyond the runs' summed wall time per worker (starting the cluster, shipping rows and
   results, writing each row), over the latter. Target <= 5 %.
+* ``sweep_cluster_close_s`` - closing the engine's embedded one-worker cluster (its
+  workers forked from a fork server): the wait a sweep adds at its end. Target <= 5 s.
 
 Both sweeps write to fresh temporary folders, so nothing is reused.
 """
@@ -15,12 +17,13 @@ Both sweeps write to fresh temporary folders, so nothing is reused.
 from __future__ import annotations
 
 import tempfile
+import time
 from collections.abc import Callable
 
 from sweep.engine import run_sweep
 from sweep.spec import parse_spec
 
-__all__ = ["BENCH_SPEC", "bench_sweep"]
+__all__ = ["BENCH_SPEC", "bench_sweep", "cluster_close_s"]
 
 #: Sixteen body identifications with the thesis's settings, one per PRBS rotation.
 BENCH_SPEC = {
@@ -60,3 +63,25 @@ def bench_sweep(
         "sweep_overhead_pct": two.overhead_pct,
         "sweep_overhead_1_worker_pct": one.overhead_pct,
     }
+
+
+def cluster_close_s() -> float:
+    """Wall time to close the engine's embedded cluster of one worker.
+
+    Returns
+    -------
+    float
+        Seconds ``LocalCluster.close`` takes once the worker is up and has run a task, s.
+    """
+    import os
+
+    from sweep.engine import _client
+
+    client, cluster = _client(1, None)
+    try:
+        client.run(os.getpid)  # the worker is up and has answered
+    finally:
+        client.close()
+        t0 = time.perf_counter()
+        cluster.close()
+    return time.perf_counter() - t0

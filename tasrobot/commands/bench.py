@@ -14,6 +14,10 @@ do not depend on how fast this machine is today. The targets:
 - ``replay_cost_ratio`` <= 2.5 (a GO replay over bare MuJoCo, same simulated time);
 - ``sweep_speedup_2_workers`` >= 1.7 and ``sweep_overhead_pct`` <= 5 (16 identification
   runs on Dask, two workers against one; needs two free cores);
+- ``sweep_cluster_close_s`` <= 5 (closing the engine's embedded cluster);
+- ``slider_step_ms`` <= 500 (one 8 s elbow step on the §5.4 loop model, a slider's redraw);
+- ``live_refused_connect_s`` <= 10 (``--connect`` to a port nobody listens on: refused
+  before the run);
 - ``cli_help_s`` <= 0.3 (``tasrobot --help``, a fresh interpreter each time);
 - ``realtime_abs_error_pct`` <= 2 (``--realtime 1`` over 30 s simulated: how far the
   wall time is from 30 s; this group takes 30 s of wall time by design).
@@ -38,10 +42,16 @@ TARGETS = {
     "replay_cost_ratio": ("<=", 2.5),
     "sweep_speedup_2_workers": (">=", 1.7),
     "sweep_overhead_pct": ("<=", 5.0),
+    "sweep_cluster_close_s": ("<=", 5.0),
+    "slider_step_ms": ("<=", 500.0),
+    "live_refused_connect_s": ("<=", 10.0),
     "cli_help_s": ("<=", 0.3),
 }
 
-GROUPS = ("physical", "full", "identification", "trajectory", "sweep", "cli", "realtime")
+GROUPS = (
+    "physical", "full", "identification", "trajectory", "sweep", "interactive", "cli",
+    "realtime",
+)  # fmt: skip
 
 
 def register(subparsers) -> None:
@@ -86,6 +96,99 @@ def cli_help_seconds(repeats: int = 5) -> float:
     return statistics.median(times)
 
 
+def _physical() -> dict:
+    from twin.cost import bench_physical_twin
+
+    return _flat("physical_twin_", bench_physical_twin().to_dict())
+
+
+def _full() -> dict:
+    from twin.cost import bench_full_twin
+
+    return _flat("full_twin_", bench_full_twin())
+
+
+def _identification() -> dict:
+    from tasrobot.bench.identification import run_bench
+
+    return _flat("", run_bench())
+
+
+def _trajectory() -> dict:
+    from tasrobot.bench.trajectory import bench_trajectory
+
+    b = bench_trajectory()
+    return {
+        **_flat("", {k: v for k, v in b.items() if "mujoco" not in k}),
+        **_flat("replay_", {k: v for k, v in b.items() if "mujoco" in k}),
+    }
+
+
+def _sweep() -> dict:
+    from tasrobot.bench.sweep import bench_sweep, cluster_close_s
+
+    return {**_flat("", bench_sweep()), "sweep_cluster_close_s": cluster_close_s()}
+
+
+def _interactive() -> dict:
+    from tasrobot.bench.interactive import bench_interactive
+
+    return _flat("", bench_interactive())
+
+
+def _cli() -> dict:
+    return {"cli_help_s": cli_help_seconds()}
+
+
+def _realtime() -> dict:
+    from viz.live import bench_realtime
+
+    return _flat("realtime_", bench_realtime())
+
+
+#: Each group's measurement, in ``GROUPS`` order: a function returning its flat figures.
+MEASURE = {
+    "physical": _physical,
+    "full": _full,
+    "identification": _identification,
+    "trajectory": _trajectory,
+    "sweep": _sweep,
+    "interactive": _interactive,
+    "cli": _cli,
+    "realtime": _realtime,
+}
+
+
+def _flat(prefix: str, d: dict) -> dict:
+    out: dict = {}
+    _merge(prefix, d, out)
+    return out
+
+
+def verdicts(figures: dict) -> dict:
+    """Each measured figure that has a target: ``{"target": "<= 5", "met": bool}``."""
+    out = {}
+    for name, (op, limit) in TARGETS.items():
+        if name in figures and isinstance(figures[name], int | float):
+            value = float(figures[name])
+            ok = value <= limit if op == "<=" else value >= limit
+            out[name] = {"target": f"{op} {limit:g}", "met": ok}
+    return out
+
+
+def _print_lines(figures: dict, verdict: dict) -> None:
+    for name, value in figures.items():
+        if isinstance(value, float):
+            text = f"{value:.6g}" if math.isfinite(value) else str(value)
+        else:
+            text = str(value)
+        mark = ""
+        if name in verdict:
+            v = verdict[name]
+            mark = f"   (target {v['target']}: {'met' if v['met'] else 'NOT met'})"
+        sys.stdout.write(f"{name}: {text}{mark}\n")
+
+
 def run(args) -> int:
     from tasrobot.progress import Progress
 
@@ -95,58 +198,12 @@ def run(args) -> int:
         raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
     figures: dict = {}
     with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
-        if "physical" in groups:
-            from twin.cost import bench_physical_twin
-
-            _merge("physical_twin_", bench_physical_twin().to_dict(), figures)
+        for group in (g for g in GROUPS if g in groups):
+            figures.update(MEASURE[group]())
             bar.update()
-        if "full" in groups:
-            from twin.cost import bench_full_twin
-
-            _merge("full_twin_", bench_full_twin(), figures)
-            bar.update()
-        if "identification" in groups:
-            from tasrobot.bench.identification import run_bench
-
-            _merge("", run_bench(), figures)
-            bar.update()
-        if "trajectory" in groups:
-            from tasrobot.bench.trajectory import bench_trajectory
-
-            b = bench_trajectory()
-            _merge("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
-            _merge("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
-            bar.update()
-        if "sweep" in groups:
-            from tasrobot.bench.sweep import bench_sweep
-
-            _merge("", bench_sweep(), figures)
-            bar.update()
-        if "cli" in groups:
-            figures["cli_help_s"] = cli_help_seconds()
-            bar.update()
-        if "realtime" in groups:
-            from viz.live import bench_realtime
-
-            _merge("realtime_", bench_realtime(), figures)
-            bar.update()
-    verdicts = {}
-    for name, (op, limit) in TARGETS.items():
-        if name in figures and isinstance(figures[name], int | float):
-            value = float(figures[name])
-            ok = value <= limit if op == "<=" else value >= limit
-            verdicts[name] = {"target": f"{op} {limit:g}", "met": ok}
+    verdict = verdicts(figures)
     if args.json:
-        print_json({"figures": figures, "targets": verdicts})
+        print_json({"figures": figures, "targets": verdict})
     else:
-        for name, value in figures.items():
-            if isinstance(value, float):
-                text = f"{value:.6g}" if math.isfinite(value) else str(value)
-            else:
-                text = str(value)
-            mark = ""
-            if name in verdicts:
-                v = verdicts[name]
-                mark = f"   (target {v['target']}: {'met' if v['met'] else 'NOT met'})"
-            sys.stdout.write(f"{name}: {text}{mark}\n")
-    return 0 if all(v["met"] for v in verdicts.values()) else 1
+        _print_lines(figures, verdict)
+    return 0 if all(v["met"] for v in verdict.values()) else 1

@@ -108,7 +108,6 @@ def test_demo_stage_summary_and_recording():
 
 
 def test_design_with_identified_plant():
-    pytest.importorskip("identification.workflow")
     r = design("body", plant="identified", identification_samples=600, run_twin=False)
     assert r.joint.source.startswith("identified")
     # the twin is calibrated to the thesis: step-test k within 5 % of eq 5.2-9's

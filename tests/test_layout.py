@@ -210,3 +210,41 @@ def test_readme_names_the_layers_in_the_checked_order() -> None:
     assert [sorted(t) for t in tiers] == [
         sorted(p for p, r in RANK.items() if r == rank) for rank in ranks
     ]
+
+
+def skipped_project_imports(text: str) -> list[str]:
+    """Modules of the project a test file hands to ``pytest.importorskip`` (a broken
+    import of the project's own code must fail, not skip)."""
+    found = []
+    for node in ast.walk(ast.parse(text)):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute | ast.Name)
+            and getattr(node.func, "attr", getattr(node.func, "id", "")) == "importorskip"
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and str(node.args[0].value).split(".")[0] in LAYERS
+        ):
+            found.append(node.args[0].value)
+    return found
+
+
+def test_no_test_skips_when_a_project_module_fails_to_import() -> None:
+    found = [
+        f"{path.name}: {name}"
+        for path in sorted((ROOT / "tests").glob("*.py"))
+        for name in skipped_project_imports(path.read_text(encoding="utf-8"))
+    ]
+    assert found == []
+
+
+@pytest.mark.parametrize(
+    ("text", "found"),
+    [
+        ('m = pytest.importorskip("twin.system")\n', ["twin.system"]),
+        ('def test():\n    importorskip("identification.workflow")\n', ["identification.workflow"]),
+        ('pytest.importorskip("tkinter")\npytest.importorskip("matplotlib")\n', []),
+    ],
+)
+def test_an_importorskip_of_the_project_is_found(text: str, found: list[str]) -> None:
+    assert skipped_project_imports(text) == found

@@ -4,17 +4,14 @@
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco")
-twin_mod = pytest.importorskip("twin.system")
-pytest.importorskip("lab.steptest")
-
-from controllers.compensation.twin_steps import (  # noqa: E402
+import twin.system as twin_mod
+from controllers.compensation.twin_steps import (
     body_inertia_configurations,
     twin_inertia_comparison,
     twin_kb_v_per_deg,
     twin_step,
 )
-from twin.labmaster import CODES_PER_VOLT  # noqa: E402
+from twin.labmaster import CODES_PER_VOLT
 
 # the band between Table 5.5-5 (simulated) and Table 5.5-6 (measured)
 BANDS = {

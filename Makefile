@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint clean screenshots
+.PHONY: demo test test-slow bench lint clean screenshots
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# the headline studies marked `slow` (interval coverage, the calibration rebuild, ...),
+# sized to run in CI after `make test`
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -m slow
 
 # the demo's tabs and one replay in the real Rerun viewer, into docs/images/ (needs Xvfb and
 # Mesa's Vulkan driver: apt-get install xvfb mesa-vulkan-drivers; exits 3 without a display)

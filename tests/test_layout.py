@@ -248,3 +248,26 @@ def test_no_test_skips_when_a_project_module_fails_to_import() -> None:
 )
 def test_an_importorskip_of_the_project_is_found(text: str, found: list[str]) -> None:
     assert skipped_project_imports(text) == found
+
+
+def _make_recipe(target: str) -> list[str]:
+    """The recipe lines of ``target`` in the Makefile."""
+    lines = (ROOT / "Makefile").read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"{target}:"))
+    recipe = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("\t"):
+            break
+        recipe.append(line.strip())
+    return recipe
+
+
+def test_ci_runs_the_suite_and_then_the_slow_studies() -> None:
+    """`.ci/run` runs `make test` then `make test-slow`, each through the step that fails
+    on any non-zero exit (pytest's 5, no tests collected, included)."""
+    script = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    calls = re.findall(r"^run_target (\S+)$", script, re.MULTILINE)
+    assert calls == ["test", "test-slow"]
+    assert "set -euo pipefail" in script and 'exit "$code"' in script
+    assert _make_recipe("test") == ["$(BIN)/python -m pytest -q"]
+    assert _make_recipe("test-slow") == ["$(BIN)/python -m pytest -q -m slow"]

@@ -1,9 +1,10 @@
 """Identification on altered plants: the true linear model from the MJCF, the grey-box
 within 10 %, the black-box within 10 % or warning, and the intervals' coverage.
 
-The grey-box checks and the coverage study (20 PRBS rotations × 4 plants, two worker
-processes) are slow and marked ``slow``
-(``.venv/bin/python -m pytest -m slow tests/test_coverage.py``)."""
+The grey-box checks and the coverage study are slow and marked ``slow``: ``make test-slow``
+(CI, after ``make test``) runs them, the study on the first `CI_ROTATIONS` of its PRBS
+rotations on each plant (the full 20, by hand: ``python -m identification.coverage
+--rotations 20 --workers 2 --out cov.jsonl``)."""
 
 import re
 
@@ -140,15 +141,24 @@ def test_runs_clear_of_the_tight_spot_are_summarised_apart():
     )
 
 
+#: PRBS rotations per plant in the CI study: the first 10 of the full study's 20
+#: (rotations 1 + 197·j, j < 10; a fixed, seeded subset), so that the 40 runs fit CI's
+#: budget beside the other slow tests. The bound is the full study's, per plant: at 10
+#: runs, ≥ 90 % allows one miss where 20 runs allow two.
+CI_ROTATIONS = 10
+
+
 @pytest.mark.slow
 def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_path):
-    """20 PRBS rotations on each of the four plants, the truth at each record's pose: the
-    grey-box's reported intervals hold k, T3+T4, T3·T4 in ≥ 90 % of all runs and of the
-    unflagged ones, on every plant, and stay narrow (median half-width ≤ 2 %)."""
+    """`CI_ROTATIONS` PRBS rotations on each of the four plants, the truth at each
+    record's pose: the grey-box's reported intervals hold k, T3+T4, T3·T4 in ≥ 90 % of all
+    runs and of the unflagged ones, on every plant, and stay narrow (median half-width
+    ≤ 2 %)."""
     from identification.coverage import run_study
 
     indices = list(range(len(plants)))
-    runs = run_study(plants, indices, 20, greybox=True, workers=2, out=tmp_path / "c.jsonl")
+    out = tmp_path / "c.jsonl"
+    runs = run_study(plants, indices, CI_ROTATIONS, greybox=True, workers=2, out=out)
     s = summarise(runs)
     blocks = [("all", s)] + [(f"plant {p}", b) for p, b in s["per_plant"].items()]
     for name, b in blocks:  # every plant, as well as overall
@@ -157,7 +167,7 @@ def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_pa
             for key in ("k", "T3_plus_T4", "T3_times_T4"):
                 assert cover[key] >= 0.90, (name, block, cover)
                 assert cover[f"{key}_median_halfwidth"] <= 0.02, (name, block, cover)
-    assert s["greybox"]["runs"] == 80
+    assert s["greybox"]["runs"] == CI_ROTATIONS * len(plants)
 
 
 def _failing_job(args):

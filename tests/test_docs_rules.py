@@ -132,7 +132,6 @@ def anchors(text: str) -> set[str]:
         seen[slug] = count + 1
         out.add(slug if count == 0 else f"{slug}-{count}")
         out.add(mkdocs_slug(heading))
-    # explicit ids in fenced blocks do not count; ids in inline HTML on prose lines do
     return out
 
 

@@ -5,8 +5,9 @@
   design sliders), best of ``repeats``: ``slider_step_ms``. Target <= 500 ms, so that a
   slider's move redraws at once.
 * :func:`refused_connect_s` - ``tasrobot step --connect PORT`` to a port nobody listens on,
-  in this process: ``live_refused_connect_s``, the wall time to the one-line refusal.
-  Target <= 10 s: the refusal comes before the step test, not after a flush timeout.
+  in this process after one untimed refusal (the imports): ``live_refused_connect_s``,
+  the wall time to the one-line refusal. Target <= 10 s: the refusal comes before the
+  step test, not after a flush timeout.
 """
 
 from __future__ import annotations
@@ -53,14 +54,8 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def refused_connect_s() -> float:
-    """Wall time of ``tasrobot step --connect`` to a port nobody listens on.
-
-    Returns
-    -------
-    float
-        Seconds from the call to its exit (code 2, "no viewer is listening"), s.
-    """
+def _refuse() -> float:
+    """One ``tasrobot step --connect`` to a free port: its wall time, s."""
     from tasrobot.cli import main
 
     argv = ["step", "--joint", "body", "--duration", "0.5", "--connect", str(_free_port())]
@@ -72,6 +67,19 @@ def refused_connect_s() -> float:
     if code != 2 or "no viewer is listening" not in err.getvalue():
         raise RuntimeError(f"the refused --connect exited {code}: {err.getvalue().strip()}")
     return wall
+
+
+def refused_connect_s() -> float:
+    """Wall time of ``tasrobot step --connect`` to a port nobody listens on, the command's
+    modules already imported (one untimed refusal first).
+
+    Returns
+    -------
+    float
+        Seconds from the call to its exit (code 2, "no viewer is listening"), s.
+    """
+    _refuse()
+    return _refuse()
 
 
 def bench_interactive() -> dict:

@@ -262,12 +262,12 @@ def _make_recipe(target: str) -> list[str]:
     return recipe
 
 
-def test_ci_runs_the_suite_and_then_the_slow_studies() -> None:
-    """`.ci/run` runs `make test` then `make test-slow`, each through the step that fails
-    on any non-zero exit (pytest's 5, no tests collected, included)."""
+def test_ci_runs_the_suite_the_slow_studies_and_the_docs() -> None:
+    """`.ci/run` runs `make test`, `make test-slow` and `make docs`, each through the step
+    that fails on any non-zero exit (pytest's 5, no tests collected, included)."""
     script = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     calls = re.findall(r"^run_target (\S+)$", script, re.MULTILINE)
-    assert calls == ["test", "test-slow"]
+    assert calls == ["test", "test-slow", "docs"]
     assert "set -euo pipefail" in script and 'exit "$code"' in script
     assert _make_recipe("test") == ["$(BIN)/python -m pytest -q"]
     assert _make_recipe("test-slow") == ["$(BIN)/python -m pytest -q -m slow"]

@@ -214,7 +214,7 @@ def test_a_diary_word_is_found(text: str) -> None:
         "The first stop of the arm; a former plant is absent here.",
         "A 12-bit code 0x0FFF and the colour #a0b0c0d.",
         "A session of the pendant; stop this.",
-        "The digest deadbee is not a commit of this repository.",
+        "The hex run deadbee is not a commit of this repository.",
     ],
 )
 def test_plain_prose_is_not_a_diary_word(text: str) -> None:

@@ -470,15 +470,35 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
     """The figures of one joint's check: key, source, unit, thesis, twin, scale, weight."""
     rows = [
         ("rls.pole_defect", "§4.7, App. C", "1", 0.0, c.pole_defect, POLE_SCALE, w.pole),
-        ("refinement.theta_shift", "§4.7", "%", shift, c.theta_shift_pct, SHIFT_SCALE_PCT,
-         w.refinement),
-        ("refinement.model_shift", "§4.7, eq. 5.1-1", "%", shift, c.model_shift_pct,
-         SHIFT_SCALE_PCT, w.refinement),
-        ("refinement.optimum_shift", "§4.7", "%", shift, c.optimum_theta_shift_pct,
-         SHIFT_SCALE_PCT, w.refinement),
-        ("rls.p_diag_decades_outside", "§4.7", "decades", 0.0, c.p_decades_outside, 1.0,
-         w.p_diag),
-    ]  # fmt: skip
+        (
+            "refinement.theta_shift",
+            "§4.7",
+            "%",
+            shift,
+            c.theta_shift_pct,
+            SHIFT_SCALE_PCT,
+            w.refinement,
+        ),
+        (
+            "refinement.model_shift",
+            "§4.7, eq. 5.1-1",
+            "%",
+            shift,
+            c.model_shift_pct,
+            SHIFT_SCALE_PCT,
+            w.refinement,
+        ),
+        (
+            "refinement.optimum_shift",
+            "§4.7",
+            "%",
+            shift,
+            c.optimum_theta_shift_pct,
+            SHIFT_SCALE_PCT,
+            w.refinement,
+        ),
+        ("rls.p_diag_decades_outside", "§4.7", "decades", 0.0, c.p_decades_outside, 1.0, w.p_diag),
+    ]
     out = [_fig(f"{key}.{c.joint}", source, c.joint, *rest) for key, source, *rest in rows]
     samples = c.thesis_samples
     last = _fig(

@@ -109,13 +109,31 @@ STRIBECK_RAD_S = 0.02
 #: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
 #: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
 START: dict[str, dict[str, float]] = {
-    "body": dict(gear=500, viscous_per_s=1.0, r_ohm=20.0, static_v=1.4, ratio=RATIO,
-                 stribeck_rad_s=STRIBECK_RAD_S),
-    "shoulder": dict(gear=400, viscous_per_s=1.0, r_ohm=26.0, static_v=1.85, ratio=RATIO,
-                     stribeck_rad_s=STRIBECK_RAD_S),
-    "elbow": dict(gear=300, viscous_per_s=1.0, r_ohm=22.0, static_v=1.5, ratio=RATIO,
-                  stribeck_rad_s=STRIBECK_RAD_S),
-}  # fmt: skip
+    "body": dict(
+        gear=500,
+        viscous_per_s=1.0,
+        r_ohm=20.0,
+        static_v=1.4,
+        ratio=RATIO,
+        stribeck_rad_s=STRIBECK_RAD_S,
+    ),
+    "shoulder": dict(
+        gear=400,
+        viscous_per_s=1.0,
+        r_ohm=26.0,
+        static_v=1.85,
+        ratio=RATIO,
+        stribeck_rad_s=STRIBECK_RAD_S,
+    ),
+    "elbow": dict(
+        gear=300,
+        viscous_per_s=1.0,
+        r_ohm=22.0,
+        static_v=1.5,
+        ratio=RATIO,
+        stribeck_rad_s=STRIBECK_RAD_S,
+    ),
+}
 
 Progress = Callable[[int], None]
 

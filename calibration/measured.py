@@ -334,7 +334,7 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
     bounds = (
         ("goal_error", 1.0, s.goal_error_deg, 0.1),
         ("repeatability", 0.2, s.repeatability_rms_deg, 0.02),
-    )  # fmt: skip
+    )
     out = []
     for joint in joints:
         i = DC_JOINTS.index(joint)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 import numpy as np
 import pytest
@@ -49,13 +50,15 @@ def test_every_live_command_has_the_options(command):
 
 
 def test_without_options_a_live_run_changes_nothing():
+    from twin.events import LabProcesses
     from twin.system import Twin
 
     rec = Recording()
     live = LiveRun(_args(), rec)
     twin = Twin()
     live.attach(twin)
-    assert twin._lab_procs == []  # nothing attached: the run goes as fast as it can
+    (lab,) = [s for s in twin.event_sources if isinstance(s, LabProcesses)]
+    assert lab.next_event_time() == math.inf  # nothing attached: the run goes as fast as it can
     assert live.final() is rec and live.pace is None
     live.close()
 

@@ -63,6 +63,10 @@ def _commits() -> tuple[str, ...]:
     return tuple(done.stdout.split()) if done.returncode == 0 else ()
 
 
+#: The stamp paragraph ``make measurements`` opens each generated file with.
+STAMP_RE = re.compile(r"^Measured \S+ by `make measurements` at commit [^\n]*$", re.MULTILINE)
+
+
 def diary_words(text: str, commits: tuple[str, ...]) -> list[str]:
     """``line: word`` for each diary word or commit id in Markdown ``text``.
 
@@ -179,7 +183,18 @@ def broken_links(path: Path, read=lambda p: p.read_text(encoding="utf-8")) -> li
 
 @pytest.mark.parametrize("path", doc_files(), ids=lambda p: p.relative_to(ROOT).as_posix())
 def test_the_docs_carry_no_diary_words(path: Path) -> None:
-    assert diary_words(path.read_text(encoding="utf-8"), _commits()) == []
+    """A generated measurement's stamp names the commit it measured (that is its job);
+    everything else on every page is current truth, with no commit id."""
+    text = path.read_text(encoding="utf-8")
+    if "measurements" in path.relative_to(ROOT).parts:
+        text = STAMP_RE.sub("", text, count=1)
+    assert diary_words(text, _commits()) == []
+
+
+def test_only_a_measurements_stamp_may_name_its_commit() -> None:
+    stamp = "Measured 2026-12-23T14:57:23+00:00 by `make measurements` at commit abc1234; x."
+    assert STAMP_RE.sub("", f"# T\n\n{stamp}\n\n## S\n", count=1) == "# T\n\n\n\n## S\n"
+    assert STAMP_RE.sub("", "The change at commit abc1234 moved it.\n") != ""
 
 
 @pytest.mark.parametrize("path", doc_files(), ids=lambda p: p.relative_to(ROOT).as_posix())

@@ -70,6 +70,12 @@ def test_too_short_or_wrong_joint_records_are_refused(params):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="on the committed MJCF the fit from J x 1.1, b x 1.25, L x 0.9 no longer stops in a"
+    " local minimum within 20 evaluations: its residuals come out white, so this record no"
+    " longer exercises the restart (a start that does is still to be found)",
+)
 def test_a_start_in_the_wrong_valley_is_caught_by_the_residual_tests_and_refitted():
     """From J × 1.1, b × 1.25, L × 0.9, F_c 0.2 V the fit lands in a local minimum with
     complex poles; its residual tests fail, and the refit from the model's values wins."""

@@ -185,17 +185,31 @@ def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
     )
     rows = [
         ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), thesis["sim_os"], thesis["meas_os"]),
-        ("rise time (first at target)" if result.reached else "rise time (peak, short)", "s",
-         _fmt(result.rise_time_s, ".3f"),
-         thesis["sim_rise"], thesis["meas_rise"]),
-        ("transient oscillation time", "s", _fmt(result.oscillation_time_s, ".3f"),
-         thesis["sim_osc"], thesis["meas_osc"]),
+        (
+            "rise time (first at target)" if result.reached else "rise time (peak, short)",
+            "s",
+            _fmt(result.rise_time_s, ".3f"),
+            thesis["sim_rise"],
+            thesis["meas_rise"],
+        ),
+        (
+            "transient oscillation time",
+            "s",
+            _fmt(result.oscillation_time_s, ".3f"),
+            thesis["sim_osc"],
+            thesis["meas_osc"],
+        ),
         ("steady-state error", "deg", _fmt(result.steady_state_error_deg, ".3f"), None, None),
         ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, None),
         ("saturation Q", "V", _fmt(result.saturation_v, ".2f"), None, None),
-        ("velocity constant slope/Q", "1/s", _fmt(result.velocity_constant, ".4f"),
-         None, thesis["k"]),
-    ]  # fmt: skip
+        (
+            "velocity constant slope/Q",
+            "1/s",
+            _fmt(result.velocity_constant, ".4f"),
+            None,
+            thesis["k"],
+        ),
+    ]
     print(f"{'quantity':<30}{'unit':<6}{'twin':>10}{'thesis sim':>12}{'thesis meas':>13}")
     for name, unit, value, sim, meas in rows:
         print(f"{name:<30}{unit:<6}{value:>10}{_fmt(sim, 'g'):>12}{_fmt(meas, 'g'):>13}")

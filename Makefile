@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.docs-installed
 
-.PHONY: demo test test-slow bench lint clean screenshots measurements docs
+.PHONY: demo test test-slow test-study bench lint clean screenshots measurements docs
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: $(STAMP)
 # sized to run in CI after `make test`
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
+
+# the interval-coverage study (40 grey-box runs on four altered plants; tens of minutes)
+test-study: $(STAMP)
+	$(BIN)/python -m pytest -q -m study
 
 # the demo's tabs and one replay in the real Rerun viewer, into docs/images/ (needs Xvfb and
 # Mesa's Vulkan driver: apt-get install xvfb mesa-vulkan-drivers; exits 3 without a display)

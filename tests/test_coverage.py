@@ -149,7 +149,7 @@ def test_runs_clear_of_the_tight_spot_are_summarised_apart():
 CI_ROTATIONS = 10
 
 
-@pytest.mark.slow
+@pytest.mark.study
 def test_grey_box_intervals_cover_the_truth_in_90_percent_of_runs(plants, tmp_path):
     """`CI_ROTATIONS` PRBS rotations on each of the four plants, the truth at each
     record's pose: the grey-box's reported intervals hold k, T3+T4, T3·T4 in ≥ 90 % of all

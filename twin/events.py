@@ -196,7 +196,33 @@ class LabProcesses:
         self.next_step = min((e[0] for e in self._entries), default=NEVER)
 
 
-class WristClock:
+class _AtOneTime:
+    """An event source whose next event is one time it is told (the wrist clock, the Lab
+    Master's timer): ``next_event_time`` and ``next_step`` kept together."""
+
+    reschedules_others = True
+
+    def __init__(self, clock: StepClock):
+        self._clock = clock
+        self._t = math.inf
+        self.next_step = NEVER
+
+    def next_event_time(self) -> float:
+        """The time of the source's next event.
+
+        Returns
+        -------
+        float
+            Time (s), ``math.inf`` for none.
+        """
+        return self._t
+
+    def _schedule(self, t: float) -> None:
+        self._t = t
+        self.next_step = self._clock.step_of(t)
+
+
+class WristClock(_AtOneTime):
     """The digital board's clock edges that can act (§3.2d), one event source.
 
     Parameters
@@ -207,23 +233,9 @@ class WristClock:
         The scheduler's :class:`StepClock`.
     """
 
-    reschedules_others = True
-
     def __init__(self, digital, clock: StepClock):
+        super().__init__(clock)
         self._digital = digital
-        self._clock = clock
-        self._t = math.inf
-        self.next_step = NEVER
-
-    def next_event_time(self) -> float:
-        """The time of the next rising edge that can act.
-
-        Returns
-        -------
-        float
-            Time (s), ``math.inf`` for none.
-        """
-        return self._t
 
     def reschedule(self, t: float) -> None:
         """Ask the board for its next acting edge: its state changed.
@@ -233,8 +245,7 @@ class WristClock:
         t
             The present time (s); the edge is strictly after it.
         """
-        self._t = t_e = self._digital.next_event_time(t)
-        self.next_step = self._clock.step_of(t_e)
+        self._schedule(self._digital.next_event_time(t))
 
     def stop(self) -> None:
         """No more edges (the board is off)."""
@@ -254,7 +265,7 @@ class WristClock:
         self.reschedule(t_e)
 
 
-class LabMasterTimer:
+class LabMasterTimer(_AtOneTime):
     """The Lab Master's clock ticks at which a sweep acts (§2.2a), one event source.
 
     Parameters
@@ -266,28 +277,13 @@ class LabMasterTimer:
         The scheduler's :class:`StepClock`.
     """
 
-    reschedules_others = True
-
     def __init__(self, labmaster, clock: StepClock):
+        super().__init__(clock)
         self._labmaster = labmaster
-        self._clock = clock
-        self._t = math.inf
-        self.next_step = NEVER
-
-    def next_event_time(self) -> float:
-        """The time of the next tick at which a sweep acts.
-
-        Returns
-        -------
-        float
-            Time (s), ``math.inf`` for none.
-        """
-        return self._t
 
     def reschedule(self) -> None:
         """The Lab Master's timetable moved: ask it for its next event."""
-        self._t = t = self._labmaster.next_event_time()
-        self.next_step = self._clock.step_of(t)
+        self._schedule(self._labmaster.next_event_time())
 
     def fire(self, n: int) -> None:
         """The tick due at step ``n``, served at the tick's own instant.

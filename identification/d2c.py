@@ -40,7 +40,6 @@ import scipy.linalg
 from records import Record
 
 __all__ = [
-    "Conversion",
     "ThesisForm",
     "check_integrator_pole",
     "d2c",
@@ -52,7 +51,6 @@ __all__ = [
     "thesis_form",
     "snap_integrator",
     "eq_4_3_4",
-    "zoh_conversion",
 ]
 
 _REAL_TOL = 1e-9  # imaginary part below which a pole counts as real (relative to |z|)
@@ -409,37 +407,3 @@ def check_integrator_pole(den, tol: float) -> complex:
             "integrator, convert without --integrator"
         )
     return complex(p)
-
-
-@dataclass(frozen=True)
-class Conversion(Record):
-    """A discrete model converted to continuous time (``tasrobot d2c``'s result): G(s) in
-    descending powers of s and, when it is third order with a pole at s = 0, its thesis
-    form (eq. 5.1-1)."""
-
-    dt: float
-    integrator: bool
-    num: list[float]
-    den: list[float]
-    thesis_form: ThesisForm | None = None
-
-    json_omit_none = ("thesis_form",)
-
-
-def zoh_conversion(num, den, dt: float, *, integrator: bool, integrator_tol: float) -> Conversion:
-    """G(z) = ``num``/``den`` (descending powers of z, sampled every ``dt`` s) under a ZOH
-    (:func:`d2c`); ``integrator`` snaps the real pole nearest z = 1, refused
-    (:func:`check_integrator_pole`) when it is farther than ``integrator_tol``."""
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"--dt must be a sampling interval > 0 s, got {dt}")
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-        raise ValueError("--num and --den must be finite numbers")
-    if integrator:
-        check_integrator_pole(den, integrator_tol)
-    gc = d2c(control.tf(list(num), list(den), dt), integrator=integrator)
-    num_s, den_s = (np.asarray(p[0][0], dtype=float).tolist() for p in (gc.num, gc.den))
-    try:
-        form = thesis_form(gc)
-    except ValueError:
-        form = None
-    return Conversion(dt, integrator, num_s, den_s, form)

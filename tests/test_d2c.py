@@ -170,25 +170,6 @@ def test_thesis_form_with_complex_pair():
     assert "s^2/25" in str(form)
 
 
-def test_zoh_conversion_of_the_command():
-    def convert(num, den, dt, integrator=False):
-        return d2c.zoh_conversion(
-            num, den, dt, integrator=integrator, integrator_tol=0.02
-        ).to_dict()
-
-    num, poles, (b2, b1, t3, t4, k) = THESIS["elbow"]
-    out = convert(num, list(np.poly(poles)), 0.05, integrator=True)
-    assert set(out) >= {"num", "den", "thesis_form"}
-    assert out["den"][-1] == 0.0
-    assert out["thesis_form"]["T4"] == pytest.approx(t4, rel=5e-3)
-    assert out["thesis_form"]["k"] == pytest.approx(k, rel=1e-3)
-    stable = convert([0.1], [1.0, -0.5], 0.1)
-    assert "thesis_form" not in stable
-    assert stable["den"] == pytest.approx([1.0, np.log(2) / 0.1])
-    with pytest.raises(ValueError, match="dt"):
-        convert([0.1], [1.0, -0.5], 0.0)
-
-
 @pytest.mark.parametrize("k, a, b", [(3000.0, 66.0, 1500.0), (50.0, 4.0, 400.0), (1.0, 0.5, 9.0)])
 def test_eq_4_3_4_with_corrected_d_is_exact_zoh(k, a, b):
     bs, as_ = d2c.eq_4_3_4(k, a, b, T)

@@ -1,17 +1,23 @@
-"""``tasrobot d2c``: ZOH discrete-to-continuous conversion of any discrete model (§4.6, App. C).
+"""``tasrobot d2c``: discrete-to-continuous conversion of any discrete model (§4.6, App. C, §5.6).
 
-    tasrobot d2c --num B... --den A... --dt T [--integrator [--integrator-tol E]] [--json]
+    tasrobot d2c --num B... --den A... --dt T [--method zoh|tustin|matched]
+                 [--integrator [--integrator-tol E]] [--json]
 
 ``--num``/``--den`` are the coefficients of G(z) in descending powers of z (as
-python-control). The conversion is the matrix logarithm of
-:func:`identification.d2c.d2c`; ``--integrator`` takes the real pole nearest z = 1 as
-exactly 1, and refuses (exit 2) when that pole is farther than ``--integrator-tol``
-(default 0.02) from z = 1 or is not real: a pole that far is not a drifting integrator
-but a real dynamic (a stable pole at z = 0.98 is a time constant of 1 s at T = 0.02 s,
-slower than any of the joints' T3, T4) or an unstable one (z = 2), and snapping it would
-invent an integrator the data does not show. When the result has a pole at s = 0 and
-is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))
-(eq. 5.1-1) is printed as well.
+python-control). ``--method zoh`` (the default, the thesis's §4.6) is the matrix
+logarithm of :func:`identification.d2c.d2c`; where G(z) has a pole on the negative real
+axis (eq. 5.6-1 has one) no real ZOH pre-image of its order exists, and the order is
+raised by one per such pole, as MATLAB's ``d2c`` does
+(:func:`identification.d2c_methods.d2c_zoh`). ``--method tustin`` inverts the bilinear
+transformation the thesis used for its compensators (§5.6), ``--method matched`` maps
+poles and zeros by s = ln(z)/T with the DC gain kept. ``--integrator`` takes the real
+pole nearest z = 1 as exactly 1, and refuses (exit 2) when that pole is farther than
+``--integrator-tol`` (default 0.02) from z = 1 or is not real: a pole that far is not a
+drifting integrator but a real dynamic (a stable pole at z = 0.98 is a time constant of
+1 s at T = 0.02 s, slower than any of the joints' T3, T4) or an unstable one (z = 2),
+and snapping it would invent an integrator the data does not show. When the result has a
+pole at s = 0 and is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4
+s + 1)) (eq. 5.1-1) is printed as well.
 """
 
 from __future__ import annotations
@@ -41,6 +47,12 @@ def register(subparsers) -> None:
     p.add_argument("--den", type=float, nargs="+", required=True, help="denominator of G(z)")
     p.add_argument("--dt", type=float, required=True, help="sampling interval T (s, > 0)")
     p.add_argument(
+        "--method",
+        default="zoh",
+        metavar="M",
+        help="zoh (order raised for negative real poles), tustin or matched",
+    )
+    p.add_argument(
         "--integrator", action="store_true", help="take the real pole nearest z = 1 as 1"
     )
     p.add_argument(
@@ -67,14 +79,15 @@ def _poly(coeffs: np.ndarray, var: str) -> str:
 def run(args) -> int:
     import numpy as np
 
-    from identification import d2c as conv
+    from identification import d2c_methods as conv
 
-    res = conv.zoh_conversion(
+    res = conv.conversion(
         args.num,
         args.den,
         args.dt,
         integrator=args.integrator,
         integrator_tol=args.integrator_tol,
+        method=args.method,
     )
     if args.json:
         print_json(res.to_dict())
@@ -84,6 +97,13 @@ def run(args) -> int:
         f", T = {args.dt:g} s"
     )
     print(f"G(s) = ({_poly(np.asarray(res.num), 's')}) / ({_poly(np.asarray(res.den), 's')})")
+    print(f"method: {res.method}")
+    if res.added_order:
+        print(
+            f"note: the order was raised by {res.added_order}: a pole of G(z) on the "
+            "negative real axis has no real ZOH pre-image of its own order, so it became "
+            "a complex pair on s = (ln|z| ± iπ)/T whose sampling cancels against one zero"
+        )
     if res.thesis_form is not None:
         print(f"thesis form (eq. 5.1-1): {res.thesis_form}")
     return 0

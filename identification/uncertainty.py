@@ -164,8 +164,10 @@ class ModelUncertainty(Record):
     T3_times_T4: Interval
     log_t_correlation: float
     dof: int
+    #: The covariance of ``(k, ln T3, ln T4)`` the intervals come from (a model file keeps it).
+    covariance: tuple[tuple[float, ...], ...] | None = None
 
-    json_omit = ("log_t_correlation", "dof")
+    json_omit = ("log_t_correlation", "dof", "covariance")
 
 
 def _interval(value: float, grad: np.ndarray, cov: np.ndarray, t: float) -> Interval:
@@ -206,6 +208,7 @@ def model_uncertainty(
         T3_times_T4=_log_interval(t3 * t4, log_p_sd, t),
         log_t_correlation=corr,
         dof=dof,
+        covariance=tuple(tuple(float(v) for v in row) for row in cov),
     )
 
 
@@ -216,10 +219,18 @@ def _hull(a: Interval, b: Interval) -> Interval:
 
 
 def wider(a: ModelUncertainty, b: ModelUncertainty) -> ModelUncertainty:
-    """Key by key the hull of ``a``'s and ``b``'s intervals (values, correlation: ``a``'s)."""
+    """Key by key the hull of ``a``'s and ``b``'s intervals (values, correlation: ``a``'s;
+    covariance: the one of larger determinant, the wider of the two in volume)."""
     keys = ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4")
     hulls = {key: _hull(getattr(a, key), getattr(b, key)) for key in keys}
-    return ModelUncertainty(**hulls, log_t_correlation=a.log_t_correlation, dof=min(a.dof, b.dof))
+    cov = a.covariance
+    if b.covariance is not None and (
+        cov is None or np.linalg.det(np.asarray(b.covariance)) > np.linalg.det(np.asarray(cov))
+    ):
+        cov = b.covariance
+    return ModelUncertainty(
+        **hulls, log_t_correlation=a.log_t_correlation, dof=min(a.dof, b.dof), covariance=cov
+    )
 
 
 def split_warnings(

@@ -3,8 +3,8 @@
     tasrobot identify --joint body|shoulder|elbow [--model SCENE.xml] [--from FILE]
                       [--method thesis|greybox|both] [--validation-rotation R]
                       [--validation-record FILE] [--level V] [--clock S] [--samples N]
-                      [--window D] [--p0 P] [--rrd FILE] [--record FILE] [--overwrite]
-                      [--json]
+                      [--window D] [--p0 P] [--rrd FILE] [--record FILE]
+                      [--save MODEL.json] [--mat MODEL.mat] [--overwrite] [--json]
 
 Runs SYSID2 on a fresh twin through its host (PRBS of level ``V`` volts clocked every
 ``S`` seconds out of Lab Master DAC 0, the pot sampled in step, stopping at the output
@@ -26,6 +26,11 @@ record (``--record``'s ``.npz``, or a CSV ``time_s,input_code,output_code`` as a
 logs it; :mod:`identification.record_file`) without running the twin; the grey-box and the
 linear column then take their physical parameters from ``--model`` (default the
 project's model) and ``--validation-record`` gives the fresh data.
+
+``--save`` writes the reported model to a JSON model file (transfer-function and
+state-space forms, discrete and continuous, the covariance of k, ln T3, ln T4, the record's
+SHA-256, the MJCF, the settings and the project version;
+:mod:`identification.model_file`), ``--mat`` the same matrices as a MATLAB ``.mat``.
 
 ``--rrd`` writes a Rerun recording (excitation, measured and modelled outputs, equation
 and output errors, parameter histories as Fig. 4.7-1, P's diagonal, the residual
@@ -159,8 +164,16 @@ def _add_output_arguments(p) -> None:
         help="save the experiment record (.npz)",
     )
     p.add_argument(
-        "--overwrite", action="store_true", help="replace an existing --record or --rrd file"
+        "--save",
+        type=Path,
+        default=None,
+        metavar="MODEL.json",
+        help="save the identified model (JSON: tf and ss forms, covariance, provenance)",
     )
+    p.add_argument(
+        "--mat", type=Path, default=None, metavar="MODEL.mat", help="the model as MATLAB .mat"
+    )
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -322,7 +335,6 @@ def _on_twin(args, bar, settings, rotation, live):
 
 
 def run(args) -> int:
-    from files import claim
     from identification.experiment import thesis_settings
 
     _check_model(args)
@@ -334,15 +346,26 @@ def run(args) -> int:
     settings = thesis_settings(args.joint, **overrides)
     inputs = [f for f in (args.from_file, args.validation_record, args.model) if f is not None]
     with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
-        for flag in ("record", "rrd"):
-            path = getattr(args, flag)
-            if path is not None:
-                files.enter_context(
-                    claim(path, overwrite=args.overwrite, reads=inputs, what=f"--{flag} file")
-                )
-        if args.record is not None and args.rrd is not None and args.record == args.rrd:
-            raise ValueError("--record and --rrd name the same file")
+        _claim_outputs(files, args, inputs)
         return _run(args, settings)
+
+
+def _claim_outputs(stack: contextlib.ExitStack, args, inputs: list) -> None:
+    """Check and lock every output file before the run; no two may name one file."""
+    from files import claim
+
+    outputs: dict[str, Path] = {}
+    for flag in ("record", "rrd", "save", "mat"):
+        path = getattr(args, flag)
+        if path is None:
+            continue
+        clash = [other for other, earlier in outputs.items() if earlier == path]
+        if clash:
+            raise ValueError(f"--{clash[0]} and --{flag} name the same file")
+        outputs[flag] = path
+        stack.enter_context(
+            claim(path, overwrite=args.overwrite, reads=inputs, what=f"--{flag} file")
+        )
 
 
 def _run(args, settings) -> int:
@@ -372,6 +395,7 @@ def _run(args, settings) -> int:
         live.detach()
         if args.record is not None:
             result.record.save(args.record, overwrite=args.overwrite)
+        _save_model(args, result)
         if args.rrd is not None or live.streaming:
             log_to_recording(result, live.final())
         if args.rrd is not None:
@@ -387,4 +411,21 @@ def _run(args, settings) -> int:
             print(f"recording: {args.rrd}")
         if args.record is not None:
             print(f"record: {args.record}")
+        for flag in ("save", "mat"):
+            if getattr(args, flag) is not None:
+                print(f"model: {getattr(args, flag)}")
     return 0
+
+
+def _save_model(args, result) -> None:
+    """``--save`` and ``--mat``: the reported model in its files."""
+    if args.save is None and args.mat is None:
+        return
+    from identification import model_file
+
+    source = None if args.from_file is None else str(args.from_file)
+    model = model_file.from_result(result, record_path=source)
+    if args.save is not None:
+        model_file.save_json(model, args.save, overwrite=args.overwrite)
+    if args.mat is not None:
+        model_file.save_mat(model, args.mat, overwrite=args.overwrite)

@@ -1,0 +1,297 @@
+"""An identified model that outlives the run: a JSON file and a MATLAB ``.mat`` (§4.7,
+eq. 5.1-1).
+
+``tasrobot identify --save MODEL.json --mat MODEL.mat`` writes the reported black-box
+model of one joint (the thesis's class ``k/(s(T3 s+1)(T4 s+1))``, fitted as
+:mod:`identification.workflow` does) in transfer-function and state-space form, discrete
+and continuous, with the covariance of ``(k, ln T3, ln T4)`` where the fit gave one, the
+record it came from (its SHA-256 over the codes and conditions), the MJCF it was measured
+on, the settings and the project's version. :func:`load` reads it back as a
+:class:`SavedModel` whose :meth:`SavedModel.transfer_function` and
+:meth:`SavedModel.state_space` are ``control`` objects; ``scipy.io.loadmat`` reads the
+``.mat`` into the same matrices.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import control
+import numpy as np
+import scipy.io
+
+from records import Record
+
+if TYPE_CHECKING:
+    from identification.record_file import ExperimentRecord
+    from identification.result import IdentificationResult
+
+__all__ = [
+    "FORMAT",
+    "ModelForm",
+    "SavedModel",
+    "from_result",
+    "load",
+    "record_sha256",
+    "save_json",
+    "save_mat",
+]
+
+#: The ``format`` key of a model file; a file without it is not one.
+FORMAT = "tasrobot-model/1"
+#: The model class the file holds (eq. 5.1-1 without the numerator's zeros).
+MODEL_CLASS = "k/(s(T3 s+1)(T4 s+1))"
+
+
+@dataclass(frozen=True)
+class ModelForm(Record):
+    """One model in transfer-function (descending powers) and state-space form."""
+
+    num: list[float]
+    den: list[float]
+    A: list[list[float]]
+    B: list[list[float]]
+    C: list[list[float]]
+    D: list[list[float]]
+
+
+@dataclass(frozen=True)
+class SavedModel(Record):
+    """A model file's content (:data:`FORMAT`)."""
+
+    format: str
+    joint: str
+    model_class: str
+    dt_s: float
+    k: float
+    T3_s: float | None
+    T4_s: float | None
+    continuous: ModelForm
+    discrete: ModelForm
+    covariance_k_lnT3_lnT4: list[list[float]] | None
+    record_sha256: str
+    record_path: str | None
+    mjcf_path: str | None
+    settings: dict
+    project_version: str
+
+    def transfer_function(self, *, discrete: bool = False) -> control.TransferFunction:
+        """G(s), or G(z) with ``discrete=True`` (``dt = dt_s``)."""
+        form = self.discrete if discrete else self.continuous
+        return control.tf(form.num, form.den, self.dt_s if discrete else 0)
+
+    def state_space(self, *, discrete: bool = False) -> control.StateSpace:
+        """The state-space form of :meth:`transfer_function`."""
+        form = self.discrete if discrete else self.continuous
+        arrays = (np.asarray(m, dtype=float) for m in (form.A, form.B, form.C, form.D))
+        return control.ss(*arrays, self.dt_s if discrete else 0)
+
+
+def _form(g: control.TransferFunction) -> ModelForm:
+    """``g`` as a :class:`ModelForm` (its state-space form by python-control's tf2ss)."""
+    num, den = (np.asarray(p[0][0], dtype=float).tolist() for p in (g.num, g.den))
+    ss = control.ss(g)
+    a, b, c, d = (np.asarray(m, dtype=float).tolist() for m in (ss.A, ss.B, ss.C, ss.D))
+    return ModelForm(num, den, a, b, c, d)
+
+
+def record_sha256(record: ExperimentRecord) -> str:
+    """SHA-256 of a record's codes and conditions (the same record, the same hash).
+
+    Parameters
+    ----------
+    record
+        The experiment record.
+
+    Returns
+    -------
+    str
+        Hex digest over the input and output codes (int32, little-endian) and the
+        conditions' JSON with sorted keys.
+    """
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(record.input_codes, dtype="<i4").tobytes())
+    h.update(np.ascontiguousarray(record.output_codes, dtype="<i4").tobytes())
+    h.update(json.dumps(record.meta(), sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def _project_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tasrobot-twin")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def from_result(result: IdentificationResult, *, record_path: str | None = None) -> SavedModel:
+    """The reported black-box model of ``result`` as a :class:`SavedModel`.
+
+    Parameters
+    ----------
+    result
+        One joint's identification (:func:`identification.workflow.analyse_record`).
+    record_path
+        The file the record was read from, if any.
+
+    Returns
+    -------
+    SavedModel
+        G(s) as reported (``result.continuous``), G(z) (``result.discrete``), k, T3, T4
+        (s; None for a complex pair), the covariance where the fit gave one.
+    """
+    gd = result.discrete.tf()
+    cov = None
+    if result.assessment is not None and result.assessment.uncertainty.covariance is not None:
+        cov = np.asarray(result.assessment.uncertainty.covariance, dtype=float).tolist()
+    model_path = result.record.twin_parameters.get("model_path")
+    return SavedModel(
+        format=FORMAT,
+        joint=result.joint,
+        model_class=MODEL_CLASS,
+        dt_s=float(gd.dt),
+        k=float(result.form.k),
+        T3_s=result.form.T3,
+        T4_s=result.form.T4,
+        continuous=_form(result.continuous),
+        discrete=_form(gd),
+        covariance_k_lnT3_lnT4=cov,
+        record_sha256=record_sha256(result.record),
+        record_path=record_path,
+        mjcf_path=None if model_path is None else str(model_path),
+        settings=result.settings.to_dict(),
+        project_version=_project_version(),
+    )
+
+
+def save_json(model: SavedModel, path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write ``model`` to ``path`` as JSON (the file policy of :mod:`files`).
+
+    Parameters
+    ----------
+    model
+        The model to save.
+    path
+        Target file (``.json``).
+    overwrite
+        Replace an existing file.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    from files import write_text
+
+    text = json.dumps(model.to_dict(), indent=2) + "\n"
+    return write_text(path, text, overwrite=overwrite, what="model file")
+
+
+def save_mat(model: SavedModel, path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write ``model`` as a MATLAB ``.mat`` (v5): ``num``/``den``/``A``..``D`` of G(s),
+    ``numd``/``dend``/``Ad``..``Dd`` of G(z), ``Ts``, ``k``, ``T3``, ``T4`` (NaN for a
+    complex pair), ``covariance`` (empty without one), ``joint`` and ``record_sha256``.
+
+    Parameters
+    ----------
+    model
+        The model to save.
+    path
+        Target file (``.mat``).
+    overwrite
+        Replace an existing file.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    from files import write_bytes
+
+    c, d = model.continuous, model.discrete
+    cov = model.covariance_k_lnT3_lnT4
+    content = {
+        "num": np.asarray(c.num),
+        "den": np.asarray(c.den),
+        "A": np.asarray(c.A),
+        "B": np.asarray(c.B),
+        "C": np.asarray(c.C),
+        "D": np.asarray(c.D),
+        "numd": np.asarray(d.num),
+        "dend": np.asarray(d.den),
+        "Ad": np.asarray(d.A),
+        "Bd": np.asarray(d.B),
+        "Cd": np.asarray(d.C),
+        "Dd": np.asarray(d.D),
+        "Ts": model.dt_s,
+        "k": model.k,
+        "T3": np.nan if model.T3_s is None else model.T3_s,
+        "T4": np.nan if model.T4_s is None else model.T4_s,
+        "covariance": np.zeros((0, 0)) if cov is None else np.asarray(cov),
+        "joint": model.joint,
+        "record_sha256": model.record_sha256,
+    }
+    buf = io.BytesIO()
+    scipy.io.savemat(buf, content)
+    return write_bytes(path, buf.getvalue(), overwrite=overwrite, what="MATLAB model file")
+
+
+def _form_from(d: dict, where: str) -> ModelForm:
+    try:
+        return ModelForm(*(d[k] for k in ("num", "den", "A", "B", "C", "D")))
+    except (KeyError, TypeError):
+        raise ValueError(f"{where}: needs num, den, A, B, C and D") from None
+
+
+def load(path: str | Path) -> SavedModel:
+    """Read a model file written by :func:`save_json`.
+
+    Parameters
+    ----------
+    path
+        A ``.json`` model file.
+
+    Returns
+    -------
+    SavedModel
+        Its content; ValueError naming the file and the field when it is not one.
+    """
+    from files import read_text
+
+    text = read_text(path, what="model file")
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a model file (its 'format' is not {FORMAT!r})")
+    fields = dict(d)
+    for name in ("continuous", "discrete"):
+        fields[name] = _form_from(d.get(name), f"{path}: '{name}'")
+    try:
+        model = SavedModel(**fields)
+    except TypeError as exc:
+        raise ValueError(f"{path}: {exc}".replace("SavedModel.__init__() ", "")) from None
+    _check_finite(model, path)
+    return model
+
+
+def _check_finite(model: SavedModel, path) -> None:
+    """ValueError naming the first model array with a non-finite or missing value."""
+    for name in ("continuous", "discrete"):
+        form = getattr(model, name)
+        for key in ("num", "den", "A", "B", "C", "D"):
+            try:
+                values = np.asarray(getattr(form, key), dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{path}: '{name}.{key}' is not a numeric array") from None
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"{path}: '{name}.{key}' has a non-finite value")
+    if not (isinstance(model.dt_s, int | float) and model.dt_s > 0):
+        raise ValueError(f"{path}: 'dt_s' must be a sampling interval > 0 s")

@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "step",
     "identify",
     "d2c",
+    "structures",
     "design",
     "calibrate",
     "teach",

@@ -1,0 +1,194 @@
+"""Prediction-error estimates of the polynomial model classes beside ARX: OE, ARMAX and
+Box–Jenkins (the classes MATLAB's ``oe``, ``armax`` and ``bj`` fit; §4.3 fits ARX only).
+
+The general polynomial model is
+
+    A(q) y_t = B(q)/F(q) u_{t−nk} + C(q)/D(q) e_t,
+
+with monic ``A, C, D, F`` in q⁻¹ and e white. ARMAX is ``F = D = 1``, OE is
+``A = C = D = 1``, BJ is ``A = 1``. The one-step predictor's error is
+``ε(θ) = D/C·(A y − B/F u_{t−nk})``; :func:`estimate` minimises ``Σ ε²`` over θ (the
+prediction-error method, Ljung, *System Identification*, 2nd ed., ch. 7) with
+``scipy.optimize.least_squares`` from a start taken from least squares: ARX for the
+dynamics, zero noise polynomials. The covariance of θ is
+``λ·(JᵀJ)⁻¹``, ``λ = Σ ε²/(N − p)``, J the Jacobian of ε at the optimum (Ljung, ch. 9);
+95 % intervals are ±1.96 standard deviations. A fitted ``C`` with a root on or outside
+the unit circle, or an ``F`` with one beyond :data:`F_RADIUS_MAX`, is refused (the
+predictor would diverge).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.optimize
+import scipy.signal
+
+from identification import arx
+from records import Record
+
+__all__ = ["CLASSES", "PolynomialModel", "estimate"]
+
+#: The classes :func:`estimate` fits: which polynomials each frees (A, B, C, D, F).
+CLASSES: dict[str, tuple[str, ...]] = {
+    "arx": ("a", "b"),
+    "armax": ("a", "b", "c"),
+    "oe": ("b", "f"),
+    "bj": ("b", "c", "d", "f"),
+}
+
+_Z95 = 1.959963984540054  # the standard normal's 97.5 % point
+
+
+@dataclass(frozen=True)
+class PolynomialModel(Record):
+    """A fitted polynomial model: coefficients after the leading 1 (``a``, ``c``, ``d``,
+    ``f``) and ``b`` from q^-nk, in the ``1 + c1 q⁻¹ + …`` sign convention; θ's order is
+    a, b, c, d, f."""
+
+    kind: str
+    a: list[float]
+    b: list[float]
+    c: list[float]
+    d: list[float]
+    f: list[float]
+    nk: int
+    dt: float
+    covariance: list[list[float]]
+    loss: float
+    equations: int
+
+    @property
+    def theta(self) -> np.ndarray:
+        """θ: the free coefficients, in the order a, b, c, d, f."""
+        return np.concatenate([self.a, self.b, self.c, self.d, self.f])
+
+    @property
+    def std(self) -> np.ndarray:
+        """The standard deviation of each element of :attr:`theta`."""
+        return np.sqrt(np.maximum(np.diag(np.asarray(self.covariance)), 0.0))
+
+    def intervals(self) -> np.ndarray:
+        """95 % intervals of θ, shape ``(p, 2)``."""
+        theta, half = self.theta, _Z95 * self.std
+        return np.column_stack([theta - half, theta + half])
+
+    def tf(self) -> control.TransferFunction:
+        """The input-output model ``G(z) = B/(A·F)·z^−nk`` (positive powers of z)."""
+        num = np.r_[np.zeros(self.nk), self.b]
+        den = np.polymul(np.r_[1.0, self.a], np.r_[1.0, self.f])
+        size = max(num.size, den.size)
+        num, den = (np.r_[p, np.zeros(size - p.size)] for p in (num, den))
+        return control.tf(num, den, self.dt)
+
+
+class _Layout:
+    """Where each polynomial's coefficients sit in θ."""
+
+    def __init__(self, orders: dict[str, int]) -> None:
+        self.orders = orders
+        self.slices, start = {}, 0
+        for name in ("a", "b", "c", "d", "f"):
+            self.slices[name] = slice(start, start + orders[name])
+            start += orders[name]
+        self.size = start
+
+    def split(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        return {name: theta[s] for name, s in self.slices.items()}
+
+
+def _monic(coeffs: np.ndarray) -> np.ndarray:
+    return np.r_[1.0, coeffs]
+
+
+def _prediction_error(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
+    """ε(θ) = D/C·(A y − B/F u_{t−nk}), the first ``nk + nb`` samples dropped."""
+    p = layout.split(theta)
+    w = scipy.signal.lfilter(np.r_[np.zeros(nk), p["b"]], _monic(p["f"]), u)
+    v = scipy.signal.lfilter(_monic(p["a"]), [1.0], y) - w
+    e = scipy.signal.lfilter(_monic(p["d"]), _monic(p["c"]), v)
+    return e[layout.orders["b"] + nk :]
+
+
+def _start(kind: str, layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
+    """ARX least squares for the dynamics (A or F from its denominator), noise at zero."""
+    orders = layout.orders
+    n_den = orders["a"] if kind in ("arx", "armax") else orders["f"]
+    model = arx.least_squares(u, y, dt, na=max(n_den, 1), nb=orders["b"], nk=nk)
+    theta = np.zeros(layout.size)
+    den = -model.a[:n_den]
+    theta[layout.slices["a" if kind in ("arx", "armax") else "f"]] = den
+    theta[layout.slices["b"]] = model.b
+    return theta
+
+
+#: Largest root radius of F accepted: an integrating plant's pole sits at z = 1 (§4.7's
+#: identified poles lie within 1e-4 of it), a root beyond this is a divergent model.
+F_RADIUS_MAX = 1.001
+
+
+def _check_stable(model_polys: dict[str, np.ndarray]) -> None:
+    """C must be strictly stable (the predictor inverts it); F at most marginally."""
+    for name, limit in (("c", 1.0), ("f", F_RADIUS_MAX)):
+        coeffs = model_polys[name]
+        if coeffs.size and np.max(np.abs(np.roots(_monic(coeffs)))) >= limit:
+            raise ValueError(
+                f"the fitted {name.upper()} polynomial has a root outside the unit circle: "
+                "the predictor is unstable (try other orders or more data)"
+            )
+
+
+def estimate(
+    kind: str, u: np.ndarray, y: np.ndarray, dt: float, *, nk: int = 1, **orders: int
+) -> PolynomialModel:
+    """Fit one polynomial model class by the prediction-error method.
+
+    Parameters
+    ----------
+    kind
+        ``"arx"``, ``"armax"``, ``"oe"`` or ``"bj"`` (:data:`CLASSES`).
+    u, y
+        Input and output records (equal length; codes or volts).
+    dt
+        Sampling interval (s).
+    nk
+        Input delay (samples, ≥ 1).
+    **orders
+        ``na``, ``nb``, ``nc``, ``nd``, ``nf``: the orders of the polynomials ``kind``
+        frees (others are ignored).
+
+    Returns
+    -------
+    PolynomialModel
+        The estimate with its covariance, the loss ``mean(ε²)`` and the equation count.
+    """
+    if kind not in CLASSES:
+        raise ValueError(f"unknown model class {kind!r}; choose one of {tuple(CLASSES)}")
+    u, y = (np.asarray(v, dtype=float) for v in (u, y))
+    if u.shape != y.shape or u.ndim != 1 or not np.all(np.isfinite(u) & np.isfinite(y)):
+        raise ValueError("u and y must be finite 1-D records of equal length")
+    free = CLASSES[kind]
+    layout = _Layout({p: int(orders.get(f"n{p}", 0)) if p in free else 0 for p in "abcdf"})
+    if layout.orders["b"] < 1 or any(layout.orders[p] < 1 for p in free):
+        raise ValueError(f"{kind} needs every order of {free} ≥ 1, got {layout.orders}")
+    theta0 = _start(kind, layout, u, y, nk, dt)
+    fit = scipy.optimize.least_squares(
+        _prediction_error, theta0, args=(layout, u, y, nk), method="lm", x_scale="jac"
+    )
+    polys = layout.split(fit.x)
+    _check_stable(polys)
+    e, n = fit.fun, fit.fun.size
+    lam = float(e @ e) / max(n - layout.size, 1)
+    cov = lam * np.linalg.pinv(fit.jac.T @ fit.jac)
+    coefficients = {p: polys[p].tolist() for p in "abcdf"}
+    return PolynomialModel(
+        kind=kind,
+        nk=nk,
+        dt=float(dt),
+        covariance=cov.tolist(),
+        loss=float(np.mean(e * e)),
+        equations=n,
+        **coefficients,
+    )

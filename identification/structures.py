@@ -1,0 +1,122 @@
+"""ARX structure and order selection beside the thesis's fixed ARX(3,3,1) (§4.3, §4.7).
+
+The thesis fixes the model class by physics (eq. 4.2-1: three poles, one an integrator,
+eq. 4.3-8's ARX(3,3,1)). A user with a record of another plant chooses the orders from
+the data, as MATLAB's ``arxstruc``/``selstruc`` do:
+
+* :func:`arx_grid` fits ARX(na, nb, nk) by least squares (:func:`identification.arx.
+  least_squares`, eq. 4.3-14) on the estimation data for every point of a grid, and
+  scores each on the validation data by its one-step prediction loss
+  ``V = mean(e²)`` (``arxstruc``'s loss) with ``d = na + nb`` parameters and ``N``
+  validation equations: ``AIC = N·ln V + 2d`` (Akaike), ``FPE = V·(1 + d/N)/(1 − d/N)``
+  (Akaike's final prediction error) and ``MDL = N·ln V + d·ln N`` (Rissanen's minimum
+  description length, ``selstruc``'s ``"mdl"``).
+* :func:`select` returns the best-scoring structure by one criterion.
+
+Decision: the default criterion is MDL; see docs/decisions.md#structure-criterion.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from identification import arx
+from records import Record
+
+__all__ = ["CRITERIA", "StructureScore", "arx_grid", "select"]
+
+#: The criteria :func:`select` knows, the default first.
+CRITERIA: tuple[str, ...] = ("mdl", "aic", "fpe", "loss")
+
+
+@dataclass(frozen=True)
+class StructureScore(Record):
+    """One ARX structure scored on validation data (``arxstruc``'s row)."""
+
+    na: int
+    nb: int
+    nk: int
+    params: int
+    loss: float
+    aic: float
+    fpe: float
+    mdl: float
+    equations: int
+
+
+def _score(model: arx.ArxModel, x_val: np.ndarray, y_val: np.ndarray) -> StructureScore:
+    na, nb, nk = model.a.size, model.b.size, model.nk
+    h, target = arx.regressors(x_val, y_val, na, nb, nk)
+    e = target - h @ model.theta
+    n, d = e.size, na + nb
+    loss = float(np.mean(e * e))
+    log_v = math.log(loss) if loss > 0 else -math.inf
+    fpe = loss * (1 + d / n) / (1 - d / n) if n > d else math.inf
+    return StructureScore(
+        na, nb, nk, d, loss, n * log_v + 2 * d, fpe, n * log_v + d * math.log(n), n
+    )
+
+
+def arx_grid(
+    estimation: tuple[np.ndarray, np.ndarray],
+    validation: tuple[np.ndarray, np.ndarray],
+    dt: float,
+    *,
+    na: Iterable[int] = range(1, 6),
+    nb: Iterable[int] = range(1, 6),
+    nk: Iterable[int] = range(1, 4),
+) -> list[StructureScore]:
+    """Every ARX(na, nb, nk) of the grid fitted on ``estimation``, scored on ``validation``.
+
+    Parameters
+    ----------
+    estimation, validation
+        ``(x, y)`` input and output records (codes or volts, equal length each).
+    dt
+        Sampling interval (s).
+    na, nb, nk
+        The orders and delays to try (``na, nb ≥ 1``, ``nk ≥ 0``).
+
+    Returns
+    -------
+    list[StructureScore]
+        One row per structure the data can carry, in grid order; a structure with
+        fewer than twice as many equations as parameters is left out.
+    """
+    rows = []
+    for a, b, k in itertools.product(tuple(na), tuple(nb), tuple(nk)):
+        try:
+            model = arx.least_squares(*estimation, dt, na=a, nb=b, nk=k)
+            rows.append(_score(model, *validation))
+        except ValueError:
+            continue
+    if not rows:
+        raise ValueError("no structure of the grid could be fitted on these records")
+    return rows
+
+
+def select(scores: Sequence[StructureScore], criterion: str = "mdl") -> StructureScore:
+    """The structure of ``scores`` with the smallest ``criterion`` (``selstruc``).
+
+    Parameters
+    ----------
+    scores
+        Rows of :func:`arx_grid`.
+    criterion
+        One of :data:`CRITERIA`; ties go to the fewer parameters.
+
+    Returns
+    -------
+    StructureScore
+        The chosen row.
+    """
+    if criterion not in CRITERIA:
+        raise ValueError(f"unknown criterion {criterion!r}; choose one of {CRITERIA}")
+    if not scores:
+        raise ValueError("no structures to select from")
+    return min(scores, key=lambda s: (getattr(s, criterion), s.params, s.nk))

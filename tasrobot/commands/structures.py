@@ -1,0 +1,144 @@
+"""``tasrobot structures``: choose a model structure for a DC joint, and compare classes (§4.3).
+
+    tasrobot structures --joint body|shoulder|elbow [--model SCENE.xml]
+                        [--from FILE --validation-record FILE] [--criterion C]
+                        [--na LO HI] [--nb LO HI] [--nk LO HI] [--json]
+
+Fits ARX(na, nb, nk) by least squares for every point of the grid on one record and
+scores each on a second by its one-step prediction loss with MDL, AIC and FPE (MATLAB's
+``arxstruc``/``selstruc``; :mod:`identification.structures`); then fits ARX, ARMAX, OE,
+Box–Jenkins (prediction-error method, :mod:`identification.pem`), an N4SID state-space
+model (:mod:`identification.subspace`) at the selected orders, and the thesis's class
+k/(s(T3 s+1)(T4 s+1)), and gives each one's fit on the second record simulated from rest
+(MATLAB's ``compare``; :mod:`identification.model_classes`).
+
+Without ``--from`` both records are SYSID2 experiments on the twin (``--model``'s
+plant) at §4.7's settings for the joint, the second with the PRBS rotated by 2048.
+``--from`` and ``--validation-record`` take saved records (``identify --record``'s
+``.npz`` or a bench CSV), each starting at rest. ``--criterion`` is ``mdl`` (default),
+``aic``, ``fpe`` or ``loss``; ``--na``/``--nb``/``--nk`` bound the grid (inclusive).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from tasrobot.output import json_ready, print_json
+from thesis import DC_JOINTS
+
+__all__ = ["register", "run"]
+
+#: The PRBS rotation of the second twin experiment (half the 4095-code period).
+VALIDATION_ROTATION = 2048
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "structures",
+        help="choose ARX orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    p.add_argument("--model", type=Path, default=None, metavar="PATH", help="MJCF scene")
+    p.add_argument(
+        "--from",
+        dest="from_file",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="the estimation record (.npz or .csv) instead of a twin run",
+    )
+    p.add_argument(
+        "--validation-record",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="with --from: the validation record",
+    )
+    p.add_argument(
+        "--criterion", default="mdl", metavar="C", help="mdl, aic, fpe or loss (default mdl)"
+    )
+    for name, hi in (("na", 5), ("nb", 5), ("nk", 3)):
+        p.add_argument(
+            f"--{name}",
+            type=int,
+            nargs=2,
+            default=(1, hi),
+            metavar=("LO", "HI"),
+            help=f"{name}'s range, inclusive",
+        )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _grid(args) -> dict[str, range]:
+    grid = {}
+    for name, least in (("na", 1), ("nb", 1), ("nk", 1)):
+        lo, hi = getattr(args, name)
+        if not least <= lo <= hi <= 20:
+            raise ValueError(f"--{name}: need {least} <= LO <= HI <= 20, got {lo} {hi}")
+        grid[name] = range(lo, hi + 1)
+    return grid
+
+
+def _records(args):
+    """The estimation and validation records: from files, or two twin experiments."""
+    if args.from_file is not None:
+        if args.validation_record is None:
+            raise ValueError("--from needs --validation-record (the second record)")
+        from identification.record_file import load_any
+
+        return load_any(args.from_file, args.joint), load_any(args.validation_record, args.joint)
+    if args.validation_record is not None:
+        raise ValueError("--validation-record needs --from")
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.system import Twin
+
+    settings = thesis_settings(args.joint)
+    records = []
+    for rotation in (0, VALIDATION_ROTATION):
+        twin = Twin(model_path=args.model) if args.model is not None else Twin()
+        records.append(run_experiment(twin, dataclasses.replace(settings, rotation=rotation)))
+    return tuple(records)
+
+
+def run(args) -> int:
+    from identification.model_classes import compare_classes
+    from identification.structures import CRITERIA
+
+    if args.criterion not in CRITERIA:
+        raise ValueError(f"--criterion must be one of {', '.join(CRITERIA)}")
+    grid = _grid(args)
+    if args.model is not None:
+        from twin.modelling.joint_parameters import check_model_file
+
+        check_model_file(args.model)
+    estimation, validation = _records(args)
+    result = compare_classes(estimation, validation, criterion=args.criterion, grid=grid)
+    if args.json:
+        print_json(json_ready(result.to_dict()))
+        return 0
+    _print(result)
+    return 0
+
+
+def _print(result) -> None:
+    key = result.criterion
+    best = sorted(result.grid, key=lambda s: getattr(s, key))[:5]
+    print(f"{result.joint}: ARX structures on the validation record, best by {key}")
+    print(f"  {'na':>3} {'nb':>3} {'nk':>3} {'loss':>10} {'MDL':>10} {'AIC':>10} {'FPE':>10}")
+    for s in best:
+        print(
+            f"  {s.na:>3} {s.nb:>3} {s.nk:>3} {s.loss:>10.4g} {s.mdl:>10.1f} "
+            f"{s.aic:>10.1f} {s.fpe:>10.4g}"
+        )
+    sel = result.selected
+    print(f"selected: ARX({sel.na},{sel.nb},{sel.nk})")
+    print(f"  {'class':<7} {'fit on validation %':>20}  orders")
+    for row in result.classes:
+        fit = "-" if row.error else f"{row.validation_fit_percent:.3f}"
+        orders = ", ".join(f"{k}={v}" for k, v in row.orders.items())
+        print(f"  {row.name:<7} {fit:>20}  {orders}" + (f"  ({row.error})" if row.error else ""))

@@ -239,6 +239,7 @@ def run_experiment(
     progress: Callable[[float, float], None] | None = None,
     restore: bool = True,
     on_start: Callable[[float], None] | None = None,
+    excitation: np.ndarray | None = None,
 ) -> ExperimentRecord:
     """Run SYSID2 on ``twin`` with ``settings``; returns the record (possibly cut short).
 
@@ -256,12 +257,16 @@ def run_experiment(
     on_start
         ``on_start(t0)`` as the sweeps start: ``t0`` is the twin's time (s) of the record's
         first sample, the zero of :attr:`ExperimentRecord.times_s`.
+    excitation
+        DAC codes to play instead of the PRBS (one per sample, ``settings.samples`` of
+        them, 12-bit codes; :mod:`identification.input_design`), as SYSID2 plays the
+        PRBS; ``settings.level_v`` and ``rotation`` then only label the record.
     """
     if not twin.unit.powered:
         raise ValueError("the controller unit is switched off: call twin.power_on() first")
     joint = settings.joint
     clock_us, interval = clock_timing(settings.clock_s)
-    codes = prbs_codes(settings.level_v, PERIOD, settings.rotation)[: settings.samples]
+    codes = _codes(settings, excitation)
     adc_channel = ARM_POT_CHANNELS[joint]
     dac = settings.dac_channel
     limit = settings.output_limit_code
@@ -308,6 +313,19 @@ def run_experiment(
         date_utc=date,
         twin_parameters=params,
     )
+
+
+def _codes(settings: ExperimentSettings, excitation: np.ndarray | None) -> np.ndarray:
+    """The codes the DAC plays: SYSID1's PRBS, or ``excitation`` checked."""
+    if excitation is None:
+        return prbs_codes(settings.level_v, PERIOD, settings.rotation)[: settings.samples]
+    codes = np.asarray(excitation)
+    if codes.shape != (settings.samples,) or not np.issubdtype(codes.dtype, np.integer):
+        raise ValueError(
+            f"the excitation must be {settings.samples} integer DAC codes "
+            f"(settings.samples), got shape {codes.shape} of {codes.dtype}"
+        )
+    return codes.astype(np.int64)  # the host's DASWST checks each code's range
 
 
 def _poll_sweep(host, n: int, period: float, limit, progress) -> tuple[int, bool]:

@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "identify",
     "d2c",
     "structures",
+    "frequency",
     "design",
     "calibrate",
     "teach",

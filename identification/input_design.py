@@ -1,0 +1,238 @@
+"""Excitations beside SYSID1's PRBS (§4.4): PRBS of any register length, clock and level,
+multisines and chirps, as Lab Master DAC codes, with their spectra (MATLAB's ``idinput``).
+
+Every excitation is a sequence of DAC codes, one per sample interval, that
+:func:`identification.experiment.run_experiment` plays out of the Lab Master's DAC as
+SYSID2 plays the PRBS (``excitation=``). Levels are volts at the DAC, converted with
+SYSID1's rounding for the PRBS (``NINT(2047·V/10)``, ``NINT(−2048·V/10)``,
+:func:`identification.prbs.prbs_levels`) and the DAC's own for the others.
+
+* :func:`prbs` — a maximal-length sequence of an ``n``-stage Fibonacci shift register
+  (``n`` = 3..16; the feedback taps of :data:`MAXIMAL_TAPS`, SYSID1's for ``n = 12``, so
+  ``prbs(V, N)`` is SYSID1's sequence), each bit held for ``hold`` samples (a PRBS clock
+  ``hold`` times the sample interval moves its power to lower frequencies).
+* :func:`multisine` — a sum of equal-amplitude sines on the DFT lines of the record in a
+  band, Schroeder's phases (Schroeder, IEEE Trans. Inf. Theory 16, 1970) for a low crest
+  factor, scaled to peak at the level.
+* :func:`sine` — one sine (a stepped-sine point).
+* :func:`chirp` — a swept sine from ``f0`` to ``f1`` (``scipy.signal.chirp``).
+* :func:`spectrum` — the excitation's power spectral density (Welch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from identification import prbs as sysid1
+from records import Record
+from twin.labmaster import CODES_PER_VOLT, volts_to_adc_code
+
+__all__ = ["MAXIMAL_TAPS", "Excitation", "chirp", "multisine", "prbs", "sine", "spectrum"]
+
+#: Feedback taps (1-based stages, exclusive-or into stage 1) of maximal-length registers,
+#: from Xilinx XAPP052's table (12 stages are SYSID1's own, below).
+_XAPP052_TAPS: dict[int, tuple[int, ...]] = {
+    3: (2, 3), 4: (3, 4), 5: (3, 5), 6: (5, 6), 7: (6, 7), 8: (4, 5, 6, 8), 9: (5, 9),
+    10: (7, 10), 11: (9, 11), 13: (1, 3, 4, 13), 14: (1, 3, 5, 14), 15: (14, 15),
+    16: (4, 13, 15, 16),
+}  # fmt: skip
+#: The taps of every register length :func:`prbs` makes; 12 is SYSID1's (§4.4).
+MAXIMAL_TAPS: dict[int, tuple[int, ...]] = dict(
+    sorted({**_XAPP052_TAPS, sysid1.STAGES: sysid1.FEEDBACK_TAPS}.items())
+)
+
+
+@dataclass(frozen=True)
+class Excitation(Record):
+    """One excitation: DAC codes per sample, what made them, and the level (V)."""
+
+    kind: str
+    codes: np.ndarray
+    level_v: float
+    description: str
+
+    json_omit = ("codes",)
+
+
+def _check_level(level_v: float) -> float:
+    level = float(level_v)
+    if not (np.isfinite(level) and 0.0 < level <= 10.0):
+        raise ValueError(f"the level must satisfy 0 < V <= 10 V, got {level_v!r}")
+    return level
+
+
+def _check_samples(samples: int) -> int:
+    if isinstance(samples, bool) or int(samples) != samples or not 1 <= samples <= 65535:
+        raise ValueError(f"samples must be an integer in 1..65535, got {samples!r}")
+    return int(samples)
+
+
+def _volts_to_codes(volts: np.ndarray) -> np.ndarray:
+    """The DAC's codes of ``volts`` (12-bit bipolar, nearest code, clipped)."""
+    return np.array([volts_to_adc_code(float(v)) for v in volts], dtype=np.int64)
+
+
+def _register_bits(stages: int, length: int) -> np.ndarray:
+    """The last stage's output of the all-ones register, ``length`` clocks."""
+    taps = [t - 1 for t in MAXIMAL_TAPS[stages]]
+    bits = [True] * stages
+    out = np.empty(length, dtype=bool)
+    for k in range(length):
+        out[k] = bits[-1]
+        feedback = False
+        for t in taps:
+            feedback ^= bits[t]
+        bits = [feedback, *bits[:-1]]
+    return out
+
+
+def prbs(level_v: float, samples: int, *, stages: int = 12, hold: int = 1) -> Excitation:
+    """A maximal-length PRBS of ``stages`` stages, each bit held ``hold`` samples.
+
+    Parameters
+    ----------
+    level_v
+        Level V (the sequence is ±V at the DAC), 0 < V ≤ 10.
+    samples
+        Codes to make (the sequence repeats with period ``hold·(2**stages − 1)``).
+    stages
+        Register length, a key of :data:`MAXIMAL_TAPS`.
+    hold
+        Samples per PRBS clock (≥ 1).
+
+    Returns
+    -------
+    Excitation
+        The codes; ``stages=12, hold=1`` is SYSID1's sequence.
+    """
+    level = _check_level(level_v)
+    samples = _check_samples(samples)
+    if stages not in MAXIMAL_TAPS:
+        raise ValueError(f"stages must be one of {sorted(MAXIMAL_TAPS)}, got {stages!r}")
+    if isinstance(hold, bool) or int(hold) != hold or not 1 <= hold <= 1000:
+        raise ValueError(f"hold must be an integer in 1..1000, got {hold!r}")
+    bits = np.repeat(_register_bits(stages, -(-samples // hold)), hold)[:samples]
+    high, low = sysid1.prbs_levels(level)
+    text = f"PRBS, {stages} stages, period {2**stages - 1} clocks, clock {hold} samples"
+    return Excitation("prbs", np.where(bits, high, low).astype(np.int64), level, text)
+
+
+def multisine(
+    level_v: float, samples: int, dt: float, f_low_hz: float, f_high_hz: float
+) -> Excitation:
+    """A Schroeder-phased multisine on the record's DFT lines in ``[f_low, f_high]``.
+
+    Parameters
+    ----------
+    level_v
+        Peak level (V), 0 < V ≤ 10.
+    samples
+        Codes to make (the record is one period of the multisine).
+    dt
+        Sample interval (s).
+    f_low_hz, f_high_hz
+        The band (Hz), ``0 < f_low ≤ f_high < 1/(2·dt)``; at least one DFT line
+        ``k/(samples·dt)`` must lie in it.
+
+    Returns
+    -------
+    Excitation
+        The codes, peak ``level_v``.
+    """
+    level = _check_level(level_v)
+    samples = _check_samples(samples)
+    if not (0 < f_low_hz <= f_high_hz < 0.5 / dt):
+        raise ValueError(f"need 0 < f_low <= f_high < {0.5 / dt:g} Hz (Nyquist)")
+    lines = np.arange(1, samples // 2 + 1)
+    lines = lines[(lines / (samples * dt) >= f_low_hz) & (lines / (samples * dt) <= f_high_hz)]
+    if lines.size == 0:
+        raise ValueError("no DFT line of the record lies in the band: widen it or lengthen it")
+    k = np.arange(lines.size)
+    phases = -np.pi * k * (k + 1) / lines.size  # Schroeder
+    t = np.arange(samples) * dt
+    f = lines / (samples * dt)
+    u = np.sum(np.cos(2 * np.pi * f[:, None] * t[None, :] + phases[:, None]), axis=0)
+    text = f"multisine, {lines.size} lines from {f[0]:.4g} to {f[-1]:.4g} Hz"
+    return Excitation("multisine", _volts_to_codes(level * u / np.max(np.abs(u))), level, text)
+
+
+def chirp(level_v: float, samples: int, dt: float, f0_hz: float, f1_hz: float) -> Excitation:
+    """A logarithmic swept sine from ``f0`` to ``f1`` over the record.
+
+    Parameters
+    ----------
+    level_v
+        Amplitude (V), 0 < V ≤ 10.
+    samples
+        Codes to make.
+    dt
+        Sample interval (s).
+    f0_hz, f1_hz
+        Start and end frequencies (Hz), both in ``(0, 1/(2·dt))``.
+
+    Returns
+    -------
+    Excitation
+        The codes.
+    """
+    level = _check_level(level_v)
+    samples = _check_samples(samples)
+    nyquist = 0.5 / dt
+    if not (0 < f0_hz < nyquist and 0 < f1_hz < nyquist):
+        raise ValueError(f"both frequencies must lie in (0, {nyquist:g}) Hz (Nyquist)")
+    t = np.arange(samples) * dt
+    u = scipy.signal.chirp(t, f0_hz, t[-1] if samples > 1 else dt, f1_hz, method="logarithmic")
+    text = f"logarithmic chirp from {f0_hz:g} to {f1_hz:g} Hz"
+    return Excitation("chirp", _volts_to_codes(level * u), level, text)
+
+
+def sine(level_v: float, samples: int, dt: float, frequency_hz: float) -> Excitation:
+    """One sine of amplitude ``level_v`` at ``frequency_hz``, starting at zero.
+
+    Parameters
+    ----------
+    level_v
+        Amplitude (V), 0 < V ≤ 10.
+    samples
+        Codes to make.
+    dt
+        Sample interval (s).
+    frequency_hz
+        Frequency (Hz), in ``(0, 1/(2·dt))``.
+
+    Returns
+    -------
+    Excitation
+        The codes.
+    """
+    level = _check_level(level_v)
+    samples = _check_samples(samples)
+    if not 0 < frequency_hz < 0.5 / dt:
+        raise ValueError(f"the frequency must lie in (0, {0.5 / dt:g}) Hz (Nyquist)")
+    u = level * np.sin(2 * np.pi * frequency_hz * np.arange(samples) * dt)
+    return Excitation("sine", _volts_to_codes(u), level, f"sine at {frequency_hz:g} Hz")
+
+
+def spectrum(excitation: Excitation, dt: float, *, segment: int = 256):
+    """The excitation's power spectral density in V²/Hz (Welch, Hann windows).
+
+    Parameters
+    ----------
+    excitation
+        The excitation.
+    dt
+        Sample interval (s).
+    segment
+        Samples per Welch segment (at most the record's length).
+
+    Returns
+    -------
+    tuple[numpy.ndarray, numpy.ndarray]
+        Frequencies (Hz) and the one-sided PSD (V²/Hz).
+    """
+    volts = excitation.codes / CODES_PER_VOLT
+    nperseg = min(int(segment), volts.size)
+    return scipy.signal.welch(volts, fs=1.0 / dt, nperseg=nperseg, detrend=False)

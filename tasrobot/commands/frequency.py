@@ -1,0 +1,99 @@
+"""``tasrobot frequency``: a joint's frequency response three ways on the twin (§4.4, §4.7).
+
+    tasrobot frequency --joint body|shoulder|elbow [--model SCENE.xml] [--png FILE]
+                       [--overwrite] [--json]
+
+Runs SYSID2's PRBS experiment at §4.7's settings and estimates the response from it
+(Welch's H1 with coherence and the 95 % region, on the output's increments), plays one
+sine per chosen line out of the same Lab Master DAC at the PRBS's level (the stepped
+sines, the ground truth), fits the thesis's class k/(s(T3 s+1)(T4 s+1)) on the PRBS
+record with its 95 % band, and says of each sine whether each region holds it
+(:mod:`identification.frequency_study`). ``--png`` draws the Bode plot of all three.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+from pathlib import Path
+
+from tasrobot.output import json_ready, print_json, progress_enabled
+from tasrobot.progress import Progress
+from thesis import DC_JOINTS
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "frequency",
+        help="spectral estimate, stepped sines and the model's Bode band of a DC joint",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    p.add_argument("--model", type=Path, default=None, metavar="PATH", help="MJCF scene")
+    p.add_argument("--png", type=Path, default=None, metavar="FILE", help="the Bode plot")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --png")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from files import claim
+    from identification.frequency_study import DEFAULT_LINES, frequency_study
+    from twin.system import Twin
+
+    if args.model is not None:
+        from twin.modelling.joint_parameters import check_model_file
+
+        check_model_file(args.model)
+
+    def twin_factory():
+        return Twin(model_path=args.model) if args.model is not None else Twin()
+
+    total = len(DEFAULT_LINES) + 2
+    bar = Progress(total, f"frequency {args.joint}", enabled=progress_enabled(args))
+    reads = [args.model] if args.model is not None else []
+    with contextlib.ExitStack() as outputs:  # the PNG checked and locked before the runs
+        if args.png is not None:
+            outputs.enter_context(
+                claim(args.png, overwrite=args.overwrite, reads=reads, what="--png file")
+            )
+        try:
+            study = frequency_study(twin_factory, args.joint, progress=bar)
+        finally:
+            bar.close()
+        if args.png is not None:
+            from tasrobot.frequency_plot import write_png
+
+            write_png(study, args.png, overwrite=args.overwrite)
+    if args.json:
+        print_json(json_ready(study.to_dict()))
+        return 0
+    _print(study, args.png)
+    return 0
+
+
+def _print(study, png) -> None:
+    print(
+        f"{study.joint}: thesis-class model k = {study.model_k:.5g}, "
+        f"T3 = {study.model_t3_s:.4g} s, T4 = {study.model_t4_s:.4g} s "
+        f"(fitted on the PRBS record, {study.spectral.segments} segments)"
+    )
+    print(f"  {'f (Hz)':>8} {'|G| sine':>10} {'phase':>8}  in spectral region  in model band")
+    for p in study.sines:
+        spectral, model = (
+            "yes" if held else "NO" for held in (p.in_spectral_region, p.in_model_band)
+        )
+        print(
+            f"  {p.frequency_hz:>8.3f} {p.magnitude:>10.4g} {p.phase_deg:>8.1f}  "
+            f"{spectral:>18}  {model:>13}"
+        )
+    n = len(study.sines)
+    print(
+        f"stepped sines held: {study.held_by_spectral}/{n} by the spectral estimate's 95 % "
+        f"region, {study.held_by_model}/{n} by the model's 95 % band"
+    )
+    if png is not None:
+        print(f"picture: {png}")

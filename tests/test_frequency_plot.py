@@ -1,0 +1,36 @@
+"""The Bode PNG of ``tasrobot frequency``: drawn from a study, through the file policy."""
+
+import numpy as np
+import pytest
+
+from identification import frequency_response as fr
+from identification.frequency_study import FrequencyStudy, SinePoint
+from tasrobot.frequency_plot import write_png
+
+
+def _study():
+    f = np.linspace(0.1, 10.0, 40)
+    g = 3.0 / (2j * np.pi * f * (1 + 0.1j * f))
+    spectral = fr.FrequencyEstimate(f, g, np.full(f.size, 0.99), 0.05 * np.abs(g), 15)
+    lines = f[[3, 10, 30]]
+    gl = g[[3, 10, 30]]
+    band = fr.ModelBand(
+        lines,
+        gl,
+        np.column_stack([0.98 * abs(gl), 1.02 * abs(gl)]),
+        np.column_stack([np.angle(gl) - 0.02, np.angle(gl) + 0.02]),
+    )
+    sines = [
+        SinePoint(float(x), float(abs(v)), float(np.degrees(np.angle(v))), 1e-3, True, True)
+        for x, v in zip(lines, gl, strict=True)
+    ]
+    return FrequencyStudy("body", 0.05, spectral, band, 3.0, 0.02, 0.05, sines)
+
+
+def test_the_png_is_written_once_and_refused_over_an_existing_file(tmp_path):
+    path = write_png(_study(), tmp_path / "bode.png")
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    with pytest.raises(FileExistsError):
+        write_png(_study(), path)
+    assert path.read_bytes() == data

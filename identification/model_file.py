@@ -25,6 +25,7 @@ import control
 import numpy as np
 import scipy.io
 
+from identification.arx import ArxModel
 from records import Record
 
 if TYPE_CHECKING:
@@ -84,6 +85,16 @@ class SavedModel(Record):
         """G(s), or G(z) with ``discrete=True`` (``dt = dt_s``)."""
         form = self.discrete if discrete else self.continuous
         return control.tf(form.num, form.den, self.dt_s if discrete else 0)
+
+    def arx(self) -> ArxModel:
+        """G(z) as an :class:`identification.arx.ArxModel` (eq. 4.3-8's parametrisation)."""
+        num = np.trim_zeros(np.asarray(self.discrete.num, dtype=float), "f")
+        den = np.asarray(self.discrete.den, dtype=float)
+        num, den = num / den[0], den / den[0]
+        nk = den.size - num.size
+        if nk < 1 or num.size == 0:
+            raise ValueError("the discrete model must be strictly proper to simulate on a record")
+        return ArxModel(b=num, a=-den[1:], dt=self.dt_s, nk=nk)
 
     def state_space(self, *, discrete: bool = False) -> control.StateSpace:
         """The state-space form of :meth:`transfer_function`."""

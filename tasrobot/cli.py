@@ -25,6 +25,7 @@ COMMANDS: tuple[str, ...] = (
     "d2c",
     "structures",
     "frequency",
+    "validate",
     "design",
     "calibrate",
     "teach",

@@ -41,6 +41,10 @@ def test_json_round_trip_gives_the_same_numbers_and_control_objects(tmp_path, re
     w = np.array([0.3, 3.0, 30.0])
     assert ss(1j * w) == pytest.approx(result.continuous(1j * w), rel=1e-9)
     assert back.state_space(discrete=True).dt == pytest.approx(result.dt)
+    arx_model = back.arx()
+    assert arx_model.b == pytest.approx(result.discrete.b, rel=1e-12)
+    assert arx_model.a == pytest.approx(result.discrete.a, rel=1e-12)
+    assert arx_model.nk == result.discrete.nk
 
 
 def test_the_file_keeps_covariance_and_provenance(saved, result):

@@ -72,6 +72,8 @@ class SavedModel(Record):
     k: float
     T3_s: float | None
     T4_s: float | None
+    wn_rad_s: float | None
+    zeta: float | None
     continuous: ModelForm
     discrete: ModelForm
     covariance_k_lnT3_lnT4: list[list[float]] | None
@@ -155,7 +157,8 @@ def from_result(result: IdentificationResult, *, record_path: str | None = None)
     -------
     SavedModel
         G(s) as reported (``result.continuous``), G(z) (``result.discrete``), k, T3, T4
-        (s; None for a complex pair), the covariance where the fit gave one.
+        (s; None for a complex pair, then ωn (rad/s) and ζ), the covariance where the fit
+        gave one.
     """
     gd = result.discrete.tf()
     cov = None
@@ -170,6 +173,8 @@ def from_result(result: IdentificationResult, *, record_path: str | None = None)
         k=float(result.form.k),
         T3_s=result.form.T3,
         T4_s=result.form.T4,
+        wn_rad_s=result.form.wn,
+        zeta=result.form.zeta,
         continuous=_form(result.continuous),
         discrete=_form(gd),
         covariance_k_lnT3_lnT4=cov,

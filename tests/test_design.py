@@ -93,3 +93,30 @@ def test_design_with_identified_plant():
     p, q = r.joint.quadratic()
     assert p > 0 and 0.01 < q < 0.3
     assert r.exact.phase_margin_deg > 0
+
+
+def test_a_model_file_designs_as_the_in_memory_model(tmp_path, linear_record, capsys):
+    import json
+
+    from controllers.compensation.plants import joint_from_identified
+    from controllers.compensation.steps_on_twin import plant_fields
+    from identification import model_file
+    from identification.workflow import analyse_record
+    from tasrobot.cli import main
+
+    result = analyse_record(linear_record(600), step_test=False)
+    in_memory = design(
+        "body", joint_data=joint_from_identified("body", **plant_fields(result)), run_twin=False
+    )
+    path = model_file.save_json(model_file.from_result(result), tmp_path / "m.json")
+    from_file = design("body", plant=str(path), run_twin=False)
+    for key in ("gain_margin_db", "phase_margin_deg", "gain_crossover_rad_s"):
+        assert getattr(from_file.exact, key) == pytest.approx(
+            getattr(in_memory.exact, key), rel=1e-12
+        )
+    assert from_file.plant_summary.k == pytest.approx(in_memory.plant_summary.k, rel=1e-12)
+    assert main(["design", "--joint", "body", "--plant", str(path), "--no-twin", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["margins"]["phase_margin_deg"] == pytest.approx(in_memory.exact.phase_margin_deg)
+    assert main(["design", "--joint", "elbow", "--plant", str(path), "--no-twin"]) == 2
+    assert "model of the body, not the elbow" in capsys.readouterr().err

@@ -39,7 +39,7 @@ from controllers.compensation.plants import (
 from lab.steptest import StepCharacteristics
 from records import Record
 
-__all__ = ["DesignResult", "design", "identified_joint"]
+__all__ = ["DesignResult", "design", "identified_joint", "joint_from_model_file"]
 
 
 @dataclass(frozen=True)
@@ -259,6 +259,8 @@ def _plant(
     step is not disturbed) with ``samples`` PRBS samples (default: the thesis's)."""
     if joint_data is not None:
         return joint_data
+    if plant not in ("thesis", "identified"):
+        return joint_from_model_file(joint, plant)
     if plant == "identified":
         return identified_joint(
             joint,
@@ -266,6 +268,38 @@ def _plant(
             samples=samples,
         )
     return thesis_joint(joint)
+
+
+def joint_from_model_file(joint: str, path) -> JointData:
+    """The plant of a model file (``tasrobot identify --save``), as :func:`identified_joint`
+    takes an identification: its time constants (or ωn, ζ), and its gain over the
+    identification gain it was measured with (no step test goes with a file).
+
+    Parameters
+    ----------
+    joint
+        The joint the design is for; the file must be of it.
+    path
+        The model file (:mod:`identification.model_file`).
+
+    Returns
+    -------
+    JointData
+        The thesis's joint with the file's plant.
+    """
+    from identification import model_file
+
+    model = model_file.load(path)
+    if model.joint != joint:
+        raise ValueError(f"{path} is a model of the {model.joint}, not the {joint}")
+    k = model.k / float(model.settings["identification_gain"])
+    label = f"identified, from {path} (§4.7, k / identification gain)"
+    if model.T3_s is None or model.T4_s is None:
+        return joint_from_identified(
+            joint, k, wn_rad_s=model.wn_rad_s, zeta=model.zeta, source=label
+        )
+    ta, tb = sorted((model.T3_s, model.T4_s))
+    return joint_from_identified(joint, k, ta, tb, source=label)
 
 
 def _check_arguments(
@@ -278,8 +312,10 @@ def _check_arguments(
     """A ``ValueError`` naming the first argument :func:`design` cannot use."""
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    if plant not in ("thesis", "identified"):
-        raise ValueError(f"plant must be 'thesis' or 'identified', got {plant!r}")
+    if plant not in ("thesis", "identified") and not str(plant).endswith(".json"):
+        raise ValueError(
+            f"plant must be 'thesis', 'identified' or a model file (.json), got {plant!r}"
+        )
     if lag is not None and target_pm_deg is not None:
         raise ValueError("give either lag=(T1, T2) or target_pm_deg, not both")
     if gain is not None and not (gain > 0 and math.isfinite(gain)):

@@ -1,11 +1,13 @@
 """``tasrobot design``: margins, network and steps of model and twin beside the thesis (ch. 5).
 
-    tasrobot design --joint body|shoulder|elbow [--plant thesis|identified] [--gain A]
+    tasrobot design --joint body|shoulder|elbow [--plant thesis|identified|MODEL.json] [--gain A]
                     [--lag T1 T2] [--target-pm DEG] [--step V] [--no-twin]
                     [--id-samples N] [--json]
 
 ``--plant thesis`` uses eqs 5.2-9..11 with Tables 5.2-2 and 5.4-1; ``identified``
-identifies the joint on the twin first.  ``--lag`` and ``--target-pm`` are exclusive; with
+identifies the joint on the twin first; ``MODEL.json`` takes the plant of a model file
+(``tasrobot identify --save``: its time constants, and its gain over the identification
+gain it was measured with).  ``--lag`` and ``--target-pm`` are exclusive; with
 neither the thesis's network (Table 5.5-4) is used.
 """
 
@@ -39,8 +41,8 @@ def _add_design_arguments(p) -> None:
     p.add_argument(
         "--plant",
         default="thesis",
-        choices=("thesis", "identified"),
-        help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",
+        metavar="thesis|identified|MODEL.json",
+        help="the thesis's plant (eqs 5.2-9..11), one identified on the twin, or a model file",
     )
     p.add_argument(
         "--gain",

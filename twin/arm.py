@@ -240,6 +240,12 @@ def _own_model(
     return model, Path(model_path) if model_path is not None else None
 
 
+def _check_dc_index(i: int) -> None:
+    """Refuse an ``i`` that is not a DC joint's index (0 body, 1 shoulder, 2 elbow)."""
+    if i not in (0, 1, 2):
+        raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+
+
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
@@ -466,12 +472,12 @@ class Arm:
         return round((angle_rad - lo) / self._step_rad)
 
     def wrist_angle(self, joint: str, code: int) -> float:
-        """The angle of a wrist joint at a stepper code.
+        """The angle of a wrist joint at a stepper code (the inverse of `wrist_code`).
 
         Parameters
         ----------
         joint
-            ``pitch`` or ``roll``.
+            As `wrist_code`.
         code
             Steps from the lower stop.
 
@@ -652,8 +658,7 @@ class Arm:
         float
             Volts.
         """
-        if i not in (0, 1, 2):
-            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        _check_dc_index(i)
         q = float(self.data.qpos[self._qadr[i]]) if q is None else float(q)
         c, half, flank, peak = self._static_profile[i]
         level = tight_spot_level(q, self._static_base[i], c, half, flank, peak)
@@ -668,10 +673,8 @@ class Arm:
 
         Parameters
         ----------
-        i
-            0 body, 1 shoulder, 2 elbow.
-        q
-            Joint angle (rad); default the present one.
+        i, q
+            As `static_friction_v`.
 
         Returns
         -------
@@ -694,8 +697,7 @@ class Arm:
         float
             Volts (±10 V about mid-range).
         """
-        if i not in (0, 1, 2):
-            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        _check_dc_index(i)
         return (self.data.qpos[self._qadr[i]] - self._pot_mid[i]) * self._pot_gain[i]
 
     def dc_pot_voltages(self) -> tuple[float, float, float]:
@@ -719,15 +721,14 @@ class Arm:
         Parameters
         ----------
         i
-            0 body, 1 shoulder, 2 elbow.
+            As `pot_voltage`.
 
         Returns
         -------
         float
             V/rad.
         """
-        if i not in (0, 1, 2):
-            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        _check_dc_index(i)
         return self._pot_gain[i]
 
     def gripper_pot_voltage(self) -> float:
@@ -789,15 +790,14 @@ class Arm:
         Parameters
         ----------
         i
-            0 body, 1 shoulder, 2 elbow.
+            As `pot_voltage`.
 
         Returns
         -------
         tuple of float
             (low, high), V.
         """
-        if i not in (0, 1, 2):
-            raise ValueError(f"i must be 0 (body), 1 (shoulder) or 2 (elbow), got {i!r}")
+        _check_dc_index(i)
         return self._clo[i], self._chi[i]
 
     def joint_velocities(self) -> np.ndarray:
@@ -1001,7 +1001,7 @@ class Arm:
         Parameters
         ----------
         joint
-            ``body`` .. ``roll``.
+            As `joint_range`.
 
         Returns
         -------

@@ -238,12 +238,12 @@ class DigitalBoard:
         Parameters
         ----------
         clk
-            Clock level (0 or 1).
+            As `pulse_generator`.
 
         Returns
         -------
         tuple of int
-            ``(P0, P1, STEP)``.
+            As `pulse_generator`.
         """
         e0, e1, *_ = self.comparator_outputs()
         return pulse_generator(e0, e1, clk)
@@ -260,7 +260,7 @@ class DigitalBoard:
         Parameters
         ----------
         t
-            Time (s).
+            As `clock_level`.
 
         Returns
         -------

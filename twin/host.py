@@ -341,10 +341,9 @@ class Host:
 
         Parameters
         ----------
-        channel
-            DAC 0 or 1.
-        code
-            Code -2048..4095 (12 bits, the joint DACs' scale).
+        channel, code
+            As :meth:`twin.labmaster.LabMaster.daout`: DAC 0 or 1, a code -2048..4095
+            (12 bits, the joint DACs' scale).
         """
         self._lab.daout(channel, code)
         self._twin.advance(self.costs.dac_s)
@@ -441,14 +440,8 @@ class Host:
 
         Parameters
         ----------
-        channel
-            DAC 0 or 1.
-        interval
-            Clocks between codes, 1..32,767.
-        codes
-            The codes to write in turn (-2048..4095).
-        cyclic
-            Start again from the first code after the last.
+        channel, interval, codes, cyclic
+            As :meth:`twin.labmaster.LabMaster.start_da_sweep` (codes -2048..4095).
         """
         self._lab.start_da_sweep(channel, interval, codes, self._twin.time, cyclic=cyclic)
         self._twin.advance(self.costs.call_s)
@@ -518,12 +511,12 @@ class Host:
         Parameters
         ----------
         timer
-            Timer number.
+            As `timrd`.
 
         Returns
         -------
         float
-            Milliseconds.
+            Milliseconds, unwrapped.
         """
         value = self._lab.timrr(timer, self._twin._t)
         self._twin.advance(self.costs.call_s)

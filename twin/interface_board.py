@@ -142,6 +142,11 @@ DAC_VOLTS: tuple[float, ...] = tuple(dac_code_to_volts(c) for c in range(4096))
 _DAC_JOINT = tuple(DAC_LATCHES.index(n) if n in DAC_LATCHES else -1 for n in range(8))
 
 
+def _mode_bit(mask: int, doc: str) -> property:
+    """A read-only direction flag of the 8255: set where the mode word has ``mask``."""
+    return property(lambda self: bool(self.mode_word & mask), doc=doc)
+
+
 class PPI8255:
     """The 8255 parallel port of the Lab Master (mode 0).
 
@@ -183,21 +188,10 @@ class PPI8255:
         self._driven = 0xFFFF & ~floating
 
     # direction of each port from the mode word
-    @property
-    def port_a_input(self) -> bool:
-        return bool(self.mode_word & 0x10)
-
-    @property
-    def port_b_input(self) -> bool:
-        return bool(self.mode_word & 0x02)
-
-    @property
-    def port_c_upper_input(self) -> bool:
-        return bool(self.mode_word & 0x08)
-
-    @property
-    def port_c_lower_input(self) -> bool:
-        return bool(self.mode_word & 0x01)
+    port_a_input = _mode_bit(0x10, "Port A is an input.")
+    port_b_input = _mode_bit(0x02, "Port B is an input.")
+    port_c_upper_input = _mode_bit(0x08, "Port C's upper half is an input.")
+    port_c_lower_input = _mode_bit(0x01, "Port C's lower half is an input.")
 
     def output_word(self) -> int:
         """The word on the port B (low byte) and port C (high byte) pins.

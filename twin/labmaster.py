@@ -231,7 +231,7 @@ class LabMaster:
         Parameters
         ----------
         channel
-            ADC channel 0..15.
+            As `set_source`.
 
         Returns
         -------
@@ -262,7 +262,7 @@ class LabMaster:
         Parameters
         ----------
         channel
-            ADC channel 0..15.
+            As `input_voltage`.
 
         Returns
         -------
@@ -550,10 +550,8 @@ class LabMaster:
 
         Parameters
         ----------
-        timer
-            Timer 0..4, started.
-        t
-            Time (s) of the call.
+        timer, t
+            As `timrr`.
 
         Returns
         -------

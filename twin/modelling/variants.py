@@ -141,10 +141,8 @@ def scaled_model(scales: PlantScales | None = None, path: str | Path | None = No
 
     Parameters
     ----------
-    scales : PlantScales, optional
-        The factors (default all 1).
-    path : path, optional
-        The MJCF (default ``models/scene.xml``).
+    scales, path
+        As `scaled_spec`.
 
     Returns
     -------

@@ -14,20 +14,20 @@ claimed before the work starts).
 
 from __future__ import annotations
 
-import argparse
 import time
 
+from tasrobot.commands.options import add_json, add_overwrite, check_range, command_parser
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "calibrate",
+        __doc__,
         help="fit the DC joints' motor and friction to every figure the thesis measured",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--joint",
@@ -71,20 +71,16 @@ def register(subparsers) -> None:
         metavar="FILE",
         help="where --write writes (default models/tasrobot0.xml)",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "--out file")
+    add_json(p)
     p.set_defaults(func=run)
 
 
 def _check(args) -> tuple[str, ...]:
-    if not 0 <= args.rounds <= 5:
-        raise ValueError(f"--rounds must be in 0..5, got {args.rounds}")
-    if not 1 <= args.budget <= 50:
-        raise ValueError(f"--budget must be in 1..50, got {args.budget}")
-    if not 1 <= args.passes <= 4:
-        raise ValueError(f"--passes must be in 1..4, got {args.passes}")
-    if not 1 <= args.workers <= 3:
-        raise ValueError(f"--workers must be in 1..3, got {args.workers}")
+    check_range("--rounds", args.rounds, 0, 5)
+    check_range("--budget", args.budget, 1, 50)
+    check_range("--passes", args.passes, 1, 4)
+    check_range("--workers", args.workers, 1, 3)
     if args.check and args.write:
         raise ValueError("--check measures the model as it is: it has nothing to --write")
     if (args.out is not None or args.overwrite) and not args.write:

@@ -21,26 +21,25 @@ joint's range is refused (exit 2, naming the section and the joint).
 
 from __future__ import annotations
 
-import argparse
-
+from tasrobot.commands.options import add_json, add_overwrite, command_parser
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "compile",
+        __doc__,
         help="TRIM and SMOOTH a recording into a job file (BUFFER.JOB)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("recording", help="recording written by `tasrobot teach` (XXX.DAT)")
     p.add_argument("--wrist", choices=("K", "A"), default="K", help="wrist mode (default K)")
     p.add_argument("--out", default=None, help="job file (default BUFFER.JOB beside it)")
     p.add_argument("--thesis-precision", action="store_true", help="E12.5 reals as SMOOTH")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing job or .TRM file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "job or .TRM file")
+    add_json(p)
     p.set_defaults(func=run)
 
 

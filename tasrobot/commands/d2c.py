@@ -16,9 +16,9 @@ is third order, the thesis's form k(b2 s² + b1 s + 1)/(s(T3 s + 1)(T4 s + 1))
 
 from __future__ import annotations
 
-import argparse
 from typing import TYPE_CHECKING
 
+from tasrobot.commands.options import add_json, command_parser
 from tasrobot.output import print_json
 
 if TYPE_CHECKING:
@@ -31,11 +31,11 @@ INTEGRATOR_TOL = 0.02
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "d2c",
+        __doc__,
         help="convert a discrete model to continuous time under a zero-order hold",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--num", type=float, nargs="+", required=True, help="numerator of G(z)")
     p.add_argument("--den", type=float, nargs="+", required=True, help="denominator of G(z)")
@@ -50,7 +50,7 @@ def register(subparsers) -> None:
         metavar="E",
         help="largest |z - 1| of the pole --integrator may snap, 0 < E < 1",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json(p)
     p.set_defaults(func=run)
 
 

@@ -11,24 +11,24 @@ neither the thesis's network (Table 5.5-4) is used.
 
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 
+from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
 from tasrobot.output import print_json
-from thesis import DC_JOINTS, SYSID_MAX_SAMPLES
+from thesis import SYSID_MAX_SAMPLES
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "design",
+        __doc__,
         help="compensator design: margins, lag network, model and twin steps (ch. 5)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    add_dc_joint(p)
     _add_design_arguments(p)
     _add_output_arguments(p)
     p.set_defaults(func=run)
@@ -90,8 +90,8 @@ def _add_output_arguments(p) -> None:
         metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    add_overwrite(p, "--rrd file")
+    add_json(p, help="print JSON")
 
 
 def _fmt(x) -> str:

@@ -37,24 +37,23 @@ it (``--connect URL`` for a viewer already running), ``--realtime`` holds it to 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 from pathlib import Path
 
+from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
-from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "identify",
+        __doc__,
         help="identify a DC joint on the twin with the thesis's PRBS/RLS programme",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_source_arguments(p)
     _add_experiment_arguments(p)
@@ -64,7 +63,7 @@ def register(subparsers) -> None:
 
 def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    add_dc_joint(p)
     p.add_argument(
         "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
     )
@@ -158,10 +157,8 @@ def _add_output_arguments(p) -> None:
         metavar="FILE",
         help="save the experiment record (.npz)",
     )
-    p.add_argument(
-        "--overwrite", action="store_true", help="replace an existing --record or --rrd file"
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "--record or --rrd file")
+    add_json(p)
 
 
 def _fmt(v, spec: str = "{:.5g}") -> str:

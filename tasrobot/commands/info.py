@@ -12,8 +12,7 @@ voltage at home, each beside the thesis's figure (labelled ``thesis``).
 
 from __future__ import annotations
 
-import argparse
-
+from tasrobot.commands.options import add_json, check_range, command_parser
 from tasrobot.output import print_json
 
 __all__ = ["register", "run"]
@@ -33,11 +32,11 @@ _ROWS = (
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "info",
+        __doc__,
         help="measure each DC joint of the twin the thesis's way, beside the thesis",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--positions",
@@ -46,7 +45,7 @@ def register(subparsers) -> None:
         metavar="N",
         help="breakaway positions per joint (2..200, default 9)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json(p)
     p.set_defaults(func=run)
 
 
@@ -55,8 +54,7 @@ def run(args) -> int:
     from tasrobot.progress import Progress
     from twin.arm import DC_JOINTS, Arm
 
-    if not 2 <= args.positions <= 200:
-        raise ValueError(f"--positions must be in [2, 200], got {args.positions}")
+    check_range("--positions", args.positions, 2, 200)
     arm = Arm()
     total = len(DC_JOINTS) * (args.positions + 1)
     with Progress(total, "measuring joints", enabled=not args.json) as bar:

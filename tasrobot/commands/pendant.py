@@ -21,13 +21,13 @@ tmux).
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import signal
 import sys
 from pathlib import Path
 
+from tasrobot.commands.options import add_json, add_overwrite, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import LEARN_END_POINT_OPTIONS
@@ -36,14 +36,14 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "pendant",
+        __doc__,
         help="teach the twin from the keyboard (a terminal teach pendant running LEARN)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
+    add_overwrite(p, "recording")
     p.add_argument(
         "--end-point",
         choices=LEARN_END_POINT_OPTIONS,
@@ -53,7 +53,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--speed", type=int, choices=(1, 2, 3, 4), default=2, help="initial jog speed key"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    add_json(p, help="print one JSON object at the end")
     add_live_arguments(p)
     p.set_defaults(func=run, realtime=1.0)
 

@@ -16,9 +16,9 @@ job, it shows ``-``.
 
 from __future__ import annotations
 
-import argparse
 import math
 
+from tasrobot.commands.options import add_json, add_overwrite, check_range, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -27,11 +27,11 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "replay",
+        __doc__,
         help="replay a compiled job on the twin (GO) and summarise the motion",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
     p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
@@ -42,8 +42,8 @@ def register(subparsers) -> None:
         help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
     )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "--rrd file")
+    add_json(p)
     add_live_arguments(p)
     p.set_defaults(func=run)
 
@@ -96,10 +96,8 @@ def run(args) -> int:
     from controllers.trajectory.replay import load_job
     from files import claim
 
-    if not 1 <= args.cycles <= 1000:
-        raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
-    if not 0 <= args.dwell <= 60:
-        raise ValueError(f"--dwell must be in 0..60 s, got {args.dwell}")
+    check_range("--cycles", args.cycles, 1, 1000)
+    check_range("--dwell", args.dwell, 0, 60, unit=" s")
     job = load_job(args.job)
     if args.rrd is None:
         return _run(args, job, None)

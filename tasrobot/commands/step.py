@@ -21,12 +21,11 @@ time or steady-state error and says so (``settled`` false in ``--json``).
 
 from __future__ import annotations
 
-import argparse
 import math
 
+from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
-from thesis import DC_JOINTS
 
 __all__ = ["register", "run"]
 
@@ -48,13 +47,13 @@ def _thesis_columns(joint: str) -> dict[str, float]:
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "step",
+        __doc__,
         help="run the thesis's step test (§5.2/5.5) on the twin through Twin.host",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    add_dc_joint(p)
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
@@ -83,8 +82,8 @@ def register(subparsers) -> None:
         help="record S seconds after the step, 0.5..60 (default 6)",
     )
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "--rrd file")
+    add_json(p)
     add_live_arguments(p)
     p.set_defaults(func=run)
 

@@ -13,28 +13,28 @@ max of each figure at each axis value.
 
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 
+from tasrobot.commands.options import add_json, command_parser
 from tasrobot.output import print_json, progress_enabled
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "sweep",
+        __doc__,
         help="run an experiment over a grid of settings and twin parameters on Dask",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("spec", help="sweep spec (TOML)")
     p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--out", default=None, help="output folder (default: ./sweep-NAME)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json(p)
     p.set_defaults(func=run)
 
 

@@ -16,9 +16,9 @@ the sets taught so far). Exit 2 when LEARN recorded fewer than two sets.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from tasrobot.commands.options import add_json, add_overwrite, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -27,18 +27,16 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser(
+    p = command_parser(
+        subparsers,
         "teach",
+        __doc__,
         help="teach the twin a task from a teach-arm session file (LEARN)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("session", help="session file of timed teach-arm poses and switch presses")
     p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    p.add_argument(
-        "--overwrite", action="store_true", help="replace an existing recording and NAME.JOB"
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "recording and NAME.JOB")
+    add_json(p)
     add_live_arguments(p)
     p.set_defaults(func=run)
 

@@ -1,0 +1,99 @@
+"""The options the commands share, declared once: each command's parser, ``--json``,
+``--overwrite``, the DC joint, and the range check of a numeric option.
+
+Not a command (:data:`tasrobot.cli.COMMANDS` does not list it): the command modules
+import it so that an option meaning the same in two commands is spelled and refused the
+same way in both.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from thesis import DC_JOINTS
+
+__all__ = ["add_dc_joint", "add_json", "add_overwrite", "check_range", "command_parser"]
+
+
+def command_parser(subparsers, name: str, doc: str, help: str) -> argparse.ArgumentParser:
+    """Add a command's parser, its description the command module's docstring as written.
+
+    Parameters
+    ----------
+    subparsers
+        The ``tasrobot`` parser's subparsers (``add_subparsers()``).
+    name
+        The command's name.
+    doc
+        Its description (the module's ``__doc__``).
+    help
+        Its one line in ``tasrobot --help``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The command's parser.
+    """
+    return subparsers.add_parser(
+        name, help=help, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+
+
+def add_json(parser: argparse.ArgumentParser, help: str = "print one JSON object") -> None:
+    """Add ``--json``: the result as one JSON object on stdout instead of the text.
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    help
+        The option's help.
+    """
+    parser.add_argument("--json", action="store_true", help=help)
+
+
+def add_overwrite(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--overwrite``: without it the command refuses to replace an existing file.
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    what
+        The files it lets the command replace, as the help names them.
+    """
+    parser.add_argument("--overwrite", action="store_true", help=f"replace an existing {what}")
+
+
+def add_dc_joint(parser: argparse.ArgumentParser) -> None:
+    """Add the required ``--joint``: one DC joint by name (body, shoulder or elbow).
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    """
+    parser.add_argument("--joint", required=True, choices=DC_JOINTS)
+
+
+def check_range(flag: str, value: float, lo: float, hi: float, unit: str = "") -> None:
+    """Refuse an option's value outside ``lo..hi`` (bounds included) in one line.
+
+    Parameters
+    ----------
+    flag
+        The option as typed (``--rounds``).
+    value
+        Its value.
+    lo, hi
+        The smallest and largest value it takes.
+    unit
+        The unit the message names after the range (``" s"``), or none.
+
+    Raises
+    ------
+    ValueError
+        ``"--rounds must be in 0..5, got 7"``: the CLI prints it and exits 2.
+    """
+    if not lo <= value <= hi:
+        raise ValueError(f"{flag} must be in {lo}..{hi}{unit}, got {value}")

@@ -1,0 +1,55 @@
+"""The options the commands share (tasrobot/commands/options.py)."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from tasrobot.commands.options import (
+    add_dc_joint,
+    add_json,
+    add_overwrite,
+    check_range,
+    command_parser,
+)
+
+
+def _parser() -> argparse.ArgumentParser:
+    sub = argparse.ArgumentParser(prog="tasrobot").add_subparsers()
+    p = command_parser(sub, "demo", "The command's\n  docstring, as written.", help="one line")
+    add_dc_joint(p)
+    add_overwrite(p, "--rrd file")
+    add_json(p)
+    return p
+
+
+def test_the_shared_options_parse_as_each_command_declared_them() -> None:
+    p = _parser()
+    args = p.parse_args(["--joint", "elbow", "--json"])
+    assert (args.joint, args.json, args.overwrite) == ("elbow", True, False)
+    assert p.description == "The command's\n  docstring, as written."
+    assert "replace an existing --rrd file" in p.format_help()
+    with pytest.raises(SystemExit):
+        p.parse_args(["--joint", "pitch"])  # a stepper joint is no DC joint
+    with pytest.raises(SystemExit):
+        p.parse_args([])  # --joint is required
+
+
+@pytest.mark.parametrize("value", [0, 5, 2.5])
+def test_check_range_accepts_the_bounds_and_between(value) -> None:
+    check_range("--rounds", value, 0, 5)
+
+
+@pytest.mark.parametrize(
+    ("value", "unit", "message"),
+    [
+        (-1, "", "--rounds must be in 0..5, got -1"),
+        (6, "", "--rounds must be in 0..5, got 6"),
+        (60.5, " s", "--rounds must be in 0..5 s, got 60.5"),
+    ],
+)
+def test_check_range_refuses_outside_in_one_line(value, unit, message) -> None:
+    with pytest.raises(ValueError) as err:
+        check_range("--rounds", value, 0, 5, unit=unit)
+    assert str(err.value) == message

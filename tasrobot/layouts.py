@@ -254,10 +254,8 @@ def new_recording(app_id: str = "tasrobot", recording_id: str | None = None):
 
     Parameters
     ----------
-    app_id
-        Rerun application id.
-    recording_id
-        Fixed id (for reproducible files); a fresh one when ``None``.
+    app_id, recording_id
+        As :class:`viz.recording.Recording`.
 
     Returns
     -------

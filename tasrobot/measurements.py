@@ -1061,31 +1061,22 @@ def _figure_row(f: dict) -> list:
 # ------------------------------------------------------------------ make bench's figures
 
 
-def _flatten(prefix: str, d: dict, out: dict) -> None:
-    for key, value in d.items():
-        name = key if key.startswith(prefix) else prefix + key
-        if isinstance(value, dict):
-            _flatten(name + ".", value, out)
-        elif isinstance(value, bool | int | float | str) or value is None:
-            out[name] = value
-
-
 def _bench() -> list[Section]:
     from tasrobot.bench.identification import run_bench
     from tasrobot.bench.trajectory import bench_trajectory
-    from tasrobot.commands.bench import TARGETS, cli_help_seconds
+    from tasrobot.commands.bench import TARGETS, cli_help_seconds, merge_figures
     from twin.cost import bench_full_twin, bench_physical_twin
     from viz.live import bench_realtime
 
     figures: dict = {}
-    _flatten("physical_twin_", bench_physical_twin().to_dict(), figures)
-    _flatten("full_twin_", bench_full_twin(), figures)
-    _flatten("", run_bench(), figures)
+    merge_figures("physical_twin_", bench_physical_twin().to_dict(), figures)
+    merge_figures("full_twin_", bench_full_twin(), figures)
+    merge_figures("", run_bench(), figures)
     b = bench_trajectory()
-    _flatten("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
-    _flatten("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
+    merge_figures("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
+    merge_figures("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
     figures["cli_help_s"] = cli_help_seconds()
-    _flatten("realtime_", bench_realtime(), figures)
+    merge_figures("realtime_", bench_realtime(), figures)
     rows = []
     for name, value in figures.items():
         target = TARGETS.get(name)

@@ -104,14 +104,12 @@ def save_replay_recording(
 
     Parameters
     ----------
-    path
-        The ``.rrd`` file to write.
+    path, overwrite
+        As `save_design_recording`.
     result
         The :class:`controllers.trajectory.replay.ReplayResult`.
     model
         The compiled MuJoCo model the replay's qpos rows belong to.
-    overwrite
-        Replace an existing file.
 
     Returns
     -------

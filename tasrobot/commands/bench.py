@@ -69,12 +69,23 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _merge(prefix: str, d: dict, out: dict) -> None:
-    """Add the scalar figures of ``d`` to ``out``, each name starting with ``prefix``."""
+def merge_figures(prefix: str, d: dict, out: dict) -> None:
+    """Add the scalar figures of ``d`` to ``out``, each name starting with ``prefix``.
+
+    Parameters
+    ----------
+    prefix
+        What each name starts with (added where a key does not already start with it).
+    d
+        The figures, nested dicts flattened to ``outer.inner`` names.
+    out
+        Where the figures go (name → bool, number, string or None); other values are
+        left out.
+    """
     for key, value in d.items():
         name = key if key.startswith(prefix) else prefix + key
         if isinstance(value, dict):
-            _merge(name + ".", value, out)
+            merge_figures(name + ".", value, out)
         elif isinstance(value, bool | int | float | str) or value is None:
             out[name] = value
 
@@ -161,7 +172,7 @@ MEASURE = {
 
 def _flat(prefix: str, d: dict) -> dict:
     out: dict = {}
-    _merge(prefix, d, out)
+    merge_figures(prefix, d, out)
     return out
 
 

@@ -108,31 +108,21 @@ RATIO = 2.0
 STRIBECK_RAD_S = 0.02
 #: Assumptions (models/README.md): gear N and viscous ratio β = B/J per joint, and the
 #: fit's start (R, base static level V, static/Coulomb ratio, Stribeck velocity rad/s).
+#: Every joint starts from β = 1 /s and the shared RATIO and STRIBECK_RAD_S.
 START: dict[str, dict[str, float]] = {
-    "body": dict(
-        gear=500,
+    joint: dict(
+        gear=gear,
         viscous_per_s=1.0,
-        r_ohm=20.0,
-        static_v=1.4,
+        r_ohm=r_ohm,
+        static_v=static_v,
         ratio=RATIO,
         stribeck_rad_s=STRIBECK_RAD_S,
-    ),
-    "shoulder": dict(
-        gear=400,
-        viscous_per_s=1.0,
-        r_ohm=26.0,
-        static_v=1.85,
-        ratio=RATIO,
-        stribeck_rad_s=STRIBECK_RAD_S,
-    ),
-    "elbow": dict(
-        gear=300,
-        viscous_per_s=1.0,
-        r_ohm=22.0,
-        static_v=1.5,
-        ratio=RATIO,
-        stribeck_rad_s=STRIBECK_RAD_S,
-    ),
+    )
+    for joint, gear, r_ohm, static_v in (
+        ("body", 500, 20.0, 1.4),
+        ("shoulder", 400, 26.0, 1.85),
+        ("elbow", 300, 22.0, 1.5),
+    )
 }
 
 Progress = Callable[[int], None]

@@ -63,13 +63,19 @@ def _describe(path: Path, what: str) -> str:
     return f"{what} {str(path)!r}" if what else repr(str(path))
 
 
-def check_output_path(path: str | os.PathLike, what: str = "output file") -> Path:
-    """``path`` as a Path if it can name a file to write, else :class:`FileRefusedError`."""
+def _file_path(path: str | os.PathLike, what: str) -> Path:
+    """``path`` as a Path unless empty or an existing directory (:class:`FileRefusedError`)."""
     if path is None or str(path).strip() == "":
         raise FileRefusedError(f"{what}: the path is empty")
     p = Path(path)
     if p.is_dir():
         raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
+    return p
+
+
+def check_output_path(path: str | os.PathLike, what: str = "output file") -> Path:
+    """``path`` as a Path if it can name a file to write, else :class:`FileRefusedError`."""
+    p = _file_path(path, what)
     if str(path).endswith(("/", os.sep)):
         raise FileRefusedError(f"{_describe(p, what)} names a directory, not a file")
     for parent in p.absolute().parents:
@@ -293,11 +299,7 @@ def write_bytes(path: str | os.PathLike, data: bytes, *, overwrite: bool = False
 
 def read_text(path: str | os.PathLike, what: str = "file") -> str:
     """The text of ``path``, or an error naming it: missing, a directory, binary, not UTF-8."""
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
-    p = Path(path)
-    if p.is_dir():
-        raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
+    p = _file_path(path, what)
     if not p.exists():
         raise FileNotFoundError(f"{_describe(p, what)} does not exist")
     data = p.read_bytes()

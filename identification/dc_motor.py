@@ -158,18 +158,10 @@ def given_viscous_ratio(
 
     Parameters
     ----------
-    k : float
-        Output/s per input volt.
-    t3, t4 : float
-        The two time constants (s).
-    resistance_ohm : float
-        Armature resistance R (Ω).
-    gear : float
-        Gear ratio N.
+    k, t3, t4, resistance_ohm, gear, gain : float
+        As for :func:`given_motor`.
     viscous_per_s : float
         β = B/J (1/s); must be below ``a``.
-    gain : float
-        As for :func:`forward`.
 
     Returns
     -------

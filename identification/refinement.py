@@ -109,10 +109,8 @@ def refine_output_error(
     ----------
     model : ArxModel
         The start (input and output in the record's units, codes here).
-    x, y : numpy.ndarray
-        The record's input and measured output.
-    initial : str
-        The simulation's start, as :func:`identification.validate.simulate`.
+    x, y, initial
+        As for :func:`identification.validate.output_error`.
     max_evaluations : int
         Most residual evaluations the solver may make.
 

@@ -183,12 +183,8 @@ def validate(
 
     Parameters
     ----------
-    model : ArxModel
-        The model (input and output in the record's units, codes here).
-    x, y : numpy.ndarray
-        The record's input and measured output.
-    initial : str
-        The simulation's start, as :func:`simulate`.
+    model, x, y, initial
+        As for :func:`output_error`.
 
     Returns
     -------

@@ -132,14 +132,8 @@ def fit_step(
 
     Parameters
     ----------
-    t : array
-        Times from the step, s.
-    y : array
-        The pot, V.
-    q_v : float
-        The drive Q, V.
-    fit_dead_time : bool
-        Fit a dead time too.
+    t, y, q_v, fit_dead_time
+        As for :func:`lab.open_loop.fit_transient`.
 
     Returns
     -------

@@ -138,10 +138,8 @@ def fit_transient(
 
     Parameters
     ----------
-    t : array
-        Times from the step, s.
-    y : array
-        The pot, V.
+    t, y : array
+        As for `fit_ramp`.
     q_v : float
         The drive, V.
     ramp : RampFit

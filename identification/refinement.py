@@ -139,13 +139,7 @@ def refine_output_error(
         residual, theta0 / scale, method="trf", x_scale="jac", max_nfev=max_evaluations
     )
     refined = make(sol.x * scale)
-    return _refinement(
-        model,
-        refined,
-        fit_before_percent=fit_percent(y, simulate(model, x, y, initial=initial)),
-        fit_after_percent=fit_percent(y, simulate(refined, x, y, initial=initial)),
-        sol=sol,
-    )
+    return _refinement(model, refined, (x, x, y), initial=initial, sol=sol)
 
 
 def _bounded(err: np.ndarray, big: float) -> np.ndarray:
@@ -157,14 +151,21 @@ def _bounded(err: np.ndarray, big: float) -> np.ndarray:
 def _refinement(
     start: ArxModel,
     refined: ArxModel,
+    record: tuple[np.ndarray, np.ndarray, np.ndarray],
     *,
-    fit_before_percent: float,
-    fit_after_percent: float,
+    initial: str,
     sol: scipy.optimize.OptimizeResult,
     **extra,
 ) -> OutputErrorRefinement:
     """The report of a refinement from ``start`` to ``refined``: how far each parameter moved
-    (per cent of its start value, of 1 where that is 0) and how the fit changed."""
+    (per cent of its start value, of 1 where that is 0) and how the fit changed.
+
+    ``record`` is ``(x, x_refined, y)``: the input ``start`` is simulated with, the input
+    ``refined`` is simulated with (the same unless the fit changed the drive) and the
+    measured output; ``initial`` the simulations' start (:func:`simulate`)."""
+    x, x_refined, y = record
+    fit_before_percent = fit_percent(y, simulate(start, x, y, initial=initial))
+    fit_after_percent = fit_percent(y, simulate(refined, x_refined, y, initial=initial))
     theta0 = start.theta
     scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
     change = 100.0 * (refined.theta - theta0) / scale
@@ -294,8 +295,8 @@ def refine_integrator_model(
     return _refinement(
         ref,
         refined,
-        fit_before_percent=fit_percent(y, simulate(ref, x, y, initial=initial)),
-        fit_after_percent=fit_percent(y, simulate(refined, u_fit, y, initial=initial)),
+        (x, u_fit, y),
+        initial=initial,
         sol=sol,
         structure=("zoh-integrator+coulomb" if coulomb else "zoh-integrator")
         + ("/increments" if error == "increments" else ""),

@@ -8,8 +8,10 @@ import pytest
 
 from tasrobot.commands.options import (
     add_dc_joint,
+    add_gain,
     add_json,
     add_overwrite,
+    add_recording_out,
     check_range,
     command_parser,
 )
@@ -34,6 +36,17 @@ def test_the_shared_options_parse_as_each_command_declared_them() -> None:
         p.parse_args(["--joint", "pitch"])  # a stepper joint is no DC joint
     with pytest.raises(SystemExit):
         p.parse_args([])  # --joint is required
+
+
+def test_the_gain_and_a_recording_out() -> None:
+    p = argparse.ArgumentParser()
+    add_gain(p)
+    add_recording_out(p, "recording")
+    args = p.parse_args(["--out", "PICK.DAT", "--gain", "2.5"])
+    assert (args.out, args.gain, args.overwrite) == ("PICK.DAT", 2.5, False)
+    assert p.parse_args(["--out", "A.DAT", "--overwrite"]).gain is None  # the thesis's
+    with pytest.raises(SystemExit):
+        p.parse_args(["--gain", "2"])  # --out is required
 
 
 @pytest.mark.parametrize("value", [0, 5, 2.5])

@@ -14,7 +14,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
+from tasrobot.commands.options import (
+    add_dc_joint,
+    add_gain,
+    add_json,
+    add_overwrite,
+    command_parser,
+)
 from tasrobot.output import print_json
 from thesis import SYSID_MAX_SAMPLES
 
@@ -42,13 +48,7 @@ def _add_design_arguments(p) -> None:
         choices=("thesis", "identified"),
         help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=None,
-        metavar="A",
-        help="amplifier gain, > 0 (default: the thesis's, Table 5.5-4)",
-    )
+    add_gain(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--lag",

@@ -12,7 +12,15 @@ import argparse
 
 from thesis import DC_JOINTS
 
-__all__ = ["add_dc_joint", "add_json", "add_overwrite", "check_range", "command_parser"]
+__all__ = [
+    "add_dc_joint",
+    "add_gain",
+    "add_json",
+    "add_overwrite",
+    "add_recording_out",
+    "check_range",
+    "command_parser",
+]
 
 
 def command_parser(subparsers, name: str, doc: str, help: str) -> argparse.ArgumentParser:
@@ -74,6 +82,37 @@ def add_dc_joint(parser: argparse.ArgumentParser) -> None:
         The command's parser.
     """
     parser.add_argument("--joint", required=True, choices=DC_JOINTS)
+
+
+def add_gain(parser: argparse.ArgumentParser) -> None:
+    """Add ``--gain A``: the amplifier gain of the loop, default the thesis's (Table 5.5-4).
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    """
+    parser.add_argument(
+        "--gain",
+        type=float,
+        default=None,
+        metavar="A",
+        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
+    )
+
+
+def add_recording_out(parser: argparse.ArgumentParser, replaces: str) -> None:
+    """Add the required ``--out`` of a LEARN recording (XXX.DAT) and its ``--overwrite``.
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    replaces
+        What ``--overwrite`` replaces, as its help names it.
+    """
+    parser.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
+    add_overwrite(parser, replaces)
 
 
 def check_range(flag: str, value: float, lo: float, hi: float, unit: str = "") -> None:

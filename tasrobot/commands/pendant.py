@@ -27,7 +27,7 @@ import signal
 import sys
 from pathlib import Path
 
-from tasrobot.commands.options import add_json, add_overwrite, command_parser
+from tasrobot.commands.options import add_json, add_recording_out, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import LEARN_END_POINT_OPTIONS
@@ -42,8 +42,7 @@ def register(subparsers) -> None:
         __doc__,
         help="teach the twin from the keyboard (a terminal teach pendant running LEARN)",
     )
-    p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    add_overwrite(p, "recording")
+    add_recording_out(p, "recording")
     p.add_argument(
         "--end-point",
         choices=LEARN_END_POINT_OPTIONS,

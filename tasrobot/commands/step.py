@@ -23,7 +23,13 @@ from __future__ import annotations
 
 import math
 
-from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
+from tasrobot.commands.options import (
+    add_dc_joint,
+    add_gain,
+    add_json,
+    add_overwrite,
+    command_parser,
+)
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 
@@ -57,13 +63,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=None,
-        metavar="A",
-        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
-    )
+    add_gain(p)
     p.add_argument(
         "--lag",
         type=float,

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import sys
 
-from tasrobot.commands.options import add_json, add_overwrite, command_parser
+from tasrobot.commands.options import add_json, add_recording_out, command_parser
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
@@ -34,8 +34,7 @@ def register(subparsers) -> None:
         help="teach the twin a task from a teach-arm session file (LEARN)",
     )
     p.add_argument("session", help="session file of timed teach-arm poses and switch presses")
-    p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    add_overwrite(p, "recording and NAME.JOB")
+    add_recording_out(p, "recording and NAME.JOB")
     add_json(p)
     add_live_arguments(p)
     p.set_defaults(func=run)

@@ -14,13 +14,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from tasrobot.commands.options import (
-    add_dc_joint,
-    add_gain,
-    add_json,
-    add_overwrite,
-    command_parser,
-)
+from tasrobot.commands import options
 from tasrobot.output import print_json
 from thesis import SYSID_MAX_SAMPLES
 
@@ -28,13 +22,13 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
-    p = command_parser(
+    p = options.command_parser(
         subparsers,
         "design",
         __doc__,
         help="compensator design: margins, lag network, model and twin steps (ch. 5)",
     )
-    add_dc_joint(p)
+    options.add_dc_joint(p)
     _add_design_arguments(p)
     _add_output_arguments(p)
     p.set_defaults(func=run)
@@ -48,7 +42,7 @@ def _add_design_arguments(p) -> None:
         choices=("thesis", "identified"),
         help="the thesis's plant (eqs 5.2-9..11) or one identified on the twin",
     )
-    add_gain(p)
+    options.add_gain(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--lag",
@@ -90,8 +84,8 @@ def _add_output_arguments(p) -> None:
         metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
     )
-    add_overwrite(p, "--rrd file")
-    add_json(p, help="print JSON")
+    options.add_overwrite(p, "--rrd file")
+    options.add_json(p, help="print JSON")
 
 
 def _fmt(x) -> str:

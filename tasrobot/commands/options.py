@@ -106,10 +106,8 @@ def add_recording_out(parser: argparse.ArgumentParser, replaces: str) -> None:
 
     Parameters
     ----------
-    parser
-        The command's parser.
-    replaces
-        What ``--overwrite`` replaces, as its help names it.
+    parser, replaces
+        As `add_overwrite`'s ``parser`` and ``what``.
     """
     parser.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
     add_overwrite(parser, replaces)

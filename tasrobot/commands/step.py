@@ -23,13 +23,7 @@ from __future__ import annotations
 
 import math
 
-from tasrobot.commands.options import (
-    add_dc_joint,
-    add_gain,
-    add_json,
-    add_overwrite,
-    command_parser,
-)
+from tasrobot.commands import options
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 
@@ -53,17 +47,17 @@ def _thesis_columns(joint: str) -> dict[str, float]:
 
 
 def register(subparsers) -> None:
-    p = command_parser(
+    p = options.command_parser(
         subparsers,
         "step",
         __doc__,
         help="run the thesis's step test (§5.2/5.5) on the twin through Twin.host",
     )
-    add_dc_joint(p)
+    options.add_dc_joint(p)
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
-    add_gain(p)
+    options.add_gain(p)
     p.add_argument(
         "--lag",
         type=float,
@@ -82,8 +76,8 @@ def register(subparsers) -> None:
         help="record S seconds after the step, 0.5..60 (default 6)",
     )
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
-    add_overwrite(p, "--rrd file")
-    add_json(p)
+    options.add_overwrite(p, "--rrd file")
+    options.add_json(p)
     add_live_arguments(p)
     p.set_defaults(func=run)
 

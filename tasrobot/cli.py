@@ -1,7 +1,8 @@
 """The ``tasrobot`` command: one subcommand per module in :mod:`tasrobot.commands`.
 
-Each command module defines ``register(subparsers)`` (adding its parser with
-``set_defaults(func=run)``) and ``run(args) -> int``. This file only wires them.
+Each command module defines ``HELP`` (its line in ``tasrobot --help``; its docstring is
+the command's description), ``add_arguments(parser)`` and ``run(args) -> int``. This
+file only wires them: it makes each command's parser and points it at ``run``.
 """
 
 from __future__ import annotations
@@ -68,9 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         module = importlib.import_module(f"tasrobot.commands.{name}")
-        module.register(sub)
-    for command in sub.choices.values():
-        command.formatter_class = HelpFormatter
+        command = sub.add_parser(
+            name, help=module.HELP, description=module.__doc__, formatter_class=HelpFormatter
+        )
+        module.add_arguments(command)
+        command.set_defaults(func=module.run)
     return parser
 
 

@@ -15,6 +15,20 @@ def test_help_lists_every_command():
         assert name in text
 
 
+def test_each_command_parser_is_made_from_its_module():
+    import importlib
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    lines = {a.dest: a.help for a in sub._choices_actions}
+    for name in COMMANDS:
+        module = importlib.import_module(f"tasrobot.commands.{name}")
+        command = sub.choices[name]
+        assert command.description == module.__doc__
+        assert lines[name] == module.HELP
+        assert command.get_default("func") is module.run
+    assert sub.choices["pendant"].get_default("realtime") == 1.0  # its own default kept
+
+
 @pytest.mark.parametrize("name", COMMANDS)
 def test_each_subcommand_has_help(name, capsys):
     with pytest.raises(SystemExit) as exc:

@@ -13,13 +13,11 @@ from tasrobot.commands.options import (
     add_overwrite,
     add_recording_out,
     check_range,
-    command_parser,
 )
 
 
 def _parser() -> argparse.ArgumentParser:
-    sub = argparse.ArgumentParser(prog="tasrobot").add_subparsers()
-    p = command_parser(sub, "demo", "The command's\n  docstring, as written.", help="one line")
+    p = argparse.ArgumentParser(prog="tasrobot demo")
     add_dc_joint(p)
     add_overwrite(p, "--rrd file")
     add_json(p)
@@ -30,7 +28,6 @@ def test_the_shared_options_parse_as_each_command_declared_them() -> None:
     p = _parser()
     args = p.parse_args(["--joint", "elbow", "--json"])
     assert (args.joint, args.json, args.overwrite) == ("elbow", True, False)
-    assert p.description == "The command's\n  docstring, as written."
     assert "replace an existing --rrd file" in p.format_help()
     with pytest.raises(SystemExit):
         p.parse_args(["--joint", "pitch"])  # a stepper joint is no DC joint

@@ -54,19 +54,17 @@ GROUPS = (
 )  # fmt: skip
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "bench",
-        help="measure the twin's cost against bare MuJoCo and the workbench's speed",
-        description=__doc__,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "measure the twin's cost against bare MuJoCo and the workbench's speed"
+
+
+def add_arguments(p) -> None:
     p.add_argument(
         "--only",
         default=",".join(GROUPS),
         help=f"comma-separated subset of {','.join(GROUPS)} (default: all)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
 
 
 def merge_figures(prefix: str, d: dict, out: dict) -> None:

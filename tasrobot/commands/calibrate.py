@@ -16,19 +16,17 @@ from __future__ import annotations
 
 import time
 
-from tasrobot.commands.options import add_json, add_overwrite, check_range, command_parser
+from tasrobot.commands.options import add_json, add_overwrite, check_range
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "calibrate",
-        __doc__,
-        help="fit the DC joints' motor and friction to every figure the thesis measured",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "fit the DC joints' motor and friction to every figure the thesis measured"
+
+
+def add_arguments(p) -> None:
     p.add_argument(
         "--joint",
         choices=("body", "shoulder", "elbow"),
@@ -73,7 +71,6 @@ def register(subparsers) -> None:
     )
     add_overwrite(p, "--out file")
     add_json(p)
-    p.set_defaults(func=run)
 
 
 def _check(args) -> tuple[str, ...]:

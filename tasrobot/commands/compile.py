@@ -21,26 +21,23 @@ joint's range is refused (exit 2, naming the section and the joint).
 
 from __future__ import annotations
 
-from tasrobot.commands.options import add_json, add_overwrite, command_parser
+from tasrobot.commands.options import add_json, add_overwrite
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "compile",
-        __doc__,
-        help="TRIM and SMOOTH a recording into a job file (BUFFER.JOB)",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "TRIM and SMOOTH a recording into a job file (BUFFER.JOB)"
+
+
+def add_arguments(p) -> None:
     p.add_argument("recording", help="recording written by `tasrobot teach` (XXX.DAT)")
     p.add_argument("--wrist", choices=("K", "A"), default="K", help="wrist mode (default K)")
     p.add_argument("--out", default=None, help="job file (default BUFFER.JOB beside it)")
     p.add_argument("--thesis-precision", action="store_true", help="E12.5 reals as SMOOTH")
     add_overwrite(p, "job or .TRM file")
     add_json(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

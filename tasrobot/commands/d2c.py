@@ -18,25 +18,23 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from tasrobot.commands.options import add_json, command_parser
+from tasrobot.commands.options import add_json
 from tasrobot.output import print_json
 
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["register", "run", "INTEGRATOR_TOL"]
+__all__ = ["HELP", "add_arguments", "run", "INTEGRATOR_TOL"]
 
 #: Default tolerance of ``--integrator``: the pole to snap must be within this of z = 1.
 INTEGRATOR_TOL = 0.02
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "d2c",
-        __doc__,
-        help="convert a discrete model to continuous time under a zero-order hold",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "convert a discrete model to continuous time under a zero-order hold"
+
+
+def add_arguments(p) -> None:
     p.add_argument("--num", type=float, nargs="+", required=True, help="numerator of G(z)")
     p.add_argument("--den", type=float, nargs="+", required=True, help="denominator of G(z)")
     p.add_argument("--dt", type=float, required=True, help="sampling interval T (s, > 0)")
@@ -51,7 +49,6 @@ def register(subparsers) -> None:
         help="largest |z - 1| of the pole --integrator may snap, 0 < E < 1",
     )
     add_json(p)
-    p.set_defaults(func=run)
 
 
 def _poly(coeffs: np.ndarray, var: str) -> str:

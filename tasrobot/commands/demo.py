@@ -18,7 +18,6 @@ Stages (``--stages`` picks a subset, in this order):
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -31,13 +30,11 @@ from tasrobot.output import print_json, progress_enabled
 STAGES = ("exercise", "identify", "design", "replay")
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "demo",
-        help="run the main job (exercise, identify, design, teach & replay) into demo.rrd",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "run the main job (exercise, identify, design, teach & replay) into demo.rrd"
+
+
+def add_arguments(p) -> None:
     p.add_argument("--out", default="demo.rrd", help="recording to write (default demo.rrd)")
     p.add_argument(
         "--stages",
@@ -60,7 +57,6 @@ def register(subparsers) -> None:
     # --live streams each stage to the viewer as it finishes (the stages build their own
     # twins, so there is no twin to pace: no --realtime here)
     add_live_arguments(p, realtime=False)
-    p.set_defaults(func=run)
 
 
 def _stages(text: str) -> list[str]:

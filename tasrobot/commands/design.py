@@ -18,20 +18,17 @@ from tasrobot.commands import options
 from tasrobot.output import print_json
 from thesis import SYSID_MAX_SAMPLES
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = options.command_parser(
-        subparsers,
-        "design",
-        __doc__,
-        help="compensator design: margins, lag network, model and twin steps (ch. 5)",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "compensator design: margins, lag network, model and twin steps (ch. 5)"
+
+
+def add_arguments(p) -> None:
     options.add_dc_joint(p)
     _add_design_arguments(p)
     _add_output_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _add_design_arguments(p) -> None:

@@ -40,25 +40,22 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite, command_parser
+from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "identify",
-        __doc__,
-        help="identify a DC joint on the twin with the thesis's PRBS/RLS programme",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "identify a DC joint on the twin with the thesis's PRBS/RLS programme"
+
+
+def add_arguments(p) -> None:
     _add_source_arguments(p)
     _add_experiment_arguments(p)
     _add_output_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _add_source_arguments(p) -> None:

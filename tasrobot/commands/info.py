@@ -12,10 +12,10 @@ voltage at home, each beside the thesis's figure (labelled ``thesis``).
 
 from __future__ import annotations
 
-from tasrobot.commands.options import add_json, check_range, command_parser
+from tasrobot.commands.options import add_json, check_range
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 _ROWS = (
     # key, label, unit, format, thesis key
@@ -31,13 +31,11 @@ _ROWS = (
 )
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "info",
-        __doc__,
-        help="measure each DC joint of the twin the thesis's way, beside the thesis",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "measure each DC joint of the twin the thesis's way, beside the thesis"
+
+
+def add_arguments(p) -> None:
     p.add_argument(
         "--positions",
         type=int,
@@ -46,7 +44,6 @@ def register(subparsers) -> None:
         help="breakaway positions per joint (2..200, default 9)",
     )
     add_json(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

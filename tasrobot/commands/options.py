@@ -1,5 +1,6 @@
-"""The options the commands share, declared once: each command's parser, ``--json``,
-``--overwrite``, the DC joint, and the range check of a numeric option.
+"""The options the commands share, declared once: ``--json``, ``--overwrite``, the DC
+joint, the amplifier gain, a LEARN recording's ``--out``, and the range check of a
+numeric option.
 
 Not a command (:data:`tasrobot.cli.COMMANDS` does not list it): the command modules
 import it so that an option meaning the same in two commands is spelled and refused the
@@ -19,32 +20,7 @@ __all__ = [
     "add_overwrite",
     "add_recording_out",
     "check_range",
-    "command_parser",
 ]
-
-
-def command_parser(subparsers, name: str, doc: str, help: str) -> argparse.ArgumentParser:
-    """Add a command's parser, its description the command module's docstring as written.
-
-    Parameters
-    ----------
-    subparsers
-        The ``tasrobot`` parser's subparsers (``add_subparsers()``).
-    name
-        The command's name.
-    doc
-        Its description (the module's ``__doc__``).
-    help
-        Its one line in ``tasrobot --help``.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The command's parser.
-    """
-    return subparsers.add_parser(
-        name, help=help, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
 
 
 def add_json(parser: argparse.ArgumentParser, help: str = "print one JSON object") -> None:

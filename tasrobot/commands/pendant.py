@@ -27,21 +27,19 @@ import signal
 import sys
 from pathlib import Path
 
-from tasrobot.commands.options import add_json, add_recording_out, command_parser
+from tasrobot.commands.options import add_json, add_recording_out
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import LEARN_END_POINT_OPTIONS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "pendant",
-        __doc__,
-        help="teach the twin from the keyboard (a terminal teach pendant running LEARN)",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "teach the twin from the keyboard (a terminal teach pendant running LEARN)"
+
+
+def add_arguments(p) -> None:
     add_recording_out(p, "recording")
     p.add_argument(
         "--end-point",
@@ -54,7 +52,7 @@ def register(subparsers) -> None:
     )
     add_json(p, help="print one JSON object at the end")
     add_live_arguments(p)
-    p.set_defaults(func=run, realtime=1.0)
+    p.set_defaults(realtime=1.0)
 
 
 def _check_terminal() -> None:

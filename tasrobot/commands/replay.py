@@ -18,21 +18,19 @@ from __future__ import annotations
 
 import math
 
-from tasrobot.commands.options import add_json, add_overwrite, check_range, command_parser
+from tasrobot.commands.options import add_json, add_overwrite, check_range
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "replay",
-        __doc__,
-        help="replay a compiled job on the twin (GO) and summarise the motion",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "replay a compiled job on the twin (GO) and summarise the motion"
+
+
+def add_arguments(p) -> None:
     p.add_argument("job", help="job file written by `tasrobot compile` (BUFFER.JOB)")
     p.add_argument("--cycles", type=int, default=5, help="repetitions, 1..1000 (default 5)")
     p.add_argument(
@@ -45,7 +43,6 @@ def register(subparsers) -> None:
     add_overwrite(p, "--rrd file")
     add_json(p)
     add_live_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _row(name: str, values, fmt: str = "{:10.3f}") -> str:

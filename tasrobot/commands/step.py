@@ -27,7 +27,7 @@ from tasrobot.commands import options
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
 def _thesis_columns(joint: str) -> dict[str, float]:
@@ -46,13 +46,11 @@ def _thesis_columns(joint: str) -> dict[str, float]:
     }
 
 
-def register(subparsers) -> None:
-    p = options.command_parser(
-        subparsers,
-        "step",
-        __doc__,
-        help="run the thesis's step test (§5.2/5.5) on the twin through Twin.host",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "run the thesis's step test (§5.2/5.5) on the twin through Twin.host"
+
+
+def add_arguments(p) -> None:
     options.add_dc_joint(p)
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
@@ -79,7 +77,6 @@ def register(subparsers) -> None:
     options.add_overwrite(p, "--rrd file")
     options.add_json(p)
     add_live_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _fmt(value, spec: str) -> str:

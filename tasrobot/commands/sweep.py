@@ -16,26 +16,23 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from tasrobot.commands.options import add_json, command_parser
+from tasrobot.commands.options import add_json
 from tasrobot.output import print_json, progress_enabled
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "sweep",
-        __doc__,
-        help="run an experiment over a grid of settings and twin parameters on Dask",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "run an experiment over a grid of settings and twin parameters on Dask"
+
+
+def add_arguments(p) -> None:
     p.add_argument("spec", help="sweep spec (TOML)")
     p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--out", default=None, help="output folder (default: ./sweep-NAME)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     add_json(p)
-    p.set_defaults(func=run)
 
 
 def _fmt(x) -> str:

@@ -18,26 +18,23 @@ from __future__ import annotations
 
 import sys
 
-from tasrobot.commands.options import add_json, add_recording_out, command_parser
+from tasrobot.commands.options import add_json, add_recording_out
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = command_parser(
-        subparsers,
-        "teach",
-        __doc__,
-        help="teach the twin a task from a teach-arm session file (LEARN)",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "teach the twin a task from a teach-arm session file (LEARN)"
+
+
+def add_arguments(p) -> None:
     p.add_argument("session", help="session file of timed teach-arm poses and switch presses")
     add_recording_out(p, "recording and NAME.JOB")
     add_json(p)
     add_live_arguments(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import sys
 
+from tasrobot.commands.learn_summary import print_learn_summary
 from tasrobot.commands.options import add_json, add_recording_out
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
@@ -70,14 +71,5 @@ def run(args) -> int:
     if args.json:
         print_json(out)
         return code
-    print(f"recording      {out['path']}")
-    print(f"status         {out['status']}")
-    print(f"sets taught    {out['n_taught']}")
-    print(f"records        {out['n_records']} (end point: {out['end_point']})")
-    print(f"teaching time  {out['duration_s']:.1f} s simulated")
-    for w in out["warnings"]:
-        print(f"warning        {w}")
-    print("   #      body  shoulder     elbow     pitch      roll  grip")
-    for i, s in enumerate(out["sets"], start=1):
-        print(f"{i:4d}" + "".join(f"{v:10d}" for v in s[:5]) + f"{s[5]:6d}")
+    print_learn_summary(out)
     return code

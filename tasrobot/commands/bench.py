@@ -54,27 +54,36 @@ GROUPS = (
 )  # fmt: skip
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "bench",
-        help="measure the twin's cost against bare MuJoCo and the workbench's speed",
-        description=__doc__,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "measure the twin's cost against bare MuJoCo and the workbench's speed"
+
+
+def add_arguments(p) -> None:
     p.add_argument(
         "--only",
         default=",".join(GROUPS),
         help=f"comma-separated subset of {','.join(GROUPS)} (default: all)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
 
 
-def _merge(prefix: str, d: dict, out: dict) -> None:
-    """Add the scalar figures of ``d`` to ``out``, each name starting with ``prefix``."""
+def merge_figures(prefix: str, d: dict, out: dict) -> None:
+    """Add the scalar figures of ``d`` to ``out``, each name starting with ``prefix``.
+
+    Parameters
+    ----------
+    prefix
+        What each name starts with (added where a key does not already start with it).
+    d
+        The figures, nested dicts flattened to ``outer.inner`` names.
+    out
+        Where the figures go (name → bool, number, string or None); other values are
+        left out.
+    """
     for key, value in d.items():
         name = key if key.startswith(prefix) else prefix + key
         if isinstance(value, dict):
-            _merge(name + ".", value, out)
+            merge_figures(name + ".", value, out)
         elif isinstance(value, bool | int | float | str) or value is None:
             out[name] = value
 
@@ -161,7 +170,7 @@ MEASURE = {
 
 def _flat(prefix: str, d: dict) -> dict:
     out: dict = {}
-    _merge(prefix, d, out)
+    merge_figures(prefix, d, out)
     return out
 
 

@@ -21,27 +21,23 @@ joint's range is refused (exit 2, naming the section and the joint).
 
 from __future__ import annotations
 
-import argparse
-
+from tasrobot.commands.options import add_json, add_overwrite
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "compile",
-        help="TRIM and SMOOTH a recording into a job file (BUFFER.JOB)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "TRIM and SMOOTH a recording into a job file (BUFFER.JOB)"
+
+
+def add_arguments(p) -> None:
     p.add_argument("recording", help="recording written by `tasrobot teach` (XXX.DAT)")
     p.add_argument("--wrist", choices=("K", "A"), default="K", help="wrist mode (default K)")
     p.add_argument("--out", default=None, help="job file (default BUFFER.JOB beside it)")
     p.add_argument("--thesis-precision", action="store_true", help="E12.5 reals as SMOOTH")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing job or .TRM file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    add_overwrite(p, "job or .TRM file")
+    add_json(p)
 
 
 def run(args) -> int:

@@ -13,27 +13,24 @@ neither the thesis's network (Table 5.5-4) is used.
 
 from __future__ import annotations
 
-import argparse
 import math
 from pathlib import Path
 
+from tasrobot.commands import options
 from tasrobot.output import print_json
-from thesis import DC_JOINTS, SYSID_MAX_SAMPLES
+from thesis import SYSID_MAX_SAMPLES
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "design",
-        help="compensator design: margins, lag network, model and twin steps (ch. 5)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+#: The command's line in ``tasrobot --help``.
+HELP = "compensator design: margins, lag network, model and twin steps (ch. 5)"
+
+
+def add_arguments(p) -> None:
+    options.add_dc_joint(p)
     _add_design_arguments(p)
     _add_output_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _add_design_arguments(p) -> None:
@@ -44,13 +41,7 @@ def _add_design_arguments(p) -> None:
         metavar="thesis|identified|MODEL.json",
         help="the thesis's plant (eqs 5.2-9..11), one identified on the twin, or a model file",
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=None,
-        metavar="A",
-        help="amplifier gain, > 0 (default: the thesis's, Table 5.5-4)",
-    )
+    options.add_gain(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--lag",
@@ -92,8 +83,8 @@ def _add_output_arguments(p) -> None:
         metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    options.add_overwrite(p, "--rrd file")
+    options.add_json(p, help="print JSON")
 
 
 def _fmt(x) -> str:

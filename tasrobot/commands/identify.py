@@ -42,34 +42,30 @@ it (``--connect URL`` for a viewer already running), ``--realtime`` holds it to 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 from pathlib import Path
 
+from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
-from thesis import DC_JOINTS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "identify",
-        help="identify a DC joint on the twin with the thesis's PRBS/RLS programme",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "identify a DC joint on the twin with the thesis's PRBS/RLS programme"
+
+
+def add_arguments(p) -> None:
     _add_source_arguments(p)
     _add_experiment_arguments(p)
     _add_output_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+    add_dc_joint(p)
     p.add_argument(
         "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
     )
@@ -173,8 +169,8 @@ def _add_output_arguments(p) -> None:
     p.add_argument(
         "--mat", type=Path, default=None, metavar="MODEL.mat", help="the model as MATLAB .mat"
     )
-    p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_overwrite(p, "output file")
+    add_json(p)
 
 
 def _fmt(v, spec: str = "{:.5g}") -> str:

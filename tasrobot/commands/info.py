@@ -12,11 +12,10 @@ voltage at home, each beside the thesis's figure (labelled ``thesis``).
 
 from __future__ import annotations
 
-import argparse
-
+from tasrobot.commands.options import add_json, check_range
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 _ROWS = (
     # key, label, unit, format, thesis key
@@ -32,13 +31,11 @@ _ROWS = (
 )
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "info",
-        help="measure each DC joint of the twin the thesis's way, beside the thesis",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "measure each DC joint of the twin the thesis's way, beside the thesis"
+
+
+def add_arguments(p) -> None:
     p.add_argument(
         "--positions",
         type=int,
@@ -46,8 +43,7 @@ def register(subparsers) -> None:
         metavar="N",
         help="breakaway positions per joint (2..200, default 9)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    add_json(p)
 
 
 def run(args) -> int:
@@ -55,8 +51,7 @@ def run(args) -> int:
     from tasrobot.progress import Progress
     from twin.arm import DC_JOINTS, Arm
 
-    if not 2 <= args.positions <= 200:
-        raise ValueError(f"--positions must be in [2, 200], got {args.positions}")
+    check_range("--positions", args.positions, 2, 200)
     arm = Arm()
     total = len(DC_JOINTS) * (args.positions + 1)
     with Progress(total, "measuring joints", enabled=not args.json) as bar:

@@ -21,29 +21,27 @@ tmux).
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import signal
 import sys
 from pathlib import Path
 
+from tasrobot.commands.learn_summary import print_learn_summary
+from tasrobot.commands.options import add_json, add_recording_out
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from thesis import LEARN_END_POINT_OPTIONS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "pendant",
-        help="teach the twin from the keyboard (a terminal teach pendant running LEARN)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing recording")
+#: The command's line in ``tasrobot --help``.
+HELP = "teach the twin from the keyboard (a terminal teach pendant running LEARN)"
+
+
+def add_arguments(p) -> None:
+    add_recording_out(p, "recording")
     p.add_argument(
         "--end-point",
         choices=LEARN_END_POINT_OPTIONS,
@@ -53,9 +51,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--speed", type=int, choices=(1, 2, 3, 4), default=2, help="initial jog speed key"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    add_json(p, help="print one JSON object at the end")
     add_live_arguments(p)
-    p.set_defaults(func=run, realtime=1.0)
+    p.set_defaults(realtime=1.0)
 
 
 def _check_terminal() -> None:
@@ -148,13 +146,4 @@ def _report(result, screen, args) -> None:
     if args.json:
         print_json(out)
         return
-    print(f"recording      {out['path']}")
-    print(f"status         {out['status']}{' (Ctrl-C)' if screen.interrupted else ''}")
-    print(f"sets taught    {out['n_taught']}")
-    print(f"records        {out['n_records']} (end point: {out['end_point']})")
-    print(f"teaching time  {out['duration_s']:.1f} s simulated")
-    for w in out["warnings"]:
-        print(f"warning        {w}")
-    print("   #      body  shoulder     elbow     pitch      roll  grip")
-    for i, s in enumerate(out["sets"], start=1):
-        print(f"{i:4d}" + "".join(f"{v:10d}" for v in s[:5]) + f"{s[5]:6d}")
+    print_learn_summary(out, " (Ctrl-C)" if screen.interrupted else "")

@@ -21,14 +21,13 @@ time or steady-state error and says so (``settled`` false in ``--json``).
 
 from __future__ import annotations
 
-import argparse
 import math
 
+from tasrobot.commands import options
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
-from thesis import DC_JOINTS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
 def _thesis_columns(joint: str) -> dict[str, float]:
@@ -47,24 +46,16 @@ def _thesis_columns(joint: str) -> dict[str, float]:
     }
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "step",
-        help="run the thesis's step test (§5.2/5.5) on the twin through Twin.host",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
+#: The command's line in ``tasrobot --help``.
+HELP = "run the thesis's step test (§5.2/5.5) on the twin through Twin.host"
+
+
+def add_arguments(p) -> None:
+    options.add_dc_joint(p)
     p.add_argument(
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=None,
-        metavar="A",
-        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
-    )
+    options.add_gain(p)
     p.add_argument(
         "--lag",
         type=float,
@@ -83,10 +74,9 @@ def register(subparsers) -> None:
         help="record S seconds after the step, 0.5..60 (default 6)",
     )
     p.add_argument("--rrd", default=None, metavar="FILE", help="save a Rerun recording")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    options.add_overwrite(p, "--rrd file")
+    options.add_json(p)
     add_live_arguments(p)
-    p.set_defaults(func=run)
 
 
 def _fmt(value, spec: str) -> str:

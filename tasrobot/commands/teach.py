@@ -16,31 +16,26 @@ the sets taught so far). Exit 2 when LEARN recorded fewer than two sets.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
+from tasrobot.commands.learn_summary import print_learn_summary
+from tasrobot.commands.options import add_json, add_recording_out
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import print_json
 from tasrobot.progress import Progress
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "teach",
-        help="teach the twin a task from a teach-arm session file (LEARN)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "teach the twin a task from a teach-arm session file (LEARN)"
+
+
+def add_arguments(p) -> None:
     p.add_argument("session", help="session file of timed teach-arm poses and switch presses")
-    p.add_argument("--out", required=True, help="recording to write (XXX.DAT)")
-    p.add_argument(
-        "--overwrite", action="store_true", help="replace an existing recording and NAME.JOB"
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_recording_out(p, "recording and NAME.JOB")
+    add_json(p)
     add_live_arguments(p)
-    p.set_defaults(func=run)
 
 
 def run(args) -> int:
@@ -76,14 +71,5 @@ def run(args) -> int:
     if args.json:
         print_json(out)
         return code
-    print(f"recording      {out['path']}")
-    print(f"status         {out['status']}")
-    print(f"sets taught    {out['n_taught']}")
-    print(f"records        {out['n_records']} (end point: {out['end_point']})")
-    print(f"teaching time  {out['duration_s']:.1f} s simulated")
-    for w in out["warnings"]:
-        print(f"warning        {w}")
-    print("   #      body  shoulder     elbow     pitch      roll  grip")
-    for i, s in enumerate(out["sets"], start=1):
-        print(f"{i:4d}" + "".join(f"{v:10d}" for v in s[:5]) + f"{s[5]:6d}")
+    print_learn_summary(out)
     return code

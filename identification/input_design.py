@@ -160,7 +160,7 @@ def multisine(
 
 
 def chirp(level_v: float, samples: int, dt: float, f0_hz: float, f1_hz: float) -> Excitation:
-    """A logarithmic swept sine from ``f0`` to ``f1`` over the record.
+    """A logarithmic swept sine from ``f0`` to ``f1`` over the record, starting at zero.
 
     Parameters
     ----------
@@ -184,36 +184,17 @@ def chirp(level_v: float, samples: int, dt: float, f0_hz: float, f1_hz: float) -
     if not (0 < f0_hz < nyquist and 0 < f1_hz < nyquist):
         raise ValueError(f"both frequencies must lie in (0, {nyquist:g}) Hz (Nyquist)")
     t = np.arange(samples) * dt
-    u = scipy.signal.chirp(t, f0_hz, t[-1] if samples > 1 else dt, f1_hz, method="logarithmic")
+    t1 = t[-1] if samples > 1 else dt
+    u = scipy.signal.chirp(t, f0_hz, t1, f1_hz, method="logarithmic", phi=-90.0)  # from 0
     text = f"logarithmic chirp from {f0_hz:g} to {f1_hz:g} Hz"
     return Excitation("chirp", _volts_to_codes(level * u), level, text)
 
 
 def sine(level_v: float, samples: int, dt: float, frequency_hz: float) -> Excitation:
-    """One sine of amplitude ``level_v`` at ``frequency_hz``, starting at zero.
-
-    Parameters
-    ----------
-    level_v
-        Amplitude (V), 0 < V ≤ 10.
-    samples
-        Codes to make.
-    dt
-        Sample interval (s).
-    frequency_hz
-        Frequency (Hz), in ``(0, 1/(2·dt))``.
-
-    Returns
-    -------
-    Excitation
-        The codes.
-    """
-    level = _check_level(level_v)
-    samples = _check_samples(samples)
-    if not 0 < frequency_hz < 0.5 / dt:
-        raise ValueError(f"the frequency must lie in (0, {0.5 / dt:g}) Hz (Nyquist)")
-    u = level * np.sin(2 * np.pi * frequency_hz * np.arange(samples) * dt)
-    return Excitation("sine", _volts_to_codes(u), level, f"sine at {frequency_hz:g} Hz")
+    """One sine of amplitude ``level_v`` at ``frequency_hz`` (a stepped-sine point):
+    :func:`chirp` from ``frequency_hz`` to itself, starting at zero."""
+    exc = chirp(level_v, samples, dt, frequency_hz, frequency_hz)
+    return Excitation("sine", exc.codes, exc.level_v, f"sine at {frequency_hz:g} Hz")
 
 
 def spectrum(excitation: Excitation, dt: float, *, segment: int = 256):

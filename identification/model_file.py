@@ -6,9 +6,10 @@ model of one joint (the thesis's class ``k/(s(T3 s+1)(T4 s+1))``, fitted as
 :mod:`identification.workflow` does) in transfer-function and state-space form, discrete
 and continuous, with the covariance of ``(k, ln T3, ln T4)`` where the fit gave one, the
 record it came from (its SHA-256 over the codes and conditions), the MJCF it was measured
-on, the settings and the project's version. :func:`load` reads it back as a
-:class:`SavedModel` whose :meth:`SavedModel.transfer_function` and
-:meth:`SavedModel.state_space` are ``control`` objects; ``scipy.io.loadmat`` reads the
+on, the settings and the project's version. :func:`save` writes it (JSON, or a ``.mat``
+by the name); :func:`load` reads the JSON back as a :class:`SavedModel` whose
+:meth:`SavedModel.transfer_function` and :meth:`SavedModel.state_space` are ``control``
+objects; ``scipy.io.loadmat`` reads the
 ``.mat`` into the same matrices.
 """
 
@@ -39,8 +40,7 @@ __all__ = [
     "from_result",
     "load",
     "record_sha256",
-    "save_json",
-    "save_mat",
+    "save",
 ]
 
 #: The ``format`` key of a model file; a file without it is not one.
@@ -186,15 +186,17 @@ def from_result(result: IdentificationResult, *, record_path: str | None = None)
     )
 
 
-def save_json(model: SavedModel, path: str | Path, *, overwrite: bool = False) -> Path:
-    """Write ``model`` to ``path`` as JSON (the file policy of :mod:`files`).
+def save(model: SavedModel, path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write ``model`` to ``path`` (the file policy of :mod:`files`): a ``.mat`` as MATLAB
+    v5 (:func:`_mat_content`'s matrices), any other name as the JSON that :func:`load`
+    reads.
 
     Parameters
     ----------
     model
         The model to save.
     path
-        Target file (``.json``).
+        Target file.
     overwrite
         Replace an existing file.
 
@@ -203,59 +205,35 @@ def save_json(model: SavedModel, path: str | Path, *, overwrite: bool = False) -
     Path
         The file written.
     """
-    from files import write_text
+    from files import write_bytes, write_text
 
-    text = json.dumps(model.to_dict(), indent=2) + "\n"
-    return write_text(path, text, overwrite=overwrite, what="model file")
+    if Path(path).suffix.lower() != ".mat":
+        text = json.dumps(model.to_dict(), indent=2) + "\n"
+        return write_text(path, text, overwrite=overwrite, what="model file")
+    buf = io.BytesIO()
+    scipy.io.savemat(buf, _mat_content(model))
+    return write_bytes(path, buf.getvalue(), overwrite=overwrite, what="MATLAB model file")
 
 
-def save_mat(model: SavedModel, path: str | Path, *, overwrite: bool = False) -> Path:
-    """Write ``model`` as a MATLAB ``.mat`` (v5): ``num``/``den``/``A``..``D`` of G(s),
-    ``numd``/``dend``/``Ad``..``Dd`` of G(z), ``Ts``, ``k``, ``T3``, ``T4`` (NaN for a
-    complex pair), ``covariance`` (empty without one), ``joint`` and ``record_sha256``.
-
-    Parameters
-    ----------
-    model
-        The model to save.
-    path
-        Target file (``.mat``).
-    overwrite
-        Replace an existing file.
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
-    from files import write_bytes
-
+def _mat_content(model: SavedModel) -> dict:
+    """The ``.mat``'s variables: ``num``/``den``/``A``..``D`` of G(s), ``numd``/``dend``/
+    ``Ad``..``Dd`` of G(z), ``Ts``, ``k``, ``T3``, ``T4`` (NaN for a complex pair),
+    ``covariance`` (empty without one), ``joint`` and ``record_sha256``."""
     c, d = model.continuous, model.discrete
     cov = model.covariance_k_lnT3_lnT4
-    content = {
-        "num": np.asarray(c.num),
-        "den": np.asarray(c.den),
-        "A": np.asarray(c.A),
-        "B": np.asarray(c.B),
-        "C": np.asarray(c.C),
-        "D": np.asarray(c.D),
-        "numd": np.asarray(d.num),
-        "dend": np.asarray(d.den),
-        "Ad": np.asarray(d.A),
-        "Bd": np.asarray(d.B),
-        "Cd": np.asarray(d.C),
-        "Dd": np.asarray(d.D),
-        "Ts": model.dt_s,
-        "k": model.k,
-        "T3": np.nan if model.T3_s is None else model.T3_s,
-        "T4": np.nan if model.T4_s is None else model.T4_s,
-        "covariance": np.zeros((0, 0)) if cov is None else np.asarray(cov),
-        "joint": model.joint,
-        "record_sha256": model.record_sha256,
-    }
-    buf = io.BytesIO()
-    scipy.io.savemat(buf, content)
-    return write_bytes(path, buf.getvalue(), overwrite=overwrite, what="MATLAB model file")
+    content = {name: np.asarray(getattr(c, name)) for name in ("num", "den", "A", "B", "C", "D")}
+    for name in ("num", "den", "A", "B", "C", "D"):
+        content[name + "d"] = np.asarray(getattr(d, name))
+    content.update(
+        Ts=model.dt_s,
+        k=model.k,
+        T3=np.nan if model.T3_s is None else model.T3_s,
+        T4=np.nan if model.T4_s is None else model.T4_s,
+        covariance=np.zeros((0, 0)) if cov is None else np.asarray(cov),
+        joint=model.joint,
+        record_sha256=model.record_sha256,
+    )
+    return content
 
 
 def _form_from(d: dict, where: str) -> ModelForm:
@@ -266,7 +244,7 @@ def _form_from(d: dict, where: str) -> ModelForm:
 
 
 def load(path: str | Path) -> SavedModel:
-    """Read a model file written by :func:`save_json`.
+    """Read a JSON model file written by :func:`save`.
 
     Parameters
     ----------

@@ -38,22 +38,9 @@ def _axes(study):
 
 
 def write_png(study, path: str | Path, *, overwrite: bool = False) -> Path:
-    """Draw ``study`` (:class:`identification.frequency_study.FrequencyStudy`) to ``path``.
-
-    Parameters
-    ----------
-    study
-        The three responses of one joint.
-    path
-        The PNG to write (the file policy of :mod:`files`).
-    overwrite
-        Replace an existing file.
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
+    """Draw ``study`` (:class:`identification.frequency_study.FrequencyStudy`) into the PNG
+    ``path`` through the file policy of :mod:`files` (``overwrite`` to replace a file);
+    returns the path written."""
     import io
 
     from files import write_bytes

@@ -9,9 +9,6 @@ import numpy as np
 import pytest
 
 from controllers.trajectory.jobfile import LearnRecording, read_job, write_recording
-from tasrobot.commands import compile as compile_cmd
-from tasrobot.commands import replay as replay_cmd
-from tasrobot.commands import teach as teach_cmd
 
 SESSION = """answer overwrite no
 0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90
@@ -23,11 +20,9 @@ SESSION = """answer overwrite no
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser()
-    sub = p.add_subparsers()
-    for m in (teach_cmd, compile_cmd, replay_cmd):
-        m.register(sub)
-    return p
+    from tasrobot.cli import build_parser
+
+    return build_parser()
 
 
 def _run(argv, capsys):

@@ -47,14 +47,9 @@ def test_bad_input(kwargs):
 
 
 def _run_cli(argv, capsys):
-    import argparse
+    from tasrobot.cli import build_parser
 
-    from tasrobot.commands import design as cmd
-
-    p = argparse.ArgumentParser()
-    sub = p.add_subparsers()
-    cmd.register(sub)
-    args = p.parse_args(argv)
+    args = build_parser().parse_args(argv)
     rc = args.func(args)
     return rc, capsys.readouterr().out
 
@@ -108,7 +103,7 @@ def test_a_model_file_designs_as_the_in_memory_model(tmp_path, linear_record, ca
     in_memory = design(
         "body", joint_data=joint_from_identified("body", **plant_fields(result)), run_twin=False
     )
-    path = model_file.save_json(model_file.from_result(result), tmp_path / "m.json")
+    path = model_file.save(model_file.from_result(result), tmp_path / "m.json")
     from_file = design("body", plant=str(path), run_twin=False)
     for key in ("gain_margin_db", "phase_margin_deg", "gain_crossover_rad_s"):
         assert getattr(from_file.exact, key) == pytest.approx(

@@ -50,7 +50,7 @@ def test_another_plant_and_mismatches_are_named(model, fresh):
 
 
 def test_validate_command(tmp_path, model, fresh, capsys):
-    path = model_file.save_json(model, tmp_path / "m.json")
+    path = model_file.save(model, tmp_path / "m.json")
     rec = fresh.save(tmp_path / "fresh.npz")
     assert main(["validate", str(path), "--from", str(rec)]) == 0
     out = capsys.readouterr().out

@@ -28,7 +28,7 @@ def _tf_arrays(g):
 
 
 def test_json_round_trip_gives_the_same_numbers_and_control_objects(tmp_path, result, saved):
-    path = model_file.save_json(saved, tmp_path / "m.json")
+    path = model_file.save(saved, tmp_path / "m.json")
     back = model_file.load(path)
     assert back == saved
     num, den = _tf_arrays(back.transfer_function())
@@ -66,7 +66,7 @@ def test_record_hash_changes_with_one_code(linear_record):
 
 
 def test_mat_reads_back_into_the_same_matrices(tmp_path, saved):
-    path = model_file.save_mat(saved, tmp_path / "m.mat")
+    path = model_file.save(saved, tmp_path / "m.mat")
     mat = scipy.io.loadmat(path)
     for key, form in (("", saved.continuous), ("d", saved.discrete)):
         for name in ("A", "B", "C", "D"):

@@ -37,7 +37,7 @@ INTEGRATOR_TOL = 0.02
 
 
 #: The command's line in ``tasrobot --help``.
-HELP = "convert a discrete model to continuous time under a zero-order hold"
+HELP = "convert a discrete model to continuous time: ZOH, Tustin or matched"
 
 
 def add_arguments(p) -> None:

@@ -13,30 +13,26 @@ record with its 95 % band, and says of each sine whether each region holds it
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 from pathlib import Path
 
+from tasrobot.commands.options import add_dc_joint, add_json, add_model, add_overwrite
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
-from thesis import DC_JOINTS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "frequency",
-        help="spectral estimate, stepped sines and the model's Bode band of a DC joint",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
-    p.add_argument("--model", type=Path, default=None, metavar="PATH", help="MJCF scene")
+#: The command's line in ``tasrobot --help``.
+HELP = "spectral estimate, stepped sines and the model's Bode band of a DC joint"
+
+
+def add_arguments(p) -> None:
+    add_dc_joint(p)
+    add_model(p)
     p.add_argument("--png", type=Path, default=None, metavar="FILE", help="the Bode plot")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --png")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    add_overwrite(p, "--png")
+    add_json(p)
 
 
 def run(args) -> int:

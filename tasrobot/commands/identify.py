@@ -45,7 +45,13 @@ from __future__ import annotations
 import contextlib
 from pathlib import Path
 
-from tasrobot.commands.options import add_dc_joint, add_json, add_overwrite
+from tasrobot.commands.options import (
+    add_dc_joint,
+    add_from,
+    add_json,
+    add_model,
+    add_overwrite,
+)
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
@@ -66,17 +72,8 @@ def add_arguments(p) -> None:
 def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
     add_dc_joint(p)
-    p.add_argument(
-        "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
-    )
-    p.add_argument(
-        "--from",
-        dest="from_file",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="analyse a saved record (.npz or .csv) instead of running the twin",
-    )
+    add_model(p)
+    add_from(p, "analyse a saved record (.npz or .csv) instead of running the twin")
     p.add_argument(
         "--method",
         choices=("thesis", "greybox", "both"),
@@ -422,6 +419,6 @@ def _save_model(args, result) -> None:
     source = None if args.from_file is None else str(args.from_file)
     model = model_file.from_result(result, record_path=source)
     if args.save is not None:
-        model_file.save_json(model, args.save, overwrite=args.overwrite)
+        model_file.save(model, args.save, overwrite=args.overwrite)
     if args.mat is not None:
-        model_file.save_mat(model, args.mat, overwrite=args.overwrite)
+        model_file.save(model, args.mat, overwrite=args.overwrite)

@@ -10,12 +10,15 @@ same way in both.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from thesis import DC_JOINTS
 
 __all__ = [
     "add_dc_joint",
+    "add_from",
     "add_gain",
+    "add_model",
     "add_json",
     "add_overwrite",
     "add_recording_out",
@@ -58,6 +61,42 @@ def add_dc_joint(parser: argparse.ArgumentParser) -> None:
         The command's parser.
     """
     parser.add_argument("--joint", required=True, choices=DC_JOINTS)
+
+
+def add_model(parser: argparse.ArgumentParser) -> None:
+    """Add ``--model PATH``: the MJCF scene of the plant (default the project's model).
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    """
+    parser.add_argument(
+        "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
+    )
+
+
+def add_from(parser: argparse.ArgumentParser, help: str, *, required: bool = False) -> None:
+    """Add ``--from FILE`` (``args.from_file``): a saved record (``.npz`` or CSV) to read.
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    help
+        What the record is for, as the help says it.
+    required
+        Whether the command needs it.
+    """
+    parser.add_argument(
+        "--from",
+        dest="from_file",
+        type=Path,
+        default=None,
+        required=required,
+        metavar="FILE",
+        help=help,
+    )
 
 
 def add_gain(parser: argparse.ArgumentParser) -> None:

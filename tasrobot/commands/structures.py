@@ -21,36 +21,26 @@ plant) at §4.7's settings for the joint, the second with the PRBS rotated by 20
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from pathlib import Path
 
+from tasrobot.commands.options import add_dc_joint, add_from, add_json, add_model
 from tasrobot.output import json_ready, print_json
-from thesis import DC_JOINTS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 #: The PRBS rotation of the second twin experiment (half the 4095-code period).
 VALIDATION_ROTATION = 2048
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "structures",
-        help="choose ARX orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--joint", required=True, choices=DC_JOINTS)
-    p.add_argument("--model", type=Path, default=None, metavar="PATH", help="MJCF scene")
-    p.add_argument(
-        "--from",
-        dest="from_file",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="the estimation record (.npz or .csv) instead of a twin run",
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "choose ARX orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID"
+
+
+def add_arguments(p) -> None:
+    add_dc_joint(p)
+    add_model(p)
+    add_from(p, "the estimation record (.npz or .csv) instead of a twin run")
     p.add_argument(
         "--validation-record",
         type=Path,
@@ -70,8 +60,7 @@ def register(subparsers) -> None:
             metavar=("LO", "HI"),
             help=f"{name}'s range, inclusive",
         )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    add_json(p)
 
 
 def _grid(args) -> dict[str, range]:

@@ -12,32 +12,22 @@ is the one the model was estimated on or was measured on another plant
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
+from tasrobot.commands.options import add_from, add_json
 from tasrobot.output import json_ready, print_json
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "validate",
-        help="a saved model's fit and residual tests on any record",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "a saved model's fit and residual tests on any record"
+
+
+def add_arguments(p) -> None:
     p.add_argument("model", type=Path, metavar="MODEL.json", help="identify --save's model file")
-    p.add_argument(
-        "--from",
-        dest="from_file",
-        type=Path,
-        required=True,
-        metavar="RECORD",
-        help="the record to validate on (.npz or .csv)",
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    add_from(p, "the record to validate on (.npz or .csv)", required=True)
+    add_json(p)
 
 
 def run(args) -> int:

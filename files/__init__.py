@@ -1,26 +1,44 @@
-"""One policy for every file the project reads as text or writes (recordings, jobs, records, .rrd).
+"""One policy for every file the project reads or writes (recordings, jobs, records, .rrd, sweeps).
 
 The thesis's programs opened their output files ``STATUS='NEW'`` (SYSID2) or asked
 before replacing one (OPFILE, §7.2b); the twin keeps that rule for every writer, and
 adds what a modern tool owes its user:
 
-1. **validate first** - the path is checked (not empty, not a directory, its folder not a
-   file) when it is *claimed*, before any work starts;
+1. **validate first** - the path is checked when it is *claimed*, before any work
+   starts: not empty, not ending in a separator (that names a folder), not a directory,
+   its folder not a file, and, if it exists, a regular file (a link is followed to
+   what it names, which must be a regular file: a FIFO, a device such as ``/dev/null``,
+   a socket or a dangling link is refused, with or without ``--overwrite``);
 2. **never overwrite without the flag** - an existing target is refused unless
    ``overwrite`` is true (the message names the command-line flag, ``--overwrite``);
-3. **never write onto the file being read** - a target that is one of ``reads`` is
-   refused, with or without the flag;
-4. **no clash between runs** - a claim takes a lock beside the target (an exclusive
-   ``flock`` on ``.NAME.lock``, which holds the process id), so a second run that wants
-   the same file is refused at its start, not after its work; the kernel drops the lock
-   when its process ends, however it ends (POSIX);
+3. **never write onto a file being read** - a target that is one of ``reads`` (the
+   command's inputs, the files a model scene includes among them) is refused, with or
+   without the flag;
+4. **no clash between runs** - a claim takes a lock in the resolved target's folder, an
+   exclusive ``flock`` on ``.tasrobot-HASH.lock`` (HASH from the resolved path, so two
+   names of one file share one lock and a name of any legal length fits), created
+   ``O_EXCL | O_NOFOLLOW`` and opened only if it is a plain file with one link (a link
+   planted under the lock's name is refused, never followed or truncated). A second run
+   that wants the same file is refused at its start; the kernel drops the lock when its
+   process ends, however it ends (POSIX);
 5. **all or nothing** - the content goes to a temporary file beside the target, which is
    renamed into place (``os.replace``, or a hard link when replacing is not allowed, so a
-   file that appeared meanwhile is never clobbered); an error or Ctrl-C leaves the old
-   file, byte for byte, and no temporary behind.
+   file that appeared meanwhile is never clobbered); an error, a full disk or Ctrl-C
+   leaves the old file, byte for byte, and no temporary behind. A command with several
+   outputs claims them with ``together=True``: the library writers' files then wait as
+   temporaries until :func:`commit_together` renames them all, so an error on the way
+   replaces none;
+6. **a full disk is one line** - a write that runs out of space (``ENOSPC``,
+   ``EDQUOT``, ``EFBIG``) is a :class:`DiskFullError` naming the file.
 
-Readers use :func:`read_text`, which names the file in every error: a missing file, a
-directory, binary or UTF-16 content (a NUL byte), bytes that are not UTF-8.
+Readers use :func:`read_text` (or :func:`check_input` before a binary reader), which
+names the file in every error and reads only regular files no larger than the format
+can be: a missing file, a directory, a FIFO or device (``/dev/zero``), a file too large,
+binary or UTF-16 content (a NUL byte), bytes that are not UTF-8.
+
+A sweep's output folder is claimed with :func:`claim_folder` (made if missing, locked
+for one writer) and its files named by :func:`folder_file` (a plain name, never one
+that leaves the folder), written with ``follow_links=False``.
 
 Every refusal is a :class:`FileRefusedError` (a ``ValueError``; the existing-target case
 is also a ``FileExistsError``), so the command line turns it into one line and exit 2.
@@ -29,8 +47,11 @@ is also a ``FileExistsError``), so the command line turns it into one line and e
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
+import hashlib
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -39,16 +60,30 @@ from pathlib import Path
 __all__ = [
     "FileRefusedError",
     "TargetExistsError",
+    "DiskFullError",
     "Target",
+    "FolderClaim",
     "claim",
+    "claim_folder",
+    "commit_together",
     "check_output_path",
+    "check_input",
+    "folder_file",
+    "lock_name",
     "read_text",
     "write_text",
     "write_bytes",
+    "DEFAULT_MAX_BYTES",
 ]
 
 #: Locks held by this process: resolved target -> the claim that took the lock.
 _HELD: dict[Path, Target] = {}
+
+#: The largest text file :func:`read_text` reads unless its caller gives a limit (bytes).
+DEFAULT_MAX_BYTES = 16 * 1024 * 1024
+
+#: The errors a write that runs out of room gives.
+_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 
 
 class FileRefusedError(ValueError):
@@ -59,25 +94,94 @@ class TargetExistsError(FileRefusedError, FileExistsError):
     """The target exists and overwriting was not asked for."""
 
 
+class DiskFullError(FileRefusedError):
+    """A write ran out of room; the message names the file (the old one is kept)."""
+
+
 def _describe(path: Path, what: str) -> str:
     return f"{what} {str(path)!r}" if what else repr(str(path))
 
 
-def check_output_path(path: str | os.PathLike, what: str = "output file") -> Path:
-    """``path`` as a Path if it can name a file to write, else :class:`FileRefusedError`."""
+def _kind(mode: int) -> str:
+    """What a non-regular file is, in words."""
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISDIR, "a directory"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def _check_existing(p: Path, what: str, follow_links: bool) -> None:
+    """An existing ``p`` must be a regular file (a link: one to a regular file)."""
+    try:
+        lst = os.lstat(p)
+    except FileNotFoundError:
+        return
+    if stat.S_ISLNK(lst.st_mode):
+        if not follow_links:
+            raise FileRefusedError(f"{_describe(p, what)} is a symbolic link; refused here")
+        try:
+            st = os.stat(p)
+        except OSError:
+            raise FileRefusedError(
+                f"{_describe(p, what)} is a link to nothing ({os.readlink(p)!r})"
+            ) from None
+    else:
+        st = lst
+    if stat.S_ISDIR(st.st_mode):
+        raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise FileRefusedError(
+            f"{_describe(p, what)} is {_kind(st.st_mode)}, not a regular file; "
+            "choose a file to write"
+        )
+
+
+def check_output_path(
+    path: str | os.PathLike, what: str = "output file", *, follow_links: bool = True
+) -> Path:
+    """``path`` as a Path if it can name a file to write, else :class:`FileRefusedError`.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The path as the user gave it (a trailing separator is refused: it names a folder).
+    what : str
+        What the file is, for the messages.
+    follow_links : bool
+        Whether an existing link may name the file (else a link is refused).
+
+    Returns
+    -------
+    Path
+        The path.
+    """
     if path is None or str(path).strip() == "":
         raise FileRefusedError(f"{what}: the path is empty")
+    text = os.fspath(path)
     p = Path(path)
     if p.is_dir():
         raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
-    if str(path).endswith(("/", os.sep)):
-        raise FileRefusedError(f"{_describe(p, what)} names a directory, not a file")
+    if text.endswith(("/", os.sep)) or (os.altsep and text.endswith(os.altsep)):
+        raise FileRefusedError(
+            f"{what} {text!r} ends with a separator: it names a directory, not a file"
+        )
     for parent in p.absolute().parents:
         if parent.exists():
             if not parent.is_dir():
                 raise FileRefusedError(f"{_describe(p, what)}: {parent} is not a directory")
             break
+    _check_existing(p, what, follow_links)
     return p
+
+
+def _resolved(p: Path) -> Path:
+    return Path(os.path.realpath(p.absolute()))
 
 
 def _same_file(a: Path, b: Path) -> bool:
@@ -86,7 +190,7 @@ def _same_file(a: Path, b: Path) -> bool:
             return os.path.samefile(a, b)
     except OSError:
         pass
-    return a.absolute().resolve() == b.absolute().resolve()
+    return _resolved(a) == _resolved(b)
 
 
 def _file_mode(path: Path) -> int:
@@ -99,16 +203,55 @@ def _file_mode(path: Path) -> int:
         return 0o666 & ~mask
 
 
-def _lock_path(path: Path) -> Path:
-    return path.with_name(f".{path.name}.lock")
+def lock_name(resolved: Path) -> str:
+    """The lock's file name for a resolved target: short whatever the target's name.
+
+    Parameters
+    ----------
+    resolved : Path
+        The target with every link resolved.
+
+    Returns
+    -------
+    str
+        ``.tasrobot-HASH.lock`` (HASH: 20 hex digits of the path's SHA-256).
+    """
+    digest = hashlib.sha256(os.fsencode(resolved)).hexdigest()[:20]
+    return f".tasrobot-{digest}.lock"
 
 
-def _holder(lock: Path) -> str:
+def _holder(fd: int) -> str:
     try:
-        pid = lock.read_text().strip()
+        pid = os.pread(fd, 32, 0).decode(errors="replace").strip()
     except OSError:
         pid = ""
     return f"process {pid}" if pid else "another process"
+
+
+def _open_lock(lock: Path, target: Path, what: str) -> int:
+    """The lock file's fd: created exclusively, or an existing plain file; never a link."""
+    flags = os.O_RDWR | os.O_NOFOLLOW | os.O_CLOEXEC
+    try:
+        return os.open(lock, flags | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        pass
+    try:
+        fd = os.open(lock, flags)
+    except OSError as exc:
+        if exc.errno == errno.ENOENT:
+            return -1  # removed meanwhile: try again
+        raise FileRefusedError(
+            f"{_describe(target, what)}: its lock {str(lock)!r} is a link or cannot be "
+            f"opened ({exc.strerror}); remove it"
+        ) from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+        os.close(fd)
+        raise FileRefusedError(
+            f"{_describe(target, what)}: its lock {str(lock)!r} is not a plain file "
+            "(a link to another file?); remove it"
+        )
+    return fd
 
 
 def _take_lock(lock: Path, target: Path, what: str) -> int:
@@ -118,26 +261,40 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
     run leaves no stale lock to take over. After locking, the file is checked to still be
     the one at ``lock`` (another run may have released and removed it meanwhile).
     """
-    lock.parent.mkdir(parents=True, exist_ok=True)
     while True:
-        fd = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+        fd = _open_lock(lock, target, what)
+        if fd < 0:
+            continue
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
+            holder = _holder(fd)
             os.close(fd)
             raise FileRefusedError(
                 f"{_describe(target, what)} is being written by another run "
-                f"({_holder(lock)}, lock {lock.name}); wait for it or choose another file"
+                f"({holder}, lock {lock.name}); wait for it or choose another file"
             ) from None
         try:
-            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+            same = os.stat(lock, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
             same = False
         if same:
             os.ftruncate(fd, 0)
-            os.write(fd, f"{os.getpid()}\n".encode())
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             return fd
         os.close(fd)  # the lock file was removed and maybe recreated: try again
+
+
+def _short_suffix(path: Path) -> str:
+    suffix = path.suffix
+    return suffix if 0 < len(suffix) <= 16 else ""
+
+
+def _full(exc: OSError, path: Path, what: str) -> DiskFullError:
+    return DiskFullError(
+        f"{_describe(path, what)}: the disk is full ({exc.strerror}); nothing was written "
+        "and any old file is kept"
+    )
 
 
 @dataclass
@@ -145,57 +302,101 @@ class Target:
     """A claimed output file: checked, locked, written all at once by :meth:`commit`.
 
     Use :func:`claim` to make one; use it as a context manager (the lock is released and
-    any temporary removed on exit).
+    any temporary removed on exit). ``path`` is the path as given, ``real`` the file
+    written (every link resolved).
     """
 
     path: Path
     overwrite: bool = False
     flag: str = "--overwrite"
     what: str = "output file"
+    real: Path | None = None
+    together: bool = False
+    follow_links: bool = True
+    _outer: Target | None = field(default=None, repr=False)
+    _pending: list[Path] = field(default_factory=list, repr=False)
     _lock: Path | None = field(default=None, repr=False)
     _lock_fd: int | None = field(default=None, repr=False)
     _temps: list[Path] = field(default_factory=list, repr=False)
     _made_dirs: list[Path] = field(default_factory=list, repr=False)
     committed: bool = False
 
+    def __post_init__(self) -> None:
+        if self.real is None:
+            self.real = _resolved(self.path)
+
     # -- writing ------------------------------------------------------------------------
     def temp_path(self) -> Path:
-        """A fresh temporary file beside the target (same folder, same suffix)."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(
-            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=f".partial{self.path.suffix}"
-        )
+        """A fresh temporary file beside the target (same folder, same short suffix)."""
+        try:
+            self.real.parent.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(
+                dir=self.real.parent,
+                prefix=".tasrobot-",
+                suffix=f".partial{_short_suffix(self.real)}",
+            )
+        except OSError as exc:
+            if exc.errno in _FULL:
+                raise _full(exc, self.path, self.what) from None
+            raise
         os.close(fd)
         tmp = Path(name)
-        os.chmod(tmp, _file_mode(self.path))
+        os.chmod(tmp, _file_mode(self.real))
         self._temps.append(tmp)
         return tmp
 
     def commit(self, tmp: Path) -> Path:
-        """Move the finished temporary ``tmp`` into place; returns the target path."""
-        if self.overwrite:
-            os.replace(tmp, self.path)
-        else:
-            try:
-                os.link(tmp, self.path)
-            except FileExistsError:
-                raise TargetExistsError(self._exists_message()) from None
-            except OSError:  # a file system without hard links
-                if self.path.exists():
-                    raise TargetExistsError(self._exists_message()) from None
-                os.replace(tmp, self.path)
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+        """Move the finished temporary ``tmp`` into place; returns the target path.
+
+        Inside an outer claim made with ``together=True`` the file waits (as its
+        temporary) for :func:`commit_together`.
+        """
+        outer = self._outer
+        if outer is not None and outer.together and not outer.committed:
+            if tmp in self._temps:
+                self._temps.remove(tmp)
+            outer._temps.append(tmp)
+            outer._pending.append(tmp)
+            return self.path
+        _check_existing(self.real, self.what, True)  # not swapped for a FIFO meanwhile
+        try:
+            self._move(tmp)
+        except OSError as exc:
+            if exc.errno in _FULL:
+                raise _full(exc, self.path, self.what) from None
+            raise
         if tmp in self._temps:
             self._temps.remove(tmp)
         self.committed = True
         return self.path
+
+    def _move(self, tmp: Path) -> None:
+        if self.overwrite:
+            os.replace(tmp, self.real)
+            return
+        try:
+            os.link(tmp, self.real)
+        except FileExistsError:
+            raise TargetExistsError(self._exists_message()) from None
+        except OSError as exc:  # a file system without hard links
+            if exc.errno in _FULL:
+                raise
+            if self.real.exists():
+                raise TargetExistsError(self._exists_message()) from None
+            os.replace(tmp, self.real)
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
 
     def write_with(self, writer: Callable[[Path], object]) -> Path:
         """Let ``writer(tmp)`` fill a temporary file, then move it into place."""
         tmp = self.temp_path()
         try:
             writer(tmp)
+        except OSError as exc:
+            self.discard(tmp)
+            if exc.errno in _FULL:
+                raise _full(exc, self.path, self.what) from None
+            raise
         except BaseException:
             self.discard(tmp)
             raise
@@ -203,11 +404,11 @@ class Target:
 
     def write_bytes(self, data: bytes) -> Path:
         """Write ``data`` to the target, all at once."""
-        return self.write_with(lambda tmp: tmp.write_bytes(data))
+        return self.write_with(lambda tmp: _write_fully(tmp, data))
 
     def write_text(self, text: str) -> Path:
         """Write ``text`` (UTF-8) to the target, all at once."""
-        return self.write_with(lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        return self.write_bytes(text.encode("utf-8"))
 
     def discard(self, tmp: Path | None = None) -> None:
         """Remove ``tmp`` (or every temporary of this claim)."""
@@ -216,6 +417,8 @@ class Target:
                 t.unlink()
             if t in self._temps:
                 self._temps.remove(t)
+            if t in self._pending:
+                self._pending.remove(t)
 
     # -- the claim ----------------------------------------------------------------------
     def _exists_message(self) -> str:
@@ -226,7 +429,7 @@ class Target:
         for a file that was never written."""
         self.discard()
         if self._lock is not None:
-            _HELD.pop(self.path.absolute().resolve(), None)
+            _HELD.pop(self.real, None)
             with contextlib.suppress(FileNotFoundError):
                 self._lock.unlink()  # removed while still locked, then unlocked
             if self._lock_fd is not None:
@@ -245,6 +448,29 @@ class Target:
         self.release()
 
 
+def _write_fully(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` and flush it to the disk (a full disk raises here)."""
+    with open(path, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def commit_together(targets: Iterable[Target]) -> None:
+    """Rename every file the library writers left waiting under ``together`` claims.
+
+    Parameters
+    ----------
+    targets : iterable of Target
+        Claims made with ``together=True``; each holds at most one waiting file.
+    """
+    waiting = [(t, t._pending[-1]) for t in targets if t._pending]
+    for t, tmp in waiting:
+        t._pending.clear()
+        t.together = False
+        t.commit(tmp)
+
+
 def claim(
     path: str | os.PathLike,
     *,
@@ -252,30 +478,61 @@ def claim(
     reads: Iterable[str | os.PathLike] = (),
     flag: str = "--overwrite",
     what: str = "output file",
+    together: bool = False,
+    follow_links: bool = True,
 ) -> Target:
     """Check and lock ``path`` for writing (rules 1-4 of the module docstring).
 
     A second claim of a path this process already holds shares the first claim's lock
     (a library writer called by a command that claimed the file up front).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file to write, as the user gave it.
+    overwrite : bool
+        Whether an existing file may be replaced.
+    reads : iterable of paths
+        The files the command reads; none may be the target.
+    flag : str
+        The command-line flag that asks for ``overwrite``, for the message.
+    what : str
+        What the file is, for the messages.
+    together : bool
+        Hold the library writers' files until :func:`commit_together`.
+    follow_links : bool
+        Whether an existing link may name the file.
+
+    Returns
+    -------
+    Target
+        The claim (a context manager).
     """
-    p = check_output_path(path, what)
+    p = check_output_path(path, what, follow_links=follow_links)
+    real = _resolved(p)
     for r in reads:
-        if r is not None and _same_file(p, Path(r)):
+        if r is not None and _same_file(real, Path(r)):
             raise FileRefusedError(
                 f"{_describe(p, what)} is the file being read; choose another output file"
             )
-    key = p.absolute().resolve()
-    outer = _HELD.get(key)
+    outer = _HELD.get(real)
     if outer is not None:
-        return Target(p, overwrite=overwrite or outer.overwrite, flag=flag, what=what)
-    if p.exists() and not overwrite:
+        return Target(
+            p, overwrite=overwrite or outer.overwrite, flag=flag, what=what, real=real, _outer=outer
+        )
+    if real.exists() and not overwrite:
         raise TargetExistsError(f"{_describe(p, what)} exists; pass {flag} to replace it")
-    target = Target(p, overwrite=overwrite, flag=flag, what=what)
-    target._made_dirs = [d for d in p.absolute().parents if not d.exists()]
-    lock = _lock_path(p)
-    target._lock_fd = _take_lock(lock, p, what)
+    target = Target(p, overwrite, flag, what, real, together, follow_links)
+    target._made_dirs = [d for d in real.parents if not d.exists()]
+    real.parent.mkdir(parents=True, exist_ok=True)
+    lock = real.parent / lock_name(real)
+    try:
+        target._lock_fd = _take_lock(lock, p, what)
+    except BaseException:
+        target.release()
+        raise
     target._lock = lock
-    _HELD[key] = target
+    _HELD[real] = target
     return target
 
 
@@ -291,16 +548,173 @@ def write_bytes(path: str | os.PathLike, data: bytes, *, overwrite: bool = False
         return t.write_bytes(data)
 
 
-def read_text(path: str | os.PathLike, what: str = "file") -> str:
-    """The text of ``path``, or an error naming it: missing, a directory, binary, not UTF-8."""
+@dataclass
+class FolderClaim:
+    """A claimed output folder (:func:`claim_folder`): made if missing, locked for one run."""
+
+    path: Path
+    what: str = "output folder"
+    _lock: Path | None = field(default=None, repr=False)
+    _lock_fd: int | None = field(default=None, repr=False)
+
+    def release(self) -> None:
+        """Drop the folder's lock."""
+        if self._lock is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self._lock.unlink()
+            if self._lock_fd is not None:
+                os.close(self._lock_fd)
+            self._lock, self._lock_fd = None, None
+
+    def __enter__(self) -> FolderClaim:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def claim_folder(path: str | os.PathLike, what: str = "output folder") -> FolderClaim:
+    """Make (if missing) and lock a folder a run writes many files into.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The folder (a link to a folder is followed).
+    what : str
+        What the folder is, for the messages.
+
+    Returns
+    -------
+    FolderClaim
+        The claim (a context manager); a second claim of the folder, by any process, is
+        refused while it is held.
+    """
     if path is None or str(path).strip() == "":
         raise FileRefusedError(f"{what}: the path is empty")
     p = Path(path)
-    if p.is_dir():
+    real = _resolved(p)
+    for parent in [real, *real.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                raise FileRefusedError(f"{_describe(p, what)}: {parent} is not a directory")
+            break
+    real.mkdir(parents=True, exist_ok=True)
+    lock = real / lock_name(real)
+    folder = FolderClaim(p, what)
+    folder._lock_fd = _take_lock(lock, p, what)
+    folder._lock = lock
+    return folder
+
+
+def folder_file(folder: str | os.PathLike, name: str, what: str = "file name") -> Path:
+    """``folder / name`` for a plain file name, refusing any name that leaves the folder.
+
+    Parameters
+    ----------
+    folder : str or PathLike
+        The folder.
+    name : str
+        One path component: not empty, no separator, not ``.`` or ``..``, no NUL, at
+        most 255 bytes.
+    what : str
+        What the name is, for the message.
+
+    Returns
+    -------
+    Path
+        The file's path in the folder.
+    """
+    text = str(name)
+    bad = (
+        not text.strip()
+        or text in (".", "..")
+        or "/" in text
+        or os.sep in text
+        or (os.altsep is not None and os.altsep in text)
+        or "\x00" in text
+        or len(os.fsencode(text)) > 255
+    )
+    if bad:
+        raise FileRefusedError(
+            f"{what} {text!r} is not a plain file name (it must stay inside {str(folder)!r})"
+        )
+    return Path(folder) / text
+
+
+def check_input(
+    path: str | os.PathLike, what: str = "file", max_bytes: int = DEFAULT_MAX_BYTES
+) -> Path:
+    """``path`` if it is a regular file of at most ``max_bytes``, else an error naming it.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file to read (a link is followed).
+    what : str
+        What the file is, for the messages.
+    max_bytes : int
+        The largest file its format can give (bytes).
+
+    Returns
+    -------
+    Path
+        The path.
+    """
+    if path is None or str(path).strip() == "":
+        raise FileRefusedError(f"{what}: the path is empty")
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{_describe(p, what)} does not exist") from None
+    if stat.S_ISDIR(st.st_mode):
         raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
-    if not p.exists():
-        raise FileNotFoundError(f"{_describe(p, what)} does not exist")
-    data = p.read_bytes()
+    if not stat.S_ISREG(st.st_mode):
+        raise FileRefusedError(
+            f"{_describe(p, what)} is {_kind(st.st_mode)}, not a regular file; only files are read"
+        )
+    if st.st_size > max_bytes:
+        raise FileRefusedError(
+            f"{_describe(p, what)} is {st.st_size} bytes; a {what} is at most {max_bytes} bytes"
+        )
+    return p
+
+
+def _read_bounded(p: Path, max_bytes: int, what: str) -> bytes:
+    """At most ``max_bytes`` of a regular file (one that grew since its check is refused)."""
+    fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise FileRefusedError(
+                f"{_describe(p, what)} is not a regular file; only files are read"
+            )
+        data = fh.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise FileRefusedError(f"{_describe(p, what)} is larger than {max_bytes} bytes")
+    return data
+
+
+def read_text(
+    path: str | os.PathLike, what: str = "file", max_bytes: int = DEFAULT_MAX_BYTES
+) -> str:
+    """The text of ``path``, or an error naming it (:func:`check_input`; binary, not UTF-8).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file.
+    what : str
+        What the file is, for the messages.
+    max_bytes : int
+        The largest file its format can give (bytes).
+
+    Returns
+    -------
+    str
+        The text (a UTF-8 byte-order mark dropped).
+    """
+    p = check_input(path, what, max_bytes)
+    data = _read_bounded(p, max_bytes, what)
     nul = data.find(b"\x00")
     if nul >= 0:
         line = data.count(b"\n", 0, nul) + 1

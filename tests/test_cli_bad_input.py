@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from controllers.trajectory.jobfile import LearnRecording, write_recording
+from files import lock_name
 
 EXE = [sys.executable, "-c", "import sys; from tasrobot.cli import main; sys.exit(main())"]
 SESSION = """answer overwrite yes
@@ -117,7 +118,7 @@ def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:
     argv = ["step", "--joint", "elbow", "--duration", "60", "--rrd", "SAME.rrd", "--json"]
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     first = subprocess.Popen([*EXE, *argv], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL)
-    lock = tmp_path / ".SAME.rrd.lock"
+    lock = tmp_path / lock_name((tmp_path / "SAME.rrd").resolve())
     t0 = time.monotonic()
     while not lock.exists() and first.poll() is None and time.monotonic() - t0 < 60:
         time.sleep(0.05)

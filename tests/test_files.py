@@ -2,17 +2,30 @@
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import os
+import stat
 import subprocess
 import sys
+import tempfile
+from pathlib import Path
 
+import hypothesis
 import pytest
 
 from files import (
+    DiskFullError,
     FileRefusedError,
     TargetExistsError,
+    check_input,
     check_output_path,
     claim,
+    claim_folder,
+    commit_together,
+    folder_file,
+    lock_name,
     read_text,
     write_bytes,
     write_text,
@@ -111,7 +124,7 @@ def test_nested_claim_in_one_process_shares_the_lock(tmp_path) -> None:
     path = tmp_path / "B.JOB"
     with claim(path) as outer:
         write_text(outer.path, "from a library writer")  # no self-deadlock
-        assert (tmp_path / ".B.JOB.lock").exists()
+        assert (tmp_path / lock_name(path.resolve())).exists()
     assert path.read_text() == "from a library writer"
     assert _listing(tmp_path) == ["B.JOB"]
 
@@ -152,3 +165,218 @@ def test_missing_folders_are_made_and_removed_again_if_nothing_was_written(tmp_p
     assert _listing(tmp_path) == []
     write_text(deep, "x")
     assert deep.read_text() == "x" and _listing(deep.parent) == ["REC.rrd"]
+
+
+# -- targets that are not files ---------------------------------------------------------
+
+
+def test_a_fifo_a_device_and_links_to_them_are_never_replaced(tmp_path) -> None:
+    fifo = tmp_path / "PIPE.rrd"
+    os.mkfifo(fifo)
+    to_null = tmp_path / "NULL.rrd"
+    to_null.symlink_to("/dev/null")
+    dangling = tmp_path / "GONE.npz"
+    dangling.symlink_to(tmp_path / "nowhere.npz")
+    for target, problem in (
+        (fifo, "is a FIFO, not a regular file"),
+        ("/dev/null", "is a character device"),
+        (to_null, "is a character device"),
+        (dangling, "a link to nothing"),
+    ):
+        with pytest.raises(FileRefusedError, match=problem):
+            write_bytes(target, b"x", overwrite=True)
+    assert fifo.is_fifo() and to_null.is_symlink() and dangling.is_symlink()
+    assert sorted(_listing(tmp_path)) == ["GONE.npz", "NULL.rrd", "PIPE.rrd"]
+
+
+def test_a_path_ending_in_a_separator_names_a_folder(tmp_path) -> None:
+    for path in (f"{tmp_path}/NEW/", f"{tmp_path}/jobs/"):
+        with pytest.raises(FileRefusedError, match="ends with a separator"):
+            claim(path)
+    assert _listing(tmp_path) == []
+
+
+def test_a_link_to_a_file_is_written_through_and_shares_its_lock(tmp_path) -> None:
+    real = tmp_path / "REAL.JOB"
+    real.write_bytes(b"old")
+    link = tmp_path / "LINK.JOB"
+    link.symlink_to(real.name)
+    with claim(link, overwrite=True) as first:
+        # the second name of the same file: the same lock, taken by another open file
+        fd = os.open(tmp_path / lock_name(real.resolve()), os.O_RDWR)
+        try:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            os.close(fd)
+        first.write_bytes(b"new")
+    assert link.is_symlink() and real.read_bytes() == b"new"
+    assert _listing(tmp_path) == ["LINK.JOB", "REAL.JOB"]
+
+
+@pytest.mark.parametrize("plant", ["symlink", "hardlink"])
+def test_a_link_planted_as_the_lock_is_refused_and_its_target_kept(tmp_path, plant) -> None:
+    precious = tmp_path / "precious.txt"
+    precious.write_bytes(b"the user's notes\n")
+    target = tmp_path / "S.npz"
+    lock = tmp_path / lock_name(target.resolve())
+    (lock.symlink_to if plant == "symlink" else lock.hardlink_to)(precious)
+    with pytest.raises(FileRefusedError, match="lock"):
+        write_bytes(target, b"record")
+    assert precious.read_bytes() == b"the user's notes\n" and not target.exists()
+
+
+def test_a_legal_name_of_255_bytes_fits_with_its_lock_and_temporary(tmp_path) -> None:
+    path = tmp_path / ("R" * 251 + ".npz")
+    write_bytes(path, b"ok")
+    assert path.read_bytes() == b"ok" and _listing(tmp_path) == [path.name]
+
+
+def test_a_full_disk_is_one_error_naming_the_file_and_keeps_the_old_file(
+    tmp_path, monkeypatch
+) -> None:
+    path = tmp_path / "A.npz"
+    path.write_bytes(b"old record")
+
+    def full(_tmp):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with (
+        claim(path, overwrite=True) as t,
+        pytest.raises(DiskFullError, match="A.npz.*disk is full"),
+    ):
+        t.write_with(full)
+    assert path.read_bytes() == b"old record" and _listing(tmp_path) == ["A.npz"]
+
+
+def test_together_claims_replace_every_file_or_none(tmp_path) -> None:
+    a, b = tmp_path / "A.npz", tmp_path / "B.rrd"
+    a.write_bytes(b"old a")
+    b.write_bytes(b"old b")
+    with contextlib.ExitStack() as stack:
+        ta = stack.enter_context(claim(a, overwrite=True, together=True))
+        stack.enter_context(claim(b, overwrite=True, together=True))
+        write_bytes(a, b"new a", overwrite=True)  # a library writer: waits
+        assert a.read_bytes() == b"old a"
+        with pytest.raises(DiskFullError):
+            with claim(b, overwrite=True) as inner:
+                inner.write_with(lambda _t: (_ for _ in ()).throw(OSError(errno.ENOSPC, "full")))
+    assert a.read_bytes() == b"old a" and b.read_bytes() == b"old b"
+    assert _listing(tmp_path) == ["A.npz", "B.rrd"] and ta._pending == []
+    with (
+        claim(a, overwrite=True, together=True) as ta,
+        claim(b, overwrite=True, together=True) as tb,
+    ):
+        write_bytes(a, b"new a", overwrite=True)
+        write_bytes(b, b"new b", overwrite=True)
+        commit_together([ta, tb])
+    assert a.read_bytes() == b"new a" and b.read_bytes() == b"new b"
+    assert _listing(tmp_path) == ["A.npz", "B.rrd"]
+
+
+# -- readers ----------------------------------------------------------------------------
+
+
+def test_read_text_reads_only_regular_files_no_larger_than_the_limit(tmp_path) -> None:
+    fifo = tmp_path / "PIPE.DAT"
+    os.mkfifo(fifo)
+    with pytest.raises(FileRefusedError, match="PIPE.DAT.*is a FIFO"):
+        read_text(fifo)
+    with pytest.raises(FileRefusedError, match="/dev/zero.*character device"):
+        read_text("/dev/zero")
+    big = tmp_path / "BIG.DAT"
+    big.write_bytes(b"x" * 101)
+    with pytest.raises(FileRefusedError, match="BIG.DAT.* is 101 bytes; .* at most 100"):
+        read_text(big, "recording", max_bytes=100)
+    assert read_text(big, max_bytes=101) == "x" * 101
+    with pytest.raises(FileRefusedError, match="FIFO"):
+        check_input(fifo, "record")
+
+
+# -- folders ----------------------------------------------------------------------------
+
+
+def test_a_folder_has_one_writer_and_no_name_leaves_it(tmp_path) -> None:
+    out = tmp_path / "sweep-x"
+    with claim_folder(out):
+        with pytest.raises(FileRefusedError, match="being written by another run"):
+            claim_folder(tmp_path / "." / "sweep-x")
+    with claim_folder(out):
+        pass  # released: free again
+    for bad in ("../escaped", "a/b", "..", ".", "", "x" * 256):
+        with pytest.raises(FileRefusedError, match="not a plain file name"):
+            folder_file(out, bad)
+    assert folder_file(out, "rows.json") == out / "rows.json"
+    (tmp_path / "plain").write_text("x")
+    with pytest.raises(FileRefusedError, match="is not a directory"):
+        claim_folder(tmp_path / "plain")
+    assert _listing(out) == []
+
+
+# -- the property -----------------------------------------------------------------------
+
+_KINDS = ("missing", "regular", "fifo", "dir", "link_regular", "link_dev", "dangling")
+
+
+def _make(path, kind) -> None:
+    if kind == "regular":
+        path.write_bytes(b"old")
+    elif kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "dir":
+        path.mkdir()
+    elif kind == "link_regular":
+        (path.parent / "other.dat").write_bytes(b"other")
+        path.symlink_to("other.dat")
+    elif kind == "link_dev":
+        path.symlink_to("/dev/null")
+    elif kind == "dangling":
+        path.symlink_to("nowhere.dat")
+
+
+def _tree(root) -> dict[str, tuple[int, bytes | None]]:
+    out = {}
+    for p in sorted(root.rglob("*")):
+        st = os.lstat(p)
+        data = p.read_bytes() if stat.S_ISREG(st.st_mode) else None
+        out[str(p.relative_to(root))] = (stat.S_IFMT(st.st_mode), data)
+    return out
+
+
+@hypothesis.settings(max_examples=40, deadline=None)
+@hypothesis.given(
+    kind=hypothesis.strategies.sampled_from(_KINDS),
+    name=hypothesis.strategies.text(
+        hypothesis.strategies.characters(blacklist_characters="/\x00", codec="utf-8"),
+        min_size=1,
+        max_size=40,
+    ),
+    trailing=hypothesis.strategies.booleans(),
+    overwrite=hypothesis.strategies.booleans(),
+)
+def test_the_policy_never_replaces_a_non_regular_file_nor_writes_outside_the_folder(
+    kind, name, trailing, overwrite
+) -> None:
+    hypothesis.assume(name not in (".", ".."))
+    with tempfile.TemporaryDirectory() as top:
+        root = Path(top)
+        (root / "outside.txt").write_bytes(b"outside")
+        folder = root / "work"
+        folder.mkdir()
+        path = folder / name
+        _make(path, kind)
+        before = _tree(root)
+        try:
+            write_bytes(str(path) + ("/" if trailing else ""), b"new", overwrite=overwrite)
+            wrote = True
+        except FileRefusedError:
+            wrote = False
+        after = _tree(root)
+        changed = {k for k in set(before) | set(after) if before.get(k) != after.get(k)}
+        if not wrote:
+            assert changed == set()
+            return
+        assert not trailing and kind in ("missing", "regular", "link_regular")
+        assert kind == "missing" or overwrite
+        written = "work/other.dat" if kind == "link_regular" else f"work/{name}"
+        assert changed == {written} and after[written] == (stat.S_IFREG, b"new")

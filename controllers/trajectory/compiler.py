@@ -49,7 +49,8 @@ from controllers.trajectory.spline import (
     plan_section,
 )
 from records import Record
-from thesis import DC_JOINTS
+from thesis import DC_JOINTS, PLANTS, SATURATION_V
+from twin.labmaster import CODES_PER_VOLT
 from twin.mjcf.code_ranges import code_ranges
 
 __all__ = [
@@ -65,6 +66,9 @@ __all__ = [
     "section_overshoots",
     "PathRangeError",
     "check_path_range",
+    "follow_speed_codes_per_s",
+    "peak_speed_codes_per_s",
+    "motion_hazards",
 ]
 
 
@@ -359,11 +363,111 @@ def check_path_range(job: Job) -> list[SectionOvershoot]:
     for r in report:
         for j, name in enumerate(DC_JOINTS):
             lo, hi = ranges.of(name)
-            if r.low_codes[j] < lo - 0.5 or r.high_codes[j] > hi + 0.5:
-                reach = r.low_codes[j] if r.low_codes[j] < lo - 0.5 else r.high_codes[j]
+            # GO sends NINT(x): a path at lo - 0.5 already rounds past the stop
+            if r.low_codes[j] <= lo - 0.5 or r.high_codes[j] >= hi + 0.5:
+                reach = r.low_codes[j] if r.low_codes[j] <= lo - 0.5 else r.high_codes[j]
                 raise PathRangeError(
                     f"section {r.section}, {name}: the planned path reaches {reach:.1f} codes, "
                     f"outside the joint's range {lo}..{hi} (spline overshoot "
                     f"{r.overshoot_codes[j]:.1f} codes); teach points farther from the stop"
                 )
     return report
+
+
+def follow_speed_codes_per_s(joint: str, direction: int) -> float:
+    """The fastest a DC joint can be asked to move and still follow, codes/s.
+
+    The joint's saturated speed, ``k * Q`` (eqs 5.2-9..11's ``k`` times Table 5.2-2's
+    saturation voltage in that direction: the pot's V/s with the amplifier saturated),
+    in codes; or SMOOTH's own velocity limit (§6.3) where the thesis planned faster, so
+    a job SMOOTH planned is never named.
+
+    Parameters
+    ----------
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+    direction : int
+        +1 (codes increasing) or -1.
+
+    Returns
+    -------
+    float
+        The speed, codes/s (> 0).
+    """
+    j = DC_JOINTS.index(joint)
+    sat = SATURATION_V[joint].pos_v if direction > 0 else SATURATION_V[joint].neg_v
+    smooth = SMOOTH_LIMITS.v_max[j] if direction > 0 else -SMOOTH_LIMITS.v_min[j]
+    return max(PLANTS[joint].k * sat * CODES_PER_VOLT, smooth)
+
+
+def peak_speed_codes_per_s(coef: np.ndarray, duration_ms: float) -> tuple[float, float]:
+    """The largest rising and falling speed of ``x(t) = sum coef[i] t^i`` (t in ms), codes/s.
+
+    Parameters
+    ----------
+    coef : ndarray
+        The segment's coefficients ``C1..C6`` (codes, t in ms).
+    duration_ms : float
+        The segment's time, ms.
+
+    Returns
+    -------
+    rising, falling : float
+        The largest ``dx/dt`` and the largest ``-dx/dt`` over the segment (>= 0), codes/s.
+    """
+    c = np.trim_zeros(np.asarray(coef, dtype=float), "b")
+    if c.size < 2:
+        return 0.0, 0.0
+    v = np.polynomial.Polynomial(c).deriv()
+    ts = [0.0, float(duration_ms)]
+    if c.size > 2:
+        ts += [
+            float(r.real)
+            for r in v.deriv().roots()
+            if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < duration_ms
+        ]
+    speeds = v(np.array(ts)) * 1000.0
+    return max(0.0, float(speeds.max())), max(0.0, float(-speeds.min()))
+
+
+def motion_hazards(job: Job) -> list[str]:
+    """What a job commands that the arm cannot do, in words (an empty list: nothing).
+
+    * a segment whose planned speed exceeds :func:`follow_speed_codes_per_s` (the arm
+      lags behind the command and arrives late, or never, at its goal);
+    * a cyclic job whose last point is not its first: every cycle the path jumps from
+      the end back to the start at the joint's full speed.
+
+    Parameters
+    ----------
+    job : Job
+        The job.
+
+    Returns
+    -------
+    list of str
+        One line per hazard, naming the section, segment and joint.
+    """
+    out = []
+    for k, sec in enumerate(job.sections, start=1):
+        for s in range(sec.coef.shape[0]):
+            for j, name in enumerate(DC_JOINTS):
+                up, down = peak_speed_codes_per_s(sec.coef[s, j], float(sec.times_ms[s]))
+                for speed, sign in ((up, 1), (down, -1)):
+                    limit = follow_speed_codes_per_s(name, sign)
+                    if speed > limit:
+                        out.append(
+                            f"section {k} segment {s + 1}, {name}: the path moves at "
+                            f"{speed:.4g} codes/s, beyond the {limit:.0f} codes/s the joint "
+                            "can follow (saturated); the arm lags behind it"
+                        )
+    if job.cyclic:
+        start = job.sections[0].knot_positions()[0]
+        end = job.sections[-1].goal_points()[1]
+        for j, name in enumerate(DC_JOINTS):
+            if abs(end[j] - start[j]) >= 0.5:  # GO's NINT sends another code
+                out.append(
+                    f"cyclic job, {name}: the last point is {abs(end[j] - start[j]):.1f} codes "
+                    "from the first; every cycle jumps back at the joint's full speed"
+                )
+    return out

@@ -66,7 +66,13 @@ from thesis import DATA_SET_FIELDS
 from twin.mjcf.code_ranges import code_ranges
 
 __all__ = [
+    "MAX_SESSION_S",
+    "MAX_RECORDS",
+    "MAX_RECORDING_BYTES",
+    "MAX_JOB_SEGMENTS",
+    "MAX_JOB_BYTES",
     "JobFileError",
+    "check_job",
     "LearnRecording",
     "JobSection",
     "Job",
@@ -81,7 +87,29 @@ __all__ = [
     "write_job",
 ]
 
-#: Columns of a data set (LEARN's JOINT(1..6, M)).
+#: The longest a teaching session may last, s: LEARN's time limit (a person teaches 50
+#: sets at most, §7.2b; an hour of simulated teaching is also about the most a run of the
+#: twin takes on one core). A job's section is no longer than a session can be.
+MAX_SESSION_S = 3600.0
+
+#: LEARN's memory (§7.2b, the listing's JOINT(6, 50)).
+_LEARN_SETS = 50
+
+#: The most records a recording can hold: LEARN's 50 sets become 2 * 50 - 1 with the
+#: end-point option ``reverse``, and TRIM's INSERT adds at most one midpoint per set
+#: (two for a group of two sets, one for a group of three, none otherwise).
+MAX_RECORDS = 2 * (2 * _LEARN_SETS - 1)
+
+#: The most bytes a recording can be: MAX_RECORDS lines of 60 columns (and the flag line),
+#: with CRLF line ends.
+MAX_RECORDING_BYTES = (MAX_RECORDS + 1) * 62
+
+#: The most segments a job holds (every data set of the largest recording a segment end).
+MAX_JOB_SEGMENTS = MAX_RECORDS
+
+#: The most bytes a job can be: per segment a wrist line, three lines of at most five
+#: E25.17 fields and a time line; per section two I10 lines; four header lines.
+MAX_JOB_BYTES = 4 * 82 + MAX_JOB_SEGMENTS * (22 + 3 * 127 + 27 + 2 * 12)
 
 _INT_RE = re.compile(r"^\s*[-+]?\d+\s*$")
 _REAL_RE = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([EeDd][-+]?\d+)?\s*$")
@@ -173,9 +201,10 @@ def _check_codes(values, names: Sequence[str], path, line: int) -> None:
             raise JobFileError(path, line, problem)
 
 
-def _read_lines(path: Path) -> list[str]:
-    """The file's lines; a missing, binary or non-UTF-8 file is an error naming it."""
-    return read_text(path, "file").splitlines()
+def _read_lines(path: Path, what: str, max_bytes: int) -> list[str]:
+    """The file's lines; a missing, special, too large, binary or non-UTF-8 file is an
+    error naming it."""
+    return read_text(path, what, max_bytes).splitlines()
 
 
 @dataclass
@@ -210,7 +239,7 @@ class LearnRecording(Record):
 def read_recording(path: str | os.PathLike) -> LearnRecording:
     """Read a LEARN recording or a TRIMmed one (flag line first)."""
     path = Path(path)
-    lines = _read_lines(path)
+    lines = _read_lines(path, "recording", MAX_RECORDING_BYTES)
     cyclic: bool | None = None
     start = 0
     if lines and len(lines[0].rstrip()) <= 5 and lines[0].strip():
@@ -222,6 +251,12 @@ def read_recording(path: str | os.PathLike) -> LearnRecording:
             if any(x.strip() for x in lines[i:]):
                 raise JobFileError(path, i + 1, "blank line between records")
             break
+        if len(sets) == MAX_RECORDS:
+            raise JobFileError(
+                path,
+                i + 1,
+                f"more than {MAX_RECORDS} records; LEARN and TRIM write at most {MAX_RECORDS}",
+            )
         sets.append(parse_record(lines[i], path, i + 1))
     if not sets:
         raise JobFileError(path, max(1, len(lines)), "no data sets in the file")
@@ -442,19 +477,61 @@ def _check_knots(section: JobSection, k: int, path, line: int) -> None:
     for p, point in enumerate(knots, start=1):
         for name, v in zip(DATA_SET_FIELDS[:3], point, strict=True):
             lo, hi = ranges.of(name)
-            if not lo - 0.5 <= v <= hi + 0.5:
+            if not lo - 0.5 < v < hi + 0.5:  # GO sends NINT(v): -2048.5 becomes -2049
                 raise JobFileError(
                     path,
                     line,
                     f"section {k} point {p}: {name} at {v:.1f} codes is outside the "
-                    f"joint's range {lo}..{hi}",
+                    f"joint's range {lo}..{hi} (GO rounds it to {_nint(v)})",
                 )
+
+
+def _nint(v: float) -> int:
+    """Fortran NINT: half away from zero (as GO rounds a code)."""
+    return int(math.floor(v + 0.5)) if v >= 0 else -int(math.floor(0.5 - v))
+
+
+def check_job(job: Job, path: str | os.PathLike = "<job>") -> None:
+    """What :func:`read_job` checks, on a job in memory (``compile`` refuses what ``replay``
+    would): the sections' sizes and times, every point in range, the job's size.
+
+    Parameters
+    ----------
+    job : Job
+        The job.
+    path : str or PathLike
+        The file it is (or will be), for the messages.
+    """
+    if not job.sections:
+        raise JobFileError(path, 1, "no sections in the job")
+    if sum(sec.n_points - 1 for sec in job.sections) > MAX_JOB_SEGMENTS:
+        raise JobFileError(path, 1, f"more than {MAX_JOB_SEGMENTS} segments in the job")
+    for k, sec in enumerate(job.sections, start=1):
+        _check_section(sec, k, path, 1)
+
+
+def _check_section(section: JobSection, k: int, path, line: int) -> None:
+    """A section's size, times and points (the reader's checks after its fields)."""
+    n = section.n_points
+    if n != 2 and not 5 <= n <= 200:
+        raise JobFileError(path, line, f"section {k} has {n} points; allowed 2 or 5..200")
+    times = section.times_ms
+    if np.any(times <= 0):
+        raise JobFileError(path, line, f"section {k} has a segment time <= 0 ms")
+    if float(times.sum()) > MAX_SESSION_S * 1000.0:
+        raise JobFileError(
+            path,
+            line,
+            f"section {k} lasts {float(times.sum()) / 1000.0:.6g} s; a section lasts at most "
+            f"{MAX_SESSION_S:g} s (no session is longer)",
+        )
+    _check_knots(section, k, path, line)
 
 
 class _Lines:
     def __init__(self, path: Path):
         self.path = path
-        self.lines = _read_lines(path)
+        self.lines = _read_lines(path, "job file", MAX_JOB_BYTES)
         self.i = 0
 
     def next(self, what: str) -> str:
@@ -529,11 +606,11 @@ def read_job(path: str | os.PathLike) -> Job:
             for j in range(3):
                 coef[n - 2, j, :5] = src.reals(5, f"section {k} last segment joint {j + 1}")
         times = np.array([src.reals(1, f"section {k} segment time (ms)")[0] for _ in range(n - 1)])
-        if np.any(times <= 0):
-            raise JobFileError(path, src.i, f"section {k} has a segment time <= 0 ms")
         section = JobSection(int(grip), wrist, coef, times)
-        _check_knots(section, k, path, src.i)
+        _check_section(section, k, path, src.i)
         sections.append(section)
+        if sum(sec.n_points - 1 for sec in sections) > MAX_JOB_SEGMENTS:
+            raise JobFileError(path, src.i, f"more than {MAX_JOB_SEGMENTS} segments in the job")
     if not sections:
         raise JobFileError(path, src.i + 1, "no sections in the job")
     return Job(source, fast, cyclic, start, int(start_grip), sections)

@@ -53,11 +53,13 @@ import numpy as np
 from controllers.trajectory.compiler import (
     TrimReport,
     check_path_range,
+    motion_hazards,
     smooth_sets,
     trim_sets,
 )
 from controllers.trajectory.jobfile import (
     Job,
+    MAX_SESSION_S,
     LearnRecording,
     read_job,
     read_recording,
@@ -81,8 +83,10 @@ from controllers.trajectory.programs import (
     go,
     learn,
     opfile,
+    write_name_file,
 )
-from files import FileRefusedError, claim
+from controllers.trajectory.programs.learn_program import KEPT_OLD
+from files import FileRefusedError, check_output_path, claim
 from records import Record
 from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
@@ -128,6 +132,14 @@ def check_session(ses: Session, twin) -> None:
                     f"{name} = {np.degrees(value):.4g} deg is outside the joint's range "
                     f"{np.degrees(lo):.4g}..{np.degrees(hi):.4g} deg",
                 )
+    for e in ses.events:
+        if e.time_s + e.duration_s > MAX_SESSION_S:
+            raise SessionError(
+                ses.source,
+                e.line,
+                f"the {e.kind} ends {e.time_s + e.duration_s:.6g} s into the session; a session "
+                f"lasts at most {MAX_SESSION_S:g} s (LEARN's time limit)",
+            )
     if not any(e.kind == "esc" for e in ses.events):
         raise SessionError(
             ses.source,
@@ -154,13 +166,15 @@ def teach(
     Returns the LEARN result and the twin.
     """
     ses = read_session(session)
-    out = Path(out)
+    out = check_output_path(out, "recording")  # a trailing separator is refused here
     if out.exists() and _same_path(out, Path(session)):
         raise FileRefusedError(f"recording {str(out)!r} is the session being read; choose another")
     twin = twin if twin is not None else _new_twin()
     check_session(ses, twin)
     consent = ses.answer("overwrite", "yes") == "yes"
-    path = opfile(out.name, out.parent, consent=lambda _p: consent, overwrite=overwrite)
+    path = opfile(
+        out.name, out.parent, consent=lambda _p: consent, overwrite=overwrite, name_file=False
+    )
     handle = attach(Operator(ses), twin)
     lab = LabAssistant(twin, handle)
     console = Console(ses.answers, on_pause=lab.on_pause, on_message=on_message)
@@ -171,7 +185,14 @@ def teach(
         )
     finally:
         handle.detach()
+    if recording_written(result):
+        write_name_file(path, out.parent, overwrite=overwrite)
     return result, twin
+
+
+def recording_written(result: LearnResult) -> bool:
+    """Whether LEARN's recording was written (not discarded, no old file kept instead)."""
+    return result.status != "discarded" and not any(w.startswith(KEPT_OLD) for w in result.warnings)
 
 
 def compile_recording(
@@ -192,6 +213,9 @@ def compile_recording(
     the recording itself. The planned path is checked against the joints' ranges
     (:func:`controllers.trajectory.compiler.check_path_range`).
     """
+    for given, what in ((job_path, "job file"), (trimmed_path, "TRIM copy")):
+        if given is not None:
+            check_output_path(given, what)  # a trailing separator names a folder
     recording = Path(recording)
     trimmed = Path(trimmed_path) if trimmed_path else recording.with_suffix(".TRM")
     if trimmed_path is None and recording.suffix.upper() == ".TRM":
@@ -208,6 +232,7 @@ def compile_recording(
                 claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy")
             )
         sets, report, job = _trim_and_smooth(recording, wrist_mode)
+        check_job(job, recording)  # what replay's reader would refuse
         if t_trm is not None:
             write_recording(t_trm.path, LearnRecording(sets, report.cyclic), overwrite=overwrite)
         write_job(t_job.path, job, precision=precision, overwrite=overwrite)
@@ -411,9 +436,8 @@ def _measure(job: Job, twin, result, trace, wall: float) -> ReplayResult:
         wall_s=wall,
         command_sets_per_s=result.n_commands / wall if wall > 0 else float("nan"),
         realtime_factor=result.sim_s / wall if wall > 0 else float("nan"),
-        hazards=[
-            f"{h.message} (x{h.count}, first at {h.first_t_s:.3f} s)" for h in twin.host.hazards
-        ],
+        hazards=motion_hazards(job)
+        + [f"{h.message} (x{h.count}, first at {h.first_t_s:.3f} s)" for h in twin.host.hazards],
     )
     return ReplayResult(
         summary=summary,

@@ -105,7 +105,7 @@ from controllers.trajectory.programs.go_program import (
     stream_segment,
 )
 from controllers.trajectory.programs.learn_program import LearnResult, apply_end_point, learn
-from controllers.trajectory.programs.opfile_program import opfile
+from controllers.trajectory.programs.opfile_program import opfile, write_name_file
 from controllers.trajectory.programs.selfadj_program import SelfAdjResult, selfadj
 
 __all__ = [
@@ -119,6 +119,7 @@ __all__ = [
     "AlignResult",
     "align",
     "opfile",
+    "write_name_file",
     "LearnResult",
     "learn",
     "apply_end_point",

@@ -9,7 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.trajectory.jobfile import append_learn_record, format_learn_record
+from controllers.trajectory.jobfile import (
+    MAX_SESSION_S,
+    append_learn_record,
+    format_learn_record,
+)
 from controllers.trajectory.programs.common import (
     GRIP_OFF,
     GRIP_OPEN,
@@ -28,7 +32,7 @@ from files import claim
 from records import Record
 from twin.interface_board import LATCH_GRIPPER
 
-__all__ = ["LearnResult", "apply_end_point", "learn"]
+__all__ = ["KEPT_OLD", "LearnResult", "apply_end_point", "learn"]
 
 
 def apply_end_point(sets: np.ndarray, option: str) -> np.ndarray:
@@ -84,7 +88,7 @@ def learn(
     console: Console,
     *,
     limits: Limits = SMOOTH_LIMITS,
-    timeout_s: float = 3600.0,
+    timeout_s: float = MAX_SESSION_S,
     progress: Callable[[int, int], None] | None = None,
     overwrite: bool = False,
 ) -> LearnResult:
@@ -94,23 +98,47 @@ def learn(
     ``overwrite``, which OPFILE has checked). The sets go to a temporary file beside it
     as they are recorded (decision 1) and the finished recording is renamed into place,
     so an error leaves an existing file as it was; Ctrl-C (``KeyboardInterrupt``) keeps
-    the sets recorded so far in ``path``. ``progress(n_sets, 50)`` is called after every
-    recorded set.
+    the sets recorded so far in ``path``. A session of fewer than two sets (no job can
+    be made of it, finished or interrupted) never replaces an existing recording: the
+    old file stays and the result's warnings say so
+    (docs/decisions.md#short-session-keeps-the-old-file). ``progress(n_sets, 50)`` is
+    called after every recorded set.
     """
     with claim(path, overwrite=overwrite, what="recording") as target:
         tmp = target.temp_path()
         try:
             result = _learn(host, tmp, console, limits, timeout_s, progress, target.path.name)
         except KeyboardInterrupt:
-            target.commit(tmp)
+            _keep_or_discard(target, tmp, _records_in(tmp))
             raise
         if result.status == "discarded":
             target.discard(tmp)
-        else:
-            target.commit(tmp)
+        elif not _keep_or_discard(target, tmp, result.n_taught):
+            result.warnings.append(f"{KEPT_OLD} {target.path} was kept as it was")
         result.path = str(target.path)
         return result
 
+
+def _records_in(path: Path) -> int:
+    """How many records the temporary recording holds so far."""
+    try:
+        return sum(1 for line in Path(path).read_text().splitlines() if line.strip())
+    except OSError:
+        return 0
+
+
+def _keep_or_discard(target, tmp: Path, n_sets: int) -> bool:
+    """Commit the recording unless it has fewer than 2 sets and a file would be replaced;
+    True if committed."""
+    if n_sets < 2 and target.real.exists():
+        target.discard(tmp)
+        return False
+    target.commit(tmp)
+    return True
+
+
+#: The start of the warning that says a short session left the existing recording.
+KEPT_OLD = "fewer than 2 sets: the existing recording"
 
 _TEACH_CHANNELS = [0, 1, 2, 3, 4]  # the teach arm's pots, body..roll
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from files import TargetExistsError, check_output_path, write_text
 
-__all__ = ["opfile"]
+__all__ = ["opfile", "write_name_file"]
 
 
 def opfile(
@@ -17,6 +17,7 @@ def opfile(
     *,
     consent: Callable[[Path], bool] | None = None,
     overwrite: bool = False,
+    name_file: bool = True,
 ) -> Path:
     """OPFILE: name the recording; writes ``NAME.JOB`` in ``workdir`` holding the name.
 
@@ -26,7 +27,9 @@ def opfile(
     (:class:`files.TargetExistsError`), and a "no" refuses it too
     (:class:`FileExistsError`; the listing asks for another name). ``NAME.JOB`` follows
     the same rule unless it already names this recording. Nothing is written when a check
-    fails.
+    fails. With ``name_file=False`` ``NAME.JOB`` is only checked; the caller writes it with
+    :func:`write_name_file` once the recording is written (so a session that ends in an
+    error leaves it as it was).
     """
     workdir = Path(workdir)
     path = Path(filename)
@@ -43,8 +46,41 @@ def opfile(
                 f"recording {str(path)!r} exists and OPFILE's question to replace it was "
                 "answered no; give another name"
             )
-    name_job = workdir / "NAME.JOB"
-    text = f"{path.name}\n"
-    if not (name_job.is_file() and name_job.read_bytes() == text.encode()):
-        write_text(name_job, text, overwrite=overwrite, what="OPFILE's name file")
+    if name_file:
+        write_name_file(path, workdir, overwrite=overwrite)
+    else:
+        _name_file_needed(path, workdir, overwrite)
     return path
+
+
+def _name_file_needed(path: Path, workdir: Path, overwrite: bool) -> Path | None:
+    """``NAME.JOB``'s path if it must be (re)written to name ``path``; refusals first."""
+    name_job = workdir / "NAME.JOB"
+    check_output_path(name_job, "OPFILE's name file")
+    if name_job.is_file() and name_job.read_bytes() == f"{path.name}\n".encode():
+        return None
+    if name_job.exists() and not overwrite:
+        raise TargetExistsError(
+            f"OPFILE's name file {str(name_job)!r} exists; pass --overwrite to replace it"
+        )
+    return name_job
+
+
+def write_name_file(
+    path: str | os.PathLike, workdir: str | os.PathLike = ".", *, overwrite: bool = False
+) -> None:
+    """Write OPFILE's ``NAME.JOB`` in ``workdir`` naming the recording ``path``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The recording.
+    workdir : str or PathLike
+        The folder of ``NAME.JOB``.
+    overwrite : bool
+        Whether an existing ``NAME.JOB`` naming another recording may be replaced.
+    """
+    path, workdir = Path(path), Path(workdir)
+    name_job = _name_file_needed(path, workdir, overwrite)
+    if name_job is not None:
+        write_text(name_job, f"{path.name}\n", overwrite=overwrite, what="OPFILE's name file")

@@ -58,9 +58,10 @@ from controllers.trajectory.compiler import (
     trim_sets,
 )
 from controllers.trajectory.jobfile import (
-    Job,
     MAX_SESSION_S,
+    Job,
     LearnRecording,
+    check_job,
     read_job,
     read_recording,
     write_job,
@@ -86,7 +87,7 @@ from controllers.trajectory.programs import (
     write_name_file,
 )
 from controllers.trajectory.programs.learn_program import KEPT_OLD
-from files import FileRefusedError, check_output_path, claim
+from files import FileRefusedError, check_output_path, claim, commit_together
 from records import Record
 from thesis import DC_JOINTS
 from twin.labmaster import CODES_PER_VOLT
@@ -224,18 +225,17 @@ def compile_recording(
     if trimmed is not None and _same_path(trimmed, out):
         raise FileRefusedError(f"the job {str(out)!r} and the TRIM copy would be the same file")
     reads = [recording]
+    kw = {"overwrite": overwrite, "reads": reads, "together": True}  # both files or neither
     with contextlib.ExitStack() as stack:
-        t_job = stack.enter_context(claim(out, overwrite=overwrite, reads=reads, what="job file"))
+        t_job = stack.enter_context(claim(out, what="job file", **kw))
         t_trm = None
         if trimmed is not None:
-            t_trm = stack.enter_context(
-                claim(trimmed, overwrite=overwrite, reads=reads, what="TRIM copy")
-            )
+            t_trm = stack.enter_context(claim(trimmed, what="TRIM copy", **kw))
         sets, report, job = _trim_and_smooth(recording, wrist_mode)
-        check_job(job, recording)  # what replay's reader would refuse
         if t_trm is not None:
             write_recording(t_trm.path, LearnRecording(sets, report.cyclic), overwrite=overwrite)
         write_job(t_job.path, job, precision=precision, overwrite=overwrite)
+        commit_together([t for t in (t_job, t_trm) if t is not None])
     return job, report, out
 
 
@@ -250,6 +250,7 @@ def _trim_and_smooth(recording: Path, wrist_mode: str) -> tuple[np.ndarray, Trim
         check_path_range(job)
     except ValueError as exc:
         raise ValueError(f"{recording}: {exc}") from None
+    check_job(job, recording)  # what replay's reader would refuse (names the recording)
     return sets, report, job
 
 

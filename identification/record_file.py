@@ -33,19 +33,44 @@ from __future__ import annotations
 
 import io
 import json
+import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from records import Record
+from thesis import SYSID_MAX_SAMPLES
 from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["ExperimentRecord", "FORMAT", "CODES_PER_VOLT", "CSV_HEADER", "load_csv", "load_any"]
+__all__ = [
+    "ExperimentRecord",
+    "FORMAT",
+    "CODES_PER_VOLT",
+    "CODE_LOW",
+    "CODE_HIGH",
+    "MAX_RECORD_BYTES",
+    "MAX_CSV_BYTES",
+    "CSV_HEADER",
+    "check_codes",
+    "load_csv",
+    "load_any",
+]
 
 CSV_HEADER = "time_s,input_code,output_code"
 
 FORMAT = "tasrobot-identification-record/1"
+
+#: The Lab Master's 12-bit codes (DAC sent, ADC sampled), -10..+10 V.
+CODE_LOW, CODE_HIGH = -2048, 2047
+
+#: The largest record file: two int32 arrays of SYSID2's most samples, the twin's
+#: parameters and the zip's own headers fit well within it (bytes).
+MAX_RECORD_BYTES = 8 * SYSID_MAX_SAMPLES * 4 + 1024 * 1024
+
+#: The largest CSV record: a header, comments and SYSID2's most rows (bytes).
+MAX_CSV_BYTES = 256 * (SYSID_MAX_SAMPLES + 64)
 
 _META_FIELDS = (
     "joint",
@@ -178,53 +203,177 @@ class ExperimentRecord(Record):
 
     @classmethod
     def load(cls, path: str | Path) -> ExperimentRecord:
-        """Read a record written by :meth:`save`."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"record {path} does not exist")
+        """Read a record written by :meth:`save`, checked as the CSV reader checks a CSV.
+
+        Every problem is a ``ValueError`` naming the file and the field: not a regular
+        file or larger than a record can be, not a readable ``.npz``, a field missing or
+        of the wrong shape, ``meta`` not JSON or a meta field missing, mistyped or out
+        of range, a code outside the Lab Master's 12 bits (:func:`check_codes`).
+        """
+        from files import check_input
+
+        path = check_input(path, "record", MAX_RECORD_BYTES)
         try:
             data = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"{path} is not a {FORMAT} file ({exc.__class__.__name__})") from None
-        with data:
-            names = set(data.files)
-            if "format" not in names or str(data["format"]) != FORMAT:
-                raise ValueError(f"{path} is not a {FORMAT} file")
-            meta = json.loads(str(data["meta"]))
-            return cls(
-                input_codes=data["input_codes"],
-                output_codes=data["output_codes"],
-                **{k: meta[k] for k in _META_FIELDS},
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise ValueError(
+                f"{path} is not a {FORMAT} file (not a readable .npz: {exc.__class__.__name__})"
+            ) from None
+        try:
+            with data:
+                arrays = _npz_fields(path, data)
+        except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+            raise ValueError(
+                f"{path}: the file is cut short or damaged ({exc.__class__.__name__})"
+            ) from None
+        meta = _meta_of(path, arrays["meta"])
+        check_codes(path, arrays["input_codes"], arrays["output_codes"])
+        return cls(
+            input_codes=arrays["input_codes"],
+            output_codes=arrays["output_codes"],
+            **{k: meta[k] for k in _META_FIELDS},
+        )
+
+
+def _npz_fields(path: Path, data) -> dict[str, np.ndarray]:
+    """The three arrays of a record file (its format checked), each of the right shape."""
+    names = set(data.files)
+    if "format" not in names or str(data["format"]) != FORMAT:
+        raise ValueError(f"{path} is not a {FORMAT} file (field 'format')")
+    for name in ("input_codes", "output_codes", "meta"):
+        if name not in names:
+            raise ValueError(f"{path}: field {name!r} is missing")
+    out = {name: data[name] for name in ("input_codes", "output_codes", "meta")}
+    for name in ("input_codes", "output_codes"):
+        a = out[name]
+        if a.ndim != 1 or a.dtype.kind not in "iu":
+            raise ValueError(
+                f"{path}: field {name!r} must be a 1-D array of integer codes, "
+                f"got {a.dtype} of shape {a.shape}"
+            )
+        if a.size > SYSID_MAX_SAMPLES:
+            raise ValueError(
+                f"{path}: field {name!r} holds {a.size} samples; a record holds at most "
+                f"{SYSID_MAX_SAMPLES} (SYSID2's arrays)"
+            )
+    if out["input_codes"].shape != out["output_codes"].shape:
+        raise ValueError(
+            f"{path}: fields 'input_codes' and 'output_codes' differ in length "
+            f"({out['input_codes'].size} and {out['output_codes'].size})"
+        )
+    if out["meta"].ndim != 0 or out["meta"].dtype.kind != "U":
+        raise ValueError(f"{path}: field 'meta' must be one JSON string")
+    return out
+
+
+#: Each meta field's types and range (low, high; None: no range).
+_META_CHECKS: dict[str, tuple[tuple[type, ...], float | None, float | None]] = {
+    "clock_us": ((int,), 1, 10**7),
+    "interval_clocks": ((int,), 1, 10**7),
+    "level_v": ((int, float), 0.0, 10.0),
+    "rotation": ((int,), 0, SYSID_MAX_SAMPLES),
+    "requested_samples": ((int,), 0, SYSID_MAX_SAMPLES),
+    "output_limit_code": ((int, type(None)), 0, CODE_HIGH + 1),
+    "stopped_by_limit": ((bool,), None, None),
+    "dac_channel": ((int,), 0, 15),
+    "adc_channel": ((int,), 0, 15),
+    "date_utc": ((str,), None, None),
+    "twin_parameters": ((dict,), None, None),
+}
+
+
+def _meta_problem(value, types, low, high) -> bool:
+    """Whether a meta value is of none of ``types`` or a number outside ``low..high``."""
+    if isinstance(value, bool) and bool not in types:
+        return True
+    if not isinstance(value, types):
+        return True
+    if isinstance(value, bool) or not isinstance(value, int | float) or low is None:
+        return False
+    return not (math.isfinite(value) and low <= value <= high)
+
+
+def _meta_of(path: Path, raw: np.ndarray) -> dict:
+    """The meta field's JSON object, every field present, typed and in range."""
+    from identification.experiment import DC_JOINTS
+
+    try:
+        meta = json.loads(str(raw))
+    except json.JSONDecodeError as exc:
+        raise ValueError(
+            f"{path}: field 'meta' is not JSON (line {exc.lineno}, column {exc.colno})"
+        ) from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: field 'meta' must be a JSON object")
+    for key in _META_FIELDS:
+        if key not in meta:
+            raise ValueError(f"{path}: meta field {key!r} is missing")
+    if meta["joint"] not in DC_JOINTS:
+        raise ValueError(f"{path}: meta field 'joint' must be one of {DC_JOINTS}")
+    for key, (types, low, high) in _META_CHECKS.items():
+        if _meta_problem(meta[key], types, low, high):
+            kinds = " or ".join("null" if t is type(None) else t.__name__ for t in types)
+            span = f" in {low:g}..{high:g}" if low is not None else ""
+            raise ValueError(f"{path}: meta field {key!r} must be {kinds}{span}, got {meta[key]!r}")
+    return meta
+
+
+def check_codes(path, input_codes: np.ndarray, output_codes: np.ndarray) -> None:
+    """Both code columns inside the Lab Master's 12-bit range, or a ``ValueError``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, for the message.
+    input_codes, output_codes : ndarray
+        The DAC codes sent and the ADC codes sampled.
+    """
+    for name, codes in (("input_code", input_codes), ("output_code", output_codes)):
+        codes = np.asarray(codes)
+        bad = np.nonzero((codes < CODE_LOW) | (codes > CODE_HIGH))[0]
+        if bad.size:
+            raise ValueError(
+                f"{path}: {name} {int(codes[bad[0]])} at sample {int(bad[0]) + 1} is outside "
+                f"the Lab Master's codes {CODE_LOW}..{CODE_HIGH}"
             )
 
 
 def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
-    """A record from a CSV of clock, input and output codes (module docstring)."""
+    """A record from a CSV of clock, input and output codes (module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file (a regular file of at most :data:`MAX_CSV_BYTES`).
+    joint : str
+        ``body``, ``shoulder`` or ``elbow``.
+
+    Returns
+    -------
+    ExperimentRecord
+        The record (level from the largest input code, clock from the time column).
+    """
+    from files import read_text
     from identification.experiment import DC_JOINTS, clock_timing
 
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"record {path} does not exist")
-    lines = [ln.strip() for ln in path.read_text(errors="replace").splitlines()]
-    lines = [ln for ln in lines if ln and not ln.startswith("#")]
-    if not lines or lines[0].replace(" ", "") != CSV_HEADER:
+    text = read_text(path, "record", MAX_CSV_BYTES)
+    numbered = [(i, ln.strip()) for i, ln in enumerate(text.splitlines(), start=1)]
+    lines = [(i, ln) for i, ln in numbered if ln and not ln.startswith("#")]
+    if not lines or lines[0][1].replace(" ", "") != CSV_HEADER:
         raise ValueError(f"{path}: the first line must be {CSV_HEADER!r}")
-    try:
-        rows = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], dtype=float)
-    except ValueError:
-        raise ValueError(f"{path}: every row must be three numbers") from None
-    if rows.ndim != 2 or rows.shape[0] < 2 or rows.shape[1] != 3:
-        raise ValueError(f"{path}: need at least two rows of three columns")
+    rows = _csv_rows(path, lines[1:])
     steps = np.diff(rows[:, 0])
     dt = float(np.median(steps))
     if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-6:
-        raise ValueError(f"{path}: the clock column must be uniform (to 1 µs)")
+        raise ValueError(f"{path}: the clock column time_s must be uniform (to 1 µs)")
     clock_us, interval = clock_timing(round(dt * 1e6) / 1e6)
     codes = rows[:, 1:]
-    if np.any(codes != np.round(codes)) or np.any(np.abs(codes) > 2048):
-        raise ValueError(f"{path}: codes must be integers in -2048..2047")
+    if np.any(codes != np.round(codes)):
+        raise ValueError(f"{path}: input_code and output_code must be integers")
+    check_codes(path, codes[:, 0], codes[:, 1])
     x = codes[:, 0].astype(np.int32)
     return ExperimentRecord(
         joint=joint,
@@ -236,6 +385,35 @@ def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
         requested_samples=int(x.size),
         date_utc="",
     )
+
+
+def _csv_rows(path: Path, lines: list[tuple[int, str]]) -> np.ndarray:
+    """The data rows as an (n, 3) float array; a bad field named by its line and column."""
+    if len(lines) > SYSID_MAX_SAMPLES:
+        raise ValueError(
+            f"{path}: {len(lines)} rows; a record holds at most {SYSID_MAX_SAMPLES} samples"
+        )
+    names = CSV_HEADER.split(",")
+    rows = np.empty((len(lines), 3))
+    for k, (line, text) in enumerate(lines):
+        fields = text.split(",")
+        if len(fields) != 3:
+            raise ValueError(f"{path}, line {line}: every row must be three numbers")
+        for j, (name, field_text) in enumerate(zip(names, fields, strict=True)):
+            try:
+                value = float(field_text)
+            except ValueError:
+                raise ValueError(
+                    f"{path}, line {line}: {name} is not a number: {field_text.strip()!r}"
+                ) from None
+            if not math.isfinite(value):
+                raise ValueError(
+                    f"{path}, line {line}: {name} is not finite: {field_text.strip()!r}"
+                )
+            rows[k, j] = value
+    if rows.shape[0] < 2:
+        raise ValueError(f"{path}: need at least two rows of three columns")
+    return rows
 
 
 def load_any(path: str | Path, joint: str | None = None) -> ExperimentRecord:

@@ -10,7 +10,10 @@ sweep is interrupted (Ctrl-C, a lost worker): what finished is kept, and the sam
 again computes only the missing rows.
 
 Folder layout: ``spec.json`` (the spec, to refuse resuming a different sweep),
-``rows/`` (one JSON per finished run), ``results.parquet`` (the table).
+``rows/`` (one JSON per finished run), ``results.parquet`` (the table). The folder goes
+through :mod:`files`: claimed and locked for one sweep at a time (a second sweep into it
+is refused at its start), every file in it written whole through the write policy,
+never through a link and never under a name that leaves the folder.
 """
 
 from __future__ import annotations
@@ -22,6 +25,14 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from files import (
+    FileRefusedError,
+    FolderClaim,
+    claim_folder,
+    folder_file,
+    read_text,
+    write_text,
+)
 from sweep.runs import ResultRow, run_row
 from sweep.spec import RunRow, SweepSpec
 from sweep.table import TABLE_FILE, write_table
@@ -30,6 +41,8 @@ __all__ = ["SweepOutcome", "prepare_folder", "run_sweep", "read_rows", "SPEC_FIL
 
 SPEC_FILE = "spec.json"
 ROWS_DIR = "rows"
+#: The largest row file read back (bytes): a row's parameters, figures and error text.
+_MAX_ROW_BYTES = 1024 * 1024
 
 
 @dataclass(frozen=True)
@@ -59,42 +72,65 @@ def _spec_record(spec: SweepSpec) -> dict:
     return {"name": spec.name, "experiment": spec.experiment, "source": spec.source}
 
 
-def prepare_folder(out: str | Path, spec: SweepSpec) -> None:
-    """Make (or check) a sweep folder: refuses one that holds another spec's rows."""
-    out = Path(out)
+def prepare_folder(out: str | Path, spec: SweepSpec) -> FolderClaim:
+    """Claim a sweep folder (made if missing, locked for this run) and check its spec.
+
+    Through :mod:`files`: the folder is locked (a second sweep into it is refused at its
+    start), its ``rows/`` must be a real folder in it (not a link out of it), and a folder
+    that holds another spec's rows is refused. Returns the claim (a context manager);
+    release it when the sweep is done.
+    """
+    folder = claim_folder(out, "sweep folder")
+    try:
+        out = Path(out)
+        rows = folder_file(out, ROWS_DIR)
+        if rows.is_symlink() or (rows.exists() and not rows.is_dir()):
+            raise FileRefusedError(f"sweep folder {str(out)!r}: {ROWS_DIR} is not a folder in it")
+        rows.mkdir(exist_ok=True)
+        _check_spec_file(out, spec)
+    except BaseException:
+        folder.release()
+        raise
+    return folder
+
+
+def _check_spec_file(out: Path, spec: SweepSpec) -> None:
+    """Write ``spec.json``, or refuse a folder whose ``spec.json`` is another sweep's."""
     record = _spec_record(spec)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / ROWS_DIR).mkdir(exist_ok=True)
-    path = out / SPEC_FILE
-    if path.exists():
-        old = json.loads(path.read_text())
-        if old.get("source") != record["source"]:
+    path = folder_file(out, SPEC_FILE)
+    if path.exists() or path.is_symlink():
+        try:
+            old = json.loads(read_text(path, "sweep spec record", _MAX_ROW_BYTES * 64))
+        except json.JSONDecodeError:
+            old = {}
+        if not isinstance(old, dict) or old.get("source") != record["source"]:
+            name = old.get("name") if isinstance(old, dict) else None
             raise FileExistsError(
-                f"{out} holds another sweep ({old.get('name')!r}); give another --out "
-                "or remove the folder"
+                f"{out} holds another sweep ({name!r}); give another --out or remove the folder"
             )
         return
     _write_atomic(path, json.dumps(record, indent=2, default=str))
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    write_text(path, text, overwrite=True, follow_links=False, what="sweep file")
 
 
 def _save_row(out: Path, row: ResultRow) -> None:
     text = json.dumps(asdict(row), allow_nan=True, sort_keys=True)
-    _write_atomic(out / ROWS_DIR / f"{row.key}.json", text)
+    _write_atomic(folder_file(out / ROWS_DIR, f"{row.key}.json", "row name"), text)
 
 
 def read_rows(out: str | Path) -> dict[str, ResultRow]:
-    """The finished rows in a sweep folder, by key (files cut short by a crash are skipped)."""
+    """The finished rows in a sweep folder, by key (files cut short by a crash are skipped,
+    as are temporaries and anything that is not a plain file)."""
     found = {}
     for path in sorted((Path(out) / ROWS_DIR).glob("*.json")):
+        if path.name.startswith(".") or path.is_symlink() or not path.is_file():
+            continue
         try:
-            found[path.stem] = ResultRow(**json.loads(path.read_text()))
-        except (json.JSONDecodeError, TypeError):
+            found[path.stem] = ResultRow(**json.loads(read_text(path, "row", _MAX_ROW_BYTES)))
+        except (json.JSONDecodeError, TypeError, ValueError):
             continue
     return found
 
@@ -187,16 +223,28 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    folder: FolderClaim | None = None,
 ) -> SweepOutcome:
     """Run the rows of ``spec`` missing from folder ``out``; returns every finished row.
 
     ``workers`` (default: the core count) sizes the embedded cluster; ``scheduler``
     (``tcp://host:port``) uses an existing one instead. ``progress(done, total)`` is
     called as rows finish (reused rows count as done from the start). Interrupting
-    (``KeyboardInterrupt``) keeps what finished and re-raises.
+    (``KeyboardInterrupt``) keeps what finished and re-raises. ``folder`` is the claim
+    :func:`prepare_folder` returned (claimed here, for the run, when None).
     """
     out = Path(out)
-    prepare_folder(out, spec)
+    own = folder is None
+    folder = prepare_folder(out, spec) if own else folder
+    try:
+        return _sweep(spec, out, workers, scheduler, progress)
+    finally:
+        if own:
+            folder.release()
+
+
+def _sweep(spec: SweepSpec, out: Path, workers, scheduler, progress) -> SweepOutcome:
+    """:func:`run_sweep`'s body, in a claimed folder."""
     rows = spec.rows()
     have = read_rows(out)
     todo = [r for r in rows if r.key not in have]

@@ -12,12 +12,14 @@ the PRBS level at each friction scale).
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from files import folder_file, write_bytes
 from records import Record
 from sweep.runs import ResultRow
 from sweep.spec import SweepSpec
@@ -148,8 +150,9 @@ def plot(rows: list[ResultRow], spec: SweepSpec, out: str | Path) -> list[Path]:
             _panel(ax, ok, figure, axis, _group_axis(spec, axis), spec)
         fig.suptitle(f"{spec.name}: {figure} ({len(ok)} runs)")
         fig.tight_layout()
-        path = Path(out) / f"{figure}.png"
-        fig.savefig(path, dpi=100)
+        path = folder_file(out, f"{figure}.png", "plot name")
+        buf = io.BytesIO()
+        fig.savefig(buf, dpi=100, format="png")
         plt.close(fig)
-        files.append(path)
+        files.append(write_bytes(path, buf.getvalue(), overwrite=True, follow_links=False))
     return files

@@ -146,12 +146,19 @@ def _step(row: RunRow) -> dict[str, float]:
             trace_rate_hz=None,
         )
     ch = res.characteristics
-    return {
+    # a run too short to settle has no overshoot, rise time or error yet (as `tasrobot
+    # step` says): missing (NaN) in the table, not averaged, with the flag 0
+    settled = bool(ch.settled)
+    figures = {
         "overshoot_pct": ch.overshoot_pct,
         "rise_time_s": ch.rise_time_s,
         "oscillation_time_s": ch.oscillation_time_s,
         "steady_state_error_deg": ch.steady_state_error_deg,
+    }
+    return {
+        **{k: (_num(v) if settled else math.nan) for k, v in figures.items()},
         "final_value_v": ch.final_value_v,
+        "settled": 1.0 if settled else 0.0,
     }
 
 

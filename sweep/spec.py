@@ -32,6 +32,8 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,8 +42,13 @@ from typing import Any
 import numpy as np
 
 import thesis
+from identification.estimation import MIN_SAMPLES
 
 __all__ = [
+    "DEFAULT_MAX_RUNS",
+    "MAX_RUNS_CAP",
+    "MAX_DRAWS",
+    "MAX_SPEC_BYTES",
     "EXPERIMENTS",
     "SpecError",
     "Key",
@@ -54,6 +61,26 @@ __all__ = [
 
 class SpecError(ValueError):
     """A spec that cannot be run; the message names the offending key."""
+
+
+#: The most runs a sweep may have unless ``--max-runs`` allows more: about a working day
+#: of the slowest experiment (an identification, some tens of CPU-seconds) on two cores.
+DEFAULT_MAX_RUNS = 1000
+
+#: The most ``--max-runs`` may allow: a row file each, and a table that fits in memory.
+MAX_RUNS_CAP = 100_000
+
+#: The most draws one random axis may ask for.
+MAX_DRAWS = 10_000
+
+#: The largest spec file read (bytes).
+MAX_SPEC_BYTES = 1024 * 1024
+
+#: A sweep's name: it names the default output folder ``sweep-NAME``, so one plain name.
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,99}$")
+
+#: The keys of a random axis.
+_RANDOM_KEYS = {"random", "low", "high", "n"}
 
 
 @dataclass(frozen=True)
@@ -110,7 +137,8 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "level": Key(float, 0.01, 10.0),
             "clock": Key(float, 0.001, 1.0),
             "rotation": Key(int, 0, 4094, default=0),
-            "samples": Key(int, 16, thesis.SYSID_MAX_SAMPLES),
+            # fewer samples than the estimator needs would fail every run
+            "samples": Key(int, MIN_SAMPLES, thesis.SYSID_MAX_SAMPLES),
             "method": Key(str, choices=("thesis", "greybox", "both"), default="thesis"),
         },
         (
@@ -137,6 +165,7 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "oscillation_time_s",
             "steady_state_error_deg",
             "final_value_v",
+            "settled",
         ),
     ),
     "design": (
@@ -193,7 +222,7 @@ class SweepSpec:
 
     @property
     def n_runs(self) -> int:
-        return self.repeats * int(np.prod([len(v) for v in self.axes.values()] or [1]))
+        return self.repeats * math.prod(len(v) for v in self.axes.values())
 
     def rows(self) -> list[RunRow]:
         """Every run, in a fixed order (the product of the axes, then the repeats)."""
@@ -243,23 +272,52 @@ def _axis_values(
             raise SpecError(f"axes.{name} lists a value twice (use sweep.repeats for repeats)")
         return values
     if isinstance(raw, dict) and "random" in raw:
-        kind = raw["random"]
-        try:
-            low, high, n = raw["low"], raw["high"], int(raw["n"])
-        except (KeyError, TypeError, ValueError):
-            raise SpecError(f"axes.{name} random draws need low, high and n") from None
-        if not 1 <= n <= 10_000:
-            raise SpecError(f"axes.{name}.n must be in 1..10000, got {n}")
-        for bound in (low, high):
-            _check_value(experiment, name, bound, base, "axes")
+        kind, low, high, n = _random_axis(experiment, name, raw)
         if kind == "uniform":
             draws = [float(x) for x in rng.uniform(low, high, n)]
-        elif kind == "integers":
-            draws = [int(x) for x in rng.integers(int(low), int(high), n, endpoint=True)]
         else:
-            raise SpecError(f"axes.{name}.random must be 'uniform' or 'integers', got {kind!r}")
+            draws = [int(x) for x in rng.integers(int(low), int(high), n, endpoint=True)]
         return [_check_value(experiment, name, v, base, "axes") for v in draws]
     raise SpecError(f"axes.{name} must be a list of values or a table with random = ...")
+
+
+def _random_axis(experiment: str, name: str, raw: dict):
+    """A random axis's kind, bounds and count, each checked (no draw made yet)."""
+    extra = set(raw) - _RANDOM_KEYS
+    if extra:
+        raise SpecError(
+            f"unknown key axes.{name}.{sorted(extra)[0]}; a random axis has random, low, high, n"
+        )
+    missing = [k for k in ("low", "high", "n") if k not in raw]
+    if missing:
+        raise SpecError(f"axes.{name} random draws need low, high and n (missing {missing[0]})")
+    kind, low, high, n = raw["random"], raw["low"], raw["high"], raw["n"]
+    if kind not in ("uniform", "integers"):
+        raise SpecError(f"axes.{name}.random must be 'uniform' or 'integers', got {kind!r}")
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_DRAWS:
+        raise SpecError(f"axes.{name}.n must be an integer in 1..{MAX_DRAWS}, got {n!r}")
+    keys = _keys_of(experiment)
+    if name not in keys:
+        raise SpecError(
+            f"unknown key axes.{name} for experiment {experiment!r}; "
+            f"known: {', '.join(sorted(keys))}"
+        )
+    if keys[name].kind is str:
+        raise SpecError(f"axes.{name} takes names, not numbers: list its values instead")
+    low = keys[name].check(f"axes.{name}.low", low)
+    high = keys[name].check(f"axes.{name}.high", high)
+    if low > high:
+        raise SpecError(f"axes.{name}: low = {low!r} is above high = {high!r}")
+    return kind, low, high, n
+
+
+def _axis_size(name: str, raw: Any) -> int:
+    """How many values an axis contributes, known before any draw (0 if malformed)."""
+    if isinstance(raw, list):
+        return len(raw)
+    if isinstance(raw, dict) and isinstance(raw.get("n"), int) and not isinstance(raw["n"], bool):
+        return max(0, min(raw["n"], MAX_DRAWS))
+    return 0
 
 
 def _check_figures(experiment: str, figures: Any) -> tuple[str, ...]:
@@ -281,8 +339,36 @@ def _int_field(table: dict, name: str, default: int, low: int, high: int) -> int
     return value
 
 
-def parse_spec(data: dict[str, Any], base: Path | None = None) -> SweepSpec:
-    """Check a spec's tables (as ``tomllib`` reads them); relative paths are from ``base``."""
+def _check_size(axes_raw: dict, repeats: int, max_runs: int) -> None:
+    """Refuse a sweep of more than ``max_runs`` runs, counted before anything is drawn."""
+    sizes = [_axis_size(k, v) for k, v in axes_raw.items()]
+    n = repeats * math.prod(sizes)  # Python integers: no overflow however many axes
+    if n > max_runs:
+        raise SpecError(
+            f"the sweep has {n} runs (axes {' x '.join(map(str, sizes)) or 'none'}, "
+            f"repeats {repeats}); --max-runs allows {max_runs}"
+        )
+
+
+def parse_spec(
+    data: dict[str, Any], base: Path | None = None, max_runs: int = DEFAULT_MAX_RUNS
+) -> SweepSpec:
+    """Check a spec's tables (as ``tomllib`` reads them); relative paths are from ``base``.
+
+    Parameters
+    ----------
+    data : dict
+        The spec's tables.
+    base : Path, optional
+        The folder relative paths (a replay's job) are taken from.
+    max_runs : int
+        The most runs the sweep may have (``--max-runs``).
+
+    Returns
+    -------
+    SweepSpec
+        The checked spec.
+    """
     unknown = set(data) - {"sweep", "settings", "axes"}
     if unknown:
         raise SpecError(f"unknown table {sorted(unknown)[0]!r}; a spec has sweep, settings, axes")
@@ -300,13 +386,15 @@ def parse_spec(data: dict[str, Any], base: Path | None = None) -> SweepSpec:
     seed = _int_field(head, "seed", 0, 0, 2**31 - 1)
     repeats = _int_field(head, "repeats", 1, 1, 1000)
     figures = _check_figures(experiment, head.get("figures"))
-    settings = {
-        k: _check_value(experiment, k, v, base) for k, v in dict(data.get("settings", {})).items()
-    }
+    raw_settings = data.get("settings", {})
+    if not isinstance(raw_settings, dict):
+        raise SpecError(f"[settings] must be a table of key = value, got {raw_settings!r}")
+    settings = {k: _check_value(experiment, k, v, base) for k, v in raw_settings.items()}
     rng = np.random.default_rng(seed)
     axes_raw = data.get("axes", {})
     if not isinstance(axes_raw, dict):
-        raise SpecError("[axes] must be a table of axis = values")
+        raise SpecError(f"[axes] must be a table of axis = values, got {axes_raw!r}")
+    _check_size(axes_raw, repeats, max_runs)  # before any draw is made
     axes = {}
     for name in axes_raw:
         if name in settings:
@@ -314,17 +402,42 @@ def parse_spec(data: dict[str, Any], base: Path | None = None) -> SweepSpec:
         axes[name] = _axis_values(experiment, name, axes_raw[name], rng, base)
     if experiment == "replay" and "job" not in settings and "job" not in axes:
         raise SpecError("experiment 'replay' needs settings.job (a compiled job file)")
-    name = str(head.get("name", "sweep"))
+    name = head.get("name", "sweep")
+    if not isinstance(name, str) or not _NAME_RE.match(name) or ".." in name:
+        raise SpecError(
+            f"sweep.name must be a plain name (letters, digits, '.', '_', '-'; at most 100; "
+            f"it names the folder sweep-NAME), got {name!r}"
+        )
     return SweepSpec(name, experiment, seed, repeats, figures, settings, axes, source=data)
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and check a TOML spec file."""
+def load_spec(path: str | Path, max_runs: int = DEFAULT_MAX_RUNS) -> SweepSpec:
+    """Read and check a TOML spec file (a regular file of at most :data:`MAX_SPEC_BYTES`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file.
+    max_runs : int
+        The most runs the sweep may have (``--max-runs``).
+
+    Returns
+    -------
+    SweepSpec
+        The checked spec; every problem is a :class:`SpecError` naming the file.
+    """
+    from files import read_text
+
     path = Path(path)
+    text = read_text(path, "sweep spec", MAX_SPEC_BYTES)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: not a TOML file: {exc}") from None
-    return parse_spec(data, base=path.parent)
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        where = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
+        line = f", line {where.group(1)}" if where else ""
+        what = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
+        raise SpecError(f"{path}{line}: not valid TOML: {what}") from None
+    try:
+        return parse_spec(data, base=path.parent, max_runs=max_runs)
+    except SpecError as exc:
+        raise SpecError(f"{path}: {exc}") from None

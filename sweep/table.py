@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from files import write_bytes
 from sweep.runs import ResultRow
 from sweep.spec import SweepSpec
 
@@ -93,9 +93,10 @@ def write_table(rows: list[ResultRow], spec: SweepSpec, path: str | Path) -> Pat
     table = pa.table(arrays)
     meta = {META_KEY: json.dumps(spec.source, default=str).encode()}
     table = table.replace_schema_metadata(meta)
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    # through the write policy: whole or not at all, never through a planted link
+    write_bytes(path, sink.getvalue().to_pybytes(), overwrite=True, follow_links=False)
     return path
 
 

@@ -93,7 +93,7 @@ def test_help_shows_ranges_and_defaults(name, needles, capsys):
 def test_every_error_is_one_line_and_warnings_too(capsys):
     assert main(["replay", "no/such/BUFFER.JOB"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"tasrobot replay: error: file {'no/such/BUFFER.JOB'!r} does not exist"]
+    assert err == [f"tasrobot replay: error: job file {'no/such/BUFFER.JOB'!r} does not exist"]
 
 
 def test_degenerate_numbers_are_refused_or_printed_not_tracebacks(capsys):

@@ -584,23 +584,24 @@ class Recording:
         """Write the recording (with its blueprint, made active) to ``path`` and return it.
 
         Through :mod:`files`: an existing file needs ``overwrite``; the recording is
-        written beside it and renamed into place.
+        made in memory, written beside it and renamed into place.
         """
         from files import claim
 
-        def write(tmp: Path) -> None:
-            stream = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
-            stream.save(tmp)
-            # active, not only default: a viewer that kept an older layout of this app
-            # shows this recording's own
-            stream.send_blueprint(self.blueprint(self.active_tab), make_active=True)
-            for op in self._ops:
-                op(stream)
-            stream.flush()
-            stream.disconnect()
-
+        stream = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
+        # the bytes come back here and the policy writes them: a full disk is one error
+        # naming the file, not the SDK's log lines about a half-written one
+        sink = stream.binary_stream()
+        # active, not only default: a viewer that kept an older layout of this app
+        # shows this recording's own
+        stream.send_blueprint(self.blueprint(self.active_tab), make_active=True)
+        for op in self._ops:
+            op(stream)
+        stream.flush()
+        data = sink.read(flush=True) or b""
+        stream.disconnect()
         with claim(path, overwrite=overwrite, what="recording") as target:
-            return target.write_with(write)
+            return target.write_bytes(bytes(data))
 
 
 def _growing_strips(points: np.ndarray, cycle: np.ndarray) -> list[np.ndarray]:

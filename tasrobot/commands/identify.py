@@ -322,8 +322,9 @@ def _on_twin(args, bar, settings, rotation, live):
 
 
 def run(args) -> int:
-    from files import claim
+    from files import claim, commit_together
     from identification.experiment import thesis_settings
+    from twin.mjcf.paths import model_files
 
     _check_model(args)
     if args.validation_record is not None and args.from_file is None:
@@ -332,17 +333,29 @@ def run(args) -> int:
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
-    inputs = [f for f in (args.from_file, args.validation_record, args.model) if f is not None]
+    inputs = [f for f in (args.from_file, args.validation_record) if f is not None]
+    inputs += model_files(args.model) if args.model is not None else []  # and its includes
     with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
+        targets = []
         for flag in ("record", "rrd"):
             path = getattr(args, flag)
             if path is not None:
-                files.enter_context(
-                    claim(path, overwrite=args.overwrite, reads=inputs, what=f"--{flag} file")
+                targets.append(
+                    files.enter_context(
+                        claim(
+                            path,
+                            overwrite=args.overwrite,
+                            reads=inputs,
+                            what=f"--{flag} file",
+                            together=True,  # both outputs, or neither
+                        )
+                    )
                 )
-        if args.record is not None and args.rrd is not None and args.record == args.rrd:
+        if len(targets) == 2 and targets[0].real == targets[1].real:
             raise ValueError("--record and --rrd name the same file")
-        return _run(args, settings)
+        code = _run(args, settings)
+        commit_together(targets)
+        return code
 
 
 def _run(args, settings) -> int:

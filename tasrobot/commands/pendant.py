@@ -8,9 +8,11 @@ lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach a
 records a set, GRIP opens a closed gripper for as long as it is held and closes an open
 one (recording a set either way), 45 sets bring the warning and 50 end teaching, ESC
 ends it. An existing recording is refused unless ``--overwrite`` is given, and then
-OPFILE asks before it is replaced (the answer decides); LEARN asks the end-point option
-when the last set is not the first (``--end-point`` answers it beforehand). Ctrl-C ends
-teaching as ESC does, keeping the sets recorded so far, and exits with 130. The run is
+OPFILE asks before it is replaced (the answer decides: yes replaces it); LEARN asks the
+end-point option when the last set is not the first (``--end-point`` answers it
+beforehand). Ctrl-C ends teaching as ESC does, keeping the sets recorded so far, and
+exits with 130. A session of fewer than two sets (ended or interrupted) never replaces
+an existing recording, and ``NAME.JOB`` is written only with the recording. The run is
 held to wall time (``--realtime FACTOR``, default 1); ``--live`` shows the arm moving in
 a Rerun viewer.
 
@@ -70,7 +72,8 @@ def _teach(stdscr, args, live: LiveRun, twin):
 
     from controllers.trajectory.operator import LabAssistant
     from controllers.trajectory.pendant import KeyboardTeachArm
-    from controllers.trajectory.programs import learn, opfile
+    from controllers.trajectory.programs import learn, opfile, write_name_file
+    from controllers.trajectory.replay import recording_written
     from tasrobot.pendant_tui import PendantConsole, PendantScreen
 
     curses.raw()  # Ctrl-C arrives as a key: it ends LEARN as ESC does
@@ -83,14 +86,16 @@ def _teach(stdscr, args, live: LiveRun, twin):
 
     signal.signal(signal.SIGINT, on_sigint)
     operator.poll = screen.poll
-    out = Path(args.out)
+    out = Path(args.out)  # checked by run (a trailing separator names a folder)
     screen.draw()
 
     def consent(existing: Path) -> bool:  # OPFILE's question, asked only with --overwrite
         return screen.ask_yes_no(f"{existing.name} EXISTS. OVERWRITE IT?")
 
     try:
-        path = opfile(out.name, out.parent, consent=consent, overwrite=args.overwrite)
+        path = opfile(
+            out.name, out.parent, consent=consent, overwrite=args.overwrite, name_file=False
+        )
     except FileExistsError:
         if screen.interrupted:  # Ctrl-C at OPFILE's question: nothing taught, nothing written
             raise KeyboardInterrupt from None
@@ -105,16 +110,23 @@ def _teach(stdscr, args, live: LiveRun, twin):
             console,
             timeout_s=math.inf,  # a person at the keys: teaching ends at ESC, however long
             progress=lambda n, _m: operator.sets_recorded(n),
+            overwrite=args.overwrite,  # OPFILE asked, and was answered yes
         )
     finally:
         operator.detach()
+    if recording_written(result):
+        write_name_file(path, out.parent, overwrite=args.overwrite)
     return result, screen
 
 
 def run(args) -> int:
+    from files import check_output_path
+
+    check_output_path(args.out, "recording")  # before the terminal is taken over
     _check_terminal()
     import curses
 
+    from controllers.trajectory.replay import recording_written
     from tasrobot.layouts import new_recording
     from tasrobot.pendant_tui import TerminalTooSmall
     from twin.system import Twin
@@ -135,8 +147,10 @@ def run(args) -> int:
         signal.signal(signal.SIGINT, previous)
         live.close(quiet=args.json)
     _report(result, screen, args)
+    kept_old = not recording_written(result)
     if screen.interrupted:
-        print("tasrobot pendant: interrupted; the sets recorded so far are kept", file=sys.stderr)
+        what = "the existing recording is kept" if kept_old else "the sets recorded so far are kept"
+        print(f"tasrobot pendant: interrupted; {what}", file=sys.stderr)
         return 130
     return 0 if result.status in ("done", "full") else 1
 

@@ -1,14 +1,18 @@
 """``tasrobot sweep``: many runs of one experiment over a grid or random draws, on Dask.
 
-    tasrobot sweep SPEC [--workers N] [--scheduler ADDRESS] [--out DIR] [--json]
+    tasrobot sweep SPEC [--workers N] [--scheduler ADDRESS] [--out DIR] [--max-runs N]
+                   [--no-plots] [--json]
 
 SPEC is a TOML file (see ``examples/*.sweep.toml`` and :mod:`sweep.spec`). The runs go to
 an embedded Dask ``LocalCluster`` (``--workers``, default the core count) or to an
 existing scheduler (``--scheduler tcp://host:8786``). ``--out`` (default ``sweep-NAME`` in
 the current folder) receives ``results.parquet`` (one row per run), one PNG per figure and
 the finished rows; the same command again computes only the rows missing there, so an
-interrupted sweep loses nothing that finished. Prints the summary: mean, spread, min and
-max of each figure at each axis value.
+interrupted sweep loses nothing that finished. The folder is locked while the sweep runs
+(a second sweep into it is refused), and the spec's ``name`` must be a plain file name (it
+names the default folder). A spec of more runs than ``--max-runs`` (default
+1000) is refused before anything runs. Prints the summary: mean, spread, min and max of
+each figure at each axis value.
 """
 
 from __future__ import annotations
@@ -33,6 +37,12 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--out", default=None, help="output folder (default: ./sweep-NAME)")
+    p.add_argument(
+        "--max-runs",
+        type=int,
+        default=None,
+        help="refuse a spec of more runs than this (default 1000, sweep.spec's DEFAULT_MAX_RUNS)",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -68,18 +78,28 @@ def _print_summary(outcome, summary, out: Path, plots: list[Path]) -> None:
 def run(args) -> int:
     from sweep.engine import prepare_folder, run_sweep
     from sweep.report import plot, summarise
-    from sweep.spec import load_spec
+    from sweep.spec import DEFAULT_MAX_RUNS, MAX_RUNS_CAP, load_spec
     from tasrobot.progress import Progress
 
-    spec = load_spec(args.spec)  # every key checked before any run
+    max_runs = DEFAULT_MAX_RUNS if args.max_runs is None else args.max_runs
+    if not 1 <= max_runs <= MAX_RUNS_CAP:
+        raise ValueError(f"--max-runs must be in 1..{MAX_RUNS_CAP}, got {max_runs}")
+    spec = load_spec(args.spec, max_runs=max_runs)  # every key checked before any run
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     out = Path(args.out) if args.out else Path(f"sweep-{spec.name}")
-    prepare_folder(out, spec)
-    with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
-        outcome = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
-    summary = summarise(outcome.rows, spec)
-    plots = [] if args.no_plots else plot(outcome.rows, spec, out)
+    with prepare_folder(out, spec) as folder:  # locked: a second sweep into it is refused
+        with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:
+            outcome = run_sweep(
+                spec,
+                out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=bar,
+                folder=folder,
+            )
+        summary = summarise(outcome.rows, spec)
+        plots = [] if args.no_plots else plot(outcome.rows, spec, out)
     if args.json:
         print_json(
             {

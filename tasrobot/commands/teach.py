@@ -11,7 +11,10 @@ recording (or an OPFILE name file ``NAME.JOB`` naming another recording) is repl
 only with ``--overwrite``, and then only if the session's answer to OPFILE's question
 (``answer overwrite``, yes when absent) is yes; the recording is written beside the
 target and renamed into place, so an error leaves the old file as it was (Ctrl-C keeps
-the sets taught so far). Exit 2 when LEARN recorded fewer than two sets.
+the sets taught so far). Exit 2 when LEARN recorded fewer than two sets; such a session
+never replaces an existing recording, and ``NAME.JOB`` is written only with the
+recording. A session lasts at most an hour (LEARN's time limit): an event ending later is
+refused before the twin starts.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from controllers.trajectory.replay import teach
+    from controllers.trajectory.replay import recording_written, teach
     from tasrobot.layouts import new_recording
     from twin.system import Twin
 
@@ -67,9 +70,10 @@ def run(args) -> int:
     out = result.to_dict()
     code = 0
     if result.status == "not_enough":
+        kept = "" if recording_written(result) else f"; the existing {args.out} is kept"
         print(
             f"tasrobot teach: error: {args.session}: LEARN recorded {result.n_taught} set(s); "
-            "a job needs at least 2 (press mem or grip at two poses)",
+            f"a job needs at least 2 (press mem or grip at two poses){kept}",
             file=sys.stderr,
         )
         code = 2

@@ -8,9 +8,10 @@ elsewhere (for instance at a copy of the folder beside a wheel install).
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
-__all__ = ["models_dir", "scene_path", "arm_path"]
+__all__ = ["models_dir", "scene_path", "arm_path", "model_files"]
 
 
 def models_dir() -> Path:
@@ -35,3 +36,39 @@ def scene_path() -> Path:
 def arm_path() -> Path:
     """The arm alone."""
     return models_dir() / "tasrobot0.xml"
+
+
+def model_files(path: str | os.PathLike, _seen: set[Path] | None = None) -> list[Path]:
+    """An MJCF file and every file its ``<include file=...>`` elements read, recursively.
+
+    A writer refuses to write onto any of them (:func:`files.claim`'s ``reads``). An
+    include is looked up beside the file that includes it (the project's scenes include
+    from their own folder). A file that cannot be parsed lists only itself (the model's
+    own reader names its error).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The MJCF file (a scene or an arm).
+
+    Returns
+    -------
+    list of Path
+        The file first, then the included files.
+    """
+    main = Path(path)
+    seen = _seen if _seen is not None else set()
+    out = [main]
+    seen.add(main.absolute())
+    try:
+        root = ET.parse(main).getroot()
+    except (OSError, ET.ParseError):
+        return out
+    for inc in root.iter("include"):
+        name = inc.get("file")
+        if not name:
+            continue
+        child = main.parent / name
+        if child.absolute() not in seen and child.is_file():
+            out += model_files(child, seen)
+    return out

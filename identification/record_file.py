@@ -217,7 +217,7 @@ class ExperimentRecord(Record):
             data = np.load(path, allow_pickle=False)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise ValueError(
-                f"{path} is not a {FORMAT} file (not a readable .npz: {exc.__class__.__name__})"
+                f"{path}: not a {FORMAT} file (not a readable .npz: {exc.__class__.__name__})"
             ) from None
         try:
             with data:
@@ -239,7 +239,7 @@ def _npz_fields(path: Path, data) -> dict[str, np.ndarray]:
     """The three arrays of a record file (its format checked), each of the right shape."""
     names = set(data.files)
     if "format" not in names or str(data["format"]) != FORMAT:
-        raise ValueError(f"{path} is not a {FORMAT} file (field 'format')")
+        raise ValueError(f"{path}: not a {FORMAT} file (field 'format')")
     for name in ("input_codes", "output_codes", "meta"):
         if name not in names:
             raise ValueError(f"{path}: field {name!r} is missing")

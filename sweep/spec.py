@@ -436,7 +436,7 @@ def load_spec(path: str | Path, max_runs: int = DEFAULT_MAX_RUNS) -> SweepSpec:
         where = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
         line = f", line {where.group(1)}" if where else ""
         what = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
-        raise SpecError(f"{path}{line}: not valid TOML: {what}") from None
+        raise SpecError(f"{path}{line}: not a TOML file: {what}") from None
     try:
         return parse_spec(data, base=path.parent, max_runs=max_runs)
     except SpecError as exc:

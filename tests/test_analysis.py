@@ -151,3 +151,13 @@ def test_settling_time_bad_and_degenerate_input():
         settling_time_s([0.0, 1.0], [0.0, 1.0], band=0.0)
     assert math.isnan(settling_time_s([0.0, 1.0], [1.0, 1.0]))  # no step
     assert math.isnan(settling_time_s([0.0, 1.0, 2.0], [0.0, 1.0, 0.5], final=1.0))
+
+
+@pytest.mark.parametrize("name", ["body", "shoulder", "elbow"])
+def test_negative_margins_are_named_and_the_thesis_design_is_not(name):
+    stable = exact_margins(joint_loop(thesis_joint(name)))
+    assert stable.gain_margin_db > 0 and stable.phase_margin_deg > 0 and stable.warning is None
+    unstable = exact_margins(joint_loop(thesis_joint(name), gain=50 * thesis_joint(name).gain))
+    assert unstable.gain_margin_db < 0 and unstable.phase_margin_deg < 0
+    assert unstable.warning.startswith("negative exact margins (gain margin -")
+    assert "the closed loop is unstable" in unstable.warning

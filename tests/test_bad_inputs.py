@@ -1,5 +1,8 @@
 """The bad-input corpus (``tests/data/bad/``): each file, the error it must give, nothing changed.
 
+Recordings go to ``compile``, jobs to ``replay``, sessions to ``teach``, identification
+records (``.npz``, ``.csv``) to ``identify --from`` and sweep specs to ``sweep``.
+
 Every file is run through ``tasrobot`` (in process, through :func:`tasrobot.cli.main`):
 exit 2, one line on stderr naming the file (and the line, where there is one) with the
 expected problem, no traceback, and every file in the working folder byte-identical
@@ -41,6 +44,7 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
         None,
         r"section 1, body: the planned path reaches -20\d\d\.\d codes, outside .*-2048\.\.2047",
     ),
+    "too_many_records.DAT": ("compile", 199, r"more than 198 records; LEARN and TRIM write"),
     # jobs (replay)
     "start_out_of_range.JOB": ("replay", 3, r"body code 5000 is outside"),
     "gripper_99999.JOB": ("replay", 5, r"gripper code 99999 is outside"),
@@ -59,6 +63,12 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
         None,
         r"section 1, body: the planned path reaches -2081\.2 codes, outside",
     ),
+    "knot_rounds_past_stop.JOB": (
+        "replay",
+        11,
+        r"body at -2048\.5 codes is outside .*-2048\.\.2047 \(GO rounds it to -2049\)",
+    ),
+    "long_section.JOB": ("replay", 11, r"section 1 lasts 1e\+06 s; a section lasts at most 3600 s"),
     # sessions (teach)
     "angle_out_of_range.session": ("teach", 3, r"body = 170 deg is outside .*-135\.\.135"),
     "pitch_out_of_range.session": ("teach", 2, r"pitch = 200 deg is outside"),
@@ -68,6 +78,27 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
     "utf16.session": ("teach", 1, r"not a text file"),
     "unknown_joint.session": ("teach", 2, r"joint must be one of"),
     "nan_angle.session": ("teach", 1, r"body must be finite"),
+    "esc_after_116_days.session": ("teach", 5, r"the esc ends 1e\+07 s .* at most 3600 s"),
+    "mem_held_1e7_s.session": ("teach", 2, r"the mem ends 1e\+07 s .* at most 3600 s"),
+    # identification records (identify --from)
+    "dac_99999.npz": ("identify", None, r"input_code 99999 at sample 8 is outside .*-2048\.\.2047"),
+    "no_meta.npz": ("identify", None, r"field 'meta' is missing"),
+    "meta_not_json.npz": ("identify", None, r"field 'meta' is not JSON \(line 1, column 2\)"),
+    "meta_clock_text.npz": ("identify", None, r"meta field 'clock_us' must be int .* got 'abc'"),
+    "short_output.npz": ("identify", None, r"'input_codes' and 'output_codes' differ in length"),
+    "truncated.npz": ("identify", None, r"not a tasrobot-identification-record/1 file"),
+    "code_2048.csv": ("identify", None, r"input_code 2048 at sample 3 is outside .*-2048\.\.2047"),
+    "nan_time.csv": ("identify", 3, r"time_s is not finite: 'nan'"),
+    "letters.csv": ("identify", 3, r"input_code is not a number: 'x'"),
+    # sweep specs (sweep)
+    "escaped_name.sweep.toml": ("sweep", None, r"sweep.name must be a plain name .*'x/\.\./"),
+    "settings_5.sweep.toml": ("sweep", None, r"\[settings\] must be a table .*got 5"),
+    "low_above_high.sweep.toml": ("sweep", None, r"axes.friction: low = 2.0 is above high = 1.0"),
+    "n_fraction.sweep.toml": ("sweep", None, r"axes.friction.n must be an integer .*got 1.9"),
+    "unknown_random_key.sweep.toml": ("sweep", None, r"unknown key axes.friction.seed"),
+    "samples_16.sweep.toml": ("sweep", None, r"settings.samples must be in 52\.\.4095, got 16"),
+    "runs_overflow.sweep.toml": ("sweep", None, r"has 10{20} runs .*--max-runs allows 1000"),
+    "not_toml.sweep.toml": ("sweep", 1, r"not a TOML file"),
 }
 
 
@@ -76,6 +107,10 @@ def _argv(command: str, path: Path, work: Path) -> list[str]:
         return ["compile", str(path)]
     if command == "replay":
         return ["replay", str(path), "--cycles", "1", "--rrd", str(work / "r.rrd")]
+    if command == "identify":
+        return ["identify", "--joint", "body", "--from", str(path), "--record", str(work / "o.npz")]
+    if command == "sweep":
+        return ["sweep", str(path), "--out", str(work / "out")]
     return ["teach", str(path), "--out", str(work / "TAUGHT.DAT")]
 
 

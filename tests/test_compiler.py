@@ -186,3 +186,77 @@ def test_a_planned_path_past_the_stop_is_refused_naming_section_and_joint() -> N
     assert all(min(s.knot_positions()[:, 0]) >= -2048 for s in job.sections)  # points inside
     with pytest.raises(PathRangeError, match=r"section 1, body: .* -20[5-9]\d\.\d codes"):
         check_path_range(job)
+
+
+# -- hazards: motion a joint cannot follow, a cyclic job that jumps ------------------------
+
+
+def _quintic_job(delta_body: float, t_ms: float, *, cyclic: bool = False):
+    """A one-section job moving the body ``delta_body`` codes in ``t_ms`` ms (minimum jerk:
+    ``x = d (10 s^3 - 15 s^4 + 6 s^5)``, peak speed ``1.875 d / T``)."""
+    from controllers.trajectory.jobfile import Job, JobSection
+
+    coef = np.zeros((1, 3, 6))
+    coef[0, 0, 3:] = delta_body * np.array([10.0, -15.0, 6.0]) / t_ms ** np.array([3.0, 4.0, 5.0])
+    section = JobSection(0, np.array([[100, 150]]), coef, np.array([t_ms]))
+    return Job("T.DAT", False, cyclic, np.array([0, 0, 0, 100, 150]), 0, [section])
+
+
+def test_peak_speed_matches_the_exact_minimum_jerk_peak_and_finite_differences() -> None:
+    from controllers.trajectory.compiler import peak_speed_codes_per_s
+
+    job = _quintic_job(-600.0, 2000.0)
+    c = job.sections[0].coef[0, 0]
+    up, down = peak_speed_codes_per_s(c, 2000.0)
+    assert up == pytest.approx(0.0, abs=1e-9)
+    assert down == pytest.approx(1.875 * 600.0 / 2000.0 * 1000.0, rel=1e-12)
+    t = np.linspace(0.0, 2000.0, 20001)
+    x = np.polynomial.Polynomial(c)(t)
+    assert down == pytest.approx(-np.diff(x).min() / np.diff(t)[0] * 1000.0, rel=1e-4)
+
+
+def test_follow_speed_is_the_saturated_speed_or_smooths_limit() -> None:
+    import thesis
+    from controllers.trajectory.compiler import follow_speed_codes_per_s
+
+    for j, name in enumerate(thesis.DC_JOINTS):
+        sat = thesis.PLANTS[name].k * thesis.SATURATION_V[name].pos_v * 204.8
+        assert follow_speed_codes_per_s(name, +1) == pytest.approx(
+            max(sat, thesis.SMOOTH_LIMITS.v_max[j])
+        )
+
+
+def test_a_job_faster_than_a_joint_can_follow_is_named_and_a_compiled_one_is_not() -> None:
+    from controllers.trajectory.compiler import motion_hazards
+
+    fast = motion_hazards(_quintic_job(2000.0, 0.001))
+    assert len(fast) == 1 and fast[0].startswith("section 1 segment 1, body: the path moves at")
+    assert "beyond the" in fast[0] and "can follow" in fast[0]
+    assert motion_hazards(_quintic_job(200.0, 2000.0)) == []  # 188 codes/s: followed
+    trimmed, rep = trim_sets(
+        np.array([s(0, 0, 0), s(300, 200, -100), s(-200, 400, 300, g=500), s(0, 0, 0)])
+    )
+    job, _ = smooth_sets(trimmed, cyclic=rep.cyclic, source="T.DAT", wrist_mode="K")
+    assert job.cyclic and motion_hazards(job) == []  # SMOOTH's own plan, closed cycle
+
+
+def test_a_cyclic_job_whose_end_is_not_its_start_is_named() -> None:
+    from controllers.trajectory.compiler import motion_hazards
+
+    jump = motion_hazards(_quintic_job(200.0, 2000.0, cyclic=True))
+    assert jump == [
+        "cyclic job, body: the last point is 200.0 codes from the first; every cycle "
+        "jumps back at the joint's full speed"
+    ]
+    assert motion_hazards(_quintic_job(200.0, 2000.0, cyclic=False)) == []
+
+
+def test_a_path_at_half_a_code_past_a_stop_is_refused_as_go_rounds_it() -> None:
+    from controllers.trajectory.compiler import PathRangeError, check_path_range
+
+    job = _quintic_job(0.0, 1000.0)
+    job.sections[0].coef[0, 0, 0] = -2048.5  # NINT(-2048.5) = -2049: past the stop
+    with pytest.raises(PathRangeError, match=r"reaches -2048\.5 codes"):
+        check_path_range(job)
+    job.sections[0].coef[0, 0, 0] = -2048.49
+    check_path_range(job)

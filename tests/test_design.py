@@ -63,6 +63,7 @@ def test_cli_json_keys(capsys):
     rc, out = _run_cli(["design", "--joint", "shoulder", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
+    assert d["warnings"] == []  # the thesis's design: both margins positive
     assert d["gain"] == 70.0
     assert set(d["lag"]) >= {"T1", "T2"}
     assert set(d["margins"]) >= {
@@ -93,3 +94,14 @@ def test_design_with_identified_plant():
     p, q = r.joint.quadratic()
     assert p > 0 and 0.01 < q < 0.3
     assert r.exact.phase_margin_deg > 0
+
+
+def test_cli_names_negative_margins_beside_the_step(capsys):
+    rc, out = _run_cli(["design", "--joint", "elbow", "--gain", "3000", "--no-twin"], capsys)
+    assert rc == 0
+    warning = [line for line in out.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1 and "negative exact margins" in warning[0]
+    d = json.loads(
+        _run_cli(["design", "--joint", "elbow", "--gain", "3000", "--no-twin", "--json"], capsys)[1]
+    )
+    assert d["warnings"] == warning[0].removeprefix("warning: ").split("\n")

@@ -213,3 +213,29 @@ def test_bad_arguments(tmp_path) -> None:
         format_learn_record(1, [12345678901, 0, 0, 0, 0, 0])
     with pytest.raises(ValueError, match=r"\(k, 6\)"):
         LearnRecording(np.zeros((3, 5)))
+
+
+def test_the_bounds_follow_learns_memory() -> None:
+    from controllers.trajectory.jobfile import MAX_RECORDING_BYTES, MAX_RECORDS
+    from controllers.trajectory.programs.common import MAX_SETS
+
+    assert MAX_RECORDS == 2 * (2 * MAX_SETS - 1)
+    assert MAX_RECORDING_BYTES >= (MAX_RECORDS + 1) * len(format_learn_record(1, [0] * 6) + "\r\n")
+
+
+def test_check_job_refuses_what_the_reader_refuses(tmp_path) -> None:
+    from controllers.trajectory.jobfile import JobFileError, check_job
+
+    job = _job()
+    check_job(job, "J.JOB")  # a compiled job passes
+    sec = job.sections[0]
+    three = type(sec)(sec.gripper, sec.wrist[:2], sec.coef[:2], sec.times_ms[:2])
+    for bad, problem in (
+        ([three], r"has 3 points; allowed 2 or 5\.\.200"),
+        ([type(sec)(sec.gripper, sec.wrist, sec.coef, sec.times_ms * 0)], r"segment time <= 0"),
+        ([type(sec)(sec.gripper, sec.wrist, sec.coef, sec.times_ms * 1e6)], r"at most 3600 s"),
+        ([], r"no sections"),
+    ):
+        job.sections = bad
+        with pytest.raises(JobFileError, match=problem):
+            check_job(job, "J.JOB")

@@ -112,10 +112,68 @@ def test_bad_csv_and_npz_files_are_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="uniform"):
         load_csv(tmp_path / "u.csv", "body")
     (tmp_path / "n.npz").write_text("not a zip")
-    with pytest.raises(ValueError, match="is not a"):
+    with pytest.raises(ValueError, match="n.npz: not a"):
         load_any(tmp_path / "n.npz")
     with pytest.raises(FileNotFoundError):
         load_any(tmp_path / "missing.npz")
     rec.save(tmp_path / "s.npz")
     with pytest.raises(ValueError, match="not the body"):
         load_any(tmp_path / "s.npz", "body")
+
+
+def test_the_csv_reader_takes_every_12_bit_code_and_refuses_one_past(tmp_path):
+    from identification.record_file import load_csv
+
+    head = "time_s,input_code,output_code\n"
+    edge = tmp_path / "edge.csv"
+    edge.write_text(head + "0.00,-2048,2047\n0.05,2047,-2048\n0.10,0,0\n")
+    rec = load_csv(edge, "body")
+    assert rec.input_codes.tolist() == [-2048, 2047, 0]
+    assert rec.output_codes.tolist() == [2047, -2048, 0]
+    past = tmp_path / "past.csv"
+    past.write_text(head + "0.00,0,0\n0.05,0,-2049\n")
+    with pytest.raises(ValueError, match=r"past.csv: output_code -2049 at sample 2 is outside"):
+        load_csv(past, "body")
+
+
+def test_the_npz_reader_checks_what_the_csv_reader_checks(tmp_path):
+    import io
+    import json
+
+    from identification.record_file import FORMAT
+
+    rec = _record()
+    rec.save(tmp_path / "ok.npz")
+    assert ExperimentRecord.load(tmp_path / "ok.npz").samples == rec.samples
+
+    def saved(name, **change):
+        arrays = {
+            "format": np.array(FORMAT),
+            "input_codes": rec.input_codes,
+            "output_codes": rec.output_codes,
+            "meta": np.array(json.dumps(rec.meta())),
+            **change,
+        }
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        (tmp_path / name).write_bytes(buf.getvalue())
+        return tmp_path / name
+
+    out = rec.output_codes.copy()
+    out[3] = 2048
+    meta = rec.meta()
+    meta["stopped_by_limit"] = "yes"
+    for path, problem in (
+        (saved("a.npz", output_codes=out), r"a.npz: output_code 2048 at sample 4 is outside"),
+        (
+            saved("b.npz", input_codes=rec.input_codes.astype(float)),
+            r"'input_codes' must be a 1-D array of integer",
+        ),
+        (
+            saved("c.npz", meta=np.array(json.dumps(meta))),
+            r"meta field 'stopped_by_limit' must be bool",
+        ),
+        (saved("d.npz", meta=np.array("[1]")), r"'meta' must be a JSON object"),
+    ):
+        with pytest.raises(ValueError, match=problem):
+            ExperimentRecord.load(path)

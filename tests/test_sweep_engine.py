@@ -148,3 +148,23 @@ def test_the_embedded_clusters_workers_are_forked_from_a_fork_server():
         cluster.close()
     assert os.getpid() not in parents and not parents & pids
     assert cluster.status == Status.closed
+
+
+def test_a_second_sweep_into_a_held_folder_is_refused_and_no_link_leads_out(tmp_path):
+    from files import FileRefusedError
+    from sweep.engine import prepare_folder
+
+    spec = parse_spec(SPEC)
+    out = tmp_path / "sweep-tiny"
+    with prepare_folder(out, spec):
+        with pytest.raises(FileRefusedError, match="being written by another run"):
+            run_sweep(spec, out)  # refused at its start: nothing computed
+    assert sorted(p.name for p in out.iterdir()) == ["rows", "spec.json"]
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    planted = tmp_path / "planted"
+    planted.mkdir()
+    (planted / ROWS_DIR).symlink_to(elsewhere)
+    with pytest.raises(FileRefusedError, match="rows is not a folder in it"):
+        prepare_folder(planted, spec)
+    assert list(elsewhere.iterdir()) == []

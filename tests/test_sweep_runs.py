@@ -86,3 +86,38 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
     assert j_heavy - j_nominal == pytest.approx(rotor, rel=1e-4)
     assert heavy["greybox_inertia_kg_m2"] == pytest.approx(j_heavy, rel=0.05)
     assert abs(heavy["greybox_inertia_kg_m2"] - j_nominal) > 0.5 * rotor
+
+
+def test_an_unsettled_step_stores_its_figures_as_missing_with_its_flag(monkeypatch):
+    import math
+    from types import SimpleNamespace
+
+    import controllers.compensation.steps_on_twin as steps
+
+    def fake(settled):
+        ch = SimpleNamespace(
+            overshoot_pct=12.0,
+            rise_time_s=0.4,
+            oscillation_time_s=1.0,
+            steady_state_error_deg=0.3,
+            final_value_v=4.9,
+            settled=settled,
+        )
+        return lambda *a, **k: SimpleNamespace(characteristics=ch)
+
+    import sweep.runs
+
+    monkeypatch.setattr(sweep.runs, "_twin", lambda _row, **_k: None)  # no model to build
+    row = _row({"sweep": {"experiment": "step"}, "settings": {"joint": "elbow"}})
+    for settled in (False, True):
+        monkeypatch.setattr(steps, "twin_step", fake(settled))
+        res = run_row(row)
+        assert res.error is None and res.figures["settled"] == float(settled)
+        assert res.figures["final_value_v"] == 4.9
+        for name in (
+            "overshoot_pct",
+            "rise_time_s",
+            "oscillation_time_s",
+            "steady_state_error_deg",
+        ):
+            assert math.isnan(res.figures[name]) != settled

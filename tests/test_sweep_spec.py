@@ -82,3 +82,50 @@ def test_load_spec_reads_toml_and_rejects_other_text(tmp_path):
     bad.write_text("[sweep\n")
     with pytest.raises(SpecError, match="not a TOML file"):
         load_spec(bad)
+
+
+def test_runs_are_counted_before_any_draw_and_held_to_max_runs():
+    axes = {
+        "friction": {"random": "uniform", "low": 0.5, "high": 2.0, "n": 10},
+        "level": [0.5, 1.0],
+    }
+    spec = parse_spec(_spec(axes=axes), max_runs=20)
+    assert spec.n_runs == 20
+    with pytest.raises(
+        SpecError, match=r"the sweep has 20 runs \(axes 10 x 2, repeats 1\); --max-runs allows 19"
+    ):
+        parse_spec(_spec(axes=axes), max_runs=19)
+    huge = {
+        k: {"random": "uniform", "low": 0.5, "high": 2.0, "n": 10_000}
+        for k in ("friction", "armature")
+    }
+    with pytest.raises(SpecError, match="has 100000000 runs"):
+        parse_spec(_spec(axes=huge))  # refused at once: no 10^8 rows made
+
+
+@pytest.mark.parametrize(
+    ("name", "ok"),
+    [
+        ("t3t4-level_1.0", True),
+        ("x/../../escaped", False),
+        ("..", False),
+        ("a..b", False),
+        ("", False),
+        (".hidden", False),
+        ("x" * 101, False),
+        (5, False),
+    ],
+)
+def test_a_sweep_name_is_one_plain_name(name, ok):
+    data = _spec(sweep={"experiment": "identify", "name": name})
+    if ok:
+        assert parse_spec(data).name == name
+    else:
+        with pytest.raises(SpecError, match="sweep.name must be a plain name"):
+            parse_spec(data)
+
+
+def test_a_random_axis_of_a_named_key_is_refused():
+    axes = {"joint": {"random": "integers", "low": 0, "high": 2, "n": 2}}
+    with pytest.raises(SpecError, match="axes.joint takes names"):
+        parse_spec(_spec(axes=axes, settings={"samples": 128}))

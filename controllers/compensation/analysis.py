@@ -64,6 +64,30 @@ class Margins(Record):
     method: str
 
     @property
+    def warning(self) -> str | None:
+        """A line naming negative margins (the closed loop is unstable), or None.
+
+        Returns
+        -------
+        str or None
+            The warning, or None when neither margin is negative.
+        """
+        negative = [
+            f"{name} {value:.3g} {unit}"
+            for name, value, unit in (
+                ("gain margin", self.gain_margin_db, "dB"),
+                ("phase margin", self.phase_margin_deg, "deg"),
+            )
+            if math.isfinite(value) and value < 0
+        ]
+        if not negative:
+            return None
+        return (
+            f"negative {self.method} margins ({', '.join(negative)}): the closed loop is "
+            "unstable; a step beside them is not a design (lower the gain or lengthen the lag)"
+        )
+
+    @property
     def stable(self) -> bool:
         """Both margins positive (minimum-phase loop with one integrator)."""
         return self.gain_margin_db > 0 and self.phase_margin_deg > 0

@@ -114,6 +114,12 @@ class DesignResult(Record):
         }
 
     @property
+    def warnings(self) -> list[str]:
+        """What the design's figures say is wrong: negative exact margins (an unstable
+        loop, :attr:`controllers.compensation.analysis.Margins.warning`)."""
+        return [w for w in (self.exact.warning,) if w]
+
+    @property
     def plant_summary(self) -> PlantSummary:
         j = self.joint
         return PlantSummary(j.source, j.k, j.ta_s, j.tb_s, j.wn_rad_s, j.zeta)
@@ -157,6 +163,7 @@ class DesignResult(Record):
         "thesis": "thesis",
     }
     json_order = ("joint", "plant", "gain", "lag", "margins", "steady_state")
+    derived = ("warnings",)
 
 
 def identified_joint(

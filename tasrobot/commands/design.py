@@ -146,6 +146,8 @@ def _run(args) -> int:
     _print_margins(d["margins"], d["thesis"])
     print()
     _print_steps(d, args.step)
+    for w in d["warnings"]:
+        print(f"warning: {w}")
     return 0
 
 

@@ -279,8 +279,9 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
         except FileNotFoundError:
             same = False
         if same:
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            with contextlib.suppress(OSError):  # the id is for the message; a full disk
+                os.ftruncate(fd, 0)  # still leaves an (empty) lock that locks
+                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             return fd
         os.close(fd)  # the lock file was removed and maybe recreated: try again
 
@@ -556,15 +557,20 @@ class FolderClaim:
     what: str = "output folder"
     _lock: Path | None = field(default=None, repr=False)
     _lock_fd: int | None = field(default=None, repr=False)
+    _made_dirs: list[Path] = field(default_factory=list, repr=False)
 
     def release(self) -> None:
-        """Drop the folder's lock."""
+        """Drop the folder's lock, and the folders the claim made if they stayed empty."""
         if self._lock is not None:
             with contextlib.suppress(FileNotFoundError):
                 self._lock.unlink()
             if self._lock_fd is not None:
                 os.close(self._lock_fd)
             self._lock, self._lock_fd = None, None
+        for folder in self._made_dirs:  # deepest first; rmdir leaves a folder with files
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        self._made_dirs = []
 
     def __enter__(self) -> FolderClaim:
         return self
@@ -598,10 +604,15 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
             if not parent.is_dir():
                 raise FileRefusedError(f"{_describe(p, what)}: {parent} is not a directory")
             break
+    folder = FolderClaim(p, what)
+    folder._made_dirs = [d for d in [real, *real.parents] if not d.exists()]
     real.mkdir(parents=True, exist_ok=True)
     lock = real / lock_name(real)
-    folder = FolderClaim(p, what)
-    folder._lock_fd = _take_lock(lock, p, what)
+    try:
+        folder._lock_fd = _take_lock(lock, p, what)
+    except BaseException:
+        folder.release()
+        raise
     folder._lock = lock
     return folder
 

@@ -86,7 +86,9 @@ def prepare_folder(out: str | Path, spec: SweepSpec) -> FolderClaim:
         rows = folder_file(out, ROWS_DIR)
         if rows.is_symlink() or (rows.exists() and not rows.is_dir()):
             raise FileRefusedError(f"sweep folder {str(out)!r}: {ROWS_DIR} is not a folder in it")
-        rows.mkdir(exist_ok=True)
+        if not rows.exists():
+            rows.mkdir()
+            folder._made_dirs.insert(0, rows)  # removed again if the sweep writes nothing
         _check_spec_file(out, spec)
     except BaseException:
         folder.release()

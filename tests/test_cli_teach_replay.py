@@ -211,3 +211,36 @@ def test_teach_with_fewer_than_two_sets_exits_2_and_says_why(tmp_path, capsys) -
     assert code == 2
     assert "LEARN recorded 1 set(s); a job needs at least 2" in out.err
     assert "not_enough" in out.out  # the table still shows what was recorded
+
+
+@pytest.mark.parametrize("n_sets", [0, 1])
+def test_a_short_session_with_overwrite_keeps_the_old_recording_and_name_file(
+    tmp_path, capsys, n_sets
+) -> None:
+    old = tmp_path / "OLD.DAT"
+    sets = np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0]])
+    write_recording(old, LearnRecording(sets))
+    (tmp_path / "NAME.JOB").write_text("OTHER.DAT\n")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    session = tmp_path / "short.session"
+    pose = "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n"
+    session.write_text(pose + "0.5 mem 0.3\n" * n_sets + "1.5 esc\n")
+    before[session.name] = session.read_bytes()
+    code, out = _main(["teach", str(session), "--out", str(old), "--overwrite"], capsys)
+    assert code == 2 and f"LEARN recorded {n_sets} set(s)" in out.err
+    assert f"the existing {old} is kept" in out.err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_a_trailing_separator_names_a_folder_for_teach_and_compile(tmp_path, capsys) -> None:
+    session = tmp_path / "two.session"
+    session.write_text(SESSION)
+    code, out = _main(["teach", str(session), "--out", f"{tmp_path}/NEWDIR/"], capsys)
+    assert code == 2 and "ends with a separator" in out.err
+    dat = tmp_path / "A.DAT"
+    write_recording(
+        dat, LearnRecording(np.array([[0, 0, 0, 100, 150, 0], [200, 100, 0, 100, 150, 0]]))
+    )
+    code, out = _main(["compile", str(dat), "--out", f"{tmp_path}/jobs/"], capsys)
+    assert code == 2 and "ends with a separator" in out.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["A.DAT", "two.session"]

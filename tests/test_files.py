@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 import hypothesis
+import numpy as np
 import pytest
 
 from files import (
@@ -380,3 +381,146 @@ def test_the_policy_never_replaces_a_non_regular_file_nor_writes_outside_the_fol
         assert kind == "missing" or overwrite
         written = "work/other.dat" if kind == "link_regular" else f"work/{name}"
         assert changed == {written} and after[written] == (stat.S_IFREG, b"new")
+
+
+# -- a full disk ------------------------------------------------------------------------
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 64 KiB tmpfs (made here: needs root), handed over empty; ``fill()`` fills it."""
+    if os.geteuid() != 0:
+        pytest.skip("a full disk is a 64 KiB tmpfs, and mounting one needs root")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    made = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(disk)],
+        capture_output=True,
+        text=True,
+    )
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip()}")
+
+    def fill() -> None:
+        fd = os.open(disk / "filler", os.O_WRONLY | os.O_CREAT)
+        try:
+            for size in (4096, 512, 1):  # to the last byte tmpfs gives
+                with contextlib.suppress(OSError):
+                    while True:
+                        os.write(fd, b"\0" * size)
+        finally:
+            os.close(fd)
+
+    try:
+        yield disk, fill
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def _disk_files(disk) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(disk.iterdir()) if p.name != "filler"}
+
+
+def _full_disk_run(argv, disk, capsys) -> str:
+    """Run ``tasrobot argv`` in process; exit 2 with one line naming a file on ``disk``."""
+    from tasrobot.cli import main
+
+    code = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert len(err) == 1 and "disk is full" in err[0] and str(disk) in err[0], err
+    return err[0]
+
+
+def _recording(path) -> None:
+    from controllers.trajectory.jobfile import LearnRecording, write_recording
+
+    sets = [[0, 0, 0, 100, 150, 0], [300, 200, -100, 100, 150, 0], [0, 0, 0, 100, 150, 0]]
+    write_recording(path, LearnRecording(np.array(sets)))
+
+
+def test_compile_on_a_full_disk_is_one_line_and_leaves_the_old_files(full_disk, capsys) -> None:
+    disk, fill = full_disk
+    _recording(disk / "TASK.DAT")
+    (disk / "TASK.TRM").write_bytes(b"old trim\n")
+    (disk / "BUFFER.JOB").write_bytes(b"old job\n")
+    fill()
+    before = _disk_files(disk)
+    _full_disk_run(["compile", str(disk / "TASK.DAT"), "--overwrite"], disk, capsys)
+    assert _disk_files(disk) == before
+
+
+@pytest.mark.slow
+def test_every_writing_command_on_a_full_disk_exits_2_and_keeps_the_old_files(
+    full_disk, tmp_path, capsys, linear_record
+) -> None:
+    from controllers.trajectory.replay import compile_recording
+
+    disk, fill = full_disk
+    work = tmp_path / "inputs"
+    work.mkdir()
+    _recording(work / "TASK.DAT")
+    compile_recording(work / "TASK.DAT")
+    session = work / "two.session"
+    session.write_text(
+        "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n0.5 mem 0.3\n"
+        "1.0 move 1.0 body=15\n2.3 mem 0.3\n2.8 esc\n"
+    )
+    linear_record(400).save(work / "REC.npz")
+    spec = work / "s.sweep.toml"
+    spec.write_text('[sweep]\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n')
+    for name in ("OLD.DAT", "old.rrd", "old.npz", "id.rrd", "step.rrd", "design.rrd"):
+        (disk / name).write_bytes(f"old {name}\n".encode())
+    fill()
+    before = _disk_files(disk)
+    runs = [
+        ["teach", str(session), "--out", str(disk / "OLD.DAT"), "--overwrite", "--json"],
+        [
+            "replay",
+            str(work / "BUFFER.JOB"),
+            "--cycles",
+            "1",
+            "--rrd",
+            str(disk / "old.rrd"),
+            "--overwrite",
+            "--json",
+        ],
+        [
+            "identify",
+            "--joint",
+            "body",
+            "--from",
+            str(work / "REC.npz"),
+            "--record",
+            str(disk / "old.npz"),
+            "--rrd",
+            str(disk / "id.rrd"),
+            "--overwrite",
+            "--json",
+        ],
+        [
+            "step",
+            "--joint",
+            "elbow",
+            "--duration",
+            "1",
+            "--rrd",
+            str(disk / "step.rrd"),
+            "--overwrite",
+            "--json",
+        ],
+        [
+            "design",
+            "--joint",
+            "elbow",
+            "--no-twin",
+            "--rrd",
+            str(disk / "design.rrd"),
+            "--overwrite",
+            "--json",
+        ],
+        ["sweep", str(spec), "--out", str(disk / "sweep"), "--json"],
+    ]
+    for argv in runs:
+        _full_disk_run(argv, disk, capsys)
+        assert _disk_files(disk) == before, argv[0]

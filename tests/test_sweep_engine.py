@@ -168,3 +168,80 @@ def test_a_second_sweep_into_a_held_folder_is_refused_and_no_link_leads_out(tmp_
     with pytest.raises(FileRefusedError, match="rows is not a folder in it"):
         prepare_folder(planted, spec)
     assert list(elsewhere.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_sweep_on_a_real_cluster_loses_and_repeats_no_row(tmp_path):
+    """``dask scheduler`` and two ``dask worker`` processes on loopback; one worker is
+    killed (SIGKILL) once the first row is in: every row is in the table exactly once."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    dask_cli = Path(sys.executable).with_name("dask")
+    info = tmp_path / "scheduler.json"
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    common = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    procs = [
+        subprocess.Popen(
+            [
+                str(dask_cli),
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(info),
+            ],
+            **common,
+        )
+    ]
+    try:
+        t0 = time.monotonic()
+        while not info.exists() and time.monotonic() - t0 < 120:
+            time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        for k in range(2):
+            procs.append(
+                subprocess.Popen(
+                    [
+                        str(dask_cli),
+                        "worker",
+                        address,
+                        "--nthreads",
+                        "1",
+                        "--no-nanny",
+                        "--name",
+                        f"w{k}",
+                        "--no-dashboard",
+                    ],
+                    **common,
+                )
+            )
+        from distributed import Client
+
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(2, timeout=120)
+        spec = parse_spec({**SPEC, "axes": {"level": [0.25, 0.5, 1.0], "friction": [0.5, 1.5]}})
+        killed = []
+
+        def kill_one(done, _total):
+            if done >= 1 and not killed:
+                procs[1].send_signal(signal.SIGKILL)  # a worker dies holding a run
+                killed.append(done)
+
+        outcome = run_sweep(spec, tmp_path / "out", scheduler=address, progress=kill_one)
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait(timeout=30)
+    assert killed and procs[1].returncode == -signal.SIGKILL
+    assert outcome.complete and outcome.n_computed == spec.n_runs == 6
+    index = pq.read_table(tmp_path / "out" / TABLE_FILE).column("index").to_pylist()
+    assert index == list(range(6))  # every row once: none lost, none repeated
+    assert len(list((tmp_path / "out" / ROWS_DIR).glob("*.json"))) == 6

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from tasrobot.output import print_json
 from thesis import DC_JOINTS, SYSID_MAX_SAMPLES
@@ -85,8 +84,7 @@ def _add_output_arguments(p) -> None:
     """Where the design goes: a Rerun recording, JSON."""
     p.add_argument(
         "--rrd",
-        type=Path,
-        default=None,
+        default=None,  # a string: a trailing separator must reach the write policy
         metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
     )

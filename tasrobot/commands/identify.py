@@ -149,11 +149,11 @@ def _add_experiment_arguments(p) -> None:
 
 def _add_output_arguments(p) -> None:
     """Recordings, the saved record, --overwrite and --json."""
-    p.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="Rerun recording")
+    # plain strings, not Path: a trailing separator ("new/") must reach the write policy
+    p.add_argument("--rrd", default=None, metavar="FILE", help="Rerun recording")
     add_live_arguments(p)
     p.add_argument(
         "--record",
-        type=Path,
         default=None,
         metavar="FILE",
         help="save the experiment record (.npz)",

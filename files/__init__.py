@@ -69,6 +69,7 @@ __all__ = [
     "check_output_path",
     "check_input",
     "folder_file",
+    "full_disk_error",
     "lock_name",
     "read_text",
     "write_text",
@@ -289,6 +290,28 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
 def _short_suffix(path: Path) -> str:
     suffix = path.suffix
     return suffix if 0 < len(suffix) <= 16 else ""
+
+
+def full_disk_error(exc: OSError, path: str | os.PathLike, what: str = "output file"):
+    """The :class:`DiskFullError` naming ``path`` if ``exc`` is a full disk, else None.
+
+    For a writer that fills a claim's temporary itself (LEARN appends set by set).
+
+    Parameters
+    ----------
+    exc : OSError
+        The error the write raised.
+    path : str or PathLike
+        The target, as the user gave it.
+    what : str
+        What the file is, for the message.
+
+    Returns
+    -------
+    DiskFullError or None
+        The error to raise instead, or None when ``exc`` is not a full disk.
+    """
+    return _full(exc, Path(path), what) if exc.errno in _FULL else None
 
 
 def _full(exc: OSError, path: Path, what: str) -> DiskFullError:

@@ -92,3 +92,21 @@ def test_bad_input_is_exit_code_2_with_one_line(tmp_path, capsys):
     assert main(["identify", "--joint", "elbow", "--model", str(tmp_path / "noelbow.xml")]) == 2
     assert "elbow" in capsys.readouterr().err
     assert main(["identify", "--joint", "body", "--validation-record", "x.npz"]) == 2
+
+
+def test_a_record_onto_a_file_the_models_scene_includes_is_refused(tmp_path, capsys):
+    import shutil
+
+    from twin.mjcf.paths import arm_path, scene_path
+
+    scene = tmp_path / "scene.xml"
+    shutil.copyfile(scene_path(), scene)
+    arm = tmp_path / arm_path().name
+    shutil.copyfile(arm_path(), arm)
+    before = arm.read_bytes()
+    argv = ["identify", "--joint", "body", "--model", str(scene), "--overwrite"]
+    assert main([*argv, "--record", str(arm)]) == 2
+    err = capsys.readouterr().err
+    assert f"--record file {str(arm)!r} is the file being read" in err
+    assert arm.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.xml", arm.name]

@@ -452,7 +452,7 @@ def test_compile_on_a_full_disk_is_one_line_and_leaves_the_old_files(full_disk, 
 
 @pytest.mark.slow
 def test_every_writing_command_on_a_full_disk_exits_2_and_keeps_the_old_files(
-    full_disk, tmp_path, capsys, linear_record
+    full_disk, tmp_path, capsys
 ) -> None:
     from controllers.trajectory.replay import compile_recording
 
@@ -466,7 +466,11 @@ def test_every_writing_command_on_a_full_disk_exits_2_and_keeps_the_old_files(
         "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n0.5 mem 0.3\n"
         "1.0 move 1.0 body=15\n2.3 mem 0.3\n2.8 esc\n"
     )
-    linear_record(400).save(work / "REC.npz")
+    from tasrobot.cli import main
+
+    record = ["identify", "--joint", "elbow", "--samples", "200", "--no-validation"]
+    assert main([*record, "--record", str(work / "REC.npz"), "--json"]) == 0
+    capsys.readouterr()
     spec = work / "s.sweep.toml"
     spec.write_text('[sweep]\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n')
     for name in ("OLD.DAT", "old.rrd", "old.npz", "id.rrd", "step.rrd", "design.rrd"):
@@ -488,7 +492,7 @@ def test_every_writing_command_on_a_full_disk_exits_2_and_keeps_the_old_files(
         [
             "identify",
             "--joint",
-            "body",
+            "elbow",
             "--from",
             str(work / "REC.npz"),
             "--record",

@@ -199,3 +199,36 @@ def test_shrinking_the_terminal_mid_session_shows_a_notice_and_keys_still_work(
     text = pane.wait_for("EXIT=1")  # one set is not enough for a job (LEARN says so)
     assert "DATA RECORDED WILL NOT BE ENOUGH" in text or "not_enough" in text
     assert read_recording(out).sets.shape == (1, 6)
+
+
+@pytest.mark.slow
+def test_overwrite_answered_yes_replaces_the_recording(tmp_path, pane_factory):
+    out = tmp_path / "OLD.DAT"
+    out.write_text("keep me\n")
+    pane = pane_factory(_pendant(out, "--overwrite", "--end-point", "ignore"))
+    pane.wait_for("OLD.DAT EXISTS. OVERWRITE IT")
+    pane.keys("y")
+    pane.wait_for("TEACHING")
+    _mem(pane, 1)
+    _jog(pane, "e", "elbow", 1)
+    _mem(pane, 2)
+    pane.keys("Escape")
+    pane.wait_for("EXIT=0")
+    assert read_recording(out).sets.shape == (2, 6)
+    assert (tmp_path / "NAME.JOB").read_text() == "OLD.DAT\n"
+
+
+@pytest.mark.slow
+def test_ctrl_c_before_the_first_mem_under_overwrite_keeps_the_old_recording(
+    tmp_path, pane_factory
+):
+    out = tmp_path / "OLD.DAT"
+    out.write_text("keep me\n")
+    pane = pane_factory(_pendant(out, "--overwrite"))
+    pane.wait_for("OLD.DAT EXISTS. OVERWRITE IT")
+    pane.keys("y")
+    pane.wait_for("TEACHING")
+    pane.keys("C-c")
+    text = pane.wait_for("EXIT=130")
+    assert "interrupted; the existing recording is kept" in text
+    assert out.read_text() == "keep me\n" and not (tmp_path / "NAME.JOB").exists()

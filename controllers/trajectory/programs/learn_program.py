@@ -28,7 +28,7 @@ from controllers.trajectory.programs.common import (
 from controllers.trajectory.programs.console import Console
 from controllers.trajectory.programs.selfadj_program import selfadj
 from controllers.trajectory.spline import SMOOTH_LIMITS, Limits
-from files import claim
+from files import claim, full_disk_error
 from records import Record
 from twin.interface_board import LATCH_GRIPPER
 
@@ -111,6 +111,11 @@ def learn(
         except KeyboardInterrupt:
             _keep_or_discard(target, tmp, _records_in(tmp))
             raise
+        except OSError as exc:  # a full disk while the sets go to the temporary
+            full = full_disk_error(exc, target.path, "recording")
+            if full is None:
+                raise
+            raise full from None
         if result.status == "discarded":
             target.discard(tmp)
         elif not _keep_or_discard(target, tmp, result.n_taught):

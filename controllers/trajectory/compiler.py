@@ -26,6 +26,7 @@ its own opening (GO then re-opens to the new value instead of toggling).
 
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -430,6 +431,21 @@ def peak_speed_codes_per_s(coef: np.ndarray, duration_ms: float) -> tuple[float,
     return max(0.0, float(speeds.max())), max(0.0, float(-speeds.min()))
 
 
+def _too_fast(k: int, s: int, name: str, coef: np.ndarray, duration_ms: float) -> list[str]:
+    """The speed hazards of one joint over one segment (section ``k``, segment ``s``)."""
+    up, down = peak_speed_codes_per_s(coef, duration_ms)
+    out = []
+    for speed, sign in ((up, 1), (down, -1)):
+        limit = follow_speed_codes_per_s(name, sign)
+        if speed > limit:
+            out.append(
+                f"section {k} segment {s + 1}, {name}: the path moves at {speed:.4g} codes/s, "
+                f"beyond the {limit:.0f} codes/s the joint can follow (saturated); the arm "
+                "lags behind it"
+            )
+    return out
+
+
 def motion_hazards(job: Job) -> list[str]:
     """What a job commands that the arm cannot do, in words (an empty list: nothing).
 
@@ -450,17 +466,8 @@ def motion_hazards(job: Job) -> list[str]:
     """
     out = []
     for k, sec in enumerate(job.sections, start=1):
-        for s in range(sec.coef.shape[0]):
-            for j, name in enumerate(DC_JOINTS):
-                up, down = peak_speed_codes_per_s(sec.coef[s, j], float(sec.times_ms[s]))
-                for speed, sign in ((up, 1), (down, -1)):
-                    limit = follow_speed_codes_per_s(name, sign)
-                    if speed > limit:
-                        out.append(
-                            f"section {k} segment {s + 1}, {name}: the path moves at "
-                            f"{speed:.4g} codes/s, beyond the {limit:.0f} codes/s the joint "
-                            "can follow (saturated); the arm lags behind it"
-                        )
+        for s, j in itertools.product(range(sec.coef.shape[0]), range(len(DC_JOINTS))):
+            out += _too_fast(k, s, DC_JOINTS[j], sec.coef[s, j], float(sec.times_ms[s]))
     if job.cyclic:
         start = job.sections[0].knot_positions()[0]
         end = job.sections[-1].goal_points()[1]

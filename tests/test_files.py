@@ -311,7 +311,7 @@ def test_a_folder_has_one_writer_and_no_name_leaves_it(tmp_path) -> None:
     (tmp_path / "plain").write_text("x")
     with pytest.raises(FileRefusedError, match="is not a directory"):
         claim_folder(tmp_path / "plain")
-    assert _listing(out) == []
+    assert _listing(tmp_path) == ["plain"]  # the folder the claims made, empty, is gone
 
 
 # -- the property -----------------------------------------------------------------------

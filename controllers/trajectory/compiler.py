@@ -431,13 +431,18 @@ def peak_speed_codes_per_s(coef: np.ndarray, duration_ms: float) -> tuple[float,
     return max(0.0, float(speeds.max())), max(0.0, float(-speeds.min()))
 
 
+#: SMOOTH plans a segment right at its velocity limit: a speed is "beyond" a limit only
+#: past this relative margin (rounding of the planned coefficients, not motion).
+_SPEED_TOLERANCE = 1e-3
+
+
 def _too_fast(k: int, s: int, name: str, coef: np.ndarray, duration_ms: float) -> list[str]:
     """The speed hazards of one joint over one segment (section ``k``, segment ``s``)."""
     up, down = peak_speed_codes_per_s(coef, duration_ms)
     out = []
     for speed, sign in ((up, 1), (down, -1)):
         limit = follow_speed_codes_per_s(name, sign)
-        if speed > limit:
+        if speed > limit * (1.0 + _SPEED_TOLERANCE):
             out.append(
                 f"section {k} segment {s + 1}, {name}: the path moves at {speed:.4g} codes/s, "
                 f"beyond the {limit:.0f} codes/s the joint can follow (saturated); the arm "

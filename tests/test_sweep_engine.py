@@ -159,7 +159,7 @@ def test_a_second_sweep_into_a_held_folder_is_refused_and_no_link_leads_out(tmp_
     with prepare_folder(out, spec):
         with pytest.raises(FileRefusedError, match="being written by another run"):
             run_sweep(spec, out)  # refused at its start: nothing computed
-    assert sorted(p.name for p in out.iterdir()) == ["rows", "spec.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["spec.json"]  # no row, no rows/
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     planted = tmp_path / "planted"

@@ -177,7 +177,7 @@ def test_large_move_with_open_gripper_damages() -> None:
     assert twin.arm.damaged
 
 
-def _learn(tmp_path, text, answers=None, progress=None):
+def _learn(tmp_path, text, answers=None, progress=None, overwrite=False):
     twin = Twin()
     ses = parse_session(text)
     handle = attach(Operator(ses), twin)
@@ -185,7 +185,7 @@ def _learn(tmp_path, text, answers=None, progress=None):
     con = Console({**ses.answers, **(answers or {})}, on_pause=lab.on_pause)
     path = tmp_path / "T.DAT"
     try:
-        result = learn(twin.host, path, con, progress=progress)
+        result = learn(twin.host, path, con, progress=progress, overwrite=overwrite)
     finally:
         handle.detach()
     return result, twin, path
@@ -237,6 +237,27 @@ def test_interrupted_learn_keeps_every_set(tmp_path) -> None:
     with pytest.raises(KeyboardInterrupt):
         _learn(tmp_path, POSE0 + events + "9 esc\n", progress=stop)
     assert len(read_recording(tmp_path / "T.DAT")) == 3
+
+
+@pytest.mark.parametrize("stop_at", [1, 2])
+def test_ctrl_c_under_overwrite_replaces_the_old_recording_only_with_two_sets(
+    tmp_path, stop_at
+) -> None:
+    old = tmp_path / "T.DAT"
+    old.write_bytes(b"the old recording\n")
+    events = "".join(f"{0.5 + 0.5 * k:.2f} mem 0.2\n" for k in range(4))
+
+    def stop(n, _total):
+        if n == stop_at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _learn(tmp_path, POSE0 + events + "9 esc\n", progress=stop, overwrite=True)
+    if stop_at < 2:
+        assert old.read_bytes() == b"the old recording\n"
+    else:
+        assert len(read_recording(old)) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["T.DAT"]
 
 
 def test_learn_end_point_reverse(tmp_path) -> None:

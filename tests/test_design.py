@@ -58,6 +58,7 @@ def test_cli_json_keys(capsys):
     rc, out = _run_cli(["design", "--joint", "shoulder", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
+    assert d["warnings"] == []  # the thesis's design: both margins positive
     assert d["gain"] == 70.0
     assert set(d["lag"]) >= {"T1", "T2"}
     assert set(d["margins"]) >= {
@@ -115,3 +116,14 @@ def test_a_model_file_designs_as_the_in_memory_model(tmp_path, linear_record, ca
     assert d["margins"]["phase_margin_deg"] == pytest.approx(in_memory.exact.phase_margin_deg)
     assert main(["design", "--joint", "elbow", "--plant", str(path), "--no-twin"]) == 2
     assert "model of the body, not the elbow" in capsys.readouterr().err
+
+
+def test_cli_names_negative_margins_beside_the_step(capsys):
+    rc, out = _run_cli(["design", "--joint", "elbow", "--gain", "3000", "--no-twin"], capsys)
+    assert rc == 0
+    warning = [line for line in out.splitlines() if line.startswith("warning: ")]
+    assert len(warning) == 1 and "negative exact margins" in warning[0]
+    d = json.loads(
+        _run_cli(["design", "--joint", "elbow", "--gain", "3000", "--no-twin", "--json"], capsys)[1]
+    )
+    assert d["warnings"] == warning[0].removeprefix("warning: ").split("\n")

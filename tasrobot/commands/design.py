@@ -14,7 +14,6 @@ neither the thesis's network (Table 5.5-4) is used.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from tasrobot.commands import options
 from tasrobot.output import print_json
@@ -78,8 +77,7 @@ def _add_output_arguments(p) -> None:
     """Where the design goes: a Rerun recording, JSON."""
     p.add_argument(
         "--rrd",
-        type=Path,
-        default=None,
+        default=None,  # a string: a trailing separator must reach the write policy
         metavar="FILE",
         help="write a Rerun recording: the steps of model and twin, the arm, the margins",
     )
@@ -139,6 +137,8 @@ def _run(args) -> int:
     _print_margins(d["margins"], d["thesis"])
     print()
     _print_steps(d, args.step)
+    for w in d["warnings"]:
+        print(f"warning: {w}")
     return 0
 
 

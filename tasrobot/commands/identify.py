@@ -147,11 +147,11 @@ def _add_experiment_arguments(p) -> None:
 
 def _add_output_arguments(p) -> None:
     """Recordings, the saved record, --overwrite and --json."""
-    p.add_argument("--rrd", type=Path, default=None, metavar="FILE", help="Rerun recording")
+    # plain strings, not Path: a trailing separator ("new/") must reach the write policy
+    p.add_argument("--rrd", default=None, metavar="FILE", help="Rerun recording")
     add_live_arguments(p)
     p.add_argument(
         "--record",
-        type=Path,
         default=None,
         metavar="FILE",
         help="save the experiment record (.npz)",
@@ -328,7 +328,9 @@ def _on_twin(args, bar, settings, rotation, live):
 
 
 def run(args) -> int:
+    from files import commit_together
     from identification.experiment import thesis_settings
+    from twin.mjcf.paths import model_files
 
     _check_model(args)
     if args.validation_record is not None and args.from_file is None:
@@ -337,28 +339,36 @@ def run(args) -> int:
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
-    inputs = [f for f in (args.from_file, args.validation_record, args.model) if f is not None]
+    inputs = [f for f in (args.from_file, args.validation_record) if f is not None]
+    inputs += model_files(args.model) if args.model is not None else []  # and its includes
     with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
-        _claim_outputs(files, args, inputs)
-        return _run(args, settings)
+        targets = _claim_outputs(files, args, inputs)
+        code = _run(args, settings)
+        commit_together(targets)  # every output, or none
+        return code
 
 
-def _claim_outputs(stack: contextlib.ExitStack, args, inputs: list) -> None:
-    """Check and lock every output file before the run; no two may name one file."""
+def _claim_outputs(stack: contextlib.ExitStack, args, inputs: list) -> list:
+    """Check and lock every output file before the run (written together: all or none);
+    no two may name one file. Returns the claims."""
     from files import claim
 
-    outputs: dict[str, Path] = {}
+    targets, flags = [], []
     for flag in ("record", "rrd", "save", "mat"):
         path = getattr(args, flag)
         if path is None:
             continue
-        clash = [other for other, earlier in outputs.items() if earlier == path]
+        target = stack.enter_context(
+            claim(
+                path, overwrite=args.overwrite, reads=inputs, what=f"--{flag} file", together=True
+            )
+        )
+        clash = [f for f, t in zip(flags, targets, strict=True) if t.real == target.real]
         if clash:
             raise ValueError(f"--{clash[0]} and --{flag} name the same file")
-        outputs[flag] = path
-        stack.enter_context(
-            claim(path, overwrite=args.overwrite, reads=inputs, what=f"--{flag} file")
-        )
+        targets.append(target)
+        flags.append(flag)
+    return targets
 
 
 def _run(args, settings) -> int:

@@ -47,6 +47,7 @@ __all__ = [
     "regressors",
     "least_squares",
     "recursive_least_squares",
+    "rls_step",
     "MAX_CONDITION",
 ]
 
@@ -330,14 +331,7 @@ def _rls_covariance(
     pdiag_hist = np.empty((rows, params))
     inv_window = 1.0 / window
     for j in range(rows):
-        hj = h[j]
-        ph = p @ hj
-        k = ph / (window + hj @ ph)
-        e = y[j] - hj @ th
-        p -= np.outer(k, ph)  # H P = (P H)ᵀ for the symmetric P
-        if window != 1.0:
-            p *= inv_window
-        th += k * e
+        rls_step(th, p, h[j], float(y[j]), window, inv_window)
         theta_hist[j] = th
         pdiag_hist[j] = np.diagonal(p)
         if progress is not None and (j + 1) % 512 == 0:
@@ -345,6 +339,41 @@ def _rls_covariance(
     if progress is not None:
         progress(rows, rows)
     return theta_hist, pdiag_hist, p
+
+
+def rls_step(
+    theta: np.ndarray,
+    p: np.ndarray,
+    h: np.ndarray,
+    y: float,
+    window: float = 1.0,
+    inv_window: float | None = None,
+) -> float:
+    """One update of SYSID3's loop, in place: ``K = P hᵀ/(δ + h P hᵀ)``, ``P ← (P − K h P)/δ``,
+    ``θ ← θ + K e`` (eqs 4.3-15..17 with the window factor δ).
+
+    Parameters
+    ----------
+    theta, p
+        The estimate and its P matrix, updated in place.
+    h, y
+        The regressor row and the new sample.
+    window, inv_window
+        δ (0 < δ ≤ 1) and 1/δ (computed when None).
+
+    Returns
+    -------
+    float
+        The a-priori equation error ``e = y − h θ``.
+    """
+    ph = p @ h
+    k = ph / (window + h @ ph)
+    e = y - h @ theta
+    p -= np.outer(k, ph)  # H P = (P H)ᵀ for the symmetric P
+    if window != 1.0:
+        p *= inv_window if inv_window is not None else 1.0 / window
+    theta += k * e
+    return float(e)
 
 
 def recursive_least_squares(

@@ -79,6 +79,8 @@ __all__ = [
     "EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP",
     "TABLE_7_2A_1_WRIST_CODES",
     "SECTION_6_5_COMMAND_SET_S",
+    "SECTION_6_5_ADD_S",
+    "SECTION_6_5_MUL_S",
 ]
 
 
@@ -584,3 +586,6 @@ TABLE_7_2A_1_WRIST_CODES = _frozen({"pitch": (0, 100, 242), "roll": (0, 150, 300
 
 #: §6.5: the 8088/8087 host's time to compute one three-joint command set, s.
 SECTION_6_5_COMMAND_SET_S: float = 549e-6
+#: §6.5: the 8087's time for one floating-point addition and one multiplication, s.
+SECTION_6_5_ADD_S: float = 21e-6
+SECTION_6_5_MUL_S: float = 24e-6

@@ -1,0 +1,170 @@
+"""The digital control seat: the host closes a joint's loop through the Lab Master (§8.2b).
+
+Where the digital drive enters (docs/decisions.md#digital-seat): the identification path
+SYSID2 uses (§4.2, §4.5, App. D) - the joint's feedback opened, its lag network bypassed,
+a Lab Master DAC driving the power stage through the identification gain G_id
+(:meth:`twin.analog_board.AnalogBoard.set_identification`). What stays analog: the power
+stage and its saturation, the pots, the ADC's input; and every joint the law does not
+drive keeps its lag loop holding its POSITN reference. The Lab Master has two DACs, so at
+most two joints are seated at once. A law that writes references (resolved rate) uses
+POSITN and leaves the servo loops closed.
+
+One sample, every period ``T`` on the host's clock (the host waits out the rest):
+ADIN of the three arm pots (channels 6-8), the law, its arithmetic's time
+(:mod:`controllers.digital.host_time`), then DAOUT ``round(v_a / G_id · 204.8)`` per
+seated joint, or POSITN. SYSID2's guard stops a run: when a seated joint's pot passes
+``limit_v`` the DACs go to 0 and the run ends, reported in :attr:`SeatRun.stopped`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.digital.host_time import HOST_1987, HostTimeModel, check_keepable
+from controllers.digital.law import Law
+from records import Record
+from thesis import DC_JOINTS
+from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
+
+__all__ = ["SeatRun", "run_law", "LAB_MASTER_DACS"]
+
+LAB_MASTER_DACS = 2
+
+
+@dataclass
+class SeatRun(Record):
+    """One run of a law on the twin (times from the law's start, s; volts)."""
+
+    law: str
+    host: str
+    host_note: str
+    period_s: float
+    sample_s: float
+    loop_rate_hz: float
+    references_v: list[float]
+    times_s: list[float] = field(repr=False)
+    pots_v: list[list[float]] = field(repr=False)
+    drive_v: list[list[float]] = field(repr=False)
+    stopped: str = ""
+
+    json_lists = ("references_v",)
+    SERIES = ("times_s", "pots_v", "drive_v")
+
+
+def _dac_code(volts: float, gain: float) -> int:
+    code = round(volts / gain * CODES_PER_VOLT)
+    return -2048 if code < -2048 else (2047 if code > 2047 else code)
+
+
+def _seat(twin, law: Law) -> dict[int, int]:
+    """Open the seated joints' loops onto the DACs; {joint index: DAC channel}."""
+    if law.writes_references:
+        return {}
+    if len(law.indices) > LAB_MASTER_DACS:
+        raise ValueError(
+            f"{law.name} drives {len(law.indices)} joints; the Lab Master has {LAB_MASTER_DACS} DACs"
+        )
+    seated = {}
+    for d, i in enumerate(law.indices):
+        twin.host.daout(d, 0)
+        twin.analog.set_identification(i, True, dac_channel=d)
+        seated[i] = d
+    return seated
+
+
+def _read(host) -> np.ndarray:
+    return np.array([host.adin(ARM_POT_CHANNELS[j]) for j in DC_JOINTS]) / CODES_PER_VOLT
+
+
+def run_law(
+    twin,
+    law: Law,
+    references_v: tuple[float, float, float],
+    duration_s: float,
+    *,
+    host: HostTimeModel = HOST_1987,
+    start_codes: tuple[int, int, int] | None = None,
+    rest_s: float = 0.5,
+    limit_v: float = 9.5,
+) -> SeatRun:
+    """Hold the arm at ``start_codes`` on the analog loops, then run ``law`` for ``duration_s``.
+
+    Parameters
+    ----------
+    twin
+        The :class:`twin.system.Twin` (reached only through ``twin.host`` and its lab
+        actions: the identification switch).
+    law
+        The law to run.
+    references_v
+        The three joints' references during the run (V, the joint DACs' scale).
+    duration_s
+        Length of the run (s), > 0.
+    host
+        The host time model (its I/O costs are put on the host door).
+    start_codes
+        POSITN codes held before the run (default 0: mid-range).
+    rest_s
+        Time at rest before the run (s).
+    limit_v
+        A seated pot past ±limit_v stops the run (SYSID2's guard), 0..10 V.
+
+    Returns
+    -------
+    SeatRun
+    """
+    if not duration_s > 0:
+        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+    if not 0.0 < limit_v <= 10.0:
+        raise ValueError(f"limit_v must be in (0, 10] V, got {limit_v}")
+    timing = check_keepable(law, host)
+    door = twin.host
+    door.costs = host.costs()
+    door.stport()
+    start = list(start_codes or (0, 0, 0))
+    door.positn(start)
+    door.wait(rest_s)
+    refs = np.asarray(references_v, dtype=float)
+    seated = _seat(twin, law)
+    gain = {i: twin.analog.channel(i).identification_gain for i in seated}
+    compute_s = timing.sample_s - 3 * host.adc_s - (
+        host.positn_s if law.writes_references else len(seated) * host.dac_s
+    )
+    law.reset(_read(door), np.asarray(start, dtype=float) / CODES_PER_VOLT)
+    times, pots, drives, stopped = [], [], [], ""
+    t0 = door.now
+    for k in range(int(round(duration_s / law.period_s))):
+        t_k = t0 + k * law.period_s
+        door.wait(max(0.0, t_k - door.now))
+        y = _read(door)
+        v = law.update(refs, y)
+        door.wait(max(0.0, compute_s))
+        if law.writes_references:
+            door.positn([int(np.clip(round(x * CODES_PER_VOLT), -2048, 2047)) for x in v])
+        for i, d in seated.items():
+            door.daout(d, _dac_code(float(v[i]), gain[i]))
+        times.append(t_k - t0)
+        pots.append(y.tolist())
+        drives.append(v.tolist())
+        out = [DC_JOINTS[i] for i in (seated or law.indices) if abs(y[i]) > limit_v]
+        if out:
+            stopped = f"{', '.join(out)} passed ±{limit_v:g} V at t = {t_k - t0:.3f} s: drive stopped"
+            break
+    for i, d in seated.items():
+        door.daout(d, 0)
+        twin.analog.set_identification(i, False)
+    return SeatRun(
+        law=law.name,
+        host=host.name,
+        host_note=host.describe(),
+        period_s=law.period_s,
+        sample_s=timing.sample_s,
+        loop_rate_hz=1.0 / law.period_s,
+        references_v=refs.tolist(),
+        times_s=times,
+        pots_v=pots,
+        drive_v=drives,
+        stopped=stopped,
+    )

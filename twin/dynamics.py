@@ -130,9 +130,7 @@ class ArmDynamics:
             for i, adr in enumerate(self._vadr):
                 d.qvel[adr] = qd[i]
 
-    def torques(
-        self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float]
-    ) -> np.ndarray:
+    def torques(self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float]) -> np.ndarray:
         """Joint torques of a motion (inverse dynamics), wrist and gripper held.
 
         Parameters

@@ -98,11 +98,15 @@ class ResolvedRateLaw(Law):
         self.t = 0.0
 
     def reset(self, pots_v: np.ndarray, references_v: np.ndarray) -> None:
-        """The line from the pose at the pots to the pose at the references."""
+        """Start at the pose of the pots, with a line to the references' pose."""
         self.q_ref = self.angles_of_pots(np.asarray(pots_v, dtype=float))
+        self._plan(np.asarray(references_v, dtype=float))
+
+    def _plan(self, references_v: np.ndarray) -> None:
+        """A new line from the commanded pose to the pose of ``references_v``."""
+        self.planned_for = references_v.copy()
         self.start = self.position(self.q_ref)
-        self.goal_q = self.angles_of_pots(np.asarray(references_v, dtype=float))
-        self.goal = self.position(self.goal_q)
+        self.goal = self.position(self.angles_of_pots(references_v))
         self.t = 0.0
 
     def path(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +120,11 @@ class ResolvedRateLaw(Law):
         return self.start + s * span, velocity
 
     def update(self, references_v: np.ndarray, pots_v: np.ndarray) -> np.ndarray:
-        """One sample: the joint references (V) to write with POSITN."""
+        """One sample: the joint references (V) to write with POSITN (a changed
+        ``references_v`` starts a new line from where the command is: a jog)."""
+        refs = np.asarray(references_v, dtype=float)
+        if not np.array_equal(refs, self.planned_for):
+            self._plan(refs)
         self.t += self.period_s
         p, pdot = self.path(self.t)
         xdot = pdot + self.kc * (p - self.position(self.q_ref))

@@ -18,6 +18,7 @@ seated joint, or POSITN. SYSID2's guard stops a run: when a seated joint's pot p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,10 +48,12 @@ class SeatRun(Record):
     times_s: list[float] = field(repr=False)
     pots_v: list[list[float]] = field(repr=False)
     drive_v: list[list[float]] = field(repr=False)
+    #: The power stages' outputs as a meter on the board reads them (twin-side, V).
+    armature_v: list[list[float]] = field(repr=False, default_factory=list)
     stopped: str = ""
 
     json_lists = ("references_v",)
-    SERIES = ("times_s", "pots_v", "drive_v")
+    SERIES = ("times_s", "pots_v", "drive_v", "armature_v")
 
 
 def _dac_code(volts: float, gain: float) -> int:
@@ -64,7 +67,8 @@ def _seat(twin, law: Law) -> dict[int, int]:
         return {}
     if len(law.indices) > LAB_MASTER_DACS:
         raise ValueError(
-            f"{law.name} drives {len(law.indices)} joints; the Lab Master has {LAB_MASTER_DACS} DACs"
+            f"{law.name} drives {len(law.indices)} joints; "
+            f"the Lab Master has {LAB_MASTER_DACS} DACs"
         )
     seated = {}
     for d, i in enumerate(law.indices):
@@ -74,6 +78,17 @@ def _seat(twin, law: Law) -> dict[int, int]:
     return seated
 
 
+def _constant(references_v) -> Callable[[float], np.ndarray]:
+    refs = np.asarray(references_v, dtype=float)
+    if refs.shape != (3,) or not np.all(np.isfinite(refs)):
+        raise ValueError(f"references_v must be three finite volts, got {references_v!r}")
+    return lambda _t: refs
+
+
+def _codes(volts) -> list[int]:
+    return [int(np.clip(round(x * CODES_PER_VOLT), -2048, 2047)) for x in volts]
+
+
 def _read(host) -> np.ndarray:
     return np.array([host.adin(ARM_POT_CHANNELS[j]) for j in DC_JOINTS]) / CODES_PER_VOLT
 
@@ -81,13 +96,14 @@ def _read(host) -> np.ndarray:
 def run_law(
     twin,
     law: Law,
-    references_v: tuple[float, float, float],
+    references_v: tuple[float, float, float] | Callable[[float], np.ndarray],
     duration_s: float,
     *,
     host: HostTimeModel = HOST_1987,
     start_codes: tuple[int, int, int] | None = None,
     rest_s: float = 0.5,
     limit_v: float = 9.5,
+    positn_others: bool = False,
 ) -> SeatRun:
     """Hold the arm at ``start_codes`` on the analog loops, then run ``law`` for ``duration_s``.
 
@@ -99,7 +115,8 @@ def run_law(
     law
         The law to run.
     references_v
-        The three joints' references during the run (V, the joint DACs' scale).
+        The three joints' references during the run (V, the joint DACs' scale), or a
+        function of the time since the start (s) giving them.
     duration_s
         Length of the run (s), > 0.
     host
@@ -110,6 +127,9 @@ def run_law(
         Time at rest before the run (s).
     limit_v
         A seated pot past ±limit_v stops the run (SYSID2's guard), 0..10 V.
+    positn_others
+        Also write the references with POSITN every sample, so the joints on their lag
+        loops follow them too (its time is charged and must fit in the period).
 
     Returns
     -------
@@ -120,29 +140,42 @@ def run_law(
     if not 0.0 < limit_v <= 10.0:
         raise ValueError(f"limit_v must be in (0, 10] V, got {limit_v}")
     timing = check_keepable(law, host)
+    extra_s = host.positn_s if positn_others and not law.writes_references else 0.0
+    if timing.sample_s + extra_s > law.period_s:
+        raise ValueError(
+            f"period {law.period_s * 1e3:g} ms is shorter than the "
+            f"{(timing.sample_s + extra_s) * 1e3:.2f} ms the {host.name} host needs for "
+            f"{law.name} and a POSITN"
+        )
     door = twin.host
     door.costs = host.costs()
     door.stport()
     start = list(start_codes or (0, 0, 0))
     door.positn(start)
     door.wait(rest_s)
-    refs = np.asarray(references_v, dtype=float)
+    reference = references_v if callable(references_v) else _constant(references_v)
     seated = _seat(twin, law)
     gain = {i: twin.analog.channel(i).identification_gain for i in seated}
-    compute_s = timing.sample_s - 3 * host.adc_s - (
-        host.positn_s if law.writes_references else len(seated) * host.dac_s
+    compute_s = (
+        timing.sample_s
+        - 3 * host.adc_s
+        - (host.positn_s if law.writes_references else len(seated) * host.dac_s)
     )
     law.reset(_read(door), np.asarray(start, dtype=float) / CODES_PER_VOLT)
-    times, pots, drives, stopped = [], [], [], ""
+    times, pots, drives, meters, stopped = [], [], [], [], ""
+    channels = twin.analog.channels
     t0 = door.now
     for k in range(int(round(duration_s / law.period_s))):
         t_k = t0 + k * law.period_s
         door.wait(max(0.0, t_k - door.now))
         y = _read(door)
-        v = law.update(refs, y)
+        meters.append([ch.armature_v for ch in channels])
+        v = law.update(reference(t_k - t0), y)
         door.wait(max(0.0, compute_s))
         if law.writes_references:
-            door.positn([int(np.clip(round(x * CODES_PER_VOLT), -2048, 2047)) for x in v])
+            door.positn(_codes(v))
+        elif extra_s:
+            door.positn(_codes(reference(t_k - t0)))
         for i, d in seated.items():
             door.daout(d, _dac_code(float(v[i]), gain[i]))
         times.append(t_k - t0)
@@ -150,7 +183,9 @@ def run_law(
         drives.append(v.tolist())
         out = [DC_JOINTS[i] for i in (seated or law.indices) if abs(y[i]) > limit_v]
         if out:
-            stopped = f"{', '.join(out)} passed ±{limit_v:g} V at t = {t_k - t0:.3f} s: drive stopped"
+            stopped = (
+                f"{', '.join(out)} passed ±{limit_v:g} V at t = {t_k - t0:.3f} s: drive stopped"
+            )
             break
     for i, d in seated.items():
         door.daout(d, 0)
@@ -162,9 +197,10 @@ def run_law(
         period_s=law.period_s,
         sample_s=timing.sample_s,
         loop_rate_hz=1.0 / law.period_s,
-        references_v=refs.tolist(),
+        references_v=reference(0.0).tolist(),
         times_s=times,
         pots_v=pots,
         drive_v=drives,
+        armature_v=meters,
         stopped=stopped,
     )

@@ -15,7 +15,7 @@ through the observer polynomial). Per sample ``k``, on one joint:
    ``R u = T r − S y``, saturated the controller's state follows the applied drive.
 
 The estimator's safeguards (each counted in :attr:`SelfTuningLaw.skipped`): no update
-while the a-priori error is below a dead zone of two ADC codes (quantisation is not
+while the a-priori error is below a dead zone of half an ADC code (quantisation is not
 information) or the regressor brings nothing new (``h P hᵀ`` ≈ 0); ``P``'s trace held
 below its starting value (forgetting cannot blow it up); the last good controller kept
 when the new model is not plausible (``B(1)`` of the wrong sign or more
@@ -31,12 +31,12 @@ from controllers.digital.law import Arithmetic, Law
 from identification.arx import rls_step
 from twin.labmaster import CODES_PER_VOLT
 
-__all__ = ["SelfTuningLaw", "rst_design", "GAIN_RANGE"]
+__all__ = ["SelfTuningLaw", "rst_design", "arx_prior", "design_polynomials", "GAIN_RANGE"]
 
 #: A model whose B(1) = B1 + B2 + B3 (the gain per sample of the integrating plant) leaves
 #: [prior/GAIN_RANGE, prior·GAIN_RANGE] is not used.
 GAIN_RANGE = 5.0
-DEAD_ZONE_V = 2.0 / CODES_PER_VOLT
+DEAD_ZONE_V = 0.5 / CODES_PER_VOLT
 
 
 def _poly_from_poles(poles: list[complex]) -> np.ndarray:
@@ -54,6 +54,33 @@ def design_polynomials(period_s: float, wn_rad_s: float, zeta: float):
     am = _poly_from_poles([np.exp(s * period_s) for s in [*s_poles, -2.0 * wn_rad_s]])
     ao = _poly_from_poles([np.exp(-4.0 * wn_rad_s * period_s)] * 2)
     return am, ao
+
+
+def arx_prior(plant, period_s: float) -> np.ndarray:
+    """θ = [B1, B2, B3, A1, A2, A3] of a continuous plant sampled with a zero-order hold.
+
+    Parameters
+    ----------
+    plant
+        ``control.TransferFunction`` of order 3 (armature V to pot V).
+    period_s
+        Sample period (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The ARX parameters of eq. 4.3-8.
+    """
+    import control
+
+    pd = control.c2d(plant, period_s, "zoh")
+    den = np.asarray(pd.den[0][0], dtype=float)
+    num = np.asarray(pd.num[0][0], dtype=float) / den[0]
+    den = den / den[0]
+    if den.size != 4:
+        raise ValueError(f"the plant must be of order 3, got {den.size - 1}")
+    b = np.r_[np.zeros(3 - num.size + 1), num][-3:] if num.size <= 4 else num[-3:]
+    return np.r_[b, -den[1:]]
 
 
 def rst_design(theta: np.ndarray, am: np.ndarray, ao: np.ndarray):

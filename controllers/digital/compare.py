@@ -148,6 +148,7 @@ def step_run(
     model_path: str | None = None,
     hold_codes: tuple[int, int, int] | None = None,
     duration_s: float = STEP_DURATION_S,
+    strict: bool = False,
 ) -> tuple[LawRun, SeatRun]:
     """One law's step on one joint of a fresh twin.
 
@@ -169,6 +170,8 @@ def step_run(
         POSITN codes of all three joints at rest (the stepped one is set from ``start_v``).
     duration_s
         Length after the step (s).
+    strict
+        Refuse a base period the host cannot keep (else the law's period is lengthened).
 
     Returns
     -------
@@ -180,7 +183,7 @@ def step_run(
     start[i] = round(start_v * CODES_PER_VOLT)
     refs = np.array(start, dtype=float) / CODES_PER_VOLT
     refs[i] = start_v + step_v
-    law = build_law(name, (joint,), setup)
+    law = build_law(name, (joint,), setup, strict=strict)
     twin = _twin(model_path)
     run = run_law(
         twin, law, tuple(refs), duration_s, host=setup.host, start_codes=tuple(start), rest_s=REST_S

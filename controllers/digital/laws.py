@@ -29,7 +29,7 @@ import numpy as np
 from controllers.compensation.analysis import exact_margins, joint_loop
 from controllers.compensation.plants import thesis_joint
 from controllers.digital.computed_torque import ComputedTorqueLaw
-from controllers.digital.host_time import HOST_1987, HostTimeModel, loop_timing
+from controllers.digital.host_time import HOST_1987, HostTimeModel, check_keepable, loop_timing
 from controllers.digital.independent import IndependentLaw, pd_gains
 from controllers.digital.lag_law import LagLaw
 from controllers.digital.law import Arithmetic, Law
@@ -88,6 +88,8 @@ class LawSetup:
     period_s: float = 0.005
     host: HostTimeModel = HOST_1987
     dynamics: object = field(default=None, repr=False)
+    #: A law to use instead of the catalogue's of its name (e.g. a PID with given gains).
+    override: Law | None = None
 
     def arm(self):
         """The host's model of the arm (:class:`twin.dynamics.ArmDynamics`, nominal MJCF)."""
@@ -154,7 +156,9 @@ def _make(name: str, joints: tuple[str, ...], period_s: float, setup: LawSetup) 
     raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}, got {name!r}")
 
 
-def build_law(name: str, joints: tuple[str, ...], setup: LawSetup | None = None) -> Law:
+def build_law(
+    name: str, joints: tuple[str, ...], setup: LawSetup | None = None, *, strict: bool = False
+) -> Law:
     """The law ``name`` for ``joints``, at the base period or the shortest the host keeps.
 
     Parameters
@@ -165,18 +169,24 @@ def build_law(name: str, joints: tuple[str, ...], setup: LawSetup | None = None)
         The DC joints it drives (``resolved_rate`` moves all three).
     setup
         Base period, host, arm model (default :class:`LawSetup`).
+    strict
+        Refuse a period the host cannot keep (ValueError) instead of lengthening it.
 
     Returns
     -------
     Law
     """
     setup = setup or LawSetup()
+    if setup.override is not None and setup.override.name == name:
+        return setup.override
     for j in joints:
         if j not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {j!r}")
     law = _make(name, tuple(joints), setup.period_s, setup)
     timing = loop_timing(law, setup.host)
-    if not timing.keepable:
+    if strict:
+        check_keepable(law, setup.host)
+    elif not timing.keepable:
         period = math.ceil(timing.sample_s * 1e3) / 1e3
         law = _make(name, tuple(joints), period, setup)
     return law

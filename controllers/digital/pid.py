@@ -26,7 +26,10 @@ __all__ = ["PidGains", "PidLaw"]
 
 @dataclass(frozen=True)
 class PidGains:
-    """One joint's PID: Kp (V/V), Ki (V/(V·s)), Kd (V·s/V), derivative filter Tf (s)."""
+    """One joint's PID: Kp (V/V), Ki (V/(V·s)), Kd (V·s/V), derivative filter Tf (s).
+
+    The gains may be negative (a wiring with the sign reversed, which
+    :func:`controllers.digital.pidtune.closed_loop_radius` finds unstable)."""
 
     kp: float
     ki: float
@@ -35,9 +38,10 @@ class PidGains:
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd", "tf_s"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
-                raise ValueError(f"PID {name} must be a finite number >= 0, got {value}")
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"PID {name} must be a finite number, got {getattr(self, name)}")
+        if not self.tf_s >= 0.0:
+            raise ValueError(f"PID tf_s must be >= 0 s, got {self.tf_s}")
 
 
 class PidLaw(Law):

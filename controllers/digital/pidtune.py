@@ -27,7 +27,15 @@ from scipy.optimize import brentq
 from controllers.digital.law import check_period
 from controllers.digital.pid import PidGains
 
-__all__ = ["PidTuning", "tune_pid", "pid_tf", "MIN_GAIN_MARGIN_DB", "TI_OVER_TD", "FILTER_N"]
+__all__ = [
+    "PidTuning",
+    "tune_pid",
+    "pid_tf",
+    "closed_loop_radius",
+    "MIN_GAIN_MARGIN_DB",
+    "TI_OVER_TD",
+    "FILTER_N",
+]
 
 TI_OVER_TD = 4.0
 FILTER_N = 10.0
@@ -175,8 +183,32 @@ def tune_pid(
     return _tuning(pd, best[0], best[1], phase_margin_deg, t)
 
 
+def closed_loop_radius(gains: PidGains, plant: control.TransferFunction, period_s: float) -> float:
+    """The largest closed-loop pole magnitude of the PID law on ``plant`` (< 1: stable).
+
+    Parameters
+    ----------
+    gains
+        The PID.
+    plant
+        Continuous plant, armature V to pot V.
+    period_s
+        Sample period (s).
+
+    Returns
+    -------
+    float
+        ``max |z|`` over the roots of ``den_C den_P + num_C num_P``.
+    """
+    return _radius(_Sampled(plant, check_period(period_s)), gains, period_s)
+
+
 def _stable(pd: _Sampled, gains: PidGains, t: float) -> bool:
-    """Closed-loop poles inside the unit circle: roots of den_C den_P + num_C num_P."""
+    return _radius(pd, gains, t) < 1.0
+
+
+def _radius(pd: _Sampled, gains: PidGains, t: float) -> float:
+    """Closed-loop poles' largest magnitude: roots of den_C den_P + num_C num_P."""
     a = gains.tf_s / (gains.tf_s + t)
     b = gains.kd / (gains.tf_s + t)
     # C(z) = [kp (z-1)(z-a) + ki t z (z-a) + b (z-1)^2] / [(z-1)(z-a)]
@@ -184,7 +216,7 @@ def _stable(pd: _Sampled, gains: PidGains, t: float) -> bool:
     num_c = num_c + b * np.polymul([1, -1], [1, -1])
     den_c = np.polymul([1, -1], [1, -a])
     char = np.polyadd(np.polymul(den_c, pd.den), np.polymul(num_c, pd.num))
-    return bool(np.all(np.abs(np.roots(char)) < 1.0))
+    return float(np.max(np.abs(np.roots(char))))
 
 
 def _tuning(pd: _Sampled, found: tuple[float, float], w: float, pm_deg: float, t: float):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controllers.digital.lag_law import LagLaw
-from twin.analog_board import ServoChannel, DEFAULT_GAINS, DEFAULT_LAG_S, DEFAULT_SATURATION_V
+from twin.analog_board import DEFAULT_GAINS, DEFAULT_LAG_S, DEFAULT_SATURATION_V, ServoChannel
 
 
 @pytest.mark.parametrize("i", [0, 1])

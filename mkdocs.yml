@@ -73,6 +73,7 @@ nav:
       - Teach and replay: teach-and-replay.md
       - Calibration: calibration.md
       - Sweeps: sweeps.md
+      - Digital control: control.md
       - Live viewer and keyboard pendant: live.md
   - The thesis and the project:
       - Thesis errata: thesis-errata.md
@@ -88,6 +89,7 @@ nav:
       - Calibration: measurements/calibration.md
       - Benchmark: measurements/bench.md
       - Test suite: measurements/suite.md
+      - Digital control: measurements/control.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

@@ -1,10 +1,11 @@
-"""One run of a sweep: a spec row in, a result row out (pure, seeded; §4.7, §5.5, §7.2d).
+"""One run of a sweep: a spec row in, a result row out (pure, seeded; §4.7, §5.5, §7.2d, §8.2b).
 
 :func:`run_row` builds a twin from the row's plant factors
 (:func:`twin.modelling.variants.build_twin`, seeded with the row's seed), runs the row's
 experiment through the workbench's own libraries (``identification.workflow``,
 ``controllers.compensation.steps_on_twin``, ``controllers.compensation.design``,
-``controllers.trajectory.replay``) and returns a :class:`ResultRow` with the figures. It depends on
+``controllers.trajectory.replay``, ``controllers.digital.compare``) and returns a
+:class:`ResultRow` with the figures. It depends on
 nothing but its argument, so a row gives the same figures on any worker, and it never
 raises: a failing run is a row whose ``error`` says why.
 """
@@ -201,7 +202,39 @@ def _replay(row: RunRow) -> dict[str, float]:
     }
 
 
-_RUNNERS = {"identify": _identify, "step": _step, "design": _design, "replay": _replay}
+def _control(row: RunRow) -> dict[str, float]:
+    from controllers.digital.compare import step_run
+    from controllers.digital.host_time import HOST_1987, MODERN
+    from controllers.digital.laws import LawSetup
+
+    host = MODERN if row.param("host", "1987") == "modern" else HOST_1987
+    res, _ = step_run(
+        row.param("law", "lag"),
+        row.param("joint", "body"),
+        float(row.param("start", 0.0)),
+        float(row.param("volts", 5.0)),
+        LawSetup(host=host),
+        duration_s=float(row.param("duration", 5.0)),
+        twin=_twin(row),
+    )
+    return {
+        "overshoot_pct": res.overshoot_pct,
+        "rise_time_s": res.rise_time_s,
+        "settling_time_s": res.settling_time_s,
+        "steady_state_error_deg": res.steady_state_error_deg,
+        "drive_rms_v": res.drive_rms_v,
+        "saturated_pct": res.saturated_pct,
+        "loop_rate_hz": res.loop_rate_hz,
+    }
+
+
+_RUNNERS = {
+    "identify": _identify,
+    "step": _step,
+    "design": _design,
+    "replay": _replay,
+    "control": _control,
+}
 
 
 def run_row(row: RunRow) -> ResultRow:

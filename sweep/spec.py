@@ -2,7 +2,8 @@
 
 A spec names one experiment of the workbench (``identify``: §4.7's identification;
 ``step``: the §5.5 compensated step on the twin; ``design``: ch. 5's margins and model
-step beside the twin's; ``replay``: GO on a taught job, §7.2d), fixed settings, the axes
+step beside the twin's; ``replay``: GO on a taught job, §7.2d; ``control``: one §8.2b
+law's step at the digital seat, ``law`` an axis like any other), fixed settings, the axes
 to vary and the figures to collect::
 
     [sweep]
@@ -40,6 +41,7 @@ from typing import Any
 import numpy as np
 
 import thesis
+from controllers.digital.law import LAW_NAMES
 
 __all__ = [
     "EXPERIMENTS",
@@ -149,6 +151,25 @@ EXPERIMENTS: dict[str, tuple[dict[str, Key], tuple[str, ...]]] = {
             "model_rise_time_s",
             "twin_overshoot_pct",
             "twin_rise_time_s",
+        ),
+    ),
+    "control": (
+        {
+            "joint": _JOINT,
+            "law": Key(str, choices=LAW_NAMES, default="lag"),
+            "host": Key(str, choices=("1987", "modern"), default="1987"),
+            "volts": Key(float, -9.99, 9.99, default=5.0),
+            "start": Key(float, -9.0, 9.0, default=0.0),
+            "duration": Key(float, 0.5, 30.0, default=5.0),
+        },
+        (
+            "overshoot_pct",
+            "rise_time_s",
+            "settling_time_s",
+            "steady_state_error_deg",
+            "drive_rms_v",
+            "saturated_pct",
+            "loop_rate_hz",
         ),
     ),
     "replay": (

@@ -86,3 +86,38 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
     assert j_heavy - j_nominal == pytest.approx(rotor, rel=1e-4)
     assert heavy["greybox_inertia_kg_m2"] == pytest.approx(j_heavy, rel=0.05)
     assert abs(heavy["greybox_inertia_kg_m2"] - j_nominal) > 0.5 * rotor
+
+
+def test_law_is_a_checked_sweep_key():
+    spec = parse_spec(
+        {"sweep": {"name": "x", "experiment": "control"}, "axes": {"law": ["pid", "lag"]}}
+    )
+    assert [r.param("law") for r in spec.rows()] == ["pid", "lag"]
+    with pytest.raises(ValueError, match="law"):
+        parse_spec({"sweep": {"name": "x", "experiment": "control"}, "settings": {"law": "fuzzy"}})
+
+
+@pytest.mark.slow
+def test_law_is_a_sweep_axis_and_each_row_reports_the_host_loop_rate():
+    spec = parse_spec(
+        {
+            "sweep": {"name": "laws", "experiment": "control", "figures": ["loop_rate_hz"]},
+            "settings": {"joint": "elbow", "volts": 2.0, "duration": 1.0},
+            "axes": {"law": ["lag_host", "computed_torque"]},
+        }
+    )
+    rows = {r.param("law"): run_row(r) for r in spec.rows()}
+    assert all(r.error is None for r in rows.values())
+    from controllers.digital.host_time import loop_timing
+    from controllers.digital.laws import build_law
+
+    for name, res in rows.items():
+        assert res.figures["loop_rate_hz"] == pytest.approx(
+            1.0 / build_law(name, ("elbow",)).period_s
+        )
+        assert loop_timing(build_law(name, ("elbow",))).keepable
+    assert (
+        rows["computed_torque"].figures["loop_rate_hz"] < rows["lag_host"].figures["loop_rate_hz"]
+    )
+    with pytest.raises(ValueError, match="law"):
+        parse_spec({"sweep": {"name": "x", "experiment": "control"}, "settings": {"law": "fuzzy"}})

@@ -149,6 +149,7 @@ def step_run(
     hold_codes: tuple[int, int, int] | None = None,
     duration_s: float = STEP_DURATION_S,
     strict: bool = False,
+    twin=None,
 ) -> tuple[LawRun, SeatRun]:
     """One law's step on one joint of a fresh twin.
 
@@ -172,6 +173,8 @@ def step_run(
         Length after the step (s).
     strict
         Refuse a base period the host cannot keep (else the law's period is lengthened).
+    twin
+        The twin to run on (default a fresh one of ``model_path``).
 
     Returns
     -------
@@ -184,7 +187,7 @@ def step_run(
     refs = np.array(start, dtype=float) / CODES_PER_VOLT
     refs[i] = start_v + step_v
     law = build_law(name, (joint,), setup, strict=strict)
-    twin = _twin(model_path)
+    twin = twin if twin is not None else _twin(model_path)
     run = run_law(
         twin, law, tuple(refs), duration_s, host=setup.host, start_codes=tuple(start), rest_s=REST_S
     )
@@ -313,7 +316,9 @@ def replay_runs(job, setup: LawSetup, laws: Sequence[str] = LAW_NAMES) -> list[L
         if name == "resolved_rate":
             continue
         joints = ("shoulder",) if name == "self_tuning" else ("shoulder", "elbow")
-        law = build_law(name, ("body", "shoulder", "elbow") if name == "lag" else joints, setup)
+        seated = ("body", "shoulder", "elbow") if name == "lag" else joints
+        extra = 0.0 if name == "lag" else setup.host.positn_s
+        law = build_law(name, seated, setup, extra_s=extra)
         start = tuple(int(round(c)) for c in reference(0.0) * CODES_PER_VOLT)
         run = run_law(
             _twin(),

@@ -21,7 +21,18 @@ import numpy as np
 import thesis
 from thesis import DC_JOINTS
 
-__all__ = ["Arithmetic", "Law", "SATURATION_V", "check_period", "joint_index"]
+__all__ = ["Arithmetic", "LAW_NAMES", "Law", "SATURATION_V", "check_period", "joint_index"]
+
+#: The laws of the catalogue (:mod:`controllers.digital.laws`), the reference row first.
+LAW_NAMES = (
+    "lag",
+    "lag_host",
+    "pid",
+    "independent",
+    "computed_torque",
+    "resolved_rate",
+    "self_tuning",
+)
 
 #: The power stage's saturations (+Q, |−Q|) of Table 5.2-2, per DC joint (V).
 SATURATION_V = tuple(

@@ -32,7 +32,7 @@ from controllers.digital.computed_torque import ComputedTorqueLaw
 from controllers.digital.host_time import HOST_1987, HostTimeModel, check_keepable, loop_timing
 from controllers.digital.independent import IndependentLaw, pd_gains
 from controllers.digital.lag_law import LagLaw
-from controllers.digital.law import Arithmetic, Law
+from controllers.digital.law import LAW_NAMES, Arithmetic, Law
 from controllers.digital.pid import PidLaw
 from controllers.digital.pidtune import tune_pid
 from controllers.digital.resolved_rate import ResolvedRateLaw
@@ -48,15 +48,6 @@ __all__ = [
     "SELF_TUNING_PERIOD_S",
 ]
 
-LAW_NAMES = (
-    "lag",
-    "lag_host",
-    "pid",
-    "independent",
-    "computed_torque",
-    "resolved_rate",
-    "self_tuning",
-)
 SELF_TUNING_PERIOD_S = 0.02
 
 
@@ -157,7 +148,12 @@ def _make(name: str, joints: tuple[str, ...], period_s: float, setup: LawSetup) 
 
 
 def build_law(
-    name: str, joints: tuple[str, ...], setup: LawSetup | None = None, *, strict: bool = False
+    name: str,
+    joints: tuple[str, ...],
+    setup: LawSetup | None = None,
+    *,
+    strict: bool = False,
+    extra_s: float = 0.0,
 ) -> Law:
     """The law ``name`` for ``joints``, at the base period or the shortest the host keeps.
 
@@ -171,6 +167,8 @@ def build_law(
         Base period, host, arm model (default :class:`LawSetup`).
     strict
         Refuse a period the host cannot keep (ValueError) instead of lengthening it.
+    extra_s
+        More host time each sample needs (s; e.g. the POSITN of joints on their lag loops).
 
     Returns
     -------
@@ -186,7 +184,7 @@ def build_law(
     timing = loop_timing(law, setup.host)
     if strict:
         check_keepable(law, setup.host)
-    elif not timing.keepable:
-        period = math.ceil(timing.sample_s * 1e3) / 1e3
+    elif timing.sample_s + extra_s > law.period_s:
+        period = math.ceil((timing.sample_s + extra_s) * 1e3) / 1e3
         law = _make(name, tuple(joints), period, setup)
     return law

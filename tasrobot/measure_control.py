@@ -102,7 +102,7 @@ def _table_rows(rows):
             _r(r.saturated_pct, 1),
             _r(r.loop_rate_hz, 1),
             r.stopped or "",
-        ]  # fmt: skip
+        ]
         for r in rows
     ]
 

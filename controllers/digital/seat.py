@@ -85,6 +85,51 @@ def _constant(references_v) -> Callable[[float], np.ndarray]:
     return lambda _t: refs
 
 
+class _Loop:
+    """The host's sampled loop: read, compute, write, wait out the period."""
+
+    def __init__(self, twin, law: Law, seated: dict[int, int], reference, compute_s, extra_s):
+        self.door, self.law, self.seated, self.reference = twin.host, law, seated, reference
+        self.channels = twin.analog.channels
+        self.gain = {i: twin.analog.channel(i).identification_gain for i in seated}
+        self.compute_s, self.extra_s = max(0.0, compute_s), extra_s
+
+    def _write(self, v: np.ndarray, t: float) -> None:
+        door = self.door
+        if self.law.writes_references:
+            door.positn(_codes(v))
+        elif self.extra_s:
+            door.positn(_codes(self.reference(t)))
+        for i, d in self.seated.items():
+            door.daout(d, _dac_code(float(v[i]), self.gain[i]))
+
+    def run(self, duration_s: float, limit_v: float) -> tuple[tuple[list, ...], str]:
+        """Samples for ``duration_s``; the series (times, pots, drives, meters) and why
+        the run stopped early ('' if it did not)."""
+        door, law = self.door, self.law
+        series: tuple[list, ...] = ([], [], [], [])
+        watched = tuple(self.seated) or law.indices
+        t0 = door.now
+        for k in range(int(round(duration_s / law.period_s))):
+            t = k * law.period_s
+            door.wait(max(0.0, t0 + t - door.now))
+            y = _read(door)
+            series[3].append([ch.armature_v for ch in self.channels])
+            v = law.update(self.reference(t), y)
+            door.wait(self.compute_s)
+            self._write(v, t)
+            series[0].append(t)
+            series[1].append(y.tolist())
+            series[2].append(v.tolist())
+            out = [DC_JOINTS[i] for i in watched if abs(y[i]) > limit_v]
+            if out:
+                return (
+                    series,
+                    f"{', '.join(out)} passed ±{limit_v:g} V at t = {t:.3f} s: drive stopped",
+                )
+        return series, ""
+
+
 def _codes(volts) -> list[int]:
     return [int(np.clip(round(x * CODES_PER_VOLT), -2048, 2047)) for x in volts]
 
@@ -155,38 +200,10 @@ def run_law(
     door.wait(rest_s)
     reference = references_v if callable(references_v) else _constant(references_v)
     seated = _seat(twin, law)
-    gain = {i: twin.analog.channel(i).identification_gain for i in seated}
-    compute_s = (
-        timing.sample_s
-        - 3 * host.adc_s
-        - (host.positn_s if law.writes_references else len(seated) * host.dac_s)
-    )
+    io_s = 3 * host.adc_s + (host.positn_s if law.writes_references else len(seated) * host.dac_s)
     law.reset(_read(door), np.asarray(start, dtype=float) / CODES_PER_VOLT)
-    times, pots, drives, meters, stopped = [], [], [], [], ""
-    channels = twin.analog.channels
-    t0 = door.now
-    for k in range(int(round(duration_s / law.period_s))):
-        t_k = t0 + k * law.period_s
-        door.wait(max(0.0, t_k - door.now))
-        y = _read(door)
-        meters.append([ch.armature_v for ch in channels])
-        v = law.update(reference(t_k - t0), y)
-        door.wait(max(0.0, compute_s))
-        if law.writes_references:
-            door.positn(_codes(v))
-        elif extra_s:
-            door.positn(_codes(reference(t_k - t0)))
-        for i, d in seated.items():
-            door.daout(d, _dac_code(float(v[i]), gain[i]))
-        times.append(t_k - t0)
-        pots.append(y.tolist())
-        drives.append(v.tolist())
-        out = [DC_JOINTS[i] for i in (seated or law.indices) if abs(y[i]) > limit_v]
-        if out:
-            stopped = (
-                f"{', '.join(out)} passed ±{limit_v:g} V at t = {t_k - t0:.3f} s: drive stopped"
-            )
-            break
+    loop = _Loop(twin, law, seated, reference, timing.sample_s - io_s, extra_s)
+    series, stopped = loop.run(duration_s, limit_v)
     for i, d in seated.items():
         door.daout(d, 0)
         twin.analog.set_identification(i, False)
@@ -198,9 +215,9 @@ def run_law(
         sample_s=timing.sample_s,
         loop_rate_hz=1.0 / law.period_s,
         references_v=reference(0.0).tolist(),
-        times_s=times,
-        pots_v=pots,
-        drive_v=drives,
-        armature_v=meters,
+        times_s=series[0],
+        pots_v=series[1],
+        drive_v=series[2],
+        armature_v=series[3],
         stopped=stopped,
     )

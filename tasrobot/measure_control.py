@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["INERTIA_TOLERANCE_PP", "inertia_verdict", "measure"]
+__all__ = ["INERTIA_TOLERANCE_PP", "inertia_verdict", "measure", "verdict_text"]
 
 INERTIA_TOLERANCE_PP = 2.0
 
@@ -107,27 +107,32 @@ def _table_rows(rows):
     ]
 
 
+def verdict_text(dev: dict[str, float]) -> str:
+    """The sentence the inertia section states, from each law's largest change (pp)."""
+    lag = dev.get("lag", math.nan)
+    tol = INERTIA_TOLERANCE_PP
+    within = [k for k, v in dev.items() if math.isfinite(v) and v <= tol]
+    if math.isfinite(lag) and lag <= tol:
+        return (
+            f"the lag network itself moves {_r(lag, 2)} pp, within {tol:g} pp, so no law has "
+            "to hold better than it here; within the tolerance: " + (", ".join(within) or "none")
+        )
+    holds = [k for k in within if k != "lag"]
+    return f"the lag network moves {_r(lag, 2)} pp; within {tol:g} pp where it moves more: " + (
+        ", ".join(holds) or "none"
+    )
+
+
 def _inertia_section(section_cls, rows):
     dev = inertia_verdict(rows)
-    lag = dev.get("lag", math.nan)
-    holds = [
-        k
-        for k, v in dev.items()
-        if k != "lag"
-        and math.isfinite(v)
-        and v <= INERTIA_TOLERANCE_PP
-        and (not math.isfinite(lag) or v < lag)
-    ]
     table = [
         [law, _r(v, 2), math.isfinite(v) and v <= INERTIA_TOLERANCE_PP] for law, v in dev.items()
     ]
     note = (
         "+5 V body steps at the shoulder/elbow poses of least and most body inertia and "
         "with a payload (the elbow's links twice as heavy): each law's largest change of "
-        f"overshoot from its nominal value (percentage points). Within "
-        f"{INERTIA_TOLERANCE_PP:g} pp where the lag network moves more: "
-        + (", ".join(holds) if holds else "none")
-        + f" (the lag network: {_r(lag, 2)} pp)."
+        f"overshoot from its nominal value (percentage points); {verdict_text(dev)}. A run "
+        "stopped at a joint's limit gives no figure."
     )
     return section_cls(
         "Inertia extremes", note, ["law", "largest change (pp)", "within 2 pp"], table

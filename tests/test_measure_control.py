@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from controllers.digital.compare import LawRun
-from tasrobot.measure_control import INERTIA_TOLERANCE_PP, inertia_verdict
+from tasrobot.measure_control import INERTIA_TOLERANCE_PP, inertia_verdict, verdict_text
 
 
 def _row(law: str, scenario: str, overshoot: float) -> LawRun:
@@ -39,3 +39,10 @@ def test_the_verdict_is_the_largest_change_from_nominal():
 def test_a_stopped_case_gives_no_verdict():
     rows = [_row("pid", "inertia-nominal", 1.0), _row("pid", "inertia-max", math.nan)]
     assert math.isnan(inertia_verdict(rows)["pid"])
+
+
+def test_the_sentence_names_the_laws_that_hold_both_ways():
+    moving = verdict_text({"lag": 3.5, "pid": 0.8, "independent": 2.5})
+    assert "where it moves more: pid" in moving and "independent" not in moving
+    still = verdict_text({"lag": 0.1, "pid": 0.8})
+    assert "no law has to hold better" in still and "lag, pid" in still

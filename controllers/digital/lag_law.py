@@ -40,7 +40,7 @@ class LagLaw(Law):
         Per joint (all three) amplifier gain A and ``(T1, T2)`` (s); default the thesis's.
     """
 
-    name = "lag"
+    name = "lag_host"
 
     def __init__(
         self,

@@ -11,7 +11,9 @@ its library logs:
 - :data:`DESIGN` - each joint's +5 V step of the model and the twin (§5.5);
 - :data:`REPLAY` - planned against executed motion, the wrist and gripper, the goal
   points and the gripper's paths in 3D (§7.2, Fig. 8-1);
-- :data:`STEP` - the step test and the twin's trace (§5.5, Table 5.5-6).
+- :data:`STEP` - the step test and the twin's trace (§5.5, Table 5.5-6);
+- :data:`CONTROL` - the §8.2b laws' steps side by side, per joint: the pot and the drive
+  under each law (``tasrobot control ... --rrd``; not one of the demo's tabs).
 
 :data:`STAGES` declares them all, in the order of the demo's tabs, to every recording
 the application makes (:func:`new_recording`).
@@ -48,7 +50,9 @@ __all__ = [
     "REPLAY",
     "STAGES",
     "STEP",
+    "CONTROL",
     "new_recording",
+    "control_recording",
 ]
 
 #: The six RLS parameters of the §4.7 model, in the order the workflow logs them.
@@ -245,6 +249,16 @@ STEP = Stage(
     names={"step/*": "pot, ADC samples"},
 )
 
+CONTROL = Stage(
+    name="control",
+    prefixes=("control",),
+    joints=DC_JOINTS,
+    panels=(
+        Panel("steps", "{j}: pot under each law (V)", ("control/{j}/*/pot_v",)),
+        Panel("steps", "{j}: armature drive under each law (V)", ("control/{j}/*/armature_v",)),
+    ),
+)
+
 #: Every stage the application records, in the order of the demo's tabs.
 STAGES = (EXERCISE, IDENTIFICATION, DESIGN, REPLAY, STEP)
 
@@ -266,3 +280,22 @@ def new_recording(app_id: str = "tasrobot", recording_id: str | None = None):
     from viz.recording import Recording
 
     return Recording(app_id=app_id, recording_id=recording_id, stages=STAGES)
+
+
+def control_recording(app_id: str = "tasrobot", recording_id: str | None = None):
+    """A :class:`viz.recording.Recording` of the digital laws' runs (:data:`CONTROL`).
+
+    Parameters
+    ----------
+    app_id
+        Rerun application id.
+    recording_id
+        Fixed id (for reproducible files); a fresh one when ``None``.
+
+    Returns
+    -------
+    viz.recording.Recording
+    """
+    from viz.recording import Recording
+
+    return Recording(app_id=app_id, recording_id=recording_id, stages=(CONTROL,))

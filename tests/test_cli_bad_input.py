@@ -45,6 +45,7 @@ BAD_RUNS = {
     "pendant": (["pendant", "--out", "PICK.DAT"], "needs a terminal"),
     "sweep": (["sweep", "bad.sweep.toml"], "unknown table 'experiment'"),
     "calibrate": (["calibrate", "--write", "--out", "MINE.rrd"], "--overwrite"),
+    "control": (["control", "step", "--law", "fuzzy"], "--law must be one of"),
 }
 
 

@@ -213,3 +213,19 @@ def test_each_identification_sub_tab_shows_its_joint_arm_in_the_fixture():
         assert f"{joint}: pot, measured and model (V)" in _plots(tab)
     # no stage-wide 3D view holding all the joints' arms at once
     assert sum(isinstance(v, rrb.Spatial3DView) for v in _walk(ident)) == 2
+
+
+def test_the_control_stage_puts_each_laws_step_side_by_side_per_joint():
+    from tasrobot.layouts import control_recording
+
+    rec = control_recording(recording_id="control-test")
+    t = [0.0, 0.1, 0.2]
+    for law in ("lag", "pid"):
+        rec.series(f"control/elbow/{law}/pot_v", t, [0.0, 1.0, 2.0], name=law)
+        rec.series(f"control/elbow/{law}/armature_v", t, [12.0, 6.0, 1.0], name=law)
+    plots = _plots(rec.blueprint().root_container)
+    assert sorted(plots["elbow: pot under each law (V)"].contents) == [
+        "/control/elbow/lag/pot_v",
+        "/control/elbow/pid/pot_v",
+    ]
+    assert "elbow: armature drive under each law (V)" in plots

@@ -362,6 +362,7 @@ def compare(
     joints: Sequence[str] = DC_JOINTS,
     job=None,
     progress: Callable[[float], None] | None = None,
+    on_run: Callable[[LawRun, SeatRun], None] | None = None,
 ) -> list[LawRun]:
     """Every law on every scenario of the module docstring.
 
@@ -375,6 +376,8 @@ def compare(
         The compiled pick-and-place job, or None to leave the replay out.
     progress
         Called with the fraction done.
+    on_run
+        Called with each step scenario's row and its run (e.g. to log it to Rerun).
 
     Returns
     -------
@@ -390,7 +393,10 @@ def compare(
     done = 0
     for name in laws:
         for joint, start, step in cases:
-            rows.append(step_run(name, joint, start, step, setup)[0])
+            row, run = step_run(name, joint, start, step, setup)
+            rows.append(row)
+            if on_run is not None:
+                on_run(row, run)
             done += 1
             if progress is not None:
                 progress(done / total)

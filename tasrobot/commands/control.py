@@ -41,6 +41,7 @@ def register(subparsers) -> None:
     c.add_argument("--host", choices=("1987", "modern"), default="1987")
     c.add_argument("--no-replay", action="store_true", help="leave the job's path out")
     c.add_argument("--json", action="store_true", help="print one JSON object")
+    _rrd_arguments(c)
     c.set_defaults(func=run)
     _register_step(sub)
 
@@ -104,7 +105,55 @@ def _register_step(sub) -> None:
         s.add_argument(f"--{name}", type=float, default=None, help=f"PID {name} (with --law pid)")
     s.add_argument("--force", action="store_true", help="run a loop the check finds unstable")
     s.add_argument("--json", action="store_true", help="print one JSON object")
+    _rrd_arguments(s)
     s.set_defaults(func=run)
+
+
+def _rrd_arguments(p) -> None:
+    p.add_argument("--rrd", default=None, metavar="FILE", help="save the runs to a Rerun file")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
+
+
+def log_run(rec, row, run) -> None:
+    """Log one step's pot and drive under ``control/<joint>/<law>/`` (the CONTROL stage).
+
+    Parameters
+    ----------
+    rec
+        A :func:`tasrobot.layouts.control_recording`.
+    row, run
+        The :class:`controllers.digital.compare.LawRun` and its seat record.
+    """
+    import numpy as np
+
+    i = DC_JOINTS.index(row.joint)
+    base = f"control/{row.joint}/{row.law}"
+    label = f"{row.law} ({row.loop_rate_hz:.0f} Hz)"
+    rec.series(f"{base}/pot_v", run.times_s, np.asarray(run.pots_v)[:, i], name=label)
+    rec.series(f"{base}/armature_v", run.times_s, np.asarray(run.armature_v)[:, i], name=label)
+
+
+def _with_rrd(args, work, every: bool = False):
+    """Run ``work(on_run)``; with --rrd, log the runs (``every``, or each law's +5 V step
+    from 0 V per joint) and save the recording."""
+    if args.rrd is None:
+        return work(None)
+    from files import claim
+    from tasrobot.layouts import control_recording
+
+    with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording") as target:
+        rec = control_recording()
+        seen: set[tuple[str, str]] = set()
+
+        def on_run(row, run) -> None:
+            first = (row.joint, row.law) not in seen and row.start_v == 0.0 and row.step_v > 0
+            if every or first:
+                seen.add((row.joint, row.law))
+                log_run(rec, row, run)
+
+        out = work(on_run)
+        rec.save(target.path, overwrite=args.overwrite)
+    return out
 
 
 def _pid_override(args, setup):
@@ -144,15 +193,22 @@ def _run_step(args) -> int:
         setup.override = custom
     if args.law not in LAW_NAMES:
         raise ValueError(f"--law must be one of {', '.join(LAW_NAMES)}, got {args.law!r}")
-    row, run = step_run(
-        args.law,
-        args.joint,
-        args.start,
-        args.volts,
-        setup,
-        duration_s=args.duration,
-        strict=args.period is not None,
-    )
+
+    def work(on_run):
+        row, run = step_run(
+            args.law,
+            args.joint,
+            args.start,
+            args.volts,
+            setup,
+            duration_s=args.duration,
+            strict=args.period is not None,
+        )
+        if on_run is not None:
+            on_run(row, run)
+        return row, run
+
+    row, run = _with_rrd(args, work, every=True)
     if args.json:
         print_json({"host": host.describe(), "row": row.to_dict(), "period_s": run.period_s})
         return 0
@@ -183,10 +239,19 @@ def _run_compare(args) -> int:
     setup, host = _setup(args)
     laws = tuple(args.law or LAW_NAMES)
     job = None if args.no_replay else example_job()
-    with Progress(1.0, "control compare", enabled=progress_enabled(args)) as bar:
-        rows = compare(
-            setup, laws=laws, joints=tuple(args.joint or DC_JOINTS), job=job, progress=bar.set
-        )
+
+    def work(on_run):
+        with Progress(1.0, "control compare", enabled=progress_enabled(args)) as bar:
+            return compare(
+                setup,
+                laws=laws,
+                joints=tuple(args.joint or DC_JOINTS),
+                job=job,
+                progress=bar.set,
+                on_run=on_run,
+            )
+
+    rows = _with_rrd(args, work)
     if args.json:
         print_json({"host": host.describe(), "rows": [r.to_dict() for r in rows]})
         return 0

@@ -8,6 +8,7 @@ from controllers.digital.host_time import MODERN, loop_timing
 from controllers.digital.laws import LAW_NAMES, LawSetup, build_law, lag_crossover_rad_s
 
 
+@pytest.mark.slow
 def test_every_law_builds_at_a_period_the_1987_host_keeps():
     setup = LawSetup()
     for name in LAW_NAMES:

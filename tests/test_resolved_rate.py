@@ -40,6 +40,7 @@ def test_identity_kinematics_follow_the_discrete_system_scipy_simulates():
     assert refs[-1] == pytest.approx(1.0, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_a_move_on_the_arm_model_keeps_the_gripper_on_the_line():
     from twin.dynamics import ArmDynamics
 

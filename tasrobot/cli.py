@@ -35,6 +35,7 @@ COMMANDS: tuple[str, ...] = (
     "replay",
     "sweep",
     "bench",
+    "control",
 )
 
 

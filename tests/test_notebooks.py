@@ -12,10 +12,16 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
-EXPECTED = {"01_identification.ipynb", "02_compensator_tuning.ipynb", "03_teach_and_replay.ipynb"}
+EXPECTED = {
+    "01_identification.ipynb",
+    "02_compensator_tuning.ipynb",
+    "03_teach_and_replay.ipynb",
+    "04_choosing_a_structure.ipynb",
+    "05_digital_control.ipynb",
+}
 
 
-def test_the_three_notebooks_are_there():
+def test_the_notebooks_are_there():
     assert EXPECTED <= {p.name for p in NOTEBOOKS}
 
 

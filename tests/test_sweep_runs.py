@@ -121,3 +121,38 @@ def test_an_unsettled_step_stores_its_figures_as_missing_with_its_flag(monkeypat
             "steady_state_error_deg",
         ):
             assert math.isnan(res.figures[name]) != settled
+
+
+def test_law_is_a_checked_sweep_key():
+    spec = parse_spec(
+        {"sweep": {"name": "x", "experiment": "control"}, "axes": {"law": ["pid", "lag"]}}
+    )
+    assert [r.param("law") for r in spec.rows()] == ["pid", "lag"]
+    with pytest.raises(ValueError, match="law"):
+        parse_spec({"sweep": {"name": "x", "experiment": "control"}, "settings": {"law": "fuzzy"}})
+
+
+@pytest.mark.slow
+def test_law_is_a_sweep_axis_and_each_row_reports_the_host_loop_rate():
+    spec = parse_spec(
+        {
+            "sweep": {"name": "laws", "experiment": "control", "figures": ["loop_rate_hz"]},
+            "settings": {"joint": "elbow", "volts": 2.0, "duration": 1.0},
+            "axes": {"law": ["lag_host", "computed_torque"]},
+        }
+    )
+    rows = {r.param("law"): run_row(r) for r in spec.rows()}
+    assert all(r.error is None for r in rows.values())
+    from controllers.digital.host_time import loop_timing
+    from controllers.digital.laws import build_law
+
+    for name, res in rows.items():
+        assert res.figures["loop_rate_hz"] == pytest.approx(
+            1.0 / build_law(name, ("elbow",)).period_s
+        )
+        assert loop_timing(build_law(name, ("elbow",))).keepable
+    assert (
+        rows["computed_torque"].figures["loop_rate_hz"] < rows["lag_host"].figures["loop_rate_hz"]
+    )
+    with pytest.raises(ValueError, match="law"):
+        parse_spec({"sweep": {"name": "x", "experiment": "control"}, "settings": {"law": "fuzzy"}})

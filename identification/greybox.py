@@ -60,8 +60,8 @@ formula (``s²(JᵀJ)⁻¹`` on white residuals; :mod:`identification.uncertaint
 
 from __future__ import annotations
 
-import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -78,6 +78,8 @@ from twin.modelling.joint_parameters import DC_JOINTS, JointParameters, static_l
 from twin.modelling.single_joint import GreyboxValues, JointPlant, with_values
 
 __all__ = [
+    "GreyboxFailure",
+    "GreyboxIteration",
     "GreyboxResult",
     "PARAMETER_NAMES",
     "fit_greybox",
@@ -93,6 +95,8 @@ __all__ = [
 #: The fitted parameters, in the order of the parameter vector.
 PARAMETER_NAMES = ("inertia_kg_m2", "damping_nms_per_rad", "inductance_h", "coulomb_v")
 MIN_SAMPLES = 64
+#: How the grey-box plant gets its drive offset (docs/decisions.md#greybox-drive-offset).
+DRIVE_OFFSET_SOURCE = "held at the model's value"
 INTERVAL_METHOD = (
     f"wider of the Newey-West sandwich and a {unc.JACKKNIFE_BLOCKS}-block jackknife "
     f"(t, {unc.JACKKNIFE_BLOCKS - 1} dof) of the residual"
@@ -243,6 +247,10 @@ class GreyboxResult(Record):
     #: jackknife's, which is what the table and ``uncertainty`` report).
     noise_uncertainty: unc.ModelUncertainty | None = None
     tight_spot: TightSpot | None = None
+    #: The drive offset of the plant (V at the armature, ``twin.drive_offset``): held at
+    #: the model's value (``--model`` or the record's twin parameters), not fitted.
+    drive_offset_v: float = 0.0
+    drive_offset_source: str = DRIVE_OFFSET_SOURCE
 
     @property
     def residuals_white(self) -> bool:
@@ -252,6 +260,11 @@ class GreyboxResult(Record):
     def parameter_values(self) -> dict[str, dict]:
         """Each physical parameter's value and 95 % interval."""
         return {name: iv.to_dict(omit=("std",)) for name, iv in self.parameters.items()}
+
+    @property
+    def drive_offset(self) -> dict:
+        """The plant's drive offset (V) and how it was set (held, not fitted)."""
+        return {"value_v": self.drive_offset_v, "fitted": False, "source": self.drive_offset_source}
 
     @property
     def interval_method(self) -> str:
@@ -264,34 +277,66 @@ class GreyboxResult(Record):
     #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
-                 "cost", "start_name", "noise_uncertainty", "tight_spot")  # fmt: skip
+                 "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
+                 "drive_offset_source")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
                  "uncertainty": "linear_uncertainty",
                  "uncertainty_noise_only": "noise_uncertainty",
-                 "interval_method": "interval_method", "tight_spot": "tight_spot"}  # fmt: skip
+                 "interval_method": "interval_method", "tight_spot": "tight_spot",
+                 "drive_offset": "drive_offset"}  # fmt: skip
     json_order = ("parameters", "linear", "fit_percent", "start", "uncertainty",
-                  "uncertainty_noise_only", "interval_method", "tight_spot")  # fmt: skip
+                  "uncertainty_noise_only", "interval_method", "tight_spot",
+                  "drive_offset")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class GreyboxIteration:
+    """One evaluation of the grey-box fit, as the progress display shows it: which start,
+    the evaluation's number, its cost (half the sum of squared residuals, ADC codes²) and
+    the step from the previous evaluation (the norm of the change in ln(parameters))."""
+
+    start: str
+    evaluation: int
+    max_evaluations: int
+    cost: float
+    step: float
+
+
+#: ``on_iteration(GreyboxIteration)``: called after every evaluation of the fit.
+IterationCallback = Callable[[GreyboxIteration], None]
 
 
 class _Problem:
-    """The least-squares problem, caching one batched rollout for ``fun`` and ``jac``."""
+    """The least-squares problem: one batched rollout (the point and its forward
+    differences) gives ``fun`` and ``jac``; the last few are kept, as the solver asks for
+    the residuals and the Jacobian of a point at different times."""
 
     STEP = 3e-3  # forward-difference step in ln(parameter)
+    KEEP = 4
 
-    def __init__(self, plant: JointPlant, record: ExperimentRecord, *, increments: bool):
+    def __init__(
+        self,
+        plant: JointPlant,
+        record: ExperimentRecord,
+        *,
+        increments: bool,
+        report: Callable[[float, float], None] | None = None,
+    ):
         self.plant = plant
         self.increments = increments
         self.x = record.input_codes
         self.y = record.output_codes.astype(float) - float(record.output_codes[0])
         self.dt = record.sample_interval_s
-        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.evaluations = 0
+        self.report = report
+        self._last: np.ndarray | None = None
 
-    def _rollout(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _rollout(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         key = phi.tobytes()
         if key not in self.cache:
             sets = [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in range(phi.size)]
-            sim = self.plant.simulate(
+            raw = self.plant.simulate(
                 [_values(s) for s in sets],
                 self.x,
                 sample_interval_s=self.dt,
@@ -299,19 +344,35 @@ class _Problem:
             )
             self.evaluations += 1
             if self.increments:
-                sim = np.diff(sim, axis=1)
+                sim = np.diff(raw, axis=1)
                 res = np.diff(self.y)[None, :] - sim
             else:
+                sim = raw
                 res = self.y[None, :] - sim
+            if not np.all(np.isfinite(res)):
+                raise FloatingPointError("the plant's simulation is not finite at this point")
             jac = -(sim[1:] - sim[0]).T / self.STEP
-            self.cache = {key: (res[0], jac)}
+            if len(self.cache) >= self.KEEP:
+                self.cache.pop(next(iter(self.cache)))
+            self.cache[key] = (res[0], jac, raw[0])
+            self._progress(phi, res[0])
         return self.cache[key]
+
+    def _progress(self, phi: np.ndarray, res: np.ndarray) -> None:
+        step = 0.0 if self._last is None else float(np.linalg.norm(phi - self._last))
+        self._last = phi.copy()
+        if self.report is not None:
+            self.report(0.5 * float(res @ res), step)
 
     def fun(self, phi: np.ndarray) -> np.ndarray:
         return self._rollout(phi)[0]
 
     def jac(self, phi: np.ndarray) -> np.ndarray:
         return self._rollout(phi)[1]
+
+    def simulated(self, phi: np.ndarray) -> np.ndarray:
+        """The simulated pot codes (from 0) at ``phi``."""
+        return self._rollout(phi)[2]
 
 
 def _linear_uncertainty(
@@ -366,11 +427,14 @@ def fit_greybox(
     start_values: GreyboxValues | None = None,
     max_evaluations: int = 12,
     increments: bool = False,
+    on_iteration: IterationCallback | None = None,
+    start_name: str = "given",
 ) -> GreyboxResult:
     """Fit the grey-box model to ``record`` from the physical parameters ``start``.
 
-    ``start`` supplies the fixed parameters (R, K, N, pot gain, board) and, unless
-    ``start_values`` is given, the starting J, b, L, F_c.
+    ``start`` supplies the fixed parameters (R, K, N, pot gain, board, drive offset) and,
+    unless ``start_values`` is given, the starting J, b, L, F_c. ``on_iteration`` is
+    called after every evaluation (:class:`GreyboxIteration`, named ``start_name``).
     """
     if record.samples < MIN_SAMPLES:
         raise ValueError(
@@ -385,7 +449,8 @@ def fit_greybox(
     )
     v0 = start_values if start_values is not None else plant.start_values()
     phi0 = np.log([v0.inertia_kg_m2, v0.damping_nms_per_rad, v0.inductance_h, v0.coulomb_v])
-    prob = _Problem(plant, record, increments=increments)
+    report = _reporter(on_iteration, start_name, max_evaluations)
+    prob = _Problem(plant, record, increments=increments, report=report)
     sol = scipy.optimize.least_squares(
         prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
     )
@@ -399,12 +464,7 @@ def fit_greybox(
     drift = _linear_uncertainty(fitted, sol.x, cov_jk, res.size, plant.params, dof=dof_jk)
     k, t3, t4 = physical_linear(fitted)
     y = record.output_codes.astype(float)
-    sim = plant.simulate(
-        [_values(sol.x)],
-        record.input_codes,
-        sample_interval_s=prob.dt,
-        codes_per_volt=CODES_PER_VOLT,
-    )[0]
+    sim = prob.simulated(sol.x)
     return GreyboxResult(
         parameters=params,
         start=v0,
@@ -419,9 +479,27 @@ def fit_greybox(
         evaluations=prob.evaluations,
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
+        start_name=start_name,
         noise_uncertainty=noise,
         tight_spot=tight_spot(record, plant.params),
+        drive_offset_v=plant.params.drive_offset_v,
     )
+
+
+def _reporter(
+    on_iteration: IterationCallback | None, start_name: str, max_evaluations: int
+) -> Callable[[float, float], None] | None:
+    """``report(cost, step)`` for :class:`_Problem` that numbers the evaluations and
+    hands each to ``on_iteration`` (None without one)."""
+    if on_iteration is None:
+        return None
+    count = [0]
+
+    def report(cost: float, step: float) -> None:
+        count[0] += 1
+        on_iteration(GreyboxIteration(start_name, count[0], max_evaluations, cost, step))
+
+    return report
 
 
 def _parameter_intervals(
@@ -438,15 +516,41 @@ def _parameter_intervals(
         v = float(np.exp(phi[i]))
         half = max(t_nw * sd_nw[i], t_jk * sd_jk[i])
         sd = max(sd_nw[i], sd_jk[i])
-        out[name] = unc.Interval(v, float(v * sd), (v * math.exp(-half), v * math.exp(half)))
+        with np.errstate(over="ignore"):  # a parameter the record does not fix: (0, inf)
+            ci = (v * float(np.exp(-half)), v * float(np.exp(half)))
+        out[name] = unc.Interval(v, float(v * sd), ci)
     return out
 
 
+class GreyboxFailure(ValueError):
+    """The grey-box fit gave no result from any start (one line: each start's reason)."""
+
+
+#: What a fit from an unlucky start can raise: its simulation or its covariance breaks
+#: down (a parameter driven to an overflow, a singular Jacobian).
+_FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+
+
+def _attempt(record, start, start_values, name, on_iteration):
+    """:func:`fit_greybox` from one start: the result, or the reason it failed."""
+    try:
+        return fit_greybox(
+            record, start, start_values=start_values, on_iteration=on_iteration, start_name=name
+        )
+    except _FIT_FAILURES as exc:
+        return f"{name} start: {type(exc).__name__}: {exc}"
+
+
 def fit_greybox_restarting(
-    record: ExperimentRecord, start: JointParameters, *, start_values: GreyboxValues | None
+    record: ExperimentRecord,
+    start: JointParameters,
+    *,
+    start_values: GreyboxValues | None,
+    on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
     """:func:`fit_greybox` from ``start_values`` (the black-box's J, b, L); if its residual
-    tests fail, again from the model's own values (``start``), keeping the lower cost.
+    tests fail, or the fit fails, again from the model's own values (``start``), keeping
+    the lower cost.
 
     Evidence: over PRBS rotations on the altered bodies the black-box start sometimes
     landed in a local minimum, each time with failed residual tests, and never with
@@ -460,19 +564,32 @@ def fit_greybox_restarting(
         The model's joint parameters (the fixed ones, and the second start).
     start_values : GreyboxValues or None
         The first start; None to start from ``start`` alone.
+    on_iteration : callable, optional
+        Called with a :class:`GreyboxIteration` after every evaluation of either fit.
 
     Returns
     -------
     GreyboxResult
         The fit with the lower cost (``start_name`` says which start; ``wall_s`` both).
+
+    Raises
+    ------
+    GreyboxFailure
+        When no start gives a fit (a ValueError: one line naming each start's failure).
     """
-    first = fit_greybox(record, start, start_values=start_values)
-    first = replace(first, start_name="black-box" if start_values is not None else "model")
-    if first.residuals_white or start_values is None:
+    t0 = time.perf_counter()
+    name = "black-box" if start_values is not None else "model"
+    first = _attempt(record, start, start_values, name, on_iteration)
+    if start_values is None or (isinstance(first, GreyboxResult) and first.residuals_white):
+        if isinstance(first, str):
+            raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first
-    second = replace(fit_greybox(record, start), start_name="model")
-    best = min((first, second), key=lambda g: g.cost)
-    return replace(best, wall_s=first.wall_s + second.wall_s)
+    second = _attempt(record, start, None, "model", on_iteration)
+    fits = [f for f in (first, second) if isinstance(f, GreyboxResult)]
+    if not fits:
+        raise GreyboxFailure(f"the grey-box fit failed from both starts ({first}; {second})")
+    best = min(fits, key=lambda g: g.cost)
+    return replace(best, wall_s=time.perf_counter() - t0)
 
 
 def fit_greybox_from_blackbox(
@@ -483,6 +600,7 @@ def fit_greybox_from_blackbox(
     k: float,
     t3: float | None,
     t4: float | None,
+    on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
     """The grey-box fit, started from the black-box model's J, b, L unless told; when its
     residual tests fail, fitted again from the model's own values and the better kept
@@ -502,6 +620,8 @@ def fit_greybox_from_blackbox(
     t3, t4 : float or None
         Its time constants (s); None when its poles are complex (then the model's own
         values are the start).
+    on_iteration : callable, optional
+        Called with a :class:`GreyboxIteration` after every evaluation.
 
     Returns
     -------
@@ -511,4 +631,4 @@ def fit_greybox_from_blackbox(
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
     if start is None and t3 is not None:
         start = start_from_linear(params, k, t3, t4)
-    return fit_greybox_restarting(record, params, start_values=start)
+    return fit_greybox_restarting(record, params, start_values=start, on_iteration=on_iteration)

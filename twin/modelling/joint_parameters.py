@@ -70,6 +70,9 @@ class JointParameters(Record):
     #: MJCF's ``static_profile_<joint>`` holds it — centre, half-width and flank (rad),
     #: peak (armature volts at stall); empty when the model has none.
     static_profile: tuple[float, ...] = ()
+    #: Twin-side addition 5 (``twin.drive_offset``): the constant drive-side torque as the
+    #: armature voltage whose stall torque equals it (V; 0 when the MJCF has none).
+    drive_offset_v: float = 0.0
 
     json_lists = ("saturation_v", "joint_angles_rad", "static_profile")
 
@@ -132,6 +135,7 @@ def _read_parameters(
         stribeck=float(m.actuator_biasprm[aid, 5]),
         physics_dt_s=float(m.opt.timestep),
         static_profile=_static_profile(m, joint, to_volts),
+        drive_offset_v=_drive_offset(m, joint),
         **board,
     )
 
@@ -143,6 +147,16 @@ def _static_profile(m: mujoco.MjModel, joint: str, to_volts: float) -> tuple[flo
         return ()
     c, half, flank, peak = values[:4]
     return (c, half, flank, peak * to_volts)
+
+
+def _drive_offset(m: mujoco.MjModel, joint: str) -> float:
+    """The joint's ``drive_offset_v`` (V at the armature; 0 when the MJCF has none; the
+    arm checked the values when it compiled the model)."""
+    from twin.drive_offset import NUMERIC
+
+    values = numeric_values(m, NUMERIC)
+    i = DC_JOINTS.index(joint)
+    return float(values[i]) if values is not None and len(values) > i else 0.0
 
 
 def static_level_v(params: JointParameters, angles_rad: np.ndarray) -> np.ndarray:

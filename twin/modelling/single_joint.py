@@ -30,6 +30,21 @@ from twin.modelling.joint_parameters import JointParameters
 
 __all__ = ["DRIVE_DELAY_STEPS", "GreyboxValues", "JointPlant", "with_values"]
 
+#: MuJoCo stages the one-hinge model has nothing for (no contact, limit, constraint or
+#: sensor): skipped, which leaves every state bit for bit as it is and makes a step cheaper.
+_UNUSED_STAGES = (
+    mujoco.mjtDisableBit.mjDSBL_CONTACT
+    | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    | mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+    | mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    | mujoco.mjtDisableBit.mjDSBL_SENSOR
+    | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    | mujoco.mjtDisableBit.mjDSBL_WARMSTART
+)
+#: Threads of one batched rollout (the machine's two cores).
+ROLLOUT_THREADS = 2
+
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
 #: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
 #: 1 kHz during identification. The delay that fits the twin's body record best
@@ -80,6 +95,12 @@ class JointPlant:
         """Does the plant follow the MJCF's position-dependent static friction?"""
         return self.start_angle_rad is not None
 
+    @property
+    def offset_torque_nm(self) -> float:
+        """The drive offset's constant joint torque, ``V_o · N K / R`` (N·m;
+        ``twin.drive_offset``)."""
+        return self.params.drive_offset_v * self.params.torque_per_volt
+
     def start_values(self) -> GreyboxValues:
         p = self.params
         return GreyboxValues(
@@ -93,6 +114,7 @@ class JointPlant:
         spec.option.timestep = p.physics_dt_s
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.option.gravity = [0.0, 0.0, 0.0]
+        spec.option.disableflags = int(_UNUSED_STAGES)
         body = spec.worldbody.add_body(name="link")
         body.mass = 1e-6
         body.inertia = [1e-12, 1e-12, 1e-12]
@@ -158,21 +180,34 @@ class JointPlant:
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
         if self.position_dependent:
-            return self._step_with_profile(models, ctrl, n, per) * p.pot_v_per_rad * codes_per_volt
-        if self._data is None:
-            self._data = [mujoco.MjData(models[0]) for _ in range(2)]
-        m0 = models[0]
-        state0 = np.zeros(mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+            q = self._step_with_profile(models, ctrl, n, per)
+        else:
+            q = self._rollout(models, ctrl, n, per)
+        return q * p.pot_v_per_rad * codes_per_volt
+
+    def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
+        """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
+        on ``ROLLOUT_THREADS`` threads, the drive offset's torque as ``qfrc_applied``."""
         from mujoco import rollout
 
+        if self._data is None:
+            self._data = [mujoco.MjData(models[0]) for _ in range(ROLLOUT_THREADS)]
+        m0 = models[0]
+        state0 = np.zeros(mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        spec = mujoco.mjtState.mjSTATE_CTRL
+        control = ctrl.reshape(1, -1, 1)
+        if self.offset_torque_nm:
+            spec = spec | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+            torque = np.full((1, ctrl.size, m0.nv), self.offset_torque_nm)
+            control = np.concatenate([control, torque], axis=2)
         state, _ = rollout.rollout(
-            models, self._data, state0, ctrl.reshape(1, -1, 1), persistent_pool=False
+            models, self._data, state0, control, control_spec=int(spec), persistent_pool=False
         )
         # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
         # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
-        q = np.zeros((len(values), n))
+        q = np.zeros((len(models), n))
         q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
-        return q * p.pot_v_per_rad * codes_per_volt
+        return q
 
     def _step_with_profile(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
@@ -193,6 +228,7 @@ class JointPlant:
         q = np.zeros((len(models), n))
         for j, m in enumerate(models):
             d = mujoco.MjData(m)
+            d.qfrc_applied[0] = self.offset_torque_nm
             base = m.actuator_biasprm[0, 3:5].copy()
             for a, b in zip(cuts[:-1], cuts[1:], strict=True):
                 if a % every == 0:

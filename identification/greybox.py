@@ -312,7 +312,7 @@ class _Problem:
     the residuals and the Jacobian of a point at different times."""
 
     STEP = 3e-3  # forward-difference step in ln(parameter)
-    KEEP = 4
+    KEEP = 16  # more than a fit evaluates: its last point is never rolled out twice
 
     def __init__(
         self,
@@ -580,12 +580,12 @@ def fit_greybox_restarting(
     t0 = time.perf_counter()
     name = "black-box" if start_values is not None else "model"
     first = _attempt(record, start, start_values, name, on_iteration)
-    if start_values is None or (isinstance(first, GreyboxResult) and first.residuals_white):
+    if start_values is None or (not isinstance(first, str) and first.residuals_white):
         if isinstance(first, str):
             raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first
     second = _attempt(record, start, None, "model", on_iteration)
-    fits = [f for f in (first, second) if isinstance(f, GreyboxResult)]
+    fits = [f for f in (first, second) if not isinstance(f, str)]
     if not fits:
         raise GreyboxFailure(f"the grey-box fit failed from both starts ({first}; {second})")
     best = min(fits, key=lambda g: g.cost)

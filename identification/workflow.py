@@ -88,7 +88,7 @@ from identification.saved import SavedExperiment, load_saved, record_settings
 from records import Record
 
 if TYPE_CHECKING:
-    from identification.greybox import GreyboxResult
+    from identification.greybox import GreyboxIteration, GreyboxResult
     from twin.modelling.single_joint import GreyboxValues
 
 __all__ = [
@@ -215,6 +215,7 @@ def identify_joint(
     validation_rotation: int | None = None,
     greybox_start: GreyboxValues | None = None,
     motion_rate_hz: float | None = None,
+    greybox_progress: Callable[[GreyboxIteration], None] | None = None,
 ) -> IdentificationResult:
     """The §4.7 programme for one joint on ``twin``.
 
@@ -245,6 +246,8 @@ def identify_joint(
     motion_rate_hz : float, optional
         Also keep the arm's motion during the experiment at this rate (Hz) as the result's
         ``motion`` (it replaces any trace the twin was recording); None for none.
+    greybox_progress : callable, optional
+        As :func:`analyse_record`.
 
     Returns
     -------
@@ -276,6 +279,7 @@ def identify_joint(
         method=method,
         validation_record=fresh,
         greybox_start=greybox_start,
+        greybox_progress=greybox_progress,
         _t0=t0,
     )
     result.motion = motion
@@ -306,6 +310,7 @@ def analyse_record(
     validation_record: ExperimentRecord | None = None,
     model_parameters: dict | None = None,
     greybox_start: GreyboxValues | None = None,
+    greybox_progress: Callable[[GreyboxIteration], None] | None = None,
     _t0: float | None = None,
 ) -> IdentificationResult:
     """Everything after the experiment: estimation, refinement, conversion, comparison.
@@ -335,6 +340,9 @@ def analyse_record(
         dict; default the record's.
     greybox_start : GreyboxValues, optional
         The grey-box's start; default the black-box model's J, b, L.
+    greybox_progress : callable, optional
+        Called with each evaluation of the grey-box fit
+        (:class:`identification.greybox.GreyboxIteration`: start, evaluation, cost, step).
 
     Returns
     -------
@@ -355,7 +363,13 @@ def analyse_record(
         total=total,
     )
     checks = _comparisons(
-        record, fit, step_test, method, model_parameters, greybox_start, validation_record
+        record,
+        fit,
+        step_test,
+        method,
+        model_parameters,
+        validation_record,
+        _GreyboxRequest(greybox_start, greybox_progress),
     )
     if progress is not None:
         progress(total, total)
@@ -436,8 +450,8 @@ def _comparisons(
     step_test: bool,
     method: str,
     model_parameters: dict | None,
-    greybox_start: GreyboxValues | None,
     validation_record: ExperimentRecord | None,
+    greybox: _GreyboxRequest,
 ) -> _Comparisons:
     """The linear model, the step test's k, the black-box's intervals and residual tests,
     the grey-box when ``method`` asks for it and the fit on a second record when given."""
@@ -447,18 +461,25 @@ def _comparisons(
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
     assessment = assess_blackbox(x, y, record.sample_interval_s, form.k, form.T3, form.T4)
-    gb = _greybox(record, method, model_parameters, greybox_start, form)
+    gb = _greybox(record, method, model_parameters, greybox, form)
     fresh = None
     if validation_record is not None:
         fresh = fresh_validation(fit.refinement.model, validation_record, gb)
     return _Comparisons(lin, k_step, assessment, gb, fresh)
 
 
+class _GreyboxRequest(NamedTuple):
+    """The grey-box's start (None: the black-box's) and its per-evaluation callback."""
+
+    start: GreyboxValues | None
+    progress: Callable[[GreyboxIteration], None] | None
+
+
 def _greybox(
     record: ExperimentRecord,
     method: str,
     model_parameters: dict | None,
-    start: GreyboxValues | None,
+    request: _GreyboxRequest,
     form: d2c.ThesisForm,
 ) -> GreyboxResult | None:
     """The grey-box fit when ``method`` asks for it, started from the black-box ``form``."""
@@ -467,7 +488,13 @@ def _greybox(
     from identification.greybox import fit_greybox_from_blackbox
 
     return fit_greybox_from_blackbox(
-        record, model_parameters, start, k=form.k, t3=form.T3, t4=form.T4
+        record,
+        model_parameters,
+        request.start,
+        k=form.k,
+        t3=form.T3,
+        t4=form.T4,
+        on_iteration=request.progress,
     )
 
 

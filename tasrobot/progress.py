@@ -2,10 +2,15 @@
 
 Writes nothing to stdout, so ``--json`` output stays clean. On a terminal it redraws one
 line; elsewhere (CI, pipes) it prints a line at every tenth of the work so logs stay short.
+A stage of the work that does not advance the count (the grey-box fit's evaluations) is
+shown with :meth:`Progress.note`: beside the bar on a terminal, a line of its own
+elsewhere. With ``json_lines`` every line is a JSON object instead
+(docs/decisions.md#progress-json-lines).
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from typing import TextIO
@@ -24,10 +29,19 @@ class Progress:
         Text shown before the bar.
     enabled
         ``False`` silences the bar (for example with ``--quiet``).
+    json_lines
+        Write JSON objects, one a line (``label``, ``done``, ``total``, ``elapsed_s``, and
+        a note's ``stage`` and fields), at the moments a non-terminal stream gets a line.
     """
 
     def __init__(
-        self, total: float, label: str = "", *, enabled: bool = True, stream: TextIO | None = None
+        self,
+        total: float,
+        label: str = "",
+        *,
+        enabled: bool = True,
+        stream: TextIO | None = None,
+        json_lines: bool = False,
     ):
         if not total > 0:
             raise ValueError(f"total must be > 0, got {total!r}")
@@ -36,7 +50,11 @@ class Progress:
         self.done = 0.0
         self.enabled = enabled
         self.stream = stream if stream is not None else sys.stderr
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.json_lines = json_lines
+        self._tty = not json_lines and bool(getattr(self.stream, "isatty", lambda: False)())
+        self._note = ""
+        self._fields: dict = {}
+        self._drawn = 0
         self._start = time.perf_counter()
         self._last_decile = -1
         self._last_draw = 0.0
@@ -70,6 +88,23 @@ class Progress:
             self.total = float(total)
         self.set(done)
 
+    def note(self, stage: str, text: str, **fields: float | int | str) -> None:
+        """Show what the work is doing where the count does not move.
+
+        Parameters
+        ----------
+        stage : str
+            The stage's name (``greybox``); the JSON line's ``stage``.
+        text : str
+            Shown after the bar on a terminal (a line of its own elsewhere).
+        **fields
+            The figures behind ``text`` (JSON lines carry them).
+        """
+        self._note = text
+        self._fields = {"stage": stage, **fields}
+        self._draw(force=not self._tty)
+        self._note, self._fields = "", {}
+
     def close(self) -> None:
         """Draw the final state and end the line."""
         if not self.enabled:
@@ -86,7 +121,11 @@ class Progress:
         filled = int(round(frac * width))
         elapsed = time.perf_counter() - self._start
         bar = "#" * filled + "-" * (width - filled)
-        return f"{self.label} [{bar}] {100 * frac:5.1f}% {elapsed:6.1f} s"
+        if self.json_lines:
+            line = {"label": self.label, "done": self.done, "total": self.total}
+            return json.dumps({**line, "elapsed_s": round(elapsed, 3), **self._fields})
+        note = f"  {self._note}" if self._note else ""
+        return f"{self.label} [{bar}] {100 * frac:5.1f}% {elapsed:6.1f} s{note}"
 
     def _draw(self, force: bool = False) -> None:
         if not self.enabled:
@@ -94,7 +133,9 @@ class Progress:
         now = time.perf_counter()
         if self._tty:
             if force or now - self._last_draw > 0.1:
-                self.stream.write("\r" + self._line())
+                line = self._line()
+                self.stream.write("\r" + line.ljust(self._drawn))  # over a longer note
+                self._drawn = len(line)
                 self.stream.flush()
                 self._last_draw = now
             return

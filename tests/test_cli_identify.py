@@ -92,3 +92,42 @@ def test_bad_input_is_exit_code_2_with_one_line(tmp_path, capsys):
     assert main(["identify", "--joint", "elbow", "--model", str(tmp_path / "noelbow.xml")]) == 2
     assert "elbow" in capsys.readouterr().err
     assert main(["identify", "--joint", "body", "--validation-record", "x.npz"]) == 2
+
+
+def test_a_grey_box_that_fits_from_no_start_is_one_line_and_exit_2(saved, monkeypatch, capsys):
+    """Both grey-box starts break down (an overflow faked in the fit): exit 2, one line
+    naming both starts, no traceback."""
+    from identification import greybox
+
+    def broken(*args, **kwargs):
+        raise OverflowError("math range error")
+
+    monkeypatch.setattr(greybox, "fit_greybox", broken)
+    argv = ["identify", "--joint", "elbow", "--from", str(saved[0]), "--method", "both"]
+    assert main(argv) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if "[" not in line]
+    assert len(err) == 1 and "grey-box fit failed" in err[0] and "model start" in err[0]
+
+
+def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(
+    saved, monkeypatch, capsys
+):
+    """With --json and stderr not a terminal, every progress line on stderr is a JSON
+    object; the grey-box's evaluations among them with their cost and step."""
+    from identification import greybox
+
+    real = greybox.fit_greybox
+
+    def short_fit(*args, **kwargs):
+        return real(*args, **{**kwargs, "max_evaluations": 2})
+
+    monkeypatch.setattr(greybox, "fit_greybox", short_fit)
+    argv = ["identify", "--joint", "elbow", "--from", str(saved[0]), "--method", "both"]
+    out = _json(argv)
+    assert out["greybox"]["drive_offset"]["fitted"] is False
+    lines = [json.loads(line) for line in capsys.readouterr().err.splitlines()]
+    evaluations = [d for d in lines if d.get("stage") == "greybox"]
+    assert evaluations and all(
+        {"cost", "step", "evaluation", "start"} <= set(d) for d in evaluations
+    )
+    assert lines[-1]["done"] == lines[-1]["total"]

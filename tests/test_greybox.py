@@ -1,7 +1,7 @@
 """Tests of identification.greybox: the physical↔linear maps are exact inverses, and the
 fit recovers a plant from a perturbed start."""
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -148,7 +148,7 @@ def test_the_fit_starts_from_the_black_box_unless_told_or_complex(params, monkey
 
     calls = []
 
-    def fake(record, start, *, start_values):
+    def fake(record, start, *, start_values, on_iteration=None):
         calls.append((start, start_values))
         return "fitted"
 
@@ -170,3 +170,183 @@ def test_the_fit_starts_from_the_black_box_unless_told_or_complex(params, monkey
     greybox.fit_greybox_from_blackbox(rec, heavier, given, k=k, t3=t3, t4=t4)
     model, start = calls[-1]
     assert start is given and model.inertia_kg_m2 == 2 * params.inertia_kg_m2
+
+
+# The grey-box on tiny synthetic records of its own plant: the fit's results frozen from
+# the reference computation (every MuJoCo stage enabled, one rollout per evaluation, none
+# kept), which the faster path must reproduce to 1e-6 relative.
+_FROZEN = {
+    "committed": (
+        (1.0, 1.0, 1.0, 1.0),
+        0.0,
+        (1.6865254711857, 1.6908460717366023, 0.31176141618496217, 0.7000599063220648),
+    ),
+    "altered": (
+        (1.3, 0.8, 1.2, 1.5),
+        0.0,
+        (2.196257448660373, 1.3371142852987214, 0.3769126833477169, 1.0539880996925355),
+    ),
+    "tight_spot": (
+        (1.3, 0.8, 1.2, 1.5),
+        -0.35,
+        (2.1704408608145855, 0.8444683408227242, 0.2417437586532119, 1.1644468816262838),
+    ),
+}
+#: The body's parameters the frozen values were computed with (the committed MJCF's).
+_FROZEN_BODY = dict(
+    joint="body", resistance_ohm=20.0, inductance_h=0.310888, motor_constant_nm_per_a=0.0398368,
+    gear=500.0, inertia_kg_m2=1.6900137499829557, damping_nms_per_rad=1.6900149999999998,
+    pot_v_per_rad=4.244131815783875, identification_gain=16.0, saturation_v=(12.0, 12.25),
+    physics_dt_s=0.001, analog_rate_hz=500.0, fixture=None,
+    joint_angles_rad=(0.0, 0.0, 0.0, 1.2671090369478, 2.3561944901923),
+    coulomb_v=0.7000010040967146, static_v=1.4000020081934292, lugre_stiffness=0.111543,
+    lugre_damping=0.000217088, stribeck=10.0,
+    static_profile=(-0.471239, 0.0942478, 0.188496, 4.099320226524219),
+)  # fmt: skip
+
+
+def _own_plant_record(p, factors, n=240):
+    """A record of the grey-box plant itself (values ``factors`` × ``p``'s, ADC-rounded)
+    under the first ``n`` codes of the 0.5 V PRBS."""
+    from identification import prbs
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.modelling.single_joint import GreyboxValues, JointPlant
+
+    base = (p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v)
+    true = GreyboxValues(*(f * v for f, v in zip(factors, base, strict=True)))
+    x = prbs.prbs_codes(0.5, n)
+    from identification.greybox import _start_angle
+
+    probe = ExperimentRecord("body", x, np.zeros(n, int), 25000, 2, 0.5)
+    plant = JointPlant(p, start_angle_rad=_start_angle(probe, p))
+    sim = plant.simulate([true], x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT)[0]
+    y = np.round(sim).astype(int)
+    return ExperimentRecord(
+        "body", x, y, 25000, 2, 0.5, requested_samples=n, twin_parameters=p.to_dict()
+    )
+
+
+def _frozen_case(name):
+    factors, angle, expected = _FROZEN[name]
+    p = JointParameters(**_FROZEN_BODY)
+    p = replace(p, joint_angles_rad=(angle, *p.joint_angles_rad[1:]))
+    rec = _own_plant_record(p, factors)
+    seen = []
+    g = fit_greybox(rec, p, max_evaluations=6, on_iteration=seen.append)
+    got = [g.parameters[k].value for k in ("inertia_kg_m2", "damping_nms_per_rad",
+                                            "inductance_h", "coulomb_v")]  # fmt: skip
+    np.testing.assert_allclose(got, expected, rtol=1e-6)
+    return g, seen
+
+
+@pytest.mark.parametrize("name", ["altered", "tight_spot"])
+def test_the_fit_reproduces_the_reference_computation(name):
+    """An altered plant (native rollout) and one starting near the tight spot (stepped
+    with the static profile): parameters within 1e-6 of the frozen reference; every
+    evaluation is reported once, numbered, with its cost and step."""
+    g, seen = _frozen_case(name)
+    assert [it.evaluation for it in seen] == list(range(1, len(seen) + 1))
+    assert len(seen) == g.evaluations and seen[0].step == 0.0
+    assert all(it.step > 0 for it in seen[1:]) and all(it.max_evaluations == 6 for it in seen)
+    assert min(it.cost for it in seen) == pytest.approx(g.cost, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_fit_reproduces_the_reference_computation_on_the_committed_body():
+    _frozen_case("committed")
+
+
+def test_a_drive_offset_moves_the_frictionless_plant_at_its_steady_velocity():
+    """With no drive, the offset V_o alone turns the (almost) frictionless joint at
+    ``V_o·(NK/R)/(b + N²K²/R)`` (eq. 4.2-1 at steady state), on both of the plant's
+    paths (native rollout and stepped with the static profile)."""
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.modelling.single_joint import GreyboxValues, JointPlant
+
+    p = replace(JointParameters(**_FROZEN_BODY), drive_offset_v=0.5, coulomb_v=1e-9,
+                static_v=2e-9)  # fmt: skip
+    nk_r = p.gear * p.motor_constant_nm_per_a / p.resistance_ohm
+    speed = 0.5 * nk_r / (p.damping_nms_per_rad + p.gear * p.motor_constant_nm_per_a * nk_r)
+    x = np.zeros(200, int)
+    for angle in (None, -0.2):
+        plant = JointPlant(p, start_angle_rad=angle)
+        assert plant.position_dependent == (angle is not None)
+        v = GreyboxValues(p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v)
+        sim = plant.simulate([v], x, sample_interval_s=0.05,
+                             codes_per_volt=CODES_PER_VOLT)[0]  # fmt: skip
+        slope = (sim[-1] - sim[-21]) / (20 * 0.05) / (CODES_PER_VOLT * p.pot_v_per_rad)
+        assert slope == pytest.approx(speed, rel=1e-4)
+
+
+@dataclass(frozen=True)
+class _FakeFit:
+    start_name: str
+    residuals_white: bool = True
+    cost: float = 1.0
+    wall_s: float = 0.0
+
+
+def test_a_start_whose_fit_breaks_down_falls_back_and_none_is_one_error(monkeypatch):
+    """An OverflowError from the black-box start's fit: the model's start is tried and
+    kept; both failing: one GreyboxFailure (a ValueError) naming both."""
+    from identification import greybox
+
+    tried = []
+
+    def fit(record, start, *, start_values, on_iteration, start_name):
+        tried.append(start_name)
+        if start_name in broken:
+            raise OverflowError("math range error")
+        return _FakeFit(start_name)
+
+    monkeypatch.setattr(greybox, "fit_greybox", fit)
+    p = JointParameters(**_FROZEN_BODY)
+    broken = {"black-box"}
+    got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+    assert got.start_name == "model" and tried == ["black-box", "model"]
+    broken = {"black-box", "model"}
+    with pytest.raises(greybox.GreyboxFailure, match="both starts.*black-box start.*model"):
+        greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+    with pytest.raises(ValueError, match="failed .model start: OverflowError"):
+        greybox.fit_greybox_restarting(None, p, start_values=None)
+
+
+def _second_order(params):
+    """T3 + T4 and T3·T4 of ``(L s + R)(J s + b) + N²K²`` (eq. 4.2-1; real whatever the
+    poles)."""
+    p = params
+    den = p.resistance_ohm * p.damping_nms_per_rad + (p.gear * p.motor_constant_nm_per_a) ** 2
+    total = (p.inductance_h * p.damping_nms_per_rad + p.resistance_ohm * p.inertia_kg_m2) / den
+    return total, p.inductance_h * p.inertia_kg_m2 / den
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("offset_v", [0.1, 0.5])
+@pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
+def test_a_plant_with_a_drive_offset_is_identified_within_ten_percent(tmp_path, joint, offset_v):
+    """The MJCF with ``drive_offset_v`` on every DC joint: the grey-box (offset held from
+    the record's model) gives k, T3 + T4 and T3·T4 within 10 % of the finite-difference
+    truth at the record's pose."""
+    import mujoco
+
+    from identification.workflow import identify_joint
+    from twin.drive_offset import NUMERIC
+    from twin.mjcf.paths import scene_path
+
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    num = spec.add_numeric()
+    num.name, num.data = NUMERIC, [offset_v] * 3
+    path = tmp_path / "offset.xml"
+    path.write_text(spec.to_xml())
+    res = identify_joint(Twin(model_path=path), joint, method="both", step_test=False,
+                         settings=thesis_settings(joint, samples=800))  # fmt: skip
+    g = res.greybox
+    assert g.drive_offset == {"value_v": offset_v, "fitted": False, "source": g.drive_offset_source}
+    pose = res.record.twin_parameters["joint_angles_rad"]
+    truth = linear_model_fd(path, joint, joint_angles_rad=pose)
+    p1, p2 = truth.poles
+    true_sum, true_product = float(np.real(-(p1 + p2) / (p1 * p2))), float(np.real(1 / (p1 * p2)))
+    got_sum, got_product = _second_order(g.fitted)
+    assert g.linear_k == pytest.approx(truth.k, rel=0.10)
+    assert got_sum == pytest.approx(true_sum, rel=0.10)
+    assert got_product == pytest.approx(true_product, rel=0.10)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import sys
 from pathlib import Path
 
 from tasrobot.live_options import LiveRun, add_live_arguments
@@ -298,6 +299,7 @@ def _from_file(args, bar, loaded):
         model_parameters=loaded.model_parameters,
         progress=bar,
         step_test=args.model is None,
+        greybox_progress=_greybox_note(bar),
     )
 
 
@@ -318,7 +320,29 @@ def _on_twin(args, bar, settings, rotation, live):
         method=args.method,
         validation_rotation=rotation,
         step_test=args.model is None,
+        greybox_progress=_greybox_note(bar),
     )
+
+
+def _greybox_note(bar):
+    """The grey-box's per-evaluation callback: each evaluation's cost and step on ``bar``."""
+
+    def note(it) -> None:
+        text = (
+            f"grey-box ({it.start} start) evaluation {it.evaluation}/{it.max_evaluations}:"
+            f" cost {it.cost:.4g}, step {it.step:.3g}"
+        )
+        bar.note(
+            "greybox",
+            text,
+            start=it.start,
+            evaluation=it.evaluation,
+            max_evaluations=it.max_evaluations,
+            cost=it.cost,
+            step=it.step,
+        )
+
+    return note
 
 
 def run(args) -> int:
@@ -358,7 +382,13 @@ def _run(args, settings) -> int:
         )
     rotation = _validation_rotation(args, settings) if loaded is None else None
     total = settings.samples + 3
-    bar = Progress(total, f"identify {args.joint}", enabled=progress_enabled(args))
+    json_lines = args.json and not sys.stderr.isatty()  # a script reads them from stderr
+    bar = Progress(
+        total,
+        f"identify {args.joint}",
+        enabled=progress_enabled(args) or json_lines,
+        json_lines=json_lines,
+    )
     rec = new_recording()
     live = LiveRun(args, rec)  # --live adds the 3D arm, streamed as the PRBS drives it
     try:

@@ -45,6 +45,11 @@ _UNUSED_STAGES = (
 #: Threads of one batched rollout (the machine's two cores).
 ROLLOUT_THREADS = 2
 
+#: Physics steps per chunk of the position-dependent plant (:meth:`JointPlant.simulate`):
+#: a multiple of the static level's update interval; longer chunks mean fewer calls, and
+#: more steps stepped twice when a chunk meets the tight spot.
+PROFILE_CHUNK_STEPS = 250
+
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
 #: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
 #: 1 kHz during identification. The delay that fits the twin's body record best
@@ -188,59 +193,116 @@ class JointPlant:
     def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
         """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
         on ``ROLLOUT_THREADS`` threads, the drive offset's torque as ``qfrc_applied``."""
-        from mujoco import rollout
-
-        if self._data is None:
-            self._data = [mujoco.MjData(models[0]) for _ in range(ROLLOUT_THREADS)]
-        m0 = models[0]
-        state0 = np.zeros(mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-        spec = mujoco.mjtState.mjSTATE_CTRL
-        control = ctrl.reshape(1, -1, 1)
-        if self.offset_torque_nm:
-            spec = spec | mujoco.mjtState.mjSTATE_QFRC_APPLIED
-            torque = np.full((1, ctrl.size, m0.nv), self.offset_torque_nm)
-            control = np.concatenate([control, torque], axis=2)
-        state, _ = rollout.rollout(
-            models, self._data, state0, control, control_spec=int(spec), persistent_pool=False
-        )
+        size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        state = self._states(models, np.zeros((len(models), size)), ctrl)
         # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
         # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
         q = np.zeros((len(models), n))
         q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
         return q
 
+    def _states(
+        self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray
+    ) -> np.ndarray:
+        """Full-physics states after each step of ``ctrl`` (V) from ``state0`` (one row
+        per model): one ``mujoco.rollout`` call, the offset torque in ``qfrc_applied``."""
+        from mujoco import rollout
+
+        if self._data is None:
+            self._data = [mujoco.MjData(models[0]) for _ in range(ROLLOUT_THREADS)]
+        spec = mujoco.mjtState.mjSTATE_CTRL
+        control = ctrl.reshape(1, -1, 1)
+        if self.offset_torque_nm:
+            spec = spec | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+            torque = np.full((1, ctrl.size, models[0].nv), self.offset_torque_nm)
+            control = np.concatenate([control, torque], axis=2)
+        state, _ = rollout.rollout(
+            models, self._data, state0, control, control_spec=int(spec), persistent_pool=False
+        )
+        return state
+
     def _step_with_profile(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
     ) -> np.ndarray:
         """Angles (rad, from 0) at every sample with the static and Coulomb levels scaled
         by the profile's ``level(q) / base`` every ``STATIC_UPDATE_S``, as the twin does
-        (``twin.arm.tight_spot_level``, the Coulomb level in proportion)."""
+        (``twin.arm.tight_spot_level``, the Coulomb level in proportion).
+
+        In chunks of ``PROFILE_CHUNK_STEPS``: the models outside the profile's reach at
+        the chunk's start are rolled out together at their base level (one
+        ``mujoco.rollout`` call); a model that met the reach at any update in the chunk
+        is stepped through it again from its state at the start, setting the level at
+        every update (:meth:`_profile_chunk`): the same steps, bit for bit, as stepping
+        the whole record that way."""
+        from twin.arm import STATIC_UPDATE_S
+
+        p = self.params
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        chunk = every * max(1, PROFILE_CHUNK_STEPS // every)
+        steps = n * per
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros((len(models), mujoco.mj_stateSize(models[0], full)))
+        base = [m.actuator_biasprm[0, 3:5].copy() for m in models]
+        q = np.zeros((len(models), n))
+        datas: dict[int, mujoco.MjData] = {}
+        for a in range(0, steps, chunk):
+            b = min(a + chunk, steps)
+            far = [j for j in range(len(models)) if not self._near(state[j, 1])]
+            kept = set()
+            for j in far:
+                models[j].actuator_biasprm[0, 3:5] = base[j]
+            out = self._states([models[j] for j in far], state[far], ctrl[a:b]) if far else []
+            for i, j in enumerate(far):
+                if not np.any(self._near(out[i, every - 1 : b - a - 1 : every, 1])):
+                    state[j] = out[i, -1]
+                    k = np.arange(-(-(a + 1) // per), min(b // per, n - 1) + 1)
+                    q[j, k] = out[i, k * per - a - 1, 1]
+                    kept.add(j)
+            for j in set(range(len(models))) - kept:
+                d = datas.setdefault(j, mujoco.MjData(models[j]))
+                mujoco.mj_setState(models[j], d, state[j], full)
+                self._profile_chunk(models[j], d, base[j], ctrl, (a, b), q[j], per)
+                mujoco.mj_getState(models[j], d, state[j], full)
+        return q
+
+    def _near(self, angle_from_start):
+        """Is the joint within the static profile's reach at these angles (rad from the
+        start)?"""
+        centre, half, flank, _ = self.params.static_profile
+        return np.abs(self.start_angle_rad + angle_from_start - centre) < half + flank
+
+    def _profile_chunk(
+        self,
+        m: mujoco.MjModel,
+        d: mujoco.MjData,
+        base: np.ndarray,
+        ctrl: np.ndarray,
+        span: tuple[int, int],
+        q: np.ndarray,
+        per: int,
+    ) -> None:
+        """Step ``d`` through steps ``span`` = (a, b) (a on the update grid), setting the
+        static and Coulomb levels from the angle at every update; the samples taken in
+        the span into ``q`` (rad from the start)."""
         from twin.arm import STATIC_UPDATE_S, tight_spot_level
 
         p = self.params
-        centre, half, flank, _ = p.static_profile
-        reach = half + flank
         every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
-        steps = n * per
-        cuts = sorted(
-            set(range(0, steps, every)) | set(range(self.delay_steps, steps, per)) | {steps}
-        )
-        q = np.zeros((len(models), n))
-        for j, m in enumerate(models):
-            d = mujoco.MjData(m)
-            d.qfrc_applied[0] = self.offset_torque_nm
-            base = m.actuator_biasprm[0, 3:5].copy()
-            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-                if a % every == 0:
-                    angle = self.start_angle_rad + float(d.qpos[0])
-                    near = abs(angle - centre) < reach
-                    level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
-                    m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
-                d.ctrl[0] = ctrl[a]
-                mujoco.mj_step(m, d, b - a)
-                if b % per == 0 and b < steps:
-                    q[j, b // per] = d.qpos[0]
-        return q
+        steps = q.size * per
+        a0, b0 = span
+        first = self.delay_steps + per * max(0, -(-(a0 - self.delay_steps) // per))
+        cuts = sorted(set(range(a0, b0, every)) | set(range(first, b0, per)) | {b0})
+        d.qfrc_applied[0] = self.offset_torque_nm
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if a % every == 0:
+                angle = self.start_angle_rad + float(d.qpos[0])
+                near = bool(self._near(float(d.qpos[0])))
+                level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
+                m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
+            d.ctrl[0] = ctrl[a]
+            mujoco.mj_step(m, d, b - a)
+            if b % per == 0 and b < steps:
+                q[b // per] = d.qpos[0]
 
 
 def with_values(params: JointParameters, v: GreyboxValues) -> JointParameters:

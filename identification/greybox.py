@@ -24,18 +24,22 @@ good fit failing them. So the workflow refits from the model's own
 values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
 fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
-and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
-record's start angle, and its levels are set from the angle every 5 ms as the twin sets
-them (:class:`twin.modelling.single_joint.JointPlant`, Python-stepped). Before, a PRBS rotation
-whose drift
-took the joint there (on the R × 1.5 body) gave a record the one-joint plant could not
-describe from any start, even at the twin's own parameters. :func:`tight_spot` still
-measures from the record's codes and the MJCF's profile how much of the record was spent
-there, and the workflow says so (docs/decisions.md#identification-tight-spot): the
-profile is the MJCF's, and an arm whose tight spot differs would bias the fit.
+and Coulomb levels rise around the body's tight spot) is followed: the plant is given
+the record's start angle, and its levels are set from the angle every 5 ms as the twin
+sets them (:class:`twin.modelling.single_joint.JointPlant`: rolled out natively away
+from the spot, stepped near it): a PRBS rotation whose drift takes the joint there (on
+the R × 1.5 body) gives a record that a plant without the profile cannot describe from
+any start, even at the twin's own parameters. :func:`tight_spot` measures from the
+record's codes and the MJCF's profile how much of the record was spent there, and the
+workflow says so (docs/decisions.md#identification-tight-spot): the profile is the
+MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
-combinations), the pot gain and the board.
+combinations), the pot gain, the board and the drive offset (``twin.drive_offset``,
+docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
+singular Jacobian) falls back like one with failed residual tests; none fitting is a
+:class:`GreyboxFailure`. Every evaluation is reported to ``on_iteration``
+(:class:`GreyboxIteration`: start, number, cost, step) for the progress display.
 Intervals: 95 %, symmetric in the logarithm, the wider (key by key) of two: the
 Newey–West sandwich :func:`identification.uncertainty.covariance` (Jacobian and residuals:
 the noise's share) and the 5-block jackknife

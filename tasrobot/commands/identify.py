@@ -263,6 +263,9 @@ def _print_truth(d: dict) -> None:
         for name, p in g["parameters"].items():
             lo, hi = p["ci95"]
             print(f"  {name:22}{p['value']:>12.5g}  [{lo:.5g}, {hi:.5g}]")
+        off = g["drive_offset"]
+        how = "fitted" if off["fitted"] else off["source"]
+        print(f"  {'drive_offset_v':22}{off['value_v']:>12.5g}  ({how})")
     for w in d["warnings"]:
         print(f"warning: {w}")
 

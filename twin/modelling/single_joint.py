@@ -13,9 +13,10 @@ What the single-joint plant leaves out (stated, and measured in
 ``tests/test_single_joint.py``): the held joints' residual motion and the ADC's quantisation
 (the simulated pot voltage is compared with the codes directly). The position-dependent
 static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
-record's start angle (``JointPlant(start_angle_rad=...)``; Python-stepped, as
-``mujoco.rollout`` cannot change ``biasprm`` during a rollout); without it the joint has the
-MJCF's base level.
+record's start angle (``JointPlant(start_angle_rad=...)``; ``mujoco.rollout`` cannot
+change ``biasprm`` during a rollout, so chunks that meet the profile are stepped from
+Python); without it the joint has the MJCF's base level. The MJCF's drive offset
+(``twin.drive_offset``) is applied as the arm applies it, a constant ``qfrc_applied``.
 """
 
 from __future__ import annotations

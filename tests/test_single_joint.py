@@ -60,3 +60,33 @@ def test_the_plant_follows_the_static_friction_profile_of_a_record_in_the_tight_
         rms[start is not None] = float(np.sqrt(np.mean((y - sim) ** 2)))
     assert rms[True] < 0.33, rms
     assert rms[False] > 3 * rms[True], rms
+
+
+def test_the_chunked_tight_spot_plant_is_the_stepped_one_bit_for_bit(monkeypatch):
+    """A drive that takes the body through its tight spot and beyond, with a drive offset:
+    the plant that rolls out the chunks away from the spot natively gives the same pot
+    codes, bit for bit, as stepping every chunk with the level updates (``_near`` always
+    true: the stepped reference)."""
+    from dataclasses import replace
+
+    from identification import prbs
+    from twin.modelling import single_joint
+    from twin.modelling.joint_parameters import joint_parameters
+
+    p = joint_parameters(Twin(), "body")
+    centre, half, flank, _ = p.static_profile
+    start = centre + half + flank + 0.05  # just outside the reach, drifting into it
+    p = replace(p, joint_angles_rad=(start, *p.joint_angles_rad[1:]), drive_offset_v=0.2)
+    x = prbs.prbs_codes(0.5, 400) - 60
+    values = [JointPlant(p).start_values()]
+
+    def codes():
+        plant = JointPlant(p, start_angle_rad=start)
+        return plant.simulate(values, x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT)[0]
+
+    chunked = codes()
+    angles = start + chunked / (CODES_PER_VOLT * p.pot_v_per_rad)
+    inside = np.abs(angles - centre) < half + flank
+    assert inside.any() and not inside.all()  # enters and leaves the spot
+    monkeypatch.setattr(single_joint.JointPlant, "_near", lambda self, q: np.ones_like(q, bool))
+    np.testing.assert_array_equal(chunked, codes())

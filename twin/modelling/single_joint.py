@@ -43,8 +43,8 @@ _UNUSED_STAGES = (
     | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     | mujoco.mjtDisableBit.mjDSBL_WARMSTART
 )
-#: Threads of one batched rollout (the machine's two cores).
-ROLLOUT_THREADS = 2
+#: Threads of one batched rollout: one per model (a Jacobian's five on two cores finish
+#: together, where two threads would leave one core idle for the fifth rollout).
 
 #: Physics steps per chunk of the position-dependent plant (:meth:`JointPlant.simulate`):
 #: a multiple of the static level's update interval; longer chunks mean fewer calls, and
@@ -91,7 +91,7 @@ class JointPlant:
         of ``mujoco.rollout`` (slower)."""
         self.params = params
         self.delay_steps = int(delay_steps)
-        self._data: list[mujoco.MjData] | None = None
+        self._data: list[mujoco.MjData] = []  # one per rollout thread, grown as needed
         profile = params.static_profile
         rises = len(profile) >= 4 and params.static_v > 0 and profile[3] > params.static_v
         self.start_angle_rad = start_angle_rad if rises else None
@@ -193,7 +193,7 @@ class JointPlant:
 
     def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
         """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
-        on ``ROLLOUT_THREADS`` threads, the drive offset's torque as ``qfrc_applied``."""
+        on a thread each, the drive offset's torque as ``qfrc_applied``."""
         size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
         state = self._states(models, np.zeros((len(models), size)), ctrl)
         # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
@@ -209,8 +209,7 @@ class JointPlant:
         per model): one ``mujoco.rollout`` call, the offset torque in ``qfrc_applied``."""
         from mujoco import rollout
 
-        if self._data is None:
-            self._data = [mujoco.MjData(models[0]) for _ in range(ROLLOUT_THREADS)]
+        self._data += [mujoco.MjData(models[0]) for _ in range(len(models) - len(self._data))]
         spec = mujoco.mjtState.mjSTATE_CTRL
         control = ctrl.reshape(1, -1, 1)
         if self.offset_torque_nm:
@@ -218,7 +217,12 @@ class JointPlant:
             torque = np.full((1, ctrl.size, models[0].nv), self.offset_torque_nm)
             control = np.concatenate([control, torque], axis=2)
         state, _ = rollout.rollout(
-            models, self._data, state0, control, control_spec=int(spec), persistent_pool=False
+            models,
+            self._data[: len(models)],
+            state0,
+            control,
+            control_spec=int(spec),
+            persistent_pool=False,
         )
         return state
 

@@ -264,7 +264,9 @@ class JointPlant:
                     q[j, k] = out[i, k * per - a - 1, 1]
                     kept.add(j)
             for j in set(range(len(models))) - kept:
-                d = datas.setdefault(j, mujoco.MjData(models[j]))
+                if j not in datas:
+                    datas[j] = mujoco.MjData(models[j])
+                d = datas[j]
                 mujoco.mj_setState(models[j], d, state[j], full)
                 self._profile_chunk(models[j], d, base[j], ctrl, (a, b), q[j], per)
                 mujoco.mj_getState(models[j], d, state[j], full)

@@ -13,9 +13,10 @@ What the single-joint plant leaves out (stated, and measured in
 ``tests/test_single_joint.py``): the held joints' residual motion and the ADC's quantisation
 (the simulated pot voltage is compared with the codes directly). The position-dependent
 static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
-record's start angle (``JointPlant(start_angle_rad=...)``; Python-stepped, as
-``mujoco.rollout`` cannot change ``biasprm`` during a rollout); without it the joint has the
-MJCF's base level.
+record's start angle (``JointPlant(start_angle_rad=...)``; ``mujoco.rollout`` cannot
+change ``biasprm`` during a rollout, so chunks that meet the profile are stepped from
+Python); without it the joint has the MJCF's base level. The MJCF's drive offset
+(``twin.drive_offset``) is applied as the arm applies it, a constant ``qfrc_applied``.
 """
 
 from __future__ import annotations
@@ -29,6 +30,26 @@ import numpy as np
 from twin.modelling.joint_parameters import JointParameters
 
 __all__ = ["DRIVE_DELAY_STEPS", "GreyboxValues", "JointPlant", "with_values"]
+
+#: MuJoCo stages the one-hinge model has nothing for (no contact, limit, constraint or
+#: sensor): skipped, which leaves every state bit for bit as it is and makes a step cheaper.
+_UNUSED_STAGES = (
+    mujoco.mjtDisableBit.mjDSBL_CONTACT
+    | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    | mujoco.mjtDisableBit.mjDSBL_LIMIT
+    | mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+    | mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    | mujoco.mjtDisableBit.mjDSBL_SENSOR
+    | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    | mujoco.mjtDisableBit.mjDSBL_WARMSTART
+)
+#: Threads of one batched rollout: one per model (a Jacobian's five on two cores finish
+#: together, where two threads would leave one core idle for the fifth rollout).
+
+#: Physics steps per chunk of the position-dependent plant (:meth:`JointPlant.simulate`):
+#: a multiple of the static level's update interval; longer chunks mean fewer calls, and
+#: more steps stepped twice when a chunk meets the tight spot.
+PROFILE_CHUNK_STEPS = 250
 
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
 #: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
@@ -70,7 +91,7 @@ class JointPlant:
         of ``mujoco.rollout`` (slower)."""
         self.params = params
         self.delay_steps = int(delay_steps)
-        self._data: list[mujoco.MjData] | None = None
+        self._data: list[mujoco.MjData] = []  # one per rollout thread, grown as needed
         profile = params.static_profile
         rises = len(profile) >= 4 and params.static_v > 0 and profile[3] > params.static_v
         self.start_angle_rad = start_angle_rad if rises else None
@@ -79,6 +100,12 @@ class JointPlant:
     def position_dependent(self) -> bool:
         """Does the plant follow the MJCF's position-dependent static friction?"""
         return self.start_angle_rad is not None
+
+    @property
+    def offset_torque_nm(self) -> float:
+        """The drive offset's constant joint torque, ``V_o · N K / R`` (N·m;
+        ``twin.drive_offset``)."""
+        return self.params.drive_offset_v * self.params.torque_per_volt
 
     def start_values(self) -> GreyboxValues:
         p = self.params
@@ -93,6 +120,7 @@ class JointPlant:
         spec.option.timestep = p.physics_dt_s
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.option.gravity = [0.0, 0.0, 0.0]
+        spec.option.disableflags = int(_UNUSED_STAGES)
         body = spec.worldbody.add_body(name="link")
         body.mass = 1e-6
         body.inertia = [1e-12, 1e-12, 1e-12]
@@ -158,53 +186,130 @@ class JointPlant:
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
         if self.position_dependent:
-            return self._step_with_profile(models, ctrl, n, per) * p.pot_v_per_rad * codes_per_volt
-        if self._data is None:
-            self._data = [mujoco.MjData(models[0]) for _ in range(2)]
-        m0 = models[0]
-        state0 = np.zeros(mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-        from mujoco import rollout
+            q = self._step_with_profile(models, ctrl, n, per)
+        else:
+            q = self._rollout(models, ctrl, n, per)
+        return q * p.pot_v_per_rad * codes_per_volt
 
-        state, _ = rollout.rollout(
-            models, self._data, state0, ctrl.reshape(1, -1, 1), persistent_pool=False
-        )
+    def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
+        """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
+        on a thread each, the drive offset's torque as ``qfrc_applied``."""
+        size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        state = self._states(models, np.zeros((len(models), size)), ctrl)
         # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
         # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
-        q = np.zeros((len(values), n))
+        q = np.zeros((len(models), n))
         q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
-        return q * p.pot_v_per_rad * codes_per_volt
+        return q
+
+    def _states(
+        self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray
+    ) -> np.ndarray:
+        """Full-physics states after each step of ``ctrl`` (V) from ``state0`` (one row
+        per model): one ``mujoco.rollout`` call, the offset torque in ``qfrc_applied``."""
+        from mujoco import rollout
+
+        self._data += [mujoco.MjData(models[0]) for _ in range(len(models) - len(self._data))]
+        spec = mujoco.mjtState.mjSTATE_CTRL
+        control = ctrl.reshape(1, -1, 1)
+        if self.offset_torque_nm:
+            spec = spec | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+            torque = np.full((1, ctrl.size, models[0].nv), self.offset_torque_nm)
+            control = np.concatenate([control, torque], axis=2)
+        state, _ = rollout.rollout(
+            models,
+            self._data[: len(models)],
+            state0,
+            control,
+            control_spec=int(spec),
+            persistent_pool=False,
+        )
+        return state
 
     def _step_with_profile(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
     ) -> np.ndarray:
         """Angles (rad, from 0) at every sample with the static and Coulomb levels scaled
         by the profile's ``level(q) / base`` every ``STATIC_UPDATE_S``, as the twin does
-        (``twin.arm.tight_spot_level``, the Coulomb level in proportion)."""
+        (``twin.arm.tight_spot_level``, the Coulomb level in proportion).
+
+        In chunks of ``PROFILE_CHUNK_STEPS``: the models outside the profile's reach at
+        the chunk's start are rolled out together at their base level (one
+        ``mujoco.rollout`` call); a model that met the reach at any update in the chunk
+        is stepped through it again from its state at the start, setting the level at
+        every update (:meth:`_profile_chunk`): the same steps, bit for bit, as stepping
+        the whole record that way."""
+        from twin.arm import STATIC_UPDATE_S
+
+        p = self.params
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        chunk = every * max(1, PROFILE_CHUNK_STEPS // every)
+        steps = n * per
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.zeros((len(models), mujoco.mj_stateSize(models[0], full)))
+        base = [m.actuator_biasprm[0, 3:5].copy() for m in models]
+        q = np.zeros((len(models), n))
+        datas: dict[int, mujoco.MjData] = {}
+        for a in range(0, steps, chunk):
+            b = min(a + chunk, steps)
+            far = [j for j in range(len(models)) if not self._near(state[j, 1])]
+            kept = set()
+            for j in far:
+                models[j].actuator_biasprm[0, 3:5] = base[j]
+            out = self._states([models[j] for j in far], state[far], ctrl[a:b]) if far else []
+            for i, j in enumerate(far):
+                if not np.any(self._near(out[i, every - 1 : b - a - 1 : every, 1])):
+                    state[j] = out[i, -1]
+                    k = np.arange(-(-(a + 1) // per), min(b // per, n - 1) + 1)
+                    q[j, k] = out[i, k * per - a - 1, 1]
+                    kept.add(j)
+            for j in set(range(len(models))) - kept:
+                if j not in datas:
+                    datas[j] = mujoco.MjData(models[j])
+                d = datas[j]
+                mujoco.mj_setState(models[j], d, state[j], full)
+                self._profile_chunk(models[j], d, base[j], ctrl, (a, b), q[j], per)
+                mujoco.mj_getState(models[j], d, state[j], full)
+        return q
+
+    def _near(self, angle_from_start):
+        """Is the joint within the static profile's reach at these angles (rad from the
+        start)?"""
+        centre, half, flank, _ = self.params.static_profile
+        return np.abs(self.start_angle_rad + angle_from_start - centre) < half + flank
+
+    def _profile_chunk(
+        self,
+        m: mujoco.MjModel,
+        d: mujoco.MjData,
+        base: np.ndarray,
+        ctrl: np.ndarray,
+        span: tuple[int, int],
+        q: np.ndarray,
+        per: int,
+    ) -> None:
+        """Step ``d`` through steps ``span`` = (a, b) (a on the update grid), setting the
+        static and Coulomb levels from the angle at every update; the samples taken in
+        the span into ``q`` (rad from the start)."""
         from twin.arm import STATIC_UPDATE_S, tight_spot_level
 
         p = self.params
-        centre, half, flank, _ = p.static_profile
-        reach = half + flank
         every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
-        steps = n * per
-        cuts = sorted(
-            set(range(0, steps, every)) | set(range(self.delay_steps, steps, per)) | {steps}
-        )
-        q = np.zeros((len(models), n))
-        for j, m in enumerate(models):
-            d = mujoco.MjData(m)
-            base = m.actuator_biasprm[0, 3:5].copy()
-            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-                if a % every == 0:
-                    angle = self.start_angle_rad + float(d.qpos[0])
-                    near = abs(angle - centre) < reach
-                    level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
-                    m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
-                d.ctrl[0] = ctrl[a]
-                mujoco.mj_step(m, d, b - a)
-                if b % per == 0 and b < steps:
-                    q[j, b // per] = d.qpos[0]
-        return q
+        steps = q.size * per
+        a0, b0 = span
+        first = self.delay_steps + per * max(0, -(-(a0 - self.delay_steps) // per))
+        cuts = sorted(set(range(a0, b0, every)) | set(range(first, b0, per)) | {b0})
+        d.qfrc_applied[0] = self.offset_torque_nm
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if a % every == 0:
+                angle = self.start_angle_rad + float(d.qpos[0])
+                near = bool(self._near(float(d.qpos[0])))
+                level = tight_spot_level(angle, p.static_v, *p.static_profile) if near else None
+                m.actuator_biasprm[0, 3:5] = base * (level / p.static_v if near else 1.0)
+            d.ctrl[0] = ctrl[a]
+            mujoco.mj_step(m, d, b - a)
+            if b % per == 0 and b < steps:
+                q[b // per] = d.qpos[0]
 
 
 def with_values(params: JointParameters, v: GreyboxValues) -> JointParameters:

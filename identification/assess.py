@@ -28,12 +28,10 @@ The reported model (:mod:`identification.workflow`) is the output-error fit of
   the innovation of a process whose covariance the filter matches, hence white; a model
   error (dry friction) or coloured noise adds variance the white share absorbs, so the
   filter nears the identity and their colour shows;
-* the warnings: the T3/T4 split not identifiable (intervals overlap or ln T3, ln T4
-  correlated beyond ±0.98, or the residual tests fail, so the intervals cannot establish
-  it), a pole pair better described as complex (the same fit with a
-  free denominator ``a2 s² + a1 s + 1``, started from the reported one, lands on
-  ``a1² < 4 a2`` with a smaller cost), and coloured residuals (the intervals then measure
-  the estimate's spread, not the bias a model error leaves).
+* whether the pole pair is better described as complex (the same fit with a free
+  denominator ``a2 s² + a1 s + 1``, started from the reported one, lands on
+  ``a1² < 4 a2`` with a smaller cost). The warnings these findings give are
+  :mod:`identification.findings`'.
 """
 
 from __future__ import annotations
@@ -47,7 +45,7 @@ import scipy.signal
 
 from identification import refinement, validate
 from identification import uncertainty as unc
-from identification.arx import ArxModel
+from identification.second_order import zoh_model
 
 #: Order of the quantisation noise model's autoregressive whitening filter: the residual
 #: tests' lags (``uncertainty.RESID_LAGS``), so every tested lag's predicted covariance is in it.
@@ -66,14 +64,13 @@ __all__ = [
 
 @dataclass(frozen=True)
 class BlackboxAssessment:
-    """Uncertainty, residual tests and warnings of one reported model."""
+    """Uncertainty and residual tests of one reported model."""
 
     uncertainty: unc.ModelUncertainty
     residuals: unc.ResidualAnalysis
     #: The fitted moving-average coefficient c of the increment residual (≈ 1: quantisation).
     noise_ma1: float
     complex_better: bool
-    warnings: tuple[str, ...]
 
 
 def model_output(x: np.ndarray, dt: float, theta: np.ndarray) -> np.ndarray:
@@ -136,14 +133,6 @@ def whiten_quantised(
     return scipy.signal.lfilter(np.r_[1.0, -a], [1.0], v)[order:]
 
 
-def _second_order(k: float, a1: float, a2: float, dt: float) -> ArxModel:
-    """ZOH sampling of ``k/(s(a2 s² + a1 s + 1))`` as an ARX(3,3,1) model."""
-    num, den, _ = scipy.signal.cont2discrete(([k], [a2, a1, 1.0, 0.0]), dt, method="zoh")
-    num = np.atleast_1d(np.squeeze(num))
-    num = np.r_[np.zeros(4 - num.size), num] / den[0]
-    return ArxModel(b=num[1:].copy(), a=-(den[1:] / den[0]).copy(), dt=dt)
-
-
 def _complex_better(
     x: np.ndarray, y: np.ndarray, dt: float, k: float, t3: float, t4: float
 ) -> bool:
@@ -151,7 +140,7 @@ def _complex_better(
     dy = np.diff(y)
 
     def res(p: np.ndarray) -> np.ndarray:
-        m = _second_order(p[0], np.exp(p[1]), np.exp(p[2]), dt)
+        m = zoh_model(p[0], np.exp(p[1]), np.exp(p[2]), dt)
         with np.errstate(all="ignore"):
             return np.nan_to_num(dy - np.diff(validate.simulate(m, x, initial="zero")), nan=1e6)
 
@@ -184,22 +173,4 @@ def assess_blackbox(
     w = whiten_quantised(v, model_output(x, dt, theta), order)
     ra = unc.residual_analysis(w, x[order:-1], cross_residual=e[order:])
     cplx = _complex_better(x, y, dt, k, t3, t4)
-    white = ra.autocorrelation_ok and ra.cross_correlation_ok
-    warnings = unc.split_warnings(u, complex_better=cplx, residuals_white=white)
-    if not white:
-        failed = [
-            name
-            for name, ok in (
-                ("autocorrelation", ra.autocorrelation_ok),
-                ("input-residual cross-correlation", ra.cross_correlation_ok),
-            )
-            if not ok
-        ]
-        warnings.append(
-            "black-box k, T3, T4 unreliable: its residuals fail the "
-            + " and ".join(failed)
-            + " test (99 %), so the model class misses part of the plant (dry friction, "
-            "delay or an unmodelled mode) and the gain and time constants carry a bias its "
-            "intervals do not show (see the grey-box)"
-        )
-    return BlackboxAssessment(u, ra, c, cplx, tuple(warnings))
+    return BlackboxAssessment(u, ra, c, cplx)

@@ -5,10 +5,14 @@
 * :func:`gain_comparison` and :func:`dead_space_note` — the identified k against the
   linear k and G_id × the step test's k (Table 5.2-2), and the drive the dry friction
   (the dead-space) takes from each experiment;
-* :func:`warnings` — everything the user should not miss: the T3/T4 split, the residual
-  tests, a clipped drive, a record stopped by the output limit, the grey-box's verdict on
-  the black-box's k, T3, T4 (:func:`blackbox_against_greybox`), the body's tight spot and
-  the fit on a fresh record.
+* :func:`warnings` — everything the user should not miss, each naming the model
+  (black-box or grey-box) and the figures it is about, no two saying the same: a record
+  stopped by the output limit, a clipped drive, the black-box's figures the grey-box's
+  intervals exclude (:func:`blackbox_against_greybox`) or its residual tests put in
+  doubt, the T3/T4 split, a complex pole pair (:mod:`identification.second_order`), the
+  grey-box's residual tests (:func:`greybox_residuals`), the body's tight spot, a fresh
+  record of another plant and a model that does not generalise
+  (docs/decisions.md#identification-warnings).
 
 The dead-space explanation is measured, not assumed: dry friction costs a moving joint
 roughly a constant part ``V_f`` of its drive, so a gain measured with drive ``V`` is about
@@ -38,11 +42,16 @@ __all__ = [
     "dead_space_note",
     "warnings",
     "blackbox_against_greybox",
+    "greybox_residuals",
+    "FIGURE_NAMES",
 ]
 
-#: A black-box k, T3 or T4 this far (relative) from the grey-box's, and outside its 95 %
-#: interval, is warned as unreliable (docs/decisions.md#identification-split-warning).
+#: A black-box k, T3, T4, T3+T4 or T3·T4 this far (relative) from the grey-box's, and
+#: outside its 95 % interval, is warned as unreliable
+#: (docs/decisions.md#identification-split-warning).
 BLACKBOX_DISAGREE = 0.02
+#: The figures of the second-order form, as the warnings name them.
+FIGURE_NAMES = {"k": "k", "T3": "T3", "T4": "T4", "T3_plus_T4": "T3+T4", "T3_times_T4": "T3*T4"}
 
 
 @dataclass(frozen=True)
@@ -210,7 +219,7 @@ def _clipping_note(g: GainComparison, identification_gain: float) -> str:
 
 
 def warnings(result: IdentificationResult) -> list[str]:
-    """Everything the user should not miss: the split, the residuals, the data.
+    """Everything the user should not miss, one claim per sentence (module docstring).
 
     Parameters
     ----------
@@ -220,68 +229,244 @@ def warnings(result: IdentificationResult) -> list[str]:
     Returns
     -------
     list of str
-        One sentence per warning, the black-box assessment's first.
+        One sentence per warning: the record's, the black-box's, the grey-box's, the
+        fresh data's.
     """
-    out = list(result.assessment.warnings) if result.assessment is not None else []
-    if result.assessment is None:
-        out.append("the reported model has no real T3, T4: no intervals")
+    out = _record_warnings(result)
+    out.extend(_blackbox_warnings(result))
+    out.extend(_greybox_warnings(result))
+    out.extend(_fresh_warnings(result))
+    return out
+
+
+def _record_warnings(result: IdentificationResult) -> list[str]:
+    """A model that is not the record's plant, a record cut short by the output limit, a
+    drive clipped by the amplifier."""
+    out = _provenance_warnings(result)
+    gb = result.greybox is not None
     if result.record.stopped_by_limit:
+        models = "black-box and grey-box" if gb else "black-box"
         out.append(
             f"the output limit stopped the record at {result.record.samples} of "
-            f"{result.record.requested_samples} samples"
+            f"{result.record.requested_samples} samples: the {models} k, T3+T4 and T3*T4 "
+            "rest on the shorter record"
         )
     if gain_comparison(result).prbs_drive_clipped:
-        out.append("the PRBS drive is clipped by the amplifier (see the dead-space note)")
-    out.extend(_greybox_warnings(result))
-    fv = result.fresh_validation
-    if fv is not None and fv.fit_percent < result.validation.fit_percent - 5.0:
+        tail = "; the grey-box models the clip" if gb else ""
         out.append(
-            f"the model fits the fresh record {fv.fit_percent:.1f} % against "
-            f"{result.validation.fit_percent:.1f} % on its own: it does not generalise"
+            "black-box k low from the clipped PRBS drive (the amplifier saturates, see the "
+            f"dead-space note){tail}"
         )
     return out
 
 
+def _provenance_warnings(result: IdentificationResult) -> list[str]:
+    """``--model`` is not the plant the record names: the grey-box holds R, K, N, the pot
+    gain and the board of the model, the linear column is the record's plant."""
+    from identification.saved import record_plant, same_model
+
+    given = (result.model_parameters or {}).get("model_path")
+    named = record_plant(result.record)
+    if given is None or same_model(given, named) is not False:
+        return []
+    who = (
+        "grey-box fixed R, K, N, pot gain and board are the model's"
+        if result.greybox is not None
+        else "only the record's plant is compared (the linear column)"
+    )
+    return [f"--model {given} is not the plant the record names ({named}): {who}"]
+
+
+def _blackbox_warnings(result: IdentificationResult) -> list[str]:
+    """The black-box's figures the grey-box excludes or its residuals put in doubt, its
+    T3/T4 split and its complex alternative (one sentence each, none repeating)."""
+    a = result.assessment
+    so = (result.second_order or {}).get("blackbox")
+    if a is None:
+        return ["black-box poles complex: no T3, T4 and no intervals"]
+    white = a.residuals.autocorrelation_ok and a.residuals.cross_correlation_ok
+    failed = [
+        name
+        for name, ok in (
+            ("whiteness", a.residuals.autocorrelation_ok),
+            ("input-residual", a.residuals.cross_correlation_ok),
+        )
+        if not ok
+    ]
+    resid = f"its residuals fail the {' and '.join(failed)} test (99 %)" if failed else ""
+    disagree = blackbox_against_greybox(result)
+    out = []
+    if disagree:
+        names = ", ".join(FIGURE_NAMES[n] for n, _ in disagree)
+        shifts = ", ".join(f"{FIGURE_NAMES[n]} {100 * d:+.0f} %" for n, d in disagree)
+        out.append(
+            f"black-box {names} unreliable: {shifts} from the grey-box's, outside the "
+            "grey-box's 95 % intervals (the black-box's class has no dry friction)"
+            + (f"; {resid}" if resid else "")
+        )
+    elif resid:
+        advice = (
+            "the grey-box's intervals hold them"
+            if result.greybox is not None
+            else "run --method both for the friction-aware grey-box"
+        )
+        out.append(
+            "black-box k, T3, T4, T3+T4, T3*T4 may carry a bias its intervals do not show: "
+            f"{resid}, so its class misses part of the plant; {advice}"
+        )
+    if so is not None and white and not disagree:
+        out.extend(_split_warning("black-box", so, a.uncertainty.log_t_correlation))
+    if a.complex_better:
+        out.append(
+            "black-box T3, T4: a free second-order denominator fits this record better "
+            "with complex poles, so the two time constants are an artefact of the model "
+            "class; its T3+T4 and T3*T4 describe the pair"
+        )
+    return out
+
+
+def _split_warning(model: str, so, correlation: float | None = None) -> list[str]:
+    """The T3/T4 split of ``model``'s second-order form not resolved: their intervals
+    overlap or ln T3, ln T4 are correlated beyond the limit; gives the sum and product
+    with their intervals (it vouches for nothing)."""
+    from identification.uncertainty import CORRELATION_LIMIT
+
+    t3, t4 = so.interval("T3"), so.interval("T4")
+    if so.complex_poles or t3 is None or t4 is None:
+        return []
+    overlap = t3.ci95[1] >= t4.ci95[0]
+    tied = correlation is not None and abs(correlation) > CORRELATION_LIMIT
+    if not (overlap or tied):
+        return []
+    why = (
+        "their 95 % intervals overlap" if overlap else f"ln T3, ln T4 correlated {correlation:+.3f}"
+    )
+    return [
+        f"{model} T3, T4 not separately identifiable ({why}): the record determines "
+        f"{_figure(so, 'T3_plus_T4', 's')} and {_figure(so, 'T3_times_T4', 's^2')}"
+    ]
+
+
+def _figure(so, key: str, unit: str) -> str:
+    """``T3+T4 = v s [lo, hi]`` of a second-order form."""
+    iv = so.interval(key)
+    value = getattr(so, key)
+    text = f"{FIGURE_NAMES[key]} = {value:.4g} {unit}"
+    return text if iv is None else text + f" [{iv.ci95[0]:.4g}, {iv.ci95[1]:.4g}]"
+
+
 def _greybox_warnings(result: IdentificationResult) -> list[str]:
-    """The grey-box's warnings: its residual tests, its verdict on the black-box's k, T3,
-    T4 and the record's visit to the tight spot."""
+    """The grey-box's complex pair or unresolved split, its residual tests and the
+    record's visit to the tight spot."""
     gb = result.greybox
     if gb is None:
         return []
     out = []
-    if not (gb.residuals.autocorrelation_ok and gb.residuals.cross_correlation_ok):
-        out.append(
-            "grey-box residuals fail the 99 % whiteness or input-correlation test: the "
-            "physical model misses part of this plant (or the fit stopped in a local "
-            "minimum); its intervals may not hold the plant's k, T3, T4 — read them as "
-            "indicative (docs/decisions.md#identification-coverage)"
+    so = (result.second_order or {}).get("greybox")
+    if so is not None and so.complex_poles:
+        wn, zeta = so.interval("wn"), so.interval("zeta")
+        ivs = (
+            ""
+            if wn is None
+            else (
+                f" (95 %: wn [{wn.ci95[0]:.4g}, {wn.ci95[1]:.4g}], "
+                f"zeta [{zeta.ci95[0]:.3g}, {zeta.ci95[1]:.3g}])"
+            )
         )
-    disagree = blackbox_against_greybox(result)
-    if disagree:
-        names = ", ".join(name for name, _ in disagree)
-        shifts = ", ".join(f"{name} {100 * d:+.0f} %" for name, d in disagree)
         out.append(
-            f"black-box {names} unreliable: {shifts} from the grey-box's, outside its 95 % "
-            "intervals — read them from the grey-box (the black-box's model class has no "
-            "dry friction)"
+            f"grey-box poles a complex pair: wn = {so.wn:.4g} rad/s, zeta = {so.zeta:.3f}"
+            f"{ivs}; grey-box T3, T4 do not exist, its "
+            f"{_figure(so, 'T3_plus_T4', 's')} and {_figure(so, 'T3_times_T4', 's^2')}"
+        )
+    elif so is not None:
+        out.extend(_split_warning("grey-box", so))
+    if not greybox_residuals(result):
+        out.append(
+            "grey-box k, T3+T4, T3*T4 intervals may not hold the plant: its increment "
+            "residuals fail the 99 % whiteness or input-correlation test, so the physical "
+            "model misses part of this plant (or the fit stopped in a local minimum) "
+            "(docs/decisions.md#identification-coverage)"
         )
     ts = gb.tight_spot
     if ts is not None and ts.entered:
         out.append(
-            f"the record took the joint to {ts.lo_rad:.3f}..{ts.hi_rad:.3f} rad, "
-            f"{100 * ts.share:.0f} % of its samples where the model's static friction "
-            f"rises with position (to {ts.highest_v:.3g} V against {ts.base_v:.3g} V): "
-            "the grey-box follows the MJCF's profile of it, the black-box cannot; if "
-            "the arm's tight spot differs from the model's, expect a bias — another "
-            "PRBS rotation or a start further from that spot avoids it"
+            f"grey-box k, T3+T4, T3*T4 rest on the MJCF's tight spot: the record took the "
+            f"joint to {ts.lo_rad:.3f}..{ts.hi_rad:.3f} rad, {100 * ts.share:.0f} % of its "
+            f"samples where the static friction rises with position (to {ts.highest_v:.3g} V "
+            f"against {ts.base_v:.3g} V); an arm whose tight spot differs biases them, the "
+            "black-box cannot follow it at all — another PRBS rotation or a start further "
+            "from that spot avoids it"
         )
     return out
 
 
+def greybox_residuals(result: IdentificationResult) -> bool:
+    """Do the grey-box's increment residuals pass the residual tests the black-box's pass
+    (:func:`identification.assess.assess_blackbox`'s: the ADC's quantisation whitened,
+    99 %)? The grey-box's own position residual of an integrating plant is coloured by
+    any small error and is no test (docs/decisions.md#identification-warnings).
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        One joint's identification with a grey-box fit.
+
+    Returns
+    -------
+    bool
+        True when both tests pass (True without a grey-box).
+    """
+    import numpy as np
+
+    from identification import assess
+    from identification import uncertainty as unc
+
+    gb = result.greybox
+    if gb is None:
+        return True
+    x = result.record.input_codes.astype(float)
+    y = result.record.output_codes.astype(float)
+    e = np.diff(y) - np.diff(gb.simulated)
+    v, _ = assess.whiten_ma1(e)
+    order = assess.quantiser_order(e.size)
+    w = assess.whiten_quantised(v, gb.simulated - gb.simulated[0], order)
+    ra = unc.residual_analysis(w, x[order:-1], cross_residual=e[order:])
+    return bool(ra.autocorrelation_ok and ra.cross_correlation_ok)
+
+
+def _fresh_warnings(result: IdentificationResult) -> list[str]:
+    """A fresh record of another plant; a model whose prediction fit falls on fresh data
+    by more than the margin (docs/decisions.md#identification-fresh-fit)."""
+    from identification.fresh_validation import GENERALISATION_MARGIN
+
+    fv = result.fresh_validation
+    if fv is None:
+        return []
+    out = []
+    if fv.same_plant is False:
+        out.append(
+            f"black-box and grey-box fresh-data fits are on a record of another plant "
+            f"({fv.fresh_plant}) than the estimation record's ({fv.estimation_plant}): "
+            "they validate nothing about this one"
+        )
+    pairs = [("black-box", fv.blackbox_fresh, fv.blackbox_own)]
+    if fv.greybox_fresh is not None:
+        pairs.append(("grey-box", fv.greybox_fresh, fv.greybox_own))
+    for model, fresh, own in pairs:
+        if fresh.prediction < own.prediction - GENERALISATION_MARGIN:
+            out.append(
+                f"{model} {fv.horizon}-step prediction fit {fresh.prediction:.1f} % on the "
+                f"fresh record against {own.prediction:.1f} % on its own: the {model} "
+                "does not generalise"
+            )
+    return out
+
+
 def blackbox_against_greybox(result: IdentificationResult) -> list[tuple[str, float]]:
-    """The black-box's k, T3, T4 that lie outside the grey-box's 95 % intervals and differ
-    from the grey-box's value by more than ``BLACKBOX_DISAGREE`` (a difference the
-    intervals resolve but a user need not act on is not warned).
+    """The black-box's figures (k, T3, T4, T3+T4, T3·T4) that lie outside the grey-box's
+    95 % intervals and differ from the grey-box's value by more than
+    ``BLACKBOX_DISAGREE`` (a difference the intervals resolve but a user need not act on
+    is not warned). T3 and T4 are compared only when both models have real poles.
 
     Parameters
     ----------
@@ -291,17 +476,19 @@ def blackbox_against_greybox(result: IdentificationResult) -> list[tuple[str, fl
     Returns
     -------
     list of (str, float)
-        Each such parameter's name and its relative difference from the grey-box's; none
-        without both models.
+        Each such figure's key and its relative difference from the grey-box's; none
+        without both models or without the grey-box's intervals.
     """
-    gb, f = result.greybox, result.form
-    u = None if gb is None else gb.linear_uncertainty
-    if u is None or f.T3 is None:
+    forms = result.second_order or {}
+    bb, gb = forms.get("blackbox"), forms.get("greybox")
+    if bb is None or gb is None or gb.intervals is None:
         return []
-    pairs = (("k", f.k, u.k), ("T3", f.T3, u.T3), ("T4", f.T4, u.T4))
     out = []
-    for name, value, iv in pairs:
+    for key in ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4"):
+        value, iv = getattr(bb, key), gb.interval(key)
+        if value is None or iv is None:
+            continue
         d = value / iv.value - 1.0
         if abs(d) > BLACKBOX_DISAGREE and not iv.contains(value):
-            out.append((name, d))
+            out.append((key, d))
     return out

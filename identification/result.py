@@ -21,6 +21,7 @@ from identification.experiment import ExperimentSettings
 from identification.fresh_validation import FreshValidation
 from identification.record_file import ExperimentRecord
 from identification.refinement import OutputErrorRefinement
+from identification.second_order import SecondOrder
 from identification.validate import Validation
 from records import Record
 from twin.trace import ArmMotion
@@ -91,6 +92,12 @@ class IdentificationResult(Record):
     assessment: BlackboxAssessment | None = None
     fresh_validation: FreshValidation | None = None
     greybox: GreyboxResult | None = None
+    #: The second-order form of each model run (``blackbox``, ``greybox``;
+    #: :mod:`identification.second_order`).
+    second_order: dict[str, SecondOrder] | None = None
+    #: The grey-box's model parameters when given apart from the record's (``--model``
+    #: with ``--from``), else None.
+    model_parameters: dict | None = None
     #: The arm's motion during the experiment (``identify_joint(motion_rate_hz=...)``),
     #: on the record's clock; not part of :meth:`to_dict`.
     motion: ArmMotion | None = None
@@ -144,6 +151,7 @@ class IdentificationResult(Record):
         "arx_form", "arx_conversion_error", "position_refinement", "position_form",
         "linearised", "step_test_k", "method", "assessment", "fresh_validation", "greybox",
         "motion", "thesis", "conversion_note", "wall_s", "simulated_s", "window", "p0",
+        "second_order", "model_parameters",
     )  # fmt: skip
     json_from = {
         "dt": "dt",
@@ -181,5 +189,6 @@ class IdentificationResult(Record):
         "residuals": "assessment.residuals",
         "validation": "fresh_validation",
         "greybox": "greybox",
+        "second_order": "second_order",
         "warnings": "warnings",
     }

@@ -1,13 +1,15 @@
 """A saved experiment, ready for :func:`identification.workflow.analyse_record` (thesis §4.7).
 
-A record written by ``tasrobot identify --save`` or a bench CSV
+A record written by ``tasrobot identify --record`` or a bench CSV
 (:mod:`identification.record_file`), with the model's joint parameters it is compared
-against and an optional second record for the fit on fresh data; and the experiment
-settings a saved record was taken with.
+against and an optional second record for the fit on fresh data; the experiment
+settings a saved record was taken with; and its provenance: the plant (MJCF) it names,
+and whether another MJCF is that plant (:func:`same_model`).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import NamedTuple
 
 from identification.estimation import MIN_SAMPLES
@@ -16,7 +18,7 @@ from identification.record_file import ExperimentRecord
 from thesis import SYSID_MAX_SAMPLES
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
 
-__all__ = ["SavedExperiment", "load_saved", "record_settings"]
+__all__ = ["SavedExperiment", "load_saved", "record_settings", "record_plant", "same_model"]
 
 
 class SavedExperiment(NamedTuple):
@@ -29,14 +31,66 @@ class SavedExperiment(NamedTuple):
     model_parameters: dict | None
     #: A second experiment on the same joint, for the fit on fresh data, or None.
     validation_record: ExperimentRecord | None
+    #: The MJCF ``model`` named (``--model``), or None.
+    model_path: str | None = None
+
+
+def record_plant(rec: ExperimentRecord) -> str | None:
+    """The MJCF a record names: its ``twin_parameters``' ``model_path``, the project's
+    scene for a record of the default twin (which names none), None for a record without
+    the twin's parameters (a bench CSV).
+
+    Parameters
+    ----------
+    rec : ExperimentRecord
+        A record from the twin or a file.
+
+    Returns
+    -------
+    str or None
+        The path.
+    """
+    from twin.mjcf.paths import scene_path
+
+    params = rec.twin_parameters or {}
+    if not params:
+        return None
+    path = params.get("model_path")
+    return str(path) if path else str(scene_path())
+
+
+def same_model(a: str | Path | None, b: str | Path | None) -> bool | None:
+    """Do two MJCF paths name the same plant: the same file, or two files of the same
+    bytes? None when either is None or cannot be read (a record from another machine).
+
+    Parameters
+    ----------
+    a, b : str or Path or None
+        The paths.
+
+    Returns
+    -------
+    bool or None
+        The verdict, or None when it cannot be made.
+    """
+    if a is None or b is None:
+        return None
+    pa, pb = Path(a), Path(b)
+    try:
+        if pa.resolve() == pb.resolve():
+            return True
+        return pa.read_bytes() == pb.read_bytes()
+    except OSError:
+        return None
 
 
 def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedExperiment:
     """A record (``.npz`` or CSV, :func:`identification.record_file.load_any`) to analyse: at
     least :data:`~identification.estimation.MIN_SAMPLES` samples; the joint's parameters
-    from ``model`` (an MJCF scene, default the project's; at the record's own pose when it
-    names one) when given or when the record carries none (a bench CSV), which the record
-    then takes as its ``twin_parameters``.
+    from ``model`` (an MJCF scene; at the record's own pose when it names one) when given,
+    or from the project's scene when the record carries none (a bench CSV), which the
+    record then takes as its ``twin_parameters``. A record of the twin keeps its own
+    parameters (the plant it was taken on) for the linear column and the dead-space.
 
     Parameters
     ----------
@@ -74,7 +128,7 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
         if not record.twin_parameters:
             record.twin_parameters = params
     fresh = load_any(validation_path, joint) if validation_path is not None else None
-    return SavedExperiment(record, params, fresh)
+    return SavedExperiment(record, params, fresh, None if model is None else str(model))
 
 
 def record_settings(record: ExperimentRecord) -> ExperimentSettings:

@@ -29,10 +29,8 @@ user of MATLAB's System Identification Toolbox expects (``present``/``getcov``,
 * :func:`model_uncertainty` — the 95 % intervals of k, T3, T4 and of the well-conditioned
   combinations T3 + T4 and T3·T4 (the denominator ``T3T4 s² + (T3+T4) s + 1``), by the
   delta method from the covariance of ``(k, ln T3, ln T4)``, with the Student-t quantile.
-* :func:`split_warnings` — the warnings that the split between T3 and T4 is not
-  identifiable (their intervals overlap, or the correlation of ln T3 and ln T4 is beyond
-  ±0.98, i.e. the data fix only their sum and product), and that the pole pair is
-  better described as complex (the fit ran the two time constants together).
+* ``CORRELATION_LIMIT`` — the correlation of ln T3 and ln T4 beyond which the data fix
+  only their sum and product (:mod:`identification.findings` warns of the split).
 * :func:`residual_analysis` — MATLAB's ``resid``: the normalised autocorrelation of the
   residuals at lags 1..M and the input–residual cross-correlation at lags −M..M
   (M = 25), each with the 99 % bound ``2.58/√n``; a test passes when at most
@@ -62,7 +60,6 @@ __all__ = [
     "jacobian_fd",
     "wider",
     "model_uncertainty",
-    "split_warnings",
     "residual_analysis",
     "Z99",
     "RESID_LAGS",
@@ -220,39 +217,6 @@ def wider(a: ModelUncertainty, b: ModelUncertainty) -> ModelUncertainty:
     keys = ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4")
     hulls = {key: _hull(getattr(a, key), getattr(b, key)) for key in keys}
     return ModelUncertainty(**hulls, log_t_correlation=a.log_t_correlation, dof=min(a.dof, b.dof))
-
-
-def split_warnings(
-    u: ModelUncertainty, *, complex_better: bool = False, residuals_white: bool = True
-) -> list[str]:
-    """Warnings about the T3/T4 split of ``u`` (module docstring).
-
-    With coloured residuals (``residuals_white=False``) the intervals cannot establish
-    the split, so it is reported as not identifiable from this record.
-    """
-    out = []
-    overlap = u.T3.ci95[1] >= u.T4.ci95[0]
-    if overlap or abs(u.log_t_correlation) > CORRELATION_LIMIT or not residuals_white:
-        if overlap:
-            why = "their 95 % intervals overlap"
-        elif abs(u.log_t_correlation) > CORRELATION_LIMIT:
-            why = f"ln T3 and ln T4 are correlated {u.log_t_correlation:+.3f}"
-        else:
-            why = "the residuals are coloured, so the intervals cannot establish it"
-        if residuals_white:
-            advice = (
-                f"trust T3+T4 = {u.T3_plus_T4.value:.4g} s and T3*T4 = "
-                f"{u.T3_times_T4.value:.4g} s^2, not the two time constants"
-            )
-        else:
-            advice = "read T3, T4 (and k) as indicative; the grey-box models what is missing"
-        out.append(f"T3/T4 split not identifiable ({why}): {advice}")
-    if complex_better:
-        out.append(
-            "the pole pair is better described as complex: the fit ran T3 and T4 together; "
-            "read the model as wn, zeta"
-        )
-    return out
 
 
 @dataclass(frozen=True)

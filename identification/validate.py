@@ -10,6 +10,12 @@
   MATLAB's ``compare`` reports).
 * :func:`validate` — the simulated output, both errors and the fit as one
   :class:`Validation` record.
+* :func:`simulate_estimated_start` — the simulation MATLAB's ``compare`` makes by default
+  (``InitialCondition 'e'``): the model's free response from the initial state that best
+  fits the record, added to its response to the input from rest; for an integrating
+  model the start position and speed are part of that state.
+* :func:`predict` — the ``k``-step-ahead prediction of ``compare(data, model, k)``: each
+  ŷ(t | t − k) from the measured outputs up to ``t − k`` and the model's own beyond.
 
 The refinement of a model by its output error is :mod:`identification.refinement`.
 
@@ -38,6 +44,8 @@ __all__ = [
     "equation_error",
     "fit_percent",
     "validate",
+    "simulate_estimated_start",
+    "predict",
 ]
 
 
@@ -209,3 +217,75 @@ def validate(
         equation_error_rms=float(np.sqrt(np.mean(tail**2))),
         output_error_rms=float(np.sqrt(np.mean(oe**2))),
     )
+
+
+def simulate_estimated_start(model: ArxModel, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The simulated output from the initial state that fits ``y`` best (``compare``'s
+    ``InitialCondition 'e'``).
+
+    The output of a linear model is its response to ``x`` from rest plus a free response
+    linear in the initial state (``max(na, nb)`` values of the direct-form filter); the
+    state is the least-squares fit of that free response to the rest of ``y``.
+
+    Parameters
+    ----------
+    model : ArxModel
+        The model (codes in, codes out).
+    x, y : numpy.ndarray
+        The record's input and measured output.
+
+    Returns
+    -------
+    numpy.ndarray
+        ŷ, in the units of ``y``.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    num, den = model.filter_coefficients()
+    forced = scipy.signal.lfilter(num, den, x)
+    states = max(len(num), len(den)) - 1
+    free = np.column_stack(
+        [scipy.signal.lfilter(num, den, np.zeros_like(x), zi=e)[0] for e in np.eye(states)]
+    )
+    c = np.linalg.lstsq(free, y - forced, rcond=None)[0]
+    return forced + free @ c
+
+
+def predict(model: ArxModel, x: np.ndarray, y: np.ndarray, horizon: int) -> np.ndarray:
+    """The ``horizon``-step-ahead prediction ŷ(t | t − horizon) (``compare(data, m, k)``).
+
+    ``ŷ_s(t) = Σ A_i·(y(t−i) if i ≥ s else ŷ_{s−i}(t−i)) + Σ B_j·x(t−j−nk+1)`` for
+    ``s = 1..horizon``; the first ``max(na, nb + nk − 1)`` samples are the measured ones.
+
+    Parameters
+    ----------
+    model : ArxModel
+        The model.
+    x, y : numpy.ndarray
+        The record's input and measured output.
+    horizon : int
+        Prediction horizon in samples (≥ 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        ŷ(t | t − horizon), in the units of ``y``.
+    """
+    if horizon < 1:
+        raise ValueError(f"the prediction horizon must be >= 1 sample, got {horizon}")
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = model.order
+    forced = np.zeros_like(y)
+    for j, b in enumerate(model.b):
+        lag = j + model.nk
+        forced[lag:] += b * x[: x.size - lag]
+    levels = [y]  # levels[s] = ŷ(t | t − s); level 0 is the measurement
+    for s in range(1, horizon + 1):
+        p = forced.copy()
+        for i, a in enumerate(model.a, start=1):
+            src = y if i >= s else levels[s - i]
+            p[i:] += a * src[:-i]
+        p[:n] = y[:n]
+        levels.append(p)
+    return levels[horizon]

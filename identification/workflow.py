@@ -70,7 +70,7 @@ import control
 import numpy as np
 
 import thesis
-from identification import d2c, dc_motor
+from identification import d2c, dc_motor, second_order
 from identification.assess import BlackboxAssessment, assess_blackbox
 from identification.estimation import MIN_SAMPLES, ModelFits, estimate, fit_models
 from identification.experiment import (
@@ -84,7 +84,14 @@ from identification.figures import log_to_recording
 from identification.fresh_validation import FreshValidation, fresh_validation
 from identification.record_file import ExperimentRecord
 from identification.result import IdentificationResult
-from identification.saved import SavedExperiment, load_saved, record_settings
+from identification.saved import (
+    SavedExperiment,
+    load_saved,
+    record_plant,
+    record_settings,
+    same_model,
+)
+from identification.second_order import SecondOrder
 from records import Record
 
 if TYPE_CHECKING:
@@ -371,6 +378,7 @@ def analyse_record(
         method=method,
         simulated_s=simulated_s,
         t0=t0,
+        model_parameters=model_parameters,
     )
 
 
@@ -385,6 +393,7 @@ def _result(
     method: str,
     simulated_s: float,
     t0: float,
+    model_parameters: dict | None,
 ) -> IdentificationResult:
     """The result record from the fits and the comparisons; ``wall_s`` counted from ``t0``."""
     return IdentificationResult(
@@ -417,6 +426,8 @@ def _result(
         assessment=checks.assessment,
         fresh_validation=checks.fresh_validation,
         greybox=checks.greybox,
+        second_order=checks.second_order,
+        model_parameters=model_parameters,
     )
 
 
@@ -428,6 +439,7 @@ class _Comparisons(NamedTuple):
     assessment: BlackboxAssessment | None
     greybox: GreyboxResult | None
     fresh_validation: FreshValidation | None
+    second_order: dict[str, SecondOrder]
 
 
 def _comparisons(
@@ -442,7 +454,7 @@ def _comparisons(
     """The linear model, the step test's k, the black-box's intervals and residual tests,
     the grey-box when ``method`` asks for it and the fit on a second record when given."""
     lin = linearised_model(record.twin_parameters)
-    k_step = _step_test_k(record.joint) if step_test else None
+    k_step = _step_test_k(record) if step_test else None
     form = fit.form
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
@@ -450,8 +462,11 @@ def _comparisons(
     gb = _greybox(record, method, model_parameters, greybox_start, form)
     fresh = None
     if validation_record is not None:
-        fresh = fresh_validation(fit.refinement.model, validation_record, gb)
-    return _Comparisons(lin, k_step, assessment, gb, fresh)
+        fresh = fresh_validation(fit.refinement.model, validation_record, gb, record)
+    forms = {"blackbox": second_order.blackbox_second_order(form, assessment)}
+    if gb is not None:
+        forms["greybox"] = second_order.greybox_second_order(record, gb)
+    return _Comparisons(lin, k_step, assessment, gb, fresh, forms)
 
 
 def _greybox(
@@ -471,12 +486,17 @@ def _greybox(
     )
 
 
-def _step_test_k(joint: str) -> float:
-    """The velocity constant from §5.2's saturated-ramp step test, on a separate arm."""
+def _step_test_k(record: ExperimentRecord) -> float | None:
+    """The velocity constant from §5.2's saturated-ramp step test, on a separate arm of the
+    plant the record names (None when that MJCF is not readable here, or the record names
+    none: a bench CSV)."""
     from lab.characterise import step_test
     from twin.arm import Arm
 
-    return float(step_test(Arm(), joint).k)
+    path = record_plant(record)
+    if path is None or same_model(path, path) is None:
+        return None
+    return float(step_test(Arm(model_path=path), record.joint).k)
 
 
 def _check_inputs(

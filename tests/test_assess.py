@@ -11,6 +11,7 @@ import scipy.signal
 from identification import assess, refinement, validate
 from identification.experiment import run_experiment, thesis_settings
 from identification.prbs import prbs_codes
+from identification.second_order import zoh_model
 from identification.workflow import analyse_record
 from twin.modelling.altered import PlantChanges, write_altered_model
 from twin.system import Twin
@@ -35,7 +36,7 @@ def test_complex_pair_is_detected():
     """Plant k/(s(a2 s² + a1 s + 1)) with ζ = 0.5 fitted in the real-pole class."""
     dt, k, wn, zeta = 0.05, 3.0, 25.0, 0.5
     x = prbs_codes(0.5, 2000, 0).astype(float)
-    y = validate.simulate(assess._second_order(k, 2 * zeta / wn, 1 / wn**2, dt), x, initial="zero")
+    y = validate.simulate(zoh_model(k, 2 * zeta / wn, 1 / wn**2, dt), x, initial="zero")
     y = np.round(y)
     fit = refinement.refine_integrator_model(x, y, dt, start=(2.5, 0.02, 0.06), error="increments")
     from identification import d2c
@@ -43,7 +44,6 @@ def test_complex_pair_is_detected():
     f = d2c.thesis_form(d2c.d2c(fit.model.tf(), integrator=True))
     a = assess.assess_blackbox(x, y, dt, f.k, f.T3, f.T4)
     assert a.complex_better
-    assert any("complex" in w for w in a.warnings)
 
 
 @pytest.fixture(scope="module")
@@ -65,8 +65,6 @@ def test_residual_tests_pass_without_friction_and_flag_the_friction(body_records
     rough = analyse_record(body_records["friction"], step_test=False).assessment
     assert smooth.residuals.autocorrelation_ok and smooth.residuals.cross_correlation_ok
     assert not (rough.residuals.autocorrelation_ok and rough.residuals.cross_correlation_ok)
-    assert any("residuals fail" in w for w in rough.warnings)
-    assert not any("residuals fail" in w for w in smooth.warnings)
 
 
 def _tests_pass(record) -> bool:

@@ -55,17 +55,6 @@ def test_intervals_of_the_combinations_by_the_delta_method():
     assert u.to_dict()["T3_plus_T4"]["value"] == pytest.approx(0.07)
 
 
-def test_split_warning_when_intervals_overlap_or_correlation_is_extreme():
-    wide = unc.model_uncertainty(3.0, 0.03, 0.035, np.diag([1e-4, 0.04, 0.04]), 4000)
-    assert any("not identifiable" in w for w in unc.split_warnings(wide))
-    cov = np.array([[1e-6, 0, 0], [0, 1e-4, -0.995e-4], [0, -0.995e-4, 1e-4]])
-    tight = unc.model_uncertainty(3.0, 0.01, 0.08, cov, 4000)
-    assert any("correlated" in w for w in unc.split_warnings(tight))
-    clear = unc.model_uncertainty(3.0, 0.01, 0.08, np.diag([1e-6, 1e-4, 1e-4]), 4000)
-    assert unc.split_warnings(clear) == []
-    assert any("complex" in w for w in unc.split_warnings(clear, complex_better=True))
-
-
 def test_residual_tests_pass_white_noise_and_fail_coloured_or_input_driven():
     rng = np.random.default_rng(3)
     u = np.sign(rng.normal(size=4000))

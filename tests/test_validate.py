@@ -79,3 +79,47 @@ def test_bad_initial():
         validate.simulate(MODEL, x, y, initial="first")
     with pytest.raises(ValueError, match="y is required"):
         validate.simulate(MODEL, x)
+
+
+def test_estimated_start_recovers_a_record_that_was_moving_at_its_start():
+    """compare's 'e': a record started mid-motion (position offset and speed) is matched
+    exactly by the model's forced response plus the fitted free response."""
+    den = np.poly([1.0, 0.0972323, 0.3817543])  # an exact integrator: an offset is free
+    model = arx.ArxModel(b=B, a=-den[1:], dt=0.05)
+    x = prbs.prbs_codes(0.5, 600).astype(float)
+    y = scipy.signal.lfilter(np.r_[0.0, B], den, x)
+    tail_x, tail_y = x[200:], y[200:] + 37.0  # the state at sample 200 is not rest
+    sim = validate.simulate_estimated_start(model, tail_x, tail_y)
+    assert np.allclose(sim, tail_y, atol=1e-7)
+    # from rest it is off by the state it leaves out
+    assert validate.fit_percent(tail_y, validate.simulate(model, tail_x, initial="zero")) < 50
+
+
+def _predict_loop(model, x, y, k):
+    """ŷ(t | t − k) by restarting the difference equation at every t − k (brute force)."""
+    n = model.order
+    out = y.astype(float).copy()
+    for t in range(n + k, y.size):
+        hist = list(y[t - k - n + 1 : t - k + 1])  # the last n measured, up to t − k
+        for s in range(t - k + 1, t + 1):
+            past = hist[::-1]
+            v = sum(a * past[i] for i, a in enumerate(model.a))
+            v += sum(b * x[s - j - model.nk] for j, b in enumerate(model.b))
+            hist.append(v)
+        out[t] = hist[-1]
+    return out
+
+
+@pytest.mark.parametrize("k", [1, 3, 10])
+def test_k_step_prediction_matches_a_brute_force_restart(k):
+    x, y = _record(120, noise=0.3)
+    assert np.allclose(
+        validate.predict(MODEL, x, y, k)[k + 3 :], _predict_loop(MODEL, x, y, k)[k + 3 :], atol=1e-9
+    )
+
+
+def test_one_step_prediction_of_the_exact_model_is_the_record():
+    x, y = _record(300)
+    assert np.allclose(validate.predict(MODEL, x, y, 1), y, atol=1e-9)
+    with pytest.raises(ValueError, match="horizon"):
+        validate.predict(MODEL, x, y, 0)

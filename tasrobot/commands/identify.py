@@ -17,15 +17,26 @@ What it adds to the thesis: the 95 % intervals of k, T3, T4, T3+T4 and T3·T4 (t
 covariance), the residual tests of MATLAB's ``resid``, the fit on a second experiment
 with another PRBS rotation (``--validation-rotation``, default the first plus 2048), and
 with ``--method greybox|both`` (default ``both``) the friction-aware grey-box model of the
-joint with its intervals and the k, T3, T4 it implies; warnings when the T3/T4 split is not
-identifiable, the poles look complex or the residuals are coloured.
+joint with its intervals and the k, T3+T4, T3·T4 it implies; warnings when the T3/T4 split
+is not identifiable, the poles are complex, the residuals are coloured or the models
+disagree.
 
 ``--model`` identifies another plant (any MJCF scene with the arm's joints and motors,
 e.g. a copy with changed motor or link parameters). ``--from FILE`` analyses a saved
 record (``--record``'s ``.npz``, or a CSV ``time_s,input_code,output_code`` as a bench
-logs it; :mod:`identification.record_file`) without running the twin; the grey-box and the
-linear column then take their physical parameters from ``--model`` (default the
-project's model) and ``--validation-record`` gives the fresh data.
+logs it; :mod:`identification.record_file`) without running the twin, and prints the
+plant (MJCF), pose and settings the record names. A ``.npz`` of the twin keeps its own
+plant's parameters: the linear column and the dead-space line (its step test) are that
+plant's; ``--model`` then gives only the grey-box's fixed parameters (R, K, N, pot gain,
+board), taken at the record's pose, and a warning says when it is not the record's
+plant. A CSV names no plant: ``--model`` (default the project's model) is its plant.
+``--validation-record`` gives the fresh data (a warning when it names another plant).
+
+The fresh-data figures are MATLAB ``compare``'s, on the fresh record and on the model's
+own: the simulation fit with the initial state estimated, and the 10-step-ahead
+prediction fit, the figure the "does not generalise" warning is taken on. Each model's
+second-order form (T3+T4, T3*T4 and the poles: real T3, T4 or a complex pair's wn and
+zeta) is printed with its 95 % intervals; every warning names its model and figure.
 
 ``--rrd`` writes a Rerun recording (excitation, measured and modelled outputs, equation
 and output errors, parameter histories as Fig. 4.7-1, P's diagonal, the residual
@@ -66,7 +77,12 @@ def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
     p.add_argument("--joint", required=True, choices=DC_JOINTS)
     p.add_argument(
-        "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
+        "--model",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="MJCF scene of the plant (with --from: the grey-box's model; default the "
+        "record's own plant, the project's model for a CSV)",
     )
     p.add_argument(
         "--from",
@@ -74,7 +90,8 @@ def _add_source_arguments(p) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="analyse a saved record (.npz or .csv) instead of running the twin",
+        help="analyse a saved record (.npz or .csv) instead of running the twin; a .npz "
+        "keeps the plant it names",
     )
     p.add_argument(
         "--method",
@@ -175,6 +192,7 @@ def _print_table(d: dict) -> None:
         f"joint {d['joint']}: {d['samples']} of {d['requested_samples']} samples at "
         f"T = {d['dt']:g} s{stop}"
     )
+    _print_provenance(d)
     b, a = d["discrete"]["B"], d["discrete"]["A"]
     print("discrete model  G(z) = (B1 z^-1 + B2 z^-2 + B3 z^-3)/(1 - A1 z^-1 - A2 z^-2 - A3 z^-3)")
     print("  B = " + ", ".join(f"{v:.8f}" for v in b))
@@ -216,6 +234,42 @@ def _print_table(d: dict) -> None:
     _print_truth(d)
 
 
+def _print_provenance(d: dict) -> None:
+    """The plant, pose and settings the record names."""
+    rec = d["record"]
+    params = rec.get("twin_parameters") or {}
+    plant = params.get("model_path") or ("the project's model" if params else "not named")
+    pose = params.get("joint_angles_rad")
+    where = "" if not pose else " at pose " + ", ".join(f"{q:.3f}" for q in pose) + " rad"
+    print(f"record: plant {plant}{where}")
+    print(
+        f"  PRBS level {rec['level_v']:g} V, rotation {rec['rotation']}, limit "
+        f"{_fmt(rec.get('output_limit_code'), '{}')} codes, DAC {rec['dac_channel']}, "
+        f"ADC {rec['adc_channel']}, G_id {_fmt(params.get('identification_gain'), '{:g}')}"
+    )
+
+
+def _so_part(f: dict, key: str, label: str) -> str:
+    """``label = value [lo, hi]`` of one figure of a second-order form."""
+    text = f"{label} = {f[key]:.4g}"
+    iv = (f.get("intervals") or {}).get(key)
+    if iv is not None:
+        lo, hi = iv["ci95"]
+        text += f" [{lo:.4g}, {hi:.4g}]"
+    return text
+
+
+def _print_second_order(d: dict) -> None:
+    """Each model's T3+T4, T3*T4 and poles, with their 95 % intervals."""
+    for f in (d.get("second_order") or {}).values():
+        keys = [("T3_plus_T4", "T3+T4 (s)"), ("T3_times_T4", "T3*T4 (s^2)")]
+        if f["complex_poles"]:
+            keys += [("wn", "complex poles: wn (rad/s)"), ("zeta", "zeta")]
+        else:
+            keys += [("T3", "real poles: T3 (s)"), ("T4", "T4 (s)")]
+        print(f"  {f['model']:10}" + "; ".join(_so_part(f, k, label) for k, label in keys))
+
+
 def _ci(u: dict | None, key: str) -> str:
     if u is None:
         return "-"
@@ -244,6 +298,8 @@ def _print_truth(d: dict) -> None:
         print(f"  {label:14}{_ci(u, key):>38}{_ci(gu, key):>38}{_half(gn, key):>12}")
     if gu is not None:
         print(f"  grey-box intervals: {g['interval_method']}; 'noise only' is the sandwich's ±")
+    print("second-order form k/(s(T3*T4 s^2 + (T3+T4) s + 1)), 95 % intervals")
+    _print_second_order(d)
     r = d["residuals"]
     if r is not None:
         ok = {True: "pass", False: "FAIL"}
@@ -253,10 +309,7 @@ def _print_truth(d: dict) -> None:
         )
     v = d["validation"]
     if v is not None:
-        print(
-            f"fresh data (rotation {v['rotation']}): fit {v['fit_percent']:.2f} % "
-            f"(estimation {d['fit_percent']:.2f} %)"
-        )
+        _print_fresh(v)
     if g is not None:
         print(f"grey-box (friction-aware physical model): fit {g['fit_percent']:.2f} %")
         for name, p in g["parameters"].items():
@@ -264,6 +317,27 @@ def _print_truth(d: dict) -> None:
             print(f"  {name:22}{p['value']:>12.5g}  [{lo:.5g}, {hi:.5g}]")
     for w in d["warnings"]:
         print(f"warning: {w}")
+
+
+def _print_fresh(v: dict) -> None:
+    """MATLAB compare's fits on the fresh record and on the model's own."""
+    h = v["horizon"]
+    print(
+        f"fresh data (rotation {v['rotation']}), MATLAB compare: simulation fit (initial "
+        f"state estimated) and {h}-step prediction fit, fresh / own record"
+    )
+    for name, key in (("black-box", "blackbox"), ("grey-box", "greybox")):
+        fresh, own = v.get(f"{key}_fresh"), v.get(f"{key}_own")
+        if fresh is None:
+            continue
+        sim = "from rest" if key == "greybox" else "estimated start"
+        print(
+            f"  {name:10} simulation ({sim}) {fresh['simulation']:.2f} / "
+            f"{own['simulation']:.2f} %, prediction {fresh['prediction']:.2f} / "
+            f"{own['prediction']:.2f} %"
+        )
+    if v.get("same_plant") is False:
+        print(f"  the fresh record names another plant: {v['fresh_plant']}")
 
 
 def _validation_rotation(args, settings) -> int | None:
@@ -297,7 +371,7 @@ def _from_file(args, bar, loaded):
         validation_record=loaded.validation_record,
         model_parameters=loaded.model_parameters,
         progress=bar,
-        step_test=args.model is None,
+        step_test=True,
     )
 
 

@@ -1,30 +1,39 @@
 """Do the intervals hold the truth? A coverage study over PRBS rotations (§4.7).
 
-For each plant (an MJCF path) and each PRBS rotation: SYSID2 on a fresh twin of the
-plant at the thesis's settings, the black-box and (optionally) the grey-box fits, and
-whether their 95 % intervals of k, T3 + T4 and T3·T4 hold the plant's true linear model
-(:func:`twin.modelling.true_linear.linear_model_fd`, independent of any estimator) at the pose the
-record was taken in (a heavy arm sags on its servos, so the truth at ``home`` is not the
-truth of the record, docs/decisions.md#identification-pose).
+For each plant (an MJCF path and the joint it alters, :data:`PLANTS`: body, shoulder and
+elbow; motor, gear, pot span and zero, friction, payload and drive offset) and each PRBS
+rotation: SYSID2 on a fresh twin of the plant at the thesis's settings for that joint,
+the black-box and (optionally) the grey-box fits, and whether their 95 % intervals of k,
+T3 + T4 and T3·T4 (their second-order forms, :mod:`identification.second_order`, real or
+complex poles alike) hold the plant's true linear model
+(:func:`twin.modelling.true_linear.linear_model_fd`, independent of any estimator: its
+poles give T3 + T4 and T3·T4 whatever they are) at the pose the record was taken in (a
+heavy arm sags on its servos, so the truth at ``home`` is not the truth of the record,
+docs/decisions.md#identification-pose). Each run also records which black-box figures
+are more than 10 % off the truth and which its warnings name
+(:func:`named_figures`).
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
 tests passed (a run they flag carries a warning), with the median relative half-width
 of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box
 fit per run): run by ``tests/test_coverage.py`` (marked ``slow``) or by hand, the runs
 spread over worker processes::
 
-    .venv/bin/python -m identification.coverage --rotations 20 --workers 2 --out cov.jsonl
+    .venv/bin/python -m identification.coverage --rotations 10 --workers 2 --out cov.jsonl
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from identification.experiment import thesis_settings
 from identification.greybox import TIGHT_SPOT_SHARE
@@ -33,7 +42,9 @@ from twin.modelling.altered import PlantChanges, write_altered_model
 from twin.modelling.true_linear import linear_model_fd
 
 __all__ = [
+    "PLANTS",
     "ALTERED_BODIES",
+    "named_figures",
     "CoverageRun",
     "coverage_run",
     "rotations",
@@ -53,27 +64,72 @@ ALTERED_BODIES = (
     PlantChanges(joint="body", armature=2.0),
     PlantChanges(joint="body", damping=2.0, armature=1.5, coulomb=1.5, static=0.5),
 )
-PLANT_NAMES = ("R x 1.5", "link mass x 20", "armature x 2", "other friction")
+#: The study's plants over the three DC joints, each a change nobody tuned the method
+#: to: the motor (R, K), the gear, the pot's span and zero, the friction, a payload in
+#: the gripper and a drive offset (:mod:`twin.drive_offset`).
+PLANTS = (
+    ("body R x 1.5", PlantChanges(joint="body", resistance=1.5)),
+    (
+        "body other friction",
+        PlantChanges(joint="body", damping=2.0, armature=1.5, coulomb=1.5, static=0.5),
+    ),
+    ("shoulder gear x 1.3", PlantChanges(joint="shoulder", gear=1.3)),
+    (
+        "shoulder pot span x 0.8, zero +0.1 rad",
+        PlantChanges(joint="shoulder", pot_span=0.8, pot_zero_rad=0.1),
+    ),
+    ("elbow payload 0.3 kg", PlantChanges(joint="elbow", payload_kg=0.3)),
+    ("elbow K x 1.3", PlantChanges(joint="elbow", motor_constant=1.3)),
+    ("body drive offset 0.2 V", PlantChanges(joint="body", drive_offset_v=0.2)),
+)
+PLANT_NAMES = tuple(name for name, _ in PLANTS)
 KEYS = ("k", "T3_plus_T4", "T3_times_T4")
 METHODS = ("blackbox", "greybox", "greybox_noise_only")
+#: A black-box figure this far (relative) off the truth must be named by a warning.
+WARN_BEYOND = 0.10
+
+
+def named_figures(warnings: list[str]) -> set[str]:
+    """The black-box figures (``k``, ``T3``, ``T4``, ``T3_plus_T4``, ``T3_times_T4``) the
+    warnings name: "black-box k, T3+T4 unreliable: ...", "black-box k, T3, T4, T3+T4,
+    T3*T4 may carry a bias ...", "black-box k low from the clipped PRBS drive ...".
+
+    Parameters
+    ----------
+    warnings : list of str
+        An identification's warnings.
+
+    Returns
+    -------
+    set of str
+        The keys named.
+    """
+    keys = {"k": "k", "T3": "T3", "T4": "T4", "T3+T4": "T3_plus_T4", "T3*T4": "T3_times_T4"}
+    out: set[str] = set()
+    for w in warnings:
+        m = re.match(r"black-box ([\w+*, ]+?) (?:unreliable|may carry|low)", w)
+        if m:
+            out |= {keys[n] for n in m.group(1).split(", ") if n in keys}
+    return out
 
 
 @dataclass(frozen=True)
 class CoverageRun:
     """One run: which truths each method's 95 % intervals hold, their relative
-    half-widths, the relative errors and whether the grey-box residual tests flagged it."""
+    half-widths, the relative errors, whether the grey-box residual tests flagged it,
+    and the black-box figures more than ``WARN_BEYOND`` off and those its warnings name."""
 
     plant: int
     rotation: int
     joint_angles_rad: list
     truth: dict
-    blackbox_holds: dict
+    blackbox_holds: dict | None
     greybox_holds: dict | None
     greybox_noise_only_holds: dict | None
-    blackbox_halfwidth: dict
+    blackbox_halfwidth: dict | None
     greybox_halfwidth: dict | None
     greybox_noise_only_halfwidth: dict | None
-    blackbox_error: dict
+    blackbox_error: dict | None
     greybox_error: dict | None
     greybox_flagged: bool | None
     warnings: list
@@ -81,6 +137,11 @@ class CoverageRun:
     tight_spot_share: float | None = None
     #: Why the identification gave no model (a miss for both methods), else None.
     error: str | None = None
+    joint: str = "body"
+    #: Black-box figures more than ``WARN_BEYOND`` off the truth.
+    blackbox_off: list = field(default_factory=list)
+    #: Of those, the ones no warning names.
+    blackbox_off_unwarned: list = field(default_factory=list)
 
 
 def rotations(count: int) -> list[int]:
@@ -88,41 +149,79 @@ def rotations(count: int) -> list[int]:
     return [1 + 197 * j for j in range(count)]
 
 
-def _holds(u, truth: dict) -> dict | None:
-    if u is None:
+def _holds(so, truth: dict) -> dict | None:
+    """Which truths a second-order form's (or ModelUncertainty's) intervals hold."""
+    if so is None:
         return None
-    return {k: bool(getattr(u, k).contains(truth[k])) for k in KEYS}
+    get = so.interval if hasattr(so, "interval") else lambda k: getattr(so, k)
+    ivs = {k: get(k) for k in KEYS}
+    if any(iv is None for iv in ivs.values()):
+        return None
+    return {k: bool(iv.contains(truth[k])) for k, iv in ivs.items()}
 
 
-def _halfwidths(u) -> dict | None:
-    if u is None:
+def _halfwidths(so) -> dict | None:
+    if so is None:
         return None
+    get = so.interval if hasattr(so, "interval") else lambda k: getattr(so, k)
     out = {}
     for k in KEYS:
-        iv = getattr(u, k)
+        iv = get(k)
+        if iv is None:
+            return None
         out[k] = (iv.ci95[1] - iv.ci95[0]) / 2 / abs(iv.value)
     return out
 
 
-def _errors(k, t3, t4, truth: dict) -> dict:
-    if t3 is None:
-        return {"k": k / truth["k"] - 1.0, "T3": None, "T4": None}
-    return {"k": k / truth["k"] - 1, "T3": t3 / truth["T3"] - 1, "T4": t4 / truth["T4"] - 1}
+def _errors(so, truth: dict) -> dict | None:
+    """Relative errors of a second-order form's k, T3+T4, T3·T4 against the truth."""
+    if so is None:
+        return None
+    return {k: getattr(so, k) / truth[k] - 1.0 for k in KEYS}
 
 
-def _truth(model_path: str, angles: list) -> dict:
-    lp = linear_model_fd(model_path, "body", joint_angles_rad=angles)
+def truth_of(model_path: str, joint: str, angles: list | None) -> dict:
+    """The plant's true k, T3 + T4 and T3·T4 at a pose, from the poles of
+    :func:`twin.modelling.true_linear.linear_model_fd` (real or complex).
+
+    Parameters
+    ----------
+    model_path : str
+        The plant's MJCF scene.
+    joint : str
+        The DC joint.
+    angles : list of float or None
+        The pose (rad, body..roll); None for the MJCF's.
+
+    Returns
+    -------
+    dict
+        ``k`` (pot V/s per DAC V), ``T3_plus_T4`` (s), ``T3_times_T4`` (s²), ``T3``,
+        ``T4`` (s, None when complex).
+    """
+    lp = linear_model_fd(model_path, joint, joint_angles_rad=angles)
+    p1, p2 = lp.poles
     return {
         "k": lp.k,
         "T3": lp.T3,
         "T4": lp.T4,
-        "T3_plus_T4": lp.T3 + lp.T4,
-        "T3_times_T4": lp.T3 * lp.T4,
+        "T3_plus_T4": float(np.real(-(1.0 / p1 + 1.0 / p2))),
+        "T3_times_T4": float(np.real(1.0 / (p1 * p2))),
     }
 
 
-def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> CoverageRun:
-    """Identify the body of ``model_path`` with PRBS rotation ``rotation``.
+def _unwarned(r, truth: dict) -> tuple[list, list]:
+    """The black-box figures more than ``WARN_BEYOND`` off, and those no warning names."""
+    bb = r.second_order["blackbox"]
+    off = [k for k in KEYS if abs(getattr(bb, k) / truth[k] - 1.0) > WARN_BEYOND]
+    named = named_figures(r.warnings())
+    return off, [k for k in off if k not in named]
+
+
+def coverage_run(
+    model_path: str, plant: int, rotation: int, greybox: bool, joint: str = "body"
+) -> CoverageRun:
+    """Identify ``joint`` of ``model_path`` with PRBS rotation ``rotation``.
 
     Parameters
     ----------
@@ -134,6 +233,8 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
         The PRBS rotation (samples, 0..4094).
     greybox : bool
         Also fit the grey-box (``method="both"``).
+    joint : str
+        The DC joint identified.
 
     Returns
     -------
@@ -141,41 +242,45 @@ def coverage_run(model_path: str, plant: int, rotation: int, greybox: bool) -> C
         Which truths each method's intervals hold and how wide they are; a refused
         record gives a run that holds nothing.
     """
+    from identification.findings import greybox_residuals
     from twin.system import Twin
 
-    settings = thesis_settings("body", rotation=rotation)
+    settings = thesis_settings(joint, rotation=rotation)
     try:
         r = identify_joint(
             Twin(model_path=model_path),
-            "body",
+            joint,
             settings=settings,
             step_test=False,
             method="both" if greybox else "thesis",
         )
     except ValueError as exc:  # the workflow's refusal (e.g. no real ZOH pre-image)
-        return _failed_run(plant, rotation, greybox, str(exc))
+        return _failed_run(plant, rotation, greybox, str(exc), joint)
     angles = [float(q) for q in r.record.twin_parameters["joint_angles_rad"]]
-    truth = _truth(model_path, angles)
-    bu = None if r.assessment is None else r.assessment.uncertainty  # None: complex poles
+    truth = truth_of(model_path, joint, angles)
+    bb, gb = r.second_order["blackbox"], r.second_order.get("greybox")
     g = r.greybox
-    gu = None if g is None else g.linear_uncertainty
     nu = None if g is None else g.noise_uncertainty
+    off, unwarned = _unwarned(r, truth)
     return CoverageRun(
         plant=plant,
         rotation=rotation,
         joint_angles_rad=angles,
         truth=truth,
-        blackbox_holds=_holds(bu, truth),
-        greybox_holds=_holds(gu, truth),
+        blackbox_holds=_holds(bb, truth),
+        greybox_holds=_holds(gb, truth),
         greybox_noise_only_holds=_holds(nu, truth),
-        blackbox_halfwidth=_halfwidths(bu),
-        greybox_halfwidth=_halfwidths(gu),
+        blackbox_halfwidth=_halfwidths(bb),
+        greybox_halfwidth=_halfwidths(gb),
         greybox_noise_only_halfwidth=_halfwidths(nu),
-        blackbox_error=_errors(r.form.k, r.form.T3, r.form.T4, truth),
-        greybox_error=None if g is None else _errors(g.linear_k, g.linear_T3, g.linear_T4, truth),
-        greybox_flagged=None if g is None else not g.residuals_white,
+        blackbox_error=_errors(bb, truth),
+        greybox_error=_errors(gb, truth),
+        greybox_flagged=None if g is None else not greybox_residuals(r),
         warnings=r.warnings(),
         tight_spot_share=None if g is None or g.tight_spot is None else g.tight_spot.share,
+        joint=joint,
+        blackbox_off=off,
+        blackbox_off_unwarned=unwarned,
     )
 
 
@@ -184,7 +289,9 @@ def _ran(run: dict, method: str) -> bool:
     return method == "blackbox" or run.get("greybox_flagged") is not None
 
 
-def _failed_run(plant: int, rotation: int, greybox: bool, why: str) -> CoverageRun:
+def _failed_run(
+    plant: int, rotation: int, greybox: bool, why: str, joint: str = "body"
+) -> CoverageRun:
     """A run whose identification refused the record: no model, so it holds nothing
     (the grey-box counted as run and flagged, so that it is a miss there too)."""
     return CoverageRun(
@@ -203,6 +310,7 @@ def _failed_run(plant: int, rotation: int, greybox: bool, why: str) -> CoverageR
         greybox_flagged=True if greybox else None,
         warnings=[why],
         error=why,
+        joint=joint,
     )
 
 
@@ -222,7 +330,9 @@ def _cover(runs: list[dict], method: str) -> dict | None:
 
 
 def _block(runs: list[dict]) -> dict:
-    out = {m: _cover(runs, m) for m in METHODS}
+    out: dict = {m: _cover(runs, m) for m in METHODS}
+    out["blackbox_off"] = sum(len(r.get("blackbox_off") or []) for r in runs)
+    out["blackbox_off_unwarned"] = sum(len(r.get("blackbox_off_unwarned") or []) for r in runs)
     clean = [r for r in runs if r.get("greybox_flagged") is False]
     out["greybox_unflagged"] = _cover(clean, "greybox")
     clear = [r for r in runs if (r.get("tight_spot_share") or 0.0) <= TIGHT_SPOT_SHARE]
@@ -275,7 +385,7 @@ def summary_table(summary: dict) -> str:
     return "\n".join(rows)
 
 
-def _job(args: tuple[str, int, int, bool]) -> dict:
+def _job(args: tuple[str, int, int, bool, str]) -> dict:
     return asdict(coverage_run(*args))
 
 
@@ -295,7 +405,14 @@ def _read_runs(path: Path) -> list[dict]:
 
 
 def run_study(
-    paths: list[str], plants: list[int], count: int, *, greybox: bool, workers: int, out: Path
+    paths: list[str],
+    plants: list[int],
+    count: int,
+    *,
+    greybox: bool,
+    workers: int,
+    out: Path,
+    joints: list[str] | None = None,
 ):
     """Every (plant, rotation) run not already in ``out``, ``workers`` at a time; each
     appended to ``out`` as it finishes (so a study cut short resumes where it stopped).
@@ -314,6 +431,8 @@ def run_study(
         Processes at a time.
     out : Path
         The JSON-lines file of runs (appended to, read to resume).
+    joints : list of str, optional
+        The joint each plant alters (default the body for all).
 
     Returns
     -------
@@ -323,7 +442,8 @@ def run_study(
     """
     done = _read_runs(out) if out.exists() else []
     have = {(r["plant"], r["rotation"]) for r in done}
-    jobs = [(paths[i], i, rot, greybox) for i in plants for rot in rotations(count)]
+    joints = joints or ["body"] * len(paths)
+    jobs = [(paths[i], i, rot, greybox, joints[i]) for i in plants for rot in rotations(count)]
     jobs = [j for j in jobs if (j[1], j[2]) not in have]
     runs = [r for r in done if r["plant"] in plants]
     done_here = list(runs)
@@ -371,9 +491,9 @@ def main(argv: list[str] | None = None) -> int:
 def _check_args(args: argparse.Namespace) -> None:
     if args.rotations < 1 or args.workers < 1:
         raise ValueError("--rotations and --workers must be at least 1")
-    bad = [i for i in args.plant_index or [] if not 0 <= i < len(ALTERED_BODIES)]
+    bad = [i for i in args.plant_index or [] if not 0 <= i < len(PLANTS)]
     if bad:
-        raise ValueError(f"--plant-index must be 0..{len(ALTERED_BODIES) - 1}, got {bad}")
+        raise ValueError(f"--plant-index must be 0..{len(PLANTS) - 1}, got {bad}")
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -381,11 +501,11 @@ def _study(args: argparse.Namespace) -> int:
     if args.summarise:
         runs = _read_runs(args.out)
     else:
-        plants = args.plant_index or list(range(len(ALTERED_BODIES)))
+        plants = args.plant_index or list(range(len(PLANTS)))
         with tempfile.TemporaryDirectory() as tmp:
             paths = [
                 str(write_altered_model(ch, Path(tmp) / f"plant{i}.xml"))
-                for i, ch in enumerate(ALTERED_BODIES)
+                for i, (_, ch) in enumerate(PLANTS)
             ]
             runs = run_study(
                 paths,
@@ -394,6 +514,7 @@ def _study(args: argparse.Namespace) -> int:
                 greybox=not args.no_greybox,
                 workers=args.workers,
                 out=args.out,
+                joints=[ch.joint for _, ch in PLANTS],
             )
     summary = summarise(runs)
     print(json.dumps(summary, indent=2))

@@ -2,12 +2,13 @@
 
 :func:`summarise` groups the runs that worked by each axis value in turn and gives, for
 every figure, the count, mean, sample standard deviation (the spread; NaN for one run),
-min and max of its finite values. :func:`plot` draws one PNG per figure beside the table:
-one panel per numeric axis, every run as a dot, the mean ± one standard deviation as a
-line and band; the values of another axis (a text axis first, such as the lag network, or
-else the next numeric one, if it has at most 8 values) are separate lines, so a figure's
-dependence on one axis can be read for each value of the other (for example T3 against
-the PRBS level at each friction scale).
+min and max of its finite values, and how many of those runs gave a warning
+(``flagged``). :func:`plot` draws one PNG per figure beside the table: one panel per
+numeric axis, every run as a dot (a flagged run ringed in red), the mean ± one standard
+deviation as a line and band; the values of another axis (a text axis first, such as the
+lag network, or else the next numeric one, if it has at most 8 values) are separate
+lines, so a figure's dependence on one axis can be read for each value of the other (for
+example T3 against the PRBS level at each friction scale).
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ class SummaryRow(Record):
     std: float
     min: float
     max: float
+    #: Runs in the group that gave a warning.
+    flagged: int = 0
 
 
 def _stats(values: list[float]) -> tuple[int, float, float, float, float]:
@@ -70,8 +73,13 @@ def summarise(rows: list[ResultRow], spec: SweepSpec) -> list[SummaryRow]:
             for value in values:
                 group = [r for r in ok if axis not in spec.axes or r.params.get(axis) == value]
                 n, mean, std, lo, hi = _stats([r.figures.get(figure, math.nan) for r in group])
-                out.append(SummaryRow(figure, axis, value, n, mean, std, lo, hi))
+                flagged = sum(1 for r in group if r.flagged)
+                out.append(SummaryRow(figure, axis, value, n, mean, std, lo, hi, flagged))
     return out
+
+
+#: The legend entry of a flagged run's ring.
+_FLAG_LABEL = "gave a warning"
 
 
 def _panel(
@@ -90,6 +98,10 @@ def _panel(
             else f"{other} = {g}"
         )
         dots = ax.plot(xs, ys, "o", alpha=0.45, ms=4, label=label)
+        flagged = [(x, y) for x, y, r in zip(xs, ys, sel, strict=True) if r.flagged]
+        if flagged:
+            fx, fy = zip(*flagged, strict=True)
+            ax.plot(fx, fy, "o", mfc="none", mec="red", ms=8, mew=1.2, label=_FLAG_LABEL)
         line = []
         for v in spec.axes[axis]:
             _, mean, std, _, _ = _stats([y for x, y in zip(xs, ys, strict=True) if x == v])
@@ -101,8 +113,12 @@ def _panel(
     ax.set_xlabel(axis)
     ax.set_ylabel(figure)
     ax.grid(True, alpha=0.3)
-    if other is not None:
-        ax.legend(fontsize=7)
+    handles, labels = ax.get_legend_handles_labels()
+    keep = {}
+    for h, lab in zip(handles, labels, strict=True):
+        keep.setdefault(lab, h)  # one "flagged" entry however many lines have one
+    if other is not None or _FLAG_LABEL in keep:
+        ax.legend(list(keep.values()), list(keep), fontsize=7)
 
 
 def _group_axis(spec: SweepSpec, axis: str) -> str | None:

@@ -6,7 +6,9 @@ experiment through the workbench's own libraries (``identification.workflow``,
 ``controllers.compensation.steps_on_twin``, ``controllers.compensation.design``,
 ``controllers.trajectory.replay``) and returns a :class:`ResultRow` with the figures. It depends on
 nothing but its argument, so a row gives the same figures on any worker, and it never
-raises: a failing run is a row whose ``error`` says why.
+raises: a failing run is a row whose ``error`` says why. An identification run keeps every
+warning its result gives (:func:`identification.findings.warnings`): a figure in a sweep
+is read beside what the workbench said about it.
 """
 
 from __future__ import annotations
@@ -15,11 +17,11 @@ import math
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from sweep.spec import PLANT_KEYS, RunRow
 
-__all__ = ["ResultRow", "run_row", "project_version"]
+__all__ = ["ResultRow", "RunOutput", "run_row", "project_version"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,20 @@ class ResultRow:
     error: str | None
     wall_s: float
     version: str = field(default="")
+    #: The run's warnings (an identification's), one sentence each; empty for none.
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def flagged(self) -> bool:
+        """Did the run give a warning?"""
+        return bool(self.warnings)
+
+
+class RunOutput(NamedTuple):
+    """A runner's figures and the warnings its result gave."""
+
+    figures: dict[str, float]
+    warnings: list[str]
 
 
 def project_version() -> str:
@@ -75,7 +91,7 @@ def _lag(row: RunRow) -> tuple[float, float] | None:
     return float(t1), float(t2)
 
 
-def _identify(row: RunRow) -> dict[str, float]:
+def _identify(row: RunRow) -> RunOutput:
     from identification.experiment import thesis_settings
     from identification.workflow import identify_joint
 
@@ -91,7 +107,7 @@ def _identify(row: RunRow) -> dict[str, float]:
     res = identify_joint(_twin(row), joint, settings=settings, step_test=False, method=method)
     err = res.time_constant_errors()
     gb = res.greybox
-    return {
+    figures = {
         "k": res.form.k,
         "T3_s": _num(res.form.T3),
         "T4_s": _num(res.form.T4),
@@ -107,6 +123,7 @@ def _identify(row: RunRow) -> dict[str, float]:
         "greybox_T3_s": _num(None if gb is None else gb.linear_T3),
         "greybox_T4_s": _num(None if gb is None else gb.linear_T4),
     }
+    return RunOutput(figures, list(res.warnings()))
 
 
 def _step(row: RunRow) -> dict[str, float]:
@@ -207,8 +224,12 @@ _RUNNERS = {"identify": _identify, "step": _step, "design": _design, "replay": _
 def run_row(row: RunRow) -> ResultRow:
     """Run one row; a failure is a row with ``error`` set and NaN figures."""
     t0 = time.perf_counter()
+    warnings: list[str] = []
     try:
-        figures = {k: float(v) for k, v in _RUNNERS[row.experiment](row).items()}
+        out = _RUNNERS[row.experiment](row)
+        if isinstance(out, RunOutput):
+            out, warnings = out.figures, list(out.warnings)
+        figures = {k: float(v) for k, v in out.items()}
         error = None
     except Exception as exc:  # noqa: BLE001 - a failing run is a result, not a lost sweep
         figures = {}
@@ -224,4 +245,5 @@ def run_row(row: RunRow) -> ResultRow:
         error=error,
         wall_s=time.perf_counter() - t0,
         version=project_version(),
+        warnings=warnings,
     )

@@ -1,10 +1,12 @@
 """A sweep's results as one Parquet table: a row per run, spec and version attached.
 
-Columns: ``index``, ``key``, ``seed``, ``experiment``, ``version``, ``error`` (null for a
-run that worked), ``wall_s``, then one column per parameter (settings and axes), then one
-per figure (NaN where a run did not define it). The spec (as JSON) is in the schema's
-metadata under ``tasrobot.sweep.spec``. Parquet (``pyarrow``, already installed with the
-Rerun SDK) keeps the types and reads into pandas, polars or DuckDB directly.
+Columns: ``index``, ``key``, ``seed``, ``experiment``, ``version``, ``error`` (null for
+a run that worked), ``wall_s``, ``warnings`` (a list of strings: every warning the run's
+result gave) and ``flagged`` (true when it gave one), then one column per parameter
+(settings and axes), then one per figure (NaN where a run did not define it). The spec
+(as JSON) is in the schema's metadata under ``tasrobot.sweep.spec``. Parquet
+(``pyarrow``, already installed with the Rerun SDK) keeps the types and reads into
+pandas, polars or DuckDB directly.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ __all__ = ["TABLE_FILE", "META_KEY", "StoredTable", "write_table", "read_table",
 
 TABLE_FILE = "results.parquet"
 META_KEY = b"tasrobot.sweep.spec"
-_FIXED = ("index", "key", "seed", "experiment", "version", "error", "wall_s")
+_FIXED = ("index", "key", "seed", "experiment", "version", "error", "wall_s", "warnings", "flagged")
 
 
 class StoredTable(NamedTuple):
@@ -89,6 +91,9 @@ def write_table(rows: list[ResultRow], spec: SweepSpec, path: str | Path) -> Pat
         kinds = {type(v) for v in values if v is not None}
         if kinds == {int, float}:
             values = [None if v is None else float(v) for v in values]
+        if name == "warnings":
+            arrays[name] = pa.array([list(v) for v in values], pa.list_(pa.string()))
+            continue
         arrays[name] = pa.array(values) if values else pa.array([], pa.null())
     table = pa.table(arrays)
     meta = {META_KEY: json.dumps(spec.source, default=str).encode()}

@@ -1,7 +1,9 @@
 """Tests of sweep.table: the Parquet file keeps every row, the spec, the types and errors."""
 
+import dataclasses
 import math
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from sweep.runs import ResultRow
@@ -45,3 +47,16 @@ def test_an_empty_sweep_still_writes_a_table(tmp_path):
     spec = parse_spec(SPEC)
     table, _ = read_table(write_table([], spec, tmp_path / "e.parquet"))
     assert table.num_rows == 0 and "overshoot_pct" in table.column_names
+
+
+def test_warnings_are_a_list_column_with_a_flag(tmp_path):
+    spec = parse_spec(SPEC)
+    rows = _rows(spec)
+    said = ["black-box k low from the clipped PRBS drive", "grey-box poles a complex pair"]
+    rows[1] = dataclasses.replace(rows[1], warnings=said)
+    path = write_table(rows, spec, tmp_path / "w.parquet")
+    cols = read_table(path).table.to_pydict()
+    assert cols["warnings"] == [[], said, [], []]
+    assert cols["flagged"] == [False, True, False, False]
+    kind = pq.read_schema(path).field("warnings").type
+    assert pa.types.is_list(kind) and pa.types.is_string(kind.value_type)

@@ -50,12 +50,14 @@ def _print_summary(outcome, summary, out: Path, plots: list[Path]) -> None:
         f"{outcome.n_failed} failed; {outcome.workers} workers, {outcome.wall_s:.1f} s"
     )
     header = f"{'figure':<24}{'axis':<15}{'value':>10}{'n':>5}{'mean':>12}{'spread':>12}"
-    print(header + f"{'min':>12}{'max':>12}")
+    print(header + f"{'min':>12}{'max':>12}{'flagged':>9}")
+    widths = (10, 5, 12, 12, 12, 12, 9)
     for s in summary:
         cells = (_fmt(s.value), s.n, _fmt(s.mean), _fmt(s.std), _fmt(s.min), _fmt(s.max))
+        cells += (s.flagged,)
         print(
             f"{s.figure:<23} {s.axis:<14} "
-            + "".join(f"{c:>{w}}" for c, w in zip(cells, (10, 5, 12, 12, 12, 12), strict=True))
+            + "".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True))
         )
     for r in outcome.rows:
         if r.error:

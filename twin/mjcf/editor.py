@@ -22,6 +22,18 @@ MJCF of one DC joint (body, shoulder, elbow):
     addition 3), never below the new static level.
 ``friction``
     Only ``value=0``: no LuGre dry friction at all (no bristle state, no tight spot).
+``pot_span``
+    The pots' span ``pot_span_v`` (V over the joint range; one number for all three DC
+    joints, so the gain of each pot changes).
+``pot_zero``
+    The joint's range shifted by ``value`` rad (the pot reads 0 V mid-range, so its zero
+    moves by that angle).
+``payload``
+    A point mass of ``value`` kg held in the gripper (a sphere on the wrist's roll link);
+    the joint named is the one the payload is for.
+``drive_offset``
+    The joint's entry of ``drive_offset_v`` (V at the armature, :mod:`twin.drive_offset`),
+    the numeric created with zeros when the MJCF has none.
 
 An :class:`Edit` sets a quantity to ``value`` (when given) and then multiplies it by
 ``scale``.
@@ -130,6 +142,40 @@ def _no_friction(spec: mujoco.MjSpec, e: Edit) -> None:
         num.data = data
 
 
+def _pot_span(spec: mujoco.MjSpec, e: Edit) -> None:
+    num = spec.numeric("pot_span_v")
+    num.data = np.array([e(float(num.data[0]))])
+
+
+def _pot_zero(spec: mujoco.MjSpec, e: Edit) -> None:
+    j = spec.joint(e.joint)
+    shift = math.degrees(e(0.0)) if spec.compiler.degree else e(0.0)
+    j.range = np.asarray(j.range, dtype=float) + shift
+
+
+def _payload(spec: mujoco.MjSpec, e: Edit) -> None:
+    body = spec.body("wrist_roll")
+    body.add_geom(
+        name=f"payload_{e.joint}",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.015, 0, 0],
+        pos=[0.045, 0, 0],
+        mass=e(0.0),
+        contype=0,
+        conaffinity=0,
+    )
+
+
+def _drive_offset(spec: mujoco.MjSpec, e: Edit) -> None:
+    num = spec.numeric("drive_offset_v")
+    if num is None:
+        num = spec.add_numeric(name="drive_offset_v", data=np.zeros(len(DC_JOINTS)))
+    data = np.array(num.data, dtype=float)
+    i = DC_JOINTS.index(e.joint)
+    data[i] = e(data[i])
+    num.data = data
+
+
 _EDITORS: dict[str, Callable[[mujoco.MjSpec, Edit], None]] = {
     "motor_constant": _set_vector("gainprm", 1),
     "armature": _set_actuator("armature"),
@@ -140,6 +186,10 @@ _EDITORS: dict[str, Callable[[mujoco.MjSpec, Edit], None]] = {
     "coulomb": _set_vector("biasprm", 3),
     "static": _static,
     "friction": _no_friction,
+    "pot_span": _pot_span,
+    "pot_zero": _pot_zero,
+    "payload": _payload,
+    "drive_offset": _drive_offset,
 }
 #: Every quantity an :class:`Edit` may name (the module docstring says what each is).
 QUANTITIES = ("resistance", "inductance", *_EDITORS)

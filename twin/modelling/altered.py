@@ -29,6 +29,8 @@ _QUANTITIES: dict[str, tuple[str, ...]] = {
     "link_mass": ("link_mass",),
     "coulomb": ("coulomb",),
     "static": ("static",),
+    "motor_constant": ("motor_constant",),
+    "pot_span": ("pot_span",),
 }
 
 
@@ -41,7 +43,10 @@ class PlantChanges:
     joint's LuGre Coulomb and static levels (the static one with the peak of its
     position-dependent profile), another friction to test a method on;
     ``friction=False`` removes the LuGre friction of all DC motors (and the
-    position-dependent static levels).
+    position-dependent static levels). ``motor_constant`` scales K; ``pot_span`` the pots'
+    span (all three DC joints'); ``pot_zero_rad`` shifts the joint's range (rad, the pot's
+    zero with it); ``payload_kg`` puts a mass in the gripper; ``drive_offset_v`` sets the
+    joint's drive offset (V at the armature).
     """
 
     joint: str = "body"
@@ -54,6 +59,11 @@ class PlantChanges:
     coulomb: float = 1.0
     static: float = 1.0
     friction: bool = True
+    motor_constant: float = 1.0
+    pot_span: float = 1.0
+    pot_zero_rad: float = 0.0
+    payload_kg: float = 0.0
+    drive_offset_v: float = 0.0
 
     FACTORS = tuple(_QUANTITIES)
 
@@ -74,6 +84,9 @@ class PlantChanges:
             for name, quantities in _QUANTITIES.items()
             for quantity in quantities
         ]
+        values = {"pot_zero": self.pot_zero_rad, "payload": self.payload_kg}
+        values["drive_offset"] = self.drive_offset_v
+        out += [Edit(q, self.joint, value=v) for q, v in values.items() if v != 0.0]
         if not self.friction:
             out += [Edit("friction", j, value=0.0) for j in DC_JOINTS]
         return out

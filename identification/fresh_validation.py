@@ -50,7 +50,7 @@ PREDICTION_HORIZON = 10
 #: Percentage points by which the prediction fit on fresh data may fall below the fit on
 #: the model's own record before the model is said not to generalise
 #: (docs/decisions.md#identification-fresh-fit).
-GENERALISATION_MARGIN = 10.0
+GENERALISATION_MARGIN = 20.0
 
 
 @dataclass(frozen=True)

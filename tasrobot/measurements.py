@@ -1146,6 +1146,11 @@ TOPICS: tuple[Topic, ...] = (
     Topic("calibration", "The calibration's figures of the committed MJCF", _calibration),
     Topic("bench", "Performance figures (make bench)", _bench),
     Topic("suite", "The test suite", _suite),
+    Topic(
+        "fresh_fit",
+        "Fits on fresh records",
+        lambda: __import__("tasrobot.measure_fresh_fit", fromlist=["measure"]).measure(),
+    ),  # noqa: E501
 )
 
 

@@ -92,3 +92,20 @@ def test_bad_input_is_exit_code_2_with_one_line(tmp_path, capsys):
     assert main(["identify", "--joint", "elbow", "--model", str(tmp_path / "noelbow.xml")]) == 2
     assert "elbow" in capsys.readouterr().err
     assert main(["identify", "--joint", "body", "--validation-record", "x.npz"]) == 2
+
+
+def test_from_names_the_records_plant_and_warns_of_another_model(saved, tmp_path, capsys):
+    """The text names the plant, pose and settings the record names; a --model that is not
+    that plant is warned of, the record's own plant is not."""
+    path, d = saved
+    argv = ["identify", "--joint", "elbow", "--from", str(path), "--method", "thesis"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    pose = ", ".join(f"{q:.3f}" for q in d["record"]["twin_parameters"]["joint_angles_rad"])
+    assert "record: plant the project's model at pose " + pose + " rad" in out
+    assert "PRBS level 0.5 V, rotation 0" in out and "is not the plant" not in out
+    other = write_altered_model(PlantChanges(joint="elbow", gear=1.3), tmp_path / "g.xml")
+    assert main([*argv, "--model", str(other)]) == 0
+    out = capsys.readouterr().out
+    assert f"warning: --model {other} is not the plant the record names" in out
+    assert "only the record's plant is compared" in out

@@ -103,3 +103,27 @@ def test_plant_changes_and_plant_scales_agree_through_the_editor():
     by_changes = altered_spec(PlantChanges(joint="body", link_mass=1.5)).compile()
     np.testing.assert_array_equal(by_scales.body_mass, by_changes.body_mass)
     np.testing.assert_array_equal(by_scales.body_inertia, by_changes.body_inertia)
+
+
+def test_pot_span_zero_payload_and_drive_offset(base):
+    from twin.mjcf.numerics import numeric_values
+
+    spec = edited_spec(
+        [
+            Edit("pot_span", "body", scale=0.8),
+            Edit("pot_zero", "shoulder", value=0.1),
+            Edit("payload", "elbow", value=0.3),
+            Edit("drive_offset", "elbow", value=0.2),
+        ]
+    )
+    m = spec.compile()
+    assert numeric_values(m, "pot_span_v")[0] == pytest.approx(
+        0.8 * numeric_values(base, "pot_span_v")[0]
+    )
+    sh = base.joint("shoulder").id
+    np.testing.assert_allclose(m.jnt_range[sh], base.jnt_range[sh] + 0.1, rtol=0, atol=1e-12)
+    assert m.body_mass.sum() == pytest.approx(base.body_mass.sum() + 0.3, rel=1e-12)
+    assert list(numeric_values(m, "drive_offset_v")) == pytest.approx([0.0, 0.0, 0.2])
+    assert PlantChanges(joint="elbow", payload_kg=0.3).edits()[-1] == Edit(
+        "payload", "elbow", value=0.3
+    )

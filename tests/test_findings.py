@@ -2,9 +2,11 @@
 
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
-from identification import findings, workflow
+from identification import findings, second_order, workflow
+from identification.second_order import SecondOrder
 from identification.uncertainty import Interval
 
 #: The keys of the ``gain`` block of ``identify --json``, in order.
@@ -74,26 +76,156 @@ def test_time_constant_errors():
     assert findings.time_constant_errors(_result(t3=None, t4=None)).T3_vs_twin is None
 
 
-def test_warnings_name_a_stopped_record_and_a_clipped_drive():
-    r = _result(saturation=[4.0, 4.0])
-    r.assessment = None
-    r.greybox = None
+def _iv(v, half):
+    return Interval(v, v * half / 1.96, (v * (1 - half), v * (1 + half)))
+
+
+def _form(model, k, t3, t4, half=0.01, t_half=None):
+    """A real-pole second-order form with intervals of relative half-width ``half``."""
+    th = half if t_half is None else t_half
+    ivs = {"k": _iv(k, half), "T3_plus_T4": _iv(t3 + t4, half), "T3_times_T4": _iv(t3 * t4, half)}
+    ivs.update(T3=_iv(t3, th), T4=_iv(t4, th))
+    return SecondOrder(model, k, t3 + t4, t3 * t4, False, t3, t4, None, None, ivs)
+
+
+def _warn_result(white=True, saturation=None, **forms):
+    r = _result(saturation=saturation)
+    residuals = SimpleNamespace(autocorrelation_ok=white, cross_correlation_ok=white)
+    r.assessment = SimpleNamespace(
+        residuals=residuals,
+        complex_better=False,
+        uncertainty=SimpleNamespace(log_t_correlation=0.1),
+    )
+    r.second_order = {"blackbox": _form("black-box", 2.0, 0.02, 0.05), **forms}
+    r.greybox = SimpleNamespace(tight_spot=None) if "greybox" in forms else None
     r.fresh_validation = None
-    r.record.stopped_by_limit = True
-    r.record.samples, r.record.requested_samples = 300, 4095
-    got = findings.warnings(r)
-    assert got[0] == "the reported model has no real T3, T4: no intervals"
-    assert "stopped the record at 300 of 4095 samples" in got[1]
-    assert "clipped by the amplifier" in got[2] and len(got) == 3
+    r.model_parameters = None
     r.record.stopped_by_limit = False
-    r.record.twin_parameters = {}
-    r.fresh_validation = SimpleNamespace(fit_percent=80.0)
-    r.validation = SimpleNamespace(fit_percent=90.0)
-    assert findings.warnings(r)[1:] == [
-        "the model fits the fresh record 80.0 % against 90.0 % on its own: it does not generalise"
+    r.record.samples = r.record.requested_samples = 4095
+    return r
+
+
+@pytest.fixture
+def grey_white(monkeypatch):
+    """The grey-box's residual tests pass (they are tested on records below)."""
+    monkeypatch.setattr(findings, "greybox_residuals", lambda r: True)
+
+
+def _models_named(ws):
+    return all(("black-box" in w) or ("grey-box" in w) for w in ws) and len(set(ws)) == len(ws)
+
+
+def test_a_clean_result_gives_no_warning(grey_white):
+    assert findings.warnings(_warn_result()) == []
+    assert findings.warnings(_warn_result(greybox=_form("grey-box", 2.0, 0.02, 0.05))) == []
+
+
+def test_a_stopped_record_and_a_clipped_drive_each_warn_once(grey_white):
+    r = _warn_result(saturation=[4.0, 4.0])
+    r.record.stopped_by_limit = True
+    r.record.samples = 300
+    got = findings.warnings(r)
+    assert "stopped the record at 300 of 4095 samples" in got[0] and "black-box k" in got[0]
+    assert got[1].startswith("black-box k low from the clipped PRBS drive") and len(got) == 2
+    assert "grey-box" not in got[1]  # no grey-box ran: it is not mentioned
+    assert _models_named(got)
+
+
+def test_coloured_black_box_residuals_warn_and_point_to_a_grey_box_only_when_one_ran(grey_white):
+    got = findings.warnings(_warn_result(white=False))
+    assert len(got) == 1 and got[0].startswith("black-box k, T3, T4, T3+T4, T3*T4 may carry")
+    assert "run --method both" in got[0] and "see the grey-box" not in got[0]
+    both = findings.warnings(_warn_result(white=False, greybox=_form("grey-box", 2.0, 0.02, 0.05)))
+    assert "the grey-box's intervals hold them" in both[0] and len(both) == 1
+
+
+def test_a_black_box_figure_outside_the_grey_box_interval_is_named_unreliable(grey_white):
+    gb = _form("grey-box", 3.0, 0.02, 0.05)
+    got = findings.warnings(_warn_result(white=False, greybox=gb))
+    assert len(got) == 1 and got[0].startswith("black-box k unreliable: k -33 %")
+    assert "its residuals fail the whiteness and input-residual test" in got[0]
+    assert findings.blackbox_against_greybox(_warn_result(greybox=gb)) == [
+        ("k", pytest.approx(2.0 / 3.0 - 1))
     ]
-    r.fresh_validation = SimpleNamespace(fit_percent=86.0)
-    assert len(findings.warnings(r)) == 1
+    inside = _form("grey-box", 2.0 * 1.005, 0.02, 0.05)
+    assert findings.blackbox_against_greybox(_warn_result(greybox=inside)) == []
+
+
+def test_an_unresolved_split_gives_the_sum_and_product_without_vouching(grey_white):
+    r = _warn_result()
+    r.second_order["blackbox"] = _form("black-box", 2.0, 0.03, 0.035, t_half=0.3)
+    got = findings.warnings(r)
+    assert len(got) == 1 and got[0].startswith("black-box T3, T4 not separately identifiable")
+    assert "T3+T4 = 0.065 s [0.06435, 0.06565]" in got[0] and "trust" not in got[0]
+    # when the grey-box shows the sum is off, the split warning does not repeat it
+    r.second_order["greybox"] = _form("grey-box", 2.0, 0.04, 0.05)
+    r.greybox = SimpleNamespace(tight_spot=None)
+    got = findings.warnings(r)
+    assert [w.split(":")[0] for w in got] == ["black-box T3, T4, T3+T4, T3*T4 unreliable"]
+
+
+def test_a_complex_grey_box_pair_is_warned_with_its_sum_and_product(grey_white):
+    cov = np.diag([1e-4, 1e-8, 1e-12])
+    pair = second_order.from_covariance("grey-box", 2.0, 0.072, 0.00139, [(cov, 100)])
+    assert pair.complex_poles
+    got = [w for w in findings.warnings(_warn_result(greybox=pair)) if w.startswith("grey-box")]
+    assert len(got) == 1 and got[0].startswith("grey-box poles a complex pair: wn = 26.82")
+    assert "T3+T4 = 0.072 s" in got[0] and "T3*T4 = 0.00139 s^2" in got[0]
+    real = second_order.from_covariance("grey-box", 2.0, 0.072, 0.00126, [(cov, 100)])
+    assert not any("complex" in w for w in findings.warnings(_warn_result(greybox=real)))
+
+
+def _fits(sim, pred):
+    return SimpleNamespace(simulation=sim, prediction=pred)
+
+
+def test_fresh_data_warnings_fire_on_a_fall_beyond_the_margin_and_on_another_plant(grey_white):
+    from identification.fresh_validation import GENERALISATION_MARGIN
+
+    r = _warn_result()
+    fresh = SimpleNamespace(
+        horizon=10, same_plant=True, fresh_plant="a.xml", estimation_plant="a.xml",
+        blackbox_fresh=_fits(30.0, 97.0), blackbox_own=_fits(95.0, 99.0),
+        greybox_fresh=None, greybox_own=None,
+    )  # fmt: skip
+    r.fresh_validation = fresh
+    assert findings.warnings(r) == []  # a low simulation fit alone is no verdict
+    fresh.blackbox_fresh = _fits(30.0, 99.0 - GENERALISATION_MARGIN - 0.1)
+    got = findings.warnings(r)
+    assert len(got) == 1 and got[0].startswith("black-box 10-step prediction fit 88.9 %")
+    fresh.blackbox_fresh, fresh.same_plant, fresh.fresh_plant = _fits(30, 97), False, "b.xml"
+    got = findings.warnings(r)
+    assert len(got) == 1 and "record of another plant (b.xml)" in got[0]
+
+
+def test_a_model_that_is_not_the_records_plant_is_named(grey_white, tmp_path):
+    a, b = tmp_path / "a.xml", tmp_path / "b.xml"
+    a.write_text("<mujoco/>")
+    b.write_text("<mujoco><option/></mujoco>")
+    r = _warn_result(greybox=_form("grey-box", 2.0, 0.02, 0.05))
+    r.record.twin_parameters = {"model_path": str(a)}
+    r.model_parameters = {"model_path": str(a)}
+    assert findings.warnings(r) == []
+    r.model_parameters = {"model_path": str(b)}
+    got = findings.warnings(r)
+    assert len(got) == 1 and got[0].startswith(f"--model {b} is not the plant the record names")
+    assert "grey-box fixed R, K, N" in got[0]
+
+
+def test_the_grey_box_residual_test_passes_the_plant_and_fails_a_wrong_gain(linear_record):
+    rec = linear_record(1200)
+    lin = workflow.linearised_model(rec.twin_parameters)
+    x = rec.input_codes.astype(float)
+    from identification import refinement, validate
+
+    def with_gain(scale):
+        m = refinement.zoh_integrator_model(lin.k * scale, lin.T3, lin.T4, 0.05)
+        sim = validate.simulate(m, x, initial="zero")
+        gb = SimpleNamespace(simulated=sim + rec.output_codes[0])
+        return SimpleNamespace(greybox=gb, record=rec)
+
+    assert findings.greybox_residuals(with_gain(1.0))
+    assert not findings.greybox_residuals(with_gain(0.9))
 
 
 def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction(
@@ -113,19 +245,3 @@ def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction(
     unclipped = workflow.analyse_record(unclipped, step_test=False)
     assert not unclipped.gain_comparison().prbs_drive_clipped
     assert "Warning" not in unclipped.dead_space_note()
-
-
-def test_a_black_box_value_outside_the_grey_box_interval_is_named_unreliable():
-    """k −34 % from the grey-box's and outside its interval is warned; T3 +1 % inside a
-    wide interval and T4 +1.5 % just outside a narrow one (under 2 %) are not."""
-
-    def iv(v, half):
-        return Interval(v, half / 1.96, (v * (1 - half), v * (1 + half)))
-
-    uncertainty = SimpleNamespace(k=iv(3.0, 0.01), T3=iv(0.02, 0.05), T4=iv(0.06, 0.001))
-    gb = SimpleNamespace(linear_uncertainty=uncertainty)
-    form = SimpleNamespace(k=3.0 * 0.66, T3=0.02 * 1.01, T4=0.06 * 1.015)
-    got = findings.blackbox_against_greybox(SimpleNamespace(greybox=gb, form=form))
-    assert [n for n, _ in got] == ["k"] and got[0][1] == pytest.approx(-0.34)
-    none = SimpleNamespace(greybox=None, form=form)
-    assert findings.blackbox_against_greybox(none) == []

@@ -10,19 +10,46 @@ from identification.record_file import ExperimentRecord
 MODEL = refinement.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)
 
 
-def _record(rotation, y_of):
+def _record(rotation, y_of, plant=None):
     x = prbs.prbs_codes(0.5, 400, rotation=rotation)
     y = y_of(x.astype(float))
-    return ExperimentRecord("body", x, np.round(y).astype(int), 25000, 2, 0.5, rotation=rotation)
+    params = {} if plant is None else {"model_path": plant}
+    return ExperimentRecord(
+        "body", x, np.round(y).astype(int), 25000, 2, 0.5, rotation=rotation,
+        twin_parameters=params,
+    )  # fmt: skip
+
+
+def _of(model):
+    return lambda x: validate.simulate(model, x, initial="zero")
 
 
 def test_the_model_of_the_plant_fits_a_fresh_record_and_a_wrong_one_does_not():
-    rec = _record(1000, lambda x: validate.simulate(MODEL, x, initial="zero"))
-    got = fv.fresh_validation(MODEL, rec, None)
-    assert got.rotation == 1000 and got.greybox_fit_percent is None
+    own, rec = _record(0, _of(MODEL)), _record(1000, _of(MODEL))
+    got = fv.fresh_validation(MODEL, rec, None, own)
+    assert got.rotation == 1000 and got.greybox_fit_percent is None and got.greybox_fresh is None
     y = rec.output_codes.astype(float)
     assert got.fit_percent == pytest.approx(validate.fit_percent(y, got.simulated))
-    assert got.fit_percent > 99.0
+    assert got.blackbox_fresh.simulation > 99.0 and got.blackbox_fresh.prediction > 99.0
+    assert got.blackbox_own.prediction > 99.0
+    # the prediction fit is compare(data, m, 10)'s
+    pred = validate.predict(MODEL, rec.input_codes.astype(float), y, fv.PREDICTION_HORIZON)
+    assert got.blackbox_fresh.prediction == pytest.approx(validate.fit_percent(y, pred))
     wrong = refinement.zoh_integrator_model(2.0, 0.023, 0.041, 0.05)
-    assert fv.fresh_validation(wrong, rec, None).fit_percent < 90.0
-    assert got.to_dict() == {"fit_percent": got.fit_percent, "rotation": 1000}
+    bad = fv.fresh_validation(wrong, rec, None, own)
+    assert bad.blackbox_fresh.prediction < 90.0 and bad.blackbox_fresh.simulation < 90.0
+    d = got.to_dict()
+    assert list(d)[:3] == ["rotation", "fit_percent", "horizon"] and d["same_plant"] is None
+
+
+def test_records_of_two_plants_are_not_the_same_plant(tmp_path):
+    a, b = tmp_path / "a.xml", tmp_path / "b.xml"
+    a.write_text("<mujoco/>")
+    b.write_text("<mujoco><option/></mujoco>")
+    own = _record(0, _of(MODEL), str(a))
+    assert fv.fresh_validation(MODEL, _record(9, _of(MODEL), str(a)), None, own).same_plant
+    other = fv.fresh_validation(MODEL, _record(9, _of(MODEL), str(b)), None, own)
+    assert other.same_plant is False
+    (tmp_path / "c.xml").write_text("<mujoco/>")  # a copy of a's bytes is a's plant
+    copy = fv.fresh_validation(MODEL, _record(9, _of(MODEL), str(tmp_path / "c.xml")), None, own)
+    assert copy.same_plant is True

@@ -64,6 +64,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import control
@@ -84,13 +85,7 @@ from identification.figures import log_to_recording
 from identification.fresh_validation import FreshValidation, fresh_validation
 from identification.record_file import ExperimentRecord
 from identification.result import IdentificationResult
-from identification.saved import (
-    SavedExperiment,
-    load_saved,
-    record_plant,
-    record_settings,
-    same_model,
-)
+from identification.saved import SavedExperiment, load_saved, record_plant, record_settings
 from identification.second_order import SecondOrder
 from records import Record
 
@@ -494,7 +489,7 @@ def _step_test_k(record: ExperimentRecord) -> float | None:
     from twin.arm import Arm
 
     path = record_plant(record)
-    if path is None or same_model(path, path) is None:
+    if path is None or not Path(path).is_file():
         return None
     return float(step_test(Arm(model_path=path), record.joint).k)
 

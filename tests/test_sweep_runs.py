@@ -86,3 +86,22 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
     assert j_heavy - j_nominal == pytest.approx(rotor, rel=1e-4)
     assert heavy["greybox_inertia_kg_m2"] == pytest.approx(j_heavy, rel=0.05)
     assert abs(heavy["greybox_inertia_kg_m2"] - j_nominal) > 0.5 * rotor
+
+
+@pytest.mark.slow
+def test_an_identify_row_keeps_the_clipped_drive_warning_at_2_v_and_not_at_half_a_volt():
+    """examples/identified_spread.sweep.toml's 2 V level clips the body's drive and lowers
+    k: the row carries that warning (and is flagged); the thesis's 0.5 V row does not."""
+
+    def row(level):
+        settings = {"joint": "body", "samples": 300, "level": level}
+        res = run_row(_row({"sweep": {"experiment": "identify"}, "settings": settings}))
+        assert res.error is None
+        return res
+
+    clipped, linear = row(2.0), row(0.5)
+    assert clipped.flagged and any(
+        w.startswith("black-box k low from the clipped") for w in clipped.warnings
+    )
+    assert not any("clipped" in w for w in linear.warnings)
+    assert clipped.figures["k"] < 0.75 * linear.figures["k"]

@@ -271,7 +271,7 @@ def _print_second_order(d: dict) -> None:
 
 
 def _ci(u: dict | None, key: str) -> str:
-    if u is None:
+    if u is None or u.get(key) is None:
         return "-"
     lo, hi = u[key]["ci95"]
     return f"{u[key]['value']:.5g} [{lo:.5g}, {hi:.5g}]"
@@ -289,6 +289,8 @@ def _print_truth(d: dict) -> None:
     """Intervals, residual tests, fresh validation, grey-box and warnings."""
     u, g = d["uncertainty"], d["greybox"]
     gu = None if g is None else g.get("uncertainty")
+    if g is not None and gu is None:  # a complex pair: the second-order form's intervals
+        gu = ((d.get("second_order") or {}).get("greybox") or {}).get("intervals")
     gn = None if g is None else g.get("uncertainty_noise_only")
     print("how sure (95 % intervals)")
     print(f"  {'':14}{'black-box (thesis class)':>38}{'grey-box linear':>38}{'noise only':>12}")

@@ -7,7 +7,7 @@ import pytest
 from tasrobot.cli import main
 from twin.modelling.altered import PlantChanges, write_altered_model
 
-NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "warnings"}
+NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "second_order", "warnings"}
 OLD_KEYS = {"joint", "dt", "fit_percent", "continuous", "twin_linearised", "thesis", "gain"}
 
 

@@ -17,7 +17,7 @@ KEYS = [
     "fit_percent_position_oe", "refinement", "twin_linearised", "thesis",
     "time_constant_errors", "gain", "dead_space_note", "settings", "window", "p0",
     "p_diag_final", "record", "wall_s", "simulated_s", "uncertainty", "residuals",
-    "validation", "greybox", "warnings",
+    "validation", "greybox", "second_order", "warnings",
 ]  # fmt: skip
 
 
@@ -37,6 +37,10 @@ def test_the_json_keys_and_their_sources(result):
     assert d["warnings"] == result.warnings() and d["dead_space_note"] == result.dead_space_note()
     assert d["fit_percent"] == result.validation.fit_percent
     assert d["validation"] is None and d["greybox"] is None
+    assert list(d["second_order"]) == ["blackbox"]
+    assert d["second_order"]["blackbox"]["T3_plus_T4"] == pytest.approx(
+        result.form.T3 + result.form.T4
+    )
     assert "model" not in d["refinement"] and d["refinement"]["structure"].startswith("zoh")
 
 

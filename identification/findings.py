@@ -435,8 +435,8 @@ def greybox_residuals(result: IdentificationResult) -> bool:
 
 
 def _fresh_warnings(result: IdentificationResult) -> list[str]:
-    """A fresh record of another plant; a model whose prediction fit falls on fresh data
-    by more than the margin (docs/decisions.md#identification-fresh-fit)."""
+    """A fresh record of another plant; a black-box whose prediction fit falls on fresh
+    data by more than the margin (docs/decisions.md#identification-fresh-fit)."""
     from identification.fresh_validation import GENERALISATION_MARGIN
 
     fv = result.fresh_validation
@@ -449,16 +449,16 @@ def _fresh_warnings(result: IdentificationResult) -> list[str]:
             f"({fv.fresh_plant}) than the estimation record's ({fv.estimation_plant}): "
             "they validate nothing about this one"
         )
-    pairs = [("black-box", fv.blackbox_fresh, fv.blackbox_own)]
-    if fv.greybox_fresh is not None:
-        pairs.append(("grey-box", fv.greybox_fresh, fv.greybox_own))
-    for model, fresh, own in pairs:
-        if fresh.prediction < own.prediction - GENERALISATION_MARGIN:
-            out.append(
-                f"{model} {fv.horizon}-step prediction fit {fresh.prediction:.1f} % on the "
-                f"fresh record against {own.prediction:.1f} % on its own: the {model} "
-                "does not generalise"
-            )
+    # The verdict is the black-box's alone: the grey-box has no predictor of its own (its
+    # friction state is not measured), and the linear model it implies leaves out the
+    # friction it fitted (docs/decisions.md#identification-fresh-fit).
+    fresh, own = fv.blackbox_fresh, fv.blackbox_own
+    if fresh.prediction < own.prediction - GENERALISATION_MARGIN:
+        out.append(
+            f"black-box {fv.horizon}-step prediction fit {fresh.prediction:.1f} % on the "
+            f"fresh record against {own.prediction:.1f} % on its own: the black-box does "
+            "not generalise"
+        )
     return out
 
 

@@ -101,8 +101,10 @@ def test_from_names_the_records_plant_and_warns_of_another_model(saved, tmp_path
     argv = ["identify", "--joint", "elbow", "--from", str(path), "--method", "thesis"]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    pose = ", ".join(f"{q:.3f}" for q in d["record"]["twin_parameters"]["joint_angles_rad"])
-    assert "record: plant the project's model at pose " + pose + " rad" in out
+    params = d["record"]["twin_parameters"]
+    plant = params["model_path"] or "the project's model"
+    pose = ", ".join(f"{q:.3f}" for q in params["joint_angles_rad"])
+    assert f"record: plant {plant} at pose {pose} rad" in out
     assert "PRBS level 0.5 V, rotation 0" in out and "is not the plant" not in out
     other = write_altered_model(PlantChanges(joint="elbow", gear=1.3), tmp_path / "g.xml")
     assert main([*argv, "--model", str(other)]) == 0

@@ -272,7 +272,7 @@ def test_a_run_the_workflow_refuses_is_a_miss_for_both_methods():
         (None, [], "No such file"),
         ("not json\n", [], "study.jsonl:1: not a coverage run"),
         ('{"plant": 0}\n', [], "no plant and rotation"),
-        ("", ["--plant-index", "4"], "--plant-index must be 0..3"),
+        ("", ["--plant-index", "7"], "--plant-index must be 0..6"),
         ("", ["--rotations", "0"], "at least 1"),
     ],
 )

@@ -190,9 +190,12 @@ def test_fresh_data_warnings_fire_on_a_fall_beyond_the_margin_and_on_another_pla
     )  # fmt: skip
     r.fresh_validation = fresh
     assert findings.warnings(r) == []  # a low simulation fit alone is no verdict
-    fresh.blackbox_fresh = _fits(30.0, 99.0 - GENERALISATION_MARGIN - 0.1)
+    fresh.blackbox_fresh = _fits(30.0, 99.0 - GENERALISATION_MARGIN + 0.1)
+    assert findings.warnings(r) == []  # inside the margin
+    low = 99.0 - GENERALISATION_MARGIN - 0.1
+    fresh.blackbox_fresh = _fits(30.0, low)
     got = findings.warnings(r)
-    assert len(got) == 1 and got[0].startswith("black-box 10-step prediction fit 88.9 %")
+    assert len(got) == 1 and got[0].startswith(f"black-box 10-step prediction fit {low:.1f} %")
     fresh.blackbox_fresh, fresh.same_plant, fresh.fresh_plant = _fits(30, 97), False, "b.xml"
     got = findings.warnings(r)
     assert len(got) == 1 and "record of another plant (b.xml)" in got[0]

@@ -272,7 +272,7 @@ def _provenance_warnings(result: IdentificationResult) -> list[str]:
     who = (
         "grey-box fixed R, K, N, pot gain and board are the model's"
         if result.greybox is not None
-        else "only the record's plant is compared (the linear column)"
+        else "the black-box's linear column is the record's plant, no grey-box ran to use it"
     )
     return [f"--model {given} is not the plant the record names ({named}): {who}"]
 
@@ -444,8 +444,9 @@ def _fresh_warnings(result: IdentificationResult) -> list[str]:
         return []
     out = []
     if fv.same_plant is False:
+        models = "black-box and grey-box" if fv.greybox_fresh is not None else "black-box"
         out.append(
-            f"black-box and grey-box fresh-data fits are on a record of another plant "
+            f"{models} fresh-data fits are on a record of another plant "
             f"({fv.fresh_plant}) than the estimation record's ({fv.estimation_plant}): "
             "they validate nothing about this one"
         )

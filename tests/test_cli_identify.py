@@ -110,4 +110,4 @@ def test_from_names_the_records_plant_and_warns_of_another_model(saved, tmp_path
     assert main([*argv, "--model", str(other)]) == 0
     out = capsys.readouterr().out
     assert f"warning: --model {other} is not the plant the record names" in out
-    assert "only the record's plant is compared" in out
+    assert "the black-box's linear column is the record's plant" in out

@@ -78,7 +78,7 @@ PLANTS = (
         "shoulder pot span x 0.8, zero +0.1 rad",
         PlantChanges(joint="shoulder", pot_span=0.8, pot_zero_rad=0.1),
     ),
-    ("elbow payload 0.3 kg", PlantChanges(joint="elbow", payload_kg=0.3)),
+    ("shoulder payload 0.3 kg", PlantChanges(joint="shoulder", payload_kg=0.3)),
     ("elbow K x 1.3", PlantChanges(joint="elbow", motor_constant=1.3)),
     ("body drive offset 0.2 V", PlantChanges(joint="body", drive_offset_v=0.2)),
 )

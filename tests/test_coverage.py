@@ -98,8 +98,8 @@ def test_each_study_plant_moves_its_joints_truth(study_plants):
 
 
 #: The plants of the CI subset, one per joint (indices of PLANTS): the body's other
-#: friction, the shoulder's pot span and zero, the elbow's payload; and the drive offset.
-CI_PLANTS = (1, 3, 4)
+#: friction, the shoulder's payload, the elbow's motor constant; and the drive offset.
+CI_PLANTS = (1, 4, 5)
 DRIVE_OFFSET_PLANT = 6
 #: The subset's interval bound: at most one miss in its 9 (plant, figure) cases
 #: (docs/decisions.md#identification-coverage-subset).

@@ -88,6 +88,7 @@ nav:
       - Calibration: measurements/calibration.md
       - Benchmark: measurements/bench.md
       - Test suite: measurements/suite.md
+      - Fresh-data fits: measurements/fresh_fit.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

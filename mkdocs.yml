@@ -90,6 +90,7 @@ nav:
       - Benchmark: measurements/bench.md
       - Test suite: measurements/suite.md
       - Digital control: measurements/control.md
+      - Fresh-data fits: measurements/fresh_fit.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

@@ -64,13 +64,14 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import control
 import numpy as np
 
 import thesis
-from identification import d2c, dc_motor
+from identification import d2c, dc_motor, second_order
 from identification.assess import BlackboxAssessment, assess_blackbox
 from identification.estimation import MIN_SAMPLES, ModelFits, estimate, fit_models
 from identification.experiment import (
@@ -84,7 +85,8 @@ from identification.figures import log_to_recording
 from identification.fresh_validation import FreshValidation, fresh_validation
 from identification.record_file import ExperimentRecord
 from identification.result import IdentificationResult
-from identification.saved import SavedExperiment, load_saved, record_settings
+from identification.saved import SavedExperiment, load_saved, record_plant, record_settings
+from identification.second_order import SecondOrder
 from records import Record
 
 if TYPE_CHECKING:
@@ -385,6 +387,7 @@ def analyse_record(
         method=method,
         simulated_s=simulated_s,
         t0=t0,
+        model_parameters=model_parameters,
     )
 
 
@@ -399,6 +402,7 @@ def _result(
     method: str,
     simulated_s: float,
     t0: float,
+    model_parameters: dict | None,
 ) -> IdentificationResult:
     """The result record from the fits and the comparisons; ``wall_s`` counted from ``t0``."""
     return IdentificationResult(
@@ -431,6 +435,8 @@ def _result(
         assessment=checks.assessment,
         fresh_validation=checks.fresh_validation,
         greybox=checks.greybox,
+        second_order=checks.second_order,
+        model_parameters=model_parameters,
     )
 
 
@@ -442,6 +448,7 @@ class _Comparisons(NamedTuple):
     assessment: BlackboxAssessment | None
     greybox: GreyboxResult | None
     fresh_validation: FreshValidation | None
+    second_order: dict[str, SecondOrder]
 
 
 def _comparisons(
@@ -456,7 +463,7 @@ def _comparisons(
     """The linear model, the step test's k, the black-box's intervals and residual tests,
     the grey-box when ``method`` asks for it and the fit on a second record when given."""
     lin = linearised_model(record.twin_parameters)
-    k_step = _step_test_k(record.joint) if step_test else None
+    k_step = _step_test_k(record) if step_test else None
     form = fit.form
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
@@ -464,8 +471,11 @@ def _comparisons(
     gb = _greybox(record, method, model_parameters, greybox, form)
     fresh = None
     if validation_record is not None:
-        fresh = fresh_validation(fit.refinement.model, validation_record, gb)
-    return _Comparisons(lin, k_step, assessment, gb, fresh)
+        fresh = fresh_validation(fit.refinement.model, validation_record, gb, record)
+    forms = {"blackbox": second_order.blackbox_second_order(form, assessment)}
+    if gb is not None:
+        forms["greybox"] = second_order.greybox_second_order(record, gb)
+    return _Comparisons(lin, k_step, assessment, gb, fresh, forms)
 
 
 class _GreyboxRequest(NamedTuple):
@@ -498,12 +508,17 @@ def _greybox(
     )
 
 
-def _step_test_k(joint: str) -> float:
-    """The velocity constant from §5.2's saturated-ramp step test, on a separate arm."""
+def _step_test_k(record: ExperimentRecord) -> float | None:
+    """The velocity constant from §5.2's saturated-ramp step test, on a separate arm of the
+    plant the record names (None when that MJCF is not readable here, or the record names
+    none: a bench CSV)."""
     from lab.characterise import step_test
     from twin.arm import Arm
 
-    return float(step_test(Arm(), joint).k)
+    path = record_plant(record)
+    if path is None or not Path(path).is_file():
+        return None
+    return float(step_test(Arm(model_path=path), record.joint).k)
 
 
 def _check_inputs(

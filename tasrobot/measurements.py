@@ -1139,6 +1139,11 @@ TOPICS: tuple[Topic, ...] = (
     Topic("bench", "Performance figures (make bench)", _bench),
     Topic("suite", "The test suite", _suite),
     Topic("control", "The §8.2b digital laws against the lag networks", measure_control.measure),
+    Topic(
+        "fresh_fit",
+        "Fits on fresh records",
+        lambda: __import__("tasrobot.measure_fresh_fit", fromlist=["measure"]).measure(),
+    ),  # noqa: E501
 )
 
 

@@ -7,7 +7,7 @@ import pytest
 from tasrobot.cli import main
 from twin.modelling.altered import PlantChanges, write_altered_model
 
-NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "warnings"}
+NEW_KEYS = {"uncertainty", "residuals", "validation", "greybox", "second_order", "warnings"}
 OLD_KEYS = {"joint", "dt", "fit_percent", "continuous", "twin_linearised", "thesis", "gain"}
 
 
@@ -149,3 +149,22 @@ def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(
         {"cost", "step", "evaluation", "start"} <= set(d) for d in evaluations
     )
     assert lines[-1]["done"] == lines[-1]["total"]
+
+
+def test_from_names_the_records_plant_and_warns_of_another_model(saved, tmp_path, capsys):
+    """The text names the plant, pose and settings the record names; a --model that is not
+    that plant is warned of, the record's own plant is not."""
+    path, d = saved
+    argv = ["identify", "--joint", "elbow", "--from", str(path), "--method", "thesis"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    params = d["record"]["twin_parameters"]
+    plant = params["model_path"] or "the project's model"
+    pose = ", ".join(f"{q:.3f}" for q in params["joint_angles_rad"])
+    assert f"record: plant {plant} at pose {pose} rad" in out
+    assert "PRBS level 0.5 V, rotation 0" in out and "is not the plant" not in out
+    other = write_altered_model(PlantChanges(joint="elbow", gear=1.3), tmp_path / "g.xml")
+    assert main([*argv, "--model", str(other)]) == 0
+    out = capsys.readouterr().out
+    assert f"warning: --model {other} is not the plant the record names" in out
+    assert "the black-box's linear column is the record's plant" in out

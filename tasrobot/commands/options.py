@@ -63,17 +63,17 @@ def add_dc_joint(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joint", required=True, choices=DC_JOINTS)
 
 
-def add_model(parser: argparse.ArgumentParser) -> None:
+def add_model(parser: argparse.ArgumentParser, help: str = "MJCF scene of the plant") -> None:
     """Add ``--model PATH``: the MJCF scene of the plant (default the project's model).
 
     Parameters
     ----------
     parser
         The command's parser.
+    help
+        The option's help.
     """
-    parser.add_argument(
-        "--model", type=Path, default=None, metavar="PATH", help="MJCF scene of the plant"
-    )
+    parser.add_argument("--model", type=Path, default=None, metavar="PATH", help=help)
 
 
 def add_from(parser: argparse.ArgumentParser, help: str, *, required: bool = False) -> None:

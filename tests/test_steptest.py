@@ -126,13 +126,9 @@ def test_bad_arguments():
 
 
 def _cli(argv):
-    import argparse
+    from tasrobot.cli import build_parser
 
-    from tasrobot.commands import step
-
-    parser = argparse.ArgumentParser()
-    step.register(parser.add_subparsers())
-    args = parser.parse_args(["step", *argv])
+    args = build_parser().parse_args(["step", *argv])
     return args.func(args)
 
 

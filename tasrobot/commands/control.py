@@ -20,19 +20,18 @@ from __future__ import annotations
 import argparse
 import math
 
+from tasrobot.commands.options import add_json
 from tasrobot.output import print_json, progress_enabled
 from thesis import DC_JOINTS
 
-__all__ = ["register", "run"]
+__all__ = ["HELP", "add_arguments", "run"]
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "control",
-        help="compare the §8.2b digital laws with the lag networks on the twin",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+#: The command's line in ``tasrobot --help``.
+HELP = "compare the §8.2b digital laws with the lag networks on the twin"
+
+
+def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
     c = sub.add_parser("compare", help="every law on the chs 5-7 experiments, one table")
     c.add_argument("--law", action="append", default=None, metavar="NAME", help="a law (repeat)")
@@ -40,7 +39,7 @@ def register(subparsers) -> None:
     c.add_argument("--period", type=float, default=0.005, metavar="S", help="base period, s")
     c.add_argument("--host", choices=("1987", "modern"), default="1987")
     c.add_argument("--no-replay", action="store_true", help="leave the job's path out")
-    c.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json(c)
     _rrd_arguments(c)
     c.set_defaults(func=run)
     _register_step(sub)

@@ -26,7 +26,8 @@ Per joint, two kinds of parameter (`calibration.parameters`):
   experiments.
 
 The joints are nearly independent (each figure runs one joint, the others servoed at
-home), so `calibrate` fits them in parallel processes, every fit from `START`; it then
+home), so `calibrate` fits them side by side, every fit from `START`, each experiment a
+task on an embedded Dask cluster (`calibration.plan`, `parallel.cluster`); it then
 repeats the pass with the others at the numbers the first found (``passes``), towards
 the joint fixed point, so the result depends little on the text it started from. The
 teach-and-replay figures (`calibration.measured.replay_figures`) need the whole arm:
@@ -37,9 +38,11 @@ from __future__ import annotations
 
 import math
 import tempfile
+import threading
 import time
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -47,6 +50,7 @@ from scipy.optimize import minimize_scalar
 
 import thesis
 from calibration import directional, estimator_checks, measured
+from calibration import plan as plans
 from calibration.figure import Figure, objective
 from calibration.parameters import (
     FREE,
@@ -140,7 +144,8 @@ Progress = Callable[[int], None]
 
 @dataclass(frozen=True)
 class JointFit:
-    """One joint's calibration: its design, MJCF numbers, figures and cost."""
+    """One joint's calibration: its design, MJCF numbers, figures and cost (``wall_s``:
+    the fit's wall time, s; its experiments may have run on other processes)."""
 
     joint: str
     design: JointDesign
@@ -148,7 +153,7 @@ class JointFit:
     figures: tuple[Figure, ...]
     objective: float
     evaluations: int
-    cpu_s: float
+    wall_s: float
 
 
 @dataclass(frozen=True)
@@ -199,13 +204,15 @@ def motor_params(design: JointDesign, constants: tuple[float, float, float]) -> 
     return derive(design, j_link=j_link, pot_v_per_rad=kp, half_range_rad=half)
 
 
-def _measure(design: JointDesign, base_text: str, constants, folder: Path) -> list[Figure]:
+#: ``run(calls) -> results``: how a calibration runs its independent experiments
+#: (`calibration.plan.serial_map` here, `calibration.plan.dask_map` on the cluster).
+Runner = Callable[[list], list]
+
+
+def _measure(design: JointDesign, base_text: str, constants, folder: Path, run: Runner):
     text = render(base_text, design.joint, motor_params(design, constants))
     scene = candidate_scene(text, folder)
-    figures: list[Figure] = []
-    for source in FIT_SOURCES:
-        figures.extend(source(scene, (design.joint,)))
-    return figures
+    return plans.measure(plans.plan(FIT_SOURCES, scene, (design.joint,)), run)
 
 
 def _value(figures: list[Figure], prefix: str) -> list[tuple[float, float]]:
@@ -262,9 +269,9 @@ class _Search:
     ``minimize_scalar``)
     on the one objective; remembers the best design seen."""
 
-    def __init__(self, design, base_text, constants, folder, budget, progress):
+    def __init__(self, design, base_text, constants, folder, budget, progress, run):
         self.design, self.base_text, self.constants = design, base_text, constants
-        self.folder, self.budget, self.progress = folder, budget, progress
+        self.folder, self.budget, self.progress, self.run = folder, budget, progress, run
         self.names = list(FREE)
         self.best: tuple[float, JointDesign, list[Figure]] | None = None
         self.evaluations = 0
@@ -277,7 +284,7 @@ class _Search:
     def evaluate(self, design: JointDesign) -> list[Figure]:
         if self.evaluations >= self.budget:
             raise _Budget
-        figures = _measure(design, self.base_text, self.constants, self.folder)
+        figures = _measure(design, self.base_text, self.constants, self.folder, self.run)
         self.evaluations += 1
         if self.progress is not None:
             self.progress(1)
@@ -313,27 +320,29 @@ def fit_joint(
     rounds: int = 3,
     budget: int = 8,
     progress: Progress | None = None,
+    run: Runner = plans.serial_map,
 ) -> JointFit:
     """Calibrate one joint from `START`: ``rounds`` of (fixed-point step, a search of the
     base static level with at most ``budget`` evaluations, keeping the best design it
     saw), then a last fixed-point step, kept unless it raises the objective (on the
-    elbow it tipped the −5 V overshoot past its bound by one ADC code)."""
+    elbow it tipped the −5 V overshoot past its bound by one ADC code). Each evaluation's
+    experiments go through ``run`` (`calibration.plan`: here, or as Dask tasks)."""
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    t0 = time.process_time()
+    t0 = time.perf_counter()
     base_text = model_text() if base_text is None else base_text
     constants = joint_constants(joint)
     design, evaluations = start_design(joint), 0
     with tempfile.TemporaryDirectory(prefix=f"calibrate-{joint}-") as tmp:
         folder = Path(tmp)
         for _ in range(rounds):
-            search = _Search(design, base_text, constants, folder, budget + 1, progress)
+            search = _Search(design, base_text, constants, folder, budget + 1, progress, run)
             design = correct(design, search.evaluate(design))
             search.design, search.best = design, None  # the search starts from the step
             search.run()
             evaluations += search.evaluations
             design = search.best[1] if search.best else design
-        last = _Search(design, base_text, constants, folder, 2, progress)
+        last = _Search(design, base_text, constants, folder, 2, progress, run)
         last.evaluate(correct(design, last.evaluate(design)))
         _, design, figures = last.best  # the step is kept unless it raises the objective
         evaluations += last.evaluations
@@ -344,14 +353,8 @@ def fit_joint(
         tuple(figures),
         objective(figures),
         evaluations,
-        time.process_time() - t0,
+        time.perf_counter() - t0,
     )
-
-
-def _fit_in_worker(args) -> JointFit:
-    joint, base_text, rounds, budget, queue = args
-    report = (lambda n: queue.put(n)) if queue is not None else None
-    return fit_joint(joint, base_text=base_text, rounds=rounds, budget=budget, progress=report)
 
 
 def evaluations_per_joint(rounds: int = 3, budget: int = 8, passes: int = 1) -> int:
@@ -370,49 +373,73 @@ def calibrate(
     report_sources: tuple[measured.Source, ...] = REPORT_SOURCES,
     base_text: str | None = None,
 ) -> Calibration:
-    """Fit ``joints`` (in ``workers`` processes) from `START`, ``passes`` times, each pass
-    with the other joints at the numbers of the pass before (the first: at those of
-    ``base_text``, default the project's MJCF); render them into the model text and
-    measure the whole-arm figures on the result."""
+    """Fit ``joints`` from `START`, ``passes`` times, each pass with the other joints at
+    the numbers of the pass before (the first: at those of ``base_text``, default the
+    project's MJCF); render them into the model text and measure the whole-arm figures on
+    the result. With ``workers`` > 1 every experiment is a task on an embedded Dask
+    cluster of that many processes (`parallel.cluster`), the joints' fits side by side:
+    the same figures as on one, sooner."""
     for joint in joints:
         if joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     if passes < 1:
         raise ValueError(f"passes must be at least 1, got {passes}")
     text = model_text() if base_text is None else base_text
-    for _ in range(passes):
-        fits = _run_fits(joints, text, workers, rounds, budget, progress)
-        for fit in fits:
-            text = render(text, fit.joint, fit.params)
-    arm_figures: list[Figure] = []
-    with tempfile.TemporaryDirectory(prefix="calibrate-arm-") as tmp:
-        scene = candidate_scene(text, Path(tmp))
-        for source in report_sources:
-            arm_figures.extend(source(scene, joints))
+    with _runner(workers) as run:
+        for _ in range(passes):
+            fits = _run_fits(joints, text, run, rounds, budget, progress)
+            for fit in fits:
+                text = render(text, fit.joint, fit.params)
+        with tempfile.TemporaryDirectory(prefix="calibrate-arm-") as tmp:
+            scene = candidate_scene(text, Path(tmp))
+            arm_figures = plans.measure(plans.plan(report_sources, scene, joints), run)
     return Calibration(text, tuple(fits), tuple(arm_figures))
 
 
-def _run_fits(joints, base_text, workers, rounds, budget, progress) -> list[JointFit]:
-    if workers <= 1 or len(joints) == 1:
-        return [
-            fit_joint(j, base_text=base_text, rounds=rounds, budget=budget, progress=progress)
-            for j in joints
-        ]
-    import multiprocessing as mp
-    import queue as queue_mod
+@contextmanager
+def _runner(workers: int, done: Progress | None = None) -> Iterator[Runner]:
+    """`calibration.plan.serial_map` for one worker, else a map onto an embedded cluster."""
+    if workers <= 1:
+        yield plans.serial_map
+        return
+    from parallel.cluster import embedded_client
 
-    with mp.Manager() as manager:
-        q = manager.Queue()
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            jobs = [pool.submit(_fit_in_worker, (j, base_text, rounds, budget, q)) for j in joints]
-            while not all(job.done() for job in jobs):
-                try:
-                    n = q.get(timeout=0.2)
-                except queue_mod.Empty:
-                    continue
-                if progress is not None:
-                    progress(n)
-            return [job.result() for job in jobs]
+    with embedded_client(workers) as client:
+        yield plans.dask_map(client, done)
+
+
+def _run_fits(joints, base_text, run, rounds, budget, progress) -> list[JointFit]:
+    """Each joint's fit; beside each other (threads handing their tasks to ``run``) unless
+    ``run`` is the serial map."""
+    report = progress
+    if progress is not None:
+        lock = threading.Lock()
+
+        def report(n: int) -> None:
+            with lock:
+                progress(n)
+
+    def one(joint: str) -> JointFit:
+        return fit_joint(
+            joint, base_text=base_text, rounds=rounds, budget=budget, progress=report, run=run
+        )
+
+    if run is plans.serial_map or len(joints) == 1:
+        return [one(j) for j in joints]
+    with ThreadPoolExecutor(max_workers=len(joints)) as pool:
+        return list(pool.map(one, joints))
+
+
+def check_tasks(joints: tuple[str, ...] = DC_JOINTS) -> int:
+    """The number of experiments :func:`check` runs on ``joints`` (for a progress bar)."""
+    return sum(len(p.calls) for p in _check_plan(joints, None))
+
+
+def _check_plan(joints: tuple[str, ...], model_path: Path | None) -> list[plans.Part]:
+    parts = []
+    for joint in joints:
+        parts.extend(plans.plan(FIT_SOURCES, model_path, (joint,)))
+    return parts + plans.plan(REPORT_SOURCES, model_path, joints)
 
 
 def check(
@@ -420,23 +447,35 @@ def check(
     *,
     model_path: Path | None = None,
     progress: Progress | None = None,
+    workers: int = 1,
 ) -> Calibration:
-    """Every figure of `FIT_SOURCES` and `REPORT_SOURCES` on a model as it is (no fit)."""
-    figures: list[Figure] = []
+    """Every figure of `FIT_SOURCES` and `REPORT_SOURCES` on a model as it is (no fit),
+    each experiment a task on ``workers`` processes (one: here); ``progress(1)`` as each
+    of the :func:`check_tasks` experiments finishes."""
     for joint in joints:
         if joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-        for source in FIT_SOURCES:
-            figures.extend(source(model_path, (joint,)))
-        if progress is not None:
-            progress(1)
-    for source in REPORT_SOURCES:
-        figures.extend(source(model_path, joints))
-    if progress is not None:
-        progress(1)
+    parts = _check_plan(joints, model_path)
+    with _runner(workers, progress) as run:
+        if run is plans.serial_map and progress is not None:
+            run = _counting(progress)
+        figures = plans.measure(parts, run)
     text = (
         model_text()
         if model_path is None
         else (Path(model_path).parent / "tasrobot0.xml").read_text()
     )
     return Calibration(text, (), tuple(figures))
+
+
+def _counting(progress: Progress) -> Runner:
+    """The serial map, reporting ``progress(1)`` after each call."""
+
+    def run(calls: list) -> list:
+        out = []
+        for fn, args in calls:
+            out.append(fn(*args))
+            progress(1)
+        return out
+
+    return run

@@ -57,6 +57,9 @@ __all__ = [
     "replay_figures",
     "rise_band_s",
     "step_figures",
+    "step_grid",
+    "step_join",
+    "step_run",
 ]
 
 Source = Callable[[Path | None, tuple[str, ...]], list[Figure]]
@@ -285,32 +288,62 @@ def _steady_state_figures(joint: str, up, down) -> list[Figure]:
     ]
 
 
+def step_grid() -> tuple[tuple[float, float], ...]:
+    """The ±5 V steps `step_figures` runs per joint: (start reference V, step V), in order."""
+    return tuple((start, volts) for start in LIMIT_CYCLE_STARTS_V for volts in (STEP_V, -STEP_V))
+
+
+def step_run(model_path: Path | None, joint: str, start_v: float, volts: float):
+    """One step of `step_grid` on a fresh twin of ``model_path`` (an independent experiment).
+
+    Parameters
+    ----------
+    model_path
+        MJCF scene, None for the project's.
+    joint
+        A DC joint.
+    start_v, volts
+        Start reference and step (V).
+
+    Returns
+    -------
+    lab.steptest.StepTestResult
+        The step test's result.
+    """
+    return _step(model_path, joint, start_v, volts)
+
+
+def step_join(model_path: Path | None, joint: str, runs: list) -> list[Figure]:
+    """`step_figures` of one joint from its `step_grid` runs (in the grid's order)."""
+    kb = Arm(model_path).pot_v_per_rad(DC_JOINTS.index(joint)) * math.pi / 180.0
+    by_step = dict(zip(step_grid(), runs, strict=True))
+    out = []
+    for (start, volts), res in by_step.items():
+        direction = "up" if volts > 0 else "down"
+        out.append(
+            Figure(
+                f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
+                "§8.1, Table 5.5-6",
+                joint,
+                direction,
+                "deg",
+                1.0,
+                _tail_deviation_deg(res, kb),
+                0.25,
+                weight=3.0,
+                bound_only=True,
+            )
+        )
+    out.extend(_home_step_figures(joint, by_step[0.0, STEP_V], by_step[0.0, -STEP_V], kb))
+    return out
+
+
 def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
     """The compensated ±5 V steps (module docstring); 6 runs of 30 s per joint."""
     out = []
     for joint in joints:
-        kb = Arm(model_path).pot_v_per_rad(DC_JOINTS.index(joint)) * math.pi / 180.0
-        runs = {}
-        for start in LIMIT_CYCLE_STARTS_V:
-            for volts in (STEP_V, -STEP_V):
-                res = _step(model_path, joint, start, volts)
-                runs[start, volts] = res
-                direction = "up" if volts > 0 else "down"
-                out.append(
-                    Figure(
-                        f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
-                        "§8.1, Table 5.5-6",
-                        joint,
-                        direction,
-                        "deg",
-                        1.0,
-                        _tail_deviation_deg(res, kb),
-                        0.25,
-                        weight=3.0,
-                        bound_only=True,
-                    )
-                )
-        out.extend(_home_step_figures(joint, runs[0.0, STEP_V], runs[0.0, -STEP_V], kb))
+        runs = [step_run(model_path, joint, start, volts) for start, volts in step_grid()]
+        out.extend(step_join(model_path, joint, runs))
     return out
 
 

@@ -3,7 +3,8 @@
 :func:`run_sweep` sends every run of a :class:`sweep.spec.SweepSpec` that the output
 folder does not hold yet to a ``dask.distributed`` cluster - an embedded
 ``LocalCluster`` (one process per worker, one thread each: the twin's boards are Python
-and hold the GIL) or an existing scheduler - and writes each result as it arrives
+and hold the GIL; :mod:`parallel.cluster`, shared with the calibration) or an existing
+scheduler - and writes each result as it arrives
 (``distributed.as_completed``) to ``rows/<key>.json`` in the folder, atomically. The
 table (:mod:`sweep.table`) is rebuilt from those files at the end, and also when the
 sweep is interrupted (Ctrl-C, a lost worker): what finished is kept, and the same command
@@ -22,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import parallel.cluster as cluster_module
 from sweep.runs import ResultRow, run_row
 from sweep.spec import RunRow, SweepSpec
 from sweep.table import TABLE_FILE, write_table
@@ -99,54 +101,13 @@ def read_rows(out: str | Path) -> dict[str, ResultRow]:
     return found
 
 
-def _quiet_ctrl_c_plugin():
-    """A worker plugin: the embedded cluster's workers ignore Ctrl-C.
-
-    A terminal's Ctrl-C reaches every process of the foreground group; the sweep's own
-    process handles it (keeps the finished rows, closes the cluster, exits 130), so its
-    worker processes leave it alone instead of dying with tracebacks. They stop when the
-    cluster closes them.
-    """
-    from distributed.diagnostics.plugin import WorkerPlugin
-
-    class IgnoreCtrlC(WorkerPlugin):
-        def setup(self, worker) -> None:
-            import signal
-            import threading
-
-            if threading.current_thread() is threading.main_thread():
-                signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    return IgnoreCtrlC()
-
-
-#: How the embedded cluster's nannies start their worker processes: forked from a
-#: fork server (one clean process, started once per sweep process, that has imported
-#: ``distributed``) instead of Dask's default ``spawn``, where every worker is a fresh
-#: interpreter importing ``distributed`` itself. docs/decisions.md#sweep-overhead.
-WORKER_START_METHOD = "forkserver"
+#: The embedded cluster's worker start method (:data:`parallel.cluster.WORKER_START_METHOD`).
+WORKER_START_METHOD = cluster_module.WORKER_START_METHOD
 
 
 def _client(workers: int, scheduler: str | None):
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s"), None
-        except OSError as exc:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
-    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=50,  # logging.CRITICAL: a run that fails is a row, not a log line
-        )
-    client = Client(cluster)
-    client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
-    return client, cluster
+    """:func:`parallel.cluster.start_client`: ``(client, cluster or None)``."""
+    return cluster_module.start_client(workers, scheduler)
 
 
 def _compute(client, todo: list[RunRow], out: Path, done: Callable[[ResultRow], None]) -> None:

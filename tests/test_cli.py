@@ -48,7 +48,11 @@ def test_bench_json_reports_the_physical_ratio(capsys):
     ratio = out["figures"]["physical_twin_cost_ratio"]
     assert ratio > 0
     assert out["targets"]["physical_twin_cost_ratio"]["target"] == "<= 1.25"
-    assert code == (0 if out["targets"]["physical_twin_cost_ratio"]["met"] else 1)
+    verdict = out["targets"]["physical_twin_cost_ratio"]["verdict"]
+    assert code == (1 if verdict == "missed" else 0)
+    assert (
+        out["summary"].startswith("targets: ") and "machine.physical.free_cores" in out["figures"]
+    )
     args = build_parser().parse_args(["bench", "--only", "nothing"])
     with pytest.raises(ValueError, match="--only"):
         args.func(args)

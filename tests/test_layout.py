@@ -16,6 +16,7 @@ RANK = {
     "thesis": 0,
     "records": 1,
     "files": 1,
+    "parallel": 1,
     "twin": 2,
     "lab": 3,
     "viz": 3,

@@ -7,6 +7,8 @@ do not depend on how fast this machine is today. The targets:
 - ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
 - ``full_twin_cost_ratio`` <= 1.3 (boards and physics over bare MuJoCo);
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
+- ``identification_cost_ratio`` <= 1.2 (that identification's wall time over bare MuJoCo's
+  for the simulated time of its experiments, measured in the same run);
 - ``identification_greybox_wall_s`` <= 30 (the grey-box fit of one joint's §4.7 record);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
@@ -20,7 +22,16 @@ do not depend on how fast this machine is today. The targets:
   before the run);
 - ``cli_help_s`` <= 0.3 (``tasrobot --help``, a fresh interpreter each time);
 - ``realtime_abs_error_pct`` <= 2 (``--realtime 1`` over 30 s simulated: how far the
-  wall time is from 30 s; this group takes 30 s of wall time by design).
+  wall time is from 30 s; this group takes 30 s of wall time by design);
+- ``calibrate_wall_s`` <= 60 and ``calibrate_check_wall_s`` <= 15 (``tasrobot calibrate``
+  and ``--check`` on two workers).
+
+The machine (:mod:`tasrobot.bench.machine`): before and after each group the bench
+samples the load and the cores other processes keep busy, and prints them with the
+group's figures (``machine.<group>.*``). A figure whose group ran with fewer free cores
+than it needs is "not judged", with the reason, instead of failing; the closing line
+counts the targets met, missed and not judged. The exit code is 1 only when a judged
+target is missed.
 """
 
 from __future__ import annotations
@@ -34,6 +45,7 @@ TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
     "full_twin_cost_ratio": ("<=", 1.3),
     "identification_wall_s": ("<=", 30.0),
+    "identification_cost_ratio": ("<=", 1.2),
     "identification_greybox_wall_s": ("<=", 30.0),
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
@@ -46,11 +58,13 @@ TARGETS = {
     "slider_step_ms": ("<=", 500.0),
     "live_refused_connect_s": ("<=", 10.0),
     "cli_help_s": ("<=", 0.3),
+    "calibrate_wall_s": ("<=", 60.0),
+    "calibrate_check_wall_s": ("<=", 15.0),
 }
 
 GROUPS = (
     "physical", "full", "identification", "trajectory", "sweep", "interactive", "cli",
-    "realtime",
+    "realtime", "calibration",
 )  # fmt: skip
 
 
@@ -146,6 +160,12 @@ def _realtime() -> dict:
     return _flat("realtime_", bench_realtime())
 
 
+def _calibration() -> dict:
+    from tasrobot.bench.calibration import bench_calibration
+
+    return _flat("", bench_calibration())
+
+
 #: Each group's measurement, in ``GROUPS`` order: a function returning its flat figures.
 MEASURE = {
     "physical": _physical,
@@ -156,6 +176,7 @@ MEASURE = {
     "interactive": _interactive,
     "cli": _cli,
     "realtime": _realtime,
+    "calibration": _calibration,
 }
 
 
@@ -165,15 +186,12 @@ def _flat(prefix: str, d: dict) -> dict:
     return out
 
 
-def verdicts(figures: dict) -> dict:
-    """Each measured figure that has a target: ``{"target": "<= 5", "met": bool}``."""
-    out = {}
-    for name, (op, limit) in TARGETS.items():
-        if name in figures and isinstance(figures[name], int | float):
-            value = float(figures[name])
-            ok = value <= limit if op == "<=" else value >= limit
-            out[name] = {"target": f"{op} {limit:g}", "met": ok}
-    return out
+def verdicts(figures: dict, free_cores: dict[str, float] | None = None) -> dict:
+    """Each measured figure that has a target: ``{"target", "verdict", "reason"}``
+    (:func:`tasrobot.bench.machine.judge`; ``free_cores`` per figure, default all judged)."""
+    from tasrobot.bench.machine import judge
+
+    return judge(figures, TARGETS, free_cores or {})
 
 
 def _print_lines(figures: dict, verdict: dict) -> None:
@@ -185,8 +203,24 @@ def _print_lines(figures: dict, verdict: dict) -> None:
         mark = ""
         if name in verdict:
             v = verdict[name]
-            mark = f"   (target {v['target']}: {'met' if v['met'] else 'NOT met'})"
+            said = {"met": "met", "missed": "NOT met"}.get(v["verdict"], "not judged")
+            reason = f": {v['reason']}" if v["reason"] else ""
+            mark = f"   (target {v['target']}: {said}{reason})"
         sys.stdout.write(f"{name}: {text}{mark}\n")
+
+
+def _measure_group(group: str, sample) -> tuple[dict, float]:
+    """One group's figures with the machine before and after; and its free cores."""
+    before = sample()
+    figures = MEASURE[group]()
+    after = sample()
+    free = min(before.free_cores, after.free_cores)
+    machine = {
+        f"machine.{group}.load_1min": max(before.load_1min, after.load_1min),
+        f"machine.{group}.cpus": before.cpus,
+        f"machine.{group}.free_cores": round(free, 2),
+    }
+    return {**machine, **figures}, free
 
 
 def run(args) -> int:
@@ -196,14 +230,21 @@ def run(args) -> int:
     bad = [g for g in groups if g not in GROUPS]
     if bad or not groups:
         raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
+    from tasrobot.bench.machine import sample_machine, tally
+
     figures: dict = {}
+    free_cores: dict[str, float] = {}
     with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
         for group in (g for g in GROUPS if g in groups):
-            figures.update(MEASURE[group]())
+            measured, free = _measure_group(group, sample_machine)
+            figures.update(measured)
+            free_cores.update({name: free for name in measured})
             bar.update()
-    verdict = verdicts(figures)
+    verdict = verdicts(figures, free_cores)
+    closing = tally(verdict)
     if args.json:
-        print_json({"figures": figures, "targets": verdict})
+        print_json({"figures": figures, "targets": verdict, "summary": closing})
     else:
         _print_lines(figures, verdict)
-    return 0 if all(v["met"] for v in verdict.values()) else 1
+        sys.stdout.write(closing + "\n")
+    return 1 if any(v["verdict"] == "missed" for v in verdict.values()) else 0

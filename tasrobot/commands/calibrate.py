@@ -61,9 +61,7 @@ def register(subparsers) -> None:
         metavar="P",
         help="passes over the joints, each with the others at the last pass's numbers (1..4)",
     )
-    p.add_argument(
-        "--workers", type=int, default=2, metavar="W", help="processes, one joint each (1..3)"
-    )
+    p.add_argument("--workers", type=int, default=2, metavar="W", help="worker processes (1..3)")
     p.add_argument("--write", action="store_true", help="write the calibrated MJCF")
     p.add_argument(
         "--out",
@@ -132,7 +130,7 @@ def _param_rows(fits) -> list[str]:
             f"    MJCF: K {q.k_nm_per_a:.6g} N m/A, L {q.inductance_h:.6g} H, armature "
             f"{q.armature:.6g}, damping {q.damping:.6g}, lugre "
             f"{' '.join(f'{x:.6g}' for x in q.lugre)}; objective {fit.objective:.3g} "
-            f"({fit.evaluations} experiment sets, {fit.cpu_s:.0f} s CPU)"
+            f"({fit.evaluations} experiment sets, {fit.wall_s:.0f} s)"
         )
     return lines
 
@@ -149,7 +147,7 @@ def _document(cal, fits, wall_s: float, written) -> dict:
                 "params": fit.params._asdict(),
                 "objective": fit.objective,
                 "evaluations": fit.evaluations,
-                "cpu_s": fit.cpu_s,
+                "wall_s": fit.wall_s,
             }
             for fit in fits
         },
@@ -174,9 +172,9 @@ def _run(args, joints, target) -> int:
 
     t0 = time.perf_counter()
     if args.check:
-        total = len(joints) + 1
+        total = calfit.check_tasks(joints)
         with Progress(total, "measuring figures", enabled=not args.json) as bar:
-            cal = calfit.check(joints, progress=bar.update)
+            cal = calfit.check(joints, progress=bar.update, workers=args.workers)
     else:
         total = (
             len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget, args.passes) + 1

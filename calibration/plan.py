@@ -1,0 +1,166 @@
+"""The calibration's experiments as independent tasks, run one by one or on Dask (§4.7, §5.2-5.5).
+
+Every figure source (`calibration.measured.Source`) measures each joint on fresh twins of
+one MJCF, so its experiments do not depend on each other: a source's figures for several
+joints are its figures for each joint in turn, and `calibration.measured.step_figures`
+splits further into its six ±5 V steps (`calibration.measured.step_grid`). :func:`plan`
+turns sources and joints into those independent calls (:class:`Part`: the calls of one
+source and joint, and how their results become figures), :func:`measure` runs them
+through a *map* (``map(calls) -> results``, in order) and joins the figures in the order
+the sources would have given them. :func:`serial_map` runs the calls here;
+:func:`dask_map` runs them as tasks on a Dask client (:mod:`parallel.cluster`), so the
+figures are the same either way, only sooner on two cores.
+
+The whole-arm sources (`WHOLE_ARM`: the teach-and-replay moves every joint at once) are
+one call for all joints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from calibration import measured
+from calibration.figure import Figure
+
+__all__ = ["WHOLE_ARM", "Call", "Part", "plan", "measure", "serial_map", "dask_map"]
+
+#: A call: a picklable function and its arguments.
+Call = tuple[Callable, tuple]
+#: Sources measured once for all the joints (the whole arm moves in one experiment).
+WHOLE_ARM: tuple[measured.Source, ...] = (measured.replay_figures,)
+
+
+@dataclass(frozen=True)
+class Part:
+    """One source's independent calls for one joint (or all, for a whole-arm source).
+
+    Attributes
+    ----------
+    calls
+        The calls, each an independent experiment.
+    join
+        ``join(results) -> list[Figure]``: the source's figures from the calls' results
+        (in the calls' order).
+    """
+
+    calls: tuple[Call, ...]
+    join: Callable[[list], list[Figure]]
+
+
+def _first(results: list) -> list[Figure]:
+    return results[0]
+
+
+class _StepJoin:
+    """`calibration.measured.step_join` bound to a model and joint (picklable, comparable)."""
+
+    def __init__(self, model_path: Path | None, joint: str):
+        self.model_path, self.joint = model_path, joint
+
+    def __call__(self, results: list) -> list[Figure]:
+        return measured.step_join(self.model_path, self.joint, results)
+
+
+def plan(
+    sources: Sequence[measured.Source], model_path: Path | None, joints: tuple[str, ...]
+) -> list[Part]:
+    """The independent calls of ``sources`` on ``joints``, in the order of their figures.
+
+    Parameters
+    ----------
+    sources
+        Figure sources, ``source(model_path, joints) -> list[Figure]``.
+    model_path
+        MJCF scene, None for the project's.
+    joints
+        DC joints, in order.
+
+    Returns
+    -------
+    list of Part
+        Per source, one part per joint (one for a `WHOLE_ARM` source).
+    """
+    parts = []
+    for source in sources:
+        if source in WHOLE_ARM:
+            parts.append(Part(((source, (model_path, tuple(joints))),), _first))
+        elif source is measured.step_figures:
+            for joint in joints:
+                calls = tuple(
+                    (measured.step_run, (model_path, joint, start, volts))
+                    for start, volts in measured.step_grid()
+                )
+                parts.append(Part(calls, _StepJoin(model_path, joint)))
+        else:
+            parts.extend(Part(((source, (model_path, (j,))),), _first) for j in joints)
+    return parts
+
+
+def measure(parts: Sequence[Part], run: Callable[[list[Call]], list]) -> list[Figure]:
+    """Run every call of ``parts`` through ``run`` at once and join their figures.
+
+    Parameters
+    ----------
+    parts
+        From :func:`plan` (the parts of several plans may be concatenated).
+    run
+        ``run(calls) -> results`` in the calls' order (:func:`serial_map`, :func:`dask_map`).
+
+    Returns
+    -------
+    list of Figure
+        The parts' figures, in the parts' order.
+    """
+    calls = [c for p in parts for c in p.calls]
+    results = run(calls)
+    out: list[Figure] = []
+    i = 0
+    for p in parts:
+        out.extend(p.join(results[i : i + len(p.calls)]))
+        i += len(p.calls)
+    return out
+
+
+def _call(fn: Callable, args: tuple):
+    return fn(*args)
+
+
+def serial_map(calls: list[Call]) -> list:
+    """Each call in turn, here.
+
+    Parameters
+    ----------
+    calls
+        The calls.
+
+    Returns
+    -------
+    list
+        Their results, in order.
+    """
+    return [fn(*args) for fn, args in calls]
+
+
+def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[list[Call]], list]:
+    """A map running each call as a task on ``client``'s cluster.
+
+    Parameters
+    ----------
+    client
+        A ``distributed.Client`` (:func:`parallel.cluster.embedded_client`).
+    done
+        ``done(1)`` as each task finishes, or None.
+
+    Returns
+    -------
+    callable
+        ``run(calls) -> results``, in the calls' order.
+    """
+    from parallel.cluster import map_ordered
+
+    def run(calls: list[Call]) -> list:
+        return map_ordered(client, _call, [(fn, args) for fn, args in calls], done=done)
+
+    return run

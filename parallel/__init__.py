@@ -1,0 +1,1 @@
+"""Independent tasks on Dask: the embedded cluster the sweeps and the calibration share."""

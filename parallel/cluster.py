@@ -1,0 +1,147 @@
+"""An embedded Dask cluster for independent experiments, and tasks mapped onto it.
+
+The sweeps (:mod:`sweep.engine`) and the calibration (:mod:`calibration.fit`) both run
+many independent twin experiments; this module is the part they share, below both
+layers: :func:`start_client` (an embedded ``LocalCluster``, one process per worker and
+one thread each, since the twin's boards are Python and hold the GIL; or an existing
+scheduler) and :func:`map_ordered` (tasks submitted at once, results in the order of
+their arguments). The embedded cluster's workers are forked from a fork server
+(:data:`WORKER_START_METHOD`, docs/decisions.md#sweep-overhead) and ignore Ctrl-C (the
+process that owns the cluster handles it and closes the cluster).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+
+__all__ = ["WORKER_START_METHOD", "embedded_client", "map_ordered", "start_client"]
+
+#: How the embedded cluster's nannies start their worker processes: forked from a
+#: fork server (one clean process, started once per process that owns a cluster, that
+#: has imported ``distributed``) instead of Dask's default ``spawn``, where every worker
+#: is a fresh interpreter importing ``distributed`` itself. docs/decisions.md#sweep-overhead.
+WORKER_START_METHOD = "forkserver"
+
+
+def _quiet_ctrl_c_plugin():
+    """A worker plugin: the embedded cluster's workers ignore Ctrl-C.
+
+    A terminal's Ctrl-C reaches every process of the foreground group; the owning
+    process handles it (keeps what finished, closes the cluster), so its worker
+    processes leave it alone instead of dying with tracebacks. They stop when the
+    cluster closes them.
+    """
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreCtrlC(WorkerPlugin):
+        def setup(self, worker) -> None:
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreCtrlC()
+
+
+def start_client(workers: int, scheduler: str | None = None):
+    """A Dask client on an embedded cluster of ``workers`` processes, or on ``scheduler``.
+
+    Parameters
+    ----------
+    workers
+        Worker processes of the embedded cluster (one thread each), >= 1.
+    scheduler
+        ``tcp://host:port`` of an existing scheduler to use instead, or None.
+
+    Returns
+    -------
+    tuple
+        ``(client, cluster)``; ``cluster`` is None for an existing scheduler. The caller
+        closes both.
+    """
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except OSError as exc:
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
+    if int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
+        cluster = LocalCluster(
+            n_workers=int(workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=50,  # logging.CRITICAL: a failed task raises in the caller
+        )
+    client = Client(cluster)
+    client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
+    return client, cluster
+
+
+@contextmanager
+def embedded_client(workers: int) -> Iterator:
+    """:func:`start_client` on an embedded cluster, closed on leaving the block.
+
+    Parameters
+    ----------
+    workers
+        Worker processes, >= 1.
+
+    Yields
+    ------
+    distributed.Client
+    """
+    client, cluster = start_client(workers)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def map_ordered(
+    client,
+    fn: Callable,
+    args: Sequence[tuple],
+    *,
+    done: Callable[[int], None] | None = None,
+) -> list:
+    """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
+
+    The tasks are submitted at once (``pure=False``: each runs, none is taken from a
+    cache) and their results returned in the order of ``args``; the first task that
+    raised re-raises here, after the rest are cancelled.
+
+    Parameters
+    ----------
+    client
+        A ``distributed.Client``.
+    fn
+        A picklable function.
+    args
+        One argument tuple per call.
+    done
+        ``done(1)`` as each task finishes (a progress bar's update).
+
+    Returns
+    -------
+    list
+        The results, in the order of ``args``.
+    """
+    from distributed import as_completed
+
+    futures = [client.submit(fn, *a, pure=False) for a in args]
+    try:
+        for future in as_completed(futures):
+            future.result()  # re-raises a task's exception
+            if done is not None:
+                done(1)
+        return [f.result() for f in futures]
+    finally:
+        client.cancel([f for f in futures if not f.done()])

@@ -36,6 +36,7 @@ from pathlib import Path
 import thesis
 from files import write_text
 from records import Record
+from tasrobot.bench import profiles
 
 __all__ = [
     "TOPICS",
@@ -1146,6 +1147,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("calibration", "The calibration's figures of the committed MJCF", _calibration),
     Topic("bench", "Performance figures (make bench)", _bench),
     Topic("suite", "The test suite", _suite),
+    Topic("profiles", "Where the waits go: profiles against bare MuJoCo", profiles.sections),
 )
 
 

@@ -103,3 +103,10 @@ def test_a_rotated_sequence_meets_the_same_bounds(rotated, joint):
     e = rotated[joint]
     _check_time_constants(joint, e)
     assert abs(e["gain_over_gid_step_k"] - 1.0) <= GAIN_BAND[joint], joint
+
+
+def test_the_bare_reference_grows_with_the_simulated_time():
+    from tasrobot.bench.identification import bare_seconds
+
+    short, long = bare_seconds(0.05), bare_seconds(0.5)
+    assert 0 < short < long

@@ -5,9 +5,12 @@
   T = 0.05 s, and the literal covariance-form loop's time for comparison.
 * :func:`identification_bench` — the three-joint §4.7 programme (experiments on fresh
   twins, estimation, refinement, conversion, comparison) with the thesis's settings:
-  ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds,
-  and the project's acceptance figures (time constants within 10 % of the twin's
-  linearised model and of eqs 4.7-5; gain within 20 % of G_id × the step-test k).
+  ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds;
+  ``identification_cost_ratio``, that wall time over bare ``mj_step``'s for the summed
+  simulated time of the experiments, measured right after (target ≤ 1.2: the
+  identification at the physics floor); and the project's acceptance figures (time
+  constants within 10 % of the twin's linearised model and of eqs 4.7-5; gain within
+  20 % of G_id × the step-test k).
 * :func:`greybox_bench` — the friction-aware grey-box fit (:mod:`identification.greybox`)
   of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated):
   ``identification_greybox_wall_s`` (target ≤ 30 s), the experiment excluded.
@@ -70,14 +73,36 @@ def identification_bench(
     t0 = time.perf_counter()
     results = identify_joints(workers=workers, overrides=overrides, progress=progress)
     wall = time.perf_counter() - t0
+    simulated = float(sum(r["simulated_s"] for r in results.values()))
     return {
         "identification_wall_s": wall,
-        "identification_simulated_s": float(sum(r["simulated_s"] for r in results.values())),
+        "identification_simulated_s": simulated,
+        "identification_cost_ratio": wall / bare_seconds(simulated),
         "workers": workers,
         "per_joint_wall_s": {j: r["wall_s"] for j, r in results.items()},
         "acceptance": acceptance(results),
         "results": results,
     }
+
+
+def bare_seconds(simulated_s: float) -> float:
+    """Wall time of bare ``mj_step`` on the twin's model for ``simulated_s`` (s).
+
+    Parameters
+    ----------
+    simulated_s
+        Simulated time (s).
+
+    Returns
+    -------
+    float
+        Seconds (wall clock), from a fresh twin's state.
+    """
+    from twin.cost import BareReference
+    from twin.system import Twin
+
+    twin = Twin()
+    return BareReference(twin).seconds(round(simulated_s / twin.dt))
 
 
 def greybox_bench() -> dict:
@@ -114,5 +139,6 @@ def run_bench(progress: Callable[[str], None] | None = None) -> dict:
         "rls_4095_ms": rls["rls_4095_ms"],
         "rls_4095_simulated_s": rls["rls_4095_simulated_s"],
         "identification_wall_s": ident["identification_wall_s"],
+        "identification_cost_ratio": ident["identification_cost_ratio"],
         "identification_simulated_s": ident["identification_simulated_s"],
     }

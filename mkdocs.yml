@@ -97,6 +97,7 @@ nav:
       - thesis: api/thesis.md
       - records: api/records.md
       - files: api/files.md
+      - parallel: api/parallel.md
       - twin: api/twin.md
       - lab: api/lab.md
       - viz: api/viz.md

@@ -111,6 +111,25 @@ class BareReference:
         mujoco.mj_copyData(self._data, self._model, self._start)
         return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)))
 
+    def cpu_seconds(self, nsteps: int) -> float:
+        """CPU time of this process for bare steps from the saved state (restored first).
+
+        Parameters
+        ----------
+        nsteps
+            Physics steps (at least 1 is run).
+
+        Returns
+        -------
+        float
+            Seconds (``time.process_time``: on a loaded machine, unlike the wall clock,
+            not stretched by the other jobs).
+        """
+        mujoco.mj_copyData(self._data, self._model, self._start)
+        t0 = time.process_time()
+        mujoco.mj_step(self._model, self._data, nstep=max(1, int(nsteps)))
+        return time.process_time() - t0
+
 
 def bench_physical_twin(
     sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None

@@ -99,17 +99,12 @@ def scenario_ratios() -> list[list]:
     list of list
         ``[scenario, simulated_s, twin_cpu_s, bare_cpu_s, ratio]`` rows.
     """
-    import mujoco
-
     rows = []
     for name, build in SCENARIOS.items():
         twin, reference, run = build()
         t_start, n_start = twin.time, twin.physics_time
         twin_cpu = _cpu(run)
-        nsteps = max(1, round((twin.physics_time - n_start) / twin.dt))
-        model, data = reference._model, reference._data
-        mujoco.mj_copyData(data, model, reference._start)
-        bare_cpu = _cpu(lambda m=model, d=data, n=nsteps: mujoco.mj_step(m, d, nstep=n))
+        bare_cpu = reference.cpu_seconds(round((twin.physics_time - n_start) / twin.dt))
         rows.append([name, twin.time - t_start, twin_cpu, bare_cpu, twin_cpu / bare_cpu])
     return rows
 

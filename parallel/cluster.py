@@ -12,6 +12,7 @@ process that owns the cluster handles it and closes the cluster).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
@@ -71,7 +72,13 @@ def start_client(workers: int, scheduler: str | None = None):
             raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
     if int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
+    with (
+        dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}),
+        warnings.catch_warnings(),
+    ):
+        # another cluster on the machine holds Dask's default HTTP port: the embedded one
+        # takes another, which nobody reads (no dashboard), so the notice is noise
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
         cluster = LocalCluster(
             n_workers=int(workers),
             threads_per_worker=1,

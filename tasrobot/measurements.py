@@ -37,6 +37,7 @@ import thesis
 from files import write_text
 from records import Record
 from tasrobot import measure_control
+from tasrobot.bench import profiles
 
 __all__ = [
     "TOPICS",
@@ -1144,6 +1145,7 @@ TOPICS: tuple[Topic, ...] = (
         "Fits on fresh records",
         lambda: __import__("tasrobot.measure_fresh_fit", fromlist=["measure"]).measure(),
     ),  # noqa: E501
+    Topic("profiles", "Where the waits go: profiles against bare MuJoCo", profiles.sections),
 )
 
 

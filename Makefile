@@ -19,8 +19,12 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/tasrobot demo --out demo.rrd
 
+# on TEST_WORKERS pytest-xdist workers (one per core of the two-core machine; 0 runs in this
+# process), each test file on one worker (tests/conftest.py groups them)
+TEST_WORKERS ?= 2
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 # the headline studies marked `slow` (interval coverage, the calibration rebuild, ...),
 # sized to run in CI after `make test`

@@ -1,11 +1,18 @@
 """Fixtures shared across the test files: a DC joint's parameters and the friction-free
-§4.7 record of it, and one Dask cluster for the whole run.
+§4.7 record of it, and one Dask cluster for the whole run; and how ``make test``'s
+parallel workers share out the files.
 
 Starting a ``LocalCluster`` costs seconds of process start; the sweep tests that only
 need *a* cluster to run rows on share this one (started on first use, closed at the end
 of the run) through ``run_sweep(..., scheduler=...)`` / ``tasrobot sweep --scheduler``.
 Tests of the embedded cluster itself (how ``sweep.engine`` starts and closes one) start
 their own.
+
+``make test`` runs the suite on two pytest-xdist workers with ``--dist loadgroup``:
+:func:`pytest_collection_modifyitems` puts each test file in one ``xdist_group`` (so a
+file's module fixtures, a full-twin identification or a notebook run, are built once, on
+one worker) and every file that uses the shared cluster in one group (so the cluster
+starts once). A test's own ``xdist_group`` mark is kept.
 """
 
 from __future__ import annotations
@@ -55,6 +62,27 @@ def linear_record() -> Callable:
         )
 
     return make
+
+
+#: The xdist group of every test file that asks for :func:`dask_scheduler`.
+DASK_GROUP = "dask-cluster"
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Group the tests for ``--dist loadgroup``: by file, the shared cluster's users as one.
+
+    Parameters
+    ----------
+    config : pytest.Config
+        The run's configuration (unused; pytest passes it).
+    items : list of pytest.Item
+        The collected tests; each without an ``xdist_group`` mark gets one.
+    """
+    dask_files = {i.path for i in items if "dask_scheduler" in getattr(i, "fixturenames", ())}
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            group = DASK_GROUP if item.path in dask_files else item.nodeid.split("::")[0]
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 #: Workers of the shared cluster: one per core of the two-core CI machine.

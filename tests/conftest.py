@@ -74,10 +74,12 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     Parameters
     ----------
     config : pytest.Config
-        The run's configuration (unused; pytest passes it).
+        The run's configuration: without the xdist plugin nothing is marked.
     items : list of pytest.Item
         The collected tests; each without an ``xdist_group`` mark gets one.
     """
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
     dask_files = {i.path for i in items if "dask_scheduler" in getattr(i, "fixturenames", ())}
     for item in items:
         if item.get_closest_marker("xdist_group") is None:

@@ -74,7 +74,8 @@ def _tests_pass(record) -> bool:
     return r.autocorrelation_ok and r.cross_correlation_ok
 
 
-@pytest.mark.parametrize("joint", ["shoulder", "elbow"])
+#: The same claim on each joint: the elbow in the default suite, the shoulder in ``-m slow``.
+@pytest.mark.parametrize("joint", [pytest.param("shoulder", marks=pytest.mark.slow), "elbow"])
 def test_residual_tests_pass_on_the_frictionless_joint_and_flag_the_friction(tmp_path, joint):
     path = write_altered_model(PlantChanges(joint=joint, friction=False), tmp_path / "j.xml")
     settings = thesis_settings(joint, samples=1400)
@@ -82,10 +83,15 @@ def test_residual_tests_pass_on_the_frictionless_joint_and_flag_the_friction(tmp
     assert not _tests_pass(run_experiment(Twin(), settings))
 
 
+#: The same claim on each altered body: the armature's in the default suite (the case the
+#: record length was chosen for), the other two in ``-m slow``.
 @pytest.mark.parametrize(
     "changes",
-    [dict(resistance=1.5), dict(link_mass=20.0), dict(armature=2.0)],
-    ids=["R x 1.5", "link mass x 20", "armature x 2"],
+    [
+        pytest.param(dict(resistance=1.5), id="R x 1.5", marks=pytest.mark.slow),
+        pytest.param(dict(link_mass=20.0), id="link mass x 20", marks=pytest.mark.slow),
+        pytest.param(dict(armature=2.0), id="armature x 2"),
+    ],
 )
 def test_residual_tests_on_altered_bodies_pass_without_friction_and_flag_it(tmp_path, changes):
     """Plants the noise model was not derived on: T3 or T4 moved by 30 % or more."""

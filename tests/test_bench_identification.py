@@ -81,6 +81,7 @@ def test_every_record_is_the_thesis_length_or_reports_the_limit(results):
         assert r["settings"]["analog_rate_hz"] == 1000.0
 
 
+#: The same acceptance on a second full identification (the sequence rotated): ``-m slow``.
 @pytest.fixture(scope="module")
 def rotated():
     return acceptance(identify_joints(workers=2, overrides={"rotation": 1500}))
@@ -98,6 +99,7 @@ def rotated():
             "(docs/decisions.md#identification-rotation)")),
     ],
 )  # fmt: skip
+@pytest.mark.slow
 def test_a_rotated_sequence_meets_the_same_bounds(rotated, joint):
     """SYSID2's restart with the sequence rotated: a different record, the same bounds."""
     e = rotated[joint]

@@ -26,6 +26,9 @@ def test_the_three_notebooks_are_there():
 #: them: they run once, with the kernel's default.
 RUNS = [(p.name, None) for p in NOTEBOOKS] + [("01_identification.ipynb", "Agg")]
 
+#: The second run of notebook 01 (MPLBACKEND=Agg, the same cells again) is in ``-m slow``.
+SLOW_RUNS = {("01_identification.ipynb", "Agg")}
+
 
 #: Seconds a cell may take (the slowest, in the notebooks' fast mode, takes well under a
 #: minute on two loaded cores).
@@ -60,7 +63,11 @@ def _execute(path: Path, workdir: Path):
 
 
 @pytest.fixture(
-    scope="module", params=RUNS, ids=[f"{n}-MPLBACKEND-{b or 'unset'}" for n, b in RUNS]
+    scope="module",
+    params=[
+        pytest.param(run, marks=[pytest.mark.slow] if run in SLOW_RUNS else []) for run in RUNS
+    ],
+    ids=[f"{n}-MPLBACKEND-{b or 'unset'}" for n, b in RUNS],
 )
 def executed(request, tmp_path_factory):
     """(name, backend, notebook as executed): each run of ``RUNS`` once, in fast mode."""

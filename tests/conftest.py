@@ -1,6 +1,6 @@
 """Fixtures shared across the test files: a DC joint's parameters and the friction-free
-§4.7 record of it, and one Dask cluster for the whole run; and how ``make test``'s
-parallel workers share out the files.
+§4.7 record of it, one Dask cluster for the whole run, the example session's 5-cycle
+replay (§7); and how ``make test``'s parallel workers share out the files.
 
 Starting a ``LocalCluster`` costs seconds of process start; the sweep tests that only
 need *a* cluster to run rows on share this one (started on first use, closed at the end
@@ -12,12 +12,15 @@ their own.
 :func:`pytest_collection_modifyitems` puts each test file in one ``xdist_group`` (so a
 file's module fixtures, a full-twin identification or a notebook run, are built once, on
 one worker) and every file that uses the shared cluster in one group (so the cluster
-starts once). A test's own ``xdist_group`` mark is kept.
+starts once); so do the files that share the example replay. A test's own
+``xdist_group`` mark is kept.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -64,12 +67,13 @@ def linear_record() -> Callable:
     return make
 
 
-#: The xdist group of every test file that asks for :func:`dask_scheduler`.
-DASK_GROUP = "dask-cluster"
+#: Session fixtures too costly to build once per worker: every test file that asks for one
+#: joins the xdist group of that fixture's name.
+SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Group the tests for ``--dist loadgroup``: by file, the shared cluster's users as one.
+    """Group the tests for ``--dist loadgroup``: by file, a shared fixture's users as one.
 
     Parameters
     ----------
@@ -80,10 +84,14 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     """
     if not config.pluginmanager.hasplugin("xdist"):
         return
-    dask_files = {i.path for i in items if "dask_scheduler" in getattr(i, "fixturenames", ())}
+    shared: dict = {}
+    for item in items:
+        used = [f for f in SHARED_FIXTURES if f in getattr(item, "fixturenames", ())]
+        if used:
+            shared.setdefault(item.path, used[0])
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
-            group = DASK_GROUP if item.path in dask_files else item.nodeid.split("::")[0]
+            group = shared.get(item.path, item.nodeid.split("::")[0])
             item.add_marker(pytest.mark.xdist_group(group))
 
 
@@ -112,3 +120,27 @@ def dask_scheduler():
         yield cluster.scheduler_address
     finally:
         cluster.close()
+
+
+class ExampleReplay(NamedTuple):
+    """The example session taught, compiled and replayed (see :func:`example_replay`)."""
+
+    work: Path  #: the folder of PICK.DAT and BUFFER.JOB
+    learned: object  #: the teach run's result
+    job: object  #: the compiled job
+    report: object  #: the compiler's report
+    result: object  #: the replay's result
+    twin: object  #: the twin the replay ran on
+
+
+@pytest.fixture(scope="session")
+def example_replay(tmp_path_factory) -> ExampleReplay:
+    """The example session (``EXAMPLE_SESSION``) taught into PICK.DAT, compiled and replayed
+    5 cycles on the twin, once for the run (read it, don't change it)."""
+    from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+
+    work = tmp_path_factory.mktemp("replay")
+    learned, _ = teach(EXAMPLE_SESSION, work / "PICK.DAT", overwrite=True)
+    job, report, job_path = compile_recording(work / "PICK.DAT")
+    result, twin = replay(job_path, cycles=5)
+    return ExampleReplay(work, learned, job, report, result, twin)

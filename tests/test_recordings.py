@@ -10,15 +10,11 @@ from tasrobot.recordings import save_design_recording, save_replay_recording
 from viz.recording import read_back
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    """The example session taught, compiled and replayed 5 cycles: the result and the twin."""
-    from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, replay, teach
-
-    work = tmp_path_factory.mktemp("replay")
-    teach(EXAMPLE_SESSION, work / "PICK.DAT", overwrite=True)
-    _, _, job_path = compile_recording(work / "PICK.DAT")
-    return replay(job_path, cycles=5)
+@pytest.fixture
+def run(example_replay):
+    """The example session taught, compiled and replayed 5 cycles: the result and the twin
+    (the run's shared replay)."""
+    return example_replay.result, example_replay.twin
 
 
 def test_rerun_recording(run, tmp_path) -> None:

@@ -15,16 +15,13 @@ import numpy as np
 import pytest
 
 from controllers.trajectory.jobfile import read_job, read_recording
-from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, replay, teach
+from controllers.trajectory.replay import replay
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    work = tmp_path_factory.mktemp("replay")
-    learned, _ = teach(EXAMPLE_SESSION, work / "PICK.DAT", overwrite=True)
-    job, report, job_path = compile_recording(work / "PICK.DAT")
-    result, twin = replay(job_path, cycles=5)
-    return work, learned, job, report, result, twin
+@pytest.fixture
+def run(example_replay):
+    """(work, learned, job, report, result, twin) of the run's shared example replay."""
+    return tuple(example_replay)
 
 
 def test_teach_and_compile(run) -> None:

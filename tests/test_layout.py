@@ -269,5 +269,9 @@ def test_ci_runs_the_suite_the_slow_studies_and_the_docs() -> None:
     calls = re.findall(r"^run_target (\S+)$", script, re.MULTILINE)
     assert calls == ["test", "test-slow", "docs"]
     assert "set -euo pipefail" in script and 'exit "$code"' in script
-    assert _make_recipe("test") == ["$(BIN)/python -m pytest -q"]
+    assert _make_recipe("test") == [
+        "$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup"
+    ]
+    makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
+    assert re.search(r"^TEST_WORKERS \?= 2$", makefile, re.MULTILINE)
     assert _make_recipe("test-slow") == ["$(BIN)/python -m pytest -q -m slow"]

@@ -28,23 +28,36 @@ def test_bands_are_those_between_tables_5_5_5_and_5_5_6(joint) -> None:
     assert (lo, hi) == pytest.approx(ISSUE_RISE_BAND[joint], abs=1e-9)
 
 
+#: The step claims hold on every DC joint: the body's steps in the default suite, the
+#: shoulder's and the elbow's in ``-m slow``.
+STEP_JOINTS = [j if j == "body" else pytest.param(j, marks=pytest.mark.slow) for j in DC_JOINTS]
+
+
 @pytest.fixture(scope="module")
 def steps():
-    return {j: measured.step_figures(None, (j,)) for j in DC_JOINTS}
+    """``steps(joint)``: the joint's step figures, measured on its first use in the module."""
+    cache: dict = {}
+
+    def get(joint: str) -> list:
+        if joint not in cache:
+            cache[joint] = measured.step_figures(None, (joint,))
+        return cache[joint]
+
+    return get
 
 
-@pytest.mark.parametrize("joint", DC_JOINTS)
+@pytest.mark.parametrize("joint", STEP_JOINTS)
 def test_no_limit_cycle_from_three_points_both_directions(joint, steps) -> None:
-    tails = [f for f in steps[joint] if f.key.startswith("limit_cycle.")]
+    tails = [f for f in steps(joint) if f.key.startswith("limit_cycle.")]
     assert len(tails) == 2 * len(measured.LIMIT_CYCLE_STARTS_V)
     assert {f.direction for f in tails} == {"up", "down"}
     for f in tails:
         assert f.twin <= 1.0, f"{f.key}: the last 10 s leave the target by {f.twin:.2f} deg"
 
 
-@pytest.mark.parametrize("joint", DC_JOINTS)
+@pytest.mark.parametrize("joint", STEP_JOINTS)
 def test_compensated_steps_within_the_thesis_bands(joint, steps) -> None:
-    by_key = {f.key: f for f in steps[joint]}
+    by_key = {f.key: f for f in steps(joint)}
     up, down = by_key[f"overshoot.{joint}.up"], by_key[f"overshoot.{joint}.down"]
     assert up.twin <= ISSUE_OVERSHOOT_MAX[joint]
     assert down.twin <= 15.0

@@ -47,6 +47,9 @@ BAD_RUNS = {
     "sweep": (["sweep", "bad.sweep.toml"], "unknown table 'experiment'"),
     "calibrate": (["calibrate", "--write", "--out", "MINE.rrd"], "--overwrite"),
     "control": (["control", "step", "--law", "fuzzy"], "--law must be one of"),
+    "structures": (["structures", "--joint", "body", "--criterion", "bic"], "--criterion"),
+    "frequency": (["frequency", "--joint", "body", "--png", "MINE.rrd"], "--overwrite"),
+    "validate": (["validate", "PICK.DAT", "--from", "PICK.DAT"], "not JSON"),
 }
 
 

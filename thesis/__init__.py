@@ -79,6 +79,35 @@ __all__ = [
     "EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP",
     "TABLE_7_2A_1_WRIST_CODES",
     "SECTION_6_5_COMMAND_SET_S",
+    "TABLE_3_1B_1_GRIPPER",
+    "TABLE_3_2D_II_1",
+    "TABLE_3_2D_III_2",
+    "TABLE_3_2D_III_3",
+    "CLOCK_3_2D_I",
+    "SECTION_3_2_WRIST_LEVELS",
+    "TABLE_3_3A_2_REGISTERS",
+    "TABLE_7_1B_1_LATCHES",
+    "TABLE_3_3B_2_DAC_V",
+    "EQ_3_1A_1_STAGE_GAIN",
+    "TABLE_5_2_2_MODELLED_K",
+    "EQ_4_7_5A_B1_PRINTED",
+    "SECTION_4_4_PRBS",
+    "SECTION_4_5_AVERAGE_INERTIA_POSE",
+    "FIG_4_7_1_NUMERATOR_VARIES_MORE",
+    "FIG_4_7_2_DRIFT",
+    "SECTION_5_1_ZEROS_SMALL",
+    "SECTION_5_3_SLOPE_ACCURACY",
+    "SECTION_5_3_ERROR_TOLERANCE_DEG",
+    "SECTION_5_3_MIN_GAIN",
+    "SECTION_5_5_NEGATIVE_STEPS_STABLE",
+    "SECTION_5_5_ACTUAL_AGAINST_SIMULATED",
+    "SECTION_5_6_COMPENSATOR_REDUCES_VARIATION",
+    "SECTION_5_6_ELBOW_VARIATION_NEGLIGIBLE",
+    "SECTION_6_2_END_CONDITIONS",
+    "TABLE_6_4_1_TWO_POINT",
+    "SECTION_6_5_COMMAND_COUNT",
+    "SECTION_7_2A_WRIST",
+    "SECTION_7_2B_LEARN",
 ]
 
 
@@ -584,3 +613,231 @@ TABLE_7_2A_1_WRIST_CODES = _frozen({"pitch": (0, 100, 242), "roll": (0, 150, 300
 
 #: §6.5: the 8088/8087 host's time to compute one three-joint command set, s.
 SECTION_6_5_COMMAND_SET_S: float = 549e-6
+
+
+# ------------------------------------------------------- ch. 3: the controller unit
+
+#: Table 3.1b-1: the gripper's action for each (BIT0, BIT1) as printed ("open", "close",
+#: "none"); the listings drive the other way round (docs/thesis-errata.md#gripper-bits).
+TABLE_3_1B_1_GRIPPER = _frozen({"00": "none", "01": "open", "10": "close", "11": "none"})
+
+#: Table 3.2d(ii)-1: the pulse generator's (P0, P1, STEP) for each (E0, E1, CLK).
+TABLE_3_2D_II_1 = _frozen(
+    {
+        "000": (0, 1, 0),
+        "001": (1, 1, 1),
+        "010": (0, 1, 0),
+        "011": (1, 1, 1),
+        "100": (1, 0, 0),
+        "101": (1, 1, 1),
+        "110": (1, 1, 1),
+        "111": (1, 1, 1),
+    }
+)
+
+#: Table 3.2d(iii)-2: the wrist motion for each (DIRL, DIRR).
+TABLE_3_2D_III_2 = _frozen(
+    {"00": "pitch clockwise", "01": "roll clockwise", "10": "roll anticlockwise",
+     "11": "pitch anticlockwise"}
+)  # fmt: skip
+
+#: Table 3.2d(iii)-3's defined rows, as printed: (D3 D2 D1 D0) -> (DIRL, DIRR). The row
+#: ``0 0 1 1`` is printed twice, the first time for ``0 0 1 0``
+#: (docs/thesis-errata.md#digital-truth-table): kept here under the key it must have.
+TABLE_3_2D_III_3 = _frozen(
+    {
+        "0001": (1, 1),
+        "0010": (0, 0),
+        "0100": (1, 0),
+        "0101": (1, 1),
+        "0110": (0, 0),
+        "1000": (0, 1),
+        "1001": (1, 1),
+        "1010": (0, 0),
+    }
+)
+
+
+@dataclass(frozen=True)
+class ClockGenerator:
+    """§3.2d(i): eq. 3.2d(i)-1's components and the frequency the text gives, and §3.2d's
+    clocking frequency "about 20 Hz" for the motors' working torque."""
+
+    r3_ohm: float
+    c_farad: float
+    about_hz: float
+    working_hz: float
+
+
+#: §3.2d(i) (R3 = 22k, C = 1.5 µF, "about 22Hz"), §3.2d ("about 20Hz").
+CLOCK_3_2D_I = ClockGenerator(22e3, 1.5e-6, 22.0, 20.0)
+
+
+@dataclass(frozen=True)
+class WristLevels:
+    """§3.2: the stepper's step angle (deg) and the discrete levels a full turn needs."""
+
+    step_deg: float
+    levels_per_turn: int
+    decoder_bits: int
+
+
+#: §3.2: "a step angle ... 0.6°, a minimum of 600 discrete levels or a 10-bit decoder".
+SECTION_3_2_WRIST_LEVELS = WristLevels(0.6, 600, 10)
+
+#: Table 3.3a-2: the data register each decoder output (the select code C B A) enables.
+TABLE_3_3A_2_REGISTERS = _frozen(
+    {0: "body", 1: "pitch", 2: "shoulder", 3: "roll", 4: "elbow", 5: "gripper"}
+)
+
+#: Table 7.1b-1: the joint each latch number energises (the same map as Table 3.3a-2;
+#: the listings swap pitch and roll: docs/thesis-errata.md#wrist-latches).
+TABLE_7_1B_1_LATCHES = TABLE_3_3A_2_REGISTERS
+
+#: Table 3.3b-2: two's complement code -> nominal output, V (V_REF = -10 V).
+TABLE_3_3B_2_DAC_V = _frozen(
+    {0x7FF: 9.99512, 0x001: 4.883e-3, 0x000: 0.0, 0xC00: -5.0, 0x800: -10.0}
+)
+
+#: Eq. 3.1a-1 evaluated: the instrumentation amplifier's gain (1 + 2/A) with R6 = A R,
+#: at Table 5.5-1's A (computed from the printed equation and gains, not printed).
+EQ_3_1A_1_STAGE_GAIN = _frozen({j: 1.0 + 2.0 / AMPLIFIER_GAIN[j] for j in DC_JOINTS})
+
+
+# ------------------------------------------------------- chs 4, 5: printed columns and claims
+
+#: Table 5.2-2's "modelled velocity constant, K" column (eqs 4.7-5's gains; the body's
+#: 0.149 against eq. 4.7-5a's 0.141: docs/thesis-errata.md#identified-body-k).
+TABLE_5_2_2_MODELLED_K = _frozen({"body": 0.149, "shoulder": 0.493, "elbow": 0.692})
+
+#: Eq. 4.7-5a's b1 as printed (+0.01055; Appendix C gives it negative, the value kept in
+#: `EQ_4_7_5_CONTINUOUS`: docs/thesis-errata.md#appendix-c).
+EQ_4_7_5A_B1_PRINTED: float = 0.01055
+
+
+@dataclass(frozen=True)
+class PrbsFacts:
+    """§4.4: a 12-stage maximal-length PRBS, its period in bits."""
+
+    stages: int
+    period: int
+
+
+#: §4.4 / App. D (SYSID1): 12 stages, 2^12 - 1 bits a period.
+SECTION_4_4_PRBS = PrbsFacts(12, SYSID_MAX_SAMPLES)
+
+#: §4.5: "the links are configured so that the moment of inertia of a joint system is set
+#: approximately to the average value of any likely values" (a claim: True).
+SECTION_4_5_AVERAGE_INERTIA_POSE: bool = True
+
+#: §4.7, Fig. 4.7-1: "the percentage variations of the numerator coefficients are larger
+#: than that of the denominator coefficients" (the body).
+FIG_4_7_1_NUMERATOR_VARIES_MORE: bool = True
+
+#: §4.7, Fig. 4.7-2: "significant drifts in the body- and shoulder-joint cases" (the
+#: elbow's none).
+FIG_4_7_2_DRIFT = _frozen({"body": True, "shoulder": True, "elbow": False})
+
+#: §5.1: eqs 5.1-2a/b do not hold exactly, so b2 and b1 "do not normally vanish" but are
+#: "small" (a claim: True).
+SECTION_5_1_ZEROS_SMALL: bool = True
+
+#: §5.3 (Fig. 5.3-3): "the slopes predicted are accurate to within 8%".
+SECTION_5_3_SLOPE_ACCURACY: float = 0.08
+
+#: §5.3: "the error tolerance is selected to be about 1 degree".
+SECTION_5_3_ERROR_TOLERANCE_DEG: float = 1.0
+
+#: §5.3: the minimum gains from eq. 5.3-1 for the shoulder and the elbow.
+SECTION_5_3_MIN_GAIN = _frozen({"shoulder": 13.0, "elbow": 10.0})
+
+#: §5.5: "the actual systems are also stable in negative step responses".
+SECTION_5_5_NEGATIVE_STEPS_STABLE: bool = True
+
+
+@dataclass(frozen=True)
+class ActualAgainstSimulated:
+    """§5.5: "overall actual responses exhibit slightly less overshoots, less transient
+    time, and faster response" than the simulated (Table 5.5-6 against 5.5-5)."""
+
+    less_overshoot: bool
+    less_transient_time: bool
+    faster: bool
+
+
+#: §5.5, after Table 5.5-6.
+SECTION_5_5_ACTUAL_AGAINST_SIMULATED = ActualAgainstSimulated(True, True, True)
+
+#: §5.6 (Figs 5.6-1, 5.6-2): for the body and the shoulder the effects of the inertia
+#: variation "have been significantly reduced by the designed compensators".
+SECTION_5_6_COMPENSATOR_REDUCES_VARIATION = _frozen({"body": True, "shoulder": True})
+
+#: §5.6: the elbow's inertia variation "can be neglected".
+SECTION_5_6_ELBOW_VARIATION_NEGLIGIBLE: bool = True
+
+
+# ------------------------------------------------------- chs 6, 7: printed counts and claims
+
+#: §6.2: a section's end points have zero velocity and acceleration (a claim: True).
+SECTION_6_2_END_CONDITIONS: bool = True
+
+
+@dataclass(frozen=True)
+class TwoPointPeaks:
+    """Table 6.4-1, two-point section: where its speed and acceleration peak, as a
+    fraction of the section's time t2 (t2/2 and (1 - 1/sqrt(3))/2)."""
+
+    t_vmax_fraction: float
+    t_amax_fraction: float
+
+
+#: Table 6.4-1's two-point column.
+TABLE_6_4_1_TWO_POINT = TwoPointPeaks(0.5, 0.5 * (1.0 - 3.0**-0.5))
+
+
+@dataclass(frozen=True)
+class CommandCount:
+    """§6.5: the operations of one three-joint command set, their 8087 times, the set's
+    time, and a 30 s job's "more than 163,000" values."""
+
+    additions: int
+    multiplications: int
+    addition_s: float
+    multiplication_s: float
+    set_s: float
+    job_s: float
+    values_more_than: int
+
+
+#: §6.5.
+SECTION_6_5_COMMAND_COUNT = CommandCount(
+    9, 15, 21e-6, 24e-6, SECTION_6_5_COMMAND_SET_S, 30.0, 163000
+)
+
+
+@dataclass(frozen=True)
+class WristFacts:
+    """§7.2a: the pitch's and roll's ranges (deg) and their levels at the 0.6° step."""
+
+    pitch_range_deg: float
+    roll_range_deg: float
+    pitch_levels: int
+    roll_levels: int
+
+
+#: §7.2a: 140° and 270°, "234 levels" and "450 levels".
+SECTION_7_2A_WRIST = WristFacts(140.0, 270.0, 234, 450)
+
+
+@dataclass(frozen=True)
+class LearnFacts:
+    """§7.2b: LEARN's data sets (the most, and the warning), and its two beeps (s)."""
+
+    max_sets: int
+    warning_sets: int
+    warning_beep_s: float
+    full_beep_s: float
+
+
+#: §7.2b: 50 sets, a warning at 45, beeps of "about 5 seconds" and "about 10 seconds".
+SECTION_7_2B_LEARN = LearnFacts(50, 45, 5.0, 10.0)

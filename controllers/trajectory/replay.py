@@ -82,6 +82,7 @@ from controllers.trajectory.programs import (
     learn,
     opfile,
 )
+from controllers.trajectory.programs.go_program import DEFAULT_DWELL_S
 from files import FileRefusedError, claim
 from records import Record
 from thesis import DC_JOINTS
@@ -333,7 +334,7 @@ def replay(
     trace_rate_hz: float = 200.0,
     progress: Callable[[int, int], None] | None = None,
     console: Console | None = None,
-    dwell_s: float | None = 6.0,
+    dwell_s: float | None = DEFAULT_DWELL_S,
     on_twin: Callable[[Twin], None] | None = None,
 ) -> tuple[ReplayResult, object]:
     """Run GO for ``cycles`` cycles on ``twin`` (a fresh one if None) and measure it.

@@ -38,8 +38,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--dwell",
         type=float,
-        default=6.0,
-        help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
+        default=None,
+        help="dwell at goal points, 0..60 s (default GO's, docs/decisions.md#go-dwell-scan; "
+        "0 = the listing's GO)",
     )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --rrd file")
@@ -98,6 +99,10 @@ def run(args) -> int:
 
     if not 1 <= args.cycles <= 1000:
         raise ValueError(f"--cycles must be in 1..1000, got {args.cycles}")
+    if args.dwell is None:
+        from controllers.trajectory.programs.go_program import DEFAULT_DWELL_S
+
+        args.dwell = DEFAULT_DWELL_S
     if not 0 <= args.dwell <= 60:
         raise ValueError(f"--dwell must be in 0..60 s, got {args.dwell}")
     job = load_job(args.job)

@@ -65,13 +65,14 @@ Decisions (evidence in brackets):
    last command by less than one code and removes the rounding doubt).
 7. Loops that wait for the arm (gripper closing, power) give up after ``timeout_s`` of
    simulated time with ``RuntimeError``/``TimeoutError`` instead of hanging.
-8. GO dwells ``dwell_s`` (default 6 s) at every goal point before any gripper action
-   or the next section; the listing goes straight on. The position servo lags its
-   moving command (no velocity control, §2.2b), and opening the gripper before the arm
-   has arrived is a move with an open gripper (§2.1c); the dwell also sets how alike
-   the cycles start. Why 6 s, with the measurements both ways:
-   docs/decisions.md#go-dwell. ``dwell_s=None`` selects :func:`settle` (poll the arm
-   pots until within ``settle_tol_deg`` of the goal, or still for 3 s, or
+8. GO dwells ``dwell_s`` (default ``go_program.DEFAULT_DWELL_S``) at every goal point
+   before any gripper action or the next section; the listing goes straight on. The
+   position servo lags its moving command (no velocity control, §2.2b), and opening the
+   gripper before the arm has arrived is a move with an open gripper (§2.1c); the dwell
+   also sets how alike the cycles start. Why a dwell, and why this one, from a scan of
+   dwell against goal error and cycle time: docs/decisions.md#go-dwell,
+   docs/decisions.md#go-dwell-scan. ``dwell_s=None`` selects :func:`settle` (poll the
+   arm pots until within ``settle_tol_deg`` of the goal, or still for 3 s, or
    ``settle_timeout_s``); ``0`` is the listing. Pot codes per degree come from the
    compiled model (:func:`twin.mjcf.code_ranges.model_codes`: the pot span over the range).
 9. GOPEN stops driving when the gripper pot stops rising (see :func:`gripper_open_to`).

@@ -22,6 +22,7 @@ from records import Record
 from twin.mjcf.code_ranges import model_codes
 
 __all__ = [
+    "DEFAULT_DWELL_S",
     "GoLog",
     "GoResult",
     "GoSegment",
@@ -32,6 +33,10 @@ __all__ = [
     "prepare_segments",
     "stream_segment",
 ]
+
+#: GO's wait at a goal point, s: the shortest scanned dwell at which every goal error of
+#: the scanned jobs is within §5.3's 1° tolerance (docs/decisions.md#go-dwell-scan).
+DEFAULT_DWELL_S = 2.0
 
 _ESC_EVERY_MS = 50.0
 
@@ -182,7 +187,7 @@ def go(
     max_cycles: int = 1000,
     settle_tol_deg: float = 0.8,
     settle_timeout_s: float = 10.0,
-    dwell_s: float | None = 6.0,
+    dwell_s: float | None = DEFAULT_DWELL_S,
     progress: Callable[[int, int], None] | None = None,
 ) -> GoResult:
     """GO (§7.2d): execute a compiled job ``cycles`` times (cyclic jobs; 0 = until ESC).

@@ -20,11 +20,13 @@ for the project's), and measures the twin the way the project's own tools do:
     The compensated closed loop through the host door (`lab.steptest.run_step_test`,
     thesis gains and lag networks, normal orientation, 30 s): Table 5.5-6's overshoot,
     rise time and transient oscillation time of the +5 V step from mid-range, the −5 V
-    overshoot (at most 15 %), §8.1's steady state within 1°, and no limit cycle: the last
-    10 s of each ±5 V step from three points along the range within ±1° of the target.
+    overshoot (at most 15 %: the project's bound, §5.5 prints no −5 V figure), §8.1's
+    steady state within 1°, and no limit cycle (the project's reading of §8.1's 1°): the
+    last 10 s of each ±5 V step from three points along the range within ±1° of the target.
 `replay_figures`
     The teach-and-replay of the example session (`controllers.trajectory.replay`), 5 cycles: the
-    largest goal error (≤ 1°) and repeatability (≤ 0.2° RMS) per DC joint.
+    largest goal error (≤ 1°) and repeatability (≤ 0.2° RMS) per DC joint: the project's
+    bounds (the thesis prints no replay figure; 1° is §5.3's tolerance).
 
 The bands of the +5 V figures are those between Tables 5.5-5 and 5.5-6 (the thesis's
 simulation and measurement of the same step): overshoot at most 1 percentage point above
@@ -252,7 +254,7 @@ def _home_step_figures(joint: str, up, down, kb: float) -> list[Figure]:
         ),
         Figure(
             f"overshoot.{joint}.down",
-            "§5.5 (-5 V)",
+            "project bound (§5.5 prints no −5 V figure)",
             joint,
             "down",
             "%",
@@ -299,7 +301,7 @@ def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
                 out.append(
                     Figure(
                         f"limit_cycle.{joint}.{direction}.{start:+.1f}V",
-                        "§8.1, Table 5.5-6",
+                        "project bound (§8.1: within one degree)",
                         joint,
                         direction,
                         "deg",
@@ -330,7 +332,7 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
         _, _, job_path = compile_recording(Path(work) / "PICK.DAT")
         result, _ = replay(job_path, twin=_twin(model_path), cycles=5, trace_rate_hz=50.0)
     s = result.summary
-    # §8.1's replay bounds: key, the bound (deg), the summary's figure, the band (deg)
+    # the project's replay bounds (§8.1 prints none): key, bound (deg), figure, band (deg)
     bounds = (
         ("goal_error", 1.0, s.goal_error_deg, 0.1),
         ("repeatability", 0.2, s.repeatability_rms_deg, 0.02),
@@ -341,7 +343,7 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
         out += [
             Figure(
                 f"{key}.{joint}",
-                "§8.1 (replay)",
+                "project bound (§8.1 prints no replay figure)",
                 joint,
                 None,
                 "deg",

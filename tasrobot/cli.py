@@ -31,6 +31,7 @@ COMMANDS: tuple[str, ...] = (
     "replay",
     "sweep",
     "bench",
+    "fidelity",
 )
 
 

@@ -927,8 +927,9 @@ def _replay_section(s: dict) -> Section:
     rows.append(["wrist and gripper as taught", s["wrist_ok"] and s["gripper_ok"], None, None])
     return Section(
         "Replay",
-        "`tasrobot replay BUFFER.JOB --cycles 5` (GO with its default 6 s dwell at goal "
-        "points); the wall-time figures depend on the machine and its load (stamp).",
+        "`tasrobot replay BUFFER.JOB --cycles 5` (GO with its default dwell at goal "
+        "points, docs/decisions.md#go-dwell-scan); the wall-time figures depend on the "
+        "machine and its load (stamp).",
         ["figure", "body", "shoulder", "elbow"],
         rows,
     )
@@ -1137,6 +1138,12 @@ def _suite() -> list[Section]:
     ]
 
 
+def _fidelity() -> list[Section]:
+    from tasrobot.fidelity import measure_sections
+
+    return measure_sections()
+
+
 TOPICS: tuple[Topic, ...] = (
     Topic("joints", "DC joints measured the thesis's way", _joints),
     Topic("identification", "The §4.7 identification of the DC joints", _identification),
@@ -1146,6 +1153,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("calibration", "The calibration's figures of the committed MJCF", _calibration),
     Topic("bench", "Performance figures (make bench)", _bench),
     Topic("suite", "The test suite", _suite),
+    Topic("fidelity", "The thesis reproduced: chs 3-7 item by item", _fidelity),
 )
 
 

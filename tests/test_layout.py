@@ -35,7 +35,14 @@ TESTED_AS = {
 
 
 #: Folders whose modules' test files carry the folder's name: ``test_<folder>_<module>.py``.
-PACKAGE_NAMED = ("sweep/", "calibration/", "viz/", "tasrobot/bench/", "tasrobot/demo/")
+PACKAGE_NAMED = (
+    "sweep/",
+    "calibration/",
+    "viz/",
+    "tasrobot/bench/",
+    "tasrobot/demo/",
+    "tasrobot/fidelity/",
+)
 
 
 def _modules(*packages: str) -> list[Path]:

@@ -293,7 +293,7 @@ def conversion(joint: str):
 
 def _conversions() -> list[Item]:
     out, band = [], Band("rel", 0.01, "thesis", "eqs 4.7-5 print 3-4 digits")
-    cmd = "tasrobot d2c --joint {j}"
+    cmd = "tasrobot fidelity --only 4"
     for j in thesis.DC_JOINTS:
         f = conversion(j)
         t3, t4 = sorted((f.T3, f.T4))

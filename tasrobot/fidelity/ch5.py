@@ -29,13 +29,19 @@ def _cal_band(fig: dict) -> Band:
     return Band("abs", fig["scale"], "calibration", f"the calibration's band for {fig['key']}")
 
 
-def eq_5_1_2(joint: str) -> tuple[float, float]:
+def eq_5_1_2(joint: str, printed: bool = False) -> tuple[float, float]:
     """Eqs 5.1-2a/b's imbalance on the thesis's eq. 4.7-1..3 model of a joint.
+
+    Condition (i) as Appendix C's case 2 gives it (b2 = 0: F1 = (a2 F2 + a3 F3) T); the
+    text prints a2 and a3 the other way round (docs/thesis-errata.md#eq-5-1-2a), which
+    ``printed=True`` evaluates.
 
     Parameters
     ----------
     joint
         A DC joint.
+    printed
+        Evaluate condition (i) as printed.
 
     Returns
     -------
@@ -50,7 +56,8 @@ def eq_5_1_2(joint: str) -> tuple[float, float]:
     f2 = (b1 * c2**2 + b2 * c2 + b3) / ((c2 - 1) ** 2 * (c2 - c3))
     f3 = (b1 * c3**2 + b2 * c3 + b3) / ((c3 - 1) ** 2 * (c3 - c2))
     a2, a3 = -math.log(c2) / dt, -math.log(c3) / dt
-    first = (f1 - (a3 * f2 + a2 * f3) * dt) / f1
+    w2, w3 = (a3, a2) if printed else (a2, a3)
+    first = (f1 - (w2 * f2 + w3 * f3) * dt) / f1
     second = ((a2 + a3) * f1 - a2 * a3 * (f2 + f3) * dt) / ((a2 + a3) * f1)
     return float(first), float(second)
 
@@ -64,13 +71,15 @@ def _eq_5_1_2_items() -> list[Item]:
                 item(
                     f"ch5.eq-5-1-2{tag}.{j}",
                     f"{j}: eq. 5.1-2{tag} nearly holds on eq. 4.7-{1 + J.index(j)} "
-                    f"(imbalance {100 * value:.2g} %)",
+                    f"(imbalance {100 * value:.2g} %"
+                    + (f"; as printed {100 * eq_5_1_2(j, True)[0]:.3g} %)" if tag == "a" else ")"),
                     f"eq. 5.1-2{tag}",
                     "",
                     "SECTION_5_1_ZEROS_SMALL",
                     0 < abs(value) < 0.10,
                     Band("equal", 0.0, "project", "'small' read as an imbalance under 10 %"),
                     "tasrobot fidelity --only 5",
+                    errata="thesis-errata.md#eq-5-1-2a",
                 )
             )
     return out
@@ -129,6 +138,29 @@ def _directional() -> list[Item]:
     return out
 
 
+def _ramp_linearity() -> list[Item]:
+    out = []
+    for j in J:
+        for key, d, step in _DIRS:
+            st = sources.fixture_step(j, 5.0 if key == "up" else -5.0)
+            out.append(
+                item(
+                    f"ch5.table-5-2-1.line-slope.{j}.{key}",
+                    f"{j}: linear-portion slope read as a straight line through 10-90 % of the "
+                    f"{step} step (the steepest stretch reads {st['ramp']:.3g} V/s; the speed "
+                    f"dips {100 * st['dip']:.0f} % on the way)",
+                    "Table 5.2-1",
+                    "V/s",
+                    f"TABLE_5_2_1_2_SLOPES.{j}.slope_{d}",
+                    st["line"],
+                    Band("rel", 0.05, "calibration", "the calibration's 5 % band for k = slope/Q"),
+                    f"tasrobot step --joint {j} --volts {'5' if key == 'up' else '-5'} --fixture",
+                    errata="thesis-errata.md#negative-ramp-linearity",
+                )
+            )
+    return out
+
+
 def _saturation() -> list[Item]:
     from twin.analog_board import AnalogBoard
 
@@ -158,7 +190,7 @@ def _saturation() -> list[Item]:
                 f"TABLE_5_2_2_MODELLED_K.{j}",
                 thesis.EQ_4_7_5_CONTINUOUS[j].k_printed,
                 Band("abs", 5e-4, "thesis", "the two print three digits"),
-                "tasrobot d2c --joint " + j,
+                "tasrobot fidelity --only 5",
                 errata="thesis-errata.md#identified-body-k",
             )
         )
@@ -361,6 +393,7 @@ def items() -> list[Item]:
     return (
         _eq_5_1_2_items()
         + _directional()
+        + _ramp_linearity()
         + _saturation()
         + _gravity()
         + _fig_5_3_3()

@@ -15,7 +15,7 @@ import thesis
 from tasrobot.fidelity import sources
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["items", "shoulder_inertia_codes", "shoulder_variation"]
+__all__ = ["items", "needed_plant", "shoulder_inertia_codes", "shoulder_variation"]
 
 J = thesis.DC_JOINTS
 _CLAIM = Band("equal", 0.0, "thesis", "a claim holds or not")
@@ -303,6 +303,89 @@ def _inertia() -> list[Item]:
     ]
 
 
+def _loop(joint: str, k_scale: float = 1.0, tb_scale: float = 1.0) -> dict:
+    from dataclasses import replace
+
+    from controllers.compensation.loop_sim import simulate_step
+    from controllers.compensation.plants import thesis_joint
+
+    base = thesis_joint(joint)
+    plant = replace(base, k=base.k * k_scale, tb_s=base.tb_s * tb_scale)
+    return simulate_step(plant).characteristics.to_dict()
+
+
+def _solve(f, target: float, lo: float, hi: float, steps: int = 24) -> float | None:
+    """The scale in [lo, hi] where the monotone f meets target (bisection), None outside."""
+    f_lo, f_hi = f(lo) - target, f(hi) - target
+    if f_lo * f_hi > 0:
+        return None
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if (f(mid) - target) * f_lo > 0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def needed_plant(joint: str) -> dict[str, float | None]:
+    """What the ch. 5 loop model (thesis gain and network) needs to give Table 5.5-6.
+
+    Parameters
+    ----------
+    joint
+        A DC joint.
+
+    Returns
+    -------
+    dict
+        ``k``: the velocity constant whose +5 V step rises in Table 5.5-6's time (other
+        constants as eqs 5.2-9..11), ``tb_s``: the larger time constant whose step
+        overshoots Table 5.5-6's overshoot; None where no scale in 0.2..3 gets there.
+    """
+    m = thesis.TABLE_5_5_6[joint]
+    p = thesis.PLANTS[joint]
+    k = _solve(lambda s: -_loop(joint, k_scale=s)["rise_time_s"], -m.rise_time_s, 0.2, 3.0)
+    tb = _solve(lambda s: _loop(joint, tb_scale=s)["overshoot_pct"], m.overshoot_pct, 0.2, 3.0)
+    return {
+        "k": None if k is None else k * p.k,
+        "tb_s": None if tb is None else tb * max(p.t3_s, p.t4_s),
+    }
+
+
+def _trade_off() -> list[Item]:
+    out = []
+    for j in J:
+        need = needed_plant(j)
+        out += [
+            item(
+                f"ch5.table-5-5-6.needed-k.{j}",
+                f"{j}: the velocity constant the loop model needs to rise in Table 5.5-6's "
+                "time, against Table 5.2-2's",
+                "Table 5.2-2",
+                "V/s/V",
+                f"TABLE_5_2_1_2_SLOPES.{j}.k_avg",
+                need["k"],
+                Band("rel", 0.05, "calibration", "the calibration's 5 % band for k"),
+                "tasrobot fidelity --only 5",
+                errata="thesis-errata.md#table-5-5-6-against-5-5-5",
+            ),
+            item(
+                f"ch5.table-5-5-6.needed-t4.{j}",
+                f"{j}: the larger time constant the loop model needs to overshoot Table "
+                "5.5-6's overshoot, against eqs 4.7-5's",
+                "eqs 4.7-5",
+                "s",
+                f"PLANTS.{j}.{'t4_s' if thesis.PLANTS[j].t4_s > thesis.PLANTS[j].t3_s else 't3_s'}",
+                need["tb_s"],
+                Band("rel", 0.10, "calibration", "the calibration's 10 % band for T3, T4"),
+                "tasrobot fidelity --only 5",
+                errata="thesis-errata.md#table-5-5-6-against-5-5-5",
+            ),
+        ]
+    return out
+
+
 def items() -> list[Item]:
     """The design items of chapter 5.
 
@@ -311,4 +394,11 @@ def items() -> list[Item]:
     list of Item
         Margins, simulated steps, measured steps, §5.5's comparison, §5.6.
     """
-    return _margins() + _simulated() + _measured() + _actual_against_simulated() + _inertia()
+    return (
+        _margins()
+        + _simulated()
+        + _measured()
+        + _trade_off()
+        + _actual_against_simulated()
+        + _inertia()
+    )

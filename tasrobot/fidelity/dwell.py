@@ -21,7 +21,7 @@ import numpy as np
 
 from records import Record
 
-__all__ = ["DWELLS_S", "JOBS", "DwellRow", "compiled_job", "scan", "scan_job"]
+__all__ = ["DWELLS_S", "JOBS", "DwellRow", "compiled_job", "dwell_section", "scan", "scan_job"]
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -195,3 +195,43 @@ def scan(
             job = compiled_job(name, folder)
             rows += scan_job(name, job, dwells, cycles, progress)
     return rows
+
+
+def dwell_section(rows: Sequence[DwellRow]):
+    """The scan as a measurement section: per job and dwell, the goal errors, the
+    repeatability and the cycle time.
+
+    Parameters
+    ----------
+    rows
+        `scan`'s rows.
+
+    Returns
+    -------
+    tasrobot.measurements.Section
+        "GO's dwell scan".
+    """
+    from tasrobot.measurements import Section
+
+    table = [
+        [r.job, r.dwell_s, *r.goal_error_deg, max(r.repeatability_rms_deg), r.cycle_time_s]
+        for r in rows
+    ]
+    return Section(
+        "GO's dwell scan",
+        "`tasrobot replay --dwell D --cycles 4` on the example job and two of "
+        "`tasrobot.fidelity.dwell`'s own (a wide pick-and-place, a two-point job): the "
+        "largest goal error per DC joint, the largest repeatability (RMS spread of cycles "
+        "2..4) and the cycle time (mean time between the starts of cycles 2..4); dwell 0 "
+        "is the listing's GO (docs/decisions.md#go-dwell-scan).",
+        [
+            "job",
+            "dwell (s)",
+            "body goal error (deg)",
+            "shoulder goal error (deg)",
+            "elbow goal error (deg)",
+            "repeatability, largest (deg RMS)",
+            "cycle time (s)",
+        ],
+        table,
+    )

@@ -22,6 +22,7 @@ __all__ = [
     "designs",
     "dwell_rows",
     "example_job",
+    "fixture_step",
     "model_step",
     "rls_history",
 ]
@@ -163,6 +164,50 @@ def rls_history(joint: str) -> dict:
     }
 
 
+@functools.cache
+def fixture_step(joint: str, volts: float) -> dict:
+    """Table 5.2-1's experiment on the twin: the bare closed-loop step in the §4.5 fixture at
+    Table 5.4-1's minimum gain (as ``calibrate --check``'s direction figures take it), read
+    two ways.
+
+    Parameters
+    ----------
+    joint
+        A DC joint.
+    volts
+        The step, V (±5).
+
+    Returns
+    -------
+    dict
+        ``ramp`` (the step test's ramp slope, the steepest stretch, V/s), ``line`` (a
+        least-squares line through the response from 10 % to 90 % of the step, V/s) and
+        ``dip`` (1 - the slowest over the fastest speed on that stretch, 0.1 s smoothing).
+    """
+    import numpy as np
+
+    from calibration.directional import DURATION_S, step_gain
+    from lab.steptest import run_step_test
+    from twin.system import Twin
+
+    res = run_step_test(
+        Twin(), joint=joint, volts=volts, gain=step_gain(joint), lag_s=(1.0, 1.0),
+        fixture=True, duration_s=DURATION_S,
+    )  # fmt: skip
+    t = np.asarray(res.times_s, dtype=float)
+    c = np.asarray(res.pot_v, dtype=float) - res.start_v
+    i10, i90 = int(np.argmax(c / volts >= 0.1)), int(np.argmax(c / volts >= 0.9))
+    line = float(np.polyfit(t[i10 : i90 + 1], c[i10 : i90 + 1], 1)[0])
+    speed = np.gradient(c, t)
+    n = max(1, int(round(0.1 / float(np.median(np.diff(t))))))
+    speed = np.abs(np.convolve(speed, np.ones(n) / n, mode="same"))[i10 : i90 + 1]
+    return {
+        "ramp": float(res.ramp_slope_v_per_s),
+        "line": line,
+        "dip": float(1.0 - speed.min() / speed.max()),
+    }
+
+
 def clear() -> None:
     """Forget every cached experiment (the next report measures afresh)."""
     for f in (
@@ -173,5 +218,6 @@ def clear() -> None:
         example_job,
         dwell_rows,
         rls_history,
+        fixture_step,
     ):
         f.cache_clear()

@@ -1,0 +1,187 @@
+"""Chapter 7's items: the latches, the wrist's codes, LEARN's conversions and limits (ch. 7).
+
+Table 7.1b-1's latch map as the twin's host routines write it (`twin.host`), §7.2a's
+wrist ranges and levels and Table 7.2a-1's codes from the MJCF (`twin.arm.Arm`),
+eqs 7.2b-1/2 as LEARN computes them (`controllers.trajectory.programs.common`) and the
+text's 8.066 against the listing's divisor, LEARN's 50 sets and 45-set warning.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import thesis
+from tasrobot.fidelity.item import Band, Item, item
+
+__all__ = ["items", "roll_divisor_effect"]
+
+_EXACT = Band("equal", 0.0, "thesis", "a code or a count")
+_CMD = "tasrobot fidelity --only 7"
+
+
+def _latches() -> list[Item]:
+    from tasrobot.fidelity.ch3 import latch_names
+    from twin.host import ARMOUT_LATCHES
+
+    names, out = latch_names(), []
+    used = set(ARMOUT_LATCHES)
+    for n in thesis.TABLE_7_1B_1_LATCHES:
+        out.append(
+            item(
+                f"ch7.table-7-1b-1.{n}",
+                f"joint energised by latch {n}"
+                + (" (written by ARMOUT)" if n in used else " (DIGOUT)"),
+                "Table 7.1b-1",
+                "",
+                f"TABLE_7_1B_1_LATCHES.{n}",
+                names.get(n),
+                _EXACT,
+                _CMD,
+                errata="thesis-errata.md#wrist-latches" if n in (1, 3) else None,
+            )
+        )
+    return out
+
+
+def _wrist() -> list[Item]:
+    from twin.arm import Arm
+
+    arm = Arm()
+    out = []
+    for joint in ("pitch", "roll"):
+        lo, hi = arm.joint_range(joint)
+        rng = math.degrees(hi - lo)
+        top = arm.wrist_code(joint, hi)
+        ref = arm.wrist_reference_codes()[0 if joint == "pitch" else 1]
+        errata = "thesis-errata.md#wrist-ranges"
+        out += [
+            item(
+                f"ch7.s7-2a.range.{joint}",
+                f"{joint}: range of motion",
+                "§7.2a",
+                "deg",
+                f"SECTION_7_2A_WRIST.{joint}_range_deg",
+                rng,
+                Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)"),
+                "tasrobot info",
+                errata=errata,
+            ),
+            item(
+                f"ch7.s7-2a.levels.{joint}",
+                f"{joint}: levels over the range at the 0.6° step",
+                "§7.2a",
+                "",
+                f"SECTION_7_2A_WRIST.{joint}_levels",
+                top,
+                Band("abs", 1, "thesis", "a count of steps, the end one either way"),
+                "tasrobot info",
+                errata=errata,
+            ),
+            item(
+                f"ch7.table-7-2a-1.zero.{joint}",
+                f"{joint}: zero position code",
+                "Table 7.2a-1",
+                "",
+                f"TABLE_7_2A_1_WRIST_CODES.{joint}.0",
+                arm.wrist_code(joint, lo),
+                _EXACT,
+                "tasrobot info",
+            ),
+            item(
+                f"ch7.table-7-2a-1.reference.{joint}",
+                f"{joint}: reference position code (ALIGN's preset)",
+                "Table 7.2a-1",
+                "",
+                f"TABLE_7_2A_1_WRIST_CODES.{joint}.1",
+                ref,
+                _EXACT,
+                "tasrobot info",
+            ),
+            item(
+                f"ch7.table-7-2a-1.maximum.{joint}",
+                f"{joint}: maximum position code",
+                "Table 7.2a-1",
+                "",
+                f"TABLE_7_2A_1_WRIST_CODES.{joint}.2",
+                top,
+                _EXACT,
+                "tasrobot info",
+                errata="thesis-errata.md#roll-max-300" if joint == "roll" else errata,
+            ),
+        ]
+    return out
+
+
+def roll_divisor_effect() -> tuple[float, int]:
+    """What the text's 8.066 would change against the listing's divisor, over every roll
+    pot code that gives a non-negative step code.
+
+    Returns
+    -------
+    tuple
+        (share of those pot codes whose step code differs, the lowest step code that
+        differs).
+    """
+    from controllers.trajectory.programs.common import _nint
+
+    off = thesis.EQ_7_2B_2_ROLL.offset_codes
+    pots = np.arange(-2048, 2048)
+    pots = pots[pots + off >= 0]
+    listing = np.array([_nint((p + off) / thesis.EQ_7_2B_2_ROLL.codes_per_step) for p in pots])
+    text = np.array([_nint((p + off) / thesis.EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP) for p in pots])
+    moved = listing != text
+    return float(moved.mean()), int(listing[moved].min()) if moved.any() else -1
+
+
+def _learn() -> list[Item]:
+    from controllers.trajectory.programs import common
+
+    share, first = roll_divisor_effect()
+    return [
+        item(
+            "ch7.eq-7-2b-2.divisor",
+            f"roll: LEARN's eq. 7.2b-2 divisor (the listings'; the text's 8.066 would move "
+            f"{100 * share:.1f} % of the roll codes, from step code {first} up)",
+            "eq. 7.2b-2",
+            "codes/step",
+            "EQ_7_2B_2_ROLL_TEXT_CODES_PER_STEP",
+            thesis.EQ_7_2B_2_ROLL.codes_per_step,
+            Band("rel", 1e-4, "thesis", "the text prints four digits"),
+            _CMD,
+            errata="thesis-errata.md#roll-8-066",
+        ),
+        item(
+            "ch7.s7-2b.max-sets",
+            "LEARN's most data sets",
+            "§7.2b",
+            "sets",
+            "SECTION_7_2B_LEARN.max_sets",
+            common.MAX_SETS,
+            _EXACT,
+            "tasrobot teach SESSION --out REC.DAT",
+        ),
+        item(
+            "ch7.s7-2b.warning-sets",
+            "LEARN's warning after this many sets",
+            "§7.2b",
+            "sets",
+            "SECTION_7_2B_LEARN.warning_sets",
+            common.WARN_SETS,
+            _EXACT,
+            "tasrobot teach SESSION --out REC.DAT",
+            errata="thesis-errata.md#learn-45-warning",
+        ),
+    ]
+
+
+def items() -> list[Item]:
+    """Every chapter 7 item.
+
+    Returns
+    -------
+    list of Item
+        In the chapter's order.
+    """
+    return _latches() + _wrist() + _learn()

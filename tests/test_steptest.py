@@ -153,7 +153,8 @@ def test_cli_json_and_rrd(tmp_path, capsys):
         "saturation_v",
     ):
         assert key in doc
-    assert doc["thesis"]["velocity_constant_table_5_2_2"] == thesis.PLANTS["body"].k
+    # a 2 V step is no step the thesis tabulates: no reference, and a note says why
+    assert doc["thesis"] == {} and any("no thesis figure" in n for n in doc["notes"])
     schema = str(RrdReader(str(rrd)).store().schema())
     assert "/arm/base" in schema and "body/reference_v" in schema and "register_0" in schema
 
@@ -161,7 +162,34 @@ def test_cli_json_and_rrd(tmp_path, capsys):
 def test_cli_table(capsys):
     assert _cli(["--joint", "elbow", "--volts", "3", "--open-loop", "--fixture"]) == 0
     out = capsys.readouterr().out
-    assert "velocity constant slope/Q" in out and str(thesis.PLANTS["elbow"].k) in out
+    k_up = thesis.TABLE_5_2_1_2_SLOPES["elbow"].k_pos  # the +ve step's k, like for like
+    assert "velocity constant slope/Q" in out and str(k_up) in out and "Table 5.2-2" in out
+
+
+def _result(**kw):
+    from types import SimpleNamespace
+
+    lag = thesis.LAG_NETWORKS["elbow"]
+    base = dict(joint="elbow", volts=5.0, open_loop=False, fixture=False,
+                gain=thesis.AMPLIFIER_GAIN["elbow"], lag_s=(lag.t1_s, lag.t2_s))  # fmt: skip
+    return SimpleNamespace(**{**base, **kw})
+
+
+def test_step_references_are_like_for_like_or_absent_with_a_note():
+    from tasrobot.commands.step import references
+
+    ref, notes = references(_result())  # the thesis's +5 V compensated step
+    assert ref["meas_os"] == (thesis.TABLE_5_5_6["elbow"].overshoot_pct, "Table 5.5-6")
+    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].slope_pos, "Table 5.3-1")
+    assert "k" not in ref and any("fixture" in n for n in notes)
+    ref, notes = references(_result(volts=-5.0))  # no table for −5 V
+    assert "meas_os" not in ref and any("−5 V" in n for n in notes)
+    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].slope_neg, "Table 5.3-1")
+    ref, _ = references(_result(volts=-5.0, fixture=True))  # Table 5.2-1/5.2-2's step
+    assert ref["k"] == (thesis.TABLE_5_2_1_2_SLOPES["elbow"].k_neg, "Table 5.2-2")
+    assert ref["meas_os"] == (thesis.TABLE_5_2_1_OVERSHOOT_PCT["elbow"].neg_pct, "Table 5.2-1")
+    ref, notes = references(_result(gain=20.0))  # not the thesis's gain
+    assert "meas_os" not in ref and any("gain and network" in n for n in notes)
 
 
 def test_a_run_too_short_to_settle_is_flagged_not_reported(capsys):

@@ -18,7 +18,7 @@ from pathlib import Path
 from tasrobot.output import print_json
 from thesis import DC_JOINTS, SYSID_MAX_SAMPLES
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "step_notes"]
 
 
 def register(subparsers) -> None:
@@ -47,7 +47,7 @@ def _add_design_arguments(p) -> None:
         type=float,
         default=None,
         metavar="A",
-        help="amplifier gain, > 0 (default: the thesis's, Table 5.5-4)",
+        help="amplifier gain, > 0 (default: the thesis's, Table 5.5-1)",
     )
     g = p.add_mutually_exclusive_group()
     g.add_argument(
@@ -146,7 +146,48 @@ def _run(args) -> int:
     _print_margins(d["margins"], d["thesis"])
     print()
     _print_steps(d, args.step)
+    for note in step_notes(d, args.step):
+        print(f"note: {note}")
     return 0
+
+
+def step_notes(d: dict, step_v: float) -> list[str]:
+    """Why the step's thesis columns are not like for like, when they are not.
+
+    Tables 5.5-5/5.5-6 hold the +5 V step of the thesis's plant at Table 5.5-1's gain and
+    Table 5.5-4's network; Table 5.5-5 is the simulation (the model's column), Table
+    5.5-6 the arm (the twin's), and Table 5.5-6 prints no velocity or acceleration.
+
+    Parameters
+    ----------
+    d
+        ``design --json``'s document.
+    step_v
+        The step, V.
+
+    Returns
+    -------
+    list of str
+        The notes (none for the thesis's own design).
+    """
+    th, notes = d["thesis"], []
+    if step_v != 5.0:
+        notes.append(f"the thesis's tables hold the +5 V step, this is {step_v:+g} V")
+    if d["gain"] != th["gain"] or (d["lag"]["T1"], d["lag"]["T2"]) != (
+        th["lag"]["T1"],
+        th["lag"]["T2"],
+    ):
+        notes.append(
+            "not the thesis's gain and network (Tables 5.5-1, 5.5-4): the thesis columns "
+            "are its design's, not this one's"
+        )
+    if d["plant"]["source"] != "thesis":
+        notes.append("an identified plant: the thesis columns are eqs 5.2-9..11's")
+    notes.append(
+        "thesis sim is Table 5.5-5 (beside the model), thesis meas Table 5.5-6 (beside the "
+        "twin); Table 5.5-6 prints no velocity or acceleration"
+    )
+    return notes
 
 
 _STEP_ROWS = (

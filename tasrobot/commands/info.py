@@ -7,7 +7,9 @@ open-loop step test with the Table 5.2-2 saturation voltage, slow breakaway ramp
 ``--positions`` points, pot at both ends of the range) and prints per joint the velocity
 constant k, the time constants T3, T4 of the modified plant (eqs 5.2-9..11), the largest
 breakaway voltage (Table 5.4-1's D), the feedback constant and the gravity disturbance
-voltage at home, each beside the thesis's figure (labelled ``thesis``).
+voltage at home, each beside the thesis's figure (labelled ``thesis``). A note under
+the table names every figure more than 10 % from the thesis's and every row that is not
+the thesis's quantity (``notes`` in ``--json``).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import argparse
 
 from tasrobot.output import print_json
 
-__all__ = ["register", "run"]
+__all__ = ["MISMATCH_REL", "mismatch_notes", "register", "run"]
 
 _ROWS = (
     # key, label, unit, format, thesis key
@@ -30,6 +32,52 @@ _ROWS = (
     ("voltage_v", "step voltage Q", "V", "{:.2f}", None),
     ("gravity_home_v", "gravity at home (Vd)", "V", "{:+.2f}", None),
 )
+
+
+#: Why a row's twin figure is not the thesis's quantity, printed under the table.
+_NOT_LIKE_FOR_LIKE = {
+    "T3": "T3, T4 (twin) are the open-loop step's transient fit (eq. 5.2-5, from rest "
+    "through the breakaway); the thesis's are identified (§4.7, eqs 4.7-5): like for "
+    "like is `tasrobot identify --joint J`. Their sum, the step's lag, is compared below.",
+    "gravity_home_v": "gravity at home has no thesis figure: Table 5.3-1's Vd are read in "
+    "the ±5 V steps (`tasrobot calibrate --check`, `tasrobot fidelity --only 5`).",
+}
+#: A twin figure this far from the thesis's (relative) gets a note naming the difference.
+MISMATCH_REL = 0.10
+
+
+def mismatch_notes(out: dict) -> list[str]:
+    """A note for every printed figure that differs from the thesis's by more than
+    `MISMATCH_REL`, and for the rows that are not the thesis's quantity.
+
+    Parameters
+    ----------
+    out
+        Joint -> the characterisation's figures with their ``thesis`` block.
+
+    Returns
+    -------
+    list of str
+        The notes, in the table's order.
+    """
+    notes = [_NOT_LIKE_FOR_LIKE["T3"]]
+    for joint, d in out.items():
+        th = d["thesis"]
+        for key, label, _unit, _fmt, tkey in _ROWS:
+            t, v = th.get(tkey) if tkey else None, d.get(key)
+            if t is None or v is None or t == 0 or abs(v - t) <= MISMATCH_REL * abs(t):
+                continue
+            line = (
+                f"{joint} {label}: twin {v:.4g} against thesis {t:.4g} ({100 * (v - t) / t:+.0f} %)"
+            )
+            if key in ("T3", "T4"):
+                line += (
+                    f"; T3 + T4 twin {d['T3'] + d['T4']:.4g} s against thesis "
+                    f"{th['T3'] + th['T4']:.4g} s"
+                )
+            notes.append(line)
+    notes.append(_NOT_LIKE_FOR_LIKE["gravity_home_v"])
+    return notes
 
 
 def register(subparsers) -> None:
@@ -66,8 +114,9 @@ def run(args) -> int:
         d = m.to_dict()
         d["thesis"] = dict(THESIS[joint])
         out[joint] = d
+    notes = mismatch_notes(out)
     if args.json:
-        doc = {"timestep_s": arm.dt, **out}
+        doc = {"timestep_s": arm.dt, **out, "notes": notes}
         print_json(doc)
         return 0
     print(f"Tasrobot0 twin, DC joints measured the thesis's way (timestep {arm.dt * 1e3:g} ms)")
@@ -84,4 +133,6 @@ def run(args) -> int:
             tv = out[joint]["thesis"].get(tkey) if tkey else None
             line += f"{fmt.format(tv) if tv is not None else '':>16}"
         print(line)
+    for note in notes:
+        print(f"note: {note}")
     return 0

@@ -31,20 +31,71 @@ from thesis import DC_JOINTS
 __all__ = ["register", "run"]
 
 
-def _thesis_columns(joint: str) -> dict[str, float]:
-    """Labelled reference columns: Tables 5.5-5 (simulated), 5.5-6 (measured), 5.2-2 (k)."""
+def references(result) -> tuple[dict, list[str]]:
+    """The thesis's figures that are like for like with this run, and a note for each
+    figure shown without one.
+
+    Tables 5.5-5 (simulated) and 5.5-6 (measured) hold the compensated +5 V step in the
+    normal orientation at Table 5.5-1's gains and Table 5.5-4's networks; Table 5.2-1's
+    slopes and overshoots and Table 5.2-2's k the ±5 V steps in the §4.5 fixture (the ramp
+    at the amplifier's saturation, eq. 5.2-8); Table 5.3-1 the shoulder's and elbow's ±5 V
+    slopes in the normal orientation. Anything else has no thesis figure.
+
+    Parameters
+    ----------
+    result
+        The `lab.steptest.StepTestResult`.
+
+    Returns
+    -------
+    tuple
+        (columns: key -> (value, source) for ``sim_os``, ``meas_os``, ``sim_rise``,
+        ``meas_rise``, ``sim_osc``, ``meas_osc``, ``slope``, ``k``; notes: lines of text).
+    """
     import thesis
 
-    sim, meas = thesis.TABLE_5_5_5[joint], thesis.TABLE_5_5_6[joint]
-    return {
-        "sim_os": sim.overshoot_pct,
-        "sim_rise": sim.rise_time_s,
-        "meas_os": meas.overshoot_pct,
-        "meas_rise": meas.rise_time_s,
-        "sim_osc": sim.oscillation_time_s,
-        "meas_osc": meas.oscillation_time_s,
-        "k": thesis.PLANTS[joint].k,
-    }
+    j, notes, ref = result.joint, [], {}
+    up = result.volts > 0
+    d = "pos" if up else "neg"
+    five = abs(abs(result.volts) - 5.0) < 1e-9
+    thesis_loop = result.gain == thesis.AMPLIFIER_GAIN[j] and tuple(result.lag_s) == (
+        thesis.LAG_NETWORKS[j].t1_s,
+        thesis.LAG_NETWORKS[j].t2_s,
+    )
+    if not result.open_loop and not result.fixture and five and up and thesis_loop:
+        sim, meas = thesis.TABLE_5_5_5[j], thesis.TABLE_5_5_6[j]
+        for key, field in (("os", "overshoot_pct"), ("rise", "rise_time_s"),
+                           ("osc", "oscillation_time_s")):  # fmt: skip
+            ref[f"sim_{key}"] = (getattr(sim, field), "Table 5.5-5")
+            ref[f"meas_{key}"] = (getattr(meas, field), "Table 5.5-6")
+    elif not result.open_loop and result.fixture and five:
+        ref["meas_os"] = (getattr(thesis.TABLE_5_2_1_OVERSHOOT_PCT[j], f"{d}_pct"), "Table 5.2-1")
+        ref["sim_os"] = (getattr(thesis.TABLE_5_2_3[j], f"overshoot_{d}_pct"), "Table 5.2-3")
+        notes.append(
+            "overshoot beside Tables 5.2-1 (measured) and 5.2-3 (simulated): steps in the "
+            "fixture, uncompensated, at Table 5.4-1's minimum gains "
+            "(docs/thesis-errata.md#directional-gains)"
+        )
+    elif not result.open_loop:
+        why = "a −5 V step (§5.5 shows Fig. 5.5-10, no table)" if not up else (
+            "not the thesis's ±5 V step" if not five else
+            "not the thesis's gain and network (Tables 5.5-1, 5.5-4)"
+        )  # fmt: skip
+        notes.append(f"no thesis figure for the overshoot, rise and oscillation time: {why}")
+    if result.fixture and five or result.fixture and result.open_loop or j == "body" and five:
+        slopes = thesis.TABLE_5_2_1_2_SLOPES[j]
+        ref["k"] = (getattr(slopes, f"k_{d}"), "Table 5.2-2")
+        if five and not result.open_loop:
+            ref["slope"] = (getattr(slopes, f"slope_{d}"), "Table 5.2-1")
+    elif five and not result.open_loop and j in thesis.TABLE_5_3_1_SLOPES:
+        ref["slope"] = (getattr(thesis.TABLE_5_3_1_SLOPES[j], f"slope_{d}"), "Table 5.3-1")
+        notes.append(
+            "velocity constant: Table 5.2-2's k is read in the fixture (no gravity); in the "
+            "normal orientation the slope is Table 5.3-1's (gravity's Vd adds to Q)"
+        )
+    else:
+        notes.append("no thesis figure for the slope and k of this run")
+    return ref, notes
 
 
 def register(subparsers) -> None:
@@ -63,7 +114,7 @@ def register(subparsers) -> None:
         type=float,
         default=None,
         metavar="A",
-        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
+        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-1)",
     )
     p.add_argument(
         "--lag",
@@ -111,14 +162,11 @@ def _run(args, rrd_target) -> int:
         result.overshoot_pct = math.nan
         result.steady_state_error_deg = math.nan
         result.oscillation_time_s = math.nan
-    thesis = _thesis_columns(args.joint)
-    if result.open_loop:  # the compensated-step figures do not apply to the open-loop ramp
-        for key in ("sim_os", "sim_rise", "meas_os", "meas_rise", "sim_osc", "meas_osc"):
-            thesis[key] = None
+    thesis, notes = references(result)
     if args.json:
-        _print_json(args, result, thesis, live)
+        _print_json(args, result, thesis, notes, live)
     else:
-        _print_table(args, result, thesis, unsettled)
+        _print_table(args, result, thesis, notes, unsettled)
     return 0
 
 
@@ -158,17 +206,20 @@ def _measure(args, rrd_target):
     return result, live
 
 
-def _print_json(args, result, thesis: dict, live) -> None:
+def _print_json(args, result, thesis: dict, notes: list[str], live) -> None:
     doc = result.to_dict(omit=result.SERIES)
-    doc["thesis"] = {
-        "overshoot_pct_simulated_table_5_5_5": thesis["sim_os"],
-        "rise_time_s_simulated_table_5_5_5": thesis["sim_rise"],
-        "overshoot_pct_measured_table_5_5_6": thesis["meas_os"],
-        "rise_time_s_measured_table_5_5_6": thesis["meas_rise"],
-        "oscillation_time_s_simulated_table_5_5_5": thesis["sim_osc"],
-        "oscillation_time_s_measured_table_5_5_6": thesis["meas_osc"],
-        "velocity_constant_table_5_2_2": thesis["k"],
+    names = {
+        "sim_os": "overshoot_pct_simulated",
+        "meas_os": "overshoot_pct_measured",
+        "sim_rise": "rise_time_s_simulated",
+        "meas_rise": "rise_time_s_measured",
+        "sim_osc": "oscillation_time_s_simulated",
+        "meas_osc": "oscillation_time_s_measured",
+        "slope": "ramp_slope_v_per_s",
+        "k": "velocity_constant",
     }
+    doc["thesis"] = {names[k]: {"value": v, "source": src} for k, (v, src) in thesis.items()}
+    doc["notes"] = notes
     if args.rrd:
         doc["rrd"] = str(args.rrd)
     if live.pace is not None:
@@ -176,7 +227,12 @@ def _print_json(args, result, thesis: dict, live) -> None:
     print_json(doc)
 
 
-def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
+def _col(thesis: dict, key: str):
+    v = thesis.get(key)
+    return (None, "") if v is None else v
+
+
+def _print_table(args, result, thesis: dict, notes: list[str], unsettled: bool) -> None:
     mode = "open-loop saturated ramp" if result.open_loop else "closed-loop step"
     where = "fixture (§4.5)" if result.fixture else "normal orientation"
     print(
@@ -184,36 +240,29 @@ def _print_table(args, result, thesis: dict, unsettled: bool) -> None:
         f"A = {result.gain:g}, lag ({result.lag_s[0]:g}s+1)/({result.lag_s[1]:g}s+1)"
     )
     rows = [
-        ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), thesis["sim_os"], thesis["meas_os"]),
+        ("overshoot", "%", _fmt(result.overshoot_pct, ".2f"), "sim_os", "meas_os"),
         (
             "rise time (first at target)" if result.reached else "rise time (peak, short)",
             "s",
             _fmt(result.rise_time_s, ".3f"),
-            thesis["sim_rise"],
-            thesis["meas_rise"],
+            "sim_rise",
+            "meas_rise",
         ),
-        (
-            "transient oscillation time",
-            "s",
-            _fmt(result.oscillation_time_s, ".3f"),
-            thesis["sim_osc"],
-            thesis["meas_osc"],
-        ),
+        ("transient oscillation time", "s", _fmt(result.oscillation_time_s, ".3f"),
+         "sim_osc", "meas_osc"),
         ("steady-state error", "deg", _fmt(result.steady_state_error_deg, ".3f"), None, None),
-        ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, None),
+        ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, "slope"),
         ("saturation Q", "V", _fmt(result.saturation_v, ".2f"), None, None),
-        (
-            "velocity constant slope/Q",
-            "1/s",
-            _fmt(result.velocity_constant, ".4f"),
-            None,
-            thesis["k"],
-        ),
-    ]
-    print(f"{'quantity':<30}{'unit':<6}{'twin':>10}{'thesis sim':>12}{'thesis meas':>13}")
+        ("velocity constant slope/Q", "1/s", _fmt(result.velocity_constant, ".4f"), None, "k"),
+    ]  # fmt: skip
+    print(f"{'quantity':<30}{'unit':<6}{'twin':>10}{'thesis sim':>12}{'thesis meas':>13}  source")
     for name, unit, value, sim, meas in rows:
-        print(f"{name:<30}{unit:<6}{value:>10}{_fmt(sim, 'g'):>12}{_fmt(meas, 'g'):>13}")
-    print("(thesis sim: Table 5.5-5; thesis meas: Table 5.5-6, and Table 5.2-2 for k)")
+        sv, ss = _col(thesis, sim) if sim else (None, "")
+        mv, ms = _col(thesis, meas) if meas else (None, "")
+        src = " / ".join(x for x in (ss, ms) if x)
+        print(f"{name:<30}{unit:<6}{value:>10}{_fmt(sv, 'g'):>12}{_fmt(mv, 'g'):>13}  {src}")
+    for note in notes:
+        print(f"note: {note}")
     if unsettled:
         print(
             f"not settled: the pot still moved {result.final_change_pct:.1f} % of the step in "

@@ -72,6 +72,7 @@ nav:
       - Compensator design: design.md
       - Teach and replay: teach-and-replay.md
       - Calibration: calibration.md
+      - The reproduction report: fidelity.md
       - Sweeps: sweeps.md
       - Live viewer and keyboard pendant: live.md
   - The thesis and the project:
@@ -88,6 +89,7 @@ nav:
       - Calibration: measurements/calibration.md
       - Benchmark: measurements/bench.md
       - Test suite: measurements/suite.md
+      - The thesis reproduced: measurements/fidelity.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

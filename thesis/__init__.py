@@ -637,9 +637,13 @@ TABLE_3_2D_II_1 = _frozen(
 
 #: Table 3.2d(iii)-2: the wrist motion for each (DIRL, DIRR).
 TABLE_3_2D_III_2 = _frozen(
-    {"00": "pitch clockwise", "01": "roll clockwise", "10": "roll anticlockwise",
-     "11": "pitch anticlockwise"}
-)  # fmt: skip
+    {
+        "00": "pitch clockwise",
+        "01": "roll clockwise",
+        "10": "roll anticlockwise",
+        "11": "pitch anticlockwise",
+    }
+)
 
 #: Table 3.2d(iii)-3's defined rows, as printed: (D3 D2 D1 D0) -> (DIRL, DIRR). The row
 #: ``0 0 1 1`` is printed twice, the first time for ``0 0 1 0``

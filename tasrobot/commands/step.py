@@ -64,8 +64,11 @@ def references(result) -> tuple[dict, list[str]]:
     )
     if not result.open_loop and not result.fixture and five and up and thesis_loop:
         sim, meas = thesis.TABLE_5_5_5[j], thesis.TABLE_5_5_6[j]
-        for key, field in (("os", "overshoot_pct"), ("rise", "rise_time_s"),
-                           ("osc", "oscillation_time_s")):  # fmt: skip
+        for key, field in (
+            ("os", "overshoot_pct"),
+            ("rise", "rise_time_s"),
+            ("osc", "oscillation_time_s"),
+        ):
             ref[f"sim_{key}"] = (getattr(sim, field), "Table 5.5-5")
             ref[f"meas_{key}"] = (getattr(meas, field), "Table 5.5-6")
     elif not result.open_loop and result.fixture and five:
@@ -77,10 +80,15 @@ def references(result) -> tuple[dict, list[str]]:
             "(docs/thesis-errata.md#directional-gains)"
         )
     elif not result.open_loop:
-        why = "a −5 V step (§5.5 shows Fig. 5.5-10, no table)" if not up else (
-            "not the thesis's ±5 V step" if not five else
-            "not the thesis's gain and network (Tables 5.5-1, 5.5-4)"
-        )  # fmt: skip
+        why = (
+            "a −5 V step (§5.5 shows Fig. 5.5-10, no table)"
+            if not up
+            else (
+                "not the thesis's ±5 V step"
+                if not five
+                else "not the thesis's gain and network (Tables 5.5-1, 5.5-4)"
+            )
+        )
         notes.append(f"no thesis figure for the overshoot, rise and oscillation time: {why}")
     if result.fixture and five or result.fixture and result.open_loop or j == "body" and five:
         slopes = thesis.TABLE_5_2_1_2_SLOPES[j]
@@ -248,13 +256,18 @@ def _print_table(args, result, thesis: dict, notes: list[str], unsettled: bool) 
             "sim_rise",
             "meas_rise",
         ),
-        ("transient oscillation time", "s", _fmt(result.oscillation_time_s, ".3f"),
-         "sim_osc", "meas_osc"),
+        (
+            "transient oscillation time",
+            "s",
+            _fmt(result.oscillation_time_s, ".3f"),
+            "sim_osc",
+            "meas_osc",
+        ),
         ("steady-state error", "deg", _fmt(result.steady_state_error_deg, ".3f"), None, None),
         ("ramp slope", "V/s", _fmt(result.ramp_slope_v_per_s, ".3f"), None, "slope"),
         ("saturation Q", "V", _fmt(result.saturation_v, ".2f"), None, None),
         ("velocity constant slope/Q", "1/s", _fmt(result.velocity_constant, ".4f"), None, "k"),
-    ]  # fmt: skip
+    ]
     print(f"{'quantity':<30}{'unit':<6}{'twin':>10}{'thesis sim':>12}{'thesis meas':>13}  source")
     for name, unit, value, sim, meas in rows:
         sv, ss = _col(thesis, sim) if sim else (None, "")

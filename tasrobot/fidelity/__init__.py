@@ -101,13 +101,26 @@ _COLUMNS = [
     "errata",
     "command",
     "key",
+    "thesis ref",
 ]
 
 
 def _row(i) -> list:
     errata = f"[{i.errata.split('#')[1]}](../{i.errata})" if i.errata else None
     band = f"{i.band} ({i.band_source}: {i.band_reason})"
-    return [i.item, i.section, i.thesis, i.twin, i.unit, i.verdict, band, errata, i.command, i.key]
+    return [
+        i.item,
+        i.section,
+        i.thesis,
+        i.twin,
+        i.unit,
+        i.verdict,
+        band,
+        errata,
+        i.command,
+        i.key,
+        i.thesis_ref,
+    ]
 
 
 def sections(items: Sequence, dwell_rows: Sequence | None = None) -> list:

@@ -236,19 +236,19 @@ def _fig_5_3_3() -> list[Item]:
     for j in ("shoulder", "elbow"):
         for key, d, step in _DIRS:
             volts = 5.0 if key == "up" else -5.0
-            predicted = sources.model_step(j, True, volts)["ramp_slope_v_per_s"]
+            predicted = sources.model_step(j, False, volts)["ramp_slope_v_per_s"]
             actual = getattr(thesis.TABLE_5_3_1_SLOPES[j], f"slope_{d}")
             out.append(
                 item(
                     f"ch5.fig-5-3-3.{j}.{key}",
-                    f"{j}: the loop model's slope with Vd against Table 5.3-1's, {step} step "
+                    f"{j}: the bare loop model's slope with Vd against Table 5.3-1's, {step} step "
                     f"(predicted {predicted:.3g} V/s, actual {actual:g} V/s)",
                     "Fig. 5.3-3",
                     "",
                     "SECTION_5_3_SLOPE_ACCURACY",
                     abs(predicted - actual) / abs(actual),
                     Band("max", 0.0, "thesis", "'accurate to within 8%'"),
-                    "tasrobot design --joint " + j,
+                    f"tasrobot design --joint {j} --lag 0 0",
                     errata="thesis-errata.md#table-5-3-1-elbow" if j == "elbow" else None,
                 )
             )
@@ -274,78 +274,91 @@ def _gains_and_errors() -> list[Item]:
             )
         )
     for j in J:
-        ds, a = thesis.DEAD_SPACE[j], thesis.AMPLIFIER_GAIN[j]
-        kb_twin = chars[j]["pot_v_per_deg"]
-        vd = max(abs(thesis.DISTURBANCE_V[j].pos_v), abs(thesis.DISTURBANCE_V[j].neg_v))
-        e2, e1 = ds.deadspace_v / (a * kb_twin), vd / (a * kb_twin)
-        err = Band("abs", 0.01, "thesis", "errors printed to 0.01°")
-        cmd = "tasrobot design --joint " + j
-        cal = sources.calibration_figures()
-        out += [
-            item(
-                f"ch5.table-5-4-1.d.{j}",
-                f"{j}: dead-space voltage D (largest breakaway)",
-                "Table 5.4-1",
-                "V",
-                f"DEAD_SPACE.{j}.deadspace_v",
-                cal[f"D.{j}"]["twin"],
-                _cal_band(cal[f"D.{j}"]),
-                "tasrobot info",
-            ),
-            item(
-                f"ch5.table-5-4-1.kb.{j}",
-                f"{j}: feedback constant Kb",
-                "Table 5.4-1",
-                "V/deg",
-                f"DEAD_SPACE.{j}.kb_printed_v_per_deg",
-                kb_twin,
-                Band("abs", 5e-5, "thesis", "printed to five digits"),
-                "tasrobot info",
-                errata="thesis-errata.md#kb-body",
-            ),
-            item(
-                f"ch5.table-5-4-1.min-gain.{j}",
-                f"{j}: minimum gain for D within 1° (eq. 5.4-1 at the twin's Kb)",
-                "Table 5.4-1",
-                "",
-                f"TABLE_5_4_1_MIN_GAIN.{j}",
-                ds.deadspace_v / (kb_twin * tol),
-                whole,
-                cmd,
-                errata="thesis-errata.md#min-gain-36",
-            ),
-            item(
-                f"ch5.table-5-5-1.e2.{j}",
-                f"{j}: dead-space error ε2 = D/(A Kb) at Table 5.5-1's A",
-                "Table 5.5-1",
-                "deg",
-                f"TABLE_5_5_1_ERRORS_DEG.{j}.deadspace_error_deg",
-                e2,
-                err,
-                cmd,
-            ),
-            item(
-                f"ch5.table-5-5-1.e1.{j}",
-                f"{j}: disturbance error ε1 = Vd/(A Kb), Table 5.3-1's larger Vd",
-                "Table 5.5-1",
-                "deg",
-                f"TABLE_5_5_1_ERRORS_DEG.{j}.disturbance_error_deg",
-                e1,
-                err,
-                cmd,
-            ),
-            item(
-                f"ch5.table-5-5-1.total.{j}",
-                f"{j}: total ε1 + ε2",
-                "Table 5.5-1",
-                "deg",
-                f"TABLE_5_5_1_ERRORS_DEG.{j}.total_error_deg",
-                e1 + e2,
-                err,
-                cmd,
-            ),
-        ]
+        out += _joint_gain_items(j, chars[j]["pot_v_per_deg"], whole)
     return out
+
+
+def _joint_gain_items(j: str, kb_twin: float, whole: Band) -> list[Item]:
+    """Table 5.4-1's D, Kb and minimum gain and Table 5.5-1's errors of one joint."""
+    tol = thesis.SECTION_5_3_ERROR_TOLERANCE_DEG
+    ds = thesis.DEAD_SPACE[j]
+    cmd = "tasrobot design --joint " + j
+    cal = sources.calibration_figures()
+    return [
+        item(
+            f"ch5.table-5-4-1.d.{j}",
+            f"{j}: dead-space voltage D (largest breakaway)",
+            "Table 5.4-1",
+            "V",
+            f"DEAD_SPACE.{j}.deadspace_v",
+            cal[f"D.{j}"]["twin"],
+            _cal_band(cal[f"D.{j}"]),
+            "tasrobot info",
+        ),
+        item(
+            f"ch5.table-5-4-1.kb.{j}",
+            f"{j}: feedback constant Kb",
+            "Table 5.4-1",
+            "V/deg",
+            f"DEAD_SPACE.{j}.kb_printed_v_per_deg",
+            kb_twin,
+            Band("abs", 5e-5, "thesis", "printed to five digits"),
+            "tasrobot info",
+            errata="thesis-errata.md#kb-body",
+        ),
+        item(
+            f"ch5.table-5-4-1.min-gain.{j}",
+            f"{j}: minimum gain for D within 1° (eq. 5.4-1 at the twin's Kb)",
+            "Table 5.4-1",
+            "",
+            f"TABLE_5_4_1_MIN_GAIN.{j}",
+            ds.deadspace_v / (kb_twin * tol),
+            whole,
+            cmd,
+            errata="thesis-errata.md#min-gain-36",
+        ),
+    ] + _table_5_5_1_items(j, kb_twin)
+
+
+def _table_5_5_1_items(j: str, kb_twin: float) -> list[Item]:
+    """Table 5.5-1's errors of one joint from eqs 5.3-1 and 5.4-1 at the twin's Kb."""
+    a = thesis.AMPLIFIER_GAIN[j]
+    vd = max(abs(thesis.DISTURBANCE_V[j].pos_v), abs(thesis.DISTURBANCE_V[j].neg_v))
+    e2, e1 = thesis.DEAD_SPACE[j].deadspace_v / (a * kb_twin), vd / (a * kb_twin)
+    err = Band("abs", 0.01, "thesis", "errors printed to 0.01°")
+    cmd = "tasrobot design --joint " + j
+    return [
+        item(
+            f"ch5.table-5-5-1.e2.{j}",
+            f"{j}: dead-space error ε2 = D/(A Kb) at Table 5.5-1's A",
+            "Table 5.5-1",
+            "deg",
+            f"TABLE_5_5_1_ERRORS_DEG.{j}.deadspace_error_deg",
+            e2,
+            err,
+            cmd,
+        ),
+        item(
+            f"ch5.table-5-5-1.e1.{j}",
+            f"{j}: disturbance error ε1 = Vd/(A Kb), Table 5.3-1's larger Vd",
+            "Table 5.5-1",
+            "deg",
+            f"TABLE_5_5_1_ERRORS_DEG.{j}.disturbance_error_deg",
+            e1,
+            err,
+            cmd,
+        ),
+        item(
+            f"ch5.table-5-5-1.total.{j}",
+            f"{j}: total ε1 + ε2",
+            "Table 5.5-1",
+            "deg",
+            f"TABLE_5_5_1_ERRORS_DEG.{j}.total_error_deg",
+            e1 + e2,
+            err,
+            cmd,
+        ),
+    ]
 
 
 def _steady_state() -> list[Item]:

@@ -231,9 +231,16 @@ def shoulder_variation() -> dict[str, dict[str, float]]:
         for end, code in codes.items():
             tw = Twin()
             res = run_step_test(
-                tw, joint="shoulder", volts=5.0, lag_s=lag, duration_s=6.0,
-                hold_codes={"elbow": code}, rest_s=3.0, from_rest=True, poll_s=0.05,
-            )  # fmt: skip
+                tw,
+                joint="shoulder",
+                volts=5.0,
+                lag_s=lag,
+                duration_s=6.0,
+                hold_codes={"elbow": code},
+                rest_s=3.0,
+                from_rest=True,
+                poll_s=0.05,
+            )
             chars[end] = _measured(res, twin_kb_v_per_deg(tw, "shoulder"))[2]
         out[which] = step_variation(chars["min"], chars["max"])
     return out
@@ -242,15 +249,10 @@ def shoulder_variation() -> dict[str, dict[str, float]]:
 def _inertia() -> list[Item]:
     from controllers.compensation.inertia import claim_holds, inertia_comparison
     from controllers.compensation.steps_on_twin import twin_inertia_comparison
-    from twin.arm import Arm
 
     model = inertia_comparison()
     twin_body, _ = twin_inertia_comparison()
     sh = shoulder_variation()
-    arm = Arm()
-    pitch = np.linspace(*arm.joint_range("pitch"), 9)
-    elbow = [arm.joint_inertia("elbow", {"pitch": q}) for q in pitch]
-    spread = (max(elbow) - min(elbow)) / min(elbow)
     ref = "SECTION_5_6_COMPENSATOR_REDUCES_VARIATION"
     return [
         item(
@@ -274,7 +276,7 @@ def _inertia() -> list[Item]:
             twin_body.compensator_reduces_variation,
             _CLAIM,
             "tasrobot fidelity --only 5",
-            errata="thesis-errata.md#inertia-variation",
+            errata="thesis-errata.md#inertia-claim-on-the-twin",
         ),
         item(
             "ch5.fig-5-6-2.shoulder.twin",
@@ -287,8 +289,19 @@ def _inertia() -> list[Item]:
             claim_holds(sh["compensated"], sh["uncompensated"]),
             _CLAIM,
             "tasrobot fidelity --only 5",
-            errata="thesis-errata.md#inertia-variation",
+            errata="thesis-errata.md#inertia-claim-on-the-twin",
         ),
+    ]
+
+
+def _elbow_inertia() -> list[Item]:
+    from twin.arm import Arm
+
+    arm = Arm()
+    pitch = np.linspace(*arm.joint_range("pitch"), 9)
+    elbow = [arm.joint_inertia("elbow", {"pitch": q}) for q in pitch]
+    spread = (max(elbow) - min(elbow)) / min(elbow)
+    return [
         item(
             "ch5.s5-6.elbow",
             f"elbow: its inertia's variation over the pitch's range is negligible "
@@ -401,4 +414,5 @@ def items() -> list[Item]:
         + _trade_off()
         + _actual_against_simulated()
         + _inertia()
+        + _elbow_inertia()
     )

@@ -49,69 +49,70 @@ def _wrist() -> list[Item]:
     from twin.arm import Arm
 
     arm = Arm()
-    out = []
-    for joint in ("pitch", "roll"):
-        lo, hi = arm.joint_range(joint)
-        rng = math.degrees(hi - lo)
-        top = arm.wrist_code(joint, hi)
-        ref = arm.wrist_reference_codes()[0 if joint == "pitch" else 1]
-        errata = "thesis-errata.md#wrist-ranges"
-        out += [
-            item(
-                f"ch7.s7-2a.range.{joint}",
-                f"{joint}: range of motion",
-                "§7.2a",
-                "deg",
-                f"SECTION_7_2A_WRIST.{joint}_range_deg",
-                rng,
-                Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)"),
-                "tasrobot info",
-                errata=errata,
-            ),
-            item(
-                f"ch7.s7-2a.levels.{joint}",
-                f"{joint}: levels over the range at the 0.6° step",
-                "§7.2a",
-                "",
-                f"SECTION_7_2A_WRIST.{joint}_levels",
-                top,
-                Band("abs", 1, "thesis", "a count of steps, the end one either way"),
-                "tasrobot info",
-                errata=errata,
-            ),
-            item(
-                f"ch7.table-7-2a-1.zero.{joint}",
-                f"{joint}: zero position code",
-                "Table 7.2a-1",
-                "",
-                f"TABLE_7_2A_1_WRIST_CODES.{joint}.0",
-                arm.wrist_code(joint, lo),
-                _EXACT,
-                "tasrobot info",
-            ),
-            item(
-                f"ch7.table-7-2a-1.reference.{joint}",
-                f"{joint}: reference position code (ALIGN's preset)",
-                "Table 7.2a-1",
-                "",
-                f"TABLE_7_2A_1_WRIST_CODES.{joint}.1",
-                ref,
-                _EXACT,
-                "tasrobot info",
-            ),
-            item(
-                f"ch7.table-7-2a-1.maximum.{joint}",
-                f"{joint}: maximum position code",
-                "Table 7.2a-1",
-                "",
-                f"TABLE_7_2A_1_WRIST_CODES.{joint}.2",
-                top,
-                _EXACT,
-                "tasrobot info",
-                errata="thesis-errata.md#roll-max-300" if joint == "roll" else errata,
-            ),
-        ]
-    return out
+    return _wrist_joint(arm, "pitch") + _wrist_joint(arm, "roll")
+
+
+def _wrist_joint(arm, joint: str) -> list[Item]:
+    """§7.2a's range and levels and Table 7.2a-1's codes of one wrist axis."""
+    lo, hi = arm.joint_range(joint)
+    rng = math.degrees(hi - lo)
+    top = arm.wrist_code(joint, hi)
+    ref, errata = arm.wrist_reference_codes()[joint == "roll"], "thesis-errata.md#wrist-ranges"
+    return [
+        item(
+            f"ch7.s7-2a.range.{joint}",
+            f"{joint}: range of motion",
+            "§7.2a",
+            "deg",
+            f"SECTION_7_2A_WRIST.{joint}_range_deg",
+            rng,
+            Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)"),
+            "tasrobot info",
+            errata=errata,
+        ),
+        item(
+            f"ch7.s7-2a.levels.{joint}",
+            f"{joint}: levels over the range at the 0.6° step",
+            "§7.2a",
+            "",
+            f"SECTION_7_2A_WRIST.{joint}_levels",
+            top,
+            Band("abs", 1, "thesis", "a count of steps, the end one either way"),
+            "tasrobot info",
+            errata=errata,
+        ),
+        item(
+            f"ch7.table-7-2a-1.zero.{joint}",
+            f"{joint}: zero position code",
+            "Table 7.2a-1",
+            "",
+            f"TABLE_7_2A_1_WRIST_CODES.{joint}.0",
+            arm.wrist_code(joint, lo),
+            _EXACT,
+            "tasrobot info",
+        ),
+        item(
+            f"ch7.table-7-2a-1.reference.{joint}",
+            f"{joint}: reference position code (ALIGN's preset)",
+            "Table 7.2a-1",
+            "",
+            f"TABLE_7_2A_1_WRIST_CODES.{joint}.1",
+            ref,
+            _EXACT,
+            "tasrobot info",
+        ),
+        item(
+            f"ch7.table-7-2a-1.maximum.{joint}",
+            f"{joint}: maximum position code",
+            "Table 7.2a-1",
+            "",
+            f"TABLE_7_2A_1_WRIST_CODES.{joint}.2",
+            top,
+            _EXACT,
+            "tasrobot info",
+            errata="thesis-errata.md#roll-max-300" if joint == "roll" else errata,
+        ),
+    ]
 
 
 def roll_divisor_effect() -> tuple[float, int]:

@@ -191,9 +191,14 @@ def fixture_step(joint: str, volts: float) -> dict:
     from twin.system import Twin
 
     res = run_step_test(
-        Twin(), joint=joint, volts=volts, gain=step_gain(joint), lag_s=(1.0, 1.0),
-        fixture=True, duration_s=DURATION_S,
-    )  # fmt: skip
+        Twin(),
+        joint=joint,
+        volts=volts,
+        gain=step_gain(joint),
+        lag_s=(1.0, 1.0),
+        fixture=True,
+        duration_s=DURATION_S,
+    )
     t = np.asarray(res.times_s, dtype=float)
     c = np.asarray(res.pot_v, dtype=float) - res.start_v
     i10, i90 = int(np.argmax(c / volts >= 0.1)), int(np.argmax(c / volts >= 0.9))

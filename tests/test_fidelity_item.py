@@ -49,7 +49,7 @@ def test_thesis_value_reads_mappings_attributes_and_indices() -> None:
 )
 def test_the_verdict_fires_where_outside_and_not_where_inside(band, twin, ref, inside) -> None:
     assert judge(twin, ref, band, None) == (REPRODUCED if inside else NOT_REPRODUCED)
-    assert judge(twin, ref, band, "thesis-errata.md#x") == (REPRODUCED if inside else DEVIATION)
+    assert judge(twin, ref, band, "thesis-errata.md#kb-body") == (REPRODUCED if inside else DEVIATION)
 
 
 def test_an_unmeasured_figure_is_never_reproduced() -> None:
@@ -61,7 +61,7 @@ def test_an_unmeasured_figure_is_never_reproduced() -> None:
 def test_item_keeps_the_thesis_value_and_the_band_apart() -> None:
     it = item(
         "k", "label", "Table 5.5-6", "%", "TABLE_5_5_6.elbow.overshoot_pct", 10.0,
-        Band("abs", 1.0, "project", "read off a plot"), "tasrobot step", "thesis-errata.md#x",
+        Band("abs", 1.0, "project", "read off a plot"), "tasrobot step", "thesis-errata.md#kb-body",
     )  # fmt: skip
     assert it.thesis == thesis.TABLE_5_5_6["elbow"].overshoot_pct
     assert (it.band_source, it.band_reason, it.verdict, it.chapter) == (

@@ -49,7 +49,9 @@ def test_thesis_value_reads_mappings_attributes_and_indices() -> None:
 )
 def test_the_verdict_fires_where_outside_and_not_where_inside(band, twin, ref, inside) -> None:
     assert judge(twin, ref, band, None) == (REPRODUCED if inside else NOT_REPRODUCED)
-    assert judge(twin, ref, band, "thesis-errata.md#kb-body") == (REPRODUCED if inside else DEVIATION)
+    assert judge(twin, ref, band, "thesis-errata.md#kb-body") == (
+        REPRODUCED if inside else DEVIATION
+    )
 
 
 def test_an_unmeasured_figure_is_never_reproduced() -> None:

@@ -72,6 +72,7 @@ nav:
       - Compensator design: design.md
       - Teach and replay: teach-and-replay.md
       - Calibration: calibration.md
+      - The reproduction report: fidelity.md
       - Sweeps: sweeps.md
       - Digital control: control.md
       - Live viewer and keyboard pendant: live.md
@@ -91,6 +92,7 @@ nav:
       - Test suite: measurements/suite.md
       - Digital control: measurements/control.md
       - Fresh-data fits: measurements/fresh_fit.md
+      - The thesis reproduced: measurements/fidelity.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

@@ -36,6 +36,7 @@ COMMANDS: tuple[str, ...] = (
     "sweep",
     "bench",
     "control",
+    "fidelity",
 )
 
 

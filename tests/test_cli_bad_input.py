@@ -50,6 +50,7 @@ BAD_RUNS = {
     "structures": (["structures", "--joint", "body", "--criterion", "bic"], "--criterion"),
     "frequency": (["frequency", "--joint", "body", "--png", "MINE.rrd"], "--overwrite"),
     "validate": (["validate", "PICK.DAT", "--from", "PICK.DAT"], "not JSON"),
+    "fidelity": (["fidelity", "--only", "9"], "--only"),
 }
 
 

@@ -86,6 +86,7 @@ from controllers.trajectory.programs import (
     opfile,
     write_name_file,
 )
+from controllers.trajectory.programs.go_program import DEFAULT_DWELL_S
 from controllers.trajectory.programs.learn_program import KEPT_OLD
 from files import FileRefusedError, check_output_path, claim, commit_together
 from records import Record
@@ -359,7 +360,7 @@ def replay(
     trace_rate_hz: float = 200.0,
     progress: Callable[[int, int], None] | None = None,
     console: Console | None = None,
-    dwell_s: float | None = 6.0,
+    dwell_s: float | None = DEFAULT_DWELL_S,
     on_twin: Callable[[Twin], None] | None = None,
 ) -> tuple[ReplayResult, object]:
     """Run GO for ``cycles`` cycles on ``twin`` (a fresh one if None) and measure it.

@@ -14,7 +14,6 @@ record with its 95 % band, and says of each sine whether each region holds it
 from __future__ import annotations
 
 import contextlib
-from pathlib import Path
 
 from tasrobot.commands.options import add_dc_joint, add_json, add_model, add_overwrite
 from tasrobot.output import json_ready, print_json, progress_enabled
@@ -30,7 +29,9 @@ HELP = "spectral estimate, stepped sines and the model's Bode band of a DC joint
 def add_arguments(p) -> None:
     add_dc_joint(p)
     add_model(p)
-    p.add_argument("--png", type=Path, default=None, metavar="FILE", help="the Bode plot")
+    p.add_argument(
+        "--png", default=None, metavar="FILE", help="the Bode plot"
+    )  # a str: "DIR/" stays "DIR/"
     add_overwrite(p, "--png")
     add_json(p)
 

@@ -178,14 +178,11 @@ def _add_output_arguments(p) -> None:
     )
     p.add_argument(
         "--save",
-        type=Path,
         default=None,
         metavar="MODEL.json",
         help="save the identified model (JSON: tf and ss forms, covariance, provenance)",
     )
-    p.add_argument(
-        "--mat", type=Path, default=None, metavar="MODEL.mat", help="the model as MATLAB .mat"
-    )
+    p.add_argument("--mat", default=None, metavar="MODEL.mat", help="the model as MATLAB .mat")
     add_overwrite(p, "output file")
     add_json(p)
 

@@ -100,7 +100,7 @@ def add_from(parser: argparse.ArgumentParser, help: str, *, required: bool = Fal
 
 
 def add_gain(parser: argparse.ArgumentParser) -> None:
-    """Add ``--gain A``: the amplifier gain of the loop, default the thesis's (Table 5.5-4).
+    """Add ``--gain A``: the amplifier gain of the loop, default the thesis's (Table 5.5-1).
 
     Parameters
     ----------
@@ -112,7 +112,7 @@ def add_gain(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="A",
-        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-4)",
+        help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-1)",
     )
 
 

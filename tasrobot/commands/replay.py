@@ -36,8 +36,9 @@ def add_arguments(p) -> None:
     p.add_argument(
         "--dwell",
         type=float,
-        default=6.0,
-        help="dwell at goal points, 0..60 s (default 6; 0 = the listing's GO)",
+        default=None,
+        help="dwell at goal points, 0..60 s (default GO's, docs/decisions.md#go-dwell-scan; "
+        "0 = the listing's GO)",
     )
     p.add_argument("--rrd", default=None, help="save a Rerun recording to this file")
     add_overwrite(p, "--rrd file")
@@ -94,6 +95,10 @@ def run(args) -> int:
     from files import claim
 
     check_range("--cycles", args.cycles, 1, 1000)
+    if args.dwell is None:
+        from controllers.trajectory.programs.go_program import DEFAULT_DWELL_S
+
+        args.dwell = DEFAULT_DWELL_S
     check_range("--dwell", args.dwell, 0, 60, unit=" s")
     job = load_job(args.job)
     if args.rrd is None:

@@ -29,9 +29,8 @@ HELP = "spectral estimate, stepped sines and the model's Bode band of a DC joint
 def add_arguments(p) -> None:
     add_dc_joint(p)
     add_model(p)
-    p.add_argument(
-        "--png", default=None, metavar="FILE", help="the Bode plot"
-    )  # a str: "DIR/" stays "DIR/"
+    # a str, not a Path: "DIR/" keeps its separator for the write policy to refuse
+    p.add_argument("--png", default=None, metavar="FILE", help="the Bode plot")
     add_overwrite(p, "--png")
     add_json(p)
 

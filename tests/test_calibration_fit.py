@@ -86,7 +86,7 @@ def test_the_committed_elbow_is_a_fixed_point_of_its_inversion(tmp_path) -> None
     `fit.START`'s."""
     design = _committed_design("elbow")
     constants = fit.joint_constants("elbow")
-    figures = fit._measure(design, fit.model_text(), constants, tmp_path)
+    figures = fit._measure(design, fit.model_text(), constants, tmp_path, fit.plans.serial_map)
     again = fit.correct(design, figures)
     for name in ("k", "t3_s", "t4_s", "r_ohm"):
         assert getattr(again, name) == pytest.approx(getattr(design, name), rel=0.02), name

@@ -22,6 +22,19 @@ def test_bad_model_files_are_one_line_errors(tmp_path):
         check_model_file(tmp_path / "none.xml")
 
 
+def test_a_fifo_as_the_model_or_as_its_include_is_refused_unread(tmp_path):
+    import os
+
+    fifo = tmp_path / "arm.xml"
+    os.mkfifo(fifo)  # reading it would block forever
+    with pytest.raises(ValueError, match="not a regular file"):
+        check_model_file(fifo)
+    scene = tmp_path / "scene.xml"
+    scene.write_text('<mujoco><include file="arm.xml"/></mujoco>')
+    with pytest.raises(ValueError, match="arm.xml.*not a regular file"):
+        check_model_file(scene)
+
+
 def test_a_record_without_saturations_has_the_boards_of_table_5_2_2():
     import thesis
 

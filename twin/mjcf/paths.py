@@ -60,6 +60,8 @@ def model_files(path: str | os.PathLike, _seen: set[Path] | None = None) -> list
     seen = _seen if _seen is not None else set()
     out = [main]
     seen.add(main.absolute())
+    if not main.is_file():  # a FIFO or a device is never read (it could block or be endless)
+        return out
     try:
         root = ET.parse(main).getroot()
     except (OSError, ET.ParseError):

@@ -19,8 +19,10 @@ import mujoco
 import numpy as np
 
 import thesis
+from files import check_input
 from records import Record
 from twin.mjcf.numerics import numeric_values
+from twin.mjcf.paths import model_files
 
 __all__ = [
     "DC_JOINTS",
@@ -231,8 +233,13 @@ def _base_friction(params: JointParameters, arm, i: int) -> JointParameters:
     return replace(params, static_v=base_v, coulomb_v=params.coulomb_v * factor)
 
 
+#: The largest MJCF file read (bytes); the project's own are far smaller.
+MAX_MJCF_BYTES = 16 * 1024 * 1024
+
+
 def check_model_file(path: str | Path) -> Path:
-    """``path`` if it is an MJCF file MuJoCo compiles; ValueError (one line) otherwise.
+    """``path`` if it and every file it includes are regular files and MuJoCo compiles it;
+    ValueError (one line) otherwise.
 
     Parameters
     ----------
@@ -245,8 +252,11 @@ def check_model_file(path: str | Path) -> Path:
         ``path``.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"model {path} does not exist")
+    try:
+        for part in model_files(path):  # the scene and its includes: regular files only
+            check_input(part, "model file", max_bytes=MAX_MJCF_BYTES)
+    except FileNotFoundError as exc:
+        raise ValueError(str(exc)) from None
     try:
         mujoco.MjModel.from_xml_path(str(path))
     except Exception as exc:  # MuJoCo raises ValueError with the parser's message

@@ -261,7 +261,7 @@ class _Search:
 
     def __init__(self, design, base_text, constants, folder, budget, progress, run):
         self.design, self.base_text, self.constants = design, base_text, constants
-        self.folder, self.budget, self.progress, self.run = folder, budget, progress, run
+        self.folder, self.budget, self.progress, self.runner = folder, budget, progress, run
         self.names = list(FREE)
         self.best: tuple[float, JointDesign, list[Figure]] | None = None
         self.evaluations = 0
@@ -274,7 +274,7 @@ class _Search:
     def evaluate(self, design: JointDesign) -> list[Figure]:
         if self.evaluations >= self.budget:
             raise _Budget
-        figures = _measure(design, self.base_text, self.constants, self.folder, self.run)
+        figures = _measure(design, self.base_text, self.constants, self.folder, self.runner)
         self.evaluations += 1
         if self.progress is not None:
             self.progress(1)

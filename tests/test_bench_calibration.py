@@ -27,4 +27,9 @@ def test_both_waits_are_timed_on_the_workers_asked_for(monkeypatch):
 @pytest.mark.slow
 def test_the_check_on_two_workers_is_the_check_on_one():
     """`tasrobot calibrate --check`'s figures, bit for bit, however many workers ran them."""
-    assert fit.check(("elbow",), workers=2).figures == fit.check(("elbow",), workers=1).figures
+    import json
+
+    def figures(workers):  # as JSON text: a NaN figure equals itself there
+        return json.dumps([f.to_dict() for f in fit.check(("elbow",), workers=workers).figures])
+
+    assert figures(2) == figures(1)

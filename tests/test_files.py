@@ -426,7 +426,8 @@ def _full_disk_run(argv, disk, capsys) -> str:
     from tasrobot.cli import main
 
     code = main(argv)
-    err = capsys.readouterr().err.strip().splitlines()
+    lines = capsys.readouterr().err.strip().splitlines()
+    err = [line for line in lines if not line.startswith('{"label"')]  # --json progress
     assert code == 2, err
     assert len(err) == 1 and "disk is full" in err[0] and str(disk) in err[0], err
     return err[0]

@@ -472,7 +472,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
         ("rls.pole_defect", "§4.7, App. C", "1", 0.0, c.pole_defect, POLE_SCALE, w.pole),
         (
             "refinement.theta_shift",
-            "§4.7",
+            "project bound (§4.7: about 2 %)",
             "%",
             shift,
             c.theta_shift_pct,
@@ -481,7 +481,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
         ),
         (
             "refinement.model_shift",
-            "§4.7, eq. 5.1-1",
+            "project bound (§4.7: about 2 %; eq. 5.1-1)",
             "%",
             shift,
             c.model_shift_pct,
@@ -490,7 +490,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
         ),
         (
             "refinement.optimum_shift",
-            "§4.7",
+            "project bound (§4.7: about 2 %)",
             "%",
             shift,
             c.optimum_theta_shift_pct,

@@ -93,6 +93,7 @@ nav:
       - Digital control: measurements/control.md
       - Fresh-data fits: measurements/fresh_fit.md
       - The thesis reproduced: measurements/fidelity.md
+      - Profiles: measurements/profiles.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

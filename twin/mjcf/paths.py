@@ -71,6 +71,6 @@ def model_files(path: str | os.PathLike, _seen: set[Path] | None = None) -> list
         if not name:
             continue
         child = main.parent / name
-        if child.absolute() not in seen and child.is_file():
+        if child.absolute() not in seen and child.exists():  # a FIFO is listed, never read
             out += model_files(child, seen)
     return out

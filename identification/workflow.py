@@ -60,11 +60,13 @@ the best is kept.
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from queue import Empty
 from typing import TYPE_CHECKING, NamedTuple
 
 import control
@@ -543,15 +545,51 @@ def _identify_in_worker(
     p0: float,
     results: bool,
     motion_rate_hz: float | None = None,
+    share: Callable[[str, float], None] | None = None,
 ) -> dict | IdentificationResult:
     from twin.system import Twin
 
     twin = Twin()
     settings = thesis_settings(joint, **overrides)
+    report = share or _PROGRESS_QUEUE.report
     res = identify_joint(
-        twin, joint, settings=settings, window=window, p0=p0, motion_rate_hz=motion_rate_hz
+        twin,
+        joint,
+        settings=settings,
+        window=window,
+        p0=p0,
+        motion_rate_hz=motion_rate_hz,
+        progress=lambda done, total: report(joint, done / total),
     )
     return res if results else res.to_dict()
+
+
+class _ShareQueue:
+    """Each worker's share of its joint done, sent to the parent in steps of at least 1 %.
+
+    The parent's :class:`multiprocessing.Queue` reaches a worker through the pool's
+    initializer (:func:`_set_share_queue`); with none set (no caller asked), reports are
+    dropped.
+    """
+
+    def __init__(self, queue=None) -> None:
+        self.queue = queue
+        self.sent: dict[str, float] = {}
+
+    def report(self, joint: str, share: float) -> None:
+        if self.queue is None or share < self.sent.get(joint, 0.0) + 0.01 and share < 1.0:
+            return
+        self.sent[joint] = share
+        self.queue.put((joint, share))
+
+
+_PROGRESS_QUEUE = _ShareQueue()
+
+
+def _set_share_queue(queue) -> None:
+    """The pool's initializer: this worker reports its shares into ``queue``."""
+    global _PROGRESS_QUEUE
+    _PROGRESS_QUEUE = _ShareQueue(queue)
 
 
 def identify_joints(
@@ -562,6 +600,7 @@ def identify_joints(
     p0: float = 100.0,
     workers: int = 2,
     progress: Callable[[str], None] | None = None,
+    fraction: Callable[[float], None] | None = None,
     results: bool = False,
     motion_rate_hz: float | None = None,
 ) -> dict:
@@ -579,6 +618,10 @@ def identify_joints(
         > 1 spreads the joints over that many processes (longest first).
     progress : callable, optional
         ``progress(joint)``, called as each finishes.
+    fraction : callable, optional
+        ``fraction(f)`` with ``f`` in 0..1: the share of the whole work done, each joint
+        weighted by its simulated time, called as the experiments and analyses go on
+        (at least every 1 % of a joint), so that a bar moves while the joints run.
     results : bool
         Return the results themselves (for :func:`log_to_recording`), not their JSON.
     motion_rate_hz : float, optional
@@ -595,23 +638,60 @@ def identify_joints(
         if j not in DC_JOINTS:
             raise ValueError(f"joints must be drawn from {DC_JOINTS}, got {j!r}")
     overrides = dict(overrides or {})
-    order = sorted(joints, key=lambda j: -thesis_settings(j, **overrides).simulated_s)
-    out: dict = {}
+    weights = {j: thesis_settings(j, **overrides).simulated_s for j in joints}
+    shares = _Shares(weights, fraction)
+    order = sorted(joints, key=lambda j: -weights[j])
+    job = (overrides, window, p0, results, motion_rate_hz)
     if workers <= 1 or len(joints) == 1:
+        out = {}
         for j in order:
-            out[j] = _identify_in_worker(j, overrides, window, p0, results, motion_rate_hz)
+            out[j] = _identify_in_worker(j, *job, share=shares.update)
             if progress is not None:
                 progress(j)
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(joints))) as pool:
-            futures = {
-                j: pool.submit(
-                    _identify_in_worker, j, overrides, window, p0, results, motion_rate_hz
-                )
-                for j in order
-            }
-            for j in order:
-                out[j] = futures[j].result()
-                if progress is not None:
-                    progress(j)
+        out = _identify_in_pool(order, job, min(workers, len(joints)), shares, progress)
     return {j: out[j] for j in joints}
+
+
+class _Shares:
+    """Each joint's share done, reported to ``fraction`` as the weighted whole."""
+
+    def __init__(self, weights: dict[str, float], fraction) -> None:
+        self.weights, self.fraction = weights, fraction
+        self.done = dict.fromkeys(weights, 0.0)
+
+    def update(self, joint: str, share: float) -> None:
+        self.done[joint] = min(1.0, max(self.done[joint], share))
+        if self.fraction is not None:
+            total = sum(self.weights.values())
+            self.fraction(sum(self.weights[j] * s for j, s in self.done.items()) / total)
+
+
+def _identify_in_pool(order: list[str], job: tuple, workers: int, shares: _Shares, progress):
+    """The joints in ``workers`` processes; their shares come back on a queue, polled
+    while the parent waits."""
+    queue = multiprocessing.get_context().Queue()
+    pool = ProcessPoolExecutor(workers, initializer=_set_share_queue, initargs=(queue,))
+    with pool:
+        futures = {pool.submit(_identify_in_worker, j, *job): j for j in order}
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            _drain(queue, shares)
+            for future in finished:
+                shares.update(futures[future], 1.0)
+                if progress is not None:
+                    progress(futures[future])
+        out = {futures[f]: f.result() for f in futures}
+    queue.close()
+    return out
+
+
+def _drain(queue, shares: _Shares) -> None:
+    """Every share the workers have sent so far."""
+    while True:
+        try:
+            joint, share = queue.get_nowait()
+        except Empty:
+            return
+        shares.update(joint, share)

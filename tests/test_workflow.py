@@ -157,13 +157,23 @@ def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds(
 
 
 def test_identify_joints_two_workers_small():
+    events = []
     out = workflow.identify_joints(
         ["shoulder", "elbow"],
         overrides={"samples": 60, "settle_s": 0.2},
         results=True,
         motion_rate_hz=20.0,
+        progress=lambda joint: events.append(joint),
+        fraction=lambda f: events.append(f),
     )
     assert list(out) == ["shoulder", "elbow"]
+    # the bar moves while the workers run: shares arrive before the first joint ends,
+    # never fall, and end at the whole
+    shares = [e for e in events if isinstance(e, float)]
+    first_done = next(i for i, e in enumerate(events) if isinstance(e, str))
+    assert any(0.0 < e < 0.5 for e in events[:first_done] if isinstance(e, float))
+    assert shares == sorted(shares) and shares[-1] == pytest.approx(1.0)
+    assert sorted(e for e in events if isinstance(e, str)) == ["elbow", "shoulder"]
     for joint, res in out.items():
         assert res.joint == joint and res.record.samples == 60
         # the motion crossed the process boundary, within the record's span

@@ -120,14 +120,8 @@ def identify_stage(rec, quick: bool, set_progress, results: dict) -> dict:
     from twin.system import Twin
 
     overrides = {"samples": 600} if quick else {}
-    done = []
-
-    def tick(joint: str) -> None:
-        done.append(joint)
-        set_progress(len(done) / 3)
-
     identified = identify_joints(
-        overrides=overrides, progress=tick, results=True, motion_rate_hz=25.0
+        overrides=overrides, fraction=set_progress, results=True, motion_rate_hz=25.0
     )
     model = Twin().arm.model  # the geometry of the arm each run moved (§4.5 fixture)
     out = {}

@@ -287,6 +287,31 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
         os.close(fd)  # the lock file was removed and maybe recreated: try again
 
 
+def _drop_lock(lock: Path, fd: int | None) -> None:
+    """Remove a claim's lock file while still locked, then close it (which unlocks)."""
+    with contextlib.suppress(FileNotFoundError):
+        lock.unlink()
+    if fd is not None:
+        os.close(fd)
+
+
+def _remove_empty(made_dirs: list[Path]) -> None:
+    """Remove the folders a claim made, deepest first (rmdir leaves a folder with files)."""
+    for folder in made_dirs:
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+
+
+def _lock_claim(claim: Target | FolderClaim, lock: Path, shown: Path, what: str) -> None:
+    """Take ``lock`` for ``claim``; if it is refused, the claim releases what it made."""
+    try:
+        claim._lock_fd = _take_lock(lock, shown, what)
+    except BaseException:
+        claim.release()
+        raise
+    claim._lock = lock
+
+
 def _short_suffix(path: Path) -> str:
     suffix = path.suffix
     return suffix if 0 < len(suffix) <= 16 else ""
@@ -454,15 +479,10 @@ class Target:
         self.discard()
         if self._lock is not None:
             _HELD.pop(self.real, None)
-            with contextlib.suppress(FileNotFoundError):
-                self._lock.unlink()  # removed while still locked, then unlocked
-            if self._lock_fd is not None:
-                os.close(self._lock_fd)
+            _drop_lock(self._lock, self._lock_fd)
             self._lock, self._lock_fd = None, None
         if not self.committed:
-            for folder in self._made_dirs:  # deepest first
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
+            _remove_empty(self._made_dirs)
         self._made_dirs = []
 
     def __enter__(self) -> Target:
@@ -549,13 +569,7 @@ def claim(
     target = Target(p, overwrite, flag, what, real, together, follow_links)
     target._made_dirs = [d for d in real.parents if not d.exists()]
     real.parent.mkdir(parents=True, exist_ok=True)
-    lock = real.parent / lock_name(real)
-    try:
-        target._lock_fd = _take_lock(lock, p, what)
-    except BaseException:
-        target.release()
-        raise
-    target._lock = lock
+    _lock_claim(target, real.parent / lock_name(real), p, what)
     _HELD[real] = target
     return target
 
@@ -585,14 +599,9 @@ class FolderClaim:
     def release(self) -> None:
         """Drop the folder's lock, and the folders the claim made if they stayed empty."""
         if self._lock is not None:
-            with contextlib.suppress(FileNotFoundError):
-                self._lock.unlink()
-            if self._lock_fd is not None:
-                os.close(self._lock_fd)
+            _drop_lock(self._lock, self._lock_fd)
             self._lock, self._lock_fd = None, None
-        for folder in self._made_dirs:  # deepest first; rmdir leaves a folder with files
-            with contextlib.suppress(OSError):
-                folder.rmdir()
+        _remove_empty(self._made_dirs)
         self._made_dirs = []
 
     def __enter__(self) -> FolderClaim:
@@ -630,13 +639,7 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
     folder = FolderClaim(p, what)
     folder._made_dirs = [d for d in [real, *real.parents] if not d.exists()]
     real.mkdir(parents=True, exist_ok=True)
-    lock = real / lock_name(real)
-    try:
-        folder._lock_fd = _take_lock(lock, p, what)
-    except BaseException:
-        folder.release()
-        raise
-    folder._lock = lock
+    _lock_claim(folder, real / lock_name(real), p, what)
     return folder
 
 

@@ -61,8 +61,13 @@ class PhysicalTwinBench(Record):
     bare_realtime_factor: float
 
 
-def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int) -> float:
-    """Wall time of ``mj_step(model, data, nstep=nsteps)``.
+def bare_mujoco_seconds(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    nsteps: int,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
+    """Time of ``mj_step(model, data, nstep=nsteps)`` on a clock.
 
     Parameters
     ----------
@@ -70,15 +75,19 @@ def bare_mujoco_seconds(model: mujoco.MjModel, data: mujoco.MjData, nsteps: int)
         The bare model and its data (stepped in place).
     nsteps
         Physics steps.
+    clock
+        The clock read before and after: ``time.perf_counter`` (the wall clock, the
+        default) or ``time.process_time`` (this process's CPU time: on a loaded machine,
+        unlike the wall clock, not stretched by the other jobs).
 
     Returns
     -------
     float
-        Seconds (wall clock).
+        Seconds on ``clock``.
     """
-    t0 = time.perf_counter()
+    t0 = clock()
     mujoco.mj_step(model, data, nstep=nsteps)
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 class BareReference:
@@ -95,24 +104,26 @@ class BareReference:
         self._model, self._start = twin.arm.bare_copy()
         self._data = mujoco.MjData(self._model)
 
-    def seconds(self, nsteps: int) -> float:
-        """Wall time of bare steps from the saved state (restored first).
+    def seconds(self, nsteps: int, clock: Callable[[], float] = time.perf_counter) -> float:
+        """Time of bare steps from the saved state (restored first), on a clock.
 
         Parameters
         ----------
         nsteps
             Physics steps (at least 1 is run).
+        clock
+            As in :func:`bare_mujoco_seconds` (default: the wall clock).
 
         Returns
         -------
         float
-            Seconds (wall clock).
+            Seconds on ``clock``.
         """
         mujoco.mj_copyData(self._data, self._model, self._start)
-        return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)))
+        return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)), clock)
 
     def cpu_seconds(self, nsteps: int) -> float:
-        """CPU time of this process for bare steps from the saved state (restored first).
+        """:meth:`seconds` on this process's CPU time (``time.process_time``).
 
         Parameters
         ----------
@@ -122,13 +133,9 @@ class BareReference:
         Returns
         -------
         float
-            Seconds (``time.process_time``: on a loaded machine, unlike the wall clock,
-            not stretched by the other jobs).
+            CPU seconds.
         """
-        mujoco.mj_copyData(self._data, self._model, self._start)
-        t0 = time.process_time()
-        mujoco.mj_step(self._model, self._data, nstep=max(1, int(nsteps)))
-        return time.process_time() - t0
+        return self.seconds(nsteps, time.process_time)
 
 
 def bench_physical_twin(

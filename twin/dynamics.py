@@ -156,7 +156,7 @@ class ArmDynamics:
         Parameters
         ----------
         q, qd, qdd
-            Body, shoulder, elbow angles (rad), rates (rad/s), accelerations (rad/s²).
+            The motion, as :meth:`torques` takes it (rad, rad/s, rad/s²).
 
         Returns
         -------

@@ -412,56 +412,12 @@ class AnalogBoard:
         u0, u1, u2 = c0.update, c1.update, c2.update
         refs, dac = references_v, lab_dac_v
 
-        # A channel in servo mode is ServoChannel.update written out, the same operations
-        # in the same order (a call per channel was most of the board's cost at every
-        # board period); a channel in identification mode calls its update.
         def servo(p0: float, p1: float, p2: float) -> tuple[float, float, float]:
-            if c0.identification:
-                v0 = u0(refs[0], p0, dac[c0.identification_dac])
-            else:
-                qp = c0.sat_pos_v
-                qn = -c0.sat_neg_v
-                e = refs[0] - p0
-                u = c0.gain * e
-                u = qp if u > qp else (qn if u < qn else u)
-                x = c0.lag_state_v
-                w = c0._r * u + c0._r1 * x
-                c0.lag_state_v = c0._a * x + c0._a1 * u
-                v0 = qp if w > qp else (qn if w < qn else w)
-                c0.error_v = e
-                c0.amplified_v = u
-                c0.armature_v = v0
-            if c1.identification:
-                v1 = u1(refs[1], p1, dac[c1.identification_dac])
-            else:
-                qp = c1.sat_pos_v
-                qn = -c1.sat_neg_v
-                e = refs[1] - p1
-                u = c1.gain * e
-                u = qp if u > qp else (qn if u < qn else u)
-                x = c1.lag_state_v
-                w = c1._r * u + c1._r1 * x
-                c1.lag_state_v = c1._a * x + c1._a1 * u
-                v1 = qp if w > qp else (qn if w < qn else w)
-                c1.error_v = e
-                c1.amplified_v = u
-                c1.armature_v = v1
-            if c2.identification:
-                v2 = u2(refs[2], p2, dac[c2.identification_dac])
-            else:
-                qp = c2.sat_pos_v
-                qn = -c2.sat_neg_v
-                e = refs[2] - p2
-                u = c2.gain * e
-                u = qp if u > qp else (qn if u < qn else u)
-                x = c2.lag_state_v
-                w = c2._r * u + c2._r1 * x
-                c2.lag_state_v = c2._a * x + c2._a1 * u
-                v2 = qp if w > qp else (qn if w < qn else w)
-                c2.error_v = e
-                c2.amplified_v = u
-                c2.armature_v = v2
-            return v0, v1, v2
+            return (
+                u0(refs[0], p0, dac[c0.identification_dac]),
+                u1(refs[1], p1, dac[c1.identification_dac]),
+                u2(refs[2], p2, dac[c2.identification_dac]),
+            )
 
         return servo
 

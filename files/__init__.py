@@ -56,6 +56,7 @@ import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Self
 
 __all__ = [
     "FileRefusedError",
@@ -287,29 +288,49 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
         os.close(fd)  # the lock file was removed and maybe recreated: try again
 
 
-def _drop_lock(lock: Path, fd: int | None) -> None:
-    """Remove a claim's lock file while still locked, then close it (which unlocks)."""
-    with contextlib.suppress(FileNotFoundError):
-        lock.unlink()
-    if fd is not None:
-        os.close(fd)
+class _Claim:
+    """The lock a file claim and a folder claim hold, and their context manager.
 
+    A subclass has the fields ``_lock`` (the lock file or None), ``_lock_fd`` and
+    ``_made_dirs`` (the folders the claim made, deepest first), and a ``release`` that
+    drops them (called on exit, and by :meth:`_take` when the lock is refused).
+    """
 
-def _remove_empty(made_dirs: list[Path]) -> None:
-    """Remove the folders a claim made, deepest first (rmdir leaves a folder with files)."""
-    for folder in made_dirs:
-        with contextlib.suppress(OSError):
-            folder.rmdir()
+    _lock: Path | None
+    _lock_fd: int | None
+    _made_dirs: list[Path]
 
+    def _take(self, lock: Path, shown: Path, what: str) -> None:
+        """Take ``lock``; if it is refused, release what the claim made and raise."""
+        try:
+            self._lock_fd = _take_lock(lock, shown, what)
+        except BaseException:
+            self.release()
+            raise
+        self._lock = lock
 
-def _lock_claim(claim: Target | FolderClaim, lock: Path, shown: Path, what: str) -> None:
-    """Take ``lock`` for ``claim``; if it is refused, the claim releases what it made."""
-    try:
-        claim._lock_fd = _take_lock(lock, shown, what)
-    except BaseException:
-        claim.release()
-        raise
-    claim._lock = lock
+    def _unlock(self) -> None:
+        """Remove the lock file while still locked, then close it (which unlocks)."""
+        if self._lock is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self._lock.unlink()
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+        self._lock, self._lock_fd = None, None
+
+    def _remove_made(self, really: bool = True) -> None:
+        """Forget the folders the claim made, removing them first if ``really`` (rmdir
+        leaves a folder with files)."""
+        for folder in self._made_dirs if really else ():
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        self._made_dirs = []
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
 
 def _short_suffix(path: Path) -> str:
@@ -347,7 +368,7 @@ def _full(exc: OSError, path: Path, what: str) -> DiskFullError:
 
 
 @dataclass
-class Target:
+class Target(_Claim):
     """A claimed output file: checked, locked, written all at once by :meth:`commit`.
 
     Use :func:`claim` to make one; use it as a context manager (the lock is released and
@@ -479,17 +500,8 @@ class Target:
         self.discard()
         if self._lock is not None:
             _HELD.pop(self.real, None)
-            _drop_lock(self._lock, self._lock_fd)
-            self._lock, self._lock_fd = None, None
-        if not self.committed:
-            _remove_empty(self._made_dirs)
-        self._made_dirs = []
-
-    def __enter__(self) -> Target:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.release()
+            self._unlock()
+        self._remove_made(not self.committed)
 
 
 def _write_fully(path: Path, data: bytes) -> None:
@@ -569,7 +581,7 @@ def claim(
     target = Target(p, overwrite, flag, what, real, together, follow_links)
     target._made_dirs = [d for d in real.parents if not d.exists()]
     real.parent.mkdir(parents=True, exist_ok=True)
-    _lock_claim(target, real.parent / lock_name(real), p, what)
+    target._take(real.parent / lock_name(real), p, what)
     _HELD[real] = target
     return target
 
@@ -587,7 +599,7 @@ def write_bytes(path: str | os.PathLike, data: bytes, *, overwrite: bool = False
 
 
 @dataclass
-class FolderClaim:
+class FolderClaim(_Claim):
     """A claimed output folder (:func:`claim_folder`): made if missing, locked for one run."""
 
     path: Path
@@ -598,17 +610,8 @@ class FolderClaim:
 
     def release(self) -> None:
         """Drop the folder's lock, and the folders the claim made if they stayed empty."""
-        if self._lock is not None:
-            _drop_lock(self._lock, self._lock_fd)
-            self._lock, self._lock_fd = None, None
-        _remove_empty(self._made_dirs)
-        self._made_dirs = []
-
-    def __enter__(self) -> FolderClaim:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.release()
+        self._unlock()
+        self._remove_made()
 
 
 def claim_folder(path: str | os.PathLike, what: str = "output folder") -> FolderClaim:
@@ -639,7 +642,7 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
     folder = FolderClaim(p, what)
     folder._made_dirs = [d for d in [real, *real.parents] if not d.exists()]
     real.mkdir(parents=True, exist_ok=True)
-    _lock_claim(folder, real / lock_name(real), p, what)
+    folder._take(real / lock_name(real), p, what)
     return folder
 
 

@@ -144,6 +144,13 @@ def _check_existing(p: Path, what: str, follow_links: bool) -> None:
         )
 
 
+def _given(path: str | os.PathLike | None, what: str) -> Path:
+    """``path`` as a Path, refused if it is missing or blank."""
+    if path is None or str(path).strip() == "":
+        raise FileRefusedError(f"{what}: the path is empty")
+    return Path(path)
+
+
 def check_output_path(
     path: str | os.PathLike, what: str = "output file", *, follow_links: bool = True
 ) -> Path:
@@ -163,10 +170,8 @@ def check_output_path(
     Path
         The path.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
+    p = _given(path, what)
     text = os.fspath(path)
-    p = Path(path)
     if p.is_dir():
         raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
     if text.endswith(("/", os.sep)) or (os.altsep and text.endswith(os.altsep)):
@@ -630,9 +635,7 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
         The claim (a context manager); a second claim of the folder, by any process, is
         refused while it is held.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
-    p = Path(path)
+    p = _given(path, what)
     real = _resolved(p)
     for parent in [real, *real.parents]:
         if parent.exists():
@@ -700,9 +703,7 @@ def check_input(
     Path
         The path.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
-    p = Path(path)
+    p = _given(path, what)
     try:
         st = os.stat(p)
     except FileNotFoundError:
@@ -741,12 +742,8 @@ def read_text(
 
     Parameters
     ----------
-    path : str or PathLike
-        The file.
-    what : str
-        What the file is, for the messages.
-    max_bytes : int
-        The largest file its format can give (bytes).
+    path, what, max_bytes
+        The file, what it is and its largest size, as :func:`check_input` takes them.
 
     Returns
     -------

@@ -90,25 +90,14 @@ def _geom_archetype(shape: GeomShape):
         return rr.Ellipsoids3D(
             half_sizes=[size], centers=[pos], quaternions=[quat], colors=color, fill_mode="solid"
         )
-    if shape.kind == "cylinder":
-        return rr.Cylinders3D(
-            lengths=[2 * size[1]],
-            radii=[size[0]],
-            centers=[pos],
-            quaternions=[quat],
-            colors=color,
-            fill_mode="solid",
-        )
-    if shape.kind == "capsule":
+    if shape.kind in ("cylinder", "capsule"):
+        tube = {"radii": [size[0]], "quaternions": [quat], "colors": color}
+        tube["lengths"] = [2 * size[1]]  # MuJoCo's size: radius, half-length
+        if shape.kind == "cylinder":
+            return rr.Cylinders3D(centers=[pos], fill_mode="solid", **tube)
         # Rerun's capsule runs from its origin along +z; MuJoCo's is centred on the geom.
         start = pos - shape.rotation @ np.array([0.0, 0.0, size[1]])
-        return rr.Capsules3D(
-            lengths=[2 * size[1]],
-            radii=[size[0]],
-            translations=[start],
-            quaternions=[quat],
-            colors=color,
-        )
+        return rr.Capsules3D(translations=[start], **tube)
     if shape.kind == "mesh":
         return rr.Mesh3D(
             vertex_positions=shape.vertices,

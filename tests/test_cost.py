@@ -43,8 +43,9 @@ def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
     assert reference._data.time == pytest.approx(200 * twin.dt)  # 200 steps, not more
     assert reference.seconds(100) > 0
     assert reference._data.time == pytest.approx(100 * twin.dt)  # from the start again
-    assert reference.cpu_seconds(50) >= 0
-    assert reference._data.time == pytest.approx(50 * twin.dt)  # the CPU timing too
+    readings = iter([2.0, 2.75])  # the clock given is the one read, before and after
+    assert reference.seconds(50, lambda: next(readings)) == 0.75
+    assert reference._data.time == pytest.approx(50 * twin.dt)  # on any clock
     np.testing.assert_array_equal(twin.arm.snapshot().state, before.state)
 
 

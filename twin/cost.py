@@ -122,21 +122,6 @@ class BareReference:
         mujoco.mj_copyData(self._data, self._model, self._start)
         return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)), clock)
 
-    def cpu_seconds(self, nsteps: int) -> float:
-        """:meth:`seconds` on this process's CPU time (``time.process_time``).
-
-        Parameters
-        ----------
-        nsteps
-            Physics steps (at least 1 is run).
-
-        Returns
-        -------
-        float
-            CPU seconds.
-        """
-        return self.seconds(nsteps, time.process_time)
-
 
 def bench_physical_twin(
     sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None

@@ -104,7 +104,8 @@ def scenario_ratios() -> list[list]:
         twin, reference, run = build()
         t_start, n_start = twin.time, twin.physics_time
         twin_cpu = _cpu(run)
-        bare_cpu = reference.cpu_seconds(round((twin.physics_time - n_start) / twin.dt))
+        n_bare = round((twin.physics_time - n_start) / twin.dt)
+        bare_cpu = reference.seconds(n_bare, time.process_time)
         rows.append([name, twin.time - t_start, twin_cpu, bare_cpu, twin_cpu / bare_cpu])
     return rows
 

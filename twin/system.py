@@ -53,17 +53,9 @@ from functools import partial
 from pathlib import Path
 
 from thesis import DC_JOINTS
+from twin import events
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
-from twin.events import (
-    EventSource,
-    LabMasterTimer,
-    LabProcesses,
-    ServoBoard,
-    StepClock,
-    TraceSampler,
-    WristClock,
-)
 from twin.interface_board import (
     LATCH_GRIPPER,
     LATCH_PITCH,
@@ -273,17 +265,17 @@ class Twin:
 
     def _build_scheduler(self, analog_rate_hz: float) -> None:
         """The clock and the event sources, in the order their events at one step are served."""
-        self._clock = clock = StepClock(self._t0, self.dt)
-        self._lab_procs = LabProcesses(clock)
-        self._wrist = WristClock(self.unit.digital, clock)
-        self._timer = LabMasterTimer(self.labmaster, clock)
+        self._clock = clock = events.StepClock(self._t0, self.dt)
+        self._lab_procs = events.LabProcesses(clock)
+        self._wrist = events.WristClock(self.unit.digital, clock)
+        self._timer = events.LabMasterTimer(self.labmaster, clock)
         self.labmaster.on_timetable_change = self._timer.reschedule
-        self._board = ServoBoard(self.unit.analog, self.arm, self._servo, clock)
+        self._board = events.ServoBoard(self.unit.analog, self.arm, self._servo, clock)
         self._board.configure(analog_rate_hz, self._n)
-        self._tracer = TraceSampler(clock, self._trace_row)
+        self._tracer = events.TraceSampler(clock, self._trace_row)
         self.trace = None
         #: Every event source, in serving order (each satisfies :class:`twin.events.EventSource`).
-        self.event_sources: tuple[EventSource, ...] = (
+        self.event_sources: tuple[events.EventSource, ...] = (
             self._lab_procs,
             self._wrist,
             self._timer,

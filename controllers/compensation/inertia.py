@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from controllers.compensation.loop_sim import step_settings
 from controllers.compensation.plants import (
     SECTION_5_6_SAMPLE_TIME_S,
     JointData,
@@ -99,12 +100,7 @@ def simulate_discrete_step(
     dt = float(plant_z.dt)
     if not dt > 0:
         raise ValueError("plant_z must be discrete-time (dt > 0)")
-    if not (abs(step_v) > 0 and abs(step_v) <= 20):
-        raise ValueError(f"step_v must be non-zero and within +-20 V, got {step_v}")
-    a = joint.gain if gain is None else float(gain)
-    if not a > 0:
-        raise ValueError(f"gain must be > 0, got {a}")
-    t1, t2 = (joint.t1_s, joint.t2_s) if lag is None else lag
+    a, t1, t2 = step_settings(joint, step_v, gain, lag)
     pa, pb, pc, pd = _ss(plant_z)
     if abs(pd) > 1e-12:
         raise ValueError("plant_z must be strictly proper (relative degree >= 1)")

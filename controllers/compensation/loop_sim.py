@@ -65,6 +65,7 @@ __all__ = [
     "THESIS_SIM",
     "StepResponse",
     "simulate_step",
+    "step_settings",
 ]
 
 
@@ -184,21 +185,46 @@ class _LoopBlocks(NamedTuple):
     deadspace_v: float
 
 
-def _loop_blocks(joint, step_v, duration_s, options, gain, lag) -> _LoopBlocks:
-    """The arguments checked and the blocks fitted as ``options`` asks."""
+def step_settings(
+    joint: JointData, step_v: float, gain: float | None, lag: tuple[float, float] | None
+) -> tuple[float, float, float]:
+    """The amplifier gain and lag network a reference step runs with, checked.
+
+    Parameters
+    ----------
+    joint
+        The joint (its gain and lag unless overridden).
+    step_v
+        The reference step (V), non-zero and within ±20 V.
+    gain
+        Amplifier gain A (V/V), > 0; None for the joint's.
+    lag
+        (T1, T2) of the lag network (s), both >= 0; None for the joint's.
+
+    Returns
+    -------
+    tuple of float
+        A (V/V), T1 (s), T2 (s).
+    """
     if not (abs(step_v) > 0 and abs(step_v) <= 20):
         raise ValueError(f"step_v must be non-zero and within +-20 V, got {step_v}")
-    if not (0.1 <= duration_s <= 600):
-        raise ValueError(f"duration_s must be in [0.1, 600] s, got {duration_s}")
-    dt = options.dt_s
-    if not (1e-5 <= dt <= 0.01):
-        raise ValueError(f"options.dt_s must be in [1e-5, 0.01] s, got {dt}")
     a_gain = joint.gain if gain is None else float(gain)
     if not a_gain > 0:
         raise ValueError(f"gain must be > 0, got {a_gain}")
     t1, t2 = (joint.t1_s, joint.t2_s) if lag is None else (float(lag[0]), float(lag[1]))
     if t1 < 0 or t2 < 0:
         raise ValueError(f"lag T1, T2 must be >= 0, got {t1}, {t2}")
+    return a_gain, t1, t2
+
+
+def _loop_blocks(joint, step_v, duration_s, options, gain, lag) -> _LoopBlocks:
+    """The arguments checked and the blocks fitted as ``options`` asks."""
+    a_gain, t1, t2 = step_settings(joint, step_v, gain, lag)
+    if not (0.1 <= duration_s <= 600):
+        raise ValueError(f"duration_s must be in [0.1, 600] s, got {duration_s}")
+    dt = options.dt_s
+    if not (1e-5 <= dt <= 0.01):
+        raise ValueError(f"options.dt_s must be in [1e-5, 0.01] s, got {dt}")
     if not options.compensated:
         t1 = t2 = 0.0
     # lag network: x' = (s - x)/T2, u = (T1/T2) s + (1 - T1/T2) x

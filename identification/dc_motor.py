@@ -25,18 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from twin.modelling.joint_parameters import DCMotor
+
 __all__ = ["DCMotor", "LinearForm", "forward", "given_motor", "given_viscous_ratio"]
-
-
-class DCMotor(NamedTuple):
-    """A DC joint's physical parameters (SI; inertia and damping about the joint)."""
-
-    resistance_ohm: float
-    inductance_h: float
-    motor_constant_nm_per_a: float
-    gear: float
-    inertia_kg_m2: float
-    damping_nms_per_rad: float
 
 
 class LinearForm(NamedTuple):

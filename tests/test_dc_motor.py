@@ -3,6 +3,8 @@ two inverses as round trips of the forward equation."""
 
 from __future__ import annotations
 
+from dataclasses import astuple, replace
+
 import control
 import numpy as np
 import pytest
@@ -37,7 +39,7 @@ def test_forward_matches_the_transfer_function_of_the_factors() -> None:
 
 
 def test_complex_poles_have_no_time_constants() -> None:
-    light = MOTOR._replace(inertia_kg_m2=1e-3, damping_nms_per_rad=1e-6, inductance_h=1.0)
+    light = replace(MOTOR, inertia_kg_m2=1e-3, damping_nms_per_rad=1e-6, inductance_h=1.0)
     form = dc_motor.forward(light, GAIN)
     assert form.T3 is None and form.T4 is None
     assert form.a**2 < 4 * form.b
@@ -55,7 +57,7 @@ def test_given_motor_inverts_forward() -> None:
         gain=GAIN,
     )
     assert back is not None
-    assert back == pytest.approx(MOTOR, rel=1e-9)
+    assert astuple(back) == pytest.approx(astuple(MOTOR), rel=1e-9)
     too_fast = dc_motor.given_motor(
         1e3,
         form.T3,
@@ -80,7 +82,7 @@ def test_given_viscous_ratio_inverts_forward() -> None:
         viscous_per_s=beta,
         gain=GAIN,
     )
-    assert back == pytest.approx(MOTOR, rel=1e-9)
+    assert astuple(back) == pytest.approx(astuple(MOTOR), rel=1e-9)
     with pytest.raises(ValueError, match="viscous ratio"):
         dc_motor.given_viscous_ratio(
             form.k,

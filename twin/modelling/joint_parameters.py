@@ -26,6 +26,7 @@ from twin.mjcf.paths import model_files
 
 __all__ = [
     "DC_JOINTS",
+    "DCMotor",
     "JointParameters",
     "joint_parameters",
     "model_joint_parameters",
@@ -38,9 +39,22 @@ DC_JOINTS = thesis.DC_JOINTS
 
 
 @dataclass(frozen=True)
-class JointParameters(Record):
+class DCMotor:
+    """A DC joint's physical parameters in eq. 4.2-1 (SI; inertia and damping about the joint)."""
+
+    resistance_ohm: float
+    inductance_h: float
+    motor_constant_nm_per_a: float
+    gear: float
+    inertia_kg_m2: float
+    damping_nms_per_rad: float
+
+
+@dataclass(frozen=True)
+class JointParameters(DCMotor, Record):
     """The joint's physical parameters at the experiment's pose (SI, joint side).
 
+    The motor's (:class:`DCMotor`, eq. 4.2-1) and the rest of the joint's.
     ``inertia_kg_m2`` is the total inertia about the joint (link at the pose plus the rotor
     armature × gear²); ``damping_nms_per_rad`` the total viscous damping (joint plus motor
     × gear²). ``coulomb_v`` and ``static_v`` are the LuGre Coulomb and static levels as
@@ -49,12 +63,6 @@ class JointParameters(Record):
     """
 
     joint: str
-    resistance_ohm: float
-    inductance_h: float
-    motor_constant_nm_per_a: float
-    gear: float
-    inertia_kg_m2: float
-    damping_nms_per_rad: float
     pot_v_per_rad: float
     identification_gain: float
     saturation_v: tuple[float, float]
@@ -77,6 +85,7 @@ class JointParameters(Record):
     drive_offset_v: float = 0.0
 
     json_lists = ("saturation_v", "joint_angles_rad", "static_profile")
+    json_order = ("joint",)  # then the motor's fields (the base class's, first)
 
     @classmethod
     def from_dict(cls, d: dict) -> JointParameters:

@@ -64,6 +64,16 @@ def test_claim_holds_logic():
     assert claim_holds(a, b) and not claim_holds(b, a)
 
 
+@pytest.mark.parametrize(
+    "kwargs, what",
+    [(dict(step_v=0.0), "step_v"), (dict(gain=-1.0), "gain"), (dict(lag=(1.0, -2.0)), "lag")],
+)
+def test_the_discrete_step_refuses_what_the_continuous_one_does(kwargs, what):
+    """The same checks as loop_sim.simulate_step (one step_settings)."""
+    with pytest.raises(ValueError, match=what):
+        simulate_discrete_step(discrete_plant("max"), thesis_joint("body"), **kwargs)
+
+
 def test_bad_input():
     with pytest.raises(ValueError):
         discrete_plant("huge")

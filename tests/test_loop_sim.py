@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from controllers.compensation.loop_sim import LoopOptions, simulate_step
+from controllers.compensation.loop_sim import LoopOptions, simulate_step, step_settings
 from controllers.compensation.plants import DC_JOINTS, thesis_joint, thesis_table_5_5_5
 from lab.steptest import step_metrics
 
@@ -142,6 +142,20 @@ def test_bad_input(kwargs):
         simulate_step(thesis_joint("body"), **args)
     with pytest.raises(ValueError):
         LoopOptions(disturbance_at="nowhere")
+
+
+def test_step_settings_default_override_and_refusals():
+    j = thesis_joint("elbow")
+    assert step_settings(j, 5.0, None, None) == (j.gain, j.t1_s, j.t2_s)
+    assert step_settings(j, -5.0, 30, (0.5, 2)) == (30.0, 0.5, 2.0)
+    for step_v, gain, lag, what in [
+        (0.0, None, None, "step_v"),
+        (25.0, None, None, "step_v"),
+        (5.0, 0.0, None, "gain"),
+        (5.0, None, (-0.1, 1.0), "lag"),
+    ]:
+        with pytest.raises(ValueError, match=what):
+            step_settings(j, step_v, gain, lag)
 
 
 def test_step_metrics_smoothed_derivatives_of_quantised_data():

@@ -72,10 +72,11 @@ def test_an_error_while_writing_leaves_the_old_file_and_no_temporary(tmp_path) -
     assert _listing(tmp_path) == ["A.JOB"]
 
 
-@pytest.mark.parametrize("bad", ["", "   "])
-def test_empty_path_is_refused(bad) -> None:
-    with pytest.raises(FileRefusedError, match="empty"):
-        check_output_path(bad)
+@pytest.mark.parametrize("bad", ["", "   ", None])
+@pytest.mark.parametrize("check", [check_output_path, claim_folder, check_input, read_text])
+def test_empty_path_is_refused(bad, check) -> None:
+    with pytest.raises(FileRefusedError, match="the path is empty"):
+        check(bad)
 
 
 def test_directory_and_file_as_folder_are_refused(tmp_path) -> None:

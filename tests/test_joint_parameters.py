@@ -1,8 +1,15 @@
 """Tests of twin.modelling.joint_parameters: the record dict and the model-file check."""
 
+from dataclasses import fields
+
 import pytest
 
-from twin.modelling.joint_parameters import JointParameters, check_model_file, joint_parameters
+from twin.modelling.joint_parameters import (
+    DCMotor,
+    JointParameters,
+    check_model_file,
+    joint_parameters,
+)
 from twin.system import Twin
 
 
@@ -11,6 +18,13 @@ def test_parameters_round_trip_through_the_record_dict():
     assert JointParameters.from_dict(p.to_dict()) == p
     with pytest.raises(ValueError, match="lack"):
         JointParameters.from_dict({"joint": "body"})
+
+
+def test_the_parameters_are_eq_4_2_1_motors_with_the_joint_first_in_their_json():
+    p = joint_parameters(Twin(), "elbow")
+    motor = [f.name for f in fields(DCMotor)]
+    assert isinstance(p, DCMotor) and len(motor) == 6
+    assert list(p.to_dict())[:8] == ["joint", *motor, "pot_v_per_rad"]
 
 
 def test_bad_model_files_are_one_line_errors(tmp_path):

@@ -56,6 +56,7 @@ import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Self
 
 __all__ = [
     "FileRefusedError",
@@ -143,6 +144,13 @@ def _check_existing(p: Path, what: str, follow_links: bool) -> None:
         )
 
 
+def _given(path: str | os.PathLike | None, what: str) -> Path:
+    """``path`` as a Path, refused if it is missing or blank."""
+    if path is None or str(path).strip() == "":
+        raise FileRefusedError(f"{what}: the path is empty")
+    return Path(path)
+
+
 def check_output_path(
     path: str | os.PathLike, what: str = "output file", *, follow_links: bool = True
 ) -> Path:
@@ -162,10 +170,8 @@ def check_output_path(
     Path
         The path.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
+    p = _given(path, what)
     text = os.fspath(path)
-    p = Path(path)
     if p.is_dir():
         raise FileRefusedError(f"{_describe(p, what)} is a directory, not a file")
     if text.endswith(("/", os.sep)) or (os.altsep and text.endswith(os.altsep)):
@@ -287,6 +293,51 @@ def _take_lock(lock: Path, target: Path, what: str) -> int:
         os.close(fd)  # the lock file was removed and maybe recreated: try again
 
 
+class _Claim:
+    """The lock a file claim and a folder claim hold, and their context manager.
+
+    A subclass has the fields ``_lock`` (the lock file or None), ``_lock_fd`` and
+    ``_made_dirs`` (the folders the claim made, deepest first), and a ``release`` that
+    drops them (called on exit, and by :meth:`_take` when the lock is refused).
+    """
+
+    _lock: Path | None
+    _lock_fd: int | None
+    _made_dirs: list[Path]
+
+    def _take(self, lock: Path, shown: Path, what: str) -> None:
+        """Take ``lock``; if it is refused, release what the claim made and raise."""
+        try:
+            self._lock_fd = _take_lock(lock, shown, what)
+        except BaseException:
+            self.release()
+            raise
+        self._lock = lock
+
+    def _unlock(self) -> None:
+        """Remove the lock file while still locked, then close it (which unlocks)."""
+        if self._lock is not None:
+            with contextlib.suppress(FileNotFoundError):
+                self._lock.unlink()
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+        self._lock, self._lock_fd = None, None
+
+    def _remove_made(self, really: bool = True) -> None:
+        """Forget the folders the claim made, removing them first if ``really`` (rmdir
+        leaves a folder with files)."""
+        for folder in self._made_dirs if really else ():
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        self._made_dirs = []
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
 def _short_suffix(path: Path) -> str:
     suffix = path.suffix
     return suffix if 0 < len(suffix) <= 16 else ""
@@ -322,7 +373,7 @@ def _full(exc: OSError, path: Path, what: str) -> DiskFullError:
 
 
 @dataclass
-class Target:
+class Target(_Claim):
     """A claimed output file: checked, locked, written all at once by :meth:`commit`.
 
     Use :func:`claim` to make one; use it as a context manager (the lock is released and
@@ -454,22 +505,8 @@ class Target:
         self.discard()
         if self._lock is not None:
             _HELD.pop(self.real, None)
-            with contextlib.suppress(FileNotFoundError):
-                self._lock.unlink()  # removed while still locked, then unlocked
-            if self._lock_fd is not None:
-                os.close(self._lock_fd)
-            self._lock, self._lock_fd = None, None
-        if not self.committed:
-            for folder in self._made_dirs:  # deepest first
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
-        self._made_dirs = []
-
-    def __enter__(self) -> Target:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.release()
+            self._unlock()
+        self._remove_made(not self.committed)
 
 
 def _write_fully(path: Path, data: bytes) -> None:
@@ -549,13 +586,7 @@ def claim(
     target = Target(p, overwrite, flag, what, real, together, follow_links)
     target._made_dirs = [d for d in real.parents if not d.exists()]
     real.parent.mkdir(parents=True, exist_ok=True)
-    lock = real.parent / lock_name(real)
-    try:
-        target._lock_fd = _take_lock(lock, p, what)
-    except BaseException:
-        target.release()
-        raise
-    target._lock = lock
+    target._take(real.parent / lock_name(real), p, what)
     _HELD[real] = target
     return target
 
@@ -573,7 +604,7 @@ def write_bytes(path: str | os.PathLike, data: bytes, *, overwrite: bool = False
 
 
 @dataclass
-class FolderClaim:
+class FolderClaim(_Claim):
     """A claimed output folder (:func:`claim_folder`): made if missing, locked for one run."""
 
     path: Path
@@ -584,22 +615,8 @@ class FolderClaim:
 
     def release(self) -> None:
         """Drop the folder's lock, and the folders the claim made if they stayed empty."""
-        if self._lock is not None:
-            with contextlib.suppress(FileNotFoundError):
-                self._lock.unlink()
-            if self._lock_fd is not None:
-                os.close(self._lock_fd)
-            self._lock, self._lock_fd = None, None
-        for folder in self._made_dirs:  # deepest first; rmdir leaves a folder with files
-            with contextlib.suppress(OSError):
-                folder.rmdir()
-        self._made_dirs = []
-
-    def __enter__(self) -> FolderClaim:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.release()
+        self._unlock()
+        self._remove_made()
 
 
 def claim_folder(path: str | os.PathLike, what: str = "output folder") -> FolderClaim:
@@ -618,9 +635,7 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
         The claim (a context manager); a second claim of the folder, by any process, is
         refused while it is held.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
-    p = Path(path)
+    p = _given(path, what)
     real = _resolved(p)
     for parent in [real, *real.parents]:
         if parent.exists():
@@ -630,13 +645,7 @@ def claim_folder(path: str | os.PathLike, what: str = "output folder") -> Folder
     folder = FolderClaim(p, what)
     folder._made_dirs = [d for d in [real, *real.parents] if not d.exists()]
     real.mkdir(parents=True, exist_ok=True)
-    lock = real / lock_name(real)
-    try:
-        folder._lock_fd = _take_lock(lock, p, what)
-    except BaseException:
-        folder.release()
-        raise
-    folder._lock = lock
+    folder._take(real / lock_name(real), p, what)
     return folder
 
 
@@ -694,9 +703,7 @@ def check_input(
     Path
         The path.
     """
-    if path is None or str(path).strip() == "":
-        raise FileRefusedError(f"{what}: the path is empty")
-    p = Path(path)
+    p = _given(path, what)
     try:
         st = os.stat(p)
     except FileNotFoundError:
@@ -735,12 +742,8 @@ def read_text(
 
     Parameters
     ----------
-    path : str or PathLike
-        The file.
-    what : str
-        What the file is, for the messages.
-    max_bytes : int
-        The largest file its format can give (bytes).
+    path, what, max_bytes
+        The file, what it is and its largest size, as :func:`check_input` takes them.
 
     Returns
     -------

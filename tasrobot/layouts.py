@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from thesis import DC_JOINTS
 from viz.layout import (
     JOINT_COLOURS,
+    ROLE_COLOURS,
     Logged,
     Panel,
     Stage,
@@ -52,20 +53,20 @@ __all__ = [
     "STEP",
     "CONTROL",
     "new_recording",
-    "control_recording",
 ]
 
 #: The six RLS parameters of the §4.7 model, in the order the workflow logs them.
 PARAMETERS = ("B1", "B2", "B3", "A1", "A2", "A3")
-#: Colours of the six RLS parameters, the same in their histories and in P's diagonal.
-PARAMETER_COLOURS: dict[str, tuple[int, int, int]] = {
-    "B1": (86, 180, 233),
-    "B2": (230, 159, 0),
-    "B3": (0, 200, 140),
-    "A1": (240, 228, 66),
-    "A2": (204, 121, 167),
-    "A3": (255, 255, 255),
-}
+#: Colours of the six RLS parameters, the same in their histories and in P's diagonal:
+#: six distinct hues of `viz.layout`'s palette (four roles', two joints').
+PARAMETER_COLOURS: dict[str, tuple[int, int, int]] = dict(
+    zip(
+        PARAMETERS,
+        [ROLE_COLOURS[r] for r in ("planned", "executed", "model", "drive")]
+        + [JOINT_COLOURS["shoulder"], JOINT_COLOURS["body"]],
+        strict=True,
+    )
+)
 
 EXERCISE = Stage(
     name="exercise",
@@ -263,13 +264,18 @@ CONTROL = Stage(
 STAGES = (EXERCISE, IDENTIFICATION, DESIGN, REPLAY, STEP)
 
 
-def new_recording(app_id: str = "tasrobot", recording_id: str | None = None):
+def new_recording(
+    app_id: str = "tasrobot", recording_id: str | None = None, stages: Sequence = STAGES
+):
     """A :class:`viz.recording.Recording` with the application's stages declared.
 
     Parameters
     ----------
     app_id, recording_id
         As :class:`viz.recording.Recording`.
+    stages
+        The stages it lays out: the demo's `STAGES` (the default), or ``(CONTROL,)`` for
+        the digital laws' runs.
 
     Returns
     -------
@@ -277,23 +283,4 @@ def new_recording(app_id: str = "tasrobot", recording_id: str | None = None):
     """
     from viz.recording import Recording
 
-    return Recording(app_id=app_id, recording_id=recording_id, stages=STAGES)
-
-
-def control_recording(app_id: str = "tasrobot", recording_id: str | None = None):
-    """A :class:`viz.recording.Recording` of the digital laws' runs (:data:`CONTROL`).
-
-    Parameters
-    ----------
-    app_id
-        Rerun application id.
-    recording_id
-        Fixed id (for reproducible files); a fresh one when ``None``.
-
-    Returns
-    -------
-    viz.recording.Recording
-    """
-    from viz.recording import Recording
-
-    return Recording(app_id=app_id, recording_id=recording_id, stages=(CONTROL,))
+    return Recording(app_id=app_id, recording_id=recording_id, stages=stages)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from tasrobot.fidelity import ch3
+from tasrobot.fidelity import chapter_items
 from tasrobot.fidelity.item import DEVIATION, NOT_REPRODUCED, REPRODUCED
 
 
 @pytest.fixture(scope="module")
 def items():
-    return {i.key: i for i in ch3.items()}
+    return {i.key: i for i in chapter_items(3)}
 
 
 def test_the_documented_deviations_are_the_gripper_bits_and_the_wrist_latches(items) -> None:
@@ -33,7 +33,7 @@ def test_a_wrong_gate_is_not_reproduced(monkeypatch) -> None:
     import twin.digital_board as db
 
     monkeypatch.setattr(db, "pulse_generator", lambda e0, e1, clk: (e0, e1, clk))
-    rows = [i for i in ch3.items() if i.key.startswith("ch3.table-3-2d-ii-1.")]
+    rows = [i for i in chapter_items(3) if i.key.startswith("ch3.table-3-2d-ii-1.")]
     # the identity gate agrees with the table where (P0, P1, STEP) = (E0, E1, CLK)
     assert {i.key[-3:] for i in rows if i.verdict == NOT_REPRODUCED} == {
         "000", "001", "011", "101", "110"

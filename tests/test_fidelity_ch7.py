@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import thesis
-from tasrobot.fidelity import ch7
+from tasrobot.fidelity import ch7, chapter_items
 from tasrobot.fidelity.item import DEVIATION
 
 
@@ -27,6 +27,6 @@ def test_roll_divisor_effect_matches_a_brute_force_count() -> None:
 
 
 def test_the_wrist_latches_and_roll_maximum_are_the_deviations() -> None:
-    dev = {i.key for i in ch7.items() if i.verdict == DEVIATION}
+    dev = {i.key for i in chapter_items(7) if i.verdict == DEVIATION}
     assert {"ch7.table-7-1b-1.1", "ch7.table-7-1b-1.3", "ch7.table-7-2a-1.maximum.roll"} <= dev
     assert "ch7.table-7-2a-1.reference.pitch" not in dev

@@ -216,9 +216,9 @@ def test_each_identification_sub_tab_shows_its_joint_arm_in_the_fixture():
 
 
 def test_the_control_stage_puts_each_laws_step_side_by_side_per_joint():
-    from tasrobot.layouts import control_recording
+    from tasrobot.layouts import CONTROL, new_recording
 
-    rec = control_recording(recording_id="control-test")
+    rec = new_recording(recording_id="control-test", stages=(CONTROL,))
     t = [0.0, 0.1, 0.2]
     for law in ("lag", "pid"):
         rec.series(f"control/elbow/{law}/pot_v", t, [0.0, 1.0, 2.0], name=law)

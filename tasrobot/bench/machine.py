@@ -27,7 +27,6 @@ __all__ = [
     "CORES_NEEDED",
     "MachineSample",
     "read_cpu_seconds",
-    "read_load",
     "sample_machine",
     "judge",
     "tally",
@@ -68,23 +67,6 @@ class MachineSample(Record):
     cpus: int
     others_busy_cores: float
     free_cores: float
-
-
-def read_load(path: str = "/proc/loadavg") -> float:
-    """The 1-minute load average.
-
-    Parameters
-    ----------
-    path
-        A file in ``/proc/loadavg``'s format.
-
-    Returns
-    -------
-    float
-        Runnable tasks, averaged over a minute.
-    """
-    with open(path, encoding="ascii") as f:
-        return float(f.read().split()[0])
 
 
 def read_cpu_seconds(path: str = "/proc/stat") -> tuple[float, float]:
@@ -147,7 +129,9 @@ def sample_machine(
     span = total1 - total0
     share = (busy1 - busy0) / span if span > 0 else 0.0  # of all cores' time
     busy = min(float(cpus), max(0.0, share * cpus))
-    return MachineSample(read_load(load_path), cpus, busy, cpus - busy)
+    with open(load_path, encoding="ascii") as f:
+        load_1min = float(f.read().split()[0])  # /proc/loadavg: the 1-minute average first
+    return MachineSample(load_1min, cpus, busy, cpus - busy)
 
 
 def judge(figures: dict, targets: dict, free_cores: dict[str, float]) -> dict:

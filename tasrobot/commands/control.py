@@ -119,7 +119,7 @@ def log_run(rec, row, run) -> None:
     Parameters
     ----------
     rec
-        A :func:`tasrobot.layouts.control_recording`.
+        A :func:`tasrobot.layouts.new_recording` of ``(CONTROL,)``.
     row, run
         The :class:`controllers.digital.compare.LawRun` and its seat record.
     """
@@ -138,10 +138,10 @@ def _with_rrd(args, work, every: bool = False):
     if args.rrd is None:
         return work(None)
     from files import claim
-    from tasrobot.layouts import control_recording
+    from tasrobot.layouts import CONTROL, new_recording
 
     with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording") as target:
-        rec = control_recording()
+        rec = new_recording(stages=(CONTROL,))
         seen: set[tuple[str, str]] = set()
 
         def on_run(row, run) -> None:

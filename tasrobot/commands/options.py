@@ -68,10 +68,8 @@ def add_model(parser: argparse.ArgumentParser, help: str = "MJCF scene of the pl
 
     Parameters
     ----------
-    parser
-        The command's parser.
-    help
-        The option's help.
+    parser, help
+        As `add_json`'s.
     """
     parser.add_argument("--model", type=Path, default=None, metavar="PATH", help=help)
 

@@ -16,7 +16,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 
-__all__ = ["CHAPTERS", "counts", "measure", "measure_sections", "sections"]
+__all__ = ["CHAPTERS", "chapter_items", "counts", "measure", "measure_sections", "sections"]
 
 #: The chapters measured and the module that holds each one's items.
 CHAPTERS: dict[int, str] = {
@@ -36,6 +36,24 @@ _TITLES = {
 }
 
 
+def chapter_items(chapter: int) -> list:
+    """Every item of one chapter: its module's ``PARTS`` run in the chapter's order.
+
+    Parameters
+    ----------
+    chapter
+        A chapter number of `CHAPTERS`.
+
+    Returns
+    -------
+    list of tasrobot.fidelity.item.Item
+        The items of each part in turn.
+    """
+    import importlib
+
+    return [i for part in importlib.import_module(CHAPTERS[chapter]).PARTS for i in part()]
+
+
 def measure(
     only: Sequence[int] | None = None, progress: Callable[[str], None] | None = None
 ) -> list:
@@ -53,15 +71,13 @@ def measure(
     list of tasrobot.fidelity.item.Item
         Chapter by chapter.
     """
-    import importlib
-
     chosen = [c for c in CHAPTERS if only is None or c in only]
     out = []
     for n, ch in enumerate(chosen, start=1):
         if progress is not None:
             progress(f"fidelity [{n}/{len(chosen)}] chapter {ch} ...")
         t0 = time.process_time()
-        found = importlib.import_module(CHAPTERS[ch]).items()
+        found = chapter_items(ch)
         out += found
         if progress is not None:
             progress(

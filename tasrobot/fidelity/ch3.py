@@ -14,7 +14,7 @@ import math
 import thesis
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["items"]
+__all__ = ["PARTS", "latch_item", "latch_names"]
 
 _EXACT = Band("equal", 0.0, "logic", "a truth table or a map is met exactly or not at all")
 _LOGIC = "python -c 'import twin.digital_board'  # the board's gate equations"
@@ -207,25 +207,43 @@ def latch_names() -> dict[int, str]:
     }
 
 
+def latch_item(
+    key: str, label: str, section: str, ref: str, latch: int, band: Band, command: str
+) -> Item:
+    """One row of a latch map (Tables 3.3a-2, 7.1b-1): the register the twin's ``latch``
+    enables beside the one the thesis's row names; rows 1 and 3 are the wrist's latches,
+    which the thesis swaps (``thesis-errata.md#wrist-latches``).
+
+    Parameters
+    ----------
+    key, label, section, band, command
+        As `tasrobot.fidelity.item.item`'s.
+    ref
+        The row's dotted path in `thesis`, ending in its select code.
+    latch
+        The twin's latch (decoder output) the row's select code drives.
+
+    Returns
+    -------
+    Item
+        The row's item.
+    """
+    code = int(ref.rsplit(".", 1)[1])
+    errata = "thesis-errata.md#wrist-latches" if code in (1, 3) else None
+    name = latch_names().get(latch)
+    return item(key, label, section, "", ref, name, band, command, errata=errata)
+
+
 def _decoder() -> list[Item]:
     from twin.interface_board import InterfaceBoard
 
-    names, out = latch_names(), []
+    out = []
     for n in thesis.TABLE_3_3A_2_REGISTERS:
         low = InterfaceBoard.decoder_outputs((1 << 15) | (n << 12)).index(0)
-        out.append(
-            item(
-                f"ch3.table-3-3a-2.{n}",
-                f"register enabled by select code {n:03b} (decoder output Y{low})",
-                "Table 3.3a-2",
-                "",
-                f"TABLE_3_3A_2_REGISTERS.{n}",
-                names.get(low),
-                _EXACT,
-                _CMD_INFO,
-                errata="thesis-errata.md#wrist-latches" if n in (1, 3) else None,
-            )
-        )
+        label = f"register enabled by select code {n:03b} (decoder output Y{low})"
+        ref = f"TABLE_3_3A_2_REGISTERS.{n}"
+        key = f"ch3.table-3-3a-2.{n}"
+        out.append(latch_item(key, label, "Table 3.3a-2", ref, low, _EXACT, _CMD_INFO))
     return out
 
 
@@ -249,21 +267,14 @@ def _dac() -> list[Item]:
     return out
 
 
-def items() -> list[Item]:
-    """Every chapter 3 item.
-
-    Returns
-    -------
-    list of Item
-        In the chapter's order.
-    """
-    return (
-        _gripper()
-        + _stage_gain()
-        + _wrist_levels()
-        + _clock()
-        + _pulse_generator()
-        + _direction_generator()
-        + _decoder()
-        + _dac()
-    )
+#: The chapter's item groups in its order (`tasrobot.fidelity.chapter_items` runs them).
+PARTS = (
+    _gripper,
+    _stage_gain,
+    _wrist_levels,
+    _clock,
+    _pulse_generator,
+    _direction_generator,
+    _decoder,
+    _dac,
+)

@@ -15,7 +15,7 @@ import thesis
 from tasrobot.fidelity import sources
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["conversion", "drift_share", "items", "variation_ratio"]
+__all__ = ["conversion", "drift_share", "PARTS", "variation_ratio"]
 
 _IDENTIFY = "tasrobot identify --joint {j}"
 _CALIBRATE = "tasrobot calibrate --check"
@@ -61,7 +61,7 @@ def pose_fraction(joint: str) -> float:
     Parameters
     ----------
     joint
-        A DC joint.
+        The DC joint whose inertia the pose sets (``body``, ``shoulder`` or ``elbow``).
 
     Returns
     -------
@@ -275,7 +275,7 @@ def conversion(joint: str):
     Parameters
     ----------
     joint
-        A DC joint.
+        The DC joint whose eqs 4.7-1..3 model is converted.
 
     Returns
     -------
@@ -326,12 +326,12 @@ def _conversions() -> list[Item]:
     return out
 
 
-def items() -> list[Item]:
-    """Every chapter 4 item.
-
-    Returns
-    -------
-    list of Item
-        In the chapter's order.
-    """
-    return _prbs() + _pose() + _records() + _estimator() + _figures_4_7() + _conversions()
+#: The chapter's item groups in its order (`tasrobot.fidelity.chapter_items` runs them).
+PARTS = (
+    _prbs,
+    _pose,
+    _records,
+    _estimator,
+    _figures_4_7,
+    _conversions,
+)

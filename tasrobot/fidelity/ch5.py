@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 
 import thesis
-from tasrobot.fidelity import sources
+from tasrobot.fidelity import ch5_design, sources
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["eq_5_1_2", "items"]
+__all__ = ["eq_5_1_2", "PARTS"]
 
 J = thesis.DC_JOINTS
 _CAL = "tasrobot calibrate --check"
@@ -393,24 +393,15 @@ def _steady_state() -> list[Item]:
     return out
 
 
-def items() -> list[Item]:
-    """Every chapter 5 item.
-
-    Returns
-    -------
-    list of Item
-        In the chapter's order.
-    """
-    from tasrobot.fidelity import ch5_design
-
-    return (
-        _eq_5_1_2_items()
-        + _directional()
-        + _ramp_linearity()
-        + _saturation()
-        + _gravity()
-        + _fig_5_3_3()
-        + _gains_and_errors()
-        + _steady_state()
-        + ch5_design.items()
-    )
+#: The chapter's item groups in its order (`tasrobot.fidelity.chapter_items` runs them).
+PARTS = (
+    _eq_5_1_2_items,
+    _directional,
+    _ramp_linearity,
+    _saturation,
+    _gravity,
+    _fig_5_3_3,
+    _gains_and_errors,
+    _steady_state,
+    *ch5_design.PARTS,
+)

@@ -15,7 +15,7 @@ import thesis
 from tasrobot.fidelity import sources
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["items", "needed_plant", "shoulder_inertia_codes", "shoulder_variation"]
+__all__ = ["PARTS", "needed_plant", "shoulder_inertia_codes", "shoulder_variation"]
 
 J = thesis.DC_JOINTS
 _CLAIM = Band("equal", 0.0, "thesis", "a claim holds or not")
@@ -347,7 +347,7 @@ def needed_plant(joint: str) -> dict[str, float | None]:
     Parameters
     ----------
     joint
-        A DC joint.
+        The DC joint whose Table 5.5-6 row the loop must meet.
 
     Returns
     -------
@@ -399,20 +399,13 @@ def _trade_off() -> list[Item]:
     return out
 
 
-def items() -> list[Item]:
-    """The design items of chapter 5.
-
-    Returns
-    -------
-    list of Item
-        Margins, simulated steps, measured steps, §5.5's comparison, §5.6.
-    """
-    return (
-        _margins()
-        + _simulated()
-        + _measured()
-        + _trade_off()
-        + _actual_against_simulated()
-        + _inertia()
-        + _elbow_inertia()
-    )
+#: §5.5-§5.6's item groups in the chapter's order (`ch5` runs them after its own).
+PARTS = (
+    _margins,
+    _simulated,
+    _measured,
+    _trade_off,
+    _actual_against_simulated,
+    _inertia,
+    _elbow_inertia,
+)

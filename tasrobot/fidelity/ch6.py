@@ -15,7 +15,7 @@ import thesis
 from tasrobot.fidelity import sources
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["end_rates", "items", "job_peaks", "two_point_peaks"]
+__all__ = ["end_rates", "PARTS", "job_peaks", "two_point_peaks"]
 
 _CLAIM = Band("equal", 0.0, "thesis", "a claim holds or not")
 _CMD = "tasrobot fidelity --only 6"
@@ -216,12 +216,9 @@ def _count_items() -> list[Item]:
     ]
 
 
-def items() -> list[Item]:
-    """Every chapter 6 item.
-
-    Returns
-    -------
-    list of Item
-        In the chapter's order.
-    """
-    return _spline_items() + _limit_items() + _count_items()
+#: The chapter's item groups in its order (`tasrobot.fidelity.chapter_items` runs them).
+PARTS = (
+    _spline_items,
+    _limit_items,
+    _count_items,
+)

@@ -15,33 +15,23 @@ import numpy as np
 import thesis
 from tasrobot.fidelity.item import Band, Item, item
 
-__all__ = ["items", "roll_divisor_effect"]
+__all__ = ["PARTS", "roll_divisor_effect"]
 
 _EXACT = Band("equal", 0.0, "thesis", "a code or a count")
 _CMD = "tasrobot fidelity --only 7"
 
 
 def _latches() -> list[Item]:
-    from tasrobot.fidelity.ch3 import latch_names
+    from tasrobot.fidelity.ch3 import latch_item
     from twin.host import ARMOUT_LATCHES
 
-    names, out = latch_names(), []
-    used = set(ARMOUT_LATCHES)
+    out = []
     for n in thesis.TABLE_7_1B_1_LATCHES:
-        out.append(
-            item(
-                f"ch7.table-7-1b-1.{n}",
-                f"joint energised by latch {n}"
-                + (" (written by ARMOUT)" if n in used else " (DIGOUT)"),
-                "Table 7.1b-1",
-                "",
-                f"TABLE_7_1B_1_LATCHES.{n}",
-                names.get(n),
-                _EXACT,
-                _CMD,
-                errata="thesis-errata.md#wrist-latches" if n in (1, 3) else None,
-            )
+        label = f"joint energised by latch {n}" + (
+            " (written by ARMOUT)" if n in ARMOUT_LATCHES else " (DIGOUT)"
         )
+        ref = f"TABLE_7_1B_1_LATCHES.{n}"
+        out.append(latch_item(f"ch7.table-7-1b-1.{n}", label, "Table 7.1b-1", ref, n, _EXACT, _CMD))
     return out
 
 
@@ -177,12 +167,9 @@ def _learn() -> list[Item]:
     ]
 
 
-def items() -> list[Item]:
-    """Every chapter 7 item.
-
-    Returns
-    -------
-    list of Item
-        In the chapter's order.
-    """
-    return _latches() + _wrist() + _learn()
+#: The chapter's item groups in its order (`tasrobot.fidelity.chapter_items` runs them).
+PARTS = (
+    _latches,
+    _wrist,
+    _learn,
+)

@@ -167,20 +167,13 @@ def scan_job(
     return rows
 
 
-def scan(
-    names: Sequence[str] = tuple(JOBS),
-    dwells: Sequence[float] = DWELLS_S,
-    cycles: int = 4,
-    progress: Callable[[str], None] | None = None,
-) -> list[DwellRow]:
-    """`scan_job` over several of `JOBS`.
+def scan(names: Sequence[str] = tuple(JOBS)) -> list[DwellRow]:
+    """`scan_job` over several of `JOBS`, each at every one of `DWELLS_S`.
 
     Parameters
     ----------
     names
         Keys of `JOBS`.
-    dwells, cycles, progress
-        As for `scan_job`.
 
     Returns
     -------
@@ -193,7 +186,7 @@ def scan(
             folder = Path(tmp) / name  # OPFILE's NAME.JOB and BUFFER.JOB per job
             folder.mkdir()
             job = compiled_job(name, folder)
-            rows += scan_job(name, job, dwells, cycles, progress)
+            rows += scan_job(name, job)
     return rows
 
 

@@ -137,7 +137,7 @@ def rls_history(joint: str) -> dict:
     Parameters
     ----------
     joint
-        A DC joint.
+        The DC joint whose experiment runs at §4.7's settings (cached per joint).
 
     Returns
     -------

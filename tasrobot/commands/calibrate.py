@@ -18,6 +18,7 @@ import time
 
 from tasrobot.commands.options import add_json, add_overwrite, check_range
 from tasrobot.output import print_json
+from thesis import DC_JOINTS
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -29,7 +30,7 @@ HELP = "fit the DC joints' motor and friction to every figure the thesis measure
 def add_arguments(p) -> None:
     p.add_argument(
         "--joint",
-        choices=("body", "shoulder", "elbow"),
+        choices=DC_JOINTS,
         action="append",
         help="calibrate only this joint (repeatable; default all three)",
     )
@@ -80,7 +81,7 @@ def _check(args) -> tuple[str, ...]:
         raise ValueError("--check measures the model as it is: it has nothing to --write")
     if (args.out is not None or args.overwrite) and not args.write:
         raise ValueError("--out and --overwrite go with --write")
-    joints = tuple(dict.fromkeys(args.joint or ("body", "shoulder", "elbow")))
+    joints = tuple(dict.fromkeys(args.joint or DC_JOINTS))
     return joints
 
 

@@ -78,14 +78,9 @@ def run(args) -> int:
 
     from identification import d2c_methods as conv
 
-    res = conv.conversion(
-        args.num,
-        args.den,
-        args.dt,
-        integrator=args.integrator,
-        integrator_tol=args.integrator_tol,
-        method=args.method,
-    )
+    # --integrator and its tolerance
+    snap = {"integrator": args.integrator, "integrator_tol": args.integrator_tol}
+    res = conv.conversion(args.num, args.den, args.dt, method=args.method, **snap)
     if args.json:
         print_json(res.to_dict())
         return 0

@@ -69,7 +69,8 @@ def _add_design_arguments(p) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="PRBS samples for --plant identified, 1..4095 (default: the thesis's experiment)",
+        help=f"PRBS samples for --plant identified, 1..{SYSID_MAX_SAMPLES} "
+        "(default: the thesis's experiment)",
     )
 
 

@@ -18,11 +18,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from tasrobot.commands.options import add_json
+from tasrobot.fidelity import CHAPTERS
 from tasrobot.output import print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
 
-_CHAPTERS = (3, 4, 5, 6, 7)
+_CHAPTERS = ",".join(str(c) for c in CHAPTERS)  # "3,4,5,6,7"
 
 
 #: The command's line in ``tasrobot --help``.
@@ -34,7 +36,7 @@ def add_arguments(p) -> None:
         "--only",
         default=None,
         metavar="CH[,CH]",
-        help="chapters to measure, of 3,4,5,6,7 (default all)",
+        help=f"chapters to measure, of {_CHAPTERS} (default all)",
     )
     p.add_argument(
         "--out",
@@ -42,7 +44,7 @@ def add_arguments(p) -> None:
         default=Path("docs") / "measurements",
         help="folder for fidelity.md and fidelity.json (default docs/measurements)",
     )
-    p.add_argument("--json", action="store_true", help="print the items as one JSON object")
+    add_json(p, help="print the items as one JSON object")
 
 
 def _chapters(text: str | None) -> list[int] | None:
@@ -52,8 +54,8 @@ def _chapters(text: str | None) -> list[int] | None:
         chosen = [int(c) for c in text.split(",") if c.strip()]
     except ValueError:
         chosen = []
-    if not chosen or any(c not in _CHAPTERS for c in chosen):
-        raise ValueError(f"--only must name chapters of 3,4,5,6,7, got {text!r}")
+    if not chosen or any(c not in CHAPTERS for c in chosen):
+        raise ValueError(f"--only must name chapters of {_CHAPTERS}, got {text!r}")
     return chosen
 
 

@@ -54,8 +54,8 @@ it (``--connect URL`` for a viewer already running), ``--realtime`` holds it to 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import sys
-from pathlib import Path
 
 from tasrobot.commands.options import (
     add_dc_joint,
@@ -63,6 +63,8 @@ from tasrobot.commands.options import (
     add_json,
     add_model,
     add_overwrite,
+    add_validation_record,
+    check_validation_record,
 )
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
@@ -110,13 +112,7 @@ def _add_source_arguments(p) -> None:
     p.add_argument(
         "--no-validation", action="store_true", help="skip the fresh validation experiment"
     )
-    p.add_argument(
-        "--validation-record",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="with --from: a second record of the same joint to validate on",
-    )
+    add_validation_record(p, "with --from: a second record of the same joint to validate on")
 
 
 def _add_experiment_arguments(p) -> None:
@@ -376,14 +372,10 @@ def _from_file(args, bar, loaded):
 
     return analyse_record(
         loaded.record,
-        window=args.window,
-        p0=args.p0,
-        method=args.method,
         validation_record=loaded.validation_record,
         model_parameters=loaded.model_parameters,
-        progress=bar,
         step_test=True,
-        greybox_progress=_greybox_note(bar),
+        **_estimation_options(args, bar),
     )
 
 
@@ -398,14 +390,22 @@ def _on_twin(args, bar, settings, rotation, live):
         twin,
         args.joint,
         settings=settings,
-        window=args.window,
-        p0=args.p0,
-        progress=bar,
-        method=args.method,
         validation_rotation=rotation,
         step_test=args.model is None,
-        greybox_progress=_greybox_note(bar),
+        **_estimation_options(args, bar),
     )
+
+
+def _estimation_options(args, bar) -> dict:
+    """SYSID3's window and P0, the method and the progress callbacks: the options the
+    twin's run and a saved record's analysis take alike."""
+    return {
+        "window": args.window,
+        "p0": args.p0,
+        "method": args.method,
+        "progress": bar,
+        "greybox_progress": _greybox_note(bar),
+    }
 
 
 def _greybox_note(bar):
@@ -416,15 +416,7 @@ def _greybox_note(bar):
             f"grey-box ({it.start} start) evaluation {it.evaluation}/{it.max_evaluations}:"
             f" cost {it.cost:.4g}, step {it.step:.3g}"
         )
-        bar.note(
-            "greybox",
-            text,
-            start=it.start,
-            evaluation=it.evaluation,
-            max_evaluations=it.max_evaluations,
-            cost=it.cost,
-            step=it.step,
-        )
+        bar.note("greybox", text, **dataclasses.asdict(it))  # every field of the evaluation
 
     return note
 
@@ -435,8 +427,7 @@ def run(args) -> int:
     from twin.mjcf.paths import model_files
 
     _check_model(args)
-    if args.validation_record is not None and args.from_file is None:
-        raise ValueError("--validation-record needs --from")
+    check_validation_record(args)
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit

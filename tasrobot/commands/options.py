@@ -1,6 +1,6 @@
 """The options the commands share, declared once: ``--json``, ``--overwrite``, the DC
-joint, the amplifier gain, a LEARN recording's ``--out``, and the range check of a
-numeric option.
+joint, the amplifier gain, a LEARN recording's ``--out``, a saved record's ``--from`` and
+its ``--validation-record``, and the range check of a numeric option.
 
 Not a command (:data:`tasrobot.cli.COMMANDS` does not list it): the command modules
 import it so that an option meaning the same in two commands is spelled and refused the
@@ -22,7 +22,9 @@ __all__ = [
     "add_json",
     "add_overwrite",
     "add_recording_out",
+    "add_validation_record",
     "check_range",
+    "check_validation_record",
 ]
 
 
@@ -95,6 +97,35 @@ def add_from(parser: argparse.ArgumentParser, help: str, *, required: bool = Fal
         metavar="FILE",
         help=help,
     )
+
+
+def add_validation_record(parser: argparse.ArgumentParser, help: str) -> None:
+    """Add ``--validation-record FILE``: with ``--from``, a second saved record of the joint
+    to validate on (`check_validation_record` refuses it alone).
+
+    Parameters
+    ----------
+    parser, help
+        As `add_from`'s.
+    """
+    parser.add_argument("--validation-record", type=Path, default=None, metavar="FILE", help=help)
+
+
+def check_validation_record(args: argparse.Namespace) -> None:
+    """Refuse ``--validation-record`` without ``--from`` (a twin run makes its own).
+
+    Parameters
+    ----------
+    args
+        The parsed options of a command with `add_from` and `add_validation_record`.
+
+    Raises
+    ------
+    ValueError
+        ``"--validation-record needs --from"``: the CLI prints it and exits 2.
+    """
+    if args.validation_record is not None and args.from_file is None:
+        raise ValueError("--validation-record needs --from")
 
 
 def add_gain(parser: argparse.ArgumentParser) -> None:

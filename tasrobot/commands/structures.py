@@ -22,9 +22,15 @@ plant) at §4.7's settings for the joint, the second with the PRBS rotated by 20
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
-from tasrobot.commands.options import add_dc_joint, add_from, add_json, add_model
+from tasrobot.commands.options import (
+    add_dc_joint,
+    add_from,
+    add_json,
+    add_model,
+    add_validation_record,
+    check_validation_record,
+)
 from tasrobot.output import json_ready, print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
@@ -41,13 +47,7 @@ def add_arguments(p) -> None:
     add_dc_joint(p)
     add_model(p)
     add_from(p, "the estimation record (.npz or .csv) instead of a twin run")
-    p.add_argument(
-        "--validation-record",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="with --from: the validation record",
-    )
+    add_validation_record(p, "with --from: the validation record")
     p.add_argument(
         "--criterion", default="mdl", metavar="C", help="mdl, aic, fpe or loss (default mdl)"
     )
@@ -75,14 +75,13 @@ def _grid(args) -> dict[str, range]:
 
 def _records(args):
     """The estimation and validation records: from files, or two twin experiments."""
+    check_validation_record(args)
     if args.from_file is not None:
         if args.validation_record is None:
             raise ValueError("--from needs --validation-record (the second record)")
         from identification.record_file import load_any
 
         return load_any(args.from_file, args.joint), load_any(args.validation_record, args.joint)
-    if args.validation_record is not None:
-        raise ValueError("--validation-record needs --from")
     from identification.experiment import run_experiment, thesis_settings
     from twin.system import Twin
 

@@ -89,9 +89,9 @@ def test_deviations_name_an_anchor_that_exists() -> None:
 
 
 def test_sections_and_counts_on_chapter_3() -> None:
-    from tasrobot.fidelity import ch3
+    from tasrobot.fidelity import chapter_items
 
-    items = ch3.items()
+    items = chapter_items(3)
     c = counts(items)
     assert c["items"] == len(items) == sum(c[v] for v in VERDICTS)
     secs = sections(items)

@@ -33,10 +33,7 @@ HELP = "the reproduction report: chs 3-7's figures beside the twin's, with verdi
 
 def add_arguments(p) -> None:
     p.add_argument(
-        "--only",
-        default=None,
-        metavar="CH[,CH]",
-        help=f"chapters to measure, of {_CHAPTERS} (default all)",
+        "--only", metavar="CH[,CH]", help=f"chapters to measure, of {_CHAPTERS} (default all)"
     )
     p.add_argument(
         "--out",

@@ -29,6 +29,12 @@ def _cal_band(fig: dict) -> Band:
     return Band("abs", fig["scale"], "calibration", f"the calibration's band for {fig['key']}")
 
 
+def _cal_item(key: str, label: str, section: str, ref: str, fig: dict, errata=None) -> Item:
+    """An item of one of `sources.calibration_figures`: its twin value, unit and band."""
+    unit, twin, band = fig["unit"], fig["twin"], _cal_band(fig)
+    return item(key, label, section, unit, ref, twin, band, _CAL, errata=errata)
+
+
 def eq_5_1_2(joint: str, printed: bool = False) -> tuple[float, float]:
     """Eqs 5.1-2a/b's imbalance on the thesis's eq. 4.7-1..3 model of a joint.
 
@@ -122,19 +128,9 @@ def _directional() -> list[Item]:
         for name, section, ref, label, errata in table:
             for key, d, step in _DIRS:
                 fig = cal[f"{name}.{j}.{key}"]
-                out.append(
-                    item(
-                        f"ch5.{section.split()[1]}.{name}.{j}.{key}",
-                        f"{j}: {label}, {step} step",
-                        section,
-                        fig["unit"],
-                        ref.format(j=j, d=d),
-                        fig["twin"],
-                        _cal_band(fig),
-                        _CAL,
-                        errata=errata,
-                    )
-                )
+                key_j = f"ch5.{section.split()[1]}.{name}.{j}.{key}"
+                label_j = f"{j}: {label}, {step} step"
+                out.append(_cal_item(key_j, label_j, section, ref.format(j=j, d=d), fig, errata))
     return out
 
 
@@ -197,37 +193,25 @@ def _saturation() -> list[Item]:
     return out
 
 
+#: Table 5.3-1's figures of a joint in the normal position: (item, calibration figure,
+#: what it is, thesis ref).
+_GRAVITY = (
+    ("slope", "gravity_slope", "slope in the normal position", "TABLE_5_3_1_SLOPES.{j}.slope_{d}"),
+    ("vd", "Vd", "gravity's equivalent voltage Vd", "DISTURBANCE_V.{j}.{d}_v"),
+)
+
+
 def _gravity() -> list[Item]:
     cal, out = sources.calibration_figures(), []
     for j in ("shoulder", "elbow"):
+        errata = "thesis-errata.md#table-5-3-1-elbow" if j == "elbow" else None
         for key, d, step in _DIRS:
-            slope = cal[f"gravity_slope.{j}.{key}"]
-            vd = cal[f"Vd.{j}.{key}"]
-            errata = "thesis-errata.md#table-5-3-1-elbow" if j == "elbow" else None
-            out += [
-                item(
-                    f"ch5.table-5-3-1.slope.{j}.{key}",
-                    f"{j}: slope in the normal position, {step} step",
-                    "Table 5.3-1",
-                    "V/s",
-                    f"TABLE_5_3_1_SLOPES.{j}.slope_{d}",
-                    slope["twin"],
-                    _cal_band(slope),
-                    _CAL,
-                    errata=errata,
-                ),
-                item(
-                    f"ch5.table-5-3-1.vd.{j}.{key}",
-                    f"{j}: gravity's equivalent voltage Vd, {step} step",
-                    "Table 5.3-1",
-                    "V",
-                    f"DISTURBANCE_V.{j}.{d}_v",
-                    vd["twin"],
-                    _cal_band(vd),
-                    _CAL,
-                    errata=errata,
-                ),
-            ]
+            for name, figure, what, ref in _GRAVITY:
+                fig = cal[f"{figure}.{j}.{key}"]
+                key_j, label = f"ch5.table-5-3-1.{name}.{j}.{key}", f"{j}: {what}, {step} step"
+                out.append(
+                    _cal_item(key_j, label, "Table 5.3-1", ref.format(j=j, d=d), fig, errata)
+                )
     return out
 
 

@@ -8,11 +8,14 @@ import pytest
 
 from tasrobot.commands.options import (
     add_dc_joint,
+    add_from,
     add_gain,
     add_json,
     add_overwrite,
     add_recording_out,
+    add_validation_record,
     check_range,
+    check_validation_record,
 )
 
 
@@ -44,6 +47,19 @@ def test_the_gain_and_a_recording_out() -> None:
     assert p.parse_args(["--out", "A.DAT", "--overwrite"]).gain is None  # the thesis's
     with pytest.raises(SystemExit):
         p.parse_args(["--gain", "2"])  # --out is required
+
+
+def test_a_validation_record_needs_a_saved_record_to_go_with() -> None:
+    p = argparse.ArgumentParser()
+    add_from(p, "the estimation record")
+    add_validation_record(p, "with --from: the validation record")
+    assert "with --from: the validation record" in p.format_help()
+    for argv in ([], ["--from", "a.npz"], ["--from", "a.npz", "--validation-record", "b.npz"]):
+        check_validation_record(p.parse_args(argv))  # accepted: no error
+    alone = p.parse_args(["--validation-record", "b.npz"])
+    assert str(alone.validation_record) == "b.npz"
+    with pytest.raises(ValueError, match="^--validation-record needs --from$"):
+        check_validation_record(alone)
 
 
 @pytest.mark.parametrize("value", [0, 5, 2.5])

@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -236,11 +237,78 @@ def _mat_content(model: SavedModel) -> dict:
     return content
 
 
-def _form_from(d: dict, where: str) -> ModelForm:
-    try:
-        return ModelForm(*(d[k] for k in ("num", "den", "A", "B", "C", "D")))
-    except (KeyError, TypeError):
-        raise ValueError(f"{where}: needs num, den, A, B, C and D") from None
+def _form_from(d, path, name: str) -> ModelForm:
+    """One model form (``continuous`` or ``discrete``): six numeric arrays, all finite."""
+    if not isinstance(d, dict):
+        raise ValueError(f"{path}: field '{name}' must be an object of num, den, A, B, C and D")
+    for key in ("num", "den", "A", "B", "C", "D"):
+        if key not in d:
+            raise ValueError(f"{path}: field '{name}.{key}' is missing")
+        try:
+            values = np.asarray(d[key], dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{path}: field '{name}.{key}' is not a numeric array") from None
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"{path}: field '{name}.{key}' has a non-finite value")
+    extra = sorted(set(d) - {"num", "den", "A", "B", "C", "D"})
+    if extra:
+        raise ValueError(f"{path}: unknown field '{name}.{extra[0]}'")
+    return ModelForm(*(d[k] for k in ("num", "den", "A", "B", "C", "D")))
+
+
+def _number(value, *, optional: bool = False) -> bool:
+    """Whether ``value`` is a finite JSON number (or null, if ``optional``)."""
+    if value is None:
+        return optional
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+#: Each scalar field of a model file: what it must be, and the test.
+_FIELD_CHECKS = {
+    "model_class": (f"{MODEL_CLASS!r}", lambda v: v == MODEL_CLASS),
+    "dt_s": ("a sampling interval > 0 s", lambda v: _number(v) and v > 0),
+    "k": ("a finite number", _number),
+    "T3_s": ("a time constant in s or null", lambda v: _number(v, optional=True)),
+    "T4_s": ("a time constant in s or null", lambda v: _number(v, optional=True)),
+    "wn_rad_s": ("a finite number or null", lambda v: _number(v, optional=True)),
+    "zeta": ("a finite number or null", lambda v: _number(v, optional=True)),
+    "record_sha256": ("a text", lambda v: isinstance(v, str)),
+    "record_path": ("a text or null", lambda v: v is None or isinstance(v, str)),
+    "mjcf_path": ("a text or null", lambda v: v is None or isinstance(v, str)),
+    "settings": ("an object", lambda v: isinstance(v, dict)),
+    "project_version": ("a text", lambda v: isinstance(v, str)),
+}
+
+
+def _check_fields(d: dict, path) -> None:
+    """Every field of :class:`SavedModel` present, none unknown, each of its kind."""
+    from thesis import DC_JOINTS
+
+    names = list(SavedModel.__dataclass_fields__)
+    for name in names:
+        if name not in d:
+            raise ValueError(f"{path}: field '{name}' is missing")
+    extra = sorted(set(d) - set(names))
+    if extra:
+        raise ValueError(f"{path}: unknown field '{extra[0]}'")
+    if d["joint"] not in DC_JOINTS:
+        raise ValueError(
+            f"{path}: field 'joint' must be one of {', '.join(DC_JOINTS)}, got {d['joint']!r}"
+        )
+    for name, (kind, ok) in _FIELD_CHECKS.items():
+        if not ok(d[name]):
+            raise ValueError(f"{path}: field '{name}' must be {kind}, got {d[name]!r}")
+    cov = d["covariance_k_lnT3_lnT4"]
+    if cov is not None:
+        try:
+            ok = np.asarray(cov, dtype=float).shape == (3, 3) and np.all(np.isfinite(cov))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(
+                f"{path}: field 'covariance_k_lnT3_lnT4' must be a 3 x 3 array of finite "
+                "numbers or null"
+            )
 
 
 def load(path: str | Path) -> SavedModel:
@@ -262,30 +330,16 @@ def load(path: str | Path) -> SavedModel:
     try:
         d = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
-    if not isinstance(d, dict) or d.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a model file (its 'format' is not {FORMAT!r})")
+        raise ValueError(
+            f"{path}, line {exc.lineno}: not a model file: not JSON at column {exc.colno} "
+            f"({exc.msg.lower()})"
+        ) from None
+    if not isinstance(d, dict):
+        raise ValueError(f"{path}: not a model file (a JSON {type(d).__name__}, not an object)")
+    if d.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a model file (its field 'format' is not {FORMAT!r})")
+    _check_fields(d, path)
     fields = dict(d)
     for name in ("continuous", "discrete"):
-        fields[name] = _form_from(d.get(name), f"{path}: '{name}'")
-    try:
-        model = SavedModel(**fields)
-    except TypeError as exc:
-        raise ValueError(f"{path}: {exc}".replace("SavedModel.__init__() ", "")) from None
-    _check_finite(model, path)
-    return model
-
-
-def _check_finite(model: SavedModel, path) -> None:
-    """ValueError naming the first model array with a non-finite or missing value."""
-    for name in ("continuous", "discrete"):
-        form = getattr(model, name)
-        for key in ("num", "den", "A", "B", "C", "D"):
-            try:
-                values = np.asarray(getattr(form, key), dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{path}: '{name}.{key}' is not a numeric array") from None
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f"{path}: '{name}.{key}' has a non-finite value")
-    if not (isinstance(model.dt_s, int | float) and model.dt_s > 0):
-        raise ValueError(f"{path}: 'dt_s' must be a sampling interval > 0 s")
+        fields[name] = _form_from(d[name], path, name)
+    return SavedModel(**fields)

@@ -54,6 +54,7 @@ __all__ = [
     "MAX_CSV_BYTES",
     "CSV_HEADER",
     "check_codes",
+    "check_twin_parameters",
     "load_csv",
     "load_any",
 ]
@@ -215,17 +216,15 @@ class ExperimentRecord(Record):
         path = check_input(path, "record", MAX_RECORD_BYTES)
         try:
             data = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
             raise ValueError(
-                f"{path}: not a {FORMAT} file (not a readable .npz: {exc.__class__.__name__})"
+                f"{path}: not a {FORMAT} file (not an .npz archive, or one cut short)"
             ) from None
         try:
             with data:
                 arrays = _npz_fields(path, data)
-        except (OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-            raise ValueError(
-                f"{path}: the file is cut short or damaged ({exc.__class__.__name__})"
-            ) from None
+        except (OSError, EOFError, zipfile.BadZipFile, KeyError):
+            raise ValueError(f"{path}: the .npz archive is cut short or damaged") from None
         meta = _meta_of(path, arrays["meta"])
         check_codes(path, arrays["input_codes"], arrays["output_codes"])
         return cls(
@@ -233,6 +232,16 @@ class ExperimentRecord(Record):
             output_codes=arrays["output_codes"],
             **{k: meta[k] for k in _META_FIELDS},
         )
+
+
+#: What an array of each numpy kind holds, in the messages.
+_KINDS = {
+    "f": "decimal numbers",
+    "U": "texts",
+    "S": "bytes",
+    "b": "true/false values",
+    "c": "complex numbers",
+}
 
 
 def _npz_fields(path: Path, data) -> dict[str, np.ndarray]:
@@ -243,13 +252,22 @@ def _npz_fields(path: Path, data) -> dict[str, np.ndarray]:
     for name in ("input_codes", "output_codes", "meta"):
         if name not in names:
             raise ValueError(f"{path}: field {name!r} is missing")
-    out = {name: data[name] for name in ("input_codes", "output_codes", "meta")}
+    out = {}
+    for name in ("input_codes", "output_codes", "meta"):
+        try:
+            out[name] = data[name]
+        except ValueError:  # an object array: numpy would have to unpickle it
+            raise ValueError(
+                f"{path}: field {name!r} holds Python objects, not "
+                + ("integer codes" if name != "meta" else "one JSON string")
+            ) from None
     for name in ("input_codes", "output_codes"):
         a = out[name]
         if a.ndim != 1 or a.dtype.kind not in "iu":
+            kind = _KINDS.get(a.dtype.kind, "values that are not codes")
+            shape = " x ".join(str(n) for n in a.shape) or "one value"
             raise ValueError(
-                f"{path}: field {name!r} must be a 1-D array of integer codes, "
-                f"got {a.dtype} of shape {a.shape}"
+                f"{path}: field {name!r} must be one column of integer codes, got {kind} ({shape})"
             )
         if a.size > SYSID_MAX_SAMPLES:
             raise ValueError(
@@ -309,13 +327,74 @@ def _meta_of(path: Path, raw: np.ndarray) -> dict:
         if key not in meta:
             raise ValueError(f"{path}: meta field {key!r} is missing")
     if meta["joint"] not in DC_JOINTS:
-        raise ValueError(f"{path}: meta field 'joint' must be one of {DC_JOINTS}")
+        raise ValueError(
+            f"{path}: meta field 'joint' must be one of {', '.join(DC_JOINTS)}, "
+            f"got {meta['joint']!r}"
+        )
     for key, (types, low, high) in _META_CHECKS.items():
         if _meta_problem(meta[key], types, low, high):
             kinds = " or ".join("null" if t is type(None) else t.__name__ for t in types)
             span = f" in {low:g}..{high:g}" if low is not None else ""
             raise ValueError(f"{path}: meta field {key!r} must be {kinds}{span}, got {meta[key]!r}")
+    check_twin_parameters(path, meta["twin_parameters"], meta["joint"])
     return meta
+
+
+#: The twin parameters the record's linear model is made of (and the joint's), each a
+#: number > 0 but the damping (>= 0): a record that keeps any keeps all of them.
+_LINEAR_PARAMETERS = (
+    "resistance_ohm",
+    "inductance_h",
+    "motor_constant_nm_per_a",
+    "gear",
+    "inertia_kg_m2",
+    "pot_v_per_rad",
+    "identification_gain",
+)
+
+
+def _finite_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_twin_parameters(path, params: dict, joint: str, *, complete: bool = False) -> None:
+    """A record's ``twin_parameters``, each value of its kind, or a ``ValueError``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The record's file, for the message.
+    params : dict
+        The parameters: every value a finite number, a text, null or a list of finite
+        numbers; ``joint``, where given, the record's.
+    joint : str
+        The record's joint.
+    complete : bool
+        Also require the linear model's parameters (what an analysis of the record
+        reads), each > 0 (the damping >= 0). An empty dict (a bench record) always passes.
+    """
+    if not params:
+        return
+    where = f"{path}: meta field 'twin_parameters"
+    for key, value in params.items():
+        listed = isinstance(value, list) and all(_finite_number(v) for v in value)
+        if not (value is None or isinstance(value, str) or _finite_number(value) or listed):
+            raise ValueError(
+                f"{where}.{key}' must be a finite number, a text or a list of numbers, "
+                f"got {value!r}"
+            )
+    if params.get("joint", joint) != joint:
+        raise ValueError(f"{where}.joint' is {params['joint']!r}, the record's joint {joint!r}")
+    if not complete:
+        return
+    for key in (*_LINEAR_PARAMETERS, "damping_nms_per_rad"):
+        if key not in params:
+            raise ValueError(f"{where}.{key}' is missing")
+    for key in _LINEAR_PARAMETERS:
+        if not (_finite_number(params[key]) and params[key] > 0):
+            raise ValueError(f"{where}.{key}' must be a number > 0, got {params[key]!r}")
+    if not (_finite_number(params["damping_nms_per_rad"]) and params["damping_nms_per_rad"] >= 0):
+        raise ValueError(f"{where}.damping_nms_per_rad' must be a number >= 0")
 
 
 def check_codes(path, input_codes: np.ndarray, output_codes: np.ndarray) -> None:
@@ -354,7 +433,7 @@ def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
         The record (level from the largest input code, clock from the time column).
     """
     from files import read_text
-    from identification.experiment import DC_JOINTS, clock_timing
+    from identification.experiment import DC_JOINTS
 
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
@@ -363,17 +442,12 @@ def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
     numbered = [(i, ln.strip()) for i, ln in enumerate(text.splitlines(), start=1)]
     lines = [(i, ln) for i, ln in numbered if ln and not ln.startswith("#")]
     if not lines or lines[0][1].replace(" ", "") != CSV_HEADER:
-        raise ValueError(f"{path}: the first line must be {CSV_HEADER!r}")
+        got = f", got {lines[0][1][:40]!r}" if lines else " (the file has no lines)"
+        where = f"{path}, line {lines[0][0]}" if lines else str(path)
+        raise ValueError(f"{where}: the header must be {CSV_HEADER!r}{got}")
     rows = _csv_rows(path, lines[1:])
-    steps = np.diff(rows[:, 0])
-    dt = float(np.median(steps))
-    if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-6:
-        raise ValueError(f"{path}: the clock column time_s must be uniform (to 1 µs)")
-    clock_us, interval = clock_timing(round(dt * 1e6) / 1e6)
+    clock_us, interval = _csv_clock(path, rows[:, 0], [line for line, _ in lines[1:]])
     codes = rows[:, 1:]
-    if np.any(codes != np.round(codes)):
-        raise ValueError(f"{path}: input_code and output_code must be integers")
-    check_codes(path, codes[:, 0], codes[:, 1])
     x = codes[:, 0].astype(np.int32)
     return ExperimentRecord(
         joint=joint,
@@ -387,8 +461,31 @@ def load_csv(path: str | Path, joint: str) -> ExperimentRecord:
     )
 
 
+def _csv_clock(path: Path, times: np.ndarray, lines: list[int]) -> tuple[int, int]:
+    """SYSID2's clock of a CSV's time column, uniform to 1 µs; a break named by its line."""
+    from identification.experiment import clock_timing
+
+    steps = np.diff(times)
+    dt = float(np.median(steps))
+    if dt <= 0:
+        raise ValueError(f"{path}: the clock column time_s must increase, row by row")
+    bad = np.nonzero(np.abs(steps - dt) > 1e-6)[0]
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise ValueError(
+            f"{path}, line {lines[k]}: time_s {times[k]:.8g} s breaks the uniform clock "
+            f"(step {steps[k - 1]:.6g} s, the record's {dt:.6g} s, to 1 µs)"
+        )
+    try:
+        return clock_timing(round(dt * 1e6) / 1e6)
+    except ValueError as exc:
+        text = str(exc).replace("clock_s", "its step", 1)
+        raise ValueError(f"{path}: time_s column: {text}") from None
+
+
 def _csv_rows(path: Path, lines: list[tuple[int, str]]) -> np.ndarray:
-    """The data rows as an (n, 3) float array; a bad field named by its line and column."""
+    """The data rows as an (n, 3) float array; a bad field named by its line and column
+    (a code not a whole number or outside the Lab Master's 12 bits among them)."""
     if len(lines) > SYSID_MAX_SAMPLES:
         raise ValueError(
             f"{path}: {len(lines)} rows; a record holds at most {SYSID_MAX_SAMPLES} samples"
@@ -409,6 +506,15 @@ def _csv_rows(path: Path, lines: list[tuple[int, str]]) -> np.ndarray:
             if not math.isfinite(value):
                 raise ValueError(
                     f"{path}, line {line}: {name} is not finite: {field_text.strip()!r}"
+                )
+            if j and value != round(value):
+                raise ValueError(
+                    f"{path}, line {line}: {name} is not a whole code: {field_text.strip()!r}"
+                )
+            if j and not CODE_LOW <= value <= CODE_HIGH:
+                raise ValueError(
+                    f"{path}, line {line}: {name} {value:.8g} at sample {k + 1} is outside the "
+                    f"Lab Master's codes {CODE_LOW}..{CODE_HIGH}"
                 )
             rows[k, j] = value
     if rows.shape[0] < 2:

@@ -109,7 +109,7 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
         The record, the model's parameters (None to use the record's) and the second
         record (or None).
     """
-    from identification.record_file import load_any
+    from identification.record_file import check_twin_parameters, load_any
     from twin.mjcf.paths import scene_path
     from twin.modelling.joint_parameters import model_joint_parameters
 
@@ -118,6 +118,7 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
         raise ValueError(
             f"{path} has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
         )
+    check_twin_parameters(path, record.twin_parameters, joint, complete=True)
     params = None
     if model is not None or not record.twin_parameters:
         # the model's parameters at the record's own pose, when the record has one
@@ -128,6 +129,8 @@ def load_saved(path, joint: str, *, model=None, validation_path=None) -> SavedEx
         if not record.twin_parameters:
             record.twin_parameters = params
     fresh = load_any(validation_path, joint) if validation_path is not None else None
+    if fresh is not None:
+        check_twin_parameters(validation_path, fresh.twin_parameters, joint, complete=True)
     return SavedExperiment(record, params, fresh, None if model is None else str(model))
 
 

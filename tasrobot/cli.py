@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import signal
 import sys
@@ -96,10 +97,21 @@ def _refuse_empty(args: argparse.Namespace) -> None:
     """An empty argument (``--out ''``, a blank file name) is bad input, not the folder ``.``."""
     for name, value in vars(args).items():
         if isinstance(value, str | os.PathLike) and str(value).strip() == "":
-            flag = (
-                name if name in ("session", "recording", "job") else "--" + name.replace("_", "-")
-            )
-            raise ValueError(f"{flag}: the value is empty")
+            raise ValueError(f"{_flag(name)}: the value is empty")
+
+
+def _flag(name: str) -> str:
+    """The option (or positional argument) an ``argparse`` destination came from."""
+    return name if name in ("session", "recording", "job") else "--" + name.replace("_", "-")
+
+
+def _refuse_non_finite(args: argparse.Namespace) -> None:
+    """A number option given as ``nan`` or ``inf`` (``float()`` takes both) is bad input."""
+    for name, value in vars(args).items():
+        values = value if isinstance(value, list | tuple) else (value,)
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"{_flag(name)} must be a finite number, got {v!r}")
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -146,6 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return 2
         _refuse_empty(args)
+        _refuse_non_finite(args)
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         return _interrupted()

@@ -44,6 +44,10 @@ def add_live_arguments(parser: argparse.ArgumentParser, *, realtime: bool = True
     )
 
 
+#: The slowest ``--realtime`` factor: a session's hour of simulated time at it lasts days.
+MIN_REALTIME = 0.01
+
+
 class _Streamed:
     """A recording whose 3D arm (and the feeder's scalar prefixes) were already streamed.
 
@@ -79,8 +83,11 @@ class LiveRun:
 
     def __init__(self, args, recording):
         factor = getattr(args, "realtime", None)
-        if factor is not None and not factor > 0:
-            raise ValueError(f"--realtime FACTOR must be > 0, got {factor:g}")
+        if factor is not None and not factor >= MIN_REALTIME:
+            raise ValueError(
+                f"--realtime FACTOR must be at least {MIN_REALTIME:g} (a run held to a slower "
+                f"wall time would not end in a working day), got {factor:g}"
+            )
         self.factor = factor
         self.recording = recording
         self.streaming = bool(getattr(args, "live", False) or getattr(args, "connect", None))

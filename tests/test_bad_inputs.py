@@ -87,7 +87,7 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
     "meta_clock_text.npz": ("identify", None, r"meta field 'clock_us' must be int .* got 'abc'"),
     "short_output.npz": ("identify", None, r"'input_codes' and 'output_codes' differ in length"),
     "truncated.npz": ("identify", None, r"not a tasrobot-identification-record/1 file"),
-    "code_2048.csv": ("identify", None, r"input_code 2048 at sample 3 is outside .*-2048\.\.2047"),
+    "code_2048.csv": ("identify", 4, r"input_code 2048 at sample 3 is outside .*-2048\.\.2047"),
     "nan_time.csv": ("identify", 3, r"time_s is not finite: 'nan'"),
     "letters.csv": ("identify", 3, r"input_code is not a number: 'x'"),
     # sweep specs (sweep)

@@ -103,7 +103,7 @@ def test_bad_csv_and_npz_files_are_clear_errors(tmp_path):
 
     rec = _record()
     _write_csv(tmp_path / "h.csv", rec, header="t,x,y")
-    with pytest.raises(ValueError, match="first line"):
+    with pytest.raises(ValueError, match="h.csv, line 2: the header must be"):
         load_csv(tmp_path / "h.csv", "body")
     (tmp_path / "j.csv").write_text("time_s,input_code,output_code\n0,1,2\n0.05,1\n")
     with pytest.raises(ValueError, match="three"):
@@ -132,7 +132,7 @@ def test_the_csv_reader_takes_every_12_bit_code_and_refuses_one_past(tmp_path):
     assert rec.output_codes.tolist() == [2047, -2048, 0]
     past = tmp_path / "past.csv"
     past.write_text(head + "0.00,0,0\n0.05,0,-2049\n")
-    with pytest.raises(ValueError, match=r"past.csv: output_code -2049 at sample 2 is outside"):
+    with pytest.raises(ValueError, match=r"past.csv, line 3: output_code -2049 at sample 2 is outside"):
         load_csv(past, "body")
 
 
@@ -167,7 +167,7 @@ def test_the_npz_reader_checks_what_the_csv_reader_checks(tmp_path):
         (saved("a.npz", output_codes=out), r"a.npz: output_code 2048 at sample 4 is outside"),
         (
             saved("b.npz", input_codes=rec.input_codes.astype(float)),
-            r"'input_codes' must be a 1-D array of integer",
+            r"'input_codes' must be one column of integer",
         ),
         (
             saved("c.npz", meta=np.array(json.dumps(meta))),

@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from tasrobot.commands.options import add_json
+from tasrobot.commands.options import add_json, named_as_options
 from tasrobot.output import print_json, progress_enabled
 from thesis import DC_JOINTS
 
@@ -43,6 +43,11 @@ def add_arguments(p) -> None:
     _rrd_arguments(c)
     c.set_defaults(func=run)
     _register_step(sub)
+
+
+def _setup_compare(args):
+    with named_as_options({"period_s": "--period"}):
+        return _setup(args)
 
 
 def _setup(args):
@@ -180,9 +185,16 @@ def _pid_override(args, setup):
 def _run_step(args) -> int:
     from controllers.digital.compare import step_run
     from controllers.digital.laws import LAW_NAMES
+    from controllers.trajectory.jobfile import MAX_SESSION_S
 
+    if not 0 < args.duration <= MAX_SESSION_S:
+        raise ValueError(
+            f"--duration must be in 0..{MAX_SESSION_S:g} s (a session's longest), "
+            f"got {args.duration:g}"
+        )
     period = 0.005 if args.period is None else args.period
-    setup, host = _setup(argparse.Namespace(law=[args.law], period=period, host=args.host))
+    with named_as_options({"period_s": "--period"}):
+        setup, host = _setup(argparse.Namespace(law=[args.law], period=period, host=args.host))
     if any(getattr(args, k) is not None for k in ("kp", "ki", "kd")):
         if args.law != "pid":
             raise ValueError(
@@ -235,7 +247,7 @@ def _run_compare(args) -> int:
     from controllers.digital.laws import LAW_NAMES
     from tasrobot.progress import Progress
 
-    setup, host = _setup(args)
+    setup, host = _setup_compare(args)
     laws = tuple(args.law or LAW_NAMES)
     job = None if args.no_replay else example_job()
 

@@ -103,10 +103,15 @@ def run(args) -> int:
     top = SYSID_MAX_SAMPLES
     if args.id_samples is not None and not 1 <= args.id_samples <= top:
         raise ValueError(f"--id-samples must be in 1..{top}, got {args.id_samples}")
-    if args.rrd is None:
-        return _run(args)
-    with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording"):  # before the work
-        return _run(args)
+    with options.named_as_options(_OPTION_WORDS):
+        if args.rrd is None:
+            return _run(args)
+        with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording"):  # before work
+            return _run(args)
+
+
+#: The design's words in a refusal, and the options that set them.
+_OPTION_WORDS = {"gain": "--gain", "lag T1, T2": "--lag T1, T2", "target_pm_deg": "--target-pm"}
 
 
 def _run(args) -> int:

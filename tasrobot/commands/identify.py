@@ -63,6 +63,7 @@ from tasrobot.commands.options import (
     add_json,
     add_model,
     add_overwrite,
+    named_as_options,
 )
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
@@ -351,17 +352,35 @@ def _print_fresh(v: dict) -> None:
         print(f"  the fresh record names another plant: {v['fresh_plant']}")
 
 
+#: The settings' words in a refusal, and the options that set them.
+_OPTION_WORDS = {
+    "level_v": "--level",
+    "clock_s": "--clock",
+    "samples": "--samples",
+    "output_limit_code": "--limit",
+}
+
+
+def _check_estimator(args) -> None:
+    """SYSID3's RLS settings refused before the experiment runs, and a fresh run's rotation."""
+    from identification.prbs import PERIOD
+
+    if not 0 < args.window <= 1:
+        raise ValueError(f"--window must be in 0 < D <= 1, got {args.window:g}")
+    if not args.p0 > 0:
+        raise ValueError(f"--p0 must be > 0, got {args.p0:g}")
+    r = args.validation_rotation
+    if r is not None and not 0 <= r < PERIOD:
+        raise ValueError(f"--validation-rotation must be in 0..{PERIOD - 1}, got {r}")
+
+
 def _validation_rotation(args, settings) -> int | None:
     if args.no_validation:
         return None
     from identification.prbs import PERIOD
 
     r = args.validation_rotation
-    if r is None:
-        return (settings.rotation + 2048) % PERIOD
-    if not 0 <= r < PERIOD:
-        raise ValueError(f"--validation-rotation must be in 0..{PERIOD - 1}, got {r}")
-    return r
+    return (settings.rotation + 2048) % PERIOD if r is None else r
 
 
 def _check_model(args) -> None:
@@ -440,7 +459,9 @@ def run(args) -> int:
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
-    settings = thesis_settings(args.joint, **overrides)
+    with named_as_options(_OPTION_WORDS):
+        settings = thesis_settings(args.joint, **overrides)
+    _check_estimator(args)
     inputs = [f for f in (args.from_file, args.validation_record) if f is not None]
     inputs += model_files(args.model) if args.model is not None else []  # and its includes
     with contextlib.ExitStack() as files:  # both outputs checked and locked before the run

@@ -10,6 +10,8 @@ same way in both.
 from __future__ import annotations
 
 import argparse
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 
 from thesis import DC_JOINTS
@@ -23,6 +25,7 @@ __all__ = [
     "add_overwrite",
     "add_recording_out",
     "check_range",
+    "named_as_options",
 ]
 
 
@@ -149,3 +152,29 @@ def check_range(flag: str, value: float, lo: float, hi: float, unit: str = "") -
     """
     if not lo <= value <= hi:
         raise ValueError(f"{flag} must be in {lo}..{hi}{unit}, got {value}")
+
+
+@contextlib.contextmanager
+def named_as_options(names: dict[str, str]) -> Iterator[None]:
+    """Bad values the library refuses by its parameter's name, refused by the option's.
+
+    Parameters
+    ----------
+    names
+        The library's words that open a refusal (``"duration_s"``) and the option the
+        user typed (``"--duration"``).
+
+    Raises
+    ------
+    ValueError
+        ``"duration_s must be in 0.5..60 s, got 0.1"`` as ``"--duration must be in
+        0.5..60 s, got 0.1"``; any other ``ValueError`` unchanged.
+    """
+    try:
+        yield
+    except ValueError as exc:
+        text = str(exc)
+        for name, flag in names.items():
+            if text.startswith(name + " "):
+                raise ValueError(flag + text[len(name) :]) from None
+        raise

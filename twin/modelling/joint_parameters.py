@@ -11,6 +11,7 @@ friction level along a path, as ``twin/arm.py`` sets it (addition 3).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -19,7 +20,7 @@ import mujoco
 import numpy as np
 
 import thesis
-from files import check_input
+from files import read_text
 from records import Record
 from twin.mjcf.numerics import numeric_values
 from twin.mjcf.paths import model_files
@@ -238,8 +239,9 @@ MAX_MJCF_BYTES = 16 * 1024 * 1024
 
 
 def check_model_file(path: str | Path) -> Path:
-    """``path`` if it and every file it includes are regular files and MuJoCo compiles it;
-    ValueError (one line) otherwise.
+    """``path`` if it and every file it includes are regular UTF-8 text files with finite
+    numbers, MuJoCo compiles it and it is a Tasrobot0 model (the twin's arm is built on
+    it); ValueError (one line naming the file, and the line where MuJoCo gives one).
 
     Parameters
     ----------
@@ -251,18 +253,70 @@ def check_model_file(path: str | Path) -> Path:
     Path
         ``path``.
     """
+    from twin.arm import Arm, add_drive_delay
+
     path = Path(path)
     try:
         for part in model_files(path):  # the scene and its includes: regular files only
-            check_input(part, "model file", max_bytes=MAX_MJCF_BYTES)
+            _check_finite_numbers(part, read_text(part, "model file", max_bytes=MAX_MJCF_BYTES))
     except FileNotFoundError as exc:
         raise ValueError(str(exc)) from None
     try:
-        mujoco.MjModel.from_xml_path(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # MuJoCo raises ValueError with the parser's message
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ValueError(f"{path} is not an MJCF model MuJoCo can compile: {first}") from None
+        raise ValueError(_mujoco_words(path, str(exc) or type(exc).__name__)) from None
+    try:
+        add_drive_delay(spec)
+    except ValueError as exc:
+        raise ValueError(f"{path} is not a Tasrobot0 model: {exc}") from None
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        raise ValueError(_mujoco_words(path, str(exc) or type(exc).__name__)) from None
+    try:
+        Arm(path, model=model)
+    except ValueError as exc:
+        raise ValueError(f"{path} is not a Tasrobot0 model: {exc}") from None
     return path
+
+
+#: An attribute's value in an MJCF file (its name, its text).
+_ATTRIBUTE = re.compile(r"([\w:-]+)\s*=\s*(\"[^\"]*\"|'[^']*')")
+#: A number's text that ``float`` reads as NaN or infinity.
+_NOT_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
+#: Attributes whose value is a name, not a number.
+_NAME_ATTRIBUTES = {"name", "class", "childclass", "prefix", "file", "content_type", "model"}
+
+
+def _check_finite_numbers(path: Path, text: str) -> None:
+    """ValueError naming the line and attribute of an MJCF number that is NaN or infinite
+    (MuJoCo would only warn and simulate NaN)."""
+    for m in _ATTRIBUTE.finditer(text):
+        if m.group(1) in _NAME_ATTRIBUTES:
+            continue
+        value = m.group(2)[1:-1]
+        if any(_NOT_FINITE.fullmatch(token) for token in value.split()):
+            line = text.count("\n", 0, m.start()) + 1
+            raise ValueError(
+                f"{path}, line {line}: attribute {m.group(1)!r} is not finite: {value!r}"
+            )
+
+
+def _mujoco_words(path: Path, text: str) -> str:
+    """MuJoCo's compile error as one line naming the file and, where it gives one, the line."""
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
+    where = re.search(r"(?:Line number=|line )(\d+)", text)
+    element = re.search(r"(?:Element '|XMLElement name=)(\w+)", text)
+    head = f"{path}, line {where.group(1)}" if where else str(path)
+    first = lines[0] if lines else text
+    parse = re.search(r"Error=XML_ERROR_(\w+)", text)
+    if parse:
+        problem = f"not well-formed XML ({parse.group(1).lower().replace('_', ' ')})"
+    else:
+        problem = re.sub(r"^(XML Error|ParseXML|Error): ", "", first)
+    if element:
+        problem = f"element <{element.group(1)}>: {problem}"
+    return f"{head}: not an MJCF model MuJoCo can compile: {problem}"
 
 
 def model_joint_parameters(

@@ -299,6 +299,11 @@ def _axis_values(
         else:
             draws = [int(x) for x in rng.integers(int(low), int(high), n, endpoint=True)]
         return [_check_value(experiment, name, v, base, "axes") for v in draws]
+    if isinstance(raw, dict):
+        raise SpecError(
+            f"axes.{name} is a table without random = 'uniform' or 'integers' (a random axis "
+            f"has random, low, high, n), got keys {', '.join(sorted(raw)) or 'none'}"
+        )
     raise SpecError(f"axes.{name} must be a list of values or a table with random = ...")
 
 

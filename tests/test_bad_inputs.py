@@ -1,7 +1,9 @@
 """The bad-input corpus (``tests/data/bad/``): each file, the error it must give, nothing changed.
 
 Recordings go to ``compile``, jobs to ``replay``, sessions to ``teach``, identification
-records (``.npz``, ``.csv``) to ``identify --from`` and sweep specs to ``sweep``.
+records (``.npz``, ``.csv``) to ``identify --from``, MJCF scenes (``.xml``) to
+``identify --model``, model files (``.json``) to ``design --plant`` and sweep specs to
+``sweep``.
 
 Every file is run through ``tasrobot`` (in process, through :func:`tasrobot.cli.main`):
 exit 2, one line on stderr naming the file (and the line, where there is one) with the
@@ -99,6 +101,41 @@ CORPUS: dict[str, tuple[str, int | None, str]] = {
     "samples_16.sweep.toml": ("sweep", None, r"settings.samples must be in 52\.\.4095, got 16"),
     "runs_overflow.sweep.toml": ("sweep", None, r"has 10{20} runs .*--max-runs allows 1000"),
     "not_toml.sweep.toml": ("sweep", 1, r"not a TOML file"),
+    "random_without_kind.sweep.toml": (
+        "sweep",
+        None,
+        r"axes.friction is a table without random = 'uniform' or 'integers'",
+    ),
+    # more sessions, records and CSVs
+    "unknown_event.session": ("teach", 2, r"event must be one of pose, move, .* got 'dance'"),
+    "float_codes.npz": (
+        "identify",
+        None,
+        r"field 'input_codes' must be one column of integer codes, got decimal numbers \(60\)",
+    ),
+    "object_codes.npz": ("identify", None, r"field 'input_codes' holds Python objects"),
+    "twin_parameters_partial.npz": (
+        "identify",
+        None,
+        r"meta field 'twin_parameters.resistance_ohm' is missing",
+    ),
+    "fraction_code.csv": ("identify", 4, r"input_code is not a whole code: '1.5'"),
+    "clock_break.csv": ("identify", 5, r"time_s 0.3 s breaks the uniform clock"),
+    "clock_1e9_s.csv": ("identify", None, r"time_s column: its step must be in 0.001..60 s"),
+    "semicolons.csv": ("identify", 1, r"the header must be 'time_s,input_code,output_code'"),
+    # model files (design --plant)
+    "model_no_joint.json": ("design", None, r"field 'joint' is missing"),
+    "model_joint_wrist.json": ("design", None, r"field 'joint' must be one of .*got 'wrist'"),
+    "model_k_text.json": ("design", None, r"field 'k' must be a finite number, got 'x'"),
+    "model_extra_field.json": ("design", None, r"unknown field 'colour'"),
+    "model_num_nan.json": ("design", None, r"field 'continuous.num' has a non-finite value"),
+    "model_not_json.json": ("design", 1, r"not a model file: not JSON at column 2"),
+    # MJCF scenes (identify --model)
+    "nan_damping.xml": ("identify", 4, r"attribute 'damping' is not finite: 'nan'"),
+    "bad_attribute.xml": ("identify", 4, r"element <joint>: bad format in attribute 'damping'"),
+    "not_xml.xml": ("identify", 1, r"not an MJCF model .*: not well-formed XML"),
+    "no_arm.xml": ("identify", None, r"not a Tasrobot0 model: .*no actuator named 'body'"),
+    "missing_include.xml": ("identify", 2, r"element <include>: Error opening file 'nothere.xml'"),
 }
 
 
@@ -107,8 +144,12 @@ def _argv(command: str, path: Path, work: Path) -> list[str]:
         return ["compile", str(path)]
     if command == "replay":
         return ["replay", str(path), "--cycles", "1", "--rrd", str(work / "r.rrd")]
+    if command == "identify" and path.suffix == ".xml":
+        return ["identify", "--joint", "body", "--model", str(path), "--no-validation"]
     if command == "identify":
         return ["identify", "--joint", "body", "--from", str(path), "--record", str(work / "o.npz")]
+    if command == "design":
+        return ["design", "--joint", "body", "--plant", str(path), "--no-twin"]
     if command == "sweep":
         return ["sweep", str(path), "--out", str(work / "out")]
     return ["teach", str(path), "--out", str(work / "TAUGHT.DAT")]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import errno
 import fcntl
 import os
+import shutil
 import stat
 import subprocess
 import sys
@@ -451,81 +453,118 @@ def test_compile_on_a_full_disk_is_one_line_and_leaves_the_old_files(full_disk, 
     assert _disk_files(disk) == before
 
 
+#: The options through which a command writes a file or a folder.
+OUTPUT_OPTIONS = ("--out", "--rrd", "--record", "--save", "--mat", "--png", "--write")
+
+
+def _full_disk_runs(disk: Path, work: Path) -> dict[str, list[str]]:
+    """Each writing command (but ``compile``, above, and ``pendant``, below) as it writes
+    onto ``disk``: every output option of it at once, over an old file where one may be."""
+    rec = str(work / "REC.npz")
+    quiet = ["--overwrite", "--json"]
+    return {
+        "teach": ["teach", str(work / "two.session"), "--out", str(disk / "OLD.DAT"), *quiet],
+        "replay": ["replay", str(work / "BUFFER.JOB"), "--cycles", "1",
+                   "--rrd", str(disk / "old.rrd"), *quiet],
+        "identify": ["identify", "--joint", "elbow", "--from", rec,
+                     "--record", str(disk / "old.npz"), "--rrd", str(disk / "id.rrd"),
+                     "--save", str(disk / "model.json"), "--mat", str(disk / "model.mat"),
+                     *quiet],
+        "step": ["step", "--joint", "elbow", "--duration", "1", "--rrd", str(disk / "step.rrd"),
+                 *quiet],
+        "design": ["design", "--joint", "elbow", "--no-twin", "--rrd", str(disk / "design.rrd"),
+                   *quiet],
+        "frequency": ["frequency", "--joint", "elbow", "--png", str(disk / "bode.png"), *quiet],
+        "control": ["control", "step", "--joint", "elbow", "--duration", "1",
+                    "--rrd", str(disk / "control.rrd"), *quiet],
+        "calibrate": ["calibrate", "--joint", "elbow", "--rounds", "0", "--passes", "1",
+                      "--workers", "1", "--write", "--out", str(disk / "cal.xml"), *quiet],
+        "sweep": ["sweep", str(work / "s.sweep.toml"), "--out", str(disk / "sweep"), "--json"],
+        "fidelity": ["fidelity", "--only", "3", "--out", str(disk / "fidelity")],
+        "demo": ["demo", "--stages", "exercise", "--quick", "--out", str(disk / "demo.rrd"),
+                 *quiet],
+    }  # fmt: skip
+
+
+def _writers() -> set[str]:
+    """The commands with an output option (their parsers, read: a new one is not missed)."""
+    from tasrobot.cli import build_parser
+
+    def options(parser) -> set[str]:
+        found = set()
+        for action in parser._actions:
+            found.update(action.option_strings)
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    found |= options(sub)
+        return found
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    return {name for name, p in commands.items() if options(p) & set(OUTPUT_OPTIONS)}
+
+
+def test_the_full_disk_runs_cover_every_writing_command(tmp_path) -> None:
+    covered = set(_full_disk_runs(tmp_path, tmp_path)) | {"compile", "pendant"}
+    assert _writers() == covered
+
+
+def _full_disk_inputs(work: Path, capsys) -> None:
+    from controllers.trajectory.replay import compile_recording
+    from tasrobot.cli import main
+
+    work.mkdir()
+    _recording(work / "TASK.DAT")
+    compile_recording(work / "TASK.DAT")
+    (work / "two.session").write_text(
+        "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n0.5 mem 0.3\n"
+        "1.0 move 1.0 body=15\n2.3 mem 0.3\n2.8 esc\n"
+    )
+    record = ["identify", "--joint", "elbow", "--samples", "200", "--no-validation"]
+    assert main([*record, "--record", str(work / "REC.npz"), "--json"]) == 0
+    capsys.readouterr()
+    (work / "s.sweep.toml").write_text('[sweep]\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n')
+
+
 @pytest.mark.slow
 def test_every_writing_command_on_a_full_disk_exits_2_and_keeps_the_old_files(
     full_disk, tmp_path, capsys
 ) -> None:
-    from controllers.trajectory.replay import compile_recording
-
     disk, fill = full_disk
     work = tmp_path / "inputs"
-    work.mkdir()
-    _recording(work / "TASK.DAT")
-    compile_recording(work / "TASK.DAT")
-    session = work / "two.session"
-    session.write_text(
-        "0.0 pose body=0 shoulder=0 elbow=0 pitch=60 roll=90\n0.5 mem 0.3\n"
-        "1.0 move 1.0 body=15\n2.3 mem 0.3\n2.8 esc\n"
-    )
-    from tasrobot.cli import main
-
-    record = ["identify", "--joint", "elbow", "--samples", "200", "--no-validation"]
-    assert main([*record, "--record", str(work / "REC.npz"), "--json"]) == 0
-    capsys.readouterr()
-    spec = work / "s.sweep.toml"
-    spec.write_text('[sweep]\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n')
-    for name in ("OLD.DAT", "old.rrd", "old.npz", "id.rrd", "step.rrd", "design.rrd"):
+    _full_disk_inputs(work, capsys)
+    old = ("OLD.DAT", "old.rrd", "old.npz", "id.rrd", "step.rrd", "design.rrd", "model.json",
+           "model.mat", "bode.png", "control.rrd", "cal.xml", "demo.rrd")  # fmt: skip
+    for name in old:
         (disk / name).write_bytes(f"old {name}\n".encode())
     fill()
     before = _disk_files(disk)
-    runs = [
-        ["teach", str(session), "--out", str(disk / "OLD.DAT"), "--overwrite", "--json"],
-        [
-            "replay",
-            str(work / "BUFFER.JOB"),
-            "--cycles",
-            "1",
-            "--rrd",
-            str(disk / "old.rrd"),
-            "--overwrite",
-            "--json",
-        ],
-        [
-            "identify",
-            "--joint",
-            "elbow",
-            "--from",
-            str(work / "REC.npz"),
-            "--record",
-            str(disk / "old.npz"),
-            "--rrd",
-            str(disk / "id.rrd"),
-            "--overwrite",
-            "--json",
-        ],
-        [
-            "step",
-            "--joint",
-            "elbow",
-            "--duration",
-            "1",
-            "--rrd",
-            str(disk / "step.rrd"),
-            "--overwrite",
-            "--json",
-        ],
-        [
-            "design",
-            "--joint",
-            "elbow",
-            "--no-twin",
-            "--rrd",
-            str(disk / "design.rrd"),
-            "--overwrite",
-            "--json",
-        ],
-        ["sweep", str(spec), "--out", str(disk / "sweep"), "--json"],
-    ]
-    for argv in runs:
+    for command, argv in _full_disk_runs(disk, work).items():
         _full_disk_run(argv, disk, capsys)
-        assert _disk_files(disk) == before, argv[0]
+        assert _disk_files(disk) == before, command
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed")
+def test_the_pendant_on_a_full_disk_says_so_and_keeps_the_old_recording(full_disk) -> None:
+    from test_pendant_tui import TASROBOT, Pane
+
+    disk, fill = full_disk
+    out = disk / "OLD.DAT"
+    _recording(out)
+    fill()
+    before = _disk_files(disk)
+    pane = Pane(f"{TASROBOT} pendant --out {out} --overwrite; echo EXIT=$?; sleep 120")
+    try:
+        pane.wait_for("OVERWRITE IT")
+        pane.keys("y")
+        pane.wait_for("TEACHING")
+        for n in (1, 2):
+            pane.keys("m")
+            pane.wait_for(rf"SETS\s+{n}/50")
+        pane.keys("Escape")
+        text = pane.wait_for("EXIT=2")
+    finally:
+        pane.close()
+    assert "disk is full" in text and str(out) in " ".join(text.split()), text
+    assert "Traceback" not in text
+    assert _disk_files(disk) == before

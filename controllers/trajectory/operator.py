@@ -186,7 +186,7 @@ def _parse_answer(words: list[str], source: str, ln: int) -> tuple[str, str]:
         raise SessionError(
             source,
             ln,
-            f"answer {words[1]} must be one of {_ANSWERS[words[1]]}, got {words[2]!r}",
+            f"answer {words[1]} must be one of {', '.join(_ANSWERS[words[1]])}, got {words[2]!r}",
         )
     return words[1], words[2].lower()
 
@@ -199,7 +199,8 @@ def _parse_event(words, source, ln, scale, events, last_t, busy_until) -> Event:
     if t < last_t:
         raise SessionError(source, ln, f"event times must not decrease ({t} after {last_t})")
     if len(words) < 2 or words[1].lower() not in _EVENTS:
-        raise SessionError(source, ln, f"event must be one of {_EVENTS}")
+        got = repr(words[1]) if len(words) > 1 else "none"
+        raise SessionError(source, ln, f"event must be one of {', '.join(_EVENTS)}, got {got}")
     kind = words[1].lower()
     duration, args = _parse_duration(kind, words[2:], source, ln)
     targets: list[tuple[int, float]] = []
@@ -240,7 +241,9 @@ def _parse_targets(kind, args, source, ln, scale, *, first: bool) -> list[tuple[
             raise SessionError(source, ln, f"expected JOINT=ANGLE, got {a!r}")
         name, val = a.split("=", 1)
         if name not in JOINTS:
-            raise SessionError(source, ln, f"joint must be one of {JOINTS}, got {name!r}")
+            raise SessionError(
+                source, ln, f"joint must be one of {', '.join(JOINTS)}, got {name!r}"
+            )
         targets.append((JOINTS.index(name), _float(val, source, ln, name) * scale))
     if kind == "pose" and len({j for j, _ in targets}) != 5 and first:
         raise SessionError(source, ln, "the first pose must give all five joints")

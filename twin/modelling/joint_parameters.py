@@ -268,7 +268,7 @@ def check_model_file(path: str | Path) -> Path:
     try:
         add_drive_delay(spec)
     except ValueError as exc:
-        raise ValueError(f"{path} is not a Tasrobot0 model: {exc}") from None
+        raise ValueError(f"{path}: not a Tasrobot0 model: {exc}") from None
     try:
         model = spec.compile()
     except Exception as exc:
@@ -276,7 +276,7 @@ def check_model_file(path: str | Path) -> Path:
     try:
         Arm(path, model=model)
     except ValueError as exc:
-        raise ValueError(f"{path} is not a Tasrobot0 model: {exc}") from None
+        raise ValueError(f"{path}: not a Tasrobot0 model: {exc}") from None
     return path
 
 

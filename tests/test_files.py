@@ -7,6 +7,7 @@ import contextlib
 import errno
 import fcntl
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -429,7 +430,8 @@ def _full_disk_run(argv, disk, capsys) -> str:
 
     code = main(argv)
     lines = capsys.readouterr().err.strip().splitlines()
-    err = [line for line in lines if not line.startswith('{"label"')]  # --json progress
+    progress = re.compile(r'^(\{"label"|\S+ \[)')  # --json progress, fidelity's chapters
+    err = [line for line in lines if not progress.match(line)]
     assert code == 2, err
     assert len(err) == 1 and "disk is full" in err[0] and str(disk) in err[0], err
     return err[0]
@@ -558,10 +560,7 @@ def test_the_pendant_on_a_full_disk_says_so_and_keeps_the_old_recording(full_dis
         pane.wait_for("OVERWRITE IT")
         pane.keys("y")
         pane.wait_for("TEACHING")
-        for n in (1, 2):
-            pane.keys("m")
-            pane.wait_for(rf"SETS\s+{n}/50")
-        pane.keys("Escape")
+        pane.keys("m")  # LEARN writes each set as it is recorded: the first finds the disk full
         text = pane.wait_for("EXIT=2")
     finally:
         pane.close()

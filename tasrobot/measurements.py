@@ -241,12 +241,12 @@ def _plain_dict(d: dict) -> dict:
 
 
 def write_topic(out: Path, topic: Topic, s: Stamp, sections: Sequence[Section]) -> list[Path]:
-    """Write ``NAME.md`` and ``NAME.json`` into ``out``, each atomically.
+    """Write ``NAME.md`` and ``NAME.json`` into ``out``, both or neither.
 
     Parameters
     ----------
     out
-        The folder (created if missing).
+        The folder (created if missing, and removed again when nothing is written).
     topic, s, sections
         As for `render_markdown`.
 
@@ -255,13 +255,23 @@ def write_topic(out: Path, topic: Topic, s: Stamp, sections: Sequence[Section]) 
     list of Path
         The two files written.
     """
-    out.mkdir(parents=True, exist_ok=True)
-    md = render_markdown(topic, s, sections)
-    js = render_json(topic, s, sections)
-    return [
-        write_text(out / f"{topic.name}.json", js, overwrite=True, what="measurement"),
-        write_text(out / f"{topic.name}.md", md, overwrite=True, what="measurement"),
-    ]
+    from contextlib import ExitStack
+
+    from files import claim, commit_together
+
+    texts = {"json": render_json(topic, s, sections), "md": render_markdown(topic, s, sections)}
+    with ExitStack() as stack:  # both files or neither (a full disk keeps the old pair)
+        targets = {
+            ext: stack.enter_context(
+                claim(
+                    out / f"{topic.name}.{ext}", overwrite=True, what="measurement", together=True
+                )
+            )
+            for ext in texts
+        }
+        written = [targets[ext].write_text(text) for ext, text in texts.items()]
+        commit_together(targets.values())
+    return written
 
 
 def _pct(twin: float | None, ref: float | None) -> float | None:

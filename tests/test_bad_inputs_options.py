@@ -95,3 +95,15 @@ def test_a_good_value_of_the_same_options_is_not_refused_by_the_finite_check() -
         args = build_parser().parse_args(argv)
         assert isinstance(args, argparse.Namespace)
         _refuse_non_finite(args)  # raises nothing
+
+
+def test_the_slowest_real_time_factor_is_taken_and_one_below_it_refused() -> None:
+    from argparse import Namespace
+
+    from tasrobot.live_options import MIN_REALTIME, LiveRun
+
+    assert LiveRun(Namespace(realtime=MIN_REALTIME, live=False, connect=None), None).factor == (
+        MIN_REALTIME
+    )
+    with pytest.raises(ValueError, match="--realtime FACTOR must be at least 0.01"):
+        LiveRun(Namespace(realtime=MIN_REALTIME * 0.99, live=False, connect=None), None)

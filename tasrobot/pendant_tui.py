@@ -30,8 +30,12 @@ __all__ = ["MIN_COLS", "MIN_ROWS", "TerminalTooSmall", "PendantScreen", "Pendant
 MIN_COLS, MIN_ROWS = 72, 22
 _REDRAW_S = 0.05
 _KEY_HELP = (
-    "q/a body  w/s shoulder  e/d elbow  r/f pitch  t/g roll  (+/-)",
+    "q/a body  w/s shoulder  e/d elbow  r/f pitch  t/g roll  (+/-)  c Cartesian",
     "1-4 jog speed 2/5/10/20 deg/s   m or space MEM   o GRIP   ESC ends",
+)
+_CARTESIAN_HELP = (
+    "q/a x  w/s y  e/d z (gripper centre)  r/f pitch  t/g roll  (+/-)  c joint",
+    "1-4 jog speed 5/10/20/40 mm/s   m or space MEM   o GRIP   ESC ends",
 )
 _END_POINT = {"i": "ignore", "r": "replace", "a": "append", "v": "reverse"}
 
@@ -175,13 +179,14 @@ class PendantScreen:
         self._header(s)
         self._joints(s, 3)
         self._switches(s, 10)
+        self._gripper(s, 11)
         self._put(13, 0, "LEARN:", curses.A_BOLD)
         for i, line in enumerate(self.log.lines[-4:]):
             self._put(14 + i, 2, line[: cols - 3])
         if self.log.warnings:
             self._put(18, 0, self.log.warnings[-1][: cols - 1], curses.A_REVERSE)
         self._put(19, 0, self.hint[: cols - 1], curses.A_BOLD)
-        for i, text in enumerate(_KEY_HELP):
+        for i, text in enumerate(_CARTESIAN_HELP if s.cartesian else _KEY_HELP):
             self._put(rows - 2 + i, 0, text[: cols - 1], curses.A_DIM)
         win.refresh()
 
@@ -195,8 +200,13 @@ class PendantScreen:
         mode = "TEACHING" if s.teaching else "SELFADJ: arm moving to the teach arm"
         ratio = self.pace() if self.pace is not None else None
         pace = f"  x{ratio:.2f} real time" if ratio is not None else ""
+        jog = (
+            f"CARTESIAN jog {s.speed_mm_s:g} mm/s"
+            if s.cartesian
+            else f"JOINT jog {s.speed_deg_s:g} deg/s"
+        )
         self._put(0, 0, "TASROBOT0 TEACH PENDANT (LEARN)", curses.A_BOLD)
-        self._put(1, 0, f"{mode}   t = {s.time_s:7.2f} s{pace}   jog {s.speed_deg_s:g} deg/s")
+        self._put(1, 0, f"{mode}   t = {s.time_s:7.2f} s{pace}   {jog}")
 
     def _joints(self, s: PendantState, y: int) -> None:
         self._put(y, 0, f"{'joint':10}{'teach arm deg':>15}{'code':>8}{'arm deg':>12}")
@@ -213,6 +223,13 @@ class PendantScreen:
             f"MEM {'ON ' if s.mem else 'off'}  GRIP {'ON ' if s.grip else 'off'}",
             curses.A_BOLD,
         )
+
+    def _gripper(self, s: PendantState, y: int) -> None:
+        teach = " ".join(f"{a}{v:7.1f}" for a, v in zip("xyz", s.gripper_mm, strict=True))
+        arm = " ".join(f"{v:7.1f}" for v in s.arm_gripper_mm)
+        self._put(y, 0, f"gripper mm  teach arm {teach}   arm {arm}")
+        if s.notice:
+            self._put(y + 1, 0, s.notice[: self.win.getmaxyx()[1] - 1], curses.A_REVERSE)
 
 
 class PendantConsole(Console):

@@ -1,6 +1,7 @@
 """Fixtures shared across the test files: a DC joint's parameters and the friction-free
-§4.7 record of it, one Dask cluster for the whole run, the example session's 5-cycle
-replay (§7); and how ``make test``'s parallel workers share out the files.
+§4.7 record of it, the MJCF's own forward kinematics of the gripper centre, one Dask
+cluster for the whole run, the example session's 5-cycle replay (§7); and how ``make
+test``'s parallel workers share out the files.
 
 Starting a ``LocalCluster`` costs seconds of process start; the sweep tests that only
 need *a* cluster to run rows on share this one (started on first use, closed at the end
@@ -69,6 +70,34 @@ def linear_record() -> Callable:
 
 #: Session fixtures too costly to build once per worker: every test file that asks for one
 #: joins the xdist group of that fixture's name.
+class GripperFk:
+    """The ``grip_centre`` site of the scene at five joint angles, by MuJoCo itself (the
+    reference the Cartesian jog is checked against, not the jog's own arm model)."""
+
+    def __init__(self):
+        import mujoco
+
+        from twin.mjcf.paths import scene_path
+
+        self._mujoco = mujoco
+        self.m = mujoco.MjModel.from_xml_path(str(scene_path()))
+        self.d = mujoco.MjData(self.m)
+        names = ("body", "shoulder", "elbow", "pitch", "roll")
+        self.adr = [self.m.joint(n).qposadr[0] for n in names]
+        self.site = self.m.site("grip_centre").id
+
+    def __call__(self, pose) -> np.ndarray:
+        """x, y, z (m) of body, shoulder, elbow, pitch, roll (rad)."""
+        self.d.qpos[self.adr] = pose
+        self._mujoco.mj_kinematics(self.m, self.d)
+        return self.d.site_xpos[self.site].copy()
+
+
+@pytest.fixture(scope="session")
+def gripper_fk() -> GripperFk:
+    return GripperFk()
+
+
 SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
 

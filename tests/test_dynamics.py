@@ -7,7 +7,7 @@ import pytest
 
 from thesis import DC_JOINTS
 from twin.arm import Arm
-from twin.dynamics import ArmDynamics
+from twin.dynamics import ArmDynamics, damped_joint_rates, resolved_rate_step
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +52,34 @@ def test_voltages_add_inertia_and_back_emf_by_the_motor_law(dyn):
 def test_pot_law_round_trips(dyn):
     v = np.array([1.0, -2.0, 3.0])
     assert np.allclose(dyn.pots_of_angles(dyn.angles_of_pots(v)), v)
+
+
+def test_damped_least_squares_is_the_inverse_away_from_singularity():
+    j = np.array([[1.0, 0.2, 0.0], [0.0, 1.0, 0.3], [0.1, 0.0, 1.0]])
+    x = np.array([0.1, -0.2, 0.05])
+    assert np.allclose(damped_joint_rates(j, x, 0.0), np.linalg.solve(j, x))
+    singular = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    assert np.all(np.isfinite(damped_joint_rates(singular, x, 0.01)))
+
+
+def test_a_resolved_rate_step_solves_the_jacobian_without_damping():
+    j = np.array([[0.3, 0.1, 0.0], [0.0, 0.2, 0.1], [0.05, 0.0, 0.25]])
+    q, here, target = np.array([0.1, 0.2, 0.3]), np.array([0.4, 0.0, 0.3]), np.zeros(3)
+    target = here + np.array([1e-3, -2e-3, 5e-4])
+    v = np.array([0.01, 0.0, -0.02])
+    got = resolved_rate_step(q, here, j, target, v, 0.01, 5.0, 0.0)
+    assert np.allclose(got, q + 0.01 * np.linalg.solve(j, v + 5.0 * (target - here)))
+
+
+def test_the_wrist_pose_moves_the_gripper_and_its_jacobian(dyn):
+    q, wrist = np.array([0.2, -0.3, 0.5]), np.array([0.4, 1.0])
+    assert not np.allclose(dyn.gripper_position(q, wrist), dyn.gripper_position(q))
+    eps = 1e-6
+    fd = np.column_stack(
+        [
+            (dyn.gripper_position(q + eps * e, wrist) - dyn.gripper_position(q - eps * e, wrist))
+            / (2 * eps)
+            for e in np.eye(3)
+        ]
+    )
+    assert np.allclose(dyn.jacobian(q, wrist), fd, atol=1e-8)

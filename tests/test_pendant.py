@@ -10,7 +10,7 @@ import pytest
 
 from controllers.trajectory.jobfile import read_recording
 from controllers.trajectory.operator import LabAssistant
-from controllers.trajectory.pendant import JOG_S, SPEEDS_DEG_S, KeyboardTeachArm
+from controllers.trajectory.pendant import JOG_S, SPEEDS_DEG_S, SPEEDS_MM_S, KeyboardTeachArm
 from controllers.trajectory.programs import MAX_SETS, WARN_SETS, Console, learn, opfile
 from twin.mjcf.code_ranges import model_codes
 from twin.system import Twin
@@ -109,3 +109,63 @@ def test_the_45_set_warning_and_the_50_set_end(tmp_path):
     said = console.transcript
     assert said.index(result.warnings[0]) < said.index("MEMORY FULL! LEARN PROCESS TERMINATED.")
     assert WARN_SETS == 45
+
+
+def _gripper_of_codes(fk, codes, wrist) -> np.ndarray:
+    """The MJCF's gripper centre (MuJoCo itself) at a recorded set's DC codes."""
+    per_deg = np.array(model_codes().codes_per_deg)
+    return fk([*np.radians(np.asarray(codes[:3]) / per_deg), *wrist])
+
+
+def test_c_switches_to_cartesian_jogging_and_back():
+    twin = Twin()
+    op = _teaching(twin)
+    assert "Cartesian jogging" in op.press("c") and op.state().cartesian
+    op.press("4")
+    assert op.state().speed_mm_s == SPEEDS_MM_S[3]
+    before = np.array(op.state().gripper_mm)
+    op.press("e")  # +z, one jog: 0.25 s at 40 mm/s
+    twin.advance(0.5)
+    moved = np.array(op.state().gripper_mm) - before
+    assert moved == pytest.approx([0.0, 0.0, SPEEDS_MM_S[3] * JOG_S], abs=0.01)
+    assert op.state().notice == ""
+    assert "joint jogging" in op.press("c") and not op.state().cartesian
+    start = op.pose[2]
+    op.press("e")  # the elbow again
+    twin.advance(0.5)
+    assert math.degrees(op.pose[2] - start) == pytest.approx(SPEEDS_DEG_S[3] * JOG_S)
+
+
+def test_a_cartesian_jog_into_the_reach_stops_with_a_notice():
+    twin = Twin()
+    op = _teaching(twin)
+    op.press("c")
+    op.press("4")
+    for _ in range(16):  # -x, 160 mm: beyond the reach
+        op.press("a")
+        twin.advance(0.26)
+    s = op.state()
+    assert s.notice == "Cartesian jog stopped: the elbow is at its lower limit (-x)"
+    assert all(math.isfinite(a) for a in s.angles_deg)
+    op.press("e")  # a new jog clears it
+    assert op.state().notice == ""
+
+
+def test_a_cartesian_session_records_sets_on_a_straight_line_that_replay(tmp_path, gripper_fk):
+    from controllers.trajectory.replay import compile_recording, replay
+
+    script = [(0.2, "m"), (0.3, "c"), (0.4, "4"), (0.5, "q"), (0.8, "q"), (2.0, "m")]
+    script += [(2.2, "e"), (2.5, "e"), (3.8, "m")]
+    result, _, op = _learn_with_keys(tmp_path, script)
+    assert result.status == "done" and result.n_taught == 3
+    sets = read_recording(tmp_path / "K.DAT").sets
+    wrist = op.pose[3:]
+    a, b, c = (_gripper_of_codes(gripper_fk, s, wrist) for s in sets)
+    jog = SPEEDS_MM_S[3] * JOG_S / 1000.0  # m
+    # two +x jogs, then two +z: each within half a millimetre (a pot code of the
+    # shoulder moves the gripper about 0.2 mm)
+    assert b - a == pytest.approx([2 * jog, 0.0, 0.0], abs=5e-4)
+    assert c - b == pytest.approx([0.0, 0.0, 2 * jog], abs=5e-4)
+    _, _, job_path = compile_recording(tmp_path / "K.DAT")
+    replayed, _ = replay(job_path, cycles=1)
+    assert max(replayed.summary.goal_error_deg) < 1.0, replayed.summary.goal_error_deg

@@ -232,3 +232,35 @@ def test_ctrl_c_before_the_first_mem_under_overwrite_keeps_the_old_recording(
     text = pane.wait_for("EXIT=130")
     assert "interrupted; the existing recording is kept" in text
     assert out.read_text() == "keep me\n" and not (tmp_path / "NAME.JOB").exists()
+
+
+def _gripper_z(pane: Pane) -> float:
+    m = re.search(r"gripper mm\s+teach arm x\s*-?[\d.]+ y\s*-?[\d.]+ z\s*(-?[\d.]+)", pane.screen())
+    assert m, pane.screen()
+    return float(m.group(1))
+
+
+@pytest.mark.slow
+def test_cartesian_jogging_shows_its_mode_the_gripper_and_the_reach(tmp_path, pane_factory):
+    out = tmp_path / "CART.DAT"
+    pane = pane_factory(_pendant(out, "--end-point", "ignore", "--speed", "4"))
+    pane.wait_for("TEACHING")
+    assert "JOINT jog 20 deg/s" in pane.screen()
+    pane.keys("c")
+    pane.wait_for("CARTESIAN jog 40 mm/s")
+    assert "q/a x  w/s y  e/d z" in pane.screen()
+    z0 = _gripper_z(pane)
+    _mem(pane, 1)
+    pane.keys("e")  # +z: one jog, 10 mm
+    deadline = time.monotonic() + 10
+    while _gripper_z(pane) < z0 + 9.9 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _gripper_z(pane) == pytest.approx(z0 + 10.0, abs=0.1)
+    _mem(pane, 2)
+    for _ in range(16):  # +z on, into the singular pose at the elbow's end
+        pane.keys("e")
+        time.sleep(0.15)
+    pane.wait_for(r"Cartesian jog stopped: near a singular pose \(\+z\)")
+    pane.keys("Escape")
+    text = pane.wait_for("EXIT=0")
+    assert "sets taught    2" in text

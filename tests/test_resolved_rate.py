@@ -1,4 +1,4 @@
-"""Resolved rate: damped least squares by hand, and straight lines on the arm's model."""
+"""Resolved rate: the discrete system by hand, and straight lines on the arm's model."""
 
 from __future__ import annotations
 
@@ -6,15 +6,7 @@ import numpy as np
 import pytest
 from scipy.signal import dlsim
 
-from controllers.digital.resolved_rate import ResolvedRateLaw, damped_joint_rates
-
-
-def test_damped_least_squares_is_the_inverse_away_from_singularity():
-    j = np.array([[1.0, 0.2, 0.0], [0.0, 1.0, 0.3], [0.1, 0.0, 1.0]])
-    x = np.array([0.1, -0.2, 0.05])
-    assert np.allclose(damped_joint_rates(j, x, 0.0), np.linalg.solve(j, x))
-    singular = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
-    assert np.all(np.isfinite(damped_joint_rates(singular, x, 0.01)))
+from controllers.digital.resolved_rate import ResolvedRateLaw
 
 
 def _identity_law(t, speed, kc):

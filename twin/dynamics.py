@@ -18,7 +18,12 @@ Equations (SI inside; pot volts at the boundary, the host's own unit):
   (``L di/dt`` ≈ 0 at the laws' rates): ``v_a = R τ / (N K_t) + K_v N q̇``, read from the
   compiled ``dcmotor`` (``gainprm`` = R, K; gear N; K_t = K_v = K);
 * the gripper centre's position (site ``grip_centre``) and its 3×3 translational
-  Jacobian with respect to the three DC joints (``mj_jacSite``).
+  Jacobian with respect to the three DC joints (``mj_jacSite``), the wrist at its home
+  pose or at the pitch and roll given;
+* one sample of closed-loop resolved rate (Whitney 1969; Siciliano, Sciavicco, Villani &
+  Oriolo, *Robotics*, 2009, §3.7), shared by the resolved-rate law and the pendant's
+  Cartesian jog: ``q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ (ṗ + Kc (p − f(q)))``, ``q ← q + T q̇``
+  (damped least squares: λ keeps the rates bounded at a singular pose).
 """
 
 from __future__ import annotations
@@ -32,7 +37,13 @@ import numpy as np
 
 from thesis import DC_JOINTS
 
-__all__ = ["ArmDynamics", "MotorConstants", "GRIP_SITE"]
+__all__ = [
+    "ArmDynamics",
+    "MotorConstants",
+    "GRIP_SITE",
+    "damped_joint_rates",
+    "resolved_rate_step",
+]
 
 #: The site the resolved-rate law moves in straight lines.
 GRIP_SITE = "grip_centre"
@@ -75,6 +86,8 @@ class ArmDynamics:
         m = self.model
         jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in DC_JOINTS]
         self._qadr = [int(m.jnt_qposadr[i]) for i in jid]
+        wid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in ("pitch", "roll")]
+        self._wrist_adr = [int(m.jnt_qposadr[i]) for i in wid]
         self._vadr = [int(m.jnt_dofadr[i]) for i in jid]
         lo, hi = m.jnt_range[jid, 0], m.jnt_range[jid, 1]
         span = float(m.numeric_data[m.numeric_adr[_numeric_id(m, "pot_span_v")]])
@@ -119,13 +132,21 @@ class ArmDynamics:
         """
         return (np.asarray(angles_rad, dtype=float) - self._mid) * self._pot_gain
 
-    def _pose(self, q: Sequence[float], qd: Sequence[float] | None = None) -> None:
+    def _pose(
+        self,
+        q: Sequence[float],
+        qd: Sequence[float] | None = None,
+        wrist: Sequence[float] | None = None,
+    ) -> None:
         d = self.data
         d.qpos[:] = self._qpos0
         d.qvel[:] = 0.0
         d.qacc[:] = 0.0
         for i, adr in enumerate(self._qadr):
             d.qpos[adr] = q[i]
+        if wrist is not None:
+            for i, adr in enumerate(self._wrist_adr):
+                d.qpos[adr] = wrist[i]
         if qd is not None:
             for i, adr in enumerate(self._vadr):
                 d.qvel[adr] = qd[i]
@@ -196,21 +217,106 @@ class ArmDynamics:
         mujoco.mj_fullM(m, d, full)
         return full[np.ix_(self._vadr, self._vadr)]
 
-    def gripper_position(self, q: Sequence[float]) -> np.ndarray:
-        """The gripper centre's world position at ``q`` (m)."""
-        self._pose(q)
+    def gripper_position(
+        self, q: Sequence[float], wrist: Sequence[float] | None = None
+    ) -> np.ndarray:
+        """The gripper centre's world position.
+
+        Parameters
+        ----------
+        q
+            Body, shoulder, elbow angles (rad).
+        wrist
+            Pitch and roll angles (rad); ``None``: the home keyframe's.
+
+        Returns
+        -------
+        numpy.ndarray
+            x, y, z (m).
+        """
+        self._pose(q, wrist=wrist)
         mujoco.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self._site].copy()
 
-    def jacobian(self, q: Sequence[float]) -> np.ndarray:
-        """∂(gripper centre position)/∂(body, shoulder, elbow) at ``q`` (m/rad, 3×3)."""
+    def jacobian(self, q: Sequence[float], wrist: Sequence[float] | None = None) -> np.ndarray:
+        """∂(gripper centre position)/∂(body, shoulder, elbow).
+
+        Parameters
+        ----------
+        q
+            Body, shoulder, elbow angles (rad).
+        wrist
+            Pitch and roll angles (rad); ``None``: the home keyframe's.
+
+        Returns
+        -------
+        numpy.ndarray
+            3×3 (m/rad), a column per DC joint.
+        """
         m, d = self.model, self.data
-        self._pose(q)
+        self._pose(q, wrist=wrist)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         jacp = np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jacp, None, self._site)
         return jacp[:, self._vadr]
+
+
+def damped_joint_rates(jacobian: np.ndarray, xdot: np.ndarray, damping: float) -> np.ndarray:
+    """Joint rates giving the Cartesian velocity ``xdot``, damped least squares.
+
+    Parameters
+    ----------
+    jacobian
+        3×3 (m/rad).
+    xdot
+        Cartesian velocity (m/s).
+    damping
+        λ (m), >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ`` (rad/s).
+    """
+    j = np.asarray(jacobian, dtype=float)
+    return j.T @ np.linalg.solve(j @ j.T + damping**2 * np.eye(j.shape[0]), xdot)
+
+
+def resolved_rate_step(
+    q: np.ndarray,
+    position: np.ndarray,
+    jacobian: np.ndarray,
+    target: np.ndarray,
+    velocity: np.ndarray,
+    period_s: float,
+    gain_per_s: float,
+    damping_m: float,
+) -> np.ndarray:
+    """One sample of closed-loop resolved rate: the joint angles after it.
+
+    Parameters
+    ----------
+    q
+        Joint angles now (rad).
+    position, jacobian
+        ``f(q)`` (m) and ``J(q)`` (m/rad) at ``q``.
+    target, velocity
+        The path's point (m) and velocity (m/s) at the sample's time.
+    period_s
+        T (s).
+    gain_per_s
+        The drift correction Kc (1/s).
+    damping_m
+        λ (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``q + T Jᵀ (J Jᵀ + λ² I)⁻¹ (ṗ + Kc (p − f(q)))`` (rad).
+    """
+    xdot = np.asarray(velocity, dtype=float) + gain_per_s * (np.asarray(target) - position)
+    return np.asarray(q, dtype=float) + period_s * damped_joint_rates(jacobian, xdot, damping_m)
 
 
 def _numeric_id(m: mujoco.MjModel, name: str) -> int:

@@ -11,7 +11,8 @@ with the drift of integrating joint rates corrected in closed loop on the comman
                                                        singular poses stay bounded)
     q_ref ← q_ref + T q̇_ref,   written with POSITN (the analog servos track it)
 
-``f`` and ``J`` are the gripper centre's position and Jacobian
+The sample is :func:`twin.dynamics.resolved_rate_step` (the pendant's Cartesian jog runs
+the same one). ``f`` and ``J`` are the gripper centre's position and Jacobian
 (:meth:`twin.dynamics.ArmDynamics.gripper_position`, :meth:`~twin.dynamics.ArmDynamics.jacobian`).
 It is a motion law: the joint loops stay the lag networks of ch. 5 (the host writes
 references, as GO does, docs/decisions.md#digital-seat), so it needs no Lab Master DAC and
@@ -25,31 +26,11 @@ from collections.abc import Callable
 import numpy as np
 
 from controllers.digital.law import Arithmetic, Law
+from twin.dynamics import resolved_rate_step
 
-__all__ = ["ResolvedRateLaw", "damped_joint_rates"]
+__all__ = ["ResolvedRateLaw"]
 
 Kinematics = Callable[[np.ndarray], np.ndarray]
-
-
-def damped_joint_rates(jacobian: np.ndarray, xdot: np.ndarray, damping: float) -> np.ndarray:
-    """Joint rates giving the Cartesian velocity ``xdot``, damped least squares.
-
-    Parameters
-    ----------
-    jacobian
-        3×3 (m/rad).
-    xdot
-        Cartesian velocity (m/s).
-    damping
-        λ (m), >= 0.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``Jᵀ (J Jᵀ + λ² I)⁻¹ ẋ`` (rad/s).
-    """
-    j = np.asarray(jacobian, dtype=float)
-    return j.T @ np.linalg.solve(j @ j.T + damping**2 * np.eye(j.shape[0]), xdot)
 
 
 class ResolvedRateLaw(Law):
@@ -127,9 +108,10 @@ class ResolvedRateLaw(Law):
             self._plan(refs)
         self.t += self.period_s
         p, pdot = self.path(self.t)
-        xdot = pdot + self.kc * (p - self.position(self.q_ref))
-        qdot = damped_joint_rates(self.jac(self.q_ref), xdot, self.damping)
-        self.q_ref = self.q_ref + self.period_s * qdot
+        q = self.q_ref
+        self.q_ref = resolved_rate_step(
+            q, self.position(q), self.jac(q), p, pdot, self.period_s, self.kc, self.damping
+        )
         return self.pots_of_angles(self.q_ref)
 
     def arithmetic(self) -> Arithmetic:

@@ -12,7 +12,13 @@ Keys (one press = one jog; a held key repeats):
 
 - ``q``/``a`` body, ``w``/``s`` shoulder, ``e``/``d`` elbow, ``r``/``f`` pitch,
   ``t``/``g`` roll, + / -;
-- ``1``-``4`` jog speed 2, 5, 10, 20 °/s (a press moves the joint for 0.25 s at it);
+- ``c``: joint or Cartesian jogging; in Cartesian jogging ``q``/``a``, ``w``/``s``,
+  ``e``/``d`` move the gripper centre along x, y, z, + / - (the world frame: z up, x
+  from the body axis towards the arm at body 0), the wrist keys still jog the wrist
+  (:mod:`controllers.trajectory.cartesian_jog`: one sample of resolved rate per update,
+  stopped with a notice at a joint limit, near a singular pose or out of reach);
+- ``1``-``4`` jog speed 2, 5, 10, 20 °/s, or 5, 10, 20, 40 mm/s in Cartesian jogging
+  (a press moves for 0.25 s at it);
 - ``m`` or space: MEM; ``o``: GRIP (opens a closed gripper while held, closes an open
   one); ESC (through :meth:`KeyboardTeachArm.esc`): LEARN ends.
 
@@ -42,6 +48,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from controllers.trajectory.cartesian_jog import CartesianJog
 from controllers.trajectory.programs import wrist_codes
 from thesis import JOINTS
 from twin.labmaster import CODES_PER_VOLT
@@ -49,7 +56,9 @@ from twin.labmaster import CODES_PER_VOLT
 __all__ = [
     "JOINTS",
     "JOG_KEYS",
+    "MODE_KEYS",
     "SPEEDS_DEG_S",
+    "SPEEDS_MM_S",
     "JOG_S",
     "KeyboardTeachArm",
     "PendantState",
@@ -65,6 +74,10 @@ JOG_KEYS = {
 }  # fmt: skip
 SPEED_KEYS = {"1": 0, "2": 1, "3": 2, "4": 3}
 SPEEDS_DEG_S = (2.0, 5.0, 10.0, 20.0)
+#: The same keys' speeds in Cartesian jogging (mm/s).
+SPEEDS_MM_S = (5.0, 10.0, 20.0, 40.0)
+#: Switches between joint and Cartesian jogging.
+MODE_KEYS = ("c",)
 #: Time one jog press moves a joint at the chosen speed (s).
 JOG_S = 0.25
 MEM_KEYS = ("m", " ")
@@ -91,6 +104,11 @@ class PendantState:
     gripper_open: bool
     gripper_code: int
     n_sets: int
+    cartesian: bool = False  # Cartesian jogging (else joint jogging)
+    speed_mm_s: float = 0.0  # the Cartesian jog speed
+    gripper_mm: tuple[float, ...] = ()  # the teach arm's gripper centre, x, y, z
+    arm_gripper_mm: tuple[float, ...] = ()  # the manipulator's, from its joint angles
+    notice: str = ""  # why the last Cartesian jog stopped
 
 
 class KeyboardTeachArm:
@@ -133,6 +151,9 @@ class KeyboardTeachArm:
         self._opening = False  # an opening GRIP not yet recorded by LEARN
         self._last_t = twin.time
         self.esc_presses = 0
+        self.cartesian = False
+        self.notice = ""
+        self._cartesian_jog: CartesianJog | None = None  # built at first use
 
     # ----------------------------------------------------------------- keys
     @property
@@ -140,21 +161,54 @@ class KeyboardTeachArm:
         """The jog speed (°/s)."""
         return SPEEDS_DEG_S[self.speed_index]
 
+    @property
+    def speed_mm_s(self) -> float:
+        """The Cartesian jog speed (mm/s)."""
+        return SPEEDS_MM_S[self.speed_index]
+
+    @property
+    def cartesian_jog(self) -> CartesianJog:
+        """The Cartesian jog of the DC joints (its arm model compiled at first use)."""
+        if self._cartesian_jog is None:
+            self._cartesian_jog = CartesianJog(self.ranges[:3])
+        return self._cartesian_jog
+
     def press(self, key: str) -> str | None:
         """A key pressed now; returns a hint when the key does nothing (else ``None``)."""
         t = self.twin.time
         if key in SPEED_KEYS:
             self.speed_index = SPEED_KEYS[key]
             return None
+        if key in MODE_KEYS:
+            return self._switch_mode()
         if key in JOG_KEYS or key in MEM_KEYS or key in GRIP_KEYS:
             if not self.teaching:
                 return "wait: the arm is still moving to the teach arm (SELFADJ)"
             if key in JOG_KEYS:
-                self._jog(*JOG_KEYS[key])
+                joint, direction = JOG_KEYS[key]
+                if self.cartesian and joint < 3:
+                    self.notice = ""
+                    step = self.speed_mm_s * JOG_S / 1000.0
+                    self.cartesian_jog.push(self.pose, joint, direction, step)
+                else:
+                    self._jog(joint, direction)
                 return None
             return self._mem(t) if key in MEM_KEYS else self._grip(t)
         shown = repr(key) if key.isprintable() and len(key) == 1 else "that key"
-        return f"{shown} does nothing: q/a w/s e/d r/f t/g jog, 1-4 speed, m MEM, o GRIP, ESC ends"
+        return (
+            f"{shown} does nothing: q/a w/s e/d r/f t/g jog, c mode, 1-4 speed, m MEM, "
+            "o GRIP, ESC ends"
+        )
+
+    def _switch_mode(self) -> str:
+        """Joint jogging to Cartesian or back; a jog under way ends where it is."""
+        self.cartesian = not self.cartesian
+        self.target = list(self.pose)
+        self.cartesian_jog.stop()
+        self.notice = ""
+        if self.cartesian:
+            return "Cartesian jogging: q/a x, w/s y, e/d z (the gripper centre), c back"
+        return "joint jogging: q/a body, w/s shoulder, e/d elbow, c back to Cartesian"
 
     def esc(self) -> None:
         """ESC on the host keyboard."""
@@ -245,6 +299,12 @@ class KeyboardTeachArm:
         for j in range(5):
             gap = self.target[j] - self.pose[j]
             self.pose[j] += max(-step, min(step, gap))
+        if self.cartesian and self.cartesian_jog.moving:
+            done = self.cartesian_jog.move(self.pose, dt, self.speed_mm_s / 1000.0)
+            self.pose[:3] = [float(a) for a in done.angles]
+            self.target[:3] = list(self.pose[:3])
+            if done.stopped is not None:
+                self.notice = done.stopped
         self.twin.teach_arm.set_pose(self.pose)
 
     def _switches(self, t: float) -> None:
@@ -272,6 +332,8 @@ class KeyboardTeachArm:
         volts = [arm.pot_voltage(i) for i in range(5)]
         codes = [int(round(v * CODES_PER_VOLT)) for v in volts]
         pitch, roll = wrist_codes(codes[3], codes[4])
+        jog = self.cartesian_jog
+        arm_pose = list(self.twin.arm.joint_angles())
         return PendantState(
             time_s=self.twin.time,
             teaching=self.teaching,
@@ -284,4 +346,9 @@ class KeyboardTeachArm:
             gripper_open=self.gripper_open,
             gripper_code=int(round(self.twin.arm.gripper_pot_voltage() * CODES_PER_VOLT)),
             n_sets=self.n_sets,
+            cartesian=self.cartesian,
+            speed_mm_s=self.speed_mm_s,
+            gripper_mm=tuple(1000.0 * float(x) for x in jog.position(arm.pose_rad)),
+            arm_gripper_mm=tuple(1000.0 * float(x) for x in jog.position(arm_pose)),
+            notice=self.notice,
         )

@@ -18,8 +18,17 @@ from twin.system import Twin
 
 
 def test_check_env_passes():
-    with pytest.warns(UserWarning, match="symmetric and normalized"):  # volts, not [-1, 1]
-        check_env(Tasrobot0Env())
+    """On the registered environment (with its spec, so the render and close checks run),
+    and the one warning is the action space's volts (not [-1, 1])."""
+    import warnings
+
+    env = gymnasium.make(ENV_ID).unwrapped
+    assert isinstance(env, Tasrobot0Env) and env.spec is not None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    said = [str(w.message) for w in caught]
+    assert len(said) == 1 and "symmetric and normalized" in said[0], said
 
 
 def test_make_in_a_fresh_interpreter():

@@ -108,33 +108,26 @@ def _kb_v_per_deg(setup: LawSetup, i: int) -> float:
     return float(setup.arm().pot_v_per_rad()[i]) * math.pi / 180.0
 
 
+#: The response figures of a row; a row leaves NaN where its scenario measures none.
+FIGURES = (
+    "overshoot_pct",
+    "rise_time_s",
+    "settling_time_s",
+    "steady_state_error_deg",
+    "tracking_rms_deg",
+    "goal_error_deg",
+)
+#: What a row copies from its :class:`controllers.digital.seat.SeatRun`.
+_FROM_SEAT = ("loop_rate_hz", "sample_s", "host", "stopped")
+
+
 def _row(law, run: SeatRun, scenario, joint, start_v, step_v, setup, **figures) -> LawRun:
     i = DC_JOINTS.index(joint)
     rms, sat = _effort(run, getattr(law, "indices", (i,)) if not law.writes_references else (i,))
-    nan = math.nan
-    base = dict(
-        overshoot_pct=nan,
-        rise_time_s=nan,
-        settling_time_s=nan,
-        steady_state_error_deg=nan,
-        tracking_rms_deg=nan,
-        goal_error_deg=nan,
-    )
-    base.update(figures)
-    return LawRun(
-        law=law.name,
-        scenario=scenario,
-        joint=joint,
-        start_v=start_v,
-        step_v=step_v,
-        drive_rms_v=rms,
-        saturated_pct=sat,
-        loop_rate_hz=run.loop_rate_hz,
-        sample_s=run.sample_s,
-        host=run.host,
-        stopped=run.stopped,
-        **base,
-    )
+    fields = dict.fromkeys(FIGURES, math.nan) | figures
+    fields |= {name: getattr(run, name) for name in _FROM_SEAT}
+    fields |= dict(law=law.name, scenario=scenario, joint=joint, start_v=start_v, step_v=step_v)
+    return LawRun(drive_rms_v=rms, saturated_pct=sat, **fields)
 
 
 def step_run(
@@ -213,14 +206,15 @@ def inertia_runs(setup: LawSetup, laws: Sequence[str] = LAW_NAMES) -> list[LawRu
     Parameters
     ----------
     setup
-        Base period, host and arm model.
+        The sample period, host time model and arm model the laws are built for.
     laws
-        The laws to run.
+        Names of :data:`LAW_NAMES` (default: all).
 
     Returns
     -------
     list of LawRun
-        Scenarios ``inertia-nominal``, ``inertia-min``, ``inertia-max``, ``inertia-payload``.
+        A row per law and scenario: ``inertia-nominal``, ``inertia-min``,
+        ``inertia-max``, ``inertia-payload``.
     """
     from controllers.compensation.steps_on_twin import body_inertia_configurations
     from twin.modelling.altered import PlantChanges, write_altered_model

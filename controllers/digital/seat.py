@@ -150,7 +150,8 @@ def run_law(
     limit_v: float = 9.5,
     positn_others: bool = False,
 ) -> SeatRun:
-    """Hold the arm at ``start_codes`` on the analog loops, then run ``law`` for ``duration_s``.
+    """Hold the arm at ``start_codes`` on the analog loops, then run ``law`` in the seat for
+    ``duration_s`` (docs/decisions.md#digital-seat: the drive enters on SYSID2's path).
 
     Parameters
     ----------

@@ -73,6 +73,11 @@ def example_job():
     return job
 
 
+def _duration(seconds: float) -> str:
+    """A sample's host time in ms, or in µs below 0.1 ms (a modern host's)."""
+    return f"{seconds * 1e3:.2f} ms" if seconds >= 1e-4 else f"{seconds * 1e6:.2f} µs"
+
+
 def _fmt(x, spec=".2f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
@@ -214,7 +219,7 @@ def _run_step(args) -> int:
     print(host.describe())
     print(
         f"{row.law} on the {row.joint}: {row.step_v:+g} V from {row.start_v:+g} V, "
-        f"{row.loop_rate_hz:.0f} Hz (one sample takes {row.sample_s * 1e3:.2f} ms)"
+        f"{row.loop_rate_hz:.0f} Hz (one sample takes {_duration(row.sample_s)})"
     )
     for label, value, unit in (
         ("overshoot", row.overshoot_pct, "%"),

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from controllers.digital.law import LAW_NAMES
 from thesis import DC_JOINTS
 from viz.layout import (
     JOINT_COLOURS,
@@ -46,6 +47,7 @@ __all__ = [
     "EXERCISE",
     "IDENTIFICATION",
     "PARAMETERS",
+    "LAW_COLOURS",
     "PARAMETER_COLOURS",
     "REPLAY",
     "STAGES",
@@ -249,6 +251,24 @@ STEP = Stage(
     names={"step/*": "pot, ADC samples"},
 )
 
+#: Each §8.2b law's colour in the control views (Okabe-Ito's palette; the lag networks,
+#: the reference row, in greys).
+LAW_COLOURS = dict(
+    zip(
+        LAW_NAMES,
+        (
+            (230, 230, 230),
+            (150, 150, 150),
+            (230, 159, 0),
+            (86, 180, 233),
+            (0, 158, 115),
+            (240, 228, 66),
+            (204, 121, 167),
+        ),
+        strict=True,
+    )
+)
+
 CONTROL = Stage(
     name="control",
     prefixes=("control",),
@@ -257,6 +277,8 @@ CONTROL = Stage(
         Panel("steps", "{j}: pot under each law (V)", ("control/{j}/*/pot_v",)),
         Panel("steps", "{j}: armature drive under each law (V)", ("control/{j}/*/armature_v",)),
     ),
+    colours={f"/{law}/": {"pot_v": c, "armature_v": c} for law, c in LAW_COLOURS.items()},
+    names={f"control/*/{law}/*": law for law in LAW_NAMES},
 )
 
 #: Every stage the application records, in the order of the demo's tabs.

@@ -229,3 +229,14 @@ def test_the_control_stage_puts_each_laws_step_side_by_side_per_joint():
         "/control/elbow/pid/pot_v",
     ]
     assert "elbow: armature drive under each law (V)" in plots
+    # each law its own legend name and colour, the same in both plots
+    from tasrobot.layouts import CONTROL
+    from viz.layout import colour_for, short_name
+
+    for law in ("lag", "pid"):
+        for leaf in ("pot_v", "armature_v"):
+            path = f"control/elbow/{law}/{leaf}"
+            assert short_name(path, stages=(CONTROL,)) == f"{law} (V)"
+    lag, pid = (colour_for(f"control/elbow/{law}/pot_v", (CONTROL,)) for law in ("lag", "pid"))
+    assert lag is not None and pid is not None and lag != pid
+    assert colour_for("control/elbow/pid/armature_v", (CONTROL,)) == pid

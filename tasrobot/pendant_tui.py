@@ -225,11 +225,16 @@ class PendantScreen:
         )
 
     def _gripper(self, s: PendantState, y: int) -> None:
-        teach = " ".join(f"{a}{v:7.1f}" for a, v in zip("xyz", s.gripper_mm, strict=True))
-        arm = " ".join(f"{v:7.1f}" for v in s.arm_gripper_mm)
+        teach = " ".join(f"{a}{_mm(v)}" for a, v in zip("xyz", s.gripper_mm, strict=True))
+        arm = " ".join(_mm(v) for v in s.arm_gripper_mm)
         self._put(y, 0, f"gripper mm  teach arm {teach}   arm {arm}")
         if s.notice:
             self._put(y + 1, 0, s.notice[: self.win.getmaxyx()[1] - 1], curses.A_REVERSE)
+
+
+def _mm(v: float) -> str:
+    """A position in mm to a tenth, never ``-0.0``."""
+    return f"{round(v, 1) + 0.0:7.1f}"
 
 
 class PendantConsole(Console):

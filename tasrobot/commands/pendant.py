@@ -3,18 +3,19 @@
     tasrobot pendant --out FILE.DAT [--overwrite] [--end-point OPTION] [--speed N]
                      [--live] [--connect URL] [--realtime [FACTOR]] [--json]
 
-The keyboard stands in for the teach arm (keys in :mod:`controllers.trajectory.pendant`; the screen
-lists them): LEARN runs on the twin as in §7.2b — the arm follows the teach arm, MEM
-records a set, GRIP opens a closed gripper for as long as it is held and closes an open
-one (recording a set either way), 45 sets bring the warning and 50 end teaching, ESC
-ends it. An existing recording is refused unless ``--overwrite`` is given, and then
-OPFILE asks before it is replaced (the answer decides: yes replaces it); LEARN asks the
-end-point option when the last set is not the first (``--end-point`` answers it
-beforehand). Ctrl-C ends teaching as ESC does, keeping the sets recorded so far, and
-exits with 130. A session of fewer than two sets (ended or interrupted) never replaces
-an existing recording, and ``NAME.JOB`` is written only with the recording. The run is
-held to wall time (``--realtime FACTOR``, default 1); ``--live`` shows the arm moving in
-a Rerun viewer.
+The keyboard stands in for the teach arm (keys in :mod:`controllers.trajectory.pendant`;
+the screen lists them; ``c`` switches between jogging the joints and jogging the gripper
+centre along x, y, z, :mod:`controllers.trajectory.cartesian_jog`): LEARN runs on the
+twin as in §7.2b — the arm follows the teach arm, MEM records a set, GRIP opens a closed
+gripper for as long as it is held and closes an open one (recording a set either way),
+45 sets bring the warning and 50 end teaching, ESC ends it. An existing recording is
+refused unless ``--overwrite`` is given, and then OPFILE asks before it is replaced (the
+answer decides: yes replaces it); LEARN asks the end-point option when the last set is
+not the first (``--end-point`` answers it beforehand). Ctrl-C ends teaching as ESC does,
+keeping the sets recorded so far, and exits with 130. A session of fewer than two sets
+(ended or interrupted) never replaces an existing recording, and ``NAME.JOB`` is written
+only with the recording. The run is held to wall time (``--realtime FACTOR``, default
+1); ``--live`` shows the arm moving in a Rerun viewer.
 
 The written file compiles (``tasrobot compile``) and replays (``tasrobot replay``) like
 any other LEARN recording. Needs a terminal of at least 72x22 (works over SSH and in

@@ -243,10 +243,8 @@ class ArmDynamics:
 
         Parameters
         ----------
-        q
-            Body, shoulder, elbow angles (rad).
-        wrist
-            Pitch and roll angles (rad); ``None``: the home keyframe's.
+        q, wrist
+            The pose, as :meth:`gripper_position` takes it (rad).
 
         Returns
         -------

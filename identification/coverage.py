@@ -142,6 +142,9 @@ class CoverageRun:
     blackbox_off: list = field(default_factory=list)
     #: Of those, the ones no warning names.
     blackbox_off_unwarned: list = field(default_factory=list)
+    #: Each method's k, T3+T4, T3·T4 and 95 % intervals ``[value, low, high]`` (None
+    #: without intervals), so that a run can be scored again against another truth.
+    estimates: dict = field(default_factory=dict)
 
 
 def rotations(count: int) -> list[int]:
@@ -170,6 +173,20 @@ def _halfwidths(so) -> dict | None:
         if iv is None:
             return None
         out[k] = (iv.ci95[1] - iv.ci95[0]) / 2 / abs(iv.value)
+    return out
+
+
+def _estimates(so) -> dict | None:
+    """``{key: [value, low, high]}`` of a second-order form (or ModelUncertainty)."""
+    if so is None:
+        return None
+    get = so.interval if hasattr(so, "interval") else lambda k: getattr(so, k)
+    out = {}
+    for k in KEYS:
+        iv = get(k)
+        value = getattr(so, k) if hasattr(so, "interval") else getattr(iv, "value", None)
+        bounds = (None, None) if iv is None else tuple(map(float, iv.ci95))
+        out[k] = [None if value is None else float(value), *bounds]
     return out
 
 
@@ -281,6 +298,11 @@ def coverage_run(
         joint=joint,
         blackbox_off=off,
         blackbox_off_unwarned=unwarned,
+        estimates={
+            "blackbox": _estimates(bb),
+            "greybox": _estimates(gb),
+            "noise_only": _estimates(nu),
+        },
     )
 
 

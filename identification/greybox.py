@@ -96,24 +96,41 @@ __all__ = [
     "TightSpot",
 ]
 
-#: The fitted parameters, in the order of the parameter vector.
-PARAMETER_NAMES = ("inertia_kg_m2", "damping_nms_per_rad", "inductance_h", "coulomb_v")
+#: The fitted parameters, in the order of the parameter vector: the first four in
+#: logarithms, the drive offset (V, either sign) as it is.
+PARAMETER_NAMES = (
+    "inertia_kg_m2",
+    "damping_nms_per_rad",
+    "inductance_h",
+    "coulomb_v",
+    "drive_offset_v",
+)
+LOG_PARAMETERS = 4
 MIN_SAMPLES = 64
-#: How the grey-box plant gets its drive offset (docs/decisions.md#greybox-drive-offset).
-DRIVE_OFFSET_SOURCE = "held at the model's value"
+#: How the grey-box plant gets its drive offset (docs/decisions.md#greybox-load-offset).
+DRIVE_OFFSET_SOURCE = "fitted, from the model's value"
 INTERVAL_METHOD = (
     f"wider of the Newey-West sandwich and a {unc.JACKKNIFE_BLOCKS}-block jackknife "
     f"(t, {unc.JACKKNIFE_BLOCKS - 1} dof) of the residual"
 )
 
 
-def _values(phi: np.ndarray) -> GreyboxValues:
-    return GreyboxValues(*(float(v) for v in np.exp(phi)))
+def values_of(phi: np.ndarray) -> GreyboxValues:
+    """The values of a parameter vector ``(ln J, ln b, ln L, ln F_c, V_o)``."""
+    return GreyboxValues(*(float(v) for v in np.exp(phi[:LOG_PARAMETERS])), float(phi[-1]))
+
+
+def vector_of(v: GreyboxValues) -> np.ndarray:
+    """The parameter vector of values ``v`` (:func:`values_of` inverted)."""
+    logs = np.log([v.inertia_kg_m2, v.damping_nms_per_rad, v.inductance_h, v.coulomb_v])
+    return np.r_[logs, float(v.drive_offset_v or 0.0)]
 
 
 def grey_values(p: JointParameters) -> GreyboxValues:
     """The fitted parameters' values held in ``p``."""
-    return GreyboxValues(p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v)
+    return GreyboxValues(
+        p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, p.coulomb_v, p.drive_offset_v
+    )
 
 
 def _motor(p: JointParameters) -> dc_motor.DCMotor:
@@ -166,7 +183,11 @@ def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> Gre
     if motor is None:
         return None
     return GreyboxValues(
-        motor.inertia_kg_m2, motor.damping_nms_per_rad, motor.inductance_h, max(p.coulomb_v, 1e-3)
+        motor.inertia_kg_m2,
+        motor.damping_nms_per_rad,
+        motor.inductance_h,
+        max(p.coulomb_v, 1e-3),
+        p.drive_offset_v,
     )
 
 
@@ -251,10 +272,14 @@ class GreyboxResult(Record):
     #: jackknife's, which is what the table and ``uncertainty`` report).
     noise_uncertainty: unc.ModelUncertainty | None = None
     tight_spot: TightSpot | None = None
-    #: The drive offset of the plant (V at the armature, ``twin.drive_offset``): held at
-    #: the model's value (``--model`` or the record's twin parameters), not fitted.
+    #: The drive offset of the plant (V at the armature, ``twin.drive_offset``): fitted,
+    #: from the model's value (``--model`` or the record's twin parameters); it also
+    #: takes any constant load torque (docs/decisions.md#greybox-load-offset).
     drive_offset_v: float = 0.0
     drive_offset_source: str = DRIVE_OFFSET_SOURCE
+    #: The covariances of the parameter vector (ln J, ln b, ln L, ln F_c, V_o) with
+    #: their degrees of freedom: the sandwich's and the jackknife's.
+    covariances: tuple = ()
 
     @property
     def residuals_white(self) -> bool:
@@ -267,8 +292,8 @@ class GreyboxResult(Record):
 
     @property
     def drive_offset(self) -> dict:
-        """The plant's drive offset (V) and how it was set (held, not fitted)."""
-        return {"value_v": self.drive_offset_v, "fitted": False, "source": self.drive_offset_source}
+        """The plant's drive offset (V) and how it was set (fitted from the model's)."""
+        return {"value_v": self.drive_offset_v, "fitted": True, "source": self.drive_offset_source}
 
     @property
     def interval_method(self) -> str:
@@ -282,7 +307,7 @@ class GreyboxResult(Record):
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
                  "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
-                 "drive_offset_source")  # fmt: skip
+                 "drive_offset_source", "covariances")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
                  "uncertainty": "linear_uncertainty",
                  "uncertainty_noise_only": "noise_uncertainty",
@@ -341,7 +366,7 @@ class _Problem:
         if key not in self.cache:
             sets = [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in range(phi.size)]
             raw = self.plant.simulate(
-                [_values(s) for s in sets],
+                [values_of(s) for s in sets],
                 self.x,
                 sample_interval_s=self.dt,
                 codes_per_volt=CODES_PER_VOLT,
@@ -393,7 +418,7 @@ def _linear_uncertainty(
         return None
 
     def g(p: np.ndarray) -> np.ndarray:
-        kk, a, b = physical_linear(with_values(base, _values(p)))
+        kk, a, b = physical_linear(with_values(base, values_of(p)))
         if a is None:
             return np.array([kk, np.nan, np.nan])
         return np.array([kk, np.log(a), np.log(b)])
@@ -452,7 +477,9 @@ def fit_greybox(
         start_angle_rad=_start_angle(record, start),
     )
     v0 = start_values if start_values is not None else plant.start_values()
-    phi0 = np.log([v0.inertia_kg_m2, v0.damping_nms_per_rad, v0.inductance_h, v0.coulomb_v])
+    if v0.drive_offset_v is None:
+        v0 = replace(v0, drive_offset_v=plant.params.drive_offset_v)
+    phi0 = vector_of(v0)
     report = _reporter(on_iteration, start_name, max_evaluations)
     prob = _Problem(plant, record, increments=increments, report=report)
     sol = scipy.optimize.least_squares(
@@ -463,7 +490,7 @@ def fit_greybox(
     cov_jk = unc.block_jackknife_covariance(jac, res)
     dof_jk = unc.JACKKNIFE_BLOCKS - 1
     params = _parameter_intervals(sol.x, cov, cov_jk, res.size, dof_jk)
-    fitted = with_values(plant.params, _values(sol.x))
+    fitted = with_values(plant.params, values_of(sol.x))
     noise = _linear_uncertainty(fitted, sol.x, cov, res.size, plant.params)
     drift = _linear_uncertainty(fitted, sol.x, cov_jk, res.size, plant.params, dof=dof_jk)
     k, t3, t4 = physical_linear(fitted)
@@ -486,7 +513,8 @@ def fit_greybox(
         start_name=start_name,
         noise_uncertainty=noise,
         tight_spot=tight_spot(record, plant.params),
-        drive_offset_v=plant.params.drive_offset_v,
+        drive_offset_v=fitted.drive_offset_v,
+        covariances=((cov, res.size - sol.x.size), (cov_jk, dof_jk)),
     )
 
 
@@ -517,9 +545,13 @@ def _parameter_intervals(
     sd_nw = np.sqrt(np.maximum(np.diag(cov), 0.0))
     sd_jk = np.sqrt(np.maximum(np.diag(cov_jk), 0.0))
     for i, name in enumerate(PARAMETER_NAMES):
-        v = float(np.exp(phi[i]))
         half = max(t_nw * sd_nw[i], t_jk * sd_jk[i])
         sd = max(sd_nw[i], sd_jk[i])
+        if i >= LOG_PARAMETERS:  # the drive offset, fitted as it is
+            v = float(phi[i])
+            out[name] = unc.Interval(v, float(sd), (v - half, v + half))
+            continue
+        v = float(np.exp(phi[i]))
         with np.errstate(over="ignore"):  # a parameter the record does not fix: (0, inf)
             ci = (v * float(np.exp(-half)), v * float(np.exp(half)))
         out[name] = unc.Interval(v, float(v * sd), ci)

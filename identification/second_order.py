@@ -17,15 +17,13 @@ pair's natural frequency ``wn = 1/√a2`` and damping ``ζ = a1/(2√a2)`` with 
   :func:`identification.uncertainty.model_uncertainty` already gave.
 * :func:`greybox_second_order` — the grey-box's: ``a1 = (L B + R J)/(R B + N²K²)`` and
   ``a2 = L J/(R B + N²K²)`` from its physical parameters
-  (:func:`identification.dc_motor.forward`), the covariance of ``ln(J, B, L, F_c)`` from
-  the Jacobian of its output error at the optimum (one batched rollout of the one-joint
-  plant) and the residuals, both ways the grey-box takes it.
+  (:func:`identification.dc_motor.forward`), with the covariances of its parameters the
+  fit took at its optimum (the sandwich's and the jackknife's).
 * :func:`blackbox_second_order` — the black-box's, from its assessment's intervals.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -43,7 +41,6 @@ if TYPE_CHECKING:
     from identification.assess import BlackboxAssessment
     from identification.d2c import ThesisForm
     from identification.greybox import GreyboxResult
-    from identification.record_file import ExperimentRecord
     from twin.modelling.joint_parameters import JointParameters
 
 __all__ = [
@@ -287,47 +284,16 @@ def physical_coefficients(p: JointParameters) -> np.ndarray:
     return np.array([lin.k, quad[1] / quad[2], quad[0] / quad[2]])
 
 
-def _greybox_covariances(
-    record: ExperimentRecord, gb: GreyboxResult
-) -> list[tuple[np.ndarray, int]]:
-    """The covariances of ``ln(J, B, L, F_c)`` at the grey-box optimum, as the grey-box
-    takes them: the Newey–West sandwich (n − 4 dof) and the 5-block jackknife (4 dof),
-    from the forward-difference Jacobian of its position output error."""
-    from identification.greybox import _start_angle, grey_values
-    from twin.labmaster import CODES_PER_VOLT
-    from twin.modelling.single_joint import GreyboxValues, JointPlant
-
-    step = 3e-3
-    phi = np.log(np.array(dataclasses.astuple(grey_values(gb.fitted)), dtype=float))
-    sets = [GreyboxValues(*np.exp(phi + step * e)) for e in np.eye(phi.size)]
-    plant = JointPlant(gb.fitted, start_angle_rad=_start_angle(record, gb.fitted))
-    sims = plant.simulate(
-        [grey_values(gb.fitted), *sets],
-        record.input_codes,
-        sample_interval_s=record.sample_interval_s,
-        codes_per_volt=CODES_PER_VOLT,
-    )
-    y = record.output_codes.astype(float)
-    res = y - y[0] - sims[0]
-    jac = -(sims[1:] - sims[0]).T / step
-    return [
-        (unc.covariance(jac, res), res.size - phi.size),
-        (unc.block_jackknife_covariance(jac, res), unc.JACKKNIFE_BLOCKS - 1),
-    ]
-
-
-def greybox_second_order(record: ExperimentRecord, gb: GreyboxResult) -> SecondOrder:
+def greybox_second_order(gb: GreyboxResult) -> SecondOrder:
     """The grey-box's form from its physical parameters, real whatever its poles.
 
     With real poles the grey-box's own intervals are used
-    (``gb.linear_uncertainty``); with a complex pair the covariance of its parameters is
-    taken again at the optimum (:func:`_greybox_covariances`) and carried to ``(k, a1,
-    a2)`` by the delta method (central differences of eq. 4.2-1).
+    (``gb.linear_uncertainty``); with a complex pair the covariances of its parameters at
+    the optimum (``gb.covariances``) are carried to ``(k, a1, a2)`` by the delta method
+    (central differences of eq. 4.2-1).
 
     Parameters
     ----------
-    record : ExperimentRecord
-        The record the grey-box was fitted to.
     gb : GreyboxResult
         The fit.
 
@@ -336,18 +302,18 @@ def greybox_second_order(record: ExperimentRecord, gb: GreyboxResult) -> SecondO
     SecondOrder
         The grey-box's second-order form.
     """
-    from identification.greybox import grey_values
-    from twin.modelling.single_joint import GreyboxValues, with_values
+    from identification.greybox import grey_values, values_of, vector_of
+    from twin.modelling.single_joint import with_values
 
     if gb.linear_uncertainty is not None:
         return from_uncertainty("grey-box", gb.linear_uncertainty)
     k, a1, a2 = physical_coefficients(gb.fitted)
-    phi = np.log(np.array(dataclasses.astuple(grey_values(gb.fitted)), dtype=float))
+    phi = vector_of(grey_values(gb.fitted))
 
     def g(p: np.ndarray) -> np.ndarray:
-        return physical_coefficients(with_values(gb.fitted, GreyboxValues(*np.exp(p))))
+        return physical_coefficients(with_values(gb.fitted, values_of(p)))
 
     h = 1e-6
     grad = np.column_stack([(g(phi + h * e) - g(phi - h * e)) / (2 * h) for e in np.eye(phi.size)])
-    covs = [(grad @ c @ grad.T, dof) for c, dof in _greybox_covariances(record, gb)]
+    covs = [(grad @ c @ grad.T, dof) for c, dof in gb.covariances]
     return from_covariance("grey-box", float(k), float(a1), float(a2), covs)

@@ -474,7 +474,7 @@ def _comparisons(
         fresh = fresh_validation(fit.refinement.model, validation_record, gb, record)
     forms = {"blackbox": second_order.blackbox_second_order(form, assessment)}
     if gb is not None:
-        forms["greybox"] = second_order.greybox_second_order(record, gb)
+        forms["greybox"] = second_order.greybox_second_order(gb)
     return _Comparisons(lin, k_step, assessment, gb, fresh, forms)
 
 

@@ -15,8 +15,9 @@ What the single-joint plant leaves out (stated, and measured in
 static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
 record's start angle (``JointPlant(start_angle_rad=...)``; ``mujoco.rollout`` cannot
 change ``biasprm`` during a rollout, so chunks that meet the profile are stepped from
-Python); without it the joint has the MJCF's base level. The MJCF's drive offset
-(``twin.drive_offset``) is applied as the arm applies it, a constant ``qfrc_applied``.
+Python); without it the joint has the MJCF's base level. The drive offset
+(``twin.drive_offset``; each value set's, else the MJCF's) is applied as the arm applies
+it, a constant ``qfrc_applied``.
 """
 
 from __future__ import annotations
@@ -66,6 +67,8 @@ class GreyboxValues:
     damping_nms_per_rad: float
     inductance_h: float
     coulomb_v: float
+    #: The drive offset (V at the armature, ``twin.drive_offset``); None: the plant's.
+    drive_offset_v: float | None = None
 
 
 class JointPlant:
@@ -101,16 +104,21 @@ class JointPlant:
         """Does the plant follow the MJCF's position-dependent static friction?"""
         return self.start_angle_rad is not None
 
-    @property
-    def offset_torque_nm(self) -> float:
-        """The drive offset's constant joint torque, ``V_o · N K / R`` (N·m;
-        ``twin.drive_offset``)."""
-        return self.params.drive_offset_v * self.params.torque_per_volt
+    def offset_torques_nm(self, values: list[GreyboxValues]) -> np.ndarray:
+        """Each value set's drive offset as the constant joint torque ``V_o · N K / R``
+        (N·m; ``twin.drive_offset``; the plant's offset where the set has None)."""
+        own = self.params.drive_offset_v
+        volts = [own if v.drive_offset_v is None else v.drive_offset_v for v in values]
+        return np.asarray(volts, dtype=float) * self.params.torque_per_volt
 
     def start_values(self) -> GreyboxValues:
         p = self.params
         return GreyboxValues(
-            p.inertia_kg_m2, p.damping_nms_per_rad, p.inductance_h, max(p.coulomb_v, 1e-3)
+            p.inertia_kg_m2,
+            p.damping_nms_per_rad,
+            p.inductance_h,
+            max(p.coulomb_v, 1e-3),
+            p.drive_offset_v,
         )
 
     def build(self, v: GreyboxValues) -> mujoco.MjModel:
@@ -185,17 +193,21 @@ class JointPlant:
         v_arm = np.repeat(self.armature_voltages(input_codes, codes_per_volt), per)
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
+        torques = self.offset_torques_nm(values)
         if self.position_dependent:
-            q = self._step_with_profile(models, ctrl, n, per)
+            q = self._step_with_profile(models, ctrl, n, per, torques)
         else:
-            q = self._rollout(models, ctrl, n, per)
+            q = self._rollout(models, ctrl, n, per, torques)
         return q * p.pot_v_per_rad * codes_per_volt
 
-    def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
+    def _rollout(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
+    ) -> np.ndarray:
         """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
-        on a thread each, the drive offset's torque as ``qfrc_applied``."""
+        on a thread each, each model's drive-offset torque (``torques``) as
+        ``qfrc_applied``."""
         size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        state = self._states(models, np.zeros((len(models), size)), ctrl)
+        state = self._states(models, np.zeros((len(models), size)), ctrl, torques)
         # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
         # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
         q = np.zeros((len(models), n))
@@ -203,19 +215,25 @@ class JointPlant:
         return q
 
     def _states(
-        self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray
+        self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray, torques
     ) -> np.ndarray:
         """Full-physics states after each step of ``ctrl`` (V) from ``state0`` (one row
-        per model): one ``mujoco.rollout`` call, the offset torque in ``qfrc_applied``."""
+        per model): one ``mujoco.rollout`` call, each model's offset torque (``torques``,
+        N·m) in ``qfrc_applied``."""
         from mujoco import rollout
 
         self._data += [mujoco.MjData(models[0]) for _ in range(len(models) - len(self._data))]
         spec = mujoco.mjtState.mjSTATE_CTRL
         control = ctrl.reshape(1, -1, 1)
-        if self.offset_torque_nm:
+        if np.any(torques):
             spec = spec | mujoco.mjtState.mjSTATE_QFRC_APPLIED
-            torque = np.full((1, ctrl.size, models[0].nv), self.offset_torque_nm)
-            control = np.concatenate([control, torque], axis=2)
+            control = np.concatenate(
+                [
+                    np.broadcast_to(control, (len(models), ctrl.size, 1)),
+                    np.broadcast_to(np.reshape(torques, (-1, 1, 1)), (len(models), ctrl.size, 1)),
+                ],
+                axis=2,
+            )
         state, _ = rollout.rollout(
             models,
             self._data[: len(models)],
@@ -227,7 +245,7 @@ class JointPlant:
         return state
 
     def _step_with_profile(
-        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
     ) -> np.ndarray:
         """Angles (rad, from 0) at every sample with the static and Coulomb levels scaled
         by the profile's ``level(q) / base`` every ``STATIC_UPDATE_S``, as the twin does
@@ -256,7 +274,8 @@ class JointPlant:
             kept = set()
             for j in far:
                 models[j].actuator_biasprm[0, 3:5] = base[j]
-            out = self._states([models[j] for j in far], state[far], ctrl[a:b]) if far else []
+            if far:
+                out = self._states([models[j] for j in far], state[far], ctrl[a:b], torques[far])
             for i, j in enumerate(far):
                 if not np.any(self._near(out[i, every - 1 : b - a - 1 : every, 1])):
                     state[j] = out[i, -1]
@@ -268,6 +287,7 @@ class JointPlant:
                     datas[j] = mujoco.MjData(models[j])
                 d = datas[j]
                 mujoco.mj_setState(models[j], d, state[j], full)
+                d.qfrc_applied[0] = torques[j]
                 self._profile_chunk(models[j], d, base[j], ctrl, (a, b), q[j], per)
                 mujoco.mj_getState(models[j], d, state[j], full)
         return q
@@ -299,7 +319,6 @@ class JointPlant:
         a0, b0 = span
         first = self.delay_steps + per * max(0, -(-(a0 - self.delay_steps) // per))
         cuts = sorted(set(range(a0, b0, every)) | set(range(first, b0, per)) | {b0})
-        d.qfrc_applied[0] = self.offset_torque_nm
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             if a % every == 0:
                 angle = self.start_angle_rad + float(d.qpos[0])
@@ -313,10 +332,13 @@ class JointPlant:
 
 
 def with_values(params: JointParameters, v: GreyboxValues) -> JointParameters:
-    """``params`` with the grey-box values in place (static level scaled with Coulomb)."""
+    """``params`` with the grey-box values in place (static level scaled with Coulomb;
+    the drive offset kept where ``v`` has none)."""
     scale = v.coulomb_v / params.coulomb_v if params.coulomb_v > 0 else 0.0
+    offset = params.drive_offset_v if v.drive_offset_v is None else v.drive_offset_v
     return replace(
         params,
+        drive_offset_v=offset,
         inertia_kg_m2=v.inertia_kg_m2,
         damping_nms_per_rad=v.damping_nms_per_rad,
         inductance_h=v.inductance_h,

@@ -465,7 +465,8 @@ def run_study(
     done = _read_runs(out) if out.exists() else []
     have = {(r["plant"], r["rotation"]) for r in done}
     joints = joints or ["body"] * len(paths)
-    jobs = [(paths[i], i, rot, greybox, joints[i]) for i in plants for rot in rotations(count)]
+    # rotation by rotation, so that a study cut short has covered every plant alike
+    jobs = [(paths[i], i, rot, greybox, joints[i]) for rot in rotations(count) for i in plants]
     jobs = [j for j in jobs if (j[1], j[2]) not in have]
     runs = [r for r in done if r["plant"] in plants]
     done_here = list(runs)

@@ -50,6 +50,9 @@ __all__ = [
     "rotations",
     "summarise",
     "summary_table",
+    "Claims",
+    "claims",
+    "STUDY_ROTATIONS",
     "main",
 ]
 
@@ -87,6 +90,8 @@ KEYS = ("k", "T3_plus_T4", "T3_times_T4")
 METHODS = ("blackbox", "greybox", "greybox_noise_only")
 #: A black-box figure this far (relative) off the truth must be named by a warning.
 WARN_BEYOND = 0.10
+#: PRBS rotations per plant in the study (:func:`rotations`).
+STUDY_ROTATIONS = 10
 
 
 def named_figures(warnings: list[str]) -> set[str]:
@@ -154,26 +159,18 @@ def rotations(count: int) -> list[int]:
 
 def _holds(so, truth: dict) -> dict | None:
     """Which truths a second-order form's (or ModelUncertainty's) intervals hold."""
-    if so is None:
+    est = _estimates(so)
+    if est is None or any(lo is None for _, lo, _ in est.values()):
         return None
-    get = so.interval if hasattr(so, "interval") else lambda k: getattr(so, k)
-    ivs = {k: get(k) for k in KEYS}
-    if any(iv is None for iv in ivs.values()):
-        return None
-    return {k: bool(iv.contains(truth[k])) for k, iv in ivs.items()}
+    return {k: bool(lo <= truth[k] <= hi) for k, (_, lo, hi) in est.items()}
 
 
 def _halfwidths(so) -> dict | None:
-    if so is None:
+    """Relative half-widths of the 95 % intervals of :func:`_estimates`."""
+    est = _estimates(so)
+    if est is None or any(lo is None for _, lo, _ in est.values()):
         return None
-    get = so.interval if hasattr(so, "interval") else lambda k: getattr(so, k)
-    out = {}
-    for k in KEYS:
-        iv = get(k)
-        if iv is None:
-            return None
-        out[k] = (iv.ci95[1] - iv.ci95[0]) / 2 / abs(iv.value)
-    return out
+    return {k: (hi - lo) / 2 / abs(value) for k, (value, lo, hi) in est.items()}
 
 
 def _estimates(so) -> dict | None:
@@ -372,6 +369,47 @@ def summarise(runs: list[dict]) -> dict:
     out = _block(runs)
     out["per_plant"] = {p: _block([r for r in runs if r["plant"] == p]) for p in plants}
     return out
+
+
+@dataclass(frozen=True)
+class Claims:
+    """The study's claims over a set of runs: the share of (run, figure) cases whose
+    grey-box 95 % interval holds the truth (a run without intervals misses all three),
+    the largest grey-box error per figure (relative), the black-box figures more than
+    ``WARN_BEYOND`` off and those of them no warning names."""
+
+    runs: int
+    cases_held: float
+    worst_greybox_error: dict
+    blackbox_off: int
+    blackbox_off_unwarned: int
+
+
+def claims(runs: list[dict]) -> Claims:
+    """:class:`Claims` of ``runs`` (each a :class:`CoverageRun` as a dict).
+
+    Parameters
+    ----------
+    runs : list of dict
+        The runs.
+
+    Returns
+    -------
+    Claims
+        Coverage over the (run, figure) cases, worst errors and the unwarned figures.
+    """
+    held = sum(sum((r.get("greybox_holds") or dict.fromkeys(KEYS, False)).values()) for r in runs)
+    worst = {
+        k: max((abs(r["greybox_error"][k]) for r in runs if r.get("greybox_error")), default=None)
+        for k in KEYS
+    }
+    return Claims(
+        runs=len(runs),
+        cases_held=held / (len(KEYS) * len(runs)) if runs else 0.0,
+        worst_greybox_error=worst,
+        blackbox_off=sum(len(r.get("blackbox_off") or []) for r in runs),
+        blackbox_off_unwarned=sum(len(r.get("blackbox_off_unwarned") or []) for r in runs),
+    )
 
 
 def summary_table(summary: dict) -> str:

@@ -142,7 +142,7 @@ def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(
     monkeypatch.setattr(greybox, "fit_greybox", short_fit)
     argv = ["identify", "--joint", "elbow", "--from", str(saved[0]), "--method", "both"]
     out = _json(argv)
-    assert out["greybox"]["drive_offset"]["fitted"] is False
+    assert out["greybox"]["drive_offset"]["fitted"] is True
     lines = [json.loads(line) for line in capsys.readouterr().err.splitlines()]
     evaluations = [d for d in lines if d.get("stage") == "greybox"]
     assert evaluations and all(

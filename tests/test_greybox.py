@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from identification.experiment import run_experiment, thesis_settings
-from identification.greybox import fit_greybox, physical_linear, start_from_linear
+from identification.greybox import (
+    PARAMETER_NAMES,
+    fit_greybox,
+    physical_linear,
+    start_from_linear,
+)
 from identification.record_file import ExperimentRecord
 from identification.workflow import linearised_model
 from twin.modelling.joint_parameters import JointParameters, joint_parameters
@@ -179,17 +184,35 @@ _FROZEN = {
     "committed": (
         (1.0, 1.0, 1.0, 1.0),
         0.0,
-        (1.6865254711857, 1.6908460717366023, 0.31176141618496217, 0.7000599063220648),
+        (
+            1.6868555288220557,
+            1.6915935289553443,
+            0.31148973175929573,
+            0.6994929731095268,
+            -8.94533706139227e-05,
+        ),
     ),
     "altered": (
         (1.3, 0.8, 1.2, 1.5),
         0.0,
-        (2.196257448660373, 1.3371142852987214, 0.3769126833477169, 1.0539880996925355),
+        (
+            2.25753217490063,
+            1.2542565078111014,
+            0.30937926966640455,
+            1.0403924089835144,
+            -0.0023191355865328864,
+        ),
     ),
     "tight_spot": (
         (1.3, 0.8, 1.2, 1.5),
         -0.35,
-        (2.1704408608145855, 0.8444683408227242, 0.2417437586532119, 1.1644468816262838),
+        (
+            2.2220528302814007,
+            1.0944690499977705,
+            0.33767932743418855,
+            1.0784012750530587,
+            1.200147842290826e-05,
+        ),
     ),
 }
 #: The body's parameters the frozen values were computed with (the committed MJCF's).
@@ -233,9 +256,9 @@ def _frozen_case(name):
     rec = _own_plant_record(p, factors)
     seen = []
     g = fit_greybox(rec, p, max_evaluations=6, on_iteration=seen.append)
-    got = [g.parameters[k].value for k in ("inertia_kg_m2", "damping_nms_per_rad",
-                                            "inductance_h", "coulomb_v")]  # fmt: skip
-    np.testing.assert_allclose(got, expected, rtol=1e-6)
+    got = [g.parameters[k].value for k in PARAMETER_NAMES]
+    np.testing.assert_allclose(got[:4], expected[:4], rtol=1e-6)
+    assert got[4] == pytest.approx(expected[4], rel=1e-4, abs=1e-9)  # the offset, V
     return g, seen
 
 
@@ -324,9 +347,9 @@ def _second_order(params):
 @pytest.mark.parametrize("offset_v", [0.1, 0.5])
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
 def test_a_plant_with_a_drive_offset_is_identified_within_ten_percent(tmp_path, joint, offset_v):
-    """The MJCF with ``drive_offset_v`` on every DC joint: the grey-box (offset held from
-    the record's model) gives k, T3 + T4 and T3·T4 within 10 % of the finite-difference
-    truth at the record's pose."""
+    """The MJCF with ``drive_offset_v`` on every DC joint: the grey-box (offset fitted from
+    the record's model's) finds the offset and gives k, T3 + T4 and T3·T4 within 10 % of
+    the finite-difference truth at the record's pose."""
     import mujoco
 
     from identification.workflow import identify_joint
@@ -341,7 +364,9 @@ def test_a_plant_with_a_drive_offset_is_identified_within_ten_percent(tmp_path, 
     res = identify_joint(Twin(model_path=path), joint, method="both", step_test=False,
                          settings=thesis_settings(joint, samples=800))  # fmt: skip
     g = res.greybox
-    assert g.drive_offset == {"value_v": offset_v, "fitted": False, "source": g.drive_offset_source}
+    assert g.drive_offset == {"value_v": g.drive_offset_v, "fitted": True,
+                              "source": g.drive_offset_source}  # fmt: skip
+    assert g.drive_offset_v == pytest.approx(offset_v, abs=0.02)
     pose = res.record.twin_parameters["joint_angles_rad"]
     truth = linear_model_fd(path, joint, joint_angles_rad=pose)
     p1, p2 = truth.poles

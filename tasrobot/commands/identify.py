@@ -324,8 +324,8 @@ def _print_truth(d: dict) -> None:
             lo, hi = p["ci95"]
             print(f"  {name:22}{p['value']:>12.5g}  [{lo:.5g}, {hi:.5g}]")
         off = g["drive_offset"]
-        how = "fitted" if off["fitted"] else off["source"]
-        print(f"  {'drive_offset_v':22}{off['value_v']:>12.5g}  ({how})")
+        if "drive_offset_v" not in g["parameters"]:
+            print(f"  {'drive_offset_v':22}{off['value_v']:>12.5g}  ({off['source']})")
     for w in d["warnings"]:
         print(f"warning: {w}")
 

@@ -71,3 +71,16 @@ def test_bad_readings_are_refused(tmp_path):
 def test_the_real_proc_files_read():
     s = machine.sample_machine(0.05)
     assert s.cpus >= 1 and 0.0 <= s.free_cores <= s.cpus and s.load_1min >= 0.0
+
+
+def test_the_greybox_and_identify_waits_need_both_cores(tmp_path):
+    """The fit's rollouts run on a thread each: with one core taken its short targets are
+    not judged, with both free they are (met and missed)."""
+    figures = {"greybox_joint_wall_s": 9.0, "identify_joint_wall_s": 12.0}
+    half = machine.sample_machine(0.01, **_fake_machine(tmp_path, 0.5)).free_cores
+    v = machine.judge(figures, TARGETS, dict.fromkeys(figures, half))
+    assert {e["verdict"] for e in v.values()} == {"not judged"}
+    idle = machine.sample_machine(0.01, **_fake_machine(tmp_path, 0.05)).free_cores
+    v = machine.judge(figures, TARGETS, dict.fromkeys(figures, idle))
+    assert v["greybox_joint_wall_s"]["verdict"] == "missed"
+    assert v["identify_joint_wall_s"]["verdict"] == "met"

@@ -12,21 +12,45 @@
   constants within 10 % of the twin's linearised model and of eqs 4.7-5; gain within
   20 % of G_id × the step-test k).
 * :func:`greybox_bench` — the friction-aware grey-box fit (:mod:`identification.greybox`)
-  of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated):
-  ``identification_greybox_wall_s`` (target ≤ 30 s), the experiment excluded.
+  of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated), the
+  experiment excluded: ``identification_greybox_wall_s`` (target ≤ 30 s, judged on one
+  free core) and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two:
+  the fit's rollouts run on a thread each), beside its CPU seconds (rollout threads
+  included), evaluations, rollouts and the simulated seconds they stepped.
+* :func:`identify_bench` — the default ``tasrobot identify --joint body`` on a fresh twin
+  (:func:`identification.workflow.identify_joint` as the command calls it: the
+  experiment, the fresh validation record, the step test, the black-box, the grey-box
+  from both starts when the first one's residual tests fail, and the validation):
+  ``identify_joint_wall_s`` (target ≤ 15 s on two free cores) and its CPU seconds.
 """
 
 from __future__ import annotations
 
+import resource
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 from identification import arx, prbs, refinement, validate
-from identification.workflow import identify_joints
+from identification.workflow import identify_joint, identify_joints
 
-__all__ = ["rls_bench", "identification_bench", "greybox_bench", "acceptance", "run_bench"]
+__all__ = [
+    "rls_bench",
+    "identification_bench",
+    "greybox_bench",
+    "identify_bench",
+    "acceptance",
+    "run_bench",
+    "cpu_seconds",
+]
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process so far, every thread's (the rollouts' too), user and
+    system (``resource.getrusage``)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
 
 
 def rls_bench(repeats: int = 5) -> dict:
@@ -106,9 +130,10 @@ def bare_seconds(simulated_s: float) -> float:
 
 
 def greybox_bench() -> dict:
-    """Wall time of the grey-box fit of the body's §4.7 record (started from the black-box)."""
+    """Wall and CPU time of the grey-box fit of the body's §4.7 record (started from the
+    black-box), with its evaluations, rollouts and the simulated seconds they stepped."""
     from identification.experiment import run_experiment, thesis_settings
-    from identification.greybox import fit_greybox, start_from_linear
+    from identification.greybox import PARAMETER_NAMES, fit_greybox, start_from_linear
     from identification.workflow import analyse_record
     from twin.modelling.joint_parameters import JointParameters
     from twin.system import Twin
@@ -117,15 +142,61 @@ def greybox_bench() -> dict:
     form = analyse_record(record, step_test=False).form
     params = JointParameters.from_dict(record.twin_parameters)
     start = start_from_linear(params, form.k, form.T3, form.T4)
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0 = time.perf_counter(), cpu_seconds()
     g = fit_greybox(record, params, start_values=start)
+    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+    simulated = record.samples * record.sample_interval_s
+    rollouts = g.evaluations * (1 + len(PARAMETER_NAMES))  # the point and its differences
     return {
-        "identification_greybox_wall_s": time.perf_counter() - t0,
-        # CPU seconds of this process (rollout threads included): on a loaded machine the
-        # wall time is inflated, the CPU time is not.
-        "identification_greybox_cpu_s": time.process_time() - c0,
+        "identification_greybox_wall_s": wall,
+        "greybox_joint_wall_s": wall,
+        # On a loaded machine the wall time is inflated, the CPU time much less.
+        "identification_greybox_cpu_s": cpu,
         "identification_greybox_evaluations": g.evaluations,
-        "identification_greybox_simulated_s": record.samples * record.sample_interval_s,
+        "identification_greybox_rollouts": rollouts,
+        "identification_greybox_simulated_s": simulated,
+        "identification_greybox_rollout_simulated_s": rollouts * simulated,
+    }
+
+
+def identify_bench(joint: str = "body") -> dict:
+    """Wall and CPU time of the default ``tasrobot identify --joint JOINT`` on a fresh twin.
+
+    Parameters
+    ----------
+    joint
+        The DC joint.
+
+    Returns
+    -------
+    dict
+        ``identify_joint_wall_s``, ``identify_joint_cpu_s`` (s) and the grey-box's
+        evaluations over both starts.
+    """
+    from identification.experiment import thesis_settings
+    from identification.prbs import PERIOD
+    from twin.system import Twin
+
+    settings = thesis_settings(joint)
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    evaluations = [0]
+
+    def count(_it) -> None:
+        evaluations[0] += 1
+
+    identify_joint(
+        Twin(),
+        joint,
+        settings=settings,
+        method="both",
+        validation_rotation=(settings.rotation + 2048) % PERIOD,
+        step_test=True,
+        greybox_progress=count,
+    )
+    return {
+        "identify_joint_wall_s": time.perf_counter() - t0,
+        "identify_joint_cpu_s": cpu_seconds() - c0,
+        "identify_joint_greybox_evaluations": evaluations[0],
     }
 
 
@@ -133,9 +204,9 @@ def run_bench(progress: Callable[[str], None] | None = None) -> dict:
     """Flat ``name: value`` figures for ``tasrobot bench``."""
     rls = rls_bench()
     ident = identification_bench(progress=progress)
-    grey = greybox_bench()
     return {
-        "identification_greybox_wall_s": grey["identification_greybox_wall_s"],
+        **greybox_bench(),
+        **identify_bench(),
         "rls_4095_ms": rls["rls_4095_ms"],
         "rls_4095_simulated_s": rls["rls_4095_simulated_s"],
         "identification_wall_s": ident["identification_wall_s"],

@@ -37,7 +37,8 @@ __all__ = [
 BUSY_SLACK = 0.25
 #: Free cores a figure needs to be judged; figures not listed need one. Two-worker
 #: figures (the sweep's speed-up and overhead, the three-joint identification on two
-#: processes, the calibration) need both cores.
+#: processes, the calibration) and the grey-box's short targets (its rollouts run on a
+#: thread each) need both cores.
 CORES_NEEDED = {
     "sweep_speedup_2_workers": 2,
     "sweep_overhead_pct": 2,
@@ -45,6 +46,8 @@ CORES_NEEDED = {
     "identification_cost_ratio": 2,
     "calibrate_wall_s": 2,
     "calibrate_check_wall_s": 2,
+    "greybox_joint_wall_s": 2,
+    "identify_joint_wall_s": 2,
 }
 
 

@@ -9,7 +9,7 @@
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
   8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
-  time, the median of back-to-back pairs. Target <= 2.5.
+  time, the median of back-to-back pairs. Target <= 1.8.
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
   physics, host costs): simulated seconds per wall second, beside bare MuJoCo's
   ``mj_step`` on the same model for the same simulated time, and the command sets per
@@ -140,7 +140,7 @@ def replay_cost_ratio(cycles: int = 2, repeats: int = 5) -> float:
     Each pair replays the bench job ``cycles`` times on a fresh twin and steps bare MuJoCo
     on the same model from the same start for the same simulated time; the ratio of a
     pair does not depend on how busy the machine is, as long as it stays the same for the
-    second or so of the pair. Target <= 2.5.
+    second or so of the pair. Target <= 1.8.
     """
     import statistics
 

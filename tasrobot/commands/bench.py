@@ -5,15 +5,18 @@ the same run as its reference (bare ``mujoco.mj_step`` on the same model), so th
 do not depend on how fast this machine is today. The targets:
 
 - ``physical_twin_cost_ratio`` <= 1.25 (the arm over bare MuJoCo);
-- ``full_twin_cost_ratio`` <= 1.3 (boards and physics over bare MuJoCo);
+- ``full_twin_cost_ratio`` <= 1.15 (boards and physics over bare MuJoCo);
 - ``identification_wall_s`` <= 30 (the three-joint §4.7 identification);
 - ``identification_cost_ratio`` <= 1.2 (that identification's wall time over bare MuJoCo's
   for the simulated time of its experiments, measured in the same run);
-- ``identification_greybox_wall_s`` <= 30 (the grey-box fit of one joint's §4.7 record);
+- ``identification_greybox_wall_s`` <= 30 (the grey-box fit of one joint's §4.7 record,
+  on one free core) and ``greybox_joint_wall_s`` <= 5 (the same fit on two);
+- ``identify_joint_wall_s`` <= 15 (the default ``tasrobot identify --joint body``: the
+  experiments, the black-box, the grey-box and the validation; two free cores);
 - ``rls_4095_ms`` <= 50;
 - ``plan_50_points_ms`` <= 5;
 - ``replay_command_sets_per_s`` >= 10,000;
-- ``replay_cost_ratio`` <= 2.5 (a GO replay over bare MuJoCo, same simulated time);
+- ``replay_cost_ratio`` <= 1.8 (a GO replay over bare MuJoCo, same simulated time);
 - ``sweep_speedup_2_workers`` >= 1.7 and ``sweep_overhead_pct`` <= 5 (16 identification
   runs on Dask, two workers against one; needs two free cores);
 - ``sweep_cluster_close_s`` <= 5 (closing the engine's embedded cluster);
@@ -43,15 +46,17 @@ from tasrobot.output import print_json, progress_enabled
 
 TARGETS = {
     "physical_twin_cost_ratio": ("<=", 1.25),
-    "full_twin_cost_ratio": ("<=", 1.3),
+    "full_twin_cost_ratio": ("<=", 1.15),
     "identification_wall_s": ("<=", 30.0),
     "identification_cost_ratio": ("<=", 1.2),
     "identification_greybox_wall_s": ("<=", 30.0),
+    "greybox_joint_wall_s": ("<=", 5.0),
+    "identify_joint_wall_s": ("<=", 15.0),
     "rls_4095_ms": ("<=", 50.0),
     "plan_50_points_ms": ("<=", 5.0),
     "replay_command_sets_per_s": (">=", 10_000.0),
     "realtime_abs_error_pct": ("<=", 2.0),
-    "replay_cost_ratio": ("<=", 2.5),
+    "replay_cost_ratio": ("<=", 1.8),
     "sweep_speedup_2_workers": (">=", 1.7),
     "sweep_overhead_pct": ("<=", 5.0),
     "sweep_cluster_close_s": ("<=", 5.0),

@@ -108,23 +108,39 @@ def _fits(model: ArxModel, rec: ExperimentRecord, horizon: int) -> tuple[ModelFi
     return ModelFits(fit_percent(y, sim), fit_percent(y, pred)), sim
 
 
-def _greybox_fits(gb: GreyboxResult, rec: ExperimentRecord, horizon: int) -> ModelFits:
-    """The grey-box's physical model simulated from rest, and its implied linear model
-    predicted ``horizon`` steps ahead."""
+def _greybox_fits(
+    gb: GreyboxResult, rec: ExperimentRecord, horizon: int, simulated: np.ndarray | None = None
+) -> ModelFits:
+    """The grey-box's physical model simulated from rest (``simulated``, codes, when the
+    fit already holds that simulation), and its implied linear model predicted
+    ``horizon`` steps ahead."""
     from identification.greybox import grey_values
     from identification.second_order import physical_coefficients, zoh_model
     from twin.modelling.single_joint import JointPlant
 
     y = rec.output_codes.astype(float)
-    sim = JointPlant(gb.fitted).simulate(
-        [grey_values(gb.fitted)],
-        rec.input_codes,
-        sample_interval_s=rec.sample_interval_s,
-        codes_per_volt=CODES_PER_VOLT,
-    )[0]
+    if simulated is None:
+        sim = JointPlant(gb.fitted).simulate(
+            [grey_values(gb.fitted)],
+            rec.input_codes,
+            sample_interval_s=rec.sample_interval_s,
+            codes_per_volt=CODES_PER_VOLT,
+        )[0]
+        simulated = sim + y[0]
     linear = zoh_model(*physical_coefficients(gb.fitted), rec.sample_interval_s)
     pred = predict(linear, rec.input_codes.astype(float), y, horizon)
-    return ModelFits(fit_percent(y, sim + y[0]), fit_percent(y, pred))
+    return ModelFits(fit_percent(y, simulated), fit_percent(y, pred))
+
+
+def _fit_simulation(gb: GreyboxResult, own: ExperimentRecord) -> np.ndarray | None:
+    """The fit's own simulation of its record when the fit's plant is the one
+    :func:`_greybox_fits` builds (the base static level: the record stayed away from the
+    tight spot), the same rollout bit for bit; None when it followed the profile."""
+    from identification.greybox import _start_angle
+    from twin.modelling.single_joint import JointPlant
+
+    plant = JointPlant(gb.fitted, start_angle_rad=_start_angle(own, gb.fitted))
+    return None if plant.position_dependent else gb.simulated
 
 
 def fresh_validation(
@@ -160,7 +176,8 @@ def fresh_validation(
     mine, _ = _fits(model, own, horizon)
     g_fresh = g_own = None
     if gb is not None:
-        g_fresh, g_own = _greybox_fits(gb, rec, horizon), _greybox_fits(gb, own, horizon)
+        g_fresh = _greybox_fits(gb, rec, horizon)
+        g_own = _greybox_fits(gb, own, horizon, _fit_simulation(gb, own))
     return FreshValidation(
         rec.rotation,
         horizon,

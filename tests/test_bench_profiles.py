@@ -34,3 +34,21 @@ def test_the_twin_costs_at_least_the_bare_physics():
     for _, simulated, twin_cpu, bare_cpu, ratio in rows:
         assert simulated > 0 and bare_cpu > 0 and ratio == pytest.approx(twin_cpu / bare_cpu)
         assert ratio > 0.9
+
+
+def test_stage_rows_name_each_stage_with_its_calls_and_cumulative_time():
+    import cProfile
+    import pstats
+    import time
+
+    def stage() -> None:
+        _busy()
+        _busy()
+
+    profiler = cProfile.Profile(time.process_time)
+    profiler.runcall(stage)
+    rows = profiles.stage_rows(pstats.Stats(profiler), ("stage", "_busy", "absent"))
+    assert [r[0].rsplit("(", 1)[1] for r in rows] == ["stage)", "_busy)"]
+    (_, stage_calls, stage_s), (_, busy_calls, busy_s) = rows
+    assert stage_calls == 1 and busy_calls == 2
+    assert 0 < busy_s <= stage_s

@@ -53,3 +53,36 @@ def test_records_of_two_plants_are_not_the_same_plant(tmp_path):
     (tmp_path / "c.xml").write_text("<mujoco/>")  # a copy of a's bytes is a's plant
     copy = fv.fresh_validation(MODEL, _record(9, _of(MODEL), str(tmp_path / "c.xml")), None, own)
     assert copy.same_plant is True
+
+
+@pytest.mark.parametrize(("angle", "reused"), [(0.0, True), (-0.35, False)])
+def test_the_grey_box_own_record_fit_reuses_the_fit_simulation_only_off_the_tight_spot(
+    angle, reused
+):
+    """Off the tight spot the fit's own simulation is the rollout fresh validation would
+    make (bit for bit), so it is reused; near it the fit followed the static profile and
+    the base-level plant is rolled out again."""
+    from dataclasses import replace
+
+    from identification.greybox import fit_greybox, grey_values
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.modelling.joint_parameters import joint_parameters
+    from twin.modelling.single_joint import JointPlant
+    from twin.system import Twin
+
+    p = joint_parameters(Twin(), "body")
+    p = replace(p, joint_angles_rad=(angle, *p.joint_angles_rad[1:]))
+    x = prbs.prbs_codes(0.5, 120)
+    rec = ExperimentRecord(
+        "body", x, np.round(x * 0.02).astype(int), 25000, 2, 0.5,
+        twin_parameters=p.to_dict(),
+    )  # fmt: skip
+    gb = fit_greybox(rec, p, max_evaluations=1)
+    got = fv._fit_simulation(gb, rec)
+    assert (got is not None) == reused
+    if reused:
+        y0 = float(rec.output_codes[0])
+        sim = JointPlant(gb.fitted).simulate(
+            [grey_values(gb.fitted)], x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT
+        )[0]
+        np.testing.assert_array_equal(got, sim + y0)

@@ -90,3 +90,32 @@ def test_the_chunked_tight_spot_plant_is_the_stepped_one_bit_for_bit(monkeypatch
     assert inside.any() and not inside.all()  # enters and leaves the spot
     monkeypatch.setattr(single_joint.JointPlant, "_near", lambda self, q: np.ones_like(q, bool))
     np.testing.assert_array_equal(chunked, codes())
+
+
+def test_the_stepped_rollout_is_mujoco_rollout_bit_for_bit():
+    """Away from the tight spot each model is stepped between the drive's changes; the
+    angles at the samples are those of ``mujoco.rollout`` with a control per step (the
+    drive offset's torque in ``qfrc_applied`` too), bit for bit, for several value sets."""
+    from dataclasses import replace
+
+    import mujoco
+
+    from identification import prbs
+    from twin.modelling.joint_parameters import joint_parameters
+
+    p = replace(joint_parameters(Twin(), "body"), drive_offset_v=0.2)
+    plant = JointPlant(p)
+    v = plant.start_values()
+    values = [v, replace(v, damping_nms_per_rad=0.7 * v.damping_nms_per_rad)]
+    x = prbs.prbs_codes(0.5, 120)
+    got = plant.simulate(values, x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT)
+    per = 50
+    v_arm = np.repeat(plant.armature_voltages(x, CODES_PER_VOLT), per)
+    ctrl = np.r_[np.zeros(plant.delay_steps), v_arm][: x.size * per]
+    models = [plant.build(s) for s in values]
+    size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = plant._states(models, np.zeros((len(models), size)), ctrl)
+    ref = np.zeros_like(got)
+    ref[:, 1:] = state[:, per - 1 : (x.size - 1) * per : per, 1]
+    np.testing.assert_array_equal(got, ref * p.pot_v_per_rad * CODES_PER_VOLT)
+    assert 0 < plant.bare_cpu_per_step(2000) < 1e-3

@@ -12,6 +12,13 @@ that whoever speeds the workbench up next starts from numbers:
 * each scenario under ``cProfile``: the functions with the most own CPU time, the physics
   (``mj_step``) among them. cProfile charges its own cost to every Python call, so the
   Python functions' shares are upper bounds;
+* the grey-box fit of the body's §4.7 record (:func:`tasrobot.bench.identification.greybox_bench`):
+  its evaluations and rollouts, the simulated seconds they stepped and its CPU seconds
+  against bare ``mj_step`` of the one-joint model for the same steps;
+* the default ``tasrobot identify --joint body``
+  (:func:`tasrobot.bench.identification.identify_bench`) stage by stage: each stage's
+  calls and CPU seconds (cProfile's cumulative time on the CPU clock of the whole
+  process, so a stage's rollout threads count to it);
 * ``tasrobot calibrate --check``'s experiments (`calibration.plan`) one by one, in CPU
   seconds: what a worker spends on each task.
 """
@@ -24,7 +31,15 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["profile_rows", "scenario_ratios", "calibration_rows", "sections"]
+__all__ = [
+    "profile_rows",
+    "scenario_ratios",
+    "calibration_rows",
+    "greybox_rows",
+    "stage_rows",
+    "identify_rows",
+    "sections",
+]
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Functions listed per scenario profile.
@@ -167,6 +182,89 @@ def calibration_rows(joints: tuple[str, ...] = ("elbow",)) -> list[list]:
     return rows
 
 
+def greybox_rows() -> list[list]:
+    """The grey-box fit of the body's §4.7 record: its counts and CPU against bare physics.
+
+    Returns
+    -------
+    list of list
+        ``[quantity, value]`` rows (seconds are CPU seconds of this process, the rollout
+        threads included).
+    """
+    from identification.experiment import twin_parameters
+    from tasrobot.bench.identification import greybox_bench
+    from twin.modelling.joint_parameters import JointParameters
+    from twin.modelling.single_joint import JointPlant
+    from twin.system import Twin
+
+    g = greybox_bench()
+    twin = Twin()
+    steps = round(g["identification_greybox_rollout_simulated_s"] / twin.dt)
+    plant = JointPlant(JointParameters.from_dict(twin_parameters(twin, "body")))
+    bare = steps * plant.bare_cpu_per_step()
+    cpu = g["identification_greybox_cpu_s"]
+    return [
+        ["evaluations", g["identification_greybox_evaluations"]],
+        ["rollouts (each evaluation: the point and its four forward differences)",
+         g["identification_greybox_rollouts"]],
+        ["simulated s per rollout", g["identification_greybox_simulated_s"]],
+        ["simulated s stepped", g["identification_greybox_rollout_simulated_s"]],
+        ["fit CPU s", cpu],
+        ["bare mj_step CPU s for the same steps", bare],
+        ["fit over bare", cpu / bare],
+    ]  # fmt: skip
+
+
+def stage_rows(stats: pstats.Stats, names: tuple[str, ...]) -> list[list]:
+    """The calls and cumulative seconds of the functions named ``names`` in ``stats``.
+
+    Parameters
+    ----------
+    stats
+        A profile.
+    names
+        Function names (a name defined in several modules gives a row each).
+
+    Returns
+    -------
+    list of list
+        ``[function, calls, cumulative_s]`` rows, in the order of ``names``.
+    """
+    rows = []
+    for name in names:
+        for func, (_cc, calls, _tt, cumulative, _callers) in stats.stats.items():
+            if func[2] == name:
+                rows.append([_label(func), calls, cumulative])
+    return rows
+
+
+#: The stages of ``identify`` profiled by :func:`identify_rows`.
+IDENTIFY_STAGES = (
+    "identify_joint", "run_experiment", "_step_test_k", "fit_models", "assess_blackbox",
+    "fit_greybox", "fresh_validation", "greybox_second_order",
+)  # fmt: skip
+
+
+def identify_rows(joint: str = "body") -> list[list]:
+    """The default ``tasrobot identify --joint JOINT`` stage by stage, CPU seconds.
+
+    Parameters
+    ----------
+    joint
+        The DC joint.
+
+    Returns
+    -------
+    list of list
+        :func:`stage_rows` of :data:`IDENTIFY_STAGES`.
+    """
+    from tasrobot.bench.identification import identify_bench
+
+    profiler = cProfile.Profile(time.process_time)
+    profiler.runcall(identify_bench, joint)
+    return stage_rows(pstats.Stats(profiler), IDENTIFY_STAGES)
+
+
 def sections() -> list:
     """The topic's sections (for :data:`tasrobot.measurements.TOPICS`)."""
     from tasrobot.measurements import Section
@@ -190,6 +288,26 @@ def sections() -> list:
                 profile_rows(build()[2]),
             )
         )
+    out.append(
+        Section(
+            "Grey-box fit: the body at the thesis's settings",
+            "The fit from the black-box start as `make bench` times it; CPU seconds of "
+            "this process (rollout threads included) against bare `mj_step` of the "
+            "one-joint model for the same steps.",
+            ["quantity", "value"],
+            greybox_rows(),
+        )
+    )
+    out.append(
+        Section(
+            "identify --joint body, stage by stage",
+            "The command's default run on a fresh twin under cProfile: calls and "
+            "cumulative CPU seconds of the process per stage (`run_experiment` counts "
+            "both records).",
+            ["stage", "calls", "cpu_s"],
+            identify_rows(),
+        )
+    )
     out.append(
         Section(
             "Calibration check: the elbow's experiments",

@@ -22,6 +22,7 @@ Python); without it the joint has the MJCF's base level. The MJCF's drive offset
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -43,9 +44,6 @@ _UNUSED_STAGES = (
     | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     | mujoco.mjtDisableBit.mjDSBL_WARMSTART
 )
-#: Threads of one batched rollout: one per model (a Jacobian's five on two cores finish
-#: together, where two threads would leave one core idle for the fifth rollout).
-
 #: Physics steps per chunk of the position-dependent plant (:meth:`JointPlant.simulate`):
 #: a multiple of the static level's update interval; longer chunks mean fewer calls, and
 #: more steps stepped twice when a chunk meets the tight spot.
@@ -158,6 +156,30 @@ class JointPlant:
         act.biasprm = bias
         return spec.compile()
 
+    def bare_cpu_per_step(self, nsteps: int = 200_000) -> float:
+        """CPU seconds per bare ``mj_step`` of the model at the start values under a
+        constant drive: the floor of a rollout's cost per physics step.
+
+        Parameters
+        ----------
+        nsteps
+            Steps timed (at least 1).
+
+        Returns
+        -------
+        float
+            Seconds of this process's CPU time per step.
+        """
+        import time
+
+        model = self.build(self.start_values())
+        data = mujoco.MjData(model)
+        data.ctrl[0] = 1.0
+        nsteps = max(1, int(nsteps))
+        t0 = time.process_time()
+        mujoco.mj_step(model, data, nsteps)
+        return (time.process_time() - t0) / nsteps
+
     def armature_voltages(self, input_codes: np.ndarray, codes_per_volt: float) -> np.ndarray:
         """The armature voltage per sample: G_id × DAC V, clipped at the saturations."""
         p = self.params
@@ -192,15 +214,33 @@ class JointPlant:
         return q * p.pot_v_per_rad * codes_per_volt
 
     def _rollout(self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int):
-        """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
-        on a thread each, the drive offset's torque as ``qfrc_applied``."""
-        size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        state = self._states(models, np.zeros((len(models), size)), ctrl)
-        # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
-        # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
-        q = np.zeros((len(models), n))
-        q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
-        return q
+        """Angles (rad, from 0) at every sample: each model stepped from rest on a thread of
+        its own (``mj_step`` releases the GIL; a Jacobian's five on two cores finish
+        together, where two threads would leave one core idle for the fifth), the drive
+        offset's torque as ``qfrc_applied``.
+
+        The drive is piecewise constant (held over the sample interval, set
+        ``delay_steps`` after the sample instant), so each model takes ``mj_step`` with
+        ``nstep`` between the instants where the drive changes or a sample is taken: the
+        same steps as ``mujoco.rollout`` with a control per step, bit for bit, without a
+        state written out at every step."""
+        steps = n * per
+        cuts = sorted(set(range(0, steps, per)) | set(range(self.delay_steps, steps, per)))
+        spans = list(zip(cuts, [*cuts[1:], steps], strict=True))
+
+        def run(m: mujoco.MjModel) -> np.ndarray:
+            d = mujoco.MjData(m)
+            d.qfrc_applied[0] = self.offset_torque_nm
+            q = np.zeros(n)
+            for a, b in spans:
+                d.ctrl[0] = ctrl[a]
+                mujoco.mj_step(m, d, b - a)
+                if b % per == 0 and b < steps:
+                    q[b // per] = d.qpos[0]
+            return q
+
+        with ThreadPoolExecutor(max_workers=len(models)) as pool:
+            return np.array(list(pool.map(run, models)))
 
     def _states(
         self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray

@@ -7,8 +7,8 @@ physical model it is: the motor's electrics (R, K, L), the gear N, the total ine
 viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
 identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
 :class:`twin.modelling.single_joint.JointPlant` — a single-joint MJCF built with MjSpec from
-the joint's parameters and rolled out natively (``mujoco.rollout``, several parameter sets
-per call).
+the joint's parameters and stepped natively (several parameter sets per call, a thread
+each).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
 level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``

@@ -205,14 +205,16 @@ def greybox_rows() -> list[list]:
     cpu = g["identification_greybox_cpu_s"]
     return [
         ["evaluations", g["identification_greybox_evaluations"]],
-        ["rollouts (each evaluation: the point and its four forward differences)",
-         g["identification_greybox_rollouts"]],
+        [
+            "rollouts (each evaluation: the point and its four forward differences)",
+            g["identification_greybox_rollouts"],
+        ],
         ["simulated s per rollout", g["identification_greybox_simulated_s"]],
         ["simulated s stepped", g["identification_greybox_rollout_simulated_s"]],
         ["fit CPU s", cpu],
         ["bare mj_step CPU s for the same steps", bare],
         ["fit over bare", cpu / bare],
-    ]  # fmt: skip
+    ]
 
 
 def stage_rows(stats: pstats.Stats, names: tuple[str, ...]) -> list[list]:

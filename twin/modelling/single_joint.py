@@ -3,7 +3,8 @@
 :class:`JointPlant` is a single-joint MJCF built with MjSpec from a joint's
 :class:`twin.modelling.joint_parameters.JointParameters` (a hinge with the joint's total
 inertia and damping, driven by a copy of its native ``dcmotor`` with the LuGre dry
-friction), rolled out natively with ``mujoco.rollout`` for several parameter sets at once:
+friction), stepped natively for several parameter sets at once, a thread each (``mj_step``
+in runs between the drive's changes; ``mujoco.rollout`` near the tight spot):
 the grey-box model of :mod:`identification.greybox`. The analog board's identification path
 is applied to the DAC codes here (gain, clip at the saturations, hold over the sample
 interval, the twin's one-timestep drive hold and board sampling as a delay of whole physics

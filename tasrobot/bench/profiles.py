@@ -253,7 +253,7 @@ def identify_rows(joint: str = "body") -> list[list]:
     Parameters
     ----------
     joint
-        The DC joint.
+        ``body``, ``shoulder`` or ``elbow``: whose run is profiled.
 
     Returns
     -------

@@ -3,7 +3,8 @@
 :class:`JointPlant` is a single-joint MJCF built with MjSpec from a joint's
 :class:`twin.modelling.joint_parameters.JointParameters` (a hinge with the joint's total
 inertia and damping, driven by a copy of its native ``dcmotor`` with the LuGre dry
-friction), rolled out natively with ``mujoco.rollout`` for several parameter sets at once:
+friction), stepped natively for several parameter sets at once, a thread each (``mj_step``
+in runs between the drive's changes; ``mujoco.rollout`` near the tight spot):
 the grey-box model of :mod:`identification.greybox`. The analog board's identification path
 is applied to the DAC codes here (gain, clip at the saturations, hold over the sample
 interval, the twin's one-timestep drive hold and board sampling as a delay of whole physics
@@ -23,6 +24,7 @@ it, a constant ``qfrc_applied``.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -44,9 +46,6 @@ _UNUSED_STAGES = (
     | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     | mujoco.mjtDisableBit.mjDSBL_WARMSTART
 )
-#: Threads of one batched rollout: one per model (a Jacobian's five on two cores finish
-#: together, where two threads would leave one core idle for the fifth rollout).
-
 #: Physics steps per chunk of the position-dependent plant (:meth:`JointPlant.simulate`):
 #: a multiple of the static level's update interval; longer chunks mean fewer calls, and
 #: more steps stepped twice when a chunk meets the tight spot.
@@ -166,6 +165,30 @@ class JointPlant:
         act.biasprm = bias
         return spec.compile()
 
+    def bare_cpu_per_step(self, nsteps: int = 200_000) -> float:
+        """CPU seconds per bare ``mj_step`` of the model at the start values under a
+        constant drive: the floor of a rollout's cost per physics step.
+
+        Parameters
+        ----------
+        nsteps
+            Steps timed (at least 1).
+
+        Returns
+        -------
+        float
+            Seconds of this process's CPU time per step.
+        """
+        import time
+
+        model = self.build(self.start_values())
+        data = mujoco.MjData(model)
+        data.ctrl[0] = 1.0
+        nsteps = max(1, int(nsteps))
+        t0 = time.process_time()
+        mujoco.mj_step(model, data, nsteps)
+        return (time.process_time() - t0) / nsteps
+
     def armature_voltages(self, input_codes: np.ndarray, codes_per_volt: float) -> np.ndarray:
         """The armature voltage per sample: G_id × DAC V, clipped at the saturations."""
         p = self.params
@@ -203,16 +226,34 @@ class JointPlant:
     def _rollout(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
     ) -> np.ndarray:
-        """Angles (rad, from 0) at every sample: all models in one ``mujoco.rollout`` call
-        on a thread each, each model's drive-offset torque (``torques``) as
-        ``qfrc_applied``."""
-        size = mujoco.mj_stateSize(models[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        state = self._states(models, np.zeros((len(models), size)), ctrl, torques)
-        # Full-physics state: time, qpos, qvel, act...; qpos is column 1. state[:, i] is after
-        # step i + 1, so the sample at the start of interval k is state[:, k·per − 1].
-        q = np.zeros((len(models), n))
-        q[:, 1:] = state[:, per - 1 : (n - 1) * per : per, 1]
-        return q
+        """Angles (rad, from 0) at every sample: each model stepped from rest on a thread of
+        its own (``mj_step`` releases the GIL; a Jacobian's five on two cores finish
+        together, where two threads would leave one core idle for the fifth), each model's
+        drive-offset torque (``torques``, N·m) as ``qfrc_applied``.
+
+        The drive is piecewise constant (held over the sample interval, set
+        ``delay_steps`` after the sample instant), so each model takes ``mj_step`` with
+        ``nstep`` between the instants where the drive changes or a sample is taken: the
+        same steps as ``mujoco.rollout`` with a control per step, bit for bit, without a
+        state written out at every step."""
+        steps = n * per
+        cuts = sorted(set(range(0, steps, per)) | set(range(self.delay_steps, steps, per)))
+        spans = list(zip(cuts, [*cuts[1:], steps], strict=True))
+
+        def run(model_torque: tuple[mujoco.MjModel, float]) -> np.ndarray:
+            m, torque = model_torque
+            d = mujoco.MjData(m)
+            d.qfrc_applied[0] = torque
+            q = np.zeros(n)
+            for a, b in spans:
+                d.ctrl[0] = ctrl[a]
+                mujoco.mj_step(m, d, b - a)
+                if b % per == 0 and b < steps:
+                    q[b // per] = d.qpos[0]
+            return q
+
+        with ThreadPoolExecutor(max_workers=len(models)) as pool:
+            return np.array(list(pool.map(run, zip(models, torques, strict=True))))
 
     def _states(
         self, models: list[mujoco.MjModel], state0: np.ndarray, ctrl: np.ndarray, torques

@@ -71,6 +71,26 @@ def linear_record() -> Callable:
 #: joins the xdist group of that fixture's name.
 SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
+#: The costliest groups, costliest first, sent to the workers before all others (which
+#: follow in collection order): ``--dist loadgroup`` hands out groups in the order of the
+#: collection, and a costly group handed out last runs alone while the other worker idles.
+#: Each notebook run is a group of its own (tests/test_notebooks.py).
+FIRST_GROUPS = (
+    "notebook 01_identification.ipynb",
+    "tests/test_assess.py",
+    "notebook 02_compensator_tuning.ipynb",
+    "tests/test_greybox.py",
+    "notebook 04_choosing_a_structure.ipynb",
+    "tests/test_workflow.py",
+    "notebook 03_teach_and_replay.ipynb",
+    "tests/test_cli.py",
+    "notebook 05_digital_control.ipynb",
+    "tests/test_calibration_directional.py",
+    "tests/test_boundaries.py",
+    "dask_scheduler",
+    "example_replay",
+)
+
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Group the tests for ``--dist loadgroup``: by file, a shared fixture's users as one.
@@ -93,6 +113,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.get_closest_marker("xdist_group") is None:
             group = shared.get(item.path, item.nodeid.split("::")[0])
             item.add_marker(pytest.mark.xdist_group(group))
+    first = {name: rank for rank, name in enumerate(FIRST_GROUPS)}
+    items.sort(key=lambda item: first.get(_group(item), len(first)))
+
+
+def _group(item: pytest.Item) -> str:
+    """The name of the item's ``xdist_group``."""
+    return item.get_closest_marker("xdist_group").args[0]
 
 
 #: Workers of the shared cluster: one per core of the two-core CI machine.

@@ -72,8 +72,10 @@ def _tests_pass(record) -> bool:
     return r.autocorrelation_ok and r.cross_correlation_ok
 
 
-#: The same claim on each joint: the elbow in the default suite, the shoulder in ``-m slow``.
-@pytest.mark.parametrize("joint", [pytest.param("shoulder", marks=pytest.mark.slow), "elbow"])
+#: The claim of the test above on the other joints, in ``-m slow`` (the body's stands for it
+#: in the default suite).
+@pytest.mark.slow
+@pytest.mark.parametrize("joint", ["shoulder", "elbow"])
 def test_residual_tests_pass_on_the_frictionless_joint_and_flag_the_friction(tmp_path, joint):
     path = write_altered_model(PlantChanges(joint=joint, friction=False), tmp_path / "j.xml")
     settings = thesis_settings(joint, samples=1400)
@@ -81,13 +83,14 @@ def test_residual_tests_pass_on_the_frictionless_joint_and_flag_the_friction(tmp
     assert not _tests_pass(run_experiment(Twin(), settings))
 
 
-#: The same claim on each altered body: the armature's in the default suite (the case the
-#: record length was chosen for), the other two in ``-m slow``.
+#: The same claim on altered bodies, in ``-m slow`` (the committed body's stands for it in
+#: the default suite); the armature x 2 is the case the record length was chosen for.
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "changes",
     [
-        pytest.param(dict(resistance=1.5), id="R x 1.5", marks=pytest.mark.slow),
-        pytest.param(dict(link_mass=20.0), id="link mass x 20", marks=pytest.mark.slow),
+        pytest.param(dict(resistance=1.5), id="R x 1.5"),
+        pytest.param(dict(link_mass=20.0), id="link mass x 20"),
         pytest.param(dict(armature=2.0), id="armature x 2"),
     ],
 )

@@ -139,9 +139,15 @@ def test_decades_outside_the_section_4_7_range() -> None:
     assert ec._decades_outside(np.array([1e-11, 1e-6])) == pytest.approx(2.0)
 
 
-@pytest.fixture(scope="module")
-def twin_checks() -> list[ec.EstimatorCheck]:
-    return ec.measure_checks(None)
+@pytest.fixture(
+    scope="module",
+    params=[("elbow",), pytest.param(thesis.DC_JOINTS, marks=pytest.mark.slow)],
+    ids=["elbow", "every-joint"],
+)
+def twin_checks(request) -> list[ec.EstimatorCheck]:
+    """The §4.7 checks on the twin: the elbow's record (the shortest of the three) in the
+    default suite, every joint's in ``-m slow``."""
+    return ec.measure_checks(None, joints=request.param)
 
 
 def test_the_twin_checks_are_consistent_with_their_records(twin_checks) -> None:

@@ -1,10 +1,12 @@
-"""Every ``tasrobot`` command on a bad input, as a user runs it: a subprocess in a folder of files.
+"""Every ``tasrobot`` command on a bad input, in a folder of files.
 
 Each run must exit 2 with one ``tasrobot CMD: error: ...`` line, print no traceback,
 and leave every file that was there byte-identical with none added (no temporary, no
-lock). Then the things only a real process shows: two runs that want the same
-recording (the second is refused at its start, naming ``--overwrite`` or the lock, and
-the first one's file survives), and Ctrl-C while the command is still loading (exit 130).
+lock). The default suite runs each command through ``main`` in this process; ``-m slow``
+runs each as a user does, a subprocess of its own. Then the things only a real process
+shows: two runs that want the same recording (the second is refused at its start,
+naming ``--overwrite`` or the lock, and the first one's file survives), and Ctrl-C while
+the command is still loading (exit 130).
 """
 
 from __future__ import annotations
@@ -87,6 +89,35 @@ def test_every_command_has_a_bad_run() -> None:
     assert set(BAD_RUNS) == set(COMMANDS)
 
 
+def _refused(command: str, code: int, out: str, err: str) -> None:
+    """The run exited 2 with one ``tasrobot COMMAND: error:`` line naming the bad input."""
+    assert code == 2, err
+    assert "Traceback" not in err + out
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"tasrobot {command}: error: ") and BAD_RUNS[command][1] in last, last
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory) -> Path:
+    """The folder of files, built once: each in-process run checks it leaves it unchanged."""
+    return _folder(tmp_path_factory.mktemp("cli"))
+
+
+@pytest.mark.parametrize("command", sorted(BAD_RUNS))
+def test_bad_input_in_process_exits_2_and_changes_no_file(lab, command, capsys, monkeypatch):
+    from tasrobot.cli import main
+
+    monkeypatch.chdir(lab)
+    before = _snapshot(lab)
+    try:
+        code = main(BAD_RUNS[command][0])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    out, err = capsys.readouterr()
+    _refused(command, code, out, err)
+    assert _snapshot(lab) == before
+
+
 @pytest.fixture(scope="module")
 def bad_runs(tmp_path_factory):
     """Every bad run at once (they are independent), the folder before and after them."""
@@ -108,14 +139,11 @@ def bad_runs(tmp_path_factory):
     return done, before, _snapshot(lab)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", sorted(BAD_RUNS))
 def test_bad_input_exits_2_without_traceback_and_changes_no_file(bad_runs, command) -> None:
     done, before, after = bad_runs
-    code, out, err = done[command]
-    assert code == 2, err
-    assert "Traceback" not in err + out
-    last = err.strip().splitlines()[-1]
-    assert last.startswith(f"tasrobot {command}: error: ") and BAD_RUNS[command][1] in last, last
+    _refused(command, *done[command])
     assert after == before
 
 

@@ -56,7 +56,11 @@ def _check(result, truth):
     assert off <= _unreliable(result.warnings()), (bb, truth, result.warnings())
 
 
-@pytest.mark.parametrize("index", [0, 1, 2, 3])
+#: The same claim on each altered body: the one with another friction (the method was not
+#: tuned on it) in the default suite, the other three in ``-m slow``.
+@pytest.mark.parametrize(
+    "index", [pytest.param(i, marks=pytest.mark.slow) for i in (0, 1, 2)] + [3]
+)
 def test_black_box_on_an_altered_plant_is_within_10_percent_or_warns(plants, index):
     """Friction on, the thesis's method alone: the black-box k is low on these plants, so
     its warnings must name k (and any time constant off by 10 %) unreliable."""

@@ -68,11 +68,17 @@ def _execute(path: Path, workdir: Path):
     raise AssertionError("unreachable")
 
 
+def _marks(run: tuple[str, str | None]) -> list:
+    """A run's marks: its own ``xdist_group`` (each run is a kernel of its own, so ``make
+    test``'s two workers share the runs out), and ``slow`` for :data:`SLOW_RUNS`."""
+    name, backend = run
+    group = pytest.mark.xdist_group(f"notebook {name}" + (f" {backend}" if backend else ""))
+    return [group, pytest.mark.slow] if run in SLOW_RUNS else [group]
+
+
 @pytest.fixture(
     scope="module",
-    params=[
-        pytest.param(run, marks=[pytest.mark.slow] if run in SLOW_RUNS else []) for run in RUNS
-    ],
+    params=[pytest.param(run, marks=_marks(run)) for run in RUNS],
     ids=[f"{n}-MPLBACKEND-{b or 'unset'}" for n, b in RUNS],
 )
 def executed(request, tmp_path_factory):

@@ -39,6 +39,38 @@ BODY_PARAMS = {
 }
 
 
+def walk_blueprint(node):
+    """Every view and container below a Rerun blueprint node (depth first)."""
+    yield node
+    for c in getattr(node, "contents", None) or []:
+        yield from walk_blueprint(c)
+
+
+def blueprint_plots(node) -> dict:
+    """The time-series views below a blueprint node, by name."""
+    import rerun.blueprint as rrb
+
+    return {v.name: v for v in walk_blueprint(node) if isinstance(v, rrb.TimeSeriesView)}
+
+
+def offset_scene(tmp_path: Path, values) -> str:
+    """Path of a copy of the project's scene (``tmp_path/scene.xml``) with the drive offsets
+    (V, one a DC joint; :mod:`twin.drive_offset`) set to ``values`` (None: unedited)."""
+    import mujoco
+
+    from twin.drive_offset import NUMERIC
+    from twin.mjcf.paths import scene_path
+
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    if values is not None:
+        num = spec.add_numeric()
+        num.name = NUMERIC
+        num.data = list(values)
+    path = tmp_path / "scene.xml"
+    path.write_text(spec.to_xml())
+    return str(path)
+
+
 @pytest.fixture
 def body_params() -> dict:
     """A fresh copy of :data:`BODY_PARAMS`."""

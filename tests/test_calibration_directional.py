@@ -8,6 +8,7 @@ import json
 import mujoco
 import numpy as np
 import pytest
+from conftest import offset_scene
 
 import thesis
 from calibration import directional as dr
@@ -15,23 +16,12 @@ from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
 from lab.steptest import step_metrics
 from tasrobot.output import json_ready
-from twin.drive_offset import NUMERIC
 from twin.labmaster import CODES_PER_VOLT
 from twin.mjcf.paths import scene_path
 
 #: Table 5.2-2's k pairs read as one k and a constant drive offset (V at the armature):
 #: slope± = k·(±Q± + V_o) (docs/thesis-errata.md#drive-offset).
 OFFSETS_V = (-0.128, -0.142, -0.257)
-
-
-def _offset_scene(tmp_path, values) -> str:
-    spec = mujoco.MjSpec.from_file(str(scene_path()))
-    num = spec.add_numeric()
-    num.name = NUMERIC
-    num.data = list(values)
-    path = tmp_path / "scene.xml"
-    path.write_text(spec.to_xml())
-    return str(path)
 
 
 def test_the_step_gains_are_table_5_4_1_minimum_gains() -> None:
@@ -181,7 +171,7 @@ def test_a_drive_offset_gives_table_5_2_2_its_direction_dependence(tmp_path, det
     predicts (within 15 % of the prediction, over the tight spot's own asymmetry:
     docs/decisions.md#directional-tight-spot), and shifts both Vd of Table 5.3-1 by V_o
     (within 0.1 V)."""
-    shifted = dr.measure_details(_offset_scene(tmp_path, OFFSETS_V))
+    shifted = dr.measure_details(offset_scene(tmp_path, OFFSETS_V))
     for plain, d, vo in zip(details, shifted, OFFSETS_V, strict=True):
         predicted = (1.0 - vo / d.q_neg_v) / (1.0 + vo / d.q_pos_v) - 1.0
         assert d.k_asymmetry - plain.k_asymmetry == pytest.approx(predicted, rel=0.15), d.joint

@@ -43,51 +43,44 @@ def test_complex_poles_have_no_time_constants() -> None:
     assert form.a**2 < 4 * form.b
 
 
+def _given_motor(k: float, form) -> dc_motor.DCMotor | None:
+    """:func:`dc_motor.given_motor` of ``MOTOR``'s R, K and gear at ``k`` and ``form``'s T3, T4."""
+    return dc_motor.given_motor(
+        k,
+        form.T3,
+        form.T4,
+        resistance_ohm=MOTOR.resistance_ohm,
+        motor_constant_nm_per_a=MOTOR.motor_constant_nm_per_a,
+        gear=MOTOR.gear,
+        gain=GAIN,
+    )
+
+
 def test_given_motor_inverts_forward() -> None:
     form = dc_motor.forward(MOTOR, GAIN)
-    back = dc_motor.given_motor(
+    back = _given_motor(form.k, form)
+    assert back is not None
+    assert back == pytest.approx(MOTOR, rel=1e-9)
+    too_fast = _given_motor(1e3, form)
+    assert too_fast is None  # would need a negative damping
+
+
+def _given_viscous_ratio(form, viscous_per_s: float) -> dc_motor.DCMotor:
+    """:func:`dc_motor.given_viscous_ratio` of ``MOTOR``'s R and gear at ``form``'s k, T3, T4."""
+    return dc_motor.given_viscous_ratio(
         form.k,
         form.T3,
         form.T4,
         resistance_ohm=MOTOR.resistance_ohm,
-        motor_constant_nm_per_a=MOTOR.motor_constant_nm_per_a,
         gear=MOTOR.gear,
+        viscous_per_s=viscous_per_s,
         gain=GAIN,
     )
-    assert back is not None
-    assert back == pytest.approx(MOTOR, rel=1e-9)
-    too_fast = dc_motor.given_motor(
-        1e3,
-        form.T3,
-        form.T4,
-        resistance_ohm=MOTOR.resistance_ohm,
-        motor_constant_nm_per_a=MOTOR.motor_constant_nm_per_a,
-        gear=MOTOR.gear,
-        gain=GAIN,
-    )
-    assert too_fast is None  # would need a negative damping
 
 
 def test_given_viscous_ratio_inverts_forward() -> None:
     form = dc_motor.forward(MOTOR, GAIN)
     beta = MOTOR.damping_nms_per_rad / MOTOR.inertia_kg_m2
-    back = dc_motor.given_viscous_ratio(
-        form.k,
-        form.T3,
-        form.T4,
-        resistance_ohm=MOTOR.resistance_ohm,
-        gear=MOTOR.gear,
-        viscous_per_s=beta,
-        gain=GAIN,
-    )
-    assert back == pytest.approx(MOTOR, rel=1e-9)
+    assert _given_viscous_ratio(form, beta) == pytest.approx(MOTOR, rel=1e-9)
     with pytest.raises(ValueError, match="viscous ratio"):
-        dc_motor.given_viscous_ratio(
-            form.k,
-            form.T3,
-            form.T4,
-            resistance_ohm=MOTOR.resistance_ohm,
-            gear=MOTOR.gear,
-            viscous_per_s=form.a,
-            gain=GAIN,
-        )
+        _given_viscous_ratio(form, form.a)

@@ -6,22 +6,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from conftest import offset_scene
 
 from twin.arm import Arm
 from twin.drive_offset import MAX_OFFSET_V, NUMERIC
-from twin.mjcf.paths import scene_path
-
-
-def _scene(tmp_path, values) -> str:
-    """A copy of the project's scene with ``drive_offset_v`` set (None: unedited)."""
-    spec = mujoco.MjSpec.from_file(str(scene_path()))
-    if values is not None:
-        num = spec.add_numeric()
-        num.name = NUMERIC
-        num.data = list(values)
-    path = tmp_path / "scene.xml"
-    path.write_text(spec.to_xml())
-    return str(path)
 
 
 def _run(arm: Arm, volts: tuple[float, float, float], steps: int = 400) -> np.ndarray:
@@ -32,8 +20,8 @@ def _run(arm: Arm, volts: tuple[float, float, float], steps: int = 400) -> np.nd
 
 
 def test_without_the_numeric_the_twin_is_unchanged(tmp_path) -> None:
-    plain = Arm(_scene(tmp_path, None))
-    zeros = Arm(_scene(tmp_path, (0.0, 0.0, 0.0)))
+    plain = Arm(offset_scene(tmp_path, None))
+    zeros = Arm(offset_scene(tmp_path, (0.0, 0.0, 0.0)))
     assert not np.any(plain.data.qfrc_applied) and not np.any(zeros.data.qfrc_applied)
     np.testing.assert_array_equal(_run(plain, (3.0, -4.0, 5.0)), _run(zeros, (3.0, -4.0, 5.0)))
 
@@ -41,8 +29,8 @@ def test_without_the_numeric_the_twin_is_unchanged(tmp_path) -> None:
 def test_the_offset_is_the_armature_voltage_whose_stall_torque_it_is(tmp_path) -> None:
     """The torque applied equals the motor's torque held at the offset voltage, at stall."""
     offsets = (0.5, -0.3, 0.8)
-    arm = Arm(_scene(tmp_path, offsets))
-    ref = Arm(_scene(tmp_path, None))
+    arm = Arm(offset_scene(tmp_path, offsets))
+    ref = Arm(offset_scene(tmp_path, None))
     ref.set_fixture("shoulder")
     ref.model.dof_armature[:] += 1e6  # the joints held at stall: no back-emf, whatever friction
     ref.set_armature_voltages(*offsets)
@@ -60,7 +48,7 @@ def test_the_offset_is_the_armature_voltage_whose_stall_torque_it_is(tmp_path) -
 
 
 def test_reset_and_restore_keep_the_torques(tmp_path) -> None:
-    arm = Arm(_scene(tmp_path, (0.2, -0.2, 0.1)))
+    arm = Arm(offset_scene(tmp_path, (0.2, -0.2, 0.1)))
     applied = arm.data.qfrc_applied.copy()
     snap = arm.snapshot()
     arm.data.qfrc_applied[:] = 0.0
@@ -74,5 +62,5 @@ def test_reset_and_restore_keep_the_torques(tmp_path) -> None:
 @pytest.mark.parametrize("values", [(0.1, 0.2), (0.0, 0.0, 2.5), (-3.0, 0.0, 0.0)])
 def test_a_bad_numeric_is_refused(tmp_path, values) -> None:
     with pytest.raises(ValueError, match=NUMERIC):
-        Arm(_scene(tmp_path, values))
+        Arm(offset_scene(tmp_path, values))
     assert MAX_OFFSET_V < 2.5

@@ -95,6 +95,17 @@ def _damage(text: str, data) -> str:
     return "".join(lines[:k] + [data.draw(st.text(max_size=70)) + "\n"] + lines[k:])
 
 
+def _read_or_refused(read, path, text: str):
+    """``read(path)`` of ``text`` written to ``path``; None where the reader refuses it with
+    a clean error (:func:`_assert_clean_error`)."""
+    path.write_text(text, encoding="utf-8")
+    try:
+        return read(path)
+    except ValueError as exc:
+        _assert_clean_error(exc, path, len(text.splitlines()))
+        return None
+
+
 @SETTINGS
 @given(records=st.lists(_record, min_size=0, max_size=8), data=st.data())
 def test_recording_reader_returns_valid_sets_or_names_file_and_line(folder, records, data):
@@ -105,12 +116,8 @@ def test_recording_reader_returns_valid_sets_or_names_file_and_line(folder, reco
         except ValueError:  # a value too wide for its field: write the field anyway
             rows.append(f"{i:5d}" + "".join(f"{v:10d}" for v in r[:5]) + f"{r[5]:5d}")
     text = _damage("".join(row + "\n" for row in rows), data)
-    path = folder / "FUZZ.DAT"
-    path.write_text(text, encoding="utf-8")
-    try:
-        rec = read_recording(path)
-    except ValueError as exc:
-        _assert_clean_error(exc, path, len(text.splitlines()))
+    rec = _read_or_refused(read_recording, folder / "FUZZ.DAT", text)
+    if rec is None:
         return
     assert len(rec) >= 1
     for s in rec.sets:
@@ -160,13 +167,10 @@ _points = st.lists(
 @SETTINGS
 @given(points=_points, mode=st.sampled_from("KA"), data=st.data())
 def test_job_reader_returns_valid_job_or_names_file_and_line(folder, points, mode, data):
-    text = _damage(_job_text(folder, np.array(points), mode), data)
-    path = folder / "FUZZ.JOB"
-    path.write_text(text, encoding="utf-8")
-    try:
-        job = read_job(path)
-    except ValueError as exc:
-        _assert_clean_error(exc, path, len(text.splitlines()))
+    job = _read_or_refused(
+        read_job, folder / "FUZZ.JOB", _damage(_job_text(folder, np.array(points), mode), data)
+    )
+    if job is None:
         return
     assert _in_range(job.start, FIELDS[:5])
     for sec in job.sections:

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
+from conftest import blueprint_plots as _plots
+from conftest import walk_blueprint as _walk
 
 from tasrobot.layouts import PARAMETER_COLOURS, STAGES, new_recording
 from viz.layout import (
@@ -15,17 +17,6 @@ from viz.layout import (
     stage_of,
     unit_of,
 )
-
-
-def _walk(node):
-    """Every view and container below a blueprint node (depth first)."""
-    yield node
-    for c in getattr(node, "contents", None) or []:
-        yield from _walk(c)
-
-
-def _plots(node) -> dict:
-    return {v.name: v for v in _walk(node) if isinstance(v, rrb.TimeSeriesView)}
 
 
 @pytest.mark.parametrize(

@@ -20,6 +20,14 @@ REQUIREMENTS = {
     "elbow": (10.7, (0.8, 2.4)),
 }
 VELOCITY_CONSTANTS = {j: p.k for j, p in thesis.PLANTS.items()}  # Table 5.2-2
+#: The figures a step test reports, in its record and in ``tasrobot step --json``.
+FIGURES = (
+    "overshoot_pct",
+    "rise_time_s",
+    "steady_state_error_deg",
+    "ramp_slope_v_per_s",
+    "saturation_v",
+)
 
 
 @pytest.mark.parametrize("joint", ["body", "shoulder", "elbow"])
@@ -50,15 +58,7 @@ def test_open_loop_saturated_ramp_gives_the_velocity_constant(joint):
 def test_result_fields_and_series():
     r = run_step_test(joint="elbow", volts=-3.0, duration_s=3.0, fixture=True)
     d = r.to_dict()
-    for key in (
-        "overshoot_pct",
-        "rise_time_s",
-        "steady_state_error_deg",
-        "ramp_slope_v_per_s",
-        "saturation_v",
-        "times_s",
-        "pot_v",
-    ):
+    for key in (*FIGURES, "times_s", "pot_v"):
         assert key in d
     assert len(r.times_s) == len(r.pot_v) == 600
     assert r.times_s[1] - r.times_s[0] == pytest.approx(0.005, abs=1e-12)
@@ -141,13 +141,7 @@ def test_cli_json_and_rrd(tmp_path, capsys):
     code = _cli(["--joint", "body", "--volts", "2", "--duration", "2", "--json", "--rrd", str(rrd)])
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
-    for key in (
-        "overshoot_pct",
-        "rise_time_s",
-        "steady_state_error_deg",
-        "ramp_slope_v_per_s",
-        "saturation_v",
-    ):
+    for key in FIGURES:
         assert key in doc
     # a 2 V step is no step the thesis tabulates: no reference, and a note says why
     assert doc["thesis"] == {} and any("no thesis figure" in n for n in doc["notes"])

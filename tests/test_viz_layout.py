@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import rerun.blueprint as rrb
+from conftest import blueprint_plots as _plots
+from conftest import walk_blueprint as _walk
 
 from viz.layout import (
     ROLE_COLOURS,
@@ -33,16 +35,6 @@ TUNING = Stage(
     event_titles={"marks": "marked points"},
 )
 CUSTOM = Stage(name="custom", prefixes=("custom",), layout=lambda paths, logged: rrb.Grid())
-
-
-def _walk(node):
-    yield node
-    for c in getattr(node, "contents", None) or []:
-        yield from _walk(c)
-
-
-def _plots(node) -> dict:
-    return {v.name: v for v in _walk(node) if isinstance(v, rrb.TimeSeriesView)}
 
 
 def test_units_from_the_suffix_and_from_the_stage():

@@ -10,7 +10,11 @@ from tasrobot.cli import main
 
 
 def test_check_json_gives_every_figure_with_thesis_twin_and_residual(capsys) -> None:
-    assert main(["calibrate", "--check", "--joint", "elbow", "--json"]) == 0
+    # one worker: the experiments run here, not on a cluster of the command's own (the
+    # suite's one cluster is the shared fixture's; calibration.plan's dask map is tested
+    # against the serial one in test_calibration_plan.py)
+    argv = ["calibrate", "--check", "--joint", "elbow", "--workers", "1", "--json"]
+    assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)
     assert {"objective", "figures", "joints", "wall_s", "written"} <= set(doc)
     assert doc["written"] is None and doc["objective"] >= 0

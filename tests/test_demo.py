@@ -1,8 +1,11 @@
 """End-to-end tests of ``tasrobot demo``: the recording holds what the simulation did."""
 
+import contextlib
+import io
 import json
 
 import numpy as np
+import pytest
 from rerun.chunk import RrdReader
 
 from tasrobot.cli import main
@@ -52,10 +55,18 @@ def test_logged_joint_angles_equal_the_simulation(tmp_path, capsys):
         assert entity in schema
 
 
-def test_quick_demo_runs_every_stage(tmp_path, capsys):
-    out = tmp_path / "all.rrd"
-    assert main(["demo", "--quick", "--out", str(out), "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out)
+@pytest.fixture(scope="module")
+def quick_demo(tmp_path_factory):
+    """``tasrobot demo --quick --json``, run once: (its summary, its recording's path)."""
+    out = tmp_path_factory.mktemp("demo") / "all.rrd"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["demo", "--quick", "--out", str(out), "--json"]) == 0
+    return json.loads(printed.getvalue()), out
+
+
+def test_quick_demo_runs_every_stage(quick_demo):
+    summary, out = quick_demo
     assert summary["stages"] == ["exercise", "identify", "design", "replay"]
     for joint in ("body", "shoulder", "elbow"):
         assert 0.0 < summary["identify"][joint]["fit_percent"] <= 100.0
@@ -86,11 +97,8 @@ def test_quick_demo_runs_every_stage(tmp_path, capsys):
     assert t_rep.min() > t_ex.max()
 
 
-def test_the_identification_stage_draws_each_joint_arm_on_its_timeline(tmp_path, capsys):
-    out = tmp_path / "identify.rrd"
-    assert main(["demo", "--quick", "--stages", "identify", "--out", str(out), "--json"]) == 0
-    capsys.readouterr()
-    store = RrdReader(out).store()
+def test_the_identification_stage_draws_each_joint_arm_on_its_timeline(quick_demo):
+    store = RrdReader(quick_demo[1]).store()
     for joint in ("body", "shoulder", "elbow"):
         t_pot, _ = _scalars(store, f"/identification/{joint}/measured_v")
         times, poses = read_back(

@@ -13,7 +13,12 @@ their own.
 file's module fixtures, a full-twin identification or a notebook run, are built once, on
 one worker) and every file that uses the shared cluster in one group (so the cluster
 starts once); so do the files that share the example replay. A test's own
-``xdist_group`` mark is kept.
+``xdist_group`` mark is kept (each notebook run has one: a kernel of its own). The
+costliest groups (``FIRST_GROUPS``) are handed out first, so that the two workers finish
+together instead of one running a costly group alone at the end.
+
+Small helpers two test files share (a blueprint's views, a scene with drive offsets) are
+here too; a test file imports them with ``from conftest import ...``.
 """
 
 from __future__ import annotations
@@ -108,19 +113,26 @@ SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 #: collection, and a costly group handed out last runs alone while the other worker idles.
 #: Each notebook run is a group of its own (tests/test_notebooks.py).
 FIRST_GROUPS = (
-    "notebook 01_identification.ipynb",
     "tests/test_assess.py",
-    "notebook 02_compensator_tuning.ipynb",
     "tests/test_greybox.py",
-    "notebook 04_choosing_a_structure.ipynb",
+    "notebook 01_identification.ipynb",
+    "tests/test_demo.py",
     "tests/test_workflow.py",
-    "notebook 03_teach_and_replay.ipynb",
+    "notebook 02_compensator_tuning.ipynb",
+    "tests/test_sweep_runs.py",
     "tests/test_cli.py",
-    "notebook 05_digital_control.ipynb",
+    "tests/test_bench_identification.py",
+    "notebook 04_choosing_a_structure.ipynb",
     "tests/test_calibration_directional.py",
+    "tests/test_calibration_measured.py",
+    "tests/test_calibration_fit.py",
+    "tests/test_cli_bad_input.py",
+    "tests/test_cli_calibrate.py",
     "tests/test_boundaries.py",
     "dask_scheduler",
     "example_replay",
+    "notebook 03_teach_and_replay.ipynb",
+    "notebook 05_digital_control.ipynb",
 )
 
 

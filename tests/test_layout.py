@@ -283,3 +283,20 @@ def test_ci_runs_the_suite_the_slow_studies_and_the_docs() -> None:
     makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
     assert re.search(r"^TEST_WORKERS \?= 2$", makefile, re.MULTILINE)
     assert _make_recipe("test-slow") == ["$(BIN)/python -m pytest -q -m slow"]
+
+
+def test_each_group_make_test_hands_out_first_is_a_group_of_the_suite() -> None:
+    """Each name in conftest's ``FIRST_GROUPS`` is a test file, a notebook run of
+    test_notebooks.py or a shared fixture's group: a stale name would silently stop
+    handing that group out first."""
+    from conftest import FIRST_GROUPS, SHARED_FIXTURES
+
+    notebooks = {p.name for p in (ROOT / "notebooks").glob("*.ipynb")}
+    for name in FIRST_GROUPS:
+        if name.startswith("notebook "):
+            assert name.removeprefix("notebook ") in notebooks, name
+        elif name.startswith("tests/"):
+            assert (ROOT / name).is_file(), name
+        else:
+            assert name in SHARED_FIXTURES, name
+    assert len(set(FIRST_GROUPS)) == len(FIRST_GROUPS)

@@ -44,6 +44,14 @@ BODY_PARAMS = {
 }
 
 
+def repository_python_files(root: Path, skip: set[str]) -> list[Path]:
+    """Every ``.py`` file under ``root`` but in its top-level folders named in ``skip`` or
+    starting with a dot (``.venv``, ``.git``: never walked into), sorted."""
+    tops = [p for p in root.iterdir() if p.name not in skip and not p.name.startswith(".")]
+    paths = [p for top in tops for p in ([top] if top.is_file() else top.rglob("*.py"))]
+    return sorted(p for p in paths if p.suffix == ".py")
+
+
 def walk_blueprint(node):
     """Every view and container below a Rerun blueprint node (depth first)."""
     yield node

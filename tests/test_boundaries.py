@@ -11,6 +11,7 @@ import tokenize
 from pathlib import Path
 
 import pytest
+from conftest import repository_python_files
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Packages above ``twin/``: they reach the arm through ``twin`` (``Arm``, ``Twin``,
@@ -85,10 +86,7 @@ def test_no_mujoco_import_anywhere_else_in_the_project() -> None:
     notebooks' helpers, new packages) reaches MuJoCo through the twin as well."""
     skip = {".venv", ".git", "build", "dist"}
     found = []
-    for path in sorted(ROOT.rglob("*.py")):
-        parts = path.relative_to(ROOT).parts
-        if parts[0] in skip or parts[0] in MUJOCO_ALLOWED or parts[0].startswith("."):
-            continue
+    for path in repository_python_files(ROOT, skip | set(MUJOCO_ALLOWED)):
         if path.relative_to(ROOT).as_posix() in _STILL_IMPORTING:
             continue
         if _imports_mujoco(ast.parse(path.read_text(encoding="utf-8"))):

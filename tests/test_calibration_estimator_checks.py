@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
+from conftest import offset_scene
 
 import thesis
 from calibration import estimator_checks as ec
 from identification import arx, d2c
 from identification.experiment import run_experiment, thesis_settings
-from twin.drive_offset import NUMERIC
-from twin.mjcf.paths import scene_path
 from twin.system import Twin
 
 
@@ -194,22 +192,16 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
     assert c.to_dict()["stop_reason"] == c.stop_reason
 
 
-def test_table_5_2_2s_drive_offset_lengthens_the_twins_shoulder_record(
-    tmp_path, twin_checks
-) -> None:
+def test_table_5_2_2s_drive_offset_lengthens_the_twins_shoulder_record(tmp_path) -> None:
     """The offset Table 5.2-2 implies (−0.142 V, docs/thesis-errata.md#drive-offset) drifts
     the shoulder against the PRBS's own wander, so its record runs longer before the limit
     (today's MJCF: 1024 → 1607 samples, the RLS model then converts)."""
-    spec = mujoco.MjSpec.from_file(str(scene_path()))
-    num = spec.add_numeric()
-    num.name = NUMERIC
-    num.data = [0.0, -0.142, 0.0]
-    path = tmp_path / "scene.xml"
-    path.write_text(spec.to_xml())
-    plain = next(c for c in twin_checks if c.joint == "shoulder")
-    drifting = ec.check_record(
-        run_experiment(Twin(model_path=path), thesis_settings("shoulder")), refine=False
-    )
+
+    def shoulder(model_path: str | None) -> ec.EstimatorCheck:
+        record = run_experiment(Twin(model_path=model_path), thesis_settings("shoulder"))
+        return ec.check_record(record, refine=False)
+
+    plain, drifting = shoulder(None), shoulder(offset_scene(tmp_path, [0.0, -0.142, 0.0]))
     assert plain.stopped_by_limit and drifting.samples > plain.samples + 200
 
 

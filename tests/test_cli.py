@@ -41,13 +41,14 @@ def test_console_script_runs_and_bad_input_is_a_clean_error():
     exe = [sys.executable, "-m", "tasrobot.cli"]
     ok = subprocess.run([*exe, "--help"], capture_output=True, text=True, check=False)
     assert ok.returncode == 0 and "identify" in ok.stdout
+    # a bad input refused before any library loads (d2c's would load python-control first)
     bad = subprocess.run(
-        [*exe, "d2c", "--num", "1", "--den", "1", "-0.5", "--dt", "-1"],
+        [*exe, "bench", "--only", "nothing"],
         capture_output=True,
         text=True,
         check=False,
     )
-    assert bad.returncode == 2
+    assert bad.returncode == 2 and "tasrobot bench: error: --only" in bad.stderr
     assert "Traceback" not in bad.stderr
 
 

@@ -111,16 +111,14 @@ def test_no_record_writes_its_own_to_dict() -> None:
     import ast
     from pathlib import Path
 
+    from conftest import repository_python_files
+
     root = Path(__file__).resolve().parents[1]
     skip = {".venv", ".git", "build", "dist", "tests"}
     found = []
-    for path in sorted(root.rglob("*.py")):
+    for path in repository_python_files(root, skip):
         rel = path.relative_to(root)
-        if (
-            rel.parts[0] in skip
-            or rel.parts[0].startswith(".")
-            or rel == Path("records/__init__.py")
-        ):
+        if rel == Path("records/__init__.py"):
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == "to_dict":

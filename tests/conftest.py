@@ -14,7 +14,12 @@ their own.
 file's module fixtures, a full-twin identification or a notebook run, are built once, on
 one worker) and every file that uses the shared cluster in one group (so the cluster
 starts once); so do the files that share the example replay. A test's own
-``xdist_group`` mark is kept.
+``xdist_group`` mark is kept (each notebook run has one: a kernel of its own). The
+costliest groups (``FIRST_GROUPS``) are handed out first, so that the two workers finish
+together instead of one running a costly group alone at the end.
+
+Small helpers two test files share (a blueprint's views, a scene with drive offsets) are
+here too; a test file imports them with ``from conftest import ...``.
 """
 
 from __future__ import annotations
@@ -38,6 +43,46 @@ BODY_PARAMS = {
     "pot_v_per_rad": 20 / np.radians(270),
     "identification_gain": 16.0,
 }
+
+
+def repository_python_files(root: Path, skip: set[str]) -> list[Path]:
+    """Every ``.py`` file under ``root`` but in its top-level folders named in ``skip`` or
+    starting with a dot (``.venv``, ``.git``: never walked into), sorted."""
+    tops = [p for p in root.iterdir() if p.name not in skip and not p.name.startswith(".")]
+    paths = [p for top in tops for p in ([top] if top.is_file() else top.rglob("*.py"))]
+    return sorted(p for p in paths if p.suffix == ".py")
+
+
+def walk_blueprint(node):
+    """Every view and container below a Rerun blueprint node (depth first)."""
+    yield node
+    for c in getattr(node, "contents", None) or []:
+        yield from walk_blueprint(c)
+
+
+def blueprint_plots(node) -> dict:
+    """The time-series views below a blueprint node, by name."""
+    import rerun.blueprint as rrb
+
+    return {v.name: v for v in walk_blueprint(node) if isinstance(v, rrb.TimeSeriesView)}
+
+
+def offset_scene(tmp_path: Path, values) -> str:
+    """Path of a copy of the project's scene (``tmp_path/scene.xml``) with the drive offsets
+    (V, one a DC joint; :mod:`twin.drive_offset`) set to ``values`` (None: unedited)."""
+    import mujoco
+
+    from twin.drive_offset import NUMERIC
+    from twin.mjcf.paths import scene_path
+
+    spec = mujoco.MjSpec.from_file(str(scene_path()))
+    if values is not None:
+        num = spec.add_numeric()
+        num.name = NUMERIC
+        num.data = list(values)
+    path = tmp_path / "scene.xml"
+    path.write_text(spec.to_xml())
+    return str(path)
 
 
 @pytest.fixture
@@ -100,6 +145,33 @@ def gripper_fk() -> GripperFk:
 
 SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
+#: The costliest groups, costliest first, sent to the workers before all others (which
+#: follow in collection order): ``--dist loadgroup`` hands out groups in the order of the
+#: collection, and a costly group handed out last runs alone while the other worker idles.
+#: Each notebook run is a group of its own (tests/test_notebooks.py).
+FIRST_GROUPS = (
+    "tests/test_assess.py",
+    "tests/test_greybox.py",
+    "notebook 01_identification.ipynb",
+    "tests/test_demo.py",
+    "tests/test_workflow.py",
+    "notebook 02_compensator_tuning.ipynb",
+    "tests/test_sweep_runs.py",
+    "tests/test_cli.py",
+    "tests/test_bench_identification.py",
+    "notebook 04_choosing_a_structure.ipynb",
+    "tests/test_calibration_directional.py",
+    "tests/test_calibration_measured.py",
+    "tests/test_calibration_fit.py",
+    "tests/test_cli_bad_input.py",
+    "tests/test_cli_calibrate.py",
+    "tests/test_boundaries.py",
+    "dask_scheduler",
+    "example_replay",
+    "notebook 03_teach_and_replay.ipynb",
+    "notebook 05_digital_control.ipynb",
+)
+
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Group the tests for ``--dist loadgroup``: by file, a shared fixture's users as one.
@@ -122,6 +194,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.get_closest_marker("xdist_group") is None:
             group = shared.get(item.path, item.nodeid.split("::")[0])
             item.add_marker(pytest.mark.xdist_group(group))
+    first = {name: rank for rank, name in enumerate(FIRST_GROUPS)}
+    items.sort(key=lambda item: first.get(_group(item), len(first)))
+
+
+def _group(item: pytest.Item) -> str:
+    """The name of the item's ``xdist_group``."""
+    return item.get_closest_marker("xdist_group").args[0]
 
 
 #: Workers of the shared cluster: one per core of the two-core CI machine.

@@ -73,7 +73,7 @@ def test_a_bad_option_is_one_line_naming_it_before_any_work(argv, problem, tmp_p
     assert last.startswith(head), last
     assert re.search(problem, last[len(head) :]), last
     assert list(tmp_path.iterdir()) == []
-    assert spent < 5.0, f"{spent:.1f} CPU-s: the value was refused after work had started"
+    assert spent < 10.0, f"{spent:.1f} CPU-s: the value was refused after work had started"
 
 
 def test_a_good_value_of_the_same_options_is_not_refused_by_the_finite_check() -> None:

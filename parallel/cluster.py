@@ -16,7 +16,13 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
-__all__ = ["WORKER_START_METHOD", "embedded_client", "map_ordered", "start_client"]
+__all__ = [
+    "WORKER_START_METHOD",
+    "check_scheduler_address",
+    "embedded_client",
+    "map_ordered",
+    "start_client",
+]
 
 #: How the embedded cluster's nannies start their worker processes: forked from a
 #: fork server (one clean process, started once per process that owns a cluster, that
@@ -46,6 +52,25 @@ def _quiet_ctrl_c_plugin():
     return IgnoreCtrlC()
 
 
+def check_scheduler_address(scheduler: str) -> None:
+    """A Dask scheduler's address (``tcp://HOST:PORT``, or ``HOST:PORT``), or a ValueError.
+
+    Parameters
+    ----------
+    scheduler
+        The address as given (``--scheduler``), checked before anything is written.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        _scheme, location = parse_address(scheduler)
+        parse_host_port(location)
+    except ValueError as exc:
+        raise ValueError(
+            f"--scheduler {scheduler!r} is not a Dask scheduler's address (tcp://HOST:PORT): {exc}"
+        ) from None
+
+
 def start_client(workers: int, scheduler: str | None = None):
     """A Dask client on an embedded cluster of ``workers`` processes, or on ``scheduler``.
 
@@ -68,8 +93,11 @@ def start_client(workers: int, scheduler: str | None = None):
     if scheduler:
         try:
             return Client(scheduler, timeout="10s"), None
-        except OSError as exc:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
+        except (OSError, ValueError) as exc:  # unreachable, or not an address at all
+            raise ValueError(
+                f"cannot reach the Dask scheduler at {scheduler!r} (an address is "
+                f"tcp://HOST:PORT): {exc}"
+            ) from None
     if int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     with (

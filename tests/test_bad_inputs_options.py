@@ -19,6 +19,8 @@ import pytest
 
 from tasrobot.cli import main
 
+SPEC = '[sweep]\nname = "a"\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n'
+
 #: argv -> the refusal's text (a regex on the line after "tasrobot CMD: error: ")
 AUDIT: list[tuple[list[str], str]] = [
     (["step", "--joint", "body", "--volts", "nan"], r"^--volts must be a finite number, got nan"),
@@ -53,12 +55,16 @@ AUDIT: list[tuple[list[str], str]] = [
     (["control", "step", "--kp", "nan"], r"^--kp must be a finite number"),
     (["teach", "NONE.session", "--out", "X.DAT", "--realtime", "1e-9"], r"^--realtime FACTOR"),
     (["sweep", "NONE.toml", "--max-runs", "0"], r"^--max-runs must be in 1..100000, got 0"),
+    (["design", "--joint", "body", "--plant", ".", "--no-twin"], r"^--plant must be 'thesis'"),
+    (["sweep", "S.toml", "--scheduler", "nonsense"], r"^--scheduler 'nonsense' is not a Dask"),
 ]
 
 
 @pytest.mark.parametrize("argv, problem", AUDIT, ids=[" ".join(a) for a, _ in AUDIT])
 def test_a_bad_option_is_one_line_naming_it_before_any_work(argv, problem, tmp_path, capsys):
     os.chdir(tmp_path)
+    if "S.toml" in argv:  # a good spec: the option alone is bad
+        (tmp_path / "S.toml").write_text(SPEC)
     start = time.process_time()
     try:
         code = main(argv)
@@ -72,7 +78,7 @@ def test_a_bad_option_is_one_line_naming_it_before_any_work(argv, problem, tmp_p
     head = f"tasrobot {argv[0]}: error: "
     assert last.startswith(head), last
     assert re.search(problem, last[len(head) :]), last
-    assert list(tmp_path.iterdir()) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["S.toml"] if "S.toml" in argv else [])
     assert spent < 10.0, f"{spent:.1f} CPU-s: the value was refused after work had started"
 
 

@@ -111,7 +111,12 @@ def run(args) -> int:
 
 
 #: The design's words in a refusal, and the options that set them.
-_OPTION_WORDS = {"gain": "--gain", "lag T1, T2": "--lag T1, T2", "target_pm_deg": "--target-pm"}
+_OPTION_WORDS = {
+    "gain": "--gain",
+    "lag T1, T2": "--lag T1, T2",
+    "target_pm_deg": "--target-pm",
+    "plant": "--plant",
+}
 
 
 def _run(args) -> int:

@@ -86,6 +86,10 @@ def run(args) -> int:
     spec = load_spec(args.spec, max_runs=max_runs)  # every key checked before any run
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None:
+        from parallel.cluster import check_scheduler_address
+
+        check_scheduler_address(args.scheduler)  # before the folder is made
     out = Path(args.out) if args.out else Path(f"sweep-{spec.name}")
     with prepare_folder(out, spec) as folder:  # locked: a second sweep into it is refused
         with Progress(spec.n_runs, "sweep", enabled=progress_enabled(args)) as bar:

@@ -53,6 +53,7 @@ AUDIT: list[tuple[list[str], str]] = [
     (["control", "step", "--period", "2"], r"^--period must be in 0.0001..1 s, got 2"),
     (["control", "compare", "--period", "0"], r"^--period must be in 0.0001..1 s, got 0"),
     (["control", "step", "--kp", "nan"], r"^--kp must be a finite number"),
+    (["control", "step", "--volts", "0"], r"^--volts must be a non-zero step"),
     (["teach", "NONE.session", "--out", "X.DAT", "--realtime", "1e-9"], r"^--realtime FACTOR"),
     (["sweep", "NONE.toml", "--max-runs", "0"], r"^--max-runs must be in 1..100000, got 0"),
     (["design", "--joint", "body", "--plant", ".", "--no-twin"], r"^--plant must be 'thesis'"),

@@ -187,6 +187,8 @@ def _run_step(args) -> int:
     from controllers.digital.laws import LAW_NAMES
     from controllers.trajectory.jobfile import MAX_SESSION_S
 
+    if args.volts == 0:
+        raise ValueError("--volts must be a non-zero step, V")
     if not 0 < args.duration <= MAX_SESSION_S:
         raise ValueError(
             f"--duration must be in 0..{MAX_SESSION_S:g} s (a session's longest), "

@@ -57,6 +57,10 @@ AUDIT: list[tuple[list[str], str]] = [
     (["teach", "NONE.session", "--out", "X.DAT", "--realtime", "1e-9"], r"^--realtime FACTOR"),
     (["sweep", "NONE.toml", "--max-runs", "0"], r"^--max-runs must be in 1..100000, got 0"),
     (["design", "--joint", "body", "--plant", ".", "--no-twin"], r"^--plant must be 'thesis'"),
+    (
+        ["design", "--joint", "body", "--plant", "S.toml", "--rrd", "S.toml", "--overwrite"],
+        r"^--rrd recording 'S.toml' is the file being read",
+    ),
     (["sweep", "S.toml", "--scheduler", "nonsense"], r"^--scheduler 'nonsense' is not a Dask"),
 ]
 
@@ -114,3 +118,20 @@ def test_the_slowest_real_time_factor_is_taken_and_one_below_it_refused() -> Non
     )
     with pytest.raises(ValueError, match="--realtime FACTOR must be at least 0.01"):
         LiveRun(Namespace(realtime=MIN_REALTIME * 0.99, live=False, connect=None), None)
+
+
+def test_validate_names_both_files_when_their_sample_intervals_differ(tmp_path, capsys) -> None:
+    import json
+    from pathlib import Path
+
+    bad = Path(__file__).parent / "data" / "bad"
+    model = json.loads((bad / "model_extra_field.json").read_text())
+    del model["colour"]
+    model["dt_s"] = 0.1
+    (tmp_path / "M.json").write_text(json.dumps(model))
+    (tmp_path / "R.csv").write_text("time_s,input_code,output_code\n0,1,0\n0.05,-1,1\n0.1,1,2\n")
+    code = main(["validate", str(tmp_path / "M.json"), "--from", str(tmp_path / "R.csv")])
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2
+    assert f"{tmp_path / 'R.csv'}: sampled every 0.05 s, the model {tmp_path / 'M.json'}" in last
+    assert "field 'dt_s' every 0.1 s" in last

@@ -132,7 +132,9 @@ def test_the_csv_reader_takes_every_12_bit_code_and_refuses_one_past(tmp_path):
     assert rec.output_codes.tolist() == [2047, -2048, 0]
     past = tmp_path / "past.csv"
     past.write_text(head + "0.00,0,0\n0.05,0,-2049\n")
-    with pytest.raises(ValueError, match=r"past.csv, line 3: output_code -2049 at sample 2 is outside"):
+    with pytest.raises(
+        ValueError, match=r"past.csv, line 3: output_code -2049 at sample 2 is outside"
+    ):
         load_csv(past, "body")
 
 

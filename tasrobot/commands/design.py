@@ -106,8 +106,9 @@ def run(args) -> int:
     with options.named_as_options(_OPTION_WORDS):
         if args.rrd is None:
             return _run(args)
-        with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording"):  # before work
-            return _run(args)
+        plant = () if args.plant in (None, "thesis", "identified") else (args.plant,)
+        with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording", reads=plant):
+            return _run(args)  # claimed before the work
 
 
 #: The design's words in a refusal, and the options that set them.

@@ -37,6 +37,11 @@ def run(args) -> int:
 
     model = model_file.load(args.model)
     record = load_any(args.from_file, model.joint)
+    if abs(record.sample_interval_s - model.dt_s) > 1e-9 * model.dt_s:
+        raise ValueError(
+            f"{args.from_file}: sampled every {record.sample_interval_s:g} s, the model "
+            f"{args.model}'s field 'dt_s' every {model.dt_s:g} s"
+        )
     result = check_model(model, record)
     if args.json:
         print_json(json_ready(result.to_dict()))

@@ -256,3 +256,71 @@ def test_compile_of_any_readable_recording_gives_a_job_in_range_or_names_the_fil
         return
     check_path_range(read_job(path))  # what was written reads back and stays in range
     assert sorted(p.name for p in work.iterdir()) == ["ANY.DAT", "ANY.TRM", "BUFFER.JOB"]
+
+
+# ------------------------------------------------------------ bench CSV, model file ---
+
+#: Fewer examples for the two readers whose every field the corpus already covers.
+FEW = settings(SETTINGS, max_examples=40)
+
+_csv_field = st.one_of(
+    st.integers(-2100, 2100).map(str),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from(["", "x", "1.5", "0.05", "nan", "1e300", " 7 "]),
+)
+
+
+@FEW
+@given(
+    rows=st.lists(st.tuples(_csv_field, _csv_field, _csv_field), min_size=1, max_size=8),
+    data=st.data(),
+)
+def test_csv_reader_returns_a_record_in_range_or_names_the_file(folder, rows, data):
+    from identification.record_file import CODE_HIGH, CODE_LOW, load_csv
+
+    good = [f"{0.05 * i:.2f},{(-1) ** i * 10},{i}" for i in range(len(rows))]
+    pick = [data.draw(st.booleans()) for _ in rows]
+    mixed = [",".join(r) if bad else g for r, g, bad in zip(rows, good, pick, strict=True)]
+    text = _damage("time_s,input_code,output_code\n" + "".join(m + "\n" for m in mixed), data)
+    path = folder / "FUZZ.csv"
+    path.write_text(text, encoding="utf-8")
+    try:
+        rec = load_csv(path, "body")
+    except ValueError as exc:
+        assert str(exc).startswith(f"{path}"), exc
+        return
+    for codes in (rec.input_codes, rec.output_codes):
+        assert np.all((codes >= CODE_LOW) & (codes <= CODE_HIGH))
+
+
+@FEW
+@given(
+    changes=st.dictionaries(
+        st.sampled_from(["joint", "dt_s", "k", "T3_s", "continuous", "settings", "extra"]),
+        st.one_of(
+            st.none(), st.integers(), st.floats(), st.text(max_size=5), st.lists(st.floats())
+        ),
+        max_size=3,
+    )
+)
+def test_model_reader_returns_a_finite_model_or_names_the_file_and_field(folder, changes):
+    import json
+    import math
+    from pathlib import Path
+
+    from identification import model_file
+
+    bad = Path(__file__).parent / "data" / "bad"
+    d = json.loads((bad / "model_extra_field.json").read_text())
+    del d["colour"]
+    d.update(changes)
+    path = folder / "FUZZ.json"
+    path.write_text(json.dumps(d))
+    try:
+        model = model_file.load(path)
+    except ValueError as exc:
+        assert re.match(rf"{re.escape(str(path))}(, line \d+)?: ", str(exc)), exc
+        assert "field" in str(exc) or "not JSON" in str(exc), exc
+        return
+    assert math.isfinite(model.dt_s) and model.dt_s > 0 and math.isfinite(model.k)
+    assert model.joint in ("body", "shoulder", "elbow")

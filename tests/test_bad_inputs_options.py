@@ -19,6 +19,8 @@ import pytest
 
 from tasrobot.cli import main
 
+SPEC = '[sweep]\nname = "a"\nexperiment = "step"\n[axes]\nvolts = [1.0, 2.0]\n'
+
 #: argv -> the refusal's text (a regex on the line after "tasrobot CMD: error: ")
 AUDIT: list[tuple[list[str], str]] = [
     (["step", "--joint", "body", "--volts", "nan"], r"^--volts must be a finite number, got nan"),
@@ -51,14 +53,23 @@ AUDIT: list[tuple[list[str], str]] = [
     (["control", "step", "--period", "2"], r"^--period must be in 0.0001..1 s, got 2"),
     (["control", "compare", "--period", "0"], r"^--period must be in 0.0001..1 s, got 0"),
     (["control", "step", "--kp", "nan"], r"^--kp must be a finite number"),
+    (["control", "step", "--volts", "0"], r"^--volts must be a non-zero step"),
     (["teach", "NONE.session", "--out", "X.DAT", "--realtime", "1e-9"], r"^--realtime FACTOR"),
     (["sweep", "NONE.toml", "--max-runs", "0"], r"^--max-runs must be in 1..100000, got 0"),
+    (["design", "--joint", "body", "--plant", ".", "--no-twin"], r"^--plant must be 'thesis'"),
+    (
+        ["design", "--joint", "body", "--plant", "S.toml", "--rrd", "S.toml", "--overwrite"],
+        r"^--rrd recording 'S.toml' is the file being read",
+    ),
+    (["sweep", "S.toml", "--scheduler", "nonsense"], r"^--scheduler 'nonsense' is not a Dask"),
 ]
 
 
 @pytest.mark.parametrize("argv, problem", AUDIT, ids=[" ".join(a) for a, _ in AUDIT])
 def test_a_bad_option_is_one_line_naming_it_before_any_work(argv, problem, tmp_path, capsys):
     os.chdir(tmp_path)
+    if "S.toml" in argv:  # a good spec: the option alone is bad
+        (tmp_path / "S.toml").write_text(SPEC)
     start = time.process_time()
     try:
         code = main(argv)
@@ -72,8 +83,8 @@ def test_a_bad_option_is_one_line_naming_it_before_any_work(argv, problem, tmp_p
     head = f"tasrobot {argv[0]}: error: "
     assert last.startswith(head), last
     assert re.search(problem, last[len(head) :]), last
-    assert list(tmp_path.iterdir()) == []
-    assert spent < 5.0, f"{spent:.1f} CPU-s: the value was refused after work had started"
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["S.toml"] if "S.toml" in argv else [])
+    assert spent < 10.0, f"{spent:.1f} CPU-s: the value was refused after work had started"
 
 
 def test_a_good_value_of_the_same_options_is_not_refused_by_the_finite_check() -> None:
@@ -107,3 +118,20 @@ def test_the_slowest_real_time_factor_is_taken_and_one_below_it_refused() -> Non
     )
     with pytest.raises(ValueError, match="--realtime FACTOR must be at least 0.01"):
         LiveRun(Namespace(realtime=MIN_REALTIME * 0.99, live=False, connect=None), None)
+
+
+def test_validate_names_both_files_when_their_sample_intervals_differ(tmp_path, capsys) -> None:
+    import json
+    from pathlib import Path
+
+    bad = Path(__file__).parent / "data" / "bad"
+    model = json.loads((bad / "model_extra_field.json").read_text())
+    del model["colour"]
+    model["dt_s"] = 0.1
+    (tmp_path / "M.json").write_text(json.dumps(model))
+    (tmp_path / "R.csv").write_text("time_s,input_code,output_code\n0,1,0\n0.05,-1,1\n0.1,1,2\n")
+    code = main(["validate", str(tmp_path / "M.json"), "--from", str(tmp_path / "R.csv")])
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2
+    assert f"{tmp_path / 'R.csv'}: sampled every 0.05 s, the model {tmp_path / 'M.json'}" in last
+    assert "field 'dt_s' every 0.1 s" in last

@@ -107,12 +107,18 @@ def run(args) -> int:
     with options.named_as_options(_OPTION_WORDS):
         if args.rrd is None:
             return _run(args)
-        with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording"):  # before work
-            return _run(args)
+        plant = () if args.plant in (None, "thesis", "identified") else (args.plant,)
+        with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording", reads=plant):
+            return _run(args)  # claimed before the work
 
 
 #: The design's words in a refusal, and the options that set them.
-_OPTION_WORDS = {"gain": "--gain", "lag T1, T2": "--lag T1, T2", "target_pm_deg": "--target-pm"}
+_OPTION_WORDS = {
+    "gain": "--gain",
+    "lag T1, T2": "--lag T1, T2",
+    "target_pm_deg": "--target-pm",
+    "plant": "--plant",
+}
 
 
 def _run(args) -> int:

@@ -381,6 +381,8 @@ def run_experiment_with_motion(
     settings: ExperimentSettings,
     progress: Callable[[float, float], None] | None,
     rate_hz: float | None,
+    *,
+    excitation: np.ndarray | None = None,
 ) -> tuple[ExperimentRecord, ArmMotion | None]:
     """The experiment, with the arm's qpos traced at ``rate_hz`` from its first sample.
 
@@ -394,6 +396,8 @@ def run_experiment_with_motion(
         As :func:`run_experiment`.
     rate_hz : float or None
         Trace rate (Hz); None for the experiment alone.
+    excitation : numpy.ndarray, optional
+        As :func:`run_experiment`.
 
     Returns
     -------
@@ -401,14 +405,16 @@ def run_experiment_with_motion(
         The record and the arm's motion on the record's clock (None without a rate).
     """
     if rate_hz is None:
-        return run_experiment(twin, settings, progress=progress), None
+        return run_experiment(twin, settings, progress=progress, excitation=excitation), None
     starts: list[float] = []
 
     def on_start(t_first: float) -> None:
         starts.append(t_first)
         twin.start_trace(rate_hz)
 
-    record = run_experiment(twin, settings, progress=progress, on_start=on_start)
+    record = run_experiment(
+        twin, settings, progress=progress, on_start=on_start, excitation=excitation
+    )
     trace = twin.stop_trace()
     last_s = (record.samples - 1) * record.sample_interval_s
     return record, ArmMotion.from_trace(trace, starts[0], starts[0] + last_s)

@@ -16,7 +16,10 @@ SYSID1's rounding for the PRBS (``NINT(2047·V/10)``, ``NINT(−2048·V/10)``,
   factor, scaled to peak at the level.
 * :func:`sine` — one sine (a stepped-sine point).
 * :func:`chirp` — a swept sine from ``f0`` to ``f1`` (``scipy.signal.chirp``).
-* :func:`spectrum` — the excitation's power spectral density (Welch).
+* :func:`spectrum` — the excitation's power spectral density (Welch);
+  :func:`spectrum_summary` — its band (where the density is within 3 dB of its peak) and
+  RMS level, what ``tasrobot identify --excitation`` prints.
+* :func:`design` — one excitation by kind (:data:`KINDS`), the entry point of the CLI.
 """
 
 from __future__ import annotations
@@ -30,7 +33,22 @@ from identification import prbs as sysid1
 from records import Record
 from twin.labmaster import CODES_PER_VOLT, volts_to_adc_code
 
-__all__ = ["MAXIMAL_TAPS", "Excitation", "chirp", "multisine", "prbs", "sine", "spectrum"]
+__all__ = [
+    "KINDS",
+    "MAXIMAL_TAPS",
+    "Excitation",
+    "ExcitationSpectrum",
+    "chirp",
+    "design",
+    "multisine",
+    "prbs",
+    "sine",
+    "spectrum",
+    "spectrum_summary",
+]
+
+#: The kinds :func:`design` makes.
+KINDS: tuple[str, ...] = ("prbs", "multisine", "chirp")
 
 #: Feedback taps (1-based stages, exclusive-or into stage 1) of maximal-length registers,
 #: from Xilinx XAPP052's table (12 stages are SYSID1's own, below).
@@ -217,3 +235,84 @@ def spectrum(excitation: Excitation, dt: float, *, segment: int = 256):
     volts = excitation.codes / CODES_PER_VOLT
     nperseg = min(int(segment), volts.size)
     return scipy.signal.welch(volts, fs=1.0 / dt, nperseg=nperseg, detrend=False)
+
+
+@dataclass(frozen=True)
+class ExcitationSpectrum(Record):
+    """An excitation's Welch density and the band holding its power."""
+
+    frequency_hz: list[float]
+    psd_v2_per_hz: list[float]
+    band_hz: tuple[float, float]
+    rms_v: float
+
+    json_omit = ("frequency_hz", "psd_v2_per_hz")
+
+
+def spectrum_summary(excitation: Excitation, dt: float, *, segment: int = 256):
+    """The excitation's spectrum (:func:`spectrum`), its −3 dB band and RMS level.
+
+    Parameters
+    ----------
+    excitation
+        The excitation.
+    dt
+        Sample interval (s).
+    segment
+        Samples per Welch segment.
+
+    Returns
+    -------
+    ExcitationSpectrum
+        Frequencies (Hz), density (V²/Hz), the lowest and highest line (Hz) within 3 dB
+        of the peak density (DC left out), and the RMS of the DAC's volts (V).
+    """
+    f, psd = spectrum(excitation, dt, segment=segment)
+    body = psd[1:] if psd.size > 1 else psd
+    lines = f[1:] if f.size > 1 else f
+    held = lines[body >= 0.5 * np.max(body)]
+    rms = float(np.sqrt(np.mean((excitation.codes / CODES_PER_VOLT) ** 2)))
+    return ExcitationSpectrum(f.tolist(), psd.tolist(), (float(held.min()), float(held.max())), rms)
+
+
+def design(
+    kind: str,
+    level_v: float,
+    samples: int,
+    dt: float,
+    *,
+    stages: int = 12,
+    hold: int = 1,
+    band_hz: tuple[float, float] | None = None,
+) -> Excitation:
+    """One excitation of ``kind`` (MATLAB's ``idinput``: ``"prbs"``, ``"sine"``-sum, chirp).
+
+    Parameters
+    ----------
+    kind
+        One of :data:`KINDS`.
+    level_v
+        Level (V): the PRBS's ±V, the multisine's peak, the chirp's amplitude.
+    samples
+        Codes to make (one per sample interval).
+    dt
+        Sample interval (s).
+    stages, hold
+        The PRBS's register length and samples per PRBS clock (:func:`prbs`).
+    band_hz
+        ``(low, high)`` (Hz) of a multisine or chirp; default from ten lines of the
+        record, ``10/(samples·dt)``, to 0.4/dt (the PRBS's band of a one-sample clock).
+
+    Returns
+    -------
+    Excitation
+        The codes.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"unknown excitation {kind!r}; choose one of {KINDS}")
+    if kind == "prbs":
+        return prbs(level_v, samples, stages=stages, hold=hold)
+    low, high = band_hz if band_hz is not None else (10.0 / (samples * dt), 0.4 / dt)
+    if kind == "multisine":
+        return multisine(level_v, samples, dt, low, high)
+    return chirp(level_v, samples, dt, low, high)

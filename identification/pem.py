@@ -10,7 +10,8 @@ with monic ``A, C, D, F`` in q⁻¹ and e white. ARMAX is ``F = D = 1``, OE is
 ``ε(θ) = D/C·(A y − B/F u_{t−nk})``; :func:`estimate` minimises ``Σ ε²`` over θ (the
 prediction-error method, Ljung, *System Identification*, 2nd ed., ch. 7) with
 ``scipy.optimize.least_squares`` from a start taken from least squares: ARX for the
-dynamics, zero noise polynomials. The covariance of θ is
+dynamics (ARX, ARMAX) or Steiglitz–McBride's prefiltered least squares (OE, BJ),
+zero noise polynomials. The covariance of θ is
 ``λ·(JᵀJ)⁻¹``, ``λ = Σ ε²/(N − p)``, J the Jacobian of ε at the optimum (Ljung, ch. 9);
 95 % intervals are ±1.96 standard deviations. A fitted ``C`` with a root on or outside
 the unit circle, or an ``F`` with one beyond :data:`F_RADIUS_MAX`, is refused (the
@@ -112,15 +113,43 @@ def _prediction_error(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
     return e[layout.orders["b"] + nk :]
 
 
+#: Steiglitz–McBride iterations of the OE/BJ start.
+SM_ITERATIONS = 20
+
+
+def _steiglitz_mcbride(layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
+    """B and F by Steiglitz–McBride: ARX least squares on u, y prefiltered by 1/F of the
+    previous pass (Steiglitz & McBride, IEEE Trans. Autom. Control 10, 1965); stops at
+    the last stable F. The ARX start alone sits in a local minimum of the OE loss when a
+    pole is fast against the sampling (a negative real root of F)."""
+    nf, nb = layout.orders["f"], layout.orders["b"]
+    f = np.zeros(nf)
+    b = None
+    for _ in range(SM_ITERATIONS):
+        uf, yf = (scipy.signal.lfilter([1.0], _monic(f), v) for v in (u, y))
+        model = arx.least_squares(uf, yf, dt, na=nf, nb=nb, nk=nk)
+        candidate = -model.a
+        if np.max(np.abs(np.roots(_monic(candidate)))) > F_RADIUS_MAX:
+            break
+        f, b = candidate, model.b
+    if b is None:  # not one stable pass: the plain ARX start
+        b, f = arx.least_squares(u, y, dt, na=nf, nb=nb, nk=nk).b, f
+    return np.r_[b, f]
+
+
 def _start(kind: str, layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
-    """ARX least squares for the dynamics (A or F from its denominator), noise at zero."""
+    """The start of the search: ARX least squares for A and B (ARX, ARMAX), Steiglitz–
+    McBride for B and F (OE, BJ); the noise polynomials at zero."""
     orders = layout.orders
-    n_den = orders["a"] if kind in ("arx", "armax") else orders["f"]
-    model = arx.least_squares(u, y, dt, na=max(n_den, 1), nb=orders["b"], nk=nk)
     theta = np.zeros(layout.size)
-    den = -model.a[:n_den]
-    theta[layout.slices["a" if kind in ("arx", "armax") else "f"]] = den
-    theta[layout.slices["b"]] = model.b
+    if kind in ("arx", "armax"):
+        model = arx.least_squares(u, y, dt, na=orders["a"], nb=orders["b"], nk=nk)
+        theta[layout.slices["a"]] = -model.a
+        theta[layout.slices["b"]] = model.b
+        return theta
+    bf = _steiglitz_mcbride(layout, u, y, nk, dt)
+    theta[layout.slices["b"]] = bf[: orders["b"]]
+    theta[layout.slices["f"]] = bf[orders["b"] :]
     return theta
 
 

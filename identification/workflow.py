@@ -218,6 +218,7 @@ def identify_joint(
     greybox_start: GreyboxValues | None = None,
     motion_rate_hz: float | None = None,
     greybox_progress: Callable[[GreyboxIteration], None] | None = None,
+    excitation: np.ndarray | None = None,
 ) -> IdentificationResult:
     """The §4.7 programme for one joint on ``twin``.
 
@@ -250,6 +251,10 @@ def identify_joint(
         ``motion`` (it replaces any trace the twin was recording); None for none.
     greybox_progress : callable, optional
         As :func:`analyse_record`.
+    excitation : numpy.ndarray, optional
+        DAC codes to play instead of SYSID1's PRBS (``settings.samples`` integers,
+        :mod:`identification.input_design`); the validation run plays them circularly
+        shifted by half their length, as a PRBS rotation shifts the PRBS.
 
     Returns
     -------
@@ -265,10 +270,14 @@ def identify_joint(
         if progress is not None:
             progress(done, total)
 
-    record, motion = run_experiment_with_motion(twin, settings, exp_progress, motion_rate_hz)
+    record, motion = run_experiment_with_motion(
+        twin, settings, exp_progress, motion_rate_hz, excitation=excitation
+    )
     fresh = None
     if validation_rotation is not None:
-        fresh = run_experiment(twin, replace(settings, rotation=int(validation_rotation)))
+        shifted = None if excitation is None else np.roll(excitation, excitation.size // 2)
+        fresh_settings = replace(settings, rotation=int(validation_rotation))
+        fresh = run_experiment(twin, fresh_settings, excitation=shifted)
     result = analyse_record(
         record,
         settings=settings,

@@ -3,6 +3,8 @@
     tasrobot identify --joint body|shoulder|elbow [--model SCENE.xml] [--from FILE]
                       [--method thesis|greybox|both] [--validation-rotation R]
                       [--validation-record FILE] [--level V] [--clock S] [--samples N]
+                      [--excitation prbs|multisine|chirp [--stages N] [--prbs-hold K]
+                       [--band LOW HIGH]]
                       [--window D] [--p0 P] [--rrd FILE] [--record FILE]
                       [--save MODEL.json] [--mat MODEL.mat] [--overwrite] [--json]
 
@@ -20,6 +22,12 @@ with ``--method greybox|both`` (default ``both``) the friction-aware grey-box mo
 joint with its intervals and the k, T3+T4, T3·T4 it implies; warnings when the T3/T4 split
 is not identifiable, the poles are complex, the residuals are coloured or the models
 disagree.
+
+``--excitation`` plays another signal instead of SYSID1's PRBS (a PRBS of ``--stages``
+register stages with each bit held ``--prbs-hold`` samples, a Schroeder multisine or a
+logarithmic chirp over ``--band``; :mod:`tasrobot.excitation_options`), at ``--level`` V,
+one code per ``--clock`` s; its description and spectrum are printed (``excitation`` in
+``--json``) and the validation run plays it shifted by half its length.
 
 ``--model`` identifies another plant (any MJCF scene with the arm's joints and motors,
 e.g. a copy with changed motor or link parameters). ``--from FILE`` analyses a saved
@@ -64,6 +72,7 @@ from tasrobot.commands.options import (
     add_model,
     add_overwrite,
 )
+from tasrobot.excitation_options import add_excitation_arguments
 from tasrobot.live_options import LiveRun, add_live_arguments
 from tasrobot.output import json_ready, print_json, progress_enabled
 from tasrobot.progress import Progress
@@ -78,6 +87,7 @@ HELP = "identify a DC joint on the twin with the thesis's PRBS/RLS programme"
 def add_arguments(p) -> None:
     _add_source_arguments(p)
     _add_experiment_arguments(p)
+    add_excitation_arguments(p)
     _add_output_arguments(p)
 
 
@@ -387,7 +397,7 @@ def _from_file(args, bar, loaded):
     )
 
 
-def _on_twin(args, bar, settings, rotation, live):
+def _on_twin(args, bar, settings, rotation, live, excitation):
     from identification.workflow import identify_joint
     from twin.system import Twin
 
@@ -405,6 +415,7 @@ def _on_twin(args, bar, settings, rotation, live):
         validation_rotation=rotation,
         step_test=args.model is None,
         greybox_progress=_greybox_note(bar),
+        excitation=None if excitation is None else excitation.codes,
     )
 
 
@@ -432,6 +443,7 @@ def _greybox_note(bar):
 def run(args) -> int:
     from files import commit_together
     from identification.experiment import thesis_settings
+    from tasrobot.excitation_options import excitation_from_args
     from twin.mjcf.paths import model_files
 
     _check_model(args)
@@ -441,11 +453,14 @@ def run(args) -> int:
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
     settings = thesis_settings(args.joint, **overrides)
+    excitation = excitation_from_args(args, settings)
+    if excitation is not None and args.from_file is not None:
+        raise ValueError("--excitation plays a signal on the twin: it cannot go with --from")
     inputs = [f for f in (args.from_file, args.validation_record) if f is not None]
     inputs += model_files(args.model) if args.model is not None else []  # and its includes
     with contextlib.ExitStack() as files:  # both outputs checked and locked before the run
         targets = _claim_outputs(files, args, inputs)
-        code = _run(args, settings)
+        code = _run(args, settings, excitation)
         commit_together(targets)  # every output, or none
         return code
 
@@ -473,7 +488,7 @@ def _claim_outputs(stack: contextlib.ExitStack, args, inputs: list) -> list:
     return targets
 
 
-def _run(args, settings) -> int:
+def _run(args, settings, excitation) -> int:
     from identification.workflow import log_to_recording
     from tasrobot.layouts import new_recording
 
@@ -500,7 +515,7 @@ def _run(args, settings) -> int:
             if loaded is not None:
                 result = _from_file(args, bar, loaded)
             else:
-                result = _on_twin(args, bar, settings, rotation, live)
+                result = _on_twin(args, bar, settings, rotation, live, excitation)
         finally:
             bar.close()
         live.detach()
@@ -514,9 +529,15 @@ def _run(args, settings) -> int:
     finally:
         live.close(quiet=args.json)
     d = json_ready(result.to_dict())
+    if excitation is not None:
+        d["excitation"] = _excitation_json(excitation, settings.clock_s)
     if args.json:
         print_json(d)
     else:
+        if excitation is not None:
+            from tasrobot.excitation_options import spectrum_lines
+
+            print("\n".join(spectrum_lines(excitation, settings.clock_s)))
         _print_table(d)
         if args.rrd is not None:
             print(f"recording: {args.rrd}")
@@ -526,6 +547,23 @@ def _run(args, settings) -> int:
             if getattr(args, flag) is not None:
                 print(f"model: {getattr(args, flag)}")
     return 0
+
+
+def _excitation_json(excitation, dt: float) -> dict:
+    """The excitation and its spectrum (frequencies Hz, density V²/Hz) for ``--json``."""
+    from identification.input_design import spectrum_summary
+
+    spec = spectrum_summary(excitation, dt)
+    return json_ready(
+        {
+            **excitation.to_dict(),
+            "spectrum": {
+                **spec.to_dict(),
+                "frequency_hz": spec.frequency_hz,
+                "psd_v2_per_hz": spec.psd_v2_per_hz,
+            },
+        }
+    )
 
 
 def _save_model(args, result) -> None:

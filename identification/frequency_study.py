@@ -9,7 +9,8 @@ line of that estimate out of the same Lab Master DAC at the PRBS's level
 (``run_experiment(excitation=...)``; :func:`identification.input_design.sine`) and
 reads each one's complex gain (:func:`identification.frequency_response.sine_response`),
 and fits the thesis's class on the PRBS record (:func:`identification.workflow.
-analyse_record`) for its band (:func:`identification.frequency_response.model_band`).
+analyse_record`) for its band (:func:`identification.frequency_response.model_band`), at
+the stepped sines' lines and, for the figures, at every line of the estimate.
 Each stepped-sine point is judged against both regions.
 """
 
@@ -59,6 +60,7 @@ class FrequencyStudy(Record):
     model_t3_s: float
     model_t4_s: float
     sines: list[SinePoint]
+    model_curve: fr.ModelBand | None = None
 
     @property
     def held_by_spectral(self) -> int:
@@ -70,7 +72,7 @@ class FrequencyStudy(Record):
         """Stepped-sine points inside the model's 95 % band."""
         return sum(p.in_model_band for p in self.sines)
 
-    json_omit = ("spectral", "model")
+    json_omit = ("spectral", "model", "model_curve")
     derived = ("held_by_spectral", "held_by_model")
 
 
@@ -130,6 +132,7 @@ def frequency_study(
     cov = np.asarray(fit.assessment.uncertainty.covariance)
     f_lines = spectral.frequency_hz[list(lines)]
     band = fr.model_band(fit.form.k, fit.form.T3, fit.form.T4, cov, dt, f_lines)
+    curve = fr.model_band(fit.form.k, fit.form.T3, fit.form.T4, cov, dt, spectral.frequency_hz[1:])
     if progress is not None:
         progress(2, total)
     points = []
@@ -141,4 +144,5 @@ def frequency_study(
         points.append(SinePoint(float(f), abs(g), phase_deg, r, in_region, in_band))
         if progress is not None:
             progress(3 + i, total)
-    return FrequencyStudy(joint, dt, spectral, band, fit.form.k, fit.form.T3, fit.form.T4, points)
+    form = fit.form
+    return FrequencyStudy(joint, dt, spectral, band, form.k, form.T3, form.T4, points, curve)

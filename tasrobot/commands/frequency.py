@@ -1,14 +1,16 @@
 """``tasrobot frequency``: a joint's frequency response three ways on the twin (§4.4, §4.7).
 
     tasrobot frequency --joint body|shoulder|elbow [--model SCENE.xml] [--png FILE]
-                       [--overwrite] [--json]
+                       [--rrd FILE] [--overwrite] [--json]
 
 Runs SYSID2's PRBS experiment at §4.7's settings and estimates the response from it
 (Welch's H1 with coherence and the 95 % region, on the output's increments), plays one
 sine per chosen line out of the same Lab Master DAC at the PRBS's level (the stepped
 sines, the ground truth), fits the thesis's class k/(s(T3 s+1)(T4 s+1)) on the PRBS
 record with its 95 % band, and says of each sine whether each region holds it
-(:mod:`identification.frequency_study`). ``--png`` draws the Bode plot of all three.
+(:mod:`identification.frequency_study`). ``--png`` draws the Bode plot of all three,
+``--rrd`` writes it as a Rerun recording (frequency on the ``log_frequency`` timeline,
+milli-decades from 1 Hz; :mod:`viz.bode`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ def add_arguments(p) -> None:
     add_model(p)
     # a str, not a Path: "DIR/" keeps its separator for the write policy to refuse
     p.add_argument("--png", default=None, metavar="FILE", help="the Bode plot")
-    add_overwrite(p, "--png")
+    p.add_argument("--rrd", default=None, metavar="FILE", help="the Bode plot for Rerun")
+    add_overwrite(p, "--png or --rrd file")
     add_json(p)
 
 
@@ -48,14 +51,22 @@ def run(args) -> int:
     def twin_factory():
         return Twin(model_path=args.model) if args.model is not None else Twin()
 
+    if args.png is not None and args.rrd is not None and args.png == args.rrd:
+        raise ValueError("--png and --rrd name the same file")
     total = len(DEFAULT_LINES) + 2
     bar = Progress(total, f"frequency {args.joint}", enabled=progress_enabled(args))
     reads = [args.model] if args.model is not None else []
-    with contextlib.ExitStack() as outputs:  # the PNG checked and locked before the runs
-        if args.png is not None:
-            outputs.enter_context(
-                claim(args.png, overwrite=args.overwrite, reads=reads, what="--png file")
-            )
+    with contextlib.ExitStack() as outputs:  # the files checked and locked before the runs
+        for flag in ("png", "rrd"):
+            if getattr(args, flag) is not None:
+                outputs.enter_context(
+                    claim(
+                        getattr(args, flag),
+                        overwrite=args.overwrite,
+                        reads=reads,
+                        what=f"--{flag} file",
+                    )
+                )
         try:
             study = frequency_study(twin_factory, args.joint, progress=bar)
         finally:
@@ -64,14 +75,18 @@ def run(args) -> int:
             from tasrobot.frequency_plot import write_png
 
             write_png(study, args.png, overwrite=args.overwrite)
+        if args.rrd is not None:
+            from tasrobot.frequency_plot import write_rrd
+
+            write_rrd(study, args.rrd, overwrite=args.overwrite)
     if args.json:
         print_json(json_ready(study.to_dict()))
         return 0
-    _print(study, args.png)
+    _print(study, args.png, args.rrd)
     return 0
 
 
-def _print(study, png) -> None:
+def _print(study, png, rrd=None) -> None:
     print(
         f"{study.joint}: thesis-class model k = {study.model_k:.5g}, "
         f"T3 = {study.model_t3_s:.4g} s, T4 = {study.model_t4_s:.4g} s "
@@ -93,3 +108,5 @@ def _print(study, png) -> None:
     )
     if png is not None:
         print(f"picture: {png}")
+    if rrd is not None:
+        print(f"recording: {rrd}")

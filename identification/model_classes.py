@@ -3,8 +3,9 @@
 state-space model and the thesis's own class.
 
 :func:`compare_classes` takes an estimation record and a validation record of the same
-joint (each starting at rest, as SYSID2's experiments do), selects the ARX orders
-(:func:`identification.structures.arx_grid`, :func:`identification.structures.select`),
+joint (each starting at rest, as SYSID2's experiments do), selects the orders on an ARX
+grid or on the OE grid of ZOH structures (:func:`identification.structures.arx_grid`,
+:func:`identification.structures.oe_grid`, :func:`identification.structures.select`),
 fits every class at the orders the selection implies (``n = na`` poles, ``nb`` numerator
 terms, delay ``nk``; first-order noise polynomials) and simulates each class's
 input-output model on the validation input from rest: the fit there is MATLAB's
@@ -52,6 +53,7 @@ class ClassComparison(Record):
     joint: str
     dt: float
     criterion: str
+    grid_class: str
     selected: structures.StructureScore
     grid: list[structures.StructureScore]
     classes: list[ClassFit]
@@ -122,6 +124,7 @@ def compare_classes(
     *,
     criterion: str = "mdl",
     grid: dict | None = None,
+    grid_class: str = "arx",
 ) -> ClassComparison:
     """Select the ARX structure and fit every class on ``estimation``; fit on ``validation``.
 
@@ -132,7 +135,11 @@ def compare_classes(
     criterion
         The structure criterion (:data:`identification.structures.CRITERIA`).
     grid
-        ``na``, ``nb``, ``nk`` ranges for :func:`identification.structures.arx_grid`.
+        ``na``, ``nb``, ``nk`` ranges for :func:`identification.structures.arx_grid`;
+        with ``grid_class="oe"``, ``na`` (the pole counts) and ``nk`` for
+        :func:`identification.structures.oe_grid`.
+    grid_class
+        ``"arx"`` (``arxstruc``'s grid) or ``"oe"`` (the ZOH structures OE(n, n, nk)).
 
     Returns
     -------
@@ -147,7 +154,14 @@ def compare_classes(
     if abs(validation.sample_interval_s - dt) > 1e-12:
         raise ValueError("the two records have different sample intervals")
     est, val = _codes(estimation), _codes(validation)
-    scores = structures.arx_grid(est, val, dt, **(grid or {}))
+    if grid_class == "oe":
+        g = grid or {}
+        ranges = {k: g[n] for k, n in (("orders", "na"), ("nk", "nk")) if n in g}
+        scores = structures.oe_grid(est, val, dt, **ranges)
+    elif grid_class == "arx":
+        scores = structures.arx_grid(est, val, dt, **(grid or {}))
+    else:
+        raise ValueError(f"grid_class must be 'arx' or 'oe', got {grid_class!r}")
     best = structures.select(scores, criterion)
     rows = [
         _row(kind, {**orders, "nk": best.nk}, _polynomial(kind, est, dt, best.nk, orders), val)
@@ -155,4 +169,4 @@ def compare_classes(
     ]
     rows.append(_row("n4sid", {"order": best.na}, _n4sid(est, dt, best.na), val))
     rows.append(_row("thesis", {"class": "k/(s(T3 s+1)(T4 s+1))"}, _thesis(estimation), val))
-    return ClassComparison(estimation.joint, dt, criterion, best, scores, rows)
+    return ClassComparison(estimation.joint, dt, criterion, grid_class, best, scores, rows)

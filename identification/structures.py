@@ -11,9 +11,16 @@ the data, as MATLAB's ``arxstruc``/``selstruc`` do:
   validation equations: ``AIC = N·ln V + 2d`` (Akaike), ``FPE = V·(1 + d/N)/(1 − d/N)``
   (Akaike's final prediction error) and ``MDL = N·ln V + d·ln N`` (Rissanen's minimum
   description length, ``selstruc``'s ``"mdl"``).
+* :func:`oe_grid` does the same for output-error models of a sampled continuous plant:
+  OE(n, n, nk), ``n`` poles and the ``n`` numerator terms that zero-order-hold sampling
+  of a strictly proper ``n``-pole plant gives (its ``n − 1`` sampling zeros), each fitted
+  by :func:`identification.pem.estimate` and scored on the validation record simulated
+  from rest (the OE predictor is the simulation), ``d = 2n``.
 * :func:`select` returns the best-scoring structure by one criterion.
 
-Decision: the default criterion is MDL; see docs/decisions.md#structure-criterion.
+Decisions: the default criterion is MDL (docs/decisions.md#structure-criterion); on a
+joint's quantised record the OE grid of ZOH structures chooses the order
+(docs/decisions.md#zoh-order-selection).
 """
 
 from __future__ import annotations
@@ -24,11 +31,12 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.signal
 
-from identification import arx
+from identification import arx, pem
 from records import Record
 
-__all__ = ["CRITERIA", "StructureScore", "arx_grid", "select"]
+__all__ = ["CRITERIA", "StructureScore", "arx_grid", "oe_grid", "select"]
 
 #: The criteria :func:`select` knows, the default first.
 CRITERIA: tuple[str, ...] = ("mdl", "aic", "fpe", "loss")
@@ -36,7 +44,8 @@ CRITERIA: tuple[str, ...] = ("mdl", "aic", "fpe", "loss")
 
 @dataclass(frozen=True)
 class StructureScore(Record):
-    """One ARX structure scored on validation data (``arxstruc``'s row)."""
+    """One structure scored on validation data (``arxstruc``'s row): ``na`` is the
+    denominator's order (A of an ARX model, F of an OE model)."""
 
     na: int
     nb: int
@@ -52,7 +61,11 @@ class StructureScore(Record):
 def _score(model: arx.ArxModel, x_val: np.ndarray, y_val: np.ndarray) -> StructureScore:
     na, nb, nk = model.a.size, model.b.size, model.nk
     h, target = arx.regressors(x_val, y_val, na, nb, nk)
-    e = target - h @ model.theta
+    return _criteria(na, nb, nk, target - h @ model.theta)
+
+
+def _criteria(na: int, nb: int, nk: int, e: np.ndarray) -> StructureScore:
+    """The row of a structure whose validation errors are ``e``."""
     n, d = e.size, na + nb
     loss = float(np.mean(e * e))
     log_v = math.log(loss) if loss > 0 else -math.inf
@@ -100,13 +113,55 @@ def arx_grid(
     return rows
 
 
+def oe_grid(
+    estimation: tuple[np.ndarray, np.ndarray],
+    validation: tuple[np.ndarray, np.ndarray],
+    dt: float,
+    *,
+    orders: Iterable[int] = range(1, 6),
+    nk: Iterable[int] = range(1, 3),
+) -> list[StructureScore]:
+    """Every OE(n, n, nk) of the grid fitted on ``estimation``, scored on ``validation``.
+
+    Parameters
+    ----------
+    estimation, validation
+        ``(x, y)`` input and output records (codes or volts), each starting at rest.
+    dt
+        Sampling interval (s).
+    orders
+        The pole counts ``n`` to try (≥ 1); the numerator has ``n`` terms.
+    nk
+        The delays to try (samples, ≥ 1).
+
+    Returns
+    -------
+    list[StructureScore]
+        One row per structure that could be fitted (a fit with an unstable F is left
+        out), ``na = nb = n``; the errors are the validation output minus the model's
+        simulation from rest, the first ``n + nk`` samples left out.
+    """
+    x_val, y_val = (np.asarray(v, dtype=float) for v in validation)
+    rows = []
+    for n, k in itertools.product(tuple(orders), tuple(nk)):
+        try:
+            m = pem.estimate("oe", *estimation, dt, nk=k, nb=n, nf=n)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        y_hat = scipy.signal.lfilter(np.r_[np.zeros(k), m.b], np.r_[1.0, m.f], x_val)
+        rows.append(_criteria(n, n, k, (y_val - y_hat)[n + k :]))
+    if not rows:
+        raise ValueError("no structure of the grid could be fitted on these records")
+    return rows
+
+
 def select(scores: Sequence[StructureScore], criterion: str = "mdl") -> StructureScore:
     """The structure of ``scores`` with the smallest ``criterion`` (``selstruc``).
 
     Parameters
     ----------
     scores
-        Rows of :func:`arx_grid`.
+        Rows of :func:`arx_grid` or :func:`oe_grid`.
     criterion
         One of :data:`CRITERIA`; ties go to the fewer parameters.
 

@@ -34,3 +34,21 @@ def test_the_png_is_written_once_and_refused_over_an_existing_file(tmp_path):
     with pytest.raises(FileExistsError):
         write_png(_study(), path)
     assert path.read_bytes() == data
+
+
+def test_the_rerun_figure_holds_the_three_responses(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from tasrobot.frequency_plot import bode_parts, write_rrd
+
+    study = _study()
+    curves, points = bode_parts(study)
+    assert [c.name.split()[0] for c in curves] == ["spectral", "thesis-class"]
+    np.testing.assert_allclose(points[0].response, study.model.response, rtol=1e-9)
+    # the spectral region's phase band: ± asin(r/|G|) about G
+    half = np.arcsin(0.05)
+    np.testing.assert_allclose(np.diff(curves[0].phase_band_rad, axis=1).ravel(), 2 * half)
+    path = write_rrd(study, tmp_path / "bode.rrd")
+    schema = str(RrdReader(path).store().schema())
+    for entity in ("bode/magnitude/curve0", "bode/phase/curve1_band/high", "points0"):
+        assert entity in schema

@@ -2,7 +2,8 @@
 
     tasrobot structures --joint body|shoulder|elbow [--model SCENE.xml]
                         [--from FILE --validation-record FILE] [--criterion C]
-                        [--na LO HI] [--nb LO HI] [--nk LO HI] [--json]
+                        [--grid arx|oe] [--na LO HI] [--nb LO HI] [--nk LO HI]
+                        [--clock S] [--samples N] [--json]
 
 Fits ARX(na, nb, nk) by least squares for every point of the grid on one record and
 scores each on a second by its one-step prediction loss with MDL, AIC and FPE (MATLAB's
@@ -17,6 +18,10 @@ plant) at §4.7's settings for the joint, the second with the PRBS rotated by 20
 ``--from`` and ``--validation-record`` take saved records (``identify --record``'s
 ``.npz`` or a bench CSV), each starting at rest. ``--criterion`` is ``mdl`` (default),
 ``aic``, ``fpe`` or ``loss``; ``--na``/``--nb``/``--nk`` bound the grid (inclusive).
+``--grid oe`` scores the output-error models OE(n, n, nk) that zero-order-hold sampling
+of an ``n``-pole plant gives, ``n`` over ``--na`` and ``nk`` over ``--nk`` (``--nb`` is
+``n``), instead of ARX's (docs/decisions.md#zoh-order-selection). ``--clock`` and
+``--samples`` set the twin experiments' sampling interval and length (default §4.7's).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ VALIDATION_ROTATION = 2048
 
 
 #: The command's line in ``tasrobot --help``.
-HELP = "choose ARX orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID"
+HELP = "choose ARX or OE orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID"
 
 
 def add_arguments(p) -> None:
@@ -50,6 +55,18 @@ def add_arguments(p) -> None:
     )
     p.add_argument(
         "--criterion", default="mdl", metavar="C", help="mdl, aic, fpe or loss (default mdl)"
+    )
+    p.add_argument(
+        "--grid",
+        choices=("arx", "oe"),
+        default="arx",
+        help="ARX orders (default) or the OE structures of a ZOH-sampled plant",
+    )
+    p.add_argument(
+        "--clock", type=float, default=None, metavar="S", help="twin runs' sample interval, s"
+    )
+    p.add_argument(
+        "--samples", type=int, default=None, metavar="N", help="twin runs' samples, 1..4095"
     )
     for name, hi in (("na", 5), ("nb", 5), ("nk", 3)):
         p.add_argument(
@@ -75,6 +92,8 @@ def _grid(args) -> dict[str, range]:
 
 def _records(args):
     """The estimation and validation records: from files, or two twin experiments."""
+    if args.from_file is not None and (args.clock is not None or args.samples is not None):
+        raise ValueError("--clock and --samples set the twin runs: not with --from")
     if args.from_file is not None:
         if args.validation_record is None:
             raise ValueError("--from needs --validation-record (the second record)")
@@ -83,10 +102,11 @@ def _records(args):
         return load_any(args.from_file, args.joint), load_any(args.validation_record, args.joint)
     if args.validation_record is not None:
         raise ValueError("--validation-record needs --from")
+
     from identification.experiment import run_experiment, thesis_settings
     from twin.system import Twin
 
-    settings = thesis_settings(args.joint)
+    settings = thesis_settings(args.joint, clock_s=args.clock, samples=args.samples)
     records = []
     for rotation in (0, VALIDATION_ROTATION):
         twin = Twin(model_path=args.model) if args.model is not None else Twin()
@@ -106,7 +126,9 @@ def run(args) -> int:
 
         check_model_file(args.model)
     estimation, validation = _records(args)
-    result = compare_classes(estimation, validation, criterion=args.criterion, grid=grid)
+    result = compare_classes(
+        estimation, validation, criterion=args.criterion, grid=grid, grid_class=args.grid
+    )
     if args.json:
         print_json(json_ready(result.to_dict()))
         return 0
@@ -117,7 +139,8 @@ def run(args) -> int:
 def _print(result) -> None:
     key = result.criterion
     best = sorted(result.grid, key=lambda s: getattr(s, key))[:5]
-    print(f"{result.joint}: ARX structures on the validation record, best by {key}")
+    kind = result.grid_class.upper()
+    print(f"{result.joint}: {kind} structures on the validation record, best by {key}")
     print(f"  {'na':>3} {'nb':>3} {'nk':>3} {'loss':>10} {'MDL':>10} {'AIC':>10} {'FPE':>10}")
     for s in best:
         print(
@@ -125,7 +148,7 @@ def _print(result) -> None:
             f"{s.aic:>10.1f} {s.fpe:>10.4g}"
         )
     sel = result.selected
-    print(f"selected: ARX({sel.na},{sel.nb},{sel.nk})")
+    print(f"selected: {kind}({sel.na},{sel.nb},{sel.nk})")
     print(f"  {'class':<7} {'fit on validation %':>20}  orders")
     for row in result.classes:
         fit = "-" if row.error else f"{row.validation_fit_percent:.3f}"

@@ -59,6 +59,15 @@ def test_bad_values_name_their_option(argv, flag):
         excitation_from_args(_args(*argv), SETTINGS)
 
 
+def test_identify_refuses_a_bad_excitation_in_one_line_before_any_run(capsys):
+    argv = ["identify", "--joint", "body", "--excitation", "prbs", "--stages", "99"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tasrobot identify: error: --stages")
+    assert main(["identify", "--joint", "body", "--from", "x.npz", "--excitation", "chirp"]) == 2
+    assert "--excitation" in capsys.readouterr().err
+
+
 def test_the_spectrum_lines_show_where_the_power_lies():
     slow = input_design.prbs(0.5, 65535, stages=12, hold=8)
     s = input_design.spectrum_summary(slow, 0.01)
@@ -71,6 +80,7 @@ def test_the_spectrum_lines_show_where_the_power_lies():
     assert flat.band_hz[1] > 40.0  # a one-sample clock: flat to Nyquist
 
 
+@pytest.mark.slow
 def test_identify_plays_the_excitation_and_refuses_bad_values(capsys, monkeypatch):
     from conftest import BODY_PARAMS
 

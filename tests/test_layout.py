@@ -166,12 +166,14 @@ def test_relative_imports_resolve_against_the_modules_package() -> None:
 
 def test_only_viz_and_live_import_rerun() -> None:
     """Rerun logging and layout live in viz/ (recording, layout, the live stream); the one
-    other user drives the viewer program itself to take the screenshots."""
+    other user drives the viewer program itself to take the screenshots; bode.py draws a
+    Bode figure."""
     users = sorted(
         str(p.relative_to(ROOT)) for p in _modules(*LAYERS) if "rerun" in _imported_packages(p)
     )
     assert users == [
         "tasrobot/screenshots.py",
+        "viz/bode.py",
         "viz/layout.py",
         "viz/live.py",
         "viz/recording.py",

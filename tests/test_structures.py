@@ -54,3 +54,70 @@ def test_bad_criterion_and_an_unfittable_grid_are_refused():
         structures.select(structures.arx_grid((u, y), (u, y), DT), "bic")
     with pytest.raises(ValueError, match="no structure"):
         structures.arx_grid((u[:20], y[:20]), (u, y), DT, na=[9], nb=[9], nk=[1])
+
+
+def _quantised_joint(truth, rotation, n):
+    """SYSID1's PRBS (rotated) through a ZOH-sampled k/(s(T3 s+1)(T4 s+1)), from rest,
+    the output rounded to whole ADC codes (the twin's only noise on a frictionless joint)."""
+    from identification import prbs, validate
+
+    x = prbs.prbs_codes(0.5, 4095, rotation)[:n].astype(float)
+    return x, np.round(validate.simulate(truth, x, initial="zero"))
+
+
+def test_the_oe_grid_of_zoh_structures_finds_three_poles_at_ten_ms():
+    """A 10 ms record of the body's linear model, quantised: OE(3,3,1) on the grid of ZOH
+    structures (the Steiglitz–McBride start finds it where the ARX start stalls), its
+    poles within 5 % of the truth's. The twin's own joints: the slow test."""
+    from conftest import BODY_PARAMS
+
+    from identification import pem, refinement, workflow
+
+    lin = workflow.linearised_model(BODY_PARAMS)
+    dt = 0.01
+    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, dt)
+    est, val = (_quantised_joint(truth, r, 1200) for r in (0, 2048))
+    rows = structures.oe_grid(est, val, dt, orders=(2, 3, 4), nk=(1,))
+    chosen = structures.select(rows)
+    assert (chosen.na, chosen.nb, chosen.nk) == (3, 3, 1)
+    assert {(r.na, r.nb) for r in rows} <= {(2, 2), (3, 3), (4, 4)}
+    m = pem.estimate("oe", *est, dt, nk=1, nb=3, nf=3)
+    poles = np.sort(np.roots(np.r_[1.0, m.f]).real)
+    np.testing.assert_allclose(poles, np.sort(np.roots(np.r_[1.0, -truth.a]).real), rtol=0.05)
+    assert m.loss == pytest.approx(1 / 12, rel=0.15)  # the rounding's variance
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("joint", ["body", "elbow"])
+def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_path, joint):
+    """SYSID2 at a 10 ms clock (4000 samples), ten PRBS rotations on the frictionless
+    twin, each validated on the next: OE(3,3,1) in at least 9 of 10, its time constants
+    within 5 % of the MJCF's finite-difference truth (docs/decisions.md#zoh-order-selection)."""
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.modelling.altered import PlantChanges, write_altered_model
+    from twin.modelling.true_linear import linear_model_fd
+    from twin.system import Twin
+
+    path = write_altered_model(PlantChanges(joint=joint, friction=False), tmp_path / "f.xml")
+    dt = 0.01
+    records = [
+        run_experiment(
+            Twin(model_path=path),
+            thesis_settings(joint, clock_s=dt, samples=4000, rotation=400 * seed),
+        )
+        for seed in range(10)
+    ]
+    pose = records[0].twin_parameters["joint_angles_rad"]
+    truth = linear_model_fd(path, joint, joint_angles_rad=pose)
+    codes = [(r.input_codes.astype(float), r.output_codes.astype(float)) for r in records]
+    hits = 0
+    for seed in range(10):
+        rows = structures.oe_grid(codes[seed], codes[(seed + 1) % 10], dt)
+        best = structures.select(rows)
+        hits += (best.na, best.nb, best.nk) == (3, 3, 1)
+    assert hits >= 9
+    from identification import pem
+
+    m = pem.estimate("oe", *codes[0], dt, nk=1, nb=3, nf=3)
+    poles = np.sort(np.roots(np.r_[1.0, m.f]).real)[:2]
+    np.testing.assert_allclose(sorted(-dt / np.log(poles)), [truth.T3, truth.T4], rtol=0.05)

@@ -254,12 +254,8 @@ def spectrum_summary(excitation: Excitation, dt: float, *, segment: int = 256):
 
     Parameters
     ----------
-    excitation
-        The excitation.
-    dt
-        Sample interval (s).
-    segment
-        Samples per Welch segment.
+    excitation, dt, segment
+        As :func:`spectrum` (the sample interval in s).
 
     Returns
     -------

@@ -125,10 +125,8 @@ def oe_grid(
 
     Parameters
     ----------
-    estimation, validation
-        ``(x, y)`` input and output records (codes or volts), each starting at rest.
-    dt
-        Sampling interval (s).
+    estimation, validation, dt
+        As :func:`arx_grid` (interval in s); each record starts at rest.
     orders
         The pole counts ``n`` to try (≥ 1); the numerator has ``n`` terms.
     nk

@@ -31,7 +31,8 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
-# the interval-coverage study (40 grey-box runs on four altered plants; tens of minutes)
+# the interval-coverage study (10 PRBS rotations on each of the 7 altered plants of
+# identification.coverage.PLANTS, both methods: 70 grey-box runs; hours on a loaded machine)
 test-study: $(STAMP)
 	$(BIN)/python -m pytest -q -m study
 

@@ -52,6 +52,7 @@ __all__ = [
     "summary_table",
     "Claims",
     "claims",
+    "read_runs",
     "STUDY_ROTATIONS",
     "main",
 ]
@@ -449,7 +450,8 @@ def _job(args: tuple[str, int, int, bool, str]) -> dict:
     return asdict(coverage_run(*args))
 
 
-def _read_runs(path: Path) -> list[dict]:
+def read_runs(path: Path) -> list[dict]:
+    """The runs of a study's JSON-lines file (ValueError naming the line of a bad one)."""
     runs = []
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         if not line.strip():
@@ -500,7 +502,7 @@ def run_study(
         The runs of ``out`` for ``plants`` (each a :class:`CoverageRun` as a dict), earlier ones
         included.
     """
-    done = _read_runs(out) if out.exists() else []
+    done = read_runs(out) if out.exists() else []
     have = {(r["plant"], r["rotation"]) for r in done}
     joints = joints or ["body"] * len(paths)
     # rotation by rotation, so that a study cut short has covered every plant alike
@@ -560,7 +562,7 @@ def _check_args(args: argparse.Namespace) -> None:
 def _study(args: argparse.Namespace) -> int:
     _check_args(args)
     if args.summarise:
-        runs = _read_runs(args.out)
+        runs = read_runs(args.out)
     else:
         plants = args.plant_index or list(range(len(PLANTS)))
         with tempfile.TemporaryDirectory() as tmp:

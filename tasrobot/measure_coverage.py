@@ -25,8 +25,13 @@ WORKERS = 2
 
 def _runs(out: Path = RUNS) -> list[dict]:
     """Every run of the study, the missing ones run first (appended to ``out``)."""
-    from identification.coverage import PLANTS, STUDY_ROTATIONS, run_study
+    from identification.coverage import PLANTS, STUDY_ROTATIONS, read_runs, rotations, run_study
     from twin.modelling.altered import write_altered_model
+
+    need = {(i, rot) for i in range(len(PLANTS)) for rot in rotations(STUDY_ROTATIONS)}
+    done = read_runs(out) if out.exists() else []
+    if need <= {(r["plant"], r["rotation"]) for r in done}:
+        return [r for r in done if (r["plant"], r["rotation"]) in need]
 
     with tempfile.TemporaryDirectory() as tmp:
         paths = [
@@ -96,8 +101,9 @@ def measure(out: Path = RUNS) -> list:
     ]
     per_plant = Section(
         "Per plant and joint",
-        f"{STUDY_ROTATIONS} PRBS rotations (1 + 197·j samples) of SYSID2 at the thesis's "
-        "settings on each altered plant, both methods; the truth the plant's linear model "
+        f"Up to {STUDY_ROTATIONS} PRBS rotations (1 + 197·j samples; `runs` says how many "
+        "the file holds) of SYSID2 at the thesis's settings on each altered plant, both "
+        "methods; the truth the plant's linear model "
         "from finite differences of its MJCF at the record's pose. Coverage: the share of "
         "runs whose grey-box 95 % interval holds the truth (a run without intervals holds "
         "nothing); ±: the interval's median relative half-width; errors relative to the "

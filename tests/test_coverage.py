@@ -10,7 +10,14 @@ subset's bound and its reasoning."""
 
 import pytest
 
-from identification.coverage import ALTERED_BODIES, PLANTS, named_figures, summarise, truth_of
+from identification.coverage import (
+    ALTERED_BODIES,
+    PLANTS,
+    STUDY_ROTATIONS,
+    named_figures,
+    summarise,
+    truth_of,
+)
 from identification.workflow import identify_joint, thesis_reference
 from twin.modelling.altered import write_altered_model
 from twin.modelling.true_linear import linear_model_fd
@@ -121,26 +128,8 @@ def _check_run(run):
     assert run.blackbox_off_unwarned == [], (run.blackbox_off, run.warnings)
 
 
-#: The CI plant the grey-box misses today (measured on the merged tree): the shoulder
-#: with a 0.3 kg payload, T3+T4 11.5 % and T3·T4 13.7 % off, beyond the 10 % bound.
-KNOWN_MISS_PLANT = 4
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "index",
-    [
-        pytest.param(
-            i,
-            marks=pytest.mark.xfail(
-                strict=True, reason="the grey-box misses the shoulder's payload by over 10 %"
-            ),
-        )
-        if i == KNOWN_MISS_PLANT
-        else i
-        for i in CI_PLANTS
-    ],
-)
+@pytest.mark.parametrize("index", CI_PLANTS)
 def test_grey_box_on_one_plant_of_each_joint_is_within_10_percent_and_covers(study_plants, index):
     run = _subset_run(study_plants, index)
     _check_run(run)
@@ -206,10 +195,6 @@ def test_runs_clear_of_the_tight_spot_are_summarised_apart():
     )
 
 
-#: PRBS rotations per plant in the study (rotations 1 + 197·j, j < 10).
-STUDY_ROTATIONS = 10
-
-
 @pytest.mark.study
 def test_grey_box_intervals_cover_the_truth_in_90_percent_of_cases(study_plants, tmp_path):
     """`STUDY_ROTATIONS` PRBS rotations on every plant of the three joints, the truth at
@@ -220,7 +205,7 @@ def test_grey_box_intervals_cover_the_truth_in_90_percent_of_cases(study_plants,
 
     out = tmp_path / "c.jsonl"
     joints = [ch.joint for _, ch in PLANTS]
-    plants = [i for i in range(len(PLANTS)) if i != DRIVE_OFFSET_PLANT]
+    plants = list(range(len(PLANTS)))
     runs = run_study(
         study_plants, plants, STUDY_ROTATIONS, greybox=True, workers=2, out=out, joints=joints
     )

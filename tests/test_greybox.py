@@ -274,6 +274,20 @@ def test_the_fit_reproduces_the_reference_computation(name):
     assert min(it.cost for it in seen) == pytest.approx(g.cost, rel=1e-12)
 
 
+def test_the_fit_finds_a_drive_offset_its_model_lacks():
+    """A record of the plant with a 0.05 V drive offset (a constant load torque, as the
+    fixture's sag gives the shoulder), fitted from a model without one: the offset found
+    within 5 %, and the other parameters where the plant has them; a record without an
+    offset gives one near zero."""
+    p = JointParameters(**_FROZEN_BODY)
+    for offset in (0.05, 0.0):
+        rec = _own_plant_record(replace(p, drive_offset_v=offset), (1.0, 1.0, 1.0, 1.0))
+        g = fit_greybox(rec, p, max_evaluations=8)
+        assert g.drive_offset_v == pytest.approx(offset, abs=0.0025)
+        assert g.parameters["inertia_kg_m2"].value == pytest.approx(p.inertia_kg_m2, rel=0.02)
+        assert g.parameters["drive_offset_v"].contains(g.drive_offset_v)
+
+
 @pytest.mark.slow
 def test_the_fit_reproduces_the_reference_computation_on_the_committed_body():
     _frozen_case("committed")

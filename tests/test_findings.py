@@ -248,3 +248,61 @@ def test_a_drive_clipped_by_the_amplifier_is_reported_not_blamed_on_friction(
     unclipped = workflow.analyse_record(unclipped, step_test=False)
     assert not unclipped.gain_comparison().prbs_drive_clipped
     assert "Warning" not in unclipped.dead_space_note()
+
+
+# --- the warnings on real plant records: each fires where it is true, silent where not ---
+
+
+@pytest.fixture(scope="module")
+def body_records(tmp_path_factory):
+    """Short SYSID2 records of the body (400 samples at the thesis's settings): two PRBS
+    rotations on the committed MJCF and one on a copy whose gear is × 1.3."""
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.modelling.altered import PlantChanges, write_altered_model
+    from twin.system import Twin
+
+    s = thesis_settings("body", samples=400)
+    other = write_altered_model(
+        PlantChanges(joint="body", gear=1.3), tmp_path_factory.mktemp("p") / "g.xml"
+    )
+    return {
+        "own": run_experiment(Twin(), s),
+        "fresh": run_experiment(Twin(), thesis_settings("body", samples=400, rotation=2049)),
+        "other": run_experiment(Twin(model_path=str(other)), s),
+    }
+
+
+def _warned(record, **kw):
+    res = workflow.analyse_record(record, step_test=False, **kw)
+    return findings.warnings(res)
+
+
+def test_on_real_records_another_plants_fresh_record_is_flagged_and_the_same_plants_is_not(
+    body_records,
+):
+    """The committed body's black-box validated on its own plant's fresh record: no
+    fresh-data warning; on the record of the body with another gear: flagged, naming both
+    plants."""
+    same = _warned(body_records["own"], validation_record=body_records["fresh"])
+    assert not any("fresh" in w for w in same), same
+    other = _warned(body_records["own"], validation_record=body_records["other"])
+    flagged = [w for w in other if "record of another plant" in w]
+    assert len(flagged) == 1 and "black-box fresh-data fits" in flagged[0], other
+
+
+@pytest.mark.slow
+def test_on_real_records_a_clipped_drive_warns_that_k_is_low_and_a_linear_one_does_not(
+    body_records,
+):
+    """At 1.5 V (G_id × 1.5 V beyond the saturation) the warning names the black-box k
+    low, and the identified k is indeed low against the linear model; at the thesis's
+    0.5 V the drive is linear and nothing says so."""
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.system import Twin
+
+    record = run_experiment(Twin(), thesis_settings("body", samples=400, level_v=1.5))
+    clipped = workflow.analyse_record(record, step_test=False)
+    ws = findings.warnings(clipped)
+    assert any(w.startswith("black-box k low from the clipped PRBS drive") for w in ws), ws
+    assert clipped.form.k < 0.9 * clipped.linearised.k
+    assert not any("clipped" in w for w in _warned(body_records["own"]))

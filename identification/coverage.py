@@ -275,19 +275,15 @@ def coverage_run(
     truth = truth_of(model_path, joint, angles)
     bb, gb = r.second_order["blackbox"], r.second_order.get("greybox")
     g = r.greybox
-    nu = None if g is None else g.noise_uncertainty
+    forms = {"blackbox": bb, "greybox": gb, "greybox_noise_only": g and g.noise_uncertainty}
     off, unwarned = _unwarned(r, truth)
     return CoverageRun(
         plant=plant,
         rotation=rotation,
         joint_angles_rad=angles,
         truth=truth,
-        blackbox_holds=_holds(bb, truth),
-        greybox_holds=_holds(gb, truth),
-        greybox_noise_only_holds=_holds(nu, truth),
-        blackbox_halfwidth=_halfwidths(bb),
-        greybox_halfwidth=_halfwidths(gb),
-        greybox_noise_only_halfwidth=_halfwidths(nu),
+        **{f"{m}_holds": _holds(so, truth) for m, so in forms.items()},
+        **{f"{m}_halfwidth": _halfwidths(so) for m, so in forms.items()},
         blackbox_error=_errors(bb, truth),
         greybox_error=_errors(gb, truth),
         greybox_flagged=None if g is None else not greybox_residuals(r),
@@ -296,11 +292,7 @@ def coverage_run(
         joint=joint,
         blackbox_off=off,
         blackbox_off_unwarned=unwarned,
-        estimates={
-            "blackbox": _estimates(bb),
-            "greybox": _estimates(gb),
-            "noise_only": _estimates(nu),
-        },
+        estimates={m: _estimates(so) for m, so in forms.items()},
     )
 
 

@@ -133,9 +133,10 @@ def grey_values(p: JointParameters) -> GreyboxValues:
     )
 
 
-def _motor(p: JointParameters) -> dc_motor.DCMotor:
-    """The physical parameters of eq. 4.2-1 from ``p``."""
-    return dc_motor.DCMotor(
+def linear_form(p: JointParameters) -> dc_motor.LinearForm:
+    """Eq. 4.2-1's linear model of the physical parameters in ``p``
+    (:func:`identification.dc_motor.forward`, pot V per DAC V)."""
+    motor = dc_motor.DCMotor(
         p.resistance_ohm,
         p.inductance_h,
         p.motor_constant_nm_per_a,
@@ -143,13 +144,14 @@ def _motor(p: JointParameters) -> dc_motor.DCMotor:
         p.inertia_kg_m2,
         p.damping_nms_per_rad,
     )
+    return dc_motor.forward(motor, p.identification_gain * p.pot_v_per_rad)
 
 
 def physical_linear(p: JointParameters) -> tuple[float, float | None, float | None]:
     """``(k, T3, T4)`` of the physical parameters' linear model, eq. 4.2-1
     (:func:`identification.dc_motor.forward`; T3 ≤ T4 s, None if complex; k pot V/s per
     DAC V)."""
-    form = dc_motor.forward(_motor(p), p.identification_gain * p.pot_v_per_rad)
+    form = linear_form(p)
     return form.k, form.T3, form.T4
 
 

@@ -32,7 +32,6 @@ import numpy as np
 import scipy.signal
 import scipy.stats
 
-from identification import dc_motor
 from identification import uncertainty as unc
 from identification.arx import ArxModel
 from records import Record
@@ -271,15 +270,9 @@ def physical_coefficients(p: JointParameters) -> np.ndarray:
     numpy.ndarray
         ``k`` (pot V/s per DAC V), ``a1 = T3 + T4`` (s), ``a2 = T3·T4`` (s²).
     """
-    motor = dc_motor.DCMotor(
-        p.resistance_ohm,
-        p.inductance_h,
-        p.motor_constant_nm_per_a,
-        p.gear,
-        p.inertia_kg_m2,
-        p.damping_nms_per_rad,
-    )
-    lin = dc_motor.forward(motor, p.identification_gain * p.pot_v_per_rad)
+    from identification.greybox import linear_form
+
+    lin = linear_form(p)
     quad = lin.denominator
     return np.array([lin.k, quad[1] / quad[2], quad[0] / quad[2]])
 

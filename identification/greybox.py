@@ -120,10 +120,11 @@ def values_of(phi: np.ndarray) -> GreyboxValues:
     return GreyboxValues(*(float(v) for v in np.exp(phi[:LOG_PARAMETERS])), float(phi[-1]))
 
 
-def vector_of(v: GreyboxValues) -> np.ndarray:
-    """The parameter vector of values ``v`` (:func:`values_of` inverted)."""
+def vector_of(v: GreyboxValues, offset_v: float = 0.0) -> np.ndarray:
+    """The parameter vector of values ``v`` (:func:`values_of` inverted; ``offset_v``, V,
+    where ``v`` has no drive offset)."""
     logs = np.log([v.inertia_kg_m2, v.damping_nms_per_rad, v.inductance_h, v.coulomb_v])
-    return np.r_[logs, float(v.drive_offset_v or 0.0)]
+    return np.r_[logs, float(offset_v if v.drive_offset_v is None else v.drive_offset_v)]
 
 
 def grey_values(p: JointParameters) -> GreyboxValues:
@@ -479,9 +480,7 @@ def fit_greybox(
         start_angle_rad=_start_angle(record, start),
     )
     v0 = start_values if start_values is not None else plant.start_values()
-    if v0.drive_offset_v is None:
-        v0 = replace(v0, drive_offset_v=plant.params.drive_offset_v)
-    phi0 = vector_of(v0)
+    phi0 = vector_of(v0, plant.params.drive_offset_v)
     report = _reporter(on_iteration, start_name, max_evaluations)
     prob = _Problem(plant, record, increments=increments, report=report)
     sol = scipy.optimize.least_squares(

@@ -306,3 +306,28 @@ def test_on_real_records_a_clipped_drive_warns_that_k_is_low_and_a_linear_one_do
     assert any(w.startswith("black-box k low from the clipped PRBS drive") for w in ws), ws
     assert clipped.form.k < 0.9 * clipped.linearised.k
     assert not any("clipped" in w for w in _warned(body_records["own"]))
+
+
+@pytest.mark.slow
+def test_at_the_thesiss_settings_the_committed_shoulders_warnings_are_all_true():
+    """The committed MJCF's shoulder at the thesis's settings, both methods, validated on
+    a fresh PRBS rotation of the same plant: the grey-box's poles real and its k, T3+T4,
+    T3·T4 within 2 % of the truth at the record's pose; every black-box figure a warning
+    names is more than 2 % off that truth; no "does not generalise"."""
+    from identification.coverage import KEYS, named_figures, truth_of
+    from identification.experiment import thesis_settings
+    from twin.system import Twin
+
+    s = thesis_settings("shoulder")
+    r = workflow.identify_joint(
+        Twin(), "shoulder", settings=s, step_test=False, method="both",
+        validation_rotation=s.rotation + 2048,
+    )  # fmt: skip
+    truth = truth_of(None, "shoulder", r.record.twin_parameters["joint_angles_rad"])
+    ws = findings.warnings(r)
+    gb, bb = r.second_order["greybox"], r.second_order["blackbox"]
+    assert not gb.complex_poles
+    assert all(abs(getattr(gb, k) / truth[k] - 1) < 0.02 for k in KEYS), (gb, truth)
+    named = named_figures(ws) & set(KEYS)
+    assert all(abs(getattr(bb, k) / truth[k] - 1) > 0.02 for k in named), (named, bb, truth)
+    assert not any("does not generalise" in w for w in ws), ws

@@ -94,6 +94,7 @@ nav:
       - Fresh-data fits: measurements/fresh_fit.md
       - The thesis reproduced: measurements/fidelity.md
       - Profiles: measurements/profiles.md
+      - Coverage on altered plants: measurements/coverage.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

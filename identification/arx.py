@@ -35,6 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import control
 import numpy as np
@@ -255,14 +256,19 @@ def least_squares(
     return ArxModel(b=theta[:nb].copy(), a=theta[nb:].copy(), dt=dt, nk=nk)
 
 
-def _rls_information(
-    h: np.ndarray,
-    y: np.ndarray,
-    window: float,
-    theta0: np.ndarray,
-    p0: float,
-    progress: Callable[[float, float], None] | None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+class _RlsInputs(NamedTuple):
+    """One recursive least-squares run: regressors, targets, window δ, θ0, P0 = p0·I and
+    the progress callback."""
+
+    h: np.ndarray
+    y: np.ndarray
+    window: float
+    theta0: np.ndarray
+    p0: float
+    progress: Callable[[float, float], None] | None
+
+
+def _rls_information(run: _RlsInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """θ_k and diag(P_k) for every k from the information form, in blocks.
 
     Within a block starting at ``s`` with carried ``M_{s−1}``:
@@ -270,6 +276,7 @@ def _rls_information(
     so a cumulative sum gives every M_j; blocks keep ``δ^{−(i−s)}`` below e^200.
     Columns are scaled by their norms so the 6×6 solves are well conditioned.
     """
+    h, y, window, theta0, p0, progress = run
     rows, params = h.shape
     norms = np.linalg.norm(h, axis=0)
     hs = h / norms
@@ -315,15 +322,9 @@ def _rls_information(
     return theta, pdiag, p_final
 
 
-def _rls_covariance(
-    h: np.ndarray,
-    y: np.ndarray,
-    window: float,
-    theta0: np.ndarray,
-    p0: float,
-    progress: Callable[[float, float], None] | None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _rls_covariance(run: _RlsInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """SYSID3's loop: K = P hᵀ/(δ + h P hᵀ), P ← (P − K h P)/δ, θ ← θ + K e."""
+    h, y, window, theta0, p0, progress = run
     rows, params = h.shape
     p = np.eye(params) * p0
     th = theta0.astype(float).copy()
@@ -428,16 +429,11 @@ def recursive_least_squares(
     if not np.all(np.isfinite(theta_init)):
         raise ValueError("theta0 must be finite")
     n = max(na, nb + nk - 1)
-    if method == "information":
-        theta_hist, pdiag_hist, p_final = _rls_information(
-            h_all, target, window, theta_init, p0, progress
-        )
-    elif method == "covariance":
-        theta_hist, pdiag_hist, p_final = _rls_covariance(
-            h_all, target, window, theta_init, p0, progress
-        )
-    else:
+    solvers = {"information": _rls_information, "covariance": _rls_covariance}
+    if method not in solvers:
         raise ValueError(f"method must be 'information' or 'covariance', got {method!r}")
+    run = _RlsInputs(h_all, target, window, theta_init, p0, progress)
+    theta_hist, pdiag_hist, p_final = solvers[method](run)
     previous = np.vstack([theta_init[None, :], theta_hist[:-1]])
     errors = np.zeros(np.size(x))
     errors[n:] = target - np.einsum("ij,ij->i", h_all, previous)

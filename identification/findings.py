@@ -105,7 +105,7 @@ def time_constant_errors(result: IdentificationResult) -> TimeConstantErrors:
     Parameters
     ----------
     result : IdentificationResult
-        One joint's identification.
+        The identification whose T3 and T4 are compared.
 
     Returns
     -------
@@ -127,7 +127,7 @@ def gain_comparison(result: IdentificationResult) -> GainComparison:
     Parameters
     ----------
     result : IdentificationResult
-        One joint's identification.
+        The identification whose k is compared.
 
     Returns
     -------
@@ -176,7 +176,7 @@ def dead_space_note(result: IdentificationResult) -> str:
     Parameters
     ----------
     result : IdentificationResult
-        One joint's identification.
+        The identification the note is on.
 
     Returns
     -------
@@ -224,7 +224,7 @@ def warnings(result: IdentificationResult) -> list[str]:
     Parameters
     ----------
     result : IdentificationResult
-        One joint's identification.
+        The identification to warn about.
 
     Returns
     -------
@@ -472,7 +472,7 @@ def blackbox_against_greybox(result: IdentificationResult) -> list[tuple[str, fl
     Parameters
     ----------
     result : IdentificationResult
-        One joint's identification.
+        The identification whose black-box is compared with its grey-box.
 
     Returns
     -------

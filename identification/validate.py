@@ -256,9 +256,10 @@ def predict(model: ArxModel, x: np.ndarray, y: np.ndarray, horizon: int) -> np.n
     Parameters
     ----------
     model : ArxModel
-        The model.
+        The model that predicts.
     x, y : numpy.ndarray
-        The record's input and measured output.
+        The record's input and measured output (the measured output feeds each
+        prediction up to ``horizon`` samples back).
     horizon : int
         Prediction horizon in samples (≥ 1).
 

@@ -11,7 +11,9 @@ the joint's parameters and rolled out natively (``mujoco.rollout``, several para
 per call).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
-level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``
+level and bristle stiffness scale with it), in logarithms, and the drive offset ``V_o``
+(armature volts, either sign; it also takes a constant load torque,
+docs/decisions.md#greybox-load-offset), by ``scipy.optimize.least_squares``
 on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, at
 most 12 batched evaluations), the Jacobian from forward differences evaluated in one
 batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
@@ -35,8 +37,8 @@ workflow says so (docs/decisions.md#identification-tight-spot): the profile is t
 MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
-combinations), the pot gain, the board and the drive offset (``twin.drive_offset``,
-docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
+combinations), the pot gain and the board; the drive offset starts at the model's
+(``twin.drive_offset``, docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
 singular Jacobian) falls back like one with failed residual tests; none fitting is a
 :class:`GreyboxFailure`. Every evaluation is reported to ``on_iteration``
 (:class:`GreyboxIteration`: start, number, cost, step) for the progress display.

@@ -15,8 +15,9 @@ are more than 10 % off the truth and which its warnings name
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
 tests passed (a run they flag carries a warning), with the median relative half-width
 of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box
-fit per run): run by ``tests/test_coverage.py`` (marked ``slow``) or by hand, the runs
-spread over worker processes::
+fit per run): the measurement topic ``coverage`` (:mod:`tasrobot.measure_coverage`,
+``make measurements ONLY=coverage``) keeps the study's runs; ``tests/test_coverage.py``
+(marked ``slow`` and ``study``) or by hand, the runs spread over worker processes::
 
     .venv/bin/python -m identification.coverage --rotations 10 --workers 2 --out cov.jsonl
 """

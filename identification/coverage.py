@@ -15,8 +15,9 @@ are more than 10 % off the truth and which its warnings name
 Reported per plant and overall, over all runs and over the runs whose grey-box residual
 tests passed (a run they flag carries a warning), with the median relative half-width
 of the intervals, so that a coverage bought with a useless width shows. Slow (a grey-box
-fit per run): run by ``tests/test_coverage.py`` (marked ``slow``) or by hand, the runs
-spread over worker processes::
+fit per run): the measurement topic ``coverage`` (:mod:`tasrobot.measure_coverage`,
+``make measurements ONLY=coverage``) keeps the study's runs; ``tests/test_coverage.py``
+(marked ``slow`` and ``study``) or by hand, the runs spread over worker processes::
 
     .venv/bin/python -m identification.coverage --rotations 10 --workers 2 --out cov.jsonl
 """
@@ -52,6 +53,7 @@ __all__ = [
     "summary_table",
     "Claims",
     "claims",
+    "read_runs",
     "STUDY_ROTATIONS",
     "main",
 ]
@@ -274,19 +276,15 @@ def coverage_run(
     truth = truth_of(model_path, joint, angles)
     bb, gb = r.second_order["blackbox"], r.second_order.get("greybox")
     g = r.greybox
-    nu = None if g is None else g.noise_uncertainty
+    forms = {"blackbox": bb, "greybox": gb, "greybox_noise_only": g and g.noise_uncertainty}
     off, unwarned = _unwarned(r, truth)
     return CoverageRun(
         plant=plant,
         rotation=rotation,
         joint_angles_rad=angles,
         truth=truth,
-        blackbox_holds=_holds(bb, truth),
-        greybox_holds=_holds(gb, truth),
-        greybox_noise_only_holds=_holds(nu, truth),
-        blackbox_halfwidth=_halfwidths(bb),
-        greybox_halfwidth=_halfwidths(gb),
-        greybox_noise_only_halfwidth=_halfwidths(nu),
+        **{f"{m}_holds": _holds(so, truth) for m, so in forms.items()},
+        **{f"{m}_halfwidth": _halfwidths(so) for m, so in forms.items()},
         blackbox_error=_errors(bb, truth),
         greybox_error=_errors(gb, truth),
         greybox_flagged=None if g is None else not greybox_residuals(r),
@@ -295,11 +293,7 @@ def coverage_run(
         joint=joint,
         blackbox_off=off,
         blackbox_off_unwarned=unwarned,
-        estimates={
-            "blackbox": _estimates(bb),
-            "greybox": _estimates(gb),
-            "noise_only": _estimates(nu),
-        },
+        estimates={m: _estimates(so) for m, so in forms.items()},
     )
 
 
@@ -449,7 +443,8 @@ def _job(args: tuple[str, int, int, bool, str]) -> dict:
     return asdict(coverage_run(*args))
 
 
-def _read_runs(path: Path) -> list[dict]:
+def read_runs(path: Path) -> list[dict]:
+    """The runs of a study's JSON-lines file (ValueError naming the line of a bad one)."""
     runs = []
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         if not line.strip():
@@ -500,7 +495,7 @@ def run_study(
         The runs of ``out`` for ``plants`` (each a :class:`CoverageRun` as a dict), earlier ones
         included.
     """
-    done = _read_runs(out) if out.exists() else []
+    done = read_runs(out) if out.exists() else []
     have = {(r["plant"], r["rotation"]) for r in done}
     joints = joints or ["body"] * len(paths)
     # rotation by rotation, so that a study cut short has covered every plant alike
@@ -560,7 +555,7 @@ def _check_args(args: argparse.Namespace) -> None:
 def _study(args: argparse.Namespace) -> int:
     _check_args(args)
     if args.summarise:
-        runs = _read_runs(args.out)
+        runs = read_runs(args.out)
     else:
         plants = args.plant_index or list(range(len(PLANTS)))
         with tempfile.TemporaryDirectory() as tmp:

@@ -11,7 +11,9 @@ the joint's parameters and stepped natively (several parameter sets per call, a 
 each).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
-level and bristle stiffness scale with it), in logarithms, by ``scipy.optimize.least_squares``
+level and bristle stiffness scale with it), in logarithms, and the drive offset ``V_o``
+(armature volts, either sign; it also takes a constant load torque,
+docs/decisions.md#greybox-load-offset), by ``scipy.optimize.least_squares``
 on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, at
 most 12 batched evaluations), the Jacobian from forward differences evaluated in one
 batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
@@ -35,8 +37,8 @@ workflow says so (docs/decisions.md#identification-tight-spot): the profile is t
 MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
-combinations), the pot gain, the board and the drive offset (``twin.drive_offset``,
-docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
+combinations), the pot gain and the board; the drive offset starts at the model's
+(``twin.drive_offset``, docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
 singular Jacobian) falls back like one with failed residual tests; none fitting is a
 :class:`GreyboxFailure`. Every evaluation is reported to ``on_iteration``
 (:class:`GreyboxIteration`: start, number, cost, step) for the progress display.
@@ -120,10 +122,11 @@ def values_of(phi: np.ndarray) -> GreyboxValues:
     return GreyboxValues(*(float(v) for v in np.exp(phi[:LOG_PARAMETERS])), float(phi[-1]))
 
 
-def vector_of(v: GreyboxValues) -> np.ndarray:
-    """The parameter vector of values ``v`` (:func:`values_of` inverted)."""
+def vector_of(v: GreyboxValues, offset_v: float = 0.0) -> np.ndarray:
+    """The parameter vector of values ``v`` (:func:`values_of` inverted; ``offset_v``, V,
+    where ``v`` has no drive offset)."""
     logs = np.log([v.inertia_kg_m2, v.damping_nms_per_rad, v.inductance_h, v.coulomb_v])
-    return np.r_[logs, float(v.drive_offset_v or 0.0)]
+    return np.r_[logs, float(offset_v if v.drive_offset_v is None else v.drive_offset_v)]
 
 
 def grey_values(p: JointParameters) -> GreyboxValues:
@@ -133,9 +136,10 @@ def grey_values(p: JointParameters) -> GreyboxValues:
     )
 
 
-def _motor(p: JointParameters) -> dc_motor.DCMotor:
-    """The physical parameters of eq. 4.2-1 from ``p``."""
-    return dc_motor.DCMotor(
+def linear_form(p: JointParameters) -> dc_motor.LinearForm:
+    """Eq. 4.2-1's linear model of the physical parameters in ``p``
+    (:func:`identification.dc_motor.forward`, pot V per DAC V)."""
+    motor = dc_motor.DCMotor(
         p.resistance_ohm,
         p.inductance_h,
         p.motor_constant_nm_per_a,
@@ -143,13 +147,14 @@ def _motor(p: JointParameters) -> dc_motor.DCMotor:
         p.inertia_kg_m2,
         p.damping_nms_per_rad,
     )
+    return dc_motor.forward(motor, p.identification_gain * p.pot_v_per_rad)
 
 
 def physical_linear(p: JointParameters) -> tuple[float, float | None, float | None]:
     """``(k, T3, T4)`` of the physical parameters' linear model, eq. 4.2-1
     (:func:`identification.dc_motor.forward`; T3 ≤ T4 s, None if complex; k pot V/s per
     DAC V)."""
-    form = dc_motor.forward(_motor(p), p.identification_gain * p.pot_v_per_rad)
+    form = linear_form(p)
     return form.k, form.T3, form.T4
 
 
@@ -477,9 +482,7 @@ def fit_greybox(
         start_angle_rad=_start_angle(record, start),
     )
     v0 = start_values if start_values is not None else plant.start_values()
-    if v0.drive_offset_v is None:
-        v0 = replace(v0, drive_offset_v=plant.params.drive_offset_v)
-    phi0 = vector_of(v0)
+    phi0 = vector_of(v0, plant.params.drive_offset_v)
     report = _reporter(on_iteration, start_name, max_evaluations)
     prob = _Problem(plant, record, increments=increments, report=report)
     sol = scipy.optimize.least_squares(

@@ -38,9 +38,9 @@ MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board; the drive offset starts at the model's
-(``twin.drive_offset``, docs/decisions.md#greybox-drive-offset). A start whose fit breaks down (an overflow, a
-singular Jacobian) falls back like one with failed residual tests; none fitting is a
-:class:`GreyboxFailure`. Every evaluation is reported to ``on_iteration``
+(``twin.drive_offset``, docs/decisions.md#greybox-drive-offset). A start whose fit breaks
+down (an overflow, a singular Jacobian) falls back like one with failed residual tests;
+none fitting is a :class:`GreyboxFailure`. Every evaluation is reported to ``on_iteration``
 (:class:`GreyboxIteration`: start, number, cost, step) for the progress display.
 Intervals: 95 %, symmetric in the logarithm, the wider (key by key) of two: the
 Newey–West sandwich :func:`identification.uncertainty.covariance` (Jacobian and residuals:

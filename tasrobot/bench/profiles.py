@@ -207,7 +207,7 @@ def greybox_rows() -> list[list]:
     return [
         ["evaluations", g["identification_greybox_evaluations"]],
         [
-            "rollouts (each evaluation: the point and its four forward differences)",
+            "rollouts (each evaluation: the point and one forward difference per fitted parameter)",
             g["identification_greybox_rollouts"],
         ],
         ["simulated s per rollout", g["identification_greybox_simulated_s"]],

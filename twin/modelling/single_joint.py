@@ -227,7 +227,7 @@ class JointPlant:
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
     ) -> np.ndarray:
         """Angles (rad, from 0) at every sample: each model stepped from rest on a thread of
-        its own (``mj_step`` releases the GIL; a Jacobian's five on two cores finish
+        its own (``mj_step`` releases the GIL; a Jacobian's six on two cores finish
         together, where two threads would leave one core idle for the fifth), each model's
         drive-offset torque (``torques``, N·m) as ``qfrc_applied``.
 

@@ -22,12 +22,13 @@ _SHAPING = {"stages": ("prbs",), "prbs_hold": ("prbs",), "band": ("multisine", "
 #: Which option a refusal of :func:`identification.input_design.design` is about, by a
 #: word of its message (the rest are the band's).
 _BLAME = (("stages", "--stages"), ("hold", "--prbs-hold"), ("level", "--level"))
+#: :data:`identification.input_design.KINDS`, written here so that ``--help`` imports no
+#: numpy (tests/test_excitation_options.py holds the two equal).
+KINDS = ("prbs", "multisine", "chirp")
 
 
 def add_excitation_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--excitation``, ``--stages``, ``--prbs-hold`` and ``--band``."""
-    from identification.input_design import KINDS
-
     g = parser.add_argument_group("excitation (default: SYSID1's PRBS, §4.4)")
     g.add_argument(
         "--excitation",

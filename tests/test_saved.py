@@ -33,13 +33,22 @@ def test_record_settings_are_the_records_own():
 
 
 def test_load_saved_keeps_the_records_parameters_unless_a_model_is_given(tmp_path):
-    params = {"gear": 500.0, "inertia_kg_m2": 1.2}
+    model = saved.load_saved(_record().save(tmp_path / "bare.npz"), "body").model_parameters
+    params = {**model, "gear": 500.0, "inertia_kg_m2": 1.2}  # another plant's, complete
     path = _record(twin_parameters=params).save(tmp_path / "r.npz")
     second = _record(rotation=3).save(tmp_path / "v.npz")
     got = saved.load_saved(path, "body", validation_path=second)
     assert got.model_parameters is None and got.record.twin_parameters == params
     assert got.validation_record.rotation == 3
     assert saved.load_saved(path, "body").validation_record is None
+
+
+def test_a_record_with_some_parameters_only_is_refused_naming_the_field(tmp_path):
+    path = _record(twin_parameters={"gear": 500.0}).save(tmp_path / "part.npz")
+    with pytest.raises(
+        ValueError, match=r"part\.npz: meta field 'twin_parameters\.\w+' is missing"
+    ):
+        saved.load_saved(path, "body")
 
 
 def test_a_record_without_parameters_takes_the_models(tmp_path):

@@ -666,14 +666,15 @@ class _Shares:
     """Each joint's share done, reported to ``fraction`` as the weighted whole."""
 
     def __init__(self, weights: dict[str, float], fraction) -> None:
-        self.weights, self.fraction = weights, fraction
+        total = sum(weights.values())
+        self.shares_of_whole = {j: w / total for j, w in weights.items()}
+        self.fraction = fraction
         self.done = dict.fromkeys(weights, 0.0)
 
     def update(self, joint: str, share: float) -> None:
         self.done[joint] = min(1.0, max(self.done[joint], share))
         if self.fraction is not None:
-            total = sum(self.weights.values())
-            self.fraction(sum(self.weights[j] * s for j, s in self.done.items()) / total)
+            self.fraction(sum(self.shares_of_whole[j] * s for j, s in self.done.items()))
 
 
 def _identify_in_pool(order: list[str], job: tuple, workers: int, shares: _Shares, progress):

@@ -26,6 +26,17 @@ from twin.interface_board import LATCH_GRIPPER
 from twin.system import Twin
 
 
+def test_the_package_exports_each_program_modules_names() -> None:
+    """The package's ``__all__`` is its modules' own, each name importable from it."""
+    import controllers.trajectory.programs as programs
+    from controllers.trajectory.programs import go_program, learn_program
+
+    assert {*go_program.__all__, *learn_program.__all__} <= set(programs.__all__)
+    assert len(programs.__all__) == len(set(programs.__all__))
+    missing = [n for n in programs.__all__ if not hasattr(programs, n)]
+    assert missing == []
+
+
 @pytest.mark.parametrize(
     "pots,codes",
     [

@@ -12,6 +12,7 @@ import io
 import re
 import subprocess
 import tokenize
+import tomllib
 from pathlib import Path
 
 import control
@@ -59,9 +60,22 @@ def _digits(value: float) -> int:
     return len(mantissa.strip("0"))
 
 
+def _data_numbers(value) -> set[float]:
+    """The numbers of a value read from a data file (its tables and arrays walked)."""
+    if isinstance(value, dict):
+        return {n for v in value.values() for n in _data_numbers(v)}
+    if isinstance(value, list):
+        return {n for v in value for n in _data_numbers(v)}
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return {float(value)}
+    return set()
+
+
 def _guarded() -> set[float]:
-    """Every distinctive number literal of thesis/."""
-    numbers = _numbers(ROOT / "thesis" / "__init__.py")
+    """Every distinctive number of thesis/: its code's literals and its tables' values."""
+    numbers = set(_numbers(ROOT / "thesis" / "__init__.py"))
+    for path in (ROOT / "thesis").glob("*.toml"):
+        numbers |= _data_numbers(tomllib.loads(path.read_text(encoding="utf-8")))
     return {v for v in numbers if _digits(v) >= ONCE_MIN_DIGITS}
 
 
@@ -89,6 +103,7 @@ def test_each_thesis_number_is_written_in_thesis_only() -> None:
     there and read from there by every other library module."""
     guarded = _guarded()
     assert {0.02145, 0.05192, 12.8, 4095.0, 0.0419657} <= guarded  # the scan finds them
+    assert {8.06333, 549e-6} <= guarded  # in the code as well as in the tables
     assert 12.0 not in guarded and 16.0 not in guarded
     hits = []
     for path in _library_files(ONCE_LIBRARIES):
@@ -106,6 +121,8 @@ def test_the_once_guard_sees_a_literal_in_code_not_in_a_string(tmp_path) -> None
     probe.write_text('"""12.8 V"""\nX = 12.80  # 0.02145\nY = 0x9B\n', encoding="utf-8")
     assert _numbers(probe) == {12.8: [2]}
     assert _digits(12.0) == 2 and _digits(0.0419657) == 6 and _digits(4095.0) == 4
+    table = {"t": {"a": [[0.02145, True], [12]], "b": "unstable"}, "u": {"c": 1e-5}}
+    assert _data_numbers(table) == {0.02145, 12.0, 1e-5}  # a bool or a string is no number
 
 
 def test_no_file_cites_a_document_outside_the_repository() -> None:
@@ -147,6 +164,10 @@ def test_every_cited_anchor_exists() -> None:
     assert missing == []
 
 
+#: What thesis/ imports: the standard library's frozen records and its data file's reader.
+THESIS_IMPORTS = ("__future__", "collections", "dataclasses", "pathlib", "tomllib", "types")
+
+
 def test_thesis_imports_nothing_of_the_project() -> None:
     """thesis/ is below twin/ in the layering: it imports the standard library only."""
     for path in (ROOT / "thesis").rglob("*.py"):
@@ -159,7 +180,7 @@ def test_thesis_imports_nothing_of_the_project() -> None:
             else:
                 continue
             for name in names:
-                assert name.split(".")[0] in ("__future__", "dataclasses", "types"), name
+                assert name.split(".")[0] in THESIS_IMPORTS, name
 
 
 def test_thesis_data_is_frozen() -> None:

@@ -1,10 +1,12 @@
 """The thesis's numbers, once: R. H. Y. Lam's 1987 tables and equation constants as data.
 
 Plain frozen data (frozen dataclasses in read-only mappings keyed by joint name), with
-the section, table or equation each value comes from in its name or docstring. This
-module imports nothing from the project, so every layer reads it: the analog board's
-defaults, the identification settings of §4.7, the reference columns of ``tasrobot
-info``/``step``/``design``/``identify`` and the tests' oracles.
+the section, table or equation each value comes from in its name or docstring. The rows
+of the tables are written in ``thesis/tables.toml`` (one table of rows per constant,
+read once at import); this module declares each table's record type and its name, and
+holds the single values. It imports nothing from the project, so every layer reads it:
+the analog board's defaults, the identification settings of §4.7, the reference columns
+of ``tasrobot info``/``step``/``design``/``identify`` and the tests' oracles.
 
 What the thesis prints is kept as printed; where a printed value is wrong or ambiguous
 the decision is in ``docs/thesis-errata.md`` (anchors cited beside the value), and the
@@ -16,7 +18,10 @@ that are the project's inferences rather than the thesis's are marked *inference
 
 from __future__ import annotations
 
+import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from types import MappingProxyType
 
 __all__ = [
@@ -117,6 +122,49 @@ def _frozen(d: dict):
     return MappingProxyType(d)
 
 
+#: The rows of the thesis's tables, by constant name, then by joint (or key).
+_TABLES = tomllib.loads(Path(__file__).with_name("tables.toml").read_text(encoding="utf-8"))
+
+
+def _tuples(value):
+    """A row read from the data file with its arrays (nested ones too) as tuples."""
+    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+
+
+def _rows(name: str) -> dict:
+    """The rows of table ``name`` of ``thesis/tables.toml``, by key, each a tuple.
+
+    Parameters
+    ----------
+    name
+        The table's constant name (``"PLANTS"``).
+
+    Returns
+    -------
+    dict
+        Each key's row (the record's fields in order; arrays as tuples).
+    """
+    return {key: _tuples(row) for key, row in _TABLES[name].items()}
+
+
+def _table(name: str, make: Callable) -> MappingProxyType:
+    """Table ``name`` as a read-only mapping, each row made into ``make(*row)``.
+
+    Parameters
+    ----------
+    name
+        As `_rows`.
+    make
+        The record type of the table's rows (or a function of the row's values).
+
+    Returns
+    -------
+    types.MappingProxyType
+        Key to record.
+    """
+    return _frozen({key: make(*row) for key, row in _rows(name).items()})
+
+
 #: The three DC joints, in the latch/channel order of the listings (Table 7.1b-1).
 DC_JOINTS: tuple[str, ...] = ("body", "shoulder", "elbow")
 #: The two wrist axes driven by the steppers (§2.1b).
@@ -160,13 +208,7 @@ class Plant:
 
 
 #: Eqs 5.2-9 (body), 5.2-10 (shoulder), 5.2-11 (elbow).
-PLANTS = _frozen(
-    {
-        "body": Plant(k=0.185, t3_s=0.02145, t4_s=0.05192),
-        "shoulder": Plant(k=0.658, t3_s=0.02893, t4_s=0.03867),
-        "elbow": Plant(k=0.956, t3_s=0.01038, t4_s=0.07682),
-    }
-)
+PLANTS = _table("PLANTS", Plant)
 
 
 @dataclass(frozen=True)
@@ -178,13 +220,7 @@ class Saturation:
 
 
 #: Table 5.2-2, "saturation voltage".
-SATURATION_V = _frozen(
-    {
-        "body": Saturation(pos_v=12.00, neg_v=12.25),
-        "shoulder": Saturation(pos_v=12.30, neg_v=12.50),
-        "elbow": Saturation(pos_v=11.75, neg_v=12.80),
-    }
-)
+SATURATION_V = _table("SATURATION_V", Saturation)
 
 
 @dataclass(frozen=True)
@@ -200,14 +236,7 @@ class StepTestSlopes:
 
 #: Tables 5.2-1 and 5.2-2 (k = slope / Q; ``k_avg`` is the k of eqs 5.2-9..11).
 TABLE_5_2_1_2_SLOPES = _frozen(
-    {
-        j: StepTestSlopes(sp, sn, kp, kn, PLANTS[j].k)
-        for j, (sp, sn, kp, kn) in {
-            "body": (2.2, -2.3, 0.183, 0.187),
-            "shoulder": (8.0, -8.3, 0.650, 0.665),
-            "elbow": (11.0, -12.5, 0.936, 0.976),
-        }.items()
-    }
+    {j: StepTestSlopes(*row, PLANTS[j].k) for j, row in _rows("TABLE_5_2_1_2_SLOPES").items()}
 )
 
 
@@ -220,13 +249,7 @@ class DirectionalOvershoot:
 
 
 #: Table 5.2-1's measured overshoots (the body's "- 0 %" read as 0).
-TABLE_5_2_1_OVERSHOOT_PCT = _frozen(
-    {
-        "body": DirectionalOvershoot(0.0, 0.0),
-        "shoulder": DirectionalOvershoot(6.2, 2.4),
-        "elbow": DirectionalOvershoot(0.0, 8.2),
-    }
-)
+TABLE_5_2_1_OVERSHOOT_PCT = _table("TABLE_5_2_1_OVERSHOOT_PCT", DirectionalOvershoot)
 
 
 @dataclass(frozen=True)
@@ -240,16 +263,7 @@ class SimulatedDirectionalStep:
 
 
 #: Table 5.2-3 (TUTSIM simulation of eqs 5.2-9..11 with the saturations).
-TABLE_5_2_3 = _frozen(
-    {
-        j: SimulatedDirectionalStep(sp, sn, op, on)
-        for j, (sp, sn, op, on) in {
-            "body": (2.12, -2.17, 1.0, 1.0),
-            "shoulder": (7.60, -8.50, 4.8, 4.8),
-            "elbow": (11.09, -11.09, 7.2, 7.6),
-        }.items()
-    }
-)
+TABLE_5_2_3 = _table("TABLE_5_2_3", SimulatedDirectionalStep)
 
 
 @dataclass(frozen=True)
@@ -261,13 +275,7 @@ class Disturbance:
 
 
 #: Table 5.3-1 (the body's axis is vertical: no disturbance).
-DISTURBANCE_V = _frozen(
-    {
-        "body": Disturbance(pos_v=0.0, neg_v=0.0),
-        "shoulder": Disturbance(pos_v=-1.73, neg_v=-2.98),
-        "elbow": Disturbance(pos_v=-0.34, neg_v=-2.26),
-    }
-)
+DISTURBANCE_V = _table("DISTURBANCE_V", Disturbance)
 
 
 @dataclass(frozen=True)
@@ -280,12 +288,7 @@ class DirectionalSlopes:
 
 #: Table 5.3-1's slopes in the normal orientation (V/s, +5 V and -5 V steps), from which
 #: its Vd are "effective input minus saturation" (k of eqs 5.2-10/5.2-11).
-TABLE_5_3_1_SLOPES = _frozen(
-    {
-        "shoulder": DirectionalSlopes(6.96, -10.19),
-        "elbow": DirectionalSlopes(11.11, -14.30),
-    }
-)
+TABLE_5_3_1_SLOPES = _table("TABLE_5_3_1_SLOPES", DirectionalSlopes)
 
 
 @dataclass(frozen=True)
@@ -308,13 +311,7 @@ class DeadSpace:
 
 
 #: Table 5.4-1.
-DEAD_SPACE = _frozen(
-    {
-        "body": DeadSpace(4.6, 20.0, 270.0, 0.07274),
-        "shoulder": DeadSpace(8.0, 20.0, 90.0, 0.22222),
-        "elbow": DeadSpace(8.0, 20.0, 90.0, 0.22222),
-    }
-)
+DEAD_SPACE = _table("DEAD_SPACE", DeadSpace)
 
 #: Table 5.4-1's printed minimum gains for a 1° dead-space error (shoulder and elbow
 #: should read 36: docs/thesis-errata.md#min-gain-36).
@@ -334,13 +331,7 @@ class SteadyStateError:
 
 
 #: Table 5.5-1.
-TABLE_5_5_1_ERRORS_DEG = _frozen(
-    {
-        "body": SteadyStateError(0.50, 0.0, 0.50),
-        "shoulder": SteadyStateError(0.51, 0.19, 0.70),
-        "elbow": SteadyStateError(0.67, 0.19, 0.86),
-    }
-)
+TABLE_5_5_1_ERRORS_DEG = _table("TABLE_5_5_1_ERRORS_DEG", SteadyStateError)
 
 
 @dataclass(frozen=True)
@@ -352,13 +343,7 @@ class LagNetwork:
 
 
 #: Table 5.5-4.
-LAG_NETWORKS = _frozen(
-    {
-        "body": LagNetwork(0.47, 1.0),
-        "shoulder": LagNetwork(1.0, 2.2),
-        "elbow": LagNetwork(0.47, 1.5),
-    }
-)
+LAG_NETWORKS = _table("LAG_NETWORKS", LagNetwork)
 
 
 @dataclass(frozen=True)
@@ -369,23 +354,16 @@ class Margins:
     gain_margin_db: float | None
 
 
+def _margins(*row: float | str) -> Margins:
+    """Margins from a printed row, its "unstable" entries as None."""
+    return Margins(*(None if v == "unstable" else v for v in row))
+
+
 #: Table 5.5-2, uncompensated, at the gains of Table 5.5-1.
-TABLE_5_5_2_MARGINS = _frozen(
-    {
-        "body": Margins(19.0, 6.0),
-        "shoulder": Margins(None, None),
-        "elbow": Margins(14.0, 5.0),
-    }
-)
+TABLE_5_5_2_MARGINS = _table("TABLE_5_5_2_MARGINS", _margins)
 
 #: Table 5.5-4, compensated.
-TABLE_5_5_4_MARGINS = _frozen(
-    {
-        "body": Margins(44.0, 12.0),
-        "shoulder": Margins(22.0, 5.0),
-        "elbow": Margins(30.0, 15.0),
-    }
-)
+TABLE_5_5_4_MARGINS = _table("TABLE_5_5_4_MARGINS", Margins)
 
 
 @dataclass(frozen=True)
@@ -401,22 +379,10 @@ class SimulatedStep:
 
 
 #: Table 5.5-3, uncompensated (">" entries kept as the bound).
-TABLE_5_5_3 = _frozen(
-    {
-        "body": SimulatedStep(311, 311, 30, 1.1, 2.4, 0.5),
-        "shoulder": SimulatedStep(573, 675, 32, 3.8, 0.8, 4.2),
-        "elbow": SimulatedStep(675, 675, 49, 5.8, 0.5, 4.5),
-    }
-)
+TABLE_5_5_3 = _table("TABLE_5_5_3", SimulatedStep)
 
 #: Table 5.5-5, compensated.
-TABLE_5_5_5 = _frozen(
-    {
-        "body": SimulatedStep(155, 237, 28.6, 2.8, 2.9, 1.0),
-        "shoulder": SimulatedStep(180, 319, 21.8, 3.9, 1.3, 2.1),
-        "elbow": SimulatedStep(155, 311, 27.8, 9.7, 1.0, 3.1),
-    }
-)
+TABLE_5_5_5 = _table("TABLE_5_5_5", SimulatedStep)
 
 
 @dataclass(frozen=True)
@@ -429,13 +395,7 @@ class MeasuredStep:
 
 
 #: Table 5.5-6.
-TABLE_5_5_6 = _frozen(
-    {
-        "body": MeasuredStep(-1.0, 2.5, 1.5),
-        "shoulder": MeasuredStep(3.4, 1.3, 0.4),
-        "elbow": MeasuredStep(1.7, 2.0, 1.3),
-    }
-)
+TABLE_5_5_6 = _table("TABLE_5_5_6", MeasuredStep)
 
 
 @dataclass(frozen=True)
@@ -447,14 +407,7 @@ class PulseTF:
 
 
 #: §5.6, eqs 5.6-1 (minimum inertia) and 5.6-2 (maximum): the body, identified open loop.
-EQ_5_6_BODY_INERTIA = _frozen(
-    {
-        "min": PulseTF((0.0419657, 0.03937502, 0.0131784), (1.0, -1.387503, 0.3520289, 0.03551182)),
-        "max": PulseTF(
-            (0.01868824, 0.05040691, 0.03426383), (1.0, -1.458098, 0.5169129, -0.05875563)
-        ),
-    }
-)
+EQ_5_6_BODY_INERTIA = _table("EQ_5_6_BODY_INERTIA", PulseTF)
 
 #: Sample time of eqs 5.6-1/5.6-2 (the body's §4.7 clock).
 SECTION_5_6_SAMPLE_TIME_S: float = 0.05
@@ -477,13 +430,7 @@ class IdentificationSettings:
 SYSID_MAX_SAMPLES: int = 4095
 
 #: §4.7 (the elbow's 0.02 s clock: docs/thesis-errata.md#elbow-clock).
-SECTION_4_7_SETTINGS = _frozen(
-    {
-        "body": IdentificationSettings(0.5, 0.05, 4095),
-        "shoulder": IdentificationSettings(0.5, 0.05, 3133),
-        "elbow": IdentificationSettings(0.5, 0.02, 1426),
-    }
-)
+SECTION_4_7_SETTINGS = _table("SECTION_4_7_SETTINGS", IdentificationSettings)
 
 
 @dataclass(frozen=True)
@@ -495,19 +442,7 @@ class DiscreteModel:
 
 
 #: Eqs 4.7-1 (body), 4.7-2 (shoulder), 4.7-3 (elbow).
-EQ_4_7_DISCRETE = _frozen(
-    {
-        "body": DiscreteModel(
-            (0.02507851, 0.03633119, 0.02122747), (0.9999464, 0.0972323, 0.3817543)
-        ),
-        "shoulder": DiscreteModel(
-            (0.08505298, 0.15495700, 0.08702245), (0.9998622, 0.2744630, 0.1776742)
-        ),
-        "elbow": DiscreteModel(
-            (0.12504890, 0.17420570, 0.05432743), (0.9990688, 0.5215821, 0.0080810)
-        ),
-    }
-)
+EQ_4_7_DISCRETE = _table("EQ_4_7_DISCRETE", DiscreteModel)
 
 #: The interval with which eqs 4.7-1..3 give eqs 4.7-5a..c, for all three joints
 #: (docs/thesis-errata.md#elbow-clock).
@@ -535,11 +470,7 @@ class ContinuousModel:
 EQ_4_7_5_CONTINUOUS = _frozen(
     {
         j: ContinuousModel(b2, b1, PLANTS[j].t3_s, PLANTS[j].t4_s, kp, kz)
-        for j, (b2, b1, kp, kz) in {
-            "body": (0.000423, -0.01055, 0.141, 2.961),
-            "shoulder": (0.000394, -0.01240, 0.493, 10.96),
-            "elbow": (0.000304, -0.00772, 0.692, 14.90),
-        }.items()
+        for j, (b2, b1, kp, kz) in _rows("EQ_4_7_5_CONTINUOUS").items()
     }
 )
 
@@ -627,18 +558,7 @@ SECTION_6_5_MUL_S: float = 24e-6
 TABLE_3_1B_1_GRIPPER = _frozen({"00": "none", "01": "open", "10": "close", "11": "none"})
 
 #: Table 3.2d(ii)-1: the pulse generator's (P0, P1, STEP) for each (E0, E1, CLK).
-TABLE_3_2D_II_1 = _frozen(
-    {
-        "000": (0, 1, 0),
-        "001": (1, 1, 1),
-        "010": (0, 1, 0),
-        "011": (1, 1, 1),
-        "100": (1, 0, 0),
-        "101": (1, 1, 1),
-        "110": (1, 1, 1),
-        "111": (1, 1, 1),
-    }
-)
+TABLE_3_2D_II_1 = _frozen(_rows("TABLE_3_2D_II_1"))
 
 #: Table 3.2d(iii)-2: the wrist motion for each (DIRL, DIRR).
 TABLE_3_2D_III_2 = _frozen(
@@ -652,19 +572,9 @@ TABLE_3_2D_III_2 = _frozen(
 
 #: Table 3.2d(iii)-3's defined rows, as printed: (D3 D2 D1 D0) -> (DIRL, DIRR). The row
 #: ``0 0 1 1`` is printed twice, the first time for ``0 0 1 0``
-#: (docs/thesis-errata.md#digital-truth-table): kept here under the key it must have.
-TABLE_3_2D_III_3 = _frozen(
-    {
-        "0001": (1, 1),
-        "0010": (0, 0),
-        "0100": (1, 0),
-        "0101": (1, 1),
-        "0110": (0, 0),
-        "1000": (0, 1),
-        "1001": (1, 1),
-        "1010": (0, 0),
-    }
-)
+#: (docs/thesis-errata.md#digital-truth-table): the data file keeps it under the key it
+#: must have.
+TABLE_3_2D_III_3 = _frozen(_rows("TABLE_3_2D_III_3"))
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import math
 import re
+import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fnmatch import fnmatchcase
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -60,29 +62,16 @@ __all__ = [
     "unit_of",
 ]
 
+#: The palette, RGB by name in each of its tables (``viz/colours.toml``).
+_PALETTE = tomllib.loads(Path(__file__).with_name("colours.toml").read_text(encoding="utf-8"))
 #: One colour per role, the same in every view (Okabe-Ito hues, lifted for a dark
 #: background so that colour-blind readers can tell them apart).
-ROLE_COLOURS: dict[str, tuple[int, int, int]] = {
-    "reference": (190, 190, 190),
-    "planned": (86, 180, 233),
-    "executed": (230, 159, 0),
-    "model": (0, 200, 140),
-    "model_alt": (160, 235, 205),
-    "error": (235, 70, 70),
-    "error_alt": (255, 175, 175),
-    "drive": (240, 228, 66),
-    "bound": (150, 150, 150),
-}
+ROLE_COLOURS: dict[str, tuple[int, int, int]] = {k: tuple(v) for k, v in _PALETTE["roles"].items()}
 #: Colours of views whose series all share one role and differ by joint.
 JOINT_COLOURS: dict[str, tuple[int, int, int]] = {
-    "body": (255, 255, 255),
-    "shoulder": (204, 121, 167),
-    "elbow": (170, 220, 90),
-    "pitch": (150, 130, 255),
-    "roll": (255, 200, 140),
-    "gripper": (120, 220, 230),
+    k: tuple(v) for k, v in _PALETTE["joints"].items()
 }
-_OTHER = [(86, 180, 233), (230, 159, 0), (204, 121, 167), (0, 200, 140), (240, 228, 66)]
+_OTHER = [tuple(v) for v in _PALETTE["others"]["cycle"]]
 #: The name of the stage that holds every path no declared stage owns.
 OTHER = "other"
 _UNIT_RE = re.compile(r"\((°|°/s|V|s|N|counts|code|%|–|rad)\)")

@@ -83,8 +83,20 @@ GCLOSE/GOPEN, the settle wait), :mod:`.selfadj_program`, :mod:`.align_program`,
 :mod:`.opfile_program`, :mod:`.learn_program`, :mod:`.go_program`.
 """
 
+from controllers.trajectory.programs import (
+    align_program,
+    common,
+    console,
+    go_program,
+    learn_program,
+    opfile_program,
+    selfadj_program,
+)
 from controllers.trajectory.programs.align_program import AlignResult, align
 from controllers.trajectory.programs.common import (
+    GRIP_CLOSE,
+    GRIP_OFF,
+    GRIP_OPEN,
     MAX_SETS,
     WARN_SETS,
     WristDeadBand,
@@ -95,6 +107,7 @@ from controllers.trajectory.programs.common import (
 )
 from controllers.trajectory.programs.console import Console
 from controllers.trajectory.programs.go_program import (
+    DEFAULT_DWELL_S,
     GoalVisit,
     GoLog,
     GoResult,
@@ -105,35 +118,22 @@ from controllers.trajectory.programs.go_program import (
     prepare_segments,
     stream_segment,
 )
-from controllers.trajectory.programs.learn_program import LearnResult, apply_end_point, learn
+from controllers.trajectory.programs.learn_program import (
+    KEPT_OLD,
+    LearnResult,
+    apply_end_point,
+    learn,
+)
 from controllers.trajectory.programs.opfile_program import opfile, write_name_file
 from controllers.trajectory.programs.selfadj_program import SelfAdjResult, selfadj
 
+#: The package's names: every program module's own (each module lists them once).
 __all__ = [
-    "Console",
-    "wrist_codes",
-    "WristDeadBand",
-    "gripper_close",
-    "gripper_open_to",
-    "SelfAdjResult",
-    "selfadj",
-    "AlignResult",
-    "align",
-    "opfile",
-    "write_name_file",
-    "LearnResult",
-    "learn",
-    "apply_end_point",
-    "GoResult",
-    "GoLog",
-    "GoSegment",
-    "GoalVisit",
-    "GripperEvent",
-    "WristCommand",
-    "go",
-    "prepare_segments",
-    "stream_segment",
-    "MAX_SETS",
-    "WARN_SETS",
-    "settle",
+    *console.__all__,
+    *common.__all__,
+    *selfadj_program.__all__,
+    *align_program.__all__,
+    *opfile_program.__all__,
+    *learn_program.__all__,
+    *go_program.__all__,
 ]

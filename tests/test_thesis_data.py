@@ -183,6 +183,17 @@ def test_thesis_imports_nothing_of_the_project() -> None:
                 assert name.split(".")[0] in THESIS_IMPORTS, name
 
 
+def test_every_table_of_the_data_file_is_a_constant() -> None:
+    """docs/decisions.md#thesis-data: each table of thesis/tables.toml is read into the
+    constant of its name, key for key, in the printed order."""
+    assert {"PLANTS", "TABLE_5_5_2_MARGINS", "TABLE_3_2D_II_1"} <= set(thesis._TABLES)
+    for name, rows in thesis._TABLES.items():
+        assert name in thesis.__all__, name
+        assert list(getattr(thesis, name)) == list(rows), name
+    assert thesis.TABLE_5_5_2_MARGINS["shoulder"] == thesis.Margins(None, None)  # "unstable"
+    assert thesis.TABLE_5_5_2_MARGINS["body"] == thesis.Margins(19.0, 6.0)
+
+
 def test_thesis_data_is_frozen() -> None:
     with pytest.raises(TypeError):
         thesis.PLANTS["body"] = thesis.Plant(1.0, 1.0, 1.0)  # type: ignore[index]

@@ -6,11 +6,15 @@ import rerun.blueprint as rrb
 from conftest import blueprint_plots as _plots
 from conftest import walk_blueprint as _walk
 
+import thesis
+from viz.layout import _OTHER as OTHER_COLOURS
 from viz.layout import (
+    JOINT_COLOURS,
     ROLE_COLOURS,
     Panel,
     Stage,
     colour_for,
+    role_of,
     series_label,
     short_name,
     stage_of,
@@ -112,3 +116,16 @@ def test_a_stage_with_a_layout_of_its_own_and_a_later_declaration():
     assert root.active_tab == 1
     custom = root.contents[1]
     assert any(isinstance(v, rrb.Grid) and not v.contents for v in _walk(custom))
+
+
+def test_the_palette_read_from_its_data_file_covers_every_role_and_joint() -> None:
+    """viz/colours.toml: a colour for each role a series can take and for each field of a
+    data set, every one an RGB tuple."""
+    leaves = ("x_bound", "equation_error", "error_deg", "modelled_rls", "goal", "planned_deg")
+    leaves += ("executed_deg", "twin_v", "model_deg", "excitation_v", "pot_v")
+    roles = {role_of(f"a/b/{leaf}") for leaf in leaves}
+    assert roles == set(ROLE_COLOURS)
+    assert set(JOINT_COLOURS) == set(thesis.DATA_SET_FIELDS)
+    for rgb in (*ROLE_COLOURS.values(), *JOINT_COLOURS.values(), *OTHER_COLOURS):
+        assert isinstance(rgb, tuple) and len(rgb) == 3
+        assert all(isinstance(c, int) and 0 <= c <= 255 for c in rgb)

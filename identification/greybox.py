@@ -87,6 +87,8 @@ __all__ = [
     "GreyboxFailure",
     "GreyboxIteration",
     "GreyboxResult",
+    "GreyboxUnconverged",
+    "MAX_EVALUATIONS",
     "PARAMETER_NAMES",
     "fit_greybox",
     "fit_greybox_restarting",
@@ -271,6 +273,8 @@ class GreyboxResult(Record):
     simulated: np.ndarray
     evaluations: int
     wall_s: float
+    #: Rollouts of the one-joint plant the fit took (points and forward differences).
+    rollouts: int = 0
     cost: float = float("nan")
     start_name: str = "given"
     #: The sandwich's intervals alone (noise only; ``linear_uncertainty`` also holds the
@@ -311,7 +315,7 @@ class GreyboxResult(Record):
     #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
-                 "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
+                 "rollouts", "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
                  "drive_offset_source", "covariances")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
                  "uncertainty": "linear_uncertainty",
@@ -340,13 +344,29 @@ class GreyboxIteration:
 IterationCallback = Callable[[GreyboxIteration], None]
 
 
+#: The bound on a fit's evaluations: a safety net that converged fits stay well inside
+#: (docs/decisions.md#greybox-speed-floor); a fit that meets it fails.
+MAX_EVALUATIONS = 40
+
+
+class GreyboxUnconverged(RuntimeError):
+    """The fit met its evaluation bound before the solver's tolerances."""
+
+
+class _Met(Exception):
+    """A fit reached the point where its caller's ``stop_inside`` holds."""
+
+
 class _Problem:
-    """The least-squares problem: one batched rollout (the point and its forward
-    differences) gives ``fun`` and ``jac``; the last few are kept, as the solver asks for
-    the residuals and the Jacobian of a point at different times."""
+    """The least-squares problem: the point's rollout gives ``fun``, with the first forward
+    difference on the second core beside it; ``jac`` rolls out the rest (each parameter
+    set is stepped on its own, so the order changes no bit). A trial point the solver
+    rejects costs no Jacobian. The last few points are kept, as the solver asks for the
+    residuals and the Jacobian of a point at different times."""
 
     STEP = 3e-3  # forward-difference step in ln(parameter)
-    KEEP = 16  # more than a fit evaluates: its last point is never rolled out twice
+    KEEP = 16  # more than a fit keeps in play: its last point is never rolled out twice
+    BESIDE = 1  # forward differences rolled out with the point (the second core's share)
 
     def __init__(
         self,
@@ -355,41 +375,53 @@ class _Problem:
         *,
         increments: bool,
         report: Callable[[float, float], None] | None = None,
+        stop: Callable[[np.ndarray], bool] | None = None,
     ):
         self.plant = plant
+        self.stop = stop
         self.increments = increments
         self.x = record.input_codes
         self.y = record.output_codes.astype(float) - float(record.output_codes[0])
         self.dt = record.sample_interval_s
-        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        #: Per point: its simulated outputs (as compared) and raw codes, then the
+        #: simulated outputs of each forward difference rolled out so far.
+        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]] = {}
         self.evaluations = 0
+        self.rollouts = 0
         self.report = report
         self._last: np.ndarray | None = None
 
-    def _rollout(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _simulate(self, sets: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Compared outputs (increments or codes) and raw codes, one row per set."""
+        raw = self.plant.simulate(
+            [values_of(s) for s in sets],
+            self.x,
+            sample_interval_s=self.dt,
+            codes_per_volt=CODES_PER_VOLT,
+        )
+        self.rollouts += len(sets)
+        return (np.diff(raw, axis=1) if self.increments else raw), raw
+
+    def _target(self) -> np.ndarray:
+        return np.diff(self.y) if self.increments else self.y
+
+    def _point(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
         key = phi.tobytes()
         if key not in self.cache:
-            sets = [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in range(phi.size)]
-            raw = self.plant.simulate(
-                [values_of(s) for s in sets],
-                self.x,
-                sample_interval_s=self.dt,
-                codes_per_volt=CODES_PER_VOLT,
+            beside = range(min(self.BESIDE, phi.size))
+            sim, raw = self._simulate(
+                [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in beside]
             )
             self.evaluations += 1
-            if self.increments:
-                sim = np.diff(raw, axis=1)
-                res = np.diff(self.y)[None, :] - sim
-            else:
-                sim = raw
-                res = self.y[None, :] - sim
+            res = self._target() - sim[0]
             if not np.all(np.isfinite(res)):
                 raise FloatingPointError("the plant's simulation is not finite at this point")
-            jac = -(sim[1:] - sim[0]).T / self.STEP
             if len(self.cache) >= self.KEEP:
                 self.cache.pop(next(iter(self.cache)))
-            self.cache[key] = (res[0], jac, raw[0])
-            self._progress(phi, res[0])
+            self.cache[key] = (sim[0], raw[0], {i: sim[1 + i] for i in beside})
+            self._progress(phi, res)
+            if self.stop is not None and self.stop(phi):
+                raise _Met
         return self.cache[key]
 
     def _progress(self, phi: np.ndarray, res: np.ndarray) -> None:
@@ -399,14 +431,19 @@ class _Problem:
             self.report(0.5 * float(res @ res), step)
 
     def fun(self, phi: np.ndarray) -> np.ndarray:
-        return self._rollout(phi)[0]
+        return self._target() - self._point(phi)[0]
 
     def jac(self, phi: np.ndarray) -> np.ndarray:
-        return self._rollout(phi)[1]
+        sim0, _, diffs = self._point(phi)
+        need = [i for i in range(phi.size) if i not in diffs]
+        if need:
+            sim, _ = self._simulate([phi + self.STEP * np.eye(phi.size)[i] for i in need])
+            diffs.update(zip(need, sim, strict=True))
+        return -(np.array([diffs[i] for i in range(phi.size)]) - sim0).T / self.STEP
 
     def simulated(self, phi: np.ndarray) -> np.ndarray:
         """The simulated pot codes (from 0) at ``phi``."""
-        return self._rollout(phi)[2]
+        return self._point(phi)[1]
 
 
 def _linear_uncertainty(
@@ -459,16 +496,21 @@ def fit_greybox(
     start: JointParameters,
     *,
     start_values: GreyboxValues | None = None,
-    max_evaluations: int = 12,
+    max_evaluations: int = MAX_EVALUATIONS,
     increments: bool = False,
     on_iteration: IterationCallback | None = None,
     start_name: str = "given",
+    stop_inside: Callable[[np.ndarray], bool] | None = None,
 ) -> GreyboxResult:
-    """Fit the grey-box model to ``record`` from the physical parameters ``start``.
+    """Fit the grey-box model to ``record`` from the physical parameters ``start``, to the
+    solver's tolerances (docs/decisions.md#greybox-speed-floor).
 
     ``start`` supplies the fixed parameters (R, K, N, pot gain, board, drive offset) and,
     unless ``start_values`` is given, the starting J, b, L, F_c. ``on_iteration`` is
     called after every evaluation (:class:`GreyboxIteration`, named ``start_name``).
+    ``stop_inside(phi)``: a point where it holds ends the fit (:class:`_Met`). A fit
+    that meets ``max_evaluations`` before its tolerances raises
+    :class:`GreyboxUnconverged`.
     """
     if record.samples < MIN_SAMPLES:
         raise ValueError(
@@ -484,10 +526,12 @@ def fit_greybox(
     v0 = start_values if start_values is not None else plant.start_values()
     phi0 = vector_of(v0, plant.params.drive_offset_v)
     report = _reporter(on_iteration, start_name, max_evaluations)
-    prob = _Problem(plant, record, increments=increments, report=report)
+    prob = _Problem(plant, record, increments=increments, report=report, stop=stop_inside)
     sol = scipy.optimize.least_squares(
         prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
     )
+    if sol.status == 0:
+        raise GreyboxUnconverged(f"no convergence in {max_evaluations} evaluations")
     res, jac = prob.fun(sol.x), prob.jac(sol.x)
     cov = unc.covariance(jac, res)
     cov_jk = unc.block_jackknife_covariance(jac, res)
@@ -511,6 +555,7 @@ def fit_greybox(
         residuals=unc.residual_analysis(res, record.input_codes[: res.size].astype(float)),
         simulated=sim + y[0],
         evaluations=prob.evaluations,
+        rollouts=prob.rollouts,
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
         start_name=start_name,
@@ -566,18 +611,40 @@ class GreyboxFailure(ValueError):
 
 
 #: What a fit from an unlucky start can raise: its simulation or its covariance breaks
-#: down (a parameter driven to an overflow, a singular Jacobian).
-_FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+#: down (a parameter driven to an overflow, a singular Jacobian), or it meets its
+#: evaluation bound unconverged.
+_FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError, GreyboxUnconverged)
 
 
-def _attempt(record, start, start_values, name, on_iteration):
-    """:func:`fit_greybox` from one start: the result, or the reason it failed."""
+def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
+    """:func:`fit_greybox` from one start: the result, None when it reached
+    ``stop_inside``, or the reason it failed."""
     try:
         return fit_greybox(
-            record, start, start_values=start_values, on_iteration=on_iteration, start_name=name
+            record,
+            start,
+            start_values=start_values,
+            on_iteration=on_iteration,
+            start_name=name,
+            stop_inside=stop_inside,
         )
+    except _Met:
+        return None
     except _FIT_FAILURES as exc:
         return f"{name} start: {type(exc).__name__}: {exc}"
+
+
+def _inside(fit: GreyboxResult) -> Callable[[np.ndarray], bool]:
+    """Does a parameter vector lie within ``fit``'s 95 % interval of every parameter?"""
+
+    def inside(phi: np.ndarray) -> bool:
+        values = [*np.exp(phi[:LOG_PARAMETERS]), *phi[LOG_PARAMETERS:]]
+        return all(
+            fit.parameters[name].contains(float(v))
+            for name, v in zip(PARAMETER_NAMES, values, strict=True)
+        )
+
+    return inside
 
 
 def fit_greybox_restarting(
@@ -586,30 +653,35 @@ def fit_greybox_restarting(
     *,
     start_values: GreyboxValues | None,
     on_iteration: IterationCallback | None = None,
+    model_first: bool = True,
 ) -> GreyboxResult:
-    """:func:`fit_greybox` from ``start_values`` (the black-box's J, b, L); if its residual
-    tests fail, or the fit fails, again from the model's own values (``start``), keeping
-    the lower cost.
+    """:func:`fit_greybox` from the model's own values (``start``) and, when its residual
+    tests fail or the fit fails, again from ``start_values`` (the black-box's J, b, L),
+    keeping the lower cost; the second fit ends as soon as it evaluates a point within
+    the first fit's 95 % intervals (it has found the same fit: the first is kept).
 
-    Evidence: over PRBS rotations on the altered bodies the black-box start sometimes
-    landed in a local minimum, each time with failed residual tests, and never with
-    passed ones (module docstring).
+    Evidence: a start well off lands in a local minimum, each time with failed residual
+    tests, and never with passed ones (module docstring); fits from the two starts that
+    converge to the same minimum agree far inside its intervals
+    (docs/decisions.md#greybox-speed-floor).
 
     Parameters
     ----------
     record : ExperimentRecord
         The experiment.
     start : JointParameters
-        The model's joint parameters (the fixed ones, and the second start).
+        The model's joint parameters (the fixed ones, and the model's start).
     start_values : GreyboxValues or None
-        The first start; None to start from ``start`` alone.
+        The other start; None to fit from ``start`` alone.
     on_iteration : callable, optional
         Called with a :class:`GreyboxIteration` after every evaluation of either fit.
+    model_first : bool
+        False: ``start_values`` first (a start the user gave), the model's second.
 
     Returns
     -------
     GreyboxResult
-        The fit with the lower cost (``start_name`` says which start; ``wall_s`` both).
+        The kept fit (``start_name`` says which start; ``wall_s`` both).
 
     Raises
     ------
@@ -617,14 +689,18 @@ def fit_greybox_restarting(
         When no start gives a fit (a ValueError: one line naming each start's failure).
     """
     t0 = time.perf_counter()
-    name = "black-box" if start_values is not None else "model"
-    first = _attempt(record, start, start_values, name, on_iteration)
-    if start_values is None or (not isinstance(first, str) and first.residuals_white):
+    starts = [("model", None)]
+    if start_values is not None:
+        given = ("black-box" if model_first else "given", start_values)
+        starts = [starts[0], given] if model_first else [given, starts[0]]
+    first = _attempt(record, start, starts[0][1], starts[0][0], on_iteration)
+    if len(starts) == 1 or (not isinstance(first, str) and first.residuals_white):
         if isinstance(first, str):
             raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first
-    second = _attempt(record, start, None, "model", on_iteration)
-    fits = [f for f in (first, second) if not isinstance(f, str)]
+    near = None if isinstance(first, str) else _inside(first)
+    second = _attempt(record, start, starts[1][1], starts[1][0], on_iteration, near)
+    fits = [f for f in (first, second) if f is not None and not isinstance(f, str)]
     if not fits:
         raise GreyboxFailure(f"the grey-box fit failed from both starts ({first}; {second})")
     best = min(fits, key=lambda g: g.cost)
@@ -641,9 +717,9 @@ def fit_greybox_from_blackbox(
     t4: float | None,
     on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
-    """The grey-box fit, started from the black-box model's J, b, L unless told; when its
-    residual tests fail, fitted again from the model's own values and the better kept
-    (:func:`fit_greybox_restarting`).
+    """The grey-box fit from the model's own values and, when its residual tests fail,
+    from the black-box model's J, b, L, the better kept (:func:`fit_greybox_restarting`);
+    a start the caller gives is fitted first, the model's second.
 
     Parameters
     ----------
@@ -668,6 +744,9 @@ def fit_greybox_from_blackbox(
         The kept fit.
     """
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
+    given = start is not None
     if start is None and t3 is not None:
         start = start_from_linear(params, k, t3, t4)
-    return fit_greybox_restarting(record, params, start_values=start, on_iteration=on_iteration)
+    return fit_greybox_restarting(
+        record, params, start_values=start, on_iteration=on_iteration, model_first=not given
+    )

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from identification.experiment import run_experiment, thesis_settings
+from identification import greybox
 from identification.greybox import (
+    MAX_EVALUATIONS,
     PARAMETER_NAMES,
     fit_greybox,
     physical_linear,
@@ -94,7 +96,7 @@ def test_a_start_in_the_wrong_valley_is_caught_by_the_residual_tests_and_refitte
     )
     first = fit_greybox(rec, p, start_values=bad, max_evaluations=20)
     assert not first.residuals_white
-    g = fit_greybox_restarting(rec, p, start_values=bad)
+    g = fit_greybox_restarting(rec, p, start_values=bad, model_first=False)
     assert g.start_name == "model" and g.residuals_white
     truth = linear_model_fd(None, "body")
     assert g.linear_T3 == pytest.approx(truth.T3, rel=0.05)
@@ -153,8 +155,9 @@ def test_the_fit_starts_from_the_black_box_unless_told_or_complex(params, monkey
 
     calls = []
 
-    def fake(record, start, *, start_values, on_iteration=None):
+    def fake(record, start, *, start_values, on_iteration=None, model_first=True):
         calls.append((start, start_values))
+        assert model_first == (start_values is None or len(calls) < 3)
         return "fitted"
 
     monkeypatch.setattr(greybox, "fit_greybox_restarting", fake)
@@ -178,8 +181,9 @@ def test_the_fit_starts_from_the_black_box_unless_told_or_complex(params, monkey
 
 
 # The grey-box on tiny synthetic records of its own plant: the fit's results frozen from
-# the reference computation (every MuJoCo stage enabled, one rollout per evaluation, none
-# kept), which the faster path must reproduce to 1e-6 relative.
+# the reference computation run to convergence (trf to its tolerances with no evaluation
+# budget, every parameter set of an evaluation rolled out together), which the faster
+# path must reproduce to 1e-6 relative.
 _FROZEN = {
     "committed": (
         (1.0, 1.0, 1.0, 1.0),
@@ -196,22 +200,22 @@ _FROZEN = {
         (1.3, 0.8, 1.2, 1.5),
         0.0,
         (
-            2.25753217490063,
-            1.2542565078111014,
-            0.30937926966640455,
-            1.0403924089835144,
-            -0.0023191355865328864,
+            2.197403496281325,
+            1.338157714860806,
+            0.37600260117603507,
+            1.0526733201799223,
+            -0.0001691381240135252,
         ),
     ),
     "tight_spot": (
         (1.3, 0.8, 1.2, 1.5),
         -0.35,
         (
-            2.2220528302814007,
-            1.0944690499977705,
-            0.33767932743418855,
-            1.0784012750530587,
-            1.200147842290826e-05,
+            2.1967803488138467,
+            1.3502637489463545,
+            0.3745510461486041,
+            1.0492774202388022,
+            -1.4671090957380275e-05,
         ),
     ),
 }
@@ -255,22 +259,31 @@ def _frozen_case(name):
     p = replace(p, joint_angles_rad=(angle, *p.joint_angles_rad[1:]))
     rec = _own_plant_record(p, factors)
     seen = []
-    g = fit_greybox(rec, p, max_evaluations=6, on_iteration=seen.append)
+    g = fit_greybox(rec, p, on_iteration=seen.append)
     got = [g.parameters[k].value for k in PARAMETER_NAMES]
     np.testing.assert_allclose(got[:4], expected[:4], rtol=1e-6)
     assert got[4] == pytest.approx(expected[4], rel=1e-4, abs=1e-9)  # the offset, V
     return g, seen
 
 
-@pytest.mark.parametrize("name", ["altered", "tight_spot"])
+@pytest.mark.parametrize("name", ["altered", pytest.param("tight_spot", marks=pytest.mark.slow)])
 def test_the_fit_reproduces_the_reference_computation(name):
     """An altered plant (native rollout) and one starting near the tight spot (stepped
     with the static profile): parameters within 1e-6 of the frozen reference; every
-    evaluation is reported once, numbered, with its cost and step."""
+    evaluation is reported once, numbered, with its cost and step; a trial point the
+    solver rejects costs two rollouts, not a Jacobian's six."""
     g, seen = _frozen_case(name)
     assert [it.evaluation for it in seen] == list(range(1, len(seen) + 1))
     assert len(seen) == g.evaluations and seen[0].step == 0.0
-    assert all(it.step > 0 for it in seen[1:]) and all(it.max_evaluations == 6 for it in seen)
+    assert all(it.step > 0 for it in seen[1:])
+    assert all(it.max_evaluations == MAX_EVALUATIONS for it in seen)
+    best = [seen[0].cost]
+    for it in seen[1:]:
+        best.append(min(best[-1], it.cost))
+    accepted = sum(1 for a, b in zip(best, best[1:]) if b < a) + 1
+    beside = greybox._Problem.BESIDE
+    assert g.rollouts == (1 + beside) * g.evaluations + (len(PARAMETER_NAMES) - beside) * accepted
+    assert accepted < g.evaluations
     assert min(it.cost for it in seen) == pytest.approx(g.cost, rel=1e-12)
 
 
@@ -282,7 +295,7 @@ def test_the_fit_finds_a_drive_offset_its_model_lacks():
     p = JointParameters(**_FROZEN_BODY)
     for offset in (0.05, 0.0):
         rec = _own_plant_record(replace(p, drive_offset_v=offset), (1.0, 1.0, 1.0, 1.0))
-        g = fit_greybox(rec, p, max_evaluations=8)
+        g = fit_greybox(rec, p)
         assert g.drive_offset_v == pytest.approx(offset, abs=0.0025)
         assert g.parameters["inertia_kg_m2"].value == pytest.approx(p.inertia_kg_m2, rel=0.02)
         assert g.parameters["drive_offset_v"].contains(g.drive_offset_v)
@@ -321,31 +334,75 @@ class _FakeFit:
     residuals_white: bool = True
     cost: float = 1.0
     wall_s: float = 0.0
+    parameters: dict | None = None
 
 
 def test_a_start_whose_fit_breaks_down_falls_back_and_none_is_one_error(monkeypatch):
-    """An OverflowError from the black-box start's fit: the model's start is tried and
-    kept; both failing: one GreyboxFailure (a ValueError) naming both."""
-    from identification import greybox
-
+    """An OverflowError or an unconverged fit from the model's start: the black-box's
+    start is tried and kept; both failing: one GreyboxFailure (a ValueError) naming both."""
     tried = []
 
-    def fit(record, start, *, start_values, on_iteration, start_name):
+    def fit(record, start, *, start_values, on_iteration, start_name, stop_inside=None):
         tried.append(start_name)
         if start_name in broken:
-            raise OverflowError("math range error")
+            raise broken[start_name]
         return _FakeFit(start_name)
 
     monkeypatch.setattr(greybox, "fit_greybox", fit)
     p = JointParameters(**_FROZEN_BODY)
-    broken = {"black-box"}
-    got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
-    assert got.start_name == "model" and tried == ["black-box", "model"]
-    broken = {"black-box", "model"}
-    with pytest.raises(greybox.GreyboxFailure, match="both starts.*black-box start.*model"):
+    for error in (OverflowError("math range error"), greybox.GreyboxUnconverged("bound")):
+        broken = {"model": error}
+        got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+        assert got.start_name == "black-box" and tried[-2:] == ["model", "black-box"]
+    broken = {"black-box": OverflowError("x"), "model": OverflowError("math range error")}
+    with pytest.raises(greybox.GreyboxFailure, match="both starts.*model start.*black-box"):
         greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
     with pytest.raises(ValueError, match="failed .model start: OverflowError"):
         greybox.fit_greybox_restarting(None, p, start_values=None)
+
+
+def test_the_second_start_ends_inside_the_first_fits_intervals(monkeypatch):
+    """The model's fit with failed residual tests: the black-box start's fit is handed a
+    test that holds inside the first fit's 95 % intervals of every parameter and nowhere
+    else; where it holds the first fit is kept, where it never does the lower cost; white
+    residuals from the model's start: no second fit."""
+    from identification.uncertainty import Interval
+
+    first = _FakeFit("model", residuals_white=False, cost=2.0,
+                     parameters={n: Interval(1.0, 0.1, (0.9, 1.1)) for n in PARAMETER_NAMES})  # fmt: skip
+    tried, met = [], [True]
+
+    def fit(record, start, *, start_values, on_iteration, start_name, stop_inside=None):
+        tried.append(start_name)
+        if start_name == "model":
+            return first
+        inside, outside = np.r_[np.zeros(4), 1.0], np.r_[np.zeros(3), 0.2, 1.0]
+        assert stop_inside(inside) and not stop_inside(outside)
+        if met[0]:
+            raise greybox._Met
+        return _FakeFit("black-box", residuals_white=False, cost=1.0)
+
+    monkeypatch.setattr(greybox, "fit_greybox", fit)
+    p = JointParameters(**_FROZEN_BODY)
+    got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+    assert got.start_name == "model" and tried == ["model", "black-box"]
+    met[0] = False
+    got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+    assert got.start_name == "black-box"
+    first, tried[:] = replace(first, residuals_white=True), []
+    assert greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p)) is first
+    assert tried == ["model"]
+
+
+def test_a_fit_that_meets_its_bound_unconverged_fails_and_one_within_it_does_not():
+    """The altered plant's record: converged within the default bound (the frozen case),
+    cut at three evaluations it raises GreyboxUnconverged instead of reporting the point
+    where the budget ran out."""
+    p = JointParameters(**_FROZEN_BODY)
+    rec = _own_plant_record(p, _FROZEN["altered"][0], n=120)
+    with pytest.raises(greybox.GreyboxUnconverged, match="3 evaluations"):
+        fit_greybox(rec, p, max_evaluations=3)
+    assert fit_greybox(rec, p).evaluations < MAX_EVALUATIONS
 
 
 def _second_order(params):

@@ -315,8 +315,8 @@ class GreyboxResult(Record):
     #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
-                 "rollouts", "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
-                 "drive_offset_source", "covariances")  # fmt: skip
+                 "rollouts", "cost", "start_name", "noise_uncertainty", "tight_spot",
+                 "drive_offset_v", "drive_offset_source", "covariances")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
                  "uncertainty": "linear_uncertainty",
                  "uncertainty_noise_only": "noise_uncertainty",

@@ -6,8 +6,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
-from identification.experiment import run_experiment, thesis_settings
 from identification import greybox
+from identification.experiment import run_experiment, thesis_settings
 from identification.greybox import (
     MAX_EVALUATIONS,
     PARAMETER_NAMES,
@@ -280,7 +280,7 @@ def test_the_fit_reproduces_the_reference_computation(name):
     best = [seen[0].cost]
     for it in seen[1:]:
         best.append(min(best[-1], it.cost))
-    accepted = sum(1 for a, b in zip(best, best[1:]) if b < a) + 1
+    accepted = sum(1 for a, b in zip(best, best[1:], strict=False) if b < a) + 1
     beside = greybox._Problem.BESIDE
     assert g.rollouts == (1 + beside) * g.evaluations + (len(PARAMETER_NAMES) - beside) * accepted
     assert accepted < g.evaluations
@@ -368,8 +368,8 @@ def test_the_second_start_ends_inside_the_first_fits_intervals(monkeypatch):
     residuals from the model's start: no second fit."""
     from identification.uncertainty import Interval
 
-    first = _FakeFit("model", residuals_white=False, cost=2.0,
-                     parameters={n: Interval(1.0, 0.1, (0.9, 1.1)) for n in PARAMETER_NAMES})  # fmt: skip
+    box = {n: Interval(1.0, 0.1, (0.9, 1.1)) for n in PARAMETER_NAMES}
+    first = _FakeFit("model", residuals_white=False, cost=2.0, parameters=box)
     tried, met = [], [True]
 
     def fit(record, start, *, start_values, on_iteration, start_name, stop_inside=None):

@@ -273,7 +273,8 @@ class GreyboxResult(Record):
     simulated: np.ndarray
     evaluations: int
     wall_s: float
-    #: Rollouts of the one-joint plant the fit took (points and forward differences).
+    #: Rollouts of the one-joint plant the fit took (points and forward differences; of
+    #: both starts' fits when it was fitted again).
     rollouts: int = 0
     cost: float = float("nan")
     start_name: str = "given"
@@ -354,7 +355,12 @@ class GreyboxUnconverged(RuntimeError):
 
 
 class _Met(Exception):
-    """A fit reached the point where its caller's ``stop_inside`` holds."""
+    """A fit reached the point where its caller's ``stop_inside`` holds, after
+    ``rollouts`` rollouts."""
+
+    def __init__(self, rollouts: int = 0):
+        super().__init__(rollouts)
+        self.rollouts = rollouts
 
 
 class _Problem:
@@ -421,7 +427,7 @@ class _Problem:
             self.cache[key] = (sim[0], raw[0], {i: sim[1 + i] for i in beside})
             self._progress(phi, res)
             if self.stop is not None and self.stop(phi):
-                raise _Met
+                raise _Met(self.rollouts)
         return self.cache[key]
 
     def _progress(self, phi: np.ndarray, res: np.ndarray) -> None:
@@ -617,7 +623,7 @@ _FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError, GreyboxUnconverged)
 
 
 def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
-    """:func:`fit_greybox` from one start: the result, None when it reached
+    """:func:`fit_greybox` from one start: the result, the :class:`_Met` when it reached
     ``stop_inside``, or the reason it failed."""
     try:
         return fit_greybox(
@@ -628,8 +634,8 @@ def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
             start_name=name,
             stop_inside=stop_inside,
         )
-    except _Met:
-        return None
+    except _Met as met:
+        return met
     except _FIT_FAILURES as exc:
         return f"{name} start: {type(exc).__name__}: {exc}"
 
@@ -700,11 +706,12 @@ def fit_greybox_restarting(
         return first
     near = None if isinstance(first, str) else _inside(first)
     second = _attempt(record, start, starts[1][1], starts[1][0], on_iteration, near)
-    fits = [f for f in (first, second) if f is not None and not isinstance(f, str)]
+    fits = [f for f in (first, second) if not isinstance(f, (str, _Met))]
     if not fits:
         raise GreyboxFailure(f"the grey-box fit failed from both starts ({first}; {second})")
     best = min(fits, key=lambda g: g.cost)
-    return replace(best, wall_s=time.perf_counter() - t0)
+    rollouts = sum(f.rollouts for f in (first, second) if not isinstance(f, str))
+    return replace(best, wall_s=time.perf_counter() - t0, rollouts=rollouts)
 
 
 def fit_greybox_from_blackbox(

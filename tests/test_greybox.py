@@ -335,6 +335,7 @@ class _FakeFit:
     cost: float = 1.0
     wall_s: float = 0.0
     parameters: dict | None = None
+    rollouts: int = 6
 
 
 def test_a_start_whose_fit_breaks_down_falls_back_and_none_is_one_error(monkeypatch):
@@ -379,16 +380,17 @@ def test_the_second_start_ends_inside_the_first_fits_intervals(monkeypatch):
         inside, outside = np.r_[np.zeros(4), 1.0], np.r_[np.zeros(3), 0.2, 1.0]
         assert stop_inside(inside) and not stop_inside(outside)
         if met[0]:
-            raise greybox._Met
-        return _FakeFit("black-box", residuals_white=False, cost=1.0)
+            raise greybox._Met(3)
+        return _FakeFit("black-box", residuals_white=False, cost=1.0, rollouts=4)
 
     monkeypatch.setattr(greybox, "fit_greybox", fit)
     p = JointParameters(**_FROZEN_BODY)
     got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
     assert got.start_name == "model" and tried == ["model", "black-box"]
+    assert got.rollouts == first.rollouts + 3
     met[0] = False
     got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
-    assert got.start_name == "black-box"
+    assert got.start_name == "black-box" and got.rollouts == first.rollouts + 4
     first, tried[:] = replace(first, residuals_white=True), []
     assert greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p)) is first
     assert tried == ["model"]

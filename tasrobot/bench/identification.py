@@ -11,12 +11,15 @@
   identification at the physics floor); and the project's acceptance figures (time
   constants within 10 % of the twin's linearised model and of eqs 4.7-5; gain within
   20 % of G_id × the step-test k).
-* :func:`greybox_bench` — the friction-aware grey-box fit (:mod:`identification.greybox`)
-  of the body's record at the thesis's settings (4,095 samples, 204.75 s simulated), the
-  experiment excluded: ``identification_greybox_wall_s`` (target ≤ 30 s, judged on one
-  free core) and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two:
-  the fit's rollouts run on a thread each), beside its CPU seconds (rollout threads
-  included), evaluations, rollouts and the simulated seconds they stepped.
+* :func:`greybox_bench` — the friction-aware grey-box stage of ``identify``
+  (:mod:`identification.greybox`, both starts as the workflow runs them) on the body's
+  record at the thesis's settings (4,095 samples, 204.75 s simulated), the experiment
+  excluded: ``identification_greybox_wall_s`` (target ≤ 30 s, judged on one free core)
+  and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two: the fit's
+  rollouts run on a thread each), beside its CPU seconds (rollout threads included),
+  evaluations, rollouts, the simulated seconds they stepped and the physics floor (bare
+  ``mj_step`` of the one-joint model for the same steps, CPU seconds and half of them:
+  the wall time on two cores).
 * :func:`identify_bench` — the default ``tasrobot identify --joint body`` on a fresh twin
   (:func:`identification.workflow.identify_joint` as the command calls it: the
   experiment, the fresh validation record, the step test, the black-box, the grey-box
@@ -130,32 +133,39 @@ def bare_seconds(simulated_s: float) -> float:
 
 
 def greybox_bench() -> dict:
-    """Wall and CPU time of the grey-box fit of the body's §4.7 record (started from the
-    black-box), with its evaluations, rollouts and the simulated seconds they stepped."""
+    """Wall and CPU time of the grey-box stage of ``identify`` on the body's §4.7 record
+    (:func:`identification.greybox.fit_greybox_from_blackbox`: from the model's values,
+    then from the black-box's when the residual tests fail), with its evaluations, the
+    rollouts of both starts' fits, the simulated seconds they stepped and the physics
+    floor: bare ``mj_step`` of the one-joint model for those steps, measured in the same
+    run (CPU seconds, and over the two cores the rollouts share)."""
     from identification.experiment import run_experiment, thesis_settings
-    from identification.greybox import PARAMETER_NAMES, fit_greybox, start_from_linear
+    from identification.greybox import fit_greybox_from_blackbox
     from identification.workflow import analyse_record
     from twin.modelling.joint_parameters import JointParameters
+    from twin.modelling.single_joint import JointPlant
     from twin.system import Twin
 
     record = run_experiment(Twin(), thesis_settings("body"))
     form = analyse_record(record, step_test=False).form
-    params = JointParameters.from_dict(record.twin_parameters)
-    start = start_from_linear(params, form.k, form.T3, form.T4)
     t0, c0 = time.perf_counter(), cpu_seconds()
-    g = fit_greybox(record, params, start_values=start)
+    g = fit_greybox_from_blackbox(record, None, None, k=form.k, t3=form.T3, t4=form.T4)
     wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
     simulated = record.samples * record.sample_interval_s
-    rollouts = g.evaluations * (1 + len(PARAMETER_NAMES))  # the point and its differences
+    plant = JointPlant(JointParameters.from_dict(record.twin_parameters))
+    steps = round(g.rollouts * simulated / plant.params.physics_dt_s)
+    bare = steps * plant.bare_cpu_per_step()
     return {
         "identification_greybox_wall_s": wall,
         "greybox_joint_wall_s": wall,
         # On a loaded machine the wall time is inflated, the CPU time much less.
         "identification_greybox_cpu_s": cpu,
         "identification_greybox_evaluations": g.evaluations,
-        "identification_greybox_rollouts": rollouts,
+        "identification_greybox_rollouts": g.rollouts,
         "identification_greybox_simulated_s": simulated,
-        "identification_greybox_rollout_simulated_s": rollouts * simulated,
+        "identification_greybox_rollout_simulated_s": g.rollouts * simulated,
+        "identification_greybox_bare_cpu_s": bare,
+        "identification_greybox_floor_wall_s": bare / 2,
     }
 
 

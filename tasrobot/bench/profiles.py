@@ -12,9 +12,10 @@ that whoever speeds the workbench up next starts from numbers:
 * each scenario under ``cProfile``: the functions with the most own CPU time, the physics
   (``mj_step``) among them. cProfile charges its own cost to every Python call, so the
   Python functions' shares are upper bounds;
-* the grey-box fit of the body's §4.7 record (:func:`tasrobot.bench.identification.greybox_bench`):
-  its evaluations and rollouts, the simulated seconds they stepped and its CPU seconds
-  against bare ``mj_step`` of the one-joint model for the same steps;
+* the grey-box stage of ``identify`` on the body's §4.7 record
+  (:func:`tasrobot.bench.identification.greybox_bench`): its evaluations and rollouts,
+  the simulated seconds they stepped and its CPU seconds against bare ``mj_step`` of the
+  one-joint model for the same steps (the physics floor);
 * the default ``tasrobot identify --joint body``
   (:func:`tasrobot.bench.identification.identify_bench`) stage by stage: each stage's
   calls and CPU seconds (cProfile's cumulative time on the CPU clock of the whole
@@ -184,7 +185,8 @@ def calibration_rows(joints: tuple[str, ...] = ("elbow",)) -> list[list]:
 
 
 def greybox_rows() -> list[list]:
-    """The grey-box fit of the body's §4.7 record: its counts and CPU against bare physics.
+    """The grey-box stage of ``identify`` on the body's §4.7 record: its counts and CPU
+    against bare physics of the same steps.
 
     Returns
     -------
@@ -192,22 +194,15 @@ def greybox_rows() -> list[list]:
         ``[quantity, value]`` rows (seconds are CPU seconds of this process, the rollout
         threads included).
     """
-    from identification.experiment import twin_parameters
     from tasrobot.bench.identification import greybox_bench
-    from twin.modelling.joint_parameters import JointParameters
-    from twin.modelling.single_joint import JointPlant
-    from twin.system import Twin
 
     g = greybox_bench()
-    twin = Twin()
-    steps = round(g["identification_greybox_rollout_simulated_s"] / twin.dt)
-    plant = JointPlant(JointParameters.from_dict(twin_parameters(twin, "body")))
-    bare = steps * plant.bare_cpu_per_step()
-    cpu = g["identification_greybox_cpu_s"]
+    cpu, bare = g["identification_greybox_cpu_s"], g["identification_greybox_bare_cpu_s"]
     return [
-        ["evaluations", g["identification_greybox_evaluations"]],
+        ["evaluations of the kept fit", g["identification_greybox_evaluations"]],
         [
-            "rollouts (each evaluation: the point and one forward difference per fitted parameter)",
+            "rollouts of both starts (an accepted point: itself and one forward difference "
+            "per fitted parameter; a rejected one: itself and one)",
             g["identification_greybox_rollouts"],
         ],
         ["simulated s per rollout", g["identification_greybox_simulated_s"]],
@@ -215,6 +210,7 @@ def greybox_rows() -> list[list]:
         ["fit CPU s", cpu],
         ["bare mj_step CPU s for the same steps", bare],
         ["fit over bare", cpu / bare],
+        ["physics floor on two cores, s", g["identification_greybox_floor_wall_s"]],
     ]
 
 
@@ -294,9 +290,11 @@ def sections() -> list:
     out.append(
         Section(
             "Grey-box fit: the body at the thesis's settings",
-            "The fit from the black-box start as `make bench` times it; CPU seconds of "
-            "this process (rollout threads included) against bare `mj_step` of the "
-            "one-joint model for the same steps.",
+            "`identify`'s grey-box stage as `make bench` times it (from the model's "
+            "values, then the black-box start until it reaches the first fit's "
+            "intervals); CPU seconds of this process (rollout threads included) against "
+            "bare `mj_step` of the one-joint model for the same steps, measured in the "
+            "same run; the floor on two cores is half the bare CPU seconds.",
             ["quantity", "value"],
             greybox_rows(),
         )

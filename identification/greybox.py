@@ -14,17 +14,18 @@ Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the s
 level and bristle stiffness scale with it), in logarithms, and the drive offset ``V_o``
 (armature volts, either sign; it also takes a constant load torque,
 docs/decisions.md#greybox-load-offset), by ``scipy.optimize.least_squares``
-on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, at
-most 12 batched evaluations), the Jacobian from forward differences evaluated in one
-batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
-and the model's F_c. Known limit: viscous damping and the Coulomb level trade against
-each other (both take drive from a moving joint), and a start well off on both lands in
-a local minimum (b and F_c far off, complex poles, a lower fit than from the black-box
-start); from the black-box start itself some PRBS rotations on the altered bodies of
-:mod:`identification.coverage` landed in one too, each with failed residual tests and no
-good fit failing them. So the workflow refits from the model's own
-values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
-fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
+on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, to
+its own tolerances: a fit that meets the evaluation bound first fails), the Jacobian from
+forward differences, the point's rollout with the first difference beside it and the
+rest only for a point the solver keeps. Started from the model's own values (the MJCF's,
+``--model``: the grey-box's physical starting point). Known limit: viscous damping and
+the Coulomb level trade against each other (both take drive from a moving joint), and a
+start well off on both lands in a local minimum (b and F_c far off, complex poles, a
+lower fit), each time with failed residual tests. So when the tests fail the fit is
+started again from the black-box model's J, b, L (:func:`start_from_linear`, eq. 4.2-1
+inverted) and the lower cost kept; that second fit ends as soon as it reaches the first
+fit's 95 % intervals, where it has found the same fit (:func:`fit_greybox_restarting`;
+``start`` in the JSON; docs/decisions.md#greybox-speed-floor).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given
 the record's start angle, and its levels are set from the angle every 5 ms as the twin

@@ -127,19 +127,9 @@ def test_a_grey_box_that_fits_from_no_start_is_one_line_and_exit_2(saved, monkey
     assert len(err) == 1 and "grey-box fit failed" in err[0] and "model start" in err[0]
 
 
-def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(
-    saved, monkeypatch, capsys
-):
+def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(saved, capsys):
     """With --json and stderr not a terminal, every progress line on stderr is a JSON
     object; the grey-box's evaluations among them with their cost and step."""
-    from identification import greybox
-
-    real = greybox.fit_greybox
-
-    def short_fit(*args, **kwargs):
-        return real(*args, **{**kwargs, "max_evaluations": 2})
-
-    monkeypatch.setattr(greybox, "fit_greybox", short_fit)
     argv = ["identify", "--joint", "elbow", "--from", str(saved[0]), "--method", "both"]
     out = _json(argv)
     assert out["greybox"]["drive_offset"]["fitted"] is True

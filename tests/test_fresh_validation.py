@@ -73,11 +73,16 @@ def test_the_grey_box_own_record_fit_reuses_the_fit_simulation_only_off_the_tigh
     p = joint_parameters(Twin(), "body")
     p = replace(p, joint_angles_rad=(angle, *p.joint_angles_rad[1:]))
     x = prbs.prbs_codes(0.5, 120)
+    probe = ExperimentRecord("body", x, np.zeros(x.size, int), 25000, 2, 0.5)
+    from identification.greybox import _start_angle
+
+    own = JointPlant(p, start_angle_rad=_start_angle(probe, p)).simulate(
+        [grey_values(p)], x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT
+    )[0]
     rec = ExperimentRecord(
-        "body", x, np.round(x * 0.02).astype(int), 25000, 2, 0.5,
-        twin_parameters=p.to_dict(),
-    )  # fmt: skip
-    gb = fit_greybox(rec, p, max_evaluations=1)
+        "body", x, np.round(own).astype(int), 25000, 2, 0.5, twin_parameters=p.to_dict()
+    )
+    gb = fit_greybox(rec, p)  # the plant's own record: converged in a few evaluations
     got = fv._fit_simulation(gb, rec)
     assert (got is not None) == reused
     if reused:

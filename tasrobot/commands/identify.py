@@ -443,7 +443,7 @@ def _greybox_note(bar):
 
     def note(it) -> None:
         text = (
-            f"grey-box ({it.start} start) evaluation {it.evaluation}/{it.max_evaluations}:"
+            f"grey-box ({it.start} start) evaluation {it.evaluation}:"
             f" cost {it.cost:.4g}, step {it.step:.3g}"
         )
         bar.note("greybox", text, **dataclasses.asdict(it))  # every field of the evaluation

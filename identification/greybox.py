@@ -534,11 +534,7 @@ def fit_greybox(
     phi0 = vector_of(v0, plant.params.drive_offset_v)
     report = _reporter(on_iteration, start_name, max_evaluations)
     prob = _Problem(plant, record, increments=increments, report=report, stop=stop_inside)
-    sol = scipy.optimize.least_squares(
-        prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
-    )
-    if sol.status == 0:
-        raise GreyboxUnconverged(f"no convergence in {max_evaluations} evaluations")
+    sol = _solve(prob, phi0, max_evaluations)
     res, jac = prob.fun(sol.x), prob.jac(sol.x)
     cov = unc.covariance(jac, res)
     cov_jk = unc.block_jackknife_covariance(jac, res)
@@ -571,6 +567,17 @@ def fit_greybox(
         drive_offset_v=fitted.drive_offset_v,
         covariances=((cov, res.size - sol.x.size), (cov_jk, dof_jk)),
     )
+
+
+def _solve(prob: _Problem, phi0: np.ndarray, max_evaluations: int):
+    """Trust-region reflective least squares from ``phi0`` to the solver's tolerances
+    (``scipy.optimize.OptimizeResult``); :class:`GreyboxUnconverged` at the bound."""
+    sol = scipy.optimize.least_squares(
+        prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
+    )
+    if sol.status == 0:
+        raise GreyboxUnconverged(f"no convergence in {max_evaluations} evaluations")
+    return sol
 
 
 def _reporter(

@@ -112,3 +112,28 @@ def test_the_bare_reference_grows_with_the_simulated_time():
 
     short, long = bare_seconds(0.05), bare_seconds(0.5)
     assert 0 < short < long
+
+
+@pytest.mark.slow
+def test_the_grey_box_figure_counts_both_starts_rollouts_against_the_bare_floor(monkeypatch):
+    """On a short body record: the figure's rollouts are the kept fit's count (both
+    starts' when it refitted), its simulated seconds those rollouts times the record's,
+    and the floor half the bare ``mj_step`` CPU seconds of those steps (two cores)."""
+    from dataclasses import replace
+
+    from identification import experiment
+    from tasrobot.bench.identification import greybox_bench
+
+    real = experiment.run_experiment
+    monkeypatch.setattr(
+        experiment, "run_experiment", lambda twin, s: real(twin, replace(s, samples=240))
+    )
+    g = greybox_bench()
+    assert g["identification_greybox_simulated_s"] == pytest.approx(240 * 0.05)
+    assert g["identification_greybox_rollouts"] >= 2 * g["identification_greybox_evaluations"]
+    assert g["identification_greybox_rollout_simulated_s"] == pytest.approx(
+        g["identification_greybox_rollouts"] * 240 * 0.05
+    )
+    assert 0 < g["identification_greybox_bare_cpu_s"] < g["identification_greybox_cpu_s"] * 4
+    assert g["identification_greybox_floor_wall_s"] == g["identification_greybox_bare_cpu_s"] / 2
+    assert g["greybox_joint_wall_s"] == g["identification_greybox_wall_s"] > 0

@@ -352,7 +352,8 @@ def analyse_record(
         The grey-box's model: a :meth:`twin.modelling.joint_parameters.JointParameters.to_dict`
         dict; default the record's.
     greybox_start : GreyboxValues, optional
-        The grey-box's start; default the black-box model's J, b, L.
+        The grey-box's first start; default the model's own values, then (when the
+        residual tests fail) the black-box model's J, b, L.
     greybox_progress : callable, optional
         Called with each evaluation of the grey-box fit
         (:class:`identification.greybox.GreyboxIteration`: start, evaluation, cost, step).
@@ -490,7 +491,8 @@ def _comparisons(
 
 
 class _GreyboxRequest(NamedTuple):
-    """The grey-box's start (None: the black-box's) and its per-evaluation callback."""
+    """The grey-box's first start (None: the model's, then the black-box's) and its
+    per-evaluation callback."""
 
     start: GreyboxValues | None
     progress: Callable[[GreyboxIteration], None] | None
@@ -503,7 +505,8 @@ def _greybox(
     request: _GreyboxRequest,
     form: d2c.ThesisForm,
 ) -> GreyboxResult | None:
-    """The grey-box fit when ``method`` asks for it, started from the black-box ``form``."""
+    """The grey-box fit when ``method`` asks for it (from the model's values, then the
+    black-box ``form``'s when the residual tests fail)."""
     if method == "thesis":
         return None
     from identification.greybox import fit_greybox_from_blackbox

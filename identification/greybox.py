@@ -14,17 +14,18 @@ Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the s
 level and bristle stiffness scale with it), in logarithms, and the drive offset ``V_o``
 (armature volts, either sign; it also takes a constant load torque,
 docs/decisions.md#greybox-load-offset), by ``scipy.optimize.least_squares``
-on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, at
-most 12 batched evaluations), the Jacobian from forward differences evaluated in one
-batched rollout. Started from the black-box model's J, b, L (:func:`start_from_linear`)
-and the model's F_c. Known limit: viscous damping and the Coulomb level trade against
-each other (both take drive from a moving joint), and a start well off on both lands in
-a local minimum (b and F_c far off, complex poles, a lower fit than from the black-box
-start); from the black-box start itself some PRBS rotations on the altered bodies of
-:mod:`identification.coverage` landed in one too, each with failed residual tests and no
-good fit failing them. So the workflow refits from the model's own
-values (the MJCF's, ``--model``: the grey-box's physical starting point) when the tests
-fail, and keeps the lower cost (:func:`fit_greybox_restarting`; ``start`` in the JSON).
+on the position output error ``y − y_0 − ŷ`` in ADC codes (trust-region reflective, to
+its own tolerances: a fit that meets the evaluation bound first fails), the Jacobian from
+forward differences, the point's rollout with the first difference beside it and the
+rest only for a point the solver keeps. Started from the model's own values (the MJCF's,
+``--model``: the grey-box's physical starting point). Known limit: viscous damping and
+the Coulomb level trade against each other (both take drive from a moving joint), and a
+start well off on both lands in a local minimum (b and F_c far off, complex poles, a
+lower fit), each time with failed residual tests. So when the tests fail the fit is
+started again from the black-box model's J, b, L (:func:`start_from_linear`, eq. 4.2-1
+inverted) and the lower cost kept; that second fit ends as soon as it reaches the first
+fit's 95 % intervals, where it has found the same fit (:func:`fit_greybox_restarting`;
+``start`` in the JSON; docs/decisions.md#greybox-speed-floor).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given
 the record's start angle, and its levels are set from the angle every 5 ms as the twin
@@ -87,6 +88,8 @@ __all__ = [
     "GreyboxFailure",
     "GreyboxIteration",
     "GreyboxResult",
+    "GreyboxUnconverged",
+    "MAX_EVALUATIONS",
     "PARAMETER_NAMES",
     "fit_greybox",
     "fit_greybox_restarting",
@@ -271,6 +274,9 @@ class GreyboxResult(Record):
     simulated: np.ndarray
     evaluations: int
     wall_s: float
+    #: Rollouts of the one-joint plant the fit took (points and forward differences; of
+    #: both starts' fits when it was fitted again).
+    rollouts: int = 0
     cost: float = float("nan")
     start_name: str = "given"
     #: The sandwich's intervals alone (noise only; ``linear_uncertainty`` also holds the
@@ -311,8 +317,8 @@ class GreyboxResult(Record):
     #: JSON: the ``greybox`` block of ``tasrobot identify --json``.
     json_omit = ("parameters", "start", "fitted", "linear_k", "linear_T3", "linear_T4",
                  "linear_uncertainty", "residuals", "simulated", "evaluations", "wall_s",
-                 "cost", "start_name", "noise_uncertainty", "tight_spot", "drive_offset_v",
-                 "drive_offset_source", "covariances")  # fmt: skip
+                 "rollouts", "cost", "start_name", "noise_uncertainty", "tight_spot",
+                 "drive_offset_v", "drive_offset_source", "covariances")  # fmt: skip
     json_from = {"parameters": "parameter_values", "linear": "linear", "start": "start_name",
                  "uncertainty": "linear_uncertainty",
                  "uncertainty_noise_only": "noise_uncertainty",
@@ -340,13 +346,34 @@ class GreyboxIteration:
 IterationCallback = Callable[[GreyboxIteration], None]
 
 
+#: The bound on a fit's evaluations: a safety net that converged fits stay well inside
+#: (docs/decisions.md#greybox-speed-floor); a fit that meets it fails.
+MAX_EVALUATIONS = 40
+
+
+class GreyboxUnconverged(RuntimeError):
+    """The fit met its evaluation bound before the solver's tolerances."""
+
+
+class _Met(Exception):
+    """A fit reached the point where its caller's ``stop_inside`` holds, after
+    ``rollouts`` rollouts."""
+
+    def __init__(self, rollouts: int = 0):
+        super().__init__(rollouts)
+        self.rollouts = rollouts
+
+
 class _Problem:
-    """The least-squares problem: one batched rollout (the point and its forward
-    differences) gives ``fun`` and ``jac``; the last few are kept, as the solver asks for
-    the residuals and the Jacobian of a point at different times."""
+    """The least-squares problem: the point's rollout gives ``fun``, with the first forward
+    difference on the second core beside it; ``jac`` rolls out the rest (each parameter
+    set is stepped on its own, so the order changes no bit). A trial point the solver
+    rejects costs no Jacobian. The last few points are kept, as the solver asks for the
+    residuals and the Jacobian of a point at different times."""
 
     STEP = 3e-3  # forward-difference step in ln(parameter)
-    KEEP = 16  # more than a fit evaluates: its last point is never rolled out twice
+    KEEP = 16  # more than a fit keeps in play: its last point is never rolled out twice
+    BESIDE = 1  # forward differences rolled out with the point (the second core's share)
 
     def __init__(
         self,
@@ -355,41 +382,53 @@ class _Problem:
         *,
         increments: bool,
         report: Callable[[float, float], None] | None = None,
+        stop: Callable[[np.ndarray], bool] | None = None,
     ):
         self.plant = plant
+        self.stop = stop
         self.increments = increments
         self.x = record.input_codes
         self.y = record.output_codes.astype(float) - float(record.output_codes[0])
         self.dt = record.sample_interval_s
-        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        #: Per point: its simulated outputs (as compared) and raw codes, then the
+        #: simulated outputs of each forward difference rolled out so far.
+        self.cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]] = {}
         self.evaluations = 0
+        self.rollouts = 0
         self.report = report
         self._last: np.ndarray | None = None
 
-    def _rollout(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _simulate(self, sets: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Compared outputs (increments or codes) and raw codes, one row per set."""
+        raw = self.plant.simulate(
+            [values_of(s) for s in sets],
+            self.x,
+            sample_interval_s=self.dt,
+            codes_per_volt=CODES_PER_VOLT,
+        )
+        self.rollouts += len(sets)
+        return (np.diff(raw, axis=1) if self.increments else raw), raw
+
+    def _target(self) -> np.ndarray:
+        return np.diff(self.y) if self.increments else self.y
+
+    def _point(self, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
         key = phi.tobytes()
         if key not in self.cache:
-            sets = [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in range(phi.size)]
-            raw = self.plant.simulate(
-                [values_of(s) for s in sets],
-                self.x,
-                sample_interval_s=self.dt,
-                codes_per_volt=CODES_PER_VOLT,
+            beside = range(min(self.BESIDE, phi.size))
+            sim, raw = self._simulate(
+                [phi] + [phi + self.STEP * np.eye(phi.size)[i] for i in beside]
             )
             self.evaluations += 1
-            if self.increments:
-                sim = np.diff(raw, axis=1)
-                res = np.diff(self.y)[None, :] - sim
-            else:
-                sim = raw
-                res = self.y[None, :] - sim
+            res = self._target() - sim[0]
             if not np.all(np.isfinite(res)):
                 raise FloatingPointError("the plant's simulation is not finite at this point")
-            jac = -(sim[1:] - sim[0]).T / self.STEP
             if len(self.cache) >= self.KEEP:
                 self.cache.pop(next(iter(self.cache)))
-            self.cache[key] = (res[0], jac, raw[0])
-            self._progress(phi, res[0])
+            self.cache[key] = (sim[0], raw[0], {i: sim[1 + i] for i in beside})
+            self._progress(phi, res)
+            if self.stop is not None and self.stop(phi):
+                raise _Met(self.rollouts)
         return self.cache[key]
 
     def _progress(self, phi: np.ndarray, res: np.ndarray) -> None:
@@ -399,14 +438,19 @@ class _Problem:
             self.report(0.5 * float(res @ res), step)
 
     def fun(self, phi: np.ndarray) -> np.ndarray:
-        return self._rollout(phi)[0]
+        return self._target() - self._point(phi)[0]
 
     def jac(self, phi: np.ndarray) -> np.ndarray:
-        return self._rollout(phi)[1]
+        sim0, _, diffs = self._point(phi)
+        need = [i for i in range(phi.size) if i not in diffs]
+        if need:
+            sim, _ = self._simulate([phi + self.STEP * np.eye(phi.size)[i] for i in need])
+            diffs.update(zip(need, sim, strict=True))
+        return -(np.array([diffs[i] for i in range(phi.size)]) - sim0).T / self.STEP
 
     def simulated(self, phi: np.ndarray) -> np.ndarray:
         """The simulated pot codes (from 0) at ``phi``."""
-        return self._rollout(phi)[2]
+        return self._point(phi)[1]
 
 
 def _linear_uncertainty(
@@ -459,16 +503,21 @@ def fit_greybox(
     start: JointParameters,
     *,
     start_values: GreyboxValues | None = None,
-    max_evaluations: int = 12,
+    max_evaluations: int = MAX_EVALUATIONS,
     increments: bool = False,
     on_iteration: IterationCallback | None = None,
     start_name: str = "given",
+    stop_inside: Callable[[np.ndarray], bool] | None = None,
 ) -> GreyboxResult:
-    """Fit the grey-box model to ``record`` from the physical parameters ``start``.
+    """Fit the grey-box model to ``record`` from the physical parameters ``start``, to the
+    solver's tolerances (docs/decisions.md#greybox-speed-floor).
 
     ``start`` supplies the fixed parameters (R, K, N, pot gain, board, drive offset) and,
     unless ``start_values`` is given, the starting J, b, L, F_c. ``on_iteration`` is
     called after every evaluation (:class:`GreyboxIteration`, named ``start_name``).
+    ``stop_inside(phi)``: a point where it holds ends the fit (:class:`_Met`). A fit
+    that meets ``max_evaluations`` before its tolerances raises
+    :class:`GreyboxUnconverged`.
     """
     if record.samples < MIN_SAMPLES:
         raise ValueError(
@@ -484,10 +533,8 @@ def fit_greybox(
     v0 = start_values if start_values is not None else plant.start_values()
     phi0 = vector_of(v0, plant.params.drive_offset_v)
     report = _reporter(on_iteration, start_name, max_evaluations)
-    prob = _Problem(plant, record, increments=increments, report=report)
-    sol = scipy.optimize.least_squares(
-        prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
-    )
+    prob = _Problem(plant, record, increments=increments, report=report, stop=stop_inside)
+    sol = _solve(prob, phi0, max_evaluations)
     res, jac = prob.fun(sol.x), prob.jac(sol.x)
     cov = unc.covariance(jac, res)
     cov_jk = unc.block_jackknife_covariance(jac, res)
@@ -511,6 +558,7 @@ def fit_greybox(
         residuals=unc.residual_analysis(res, record.input_codes[: res.size].astype(float)),
         simulated=sim + y[0],
         evaluations=prob.evaluations,
+        rollouts=prob.rollouts,
         wall_s=time.perf_counter() - t0,
         cost=float(sol.cost),
         start_name=start_name,
@@ -519,6 +567,17 @@ def fit_greybox(
         drive_offset_v=fitted.drive_offset_v,
         covariances=((cov, res.size - sol.x.size), (cov_jk, dof_jk)),
     )
+
+
+def _solve(prob: _Problem, phi0: np.ndarray, max_evaluations: int):
+    """Trust-region reflective least squares from ``phi0`` to the solver's tolerances
+    (``scipy.optimize.OptimizeResult``); :class:`GreyboxUnconverged` at the bound."""
+    sol = scipy.optimize.least_squares(
+        prob.fun, phi0, jac=prob.jac, method="trf", max_nfev=max_evaluations, x_scale=1.0
+    )
+    if sol.status == 0:
+        raise GreyboxUnconverged(f"no convergence in {max_evaluations} evaluations")
+    return sol
 
 
 def _reporter(
@@ -566,18 +625,40 @@ class GreyboxFailure(ValueError):
 
 
 #: What a fit from an unlucky start can raise: its simulation or its covariance breaks
-#: down (a parameter driven to an overflow, a singular Jacobian).
-_FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+#: down (a parameter driven to an overflow, a singular Jacobian), or it meets its
+#: evaluation bound unconverged.
+_FIT_FAILURES = (ArithmeticError, np.linalg.LinAlgError, GreyboxUnconverged)
 
 
-def _attempt(record, start, start_values, name, on_iteration):
-    """:func:`fit_greybox` from one start: the result, or the reason it failed."""
+def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
+    """:func:`fit_greybox` from one start: the result, the :class:`_Met` when it reached
+    ``stop_inside``, or the reason it failed."""
     try:
         return fit_greybox(
-            record, start, start_values=start_values, on_iteration=on_iteration, start_name=name
+            record,
+            start,
+            start_values=start_values,
+            on_iteration=on_iteration,
+            start_name=name,
+            stop_inside=stop_inside,
         )
+    except _Met as met:
+        return met
     except _FIT_FAILURES as exc:
         return f"{name} start: {type(exc).__name__}: {exc}"
+
+
+def _inside(fit: GreyboxResult) -> Callable[[np.ndarray], bool]:
+    """Does a parameter vector lie within ``fit``'s 95 % interval of every parameter?"""
+
+    def inside(phi: np.ndarray) -> bool:
+        values = [*np.exp(phi[:LOG_PARAMETERS]), *phi[LOG_PARAMETERS:]]
+        return all(
+            fit.parameters[name].contains(float(v))
+            for name, v in zip(PARAMETER_NAMES, values, strict=True)
+        )
+
+    return inside
 
 
 def fit_greybox_restarting(
@@ -586,30 +667,35 @@ def fit_greybox_restarting(
     *,
     start_values: GreyboxValues | None,
     on_iteration: IterationCallback | None = None,
+    model_first: bool = True,
 ) -> GreyboxResult:
-    """:func:`fit_greybox` from ``start_values`` (the black-box's J, b, L); if its residual
-    tests fail, or the fit fails, again from the model's own values (``start``), keeping
-    the lower cost.
+    """:func:`fit_greybox` from the model's own values (``start``) and, when its residual
+    tests fail or the fit fails, again from ``start_values`` (the black-box's J, b, L),
+    keeping the lower cost; the second fit ends as soon as it evaluates a point within
+    the first fit's 95 % intervals (it has found the same fit: the first is kept).
 
-    Evidence: over PRBS rotations on the altered bodies the black-box start sometimes
-    landed in a local minimum, each time with failed residual tests, and never with
-    passed ones (module docstring).
+    Evidence: a start well off lands in a local minimum, each time with failed residual
+    tests, and never with passed ones (module docstring); fits from the two starts that
+    converge to the same minimum agree far inside its intervals
+    (docs/decisions.md#greybox-speed-floor).
 
     Parameters
     ----------
     record : ExperimentRecord
         The experiment.
     start : JointParameters
-        The model's joint parameters (the fixed ones, and the second start).
+        The model's joint parameters (the fixed ones, and the model's start).
     start_values : GreyboxValues or None
-        The first start; None to start from ``start`` alone.
+        The other start; None to fit from ``start`` alone.
     on_iteration : callable, optional
         Called with a :class:`GreyboxIteration` after every evaluation of either fit.
+    model_first : bool
+        False: ``start_values`` first (a start the user gave), the model's second.
 
     Returns
     -------
     GreyboxResult
-        The fit with the lower cost (``start_name`` says which start; ``wall_s`` both).
+        The kept fit (``start_name`` says which start; ``wall_s`` both).
 
     Raises
     ------
@@ -617,18 +703,23 @@ def fit_greybox_restarting(
         When no start gives a fit (a ValueError: one line naming each start's failure).
     """
     t0 = time.perf_counter()
-    name = "black-box" if start_values is not None else "model"
-    first = _attempt(record, start, start_values, name, on_iteration)
-    if start_values is None or (not isinstance(first, str) and first.residuals_white):
+    starts = [("model", None)]
+    if start_values is not None:
+        given = ("black-box" if model_first else "given", start_values)
+        starts = [starts[0], given] if model_first else [given, starts[0]]
+    first = _attempt(record, start, starts[0][1], starts[0][0], on_iteration)
+    if len(starts) == 1 or (not isinstance(first, str) and first.residuals_white):
         if isinstance(first, str):
             raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first
-    second = _attempt(record, start, None, "model", on_iteration)
-    fits = [f for f in (first, second) if not isinstance(f, str)]
+    near = None if isinstance(first, str) else _inside(first)
+    second = _attempt(record, start, starts[1][1], starts[1][0], on_iteration, near)
+    fits = [f for f in (first, second) if not isinstance(f, (str, _Met))]
     if not fits:
         raise GreyboxFailure(f"the grey-box fit failed from both starts ({first}; {second})")
     best = min(fits, key=lambda g: g.cost)
-    return replace(best, wall_s=time.perf_counter() - t0)
+    rollouts = sum(f.rollouts for f in (first, second) if not isinstance(f, str))
+    return replace(best, wall_s=time.perf_counter() - t0, rollouts=rollouts)
 
 
 def fit_greybox_from_blackbox(
@@ -641,9 +732,9 @@ def fit_greybox_from_blackbox(
     t4: float | None,
     on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
-    """The grey-box fit, started from the black-box model's J, b, L unless told; when its
-    residual tests fail, fitted again from the model's own values and the better kept
-    (:func:`fit_greybox_restarting`).
+    """The grey-box fit from the model's own values and, when its residual tests fail,
+    from the black-box model's J, b, L, the better kept (:func:`fit_greybox_restarting`);
+    a start the caller gives is fitted first, the model's second.
 
     Parameters
     ----------
@@ -668,6 +759,9 @@ def fit_greybox_from_blackbox(
         The kept fit.
     """
     params = JointParameters.from_dict(model_parameters or record.twin_parameters)
+    given = start is not None
     if start is None and t3 is not None:
         start = start_from_linear(params, k, t3, t4)
-    return fit_greybox_restarting(record, params, start_values=start, on_iteration=on_iteration)
+    return fit_greybox_restarting(
+        record, params, start_values=start, on_iteration=on_iteration, model_first=not given
+    )

@@ -30,6 +30,7 @@ import numpy as np
 import scipy.signal
 
 from identification import prbs as sysid1
+from identification.excitation_kinds import KINDS
 from records import Record
 from twin.labmaster import CODES_PER_VOLT, volts_to_adc_code
 
@@ -46,9 +47,6 @@ __all__ = [
     "spectrum",
     "spectrum_summary",
 ]
-
-#: The kinds :func:`design` makes.
-KINDS: tuple[str, ...] = ("prbs", "multisine", "chirp")
 
 #: Feedback taps (1-based stages, exclusive-or into stage 1) of maximal-length registers,
 #: from Xilinx XAPP052's table (12 stages are SYSID1's own, below).

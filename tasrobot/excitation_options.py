@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 
+from identification.excitation_kinds import KINDS
+
 __all__ = ["add_excitation_arguments", "excitation_from_args", "spectrum_lines"]
 
 #: The options that shape an excitation, and the kinds each applies to.
@@ -22,9 +24,6 @@ _SHAPING = {"stages": ("prbs",), "prbs_hold": ("prbs",), "band": ("multisine", "
 #: Which option a refusal of :func:`identification.input_design.design` is about, by a
 #: word of its message (the rest are the band's).
 _BLAME = (("stages", "--stages"), ("hold", "--prbs-hold"), ("level", "--level"))
-#: :data:`identification.input_design.KINDS`, written here so that ``--help`` imports no
-#: numpy (tests/test_excitation_options.py holds the two equal).
-KINDS = ("prbs", "multisine", "chirp")
 
 
 def add_excitation_arguments(parser: argparse.ArgumentParser) -> None:

@@ -144,14 +144,15 @@ def test_an_internal_error_is_one_line_and_exit_1(monkeypatch, capsys):
 
 
 def test_help_imports_no_library():
-    """``tasrobot --help`` loads only the command modules: no numpy, mujoco, control, dask."""
+    """``tasrobot --help`` loads only the command modules and the excitations' names (a
+    module that imports nothing): no numpy, mujoco, control, dask, no other library."""
     code = (
         "import sys, tasrobot.cli as c; c.build_parser(); "
-        "print(','.join(m for m in ('numpy', 'mujoco', 'control', 'scipy', 'dask', 'twin', "
-        "'controllers', 'identification', 'sweep') if m in sys.modules))"
+        "print(','.join(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'mujoco', "
+        "'control', 'scipy', 'dask', 'twin', 'controllers', 'identification', 'sweep'))))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == ""
+    assert out.stdout.strip() == "identification,identification.excitation_kinds"
 
 
 def _parser_whose_command_does(func):

@@ -116,10 +116,3 @@ def test_identify_plays_the_excitation_and_refuses_bad_values(capsys, monkeypatc
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"tasrobot identify: error: {flag}")
     assert len(played) == 2  # refused before any run
-
-
-def test_the_option_s_kinds_are_the_designer_s() -> None:
-    from identification.input_design import KINDS
-    from tasrobot import excitation_options
-
-    assert excitation_options.KINDS == KINDS

@@ -30,6 +30,8 @@ STEP_BANDS = {
     "oscillation_time_s": ("rel", 0.50, "undefined in the thesis, a ±0.2 % band fitted"),
 }
 _ERRATA_5_5_6 = "thesis-errata.md#table-5-5-6-measured"
+_K_BAND = Band("rel", 0.05, "calibration", "the calibration's 5 % band for k")
+_T_BAND = Band("rel", 0.10, "calibration", "the calibration's 10 % band for T3, T4")
 
 
 def _band(key: str, source: str = "project") -> Band:
@@ -366,35 +368,35 @@ def needed_plant(joint: str) -> dict[str, float | None]:
     }
 
 
+#: What the loop model needs of the plant, beside the thesis's: the item's name, the
+#: `needed_plant` key and what it is, what the loop must do, where the thesis's value
+#: stands (``{j}`` the joint, ``{tb}`` its larger time constant), unit and band.
+_NEEDED = (
+    ("needed-k", "k", "velocity constant", "rise in Table 5.5-6's time",
+     "Table 5.2-2", "TABLE_5_2_1_2_SLOPES.{j}.k_avg", "V/s/V", _K_BAND),
+    ("needed-t4", "tb_s", "larger time constant", "overshoot Table 5.5-6's overshoot",
+     "eqs 4.7-5", "PLANTS.{j}.{tb}", "s", _T_BAND),
+)  # fmt: skip
+
+
 def _trade_off() -> list[Item]:
     out = []
     for j in J:
-        need = needed_plant(j)
+        need, p = needed_plant(j), thesis.PLANTS[j]
+        tb = "t4_s" if p.t4_s > p.t3_s else "t3_s"
         out += [
             item(
-                f"ch5.table-5-5-6.needed-k.{j}",
-                f"{j}: the velocity constant the loop model needs to rise in Table 5.5-6's "
-                "time, against Table 5.2-2's",
-                "Table 5.2-2",
-                "V/s/V",
-                f"TABLE_5_2_1_2_SLOPES.{j}.k_avg",
-                need["k"],
-                Band("rel", 0.05, "calibration", "the calibration's 5 % band for k"),
+                f"ch5.table-5-5-6.{name}.{j}",
+                f"{j}: the {what} the loop model needs to {goal}, against {section}'s",
+                section,
+                unit,
+                ref.format(j=j, tb=tb),
+                need[key],
+                band,
                 "tasrobot fidelity --only 5",
                 errata="thesis-errata.md#table-5-5-6-against-5-5-5",
-            ),
-            item(
-                f"ch5.table-5-5-6.needed-t4.{j}",
-                f"{j}: the larger time constant the loop model needs to overshoot Table "
-                "5.5-6's overshoot, against eqs 4.7-5's",
-                "eqs 4.7-5",
-                "s",
-                f"PLANTS.{j}.{'t4_s' if thesis.PLANTS[j].t4_s > thesis.PLANTS[j].t3_s else 't3_s'}",
-                need["tb_s"],
-                Band("rel", 0.10, "calibration", "the calibration's 10 % band for T3, T4"),
-                "tasrobot fidelity --only 5",
-                errata="thesis-errata.md#table-5-5-6-against-5-5-5",
-            ),
+            )
+            for name, key, what, goal, section, ref, unit, band in _NEEDED
         ]
     return out
 

@@ -18,6 +18,9 @@ from tasrobot.fidelity.item import Band, Item, item
 __all__ = ["PARTS", "roll_divisor_effect"]
 
 _EXACT = Band("equal", 0.0, "thesis", "a code or a count")
+_STEP = Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)")
+_COUNT = Band("abs", 1, "thesis", "a count of steps, the end one either way")
+_RANGES = "thesis-errata.md#wrist-ranges"
 _CMD = "tasrobot fidelity --only 7"
 
 
@@ -42,66 +45,47 @@ def _wrist() -> list[Item]:
     return _wrist_joint(arm, "pitch") + _wrist_joint(arm, "roll")
 
 
+#: A wrist axis's figures: key, label, section, unit; the thesis's value (``{j}`` the
+#: axis), band, and the errata of a deviation for pitch and for roll.
+_WRIST_FIGURES = (
+    ("s7-2a.range", "range of motion", "§7.2a", "deg",
+     "SECTION_7_2A_WRIST.{j}_range_deg", _STEP, _RANGES, _RANGES),
+    ("s7-2a.levels", "levels over the range at the 0.6° step", "§7.2a", "",
+     "SECTION_7_2A_WRIST.{j}_levels", _COUNT, _RANGES, _RANGES),
+    ("table-7-2a-1.zero", "zero position code", "Table 7.2a-1", "",
+     "TABLE_7_2A_1_WRIST_CODES.{j}.0", _EXACT, None, None),
+    ("table-7-2a-1.reference", "reference position code (ALIGN's preset)", "Table 7.2a-1", "",
+     "TABLE_7_2A_1_WRIST_CODES.{j}.1", _EXACT, None, None),
+    ("table-7-2a-1.maximum", "maximum position code", "Table 7.2a-1", "",
+     "TABLE_7_2A_1_WRIST_CODES.{j}.2", _EXACT, _RANGES, "thesis-errata.md#roll-max-300"),
+)  # fmt: skip
+
+
 def _wrist_joint(arm, joint: str) -> list[Item]:
     """§7.2a's range and levels and Table 7.2a-1's codes of one wrist axis."""
     lo, hi = arm.joint_range(joint)
-    rng = math.degrees(hi - lo)
     top = arm.wrist_code(joint, hi)
-    ref, errata = arm.wrist_reference_codes()[joint == "roll"], "thesis-errata.md#wrist-ranges"
+    twin = {
+        "s7-2a.range": math.degrees(hi - lo),
+        "s7-2a.levels": top,
+        "table-7-2a-1.zero": arm.wrist_code(joint, lo),
+        "table-7-2a-1.reference": arm.wrist_reference_codes()[joint == "roll"],
+        "table-7-2a-1.maximum": top,
+    }
+    roll = joint == "roll"
     return [
         item(
-            f"ch7.s7-2a.range.{joint}",
-            f"{joint}: range of motion",
-            "§7.2a",
-            "deg",
-            f"SECTION_7_2A_WRIST.{joint}_range_deg",
-            rng,
-            Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)"),
+            f"ch7.{key}.{joint}",
+            f"{joint}: {label}",
+            section,
+            unit,
+            ref.format(j=joint),
+            twin[key],
+            band,
             "tasrobot info",
-            errata=errata,
-        ),
-        item(
-            f"ch7.s7-2a.levels.{joint}",
-            f"{joint}: levels over the range at the 0.6° step",
-            "§7.2a",
-            "",
-            f"SECTION_7_2A_WRIST.{joint}_levels",
-            top,
-            Band("abs", 1, "thesis", "a count of steps, the end one either way"),
-            "tasrobot info",
-            errata=errata,
-        ),
-        item(
-            f"ch7.table-7-2a-1.zero.{joint}",
-            f"{joint}: zero position code",
-            "Table 7.2a-1",
-            "",
-            f"TABLE_7_2A_1_WRIST_CODES.{joint}.0",
-            arm.wrist_code(joint, lo),
-            _EXACT,
-            "tasrobot info",
-        ),
-        item(
-            f"ch7.table-7-2a-1.reference.{joint}",
-            f"{joint}: reference position code (ALIGN's preset)",
-            "Table 7.2a-1",
-            "",
-            f"TABLE_7_2A_1_WRIST_CODES.{joint}.1",
-            ref,
-            _EXACT,
-            "tasrobot info",
-        ),
-        item(
-            f"ch7.table-7-2a-1.maximum.{joint}",
-            f"{joint}: maximum position code",
-            "Table 7.2a-1",
-            "",
-            f"TABLE_7_2A_1_WRIST_CODES.{joint}.2",
-            top,
-            _EXACT,
-            "tasrobot info",
-            errata="thesis-errata.md#roll-max-300" if joint == "roll" else errata,
-        ),
+            errata=errata[roll],
+        )
+        for key, label, section, unit, ref, band, *errata in _WRIST_FIGURES
     ]
 
 

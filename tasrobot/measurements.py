@@ -280,6 +280,16 @@ def _pct(twin: float | None, ref: float | None) -> float | None:
     return 100.0 * (twin - ref) / abs(ref)
 
 
+def _beside(twin: float | None, ref: float | None) -> list:
+    """The twin's value, the thesis's and how far the twin's is off it (%): three cells."""
+    return [twin, ref, _pct(twin, ref)]
+
+
+def _beside_columns(name: str, unit: str = "s") -> list[str]:
+    """The headings of `_beside`'s three cells for the figure ``name`` in ``unit``."""
+    return [f"{name} ({unit})", f"thesis {name}", f"{name} off (%)"]
+
+
 # ------------------------------------------------------------------ the DC joints (tasrobot info)
 
 
@@ -325,37 +335,13 @@ def _linear_section() -> Section:
         lp = linear_model_fd(None, j)
         k = lp.k / lp.identification_gain
         p = thesis.PLANTS[j]
-        rows.append(
-            [
-                j,
-                k,
-                p.k,
-                _pct(k, p.k),
-                lp.T3,
-                p.t3_s,
-                _pct(lp.T3, p.t3_s),
-                lp.T4,
-                p.t4_s,
-                _pct(lp.T4, p.t4_s),
-            ]
-        )
+        rows.append([j, *_beside(k, p.k), *_beside(lp.T3, p.t3_s), *_beside(lp.T4, p.t4_s)])
     return Section(
         "Linear motor model",
         "The frictionless MJCF's true linear model at home, fixture on "
         "(`twin.modelling.true_linear.linear_model_fd`), armature volts to pot volts, beside "
         "eqs 5.2-9..11.",
-        [
-            "joint",
-            "k (V/s/V)",
-            "thesis k",
-            "k off (%)",
-            "T3 (s)",
-            "thesis T3",
-            "T3 off (%)",
-            "T4 (s)",
-            "thesis T4",
-            "T4 off (%)",
-        ],
+        ["joint", *_beside_columns("k", "V/s/V"), *_beside_columns("T3"), *_beside_columns("T4")],
         rows,
     )
 
@@ -366,7 +352,7 @@ def _t3_t4_section(res: dict) -> Section:
         p = thesis.PLANTS[j]
         twin_sum = res[j]["T3"] + res[j]["T4"]
         ref = p.t3_s + p.t4_s
-        rows.append([j, twin_sum, ref, _pct(twin_sum, ref)])
+        rows.append([j, *_beside(twin_sum, ref)])
     return Section(
         "Step test against identification",
         "T3 + T4 as the step test above reads them (from rest, through the breakaway) "
@@ -533,32 +519,12 @@ def _rotated_section(rotated: dict) -> Section:
     rows = []
     for j, d in rotated.items():
         c, th = d["continuous"], d["thesis"]
-        rows.append(
-            [
-                j,
-                d["samples"],
-                c["T3"],
-                th["T3"],
-                _pct(c["T3"], th["T3"]),
-                c["T4"],
-                th["T4"],
-                _pct(c["T4"], th["T4"]),
-            ]
-        )
+        rows.append([j, d["samples"], *_beside(c["T3"], th["T3"]), *_beside(c["T4"], th["T4"])])
     return Section(
         "Rotated PRBS",
         "The thesis's method alone on a record with the PRBS rotated by 1500 (SYSID2's "
         "restart), beside eqs 4.7-5; the calibration fits the record as SYSID1 starts it.",
-        [
-            "joint",
-            "samples",
-            "T3 (s)",
-            "thesis T3",
-            "T3 off (%)",
-            "T4 (s)",
-            "thesis T4",
-            "T4 off (%)",
-        ],
+        ["joint", "samples", *_beside_columns("T3"), *_beside_columns("T4")],
         rows,
     )
 
@@ -732,18 +698,14 @@ def _margin_section(docs: dict) -> Section:
         "`tasrobot design --joint J` on the thesis's plants (eqs 5.2-9..11) at the thesis's "
         "gains and Table 5.5-4's lag networks: exact margins and those read off the Bode "
         "asymptotes, beside Tables 5.5-2 and 5.5-4 (— in a thesis column: printed unstable).",
-        [
-            "joint",
-            "loop",
-            "GM (dB)",
-            "asymptotic GM (dB)",
-            "thesis GM (dB)",
-            "PM (deg)",
-            "asymptotic PM (deg)",
-            "thesis PM (deg)",
-        ],
+        ["joint", "loop", *_margin_columns("GM", "dB"), *_margin_columns("PM", "deg")],
         rows,
     )
+
+
+def _margin_columns(name: str, unit: str) -> list[str]:
+    """The headings of one margin: exact, read off the asymptotes, the thesis's."""
+    return [f"{name} ({unit})", f"asymptotic {name} ({unit})", f"thesis {name} ({unit})"]
 
 
 def _design_step_section(docs: dict) -> Section:

@@ -70,11 +70,30 @@ PARAMETER_COLOURS: dict[str, tuple[int, int, int]] = dict(
     )
 )
 
-EXERCISE = Stage(
-    name="exercise",
-    prefixes=("exercise",),
-    joints=DC_JOINTS,
-    panels=(
+
+def _joints_stage(name: str, panels: tuple[Panel, ...], **options) -> Stage:
+    """A stage of the DC joints (``{j}``) that owns the entity paths under its own name.
+
+    Parameters
+    ----------
+    name
+        The tab's name and the stage's one top-level entity path.
+    panels
+        Its plots (:class:`viz.layout.Stage`'s ``panels``).
+    **options
+        Any other :class:`viz.layout.Stage` field.
+
+    Returns
+    -------
+    viz.layout.Stage
+        The stage.
+    """
+    return Stage(name=name, prefixes=(name,), joints=DC_JOINTS, panels=panels, **options)
+
+
+EXERCISE = _joints_stage(
+    "exercise",
+    (
         Panel(
             "servo loops",
             "{j}: reference and pot (V)",
@@ -189,18 +208,16 @@ IDENTIFICATION = Stage(
     },
 )
 
-DESIGN = Stage(
-    name="design",
-    prefixes=("design",),
-    joints=DC_JOINTS,
-    columns=1,
-    panels=(
+DESIGN = _joints_stage(
+    "design",
+    (
         Panel(
             "steps",
             "{j}: +5 V step, model and twin (°)",
             ("design/{j}/reference_deg", "design/{j}/model_deg", "design/{j}/twin_deg"),
         ),
     ),
+    columns=1,
 )
 
 REPLAY = Stage(
@@ -270,11 +287,9 @@ LAW_COLOURS = dict(
     )
 )
 
-CONTROL = Stage(
-    name="control",
-    prefixes=("control",),
-    joints=DC_JOINTS,
-    panels=(
+CONTROL = _joints_stage(
+    "control",
+    (
         Panel("steps", "{j}: pot under each law (V)", ("control/{j}/*/pot_v",)),
         Panel("steps", "{j}: armature drive under each law (V)", ("control/{j}/*/armature_v",)),
     ),

@@ -11,6 +11,7 @@ from tasrobot.commands.options import (
     add_from,
     add_gain,
     add_json,
+    add_lag,
     add_overwrite,
     add_recording_out,
     add_validation_record,
@@ -47,6 +48,16 @@ def test_the_gain_and_a_recording_out() -> None:
     assert p.parse_args(["--out", "A.DAT", "--overwrite"]).gain is None  # the thesis's
     with pytest.raises(SystemExit):
         p.parse_args(["--gain", "2"])  # --out is required
+
+
+def test_the_lag_network_is_two_times_or_the_thesis_s() -> None:
+    p = argparse.ArgumentParser()
+    add_lag(p.add_mutually_exclusive_group(), help="lag network, s")
+    assert p.parse_args(["--lag", "0.5", "0.05"]).lag == [0.5, 0.05]
+    assert p.parse_args([]).lag is None  # the thesis's
+    assert "--lag T1 T2" in p.format_help()
+    with pytest.raises(SystemExit):
+        p.parse_args(["--lag", "0.5"])  # both time constants or none
 
 
 def test_a_validation_record_needs_a_saved_record_to_go_with() -> None:

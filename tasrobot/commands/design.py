@@ -42,13 +42,7 @@ def _add_design_arguments(p) -> None:
     )
     options.add_gain(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument(
-        "--lag",
-        type=float,
-        nargs=2,
-        metavar=("T1", "T2"),
-        help="lag network, s, each >= 0 (default: the thesis's, Table 5.5-4)",
-    )
+    options.add_lag(g, help="lag network, s, each >= 0 (default: the thesis's, Table 5.5-4)")
     g.add_argument(
         "--target-pm",
         type=float,

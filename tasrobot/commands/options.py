@@ -1,6 +1,7 @@
 """The options the commands share, declared once: ``--json``, ``--overwrite``, the DC
-joint, the amplifier gain, a LEARN recording's ``--out``, a saved record's ``--from`` and
-its ``--validation-record``, and the range check of a numeric option.
+joint, the amplifier gain, the lag network, a LEARN recording's ``--out``, a saved
+record's ``--from`` and its ``--validation-record``, and the range check of a numeric
+option.
 
 Not a command (:data:`tasrobot.cli.COMMANDS` does not list it): the command modules
 import it so that an option meaning the same in two commands is spelled and refused the
@@ -22,6 +23,7 @@ __all__ = [
     "add_gain",
     "add_model",
     "add_json",
+    "add_lag",
     "add_overwrite",
     "add_recording_out",
     "add_validation_record",
@@ -146,6 +148,20 @@ def add_gain(parser: argparse.ArgumentParser) -> None:
         metavar="A",
         help="amplifier gain A, > 0 (default: the thesis's, Table 5.5-1)",
     )
+
+
+def add_lag(parser, help: str) -> None:
+    """Add ``--lag T1 T2``: the lag network (T1 s + 1)/(T2 s + 1) of the loop, s, default
+    the thesis's (Table 5.5-4) when not given.
+
+    Parameters
+    ----------
+    parser
+        The command's parser, or one of its groups.
+    help
+        The option's help.
+    """
+    parser.add_argument("--lag", type=float, nargs=2, default=None, metavar=("T1", "T2"), help=help)
 
 
 def add_recording_out(parser: argparse.ArgumentParser, replaces: str) -> None:

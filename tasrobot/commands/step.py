@@ -115,13 +115,8 @@ def add_arguments(p) -> None:
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
     options.add_gain(p)
-    p.add_argument(
-        "--lag",
-        type=float,
-        nargs=2,
-        default=None,
-        metavar=("T1", "T2"),
-        help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)",
+    options.add_lag(
+        p, help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)"
     )
     p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
     p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")

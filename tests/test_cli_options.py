@@ -7,6 +7,7 @@ import argparse
 import pytest
 
 from tasrobot.commands.options import (
+    REFUSAL_WORDS,
     add_dc_joint,
     add_from,
     add_gain,
@@ -17,6 +18,7 @@ from tasrobot.commands.options import (
     add_validation_record,
     check_range,
     check_validation_record,
+    named_as_options,
 )
 
 
@@ -90,3 +92,32 @@ def test_check_range_refuses_outside_in_one_line(value, unit, message) -> None:
     with pytest.raises(ValueError) as err:
         check_range("--rounds", value, 0, 5, unit=unit)
     assert str(err.value) == message
+
+
+def test_a_refusal_is_named_by_the_option_where_the_command_has_it() -> None:
+    with pytest.raises(ValueError, match=r"^--duration must be in 0.5..60 s, got 0.1$"):
+        with named_as_options(argparse.Namespace(duration=0.1)):
+            raise ValueError("duration_s must be in 0.5..60 s, got 0.1")
+    with pytest.raises(ValueError, match=r"^--lag T2 must be > 0$"):
+        with named_as_options(argparse.Namespace(lag=None)):
+            raise ValueError("lag pole time constant T2 must be > 0")
+    # a command without the option keeps the library's word; another refusal is unchanged
+    with pytest.raises(ValueError, match=r"^duration_s must be in 0.5..60 s, got 0.1$"):
+        with named_as_options(argparse.Namespace(period=0.005)):
+            raise ValueError("duration_s must be in 0.5..60 s, got 0.1")
+    with pytest.raises(ValueError, match=r"^the gains are too high$"):
+        with named_as_options(argparse.Namespace(gain=2.0)):
+            raise ValueError("the gains are too high")
+
+
+def test_every_refusal_word_names_an_option_a_command_has() -> None:
+    from tasrobot.cli import build_parser
+
+    flags = set()
+    for action in build_parser()._subparsers._group_actions:
+        for sub in action.choices.values():
+            flags |= {s for a in sub._actions for s in a.option_strings}
+            for subsub in (a for a in sub._actions if isinstance(a, argparse._SubParsersAction)):
+                for p in subsub.choices.values():
+                    flags |= {s for a in p._actions for s in a.option_strings}
+    assert {f.split()[0] for f in REFUSAL_WORDS.values()} <= flags

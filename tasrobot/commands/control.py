@@ -46,7 +46,7 @@ def add_arguments(p) -> None:
 
 
 def _setup_compare(args):
-    with named_as_options({"period_s": "--period"}):
+    with named_as_options(args):
         return _setup(args)
 
 
@@ -200,7 +200,7 @@ def _run_step(args) -> int:
             f"got {args.duration:g}"
         )
     period = 0.005 if args.period is None else args.period
-    with named_as_options({"period_s": "--period"}):
+    with named_as_options(args):
         setup, host = _setup(argparse.Namespace(law=[args.law], period=period, host=args.host))
     if any(getattr(args, k) is not None for k in ("kp", "ki", "kd")):
         if args.law != "pid":

@@ -98,21 +98,12 @@ def run(args) -> int:
     top = SYSID_MAX_SAMPLES
     if args.id_samples is not None and not 1 <= args.id_samples <= top:
         raise ValueError(f"--id-samples must be in 1..{top}, got {args.id_samples}")
-    with options.named_as_options(_OPTION_WORDS):
+    with options.named_as_options(args):
         if args.rrd is None:
             return _run(args)
         plant = () if args.plant in (None, "thesis", "identified") else (args.plant,)
         with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording", reads=plant):
             return _run(args)  # claimed before the work
-
-
-#: The design's words in a refusal, and the options that set them.
-_OPTION_WORDS = {
-    "gain": "--gain",
-    "lag T1, T2": "--lag T1, T2",
-    "target_pm_deg": "--target-pm",
-    "plant": "--plant",
-}
 
 
 def _run(args) -> int:

@@ -358,15 +358,6 @@ def _print_fresh(v: dict) -> None:
         print(f"  the fresh record names another plant: {v['fresh_plant']}")
 
 
-#: The settings' words in a refusal, and the options that set them.
-_OPTION_WORDS = {
-    "level_v": "--level",
-    "clock_s": "--clock",
-    "samples": "--samples",
-    "output_limit_code": "--limit",
-}
-
-
 def _check_estimator(args) -> None:
     """SYSID3's RLS settings refused before the experiment runs, and a fresh run's rotation."""
     from identification.prbs import PERIOD
@@ -462,7 +453,7 @@ def run(args) -> int:
     overrides = {"level_v": args.level, "clock_s": args.clock, "samples": args.samples}
     if args.limit is not None:
         overrides["output_limit_code"] = args.limit
-    with named_as_options(_OPTION_WORDS):
+    with named_as_options(args):
         settings = thesis_settings(args.joint, **overrides)
     _check_estimator(args)
     excitation = excitation_from_args(args, settings)

@@ -18,6 +18,7 @@ from pathlib import Path
 from thesis import DC_JOINTS
 
 __all__ = [
+    "REFUSAL_WORDS",
     "add_dc_joint",
     "add_from",
     "add_gain",
@@ -199,15 +200,27 @@ def check_range(flag: str, value: float, lo: float, hi: float, unit: str = "") -
         raise ValueError(f"{flag} must be in {lo}..{hi}{unit}, got {value}")
 
 
+#: The library's words that open a refusal (``"duration_s must be in ..."``), and the
+#: option that sets the value in every command that has it.
+REFUSAL_WORDS = {
+    "duration_s": "--duration", "volts": "--volts", "gain": "--gain",
+    "lag zero time constant T1": "--lag T1", "lag pole time constant T2": "--lag T2",
+    "lag T1, T2": "--lag T1, T2", "real-time factor": "--realtime FACTOR",
+    "target_pm_deg": "--target-pm", "plant": "--plant", "period_s": "--period",
+    "level_v": "--level", "clock_s": "--clock", "samples": "--samples",
+    "output_limit_code": "--limit",
+}  # fmt: skip
+
+
 @contextlib.contextmanager
-def named_as_options(names: dict[str, str]) -> Iterator[None]:
+def named_as_options(args: argparse.Namespace) -> Iterator[None]:
     """Bad values the library refuses by its parameter's name, refused by the option's.
 
     Parameters
     ----------
-    names
-        The library's words that open a refusal (``"duration_s"``) and the option the
-        user typed (``"--duration"``).
+    args
+        The command's parsed options: a word of `REFUSAL_WORDS` is renamed only where
+        the command has its option.
 
     Raises
     ------
@@ -219,7 +232,8 @@ def named_as_options(names: dict[str, str]) -> Iterator[None]:
         yield
     except ValueError as exc:
         text = str(exc)
-        for name, flag in names.items():
-            if text.startswith(name + " "):
+        for name, flag in REFUSAL_WORDS.items():
+            dest = flag.split()[0].removeprefix("--").replace("-", "_")
+            if text.startswith(name + " ") and hasattr(args, dest):
                 raise ValueError(flag + text[len(name) :]) from None
         raise

@@ -142,22 +142,11 @@ def _fmt(value, spec: str) -> str:
 def run(args) -> int:
     from files import claim
 
-    with options.named_as_options(_OPTION_WORDS):
+    with options.named_as_options(args):
         if args.rrd is None:
             return _run(args, None)
         with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording") as target:
             return _run(args, target)
-
-
-#: The step test's words in a refusal, and the options that set them.
-_OPTION_WORDS = {
-    "duration_s": "--duration",
-    "volts": "--volts",
-    "gain": "--gain",
-    "lag zero time constant T1": "--lag T1",
-    "lag pole time constant T2": "--lag T2",
-    "real-time factor": "--realtime FACTOR",
-}
 
 
 def _run(args, rrd_target) -> int:

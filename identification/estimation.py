@@ -52,20 +52,21 @@ class Estimate(NamedTuple):
 
 
 class ModelFits(NamedTuple):
-    """SYSID3's estimates of one record and the models made from them."""
+    """SYSID3's estimates of one record and the models made from them, each under its
+    field's name in :class:`identification.result.IdentificationResult`."""
 
     #: SYSID3's recursive least squares.
     rls: arx.RlsResult
     #: The RLS model simulated on the record.
     validation_rls: Validation
     #: The free ARX(3,3,1) output-error refinement from the RLS estimate.
-    arx_oe: OutputErrorRefinement
-    #: Its thesis form, or None with the reason in ``arx_error``.
+    arx_refinement: OutputErrorRefinement
+    #: Its thesis form, or None with the reason in ``arx_conversion_error``.
     arx_form: d2c.ThesisForm | None
-    arx_error: str | None
-    #: The RLS model's thesis form, or None with the reason in ``rls_error``.
+    arx_conversion_error: str | None
+    #: The RLS model's thesis form, or None with the reason in ``rls_conversion_error``.
     rls_form: d2c.ThesisForm | None
-    rls_error: str | None
+    rls_conversion_error: str | None
     #: The reported model: the structured output-error fit of the increments.
     refinement: OutputErrorRefinement
     #: Its continuous transfer function and thesis form, and its simulation on the record.
@@ -73,10 +74,10 @@ class ModelFits(NamedTuple):
     validation: Validation
     form: d2c.ThesisForm
     #: The same class fitted on the position output error of eq. 4.7-4, and its form.
-    position: OutputErrorRefinement
+    position_refinement: OutputErrorRefinement
     position_form: d2c.ThesisForm | None
     #: One paragraph comparing the fits (:func:`conversion_note`).
-    note: str
+    conversion_note: str
 
 
 def estimate(
@@ -161,18 +162,20 @@ def fit_models(
     return ModelFits(
         rls=rls,
         validation_rls=val_rls,
-        arx_oe=arx_oe,
+        arx_refinement=arx_oe,
         arx_form=arx_form,
-        arx_error=arx_error,
+        arx_conversion_error=arx_error,
         rls_form=rls_form,
-        rls_error=rls_error,
+        rls_conversion_error=rls_error,
         refinement=reported,
         continuous=continuous,
         validation=validate(reported.model, x, y),
         form=form,
-        position=position,
+        position_refinement=position,
         position_form=position_form,
-        note=conversion_note(reported, position, position_form, arx_oe, arx_form, arx_error),
+        conversion_note=conversion_note(
+            reported, position, position_form, arx_oe, arx_form, arx_error
+        ),
     )
 
 

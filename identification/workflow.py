@@ -60,6 +60,7 @@ the best is kept.
 
 from __future__ import annotations
 
+import inspect
 import multiprocessing
 import time
 from collections.abc import Callable, Sequence
@@ -210,19 +211,14 @@ def identify_joint(
     joint: str,
     *,
     settings: ExperimentSettings | None = None,
-    window: float = 1.0,
-    p0: float = 100.0,
-    step_test: bool = True,
     progress: Progress | None = None,
-    coulomb: bool = False,
-    method: str = "thesis",
     validation_rotation: int | None = None,
-    greybox_start: GreyboxValues | None = None,
     motion_rate_hz: float | None = None,
-    greybox_progress: Callable[[GreyboxIteration], None] | None = None,
     excitation: np.ndarray | None = None,
+    **analysis,
 ) -> IdentificationResult:
-    """The §4.7 programme for one joint on ``twin``.
+    """The §4.7 programme for one joint on ``twin``: SYSID2's experiment, then
+    :func:`analyse_record` on its record.
 
     Parameters
     ----------
@@ -232,37 +228,30 @@ def identify_joint(
         ``body``, ``shoulder`` or ``elbow``.
     settings : ExperimentSettings, optional
         Experiment settings; default :func:`thesis_settings` for the joint.
-    window, p0 : float
-        RLS window factor δ and initial P = p0·I (θ0 = 0, as §4.7).
-    step_test : bool
-        Also measure the step-test velocity constant on a separate arm (§5.2).
     progress : callable, optional
         ``progress(done, total)``; total is the sample count plus 3 (estimation,
         refinement, conversion and comparison).
-    coulomb : bool
-        Fit the reported model with the Coulomb-friction nuisance term of
-        :func:`identification.refinement.refine_integrator_model` (default off: see the
-        module docstring).
-    method, greybox_start
-        As :func:`analyse_record` (the grey-box starts from the twin's own model).
     validation_rotation : int, optional
         Run a second experiment with this PRBS rotation (same settings otherwise) and
         report the model's fit on it (MATLAB's ``compare``); None for none.
     motion_rate_hz : float, optional
         Also keep the arm's motion during the experiment at this rate (Hz) as the result's
         ``motion`` (it replaces any trace the twin was recording); None for none.
-    greybox_progress : callable, optional
-        As :func:`analyse_record`.
     excitation : numpy.ndarray, optional
         DAC codes to play instead of SYSID1's PRBS (``settings.samples`` integers,
         :mod:`identification.input_design`); the validation run plays them circularly
         shifted by half their length, as a PRBS rotation shifts the PRBS.
+    **analysis
+        :func:`analyse_record`'s options (``window``, ``p0``, ``step_test``, ``coulomb``,
+        ``method``, ``greybox_start``, ``greybox_progress``), refused before the experiment
+        when it has no such option; the grey-box starts from the twin's own model.
 
     Returns
     -------
     IdentificationResult
         Everything the programme produced (times in s, gains in pot V/s per DAC V).
     """
+    inspect.signature(analyse_record).bind(None, **analysis)  # a wrong name: TypeError now
     settings = _joint_settings(joint, settings)
     total = settings.samples + 3
     t0 = time.perf_counter()
@@ -283,17 +272,11 @@ def identify_joint(
     result = analyse_record(
         record,
         settings=settings,
-        window=window,
-        p0=p0,
-        step_test=step_test,
         progress=progress,
         simulated_s=twin.time - sim0,
-        coulomb=coulomb,
-        method=method,
         validation_record=fresh,
-        greybox_start=greybox_start,
-        greybox_progress=greybox_progress,
         _t0=t0,
+        **analysis,
     )
     result.motion = motion
     return result
@@ -337,8 +320,17 @@ def analyse_record(
         The experiment, at least :data:`MIN_SAMPLES` samples.
     settings : ExperimentSettings, optional
         The settings it was taken with; default the record's own.
-    window, p0, step_test, progress, coulomb
-        As :func:`identify_joint`.
+    window, p0 : float
+        RLS window factor δ and initial P = p0·I (θ0 = 0, as §4.7).
+    step_test : bool
+        Also measure the step-test velocity constant on a separate arm (§5.2).
+    progress : callable, optional
+        ``progress(done, total)``; total is the sample count plus 3 (estimation,
+        refinement, conversion and comparison).
+    coulomb : bool
+        Fit the reported model with the Coulomb-friction nuisance term of
+        :func:`identification.refinement.refine_integrator_model` (default off: see the
+        module docstring).
     simulated_s : float, optional
         Simulated time the experiment took (s); default the record's length.
     method : str
@@ -393,11 +385,11 @@ def analyse_record(
         settings,
         fit,
         checks,
+        t0,
         window=window,
         p0=p0,
         method=method,
         simulated_s=simulated_s,
-        t0=t0,
         model_parameters=model_parameters,
     )
 
@@ -407,52 +399,28 @@ def _result(
     settings: ExperimentSettings,
     fit: ModelFits,
     checks: _Comparisons,
-    *,
-    window: float,
-    p0: float,
-    method: str,
-    simulated_s: float,
     t0: float,
-    model_parameters: dict | None,
+    **run,
 ) -> IdentificationResult:
-    """The result record from the fits and the comparisons; ``wall_s`` counted from ``t0``."""
+    """The result record from the fits and the comparisons (under their own names), the
+    run's own figures ``run`` (``window``, ``p0``, ``method``, ``simulated_s``,
+    ``model_parameters``); ``wall_s`` counted from ``t0``."""
     return IdentificationResult(
         joint=record.joint,
         settings=settings,
         record=record,
-        rls=fit.rls,
-        validation_rls=fit.validation_rls,
-        refinement=fit.refinement,
-        validation=fit.validation,
         discrete=fit.refinement.model,
-        continuous=fit.continuous,
-        form=fit.form,
-        rls_form=fit.rls_form,
-        rls_conversion_error=fit.rls_error,
-        arx_refinement=fit.arx_oe,
-        arx_form=fit.arx_form,
-        arx_conversion_error=fit.arx_error,
-        position_refinement=fit.position,
-        position_form=fit.position_form,
-        linearised=checks.linearised,
-        step_test_k=checks.step_test_k,
         thesis=thesis_reference(record.joint),
-        conversion_note=fit.note,
         wall_s=time.perf_counter() - t0,
-        simulated_s=simulated_s,
-        window=window,
-        p0=p0,
-        method=method,
-        assessment=checks.assessment,
-        fresh_validation=checks.fresh_validation,
-        greybox=checks.greybox,
-        second_order=checks.second_order,
-        model_parameters=model_parameters,
+        **fit._asdict(),
+        **checks._asdict(),
+        **run,
     )
 
 
 class _Comparisons(NamedTuple):
-    """What the reported model is compared with, and the checks made on it."""
+    """What the reported model is compared with, and the checks made on it, each under
+    its field's name in :class:`IdentificationResult`."""
 
     linearised: LinearisedModel
     step_test_k: float | None

@@ -72,6 +72,6 @@ def test_fit_models_recovers_a_linear_joint_and_reports_progress():
     assert fits.form.k == pytest.approx(3.4, rel=2e-3)
     assert sorted([fits.form.T3, fits.form.T4]) == pytest.approx([0.023, 0.041], rel=0.05)
     assert fits.validation.fit_percent > 99.0
-    assert fits.position.structure == "zoh-integrator"
-    assert "reported model: output-error fit" in fits.note
-    assert f"increment fit {fits.refinement.increment_fit_percent:.2f} %" in fits.note
+    assert fits.position_refinement.structure == "zoh-integrator"
+    assert "reported model: output-error fit" in fits.conversion_note
+    assert f"increment fit {fits.refinement.increment_fit_percent:.2f} %" in fits.conversion_note

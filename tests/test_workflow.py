@@ -136,6 +136,15 @@ def test_bad_joint():
         workflow.identify_joints(["gripper"])
 
 
+def test_an_analysis_option_the_analysis_lacks_is_refused_before_the_experiment() -> None:
+    class _Untouchable:
+        def __getattr__(self, name):
+            raise AssertionError(f"the twin was used ({name})")
+
+    with pytest.raises(TypeError, match="windw"):
+        workflow.identify_joint(_Untouchable(), "body", windw=0.9)
+
+
 def test_programme_recovers_a_friction_free_joint_within_the_issue_bounds(
     linear_record, body_params
 ):

@@ -30,8 +30,6 @@ STEP_BANDS = {
     "oscillation_time_s": ("rel", 0.50, "undefined in the thesis, a ±0.2 % band fitted"),
 }
 _ERRATA_5_5_6 = "thesis-errata.md#table-5-5-6-measured"
-_K_BAND = Band("rel", 0.05, "calibration", "the calibration's 5 % band for k")
-_T_BAND = Band("rel", 0.10, "calibration", "the calibration's 10 % band for T3, T4")
 
 
 def _band(key: str, source: str = "project") -> Band:
@@ -373,9 +371,11 @@ def needed_plant(joint: str) -> dict[str, float | None]:
 #: stands (``{j}`` the joint, ``{tb}`` its larger time constant), unit and band.
 _NEEDED = (
     ("needed-k", "k", "velocity constant", "rise in Table 5.5-6's time",
-     "Table 5.2-2", "TABLE_5_2_1_2_SLOPES.{j}.k_avg", "V/s/V", _K_BAND),
+     "Table 5.2-2", "TABLE_5_2_1_2_SLOPES.{j}.k_avg", "V/s/V",
+     Band("rel", 0.05, "calibration", "the calibration's 5 % band for k")),
     ("needed-t4", "tb_s", "larger time constant", "overshoot Table 5.5-6's overshoot",
-     "eqs 4.7-5", "PLANTS.{j}.{tb}", "s", _T_BAND),
+     "eqs 4.7-5", "PLANTS.{j}.{tb}", "s",
+     Band("rel", 0.10, "calibration", "the calibration's 10 % band for T3, T4")),
 )  # fmt: skip
 
 

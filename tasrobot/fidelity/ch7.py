@@ -18,9 +18,6 @@ from tasrobot.fidelity.item import Band, Item, item
 __all__ = ["PARTS", "roll_divisor_effect"]
 
 _EXACT = Band("equal", 0.0, "thesis", "a code or a count")
-_STEP = Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)")
-_COUNT = Band("abs", 1, "thesis", "a count of steps, the end one either way")
-_RANGES = "thesis-errata.md#wrist-ranges"
 _CMD = "tasrobot fidelity --only 7"
 
 
@@ -46,19 +43,26 @@ def _wrist() -> list[Item]:
 
 
 #: A wrist axis's figures: key, label, section, unit; the thesis's value (``{j}`` the
-#: axis), band, and the errata of a deviation for pitch and for roll.
+#: axis), band (`_WRIST_BANDS`), and the errata of a deviation for pitch and for roll.
 _WRIST_FIGURES = (
-    ("s7-2a.range", "range of motion", "§7.2a", "deg",
-     "SECTION_7_2A_WRIST.{j}_range_deg", _STEP, _RANGES, _RANGES),
+    ("s7-2a.range", "range of motion", "§7.2a", "deg", "SECTION_7_2A_WRIST.{j}_range_deg",
+     "step", "thesis-errata.md#wrist-ranges", "thesis-errata.md#wrist-ranges"),
     ("s7-2a.levels", "levels over the range at the 0.6° step", "§7.2a", "",
-     "SECTION_7_2A_WRIST.{j}_levels", _COUNT, _RANGES, _RANGES),
+     "SECTION_7_2A_WRIST.{j}_levels", "count", "thesis-errata.md#wrist-ranges",
+     "thesis-errata.md#wrist-ranges"),
     ("table-7-2a-1.zero", "zero position code", "Table 7.2a-1", "",
-     "TABLE_7_2A_1_WRIST_CODES.{j}.0", _EXACT, None, None),
+     "TABLE_7_2A_1_WRIST_CODES.{j}.0", "exact", None, None),
     ("table-7-2a-1.reference", "reference position code (ALIGN's preset)", "Table 7.2a-1", "",
-     "TABLE_7_2A_1_WRIST_CODES.{j}.1", _EXACT, None, None),
+     "TABLE_7_2A_1_WRIST_CODES.{j}.1", "exact", None, None),
     ("table-7-2a-1.maximum", "maximum position code", "Table 7.2a-1", "",
-     "TABLE_7_2A_1_WRIST_CODES.{j}.2", _EXACT, _RANGES, "thesis-errata.md#roll-max-300"),
+     "TABLE_7_2A_1_WRIST_CODES.{j}.2", "exact", "thesis-errata.md#wrist-ranges",
+     "thesis-errata.md#roll-max-300"),
 )  # fmt: skip
+_WRIST_BANDS = {
+    "step": Band("abs", 0.6, "thesis", "one step of the wrist (0.6°)"),
+    "count": Band("abs", 1, "thesis", "a count of steps, the end one either way"),
+    "exact": _EXACT,
+}
 
 
 def _wrist_joint(arm, joint: str) -> list[Item]:
@@ -81,7 +85,7 @@ def _wrist_joint(arm, joint: str) -> list[Item]:
             unit,
             ref.format(j=joint),
             twin[key],
-            band,
+            _WRIST_BANDS[band],
             "tasrobot info",
             errata=errata[roll],
         )

@@ -251,7 +251,7 @@ def identify_joint(
     IdentificationResult
         Everything the programme produced (times in s, gains in pot V/s per DAC V).
     """
-    inspect.signature(analyse_record).bind(None, **analysis)  # a wrong name: TypeError now
+    inspect.signature(analyse_record).bind(None, **analysis)  # a wrong name: TypeError here
     settings = _joint_settings(joint, settings)
     total = settings.samples + 3
     t0 = time.perf_counter()

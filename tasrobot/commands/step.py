@@ -115,13 +115,8 @@ def add_arguments(p) -> None:
         "--volts", type=float, default=5.0, help="step size, V, non-zero, |V| <= 9.99 (default 5)"
     )
     options.add_gain(p)
-    p.add_argument(
-        "--lag",
-        type=float,
-        nargs=2,
-        default=None,
-        metavar=("T1", "T2"),
-        help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)",
+    options.add_lag(
+        p, help="lag network (T1 s + 1)/(T2 s + 1), s (default: the thesis's, Table 5.5-4)"
     )
     p.add_argument("--fixture", action="store_true", help="mount the joint in the §4.5 fixture")
     p.add_argument("--open-loop", action="store_true", help="saturated open-loop ramp instead")
@@ -147,22 +142,11 @@ def _fmt(value, spec: str) -> str:
 def run(args) -> int:
     from files import claim
 
-    with options.named_as_options(_OPTION_WORDS):
+    with options.named_as_options(args):
         if args.rrd is None:
             return _run(args, None)
         with claim(args.rrd, overwrite=args.overwrite, what="--rrd recording") as target:
             return _run(args, target)
-
-
-#: The step test's words in a refusal, and the options that set them.
-_OPTION_WORDS = {
-    "duration_s": "--duration",
-    "volts": "--volts",
-    "gain": "--gain",
-    "lag zero time constant T1": "--lag T1",
-    "lag pole time constant T2": "--lag T2",
-    "real-time factor": "--realtime FACTOR",
-}
 
 
 def _run(args, rrd_target) -> int:

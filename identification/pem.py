@@ -11,15 +11,18 @@ with monic ``A, C, D, F`` in q⁻¹ and e white. ARMAX is ``F = D = 1``, OE is
 prediction-error method, Ljung, *System Identification*, 2nd ed., ch. 7) with
 ``scipy.optimize.least_squares`` from a start taken from least squares: ARX for the
 dynamics (ARX, ARMAX) or Steiglitz–McBride's prefiltered least squares (OE, BJ),
-zero noise polynomials. The covariance of θ is
-``λ·(JᵀJ)⁻¹``, ``λ = Σ ε²/(N − p)``, J the Jacobian of ε at the optimum (Ljung, ch. 9);
-95 % intervals are ±1.96 standard deviations. A fitted ``C`` with a root on or outside
+zero noise polynomials, and the exact gradient of ε (:func:`_gradient`). The covariance
+of θ is Ljung's asymptotic covariance with the errors' own autocovariance
+(:func:`asymptotic_covariance`): ``λ·(ΨᵀΨ)⁻¹`` when they are white, wider when an
+output-error model leaves coloured errors; 95 % intervals are ±1.96 standard
+deviations. A fitted ``C`` with a root on or outside
 the unit circle, or an ``F`` with one beyond :data:`F_RADIUS_MAX`, is refused (the
 predictor would diverge).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import control
@@ -30,7 +33,7 @@ import scipy.signal
 from identification import arx
 from records import Record
 
-__all__ = ["CLASSES", "PolynomialModel", "estimate"]
+__all__ = ["CLASSES", "PolynomialModel", "asymptotic_covariance", "estimate", "lag_window"]
 
 #: The classes :func:`estimate` fits: which polynomials each frees (A, B, C, D, F).
 CLASSES: dict[str, tuple[str, ...]] = {
@@ -104,13 +107,46 @@ def _monic(coeffs: np.ndarray) -> np.ndarray:
     return np.r_[1.0, coeffs]
 
 
-def _prediction_error(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
-    """ε(θ) = D/C·(A y − B/F u_{t−nk}), the first ``nk + nb`` samples dropped."""
+def _signals(theta, layout: _Layout, u, y, nk: int) -> dict[str, np.ndarray]:
+    """The predictor's signals at θ: ``w = B/F u_{t−nk}``, ``v = A y − w``, ``ε = D/C v``."""
     p = layout.split(theta)
     w = scipy.signal.lfilter(np.r_[np.zeros(nk), p["b"]], _monic(p["f"]), u)
     v = scipy.signal.lfilter(_monic(p["a"]), [1.0], y) - w
     e = scipy.signal.lfilter(_monic(p["d"]), _monic(p["c"]), v)
-    return e[layout.orders["b"] + nk :]
+    return {"polys": p, "w": w, "v": v, "e": e}
+
+
+def _prediction_error(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
+    """ε(θ) = D/C·(A y − B/F u_{t−nk}), the first ``nk + nb`` samples dropped."""
+    return _signals(theta, layout, u, y, nk)["e"][layout.orders["b"] + nk :]
+
+
+def _delayed(x: np.ndarray, lag: int) -> np.ndarray:
+    return np.r_[np.zeros(lag), x[: x.size - lag]]
+
+
+def _gradient(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
+    """∂ε/∂θ, exact, by filtering (Ljung, §10.3): ``D/C·q⁻ⁱy`` for aᵢ, ``−D/(CF)·q^−(nk+j)u``
+    for bⱼ, ``−q⁻ⁱε/C`` for cᵢ, ``q⁻ⁱv/C`` for dᵢ, ``D/(CF)·q⁻ⁱw`` for fᵢ. Finite
+    differences are no substitute: near the integrator's pole at z = 1 the error bends
+    sharply in F, and a difference step of 10⁻⁶ understates the gradient's spread."""
+    s = _signals(theta, layout, u, y, nk)
+    p = s["polys"]
+    c, d, f = (_monic(p[k]) for k in "cdf")
+    base = {
+        "a": scipy.signal.lfilter(d, c, y),
+        "b": -scipy.signal.lfilter(d, np.polymul(c, f), u),
+        "c": -scipy.signal.lfilter([1.0], c, s["e"]),
+        "d": scipy.signal.lfilter([1.0], c, s["v"]),
+        "f": scipy.signal.lfilter(d, np.polymul(c, f), s["w"]),
+    }
+    first = {"a": 1, "b": nk, "c": 1, "d": 1, "f": 1}
+    cols = [
+        _delayed(base[name], first[name] + i)
+        for name in "abcdf"
+        for i in range(layout.orders[name])
+    ]
+    return np.column_stack(cols)[layout.orders["b"] + nk :]
 
 
 #: Steiglitz–McBride iterations of the OE/BJ start.
@@ -169,6 +205,57 @@ def _check_stable(model_polys: dict[str, np.ndarray]) -> None:
             )
 
 
+def lag_window(n: int) -> int:
+    """The Bartlett window's last lag ``M = ⌊√n⌋`` of :func:`asymptotic_covariance` for
+    ``n`` errors (M → ∞ and M/n → 0 as n grows: the estimate is consistent)."""
+    return int(math.isqrt(max(n, 1)))
+
+
+def asymptotic_covariance(psi: np.ndarray, e: np.ndarray, *, lags: int | None = None) -> np.ndarray:
+    """Cov θ̂ of a prediction-error estimate whose errors may be coloured (Ljung, *System
+    Identification*, 2nd ed., §9.3: ``P = R⁻¹ Q R⁻¹/N`` with ``R = Ē ψψᵀ`` and
+    ``Q = Σ_τ R_ε(τ) Ē ψ_t ψ_{t−τ}ᵀ``).
+
+    ``R_ε`` is the errors' sample autocovariance, the sum over |τ| ≤ M under a Bartlett
+    window. With white errors only τ = 0 remains and ``P = λ(ΨᵀΨ)⁻¹``, the textbook
+    figure; when the model's noise description is wrong (an OE model of a record whose
+    disturbance is coloured) the classical figure understates the spread and this does not.
+    Ψ's columns are scaled to unit norm and the sums taken in the basis of its singular
+    vectors: the columns of B and F differ by orders of magnitude and ΨᵀΨ of an
+    integrating plant is too ill-conditioned to invert directly.
+
+    Parameters
+    ----------
+    psi
+        ∂ε/∂θ at the estimate, ``(N, p)``.
+    e
+        The prediction errors ε at the estimate, ``(N,)``.
+    lags
+        The window's last lag M (default :func:`lag_window`).
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``(p, p)`` covariance of θ̂.
+    """
+    n, p = psi.shape
+    if n <= p:
+        raise ValueError(f"need more errors than parameters, got {n} for {p}")
+    m = lag_window(n) if lags is None else int(lags)
+    scale = np.linalg.norm(psi, axis=0)
+    scale[scale == 0] = 1.0
+    # Ψ = U S Vᵀ: the sums over U, so ΨᵀΨ (its condition squared) is never inverted
+    basis, sing, vt = np.linalg.svd(psi / scale, full_matrices=False)
+    r = np.array([e[: n - t] @ e[t:] for t in range(m + 1)]) / (n - p)
+    q = r[0] * (basis.T @ basis)
+    for t in range(1, m + 1):
+        cross = basis[t:].T @ basis[:-t]
+        q += (1.0 - t / (m + 1.0)) * r[t] * (cross + cross.T)
+    inv = np.where(sing > sing[0] * 1e-13, 1.0 / np.maximum(sing, 1e-300), 0.0)
+    half = vt.T * inv
+    return half @ q @ half.T / np.outer(scale, scale)
+
+
 def estimate(
     kind: str, u: np.ndarray, y: np.ndarray, dt: float, *, nk: int = 1, **orders: int
 ) -> PolynomialModel:
@@ -203,14 +290,14 @@ def estimate(
     if layout.orders["b"] < 1 or any(layout.orders[p] < 1 for p in free):
         raise ValueError(f"{kind} needs every order of {free} ≥ 1, got {layout.orders}")
     theta0 = _start(kind, layout, u, y, nk, dt)
+    args = (layout, u, y, nk)
     fit = scipy.optimize.least_squares(
-        _prediction_error, theta0, args=(layout, u, y, nk), method="lm", x_scale="jac"
+        _prediction_error, theta0, jac=_gradient, args=args, method="lm", x_scale="jac"
     )
     polys = layout.split(fit.x)
     _check_stable(polys)
     e, n = fit.fun, fit.fun.size
-    lam = float(e @ e) / max(n - layout.size, 1)
-    cov = lam * np.linalg.pinv(fit.jac.T @ fit.jac)
+    cov = asymptotic_covariance(_gradient(fit.x, *args), e)
     coefficients = {p: polys[p].tolist() for p in "abcdf"}
     return PolynomialModel(
         kind=kind,

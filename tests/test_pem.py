@@ -73,3 +73,104 @@ def test_bad_class_orders_and_records_are_refused():
         pem.estimate("bj", u, y, DT, nb=2, nf=2)
     with pytest.raises(ValueError, match="equal length"):
         pem.estimate("oe", u[:-1], y, DT, nb=2, nf=2)
+
+
+def _layout(kind, orders):
+    free = pem.CLASSES[kind]
+    return pem._Layout({p: orders.get(f"n{p}", 0) if p in free else 0 for p in "abcdf"})
+
+
+@pytest.mark.parametrize("nk", [1, 2])
+@pytest.mark.parametrize("kind", sorted(CASES))
+def test_the_gradient_is_the_finite_difference_of_the_error(kind, nk):
+    from identification.uncertainty import jacobian_fd
+
+    polys, orders = CASES[kind]
+    u, y = simulate(polys, nk, 300, 0)
+    layout = _layout(kind, orders)
+    theta = np.concatenate([polys[p] for p in "abcdf"]) + 0.01
+    fd = jacobian_fd(lambda t: pem._prediction_error(t, layout, u, y, nk), theta)
+    exact = pem._gradient(theta, layout, u, y, nk)
+    np.testing.assert_allclose(exact, fd, atol=1e-7 * np.max(np.abs(fd)))
+
+
+def test_on_white_errors_the_covariance_is_lambda_times_the_inverse():
+    rng = np.random.default_rng(1)
+    psi = rng.standard_normal((500, 3)) * [1.0, 1e3, 1e-3]
+    e = rng.standard_normal(500)
+    lam = e @ e / (500 - 3)
+    np.testing.assert_allclose(
+        pem.asymptotic_covariance(psi, e, lags=0), lam * np.linalg.inv(psi.T @ psi), rtol=1e-9
+    )
+    assert pem.lag_window(4000) == 63
+    with pytest.raises(ValueError, match="more errors"):
+        pem.asymptotic_covariance(psi[:3], e[:3])
+
+
+def _oe_with_coloured_noise(seed, n=1000, hold=6, pole=0.9):
+    """The OE case's plant, a PRBS-like input held ``hold`` samples, AR(1) output noise."""
+    polys = CASES["oe"][0]
+    rng = np.random.default_rng(seed)
+    u = np.repeat(rng.choice([-1.0, 1.0], n // hold + 1), hold)[:n]
+    w = scipy.signal.lfilter(np.r_[0.0, polys["b"]], np.r_[1.0, polys["f"]], u)
+    return u, w + scipy.signal.lfilter([0.1], [1.0, -pole], rng.standard_normal(n))
+
+
+def test_oe_intervals_hold_on_coloured_noise_where_the_white_figure_understates():
+    """OE of a record whose disturbance is coloured (the model's noise description is
+    wrong): over 40 seeds the variance of F's estimate matches the spread with the
+    errors' autocovariance, and the white λ(ΨᵀΨ)⁻¹ understates it."""
+    polys, orders = CASES["oe"]
+    truth = np.r_[polys["b"], polys["f"]]
+    layout = _layout("oe", orders)
+    thetas, ljung, white = [], [], []
+    for seed in range(40):
+        u, y = _oe_with_coloured_noise(seed)
+        m = pem.estimate("oe", u, y, DT, **orders)
+        psi = pem._gradient(m.theta, layout, u, y, 1)
+        e = pem._prediction_error(m.theta, layout, u, y, 1)
+        thetas.append(m.theta)
+        ljung.append(np.diag(m.covariance))
+        white.append(np.diag(pem.asymptotic_covariance(psi, e, lags=0)))
+    spread = np.mean((np.array(thetas) - truth) ** 2, axis=0)[2:]
+    assert np.all(
+        (np.mean(ljung, axis=0)[2:] / spread > 0.75) & (np.mean(ljung, axis=0)[2:] / spread < 1.5)
+    )
+    assert np.all(np.mean(white, axis=0)[2:] / spread < 0.65)
+    inside = np.abs(np.array(thetas) - truth) <= 1.96 * np.sqrt(np.array(ljung))
+    assert inside.mean() >= 0.9
+
+
+def test_on_the_quantised_joint_model_the_oe_intervals_hold_the_truth():
+    """The body's linear model at a 10 ms clock, its output rounded to whole ADC codes
+    (the twin's only disturbance on a frictionless joint): OE(3,3,1)'s 95 % intervals
+    hold every true coefficient in 9 of 10 PRBS rotations (the twin itself: the slow
+    test of test_structures)."""
+    from conftest import BODY_PARAMS
+
+    from identification import prbs, refinement, validate, workflow
+
+    lin = workflow.linearised_model(BODY_PARAMS)
+    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, 0.01)
+    coefficients = np.r_[truth.b, -truth.a]
+    held = 0
+    for r in range(10):
+        x = prbs.prbs_codes(0.5, 4095, (1200 * r) % 4095)[:1200].astype(float)
+        y = np.round(validate.simulate(truth, x, initial="zero"))
+        ci = pem.estimate("oe", x, y, 0.01, nk=1, nb=3, nf=3).intervals()
+        held += bool(np.all((ci[:, 0] <= coefficients) & (coefficients <= ci[:, 1])))
+    assert held >= 9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", sorted(CASES))
+def test_over_a_hundred_seeds_the_intervals_hold_the_truth(kind):
+    """Each class on its own simulated system, 100 seeds: the 95 % intervals hold at
+    least 93 % of the true coefficients (docs/decisions.md#pem-covariance)."""
+    polys, orders = CASES[kind]
+    truth = np.concatenate([polys[p] for p in "abcdf"])
+    inside = []
+    for seed in range(100):
+        ci = pem.estimate(kind, *simulate(polys, 1, 1000, seed), DT, **orders).intervals()
+        inside.append((ci[:, 0] <= truth) & (truth <= ci[:, 1]))
+    assert np.mean(inside) >= 0.93

@@ -92,7 +92,9 @@ def test_the_oe_grid_of_zoh_structures_finds_three_poles_at_ten_ms():
 def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_path, joint):
     """SYSID2 at a 10 ms clock (4000 samples), ten PRBS rotations on the frictionless
     twin, each validated on the next: OE(3,3,1) in at least 9 of 10, its time constants
-    within 5 % of the MJCF's finite-difference truth (docs/decisions.md#zoh-order-selection)."""
+    within 5 % of the MJCF's finite-difference truth (docs/decisions.md#zoh-order-selection),
+    and OE(3,3,1)'s 95 % intervals holding the true F (its poles 1, e^(−T/T3), e^(−T/T4))
+    in at least 9 of the 10 (docs/decisions.md#pem-covariance)."""
     from identification.experiment import run_experiment, thesis_settings
     from twin.modelling.altered import PlantChanges, write_altered_model
     from twin.modelling.true_linear import linear_model_fd
@@ -118,6 +120,12 @@ def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_pa
     assert hits >= 9
     from identification import pem
 
-    m = pem.estimate("oe", *codes[0], dt, nk=1, nb=3, nf=3)
+    true_f = np.poly([1.0, np.exp(-dt / truth.T3), np.exp(-dt / truth.T4)])[1:]
+    held = 0
+    for seed in range(10):
+        m = pem.estimate("oe", *codes[seed], dt, nk=1, nb=3, nf=3)
+        ci = m.intervals()[3:]
+        held += bool(np.all((ci[:, 0] <= true_f) & (true_f <= ci[:, 1])))
+    assert held >= 9
     poles = np.sort(np.roots(np.r_[1.0, m.f]).real)[:2]
     np.testing.assert_allclose(sorted(-dt / np.log(poles)), [truth.T3, truth.T4], rtol=0.05)

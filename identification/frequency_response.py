@@ -16,7 +16,10 @@ uncertainty band (MATLAB's ``spa``/``etfe``, ``bode`` with confidence regions).
 * :func:`model_band` — the thesis's class ``k/(s(T3 s+1)(T4 s+1))`` sampled under a ZOH
   (:func:`identification.refinement.zoh_integrator_model`) at ``z = e^(jωT)``, with the
   2.5–97.5 % band of magnitude and phase over draws of ``(k, ln T3, ln T4)`` from their
-  normal approximation (:mod:`identification.uncertainty`'s covariance).
+  normal approximation (:mod:`identification.uncertainty`'s covariance);
+  :func:`drawn_band` is the same Monte Carlo for any model, :func:`transfer_band` for a
+  transfer function whose coefficients carry a covariance (the polynomial classes of
+  :mod:`identification.pem`, N4SID's jackknife in :mod:`identification.subspace`).
 
 Every response is the discrete one, DAC code to ADC code, as a stepped sine played by
 the Lab Master measures it.
@@ -24,6 +27,7 @@ the Lab Master measures it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -38,9 +42,11 @@ __all__ = [
     "FrequencyEstimate",
     "ModelBand",
     "SineGain",
+    "drawn_band",
     "model_band",
     "sine_response",
     "spectral_estimate",
+    "transfer_band",
 ]
 
 
@@ -221,15 +227,99 @@ def model_band(
         The response and the 2.5–97.5 % band of its magnitude and (unwrapped about the
         nominal) phase.
     """
+    centre = np.array([k, np.log(t3), np.log(t4)])
+
+    def response(sample: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return _response(sample[0], np.exp(sample[1]), np.exp(sample[2]), dt, z)
+
+    return drawn_band(response, centre, covariance, dt, frequency_hz, draws=draws, seed=seed)
+
+
+def drawn_band(
+    response: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    centre: np.ndarray,
+    covariance: np.ndarray,
+    dt: float,
+    frequency_hz: np.ndarray,
+    *,
+    draws: int = 400,
+    seed: int = 0,
+) -> ModelBand:
+    """Any model's response at ``z = e^(jωT)`` with the 2.5–97.5 % band over draws of its
+    parameters from their normal approximation (Monte Carlo of the covariance).
+
+    Parameters
+    ----------
+    response
+        ``response(parameters, z)``: the model's complex response at the points ``z``.
+    centre, covariance
+        The parameters' estimate and covariance (``(p,)`` and ``(p, p)``).
+    dt
+        Sample interval (s).
+    frequency_hz
+        Where to evaluate (Hz, below Nyquist).
+    draws, seed
+        Parameter draws for the band, and their generator's seed.
+
+    Returns
+    -------
+    ModelBand
+        The response at ``centre`` and the band of its magnitude and (unwrapped about
+        the nominal) phase.
+    """
     f = np.asarray(frequency_hz, dtype=float)
     z = np.exp(2j * np.pi * f * dt)
-    nominal = _response(k, t3, t4, dt, z)
+    centre = np.asarray(centre, dtype=float)
+    nominal = response(centre, z)
     rng = np.random.default_rng(seed)
-    centre = np.array([k, np.log(t3), np.log(t4)])
-    samples = rng.multivariate_normal(centre, np.asarray(covariance, dtype=float), draws)
-    curves = np.array([_response(s[0], np.exp(s[1]), np.exp(s[2]), dt, z) for s in samples])
+    cov = np.asarray(covariance, dtype=float)
+    samples = rng.multivariate_normal(centre, cov, draws)
+    curves = np.array([response(s, z) for s in samples])
     mag = np.abs(curves)
     phase = np.angle(nominal) + np.angle(curves * np.conj(nominal))
     mag_band = np.column_stack([np.percentile(mag, 2.5, 0), np.percentile(mag, 97.5, 0)])
     ph_band = np.column_stack([np.percentile(phase, 2.5, 0), np.percentile(phase, 97.5, 0)])
     return ModelBand(f, nominal, mag_band, ph_band)
+
+
+def transfer_band(
+    num_size: int,
+    coefficients: np.ndarray,
+    covariance: np.ndarray,
+    dt: float,
+    frequency_hz: np.ndarray,
+    *,
+    delay: int = 0,
+    draws: int = 400,
+) -> ModelBand:
+    """The band of ``z^−delay·N(z⁻¹)/D(z⁻¹)`` whose coefficients are ``[N, D after its
+    leading 1]`` (ascending powers of z⁻¹), over draws from their covariance
+    (:func:`drawn_band`): a polynomial model's ``B/(A·F)`` or an N4SID model's
+    transfer function.
+
+    Parameters
+    ----------
+    num_size
+        How many of ``coefficients`` are N's.
+    coefficients, covariance
+        The coefficients and their covariance.
+    dt
+        Sample interval (s).
+    frequency_hz
+        Where to evaluate (Hz).
+    delay
+        Samples of delay before N's first term.
+    draws
+        Parameter draws for the band.
+
+    Returns
+    -------
+    ModelBand
+    """
+
+    def response(c: np.ndarray, z: np.ndarray) -> np.ndarray:
+        zi = 1.0 / z
+        den = np.r_[1.0, c[num_size:]]
+        return zi**delay * np.polyval(c[:num_size][::-1], zi) / np.polyval(den[::-1], zi)
+
+    return drawn_band(response, coefficients, covariance, dt, frequency_hz, draws=draws)

@@ -8,10 +8,12 @@ the thesis-class model fitted on the same record with its uncertainty band.
 line of that estimate out of the same Lab Master DAC at the PRBS's level
 (``run_experiment(excitation=...)``; :func:`identification.input_design.sine`) and
 reads each one's complex gain (:func:`identification.frequency_response.sine_response`),
-and fits the thesis's class on the PRBS record (:func:`identification.workflow.
-analyse_record`) for its band (:func:`identification.frequency_response.model_band`), at
-the stepped sines' lines and, for the figures, at every line of the estimate.
-Each stepped-sine point is judged against both regions.
+and fits on the PRBS record every class ``tasrobot structures`` fits (the ARX structure
+MDL selects on a second PRBS rotation, ARMAX, OE, BJ, N4SID and the thesis's class:
+:func:`identification.model_classes.compare_classes`), each with its 95 % band at every
+line of the estimate (:meth:`identification.model_classes.ClassFit.band`), the thesis
+class's also at the stepped sines' lines. Each stepped-sine point is judged against the
+spectral region and the thesis class's band.
 """
 
 from __future__ import annotations
@@ -22,11 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from identification import experiment, input_design
+from identification import experiment, input_design, model_classes
 from identification import frequency_response as fr
 from records import Record
 
-__all__ = ["DEFAULT_LINES", "FrequencyStudy", "SinePoint", "frequency_study"]
+__all__ = ["DEFAULT_LINES", "ClassCurve", "FrequencyStudy", "SinePoint", "frequency_study"]
 
 #: Lines of the 256-sample spectral estimate the stepped sines are played at (0.31 to
 #: 5.1 Hz at the thesis's 50 ms sampling: inside the PRBS's band, 0.44/Tc).
@@ -49,6 +51,19 @@ class SinePoint(Record):
 
 
 @dataclass(frozen=True)
+class ClassCurve(Record):
+    """One class ``tasrobot structures`` fits, its fit on the validation record and its
+    Bode band at the spectral estimate's lines."""
+
+    name: str
+    orders: str
+    validation_fit_percent: float
+    band: fr.ModelBand
+
+    json_omit = ("band",)
+
+
+@dataclass(frozen=True)
 class FrequencyStudy(Record):
     """The three responses of one joint (``tasrobot frequency``)."""
 
@@ -61,6 +76,7 @@ class FrequencyStudy(Record):
     model_t4_s: float
     sines: list[SinePoint]
     model_curve: fr.ModelBand | None = None
+    classes: list[ClassCurve] = dataclasses.field(default_factory=list)
 
     @property
     def held_by_spectral(self) -> int:
@@ -117,10 +133,8 @@ def frequency_study(
     FrequencyStudy
         The three responses and each sine's verdicts.
     """
-    from identification.workflow import analyse_record
-
     settings = experiment.thesis_settings(joint)
-    total = len(lines) + 2
+    total = len(lines) + 3
     record = experiment.run_experiment(twin_factory(), settings)
     u, y, dt = record.input_codes, record.output_codes, record.sample_interval_s
     spectral = fr.spectral_estimate(u, y, dt, segment=segment)
@@ -128,13 +142,18 @@ def frequency_study(
         raise ValueError(f"lines must lie in 0..{spectral.frequency_hz.size - 1}")
     if progress is not None:
         progress(1, total)
-    fit = analyse_record(record, step_test=False, method="thesis")
+    validation = experiment.run_experiment(
+        twin_factory(), dataclasses.replace(settings, rotation=model_classes.VALIDATION_ROTATION)
+    )
+    if progress is not None:
+        progress(2, total)
+    fit, classes = _classes(record, validation, spectral.frequency_hz[1:])
     cov = np.asarray(fit.assessment.uncertainty.covariance)
     f_lines = spectral.frequency_hz[list(lines)]
     band = fr.model_band(fit.form.k, fit.form.T3, fit.form.T4, cov, dt, f_lines)
-    curve = fr.model_band(fit.form.k, fit.form.T3, fit.form.T4, cov, dt, spectral.frequency_hz[1:])
+    curve = next(c.band for c in classes if c.name == "thesis")
     if progress is not None:
-        progress(2, total)
+        progress(3, total)
     points = []
     for i, (line, f) in enumerate(zip(lines, f_lines, strict=True)):
         g, r = _sine(twin_factory, settings, float(f))
@@ -143,6 +162,30 @@ def frequency_study(
         in_band = band.contains(i, g, r)
         points.append(SinePoint(float(f), abs(g), phase_deg, r, in_region, in_band))
         if progress is not None:
-            progress(3 + i, total)
+            progress(4 + i, total)
     form = fit.form
-    return FrequencyStudy(joint, dt, spectral, band, form.k, form.T3, form.T4, points, curve)
+    return FrequencyStudy(
+        joint, dt, spectral, band, form.k, form.T3, form.T4, points, curve, classes
+    )
+
+
+def _classes(record, validation, frequency_hz: np.ndarray):
+    """The thesis class's fit and every class ``tasrobot structures`` fits on ``record``
+    (:func:`identification.model_classes.compare_classes`, validated on ``validation``),
+    each with its band at ``frequency_hz``; a class that could not be fitted is left out,
+    the thesis class must be."""
+    comparison = model_classes.compare_classes(record, validation, intervals=True)
+    thesis = next(r for r in comparison.classes if r.name == "thesis")
+    if thesis.error is not None:
+        raise ValueError(f"the thesis class could not be fitted: {thesis.error}")
+    curves = [
+        ClassCurve(
+            r.name,
+            ", ".join(f"{k}={v}" for k, v in r.orders.items()),
+            r.validation_fit_percent,
+            r.band(frequency_hz, record.sample_interval_s),
+        )
+        for r in comparison.classes
+        if r.error is None
+    ]
+    return thesis.model, curves

@@ -17,18 +17,22 @@ fit_percent`). The thesis's class ``k/(s(T3 s+1)(T4 s+1))`` is the reported mode
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
 import scipy.signal
 
+from identification import frequency_response as fr
 from identification import pem, structures, subspace
 from identification.record_file import ExperimentRecord
 from identification.validate import fit_percent
 from records import Record
 
-__all__ = ["ClassFit", "ClassComparison", "compare_classes"]
+__all__ = ["VALIDATION_ROTATION", "ClassFit", "ClassComparison", "compare_classes"]
+
+#: The PRBS rotation of a twin's validation experiment (half the 4095-code period).
+VALIDATION_ROTATION = 2048
 
 
 @dataclass(frozen=True)
@@ -42,8 +46,40 @@ class ClassFit(Record):
     validation_fit_percent: float
     params: int
     error: str | None = None
+    #: The fitted model (``pem.PolynomialModel``, ``subspace.SubspaceModel`` or the
+    #: thesis class's ``IdentificationResult``), for its band; not in the JSON.
+    model: object = field(default=None, compare=False, repr=False)
 
     json_omit_none = ("error",)
+    json_omit = ("model",)
+
+    def band(self, frequency_hz: np.ndarray, dt: float) -> fr.ModelBand:
+        """The model's response at ``frequency_hz`` with its 95 % band: draws of the
+        polynomial classes' coefficients from their covariance (:mod:`identification.
+        pem`), of N4SID's transfer function from its jackknife covariance, of the thesis
+        class's ``(k, ln T3, ln T4)`` (:mod:`identification.frequency_response`).
+
+        Parameters
+        ----------
+        frequency_hz
+            Where to evaluate (Hz, below Nyquist).
+        dt
+            Sample interval (s).
+
+        Returns
+        -------
+        identification.frequency_response.ModelBand
+        """
+        m = self.model
+        if m is None:
+            raise ValueError(f"the {self.name} class was not fitted: {self.error}")
+        if isinstance(m, pem.PolynomialModel):
+            return fr.drawn_band(m.response, m.theta, m.covariance, dt, frequency_hz)
+        if isinstance(m, subspace.SubspaceModel):
+            c = m.tf_coefficients
+            return fr.transfer_band(m.order + 1, c, m.tf_covariance, dt, frequency_hz)
+        cov = np.asarray(m.assessment.uncertainty.covariance)
+        return fr.model_band(m.form.k, m.form.T3, m.form.T4, cov, dt, frequency_hz)
 
 
 @dataclass(frozen=True)
@@ -74,25 +110,25 @@ def _simulated_fit(g: control.TransferFunction, u: np.ndarray, y: np.ndarray) ->
 def _row(name: str, orders: dict, fit: Callable, validation) -> ClassFit:
     """Fit one class; a class that cannot be fitted is a row with its reason."""
     try:
-        g, params = fit()
+        g, params, model = fit()
     except (ValueError, np.linalg.LinAlgError) as exc:
         return ClassFit(name, orders, [], [], float("nan"), 0, str(exc))
     num, den = (np.asarray(p[0][0], dtype=float).tolist() for p in (g.num, g.den))
-    return ClassFit(name, orders, num, den, _simulated_fit(g, *validation), params)
+    return ClassFit(name, orders, num, den, _simulated_fit(g, *validation), params, None, model)
 
 
 def _polynomial(kind: str, est, dt: float, nk: int, orders: dict) -> Callable:
     def fit():
         m = pem.estimate(kind, *est, dt, nk=nk, **orders)
-        return m.tf(), m.theta.size
+        return m.tf(), m.theta.size, m
 
     return fit
 
 
-def _n4sid(est, dt: float, order: int) -> Callable:
+def _n4sid(est, dt: float, order: int, intervals: bool) -> Callable:
     def fit():
-        m = subspace.n4sid(*est, dt, order, intervals=False)
-        return m.tf(), order * (order + 2) + 1
+        m = subspace.n4sid(*est, dt, order, intervals=intervals)
+        return m.tf(), order * (order + 2) + 1, m
 
     return fit
 
@@ -102,7 +138,7 @@ def _thesis(record: ExperimentRecord) -> Callable:
         from identification.workflow import analyse_record
 
         result = analyse_record(record, step_test=False, method="thesis")
-        return result.discrete.tf(), 3
+        return result.discrete.tf(), 3, result
 
     return fit
 
@@ -125,6 +161,7 @@ def compare_classes(
     criterion: str = "mdl",
     grid: dict | None = None,
     grid_class: str = "arx",
+    intervals: bool = False,
 ) -> ClassComparison:
     """Select the ARX structure and fit every class on ``estimation``; fit on ``validation``.
 
@@ -140,6 +177,8 @@ def compare_classes(
         :func:`identification.structures.oe_grid`.
     grid_class
         ``"arx"`` (``arxstruc``'s grid) or ``"oe"`` (the ZOH structures OE(n, n, nk)).
+    intervals
+        Also N4SID's jackknife (its band, :meth:`ClassFit.band`; eight more fits).
 
     Returns
     -------
@@ -167,6 +206,7 @@ def compare_classes(
         _row(kind, {**orders, "nk": best.nk}, _polynomial(kind, est, dt, best.nk, orders), val)
         for kind, orders in _polynomial_orders(best).items()
     ]
-    rows.append(_row("n4sid", {"order": best.na}, _n4sid(est, dt, best.na), val))
+    n4sid = _n4sid(est, dt, best.na, intervals)
+    rows.append(_row("n4sid", {"order": best.na}, n4sid, val))
     rows.append(_row("thesis", {"class": "k/(s(T3 s+1)(T4 s+1))"}, _thesis(estimation), val))
     return ClassComparison(estimation.joint, dt, criterion, grid_class, best, scores, rows)

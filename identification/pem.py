@@ -79,6 +79,28 @@ class PolynomialModel(Record):
         theta, half = self.theta, _Z95 * self.std
         return np.column_stack([theta - half, theta + half])
 
+    def response(self, theta: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """``G = z^−nk·B/(A·F)`` at the points ``z`` with the coefficients ``theta`` in
+        place of the estimate's (the parameter draws of an uncertainty band).
+
+        Parameters
+        ----------
+        theta
+            Coefficients in :attr:`theta`'s order and sizes.
+        z
+            Complex points (``e^(jωT)`` for a frequency response).
+
+        Returns
+        -------
+        numpy.ndarray
+            The complex response at each point.
+        """
+        sizes = np.cumsum([len(getattr(self, p)) for p in "abcdf"])[:-1]
+        a, b, _, _, f = np.split(np.asarray(theta, dtype=float), sizes)
+        zi = 1.0 / np.asarray(z)
+        den = np.polyval(_monic(a)[::-1], zi) * np.polyval(_monic(f)[::-1], zi)
+        return zi**self.nk * np.polyval(b[::-1], zi) / den
+
     def tf(self) -> control.TransferFunction:
         """The input-output model ``G(z) = B/(A·F)·z^−nk`` (positive powers of z)."""
         num = np.r_[np.zeros(self.nk), self.b]

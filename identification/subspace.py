@@ -8,15 +8,18 @@ a chosen order, from ``num_block_rows`` block rows of the data's Hankel matrices
 package gives no uncertainty; this module adds 95 % intervals on the coefficients of the
 characteristic polynomial ``det(zI − A) = z^n + a1 z^(n−1) + … + an`` (the model's
 poles, which do not depend on the state basis) by the delete-one-block jackknife over
-:data:`JACKKNIFE_BLOCKS` contiguous blocks, with Student-t quantiles.
+:data:`JACKKNIFE_BLOCKS` contiguous blocks, with Student-t quantiles, and the same
+jackknife's covariance of the transfer function's coefficients (its Bode band,
+:func:`identification.frequency_response.transfer_band`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
+import scipy.signal
 import scipy.stats
 
 from records import Record
@@ -29,7 +32,9 @@ JACKKNIFE_BLOCKS = 8
 
 @dataclass(frozen=True)
 class SubspaceModel(Record):
-    """An N4SID estimate: (A, B, C, D) and its pole polynomial with 95 % intervals."""
+    """An N4SID estimate: (A, B, C, D), its pole polynomial with 95 % intervals, and its
+    transfer function's coefficients ``[N, D after its leading 1]`` (ascending powers of
+    z⁻¹) with their jackknife covariance (empty without intervals)."""
 
     order: int
     dt: float
@@ -39,6 +44,8 @@ class SubspaceModel(Record):
     D: list[list[float]]
     poly: list[float]
     poly_ci95: list[tuple[float, float]]
+    tf_coefficients: list[float] = field(default_factory=list)
+    tf_covariance: list[list[float]] = field(default_factory=list)
 
     def ss(self) -> control.StateSpace:
         """The input-output model as a discrete ``control.StateSpace``."""
@@ -59,6 +66,13 @@ def _fit(u: np.ndarray, y: np.ndarray, order: int, block_rows: int):
     sid.subspace_identification()
     model, _ = sid.system_identification(rank=order)
     return model.a, model.b, model.c, model.d
+
+
+def _tf_vector(a, b, c, d) -> np.ndarray:
+    """``[N, D after its leading 1]`` of ``G = N(z⁻¹)/D(z⁻¹)``, ascending powers of z⁻¹
+    (independent of the state basis)."""
+    num, den = scipy.signal.ss2tf(*(np.asarray(m, dtype=float) for m in (a, b, c, d)))
+    return np.r_[num[0], den[1:] / den[0]]
 
 
 def _pole_poly(a: np.ndarray) -> np.ndarray:
@@ -103,25 +117,33 @@ def n4sid(
         raise ValueError(f"order must be at least 1 and below block_rows ({block_rows})")
     if u.size < JACKKNIFE_BLOCKS * 4 * block_rows:
         raise ValueError(f"too few samples ({u.size}) for {block_rows} block rows")
-    a, b, c, d = _fit(u, y, order, block_rows)
-    full = _pole_poly(a)
-    mats = (np.asarray(m, dtype=float).tolist() for m in (a, b, c, d))
+    mats = _fit(u, y, order, block_rows)
+    full, vector = _pole_poly(mats[0]), _tf_vector(*mats)
+    lists = [np.asarray(m, dtype=float).tolist() for m in mats]
     if not intervals:
-        return SubspaceModel(order, float(dt), *mats, full.tolist(), [])
+        return SubspaceModel(order, float(dt), *lists, full.tolist(), [], vector.tolist())
+    poly_ci, tf_cov = _jackknife(u, y, order, block_rows, full)
     return SubspaceModel(
-        order, float(dt), *mats, full.tolist(), _jackknife(u, y, order, block_rows, full)
+        order, float(dt), *lists, full.tolist(), poly_ci, vector.tolist(), tf_cov.tolist()
     )
 
 
-def _jackknife(u, y, order: int, block_rows: int, full: np.ndarray) -> list[tuple[float, float]]:
-    """95 % intervals of the pole polynomial by the delete-one-block jackknife."""
+def _jackknife(
+    u, y, order: int, block_rows: int, full: np.ndarray
+) -> tuple[list[tuple[float, float]], np.ndarray]:
+    """95 % intervals of the pole polynomial, and the covariance of the transfer
+    function's coefficients, by the delete-one-block jackknife."""
     edges = np.linspace(0, u.size, JACKKNIFE_BLOCKS + 1).astype(int)
-    leave_out = []
+    polys, vectors = [], []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         keep = np.r_[0:lo, hi : u.size]
-        leave_out.append(_pole_poly(_fit(u[keep], y[keep], order, block_rows)[0]))
-    reps = np.array(leave_out)
+        mats = _fit(u[keep], y[keep], order, block_rows)
+        polys.append(_pole_poly(mats[0]))
+        vectors.append(_tf_vector(*mats))
     g = JACKKNIFE_BLOCKS
+    reps = np.array(polys)
     std = np.sqrt((g - 1) / g * np.sum((reps - reps.mean(axis=0)) ** 2, axis=0))
     t = float(scipy.stats.t.ppf(0.975, g - 1))
-    return [(float(v - t * s), float(v + t * s)) for v, s in zip(full, std, strict=True)]
+    ci = [(float(v - t * s), float(v + t * s)) for v, s in zip(full, std, strict=True)]
+    dev = np.array(vectors) - np.mean(vectors, axis=0)
+    return ci, (g - 1) / g * dev.T @ dev

@@ -1,7 +1,8 @@
 """The pictures of ``tasrobot frequency``: a joint's Bode plot three ways (§4.4, §4.7).
 
-Magnitude and phase of the spectral estimate with its 95 % region, the thesis-class
-model's response with its 95 % band, and the stepped sines as points: drawn with
+Magnitude and phase of the spectral estimate with its 95 % region, each fitted class's
+response (the classes ``tasrobot structures`` fits: ARX, ARMAX, OE, BJ, N4SID and the
+thesis class) with its light 95 % band, and the stepped sines as points: drawn with
 matplotlib (headless, the Agg backend) into a PNG (:func:`write_png`), or as a Rerun
 recording (:func:`write_rrd`, :mod:`viz.bode`).
 """
@@ -12,7 +13,43 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bode_parts", "write_png", "write_rrd"]
+__all__ = ["CLASS_COLOURS", "bode_parts", "model_curves", "write_png", "write_rrd"]
+
+#: Each fitted class's colour (matplotlib's name, and its RGB for Rerun), the order the
+#: legend lists them in; the spectral estimate is blue, the stepped sines black/white.
+CLASS_COLOURS: dict[str, tuple[str, tuple[int, int, int]]] = {
+    "thesis": ("orange", (255, 127, 14)),
+    "arx": ("green", (44, 160, 44)),
+    "armax": ("purple", (148, 103, 189)),
+    "oe": ("red", (214, 39, 40)),
+    "bj": ("brown", (140, 86, 75)),
+    "n4sid": ("magenta", (227, 119, 194)),
+}  # fmt: skip
+#: The band's opacity in the PNG: light enough for six to overlap.
+BAND_ALPHA = 0.12
+
+
+def model_curves(study) -> list[tuple[str, str, object]]:
+    """``(label, class key, band)`` of each fitted class of ``study`` in
+    :data:`CLASS_COLOURS`' order: the classes of ``tasrobot structures``, or the thesis
+    class alone for a study without them."""
+    if not study.classes:
+        band = study.model_curve if study.model_curve is not None else study.model
+        return [("thesis class k/(s(T3 s+1)(T4 s+1)) [orange]", "thesis", band)]
+    rank = {key: i for i, key in enumerate(CLASS_COLOURS)}
+    rows = sorted(study.classes, key=lambda c: rank.get(c.name, len(rank)))
+    return [(_label(c), c.name, c.band) for c in rows]
+
+
+def _rgb(key: str) -> tuple[int, int, int]:
+    return CLASS_COLOURS.get(key, ("grey", (128, 128, 128)))[1]
+
+
+def _label(curve) -> str:
+    name = "thesis class k/(s(T3 s+1)(T4 s+1))" if curve.name == "thesis" else curve.name.upper()
+    orders = "" if curve.name == "thesis" else f"({curve.orders})"
+    colour = CLASS_COLOURS.get(curve.name, ("grey", None))[0]
+    return f"{name}{orders} [{colour}], fit {curve.validation_fit_percent:.1f} %"
 
 
 def _axes(study):
@@ -21,7 +58,7 @@ def _axes(study):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    fig, (mag, phase) = plt.subplots(2, 1, sharex=True, figsize=(9, 8))
     est = study.spectral
     amp = np.abs(est.response)
     mag.fill_between(
@@ -30,12 +67,25 @@ def _axes(study):
         amp + est.radius95,
         color="tab:blue",
         alpha=0.2,
-        label="spectral estimate, 95 % region",
+        label="spectral estimate [blue], 95 % region",
     )
     mag.loglog(est.frequency_hz, amp, color="tab:blue", lw=1)
     ph = np.degrees(np.unwrap(np.angle(est.response)))
     phase.semilogx(est.frequency_hz, ph, color="tab:blue", lw=1)
     return fig, mag, phase, plt
+
+
+def _draw_model(mag, phase, label: str, key: str, band) -> None:
+    """One model's response and its light 95 % band on both axes."""
+    colour = tuple(c / 255 for c in _rgb(key))
+    f = band.frequency_hz
+    mag.fill_between(f, *band.magnitude_band.T, color=colour, alpha=BAND_ALPHA, lw=0)
+    mag.loglog(f, np.abs(band.response), color=colour, lw=1.2, label=label)
+    centre = np.unwrap(np.angle(band.response))
+    shift = centre - np.angle(band.response)
+    edges = np.degrees(band.phase_band_rad + shift[:, None])
+    phase.fill_between(f, *edges.T, color=colour, alpha=BAND_ALPHA, lw=0)
+    phase.semilogx(f, np.degrees(centre), color=colour, lw=1.2)
 
 
 def write_png(study, path: str | Path, *, overwrite: bool = False) -> Path:
@@ -47,28 +97,16 @@ def write_png(study, path: str | Path, *, overwrite: bool = False) -> Path:
     from files import write_bytes
 
     fig, mag, phase, plt = _axes(study)
-    band = study.model
-    f = band.frequency_hz
-    mag.fill_between(
-        f,
-        band.magnitude_band[:, 0],
-        band.magnitude_band[:, 1],
-        color="tab:orange",
-        alpha=0.3,
-        label="thesis-class model, 95 % band",
-    )
-    mag.loglog(f, np.abs(band.response), "o-", color="tab:orange", ms=3)
-    phase.semilogx(
-        f, np.degrees(np.unwrap(np.angle(band.response))), "o-", color="tab:orange", ms=3
-    )
+    for label, key, band in model_curves(study):
+        _draw_model(mag, phase, label, key, band)
     sf = [p.frequency_hz for p in study.sines]
-    mag.loglog(sf, [p.magnitude for p in study.sines], "k^", label="stepped sines")
+    mag.loglog(sf, [p.magnitude for p in study.sines], "k^", label="stepped sines [black]")
     phase.semilogx(sf, np.degrees(np.unwrap(np.radians([p.phase_deg for p in study.sines]))), "k^")
     mag.set_ylabel("|G| (ADC code per DAC code)")
     phase.set_ylabel("phase (deg)")
     phase.set_xlabel("frequency (Hz)")
-    mag.set_title(f"{study.joint}: spectral estimate, stepped sines, thesis-class model")
-    mag.legend(loc="lower left")
+    mag.set_title(f"{study.joint}: spectral estimate, stepped sines, fitted models (95 % bands)")
+    mag.legend(loc="lower left", fontsize=7)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
@@ -99,8 +137,8 @@ def bode_parts(study):
     Returns
     -------
     tuple of list of viz.bode.BodeCurve and list of viz.bode.BodePoints
-        The spectral estimate (without its DC line) and the thesis-class model, each with
-        its 95 % band; the stepped sines.
+        The spectral estimate (without its DC line) and each fitted class
+        (:func:`model_curves`), each with its 95 % band; the stepped sines.
     """
     from viz.bode import BodeCurve, BodePoints
 
@@ -109,28 +147,30 @@ def bode_parts(study):
     amp = np.abs(est.response)
     region = np.column_stack([np.maximum(amp - est.radius95, 1e-12), amp + est.radius95])
     spectral = BodeCurve(
-        f"spectral estimate ({est.segments} segments)",
+        f"spectral estimate ({est.segments} segments) [blue]",
         est.frequency_hz[keep],
         est.response[keep],
         region[keep],
         _spectral_phase_band(est)[keep],
         (31, 119, 180),
     )
-    band = study.model_curve if study.model_curve is not None else study.model
-    model = BodeCurve(
-        "thesis-class model k/(s(T3 s+1)(T4 s+1))",
-        band.frequency_hz,
-        band.response,
-        band.magnitude_band,
-        band.phase_band_rad,
-        (255, 127, 14),
-    )
+    models = [
+        BodeCurve(
+            label,
+            band.frequency_hz,
+            band.response,
+            band.magnitude_band,
+            band.phase_band_rad,
+            _rgb(key),
+        )
+        for label, key, band in model_curves(study)
+    ]
     sines = study.sines
     g = np.array([p.magnitude * np.exp(1j * np.radians(p.phase_deg)) for p in sines])
     points = BodePoints(
-        "stepped sines", np.array([p.frequency_hz for p in sines]), g, (240, 240, 240)
+        "stepped sines [white]", np.array([p.frequency_hz for p in sines]), g, (240, 240, 240)
     )
-    return [spectral, model], [points]
+    return [spectral, *models], [points]
 
 
 def write_rrd(study, path: str | Path, *, overwrite: bool = False) -> Path:
@@ -139,5 +179,5 @@ def write_rrd(study, path: str | Path, *, overwrite: bool = False) -> Path:
     from viz.bode import save_bode
 
     curves, points = bode_parts(study)
-    title = f"{study.joint}: Bode, three ways"
+    title = f"{study.joint}: Bode, spectral estimate, stepped sines and fitted models"
     return save_bode(path, title, curves, points, overwrite=overwrite)

@@ -1,5 +1,7 @@
 """The Bode PNG of ``tasrobot frequency``: drawn from a study, through the file policy."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -43,7 +45,7 @@ def test_the_rerun_figure_holds_the_three_responses(tmp_path):
 
     study = _study()
     curves, points = bode_parts(study)
-    assert [c.name.split()[0] for c in curves] == ["spectral", "thesis-class"]
+    assert [c.name.split()[0] for c in curves] == ["spectral", "thesis"]
     np.testing.assert_allclose(points[0].response, study.model.response, rtol=1e-9)
     # the spectral region's phase band: ± asin(r/|G|) about G
     half = np.arcsin(0.05)
@@ -52,3 +54,50 @@ def test_the_rerun_figure_holds_the_three_responses(tmp_path):
     schema = str(RrdReader(path).store().schema())
     for entity in ("bode/magnitude/curve0", "bode/phase/curve1_band/high", "points0"):
         assert entity in schema
+
+
+def _with_classes():
+    """The study with the six classes of ``tasrobot structures``, each band ±(5 + i) %."""
+    from identification.frequency_study import ClassCurve
+
+    study = _study()
+    f, g = study.spectral.frequency_hz, study.spectral.response
+    names = ["oe", "thesis", "n4sid", "arx", "bj", "armax"]
+    classes = [
+        ClassCurve(
+            name,
+            "nb=3, nf=3, nk=1",
+            99.0 - i,
+            fr.ModelBand(
+                f,
+                g * (1 + 0.01 * i),
+                np.column_stack([(0.95 - 0.01 * i) * abs(g), (1.05 + 0.01 * i) * abs(g)]),
+                np.column_stack([np.angle(g) - 0.05, np.angle(g) + 0.05]),
+            ),
+        )
+        for i, name in enumerate(names)
+    ]
+    return dataclasses.replace(study, classes=classes)
+
+
+def test_every_fitted_class_is_a_named_coloured_curve_with_its_band(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from tasrobot.frequency_plot import CLASS_COLOURS, bode_parts, write_rrd
+
+    study = _with_classes()
+    curves, _ = bode_parts(study)
+    assert [c.name.split("(")[0].split()[0] for c in curves[1:]] == [
+        "thesis", "ARX", "ARMAX", "OE", "BJ", "N4SID"
+    ]  # fmt: skip
+    for curve, key in zip(curves[1:], CLASS_COLOURS, strict=True):
+        colour_name, rgb = CLASS_COLOURS[key]
+        assert f"[{colour_name}]" in curve.name and curve.colour == rgb
+        source = next(c for c in study.classes if c.name == key)
+        np.testing.assert_allclose(curve.magnitude_band, source.band.magnitude_band)
+    assert len({c.colour for c in curves}) == len(curves)
+    path = write_rrd(study, tmp_path / "six.rrd")
+    schema = str(RrdReader(path).store().schema())
+    assert all(f"bode/magnitude/curve{i}_band/low" in schema for i in range(7))
+    png = write_png(study, tmp_path / "six.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

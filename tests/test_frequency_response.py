@@ -3,6 +3,7 @@ model (ZOH of k/(s(T3 s+1)(T4 s+1)), ADC-quantised)."""
 
 import numpy as np
 import pytest
+import scipy.signal
 
 from identification import frequency_response as fr
 from identification import prbs, refinement, validate
@@ -60,3 +61,32 @@ def test_bad_records_are_refused():
         fr.spectral_estimate(np.ones(5), np.ones(4), DT)
     with pytest.raises(ValueError, match="whole period"):
         fr.sine_response(np.ones(40), np.ones(40), DT, 0.1, settle_s=1.0)
+
+
+def test_a_drawn_band_matches_the_linearised_variance_of_the_response():
+    """An OE model's band over draws of its coefficients: the spread of |G| is the delta
+    method's ``√(gᵀ C g)`` (g the finite-difference gradient of |G| in θ)."""
+    from identification import pem
+    from identification.uncertainty import jacobian_fd
+
+    rng = np.random.default_rng(0)
+    u = rng.choice([-1.0, 1.0], 1000)
+    y = scipy.signal.lfilter([0.0, 0.5, 0.3], [1.0, -1.2, 0.5], u) + 0.1 * rng.standard_normal(1000)
+    m = pem.estimate("oe", u, y, 0.05, nb=2, nf=2)
+    f = np.array([0.2, 2.0, 6.0])
+    z = np.exp(2j * np.pi * f * 0.05)
+    band = fr.drawn_band(m.response, m.theta, m.covariance, 0.05, f, draws=4000)
+    g = jacobian_fd(lambda t: np.abs(m.response(t, z)), m.theta)
+    sd = np.sqrt(np.einsum("ip,pq,iq->i", g, np.asarray(m.covariance), g))
+    width = band.magnitude_band[:, 1] - band.magnitude_band[:, 0]
+    np.testing.assert_allclose(width, 2 * 1.96 * sd, rtol=0.1)
+    np.testing.assert_allclose(band.response, m.tf()(z), rtol=1e-9)
+
+
+def test_a_transfer_band_is_the_transfer_function_it_is_given():
+    f = np.array([0.5, 3.0])
+    z = np.exp(2j * np.pi * f * 0.05)
+    band = fr.transfer_band(2, np.array([0.5, 0.3, -1.2, 0.5]), np.zeros((4, 4)), 0.05, f, delay=1)
+    ref = (0.5 / z + 0.3 / z**2) / (1 - 1.2 / z + 0.5 / z**2)
+    np.testing.assert_allclose(band.response, ref, rtol=1e-12)
+    np.testing.assert_allclose(band.magnitude_band, np.column_stack([abs(ref), abs(ref)]))

@@ -44,3 +44,15 @@ def test_bad_orders_and_records_are_refused():
         subspace.n4sid(u, y, DT, 2, block_rows=10)
     with pytest.raises(ValueError, match="equal length"):
         subspace.n4sid(u[:-1], y, DT, 2)
+
+
+def test_the_transfer_coefficients_and_their_covariance_follow_the_state_space_model():
+    m = subspace.n4sid(*_record(1), DT, 2, block_rows=6)
+    c = np.array(m.tf_coefficients)
+    z = np.exp(1j * np.array([0.5, 5.0]) * DT)
+    zi = 1 / z
+    g = np.polyval(c[:3][::-1], zi) / np.polyval(np.r_[1.0, c[3:]][::-1], zi)
+    np.testing.assert_allclose(g, m.ss()(z), rtol=1e-9)
+    cov = np.array(m.tf_covariance)
+    assert cov.shape == (5, 5) and np.all(np.linalg.eigvalsh(cov) > -1e-12)
+    assert subspace.n4sid(*_record(1), DT, 2, block_rows=6, intervals=False).tf_covariance == []

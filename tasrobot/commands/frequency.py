@@ -6,9 +6,11 @@
 Runs SYSID2's PRBS experiment at §4.7's settings and estimates the response from it
 (Welch's H1 with coherence and the 95 % region, on the output's increments), plays one
 sine per chosen line out of the same Lab Master DAC at the PRBS's level (the stepped
-sines, the ground truth), fits the thesis's class k/(s(T3 s+1)(T4 s+1)) on the PRBS
-record with its 95 % band, and says of each sine whether each region holds it
-(:mod:`identification.frequency_study`). ``--png`` draws the Bode plot of all three,
+sines, the ground truth), fits on the PRBS record every class ``tasrobot structures``
+fits (the MDL-selected ARX, ARMAX, OE, BJ, N4SID, validated on a second PRBS rotation)
+and the thesis's class k/(s(T3 s+1)(T4 s+1)), each with its 95 % band, and says of each
+sine whether the spectral region and the thesis class's band hold it
+(:mod:`identification.frequency_study`). ``--png`` draws the Bode plot of them all,
 ``--rrd`` writes it as a Rerun recording (frequency on the ``log_frequency`` timeline,
 milli-decades from 1 Hz; :mod:`viz.bode`).
 """
@@ -53,7 +55,7 @@ def run(args) -> int:
 
     if args.png is not None and args.rrd is not None and args.png == args.rrd:
         raise ValueError("--png and --rrd name the same file")
-    total = len(DEFAULT_LINES) + 2
+    total = len(DEFAULT_LINES) + 3
     bar = Progress(total, f"frequency {args.joint}", enabled=progress_enabled(args))
     reads = [args.model] if args.model is not None else []
     with contextlib.ExitStack() as outputs:  # the files checked and locked before the runs
@@ -101,6 +103,9 @@ def _print(study, png, rrd=None) -> None:
             f"  {p.frequency_hz:>8.3f} {p.magnitude:>10.4g} {p.phase_deg:>8.1f}  "
             f"{spectral:>18}  {model:>13}"
         )
+    for c in study.classes:
+        fit = c.validation_fit_percent
+        print(f"  fitted {c.name:<7} {c.orders:<28} fit on validation {fit:.2f} %")
     n = len(study.sines)
     print(
         f"stepped sines held: {study.held_by_spectral}/{n} by the spectral estimate's 95 % "

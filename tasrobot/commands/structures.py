@@ -40,10 +40,6 @@ from tasrobot.output import json_ready, print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
 
-#: The PRBS rotation of the second twin experiment (half the 4095-code period).
-VALIDATION_ROTATION = 2048
-
-
 #: The command's line in ``tasrobot --help``.
 HELP = "choose ARX or OE orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N4SID"
 
@@ -102,6 +98,7 @@ def _records(args):
 
         return load_any(args.from_file, args.joint), load_any(args.validation_record, args.joint)
     from identification.experiment import run_experiment, thesis_settings
+    from identification.model_classes import VALIDATION_ROTATION
     from twin.system import Twin
 
     settings = thesis_settings(args.joint, clock_s=args.clock, samples=args.samples)

@@ -147,7 +147,7 @@ def bode_parts(study):
     amp = np.abs(est.response)
     region = np.column_stack([np.maximum(amp - est.radius95, 1e-12), amp + est.radius95])
     spectral = BodeCurve(
-        f"spectral estimate ({est.segments} segments) [blue]",
+        "spectral estimate [blue]",
         est.frequency_hz[keep],
         est.response[keep],
         region[keep],
@@ -156,7 +156,7 @@ def bode_parts(study):
     )
     models = [
         BodeCurve(
-            label,
+            _short(key),
             band.frequency_hz,
             band.response,
             band.magnitude_band,
@@ -173,6 +173,13 @@ def bode_parts(study):
     return [spectral, *models], [points]
 
 
+def _short(key: str) -> str:
+    """A class's name in the Rerun legend: the class and its colour (the figure's note
+    has its orders and fit, :func:`_label`)."""
+    name = "thesis class" if key == "thesis" else key.upper()
+    return f"{name} [{CLASS_COLOURS.get(key, ('grey', None))[0]}]"
+
+
 def write_rrd(study, path: str | Path, *, overwrite: bool = False) -> Path:
     """The Bode figure of ``study`` as a Rerun recording at ``path`` (:func:`viz.bode.
     save_bode`, through :mod:`files`; ``overwrite`` to replace a file); returns the path."""
@@ -180,4 +187,5 @@ def write_rrd(study, path: str | Path, *, overwrite: bool = False) -> Path:
 
     curves, points = bode_parts(study)
     title = f"{study.joint}: Bode, spectral estimate, stepped sines and fitted models"
-    return save_bode(path, title, curves, points, overwrite=overwrite)
+    notes = [label for label, _, _ in model_curves(study)]
+    return save_bode(path, title, curves, points, notes=notes, overwrite=overwrite)

@@ -108,12 +108,17 @@ def _log_curve(stream, curve: BodeCurve, key: str) -> None:
         _log_edges(stream, f"bode/phase/{key}_band", curve, idx, edges)
 
 
+#: The band edges' opacity (of 255): light beside their curve.
+BAND_ALPHA = 110
+
+
 def _log_edges(stream, root: str, curve: BodeCurve, idx, edges) -> None:
     for side, values in zip(("low", "high"), edges, strict=True):
-        name = f"{curve.name}, 95 % band"
+        name = f"{curve.name} band"
+        colour = (*curve.colour, BAND_ALPHA)
         stream.log(
             f"{root}/{side}",
-            rr.SeriesLines(colors=[curve.colour], names=name, widths=0.75),
+            rr.SeriesLines(colors=[colour], names=name, widths=0.75),
             static=True,
         )
         _send(stream, f"{root}/{side}", idx, values)
@@ -162,7 +167,7 @@ def bode_blueprint(title: str, span: tuple[int, int]) -> rrb.Blueprint:
         rrb.TextDocumentView(origin="bode/note", name=title),
         rrb.TimeSeriesView(origin="bode/magnitude", name="magnitude (dB)", axis_x=axis),
         rrb.TimeSeriesView(origin="bode/phase", name="phase (deg)", axis_x=axis),
-        row_shares=[1, 4, 4],
+        row_shares=[2, 4, 4],
         name=title,
     )
     panels = (
@@ -180,6 +185,7 @@ def save_bode(
     curves: Sequence[BodeCurve],
     points: Sequence[BodePoints] = (),
     *,
+    notes: Sequence[str] = (),
     overwrite: bool = False,
 ) -> Path:
     """Write the Bode figure of ``curves`` and ``points`` to the recording ``path``.
@@ -194,6 +200,8 @@ def save_bode(
         The figure's title.
     curves, points
         What it shows; each curve's band edges beside it.
+    notes
+        Lines added to the figure's note (Markdown list items), e.g. each curve's model.
     overwrite
         Replace an existing file.
 
@@ -214,7 +222,8 @@ def save_bode(
     stream.send_blueprint(bode_blueprint(title, span), make_active=True)
     note = (
         f"Horizontal axis: `{TIMELINE}`, milli-decades from 1 Hz (#-1000 = 0.1 Hz, "
-        "#0 = 1 Hz, #1000 = 10 Hz). Thin lines: each curve's 95 % band; markers: measured."
+        "#0 = 1 Hz, #1000 = 10 Hz). Thin light lines: each curve's 95 % band; markers: "
+        "measured." + "".join(f"\n- {line}" for line in notes)
     )
     stream.log("bode/note", rr.TextDocument(note, media_type="text/markdown"), static=True)
     for i, curve in enumerate(curves):

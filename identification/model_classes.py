@@ -162,6 +162,7 @@ def compare_classes(
     grid: dict | None = None,
     grid_class: str = "arx",
     intervals: bool = False,
+    offset: bool = False,
 ) -> ClassComparison:
     """Select the ARX structure and fit every class on ``estimation``; fit on ``validation``.
 
@@ -179,6 +180,9 @@ def compare_classes(
         ``"arx"`` (``arxstruc``'s grid) or ``"oe"`` (the ZOH structures OE(n, n, nk)).
     intervals
         Also N4SID's jackknife (its band, :meth:`ClassFit.band`; eight more fits).
+    offset
+        With ``grid_class="oe"``: each structure of the grid estimated with a constant
+        input offset (:func:`identification.structures.oe_grid`).
 
     Returns
     -------
@@ -196,7 +200,9 @@ def compare_classes(
     if grid_class == "oe":
         g = grid or {}
         ranges = {k: g[n] for k, n in (("orders", "na"), ("nk", "nk")) if n in g}
-        scores = structures.oe_grid(est, val, dt, **ranges)
+        scores = structures.oe_grid(est, val, dt, offset=offset, **ranges)
+    elif offset:
+        raise ValueError("an input offset is estimated on the OE grid only")
     elif grid_class == "arx":
         scores = structures.arx_grid(est, val, dt, **(grid or {}))
     else:

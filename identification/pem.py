@@ -50,7 +50,8 @@ _Z95 = 1.959963984540054  # the standard normal's 97.5 % point
 class PolynomialModel(Record):
     """A fitted polynomial model: coefficients after the leading 1 (``a``, ``c``, ``d``,
     ``f``) and ``b`` from q^-nk, in the ``1 + c1 q⁻¹ + …`` sign convention; θ's order is
-    a, b, c, d, f."""
+    a, b, c, d, f; ``offset`` the constant added to the input from the record's start
+    (in the input's units) when it was estimated, else None."""
 
     kind: str
     a: list[float]
@@ -63,11 +64,16 @@ class PolynomialModel(Record):
     covariance: list[list[float]]
     loss: float
     equations: int
+    offset: float | None = None
+
+    json_omit_none = ("offset",)
 
     @property
     def theta(self) -> np.ndarray:
-        """θ: the free coefficients, in the order a, b, c, d, f."""
-        return np.concatenate([self.a, self.b, self.c, self.d, self.f])
+        """θ: the free coefficients, in the order a, b, c, d, f, and the input offset
+        when it was estimated."""
+        extra = [] if self.offset is None else [self.offset]
+        return np.concatenate([self.a, self.b, self.c, self.d, self.f, extra])
 
     @property
     def std(self) -> np.ndarray:
@@ -95,8 +101,8 @@ class PolynomialModel(Record):
         numpy.ndarray
             The complex response at each point.
         """
-        sizes = np.cumsum([len(getattr(self, p)) for p in "abcdf"])[:-1]
-        a, b, _, _, f = np.split(np.asarray(theta, dtype=float), sizes)
+        sizes = np.cumsum([len(getattr(self, p)) for p in "abcdf"])
+        a, b, _, _, f, _ = np.split(np.asarray(theta, dtype=float), sizes)
         zi = 1.0 / np.asarray(z)
         den = np.polyval(_monic(a)[::-1], zi) * np.polyval(_monic(f)[::-1], zi)
         return zi**self.nk * np.polyval(b[::-1], zi) / den
@@ -113,13 +119,18 @@ class PolynomialModel(Record):
 class _Layout:
     """Where each polynomial's coefficients sit in θ."""
 
-    def __init__(self, orders: dict[str, int]) -> None:
+    def __init__(self, orders: dict[str, int], offset: bool = False) -> None:
         self.orders = orders
         self.slices, start = {}, 0
         for name in ("a", "b", "c", "d", "f"):
             self.slices[name] = slice(start, start + orders[name])
             start += orders[name]
-        self.size = start
+        self.offset = offset
+        self.size = start + int(offset)
+
+    def input(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The input the model is driven by: ``u``, plus the offset when estimated."""
+        return u + theta[-1] if self.offset else u
 
     def split(self, theta: np.ndarray) -> dict[str, np.ndarray]:
         return {name: theta[s] for name, s in self.slices.items()}
@@ -132,7 +143,7 @@ def _monic(coeffs: np.ndarray) -> np.ndarray:
 def _signals(theta, layout: _Layout, u, y, nk: int) -> dict[str, np.ndarray]:
     """The predictor's signals at θ: ``w = B/F u_{t−nk}``, ``v = A y − w``, ``ε = D/C v``."""
     p = layout.split(theta)
-    w = scipy.signal.lfilter(np.r_[np.zeros(nk), p["b"]], _monic(p["f"]), u)
+    w = scipy.signal.lfilter(np.r_[np.zeros(nk), p["b"]], _monic(p["f"]), layout.input(theta, u))
     v = scipy.signal.lfilter(_monic(p["a"]), [1.0], y) - w
     e = scipy.signal.lfilter(_monic(p["d"]), _monic(p["c"]), v)
     return {"polys": p, "w": w, "v": v, "e": e}
@@ -149,15 +160,17 @@ def _delayed(x: np.ndarray, lag: int) -> np.ndarray:
 
 def _gradient(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
     """∂ε/∂θ, exact, by filtering (Ljung, §10.3): ``D/C·q⁻ⁱy`` for aᵢ, ``−D/(CF)·q^−(nk+j)u``
-    for bⱼ, ``−q⁻ⁱε/C`` for cᵢ, ``q⁻ⁱv/C`` for dᵢ, ``D/(CF)·q⁻ⁱw`` for fᵢ. Finite
+    for bⱼ, ``−q⁻ⁱε/C`` for cᵢ, ``q⁻ⁱv/C`` for dᵢ, ``D/(CF)·q⁻ⁱw`` for fᵢ (u with its
+    offset, and ``−D/(CF)·B q^−nk 1`` for the offset, when it is estimated). Finite
     differences are no substitute: near the integrator's pole at z = 1 the error bends
     sharply in F, and a difference step of 10⁻⁶ understates the gradient's spread."""
     s = _signals(theta, layout, u, y, nk)
     p = s["polys"]
     c, d, f = (_monic(p[k]) for k in "cdf")
+    drive = layout.input(theta, u)
     base = {
         "a": scipy.signal.lfilter(d, c, y),
-        "b": -scipy.signal.lfilter(d, np.polymul(c, f), u),
+        "b": -scipy.signal.lfilter(d, np.polymul(c, f), drive),
         "c": -scipy.signal.lfilter([1.0], c, s["e"]),
         "d": scipy.signal.lfilter([1.0], c, s["v"]),
         "f": scipy.signal.lfilter(d, np.polymul(c, f), s["w"]),
@@ -168,6 +181,9 @@ def _gradient(theta, layout: _Layout, u, y, nk: int) -> np.ndarray:
         for name in "abcdf"
         for i in range(layout.orders[name])
     ]
+    if layout.offset:  # ∂ε/∂o = −D/(CF)·B q^−nk 1
+        step = scipy.signal.lfilter(np.r_[np.zeros(nk), p["b"]], [1.0], np.ones(u.size))
+        cols.append(-scipy.signal.lfilter(d, np.polymul(c, f), step))
     return np.column_stack(cols)[layout.orders["b"] + nk :]
 
 
@@ -182,17 +198,32 @@ def _steiglitz_mcbride(layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
     pole is fast against the sampling (a negative real root of F)."""
     nf, nb = layout.orders["f"], layout.orders["b"]
     f = np.zeros(nf)
-    b = None
+    best = None
     for _ in range(SM_ITERATIONS):
-        uf, yf = (scipy.signal.lfilter([1.0], _monic(f), v) for v in (u, y))
-        model = arx.least_squares(uf, yf, dt, na=nf, nb=nb, nk=nk)
-        candidate = -model.a
-        if np.max(np.abs(np.roots(_monic(candidate)))) > F_RADIUS_MAX:
+        uf, yf, one = (scipy.signal.lfilter([1.0], _monic(f), v) for v in (u, y, np.ones(u.size)))
+        b, a, level = _arx_pass(uf, yf, one if layout.offset else None, nf, nb, nk)
+        if np.max(np.abs(np.roots(_monic(-a)))) > F_RADIUS_MAX:
             break
-        f, b = candidate, model.b
-    if b is None:  # not one stable pass: the plain ARX start
-        b, f = arx.least_squares(u, y, dt, na=nf, nb=nb, nk=nk).b, f
-    return np.r_[b, f]
+        f, best = -a, (b, level)
+    if best is None:  # not one stable pass: the plain ARX start
+        b, a, level = _arx_pass(u, y, np.ones(u.size) if layout.offset else None, nf, nb, nk)
+        best = (b, level)
+    b, level = best
+    offset = [level / np.sum(b)] if layout.offset and np.sum(b) != 0 else [0.0] * layout.offset
+    return np.r_[b, f, offset]
+
+
+def _arx_pass(u, y, one, na: int, nb: int, nk: int):
+    """One least-squares pass ``y = A·y_past + B·u_{t−nk} [+ c·one_{t−nk}]`` (eq. 4.3-14's
+    regressors, :func:`identification.arx.regressors`): B, A ("+A y" sign) and c (0
+    without ``one``, the offset's column)."""
+    h, target = arx.regressors(u, y, na, nb, nk)
+    if one is not None:
+        n = u.size - target.size
+        h = np.column_stack([h, one[n - nk : one.size - nk]])
+    coef, *_ = np.linalg.lstsq(h, target, rcond=None)
+    level = float(coef[-1]) if one is not None else 0.0
+    return coef[:nb], coef[nb : nb + na], level
 
 
 def _start(kind: str, layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
@@ -207,7 +238,9 @@ def _start(kind: str, layout: _Layout, u, y, nk: int, dt: float) -> np.ndarray:
         return theta
     bf = _steiglitz_mcbride(layout, u, y, nk, dt)
     theta[layout.slices["b"]] = bf[: orders["b"]]
-    theta[layout.slices["f"]] = bf[orders["b"] :]
+    theta[layout.slices["f"]] = bf[orders["b"] : orders["b"] + orders["f"]]
+    if layout.offset:
+        theta[-1] = bf[-1]
     return theta
 
 
@@ -279,7 +312,14 @@ def asymptotic_covariance(psi: np.ndarray, e: np.ndarray, *, lags: int | None = 
 
 
 def estimate(
-    kind: str, u: np.ndarray, y: np.ndarray, dt: float, *, nk: int = 1, **orders: int
+    kind: str,
+    u: np.ndarray,
+    y: np.ndarray,
+    dt: float,
+    *,
+    nk: int = 1,
+    offset: bool = False,
+    **orders: int,
 ) -> PolynomialModel:
     """Fit one polynomial model class by the prediction-error method.
 
@@ -293,6 +333,9 @@ def estimate(
         Sampling interval (s).
     nk
         Input delay (samples, ≥ 1).
+    offset
+        Also estimate a constant added to the input from the record's start (a load
+        torque on a joint is a drive offset, docs/decisions.md#greybox-load-offset).
     **orders
         ``na``, ``nb``, ``nc``, ``nd``, ``nf``: the orders of the polynomials ``kind``
         frees (others are ignored).
@@ -308,7 +351,7 @@ def estimate(
     if u.shape != y.shape or u.ndim != 1 or not np.all(np.isfinite(u) & np.isfinite(y)):
         raise ValueError("u and y must be finite 1-D records of equal length")
     free = CLASSES[kind]
-    layout = _Layout({p: int(orders.get(f"n{p}", 0)) if p in free else 0 for p in "abcdf"})
+    layout = _Layout({p: int(orders.get(f"n{p}", 0)) if p in free else 0 for p in "abcdf"}, offset)
     if layout.orders["b"] < 1 or any(layout.orders[p] < 1 for p in free):
         raise ValueError(f"{kind} needs every order of {free} ≥ 1, got {layout.orders}")
     theta0 = _start(kind, layout, u, y, nk, dt)
@@ -328,5 +371,6 @@ def estimate(
         covariance=cov.tolist(),
         loss=float(np.mean(e * e)),
         equations=n,
+        offset=float(fit.x[-1]) if offset else None,
         **coefficients,
     )

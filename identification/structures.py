@@ -15,7 +15,9 @@ the data, as MATLAB's ``arxstruc``/``selstruc`` do:
   OE(n, n, nk), ``n`` poles and the ``n`` numerator terms that zero-order-hold sampling
   of a strictly proper ``n``-pole plant gives (its ``n − 1`` sampling zeros), each fitted
   by :func:`identification.pem.estimate` and scored on the validation record simulated
-  from rest (the OE predictor is the simulation), ``d = 2n``.
+  from rest (the OE predictor is the simulation), ``d = 2n`` (``2n + 1`` with a constant
+  input offset estimated beside it: a load torque on the joint, e.g. gravity's about the
+  shoulder's axis, docs/decisions.md#zoh-order-selection).
 * :func:`select` returns the best-scoring structure by one criterion.
 
 Decisions: the default criterion is MDL (docs/decisions.md#structure-criterion); on a
@@ -64,9 +66,10 @@ def _score(model: arx.ArxModel, x_val: np.ndarray, y_val: np.ndarray) -> Structu
     return _criteria(na, nb, nk, target - h @ model.theta)
 
 
-def _criteria(na: int, nb: int, nk: int, e: np.ndarray) -> StructureScore:
-    """The row of a structure whose validation errors are ``e``."""
-    n, d = e.size, na + nb
+def _criteria(na: int, nb: int, nk: int, e: np.ndarray, extra: int = 0) -> StructureScore:
+    """The row of a structure whose validation errors are ``e`` (``extra`` parameters
+    beside A's and B's, e.g. an input offset)."""
+    n, d = e.size, na + nb + extra
     loss = float(np.mean(e * e))
     log_v = math.log(loss) if loss > 0 else -math.inf
     fpe = loss * (1 + d / n) / (1 - d / n) if n > d else math.inf
@@ -120,6 +123,7 @@ def oe_grid(
     *,
     orders: Iterable[int] = range(1, 6),
     nk: Iterable[int] = range(1, 3),
+    offset: bool = False,
 ) -> list[StructureScore]:
     """Every OE(n, n, nk) of the grid fitted on ``estimation``, scored on ``validation``.
 
@@ -131,6 +135,9 @@ def oe_grid(
         The pole counts ``n`` to try (≥ 1); the numerator has ``n`` terms.
     nk
         The delays to try (samples, ≥ 1).
+    offset
+        Estimate a constant input offset with each structure (:func:`identification.pem.
+        estimate`) and drive the validation simulation with it (one more parameter).
 
     Returns
     -------
@@ -143,11 +150,12 @@ def oe_grid(
     rows = []
     for n, k in itertools.product(tuple(orders), tuple(nk)):
         try:
-            m = pem.estimate("oe", *estimation, dt, nk=k, nb=n, nf=n)
+            m = pem.estimate("oe", *estimation, dt, nk=k, nb=n, nf=n, offset=offset)
         except (ValueError, np.linalg.LinAlgError):
             continue
-        y_hat = scipy.signal.lfilter(np.r_[np.zeros(k), m.b], np.r_[1.0, m.f], x_val)
-        rows.append(_criteria(n, n, k, (y_val - y_hat)[n + k :]))
+        drive = x_val + (m.offset or 0.0)
+        y_hat = scipy.signal.lfilter(np.r_[np.zeros(k), m.b], np.r_[1.0, m.f], drive)
+        rows.append(_criteria(n, n, k, (y_val - y_hat)[n + k :], int(offset)))
     if not rows:
         raise ValueError("no structure of the grid could be fitted on these records")
     return rows

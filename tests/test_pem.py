@@ -174,3 +174,36 @@ def test_over_a_hundred_seeds_the_intervals_hold_the_truth(kind):
         ci = pem.estimate(kind, *simulate(polys, 1, 1000, seed), DT, **orders).intervals()
         inside.append((ci[:, 0] <= truth) & (truth <= ci[:, 1]))
     assert np.mean(inside) >= 0.93
+
+
+def test_a_constant_input_offset_is_estimated_with_its_interval():
+    """OE of an integrating plant driven by u + o (a load torque is a drive offset): the
+    offset and F within their intervals; without the offset F takes a root beyond 1."""
+    polys = {"b": np.array([0.02, 0.03]), "f": np.poly([1.0, 0.8])[1:]}
+    rng = np.random.default_rng(4)
+    u = rng.choice([-1.0, 1.0], 1500)
+    y = scipy.signal.lfilter([0.0, *polys["b"]], [1.0, *polys["f"]], u + 0.1)
+    y = y + 0.01 * rng.standard_normal(u.size)
+    m = pem.estimate("oe", u, y, DT, nb=2, nf=2, offset=True)
+    truth = np.r_[polys["b"], polys["f"], 0.1]
+    ci = m.intervals()
+    assert m.theta.size == 5 and np.all((ci[:, 0] <= truth) & (truth <= ci[:, 1]))
+    assert m.to_dict()["offset"] == pytest.approx(0.1, abs=0.01)
+    plain = pem.estimate("oe", u, y, DT, nb=2, nf=2)
+    assert plain.offset is None and "offset" not in plain.to_dict()
+    assert np.max(np.abs(np.roots(np.r_[1.0, plain.f]))) > 1.0 + 1e-5
+
+
+@pytest.mark.parametrize("kind", ["oe", "bj", "armax"])
+def test_with_an_offset_the_gradient_is_the_finite_difference_of_the_error(kind):
+    from identification.uncertainty import jacobian_fd
+
+    polys, orders = CASES[kind]
+    u, y = simulate(polys, 1, 300, 0)
+    free = pem.CLASSES[kind]
+    layout = pem._Layout({p: orders.get(f"n{p}", 0) if p in free else 0 for p in "abcdf"}, True)
+    theta = np.r_[np.concatenate([polys[p] for p in "abcdf"]) + 0.01, 0.2]
+    fd = jacobian_fd(lambda t: pem._prediction_error(t, layout, u, y, 1), theta)
+    np.testing.assert_allclose(
+        pem._gradient(theta, layout, u, y, 1), fd, atol=1e-7 * np.max(np.abs(fd))
+    )

@@ -129,3 +129,39 @@ def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_pa
     assert held >= 9
     poles = np.sort(np.roots(np.r_[1.0, m.f]).real)[:2]
     np.testing.assert_allclose(sorted(-dt / np.log(poles)), [truth.T3, truth.T4], rtol=0.05)
+
+
+@pytest.mark.slow
+def test_on_the_twins_frictionless_shoulder_an_input_offset_gives_the_three_poles(tmp_path):
+    """The shoulder carries gravity's torque about its axis (the body's sag tilts it off
+    the fixture's gravity): a drive offset that ramps the output. With the offset
+    estimated, the OE grid finds three poles in every one of ten rotations and the true
+    F within OE(3,3,1)'s intervals in at least 9; the delay ties between 1 and 2 samples
+    (docs/decisions.md#zoh-order-selection)."""
+    from identification import pem
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.modelling.altered import PlantChanges, write_altered_model
+    from twin.modelling.true_linear import linear_model_fd
+    from twin.system import Twin
+
+    path = write_altered_model(PlantChanges(joint="shoulder", friction=False), tmp_path / "f.xml")
+    dt = 0.01
+    records = [
+        run_experiment(
+            Twin(model_path=path),
+            thesis_settings("shoulder", clock_s=dt, samples=4000, rotation=400 * seed),
+        )
+        for seed in range(10)
+    ]
+    truth = linear_model_fd(
+        path, "shoulder", joint_angles_rad=records[0].twin_parameters["joint_angles_rad"]
+    )
+    true_f = np.poly([1.0, np.exp(-dt / truth.T3), np.exp(-dt / truth.T4)])[1:]
+    codes = [(r.input_codes.astype(float), r.output_codes.astype(float)) for r in records]
+    poles = held = 0
+    for seed in range(10):
+        rows = structures.oe_grid(codes[seed], codes[(seed + 1) % 10], dt, offset=True)
+        poles += structures.select(rows).na == 3
+        ci = pem.estimate("oe", *codes[seed], dt, nb=3, nf=3, offset=True).intervals()[3:6]
+        held += bool(np.all((ci[:, 0] <= true_f) & (true_f <= ci[:, 1])))
+    assert poles >= 9 and held >= 9

@@ -2,7 +2,7 @@
 
     tasrobot structures --joint body|shoulder|elbow [--model SCENE.xml]
                         [--from FILE --validation-record FILE] [--criterion C]
-                        [--grid arx|oe] [--na LO HI] [--nb LO HI] [--nk LO HI]
+                        [--grid arx|oe [--offset]] [--na LO HI] [--nb LO HI] [--nk LO HI]
                         [--clock S] [--samples N] [--json]
 
 Fits ARX(na, nb, nk) by least squares for every point of the grid on one record and
@@ -20,7 +20,9 @@ plant) at §4.7's settings for the joint, the second with the PRBS rotated by 20
 ``aic``, ``fpe`` or ``loss``; ``--na``/``--nb``/``--nk`` bound the grid (inclusive).
 ``--grid oe`` scores the output-error models OE(n, n, nk) that zero-order-hold sampling
 of an ``n``-pole plant gives, ``n`` over ``--na`` and ``nk`` over ``--nk`` (``--nb`` is
-``n``), instead of ARX's (docs/decisions.md#zoh-order-selection). ``--clock`` and
+``n``), instead of ARX's (docs/decisions.md#zoh-order-selection); with ``--offset`` each
+is fitted with a constant input offset (a load torque, e.g. gravity's on the shoulder)
+that also drives its validation simulation. ``--clock`` and
 ``--samples`` set the twin experiments' sampling interval and length (default §4.7's).
 """
 
@@ -57,6 +59,11 @@ def add_arguments(p) -> None:
         choices=("arx", "oe"),
         default="arx",
         help="ARX orders (default) or the OE structures of a ZOH-sampled plant",
+    )
+    p.add_argument(
+        "--offset",
+        action="store_true",
+        help="with --grid oe: estimate a constant input offset (a load torque) with each",
     )
     p.add_argument(
         "--clock", type=float, default=None, metavar="S", help="twin runs' sample interval, s"
@@ -121,8 +128,15 @@ def run(args) -> int:
 
         check_model_file(args.model)
     estimation, validation = _records(args)
+    if args.offset and args.grid != "oe":
+        raise ValueError("--offset needs --grid oe")
     result = compare_classes(
-        estimation, validation, criterion=args.criterion, grid=grid, grid_class=args.grid
+        estimation,
+        validation,
+        criterion=args.criterion,
+        grid=grid,
+        grid_class=args.grid,
+        offset=args.offset,
     )
     if args.json:
         print_json(json_ready(result.to_dict()))

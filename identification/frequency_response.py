@@ -17,9 +17,9 @@ uncertainty band (MATLAB's ``spa``/``etfe``, ``bode`` with confidence regions).
   (:func:`identification.refinement.zoh_integrator_model`) at ``z = e^(jωT)``, with the
   2.5–97.5 % band of magnitude and phase over draws of ``(k, ln T3, ln T4)`` from their
   normal approximation (:mod:`identification.uncertainty`'s covariance);
-  :func:`drawn_band` is the same Monte Carlo for any model, :func:`transfer_band` for a
-  transfer function whose coefficients carry a covariance (the polynomial classes of
-  :mod:`identification.pem`, N4SID's jackknife in :mod:`identification.subspace`).
+  :func:`drawn_band` is the same Monte Carlo for any model whose parameters carry a
+  covariance (the polynomial classes of :mod:`identification.pem`, N4SID's transfer
+  function with its jackknife covariance in :mod:`identification.subspace`).
 
 Every response is the discrete one, DAC code to ADC code, as a stepped sine played by
 the Lab Master measures it.
@@ -46,7 +46,6 @@ __all__ = [
     "model_band",
     "sine_response",
     "spectral_estimate",
-    "transfer_band",
 ]
 
 
@@ -195,44 +194,29 @@ def _response(k: float, t3: float, t4: float, dt: float, z: np.ndarray) -> np.nd
     return np.polyval(num[::-1], zi) / np.polyval(den[::-1], zi)
 
 
-def model_band(
-    k: float,
-    t3: float,
-    t4: float,
-    covariance: np.ndarray,
-    dt: float,
-    frequency_hz: np.ndarray,
-    *,
-    draws: int = 400,
-    seed: int = 0,
-) -> ModelBand:
+def model_band(k: float, t3: float, t4: float, cov: np.ndarray, dt: float, f) -> ModelBand:
     """The ZOH response of ``k/(s(T3 s+1)(T4 s+1))`` with its 95 % band.
 
     Parameters
     ----------
     k, t3, t4
         The model (k in output per input per s; T3, T4 in s).
-    covariance
+    cov
         Covariance of ``(k, ln T3, ln T4)`` (3 × 3).
-    dt
-        Sample interval (s).
-    frequency_hz
-        Where to evaluate (Hz, below Nyquist).
-    draws, seed
-        Parameter draws for the band, and their generator's seed.
+    dt, f
+        As :func:`drawn_band`'s ``dt`` and ``frequency_hz``; 400 draws, seed 0.
 
     Returns
     -------
     ModelBand
-        The response and the 2.5–97.5 % band of its magnitude and (unwrapped about the
-        nominal) phase.
+        :func:`drawn_band` over ``(k, ln T3, ln T4)``.
     """
     centre = np.array([k, np.log(t3), np.log(t4)])
 
     def response(sample: np.ndarray, z: np.ndarray) -> np.ndarray:
         return _response(sample[0], np.exp(sample[1]), np.exp(sample[2]), dt, z)
 
-    return drawn_band(response, centre, covariance, dt, frequency_hz, draws=draws, seed=seed)
+    return drawn_band(response, centre, cov, dt, f)
 
 
 def drawn_band(
@@ -241,7 +225,6 @@ def drawn_band(
     covariance: np.ndarray,
     dt: float,
     frequency_hz: np.ndarray,
-    *,
     draws: int = 400,
     seed: int = 0,
 ) -> ModelBand:
@@ -258,14 +241,16 @@ def drawn_band(
         Sample interval (s).
     frequency_hz
         Where to evaluate (Hz, below Nyquist).
-    draws, seed
-        Parameter draws for the band, and their generator's seed.
+    draws
+        How many parameter sets are drawn.
+    seed
+        The seed of their generator (the band is the same on every run).
 
     Returns
     -------
     ModelBand
-        The response at ``centre`` and the band of its magnitude and (unwrapped about
-        the nominal) phase.
+        The response at ``centre`` and the 2.5–97.5 % band of its magnitude and
+        (unwrapped about the nominal) phase.
     """
     f = np.asarray(frequency_hz, dtype=float)
     z = np.exp(2j * np.pi * f * dt)
@@ -280,46 +265,3 @@ def drawn_band(
     mag_band = np.column_stack([np.percentile(mag, 2.5, 0), np.percentile(mag, 97.5, 0)])
     ph_band = np.column_stack([np.percentile(phase, 2.5, 0), np.percentile(phase, 97.5, 0)])
     return ModelBand(f, nominal, mag_band, ph_band)
-
-
-def transfer_band(
-    num_size: int,
-    coefficients: np.ndarray,
-    covariance: np.ndarray,
-    dt: float,
-    frequency_hz: np.ndarray,
-    *,
-    delay: int = 0,
-    draws: int = 400,
-) -> ModelBand:
-    """The band of ``z^−delay·N(z⁻¹)/D(z⁻¹)`` whose coefficients are ``[N, D after its
-    leading 1]`` (ascending powers of z⁻¹), over draws from their covariance
-    (:func:`drawn_band`): a polynomial model's ``B/(A·F)`` or an N4SID model's
-    transfer function.
-
-    Parameters
-    ----------
-    num_size
-        How many of ``coefficients`` are N's.
-    coefficients, covariance
-        The coefficients and their covariance.
-    dt
-        Sample interval (s).
-    frequency_hz
-        Where to evaluate (Hz).
-    delay
-        Samples of delay before N's first term.
-    draws
-        Parameter draws for the band.
-
-    Returns
-    -------
-    ModelBand
-    """
-
-    def response(c: np.ndarray, z: np.ndarray) -> np.ndarray:
-        zi = 1.0 / z
-        den = np.r_[1.0, c[num_size:]]
-        return zi**delay * np.polyval(c[:num_size][::-1], zi) / np.polyval(den[::-1], zi)
-
-    return drawn_band(response, coefficients, covariance, dt, frequency_hz, draws=draws)

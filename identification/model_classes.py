@@ -76,8 +76,8 @@ class ClassFit(Record):
         if isinstance(m, pem.PolynomialModel):
             return fr.drawn_band(m.response, m.theta, m.covariance, dt, frequency_hz)
         if isinstance(m, subspace.SubspaceModel):
-            c = m.tf_coefficients
-            return fr.transfer_band(m.order + 1, c, m.tf_covariance, dt, frequency_hz)
+            c, cov = m.tf_coefficients, m.tf_covariance
+            return fr.drawn_band(m.response, c, cov, dt, frequency_hz)
         cov = np.asarray(m.assessment.uncertainty.covariance)
         return fr.model_band(m.form.k, m.form.T3, m.form.T4, cov, dt, frequency_hz)
 

@@ -10,7 +10,7 @@ characteristic polynomial ``det(zI − A) = z^n + a1 z^(n−1) + … + an`` (the
 poles, which do not depend on the state basis) by the delete-one-block jackknife over
 :data:`JACKKNIFE_BLOCKS` contiguous blocks, with Student-t quantiles, and the same
 jackknife's covariance of the transfer function's coefficients (its Bode band,
-:func:`identification.frequency_response.transfer_band`).
+:func:`identification.frequency_response.drawn_band`).
 """
 
 from __future__ import annotations
@@ -50,6 +50,26 @@ class SubspaceModel(Record):
     def ss(self) -> control.StateSpace:
         """The input-output model as a discrete ``control.StateSpace``."""
         return control.ss(*(np.asarray(m) for m in (self.A, self.B, self.C, self.D)), self.dt)
+
+    def response(self, coefficients: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """``N(z⁻¹)/D(z⁻¹)`` at the points ``z`` with ``coefficients`` (in
+        :attr:`tf_coefficients`' layout) in place of the estimate's (the draws of a band).
+
+        Parameters
+        ----------
+        coefficients
+            ``[N, D after its leading 1]``, ascending powers of z⁻¹.
+        z
+            Complex points (``e^(jωT)`` for a frequency response).
+
+        Returns
+        -------
+        numpy.ndarray
+            The complex response at each point.
+        """
+        c, zi = np.asarray(coefficients, dtype=float), 1.0 / np.asarray(z)
+        num, den = c[: self.order + 1], np.r_[1.0, c[self.order + 1 :]]
+        return np.polyval(num[::-1], zi) / np.polyval(den[::-1], zi)
 
     def tf(self) -> control.TransferFunction:
         """The input-output model as a discrete ``control.TransferFunction``."""

@@ -81,12 +81,3 @@ def test_a_drawn_band_matches_the_linearised_variance_of_the_response():
     width = band.magnitude_band[:, 1] - band.magnitude_band[:, 0]
     np.testing.assert_allclose(width, 2 * 1.96 * sd, rtol=0.1)
     np.testing.assert_allclose(band.response, m.tf()(z), rtol=1e-9)
-
-
-def test_a_transfer_band_is_the_transfer_function_it_is_given():
-    f = np.array([0.5, 3.0])
-    z = np.exp(2j * np.pi * f * 0.05)
-    band = fr.transfer_band(2, np.array([0.5, 0.3, -1.2, 0.5]), np.zeros((4, 4)), 0.05, f, delay=1)
-    ref = (0.5 / z + 0.3 / z**2) / (1 - 1.2 / z + 0.5 / z**2)
-    np.testing.assert_allclose(band.response, ref, rtol=1e-12)
-    np.testing.assert_allclose(band.magnitude_band, np.column_stack([abs(ref), abs(ref)]))

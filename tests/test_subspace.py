@@ -53,6 +53,7 @@ def test_the_transfer_coefficients_and_their_covariance_follow_the_state_space_m
     zi = 1 / z
     g = np.polyval(c[:3][::-1], zi) / np.polyval(np.r_[1.0, c[3:]][::-1], zi)
     np.testing.assert_allclose(g, m.ss()(z), rtol=1e-9)
+    np.testing.assert_allclose(m.response(c, z), g, rtol=1e-12)
     cov = np.array(m.tf_covariance)
     assert cov.shape == (5, 5) and np.all(np.linalg.eigvalsh(cov) > -1e-12)
     assert subspace.n4sid(*_record(1), DT, 2, block_rows=6, intervals=False).tf_covariance == []

@@ -57,3 +57,7 @@ def test_structures_command_from_records(tmp_path, record, capsys):
     assert main(["structures", "--joint", "body", "--from", str(path)]) == 2
     assert "--validation-record" in capsys.readouterr().err
     assert np.isfinite(out["classes"][2]["validation_fit_percent"])
+    assert main([*argv, "--offset"]) == 2
+    assert "--offset needs --grid oe" in capsys.readouterr().err
+    assert main([*argv, "--grid", "oe", "--offset", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grid"][0]["params"] == 2 * 2 + 1

@@ -123,13 +123,13 @@ def run(args) -> int:
     if args.criterion not in CRITERIA:
         raise ValueError(f"--criterion must be one of {', '.join(CRITERIA)}")
     grid = _grid(args)
+    if args.offset and args.grid != "oe":
+        raise ValueError("--offset needs --grid oe")
     if args.model is not None:
         from twin.modelling.joint_parameters import check_model_file
 
         check_model_file(args.model)
     estimation, validation = _records(args)
-    if args.offset and args.grid != "oe":
-        raise ValueError("--offset needs --grid oe")
     result = compare_classes(
         estimation,
         validation,

@@ -135,7 +135,7 @@ def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_pa
 def test_on_the_twins_frictionless_shoulder_an_input_offset_gives_the_three_poles(tmp_path):
     """The shoulder carries gravity's torque about its axis (the body's sag tilts it off
     the fixture's gravity): a drive offset that ramps the output. With the offset
-    estimated, the OE grid finds three poles in every one of ten rotations and the true
+    estimated, the OE grid finds three poles in at least 9 of ten rotations and the true
     F within OE(3,3,1)'s intervals in at least 9; the delay ties between 1 and 2 samples
     (docs/decisions.md#zoh-order-selection)."""
     from identification import pem

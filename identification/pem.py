@@ -261,8 +261,19 @@ def _check_stable(model_polys: dict[str, np.ndarray]) -> None:
 
 
 def lag_window(n: int) -> int:
-    """The Bartlett window's last lag ``M = ⌊√n⌋`` of :func:`asymptotic_covariance` for
-    ``n`` errors (M → ∞ and M/n → 0 as n grows: the estimate is consistent)."""
+    """The Bartlett window's last lag of :func:`asymptotic_covariance`.
+
+    Parameters
+    ----------
+    n
+        The number of prediction errors.
+
+    Returns
+    -------
+    int
+        ``M = ⌊√n⌋`` (samples): M → ∞ and M/n → 0 as n grows, so the estimate is
+        consistent.
+    """
     return int(math.isqrt(max(n, 1)))
 
 

@@ -30,9 +30,19 @@ BAND_ALPHA = 0.12
 
 
 def model_curves(study) -> list[tuple[str, str, object]]:
-    """``(label, class key, band)`` of each fitted class of ``study`` in
-    :data:`CLASS_COLOURS`' order: the classes of ``tasrobot structures``, or the thesis
-    class alone for a study without them."""
+    """Each fitted class of ``study``, in :data:`CLASS_COLOURS`' order.
+
+    Parameters
+    ----------
+    study
+        A :class:`identification.frequency_study.FrequencyStudy`.
+
+    Returns
+    -------
+    list of (str, str, identification.frequency_response.ModelBand)
+        ``(legend label, class key, band)``: the classes of ``tasrobot structures``, or
+        the thesis class alone for a study without them.
+    """
     if not study.classes:
         band = study.model_curve if study.model_curve is not None else study.model
         return [("thesis class k/(s(T3 s+1)(T4 s+1)) [orange]", "thesis", band)]

@@ -34,8 +34,8 @@ def model_curves(study) -> list[tuple[str, str, object]]:
 
     Parameters
     ----------
-    study
-        A :class:`identification.frequency_study.FrequencyStudy`.
+    study : identification.frequency_study.FrequencyStudy
+        With the classes ``tasrobot structures`` fits, or without (an older record).
 
     Returns
     -------

@@ -20,11 +20,13 @@ demo: $(STAMP)
 	$(BIN)/tasrobot demo --out demo.rrd
 
 # on TEST_WORKERS pytest-xdist workers (one per core of the two-core machine; 0 runs in this
-# process), each test file on one worker (tests/conftest.py groups them)
+# process), each test file on one worker (tests/conftest.py groups them); bytecode is
+# cached whatever PYTHONDONTWRITEBYTECODE says: each worker, command subprocess and notebook
+# kernel imports the project, and without the cache compiles it again
 TEST_WORKERS ?= 2
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 # the headline studies marked `slow` (interval coverage, the calibration rebuild, ...),
 # sized to run in CI after `make test`

@@ -24,12 +24,23 @@ here too; a test file imports them with ``from conftest import ...``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from pathlib import Path
-from typing import NamedTuple
+import os
 
-import numpy as np
-import pytest
+#: One BLAS thread in every process of the run (the workers, the commands' subprocesses,
+#: the notebook kernels, the cluster's workers inherit it), set before numpy loads
+#: OpenBLAS: the suite already runs a process per core, and OpenBLAS's own threads on top
+#: of them spin against each other (a least-squares fit's small SVDs cost many times their
+#: single-thread CPU).
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+for _name, _value in BLAS_THREADS.items():
+    os.environ.setdefault(_name, _value)
+
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import NamedTuple  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 #: A body joint's parameters (SI; pot 20 V over 270°; G_id 16), as
 #: :func:`identification.experiment.twin_parameters` gives them.
@@ -145,32 +156,68 @@ def gripper_fk() -> GripperFk:
 
 SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
-#: The costliest groups, costliest first, sent to the workers before all others (which
-#: follow in collection order): ``--dist loadgroup`` hands out groups in the order of the
-#: collection, and a costly group handed out last runs alone while the other worker idles.
-#: Each notebook run is a group of its own (tests/test_notebooks.py).
+#: The groups costliest in CPU first (down to a few seconds), sent to the workers before all
+#: others, which follow in collection order: ``--dist loadgroup`` hands out groups in the
+#: order of the collection (pytest_configure keeps it), each to the first worker free, so
+#: the costly ones are spread over both workers early and the last handed out are small.
+#: The order is the one measured with the suite's CPU per group (docs/development.md says
+#: how to measure it).
 FIRST_GROUPS = (
+    "tests/test_notebooks.py",
+    "dask_scheduler",
+    "tests/test_cli_calibrate.py",
     "tests/test_assess.py",
     "tests/test_greybox.py",
-    "notebook 01_identification.ipynb",
-    "tests/test_demo.py",
-    "tests/test_workflow.py",
-    "notebook 02_compensator_tuning.ipynb",
-    "tests/test_sweep_runs.py",
-    "tests/test_cli.py",
+    "tests/test_coverage.py",
     "tests/test_bench_identification.py",
-    "notebook 04_choosing_a_structure.ipynb",
-    "tests/test_calibration_directional.py",
-    "tests/test_calibration_measured.py",
     "tests/test_calibration_fit.py",
     "tests/test_cli_bad_input.py",
-    "tests/test_cli_calibrate.py",
+    "tests/test_demo.py",
+    "tests/test_sweep_runs.py",
+    "tests/test_calibration_estimator_checks.py",
     "tests/test_boundaries.py",
-    "dask_scheduler",
+    "tests/test_calibration_measured.py",
+    "tests/test_cli.py",
+    "tests/test_workflow.py",
+    "tests/test_cli_identify.py",
+    "tests/test_calibration_directional.py",
+    "tests/test_model_classes.py",
+    "tests/test_spline.py",
+    "tests/test_single_joint.py",
     "example_replay",
-    "notebook 03_teach_and_replay.ipynb",
-    "notebook 05_digital_control.ipynb",
+    "tests/test_pendant_tui.py",
+    "tests/test_frequency_study.py",
+    "tests/test_design.py",
+    "tests/test_findings.py",
+    "tests/test_steptest.py",
+    "tests/test_fuzz_readers.py",
+    "tests/test_layout.py",
+    "tests/test_demo_teach_replay.py",
+    "tests/test_thesis_data.py",
+    "tests/test_viz_recording.py",
+    "tests/test_programs.py",
+    "tests/test_arm.py",
+    "tests/test_docs_rules.py",
+    "tests/test_docs_references.py",
+    "tests/test_pendant.py",
+    "tests/test_subspace.py",
 )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Keep the collection's order of the groups for ``--dist loadgroup``.
+
+    pytest-xdist reorders the groups by their number of tests, most first, unless told
+    ``--no-loadscope-reorder``: that sends the costly groups of a few tests (the notebooks,
+    a calibration check) to the end, where one runs alone while the other worker idles.
+
+    Parameters
+    ----------
+    config : pytest.Config
+        The run's configuration; its ``loadscopereorder`` option (xdist's) is turned off.
+    """
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -177,7 +177,18 @@ def _ctrl_c_inside_an_extensions_init(args):
     return 0
 
 
-def test_ctrl_c_turned_into_an_import_error_is_still_exit_130(monkeypatch, capsys):
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for the test, the one a console script starts with (a
+    library an earlier test of the worker loaded may have left another), then the old."""
+    import signal
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_turned_into_an_import_error_is_still_exit_130(monkeypatch, capsys, python_sigint):
     import tasrobot.cli as cli
 
     monkeypatch.setattr(

@@ -170,9 +170,9 @@ def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:
 def test_ctrl_c_while_loading_exits_130_without_traceback(tmp_path) -> None:
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     proc = subprocess.Popen(
-        # a run far longer than the wait, so that the signal finds it loading or running
-        # however fast the machine (a 10 s step had ended within the wait on an idle one)
-        [*EXE, "step", "--joint", "body", "--duration", "600"],
+        # the longest step the command takes, far longer than the wait, so that the signal
+        # finds it loading or running however fast the machine
+        [*EXE, "step", "--joint", "body", "--duration", "60"],
         cwd=tmp_path,
         env=env,
         stdout=subprocess.PIPE,

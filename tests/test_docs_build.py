@@ -1,8 +1,9 @@
 """The manual builds: ``mkdocs build --strict`` (``make docs``) and its link hook.
 
 The build needs the ``docs`` extra (``make docs`` installs it); without MkDocs the build
-test is skipped saying so. The hook that makes the repository's links links of the site
-(``docs/hooks/repo_links.py``) is tested on its own, with or without MkDocs.
+test is skipped saying so; it runs in ``make test-slow``. The hook that makes the
+repository's links links of the site (``docs/hooks/repo_links.py``) is tested on its own,
+with or without MkDocs.
 """
 
 from __future__ import annotations
@@ -100,8 +101,15 @@ def test_a_docstring_role_becomes_an_optional_cross_reference(html: str, expecte
     assert _hook().roles_to_autorefs(html) == (html if expected is None else expected)
 
 
+@pytest.mark.slow
 def test_the_manual_builds_strict(tmp_path: Path) -> None:
-    """``mkdocs build --strict``: every link, anchor and public docstring is sound."""
+    """``mkdocs build --strict``: every link, anchor and public docstring is sound.
+
+    The build (it renders the API reference from every docstring, the costliest test of
+    the suite) is ``make docs``'s, which CI runs; ``make test`` keeps its cheap forms: the
+    link and anchor checks of tests/test_docs_rules.py and tests/test_docs_references.py
+    and the hook's tests above.
+    """
     if importlib.util.find_spec("mkdocs") is None:
         pytest.skip("MkDocs is not installed (the docs extra: make docs installs it)")
     proc = subprocess.run(

@@ -280,7 +280,7 @@ def test_ci_runs_the_suite_the_slow_studies_and_the_docs() -> None:
     assert calls == ["test", "test-slow", "docs"]
     assert "set -euo pipefail" in script and 'exit "$code"' in script
     assert _make_recipe("test") == [
-        "$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup"
+        "PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup"
     ]
     makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
     assert re.search(r"^TEST_WORKERS \?= 2$", makefile, re.MULTILINE)
@@ -302,3 +302,59 @@ def test_each_group_make_test_hands_out_first_is_a_group_of_the_suite() -> None:
         else:
             assert name in SHARED_FIXTURES, name
     assert len(set(FIRST_GROUPS)) == len(FIRST_GROUPS)
+
+
+def _blas_threads() -> dict[str, int]:
+    """Threads of each OpenBLAS this process has loaded (numpy's and scipy's), by file."""
+    import ctypes
+
+    import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS)
+
+    maps = Path("/proc/self/maps").read_text(encoding="utf-8")
+    found = {}
+    for lib in sorted(set(re.findall(r"/\S*libscipy_openblas\S*\.so", maps))):
+        handle = ctypes.CDLL(lib)
+        names = ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads")
+        getter = next(getattr(handle, n) for n in names if hasattr(handle, n))
+        found[Path(lib).name] = getter()
+    return found
+
+
+def test_the_suite_runs_blas_on_one_thread_a_process() -> None:
+    """conftest sets the BLAS thread variables before numpy loads: each OpenBLAS of this
+    process (a worker of ``make test``) runs one thread, and a process started without
+    them runs more on a machine of two cores or more."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import BLAS_THREADS
+
+    if not Path("/proc/self/maps").exists():
+        pytest.skip("reads the loaded libraries from /proc (Linux)")
+    threads = _blas_threads()
+    assert threads and set(threads.values()) == {1}, threads
+    assert all(os.environ[k] == v for k, v in BLAS_THREADS.items())
+    if (os.cpu_count() or 1) > 1:
+        env = {k: v for k, v in os.environ.items() if k not in BLAS_THREADS}
+        code = "import test_layout; print(max(test_layout._blas_threads().values()))"
+        argv = [sys.executable, "-c", code]
+        out = subprocess.run(
+            argv, env=env, cwd=Path(__file__).parent, capture_output=True, text=True
+        )
+        assert out.returncode == 0 and int(out.stdout) > 1, out.stderr[-2000:]
+
+
+def test_make_test_keeps_the_order_of_the_groups() -> None:
+    """conftest turns xdist's reorder of the groups (by their count of tests) off, so that
+    ``FIRST_GROUPS`` go out first; a run without xdist gains no option."""
+    from types import SimpleNamespace
+
+    from conftest import pytest_configure
+
+    with_xdist = SimpleNamespace(option=SimpleNamespace(loadscopereorder=True))
+    pytest_configure(with_xdist)
+    assert with_xdist.option.loadscopereorder is False
+    without = SimpleNamespace(option=SimpleNamespace())
+    pytest_configure(without)
+    assert not hasattr(without.option, "loadscopereorder")

@@ -40,40 +40,38 @@ SLOW_RUNS = {("01_identification.ipynb", "Agg")}
 #: minute on two loaded cores).
 CELL_TIMEOUT_S = 180
 
+#: nbclient's ``widget_registry`` for the runs: no widget's front end is emulated.
+NO_WIDGETS: dict = {}
+
 
 def _execute(path: Path, workdir: Path):
-    """Run the notebook in a fresh kernel; a cell that times out is run once more.
+    """Run the notebook in a fresh kernel, headless, with no widget emulated.
 
-    nbclient can miss the reply to a cell that builds ipywidgets and wait out the cell's
-    whole timeout with the kernel idle (seen here on notebook 02 about once in four
-    suite runs; reported upstream as jupyter/nbclient pull 311). A second fresh kernel is
-    the workaround; an error in a cell is never retried.
+    nbclient stands in for the front end of one widget, ipywidgets' ``Output``
+    (notebook 02's slider panel has one): it answers the widget's output with comm messages
+    sent on the kernel's shell channel while it waits on that channel for the cell's
+    reply, and the reply could be missed, the run then waiting out the cell's whole timeout
+    with the kernel idle. Without the stand-in (:data:`NO_WIDGETS`) the widget's output
+    lands in the cell's own outputs, where an error in it fails the run.
     """
-    from nbclient.exceptions import CellTimeoutError
-
-    for attempt in (1, 2):
-        nb = nbformat.read(path, as_version=4)
-        client = NotebookClient(
-            nb,
-            timeout=CELL_TIMEOUT_S,
-            kernel_name="python3",
-            resources={"metadata": {"path": str(workdir)}},
-        )
-        try:
-            client.execute()
-            return nb
-        except CellTimeoutError:
-            if attempt == 2:
-                raise
-    raise AssertionError("unreachable")
+    nb = nbformat.read(path, as_version=4)
+    client = NotebookClient(
+        nb,
+        timeout=CELL_TIMEOUT_S,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(workdir)}},
+    )
+    client.widget_registry = dict(NO_WIDGETS)
+    client.execute()
+    return nb
 
 
 def _marks(run: tuple[str, str | None]) -> list:
-    """A run's marks: its own ``xdist_group`` (each run is a kernel of its own, so ``make
-    test``'s two workers share the runs out), and ``slow`` for :data:`SLOW_RUNS`."""
-    name, backend = run
-    group = pytest.mark.xdist_group(f"notebook {name}" + (f" {backend}" if backend else ""))
-    return [group, pytest.mark.slow] if run in SLOW_RUNS else [group]
+    """A run's marks: ``slow`` for :data:`SLOW_RUNS`. The runs stay in the file's one
+    ``xdist_group`` (tests/conftest.py hands it out among the first), so that ``make
+    test``'s prefetch of small groups cannot put two notebook runs on one worker at the
+    end."""
+    return [pytest.mark.slow] if run in SLOW_RUNS else []
 
 
 @pytest.fixture(
@@ -137,8 +135,9 @@ def test_notebook_picks_the_inline_backend_first(name):
     assert first.source.splitlines()[0].strip() == "%matplotlib inline"
 
 
-def test_notebook_02_does_not_wait_on_an_interactive_backend(tmp_path, monkeypatch):
-    """With TkAgg and a display (Xvfb), the case that hung, notebook 02 runs through."""
+def _under_tkagg(notebook: str, tmp_path: Path):
+    """Run ``notebook`` (a path) headless with MPLBACKEND=TkAgg and a display (Xvfb, the
+    case that hung); skips where tkinter or xvfb-run is missing."""
     import shutil
     import subprocess
     import sys
@@ -151,12 +150,44 @@ def test_notebook_02_does_not_wait_on_an_interactive_backend(tmp_path, monkeypat
         "import nbformat, sys\n"
         "from nbclient import NotebookClient\n"
         "nb = nbformat.read(sys.argv[1], as_version=4)\n"
-        "NotebookClient(nb, timeout=120, kernel_name='python3').execute()\n"
+        "client = NotebookClient(nb, timeout=120, kernel_name='python3')\n"
+        "client.widget_registry = {}\n"
+        "client.execute()\n"
+        "nbformat.write(nb, sys.argv[1])\n"
     )
     env = dict(os.environ, MPLBACKEND="TkAgg", TASROBOT_NOTEBOOK_FAST="1")
-    notebook = str(NOTEBOOKS[0].parent / "02_compensator_tuning.ipynb")
-    done = subprocess.run(
-        [xvfb, "-a", sys.executable, "-c", script, notebook],
-        env=env, capture_output=True, text=True, timeout=300, cwd=tmp_path,
-    )  # fmt: skip
+    argv = [xvfb, "-a", sys.executable, "-c", script, notebook]
+    return subprocess.run(argv, env=env, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+
+
+def test_the_first_line_takes_a_kernel_off_an_interactive_backend(tmp_path):
+    """Under TkAgg with a display the kernel starts on TkAgg, and after the first line of
+    notebooks 02 and 03 a figure's plt.show() returns on the inline backend (a kernel of
+    three cells: the cheap form of the whole notebook's run below)."""
+    first = nbformat.read(NOTEBOOKS[0].parent / "02_compensator_tuning.ipynb", as_version=4)
+    inline = next(c for c in first.cells if c.cell_type == "code").source.splitlines()[0]
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_code_cell("import matplotlib\nprint(matplotlib.get_backend())"),
+        nbformat.v4.new_code_cell(inline),
+        nbformat.v4.new_code_cell(
+            "import matplotlib.pyplot as plt\nplt.plot([0, 1])\nplt.show()\n"
+            "print(matplotlib.get_backend())"
+        ),
+    ]
+    path = tmp_path / "backend.ipynb"
+    nbformat.write(nb, path)
+    done = _under_tkagg(str(path), tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    cells = nbformat.read(path, as_version=4).cells
+    printed = ["".join(o.get("text", "") for o in c.outputs).strip() for c in cells]
+    assert printed[0].lower() == "tkagg" and "inline" in printed[2], printed
+
+
+@pytest.mark.slow
+def test_notebook_02_does_not_wait_on_an_interactive_backend(tmp_path):
+    """With TkAgg and a display (Xvfb), the case that hung, notebook 02 runs through."""
+    notebook = tmp_path / "02_compensator_tuning.ipynb"
+    notebook.write_bytes((NOTEBOOKS[0].parent / notebook.name).read_bytes())
+    done = _under_tkagg(str(notebook), tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -14,9 +14,10 @@ their own.
 file's module fixtures, a full-twin identification or a notebook run, are built once, on
 one worker) and every file that uses the shared cluster in one group (so the cluster
 starts once); so do the files that share the example replay. A test's own
-``xdist_group`` mark is kept (each notebook run has one: a kernel of its own). The
-costliest groups (``FIRST_GROUPS``) are handed out first, so that the two workers finish
-together instead of one running a costly group alone at the end.
+``xdist_group`` mark is kept. The costliest groups (``FIRST_GROUPS``) are handed out
+first, in that order (:func:`pytest_configure` keeps xdist from reordering them), so that
+the two workers finish together instead of one running a costly group alone at the end.
+Every process of the run uses one BLAS thread (:data:`BLAS_THREADS`).
 
 Small helpers two test files share (a blueprint's views, a scene with drive offsets) are
 here too; a test file imports them with ``from conftest import ...``.

@@ -115,13 +115,17 @@ def length(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
     return lines
 
 
-def test_library_functions_are_at_most_60_lines_without_the_docstring() -> None:
-    long = [
-        f"{rel}:{fn.lineno} {fn.name} ({length(fn)} lines)"
+def _over(measure, limit: int, unit: str) -> list[str]:
+    """Each library function whose ``measure`` exceeds ``limit``: path, line, name, value."""
+    return [
+        f"{rel}:{fn.lineno} {fn.name} ({unit} {measure(fn)})"
         for rel, fn in _functions(*LIBRARIES)
-        if length(fn) > MAX_LINES
+        if measure(fn) > limit
     ]
-    assert long == []
+
+
+def test_library_functions_are_at_most_60_lines_without_the_docstring() -> None:
+    assert _over(length, MAX_LINES, "lines") == []
 
 
 def _function_text(body_lines: int, docstring_lines: int = 0) -> str:
@@ -148,12 +152,7 @@ def test_a_one_line_docstring_is_not_counted() -> None:
 
 
 def test_library_functions_nest_at_most_4_deep() -> None:
-    deep = [
-        f"{rel}:{fn.lineno} {fn.name} (depth {nesting(fn)})"
-        for rel, fn in _functions(*LIBRARIES)
-        if nesting(fn) > MAX_NESTING
-    ]
-    assert deep == []
+    assert _over(nesting, MAX_NESTING, "depth") == []
 
 
 @pytest.mark.parametrize(

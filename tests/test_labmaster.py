@@ -1,6 +1,7 @@
 """Lab Master: ADC, DACs, AM9513 sweeps, real-time clock, 8255 port A (§2.2a, §3.3, App. D)."""
 
 import math
+from functools import partial
 
 import pytest
 
@@ -45,27 +46,27 @@ def test_dac_codes_share_the_adc_scale():
     assert dac_code_to_volts_lab(4095) == dac_code_to_volts_lab(-1)
 
 
+def _refuses(match: str, *calls) -> None:
+    """Each of ``calls`` (no arguments) raises ValueError saying ``match``."""
+    for call in calls:
+        with pytest.raises(ValueError, match=match):
+            call()
+
+
 def test_channel_map_and_bad_channels():
     lab, clock = _lab()
     clock.v = 0.5
     assert [lab.adc(ch) for ch in range(9)] == [volts_to_adc_code(0.5 + ch) for ch in range(9)]
     assert lab.adc(12) == 0  # installed but unconnected
-    for bad in (-1, 16, 256):
-        with pytest.raises(ValueError, match="channel"):
-            lab.adc(bad)
-    with pytest.raises(ValueError, match="channel"):
-        lab.daout(2, 0)
-    with pytest.raises(ValueError, match="code"):
-        lab.daout(0, 4096)
+    _refuses("channel", *(partial(lab.adc, bad) for bad in (-1, 16, 256)), partial(lab.daout, 2, 0))
+    _refuses("code", partial(lab.daout, 0, 4096))
 
 
 def test_clock_period_range():
     lab, _ = _lab()
     lab.set_clock(1000, 0.0)
     lab.set_clock(32767, 0.0)
-    for bad in (999, 32768):
-        with pytest.raises(ValueError, match="clock_us"):
-            lab.set_clock(bad, 0.0)
+    _refuses("clock_us", *(partial(lab.set_clock, bad, 0.0) for bad in (999, 32768)))
 
 
 def _serve(lab, t_end):
@@ -136,10 +137,7 @@ def test_real_time_clock_ms_and_16_bit_wrap():
     assert lab.timrd(0, 1.0 + 32.767) == 32767
     assert lab.timrd(0, 1.0 + 32.768) == -32768  # 16-bit integer, why GO uses TIMRR
     assert lab.timrr(0, 1.0 + 40.0) == 40000.0
-    with pytest.raises(ValueError, match="timer"):
-        lab.timrd(3, 0.0)
-    with pytest.raises(ValueError, match="timer"):
-        lab.timst(7, 0.0)
+    _refuses("timer", partial(lab.timrd, 3, 0.0), partial(lab.timst, 7, 0.0))
 
 
 def test_port_a_reads_pins_after_stport():

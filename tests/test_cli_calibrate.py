@@ -9,6 +9,38 @@ import pytest
 from tasrobot.cli import main
 
 
+def test_check_json_is_the_document_of_the_check_it_ran(monkeypatch, capsys) -> None:
+    """``--check --json`` on a check whose figures are given (the measuring is the slow test
+    below's and test_calibration_fit's): the joints and workers asked for, each figure with
+    its thesis, twin, residual and band (an unmeasured twin value as null), the objective,
+    nothing written."""
+    from calibration import fit
+    from calibration.figure import Figure
+
+    figures = (
+        Figure("k.elbow.up", "Table 5.2-2", "elbow", "up", "V/s/V", 2.0, 2.1, 0.2),
+        Figure("goal_error.elbow", "7.2", "elbow", None, "deg", 1.0, float("nan"), 0.5),
+    )
+    seen = []
+
+    def check(joints, *, workers, progress=None, **kw):
+        seen.append((joints, workers))
+        return fit.Calibration("", (), figures)
+
+    monkeypatch.setattr(fit, "check", check)
+    argv = ["calibrate", "--check", "--joint", "elbow", "--workers", "1", "--json"]
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert seen == [(("elbow",), 1)] and doc["written"] is None
+    assert [f["key"] for f in doc["figures"]] == ["k.elbow.up", "goal_error.elbow"]
+    measured, missing = doc["figures"]
+    assert measured["residual"] == pytest.approx(0.5) and measured["within_band"] is True
+    assert missing["twin"] is None and missing["within_band"] is False
+    assert doc["objective"] == pytest.approx(fit.Calibration("", (), figures).objective)
+
+
+#: The measuring form of the test above: every figure of the committed elbow's check.
+@pytest.mark.slow
 def test_check_json_gives_every_figure_with_thesis_twin_and_residual(capsys) -> None:
     # one worker: the experiments run here, not on a cluster of the command's own (the
     # suite's one cluster is the shared fixture's; calibration.plan's dask map is tested

@@ -38,7 +38,12 @@ def random_points(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndar
     return pts, np.clip(wrist, 0, 300)
 
 
-CASES = [(seed, n) for seed, n in enumerate([2, 2, 2, 5, 5, 6, 7, 8, 10, 13, 17, 24, 31, 40, 50])]
+#: Random sections of 2 to 50 points; those of more than 20 points (the same claims on
+#: longer sections, the costliest cases) run in ``-m slow``.
+CASES = [
+    pytest.param(seed, n, marks=[pytest.mark.slow] if n > 20 else [])
+    for seed, n in enumerate([2, 2, 2, 5, 5, 6, 7, 8, 10, 13, 17, 24, 31, 40, 50])
+]
 
 
 def dense(section, per_seg: int = N_DENSE):

@@ -44,11 +44,25 @@ def test_records_of_two_joints_are_refused(record):
         model_classes.compare_classes(record, other)
 
 
-def test_structures_command_from_records(tmp_path, record, capsys):
+def test_structures_command_from_records(tmp_path, record, result, capsys, monkeypatch):
+    """The command reads both records and the grid and prints the comparison's JSON (the
+    comparison is the module's ``result``: its own test is the first above)."""
+    calls = []
+
+    def compare(estimation, validation, **kw):
+        calls.append((estimation, validation, kw))
+        return result
+
+    monkeypatch.setattr(model_classes, "compare_classes", compare)
     path = record.save(tmp_path / "a.npz")
     argv = ["structures", "--joint", "body", "--from", str(path), "--validation-record",
             str(path), "--na", "2", "3", "--nb", "2", "3", "--nk", "1", "1"]  # fmt: skip
     assert main([*argv, "--json"]) == 0
+    ((estimation, validation, kw),) = calls
+    for read in (estimation, validation):
+        np.testing.assert_array_equal(read.output_codes, record.output_codes)
+    assert {k: list(v) for k, v in kw["grid"].items()} == {k: list(v) for k, v in GRID.items()}
+    assert kw["criterion"] == "mdl"
     out = json.loads(capsys.readouterr().out)
     assert out["criterion"] == "mdl" and len(out["classes"]) == 6
     assert {"na", "nb", "nk", "mdl", "aic", "fpe"} <= set(out["selected"])

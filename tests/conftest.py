@@ -254,17 +254,26 @@ def _group(item: pytest.Item) -> str:
 #: Workers of the shared cluster: one per core of the two-core CI machine.
 SHARED_WORKERS = 2
 
+#: The shared cluster while it runs (closed once, by :func:`_close_shared_cluster`).
+_SHARED_CLUSTER: dict = {}
+
 
 @pytest.fixture(scope="session")
 def dask_scheduler():
     """Address (``tcp://...``) of a ``LocalCluster`` of ``SHARED_WORKERS`` single-thread
-    worker processes started the way ``sweep.engine`` starts its own (fork server)."""
+    worker processes started the way ``sweep.engine`` starts its own (fork server), with
+    the workers' statistical profiler off (the tests read no profile; it samples every
+    worker thread while they idle)."""
     import dask
     from distributed import LocalCluster
 
     from sweep.engine import WORKER_START_METHOD
 
-    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
+    config = {
+        "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
+        "distributed.worker.profile.enabled": False,
+    }
+    with dask.config.set(config):
         cluster = LocalCluster(
             n_workers=SHARED_WORKERS,
             threads_per_worker=1,
@@ -272,10 +281,38 @@ def dask_scheduler():
             dashboard_address=None,
             silence_logs=50,
         )
+    _SHARED_CLUSTER["cluster"] = cluster
     try:
         yield cluster.scheduler_address
     finally:
+        _close_shared_cluster()
+
+
+def _close_shared_cluster() -> None:
+    cluster = _SHARED_CLUSTER.pop("cluster", None)
+    if cluster is not None:
         cluster.close()
+
+
+def pytest_runtest_teardown(item: pytest.Item, nextitem: pytest.Item | None) -> None:
+    """Close the shared cluster as soon as its group is done on this worker.
+
+    Under ``make test`` the cluster's users are one ``xdist_group``, run together on one
+    worker: when the next test is of another group, none of them is left, and the idle
+    cluster (its processes' event loops and heartbeats) would cost CPU to the end of the
+    run. Without groups (one process) it lives to the end of the session.
+
+    Parameters
+    ----------
+    item, nextitem : pytest.Item
+        The test just run and the one after it on this worker (None: the last).
+    """
+    if "cluster" not in _SHARED_CLUSTER or nextitem is None:
+        return
+    mark, after = item.get_closest_marker("xdist_group"), nextitem.get_closest_marker("xdist_group")
+    if mark is not None and mark.args[0] == "dask_scheduler":
+        if after is None or after.args[0] != "dask_scheduler":
+            _close_shared_cluster()
 
 
 class ExampleReplay(NamedTuple):

@@ -358,3 +358,26 @@ def test_make_test_keeps_the_order_of_the_groups() -> None:
     without = SimpleNamespace(option=SimpleNamespace())
     pytest_configure(without)
     assert not hasattr(without.option, "loadscopereorder")
+
+
+def test_the_shared_cluster_closes_when_its_group_is_done_on_the_worker(monkeypatch) -> None:
+    """conftest closes the shared cluster after the last test of its group (the next test
+    is of another group), not between two of its tests, nor where the tests carry no
+    group (one process: the session's end closes it)."""
+    from types import SimpleNamespace
+
+    import conftest
+
+    def item(group):
+        mark = None if group is None else SimpleNamespace(args=(group,))
+        return SimpleNamespace(get_closest_marker=lambda name: mark)
+
+    closed = []
+    cluster = SimpleNamespace(close=lambda: closed.append(True))
+    monkeypatch.setitem(conftest._SHARED_CLUSTER, "cluster", cluster)
+    conftest.pytest_runtest_teardown(item("dask_scheduler"), item("dask_scheduler"))
+    conftest.pytest_runtest_teardown(item(None), item(None))
+    conftest.pytest_runtest_teardown(item("tests/test_arm.py"), item("dask_scheduler"))
+    assert closed == [] and conftest._SHARED_CLUSTER["cluster"] is cluster
+    conftest.pytest_runtest_teardown(item("dask_scheduler"), item("tests/test_arm.py"))
+    assert closed == [True] and "cluster" not in conftest._SHARED_CLUSTER

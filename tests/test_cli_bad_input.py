@@ -168,19 +168,27 @@ def test_two_runs_writing_one_recording_cannot_both_succeed(tmp_path) -> None:
 
 
 def test_ctrl_c_while_loading_exits_130_without_traceback(tmp_path) -> None:
+    """The signal comes once the command has started (its progress line is out: the
+    command's own handler is in place) and the twin is loading or running."""
+    import select
+
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     proc = subprocess.Popen(
-        # the longest step the command takes, far longer than the wait, so that the signal
-        # finds it loading or running however fast the machine
+        # the longest step the command takes, far longer than it takes to start
         [*EXE, "step", "--joint", "body", "--duration", "60"],
         cwd=tmp_path,
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        text=True,
     )
-    time.sleep(0.6)
+    started = b""
+    deadline = time.monotonic() + 120
+    while b"step test" not in started and proc.poll() is None and time.monotonic() < deadline:
+        if select.select([proc.stderr], [], [], 1.0)[0]:
+            started += os.read(proc.stderr.fileno(), 4096)
+    assert b"step test" in started, started
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    _, rest = proc.communicate(timeout=60)
+    err = (started + rest).decode(errors="replace")
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err

@@ -14,9 +14,10 @@ their own.
 file's module fixtures, a full-twin identification or a notebook run, are built once, on
 one worker) and every file that uses the shared cluster in one group (so the cluster
 starts once); so do the files that share the example replay. A test's own
-``xdist_group`` mark is kept (each notebook run has one: a kernel of its own). The
-costliest groups (``FIRST_GROUPS``) are handed out first, so that the two workers finish
-together instead of one running a costly group alone at the end.
+``xdist_group`` mark is kept. The costliest groups (``FIRST_GROUPS``) are handed out
+first, in that order (:func:`pytest_configure` keeps xdist from reordering them), so that
+the two workers finish together instead of one running a costly group alone at the end.
+Every process of the run uses one BLAS thread (:data:`BLAS_THREADS`).
 
 Small helpers two test files share (a blueprint's views, a scene with drive offsets) are
 here too; a test file imports them with ``from conftest import ...``.
@@ -24,12 +25,23 @@ here too; a test file imports them with ``from conftest import ...``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from pathlib import Path
-from typing import NamedTuple
+import os
 
-import numpy as np
-import pytest
+#: One BLAS thread in every process of the run (the workers, the commands' subprocesses,
+#: the notebook kernels, the cluster's workers inherit it), set before numpy loads
+#: OpenBLAS: the suite already runs a process per core, and OpenBLAS's own threads on top
+#: of them spin against each other (a least-squares fit's small SVDs cost many times their
+#: single-thread CPU).
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+for _name, _value in BLAS_THREADS.items():
+    os.environ.setdefault(_name, _value)
+
+from collections.abc import Callable  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import NamedTuple  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 #: A body joint's parameters (SI; pot 20 V over 270°; G_id 16), as
 #: :func:`identification.experiment.twin_parameters` gives them.
@@ -145,32 +157,68 @@ def gripper_fk() -> GripperFk:
 
 SHARED_FIXTURES = ("dask_scheduler", "example_replay")
 
-#: The costliest groups, costliest first, sent to the workers before all others (which
-#: follow in collection order): ``--dist loadgroup`` hands out groups in the order of the
-#: collection, and a costly group handed out last runs alone while the other worker idles.
-#: Each notebook run is a group of its own (tests/test_notebooks.py).
+#: The groups costliest in CPU first (down to a few seconds), sent to the workers before all
+#: others, which follow in collection order: ``--dist loadgroup`` hands out groups in the
+#: order of the collection (pytest_configure keeps it), each to the first worker free, so
+#: the costly ones are spread over both workers early and the last handed out are small.
+#: The order is the one measured with the suite's CPU per group (docs/development.md says
+#: how to measure it).
 FIRST_GROUPS = (
+    "tests/test_notebooks.py",
+    "dask_scheduler",
+    "tests/test_cli_calibrate.py",
     "tests/test_assess.py",
     "tests/test_greybox.py",
-    "notebook 01_identification.ipynb",
-    "tests/test_demo.py",
-    "tests/test_workflow.py",
-    "notebook 02_compensator_tuning.ipynb",
-    "tests/test_sweep_runs.py",
-    "tests/test_cli.py",
+    "tests/test_coverage.py",
     "tests/test_bench_identification.py",
-    "notebook 04_choosing_a_structure.ipynb",
-    "tests/test_calibration_directional.py",
-    "tests/test_calibration_measured.py",
     "tests/test_calibration_fit.py",
     "tests/test_cli_bad_input.py",
-    "tests/test_cli_calibrate.py",
+    "tests/test_demo.py",
+    "tests/test_sweep_runs.py",
+    "tests/test_calibration_estimator_checks.py",
     "tests/test_boundaries.py",
-    "dask_scheduler",
+    "tests/test_calibration_measured.py",
+    "tests/test_cli.py",
+    "tests/test_workflow.py",
+    "tests/test_cli_identify.py",
+    "tests/test_calibration_directional.py",
+    "tests/test_model_classes.py",
+    "tests/test_spline.py",
+    "tests/test_single_joint.py",
     "example_replay",
-    "notebook 03_teach_and_replay.ipynb",
-    "notebook 05_digital_control.ipynb",
+    "tests/test_pendant_tui.py",
+    "tests/test_frequency_study.py",
+    "tests/test_design.py",
+    "tests/test_findings.py",
+    "tests/test_steptest.py",
+    "tests/test_fuzz_readers.py",
+    "tests/test_layout.py",
+    "tests/test_demo_teach_replay.py",
+    "tests/test_thesis_data.py",
+    "tests/test_viz_recording.py",
+    "tests/test_programs.py",
+    "tests/test_arm.py",
+    "tests/test_docs_rules.py",
+    "tests/test_docs_references.py",
+    "tests/test_pendant.py",
+    "tests/test_subspace.py",
 )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Keep the collection's order of the groups for ``--dist loadgroup``.
+
+    pytest-xdist reorders the groups by their number of tests, most first, unless told
+    ``--no-loadscope-reorder``: that sends the costly groups of a few tests (the notebooks,
+    a calibration check) to the end, where one runs alone while the other worker idles.
+
+    Parameters
+    ----------
+    config : pytest.Config
+        The run's configuration; its ``loadscopereorder`` option (xdist's) is turned off.
+    """
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -206,17 +254,26 @@ def _group(item: pytest.Item) -> str:
 #: Workers of the shared cluster: one per core of the two-core CI machine.
 SHARED_WORKERS = 2
 
+#: The shared cluster while it runs (closed once, by :func:`_close_shared_cluster`).
+_SHARED_CLUSTER: dict = {}
+
 
 @pytest.fixture(scope="session")
 def dask_scheduler():
     """Address (``tcp://...``) of a ``LocalCluster`` of ``SHARED_WORKERS`` single-thread
-    worker processes started the way ``sweep.engine`` starts its own (fork server)."""
+    worker processes started the way ``sweep.engine`` starts its own (fork server), with
+    the workers' statistical profiler off (the tests read no profile; it samples every
+    worker thread while they idle)."""
     import dask
     from distributed import LocalCluster
 
     from sweep.engine import WORKER_START_METHOD
 
-    with dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}):
+    config = {
+        "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
+        "distributed.worker.profile.enabled": False,
+    }
+    with dask.config.set(config):
         cluster = LocalCluster(
             n_workers=SHARED_WORKERS,
             threads_per_worker=1,
@@ -224,10 +281,38 @@ def dask_scheduler():
             dashboard_address=None,
             silence_logs=50,
         )
+    _SHARED_CLUSTER["cluster"] = cluster
     try:
         yield cluster.scheduler_address
     finally:
+        _close_shared_cluster()
+
+
+def _close_shared_cluster() -> None:
+    cluster = _SHARED_CLUSTER.pop("cluster", None)
+    if cluster is not None:
         cluster.close()
+
+
+def pytest_runtest_teardown(item: pytest.Item, nextitem: pytest.Item | None) -> None:
+    """Close the shared cluster as soon as its group is done on this worker.
+
+    Under ``make test`` the cluster's users are one ``xdist_group``, run together on one
+    worker: when the next test is of another group, none of them is left, and the idle
+    cluster (its processes' event loops and heartbeats) would cost CPU to the end of the
+    run. Without groups (one process) it lives to the end of the session.
+
+    Parameters
+    ----------
+    item, nextitem : pytest.Item
+        The test just run and the one after it on this worker (None: the last).
+    """
+    if "cluster" not in _SHARED_CLUSTER or nextitem is None:
+        return
+    mark, after = item.get_closest_marker("xdist_group"), nextitem.get_closest_marker("xdist_group")
+    if mark is not None and mark.args[0] == "dask_scheduler":
+        if after is None or after.args[0] != "dask_scheduler":
+            _close_shared_cluster()
 
 
 class ExampleReplay(NamedTuple):

@@ -107,6 +107,10 @@ class ServoChannel:
     _h: float = 0.0
     _a1: float = 1.0  # 1 - _a
     _r1: float = 1.0  # 1 - _r
+    _qn: float = 0.0  # -sat_neg_v, the lower clip
+
+    def __post_init__(self) -> None:
+        self._qn = -self.sat_neg_v
 
     def configure_rate(self, h: float) -> None:
         """Recompute the exact discretisation for a board period.
@@ -155,6 +159,7 @@ class ServoChannel:
         """
         self.sat_pos_v = _positive("positive saturation", positive_v)
         self.sat_neg_v = _positive("negative saturation magnitude", negative_v)
+        self._qn = -self.sat_neg_v
 
     def reset(self, reference_v: float = 0.0, pot_v: float = 0.0) -> None:
         """Discharge the lag capacitor to its steady state for the given signals.
@@ -184,7 +189,7 @@ class ServoChannel:
             The armature voltage to hold (V).
         """
         qp = self.sat_pos_v
-        qn = -self.sat_neg_v
+        qn = self._qn
         if self.identification:
             u = self.identification_gain * id_dac_v
             v = qp if u > qp else (qn if u < qn else u)

@@ -356,9 +356,8 @@ class Arm:
             profiles.append((c, half, flank, peak))
             badr = self._dc_aid[k] * nbias + 4
             ratio = self._coulomb_base[k] / base if base > 0 else 0.0  # Coulomb per static
-            rows.append(
-                (self._qadr[k], badr, base, c, half + flank, 1.0 / flank, peak - base, ratio)
-            )
+            edge, inv_flank, rise = half + flank, 1.0 / flank, peak - base
+            rows.append((self._qadr[k], badr, badr - 1, base, c, edge, inv_flank, rise, ratio))
         self._static_rows = tuple(rows)  # the hot path's form of the same profiles
         self._static_profile = tuple(profiles)
 
@@ -524,14 +523,18 @@ class Arm:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
         m, d = self.model, self.data
         left = self._static_left
-        while n > 0:
-            if left == 0:
-                self._update_static_friction()
-                left = self._static_chunk
-            k = n if n < left else left
-            _mj_step(m, d, k)
-            n -= k
-            left -= k
+        if n < left:  # no static-friction update due on the way
+            _mj_step(m, d, n)
+            left -= n
+        else:
+            while n > 0:
+                if left == 0:
+                    self._update_static_friction()
+                    left = self._static_chunk
+                k = n if n < left else left
+                _mj_step(m, d, k)
+                n -= k
+                left -= k
         self._static_left = left
         if self._sensor_mv[self._tension_adr] > self.damage_threshold_n:
             self._damaged = True
@@ -602,17 +605,21 @@ class Arm:
             left, s, threshold = self._static_left, first, self.damage_threshold_n
             try:
                 for _ in range(count):
-                    stepped = s > 0
-                    while s > 0:  # step(s)
-                        if left == 0:
-                            update_static()
-                            left = chunk
-                        k = s if s < left else left
-                        _mj_step(m, d, k)
-                        s -= k
-                        left -= k
-                    if stepped and sensor[tension] > threshold:
-                        self._damaged = True
+                    if s:  # step(s)
+                        if s < left:  # no static-friction update due on the way
+                            _mj_step(m, d, s)
+                            left -= s
+                        else:
+                            while s > 0:
+                                if left == 0:
+                                    update_static()
+                                    left = chunk
+                                k = s if s < left else left
+                                _mj_step(m, d, k)
+                                s -= k
+                                left -= k
+                        if sensor[tension] > threshold:
+                            self._damaged = True
                     v0, v1, v2 = servo(
                         (q[qa0] - mid0) * g0, (q[qa1] - mid1) * g1, (q[qa2] - mid2) * g2
                     )
@@ -629,8 +636,9 @@ class Arm:
         """Twin-side addition 3: each DC motor's LuGre static level from its joint angle,
         and its Coulomb level in proportion (``biasprm`` 4 and 3)."""
         qpos, bias = self._qpos_mv, self._bias_mv
-        for adr, badr, base, c, edge, inv_flank, rise, ratio in self._static_rows:
-            x = (edge - abs(qpos[adr] - c)) * inv_flank
+        for adr, badr, cadr, base, c, edge, inv_flank, rise, ratio in self._static_rows:
+            u = qpos[adr] - c
+            x = (edge - (u if u >= 0.0 else -u)) * inv_flank  # |u| without a call
             if x <= 0.0:
                 level = base
             elif x >= 1.0:
@@ -638,7 +646,7 @@ class Arm:
             else:
                 level = base + rise * x * x * (3.0 - 2.0 * x)
             bias[badr] = level
-            bias[badr - 1] = level * ratio
+            bias[cadr] = level * ratio
         self._static_left = self._static_chunk
 
     def static_friction_v(self, i: int, q: float | None = None) -> float:
@@ -681,7 +689,7 @@ class Arm:
         float
             Volts.
         """
-        return self.static_friction_v(i, q) * self._static_rows[i][7]
+        return self.static_friction_v(i, q) * self._static_rows[i][8]
 
     # -- outputs ------------------------------------------------------------------------
     def pot_voltage(self, i: int) -> float:
@@ -889,7 +897,7 @@ class Arm:
         self._fixture = snap.fixture
         for k, (aid, level) in enumerate(zip(self._dc_aid, snap.static_levels, strict=True)):
             m.actuator_biasprm[aid, 4] = level
-            m.actuator_biasprm[aid, 3] = level * self._static_rows[k][7]
+            m.actuator_biasprm[aid, 3] = level * self._static_rows[k][8]
         self._static_left = snap.static_steps_left
         mujoco.mj_forward(m, d)
 

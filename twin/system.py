@@ -170,6 +170,7 @@ class Twin:
         self._t0 = float(self.arm.time)
         self._n = 0  # physics steps since construction
         self._t = self._t0  # host time (s)
+        self._t_wake = self._wake_time()  # below it, an advance crosses no physics step
         self._build_blocks(analog_rate_hz, seed, wrist_hazards)
         self._wire()
         self._build_scheduler(analog_rate_hz)
@@ -562,9 +563,11 @@ class Twin:
             raise ValueError(f"seconds must be a finite number >= 0, got {seconds}")
         t = self._t + seconds
         self._t = t
+        if t < self._t_wake:
+            return  # before the next physics step: every due event has been served
         n_target = int((t - self._t0) / self.dt + 1e-6)
         if n_target <= self._n:
-            return  # within the present physics step: every due event has been served
+            return
         board, analog, arm = self._board, self.unit.analog, self.arm
         # the sources other than the board, read as attributes: the check below runs at
         # every advance that crosses a step (the differential test in tests/test_system.py
@@ -581,7 +584,7 @@ class Twin:
                 if n < n_target:
                     arm.step(n_target - n)
                     self._n = n_target
-                return
+                break
             stop = first if first < n_target else n_target
             if n <= nb < stop and analog.powered:
                 self._n = board.serve_stretch(n, stop)
@@ -592,6 +595,13 @@ class Twin:
                 self._n = n = n_next
             if self._serve_due(n) and n >= n_target:
                 break
+        self._t_wake = self._wake_time()  # (after an error it stays below: safe)
+
+    def _wake_time(self) -> float:
+        """A time (s) below which an advance crosses no physics step: ``(t - t0)/dt +
+        1e-6`` stays under ``n + 1`` there by a margin of 1e-6 steps, far above the
+        rounding of the division, so the early return agrees with the exact test."""
+        return self._t0 + (self._n + 1 - 2e-6) * self.dt
 
     def _serve_due(self, n: int) -> bool:
         """Serve every source due at step ``n`` (as due when the pass began), in order.

@@ -589,13 +589,13 @@ class Arm:
         callable
             ``run(first, period, count)``, as `step_servo` (timesteps).
         """
-        m, d, chunk = self.model, self.data, self._static_chunk
+        m, d = self.model, self.data
         q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr
         qa0, qa1, qa2 = self._qadr[0], self._qadr[1], self._qadr[2]
         a0, a1, a2 = self._cadr[0], self._cadr[1], self._cadr[2]
         (mid0, mid1, mid2), (g0, g1, g2) = self._pot_mid, self._pot_gain
         (lo0, lo1, lo2, _), (hi0, hi1, hi2, _) = self._clo, self._chi
-        update_static = self._update_static_friction
+        step = self.step
 
         def run(first: int, period: int, count: int) -> None:
             if first < 0 or period < 1 or count < 0:
@@ -605,21 +605,16 @@ class Arm:
             left, s, threshold = self._static_left, first, self.damage_threshold_n
             try:
                 for _ in range(count):
-                    if s:  # step(s)
-                        if s < left:  # no static-friction update due on the way
+                    if s < left:  # step(s), no static-friction update due on the way
+                        if s:
                             _mj_step(m, d, s)
                             left -= s
-                        else:
-                            while s > 0:
-                                if left == 0:
-                                    update_static()
-                                    left = chunk
-                                k = s if s < left else left
-                                _mj_step(m, d, k)
-                                s -= k
-                                left -= k
-                        if sensor[tension] > threshold:
-                            self._damaged = True
+                            if sensor[tension] > threshold:
+                                self._damaged = True
+                    elif s:  # step(s) itself: an update falls in it
+                        self._static_left = left
+                        step(s)
+                        left = self._static_left
                     v0, v1, v2 = servo(
                         (q[qa0] - mid0) * g0, (q[qa1] - mid1) * g1, (q[qa2] - mid2) * g2
                     )

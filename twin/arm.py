@@ -523,7 +523,10 @@ class Arm:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
         m, d = self.model, self.data
         left = self._static_left
-        if n < left:  # no static-friction update due on the way
+        if left == 0:
+            self._update_static_friction()
+            left = self._static_chunk
+        if n <= left:  # no further static-friction update due on the way
             _mj_step(m, d, n)
             left -= n
         else:
@@ -589,13 +592,13 @@ class Arm:
         callable
             ``run(first, period, count)``, as `step_servo` (timesteps).
         """
-        m, d = self.model, self.data
+        m, d, chunk = self.model, self.data, self._static_chunk
         q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr
         qa0, qa1, qa2 = self._qadr[0], self._qadr[1], self._qadr[2]
         a0, a1, a2 = self._cadr[0], self._cadr[1], self._cadr[2]
         (mid0, mid1, mid2), (g0, g1, g2) = self._pot_mid, self._pot_gain
         (lo0, lo1, lo2, _), (hi0, hi1, hi2, _) = self._clo, self._chi
-        step = self.step
+        step, update_static = self.step, self._update_static_friction
 
         def run(first: int, period: int, count: int) -> None:
             if first < 0 or period < 1 or count < 0:
@@ -605,13 +608,15 @@ class Arm:
             left, s, threshold = self._static_left, first, self.damage_threshold_n
             try:
                 for _ in range(count):
-                    if s < left:  # step(s), no static-friction update due on the way
-                        if s:
-                            _mj_step(m, d, s)
-                            left -= s
-                            if sensor[tension] > threshold:
-                                self._damaged = True
-                    elif s:  # step(s) itself: an update falls in it
+                    if s and left == 0:  # step(s) begins with a static-friction update
+                        update_static()
+                        left = chunk
+                    if 0 < s <= left:  # step(s), no further update due on the way
+                        _mj_step(m, d, s)
+                        left -= s
+                        if sensor[tension] > threshold:
+                            self._damaged = True
+                    elif s:  # step(s) itself: another update falls in it
                         self._static_left = left
                         step(s)
                         left = self._static_left

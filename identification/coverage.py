@@ -279,10 +279,10 @@ def coverage_run(
     forms = {"blackbox": bb, "greybox": gb, "greybox_noise_only": g and g.noise_uncertainty}
     off, unwarned = _unwarned(r, truth)
     return CoverageRun(
-        plant=plant,
-        rotation=rotation,
-        joint_angles_rad=angles,
-        truth=truth,
+        plant,
+        rotation,
+        angles,
+        truth,
         **{f"{m}_holds": _holds(so, truth) for m, so in forms.items()},
         **{f"{m}_halfwidth": _halfwidths(so) for m, so in forms.items()},
         blackbox_error=_errors(bb, truth),

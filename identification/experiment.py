@@ -27,7 +27,12 @@ Decisions:
   conversion). Sample counts: those of the records the thesis kept
   (``thesis.SECTION_4_7_SETTINGS``).
 * The default output limit is 1843 codes (9 V of the ±10 V pot span) so the joint stops
-  short of its end stops. SYSID2 polled continuously; here the host waits one sample
+  short of its end stops (§4.5: the run ends "whenever the joint limits are likely to be
+  exceeded"). A limit the pot cannot read before the stop (a plant whose pots span less
+  than 20 V) would never stop the run: the limit that acts is at most
+  ``OUTPUT_LIMIT_SHARE`` of the pot's reading at the nearer end stop
+  (:func:`end_stop_limit_code`, docs/decisions.md#identification-output-limit), and the
+  record keeps the limit that acted. SYSID2 polled continuously; here the host waits one sample
   interval between polls and checks every new sample, so a stop is at most one sample
   late, as SYSID2's.
 * SYSID2 added 7 to every sample (``Y(J)=Y(J)+7``), the real ADC's offset; the twin's ADC
@@ -59,13 +64,15 @@ from identification.record_file import ExperimentRecord
 from records import Record
 from thesis import DC_JOINTS
 from twin.analog_board import DEFAULT_IDENTIFICATION_GAIN
-from twin.labmaster import ARM_POT_CHANNELS
+from twin.labmaster import ARM_POT_CHANNELS, CODES_PER_VOLT
 from twin.trace import ArmMotion
 
 __all__ = [
     "DC_JOINTS",
     "THESIS_SETTINGS",
     "DEFAULT_OUTPUT_LIMIT_CODE",
+    "OUTPUT_LIMIT_SHARE",
+    "end_stop_limit_code",
     "ExperimentSettings",
     "clock_timing",
     "thesis_settings",
@@ -80,6 +87,9 @@ THESIS_SETTINGS = {
     j: (s.level_v, s.clock_s, s.samples) for j, s in thesis.SECTION_4_7_SETTINGS.items()
 }
 DEFAULT_OUTPUT_LIMIT_CODE = 1843
+#: The output limit's share of the pot's reading at the nearer end stop (the default
+#: limit's 9 V of the committed pots' 10 V).
+OUTPUT_LIMIT_SHARE = 0.9
 CLOCK_MIN_US = 1000
 CLOCK_MAX_US = 32767
 
@@ -270,6 +280,8 @@ def run_experiment(
     adc_channel = ARM_POT_CHANNELS[joint]
     dac = settings.dac_channel
     limit = settings.output_limit_code
+    if limit is not None:
+        limit = min(limit, end_stop_limit_code(twin.arm))
     n = settings.samples
 
     rate_before = float(twin.analog.rate_hz)
@@ -313,6 +325,24 @@ def run_experiment(
         date_utc=date,
         twin_parameters=params,
     )
+
+
+def end_stop_limit_code(arm) -> int:
+    """The largest output limit that still stops a run short of the end stops:
+    ``OUTPUT_LIMIT_SHARE`` of what a DC joint's pot reads at its nearer stop (the pots
+    read 0 V mid-range and ``pot_span_v`` over the range, ``twin/arm.py``).
+
+    Parameters
+    ----------
+    arm : twin.arm.Arm
+        The plant.
+
+    Returns
+    -------
+    int
+        ADC codes (1843 on the committed MJCF's 20 V pots).
+    """
+    return int(OUTPUT_LIMIT_SHARE * arm.pot_span_v / 2 * CODES_PER_VOLT)
 
 
 def _codes(settings: ExperimentSettings, excitation: np.ndarray | None) -> np.ndarray:

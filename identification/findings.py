@@ -105,7 +105,8 @@ def time_constant_errors(result: IdentificationResult) -> TimeConstantErrors:
     Parameters
     ----------
     result : IdentificationResult
-        The identification whose T3 and T4 are compared.
+        The identification whose T3 and T4 are compared (its reported form, the
+        twin's linear model and the thesis's converted values).
 
     Returns
     -------
@@ -127,7 +128,8 @@ def gain_comparison(result: IdentificationResult) -> GainComparison:
     Parameters
     ----------
     result : IdentificationResult
-        The identification whose k is compared.
+        The identification whose k is compared (its record's saturations, its
+        settings' level and its step test, if one ran).
 
     Returns
     -------

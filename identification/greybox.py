@@ -187,12 +187,12 @@ def start_from_linear(p: JointParameters, k: float, t3: float, t4: float) -> Gre
     )
     if motor is None:
         return None
-    return GreyboxValues(
-        motor.inertia_kg_m2,
-        motor.damping_nms_per_rad,
-        motor.inductance_h,
-        max(p.coulomb_v, 1e-3),
-        p.drive_offset_v,
+    return replace(
+        grey_values(p),
+        inertia_kg_m2=motor.inertia_kg_m2,
+        damping_nms_per_rad=motor.damping_nms_per_rad,
+        inductance_h=motor.inductance_h,
+        coulomb_v=max(p.coulomb_v, 1e-3),
     )
 
 
@@ -460,8 +460,8 @@ def fit_greybox(
     *,
     start_values: GreyboxValues | None = None,
     max_evaluations: int = 12,
-    increments: bool = False,
     on_iteration: IterationCallback | None = None,
+    increments: bool = False,
     start_name: str = "given",
 ) -> GreyboxResult:
     """Fit the grey-box model to ``record`` from the physical parameters ``start``.

@@ -94,6 +94,29 @@ def test_output_limit_stops_and_reports(twin):
     assert abs(rec.output_codes[-1]) > 60
     assert np.all(np.abs(rec.output_codes[:-1]) <= 60)
     assert rec.requested_samples == 400
+    assert rec.output_limit_code == 60  # a limit short of the end stops acts as given
+
+
+def test_a_limit_beyond_what_the_pot_reads_at_its_stops_is_brought_within_them(tmp_path):
+    """§4.5: the run ends before the joint reaches its limits. The committed pots read
+    ±10 V at the stops, and the default 1843 codes (9 V) are 90 % of that; a shoulder whose
+    pots span 16 V reads 8 V (1638 codes) at its stops, so 1843 codes would never stop a
+    run. Driven at a constant 0.5 V the run stops at 90 % of 8 V, short of the stop."""
+    from twin.arm import Arm
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.modelling.altered import PlantChanges, write_altered_model
+    from twin.system import Twin
+
+    assert experiment.end_stop_limit_code(Arm()) == experiment.DEFAULT_OUTPUT_LIMIT_CODE
+    path = write_altered_model(PlantChanges(joint="shoulder", pot_span=0.8), tmp_path / "p.xml")
+    twin = Twin(model_path=str(path))
+    at_stop = 8.0 * CODES_PER_VOLT
+    assert experiment.end_stop_limit_code(twin.arm) == int(0.9 * at_stop)
+    s = experiment.thesis_settings("shoulder", samples=300, settle_s=0.5)
+    rec = experiment.run_experiment(twin, s, excitation=np.full(300, 102, dtype=np.int64))
+    assert s.output_limit_code == experiment.DEFAULT_OUTPUT_LIMIT_CODE
+    assert rec.stopped_by_limit and rec.output_limit_code == int(0.9 * at_stop)
+    assert int(0.9 * at_stop) < abs(rec.output_codes[-1]) < at_stop
 
 
 def test_restart_rotates_the_sequence(twin):

@@ -303,8 +303,7 @@ def _blackbox_warnings(result: IdentificationResult) -> list[str]:
         shifts = ", ".join(f"{FIGURE_NAMES[n]} {100 * d:+.0f} %" for n, d in disagree)
         out.append(
             f"black-box {names} unreliable: {shifts} from the grey-box's, outside the "
-            "grey-box's 95 % intervals (the black-box's class has no dry friction)"
-            + (f"; {resid}" if resid else "")
+            f"grey-box's 95 % intervals ({_class_lacks(result)})" + (f"; {resid}" if resid else "")
         )
     elif resid:
         advice = (
@@ -325,6 +324,27 @@ def _blackbox_warnings(result: IdentificationResult) -> list[str]:
             "class; its T3+T4 and T3*T4 describe the pair"
         )
     return out
+
+
+#: A grey-box Coulomb level above this share of the PRBS armature drive is dry friction
+#: the black-box's class leaves out (a frictionless plant's fit lands far below it).
+FRICTION_SHARE = 0.01
+
+
+def _class_lacks(result: IdentificationResult) -> str:
+    """What the black-box's class lacks that the grey-box found on this record: a complex
+    pole pair (the class has real poles only) and dry friction (a Coulomb level above
+    ``FRICTION_SHARE`` of the drive)."""
+    gb, so = result.greybox, (result.second_order or {}).get("greybox")
+    lacks = []
+    if so is not None and so.complex_poles:
+        lacks.append("real poles only, the grey-box's are a complex pair")
+    fc = gb.parameters["coulomb_v"].value
+    if fc > FRICTION_SHARE * gain_comparison(result).prbs_armature_v:
+        lacks.append(f"no dry friction, the grey-box's Coulomb level is {fc:.3g} V")
+    if not lacks:
+        return "the black-box's class misses part of this plant"
+    return "the black-box's class has " + "; ".join(lacks)
 
 
 def _split_warning(model: str, so, correlation: float | None = None) -> list[str]:

@@ -88,6 +88,12 @@ def _form(model, k, t3, t4, half=0.01, t_half=None):
     return SecondOrder(model, k, t3 + t4, t3 * t4, False, t3, t4, None, None, ivs)
 
 
+def _grey(coulomb_v=0.5):
+    """A stand-in grey-box: no tight spot, a Coulomb level of ``coulomb_v`` (V)."""
+    iv = Interval(coulomb_v, 0.01 * coulomb_v, (0.98 * coulomb_v, 1.02 * coulomb_v))
+    return SimpleNamespace(tight_spot=None, parameters={"coulomb_v": iv})
+
+
 def _warn_result(white=True, saturation=None, **forms):
     r = _result(saturation=saturation)
     residuals = SimpleNamespace(autocorrelation_ok=white, cross_correlation_ok=white)
@@ -97,7 +103,7 @@ def _warn_result(white=True, saturation=None, **forms):
         uncertainty=SimpleNamespace(log_t_correlation=0.1),
     )
     r.second_order = {"blackbox": _form("black-box", 2.0, 0.02, 0.05), **forms}
-    r.greybox = SimpleNamespace(tight_spot=None) if "greybox" in forms else None
+    r.greybox = _grey() if "greybox" in forms else None
     r.fresh_validation = None
     r.model_parameters = None
     r.record.stopped_by_limit = False
@@ -159,7 +165,7 @@ def test_an_unresolved_split_gives_the_sum_and_product_without_vouching(grey_whi
     assert "T3+T4 = 0.065 s [0.06435, 0.06565]" in got[0] and "trust" not in got[0]
     # when the grey-box shows the sum is off, the split warning does not repeat it
     r.second_order["greybox"] = _form("grey-box", 2.0, 0.04, 0.05)
-    r.greybox = SimpleNamespace(tight_spot=None)
+    r.greybox = _grey()
     got = findings.warnings(r)
     assert [w.split(":")[0] for w in got] == ["black-box T3, T4, T3+T4, T3*T4 unreliable"]
 
@@ -331,3 +337,142 @@ def test_at_the_thesiss_settings_the_committed_shoulders_warnings_are_all_true()
     named = named_figures(ws) & set(KEYS)
     assert all(abs(getattr(bb, k) / truth[k] - 1) > 0.02 for k in named), (named, bb, truth)
     assert not any("does not generalise" in w for w in ws), ws
+
+
+# --- the tight-spot, complex-pair, split and model-class warnings on altered plants ---
+
+
+def _plant(tmp, name, joint, samples, rotation=None, **changes):
+    """A SYSID2 record of ``joint`` (thesis settings, ``samples``) on the committed MJCF or
+    an altered copy, its plant's path and the truth at the record's pose."""
+    from identification.coverage import truth_of
+    from identification.experiment import run_experiment, thesis_settings
+    from twin.modelling.altered import PlantChanges, write_altered_model
+    from twin.system import Twin
+
+    path = None
+    if changes:
+        path = str(write_altered_model(PlantChanges(joint=joint, **changes), tmp / name))
+    s = thesis_settings(joint, samples=samples, rotation=rotation)
+    rec = run_experiment(Twin(model_path=path) if path else Twin(), s)
+    return rec, truth_of(path, joint, rec.twin_parameters["joint_angles_rad"])
+
+
+@pytest.fixture(scope="module")
+def altered(tmp_path_factory):
+    """Short records (thesis settings) of three plants and their truths: the frictionless
+    body (poles 3:1 apart), the frictionless shoulder (poles close) and the committed
+    shoulder (dry friction), each analysed by the black-box."""
+    tmp = tmp_path_factory.mktemp("altered")
+    out = {
+        "body_nf": _plant(tmp, "b.xml", "body", 400, friction=False),
+        "shoulder_nf": _plant(tmp, "s.xml", "shoulder", 400, friction=False),
+        "shoulder": _plant(tmp, "c.xml", "shoulder", 400),
+    }
+    return {k: (workflow.analyse_record(rec, step_test=False), t) for k, (rec, t) in out.items()}
+
+
+def _holds(so, key, truth):
+    lo, hi = so.interval(key).ci95
+    return lo <= truth[key] <= hi
+
+
+def test_on_real_records_the_split_warning_fires_where_only_the_sum_and_product_are_known(
+    altered,
+):
+    """The frictionless shoulder's poles are close: the black-box's T3, T4 are tied and the
+    split warning gives T3+T4 and T3·T4 with intervals, which hold the truth. The
+    frictionless body's poles are far apart: no split warning, and T3 and T4 each have
+    an interval that holds the truth, the two apart."""
+    res, truth = altered["shoulder_nf"]
+    split = [w for w in findings.warnings(res) if "not separately identifiable" in w]
+    bb = res.second_order["blackbox"]
+    assert len(split) == 1 and split[0].startswith("black-box T3, T4"), split
+    assert _holds(bb, "T3_plus_T4", truth) and _holds(bb, "T3_times_T4", truth), (bb, truth)
+    res, truth = altered["body_nf"]
+    assert not any("separately" in w for w in findings.warnings(res))
+    bb = res.second_order["blackbox"]
+    assert _holds(bb, "T3", truth) and _holds(bb, "T4", truth), (bb, truth)
+    assert bb.interval("T3").ci95[1] < bb.interval("T4").ci95[0]
+
+
+def test_on_real_records_the_model_class_warning_fires_where_the_black_box_is_biased(altered):
+    """The committed shoulder's dry friction is outside the black-box's class: its residuals
+    fail, the warning says its intervals miss a bias, and the truth's k lies outside the
+    black-box's interval. On the frictionless body the class is the plant: no warning, and
+    every black-box interval holds the truth."""
+    res, truth = altered["shoulder"]
+    ws = [w for w in findings.warnings(res) if "its class misses part of the plant" in w]
+    assert len(ws) == 1 and ws[0].startswith("black-box k, T3, T4, T3+T4, T3*T4 may carry")
+    assert not _holds(res.second_order["blackbox"], "k", truth)
+    res, truth = altered["body_nf"]
+    assert findings.warnings(res) == []
+    bb = res.second_order["blackbox"]
+    assert all(_holds(bb, k, truth) for k in ("k", "T3", "T4", "T3_plus_T4", "T3_times_T4"))
+    assert not res.assessment.complex_better  # the truth's poles are real
+
+
+def test_on_a_real_record_a_complex_pair_is_warned_where_the_plants_poles_are_complex(
+    tmp_path,
+):
+    """The frictionless shoulder with its inductance × 3 has complex poles (its truth has
+    no T3, T4): the grey-box warns of a complex pair, whose T3+T4 and T3·T4 intervals hold
+    the truth; the black-box's class (real poles) is said to prefer complex poles, and its
+    figures the grey-box excludes are blamed on its real poles, not on a dry friction the
+    plant does not have. (Silent where the poles are real: test_greybox.py's body fit.)"""
+    rec, truth = _plant(tmp_path, "l.xml", "shoulder", 200, inductance=3.0, friction=False)
+    assert truth["T3"] is None
+    res = workflow.analyse_record(rec, step_test=False, method="both")
+    ws = findings.warnings(res)
+    pair = [w for w in ws if w.startswith("grey-box poles a complex pair")]
+    gb = res.second_order["greybox"]
+    assert len(pair) == 1 and gb.complex_poles, ws
+    assert _holds(gb, "T3_plus_T4", truth) and _holds(gb, "T3_times_T4", truth), (gb, truth)
+    assert res.assessment.complex_better and any("artefact of the model class" in w for w in ws)
+    unreliable = [w for w in ws if "unreliable" in w]
+    assert all("real poles only" in w and "dry friction" not in w for w in unreliable), ws
+
+
+def _raised(levels, base, peak):
+    return levels > base + 0.1 * (peak - base)
+
+
+def test_on_real_records_the_tight_spot_share_is_the_twins(monkeypatch):
+    """What the tight-spot warning rests on, measured on the twin: the share of a record's
+    samples where the static friction is raised, from its pot codes
+    (:func:`greybox.tight_spot`), against the twin's own static level along the traced
+    joint angle. The committed shoulder's rotation 198 drifts into the spot at once (the
+    warning's share), rotation 1 drifts away from it (no warning)."""
+    from identification.experiment import run_experiment_with_motion, thesis_settings
+    from identification.greybox import TIGHT_SPOT_SHARE, tight_spot
+    from twin.modelling.joint_parameters import JointParameters
+    from twin.system import Twin
+
+    for rotation, enters in ((198, True), (1, False)):
+        twin = Twin()
+        s = thesis_settings("shoulder", samples=200, rotation=rotation)
+        rec, motion = run_experiment_with_motion(twin, s, None, 1 / s.clock_s)
+        p = JointParameters.from_dict(rec.twin_parameters)
+        ts = tight_spot(rec, p)
+        q = motion.qpos[: rec.samples, int(twin.arm.model.joint("shoulder").qposadr[0])]
+        levels = np.array([twin.arm.static_friction_v(1, float(a)) for a in q])  # V
+        truth = float(np.mean(_raised(levels, p.static_v, p.static_profile[3])))
+        assert ts.entered is enters and (truth > TIGHT_SPOT_SHARE) is enters, (ts, truth)
+        assert ts.share == pytest.approx(truth, abs=0.03)
+
+
+@pytest.mark.slow
+def test_on_a_real_record_the_tight_spot_warning_fires_where_the_record_enters_it():
+    """The committed shoulder's rotation 198 enters the tight spot at once: with the
+    grey-box fitted, the warning names the grey-box figures and the share the twin's
+    trace measures (the test above). (Silent where the record stays clear:
+    test_greybox.py's body fit.)"""
+    from identification.experiment import thesis_settings
+    from twin.system import Twin
+
+    s = thesis_settings("shoulder", samples=200, rotation=198)
+    res = workflow.identify_joint(Twin(), "shoulder", settings=s, step_test=False, method="both")
+    ws = [w for w in findings.warnings(res) if "tight spot" in w]
+    share = res.greybox.tight_spot.share
+    assert len(ws) == 1 and ws[0].startswith("grey-box k, T3+T4, T3*T4 rest on the MJCF's")
+    assert f"{100 * share:.0f} % of its samples" in ws[0] and share > 0.3

@@ -54,6 +54,13 @@ def test_fit_from_the_black_box_start_recovers_the_twin():
     assert g.parameters["inertia_kg_m2"].value == pytest.approx(p.inertia_kg_m2, rel=0.05)
     assert g.parameters["coulomb_v"].value == pytest.approx(p.coulomb_v, rel=0.3)
     assert g.fit_percent > 99.0
+    # the truth's poles are real, and no warning says the grey-box's are a complex pair
+    # (it fires where they are: test_findings.py's inductance × 3 shoulder)
+    assert truth.T3 is not None and not res.second_order["greybox"].complex_poles
+    assert not any("complex pair" in w for w in res.warnings())
+    # the record stays clear of the body's tight spot, and no warning says otherwise
+    # (it fires where a record enters: test_findings.py's shoulder rotation 198)
+    assert not g.tight_spot.entered and not any("tight spot" in w for w in res.warnings())
     d = g.to_dict()
     assert set(d) >= {"parameters", "linear", "fit_percent"}
     assert set(d["parameters"]["inductance_h"]) == {"value", "ci95"}

@@ -168,7 +168,8 @@ def _add_experiment_arguments(p) -> None:
         type=int,
         default=None,
         metavar="CODE",
-        help="output limit in ADC codes, 1..2047 (default 1843 = 9 V)",
+        help="output limit in ADC codes, 1..2047 (default 1843 = 9 V; at most 90 %% of "
+        "what the pot reads at the end stops acts)",
     )
 
 

@@ -178,7 +178,8 @@ def dead_space_note(result: IdentificationResult) -> str:
     Parameters
     ----------
     result : IdentificationResult
-        The identification the note is on.
+        The identification the note is on (its gains, drive, saturations and step
+        test).
 
     Returns
     -------

@@ -460,8 +460,8 @@ def fit_greybox(
     *,
     start_values: GreyboxValues | None = None,
     max_evaluations: int = 12,
-    on_iteration: IterationCallback | None = None,
     increments: bool = False,
+    on_iteration: IterationCallback | None = None,
     start_name: str = "given",
 ) -> GreyboxResult:
     """Fit the grey-box model to ``record`` from the physical parameters ``start``.

@@ -290,12 +290,7 @@ def residual_analysis(
         [(float(ec[t:] @ u[: n - t]) if t >= 0 else float(ec[: n + t] @ u[-t:])) / n for t in cl]
     ) / math.sqrt(rcc0 * ruu0)
     bound = Z99 / math.sqrt(n)
+    # in the field order: lags, autocorrelation, cross lags and correlation, bound, verdicts
     return ResidualAnalysis(
-        lags=tau,
-        autocorrelation=auto,
-        cross_lags=cl,
-        cross_correlation=cross,
-        bound=bound,
-        autocorrelation_ok=_passes(auto, bound),
-        cross_correlation_ok=_passes(cross, bound),
+        tau, auto, cl, cross, bound, _passes(auto, bound), _passes(cross, bound)
     )

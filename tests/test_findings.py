@@ -155,6 +155,15 @@ def test_a_black_box_figure_outside_the_grey_box_interval_is_named_unreliable(gr
     ]
     inside = _form("grey-box", 2.0 * 1.005, 0.02, 0.05)
     assert findings.blackbox_against_greybox(_warn_result(greybox=inside)) == []
+    # the reason is the grey-box's finding: its Coulomb level against the 8 V drive
+    assert (
+        "(the black-box's class has no dry friction, the grey-box's Coulomb level is 0.5 V)"
+        in got[0]
+    )
+    r = _warn_result(greybox=gb)
+    r.greybox = _grey(0.01 * 8.0 * 0.9)  # below 1 % of the drive: no friction to blame
+    got = findings.warnings(r)
+    assert "(the black-box's class misses part of this plant)" in got[0], got
 
 
 def test_an_unresolved_split_gives_the_sum_and_product_without_vouching(grey_white):

@@ -279,9 +279,7 @@ def run_experiment(
     codes = _codes(settings, excitation)
     adc_channel = ARM_POT_CHANNELS[joint]
     dac = settings.dac_channel
-    limit = settings.output_limit_code
-    if limit is not None:
-        limit = min(limit, end_stop_limit_code(twin.arm))
+    limit = _acting_limit(settings.output_limit_code, twin.arm)
     n = settings.samples
 
     rate_before = float(twin.analog.rate_hz)
@@ -343,6 +341,12 @@ def end_stop_limit_code(arm) -> int:
         ADC codes (1843 on the committed MJCF's 20 V pots).
     """
     return int(OUTPUT_LIMIT_SHARE * arm.pot_span_v / 2 * CODES_PER_VOLT)
+
+
+def _acting_limit(limit: int | None, arm) -> int | None:
+    """The output limit that acts: ``limit`` within :func:`end_stop_limit_code` (None:
+    no limit, as asked)."""
+    return None if limit is None else min(limit, end_stop_limit_code(arm))
 
 
 def _codes(settings: ExperimentSettings, excitation: np.ndarray | None) -> np.ndarray:

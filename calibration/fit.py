@@ -199,10 +199,15 @@ def motor_params(design: JointDesign, constants: tuple[float, float, float]) -> 
 Runner = Callable[[list], list]
 
 
-def _measure(design: JointDesign, base_text: str, constants, folder: Path, run: Runner):
+def _measure(design: JointDesign, base_text: str, constants, folder: Path, run: Runner, seen=None):
+    """The design's figures; a model text measured before (``seen``: text -> figures) is
+    not measured again (its experiments are deterministic: fresh twins of the same MJCF)."""
+    seen = {} if seen is None else seen
     text = render(base_text, design.joint, motor_params(design, constants))
-    scene = candidate_scene(text, folder)
-    return plans.measure(plans.plan(FIT_SOURCES, scene, (design.joint,)), run)
+    if text not in seen:
+        scene = candidate_scene(text, folder)
+        seen[text] = plans.measure(plans.plan(FIT_SOURCES, scene, (design.joint,)), run)
+    return list(seen[text])
 
 
 def _value(figures: list[Figure], prefix: str) -> list[tuple[float, float]]:
@@ -259,9 +264,10 @@ class _Search:
     ``minimize_scalar``)
     on the one objective; remembers the best design seen."""
 
-    def __init__(self, design, base_text, constants, folder, budget, progress, run):
+    def __init__(self, design, base_text, constants, folder, budget, progress, run, seen):
         self.design, self.base_text, self.constants = design, base_text, constants
         self.folder, self.budget, self.progress, self.runner = folder, budget, progress, run
+        self.seen = seen  # model text -> figures, shared by the fit's searches
         self.names = list(FREE)
         self.best: tuple[float, JointDesign, list[Figure]] | None = None
         self.evaluations = 0
@@ -274,7 +280,9 @@ class _Search:
     def evaluate(self, design: JointDesign) -> list[Figure]:
         if self.evaluations >= self.budget:
             raise _Budget
-        figures = _measure(design, self.base_text, self.constants, self.folder, self.runner)
+        figures = _measure(
+            design, self.base_text, self.constants, self.folder, self.runner, self.seen
+        )
         self.evaluations += 1
         if self.progress is not None:
             self.progress(1)
@@ -322,17 +330,17 @@ def fit_joint(
     t0 = time.perf_counter()
     base_text = model_text() if base_text is None else base_text
     constants = joint_constants(joint)
-    design, evaluations = start_design(joint), 0
+    design, evaluations, seen = start_design(joint), 0, {}
     with tempfile.TemporaryDirectory(prefix=f"calibrate-{joint}-") as tmp:
         folder = Path(tmp)
         for _ in range(rounds):
-            search = _Search(design, base_text, constants, folder, budget + 1, progress, run)
+            search = _Search(design, base_text, constants, folder, budget + 1, progress, run, seen)
             design = correct(design, search.evaluate(design))
             search.design, search.best = design, None  # the search starts from the step
             search.run()
             evaluations += search.evaluations
             design = search.best[1] if search.best else design
-        last = _Search(design, base_text, constants, folder, 2, progress, run)
+        last = _Search(design, base_text, constants, folder, 2, progress, run, seen)
         last.evaluate(correct(design, last.evaluate(design)))
         _, design, figures = last.best  # the step is kept unless it raises the objective
         evaluations += last.evaluations
@@ -386,6 +394,20 @@ def calibrate(
     return Calibration(text, tuple(fits), tuple(arm_figures))
 
 
+#: What the experiments import, imported once by the cluster's fork server rather than
+#: by each worker at its first task (`parallel.cluster.start_client`).
+WORKER_MODULES = (
+    "calibration.measured",
+    "calibration.estimator_checks",
+    "calibration.directional",
+    "controllers.trajectory.replay",
+    "identification.workflow",
+    "lab.characterise",
+    "lab.steptest",
+    "twin.system",
+)
+
+
 @contextmanager
 def _runner(workers: int, done: Progress | None = None) -> Iterator[Runner]:
     """`calibration.plan.serial_map` for one worker, else a map onto an embedded cluster."""
@@ -394,7 +416,7 @@ def _runner(workers: int, done: Progress | None = None) -> Iterator[Runner]:
         return
     from parallel.cluster import embedded_client
 
-    with embedded_client(workers) as client:
+    with embedded_client(workers, preload=WORKER_MODULES) as client:
         yield plans.dask_map(client, done)
 
 

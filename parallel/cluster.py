@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 __all__ = [
+    "EMBEDDED_CONFIG",
     "WORKER_START_METHOD",
     "check_scheduler_address",
     "embedded_client",
@@ -29,6 +30,14 @@ __all__ = [
 #: has imported ``distributed``) instead of Dask's default ``spawn``, where every worker
 #: is a fresh interpreter importing ``distributed`` itself. docs/decisions.md#sweep-overhead.
 WORKER_START_METHOD = "forkserver"
+#: Dask settings of the embedded cluster: its start method, and no statistical profiler
+#: in the workers (it samples the running task's Python stack every few milliseconds,
+#: under the GIL the task needs; nobody reads its profiles here).
+#: docs/decisions.md#calibration-on-dask.
+EMBEDDED_CONFIG = {
+    "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
+    "distributed.worker.profile.enabled": False,
+}
 
 
 def _quiet_ctrl_c_plugin():
@@ -71,7 +80,20 @@ def check_scheduler_address(scheduler: str) -> None:
         ) from None
 
 
-def start_client(workers: int, scheduler: str | None = None):
+def _preload_fork_server(modules: tuple[str, ...]) -> None:
+    """Have the fork server import ``modules`` before it forks a worker (with Dask's own
+    list), so the workers start with them imported instead of each importing them at its
+    first task. Only the process's first fork server is affected (it starts once)."""
+    from distributed.utils import get_mp_context
+
+    ctx = get_mp_context()  # sets Dask's preload list on the fork server's context
+    from multiprocessing import forkserver
+
+    listed = list(getattr(forkserver._forkserver, "_preload_modules", ["distributed"]))
+    ctx.set_forkserver_preload(listed + [m for m in modules if m not in listed])
+
+
+def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):
     """A Dask client on an embedded cluster of ``workers`` processes, or on ``scheduler``.
 
     Parameters
@@ -80,6 +102,9 @@ def start_client(workers: int, scheduler: str | None = None):
         Worker processes of the embedded cluster (one thread each), >= 1.
     scheduler
         ``tcp://host:port`` of an existing scheduler to use instead, or None.
+    preload
+        Modules the embedded cluster's workers start with imported (their fork server
+        imports them once), e.g. those of the tasks to come.
 
     Returns
     -------
@@ -101,12 +126,13 @@ def start_client(workers: int, scheduler: str | None = None):
     if int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     with (
-        dask.config.set({"distributed.worker.multiprocessing-method": WORKER_START_METHOD}),
+        dask.config.set(EMBEDDED_CONFIG),
         warnings.catch_warnings(),
     ):
         # another cluster on the machine holds Dask's default HTTP port: the embedded one
         # takes another, which nobody reads (no dashboard), so the notice is noise
         warnings.filterwarnings("ignore", message="Port .* is already in use")
+        _preload_fork_server(tuple(preload))
         cluster = LocalCluster(
             n_workers=int(workers),
             threads_per_worker=1,
@@ -120,19 +146,21 @@ def start_client(workers: int, scheduler: str | None = None):
 
 
 @contextmanager
-def embedded_client(workers: int) -> Iterator:
+def embedded_client(workers: int, preload: tuple[str, ...] = ()) -> Iterator:
     """:func:`start_client` on an embedded cluster, closed on leaving the block.
 
     Parameters
     ----------
     workers
         Worker processes, >= 1.
+    preload
+        As :func:`start_client`.
 
     Yields
     ------
     distributed.Client
     """
-    client, cluster = start_client(workers)
+    client, cluster = start_client(workers, preload=preload)
     try:
         yield client
     finally:

@@ -64,6 +64,28 @@ def test_a_small_fit_runs_end_to_end_and_renders_the_joint(monkeypatch) -> None:
     )
 
 
+def test_a_model_text_measured_before_is_not_measured_again(monkeypatch, tmp_path) -> None:
+    """The fit's memo: the same design's figures come back without a run; another
+    design's are measured."""
+    from calibration import plan as plans
+
+    monkeypatch.setattr(fit, "FIT_SOURCES", (measured.gravity_figures,))
+    runs = []
+
+    def run(calls):
+        runs.append(len(calls))
+        return plans.serial_map(calls)
+
+    design, text, seen = fit.start_design("elbow"), fit.model_text(), {}
+    constants = fit.joint_constants("elbow")
+    first = fit._measure(design, text, constants, tmp_path, run, seen)
+    again = fit._measure(design, text, constants, tmp_path, run, seen)
+    assert runs == [1] and again == first and {f.key for f in first} >= {"Vd.elbow.up"}
+    other = fit.correct(design, [_fig("Vd.elbow.up", 2.0, 1.0)])
+    fit._measure(other, text, constants, tmp_path, run, seen)
+    assert runs == [1, 1] and len(seen) == 2
+
+
 #: Figures outside their band on the committed model too
 #: (docs/decisions.md#elbow-gravity-table-5-3-1).
 KNOWN_OUT = {"Vd.elbow.down"}

@@ -30,3 +30,28 @@ def test_bad_input_is_refused():
         start_client(0)
     with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
         start_client(1, "tcp://127.0.0.1:9")
+
+
+def test_the_fork_server_is_told_to_import_the_preloaded_modules(monkeypatch):
+    """The preload joins Dask's list (``distributed`` stays first), once per module."""
+    from multiprocessing import forkserver
+
+    from parallel.cluster import _preload_fork_server
+
+    server = forkserver._forkserver
+    monkeypatch.setattr(server, "_preload_modules", list(server._preload_modules))
+    _preload_fork_server(("twin.system", "json"))
+    _preload_fork_server(("twin.system",))
+    listed = server._preload_modules
+    assert listed[0] == "distributed" and listed.count("twin.system") == 1 and "json" in listed
+
+
+def test_the_embedded_clusters_workers_run_without_dasks_profiler():
+    import dask
+
+    from parallel.cluster import embedded_client
+
+    assert dask.config.get("distributed.worker.profile.enabled") is True  # Dask's default
+    with embedded_client(1) as client:
+        (enabled,) = client.run(dask.config.get, "distributed.worker.profile.enabled").values()
+    assert enabled is False

@@ -74,4 +74,6 @@ def test_structures_command_from_records(tmp_path, record, result, capsys, monke
     assert main([*argv, "--offset"]) == 2
     assert "--offset needs --grid oe" in capsys.readouterr().err
     assert main([*argv, "--grid", "oe", "--offset", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["grid"][0]["params"] == 2 * 2 + 1
+    capsys.readouterr()
+    assert calls[-1][2]["grid_class"] == "oe" and calls[-1][2]["offset"] is True
+    assert calls[0][2]["grid_class"] == "arx" and calls[0][2]["offset"] is False

@@ -652,11 +652,8 @@ def _inside(fit: GreyboxResult) -> Callable[[np.ndarray], bool]:
     """Does a parameter vector lie within ``fit``'s 95 % interval of every parameter?"""
 
     def inside(phi: np.ndarray) -> bool:
-        values = [*np.exp(phi[:LOG_PARAMETERS]), *phi[LOG_PARAMETERS:]]
-        return all(
-            fit.parameters[name].contains(float(v))
-            for name, v in zip(PARAMETER_NAMES, values, strict=True)
-        )
+        values = values_of(phi)
+        return all(fit.parameters[name].contains(getattr(values, name)) for name in PARAMETER_NAMES)
 
     return inside
 

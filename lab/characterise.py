@@ -280,6 +280,11 @@ def gravity_voltage(arm: Arm, joint: str) -> float:
     return arm.gravity_voltage(joint)
 
 
+#: The figures of a :class:`StepTest` a :class:`JointMeasurement` carries (all but the
+#: time series and the dead time).
+_STEP_FIGURES = ("voltage_v", "ramp_slope_v_per_s", "k", "T3", "T4", "fit_rms_v")
+
+
 @dataclass
 class JointMeasurement(Record):
     """A DC joint measured the thesis's way."""
@@ -334,12 +339,7 @@ def measure_joint(
     d_max = float(np.nanmax(both)) if np.isfinite(both).any() else float("nan")
     return JointMeasurement(
         joint=joint,
-        voltage_v=st.voltage_v,
-        ramp_slope_v_per_s=st.ramp_slope_v_per_s,
-        k=st.k,
-        T3=st.T3,
-        T4=st.T4,
-        fit_rms_v=st.fit_rms_v,
+        **{name: getattr(st, name) for name in _STEP_FIGURES},
         breakaway_v_max=d_max,
         breakaway_positions_rad=[float(x) for x in qs],
         breakaway_positive_v=[float(x) for x in pos],

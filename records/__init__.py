@@ -44,6 +44,9 @@ from typing import Any, ClassVar
 __all__ = ["Record", "record_dict"]
 
 _NO_RENAME: Mapping[str, str] = MappingProxyType({})
+#: The keywords of `record_dict` a `Record` sets by a class attribute ``json_<keyword>``
+#: (``sources`` by ``json_from``).
+_SETTINGS = ("omit", "rename", "lists", "none_for_nan", "order", "omit_none")
 
 
 def _none_for_nan(value: Any) -> Any:
@@ -173,17 +176,8 @@ class Record:
         """JSON-ready form: the fields by name, then the ``derived`` and ``json_from``
         values; ``omit`` leaves these keys out too."""
         cls = type(self)
-        out = record_dict(
-            self,
-            cls.derived,
-            omit=cls.json_omit,
-            rename=cls.json_rename,
-            lists=cls.json_lists,
-            none_for_nan=cls.json_none_for_nan,
-            order=cls.json_order,
-            sources=cls.json_from,
-            omit_none=cls.json_omit_none,
-        )
+        settings = {name: getattr(cls, f"json_{name}") for name in _SETTINGS}
+        out = record_dict(self, cls.derived, sources=cls.json_from, **settings)
         for key in omit:
             out.pop(key, None)
         return out

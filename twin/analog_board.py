@@ -137,26 +137,16 @@ class ServoChannel:
         self.gain = _positive("gain", gain)
 
     def set_lag(self, zero_s: float, pole_s: float) -> None:
-        """Set the lag network (T1·s + 1)/(T2·s + 1): T1 = RC1, T2 = RC2.
-
-        Parameters
-        ----------
-        zero_s, pole_s
-            T1 and T2 (s), both > 0.
-        """
+        """Set the lag network (T1·s + 1)/(T2·s + 1): T1 = RC1 = ``zero_s`` and T2 = RC2 =
+        ``pole_s`` (s, both > 0)."""
         self.lag_zero_s = _positive("lag zero time constant T1", zero_s)
         self.lag_pole_s = _positive("lag pole time constant T2", pole_s)
         if self._h > 0.0:
             self.configure_rate(self._h)
 
     def set_saturation(self, positive_v: float, negative_v: float) -> None:
-        """Set the saturation magnitudes of the amplifier/power stage.
-
-        Parameters
-        ----------
-        positive_v, negative_v
-            Q_pos and Q_neg (V), both > 0.
-        """
+        """Set the saturation magnitudes of the amplifier/power stage: Q_pos = ``positive_v``
+        and Q_neg = ``negative_v`` (V, both > 0)."""
         self.sat_pos_v = _positive("positive saturation", positive_v)
         self.sat_neg_v = _positive("negative saturation magnitude", negative_v)
         self._qn = -self.sat_neg_v

@@ -724,18 +724,8 @@ class Arm:
         )
 
     def pot_v_per_rad(self, i: int) -> float:
-        """Pot gain of a DC joint (span over the compiled joint range).
-
-        Parameters
-        ----------
-        i
-            As `pot_voltage`.
-
-        Returns
-        -------
-        float
-            V/rad.
-        """
+        """Pot gain of DC joint ``i`` (as `pot_voltage`), V/rad: the span over the compiled
+        joint range."""
         _check_dc_index(i)
         return self._pot_gain[i]
 
@@ -1004,17 +994,7 @@ class Arm:
         return int(self.model.nq)
 
     def qpos_index(self, joint: str) -> int:
-        """Index of a joint in ``qpos`` and in a trace's qpos columns.
-
-        Parameters
-        ----------
-        joint
-            As `joint_range`.
-
-        Returns
-        -------
-        int
-        """
+        """Index of ``joint`` (as `joint_range`) in ``qpos`` and in a trace's qpos columns."""
         if joint not in JOINTS:
             raise ValueError(f"joint must be one of {JOINTS}, got {joint!r}")
         return self._qadr[JOINTS.index(joint)]

@@ -292,13 +292,8 @@ class Twin:
         return self._board.steps
 
     def set_analog_rate(self, rate_hz: float) -> None:
-        """Analog board rate (Hz), rounded to a whole number of physics steps.
-
-        Parameters
-        ----------
-        rate_hz
-            Rate (Hz), 10 Hz up to one evaluation per physics step.
-        """
+        """Set the analog board's rate to ``rate_hz`` (Hz, 10 Hz up to one evaluation per
+        physics step), rounded to a whole number of physics steps."""
         if not 10.0 <= float(rate_hz) <= 1.0 / self.dt + 1e-9:
             raise ValueError(f"rate_hz must be in 10..{1.0 / self.dt:g} Hz, got {rate_hz}")
         self._board.configure(rate_hz, self._n)

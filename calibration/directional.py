@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 import thesis
-from calibration.figure import Figure, measured_figure
+from calibration.figure import Figure
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
@@ -245,7 +245,7 @@ def _pair(kind, source, joint, unit, refs, twins, scales, weight) -> list[Figure
     """The ``up`` and ``down`` figures of one quantity (each argument a pair)."""
     rows = zip(("up", "down"), refs, twins, scales, strict=True)
     return [
-        measured_figure(f"{kind}.{joint}.{way}", source, joint, way, unit, ref, twin, scale, weight)
+        Figure(f"{kind}.{joint}.{way}", source, joint, way, unit, ref, twin, scale, weight)
         for way, ref, twin, scale in rows
     ]
 
@@ -265,7 +265,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         *_pair(
             "step_k", "Table 5.2-2", j, "1/s", (t.k_pos, t.k_neg), (d.k_up, d.k_down), k_scales, w.k
         ),
-        measured_figure(
+        Figure(
             f"k_asymmetry.{j}",
             "Table 5.2-2",
             j,
@@ -313,7 +313,7 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
         out.append(
-            measured_figure(
+            Figure(
                 f"gravity_slope.{j}.{name}",
                 "Table 5.3-1",
                 j,
@@ -326,9 +326,7 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             )
         )
         out.append(
-            measured_figure(
-                f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd
-            )
+            Figure(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd)
         )
     return out
 
@@ -343,7 +341,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
         ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
     ):
         out.append(
-            measured_figure(
+            Figure(
                 f"simulated_slope.{j}.{name}",
                 "Table 5.2-3",
                 j,
@@ -356,7 +354,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             )
         )
         out.append(
-            measured_figure(
+            Figure(
                 f"simulated_overshoot.{j}.{name}",
                 "Table 5.2-3",
                 j,

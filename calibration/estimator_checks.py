@@ -52,7 +52,7 @@ import numpy as np
 import scipy.signal
 
 import thesis
-from calibration.figure import Figure, measured_figure
+from calibration.figure import Figure
 from identification import arx, d2c, validate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
 from identification.prbs import PERIOD, prbs_codes
@@ -461,9 +461,7 @@ def measure_checks(
 
 def _fig(key, source, joint, unit, ref, twin, scale, weight, bound_only=True) -> Figure:
     """A §4.7 figure: no direction, a bound unless said otherwise."""
-    return measured_figure(
-        key, source, joint, None, unit, ref, twin, scale, weight, bound_only=bound_only
-    )
+    return Figure(key, source, joint, None, unit, ref, twin, scale, weight, bound_only=bound_only)
 
 
 def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:

@@ -16,7 +16,7 @@ from typing import ClassVar
 
 from records import Record
 
-__all__ = ["Figure", "measured_figure", "objective"]
+__all__ = ["Figure", "objective"]
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,9 @@ class Figure(Record):
     reported only). ``bound_only`` figures count only when they pass their bound (an
     overshoot "at most", a steady-state error "within"). ``scale_below`` (optional) is
     the band below the thesis's value where it differs from the band above (a rise time
-    within 0.8..2.4 s about 2.0 s); None: the band is symmetric.
+    within 0.8..2.4 s about 2.0 s); None: the band is symmetric. ``thesis``, ``twin`` and
+    ``scale`` are held as Python floats whatever numeric type they are given in (numpy
+    scalars included).
     """
 
     key: str
@@ -49,6 +51,8 @@ class Figure(Record):
     json_none_for_nan: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
+        for name in ("thesis", "twin", "scale"):
+            object.__setattr__(self, name, float(getattr(self, name)))
         if not (math.isfinite(self.scale) and self.scale > 0):
             raise ValueError(f"figure {self.key}: scale must be a positive number")
         if not (math.isfinite(self.weight) and self.weight >= 0):
@@ -79,50 +83,6 @@ class Figure(Record):
         if self.bound_only:
             return self.residual <= 1e-9
         return abs(self.residual) <= 1.0 + 1e-9
-
-
-def measured_figure(
-    key: str,
-    source: str,
-    joint: str | None,
-    direction: str | None,
-    unit: str,
-    thesis: float,
-    twin: float,
-    scale: float,
-    weight: float = 1.0,
-    **extra,
-) -> Figure:
-    """A `Figure` from measured numbers of any numeric type (numpy scalars included).
-
-    Parameters
-    ----------
-    key, source, joint, direction, unit : str or None
-        As `Figure`'s fields.
-    thesis, twin, scale : float
-        The thesis's value, the twin's, the band (in ``unit``).
-    weight : float
-        The weight in the objective.
-    **extra
-        ``bound_only`` and ``scale_below``, as `Figure`'s.
-
-    Returns
-    -------
-    Figure
-        The figure, its numbers as Python floats.
-    """
-    return Figure(
-        key=key,
-        source=source,
-        joint=joint,
-        direction=direction,
-        unit=unit,
-        thesis=float(thesis),
-        twin=float(twin),
-        scale=float(scale),
-        weight=weight,
-        **extra,
-    )
 
 
 def objective(figures: list[Figure] | tuple[Figure, ...]) -> float:

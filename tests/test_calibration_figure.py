@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from calibration.figure import Figure, objective
@@ -29,6 +30,13 @@ def test_residual_is_the_difference_in_units_of_the_band() -> None:
     assert _fig(1.05).residual == pytest.approx(1.0)
     assert _fig(0.9).residual == pytest.approx(-2.0)
     assert _fig(1.05).within_band and not _fig(1.051).within_band
+
+
+def test_measured_numbers_of_any_numeric_type_are_held_as_python_floats() -> None:
+    f = _fig(np.float64(1.05), thesis=1, scale=np.float32(0.05))
+    assert [type(v) for v in (f.thesis, f.twin, f.scale)] == [float, float, float]
+    assert f.thesis == 1.0 and f.twin == 1.05 and f.scale == pytest.approx(0.05)
+    assert json.loads(json.dumps(f.to_dict()))["twin"] == 1.05
 
 
 def test_a_bound_only_figure_counts_only_past_its_bound() -> None:

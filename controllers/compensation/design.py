@@ -25,7 +25,7 @@ from typing import Any
 
 from controllers.compensation.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
 from controllers.compensation.gain import GainReport, gain_report
-from controllers.compensation.lag import design_lag
+from controllers.compensation.lag import LAG_JSON_NAMES, design_lag
 from controllers.compensation.loop_sim import THESIS_SIM, StepResponse, simulate_step
 from controllers.compensation.plants import (
     DC_JOINTS,
@@ -64,7 +64,7 @@ class LagSummary(Record):
     t2_s: float
     source: str
 
-    json_rename = {"t1_s": "T1", "t2_s": "T2"}
+    json_rename = LAG_JSON_NAMES
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,11 @@ from controllers.compensation.plants import JointData
 from lab.steptest import StepCharacteristics
 from records import Record
 
-__all__ = ["LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
+__all__ = ["LAG_JSON_NAMES", "LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
+
+
+#: The JSON keys of a lag network's time constants: the thesis's names T1 and T2.
+LAG_JSON_NAMES = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})
 
 
 @dataclass(frozen=True)
@@ -50,7 +54,7 @@ class LagDesign(Record):
     crossover_rad_s: float
     margins: Margins
 
-    json_rename = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})  # the thesis' names
+    json_rename = LAG_JSON_NAMES
 
 
 @dataclass(frozen=True)
@@ -64,7 +68,7 @@ class LagEvaluation(Record):
     asymptotic: Margins
     step: StepCharacteristics
 
-    json_rename = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})
+    json_rename = LAG_JSON_NAMES
 
 
 def _plant_response(joint: JointData, gain: float, w: float) -> complex:

@@ -51,14 +51,13 @@ from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
 from controllers.compensation.steps_on_twin import twin_kb_v_per_deg
-from lab.steptest import run_step_test, step_metrics
+from lab.steptest import StepCharacteristics, run_step_test, step_metrics
 from records import Record
 
 __all__ = [
     "STEP_V",
     "WEIGHTS",
     "Weights",
-    "StepFigures",
     "DirectionalDetails",
     "step_gain",
     "measure_details",
@@ -97,43 +96,37 @@ _DIRECTIONS = (("up", 1.0), ("down", -1.0))
 
 
 @dataclass(frozen=True)
-class StepFigures(Record):
-    """One step's measured figures: slope (V/s, signed) and overshoot (%)."""
-
-    slope_v_per_s: float
-    overshoot_pct: float
-
-
-@dataclass(frozen=True)
 class DirectionalDetails(Record):
     """One joint's direction figures (units in the names; ``None`` where not measured).
 
-    ``fixture_*``: the twin in the §4.5 fixture; ``normal_*``: the twin with gravity
-    (shoulder, elbow); ``simulated_*``: the thesis's plant through the loop simulation.
-    ``q_pos_v``/``q_neg_v``: the board's saturations (magnitudes); ``k_*`` = fixture slope
-    / Q; ``vd_*_v`` = normal slope / k_avg − (±Q).
+    Each step is its :class:`lab.steptest.StepCharacteristics` (the tables read its
+    ``ramp_slope_v_per_s``, signed, and its ``overshoot_pct``). ``fixture_*``: the twin in
+    the §4.5 fixture; ``normal_*``: the twin with gravity (shoulder, elbow);
+    ``simulated_*``: the thesis's plant through the loop simulation. ``q_pos_v``/
+    ``q_neg_v``: the board's saturations (magnitudes); ``k_*`` = fixture slope / Q;
+    ``vd_*_v`` = normal slope / k_avg − (±Q).
     """
 
     joint: str
     gain: float
     q_pos_v: float
     q_neg_v: float
-    fixture_up: StepFigures
-    fixture_down: StepFigures
-    simulated_up: StepFigures
-    simulated_down: StepFigures
-    normal_up: StepFigures | None
-    normal_down: StepFigures | None
+    fixture_up: StepCharacteristics
+    fixture_down: StepCharacteristics
+    simulated_up: StepCharacteristics
+    simulated_down: StepCharacteristics
+    normal_up: StepCharacteristics | None
+    normal_down: StepCharacteristics | None
 
     derived = ("k_up", "k_down", "k_avg", "k_asymmetry", "vd_up_v", "vd_down_v")
 
     @property
     def k_up(self) -> float:
-        return self.fixture_up.slope_v_per_s / self.q_pos_v
+        return self.fixture_up.ramp_slope_v_per_s / self.q_pos_v
 
     @property
     def k_down(self) -> float:
-        return -self.fixture_down.slope_v_per_s / self.q_neg_v
+        return -self.fixture_down.ramp_slope_v_per_s / self.q_neg_v
 
     @property
     def k_avg(self) -> float:
@@ -149,13 +142,13 @@ class DirectionalDetails(Record):
     def vd_up_v(self) -> float | None:
         if self.normal_up is None:
             return None
-        return self.normal_up.slope_v_per_s / self.k_avg - self.q_pos_v
+        return self.normal_up.ramp_slope_v_per_s / self.k_avg - self.q_pos_v
 
     @property
     def vd_down_v(self) -> float | None:
         if self.normal_down is None:
             return None
-        return self.normal_down.slope_v_per_s / self.k_avg + self.q_neg_v
+        return self.normal_down.ramp_slope_v_per_s / self.k_avg + self.q_neg_v
 
 
 def step_gain(joint: str) -> float:
@@ -163,7 +156,9 @@ def step_gain(joint: str) -> float:
     return minimum_gain(thesis_joint(joint), deadspace=True, disturbance=False)
 
 
-def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool) -> StepFigures:
+def _twin_step(
+    model_path: Path | None, joint: str, volts: float, fixture: bool
+) -> StepCharacteristics:
     """One uncompensated step on a fresh twin, measured as the simulation is."""
     from twin.system import Twin
 
@@ -182,7 +177,7 @@ def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool)
     c0 = float(res.start_v)
     c = np.concatenate([[c0], c]) - c0
     kb = twin_kb_v_per_deg(tw, joint)
-    ch = step_metrics(
+    return step_metrics(
         t,
         c,
         reference_v=res.reference_v - c0,
@@ -190,17 +185,15 @@ def _twin_step(model_path: Path | None, joint: str, volts: float, fixture: bool)
         kb_v_per_deg=kb,
         smooth_s=SLOPE_SMOOTH_S,
     )
-    return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
 
 
-def _simulated_step(joint: str, volts: float) -> StepFigures:
+def _simulated_step(joint: str, volts: float) -> StepCharacteristics:
     """Table 5.2-3's experiment on the thesis's plant: no disturbance, no lag network."""
     options = LoopOptions(compensated=False, disturbance=False)
     resp = simulate_step(
         thesis_joint(joint), volts, duration_s=DURATION_S, options=options, gain=step_gain(joint)
     )
-    ch = resp.characteristics
-    return StepFigures(ch.ramp_slope_v_per_s, ch.overshoot_pct)
+    return resp.characteristics
 
 
 def _saturations(model_path: Path | None, joint: str) -> tuple[float, float]:
@@ -282,7 +275,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             j,
             "V/s",
             slopes,
-            (up.slope_v_per_s, down.slope_v_per_s),
+            (up.ramp_slope_v_per_s, down.ramp_slope_v_per_s),
             [0.15 * abs(x) for x in slopes],
             w.slope,
         ),
@@ -320,7 +313,7 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 name,
                 "V/s",
                 slope_ref,
-                step.slope_v_per_s,
+                step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
                 w.slope,
             )
@@ -348,7 +341,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 name,
                 "V/s",
                 slope_ref,
-                step.slope_v_per_s,
+                step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
                 w.simulated,
             )

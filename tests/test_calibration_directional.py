@@ -38,7 +38,7 @@ def test_table_5_2_3_is_reproduced_within_15_percent() -> None:
         for volts, slope_ref, os_ref in ((5.0, t.slope_pos, t.overshoot_pos_pct),
                                          (-5.0, t.slope_neg, t.overshoot_neg_pct)):  # fmt: skip
             step = dr._simulated_step(joint, volts)
-            assert step.slope_v_per_s == pytest.approx(slope_ref, rel=0.15), (joint, volts)
+            assert step.ramp_slope_v_per_s == pytest.approx(slope_ref, rel=0.15), (joint, volts)
             assert step.overshoot_pct == pytest.approx(os_ref, rel=0.15), (joint, volts)
     opts = LoopOptions(compensated=False, disturbance=False)
     table_gain = simulate_step(thesis_joint("body"), 5.0, duration_s=dr.DURATION_S, options=opts)
@@ -91,7 +91,7 @@ def test_the_twins_velocity_constants_meet_table_5_2_2(details, joint) -> None:
 
 def test_the_details_are_json_by_name(details) -> None:
     d = json.loads(json.dumps(json_ready(details[0].to_dict())))
-    assert d["fixture_up"]["slope_v_per_s"] == details[0].fixture_up.slope_v_per_s
+    assert d["fixture_up"]["ramp_slope_v_per_s"] == details[0].fixture_up.ramp_slope_v_per_s
     assert d["k_avg"] == details[0].k_avg and d["joint"] == "body"
     assert d["normal_up"] is None and d["vd_up_v"] is None
 
@@ -162,7 +162,7 @@ def test_vd_is_the_thesis_deduction_from_the_slopes(details) -> None:
     assert abs(e.slope_pos / k_e - qe.pos_v - thesis.DISTURBANCE_V["elbow"].pos_v) > 0.15
     for d in details:
         if d.normal_up is not None:
-            assert d.vd_up_v == pytest.approx(d.normal_up.slope_v_per_s / d.k_avg - d.q_pos_v)
+            assert d.vd_up_v == pytest.approx(d.normal_up.ramp_slope_v_per_s / d.k_avg - d.q_pos_v)
             assert d.vd_up_v < 0 and d.vd_down_v < 0  # gravity pulls the links down
 
 
@@ -212,7 +212,7 @@ def test_friction_in_motion_or_at_the_target_does_not_remove_the_elbows_overshoo
     assert abs(spot.overshoot_pct) > 4.0
     heavy = dr._twin_step(_friction_scene(tmp_path, 2.0, None), "elbow", 5.0, True)
     assert heavy.overshoot_pct > 4.0
-    assert heavy.slope_v_per_s < 0.92 * plain.slope_v_per_s
+    assert heavy.ramp_slope_v_per_s < 0.92 * plain.ramp_slope_v_per_s
 
 
 def test_bad_joints_are_refused() -> None:

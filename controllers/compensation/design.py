@@ -25,7 +25,7 @@ from typing import Any
 
 from controllers.compensation.analysis import Margins, asymptotic_margins, exact_margins, joint_loop
 from controllers.compensation.gain import GainReport, gain_report
-from controllers.compensation.lag import LAG_JSON_NAMES, design_lag
+from controllers.compensation.lag import LagTimes, design_lag
 from controllers.compensation.loop_sim import THESIS_SIM, StepResponse, simulate_step
 from controllers.compensation.plants import (
     DC_JOINTS,
@@ -57,14 +57,10 @@ class PlantSummary(Record):
 
 
 @dataclass(frozen=True)
-class LagSummary(Record):
+class LagSummary(LagTimes):
     """The lag network (T1 s + 1)/(T2 s + 1) a design used, and where it came from."""
 
-    t1_s: float
-    t2_s: float
     source: str
-
-    json_rename = LAG_JSON_NAMES
 
 
 @dataclass(frozen=True)

@@ -36,39 +36,37 @@ from controllers.compensation.plants import JointData
 from lab.steptest import StepCharacteristics
 from records import Record
 
-__all__ = ["LAG_JSON_NAMES", "LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
-
-
-#: The JSON keys of a lag network's time constants: the thesis's names T1 and T2.
-LAG_JSON_NAMES = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})
+__all__ = ["LagTimes", "LagDesign", "LagEvaluation", "design_lag", "evaluate_lag"]
 
 
 @dataclass(frozen=True)
-class LagDesign(Record):
-    """A designed lag network and the margins it gives."""
+class LagTimes(Record):
+    """A lag network's time constants, s (their JSON keys the thesis's names T1, T2)."""
 
     t1_s: float
     t2_s: float
+
+    json_rename = MappingProxyType({"t1_s": "T1", "t2_s": "T2"})
+
+
+@dataclass(frozen=True)
+class LagDesign(LagTimes):
+    """A designed lag network and the margins it gives."""
+
     gain: float
     target_pm_deg: float
     crossover_rad_s: float
     margins: Margins
 
-    json_rename = LAG_JSON_NAMES
-
 
 @dataclass(frozen=True)
-class LagEvaluation(Record):
+class LagEvaluation(LagTimes):
     """Margins (exact and the thesis's asymptotic reading) and the non-linear step."""
 
-    t1_s: float
-    t2_s: float
     gain: float
     exact: Margins
     asymptotic: Margins
     step: StepCharacteristics
-
-    json_rename = LAG_JSON_NAMES
 
 
 def _plant_response(joint: JointData, gain: float, w: float) -> complex:

@@ -9,13 +9,12 @@ import pytest
 from tasrobot.commands.options import (
     REFUSAL_WORDS,
     add_dc_joint,
-    add_from,
     add_gain,
+    add_joint_records,
     add_json,
     add_lag,
     add_overwrite,
     add_recording_out,
-    add_validation_record,
     check_range,
     check_validation_record,
     named_as_options,
@@ -64,12 +63,18 @@ def test_the_lag_network_is_two_times_or_the_thesis_s() -> None:
 
 def test_a_validation_record_needs_a_saved_record_to_go_with() -> None:
     p = argparse.ArgumentParser()
-    add_from(p, "the estimation record")
-    add_validation_record(p, "with --from: the validation record")
-    assert "with --from: the validation record" in p.format_help()
+    add_joint_records(
+        p, from_help="the estimation record", validation_help="with --from: the validation record"
+    )
+    text = " ".join(p.format_help().split())
+    assert "--from FILE the estimation record" in text
+    assert "--validation-record FILE with --from: the validation record" in text
+    assert "--model PATH MJCF scene of the plant" in text
     for argv in ([], ["--from", "a.npz"], ["--from", "a.npz", "--validation-record", "b.npz"]):
-        check_validation_record(p.parse_args(argv))  # accepted: no error
-    alone = p.parse_args(["--validation-record", "b.npz"])
+        args = p.parse_args(["--joint", "body", *argv])
+        check_validation_record(args)  # accepted: no error
+        assert args.model is None and args.joint == "body"
+    alone = p.parse_args(["--joint", "body", "--validation-record", "b.npz"])
     assert str(alone.validation_record) == "b.npz"
     with pytest.raises(ValueError, match="^--validation-record needs --from$"):
         check_validation_record(alone)

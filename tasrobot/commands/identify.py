@@ -1,8 +1,8 @@
 """``tasrobot identify``: the §4.7 identification of one DC joint (ch. 4, App. D).
 
     tasrobot identify --joint body|shoulder|elbow [--model SCENE.xml] [--from FILE]
-                      [--method thesis|greybox|both] [--validation-rotation R]
-                      [--validation-record FILE] [--level V] [--clock S] [--samples N]
+                      [--validation-record FILE] [--method thesis|greybox|both]
+                      [--validation-rotation R] [--level V] [--clock S] [--samples N]
                       [--excitation prbs|multisine|chirp [--stages N] [--prbs-hold K]
                        [--band LOW HIGH]]
                       [--window D] [--p0 P] [--rrd FILE] [--record FILE]
@@ -66,12 +66,9 @@ import dataclasses
 import sys
 
 from tasrobot.commands.options import (
-    add_dc_joint,
-    add_from,
+    add_joint_records,
     add_json,
-    add_model,
     add_overwrite,
-    add_validation_record,
     check_validation_record,
     named_as_options,
 )
@@ -96,16 +93,13 @@ def add_arguments(p) -> None:
 
 def _add_source_arguments(p) -> None:
     """The joint, the plant or saved record, the method and the validation data."""
-    add_dc_joint(p)
-    add_model(
+    add_joint_records(
         p,
-        "MJCF scene of the plant (with --from: the grey-box's model; default the record's "
-        "own plant, the project's model for a CSV)",
-    )
-    add_from(
-        p,
-        "analyse a saved record (.npz or .csv) instead of running the twin; a .npz keeps "
-        "the plant it names",
+        model_help="MJCF scene of the plant (with --from: the grey-box's model; default the "
+        "record's own plant, the project's model for a CSV)",
+        from_help="analyse a saved record (.npz or .csv) instead of running the twin; a .npz "
+        "keeps the plant it names",
+        validation_help="with --from: a second record of the same joint to validate on",
     )
     p.add_argument(
         "--method",
@@ -123,7 +117,6 @@ def _add_source_arguments(p) -> None:
     p.add_argument(
         "--no-validation", action="store_true", help="skip the fresh validation experiment"
     )
-    add_validation_record(p, "with --from: a second record of the same joint to validate on")
 
 
 def _add_experiment_arguments(p) -> None:

@@ -1,7 +1,7 @@
 """The options the commands share, declared once: ``--json``, ``--overwrite``, the DC
 joint, the amplifier gain, the lag network, a LEARN recording's ``--out``, a saved
-record's ``--from`` and its ``--validation-record``, and the range check of a numeric
-option.
+record's ``--from`` and its ``--validation-record`` (with the joint and its plant: the
+records an identifying command reads), and the range check of a numeric option.
 
 Not a command (:data:`tasrobot.cli.COMMANDS` does not list it): the command modules
 import it so that an option meaning the same in two commands is spelled and refused the
@@ -23,6 +23,7 @@ __all__ = [
     "add_from",
     "add_gain",
     "add_model",
+    "add_joint_records",
     "add_json",
     "add_lag",
     "add_overwrite",
@@ -115,6 +116,30 @@ def add_validation_record(parser: argparse.ArgumentParser, help: str) -> None:
         As `add_from`'s.
     """
     parser.add_argument("--validation-record", type=Path, default=None, metavar="FILE", help=help)
+
+
+def add_joint_records(
+    parser: argparse.ArgumentParser,
+    *,
+    from_help: str,
+    validation_help: str,
+    model_help: str = "MJCF scene of the plant",
+) -> None:
+    """Add a DC joint and where its records come from: ``--joint``, ``--model`` (the plant
+    a twin run uses), ``--from`` (a saved record instead) and ``--validation-record`` (a
+    second saved record, with ``--from``).
+
+    Parameters
+    ----------
+    parser
+        The command's parser.
+    from_help, validation_help, model_help
+        The help of ``--from``, ``--validation-record`` and ``--model``.
+    """
+    add_dc_joint(parser)
+    add_model(parser, model_help)
+    add_from(parser, from_help)
+    add_validation_record(parser, validation_help)
 
 
 def check_validation_record(args: argparse.Namespace) -> None:

@@ -30,14 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from tasrobot.commands.options import (
-    add_dc_joint,
-    add_from,
-    add_json,
-    add_model,
-    add_validation_record,
-    check_validation_record,
-)
+from tasrobot.commands.options import add_joint_records, add_json, check_validation_record
 from tasrobot.output import json_ready, print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
@@ -47,10 +40,11 @@ HELP = "choose ARX or OE orders by MDL/AIC/FPE and compare ARX, ARMAX, OE, BJ, N
 
 
 def add_arguments(p) -> None:
-    add_dc_joint(p)
-    add_model(p)
-    add_from(p, "the estimation record (.npz or .csv) instead of a twin run")
-    add_validation_record(p, "with --from: the validation record")
+    add_joint_records(
+        p,
+        from_help="the estimation record (.npz or .csv) instead of a twin run",
+        validation_help="with --from: the validation record",
+    )
     p.add_argument(
         "--criterion", default="mdl", metavar="C", help="mdl, aic, fpe or loss (default mdl)"
     )

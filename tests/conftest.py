@@ -19,8 +19,9 @@ first, in that order (:func:`pytest_configure` keeps xdist from reordering them)
 the two workers finish together instead of one running a costly group alone at the end.
 Every process of the run uses one BLAS thread (:data:`BLAS_THREADS`).
 
-Small helpers two test files share (a blueprint's views, a scene with drive offsets) are
-here too; a test file imports them with ``from conftest import ...``.
+Small helpers two test files share (a blueprint's views, a scene with drive offsets, a
+file its reader refuses at a line) are here too; a test file imports them with ``from
+conftest import ...``.
 """
 
 from __future__ import annotations
@@ -95,6 +96,17 @@ def offset_scene(tmp_path: Path, values) -> str:
     path = tmp_path / "scene.xml"
     path.write_text(spec.to_xml())
     return str(path)
+
+
+def refused_at_line(read: Callable, path: Path, text: str, error: type, problem: str, line: int):
+    """Write ``text`` to ``path`` and read it with ``read``: it must raise ``error`` (whose
+    ``line`` names the line) matching the regex ``problem``, with the message naming the
+    file and the line (``"FILE, line N: problem"``, a job file's and a session's form)."""
+    path.write_text(text)
+    with pytest.raises(error, match=problem) as info:
+        read(path)
+    assert info.value.line == line
+    assert f"{path}, line {line}: " in str(info.value)
 
 
 @pytest.fixture

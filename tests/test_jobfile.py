@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import refused_at_line
 
 from controllers.trajectory.compiler import smooth_sets, trim_sets
 from controllers.trajectory.jobfile import (
@@ -85,34 +86,25 @@ def test_append_keeps_each_record(tmp_path) -> None:
     np.testing.assert_array_equal(read_recording(path).sets, SETS[:3])
 
 
+#: A well-formed LEARN record (set 1, cyclic flag 0) and the same as set 2, as the
+#: malformed recordings below edit them.
+ROW_1 = "    1      -200       300      -100       100       150    0\n"
+ROW_2 = ROW_1.replace("    1 ", "    2 ", 1)
+
+
 @pytest.mark.parametrize(
     "content,line,problem",
     [
-        (
-            "    1      -200       300      -100       100       150    0\n    2      -2x0"
-            "       300      -100       100       150    0\n",
-            2,
-            "body is not an integer",
-        ),
-        ("    1      -200       300      -100       100       150\n", 1, "six fields need"),
-        ("    1      -200       300      -100       100       150    0    7\n", 1, "at most 60"),
+        (ROW_1 + ROW_2.replace("-200", "-2x0"), 2, "body is not an integer"),
+        (ROW_1.replace("    0\n", "\n"), 1, "six fields need"),
+        (ROW_1.replace("\n", "    7\n"), 1, "at most 60"),
         ("", 1, "no data sets"),
         ("    X\n", 1, "logical"),
-        (
-            "    1      -200       300      -100       100       150    0\n\n    2      -200"
-            "       300      -100       100       150    0\n",
-            2,
-            "blank line",
-        ),
+        (ROW_1 + "\n" + ROW_2, 2, "blank line"),
     ],
 )
 def test_malformed_recording(tmp_path, content, line, problem) -> None:
-    path = tmp_path / "BAD.DAT"
-    path.write_text(content)
-    with pytest.raises(JobFileError, match=problem) as info:
-        read_recording(path)
-    assert info.value.line == line
-    assert str(path) in str(info.value) and f"line {line}" in str(info.value)
+    refused_at_line(read_recording, tmp_path / "BAD.DAT", content, JobFileError, problem, line)
 
 
 @pytest.mark.parametrize(
@@ -199,11 +191,8 @@ def test_malformed_job(tmp_path, edit, line, problem) -> None:
     path = write_job(tmp_path / "BUFFER.JOB", _job())
     lines = path.read_text().splitlines()
     new = edit(lines)
-    path.write_text("\n".join(new) + "\n")
     expect = line(new) + (1 if problem == "file ends" else 0) if callable(line) else line
-    with pytest.raises(JobFileError, match=problem) as info:
-        read_job(path)
-    assert info.value.line == expect
+    refused_at_line(read_job, path, "\n".join(new) + "\n", JobFileError, problem, expect)
 
 
 def test_bad_arguments(tmp_path) -> None:

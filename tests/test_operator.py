@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from conftest import refused_at_line
 
 from controllers.trajectory.operator import (
     LabAssistant,
@@ -54,34 +55,30 @@ def test_pose_interpolation_and_switches() -> None:
     assert not op.esc_pressed(16.5)  # taken once
 
 
+#: A first event the later ones follow (all five joints at 0), as the bad sessions below
+#: start.
+POSE = "0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n"
+
+
 @pytest.mark.parametrize(
     "text,line,problem",
     [
         ("0.0 mem", 1, "first event must be a pose"),
         ("0.0 pose body=0", 1, "all five"),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n-1 esc", 2, ">= 0"),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n2 esc\n1 esc", 3, "not decrease"),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n1 jump", 2, "event must be"),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n1 move 2 wrist=3", 2, "joint must"),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n1 move 2 body=x", 2, "not a number"),
-        (
-            "0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n1 move 2 body=1\n2 move 1 body=2",
-            3,
-            "overlaps",
-        ),
-        ("0.0 pose body=0 shoulder=0 elbow=0 pitch=0 roll=0\n1 mem -1", 2, "> 0 s"),
+        (POSE + "-1 esc", 2, ">= 0"),
+        (POSE + "2 esc\n1 esc", 3, "not decrease"),
+        (POSE + "1 jump", 2, "event must be"),
+        (POSE + "1 move 2 wrist=3", 2, "joint must"),
+        (POSE + "1 move 2 body=x", 2, "not a number"),
+        (POSE + "1 move 2 body=1\n2 move 1 body=2", 3, "overlaps"),
+        (POSE + "1 mem -1", 2, "> 0 s"),
         ("answer end_point sideways", 1, "must be one of"),
         ("units grad", 1, "units"),
         ("# nothing", 1, "no events"),
     ],
 )
 def test_session_errors(tmp_path, text, line, problem) -> None:
-    path = tmp_path / "bad.session"
-    path.write_text(text)
-    with pytest.raises(SessionError, match=problem) as info:
-        read_session(path)
-    assert info.value.line == line
-    assert str(path) in str(info.value)
+    refused_at_line(read_session, tmp_path / "bad.session", text, SessionError, problem, line)
 
 
 def test_example_session() -> None:

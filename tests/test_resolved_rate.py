@@ -9,12 +9,20 @@ from scipy.signal import dlsim
 from controllers.digital.resolved_rate import ResolvedRateLaw
 
 
+class _IdentityArm:
+    """An arm whose pots, joint angles and gripper position are one vector: J = I."""
+
+    def gripper_position(self, q):
+        return np.asarray(q, dtype=float)
+
+    def jacobian(self, q):
+        return np.eye(3)
+
+    angles_of_pots = pots_of_angles = gripper_position
+
+
 def _identity_law(t, speed, kc):
-    ident = lambda q: np.asarray(q, dtype=float)  # noqa: E731
-    eye = lambda q: np.eye(3)  # noqa: E731
-    return ResolvedRateLaw(
-        t, ident, eye, ident, ident, speed_m_s=speed, gain_per_s=kc, damping_m=0.0
-    )
+    return ResolvedRateLaw(t, _IdentityArm(), speed_m_s=speed, gain_per_s=kc, damping_m=0.0)
 
 
 def test_identity_kinematics_follow_the_discrete_system_scipy_simulates():
@@ -37,14 +45,7 @@ def test_a_move_on_the_arm_model_keeps_the_gripper_on_the_line():
     from twin.dynamics import ArmDynamics
 
     arm = ArmDynamics()
-    law = ResolvedRateLaw(
-        0.05,
-        arm.gripper_position,
-        arm.jacobian,
-        arm.angles_of_pots,
-        arm.pots_of_angles,
-        speed_m_s=0.1,
-    )
+    law = ResolvedRateLaw(0.05, arm, speed_m_s=0.1)
     law.reset(np.zeros(3), np.zeros(3))
     goal = np.array([3.0, 2.0, -1.0])
     a, b = (

@@ -133,9 +133,7 @@ def _make(name: str, joints: tuple[str, ...], period_s: float, setup: LawSetup) 
             joints, period_s, arm.voltages, wn_rad_s=wn, scale=gain, offset=mid
         )
     if name == "resolved_rate":
-        return ResolvedRateLaw(
-            period_s, arm.gripper_position, arm.jacobian, arm.angles_of_pots, arm.pots_of_angles
-        )
+        return ResolvedRateLaw(period_s, arm)
     if name == "self_tuning":
         if len(joints) != 1:
             raise ValueError("self_tuning drives one joint")

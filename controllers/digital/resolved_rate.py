@@ -21,16 +21,12 @@ moves all three DC joints at once.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from controllers.digital.law import Arithmetic, Law
-from twin.dynamics import resolved_rate_step
+from twin.dynamics import ArmDynamics, resolved_rate_step
 
 __all__ = ["ResolvedRateLaw"]
-
-Kinematics = Callable[[np.ndarray], np.ndarray]
 
 
 class ResolvedRateLaw(Law):
@@ -40,10 +36,10 @@ class ResolvedRateLaw(Law):
     ----------
     period_s
         Sample period (s).
-    position, jacobian
-        ``f(q) -> x`` (m) and ``J(q)`` (m/rad) of the three DC joint angles.
-    angles_of_pots, pots_of_angles
-        The pot law, both ways (V ↔ rad).
+    arm
+        The arm's model: its ``gripper_position`` ``f(q) -> x`` (m) and ``jacobian``
+        ``J(q)`` (m/rad) of the three DC joint angles, and its pot law both ways,
+        ``angles_of_pots`` and ``pots_of_angles`` (V ↔ rad).
     speed_m_s
         The line's speed v (m/s).
     gain_per_s
@@ -58,10 +54,7 @@ class ResolvedRateLaw(Law):
     def __init__(
         self,
         period_s: float,
-        position: Kinematics,
-        jacobian: Kinematics,
-        angles_of_pots: Kinematics,
-        pots_of_angles: Kinematics,
+        arm: ArmDynamics,
         *,
         speed_m_s: float = 0.05,
         gain_per_s: float = 5.0,
@@ -70,8 +63,7 @@ class ResolvedRateLaw(Law):
         super().__init__(("body", "shoulder", "elbow"), period_s)
         if not (speed_m_s > 0 and gain_per_s >= 0 and damping_m >= 0):
             raise ValueError("speed_m_s must be > 0, gain_per_s and damping_m >= 0")
-        self.position, self.jac = position, jacobian
-        self.angles_of_pots, self.pots_of_angles = angles_of_pots, pots_of_angles
+        self.arm = arm
         self.speed, self.kc, self.damping = speed_m_s, gain_per_s, damping_m
         self.q_ref = np.zeros(3)
         self.start = np.zeros(3)
@@ -80,14 +72,14 @@ class ResolvedRateLaw(Law):
 
     def reset(self, pots_v: np.ndarray, references_v: np.ndarray) -> None:
         """Start at the pose of the pots, with a line to the references' pose."""
-        self.q_ref = self.angles_of_pots(np.asarray(pots_v, dtype=float))
+        self.q_ref = self.arm.angles_of_pots(np.asarray(pots_v, dtype=float))
         self._plan(np.asarray(references_v, dtype=float))
 
     def _plan(self, references_v: np.ndarray) -> None:
         """A new line from the commanded pose to the pose of ``references_v``."""
         self.planned_for = references_v.copy()
-        self.start = self.position(self.q_ref)
-        self.goal = self.position(self.angles_of_pots(references_v))
+        self.start = self.arm.gripper_position(self.q_ref)
+        self.goal = self.arm.gripper_position(self.arm.angles_of_pots(references_v))
         self.t = 0.0
 
     def path(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -108,11 +100,18 @@ class ResolvedRateLaw(Law):
             self._plan(refs)
         self.t += self.period_s
         p, pdot = self.path(self.t)
-        q = self.q_ref
+        q, arm = self.q_ref, self.arm
         self.q_ref = resolved_rate_step(
-            q, self.position(q), self.jac(q), p, pdot, self.period_s, self.kc, self.damping
+            q,
+            arm.gripper_position(q),
+            arm.jacobian(q),
+            p,
+            pdot,
+            self.period_s,
+            self.kc,
+            self.damping,
         )
-        return self.pots_of_angles(self.q_ref)
+        return arm.pots_of_angles(self.q_ref)
 
     def arithmetic(self) -> Arithmetic:
         """The line (12), the correction (9), J Jᵀ + λ²I (30), a 3×3 solve (~30), Jᵀ·

@@ -4,7 +4,8 @@ Magnitude and phase of the spectral estimate with its 95 % region, each fitted c
 response (the classes ``tasrobot structures`` fits: ARX, ARMAX, OE, BJ, N4SID and the
 thesis class) with its light 95 % band, and the stepped sines as points: drawn with
 matplotlib (headless, the Agg backend) into a PNG (:func:`write_png`), or as a Rerun
-recording (:func:`write_rrd`, :mod:`viz.bode`).
+recording (:func:`write_rrd`, :mod:`viz.bode`); each class's colour is the views' palette's
+(``viz/colours.toml``, :data:`viz.layout.CLASS_COLOURS`), the same in both.
 """
 
 from __future__ import annotations
@@ -13,18 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CLASS_COLOURS", "bode_parts", "model_curves", "write_png", "write_rrd"]
+from viz.layout import CLASS_COLOURS
 
-#: Each fitted class's colour (matplotlib's name, and its RGB for Rerun), the order the
-#: legend lists them in; the spectral estimate is blue, the stepped sines black/white.
-CLASS_COLOURS: dict[str, tuple[str, tuple[int, int, int]]] = {
-    "thesis": ("orange", (255, 127, 14)),
-    "arx": ("green", (44, 160, 44)),
-    "armax": ("purple", (148, 103, 189)),
-    "oe": ("red", (214, 39, 40)),
-    "bj": ("brown", (140, 86, 75)),
-    "n4sid": ("magenta", (227, 119, 194)),
-}  # fmt: skip
+__all__ = ["bode_parts", "model_curves", "write_png", "write_rrd"]
+
 #: The band's opacity in the PNG: light enough for six to overlap.
 BAND_ALPHA = 0.12
 

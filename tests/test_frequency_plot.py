@@ -83,7 +83,8 @@ def _with_classes():
 def test_every_fitted_class_is_a_named_coloured_curve_with_its_band(tmp_path):
     from rerun.chunk import RrdReader
 
-    from tasrobot.frequency_plot import CLASS_COLOURS, bode_parts, write_rrd
+    from tasrobot.frequency_plot import bode_parts, write_rrd
+    from viz.layout import CLASS_COLOURS
 
     study = _with_classes()
     curves, _ = bode_parts(study)

@@ -9,6 +9,7 @@ from conftest import walk_blueprint as _walk
 import thesis
 from viz.layout import _OTHER as OTHER_COLOURS
 from viz.layout import (
+    CLASS_COLOURS,
     JOINT_COLOURS,
     ROLE_COLOURS,
     Panel,
@@ -119,13 +120,18 @@ def test_a_stage_with_a_layout_of_its_own_and_a_later_declaration():
 
 
 def test_the_palette_read_from_its_data_file_covers_every_role_and_joint() -> None:
-    """viz/colours.toml: a colour for each role a series can take and for each field of a
-    data set, every one an RGB tuple."""
+    """viz/colours.toml: a colour for each role a series can take, for each field of a
+    data set and for each fitted class of the Bode figure (named, in its legend's order),
+    every one an RGB tuple."""
     leaves = ("x_bound", "equation_error", "error_deg", "modelled_rls", "goal", "planned_deg")
     leaves += ("executed_deg", "twin_v", "model_deg", "excitation_v", "pot_v")
     roles = {role_of(f"a/b/{leaf}") for leaf in leaves}
     assert roles == set(ROLE_COLOURS)
     assert set(JOINT_COLOURS) == set(thesis.DATA_SET_FIELDS)
-    for rgb in (*ROLE_COLOURS.values(), *JOINT_COLOURS.values(), *OTHER_COLOURS):
+    assert list(CLASS_COLOURS) == ["thesis", "arx", "armax", "oe", "bj", "n4sid"]
+    assert len({name for name, _ in CLASS_COLOURS.values()}) == len(CLASS_COLOURS)
+    classes = [rgb for _, rgb in CLASS_COLOURS.values()]
+    assert len(set(classes)) == len(classes)
+    for rgb in (*ROLE_COLOURS.values(), *JOINT_COLOURS.values(), *OTHER_COLOURS, *classes):
         assert isinstance(rgb, tuple) and len(rgb) == 3
         assert all(isinstance(c, int) and 0 <= c <= 255 for c in rgb)

@@ -6,7 +6,9 @@ sequence timeline counts milli-decades from 1 Hz (``round(1000·log10(f/Hz))``: 
 frequency. Each :class:`BodeCurve` is logged as its magnitude (dB) and phase (degrees),
 with its band's two edges as thinner lines of the same colour; each :class:`BodePoints`
 (e.g. stepped sines) as markers. The blueprint stacks a magnitude view over a phase view,
-both on that timeline, with a Markdown note that says how to read the axis.
+both on that timeline, beside a Markdown note that says how to read the axis and lists
+what its caller adds; a band's edges carry their curve's name, so each legend holds one
+entry per curve.
 
 The records are plain arrays, so any layer above may fill them (``tasrobot frequency
 --rrd`` does, from :mod:`identification.frequency_study`).
@@ -113,12 +115,13 @@ BAND_ALPHA = 110
 
 
 def _log_edges(stream, root: str, curve: BodeCurve, idx, edges) -> None:
+    """The band's two edges, named as their curve: the legend holds one entry per curve
+    (the viewer merges series of one name), which shows or hides the curve and its band."""
     for side, values in zip(("low", "high"), edges, strict=True):
-        name = f"{curve.name} band"
         colour = (*curve.colour, BAND_ALPHA)
         stream.log(
             f"{root}/{side}",
-            rr.SeriesLines(colors=[colour], names=name, widths=0.75),
+            rr.SeriesLines(colors=[colour], names=curve.name, widths=0.75),
             static=True,
         )
         _send(stream, f"{root}/{side}", idx, values)
@@ -148,8 +151,14 @@ def _frequency_axis(lo: int, hi: int):
     return rrb.archetypes.TimeAxis(view_range=TimeRange(start=start, end=end))
 
 
+#: The plots' and the note's widths: the note beside the plots, so each plot keeps the
+#: window's half height for a legend of every curve.
+COLUMN_SHARES = (3, 1)
+
+
 def bode_blueprint(title: str, span: tuple[int, int]) -> rrb.Blueprint:
-    """The figure's layout: magnitude over phase on the ``log_frequency`` timeline.
+    """The figure's layout: magnitude over phase on the ``log_frequency`` timeline, the
+    note beside them.
 
     Parameters
     ----------
@@ -163,11 +172,14 @@ def bode_blueprint(title: str, span: tuple[int, int]) -> rrb.Blueprint:
     rerun.blueprint.Blueprint
     """
     axis = _frequency_axis(*span)
-    views = rrb.Vertical(
-        rrb.TextDocumentView(origin="bode/note", name=title),
+    plots = rrb.Vertical(
         rrb.TimeSeriesView(origin="bode/magnitude", name="magnitude (dB)", axis_x=axis),
         rrb.TimeSeriesView(origin="bode/phase", name="phase (deg)", axis_x=axis),
-        row_shares=[2, 4, 4],
+    )
+    views = rrb.Horizontal(
+        plots,
+        rrb.TextDocumentView(origin="bode/note", name=title),
+        column_shares=list(COLUMN_SHARES),
         name=title,
     )
     panels = (

@@ -38,6 +38,7 @@ from thesis import DC_JOINTS
 
 __all__ = [
     "ArmExtent",
+    "CLASS_COLOURS",
     "JOINT_COLOURS",
     "Logged",
     "Panel",
@@ -72,6 +73,11 @@ JOINT_COLOURS: dict[str, tuple[int, int, int]] = {
     k: tuple(v) for k, v in _PALETTE["joints"].items()
 }
 _OTHER = [tuple(v) for v in _PALETTE["others"]["cycle"]]
+#: Each fitted model class's colour in the Bode figure, ``(name, RGB)``, in its legend's
+#: order (``tasrobot.frequency_plot``: the PNG and the Rerun view).
+CLASS_COLOURS: dict[str, tuple[str, tuple[int, int, int]]] = {
+    k: (v["name"], tuple(v["rgb"])) for k, v in _PALETTE["classes"].items()
+}
 #: The name of the stage that holds every path no declared stage owns.
 OTHER = "other"
 _UNIT_RE = re.compile(r"\((°|°/s|V|s|N|counts|code|%|–|rad)\)")

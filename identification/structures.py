@@ -14,10 +14,13 @@ the data, as MATLAB's ``arxstruc``/``selstruc`` do:
 * :func:`oe_grid` does the same for output-error models of a sampled continuous plant:
   OE(n, n, nk), ``n`` poles and the ``n`` numerator terms that zero-order-hold sampling
   of a strictly proper ``n``-pole plant gives (its ``n − 1`` sampling zeros), each fitted
-  by :func:`identification.pem.estimate` and scored on the validation record simulated
-  from rest (the OE predictor is the simulation), ``d = 2n`` (``2n + 1`` with a constant
-  input offset estimated beside it: a load torque on the joint, e.g. gravity's about the
-  shoulder's axis, docs/decisions.md#zoh-order-selection).
+  by :func:`identification.pem.estimate` and simulated from rest on the validation
+  record, ``d = 2n`` (``2n + 1`` with a constant input offset estimated beside it: a load
+  torque on the joint, e.g. gravity's about the shoulder's axis). A joint integrates, so
+  a load that differs between the records drifts the simulation's error far above what
+  the structures differ by; each is scored on that error's increments, the one-step
+  prediction error of the model with an integrated output disturbance
+  (docs/decisions.md#oe-increments).
 * :func:`select` returns the best-scoring structure by one criterion.
 
 Decisions: the default criterion is MDL (docs/decisions.md#structure-criterion); on a
@@ -143,8 +146,9 @@ def oe_grid(
     -------
     list[StructureScore]
         One row per structure that could be fitted (a fit with an unstable F is left
-        out), ``na = nb = n``; the errors are the validation output minus the model's
-        simulation from rest, the first ``n + nk`` samples left out.
+        out), ``na = nb = n``; the errors are the increments (first differences) of the
+        validation output minus the model's simulation from rest, the first ``n + nk``
+        samples left out.
     """
     x_val, y_val = (np.asarray(v, dtype=float) for v in validation)
     rows = []
@@ -155,7 +159,7 @@ def oe_grid(
             continue
         drive = x_val + (m.offset or 0.0)
         y_hat = scipy.signal.lfilter(np.r_[np.zeros(k), m.b], np.r_[1.0, m.f], drive)
-        rows.append(_criteria(n, n, k, (y_val - y_hat)[n + k :], int(offset)))
+        rows.append(_criteria(n, n, k, np.diff((y_val - y_hat)[n + k :]), int(offset)))
     if not rows:
         raise ValueError("no structure of the grid could be fitted on these records")
     return rows

@@ -87,6 +87,34 @@ def test_the_oe_grid_of_zoh_structures_finds_three_poles_at_ten_ms():
     assert m.loss == pytest.approx(1 / 12, rel=0.15)  # the rounding's variance
 
 
+def test_the_oe_grid_scores_increments_so_a_load_that_differs_between_records_drifts_nothing():
+    """The body's quantised linear model with a constant load (a drive offset) of −0.5
+    code on the estimation record and +0.5 on the validation record: simulated with the
+    estimation's offset the validation error drifts (a ramp through the integrator, its
+    mean square many times the rounding's 1/12); its increments are the rounding's, whose
+    variance is 2/12, and the grid finds OE(3,3,1) (docs/decisions.md#oe-increments)."""
+    from conftest import BODY_PARAMS
+
+    from identification import pem, prbs, refinement, validate, workflow
+
+    lin = workflow.linearised_model(BODY_PARAMS)
+    dt = 0.01
+    truth = refinement.zoh_integrator_model(lin.k, lin.T3, lin.T4, dt)
+
+    def record(rotation, load):
+        x = prbs.prbs_codes(0.5, 4095, rotation)[:1200].astype(float)
+        return x, np.round(validate.simulate(truth, x + load, initial="zero"))
+
+    est, val = record(0, -0.5), record(2048, 0.5)
+    rows = structures.oe_grid(est, val, dt, orders=(2, 3, 4), nk=(1, 2), offset=True)
+    best = structures.select(rows)
+    assert (best.na, best.nb, best.nk) == (3, 3, 1)
+    assert best.loss == pytest.approx(2 / 12, rel=0.15)
+    m = pem.estimate("oe", *est, dt, nk=1, nb=3, nf=3, offset=True)
+    drift = val[1] - scipy.signal.lfilter(np.r_[0.0, m.b], np.r_[1.0, m.f], val[0] + m.offset)
+    assert np.mean(drift[4:] ** 2) > 10 / 12
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("joint", ["body", "elbow"])
 def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_path, joint):
@@ -132,12 +160,13 @@ def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_pa
 
 
 @pytest.mark.slow
-def test_on_the_twins_frictionless_shoulder_an_input_offset_gives_the_three_poles(tmp_path):
+def test_on_the_twins_frictionless_shoulder_an_input_offset_gives_the_true_order(tmp_path):
     """The shoulder carries gravity's torque about its axis (the body's sag tilts it off
-    the fixture's gravity): a drive offset that ramps the output. With the offset
-    estimated, the OE grid finds three poles in at least 9 of ten rotations and the true
-    F within OE(3,3,1)'s intervals in at least 9; the delay ties between 1 and 2 samples
-    (docs/decisions.md#zoh-order-selection)."""
+    the fixture's gravity): a drive offset that ramps the output, and a load that differs
+    between rotations. With the offset estimated and the validation error's increments
+    scored, the OE grid finds OE(3,3,1) in at least 9 of ten rotations and the true F lies
+    within OE(3,3,1)'s intervals in at least 9 (docs/decisions.md#zoh-order-selection,
+    docs/decisions.md#oe-increments)."""
     from identification import pem
     from identification.experiment import run_experiment, thesis_settings
     from twin.modelling.altered import PlantChanges, write_altered_model
@@ -158,10 +187,11 @@ def test_on_the_twins_frictionless_shoulder_an_input_offset_gives_the_three_pole
     )
     true_f = np.poly([1.0, np.exp(-dt / truth.T3), np.exp(-dt / truth.T4)])[1:]
     codes = [(r.input_codes.astype(float), r.output_codes.astype(float)) for r in records]
-    poles = held = 0
+    hits = held = 0
     for seed in range(10):
         rows = structures.oe_grid(codes[seed], codes[(seed + 1) % 10], dt, offset=True)
-        poles += structures.select(rows).na == 3
+        best = structures.select(rows)
+        hits += (best.na, best.nb, best.nk) == (3, 3, 1)
         ci = pem.estimate("oe", *codes[seed], dt, nb=3, nf=3, offset=True).intervals()[3:6]
         held += bool(np.all((ci[:, 0] <= true_f) & (true_f <= ci[:, 1])))
-    assert poles >= 9 and held >= 9
+    assert hits >= 9 and held >= 9

@@ -20,8 +20,9 @@ plant) at §4.7's settings for the joint, the second with the PRBS rotated by 20
 ``aic``, ``fpe`` or ``loss``; ``--na``/``--nb``/``--nk`` bound the grid (inclusive).
 ``--grid oe`` scores the output-error models OE(n, n, nk) that zero-order-hold sampling
 of an ``n``-pole plant gives, ``n`` over ``--na`` and ``nk`` over ``--nk`` (``--nb`` is
-``n``), instead of ARX's (docs/decisions.md#zoh-order-selection); with ``--offset`` each
-is fitted with a constant input offset (a load torque, e.g. gravity's on the shoulder)
+``n``), instead of ARX's (docs/decisions.md#zoh-order-selection), each on the increments
+of its validation error (docs/decisions.md#oe-increments); with ``--offset`` each is
+fitted with a constant input offset (a load torque, e.g. gravity's on the shoulder)
 that also drives its validation simulation. ``--clock`` and
 ``--samples`` set the twin experiments' sampling interval and length (default §4.7's).
 """

@@ -115,6 +115,22 @@ def test_the_oe_grid_scores_increments_so_a_load_that_differs_between_records_dr
     assert np.mean(drift[4:] ** 2) > 10 / 12
 
 
+def test_on_a_simulated_oe_system_the_oe_grid_finds_the_true_order_in_nine_of_ten_seeds():
+    """A ZOH-sampled 1/((0.05 s + 1)(0.2 s + 1)) at 10 ms (OE(2,2,1), no integrator), white
+    output noise, ten seeds: scored on the increments the grid still finds its order."""
+    dt = 0.01
+    num, den, _ = scipy.signal.cont2discrete(([1.0], np.polymul([0.05, 1], [0.2, 1])), dt)
+    hits = 0
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        u = rng.choice([-1.0, 1.0], 1600)
+        y = scipy.signal.lfilter(np.ravel(num), den, u) + 0.01 * rng.standard_normal(u.size)
+        est, val = (u[:800], y[:800]), (u[800:], y[800:])
+        best = structures.select(structures.oe_grid(est, val, dt, orders=(1, 2, 3)))
+        hits += (best.na, best.nb, best.nk) == (2, 2, 1)
+    assert hits >= 9
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("joint", ["body", "elbow"])
 def test_on_the_twins_frictionless_joint_the_oe_grid_finds_the_true_order(tmp_path, joint):

@@ -36,7 +36,7 @@ from pathlib import Path
 import thesis
 from files import write_text
 from records import Record
-from tasrobot import measure_control, measure_coverage
+from tasrobot import measure_control, measure_coverage, measure_structures
 from tasrobot.bench import profiles
 
 __all__ = [
@@ -1127,6 +1127,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("profiles", "Where the waits go: profiles against bare MuJoCo", profiles.sections),
     Topic("fidelity", "The thesis reproduced: chs 3-7 item by item", _fidelity),
     Topic("coverage", "Identification on altered plants: coverage", measure_coverage.measure),
+    Topic("structures", "Structures chosen on the frictionless joints", measure_structures.measure),
 )
 
 

@@ -95,6 +95,7 @@ nav:
       - The thesis reproduced: measurements/fidelity.md
       - Profiles: measurements/profiles.md
       - Coverage on altered plants: measurements/coverage.md
+      - Structures chosen: measurements/structures.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

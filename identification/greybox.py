@@ -263,6 +263,7 @@ class GreyboxResult(Record):
     """The fitted physical parameters, their intervals and the linear model they imply."""
 
     parameters: dict[str, unc.Interval]
+    #: The fit's start (its drive offset too).
     start: GreyboxValues
     fitted: JointParameters
     linear_k: float
@@ -548,7 +549,7 @@ def fit_greybox(
     sim = prob.simulated(sol.x)
     return GreyboxResult(
         parameters=params,
-        start=v0,
+        start=replace(v0, drive_offset_v=float(phi0[-1])),
         fitted=fitted,
         linear_k=k,
         linear_T3=t3,
@@ -648,6 +649,12 @@ def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
         return f"{name} start: {type(exc).__name__}: {exc}"
 
 
+def _start_inside(fit: GreyboxResult) -> bool:
+    """Does ``fit``'s own start lie within its 95 % interval of every parameter (the fit
+    moved from its start by less than the record resolves)?"""
+    return _inside(fit)(vector_of(fit.start))
+
+
 def _inside(fit: GreyboxResult) -> Callable[[np.ndarray], bool]:
     """Does a parameter vector lie within ``fit``'s 95 % interval of every parameter?"""
 
@@ -705,7 +712,8 @@ def fit_greybox_restarting(
         given = ("black-box" if model_first else "given", start_values)
         starts = [starts[0], given] if model_first else [given, starts[0]]
     first = _attempt(record, start, starts[0][1], starts[0][0], on_iteration)
-    if len(starts) == 1 or (not isinstance(first, str) and first.residuals_white):
+    settled = not isinstance(first, str) and (first.residuals_white or _start_inside(first))
+    if len(starts) == 1 or settled:
         if isinstance(first, str):
             raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first

@@ -343,6 +343,7 @@ class _FakeFit:
     wall_s: float = 0.0
     parameters: dict | None = None
     rollouts: int = 6
+    start: object = None  # GreyboxValues; None: outside every interval
 
 
 def test_a_start_whose_fit_breaks_down_falls_back_and_none_is_one_error(monkeypatch):
@@ -391,6 +392,7 @@ def test_the_second_start_ends_inside_the_first_fits_intervals(monkeypatch):
         return _FakeFit("black-box", residuals_white=False, cost=1.0, rollouts=4)
 
     monkeypatch.setattr(greybox, "fit_greybox", fit)
+    monkeypatch.setattr(greybox, "_start_inside", lambda fit: False)
     p = JointParameters(**_FROZEN_BODY)
     got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
     assert got.start_name == "model" and tried == ["model", "black-box"]
@@ -401,6 +403,36 @@ def test_the_second_start_ends_inside_the_first_fits_intervals(monkeypatch):
     first, tried[:] = replace(first, residuals_white=True), []
     assert greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p)) is first
     assert tried == ["model"]
+
+
+def test_a_fit_that_stays_within_its_intervals_of_its_start_needs_no_second_start(monkeypatch):
+    """Failed residual tests: a first fit whose own start lies inside its 95 % interval
+    of every parameter is kept without the second start; one whose start lies outside
+    any one of them (here the Coulomb level, or the drive offset) gets the second."""
+    from identification.uncertainty import Interval
+    from twin.modelling.single_joint import GreyboxValues
+
+    box = {n: Interval(1.0, 0.1, (0.9, 1.1)) for n in PARAMETER_NAMES}
+    tried = []
+
+    def fit(record, start, *, start_values, on_iteration, start_name, stop_inside=None):
+        tried.append(start_name)
+        if start_name == "model":
+            return first
+        return _FakeFit("black-box", residuals_white=False, cost=1.0, rollouts=4)
+
+    monkeypatch.setattr(greybox, "fit_greybox", fit)
+    p = JointParameters(**_FROZEN_BODY)
+    for start, second in (
+        (GreyboxValues(1.05, 0.95, 1.0, 1.0, 1.0), False),
+        (GreyboxValues(1.05, 0.95, 1.0, 1.2, 1.0), True),
+        (GreyboxValues(1.0, 1.0, 1.0, 1.0, 0.0), True),
+    ):
+        first = _FakeFit("model", residuals_white=False, cost=2.0, parameters=box, start=start)
+        tried[:] = []
+        got = greybox.fit_greybox_restarting(None, p, start_values=greybox.grey_values(p))
+        assert tried == (["model", "black-box"] if second else ["model"])
+        assert got.start_name == ("black-box" if second else "model")
 
 
 def test_a_fit_that_meets_its_bound_unconverged_fails_and_one_within_it_does_not():

@@ -21,11 +21,13 @@ rest only for a point the solver keeps. Started from the model's own values (the
 ``--model``: the grey-box's physical starting point). Known limit: viscous damping and
 the Coulomb level trade against each other (both take drive from a moving joint), and a
 start well off on both lands in a local minimum (b and F_c far off, complex poles, a
-lower fit), each time with failed residual tests. So when the tests fail the fit is
-started again from the black-box model's J, b, L (:func:`start_from_linear`, eq. 4.2-1
-inverted) and the lower cost kept; that second fit ends as soon as it reaches the first
-fit's 95 % intervals, where it has found the same fit (:func:`fit_greybox_restarting`;
-``start`` in the JSON; docs/decisions.md#greybox-speed-floor).
+lower fit), each time with failed residual tests, and its fit leaves the start far
+behind. So when the tests fail and the fit's own start lies outside its 95 % intervals,
+the fit is started again from the black-box model's J, b, L (:func:`start_from_linear`,
+eq. 4.2-1 inverted) and the lower cost kept; that second fit ends as soon as it reaches
+the first fit's 95 % intervals, where it has found the same fit
+(:func:`fit_greybox_restarting`; ``start`` in the JSON;
+docs/decisions.md#greybox-speed-floor).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given
 the record's start angle, and its levels are set from the angle every 5 ms as the twin
@@ -674,14 +676,16 @@ def fit_greybox_restarting(
     model_first: bool = True,
 ) -> GreyboxResult:
     """:func:`fit_greybox` from the model's own values (``start``) and, when its residual
-    tests fail or the fit fails, again from ``start_values`` (the black-box's J, b, L),
-    keeping the lower cost; the second fit ends as soon as it evaluates a point within
-    the first fit's 95 % intervals (it has found the same fit: the first is kept).
+    tests fail with its own start outside its 95 % intervals, or the fit fails, again
+    from ``start_values`` (the black-box's J, b, L), keeping the lower cost; the second
+    fit ends as soon as it evaluates a point within the first fit's 95 % intervals (it
+    has found the same fit: the first is kept).
 
     Evidence: a start well off lands in a local minimum, each time with failed residual
-    tests, and never with passed ones (module docstring); fits from the two starts that
-    converge to the same minimum agree far inside its intervals
-    (docs/decisions.md#greybox-speed-floor).
+    tests, and never with passed ones, and far from its start (module docstring); a fit
+    that stays within its intervals of its start has not left it for another valley, and
+    fits from the two starts that converge to the same minimum agree far inside its
+    intervals (docs/decisions.md#greybox-speed-floor).
 
     Parameters
     ----------
@@ -737,9 +741,10 @@ def fit_greybox_from_blackbox(
     t4: float | None,
     on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
-    """The grey-box fit from the model's own values and, when its residual tests fail,
-    from the black-box model's J, b, L, the better kept (:func:`fit_greybox_restarting`);
-    a start the caller gives is fitted first, the model's second.
+    """The grey-box fit from the model's own values and, when its residual tests fail and
+    it left its start behind, from the black-box model's J, b, L, the better kept
+    (:func:`fit_greybox_restarting`); a start the caller gives is fitted first, the
+    model's second.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@
   constants within 10 % of the twin's linearised model and of eqs 4.7-5; gain within
   20 % of G_id × the step-test k).
 * :func:`greybox_bench` — the friction-aware grey-box stage of ``identify``
-  (:mod:`identification.greybox`, both starts as the workflow runs them) on the body's
+  (:mod:`identification.greybox`, its starts as the workflow runs them) on the body's
   record at the thesis's settings (4,095 samples, 204.75 s simulated), the experiment
   excluded: ``identification_greybox_wall_s`` (target ≤ 30 s, judged on one free core)
   and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two: the fit's
@@ -23,7 +23,8 @@
 * :func:`identify_bench` — the default ``tasrobot identify --joint body`` on a fresh twin
   (:func:`identification.workflow.identify_joint` as the command calls it: the
   experiment, the fresh validation record, the step test, the black-box, the grey-box
-  from both starts when the first one's residual tests fail, and the validation):
+  (the second start when the first fit's residual tests fail and it left its start
+  behind), and the validation):
   ``identify_joint_wall_s`` (target ≤ 15 s on two free cores) and its CPU seconds.
 """
 
@@ -135,10 +136,11 @@ def bare_seconds(simulated_s: float) -> float:
 def greybox_bench() -> dict:
     """Wall and CPU time of the grey-box stage of ``identify`` on the body's §4.7 record
     (:func:`identification.greybox.fit_greybox_from_blackbox`: from the model's values,
-    then from the black-box's when the residual tests fail), with its evaluations, the
-    rollouts of both starts' fits, the simulated seconds they stepped and the physics
-    floor: bare ``mj_step`` of the one-joint model for those steps, measured in the same
-    run (CPU seconds, and over the two cores the rollouts share)."""
+    then from the black-box's when the residual tests fail and the fit left its start
+    behind), with its evaluations, the rollouts of every start's fit, the simulated
+    seconds they stepped and the physics floor: bare ``mj_step`` of the one-joint model
+    for those steps, measured in the same run (CPU seconds, and over the two cores the
+    rollouts share)."""
     from identification.experiment import run_experiment, thesis_settings
     from identification.greybox import fit_greybox_from_blackbox
     from identification.workflow import analyse_record

@@ -435,6 +435,24 @@ def test_a_fit_that_stays_within_its_intervals_of_its_start_needs_no_second_star
         assert got.start_name == ("black-box" if second else "model")
 
 
+@pytest.mark.slow
+def test_on_the_committed_body_at_the_thesis_settings_the_model_start_alone_is_fitted():
+    """The body's §4.7 record: the fit from the model's values fails its residual tests
+    (the one-joint plant's discrepancy) with the model's values inside its intervals,
+    so no evaluation is spent on the black-box start."""
+    from identification.workflow import analyse_record
+
+    rec = run_experiment(Twin(), thesis_settings("body"))
+    form = analyse_record(rec, step_test=False).form
+    seen = []
+    g = greybox.fit_greybox_from_blackbox(
+        rec, None, None, k=form.k, t3=form.T3, t4=form.T4, on_iteration=seen.append
+    )
+    assert not g.residuals_white and greybox._start_inside(g)
+    assert {it.start for it in seen} == {"model"} and g.start_name == "model"
+    assert len(seen) == g.evaluations
+
+
 def test_a_fit_that_meets_its_bound_unconverged_fails_and_one_within_it_does_not():
     """The altered plant's record: converged within the default bound (the frozen case),
     cut at three evaluations it raises GreyboxUnconverged instead of reporting the point

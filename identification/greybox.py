@@ -21,11 +21,13 @@ rest only for a point the solver keeps. Started from the model's own values (the
 ``--model``: the grey-box's physical starting point). Known limit: viscous damping and
 the Coulomb level trade against each other (both take drive from a moving joint), and a
 start well off on both lands in a local minimum (b and F_c far off, complex poles, a
-lower fit), each time with failed residual tests. So when the tests fail the fit is
-started again from the black-box model's J, b, L (:func:`start_from_linear`, eq. 4.2-1
-inverted) and the lower cost kept; that second fit ends as soon as it reaches the first
-fit's 95 % intervals, where it has found the same fit (:func:`fit_greybox_restarting`;
-``start`` in the JSON; docs/decisions.md#greybox-speed-floor).
+lower fit), each time with failed residual tests, and its fit leaves the start far
+behind. So when the tests fail and the fit's own start lies outside its 95 % intervals,
+the fit is started again from the black-box model's J, b, L (:func:`start_from_linear`,
+eq. 4.2-1 inverted) and the lower cost kept; that second fit ends as soon as it reaches
+the first fit's 95 % intervals, where it has found the same fit
+(:func:`fit_greybox_restarting`; ``start`` in the JSON;
+docs/decisions.md#greybox-speed-floor).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
 and Coulomb levels rise around the body's tight spot) is followed: the plant is given
 the record's start angle, and its levels are set from the angle every 5 ms as the twin
@@ -263,6 +265,7 @@ class GreyboxResult(Record):
     """The fitted physical parameters, their intervals and the linear model they imply."""
 
     parameters: dict[str, unc.Interval]
+    #: The fit's start (its drive offset too).
     start: GreyboxValues
     fitted: JointParameters
     linear_k: float
@@ -548,7 +551,7 @@ def fit_greybox(
     sim = prob.simulated(sol.x)
     return GreyboxResult(
         parameters=params,
-        start=v0,
+        start=replace(v0, drive_offset_v=float(phi0[-1])),
         fitted=fitted,
         linear_k=k,
         linear_T3=t3,
@@ -648,6 +651,12 @@ def _attempt(record, start, start_values, name, on_iteration, stop_inside=None):
         return f"{name} start: {type(exc).__name__}: {exc}"
 
 
+def _start_inside(fit: GreyboxResult) -> bool:
+    """Does ``fit``'s own start lie within its 95 % interval of every parameter (the fit
+    moved from its start by less than the record resolves)?"""
+    return _inside(fit)(vector_of(fit.start))
+
+
 def _inside(fit: GreyboxResult) -> Callable[[np.ndarray], bool]:
     """Does a parameter vector lie within ``fit``'s 95 % interval of every parameter?"""
 
@@ -667,14 +676,16 @@ def fit_greybox_restarting(
     model_first: bool = True,
 ) -> GreyboxResult:
     """:func:`fit_greybox` from the model's own values (``start``) and, when its residual
-    tests fail or the fit fails, again from ``start_values`` (the black-box's J, b, L),
-    keeping the lower cost; the second fit ends as soon as it evaluates a point within
-    the first fit's 95 % intervals (it has found the same fit: the first is kept).
+    tests fail with its own start outside its 95 % intervals, or the fit fails, again
+    from ``start_values`` (the black-box's J, b, L), keeping the lower cost; the second
+    fit ends as soon as it evaluates a point within the first fit's 95 % intervals (it
+    has found the same fit: the first is kept).
 
     Evidence: a start well off lands in a local minimum, each time with failed residual
-    tests, and never with passed ones (module docstring); fits from the two starts that
-    converge to the same minimum agree far inside its intervals
-    (docs/decisions.md#greybox-speed-floor).
+    tests, and never with passed ones, and far from its start (module docstring); a fit
+    that stays within its intervals of its start has not left it for another valley, and
+    fits from the two starts that converge to the same minimum agree far inside its
+    intervals (docs/decisions.md#greybox-speed-floor).
 
     Parameters
     ----------
@@ -705,7 +716,8 @@ def fit_greybox_restarting(
         given = ("black-box" if model_first else "given", start_values)
         starts = [starts[0], given] if model_first else [given, starts[0]]
     first = _attempt(record, start, starts[0][1], starts[0][0], on_iteration)
-    if len(starts) == 1 or (not isinstance(first, str) and first.residuals_white):
+    settled = not isinstance(first, str) and (first.residuals_white or _start_inside(first))
+    if len(starts) == 1 or settled:
         if isinstance(first, str):
             raise GreyboxFailure(f"the grey-box fit failed ({first})")
         return first
@@ -729,9 +741,10 @@ def fit_greybox_from_blackbox(
     t4: float | None,
     on_iteration: IterationCallback | None = None,
 ) -> GreyboxResult:
-    """The grey-box fit from the model's own values and, when its residual tests fail,
-    from the black-box model's J, b, L, the better kept (:func:`fit_greybox_restarting`);
-    a start the caller gives is fitted first, the model's second.
+    """The grey-box fit from the model's own values and, when its residual tests fail and
+    it left its start behind, from the black-box model's J, b, L, the better kept
+    (:func:`fit_greybox_restarting`); a start the caller gives is fitted first, the
+    model's second.
 
     Parameters
     ----------

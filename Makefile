@@ -10,7 +10,8 @@ DOCS_STAMP := $(VENV)/.docs-installed
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): $(BIN)/python pyproject.toml
+# the install builds the one C module, twin._servo_loop (setup.py): a changed source rebuilds it
+$(STAMP): $(BIN)/python pyproject.toml setup.py twin/_servo_loop.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null

@@ -56,6 +56,7 @@ __all__ = [
     "DEFAULT_SATURATION_V",
     "DEFAULT_LAG_S",
     "DEFAULT_IDENTIFICATION_GAIN",
+    "BoardServo",
     "ServoChannel",
     "GripperDrive",
     "AnalogBoard",
@@ -240,6 +241,67 @@ class GripperDrive:
         return 0.0
 
 
+class BoardServo:
+    """The powered board's three channel updates as one callable (`AnalogBoard.servo_function`).
+
+    ``servo(p0, p1, p2)`` returns the three armature voltages (V) for the pot voltages
+    (V), reading the references and Lab Master DAC volts from the live sequences at each
+    call. `compiled_inputs` hands the same channels and sequences to the compiled loop
+    (`twin.servo_loop`, docs/decisions.md#compiled-servo), which does the same arithmetic.
+
+    Parameters
+    ----------
+    channels
+        The board's three :class:`ServoChannel` s.
+    references_v, lab_dac_v
+        The joint DACs' (three) and the Lab Master DACs' (two) outputs, V: live sequences.
+    """
+
+    __slots__ = ("channels", "references_v", "lab_dac_v", "_servo")
+
+    def __init__(
+        self,
+        channels: tuple[ServoChannel, ServoChannel, ServoChannel],
+        references_v: Sequence[float],
+        lab_dac_v: Sequence[float],
+    ):
+        self.channels = channels
+        self.references_v = references_v
+        self.lab_dac_v = lab_dac_v
+        c0, c1, c2 = channels
+        u0, u1, u2 = c0.update, c1.update, c2.update
+        refs, dac = references_v, lab_dac_v
+
+        def servo(p0: float, p1: float, p2: float) -> tuple[float, float, float]:
+            return (
+                u0(refs[0], p0, dac[c0.identification_dac]),
+                u1(refs[1], p1, dac[c1.identification_dac]),
+                u2(refs[2], p2, dac[c2.identification_dac]),
+            )
+
+        self._servo = servo
+
+    def __call__(self, p0: float, p1: float, p2: float) -> tuple[float, float, float]:
+        return self._servo(p0, p1, p2)
+
+    @property
+    def python(self) -> Callable[[float, float, float], tuple[float, float, float]]:
+        """The Python evaluation itself (the reference loop calls it directly)."""
+        return self._servo
+
+    @property
+    def compiled_inputs(self):
+        """``(channels, references_v, lab_dac_v)`` for the compiled loop, or ``None``.
+
+        ``None`` when a channel is not a plain :class:`ServoChannel` (a subclass may
+        change ``update``, which the compiled loop does not model): such a board runs
+        on the Python loop.
+        """
+        if any(type(ch) is not ServoChannel for ch in self.channels):
+            return None
+        return self.channels, self.references_v, self.lab_dac_v
+
+
 class AnalogBoard:
     """Three :class:`ServoChannel` s and the :class:`GripperDrive`.
 
@@ -392,13 +454,14 @@ class AnalogBoard:
 
     def servo_function(
         self, references_v: Sequence[float], lab_dac_v: Sequence[float]
-    ) -> Callable[[float, float, float], tuple[float, float, float]]:
+    ) -> BoardServo:
         """`update` of a powered board as one function of the three pot voltages.
 
         ``references_v`` and ``lab_dac_v`` are the live sequences the board reads (the
         interface board's joint DAC volts, the Lab Master's DAC volts), looked up at each
         call; the channels' bound ``update`` methods are fetched once (the channels are
-        never replaced). For the scheduler, which calls it every board period.
+        never replaced). For the scheduler, which calls it every board period, and for
+        the compiled loop, which reads the same channels and buffers (`BoardServo`).
 
         Parameters
         ----------
@@ -409,22 +472,11 @@ class AnalogBoard:
 
         Returns
         -------
-        callable
+        BoardServo
             ``servo(body, shoulder, elbow pot volts) -> armature volts`` (V), exactly
             :meth:`update` of a powered board on the buffers' present values.
         """
-        c0, c1, c2 = self.channels
-        u0, u1, u2 = c0.update, c1.update, c2.update
-        refs, dac = references_v, lab_dac_v
-
-        def servo(p0: float, p1: float, p2: float) -> tuple[float, float, float]:
-            return (
-                u0(refs[0], p0, dac[c0.identification_dac]),
-                u1(refs[1], p1, dac[c1.identification_dac]),
-                u2(refs[2], p2, dac[c2.identification_dac]),
-            )
-
-        return servo
+        return BoardServo(tuple(self.channels), references_v, lab_dac_v)
 
     def gripper_voltage(self, register: int) -> float:
         """Gripper motor voltage for the 2-bit register.

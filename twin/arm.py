@@ -101,6 +101,7 @@ import mujoco
 import numpy as np
 
 from thesis import DC_JOINTS, JOINTS, WRIST_JOINTS
+from twin import servo_loop
 from twin.drive_offset import drive_offsets
 from twin.mjcf.numerics import numeric_values
 from twin.mjcf.paths import scene_path
@@ -573,24 +574,64 @@ class Arm:
         self.servo_stepper(servo)(first, period, count)
 
     def servo_stepper(
-        self, servo: Callable[[float, float, float], tuple[float, float, float]]
+        self,
+        servo: Callable[[float, float, float], tuple[float, float, float]],
+        *,
+        compiled: bool | None = None,
     ) -> Callable[[int, int, int], None]:
         """`step_servo` with ``servo`` bound: ``run(first, period, count)``.
 
-        What the stretch looks up (the model, MuJoCo's buffers, the joints' addresses, pot
-        scales and drive limits, none of which an arm ever replaces) is fetched here once,
-        so a scheduler serving one board event at a time pays no set-up per call; the
-        static-friction grid position and the damage threshold are read at each call.
+        The analog board's servo (`twin.analog_board.AnalogBoard.servo_function`) runs on
+        the compiled loop (`twin.servo_loop`, docs/decisions.md#compiled-servo): the same
+        operations on the same values in the same order, bit for bit, in one C call per
+        stretch. Any other ``servo``, a board with a channel the loop does not model
+        (`twin.analog_board.BoardServo.compiled_inputs`), ``compiled=False`` or
+        ``TASROBOT_SERVO=python`` in the environment take the Python reference loop.
 
         Parameters
         ----------
         servo
             ``servo(body, shoulder, elbow pot volts) -> armature volts`` (V).
+        compiled
+            ``None``: the compiled loop where it applies; ``False``: the Python
+            reference; ``True``: the compiled loop or an error.
 
         Returns
         -------
         callable
             ``run(first, period, count)``, as `step_servo` (timesteps).
+        """
+        inputs = getattr(servo, "compiled_inputs", None)
+        if compiled is None:
+            compiled = inputs is not None and not servo_loop.python_reference_selected()
+        if not compiled:
+            return self._python_stepper(getattr(servo, "python", servo))
+        if inputs is None:
+            raise ValueError("the compiled loop runs the analog board's servo_function only")
+        return self._compiled_stepper(*inputs)
+
+    def _compiled_stepper(
+        self, channels, references_v, lab_dac_v
+    ) -> Callable[[int, int, int], None]:
+        """The compiled loop's ``run`` over this arm and the board's channels and buffers."""
+        rows = self._static_rows
+        indices = [*self._qadr[:3], *self._cadr[:3], self._tension_adr, self._static_chunk]
+        values = [*self._pot_mid, *self._pot_gain, *self._clo[:3], *self._chi[:3]]
+        for adr, badr, cadr, base, c, edge, inv_flank, rise, ratio in rows:
+            indices += [adr, badr, cadr]
+            values += [base, c, edge, inv_flank, rise, ratio]
+        loop = servo_loop.build_loop(self, channels, references_v, lab_dac_v, indices, values)
+        return loop.run
+
+    def _python_stepper(
+        self, servo: Callable[[float, float, float], tuple[float, float, float]]
+    ) -> Callable[[int, int, int], None]:
+        """The Python reference loop of `servo_stepper` (what the compiled loop must equal).
+
+        What the stretch looks up (the model, MuJoCo's buffers, the joints' addresses, pot
+        scales and drive limits, none of which an arm ever replaces) is fetched here once,
+        so a scheduler serving one board event at a time pays no set-up per call; the
+        static-friction grid position and the damage threshold are read at each call.
         """
         m, d, chunk = self.model, self.data, self._static_chunk
         q, ctrl, sensor, tension = self._qpos_mv, self._ctrl_mv, self._sensor_mv, self._tension_adr

@@ -1,0 +1,449 @@
+/* The twin's servo loop compiled: a stretch of analog-board events in one call
+ * (thesis §3.1 the board, ch. 5 its channels, §4.2/§4.5 identification mode).
+ *
+ * `Loop.run(first, period, count)` does what `twin.arm.Arm.servo_stepper`'s Python
+ * reference does with the analog board's `servo_function`: step `first` timesteps, then
+ * `count` times read the three pots, evaluate the three servo channels
+ * (`twin.analog_board.ServoChannel.update`), clip and set the drives, and step `period`
+ * timesteps more before the next evaluation; with the static-friction grid updates of
+ * twin-side addition 3 before the timesteps they fall on and the damage latch of
+ * addition 1 after each stretch of steps. The same double operations in the same order as
+ * the Python (built with -O2 -ffp-contract=off: no fused multiply-adds), so the results
+ * are the Python path's bit for bit (tests/test_servo_loop.py compares them with ==).
+ *
+ * `mj_step` is the wheel's libmujoco's own, its address handed over from `ctypes` by
+ * `twin.servo_loop`, called on the same mjModel/mjData the Python bindings hold; as the
+ * bindings' `mj_step` does, the stepping runs without the GIL and a MuJoCo error is caught
+ * through a thread-local log handler and raised as `mujoco.FatalError` (the arm is then in
+ * the state of the failed step; the stretch's counters and channel states are not stored).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <string.h>
+
+#ifndef SERVO_LOOP_SHA256
+#define SERVO_LOOP_SHA256 "unknown"
+#endif
+
+/* MuJoCo's log message (include/mujoco/mjtype.h, mjLogMessage): level and subject used. */
+typedef struct {
+    int level;
+    int topic;
+    char subject[1024];
+    const char *body;
+    const char *func;
+    const char *file;
+    int line;
+    int timestamp;
+} LogMessage;
+
+#define LOG_ERROR 0 /* mjLOG_ERROR */
+
+typedef void (*step_fn)(const void *m, void *d);
+typedef void (*log_fn)(const LogMessage *msg);
+typedef log_fn (*set_tls_fn)(log_fn handler);
+typedef log_fn (*get_global_fn)(void);
+
+/* One DC joint's static-friction row (Arm._static_rows). */
+typedef struct {
+    Py_ssize_t qadr, badr, cadr;
+    double base, centre, edge, inv_flank, rise, ratio;
+} StaticRow;
+
+/* One servo channel's parameters and state for a stretch (ServoChannel's fields). */
+typedef struct {
+    int identification;
+    double id_gain, id_dac_v, qp, qn, gain, r, r1, a, a1, x, ref;
+    double e, u, v; /* error_v, amplified_v, armature_v of the last evaluation */
+} Channel;
+
+/* A stretch's arguments and the arm's counters it reads and returns. */
+typedef struct {
+    long s, period, count, left;
+    double threshold;
+    int damaged;
+} Work;
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *arm, *model, *data, *channels, *refs, *dacs, *fatal;
+    const void *m;
+    void *d;
+    step_fn step;
+    set_tls_fn set_tls;
+    get_global_fn get_global;
+    double *qpos, *ctrl, *sensor, *bias;
+    Py_ssize_t qadr[3], cadr[3], tension;
+    long chunk;
+    double mid[3], pot_gain[3], lo[3], hi[3];
+    StaticRow rows[3];
+} Loop;
+
+static PyObject *S_ident, *S_id_gain, *S_id_dac, *S_qp, *S_qn, *S_gain, *S_r, *S_r1, *S_a,
+    *S_a1, *S_x, *S_e, *S_u, *S_v, *S_left, *S_threshold, *S_damaged;
+
+static _Thread_local jmp_buf error_jump;
+static _Thread_local char error_text[1100];
+static _Thread_local log_fn forward_handler;
+
+static void on_log(const LogMessage *msg) {
+    if (msg->level != LOG_ERROR) {
+        if (forward_handler != NULL) forward_handler(msg);
+        return;
+    }
+    if (msg->func != NULL)
+        snprintf(error_text, sizeof error_text, "%s: %s", msg->func, msg->subject);
+    else
+        snprintf(error_text, sizeof error_text, "%s", msg->subject);
+    longjmp(error_jump, 1);
+}
+
+/* Twin-side addition 3 (Arm._update_static_friction): each DC motor's LuGre static level
+ * from its joint angle, the Coulomb level in proportion. */
+static void update_static(const Loop *L) {
+    for (int k = 0; k < 3; k++) {
+        const StaticRow *w = &L->rows[k];
+        double u = L->qpos[w->qadr] - w->centre;
+        double x = (w->edge - (u >= 0.0 ? u : -u)) * w->inv_flank;
+        double level;
+        if (x <= 0.0)
+            level = w->base;
+        else if (x >= 1.0)
+            level = w->base + w->rise;
+        else
+            level = w->base + w->rise * x * x * (3.0 - 2.0 * x);
+        L->bias[w->badr] = level;
+        L->bias[w->cadr] = level * w->ratio;
+    }
+}
+
+/* ServoChannel.update: one board period of one channel; returns the armature voltage. */
+static double channel_update(Channel *c, double pot_v) {
+    double qp = c->qp, qn = c->qn;
+    if (c->identification) {
+        double u = c->id_gain * c->id_dac_v;
+        double v = u > qp ? qp : (u < qn ? qn : u);
+        c->e = 0.0;
+        c->u = v;
+        c->v = v;
+        return v;
+    }
+    double e = c->ref - pot_v;
+    double u = c->gain * e;
+    u = u > qp ? qp : (u < qn ? qn : u);
+    double x = c->x;
+    double w = c->r * u + c->r1 * x;
+    c->x = c->a * x + c->a1 * u;
+    double v = w > qp ? qp : (w < qn ? qn : w);
+    c->e = e;
+    c->u = u;
+    c->v = v;
+    return v;
+}
+
+/* The stepping and evaluations of a stretch (no Python object touched: runs without the
+ * GIL); the counters come in and go back out through *wk. */
+static __attribute__((noinline)) void stretch(const Loop *L, Channel *ch, Work *wk) {
+    const void *m = L->m;
+    void *d = L->d;
+    long s = wk->s, left = wk->left;
+    const double threshold = wk->threshold;
+    int damaged = 0;
+    for (long k = 0; k < wk->count; k++) {
+        for (long i = 0; i < s; i++) {
+            if (left == 0) {
+                update_static(L);
+                left = L->chunk;
+            }
+            L->step(m, d);
+            left -= 1;
+        }
+        if (s > 0 && L->sensor[L->tension] > threshold) damaged = 1;
+        for (int j = 0; j < 3; j++) {
+            double p = (L->qpos[L->qadr[j]] - L->mid[j]) * L->pot_gain[j];
+            double v = channel_update(&ch[j], p);
+            L->ctrl[L->cadr[j]] = v < L->lo[j] ? L->lo[j] : (v > L->hi[j] ? L->hi[j] : v);
+        }
+        s = wk->period;
+    }
+    wk->left = left;
+    wk->damaged = damaged;
+}
+
+static int get_double(PyObject *obj, PyObject *name, double *out) {
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int get_item(PyObject *seq, Py_ssize_t i, double *out) {
+    PyObject *v = PySequence_GetItem(seq, i);
+    if (v == NULL) return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* A channel's parameters and state, and the references and DAC volts it reads. */
+static int load_channel(const Loop *L, int j, Channel *c) {
+    PyObject *obj = PyTuple_GET_ITEM(L->channels, j);
+    PyObject *flag = PyObject_GetAttr(obj, S_ident);
+    if (flag == NULL) return -1;
+    c->identification = PyObject_IsTrue(flag);
+    Py_DECREF(flag);
+    if (c->identification < 0) return -1;
+    PyObject *dac = PyObject_GetAttr(obj, S_id_dac);
+    if (dac == NULL) return -1;
+    Py_ssize_t k = PyNumber_AsSsize_t(dac, PyExc_IndexError);
+    Py_DECREF(dac);
+    if (k == -1 && PyErr_Occurred()) return -1;
+    if (get_item(L->dacs, k, &c->id_dac_v) || get_item(L->refs, j, &c->ref)) return -1;
+    if (get_double(obj, S_id_gain, &c->id_gain) || get_double(obj, S_qp, &c->qp) ||
+        get_double(obj, S_qn, &c->qn) || get_double(obj, S_gain, &c->gain) ||
+        get_double(obj, S_r, &c->r) || get_double(obj, S_r1, &c->r1) ||
+        get_double(obj, S_a, &c->a) || get_double(obj, S_a1, &c->a1) ||
+        get_double(obj, S_x, &c->x))
+        return -1;
+    return 0;
+}
+
+static int set_double(PyObject *obj, PyObject *name, double value) {
+    PyObject *v = PyFloat_FromDouble(value);
+    if (v == NULL) return -1;
+    int rc = PyObject_SetAttr(obj, name, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/* The channels' state after the last evaluation, back into the channel objects. */
+static int store_channel(const Loop *L, int j, const Channel *c) {
+    PyObject *obj = PyTuple_GET_ITEM(L->channels, j);
+    if (!c->identification && set_double(obj, S_x, c->x)) return -1;
+    return set_double(obj, S_e, c->e) || set_double(obj, S_u, c->u) ||
+                   set_double(obj, S_v, c->v)
+               ? -1
+               : 0;
+}
+
+/* The arm's grid position and damage latch after a stretch (Arm._static_left, _damaged). */
+static int store_arm(const Loop *L, const Work *wk) {
+    PyObject *left = PyLong_FromLong(wk->left);
+    if (left == NULL) return -1;
+    int rc = PyObject_SetAttr(L->arm, S_left, left);
+    Py_DECREF(left);
+    if (rc == 0 && wk->damaged) rc = PyObject_SetAttr(L->arm, S_damaged, Py_True);
+    return rc;
+}
+
+static int start_work(Loop *L, PyObject *const *args, Py_ssize_t nargs, Work *wk) {
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "run(first, period, count) takes three integers");
+        return -1;
+    }
+    wk->s = PyLong_AsLong(args[0]);
+    wk->period = PyLong_AsLong(args[1]);
+    wk->count = PyLong_AsLong(args[2]);
+    if (PyErr_Occurred()) return -1;
+    if (wk->s < 0 || wk->period < 1 || wk->count < 0) {
+        PyErr_Format(PyExc_ValueError,
+                     "need first >= 0, period >= 1, count >= 0, got (%ld, %ld, %ld)", wk->s,
+                     wk->period, wk->count);
+        return -1;
+    }
+    PyObject *left = PyObject_GetAttr(L->arm, S_left);
+    if (left == NULL) return -1;
+    wk->left = PyLong_AsLong(left);
+    Py_DECREF(left);
+    if (wk->left == -1 && PyErr_Occurred()) return -1;
+    wk->damaged = 0;
+    return get_double(L->arm, S_threshold, &wk->threshold);
+}
+
+static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    Work wk;
+    Channel ch[3];
+    if (start_work(L, args, nargs, &wk)) return NULL;
+    for (int j = 0; j < 3; j++)
+        if (load_channel(L, j, &ch[j])) return NULL;
+    int failed = 0;
+    Py_BEGIN_ALLOW_THREADS
+    log_fn prev = L->set_tls(on_log);
+    log_fn old_forward = forward_handler;
+    forward_handler = prev != NULL ? prev : L->get_global();
+    if (setjmp(error_jump) == 0)
+        stretch(L, ch, &wk);
+    else
+        failed = 1;
+    forward_handler = old_forward;
+    L->set_tls(prev);
+    Py_END_ALLOW_THREADS
+    if (failed) { /* the arm is in the state of a failed step, as after the bindings' error */
+        PyErr_SetString(L->fatal, error_text);
+        return NULL;
+    }
+    if (wk.count > 0)
+        for (int j = 0; j < 3; j++)
+            if (store_channel(L, j, &ch[j])) return NULL;
+    if (store_arm(L, &wk)) return NULL;
+    Py_RETURN_NONE;
+}
+
+static int Loop_traverse(Loop *L, visitproc visit, void *arg) {
+    Py_VISIT(L->arm);
+    Py_VISIT(L->model);
+    Py_VISIT(L->data);
+    Py_VISIT(L->channels);
+    Py_VISIT(L->refs);
+    Py_VISIT(L->dacs);
+    Py_VISIT(L->fatal);
+    return 0;
+}
+
+static int Loop_clear(Loop *L) {
+    Py_CLEAR(L->arm);
+    Py_CLEAR(L->model);
+    Py_CLEAR(L->data);
+    Py_CLEAR(L->channels);
+    Py_CLEAR(L->refs);
+    Py_CLEAR(L->dacs);
+    Py_CLEAR(L->fatal);
+    return 0;
+}
+
+static void Loop_dealloc(Loop *L) {
+    PyObject_GC_UnTrack(L);
+    Loop_clear(L);
+    Py_TYPE(L)->tp_free((PyObject *)L);
+}
+
+static int read_index_table(PyObject *seq, Py_ssize_t n, Py_ssize_t *out) {
+    if (!PySequence_Check(seq) || PySequence_Size(seq) != n) {
+        PyErr_Format(PyExc_ValueError, "expected a sequence of %zd integers", n);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *v = PySequence_GetItem(seq, i);
+        if (v == NULL) return -1;
+        out[i] = PyNumber_AsSsize_t(v, PyExc_OverflowError);
+        Py_DECREF(v);
+        if (out[i] == -1 && PyErr_Occurred()) return -1;
+    }
+    return 0;
+}
+
+static int read_double_table(PyObject *seq, Py_ssize_t n, double *out) {
+    if (!PySequence_Check(seq) || PySequence_Size(seq) != n) {
+        PyErr_Format(PyExc_ValueError, "expected a sequence of %zd floats", n);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (get_item(seq, i, &out[i])) return -1;
+    return 0;
+}
+
+static void *as_pointer(PyObject *v) { return PyLong_AsVoidPtr(v); }
+
+/* Loop(arm, model, data, channels, refs, dacs, fatal, pointers, indices, doubles):
+ * pointers = (mjModel*, mjData*, mj_step, _mjPRIVATE_setTlsLogHandler,
+ * _mjPRIVATE_getGlobalLogHandler, qpos, ctrl, sensordata, actuator_biasprm);
+ * indices = qadr[3], cadr[3], tension, chunk, then (qadr, badr, cadr) of each static row;
+ * doubles = mid[3], pot gain[3], lo[3], hi[3], then (base, centre, edge, inv_flank, rise,
+ * ratio) of each static row. Built by twin.servo_loop.build_loop. */
+static int Loop_init(Loop *L, PyObject *args, PyObject *kwds) {
+    PyObject *arm, *model, *data, *channels, *refs, *dacs, *fatal, *ptrs, *ints, *dbls;
+    if (!PyArg_ParseTuple(args, "OOOO!OOOOOO", &arm, &model, &data, &PyTuple_Type, &channels,
+                          &refs, &dacs, &fatal, &ptrs, &ints, &dbls))
+        return -1;
+    if (PyTuple_GET_SIZE(channels) != 3 || PyTuple_GET_SIZE(ptrs) != 9) {
+        PyErr_SetString(PyExc_ValueError, "need three channels and nine pointers");
+        return -1;
+    }
+    void *p[9];
+    for (int i = 0; i < 9; i++) {
+        p[i] = as_pointer(PyTuple_GET_ITEM(ptrs, i));
+        if (PyErr_Occurred()) return -1;
+    }
+    Py_ssize_t iv[17];
+    double dv[30];
+    if (read_index_table(ints, 17, iv) || read_double_table(dbls, 30, dv)) return -1;
+    L->m = p[0], L->d = p[1], L->step = (step_fn)p[2];
+    L->set_tls = (set_tls_fn)p[3], L->get_global = (get_global_fn)p[4];
+    L->qpos = p[5], L->ctrl = p[6], L->sensor = p[7], L->bias = p[8];
+    for (int j = 0; j < 3; j++) {
+        L->qadr[j] = iv[j], L->cadr[j] = iv[3 + j];
+        L->mid[j] = dv[j], L->pot_gain[j] = dv[3 + j], L->lo[j] = dv[6 + j], L->hi[j] = dv[9 + j];
+        StaticRow *w = &L->rows[j];
+        w->qadr = iv[8 + 3 * j], w->badr = iv[9 + 3 * j], w->cadr = iv[10 + 3 * j];
+        const double *r = &dv[12 + 6 * j];
+        w->base = r[0], w->centre = r[1], w->edge = r[2];
+        w->inv_flank = r[3], w->rise = r[4], w->ratio = r[5];
+    }
+    L->tension = iv[6];
+    L->chunk = (long)iv[7];
+    PyObject *keep[7] = {arm, model, data, channels, refs, dacs, fatal};
+    PyObject **slot[7] = {&L->arm, &L->model, &L->data, &L->channels, &L->refs, &L->dacs,
+                          &L->fatal};
+    for (int i = 0; i < 7; i++) Py_XSETREF(*slot[i], Py_NewRef(keep[i]));
+    return 0;
+}
+
+static PyMethodDef Loop_methods[] = {
+    {"run", (PyCFunction)(void (*)(void))Loop_run, METH_FASTCALL,
+     "run(first, period, count): a stretch of board events, as Arm.servo_stepper's run."},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject LoopType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "twin._servo_loop.Loop",
+    .tp_basicsize = sizeof(Loop),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_doc = "The analog board's servo loop over an arm's mjModel/mjData, compiled.",
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Loop_init,
+    .tp_dealloc = (destructor)Loop_dealloc,
+    .tp_traverse = (traverseproc)Loop_traverse,
+    .tp_clear = (inquiry)Loop_clear,
+    .tp_methods = Loop_methods,
+};
+
+static int intern_names(void) {
+    struct {
+        PyObject **slot;
+        const char *name;
+    } names[] = {
+        {&S_ident, "identification"}, {&S_id_gain, "identification_gain"},
+        {&S_id_dac, "identification_dac"}, {&S_qp, "sat_pos_v"}, {&S_qn, "_qn"},
+        {&S_gain, "gain"}, {&S_r, "_r"}, {&S_r1, "_r1"}, {&S_a, "_a"}, {&S_a1, "_a1"},
+        {&S_x, "lag_state_v"}, {&S_e, "error_v"}, {&S_u, "amplified_v"},
+        {&S_v, "armature_v"}, {&S_left, "_static_left"},
+        {&S_threshold, "damage_threshold_n"}, {&S_damaged, "_damaged"},
+    };
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        *names[i].slot = PyUnicode_InternFromString(names[i].name);
+        if (*names[i].slot == NULL) return -1;
+    }
+    return 0;
+}
+
+static struct PyModuleDef servo_loop_module = {
+    PyModuleDef_HEAD_INIT, "twin._servo_loop",
+    "The analog board's servo loop and the arm's stepping, compiled (twin.servo_loop).", -1,
+    NULL,
+};
+
+PyMODINIT_FUNC PyInit__servo_loop(void) {
+    if (intern_names() || PyType_Ready(&LoopType) < 0) return NULL;
+    PyObject *mod = PyModule_Create(&servo_loop_module);
+    if (mod == NULL) return NULL;
+    if (PyModule_AddObjectRef(mod, "Loop", (PyObject *)&LoopType) < 0 ||
+        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SERVO_LOOP_SHA256) < 0) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -27,7 +27,8 @@
 #define SERVO_LOOP_SHA256 "unknown"
 #endif
 
-/* MuJoCo's log message (include/mujoco/mjtype.h, mjLogMessage): level and subject used. */
+/* MuJoCo's log message (include/mujoco/mjtype.h of MuJoCo 4, mjLogMessage): the level,
+ * subject and func are read. twin.servo_loop checks LOG_ERROR against the bindings'. */
 typedef struct {
     int level;
     int topic;
@@ -39,7 +40,7 @@ typedef struct {
     int timestamp;
 } LogMessage;
 
-#define LOG_ERROR 0 /* mjLOG_ERROR */
+#define LOG_ERROR 3 /* mjLOG_ERROR */
 
 typedef void (*step_fn)(const void *m, void *d);
 typedef void (*log_fn)(const LogMessage *msg);
@@ -282,7 +283,8 @@ static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     L->set_tls(prev);
     Py_END_ALLOW_THREADS
     if (failed) { /* the arm is in the state of a failed step, as after the bindings' error */
-        PyErr_SetString(L->fatal, error_text);
+        if (!PyErr_Occurred()) /* a Python callback's own exception stays the one raised */
+            PyErr_SetString(L->fatal, error_text);
         return NULL;
     }
     if (wk.count > 0)
@@ -441,7 +443,8 @@ PyMODINIT_FUNC PyInit__servo_loop(void) {
     PyObject *mod = PyModule_Create(&servo_loop_module);
     if (mod == NULL) return NULL;
     if (PyModule_AddObjectRef(mod, "Loop", (PyObject *)&LoopType) < 0 ||
-        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SERVO_LOOP_SHA256) < 0) {
+        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SERVO_LOOP_SHA256) < 0 ||
+        PyModule_AddIntConstant(mod, "LOG_ERROR", LOG_ERROR) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

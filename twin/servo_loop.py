@@ -18,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import hashlib
+import importlib
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -72,10 +73,11 @@ def compiled_module() -> ModuleType:
     Raises
     ------
     ServoLoopBuildError
-        Not built, or built from a source whose SHA-256 differs from `SOURCE`'s.
+        Not built, built from a source whose SHA-256 differs from `SOURCE`'s, or for
+        another MuJoCo's error log level.
     """
     try:
-        from twin import _servo_loop
+        _servo_loop = importlib.import_module("twin._servo_loop")
     except ImportError as error:
         raise ServoLoopBuildError(f"twin._servo_loop is not built ({error}): {_REBUILD}") from None
     if SOURCE.is_file():
@@ -85,6 +87,12 @@ def compiled_module() -> ModuleType:
                 f"twin._servo_loop ({_servo_loop.__file__}) was built from another "
                 f"{SOURCE} than the one there: {_REBUILD}"
             )
+    if _servo_loop.LOG_ERROR != int(mujoco.mjtLogLevel.mjLOG_ERROR):
+        raise ServoLoopBuildError(
+            f"twin._servo_loop catches MuJoCo errors at log level {_servo_loop.LOG_ERROR}, "
+            f"this MuJoCo ({mujoco.__version__}) logs them at "
+            f"{int(mujoco.mjtLogLevel.mjLOG_ERROR)}: update twin/_servo_loop.c"
+        )
     return _servo_loop
 
 

@@ -67,9 +67,12 @@ typedef struct {
     int damaged;
 } Work;
 
+/* The Python objects a Loop keeps alive, by index in Loop.kept. */
+enum { K_ARM, K_MODEL, K_DATA, K_CHANNELS, K_REFS, K_DACS, K_FATAL, N_KEPT };
+
 typedef struct {
     PyObject_HEAD
-    PyObject *arm, *model, *data, *channels, *refs, *dacs, *fatal;
+    PyObject *kept[N_KEPT];
     const void *m;
     void *d;
     step_fn step;
@@ -191,7 +194,7 @@ static int get_item(PyObject *seq, Py_ssize_t i, double *out) {
 
 /* A channel's parameters and state, and the references and DAC volts it reads. */
 static int load_channel(const Loop *L, int j, Channel *c) {
-    PyObject *obj = PyTuple_GET_ITEM(L->channels, j);
+    PyObject *obj = PyTuple_GET_ITEM(L->kept[K_CHANNELS], j);
     PyObject *flag = PyObject_GetAttr(obj, S_ident);
     if (flag == NULL) return -1;
     c->identification = PyObject_IsTrue(flag);
@@ -202,7 +205,8 @@ static int load_channel(const Loop *L, int j, Channel *c) {
     Py_ssize_t k = PyNumber_AsSsize_t(dac, PyExc_IndexError);
     Py_DECREF(dac);
     if (k == -1 && PyErr_Occurred()) return -1;
-    if (get_item(L->dacs, k, &c->id_dac_v) || get_item(L->refs, j, &c->ref)) return -1;
+    if (get_item(L->kept[K_DACS], k, &c->id_dac_v) || get_item(L->kept[K_REFS], j, &c->ref))
+        return -1;
     if (get_double(obj, S_id_gain, &c->id_gain) || get_double(obj, S_qp, &c->qp) ||
         get_double(obj, S_qn, &c->qn) || get_double(obj, S_gain, &c->gain) ||
         get_double(obj, S_r, &c->r) || get_double(obj, S_r1, &c->r1) ||
@@ -222,7 +226,7 @@ static int set_double(PyObject *obj, PyObject *name, double value) {
 
 /* The channels' state after the last evaluation, back into the channel objects. */
 static int store_channel(const Loop *L, int j, const Channel *c) {
-    PyObject *obj = PyTuple_GET_ITEM(L->channels, j);
+    PyObject *obj = PyTuple_GET_ITEM(L->kept[K_CHANNELS], j);
     if (!c->identification && set_double(obj, S_x, c->x)) return -1;
     return set_double(obj, S_e, c->e) || set_double(obj, S_u, c->u) ||
                    set_double(obj, S_v, c->v)
@@ -234,9 +238,9 @@ static int store_channel(const Loop *L, int j, const Channel *c) {
 static int store_arm(const Loop *L, const Work *wk) {
     PyObject *left = PyLong_FromLong(wk->left);
     if (left == NULL) return -1;
-    int rc = PyObject_SetAttr(L->arm, S_left, left);
+    int rc = PyObject_SetAttr(L->kept[K_ARM], S_left, left);
     Py_DECREF(left);
-    if (rc == 0 && wk->damaged) rc = PyObject_SetAttr(L->arm, S_damaged, Py_True);
+    if (rc == 0 && wk->damaged) rc = PyObject_SetAttr(L->kept[K_ARM], S_damaged, Py_True);
     return rc;
 }
 
@@ -255,13 +259,13 @@ static int start_work(Loop *L, PyObject *const *args, Py_ssize_t nargs, Work *wk
                      wk->period, wk->count);
         return -1;
     }
-    PyObject *left = PyObject_GetAttr(L->arm, S_left);
+    PyObject *left = PyObject_GetAttr(L->kept[K_ARM], S_left);
     if (left == NULL) return -1;
     wk->left = PyLong_AsLong(left);
     Py_DECREF(left);
     if (wk->left == -1 && PyErr_Occurred()) return -1;
     wk->damaged = 0;
-    return get_double(L->arm, S_threshold, &wk->threshold);
+    return get_double(L->kept[K_ARM], S_threshold, &wk->threshold);
 }
 
 static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
@@ -284,7 +288,7 @@ static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Py_END_ALLOW_THREADS
     if (failed) { /* the arm is in the state of a failed step, as after the bindings' error */
         if (!PyErr_Occurred()) /* a Python callback's own exception stays the one raised */
-            PyErr_SetString(L->fatal, error_text);
+            PyErr_SetString(L->kept[K_FATAL], error_text);
         return NULL;
     }
     if (wk.count > 0)
@@ -295,24 +299,12 @@ static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
 }
 
 static int Loop_traverse(Loop *L, visitproc visit, void *arg) {
-    Py_VISIT(L->arm);
-    Py_VISIT(L->model);
-    Py_VISIT(L->data);
-    Py_VISIT(L->channels);
-    Py_VISIT(L->refs);
-    Py_VISIT(L->dacs);
-    Py_VISIT(L->fatal);
+    for (int i = 0; i < N_KEPT; i++) Py_VISIT(L->kept[i]);
     return 0;
 }
 
 static int Loop_clear(Loop *L) {
-    Py_CLEAR(L->arm);
-    Py_CLEAR(L->model);
-    Py_CLEAR(L->data);
-    Py_CLEAR(L->channels);
-    Py_CLEAR(L->refs);
-    Py_CLEAR(L->dacs);
-    Py_CLEAR(L->fatal);
+    for (int i = 0; i < N_KEPT; i++) Py_CLEAR(L->kept[i]);
     return 0;
 }
 
@@ -386,10 +378,8 @@ static int Loop_init(Loop *L, PyObject *args, PyObject *kwds) {
     }
     L->tension = iv[6];
     L->chunk = (long)iv[7];
-    PyObject *keep[7] = {arm, model, data, channels, refs, dacs, fatal};
-    PyObject **slot[7] = {&L->arm, &L->model, &L->data, &L->channels, &L->refs, &L->dacs,
-                          &L->fatal};
-    for (int i = 0; i < 7; i++) Py_XSETREF(*slot[i], Py_NewRef(keep[i]));
+    PyObject *kept[N_KEPT] = {arm, model, data, channels, refs, dacs, fatal};
+    for (int i = 0; i < N_KEPT; i++) Py_XSETREF(L->kept[i], Py_NewRef(kept[i]));
     return 0;
 }
 

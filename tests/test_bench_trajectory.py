@@ -30,33 +30,38 @@ def test_bad_arguments() -> None:
         replay_command_sets_per_s(seconds=0)
 
 
-def test_replay_cost_ratio_is_the_median_of_the_pairs_ratios(monkeypatch):
-    """Each pair's ratio is the replay's wall time over bare MuJoCo's for the same
-    simulated time; the figure is their median (clocks faked: 3, 1, 2 s of replay
-    against 0.5 s of bare stepping)."""
+def test_replay_cost_ratio_is_the_fastest_replay_over_the_fastest_bare_run(monkeypatch):
+    """Each repeat times the replay and bare MuJoCo for the replay's simulated time on one
+    clock; the figure is the fastest replay over the fastest bare run (clock faked: 3, 1,
+    2 s of replay against 0.5, 0.25, 1 s of bare stepping)."""
     import twin.cost
 
-    replay_walls = iter([3.0, 1.0, 2.0])
-    clock = SimpleNamespace(now=0.0, starts=0)
+    replay_times = iter([3.0, 1.0, 2.0])
+    bare_times = iter([0.5, 0.25, 1.0])
+    clock = SimpleNamespace(now=0.0, reads=0)
     steps = []
 
-    def perf_counter():
-        clock.starts += 1
-        if clock.starts % 2 == 0:
-            clock.now += next(replay_walls)
+    def process_time():
+        clock.reads += 1
+        if clock.reads % 2 == 0:
+            clock.now += next(replay_times)
         return clock.now
 
     class Bare:
         def __init__(self, twin):
             self.twin = twin
 
-        def seconds(self, n):
+        def seconds(self, n, on_clock):
+            assert on_clock is process_time  # the replay's clock
             steps.append((n, round(self.twin.time / self.twin.dt)))
-            return 0.5
+            return next(bare_times)
 
-    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=perf_counter))
     monkeypatch.setattr(twin.cost, "BareReference", Bare)
-    assert bench.replay_cost_ratio(cycles=1, repeats=3) == pytest.approx(4.0, abs=1e-12)
+    out = bench.replay_cost_ratio(cycles=1, repeats=3, clock=process_time)
+    assert out["replay_cost_ratio"] == pytest.approx(1.0 / 0.25, abs=1e-12)
+    assert (out["replay_twin_cpu_s"], out["replay_bare_cpu_s"]) == (1.0, 0.25)
+    # the repeats' own ratios: 6, 4, 2
+    assert out["replay_cost_pair_spread_pct"] == pytest.approx(200.0, abs=1e-9)
     assert len(steps) == 3 and all(n == m and n > 0 for n, m in steps)  # the replay's steps
     with pytest.raises(ValueError, match="repeats"):
         bench.replay_cost_ratio(repeats=0)

@@ -263,3 +263,57 @@ def test_positn_fast_path_is_the_general_path():
     assert a.host.hazards and np.array_equal(a.arm.data.qpos, b.arm.data.qpos)
     with pytest.raises(ValueError, match="cmdp"):
         a.host.positn([0, 0])
+
+
+@pytest.mark.parametrize("cost_s", [0.0, 20e-6, 0.3e-3, 1.7e-3])
+def test_timrr_adin_and_positn_pass_time_as_an_advance_does(cost_s):
+    """TIMRR, ADIN and POSITN move only the clock where their cost crosses no physics
+    step and advance the twin where it does: the same values, times, steps and arm state
+    as the Lab Master's own reading (or the general POSITN path) followed by
+    ``Twin.advance`` of the routine's cost; costs that cross a step at no call, at some
+    and at every one."""
+    import numpy as np
+
+    from twin.host import _POSITN_SHIFTS
+
+    costs = HostCosts(call_s=cost_s, adc_s=1.5 * cost_s, latch_write_s=cost_s / 3)
+    a, b = Twin(host_costs=costs), Twin(host_costs=costs)
+    for t in (a, b):
+        t.host.stport()
+        t.host.timst(0)
+    for i in range(300):
+        if i % 3 == 0:
+            codes = [(i * 37) % 1500 - 700, 400 - i, 2 * i - 300]
+            a.host.positn(codes)
+            b.host._out_array("cmdp", codes, _POSITN_SHIFTS)  # general path: one advance
+            va = vb = None
+        elif i % 3 == 1:
+            va = a.host.timrr(0)
+            vb = b.labmaster.timrr(0, b.time)
+            b.advance(costs.call_s)
+        else:
+            channel = (5, 6, 7, 8)[i % 4]
+            va = a.host.adin(channel)
+            vb = b.labmaster.adc(channel)
+            b.advance(costs.adc_s)
+        assert (va, a.time, a._n) == (vb, b.time, b._n)
+    assert a._n > 0 if cost_s else a._n == 0
+    np.testing.assert_array_equal(a.arm.data.qpos, b.arm.data.qpos)
+
+
+def test_a_negative_cost_set_later_is_refused_by_every_routine():
+    """The clock-only shortcut takes no negative or non-finite cost: it is refused as
+    ``Twin.advance`` refuses it, and no time passes."""
+    twin = Twin()
+    twin.host.timst(0)
+    t = twin.time
+    twin.host.costs.call_s = -1e-6
+    twin.host.costs.adc_s = float("nan")
+    twin.host.costs.latch_write_s = -1e-6
+    with pytest.raises(ValueError, match="seconds"):
+        twin.host.timrr(0)
+    with pytest.raises(ValueError, match="seconds"):
+        twin.host.adin(5)
+    with pytest.raises(ValueError, match="seconds"):
+        twin.host.positn([1, 2, 3])
+    assert twin.time == t

@@ -7,8 +7,11 @@ median of the pairs' ratios: on a shared machine the speed of both sides drifts 
 runs, but two runs a few milliseconds apart see the same machine.
 
 The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
-servo scenario) is measured the same way against :class:`BareReference`, the one
-bare-physics baseline every benchmark above ``twin/`` uses too.
+servo scenario) is measured against :class:`BareReference`, the one bare-physics
+baseline every benchmark above ``twin/`` uses too, by :func:`paired_cost`: interleaved
+repeats of the twin and of bare MuJoCo on this process's CPU clock, the fastest of each
+(on a busy machine a run is only ever slowed down, by the other jobs' share of the
+cores and caches, so the fastest repeat is the one nearest the run's own cost).
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ __all__ = [
     "bench_physical_twin",
     "bench_full_twin",
     "bare_mujoco_seconds",
+    "PairedCost",
+    "paired_cost",
 ]
 
 
@@ -123,6 +128,77 @@ class BareReference:
         return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)), clock)
 
 
+@dataclass
+class PairedCost(Record):
+    """A twin's run against bare ``mj_step`` for the same physics steps, interleaved.
+
+    Attributes
+    ----------
+    twin_cpu_s
+        The fastest twin repeat (s on the clock, by default this process's CPU time).
+    bare_cpu_s
+        The fastest bare repeat (s).
+    cost_ratio
+        ``twin_cpu_s / bare_cpu_s``.
+    pair_spread_pct
+        How far the repeats' own ratios (twin over bare of one repeat) spread:
+        100 (largest - smallest) / smallest (%).
+    repeats
+        Repeats timed.
+    """
+
+    twin_cpu_s: float
+    bare_cpu_s: float
+    cost_ratio: float
+    pair_spread_pct: float
+    repeats: int
+
+
+def paired_cost(
+    trial: Callable[[Callable[[], float]], tuple[float, float]],
+    repeats: int = 7,
+    clock: Callable[[], float] = time.process_time,
+) -> PairedCost:
+    """The fastest of ``repeats`` twin runs over the fastest of as many bare runs.
+
+    Each call of ``trial(clock)`` times one twin run and one bare run of the same physics
+    steps on ``clock`` and returns both times, so the two sides are interleaved and see
+    the same machine within a repeat.
+
+    Parameters
+    ----------
+    trial
+        ``trial(clock) -> (twin_s, bare_s)``: one repeat, both times in s on ``clock``
+        (each > 0).
+    repeats
+        Repeats, >= 1.
+    clock
+        The clock (default ``time.process_time``: this process's CPU time, which the
+        other jobs of a busy machine stretch far less than the wall clock).
+
+    Returns
+    -------
+    PairedCost
+    """
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    twin_times, bare_times = [], []
+    for _ in range(repeats):
+        twin_s, bare_s = trial(clock)
+        if not (twin_s > 0.0 and bare_s > 0.0):
+            raise ValueError(f"a repeat measured no time: twin {twin_s} s, bare {bare_s} s")
+        twin_times.append(twin_s)
+        bare_times.append(bare_s)
+    ratios = [t / b for t, b in zip(twin_times, bare_times, strict=True)]
+    return PairedCost(
+        twin_cpu_s=min(twin_times),
+        bare_cpu_s=min(bare_times),
+        cost_ratio=min(twin_times) / min(bare_times),
+        pair_spread_pct=100.0 * (max(ratios) - min(ratios)) / min(ratios),
+        repeats=repeats,
+    )
+
+
 def bench_physical_twin(
     sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None
 ) -> PhysicalTwinBench:
@@ -197,12 +273,14 @@ class FullTwinBench(Record):
         Simulated seconds per repeat.
     analog_rate_hz
         Analog board rate used.
-    bare_wall_s, full_twin_wall_s
-        Median wall time over the repeats (s).
+    bare_cpu_s, full_twin_cpu_s
+        The fastest repeat of each, CPU s of this process (:func:`paired_cost`).
     full_twin_cost_ratio
-        Median of the back-to-back pairs' ratios (full twin / bare).
+        ``full_twin_cpu_s / bare_cpu_s``.
+    full_twin_pair_spread_pct
+        The spread of the repeats' own ratios (:attr:`PairedCost.pair_spread_pct`, %).
     full_twin_realtime_factor
-        Simulated seconds per wall second of the full twin.
+        Simulated seconds per CPU second of the full twin.
     bare_realtime_factor
         The same for bare MuJoCo.
     wrist_steps
@@ -211,84 +289,87 @@ class FullTwinBench(Record):
 
     sim_seconds: float
     analog_rate_hz: float
-    bare_wall_s: float
-    full_twin_wall_s: float
+    bare_cpu_s: float
+    full_twin_cpu_s: float
     full_twin_cost_ratio: float
+    full_twin_pair_spread_pct: float
     full_twin_realtime_factor: float
     bare_realtime_factor: float
     wrist_steps: int
 
 
+def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
+    """One repeat of the full-twin scenario for :func:`paired_cost` (``seen`` keeps the
+    last twin's board rate and wrist steps)."""
+    from twin.labmaster import CODES_PER_VOLT
+    from twin.system import Twin
+
+    def trial(clock: Callable[[], float]) -> tuple[float, float]:
+        twin = Twin(analog_rate_hz=analog_rate_hz)
+        t_start = twin.time
+        host = twin.host
+        host.stport()
+        nsteps = max(1, round(seconds / twin.dt))
+        bare_s = BareReference(twin).seconds(nsteps, clock)
+        code = round(2.0 * CODES_PER_VOLT)
+        p, r = twin.unit.digital.counters
+        t0 = clock()
+        host.positn([code, code, code])
+        host.wrist([p + 40, r + 40])
+        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
+        twin_s = clock() - t0
+        seen["rate_hz"] = 1.0 / (twin.board_steps * twin.dt)
+        seen["wrist_steps"] = twin.unit.digital.steps_taken
+        return twin_s, bare_s
+
+    return trial
+
+
 def bench_full_twin(
     seconds: float = 5.0,
-    repeats: int = 3,
+    repeats: int = 9,
     analog_rate_hz: float = 500.0,
-    progress: Callable[[int, int], None] | None = None,
+    clock: Callable[[], float] = time.process_time,
 ) -> dict:
     """Time the full twin against bare ``mj_step`` on the same model, in the same run.
 
     The full twin runs a servo scenario through the host: +2 V reference steps on the
     three DC joints and a 40-step pitch plus 40-step roll wrist move, then
-    ``Twin.advance(seconds)``; bare MuJoCo runs the same number of physics steps in one
-    ``mj_step(model, data, nstep=N)`` from the same state. Repeats alternate the two; the
-    ratio is the median of the back-to-back pairs' ratios (a shared machine's speed drifts
-    between runs, not within a pair), the wall times the medians.
+    ``Twin.advance(seconds)``, on a fresh twin each repeat; bare MuJoCo runs the same
+    number of physics steps in one ``mj_step(model, data, nstep=N)`` from the same state
+    just before. The ratio is :func:`paired_cost`'s: the fastest twin repeat over the
+    fastest bare one.
 
     Parameters
     ----------
     seconds
         Simulated time per repeat (s), > 0.
     repeats
-        Back-to-back pairs timed, >= 1.
+        Repeats timed, >= 1.
     analog_rate_hz
         The twin's analog board rate (Hz).
-    progress
-        Called ``progress(i, repeats)`` after each repeat.
+    clock
+        As in :func:`paired_cost` (default this process's CPU time).
 
     Returns
     -------
     dict
         :meth:`FullTwinBench.to_dict`.
     """
-    from twin.labmaster import CODES_PER_VOLT
-    from twin.system import Twin
-
     seconds = float(seconds)
     if not seconds > 0.0 or repeats < 1:
         raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
-    bare_times: list[float] = []
-    twin_times: list[float] = []
-    steps_taken = 0
-    for i in range(repeats):
-        twin = Twin(analog_rate_hz=analog_rate_hz)
-        t_start = twin.time
-        host = twin.host
-        host.stport()
-        nsteps = max(1, round(seconds / twin.dt))
-        bare_times.append(BareReference(twin).seconds(nsteps))
-
-        code = round(2.0 * CODES_PER_VOLT)
-        p, r = twin.unit.digital.counters
-        t0 = time.perf_counter()
-        host.positn([code, code, code])
-        host.wrist([p + 40, r + 40])
-        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
-        twin_times.append(time.perf_counter() - t0)
-        steps_taken = twin.unit.digital.steps_taken
-        if progress is not None:
-            progress(i + 1, repeats)
-    median_bare = statistics.median(bare_times)
-    median_twin = statistics.median(twin_times)
+    seen: dict = {}
+    cost = paired_cost(_full_twin_trial(seconds, analog_rate_hz, seen), repeats, clock)
     bench = FullTwinBench(
         sim_seconds=seconds,
-        analog_rate_hz=1.0 / (twin.board_steps * twin.dt),
-        bare_wall_s=median_bare,
-        full_twin_wall_s=median_twin,
-        full_twin_cost_ratio=statistics.median(
-            t / b for t, b in zip(twin_times, bare_times, strict=True)
-        ),
-        full_twin_realtime_factor=seconds / median_twin,
-        bare_realtime_factor=seconds / median_bare,
-        wrist_steps=steps_taken,
+        analog_rate_hz=seen["rate_hz"],
+        bare_cpu_s=cost.bare_cpu_s,
+        full_twin_cpu_s=cost.twin_cpu_s,
+        full_twin_cost_ratio=cost.cost_ratio,
+        full_twin_pair_spread_pct=cost.pair_spread_pct,
+        full_twin_realtime_factor=seconds / cost.twin_cpu_s,
+        bare_realtime_factor=seconds / cost.bare_cpu_s,
+        wrist_steps=seen["wrist_steps"],
     )
     return bench.to_dict()

@@ -269,7 +269,12 @@ class Host:
             ints = type(b) is int and type(s) is int and type(e) is int
             if ints and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047:
                 self._ppi.load_joint_dacs(b & 0xFFF, s & 0xFFF, e & 0xFFF)
-                self._twin.advance(3 * self.costs.latch_write_s)
+                cost, twin = 3 * self.costs.latch_write_s, self._twin
+                t = twin._t + cost  # the clock alone, where no physics step is crossed
+                if twin._t <= t < twin._t_wake:
+                    twin._t = t
+                else:
+                    twin.advance(cost)
                 return
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
@@ -333,7 +338,12 @@ class Host:
             Signed code -2048..2047 (±10 V, 204.8 codes per volt).
         """
         code = self._lab.adc(channel)
-        self._twin.advance(self.costs.adc_s)
+        cost, twin = self.costs.adc_s, self._twin
+        t = twin._t + cost  # the clock alone, where no physics step is crossed
+        if twin._t <= t < twin._t_wake:
+            twin._t = t
+        else:
+            twin.advance(cost)
         return code
 
     def daout(self, channel: int, code: int) -> None:
@@ -518,6 +528,12 @@ class Host:
         float
             Milliseconds, unwrapped.
         """
-        value = self._lab.timrr(timer, self._twin._t)
-        self._twin.advance(self.costs.call_s)
+        twin = self._twin
+        value = self._lab.timrr(timer, twin._t)
+        cost = self.costs.call_s
+        t = twin._t + cost  # the clock alone, where no physics step is crossed
+        if twin._t <= t < twin._t_wake:
+            twin._t = t
+        else:
+            twin.advance(cost)
         return value

@@ -371,7 +371,7 @@ class PPI8255:
             board is None
             or self._driven != 0xFFFF
             or last & 0x8000
-            or board.word != last
+            or board._word != last
             or board.report_dac_loads
             or not board.powered
             or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)

@@ -9,7 +9,7 @@
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
   8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
-  time, the median of back-to-back pairs. Target <= 1.8.
+  time, in CPU time: the fastest of interleaved repeats of each. Target <= 1.8.
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
   physics, host costs): simulated seconds per wall second, beside bare MuJoCo's
   ``mj_step`` on the same model for the same simulated time, and the command sets per
@@ -134,32 +134,55 @@ def replay_realtime_factor(cycles: int = 2) -> dict:
     }
 
 
-def replay_cost_ratio(cycles: int = 2, repeats: int = 5) -> float:
-    """Median over back-to-back pairs of (GO replay wall time / bare ``mj_step`` wall time).
+def replay_cost_ratio(
+    cycles: int = 2, repeats: int = 7, clock: Callable[[], float] = time.process_time
+) -> dict:
+    """The GO replay's CPU time over bare ``mj_step``'s for the same simulated time.
 
-    Each pair replays the bench job ``cycles`` times on a fresh twin and steps bare MuJoCo
-    on the same model from the same start for the same simulated time; the ratio of a
-    pair does not depend on how busy the machine is, as long as it stays the same for the
-    second or so of the pair. Target <= 1.8.
+    Each repeat replays the bench job ``cycles`` times on a fresh twin and then steps
+    bare MuJoCo on the same model from the same start for the same physics steps, both
+    on this process's CPU clock; the figure is the fastest replay over the fastest bare
+    run (:func:`twin.cost.paired_cost`). Target <= 1.8.
+
+    Parameters
+    ----------
+    cycles
+        Cycles of the bench job per replay, >= 1.
+    repeats
+        Repeats, >= 1.
+    clock
+        The clock both sides are timed on (default this process's CPU time).
+
+    Returns
+    -------
+    dict
+        ``replay_cost_ratio``, ``replay_twin_cpu_s`` and ``replay_bare_cpu_s`` (s, the
+        fastest of each) and ``replay_cost_pair_spread_pct`` (the spread of the repeats'
+        own ratios, %).
     """
-    import statistics
-
-    from twin.cost import BareReference
+    from twin.cost import BareReference, paired_cost
     from twin.system import Twin
 
     if repeats < 1 or cycles < 1:
         raise ValueError(f"cycles and repeats must be >= 1, got {cycles}, {repeats}")
     sets, rep = trim_sets(BENCH_SETS)
     job, _ = smooth_sets(sets, cyclic=rep.cyclic, source="BENCH")
-    ratios = []
-    for _ in range(repeats):
+
+    def trial(clock: Callable[[], float]) -> tuple[float, float]:
         twin = Twin()
         bare = BareReference(twin)
-        t0 = time.perf_counter()
+        t0 = clock()
         go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
-        wall = time.perf_counter() - t0
-        ratios.append(wall / bare.seconds(round(twin.time / twin.dt)))
-    return statistics.median(ratios)
+        twin_s = clock() - t0
+        return twin_s, bare.seconds(round(twin.time / twin.dt), clock)
+
+    cost = paired_cost(trial, repeats, clock)
+    return {
+        "replay_cost_ratio": cost.cost_ratio,
+        "replay_twin_cpu_s": cost.twin_cpu_s,
+        "replay_bare_cpu_s": cost.bare_cpu_s,
+        "replay_cost_pair_spread_pct": cost.pair_spread_pct,
+    }
 
 
 def bench_trajectory(progress: Callable[[int, int], None] | None = None) -> dict:
@@ -173,7 +196,7 @@ def bench_trajectory(progress: Callable[[int, int], None] | None = None) -> dict
     out.update(replay_realtime_factor())
     if progress is not None:
         progress(3, 4)
-    out["replay_cost_ratio"] = replay_cost_ratio()
+    out.update(replay_cost_ratio())
     if progress is not None:
         progress(4, 4)
     return out

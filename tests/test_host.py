@@ -272,6 +272,8 @@ def test_timrr_adin_and_positn_pass_time_as_an_advance_does(cost_s):
     as the Lab Master's own reading (or the general POSITN path) followed by
     ``Twin.advance`` of the routine's cost; costs that cross a step at no call, at some
     and at every one."""
+    import warnings
+
     import numpy as np
 
     from twin.host import _POSITN_SHIFTS
@@ -299,6 +301,20 @@ def test_timrr_adin_and_positn_pass_time_as_an_advance_does(cost_s):
         assert (va, a.time, a._n) == (vb, b.time, b._n)
     assert a._n > 0 if cost_s else a._n == 0
     np.testing.assert_array_equal(a.arm.data.qpos, b.arm.data.qpos)
+    for codes in ([-2048, 2047, 0], [2047, -2048, -1], [0, 0, 2048], [-2048, 4095, 7]):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # 2048..4095: the wrap hazard
+            a.host.positn(codes)
+            b.host._out_array("cmdp", codes, _POSITN_SHIFTS)
+        assert (a.interface.registers, a.interface.dac_volts, a.time) == (
+            b.interface.registers,
+            b.interface.dac_volts,
+            b.time,
+        )
+    assert len(a.host.hazards) == len(b.host.hazards) == 2  # elbow, shoulder
+    for bad in ([-2049, 0, 0], [0, 4096, 0]):
+        with pytest.raises(ValueError, match="cmdp"):
+            a.host.positn(bad)
 
 
 def test_a_negative_cost_set_later_is_refused_by_every_routine():

@@ -366,3 +366,44 @@ def test_stream_segment_sends_nint_of_the_horner_values():
         expected.append(values)
     assert not stopped and n == 83 and host.sent == expected
     assert expected[1] == [3, -3, 1501]  # t = 0: the halves round away from zero
+
+
+def test_stream_segment_evaluates_every_length_of_polynomial_as_horners_rule():
+    """Polynomials of one to six terms (a quintic's C1..C6 at most), with coefficients of
+    the job files' sizes, give NINT of Horner's rule over their own terms at every clock
+    reading; a seventh term is refused naming the joint."""
+    from controllers.trajectory.programs import stream_segment
+    from controllers.trajectory.programs.common import _nint
+
+    class Host:
+        def __init__(self):
+            self.ms, self.sent = -1.0, []
+
+        def timrr(self, timer):
+            self.ms += 0.75
+            return self.ms
+
+        def positn(self, cmd):
+            self.sent.append(list(cmd))
+
+        def esc(self):
+            return False
+
+    rng = np.random.default_rng(3)
+    scale = [1.0, 1e-1, 1e-3, 1e-5, 1e-8, 1e-11]  # C1..C6 of a segment, t in ms
+    for terms in range(1, 7):
+        polys = [list(rng.uniform(-2, 2, terms) * scale[:terms][::-1] * 1e3) for _ in range(3)]
+        host = Host()
+        n, _ = stream_segment(host, polys, 300.0)
+        for k, sent in enumerate(host.sent):
+            t = min(-0.25 + 0.75 * k, 300.0)
+            want = []
+            for p in polys:
+                acc = 0.0
+                for c in p:
+                    acc = acc * t + c
+                want.append(_nint(acc))
+            assert sent == want, (terms, k)
+        assert n == len(host.sent) > 300
+    with pytest.raises(ValueError, match=r"polys\[1\] has 7 terms"):
+        stream_segment(Host(), [[1.0], [0.0] * 7, [1.0]], 10.0)

@@ -267,7 +267,8 @@ class Host:
         if len(cmdp) == 3:
             b, s, e = cmdp
             ints = type(b) is int and type(s) is int and type(e) is int
-            if ints and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047:
+            # -2048 <= code <= 2047 for all three: code + 2048 has no bit outside 0..4095
+            if ints and not (b + 2048 | s + 2048 | e + 2048) & -4096:
                 self._ppi.load_joint_dacs(b & 0xFFF, s & 0xFFF, e & 0xFFF)
                 cost, twin = 3 * self.costs.latch_write_s, self._twin
                 t = twin._t + cost  # the clock alone, where no physics step is crossed

@@ -374,7 +374,7 @@ class PPI8255:
             or board._word != last
             or board.report_dac_loads
             or not board.powered
-            or not (0 <= body <= 0xFFF and 0 <= shoulder <= 0xFFF and 0 <= elbow <= 0xFFF)
+            or (body | shoulder | elbow) & -4096  # a code outside 0..0xFFF
         ):  # not the routine state of load_latches with quiet DACs: the three triples
             words = (body, shoulder | LATCH_SHOULDER << 12, elbow | LATCH_ELBOW << 12)
             self.load_latches(words)

@@ -595,7 +595,9 @@ class Twin:
                 self._n = n = n_next
             if self._serve_due(n) and n >= n_target:
                 break
-        self._t_wake = self._wake_time()  # (after an error it stays below: safe)
+        # _wake_time() written out (a call fewer per advance that steps); after an
+        # error it stays below: safe
+        self._t_wake = self._t0 + (self._n + 1 - 2e-6) * self.dt
 
     def _wake_time(self) -> float:
         """A time (s) below which an advance crosses no physics step: ``(t - t0)/dt +

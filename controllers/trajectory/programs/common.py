@@ -96,10 +96,9 @@ def gripper_open_to(
             host.digout(GRIP_OFF, LATCH_GRIPPER)
             raise RuntimeError(f"the gripper did not open to pot code {pot_code} in {timeout_s} s")
         code = host.adin(5)
-        now = host.now  # (no time passes between the conversion and the checks)
         if code > best:
-            best, t_rise = code, now
-        elif now - t_rise > stall_s:
+            best, t_rise = code, host.now
+        elif host.now - t_rise > stall_s:
             break
     host.digout(GRIP_OFF, LATCH_GRIPPER)
     return host.now - t0, code

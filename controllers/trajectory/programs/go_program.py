@@ -135,31 +135,46 @@ def prepare_segments(section) -> list[tuple[list[list[float]], float]]:
     return segs
 
 
+#: Terms of a segment's polynomial: C1..C6 of the job file (quintic at most, §6.4).
+SEGMENT_TERMS = 6
+
+
+def _six_terms(poly: list[float], joint: int) -> list[float]:
+    """``poly`` (Horner order) with leading zeros up to :data:`SEGMENT_TERMS` terms: Horner's
+    rule gives the same values (each zero term is ``0.0 * t + 0.0``, zero)."""
+    if len(poly) > SEGMENT_TERMS:
+        raise ValueError(
+            f"polys[{joint}] has {len(poly)} terms; a segment has at most {SEGMENT_TERMS}"
+        )
+    return [0.0] * (SEGMENT_TERMS - len(poly)) + [float(c) for c in poly]
+
+
 def stream_segment(host, polys: list[list[float]], tout_ms: float) -> tuple[int, bool]:
     """GO's inner loop for one segment: read TIMRR, evaluate, POSITN, until ``tout_ms``.
 
     The clock was started (TIMST) by the caller. The segment's end point is sent once its
     time is up (decision 6); ESC is polled every 50 ms of segment time (decision 4).
-    ``polys`` are the body, shoulder and elbow polynomials (Horner order, t in ms); each
-    is evaluated by Horner's rule and rounded with NINT (``_nint``, written out: this is
-    the twin's hottest loop). Returns the number of command sets sent and whether ESC
-    stopped the segment.
+    ``polys`` are the body, shoulder and elbow polynomials (Horner order, t in ms, at most
+    :data:`SEGMENT_TERMS` terms each); each is evaluated by Horner's rule and rounded
+    with NINT (``_nint``). This is the twin's hottest loop, so both are written out:
+    Horner's rule over the six terms (the polynomial padded with leading zeros, which
+    leaves every value as the rule over its own terms gives it, up to the sign of a
+    zero, which NINT does not see) and NINT as one ``floor``. Returns the number of
+    command sets sent and whether ESC stopped the segment.
     """
     positn, timrr, floor = host.positn, host.timrr, math.floor
-    p0, p1, p2 = polys
+    b0, b1, b2, b3, b4, b5 = _six_terms(polys[0], 0)
+    s0, s1, s2, s3, s4, s5 = _six_terms(polys[1], 1)
+    e0, e1, e2, e3, e4, e5 = _six_terms(polys[2], 2)
     n = 0
     next_esc = _ESC_EVERY_MS
     while True:
         t = timrr(0)
         if t > tout_ms:
             t = tout_ms
-        a0 = a1 = a2 = 0.0
-        for c in p0:
-            a0 = a0 * t + c
-        for c in p1:
-            a1 = a1 * t + c
-        for c in p2:
-            a2 = a2 * t + c
+        a0 = ((((b0 * t + b1) * t + b2) * t + b3) * t + b4) * t + b5
+        a1 = ((((s0 * t + s1) * t + s2) * t + s3) * t + s4) * t + s5
+        a2 = ((((e0 * t + e1) * t + e2) * t + e3) * t + e4) * t + e5
         positn(
             [
                 floor(a0 + 0.5) if a0 >= 0 else -floor(0.5 - a0),

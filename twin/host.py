@@ -49,6 +49,7 @@ import numbers
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from operator import attrgetter
 
 import thesis
 from records import Record
@@ -149,10 +150,9 @@ class Host:
         self.hazards: list[Hazard] = []
         self._wrist_max: tuple[int, int] | None = None
 
-    @property
-    def now(self) -> float:
-        """Simulated time (s) (the twin's host clock, read directly: GO polls it)."""
-        return self._twin._t
+    # Simulated time (s): the twin's host clock, read directly (GO and the gripper's
+    # loops poll it; a C getter, no Python frame per read).
+    now = property(attrgetter("_twin._t"), doc="Simulated time (s), the twin's host clock.")
 
     def wait(self, seconds: float) -> None:
         """Let simulated time pass (the host busy-waits or computes).

@@ -59,6 +59,7 @@ N_ADC_CHANNELS = 16
 CLOCK_MIN_US = 1000
 CLOCK_MAX_US = 32767
 CODES_PER_VOLT = 204.8
+_floor = math.floor
 
 
 def volts_to_adc_code(volts: float) -> int:
@@ -170,7 +171,10 @@ class LabMaster:
         for ch in sources:
             if not 0 <= ch < N_ADC_CHANNELS:
                 raise ValueError(f"ADC source channel must be 0..{N_ADC_CHANNELS - 1}, got {ch}")
-        self._sources = dict(sources)
+        # one slot per channel (None: unconnected), indexed by the channel number
+        self._sources: list[Callable[[], float] | None] = [None] * N_ADC_CHANNELS
+        for ch, src in sources.items():
+            self._sources[ch] = src
         self.ppi = PPI8255(port_a_pins, on_ppi_output)
         self.dac_codes = [0, 0]
         self.dac_volts = [0.0, 0.0]
@@ -238,7 +242,7 @@ class LabMaster:
         callable or None
             The source (returning V), None when unconnected.
         """
-        return self._sources.get(self.check_channel(channel))
+        return self._sources[self.check_channel(channel)]
 
     def input_voltage(self, channel: int) -> float:
         """Voltage at a multiplexer input.
@@ -253,7 +257,7 @@ class LabMaster:
         float
             Volts (0 V when unconnected).
         """
-        src = self._sources.get(channel)
+        src = self._sources[self.check_channel(channel)]
         return src() if src is not None else 0.0
 
     def adc(self, channel: int) -> int:
@@ -271,8 +275,10 @@ class LabMaster:
         """
         if type(channel) is not int or not 0 <= channel < N_ADC_CHANNELS:
             channel = self.check_channel(channel)
-        src = self._sources.get(channel)
-        code = math.floor((src() if src is not None else 0.0) * CODES_PER_VOLT + 0.5)
+        src = self._sources[channel]
+        if src is None:
+            return 0  # 0 V
+        code = _floor(src() * CODES_PER_VOLT + 0.5)
         return -2048 if code < -2048 else (2047 if code > 2047 else code)
 
     def daout(self, channel: int, code: int) -> float:

@@ -330,6 +330,24 @@ def test_go_realigns_the_wrist_and_repeats() -> None:
     assert twin.arm.joint_angles()[3] == pytest.approx(pitch, abs=np.radians(0.61))
 
 
+class _StreamHost:
+    """GO's inner-loop routines only: TIMRR reads -1 ms and then ``step_ms`` more at each
+    call; POSITN keeps the command sets; ESC is never pressed."""
+
+    def __init__(self, step_ms: float):
+        self.ms, self.step_ms, self.sent = -1.0, step_ms, []
+
+    def timrr(self, timer):
+        self.ms += self.step_ms
+        return self.ms
+
+    def positn(self, cmd):
+        self.sent.append(list(cmd))
+
+    def esc(self):
+        return False
+
+
 def test_stream_segment_sends_nint_of_the_horner_values():
     """GO's written-out inner loop against Horner's rule and ``_nint`` (Fortran NINT, halves
     away from zero) per joint: the same command sets, the end point sent once its time is
@@ -337,22 +355,8 @@ def test_stream_segment_sends_nint_of_the_horner_values():
     from controllers.trajectory.programs import stream_segment
     from controllers.trajectory.programs.common import _nint
 
-    class Host:
-        def __init__(self):
-            self.ms, self.sent = -1.0, []
-
-        def timrr(self, timer):
-            self.ms += 0.5
-            return self.ms
-
-        def positn(self, cmd):
-            self.sent.append(list(cmd))
-
-        def esc(self):
-            return False
-
     polys = [[0.5, 2.5], [-0.25, 1.0, -2.5], [1e-3, -0.2, 3.0, 1500.5]]  # Horner order
-    host = Host()
+    host = _StreamHost(0.5)
     n, stopped = stream_segment(host, polys, 40.2)
     expected = []
     for k in range(n):
@@ -375,25 +379,11 @@ def test_stream_segment_evaluates_every_length_of_polynomial_as_horners_rule():
     from controllers.trajectory.programs import stream_segment
     from controllers.trajectory.programs.common import _nint
 
-    class Host:
-        def __init__(self):
-            self.ms, self.sent = -1.0, []
-
-        def timrr(self, timer):
-            self.ms += 0.75
-            return self.ms
-
-        def positn(self, cmd):
-            self.sent.append(list(cmd))
-
-        def esc(self):
-            return False
-
     rng = np.random.default_rng(3)
     scale = [1.0, 1e-1, 1e-3, 1e-5, 1e-8, 1e-11]  # C1..C6 of a segment, t in ms
     for terms in range(1, 7):
         polys = [list(rng.uniform(-2, 2, terms) * scale[:terms][::-1] * 1e3) for _ in range(3)]
-        host = Host()
+        host = _StreamHost(0.75)
         n, _ = stream_segment(host, polys, 300.0)
         for k, sent in enumerate(host.sent):
             t = min(-0.25 + 0.75 * k, 300.0)
@@ -406,4 +396,4 @@ def test_stream_segment_evaluates_every_length_of_polynomial_as_horners_rule():
             assert sent == want, (terms, k)
         assert n == len(host.sent) > 300
     with pytest.raises(ValueError, match=r"polys\[1\] has 7 terms"):
-        stream_segment(Host(), [[1.0], [0.0] * 7, [1.0]], 10.0)
+        stream_segment(_StreamHost(1.0), [[1.0], [0.0] * 7, [1.0]], 10.0)

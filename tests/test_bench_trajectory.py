@@ -30,14 +30,15 @@ def test_bad_arguments() -> None:
         replay_command_sets_per_s(seconds=0)
 
 
-def test_replay_cost_ratio_is_the_fastest_replay_over_the_fastest_bare_run(monkeypatch):
-    """Each repeat times the replay and bare MuJoCo for the replay's simulated time on one
-    clock; the figure is the fastest replay over the fastest bare run (clock faked: 3, 1,
-    2 s of replay against 0.5, 0.25, 1 s of bare stepping)."""
+def test_replay_cost_ratio_is_the_median_of_replays_between_bare_runs(monkeypatch):
+    """Each repeat times the replay between two bare runs for the replay's physics steps,
+    all on one clock; the figure is the median of the replays' times over the bare runs'
+    means (clock faked: 3, 1, 2 s of replay against bare runs of 0.5 and 1.5, 0.25 and
+    0.25, 1 and 1 s: ratios 3, 4, 2)."""
     import twin.cost
 
     replay_times = iter([3.0, 1.0, 2.0])
-    bare_times = iter([0.5, 0.25, 1.0])
+    bare_times = iter([0.5, 1.5, 0.25, 0.25, 1.0, 1.0])
     clock = SimpleNamespace(now=0.0, reads=0)
     steps = []
 
@@ -53,15 +54,15 @@ def test_replay_cost_ratio_is_the_fastest_replay_over_the_fastest_bare_run(monke
 
         def seconds(self, n, on_clock):
             assert on_clock is process_time  # the replay's clock
-            steps.append((n, round(self.twin.time / self.twin.dt)))
+            steps.append(n)
             return next(bare_times)
 
     monkeypatch.setattr(twin.cost, "BareReference", Bare)
     out = bench.replay_cost_ratio(cycles=1, repeats=3, clock=process_time)
-    assert out["replay_cost_ratio"] == pytest.approx(1.0 / 0.25, abs=1e-12)
-    assert (out["replay_twin_cpu_s"], out["replay_bare_cpu_s"]) == (1.0, 0.25)
-    # the repeats' own ratios: 6, 4, 2
-    assert out["replay_cost_pair_spread_pct"] == pytest.approx(200.0, abs=1e-9)
-    assert len(steps) == 3 and all(n == m and n > 0 for n, m in steps)  # the replay's steps
+    assert out["replay_cost_ratio"] == pytest.approx(3.0, abs=1e-12)
+    assert (out["replay_twin_cpu_s"], out["replay_bare_cpu_s"]) == (2.0, 1.0)
+    assert out["replay_cost_pair_spread_pct"] == pytest.approx(100.0 * 2.0 / 3.0, abs=1e-9)
+    # before and after each replay, the replay's physics steps (every repeat the same)
+    assert len(steps) == 6 and len(set(steps)) == 1 and steps[0] > 0
     with pytest.raises(ValueError, match="repeats"):
         bench.replay_cost_ratio(repeats=0)

@@ -53,13 +53,14 @@ def test_bench_full_twin_reports_its_figures():
     d = bench_full_twin(4.0, repeats=1)
     assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_cpu_s"}
     assert d["full_twin_cost_ratio"] == pytest.approx(d["full_twin_cpu_s"] / d["bare_cpu_s"])
+    assert d["full_twin_pair_spread_pct"] == 0.0  # one repeat
     assert d["wrist_steps"] == 80  # the scenario's wrist move ran
     assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 0
 
 
-def test_paired_cost_is_the_fastest_twin_run_over_the_fastest_bare_run():
-    """Interleaved repeats on the clock given: min over min, and the spread of the
-    repeats' own ratios (3/1, 2/0.5, 4/2: 3, 4, 2 -> 100 %)."""
+def test_paired_cost_is_the_median_of_the_repeats_ratios():
+    """Each repeat's own ratio on the clock given, their median, the medians of the times
+    and the ratios' spread (3/1, 2/0.5, 4/2: 3, 4, 2 -> median 3, spread 2/3)."""
     from twin.cost import paired_cost
 
     times = iter([(3.0, 1.0), (2.0, 0.5), (4.0, 2.0)])
@@ -74,9 +75,9 @@ def test_paired_cost_is_the_fastest_twin_run_over_the_fastest_bare_run():
 
     cost = paired_cost(trial, 3, clock)
     assert seen == [clock] * 3
-    assert (cost.twin_cpu_s, cost.bare_cpu_s, cost.repeats) == (2.0, 0.5, 3)
-    assert cost.cost_ratio == pytest.approx(4.0, abs=1e-12)
-    assert cost.pair_spread_pct == pytest.approx(100.0, abs=1e-9)
+    assert (cost.twin_cpu_s, cost.bare_cpu_s, cost.repeats) == (3.0, 1.0, 3)
+    assert cost.cost_ratio == pytest.approx(3.0, abs=1e-12)
+    assert cost.pair_spread_pct == pytest.approx(100.0 * 2.0 / 3.0, abs=1e-9)
     same = paired_cost(lambda c: (1.5, 1.0), 2)
     assert same.pair_spread_pct == 0.0 and same.cost_ratio == 1.5
     with pytest.raises(ValueError, match="repeats"):

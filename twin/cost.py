@@ -8,10 +8,10 @@ runs, but two runs a few milliseconds apart see the same machine.
 
 The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
 servo scenario) is measured against :class:`BareReference`, the one bare-physics
-baseline every benchmark above ``twin/`` uses too, by :func:`paired_cost`: interleaved
-repeats of the twin and of bare MuJoCo on this process's CPU clock, the fastest of each
-(on a busy machine a run is only ever slowed down, by the other jobs' share of the
-cores and caches, so the fastest repeat is the one nearest the run's own cost).
+baseline every benchmark above ``twin/`` uses too, by :func:`paired_cost`: each twin run
+between two bare runs on this process's CPU clock, the median of the repeats' ratios
+(the machine's speed drifts over seconds; a bare run on each side of the twin's sees
+the same drift).
 """
 
 from __future__ import annotations
@@ -135,14 +135,14 @@ class PairedCost(Record):
     Attributes
     ----------
     twin_cpu_s
-        The fastest twin repeat (s on the clock, by default this process's CPU time).
+        The median twin repeat (s on the clock, by default this process's CPU time).
     bare_cpu_s
-        The fastest bare repeat (s).
+        The median bare time (s; each repeat's is the mean of the bare runs just before
+        and just after its twin run).
     cost_ratio
-        ``twin_cpu_s / bare_cpu_s``.
+        The median over the repeats of their own ratio (twin over bare).
     pair_spread_pct
-        How far the repeats' own ratios (twin over bare of one repeat) spread:
-        100 (largest - smallest) / smallest (%).
+        How far the repeats' ratios spread: 100 (largest - smallest) / median (%).
     repeats
         Repeats timed.
     """
@@ -159,11 +159,12 @@ def paired_cost(
     repeats: int = 7,
     clock: Callable[[], float] = time.process_time,
 ) -> PairedCost:
-    """The fastest of ``repeats`` twin runs over the fastest of as many bare runs.
+    """The median over ``repeats`` of a twin run's time over bare MuJoCo's around it.
 
-    Each call of ``trial(clock)`` times one twin run and one bare run of the same physics
-    steps on ``clock`` and returns both times, so the two sides are interleaved and see
-    the same machine within a repeat.
+    Each call of ``trial(clock)`` times one twin run between two bare runs of the same
+    physics steps, all on ``clock``, and returns the twin's time and the bare runs' mean:
+    the machine's speed drifts over seconds (other jobs, the host under a virtual
+    machine), and a bare run on each side of the twin's sees the same drift.
 
     Parameters
     ----------
@@ -190,11 +191,12 @@ def paired_cost(
         twin_times.append(twin_s)
         bare_times.append(bare_s)
     ratios = [t / b for t, b in zip(twin_times, bare_times, strict=True)]
+    median = statistics.median(ratios)
     return PairedCost(
-        twin_cpu_s=min(twin_times),
-        bare_cpu_s=min(bare_times),
-        cost_ratio=min(twin_times) / min(bare_times),
-        pair_spread_pct=100.0 * (max(ratios) - min(ratios)) / min(ratios),
+        twin_cpu_s=statistics.median(twin_times),
+        bare_cpu_s=statistics.median(bare_times),
+        cost_ratio=median,
+        pair_spread_pct=100.0 * (max(ratios) - min(ratios)) / median,
         repeats=repeats,
     )
 
@@ -274,9 +276,9 @@ class FullTwinBench(Record):
     analog_rate_hz
         Analog board rate used.
     bare_cpu_s, full_twin_cpu_s
-        The fastest repeat of each, CPU s of this process (:func:`paired_cost`).
+        The median repeat of each, CPU s of this process (:func:`paired_cost`).
     full_twin_cost_ratio
-        ``full_twin_cpu_s / bare_cpu_s``.
+        The median of the repeats' own ratios (:attr:`PairedCost.cost_ratio`).
     full_twin_pair_spread_pct
         The spread of the repeats' own ratios (:attr:`PairedCost.pair_spread_pct`, %).
     full_twin_realtime_factor
@@ -310,7 +312,8 @@ def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
         host = twin.host
         host.stport()
         nsteps = max(1, round(seconds / twin.dt))
-        bare_s = BareReference(twin).seconds(nsteps, clock)
+        bare = BareReference(twin)
+        bare_before = bare.seconds(nsteps, clock)
         code = round(2.0 * CODES_PER_VOLT)
         p, r = twin.unit.digital.counters
         t0 = clock()
@@ -318,6 +321,7 @@ def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
         host.wrist([p + 40, r + 40])
         twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
         twin_s = clock() - t0
+        bare_s = 0.5 * (bare_before + bare.seconds(nsteps, clock))
         seen["rate_hz"] = 1.0 / (twin.board_steps * twin.dt)
         seen["wrist_steps"] = twin.unit.digital.steps_taken
         return twin_s, bare_s
@@ -337,8 +341,8 @@ def bench_full_twin(
     three DC joints and a 40-step pitch plus 40-step roll wrist move, then
     ``Twin.advance(seconds)``, on a fresh twin each repeat; bare MuJoCo runs the same
     number of physics steps in one ``mj_step(model, data, nstep=N)`` from the same state
-    just before. The ratio is :func:`paired_cost`'s: the fastest twin repeat over the
-    fastest bare one.
+    just before and just after. The ratio is :func:`paired_cost`'s: the median of the
+    repeats' ratios.
 
     Parameters
     ----------

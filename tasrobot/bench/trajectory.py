@@ -9,7 +9,8 @@
   the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
   8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
-  time, in CPU time: the fastest of interleaved repeats of each. Target <= 1.8.
+  time, in CPU time: the median of repeats, each replay between two bare runs. Target
+  <= 1.8.
 * :func:`replay_realtime_factor` - a full GO replay of a job on the twin (boards,
   physics, host costs): simulated seconds per wall second, beside bare MuJoCo's
   ``mj_step`` on the same model for the same simulated time, and the command sets per
@@ -139,10 +140,11 @@ def replay_cost_ratio(
 ) -> dict:
     """The GO replay's CPU time over bare ``mj_step``'s for the same simulated time.
 
-    Each repeat replays the bench job ``cycles`` times on a fresh twin and then steps
-    bare MuJoCo on the same model from the same start for the same physics steps, both
-    on this process's CPU clock; the figure is the fastest replay over the fastest bare
-    run (:func:`twin.cost.paired_cost`). Target <= 1.8.
+    Each repeat replays the bench job ``cycles`` times on a fresh twin between two runs
+    of bare MuJoCo on the same model from the same start for the same physics steps, all
+    on this process's CPU clock; the figure is the median of the repeats' ratios
+    (:func:`twin.cost.paired_cost`). An untimed replay first counts the steps. Target
+    <= 1.8.
 
     Parameters
     ----------
@@ -157,7 +159,7 @@ def replay_cost_ratio(
     -------
     dict
         ``replay_cost_ratio``, ``replay_twin_cpu_s`` and ``replay_bare_cpu_s`` (s, the
-        fastest of each) and ``replay_cost_pair_spread_pct`` (the spread of the repeats'
+        median of each) and ``replay_cost_pair_spread_pct`` (the spread of the repeats'
         own ratios, %).
     """
     from twin.cost import BareReference, paired_cost
@@ -168,13 +170,18 @@ def replay_cost_ratio(
     sets, rep = trim_sets(BENCH_SETS)
     job, _ = smooth_sets(sets, cyclic=rep.cyclic, source="BENCH")
 
+    warm = Twin()  # an untimed replay first: its physics steps, every repeat's too
+    go(warm.host, job, Console(), cycles=cycles, dwell_s=0.0)
+    nsteps = round(warm.time / warm.dt)
+
     def trial(clock: Callable[[], float]) -> tuple[float, float]:
         twin = Twin()
         bare = BareReference(twin)
+        before = bare.seconds(nsteps, clock)
         t0 = clock()
         go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
         twin_s = clock() - t0
-        return twin_s, bare.seconds(round(twin.time / twin.dt), clock)
+        return twin_s, 0.5 * (before + bare.seconds(round(twin.time / twin.dt), clock))
 
     cost = paired_cost(trial, repeats, clock)
     return {

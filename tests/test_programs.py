@@ -348,26 +348,29 @@ class _StreamHost:
         return False
 
 
+def _nint_of_horner(polys: list[list[float]], t: float) -> list[int]:
+    """The reference: Horner's rule over each polynomial's own terms, then Fortran NINT."""
+    from controllers.trajectory.programs.common import _nint
+
+    values = []
+    for p in polys:
+        acc = 0.0
+        for c in p:
+            acc = acc * t + c
+        values.append(_nint(acc))
+    return values
+
+
 def test_stream_segment_sends_nint_of_the_horner_values():
     """GO's written-out inner loop against Horner's rule and ``_nint`` (Fortran NINT, halves
     away from zero) per joint: the same command sets, the end point sent once its time is
     up, on polynomials that land on halves, negatives and large values."""
     from controllers.trajectory.programs import stream_segment
-    from controllers.trajectory.programs.common import _nint
 
     polys = [[0.5, 2.5], [-0.25, 1.0, -2.5], [1e-3, -0.2, 3.0, 1500.5]]  # Horner order
     host = _StreamHost(0.5)
     n, stopped = stream_segment(host, polys, 40.2)
-    expected = []
-    for k in range(n):
-        t = min(-0.5 + 0.5 * k, 40.2)
-        values = []
-        for p in polys:
-            acc = 0.0
-            for c in p:
-                acc = acc * t + c
-            values.append(_nint(acc))
-        expected.append(values)
+    expected = [_nint_of_horner(polys, min(-0.5 + 0.5 * k, 40.2)) for k in range(n)]
     assert not stopped and n == 83 and host.sent == expected
     assert expected[1] == [3, -3, 1501]  # t = 0: the halves round away from zero
 
@@ -377,7 +380,6 @@ def test_stream_segment_evaluates_every_length_of_polynomial_as_horners_rule():
     the job files' sizes, give NINT of Horner's rule over their own terms at every clock
     reading; a seventh term is refused naming the joint."""
     from controllers.trajectory.programs import stream_segment
-    from controllers.trajectory.programs.common import _nint
 
     rng = np.random.default_rng(3)
     scale = [1.0, 1e-1, 1e-3, 1e-5, 1e-8, 1e-11]  # C1..C6 of a segment, t in ms
@@ -386,14 +388,7 @@ def test_stream_segment_evaluates_every_length_of_polynomial_as_horners_rule():
         host = _StreamHost(0.75)
         n, _ = stream_segment(host, polys, 300.0)
         for k, sent in enumerate(host.sent):
-            t = min(-0.25 + 0.75 * k, 300.0)
-            want = []
-            for p in polys:
-                acc = 0.0
-                for c in p:
-                    acc = acc * t + c
-                want.append(_nint(acc))
-            assert sent == want, (terms, k)
+            assert sent == _nint_of_horner(polys, min(-0.25 + 0.75 * k, 300.0)), (terms, k)
         assert n == len(host.sent) > 300
     with pytest.raises(ValueError, match=r"polys\[1\] has 7 terms"):
         stream_segment(_StreamHost(1.0), [[1.0], [0.0] * 7, [1.0]], 10.0)

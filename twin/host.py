@@ -49,6 +49,7 @@ import numbers
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from operator import attrgetter
 
 import thesis
 from records import Record
@@ -149,10 +150,9 @@ class Host:
         self.hazards: list[Hazard] = []
         self._wrist_max: tuple[int, int] | None = None
 
-    @property
-    def now(self) -> float:
-        """Simulated time (s) (the twin's host clock, read directly: GO polls it)."""
-        return self._twin._t
+    # Simulated time (s): the twin's host clock, read directly (GO and the gripper's
+    # loops poll it; a C getter, no Python frame per read).
+    now = property(attrgetter("_twin._t"), doc="Simulated time (s), the twin's host clock.")
 
     def wait(self, seconds: float) -> None:
         """Let simulated time pass (the host busy-waits or computes).
@@ -267,9 +267,15 @@ class Host:
         if len(cmdp) == 3:
             b, s, e = cmdp
             ints = type(b) is int and type(s) is int and type(e) is int
-            if ints and -2048 <= b <= 2047 and -2048 <= s <= 2047 and -2048 <= e <= 2047:
+            # -2048 <= code <= 2047 for all three: code + 2048 has no bit outside 0..4095
+            if ints and not (b + 2048 | s + 2048 | e + 2048) & -4096:
                 self._ppi.load_joint_dacs(b & 0xFFF, s & 0xFFF, e & 0xFFF)
-                self._twin.advance(3 * self.costs.latch_write_s)
+                cost, twin = 3 * self.costs.latch_write_s, self._twin
+                t = twin._t + cost  # the clock alone, where no physics step is crossed
+                if twin._t <= t < twin._t_wake:
+                    twin._t = t
+                else:
+                    twin.advance(cost)
                 return
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
@@ -333,7 +339,12 @@ class Host:
             Signed code -2048..2047 (±10 V, 204.8 codes per volt).
         """
         code = self._lab.adc(channel)
-        self._twin.advance(self.costs.adc_s)
+        cost, twin = self.costs.adc_s, self._twin
+        t = twin._t + cost  # the clock alone, where no physics step is crossed
+        if twin._t <= t < twin._t_wake:
+            twin._t = t
+        else:
+            twin.advance(cost)
         return code
 
     def daout(self, channel: int, code: int) -> None:
@@ -518,6 +529,12 @@ class Host:
         float
             Milliseconds, unwrapped.
         """
-        value = self._lab.timrr(timer, self._twin._t)
-        self._twin.advance(self.costs.call_s)
+        twin = self._twin
+        value = self._lab.timrr(timer, twin._t)
+        cost = self.costs.call_s
+        t = twin._t + cost  # the clock alone, where no physics step is crossed
+        if twin._t <= t < twin._t_wake:
+            twin._t = t
+        else:
+            twin.advance(cost)
         return value

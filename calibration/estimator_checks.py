@@ -53,13 +53,13 @@ import scipy.signal
 
 import thesis
 from calibration.figure import Figure, measured_figure
+from calibration.measured import identification_record
 from identification import arx, d2c, validate
-from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE, run_experiment, thesis_settings
+from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE
 from identification.prbs import PERIOD, prbs_codes
 from identification.workflow import estimate
 from records import Record
 from twin.labmaster import CODES_PER_VOLT
-from twin.system import Twin
 
 __all__ = [
     "WEIGHTS",
@@ -73,6 +73,7 @@ __all__ = [
     "measure_checks",
     "figures",
     "measure_figures",
+    "record_figures",
 ]
 
 
@@ -454,8 +455,7 @@ def measure_checks(
     for j in joints:
         if j not in thesis.DC_JOINTS:
             raise ValueError(f"joint must be one of {thesis.DC_JOINTS}, got {j!r}")
-        record = run_experiment(Twin(model_path=model_path), thesis_settings(j))
-        out.append(check_record(record))
+        out.append(check_record(identification_record(model_path, j)))
     return out
 
 
@@ -533,6 +533,22 @@ def figures(checks: list[EstimatorCheck], weights: Weights = WEIGHTS) -> list[Fi
     """
     shift = 100.0 * thesis.SECTION_4_7_REFINEMENT_CHANGE
     return [f for c in checks for f in _joint_figures(c, weights, shift)]
+
+
+def record_figures(record) -> list[Figure]:
+    """The figures of one joint's §4.7 record (`calibration.measured.identification_record`).
+
+    Parameters
+    ----------
+    record
+        The joint's §4.7 experiment record.
+
+    Returns
+    -------
+    list of Figure
+        Its six figures, at `WEIGHTS`.
+    """
+    return figures([check_record(record)])
 
 
 def measure_figures(

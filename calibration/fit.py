@@ -44,6 +44,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 
 from scipy.optimize import minimize_scalar
@@ -68,6 +69,7 @@ __all__ = [
     "Calibration",
     "FIT_SOURCES",
     "JointFit",
+    "OBJECTIVE_ONLY",
     "POLE_BAND",
     "REPORT_SOURCES",
     "START",
@@ -88,6 +90,10 @@ FIT_SOURCES: tuple[measured.Source, ...] = (
     measured.gravity_figures,
     measured.step_figures,
 )
+#: The sources of `FIT_SOURCES` whose figures only the objective reads (:func:`correct`
+#: inverts none of them): a fixed-point step's evaluation, whose objective the fit does
+#: not keep, leaves them out (docs/decisions.md#calibration-cpu).
+OBJECTIVE_ONLY: tuple[measured.Source, ...] = (measured.step_figures,)
 #: Sources measured once on the calibrated model (the whole arm) and reported with it.
 #: The thesis's own estimator (§4.7) and the direction figures (Tables 5.2-1..3, 5.3-1)
 #: are reported, not fitted: quantisation and the PRBS set the first
@@ -199,15 +205,30 @@ def motor_params(design: JointDesign, constants: tuple[float, float, float]) -> 
 Runner = Callable[[list], list]
 
 
-def _measure(design: JointDesign, base_text: str, constants, folder: Path, run: Runner, seen=None):
-    """The design's figures; a model text measured before (``seen``: text -> figures) is
-    not measured again (its experiments are deterministic: fresh twins of the same MJCF)."""
+def _measure(
+    design: JointDesign,
+    base_text: str,
+    constants,
+    folder: Path,
+    run: Runner,
+    seen=None,
+    *,
+    inverted_only: bool = False,
+):
+    """The design's figures of `FIT_SOURCES` (``inverted_only``: only of those
+    :func:`correct` reads, all but `OBJECTIVE_ONLY`'s); a model text measured before
+    (``seen``: (text, sources) -> figures) is not measured again (its experiments are
+    deterministic: fresh twins of the same MJCF), and its whole measurement serves a
+    request for the inverted figures."""
     seen = {} if seen is None else seen
     text = render(base_text, design.joint, motor_params(design, constants))
-    if text not in seen:
+    sources = FIT_SOURCES
+    if inverted_only and (text, sources) not in seen:
+        sources = tuple(s for s in FIT_SOURCES if s not in OBJECTIVE_ONLY)
+    if (text, sources) not in seen:
         scene = candidate_scene(text, folder)
-        seen[text] = plans.measure(plans.plan(FIT_SOURCES, scene, (design.joint,)), run)
-    return list(seen[text])
+        seen[text, sources] = plans.measure(plans.plan(sources, scene, (design.joint,)), run)
+    return list(seen[text, sources])
 
 
 def _value(figures: list[Figure], prefix: str) -> list[tuple[float, float]]:
@@ -277,17 +298,26 @@ class _Search:
         x[self.names.index(FITTED[self.design.joint][0])] = float(value)
         return with_free(self.design, x)
 
-    def evaluate(self, design: JointDesign) -> list[Figure]:
+    def evaluate(self, design: JointDesign, *, step: bool = False) -> list[Figure]:
+        """The design's figures, kept as the best if their objective is the lowest yet;
+        ``step``: only those of a fixed-point step from it (:func:`_measure`'s
+        ``inverted_only``), not a candidate for the best. Either counts against the budget."""
         if self.evaluations >= self.budget:
             raise _Budget
         figures = _measure(
-            design, self.base_text, self.constants, self.folder, self.runner, self.seen
+            design,
+            self.base_text,
+            self.constants,
+            self.folder,
+            self.runner,
+            self.seen,
+            inverted_only=step,
         )
         self.evaluations += 1
         if self.progress is not None:
             self.progress(1)
         value = objective(figures)
-        if self.best is None or value < self.best[0]:
+        if not step and (self.best is None or value < self.best[0]):
             self.best = (value, design, figures)
         return figures
 
@@ -335,8 +365,8 @@ def fit_joint(
         folder = Path(tmp)
         for _ in range(rounds):
             search = _Search(design, base_text, constants, folder, budget + 1, progress, run, seen)
-            design = correct(design, search.evaluate(design))
-            search.design, search.best = design, None  # the search starts from the step
+            design = correct(design, search.evaluate(design, step=True))
+            search.design = design  # the search starts from the step
             search.run()
             evaluations += search.evaluations
             design = search.best[1] if search.best else design
@@ -470,7 +500,7 @@ def check(
     parts = _check_plan(joints, model_path)
     with _runner(workers, progress) as run:
         if run is plans.serial_map and progress is not None:
-            run = _counting(progress)
+            run = partial(plans.serial_map, done=progress)
         figures = plans.measure(parts, run)
     text = (
         model_text()
@@ -478,16 +508,3 @@ def check(
         else (Path(model_path).parent / "tasrobot0.xml").read_text()
     )
     return Calibration(text, (), tuple(figures))
-
-
-def _counting(progress: Progress) -> Runner:
-    """The serial map, reporting ``progress(1)`` after each call."""
-
-    def run(calls: list) -> list:
-        out = []
-        for fn, args in calls:
-            out.append(fn(*args))
-            progress(1)
-        return out
-
-    return run

@@ -54,6 +54,8 @@ __all__ = [
     "deadspace_figures",
     "gravity_figures",
     "identification_figures",
+    "identification_record",
+    "identification_record_figures",
     "overshoot_bound_pct",
     "ramp_figures",
     "replay_figures",
@@ -127,20 +129,62 @@ def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
     return out
 
 
+def identification_record(model_path: Path | None, joint: str):
+    """§4.7's experiment (SYSID2 at the thesis's settings) on a fresh twin of ``model_path``:
+    the one record of `identification_figures` and of the estimator's checks
+    (`calibration.estimator_checks.record_figures`).
+
+    Parameters
+    ----------
+    model_path
+        MJCF scene, None for the project's.
+    joint
+        A DC joint.
+
+    Returns
+    -------
+    identification.record_file.ExperimentRecord
+        The experiment's record.
+    """
+    from identification.experiment import run_experiment, thesis_settings
+
+    return run_experiment(_twin(model_path), thesis_settings(joint))
+
+
+def identification_record_figures(record) -> list[Figure]:
+    """Eqs 4.7-5's T3 and T4 of one joint's `identification_record`, as the project's §4.7
+    identification analyses it (`identification.workflow.analyse_record` at the thesis's
+    settings, the analysis of `identification.workflow.identify_joint`).
+
+    Parameters
+    ----------
+    record
+        `identification_record`'s record.
+
+    Returns
+    -------
+    list of Figure
+        T3 and T4 (s).
+    """
+    from identification.experiment import thesis_settings
+    from identification.workflow import analyse_record
+
+    joint, plant = record.joint, thesis.PLANTS[record.joint]
+    form = analyse_record(record, settings=thesis_settings(joint), step_test=False).form
+    out = []
+    for name, th, tw in (("T3", plant.t3_s, form.T3), ("T4", plant.t4_s, form.T4)):
+        value = math.nan if tw is None else float(tw)
+        out.append(Figure(f"{name}.{joint}", "eqs 4.7-5", joint, None, "s", th, value, 0.10 * th))
+    return out
+
+
 def identification_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
     """Eqs 4.7-5's T3 and T4 as the §4.7 identification measures them on the twin."""
-    from identification.workflow import identify_joint
-
-    out = []
-    for joint in joints:
-        form = identify_joint(_twin(model_path), joint, step_test=False).form
-        plant = thesis.PLANTS[joint]
-        for name, th, tw in (("T3", plant.t3_s, form.T3), ("T4", plant.t4_s, form.T4)):
-            value = math.nan if tw is None else float(tw)
-            out.append(
-                Figure(f"{name}.{joint}", "eqs 4.7-5", joint, None, "s", th, value, 0.10 * th)
-            )
-    return out
+    return [
+        f
+        for joint in joints
+        for f in identification_record_figures(identification_record(model_path, joint))
+    ]
 
 
 def deadspace_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:

@@ -12,7 +12,11 @@ the sources would have given them. :func:`serial_map` runs the calls here;
 figures are the same either way, only sooner on two cores.
 
 The whole-arm sources (`WHOLE_ARM`: the teach-and-replay moves every joint at once) are
-one call for all joints.
+one call for all joints. The sources that read one joint's §4.7 record (`ON_RECORD`: the
+identification figures and the estimator's checks) are each a call on an :class:`Of`
+argument, the record's experiment: a map runs an :class:`Of` once however many calls
+take it (on Dask, a task the others depend on), so a plan of both sources runs the §4.7
+experiment once per joint.
 """
 
 from __future__ import annotations
@@ -21,15 +25,40 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from calibration import measured
+from calibration import estimator_checks, measured
 from calibration.figure import Figure
 
-__all__ = ["WHOLE_ARM", "Call", "Part", "plan", "measure", "serial_map", "dask_map"]
+__all__ = [
+    "ON_RECORD",
+    "WHOLE_ARM",
+    "Call",
+    "Of",
+    "Part",
+    "plan",
+    "measure",
+    "serial_map",
+    "dask_map",
+]
 
-#: A call: a picklable function and its arguments.
+#: A call: a picklable function and its arguments (any of them an :class:`Of`).
 Call = tuple[Callable, tuple]
 #: Sources measured once for all the joints (the whole arm moves in one experiment).
 WHOLE_ARM: tuple[measured.Source, ...] = (measured.replay_figures,)
+#: Sources whose figures of a joint come from its §4.7 record alone: source -> the
+#: function of the record (`calibration.measured.identification_record`) giving them.
+ON_RECORD: dict[measured.Source, Callable] = {
+    measured.identification_figures: measured.identification_record_figures,
+    estimator_checks.measure_figures: estimator_checks.record_figures,
+}
+
+
+@dataclass(frozen=True)
+class Of:
+    """A call's argument that is the result of the call ``fn(*args)``, run once per map
+    however many calls take it (equal :class:`Of` s are one)."""
+
+    fn: Callable
+    args: tuple
 
 
 @dataclass(frozen=True)
@@ -86,6 +115,14 @@ def plan(
     for source in sources:
         if source in WHOLE_ARM:
             parts.append(Part(((source, (model_path, tuple(joints))),), _first))
+        elif source in ON_RECORD:
+            parts.extend(
+                Part(
+                    ((ON_RECORD[source], (Of(measured.identification_record, (model_path, j)),)),),
+                    _first,
+                )
+                for j in joints
+            )
         elif source is measured.step_figures:
             for joint in joints:
                 calls = tuple(
@@ -127,20 +164,39 @@ def _call(fn: Callable, args: tuple):
     return fn(*args)
 
 
-def serial_map(calls: list[Call]) -> list:
-    """Each call in turn, here.
+def _resolved(args: tuple, value: Callable[[Of], object]) -> tuple:
+    """``args`` with each :class:`Of` replaced by ``value(of)``."""
+    return tuple(value(a) if isinstance(a, Of) else a for a in args)
+
+
+def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> list:
+    """Each call in turn, here (each :class:`Of` argument run once, before its first call).
 
     Parameters
     ----------
     calls
         The calls.
+    done
+        ``done(1)`` after each call, or None.
 
     Returns
     -------
     list
         Their results, in order.
     """
-    return [fn(*args) for fn, args in calls]
+    memo: dict[Of, object] = {}
+
+    def value(of: Of):
+        if of not in memo:
+            memo[of] = of.fn(*_resolved(of.args, value))
+        return memo[of]
+
+    out = []
+    for fn, args in calls:
+        out.append(fn(*_resolved(args, value)))
+        if done is not None:
+            done(1)
+    return out
 
 
 def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[list[Call]], list]:
@@ -161,6 +217,14 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
     from parallel.cluster import map_ordered
 
     def run(calls: list[Call]) -> list:
-        return map_ordered(client, _call, [(fn, args) for fn, args in calls], done=done)
+        memo: dict = {}  # Of -> its task's future, which the calls taking it wait for
+
+        def future(of: Of):
+            if of not in memo:
+                memo[of] = client.submit(_call, of.fn, _resolved(of.args, future), pure=False)
+            return memo[of]
+
+        tasks = [(fn, _resolved(args, future)) for fn, args in calls]
+        return map_ordered(client, _call, tasks, done=done)
 
     return run

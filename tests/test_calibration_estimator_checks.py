@@ -11,6 +11,7 @@ from conftest import offset_scene
 
 import thesis
 from calibration import estimator_checks as ec
+from calibration.measured import identification_record
 from identification import arx, d2c
 from identification.experiment import run_experiment, thesis_settings
 from twin.system import Twin
@@ -190,6 +191,14 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
         1.0
     }
     assert c.to_dict()["stop_reason"] == c.stop_reason
+
+
+def test_a_records_figures_are_its_measured_checks_figures(twin_checks) -> None:
+    """The figures of the one §4.7 record a plan shares are the measured checks' (the
+    elbow's: its record the shortest)."""
+    (check,) = [c for c in twin_checks if c.joint == "elbow"]
+    figs = ec.record_figures(identification_record(None, "elbow"))
+    assert repr(figs) == repr(ec.figures([check]))  # repr: NaN figures compare equal
 
 
 def test_table_5_2_2s_drive_offset_lengthens_the_twins_shoulder_record(tmp_path) -> None:

@@ -86,6 +86,32 @@ def test_a_model_text_measured_before_is_not_measured_again(monkeypatch, tmp_pat
     assert runs == [1, 1] and len(seen) == 2
 
 
+def test_a_fixed_point_steps_evaluation_leaves_out_the_objective_only_sources(
+    monkeypatch, tmp_path
+) -> None:
+    """Measured for a fixed-point step, a design runs only the sources `fit.correct` reads;
+    measured whole, all of them; asked for the step again, the whole measurement serves."""
+    from calibration import plan as plans
+
+    monkeypatch.setattr(fit, "FIT_SOURCES", (measured.gravity_figures, measured.ramp_figures))
+    monkeypatch.setattr(fit, "OBJECTIVE_ONLY", (measured.ramp_figures,))
+    runs = []
+
+    def run(calls):
+        runs.append([fn for fn, _ in calls])
+        return plans.serial_map(calls)
+
+    design, text, seen = fit.start_design("elbow"), fit.model_text(), {}
+    constants = fit.joint_constants("elbow")
+    step = fit._measure(design, text, constants, tmp_path, run, seen, inverted_only=True)
+    assert runs == [[measured.gravity_figures]] and {f.key[:3] for f in step} == {"Vd."}
+    whole = fit._measure(design, text, constants, tmp_path, run, seen)
+    assert runs[1] == [measured.gravity_figures, measured.ramp_figures]
+    assert [f for f in whole if f.key.startswith("Vd.")] == step
+    again = fit._measure(design, text, constants, tmp_path, run, seen, inverted_only=True)
+    assert len(runs) == 2 and again == whole
+
+
 #: Figures outside their band on the committed model too
 #: (docs/decisions.md#elbow-gravity-table-5-3-1).
 KNOWN_OUT = {"Vd.elbow.down"}

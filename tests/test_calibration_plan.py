@@ -1,8 +1,11 @@
 """The calibration's experiments as tasks (calibration/plan.py): the same figures either way."""
 
+import operator
+import random
+
 import pytest
 
-from calibration import measured
+from calibration import estimator_checks, measured
 from calibration import plan as plans
 from parallel.cluster import start_client
 
@@ -35,6 +38,47 @@ def test_the_dask_map_gives_the_serial_figures(dask_scheduler):
         client.close()
     assert there == here and len(done) == 4
     assert here == [f for s in sources for j in ("body", "elbow") for f in s(None, (j,))]
+
+
+def _shared_calls() -> list:
+    """Two calls on one random draw (equal Ofs are one: so are their results) and one on
+    another."""
+    draw = plans.Of(random.uniform, (0.0, 1.0))
+    other = plans.Of(random.uniform, (2.0, 3.0))
+    return [(operator.pos, (draw,)), (operator.add, (draw, 1.0)), (operator.pos, (other,))]
+
+
+def _check_shared(results: list) -> None:
+    assert 0.0 <= results[0] <= 1.0 and 2.0 <= results[2] <= 3.0
+    assert results[1] == pytest.approx(results[0] + 1.0, abs=1e-12)
+
+
+def test_an_of_argument_runs_once_for_every_call_taking_it(dask_scheduler):
+    """Here and as a task the calls' tasks wait for (the calls' own futures count)."""
+    _check_shared(plans.serial_map(_shared_calls()))
+    done = []
+    assert plans.serial_map([(operator.neg, (2,))] * 3, done.append) == [-2] * 3 and done == [1] * 3
+    client, _ = start_client(1, dask_scheduler)
+    try:
+        done = []
+        _check_shared(plans.dask_map(client, done.append)(_shared_calls()))
+    finally:
+        client.close()
+    assert len(done) == 3
+
+
+def test_the_identification_and_the_estimator_share_each_joints_record():
+    """One §4.7 experiment per joint feeds both sources' figures (a plan of both)."""
+    joints = ("body", "elbow")
+    parts = plans.plan(
+        (measured.identification_figures, estimator_checks.measure_figures), None, joints
+    )
+    records = [args[0] for p in parts for _, args in p.calls]
+    assert records[:2] == records[2:] and records[0] != records[1]
+    assert records[1] == plans.Of(measured.identification_record, (None, "elbow"))
+    assert [fn for p in parts for fn, _ in p.calls] == [
+        measured.identification_record_figures,
+    ] * 2 + [estimator_checks.record_figures] * 2
 
 
 @pytest.mark.slow

@@ -21,7 +21,7 @@ experiment once per joint.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +37,7 @@ __all__ = [
     "plan",
     "measure",
     "serial_map",
+    "serial_runs",
     "dask_map",
 ]
 
@@ -54,8 +55,8 @@ ON_RECORD: dict[measured.Source, Callable] = {
 
 @dataclass(frozen=True)
 class Of:
-    """A call's argument that is the result of the call ``fn(*args)``, run once per map
-    however many calls take it (equal :class:`Of` s are one)."""
+    """A call's argument that is the result of the call ``fn(*args)`` (``args`` plain
+    values), run once per map however many calls take it (equal :class:`Of` s are one)."""
 
     fn: Callable
     args: tuple
@@ -169,8 +170,31 @@ def _resolved(args: tuple, value: Callable[[Of], object]) -> tuple:
     return tuple(value(a) if isinstance(a, Of) else a for a in args)
 
 
+def serial_runs(calls: list[Call]) -> Iterator[tuple[Callable, tuple, object, bool]]:
+    """Run ``calls`` here one by one, each :class:`Of` argument once, before its first
+    taker (an :class:`Of`'s own arguments are plain values).
+
+    Parameters
+    ----------
+    calls
+        The calls.
+
+    Yields
+    ------
+    tuple
+        ``(fn, args, result, is_of)`` as each call (or :class:`Of`, ``is_of`` True) has
+        run, in the order run: the time between two yields is that one run's.
+    """
+    memo: dict[Of, object] = {}
+    for fn, args in calls:
+        for of in dict.fromkeys(a for a in args if isinstance(a, Of) and a not in memo):
+            memo[of] = of.fn(*of.args)
+            yield of.fn, of.args, memo[of], True
+        yield fn, args, fn(*_resolved(args, memo.__getitem__)), False
+
+
 def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> list:
-    """Each call in turn, here (each :class:`Of` argument run once, before its first call).
+    """Each call in turn, here (:func:`serial_runs`).
 
     Parameters
     ----------
@@ -184,18 +208,12 @@ def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> 
     list
         Their results, in order.
     """
-    memo: dict[Of, object] = {}
-
-    def value(of: Of):
-        if of not in memo:
-            memo[of] = of.fn(*_resolved(of.args, value))
-        return memo[of]
-
     out = []
-    for fn, args in calls:
-        out.append(fn(*_resolved(args, value)))
-        if done is not None:
-            done(1)
+    for _, _, result, is_of in serial_runs(calls):
+        if not is_of:
+            out.append(result)
+            if done is not None:
+                done(1)
     return out
 
 
@@ -221,7 +239,7 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
 
         def future(of: Of):
             if of not in memo:
-                memo[of] = client.submit(_call, of.fn, _resolved(of.args, future), pure=False)
+                memo[of] = client.submit(_call, of.fn, of.args, pure=False)
             return memo[of]
 
         tasks = [(fn, _resolved(args, future)) for fn, args in calls]

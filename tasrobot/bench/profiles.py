@@ -175,12 +175,17 @@ def calibration_rows(joints: tuple[str, ...] = ("elbow",)) -> list[list]:
         ``[function, arguments, cpu_s]`` rows, in the check's order.
     """
     from calibration import fit
+    from calibration import plan as plans
 
     rows = []
-    for part in fit._check_plan(joints, None):
-        for fn, args in part.calls:
-            shown = ", ".join(str(a) for a in args[1:])  # the model (None) left out
-            rows.append([f"{fn.__module__}.{fn.__name__}", shown, _cpu(lambda f=fn, a=args: f(*a))])
+    calls = [call for part in fit._check_plan(joints, None) for call in part.calls]
+    t0 = time.process_time()
+    for fn, args, _, _ in plans.serial_runs(calls):
+        # a call on a shared record: the record's arguments; the model (None) left out
+        plain = args[0].args if args and isinstance(args[0], plans.Of) else args
+        shown = ", ".join(str(a) for a in plain[1:])
+        rows.append([f"{fn.__module__}.{fn.__name__}", shown, time.process_time() - t0])
+        t0 = time.process_time()
     return rows
 
 

@@ -56,6 +56,15 @@ def _check_shared(results: list) -> None:
 def test_an_of_argument_runs_once_for_every_call_taking_it(dask_scheduler):
     """Here and as a task the calls' tasks wait for (the calls' own futures count)."""
     _check_shared(plans.serial_map(_shared_calls()))
+    runs = list(plans.serial_runs(_shared_calls()))
+    assert [(fn, is_of) for fn, _, _, is_of in runs] == [
+        (random.uniform, True),
+        (operator.pos, False),
+        (operator.add, False),
+        (random.uniform, True),
+        (operator.pos, False),
+    ]
+    assert runs[1][2] == runs[0][2] and runs[4][2] == runs[3][2] != runs[0][2]
     done = []
     assert plans.serial_map([(operator.neg, (2,))] * 3, done.append) == [-2] * 3 and done == [1] * 3
     client, _ = start_client(1, dask_scheduler)

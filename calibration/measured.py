@@ -137,9 +137,9 @@ def identification_record(model_path: Path | None, joint: str):
     Parameters
     ----------
     model_path
-        MJCF scene, None for the project's.
+        The MJCF scene the twin is built from (None: the project's).
     joint
-        A DC joint.
+        The DC joint identified.
 
     Returns
     -------

@@ -183,7 +183,7 @@ def identify_bench(joint: str = "body") -> dict:
     -------
     dict
         ``identify_joint_wall_s``, ``identify_joint_cpu_s`` (s) and the grey-box's
-        evaluations over both starts.
+        evaluations over every start it ran.
     """
     from identification.experiment import thesis_settings
     from identification.prbs import PERIOD

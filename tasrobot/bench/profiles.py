@@ -206,7 +206,7 @@ def greybox_rows() -> list[list]:
     return [
         ["evaluations of the kept fit", g["identification_greybox_evaluations"]],
         [
-            "rollouts of both starts (an accepted point: itself and one forward difference "
+            "rollouts of every start it ran (an accepted point: itself and one forward difference "
             "per fitted parameter; a rejected one: itself and one)",
             g["identification_greybox_rollouts"],
         ],

@@ -10,7 +10,7 @@ do not depend on how fast this machine is today. The targets:
 - ``identification_cost_ratio`` <= 1.2 (that identification's wall time over bare MuJoCo's
   for the simulated time of its experiments, measured in the same run);
 - ``identification_greybox_wall_s`` <= 30 (``identify``'s grey-box stage on the body's
-  §4.7 record, both starts as it runs them, on one free core) and
+  §4.7 record, every start it runs, on one free core) and
   ``greybox_joint_wall_s`` <= 5 (the same stage on two);
 - ``identify_joint_wall_s`` <= 15 (the default ``tasrobot identify --joint body``: the
   experiments, the black-box, the grey-box and the validation; two free cores);

@@ -270,12 +270,7 @@ class Host:
             # -2048 <= code <= 2047 for all three: code + 2048 has no bit outside 0..4095
             if ints and not (b + 2048 | s + 2048 | e + 2048) & -4096:
                 self._ppi.load_joint_dacs(b & 0xFFF, s & 0xFFF, e & 0xFFF)
-                cost, twin = 3 * self.costs.latch_write_s, self._twin
-                t = twin._t + cost  # the clock alone, where no physics step is crossed
-                if twin._t <= t < twin._t_wake:
-                    twin._t = t
-                else:
-                    twin.advance(cost)
+                self._twin.advance(3 * self.costs.latch_write_s)
                 return
         self._out_array("cmdp", cmdp, _POSITN_SHIFTS)
 
@@ -339,12 +334,7 @@ class Host:
             Signed code -2048..2047 (±10 V, 204.8 codes per volt).
         """
         code = self._lab.adc(channel)
-        cost, twin = self.costs.adc_s, self._twin
-        t = twin._t + cost  # the clock alone, where no physics step is crossed
-        if twin._t <= t < twin._t_wake:
-            twin._t = t
-        else:
-            twin.advance(cost)
+        self._twin.advance(self.costs.adc_s)
         return code
 
     def daout(self, channel: int, code: int) -> None:
@@ -529,12 +519,6 @@ class Host:
         float
             Milliseconds, unwrapped.
         """
-        twin = self._twin
-        value = self._lab.timrr(timer, twin._t)
-        cost = self.costs.call_s
-        t = twin._t + cost  # the clock alone, where no physics step is crossed
-        if twin._t <= t < twin._t_wake:
-            twin._t = t
-        else:
-            twin.advance(cost)
+        value = self._lab.timrr(timer, self._twin._t)
+        self._twin.advance(self.costs.call_s)
         return value

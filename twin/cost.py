@@ -34,6 +34,7 @@ __all__ = [
     "bare_mujoco_seconds",
     "PairedCost",
     "paired_cost",
+    "sandwiched",
 ]
 
 
@@ -201,6 +202,35 @@ def paired_cost(
     )
 
 
+def sandwiched(
+    bare: BareReference, nsteps: int, run: Callable[[], object], clock: Callable[[], float]
+) -> tuple[float, float]:
+    """One :func:`paired_cost` repeat: ``run()`` timed between two bare runs.
+
+    Parameters
+    ----------
+    bare
+        The bare reference, made from the twin's state before ``run``.
+    nsteps
+        The physics steps ``run`` takes (each bare run takes as many).
+    run
+        The twin's work, untimed by itself.
+    clock
+        The clock all three runs are timed on.
+
+    Returns
+    -------
+    tuple of float
+        ``(twin_s, bare_s)``: ``run``'s time and the mean of the bare runs' (s on
+        ``clock``), as :func:`paired_cost`'s ``trial`` returns them.
+    """
+    before = bare.seconds(nsteps, clock)
+    t0 = clock()
+    run()
+    twin_s = clock() - t0
+    return twin_s, 0.5 * (before + bare.seconds(nsteps, clock))
+
+
 def bench_physical_twin(
     sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None
 ) -> PhysicalTwinBench:
@@ -312,16 +342,15 @@ def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
         host = twin.host
         host.stport()
         nsteps = max(1, round(seconds / twin.dt))
-        bare = BareReference(twin)
-        bare_before = bare.seconds(nsteps, clock)
         code = round(2.0 * CODES_PER_VOLT)
         p, r = twin.unit.digital.counters
-        t0 = clock()
-        host.positn([code, code, code])
-        host.wrist([p + 40, r + 40])
-        twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
-        twin_s = clock() - t0
-        bare_s = 0.5 * (bare_before + bare.seconds(nsteps, clock))
+
+        def run() -> None:
+            host.positn([code, code, code])
+            host.wrist([p + 40, r + 40])
+            twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
+
+        twin_s, bare_s = sandwiched(BareReference(twin), nsteps, run, clock)
         seen["rate_hz"] = 1.0 / (twin.board_steps * twin.dt)
         seen["wrist_steps"] = twin.unit.digital.steps_taken
         return twin_s, bare_s

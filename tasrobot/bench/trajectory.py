@@ -162,7 +162,7 @@ def replay_cost_ratio(
         median of each) and ``replay_cost_pair_spread_pct`` (the spread of the repeats'
         own ratios, %).
     """
-    from twin.cost import BareReference, paired_cost
+    from twin.cost import BareReference, paired_cost, sandwiched
     from twin.system import Twin
 
     if repeats < 1 or cycles < 1:
@@ -177,11 +177,9 @@ def replay_cost_ratio(
     def trial(clock: Callable[[], float]) -> tuple[float, float]:
         twin = Twin()
         bare = BareReference(twin)
-        before = bare.seconds(nsteps, clock)
-        t0 = clock()
-        go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0)
-        twin_s = clock() - t0
-        return twin_s, 0.5 * (before + bare.seconds(round(twin.time / twin.dt), clock))
+        return sandwiched(
+            bare, nsteps, lambda: go(twin.host, job, Console(), cycles=cycles, dwell_s=0.0), clock
+        )
 
     cost = paired_cost(trial, repeats, clock)
     return {

@@ -45,6 +45,7 @@ from records import Record
 __all__ = [
     "ArxModel",
     "RlsResult",
+    "checked_records",
     "regressors",
     "least_squares",
     "recursive_least_squares",
@@ -174,16 +175,31 @@ def _check_orders(na: int, nb: int, nk: int) -> None:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
-def _as_record(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def checked_records(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An input and an output record as float arrays, refused unless 1-D, of equal
+    length and finite (every estimator's first check).
+
+    Parameters
+    ----------
+    x, y
+        Input and output records (codes or volts).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``x`` and ``y`` as float arrays, in their units.
+    """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if x.ndim != 1 or y.ndim != 1:
-        raise ValueError("x and y must be 1-D arrays")
+        raise ValueError("the input and output records must be 1-D arrays")
     if x.shape != y.shape:
-        raise ValueError(f"x and y must have the same length, got {x.size} and {y.size}")
+        raise ValueError(
+            f"the input and output records must be of equal length, got {x.size} and {y.size}"
+        )
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         bad = int(np.count_nonzero(~np.isfinite(x)) + np.count_nonzero(~np.isfinite(y)))
-        raise ValueError(f"x and y must be finite; {bad} non-finite samples found")
+        raise ValueError(f"the input and output records must be finite; {bad} samples are not")
     return x, y
 
 
@@ -195,7 +211,7 @@ def regressors(
     Row ``j`` is ``[x_{k−nk}..x_{k−nk−nb+1}, y_{k−1}..y_{k−na}]`` for ``k = n + j``.
     """
     _check_orders(na, nb, nk)
-    x, y = _as_record(x, y)
+    x, y = checked_records(x, y)
     n = max(na, nb + nk - 1)
     rows = x.size - n
     params = na + nb

@@ -35,6 +35,7 @@ import numpy as np
 import scipy.signal
 import scipy.stats
 
+from identification import arx
 from identification.refinement import zoh_integrator_model
 from records import Record
 
@@ -90,9 +91,7 @@ def spectral_estimate(
     FrequencyEstimate
         Lines from ``1/(segment·dt)`` up to Nyquist (the zero line left out).
     """
-    u, y = (np.asarray(v, dtype=float) for v in (u, y))
-    if u.shape != y.shape or u.ndim != 1 or not np.all(np.isfinite(u) & np.isfinite(y)):
-        raise ValueError("u and y must be finite 1-D records of equal length")
+    u, y = arx.checked_records(u, y)
     segments = u.size // int(segment)
     if segments < 3:
         raise ValueError(f"{u.size} samples hold {segments} segments of {segment}; need 3")

@@ -358,9 +358,7 @@ def estimate(
     """
     if kind not in CLASSES:
         raise ValueError(f"unknown model class {kind!r}; choose one of {tuple(CLASSES)}")
-    u, y = (np.asarray(v, dtype=float) for v in (u, y))
-    if u.shape != y.shape or u.ndim != 1 or not np.all(np.isfinite(u) & np.isfinite(y)):
-        raise ValueError("u and y must be finite 1-D records of equal length")
+    u, y = arx.checked_records(u, y)
     free = CLASSES[kind]
     layout = _Layout({p: int(orders.get(f"n{p}", 0)) if p in free else 0 for p in "abcdf"}, offset)
     if layout.orders["b"] < 1 or any(layout.orders[p] < 1 for p in free):

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.signal
 import scipy.stats
 
+from identification import arx
 from records import Record
 
 __all__ = ["JACKKNIFE_BLOCKS", "SubspaceModel", "n4sid"]
@@ -130,9 +131,7 @@ def n4sid(
     SubspaceModel
         The state-space model and its pole polynomial with 95 % intervals.
     """
-    u, y = (np.asarray(v, dtype=float) for v in (u, y))
-    if u.shape != y.shape or u.ndim != 1 or not np.all(np.isfinite(u) & np.isfinite(y)):
-        raise ValueError("u and y must be finite 1-D records of equal length")
+    u, y = arx.checked_records(u, y)
     if not 1 <= order < block_rows:
         raise ValueError(f"order must be at least 1 and below block_rows ({block_rows})")
     if u.size < JACKKNIFE_BLOCKS * 4 * block_rows:

@@ -139,7 +139,7 @@ def test_forgetting_tracks_a_parameter_change_mid_record():
         (np.arange(10.0), np.arange(10.0), "too few samples"),
         (np.r_[np.arange(50.0), np.nan], np.arange(51.0), "finite"),
         (np.arange(50.0), np.r_[np.arange(49.0), np.inf], "finite"),
-        (np.arange(50.0), np.arange(49.0), "same length"),
+        (np.arange(50.0), np.arange(49.0), "equal length"),
     ],
 )
 def test_bad_data_gives_clear_error(x, y, match):

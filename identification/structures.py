@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +81,23 @@ def _criteria(na: int, nb: int, nk: int, e: np.ndarray, extra: int = 0) -> Struc
     )
 
 
+def _grid(
+    points: Iterable[tuple[int, ...]], scored: Callable[..., StructureScore]
+) -> list[StructureScore]:
+    """``scored(*point)`` for each point of a grid, in grid order; a structure whose fit
+    fails (``ValueError``, ``numpy.linalg.LinAlgError``) is left out, and a grid none of
+    whose structures could be fitted is refused."""
+    rows = []
+    for point in points:
+        try:
+            rows.append(scored(*point))
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+    if not rows:
+        raise ValueError("no structure of the grid could be fitted on these records")
+    return rows
+
+
 def arx_grid(
     estimation: tuple[np.ndarray, np.ndarray],
     validation: tuple[np.ndarray, np.ndarray],
@@ -107,16 +124,11 @@ def arx_grid(
         One row per structure the data can carry, in grid order; a structure with
         fewer than twice as many equations as parameters is left out.
     """
-    rows = []
-    for a, b, k in itertools.product(tuple(na), tuple(nb), tuple(nk)):
-        try:
-            model = arx.least_squares(*estimation, dt, na=a, nb=b, nk=k)
-            rows.append(_score(model, *validation))
-        except ValueError:
-            continue
-    if not rows:
-        raise ValueError("no structure of the grid could be fitted on these records")
-    return rows
+
+    def scored(a: int, b: int, k: int) -> StructureScore:
+        return _score(arx.least_squares(*estimation, dt, na=a, nb=b, nk=k), *validation)
+
+    return _grid(itertools.product(tuple(na), tuple(nb), tuple(nk)), scored)
 
 
 def oe_grid(
@@ -151,18 +163,14 @@ def oe_grid(
         samples left out.
     """
     x_val, y_val = (np.asarray(v, dtype=float) for v in validation)
-    rows = []
-    for n, k in itertools.product(tuple(orders), tuple(nk)):
-        try:
-            m = pem.estimate("oe", *estimation, dt, nk=k, nb=n, nf=n, offset=offset)
-        except (ValueError, np.linalg.LinAlgError):
-            continue
+
+    def scored(n: int, k: int) -> StructureScore:
+        m = pem.estimate("oe", *estimation, dt, nk=k, nb=n, nf=n, offset=offset)
         drive = x_val + (m.offset or 0.0)
         y_hat = scipy.signal.lfilter(np.r_[np.zeros(k), m.b], np.r_[1.0, m.f], drive)
-        rows.append(_criteria(n, n, k, np.diff((y_val - y_hat)[n + k :]), int(offset)))
-    if not rows:
-        raise ValueError("no structure of the grid could be fitted on these records")
-    return rows
+        return _criteria(n, n, k, np.diff((y_val - y_hat)[n + k :]), int(offset))
+
+    return _grid(itertools.product(tuple(orders), tuple(nk)), scored)
 
 
 def select(scores: Sequence[StructureScore], criterion: str = "mdl") -> StructureScore:

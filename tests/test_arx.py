@@ -149,6 +149,18 @@ def test_bad_data_gives_clear_error(x, y, match):
         arx.recursive_least_squares(x, y, 0.05)
 
 
+def test_checked_records_gives_float_copies_of_good_records_and_names_each_fault():
+    x, y = arx.checked_records([1, -1, 1], np.array([0, 2, 3], dtype=np.int32))
+    assert x.dtype == y.dtype == np.float64
+    np.testing.assert_array_equal(y, [0.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="1-D"):
+        arx.checked_records(np.ones((3, 2)), np.ones((3, 2)))
+    with pytest.raises(ValueError, match="equal length, got 3 and 2"):
+        arx.checked_records(np.ones(3), np.ones(2))
+    with pytest.raises(ValueError, match="finite; 2 samples are not"):
+        arx.checked_records(np.r_[np.nan, 1.0], np.r_[1.0, np.inf])
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

@@ -409,9 +409,9 @@ def recursive_least_squares(
         ``"information"`` (default): the same estimates computed in information form,
         ``M_k = δ M_{k−1} + H_kᵀH_k``, ``θ_k = M_k⁻¹ r_k``, vectorised over the record;
         ``"covariance"``: SYSID3's loop literally (covariance form, one update per
-        sample). Both give θ_k and P_k = M_k⁻¹ for every k; the information form is
-        ~3× faster and does not drift when δ < 1 (the covariance form's round-off grows
-        as δ⁻ᵏ in weakly excited directions).
+        sample). Both give θ_k and P_k = M_k⁻¹ for every k; the information form has no
+        loop in Python over the samples and does not drift when δ < 1 (the covariance
+        form's round-off grows as δ⁻ᵏ in weakly excited directions).
     progress
         Optional ``progress(done, total)`` callback.
     """

@@ -6,6 +6,7 @@ is shown to catch a planted bad example."""
 from __future__ import annotations
 
 import ast
+import re
 import io
 import tokenize
 from pathlib import Path
@@ -292,3 +293,62 @@ def test_fmt_skip_on_code_is_found(text: str) -> None:
 
 def test_a_fmt_skip_inside_a_string_is_not_a_comment() -> None:
     assert misused_fmt_skips("x = g('# fmt: skip')\n") == []
+
+
+#: A speed or cost figure as prose quotes it: "3× faster", "~13 µs a step". Such a figure
+#: is measured, moves with every change and machine, and lives in docs/measurements/.
+SPEED_FIGURE = re.compile(
+    r"\d+(?:\.\d+)?\s?[×x]\s(?:faster|slower|cheaper|quicker|dearer)"
+    r"|~\s?\d+(?:\.\d+)?\s?(?:ns|µs|us|ms|s)\b(?:\s(?:a|per)\s(?:step|call|rollout|sample))?"
+    r"|\d+(?:\.\d+)?\s?(?:ns|µs|us|ms)\s(?:a|per)\s(?:step|call|rollout)\b",
+    re.IGNORECASE,
+)
+
+
+def speed_figures(text: str) -> list[int]:
+    """Lines of ``text`` whose docstrings or comments quote a speed or cost figure."""
+    tree = ast.parse(text)
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            doc = ast.get_docstring(node, clean=False)
+            if doc and SPEED_FIGURE.search(doc):
+                lines.append(node.body[0].lineno)
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type == tokenize.COMMENT and SPEED_FIGURE.search(tok.string):
+            lines.append(tok.start[0])
+    return sorted(lines)
+
+
+def test_no_library_docstring_or_comment_quotes_a_speed_figure() -> None:
+    found = [
+        f"{path.relative_to(ROOT).as_posix()}:{line}"
+        for path in _sources(*LIBRARIES)
+        for line in speed_figures(path.read_text(encoding="utf-8"))
+    ]
+    assert found == [], "measured speed figures belong in docs/measurements/: " + ", ".join(found)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '"""The information form is ~3× faster."""\n',
+        'def f():\n    """The model costs ~13 µs a step."""\n',
+        "x = 1  # 2.5 ms per rollout\n",
+        "class A:\n    '''Twice as cheap: 2 x cheaper than before.'''\n",
+    ],
+)
+def test_a_speed_figure_in_a_docstring_or_comment_is_found(text: str) -> None:
+    assert speed_figures(text) != []
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '"""A clock of 1,000..32,767 µs; the sample interval is 50 ms."""\n',
+        "msg = f'{ratio:.1f}× faster'  # printed, measured at run time\n",
+        'def f():\n    """The 10 µs timestep makes the difference O(dt)."""\n',
+    ],
+)
+def test_a_thesis_number_or_a_printed_figure_is_not_a_speed_figure(text: str) -> None:
+    assert speed_figures(text) == []

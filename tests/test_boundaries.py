@@ -6,8 +6,8 @@ is shown to catch a planted bad example."""
 from __future__ import annotations
 
 import ast
-import re
 import io
+import re
 import tokenize
 from pathlib import Path
 

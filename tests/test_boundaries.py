@@ -1,7 +1,8 @@
 """The house rules a test can keep: MuJoCo stays below the host door, every library
 function reads as named steps (at most 60 lines not counting its docstring, control flow
-nested at most 4 deep), and ``# fmt: skip`` marks only literal data tables. Each checker
-is shown to catch a planted bad example."""
+nested at most 4 deep), ``# fmt: skip`` marks only literal data tables, and no docstring or
+comment quotes a measured speed figure. Each checker is shown to catch a planted bad
+example."""
 
 from __future__ import annotations
 

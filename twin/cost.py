@@ -330,18 +330,26 @@ class FullTwinBench(Record):
     wrist_steps: int
 
 
-def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
-    """One repeat of the full-twin scenario for :func:`paired_cost` (``seen`` keeps the
-    last twin's board rate and wrist steps)."""
-    from twin.labmaster import CODES_PER_VOLT
-    from twin.system import Twin
+class _FullTwinTrial:
+    """The full-twin scenario as one repeat of :func:`paired_cost`: called with the clock,
+    it returns the twin's and the bare run's seconds, and keeps what the last repeat's
+    twin ran at (``rate_hz``, the board rate; ``wrist_steps``, the digital board's steps)."""
 
-    def trial(clock: Callable[[], float]) -> tuple[float, float]:
-        twin = Twin(analog_rate_hz=analog_rate_hz)
+    def __init__(self, seconds: float, analog_rate_hz: float):
+        self.seconds = seconds
+        self.analog_rate_hz = analog_rate_hz
+        self.rate_hz = float("nan")
+        self.wrist_steps = 0
+
+    def __call__(self, clock: Callable[[], float]) -> tuple[float, float]:
+        from twin.labmaster import CODES_PER_VOLT
+        from twin.system import Twin
+
+        twin = Twin(analog_rate_hz=self.analog_rate_hz)
         t_start = twin.time
         host = twin.host
         host.stport()
-        nsteps = max(1, round(seconds / twin.dt))
+        nsteps = max(1, round(self.seconds / twin.dt))
         code = round(2.0 * CODES_PER_VOLT)
         p, r = twin.unit.digital.counters
 
@@ -351,11 +359,9 @@ def _full_twin_trial(seconds: float, analog_rate_hz: float, seen: dict):
             twin.advance(max(0.0, nsteps * twin.dt - (twin.time - t_start)))
 
         twin_s, bare_s = sandwiched(BareReference(twin), nsteps, run, clock)
-        seen["rate_hz"] = 1.0 / (twin.board_steps * twin.dt)
-        seen["wrist_steps"] = twin.unit.digital.steps_taken
+        self.rate_hz = 1.0 / (twin.board_steps * twin.dt)
+        self.wrist_steps = twin.unit.digital.steps_taken
         return twin_s, bare_s
-
-    return trial
 
 
 def bench_full_twin(
@@ -392,17 +398,17 @@ def bench_full_twin(
     seconds = float(seconds)
     if not seconds > 0.0 or repeats < 1:
         raise ValueError(f"seconds must be > 0 and repeats >= 1, got {seconds}, {repeats}")
-    seen: dict = {}
-    cost = paired_cost(_full_twin_trial(seconds, analog_rate_hz, seen), repeats, clock)
+    trial = _FullTwinTrial(seconds, analog_rate_hz)
+    cost = paired_cost(trial, repeats, clock)
     bench = FullTwinBench(
         sim_seconds=seconds,
-        analog_rate_hz=seen["rate_hz"],
+        analog_rate_hz=trial.rate_hz,
         bare_cpu_s=cost.bare_cpu_s,
         full_twin_cpu_s=cost.twin_cpu_s,
         full_twin_cost_ratio=cost.cost_ratio,
         full_twin_pair_spread_pct=cost.pair_spread_pct,
         full_twin_realtime_factor=seconds / cost.twin_cpu_s,
         bare_realtime_factor=seconds / cost.bare_cpu_s,
-        wrist_steps=seen["wrist_steps"],
+        wrist_steps=trial.wrist_steps,
     )
     return bench.to_dict()

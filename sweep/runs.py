@@ -74,13 +74,22 @@ def _percent(x: float | None) -> float | None:
 
 
 def _twin(row: RunRow, **kwargs):
-    from twin.modelling.variants import PlantScales, build_twin
+    """The row's twin: its `PLANT_KEYS` as changes to all DC joints (``friction`` scales
+    the Coulomb and static levels together) and its pot noise."""
+    from twin.modelling.altered import ALL_JOINTS, PlantChanges
+    from twin.modelling.variants import build_twin
 
-    scales = PlantScales(
-        **{k: float(row.param(k, PLANT_KEYS[k].default)) for k in PLANT_KEYS if k != "sensor_noise"}
+    value = {k: float(row.param(k, key.default)) for k, key in PLANT_KEYS.items()}
+    changes = PlantChanges(
+        joint=ALL_JOINTS,
+        coulomb=value["friction"],
+        static=value["friction"],
+        link_mass=value["link_mass"],
+        armature=value["armature"],
+        motor_constant=value["motor_constant"],
     )
-    noise = float(row.param("sensor_noise", 0.0))
-    return build_twin(scales, sensor_noise_v=noise, noise_seed=row.seed, seed=row.seed, **kwargs)
+    noise = value["sensor_noise"]
+    return build_twin(changes, sensor_noise_v=noise, noise_seed=row.seed, seed=row.seed, **kwargs)
 
 
 def _lag(row: RunRow) -> tuple[float, float] | None:

@@ -7,8 +7,7 @@ import pytest
 
 from twin.mjcf.editor import QUANTITIES, Edit, edited_spec
 from twin.mjcf.paths import scene_path
-from twin.modelling.altered import PlantChanges, altered_spec
-from twin.modelling.variants import PlantScales, scaled_model
+from twin.modelling.altered import ALL_JOINTS, PlantChanges, altered_spec
 
 
 @pytest.fixture(scope="module")
@@ -97,12 +96,26 @@ def test_bad_edits_are_refused(kw, match):
     assert "friction" in QUANTITIES
 
 
-def test_plant_changes_and_plant_scales_agree_through_the_editor():
-    """The same change named in the two user vocabularies compiles to the same model."""
-    by_scales = scaled_model(PlantScales(link_mass=1.5))
-    by_changes = altered_spec(PlantChanges(joint="body", link_mass=1.5)).compile()
-    np.testing.assert_array_equal(by_scales.body_mass, by_changes.body_mass)
-    np.testing.assert_array_equal(by_scales.body_inertia, by_changes.body_inertia)
+def test_a_change_to_all_joints_edits_each_joint_and_the_shared_numbers_once():
+    """All three DC joints (a sweep's variant) in the one vocabulary: a per-joint factor on
+    each joint; the link mass on the body joint (which moves every link: the same model as
+    the body's own change), the pots' one span and the payload once; factors of 1 and
+    zero shifts edit nothing."""
+    changes = PlantChanges(
+        joint=ALL_JOINTS, armature=2.0, link_mass=1.5, pot_span=0.8, payload_kg=0.3
+    )
+    assert changes.edits() == [
+        *(Edit("armature", j, scale=2.0) for j in ("body", "shoulder", "elbow")),
+        Edit("link_mass", "body", scale=1.5),
+        Edit("pot_span", "body", scale=0.8),
+        Edit("payload", "body", value=0.3),
+    ]
+    by_all = altered_spec(PlantChanges(joint=ALL_JOINTS, link_mass=1.5)).compile()
+    by_body = altered_spec(PlantChanges(joint="body", link_mass=1.5)).compile()
+    np.testing.assert_array_equal(by_all.body_mass, by_body.body_mass)
+    np.testing.assert_array_equal(by_all.body_inertia, by_body.body_inertia)
+    assert PlantChanges(joint=ALL_JOINTS).nominal and PlantChanges(joint="elbow").edits() == []
+    assert not changes.nominal and not PlantChanges(friction=False).nominal
 
 
 def test_pot_span_zero_payload_and_drive_offset(base):

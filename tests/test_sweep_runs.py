@@ -69,7 +69,7 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
     nominal scene's."""
     import mujoco
 
-    from twin.modelling.variants import scaled_model
+    from twin.mjcf.paths import scene_path
 
     def row(armature):
         settings = {"joint": "body", "samples": 255, "method": "greybox", "armature": armature}
@@ -78,7 +78,7 @@ def test_a_greybox_row_on_a_scaled_plant_starts_from_and_fits_the_scaled_plant()
         return res.figures
 
     nominal, heavy = row(1.0), row(2.0)
-    m = scaled_model()
+    m = mujoco.MjModel.from_xml_path(str(scene_path()))
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "body")
     rotor = float(m.actuator_armature[body] * m.actuator_gear[body, 0] ** 2)
     j_nominal, j_heavy = nominal["model_inertia_kg_m2"], heavy["model_inertia_kg_m2"]

@@ -1,11 +1,21 @@
-"""Tests of twin.modelling.variants: scaled MJCF copies and the seeded pot noise."""
+"""Tests of twin.modelling.variants: the sweeps' changed MJCF copies and the seeded pot noise."""
 
 import mujoco
 import numpy as np
 import pytest
 
 from twin.mjcf.paths import scene_path
-from twin.modelling.variants import PlantScales, build_twin, scaled_model
+from twin.modelling.altered import ALL_JOINTS, PlantChanges, altered_spec
+from twin.modelling.variants import build_twin
+
+
+def _all(friction=1.0, **factors) -> PlantChanges:
+    """A sweep's variant: ``factors`` on every DC joint, ``friction`` the dry friction's."""
+    return PlantChanges(joint=ALL_JOINTS, coulomb=friction, static=friction, **factors)
+
+
+def scaled_model(changes: PlantChanges):
+    return altered_spec(changes).compile()
 
 
 def _arrays(m):
@@ -16,16 +26,16 @@ def _arrays(m):
     }
 
 
-def test_unit_scales_give_the_scene_bit_for_bit():
+def test_no_changes_give_the_scene_bit_for_bit():
     a = _arrays(mujoco.MjModel.from_xml_path(str(scene_path())))
-    b = _arrays(scaled_model(PlantScales()))
+    b = _arrays(scaled_model(PlantChanges(joint=ALL_JOINTS)))
     assert a.keys() == b.keys()
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
 
 
 def test_each_factor_scales_its_own_numbers_and_nothing_else():
     m0 = mujoco.MjModel.from_xml_path(str(scene_path()))
-    m = scaled_model(PlantScales(friction=2.0, link_mass=1.5, armature=0.5, motor_constant=1.2))
+    m = scaled_model(_all(friction=2.0, link_mass=1.5, armature=0.5, motor_constant=1.2))
     np.testing.assert_allclose(m.actuator_biasprm[:3, 3:5], 2.0 * m0.actuator_biasprm[:3, 3:5])
     np.testing.assert_allclose(m.actuator_gainprm[:3, 1], 1.2 * m0.actuator_gainprm[:3, 1])
     np.testing.assert_allclose(m.actuator_armature[:3], 0.5 * m0.actuator_armature[:3])
@@ -37,8 +47,8 @@ def test_each_factor_scales_its_own_numbers_and_nothing_else():
 
 
 def test_friction_scale_doubles_the_arms_dead_space_everywhere():
-    nominal = build_twin(PlantScales()).arm
-    rough = build_twin(PlantScales(friction=2.0)).arm
+    nominal = build_twin(_all()).arm
+    rough = build_twin(_all(friction=2.0)).arm
     for i, q in ((0, -1.29591), (0, 0.5), (1, -0.43), (2, 0.2)):  # on and off the tight spots
         assert rough.static_friction_v(i, q) == pytest.approx(2 * nominal.static_friction_v(i, q))
 
@@ -52,7 +62,7 @@ def test_heavier_links_raise_the_body_inertia_in_proportion():
         rotor = m.actuator_armature[0] * m.actuator_gear[0, 0] ** 2
         return full[dof, dof] - rotor - m.dof_armature[dof]
 
-    ratio = body_inertia(build_twin(PlantScales(link_mass=2.0))) / body_inertia(build_twin())
+    ratio = body_inertia(build_twin(_all(link_mass=2.0))) / body_inertia(build_twin())
     assert ratio == pytest.approx(2.0, rel=1e-9)
 
 
@@ -69,10 +79,12 @@ def test_pot_noise_is_seeded_and_of_the_asked_size():
     assert len({quiet.adin(7) for _ in range(50)}) == 1
 
 
-@pytest.mark.parametrize("bad", [{"friction": 0.0}, {"link_mass": 11.0}, {"armature": "x"}])
-def test_scales_out_of_range_are_refused(bad):
+@pytest.mark.parametrize(
+    "bad", [{"coulomb": 0.0}, {"link_mass": -1.0}, {"armature": "x"}, {"joint": "wrist"}]
+)
+def test_bad_changes_are_refused(bad):
     with pytest.raises(ValueError, match=next(iter(bad))):
-        PlantScales(**bad)
+        PlantChanges(**bad)
     with pytest.raises(ValueError, match="sensor_noise_v"):
         build_twin(sensor_noise_v=2.0)
 
@@ -83,7 +95,7 @@ def test_a_variants_twin_names_its_own_mjcf_and_runs_on_the_exact_scaled_model()
     twin runs on the exact one; nominal scales name the scene itself."""
     from twin.modelling.variants import variant_mjcf
 
-    scales = PlantScales(friction=2.0, armature=0.5)
+    scales = _all(friction=2.0, armature=0.5)
     twin = build_twin(scales)
     assert twin.arm.model_path == str(variant_mjcf(scales))
     assert build_twin().arm.model_path == str(scene_path())

@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 import thesis
-from calibration.figure import Figure
+from calibration.figure import Figure, Weights
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
@@ -57,7 +57,6 @@ from records import Record
 __all__ = [
     "STEP_V",
     "WEIGHTS",
-    "Weights",
     "DirectionalDetails",
     "step_gain",
     "measure_details",
@@ -79,19 +78,8 @@ SLOPE_SMOOTH_S = 0.1
 _WIRE_S = (1.0, 1.0)
 
 
-@dataclass(frozen=True)
-class Weights:
-    """Weight of each kind of figure in the one objective (see the module docstring)."""
-
-    k: float = 1.0
-    k_asymmetry: float = 0.5
-    vd: float = 1.0
-    overshoot: float = 0.25
-    slope: float = 0.0
-    simulated: float = 0.0
-
-
-WEIGHTS = Weights()
+#: Weight of each kind of figure in the one objective (see the module docstring).
+WEIGHTS = Weights(k=1.0, k_asymmetry=0.5, vd=1.0, overshoot=0.25, slope=0.0, simulated=0.0)
 _DIRECTIONS = (("up", 1.0), ("down", -1.0))
 
 
@@ -256,7 +244,14 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     overshoots = (os_.pos_pct, os_.neg_pct)
     return [
         *_pair(
-            "step_k", "Table 5.2-2", j, "1/s", (t.k_pos, t.k_neg), (d.k_up, d.k_down), k_scales, w.k
+            "step_k",
+            "Table 5.2-2",
+            j,
+            "1/s",
+            (t.k_pos, t.k_neg),
+            (d.k_up, d.k_down),
+            k_scales,
+            w["k"],
         ),
         Figure(
             f"k_asymmetry.{j}",
@@ -267,7 +262,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             asym,
             d.k_asymmetry,
             max(0.15 * abs(asym), reading),
-            w.k_asymmetry,
+            w["k_asymmetry"],
         ),
         *_pair(
             "slope",
@@ -277,7 +272,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             slopes,
             (up.ramp_slope_v_per_s, down.ramp_slope_v_per_s),
             [0.15 * abs(x) for x in slopes],
-            w.slope,
+            w["slope"],
         ),
         *_pair(
             "step_overshoot",
@@ -287,7 +282,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             overshoots,
             (up.overshoot_pct, down.overshoot_pct),
             [_overshoot_scale(x) for x in overshoots],
-            w.overshoot,
+            w["overshoot"],
         ),
     ]
 
@@ -315,11 +310,13 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 slope_ref,
                 step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
-                w.slope,
+                w["slope"],
             )
         )
         out.append(
-            Figure(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd)
+            Figure(
+                f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w["vd"]
+            )
         )
     return out
 
@@ -343,7 +340,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 slope_ref,
                 step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
-                w.simulated,
+                w["simulated"],
             )
         )
         out.append(
@@ -356,7 +353,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 os_ref,
                 step.overshoot_pct,
                 0.15 * abs(os_ref),
-                w.simulated,
+                w["simulated"],
             )
         )
     return out

@@ -52,7 +52,7 @@ import numpy as np
 import scipy.signal
 
 import thesis
-from calibration.figure import Figure
+from calibration.figure import Figure, Weights
 from calibration.measured import identification_record
 from identification import arx, d2c, validate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE
@@ -63,7 +63,6 @@ from twin.labmaster import CODES_PER_VOLT
 
 __all__ = [
     "WEIGHTS",
-    "Weights",
     "POLE_CLASSES",
     "EstimatorCheck",
     "SyntheticRecord",
@@ -77,17 +76,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class Weights:
-    """Weight of each figure kind in the one objective (all reported only: module docstring)."""
-
-    pole: float = 0.0
-    refinement: float = 0.0
-    p_diag: float = 0.0
-    samples: float = 0.0
-
-
-WEIGHTS = Weights()
+#: Weight of each kind of figure in the one objective (all reported only: module docstring).
+WEIGHTS = Weights(pole=0.0, refinement=0.0, p_diag=0.0, samples=0.0)
 POLE_CLASSES = ("convertible", "negative real", "complex")
 #: Band of the pole defect: a pole 0.01 below zero (or 0.01 off the real axis) is 1.
 POLE_SCALE = 0.01
@@ -467,7 +457,7 @@ def _fig(key, source, joint, unit, ref, twin, scale, weight, bound_only=True) ->
 def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
     """The figures of one joint's check: key, source, unit, thesis, twin, scale, weight."""
     rows = [
-        ("rls.pole_defect", "§4.7, App. C", "1", 0.0, c.pole_defect, POLE_SCALE, w.pole),
+        ("rls.pole_defect", "§4.7, App. C", "1", 0.0, c.pole_defect, POLE_SCALE, w["pole"]),
         (
             "refinement.theta_shift",
             "project bound (§4.7: about 2 %)",
@@ -475,7 +465,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
             shift,
             c.theta_shift_pct,
             SHIFT_SCALE_PCT,
-            w.refinement,
+            w["refinement"],
         ),
         (
             "refinement.model_shift",
@@ -484,7 +474,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
             shift,
             c.model_shift_pct,
             SHIFT_SCALE_PCT,
-            w.refinement,
+            w["refinement"],
         ),
         (
             "refinement.optimum_shift",
@@ -493,9 +483,17 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
             shift,
             c.optimum_theta_shift_pct,
             SHIFT_SCALE_PCT,
-            w.refinement,
+            w["refinement"],
         ),
-        ("rls.p_diag_decades_outside", "§4.7", "decades", 0.0, c.p_decades_outside, 1.0, w.p_diag),
+        (
+            "rls.p_diag_decades_outside",
+            "§4.7",
+            "decades",
+            0.0,
+            c.p_decades_outside,
+            1.0,
+            w["p_diag"],
+        ),
     ]
     out = [_fig(f"{key}.{c.joint}", source, c.joint, *rest) for key, source, *rest in rows]
     samples = c.thesis_samples
@@ -507,7 +505,7 @@ def _joint_figures(c: EstimatorCheck, w: Weights, shift: float) -> list[Figure]:
         samples,
         c.samples,
         0.1 * samples,
-        w.samples,
+        w["samples"],
         bound_only=False,
     )
     out.append(last)

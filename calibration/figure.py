@@ -5,18 +5,20 @@ joint and direction it belongs to, the thesis's value and the twin's, and how th
 objective weighs their difference: the residual is ``(twin - thesis) / scale``, where
 ``scale`` is the tolerance the figure is held to (a relative band times the thesis's
 value, or an absolute band such as 1°), so a residual of ±1 sits on the bound and the
-objective is the weighted sum of squared residuals.
+objective is the weighted sum of squared residuals. A module of figures holds the weight
+of each kind of figure it reports in one `Weights`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
 from records import Record
 
-__all__ = ["Figure", "objective"]
+__all__ = ["Figure", "Weights", "objective"]
 
 
 @dataclass(frozen=True)
@@ -93,3 +95,54 @@ def objective(figures: list[Figure] | tuple[Figure, ...]) -> float:
         r = f.residual if math.isfinite(f.twin) else 10.0
         total += f.weight * r * r
     return total
+
+
+class Weights(Mapping[str, float]):
+    """The weight of each kind of figure a module reports, in the one objective.
+
+    A read-only mapping from the kind's name (``"k"``, ``"vd"``, ``"pole"``, ...) to its
+    weight (a non-negative number; 0: reported only); :meth:`replace` gives the weights
+    with some changed.
+
+    Parameters
+    ----------
+    **weights : float
+        Each kind's weight.
+    """
+
+    def __init__(self, **weights: float) -> None:
+        for kind, w in weights.items():
+            number = isinstance(w, int | float) and not isinstance(w, bool)
+            if not (number and math.isfinite(w) and w >= 0):
+                raise ValueError(f"the weight of {kind} must be a non-negative number, got {w!r}")
+        self._weights = {kind: float(w) for kind, w in weights.items()}
+
+    def __getitem__(self, kind: str) -> float:
+        return self._weights[kind]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._weights)
+
+    def __len__(self) -> int:
+        return len(self._weights)
+
+    def __repr__(self) -> str:
+        return f"Weights({', '.join(f'{k}={w!r}' for k, w in self._weights.items())})"
+
+    def replace(self, **changes: float) -> Weights:
+        """These weights with ``changes`` (kinds these weights have only).
+
+        Parameters
+        ----------
+        **changes : float
+            New weights by kind.
+
+        Returns
+        -------
+        Weights
+            The changed weights.
+        """
+        unknown = sorted(changes.keys() - self._weights.keys())
+        if unknown:
+            raise ValueError(f"no figure kind {', '.join(unknown)}; the kinds: {', '.join(self)}")
+        return Weights(**{**self._weights, **changes})

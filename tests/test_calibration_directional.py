@@ -140,7 +140,7 @@ def test_figures_carry_the_tables_and_the_measurements(details) -> None:
         assert (by_key[f"vd.{j}.up"].thesis, by_key[f"vd.{j}.down"].thesis) == (vd.pos_v, vd.neg_v)
     assert "vd.body.up" not in by_key
     assert {f.weight for f in figs if f.source == "Table 5.2-3"} == {0.0}
-    reweighted = dr.figures(details, dr.Weights(simulated=2.0))
+    reweighted = dr.figures(details, dr.WEIGHTS.replace(simulated=2.0))
     assert {f.weight for f in reweighted if f.source == "Table 5.2-3"} == {2.0}
     assert [f.twin for f in reweighted] == [f.twin for f in figs]
     assert all(f.unit and f.scale > 0 for f in figs)

@@ -187,9 +187,9 @@ def test_figures_carry_the_thesis_values_and_the_measured_ones(twin_checks) -> N
         # §4.7's method moves the estimate little and improves the fit
         assert c.descent_fit_after_percent >= c.descent_fit_before_percent
     assert all(f.weight == 0.0 for f in figs)
-    assert {f.weight for f in ec.figures(twin_checks, ec.Weights(pole=1.0)) if "pole" in f.key} == {
-        1.0
-    }
+    assert {
+        f.weight for f in ec.figures(twin_checks, ec.WEIGHTS.replace(pole=1.0)) if "pole" in f.key
+    } == {1.0}
     assert c.to_dict()["stop_reason"] == c.stop_reason
 
 

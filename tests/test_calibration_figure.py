@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from calibration.figure import Figure, objective
+from calibration.figure import Figure, Weights, objective
 
 
 def _fig(twin: float, **kw) -> Figure:
@@ -82,3 +82,21 @@ def test_an_unmeasured_bound_only_figure_has_no_residual_and_is_out_of_band() ->
     f = _fig(math.nan, bound_only=True)
     assert math.isnan(f.residual) and not f.within_band
     assert objective([f]) == pytest.approx(100.0)
+
+
+def test_weights_are_a_read_only_mapping_changed_only_in_kinds_they_have() -> None:
+    w = Weights(k=1.0, vd=0.5)
+    assert dict(w) == {"k": 1.0, "vd": 0.5} and w["vd"] == 0.5
+    changed = w.replace(vd=2.0)
+    assert dict(changed) == {"k": 1.0, "vd": 2.0} and w["vd"] == 0.5
+    with pytest.raises(ValueError, match="no figure kind slope"):
+        w.replace(slope=1.0)
+    with pytest.raises(TypeError):
+        w["k"] = 2.0  # type: ignore[index]
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, True, "1"])
+def test_a_weight_must_be_a_non_negative_number(bad) -> None:
+    with pytest.raises(ValueError, match="weight of k"):
+        Weights(k=bad)
+    assert Weights(k=0.0)["k"] == 0.0

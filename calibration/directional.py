@@ -234,21 +234,21 @@ def _pair(kind, source, joint, unit, refs, twins, scales, weight) -> list[Figure
 def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Tables 5.2-1 and 5.2-2 for one joint."""
     j = d.joint
-    t = thesis.TABLE_5_2_1_2_SLOPES[j]
+    k, s = thesis.TABLE_5_2_2_K[j], thesis.TABLE_5_2_1_SLOPES[j]
     os_ = thesis.TABLE_5_2_1_OVERSHOOT_PCT[j]
-    asym = t.k_neg / t.k_pos - 1.0
-    reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
+    asym = k.neg / k.pos - 1.0
+    reading = math.hypot(0.05 / abs(s.pos), 0.05 / abs(s.neg))
     up, down = d.fixture_up, d.fixture_down
-    k_scales = (0.05 * t.k_pos, 0.05 * t.k_neg)
-    slopes = (t.slope_pos, t.slope_neg)
-    overshoots = (os_.pos_pct, os_.neg_pct)
+    k_scales = (0.05 * k.pos, 0.05 * k.neg)
+    slopes = (s.pos, s.neg)
+    overshoots = (os_.pos, os_.neg)
     return [
         *_pair(
             "step_k",
             "Table 5.2-2",
             j,
             "1/s",
-            (t.k_pos, t.k_neg),
+            (k.pos, k.neg),
             (d.k_up, d.k_down),
             k_scales,
             w["k"],
@@ -296,8 +296,8 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     k = thesis.PLANTS[j].k
     out = []
     for name, slope_ref, vd_ref, step, vd_twin in (
-        ("up", slopes.slope_pos, vd.pos_v, d.normal_up, d.vd_up_v),
-        ("down", slopes.slope_neg, vd.neg_v, d.normal_down, d.vd_down_v),
+        ("up", slopes.pos, vd.pos, d.normal_up, d.vd_up_v),
+        ("down", slopes.neg, vd.neg, d.normal_down, d.vd_down_v),
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
         out.append(
@@ -324,11 +324,11 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
 def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Table 5.2-3: the thesis's simulation reproduced by the project's."""
     j = d.joint
-    t = thesis.TABLE_5_2_3[j]
+    slopes, overshoots = thesis.TABLE_5_2_3_SLOPES[j], thesis.TABLE_5_2_3_OVERSHOOT_PCT[j]
     out = []
     for name, slope_ref, os_ref, step in (
-        ("up", t.slope_pos, t.overshoot_pos_pct, d.simulated_up),
-        ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
+        ("up", slopes.pos, overshoots.pos, d.simulated_up),
+        ("down", slopes.neg, overshoots.neg, d.simulated_down),
     ):
         out.append(
             Figure(

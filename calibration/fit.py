@@ -178,7 +178,7 @@ def start_design(joint: str) -> JointDesign:
     friction = FrictionDesign(
         s["static_v"], s["ratio"], s["stribeck_rad_s"], thesis.DEAD_SPACE[joint].deadspace_v
     )
-    q = thesis.SATURATION_V[joint].pos_v
+    q = thesis.SATURATION_V[joint].pos
     k = plant.k * q / (q - friction.coulomb_v)  # the ramp loses the Coulomb level
     return JointDesign(
         joint, k, plant.t3_s, plant.t4_s, s["r_ohm"], s["gear"], s["viscous_per_s"], friction

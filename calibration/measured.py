@@ -111,8 +111,8 @@ def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
 
     arm, out = _arm(model_path), []
     for joint in joints:
-        sat, th = thesis.SATURATION_V[joint], thesis.TABLE_5_2_1_2_SLOPES[joint]
-        for direction, q, k in (("up", sat.pos_v, th.k_pos), ("down", -sat.neg_v, th.k_neg)):
+        sat, th = thesis.SATURATION_V[joint], thesis.TABLE_5_2_2_K[joint]
+        for direction, q, k in (("up", sat.pos, th.pos), ("down", -sat.neg, th.neg)):
             st = step_test(arm, joint, q)
             out.append(
                 Figure(
@@ -208,10 +208,10 @@ def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fi
     arm, out = _arm(model_path), []
     for joint in joints:
         dist = thesis.DISTURBANCE_V[joint]
-        if dist.pos_v == 0.0 and dist.neg_v == 0.0:
+        if dist.pos == 0.0 and dist.neg == 0.0:
             continue  # the body's axis is vertical: nothing to measure
         kp = arm.pot_v_per_rad(DC_JOINTS.index(joint))
-        for direction, volts, th in (("up", STEP_V, dist.pos_v), ("down", -STEP_V, dist.neg_v)):
+        for direction, volts, th in (("up", STEP_V, dist.pos), ("down", -STEP_V, dist.neg)):
             arm.reset("home")
             arm.set_joint_angles({joint: volts / kp})
             vd = gravity_voltage(arm, joint)

@@ -63,7 +63,7 @@ __all__ = [
 
 #: Saturation voltages Q the thesis drove its step tests with (Table 5.2-2, positive): the
 #: analog board's default positive saturations. An experiment setting, not a model parameter.
-THESIS_STEP_VOLTAGE: dict[str, float] = {j: thesis.SATURATION_V[j].pos_v for j in DC_JOINTS}
+THESIS_STEP_VOLTAGE: dict[str, float] = {j: thesis.SATURATION_V[j].pos for j in DC_JOINTS}
 
 #: The thesis's figures for each joint, as reference columns and test oracles only:
 #: k and T3, T4 from eqs 5.2-9..11; D from Table 5.4-1; pot gain 20 V over the range

@@ -34,9 +34,8 @@ def test_table_5_2_3_is_reproduced_within_15_percent() -> None:
     """The thesis's own simulation, through the project's loop simulation: every slope and
     overshoot within 15 % (the Table 5.5-1 gains give the body 1.4 % overshoot, 40 % off)."""
     for joint in thesis.DC_JOINTS:
-        t = thesis.TABLE_5_2_3[joint]
-        for volts, slope_ref, os_ref in ((5.0, t.slope_pos, t.overshoot_pos_pct),
-                                         (-5.0, t.slope_neg, t.overshoot_neg_pct)):  # fmt: skip
+        s, o = thesis.TABLE_5_2_3_SLOPES[joint], thesis.TABLE_5_2_3_OVERSHOOT_PCT[joint]
+        for volts, slope_ref, os_ref in ((5.0, s.pos, o.pos), (-5.0, s.neg, o.neg)):
             step = dr._simulated_step(joint, volts)
             assert step.ramp_slope_v_per_s == pytest.approx(slope_ref, rel=0.15), (joint, volts)
             assert step.overshoot_pct == pytest.approx(os_ref, rel=0.15), (joint, volts)
@@ -84,8 +83,8 @@ def details() -> list[dr.DirectionalDetails]:
 def test_the_twins_velocity_constants_meet_table_5_2_2(details, joint) -> None:
     """The calibration's target: the average k within 5 % of Table 5.2-2's."""
     d = next(d for d in details if d.joint == joint)
-    assert d.q_pos_v == thesis.SATURATION_V[d.joint].pos_v
-    assert d.q_neg_v == thesis.SATURATION_V[d.joint].neg_v
+    assert d.q_pos_v == thesis.SATURATION_V[d.joint].pos
+    assert d.q_neg_v == thesis.SATURATION_V[d.joint].neg
     assert d.k_avg == pytest.approx(thesis.PLANTS[d.joint].k, rel=0.05), d.joint
 
 
@@ -123,21 +122,19 @@ def test_figures_carry_the_tables_and_the_measurements(details) -> None:
     assert len(by_key) == len(figs) == 7 * 3 + 4 * 2 + 4 * 3
     for d in details:
         j = d.joint
-        t = thesis.TABLE_5_2_1_2_SLOPES[j]
+        t = thesis.TABLE_5_2_2_K[j]
         assert (by_key[f"step_k.{j}.up"].thesis, by_key[f"step_k.{j}.down"].thesis) == (
-            t.k_pos,
-            t.k_neg,
+            t.pos,
+            t.neg,
         )
         assert (
             by_key[f"step_k.{j}.up"].twin == d.k_up and by_key[f"step_k.{j}.down"].twin == d.k_down
         )
-        assert (
-            by_key[f"step_overshoot.{j}.down"].thesis == thesis.TABLE_5_2_1_OVERSHOOT_PCT[j].neg_pct
-        )
-        assert by_key[f"simulated_slope.{j}.up"].thesis == thesis.TABLE_5_2_3[j].slope_pos
+        assert by_key[f"step_overshoot.{j}.down"].thesis == thesis.TABLE_5_2_1_OVERSHOOT_PCT[j].neg
+        assert by_key[f"simulated_slope.{j}.up"].thesis == thesis.TABLE_5_2_3_SLOPES[j].pos
     for j in ("shoulder", "elbow"):
         vd = thesis.DISTURBANCE_V[j]
-        assert (by_key[f"vd.{j}.up"].thesis, by_key[f"vd.{j}.down"].thesis) == (vd.pos_v, vd.neg_v)
+        assert (by_key[f"vd.{j}.up"].thesis, by_key[f"vd.{j}.down"].thesis) == (vd.pos, vd.neg)
     assert "vd.body.up" not in by_key
     assert {f.weight for f in figs if f.source == "Table 5.2-3"} == {0.0}
     reweighted = dr.figures(details, dr.WEIGHTS.replace(simulated=2.0))
@@ -151,15 +148,11 @@ def test_vd_is_the_thesis_deduction_from_the_slopes(details) -> None:
     printed −1.73 / −2.98 (its elbow row does not: docs/thesis-errata.md#table-5-3-1-elbow)."""
     k = thesis.PLANTS["shoulder"].k
     s, q = thesis.TABLE_5_3_1_SLOPES["shoulder"], thesis.SATURATION_V["shoulder"]
-    assert s.slope_pos / k - q.pos_v == pytest.approx(
-        thesis.DISTURBANCE_V["shoulder"].pos_v, abs=0.02
-    )
-    assert s.slope_neg / k + q.neg_v == pytest.approx(
-        thesis.DISTURBANCE_V["shoulder"].neg_v, abs=0.02
-    )
+    assert s.pos / k - q.pos == pytest.approx(thesis.DISTURBANCE_V["shoulder"].pos, abs=0.02)
+    assert s.neg / k + q.neg == pytest.approx(thesis.DISTURBANCE_V["shoulder"].neg, abs=0.02)
     e, qe = thesis.TABLE_5_3_1_SLOPES["elbow"], thesis.SATURATION_V["elbow"]
     k_e = thesis.PLANTS["elbow"].k
-    assert abs(e.slope_pos / k_e - qe.pos_v - thesis.DISTURBANCE_V["elbow"].pos_v) > 0.15
+    assert abs(e.pos / k_e - qe.pos - thesis.DISTURBANCE_V["elbow"].pos) > 0.15
     for d in details:
         if d.normal_up is not None:
             assert d.vd_up_v == pytest.approx(d.normal_up.ramp_slope_v_per_s / d.k_avg - d.q_pos_v)

@@ -75,9 +75,9 @@ def test_ramp_deadspace_and_gravity_figures_on_the_committed_model() -> None:
     by_key = {f.key: f for f in figs}
     assert len(by_key) == len(figs)  # unique keys
     for joint in DC_JOINTS:
-        k = thesis.TABLE_5_2_1_2_SLOPES[joint]
-        assert by_key[f"k.{joint}.up"].twin == pytest.approx(k.k_pos, rel=0.05)
-        assert by_key[f"k.{joint}.down"].twin == pytest.approx(k.k_neg, rel=0.05)
+        k = thesis.TABLE_5_2_2_K[joint]
+        assert by_key[f"k.{joint}.up"].twin == pytest.approx(k.pos, rel=0.05)
+        assert by_key[f"k.{joint}.down"].twin == pytest.approx(k.neg, rel=0.05)
         d = thesis.DEAD_SPACE[joint].deadspace_v
         assert by_key[f"D.{joint}"].twin == pytest.approx(d, rel=0.15)
     assert "Vd.body.up" not in by_key  # the body's axis is vertical: no figure

@@ -220,7 +220,7 @@ def test_follow_speed_is_the_saturated_speed_or_smooths_limit() -> None:
     from controllers.trajectory.compiler import follow_speed_codes_per_s
 
     for j, name in enumerate(thesis.DC_JOINTS):
-        sat = thesis.PLANTS[name].k * thesis.SATURATION_V[name].pos_v * 204.8
+        sat = thesis.PLANTS[name].k * thesis.SATURATION_V[name].pos * 204.8
         assert follow_speed_codes_per_s(name, +1) == pytest.approx(
             max(sat, thesis.SMOOTH_LIMITS.v_max[j])
         )

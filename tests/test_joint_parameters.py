@@ -56,4 +56,4 @@ def test_a_record_without_saturations_has_the_boards_of_table_5_2_2():
     assert JointParameters.from_dict(p).saturation_v == tuple(p["saturation_v"])
     del p["saturation_v"]
     sat = thesis.SATURATION_V["elbow"]
-    assert JointParameters.from_dict(p).saturation_v == (sat.pos_v, sat.neg_v)
+    assert JointParameters.from_dict(p).saturation_v == (sat.pos, sat.neg)

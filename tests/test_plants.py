@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from controllers.compensation import plants
+import thesis
 from controllers.compensation.plants import (
     DC_JOINTS,
     body_inertia_pulse_tf,
@@ -72,11 +72,11 @@ def test_joint_from_identified_keeps_nonlinear_data():
 def test_table_5_2_2_k_is_slope_over_q():
     # Table 5.2-2 per-direction k = Table 5.2-1 slope / Q
     # (within 0.0015: the slopes are printed to 2-3 figures)
-    for name, row in plants.thesis_table_5_2_1_slopes().items():
-        j = thesis_joint(name)
-        assert row["slope_pos"] / j.sat_pos_v == pytest.approx(row["k_pos"], abs=1.5e-3)
-        assert row["slope_neg"] / j.sat_neg_v == pytest.approx(row["k_neg"], abs=1.5e-3)
-        assert (row["k_pos"] + row["k_neg"]) / 2 == pytest.approx(j.k, abs=1.5e-3)
+    for name, slope in thesis.TABLE_5_2_1_SLOPES.items():
+        j, k = thesis_joint(name), thesis.TABLE_5_2_2_K[name]
+        assert slope.pos / j.sat_pos_v == pytest.approx(k.pos, abs=1.5e-3)
+        assert slope.neg / j.sat_neg_v == pytest.approx(k.neg, abs=1.5e-3)
+        assert (k.pos + k.neg) / 2 == pytest.approx(j.k, abs=1.5e-3)
 
 
 def test_section_5_6_scaled_velocity_constant():

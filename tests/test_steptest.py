@@ -152,7 +152,7 @@ def test_cli_json_and_rrd(tmp_path, capsys):
 def test_cli_table(capsys):
     assert _cli(["--joint", "elbow", "--volts", "3", "--open-loop", "--fixture"]) == 0
     out = capsys.readouterr().out
-    k_up = thesis.TABLE_5_2_1_2_SLOPES["elbow"].k_pos  # the +ve step's k, like for like
+    k_up = thesis.TABLE_5_2_2_K["elbow"].pos  # the +ve step's k, like for like
     assert "velocity constant slope/Q" in out and str(k_up) in out and "Table 5.2-2" in out
 
 
@@ -170,14 +170,14 @@ def test_step_references_are_like_for_like_or_absent_with_a_note():
 
     ref, notes = references(_result())  # the thesis's +5 V compensated step
     assert ref["meas_os"] == (thesis.TABLE_5_5_6["elbow"].overshoot_pct, "Table 5.5-6")
-    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].slope_pos, "Table 5.3-1")
+    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].pos, "Table 5.3-1")
     assert "k" not in ref and any("fixture" in n for n in notes)
     ref, notes = references(_result(volts=-5.0))  # no table for −5 V
     assert "meas_os" not in ref and any("−5 V" in n for n in notes)
-    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].slope_neg, "Table 5.3-1")
+    assert ref["slope"] == (thesis.TABLE_5_3_1_SLOPES["elbow"].neg, "Table 5.3-1")
     ref, _ = references(_result(volts=-5.0, fixture=True))  # Table 5.2-1/5.2-2's step
-    assert ref["k"] == (thesis.TABLE_5_2_1_2_SLOPES["elbow"].k_neg, "Table 5.2-2")
-    assert ref["meas_os"] == (thesis.TABLE_5_2_1_OVERSHOOT_PCT["elbow"].neg_pct, "Table 5.2-1")
+    assert ref["k"] == (thesis.TABLE_5_2_2_K["elbow"].neg, "Table 5.2-2")
+    assert ref["meas_os"] == (thesis.TABLE_5_2_1_OVERSHOOT_PCT["elbow"].neg, "Table 5.2-1")
     ref, notes = references(_result(gain=20.0))  # not the thesis's gain
     assert "meas_os" not in ref and any("gain and network" in n for n in notes)
 

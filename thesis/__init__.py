@@ -34,18 +34,15 @@ __all__ = [
     "DATA_SET_FIELDS",
     "Plant",
     "PLANTS",
-    "Saturation",
+    "Directional",
     "SATURATION_V",
-    "StepTestSlopes",
-    "TABLE_5_2_1_2_SLOPES",
-    "DirectionalOvershoot",
+    "TABLE_5_2_1_SLOPES",
     "TABLE_5_2_1_OVERSHOOT_PCT",
-    "SimulatedDirectionalStep",
-    "TABLE_5_2_3",
-    "DirectionalSlopes",
-    "TABLE_5_3_1_SLOPES",
-    "Disturbance",
+    "TABLE_5_2_2_K",
+    "TABLE_5_2_3_SLOPES",
+    "TABLE_5_2_3_OVERSHOOT_PCT",
     "DISTURBANCE_V",
+    "TABLE_5_3_1_SLOPES",
     "DeadSpace",
     "DEAD_SPACE",
     "TABLE_5_4_1_MIN_GAIN",
@@ -212,83 +209,41 @@ PLANTS = _table("PLANTS", Plant)
 
 
 @dataclass(frozen=True)
-class Saturation:
-    """The amplifier's saturation, Table 5.2-2: +Q and the magnitude of -Q, V."""
+class Directional:
+    """One figure of a +5 V and of a -5 V step, as the tables of §5.2 and §5.3 print the
+    pair (its unit in the table's name or beside it)."""
 
-    pos_v: float
-    neg_v: float
-
-
-#: Table 5.2-2, "saturation voltage".
-SATURATION_V = _table("SATURATION_V", Saturation)
+    pos: float
+    neg: float
 
 
-@dataclass(frozen=True)
-class StepTestSlopes:
-    """Table 5.2-1's linear-portion slopes (V/s) and Table 5.2-2's k per direction."""
+#: Table 5.2-2, "saturation voltage": +Q and the magnitude of -Q, V.
+SATURATION_V = _table("SATURATION_V", Directional)
 
-    slope_pos: float
-    slope_neg: float
-    k_pos: float
-    k_neg: float
-    k_avg: float
+#: Table 5.2-1's linear-portion slopes, V/s.
+TABLE_5_2_1_SLOPES = _table("TABLE_5_2_1_SLOPES", Directional)
 
+#: Table 5.2-1's measured overshoots, % (the body's "- 0 %" read as 0).
+TABLE_5_2_1_OVERSHOOT_PCT = _table("TABLE_5_2_1_OVERSHOOT_PCT", Directional)
 
-#: Tables 5.2-1 and 5.2-2 (k = slope / Q; ``k_avg`` is the k of eqs 5.2-9..11).
-TABLE_5_2_1_2_SLOPES = _frozen(
-    {j: StepTestSlopes(*row, PLANTS[j].k) for j, row in _rows("TABLE_5_2_1_2_SLOPES").items()}
-)
+#: Table 5.2-2's velocity constant of each direction, V/s per V (k = slope / Q; the
+#: "average" column is the k of eqs 5.2-9..11, `PLANTS`).
+TABLE_5_2_2_K = _table("TABLE_5_2_2_K", Directional)
 
+#: Table 5.2-3 (TUTSIM simulation of eqs 5.2-9..11 with the saturations): the simulated
+#: steps' linear-region slopes, V/s.
+TABLE_5_2_3_SLOPES = _table("TABLE_5_2_3_SLOPES", Directional)
 
-@dataclass(frozen=True)
-class DirectionalOvershoot:
-    """A +5 V and a -5 V step's percentage overshoot, %."""
+#: Table 5.2-3's simulated overshoots, %.
+TABLE_5_2_3_OVERSHOOT_PCT = _table("TABLE_5_2_3_OVERSHOOT_PCT", Directional)
 
-    pos_pct: float
-    neg_pct: float
+#: Table 5.3-1: gravity's equivalent disturbance voltage Vd, V (the body's axis is
+#: vertical: no disturbance).
+DISTURBANCE_V = _table("DISTURBANCE_V", Directional)
 
-
-#: Table 5.2-1's measured overshoots (the body's "- 0 %" read as 0).
-TABLE_5_2_1_OVERSHOOT_PCT = _table("TABLE_5_2_1_OVERSHOOT_PCT", DirectionalOvershoot)
-
-
-@dataclass(frozen=True)
-class SimulatedDirectionalStep:
-    """Table 5.2-3: the simulated ±5 V steps' linear-region slopes (V/s) and overshoots (%)."""
-
-    slope_pos: float
-    slope_neg: float
-    overshoot_pos_pct: float
-    overshoot_neg_pct: float
-
-
-#: Table 5.2-3 (TUTSIM simulation of eqs 5.2-9..11 with the saturations).
-TABLE_5_2_3 = _table("TABLE_5_2_3", SimulatedDirectionalStep)
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """Gravity's equivalent disturbance voltage Vd for a +5 V / -5 V step, V (Table 5.3-1)."""
-
-    pos_v: float
-    neg_v: float
-
-
-#: Table 5.3-1 (the body's axis is vertical: no disturbance).
-DISTURBANCE_V = _table("DISTURBANCE_V", Disturbance)
-
-
-@dataclass(frozen=True)
-class DirectionalSlopes:
-    """A +5 V and a -5 V step's linear-portion slopes, V/s."""
-
-    slope_pos: float
-    slope_neg: float
-
-
-#: Table 5.3-1's slopes in the normal orientation (V/s, +5 V and -5 V steps), from which
-#: its Vd are "effective input minus saturation" (k of eqs 5.2-10/5.2-11).
-TABLE_5_3_1_SLOPES = _table("TABLE_5_3_1_SLOPES", DirectionalSlopes)
+#: Table 5.3-1's slopes in the normal orientation, V/s, from which its Vd are "effective
+#: input minus saturation" (k of eqs 5.2-10/5.2-11).
+TABLE_5_3_1_SLOPES = _table("TABLE_5_3_1_SLOPES", Directional)
 
 
 @dataclass(frozen=True)

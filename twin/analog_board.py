@@ -66,7 +66,7 @@ __all__ = [
 DEFAULT_GAINS = tuple(thesis.AMPLIFIER_GAIN[j] for j in DC_JOINTS)
 #: Table 5.2-2's saturations (+Q, |-Q|), V.
 DEFAULT_SATURATION_V = tuple(
-    (thesis.SATURATION_V[j].pos_v, thesis.SATURATION_V[j].neg_v) for j in DC_JOINTS
+    (thesis.SATURATION_V[j].pos, thesis.SATURATION_V[j].neg) for j in DC_JOINTS
 )
 #: Table 5.5-4's lag networks (T1, T2), s.
 DEFAULT_LAG_S = tuple((thesis.LAG_NETWORKS[j].t1_s, thesis.LAG_NETWORKS[j].t2_s) for j in DC_JOINTS)

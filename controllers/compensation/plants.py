@@ -60,7 +60,6 @@ __all__ = [
     "thesis_table_5_5_4_margins",
     "thesis_table_5_5_1",
     "thesis_table_5_4_1_min_gain",
-    "thesis_table_5_2_1_slopes",
 ]
 
 #: Amplifier gain of the open-loop identification experiments (an inference, §4.2,
@@ -148,11 +147,11 @@ def _thesis_joint_data(joint: str) -> JointData:
         k=plant.k,
         ta_s=plant.t3_s,
         tb_s=plant.t4_s,
-        sat_pos_v=sat.pos_v,
-        sat_neg_v=-sat.neg_v,
+        sat_pos_v=sat.pos,
+        sat_neg_v=-sat.neg,
         deadspace_v=ds.deadspace_v,
-        vd_pos_v=vd.pos_v,
-        vd_neg_v=vd.neg_v,
+        vd_pos_v=vd.pos,
+        vd_neg_v=vd.neg,
         feedback_v=ds.feedback_v,
         range_deg=ds.range_deg,
         kb_printed_v_per_deg=ds.kb_printed_v_per_deg,
@@ -285,8 +284,3 @@ def thesis_table_5_5_1() -> dict[str, dict[str, float]]:
 def thesis_table_5_4_1_min_gain() -> dict[str, float]:
     """Table 5.4-1's printed minimum gains for 1 degree (docs/thesis-errata.md#min-gain-36)."""
     return dict(thesis.TABLE_5_4_1_MIN_GAIN)
-
-
-def thesis_table_5_2_1_slopes() -> dict[str, dict[str, float]]:
-    """Table 5.2-1 linear-portion slopes (V/s) and Table 5.2-2 per-direction k estimates."""
-    return _table(thesis.TABLE_5_2_1_2_SLOPES)

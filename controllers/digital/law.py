@@ -35,9 +35,7 @@ LAW_NAMES = (
 )
 
 #: The power stage's saturations (+Q, |−Q|) of Table 5.2-2, per DC joint (V).
-SATURATION_V = tuple(
-    (thesis.SATURATION_V[j].pos_v, thesis.SATURATION_V[j].neg_v) for j in DC_JOINTS
-)
+SATURATION_V = tuple((thesis.SATURATION_V[j].pos, thesis.SATURATION_V[j].neg) for j in DC_JOINTS)
 
 
 @dataclass(frozen=True)

@@ -396,7 +396,7 @@ def follow_speed_codes_per_s(joint: str, direction: int) -> float:
         The speed, codes/s (> 0).
     """
     j = DC_JOINTS.index(joint)
-    sat = SATURATION_V[joint].pos_v if direction > 0 else SATURATION_V[joint].neg_v
+    sat = SATURATION_V[joint].pos if direction > 0 else SATURATION_V[joint].neg
     smooth = SMOOTH_LIMITS.v_max[j] if direction > 0 else -SMOOTH_LIMITS.v_min[j]
     return max(PLANTS[joint].k * sat * CODES_PER_VOLT, smooth)
 

@@ -71,8 +71,8 @@ def references(result) -> tuple[dict, list[str]]:
             ref[f"sim_{key}"] = (getattr(sim, field), "Table 5.5-5")
             ref[f"meas_{key}"] = (getattr(meas, field), "Table 5.5-6")
     elif not result.open_loop and result.fixture and five:
-        ref["meas_os"] = (getattr(thesis.TABLE_5_2_1_OVERSHOOT_PCT[j], f"{d}_pct"), "Table 5.2-1")
-        ref["sim_os"] = (getattr(thesis.TABLE_5_2_3[j], f"overshoot_{d}_pct"), "Table 5.2-3")
+        ref["meas_os"] = (getattr(thesis.TABLE_5_2_1_OVERSHOOT_PCT[j], d), "Table 5.2-1")
+        ref["sim_os"] = (getattr(thesis.TABLE_5_2_3_OVERSHOOT_PCT[j], d), "Table 5.2-3")
         notes.append(
             "overshoot beside Tables 5.2-1 (measured) and 5.2-3 (simulated): steps in the "
             "fixture, uncompensated, at Table 5.4-1's minimum gains "
@@ -90,12 +90,11 @@ def references(result) -> tuple[dict, list[str]]:
         )
         notes.append(f"no thesis figure for the overshoot, rise and oscillation time: {why}")
     if result.fixture and five or result.fixture and result.open_loop or j == "body" and five:
-        slopes = thesis.TABLE_5_2_1_2_SLOPES[j]
-        ref["k"] = (getattr(slopes, f"k_{d}"), "Table 5.2-2")
+        ref["k"] = (getattr(thesis.TABLE_5_2_2_K[j], d), "Table 5.2-2")
         if five and not result.open_loop:
-            ref["slope"] = (getattr(slopes, f"slope_{d}"), "Table 5.2-1")
+            ref["slope"] = (getattr(thesis.TABLE_5_2_1_SLOPES[j], d), "Table 5.2-1")
     elif five and not result.open_loop and j in thesis.TABLE_5_3_1_SLOPES:
-        ref["slope"] = (getattr(thesis.TABLE_5_3_1_SLOPES[j], f"slope_{d}"), "Table 5.3-1")
+        ref["slope"] = (getattr(thesis.TABLE_5_3_1_SLOPES[j], d), "Table 5.3-1")
         notes.append(
             "velocity constant: Table 5.2-2's k is read in the fixture (no gravity); in the "
             "normal orientation the slope is Table 5.3-1's (gravity's Vd adds to Q)"

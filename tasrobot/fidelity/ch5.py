@@ -97,29 +97,29 @@ def _directional() -> list[Item]:
         (
             "slope",
             "Table 5.2-1",
-            "TABLE_5_2_1_2_SLOPES.{j}.slope_{d}",
+            "TABLE_5_2_1_SLOPES.{j}.{d}",
             "linear-portion slope",
             None,
         ),
         (
             "step_overshoot",
             "Table 5.2-1",
-            "TABLE_5_2_1_OVERSHOOT_PCT.{j}.{d}_pct",
+            "TABLE_5_2_1_OVERSHOOT_PCT.{j}.{d}",
             "overshoot",
             "thesis-errata.md#table-5-2-1-overshoot",
         ),
-        ("k", "Table 5.2-2", "TABLE_5_2_1_2_SLOPES.{j}.k_{d}", "velocity constant", None),
+        ("k", "Table 5.2-2", "TABLE_5_2_2_K.{j}.{d}", "velocity constant", None),
         (
             "simulated_slope",
             "Table 5.2-3",
-            "TABLE_5_2_3.{j}.slope_{d}",
+            "TABLE_5_2_3_SLOPES.{j}.{d}",
             "simulated slope (loop model)",
             None,
         ),
         (
             "simulated_overshoot",
             "Table 5.2-3",
-            "TABLE_5_2_3.{j}.overshoot_{d}_pct",
+            "TABLE_5_2_3_OVERSHOOT_PCT.{j}.{d}",
             "simulated overshoot (loop model)",
             None,
         ),
@@ -147,7 +147,7 @@ def _ramp_linearity() -> list[Item]:
                     f"dips {100 * st['dip']:.0f} % on the way)",
                     "Table 5.2-1",
                     "V/s",
-                    f"TABLE_5_2_1_2_SLOPES.{j}.slope_{d}",
+                    f"TABLE_5_2_1_SLOPES.{j}.{d}",
                     st["line"],
                     Band("rel", 0.05, "calibration", "the calibration's 5 % band for k = slope/Q"),
                     f"tasrobot step --joint {j} --volts {'5' if key == 'up' else '-5'} --fixture",
@@ -171,7 +171,7 @@ def _saturation() -> list[Item]:
                     f"{j}: amplifier saturation, {'+' if d == 'pos' else '−'}Q magnitude",
                     "Table 5.2-2",
                     "V",
-                    f"SATURATION_V.{j}.{d}_v",
+                    f"SATURATION_V.{j}.{d}",
                     v,
                     band,
                     "tasrobot info",
@@ -196,8 +196,8 @@ def _saturation() -> list[Item]:
 #: Table 5.3-1's figures of a joint in the normal position: (item, calibration figure,
 #: what it is, thesis ref).
 _GRAVITY = (
-    ("slope", "gravity_slope", "slope in the normal position", "TABLE_5_3_1_SLOPES.{j}.slope_{d}"),
-    ("vd", "Vd", "gravity's equivalent voltage Vd", "DISTURBANCE_V.{j}.{d}_v"),
+    ("slope", "gravity_slope", "slope in the normal position", "TABLE_5_3_1_SLOPES.{j}.{d}"),
+    ("vd", "Vd", "gravity's equivalent voltage Vd", "DISTURBANCE_V.{j}.{d}"),
 )
 
 
@@ -221,7 +221,7 @@ def _fig_5_3_3() -> list[Item]:
         for key, d, step in _DIRS:
             volts = 5.0 if key == "up" else -5.0
             predicted = sources.model_step(j, False, volts)["ramp_slope_v_per_s"]
-            actual = getattr(thesis.TABLE_5_3_1_SLOPES[j], f"slope_{d}")
+            actual = getattr(thesis.TABLE_5_3_1_SLOPES[j], d)
             out.append(
                 item(
                     f"ch5.fig-5-3-3.{j}.{key}",
@@ -244,7 +244,7 @@ def _gains_and_errors() -> list[Item]:
     tol = thesis.SECTION_5_3_ERROR_TOLERANCE_DEG
     whole = Band("abs", 0.5, "thesis", "gains printed as whole numbers")
     for j in ("shoulder", "elbow"):
-        vd = max(abs(thesis.DISTURBANCE_V[j].pos_v), abs(thesis.DISTURBANCE_V[j].neg_v))
+        vd = max(abs(thesis.DISTURBANCE_V[j].pos), abs(thesis.DISTURBANCE_V[j].neg))
         out.append(
             item(
                 f"ch5.s5-3.min-gain.{j}",
@@ -307,7 +307,7 @@ def _joint_gain_items(j: str, kb_twin: float, whole: Band) -> list[Item]:
 def _table_5_5_1_items(j: str, kb_twin: float) -> list[Item]:
     """Table 5.5-1's errors of one joint from eqs 5.3-1 and 5.4-1 at the twin's Kb."""
     a = thesis.AMPLIFIER_GAIN[j]
-    vd = max(abs(thesis.DISTURBANCE_V[j].pos_v), abs(thesis.DISTURBANCE_V[j].neg_v))
+    vd = max(abs(thesis.DISTURBANCE_V[j].pos), abs(thesis.DISTURBANCE_V[j].neg))
     e2, e1 = thesis.DEAD_SPACE[j].deadspace_v / (a * kb_twin), vd / (a * kb_twin)
     err = Band("abs", 0.01, "thesis", "errors printed to 0.01°")
     cmd = "tasrobot design --joint " + j

@@ -371,7 +371,7 @@ def needed_plant(joint: str) -> dict[str, float | None]:
 #: stands (``{j}`` the joint, ``{tb}`` its larger time constant), unit and band.
 _NEEDED = (
     ("needed-k", "k", "velocity constant", "rise in Table 5.5-6's time",
-     "Table 5.2-2", "TABLE_5_2_1_2_SLOPES.{j}.k_avg", "V/s/V",
+     "Table 5.2-2", "PLANTS.{j}.k", "V/s/V",
      Band("rel", 0.05, "calibration", "the calibration's 5 % band for k")),
     ("needed-t4", "tb_s", "larger time constant", "overshoot Table 5.5-6's overshoot",
      "eqs 4.7-5", "PLANTS.{j}.{tb}", "s",

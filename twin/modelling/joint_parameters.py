@@ -97,7 +97,7 @@ class JointParameters(DCMotor, Record):
             raise ValueError(f"twin parameters lack {', '.join(missing)}")
         kw = {k: v for k, v in d.items() if k in names}
         board = thesis.SATURATION_V.get(d["joint"])  # the analog board's, Table 5.2-2
-        default = (board.pos_v, board.neg_v) if board is not None else ()
+        default = (board.pos, board.neg) if board is not None else ()
         kw["saturation_v"] = tuple(float(v) for v in kw.get("saturation_v", default))
         kw["joint_angles_rad"] = tuple(float(v) for v in kw.get("joint_angles_rad", ()))
         kw["static_profile"] = tuple(float(v) for v in kw.get("static_profile", ()))

@@ -14,7 +14,7 @@ def _all(friction=1.0, **factors) -> PlantChanges:
     return PlantChanges(joint=ALL_JOINTS, coulomb=friction, static=friction, **factors)
 
 
-def scaled_model(changes: PlantChanges):
+def _model(changes: PlantChanges):
     return altered_spec(changes).compile()
 
 
@@ -28,14 +28,14 @@ def _arrays(m):
 
 def test_no_changes_give_the_scene_bit_for_bit():
     a = _arrays(mujoco.MjModel.from_xml_path(str(scene_path())))
-    b = _arrays(scaled_model(PlantChanges(joint=ALL_JOINTS)))
+    b = _arrays(_model(PlantChanges(joint=ALL_JOINTS)))
     assert a.keys() == b.keys()
     assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
 
 
 def test_each_factor_scales_its_own_numbers_and_nothing_else():
     m0 = mujoco.MjModel.from_xml_path(str(scene_path()))
-    m = scaled_model(_all(friction=2.0, link_mass=1.5, armature=0.5, motor_constant=1.2))
+    m = _model(_all(friction=2.0, link_mass=1.5, armature=0.5, motor_constant=1.2))
     np.testing.assert_allclose(m.actuator_biasprm[:3, 3:5], 2.0 * m0.actuator_biasprm[:3, 3:5])
     np.testing.assert_allclose(m.actuator_gainprm[:3, 1], 1.2 * m0.actuator_gainprm[:3, 1])
     np.testing.assert_allclose(m.actuator_armature[:3], 0.5 * m0.actuator_armature[:3])
@@ -99,7 +99,7 @@ def test_a_variants_twin_names_its_own_mjcf_and_runs_on_the_exact_scaled_model()
     twin = build_twin(scales)
     assert twin.arm.model_path == str(variant_mjcf(scales))
     assert build_twin().arm.model_path == str(scene_path())
-    exact = scaled_model(scales)
+    exact = _model(scales)
     written = mujoco.MjModel.from_xml_path(twin.arm.model_path)
     for name in ("actuator_gainprm", "actuator_armature", "numeric_data", "body_mass"):
         np.testing.assert_allclose(getattr(written, name), getattr(exact, name), rtol=1e-5)

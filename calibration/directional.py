@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 import thesis
-from calibration.figure import Figure
+from calibration.figure import Figure, Weights
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
@@ -57,7 +57,6 @@ from records import Record
 __all__ = [
     "STEP_V",
     "WEIGHTS",
-    "Weights",
     "DirectionalDetails",
     "step_gain",
     "measure_details",
@@ -79,19 +78,8 @@ SLOPE_SMOOTH_S = 0.1
 _WIRE_S = (1.0, 1.0)
 
 
-@dataclass(frozen=True)
-class Weights:
-    """Weight of each kind of figure in the one objective (see the module docstring)."""
-
-    k: float = 1.0
-    k_asymmetry: float = 0.5
-    vd: float = 1.0
-    overshoot: float = 0.25
-    slope: float = 0.0
-    simulated: float = 0.0
-
-
-WEIGHTS = Weights()
+#: Weight of each kind of figure in the one objective (see the module docstring).
+WEIGHTS = Weights(k=1.0, k_asymmetry=0.5, vd=1.0, overshoot=0.25, slope=0.0, simulated=0.0)
 _DIRECTIONS = (("up", 1.0), ("down", -1.0))
 
 
@@ -246,17 +234,24 @@ def _pair(kind, source, joint, unit, refs, twins, scales, weight) -> list[Figure
 def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Tables 5.2-1 and 5.2-2 for one joint."""
     j = d.joint
-    t = thesis.TABLE_5_2_1_2_SLOPES[j]
+    k, s = thesis.TABLE_5_2_2_K[j], thesis.TABLE_5_2_1_SLOPES[j]
     os_ = thesis.TABLE_5_2_1_OVERSHOOT_PCT[j]
-    asym = t.k_neg / t.k_pos - 1.0
-    reading = math.hypot(0.05 / abs(t.slope_pos), 0.05 / abs(t.slope_neg))
+    asym = k.neg / k.pos - 1.0
+    reading = math.hypot(0.05 / abs(s.pos), 0.05 / abs(s.neg))
     up, down = d.fixture_up, d.fixture_down
-    k_scales = (0.05 * t.k_pos, 0.05 * t.k_neg)
-    slopes = (t.slope_pos, t.slope_neg)
-    overshoots = (os_.pos_pct, os_.neg_pct)
+    k_scales = (0.05 * k.pos, 0.05 * k.neg)
+    slopes = (s.pos, s.neg)
+    overshoots = (os_.pos, os_.neg)
     return [
         *_pair(
-            "step_k", "Table 5.2-2", j, "1/s", (t.k_pos, t.k_neg), (d.k_up, d.k_down), k_scales, w.k
+            "step_k",
+            "Table 5.2-2",
+            j,
+            "1/s",
+            (k.pos, k.neg),
+            (d.k_up, d.k_down),
+            k_scales,
+            w["k"],
         ),
         Figure(
             f"k_asymmetry.{j}",
@@ -267,7 +262,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             asym,
             d.k_asymmetry,
             max(0.15 * abs(asym), reading),
-            w.k_asymmetry,
+            w["k_asymmetry"],
         ),
         *_pair(
             "slope",
@@ -277,7 +272,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             slopes,
             (up.ramp_slope_v_per_s, down.ramp_slope_v_per_s),
             [0.15 * abs(x) for x in slopes],
-            w.slope,
+            w["slope"],
         ),
         *_pair(
             "step_overshoot",
@@ -287,7 +282,7 @@ def _fixture_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
             overshoots,
             (up.overshoot_pct, down.overshoot_pct),
             [_overshoot_scale(x) for x in overshoots],
-            w.overshoot,
+            w["overshoot"],
         ),
     ]
 
@@ -301,8 +296,8 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     k = thesis.PLANTS[j].k
     out = []
     for name, slope_ref, vd_ref, step, vd_twin in (
-        ("up", slopes.slope_pos, vd.pos_v, d.normal_up, d.vd_up_v),
-        ("down", slopes.slope_neg, vd.neg_v, d.normal_down, d.vd_down_v),
+        ("up", slopes.pos, vd.pos, d.normal_up, d.vd_up_v),
+        ("down", slopes.neg, vd.neg, d.normal_down, d.vd_down_v),
     ):
         vd_scale = max(0.15 * abs(vd_ref), 0.02 * abs(slope_ref) / k)
         out.append(
@@ -315,11 +310,13 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 slope_ref,
                 step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
-                w.slope,
+                w["slope"],
             )
         )
         out.append(
-            Figure(f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w.vd)
+            Figure(
+                f"vd.{j}.{name}", "Table 5.3-1", j, name, "V", vd_ref, vd_twin, vd_scale, w["vd"]
+            )
         )
     return out
 
@@ -327,11 +324,11 @@ def _gravity_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
 def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
     """Table 5.2-3: the thesis's simulation reproduced by the project's."""
     j = d.joint
-    t = thesis.TABLE_5_2_3[j]
+    slopes, overshoots = thesis.TABLE_5_2_3_SLOPES[j], thesis.TABLE_5_2_3_OVERSHOOT_PCT[j]
     out = []
     for name, slope_ref, os_ref, step in (
-        ("up", t.slope_pos, t.overshoot_pos_pct, d.simulated_up),
-        ("down", t.slope_neg, t.overshoot_neg_pct, d.simulated_down),
+        ("up", slopes.pos, overshoots.pos, d.simulated_up),
+        ("down", slopes.neg, overshoots.neg, d.simulated_down),
     ):
         out.append(
             Figure(
@@ -343,7 +340,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 slope_ref,
                 step.ramp_slope_v_per_s,
                 0.15 * abs(slope_ref),
-                w.simulated,
+                w["simulated"],
             )
         )
         out.append(
@@ -356,7 +353,7 @@ def _simulated_figures(d: DirectionalDetails, w: Weights) -> list[Figure]:
                 os_ref,
                 step.overshoot_pct,
                 0.15 * abs(os_ref),
-                w.simulated,
+                w["simulated"],
             )
         )
     return out

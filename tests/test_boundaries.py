@@ -331,25 +331,18 @@ def test_no_library_docstring_or_comment_quotes_a_speed_figure() -> None:
 
 
 @pytest.mark.parametrize(
-    "text",
+    ("text", "quotes_one"),
     [
-        '"""The information form is ~3× faster."""\n',
-        'def f():\n    """The model costs ~13 µs a step."""\n',
-        "x = 1  # 2.5 ms per rollout\n",
-        "class A:\n    '''Twice as cheap: 2 x cheaper than before.'''\n",
+        ('"""The information form is ~3× faster."""\n', True),
+        ('def f():\n    """The model costs ~13 µs a step."""\n', True),
+        ("x = 1  # 2.5 ms per rollout\n", True),
+        ("class A:\n    '''Twice as cheap: 2 x cheaper than before.'''\n", True),
+        ('"""A clock of 1,000..32,767 µs; the sample interval is 50 ms."""\n', False),
+        ("msg = f'{ratio:.1f}× faster'  # printed, measured at run time\n", False),
+        ('def f():\n    """The 10 µs timestep makes the difference O(dt)."""\n', False),
     ],
 )
-def test_a_speed_figure_in_a_docstring_or_comment_is_found(text: str) -> None:
-    assert speed_figures(text) != []
-
-
-@pytest.mark.parametrize(
-    "text",
-    [
-        '"""A clock of 1,000..32,767 µs; the sample interval is 50 ms."""\n',
-        "msg = f'{ratio:.1f}× faster'  # printed, measured at run time\n",
-        'def f():\n    """The 10 µs timestep makes the difference O(dt)."""\n',
-    ],
-)
-def test_a_thesis_number_or_a_printed_figure_is_not_a_speed_figure(text: str) -> None:
-    assert speed_figures(text) == []
+def test_a_speed_figure_is_found_and_a_thesis_number_or_printed_figure_is_not(
+    text: str, quotes_one: bool
+) -> None:
+    assert (speed_figures(text) != []) is quotes_one

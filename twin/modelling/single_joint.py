@@ -30,9 +30,14 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
+from twin import joint_plant
 from twin.modelling.joint_parameters import JointParameters
 
-__all__ = ["DRIVE_DELAY_STEPS", "GreyboxValues", "JointPlant", "with_values"]
+__all__ = ["DRIVE_DELAY_STEPS", "ENGINES", "GreyboxValues", "JointPlant", "with_values"]
+
+#: How a plant's rollouts are stepped: in C (:mod:`twin.joint_plant`, the default) or by
+#: MuJoCo's ``mj_step`` (the reference, ``TASROBOT_GREYBOX=mujoco``).
+ENGINES = ("compiled", "mujoco")
 
 #: MuJoCo stages the one-hinge model has nothing for (no contact, limit, constraint or
 #: sensor): skipped, which leaves every state bit for bit as it is and makes a step cheaper.
@@ -86,11 +91,18 @@ class JointPlant:
         *,
         delay_steps: int = DRIVE_DELAY_STEPS,
         start_angle_rad: float | None = None,
+        engine: str | None = None,
     ):
         """``start_angle_rad``: the joint's angle at the record's start; given, and with a
         static profile that rises, the static and Coulomb levels follow the angle as
-        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``), stepped in Python instead
-        of ``mujoco.rollout`` (slower)."""
+        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``). ``engine``: ``"compiled"``
+        (:mod:`twin.joint_plant`) or ``"mujoco"`` (``mj_step``, the reference); None:
+        ``"mujoco"`` when ``TASROBOT_GREYBOX=mujoco``, else ``"compiled"``."""
+        if engine is None:
+            engine = "mujoco" if joint_plant.mujoco_selected() else "compiled"
+        if engine not in ENGINES:
+            raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
+        self.engine = engine
         self.params = params
         self.delay_steps = int(delay_steps)
         self._data: list[mujoco.MjData] = []  # one per rollout thread, grown as needed
@@ -217,11 +229,51 @@ class JointPlant:
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
         torques = self.offset_torques_nm(values)
-        if self.position_dependent:
-            q = self._step_with_profile(models, ctrl, n, per, torques)
+        if self.engine == "compiled":
+            q = self._compiled(models, v_arm[::per], ctrl, n, per, torques)
         else:
-            q = self._rollout(models, ctrl, n, per, torques)
+            q = self._mujoco(models, ctrl, n, per, torques)
         return q * p.pot_v_per_rad * codes_per_volt
+
+    def _mujoco(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample, each model stepped by MuJoCo's ``mj_step``
+        (the reference: :meth:`_step_with_profile` or :meth:`_rollout`)."""
+        if self.position_dependent:
+            return self._step_with_profile(models, ctrl, n, per, torques)
+        return self._rollout(models, ctrl, n, per, torques)
+
+    def _compiled(
+        self,
+        models: list[mujoco.MjModel],
+        volts: np.ndarray,
+        ctrl: np.ndarray,
+        n: int,
+        per: int,
+        torques,
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample, each model stepped in C
+        (:func:`twin.joint_plant.rollout`, ``mj_step``'s arithmetic bit for bit, the levels
+        set from the angle on the profile's grid); a model whose rollout ``mj_step`` would
+        have reset is stepped by MuJoCo (:meth:`_mujoco`)."""
+        profile = self._profile() if self.position_dependent else None
+        q = np.zeros((len(models), n))
+        for j, (m, torque) in enumerate(zip(models, torques, strict=True)):
+            got = joint_plant.rollout(
+                joint_plant.constants(m, torque), volts, per, self.delay_steps, profile
+            )
+            q[j] = self._mujoco([m], ctrl, n, per, torques[j : j + 1])[0] if got is None else got
+        return q
+
+    def _profile(self) -> tuple[float, ...]:
+        """The static-friction profile as :func:`twin.joint_plant.rollout` takes it."""
+        from twin.arm import STATIC_UPDATE_S
+
+        p = self.params
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        centre, half, flank, peak = p.static_profile[:4]
+        return (self.start_angle_rad, every, centre, half, flank, peak, p.static_v)
 
     def _rollout(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques

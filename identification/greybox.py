@@ -7,8 +7,8 @@ physical model it is: the motor's electrics (R, K, L), the gear N, the total ine
 viscous damping b, the LuGre dry friction of the MJCF ``dcmotor`` and the analog board's
 identification path (gain G_id, clip at the saturations, hold, drive delay), simulated by
 :class:`twin.modelling.single_joint.JointPlant` — a single-joint MJCF built with MjSpec from
-the joint's parameters and stepped natively (several parameter sets per call, a thread
-each).
+the joint's parameters, stepped in C (:mod:`twin.joint_plant`: ``mj_step``'s arithmetic for
+that model written out, bit for bit; ``TASROBOT_GREYBOX=mujoco`` steps it by ``mj_step``).
 
 Fitted: ``J``, ``b``, ``L`` and the Coulomb level ``F_c`` (armature volts; the static
 level and bristle stiffness scale with it), in logarithms, and the drive offset ``V_o``
@@ -29,15 +29,14 @@ the first fit's 95 % intervals, where it has found the same fit
 (:func:`fit_greybox_restarting`; ``start`` in the JSON;
 docs/decisions.md#greybox-speed-floor).
 The twin's position-dependent static friction (``twin/arm.py``, addition 3: the static
-and Coulomb levels rise around the body's tight spot) is followed: the plant is given
-the record's start angle, and its levels are set from the angle every 5 ms as the twin
-sets them (:class:`twin.modelling.single_joint.JointPlant`: rolled out natively away
-from the spot, stepped near it): a PRBS rotation whose drift takes the joint there (on
-the R × 1.5 body) gives a record that a plant without the profile cannot describe from
-any start, even at the twin's own parameters. :func:`tight_spot` measures from the
-record's codes and the MJCF's profile how much of the record was spent there, and the
-workflow says so (docs/decisions.md#identification-tight-spot): the profile is the
-MJCF's, and an arm whose tight spot differs would bias the fit.
+and Coulomb levels rise around the body's tight spot) is followed: the plant is given the
+record's start angle, and its levels are set from the angle every 5 ms as the twin sets
+them (:class:`twin.modelling.single_joint.JointPlant`): a PRBS rotation whose drift takes
+the joint there (on the R × 1.5 body) gives a record that a plant without the profile
+cannot describe from any start, even at the twin's own parameters. :func:`tight_spot`
+measures from the record's codes and the MJCF's profile how much of the record was spent
+there, and the workflow says so (docs/decisions.md#identification-tight-spot): the
+profile is the MJCF's, and an arm whose tight spot differs would bias the fit.
 Fixed at the starting model's values: R, K, N (a motor's nameplate; with J, b, L free
 they are not separately identifiable from an input–output record: k, T3, T4 fix three
 combinations), the pot gain and the board; the drive offset starts at the model's
@@ -60,11 +59,12 @@ Decision (why not ``mujoco.sysid``): MuJoCo's grey-box toolbox (``Parameter``,
 recorded ``ctrl`` and compares sensors at the physics rate. The §4.7 record is
 board-in-the-loop: DAC codes held for 50 ms, scaled and clipped by the analog board,
 delayed by the board's sampling and the twin's drive hold, and a pot sampled once per
-interval; and the arm's own MJCF costs ~13 µs a step against ~1.5 µs for the one-joint
-model. Writing the residual as a custom rollout of the one-joint model would use little
-of the toolbox but pull in its extra's dependencies (plotly, imageio-ffmpeg, jinja2, …),
-so this module is least squares over MjSpec-built copies, with the same covariance
-formula (``s²(JᵀJ)⁻¹`` on white residuals; :mod:`identification.uncertainty`).
+interval; and a step of the arm's own MJCF costs several of the one-joint model's
+(``docs/measurements/profiles.md`` has the figures). Writing the residual as a custom
+rollout of the one-joint model would use little of the toolbox but pull in its extra's
+dependencies (plotly, imageio-ffmpeg, jinja2, …), so this module is least squares over
+MjSpec-built copies, with the same covariance formula (``s²(JᵀJ)⁻¹`` on white residuals;
+:mod:`identification.uncertainty`).
 """
 
 from __future__ import annotations

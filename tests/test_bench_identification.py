@@ -118,7 +118,8 @@ def test_the_bare_reference_grows_with_the_simulated_time():
 def test_the_grey_box_figure_counts_both_starts_rollouts_against_the_bare_floor(monkeypatch):
     """On a short body record: the figure's rollouts are the kept fit's count (both
     starts' when it refitted), its simulated seconds those rollouts times the record's,
-    and the floor half the bare ``mj_step`` CPU seconds of those steps (two cores)."""
+    and the floor half the bare ``mj_step`` CPU seconds of those steps (two cores); the
+    compiled rollouts the fit steps with cost less than bare ``mj_step`` and than the fit."""
     from dataclasses import replace
 
     from identification import experiment
@@ -134,6 +135,12 @@ def test_the_grey_box_figure_counts_both_starts_rollouts_against_the_bare_floor(
     assert g["identification_greybox_rollout_simulated_s"] == pytest.approx(
         g["identification_greybox_rollouts"] * 240 * 0.05
     )
-    assert 0 < g["identification_greybox_bare_cpu_s"] < g["identification_greybox_cpu_s"] * 4
+    assert g["identification_greybox_engine"] == "compiled"
+    compiled, bare = (
+        g["identification_greybox_compiled_cpu_s"],
+        g["identification_greybox_bare_cpu_s"],
+    )
+    assert 0 < compiled < bare  # the C step is cheaper than mj_step's
+    assert compiled < g["identification_greybox_cpu_s"]  # the fit includes its rollouts
     assert g["identification_greybox_floor_wall_s"] == g["identification_greybox_bare_cpu_s"] / 2
     assert g["greybox_joint_wall_s"] == g["identification_greybox_wall_s"] > 0

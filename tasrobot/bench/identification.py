@@ -15,11 +15,12 @@
   (:mod:`identification.greybox`, its starts as the workflow runs them) on the body's
   record at the thesis's settings (4,095 samples, 204.75 s simulated), the experiment
   excluded: ``identification_greybox_wall_s`` (target ≤ 30 s, judged on one free core)
-  and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two: the fit's
-  rollouts run on a thread each), beside its CPU seconds (rollout threads included),
+  and the same wait as ``greybox_joint_wall_s`` (target ≤ 5 s, judged on two free
+  cores), beside its CPU seconds (any rollout threads included),
   evaluations, rollouts, the simulated seconds they stepped and the physics floor (bare
   ``mj_step`` of the one-joint model for the same steps, CPU seconds and half of them:
-  the wall time on two cores).
+  the wall time on two cores), and the compiled rollout's own CPU seconds for those
+  steps (the fit's rollouts are stepped in C, ``twin.joint_plant``).
 * :func:`identify_bench` — the default ``tasrobot identify --joint body`` on a fresh twin
   (:func:`identification.workflow.identify_joint` as the command calls it: the
   experiment, the fresh validation record, the step test, the black-box, the grey-box
@@ -139,8 +140,10 @@ def greybox_bench() -> dict:
     then from the black-box's when the residual tests fail and the fit left its start
     behind), with its evaluations, the rollouts of every start's fit, the simulated
     seconds they stepped and the physics floor: bare ``mj_step`` of the one-joint model
-    for those steps, measured in the same run (CPU seconds, and over the two cores the
-    rollouts share)."""
+    for those steps, measured in the same run (CPU seconds, and half of them: over two
+    cores), beside the compiled rollout's own CPU seconds for the same steps
+    (:mod:`twin.joint_plant`) and the engine the fit stepped with (``compiled``, or
+    ``mujoco`` under ``TASROBOT_GREYBOX=mujoco``)."""
     from identification.experiment import run_experiment, thesis_settings
     from identification.greybox import fit_greybox_from_blackbox
     from identification.workflow import analyse_record
@@ -158,6 +161,8 @@ def greybox_bench() -> dict:
     steps = round(g.rollouts * simulated / plant.params.physics_dt_s)
     bare = steps * plant.bare_cpu_per_step()
     return {
+        "identification_greybox_engine": plant.engine,
+        "identification_greybox_compiled_cpu_s": steps * plant.bare_cpu_per_step(engine="compiled"),
         "identification_greybox_wall_s": wall,
         "greybox_joint_wall_s": wall,
         # On a loaded machine the wall time is inflated, the CPU time much less.

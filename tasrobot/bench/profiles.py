@@ -15,7 +15,8 @@ that whoever speeds the workbench up next starts from numbers:
 * the grey-box stage of ``identify`` on the body's §4.7 record
   (:func:`tasrobot.bench.identification.greybox_bench`): its evaluations and rollouts,
   the simulated seconds they stepped and its CPU seconds against bare ``mj_step`` of the
-  one-joint model for the same steps (the physics floor);
+  one-joint model for the same steps (the physics floor) and against the compiled
+  rollout's own cost for them (``twin.joint_plant``, what the fit steps with);
 * the default ``tasrobot identify --joint body``
   (:func:`tasrobot.bench.identification.identify_bench`) stage by stage: each stage's
   calls and CPU seconds (cProfile's cumulative time on the CPU clock of the whole
@@ -191,7 +192,7 @@ def calibration_rows(joints: tuple[str, ...] = ("elbow",)) -> list[list]:
 
 def greybox_rows() -> list[list]:
     """The grey-box stage of ``identify`` on the body's §4.7 record: its counts and CPU
-    against bare physics of the same steps.
+    against bare physics of the same steps, and the compiled rollout's own cost.
 
     Returns
     -------
@@ -203,6 +204,7 @@ def greybox_rows() -> list[list]:
 
     g = greybox_bench()
     cpu, bare = g["identification_greybox_cpu_s"], g["identification_greybox_bare_cpu_s"]
+    compiled = g["identification_greybox_compiled_cpu_s"]
     return [
         ["evaluations of the kept fit", g["identification_greybox_evaluations"]],
         [
@@ -216,6 +218,9 @@ def greybox_rows() -> list[list]:
         ["bare mj_step CPU s for the same steps", bare],
         ["fit over bare", cpu / bare],
         ["physics floor on two cores, s", g["identification_greybox_floor_wall_s"]],
+        ["compiled rollout CPU s for the same steps", compiled],
+        ["compiled rollout over bare mj_step", compiled / bare],
+        ["fit over its compiled rollouts", cpu / compiled],
     ]
 
 

@@ -3,20 +3,22 @@
 :class:`JointPlant` is a single-joint MJCF built with MjSpec from a joint's
 :class:`twin.modelling.joint_parameters.JointParameters` (a hinge with the joint's total
 inertia and damping, driven by a copy of its native ``dcmotor`` with the LuGre dry
-friction), stepped natively for several parameter sets at once, a thread each (``mj_step``
-in runs between the drive's changes; ``mujoco.rollout`` near the tight spot):
-the grey-box model of :mod:`identification.greybox`. The analog board's identification path
-is applied to the DAC codes here (gain, clip at the saturations, hold over the sample
-interval, the twin's one-timestep drive hold and board sampling as a delay of whole physics
-steps).
+friction): the grey-box model of :mod:`identification.greybox`. Each parameter set's
+record is stepped in C (:mod:`twin.joint_plant`: ``mj_step``'s arithmetic for this model,
+bit for bit, its constants read from the compiled model); the reference, ``engine="mujoco"``
+or ``TASROBOT_GREYBOX=mujoco``, steps it by MuJoCo, a thread per set (``mj_step`` in runs
+between the drive's changes; ``mujoco.rollout`` near the tight spot). The analog board's
+identification path is applied to the DAC codes here (gain, clip at the saturations, hold
+over the sample interval, the twin's one-timestep drive hold and board sampling as a delay
+of whole physics steps).
 
 What the single-joint plant leaves out (stated, and measured in
 ``tests/test_single_joint.py``): the held joints' residual motion and the ADC's quantisation
 (the simulated pot voltage is compared with the codes directly). The position-dependent
 static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
-record's start angle (``JointPlant(start_angle_rad=...)``; ``mujoco.rollout`` cannot
-change ``biasprm`` during a rollout, so chunks that meet the profile are stepped from
-Python); without it the joint has the MJCF's base level. The drive offset
+record's start angle (``JointPlant(start_angle_rad=...)``; on the MuJoCo path
+``mujoco.rollout`` cannot change ``biasprm`` during a rollout, so chunks that meet the
+profile are stepped from Python); without it the joint has the MJCF's base level. The drive offset
 (``twin.drive_offset``; each value set's, else the MJCF's) is applied as the arm applies
 it, a constant ``qfrc_applied``.
 """
@@ -177,14 +179,17 @@ class JointPlant:
         act.biasprm = bias
         return spec.compile()
 
-    def bare_cpu_per_step(self, nsteps: int = 200_000) -> float:
-        """CPU seconds per bare ``mj_step`` of the model at the start values under a
-        constant drive: the floor of a rollout's cost per physics step.
+    def bare_cpu_per_step(self, nsteps: int = 200_000, *, engine: str = "mujoco") -> float:
+        """CPU seconds per physics step of the model at the start values under a constant
+        drive: bare ``mj_step`` (``engine="mujoco"``: the floor of a MuJoCo rollout's cost
+        per step) or the compiled rollout (``"compiled"``, :func:`twin.joint_plant.rollout`).
 
         Parameters
         ----------
         nsteps
             Steps timed (at least 1).
+        engine
+            ``"mujoco"`` or ``"compiled"``.
 
         Returns
         -------
@@ -194,9 +199,16 @@ class JointPlant:
         import time
 
         model = self.build(self.start_values())
+        nsteps = max(1, int(nsteps))
+        if engine == "compiled":
+            per = 50
+            consts = joint_plant.constants(model, 0.0)
+            volts = np.ones(-(-nsteps // per))
+            t0 = time.process_time()
+            joint_plant.rollout(consts, volts, per, 0)
+            return (time.process_time() - t0) / (volts.size * per)
         data = mujoco.MjData(model)
         data.ctrl[0] = 1.0
-        nsteps = max(1, int(nsteps))
         t0 = time.process_time()
         mujoco.mj_step(model, data, nsteps)
         return (time.process_time() - t0) / nsteps

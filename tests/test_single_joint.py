@@ -9,7 +9,7 @@ from identification.record_file import CODES_PER_VOLT
 from twin.mjcf.paths import scene_path
 from twin.modelling.altered import PlantChanges, altered_spec
 from twin.modelling.joint_parameters import JointParameters, model_joint_parameters
-from twin.modelling.single_joint import JointPlant
+from twin.modelling.single_joint import ENGINES, JointPlant
 from twin.system import Twin
 
 
@@ -64,9 +64,9 @@ def test_the_plant_follows_the_static_friction_profile_of_a_record_in_the_tight_
 
 def test_the_chunked_tight_spot_plant_is_the_stepped_one_bit_for_bit(monkeypatch):
     """A drive that takes the body through its tight spot and beyond, with a drive offset:
-    the plant that rolls out the chunks away from the spot natively gives the same pot
-    codes, bit for bit, as stepping every chunk with the level updates (``_near`` always
-    true: the stepped reference)."""
+    the MuJoCo path that rolls out the chunks away from the spot natively gives the same
+    pot codes, bit for bit, as stepping every chunk with the level updates (``_near``
+    always true: the stepped reference)."""
     from dataclasses import replace
 
     from identification import prbs
@@ -81,7 +81,7 @@ def test_the_chunked_tight_spot_plant_is_the_stepped_one_bit_for_bit(monkeypatch
     values = [JointPlant(p).start_values()]
 
     def codes():
-        plant = JointPlant(p, start_angle_rad=start)
+        plant = JointPlant(p, start_angle_rad=start, engine="mujoco")
         return plant.simulate(values, x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT)[0]
 
     chunked = codes()
@@ -92,10 +92,12 @@ def test_the_chunked_tight_spot_plant_is_the_stepped_one_bit_for_bit(monkeypatch
     np.testing.assert_array_equal(chunked, codes())
 
 
-def test_the_stepped_rollout_is_mujoco_rollout_bit_for_bit():
-    """Away from the tight spot each model is stepped between the drive's changes; the
-    angles at the samples are those of ``mujoco.rollout`` with a control per step (the
-    drive offset's torque in ``qfrc_applied`` too), bit for bit, for several value sets."""
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_stepped_rollout_is_mujoco_rollout_bit_for_bit(engine):
+    """Away from the tight spot each model is stepped between the drive's changes (by
+    ``mj_step``, or in C); the angles at the samples are those of ``mujoco.rollout`` with
+    a control per step (the drive offset's torque in ``qfrc_applied`` too), bit for bit,
+    for several value sets."""
     from dataclasses import replace
 
     import mujoco
@@ -104,7 +106,7 @@ def test_the_stepped_rollout_is_mujoco_rollout_bit_for_bit():
     from twin.modelling.joint_parameters import joint_parameters
 
     p = replace(joint_parameters(Twin(), "body"), drive_offset_v=0.2)
-    plant = JointPlant(p)
+    plant = JointPlant(p, engine=engine)
     v = plant.start_values()
     values = [
         v,

@@ -265,18 +265,23 @@ class JointPlant:
         per: int,
         torques,
     ) -> np.ndarray:
-        """Angles (rad, from 0) at every sample, each model stepped in C
-        (:func:`twin.joint_plant.rollout`, ``mj_step``'s arithmetic bit for bit, the levels
-        set from the angle on the profile's grid); a model whose rollout ``mj_step`` would
-        have reset is stepped by MuJoCo (:meth:`_mujoco`)."""
+        """Angles (rad, from 0) at every sample, each model stepped in C on a thread of its
+        own (:func:`twin.joint_plant.rollout` releases the GIL; ``mj_step``'s arithmetic
+        bit for bit, the levels set from the angle on the profile's grid); a model whose
+        rollout ``mj_step`` would have reset is stepped by MuJoCo (:meth:`_mujoco`)."""
         profile = self._profile() if self.position_dependent else None
-        q = np.zeros((len(models), n))
-        for j, (m, torque) in enumerate(zip(models, torques, strict=True)):
-            got = joint_plant.rollout(
-                joint_plant.constants(m, torque), volts, per, self.delay_steps, profile
+
+        def run(j: int) -> np.ndarray:
+            consts = joint_plant.constants(models[j], torques[j])
+            got = joint_plant.rollout(consts, volts, per, self.delay_steps, profile)
+            return (
+                self._mujoco([models[j]], ctrl, n, per, torques[j : j + 1])[0]
+                if got is None
+                else got
             )
-            q[j] = self._mujoco([m], ctrl, n, per, torques[j : j + 1])[0] if got is None else got
-        return q
+
+        with ThreadPoolExecutor(max_workers=len(models)) as pool:
+            return np.array(list(pool.map(run, range(len(models)))))
 
     def _profile(self) -> tuple[float, ...]:
         """The static-friction profile as :func:`twin.joint_plant.rollout` takes it."""

@@ -1,9 +1,8 @@
 """Tests of twin.joint_plant: the grey-box's one-joint plant stepped in C against MuJoCo's
 ``mj_step`` (the reference path of twin.modelling.single_joint.JointPlant), bit for bit,
-on and off the tight spot; the refusal of a missing or stale build; the fall-back where
-``mj_step`` would reset the simulation."""
+on and off the tight spot; the fall-back where ``mj_step`` would reset the simulation;
+the engine's selection (the build checks: tests/test_compiled.py)."""
 
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -111,23 +110,3 @@ def test_the_engine_is_chosen_by_keyword_or_environment(body, monkeypatch):
     assert JointPlant(body, engine="compiled").engine == "compiled"
     with pytest.raises(ValueError, match="engine 'fast'"):
         JointPlant(body, engine="fast")
-
-
-def test_a_missing_or_stale_build_is_one_clear_error(monkeypatch, tmp_path):
-    assert joint_plant.compiled_module().SOURCE_SHA256 != "unknown"
-    real, stale = joint_plant.SOURCE, tmp_path / "_joint_plant.c"
-    stale.write_text(real.read_text(encoding="utf-8") + "\n", encoding="utf-8")
-    monkeypatch.setattr(joint_plant, "SOURCE", stale)
-    joint_plant.compiled_module.cache_clear()
-    try:
-        with pytest.raises(joint_plant.JointPlantBuildError, match=r"make \.venv/\.installed"):
-            joint_plant.compiled_module()
-        monkeypatch.setattr(joint_plant, "SOURCE", real)
-        monkeypatch.setitem(sys.modules, "twin._joint_plant", None)
-        joint_plant.compiled_module.cache_clear()
-        with pytest.raises(joint_plant.JointPlantBuildError, match="not built"):
-            joint_plant.compiled_module()
-    finally:
-        monkeypatch.undo()
-        joint_plant.compiled_module.cache_clear()
-    assert joint_plant.compiled_module().SOURCE_SHA256 != "unknown"

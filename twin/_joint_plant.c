@@ -103,16 +103,22 @@ static void set_levels(Plant *p, const double *prof, double fc0, double fs0, dou
     p->fs = fs0 * factor;
 }
 
-static int plant_of(PyObject *tuple, Plant *p) {
-    double c[N_CONSTANTS];
-    if (!PyTuple_Check(tuple) || PyTuple_GET_SIZE(tuple) != N_CONSTANTS) {
-        PyErr_Format(PyExc_TypeError, "constants: a tuple of %d floats", N_CONSTANTS);
+/* A tuple of n floats into out; -1 with a TypeError naming `what` otherwise. */
+static int floats_of(PyObject *tuple, int n, double *out, const char *what) {
+    if (!PyTuple_Check(tuple) || PyTuple_GET_SIZE(tuple) != n) {
+        PyErr_Format(PyExc_TypeError, "%s: a tuple of %d floats", what, n);
         return -1;
     }
-    for (int j = 0; j < N_CONSTANTS; j++) {
-        c[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, j));
-        if (c[j] == -1.0 && PyErr_Occurred()) return -1;
+    for (int j = 0; j < n; j++) {
+        out[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, j));
+        if (out[j] == -1.0 && PyErr_Occurred()) return -1;
     }
+    return 0;
+}
+
+static int plant_of(PyObject *tuple, Plant *p) {
+    double c[N_CONSTANTS];
+    if (floats_of(tuple, N_CONSTANTS, c, "constants") < 0) return -1;
     if (!(c[C_TE] > 0.0) || c[C_SIGMA0] < 0.0) {
         PyErr_SetString(PyExc_ValueError, "the plant needs a current state and sigma0 >= 0");
         return -1;
@@ -137,14 +143,7 @@ static int plant_of(PyObject *tuple, Plant *p) {
 
 static int profile_of(PyObject *obj, double *prof) {
     if (obj == Py_None) return 0;
-    if (!PyTuple_Check(obj) || PyTuple_GET_SIZE(obj) != N_PROFILE) {
-        PyErr_Format(PyExc_TypeError, "profile: None or a tuple of %d floats", N_PROFILE);
-        return -1;
-    }
-    for (int j = 0; j < N_PROFILE; j++) {
-        prof[j] = PyFloat_AsDouble(PyTuple_GET_ITEM(obj, j));
-        if (prof[j] == -1.0 && PyErr_Occurred()) return -1;
-    }
+    if (floats_of(obj, N_PROFILE, prof, "profile (or None)") < 0) return -1;
     if (!(prof[P_EVERY] >= 1.0) || !(prof[P_FLANK] > 0.0) || !(prof[P_BASE] > 0.0)) {
         PyErr_SetString(PyExc_ValueError, "profile: every >= 1, flank > 0, base > 0");
         return -1;

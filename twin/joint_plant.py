@@ -18,14 +18,13 @@ MuJoCo's own ``mj_step`` (`twin.modelling.single_joint.JointPlant`'s MuJoCo path
 from __future__ import annotations
 
 import functools
-import hashlib
-import importlib
-import os
 from pathlib import Path
 from types import ModuleType
 
 import mujoco
 import numpy as np
+
+from twin import compiled
 
 __all__ = [
     "CONSTANTS",
@@ -35,13 +34,13 @@ __all__ = [
     "JointPlantBuildError",
     "compiled_module",
     "constants",
-    "mujoco_selected",
     "rollout",
 ]
 
 #: The C source the compiled module is built from.
 SOURCE = Path(__file__).with_name("_joint_plant.c")
-#: Environment variable: ``mujoco`` selects MuJoCo's ``mj_step`` for every rollout.
+#: Environment variable: ``mujoco`` selects MuJoCo's ``mj_step`` for every rollout
+#: (`twin.compiled.environment_selects`).
 REFERENCE_ENV = "TASROBOT_GREYBOX"
 #: The constants the C steps with, in its order (SI; the drive offset's torque last, N·m).
 CONSTANTS = (
@@ -63,22 +62,10 @@ CONSTANTS = (
 #: the update interval (physics steps), the tight spot's centre, half-width and flank
 #: (rad), its peak level and the base level (armature V; only their ratio is used).
 PROFILE = ("start_rad", "every_steps", "centre_rad", "half_rad", "flank_rad", "peak", "base")
-_REBUILD = "rebuild it with `make .venv/.installed` (or `pip install -e .`)"
 
 
 class JointPlantBuildError(RuntimeError):
     """The compiled one-joint plant is missing or was built from another source."""
-
-
-def mujoco_selected() -> bool:
-    """Whether the environment selects MuJoCo's ``mj_step`` for the grey-box's rollouts.
-
-    Returns
-    -------
-    bool
-        True when ``TASROBOT_GREYBOX`` is ``mujoco``.
-    """
-    return os.environ.get(REFERENCE_ENV, "").strip().lower() == "mujoco"
 
 
 @functools.cache
@@ -95,20 +82,9 @@ def compiled_module() -> ModuleType:
     JointPlantBuildError
         Not built, or built from a source whose SHA-256 differs from `SOURCE`'s.
     """
-    try:
-        module = importlib.import_module("twin._joint_plant")
-    except ImportError as error:
-        raise JointPlantBuildError(
-            f"twin._joint_plant is not built ({error}): {_REBUILD}"
-        ) from None
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest() if SOURCE.is_file() else None
-    if digest is not None and digest != module.SOURCE_SHA256:
-        raise JointPlantBuildError(
-            f"twin._joint_plant ({module.__file__}) was built from another {SOURCE} than "
-            f"the one there: {_REBUILD}"
-        )
+    module = compiled.checked_module("twin._joint_plant", SOURCE, JointPlantBuildError)
     if module.CONSTANTS != len(CONSTANTS) or module.PROFILE != len(PROFILE):
-        raise JointPlantBuildError(f"twin._joint_plant takes other constants: {_REBUILD}")
+        raise JointPlantBuildError(f"twin._joint_plant takes other constants: {compiled.REBUILD}")
     return module
 
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from twin import joint_plant
+from twin import compiled, joint_plant
 from twin.modelling.joint_parameters import JointParameters
 
 __all__ = ["DRIVE_DELAY_STEPS", "ENGINES", "GreyboxValues", "JointPlant", "with_values"]
@@ -101,7 +101,8 @@ class JointPlant:
         (:mod:`twin.joint_plant`) or ``"mujoco"`` (``mj_step``, the reference); None:
         ``"mujoco"`` when ``TASROBOT_GREYBOX=mujoco``, else ``"compiled"``."""
         if engine is None:
-            engine = "mujoco" if joint_plant.mujoco_selected() else "compiled"
+            reference = compiled.environment_selects(joint_plant.REFERENCE_ENV, "mujoco")
+            engine = "mujoco" if reference else "compiled"
         if engine not in ENGINES:
             raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
         self.engine = engine

@@ -55,12 +55,18 @@ def _spot_start(p):
 
 def test_the_compiled_plant_is_mj_step_bit_for_bit(body):
     """A short PRBS record (10,000 steps), five value sets: the angles at every sample
-    are ``mj_step``'s with ``==``; and a record that drifts into the tight spot and out,
-    the levels following the angle on their grid, likewise."""
+    are ``mj_step``'s with ``==``; a plant without the LuGre bristle state likewise; and a
+    record that drifts into the tight spot and out, the levels following the angle on
+    their grid, likewise."""
     x = prbs.prbs_codes(0.5, 200)
     compiled, reference = _both(body, x)
     np.testing.assert_array_equal(compiled, reference)
     assert np.ptp(reference) > 100  # the joint moved
+    for lugre in ({"lugre_stiffness": 0.0}, {"lugre_stiffness": 0.0, "lugre_damping": 0.0}):
+        p = replace(body, **lugre)  # no bristle state (the micro-damping, then nothing)
+        assert JointPlant(p).build(JointPlant(p).start_values()).na == 1
+        compiled, reference = _both(p, x, values=[JointPlant(p).start_values()])
+        np.testing.assert_array_equal(compiled, reference)
     start = _spot_start(body)
     p = replace(body, joint_angles_rad=(start, *body.joint_angles_rad[1:]))
     compiled, reference = _both(p, prbs.prbs_codes(0.5, 400) - 60, start)

@@ -202,7 +202,7 @@ class JointPlant:
         model = self.build(self.start_values())
         nsteps = max(1, int(nsteps))
         if engine == "compiled":
-            per = 50
+            per = 50  # physics steps per sample: the C writes one angle a sample
             consts = joint_plant.constants(model, 0.0)
             volts = np.ones(-(-nsteps // per))
             t0 = time.process_time()
@@ -238,12 +238,13 @@ class JointPlant:
         if per < 1 or abs(per * p.physics_dt_s - sample_interval_s) > 1e-9:
             raise ValueError("the sample interval must be a whole number of physics steps")
         n = len(input_codes)
-        v_arm = np.repeat(self.armature_voltages(input_codes, codes_per_volt), per)
+        volts = self.armature_voltages(input_codes, codes_per_volt)
+        v_arm = np.repeat(volts, per)
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
         torques = self.offset_torques_nm(values)
         if self.engine == "compiled":
-            q = self._compiled(models, v_arm[::per], ctrl, n, per, torques)
+            q = self._compiled(models, volts, ctrl, n, per, torques)
         else:
             q = self._mujoco(models, ctrl, n, per, torques)
         return q * p.pot_v_per_rad * codes_per_volt

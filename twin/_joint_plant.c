@@ -71,11 +71,13 @@ static int step(const Plant *p, State *s, double u) {
     double idot = (u / p->r - p->k / p->r * vel - s->i) / p->te;
     double inext = s->i + idot * te * p->decay;
     double force = p->k * inext;
-    force += 0.0;
+    force += 0.0; /* the dcmotor bias: none with a current state (kept for a zero's sign) */
     if (p->bristle) force -= p->s0 * s->z + p->s1 * zdot;
+    /* qfrc_smooth = qfrc_passive - qfrc_bias + qfrc_applied + qfrc_actuator; the bias is
+     * zero for one hinge on its own axis without gravity */
     double smooth = ((passive - 0.0) + p->torque) + p->gear * force;
-    if (bad(smooth * p->invm)) return 1;
-    double qacc = (smooth + 0.0) * p->qh_invd;
+    if (bad(smooth * p->invm)) return 1; /* mj_checkAcc's acceleration */
+    double qacc = (smooth + 0.0) * p->qh_invd; /* + qfrc_constraint, none */
     if (p->bristle) {
         double eah = exp(a * p->h);
         double ih = fabs(a) > MINVAL ? (eah - 1) / a : p->h;

@@ -116,3 +116,29 @@ def test_the_engine_is_chosen_by_keyword_or_environment(body, monkeypatch):
     assert JointPlant(body, engine="compiled").engine == "compiled"
     with pytest.raises(ValueError, match="engine 'fast'"):
         JointPlant(body, engine="fast")
+
+
+def test_a_step_one_ulp_off_mj_step_is_refused_and_mj_steps_own_bits_pass(body, monkeypatch):
+    """The first compiled record of a process is checked against ``mj_step`` on its first
+    samples: the C's own angles pass (and are not checked again), angles one ulp off are
+    one error naming the fix."""
+    import mujoco
+
+    from twin.modelling import single_joint
+
+    x = prbs.prbs_codes(0.5, 40)
+    plant = JointPlant(body, engine="compiled")
+    values = [plant.start_values()]
+
+    def simulate():
+        return plant.simulate(values, x, sample_interval_s=0.05, codes_per_volt=CODES_PER_VOLT)
+
+    monkeypatch.setattr(single_joint, "_CHECKED", set())
+    simulate()
+    assert single_joint._CHECKED == {mujoco.__version__}
+    monkeypatch.setattr(single_joint, "_CHECKED", set())
+    real = joint_plant.rollout
+    monkeypatch.setattr(joint_plant, "rollout", lambda *a: np.nextafter(real(*a), np.inf))
+    with pytest.raises(joint_plant.JointPlantBuildError, match="TASROBOT_GREYBOX=mujoco"):
+        simulate()
+    assert not single_joint._CHECKED

@@ -5,7 +5,7 @@ the single-hinge ``dcmotor`` model of `twin.modelling.single_joint.JointPlant` t
 record in one call: the drive held per sample and delayed, the static-friction levels of
 twin-side addition 3 set from the angle on their grid, and each physics step ``mj_step``'s
 own arithmetic for that model written out, bit for bit
-(docs/decisions.md#greybox-speed-floor). This module loads it, refuses a missing build or
+(docs/decisions.md#greybox-compiled-plant). This module loads it, refuses a missing build or
 one made from another source than the ``_joint_plant.c`` beside it (one clear line naming
 the rebuild, not a silent fall-back to the slower MuJoCo path), and reads the constants
 the C steps with from the compiled mjModel and its mass matrix, so the model's numbers

@@ -35,7 +35,14 @@ import numpy as np
 from twin import compiled, joint_plant
 from twin.modelling.joint_parameters import JointParameters
 
-__all__ = ["DRIVE_DELAY_STEPS", "ENGINES", "GreyboxValues", "JointPlant", "with_values"]
+__all__ = [
+    "CHECK_SAMPLES",
+    "DRIVE_DELAY_STEPS",
+    "ENGINES",
+    "GreyboxValues",
+    "JointPlant",
+    "with_values",
+]
 
 #: How a plant's rollouts are stepped: in C (:mod:`twin.joint_plant`, the default) or by
 #: MuJoCo's ``mj_step`` (the reference, ``TASROBOT_GREYBOX=mujoco``).
@@ -57,6 +64,12 @@ _UNUSED_STAGES = (
 #: a multiple of the static level's update interval; longer chunks mean fewer calls, and
 #: more steps stepped twice when a chunk meets the tight spot.
 PROFILE_CHUNK_STEPS = 250
+
+#: Samples of the first record a process steps in C that are stepped by ``mj_step`` too
+#: and compared bit for bit (:meth:`JointPlant._check`).
+CHECK_SAMPLES = 20
+#: The MuJoCo versions whose ``mj_step`` the C has matched in this process.
+_CHECKED: set[str] = set()
 
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
 #: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
@@ -272,6 +285,8 @@ class JointPlant:
         bit for bit, the levels set from the angle on the profile's grid); a model whose
         rollout ``mj_step`` would have reset is stepped by MuJoCo (:meth:`_mujoco`)."""
         profile = self._profile() if self.position_dependent else None
+        if mujoco.__version__ not in _CHECKED:
+            self._check(models[0], volts, ctrl, per, torques[0], profile)
 
         def run(j: int) -> np.ndarray:
             consts = joint_plant.constants(models[j], torques[j])
@@ -284,6 +299,26 @@ class JointPlant:
 
         with ThreadPoolExecutor(max_workers=len(models)) as pool:
             return np.array(list(pool.map(run, range(len(models)))))
+
+    def _check(self, model, volts, ctrl, per: int, torque: float, profile) -> None:
+        """The C's first ``CHECK_SAMPLES`` samples of ``model`` against ``mj_step``'s,
+        with ``==``: a MuJoCo whose step does other arithmetic is refused (one error naming
+        the fix), not trusted; passed, not again for this MuJoCo in the process."""
+        k = min(len(volts), CHECK_SAMPLES)
+        consts = joint_plant.constants(model, torque)
+        got = joint_plant.rollout(consts, volts[:k], per, self.delay_steps, profile)
+        levels = model.actuator_biasprm.copy()  # the MuJoCo path sets them near the spot
+        ref = self._mujoco([model], ctrl[: k * per], k, per, np.array([torque]))[0]
+        model.actuator_biasprm[:] = levels
+        if got is None:
+            return
+        if not np.array_equal(got, ref):
+            raise joint_plant.JointPlantBuildError(
+                f"twin._joint_plant does not step the one-joint plant as this MuJoCo's "
+                f"({mujoco.__version__}) mj_step does: update twin/_joint_plant.c, or set "
+                f"{joint_plant.REFERENCE_ENV}=mujoco"
+            )
+        _CHECKED.add(mujoco.__version__)
 
     def _profile(self) -> tuple[float, ...]:
         """The static-friction profile as :func:`twin.joint_plant.rollout` takes it."""

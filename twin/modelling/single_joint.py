@@ -3,20 +3,22 @@
 :class:`JointPlant` is a single-joint MJCF built with MjSpec from a joint's
 :class:`twin.modelling.joint_parameters.JointParameters` (a hinge with the joint's total
 inertia and damping, driven by a copy of its native ``dcmotor`` with the LuGre dry
-friction), stepped natively for several parameter sets at once, a thread each (``mj_step``
-in runs between the drive's changes; ``mujoco.rollout`` near the tight spot):
-the grey-box model of :mod:`identification.greybox`. The analog board's identification path
-is applied to the DAC codes here (gain, clip at the saturations, hold over the sample
-interval, the twin's one-timestep drive hold and board sampling as a delay of whole physics
-steps).
+friction): the grey-box model of :mod:`identification.greybox`. Each parameter set's
+record is stepped in C (:mod:`twin.joint_plant`: ``mj_step``'s arithmetic for this model,
+bit for bit, its constants read from the compiled model); the reference, ``engine="mujoco"``
+or ``TASROBOT_GREYBOX=mujoco``, steps it by MuJoCo, a thread per set (``mj_step`` in runs
+between the drive's changes; ``mujoco.rollout`` near the tight spot). The analog board's
+identification path is applied to the DAC codes here (gain, clip at the saturations, hold
+over the sample interval, the twin's one-timestep drive hold and board sampling as a delay
+of whole physics steps).
 
 What the single-joint plant leaves out (stated, and measured in
 ``tests/test_single_joint.py``): the held joints' residual motion and the ADC's quantisation
 (the simulated pot voltage is compared with the codes directly). The position-dependent
 static friction of ``twin/arm.py`` (addition 3) is followed when the plant is given the
-record's start angle (``JointPlant(start_angle_rad=...)``; ``mujoco.rollout`` cannot
-change ``biasprm`` during a rollout, so chunks that meet the profile are stepped from
-Python); without it the joint has the MJCF's base level. The drive offset
+record's start angle (``JointPlant(start_angle_rad=...)``; on the MuJoCo path
+``mujoco.rollout`` cannot change ``biasprm`` during a rollout, so chunks that meet the
+profile are stepped from Python); without it the joint has the MJCF's base level. The drive offset
 (``twin.drive_offset``; each value set's, else the MJCF's) is applied as the arm applies
 it, a constant ``qfrc_applied``.
 """
@@ -30,9 +32,21 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
+from twin import compiled, joint_plant
 from twin.modelling.joint_parameters import JointParameters
 
-__all__ = ["DRIVE_DELAY_STEPS", "GreyboxValues", "JointPlant", "with_values"]
+__all__ = [
+    "CHECK_SAMPLES",
+    "DRIVE_DELAY_STEPS",
+    "ENGINES",
+    "GreyboxValues",
+    "JointPlant",
+    "with_values",
+]
+
+#: How a plant's rollouts are stepped: in C (:mod:`twin.joint_plant`, the default) or by
+#: MuJoCo's ``mj_step`` (the reference, ``TASROBOT_GREYBOX=mujoco``).
+ENGINES = ("compiled", "mujoco")
 
 #: MuJoCo stages the one-hinge model has nothing for (no contact, limit, constraint or
 #: sensor): skipped, which leaves every state bit for bit as it is and makes a step cheaper.
@@ -50,6 +64,12 @@ _UNUSED_STAGES = (
 #: a multiple of the static level's update interval; longer chunks mean fewer calls, and
 #: more steps stepped twice when a chunk meets the tight spot.
 PROFILE_CHUNK_STEPS = 250
+
+#: Samples of the first record a process steps in C that are stepped by ``mj_step`` too
+#: and compared bit for bit (:meth:`JointPlant._check`).
+CHECK_SAMPLES = 20
+#: The MuJoCo versions whose ``mj_step`` the C has matched in this process.
+_CHECKED: set[str] = set()
 
 #: Physics steps between a DAC update and the armature voltage it sets acting on the motor:
 #: the arm holds a new voltage one timestep (twin/arm.py, addition 4); the board runs at
@@ -86,11 +106,19 @@ class JointPlant:
         *,
         delay_steps: int = DRIVE_DELAY_STEPS,
         start_angle_rad: float | None = None,
+        engine: str | None = None,
     ):
         """``start_angle_rad``: the joint's angle at the record's start; given, and with a
         static profile that rises, the static and Coulomb levels follow the angle as
-        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``), stepped in Python instead
-        of ``mujoco.rollout`` (slower)."""
+        ``twin/arm.py`` sets them (every ``STATIC_UPDATE_S``). ``engine``: ``"compiled"``
+        (:mod:`twin.joint_plant`) or ``"mujoco"`` (``mj_step``, the reference); None:
+        ``"mujoco"`` when ``TASROBOT_GREYBOX=mujoco``, else ``"compiled"``."""
+        if engine is None:
+            reference = compiled.environment_selects(joint_plant.REFERENCE_ENV, "mujoco")
+            engine = "mujoco" if reference else "compiled"
+        if engine not in ENGINES:
+            raise ValueError(f"engine {engine!r}: one of {', '.join(ENGINES)}")
+        self.engine = engine
         self.params = params
         self.delay_steps = int(delay_steps)
         self._data: list[mujoco.MjData] = []  # one per rollout thread, grown as needed
@@ -165,14 +193,17 @@ class JointPlant:
         act.biasprm = bias
         return spec.compile()
 
-    def bare_cpu_per_step(self, nsteps: int = 200_000) -> float:
-        """CPU seconds per bare ``mj_step`` of the model at the start values under a
-        constant drive: the floor of a rollout's cost per physics step.
+    def bare_cpu_per_step(self, nsteps: int = 200_000, *, engine: str = "mujoco") -> float:
+        """CPU seconds per physics step of the model at the start values under a constant
+        drive: bare ``mj_step`` (``engine="mujoco"``: the floor of a MuJoCo rollout's cost
+        per step) or the compiled rollout (``"compiled"``, :func:`twin.joint_plant.rollout`).
 
         Parameters
         ----------
         nsteps
             Steps timed (at least 1).
+        engine
+            ``"mujoco"`` or ``"compiled"``.
 
         Returns
         -------
@@ -182,9 +213,16 @@ class JointPlant:
         import time
 
         model = self.build(self.start_values())
+        nsteps = max(1, int(nsteps))
+        if engine == "compiled":
+            per = 50  # physics steps per sample: the C writes one angle a sample
+            consts = joint_plant.constants(model, 0.0)
+            volts = np.ones(-(-nsteps // per))
+            t0 = time.process_time()
+            joint_plant.rollout(consts, volts, per, 0)
+            return (time.process_time() - t0) / (volts.size * per)
         data = mujoco.MjData(model)
         data.ctrl[0] = 1.0
-        nsteps = max(1, int(nsteps))
         t0 = time.process_time()
         mujoco.mj_step(model, data, nsteps)
         return (time.process_time() - t0) / nsteps
@@ -213,15 +251,83 @@ class JointPlant:
         if per < 1 or abs(per * p.physics_dt_s - sample_interval_s) > 1e-9:
             raise ValueError("the sample interval must be a whole number of physics steps")
         n = len(input_codes)
-        v_arm = np.repeat(self.armature_voltages(input_codes, codes_per_volt), per)
+        volts = self.armature_voltages(input_codes, codes_per_volt)
+        v_arm = np.repeat(volts, per)
         ctrl = np.r_[np.zeros(self.delay_steps), v_arm][: n * per]
         models = [self.build(v) for v in values]
         torques = self.offset_torques_nm(values)
-        if self.position_dependent:
-            q = self._step_with_profile(models, ctrl, n, per, torques)
+        if self.engine == "compiled":
+            q = self._compiled(models, volts, ctrl, n, per, torques)
         else:
-            q = self._rollout(models, ctrl, n, per, torques)
+            q = self._mujoco(models, ctrl, n, per, torques)
         return q * p.pot_v_per_rad * codes_per_volt
+
+    def _mujoco(
+        self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample, each model stepped by MuJoCo's ``mj_step``
+        (the reference: :meth:`_step_with_profile` or :meth:`_rollout`)."""
+        if self.position_dependent:
+            return self._step_with_profile(models, ctrl, n, per, torques)
+        return self._rollout(models, ctrl, n, per, torques)
+
+    def _compiled(
+        self,
+        models: list[mujoco.MjModel],
+        volts: np.ndarray,
+        ctrl: np.ndarray,
+        n: int,
+        per: int,
+        torques,
+    ) -> np.ndarray:
+        """Angles (rad, from 0) at every sample, each model stepped in C on a thread of its
+        own (:func:`twin.joint_plant.rollout` releases the GIL; ``mj_step``'s arithmetic
+        bit for bit, the levels set from the angle on the profile's grid); a model whose
+        rollout ``mj_step`` would have reset is stepped by MuJoCo (:meth:`_mujoco`)."""
+        profile = self._profile() if self.position_dependent else None
+        if mujoco.__version__ not in _CHECKED:
+            self._check(models[0], volts, ctrl, per, torques[0], profile)
+
+        def run(j: int) -> np.ndarray:
+            consts = joint_plant.constants(models[j], torques[j])
+            got = joint_plant.rollout(consts, volts, per, self.delay_steps, profile)
+            return (
+                self._mujoco([models[j]], ctrl, n, per, torques[j : j + 1])[0]
+                if got is None
+                else got
+            )
+
+        with ThreadPoolExecutor(max_workers=len(models)) as pool:
+            return np.array(list(pool.map(run, range(len(models)))))
+
+    def _check(self, model, volts, ctrl, per: int, torque: float, profile) -> None:
+        """The C's first ``CHECK_SAMPLES`` samples of ``model`` against ``mj_step``'s,
+        with ``==``: a MuJoCo whose step does other arithmetic is refused (one error naming
+        the fix), not trusted; passed, not again for this MuJoCo in the process."""
+        k = min(len(volts), CHECK_SAMPLES)
+        consts = joint_plant.constants(model, torque)
+        got = joint_plant.rollout(consts, volts[:k], per, self.delay_steps, profile)
+        levels = model.actuator_biasprm.copy()  # the MuJoCo path sets them near the spot
+        ref = self._mujoco([model], ctrl[: k * per], k, per, np.array([torque]))[0]
+        model.actuator_biasprm[:] = levels
+        if got is None:
+            return
+        if not np.array_equal(got, ref):
+            raise joint_plant.JointPlantBuildError(
+                f"twin._joint_plant does not step the one-joint plant as this MuJoCo's "
+                f"({mujoco.__version__}) mj_step does: update twin/_joint_plant.c, or set "
+                f"{joint_plant.REFERENCE_ENV}=mujoco"
+            )
+        _CHECKED.add(mujoco.__version__)
+
+    def _profile(self) -> tuple[float, ...]:
+        """The static-friction profile as :func:`twin.joint_plant.rollout` takes it."""
+        from twin.arm import STATIC_UPDATE_S
+
+        p = self.params
+        every = max(1, int(round(STATIC_UPDATE_S / p.physics_dt_s)))
+        centre, half, flank, peak = p.static_profile[:4]
+        return (self.start_angle_rad, every, centre, half, flank, peak, p.static_v)
 
     def _rollout(
         self, models: list[mujoco.MjModel], ctrl: np.ndarray, n: int, per: int, torques

@@ -60,11 +60,19 @@ the best is kept.
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import multiprocessing
+import threading
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from queue import Empty
@@ -122,6 +130,18 @@ THESIS_DT_S = thesis.EQ_4_7_CONVERSION_DT_S
 Progress = Callable[[float, float], None]
 #: The analyses :func:`analyse_record` offers.
 METHODS = ("thesis", "greybox", "both")
+#: The stages :func:`analyse_record` reports to its ``stage`` callback, in order (the
+#: step test, the grey-box and the wait for a validation run still going only when
+#: they run); :func:`identify_joint` adds ``experiment`` before them and
+#: ``validation run`` from the validation run's thread as it starts.
+ANALYSIS_STAGES = (
+    "estimation",
+    "step test",
+    "residual tests",
+    "grey-box",
+    "waiting for the validation run",
+    "fresh validation",
+)
 
 
 @dataclass(frozen=True)
@@ -229,11 +249,15 @@ def identify_joint(
     settings : ExperimentSettings, optional
         Experiment settings; default :func:`thesis_settings` for the joint.
     progress : callable, optional
-        ``progress(done, total)``; total is the sample count plus 3 (estimation,
-        refinement, conversion and comparison).
+        ``progress(done, total)``; total is the sample count, plus the validation run's
+        samples when there is one, plus 3 (estimation, refinement, conversion and
+        comparison). It, ``greybox_progress`` and ``stage`` are called under one lock,
+        from the validation run's thread too.
     validation_rotation : int, optional
         Run a second experiment with this PRBS rotation (same settings otherwise) and
-        report the model's fit on it (MATLAB's ``compare``); None for none.
+        report the model's fit on it (MATLAB's ``compare``); None for none. It runs on
+        a thread of its own beside the analysis of the first record (the twin's C servo
+        loop steps without the GIL), on the twin as the first left it.
     motion_rate_hz : float, optional
         Also keep the arm's motion during the experiment at this rate (Hz) as the result's
         ``motion`` (it replaces any trace the twin was recording); None for none.
@@ -243,8 +267,10 @@ def identify_joint(
         shifted by half their length, as a PRBS rotation shifts the PRBS.
     **analysis
         :func:`analyse_record`'s options (``window``, ``p0``, ``step_test``, ``coulomb``,
-        ``method``, ``greybox_start``, ``greybox_progress``), refused before the experiment
-        when it has no such option; the grey-box starts from the twin's own model.
+        ``method``, ``greybox_start``, ``greybox_progress``, ``stage``), refused before the
+        experiment when it has no such option; the grey-box starts from the twin's own
+        model. ``stage`` also hears ``experiment`` first and ``validation run`` (from its
+        thread) as the validation run starts.
 
     Returns
     -------
@@ -253,33 +279,116 @@ def identify_joint(
     """
     inspect.signature(analyse_record).bind(None, **analysis)  # a wrong name: TypeError here
     settings = _joint_settings(joint, settings)
-    total = settings.samples + 3
+    fresh_settings = None
+    if validation_rotation is not None:
+        fresh_settings = replace(settings, rotation=int(validation_rotation))
+    tally = _Tally(progress, settings.samples, 0 if fresh_settings is None else settings.samples)
+    for name in ("greybox_progress", "stage"):  # called from the validation run's thread too
+        if analysis.get(name) is not None:
+            analysis[name] = tally.serialised(analysis[name])
+    stage = analysis.get("stage") or _no_stage
     t0 = time.perf_counter()
     sim0 = twin.time
-
-    def exp_progress(done: float, _total: float) -> None:
-        if progress is not None:
-            progress(done, total)
-
+    stage("experiment")
     record, motion = run_experiment_with_motion(
-        twin, settings, exp_progress, motion_rate_hz, excitation=excitation
+        twin, settings, tally.experiment, motion_rate_hz, excitation=excitation
     )
-    fresh = None
-    if validation_rotation is not None:
-        shifted = None if excitation is None else np.roll(excitation, excitation.size // 2)
-        fresh_settings = replace(settings, rotation=int(validation_rotation))
-        fresh = run_experiment(twin, fresh_settings, excitation=shifted)
-    result = analyse_record(
-        record,
-        settings=settings,
-        progress=progress,
-        simulated_s=twin.time - sim0,
-        validation_record=fresh,
-        _t0=t0,
-        **analysis,
-    )
+    shifted = None if excitation is None else np.roll(excitation, excitation.size // 2)
+    with _validation_run(twin, fresh_settings, shifted, tally, stage) as fresh:
+        result = analyse_record(
+            record,
+            settings=settings,
+            progress=tally.analysis,
+            validation_record=fresh,
+            _t0=t0,
+            **analysis,
+        )
+    result.simulated_s = twin.time - sim0  # both experiments', the second one awaited
     result.motion = motion
     return result
+
+
+class _Tally:
+    """:func:`identify_joint`'s progress: the experiment's samples, the validation run's
+    (on its own thread) and the analysis's steps, summed into one ``progress(done,
+    total)``; one lock serialises every call into the caller's callbacks."""
+
+    def __init__(self, progress: Progress | None, samples: int, fresh_samples: int) -> None:
+        self.progress = progress
+        self.samples = samples
+        self.total = samples + fresh_samples + 3
+        self.parts = [0.0, 0.0, 0.0]  # experiment, validation run, analysis
+        self.lock = threading.Lock()
+
+    def _set(self, part: int, done: float) -> None:
+        if self.progress is None:
+            return
+        with self.lock:
+            self.parts[part] = max(self.parts[part], done)
+            self.progress(sum(self.parts), self.total)
+
+    def experiment(self, done: float, _total: float) -> None:
+        """The first record's ``progress(samples done, samples)``."""
+        self._set(0, done)
+
+    def validation(self, done: float, _total: float) -> None:
+        """The validation run's ``progress(samples done, samples)``."""
+        self._set(1, done)
+
+    def analysis(self, done: float, _total: float) -> None:
+        """:func:`analyse_record`'s ``progress(samples + steps done, samples + 3)``."""
+        self._set(2, done - self.samples)
+
+    def serialised(self, callback: Callable) -> Callable:
+        """``callback`` called under the same lock as ``progress``."""
+
+        def call(*args) -> None:
+            with self.lock:
+                callback(*args)
+
+        return call
+
+
+class _Abandoned(Exception):
+    """The validation run stopped because the analysis beside it failed."""
+
+
+@contextlib.contextmanager
+def _validation_run(
+    twin,
+    settings: ExperimentSettings | None,
+    excitation: np.ndarray | None,
+    tally: _Tally,
+    stage: Callable[[str], None],
+) -> Iterator[Future | None]:
+    """The validation experiment on ``twin`` on a thread of its own, started at once (the
+    C servo loop steps without the GIL, so it runs beside the analysis of the first
+    record), as a :class:`~concurrent.futures.Future` of its record; None without one.
+    Leaving the block waits for the run, and stops it at its next sample when the block
+    fails."""
+    if settings is None:
+        yield None
+        return
+    failed = threading.Event()
+
+    def progress(done: float, total: float) -> None:
+        if failed.is_set():
+            raise _Abandoned
+        tally.validation(done, total)
+
+    def run() -> ExperimentRecord:
+        stage("validation run")
+        return run_experiment(twin, settings, excitation=excitation, progress=progress)
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="identify-validation")
+    future = pool.submit(run)
+    try:
+        yield future
+    except BaseException:
+        failed.set()
+        raise
+    finally:
+        pool.shutdown(wait=True)
 
 
 def _joint_settings(joint: str, settings: ExperimentSettings | None) -> ExperimentSettings:
@@ -303,10 +412,11 @@ def analyse_record(
     simulated_s: float | None = None,
     coulomb: bool = False,
     method: str = "thesis",
-    validation_record: ExperimentRecord | None = None,
+    validation_record: ExperimentRecord | Future | None = None,
     model_parameters: dict | None = None,
     greybox_start: GreyboxValues | None = None,
     greybox_progress: Callable[[GreyboxIteration], None] | None = None,
+    stage: Callable[[str], None] | None = None,
     _t0: float | None = None,
 ) -> IdentificationResult:
     """Everything after the experiment: estimation, refinement, conversion, comparison.
@@ -337,9 +447,11 @@ def analyse_record(
         ``"thesis"`` (the black-box of §4.7 with its uncertainty and residual tests),
         ``"greybox"`` or ``"both"`` (also the friction-aware grey-box of
         :mod:`identification.greybox`).
-    validation_record : ExperimentRecord, optional
+    validation_record : ExperimentRecord or Future, optional
         A second experiment on the same joint, on which the reported model's fit is
-        measured (MATLAB's ``compare``).
+        measured (MATLAB's ``compare``); or the :class:`~concurrent.futures.Future` of
+        one still running, awaited when the fresh validation needs it (after the
+        grey-box).
     model_parameters : dict, optional
         The grey-box's model: a :meth:`twin.modelling.joint_parameters.JointParameters.to_dict`
         dict; default the record's.
@@ -349,6 +461,9 @@ def analyse_record(
     greybox_progress : callable, optional
         Called with each evaluation of the grey-box fit
         (:class:`identification.greybox.GreyboxIteration`: start, evaluation, cost, step).
+    stage : callable, optional
+        ``stage(name)`` as each stage starts (:data:`ANALYSIS_STAGES`), so that a display
+        moves where the count does not.
 
     Returns
     -------
@@ -359,6 +474,8 @@ def analyse_record(
     t0 = time.perf_counter() if _t0 is None else _t0
     settings = settings if settings is not None else record_settings(record)
     total = settings.samples + 3
+    stage = stage if stage is not None else _no_stage
+    stage("estimation")
     fit = fit_models(
         record,
         window=window,
@@ -376,6 +493,7 @@ def analyse_record(
         model_parameters,
         validation_record,
         _GreyboxRequest(greybox_start, greybox_progress),
+        stage,
     )
     if progress is not None:
         progress(total, total)
@@ -437,25 +555,41 @@ def _comparisons(
     step_test: bool,
     method: str,
     model_parameters: dict | None,
-    validation_record: ExperimentRecord | None,
+    validation_record: ExperimentRecord | Future | None,
     greybox: _GreyboxRequest,
+    stage: Callable[[str], None],
 ) -> _Comparisons:
     """The linear model, the step test's k, the black-box's intervals and residual tests,
-    the grey-box when ``method`` asks for it and the fit on a second record when given."""
+    the grey-box when ``method`` asks for it and the fit on a second record when given;
+    ``stage(name)`` as each starts."""
     lin = linearised_model(record.twin_parameters)
+    if step_test:
+        stage("step test")
     k_step = _step_test_k(record) if step_test else None
     form = fit.form
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
+    stage("residual tests")
     assessment = assess_blackbox(x, y, record.sample_interval_s, form.k, form.T3, form.T4)
+    if method != "thesis":
+        stage("grey-box")
     gb = _greybox(record, method, model_parameters, greybox, form)
     fresh = None
+    if isinstance(validation_record, Future):
+        stage("waiting for the validation run")
+        validation_record = validation_record.result()
+        _check_inputs(record, method, validation_record)
     if validation_record is not None:
+        stage("fresh validation")
         fresh = fresh_validation(fit.refinement.model, validation_record, gb, record)
     forms = {"blackbox": second_order.blackbox_second_order(form, assessment)}
     if gb is not None:
         forms["greybox"] = second_order.greybox_second_order(gb)
     return _Comparisons(lin, k_step, assessment, gb, fresh, forms)
+
+
+def _no_stage(_name: str) -> None:
+    """No display of the stages."""
 
 
 class _GreyboxRequest(NamedTuple):
@@ -504,17 +638,17 @@ def _step_test_k(record: ExperimentRecord) -> float | None:
 
 
 def _check_inputs(
-    record: ExperimentRecord, method: str, validation_record: ExperimentRecord | None
+    record: ExperimentRecord, method: str, validation_record: ExperimentRecord | Future | None
 ) -> None:
     """Refuse an unknown method, a record too short to analyse, or a second record of
-    another joint."""
+    another joint (a record still being taken is checked once it is there)."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if record.samples < MIN_SAMPLES:
         raise ValueError(
             f"the record has {record.samples} samples; identification needs at least {MIN_SAMPLES}"
         )
-    if validation_record is not None and validation_record.joint != record.joint:
+    if isinstance(validation_record, ExperimentRecord) and validation_record.joint != record.joint:
         raise ValueError("the validation record is for another joint")
 
 

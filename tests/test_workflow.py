@@ -188,3 +188,105 @@ def test_identify_joints_two_workers_small():
         # the motion crossed the process boundary, within the record's span
         assert 0.0 <= res.motion.times_s[0] and res.motion.times_s[-1] <= res.record.times_s[-1]
         assert res.form.k > 0
+
+
+def _small(joint: str = "body"):
+    from identification.experiment import thesis_settings
+
+    return thesis_settings(joint, samples=300, settle_s=0.5)
+
+
+def _without_clock(d: dict) -> dict:
+    """A result's JSON without its wall time and run dates."""
+    d = json.loads(json.dumps(d, default=str))
+    d.pop("wall_s")
+    for rec in (d["record"], (d.get("validation") or {}).get("record") or {}):
+        rec.pop("date_utc", None)
+    return d
+
+
+def test_the_validation_run_goes_beside_the_analysis_and_changes_nothing(monkeypatch):
+    """The second record is taken on its own thread while the first is analysed (the fit
+    waits here for the validation run's first sample: run one after the other, it would
+    wait in vain), and the result and the twin end as the two experiments run in turn
+    and analysed after leave them."""
+    import threading
+    from dataclasses import replace
+
+    from identification.experiment import run_experiment
+    from twin.system import Twin
+
+    settings = _small()
+    fresh_settings = replace(settings, rotation=2048)
+    twin = Twin()
+    sim0 = twin.time
+    first = run_experiment(twin, settings)
+    second = run_experiment(twin, fresh_settings)
+    reference = workflow.analyse_record(
+        first, settings=settings, validation_record=second, step_test=False,
+        simulated_s=twin.time - sim0,
+    )  # fmt: skip
+
+    started = threading.Event()
+    waited = []
+    fit_models = workflow.fit_models
+
+    def fit_after_the_validation_started(*args, **kw):
+        waited.append(started.wait(timeout=60.0))
+        return fit_models(*args, **kw)
+
+    monkeypatch.setattr(workflow, "fit_models", fit_after_the_validation_started)
+    seen, stages = [], []
+
+    def progress(done, total):
+        if threading.current_thread() is not threading.main_thread():
+            started.set()
+        seen.append((done, total))
+
+    other = Twin()
+    res = workflow.identify_joint(
+        other, "body", settings=settings, validation_rotation=2048, step_test=False,
+        progress=progress, stage=stages.append,
+    )  # fmt: skip
+    assert waited == [True]
+    assert _without_clock(res.to_dict()) == _without_clock(reference.to_dict())
+    assert other.time == twin.time
+    np.testing.assert_array_equal(other.arm.data.qpos, twin.arm.data.qpos)
+    # one count over both records and the analysis, never going back
+    total = 2 * settings.samples + 3
+    assert seen[-1] == (total, total) and {n for _, n in seen} == {total}
+    assert all(b[0] >= a[0] for a, b in zip(seen, seen[1:], strict=False))
+    assert stages.count("validation run") == 1
+    main = [s for s in stages if s != "validation run"]
+    assert main[:3] == ["experiment", "estimation", "residual tests"]
+    assert main[-1] == "fresh validation" and set(main) <= {*workflow.ANALYSIS_STAGES, "experiment"}
+    assert not [t for t in threading.enumerate() if t.name.startswith("identify-validation")]
+
+
+def test_a_failed_analysis_stops_the_validation_run_at_its_next_sample(monkeypatch):
+    import threading
+
+    from twin.system import Twin
+
+    settings = _small()
+    started = threading.Event()
+
+    def broken_fit(*_args, **_kw):
+        started.wait(timeout=60.0)
+        raise RuntimeError("the fit broke")
+
+    def progress(_done, _total):
+        if threading.current_thread() is not threading.main_thread():
+            started.set()
+
+    monkeypatch.setattr(workflow, "fit_models", broken_fit)
+    twin = Twin()
+    with pytest.raises(RuntimeError, match="the fit broke"):
+        workflow.identify_joint(
+            twin, "body", settings=settings, validation_rotation=2048, progress=progress
+        )
+    assert started.is_set()
+    # the first record and the validation run's set-up, but not its samples
+    both = 2 * (2 * settings.settle_s + settings.simulated_s)
+    assert twin.time < both - 0.5 * settings.simulated_s
+    assert not [t for t in threading.enumerate() if t.name.startswith("identify-validation")]

@@ -420,6 +420,7 @@ def _estimation_options(args, bar) -> dict:
         "method": args.method,
         "progress": bar,
         "greybox_progress": _greybox_note(bar),
+        "stage": lambda name: bar.note(name, name),
     }
 
 

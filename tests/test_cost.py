@@ -11,8 +11,9 @@ from twin.cost import bare_mujoco_seconds, bench_full_twin, bench_physical_twin
 def test_figures_are_self_consistent():
     b = bench_physical_twin(sim_seconds=0.5, repeats=7, chunk_steps=2)
     assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
-    assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_wall_s)
-    assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_wall_s)
+    assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_cpu_s)
+    assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_cpu_s)
+    assert b.pair_spread_pct >= 0.0
     # a measured ratio of two measured times (its target is `tasrobot bench`'s to check)
     assert np.isfinite(b.physical_twin_cost_ratio) and b.physical_twin_cost_ratio > 0
     assert set(b.to_dict()) >= {"physical_twin_cost_ratio", "physical_twin_realtime_factor"}
@@ -84,3 +85,27 @@ def test_paired_cost_is_the_median_of_the_repeats_ratios():
         paired_cost(trial, 0)
     with pytest.raises(ValueError, match="no time"):
         paired_cost(lambda c: (1.0, 0.0), 1)
+
+
+def test_the_physical_twin_is_timed_between_two_bare_runs_on_the_clock_given():
+    """Every run reads the clock twice: with a clock that ticks once a reading, each run
+    lasts one tick, and the figures are paired_cost's of those."""
+    import itertools
+
+    ticks = itertools.count()
+    b = bench_physical_twin(sim_seconds=0.02, repeats=3, chunk_steps=2, clock=lambda: next(ticks))
+    assert (b.twin_cpu_s, b.bare_cpu_s, b.physical_twin_cost_ratio) == (1, 1, 1)
+    assert b.pair_spread_pct == 0.0 and next(ticks) == 3 * 6
+
+
+def test_the_bare_reference_of_an_arm_starts_where_the_arm_stands():
+    from twin.cost import BareReference
+
+    arm = Arm()
+    arm.set_armature_voltages(1.0, 1.0, 1.0)
+    arm.step(50)
+    reference = BareReference.of_arm(arm)
+    np.testing.assert_array_equal(reference._start.qpos, arm.data.qpos)
+    assert reference.seconds(10) > 0 and reference._data.time == pytest.approx(
+        arm.data.time + 10 * arm.dt
+    )

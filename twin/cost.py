@@ -2,16 +2,14 @@
 
 The physical twin (:class:`twin.arm.Arm`) must add almost nothing to ``mj_step``: the
 project's performance bar is at most 1.25x bare ``mujoco.mj_step(model, data,
-nstep=N)`` on the same model. Both are timed back to back in pairs, and the ratio is the
-median of the pairs' ratios: on a shared machine the speed of both sides drifts between
-runs, but two runs a few milliseconds apart see the same machine.
-
-The full twin (:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a
-servo scenario) is measured against :class:`BareReference`, the one bare-physics
-baseline every benchmark above ``twin/`` uses too, by :func:`paired_cost`: each twin run
-between two bare runs on this process's CPU clock, the median of the repeats' ratios
-(the machine's speed drifts over seconds; a bare run on each side of the twin's sees
-the same drift).
+nstep=N)`` on the same model (:func:`bench_physical_twin`). The full twin
+(:func:`bench_full_twin`: boards, Lab Master, scheduler and host door on a servo
+scenario) is the other figure. Both are measured against :class:`BareReference`, the one
+bare-physics baseline every benchmark above ``twin/`` uses too, by :func:`paired_cost`:
+each twin run between two bare runs on this process's CPU clock, the median of the
+repeats' ratios (the machine's speed drifts over seconds; a bare run on each side of
+the twin's sees the same drift, and the CPU clock is not stretched by the other jobs of
+a busy machine as the wall clock is).
 """
 
 from __future__ import annotations
@@ -20,6 +18,7 @@ import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 
@@ -46,23 +45,27 @@ class PhysicalTwinBench(Record):
     ----------
     sim_seconds
         Simulated time per repeat (s).
-    bare_wall_s
-        Wall time of bare ``mj_step`` for that simulated time (s, median repeat).
-    twin_wall_s
-        Wall time of the physical twin driven the way the controller unit drives it (s,
+    bare_cpu_s
+        Bare ``mj_step`` for that simulated time (CPU s, the median repeat:
+        :attr:`PairedCost.bare_cpu_s`).
+    twin_cpu_s
+        The physical twin driven the way the controller unit drives it (CPU s, the
         median repeat).
     physical_twin_cost_ratio
-        Median over the repeats of (twin wall time / bare wall time) of back-to-back pairs.
+        :attr:`PairedCost.cost_ratio`: the median of the repeats' own ratios.
+    pair_spread_pct
+        :attr:`PairedCost.pair_spread_pct` (%).
     physical_twin_realtime_factor
-        Simulated seconds per wall second of the physical twin.
+        Simulated seconds per CPU second of the physical twin.
     bare_realtime_factor
         The same for bare MuJoCo.
     """
 
     sim_seconds: float
-    bare_wall_s: float
-    twin_wall_s: float
+    bare_cpu_s: float
+    twin_cpu_s: float
     physical_twin_cost_ratio: float
+    pair_spread_pct: float
     physical_twin_realtime_factor: float
     bare_realtime_factor: float
 
@@ -110,6 +113,12 @@ class BareReference:
         self._model, self._start = twin.arm.bare_copy()
         self._data = mujoco.MjData(self._model)
 
+    @classmethod
+    def of_arm(cls, arm) -> BareReference:
+        """The bare reference of a :class:`twin.arm.Arm` alone (the physical twin), from
+        where it stands."""
+        return cls(_ArmOnly(arm))
+
     def seconds(self, nsteps: int, clock: Callable[[], float] = time.perf_counter) -> float:
         """Time of bare steps from the saved state (restored first), on a clock.
 
@@ -127,6 +136,12 @@ class BareReference:
         """
         mujoco.mj_copyData(self._data, self._model, self._start)
         return bare_mujoco_seconds(self._model, self._data, max(1, int(nsteps)), clock)
+
+
+class _ArmOnly(NamedTuple):
+    """An arm where :class:`BareReference` reads a twin's."""
+
+    arm: object
 
 
 @dataclass
@@ -232,23 +247,30 @@ def sandwiched(
 
 
 def bench_physical_twin(
-    sim_seconds: float = 2.0, repeats: int = 11, chunk_steps: int | None = None
+    sim_seconds: float = 2.0,
+    repeats: int = 11,
+    chunk_steps: int | None = None,
+    clock: Callable[[], float] = time.process_time,
 ) -> PhysicalTwinBench:
-    """Time the physical twin and bare MuJoCo on the same model.
+    """Time the physical twin against bare MuJoCo on the same model, in the same run.
 
     The twin is driven as the controller unit drives it: new armature voltages every
     ``chunk_steps`` physics steps (default: the analog board's period at the twin's
     default 500 Hz, i.e. 2 steps at dt = 1 ms), then ``Arm.step(chunk_steps)``. Bare
-    MuJoCo runs the same number of steps in one ``mj_step(..., nstep=N)`` call.
+    MuJoCo runs the same number of steps in one ``mj_step(..., nstep=N)`` call, from the
+    same state, just before and just after each twin run (:func:`paired_cost`,
+    :func:`sandwiched`).
 
     Parameters
     ----------
     sim_seconds
         Simulated time per repeat (s).
     repeats
-        Back-to-back pairs timed.
+        Repeats timed.
     chunk_steps
         Physics steps between voltage settings; None for the analog board's period.
+    clock
+        As in :func:`paired_cost` (default this process's CPU time).
 
     Returns
     -------
@@ -262,36 +284,31 @@ def bench_physical_twin(
         chunk_steps = max(1, round(1.0 / (DEFAULT_ANALOG_RATE_HZ * arm.dt)))
     if sim_seconds <= 0 or repeats < 1 or chunk_steps < 1:
         raise ValueError("sim_seconds > 0, repeats >= 1 and chunk_steps >= 1 are required")
-    nsteps = max(1, int(round(sim_seconds / arm.dt)))
-    nchunks = max(1, nsteps // chunk_steps)
+    nchunks = max(1, int(round(sim_seconds / arm.dt)) // chunk_steps)
     nsteps = nchunks * chunk_steps
     start = arm.snapshot()
-    bare_model, bare_start = arm.bare_copy()
-    bare_data = mujoco.MjData(bare_model)
-    bare_times, twin_times = [], []
-    for _ in range(repeats):
-        arm.restore(start)
-        mujoco.mj_copyData(bare_data, bare_model, bare_start)
-        bare_data.ctrl[:] = 0.0
-        bare_times.append(bare_mujoco_seconds(bare_model, bare_data, nsteps))
-        arm.restore(start)
-        t0 = time.perf_counter()
+    bare = BareReference.of_arm(arm)
+
+    def run() -> None:
         for k in range(nchunks):
             v = 0.5 if (k // 200) % 2 else -0.5
             arm.set_armature_voltages(v, v, v)
             arm.step(chunk_steps)
-        twin_times.append(time.perf_counter() - t0)
+
+    def trial(clock: Callable[[], float]) -> tuple[float, float]:
+        arm.restore(start)
+        return sandwiched(bare, nsteps, run, clock)
+
+    cost = paired_cost(trial, repeats, clock)
     sim = nsteps * arm.dt
-    bare = statistics.median(bare_times)
-    twin = statistics.median(twin_times)
-    ratio = statistics.median(t / b for t, b in zip(twin_times, bare_times, strict=True))
     return PhysicalTwinBench(
         sim_seconds=sim,
-        bare_wall_s=bare,
-        twin_wall_s=twin,
-        physical_twin_cost_ratio=ratio,
-        physical_twin_realtime_factor=sim / twin,
-        bare_realtime_factor=sim / bare,
+        bare_cpu_s=cost.bare_cpu_s,
+        twin_cpu_s=cost.twin_cpu_s,
+        physical_twin_cost_ratio=cost.cost_ratio,
+        pair_spread_pct=cost.pair_spread_pct,
+        physical_twin_realtime_factor=sim / cost.twin_cpu_s,
+        bare_realtime_factor=sim / cost.bare_cpu_s,
     )
 
 

@@ -36,19 +36,44 @@ def test_the_twin_costs_at_least_the_bare_physics():
         assert ratio > 0.9
 
 
-def test_stage_rows_name_each_stage_with_its_calls_and_cumulative_time():
-    import cProfile
-    import pstats
-    import time
+def test_the_timeline_spans_each_stage_on_its_thread_and_finds_the_longest_wait():
+    M = profiles.Mark
+    marks = [
+        M(0.0, "main", 0.0, "stage", "experiment"),
+        M(1.0, "main", 0.9, "count"),
+        M(2.0, "main", 1.8, "stage", "estimation"),
+        M(2.1, "side", 5.0, "stage", "validation run"),
+        M(2.5, "side", 5.3, "count"),
+        M(4.0, "side", 6.5, "count"),
+        M(3.0, "main", 2.6, "stage", "grey-box"),
+        M(7.5, "main", 6.0, "evaluation"),
+        M(8.0, "main", 6.4, "stage", "end"),
+    ]
+    rows = profiles.timeline_rows(marks)
+    expected = [
+        ["experiment", "main", 0.0, 2.0, 1.8],
+        ["estimation", "main", 2.0, 1.0, 0.8],
+        ["validation run", "side", 2.1, 1.9, 1.5],
+        ["grey-box", "main", 3.0, 5.0, 3.8],
+    ]
+    for row, want in zip(rows, expected, strict=False):
+        assert row[:2] == want[:2] and row[2:] == pytest.approx(want[2:])
+    # 4.0 -> 7.5: the validation run had ended, the grey-box's first evaluation not yet
+    label, thread, start, wall, cpu = rows[-1]
+    assert label.endswith("(in grey-box)") and (thread, cpu) == ("-", "-")
+    assert (start, wall) == pytest.approx((4.0, 3.5)) and len(rows) == len(expected) + 1
 
-    def stage() -> None:
-        _busy()
-        _busy()
 
-    profiler = cProfile.Profile(time.process_time)
-    profiler.runcall(stage)
-    rows = profiles.stage_rows(pstats.Stats(profiler), ("stage", "_busy", "absent"))
-    assert [r[0].rsplit("(", 1)[1] for r in rows] == ["stage)", "_busy)"]
-    (_, stage_calls, stage_s), (_, busy_calls, busy_s) = rows
-    assert stage_calls == 1 and busy_calls == 2
-    assert 0 < busy_s <= stage_s
+def test_the_mark_clock_stamps_each_call_with_its_thread():
+    import threading
+
+    clock = profiles.MarkClock()
+    clock.stage("a")
+    side = threading.Thread(target=clock.count, args=(1, 2), name="side")
+    side.start()
+    side.join()
+    clock.evaluation(None)
+    kinds = [(m.kind, m.name, m.thread) for m in clock.marks]
+    main = threading.current_thread().name
+    assert kinds == [("stage", "a", main), ("count", "", "side"), ("evaluation", "", main)]
+    assert clock.marks[0].wall_s <= clock.marks[2].wall_s

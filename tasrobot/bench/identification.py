@@ -171,13 +171,23 @@ def greybox_bench() -> dict:
     }
 
 
-def identify_bench(joint: str = "body") -> dict:
+def identify_bench(
+    joint: str = "body",
+    *,
+    progress: Callable[[float, float], None] | None = None,
+    stage: Callable[[str], None] | None = None,
+    evaluation: Callable[[object], None] | None = None,
+) -> dict:
     """Wall and CPU time of the default ``tasrobot identify --joint JOINT`` on a fresh twin.
 
     Parameters
     ----------
     joint
         The DC joint.
+    progress, stage, evaluation
+        Optional: :func:`identification.workflow.identify_joint`'s ``progress``,
+        ``stage`` and each grey-box evaluation (``greybox_progress``), as the command
+        shows them.
 
     Returns
     -------
@@ -193,8 +203,10 @@ def identify_bench(joint: str = "body") -> dict:
     t0, c0 = time.perf_counter(), cpu_seconds()
     evaluations = [0]
 
-    def count(_it) -> None:
+    def count(it) -> None:
         evaluations[0] += 1
+        if evaluation is not None:
+            evaluation(it)
 
     identify_joint(
         Twin(),
@@ -204,6 +216,8 @@ def identify_bench(joint: str = "body") -> dict:
         validation_rotation=(settings.rotation + 2048) % PERIOD,
         step_test=True,
         greybox_progress=count,
+        progress=progress,
+        stage=stage,
     )
     return {
         "identify_joint_wall_s": time.perf_counter() - t0,

@@ -17,9 +17,10 @@ that whoever speeds the workbench up next starts from numbers:
   the simulated seconds they stepped and its CPU seconds against bare ``mj_step`` of the
   one-joint model for the same steps (the physics floor);
 * the default ``tasrobot identify --joint body``
-  (:func:`tasrobot.bench.identification.identify_bench`) stage by stage: each stage's
-  calls and CPU seconds (cProfile's cumulative time on the CPU clock of the whole
-  process, so a stage's rollout threads count to it);
+  (:func:`tasrobot.bench.identification.identify_bench`) stage by stage, timed by the
+  moves of its display (:func:`timeline_rows`, no profiler): each stage's thread, wall
+  and thread-CPU seconds, and the longest wait without a move (the display's stages,
+  counts and grey-box evaluations);
 * ``tasrobot calibrate --check``'s experiments (`calibration.plan`) one by one, in CPU
   seconds: what a worker spends on each task.
 """
@@ -28,16 +29,20 @@ from __future__ import annotations
 
 import cProfile
 import pstats
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 __all__ = [
     "profile_rows",
     "scenario_ratios",
     "calibration_rows",
     "greybox_rows",
-    "stage_rows",
+    "Mark",
+    "MarkClock",
+    "timeline_rows",
     "identify_rows",
     "sections",
 ]
@@ -219,54 +224,104 @@ def greybox_rows() -> list[list]:
     ]
 
 
-def stage_rows(stats: pstats.Stats, names: tuple[str, ...]) -> list[list]:
-    """The calls and cumulative seconds of the functions named ``names`` in ``stats``.
+class Mark(NamedTuple):
+    """One move of the display during a run: ``kind`` ``stage`` (``name`` starts),
+    ``count`` (the progress count moved) or ``evaluation`` (a grey-box evaluation); the
+    wall seconds since the run started and the calling thread's name and CPU seconds."""
+
+    wall_s: float
+    thread: str
+    thread_cpu_s: float
+    kind: str
+    name: str = ""
+
+
+class MarkClock:
+    """Collects :class:`Mark` s: :meth:`stage`, :meth:`count` and :meth:`evaluation` are
+    ``identify_joint``'s ``stage``, ``progress`` and ``greybox_progress``."""
+
+    def __init__(self) -> None:
+        self.t0 = time.perf_counter()
+        self.marks: list[Mark] = []
+
+    def mark(self, kind: str, name: str = "") -> None:
+        """A mark now, on the calling thread."""
+        wall, thread = time.perf_counter() - self.t0, threading.current_thread().name
+        self.marks.append(Mark(wall, thread, time.thread_time(), kind, name))
+
+    def stage(self, name: str) -> None:
+        """``stage(name)``: a stage starts."""
+        self.mark("stage", name)
+
+    def count(self, _done: float, _total: float) -> None:
+        """``progress(done, total)``: the count moved."""
+        self.mark("count")
+
+    def evaluation(self, _it: object) -> None:
+        """``greybox_progress(iteration)``: a grey-box evaluation ended."""
+        self.mark("evaluation")
+
+
+def timeline_rows(marks: list[Mark]) -> list[list]:
+    """Each stage's thread, start, wall and thread-CPU seconds, then the longest wait
+    between two moves of the display.
+
+    A stage runs from its mark to the next stage mark of its thread (an ``end`` stage
+    closes the last one and gives no row), or else to its thread's last mark.
 
     Parameters
     ----------
-    stats
-        A profile.
-    names
-        Function names (a name defined in several modules gives a row each).
+    marks : list of Mark
+        In the order they were made.
 
     Returns
     -------
     list of list
-        ``[function, calls, cumulative_s]`` rows, in the order of ``names``.
+        ``[stage, thread, start_s, wall_s, cpu_s]`` rows by start; the last
+        ``["longest wait without a display move (in STAGE)", "-", start_s, wall_s, "-"]``.
     """
     rows = []
-    for name in names:
-        for func, (_cc, calls, _tt, cumulative, _callers) in stats.stats.items():
-            if func[2] == name:
-                rows.append([_label(func), calls, cumulative])
-    return rows
-
-
-#: The stages of ``identify`` profiled by :func:`identify_rows`.
-IDENTIFY_STAGES = (
-    "identify_joint", "run_experiment", "_step_test_k", "fit_models", "assess_blackbox",
-    "fit_greybox", "fresh_validation", "greybox_second_order",
-)  # fmt: skip
+    for thread in dict.fromkeys(m.thread for m in marks):
+        own = [m for m in marks if m.thread == thread]
+        starts = [i for i, m in enumerate(own) if m.kind == "stage"]
+        for i, j in zip(starts, [*starts[1:], len(own) - 1], strict=True):
+            first, last = own[i], own[j]
+            if first.name != "end":
+                wall, cpu = last.wall_s - first.wall_s, last.thread_cpu_s - first.thread_cpu_s
+                rows.append([first.name, thread, first.wall_s, wall, cpu])
+    rows.sort(key=lambda r: r[2])
+    times = sorted(m.wall_s for m in marks)
+    gaps = [(b - a, a) for a, b in zip(times, times[1:], strict=False)] or [(0.0, 0.0)]
+    gap, at = max(gaps)
+    during = [r[0] for r in rows if r[1] == marks[0].thread and r[2] <= at]
+    label = f"longest wait without a display move (in {during[-1] if during else '-'})"
+    return [*rows, [label, "-", at, gap, "-"]]
 
 
 def identify_rows(joint: str = "body") -> list[list]:
-    """The default ``tasrobot identify --joint JOINT`` stage by stage, CPU seconds.
+    """The default ``tasrobot identify --joint JOINT`` stage by stage, as its display
+    moves (:func:`timeline_rows`), and the whole run's wall and process CPU seconds.
 
     Parameters
     ----------
     joint
-        ``body``, ``shoulder`` or ``elbow``: whose run is profiled.
+        ``body``, ``shoulder`` or ``elbow``: whose run is timed.
 
     Returns
     -------
     list of list
-        :func:`stage_rows` of :data:`IDENTIFY_STAGES`.
+        :func:`timeline_rows`'s rows and ``["whole run", "process", 0, wall_s, cpu_s]``.
     """
     from tasrobot.bench.identification import identify_bench
 
-    profiler = cProfile.Profile(time.process_time)
-    profiler.runcall(identify_bench, joint)
-    return stage_rows(pstats.Stats(profiler), IDENTIFY_STAGES)
+    clock = MarkClock()
+    bench = identify_bench(
+        joint, progress=clock.count, stage=clock.stage, evaluation=clock.evaluation
+    )
+    clock.stage("end")
+    rows = timeline_rows(clock.marks)
+    whole = ["whole run", "process", 0.0]
+    return [*rows, [*whole, bench["identify_joint_wall_s"], bench["identify_joint_cpu_s"]]]
 
 
 def sections() -> list:
@@ -307,10 +362,13 @@ def sections() -> list:
     out.append(
         Section(
             "identify --joint body, stage by stage",
-            "The command's default run on a fresh twin under cProfile: calls and "
-            "cumulative CPU seconds of the process per stage (`run_experiment` counts "
-            "both records).",
-            ["stage", "calls", "cpu_s"],
+            "The command's default run on a fresh twin, timed as its display moves (no "
+            "profiler): each stage's thread, start and wall seconds, and the CPU seconds "
+            "of its thread (a grey-box's rollout threads are not its thread's; the last "
+            "row is the whole process's); the validation run has a thread of its own "
+            "beside the analysis. Then the longest wait without a move of the display, "
+            "and where it fell.",
+            ["stage", "thread", "start_s", "wall_s", "cpu_s"],
             identify_rows(),
         )
     )

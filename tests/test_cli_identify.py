@@ -139,6 +139,9 @@ def test_json_progress_is_json_lines_on_stderr_with_the_grey_box_evaluations(sav
         {"cost", "step", "evaluation", "start"} <= set(d) for d in evaluations
     )
     assert lines[-1]["done"] == lines[-1]["total"]
+    # each stage of the analysis named as it starts, in order (no validation record here)
+    stages = [d["stage"] for d in lines if d.get("stage") not in (None, "greybox")]
+    assert stages == ["estimation", "step test", "residual tests", "grey-box"]
 
 
 def test_from_names_the_records_plant_and_warns_of_another_model(saved, tmp_path, capsys):

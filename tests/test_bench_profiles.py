@@ -77,3 +77,28 @@ def test_the_mark_clock_stamps_each_call_with_its_thread():
     main = threading.current_thread().name
     assert kinds == [("stage", "a", main), ("count", "", "side"), ("evaluation", "", main)]
     assert clock.marks[0].wall_s <= clock.marks[2].wall_s
+
+
+@pytest.mark.slow
+def test_identify_stage_by_stage_on_a_short_record(monkeypatch):
+    """The command's default run (shortened): every stage once, the validation run on a
+    thread of its own starting before the grey-box ends, and the whole run last."""
+    from identification import experiment
+
+    real = experiment.thesis_settings
+    monkeypatch.setattr(
+        experiment,
+        "thesis_settings",
+        lambda joint, **kw: real(joint, **{**kw, "samples": 240, "settle_s": 0.5}),
+    )
+    rows = profiles.identify_rows("body")
+    names = [r[0] for r in rows]
+    assert names[0] == "experiment" and names[-1] == "whole run"
+    assert names[-2].startswith("longest wait without a display move (in ")
+    want = {"estimation", "step test", "residual tests", "grey-box", "fresh validation"}
+    assert want <= set(names) and "validation run" in names
+    stage = {r[0]: r for r in rows}
+    validation, greybox = stage["validation run"], stage["grey-box"]
+    assert validation[1] != stage["experiment"][1]  # its own thread
+    assert validation[2] < greybox[2] + greybox[3]
+    assert all(r[3] >= 0 for r in rows) and rows[-1][3] >= max(r[2] + r[3] for r in rows[:-2])

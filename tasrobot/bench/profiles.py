@@ -310,7 +310,8 @@ def identify_rows(joint: str = "body") -> list[list]:
     Returns
     -------
     list of list
-        :func:`timeline_rows`'s rows and ``["whole run", "process", 0, wall_s, cpu_s]``.
+        :func:`timeline_rows`'s rows and ``["whole run", "process", 0, wall_s, cpu_s]``
+        (on the stages' clock; the CPU seconds are the process's).
     """
     from tasrobot.bench.identification import identify_bench
 
@@ -319,9 +320,8 @@ def identify_rows(joint: str = "body") -> list[list]:
         joint, progress=clock.count, stage=clock.stage, evaluation=clock.evaluation
     )
     clock.stage("end")
-    rows = timeline_rows(clock.marks)
-    whole = ["whole run", "process", 0.0]
-    return [*rows, [*whole, bench["identify_joint_wall_s"], bench["identify_joint_cpu_s"]]]
+    whole = ["whole run", "process", 0.0, clock.marks[-1].wall_s, bench["identify_joint_cpu_s"]]
+    return [*timeline_rows(clock.marks), whole]
 
 
 def sections() -> list:

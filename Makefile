@@ -10,8 +10,8 @@ DOCS_STAMP := $(VENV)/.docs-installed
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-# the install builds the one C module, twin._servo_loop (setup.py): a changed source rebuilds it
-$(STAMP): $(BIN)/python pyproject.toml setup.py twin/_servo_loop.c
+# the install builds the C modules, twin._servo_loop and twin._host_loop (setup.py): a changed source rebuilds it
+$(STAMP): $(BIN)/python pyproject.toml setup.py twin/_servo_loop.c twin/_host_loop.c
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 >/dev/null

@@ -54,6 +54,7 @@ from operator import attrgetter
 import thesis
 from records import Record
 from thesis import DC_JOINTS
+from twin import host_loop
 from twin.interface_board import (
     LATCH_BODY,
     LATCH_ELBOW,
@@ -82,6 +83,8 @@ ARMOUT_LATCHES = POSITN_LATCHES + WRIST_LATCHES
 _POSITN_SHIFTS = tuple(n << 12 for n in POSITN_LATCHES)
 _WRIST_SHIFTS = tuple(n << 12 for n in WRIST_LATCHES)
 _ARMOUT_SHIFTS = tuple(n << 12 for n in ARMOUT_LATCHES)
+#: The routines the compiled host loops call (a host replacing one takes the Python loops).
+_LOOP_ROUTINES = frozenset({"timrr", "positn", "esc", "adin"})
 INIT_MODE_WORD = 0x92  # Lab-pac INIT: ports A and B input, port C output (decision)
 
 
@@ -149,6 +152,32 @@ class Host:
         self._lab = twin.labmaster
         self.hazards: list[Hazard] = []
         self._wrist_max: tuple[int, int] | None = None
+        self._door = None
+
+    def compiled_loops(self):
+        """The compiled host loops over this door (:mod:`twin.host_loop`), or None.
+
+        None when ``TASROBOT_GO=python`` selects the Python loops, or when a routine the
+        loops call has been replaced on this host (a subclass's, or one set on the
+        instance): the Python loops then call it.
+
+        Returns
+        -------
+        twin._host_loop.Door or None
+            ``stream``, ``close_poll``, ``open_poll`` (see :func:`twin.host_loop.build_door`).
+
+        Raises
+        ------
+        twin.host_loop.HostLoopBuildError
+            The compiled module is missing or stale.
+        """
+        if host_loop.python_reference_selected() or type(self) is not Host:
+            return None
+        if not _LOOP_ROUTINES.isdisjoint(vars(self)):
+            return None
+        if self._door is None:
+            self._door = host_loop.build_door(self)
+        return self._door
 
     # Simulated time (s): the twin's host clock, read directly (GO and the gripper's
     # loops poll it; a C getter, no Python frame per read).

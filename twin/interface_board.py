@@ -350,38 +350,58 @@ class PPI8255:
             if board.powered and latch < N_REGISTERS:
                 board.clock_register(latch, w & 0xFFF)
 
-    def load_joint_dacs(self, body: int, shoulder: int, elbow: int) -> None:
-        """POSITN's three loads: exactly ``load_latches((body, 0x2000 | shoulder, 0x4000 |
-        elbow))``, the words of latches 0, 2 and 4 (§3.3a, §7.1b).
+    def joint_dacs_ready(self) -> bool:
+        """Whether POSITN's three loads take :meth:`load_joint_dacs`'s short path: the
+        routine state of :meth:`load_latches` with the board powered and its DAC loads
+        quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call).
 
-        In the routine state of :meth:`load_latches`, with the board powered and its DAC
-        loads quiet (read from :attr:`InterfaceBoard.dac_volts`, no listener call), the
-        three triples load the three registers and DACs and leave the elbow's word on the
-        pins, and nothing can see the pins in between; anything else goes through
-        :meth:`load_latches`.
-
-        Parameters
-        ----------
-        body, shoulder, elbow
-            12-bit codes, 0..0xFFF (two's complement of the joint reference, Table 3.3b-2).
+        Returns
+        -------
+        bool
+            True in that state; each short-path load leaves it so.
         """
         board = self._board
         last = self._last_word
-        if (
+        return not (
             board is None
             or self._driven != 0xFFFF
             or last & 0x8000
             or board._word != last
             or board.report_dac_loads
             or not board.powered
-            or (body | shoulder | elbow) & -4096  # a code outside 0..0xFFF
-        ):  # not the routine state of load_latches with quiet DACs: the three triples
+        )
+
+    def load_joint_dacs(self, body: int, shoulder: int, elbow: int, sets: int = 1) -> None:
+        """POSITN's three loads: exactly ``load_latches((body, 0x2000 | shoulder, 0x4000 |
+        elbow))``, the words of latches 0, 2 and 4 (§3.3a, §7.1b).
+
+        In the state :meth:`joint_dacs_ready` names, the three triples load the three
+        registers and DACs and leave the elbow's word on the pins, and nothing can see the
+        pins in between; anything else goes through :meth:`load_latches`.
+
+        Parameters
+        ----------
+        body, shoulder, elbow
+            12-bit codes, 0..0xFFF (two's complement of the joint reference, Table 3.3b-2).
+        sets
+            POSITNs this call stands for, the last of them with these codes: a compiled
+            host loop (:mod:`twin.host_loop`) hands over only the last of the command sets
+            it sent in that state since it last handed control to Python (nothing can read
+            the registers in between; the board counts every load). More than 1 needs the
+            state of :meth:`joint_dacs_ready`.
+        """
+        if not self.joint_dacs_ready() or (body | shoulder | elbow) & -4096:
+            if sets != 1:  # not the short path's state: the earlier sets were not its loads
+                raise ValueError(f"sets={sets} needs joint_dacs_ready() and 12-bit codes")
             words = (body, shoulder | LATCH_SHOULDER << 12, elbow | LATCH_ELBOW << 12)
             self.load_latches(words)
             return
         w = elbow | LATCH_ELBOW << 12
         self._b, self._c = w & 0xFF, w >> 8
         self._last_word = w
+        board = self._board
+        if sets != 1:
+            board.loads += 3 * (sets - 1)
         board.clock_joint_dacs(body, shoulder, elbow)
 
 

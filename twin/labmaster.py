@@ -529,6 +529,12 @@ class LabMaster:
         self._check_timer(timer)
         self._timers[timer] = t
 
+    @property
+    def timer_starts(self) -> dict[int, float]:
+        """The real-time clocks started (TIMST): timer -> start time (s). The dict is
+        never replaced, so a reader (a compiled host loop's TIMRR) may hold it."""
+        return self._timers
+
     def timrr(self, timer: int, t: float) -> float:
         """TIMRR: milliseconds since TIMST, as a real.
 

@@ -594,6 +594,44 @@ class Twin:
         # error it stays below: safe
         self._t_wake = self._t0 + (self._n + 1 - 2e-6) * self.dt
 
+    @property
+    def wake_time(self) -> float:
+        """The host time (s) below which :meth:`advance` crosses no physics step and serves
+        nothing: an advance that ends before it only moves the host clock."""
+        return self._t_wake
+
+    def advance_from(self, t_host: float, seconds: float) -> tuple[float, float]:
+        """:meth:`advance` by ``seconds`` from host time ``t_host``, which a compiled host
+        loop reached by advances that each ended before :attr:`wake_time`.
+
+        A compiled host loop (:mod:`twin.host_loop`) sums its routines' costs onto the
+        host clock as :meth:`advance` does (``t + seconds``, one cost at a time) for as
+        long as the sum stays below :attr:`wake_time` - those advances would only have
+        moved the clock - and hands the clock it reached here with the next cost. This
+        method is then the clock's one writer, as :meth:`advance` is.
+
+        Parameters
+        ----------
+        t_host
+            The host clock the loop reached (s): at least :attr:`time`, below
+            :attr:`wake_time`.
+        seconds
+            The next advance (s), finite and >= 0 (0 hands the clock over alone).
+
+        Returns
+        -------
+        tuple of float
+            :attr:`time` and :attr:`wake_time` afterwards (s).
+        """
+        if type(t_host) is not float or not self._t <= t_host < self._t_wake:
+            raise ValueError(
+                f"t_host must be a float in [{self._t}, {self._t_wake}) s (the host clock "
+                f"up to the next physics step), got {t_host!r}"
+            )
+        self._t = t_host
+        self.advance(seconds)
+        return self._t, self._t_wake
+
     def _wake_time(self) -> float:
         """A time (s) below which an advance crosses no physics step: ``(t - t0)/dt +
         1e-6`` stays under ``n + 1`` there by a margin of 1e-6 steps, far above the

@@ -97,6 +97,7 @@ from controllers.trajectory.programs.common import (
     GRIP_CLOSE,
     GRIP_OFF,
     GRIP_OPEN,
+    GRIPPER_POT_CHANNEL,
     MAX_SETS,
     WARN_SETS,
     WristDeadBand,
@@ -117,6 +118,7 @@ from controllers.trajectory.programs.go_program import (
     go,
     prepare_segments,
     stream_segment,
+    stream_segment_python,
 )
 from controllers.trajectory.programs.learn_program import (
     KEPT_OLD,

@@ -21,6 +21,7 @@ __all__ = [
     "GRIP_OFF",
     "GRIP_OPEN",
     "GRIP_CLOSE",
+    "GRIPPER_POT_CHANNEL",
     "wrist_codes",
     "WristDeadBand",
     "gripper_close",
@@ -63,16 +64,42 @@ class WristDeadBand:
         return out
 
 
+#: The ADC channel of the gripper pot (App. B: GCLOSE and GOPEN read it).
+GRIPPER_POT_CHANNEL = 5
+
+
+def _door(host):
+    """The compiled host loops of a twin's door (``Host.compiled_loops``), else None."""
+    loops = getattr(host, "compiled_loops", None)
+    return loops() if loops is not None else None
+
+
 def gripper_close(host, timeout_s: float = 20.0) -> float:
-    """GCLOSE: drive closing until the gripper pot reads <= 0; returns the time taken (s)."""
+    """GCLOSE: drive closing until the gripper pot reads <= 0; returns the time taken (s).
+
+    The wait's ADIN polls run compiled on a twin's door (``Host.compiled_loops``,
+    docs/decisions.md#compiled-host-loop), else as written here (the reference).
+    """
     t0 = host.now
     host.digout(GRIP_CLOSE, LATCH_GRIPPER)
-    while host.adin(5) > 0:
-        if host.now - t0 > timeout_s:
-            host.digout(GRIP_OFF, LATCH_GRIPPER)
-            raise RuntimeError(f"the gripper did not close within {timeout_s} s")
+    door = _door(host)
+    if door is not None:
+        timed_out = door.close_poll(GRIPPER_POT_CHANNEL, t0, float(timeout_s))
+    else:
+        timed_out = _close_wait(host, t0, timeout_s)
+    if timed_out:
+        host.digout(GRIP_OFF, LATCH_GRIPPER)
+        raise RuntimeError(f"the gripper did not close within {timeout_s} s")
     host.digout(GRIP_OFF, LATCH_GRIPPER)
     return host.now - t0
+
+
+def _close_wait(host, t0: float, timeout_s: float) -> bool:
+    """GCLOSE's wait in Python: poll until the pot reads <= 0; True if it timed out."""
+    while host.adin(GRIPPER_POT_CHANNEL) > 0:
+        if host.now - t0 > timeout_s:
+            return True
+    return False
 
 
 def gripper_open_to(
@@ -84,24 +111,40 @@ def gripper_open_to(
     long; if the jaws are already at their stop (the string path, and so the opening a
     pot reading means, depends on the arm's configuration, §2.1c) that only pulls the
     string harder. Here the drive stops when the pot has not risen for ``stall_s``.
-    Returns the time taken (s) and the last pot code.
+    Returns the time taken (s) and the last pot code. The wait runs compiled as
+    :func:`gripper_close`'s does.
     """
     t0 = host.now
     host.digout(GRIP_OPEN, LATCH_GRIPPER)
-    best = host.adin(5)
+    door = _door(host)
+    if door is not None and type(pot_code) is int and -4096 < pot_code < 4096:
+        timed_out, code = door.open_poll(
+            GRIPPER_POT_CHANNEL, t0, pot_code, float(timeout_s), float(stall_s)
+        )
+    else:
+        timed_out, code = _open_wait(host, t0, pot_code, timeout_s, stall_s)
+    if timed_out:
+        host.digout(GRIP_OFF, LATCH_GRIPPER)
+        raise RuntimeError(f"the gripper did not open to pot code {pot_code} in {timeout_s} s")
+    host.digout(GRIP_OFF, LATCH_GRIPPER)
+    return host.now - t0, code
+
+
+def _open_wait(host, t0: float, pot_code, timeout_s: float, stall_s: float) -> tuple[bool, int]:
+    """GOPEN's wait in Python: poll until the pot reaches ``pot_code`` or stalls; whether
+    it timed out and the last code."""
+    best = host.adin(GRIPPER_POT_CHANNEL)
     t_rise = host.now
     code = best
     while code < pot_code:
         if host.now - t0 > timeout_s:
-            host.digout(GRIP_OFF, LATCH_GRIPPER)
-            raise RuntimeError(f"the gripper did not open to pot code {pot_code} in {timeout_s} s")
-        code = host.adin(5)
+            return True, code
+        code = host.adin(GRIPPER_POT_CHANNEL)
         if code > best:
             best, t_rise = code, host.now
         elif host.now - t_rise > stall_s:
             break
-    host.digout(GRIP_OFF, LATCH_GRIPPER)
-    return host.now - t0, code
+    return False, code
 
 
 def settle(

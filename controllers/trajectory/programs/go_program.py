@@ -32,6 +32,7 @@ __all__ = [
     "go",
     "prepare_segments",
     "stream_segment",
+    "stream_segment_python",
 ]
 
 #: GO's wait at a goal point, s: the shortest scanned dwell at which every goal error of
@@ -156,16 +157,60 @@ def stream_segment(host, polys: list[list[float]], tout_ms: float) -> tuple[int,
     time is up (decision 6); ESC is polled every 50 ms of segment time (decision 4).
     ``polys`` are the body, shoulder and elbow polynomials (Horner order, t in ms, at most
     :data:`SEGMENT_TERMS` terms each); each is evaluated by Horner's rule and rounded
-    with NINT (``_nint``). This is the twin's hottest loop, so both are written out:
+    with NINT (``_nint``). This is the twin's hottest loop: on a twin's door it runs
+    compiled (``Host.compiled_loops``, docs/decisions.md#compiled-host-loop), otherwise
+    (another host, ``TASROBOT_GO=python``) as :func:`stream_segment_python`, the
+    reference.
+
+    Parameters
+    ----------
+    host
+        The door (:class:`twin.host.Host`, or any object with ``timrr``, ``positn`` and
+        ``esc``).
+    polys
+        Three polynomials (Horner order, t in ms).
+    tout_ms
+        The segment's end time (ms since TIMST).
+
+    Returns
+    -------
+    tuple
+        The number of command sets sent and whether ESC stopped the segment.
+    """
+    terms = [_six_terms(polys[j], j) for j in range(3)]
+    loops = getattr(host, "compiled_loops", None)
+    door = loops() if loops is not None and type(tout_ms) is float else None
+    if door is None:
+        return stream_segment_python(host, terms, tout_ms)
+    n, stopped = door.stream(tuple(c for p in terms for c in p), tout_ms, _ESC_EVERY_MS)
+    return n, stopped
+
+
+def stream_segment_python(host, terms: list[list[float]], tout_ms: float) -> tuple[int, bool]:
+    """The Python reference of :func:`stream_segment` over six-term polynomials.
+
     Horner's rule over the six terms (the polynomial padded with leading zeros, which
-    leaves every value as the rule over its own terms gives it, up to the sign of a
-    zero, which NINT does not see) and NINT as one ``floor``. Returns the number of
-    command sets sent and whether ESC stopped the segment.
+    leaves every value as the rule over its own terms gives it, up to the sign of a zero,
+    which NINT does not see) and NINT as one ``floor``, written out.
+
+    Parameters
+    ----------
+    host
+        As :func:`stream_segment`.
+    terms
+        Three polynomials of :data:`SEGMENT_TERMS` terms each (Horner order, t in ms).
+    tout_ms
+        The segment's end time (ms since TIMST).
+
+    Returns
+    -------
+    tuple
+        The number of command sets sent and whether ESC stopped the segment.
     """
     positn, timrr, floor = host.positn, host.timrr, math.floor
-    b0, b1, b2, b3, b4, b5 = _six_terms(polys[0], 0)
-    s0, s1, s2, s3, s4, s5 = _six_terms(polys[1], 1)
-    e0, e1, e2, e3, e4, e5 = _six_terms(polys[2], 2)
+    b0, b1, b2, b3, b4, b5 = terms[0]
+    s0, s1, s2, s3, s4, s5 = terms[1]
+    e0, e1, e2, e3, e4, e5 = terms[2]
     n = 0
     next_esc = _ESC_EVERY_MS
     while True:

@@ -1,0 +1,113 @@
+"""The door's hot routines compiled, with the host loops that poll them: the Python side
+(thesis §7.1, App. B/D; §7.2d GO's inner loop; App. B GCLOSE/GOPEN).
+
+`twin._host_loop` (C, ``twin/_host_loop.c``, built at install by ``setup.py``) runs GO's
+``stream_segment`` (TIMRR, Horner's rule, NINT, POSITN, ESC) and the ADIN waits of
+GCLOSE and GOPEN in one call each, doing what :class:`twin.host.Host`'s routines do on
+the same values in the same order; the twin stays the one writer of its clock
+(:meth:`twin.system.Twin.advance_from`, docs/decisions.md#compiled-host-loop). This
+module loads it, refuses a missing build or one made from another source than the
+``_host_loop.c`` beside it (one clear line naming the rebuild, not a silent fall-back to
+the slower Python), and builds a `twin._host_loop.Door` over a host.
+
+``TASROBOT_GO=python`` in the environment selects the Python loops (the reference) for
+every call made afterwards.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib
+import os
+from operator import attrgetter
+from pathlib import Path
+from types import ModuleType
+
+__all__ = [
+    "REFERENCE_ENV",
+    "SOURCE",
+    "HostLoopBuildError",
+    "build_door",
+    "compiled_module",
+    "python_reference_selected",
+]
+
+#: The C source the compiled module is built from.
+SOURCE = Path(__file__).with_name("_host_loop.c")
+#: Environment variable: ``python`` selects the Python reference loops.
+REFERENCE_ENV = "TASROBOT_GO"
+_REBUILD = "rebuild it with `make .venv/.installed` (or `pip install -e .`)"
+
+
+class HostLoopBuildError(RuntimeError):
+    """The compiled host loops are missing or were built from another source."""
+
+
+def python_reference_selected() -> bool:
+    """Whether the environment selects the Python reference loops.
+
+    Returns
+    -------
+    bool
+        True when ``TASROBOT_GO`` is ``python``.
+    """
+    return os.environ.get(REFERENCE_ENV, "").strip().lower() == "python"
+
+
+@functools.cache
+def compiled_module() -> ModuleType:
+    """The built `twin._host_loop`, checked against `SOURCE`.
+
+    Returns
+    -------
+    module
+        `twin._host_loop`.
+
+    Raises
+    ------
+    HostLoopBuildError
+        Not built, or built from a source whose SHA-256 differs from `SOURCE`'s.
+    """
+    try:
+        module = importlib.import_module("twin._host_loop")
+    except ImportError as error:
+        raise HostLoopBuildError(f"twin._host_loop is not built ({error}): {_REBUILD}") from None
+    if SOURCE.is_file():
+        digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()
+        if digest != module.SOURCE_SHA256:
+            raise HostLoopBuildError(
+                f"twin._host_loop ({module.__file__}) was built from another "
+                f"{SOURCE} than the one there: {_REBUILD}"
+            )
+    return module
+
+
+def build_door(host):
+    """The compiled loops over ``host``'s twin (its routines, clock, PPI and Lab Master).
+
+    Parameters
+    ----------
+    host
+        A :class:`twin.host.Host`.
+
+    Returns
+    -------
+    twin._host_loop.Door
+        ``stream(coefficients, tout_ms, esc_every_ms)``, ``close_poll(channel, t0,
+        timeout_s)`` and ``open_poll(channel, t0, pot_code, timeout_s, stall_s)`` (times
+        in s, the segment's in ms).
+    """
+    twin, lab = host._twin, host._lab
+    return compiled_module().Door(
+        host,
+        lab.timer_starts,
+        twin.advance_from,
+        functools.partial(attrgetter("time", "wake_time"), twin),
+        host.timrr,
+        host.positn,
+        host.esc,
+        lab.adc,
+        lab.ppi.joint_dacs_ready,
+        lab.ppi.load_joint_dacs,
+    )

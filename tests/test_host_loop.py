@@ -201,7 +201,10 @@ def test_advance_from_refuses_a_clock_outside_the_stretch_without_a_step():
     for bad in (t - 1e-6, wake, float(np.float32(t)) if t != float(np.float32(t)) else -1.0):
         with pytest.raises(ValueError, match="t_host must be"):
             twin.advance_from(bad, 0.0)
-    assert twin.advance_from(t + 1e-6, 0.0) == (t + 1e-6, wake)
+    assert twin.advance_from(t + 1e-6, 0.0)[:3] == (t + 1e-6, wake, 0)
+    with pytest.raises(ValueError, match="n must be"):
+        twin.advance_from(t + 2e-6, 0.0, -1)
+    assert twin.lease()[:3] == (t + 1e-6, wake, 0)
 
 
 def test_a_missing_or_stale_build_is_one_clear_error(monkeypatch, tmp_path):

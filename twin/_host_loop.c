@@ -34,7 +34,10 @@ enum {
     K_HOST,    /* the twin.host.Host (its costs are read at each hand-over) */
     K_TIMERS,  /* LabMaster.timer_starts, timer -> start (s) */
     K_ADVANCE, /* Twin.advance_from */
-    K_TIME,    /* a callable returning (Twin.time, Twin.wake_time) */
+    K_LEASE,   /* Twin.lease */
+    K_RETURN,  /* Twin.return_lease */
+    K_SERVE,   /* ServoBoard.serve_stretch (Twin.lent_stepping) */
+    K_STEP,    /* Arm.step (Twin.lent_stepping) */
     K_TIMRR,   /* Host.timrr */
     K_POSITN,  /* Host.positn */
     K_ESC,     /* Host.esc */
@@ -51,7 +54,9 @@ typedef struct {
     PyObject *kept[N_KEPT];
     PyObject *cost_obj[N_COSTS];
     double cost[N_COSTS];
-    double t, wake;   /* the host clock and the twin's wake time, as last handed over */
+    double t, wake;   /* the host clock and the twin's wake time */
+    long n, free, nb, k; /* the physics step, the lease's end, the board's next event, period */
+    double t0, dt;    /* the twin's start (s) and timestep (s) */
     double timer0;    /* timer 0's start (s), if have_timer */
     int have_timer;
     int ready;        /* POSITN's short path: 1 yes, 0 no, -1 not asked since the hand-over */
@@ -100,16 +105,20 @@ static int refresh(Door *D) {
     return 0;
 }
 
-static int set_clock(Door *D, PyObject *pair) {
-    if (pair == NULL) return -1;
-    if (!PyTuple_Check(pair) || PyTuple_GET_SIZE(pair) != 2) {
-        Py_DECREF(pair);
-        PyErr_SetString(PyExc_TypeError, "the clock must be a (time, wake_time) pair");
+/* Twin.lease(): (time, wake_time, n, free, board next, board period, t0, dt). */
+static int set_clock(Door *D, PyObject *lease) {
+    if (lease == NULL) return -1;
+    if (!PyTuple_Check(lease) || PyTuple_GET_SIZE(lease) != 8) {
+        Py_DECREF(lease);
+        PyErr_SetString(PyExc_TypeError, "Twin.lease must give eight numbers");
         return -1;
     }
-    D->t = PyFloat_AsDouble(PyTuple_GET_ITEM(pair, 0));
-    D->wake = PyFloat_AsDouble(PyTuple_GET_ITEM(pair, 1));
-    Py_DECREF(pair);
+    PyObject **v = &PyTuple_GET_ITEM(lease, 0);
+    D->t = PyFloat_AsDouble(v[0]), D->wake = PyFloat_AsDouble(v[1]);
+    D->n = PyLong_AsLong(v[2]), D->free = PyLong_AsLong(v[3]);
+    D->nb = PyLong_AsLong(v[4]), D->k = PyLong_AsLong(v[5]);
+    D->t0 = PyFloat_AsDouble(v[6]), D->dt = PyFloat_AsDouble(v[7]);
+    Py_DECREF(lease);
     return PyErr_Occurred() ? -1 : refresh(D);
 }
 
@@ -128,19 +137,66 @@ static int hand_over(Door *D, PyObject *cost) {
     if (flush(D)) return -1;
     PyObject *t = PyFloat_FromDouble(D->t);
     if (t == NULL) return -1;
-    PyObject *r = PyObject_CallFunctionObjArgs(D->kept[K_ADVANCE], t, cost, NULL);
-    Py_DECREF(t);
+    PyObject *n = t ? PyLong_FromLong(D->n) : NULL;
+    PyObject *r = n ? PyObject_CallFunctionObjArgs(D->kept[K_ADVANCE], t, cost, n, NULL) : NULL;
+    Py_XDECREF(t), Py_XDECREF(n);
     return set_clock(D, r);
 }
 
-/* Twin.advance(cost) of routine cost `i`: the copy moves while it stays before the wake. */
+/* A lent stretch stopped by an error: the loads and the clock back to the twin as
+ * Twin.advance leaves them when a step raises; the error stays the one raised. */
+static int give_back(Door *D) {
+    PyObject *type, *value, *tb;
+    PyErr_Fetch(&type, &value, &tb);
+    if (flush(D) == 0) {
+        PyObject *r = PyObject_CallFunction(D->kept[K_RETURN], "dl", D->t, D->n);
+        Py_XDECREF(r);
+    }
+    PyErr_Clear();
+    PyErr_Restore(type, value, tb);
+    return -1;
+}
+
+/* Twin.advance's board-only stretch to step `target` (Twin.lease): the board's events
+ * through it, then the steps left, with the calls Twin.advance makes. */
+static int serve_lent(Door *D, long target) {
+    if (D->nb <= target) {
+        if (flush(D)) return give_back(D);
+        PyObject *r = PyObject_CallFunction(D->kept[K_SERVE], "ll", D->n, target + 1);
+        if (r == NULL) return give_back(D);
+        long last = PyLong_AsLong(r);
+        Py_DECREF(r);
+        if (last == -1 && PyErr_Occurred()) return give_back(D);
+        D->n = last, D->nb = last + D->k;
+    }
+    if (D->n < target) {
+        PyObject *r = PyObject_CallFunction(D->kept[K_STEP], "l", target - D->n);
+        if (r == NULL) return give_back(D);
+        Py_DECREF(r);
+        D->n = target;
+    }
+    D->wake = D->t0 + ((double)(D->n + 1) - 2e-6) * D->dt;
+    D->code_ok = 0; /* the physics moved */
+    return 0;
+}
+
+/* Twin.advance(cost) of routine cost `i`: the copy moves while it stays before the wake;
+ * past it, the lent stretch, or the hand-over when another source is due. */
 static int advance(Door *D, int i) {
     double s = D->cost[i], t = D->t + s;
-    if (s >= 0.0 && s < HUGE_VAL && t < D->wake) {
+    if (!(s >= 0.0 && s < HUGE_VAL)) return hand_over(D, D->cost_obj[i]);
+    if (t < D->wake) {
         D->t = t;
         return 0;
     }
-    return hand_over(D, D->cost_obj[i]);
+    long target = (long)((t - D->t0) / D->dt + 1e-6);
+    if (target <= D->n) { /* no step crossed after all: the clock alone, the wake kept */
+        D->t = t;
+        return 0;
+    }
+    if (target >= D->free || D->nb <= D->n) return hand_over(D, D->cost_obj[i]);
+    D->t = t;
+    return serve_lent(D, target);
 }
 
 /* A Python routine `fn(arg)` (`fn()` for NULL) of the door, after a hand-over; its result,
@@ -149,7 +205,7 @@ static PyObject *call_routine(Door *D, PyObject *fn, PyObject *arg) {
     if (hand_over(D, ZERO)) return NULL;
     PyObject *r = arg ? PyObject_CallOneArg(fn, arg) : PyObject_CallNoArgs(fn);
     if (r == NULL) return NULL;
-    if (set_clock(D, PyObject_CallNoArgs(D->kept[K_TIME]))) {
+    if (set_clock(D, PyObject_CallNoArgs(D->kept[K_LEASE]))) {
         Py_DECREF(r);
         return NULL;
     }
@@ -239,7 +295,7 @@ static PyObject *Door_stream(Door *D, PyObject *const *args, Py_ssize_t nargs) {
     for (int i = 0; i < 18; i++) c[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(args[0], i));
     tout = PyFloat_AsDouble(args[1]);
     every = PyFloat_AsDouble(args[2]);
-    if (PyErr_Occurred() || set_clock(D, PyObject_CallNoArgs(D->kept[K_TIME]))) return NULL;
+    if (PyErr_Occurred() || set_clock(D, PyObject_CallNoArgs(D->kept[K_LEASE]))) return NULL;
     long n = 0;
     double next_esc = every;
     for (;;) {
@@ -294,7 +350,7 @@ static int parse_poll(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want, 
 static PyObject *Door_close_poll(Door *D, PyObject *const *args, Py_ssize_t nargs) {
     double v[3];
     long code;
-    if (parse_poll(args, nargs, 3, v) || set_clock(D, PyObject_CallNoArgs(D->kept[K_TIME])))
+    if (parse_poll(args, nargs, 3, v) || set_clock(D, PyObject_CallNoArgs(D->kept[K_LEASE])))
         return NULL;
     int timed_out = 0;
     for (;;) {
@@ -314,7 +370,7 @@ static PyObject *Door_close_poll(Door *D, PyObject *const *args, Py_ssize_t narg
 static PyObject *Door_open_poll(Door *D, PyObject *const *args, Py_ssize_t nargs) {
     double v[5];
     long best, code;
-    if (parse_poll(args, nargs, 5, v) || set_clock(D, PyObject_CallNoArgs(D->kept[K_TIME])))
+    if (parse_poll(args, nargs, 5, v) || set_clock(D, PyObject_CallNoArgs(D->kept[K_LEASE])))
         return NULL;
     long channel = (long)v[0], target = (long)v[2];
     if (adin(D, channel, &best)) return NULL;
@@ -354,12 +410,12 @@ static void Door_dealloc(Door *D) {
     Py_TYPE(D)->tp_free((PyObject *)D);
 }
 
-/* Door(host, timer_starts, advance_from, clock, timrr, positn, esc, adc, ready, load):
- * built by twin.host_loop.build_door. */
+/* Door(host, timer_starts, advance_from, lease, return_lease, serve, step, timrr, positn,
+ * esc, adc, ready, load): built by twin.host_loop.build_door. */
 static int Door_init(Door *D, PyObject *args, PyObject *kwds) {
     PyObject *k[N_KEPT];
-    if (!PyArg_ParseTuple(args, "OO!OOOOOOOO", &k[0], &PyDict_Type, &k[1], &k[2], &k[3], &k[4],
-                          &k[5], &k[6], &k[7], &k[8], &k[9]))
+    if (!PyArg_ParseTuple(args, "OO!OOOOOOOOOOO", &k[0], &PyDict_Type, &k[1], &k[2], &k[3],
+                          &k[4], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11], &k[12]))
         return -1;
     for (int i = 0; i < N_KEPT; i++) Py_XSETREF(D->kept[i], Py_NewRef(k[i]));
     D->pending = 0;

@@ -20,7 +20,6 @@ import functools
 import hashlib
 import importlib
 import os
-from operator import attrgetter
 from pathlib import Path
 from types import ModuleType
 
@@ -99,11 +98,15 @@ def build_door(host):
         in s, the segment's in ms).
     """
     twin, lab = host._twin, host._lab
+    serve, step = twin.lent_stepping()
     return compiled_module().Door(
         host,
         lab.timer_starts,
         twin.advance_from,
-        functools.partial(attrgetter("time", "wake_time"), twin),
+        twin.lease,
+        twin.return_lease,
+        serve,
+        step,
         host.timrr,
         host.positn,
         host.esc,

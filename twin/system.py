@@ -600,29 +600,81 @@ class Twin:
         nothing: an advance that ends before it only moves the host clock."""
         return self._t_wake
 
-    def advance_from(self, t_host: float, seconds: float) -> tuple[float, float]:
+    def lease(self) -> tuple[float, float, int, int, int, int, float, float]:
+        """What a compiled host loop may serve itself until it hands the clock back.
+
+        Up to the first step at which a source other than the analog board is due, an
+        advance that crosses steps is :meth:`advance`'s board-only stretch:
+        :meth:`twin.events.ServoBoard.serve_stretch` through the target's step, then
+        ``Arm.step`` for the steps left. A compiled host loop (:mod:`twin.host_loop`) calls
+        those two itself there, in the same order with the same arguments, and hands the
+        clock back (:meth:`advance_from`) at the first advance that reaches that step and
+        before any other Python runs.
+
+        Returns
+        -------
+        tuple
+            :attr:`time` and :attr:`wake_time` (s), the physics step, the first step at
+            which another source is due (the present step if the board is off: nothing is
+            lent), the board's next event step and its period (steps), the time of
+            step 0 and the timestep (s).
+        """
+        board = self._board
+        lab, wrist, timer, tracer = self._others
+        if self.unit.analog.powered:
+            free = min(lab.next_step, wrist.next_step, timer.next_step, tracer.next_step)
+        else:
+            free = self._n
+        return (
+            self._t,
+            self._t_wake,
+            self._n,
+            free,
+            board.next_step,
+            board.steps,
+            self._t0,
+            self.dt,
+        )
+
+    def lent_stepping(self):
+        """The two calls of a lent board-only stretch (see :meth:`lease`).
+
+        Returns
+        -------
+        tuple
+            ``ServoBoard.serve_stretch(n, stop) -> step`` and ``Arm.step(n)``.
+        """
+        return self._board.serve_stretch, self.arm.step
+
+    def advance_from(
+        self, t_host: float, seconds: float, n: int | None = None
+    ) -> tuple[float, float, int, int, int, int, float, float]:
         """:meth:`advance` by ``seconds`` from host time ``t_host``, which a compiled host
         loop reached by advances that each ended before :attr:`wake_time`.
 
         A compiled host loop (:mod:`twin.host_loop`) sums its routines' costs onto the
         host clock as :meth:`advance` does (``t + seconds``, one cost at a time) for as
         long as the sum stays below :attr:`wake_time` - those advances would only have
-        moved the clock - and hands the clock it reached here with the next cost. This
-        method is then the clock's one writer, as :meth:`advance` is.
+        moved the clock - or, past it, serves the board-only stretches :meth:`lease` lends
+        it; it hands the clock it reached here with the next cost. This method is then
+        the clock's one writer, as :meth:`advance` is.
 
         Parameters
         ----------
         t_host
-            The host clock the loop reached (s): at least :attr:`time`, below
-            :attr:`wake_time`.
+            The host clock the loop reached (s): at least :attr:`time`, below the wake
+            time of step ``n``.
         seconds
             The next advance (s), finite and >= 0 (0 hands the clock over alone).
+        n
+            The physics step the loop's lent stretches reached (None: none served).
 
         Returns
         -------
-        tuple of float
-            :attr:`time` and :attr:`wake_time` afterwards (s).
+        tuple
+            :meth:`lease` afterwards.
         """
+        self._take_steps(n)
         if type(t_host) is not float or not self._t <= t_host < self._t_wake:
             raise ValueError(
                 f"t_host must be a float in [{self._t}, {self._t_wake}) s (the host clock "
@@ -630,7 +682,33 @@ class Twin:
             )
         self._t = t_host
         self.advance(seconds)
-        return self._t, self._t_wake
+        return self.lease()
+
+    def return_lease(self, t_host: float, n: int) -> None:
+        """The clock and step a compiled host loop reached when an error stopped its lent
+        stretch: as :meth:`advance` leaves them when a step raises (the wake time below).
+
+        Parameters
+        ----------
+        t_host
+            The host clock (s), at least :attr:`time`.
+        n
+            The physics step reached.
+        """
+        if type(t_host) is not float or not t_host >= self._t:
+            raise ValueError(f"t_host must be a float >= {self._t} s, got {t_host!r}")
+        wake = self._t_wake
+        self._take_steps(n)
+        self._t, self._t_wake = t_host, min(wake, self._t_wake)
+
+    def _take_steps(self, n: int | None) -> None:
+        """Take back the step a lent stretch reached (``n``, None for none)."""
+        if n is None:
+            return
+        if type(n) is not int or n < self._n:
+            raise ValueError(f"n must be a physics step >= {self._n}, got {n!r}")
+        self._n = n
+        self._t_wake = self._wake_time()
 
     def _wake_time(self) -> float:
         """A time (s) below which an advance crosses no physics step: ``(t - t0)/dt +

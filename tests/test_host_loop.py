@@ -236,3 +236,29 @@ def test_positn_wrap_warns_once_per_joint_on_both_paths(monkeypatch):
 
     compiled, reference = _both(monkeypatch, run)
     assert compiled == reference and compiled[0]["count"] > 1
+
+
+def test_an_error_in_a_lent_step_leaves_the_twin_as_the_python_loop_does(monkeypatch):
+    """A step that raises in the middle of a segment (a lent ``Arm.step``): the same error,
+    and the same clock, physics step, registers and physics state afterwards; the twin
+    then advances on as the Python loop's does."""
+
+    def run():
+        twin = _segment_twin()
+        real, calls = twin.arm.step, []
+
+        def failing(n=1):
+            calls.append(n)
+            if len(calls) == 40:
+                raise RuntimeError("a step failed")
+            real(n)
+
+        twin.arm.step = failing
+        with pytest.raises(RuntimeError, match="a step failed"):
+            stream_segment(twin.host, [[1e-3, 2.0, 0.0], [-1.0, 0.0], [5.0]], 400.0)
+        after = (_state(twin), twin._n)
+        twin.advance(0.0123)
+        return after, _state(twin), twin._n
+
+    compiled, reference = _both(monkeypatch, run)
+    assert compiled == reference

@@ -149,7 +149,7 @@ static int give_back(Door *D) {
     PyObject *type, *value, *tb;
     PyErr_Fetch(&type, &value, &tb);
     if (flush(D) == 0) {
-        PyObject *r = PyObject_CallFunction(D->kept[K_RETURN], "dl", D->t, D->n);
+        PyObject *r = PyObject_CallFunction(D->kept[K_RETURN], "dld", D->t, D->n, D->wake);
         Py_XDECREF(r);
     }
     PyErr_Clear();

@@ -684,9 +684,10 @@ class Twin:
         self.advance(seconds)
         return self.lease()
 
-    def return_lease(self, t_host: float, n: int) -> None:
-        """The clock and step a compiled host loop reached when an error stopped its lent
-        stretch: as :meth:`advance` leaves them when a step raises (the wake time below).
+    def return_lease(self, t_host: float, n: int, wake: float) -> None:
+        """The clock, step and wake time a compiled host loop had when an error stopped
+        its lent stretch: as :meth:`advance` leaves them when a step raises (the wake time
+        of the last advance that ended, at or below step ``n``'s: safe).
 
         Parameters
         ----------
@@ -694,12 +695,15 @@ class Twin:
             The host clock (s), at least :attr:`time`.
         n
             The physics step reached.
+        wake
+            The loop's wake time (s), at most step ``n``'s.
         """
         if type(t_host) is not float or not t_host >= self._t:
             raise ValueError(f"t_host must be a float >= {self._t} s, got {t_host!r}")
-        wake = self._t_wake
         self._take_steps(n)
-        self._t, self._t_wake = t_host, min(wake, self._t_wake)
+        if not wake <= self._t_wake:
+            raise ValueError(f"wake must be at most {self._t_wake} s, got {wake!r}")
+        self._t, self._t_wake = t_host, float(wake)
 
     def _take_steps(self, n: int | None) -> None:
         """Take back the step a lent stretch reached (``n``, None for none)."""

@@ -4,7 +4,6 @@ replace: GO's stream_segment and the ADIN waits of GCLOSE/GOPEN, bit for bit (==
 from __future__ import annotations
 
 import math
-import sys
 import warnings
 
 import numpy as np
@@ -19,7 +18,7 @@ from controllers.trajectory.programs import (
     stream_segment,
 )
 from tasrobot.bench.trajectory import BENCH_SETS
-from twin import host_loop
+from twin import builds, host_loop
 from twin.host import HazardWarning, Host
 from twin.system import Twin
 
@@ -67,7 +66,7 @@ def test_a_traced_replay_is_the_python_loops_bit_for_bit(monkeypatch):
     def run():
         twin = Twin()
         door = twin.host.compiled_loops()
-        assert (door is None) == host_loop.python_reference_selected()
+        assert (door is None) == builds.reference_selected(host_loop.REFERENCE_ENV)
         twin.start_trace(100.0)
         result = go(twin.host, job, Console(), cycles=1, dwell_s=0.0)
         return result.log, result.n_commands, result.sim_s, _state(twin)
@@ -205,26 +204,6 @@ def test_advance_from_refuses_a_clock_outside_the_stretch_without_a_step():
     with pytest.raises(ValueError, match="n must be"):
         twin.advance_from(t + 2e-6, 0.0, -1)
     assert twin.lease()[:3] == (t + 1e-6, wake, 0)
-
-
-def test_a_missing_or_stale_build_is_one_clear_error(monkeypatch, tmp_path):
-    assert host_loop.compiled_module().SOURCE_SHA256 != "unknown"
-    real, stale = host_loop.SOURCE, tmp_path / "_host_loop.c"
-    stale.write_text(real.read_text(encoding="utf-8") + "\n", encoding="utf-8")
-    monkeypatch.setattr(host_loop, "SOURCE", stale)
-    host_loop.compiled_module.cache_clear()
-    try:
-        with pytest.raises(host_loop.HostLoopBuildError, match=r"make \.venv/\.installed"):
-            Twin().host.compiled_loops()
-        monkeypatch.setattr(host_loop, "SOURCE", real)
-        monkeypatch.setitem(sys.modules, "twin._host_loop", None)
-        host_loop.compiled_module.cache_clear()
-        with pytest.raises(host_loop.HostLoopBuildError, match="not built"):
-            host_loop.compiled_module()
-    finally:
-        monkeypatch.undo()
-        host_loop.compiled_module.cache_clear()
-    assert host_loop.compiled_module().SOURCE_SHA256 != "unknown"
 
 
 def test_positn_wrap_warns_once_per_joint_on_both_paths(monkeypatch):

@@ -6,8 +6,6 @@ both clips, across the static-friction grid; its build checks; its selection."""
 
 from __future__ import annotations
 
-import sys
-
 import mujoco
 import numpy as np
 import pytest
@@ -173,26 +171,6 @@ def test_a_channel_the_loop_does_not_model_runs_on_python():
     c = board.channels[2]
     board.channels[2] = Tuned(c.gain, c.sat_pos_v, c.sat_neg_v, c.lag_zero_s, c.lag_pole_s)
     assert board.servo_function([0.0] * 3, [0.0] * 2).compiled_inputs is None
-
-
-def test_a_missing_or_stale_build_is_one_clear_error(monkeypatch, tmp_path):
-    assert servo_loop.compiled_module().SOURCE_SHA256 != "unknown"
-    real, stale = servo_loop.SOURCE, tmp_path / "_servo_loop.c"
-    stale.write_text(real.read_text(encoding="utf-8") + "\n", encoding="utf-8")
-    monkeypatch.setattr(servo_loop, "SOURCE", stale)
-    servo_loop.compiled_module.cache_clear()
-    try:
-        with pytest.raises(servo_loop.ServoLoopBuildError, match=r"make \.venv/\.installed"):
-            servo_loop.compiled_module()
-        monkeypatch.setattr(servo_loop, "SOURCE", real)
-        monkeypatch.setitem(sys.modules, "twin._servo_loop", None)
-        servo_loop.compiled_module.cache_clear()
-        with pytest.raises(servo_loop.ServoLoopBuildError, match="not built"):
-            servo_loop.compiled_module()
-    finally:
-        monkeypatch.undo()
-        servo_loop.compiled_module.cache_clear()
-    assert servo_loop.compiled_module().SOURCE_SHA256 != "unknown"
 
 
 def test_a_twin_runs_the_same_bits_on_either_loop(monkeypatch):

@@ -54,7 +54,7 @@ from operator import attrgetter
 import thesis
 from records import Record
 from thesis import DC_JOINTS
-from twin import host_loop
+from twin import builds, host_loop
 from twin.interface_board import (
     LATCH_BODY,
     LATCH_ELBOW,
@@ -171,7 +171,7 @@ class Host:
         twin.host_loop.HostLoopBuildError
             The compiled module is missing or stale.
         """
-        if host_loop.python_reference_selected() or type(self) is not Host:
+        if builds.reference_selected(host_loop.REFERENCE_ENV) or type(self) is not Host:
             return None
         if not _LOOP_ROUTINES.isdisjoint(vars(self)):
             return None

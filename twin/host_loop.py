@@ -17,11 +17,10 @@ every call made afterwards.
 from __future__ import annotations
 
 import functools
-import hashlib
-import importlib
-import os
 from pathlib import Path
 from types import ModuleType
+
+from twin import builds
 
 __all__ = [
     "REFERENCE_ENV",
@@ -29,57 +28,29 @@ __all__ = [
     "HostLoopBuildError",
     "build_door",
     "compiled_module",
-    "python_reference_selected",
 ]
 
 #: The C source the compiled module is built from.
 SOURCE = Path(__file__).with_name("_host_loop.c")
-#: Environment variable: ``python`` selects the Python reference loops.
+#: Environment variable: ``python`` selects the Python reference loops
+#: (``twin.builds.reference_selected(REFERENCE_ENV)``).
 REFERENCE_ENV = "TASROBOT_GO"
-_REBUILD = "rebuild it with `make .venv/.installed` (or `pip install -e .`)"
 
 
 class HostLoopBuildError(RuntimeError):
     """The compiled host loops are missing or were built from another source."""
 
 
-def python_reference_selected() -> bool:
-    """Whether the environment selects the Python reference loops.
-
-    Returns
-    -------
-    bool
-        True when ``TASROBOT_GO`` is ``python``.
-    """
-    return os.environ.get(REFERENCE_ENV, "").strip().lower() == "python"
-
-
 @functools.cache
 def compiled_module() -> ModuleType:
-    """The built `twin._host_loop`, checked against `SOURCE`.
+    """The built `twin._host_loop`, checked against `SOURCE` (:func:`twin.builds.load_checked`).
 
     Returns
     -------
     module
         `twin._host_loop`.
-
-    Raises
-    ------
-    HostLoopBuildError
-        Not built, or built from a source whose SHA-256 differs from `SOURCE`'s.
     """
-    try:
-        module = importlib.import_module("twin._host_loop")
-    except ImportError as error:
-        raise HostLoopBuildError(f"twin._host_loop is not built ({error}): {_REBUILD}") from None
-    if SOURCE.is_file():
-        digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()
-        if digest != module.SOURCE_SHA256:
-            raise HostLoopBuildError(
-                f"twin._host_loop ({module.__file__}) was built from another "
-                f"{SOURCE} than the one there: {_REBUILD}"
-            )
-    return module
+    return builds.load_checked("twin._host_loop", SOURCE, HostLoopBuildError)
 
 
 def build_door(host):

@@ -17,15 +17,14 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
-import importlib
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
 import mujoco
 import numpy as np
+
+from twin import builds
 
 __all__ = [
     "REFERENCE_ENV",
@@ -40,7 +39,6 @@ __all__ = [
 SOURCE = Path(__file__).with_name("_servo_loop.c")
 #: Environment variable: ``python`` selects the Python reference loop.
 REFERENCE_ENV = "TASROBOT_SERVO"
-_REBUILD = "rebuild it with `make .venv/.installed` (or `pip install -e .`)"
 #: libmujoco's entry points the loop calls: the step and the thread-local log handler
 #: the bindings themselves install around each call.
 _ENTRY_POINTS = ("mj_step", "_mjPRIVATE_setTlsLogHandler", "_mjPRIVATE_getGlobalLogHandler")
@@ -58,7 +56,7 @@ def python_reference_selected() -> bool:
     bool
         True when ``TASROBOT_SERVO`` is ``python``.
     """
-    return os.environ.get(REFERENCE_ENV, "").strip().lower() == "python"
+    return builds.reference_selected(REFERENCE_ENV)
 
 
 @functools.cache
@@ -76,17 +74,7 @@ def compiled_module() -> ModuleType:
         Not built, built from a source whose SHA-256 differs from `SOURCE`'s, or for
         another MuJoCo's error log level.
     """
-    try:
-        _servo_loop = importlib.import_module("twin._servo_loop")
-    except ImportError as error:
-        raise ServoLoopBuildError(f"twin._servo_loop is not built ({error}): {_REBUILD}") from None
-    if SOURCE.is_file():
-        digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()
-        if digest != _servo_loop.SOURCE_SHA256:
-            raise ServoLoopBuildError(
-                f"twin._servo_loop ({_servo_loop.__file__}) was built from another "
-                f"{SOURCE} than the one there: {_REBUILD}"
-            )
+    _servo_loop = builds.load_checked("twin._servo_loop", SOURCE, ServoLoopBuildError)
     if _servo_loop.LOG_ERROR != int(mujoco.mjtLogLevel.mjLOG_ERROR):
         raise ServoLoopBuildError(
             f"twin._servo_loop catches MuJoCo errors at log level {_servo_loop.LOG_ERROR}, "

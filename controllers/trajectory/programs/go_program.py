@@ -195,17 +195,15 @@ def stream_segment_python(host, terms: list[list[float]], tout_ms: float) -> tup
 
     Parameters
     ----------
-    host
-        As :func:`stream_segment`.
+    host, tout_ms
+        As :func:`stream_segment` takes them.
     terms
         Three polynomials of :data:`SEGMENT_TERMS` terms each (Horner order, t in ms).
-    tout_ms
-        The segment's end time (ms since TIMST).
 
     Returns
     -------
     tuple
-        The number of command sets sent and whether ESC stopped the segment.
+        What :func:`stream_segment` returns.
     """
     positn, timrr, floor = host.positn, host.timrr, math.floor
     b0, b1, b2, b3, b4, b5 = terms[0]

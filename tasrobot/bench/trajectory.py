@@ -6,7 +6,9 @@
 * :func:`replay_command_sets_per_s` - GO's command generation (the inner loop
   :func:`controllers.trajectory.programs.stream_segment`: read the clock, evaluate three segment
   polynomials, send POSITN) against a host that only keeps the clock, so the figure is
-  the generator's own rate in joint-command sets per wall second. Target >= 10,000 (the
+  the generator's own rate in joint-command sets per wall second (the Python loop: a
+  host other than the twin's door runs it; on the twin the loop runs compiled,
+  docs/decisions.md#compiled-host-loop). Target >= 10,000 (the
   8088/8087 managed about 1,800/s, §6.5).
 * :func:`replay_cost_ratio` - the same replay against bare MuJoCo for the same simulated
   time, in CPU time: the median of repeats, each replay between two bare runs. Target

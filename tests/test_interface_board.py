@@ -286,3 +286,33 @@ def test_clock_joint_dacs_is_clock_register_of_the_three_dac_latches():
             fast.loads,
             fast.word,
         )
+
+
+def test_load_joint_dacs_of_several_sets_is_that_many_loads_ending_with_its_codes():
+    """``sets=k``: the state of k POSITN loads whose last has the codes given (registers,
+    DAC volts, pins, load count); refused outside :meth:`PPI8255.joint_dacs_ready`'s state,
+    where one set still goes through the general path."""
+    import random
+
+    rng = random.Random(9)
+    pairs = []
+    for _ in range(2):
+        board = InterfaceBoard(report_dac_loads=False)
+        board.power_on()
+        ppi = PPI8255(lambda: 0xFF, board.apply_word)
+        ppi.write(0x71F, 0x90)
+        pairs.append((ppi, board))
+    (p1, b1), (p2, b2) = pairs
+    assert p1.joint_dacs_ready()
+    for _ in range(50):
+        sets = [[rng.randrange(0x1000) for _ in range(3)] for _ in range(rng.randrange(1, 5))]
+        for codes in sets:
+            p1.load_joint_dacs(*codes)
+        p2.load_joint_dacs(*sets[-1], len(sets))
+        assert _state(p1, b1, []) == _state(p2, b2, []) and list(b1.dac_volts) == b2.dac_volts
+    b2.report_dac_loads = True  # a listener to call: not the short path's state
+    assert not p2.joint_dacs_ready()
+    with pytest.raises(ValueError, match="sets=2 needs joint_dacs_ready"):
+        p2.load_joint_dacs(1, 2, 3, 2)
+    p2.load_joint_dacs(1, 2, 3)
+    assert b2.registers[0:5:2] == [1, 2, 3]

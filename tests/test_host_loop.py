@@ -33,7 +33,7 @@ def _state(twin: Twin) -> dict:
         "registers": list(board.registers),
         "dac_volts": list(board.dac_volts),
         "loads": board.loads,
-        "word": (board.word, ppi.output_word()),
+        "word": (board.word, ppi.output_word(), ppi._b, ppi._c, ppi._last_word),
         "hazards": [h.to_dict() for h in twin.host.hazards],
         "damaged": arm.damaged,
     }

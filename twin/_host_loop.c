@@ -14,7 +14,9 @@
  * clock, so the copy moves; any other advance, and every call into Python, first hands
  * the clock over (`Twin.advance_from(t, cost)`, which validates it and serves what is
  * due) and the command sets sent since (`PPI8255.load_joint_dacs(b, s, e, sets)`: only
- * the last set's registers can be seen, the board counts every load). While the loop
+ * the last set's registers can be seen, the board counts every load). Before a lent
+ * board event (Twin.lease) only the three DAC volts the board reads are written, as the
+ * short path writes them (`DAC_VOLTS[code]` into `InterfaceBoard.dac_volts`). While the loop
  * runs, nothing else runs, so nothing can see the registers or change a source in
  * between: a conversion (ADIN) is made once per hand-over, and POSITN's short path
  * (`PPI8255.joint_dacs_ready`) is asked once. What the C does not model (a code out of
@@ -44,6 +46,8 @@ enum {
     K_ADC,     /* LabMaster.adc */
     K_READY,   /* PPI8255.joint_dacs_ready */
     K_LOAD,    /* PPI8255.load_joint_dacs */
+    K_VOLTS,   /* InterfaceBoard.dac_volts, the live list the board's servo reads */
+    K_TABLE,   /* interface_board.DAC_VOLTS, a code's volts */
     N_KEPT
 };
 /* The costs, as the Python objects Host's routines hand to Twin.advance. */
@@ -157,11 +161,19 @@ static int give_back(Door *D) {
     return -1;
 }
 
+/* The three DAC volts of the last command set sent, as the short path's load writes them
+ * (the rest of the loads at the hand-over): what the board's events read. */
+static void write_dacs(Door *D) {
+    long codes[3] = {D->pb, D->ps, D->pe};
+    for (int j = 0; j < 3; j++)
+        PyList_SetItem(D->kept[K_VOLTS], j, Py_NewRef(PyTuple_GET_ITEM(D->kept[K_TABLE], codes[j])));
+}
+
 /* Twin.advance's board-only stretch to step `target` (Twin.lease): the board's events
  * through it, then the steps left, with the calls Twin.advance makes. */
 static int serve_lent(Door *D, long target) {
     if (D->nb <= target) {
-        if (flush(D)) return give_back(D);
+        if (D->pending) write_dacs(D);
         PyObject *r = PyObject_CallFunction(D->kept[K_SERVE], "ll", D->n, target + 1);
         if (r == NULL) return give_back(D);
         long last = PyLong_AsLong(r);
@@ -411,12 +423,17 @@ static void Door_dealloc(Door *D) {
 }
 
 /* Door(host, timer_starts, advance_from, lease, return_lease, serve, step, timrr, positn,
- * esc, adc, ready, load): built by twin.host_loop.build_door. */
+ * esc, adc, ready, load, dac_volts, DAC_VOLTS): built by twin.host_loop.build_door. */
 static int Door_init(Door *D, PyObject *args, PyObject *kwds) {
     PyObject *k[N_KEPT];
-    if (!PyArg_ParseTuple(args, "OO!OOOOOOOOOOO", &k[0], &PyDict_Type, &k[1], &k[2], &k[3],
-                          &k[4], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11], &k[12]))
+    if (!PyArg_ParseTuple(args, "OO!OOOOOOOOOOOO!O!", &k[0], &PyDict_Type, &k[1], &k[2], &k[3],
+                          &k[4], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11], &k[12],
+                          &PyList_Type, &k[13], &PyTuple_Type, &k[14]))
         return -1;
+    if (PyList_GET_SIZE(k[13]) != 3 || PyTuple_GET_SIZE(k[14]) != 4096) {
+        PyErr_SetString(PyExc_ValueError, "need the three DAC volts and the 4096 codes' volts");
+        return -1;
+    }
     for (int i = 0; i < N_KEPT; i++) Py_XSETREF(D->kept[i], Py_NewRef(k[i]));
     D->pending = 0;
     return 0;

@@ -21,6 +21,7 @@ from pathlib import Path
 from types import ModuleType
 
 from twin import builds
+from twin.interface_board import DAC_VOLTS
 
 __all__ = [
     "REFERENCE_ENV",
@@ -84,4 +85,6 @@ def build_door(host):
         lab.adc,
         lab.ppi.joint_dacs_ready,
         lab.ppi.load_joint_dacs,
+        twin.interface.dac_volts,
+        DAC_VOLTS,
     )

@@ -1,10 +1,10 @@
-"""The build of the twin's compiled modules, `twin._servo_loop` (twin/_servo_loop.c) and
-`twin._joint_plant` (twin/_joint_plant.c).
+"""The build of the twin's compiled modules: `twin._servo_loop` (twin/_servo_loop.c),
+`twin._joint_plant` (twin/_joint_plant.c) and `twin._host_loop` (twin/_host_loop.c).
 
 Everything else is in pyproject.toml. Each module carries the SHA-256 of the source it was
-built from, so `twin.servo_loop` and `twin.joint_plant` can refuse a build older than the
-source beside it. The flags keep the C's floating point the reference's: ``-O2
--ffp-contract=off`` (no fused multiply-adds) and no ``-ffast-math``.
+built from, so `twin.compiled` can refuse a build older than the source beside it. The
+flags keep the C's floating point the reference's: ``-O2 -ffp-contract=off`` (no fused
+multiply-adds) and no ``-ffast-math``.
 """
 
 import hashlib
@@ -31,5 +31,6 @@ setup(
     ext_modules=[
         extension("_servo_loop", "SERVO_LOOP_SHA256"),
         extension("_joint_plant", "JOINT_PLANT_SHA256"),
+        extension("_host_loop", "HOST_LOOP_SHA256"),
     ]
 )

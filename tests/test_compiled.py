@@ -1,15 +1,17 @@
 """Tests of twin.compiled: the check of each compiled module against its source (the
-servo loop's and the grey-box joint plant's loaders), and the environment switch."""
+servo loop's, the grey-box joint plant's and the host loops' loaders), and the
+environment switch."""
 
 import sys
 
 import pytest
 
-from twin import compiled, joint_plant, servo_loop
+from twin import compiled, host_loop, joint_plant, servo_loop
 
 LOADERS = [
     (servo_loop, "twin._servo_loop", servo_loop.ServoLoopBuildError),
     (joint_plant, "twin._joint_plant", joint_plant.JointPlantBuildError),
+    (host_loop, "twin._host_loop", host_loop.HostLoopBuildError),
 ]
 
 

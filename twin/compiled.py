@@ -1,12 +1,14 @@
 """The twin's compiled modules: the one check of a build against its source (thesis §3.1
-and ch. 5 for the servo loop, §4.2 and §4.7 for the grey-box's joint plant).
+and ch. 5 for the servo loop, §4.2 and §4.7 for the grey-box's joint plant, §7.2 for
+the host loops).
 
 `setup.py` builds each C source beside it into a module that carries the source's SHA-256;
 `checked_module` imports one and refuses a missing build or one made from another source
 (one line naming the rebuild, never a quiet fall-back to the slower reference), and
 `environment_selects` reads the environment switch that picks a reference path instead
 (`twin.servo_loop`, docs/decisions.md#compiled-servo; `twin.joint_plant`,
-docs/decisions.md#greybox-compiled-plant).
+docs/decisions.md#greybox-compiled-plant; `twin.host_loop`,
+docs/decisions.md#compiled-host-loop).
 """
 
 from __future__ import annotations

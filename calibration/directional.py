@@ -160,9 +160,9 @@ def _twin_step(
     model_path: Path | None, joint: str, volts: float, fixture: bool
 ) -> StepCharacteristics:
     """One uncompensated step on a fresh twin, measured as the simulation is."""
-    from twin.system import Twin
+    from calibration.measured import fresh_twin
 
-    tw = Twin(model_path=model_path)
+    tw = fresh_twin(model_path)
     res = run_step_test(
         tw,
         joint=joint,
@@ -197,9 +197,9 @@ def _simulated_step(joint: str, volts: float) -> StepCharacteristics:
 
 
 def _saturations(model_path: Path | None, joint: str) -> tuple[float, float]:
-    from twin.system import Twin
+    from calibration.measured import fresh_twin
 
-    ch = Twin(model_path=model_path, powered=False, aligned=False).analog.channel(joint)
+    ch = fresh_twin(model_path, powered=False, aligned=False).analog.channel(joint)
     return float(ch.sat_pos_v), float(ch.sat_neg_v)
 
 

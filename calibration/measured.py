@@ -37,6 +37,8 @@ outwards to the tables' 0.1 s). A figure's
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -45,12 +47,15 @@ import numpy as np
 
 import thesis
 from calibration.figure import Figure
-from twin.arm import DC_JOINTS, Arm
+from twin.arm import DC_JOINTS, Arm, compile_arm_model
+from twin.mjcf.paths import scene_path
 
 __all__ = [
     "LIMIT_CYCLE_STARTS_V",
     "Source",
     "STEP_DURATION_S",
+    "compiled_model",
+    "fresh_twin",
     "deadspace_figures",
     "gravity_figures",
     "identification_figures",
@@ -95,14 +100,56 @@ def rise_band_s(joint: str) -> tuple[float, float]:
     return math.floor(8.0 * min(a, b) + 1e-9) / 10.0, math.ceil(12.0 * max(a, b) - 1e-9) / 10.0
 
 
+@functools.lru_cache(maxsize=4)
+def _compiled(path: str, texts: tuple[str, str]):
+    """The arm model compiled from ``path`` (``texts``: the scene's and its
+    ``tasrobot0.xml``'s, the key that tells one candidate written there from the next)."""
+    return compile_arm_model(path)
+
+
+def compiled_model(model_path: Path | None):
+    """A copy of the arm model of the scene ``model_path`` (`twin.arm.compile_arm_model`),
+    compiled once per process and text: every experiment on a worker builds its fresh
+    twins from it (an `twin.arm.Arm` edits the model it owns, so each gets its own copy).
+
+    Parameters
+    ----------
+    model_path
+        MJCF scene (its ``tasrobot0.xml`` beside it, as `calibration.write.candidate_scene`
+        writes them), None for the project's.
+
+    Returns
+    -------
+    mujoco.MjModel
+        A model of its own, equal to a fresh compile of the scene.
+    """
+    path = Path(model_path) if model_path is not None else scene_path()
+    texts = (path.read_text(), (path.parent / "tasrobot0.xml").read_text())
+    return copy.copy(_compiled(str(path), texts))
+
+
 def _arm(model_path: Path | None) -> Arm:
-    return Arm(model_path)
+    return Arm(model_path, model=compiled_model(model_path))
 
 
-def _twin(model_path: Path | None):
+def fresh_twin(model_path: Path | None, **options):
+    """A fresh `twin.system.Twin` of the scene ``model_path`` on a `compiled_model` copy.
+
+    Parameters
+    ----------
+    model_path
+        MJCF scene, None for the project's.
+    **options
+        `twin.system.Twin`'s keyword options (``powered``, ``aligned``, ...).
+
+    Returns
+    -------
+    twin.system.Twin
+        The same twin as ``Twin(model_path, **options)``.
+    """
     from twin.system import Twin
 
-    return Twin(model_path)
+    return Twin(model_path, model=compiled_model(model_path), **options)
 
 
 def ramp_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
@@ -148,7 +195,7 @@ def identification_record(model_path: Path | None, joint: str):
     """
     from identification.experiment import run_experiment, thesis_settings
 
-    return run_experiment(_twin(model_path), thesis_settings(joint))
+    return run_experiment(fresh_twin(model_path), thesis_settings(joint))
 
 
 def identification_record_figures(record) -> list[Figure]:
@@ -241,7 +288,7 @@ def _step(model_path: Path | None, joint: str, start_v: float, volts: float):
     lag = thesis.LAG_NETWORKS[joint]
     rest = 0.5 if start_v == 0.0 else START_REST_S
     return run_step_test(
-        _twin(model_path),
+        fresh_twin(model_path),
         joint=joint,
         volts=volts,
         start_v=start_v,
@@ -361,7 +408,7 @@ def step_run(model_path: Path | None, joint: str, start_v: float, volts: float):
 
 def step_join(model_path: Path | None, joint: str, runs: list) -> list[Figure]:
     """`step_figures` of one joint from its `step_grid` runs (in the grid's order)."""
-    kb = Arm(model_path).pot_v_per_rad(DC_JOINTS.index(joint)) * math.pi / 180.0
+    kb = _arm(model_path).pot_v_per_rad(DC_JOINTS.index(joint)) * math.pi / 180.0
     by_step = dict(zip(step_grid(), runs, strict=True))
     out = []
     for (start, volts), res in by_step.items():
@@ -405,9 +452,9 @@ def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fig
     )
 
     with tempfile.TemporaryDirectory() as work:
-        teach(EXAMPLE_SESSION, Path(work) / "PICK.DAT", overwrite=True)
+        teach(EXAMPLE_SESSION, Path(work) / "PICK.DAT", overwrite=True, twin=fresh_twin(None))
         _, _, job_path = compile_recording(Path(work) / "PICK.DAT")
-        result, _ = replay(job_path, twin=_twin(model_path), cycles=5, trace_rate_hz=50.0)
+        result, _ = replay(job_path, twin=fresh_twin(model_path), cycles=5, trace_rate_hz=50.0)
     s = result.summary
     # the project's replay bounds (§8.1 prints none): key, bound (deg), figure, band (deg)
     bounds = (

@@ -17,6 +17,10 @@ identification figures and the estimator's checks) are each a call on an :class:
 argument, the record's experiment: a map runs an :class:`Of` once however many calls
 take it (on Dask, a task the others depend on), so a plan of both sources runs the §4.7
 experiment once per joint.
+
+On Dask the tasks are handed out longest first (`LONGEST_FIRST`): a free worker takes
+the longest waiting experiment, so the short ones fill the end and both workers finish
+together (docs/decisions.md#calibration-in-a-minute).
 """
 
 from __future__ import annotations
@@ -25,10 +29,11 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from calibration import estimator_checks, measured
+from calibration import directional, estimator_checks, measured
 from calibration.figure import Figure
 
 __all__ = [
+    "LONGEST_FIRST",
     "ON_RECORD",
     "WHOLE_ARM",
     "Call",
@@ -39,6 +44,7 @@ __all__ = [
     "serial_map",
     "serial_runs",
     "dask_map",
+    "priority",
 ]
 
 #: A call: a picklable function and its arguments (any of them an :class:`Of`).
@@ -51,6 +57,37 @@ ON_RECORD: dict[measured.Source, Callable] = {
     measured.identification_figures: measured.identification_record_figures,
     estimator_checks.measure_figures: estimator_checks.record_figures,
 }
+
+#: The experiments' functions from the longest to the shortest, as each runs alone
+#: (docs/measurements/profiles.md, "Calibration check"); the §4.7 experiment first, since
+#: its analyses wait for it. A function not listed comes after them all.
+LONGEST_FIRST: tuple[Callable, ...] = (
+    measured.identification_record,
+    measured.replay_figures,
+    directional.measure_figures,
+    measured.step_run,
+    estimator_checks.record_figures,
+    measured.identification_record_figures,
+    measured.deadspace_figures,
+    measured.ramp_figures,
+    measured.gravity_figures,
+)
+
+
+def priority(fn: Callable) -> int:
+    """``fn``'s Dask priority by `LONGEST_FIRST` (higher runs first; 0 unlisted).
+
+    Parameters
+    ----------
+    fn
+        An experiment's function.
+
+    Returns
+    -------
+    int
+        From ``len(LONGEST_FIRST)`` (the longest) down to 1; 0 for a function not listed.
+    """
+    return len(LONGEST_FIRST) - LONGEST_FIRST.index(fn) if fn in LONGEST_FIRST else 0
 
 
 @dataclass(frozen=True)
@@ -218,7 +255,8 @@ def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> 
 
 
 def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[list[Call]], list]:
-    """A map running each call as a task on ``client``'s cluster.
+    """A map running each call as a task on ``client``'s cluster, longest first
+    (:func:`priority`; an :class:`Of`'s task by its own function).
 
     Parameters
     ----------
@@ -239,10 +277,13 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
 
         def future(of: Of):
             if of not in memo:
-                memo[of] = client.submit(_call, of.fn, of.args, pure=False)
+                memo[of] = client.submit(
+                    _call, of.fn, of.args, pure=False, priority=priority(of.fn)
+                )
             return memo[of]
 
         tasks = [(fn, _resolved(args, future)) for fn, args in calls]
-        return map_ordered(client, _call, tasks, done=done)
+        ranks = [priority(fn) for fn, _ in calls]
+        return map_ordered(client, _call, tasks, done=done, priorities=ranks)
 
     return run

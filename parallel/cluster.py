@@ -174,12 +174,14 @@ def map_ordered(
     args: Sequence[tuple],
     *,
     done: Callable[[int], None] | None = None,
+    priorities: Sequence[int] | None = None,
 ) -> list:
     """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
 
     The tasks are submitted at once (``pure=False``: each runs, none is taken from a
     cache) and their results returned in the order of ``args``; the first task that
-    raised re-raises here, after the rest are cancelled.
+    raised re-raises here, after the rest are cancelled. A free worker takes the waiting
+    task of the highest priority, the earliest submitted among equals.
 
     Parameters
     ----------
@@ -191,6 +193,8 @@ def map_ordered(
         One argument tuple per call.
     done
         ``done(1)`` as each task finishes (a progress bar's update).
+    priorities
+        One Dask priority per call (higher runs first), or None: all equal.
 
     Returns
     -------
@@ -199,7 +203,10 @@ def map_ordered(
     """
     from distributed import as_completed
 
-    futures = [client.submit(fn, *a, pure=False) for a in args]
+    ranks = [0] * len(args) if priorities is None else list(priorities)
+    if len(ranks) != len(args):
+        raise ValueError(f"{len(ranks)} priorities for {len(args)} calls")
+    futures = [client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks)]
     try:
         for future in as_completed(futures):
             future.result()  # re-raises a task's exception

@@ -203,10 +203,10 @@ def map_ordered(
     """
     from distributed import as_completed
 
-    ranks = [0] * len(args) if priorities is None else list(priorities)
-    if len(ranks) != len(args):
-        raise ValueError(f"{len(ranks)} priorities for {len(args)} calls")
-    futures = [client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks)]
+    ranks = [0] * len(args) if priorities is None else priorities
+    futures = [
+        client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks, strict=True)
+    ]
     try:
         for future in as_completed(futures):
             future.result()  # re-raises a task's exception

@@ -46,6 +46,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
+from typing import NamedTuple
 
 from scipy.optimize import minimize_scalar
 
@@ -60,6 +61,8 @@ from calibration.parameters import (
     MotorParams,
     derive,
     free_vector,
+    params_of_model,
+    recover,
     with_free,
 )
 from calibration.write import candidate_scene, model_text, render
@@ -71,10 +74,12 @@ __all__ = [
     "JointFit",
     "OBJECTIVE_ONLY",
     "POLE_BAND",
+    "SETTLED_SHARE",
     "REPORT_SOURCES",
     "START",
     "calibrate",
     "correct",
+    "settled",
     "fit_joint",
     "joint_constants",
     "motor_params",
@@ -341,6 +346,172 @@ class _Search:
             pass
 
 
+#: A fixed-point step is settled when it moves every inverted parameter by less than
+#: this share of the band of the figure it inverts (k 5 %, T3 and T4 10 %, D and Vd
+#: 15 %): the figure moves by less than a fifth of its band, below the spread of the
+#: iteration itself (docs/decisions.md#calibration-in-a-minute).
+SETTLED_SHARE = 0.2
+#: Each inverted parameter and the prefix of the figures it is inverted from.
+_INVERTED = (("k", "k"), ("t3_s", "T3"), ("t4_s", "T4"), ("peak_v", "D"), ("r_ohm", "Vd"))
+
+
+def _inverted_value(design: JointDesign, name: str) -> float:
+    return design.friction.peak_v if name == "peak_v" else getattr(design, name)
+
+
+def settled(old: JointDesign, new: JointDesign, figures: list[Figure]) -> bool:
+    """Whether the fixed-point step ``old`` -> ``new`` (:func:`correct` on ``figures``)
+    moves every inverted parameter by less than `SETTLED_SHARE` of its figure's band.
+
+    Parameters
+    ----------
+    old, new
+        The design before and after the step.
+    figures
+        The figures the step read (their ``scale`` over the thesis's value: the band).
+
+    Returns
+    -------
+    bool
+        True when the step is within the share for every parameter with figures.
+    """
+    for name, prefix in _INVERTED:
+        bands = [
+            f.scale / abs(f.thesis)
+            for f in figures
+            if f.key.startswith(f"{prefix}.{old.joint}") and f.thesis != 0.0
+        ]
+        a, b = _inverted_value(old, name), _inverted_value(new, name)
+        if bands and abs(b / a - 1.0) > SETTLED_SHARE * min(bands):
+            return False
+    return True
+
+
+class _Scored(NamedTuple):
+    """An evaluated design: its objective, the design, its MJCF numbers and figures."""
+
+    objective: float
+    design: JointDesign
+    params: MotorParams
+    figures: list[Figure]
+
+
+class _Evaluator:
+    """Full evaluations (every figure of `FIT_SOURCES`) of one joint's designs, several
+    at once through one map (side by side on a cluster); a design equal to the model's
+    own is measured on the model's own text (`params_of_model`: byte for byte)."""
+
+    def __init__(self, joint, base_text, constants, folder, run, progress, own):
+        self.joint, self.base_text, self.constants = joint, base_text, constants
+        self.folder, self.run, self.progress = folder, run, progress
+        self.own = own  # (design, MotorParams) of the model as it is
+        self.seen: dict[str, list[Figure]] = {}
+        self.evaluations = 0
+
+    def params(self, design: JointDesign) -> MotorParams:
+        own_design, own_params = self.own
+        return own_params if design == own_design else motor_params(design, self.constants)
+
+    def __call__(self, designs: list[JointDesign]) -> list[_Scored]:
+        qs = [self.params(d) for d in designs]
+        texts = [render(self.base_text, self.joint, q) for q in qs]
+        new = [t for t in dict.fromkeys(texts) if t not in self.seen]
+        groups = [
+            plans.plan(
+                FIT_SOURCES,
+                candidate_scene(t, self.folder / f"c{len(self.seen) + i}"),
+                (self.joint,),
+            )
+            for i, t in enumerate(new)
+        ]
+        for text, figures in zip(new, plans.measure_each(groups, self.run), strict=True):
+            self.seen[text] = figures
+        self.evaluations += len(designs)
+        if self.progress is not None:
+            self.progress(len(designs))
+        return [
+            _Scored(objective(self.seen[t]), d, q, list(self.seen[t]))
+            for d, q, t in zip(designs, qs, texts, strict=True)
+        ]
+
+
+def _with_fitted(design: JointDesign, value: float) -> JointDesign:
+    x = free_vector(design)
+    x[list(FREE).index(FITTED[design.joint][0])] = float(value)
+    return with_free(design, x)
+
+
+def _probe(evaluate: _Evaluator, best: _Scored, budget: int) -> _Scored:
+    """The joint's `FITTED` parameter walked from ``best``: both neighbours `XATOL` away
+    side by side, then onwards in the better one's direction, doubling the step, while
+    the objective falls (at most ``budget`` evaluations); the best seen."""
+    name = FITTED[best.design.joint][0]
+    b = FREE[name]
+    v = free_vector(best.design)[list(FREE).index(name)]
+    values = [x for x in (v - XATOL, v + XATOL) if b.lo <= x <= b.hi]
+    tried = evaluate([_with_fitted(best.design, x) for x in values])
+    step, n = XATOL, len(tried)
+    while tried and n < budget:
+        i = min(range(len(tried)), key=lambda k: tried[k].objective)
+        if not tried[i].objective < best.objective:
+            break
+        direction = math.copysign(1.0, values[i] - v)
+        best, v, step = tried[i], values[i], 2.0 * step
+        values = [min(max(v + direction * step, b.lo), b.hi)]
+        if values[0] == v:
+            break
+        tried, n = evaluate([_with_fitted(best.design, values[0])]), n + 1
+    return best
+
+
+def _own_design(joint: str, base_text: str, constants, folder: Path):
+    """The design and MJCF numbers ``base_text`` holds for ``joint`` (`recover`)."""
+    model = measured.compiled_model(candidate_scene(base_text, folder / "own"))
+    q = params_of_model(model, joint)
+    return recover(joint, q, j_link=constants[0], pot_v_per_rad=constants[1]), q
+
+
+def _warm_fit(joint, base_text, constants, folder, run, rounds, budget, progress) -> tuple:
+    """The fit from the model's own numbers: its figures; then per round a fixed-point
+    step unless it is `settled`, and a :func:`_probe` of the `FITTED` parameter; done at
+    the first round that moves nothing. Returns the best design seen (`_Scored`) and
+    the evaluations."""
+    own = _own_design(joint, base_text, constants, folder)
+    evaluate = _Evaluator(joint, base_text, constants, folder, run, progress, own)
+    best = latest = evaluate([own[0]])[0]
+    for _ in range(rounds):
+        moved = False
+        step = correct(latest.design, latest.figures)
+        if not settled(latest.design, step, latest.figures):
+            latest, moved = evaluate([step])[0], True
+            best = latest if latest.objective < best.objective else best
+        if FITTED[joint]:
+            probed = _probe(evaluate, latest, budget)
+            moved = moved or probed is not latest
+            latest = probed
+            best = latest if latest.objective < best.objective else best
+        if not moved:
+            break
+    return best, evaluate.evaluations
+
+
+def _cold_fit(joint, base_text, constants, folder, run, rounds, budget, progress) -> tuple:
+    """The fit from `START` (:func:`fit_joint`'s ``from_scratch``); returns the design, its
+    figures and the evaluations."""
+    design, evaluations, seen = start_design(joint), 0, {}
+    for _ in range(rounds):
+        search = _Search(design, base_text, constants, folder, budget + 1, progress, run, seen)
+        design = correct(design, search.evaluate(design, step=True))
+        search.design = design  # the search starts from the step
+        search.run()
+        evaluations += search.evaluations
+        design = search.best[1] if search.best else design
+    last = _Search(design, base_text, constants, folder, 2, progress, run, seen)
+    last.evaluate(correct(design, last.evaluate(design)))
+    _, design, figures = last.best  # the step is kept unless it raises the objective
+    return design, figures, evaluations + last.evaluations
+
+
 def fit_joint(
     joint: str,
     *,
@@ -349,35 +520,37 @@ def fit_joint(
     budget: int = 8,
     progress: Progress | None = None,
     run: Runner = plans.serial_map,
+    from_scratch: bool = False,
 ) -> JointFit:
-    """Calibrate one joint from `START`: ``rounds`` of (fixed-point step, a search of the
-    base static level with at most ``budget`` evaluations, keeping the best design it
-    saw), then a last fixed-point step, kept unless it raises the objective (on the
-    elbow it tipped the −5 V overshoot past its bound by one ADC code). Each evaluation's
-    experiments go through ``run`` (`calibration.plan`: here, or as Dask tasks)."""
+    """Calibrate one joint from the numbers ``base_text`` holds for it (default): its
+    figures, then up to ``rounds`` of (a fixed-point step unless `settled`, a walk of
+    the `FITTED` parameter of at most ``budget`` evaluations from `XATOL` away), done
+    when a round moves nothing; a model already calibrated keeps its numbers, byte for
+    byte. ``from_scratch``: from `START`, ``rounds`` of (fixed-point step, a search of
+    the base static level over its whole bound with at most ``budget`` evaluations,
+    keeping the best design it saw), then a last fixed-point step, kept unless it raises
+    the objective (on the elbow it tipped the −5 V overshoot past its bound by one ADC
+    code). Each evaluation's experiments go through ``run`` (`calibration.plan`: here,
+    or as Dask tasks)."""
     if joint not in DC_JOINTS:
         raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     t0 = time.perf_counter()
     base_text = model_text() if base_text is None else base_text
     constants = joint_constants(joint)
-    design, evaluations, seen = start_design(joint), 0, {}
+    args = (joint, base_text, constants)
     with tempfile.TemporaryDirectory(prefix=f"calibrate-{joint}-") as tmp:
-        folder = Path(tmp)
-        for _ in range(rounds):
-            search = _Search(design, base_text, constants, folder, budget + 1, progress, run, seen)
-            design = correct(design, search.evaluate(design, step=True))
-            search.design = design  # the search starts from the step
-            search.run()
-            evaluations += search.evaluations
-            design = search.best[1] if search.best else design
-        last = _Search(design, base_text, constants, folder, 2, progress, run, seen)
-        last.evaluate(correct(design, last.evaluate(design)))
-        _, design, figures = last.best  # the step is kept unless it raises the objective
-        evaluations += last.evaluations
+        if from_scratch:
+            design, figures, evaluations = _cold_fit(
+                *args, Path(tmp), run, rounds, budget, progress
+            )
+            params = motor_params(design, constants)
+        else:
+            best, evaluations = _warm_fit(*args, Path(tmp), run, rounds, budget, progress)
+            design, params, figures = best.design, best.params, best.figures
     return JointFit(
         joint,
         design,
-        motor_params(design, constants),
+        params,
         tuple(figures),
         objective(figures),
         evaluations,
@@ -400,13 +573,15 @@ def calibrate(
     progress: Progress | None = None,
     report_sources: tuple[measured.Source, ...] = REPORT_SOURCES,
     base_text: str | None = None,
+    from_scratch: bool = False,
 ) -> Calibration:
-    """Fit ``joints`` from `START`, ``passes`` times, each pass with the other joints at
-    the numbers of the pass before (the first: at those of ``base_text``, default the
-    project's MJCF); render them into the model text and measure the whole-arm figures on
-    the result. With ``workers`` > 1 every experiment is a task on an embedded Dask
-    cluster of that many processes (`parallel.cluster`), the joints' fits side by side:
-    the same figures as on one, sooner."""
+    """Fit ``joints`` (:func:`fit_joint`: from the model's numbers, or ``from_scratch``
+    from `START`), ``passes`` times, each pass with the other joints at the numbers of
+    the pass before (the first: at those of ``base_text``, default the project's MJCF);
+    render them into the model text and measure the whole-arm figures on the result.
+    With ``workers`` > 1 every experiment is a task on an embedded Dask cluster of that
+    many processes (`parallel.cluster`), the joints' fits side by side: the same figures
+    as on one, sooner."""
     for joint in joints:
         if joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
@@ -415,7 +590,7 @@ def calibrate(
     text = model_text() if base_text is None else base_text
     with _runner(workers) as run:
         for _ in range(passes):
-            fits = _run_fits(joints, text, run, rounds, budget, progress)
+            fits = _run_fits(joints, text, run, rounds, budget, progress, from_scratch)
             for fit in fits:
                 text = render(text, fit.joint, fit.params)
         with tempfile.TemporaryDirectory(prefix="calibrate-arm-") as tmp:
@@ -450,7 +625,7 @@ def _runner(workers: int, done: Progress | None = None) -> Iterator[Runner]:
         yield plans.dask_map(client, done)
 
 
-def _run_fits(joints, base_text, run, rounds, budget, progress) -> list[JointFit]:
+def _run_fits(joints, base_text, run, rounds, budget, progress, from_scratch) -> list[JointFit]:
     """Each joint's fit; beside each other (threads handing their tasks to ``run``) unless
     ``run`` is the serial map."""
     report = progress
@@ -463,7 +638,13 @@ def _run_fits(joints, base_text, run, rounds, budget, progress) -> list[JointFit
 
     def one(joint: str) -> JointFit:
         return fit_joint(
-            joint, base_text=base_text, rounds=rounds, budget=budget, progress=report, run=run
+            joint,
+            base_text=base_text,
+            rounds=rounds,
+            budget=budget,
+            progress=report,
+            run=run,
+            from_scratch=from_scratch,
         )
 
     if run is plans.serial_map or len(joints) == 1:

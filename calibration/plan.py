@@ -41,6 +41,7 @@ __all__ = [
     "Part",
     "plan",
     "measure",
+    "measure_each",
     "serial_map",
     "serial_runs",
     "dask_map",
@@ -188,13 +189,36 @@ def measure(parts: Sequence[Part], run: Callable[[list[Call]], list]) -> list[Fi
     list of Figure
         The parts' figures, in the parts' order.
     """
-    calls = [c for p in parts for c in p.calls]
+    return measure_each([parts], run)[0]
+
+
+def measure_each(
+    groups: Sequence[Sequence[Part]], run: Callable[[list[Call]], list]
+) -> list[list[Figure]]:
+    """:func:`measure` of several plans through one ``run`` (on a cluster, side by side).
+
+    Parameters
+    ----------
+    groups
+        Plans (each a sequence of :class:`Part`).
+    run
+        ``run(calls) -> results`` in the calls' order.
+
+    Returns
+    -------
+    list of list of Figure
+        Each plan's figures, in the plans' order.
+    """
+    calls = [c for parts in groups for p in parts for c in p.calls]
     results = run(calls)
-    out: list[Figure] = []
+    out: list[list[Figure]] = []
     i = 0
-    for p in parts:
-        out.extend(p.join(results[i : i + len(p.calls)]))
-        i += len(p.calls)
+    for parts in groups:
+        figures: list[Figure] = []
+        for p in parts:
+            figures.extend(p.join(results[i : i + len(p.calls)]))
+            i += len(p.calls)
+        out.append(figures)
     return out
 
 

@@ -34,6 +34,59 @@ def test_correct_scales_each_inverted_parameter_by_its_figure() -> None:
     assert new.friction.static_v == d.friction.static_v  # fitted, not inverted
 
 
+def test_a_step_is_settled_within_a_fifth_of_its_figures_band() -> None:
+    """k's figures have a 10 % band here: a 1.5 % step of k is settled, a 2.5 % one is
+    not; a parameter no figure reads (T3 here) is settled whatever it moves."""
+    from dataclasses import replace
+
+    d = fit.start_design("shoulder")
+    figures = [_fig("k.shoulder.up", 0.65, 0.64), _fig("k.shoulder.down", 0.665, 0.66)]
+    assert fit.settled(d, replace(d, k=d.k * 1.015, t3_s=2 * d.t3_s), figures)
+    assert not fit.settled(d, replace(d, k=d.k * 1.025), figures)
+    assert not fit.settled(d, replace(d, k=d.k / 1.025), figures)
+
+
+class _Parabola:
+    """A stand-in evaluator: the objective is (static level - 2.3 V)², no experiment."""
+
+    def __init__(self):
+        self.values: list[float] = []
+
+    def __call__(self, designs):
+        out = []
+        for d in designs:
+            v = d.friction.static_v
+            self.values.append(round(v, 6))
+            out.append(fit._Scored((v - 2.3) ** 2, d, None, []))
+        return out
+
+
+@pytest.mark.parametrize(
+    "start, visited, found",
+    [
+        (2.3, [2.28, 2.32], 2.3),  # at its minimum: both neighbours, side by side, and no more
+        (2.0, [1.98, 2.02, 2.06, 2.14, 2.3, 2.62], 2.3),  # walks, doubling, past the minimum
+    ],
+)
+def test_the_probe_walks_the_fitted_level_while_the_objective_falls(start, visited, found):
+    evaluate = _Parabola()
+    d = fit._with_fitted(fit.start_design("elbow"), start)
+    best = fit._probe(evaluate, evaluate([d])[0], budget=8)
+    assert evaluate.values[1:] == pytest.approx(visited)
+    assert best.design.friction.static_v == pytest.approx(found)
+
+
+def test_the_fit_of_a_calibrated_model_keeps_its_numbers_byte_for_byte(monkeypatch) -> None:
+    """The fit from the model's own numbers (cheap sources: the ramps, the dead-space and
+    gravity): one evaluation, its step settled, the MJCF text as it was (its numbers
+    read back, not derived again: a derived elbow differs in the sixth digit)."""
+    sources = (measured.ramp_figures, measured.deadspace_figures, measured.gravity_figures)
+    monkeypatch.setattr(fit, "FIT_SOURCES", sources)
+    cal = fit.calibrate(("shoulder",), workers=1, report_sources=())
+    assert cal.fits[0].evaluations == 1
+    assert cal.text == fit.model_text()
+
+
 def test_correct_ignores_a_failed_measurement() -> None:
     d = fit.start_design("elbow")
     new = fit.correct(d, [_fig("T3.elbow", 0.01, float("nan"))])
@@ -47,9 +100,12 @@ def test_every_source_has_the_registry_signature() -> None:
 
 
 def test_a_small_fit_runs_end_to_end_and_renders_the_joint(monkeypatch) -> None:
-    """Two experiment sets on the elbow (rounds 0): the fit's plumbing, not its result."""
+    """Two experiment sets on the elbow from scratch (rounds 0): the fit's plumbing, not
+    its result."""
     monkeypatch.setattr(fit, "FIT_SOURCES", (measured.ramp_figures, measured.deadspace_figures))
-    cal = fit.calibrate(("elbow",), workers=1, rounds=0, budget=1, report_sources=())
+    cal = fit.calibrate(
+        ("elbow",), workers=1, rounds=0, budget=1, report_sources=(), from_scratch=True
+    )
     (elbow,) = cal.fits
     assert elbow.evaluations == 2 and {f.key for f in elbow.figures} == {
         "k.elbow.up",
@@ -164,7 +220,7 @@ def test_a_calibration_from_scratch_reproduces_the_committed_mjcf() -> None:
     """The whole fit from `fit.START` (about 3-6 minutes on two cores), one pass with the
     other joints at the committed numbers: every MJCF number of every DC joint within
     `REBUILD_REL` of the committed one, every figure in its band but the known ones."""
-    cal = fit.calibrate(DC_JOINTS, workers=2, passes=1, report_sources=())
+    cal = fit.calibrate(DC_JOINTS, workers=2, passes=1, report_sources=(), from_scratch=True)
     committed = Arm().model
     for joint_fit in cal.fits:
         q, again = params_of_model(committed, joint_fit.joint), joint_fit.params

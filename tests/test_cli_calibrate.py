@@ -79,6 +79,7 @@ def test_check_json_gives_every_figure_with_thesis_twin_and_residual(capsys) -> 
         (["--workers", "0"], "--workers"),
         (["--passes", "0"], "--passes"),
         (["--check", "--write"], "--check"),
+        (["--check", "--from-scratch"], "--from-scratch"),
         (["--overwrite"], "--write"),
     ],
 )
@@ -86,6 +87,22 @@ def test_bad_options_are_one_line_and_exit_2(argv, says, capsys) -> None:
     assert main(["calibrate", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0] and err[0].startswith("tasrobot calibrate: error:")
+
+
+@pytest.mark.parametrize("flag, from_scratch", [([], False), (["--from-scratch"], True)])
+def test_the_fit_starts_from_the_model_unless_from_scratch(monkeypatch, flag, from_scratch):
+    """The command hands ``--from-scratch`` to the fit (the fit itself: test_calibration_fit)."""
+    from calibration import fit
+
+    seen = []
+
+    def calibrate(joints, **kw):
+        seen.append(kw["from_scratch"])
+        return fit.Calibration("", (), ())
+
+    monkeypatch.setattr(fit, "calibrate", calibrate)
+    assert main(["calibrate", "--joint", "elbow", "--json", *flag]) == 0
+    assert seen == [from_scratch]
 
 
 def test_unknown_joint_exits_2(capsys) -> None:

@@ -1,13 +1,15 @@
 """``tasrobot calibrate``: fit the DC joints of the MJCF to every figure the thesis measured.
 
-    tasrobot calibrate [--joint J] [--check] [--rounds R] [--budget N] [--passes P] [--workers W]
-                       [--write [--out FILE] [--overwrite]] [--json]
+    tasrobot calibrate [--joint J] [--check] [--from-scratch] [--rounds R] [--budget N]
+                       [--passes P] [--workers W] [--write [--out FILE] [--overwrite]] [--json]
 
 Runs the one calibration of `calibration.fit` (Tables 5.2-2, 5.3-1, 5.4-1, 5.5-6, eqs
 4.7-5, §8.1, the replay's goal accuracy and repeatability) and prints each figure beside
 the thesis's value with the twin's and the residual in units of its band, then each
-joint's fitted design and MJCF numbers. ``--check`` measures the figures of the model as
-it is, without fitting. The MJCF is written only with ``--write`` (to
+joint's fitted design and MJCF numbers. The fit starts from the model's own numbers (a
+calibrated model keeps them, byte for byte); ``--from-scratch`` starts it from the
+thesis's plant and searches the whole bound. ``--check`` measures the figures of the
+model as it is, without fitting. The MJCF is written only with ``--write`` (to
 ``models/tasrobot0.xml`` unless ``--out``; an existing file needs ``--overwrite``, and is
 claimed before the work starts).
 """
@@ -38,6 +40,12 @@ def add_arguments(p) -> None:
         "--check",
         action="store_true",
         help="measure the figures of the model as it is, without fitting",
+    )
+    p.add_argument(
+        "--from-scratch",
+        action="store_true",
+        help="fit from the thesis's plant and the project's starting constants, not from "
+        "the model's own numbers (the whole search: minutes)",
     )
     p.add_argument(
         "--rounds",
@@ -79,6 +87,8 @@ def _check(args) -> tuple[str, ...]:
     check_range("--workers", args.workers, 1, 3)
     if args.check and args.write:
         raise ValueError("--check measures the model as it is: it has nothing to --write")
+    if args.check and args.from_scratch:
+        raise ValueError("--check measures the model as it is: it fits nothing --from-scratch")
     if (args.out is not None or args.overwrite) and not args.write:
         raise ValueError("--out and --overwrite go with --write")
     joints = tuple(dict.fromkeys(args.joint or DC_JOINTS))
@@ -181,6 +191,7 @@ def _run(args, joints, target) -> int:
                 budget=args.budget,
                 passes=args.passes,
                 progress=bar.update,
+                from_scratch=args.from_scratch,
             )
             bar.update(total)
     written = target.write_text(cal.text) if target is not None else None

@@ -74,6 +74,7 @@ __all__ = [
     "JointFit",
     "OBJECTIVE_ONLY",
     "POLE_BAND",
+    "PROBE_GAIN",
     "SETTLED_SHARE",
     "REPORT_SOURCES",
     "START",
@@ -351,6 +352,12 @@ class _Search:
 #: 15 %): the figure moves by less than a fifth of its band, below the spread of the
 #: iteration itself (docs/decisions.md#calibration-in-a-minute).
 SETTLED_SHARE = 0.2
+#: A walk of the fitted parameter (:func:`_probe`) takes a neighbour only when it lowers the
+#: objective by more than this: a weight-1 figure crossing its whole band. Less is the
+#: objective's own bumpiness, an ADC code of an overshoot or a stick-slip event (the
+#: committed elbow's neighbours `XATOL` away score within a tenth of it), which a walk
+#: would otherwise follow off a calibrated model (docs/decisions.md#calibration-in-a-minute).
+PROBE_GAIN = 1.0
 #: Each inverted parameter and the prefix of the figures it is inverted from.
 _INVERTED = (("k", "k"), ("t3_s", "T3"), ("t4_s", "T4"), ("peak_v", "D"), ("r_ohm", "Vd"))
 
@@ -444,7 +451,8 @@ def _with_fitted(design: JointDesign, value: float) -> JointDesign:
 def _probe(evaluate: _Evaluator, best: _Scored, budget: int) -> _Scored:
     """The joint's `FITTED` parameter walked from ``best``: both neighbours `XATOL` away
     side by side, then onwards in the better one's direction, doubling the step, while
-    the objective falls (at most ``budget`` evaluations); the best seen."""
+    the objective falls by more than `PROBE_GAIN` (at most ``budget`` evaluations); the
+    best taken."""
     name = FITTED[best.design.joint][0]
     b = FREE[name]
     v = free_vector(best.design)[list(FREE).index(name)]
@@ -453,7 +461,7 @@ def _probe(evaluate: _Evaluator, best: _Scored, budget: int) -> _Scored:
     step, n = XATOL, len(tried)
     while tried and n < budget:
         i = min(range(len(tried)), key=lambda k: tried[k].objective)
-        if not tried[i].objective < best.objective:
+        if not tried[i].objective < best.objective - PROBE_GAIN:
             break
         direction = math.copysign(1.0, values[i] - v)
         best, v, step = tried[i], values[i], 2.0 * step

@@ -81,13 +81,14 @@ def priority(fn: Callable) -> int:
     Parameters
     ----------
     fn
-        An experiment's function.
+        An experiment's function (a wrapper of one: its ``__wrapped__``).
 
     Returns
     -------
     int
         From ``len(LONGEST_FIRST)`` (the longest) down to 1; 0 for a function not listed.
     """
+    fn = getattr(fn, "__wrapped__", fn)
     return len(LONGEST_FIRST) - LONGEST_FIRST.index(fn) if fn in LONGEST_FIRST else 0
 
 

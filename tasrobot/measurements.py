@@ -36,7 +36,12 @@ from pathlib import Path
 import thesis
 from files import write_text
 from records import Record
-from tasrobot import measure_control, measure_coverage, measure_structures
+from tasrobot import (
+    measure_calibration_time,
+    measure_control,
+    measure_coverage,
+    measure_structures,
+)
 from tasrobot.bench import profiles
 
 __all__ = [
@@ -1128,6 +1133,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("fidelity", "The thesis reproduced: chs 3-7 item by item", _fidelity),
     Topic("coverage", "Identification on altered plants: coverage", measure_coverage.measure),
     Topic("structures", "Structures chosen on the frictionless joints", measure_structures.measure),
+    Topic("calibration_time", "Where calibrate's time goes", measure_calibration_time.measure),
 )
 
 

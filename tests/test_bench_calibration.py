@@ -33,3 +33,20 @@ def test_the_check_on_two_workers_is_the_check_on_one():
         return json.dumps([f.to_dict() for f in fit.check(("elbow",), workers=workers).figures])
 
     assert figures(2) == figures(1)
+
+
+def test_a_timed_call_stamps_its_run_and_unwraps_a_stamped_argument():
+    """What `check_timeline` runs on the workers: the result with its CPU and wall, a
+    shared record's stamp passed on as an input (the value to the function itself)."""
+    import operator
+    import os
+
+    from tasrobot.bench.calibration import Timed
+
+    first = Timed(operator.sub)(1.0, 3.0)
+    assert first.value == -2.0 and first.pid == os.getpid() and first.start <= first.end
+    assert first.name == "_operator.sub" and first.shown == "3.0" and first.cpu_s >= 0
+    second = Timed(operator.add)(first, 5.0)
+    assert second.value == 3.0 and second.inputs == (first,)
+    assert Timed(operator.add) == Timed(operator.add) != Timed(operator.neg)
+    assert hash(Timed(operator.add)) == hash(Timed(operator.add))

@@ -47,9 +47,11 @@ def test_a_step_is_settled_within_a_fifth_of_its_figures_band() -> None:
 
 
 class _Parabola:
-    """A stand-in evaluator: the objective is (static level - 2.3 V)², no experiment."""
+    """A stand-in evaluator: the objective is ``scale`` (static level - 2.3 V)², no
+    experiment."""
 
-    def __init__(self):
+    def __init__(self, scale: float):
+        self.scale = scale
         self.values: list[float] = []
 
     def __call__(self, designs):
@@ -57,19 +59,20 @@ class _Parabola:
         for d in designs:
             v = d.friction.static_v
             self.values.append(round(v, 6))
-            out.append(fit._Scored((v - 2.3) ** 2, d, None, []))
+            out.append(fit._Scored(self.scale * (v - 2.3) ** 2, d, None, []))
         return out
 
 
 @pytest.mark.parametrize(
-    "start, visited, found",
+    "scale, start, visited, found",
     [
-        (2.3, [2.28, 2.32], 2.3),  # at its minimum: both neighbours, side by side, and no more
-        (2.0, [1.98, 2.02, 2.06, 2.14, 2.3, 2.62], 2.3),  # walks, doubling, past the minimum
+        (1e4, 2.3, [2.28, 2.32], 2.3),  # at its minimum: both neighbours, side by side
+        (1e4, 2.0, [1.98, 2.02, 2.06, 2.14, 2.3, 2.62], 2.3),  # walks, doubling, past it
+        (1e3, 2.32, [2.30, 2.34], 2.32),  # a neighbour lower by less than PROBE_GAIN: stays
     ],
 )
-def test_the_probe_walks_the_fitted_level_while_the_objective_falls(start, visited, found):
-    evaluate = _Parabola()
+def test_the_probe_walks_the_fitted_level_while_the_objective_falls(scale, start, visited, found):
+    evaluate = _Parabola(scale)
     d = fit._with_fitted(fit.start_design("elbow"), start)
     best = fit._probe(evaluate, evaluate([d])[0], budget=8)
     assert evaluate.values[1:] == pytest.approx(visited)

@@ -100,3 +100,34 @@ def test_the_split_steps_give_step_figures(dask_scheduler):
     finally:
         client.close()
     assert there == measured.step_figures(None, ("elbow",))
+
+
+def test_the_longest_experiments_get_the_highest_priorities(monkeypatch):
+    """`plans.priority` follows `LONGEST_FIRST` (through a wrapper's ``__wrapped__``),
+    unlisted functions last; the dask map hands each call's and each Of's priority over."""
+    ranks = [plans.priority(fn) for fn in plans.LONGEST_FIRST]
+    assert ranks == sorted(ranks, reverse=True) and min(ranks) > 0 == plans.priority(len)
+    assert plans.priority(measured.replay_figures) > plans.priority(measured.step_run)
+
+    class Wrapped:
+        def __init__(self):
+            self.__wrapped__ = measured.replay_figures
+
+    assert plans.priority(Wrapped()) == plans.priority(measured.replay_figures)
+    seen = {}
+
+    class Client:
+        def submit(self, fn, *args, pure, priority):
+            seen["of"] = priority
+            return "future"
+
+    def map_ordered(client, fn, tasks, *, done, priorities):
+        seen["calls"] = list(priorities)
+        return [None] * len(tasks)
+
+    monkeypatch.setattr("parallel.cluster.map_ordered", map_ordered)
+    record = plans.Of(measured.identification_record, (None, "elbow"))
+    calls = [(measured.identification_record_figures, (record,)), (measured.step_run, ())]
+    plans.dask_map(Client())(calls)
+    assert seen["of"] == plans.priority(measured.identification_record) == len(plans.LONGEST_FIRST)
+    assert seen["calls"] == [plans.priority(fn) for fn, _ in calls]

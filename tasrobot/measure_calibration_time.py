@@ -1,0 +1,130 @@
+"""Measurement topic ``calibration_time``: where ``tasrobot calibrate``'s time goes (§4.7, ch. 5).
+
+The profile of the calibration's waits (docs/decisions.md#calibration-in-a-minute), so
+that whoever speeds it up next starts from numbers: ``tasrobot calibrate --check``'s
+experiments on an embedded cluster of two workers
+(:func:`tasrobot.bench.calibration.check_timeline`), each task with the worker that ran
+it, its start, wall and CPU seconds; the cluster's start-up, each worker's CPU over the
+run, this process's, and the floor (the tasks' CPU seconds over the two workers); then
+``tasrobot calibrate`` at its defaults (from the committed model's numbers): each
+joint's evaluations and wall time. Run by ``make measurements``
+(``python -m tasrobot.measurements --only calibration_time``).
+"""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["WORKERS", "check_rows", "measure", "task_rows"]
+
+#: Worker processes of the runs measured (the machine's two cores).
+WORKERS = 2
+
+
+def check_rows(timeline: dict) -> list[list]:
+    """The check's summary: ``[quantity, value]`` rows of a `check_timeline` result.
+
+    Parameters
+    ----------
+    timeline
+        :func:`tasrobot.bench.calibration.check_timeline`'s result.
+
+    Returns
+    -------
+    list of list
+        Start-up, span, the tasks' CPU and its floor on the workers, each worker's CPU
+        and idle share, this process's CPU (seconds).
+    """
+    stamps, span = timeline["stamps"], timeline["span_s"]
+    task_cpu = sum(s.cpu_s for s in stamps)
+    rows = [
+        ["cluster start-up (s)", timeline["startup_s"]],
+        ["tasks: first start to last end (s)", span],
+        ["tasks", len(stamps)],
+        ["tasks' CPU in all (s)", task_cpu],
+        [f"floor: tasks' CPU over {WORKERS} workers (s)", task_cpu / WORKERS],
+        ["longest task's CPU (s)", max(s.cpu_s for s in stamps)],
+        ["this process's CPU over the tasks (s)", timeline["main_cpu_s"]],
+    ]
+    pids = sorted({s.pid for s in stamps})
+    for i, pid in enumerate(pids):
+        mine = [s for s in stamps if s.pid == pid]
+        busy = sum(s.end - s.start for s in mine)
+        rows.append(
+            [f"worker {i}: tasks, busy wall share of the span", f"{len(mine)}, {busy / span:.2f}"]
+        )
+    for i, cpu in enumerate(timeline["worker_cpu_s"]):
+        rows.append([f"worker process {i}: CPU over the run (s)", cpu])
+    return rows
+
+
+def task_rows(timeline: dict) -> list[list]:
+    """Each task as it ran: ``[task, arguments, worker, start_s, wall_s, cpu_s]``.
+
+    Parameters
+    ----------
+    timeline
+        :func:`tasrobot.bench.calibration.check_timeline`'s result.
+
+    Returns
+    -------
+    list of list
+        In the order the tasks started (start from the first task's, s).
+    """
+    stamps = timeline["stamps"]
+    pids = sorted({s.pid for s in stamps})
+    t0 = stamps[0].start
+    return [
+        [s.name, s.shown, pids.index(s.pid), s.start - t0, s.end - s.start, s.cpu_s] for s in stamps
+    ]
+
+
+def _calibrate_rows() -> list[list]:
+    from calibration import fit
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    cal = fit.calibrate(workers=WORKERS)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    rows = [[f.joint, f.evaluations, f.wall_s] for f in cal.fits]
+    kept = cal.text == fit.model_text()
+    return rows + [["all (this process's CPU s)", f"{cpu:.3g}; text kept: {kept}", wall]]
+
+
+def measure() -> list:
+    """The topic's sections (:class:`tasrobot.measurements.Section`).
+
+    Returns
+    -------
+    list of Section
+        The check on two workers (summary, tasks), the calibration's evaluations.
+    """
+    from tasrobot.bench.calibration import check_timeline
+    from tasrobot.measurements import Section
+
+    timeline = check_timeline(workers=WORKERS)
+    return [
+        Section(
+            "Calibration check on two workers",
+            "`tasrobot calibrate --check`'s tasks on an embedded cluster of two workers, "
+            "handed out longest first (`calibration.plan.LONGEST_FIRST`); seconds of wall "
+            "and CPU time. On two idle cores the check's wall is the start-up plus the "
+            "span; on a loaded machine, the floor and the longest task bound it.",
+            ["quantity", "value"],
+            check_rows(timeline),
+        ),
+        Section(
+            "Calibration check: its tasks as they ran",
+            "Each task (a shared §4.7 record once), the worker that ran it, its start "
+            "after the first task's and its wall and CPU seconds.",
+            ["task", "arguments", "worker", "start_s", "wall_s", "cpu_s"],
+            task_rows(timeline),
+        ),
+        Section(
+            "Calibration from the committed model's numbers",
+            "`tasrobot calibrate` at its defaults on two workers: each joint's evaluations "
+            "(full experiment sets) and wall seconds; whether the model text came back "
+            "byte for byte.",
+            ["joint", "evaluations", "wall_s"],
+            _calibrate_rows(),
+        ),
+    ]

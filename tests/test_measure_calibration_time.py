@@ -1,0 +1,33 @@
+"""The calibration's time profile (tasrobot/measure_calibration_time.py) on a made-up run."""
+
+import pytest
+
+from tasrobot import measure_calibration_time as m
+from tasrobot.bench.calibration import Stamp
+
+
+def _timeline() -> dict:
+    """Two workers: pid 7 runs a 4 s task from 0 s, pid 3 a 1 s and a 2 s one from 1 s."""
+    stamps = [
+        Stamp("a.long", "body", 7, 100.0, 104.0, 3.5, None, ()),
+        Stamp("a.short", "elbow", 3, 101.0, 102.0, 1.0, None, ()),
+        Stamp("a.mid", "elbow", 3, 102.0, 104.0, 1.5, None, ()),
+    ]
+    return dict(startup_s=2.0, span_s=4.0, main_cpu_s=0.5, worker_cpu_s=[4.0, 3.0], stamps=stamps)
+
+
+def test_the_summary_gives_the_floor_and_each_workers_share():
+    rows = dict(m.check_rows(_timeline()))
+    assert rows["tasks' CPU in all (s)"] == pytest.approx(6.0)
+    assert rows["floor: tasks' CPU over 2 workers (s)"] == pytest.approx(3.0)
+    assert rows["longest task's CPU (s)"] == 3.5 and rows["tasks"] == 3
+    # workers numbered by process id: pid 3 is worker 0, busy 3 of the 4 s
+    assert rows["worker 0: tasks, busy wall share of the span"] == "2, 0.75"
+    assert rows["worker 1: tasks, busy wall share of the span"] == "1, 1.00"
+    assert rows["worker process 1: CPU over the run (s)"] == 3.0
+
+
+def test_each_task_row_is_placed_after_the_first_start():
+    rows = m.task_rows(_timeline())
+    assert rows[1] == ["a.short", "elbow", 0, 1.0, 1.0, 1.0]
+    assert rows[0][2:5] == [1, 0.0, 4.0]

@@ -51,7 +51,7 @@ from typing import NamedTuple
 from scipy.optimize import minimize_scalar
 
 import thesis
-from calibration import directional, estimator_checks, measured
+from calibration import WORKER_MODULES, directional, estimator_checks, measured
 from calibration import plan as plans
 from calibration.figure import Figure, objective
 from calibration.parameters import (
@@ -605,20 +605,6 @@ def calibrate(
             scene = candidate_scene(text, Path(tmp))
             arm_figures = plans.measure(plans.plan(report_sources, scene, joints), run)
     return Calibration(text, tuple(fits), tuple(arm_figures))
-
-
-#: What the experiments import, imported once by the cluster's fork server rather than
-#: by each worker at its first task (`parallel.cluster.start_client`).
-WORKER_MODULES = (
-    "calibration.measured",
-    "calibration.estimator_checks",
-    "calibration.directional",
-    "controllers.trajectory.replay",
-    "identification.workflow",
-    "lab.characterise",
-    "lab.steptest",
-    "twin.system",
-)
 
 
 @contextmanager

@@ -23,6 +23,7 @@ __all__ = [
     "embedded_client",
     "map_ordered",
     "start_client",
+    "start_fork_server",
 ]
 
 #: How the embedded cluster's nannies start their worker processes: forked from a
@@ -91,6 +92,22 @@ def _preload_fork_server(modules: tuple[str, ...]) -> None:
 
     listed = list(getattr(forkserver._forkserver, "_preload_modules", ["distributed"]))
     ctx.set_forkserver_preload(listed + [m for m in modules if m not in listed])
+
+
+def start_fork_server(preload: tuple[str, ...] = ()) -> None:
+    """Start the process's fork server now, importing ``preload`` (and Dask's list) in it,
+    so that its imports run beside this process's own work; a cluster started later forks
+    its workers from it (the server starts once per process; later calls do nothing).
+
+    Parameters
+    ----------
+    preload
+        Modules the fork server imports before it forks a worker.
+    """
+    from multiprocessing import forkserver
+
+    _preload_fork_server(tuple(preload))
+    forkserver.ensure_running()
 
 
 def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):

@@ -233,3 +233,13 @@ def test_a_calibration_from_scratch_reproduces_the_committed_mjcf() -> None:
         assert again.profile == pytest.approx(q.profile, rel=REBUILD_REL)
         out = {f.key for f in joint_fit.figures if not f.within_band}
         assert out <= KNOWN_OUT | {f"oscillation.{joint_fit.joint}.up"}, out
+
+
+@pytest.mark.slow
+def test_the_committed_calibration_is_its_own_fit() -> None:
+    """`tasrobot calibrate` at its defaults on the committed MJCF (two workers): every
+    joint's step settled and the elbow's neighbours no better by `fit.PROBE_GAIN`, so the
+    text comes back byte for byte, from one evaluation per joint and the elbow's two."""
+    cal = fit.calibrate(DC_JOINTS, workers=2, report_sources=())
+    assert [f.evaluations for f in cal.fits] == [1, 1, 3]
+    assert cal.text == fit.model_text()

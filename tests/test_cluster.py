@@ -55,3 +55,21 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler():
     with embedded_client(1) as client:
         (enabled,) = client.run(dask.config.get, "distributed.worker.profile.enabled").values()
     assert enabled is False
+
+
+def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
+    """In a fresh process (this one's fork server may run already): started, with the
+    modules on its preload list."""
+    import subprocess
+    import sys
+
+    code = (
+        "import multiprocessing.forkserver as f\n"
+        "assert f._forkserver._forkserver_pid is None\n"
+        "from parallel.cluster import start_fork_server\n"
+        "start_fork_server(('json',))\n"
+        "print(f._forkserver._forkserver_pid is not None, f._forkserver._preload_modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    started, modules = out.stdout.split(" ", 1)
+    assert started == "True" and "'json'" in modules

@@ -140,14 +140,14 @@ def check_timeline(joints: tuple[str, ...] | None = None, workers: int = 2) -> d
         (each worker process over the span) and ``stamps`` (every `Stamp`, the shared
         records once, in the order they started).
     """
-    from calibration import fit
+    from calibration import WORKER_MODULES, fit
     from calibration import plan as plans
     from parallel.cluster import embedded_client
     from thesis import DC_JOINTS
 
     calls = [c for p in fit._check_plan(joints or DC_JOINTS, None) for c in p.calls]
     t0 = time.perf_counter()
-    with embedded_client(workers, preload=fit.WORKER_MODULES) as client:
+    with embedded_client(workers, preload=WORKER_MODULES) as client:
         startup = time.perf_counter() - t0
         before, c0 = worker_cpu_s(client), time.process_time()
         stamps = plans.dask_map(client)(_timed_calls(calls))

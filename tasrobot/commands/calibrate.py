@@ -171,10 +171,15 @@ def run(args) -> int:
 
 
 def _run(args, joints, target) -> int:
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        from calibration import WORKER_MODULES
+        from parallel.cluster import start_fork_server
+
+        start_fork_server(WORKER_MODULES)  # its imports beside this process's next ones
     from calibration import fit as calfit
     from tasrobot.progress import Progress
 
-    t0 = time.perf_counter()
     if args.check:
         total = calfit.check_tasks(joints)
         with Progress(total, "measuring figures", enabled=not args.json) as bar:

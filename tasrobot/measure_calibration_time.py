@@ -13,9 +13,12 @@ joint's evaluations and wall time. Run by ``make measurements``
 
 from __future__ import annotations
 
+import os
+import threading
 import time
+from collections.abc import Callable
 
-__all__ = ["WORKERS", "check_rows", "measure", "task_rows"]
+__all__ = ["WORKERS", "check_rows", "descendants_cpu_s", "measure", "task_rows"]
 
 #: Worker processes of the runs measured (the machine's two cores).
 WORKERS = 2
@@ -38,6 +41,7 @@ def check_rows(timeline: dict) -> list[list]:
     stamps, span = timeline["stamps"], timeline["span_s"]
     task_cpu = sum(s.cpu_s for s in stamps)
     rows = [
+        ["load average at the start", timeline.get("load", "")],
         ["cluster start-up (s)", timeline["startup_s"]],
         ["tasks: first start to last end (s)", span],
         ["tasks", len(stamps)],
@@ -55,6 +59,9 @@ def check_rows(timeline: dict) -> list[list]:
         )
     for i, cpu in enumerate(timeline["worker_cpu_s"]):
         rows.append([f"worker process {i}: CPU over the run (s)", cpu])
+    rows.append(
+        ["child processes' CPU, start-up included (s)", timeline.get("descendants_cpu_s", "")]
+    )
     return rows
 
 
@@ -79,15 +86,58 @@ def task_rows(timeline: dict) -> list[list]:
     ]
 
 
+def descendants_cpu_s(fn: Callable[[], object], every_s: float = 0.2) -> tuple[object, float]:
+    """``fn()`` and the CPU seconds its child processes and theirs used meanwhile (the
+    cluster's workers are the fork server's children), sampled every ``every_s``.
+
+    Parameters
+    ----------
+    fn
+        The work.
+    every_s
+        Sampling period, s (a process's last interval before it ends is lost).
+
+    Returns
+    -------
+    tuple
+        ``fn``'s result and the descendants' user + system CPU seconds.
+    """
+    import psutil
+
+    me, seen, stop = psutil.Process(os.getpid()), {}, threading.Event()
+
+    def sample() -> None:
+        while not stop.wait(every_s):
+            for p in me.children(recursive=True):
+                try:
+                    t = p.cpu_times()
+                except psutil.Error:
+                    continue
+                seen[p.pid] = t.user + t.system
+
+    thread = threading.Thread(target=sample, daemon=True)
+    thread.start()
+    try:
+        out = fn()
+    finally:
+        stop.set()
+        thread.join()
+    return out, sum(seen.values())
+
+
 def _calibrate_rows() -> list[list]:
     from calibration import fit
 
+    load = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
-    cal = fit.calibrate(workers=WORKERS)
+    cal, workers = descendants_cpu_s(lambda: fit.calibrate(workers=WORKERS))
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rows = [[f.joint, f.evaluations, f.wall_s] for f in cal.fits]
     kept = cal.text == fit.model_text()
-    return rows + [["all (this process's CPU s)", f"{cpu:.3g}; text kept: {kept}", wall]]
+    return rows + [
+        ["all: wall s", f"load {load:.2f} at the start; text kept byte for byte: {kept}", wall],
+        ["all: CPU s of this process, of the workers", "", f"{cpu:.3g}, {workers:.3g}"],
+    ]
 
 
 def measure() -> list:
@@ -101,7 +151,9 @@ def measure() -> list:
     from tasrobot.bench.calibration import check_timeline
     from tasrobot.measurements import Section
 
-    timeline = check_timeline(workers=WORKERS)
+    load = os.getloadavg()[0]
+    timeline, cpu = descendants_cpu_s(lambda: check_timeline(workers=WORKERS))
+    timeline["load"], timeline["descendants_cpu_s"] = load, cpu
     return [
         Section(
             "Calibration check on two workers",

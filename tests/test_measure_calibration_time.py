@@ -31,3 +31,13 @@ def test_each_task_row_is_placed_after_the_first_start():
     rows = m.task_rows(_timeline())
     assert rows[1] == ["a.short", "elbow", 0, 1.0, 1.0, 1.0]
     assert rows[0][2:5] == [1, 0.0, 4.0]
+
+
+def test_the_cpu_of_child_processes_is_counted_and_none_without_them():
+    import subprocess
+    import sys
+
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.6: pass\n"
+    out, cpu = m.descendants_cpu_s(lambda: subprocess.run([sys.executable, "-c", burn]).returncode)
+    assert out == 0 and cpu >= 0.3
+    assert m.descendants_cpu_s(lambda: 5) == (5, 0.0)

@@ -96,6 +96,7 @@ nav:
       - Profiles: measurements/profiles.md
       - Coverage on altered plants: measurements/coverage.md
       - Structures chosen: measurements/structures.md
+      - Calibration time: measurements/calibration_time.md
   - More:
       - Notebooks: notebooks.md
       - Performance: performance.md

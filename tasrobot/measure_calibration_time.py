@@ -65,20 +65,20 @@ def check_rows(timeline: dict) -> list[list]:
     return rows
 
 
-def task_rows(timeline: dict) -> list[list]:
-    """Each task as it ran: ``[task, arguments, worker, start_s, wall_s, cpu_s]``.
+def task_rows(stamps: list) -> list[list]:
+    """Each task as it ran: ``[task, arguments, worker, start_s, wall_s, cpu_s]`` (workers
+    numbered by process id; start after the first task's, s).
 
     Parameters
     ----------
-    timeline
-        :func:`tasrobot.bench.calibration.check_timeline`'s result.
+    stamps
+        The `tasrobot.bench.calibration.Stamp` s of the tasks, in the order they started.
 
     Returns
     -------
-    list of list
-        In the order the tasks started (start from the first task's, s).
+    list
+        One row per stamp, in their order.
     """
-    stamps = timeline["stamps"]
     pids = sorted({s.pid for s in stamps})
     t0 = stamps[0].start
     return [
@@ -169,7 +169,7 @@ def measure() -> list:
             "Each task (a shared §4.7 record once), the worker that ran it, its start "
             "after the first task's and its wall and CPU seconds.",
             ["task", "arguments", "worker", "start_s", "wall_s", "cpu_s"],
-            task_rows(timeline),
+            task_rows(timeline["stamps"]),
         ),
         Section(
             "Calibration from the committed model's numbers",

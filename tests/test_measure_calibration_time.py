@@ -28,7 +28,7 @@ def test_the_summary_gives_the_floor_and_each_workers_share():
 
 
 def test_each_task_row_is_placed_after_the_first_start():
-    rows = m.task_rows(_timeline())
+    rows = m.task_rows(_timeline()["stamps"])
     assert rows[1] == ["a.short", "elbow", 0, 1.0, 1.0, 1.0]
     assert rows[0][2:5] == [1, 0.0, 4.0]
 

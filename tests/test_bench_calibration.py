@@ -47,6 +47,6 @@ def test_a_timed_call_stamps_its_run_and_unwraps_a_stamped_argument():
     assert first.value == -2.0 and first.pid == os.getpid() and first.start <= first.end
     assert first.name == "_operator.sub" and first.shown == "3.0" and first.cpu_s >= 0
     second = Timed(operator.add)(first, 5.0)
-    assert second.value == 3.0 and second.inputs == (first,)
+    assert second.value == 3.0 and second.inputs == (first,) and second.shown == "3.0, 5.0"
     assert Timed(operator.add) == Timed(operator.add) != Timed(operator.neg)
     assert hash(Timed(operator.add)) == hash(Timed(operator.add))

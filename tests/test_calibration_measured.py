@@ -96,3 +96,26 @@ def test_identification_figures_are_eqs_4_7_5() -> None:
     assert (t3.key, t4.key) == ("T3.elbow", "T4.elbow") and t3.source == "eqs 4.7-5"
     assert t3.within_band and t4.within_band
     assert t4.twin == pytest.approx(t4.thesis, rel=0.10)
+
+
+def test_a_model_text_is_compiled_once_per_process_and_each_twin_gets_its_copy(tmp_path):
+    """`measured.compiled_model`: the same text twice is one compile, two models of their
+    own, equal to a fresh compile; another text written to the same place compiles anew."""
+    import numpy as np
+
+    from calibration.write import candidate_scene, model_text
+    from twin.arm import compile_arm_model
+
+    measured._compiled.cache_clear()
+    scene = candidate_scene(model_text(), tmp_path)
+    a, b = measured.compiled_model(scene), measured.compiled_model(scene)
+    assert measured._compiled.cache_info().misses == 1 and a is not b
+    fresh = compile_arm_model(scene)
+    assert np.array_equal(a.actuator_gainprm, fresh.actuator_gainprm)
+    assert np.array_equal(a.body_mass, fresh.body_mass) and a.nq == fresh.nq
+    a.actuator_gainprm[:] = 0.0
+    assert np.array_equal(b.actuator_gainprm, fresh.actuator_gainprm)  # its own copy
+    candidate_scene(model_text().replace('resistance="8.14595"', 'resistance="9"'), tmp_path)
+    other = measured.compiled_model(scene)
+    assert measured._compiled.cache_info().misses == 2
+    assert not np.array_equal(other.actuator_gainprm, fresh.actuator_gainprm)

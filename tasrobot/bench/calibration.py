@@ -85,9 +85,11 @@ class Timed:
         value = self.__wrapped__(*plain)
         w1, c1 = time.time(), time.process_time()
         fn = self.__wrapped__
-        shown = ", ".join(str(a) for a in plain[1:] if isinstance(a, str | float | tuple))
+        # the model path (first) left out; a shared record shown by its own arguments
+        shown = [args[0].shown] if args and isinstance(args[0], Stamp) else []
+        shown += [str(p) for p in plain[1:] if isinstance(p, str | float | tuple)]
         name = f"{fn.__module__}.{fn.__name__}"
-        return Stamp(name, shown, os.getpid(), w0, w1, c1 - c0, value, inputs)
+        return Stamp(name, ", ".join(shown), os.getpid(), w0, w1, c1 - c0, value, inputs)
 
 
 def worker_cpu_s(client) -> dict[str, float]:

@@ -354,9 +354,8 @@ class _Search:
 SETTLED_SHARE = 0.2
 #: A walk of the fitted parameter (:func:`_probe`) takes a neighbour only when it lowers the
 #: objective by more than this: a weight-1 figure crossing its whole band. Less is the
-#: objective's own bumpiness, an ADC code of an overshoot or a stick-slip event (the
-#: committed elbow's neighbours `XATOL` away score within a tenth of it), which a walk
-#: would otherwise follow off a calibrated model (docs/decisions.md#calibration-in-a-minute).
+#: objective's own bumpiness, an ADC code of an overshoot or a stick-slip event, which a
+#: walk would otherwise follow off a calibrated model (docs/decisions.md#calibration-in-a-minute).
 PROBE_GAIN = 1.0
 #: Each inverted parameter and the prefix of the figures it is inverted from.
 _INVERTED = (("k", "k"), ("t3_s", "T3"), ("t4_s", "T4"), ("peak_v", "D"), ("r_ohm", "Vd"))

@@ -565,8 +565,28 @@ def fit_joint(
     )
 
 
-def evaluations_per_joint(rounds: int = 3, budget: int = 8, passes: int = 1) -> int:
-    """The largest number of experiment sets one joint's fit runs (for a progress bar)."""
+def evaluations_per_joint(
+    rounds: int = 3, budget: int = 8, passes: int = 1, joint: str | None = None
+) -> int:
+    """Experiment sets of one joint's fit, for a progress bar: from scratch (``joint``
+    None) the largest number it runs; from the model's numbers, what ``joint``'s fit of
+    a calibrated model runs (its figures, and the two neighbours where it has a `FITTED`
+    parameter; a fit that moves runs more).
+
+    Parameters
+    ----------
+    rounds, budget, passes
+        As :func:`calibrate`.
+    joint
+        The DC joint fitted from the model's numbers, or None: from scratch.
+
+    Returns
+    -------
+    int
+        The number of experiment sets.
+    """
+    if joint is not None:
+        return passes * (1 + (2 if FITTED[joint] else 0))
     return passes * (rounds * (budget + 1) + 2)
 
 

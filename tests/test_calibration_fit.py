@@ -90,6 +90,15 @@ def test_the_fit_of_a_calibrated_model_keeps_its_numbers_byte_for_byte(monkeypat
     assert cal.text == fit.model_text()
 
 
+def test_the_progress_count_is_the_fits_evaluations() -> None:
+    """From scratch the largest count (three rounds of a step and 8 searches, the last
+    two); from the model's numbers a calibrated model's: one set, the elbow's two
+    neighbours more (the slow test below runs it)."""
+    assert fit.evaluations_per_joint(3, 8, 1) == 29
+    assert fit.evaluations_per_joint(3, 8, 2) == 58
+    assert [fit.evaluations_per_joint(3, 8, 1, j) for j in DC_JOINTS] == [1, 1, 3]
+
+
 def test_correct_ignores_a_failed_measurement() -> None:
     d = fit.start_design("elbow")
     new = fit.correct(d, [_fig("T3.elbow", 0.01, float("nan"))])

@@ -185,8 +185,11 @@ def _run(args, joints, target) -> int:
         with Progress(total, "measuring figures", enabled=not args.json) as bar:
             cal = calfit.check(joints, progress=bar.update, workers=args.workers)
     else:
-        total = (
-            len(joints) * calfit.evaluations_per_joint(args.rounds, args.budget, args.passes) + 1
+        total = 1 + sum(
+            calfit.evaluations_per_joint(
+                args.rounds, args.budget, args.passes, None if args.from_scratch else j
+            )
+            for j in joints
         )
         with Progress(total, "calibrating", enabled=not args.json) as bar:
             cal = calfit.calibrate(

@@ -23,6 +23,7 @@ __all__ = [
     "embedded_client",
     "map_ordered",
     "start_client",
+    "start_fork_server",
 ]
 
 #: How the embedded cluster's nannies start their worker processes: forked from a
@@ -91,6 +92,22 @@ def _preload_fork_server(modules: tuple[str, ...]) -> None:
 
     listed = list(getattr(forkserver._forkserver, "_preload_modules", ["distributed"]))
     ctx.set_forkserver_preload(listed + [m for m in modules if m not in listed])
+
+
+def start_fork_server(preload: tuple[str, ...] = ()) -> None:
+    """Start the process's fork server now, importing ``preload`` (and Dask's list) in it,
+    so that its imports run beside this process's own work; a cluster started later forks
+    its workers from it (the server starts once per process; later calls do nothing).
+
+    Parameters
+    ----------
+    preload
+        Modules the fork server imports before it forks a worker.
+    """
+    from multiprocessing import forkserver
+
+    _preload_fork_server(tuple(preload))
+    forkserver.ensure_running()
 
 
 def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):
@@ -174,12 +191,14 @@ def map_ordered(
     args: Sequence[tuple],
     *,
     done: Callable[[int], None] | None = None,
+    priorities: Sequence[int] | None = None,
 ) -> list:
     """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
 
     The tasks are submitted at once (``pure=False``: each runs, none is taken from a
     cache) and their results returned in the order of ``args``; the first task that
-    raised re-raises here, after the rest are cancelled.
+    raised re-raises here, after the rest are cancelled. A free worker takes the waiting
+    task of the highest priority, the earliest submitted among equals.
 
     Parameters
     ----------
@@ -191,6 +210,8 @@ def map_ordered(
         One argument tuple per call.
     done
         ``done(1)`` as each task finishes (a progress bar's update).
+    priorities
+        One Dask priority per call (higher runs first), or None: all equal.
 
     Returns
     -------
@@ -199,7 +220,10 @@ def map_ordered(
     """
     from distributed import as_completed
 
-    futures = [client.submit(fn, *a, pure=False) for a in args]
+    ranks = [0] * len(args) if priorities is None else priorities
+    futures = [
+        client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks, strict=True)
+    ]
     try:
         for future in as_completed(futures):
             future.result()  # re-raises a task's exception

@@ -63,6 +63,7 @@ __all__ = [
     "identification_record_figures",
     "overshoot_bound_pct",
     "ramp_figures",
+    "example_job",
     "replay_figures",
     "rise_band_s",
     "step_figures",
@@ -440,21 +441,46 @@ def step_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figur
     return out
 
 
-def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
-    """The example teach-and-replay, 5 cycles: goal error and repeatability per joint."""
+@functools.lru_cache(maxsize=2)
+def _example_job(texts: tuple[str, str]):
+    """The example session taught on a fresh twin of the project's model and compiled
+    (``texts``: that model's scene and ``tasrobot0.xml``): the same job whatever model
+    replays it, so taught once per process and model text, not once per replay."""
     import tempfile
 
     from controllers.trajectory.replay import (
         EXAMPLE_SESSION,
         compile_recording,
-        replay,
+        load_job,
         teach,
     )
 
     with tempfile.TemporaryDirectory() as work:
         teach(EXAMPLE_SESSION, Path(work) / "PICK.DAT", overwrite=True, twin=fresh_twin(None))
         _, _, job_path = compile_recording(Path(work) / "PICK.DAT")
-        result, _ = replay(job_path, twin=fresh_twin(model_path), cycles=5, trace_rate_hz=50.0)
+        return load_job(job_path)
+
+
+def example_job():
+    """The job `replay_figures` replays: the example session taught on the project's
+    model and compiled (`controllers.trajectory.replay.EXAMPLE_SESSION`), a copy of one
+    teaching per process and model text (a replay may not touch the one kept).
+
+    Returns
+    -------
+    controllers.trajectory.jobfile.Job
+        The compiled job, as loaded from its job file.
+    """
+    path = scene_path()
+    texts = (path.read_text(), (path.parent / "tasrobot0.xml").read_text())
+    return copy.deepcopy(_example_job(texts))
+
+
+def replay_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Figure]:
+    """The example teach-and-replay, 5 cycles: goal error and repeatability per joint."""
+    from controllers.trajectory.replay import replay
+
+    result, _ = replay(example_job(), twin=fresh_twin(model_path), cycles=5, trace_rate_hz=50.0)
     s = result.summary
     # the project's replay bounds (§8.1 prints none): key, bound (deg), figure, band (deg)
     bounds = (

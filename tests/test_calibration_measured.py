@@ -119,3 +119,20 @@ def test_a_model_text_is_compiled_once_per_process_and_each_twin_gets_its_copy(t
     other = measured.compiled_model(scene)
     assert measured._compiled.cache_info().misses == 2
     assert not np.array_equal(other.actuator_gainprm, fresh.actuator_gainprm)
+
+
+def test_the_example_job_is_taught_once_per_process_and_each_replay_gets_its_copy(tmp_path):
+    """`measured.example_job`: one teaching per process, each caller a copy of its own,
+    equal to the job a fresh teaching compiles and loads."""
+    import numpy as np
+
+    from controllers.trajectory.replay import EXAMPLE_SESSION, compile_recording, load_job, teach
+
+    measured._example_job.cache_clear()
+    a, b = measured.example_job(), measured.example_job()
+    assert measured._example_job.cache_info().misses == 1 and a is not b
+    teach(EXAMPLE_SESSION, tmp_path / "PICK.DAT", overwrite=True, twin=measured.fresh_twin(None))
+    fresh = load_job(compile_recording(tmp_path / "PICK.DAT")[2])
+    assert a.to_dict() == fresh.to_dict()
+    a.start[:] = -1.0
+    assert np.array_equal(b.start, fresh.start) and measured.example_job().to_dict() == b.to_dict()

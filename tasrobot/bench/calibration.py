@@ -18,7 +18,16 @@ import os
 import time
 from dataclasses import dataclass
 
-__all__ = ["Stamp", "Timed", "bench_calibration", "check_timeline", "worker_cpu_s"]
+__all__ = [
+    "PhysicsFloor",
+    "Stamp",
+    "Timed",
+    "bare_cpu_per_s",
+    "bench_calibration",
+    "check_timeline",
+    "physics_floor",
+    "worker_cpu_s",
+]
 
 
 def bench_calibration(workers: int = 2) -> dict:
@@ -164,3 +173,130 @@ def check_timeline(joints: tuple[str, ...] | None = None, workers: int = 2) -> d
         "worker_cpu_s": [after[w] - before[w] for w in sorted(after)],
         "stamps": ordered,
     }
+
+
+class _SimulatedTime:
+    """Simulated seconds the twins and arms of this process run while it is active: each
+    `twin.system.Twin.advance`'s seconds with each `twin.arm.Arm.step` made outside one
+    (an experiment that drives the bare arm) at the arm's timestep, or, where more, the
+    clocks of the arms made meanwhile (a compiled host loop steps its arm itself; a reset
+    turns a clock back, so each count alone is a lower bound). Installed on the classes
+    for the block, removed after it; :meth:`take` reads the count and starts the next."""
+
+    def __init__(self) -> None:
+        self._counted, self._depth, self._arms = 0.0, 0, []
+
+    def take(self) -> float:
+        """The simulated seconds since the last call (or the block's start)."""
+        seconds = max(self._counted, sum(arm.time for arm in self._arms))
+        self._counted, self._arms = 0.0, []
+        return seconds
+
+    def __enter__(self) -> _SimulatedTime:
+        from twin.arm import Arm
+        from twin.system import Twin
+
+        self._saved = (Twin.advance, Arm.step, Arm.__init__)
+        advance, step, init, clock = *self._saved, self
+
+        def counted_advance(twin, seconds) -> None:
+            clock._counted += float(seconds)
+            clock._depth += 1
+            try:
+                advance(twin, seconds)
+            finally:
+                clock._depth -= 1
+
+        def counted_step(arm, n: int = 1) -> None:
+            if clock._depth == 0:
+                clock._counted += n * arm.dt
+            step(arm, n)
+
+        def listed_init(arm, *args, **kwargs) -> None:
+            init(arm, *args, **kwargs)
+            clock._arms.append(arm)
+
+        Twin.advance, Arm.step, Arm.__init__ = counted_advance, counted_step, listed_init
+        return self
+
+    def __exit__(self, *exc) -> None:
+        from twin.arm import Arm
+        from twin.system import Twin
+
+        Twin.advance, Arm.step, Arm.__init__ = self._saved
+
+
+@dataclass(frozen=True)
+class PhysicsFloor:
+    """The physics the check needs: the simulated seconds of each kind of task (its
+    function's name -> tasks, simulated s, CPU s run here one by one) and bare MuJoCo's
+    CPU seconds per simulated second of the arm (`twin.cost.BareReference`)."""
+
+    kinds: dict[str, tuple[int, float, float]]
+    bare_cpu_per_s: float
+
+    @property
+    def simulated_s(self) -> float:
+        """All the tasks' simulated seconds."""
+        return sum(s for _, s, _ in self.kinds.values())
+
+    @property
+    def cpu_s(self) -> float:
+        """Bare MuJoCo's CPU seconds for all of them (one core)."""
+        return self.simulated_s * self.bare_cpu_per_s
+
+
+def bare_cpu_per_s(simulated_s: float = 20.0, repeats: int = 3) -> float:
+    """Bare ``mj_step``'s CPU seconds per simulated second of the project's arm (the best
+    of ``repeats`` runs of ``simulated_s``).
+
+    Parameters
+    ----------
+    simulated_s
+        Simulated seconds per run.
+    repeats
+        Runs, >= 1.
+
+    Returns
+    -------
+    float
+        CPU seconds per simulated second.
+    """
+    from calibration.measured import fresh_twin
+    from twin.cost import BareReference
+    from twin.mjcf.paths import scene_path
+
+    twin = fresh_twin(scene_path())
+    bare = BareReference(twin)
+    n = int(round(simulated_s / twin.arm.dt))
+    return min(bare.seconds(n, time.process_time) for _ in range(repeats)) / simulated_s
+
+
+def physics_floor(joints: tuple[str, ...] | None = None) -> PhysicsFloor:
+    """The check's tasks run here one by one, each one's simulated seconds counted, and
+    bare MuJoCo's cost of a simulated second (:func:`bare_cpu_per_s`).
+
+    Parameters
+    ----------
+    joints
+        DC joints (None: all three).
+
+    Returns
+    -------
+    PhysicsFloor
+        Per kind of task: tasks, simulated s, CPU s; bare CPU s per simulated s.
+    """
+    from calibration import fit
+    from calibration import plan as plans
+    from thesis import DC_JOINTS
+
+    calls = [c for p in fit._check_plan(joints or DC_JOINTS, None) for c in p.calls]
+    kinds: dict[str, tuple[int, float, float]] = {}
+    with _SimulatedTime() as sim:
+        c0 = time.process_time()
+        for fn, _, _, _ in plans.serial_runs(calls):
+            c1 = time.process_time()
+            n, s, c = kinds.get(fn.__name__, (0, 0.0, 0.0))
+            kinds[fn.__name__] = (n + 1, s + sim.take(), c + c1 - c0)
+            c0 = time.process_time()
+    return PhysicsFloor(kinds, bare_cpu_per_s())

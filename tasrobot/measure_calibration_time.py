@@ -7,7 +7,10 @@ experiments on an embedded cluster of two workers
 it, its start, wall and CPU seconds; the cluster's start-up, each worker's CPU over the
 run, this process's, and the floor (the tasks' CPU seconds over the two workers); then
 ``tasrobot calibrate`` at its defaults (from the committed model's numbers): each
-joint's evaluations and wall time. Run by ``make measurements``
+joint's evaluations and wall time. Also the check's physics floor (each kind of task's
+simulated seconds times bare ``mj_step``'s CPU per simulated second,
+:func:`tasrobot.bench.calibration.physics_floor`) and the command itself run as a user
+runs it (its wall from start to exit, beside the machine's load). Run by ``make measurements``
 (``python -m tasrobot.measurements --only calibration_time``).
 """
 
@@ -18,7 +21,15 @@ import threading
 import time
 from collections.abc import Callable
 
-__all__ = ["WORKERS", "check_rows", "descendants_cpu_s", "measure", "task_rows"]
+__all__ = [
+    "WORKERS",
+    "check_rows",
+    "command_rows",
+    "descendants_cpu_s",
+    "floor_rows",
+    "measure",
+    "task_rows",
+]
 
 #: Worker processes of the runs measured (the machine's two cores).
 WORKERS = 2
@@ -86,6 +97,86 @@ def task_rows(stamps: list) -> list[list]:
     ]
 
 
+def floor_rows(floor, workers: int = WORKERS) -> list[list]:
+    """The physics floor's rows: ``[task, tasks, simulated_s, cpu_s, bare_cpu_s, ratio]``
+    per kind of task (longest simulated first), then the totals and the floor on
+    ``workers``.
+
+    Parameters
+    ----------
+    floor
+        A :class:`tasrobot.bench.calibration.PhysicsFloor`.
+    workers
+        Workers the floor is shared by.
+
+    Returns
+    -------
+    list of list
+        The rows; ``ratio`` is the CPU over bare MuJoCo's for the same simulated time.
+    """
+    per = floor.bare_cpu_per_s
+    rows = []
+    for name, (n, sim, cpu) in sorted(floor.kinds.items(), key=lambda kv: -kv[1][1]):
+        bare = sim * per
+        rows.append([name, n, sim, cpu, bare, cpu / bare if bare > 0 else ""])
+    cpu = sum(c for _, _, c in floor.kinds.values())
+    rows.append(
+        [
+            "all",
+            sum(n for n, _, _ in floor.kinds.values()),
+            floor.simulated_s,
+            cpu,
+            floor.cpu_s,
+            cpu / floor.cpu_s,
+        ]
+    )
+    rows.append(
+        [
+            f"floor on {workers} workers (bare CPU s over {workers})",
+            "",
+            "",
+            "",
+            floor.cpu_s / workers,
+            "",
+        ]
+    )
+    rows.append(["bare mj_step: CPU s per simulated s", "", "", "", per, ""])
+    return rows
+
+
+def command_rows(runs: int = 2, workers: int = WORKERS) -> list[list]:
+    """``tasrobot calibrate --check --json`` run ``runs`` times as a user runs it: each
+    run's wall from start to exit and the wall it reports, beside the load at its start.
+
+    Parameters
+    ----------
+    runs
+        Runs of the command.
+    workers
+        Its ``--workers``.
+
+    Returns
+    -------
+    list of list
+        ``[run, load at the start, wall to exit (s), reported wall_s]`` per run.
+    """
+    import json
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "tasrobot.cli", "calibrate", "--check", "--json"]
+    rows = []
+    for i in range(runs):
+        load = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        out = subprocess.run(
+            command + ["--workers", str(workers)], capture_output=True, text=True, check=True
+        )
+        wall = time.perf_counter() - t0
+        rows.append([i + 1, load, wall, json.loads(out.stdout)["wall_s"]])
+    return rows
+
+
 def descendants_cpu_s(fn: Callable[[], object], every_s: float = 0.2) -> tuple[object, float]:
     """``fn()`` and the CPU seconds its child processes and theirs used meanwhile (the
     cluster's workers are the fork server's children), sampled every ``every_s``.
@@ -146,10 +237,13 @@ def measure() -> list:
     Returns
     -------
     list of Section
-        The check on two workers (summary, tasks), the calibration's evaluations.
+        The check on two workers (summary, tasks), its physics floor, the command as a
+        user runs it, the calibration's evaluations.
     """
-    from tasrobot.bench.calibration import check_timeline
+    from tasrobot.bench.calibration import check_timeline, physics_floor
     from tasrobot.measurements import Section
+
+    commands = command_rows()
 
     load = os.getloadavg()[0]
     timeline, cpu = descendants_cpu_s(lambda: check_timeline(workers=WORKERS))
@@ -170,6 +264,24 @@ def measure() -> list:
             "after the first task's and its wall and CPU seconds.",
             ["task", "arguments", "worker", "start_s", "wall_s", "cpu_s"],
             task_rows(timeline["stamps"]),
+        ),
+        Section(
+            "Calibration check: its physics floor",
+            "Each kind of the check's tasks run here one by one: tasks, simulated seconds "
+            "(the twins' advance, the bare arm's steps, or the arms' clocks where more), "
+            "CPU seconds, bare `mj_step`'s CPU seconds for the same simulated time "
+            "(`twin.cost.BareReference`) and the ratio of the two. The floor is what "
+            "two workers need however the rest is cut.",
+            ["task", "tasks", "simulated_s", "cpu_s", "bare_cpu_s", "ratio"],
+            floor_rows(physics_floor()),
+        ),
+        Section(
+            "Calibration check as a user runs it",
+            "`tasrobot calibrate --check --json` in a process of its own, on two workers: "
+            "its wall from start to exit (imports and the cluster's start-up included) and "
+            "the wall it reports, beside the 1-minute load average at its start (2 cores).",
+            ["run", "load", "wall_to_exit_s", "wall_s"],
+            commands,
         ),
         Section(
             "Calibration from the committed model's numbers",

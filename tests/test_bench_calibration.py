@@ -50,3 +50,30 @@ def test_a_timed_call_stamps_its_run_and_unwraps_a_stamped_argument():
     assert second.value == 3.0 and second.inputs == (first,) and second.shown == "3.0, 5.0"
     assert Timed(operator.add) == Timed(operator.add) != Timed(operator.neg)
     assert hash(Timed(operator.add)) == hash(Timed(operator.add))
+
+
+def test_simulated_time_counts_advances_and_bare_steps_once_and_is_removed_after():
+    """`_SimulatedTime`: a twin's advance counts its seconds (the steps inside it not
+    again), an arm stepped alone its steps; the classes are restored after the block."""
+    from calibration import measured
+    from tasrobot.bench.calibration import _SimulatedTime
+    from twin.arm import Arm
+    from twin.system import Twin
+
+    advance, step = Twin.advance, Arm.step
+    with _SimulatedTime() as sim:
+        twin = measured.fresh_twin(None)
+        twin.advance(0.05)
+        assert sim.take() == pytest.approx(0.05, abs=twin.arm.dt)
+        arm = measured._arm(None)
+        arm.step(20)
+        assert sim.take() == pytest.approx(20 * arm.dt)
+        assert sim.take() == 0.0
+    assert Twin.advance is advance and Arm.step is step
+
+
+def test_bare_stepping_costs_some_cpu_per_simulated_second():
+    from tasrobot.bench.calibration import bare_cpu_per_s
+
+    per = bare_cpu_per_s(simulated_s=0.2, repeats=1)
+    assert 0.0 < per < 1.0

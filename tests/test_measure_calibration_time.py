@@ -41,3 +41,31 @@ def test_the_cpu_of_child_processes_is_counted_and_none_without_them():
     out, cpu = m.descendants_cpu_s(lambda: subprocess.run([sys.executable, "-c", burn]).returncode)
     assert out == 0 and cpu >= 0.3
     assert m.descendants_cpu_s(lambda: 5) == (5, 0.0)
+
+
+def test_the_floor_rows_price_each_kind_at_bare_mujocos_cost():
+    from tasrobot.bench.calibration import PhysicsFloor
+
+    floor = PhysicsFloor({"a": (2, 10.0, 0.3), "b": (1, 30.0, 0.6)}, bare_cpu_per_s=0.01)
+    rows = m.floor_rows(floor, workers=2)
+    assert [r[0] for r in rows[:2]] == ["b", "a"]  # the longest simulated first
+    assert rows[0][1:4] == [1, 30.0, 0.6] and rows[0][4:] == pytest.approx([0.3, 2.0])
+    assert rows[2][0] == "all" and rows[2][1:3] == [3, 40.0]
+    assert rows[2][3:] == pytest.approx([0.9, 0.4, 2.25])
+    assert rows[3][4] == pytest.approx(0.2) and rows[4][4] == 0.01
+
+
+def test_the_command_is_run_as_a_user_runs_it_and_its_walls_read(monkeypatch):
+    import subprocess
+
+    seen = []
+
+    def fake(command, **kw):
+        seen.append(command)
+        return subprocess.CompletedProcess(command, 0, stdout='{"wall_s": 1.5}', stderr="")
+
+    monkeypatch.setattr(subprocess, "run", fake)
+    rows = m.command_rows(runs=2, workers=3)
+    assert [r[0] for r in rows] == [1, 2] and all(r[3] == 1.5 and r[2] >= 0 for r in rows)
+    assert seen[0][-5:] == ["calibrate", "--check", "--json", "--workers", "3"]
+    assert seen[0][1:3] == ["-m", "tasrobot.cli"]

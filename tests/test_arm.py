@@ -504,3 +504,72 @@ def test_a_compiled_model_needs_the_drive_hold_and_the_bare_copy_has_none():
     assert m.nhistory == 0 and arm.model.nhistory > 0
     assert np.array_equal(d.qpos, arm.data.qpos) and np.array_equal(d.act, arm.data.act)
     assert np.array_equal(m.actuator_biasprm, arm.model.actuator_biasprm)
+
+
+def _reference_arm(monkeypatch) -> Arm:
+    """An arm on the Python reference of `step` and `set_armature_voltages`."""
+    from twin import servo_loop
+
+    monkeypatch.setenv(servo_loop.REFERENCE_ENV, "python")
+    arm = Arm()
+    monkeypatch.delenv(servo_loop.REFERENCE_ENV)
+    return arm
+
+
+def _arm_bits(arm: Arm) -> tuple:
+    snap = arm.snapshot()
+    return (
+        snap.state.tobytes(),
+        arm.data.ctrl.tobytes(),
+        arm.model.actuator_biasprm.tobytes(),
+        snap.static_steps_left,
+        arm.damaged,
+    )
+
+
+def test_the_compiled_step_and_drives_are_the_python_reference_bit_for_bit(monkeypatch):
+    """Random drives past both rails, in calls of 1-12 steps across the static-friction
+    grid (a tight spot's flank crossed), then the damage latch at a lowered threshold:
+    the compiled arm's bits equal the Python reference's after every call."""
+    from twin import servo_loop
+
+    python, compiled = _reference_arm(monkeypatch), Arm()
+    assert python._step == python._python_step
+    assert isinstance(compiled._step.__self__, servo_loop.compiled_module().Loop)
+    rng = np.random.default_rng(7)
+    grid, levels, clipped = set(), set(), False
+    for k in range(300):
+        volts = rng.uniform(-20.0, 20.0, 3).tolist() if k % 3 else [1.0, -2, np.float64(0.5)]
+        n = int(rng.integers(1, 13))
+        for arm in (python, compiled):
+            arm.set_armature_voltages(*volts)
+            arm.step(n)
+        assert _arm_bits(compiled) == _arm_bits(python), f"call {k}: {volts}, {n} steps"
+        grid.add(python.snapshot().static_steps_left)
+        levels.update(python.snapshot().static_levels)
+        clipped |= max(abs(v) for v in volts) > python.voltage_range(0)[1]
+    assert grid == set(range(5)) and len(levels) > 3 and clipped
+    assert not python.damaged
+    for arm in (python, compiled):
+        arm.damage_threshold_n = -1.0  # a slack string's 0 N is above it
+        arm.step(1)
+    assert compiled.damaged and _arm_bits(compiled) == _arm_bits(python)
+
+
+def test_the_compiled_step_and_drives_refuse_what_the_reference_refuses(monkeypatch):
+    """Bad steps and voltages raise as the Python reference does, and a refused voltage
+    writes none of the three; the arm's own loop has no servo stretch to run."""
+    python, compiled = _reference_arm(monkeypatch), Arm()
+    for arm in (python, compiled):
+        with pytest.raises(ValueError, match="n must be a positive number of steps, got 0"):
+            arm.step(0)
+        with pytest.raises(TypeError):
+            arm.step(2.0)
+        with pytest.raises(TypeError):
+            arm.set_armature_voltages(1.0, 2.0, "3")
+    compiled.set_armature_voltages(1.0, 2.0, 3.0)
+    with pytest.raises(TypeError):
+        compiled.set_armature_voltages(-1.0, -2.0, None)
+    assert compiled.armature_voltages() == (1.0, 2.0, 3.0)
+    with pytest.raises(TypeError, match="no servo channels"):
+        compiled._step.__self__.run(0, 2, 1)

@@ -11,6 +11,12 @@
  * the Python (built with -O2 -ffp-contract=off: no fused multiply-adds), so the results
  * are the Python path's bit for bit (tests/test_servo_loop.py compares them with ==).
  *
+ * `Loop.step(n)` and `Loop.set_drives(body, shoulder, elbow)` are `twin.arm.Arm.step` and
+ * `Arm.set_armature_voltages` (their Python reference is the arm's own): the timesteps
+ * one by one with the static-friction grid updates before those they fall on and the
+ * damage latch after them; the three drives clipped to their ctrlrange. A Loop built
+ * without channels (the arm's own) has these two and no `run`.
+ *
  * `mj_step` is the wheel's libmujoco's own, its address handed over from `ctypes` by
  * `twin.servo_loop`, called on the same mjModel/mjData the Python bindings hold; as the
  * bindings' `mj_step` does, the stepping runs without the GIL and a MuJoCo error is caught
@@ -244,6 +250,40 @@ static int store_arm(const Loop *L, const Work *wk) {
     return rc;
 }
 
+typedef void (*work_fn)(const Loop *L, Channel *ch, Work *wk);
+
+/* work(L, ch, wk) without the GIL and with MuJoCo's errors caught, as the bindings'
+ * mj_step runs; -1 with the error set on a failure (the arm is then in the state of the
+ * failed step, as after the bindings' error). */
+static int guarded(const Loop *L, work_fn work, Channel *ch, Work *wk) {
+    int failed = 0;
+    Py_BEGIN_ALLOW_THREADS
+    log_fn prev = L->set_tls(on_log);
+    log_fn old_forward = forward_handler;
+    forward_handler = prev != NULL ? prev : L->get_global();
+    if (setjmp(error_jump) == 0)
+        work(L, ch, wk);
+    else
+        failed = 1;
+    forward_handler = old_forward;
+    L->set_tls(prev);
+    Py_END_ALLOW_THREADS
+    if (failed && !PyErr_Occurred()) /* a Python callback's own exception stays raised */
+        PyErr_SetString(L->kept[K_FATAL], error_text);
+    return failed ? -1 : 0;
+}
+
+/* The arm's grid position and damage threshold (Arm._static_left, damage_threshold_n). */
+static int load_arm(const Loop *L, Work *wk) {
+    PyObject *left = PyObject_GetAttr(L->kept[K_ARM], S_left);
+    if (left == NULL) return -1;
+    wk->left = PyLong_AsLong(left);
+    Py_DECREF(left);
+    if (wk->left == -1 && PyErr_Occurred()) return -1;
+    wk->damaged = 0;
+    return get_double(L->kept[K_ARM], S_threshold, &wk->threshold);
+}
+
 static int start_work(Loop *L, PyObject *const *args, Py_ssize_t nargs, Work *wk) {
     if (nargs != 3) {
         PyErr_SetString(PyExc_TypeError, "run(first, period, count) takes three integers");
@@ -259,38 +299,71 @@ static int start_work(Loop *L, PyObject *const *args, Py_ssize_t nargs, Work *wk
                      wk->period, wk->count);
         return -1;
     }
-    PyObject *left = PyObject_GetAttr(L->kept[K_ARM], S_left);
-    if (left == NULL) return -1;
-    wk->left = PyLong_AsLong(left);
-    Py_DECREF(left);
-    if (wk->left == -1 && PyErr_Occurred()) return -1;
-    wk->damaged = 0;
-    return get_double(L->kept[K_ARM], S_threshold, &wk->threshold);
+    return load_arm(L, wk);
+}
+
+/* Timesteps one by one, the static-friction grid update before each it falls on
+ * (Arm.step; no Python object touched), then the damage latch. */
+static __attribute__((noinline)) void steps(const Loop *L, Channel *ch, Work *wk) {
+    (void)ch;
+    long left = wk->left;
+    for (long i = 0; i < wk->s; i++) {
+        if (left == 0) {
+            update_static(L);
+            left = L->chunk;
+        }
+        L->step(L->m, L->d);
+        left -= 1;
+    }
+    wk->left = left;
+    wk->damaged = L->sensor[L->tension] > wk->threshold;
+}
+
+/* Loop.step(n): Arm.step's n timesteps. */
+static PyObject *Loop_step(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    Work wk;
+    if (nargs != 1) {
+        PyErr_SetString(PyExc_TypeError, "step(n) takes one integer");
+        return NULL;
+    }
+    wk.s = PyLong_AsLong(args[0]);
+    if (wk.s == -1 && PyErr_Occurred()) return NULL;
+    if (wk.s < 1) {
+        PyErr_Format(PyExc_ValueError, "n must be a positive number of steps, got %ld", wk.s);
+        return NULL;
+    }
+    if (load_arm(L, &wk) || guarded(L, steps, NULL, &wk) || store_arm(L, &wk)) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* Loop.set_drives(body, shoulder, elbow): Arm.set_armature_voltages, each volt clipped to
+ * its drive's ctrlrange; nothing is written unless all three are numbers. */
+static PyObject *Loop_set_drives(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    double v[3];
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "set_drives(body, shoulder, elbow) takes three volts");
+        return NULL;
+    }
+    for (int j = 0; j < 3; j++) {
+        v[j] = PyFloat_AsDouble(args[j]);
+        if (v[j] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    for (int j = 0; j < 3; j++)
+        L->ctrl[L->cadr[j]] = v[j] < L->lo[j] ? L->lo[j] : (v[j] > L->hi[j] ? L->hi[j] : v[j]);
+    Py_RETURN_NONE;
 }
 
 static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Work wk;
     Channel ch[3];
+    if (PyTuple_GET_SIZE(L->kept[K_CHANNELS]) != 3) {
+        PyErr_SetString(PyExc_TypeError, "this loop has no servo channels (an arm's own)");
+        return NULL;
+    }
     if (start_work(L, args, nargs, &wk)) return NULL;
     for (int j = 0; j < 3; j++)
         if (load_channel(L, j, &ch[j])) return NULL;
-    int failed = 0;
-    Py_BEGIN_ALLOW_THREADS
-    log_fn prev = L->set_tls(on_log);
-    log_fn old_forward = forward_handler;
-    forward_handler = prev != NULL ? prev : L->get_global();
-    if (setjmp(error_jump) == 0)
-        stretch(L, ch, &wk);
-    else
-        failed = 1;
-    forward_handler = old_forward;
-    L->set_tls(prev);
-    Py_END_ALLOW_THREADS
-    if (failed) { /* the arm is in the state of a failed step, as after the bindings' error */
-        if (!PyErr_Occurred()) /* a Python callback's own exception stays the one raised */
-            PyErr_SetString(L->kept[K_FATAL], error_text);
-        return NULL;
-    }
+    if (guarded(L, stretch, ch, &wk)) return NULL;
     if (wk.count > 0)
         for (int j = 0; j < 3; j++)
             if (store_channel(L, j, &ch[j])) return NULL;
@@ -352,8 +425,9 @@ static int Loop_init(Loop *L, PyObject *args, PyObject *kwds) {
     if (!PyArg_ParseTuple(args, "OOOO!OOOOOO", &arm, &model, &data, &PyTuple_Type, &channels,
                           &refs, &dacs, &fatal, &ptrs, &ints, &dbls))
         return -1;
-    if (PyTuple_GET_SIZE(channels) != 3 || PyTuple_GET_SIZE(ptrs) != 9) {
-        PyErr_SetString(PyExc_ValueError, "need three channels and nine pointers");
+    Py_ssize_t nch = PyTuple_GET_SIZE(channels);
+    if ((nch != 3 && nch != 0) || PyTuple_GET_SIZE(ptrs) != 9) {
+        PyErr_SetString(PyExc_ValueError, "need three channels (or none) and nine pointers");
         return -1;
     }
     void *p[9];
@@ -386,6 +460,10 @@ static int Loop_init(Loop *L, PyObject *args, PyObject *kwds) {
 static PyMethodDef Loop_methods[] = {
     {"run", (PyCFunction)(void (*)(void))Loop_run, METH_FASTCALL,
      "run(first, period, count): a stretch of board events, as Arm.servo_stepper's run."},
+    {"step", (PyCFunction)(void (*)(void))Loop_step, METH_FASTCALL,
+     "step(n): n timesteps, as Arm.step."},
+    {"set_drives", (PyCFunction)(void (*)(void))Loop_set_drives, METH_FASTCALL,
+     "set_drives(body, shoulder, elbow): armature volts, as Arm.set_armature_voltages."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -302,6 +302,7 @@ class Arm:
         self._static_left = 0
         self._damaged = False
         self._fixture: str | None = None
+        self._step, self._set_drives = self._steppers()
         self.reset("home")
         self.set_fixture(fixture)
 
@@ -384,6 +385,10 @@ class Arm:
         body, shoulder, elbow
             Volts.
         """
+        self._set_drives(body, shoulder, elbow)
+
+    def _python_set_drives(self, body: float, shoulder: float, elbow: float) -> None:
+        """`set_armature_voltages`' Python reference (the compiled arm's must equal it)."""
         lo, hi, ctrl, adr = self._clo, self._chi, self._ctrl_mv, self._cadr
         ctrl[adr[0]] = float(lo[0] if body < lo[0] else (hi[0] if body > hi[0] else body))
         ctrl[adr[1]] = float(
@@ -520,6 +525,20 @@ class Arm:
         n
             Timesteps, >= 1.
         """
+        self._step(n)
+
+    def _steppers(self) -> tuple[Callable[[int], None], Callable[[float, float, float], None]]:
+        """`step`'s and `set_armature_voltages`' work: the arm's compiled loop
+        (`twin.servo_loop`, docs/decisions.md#compiled-arm-step), or the Python reference
+        with ``TASROBOT_SERVO=python`` in the environment."""
+        if servo_loop.python_reference_selected():
+            return self._python_step, self._python_set_drives
+        indices, values = self._loop_tables()
+        loop = servo_loop.build_loop(self, (), (), (), indices, values)
+        return loop.step, loop.set_drives
+
+    def _python_step(self, n: int) -> None:
+        """`step`'s Python reference (the compiled arm's must equal it)."""
         if n < 1:
             raise ValueError(f"n must be a positive number of steps, got {n!r}")
         m, d = self.model, self.data
@@ -614,14 +633,18 @@ class Arm:
         self, channels, references_v, lab_dac_v
     ) -> Callable[[int, int, int], None]:
         """The compiled loop's ``run`` over this arm and the board's channels and buffers."""
-        rows = self._static_rows
-        indices = [*self._qadr[:3], *self._cadr[:3], self._tension_adr, self._static_chunk]
-        values = [*self._pot_mid, *self._pot_gain, *self._clo[:3], *self._chi[:3]]
-        for adr, badr, cadr, base, c, edge, inv_flank, rise, ratio in rows:
-            indices += [adr, badr, cadr]
-            values += [base, c, edge, inv_flank, rise, ratio]
+        indices, values = self._loop_tables()
         loop = servo_loop.build_loop(self, channels, references_v, lab_dac_v, indices, values)
         return loop.run
+
+    def _loop_tables(self) -> tuple[list[int], list[float]]:
+        """The arm's addresses and constants as `twin.servo_loop.build_loop` takes them."""
+        indices = [*self._qadr[:3], *self._cadr[:3], self._tension_adr, self._static_chunk]
+        values = [*self._pot_mid, *self._pot_gain, *self._clo[:3], *self._chi[:3]]
+        for adr, badr, cadr, base, c, edge, inv_flank, rise, ratio in self._static_rows:
+            indices += [adr, badr, cadr]
+            values += [base, c, edge, inv_flank, rise, ratio]
+        return indices, values
 
     def _python_stepper(
         self, servo: Callable[[float, float, float], tuple[float, float, float]]
@@ -639,7 +662,7 @@ class Arm:
         a0, a1, a2 = self._cadr[0], self._cadr[1], self._cadr[2]
         (mid0, mid1, mid2), (g0, g1, g2) = self._pot_mid, self._pot_gain
         (lo0, lo1, lo2, _), (hi0, hi1, hi2, _) = self._clo, self._chi
-        step, update_static = self.step, self._update_static_friction
+        step, update_static = self._python_step, self._update_static_friction
 
         def run(first: int, period: int, count: int) -> None:
             if first < 0 or period < 1 or count < 0:

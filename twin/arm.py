@@ -82,6 +82,10 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    ``drive_offset_v``, V at the armature; absent = none), written into ``qfrc_applied``
    at every `reset` and carried by snapshots (docs/thesis-errata.md#drive-offset).
 
+`Arm.step` and `Arm.set_armature_voltages` run in C (the arm's own
+`twin._servo_loop.Loop`, docs/decisions.md#compiled-arm-step); their Python reference,
+the same bits, is selected by ``TASROBOT_SERVO=python`` when the arm is made.
+
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes
       0…242, roll 0…450 (docs/thesis-errata.md#wrist-ranges); the ``wrist_reference`` keyframe is
@@ -518,7 +522,8 @@ class Arm:
         ``mujoco.mj_step`` plus the twin-side additions: the static-friction update
         (addition 3, every `STATIC_UPDATE_S` of simulated time, on a fixed grid of
         timesteps whatever the call sizes) and the damage latch (addition 1); the drive
-        hold (addition 4) is MuJoCo's own.
+        hold (addition 4) is MuJoCo's own. Compiled, or the Python reference
+        (`_python_step`) with ``TASROBOT_SERVO=python``.
 
         Parameters
         ----------

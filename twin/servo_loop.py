@@ -9,8 +9,11 @@ module loads it, refuses a missing build or one made from another source than th
 the slower Python), finds libmujoco's ``mj_step`` in the wheel through `ctypes`, and
 builds a `twin._servo_loop.Loop` from the tables `twin.arm.Arm` hands it.
 
+A loop built without channels is the arm's own: `twin.arm.Arm.step` and
+`twin.arm.Arm.set_armature_voltages` (docs/decisions.md#compiled-arm-step).
 ``TASROBOT_SERVO=python`` in the environment selects the Python reference
-(`twin.arm.Arm.servo_stepper`'s own loop) for every arm bound afterwards.
+(`twin.arm.Arm.servo_stepper`'s own loop) for every arm bound afterwards, and the Python
+`step` and drives for every arm made afterwards.
 """
 
 from __future__ import annotations
@@ -130,9 +133,13 @@ def build_loop(
         The `twin.arm.Arm` (its ``_static_left``, ``_damaged`` and ``damage_threshold_n``
         are read and written at each stretch).
     channels
-        The analog board's three `twin.analog_board.ServoChannel` s.
+        The analog board's three `twin.analog_board.ServoChannel` s, or none: the arm's
+        own loop (`twin.arm.Arm.step`, `twin.arm.Arm.set_armature_voltages`:
+        ``loop.step(n)``, ``loop.set_drives(body, shoulder, elbow)``), whose ``run``
+        refuses.
     references_v, lab_dac_v
-        The live sequences of the joint DACs' and Lab Master DACs' volts (V).
+        The live sequences of the joint DACs' and Lab Master DACs' volts (V; empty for
+        the arm's own loop).
     indices
         ``qpos`` addresses of the DC joints, their ``ctrl`` addresses, the tension
         sensor's address, the static-friction interval (timesteps), then each DC joint's

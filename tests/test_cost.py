@@ -11,12 +11,12 @@ from twin.cost import bare_mujoco_seconds, bench_full_twin, bench_physical_twin
 def test_figures_are_self_consistent():
     b = bench_physical_twin(sim_seconds=0.5, repeats=7, chunk_steps=2)
     assert b.sim_seconds == pytest.approx(0.5, abs=0.002)
-    assert b.physical_twin_realtime_factor == pytest.approx(b.sim_seconds / b.twin_cpu_s)
+    assert b.realtime_factor == pytest.approx(b.sim_seconds / b.cpu_s)
     assert b.bare_realtime_factor == pytest.approx(b.sim_seconds / b.bare_cpu_s)
     assert b.pair_spread_pct >= 0.0
     # a measured ratio of two measured times (its target is `tasrobot bench`'s to check)
-    assert np.isfinite(b.physical_twin_cost_ratio) and b.physical_twin_cost_ratio > 0
-    assert set(b.to_dict()) >= {"physical_twin_cost_ratio", "physical_twin_realtime_factor"}
+    assert np.isfinite(b.cost_ratio) and b.cost_ratio > 0
+    assert set(b.to_dict()) >= {"cost_ratio", "realtime_factor", "bare_realtime_factor"}
 
 
 def test_bare_timing_steps_the_model():
@@ -52,11 +52,11 @@ def test_bare_reference_steps_a_copy_of_the_twins_state_from_its_start():
 
 def test_bench_full_twin_reports_its_figures():
     d = bench_full_twin(4.0, repeats=1)
-    assert set(d) >= {"full_twin_cost_ratio", "full_twin_realtime_factor", "bare_cpu_s"}
-    assert d["full_twin_cost_ratio"] == pytest.approx(d["full_twin_cpu_s"] / d["bare_cpu_s"])
-    assert d["full_twin_pair_spread_pct"] == 0.0  # one repeat
+    assert set(d) >= {"cost_ratio", "realtime_factor", "bare_cpu_s", "analog_rate_hz"}
+    assert d["cost_ratio"] == pytest.approx(d["cpu_s"] / d["bare_cpu_s"])
+    assert d["pair_spread_pct"] == 0.0  # one repeat
     assert d["wrist_steps"] == 80  # the scenario's wrist move ran
-    assert d["full_twin_cost_ratio"] > 0 and d["full_twin_realtime_factor"] > 0
+    assert d["cost_ratio"] > 0 and d["realtime_factor"] > 0
 
 
 def test_paired_cost_is_the_median_of_the_repeats_ratios():
@@ -94,7 +94,7 @@ def test_the_physical_twin_is_timed_between_two_bare_runs_on_the_clock_given():
 
     ticks = itertools.count()
     b = bench_physical_twin(sim_seconds=0.02, repeats=3, chunk_steps=2, clock=lambda: next(ticks))
-    assert (b.twin_cpu_s, b.bare_cpu_s, b.physical_twin_cost_ratio) == (1, 1, 1)
+    assert (b.cpu_s, b.bare_cpu_s, b.cost_ratio) == (1, 1, 1)
     assert b.pair_spread_pct == 0.0 and next(ticks) == 3 * 6
 
 

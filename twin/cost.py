@@ -25,6 +25,7 @@ import mujoco
 from records import Record
 
 __all__ = [
+    "PairedFigures",
     "PhysicalTwinBench",
     "FullTwinBench",
     "BareReference",
@@ -38,8 +39,9 @@ __all__ = [
 
 
 @dataclass
-class PhysicalTwinBench(Record):
-    """Figures of the physical-twin benchmark.
+class PairedFigures(Record):
+    """A twin's cost against bare ``mj_step`` over the same simulated time, from
+    :func:`paired_cost`'s repeats.
 
     Attributes
     ----------
@@ -48,26 +50,57 @@ class PhysicalTwinBench(Record):
     bare_cpu_s
         Bare ``mj_step`` for that simulated time (CPU s, the median repeat:
         :attr:`PairedCost.bare_cpu_s`).
-    twin_cpu_s
-        The physical twin driven the way the controller unit drives it (CPU s, the
-        median repeat).
-    physical_twin_cost_ratio
+    cpu_s
+        The twin over the same simulated time (CPU s, the median repeat).
+    cost_ratio
         :attr:`PairedCost.cost_ratio`: the median of the repeats' own ratios.
     pair_spread_pct
         :attr:`PairedCost.pair_spread_pct` (%).
-    physical_twin_realtime_factor
-        Simulated seconds per CPU second of the physical twin.
+    realtime_factor
+        Simulated seconds per CPU second of the twin.
     bare_realtime_factor
         The same for bare MuJoCo.
     """
 
     sim_seconds: float
     bare_cpu_s: float
-    twin_cpu_s: float
-    physical_twin_cost_ratio: float
+    cpu_s: float
+    cost_ratio: float
     pair_spread_pct: float
-    physical_twin_realtime_factor: float
+    realtime_factor: float
     bare_realtime_factor: float
+
+    @staticmethod
+    def fields_of(cost: PairedCost, sim_seconds: float) -> dict:
+        """The figures of ``cost`` over ``sim_seconds`` simulated seconds, by field name.
+
+        Parameters
+        ----------
+        cost
+            :func:`paired_cost`'s result.
+        sim_seconds
+            Simulated time per repeat (s).
+
+        Returns
+        -------
+        dict
+            Keyword arguments of :class:`PairedFigures` (and of its subclasses' shared part).
+        """
+        return {
+            "sim_seconds": sim_seconds,
+            "bare_cpu_s": cost.bare_cpu_s,
+            "cpu_s": cost.twin_cpu_s,
+            "cost_ratio": cost.cost_ratio,
+            "pair_spread_pct": cost.pair_spread_pct,
+            "realtime_factor": sim_seconds / cost.twin_cpu_s,
+            "bare_realtime_factor": sim_seconds / cost.bare_cpu_s,
+        }
+
+
+@dataclass
+class PhysicalTwinBench(PairedFigures):
+    """Figures of the physical-twin benchmark: the arm driven the way the controller unit
+    drives it (:func:`bench_physical_twin`), as :class:`PairedFigures`."""
 
 
 def bare_mujoco_seconds(
@@ -300,50 +333,23 @@ def bench_physical_twin(
         return sandwiched(bare, nsteps, run, clock)
 
     cost = paired_cost(trial, repeats, clock)
-    sim = nsteps * arm.dt
-    return PhysicalTwinBench(
-        sim_seconds=sim,
-        bare_cpu_s=cost.bare_cpu_s,
-        twin_cpu_s=cost.twin_cpu_s,
-        physical_twin_cost_ratio=cost.cost_ratio,
-        pair_spread_pct=cost.pair_spread_pct,
-        physical_twin_realtime_factor=sim / cost.twin_cpu_s,
-        bare_realtime_factor=sim / cost.bare_cpu_s,
-    )
+    return PhysicalTwinBench(**PairedFigures.fields_of(cost, nsteps * arm.dt))
 
 
 @dataclass
-class FullTwinBench(Record):
-    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``).
+class FullTwinBench(PairedFigures):
+    """Figures of the full-twin benchmark (boards + physics against bare ``mj_step``): the
+    :class:`PairedFigures`, and
 
     Attributes
     ----------
-    sim_seconds
-        Simulated seconds per repeat.
     analog_rate_hz
         Analog board rate used.
-    bare_cpu_s, full_twin_cpu_s
-        The median repeat of each, CPU s of this process (:func:`paired_cost`).
-    full_twin_cost_ratio
-        The median of the repeats' own ratios (:attr:`PairedCost.cost_ratio`).
-    full_twin_pair_spread_pct
-        The spread of the repeats' own ratios (:attr:`PairedCost.pair_spread_pct`, %).
-    full_twin_realtime_factor
-        Simulated seconds per CPU second of the full twin.
-    bare_realtime_factor
-        The same for bare MuJoCo.
     wrist_steps
         Wrist steps taken during one full-twin repeat (shows the digital board was busy).
     """
 
-    sim_seconds: float
     analog_rate_hz: float
-    bare_cpu_s: float
-    full_twin_cpu_s: float
-    full_twin_cost_ratio: float
-    full_twin_pair_spread_pct: float
-    full_twin_realtime_factor: float
-    bare_realtime_factor: float
     wrist_steps: int
 
 
@@ -418,14 +424,8 @@ def bench_full_twin(
     trial = _FullTwinTrial(seconds, analog_rate_hz)
     cost = paired_cost(trial, repeats, clock)
     bench = FullTwinBench(
-        sim_seconds=seconds,
+        **PairedFigures.fields_of(cost, seconds),
         analog_rate_hz=trial.rate_hz,
-        bare_cpu_s=cost.bare_cpu_s,
-        full_twin_cpu_s=cost.twin_cpu_s,
-        full_twin_cost_ratio=cost.cost_ratio,
-        full_twin_pair_spread_pct=cost.pair_spread_pct,
-        full_twin_realtime_factor=seconds / cost.twin_cpu_s,
-        bare_realtime_factor=seconds / cost.bare_cpu_s,
         wrist_steps=trial.wrist_steps,
     )
     return bench.to_dict()

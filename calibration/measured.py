@@ -40,6 +40,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 from collections.abc import Callable
 from pathlib import Path
 
@@ -101,10 +102,22 @@ def rise_band_s(joint: str) -> tuple[float, float]:
     return math.floor(8.0 * min(a, b) + 1e-9) / 10.0, math.ceil(12.0 * max(a, b) - 1e-9) / 10.0
 
 
+#: An MJCF ``<include file="...">``: the files a scene's model is read from.
+_INCLUDE = re.compile(r"""<include\s+file\s*=\s*["']([^"']+)["']""")
+
+
+def _texts(path: Path) -> tuple[str, ...]:
+    """The scene's text and each file it includes (as far as they exist): what its
+    compiled model is made of, the key that tells one candidate written there from the
+    next."""
+    scene = path.read_text()
+    included = (path.parent / name for name in _INCLUDE.findall(scene))
+    return (scene, *(p.read_text() for p in included if p.is_file()))
+
+
 @functools.lru_cache(maxsize=4)
-def _compiled(path: str, texts: tuple[str, str]):
-    """The arm model compiled from ``path`` (``texts``: the scene's and its
-    ``tasrobot0.xml``'s, the key that tells one candidate written there from the next)."""
+def _compiled(path: str, texts: tuple[str, ...]):
+    """The arm model compiled from ``path`` (``texts``: :func:`_texts`, the cache key)."""
     return compile_arm_model(path)
 
 
@@ -116,8 +129,8 @@ def compiled_model(model_path: Path | None):
     Parameters
     ----------
     model_path
-        MJCF scene (its ``tasrobot0.xml`` beside it, as `calibration.write.candidate_scene`
-        writes them), None for the project's.
+        MJCF scene (a file of its own, or one that includes others beside it, as
+        `calibration.write.candidate_scene` writes them), None for the project's.
 
     Returns
     -------
@@ -125,8 +138,7 @@ def compiled_model(model_path: Path | None):
         A model of its own, equal to a fresh compile of the scene.
     """
     path = Path(model_path) if model_path is not None else scene_path()
-    texts = (path.read_text(), (path.parent / "tasrobot0.xml").read_text())
-    return copy.copy(_compiled(str(path), texts))
+    return copy.copy(_compiled(str(path), _texts(path)))
 
 
 def _arm(model_path: Path | None) -> Arm:

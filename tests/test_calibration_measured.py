@@ -121,6 +121,24 @@ def test_a_model_text_is_compiled_once_per_process_and_each_twin_gets_its_copy(t
     assert not np.array_equal(other.actuator_gainprm, fresh.actuator_gainprm)
 
 
+def test_a_scene_of_one_file_is_compiled_and_keyed_by_its_own_text(tmp_path):
+    """A scene written as one file (no ``tasrobot0.xml`` beside it, e.g. ``MjSpec.to_xml``
+    of the project's scene) compiles; a change to its text compiles anew."""
+    import mujoco
+
+    from twin.mjcf.paths import scene_path
+
+    path = tmp_path / "flat.xml"
+    path.write_text(mujoco.MjSpec.from_file(str(scene_path())).to_xml())
+    measured._compiled.cache_clear()
+    a = measured.compiled_model(path)
+    assert measured.compiled_model(path).nq == a.nq
+    assert measured._compiled.cache_info().misses == 1
+    path.write_text(path.read_text() + "\n")
+    measured.compiled_model(path)
+    assert measured._compiled.cache_info().misses == 2
+
+
 def test_the_example_job_is_taught_once_per_process_and_each_replay_gets_its_copy(tmp_path):
     """`measured.example_job`: one teaching per process, each caller a copy of its own,
     equal to the job a fresh teaching compiles and loads."""

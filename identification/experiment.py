@@ -373,11 +373,10 @@ def _poll_sweep(host, n: int, period: float, limit, progress) -> tuple[int, bool
         count = host.adswab(0)
         if count <= seen:
             continue
-        if limit is not None:
-            new = np.abs(np.asarray(host.ad_buffer()[seen:count]))
-            over = np.nonzero(new > limit)[0]
-            if over.size:
-                return seen + int(over[0]) + 1, True
+        if limit is not None:  # the new samples only (a sample is one code or two)
+            for i, code in enumerate(host.ad_buffer(seen, count)):
+                if abs(code) > limit:
+                    return seen + i + 1, True
         seen = count
         if progress is not None:
             progress(count, n)

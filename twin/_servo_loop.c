@@ -25,6 +25,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <setjmp.h>
 #include <stdio.h>
 #include <string.h>
@@ -62,6 +63,7 @@ typedef struct {
 /* One servo channel's parameters and state for a stretch (ServoChannel's fields). */
 typedef struct {
     int identification;
+    Py_ssize_t id_dac; /* the Lab Master DAC its identification path reads */
     double id_gain, id_dac_v, qp, qn, gain, r, r1, a, a1, x, ref;
     double e, u, v; /* error_v, amplified_v, armature_v of the last evaluation */
 } Channel;
@@ -71,6 +73,7 @@ typedef struct {
     long s, period, count, left;
     double threshold;
     int damaged;
+    void *sweeps; /* Loop.sweep's state (Sweeps), NULL otherwise */
 } Work;
 
 /* The Python objects a Loop keeps alive, by index in Loop.kept. */
@@ -92,7 +95,8 @@ typedef struct {
 } Loop;
 
 static PyObject *S_ident, *S_id_gain, *S_id_dac, *S_qp, *S_qn, *S_gain, *S_r, *S_r1, *S_a,
-    *S_a1, *S_x, *S_e, *S_u, *S_v, *S_left, *S_threshold, *S_damaged;
+    *S_a1, *S_x, *S_e, *S_u, *S_v, *S_left, *S_threshold, *S_damaged, *S_next_k, *S_interval,
+    *S_n, *S_buffer, *S_index, *S_channel, *S_cyclic;
 
 static _Thread_local jmp_buf error_jump;
 static _Thread_local char error_text[1100];
@@ -153,6 +157,15 @@ static double channel_update(Channel *c, double pot_v) {
     return v;
 }
 
+/* One board event: the three pots read, the channels evaluated, the drives set. */
+static inline void board_event(const Loop *L, Channel *ch) {
+    for (int j = 0; j < 3; j++) {
+        double p = (L->qpos[L->qadr[j]] - L->mid[j]) * L->pot_gain[j];
+        double v = channel_update(&ch[j], p);
+        L->ctrl[L->cadr[j]] = v < L->lo[j] ? L->lo[j] : (v > L->hi[j] ? L->hi[j] : v);
+    }
+}
+
 /* The stepping and evaluations of a stretch (no Python object touched: runs without the
  * GIL); the counters come in and go back out through *wk. */
 static __attribute__((noinline)) void stretch(const Loop *L, Channel *ch, Work *wk) {
@@ -171,11 +184,7 @@ static __attribute__((noinline)) void stretch(const Loop *L, Channel *ch, Work *
             left -= 1;
         }
         if (s > 0 && L->sensor[L->tension] > threshold) damaged = 1;
-        for (int j = 0; j < 3; j++) {
-            double p = (L->qpos[L->qadr[j]] - L->mid[j]) * L->pot_gain[j];
-            double v = channel_update(&ch[j], p);
-            L->ctrl[L->cadr[j]] = v < L->lo[j] ? L->lo[j] : (v > L->hi[j] ? L->hi[j] : v);
-        }
+        board_event(L, ch);
         s = wk->period;
     }
     wk->left = left;
@@ -211,6 +220,7 @@ static int load_channel(const Loop *L, int j, Channel *c) {
     Py_ssize_t k = PyNumber_AsSsize_t(dac, PyExc_IndexError);
     Py_DECREF(dac);
     if (k == -1 && PyErr_Occurred()) return -1;
+    c->id_dac = k;
     if (get_item(L->kept[K_DACS], k, &c->id_dac_v) || get_item(L->kept[K_REFS], j, &c->ref))
         return -1;
     if (get_double(obj, S_id_gain, &c->id_gain) || get_double(obj, S_qp, &c->qp) ||
@@ -353,6 +363,304 @@ static PyObject *Loop_set_drives(Loop *L, PyObject *const *args, Py_ssize_t narg
     Py_RETURN_NONE;
 }
 
+/* ---- Loop.sweep: the Lab Master's acting clocks inside the stretch ---------------- */
+
+#define NEVER_STEP (1L << 62) /* twin.events.NEVER */
+#define CODES_HELD 512        /* A/D codes a pass holds before they go to the buffer */
+enum { SRC_BODY, SRC_SHOULDER, SRC_ELBOW, SRC_GRIPPER, SRC_NONE }; /* a channel's source */
+
+/* The scheduler's clock, the Lab Master's timer and its two sweeps (twin.labmaster's
+ * _AdSweep, _DaSweep) through one call; `on` is `next_k is not None`. */
+typedef struct {
+    long cur, stop, nb;          /* the step reached, the first not served, the board's next */
+    double t0, dt, origin, period, per_volt; /* StepClock; clock origin, period (s); codes/V */
+    Py_ssize_t spool;            /* the gripper pot: qpos address, V = (q - lo) * gain */
+    double spool_lo, spool_gain;
+    int ad_on, da_on, da_cyclic, da_fired, python;
+    long ad_next, ad_interval, ad_n, ad_len, da_next, da_interval, da_index, da_code;
+    const unsigned char *kinds;  /* the source of each listed A/D channel (SRC_*) */
+    Py_ssize_t nkinds, ncodes, da_channel;
+    const long long *codes;      /* the D/A sweep's codes (0..0xFFF) */
+    double da_volts;
+    long held[CODES_HELD];       /* A/D codes taken, not yet in the buffer */
+    int nheld;
+    long boards;                 /* board events served */
+} Sweeps;
+
+/* LabMaster.next_event_time then StepClock.step_of: the step of the next acting clock
+ * (NEVER_STEP for none) and its time *t. */
+static long timer_step(const Sweeps *w, double *t) {
+    long k;
+    if (w->ad_on && w->da_on)
+        k = w->ad_next < w->da_next ? w->ad_next : w->da_next;
+    else if (w->ad_on)
+        k = w->ad_next;
+    else if (w->da_on)
+        k = w->da_next;
+    else
+        return NEVER_STEP;
+    *t = w->origin + (double)k * w->period;
+    return (long)ceil((*t - w->t0) / w->dt - 1e-6);
+}
+
+/* LabMaster.adc of a listed channel's source: the code, or 0 with w->python set when the
+ * voltage is not finite (Python's floor raises there: the Python path serves it). */
+static long convert(const Loop *L, Sweeps *w, unsigned char kind) {
+    double v;
+    if (kind == SRC_NONE) return 0; /* unconnected: 0 V */
+    if (kind == SRC_GRIPPER)
+        v = (L->qpos[w->spool] - w->spool_lo) * w->spool_gain;
+    else
+        v = (L->qpos[L->qadr[kind]] - L->mid[kind]) * L->pot_gain[kind];
+    double c = floor(v * w->per_volt + 0.5);
+    if (!isfinite(c)) {
+        w->python = 1;
+        return 0;
+    }
+    return c < -2048.0 ? -2048 : (c > 2047.0 ? 2047 : (long)c);
+}
+
+/* LabMaster.timer_event(t): the A/D conversion, then the D/A write (the channels reading
+ * that DAC see it at once). Returns -1, nothing changed, when Python must serve it. */
+static int timer_fire(const Loop *L, Channel *ch, Sweeps *w, double t) {
+    long k = (long)floor((t + 0.5 * w->period - w->origin) / w->period + 1e-9);
+    if (w->ad_on && w->ad_next <= k) {
+        long code = convert(L, w, w->kinds[w->ad_len % w->nkinds]);
+        if (w->python) return -1;
+        w->held[w->nheld++] = code;
+        w->ad_len += 1;
+        if (w->ad_len >= w->ad_n)
+            w->ad_on = 0;
+        else
+            w->ad_next += w->ad_interval;
+    }
+    if (w->da_on && w->da_next <= k) {
+        long code = (long)w->codes[w->da_index], sc = code & 0xFFF;
+        if (sc & 0x800) sc -= 4096;
+        w->da_code = code, w->da_volts = (double)sc / w->per_volt, w->da_fired = 1;
+        for (int j = 0; j < 3; j++)
+            if (ch[j].id_dac == w->da_channel) ch[j].id_dac_v = w->da_volts;
+        w->da_index += 1;
+        if (w->da_index < w->ncodes)
+            w->da_next += w->da_interval;
+        else if (w->da_cyclic)
+            w->da_index = 0, w->da_next += w->da_interval;
+        else
+            w->da_on = 0;
+    }
+    return 0;
+}
+
+/* The board's and the timer's events before w->stop, in the scheduler's order (at one
+ * step the timer's, then the board's), the steps between them as the scheduler's passes
+ * make them (the damage latch after each stretch of steps); stops early with a full
+ * hold of A/D codes or a conversion for Python. No Python object touched. */
+static __attribute__((noinline)) void sweep_stretch(const Loop *L, Channel *ch, Work *wk) {
+    Sweeps *w = wk->sweeps;
+    long cur = w->cur, nb = w->nb, left = wk->left;
+    int damaged = 0;
+    for (;;) {
+        double t = 0.0;
+        long ts = timer_step(w, &t);
+        long next = nb < ts ? nb : ts;
+        if (next >= w->stop || w->nheld == CODES_HELD) break;
+        if (next > cur) {
+            for (long i = cur; i < next; i++) {
+                if (left == 0) {
+                    update_static(L);
+                    left = L->chunk;
+                }
+                L->step(L->m, L->d);
+                left -= 1;
+            }
+            cur = next;
+            if (L->sensor[L->tension] > wk->threshold) damaged = 1;
+        }
+        if (ts <= cur && timer_fire(L, ch, w, t)) break;
+        if (nb <= cur) {
+            board_event(L, ch);
+            nb += wk->period;
+            w->boards += 1;
+        }
+    }
+    w->cur = cur, w->nb = nb;
+    wk->left = left;
+    wk->damaged |= damaged;
+}
+
+static int get_long(PyObject *obj, PyObject *name, long *out) {
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL) return -1;
+    *out = PyLong_AsLong(v);
+    Py_DECREF(v);
+    return (*out == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* A sweep's next_k: *on 0 for None. */
+static int get_next(PyObject *sweep, int *on, long *next) {
+    PyObject *v = PyObject_GetAttr(sweep, S_next_k);
+    if (v == NULL) return -1;
+    *on = v != Py_None;
+    *next = *on ? PyLong_AsLong(v) : 0;
+    Py_DECREF(v);
+    return (*next == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int set_next(PyObject *sweep, int on, long next) {
+    if (!on) return PyObject_SetAttr(sweep, S_next_k, Py_None);
+    PyObject *v = PyLong_FromLong(next);
+    if (v == NULL) return -1;
+    int rc = PyObject_SetAttr(sweep, S_next_k, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/* plan = (t0, dt, origin, period, codes per volt, spool address, spool low, spool gain,
+ * kinds: bytes, codes: a buffer of int64 or None), twin.sweep_loop.SweepPlan. */
+static int load_plan(Sweeps *w, PyObject *plan, Py_buffer *codes) {
+    if (!PyTuple_Check(plan) || PyTuple_GET_SIZE(plan) != 10) {
+        PyErr_SetString(PyExc_TypeError, "plan must be a tuple of ten (twin.sweep_loop)");
+        return -1;
+    }
+    double *dv[] = {&w->t0, &w->dt, &w->origin, &w->period, &w->per_volt};
+    for (int i = 0; i < 5; i++) {
+        *dv[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(plan, i));
+        if (*dv[i] == -1.0 && PyErr_Occurred()) return -1;
+    }
+    w->spool = PyNumber_AsSsize_t(PyTuple_GET_ITEM(plan, 5), PyExc_OverflowError);
+    w->spool_lo = PyFloat_AsDouble(PyTuple_GET_ITEM(plan, 6));
+    w->spool_gain = PyFloat_AsDouble(PyTuple_GET_ITEM(plan, 7));
+    if (PyErr_Occurred()) return -1;
+    PyObject *kinds = PyTuple_GET_ITEM(plan, 8), *cv = PyTuple_GET_ITEM(plan, 9);
+    if (!PyBytes_Check(kinds)) {
+        PyErr_SetString(PyExc_TypeError, "plan's kinds must be bytes");
+        return -1;
+    }
+    w->kinds = (const unsigned char *)PyBytes_AS_STRING(kinds);
+    w->nkinds = PyBytes_GET_SIZE(kinds);
+    for (Py_ssize_t i = 0; i < w->nkinds; i++)
+        if (w->kinds[i] > SRC_NONE) {
+            PyErr_SetString(PyExc_ValueError, "plan's kinds must be 0..4");
+            return -1;
+        }
+    if (cv == Py_None) return 0;
+    if (PyObject_GetBuffer(cv, codes, PyBUF_SIMPLE)) return -1;
+    w->codes = (const long long *)codes->buf;
+    w->ncodes = codes->len / (Py_ssize_t)sizeof(long long);
+    return 0;
+}
+
+/* The sweeps' state (None: no sweep), checked against the plan. */
+static int load_sweeps(Sweeps *w, PyObject *ad, PyObject *da) {
+    if (ad != Py_None) {
+        PyObject *buf = PyObject_GetAttr(ad, S_buffer);
+        if (buf == NULL) return -1;
+        int is_list = PyList_Check(buf);
+        w->ad_len = is_list ? (long)PyList_GET_SIZE(buf) : 0;
+        Py_DECREF(buf);
+        if (!is_list || get_next(ad, &w->ad_on, &w->ad_next) ||
+            get_long(ad, S_interval, &w->ad_interval) || get_long(ad, S_n, &w->ad_n))
+            return is_list ? -1 : (PyErr_SetString(PyExc_TypeError, "buffer: a list"), -1);
+        if (w->ad_on && w->nkinds < 1) {
+            PyErr_SetString(PyExc_ValueError, "an A/D sweep needs the plan's kinds");
+            return -1;
+        }
+    }
+    if (da != Py_None) {
+        long channel, cyclic;
+        if (get_next(da, &w->da_on, &w->da_next) || get_long(da, S_interval, &w->da_interval) ||
+            get_long(da, S_index, &w->da_index) || get_long(da, S_channel, &channel) ||
+            get_long(da, S_cyclic, &cyclic))
+            return -1;
+        w->da_channel = channel, w->da_cyclic = cyclic != 0;
+        if (w->da_on && (w->codes == NULL || w->da_index < 0 || w->da_index >= w->ncodes ||
+                         channel < 0 || channel > 1)) {
+            PyErr_SetString(PyExc_ValueError, "the D/A sweep does not match the plan's codes");
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* The pass's A/D codes into the sweep's buffer, its next_k. */
+static int store_ad(Sweeps *w, PyObject *ad) {
+    if (ad == Py_None) return 0;
+    PyObject *buf = PyObject_GetAttr(ad, S_buffer);
+    if (buf == NULL) return -1;
+    for (int i = 0; i < w->nheld; i++) {
+        PyObject *v = PyLong_FromLong(w->held[i]);
+        if (v == NULL || PyList_Append(buf, v)) {
+            Py_XDECREF(v);
+            Py_DECREF(buf);
+            return -1;
+        }
+        Py_DECREF(v);
+    }
+    Py_DECREF(buf);
+    w->nheld = 0;
+    return set_next(ad, w->ad_on, w->ad_next);
+}
+
+/* The D/A sweep's position and the DAC it wrote (LabMaster.dac_codes, dac_volts). */
+static int store_da(const Loop *L, Sweeps *w, PyObject *da, PyObject *dac_codes) {
+    if (da == Py_None) return 0;
+    PyObject *index = PyLong_FromLong(w->da_index);
+    if (index == NULL) return -1;
+    int rc = PyObject_SetAttr(da, S_index, index);
+    Py_DECREF(index);
+    if (rc || set_next(da, w->da_on, w->da_next)) return -1;
+    if (!w->da_fired) return 0;
+    PyObject *code = PyLong_FromLong(w->da_code), *volts = PyFloat_FromDouble(w->da_volts);
+    rc = code == NULL || volts == NULL ||
+         PySequence_SetItem(dac_codes, w->da_channel, code) ||
+         PySequence_SetItem(L->kept[K_DACS], w->da_channel, volts);
+    Py_XDECREF(code);
+    Py_XDECREF(volts);
+    return rc ? -1 : 0;
+}
+
+/* Loop.sweep(n, stop, nb, period, ad, da, dac_codes, plan) -> (step, board's next,
+ * python): twin.sweep_loop.CompiledSweeps.serve. */
+static PyObject *Loop_sweep(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    Work wk;
+    Channel ch[3];
+    Sweeps w;
+    Py_buffer codes = {0};
+    PyObject *result = NULL;
+    if (nargs != 8 || PyTuple_GET_SIZE(L->kept[K_CHANNELS]) != 3) {
+        PyErr_SetString(PyExc_TypeError, "sweep(n, stop, nb, period, ad, da, dac_codes, plan) "
+                                         "needs a loop with servo channels");
+        return NULL;
+    }
+    memset(&w, 0, sizeof w);
+    w.cur = PyLong_AsLong(args[0]), w.stop = PyLong_AsLong(args[1]);
+    w.nb = PyLong_AsLong(args[2]), wk.period = PyLong_AsLong(args[3]);
+    wk.sweeps = &w;
+    if (PyErr_Occurred()) return NULL;
+    if (wk.period < 1 || w.nb < w.cur) {
+        PyErr_SetString(PyExc_ValueError, "need period >= 1 and the board's next step >= n");
+        return NULL;
+    }
+    if (load_plan(&w, args[7], &codes) || load_sweeps(&w, args[4], args[5]) || load_arm(L, &wk))
+        goto done;
+    for (int j = 0; j < 3; j++)
+        if (load_channel(L, j, &ch[j])) goto done;
+    int full; /* a pass stopped with its hold of codes full: another pass follows */
+    do {
+        if (guarded(L, sweep_stretch, ch, &wk)) goto done;
+        full = w.nheld == CODES_HELD;
+        if (store_ad(&w, args[4])) goto done;
+    } while (full && !w.python);
+    if (store_da(L, &w, args[5], args[6]) || store_arm(L, &wk)) goto done;
+    if (w.boards > 0)
+        for (int j = 0; j < 3; j++)
+            if (store_channel(L, j, &ch[j])) goto done;
+    result = Py_BuildValue("llO", w.cur, w.nb, w.python ? Py_True : Py_False);
+done:
+    if (codes.obj != NULL) PyBuffer_Release(&codes);
+    return result;
+}
+
 static PyObject *Loop_run(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Work wk;
     Channel ch[3];
@@ -460,6 +768,9 @@ static int Loop_init(Loop *L, PyObject *args, PyObject *kwds) {
 static PyMethodDef Loop_methods[] = {
     {"run", (PyCFunction)(void (*)(void))Loop_run, METH_FASTCALL,
      "run(first, period, count): a stretch of board events, as Arm.servo_stepper's run."},
+    {"sweep", (PyCFunction)(void (*)(void))Loop_sweep, METH_FASTCALL,
+     "sweep(n, stop, nb, period, ad, da, dac_codes, plan): the board's and the Lab Master "
+     "timer's events before stop (twin.sweep_loop)."},
     {"step", (PyCFunction)(void (*)(void))Loop_step, METH_FASTCALL,
      "step(n): n timesteps, as Arm.step."},
     {"set_drives", (PyCFunction)(void (*)(void))Loop_set_drives, METH_FASTCALL,
@@ -492,6 +803,8 @@ static int intern_names(void) {
         {&S_x, "lag_state_v"}, {&S_e, "error_v"}, {&S_u, "amplified_v"},
         {&S_v, "armature_v"}, {&S_left, "_static_left"},
         {&S_threshold, "damage_threshold_n"}, {&S_damaged, "_damaged"},
+        {&S_next_k, "next_k"}, {&S_interval, "interval"}, {&S_n, "n"}, {&S_buffer, "buffer"},
+        {&S_index, "index"}, {&S_channel, "channel"}, {&S_cyclic, "cyclic"},
     };
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         *names[i].slot = PyUnicode_InternFromString(names[i].name);

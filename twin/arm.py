@@ -798,6 +798,17 @@ class Arm:
         _check_dc_index(i)
         return self._pot_gain[i]
 
+    @property
+    def gripper_pot(self) -> tuple[int, float, float]:
+        """The gripper pot's terms: `gripper_pot_voltage` is ``(qpos[adr] - lo) * gain``.
+
+        Returns
+        -------
+        tuple
+            The spool's ``qpos`` address, its closed stop (rad) and the gain (V/rad).
+        """
+        return self._spool_adr, self._spool_lo, self._gpot_gain
+
     def gripper_pot_voltage(self) -> float:
         """Gripper-motor pot voltage: 0 at the spool's closed stop, positive wound.
 

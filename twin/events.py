@@ -323,6 +323,9 @@ class ServoBoard:
         self._arm = arm
         self._servo = servo
         self._run = arm.servo_stepper(servo)  # Arm.step_servo, bound once
+        #: The compiled loop whose ``run`` that is (None: the Python loop), for
+        #: `twin.sweep_loop`.
+        self.loop = getattr(self._run, "__self__", None)
         self._clock = clock
         self.steps = 1
         self.next_step = NEVER

@@ -497,8 +497,14 @@ class Host:
         self._twin.advance(self.costs.call_s)
         return count
 
-    def ad_buffer(self) -> list[int]:
+    def ad_buffer(self, start: int = 0, stop: int | None = None) -> list[int]:
         """The A/D sweep's buffer as filled so far (the Fortran array; no time passes).
+
+        Parameters
+        ----------
+        start, stop
+            The samples wanted, as a slice ``[start:stop]`` of the buffer (default all):
+            a host polling the sweep reads its new samples without copying the rest.
 
         Returns
         -------
@@ -506,7 +512,7 @@ class Host:
             Codes, -2048..2047.
         """
         sweep = self._lab.ad_sweep
-        return [] if sweep is None else list(sweep.buffer)
+        return [] if sweep is None else sweep.buffer[start:stop]
 
     def timst(self, timer: int = 0) -> None:
         """TIMST(TIMER): reset and start a millisecond real-time clock.

@@ -157,8 +157,8 @@ class LabMaster:
         Listener for the 16-bit word on ports B/C (the interface board).
     on_timetable_change
         Called after every call that can move the next timer event (STTIMEB, INTRON,
-        INTROFF, a sweep started or aborted): the scheduler asks :meth:`next_event_time`
-        then, so no caller has to tell it.
+        INTROFF, a sweep started or aborted) or change an input (`set_source`): the
+        scheduler asks :meth:`next_event_time` then, so no caller has to tell it.
     """
 
     def __init__(
@@ -228,6 +228,7 @@ class LabMaster:
             Returns the input's voltage (V).
         """
         self._sources[self.check_channel(channel)] = source
+        self._timetable_changed()  # the scheduler's compiled sweeps read the inputs anew
 
     def source(self, channel: int) -> Callable[[], float] | None:
         """The callable connected to an input.

@@ -53,7 +53,7 @@ from functools import partial
 from pathlib import Path
 
 from thesis import DC_JOINTS
-from twin import events
+from twin import events, sweep_loop
 from twin.analog_board import AnalogBoard
 from twin.digital_board import DigitalBoard
 from twin.interface_board import (
@@ -216,8 +216,9 @@ class Twin:
             (sink,) = [c.sink for c in CONNECTIONS if c.source == port(source)]
             return receivers[sink]
 
+        self._adc_wired = self._adc_sources()
         self.labmaster = LabMaster(
-            sources=self._adc_sources(),
+            sources={ch: source for ch, (source, _) in self._adc_wired.items()},
             port_a_pins=self._port_a_pins,
             on_ppi_output=receiver("labmaster.ppi_word"),
         )
@@ -241,13 +242,17 @@ class Twin:
             port("arm.steppers"): self.arm.step_steppers,
         }
 
-    def _adc_sources(self) -> dict[int, Callable[[], float]]:
-        """The Lab Master ADC's inputs: channel -> the output (V) the table wires to it."""
+    def _adc_sources(self) -> dict[int, tuple[Callable[[], float], int | None]]:
+        """The Lab Master ADC's inputs: channel -> the output (V) the table wires to it,
+        and its kind for the compiled sweeps (`twin.sweep_loop`; None: a Python source)."""
         arm, teach = self.arm, self.teach_arm
         outputs = {
-            **{port(f"teach_arm.pot_{i}"): partial(teach.pot_voltage, i) for i in range(5)},
-            port("arm.gripper_pot"): arm.gripper_pot_voltage,
-            **{port(f"arm.pot_{j}"): partial(arm.pot_voltage, i) for i, j in enumerate(DC_JOINTS)},
+            **{port(f"teach_arm.pot_{i}"): (partial(teach.pot_voltage, i), None) for i in range(5)},
+            port("arm.gripper_pot"): (arm.gripper_pot_voltage, sweep_loop.GRIPPER_POT),
+            **{
+                port(f"arm.pot_{j}"): (partial(arm.pot_voltage, i), i)
+                for i, j in enumerate(DC_JOINTS)
+            },
         }
         sources = {}
         for c in CONNECTIONS:
@@ -270,9 +275,13 @@ class Twin:
         self._lab_procs = events.LabProcesses(clock)
         self._wrist = events.WristClock(self.unit.digital, clock)
         self._timer = events.LabMasterTimer(self.labmaster, clock)
-        self.labmaster.on_timetable_change = self._timer.reschedule
         self._board = events.ServoBoard(self.unit.analog, self.arm, self._servo, clock)
         self._board.configure(analog_rate_hz, self._n)
+        compilable = {ch: w for ch, w in self._adc_wired.items() if w[1] is not None}
+        self._sweeps = sweep_loop.CompiledSweeps(
+            self.labmaster, self._board, self._timer, clock, compilable, self.arm.gripper_pot
+        )
+        self.labmaster.on_timetable_change = self._timetable_changed
         self._tracer = events.TraceSampler(clock, self._trace_row)
         self.trace = None
         #: Every event source, in serving order (each satisfies :class:`twin.events.EventSource`).
@@ -284,6 +293,12 @@ class Twin:
             self._tracer,
         )
         self._others = tuple(s for s in self.event_sources if s is not self._board)
+
+    def _timetable_changed(self) -> None:
+        """The Lab Master's timetable or inputs changed: the timer's next event, and the
+        compiled sweeps' plan made again when due."""
+        self._timer.reschedule()
+        self._sweeps.invalidate()
 
     # --- configuration -------------------------------------------------------------
     @property
@@ -570,6 +585,15 @@ class Twin:
         lab, wrist, timer, tracer = self._others
         while True:
             n = self._n
+            if timer.next_step <= n_target and analog.powered:
+                # the timer's and the board's events up to another source's in the C
+                # (twin.sweep_loop); None where Python serves them
+                reached = self._sweeps.serve(
+                    n, min(lab.next_step, wrist.next_step, tracer.next_step, n_target + 1)
+                )
+                if reached is not None:
+                    self._n = reached
+                    continue
             nb = board.next_step
             first = min(lab.next_step, wrist.next_step, timer.next_step, tracer.next_step)
             if first > n_target and nb > n and analog.powered:

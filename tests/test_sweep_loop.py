@@ -25,7 +25,9 @@ def _bits(twin: Twin) -> tuple:
     arm, lab = twin.arm, twin.labmaster
     state = np.empty(mujoco.mj_stateSize(arm.model, _STATE))
     mujoco.mj_getState(arm.model, arm.data, state, _STATE)
-    channels = [(c.lag_state_v, c.error_v, c.amplified_v, c.armature_v) for c in twin.analog.channels]
+    channels = [
+        (c.lag_state_v, c.error_v, c.amplified_v, c.armature_v) for c in twin.analog.channels
+    ]
     sweeps = [
         None if sw is None else {k: v for k, v in vars(sw).items() if k != "codes"}
         for sw in (lab.ad_sweep, lab.da_sweep)
@@ -186,9 +188,17 @@ def test_the_compiled_sweep_refuses_a_bad_plan():
     loop = twin._sweeps._loop
     lab = twin.labmaster
     with pytest.raises(TypeError, match="ten"):
-        loop.sweep(0, 10, 2, 2, None, None, lab.dac_codes, (0.0,))
+        loop.sweep(0, 10, 2, 2, None, None, lab.dac_codes, lab.dac_volts, (0.0,))
     plan = sweep_loop.SweepPlan(0.0, 0.001, 0.0, 0.001, 204.8, 0, 0.0, 1.0, b"\x07", None)
     with pytest.raises(ValueError, match="kinds"):
-        loop.sweep(0, 10, 2, 2, None, None, lab.dac_codes, plan)
+        loop.sweep(0, 10, 2, 2, None, None, lab.dac_codes, lab.dac_volts, plan)
     with pytest.raises(ValueError, match="board's next step"):
-        loop.sweep(5, 10, 2, 2, None, None, lab.dac_codes, plan)
+        loop.sweep(5, 10, 2, 2, None, None, lab.dac_codes, lab.dac_volts, plan)
+
+
+def test_a_board_on_the_python_loop_keeps_the_timer_in_python(monkeypatch):
+    program = _closed_loop([8, 6], n=50)
+    compiled, c_calls, _, _ = _both(monkeypatch, program)
+    monkeypatch.setenv("TASROBOT_SERVO", "python")
+    on_python, p_calls, _, _ = _both(monkeypatch, program)
+    assert on_python == compiled and c_calls == 0 and p_calls == 50

@@ -377,6 +377,7 @@ typedef struct {
     Py_ssize_t spool;            /* the gripper pot: qpos address, V = (q - lo) * gain */
     double spool_lo, spool_gain;
     int ad_on, da_on, da_cyclic, da_fired, python;
+    int da_read;                 /* the channels read the DACs written (their live list) */
     long ad_next, ad_interval, ad_n, ad_len, da_next, da_interval, da_index, da_code;
     const unsigned char *kinds;  /* the source of each listed A/D channel (SRC_*) */
     Py_ssize_t nkinds, ncodes, da_channel;
@@ -438,7 +439,7 @@ static int timer_fire(const Loop *L, Channel *ch, Sweeps *w, double t) {
         long code = (long)w->codes[w->da_index], sc = code & 0xFFF;
         if (sc & 0x800) sc -= 4096;
         w->da_code = code, w->da_volts = (double)sc / w->per_volt, w->da_fired = 1;
-        for (int j = 0; j < 3; j++)
+        for (int j = 0; j < 3 && w->da_read; j++)
             if (ch[j].id_dac == w->da_channel) ch[j].id_dac_v = w->da_volts;
         w->da_index += 1;
         if (w->da_index < w->ncodes)
@@ -602,7 +603,7 @@ static int store_ad(Sweeps *w, PyObject *ad) {
 }
 
 /* The D/A sweep's position and the DAC it wrote (LabMaster.dac_codes, dac_volts). */
-static int store_da(const Loop *L, Sweeps *w, PyObject *da, PyObject *dac_codes) {
+static int store_da(Sweeps *w, PyObject *da, PyObject *dac_codes, PyObject *dac_volts) {
     if (da == Py_None) return 0;
     PyObject *index = PyLong_FromLong(w->da_index);
     if (index == NULL) return -1;
@@ -613,35 +614,36 @@ static int store_da(const Loop *L, Sweeps *w, PyObject *da, PyObject *dac_codes)
     PyObject *code = PyLong_FromLong(w->da_code), *volts = PyFloat_FromDouble(w->da_volts);
     rc = code == NULL || volts == NULL ||
          PySequence_SetItem(dac_codes, w->da_channel, code) ||
-         PySequence_SetItem(L->kept[K_DACS], w->da_channel, volts);
+         PySequence_SetItem(dac_volts, w->da_channel, volts);
     Py_XDECREF(code);
     Py_XDECREF(volts);
     return rc ? -1 : 0;
 }
 
-/* Loop.sweep(n, stop, nb, period, ad, da, dac_codes, plan) -> (step, board's next,
- * python): twin.sweep_loop.CompiledSweeps.serve. */
+/* Loop.sweep(n, stop, nb, period, ad, da, dac_codes, dac_volts, plan) -> (step, board's
+ * next, python): twin.sweep_loop.CompiledSweeps.serve. */
 static PyObject *Loop_sweep(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Work wk;
     Channel ch[3];
     Sweeps w;
     Py_buffer codes = {0};
     PyObject *result = NULL;
-    if (nargs != 8 || PyTuple_GET_SIZE(L->kept[K_CHANNELS]) != 3) {
-        PyErr_SetString(PyExc_TypeError, "sweep(n, stop, nb, period, ad, da, dac_codes, plan) "
-                                         "needs a loop with servo channels");
+    if (nargs != 9 || PyTuple_GET_SIZE(L->kept[K_CHANNELS]) != 3) {
+        PyErr_SetString(PyExc_TypeError, "sweep(n, stop, nb, period, ad, da, dac_codes, "
+                                         "dac_volts, plan) needs a loop with servo channels");
         return NULL;
     }
     memset(&w, 0, sizeof w);
     w.cur = PyLong_AsLong(args[0]), w.stop = PyLong_AsLong(args[1]);
     w.nb = PyLong_AsLong(args[2]), wk.period = PyLong_AsLong(args[3]);
     wk.sweeps = &w;
+    w.da_read = args[7] == L->kept[K_DACS];
     if (PyErr_Occurred()) return NULL;
     if (wk.period < 1 || w.nb < w.cur) {
         PyErr_SetString(PyExc_ValueError, "need period >= 1 and the board's next step >= n");
         return NULL;
     }
-    if (load_plan(&w, args[7], &codes) || load_sweeps(&w, args[4], args[5]) || load_arm(L, &wk))
+    if (load_plan(&w, args[8], &codes) || load_sweeps(&w, args[4], args[5]) || load_arm(L, &wk))
         goto done;
     for (int j = 0; j < 3; j++)
         if (load_channel(L, j, &ch[j])) goto done;
@@ -651,7 +653,7 @@ static PyObject *Loop_sweep(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
         full = w.nheld == CODES_HELD;
         if (store_ad(&w, args[4])) goto done;
     } while (full && !w.python);
-    if (store_da(L, &w, args[5], args[6]) || store_arm(L, &wk)) goto done;
+    if (store_da(&w, args[5], args[6], args[7]) || store_arm(L, &wk)) goto done;
     if (w.boards > 0)
         for (int j = 0; j < 3; j++)
             if (store_channel(L, j, &ch[j])) goto done;

@@ -108,8 +108,10 @@ class CompiledSweeps:
         self._lab, self._board, self._timer, self._clock = labmaster, board, timer, clock
         self._sources = dict(sources)
         self._gripper = gripper_pot
-        loop = board.loop
-        self._loop = loop if isinstance(loop, servo_loop.compiled_module().Loop) else None
+        loop = board.loop  # None on the Python loop (TASROBOT_SERVO=python: maybe not built)
+        if loop is not None and not isinstance(loop, servo_loop.compiled_module().Loop):
+            loop = None
+        self._loop = loop
         self._plan: SweepPlan | bool | None = None  # None: to make; False: Python serves
 
     def invalidate(self) -> None:
@@ -179,7 +181,15 @@ class CompiledSweeps:
             return None
         lab, board = self._lab, self._board
         n, board.next_step, python = self._loop.sweep(
-            n, stop, board.next_step, board.steps, lab.ad_sweep, lab.da_sweep, lab.dac_codes, plan
+            n,
+            stop,
+            board.next_step,
+            board.steps,
+            lab.ad_sweep,
+            lab.da_sweep,
+            lab.dac_codes,
+            lab.dac_volts,
+            plan,
         )
         timer.reschedule()
         if python:

@@ -31,26 +31,14 @@ __all__ = [
     "UNCONNECTED",
     "CompiledSweeps",
     "SweepPlan",
-    "python_reference_selected",
 ]
 
 #: Environment variable: ``python`` selects the Python reference (every timer event
-#: through `twin.labmaster.LabMaster.timer_event`).
+#: through `twin.labmaster.LabMaster.timer_event`), read when a plan is made.
 REFERENCE_ENV = "TASROBOT_SWEEP"
 #: The source kinds the C converts: 0, 1, 2 the DC joints' pots, then these two.
 GRIPPER_POT = 3
 UNCONNECTED = 4
-
-
-def python_reference_selected() -> bool:
-    """Whether the environment selects the Python reference for the Lab Master's timer.
-
-    Returns
-    -------
-    bool
-        True when ``TASROBOT_SWEEP`` is ``python``.
-    """
-    return compiled.environment_selects(REFERENCE_ENV, "python")
 
 
 class SweepPlan(NamedTuple):
@@ -128,7 +116,11 @@ class CompiledSweeps:
             interrupts are off, or an armed A/D sweep lists a channel the C cannot convert.
         """
         lab = self._lab
-        if self._loop is None or not lab.interrupts or python_reference_selected():
+        if (
+            self._loop is None
+            or not lab.interrupts
+            or compiled.environment_selects(REFERENCE_ENV, "python")
+        ):
             return None
         ad, da = lab.ad_sweep, lab.da_sweep
         kinds = []

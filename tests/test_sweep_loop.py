@@ -202,3 +202,59 @@ def test_a_board_on_the_python_loop_keeps_the_timer_in_python(monkeypatch):
     monkeypatch.setenv("TASROBOT_SERVO", "python")
     on_python, p_calls, _, _ = _both(monkeypatch, program)
     assert on_python == compiled and c_calls == 0 and p_calls == 50
+
+
+def test_a_source_set_mid_sweep_hands_the_timer_to_python(monkeypatch):
+    """`LabMaster.set_source` makes the plan again: before it the C serves, after it
+    Python does, the same bits as the reference throughout."""
+
+    def program(twin):
+        _closed_loop([7], n=2000)(twin)  # 90 polls, about 580 samples, in C
+        twin.labmaster.set_source(7, lambda: -2.5)
+        for _ in range(5):
+            twin.host.wait(0.01)
+
+    compiled, c_calls, reference, r_calls = _both(monkeypatch, program)
+    buffer = reference[4][0]["buffer"]
+    assert compiled == reference and r_calls == len(buffer) > 500
+    assert 20 <= c_calls <= 30 and buffer[-c_calls:] == [-512] * c_calls != buffer[-c_calls - 1 :]
+
+
+def test_a_long_wait_and_a_waiting_sweep_are_the_reference(monkeypatch):
+    """One advance over more codes than a pass holds (the C writes them out and goes on),
+    and ADSWST's own wait (MODE 1), one acting clock per advance."""
+
+    def program(twin):
+        host = twin.host
+        host.stport()
+        host.sttimeb(1000)
+        host.intron()
+        host.adswst([6, 8], 1, 1400, wait=False)
+        host.positn([300, 0, -400])
+        host.wait(1.5)
+        assert host.adswab(0) == 1400
+        host.adswst([7, 8, 9], 2, 30)
+
+    compiled, c_calls, reference, r_calls = _both(monkeypatch, program)
+    assert compiled == reference and c_calls == 0 and r_calls == 1430
+
+
+def test_a_conversion_the_c_cannot_make_is_left_to_python():
+    """A pot voltage that is not finite (Python's floor raises on it): the C stops before
+    that event, takes no code and says so (`CompiledSweeps.serve` then leaves the timer
+    to Python); with a finite pot the same call takes the code."""
+    twin = Twin()
+    host, lab = twin.host, twin.labmaster
+    host.sttimeb(1000)
+    host.intron()
+    host.adswst([8], 1, 10, wait=False)
+    n, nb, ts = twin._n, twin._board.next_step, twin._timer.next_step
+    twin.arm.data.qpos[twin.arm.qpos_index("elbow")] = np.nan
+    plan = twin._sweeps.plan()
+    args = (lab.ad_sweep, lab.da_sweep, lab.dac_codes, lab.dac_volts, plan)
+    reached, _, python = twin._sweeps._loop.sweep(ts, ts + 1, max(nb, ts), 2, *args)
+    assert (reached, python, lab.ad_sweep.buffer) == (ts, True, [])
+    assert ts == n + 1 and twin._sweeps.plan() is not None  # the same plan serves a finite pot
+    twin.arm.data.qpos[twin.arm.qpos_index("elbow")] = 0.0
+    reached, _, python = twin._sweeps._loop.sweep(ts, ts + 1, max(nb, ts), 2, *args)
+    assert (reached, python, len(lab.ad_sweep.buffer)) == (ts, False, 1)

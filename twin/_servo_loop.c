@@ -17,6 +17,14 @@
  * damage latch after them; the three drives clipped to their ctrlrange. A Loop built
  * without channels (the arm's own) has these two and no `run`.
  *
+ * `Loop.sweep(n, stop, nb, period, ad, da, dac_codes, dac_volts, plan)` serves the board's
+ * events and the Lab Master timer's (twin.sweep_loop, docs/decisions.md#compiled-sweeps)
+ * before step `stop`, as the scheduler's passes do (twin.system.Twin.advance): at one step
+ * the timer's event (LabMaster.timer_event: the A/D conversion of a DC joint's pot, the
+ * gripper pot or an unconnected channel, then the D/A write), then the board's; the steps
+ * between events as the passes make them, the damage latch after each. The sweeps'
+ * state is read from and written back to the Lab Master's own objects.
+ *
  * `mj_step` is the wheel's libmujoco's own, its address handed over from `ctypes` by
  * `twin.servo_loop`, called on the same mjModel/mjData the Python bindings hold; as the
  * bindings' `mj_step` does, the stepping runs without the GIL and a MuJoCo error is caught

@@ -560,7 +560,9 @@ class Twin:
         at that step, in the order of :attr:`event_sources`. Where only the analog board
         is due up to the next other event (or the target), its stretch goes through
         :meth:`twin.events.ServoBoard.serve_stretch` at once (the passes would serve
-        exactly those events).
+        exactly those events); where the board and the Lab Master's timer are, the
+        compiled sweeps serve them (:meth:`twin.sweep_loop.CompiledSweeps.serve`, which
+        declines what Python must serve).
 
         Parameters
         ----------

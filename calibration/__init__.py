@@ -6,17 +6,16 @@ Each measured figure is a `calibration.figure.Figure`: the thesis's value, the t
 the weight it has in the one objective and its residual.
 """
 
-#: What the experiments import, imported once by the cluster's fork server rather than
-#: by each worker at its first task (`parallel.cluster.start_client`); here, where naming
-#: them imports nothing, so a command can start the fork server importing them while it
-#: imports the calibration itself (`parallel.cluster.start_fork_server`).
+#: What every experiment imports, imported once by the cluster's fork server rather than
+#: by each worker at its first task (`parallel.cluster.start_client`): the twin, the
+#: figures' module and the §4.7 experiment, so the workers start in a moment. Each
+#: worker imports the rest (the laboratory's fits, python-control and the identification)
+#: at its first task needing it, while the other works: imported before the fork, they
+#: held back both workers' first tasks (docs/decisions.md#calibration-start-up). Here,
+#: where naming them imports nothing, so a command can start the fork server importing
+#: them while it imports the calibration itself (`parallel.cluster.start_fork_server`).
 WORKER_MODULES = (
-    "calibration.measured",
-    "calibration.estimator_checks",
-    "calibration.directional",
-    "controllers.trajectory.replay",
-    "identification.workflow",
-    "lab.characterise",
-    "lab.steptest",
     "twin.system",
+    "calibration.measured",
+    "identification.experiment",
 )

@@ -40,19 +40,25 @@ import math
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from functools import partial
 from pathlib import Path
 from typing import NamedTuple
 
 from scipy.optimize import minimize_scalar
 
 import thesis
-from calibration import WORKER_MODULES, directional, estimator_checks, measured
 from calibration import plan as plans
+from calibration.check import (
+    FIT_SOURCES,
+    REPORT_SOURCES,
+    Calibration,
+    check,
+    check_plan,
+    check_tasks,
+    runner,
+)
 from calibration.figure import Figure, objective
 from calibration.parameters import (
     FREE,
@@ -71,6 +77,9 @@ from twin.arm import DC_JOINTS, Arm
 __all__ = [
     "Calibration",
     "FIT_SOURCES",
+    "check",
+    "check_plan",
+    "check_tasks",
     "JointFit",
     "OBJECTIVE_ONLY",
     "POLE_BAND",
@@ -87,29 +96,10 @@ __all__ = [
     "start_design",
 ]
 
-#: Figure sources of the fit, each ``(model_path, joints) -> list[Figure]`` (one joint
-#: at a time). Sources of other modules join here with one line.
-FIT_SOURCES: tuple[measured.Source, ...] = (
-    measured.ramp_figures,
-    measured.identification_figures,
-    measured.deadspace_figures,
-    measured.gravity_figures,
-    measured.step_figures,
-)
 #: The sources of `FIT_SOURCES` whose figures only the objective reads (:func:`correct`
 #: inverts none of them): a fixed-point step's evaluation, whose objective the fit does
 #: not keep, leaves them out (docs/decisions.md#calibration-cpu).
-OBJECTIVE_ONLY: tuple[measured.Source, ...] = (measured.step_figures,)
-#: Sources measured once on the calibrated model (the whole arm) and reported with it.
-#: The thesis's own estimator (§4.7) and the direction figures (Tables 5.2-1..3, 5.3-1)
-#: are reported, not fitted: quantisation and the PRBS set the first
-#: (docs/thesis-errata.md#rls-quantisation), the drive offset the second's asymmetry.
-REPORT_SOURCES: tuple[measured.Source, ...] = (
-    measured.replay_figures,
-    estimator_checks.measure_figures,
-    directional.measure_figures,
-)
-
+OBJECTIVE_ONLY: tuple[plans.Source, ...] = (plans.MEASURED.step_figures,)
 #: The design time constants stay within this share of the thesis's T3, T4.
 POLE_BAND = 0.3
 #: Held fixed, not fitted (docs/decisions.md#calibration-reproducibility): the figures
@@ -156,25 +146,6 @@ class JointFit:
     objective: float
     evaluations: int
     wall_s: float
-
-
-@dataclass(frozen=True)
-class Calibration:
-    """The calibrated model text, each joint's fit and the whole-arm figures."""
-
-    text: str
-    fits: tuple[JointFit, ...]
-    arm_figures: tuple[Figure, ...]
-
-    @property
-    def figures(self) -> tuple[Figure, ...]:
-        """Every figure of the calibration, joint by joint, then the whole arm's."""
-        return tuple(f for fit in self.fits for f in fit.figures) + self.arm_figures
-
-    @property
-    def objective(self) -> float:
-        """The one objective over every figure (`calibration.figure.objective`)."""
-        return objective(self.figures)
 
 
 def start_design(joint: str) -> JointDesign:
@@ -473,7 +444,9 @@ def _probe(evaluate: _Evaluator, best: _Scored, budget: int) -> _Scored:
 
 def _own_design(joint: str, base_text: str, constants, folder: Path):
     """The design and MJCF numbers ``base_text`` holds for ``joint`` (`recover`)."""
-    model = measured.compiled_model(candidate_scene(base_text, folder / "own"))
+    from calibration.measured import compiled_model
+
+    model = compiled_model(candidate_scene(base_text, folder / "own"))
     q = params_of_model(model, joint)
     return recover(joint, q, j_link=constants[0], pot_v_per_rad=constants[1]), q
 
@@ -598,24 +571,25 @@ def calibrate(
     budget: int = 8,
     passes: int = 1,
     progress: Progress | None = None,
-    report_sources: tuple[measured.Source, ...] = REPORT_SOURCES,
+    report_sources: tuple[plans.Source, ...] = REPORT_SOURCES,
     base_text: str | None = None,
     from_scratch: bool = False,
+    client=None,
 ) -> Calibration:
     """Fit ``joints`` (:func:`fit_joint`: from the model's numbers, or ``from_scratch``
     from `START`), ``passes`` times, each pass with the other joints at the numbers of
     the pass before (the first: at those of ``base_text``, default the project's MJCF);
     render them into the model text and measure the whole-arm figures on the result.
     With ``workers`` > 1 every experiment is a task on an embedded Dask cluster of that
-    many processes (`parallel.cluster`), the joints' fits side by side: the same figures
-    as on one, sooner."""
+    many processes (`parallel.cluster`), or on ``client``'s cluster when one is given, the
+    joints' fits side by side: the same figures as on one, sooner."""
     for joint in joints:
         if joint not in DC_JOINTS:
             raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
     if passes < 1:
         raise ValueError(f"passes must be at least 1, got {passes}")
     text = model_text() if base_text is None else base_text
-    with _runner(workers) as run:
+    with runner(workers, client=client) as run:
         for _ in range(passes):
             fits = _run_fits(joints, text, run, rounds, budget, progress, from_scratch)
             for fit in fits:
@@ -624,18 +598,6 @@ def calibrate(
             scene = candidate_scene(text, Path(tmp))
             arm_figures = plans.measure(plans.plan(report_sources, scene, joints), run)
     return Calibration(text, tuple(fits), tuple(arm_figures))
-
-
-@contextmanager
-def _runner(workers: int, done: Progress | None = None) -> Iterator[Runner]:
-    """`calibration.plan.serial_map` for one worker, else a map onto an embedded cluster."""
-    if workers <= 1:
-        yield plans.serial_map
-        return
-    from parallel.cluster import embedded_client
-
-    with embedded_client(workers, preload=WORKER_MODULES) as client:
-        yield plans.dask_map(client, done)
 
 
 def _run_fits(joints, base_text, run, rounds, budget, progress, from_scratch) -> list[JointFit]:
@@ -664,41 +626,3 @@ def _run_fits(joints, base_text, run, rounds, budget, progress, from_scratch) ->
         return [one(j) for j in joints]
     with ThreadPoolExecutor(max_workers=len(joints)) as pool:
         return list(pool.map(one, joints))
-
-
-def check_tasks(joints: tuple[str, ...] = DC_JOINTS) -> int:
-    """The number of experiments :func:`check` runs on ``joints`` (for a progress bar)."""
-    return sum(len(p.calls) for p in _check_plan(joints, None))
-
-
-def _check_plan(joints: tuple[str, ...], model_path: Path | None) -> list[plans.Part]:
-    parts = []
-    for joint in joints:
-        parts.extend(plans.plan(FIT_SOURCES, model_path, (joint,)))
-    return parts + plans.plan(REPORT_SOURCES, model_path, joints)
-
-
-def check(
-    joints: tuple[str, ...] = DC_JOINTS,
-    *,
-    model_path: Path | None = None,
-    progress: Progress | None = None,
-    workers: int = 1,
-) -> Calibration:
-    """Every figure of `FIT_SOURCES` and `REPORT_SOURCES` on a model as it is (no fit),
-    each experiment a task on ``workers`` processes (one: here); ``progress(1)`` as each
-    of the :func:`check_tasks` experiments finishes."""
-    for joint in joints:
-        if joint not in DC_JOINTS:
-            raise ValueError(f"joint must be one of {DC_JOINTS}, got {joint!r}")
-    parts = _check_plan(joints, model_path)
-    with _runner(workers, progress) as run:
-        if run is plans.serial_map and progress is not None:
-            run = partial(plans.serial_map, done=progress)
-        figures = plans.measure(parts, run)
-    text = (
-        model_text()
-        if model_path is None
-        else (Path(model_path).parent / "tasrobot0.xml").read_text()
-    )
-    return Calibration(text, (), tuple(figures))

@@ -20,58 +20,134 @@ experiment once per joint.
 
 On Dask the tasks are handed out longest first (`LONGEST_FIRST`): a free worker takes
 the longest waiting experiment, so the short ones fill the end and both workers finish
-together (docs/decisions.md#calibration-in-a-minute).
+together (docs/decisions.md#calibration-in-a-minute). A joint's six steps are six
+:class:`Of` arguments of one call, their join (:func:`step_join`), so that on Dask the
+join runs where the steps ran and only the figures come back.
+
+The experiments are named, not imported (:class:`Task`, :data:`MEASURED`): the process
+that plans and hands out the tasks imports none of the modules that run them, only the
+workers do (docs/decisions.md#calibration-start-up).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from calibration import directional, estimator_checks, measured
 from calibration.figure import Figure
 
 __all__ = [
     "LONGEST_FIRST",
+    "MEASURED",
     "ON_RECORD",
     "WHOLE_ARM",
     "Call",
     "Of",
     "Part",
+    "Task",
+    "Tasks",
     "plan",
     "measure",
     "measure_each",
+    "runs_of",
     "serial_map",
     "serial_runs",
     "dask_map",
     "priority",
+    "step_join",
 ]
 
+
+class Task:
+    """A module's function by its name (``"module:function"``), imported where it is
+    first called: on a worker, not in the process that plans and hands out the tasks.
+
+    Pickled as its name; equal to another `Task` of the name and to the function itself
+    (so ``measured.step_run in (Task("calibration.measured:step_run"),)`` holds).
+    """
+
+    __slots__ = ("name", "_fn")
+
+    def __init__(self, name: str):
+        if ":" not in name:
+            raise ValueError(f"a task is named 'module:function', got {name!r}")
+        self.name, self._fn = name, None
+
+    @property
+    def function(self) -> Callable:
+        """The named function (its module imported at the first use)."""
+        if self._fn is None:
+            module, _, attr = self.name.partition(":")
+            self._fn = getattr(importlib.import_module(module), attr)
+        return self._fn
+
+    def __call__(self, *args):
+        return self.function(*args)
+
+    def __reduce__(self):
+        return Task, (self.name,)
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, Task):
+            return other.name == self.name
+        module, qualname = getattr(other, "__module__", None), getattr(other, "__qualname__", None)
+        if module is None or qualname is None:
+            return NotImplemented
+        return f"{module}:{qualname}" == self.name
+
+    def __hash__(self) -> int:
+        return hash(self.name)
+
+    def __repr__(self) -> str:
+        return f"Task({self.name!r})"
+
+
+class Tasks:
+    """A module's functions as :class:`Task` s, by attribute (``Tasks("m").f`` is
+    ``Task("m:f")``), without importing the module."""
+
+    def __init__(self, module: str):
+        self._module = module
+
+    def __getattr__(self, name: str) -> Task:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return Task(f"{self._module}:{name}")
+
+
+#: `calibration.measured`'s experiments and analyses, by name.
+MEASURED = Tasks("calibration.measured")
+_ESTIMATOR = Tasks("calibration.estimator_checks")
+_DIRECTIONAL = Tasks("calibration.directional")
+
+#: A figure source, ``source(model_path, joints) -> list[Figure]`` (a function or its `Task`).
+Source = Callable[[Path | None, tuple[str, ...]], list[Figure]]
 #: A call: a picklable function and its arguments (any of them an :class:`Of`).
 Call = tuple[Callable, tuple]
 #: Sources measured once for all the joints (the whole arm moves in one experiment).
-WHOLE_ARM: tuple[measured.Source, ...] = (measured.replay_figures,)
+WHOLE_ARM: tuple[Source, ...] = (MEASURED.replay_figures,)
 #: Sources whose figures of a joint come from its §4.7 record alone: source -> the
 #: function of the record (`calibration.measured.identification_record`) giving them.
-ON_RECORD: dict[measured.Source, Callable] = {
-    measured.identification_figures: measured.identification_record_figures,
-    estimator_checks.measure_figures: estimator_checks.record_figures,
+ON_RECORD: dict[Source, Callable] = {
+    MEASURED.identification_figures: MEASURED.identification_record_figures,
+    _ESTIMATOR.measure_figures: _ESTIMATOR.record_figures,
 }
 
 #: The experiments' functions from the longest to the shortest, as each runs alone
 #: (docs/measurements/profiles.md, "Calibration check"); the §4.7 experiment first, since
 #: its analyses wait for it. A function not listed comes after them all.
 LONGEST_FIRST: tuple[Callable, ...] = (
-    measured.identification_record,
-    measured.replay_figures,
-    directional.measure_figures,
-    measured.step_run,
-    estimator_checks.record_figures,
-    measured.identification_record_figures,
-    measured.deadspace_figures,
-    measured.ramp_figures,
-    measured.gravity_figures,
+    MEASURED.identification_record,
+    MEASURED.replay_figures,
+    _DIRECTIONAL.measure_figures,
+    MEASURED.step_run,
+    _ESTIMATOR.record_figures,
+    MEASURED.identification_record_figures,
+    MEASURED.deadspace_figures,
+    MEASURED.ramp_figures,
+    MEASURED.gravity_figures,
 )
 
 
@@ -122,25 +198,39 @@ def _first(results: list) -> list[Figure]:
     return results[0]
 
 
-class _StepJoin:
-    """`calibration.measured.step_join` bound to a model and joint (picklable, comparable)."""
+def step_join(model_path: Path | None, joint: str, *runs) -> list[Figure]:
+    """`calibration.measured.step_join` of one joint's `calibration.measured.step_grid`
+    runs, given one argument each (each an :class:`Of`: on Dask, the join's inputs).
 
-    def __init__(self, model_path: Path | None, joint: str):
-        self.model_path, self.joint = model_path, joint
+    Parameters
+    ----------
+    model_path
+        MJCF scene, None for the project's.
+    joint
+        The DC joint.
+    *runs
+        Its step tests' results, in the grid's order.
 
-    def __call__(self, results: list) -> list[Figure]:
-        return measured.step_join(self.model_path, self.joint, results)
+    Returns
+    -------
+    list of Figure
+        `calibration.measured.step_figures`'s figures of the joint.
+    """
+    return MEASURED.step_join(model_path, joint, list(runs))
 
 
-def plan(
-    sources: Sequence[measured.Source], model_path: Path | None, joints: tuple[str, ...]
-) -> list[Part]:
+def _same(source, sources) -> bool:
+    return any(source == s for s in sources)
+
+
+def plan(sources: Sequence[Source], model_path: Path | None, joints: tuple[str, ...]) -> list[Part]:
     """The independent calls of ``sources`` on ``joints``, in the order of their figures.
 
     Parameters
     ----------
     sources
-        Figure sources, ``source(model_path, joints) -> list[Figure]``.
+        Figure sources, ``source(model_path, joints) -> list[Figure]`` (functions or
+        their :class:`Task` s).
     model_path
         MJCF scene, None for the project's.
     joints
@@ -153,26 +243,30 @@ def plan(
     """
     parts = []
     for source in sources:
-        if source in WHOLE_ARM:
+        on_record = [fn for s, fn in ON_RECORD.items() if source == s]
+        if _same(source, WHOLE_ARM):
             parts.append(Part(((source, (model_path, tuple(joints))),), _first))
-        elif source in ON_RECORD:
-            parts.extend(
-                Part(
-                    ((ON_RECORD[source], (Of(measured.identification_record, (model_path, j)),)),),
-                    _first,
-                )
-                for j in joints
-            )
-        elif source is measured.step_figures:
+        elif on_record:
+            for j in joints:
+                record = Of(MEASURED.identification_record, (model_path, j))
+                parts.append(Part(((on_record[0], (record,)),), _first))
+        elif source == MEASURED.step_figures:
             for joint in joints:
-                calls = tuple(
-                    (measured.step_run, (model_path, joint, start, volts))
-                    for start, volts in measured.step_grid()
+                runs = tuple(
+                    Of(MEASURED.step_run, (model_path, joint, start, volts))
+                    for start, volts in _step_grid()
                 )
-                parts.append(Part(calls, _StepJoin(model_path, joint)))
+                parts.append(Part(((step_join, (model_path, joint, *runs)),), _first))
         else:
             parts.extend(Part(((source, (model_path, (j,))),), _first) for j in joints)
     return parts
+
+
+def _step_grid() -> tuple[tuple[float, float], ...]:
+    """`calibration.measured.step_grid`, without importing the experiments here."""
+    from calibration.measured import step_grid
+
+    return step_grid()
 
 
 def measure(parts: Sequence[Part], run: Callable[[list[Call]], list]) -> list[Figure]:
@@ -223,13 +317,49 @@ def measure_each(
     return out
 
 
+class Held:
+    """An :class:`Of`'s result on Dask, held on its worker for the calls taking it: Dask
+    tells the client the type of every result it holds (unpickling it there), and this
+    type's module is one the client has imported, unlike the experiments' records."""
+
+    def __init__(self, value):
+        self.value = value
+
+
+def _held(fn: Callable, args: tuple) -> Held:
+    return Held(fn(*args))
+
+
 def _call(fn: Callable, args: tuple):
-    return fn(*args)
+    return fn(*(a.value if isinstance(a, Held) else a for a in args))
+
+
+def _function(fn: Callable) -> Callable:
+    """The function a :class:`Task` names (imported here); any other callable itself."""
+    return fn.function if isinstance(fn, Task) else fn
 
 
 def _resolved(args: tuple, value: Callable[[Of], object]) -> tuple:
     """``args`` with each :class:`Of` replaced by ``value(of)``."""
     return tuple(value(a) if isinstance(a, Of) else a for a in args)
+
+
+def runs_of(calls: Sequence[Call]) -> int:
+    """The runs of ``calls``: each call and each distinct :class:`Of` once (what a map's
+    ``done`` counts).
+
+    Parameters
+    ----------
+    calls
+        The calls.
+
+    Returns
+    -------
+    int
+        The number of runs.
+    """
+    ofs = {a for _, args in calls for a in args if isinstance(a, Of)}
+    return len(calls) + len(ofs)
 
 
 def serial_runs(calls: list[Call]) -> Iterator[tuple[Callable, tuple, object, bool]]:
@@ -245,14 +375,15 @@ def serial_runs(calls: list[Call]) -> Iterator[tuple[Callable, tuple, object, bo
     ------
     tuple
         ``(fn, args, result, is_of)`` as each call (or :class:`Of`, ``is_of`` True) has
-        run, in the order run: the time between two yields is that one run's.
+        run, in the order run (``fn`` the function itself, a :class:`Task`'s imported):
+        the time between two yields is that one run's.
     """
     memo: dict[Of, object] = {}
     for fn, args in calls:
         for of in dict.fromkeys(a for a in args if isinstance(a, Of) and a not in memo):
             memo[of] = of.fn(*of.args)
-            yield of.fn, of.args, memo[of], True
-        yield fn, args, fn(*_resolved(args, memo.__getitem__)), False
+            yield _function(of.fn), of.args, memo[of], True
+        yield _function(fn), args, fn(*_resolved(args, memo.__getitem__)), False
 
 
 def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> list:
@@ -263,32 +394,34 @@ def serial_map(calls: list[Call], done: Callable[[int], None] | None = None) -> 
     calls
         The calls.
     done
-        ``done(1)`` after each call, or None.
+        ``done(1)`` after each run (a call or an :class:`Of`: :func:`runs_of` in all), or None.
 
     Returns
     -------
     list
-        Their results, in order.
+        The calls' results, in order.
     """
     out = []
     for _, _, result, is_of in serial_runs(calls):
         if not is_of:
             out.append(result)
-            if done is not None:
-                done(1)
+        if done is not None:
+            done(1)
     return out
 
 
 def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[list[Call]], list]:
     """A map running each call as a task on ``client``'s cluster, longest first
-    (:func:`priority`; an :class:`Of`'s task by its own function).
+    (:func:`priority`; an :class:`Of`'s task by its own function), each :class:`Of` a
+    task of its own that the calls taking it wait for, on the worker.
 
     Parameters
     ----------
     client
         A ``distributed.Client`` (:func:`parallel.cluster.embedded_client`).
     done
-        ``done(1)`` as each task finishes, or None.
+        ``done(1)`` as each task finishes (a call's or an :class:`Of`'s: :func:`runs_of`
+        in all), or None.
 
     Returns
     -------
@@ -303,12 +436,14 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
         def future(of: Of):
             if of not in memo:
                 memo[of] = client.submit(
-                    _call, of.fn, of.args, pure=False, priority=priority(of.fn)
+                    _held, of.fn, of.args, pure=False, priority=priority(of.fn)
                 )
             return memo[of]
 
         tasks = [(fn, _resolved(args, future)) for fn, args in calls]
         ranks = [priority(fn) for fn, _ in calls]
-        return map_ordered(client, _call, tasks, done=done, priorities=ranks)
+        return map_ordered(
+            client, _call, tasks, done=done, priorities=ranks, inputs=list(memo.values())
+        )
 
     return run

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 
 __all__ = [
     "EMBEDDED_CONFIG",
+    "FORK_SERVER_BASE",
     "WORKER_START_METHOD",
     "check_scheduler_address",
     "embedded_client",
@@ -33,11 +34,17 @@ __all__ = [
 WORKER_START_METHOD = "forkserver"
 #: Dask settings of the embedded cluster: its start method, and no statistical profiler
 #: in the workers (it samples the running task's Python stack every few milliseconds,
-#: under the GIL the task needs; nobody reads its profiles here).
-#: docs/decisions.md#calibration-on-dask.
+#: under the GIL the task needs; nobody reads its profiles here),
+#: docs/decisions.md#calibration-on-dask; the event loops' tick (which times the loop
+#: to warn of a blocked one) every second instead of every 20 ms, and the system
+#: monitor (the dashboard's CPU and memory plots; there is no dashboard) once a minute:
+#: between them they cost the process owning the cluster a few per cent of a core
+#: while it only waits, docs/decisions.md#calibration-start-up.
 EMBEDDED_CONFIG = {
     "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
     "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "60s",
 }
 
 
@@ -81,23 +88,35 @@ def check_scheduler_address(scheduler: str) -> None:
         ) from None
 
 
+#: What the fork server imports before it forks a worker, whatever else it is asked to:
+#: the worker's own package. Dask's default list adds every optional package installed
+#: (pandas among them), which neither the worker nor the process owning the cluster needs.
+FORK_SERVER_BASE = ("distributed",)
+
+
 def _preload_fork_server(modules: tuple[str, ...]) -> None:
-    """Have the fork server import ``modules`` before it forks a worker (with Dask's own
-    list), so the workers start with them imported instead of each importing them at its
+    """Have the fork server import `FORK_SERVER_BASE` and ``modules`` before it forks a
+    worker, so the workers start with them imported instead of each importing them at its
     first task. Only the process's first fork server is affected (it starts once)."""
-    from distributed.utils import get_mp_context
+    import multiprocessing
 
-    ctx = get_mp_context()  # sets Dask's preload list on the fork server's context
-    from multiprocessing import forkserver
+    listed = list(dict.fromkeys(FORK_SERVER_BASE + tuple(modules)))
+    multiprocessing.get_context("forkserver").set_forkserver_preload(listed)
 
-    listed = list(getattr(forkserver._forkserver, "_preload_modules", ["distributed"]))
-    ctx.set_forkserver_preload(listed + [m for m in modules if m not in listed])
+
+def _keep_preload() -> None:
+    """Have Dask take the fork server's preload list as set (`_preload_fork_server`):
+    its own would first import its optional packages in this process to see which exist."""
+    import distributed.utils
+
+    distributed.utils._forkserver_preload_set = True
 
 
 def start_fork_server(preload: tuple[str, ...] = ()) -> None:
-    """Start the process's fork server now, importing ``preload`` (and Dask's list) in it,
-    so that its imports run beside this process's own work; a cluster started later forks
-    its workers from it (the server starts once per process; later calls do nothing).
+    """Start the process's fork server now, importing `FORK_SERVER_BASE` and ``preload``
+    in it, so that its imports run beside this process's own (``distributed`` is not
+    imported here); a cluster started later forks its workers from it (the server starts
+    once per process; later calls do nothing).
 
     Parameters
     ----------
@@ -150,6 +169,7 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
         # takes another, which nobody reads (no dashboard), so the notice is noise
         warnings.filterwarnings("ignore", message="Port .* is already in use")
         _preload_fork_server(tuple(preload))
+        _keep_preload()
         cluster = LocalCluster(
             n_workers=int(workers),
             threads_per_worker=1,
@@ -192,6 +212,7 @@ def map_ordered(
     *,
     done: Callable[[int], None] | None = None,
     priorities: Sequence[int] | None = None,
+    inputs: Sequence = (),
 ) -> list:
     """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
 
@@ -212,6 +233,9 @@ def map_ordered(
         ``done(1)`` as each task finishes (a progress bar's update).
     priorities
         One Dask priority per call (higher runs first), or None: all equal.
+    inputs
+        Futures of tasks already submitted that the calls take as arguments: each
+        counts for ``done`` as it finishes too (and is cancelled with the rest).
 
     Returns
     -------
@@ -224,11 +248,15 @@ def map_ordered(
     futures = [
         client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks, strict=True)
     ]
+    every, results = [*inputs, *futures], {f.key: None for f in futures}
     try:
-        for future in as_completed(futures):
-            future.result()  # re-raises a task's exception
+        for future in as_completed(every):
+            if future.key in results:
+                results[future.key] = future.result()  # re-raises a task's exception
+            elif future.status == "error":
+                future.result()  # an input's exception (its value stays on its worker)
             if done is not None:
                 done(1)
-        return [f.result() for f in futures]
+        return [results[f.key] for f in futures]
     finally:
-        client.cancel([f for f in futures if not f.done()])
+        client.cancel([f for f in every if not f.done()])

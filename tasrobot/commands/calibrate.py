@@ -170,38 +170,28 @@ def run(args) -> int:
             target.release()
 
 
+def _cluster(workers: int):
+    """The embedded cluster's client and cluster, started before the calibration is
+    imported (None, None for one worker): its fork server imports the experiments'
+    common modules beside this process's import of ``distributed``."""
+    if workers <= 1:
+        return None, None
+    from calibration import WORKER_MODULES
+    from parallel.cluster import start_client, start_fork_server
+
+    start_fork_server(WORKER_MODULES)
+    return start_client(workers, preload=WORKER_MODULES)
+
+
 def _run(args, joints, target) -> int:
     t0 = time.perf_counter()
-    if args.workers > 1:
-        from calibration import WORKER_MODULES
-        from parallel.cluster import start_fork_server
-
-        start_fork_server(WORKER_MODULES)  # its imports beside this process's next ones
-    from calibration import fit as calfit
-    from tasrobot.progress import Progress
-
-    if args.check:
-        total = calfit.check_tasks(joints)
-        with Progress(total, "measuring figures", enabled=not args.json) as bar:
-            cal = calfit.check(joints, progress=bar.update, workers=args.workers)
-    else:
-        total = 1 + sum(
-            calfit.evaluations_per_joint(
-                args.rounds, args.budget, args.passes, None if args.from_scratch else j
-            )
-            for j in joints
-        )
-        with Progress(total, "calibrating", enabled=not args.json) as bar:
-            cal = calfit.calibrate(
-                joints,
-                workers=args.workers,
-                rounds=args.rounds,
-                budget=args.budget,
-                passes=args.passes,
-                progress=bar.update,
-                from_scratch=args.from_scratch,
-            )
-            bar.update(total)
+    client, cluster = _cluster(args.workers)
+    try:
+        cal = _measure(args, joints, client)
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
     written = target.write_text(cal.text) if target is not None else None
     wall = time.perf_counter() - t0
     if args.json:
@@ -215,3 +205,36 @@ def _run(args, joints, target) -> int:
         print("\n".join(_param_rows(cal.fits)))
     print(f"wrote {written}" if written else "MJCF not written (pass --write to write it)")
     return 0
+
+
+def _measure(args, joints, client):
+    """The check's figures, or the calibration, on ``client``'s cluster (None: here)."""
+    from tasrobot.progress import Progress
+
+    if args.check:
+        from calibration import check
+
+        total = check.check_tasks(joints)
+        with Progress(total, "measuring figures", enabled=not args.json) as bar:
+            return check.check(joints, progress=bar.update, workers=1, client=client)
+    from calibration import fit as calfit
+
+    total = 1 + sum(
+        calfit.evaluations_per_joint(
+            args.rounds, args.budget, args.passes, None if args.from_scratch else j
+        )
+        for j in joints
+    )
+    with Progress(total, "calibrating", enabled=not args.json) as bar:
+        cal = calfit.calibrate(
+            joints,
+            workers=1,
+            rounds=args.rounds,
+            budget=args.budget,
+            passes=args.passes,
+            progress=bar.update,
+            from_scratch=args.from_scratch,
+            client=client,
+        )
+        bar.update(total)
+    return cal

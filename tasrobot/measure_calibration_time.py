@@ -160,20 +160,13 @@ def command_rows(runs: int = 2, workers: int = WORKERS) -> list[list]:
     list of list
         ``[run, load at the start, wall to exit (s), reported wall_s]`` per run.
     """
-    import json
-    import subprocess
-    import sys
+    from tasrobot.bench.calibration import command_wall
 
-    command = [sys.executable, "-m", "tasrobot.cli", "calibrate", "--check", "--json"]
     rows = []
     for i in range(runs):
         load = os.getloadavg()[0]
-        t0 = time.perf_counter()
-        out = subprocess.run(
-            command + ["--workers", str(workers)], capture_output=True, text=True, check=True
-        )
-        wall = time.perf_counter() - t0
-        rows.append([i + 1, load, wall, json.loads(out.stdout)["wall_s"]])
+        wall, doc = command_wall(["calibrate", "--check", "--json", "--workers", str(workers)])
+        rows.append([i + 1, load, wall, doc["wall_s"]])
     return rows
 
 

@@ -2,26 +2,35 @@
 
 import pytest
 
-from calibration import fit
+from calibration import check
 from tasrobot.bench.calibration import bench_calibration
 
 
-def test_both_waits_are_timed_on_the_workers_asked_for(monkeypatch):
+def test_both_waits_are_the_commands_run_as_a_user_runs_them(monkeypatch):
+    """Each wait is ``tasrobot calibrate`` in a process of its own on the workers asked
+    for, timed from its start to its exit; its figures counted from its document."""
+    import json
+    import subprocess
+    import sys
+    import time
+
     seen = []
 
-    def fake(name, figures):
-        def run(*args, workers, **kw):
-            seen.append((name, workers))
-            return fit.Calibration("", (), figures)
+    def fake(command, **kw):
+        seen.append(command)
+        time.sleep(0.05)
+        figures = [{}] * (3 if "--check" in command else 1)
+        return subprocess.CompletedProcess(command, 0, json.dumps({"figures": figures}), "")
 
-        return run
-
-    monkeypatch.setattr(fit, "check", fake("check", (1, 2, 3)))
-    monkeypatch.setattr(fit, "calibrate", fake("calibrate", (1,)))
+    monkeypatch.setattr(subprocess, "run", fake)
     out = bench_calibration(workers=3)
-    assert seen == [("check", 3), ("calibrate", 3)]
+    head = [sys.executable, "-m", "tasrobot.cli", "calibrate"]
+    assert seen == [
+        head + ["--check", "--json", "--workers", "3"],
+        head + ["--json", "--workers", "3"],
+    ]
     assert out["calibrate_check_figures"] == 3 and out["calibrate_figures"] == 1
-    assert 0 <= out["calibrate_check_wall_s"] < 5 and 0 <= out["calibrate_wall_s"] < 5
+    assert 0.05 <= out["calibrate_check_wall_s"] < 5 and 0.05 <= out["calibrate_wall_s"] < 5
 
 
 @pytest.mark.slow
@@ -30,7 +39,7 @@ def test_the_check_on_two_workers_is_the_check_on_one():
     import json
 
     def figures(workers):  # as JSON text: a NaN figure equals itself there
-        return json.dumps([f.to_dict() for f in fit.check(("elbow",), workers=workers).figures])
+        return json.dumps([f.to_dict() for f in check.check(("elbow",), workers=workers).figures])
 
     assert figures(2) == figures(1)
 
@@ -40,16 +49,21 @@ def test_a_timed_call_stamps_its_run_and_unwraps_a_stamped_argument():
     shared record's stamp passed on as an input (the value to the function itself)."""
     import operator
     import os
+    from dataclasses import replace
 
+    from calibration.plan import Task
     from tasrobot.bench.calibration import Timed
 
     first = Timed(operator.sub)(1.0, 3.0)
     assert first.value == -2.0 and first.pid == os.getpid() and first.start <= first.end
     assert first.name == "_operator.sub" and first.shown == "3.0" and first.cpu_s >= 0
     second = Timed(operator.add)(first, 5.0)
-    assert second.value == 3.0 and second.inputs == (first,) and second.shown == "3.0, 5.0"
+    assert second.value == 3.0 and second.shown == "3.0, 5.0"
+    assert second.inputs == (replace(first, value=None),)  # the input's value stays there
     assert Timed(operator.add) == Timed(operator.add) != Timed(operator.neg)
     assert hash(Timed(operator.add)) == hash(Timed(operator.add))
+    named = Timed(Task("operator:neg"))(2.0)  # a named task: its function's name
+    assert named.value == -2.0 and named.name == "_operator.neg"
 
 
 def test_simulated_time_counts_advances_and_bare_steps_once_and_is_removed_after():

@@ -107,7 +107,7 @@ def test_correct_ignores_a_failed_measurement() -> None:
 
 def test_every_source_has_the_registry_signature() -> None:
     for source in fit.FIT_SOURCES + fit.REPORT_SOURCES:
-        assert callable(source) and source.__module__.startswith("calibration.")
+        assert callable(source.function) and source.name.startswith("calibration.")
     assert measured.step_figures in fit.FIT_SOURCES
 
 

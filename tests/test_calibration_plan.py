@@ -16,11 +16,16 @@ def _per_joint(model_path, joints):
 
 
 def test_a_plan_splits_per_joint_the_steps_per_run_and_the_arm_once():
+    """Per joint one call; a joint's steps one join of an Of per step of the grid."""
     joints = ("body", "elbow")
     parts = plans.plan((_per_joint, measured.step_figures, measured.replay_figures), None, joints)
-    assert [len(p.calls) for p in parts] == [1, 1, 6, 6, 1]
-    assert parts[2].calls[0] == (measured.step_run, (None, "body", -4.5, 5.0))
+    assert [len(p.calls) for p in parts] == [1, 1, 1, 1, 1]
+    fn, args = parts[2].calls[0]
+    runs = [plans.Of(measured.step_run, (None, "body", *step)) for step in measured.step_grid()]
+    assert fn is plans.step_join and args == (None, "body", *runs)
+    assert args[2] == plans.Of(measured.step_run, (None, "body", -4.5, 5.0))
     assert parts[-1].calls == ((measured.replay_figures, (None, joints)),)
+    assert plans.runs_of([c for p in parts for c in p.calls]) == 5 + 2 * len(runs)
     fake = plans.plan((_per_joint,), "m.xml", joints)
     assert plans.measure(fake, plans.serial_map) == _per_joint("m.xml", joints)
 
@@ -67,13 +72,16 @@ def test_an_of_argument_runs_once_for_every_call_taking_it(dask_scheduler):
     assert runs[1][2] == runs[0][2] and runs[4][2] == runs[3][2] != runs[0][2]
     done = []
     assert plans.serial_map([(operator.neg, (2,))] * 3, done.append) == [-2] * 3 and done == [1] * 3
+    done = []
+    _check_shared(plans.serial_map(_shared_calls(), done.append))
+    assert len(done) == 5
     client, _ = start_client(1, dask_scheduler)
     try:
         done = []
         _check_shared(plans.dask_map(client, done.append)(_shared_calls()))
     finally:
         client.close()
-    assert len(done) == 3
+    assert len(done) == 5 == plans.runs_of(_shared_calls())  # the Ofs' tasks count too
 
 
 def test_the_identification_and_the_estimator_share_each_joints_record():
@@ -121,8 +129,8 @@ def test_the_longest_experiments_get_the_highest_priorities(monkeypatch):
             seen["of"] = priority
             return "future"
 
-    def map_ordered(client, fn, tasks, *, done, priorities):
-        seen["calls"] = list(priorities)
+    def map_ordered(client, fn, tasks, *, done, priorities, inputs):
+        seen["calls"], seen["inputs"] = list(priorities), inputs
         return [None] * len(tasks)
 
     monkeypatch.setattr("parallel.cluster.map_ordered", map_ordered)
@@ -131,3 +139,47 @@ def test_the_longest_experiments_get_the_highest_priorities(monkeypatch):
     plans.dask_map(Client())(calls)
     assert seen["of"] == plans.priority(measured.identification_record) == len(plans.LONGEST_FIRST)
     assert seen["calls"] == [plans.priority(fn) for fn, _ in calls]
+    assert seen["inputs"] == ["future"]  # the record's task, counted as it finishes
+
+
+def test_a_task_is_its_functions_name_imported_where_first_called():
+    """Equal to its function and to a task of the same name, pickled as the name, its
+    function imported at the first use; a name without a module is refused."""
+    import pickle
+
+    task = plans.Task("calibration.measured:step_grid")
+    assert task == measured.step_grid and measured.step_grid == task
+    assert task == plans.MEASURED.step_grid and hash(task) == hash(plans.MEASURED.step_grid)
+    assert task != measured.step_run and task != plans.MEASURED.step_run and task != 3
+    assert pickle.loads(pickle.dumps(task)) == task and b"step_grid" in pickle.dumps(task)
+    assert task() == measured.step_grid() and task.function is measured.step_grid
+    assert plans.priority(plans.MEASURED.step_run) == plans.priority(measured.step_run) > 0
+    with pytest.raises(ValueError, match="module:function"):
+        plans.Task("step_grid")
+
+
+def test_planning_the_check_imports_no_experiment():
+    """In a fresh process: the check's plan made and counted without python-control,
+    scipy.signal, the laboratory procedures or the identification (the workers import
+    them); running one of its tasks there imports them."""
+    import subprocess
+    import sys
+
+    heavy = ("control", "scipy.signal", "lab.steptest", "identification.workflow", "pandas")
+    code = (
+        "import sys\n"
+        "from calibration import check\n"
+        "assert check.check_tasks() > 0\n"
+        f"print(*[m for m in {heavy!r} if m in sys.modules])\n"
+        "check.REPORT_SOURCES[1].function\n"
+        f"print(*[m for m in {heavy!r} if m in sys.modules])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    planned, ran = out.stdout.splitlines()
+    assert planned == "" and "control" in ran and "identification.workflow" in ran
+
+
+def test_a_held_result_is_unwrapped_for_the_call_taking_it():
+    held = plans._held(operator.add, (2, 3))
+    assert isinstance(held, plans.Held) and held.value == 5
+    assert plans._call(operator.sub, (held, 1)) == 4

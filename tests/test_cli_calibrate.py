@@ -14,6 +14,7 @@ def test_check_json_is_the_document_of_the_check_it_ran(monkeypatch, capsys) -> 
     below's and test_calibration_fit's): the joints and workers asked for, each figure with
     its thesis, twin, residual and band (an unmeasured twin value as null), the objective,
     nothing written."""
+    from calibration import check as checks
     from calibration import fit
     from calibration.figure import Figure
 
@@ -27,7 +28,7 @@ def test_check_json_is_the_document_of_the_check_it_ran(monkeypatch, capsys) -> 
         seen.append((joints, workers))
         return fit.Calibration("", (), figures)
 
-    monkeypatch.setattr(fit, "check", check)
+    monkeypatch.setattr(checks, "check", check)
     argv = ["calibrate", "--check", "--joint", "elbow", "--workers", "1", "--json"]
     assert main(argv) == 0
     doc = json.loads(capsys.readouterr().out)

@@ -33,28 +33,42 @@ def test_bad_input_is_refused():
 
 
 def test_the_fork_server_is_told_to_import_the_preloaded_modules(monkeypatch):
-    """The preload joins Dask's list (``distributed`` stays first), once per module."""
+    """The preload is ``distributed`` and the modules asked for, once each, not Dask's
+    list of every optional package installed; Dask then leaves it as set."""
     from multiprocessing import forkserver
 
-    from parallel.cluster import _preload_fork_server
+    import dask
+    import distributed.utils
+
+    from parallel.cluster import _keep_preload, _preload_fork_server
 
     server = forkserver._forkserver
     monkeypatch.setattr(server, "_preload_modules", list(server._preload_modules))
-    _preload_fork_server(("twin.system", "json"))
-    _preload_fork_server(("twin.system",))
-    listed = server._preload_modules
-    assert listed[0] == "distributed" and listed.count("twin.system") == 1 and "json" in listed
+    monkeypatch.setattr(distributed.utils, "_forkserver_preload_set", False)
+    _preload_fork_server(("twin.system", "json", "twin.system"))
+    assert server._preload_modules == ["distributed", "twin.system", "json"]
+    _keep_preload()
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        distributed.utils.get_mp_context()
+        assert server._preload_modules == ["distributed", "twin.system", "json"]
+        monkeypatch.setattr(distributed.utils, "_forkserver_preload_set", False)
+        distributed.utils.get_mp_context()  # Dask's own list, without the flag
+    assert "twin.system" not in server._preload_modules
 
 
 def test_the_embedded_clusters_workers_run_without_dasks_profiler():
     import dask
 
-    from parallel.cluster import embedded_client
+    from parallel.cluster import EMBEDDED_CONFIG, embedded_client
 
     assert dask.config.get("distributed.worker.profile.enabled") is True  # Dask's default
+    assert dask.config.get("distributed.admin.tick.interval") != "1s"
     with embedded_client(1) as client:
         (enabled,) = client.run(dask.config.get, "distributed.worker.profile.enabled").values()
-    assert enabled is False
+        (tick,) = client.run(dask.config.get, "distributed.admin.tick.interval").values()
+    assert enabled is False and tick == "1s"
+    for key in EMBEDDED_CONFIG:  # each a key of Dask's own configuration, not a typo
+        dask.config.get(key)
 
 
 def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
@@ -64,12 +78,15 @@ def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
     import sys
 
     code = (
+        "import sys\n"
         "import multiprocessing.forkserver as f\n"
         "assert f._forkserver._forkserver_pid is None\n"
         "from parallel.cluster import start_fork_server\n"
         "start_fork_server(('json',))\n"
-        "print(f._forkserver._forkserver_pid is not None, f._forkserver._preload_modules)\n"
+        "print(f._forkserver._forkserver_pid is not None, 'distributed' in sys.modules,"
+        " f._forkserver._preload_modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    started, modules = out.stdout.split(" ", 1)
-    assert started == "True" and "'json'" in modules
+    started, here, modules = out.stdout.split(" ", 2)
+    # started, with the modules on its list, and distributed imported there, not here
+    assert started == "True" and here == "False" and "'json'" in modules

@@ -1,13 +1,14 @@
 """The calibration's figures for ``tasrobot bench``: the waits of ``tasrobot calibrate``.
 
-* ``calibrate_wall_s`` - the whole calibration of the three DC joints at the command's
-  defaults (`calibration.fit.calibrate`: from the model's own numbers, three rounds at
-  most, one pass) on an embedded Dask cluster of two workers. Target <= 60 s on two free
-  cores.
-* ``calibrate_check_wall_s`` - ``tasrobot calibrate --check``'s measurement of every
-  figure on the committed model (`calibration.fit.check`) on two workers. Target <= 15 s.
+* ``calibrate_wall_s`` - ``tasrobot calibrate --json`` at its defaults (the three DC
+  joints from the model's own numbers, three rounds at most, one pass) on an embedded
+  Dask cluster of two workers. Target <= 60 s on two free cores.
+* ``calibrate_check_wall_s`` - ``tasrobot calibrate --check --json``'s measurement of
+  every figure on the committed model (`calibration.check.check`) on two workers.
+  Target <= 15 s.
 
-Each beside the CPU seconds of this process (the experiments run on the workers).
+Each is the command run as a user runs it (:func:`command_wall`): in a process of its
+own, from its start to its exit, its imports and the cluster's start and close included.
 :func:`check_timeline` runs the check's tasks with each one's worker, start, wall and CPU
 seconds recorded (the profile of the check, docs/measurements/calibration_time.md).
 """
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 __all__ = [
     "PhysicsFloor",
@@ -25,13 +26,40 @@ __all__ = [
     "bare_cpu_per_s",
     "bench_calibration",
     "check_timeline",
+    "command_wall",
     "physics_floor",
     "worker_cpu_s",
 ]
 
 
+def command_wall(argv: list[str]) -> tuple[float, dict]:
+    """``tasrobot ARGV`` (a ``--json`` command) in a process of its own: its wall from
+    start to exit, and its document.
+
+    Parameters
+    ----------
+    argv
+        The command's arguments after ``tasrobot``, ``--json`` among them.
+
+    Returns
+    -------
+    tuple
+        ``(wall_s, document)``: seconds from the start to the exit, the parsed output.
+    """
+    import json
+    import subprocess
+    import sys
+
+    t0 = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "tasrobot.cli", *argv], capture_output=True, text=True, check=True
+    )
+    return time.perf_counter() - t0, json.loads(out.stdout)
+
+
 def bench_calibration(workers: int = 2) -> dict:
-    """Wall time of the calibration and of its check on ``workers`` processes.
+    """Wall time of the calibration and of its check on ``workers`` processes, each the
+    command as a user runs it (:func:`command_wall`).
 
     Parameters
     ----------
@@ -44,18 +72,13 @@ def bench_calibration(workers: int = 2) -> dict:
         ``calibrate_check_wall_s`` and ``calibrate_wall_s`` (s), with their figures'
         counts.
     """
-    from calibration import fit
-
-    t0 = time.perf_counter()
-    checked = fit.check(workers=workers)
-    check_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    cal = fit.calibrate(workers=workers)
+    check_s, checked = command_wall(["calibrate", "--check", "--json", "--workers", str(workers)])
+    cal_s, cal = command_wall(["calibrate", "--json", "--workers", str(workers)])
     return {
         "calibrate_check_wall_s": check_s,
-        "calibrate_check_figures": len(checked.figures),
-        "calibrate_wall_s": time.perf_counter() - t0,
-        "calibrate_figures": len(cal.figures),
+        "calibrate_check_figures": len(checked["figures"]),
+        "calibrate_wall_s": cal_s,
+        "calibrate_figures": len(cal["figures"]),
     }
 
 
@@ -88,12 +111,13 @@ class Timed:
         return hash(self.__wrapped__)
 
     def __call__(self, *args) -> Stamp:
-        inputs = tuple(a for a in args if isinstance(a, Stamp))
+        # the inputs' values left behind: only the figures come back from the workers
+        inputs = tuple(replace(a, value=None) for a in args if isinstance(a, Stamp))
         plain = tuple(a.value if isinstance(a, Stamp) else a for a in args)
         w0, c0 = time.time(), time.process_time()
         value = self.__wrapped__(*plain)
         w1, c1 = time.time(), time.process_time()
-        fn = self.__wrapped__
+        fn = getattr(self.__wrapped__, "function", self.__wrapped__)  # a Task's function
         # the model path (first) left out; a shared record shown by its own arguments
         shown = [args[0].shown] if args and isinstance(args[0], Stamp) else []
         shown += [str(p) for p in plain[1:] if isinstance(p, str | float | tuple)]
@@ -151,12 +175,13 @@ def check_timeline(joints: tuple[str, ...] | None = None, workers: int = 2) -> d
         (each worker process over the span) and ``stamps`` (every `Stamp`, the shared
         records once, in the order they started).
     """
-    from calibration import WORKER_MODULES, fit
+    from calibration import WORKER_MODULES
     from calibration import plan as plans
+    from calibration.check import check_plan
     from parallel.cluster import embedded_client
     from thesis import DC_JOINTS
 
-    calls = [c for p in fit._check_plan(joints or DC_JOINTS, None) for c in p.calls]
+    calls = [c for p in check_plan(joints or DC_JOINTS, None) for c in p.calls]
     t0 = time.perf_counter()
     with embedded_client(workers, preload=WORKER_MODULES) as client:
         startup = time.perf_counter() - t0
@@ -286,11 +311,11 @@ def physics_floor(joints: tuple[str, ...] | None = None) -> PhysicsFloor:
     PhysicsFloor
         Per kind of task: tasks, simulated s, CPU s; bare CPU s per simulated s.
     """
-    from calibration import fit
     from calibration import plan as plans
+    from calibration.check import check_plan
     from thesis import DC_JOINTS
 
-    calls = [c for p in fit._check_plan(joints or DC_JOINTS, None) for c in p.calls]
+    calls = [c for p in check_plan(joints or DC_JOINTS, None) for c in p.calls]
     kinds: dict[str, tuple[int, float, float]] = {}
     with _SimulatedTime() as sim:
         c0 = time.process_time()

@@ -180,11 +180,11 @@ def calibration_rows(joints: tuple[str, ...] = ("elbow",)) -> list[list]:
     list of list
         ``[function, arguments, cpu_s]`` rows, in the check's order.
     """
-    from calibration import fit
     from calibration import plan as plans
+    from calibration.check import check_plan
 
     rows = []
-    calls = [call for part in fit._check_plan(joints, None) for call in part.calls]
+    calls = [call for part in check_plan(joints, None) for call in part.calls]
     t0 = time.process_time()
     for fn, args, _, _ in plans.serial_runs(calls):
         # a call on a shared record: the record's arguments; the model (None) left out

@@ -39,8 +39,10 @@ from pathlib import Path
 from calibration.figure import Figure
 
 __all__ = [
+    "JOIN",
     "LONGEST_FIRST",
     "MEASURED",
+    "RUN",
     "ON_RECORD",
     "WHOLE_ARM",
     "Call",
@@ -122,6 +124,9 @@ MEASURED = Tasks("calibration.measured")
 _ESTIMATOR = Tasks("calibration.estimator_checks")
 _DIRECTIONAL = Tasks("calibration.directional")
 
+#: The names of the calibration's tasks on Dask (its groups): the experiments, and the
+#: calls on their results (:func:`dask_map`).
+RUN, JOIN = "calibration_run", "calibration_join"
 #: A figure source, ``source(model_path, joints) -> list[Figure]`` (a function or its `Task`).
 Source = Callable[[Path | None, tuple[str, ...]], list[Figure]]
 #: A call: a picklable function and its arguments (any of them an :class:`Of`).
@@ -415,6 +420,11 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
     (:func:`priority`; an :class:`Of`'s task by its own function), each :class:`Of` a
     task of its own that the calls taking it wait for, on the worker.
 
+    The experiments (the :class:`Of` s and the calls that take none) are one group of
+    tasks (`RUN`), the calls on :class:`Of` s another (`JOIN`): Dask queues the first's
+    tasks on the scheduler and hands each free worker the longest waiting one, and
+    sends a join where its inputs are, once they are done.
+
     Parameters
     ----------
     client
@@ -428,22 +438,26 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
     callable
         ``run(calls) -> results``, in the calls' order.
     """
-    from parallel.cluster import map_ordered
+    from parallel.cluster import map_ordered, task_key
 
     def run(calls: list[Call]) -> list:
-        memo: dict = {}  # Of -> its task's future, which the calls taking it wait for
-
-        def future(of: Of):
-            if of not in memo:
-                memo[of] = client.submit(
-                    _held, of.fn, of.args, pure=False, priority=priority(of.fn)
-                )
-            return memo[of]
-
-        tasks = [(fn, _resolved(args, future)) for fn, args in calls]
-        ranks = [priority(fn) for fn, _ in calls]
+        ofs = dict.fromkeys(a for _, args in calls for a in args if isinstance(a, Of))
+        memo = {  # Of -> its task's future, which the calls taking it wait for
+            of: client.submit(
+                _held, of.fn, of.args, pure=False, priority=priority(of.fn), key=task_key(RUN)
+            )
+            for of in sorted(ofs, key=lambda of: -priority(of.fn))
+        }
+        tasks = [(fn, _resolved(args, memo.__getitem__)) for fn, args in calls]
+        names = [JOIN if any(isinstance(a, Of) for a in args) else RUN for _, args in calls]
         return map_ordered(
-            client, _call, tasks, done=done, priorities=ranks, inputs=list(memo.values())
+            client,
+            _call,
+            tasks,
+            done=done,
+            priorities=[priority(fn) for fn, _ in calls],
+            inputs=list(memo.values()),
+            names=names,
         )
 
     return run

@@ -25,6 +25,7 @@ __all__ = [
     "map_ordered",
     "start_client",
     "start_fork_server",
+    "task_key",
 ]
 
 #: How the embedded cluster's nannies start their worker processes: forked from a
@@ -182,6 +183,24 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
     return client, cluster
 
 
+def task_key(name: str) -> str:
+    """A task's unique key named ``name``: Dask's group of the task is the name.
+
+    Parameters
+    ----------
+    name
+        The name (letters, digits, dots, underscores).
+
+    Returns
+    -------
+    str
+        ``name-<32 hex digits>``.
+    """
+    import uuid
+
+    return f"{name}-{uuid.uuid4().hex}"
+
+
 @contextmanager
 def embedded_client(workers: int, preload: tuple[str, ...] = ()) -> Iterator:
     """:func:`start_client` on an embedded cluster, closed on leaving the block.
@@ -213,13 +232,16 @@ def map_ordered(
     done: Callable[[int], None] | None = None,
     priorities: Sequence[int] | None = None,
     inputs: Sequence = (),
+    names: Sequence[str] | None = None,
 ) -> list:
     """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
 
     The tasks are submitted at once (``pure=False``: each runs, none is taken from a
-    cache) and their results returned in the order of ``args``; the first task that
-    raised re-raises here, after the rest are cancelled. A free worker takes the waiting
-    task of the highest priority, the earliest submitted among equals.
+    cache), the highest priority first, and their results returned in the order of
+    ``args``; the first task that raised re-raises here, after the rest are cancelled. A
+    free worker takes the waiting task of the highest priority, the earliest submitted
+    among equals (Dask hands out the first few tasks of a group as they arrive: those
+    are the highest priorities).
 
     Parameters
     ----------
@@ -236,6 +258,11 @@ def map_ordered(
     inputs
         Futures of tasks already submitted that the calls take as arguments: each
         counts for ``done`` as it finishes too (and is cancelled with the rest).
+    names
+        Per call, its task's name (its key's prefix, :func:`task_key`: Dask groups
+        tasks by it, and queues a large group's tasks that wait for nothing on the
+        scheduler, handing them out by priority as workers free up), or None: Dask's
+        own (the function's name).
 
     Returns
     -------
@@ -244,10 +271,11 @@ def map_ordered(
     """
     from distributed import as_completed
 
-    ranks = [0] * len(args) if priorities is None else priorities
-    futures = [
-        client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks, strict=True)
-    ]
+    ranks = [0] * len(args) if priorities is None else list(priorities)
+    keys = [None] * len(args) if names is None else [task_key(n) for n in names]
+    futures: list = [None] * len(args)
+    for i in sorted(range(len(args)), key=lambda k: -ranks[k]):
+        futures[i] = client.submit(fn, *args[i], pure=False, priority=ranks[i], key=keys[i])
     every, results = [*inputs, *futures], {f.key: None for f in futures}
     try:
         for future in as_completed(every):

@@ -53,7 +53,7 @@ def test_the_runner_is_serial_for_one_worker_and_the_given_clients_otherwise():
     submitted = []
 
     class Client:
-        def submit(self, fn, *args, pure, priority):
+        def submit(self, fn, *args, pure, priority, key):
             submitted.append(args)
             raise RuntimeError("submitted")
 

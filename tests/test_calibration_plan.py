@@ -125,12 +125,12 @@ def test_the_longest_experiments_get_the_highest_priorities(monkeypatch):
     seen = {}
 
     class Client:
-        def submit(self, fn, *args, pure, priority):
+        def submit(self, fn, *args, pure, priority, key):
             seen["of"] = priority
             return "future"
 
-    def map_ordered(client, fn, tasks, *, done, priorities, inputs):
-        seen["calls"], seen["inputs"] = list(priorities), inputs
+    def map_ordered(client, fn, tasks, *, done, priorities, inputs, names):
+        seen["calls"], seen["inputs"], seen["names"] = list(priorities), inputs, names
         return [None] * len(tasks)
 
     monkeypatch.setattr("parallel.cluster.map_ordered", map_ordered)
@@ -140,6 +140,7 @@ def test_the_longest_experiments_get_the_highest_priorities(monkeypatch):
     assert seen["of"] == plans.priority(measured.identification_record) == len(plans.LONGEST_FIRST)
     assert seen["calls"] == [plans.priority(fn) for fn, _ in calls]
     assert seen["inputs"] == ["future"]  # the record's task, counted as it finishes
+    assert seen["names"] == [plans.JOIN, plans.RUN]  # a call on the record; one on nothing
 
 
 def test_a_task_is_its_functions_name_imported_where_first_called():

@@ -90,3 +90,42 @@ def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
     started, here, modules = out.stdout.split(" ", 2)
     # started, with the modules on its list, and distributed imported there, not here
     assert started == "True" and here == "False" and "'json'" in modules
+
+
+def test_tasks_are_submitted_highest_priority_first_under_their_names(monkeypatch):
+    """Dask hands out a group's first tasks as they arrive: those are the highest
+    priorities; each key is its name and a unique suffix (its Dask group is the name)."""
+    from distributed.utils import key_split
+
+    from parallel.cluster import task_key
+
+    submitted = []
+
+    class Future:
+        def __init__(self, value, key):
+            self.value, self.key, self.status = value, key, "finished"
+
+        def done(self):
+            return True
+
+        def result(self):
+            return self.value
+
+    class Client:
+        def submit(self, fn, *args, pure, priority, key):
+            submitted.append((args, priority, key))
+            return Future(fn(*args), key or f"k{len(submitted)}")
+
+        def cancel(self, futures):
+            pass
+
+    monkeypatch.setattr("distributed.as_completed", iter)  # every future is done
+    args, ranks = [(1,), (2,), (3,)], [0, 5, 1]
+    out = map_ordered(Client(), operator.neg, args, priorities=ranks, names=["a", "b", "a"])
+    assert out == [-1, -2, -3]
+    assert [(a, p) for a, p, _ in submitted] == [((2,), 5), ((3,), 1), ((1,), 0)]
+    assert [key_split(k) for _, _, k in submitted] == ["b", "a", "a"]
+    assert (
+        task_key("x") != task_key("x")
+        and key_split(task_key("calibration_run")) == "calibration_run"
+    )

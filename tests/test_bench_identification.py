@@ -107,6 +107,50 @@ def test_a_rotated_sequence_meets_the_same_bounds(rotated, joint):
     assert abs(e["gain_over_gid_step_k"] - 1.0) <= GAIN_BAND[joint], joint
 
 
+def test_the_cost_ratio_is_the_median_repeat_over_the_bare_runs_around_it(monkeypatch):
+    """Made-up repeats (each a sleep) and bare runs (given seconds): the first repeat
+    against the bare run after it, each later one against the mean of the two beside it;
+    the median of the ratios, their spread, the median wall, the first repeat's results."""
+    import time
+
+    import twin.cost
+    import twin.system
+    from tasrobot.bench import identification as bench
+
+    sleeps, bares, seen = iter([0.2, 0.1, 0.3]), iter([0.4, 0.2, 0.6]), []
+
+    def identify(**kw):
+        time.sleep(next(sleeps))
+        seen.append(kw["workers"])
+        return {"body": {"simulated_s": 2.0, "wall_s": 1.0, "run": len(seen)}}
+
+    class Bare:
+        def __init__(self, twin):
+            pass
+
+        def seconds(self, nsteps, clock):
+            assert nsteps == 2000  # the repeats' 2 simulated s at the fake twin's 1 ms
+            return next(bares)
+
+    class Twin:
+        dt = 0.001
+
+    monkeypatch.setattr(bench, "identify_joints", identify)
+    monkeypatch.setattr(bench, "acceptance", lambda results: "accepted")
+    monkeypatch.setattr(twin.cost, "BareReference", Bare)
+    monkeypatch.setattr(twin.system, "Twin", Twin)
+    out = bench.identification_bench(workers=3)
+    assert seen == [3, 3, 3] and out["results"]["body"]["run"] == 1
+    expected = [0.2 / 0.4, 0.1 / 0.3, 0.3 / 0.4]  # around: 0.4, (0.4+0.2)/2, (0.2+0.6)/2
+    assert out["identification_cost_ratios"] == pytest.approx(expected, abs=0.05)
+    assert out["identification_cost_ratio"] == pytest.approx(0.5, abs=0.05)
+    assert out["identification_cost_spread_pct"] == pytest.approx(
+        100 * (0.75 - 1 / 3) / 0.5, abs=15
+    )
+    assert out["identification_wall_s"] == pytest.approx(0.2, abs=0.05)
+    assert out["identification_simulated_s"] == 2.0 and out["identification_repeats"] == 3
+
+
 def test_the_bare_reference_grows_with_the_simulated_time():
     from tasrobot.bench.identification import bare_seconds
 

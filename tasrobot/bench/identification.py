@@ -4,13 +4,17 @@
   ``rls_4095_ms`` (target ≤ 50 ms), beside the 204.75 s of real time the record spans at
   T = 0.05 s, and the literal covariance-form loop's time for comparison.
 * :func:`identification_bench` — the three-joint §4.7 programme (experiments on fresh
-  twins, estimation, refinement, conversion, comparison) with the thesis's settings:
-  ``identification_wall_s`` (target ≤ 30 s on two cores), beside the simulated seconds;
-  ``identification_cost_ratio``, that wall time over bare ``mj_step``'s for the summed
-  simulated time of the experiments, measured right after (target ≤ 1.2: the
-  identification at the physics floor); and the project's acceptance figures (time
-  constants within 10 % of the twin's linearised model and of eqs 4.7-5; gain within
-  20 % of G_id × the step-test k).
+  twins, estimation, refinement, conversion, comparison) with the thesis's settings, on
+  two worker processes, run `REPEATS` times: ``identification_wall_s`` (the median
+  repeat's wall; target ≤ 30 s on two cores), beside the simulated seconds;
+  ``identification_cost_ratio``, the median over the repeats of each one's wall over
+  bare ``mj_step``'s wall for the summed simulated time of its experiments on one core,
+  the bare runs interleaved with the repeats (`twin.cost.paired_cost`: each repeat
+  against the mean of the bare runs on either side), so a drift of the machine's speed
+  meets both (target ≤ 1.2: the identification on two cores within a fifth of bare
+  physics on one), with the repeats' spread ``identification_cost_spread_pct``; and the
+  project's acceptance figures on the first repeat (time constants within 10 % of the
+  twin's linearised model and of eqs 4.7-5; gain within 20 % of G_id × the step-test k).
 * :func:`greybox_bench` — the friction-aware grey-box stage of ``identify``
   (:mod:`identification.greybox`, its starts as the workflow runs them) on the body's
   record at the thesis's settings (4,095 samples, 204.75 s simulated), the experiment
@@ -95,18 +99,78 @@ def acceptance(results: dict[str, dict]) -> dict:
     return out
 
 
+#: Repeats of the three-joint identification behind its figures (odd: the median is one).
+REPEATS = 3
+
+
 def identification_bench(
-    workers: int = 2, overrides: dict | None = None, progress: Callable[[str], None] | None = None
+    workers: int = 2,
+    overrides: dict | None = None,
+    progress: Callable[[str], None] | None = None,
+    repeats: int = REPEATS,
 ) -> dict:
-    """Wall time of the three-joint §4.7 identification, with the acceptance figures."""
-    t0 = time.perf_counter()
-    results = identify_joints(workers=workers, overrides=overrides, progress=progress)
-    wall = time.perf_counter() - t0
-    simulated = float(sum(r["simulated_s"] for r in results.values()))
+    """Wall time of the three-joint §4.7 identification against bare ``mj_step``'s, with
+    the acceptance figures (module docstring).
+
+    The bare reference's twin is made first (so every repeat forks its workers from a
+    process that has compiled the model); then the first repeat, and a bare run after
+    each repeat, stepping the simulated seconds of the repeats' experiments (the same in
+    every repeat: fresh twins, the same settings), all on the wall clock. Each repeat
+    after the first is set against the mean of the bare runs on either side, the first
+    against the one after it.
+
+    Parameters
+    ----------
+    workers
+        Worker processes of each repeat.
+    overrides
+        `identification.experiment.thesis_settings` overrides for every joint.
+    progress
+        ``progress(joint)`` as each joint of a repeat finishes.
+    repeats
+        Repeats, >= 1.
+
+    Returns
+    -------
+    dict
+        ``identification_wall_s`` (the median repeat's, s), ``identification_cost_ratio``
+        (the median repeat's wall over the bare runs' around it), its spread and each
+        repeat's ratio, the simulated seconds, the per-joint walls and the acceptance
+        figures of the first repeat, and its results.
+    """
+    import statistics
+
+    from twin.cost import BareReference, paired_cost
+    from twin.system import Twin
+
+    bare = BareReference(twin := Twin())
+    runs: list[tuple[float, dict]] = []
+
+    def run() -> None:
+        t0 = time.perf_counter()
+        results = identify_joints(workers=workers, overrides=overrides, progress=progress)
+        runs.append((time.perf_counter() - t0, results))
+
+    run()  # the first repeat: its experiments' simulated seconds size the bare runs
+    simulated = float(sum(r["simulated_s"] for r in runs[0][1].values()))
+    nsteps = round(simulated / twin.dt)
+    bares = [bare.seconds(nsteps, time.perf_counter)]
+    for _ in range(repeats - 1):
+        run()
+        bares.append(bare.seconds(nsteps, time.perf_counter))
+    around = [bares[0]] + [0.5 * (a + b) for a, b in zip(bares[:-1], bares[1:], strict=True)]
+    walls = [w for w, _ in runs]
+    pairs = iter(zip(walls, around, strict=True))
+    cost = paired_cost(lambda clock: next(pairs), repeats, clock=time.perf_counter)
+    results = runs[0][1]
     return {
-        "identification_wall_s": wall,
+        "identification_wall_s": statistics.median(w for w, _ in runs),
         "identification_simulated_s": simulated,
-        "identification_cost_ratio": wall / bare_seconds(simulated),
+        "identification_cost_ratio": cost.cost_ratio,
+        "identification_cost_spread_pct": cost.pair_spread_pct,
+        "identification_cost_ratios": [w / b for w, b in zip(walls, around, strict=True)],
+        "identification_bare_wall_s": cost.bare_cpu_s,
+        "identification_repeats": repeats,
         "workers": workers,
         "per_joint_wall_s": {j: r["wall_s"] for j, r in results.items()},
         "acceptance": acceptance(results),
@@ -242,5 +306,6 @@ def run_bench(progress: Callable[[str], None] | None = None) -> dict:
         "rls_4095_simulated_s": rls["rls_4095_simulated_s"],
         "identification_wall_s": ident["identification_wall_s"],
         "identification_cost_ratio": ident["identification_cost_ratio"],
+        "identification_cost_spread_pct": ident["identification_cost_spread_pct"],
         "identification_simulated_s": ident["identification_simulated_s"],
     }

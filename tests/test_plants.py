@@ -113,3 +113,20 @@ def test_complex_pole_identified_plant():
     assert np.min(np.real(poles[np.abs(poles) > 1])) == pytest.approx(-12.0, rel=1e-9)
     with pytest.raises(ValueError, match="both"):
         joint_from_identified("body", 0.19, wn_rad_s=15.0)
+
+
+def test_python_control_is_imported_where_a_transfer_function_is_made():
+    """In a fresh process: the plants and the gain report load without python-control (a
+    command that only reads the thesis's data waits for none of it); a plant loads it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from controllers.compensation import gain, plants\n"
+        "print('control' in sys.modules)\n"
+        "plants.thesis_joint('elbow').plant()\n"
+        "print('control' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True"]

@@ -34,14 +34,16 @@ identification, like 4.7-1, whose velocity constant is about 16 times the step-t
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 import thesis
 from records import Record
 from thesis import DC_JOINTS
+
+if TYPE_CHECKING:  # imported where a transfer function is made: it is slow to load
+    import control
 
 __all__ = [
     "DC_JOINTS",
@@ -123,6 +125,8 @@ class JointData(Record):
 
     def plant(self) -> control.TransferFunction:
         """G(s) = k / (s (Ta s + 1)(Tb s + 1)) (or the complex-pole form), armature V -> pot V."""
+        import control
+
         p, q = self.quadratic()
         if not (self.k > 0 and p >= 0 and q > 0):
             raise ValueError(f"plant needs k > 0 and stable poles, got k={self.k}, p={p}, q={q}")
@@ -182,6 +186,8 @@ def plant_tf(k: float, ta_s: float, tb_s: float) -> control.TransferFunction:
     if ta_s < 0 or tb_s < 0:
         raise ValueError(f"ta_s and tb_s must be >= 0, got {ta_s}, {tb_s}")
     den = np.polymul(np.polymul([ta_s, 1.0], [tb_s, 1.0]), [1.0, 0.0])
+    import control
+
     return control.tf([k], den)
 
 
@@ -189,6 +195,8 @@ def lag_tf(t1_s: float, t2_s: float) -> control.TransferFunction:
     """(T1 s + 1)/(T2 s + 1); T1 = T2 = 0 gives the uncompensated unity network."""
     if t1_s < 0 or t2_s < 0:
         raise ValueError(f"T1 and T2 must be >= 0, got T1={t1_s}, T2={t2_s}")
+    import control
+
     return control.tf([t1_s, 1.0], [t2_s, 1.0])
 
 
@@ -241,6 +249,8 @@ def body_inertia_pulse_tf(which: str, *, scaled: bool = True) -> control.Transfe
         raise ValueError(f"which must be 'min' or 'max', got {which!r}")
     z = thesis.EQ_5_6_BODY_INERTIA[which]
     scale = 1.0 / IDENTIFICATION_GAIN if scaled else 1.0
+    import control
+
     return control.tf(np.asarray(z.num) * scale, list(z.den), SECTION_5_6_SAMPLE_TIME_S)
 
 

@@ -10,7 +10,9 @@ run, this process's, and the floor (the tasks' CPU seconds over the two workers)
 joint's evaluations and wall time. Also the check's physics floor (each kind of task's
 simulated seconds times bare ``mj_step``'s CPU per simulated second,
 :func:`tasrobot.bench.calibration.physics_floor`) and the command itself run as a user
-runs it (its wall from start to exit, beside the machine's load). Run by ``make measurements``
+runs it (its wall from start to exit, beside the machine's load, and its timeline: the
+first task's start, the span, its own process's CPU,
+:func:`tasrobot.bench.calibration.command_timeline`). Run by ``make measurements``
 (``python -m tasrobot.measurements --only calibration_time``).
 """
 
@@ -25,6 +27,7 @@ __all__ = [
     "WORKERS",
     "check_rows",
     "command_rows",
+    "command_timeline_rows",
     "descendants_cpu_s",
     "floor_rows",
     "measure",
@@ -170,6 +173,35 @@ def command_rows(runs: int = 2, workers: int = WORKERS) -> list[list]:
     return rows
 
 
+def command_timeline_rows(timeline: dict, load: float) -> list[list]:
+    """The command's own timeline (:func:`tasrobot.bench.calibration.command_timeline`)
+    as ``[quantity, value]`` rows.
+
+    Parameters
+    ----------
+    timeline
+        Its result.
+    load
+        The 1-minute load average at its start.
+
+    Returns
+    -------
+    list of list
+        The load, the first task's start, the span, the tasks' CPU and its floor over
+        the workers, the command's end and its own process's CPU (seconds).
+    """
+    return [
+        ["load average at the start", load],
+        ["first task's start after the command's (s)", timeline["first_task_s"]],
+        ["tasks: first start to last end (s)", timeline["span_s"]],
+        ["tasks", timeline["tasks"]],
+        ["tasks' CPU in all, the workers' imports included (s)", timeline["tasks_cpu_s"]],
+        [f"floor: tasks' CPU over {WORKERS} workers (s)", timeline["tasks_cpu_s"] / WORKERS],
+        ["the command's exit after its start (s)", timeline["exit_s"]],
+        ["the command's process: CPU over the whole run (s)", timeline["command_cpu_s"]],
+    ]
+
+
 def descendants_cpu_s(fn: Callable[[], object], every_s: float = 0.2) -> tuple[object, float]:
     """``fn()`` and the CPU seconds its child processes and theirs used meanwhile (the
     cluster's workers are the fork server's children), sampled every ``every_s``.
@@ -233,10 +265,12 @@ def measure() -> list:
         The check on two workers (summary, tasks), its physics floor, the command as a
         user runs it, the calibration's evaluations.
     """
-    from tasrobot.bench.calibration import check_timeline, physics_floor
+    from tasrobot.bench.calibration import check_timeline, command_timeline, physics_floor
     from tasrobot.measurements import Section
 
     commands = command_rows()
+    load = os.getloadavg()[0]
+    own = command_timeline_rows(command_timeline(WORKERS), load)
 
     load = os.getloadavg()[0]
     timeline, cpu = descendants_cpu_s(lambda: check_timeline(workers=WORKERS))
@@ -275,6 +309,16 @@ def measure() -> list:
             "the wall it reports, beside the 1-minute load average at its start (2 cores).",
             ["run", "load", "wall_to_exit_s", "wall_s"],
             commands,
+        ),
+        Section(
+            "Calibration check as a user runs it: its timeline",
+            "`tasrobot calibrate --check --json` in a process of its own on two workers, "
+            "its tasks stamped: when the first started after the command did (its imports "
+            "and the cluster's start before it), the tasks' span and CPU, the command's "
+            "exit and its own process's CPU over the whole run "
+            "(docs/decisions.md#calibration-start-up).",
+            ["quantity", "value"],
+            own,
         ),
         Section(
             "Calibration from the committed model's numbers",

@@ -91,3 +91,27 @@ def test_bare_stepping_costs_some_cpu_per_simulated_second():
 
     per = bare_cpu_per_s(simulated_s=0.2, repeats=1)
     assert 0.0 < per < 1.0
+
+
+def test_the_commands_timeline_is_read_from_a_process_of_its_own(monkeypatch):
+    """The child is started with this process's start time and the workers asked for;
+    its last line is the timeline."""
+    import subprocess
+    import sys
+    import time
+
+    from tasrobot.bench.calibration import command_timeline
+
+    seen = []
+
+    def fake(command, **kw):
+        seen.append(command)
+        return subprocess.CompletedProcess(command, 0, 'noise\n{"first_task_s": 1.5}\n', "")
+
+    monkeypatch.setattr(subprocess, "run", fake)
+    before = time.time()
+    assert command_timeline(3) == {"first_task_s": 1.5}
+    (command,) = seen
+    assert command[:2] == [sys.executable, "-c"] and command[2].endswith(", 3)")
+    started = float(command[2].split("_stamped_check(")[1].split(",")[0])
+    assert before <= started <= time.time()

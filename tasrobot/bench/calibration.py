@@ -9,6 +9,9 @@
 
 Each is the command run as a user runs it (:func:`command_wall`): in a process of its
 own, from its start to its exit, its imports and the cluster's start and close included.
+:func:`command_timeline` runs ``tasrobot calibrate --check`` the same way with its tasks
+stamped: when the first began after the command's start, the span, and the command's
+own CPU.
 :func:`check_timeline` runs the check's tasks with each one's worker, start, wall and CPU
 seconds recorded (the profile of the check, docs/measurements/calibration_time.md).
 """
@@ -26,6 +29,7 @@ __all__ = [
     "bare_cpu_per_s",
     "bench_calibration",
     "check_timeline",
+    "command_timeline",
     "command_wall",
     "physics_floor",
     "worker_cpu_s",
@@ -55,6 +59,77 @@ def command_wall(argv: list[str]) -> tuple[float, dict]:
         [sys.executable, "-m", "tasrobot.cli", *argv], capture_output=True, text=True, check=True
     )
     return time.perf_counter() - t0, json.loads(out.stdout)
+
+
+def command_timeline(workers: int = 2) -> dict:
+    """``tasrobot calibrate --check --json`` in a process of its own with its tasks
+    stamped (`Timed`), each time from the moment this process started it.
+
+    Parameters
+    ----------
+    workers
+        Its ``--workers`` (>= 2: the stamps are the cluster's tasks).
+
+    Returns
+    -------
+    dict
+        ``first_task_s`` (the first task's start), ``last_task_s`` (the last one's end),
+        ``exit_s`` (the command's end), ``span_s``, ``tasks``, ``tasks_cpu_s`` (the
+        tasks' CPU in all), ``command_cpu_s`` (the command's process over the whole run,
+        its imports included), all seconds.
+    """
+    import json
+    import subprocess
+    import sys
+
+    start = f"_stamped_check({time.time()!r}, {int(workers)})"
+    code = f"from tasrobot.bench.calibration import _stamped_check; {start}"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def _stamped_check(t0: float, workers: int) -> None:
+    """:func:`command_timeline`'s child: the command with `calibration.plan.dask_map`'s
+    calls stamped, its output dropped, the timeline printed as one JSON line."""
+    import contextlib
+    import io
+    import json
+
+    from calibration import plan as plans
+    from tasrobot.cli import main
+
+    stamps, dask_map = [], plans.dask_map
+
+    def stamped(client, done=None):
+        run = dask_map(client, done)
+
+        def timed(calls):
+            out = run(_timed_calls(calls))
+            stamps.extend({(s.pid, s.start): s for t in out for s in (*t.inputs, t)}.values())
+            return [t.value for t in out]
+
+        return timed
+
+    plans.dask_map = stamped
+    argv = ["calibrate", "--check", "--json", "--workers", str(workers)]
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            status = main(argv)
+    finally:
+        plans.dask_map = dask_map
+    if status:
+        raise SystemExit(status)
+    end, first, last = time.time(), min(s.start for s in stamps), max(s.end for s in stamps)
+    doc = {
+        "first_task_s": first - t0,
+        "last_task_s": last - t0,
+        "exit_s": end - t0,
+        "span_s": last - first,
+        "tasks": len(stamps),
+        "tasks_cpu_s": sum(s.cpu_s for s in stamps),
+        "command_cpu_s": time.process_time(),
+    }
+    print(json.dumps(doc))
 
 
 def bench_calibration(workers: int = 2) -> dict:

@@ -256,6 +256,36 @@ def _calibrate_rows() -> list[list]:
     ]
 
 
+def _command_sections() -> list:
+    """The two sections of the command as a user runs it: its walls, its timeline."""
+    from tasrobot.bench.calibration import command_timeline
+    from tasrobot.measurements import Section
+
+    commands = command_rows()
+    load = os.getloadavg()[0]
+    own = command_timeline_rows(command_timeline(WORKERS), load)
+    return [
+        Section(
+            "Calibration check as a user runs it",
+            "`tasrobot calibrate --check --json` in a process of its own, on two workers: "
+            "its wall from start to exit (imports and the cluster's start-up included) and "
+            "the wall it reports, beside the 1-minute load average at its start (2 cores).",
+            ["run", "load", "wall_to_exit_s", "wall_s"],
+            commands,
+        ),
+        Section(
+            "Calibration check as a user runs it: its timeline",
+            "`tasrobot calibrate --check --json` in a process of its own on two workers, "
+            "its tasks stamped: when the first started after the command did (its imports "
+            "and the cluster's start before it), the tasks' span and CPU, the command's "
+            "exit and its own process's CPU over the whole run "
+            "(docs/decisions.md#calibration-start-up).",
+            ["quantity", "value"],
+            own,
+        ),
+    ]
+
+
 def measure() -> list:
     """The topic's sections (:class:`tasrobot.measurements.Section`).
 
@@ -265,12 +295,10 @@ def measure() -> list:
         The check on two workers (summary, tasks), its physics floor, the command as a
         user runs it, the calibration's evaluations.
     """
-    from tasrobot.bench.calibration import check_timeline, command_timeline, physics_floor
+    from tasrobot.bench.calibration import check_timeline, physics_floor
     from tasrobot.measurements import Section
 
-    commands = command_rows()
-    load = os.getloadavg()[0]
-    own = command_timeline_rows(command_timeline(WORKERS), load)
+    commands = _command_sections()
 
     load = os.getloadavg()[0]
     timeline, cpu = descendants_cpu_s(lambda: check_timeline(workers=WORKERS))
@@ -302,24 +330,7 @@ def measure() -> list:
             ["task", "tasks", "simulated_s", "cpu_s", "bare_cpu_s", "ratio"],
             floor_rows(physics_floor()),
         ),
-        Section(
-            "Calibration check as a user runs it",
-            "`tasrobot calibrate --check --json` in a process of its own, on two workers: "
-            "its wall from start to exit (imports and the cluster's start-up included) and "
-            "the wall it reports, beside the 1-minute load average at its start (2 cores).",
-            ["run", "load", "wall_to_exit_s", "wall_s"],
-            commands,
-        ),
-        Section(
-            "Calibration check as a user runs it: its timeline",
-            "`tasrobot calibrate --check --json` in a process of its own on two workers, "
-            "its tasks stamped: when the first started after the command did (its imports "
-            "and the cluster's start before it), the tasks' span and CPU, the command's "
-            "exit and its own process's CPU over the whole run "
-            "(docs/decisions.md#calibration-start-up).",
-            ["quantity", "value"],
-            own,
-        ),
+        *commands,
         Section(
             "Calibration from the committed model's numbers",
             "`tasrobot calibrate` at its defaults on two workers: each joint's evaluations "

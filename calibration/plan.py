@@ -209,10 +209,8 @@ def step_join(model_path: Path | None, joint: str, *runs) -> list[Figure]:
 
     Parameters
     ----------
-    model_path
-        MJCF scene, None for the project's.
-    joint
-        The DC joint.
+    model_path, joint
+        The MJCF scene (None: the project's) and the DC joint.
     *runs
         Its step tests' results, in the grid's order.
 

@@ -72,15 +72,8 @@ def test_the_command_is_run_as_a_user_runs_it_and_its_walls_read(monkeypatch):
 
 
 def test_the_commands_timeline_rows_give_its_first_task_and_its_own_cpu():
-    timeline = dict(
-        first_task_s=2.0,
-        last_task_s=18.0,
-        exit_s=18.5,
-        span_s=16.0,
-        tasks=43,
-        tasks_cpu_s=30.0,
-        command_cpu_s=1.5,
-    )
+    timeline = {"first_task_s": 2.0, "last_task_s": 18.0, "exit_s": 18.5, "span_s": 16.0}
+    timeline.update(tasks=43, tasks_cpu_s=30.0, command_cpu_s=1.5)
     rows = dict(m.command_timeline_rows(timeline, load=0.25))
     assert rows["load average at the start"] == 0.25 and rows["tasks"] == 43
     assert rows["first task's start after the command's (s)"] == 2.0

@@ -124,10 +124,21 @@ def start_fork_server(preload: tuple[str, ...] = ()) -> None:
     preload
         Modules the fork server imports before it forks a worker.
     """
+    import signal
+    import threading
     from multiprocessing import forkserver
 
     _preload_fork_server(tuple(preload))
-    forkserver.ensure_running()
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()
+        return
+    # started with Ctrl-C ignored, which it keeps: it protects itself from Ctrl-C only
+    # after its imports, and one landing among them printed their traceback
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):

@@ -71,25 +71,43 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler():
         dask.config.get(key)
 
 
-def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
+def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
     """In a fresh process (this one's fork server may run already): started, with the
-    modules on its preload list."""
+    modules on its preload list, ignoring Ctrl-C while it imports them (a Ctrl-C among
+    its imports printed their traceback); this process still handles Ctrl-C, and has not
+    imported ``distributed`` itself."""
+    import os
+    import signal
     import subprocess
     import sys
+    import time
 
+    seen = tmp_path / "sigint.txt"
+    (tmp_path / "sigint_probe.py").write_text(
+        "import pathlib, signal\n"
+        f"pathlib.Path({str(seen)!r}).write_text(str(signal.getsignal(signal.SIGINT)))\n"
+    )
     code = (
-        "import sys\n"
+        "import sys, time, signal\n"
         "import multiprocessing.forkserver as f\n"
         "assert f._forkserver._forkserver_pid is None\n"
         "from parallel.cluster import start_fork_server\n"
-        "start_fork_server(('json',))\n"
-        "print(f._forkserver._forkserver_pid is not None, 'distributed' in sys.modules,"
+        "start_fork_server(('sigint_probe',))\n"
+        "handled = signal.getsignal(signal.SIGINT) is signal.default_int_handler\n"
+        "print(f._forkserver._forkserver_pid is not None, handled, 'distributed' in sys.modules,"
         " f._forkserver._preload_modules)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    started, here, modules = out.stdout.split(" ", 2)
-    # started, with the modules on its list, and distributed imported there, not here
-    assert started == "True" and here == "False" and "'json'" in modules
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    started, handled, imported, modules = out.stdout.split(" ", 3)
+    assert started == "True" and handled == "True" and imported == "False"
+    assert "'sigint_probe'" in modules
+    deadline = time.time() + 30  # the server imports its list after the call returns
+    while not seen.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert seen.read_text() == str(signal.SIG_IGN)
 
 
 def test_tasks_are_submitted_highest_priority_first_under_their_names(monkeypatch):

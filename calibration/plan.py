@@ -421,7 +421,7 @@ def dask_map(client, done: Callable[[int], None] | None = None) -> Callable[[lis
     The experiments (the :class:`Of` s and the calls that take none) are one group of
     tasks (`RUN`), the calls on :class:`Of` s another (`JOIN`): Dask queues the first's
     tasks on the scheduler and hands each free worker the longest waiting one, and
-    sends a join where its inputs are, once they are done.
+    sends a join to a worker once its inputs are done (preferring one holding them).
 
     Parameters
     ----------

@@ -155,6 +155,8 @@ def test_a_task_is_its_functions_name_imported_where_first_called():
     assert pickle.loads(pickle.dumps(task)) == task and b"step_grid" in pickle.dumps(task)
     assert task() == measured.step_grid() and task.function is measured.step_grid
     assert plans.priority(plans.MEASURED.step_run) == plans.priority(measured.step_run) > 0
+    ((fn, _, value, _),) = plans.serial_runs([(plans.Task("operator:neg"), (2,))])
+    assert fn is operator.neg and value == -2  # run here: the function itself yielded
     with pytest.raises(ValueError, match="module:function"):
         plans.Task("step_grid")
 

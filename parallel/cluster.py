@@ -18,12 +18,14 @@ from contextlib import contextmanager
 
 __all__ = [
     "EMBEDDED_CONFIG",
+    "FORK_SERVER_BASE",
     "WORKER_START_METHOD",
     "check_scheduler_address",
     "embedded_client",
     "map_ordered",
     "start_client",
     "start_fork_server",
+    "task_key",
 ]
 
 #: How the embedded cluster's nannies start their worker processes: forked from a
@@ -33,11 +35,17 @@ __all__ = [
 WORKER_START_METHOD = "forkserver"
 #: Dask settings of the embedded cluster: its start method, and no statistical profiler
 #: in the workers (it samples the running task's Python stack every few milliseconds,
-#: under the GIL the task needs; nobody reads its profiles here).
-#: docs/decisions.md#calibration-on-dask.
+#: under the GIL the task needs; nobody reads its profiles here),
+#: docs/decisions.md#calibration-on-dask; the event loops' tick (which times the loop
+#: to warn of a blocked one) every second instead of every 20 ms, and the system
+#: monitor (the dashboard's CPU and memory plots; there is no dashboard) once a minute:
+#: between them they cost the process owning the cluster a few per cent of a core
+#: while it only waits, docs/decisions.md#calibration-start-up.
 EMBEDDED_CONFIG = {
     "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
     "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "60s",
 }
 
 
@@ -81,33 +89,56 @@ def check_scheduler_address(scheduler: str) -> None:
         ) from None
 
 
+#: What the fork server imports before it forks a worker, whatever else it is asked to:
+#: the worker's own package. Dask's default list adds every optional package installed
+#: (pandas among them), which neither the worker nor the process owning the cluster needs.
+FORK_SERVER_BASE = ("distributed",)
+
+
 def _preload_fork_server(modules: tuple[str, ...]) -> None:
-    """Have the fork server import ``modules`` before it forks a worker (with Dask's own
-    list), so the workers start with them imported instead of each importing them at its
+    """Have the fork server import `FORK_SERVER_BASE` and ``modules`` before it forks a
+    worker, so the workers start with them imported instead of each importing them at its
     first task. Only the process's first fork server is affected (it starts once)."""
-    from distributed.utils import get_mp_context
+    import multiprocessing
 
-    ctx = get_mp_context()  # sets Dask's preload list on the fork server's context
-    from multiprocessing import forkserver
+    listed = list(dict.fromkeys(FORK_SERVER_BASE + tuple(modules)))
+    multiprocessing.get_context("forkserver").set_forkserver_preload(listed)
 
-    listed = list(getattr(forkserver._forkserver, "_preload_modules", ["distributed"]))
-    ctx.set_forkserver_preload(listed + [m for m in modules if m not in listed])
+
+def _keep_preload() -> None:
+    """Have Dask take the fork server's preload list as set (`_preload_fork_server`):
+    its own would first import its optional packages in this process to see which exist."""
+    import distributed.utils
+
+    distributed.utils._forkserver_preload_set = True
 
 
 def start_fork_server(preload: tuple[str, ...] = ()) -> None:
-    """Start the process's fork server now, importing ``preload`` (and Dask's list) in it,
-    so that its imports run beside this process's own work; a cluster started later forks
-    its workers from it (the server starts once per process; later calls do nothing).
+    """Start the process's fork server now, importing `FORK_SERVER_BASE` and ``preload``
+    in it, so that its imports run beside this process's own (``distributed`` is not
+    imported here); a cluster started later forks its workers from it (the server starts
+    once per process; later calls do nothing).
 
     Parameters
     ----------
     preload
         Modules the fork server imports before it forks a worker.
     """
+    import signal
+    import threading
     from multiprocessing import forkserver
 
     _preload_fork_server(tuple(preload))
-    forkserver.ensure_running()
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()
+        return
+    # started with Ctrl-C ignored, which it keeps: it protects itself from Ctrl-C only
+    # after its imports, and one landing among them printed their traceback
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):
@@ -150,6 +181,7 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
         # takes another, which nobody reads (no dashboard), so the notice is noise
         warnings.filterwarnings("ignore", message="Port .* is already in use")
         _preload_fork_server(tuple(preload))
+        _keep_preload()
         cluster = LocalCluster(
             n_workers=int(workers),
             threads_per_worker=1,
@@ -160,6 +192,24 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
     client = Client(cluster)
     client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
     return client, cluster
+
+
+def task_key(name: str) -> str:
+    """A task's unique key named ``name``: Dask's group of the task is the name.
+
+    Parameters
+    ----------
+    name
+        The name (letters, digits, dots, underscores).
+
+    Returns
+    -------
+    str
+        ``name-<32 hex digits>``.
+    """
+    import uuid
+
+    return f"{name}-{uuid.uuid4().hex}"
 
 
 @contextmanager
@@ -192,13 +242,17 @@ def map_ordered(
     *,
     done: Callable[[int], None] | None = None,
     priorities: Sequence[int] | None = None,
+    inputs: Sequence = (),
+    names: Sequence[str] | None = None,
 ) -> list:
     """``[fn(*a) for a in args]`` with every call a task on ``client``'s cluster.
 
     The tasks are submitted at once (``pure=False``: each runs, none is taken from a
-    cache) and their results returned in the order of ``args``; the first task that
-    raised re-raises here, after the rest are cancelled. A free worker takes the waiting
-    task of the highest priority, the earliest submitted among equals.
+    cache), the highest priority first, and their results returned in the order of
+    ``args``; the first task that raised re-raises here, after the rest are cancelled. A
+    free worker takes the waiting task of the highest priority, the earliest submitted
+    among equals (Dask hands out the first few tasks of a group as they arrive: those
+    are the highest priorities).
 
     Parameters
     ----------
@@ -212,6 +266,14 @@ def map_ordered(
         ``done(1)`` as each task finishes (a progress bar's update).
     priorities
         One Dask priority per call (higher runs first), or None: all equal.
+    inputs
+        Futures of tasks already submitted that the calls take as arguments: each
+        counts for ``done`` as it finishes too (and is cancelled with the rest).
+    names
+        Per call, its task's name (its key's prefix, :func:`task_key`: Dask groups
+        tasks by it, and queues a large group's tasks that wait for nothing on the
+        scheduler, handing them out by priority as workers free up), or None: Dask's
+        own (the function's name).
 
     Returns
     -------
@@ -220,15 +282,20 @@ def map_ordered(
     """
     from distributed import as_completed
 
-    ranks = [0] * len(args) if priorities is None else priorities
-    futures = [
-        client.submit(fn, *a, pure=False, priority=r) for a, r in zip(args, ranks, strict=True)
-    ]
+    ranks = [0] * len(args) if priorities is None else list(priorities)
+    keys = [None] * len(args) if names is None else [task_key(n) for n in names]
+    futures: list = [None] * len(args)
+    for i in sorted(range(len(args)), key=lambda k: -ranks[k]):
+        futures[i] = client.submit(fn, *args[i], pure=False, priority=ranks[i], key=keys[i])
+    every, results = [*inputs, *futures], {f.key: None for f in futures}
     try:
-        for future in as_completed(futures):
-            future.result()  # re-raises a task's exception
+        for future in as_completed(every):
+            if future.key in results:
+                results[future.key] = future.result()  # re-raises a task's exception
+            elif future.status == "error":
+                future.result()  # an input's exception (its value stays on its worker)
             if done is not None:
                 done(1)
-        return [f.result() for f in futures]
+        return [results[f.key] for f in futures]
     finally:
-        client.cancel([f for f in futures if not f.done()])
+        client.cancel([f for f in every if not f.done()])

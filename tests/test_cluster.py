@@ -33,43 +33,117 @@ def test_bad_input_is_refused():
 
 
 def test_the_fork_server_is_told_to_import_the_preloaded_modules(monkeypatch):
-    """The preload joins Dask's list (``distributed`` stays first), once per module."""
+    """The preload is ``distributed`` and the modules asked for, once each, not Dask's
+    list of every optional package installed; Dask then leaves it as set."""
     from multiprocessing import forkserver
 
-    from parallel.cluster import _preload_fork_server
+    import dask
+    import distributed.utils
+
+    from parallel.cluster import _keep_preload, _preload_fork_server
 
     server = forkserver._forkserver
     monkeypatch.setattr(server, "_preload_modules", list(server._preload_modules))
-    _preload_fork_server(("twin.system", "json"))
-    _preload_fork_server(("twin.system",))
-    listed = server._preload_modules
-    assert listed[0] == "distributed" and listed.count("twin.system") == 1 and "json" in listed
+    monkeypatch.setattr(distributed.utils, "_forkserver_preload_set", False)
+    _preload_fork_server(("twin.system", "json", "twin.system"))
+    assert server._preload_modules == ["distributed", "twin.system", "json"]
+    _keep_preload()
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        distributed.utils.get_mp_context()
+        assert server._preload_modules == ["distributed", "twin.system", "json"]
+        monkeypatch.setattr(distributed.utils, "_forkserver_preload_set", False)
+        distributed.utils.get_mp_context()  # Dask's own list, without the flag
+    assert "twin.system" not in server._preload_modules
 
 
 def test_the_embedded_clusters_workers_run_without_dasks_profiler():
     import dask
 
-    from parallel.cluster import embedded_client
+    from parallel.cluster import EMBEDDED_CONFIG, embedded_client
 
     assert dask.config.get("distributed.worker.profile.enabled") is True  # Dask's default
+    assert dask.config.get("distributed.admin.tick.interval") != "1s"
     with embedded_client(1) as client:
         (enabled,) = client.run(dask.config.get, "distributed.worker.profile.enabled").values()
-    assert enabled is False
+        (tick,) = client.run(dask.config.get, "distributed.admin.tick.interval").values()
+    assert enabled is False and tick == "1s"
+    for key in EMBEDDED_CONFIG:  # each a key of Dask's own configuration, not a typo
+        dask.config.get(key)
 
 
-def test_the_fork_server_starts_at_once_with_the_modules_to_preload():
+def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
     """In a fresh process (this one's fork server may run already): started, with the
-    modules on its preload list."""
+    modules on its preload list, ignoring Ctrl-C while it imports them (a Ctrl-C among
+    its imports printed their traceback); this process still handles Ctrl-C, and has not
+    imported ``distributed`` itself."""
+    import os
+    import signal
     import subprocess
     import sys
+    import time
 
+    seen = tmp_path / "sigint.txt"
+    (tmp_path / "sigint_probe.py").write_text(
+        "import pathlib, signal\n"
+        f"pathlib.Path({str(seen)!r}).write_text(str(signal.getsignal(signal.SIGINT)))\n"
+    )
     code = (
+        "import sys, time, signal\n"
         "import multiprocessing.forkserver as f\n"
         "assert f._forkserver._forkserver_pid is None\n"
         "from parallel.cluster import start_fork_server\n"
-        "start_fork_server(('json',))\n"
-        "print(f._forkserver._forkserver_pid is not None, f._forkserver._preload_modules)\n"
+        "start_fork_server(('sigint_probe',))\n"
+        "handled = signal.getsignal(signal.SIGINT) is signal.default_int_handler\n"
+        "print(f._forkserver._forkserver_pid is not None, handled, 'distributed' in sys.modules,"
+        " f._forkserver._preload_modules)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    started, modules = out.stdout.split(" ", 1)
-    assert started == "True" and "'json'" in modules
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    started, handled, imported, modules = out.stdout.split(" ", 3)
+    assert started == "True" and handled == "True" and imported == "False"
+    assert "'sigint_probe'" in modules
+    deadline = time.time() + 30  # the server imports its list after the call returns
+    while not seen.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert seen.read_text() == str(signal.SIG_IGN)
+
+
+def test_tasks_are_submitted_highest_priority_first_under_their_names(monkeypatch):
+    """Dask hands out a group's first tasks as they arrive: those are the highest
+    priorities; each key is its name and a unique suffix (its Dask group is the name)."""
+    from distributed.utils import key_split
+
+    from parallel.cluster import task_key
+
+    submitted = []
+
+    class Future:
+        def __init__(self, value, key):
+            self.value, self.key, self.status = value, key, "finished"
+
+        def done(self):
+            return True
+
+        def result(self):
+            return self.value
+
+    class Client:
+        def submit(self, fn, *args, pure, priority, key):
+            submitted.append((args, priority, key))
+            return Future(fn(*args), key or f"k{len(submitted)}")
+
+        def cancel(self, futures):
+            pass
+
+    monkeypatch.setattr("distributed.as_completed", iter)  # every future is done
+    args, ranks = [(1,), (2,), (3,)], [0, 5, 1]
+    out = map_ordered(Client(), operator.neg, args, priorities=ranks, names=["a", "b", "a"])
+    assert out == [-1, -2, -3]
+    assert [(a, p) for a, p, _ in submitted] == [((2,), 5), ((3,), 1), ((1,), 0)]
+    assert [key_split(k) for _, _, k in submitted] == ["b", "a", "a"]
+    assert (
+        task_key("x") != task_key("x")
+        and key_split(task_key("calibration_run")) == "calibration_run"
+    )

@@ -114,12 +114,30 @@ class SteepestDescent(NamedTuple):
     fit_after_percent: float
 
 
-def _output_cost(theta: np.ndarray, x: np.ndarray, y: np.ndarray, dt: float) -> float:
-    model = arx.ArxModel(b=theta[:3], a=theta[3:], dt=dt)
-    with np.errstate(all="ignore"):
-        err = validate.output_error(model, x, y)
-    cost = float(err @ err)
-    return cost if math.isfinite(cost) else math.inf
+class _OutputCost:
+    """Σ(y − ŷ)² of an ARX(3,3,1) θ on one record: the sum of squares of
+    :func:`identification.validate.output_error` (its simulation, element for element, and
+    the same dot product), a non-finite sum counted as ∞; called under
+    ``np.errstate(all="ignore")`` (a trial model may be unstable). The descent evaluates
+    it thousands of times, so it goes straight to the filter
+    (docs/decisions.md#output-error-cost)."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        n = self.n = 3
+        if x.size <= n:
+            raise ValueError(f"too few samples: {x.size} given, more than {n} needed")
+        self.x0, self.y0, self.x, self.y = x[:n], y[:n], x[n:], y[n:]
+        self.err = np.zeros_like(y)
+
+    def __call__(self, theta: np.ndarray) -> float:
+        b1, b2, b3, a1, a2, a3 = theta.tolist()
+        num = np.array((0.0, b1, b2, b3))
+        den = np.array((1.0, -a1, -a2, -a3))
+        zi = validate.record_state(num, den, self.x0, self.y0)
+        sim, _ = validate.filter_from(num, den, self.x, zi)
+        np.subtract(self.y, sim, out=self.err[self.n :])
+        cost = float(self.err.dot(self.err))
+        return cost if math.isfinite(cost) else math.inf
 
 
 def steepest_descent(
@@ -134,22 +152,12 @@ def steepest_descent(
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    cost_of = _OutputCost(x, y)
     theta0 = np.asarray(model.theta, dtype=float)
     theta = theta0.copy()
-    cost0 = cost = _output_cost(theta, x, y, model.dt)
-    done = 0
-    while done < iterations:
-        grad = np.array(
-            [
-                (_output_cost(theta + h, x, y, model.dt) - _output_cost(theta - h, x, y, model.dt))
-                / (2 * SD_DELTA)
-                for h in np.eye(theta.size) * SD_DELTA
-            ]
-        )
-        theta, cost, moved = _line_search(theta, grad, cost, x, y, model.dt)
-        if not moved:
-            break
-        done += 1
+    with np.errstate(all="ignore"):
+        cost0 = cost_of(theta)
+        theta, cost, done = _descend(theta, cost0, cost_of, iterations)
     refined = arx.ArxModel(b=theta[:3], a=theta[3:], dt=model.dt)
     change = theta - theta0
     return SteepestDescent(
@@ -163,7 +171,28 @@ def steepest_descent(
     )
 
 
-def _line_search(theta, grad, cost, x, y, dt) -> tuple[np.ndarray, float, bool]:
+def _descend(
+    theta: np.ndarray, cost: float, cost_of: _OutputCost, iterations: int
+) -> tuple[np.ndarray, float, int]:
+    """Up to ``iterations`` steps from θ: (θ, its cost, the steps taken)."""
+    done = 0
+    while done < iterations:
+        grad = np.array(
+            [
+                (cost_of(theta + h) - cost_of(theta - h)) / (2 * SD_DELTA)
+                for h in np.eye(theta.size) * SD_DELTA
+            ]
+        )
+        theta, cost, moved = _line_search(theta, grad, cost, cost_of)
+        if not moved:
+            break
+        done += 1
+    return theta, cost, done
+
+
+def _line_search(
+    theta: np.ndarray, grad: np.ndarray, cost: float, cost_of: _OutputCost
+) -> tuple[np.ndarray, float, bool]:
     """One backtracking step along −grad: (θ, cost, whether it moved)."""
     norm = float(np.linalg.norm(grad))
     if not (math.isfinite(norm) and norm > 0):
@@ -171,7 +200,7 @@ def _line_search(theta, grad, cost, x, y, dt) -> tuple[np.ndarray, float, bool]:
     t = 1e-3 * float(np.linalg.norm(theta)) / norm
     while t > 1e-20:
         trial = theta - t * grad
-        c = _output_cost(trial, x, y, dt)
+        c = cost_of(trial)
         if c < cost:
             return trial, c, True
         t *= 0.5

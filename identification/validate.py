@@ -33,12 +33,19 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+try:  # the compiled kernel of scipy.signal.lfilter (filter_from)
+    from scipy.signal._sigtools import _linear_filter
+except ImportError:  # pragma: no cover - a SciPy without it: lfilter itself
+    _linear_filter = None
+
 from identification.arx import ArxModel, regressors
 from records import Record
 
 __all__ = [
     "Validation",
     "check_initial",
+    "record_state",
+    "filter_from",
     "simulate",
     "output_error",
     "equation_error",
@@ -59,6 +66,78 @@ def check_initial(initial: str) -> None:
     """
     if initial not in ("record", "zero"):
         raise ValueError(f"initial must be 'record' or 'zero', got {initial!r}")
+
+
+def record_state(num: np.ndarray, den: np.ndarray, x0: np.ndarray, y0: np.ndarray) -> np.ndarray:
+    """The ``scipy.signal.lfilter`` state that continues a record from its first samples.
+
+    The state ``scipy.signal.lfiltic(num, den, y0[::-1], x0[::-1])`` returns, by the same
+    sums in the same order (each a left-to-right sum of products), without its per-call
+    array handling: the simulation of a refinement starts from it at every evaluation.
+
+    Parameters
+    ----------
+    num, den : numpy.ndarray
+        The filter's coefficients in powers of z⁻¹ (``den[0] ≠ 0``), one length ``n + 1``.
+    x0, y0 : numpy.ndarray
+        The record's first ``n`` inputs and outputs, oldest first.
+
+    Returns
+    -------
+    numpy.ndarray
+        The direct-form II transposed state, ``n`` values, in the units of ``y0``.
+    """
+    b, a, xr, yr = _floats(num), _floats(den), _floats(x0), _floats(y0)
+    n = len(b) - 1
+    if len(a) != n + 1 or len(xr) != n or len(yr) != n:
+        raise ValueError(f"num, den need n + 1 = {n + 1} values and x0, y0 n = {n} each")
+    xr.reverse()
+    yr.reverse()
+    zi = [0.0] * n
+    for m in range(n):
+        sb = sa = -0.0
+        for j in range(n - m):
+            sb += b[m + 1 + j] * xr[j]
+            sa += a[m + 1 + j] * yr[j]
+        zi[m] = sb - sa
+    out = np.array(zi)
+    if a[0] != 1.0:
+        out /= a[0]
+    return out
+
+
+def _floats(values) -> list[float]:
+    """``values`` as a list of Python floats (float64 arrays without a conversion)."""
+    if isinstance(values, np.ndarray) and values.dtype == np.float64:
+        return values.tolist()
+    return np.asarray(values, dtype=float).tolist()
+
+
+def filter_from(
+    num: np.ndarray, den: np.ndarray, x: np.ndarray, zi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.signal.lfilter(num, den, x, zi=zi)`` of float64 1-D arrays: its output and
+    final state, from its compiled kernel directly (the same arithmetic, without the
+    per-call array handling that costs more than filtering a record of a few thousand
+    samples; docs/decisions.md#output-error-cost).
+
+    Parameters
+    ----------
+    num, den : numpy.ndarray
+        Coefficients in powers of z⁻¹, float64, ``den[0] ≠ 0``, one length ``n + 1``.
+    x : numpy.ndarray
+        The input, float64, 1-D.
+    zi : numpy.ndarray
+        The state the filter starts from (:func:`record_state`), ``n`` float64 values.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The output (one per input sample) and the final state (``n`` values).
+    """
+    if _linear_filter is None:  # pragma: no cover
+        return scipy.signal.lfilter(num, den, x, zi=zi)
+    return _linear_filter(num, den, x, -1, zi)
 
 
 def simulate(
@@ -87,7 +166,7 @@ def simulate(
     x = np.asarray(x, dtype=float)
     num, den = model.filter_coefficients()
     if initial == "zero":
-        return scipy.signal.lfilter(num, den, x)
+        return filter_from(num, den, x, np.zeros(model.order))[0]
     if y is None:
         raise ValueError("y is required for initial='record'")
     y = np.asarray(y, dtype=float)
@@ -96,10 +175,10 @@ def simulate(
     n = model.order
     if x.size <= n:
         raise ValueError(f"too few samples: {x.size} given, more than {n} needed")
-    zi = scipy.signal.lfiltic(num, den, y[:n][::-1], x[:n][::-1])
+    zi = record_state(num, den, x[:n], y[:n])
     out = np.empty_like(x)
     out[:n] = y[:n]
-    out[n:], _ = scipy.signal.lfilter(num, den, x[n:], zi=zi)
+    out[n:], _ = filter_from(num, den, x[n:], zi)
     return out
 
 

@@ -12,7 +12,7 @@ from conftest import offset_scene
 import thesis
 from calibration import estimator_checks as ec
 from calibration.measured import identification_record
-from identification import arx, d2c
+from identification import arx, d2c, validate
 from identification.experiment import run_experiment, thesis_settings
 from twin.system import Twin
 
@@ -221,3 +221,21 @@ def test_bad_joints_are_refused() -> None:
         ec.measure_checks(None, ())
     with pytest.raises(ValueError):
         ec.thesis_model_record("elbow", samples=1)
+
+
+def test_descent_cost_is_the_output_errors_sum_of_squares_bit_for_bit() -> None:
+    """The descent's cost is Σ(y − ŷ)² of validate.output_error, to the last bit (the
+    gradient differences it at δ = 1e-7), and ∞ where the trial model's output diverges."""
+    rec = ec.thesis_model_record("elbow")
+    x, y = rec.input_codes.astype(float), rec.output_codes.astype(float)
+    ls = arx.recursive_least_squares(x, y, rec.sample_interval_s, p0=100.0).model
+    cost = ec._OutputCost(x, y)
+    rng = np.random.default_rng(2)
+    for step in (0.0, 1e-7, 1e-4, 1e-2):
+        theta = ls.theta * (1.0 + step * rng.standard_normal(6))
+        err = validate.output_error(arx.ArxModel(b=theta[:3], a=theta[3:], dt=0.02), x, y)
+        assert cost(theta) == float(err @ err)
+    with np.errstate(all="ignore"):
+        assert cost(np.array([0.1, 0.1, 0.1, 1e3, 0.0, 0.0])) == math.inf
+    with pytest.raises(ValueError, match="too few samples"):
+        ec._OutputCost(x[:3], y[:3])

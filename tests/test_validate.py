@@ -123,3 +123,47 @@ def test_one_step_prediction_of_the_exact_model_is_the_record():
     assert np.allclose(validate.predict(MODEL, x, y, 1), y, atol=1e-9)
     with pytest.raises(ValueError, match="horizon"):
         validate.predict(MODEL, x, y, 0)
+
+
+def _random_filters(count, seed=11):
+    """Random filters of orders 1..5 (some den[0] ≠ 1, some zero and -0.0 coefficients)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        n = int(rng.integers(1, 6))
+        num = rng.standard_normal(n + 1) * 10.0 ** rng.integers(-4, 4)
+        num[rng.random(n + 1) < 0.2] = 0.0
+        num[rng.random(n + 1) < 0.1] = -0.0
+        den = rng.standard_normal(n + 1)
+        den[0] = 1.0 if rng.random() < 0.7 else rng.uniform(0.5, 2.0)
+        yield n, num, den, rng.standard_normal((2, n)) * 1e3
+
+
+def test_record_state_is_lfiltic_bit_for_bit():
+    for n, num, den, (x0, y0) in _random_filters(500):
+        want = scipy.signal.lfiltic(num, den, y0[::-1], x0[::-1])
+        got = validate.record_state(num, den, x0, y0)
+        assert got.tobytes() == want.tobytes(), (n, num, den)
+    assert validate.record_state([0, 1, 2], [1, 0.5, 0.25], [1, 2], [3, 4]).tobytes() == (
+        scipy.signal.lfiltic([0, 1, 2], [1, 0.5, 0.25], [4.0, 3.0], [2.0, 1.0]).tobytes()
+    )
+    with pytest.raises(ValueError, match="x0, y0"):
+        validate.record_state(np.ones(4), np.ones(4), np.ones(2), np.ones(3))
+
+
+def test_filter_from_is_lfilter_bit_for_bit():
+    rng = np.random.default_rng(5)
+    for _n, num, den, (zi, _) in _random_filters(300):
+        x = rng.standard_normal(int(rng.integers(1, 400))) * 100.0
+        want, want_zf = scipy.signal.lfilter(num, den, x, zi=zi)
+        got, got_zf = validate.filter_from(num, den, x, zi)
+        assert got.tobytes() == want.tobytes() and got_zf.tobytes() == want_zf.tobytes()
+
+
+def test_simulate_is_the_lfiltic_lfilter_simulation_bit_for_bit():
+    x, y = _record(700, noise=0.4)
+    num, den = MODEL.filter_coefficients()
+    zi = scipy.signal.lfiltic(num, den, y[:3][::-1], x[:3][::-1])
+    want = np.r_[y[:3], scipy.signal.lfilter(num, den, x[3:], zi=zi)[0]]
+    assert validate.simulate(MODEL, x, y).tobytes() == want.tobytes()
+    zero = validate.simulate(MODEL, x, initial="zero")
+    assert zero.tobytes() == scipy.signal.lfilter(num, den, x).tobytes()

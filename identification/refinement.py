@@ -211,15 +211,15 @@ def zoh_integrator_model(k: float, t3: float, t4: float, dt: float) -> ArxModel:
     if abs(t3 - t4) < 1e-7 * max(t3, t4):
         t4 = t3 * (1 + 1e-7)
     c3, c4 = np.exp(-dt / t3), np.exp(-dt / t4)
-    z1 = np.array([1.0, -1.0])
-    p3 = np.array([1.0, -c3])
-    p4 = np.array([1.0, -c4])
-    den = np.polymul(z1, np.polymul(p3, p4))
-    z1sq = np.polymul(z1, z1)
-    num = np.polysub(dt * np.polymul(p3, p4), (t3 + t4) * den)
-    num = np.polyadd(num, t3**2 / (t3 - t4) * np.polymul(z1sq, p4))
-    num = np.polysub(num, t4**2 / (t3 - t4) * np.polymul(z1sq, p3))
-    num = k * np.r_[np.zeros(4 - len(num)), num]
+    # The products (z − c3)(z − c4), (z − 1)(z − c3)(z − c4) and (z − 1)²(z − c_i) written
+    # out term by term: each coefficient the sum np.polymul forms (from +0, hence + 0.0).
+    p34 = np.array([1.0, -c4 - c3, c3 * c4]) + 0.0
+    den = np.array([1.0, p34[1] - 1.0, p34[2] - p34[1], -p34[2]]) + 0.0
+    q4 = np.array([1.0, -c4 - 2.0, 2.0 * c4 + 1.0, -c4]) + 0.0
+    q3 = np.array([1.0, -c3 - 2.0, 2.0 * c3 + 1.0, -c3]) + 0.0
+    num = np.r_[0.0, dt * p34] - (t3 + t4) * den
+    num = num + t3**2 / (t3 - t4) * q4
+    num = k * (num - t4**2 / (t3 - t4) * q3)
     return ArxModel(b=num[1:].copy(), a=-den[1:].copy(), dt=dt)
 
 

@@ -59,6 +59,36 @@ def test_zoh_integrator_model_matches_sample_system(k, t3, t4, dt):
     assert np.allclose(num[1:], rnum, rtol=1e-6, atol=1e-12)
 
 
+def _zoh_by_polymul(k, t3, t4, dt):
+    """The ZOH model's coefficients by numpy's polynomial products (the reference)."""
+    if abs(t3 - t4) < 1e-7 * max(t3, t4):
+        t4 = t3 * (1 + 1e-7)
+    c3, c4 = np.exp(-dt / t3), np.exp(-dt / t4)
+    z1, p3, p4 = np.array([1.0, -1.0]), np.array([1.0, -c3]), np.array([1.0, -c4])
+    den = np.polymul(z1, np.polymul(p3, p4))
+    z1sq = np.polymul(z1, z1)
+    num = np.polysub(dt * np.polymul(p3, p4), (t3 + t4) * den)
+    num = np.polyadd(num, t3**2 / (t3 - t4) * np.polymul(z1sq, p4))
+    num = np.polysub(num, t4**2 / (t3 - t4) * np.polymul(z1sq, p3))
+    return k * num[1:], -den[1:]
+
+
+def test_zoh_integrator_model_is_the_polynomial_products_bit_for_bit():
+    """Written out term by term, the coefficients are np.polymul's to the last bit (the
+    fits difference them), signed zeros of an underflowed pole included."""
+    rng = np.random.default_rng(4)
+    for i in range(400):
+        k, t3, t4 = rng.lognormal(0, 3), np.exp(rng.uniform(-9, 3)), np.exp(rng.uniform(-9, 3))
+        if i % 2:
+            k, t3, t4 = float(k), float(t3), float(t4)
+        if i % 5 == 0:
+            t4 = t3 * (1 + rng.uniform(-1e-8, 1e-8))
+        dt = (0.05, 0.02, rng.uniform(1e-4, 1.0))[i % 3]
+        model = refinement.zoh_integrator_model(k, t3, t4, dt)
+        b, a = _zoh_by_polymul(k, t3, t4, dt)
+        assert model.b.tobytes() == b.tobytes() and model.a.tobytes() == a.tobytes()
+
+
 def test_refine_integrator_model_recovers_time_constants():
     x = prbs.prbs_codes(0.5, 1500).astype(float)
     truth = refinement.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)

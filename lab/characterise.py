@@ -194,14 +194,7 @@ def step_test(
     t0 = arm.time
     t[0], y[0] = 0.0, arm.pot_voltage(i)
     _drive(arm, i, q_v)
-    m = n
-    for s in range(1, n + 1):
-        arm.step()
-        t[s] = arm.time - t0
-        y[s] = arm.pot_voltage(i)
-        if y[s] * np.sign(q_v) > abs(stop_v):
-            m = s
-            break
+    m = _record_step(arm, i, t, y, t0, stop_v)
     _drive(arm, i, 0.0)
     t, y = t[: m + 1], y[: m + 1]
     slope, k, t3, t4, td, rms = fit_step(t, y, q_v, fit_dead_time=fit_dead_time)
@@ -234,17 +227,49 @@ def breakaway_voltages(
     for p, q in enumerate(qs):
         for sign in (1, -1):
             _place(arm, joint, float(q))
-            q0 = arm.joint_angle(i)
-            for s in range(1, n_max + 1):
-                _drive(arm, i, sign * s * dv)
-                arm.step()
-                if abs(arm.joint_angle(i) - q0) > _BREAKAWAY_MOVE_RAD:
-                    out[sign][p] = s * dv
-                    break
+            s = _breakaway_step(arm, i, sign, dv, n_max)
+            if s is not None:
+                out[sign][p] = s * dv
             _drive(arm, i, 0.0)
         if progress is not None:
             progress(1)
     return qs, out[1], out[-1]
+
+
+def _breakaway_step(arm: Arm, i: int, sign: int, dv: float, n_max: int) -> int | None:
+    """The timestep of the ramp ``sign·s·dv`` (s = 1, 2, ...) at which joint ``i`` has moved
+    by more than `_BREAKAWAY_MOVE_RAD`, None if not within ``n_max``: one `Arm.step` per
+    drive level, the arm's methods looked up once (the loop runs thousands of times)."""
+    volts = [0.0, 0.0, 0.0]
+    drive, step, angle, move = (
+        arm.set_armature_voltages,
+        arm.step,
+        arm.joint_angle,
+        _BREAKAWAY_MOVE_RAD,
+    )
+    q0 = angle(i)
+    for s in range(1, n_max + 1):
+        volts[i] = sign * s * dv
+        drive(*volts)
+        step()
+        if abs(angle(i) - q0) > move:
+            return s
+    return None
+
+
+def _record_step(arm: Arm, i: int, t: np.ndarray, y: np.ndarray, t0: float, stop_v: float) -> int:
+    """Step the driven arm one timestep at a time, ``t[s]``, ``y[s]`` the time since ``t0``
+    and joint ``i``'s pot voltage after step ``s``, until ``y`` passes ``stop_v`` (signed) or
+    fills ``y``: the last sample's index. The arm's methods are looked up once."""
+    step, pot, sign, limit = arm.step, arm.pot_voltage, np.sign(stop_v), abs(stop_v)
+    n = y.size - 1
+    for s in range(1, n + 1):
+        step()
+        t[s] = arm.time - t0
+        v = y[s] = pot(i)
+        if v * sign > limit:
+            return s
+    return n
 
 
 def feedback_constant(arm: Arm, joint: str) -> float:

@@ -244,11 +244,13 @@ def _loop_blocks(joint, step_v, duration_s, options, gain, lag) -> _LoopBlocks:
 def _run_loop(loop: _LoopBlocks, phi, gam, r: float, n: int, progress):
     """``n`` steps of the discretised loop from rest; the c, c', c'', s, u, m histories."""
     a_gain, qp, qn, lphi, lgam, ld, vd_lag, vd_motor, dz = loop
-    cs, vs, acs, ss, us, ms = (np.empty(n) for _ in range(6))
-    p00, p01, p02 = phi[0]
-    p10, p11, p12 = phi[1]
-    p20, p21, p22 = phi[2]
-    g0, g1, g2 = gam
+    # Python lists and floats: a numpy element store per signal per step costs more than
+    # the step's arithmetic (the arrays are made from the lists at the end, the same values)
+    cs, vs, acs, ss, us, ms = ([0.0] * n for _ in range(6))
+    p00, p01, p02 = phi[0].tolist()
+    p10, p11, p12 = phi[1].tolist()
+    p20, p21, p22 = phi[2].tolist()
+    g0, g1, g2 = np.asarray(gam, dtype=float).tolist()
     x0 = x1 = x2 = 0.0
     xl = 0.0
     tick = max(1, n // 10)
@@ -274,4 +276,4 @@ def _run_loop(loop: _LoopBlocks, phi, gam, r: float, n: int, progress):
             progress(i / n)
     if progress is not None:
         progress(1.0)
-    return cs, vs, acs, ss, us, ms
+    return tuple(np.array(h) for h in (cs, vs, acs, ss, us, ms))

@@ -150,7 +150,11 @@ def _twin_step(
     """One uncompensated step on a fresh twin, measured as the simulation is."""
     from calibration.measured import fresh_twin
 
-    tw = fresh_twin(model_path)
+    return _step_on(fresh_twin(model_path), joint, volts, fixture)
+
+
+def _step_on(tw, joint: str, volts: float, fixture: bool) -> StepCharacteristics:
+    """One uncompensated step on the fresh twin ``tw``, measured as the simulation is."""
     res = run_step_test(
         tw,
         joint=joint,
@@ -184,10 +188,9 @@ def _simulated_step(joint: str, volts: float) -> StepCharacteristics:
     return resp.characteristics
 
 
-def _saturations(model_path: Path | None, joint: str) -> tuple[float, float]:
-    from calibration.measured import fresh_twin
-
-    ch = fresh_twin(model_path, powered=False, aligned=False).analog.channel(joint)
+def _saturations(tw, joint: str) -> tuple[float, float]:
+    """The board's saturations (magnitudes, V) of ``joint`` on the twin ``tw``."""
+    ch = tw.analog.channel(joint)
     return float(ch.sat_pos_v), float(ch.sat_neg_v)
 
 
@@ -202,18 +205,22 @@ def _check_joints(joints: tuple[str, ...]) -> None:
 def measure_details(
     model_path: Path | None = None, joints: tuple[str, ...] = thesis.DC_JOINTS
 ) -> list[DirectionalDetails]:
-    """Every direction experiment for ``joints`` on the MJCF scene ``model_path``."""
+    """Every direction experiment for ``joints`` on the MJCF scene ``model_path`` (the
+    board's saturations read off the first step's twin before its step)."""
+    from calibration.measured import fresh_twin
+
     _check_joints(joints)
     out = []
     for j in joints:
-        steps = {}
+        steps, first = {}, fresh_twin(model_path)
+        q_pos, q_neg = _saturations(first, j)
         for name, sign in _DIRECTIONS:
             v = sign * STEP_V
-            steps[f"fixture_{name}"] = _twin_step(model_path, j, v, fixture=True)
+            tw = first if name == "up" else fresh_twin(model_path)
+            steps[f"fixture_{name}"] = _step_on(tw, j, v, fixture=True)
             steps[f"simulated_{name}"] = _simulated_step(j, v)
             gravity = j in thesis.TABLE_5_3_1_SLOPES
             steps[f"normal_{name}"] = _twin_step(model_path, j, v, False) if gravity else None
-        q_pos, q_neg = _saturations(model_path, j)
         out.append(DirectionalDetails(j, step_gain(j), q_pos, q_neg, **steps))
     return out
 

@@ -116,28 +116,33 @@ def _floats(values) -> list[float]:
 def filter_from(
     num: np.ndarray, den: np.ndarray, x: np.ndarray, zi: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``scipy.signal.lfilter(num, den, x, zi=zi)`` of float64 1-D arrays: its output and
-    final state, from its compiled kernel directly (the same arithmetic, without the
-    per-call array handling that costs more than filtering a record of a few thousand
-    samples; docs/decisions.md#output-error-cost).
+    """``scipy.signal.lfilter(num, den, x, zi=zi)``: its output and final state, from its
+    compiled kernel directly where all four are 1-D float64 arrays (the same arithmetic,
+    without the per-call array handling that costs more than filtering a record of a few
+    thousand samples; docs/decisions.md#output-error-cost), through ``lfilter`` otherwise.
 
     Parameters
     ----------
     num, den : numpy.ndarray
-        Coefficients in powers of z⁻¹, float64, ``den[0] ≠ 0``, one length ``n + 1``.
+        Coefficients in powers of z⁻¹, ``den[0] ≠ 0``, one length ``n + 1``.
     x : numpy.ndarray
-        The input, float64, 1-D.
+        The input, 1-D.
     zi : numpy.ndarray
-        The state the filter starts from (:func:`record_state`), ``n`` float64 values.
+        The state the filter starts from (:func:`record_state`), ``n`` values.
 
     Returns
     -------
     tuple of numpy.ndarray
         The output (one per input sample) and the final state (``n`` values).
     """
-    if _linear_filter is None:  # pragma: no cover
+    if _linear_filter is None or not all(map(_is_float_vector, (num, den, x, zi))):
         return scipy.signal.lfilter(num, den, x, zi=zi)
     return _linear_filter(num, den, x, -1, zi)
+
+
+def _is_float_vector(values) -> bool:
+    """Whether ``values`` is what the compiled kernel takes as it is: a 1-D float64 array."""
+    return isinstance(values, np.ndarray) and values.dtype == np.float64 and values.ndim == 1
 
 
 def simulate(

@@ -157,6 +157,10 @@ def test_filter_from_is_lfilter_bit_for_bit():
         want, want_zf = scipy.signal.lfilter(num, den, x, zi=zi)
         got, got_zf = validate.filter_from(num, den, x, zi)
         assert got.tobytes() == want.tobytes() and got_zf.tobytes() == want_zf.tobytes()
+    # anything but 1-D float64 arrays goes through lfilter itself
+    got, got_zf = validate.filter_from([1.0, 0.5], [1, -0.25], np.arange(6), [0.5])
+    want, want_zf = scipy.signal.lfilter([1.0, 0.5], [1, -0.25], np.arange(6), zi=[0.5])
+    assert got.tobytes() == want.tobytes() and got_zf.tobytes() == want_zf.tobytes()
 
 
 def test_simulate_is_the_lfiltic_lfilter_simulation_bit_for_bit():

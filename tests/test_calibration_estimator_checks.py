@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.signal
 from conftest import offset_scene
 
 import thesis
@@ -239,3 +240,31 @@ def test_descent_cost_is_the_output_errors_sum_of_squares_bit_for_bit() -> None:
         assert cost(np.array([0.1, 0.1, 0.1, 1e3, 0.0, 0.0])) == math.inf
     with pytest.raises(ValueError, match="too few samples"):
         ec._OutputCost(x[:3], y[:3])
+
+
+class _ReferenceCost:
+    """The descent's cost by scipy's own lfiltic and lfilter on an ArxModel (the reference)."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.x, self.y = x, y
+
+    def __call__(self, theta: np.ndarray) -> float:
+        num, den = arx.ArxModel(b=theta[:3], a=theta[3:], dt=0.05).filter_coefficients()
+        zi = scipy.signal.lfiltic(num, den, self.y[:3][::-1], self.x[:3][::-1])
+        err = self.y - np.r_[self.y[:3], scipy.signal.lfilter(num, den, self.x[3:], zi=zi)[0]]
+        cost = float(err @ err)
+        return cost if math.isfinite(cost) else math.inf
+
+
+def test_steepest_descent_is_the_descent_on_scipys_simulation_bit_for_bit(monkeypatch) -> None:
+    """The direct filter path changes no step: the same θ, iterations and fits as the
+    descent whose cost goes through scipy's lfiltic and lfilter."""
+    rec = ec.thesis_model_record("shoulder", samples=800)
+    x, y = rec.input_codes.astype(float), rec.output_codes.astype(float)
+    ls = arx.recursive_least_squares(x, y, rec.sample_interval_s, p0=100.0).model
+    fast = ec.steepest_descent(ls, x, y, iterations=8)
+    monkeypatch.setattr(ec, "_OutputCost", _ReferenceCost)
+    ref = ec.steepest_descent(ls, x, y, iterations=8)
+    assert fast.iterations == ref.iterations >= 1
+    assert fast.model.theta.tobytes() == ref.model.theta.tobytes()
+    assert (fast.cost_ratio, fast.fit_after_percent) == (ref.cost_ratio, ref.fit_after_percent)

@@ -16,6 +16,10 @@
   model the start position and speed are part of that state.
 * :func:`predict` — the ``k``-step-ahead prediction of ``compare(data, model, k)``: each
   ŷ(t | t − k) from the measured outputs up to ``t − k`` and the model's own beyond.
+* :func:`record_state` and :func:`filter_from` — the simulation's filter state from the
+  record's first samples and the filter run from it: ``scipy.signal.lfiltic`` and
+  ``lfilter``'s arithmetic, bit for bit, without their per-call array handling (a
+  refinement simulates the record thousands of times; docs/decisions.md#output-error-cost).
 
 The refinement of a model by its output error is :mod:`identification.refinement`.
 

@@ -225,8 +225,10 @@ def breakaway_voltages(
     n_max = int(v_max / dv) + 1
     out = {1: np.full(positions, np.nan), -1: np.full(positions, np.nan)}
     for p, q in enumerate(qs):
+        _place(arm, joint, float(q))
+        placed = arm.snapshot()  # both directions start from the one placement
         for sign in (1, -1):
-            _place(arm, joint, float(q))
+            arm.restore(placed)
             s = _breakaway_step(arm, i, sign, dv, n_max)
             if s is not None:
                 out[sign][p] = s * dv

@@ -13,6 +13,7 @@ from lab.characterise import (
     THESIS,
     THESIS_STEP_VOLTAGE,
     JointMeasurement,
+    breakaway_voltages,
     fit_step,
     gravity_voltage,
     measure_all,
@@ -106,6 +107,26 @@ def test_dead_space_within_15_percent_and_varies_with_position(measured, joint):
     both = np.array(m.breakaway_positive_v + m.breakaway_negative_v)
     assert np.all(np.isfinite(both))
     assert both.min() < 0.85 * both.max()  # static friction changes with position (§4.1)
+
+
+def test_breakaway_voltages_are_each_direction_ramped_from_its_own_placement() -> None:
+    """Both directions start from one placement (a snapshot): the voltages are those of a
+    placement per direction, ramped and read through the arm's public calls."""
+    arm, reference = Arm(), Arm()
+    qs, pos, neg = breakaway_voltages(arm, "body", positions=2)
+    dv = 4.0 * reference.dt  # the ramp, 4 V/s
+    for p, q in enumerate(qs):
+        for sign, got in ((1, pos[p]), (-1, neg[p])):
+            reference.reset("home")
+            reference.set_joint_angles({"body": float(q)})
+            reference.set_fixture("body")
+            reference.step(int(round(0.05 / reference.dt)))
+            q0, s = reference.joint_angle(0), 0
+            while abs(reference.joint_angle(0) - q0) <= np.radians(0.1):
+                s += 1
+                reference.set_armature_voltages(sign * s * dv, 0.0, 0.0)
+                reference.step()
+            assert got == s * dv
 
 
 @pytest.mark.parametrize("joint", DC_JOINTS)

@@ -7,12 +7,13 @@ import math
 
 import numpy as np
 import pytest
+import scipy.signal
 from conftest import offset_scene
 
 import thesis
 from calibration import estimator_checks as ec
 from calibration.measured import identification_record
-from identification import arx, d2c
+from identification import arx, d2c, validate
 from identification.experiment import run_experiment, thesis_settings
 from twin.system import Twin
 
@@ -221,3 +222,49 @@ def test_bad_joints_are_refused() -> None:
         ec.measure_checks(None, ())
     with pytest.raises(ValueError):
         ec.thesis_model_record("elbow", samples=1)
+
+
+def test_descent_cost_is_the_output_errors_sum_of_squares_bit_for_bit() -> None:
+    """The descent's cost is Σ(y − ŷ)² of validate.output_error, to the last bit (the
+    gradient differences it at δ = 1e-7), and ∞ where the trial model's output diverges."""
+    rec = ec.thesis_model_record("elbow")
+    x, y = rec.input_codes.astype(float), rec.output_codes.astype(float)
+    ls = arx.recursive_least_squares(x, y, rec.sample_interval_s, p0=100.0).model
+    cost = ec._OutputCost(x, y)
+    rng = np.random.default_rng(2)
+    for step in (0.0, 1e-7, 1e-4, 1e-2):
+        theta = ls.theta * (1.0 + step * rng.standard_normal(6))
+        err = validate.output_error(arx.ArxModel(b=theta[:3], a=theta[3:], dt=0.02), x, y)
+        assert cost(theta) == float(err @ err)
+    with np.errstate(all="ignore"):
+        assert cost(np.array([0.1, 0.1, 0.1, 1e3, 0.0, 0.0])) == math.inf
+    with pytest.raises(ValueError, match="too few samples"):
+        ec._OutputCost(x[:3], y[:3])
+
+
+class _ReferenceCost:
+    """The descent's cost by scipy's own lfiltic and lfilter on an ArxModel (the reference)."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray) -> None:
+        self.x, self.y = x, y
+
+    def __call__(self, theta: np.ndarray) -> float:
+        num, den = arx.ArxModel(b=theta[:3], a=theta[3:], dt=0.05).filter_coefficients()
+        zi = scipy.signal.lfiltic(num, den, self.y[:3][::-1], self.x[:3][::-1])
+        err = self.y - np.r_[self.y[:3], scipy.signal.lfilter(num, den, self.x[3:], zi=zi)[0]]
+        cost = float(err @ err)
+        return cost if math.isfinite(cost) else math.inf
+
+
+def test_steepest_descent_is_the_descent_on_scipys_simulation_bit_for_bit(monkeypatch) -> None:
+    """The direct filter path changes no step: the same θ, iterations and fits as the
+    descent whose cost goes through scipy's lfiltic and lfilter."""
+    rec = ec.thesis_model_record("shoulder", samples=800)
+    x, y = rec.input_codes.astype(float), rec.output_codes.astype(float)
+    ls = arx.recursive_least_squares(x, y, rec.sample_interval_s, p0=100.0).model
+    fast = ec.steepest_descent(ls, x, y, iterations=8)
+    monkeypatch.setattr(ec, "_OutputCost", _ReferenceCost)
+    ref = ec.steepest_descent(ls, x, y, iterations=8)
+    assert fast.iterations == ref.iterations >= 1
+    assert fast.model.theta.tobytes() == ref.model.theta.tobytes()
+    assert (fast.cost_ratio, fast.fit_after_percent) == (ref.cost_ratio, ref.fit_after_percent)

@@ -19,6 +19,7 @@ from contextlib import contextmanager
 __all__ = [
     "EMBEDDED_CONFIG",
     "FORK_SERVER_BASE",
+    "FORK_SERVER_ENVIRON",
     "WORKER_START_METHOD",
     "check_scheduler_address",
     "embedded_client",
@@ -89,6 +90,14 @@ def check_scheduler_address(scheduler: str) -> None:
         ) from None
 
 
+#: The environment the fork server starts with: one BLAS thread. Dask sets these in a
+#: worker's environment before it starts (``distributed.nanny.pre-spawn-environ``), too
+#: late for a worker forked from a fork server that has already loaded numpy's OpenBLAS
+#: with a thread per core: two workers then run four BLAS threads on two cores, and the
+#: small least-squares of the experiments' analyses spin more than they compute.
+#: docs/decisions.md#one-blas-thread-per-worker.
+FORK_SERVER_ENVIRON = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
 #: What the fork server imports before it forks a worker, whatever else it is asked to:
 #: the worker's own package. Dask's default list adds every optional package installed
 #: (pandas among them), which neither the worker nor the process owning the cluster needs.
@@ -130,15 +139,35 @@ def start_fork_server(preload: tuple[str, ...] = ()) -> None:
 
     _preload_fork_server(tuple(preload))
     if threading.current_thread() is not threading.main_thread():
-        forkserver.ensure_running()
+        with _environ(FORK_SERVER_ENVIRON):
+            forkserver.ensure_running()
         return
     # started with Ctrl-C ignored, which it keeps: it protects itself from Ctrl-C only
     # after its imports, and one landing among them printed their traceback
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        forkserver.ensure_running()
+        with _environ(FORK_SERVER_ENVIRON):
+            forkserver.ensure_running()
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+@contextmanager
+def _environ(values: dict[str, str]) -> Iterator[None]:
+    """This process's environment with ``values`` set for the block (what a process
+    started in it inherits), as it was after."""
+    import os
+
+    before = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def start_client(workers: int, scheduler: str | None = None, preload: tuple[str, ...] = ()):
@@ -180,7 +209,7 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
         # another cluster on the machine holds Dask's default HTTP port: the embedded one
         # takes another, which nobody reads (no dashboard), so the notice is noise
         warnings.filterwarnings("ignore", message="Port .* is already in use")
-        _preload_fork_server(tuple(preload))
+        start_fork_server(tuple(preload))
         _keep_preload()
         cluster = LocalCluster(
             n_workers=int(workers),

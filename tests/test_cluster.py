@@ -147,3 +147,43 @@ def test_tasks_are_submitted_highest_priority_first_under_their_names(monkeypatc
         task_key("x") != task_key("x")
         and key_split(task_key("calibration_run")) == "calibration_run"
     )
+
+
+def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_it_was(
+    tmp_path,
+):
+    """In a fresh process without the suite's BLAS setting: the fork server (and so every
+    worker forked from it) imports numpy with one OpenBLAS thread, as Dask means its
+    workers to run; the process that started it keeps its own environment."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    seen = tmp_path / "blas.txt"
+    (tmp_path / "blas_probe.py").write_text(
+        "import os, pathlib\n"
+        "import numpy as np\n"
+        "np.linalg.svd(np.ones((64, 8)))\n"  # OpenBLAS is loaded and has run
+        f"pathlib.Path({str(seen)!r}).write_text(os.environ.get('OPENBLAS_NUM_THREADS', ''))\n"
+    )
+    code = (
+        "import os\n"
+        "from parallel.cluster import FORK_SERVER_ENVIRON, start_fork_server\n"
+        "start_fork_server(('blas_probe',))\n"
+        "print([os.environ.get(k) for k in FORK_SERVER_ENVIRON])\n"
+    )
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    }
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.strip() == "[None, None, None]"
+    deadline = time.time() + 30
+    while not (seen.exists() and seen.read_text()) and time.time() < deadline:
+        time.sleep(0.05)
+    assert seen.read_text() == "1"

@@ -25,12 +25,27 @@ def test_both_waits_are_the_commands_run_as_a_user_runs_them(monkeypatch):
     monkeypatch.setattr(subprocess, "run", fake)
     out = bench_calibration(workers=3)
     head = [sys.executable, "-m", "tasrobot.cli", "calibrate"]
-    assert seen == [
-        head + ["--check", "--json", "--workers", "3"],
-        head + ["--json", "--workers", "3"],
-    ]
+    check = head + ["--check", "--json", "--workers", "3"]
+    assert seen == [check] * 3 + [head + ["--json", "--workers", "3"]]
     assert out["calibrate_check_figures"] == 3 and out["calibrate_figures"] == 1
     assert 0.05 <= out["calibrate_check_wall_s"] < 5 and 0.05 <= out["calibrate_wall_s"] < 5
+    assert len(out["calibrate_check_wall_runs_s"]) == 3
+
+
+def test_the_checks_wait_is_the_median_of_its_runs(monkeypatch):
+    """The check's figure is its middle run, not its first or its best; the spread says
+    how far the runs were apart."""
+    from tasrobot.bench import calibration as bench
+
+    walls = iter([14.0, 19.0, 12.0, 40.0])
+    monkeypatch.setattr(bench, "command_wall", lambda argv: (next(walls), {"figures": [{}] * 2}))
+    out = bench.bench_calibration(check_runs=3)
+    assert out["calibrate_check_wall_s"] == 14.0
+    assert out["calibrate_check_wall_runs_s"] == [14.0, 19.0, 12.0]
+    assert out["calibrate_check_spread_pct"] == pytest.approx(100.0 * 7.0 / 14.0)
+    assert out["calibrate_wall_s"] == 40.0
+    with pytest.raises(ValueError, match="check_runs must be >= 1"):
+        bench.bench_calibration(check_runs=0)
 
 
 @pytest.mark.slow

@@ -4,8 +4,8 @@
   joints from the model's own numbers, three rounds at most, one pass) on an embedded
   Dask cluster of two workers. Target <= 60 s on two free cores.
 * ``calibrate_check_wall_s`` - ``tasrobot calibrate --check --json``'s measurement of
-  every figure on the committed model (`calibration.check.check`) on two workers.
-  Target <= 15 s.
+  every figure on the committed model (`calibration.check.check`) on two workers: the
+  median of `CHECK_RUNS` runs, beside each run's wall. Target <= 15 s.
 
 Each is the command run as a user runs it (:func:`command_wall`): in a process of its
 own, from its start to its exit, its imports and the cluster's start and close included.
@@ -19,10 +19,12 @@ seconds recorded (the profile of the check, docs/measurements/calibration_time.m
 from __future__ import annotations
 
 import os
+import statistics
 import time
 from dataclasses import dataclass, replace
 
 __all__ = [
+    "CHECK_RUNS",
     "PhysicsFloor",
     "Stamp",
     "Timed",
@@ -34,6 +36,9 @@ __all__ = [
     "physics_floor",
     "worker_cpu_s",
 ]
+
+#: Runs of ``tasrobot calibrate --check`` behind ``calibrate_check_wall_s`` (their median).
+CHECK_RUNS = 3
 
 
 def command_wall(argv: list[str]) -> tuple[float, dict]:
@@ -132,26 +137,37 @@ def _stamped_check(t0: float, workers: int) -> None:
     print(json.dumps(doc))
 
 
-def bench_calibration(workers: int = 2) -> dict:
+def bench_calibration(workers: int = 2, check_runs: int = CHECK_RUNS) -> dict:
     """Wall time of the calibration and of its check on ``workers`` processes, each the
-    command as a user runs it (:func:`command_wall`).
+    command as a user runs it (:func:`command_wall`); the check's the median of
+    ``check_runs`` runs (docs/decisions.md#calibrate-check-median).
 
     Parameters
     ----------
     workers
         Worker processes of each run's embedded cluster, >= 1.
+    check_runs
+        Runs of ``calibrate --check``, >= 1.
 
     Returns
     -------
     dict
-        ``calibrate_check_wall_s`` and ``calibrate_wall_s`` (s), with their figures'
-        counts.
+        ``calibrate_check_wall_s`` (the median run, s) beside every run's wall
+        (``calibrate_check_wall_runs_s``) and their spread (100 (longest - shortest) /
+        median, %), and ``calibrate_wall_s`` (s), with their figures' counts.
     """
-    check_s, checked = command_wall(["calibrate", "--check", "--json", "--workers", str(workers)])
+    if int(check_runs) < 1:
+        raise ValueError(f"check_runs must be >= 1, got {check_runs}")
+    argv = ["calibrate", "--check", "--json", "--workers", str(workers)]
+    runs = [command_wall(argv) for _ in range(int(check_runs))]
+    walls = [wall for wall, _ in runs]
+    check_s = statistics.median(walls)
     cal_s, cal = command_wall(["calibrate", "--json", "--workers", str(workers)])
     return {
         "calibrate_check_wall_s": check_s,
-        "calibrate_check_figures": len(checked["figures"]),
+        "calibrate_check_wall_runs_s": walls,
+        "calibrate_check_spread_pct": 100.0 * (max(walls) - min(walls)) / check_s,
+        "calibrate_check_figures": len(runs[0][1]["figures"]),
         "calibrate_wall_s": cal_s,
         "calibrate_figures": len(cal["figures"]),
     }

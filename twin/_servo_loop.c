@@ -174,23 +174,28 @@ static inline void board_event(const Loop *L, Channel *ch) {
     }
 }
 
+/* `n` timesteps one by one, the static-friction grid update before each it falls on
+ * (`left`: timesteps until the next, as Arm.step counts them); returns `left` after. */
+static inline long grid_steps(const Loop *L, long n, long left) {
+    for (long i = 0; i < n; i++) {
+        if (left == 0) {
+            update_static(L);
+            left = L->chunk;
+        }
+        L->step(L->m, L->d);
+        left -= 1;
+    }
+    return left;
+}
+
 /* The stepping and evaluations of a stretch (no Python object touched: runs without the
  * GIL); the counters come in and go back out through *wk. */
 static __attribute__((noinline)) void stretch(const Loop *L, Channel *ch, Work *wk) {
-    const void *m = L->m;
-    void *d = L->d;
     long s = wk->s, left = wk->left;
     const double threshold = wk->threshold;
     int damaged = 0;
     for (long k = 0; k < wk->count; k++) {
-        for (long i = 0; i < s; i++) {
-            if (left == 0) {
-                update_static(L);
-                left = L->chunk;
-            }
-            L->step(m, d);
-            left -= 1;
-        }
+        left = grid_steps(L, s, left);
         if (s > 0 && L->sensor[L->tension] > threshold) damaged = 1;
         board_event(L, ch);
         s = wk->period;
@@ -324,16 +329,7 @@ static int start_work(Loop *L, PyObject *const *args, Py_ssize_t nargs, Work *wk
  * (Arm.step; no Python object touched), then the damage latch. */
 static __attribute__((noinline)) void steps(const Loop *L, Channel *ch, Work *wk) {
     (void)ch;
-    long left = wk->left;
-    for (long i = 0; i < wk->s; i++) {
-        if (left == 0) {
-            update_static(L);
-            left = L->chunk;
-        }
-        L->step(L->m, L->d);
-        left -= 1;
-    }
-    wk->left = left;
+    wk->left = grid_steps(L, wk->s, wk->left);
     wk->damaged = L->sensor[L->tension] > wk->threshold;
 }
 
@@ -474,14 +470,7 @@ static __attribute__((noinline)) void sweep_stretch(const Loop *L, Channel *ch, 
         long next = nb < ts ? nb : ts;
         if (next >= w->stop || w->nheld == CODES_HELD) break;
         if (next > cur) {
-            for (long i = cur; i < next; i++) {
-                if (left == 0) {
-                    update_static(L);
-                    left = L->chunk;
-                }
-                L->step(L->m, L->d);
-                left -= 1;
-            }
+            left = grid_steps(L, next - cur, left);
             cur = next;
             if (L->sensor[L->tension] > wk->threshold) damaged = 1;
         }

@@ -222,10 +222,6 @@ def step_join(model_path: Path | None, joint: str, *runs) -> list[Figure]:
     return MEASURED.step_join(model_path, joint, list(runs))
 
 
-def _same(source, sources) -> bool:
-    return any(source == s for s in sources)
-
-
 def plan(sources: Sequence[Source], model_path: Path | None, joints: tuple[str, ...]) -> list[Part]:
     """The independent calls of ``sources`` on ``joints``, in the order of their figures.
 
@@ -247,7 +243,7 @@ def plan(sources: Sequence[Source], model_path: Path | None, joints: tuple[str, 
     parts = []
     for source in sources:
         on_record = [fn for s, fn in ON_RECORD.items() if source == s]
-        if _same(source, WHOLE_ARM):
+        if source in WHOLE_ARM:  # a Task equals its function (Task.__eq__)
             parts.append(Part(((source, (model_path, tuple(joints))),), _first))
         elif on_record:
             for j in joints:

@@ -138,18 +138,17 @@ def start_fork_server(preload: tuple[str, ...] = ()) -> None:
     from multiprocessing import forkserver
 
     _preload_fork_server(tuple(preload))
-    if threading.current_thread() is not threading.main_thread():
-        with _environ(FORK_SERVER_ENVIRON):
-            forkserver.ensure_running()
-        return
     # started with Ctrl-C ignored, which it keeps: it protects itself from Ctrl-C only
-    # after its imports, and one landing among them printed their traceback
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # after its imports, and one landing among them printed their traceback (a signal's
+    # handler is set from the main thread only)
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         with _environ(FORK_SERVER_ENVIRON):
             forkserver.ensure_running()
     finally:
-        signal.signal(signal.SIGINT, previous)
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 @contextmanager

@@ -151,13 +151,6 @@ def test_the_cost_ratio_is_the_median_repeat_over_the_bare_runs_around_it(monkey
     assert out["identification_simulated_s"] == 2.0 and out["identification_repeats"] == 3
 
 
-def test_the_bare_reference_grows_with_the_simulated_time():
-    from tasrobot.bench.identification import bare_seconds
-
-    short, long = bare_seconds(0.05), bare_seconds(0.5)
-    assert 0 < short < long
-
-
 @pytest.mark.slow
 def test_the_grey_box_figure_counts_both_starts_rollouts_against_the_bare_floor(monkeypatch):
     """On a short body record: the figure's rollouts are the kept fit's count (both

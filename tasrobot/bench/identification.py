@@ -178,26 +178,6 @@ def identification_bench(
     }
 
 
-def bare_seconds(simulated_s: float) -> float:
-    """Wall time of bare ``mj_step`` on the twin's model for ``simulated_s`` (s).
-
-    Parameters
-    ----------
-    simulated_s
-        Simulated time (s).
-
-    Returns
-    -------
-    float
-        Seconds (wall clock), from a fresh twin's state.
-    """
-    from twin.cost import BareReference
-    from twin.system import Twin
-
-    twin = Twin()
-    return BareReference(twin).seconds(round(simulated_s / twin.dt))
-
-
 def greybox_bench() -> dict:
     """Wall and CPU time of the grey-box stage of ``identify`` on the body's §4.7 record
     (:func:`identification.greybox.fit_greybox_from_blackbox`: from the model's values,

@@ -240,37 +240,16 @@ def breakaway_voltages(
 
 def _breakaway_step(arm: Arm, i: int, sign: int, dv: float, n_max: int) -> int | None:
     """The timestep of the ramp ``sign·s·dv`` (s = 1, 2, ...) at which joint ``i`` has moved
-    by more than `_BREAKAWAY_MOVE_RAD`, None if not within ``n_max``: one `Arm.step` per
-    drive level, the arm's methods looked up once and the bound a Python float (the loop
-    runs thousands of times)."""
-    volts = [0.0, 0.0, 0.0]
-    drive, step, angle = arm.set_armature_voltages, arm.step, arm.joint_angle
-    move = float(_BREAKAWAY_MOVE_RAD)
-    q0 = angle(i)
-    for s in range(1, n_max + 1):
-        volts[i] = sign * s * dv
-        drive(*volts)
-        step()
-        if abs(angle(i) - q0) > move:
-            return s
-    return None
+    by more than `_BREAKAWAY_MOVE_RAD`, None if not within ``n_max``: one drive level per
+    timestep (`twin.arm.Arm.ramp_until_moved`)."""
+    return arm.ramp_until_moved(i, sign, dv, n_max, float(_BREAKAWAY_MOVE_RAD))
 
 
 def _record_step(arm: Arm, i: int, t: np.ndarray, y: np.ndarray, t0: float, stop_v: float) -> int:
     """Step the driven arm one timestep at a time, ``t[s]``, ``y[s]`` the time since ``t0``
     and joint ``i``'s pot voltage after step ``s``, until ``y`` passes ``stop_v`` (signed) or
-    fills ``y``: the last sample's index. The arm's methods are looked up once, the sign
-    and the bound taken once as Python floats."""
-    step, pot = arm.step, arm.pot_voltage
-    sign, limit = float(np.sign(stop_v)), float(abs(stop_v))
-    n = y.size - 1
-    for s in range(1, n + 1):
-        step()
-        t[s] = arm.time - t0
-        v = y[s] = pot(i)
-        if v * sign > limit:
-            return s
-    return n
+    fills ``y``: the last sample's index (`twin.arm.Arm.record_pot`)."""
+    return arm.record_pot(i, t, y, t0, stop_v)
 
 
 def feedback_constant(arm: Arm, joint: str) -> float:

@@ -573,3 +573,76 @@ def test_the_compiled_step_and_drives_refuse_what_the_reference_refuses(monkeypa
     assert compiled.armature_voltages() == (1.0, 2.0, 3.0)
     with pytest.raises(TypeError, match="no servo channels"):
         compiled._step.__self__.run(0, 2, 1)
+
+
+def _placed_pair(monkeypatch, joint: str, q: float) -> tuple[Arm, Arm]:
+    """The Python reference's arm and the compiled one, each in the fixture at ``q``."""
+    pair = (_reference_arm(monkeypatch), Arm())
+    for arm in pair:
+        arm.set_joint_angles({joint: q})
+        arm.set_fixture(joint)
+        arm.step(37)  # off the static-friction grid's start
+    return pair
+
+
+@pytest.mark.parametrize("i, joint", list(enumerate(DC_JOINTS)))
+def test_the_compiled_ramp_is_the_python_reference_bit_for_bit(monkeypatch, i, joint):
+    """The breakaway ramp both ways from one placement: the timestep it moves at and the
+    arm's bits equal the reference's; a ramp cut short of the breakaway finds none on
+    both; the damage latch at a lowered threshold fires on both."""
+    python, compiled = _placed_pair(monkeypatch, joint, 0.1)
+    placed = (python.snapshot(), compiled.snapshot())
+    found = []
+    for sign in (1, -1):
+        for arm, snap in zip((python, compiled), placed, strict=True):
+            arm.restore(snap)
+        got = [arm.ramp_until_moved(i, sign, 0.004, 5000, 1.7e-3) for arm in (python, compiled)]
+        assert got[0] == got[1] and got[0] is not None
+        assert _arm_bits(compiled) == _arm_bits(python)
+        found.append(got[0])
+    short = [arm.ramp_until_moved(i, 1, 0.004, 20, 1.7e-3) for arm in (python, compiled)]
+    assert short == [None, None] and _arm_bits(compiled) == _arm_bits(python)
+    for arm in (python, compiled):
+        arm.damage_threshold_n = -1.0
+        assert arm.ramp_until_moved(i, -1, 0.004, 3, 1.0) is None
+    assert compiled.damaged and _arm_bits(compiled) == _arm_bits(python)
+    assert min(found) > 20  # the short ramp stopped before the breakaway
+
+
+@pytest.mark.parametrize("i, joint", list(enumerate(DC_JOINTS)))
+def test_the_compiled_record_is_the_python_reference_bit_for_bit(monkeypatch, i, joint):
+    """A driven joint's pot recorded until it passes a bound, then a record that fills
+    its arrays: the samples, the index returned and the arm's bits equal the reference's."""
+    python, compiled = _placed_pair(monkeypatch, joint, 0.02)
+    records = []
+    for arm in (python, compiled):
+        volts = [0.0, 0.0, 0.0]
+        volts[i] = 9.0
+        arm.set_armature_voltages(*volts)
+        t0, v0 = arm.time, arm.pot_voltage(i)
+        t, y = np.zeros(400), np.zeros(400)
+        passed = arm.record_pot(i, t, y, t0, v0 + 0.05)
+        t2, y2 = np.zeros(30), np.zeros(30)
+        full = arm.record_pot(i, t2, y2, t0, -9.5)
+        records.append((passed, t.tobytes(), y.tobytes(), full, t2.tobytes(), y2.tobytes()))
+    assert records[0] == records[1] and _arm_bits(compiled) == _arm_bits(python)
+    assert 1 < records[0][0] < 399 and records[0][3] == 29  # one passed, one filled
+
+
+def test_the_compiled_drives_refuse_what_the_reference_refuses(monkeypatch):
+    """A joint that is not a DC joint, a ramp's bad sign or count and a record's unequal
+    arrays raise on both; a record into arrays that are not float64 raises on the loop."""
+    python, compiled = _reference_arm(monkeypatch), Arm()
+    for arm in (python, compiled):
+        with pytest.raises(ValueError, match="i must be 0"):
+            arm.ramp_until_moved(3, 1, 0.01, 10, 0.1)
+        with pytest.raises(ValueError, match="sign"):
+            arm.ramp_until_moved(0, 2, 0.01, 10, 0.1)
+        with pytest.raises(ValueError, match="count"):
+            arm.ramp_until_moved(0, 1, 0.01, -1, 0.1)
+        with pytest.raises(ValueError, match="one equal length"):
+            arm.record_pot(0, np.zeros(5), np.zeros(6), 0.0, 1.0)
+    with pytest.raises(ValueError, match="float64"):
+        compiled.record_pot(
+            0, np.zeros(5, dtype=np.float32), np.zeros(5, dtype=np.float32), 0.0, 1.0
+        )

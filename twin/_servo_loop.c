@@ -17,6 +17,12 @@
  * damage latch after them; the three drives clipped to their ctrlrange. A Loop built
  * without channels (the arm's own) has these two and no `run`.
  *
+ * `Loop.ramp(i, sign, dv, count, move)` and `Loop.record(i, t, y, ...)` are
+ * `twin.arm.Arm.ramp_until_moved` and `Arm.record_pot` (lab.characterise's breakaway ramp
+ * and open-loop step record, their Python reference the arm's own): the drive set and one
+ * timestep taken as `set_drives` and `step(1)` do, then the joint's angle or pot read, each
+ * timestep, in one call (docs/decisions.md#compiled-bench-drives).
+ *
  * `Loop.sweep(n, stop, nb, period, ad, da, dac_codes, dac_volts, plan)` serves the board's
  * events and the Lab Master timer's (twin.sweep_loop, docs/decisions.md#compiled-sweeps)
  * before step `stop`, as the scheduler's passes do (twin.system.Twin.advance): at one step
@@ -82,6 +88,7 @@ typedef struct {
     double threshold;
     int damaged;
     void *sweeps; /* Loop.sweep's state (Sweeps), NULL otherwise */
+    void *drive;  /* Loop.ramp's and Loop.record's (Drive), NULL otherwise */
 } Work;
 
 /* The Python objects a Loop keeps alive, by index in Loop.kept. */
@@ -365,6 +372,158 @@ static PyObject *Loop_set_drives(Loop *L, PyObject *const *args, Py_ssize_t narg
     for (int j = 0; j < 3; j++)
         L->ctrl[L->cadr[j]] = v[j] < L->lo[j] ? L->lo[j] : (v[j] > L->hi[j] ? L->hi[j] : v[j]);
     Py_RETURN_NONE;
+}
+
+/* ---- Loop.ramp, Loop.record: lab.characterise's timestep-by-timestep drives ------- */
+
+/* One drive experiment on DC joint j (Arm.ramp_until_moved, Arm.record_pot). */
+typedef struct {
+    Py_ssize_t j;
+    long sign, count, reached; /* ramp's direction (+1/-1); timesteps at most; the last one */
+    double dv, bound;          /* ramp: volts per timestep; ramp: move (rad), record: pot (V) */
+    double direction;          /* record: the bound's sign (-1.0, 0.0, 1.0) */
+    double time, dt, t0;       /* record: MuJoCo's clock, its timestep, the record's origin */
+    double *t, *y;             /* record: time and pot samples, written from index 1 */
+} Drive;
+
+/* Arm.ramp_until_moved's Python reference: at timestep s the drive sign*s*dv (the other two
+ * 0 V, all three clipped as set_drives clips), one timestep as Arm.step, until joint j has
+ * moved more than `bound` from where it stood. */
+static __attribute__((noinline)) void ramp_steps(const Loop *L, Channel *ch, Work *wk) {
+    (void)ch;
+    Drive *r = wk->drive;
+    const Py_ssize_t adr = L->qadr[r->j];
+    const double q0 = L->qpos[adr];
+    long left = wk->left;
+    int damaged = 0;
+    r->reached = 0;
+    for (long s = 1; s <= r->count; s++) {
+        for (int k = 0; k < 3; k++) {
+            double v = k == r->j ? (double)(r->sign * s) * r->dv : 0.0;
+            L->ctrl[L->cadr[k]] = v < L->lo[k] ? L->lo[k] : (v > L->hi[k] ? L->hi[k] : v);
+        }
+        left = grid_steps(L, 1, left);
+        if (L->sensor[L->tension] > wk->threshold) damaged = 1;
+        if (fabs(L->qpos[adr] - q0) > r->bound) {
+            r->reached = s;
+            break;
+        }
+    }
+    wk->left = left;
+    wk->damaged = damaged;
+}
+
+/* Arm.record_pot's Python reference: one timestep as Arm.step, then t[s] the clock less t0
+ * and y[s] joint j's pot voltage, until y[s] * direction passes `bound` or s = count. */
+static __attribute__((noinline)) void record_steps(const Loop *L, Channel *ch, Work *wk) {
+    (void)ch;
+    Drive *r = wk->drive;
+    const Py_ssize_t adr = L->qadr[r->j];
+    const double mid = L->mid[r->j], gain = L->pot_gain[r->j];
+    double time = r->time;
+    long left = wk->left;
+    int damaged = 0;
+    r->reached = r->count;
+    for (long s = 1; s <= r->count; s++) {
+        left = grid_steps(L, 1, left);
+        if (L->sensor[L->tension] > wk->threshold) damaged = 1;
+        time += r->dt;
+        r->t[s] = time - r->t0;
+        double v = r->y[s] = (L->qpos[adr] - mid) * gain;
+        if (v * r->direction > r->bound) {
+            r->reached = s;
+            break;
+        }
+    }
+    r->time = time;
+    wk->left = left;
+    wk->damaged = damaged;
+}
+
+static int get_joint(PyObject *arg, Py_ssize_t *j) {
+    *j = PyNumber_AsSsize_t(arg, PyExc_OverflowError);
+    if (*j == -1 && PyErr_Occurred()) return -1;
+    if (*j < 0 || *j > 2) {
+        PyErr_Format(PyExc_ValueError, "i must be 0 (body), 1 (shoulder) or 2 (elbow), got %zd",
+                     *j);
+        return -1;
+    }
+    return 0;
+}
+
+/* Loop.ramp(i, sign, dv, count, move): the timestep the joint moved at, 0 for none. */
+static PyObject *Loop_ramp(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    Drive r;
+    Work wk;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "ramp(i, sign, dv, count, move) takes five numbers");
+        return NULL;
+    }
+    if (get_joint(args[0], &r.j)) return NULL;
+    r.sign = PyLong_AsLong(args[1]);
+    r.dv = PyFloat_AsDouble(args[2]);
+    r.count = PyLong_AsLong(args[3]);
+    r.bound = PyFloat_AsDouble(args[4]);
+    if (PyErr_Occurred()) return NULL;
+    if ((r.sign != 1 && r.sign != -1) || r.count < 0) {
+        PyErr_Format(PyExc_ValueError, "need sign +1 or -1 and count >= 0, got (%ld, %ld)",
+                     r.sign, r.count);
+        return NULL;
+    }
+    wk.drive = &r;
+    if (load_arm(L, &wk) || guarded(L, ramp_steps, NULL, &wk) || store_arm(L, &wk))
+        return NULL;
+    return PyLong_FromLong(r.reached);
+}
+
+/* A writable C-contiguous float64 buffer of at least n doubles. */
+static int get_samples(PyObject *obj, Py_buffer *view, Py_ssize_t n) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT))
+        return -1;
+    if (view->itemsize != 8 || view->format == NULL || strcmp(view->format, "d") != 0 ||
+        view->len < n * 8) {
+        PyBuffer_Release(view);
+        PyErr_Format(PyExc_ValueError, "the samples need a float64 array of %zd or more", n);
+        return -1;
+    }
+    return 0;
+}
+
+/* Loop.record(i, t, y, t0, time, dt, direction, bound, count): (the last timestep, the
+ * clock after it). */
+static PyObject *Loop_record(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
+    Drive r;
+    Work wk;
+    Py_buffer tv, yv;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError,
+                        "record(i, t, y, t0, time, dt, direction, bound, count) takes nine");
+        return NULL;
+    }
+    if (get_joint(args[0], &r.j)) return NULL;
+    r.t0 = PyFloat_AsDouble(args[3]);
+    r.time = PyFloat_AsDouble(args[4]);
+    r.dt = PyFloat_AsDouble(args[5]);
+    r.direction = PyFloat_AsDouble(args[6]);
+    r.bound = PyFloat_AsDouble(args[7]);
+    r.count = PyLong_AsLong(args[8]);
+    if (PyErr_Occurred()) return NULL;
+    if (r.count < 0) {
+        PyErr_Format(PyExc_ValueError, "need count >= 0, got %ld", r.count);
+        return NULL;
+    }
+    if (get_samples(args[1], &tv, r.count + 1)) return NULL;
+    if (get_samples(args[2], &yv, r.count + 1)) {
+        PyBuffer_Release(&tv);
+        return NULL;
+    }
+    r.t = tv.buf, r.y = yv.buf;
+    wk.drive = &r;
+    int rc = load_arm(L, &wk) || guarded(L, record_steps, NULL, &wk) || store_arm(L, &wk);
+    PyBuffer_Release(&tv);
+    PyBuffer_Release(&yv);
+    if (rc) return NULL;
+    return Py_BuildValue("ld", r.reached, r.time);
 }
 
 /* ---- Loop.sweep: the Lab Master's acting clocks inside the stretch ---------------- */
@@ -774,6 +933,11 @@ static PyMethodDef Loop_methods[] = {
      "step(n): n timesteps, as Arm.step."},
     {"set_drives", (PyCFunction)(void (*)(void))Loop_set_drives, METH_FASTCALL,
      "set_drives(body, shoulder, elbow): armature volts, as Arm.set_armature_voltages."},
+    {"ramp", (PyCFunction)(void (*)(void))Loop_ramp, METH_FASTCALL,
+     "ramp(i, sign, dv, count, move): Arm.ramp_until_moved's timestep, 0 for none."},
+    {"record", (PyCFunction)(void (*)(void))Loop_record, METH_FASTCALL,
+     "record(i, t, y, t0, time, dt, direction, bound, count): Arm.record_pot's last "
+     "timestep and the clock after it."},
     {NULL, NULL, 0, NULL},
 };
 

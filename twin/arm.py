@@ -306,7 +306,7 @@ class Arm:
         self._static_left = 0
         self._damaged = False
         self._fixture: str | None = None
-        self._step, self._set_drives = self._steppers()
+        self._step, self._set_drives, self._own_loop = self._steppers()
         self.reset("home")
         self.set_fixture(fixture)
 
@@ -532,15 +532,18 @@ class Arm:
         """
         self._step(n)
 
-    def _steppers(self) -> tuple[Callable[[int], None], Callable[[float, float, float], None]]:
-        """`step`'s and `set_armature_voltages`' work: the arm's compiled loop
-        (`twin.servo_loop`, docs/decisions.md#compiled-arm-step), or the Python reference
-        with ``TASROBOT_SERVO=python`` in the environment."""
+    def _steppers(
+        self,
+    ) -> tuple[Callable[[int], None], Callable[[float, float, float], None], object]:
+        """`step`'s and `set_armature_voltages`' work and the loop that does it: the arm's
+        compiled loop (`twin.servo_loop`, docs/decisions.md#compiled-arm-step; its ``ramp``
+        and ``record`` are `ramp_until_moved`'s and `record_pot`'s), or the Python
+        reference and None with ``TASROBOT_SERVO=python`` in the environment."""
         if servo_loop.python_reference_selected():
-            return self._python_step, self._python_set_drives
+            return self._python_step, self._python_set_drives, None
         indices, values = self._loop_tables()
         loop = servo_loop.build_loop(self, (), (), (), indices, values)
-        return loop.step, loop.set_drives
+        return loop.step, loop.set_drives, loop
 
     def _python_step(self, n: int) -> None:
         """`step`'s Python reference (the compiled arm's must equal it)."""
@@ -566,6 +569,106 @@ class Arm:
         self._static_left = left
         if self._sensor_mv[self._tension_adr] > self.damage_threshold_n:
             self._damaged = True
+
+    def ramp_until_moved(
+        self, i: int, sign: int, dv: float, count: int, move_rad: float
+    ) -> int | None:
+        """Ramp DC joint ``i``'s drive from rest until the joint moves (§5.4's breakaway).
+
+        At timestep ``s`` (1, 2, ... ``count``) the drive is ``sign * s * dv`` and the other
+        two 0 V (`set_armature_voltages`), then one timestep is taken (`step`), until the
+        joint stands more than ``move_rad`` from where it stood. Compiled (the arm's own
+        loop, docs/decisions.md#compiled-bench-drives), or those calls one by one with
+        ``TASROBOT_SERVO=python``: the same bits.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+        sign
+            The ramp's direction, +1 or -1.
+        dv
+            The ramp's rise per timestep (V).
+        count
+            Timesteps at most, >= 0.
+        move_rad
+            The move that counts as breakaway (rad).
+
+        Returns
+        -------
+        int or None
+            The timestep ``s`` the joint had moved by, None if it had not within ``count``.
+        """
+        _check_dc_index(i)
+        if self._own_loop is None:
+            return self._python_ramp(i, sign, dv, count, move_rad)
+        return self._own_loop.ramp(i, sign, float(dv), count, float(move_rad)) or None
+
+    def _python_ramp(self, i: int, sign: int, dv: float, count: int, move: float) -> int | None:
+        """`ramp_until_moved`'s Python reference (the compiled loop's must equal it)."""
+        if sign not in (1, -1) or count < 0:
+            raise ValueError(f"need sign +1 or -1 and count >= 0, got {(sign, count)}")
+        volts = [0.0, 0.0, 0.0]
+        drive, step, angle = self.set_armature_voltages, self.step, self.joint_angle
+        q0 = angle(i)
+        for s in range(1, count + 1):
+            volts[i] = sign * s * dv
+            drive(*volts)
+            step()
+            if abs(angle(i) - q0) > move:
+                return s
+        return None
+
+    def record_pot(self, i: int, t: np.ndarray, y: np.ndarray, t0: float, stop_v: float) -> int:
+        """Step one timestep at a time recording DC joint ``i``'s pot (§5.2's step test).
+
+        After timestep ``s`` (1, 2, ...) ``t[s]`` is `time` less ``t0`` and ``y[s]`` the
+        `pot_voltage`, until ``y[s]`` passes ``stop_v`` (in its sign's direction) or fills
+        ``y``. Compiled (docs/decisions.md#compiled-bench-drives), or `step`, `time` and
+        `pot_voltage` one by one with ``TASROBOT_SERVO=python``: the same bits.
+
+        Parameters
+        ----------
+        i
+            0 body, 1 shoulder, 2 elbow.
+        t, y
+            float64 arrays of the same length n + 1 (s since ``t0``, V), written from 1.
+        t0
+            The record's time origin (s).
+        stop_v
+            The pot bound (V, signed).
+
+        Returns
+        -------
+        int
+            The last sample's index (n when the bound was not passed).
+        """
+        _check_dc_index(i)
+        if t.shape != y.shape or t.ndim != 1 or t.size < 1:
+            raise ValueError(f"t and y need one equal length, got {t.shape} and {y.shape}")
+        sign, limit = float(np.sign(stop_v)), float(abs(stop_v))
+        if self._own_loop is None:
+            return self._python_record(i, t, y, t0, sign, limit)
+        n, time = self._own_loop.record(
+            i, t, y, float(t0), self.time, self.dt, sign, limit, y.size - 1
+        )
+        if time != self.time:
+            raise RuntimeError(f"the record's clock {time!r} parted from MuJoCo's {self.time!r}")
+        return n
+
+    def _python_record(
+        self, i: int, t: np.ndarray, y: np.ndarray, t0: float, sign: float, limit: float
+    ) -> int:
+        """`record_pot`'s Python reference (the compiled loop's must equal it)."""
+        step, pot = self.step, self.pot_voltage
+        n = y.size - 1
+        for s in range(1, n + 1):
+            step()
+            t[s] = self.time - t0
+            v = y[s] = pot(i)
+            if v * sign > limit:
+                return s
+        return n
 
     def step_servo(
         self,

@@ -1,5 +1,6 @@
 """The calibration's bench figures (tasrobot/bench/calibration.py)."""
 
+import numpy as np
 import pytest
 
 from calibration import check
@@ -83,13 +84,16 @@ def test_a_timed_call_stamps_its_run_and_unwraps_a_stamped_argument():
 
 def test_simulated_time_counts_advances_and_bare_steps_once_and_is_removed_after():
     """`_SimulatedTime`: a twin's advance counts its seconds (the steps inside it not
-    again), an arm stepped alone its steps; the classes are restored after the block."""
+    again), an arm stepped alone its steps, a bench drive its timesteps (a ramp that
+    moves the joint to its timestep, one that does not its whole count); the classes
+    are restored after the block."""
     from calibration import measured
     from tasrobot.bench.calibration import _SimulatedTime
     from twin.arm import Arm
     from twin.system import Twin
 
     advance, step = Twin.advance, Arm.step
+    drives = (Arm.ramp_until_moved, Arm.record_pot)
     with _SimulatedTime() as sim:
         twin = measured.fresh_twin(None)
         twin.advance(0.05)
@@ -98,7 +102,17 @@ def test_simulated_time_counts_advances_and_bare_steps_once_and_is_removed_after
         arm.step(20)
         assert sim.take() == pytest.approx(20 * arm.dt)
         assert sim.take() == 0.0
+        snap = arm.snapshot()
+        moved = arm.ramp_until_moved(0, 1, 0.5, 40, 1e-4)  # the drive's steps, counted
+        assert moved is not None and sim.take() == pytest.approx(moved * arm.dt)
+        arm.restore(snap)  # the clock turned back: the count alone
+        assert arm.ramp_until_moved(0, 1, 1e-6, 7, 1.0) is None
+        assert sim.take() == pytest.approx(7 * arm.dt)
+        t, y = np.zeros(12), np.zeros(12)
+        assert arm.record_pot(0, t, y, arm.time, 100.0) == 11
+        assert sim.take() == pytest.approx(11 * arm.dt)
     assert Twin.advance is advance and Arm.step is step
+    assert (Arm.ramp_until_moved, Arm.record_pot) == drives
 
 
 def test_bare_stepping_costs_some_cpu_per_simulated_second():

@@ -293,8 +293,9 @@ def check_timeline(joints: tuple[str, ...] | None = None, workers: int = 2) -> d
 
 class _SimulatedTime:
     """Simulated seconds the twins and arms of this process run while it is active: each
-    `twin.system.Twin.advance`'s seconds with each `twin.arm.Arm.step` made outside one
-    (an experiment that drives the bare arm) at the arm's timestep, or, where more, the
+    `twin.system.Twin.advance`'s seconds with each `twin.arm.Arm.step`,
+    `twin.arm.Arm.ramp_until_moved` and `twin.arm.Arm.record_pot` made outside one (an
+    experiment that drives the bare arm) at the arm's timestep, or, where more, the
     clocks of the arms made meanwhile (a compiled host loop steps its arm itself; a reset
     turns a clock back, so each count alone is a lower bound). Installed on the classes
     for the block, removed after it; :meth:`take` reads the count and starts the next."""
@@ -312,8 +313,9 @@ class _SimulatedTime:
         from twin.arm import Arm
         from twin.system import Twin
 
-        self._saved = (Twin.advance, Arm.step, Arm.__init__)
-        advance, step, init, clock = *self._saved, self
+        self._saved = (Twin.advance, Arm.step, Arm.__init__, Arm.ramp_until_moved, Arm.record_pot)
+        advance, step, init, ramp, record = self._saved
+        clock = self
 
         def counted_advance(twin, seconds) -> None:
             clock._counted += float(seconds)
@@ -332,14 +334,36 @@ class _SimulatedTime:
             init(arm, *args, **kwargs)
             clock._arms.append(arm)
 
+        def counted_ramp(arm, i, sign, dv, count, move_rad):
+            clock._depth += 1  # its steps on the Python reference are counted here
+            try:
+                s = ramp(arm, i, sign, dv, count, move_rad)
+            finally:
+                clock._depth -= 1
+            if clock._depth == 0:
+                clock._counted += (count if s is None else s) * arm.dt
+            return s
+
+        def counted_record(arm, *args):
+            clock._depth += 1
+            try:
+                n = record(arm, *args)
+            finally:
+                clock._depth -= 1
+            if clock._depth == 0:
+                clock._counted += n * arm.dt
+            return n
+
         Twin.advance, Arm.step, Arm.__init__ = counted_advance, counted_step, listed_init
+        Arm.ramp_until_moved, Arm.record_pot = counted_ramp, counted_record
         return self
 
     def __exit__(self, *exc) -> None:
         from twin.arm import Arm
         from twin.system import Twin
 
-        Twin.advance, Arm.step, Arm.__init__ = self._saved
+        Twin.advance, Arm.step, Arm.__init__, *drives = self._saved
+        Arm.ramp_until_moved, Arm.record_pot = drives
 
 
 @dataclass(frozen=True)

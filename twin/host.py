@@ -192,12 +192,14 @@ class Host:
         seconds
             Time to pass (s), finite and >= 0.
         """
-        if (
-            isinstance(seconds, bool)
-            or not isinstance(seconds, numbers.Real)
-            or not (math.isfinite(seconds) and seconds >= 0)
-        ):
-            raise ValueError(f"seconds must be a finite number >= 0, got {seconds!r}")
+        # a float in range takes no type checks: the step tests' polls wait this way
+        if type(seconds) is not float or not 0.0 <= seconds < math.inf:
+            if (
+                isinstance(seconds, bool)
+                or not isinstance(seconds, numbers.Real)
+                or not (math.isfinite(seconds) and seconds >= 0)
+            ):
+                raise ValueError(f"seconds must be a finite number >= 0, got {seconds!r}")
         self._twin.advance(seconds)
 
     # --- hazards ----------------------------------------------------------------------
@@ -490,7 +492,8 @@ class Host:
         int
             Samples taken.
         """
-        abort = _check_int("abort", abort, 0, 1)
+        if type(abort) is not int or not 0 <= abort <= 1:  # a plain 0 or 1 is as checked
+            abort = _check_int("abort", abort, 0, 1)
         if abort:
             self._lab.abort_ad_sweep()
         count = self._lab.ad_sweep_count()

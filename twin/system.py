@@ -477,14 +477,14 @@ class Twin:
 
     def _trace_row(self) -> list[float]:
         arm = self.arm
-        row = [float(x) for x in arm.data.qpos]
-        analog = self.unit.analog
+        row = arm.data.qpos.tolist()  # the same doubles as float() of each
+        channels = self.unit.analog.channels
         refs = self.unit.interface.dac_volts
-        for i in range(3):
-            row += [refs[i], arm.pot_voltage(i), analog.channels[i].armature_v]
-        row += [arm.gripper_voltage, arm.gripper_pot_voltage()]
-        row += [float(r) for r in self.unit.interface.registers]
-        row += [float(c) for c in self.unit.digital.counters]
+        for i, pot in enumerate(arm.dc_pot_voltages()):
+            row += (refs[i], pot, channels[i].armature_v)
+        row += (arm.gripper_voltage, arm.gripper_pot_voltage())
+        row += map(float, self.unit.interface.registers)
+        row += map(float, self.unit.digital.counters)
         row.append(float(arm.string_tension))
         return row
 

@@ -440,12 +440,18 @@ static __attribute__((noinline)) void record_steps(const Loop *L, Channel *ch, W
     wk->damaged = damaged;
 }
 
-static int get_joint(PyObject *arg, Py_ssize_t *j) {
-    *j = PyNumber_AsSsize_t(arg, PyExc_OverflowError);
-    if (*j == -1 && PyErr_Occurred()) return -1;
-    if (*j < 0 || *j > 2) {
+/* A drive call's argument count and its joint (the first argument) into r->j. */
+static int start_drive(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t n, const char *usage,
+                       Drive *r) {
+    if (nargs != n) {
+        PyErr_Format(PyExc_TypeError, "%s takes %zd arguments, got %zd", usage, n, nargs);
+        return -1;
+    }
+    r->j = PyNumber_AsSsize_t(args[0], PyExc_OverflowError);
+    if (r->j == -1 && PyErr_Occurred()) return -1;
+    if (r->j < 0 || r->j > 2) {
         PyErr_Format(PyExc_ValueError, "i must be 0 (body), 1 (shoulder) or 2 (elbow), got %zd",
-                     *j);
+                     r->j);
         return -1;
     }
     return 0;
@@ -455,11 +461,7 @@ static int get_joint(PyObject *arg, Py_ssize_t *j) {
 static PyObject *Loop_ramp(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Drive r;
     Work wk;
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "ramp(i, sign, dv, count, move) takes five numbers");
-        return NULL;
-    }
-    if (get_joint(args[0], &r.j)) return NULL;
+    if (start_drive(args, nargs, 5, "ramp(i, sign, dv, count, move)", &r)) return NULL;
     r.sign = PyLong_AsLong(args[1]);
     r.dv = PyFloat_AsDouble(args[2]);
     r.count = PyLong_AsLong(args[3]);
@@ -495,12 +497,8 @@ static PyObject *Loop_record(Loop *L, PyObject *const *args, Py_ssize_t nargs) {
     Drive r;
     Work wk;
     Py_buffer tv, yv;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError,
-                        "record(i, t, y, t0, time, dt, direction, bound, count) takes nine");
+    if (start_drive(args, nargs, 9, "record(i, t, y, t0, time, dt, direction, bound, count)", &r))
         return NULL;
-    }
-    if (get_joint(args[0], &r.j)) return NULL;
     r.t0 = PyFloat_AsDouble(args[3]);
     r.time = PyFloat_AsDouble(args[4]);
     r.dt = PyFloat_AsDouble(args[5]);

@@ -83,8 +83,10 @@ Twin-side additions to the MJCF (the one place; everything else is native MJCF):
    at every `reset` and carried by snapshots (docs/thesis-errata.md#drive-offset).
 
 `Arm.step` and `Arm.set_armature_voltages` run in C (the arm's own
-`twin._servo_loop.Loop`, docs/decisions.md#compiled-arm-step); their Python reference,
-the same bits, is selected by ``TASROBOT_SERVO=python`` when the arm is made.
+`twin._servo_loop.Loop`, docs/decisions.md#compiled-arm-step), as do the bench's
+timestep-by-timestep drives `Arm.ramp_until_moved` and `Arm.record_pot`
+(docs/decisions.md#compiled-bench-drives); their Python reference, the same bits, is
+selected by ``TASROBOT_SERVO=python`` when the arm is made.
 
 Decisions (see models/README.md for the evidence):
     * Wrist angles are stepper codes × 0.6° from code 0 at the lower stop; pitch spans codes

@@ -5,7 +5,7 @@ For each DC joint, the §4.7 identification at the thesis's settings
 4095 / 3133 / 1426 samples, the 1843-code output limit) on a twin of the given MJCF, then
 SYSID3's recursive least squares (θ0 = 0, P0 = 100·I) and the two refinements of its
 estimate: §4.7's steepest descent on the output error (:func:`steepest_descent`) and the
-output-error optimum (:func:`identification.workflow.estimate`). What §4.7 reports, and
+output-error optimum (:func:`identification.estimation.estimate`). What §4.7 reports, and
 what is measured here:
 
 * the RLS model converts by Appendix C into eq. 5.1-1's form with real T3, T4: its two
@@ -55,9 +55,9 @@ import thesis
 from calibration.figure import Figure, Weights
 from calibration.measured import identification_record
 from identification import arx, d2c, validate
+from identification.estimation import estimate
 from identification.experiment import DEFAULT_OUTPUT_LIMIT_CODE
 from identification.prbs import PERIOD, prbs_codes
-from identification.workflow import estimate
 from records import Record
 from twin.labmaster import CODES_PER_VOLT
 
@@ -126,15 +126,16 @@ class _OutputCost:
         n = self.n = 3
         if x.size <= n:
             raise ValueError(f"too few samples: {x.size} given, more than {n} needed")
-        self.x0, self.y0, self.x, self.y = x[:n], y[:n], x[n:], y[n:]
+        # The record's first samples newest first, as record_state reads them, read once.
+        self.xr, self.yr = x[n - 1 :: -1].tolist(), y[n - 1 :: -1].tolist()
+        self.x, self.y = x[n:], y[n:]
         self.err = np.zeros_like(y)
 
     def __call__(self, theta: np.ndarray) -> float:
         b1, b2, b3, a1, a2, a3 = theta.tolist()
-        num = np.array((0.0, b1, b2, b3))
-        den = np.array((1.0, -a1, -a2, -a3))
-        zi = validate.record_state(num, den, self.x0, self.y0)
-        sim, _ = validate.filter_from(num, den, self.x, zi)
+        b, a = [0.0, b1, b2, b3], [1.0, -a1, -a2, -a3]
+        zi = validate.state_from_floats(b, a, self.xr, self.yr)
+        sim, _ = validate.filter_floats(np.array(b), np.array(a), self.x, zi)
         np.subtract(self.y, sim, out=self.err[self.n :])
         cost = float(self.err.dot(self.err))
         return cost if math.isfinite(cost) else math.inf
@@ -210,7 +211,8 @@ def _line_search(
 def _appendix_c_form(model: arx.ArxModel) -> d2c.ThesisForm | None:
     """Eq. 5.1-1 of the model by Appendix C with the integrator made exact, or None."""
     try:
-        form = d2c.thesis_form(d2c.appendix_c(model.tf(), integrator=True))
+        num, den = model.filter_coefficients()
+        form = d2c.thesis_form_of(*d2c.appendix_c_coefficients(num, den, model.dt, integrator=True))
     except ValueError:
         return None
     return form if form.T3 is not None else None

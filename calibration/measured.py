@@ -213,8 +213,10 @@ def identification_record(model_path: Path | None, joint: str):
 
 def identification_record_figures(record) -> list[Figure]:
     """Eqs 4.7-5's T3 and T4 of one joint's `identification_record`, as the project's §4.7
-    identification analyses it (`identification.workflow.analyse_record` at the thesis's
-    settings, the analysis of `identification.workflow.identify_joint`).
+    identification reports them: the reported model's form
+    (`identification.estimation.reported_form`, the ``form`` of
+    `identification.workflow.analyse_record` at its defaults, the analysis of
+    `identification.workflow.identify_joint`), without the checks reported beside it.
 
     Parameters
     ----------
@@ -226,11 +228,10 @@ def identification_record_figures(record) -> list[Figure]:
     list of Figure
         T3 and T4 (s).
     """
-    from identification.experiment import thesis_settings
-    from identification.workflow import analyse_record
+    from identification.estimation import reported_form
 
     joint, plant = record.joint, thesis.PLANTS[record.joint]
-    form = analyse_record(record, settings=thesis_settings(joint), step_test=False).form
+    form = reported_form(record)
     out = []
     for name, th, tw in (("T3", plant.t3_s, form.T3), ("T4", plant.t4_s, form.T4)):
         value = math.nan if tw is None else float(tw)

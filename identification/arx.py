@@ -35,12 +35,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 
 from records import Record
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = [
     "ArxModel",
@@ -99,7 +101,14 @@ class ArxModel(Record):
         return num, den
 
     def tf(self) -> control.TransferFunction:
-        """The model as a discrete ``control.TransferFunction`` (positive powers of z)."""
+        """The model as a discrete ``control.TransferFunction`` (positive powers of z).
+
+        python-control is imported here, where a transfer function is made: the
+        identification's own arithmetic runs on :meth:`filter_coefficients`
+        (docs/decisions.md#control-where-a-model-leaves).
+        """
+        import control
+
         num, den = self.filter_coefficients()
         # Multiplying by z**n turns the z⁻¹ coefficients into descending powers of z.
         return control.tf(num, den, self.dt)

@@ -27,28 +27,40 @@ an exact pole at ``s = 0`` and :func:`thesis_form` gives eq. 5.1-1,
 with the correction ``D = K(a² − b − aσ)/(b² w)``: the printed
 ``D = K(a − b − σ)/(b² w)`` does not reproduce an exact ZOH discretisation, the
 corrected one does to ~1e-15 (tested against ``control.sample_system``).
+
+Each conversion is computed on coefficient arrays (:func:`zoh_inverse`,
+:func:`appendix_c_coefficients`, :func:`thesis_form_of`); :func:`d2c`, :func:`appendix_c`
+and :func:`thesis_form` are the same arithmetic on ``control.TransferFunction`` s in and
+out, python-control imported where one is made or read
+(docs/decisions.md#control-where-a-model-leaves).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
 
 from records import Record
 
+if TYPE_CHECKING:
+    import control
+
 __all__ = [
     "ThesisForm",
     "check_integrator_pole",
     "d2c",
+    "zoh_inverse",
     "appendix_c",
+    "appendix_c_coefficients",
     "appendix_c_case1",
     "appendix_c_case2",
     "appendix_c_case3",
     "appendix_c_case4",
     "thesis_form",
+    "thesis_form_of",
     "snap_integrator",
     "eq_4_3_4",
 ]
@@ -79,16 +91,31 @@ class ThesisForm(Record):
         return f"{num} / (s (s^2/{self.wn:.5g}^2 + 2*{self.zeta:.4g} s/{self.wn:.5g} + 1))"
 
 
+def _tf(num: np.ndarray, den: np.ndarray, *dt: float) -> control.TransferFunction:
+    """``control.tf(num, den, *dt)``: python-control imported where a model is made."""
+    import control
+
+    return control.tf(num, den, *dt)
+
+
 def _coeffs(g: control.TransferFunction) -> tuple[np.ndarray, np.ndarray, float]:
+    """A discrete SISO transfer function's :func:`_normalised` coefficients and dt."""
+    import control
+
     if not isinstance(g, control.TransferFunction):
         raise ValueError("the model must be a control.TransferFunction")
     if g.ninputs != 1 or g.noutputs != 1:
         raise ValueError("the model must be single-input single-output")
-    dt = g.dt
+    return _normalised(g.num[0][0], g.den[0][0], g.dt)
+
+
+def _normalised(num, den, dt) -> tuple[np.ndarray, np.ndarray, float]:
+    """Discrete coefficients (highest power first) checked, leading zeros trimmed and
+    scaled to a monic denominator, and the sampling time (s)."""
     if dt is None or dt is True or dt is False or not float(dt) > 0:
         raise ValueError(f"the model must be discrete with a sampling time dt > 0, got {dt!r}")
-    num = np.atleast_1d(np.asarray(g.num[0][0], dtype=float))
-    den = np.atleast_1d(np.asarray(g.den[0][0], dtype=float))
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.atleast_1d(np.asarray(den, dtype=float))
     num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
     den = np.trim_zeros(den, "f")
     if den.size == 0:
@@ -140,12 +167,42 @@ def d2c(g: control.TransferFunction, *, integrator: bool = False) -> control.Tra
     control.TransferFunction
         Continuous model (``dt = 0``), numerator and denominator highest power first.
     """
-    num, den, dt = _coeffs(g)
+    return _tf(*_zoh_inverse(*_coeffs(g), integrator))
+
+
+def zoh_inverse(
+    num: np.ndarray, den: np.ndarray, dt: float, *, integrator: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`d2c` on coefficients: the continuous model's numerator and denominator.
+
+    Parameters
+    ----------
+    num, den
+        The discrete model's coefficients, highest power of z first (an ARX model's
+        ``filter_coefficients()``: the same arrays in powers of z⁻¹).
+    dt
+        Sampling time, s (> 0).
+    integrator
+        As :func:`d2c`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Numerator and denominator in descending powers of s (s in 1/s): the coefficients
+        of the transfer function :func:`d2c` returns for ``control.tf(num, den, dt)``.
+    """
+    return _zoh_inverse(*_normalised(num, den, dt), integrator)
+
+
+def _zoh_inverse(
+    num: np.ndarray, den: np.ndarray, dt: float, integrator: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The matrix-logarithm pre-image of :func:`_normalised` coefficients."""
     if integrator:
         den = snap_integrator(den)
     n = den.size - 1
     if n == 0:
-        return control.tf(num / den[0], [1.0])
+        return num / den[0], np.array([1.0])
     _check_pre_image(np.roots(den))
     num_full = np.concatenate([np.zeros(n + 1 - num.size), num])
     d_term = num_full[0]
@@ -175,7 +232,7 @@ def d2c(g: control.TransferFunction, *, integrator: bool = False) -> control.Tra
     if integrator:
         den_c[-1] = 0.0
     num_c[0] = d_term  # exact: the leading coefficients of the two monic polys cancel
-    return control.tf(_trim_negligible(num_c, np.pi / dt), den_c)
+    return _trim(_trim_negligible(num_c, np.pi / dt)), _trim(den_c)
 
 
 def _trim(num: np.ndarray) -> np.ndarray:
@@ -202,8 +259,10 @@ def _trim_negligible(num: np.ndarray, omega: float, rel: float = 1e-10) -> np.nd
     return num[start:]
 
 
-def _third_order(g: control.TransferFunction) -> tuple[np.ndarray, np.ndarray, float]:
-    num, den, dt = _coeffs(g)
+def _third_order(
+    num: np.ndarray, den: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """C-1's B1, B2, B3, the monic denominator and dt of :func:`_normalised` coefficients."""
     if den.size != 4:
         raise ValueError(f"Appendix C needs a third-order denominator, got order {den.size - 1}")
     num = np.concatenate([np.zeros(4 - num.size), num])
@@ -212,14 +271,20 @@ def _third_order(g: control.TransferFunction) -> tuple[np.ndarray, np.ndarray, f
     return num[1:], den, dt
 
 
-def _result(b2: float, b1: float, b0: float, den: np.ndarray) -> control.TransferFunction:
-    return control.tf(_trim(np.array([b2, b1, b0], dtype=float)), den)
+def _result(b2: float, b1: float, b0: float, den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A case's ``b2 s² + b1 s + b0`` (leading zeros trimmed) and its denominator."""
+    return _trim(np.array([b2, b1, b0], dtype=float)), den
 
 
 def appendix_c_case1(
     b: np.ndarray, c1: float, c2: float, c3: float, dt: float
 ) -> control.TransferFunction:
     """Case 1 (C-2..C-5): three distinct real poles, none at 1."""
+    return _tf(*_case1(b, c1, c2, c3, dt))
+
+
+def _case1(b, c1: float, c2: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`appendix_c_case1`'s numerator and denominator."""
     b1_, b2_, b3_ = b
     cs = (c1, c2, c3)
     f0 = (b1_ + b2_ + b3_) / ((1 - c1) * (1 - c2) * (1 - c3))
@@ -237,6 +302,11 @@ def appendix_c_case1(
 
 def appendix_c_case2(b: np.ndarray, c2: float, c3: float, dt: float) -> control.TransferFunction:
     """Case 2 (C-6..C-9): one pole at 1 (an integrator) and two real poles."""
+    return _tf(*_case2(b, c2, c3, dt))
+
+
+def _case2(b, c2: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`appendix_c_case2`'s numerator and denominator."""
     b1_, b2_, b3_ = b
     f1 = (b1_ + b2_ + b3_) / ((1 - c2) * (1 - c3))
     f2 = (b1_ * c2**2 + b2_ * c2 + b3_) / ((c2 - 1) ** 2 * (c2 - c3))
@@ -260,6 +330,11 @@ def appendix_c_case3(
     b: np.ndarray, c1q: float, c2q: float, c3: float, dt: float
 ) -> control.TransferFunction:
     """Case 3 (C-10..C-14): a complex pair (factor z² − C1 z + C2) and a real pole C3 ≠ 1."""
+    return _tf(*_case3(b, c1q, c2q, c3, dt))
+
+
+def _case3(b, c1q: float, c2q: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`appendix_c_case3`'s numerator and denominator."""
     b1_, b2_, b3_ = b
     f0 = (b1_ + b2_ + b3_) / ((1 - c3) * (1 - c1q + c2q))
     f1 = (b1_ * c3**2 + b2_ * c3 + b3_) / ((c3 - 1) * (c3**2 - c1q * c3 + c2q))
@@ -278,6 +353,11 @@ def appendix_c_case3(
 
 def appendix_c_case4(b: np.ndarray, c1q: float, c2q: float, dt: float) -> control.TransferFunction:
     """Case 4 (C-15..C-18): a complex pair and a pole at 1 (as printed)."""
+    return _tf(*_case4(b, c1q, c2q, dt))
+
+
+def _case4(b, c1q: float, c2q: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`appendix_c_case4`'s numerator and denominator."""
     b1_, b2_, b3_ = b
     d = 1 - c1q + c2q
     f1 = (b1_ + b2_ + b3_) / d
@@ -302,7 +382,36 @@ def appendix_c(
     nearest 1 taken as 1); case 1 or 3 otherwise. Poles on the negative real axis or at 0,
     and repeated real poles (which none of the four cases covers), raise ValueError.
     """
-    b, den, dt = _third_order(g)
+    return _tf(*_appendix_c(*_third_order(*_coeffs(g)), integrator))
+
+
+def appendix_c_coefficients(
+    num: np.ndarray, den: np.ndarray, dt: float, *, integrator: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`appendix_c` on coefficients: the continuous model's numerator and denominator.
+
+    Parameters
+    ----------
+    num, den
+        The discrete model's coefficients, highest power of z first (as :func:`zoh_inverse`).
+    dt
+        Sampling time, s (> 0).
+    integrator
+        As :func:`appendix_c`.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Numerator and denominator in descending powers of s (s in 1/s): the coefficients
+        of the transfer function :func:`appendix_c` returns for ``control.tf(num, den, dt)``.
+    """
+    return _appendix_c(*_third_order(*_normalised(num, den, dt)), integrator)
+
+
+def _appendix_c(
+    b: np.ndarray, den: np.ndarray, dt: float, integrator: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The case of C-1's ``b`` over ``den`` its poles call for (:func:`appendix_c`)."""
     if integrator:
         den = snap_integrator(den)
     poles = np.roots(den)
@@ -315,17 +424,17 @@ def appendix_c(
             rest = c[~unit]
             if rest.size != 2 or np.isclose(rest[0], rest[1], rtol=1e-9):
                 raise ValueError("Appendix C needs distinct poles (repeated poles found)")
-            return appendix_c_case2(b, rest[0], rest[1], dt)
+            return _case2(b, rest[0], rest[1], dt)
         if len(set(np.round(c, 12))) < 3:
             raise ValueError("Appendix C needs distinct poles (repeated poles found)")
-        return appendix_c_case1(b, *c, dt)
+        return _case1(b, *c, dt)
     pair = poles[~real]
     c3 = float(poles[real][0].real)
     c1q = float(2 * pair[0].real)
     c2q = float(abs(pair[0]) ** 2)
     if np.isclose(c3, 1.0, rtol=0.0, atol=1e-12):
-        return appendix_c_case4(b, c1q, c2q, dt)
-    return appendix_c_case3(b, c1q, c2q, c3, dt)
+        return _case4(b, c1q, c2q, dt)
+    return _case3(b, c1q, c2q, c3, dt)
 
 
 def thesis_form(g: control.TransferFunction, *, zero_tol: float = 1e-9) -> ThesisForm:
@@ -334,10 +443,31 @@ def thesis_form(g: control.TransferFunction, *, zero_tol: float = 1e-9) -> Thesi
     Raises ValueError if the model is not third order with exactly one integrator
     (a denominator constant term below ``zero_tol`` times its largest coefficient).
     """
+    import control
+
     if not isinstance(g, control.TransferFunction) or not control.isctime(g, strict=True):
         raise ValueError("thesis_form needs a continuous control.TransferFunction")
-    num = np.trim_zeros(np.asarray(g.num[0][0], dtype=float), "f")
-    den = np.trim_zeros(np.asarray(g.den[0][0], dtype=float), "f")
+    return thesis_form_of(g.num[0][0], g.den[0][0], zero_tol=zero_tol)
+
+
+def thesis_form_of(num: np.ndarray, den: np.ndarray, *, zero_tol: float = 1e-9) -> ThesisForm:
+    """:func:`thesis_form` on coefficients (those :func:`zoh_inverse` returns).
+
+    Parameters
+    ----------
+    num, den
+        A continuous model's numerator and denominator, descending powers of s (s in 1/s).
+    zero_tol
+        As :func:`thesis_form`.
+
+    Returns
+    -------
+    ThesisForm
+        Eq. 5.1-1's k (output per input per second), b2 (s²), b1 (s), T3, T4 (s) or wn
+        (rad/s) and ζ.
+    """
+    num = np.trim_zeros(np.asarray(num, dtype=float), "f")
+    den = np.trim_zeros(np.asarray(den, dtype=float), "f")
     if den.size != 4 or num.size > 3 or num.size == 0:
         raise ValueError(
             "thesis_form needs a third-order denominator and a numerator of degree <= 2"

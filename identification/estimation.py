@@ -8,15 +8,19 @@ thesis's own class ``k/(s(T3 s+1)(T4 s+1))`` (:func:`reported_fit`) → its ZOH 
 with the pole next to z = 1 taken as an exact integrator (:mod:`identification.d2c`,
 App. C case 2, eq. 5.1-1), and beside it the same class fitted on the position output
 error of eq. 4.7-4. Why the reported model is the structured fit of the increments is
-:mod:`identification.workflow`'s decision.
+:mod:`identification.workflow`'s decision. :func:`reported_form` is the reported model's
+form alone, for a caller that wants nothing beside it (the calibration's T3, T4).
+
+The conversions run on coefficients (:func:`identification.d2c.zoh_inverse`); a
+``control.TransferFunction`` is made only where one is returned
+(docs/decisions.md#control-where-a-model-leaves).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 
 from identification import arx, d2c
@@ -28,6 +32,9 @@ from identification.refinement import (
 )
 from identification.validate import Validation, validate
 
+if TYPE_CHECKING:
+    import control
+
 __all__ = [
     "MIN_SAMPLES",
     "Estimate",
@@ -35,6 +42,7 @@ __all__ = [
     "estimate",
     "fit_models",
     "reported_fit",
+    "reported_form",
     "conversion_note",
     "thesis_form_or_error",
     "start_guess",
@@ -152,8 +160,8 @@ def fit_models(
     arx_form, arx_error = thesis_form_or_error(arx_oe.model)
     rls_form, rls_error = thesis_form_or_error(rls.model)
     dt = record.sample_interval_s
-    reported, continuous = reported_fit(x, y, dt, arx_oe.model, rls.model, coulomb)
-    form = d2c.thesis_form(continuous)
+    reported, num, den = _reported(x, y, dt, arx_oe.model, rls.model, coulomb)
+    form = d2c.thesis_form_of(num, den)
     # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
     # reported model: how far the accumulated drift pulls the T3/T4 split.
     start = (form.k, form.T3, form.T4) if form.T3 is not None else (1.0, dt / 4, dt)
@@ -168,7 +176,7 @@ def fit_models(
         rls_form=rls_form,
         rls_conversion_error=rls_error,
         refinement=reported,
-        continuous=continuous,
+        continuous=_continuous(num, den),
         validation=validate(reported.model, x, y),
         form=form,
         position_refinement=position,
@@ -177,6 +185,35 @@ def fit_models(
             reported, position, position_form, arx_oe, arx_form, arx_error
         ),
     )
+
+
+def reported_form(
+    record: ExperimentRecord, *, window: float = 1.0, p0: float = 100.0, coulomb: bool = False
+) -> d2c.ThesisForm:
+    """The reported model's thesis form: :func:`fit_models`'s ``form`` of the same record
+    and options, by the same steps, without the fits and checks reported beside it.
+
+    Parameters
+    ----------
+    record : ExperimentRecord
+        The experiment.
+    window, p0 : float
+        As :func:`estimate`.
+    coulomb : bool
+        As :func:`fit_models`.
+
+    Returns
+    -------
+    ThesisForm
+        Eq. 5.1-1 of the reported model (k in output codes per input code per second,
+        T3, T4 in s).
+    """
+    rls, arx_oe = estimate(record, window=window, p0=p0)
+    x = record.input_codes.astype(float)
+    y = record.output_codes.astype(float)
+    dt = record.sample_interval_s
+    _, num, den = _reported(x, y, dt, arx_oe.model, rls.model, coulomb)
+    return d2c.thesis_form_of(num, den)
 
 
 def reported_fit(
@@ -207,6 +244,19 @@ def reported_fit(
         The fit with the best increment fit among those with a real ZOH pre-image, and
         that pre-image (with an exact integrator).
     """
+    fit, num, den = _reported(x, y, dt, arx_model, rls_model, coulomb)
+    return fit, _continuous(num, den)
+
+
+def _reported(
+    x: np.ndarray,
+    y: np.ndarray,
+    dt: float,
+    arx_model: arx.ArxModel,
+    rls_model: arx.ArxModel,
+    coulomb: bool,
+) -> tuple[OutputErrorRefinement, np.ndarray, np.ndarray]:
+    """:func:`reported_fit` with its pre-image as numerator and denominator (s)."""
     starts = {start_guess(arx_model), start_guess(rls_model), (1.0, dt / 4.0, dt)}
     fits = [
         refine_integrator_model(
@@ -215,16 +265,29 @@ def reported_fit(
         for st in starts
     ]
     # A start can run a time constant to ~0 (a pole at z = 0, no ZOH pre-image): such
-    # fits are dropped; the generic start always leaves at least one candidate in practice.
-    usable = []
-    for fit in fits:
+    # fits are passed over; the generic start always leaves at least one candidate in
+    # practice. From the best increment fit down (equal fits in the starts' order), the
+    # first that converts is the best of those that do: the others need no conversion.
+    for fit in sorted(fits, key=_best_fit_first):
         try:
-            usable.append((fit, d2c.d2c(fit.model.tf(), integrator=True)))
+            return (fit, *d2c.zoh_inverse(*fit.model.filter_coefficients(), dt, integrator=True))
         except ValueError:
             continue
-    if not usable:
-        raise ValueError("no structured output-error fit has a real ZOH pre-image")
-    return max(usable, key=lambda fc: fc[0].increment_fit_percent)
+    raise ValueError("no structured output-error fit has a real ZOH pre-image")
+
+
+def _best_fit_first(fit: OutputErrorRefinement) -> float:
+    """The sort key putting the best increment fit first (a NaN fit last)."""
+    value = fit.increment_fit_percent
+    return -value if value == value else np.inf
+
+
+def _continuous(num: np.ndarray, den: np.ndarray) -> control.TransferFunction:
+    """The continuous model of :func:`identification.d2c.zoh_inverse`'s coefficients, as
+    :func:`identification.d2c.d2c` returns it."""
+    import control
+
+    return control.tf(num, den)
 
 
 def conversion_note(
@@ -284,7 +347,8 @@ def thesis_form_or_error(model: arx.ArxModel) -> tuple[d2c.ThesisForm | None, st
         ``(form, None)``, or ``(None, reason)`` when the model has no usable pre-image.
     """
     try:
-        return d2c.thesis_form(d2c.d2c(model.tf(), integrator=True)), None
+        pre_image = d2c.zoh_inverse(*model.filter_coefficients(), model.dt, integrator=True)
+        return d2c.thesis_form_of(*pre_image), None
     except ValueError as exc:
         return None, str(exc)
 

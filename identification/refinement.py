@@ -144,7 +144,11 @@ def refine_output_error(
 
 def _bounded(err: np.ndarray, big: float) -> np.ndarray:
     """``err`` with non-finite values and magnitudes beyond ``big`` replaced by ``±big``: an
-    unstable trial model costs much but keeps the least-squares solver's arithmetic finite."""
+    unstable trial model costs much but keeps the least-squares solver's arithmetic finite.
+    A vector already within ±big (no NaN passes the test) is returned as it is: what the
+    replacement would return, without its copies."""
+    if err.size and np.abs(err).max() <= big:
+        return err
     return np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
 
 

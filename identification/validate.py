@@ -19,7 +19,9 @@
 * :func:`record_state` and :func:`filter_from` — the simulation's filter state from the
   record's first samples and the filter run from it: ``scipy.signal.lfiltic`` and
   ``lfilter``'s arithmetic, bit for bit, without their per-call array handling (a
-  refinement simulates the record thousands of times; docs/decisions.md#output-error-cost).
+  refinement simulates the record thousands of times; docs/decisions.md#output-error-cost);
+  :func:`state_from_floats` and :func:`filter_floats`, the same without their checks, for
+  a caller whose inputs are of the right kind by construction.
 
 The refinement of a model by its output error is :mod:`identification.refinement`.
 
@@ -49,7 +51,9 @@ __all__ = [
     "Validation",
     "check_initial",
     "record_state",
+    "state_from_floats",
     "filter_from",
+    "filter_floats",
     "simulate",
     "output_error",
     "equation_error",
@@ -97,6 +101,28 @@ def record_state(num: np.ndarray, den: np.ndarray, x0: np.ndarray, y0: np.ndarra
         raise ValueError(f"num, den need n + 1 = {n + 1} values and x0, y0 n = {n} each")
     xr.reverse()
     yr.reverse()
+    return state_from_floats(b, a, xr, yr)
+
+
+def state_from_floats(
+    b: list[float], a: list[float], xr: list[float], yr: list[float]
+) -> np.ndarray:
+    """:func:`record_state`'s sums on inputs already Python floats, unchecked: for a caller
+    that simulates one record many times and reads its first samples once.
+
+    Parameters
+    ----------
+    b, a : list of float
+        The filter's coefficients in powers of z⁻¹ (``a[0] ≠ 0``), ``n + 1`` each.
+    xr, yr : list of float
+        The record's first ``n`` inputs and outputs, newest first.
+
+    Returns
+    -------
+    numpy.ndarray
+        The direct-form II transposed state, ``n`` values, in the units of ``yr``.
+    """
+    n = len(b) - 1
     zi = [0.0] * n
     for m in range(n):
         sb = sa = -0.0
@@ -140,6 +166,27 @@ def filter_from(
         The output (one per input sample) and the final state (``n`` values).
     """
     if _linear_filter is None or not all(map(_is_float_vector, (num, den, x, zi))):
+        return scipy.signal.lfilter(num, den, x, zi=zi)
+    return _linear_filter(num, den, x, -1, zi)
+
+
+def filter_floats(
+    num: np.ndarray, den: np.ndarray, x: np.ndarray, zi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`filter_from` without its checks, for a caller whose four arrays are 1-D
+    float64 by construction (the compiled kernel's call; ``lfilter`` where SciPy has none).
+
+    Parameters
+    ----------
+    num, den, x, zi : numpy.ndarray
+        As :func:`filter_from`, each a 1-D float64 array.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The output (one per input sample) and the final state (``n`` values).
+    """
+    if _linear_filter is None:  # pragma: no cover - a SciPy without the kernel
         return scipy.signal.lfilter(num, den, x, zi=zi)
     return _linear_filter(num, den, x, -1, zi)
 

@@ -9,6 +9,8 @@ plus 1 pp, rise time between 0.8 × and 1.2 × the two tables; −5 V overshoot 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import pytest
 
@@ -91,11 +93,55 @@ def test_ramp_deadspace_and_gravity_figures_on_the_committed_model() -> None:
 
 def test_identification_figures_are_eqs_4_7_5() -> None:
     """T3 and T4 within their 10 % bands, the elbow's T4 too (its former pull against the
-    −5 V overshoot: docs/decisions.md#elbow-t4-pull)."""
-    t3, t4 = measured.identification_figures(None, ("elbow",))
+    −5 V overshoot: docs/decisions.md#elbow-t4-pull), and to the bit the T3, T4 the §4.7
+    identification reports of the same record."""
+    from identification.experiment import thesis_settings
+    from identification.workflow import analyse_record
+
+    record = measured.identification_record(None, "elbow")
+    t3, t4 = measured.identification_record_figures(record)
     assert (t3.key, t4.key) == ("T3.elbow", "T4.elbow") and t3.source == "eqs 4.7-5"
     assert t3.within_band and t4.within_band
     assert t4.twin == pytest.approx(t4.thesis, rel=0.10)
+    form = analyse_record(record, settings=thesis_settings("elbow"), step_test=False).form
+    assert (t3.twin, t4.twin) == (form.T3, form.T4)
+
+
+#: The check's analyses run on a record of the body's linear model, then the workflow
+#: imported; each step prints which of python-control and matplotlib are loaded.
+_ANALYSES_IMPORTS = """
+import sys
+import numpy as np
+from calibration import directional, estimator_checks, measured
+from identification import prbs, refinement, validate
+from identification.record_file import ExperimentRecord
+
+def loaded():
+    print(sorted(m for m in ("control", "matplotlib") if m in sys.modules))
+
+truth = refinement.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)
+x = prbs.prbs_codes(0.5, 400)
+y = np.round(validate.simulate(truth, x.astype(float), initial="zero")).astype(int)
+record = ExperimentRecord("body", x, y, 25000, 2, 0.5, requested_samples=400)
+measured.identification_record_figures(record)
+estimator_checks.record_figures(record)
+directional._simulated_step("body", 5.0)
+loaded()
+import identification.workflow
+loaded()
+"""
+
+
+def test_the_checks_analyses_run_without_python_control() -> None:
+    """A worker's analyses of the check (the T3, T4 figures, the estimator's checks,
+    Table 5.2-3's simulation) load neither python-control nor the matplotlib it pulls
+    (docs/decisions.md#control-where-a-model-leaves); the identification's entry point,
+    whose results carry transfer functions, loads both."""
+    run = subprocess.run(
+        [sys.executable, "-c", _ANALYSES_IMPORTS], capture_output=True, text=True, timeout=300
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.splitlines() == ["[]", "['control', 'matplotlib']"]
 
 
 def test_a_model_text_is_compiled_once_per_process_and_each_twin_gets_its_copy(tmp_path):

@@ -1,5 +1,7 @@
 """ZOH discrete-to-continuous conversion (thesis §4.6, App. C, eqs 4.7-1..5)."""
 
+import re
+
 import control
 import numpy as np
 import pytest
@@ -194,3 +196,58 @@ def test_check_integrator_pole_snaps_only_a_real_pole_near_one():
         check_integrator_pole([1.0, -2.0, 1.01], 0.5)  # z = 1 ± 0.1j
     with pytest.raises(ValueError, match="integrator-tol"):
         check_integrator_pole([1.0, -1.0], 1.5)
+
+
+def _coefficient_models() -> list[tuple[np.ndarray, np.ndarray]]:
+    """Strictly proper third-order G(z) of every pole class the conversions meet: an exact
+    and a near integrator with real poles, complex pairs, a pole on the negative axis."""
+    rng = np.random.default_rng(7)
+    classes = (
+        [1.0, 0.6, 0.3],
+        [0.99995, 0.45, 0.2],
+        [0.999, 0.5 + 0.3j, 0.5 - 0.3j],
+        [1.0, 0.7 + 0.2j, 0.7 - 0.2j],
+        [0.9, 0.5, 0.2],
+        [0.999, 0.5, -0.3],
+    )
+    return [
+        (np.r_[0.0, rng.normal(size=3) * 1e-3], np.real(np.poly(poles)))
+        for poles in classes
+        for _ in range(2)
+    ]
+
+
+def _same_bits(got: np.ndarray, tf_part) -> bool:
+    return np.asarray(got).tobytes() == np.asarray(tf_part, dtype=float).tobytes()
+
+
+@pytest.mark.parametrize("integrator", [False, True])
+def test_the_coefficient_conversions_are_the_transfer_functions_bit_for_bit(integrator):
+    """zoh_inverse / appendix_c_coefficients / thesis_form_of give the very coefficients
+    and form d2c / appendix_c / thesis_form give through python-control, and refuse what
+    they refuse with the same message."""
+    pairs = ((d2c.d2c, d2c.zoh_inverse), (d2c.appendix_c, d2c.appendix_c_coefficients))
+    outcomes = set()
+    for num, den in _coefficient_models():
+        g = control.tf(num, den, T)
+        for on_tf, on_coefficients in pairs:
+            try:
+                ref = on_tf(g, integrator=integrator)
+            except ValueError as exc:
+                with pytest.raises(ValueError, match=re.escape(str(exc))):
+                    on_coefficients(num, den, T, integrator=integrator)
+                outcomes.add("refused")
+                continue
+            got = on_coefficients(num, den, T, integrator=integrator)
+            assert _same_bits(got[0], ref.num[0][0]) and _same_bits(got[1], ref.den[0][0])
+            try:
+                form = d2c.thesis_form(ref)
+            except ValueError as exc:
+                with pytest.raises(ValueError, match=re.escape(str(exc))):
+                    d2c.thesis_form_of(*got)
+                outcomes.add("no form")
+                continue
+            assert d2c.thesis_form_of(*got) == form
+            outcomes.add("form")
+    expected = {"refused", "form"} if integrator else {"refused", "no form", "form"}
+    assert outcomes == expected

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import thesis
-from identification import arx, estimation, prbs, refinement, validate
+from identification import arx, d2c, estimation, prbs, refinement, validate
 from identification.record_file import ExperimentRecord
 
 #: Eq. 4.7-1, the body's model: numerator and poles.
@@ -75,3 +75,75 @@ def test_fit_models_recovers_a_linear_joint_and_reports_progress():
     assert fits.position_refinement.structure == "zoh-integrator"
     assert "reported model: output-error fit" in fits.conversion_note
     assert f"increment fit {fits.refinement.increment_fit_percent:.2f} %" in fits.conversion_note
+
+
+def test_the_reported_form_is_the_fits_form_and_the_conversions_d2cs_bit_for_bit():
+    """reported_form is fit_models's form, and the conversions on coefficients are
+    d2c's of the same models through python-control, to the bit."""
+    rec = _linear_record()
+    fits = estimation.fit_models(
+        rec, window=1.0, p0=100.0, coulomb=False, progress=None, samples=800, total=803
+    )
+    assert estimation.reported_form(rec) == fits.form
+    ref = d2c.d2c(fits.refinement.model.tf(), integrator=True)
+    for part in ("num", "den"):
+        got, want = getattr(fits.continuous, part)[0][0], getattr(ref, part)[0][0]
+        assert np.asarray(got).tobytes() == np.asarray(want).tobytes()
+    assert fits.form == d2c.thesis_form(ref)
+    for model in (fits.rls.model, fits.arx_refinement.model, fits.position_refinement.model):
+        try:
+            want = d2c.thesis_form(d2c.d2c(model.tf(), integrator=True)), None
+        except ValueError as exc:
+            want = None, str(exc)
+        assert estimation.thesis_form_or_error(model) == want
+
+
+def _candidate(model: arx.ArxModel, percent: float) -> refinement.OutputErrorRefinement:
+    """A structured fit of ``model`` with the increment fit ``percent`` (%)."""
+    return refinement.OutputErrorRefinement(
+        start=model,
+        model=model,
+        fit_before_percent=0.0,
+        fit_after_percent=0.0,
+        change_percent=np.zeros(6),
+        max_change_percent=0.0,
+        norm_change_percent=0.0,
+        evaluations=1,
+        converged=True,
+        increment_fit_percent=percent,
+    )
+
+
+def _in_turn(fits: list):
+    """A stand-in for the structured fit returning ``fits`` one per call."""
+    calls = iter(fits)
+    return lambda *args, **kwargs: next(calls)
+
+
+def test_the_reported_fit_is_the_best_increment_fit_with_a_pre_image(monkeypatch):
+    """Of the three starts' fits, the best increment fit among those with a real ZOH
+    pre-image (the first of equal ones), as a max over every conversion picks it; none
+    with a pre-image is refused."""
+    dt = 0.05
+    good = refinement.zoh_integrator_model(3.4, 0.023, 0.041, dt)
+    other = refinement.zoh_integrator_model(3.0, 0.02, 0.05, dt)
+    negative = np.real(np.poly([1.0, 0.5, -0.3]))
+    bad = arx.ArxModel(b=np.full(3, 1e-3), a=-negative[1:], dt=dt)
+    x = y = np.zeros(10)
+    cases = (
+        [(bad, 99.0), (other, 90.0), (good, 95.0)],
+        [(other, 95.0), (good, 95.0), (bad, 80.0)],
+        [(good, 80.0), (bad, 99.0), (other, 85.0)],
+    )
+    for case in cases:
+        fits = [_candidate(m, p) for m, p in case]
+        monkeypatch.setattr(estimation, "refine_integrator_model", _in_turn(fits))
+        fit, g = estimation.reported_fit(x, y, dt, good, other, False)
+        usable = [f for f in fits if f.model is not bad]
+        assert fit is max(usable, key=lambda f: f.increment_fit_percent)
+        ref = d2c.d2c(fit.model.tf(), integrator=True)
+        assert np.asarray(g.num[0][0]).tobytes() == np.asarray(ref.num[0][0]).tobytes()
+    no_pre_image = [_candidate(bad, 90.0)] * 3
+    monkeypatch.setattr(estimation, "refine_integrator_model", _in_turn(no_pre_image))
+    with pytest.raises(ValueError, match="no structured output-error fit"):
+        estimation.reported_fit(x, y, dt, good, other, False)

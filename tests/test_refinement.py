@@ -89,6 +89,22 @@ def test_zoh_integrator_model_is_the_polynomial_products_bit_for_bit():
         assert model.b.tobytes() == b.tobytes() and model.a.tobytes() == a.tobytes()
 
 
+def test_a_residual_within_bounds_is_kept_and_one_beyond_them_replaced_bit_for_bit():
+    """The residual's guard: within ±big it returns the vector itself (what the clipping
+    would return, signed zeros included); a NaN, an infinity or a value past ±big is
+    replaced by ±big as np.nan_to_num and np.clip do."""
+    big = 1e6
+    inside = np.array([0.0, -0.0, 1.5, -big, big, -3e5])
+    assert refinement._bounded(inside, big) is inside
+    reference = np.clip(np.nan_to_num(inside, nan=big, posinf=big, neginf=-big), -big, big)
+    assert reference.tobytes() == inside.tobytes()
+    for bad in (np.nan, np.inf, -np.inf, 2 * big, -np.nextafter(big, np.inf)):
+        err = np.r_[inside, bad]
+        want = np.clip(np.nan_to_num(err, nan=big, posinf=big, neginf=-big), -big, big)
+        got = refinement._bounded(err, big)
+        assert got is not err and got.tobytes() == want.tobytes()
+
+
 def test_refine_integrator_model_recovers_time_constants():
     x = prbs.prbs_codes(0.5, 1500).astype(float)
     truth = refinement.zoh_integrator_model(3.4, 0.023, 0.041, 0.05)

@@ -143,6 +143,8 @@ def test_record_state_is_lfiltic_bit_for_bit():
         want = scipy.signal.lfiltic(num, den, y0[::-1], x0[::-1])
         got = validate.record_state(num, den, x0, y0)
         assert got.tobytes() == want.tobytes(), (n, num, den)
+        floats = (num.tolist(), den.tolist(), x0[::-1].tolist(), y0[::-1].tolist())
+        assert validate.state_from_floats(*floats).tobytes() == want.tobytes()
     assert validate.record_state([0, 1, 2], [1, 0.5, 0.25], [1, 2], [3, 4]).tobytes() == (
         scipy.signal.lfiltic([0, 1, 2], [1, 0.5, 0.25], [4.0, 3.0], [2.0, 1.0]).tobytes()
     )
@@ -155,8 +157,9 @@ def test_filter_from_is_lfilter_bit_for_bit():
     for _n, num, den, (zi, _) in _random_filters(300):
         x = rng.standard_normal(int(rng.integers(1, 400))) * 100.0
         want, want_zf = scipy.signal.lfilter(num, den, x, zi=zi)
-        got, got_zf = validate.filter_from(num, den, x, zi)
-        assert got.tobytes() == want.tobytes() and got_zf.tobytes() == want_zf.tobytes()
+        for through in (validate.filter_from, validate.filter_floats):
+            got, got_zf = through(num, den, x, zi)
+            assert got.tobytes() == want.tobytes() and got_zf.tobytes() == want_zf.tobytes()
     # anything but 1-D float64 arrays goes through lfilter itself
     got, got_zf = validate.filter_from([1.0, 0.5], [1, -0.25], np.arange(6), [0.5])
     want, want_zf = scipy.signal.lfilter([1.0, 0.5], [1, -0.25], np.arange(6), zi=[0.5])

@@ -34,8 +34,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from controllers.compensation.loop_sim import step_settings
@@ -48,6 +48,9 @@ from controllers.compensation.plants import (
 )
 from lab.steptest import StepCharacteristics, step_metrics
 from records import Record
+
+if TYPE_CHECKING:  # imported where a transfer function is made: it is slow to load
+    import control
 
 __all__ = [
     "discrete_lag",
@@ -64,12 +67,16 @@ def discrete_lag(t1_s: float, t2_s: float, dt_s: float = SECTION_5_6_SAMPLE_TIME
     """Gc(z) from Gc(s) = (T1 s + 1)/(T2 s + 1) by the bilinear (Tustin) transform."""
     if not dt_s > 0:
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
+    import control
+
     return control.sample_system(lag_tf(t1_s, t2_s), dt_s, method="bilinear")
 
 
 def discrete_plant(which: str, joint: JointData | None = None) -> control.TransferFunction:
     """The body plant at T = 0.05 s: ``which`` = "min", "max" (eqs 5.6-1/2) or "nominal"
     (eq 5.2-9 or ``joint``'s plant, ZOH-sampled)."""
+    import control
+
     if which == "nominal":
         j = joint if joint is not None else thesis_joint("body")
         return control.sample_system(j.plant(), SECTION_5_6_SAMPLE_TIME_S, method="zoh")
@@ -77,6 +84,8 @@ def discrete_plant(which: str, joint: JointData | None = None) -> control.Transf
 
 
 def _ss(sys: control.TransferFunction) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    import control
+
     s = control.tf2ss(sys)
     return (
         np.asarray(s.A, dtype=float),

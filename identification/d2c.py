@@ -53,6 +53,7 @@ __all__ = [
     "check_integrator_pole",
     "d2c",
     "zoh_inverse",
+    "continuous_tf",
     "appendix_c",
     "appendix_c_coefficients",
     "appendix_c_case1",
@@ -91,11 +92,23 @@ class ThesisForm(Record):
         return f"{num} / (s (s^2/{self.wn:.5g}^2 + 2*{self.zeta:.4g} s/{self.wn:.5g} + 1))"
 
 
-def _tf(num: np.ndarray, den: np.ndarray, *dt: float) -> control.TransferFunction:
-    """``control.tf(num, den, *dt)``: python-control imported where a model is made."""
+def continuous_tf(num: np.ndarray, den: np.ndarray) -> control.TransferFunction:
+    """The continuous transfer function of a conversion's coefficients, as :func:`d2c` and
+    :func:`appendix_c` return it (python-control imported here, where one is made).
+
+    Parameters
+    ----------
+    num, den
+        Numerator and denominator in descending powers of s (s in 1/s).
+
+    Returns
+    -------
+    control.TransferFunction
+        ``control.tf(num, den)``.
+    """
     import control
 
-    return control.tf(num, den, *dt)
+    return control.tf(num, den)
 
 
 def _coeffs(g: control.TransferFunction) -> tuple[np.ndarray, np.ndarray, float]:
@@ -167,7 +180,7 @@ def d2c(g: control.TransferFunction, *, integrator: bool = False) -> control.Tra
     control.TransferFunction
         Continuous model (``dt = 0``), numerator and denominator highest power first.
     """
-    return _tf(*_zoh_inverse(*_coeffs(g), integrator))
+    return continuous_tf(*_zoh_inverse(*_coeffs(g), integrator))
 
 
 def zoh_inverse(
@@ -280,7 +293,7 @@ def appendix_c_case1(
     b: np.ndarray, c1: float, c2: float, c3: float, dt: float
 ) -> control.TransferFunction:
     """Case 1 (C-2..C-5): three distinct real poles, none at 1."""
-    return _tf(*_case1(b, c1, c2, c3, dt))
+    return continuous_tf(*_case1(b, c1, c2, c3, dt))
 
 
 def _case1(b, c1: float, c2: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -302,7 +315,7 @@ def _case1(b, c1: float, c2: float, c3: float, dt: float) -> tuple[np.ndarray, n
 
 def appendix_c_case2(b: np.ndarray, c2: float, c3: float, dt: float) -> control.TransferFunction:
     """Case 2 (C-6..C-9): one pole at 1 (an integrator) and two real poles."""
-    return _tf(*_case2(b, c2, c3, dt))
+    return continuous_tf(*_case2(b, c2, c3, dt))
 
 
 def _case2(b, c2: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -330,7 +343,7 @@ def appendix_c_case3(
     b: np.ndarray, c1q: float, c2q: float, c3: float, dt: float
 ) -> control.TransferFunction:
     """Case 3 (C-10..C-14): a complex pair (factor z² − C1 z + C2) and a real pole C3 ≠ 1."""
-    return _tf(*_case3(b, c1q, c2q, c3, dt))
+    return continuous_tf(*_case3(b, c1q, c2q, c3, dt))
 
 
 def _case3(b, c1q: float, c2q: float, c3: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -353,7 +366,7 @@ def _case3(b, c1q: float, c2q: float, c3: float, dt: float) -> tuple[np.ndarray,
 
 def appendix_c_case4(b: np.ndarray, c1q: float, c2q: float, dt: float) -> control.TransferFunction:
     """Case 4 (C-15..C-18): a complex pair and a pole at 1 (as printed)."""
-    return _tf(*_case4(b, c1q, c2q, dt))
+    return continuous_tf(*_case4(b, c1q, c2q, dt))
 
 
 def _case4(b, c1q: float, c2q: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -382,7 +395,7 @@ def appendix_c(
     nearest 1 taken as 1); case 1 or 3 otherwise. Poles on the negative real axis or at 0,
     and repeated real poles (which none of the four cases covers), raise ValueError.
     """
-    return _tf(*_appendix_c(*_third_order(*_coeffs(g)), integrator))
+    return continuous_tf(*_appendix_c(*_third_order(*_coeffs(g)), integrator))
 
 
 def appendix_c_coefficients(

@@ -176,7 +176,7 @@ def fit_models(
         rls_form=rls_form,
         rls_conversion_error=rls_error,
         refinement=reported,
-        continuous=_continuous(num, den),
+        continuous=d2c.continuous_tf(num, den),
         validation=validate(reported.model, x, y),
         form=form,
         position_refinement=position,
@@ -245,7 +245,7 @@ def reported_fit(
         that pre-image (with an exact integrator).
     """
     fit, num, den = _reported(x, y, dt, arx_model, rls_model, coulomb)
-    return fit, _continuous(num, den)
+    return fit, d2c.continuous_tf(num, den)
 
 
 def _reported(
@@ -280,14 +280,6 @@ def _best_fit_first(fit: OutputErrorRefinement) -> float:
     """The sort key putting the best increment fit first (a NaN fit last)."""
     value = fit.increment_fit_percent
     return -value if value == value else np.inf
-
-
-def _continuous(num: np.ndarray, den: np.ndarray) -> control.TransferFunction:
-    """The continuous model of :func:`identification.d2c.zoh_inverse`'s coefficients, as
-    :func:`identification.d2c.d2c` returns it."""
-    import control
-
-    return control.tf(num, den)
 
 
 def conversion_note(

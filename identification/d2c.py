@@ -401,22 +401,17 @@ def appendix_c(
 def appendix_c_coefficients(
     num: np.ndarray, den: np.ndarray, dt: float, *, integrator: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`appendix_c` on coefficients: the continuous model's numerator and denominator.
+    """:func:`appendix_c` on coefficients, as :func:`zoh_inverse` is :func:`d2c` on them.
 
     Parameters
     ----------
-    num, den
-        The discrete model's coefficients, highest power of z first (as :func:`zoh_inverse`).
-    dt
-        Sampling time, s (> 0).
-    integrator
-        As :func:`appendix_c`.
+    num, den, dt, integrator
+        As :func:`zoh_inverse` (s), for a third-order ``den``.
 
     Returns
     -------
     tuple of numpy.ndarray
-        Numerator and denominator in descending powers of s (s in 1/s): the coefficients
-        of the transfer function :func:`appendix_c` returns for ``control.tf(num, den, dt)``.
+        :func:`appendix_c`'s numerator and denominator, descending powers of s (s in 1/s).
     """
     return _appendix_c(*_third_order(*_normalised(num, den, dt)), integrator)
 

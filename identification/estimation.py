@@ -160,7 +160,7 @@ def fit_models(
     arx_form, arx_error = thesis_form_or_error(arx_oe.model)
     rls_form, rls_error = thesis_form_or_error(rls.model)
     dt = record.sample_interval_s
-    reported, num, den = _reported(x, y, dt, arx_oe.model, rls.model, coulomb)
+    reported, num, den = _reported(x, y, dt, (arx_oe.model, rls.model), coulomb)
     form = d2c.thesis_form_of(num, den)
     # Beside it, the same class fitted on the position output error of eq. 4.7-4, from the
     # reported model: how far the accumulated drift pulls the T3/T4 split.
@@ -195,12 +195,8 @@ def reported_form(
 
     Parameters
     ----------
-    record : ExperimentRecord
-        The experiment.
-    window, p0 : float
-        As :func:`estimate`.
-    coulomb : bool
-        As :func:`fit_models`.
+    record, window, p0, coulomb
+        As :func:`fit_models` (the record in codes, its sample interval in s).
 
     Returns
     -------
@@ -212,7 +208,7 @@ def reported_form(
     x = record.input_codes.astype(float)
     y = record.output_codes.astype(float)
     dt = record.sample_interval_s
-    _, num, den = _reported(x, y, dt, arx_oe.model, rls.model, coulomb)
+    _, num, den = _reported(x, y, dt, (arx_oe.model, rls.model), coulomb)
     return d2c.thesis_form_of(num, den)
 
 
@@ -244,19 +240,16 @@ def reported_fit(
         The fit with the best increment fit among those with a real ZOH pre-image, and
         that pre-image (with an exact integrator).
     """
-    fit, num, den = _reported(x, y, dt, arx_model, rls_model, coulomb)
+    fit, num, den = _reported(x, y, dt, (arx_model, rls_model), coulomb)
     return fit, d2c.continuous_tf(num, den)
 
 
 def _reported(
-    x: np.ndarray,
-    y: np.ndarray,
-    dt: float,
-    arx_model: arx.ArxModel,
-    rls_model: arx.ArxModel,
-    coulomb: bool,
+    x: np.ndarray, y: np.ndarray, dt: float, starts_from: tuple[arx.ArxModel, ...], coulomb: bool
 ) -> tuple[OutputErrorRefinement, np.ndarray, np.ndarray]:
-    """:func:`reported_fit` with its pre-image as numerator and denominator (s)."""
+    """:func:`reported_fit` from ``starts_from`` = (the refined ARX, the RLS estimate), its
+    pre-image as numerator and denominator (s)."""
+    arx_model, rls_model = starts_from
     starts = {start_guess(arx_model), start_guess(rls_model), (1.0, dt / 4.0, dt)}
     fits = [
         refine_integrator_model(

@@ -1042,36 +1042,26 @@ def _figure_row(f: dict) -> list:
 
 
 def _bench() -> list[Section]:
-    from tasrobot.bench.identification import run_bench
-    from tasrobot.bench.trajectory import bench_trajectory
-    from tasrobot.commands.bench import TARGETS, cli_help_seconds, merge_figures
-    from twin.cost import bench_full_twin, bench_physical_twin
-    from viz.live import bench_realtime
+    from tasrobot.commands.bench import measure
 
-    figures: dict = {}
-    merge_figures("physical_twin_", bench_physical_twin().to_dict(), figures)
-    merge_figures("full_twin_", bench_full_twin(), figures)
-    merge_figures("", run_bench(), figures)
-    b = bench_trajectory()
-    merge_figures("", {k: v for k, v in b.items() if "mujoco" not in k}, figures)
-    merge_figures("replay_", {k: v for k, v in b.items() if "mujoco" in k}, figures)
-    figures["cli_help_s"] = cli_help_seconds()
-    merge_figures("realtime_", bench_realtime(), figures)
+    groups = ("physical", "full", "identification", "trajectory", "cli", "realtime")
+    figures, verdicts = measure(groups)
     rows = []
     for name, value in figures.items():
-        target = TARGETS.get(name)
-        met = None
-        if target is not None and isinstance(value, int | float):
-            met = value <= target[1] if target[0] == "<=" else value >= target[1]
-        rows.append([name, value, f"{target[0]} {target[1]:g}" if target else None, met])
+        v = verdicts.get(name)
+        said = None if v is None else v["verdict"] + (f" ({v['reason']})" if v["reason"] else "")
+        rows.append([name, value, None if v is None else v["target"], said])
     return [
         Section(
             "Figures and targets",
-            "`tasrobot bench --only physical,full,identification,trajectory,cli,realtime`: "
-            "each figure, its target and whether it was met, measured under the load in the "
-            "stamp (times and ratios move with the load; the sweep group needs two free cores "
-            "and is not run here).",
-            ["figure", "value", "target", "met"],
+            f"`tasrobot bench --only {','.join(groups)}`: each figure, its target and its "
+            "verdict, measured under the load in the stamp (the sweep group needs two free "
+            "cores and is not run here). `machine.<group>.*` are the machine around each "
+            "group: its load, free cores, and around the wall-time groups bare `mj_step`'s "
+            "real-time factor alone and as two processes at once; `*_at_reference_speed` is "
+            "a wall-time figure scaled to the speed the targets were set at "
+            "([how](../decisions.md#bench-machine-speed)).",
+            ["figure", "value", "target", "verdict"],
             rows,
         )
     ]

@@ -84,3 +84,112 @@ def test_the_greybox_and_identify_waits_need_both_cores(tmp_path):
     v = machine.judge(figures, TARGETS, dict.fromkeys(figures, idle))
     assert v["greybox_joint_wall_s"]["verdict"] == "missed"
     assert v["identify_joint_wall_s"]["verdict"] == "met"
+
+
+def _probe(one: float, two: float) -> machine.SpeedProbe:
+    return machine.SpeedProbe(one, two)
+
+
+SLOW = 0.5 * machine.REFERENCE_REALTIME_FACTOR  # half the reference speed
+
+
+def test_a_wall_time_missed_on_a_slow_machine_is_not_judged_with_the_speed_said():
+    """Fires: a miss of the check's wall time on a machine at half the reference speed,
+    met when scaled to it, is not judged; the reason names the speed and the scaled wall."""
+    figures = {"calibrate_check_wall_s": 24.0}
+    v = machine.judge(figures, TARGETS, {}, {"calibrate_check_wall_s": SLOW})
+    entry = v["calibrate_check_wall_s"]
+    assert entry["verdict"] == "not judged"
+    assert f"{SLOW:.0f}x real time" in entry["reason"] and "12 at that speed" in entry["reason"]
+    assert machine.at_reference_speed("calibrate_check_wall_s", 24.0, SLOW) == pytest.approx(12.0)
+    assert machine.tally(v) == "targets: 0 met, 0 missed, 1 not judged"
+
+
+def test_the_speed_excuses_nothing_else():
+    """Silent: a met wall time on the slow machine stays met; a miss at (or above) the
+    reference speed stays missed; a miss the scaled figure misses too stays missed, with
+    the speed said; a ratio (not a wall time) missed on the slow machine stays missed."""
+    ref = machine.REFERENCE_REALTIME_FACTOR
+    figures = {"calibrate_check_wall_s": 14.0, "calibrate_wall_s": 61.0}
+    v = machine.judge(figures, TARGETS, {}, dict.fromkeys(figures, SLOW))
+    assert v["calibrate_check_wall_s"] == {"target": "<= 15", "verdict": "met", "reason": ""}
+    assert v["calibrate_wall_s"]["verdict"] == "not judged"
+    for speed in (ref, 1.5 * ref):
+        v = machine.judge(
+            {"calibrate_check_wall_s": 16.0}, TARGETS, {}, {"calibrate_check_wall_s": speed}
+        )
+        assert v["calibrate_check_wall_s"] == {"target": "<= 15", "verdict": "missed", "reason": ""}
+    v = machine.judge(
+        {"calibrate_check_wall_s": 40.0}, TARGETS, {}, {"calibrate_check_wall_s": SLOW}
+    )
+    assert v["calibrate_check_wall_s"]["verdict"] == "missed"
+    assert "a miss there too" in v["calibrate_check_wall_s"]["reason"]
+    v = machine.judge({"full_twin_cost_ratio": 1.9}, TARGETS, {}, {"full_twin_cost_ratio": SLOW})
+    assert v["full_twin_cost_ratio"]["verdict"] == "missed"
+
+
+def test_a_rate_scales_the_other_way():
+    """A rate of the machine's work (command sets per second) reads higher at the faster
+    reference speed; a time lower."""
+    ref = machine.REFERENCE_REALTIME_FACTOR
+    assert machine.at_reference_speed("replay_command_sets_per_s", 8000.0, SLOW) == pytest.approx(
+        16000.0
+    )
+    assert machine.at_reference_speed("cli_help_s", 0.4, 2.0 * ref) == pytest.approx(0.8)
+    v = machine.judge(
+        {"replay_command_sets_per_s": 8000.0}, TARGETS, {}, {"replay_command_sets_per_s": SLOW}
+    )
+    assert v["replay_command_sets_per_s"]["verdict"] == "not judged"
+
+
+def test_every_wall_time_figure_has_a_target_and_its_group_is_probed():
+    from tasrobot.commands.bench import GROUPS, PROBED
+
+    assert set(machine.SPEED_BOUND) <= set(TARGETS) and set(PROBED) <= set(GROUPS)
+    assert set(machine.SPEED_BOUND.values()) == {1, -1}
+
+
+def test_the_probe_times_one_process_alone_and_two_at_once():
+    """With a fake run that reports its CPU seconds: alone, and in two forked processes
+    started together (each one's result comes back)."""
+    calls = iter([0.5])
+    probe = machine.probe_speed(40.0, run=lambda: next(calls, 0.8))
+    assert probe.one_core_realtime_factor == pytest.approx(80.0)
+    assert probe.two_core_realtime_factor == pytest.approx(50.0)
+    assert probe.two_core_slowdown == pytest.approx(1.6)
+    assert machine.at_once(lambda: 0.25, 2) == [0.25, 0.25]
+    faster = machine.SpeedProbe.faster(_probe(80.0, 50.0), _probe(70.0, 60.0))
+    assert faster == _probe(80.0, 60.0)
+
+
+def test_the_real_probe_steps_bare_mujoco():
+    run = machine.bare_probe(0.5)
+    assert machine.bare_probe(0.5) is run  # the arm made once
+    p = machine.probe_speed(0.5, run=run)
+    assert p.one_core_realtime_factor > 1.0 and p.two_core_realtime_factor > 1.0
+    with pytest.raises(ValueError, match="sim_seconds"):
+        machine.bare_probe(0.0)
+
+
+def test_the_bench_probes_around_a_wall_time_group_and_reports_the_scaled_figure(monkeypatch):
+    """``tasrobot bench``'s group: sampled and probed before and after, the faster probe
+    kept; each wall-time figure followed by itself at the reference speed; a group of
+    ratios is not probed."""
+    from tasrobot.commands import bench
+
+    sample = machine.MachineSample(0.1, 2, 0.0, 2.0)
+    probes = iter([_probe(SLOW - 5.0, 40.0), _probe(SLOW, 30.0)])
+    monkeypatch.setitem(bench.MEASURE, "calibration", lambda: {"calibrate_check_wall_s": 20.0})
+    monkeypatch.setitem(bench.MEASURE, "physical", lambda: {"physical_twin_cost_ratio": 1.1})
+    figures, verdict = bench.measure(
+        ["calibration", "physical"], sample=lambda: sample, probe=lambda: next(probes)
+    )
+    names = list(figures)
+    at = names.index("calibrate_check_wall_s")
+    assert names[at + 1] == "calibrate_check_wall_s_at_reference_speed"
+    assert figures["calibrate_check_wall_s_at_reference_speed"] == pytest.approx(10.0)
+    assert figures["machine.calibration.one_core_realtime_factor"] == SLOW
+    assert figures["machine.calibration.two_core_realtime_factor"] == 40.0
+    assert "machine.physical.one_core_realtime_factor" not in figures
+    assert verdict["calibrate_check_wall_s"]["verdict"] == "not judged"
+    assert verdict["physical_twin_cost_ratio"]["verdict"] == "met"

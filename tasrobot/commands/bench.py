@@ -36,12 +36,21 @@ group's figures (``machine.<group>.*``). A figure whose group ran with fewer fre
 than it needs is "not judged", with the reason, instead of failing; the closing line
 counts the targets met, missed and not judged. The exit code is 1 only when a judged
 target is missed.
+
+Around each group of wall-time figures (`PROBED`) the bench also probes the machine's
+speed (:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
+as two processes at once, ``machine.<group>.one_core_realtime_factor`` and
+``.two_core_realtime_factor``) and reports each wall-time figure scaled to the speed the
+targets were set at beside it (``<name>_at_reference_speed``). A wall-time figure that
+misses its target on a machine slower than that speed, and meets it scaled, is not
+judged, the reason naming the speed (docs/decisions.md#bench-machine-speed).
 """
 
 from __future__ import annotations
 
 import math
 import sys
+from typing import NamedTuple
 
 from tasrobot.output import print_json, progress_enabled
 
@@ -72,6 +81,10 @@ GROUPS = (
     "physical", "full", "identification", "trajectory", "sweep", "interactive", "cli",
     "realtime", "calibration",
 )  # fmt: skip
+
+#: The groups that measure wall-time figures (`tasrobot.bench.machine.SPEED_BOUND`): the
+#: machine's speed is probed before and after each.
+PROBED = ("identification", "trajectory", "sweep", "interactive", "cli", "calibration")
 
 
 #: The command's line in ``tasrobot --help``.
@@ -201,12 +214,17 @@ def _flat(prefix: str, d: dict) -> dict:
     return out
 
 
-def verdicts(figures: dict, free_cores: dict[str, float] | None = None) -> dict:
+def verdicts(
+    figures: dict,
+    free_cores: dict[str, float] | None = None,
+    speeds: dict[str, float] | None = None,
+) -> dict:
     """Each measured figure that has a target: ``{"target", "verdict", "reason"}``
-    (:func:`tasrobot.bench.machine.judge`; ``free_cores`` per figure, default all judged)."""
+    (:func:`tasrobot.bench.machine.judge`; ``free_cores`` and ``speeds`` per figure,
+    default all judged at face value)."""
     from tasrobot.bench.machine import judge
 
-    return judge(figures, TARGETS, free_cores or {})
+    return judge(figures, TARGETS, free_cores or {}, speeds)
 
 
 def _print_lines(figures: dict, verdict: dict) -> None:
@@ -224,10 +242,53 @@ def _print_lines(figures: dict, verdict: dict) -> None:
         sys.stdout.write(f"{name}: {text}{mark}\n")
 
 
-def _measure_group(group: str, sample) -> tuple[dict, float]:
-    """One group's figures with the machine before and after; and its free cores."""
+class Measured(NamedTuple):
+    """One group's figures, and what the machine gave it: the fewer free cores of its
+    two samples, and the one-core speed of its probes (None: not probed)."""
+
+    figures: dict
+    free_cores: float
+    speed: float | None
+
+
+def _with_scaled(figures: dict, realtime_factor: float) -> dict:
+    """``figures`` with each wall-time figure followed by itself at the reference speed."""
+    from tasrobot.bench.machine import SPEED_BOUND, at_reference_speed
+
+    out = {}
+    for name, value in figures.items():
+        out[name] = value
+        if name in SPEED_BOUND and isinstance(value, int | float):
+            scaled = at_reference_speed(name, value, realtime_factor)
+            out[f"{name}_at_reference_speed"] = scaled
+    return out
+
+
+def measure_group(group: str, sample, probe=None) -> Measured:
+    """One group's figures with the machine sampled before and after, and its speed
+    probed before and after when it is one of `PROBED`.
+
+    Parameters
+    ----------
+    group
+        One of `GROUPS`.
+    sample
+        ``sample() -> MachineSample`` (:func:`tasrobot.bench.machine.sample_machine`).
+    probe
+        ``probe() -> SpeedProbe`` (:func:`tasrobot.bench.machine.probe_speed`), or None:
+        no probe.
+
+    Returns
+    -------
+    Measured
+        The group's figures, ``machine.<group>.*`` first, each wall-time figure followed
+        by the same scaled to the reference speed.
+    """
+    probed = probe is not None and group in PROBED
     before = sample()
+    speeds = [probe()] if probed else []
     figures = MEASURE[group]()
+    speeds += [probe()] if probed else []
     after = sample()
     free = min(before.free_cores, after.free_cores)
     machine = {
@@ -235,7 +296,49 @@ def _measure_group(group: str, sample) -> tuple[dict, float]:
         f"machine.{group}.cpus": before.cpus,
         f"machine.{group}.free_cores": round(free, 2),
     }
-    return {**machine, **figures}, free
+    if not probed:
+        return Measured({**machine, **figures}, free, None)
+    from tasrobot.bench.machine import SpeedProbe
+
+    speed = SpeedProbe.faster(*speeds)
+    machine.update({f"machine.{group}.{k}": v for k, v in speed.to_dict().items()})
+    rtf = speed.one_core_realtime_factor
+    return Measured({**machine, **_with_scaled(figures, rtf)}, free, rtf)
+
+
+def measure(groups, sample=None, probe=None, done=None) -> tuple[dict, dict]:
+    """The figures of ``groups`` (in `GROUPS` order) and their verdicts.
+
+    Parameters
+    ----------
+    groups
+        Names of `GROUPS`.
+    sample, probe
+        As :func:`measure_group` (defaults: the machine's own
+        :func:`~tasrobot.bench.machine.sample_machine` and
+        :func:`~tasrobot.bench.machine.probe_speed`).
+    done
+        ``done()`` after each group (a progress bar's update), or None.
+
+    Returns
+    -------
+    tuple of dict
+        ``(figures, verdicts)``: name -> value, and :func:`verdicts`'s.
+    """
+    from tasrobot.bench.machine import probe_speed, sample_machine
+
+    figures: dict = {}
+    free_cores: dict[str, float] = {}
+    speeds: dict[str, float] = {}
+    for group in (g for g in GROUPS if g in groups):
+        measured = measure_group(group, sample or sample_machine, probe or probe_speed)
+        figures.update(measured.figures)
+        free_cores.update(dict.fromkeys(measured.figures, measured.free_cores))
+        if measured.speed is not None:
+            speeds.update(dict.fromkeys(measured.figures, measured.speed))
+        if done is not None:
+            done()
+    return figures, verdicts(figures, free_cores, speeds)
 
 
 def run(args) -> int:
@@ -245,17 +348,10 @@ def run(args) -> int:
     bad = [g for g in groups if g not in GROUPS]
     if bad or not groups:
         raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
-    from tasrobot.bench.machine import sample_machine, tally
+    from tasrobot.bench.machine import tally
 
-    figures: dict = {}
-    free_cores: dict[str, float] = {}
     with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
-        for group in (g for g in GROUPS if g in groups):
-            measured, free = _measure_group(group, sample_machine)
-            figures.update(measured)
-            free_cores.update({name: free for name in measured})
-            bar.update()
-    verdict = verdicts(figures, free_cores)
+        figures, verdict = measure(groups, done=bar.update)
     closing = tally(verdict)
     if args.json:
         print_json({"figures": figures, "targets": verdict, "summary": closing})

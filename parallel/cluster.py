@@ -7,7 +7,9 @@ one thread each, since the twin's boards are Python and hold the GIL; or an exis
 scheduler) and :func:`map_ordered` (tasks submitted at once, results in the order of
 their arguments). The embedded cluster's workers are forked from a fork server
 (:data:`WORKER_START_METHOD`, docs/decisions.md#sweep-overhead) and ignore Ctrl-C (the
-process that owns the cluster handles it and closes the cluster).
+process that owns the cluster handles it and closes the cluster): the fork server starts
+ignoring it (:func:`start_fork_server`), which its forks inherit; only workers forked from
+a fork server started otherwise are told to by a worker plugin.
 """
 
 from __future__ import annotations
@@ -38,15 +40,18 @@ WORKER_START_METHOD = "forkserver"
 #: in the workers (it samples the running task's Python stack every few milliseconds,
 #: under the GIL the task needs; nobody reads its profiles here),
 #: docs/decisions.md#calibration-on-dask; the event loops' tick (which times the loop
-#: to warn of a blocked one) every second instead of every 20 ms, and the system
-#: monitor (the dashboard's CPU and memory plots; there is no dashboard) once a minute:
-#: between them they cost the process owning the cluster a few per cent of a core
-#: while it only waits, docs/decisions.md#calibration-start-up.
+#: to warn of a blocked one) every second instead of every 20 ms, the system
+#: monitor (the dashboard's CPU and memory plots; there is no dashboard) once a minute,
+#: and each worker's memory (read by its nanny in the process owning the cluster, and by
+#: the worker) every second instead of every 100 ms: between them they cost the process
+#: owning the cluster a few per cent of a core while it only waits,
+#: docs/decisions.md#calibration-start-up.
 EMBEDDED_CONFIG = {
     "distributed.worker.multiprocessing-method": WORKER_START_METHOD,
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "60s",
+    "distributed.worker.memory.monitor-interval": "1s",
 }
 
 
@@ -122,6 +127,11 @@ def _keep_preload() -> None:
     distributed.utils._forkserver_preload_set = True
 
 
+#: Whether this process's fork server was started by :func:`start_fork_server`, with
+#: Ctrl-C ignored: the workers it forks inherit that, and need no plugin to ignore it.
+_server_ignores_ctrl_c = False
+
+
 def start_fork_server(preload: tuple[str, ...] = ()) -> None:
     """Start the process's fork server now, importing `FORK_SERVER_BASE` and ``preload``
     in it, so that its imports run beside this process's own (``distributed`` is not
@@ -143,9 +153,13 @@ def start_fork_server(preload: tuple[str, ...] = ()) -> None:
     # handler is set from the main thread only)
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    global _server_ignores_ctrl_c
+    running = forkserver._forkserver._forkserver_pid
     try:
         with _environ(FORK_SERVER_ENVIRON):
             forkserver.ensure_running()
+        if forkserver._forkserver._forkserver_pid != running:  # started (again) here
+            _server_ignores_ctrl_c = main
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
@@ -218,7 +232,8 @@ def start_client(workers: int, scheduler: str | None = None, preload: tuple[str,
             silence_logs=50,  # logging.CRITICAL: a failed task raises in the caller
         )
     client = Client(cluster)
-    client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
+    if not _server_ignores_ctrl_c:  # a round trip to every worker, when it is needed
+        client.register_plugin(_quiet_ctrl_c_plugin(), name="tasrobot-ignore-ctrl-c")
     return client, cluster
 
 

@@ -71,11 +71,29 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler():
         dask.config.get(key)
 
 
+def _sigint_and_plugins(dask_worker):
+    import signal
+
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN, sorted(dask_worker.plugins)
+
+
+def test_workers_from_a_fork_server_started_otherwise_are_told_to_ignore_ctrl_c(monkeypatch):
+    """Silent where not needed (a fresh process's own fork server: the next test), the
+    plugin fires where it is: a fork server this module did not start ignoring Ctrl-C."""
+    from parallel import cluster
+
+    monkeypatch.setattr(cluster, "_server_ignores_ctrl_c", False)
+    with cluster.embedded_client(1) as client:
+        ((ignored, plugins),) = client.run(_sigint_and_plugins).values()
+    assert ignored is True and "tasrobot-ignore-ctrl-c" in plugins
+
+
 def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
     """In a fresh process (this one's fork server may run already): started, with the
     modules on its preload list, ignoring Ctrl-C while it imports them (a Ctrl-C among
     its imports printed their traceback); this process still handles Ctrl-C, and has not
-    imported ``distributed`` itself."""
+    imported ``distributed`` itself. A cluster's worker forked from it ignores Ctrl-C
+    without being told by the plugin."""
     import os
     import signal
     import subprocess
@@ -96,14 +114,21 @@ def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
         "handled = signal.getsignal(signal.SIGINT) is signal.default_int_handler\n"
         "print(f._forkserver._forkserver_pid is not None, handled, 'distributed' in sys.modules,"
         " f._forkserver._preload_modules)\n"
+        "from parallel.cluster import embedded_client\n"
+        "from test_cluster import _sigint_and_plugins\n"
+        "if __name__ == '__main__':\n"
+        "    with embedded_client(1) as client:\n"
+        "        print(*client.run(_sigint_and_plugins).values())\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     )
-    started, handled, imported, modules = out.stdout.split(" ", 3)
+    first, worker = out.stdout.splitlines()
+    started, handled, imported, modules = first.split(" ", 3)
     assert started == "True" and handled == "True" and imported == "False"
     assert "'sigint_probe'" in modules
+    assert worker.startswith("(True, ") and "tasrobot-ignore-ctrl-c" not in worker  # inherited
     deadline = time.time() + 30  # the server imports its list after the call returns
     while not seen.exists() and time.time() < deadline:
         time.sleep(0.05)

@@ -118,3 +118,57 @@ def test_write_without_overwrite_is_refused_before_any_work(tmp_path, capsys) ->
     out.write_text("mine")
     assert main(["calibrate", "--write", "--out", str(out)]) == 2
     assert "--overwrite" in capsys.readouterr().err and out.read_text() == "mine"
+
+
+def _fake_cluster(monkeypatch, fail: bool = False):
+    """``parallel.cluster``'s start faked: it records which thread started the cluster
+    and when each side closed; ``fail`` makes the start raise."""
+    import threading
+
+    from parallel import cluster
+
+    seen: list = []
+
+    class Closes:
+        def __init__(self, name):
+            self.name = name
+
+        def close(self):
+            seen.append(f"{self.name} closed")
+
+    def start_client(workers, preload=()):
+        seen.append(("started", workers, threading.current_thread().name, preload))
+        if fail:
+            raise OSError("no ports")
+        return Closes("client"), Closes("cluster")
+
+    monkeypatch.setattr(cluster, "start_fork_server", lambda preload: seen.append("fork server"))
+    monkeypatch.setattr(cluster, "start_client", start_client)
+    return seen
+
+
+def test_the_cluster_starts_beside_the_commands_own_work_and_closes_after(monkeypatch):
+    """The fork server asked for on this thread, the cluster started on another while
+    this one goes on; ``take()`` gives the client; both sides closed on leaving, also
+    when the work before ``take()`` raised; a start that failed raises at ``take()``."""
+    from calibration import WORKER_MODULES
+    from tasrobot.commands.calibrate import _cluster
+
+    seen = _fake_cluster(monkeypatch)
+    with _cluster(2) as take:
+        assert take().name == "client"
+    assert seen[0] == "fork server" and seen[1][:2] == ("started", 2)
+    assert seen[1][2].startswith("cluster-start") and seen[1][3] == WORKER_MODULES
+    assert seen[2:] == ["client closed", "cluster closed"]
+
+    seen.clear()
+    with pytest.raises(KeyError), _cluster(2):
+        raise KeyError("before the client was taken")
+    assert seen[-2:] == ["client closed", "cluster closed"]
+
+    seen = _fake_cluster(monkeypatch, fail=True)
+    with pytest.raises(OSError, match="no ports"), _cluster(3) as take:
+        take()
+    assert "client closed" not in seen
+    with _cluster(1) as take:
+        assert take() is None

@@ -17,6 +17,8 @@ claimed before the work starts).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 from tasrobot.commands.options import add_json, add_overwrite, check_range
 from tasrobot.output import print_json
@@ -170,28 +172,43 @@ def run(args) -> int:
             target.release()
 
 
-def _cluster(workers: int):
-    """The embedded cluster's client and cluster, started before the calibration is
-    imported (None, None for one worker): its fork server imports the experiments'
-    common modules beside this process's import of ``distributed``."""
+@contextmanager
+def _cluster(workers: int) -> Iterator[Callable[[], object]]:
+    """The embedded cluster, started in a thread while this process goes on to import and
+    plan the calibration: yields ``take() -> client`` (it waits for the start; None for
+    one worker), and closes the cluster on leaving.
+
+    The fork server is asked for first, here, with the experiments' common modules to
+    import (`calibration.WORKER_MODULES`), beside this process's import of
+    ``distributed``; the workers register only once it has imported them, and this
+    process's own work until its first submission runs meanwhile
+    (docs/decisions.md#calibration-start-up).
+    """
     if workers <= 1:
-        return None, None
+        yield lambda: None
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
     from calibration import WORKER_MODULES
     from parallel.cluster import start_client, start_fork_server
 
-    start_fork_server(WORKER_MODULES)
-    return start_client(workers, preload=WORKER_MODULES)
+    start_fork_server(WORKER_MODULES)  # on the main thread: it ignores Ctrl-C there
+    pool = ThreadPoolExecutor(1, thread_name_prefix="cluster-start")
+    starting = pool.submit(start_client, workers, preload=WORKER_MODULES)
+    pool.shutdown(wait=False)
+    try:
+        yield lambda: starting.result()[0]
+    finally:
+        if starting.exception() is None:  # waits for a start still under way
+            client, cluster = starting.result()
+            client.close()
+            cluster.close()
 
 
 def _run(args, joints, target) -> int:
     t0 = time.perf_counter()
-    client, cluster = _cluster(args.workers)
-    try:
-        cal = _measure(args, joints, client)
-    finally:
-        if client is not None:
-            client.close()
-            cluster.close()
+    with _cluster(args.workers) as take:
+        cal = _measure(args, joints, take)
     written = target.write_text(cal.text) if target is not None else None
     wall = time.perf_counter() - t0
     if args.json:
@@ -207,14 +224,16 @@ def _run(args, joints, target) -> int:
     return 0
 
 
-def _measure(args, joints, client):
-    """The check's figures, or the calibration, on ``client``'s cluster (None: here)."""
+def _measure(args, joints, take):
+    """The check's figures, or the calibration, on the cluster ``take()`` gives once this
+    process has imported and counted them (None: here)."""
     from tasrobot.progress import Progress
 
     if args.check:
         from calibration import check
 
         total = check.check_tasks(joints)
+        client = take()
         with Progress(total, "measuring figures", enabled=not args.json) as bar:
             return check.check(joints, progress=bar.update, workers=1, client=client)
     from calibration import fit as calfit
@@ -225,6 +244,7 @@ def _measure(args, joints, client):
         )
         for j in joints
     )
+    client = take()
     with Progress(total, "calibrating", enabled=not args.json) as bar:
         cal = calfit.calibrate(
             joints,

@@ -48,6 +48,34 @@ def test_the_checks_wait_is_the_median_of_its_runs(monkeypatch):
         bench.bench_calibration(check_runs=0)
 
 
+def test_each_wait_is_probed_around_its_own_runs(monkeypatch):
+    """With a probe: the machine's speed before and after the check's runs, and before
+    and after the calibration's, the faster of each pair beside its figure."""
+    from tasrobot.bench import calibration as bench
+    from tasrobot.bench.machine import SpeedProbe
+
+    events = []
+    speeds = iter([SpeedProbe(80.0, 70.0), SpeedProbe(90.0, 60.0), SpeedProbe(50.0, 40.0)])
+
+    def probe():
+        events.append("probe")
+        return next(speeds, SpeedProbe(55.0, 45.0))
+
+    def wall(argv):
+        events.append("check" if "--check" in argv else "calibrate")
+        return 10.0, {"figures": []}
+
+    monkeypatch.setattr(bench, "command_wall", wall)
+    out = bench.bench_calibration(check_runs=2, probe=probe)
+    assert events == ["probe", "check", "check", "probe", "probe", "calibrate", "probe"]
+    assert out["machine.calibrate_check_wall_s.one_core_realtime_factor"] == 90.0
+    assert out["machine.calibrate_check_wall_s.two_core_realtime_factor"] == 70.0
+    assert out["machine.calibrate_wall_s.one_core_realtime_factor"] == 55.0
+    assert "machine.calibrate_wall_s.one_core_realtime_factor" not in bench.bench_calibration(
+        check_runs=1
+    )
+
+
 @pytest.mark.slow
 def test_the_check_on_two_workers_is_the_check_on_one():
     """`tasrobot calibrate --check`'s figures, bit for bit, however many workers ran them."""

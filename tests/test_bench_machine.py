@@ -173,23 +173,30 @@ def test_the_real_probe_steps_bare_mujoco():
 
 def test_the_bench_probes_around_a_wall_time_group_and_reports_the_scaled_figure(monkeypatch):
     """``tasrobot bench``'s group: sampled and probed before and after, the faster probe
-    kept; each wall-time figure followed by itself at the reference speed; a group of
-    ratios is not probed."""
+    kept; each wall-time figure followed by itself at the reference speed, at its own
+    probes' speed where its group probed around it alone; a group of ratios not probed."""
     from tasrobot.commands import bench
 
     sample = machine.MachineSample(0.1, 2, 0.0, 2.0)
     probes = iter([_probe(SLOW - 5.0, 40.0), _probe(SLOW, 30.0)])
-    monkeypatch.setitem(bench.MEASURE, "calibration", lambda: {"calibrate_check_wall_s": 20.0})
+    monkeypatch.setitem(bench.MEASURE, "cli", lambda: {"cli_help_s": 0.5})
+    own = {
+        "calibrate_check_wall_s": 20.0,
+        **machine.speed_figures("calibrate_check_wall_s", _probe(2.0 * SLOW, 99.0)),
+    }
+    monkeypatch.setitem(bench.MEASURE, "calibration", lambda: own)
     monkeypatch.setitem(bench.MEASURE, "physical", lambda: {"physical_twin_cost_ratio": 1.1})
     figures, verdict = bench.measure(
-        ["calibration", "physical"], sample=lambda: sample, probe=lambda: next(probes)
+        ["cli", "calibration", "physical"], sample=lambda: sample, probe=lambda: next(probes)
     )
     names = list(figures)
-    at = names.index("calibrate_check_wall_s")
-    assert names[at + 1] == "calibrate_check_wall_s_at_reference_speed"
-    assert figures["calibrate_check_wall_s_at_reference_speed"] == pytest.approx(10.0)
-    assert figures["machine.calibration.one_core_realtime_factor"] == SLOW
-    assert figures["machine.calibration.two_core_realtime_factor"] == 40.0
+    assert names[names.index("cli_help_s") + 1] == "cli_help_s_at_reference_speed"
+    assert figures["cli_help_s_at_reference_speed"] == pytest.approx(0.25)
+    assert figures["machine.cli.one_core_realtime_factor"] == SLOW
+    assert figures["machine.cli.two_core_realtime_factor"] == 40.0
+    assert figures["calibrate_check_wall_s_at_reference_speed"] == pytest.approx(20.0)
     assert "machine.physical.one_core_realtime_factor" not in figures
-    assert verdict["calibrate_check_wall_s"]["verdict"] == "not judged"
+    assert "machine.calibration.one_core_realtime_factor" not in figures
+    assert verdict["cli_help_s"]["verdict"] == "not judged"
+    assert verdict["calibrate_check_wall_s"]["verdict"] == "missed"  # at the reference speed
     assert verdict["physical_twin_cost_ratio"]["verdict"] == "met"

@@ -137,7 +137,7 @@ def _stamped_check(t0: float, workers: int) -> None:
     print(json.dumps(doc))
 
 
-def bench_calibration(workers: int = 2, check_runs: int = CHECK_RUNS) -> dict:
+def bench_calibration(workers: int = 2, check_runs: int = CHECK_RUNS, probe=None) -> dict:
     """Wall time of the calibration and of its check on ``workers`` processes, each the
     command as a user runs it (:func:`command_wall`); the check's the median of
     ``check_runs`` runs (docs/decisions.md#calibrate-check-median).
@@ -148,22 +148,40 @@ def bench_calibration(workers: int = 2, check_runs: int = CHECK_RUNS) -> dict:
         Worker processes of each run's embedded cluster, >= 1.
     check_runs
         Runs of ``calibrate --check``, >= 1.
+    probe
+        ``probe() -> SpeedProbe`` (:func:`tasrobot.bench.machine.probe_speed`), run
+        before and after the check's runs and the calibration's, or None: no probe.
 
     Returns
     -------
     dict
         ``calibrate_check_wall_s`` (the median run, s) beside every run's wall
         (``calibrate_check_wall_runs_s``) and their spread (100 (longest - shortest) /
-        median, %), and ``calibrate_wall_s`` (s), with their figures' counts.
+        median, %), and ``calibrate_wall_s`` (s), with their figures' counts; with a
+        probe, the machine's speed around each (``machine.<figure>.*``,
+        :func:`tasrobot.bench.machine.speed_figures`).
     """
+    from tasrobot.bench.machine import probed, speed_figures
+
     if int(check_runs) < 1:
         raise ValueError(f"check_runs must be >= 1, got {check_runs}")
     argv = ["calibrate", "--check", "--json", "--workers", str(workers)]
-    runs = [command_wall(argv) for _ in range(int(check_runs))]
+    cal_argv = ["calibrate", "--json", "--workers", str(workers)]
+    speeds = {}
+
+    def around(name: str, measure):
+        if probe is None:
+            return measure()
+        out, speeds[name] = probed(probe, measure)
+        return out
+
+    runs = around(
+        "calibrate_check_wall_s", lambda: [command_wall(argv) for _ in range(int(check_runs))]
+    )
     walls = [wall for wall, _ in runs]
     check_s = statistics.median(walls)
-    cal_s, cal = command_wall(["calibrate", "--json", "--workers", str(workers)])
-    return {
+    cal_s, cal = around("calibrate_wall_s", lambda: command_wall(cal_argv))
+    out = {
         "calibrate_check_wall_s": check_s,
         "calibrate_check_wall_runs_s": walls,
         "calibrate_check_spread_pct": 100.0 * (max(walls) - min(walls)) / check_s,
@@ -171,6 +189,9 @@ def bench_calibration(workers: int = 2, check_runs: int = CHECK_RUNS) -> dict:
         "calibrate_wall_s": cal_s,
         "calibrate_figures": len(cal["figures"]),
     }
+    for name, speed in speeds.items():
+        out.update(speed_figures(name, speed))
+    return out
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,8 @@ __all__ = [
     "at_reference_speed",
     "bare_probe",
     "probe_speed",
+    "probed",
+    "speed_figures",
     "read_cpu_seconds",
     "sample_machine",
     "judge",
@@ -294,6 +296,45 @@ def probe_speed(
     alone = run()
     pair = at_once(run, 2)
     return SpeedProbe(sim_seconds / alone, sim_seconds / statistics.mean(pair))
+
+
+def probed(probe: Callable[[], SpeedProbe], measure: Callable[[], object]) -> tuple:
+    """``measure()`` between two probes of the machine's speed.
+
+    Parameters
+    ----------
+    probe
+        ``probe() -> SpeedProbe`` (:func:`probe_speed`).
+    measure
+        The measurement.
+
+    Returns
+    -------
+    tuple
+        ``(measure's result, the faster probe: SpeedProbe.faster)``.
+    """
+    before = probe()
+    out = measure()
+    return out, SpeedProbe.faster(before, probe())
+
+
+def speed_figures(name: str, speed: SpeedProbe) -> dict:
+    """The bench's figures of a probe around ``name`` (a group, or a figure measured
+    alone): ``machine.<name>.one_core_realtime_factor`` and the rest of ``speed``.
+
+    Parameters
+    ----------
+    name
+        What was probed around.
+    speed
+        The probe.
+
+    Returns
+    -------
+    dict
+        Name -> value.
+    """
+    return {f"machine.{name}.{k}": v for k, v in speed.to_dict().items()}
 
 
 def at_reference_speed(name: str, value: float, realtime_factor: float) -> float:

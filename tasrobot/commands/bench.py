@@ -37,8 +37,8 @@ than it needs is "not judged", with the reason, instead of failing; the closing 
 counts the targets met, missed and not judged. The exit code is 1 only when a judged
 target is missed.
 
-Around each group of wall-time figures (`PROBED`) the bench also probes the machine's
-speed (:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
+Around each group of wall-time figures (`PROBED`; the calibration's two waits each
+apart) the bench also probes the machine's speed (:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
 as two processes at once, ``machine.<group>.one_core_realtime_factor`` and
 ``.two_core_realtime_factor``) and reports each wall-time figure scaled to the speed the
 targets were set at beside it (``<name>_at_reference_speed``). A wall-time figure that
@@ -84,7 +84,9 @@ GROUPS = (
 
 #: The groups that measure wall-time figures (`tasrobot.bench.machine.SPEED_BOUND`): the
 #: machine's speed is probed before and after each.
-PROBED = ("identification", "trajectory", "sweep", "interactive", "cli", "calibration")
+#: The calibration group probes around each of its commands itself
+#: (:func:`tasrobot.bench.calibration.bench_calibration`).
+PROBED = ("identification", "trajectory", "sweep", "interactive", "cli")
 
 
 #: The command's line in ``tasrobot --help``.
@@ -190,8 +192,9 @@ def _realtime() -> dict:
 
 def _calibration() -> dict:
     from tasrobot.bench.calibration import bench_calibration
+    from tasrobot.bench.machine import probe_speed
 
-    return _flat("", bench_calibration())
+    return _flat("", bench_calibration(probe=probe_speed))
 
 
 #: Each group's measurement, in ``GROUPS`` order: a function returning its flat figures.
@@ -244,23 +247,38 @@ def _print_lines(figures: dict, verdict: dict) -> None:
 
 class Measured(NamedTuple):
     """One group's figures, and what the machine gave it: the fewer free cores of its
-    two samples, and the one-core speed of its probes (None: not probed)."""
+    two samples, and the one-core speed each wall-time figure was measured at (by name;
+    a figure not probed is absent)."""
 
     figures: dict
     free_cores: float
-    speed: float | None
+    speeds: dict[str, float]
 
 
-def _with_scaled(figures: dict, realtime_factor: float) -> dict:
-    """``figures`` with each wall-time figure followed by itself at the reference speed."""
-    from tasrobot.bench.machine import SPEED_BOUND, at_reference_speed
+def _with_scaled(figures: dict, speeds: dict[str, float]) -> dict:
+    """``figures`` with each probed wall-time figure followed by itself at the reference
+    speed."""
+    from tasrobot.bench.machine import at_reference_speed
 
     out = {}
     for name, value in figures.items():
         out[name] = value
-        if name in SPEED_BOUND and isinstance(value, int | float):
-            scaled = at_reference_speed(name, value, realtime_factor)
-            out[f"{name}_at_reference_speed"] = scaled
+        if name in speeds:
+            out[f"{name}_at_reference_speed"] = at_reference_speed(name, value, speeds[name])
+    return out
+
+
+def _speeds(figures: dict, group_speed: float | None) -> dict[str, float]:
+    """The one-core speed of each wall-time figure of ``figures``: its own probes'
+    (``machine.<name>.one_core_realtime_factor``, where its group probed around it
+    alone), else its group's."""
+    from tasrobot.bench.machine import SPEED_BOUND
+
+    out = {}
+    for name in (n for n in figures if n in SPEED_BOUND):
+        speed = figures.get(f"machine.{name}.one_core_realtime_factor", group_speed)
+        if isinstance(figures[name], int | float) and speed is not None:
+            out[name] = speed
     return out
 
 
@@ -281,14 +299,16 @@ def measure_group(group: str, sample, probe=None) -> Measured:
     Returns
     -------
     Measured
-        The group's figures, ``machine.<group>.*`` first, each wall-time figure followed
-        by the same scaled to the reference speed.
+        The group's figures, ``machine.<group>.*`` first, each probed wall-time figure
+        followed by the same scaled to the reference speed.
     """
+    from tasrobot.bench.machine import SpeedProbe, speed_figures
+
     probed = probe is not None and group in PROBED
     before = sample()
-    speeds = [probe()] if probed else []
+    probes = [probe()] if probed else []
     figures = MEASURE[group]()
-    speeds += [probe()] if probed else []
+    probes += [probe()] if probed else []
     after = sample()
     free = min(before.free_cores, after.free_cores)
     machine = {
@@ -296,14 +316,12 @@ def measure_group(group: str, sample, probe=None) -> Measured:
         f"machine.{group}.cpus": before.cpus,
         f"machine.{group}.free_cores": round(free, 2),
     }
-    if not probed:
-        return Measured({**machine, **figures}, free, None)
-    from tasrobot.bench.machine import SpeedProbe
-
-    speed = SpeedProbe.faster(*speeds)
-    machine.update({f"machine.{group}.{k}": v for k, v in speed.to_dict().items()})
-    rtf = speed.one_core_realtime_factor
-    return Measured({**machine, **_with_scaled(figures, rtf)}, free, rtf)
+    speed = SpeedProbe.faster(*probes) if probes else None
+    if speed is not None:
+        machine.update(speed_figures(group, speed))
+    figures = {**machine, **figures}
+    speeds = _speeds(figures, None if speed is None else speed.one_core_realtime_factor)
+    return Measured(_with_scaled(figures, speeds), free, speeds)
 
 
 def measure(groups, sample=None, probe=None, done=None) -> tuple[dict, dict]:
@@ -334,8 +352,7 @@ def measure(groups, sample=None, probe=None, done=None) -> tuple[dict, dict]:
         measured = measure_group(group, sample or sample_machine, probe or probe_speed)
         figures.update(measured.figures)
         free_cores.update(dict.fromkeys(measured.figures, measured.free_cores))
-        if measured.speed is not None:
-            speeds.update(dict.fromkeys(measured.figures, measured.speed))
+        speeds.update(measured.speeds)
         if done is not None:
             done()
     return figures, verdicts(figures, free_cores, speeds)

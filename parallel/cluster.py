@@ -100,8 +100,16 @@ def check_scheduler_address(scheduler: str) -> None:
 #: late for a worker forked from a fork server that has already loaded numpy's OpenBLAS
 #: with a thread per core: two workers then run four BLAS threads on two cores, and the
 #: small least-squares of the experiments' analyses spin more than they compute.
-#: docs/decisions.md#one-blas-thread-per-worker.
-FORK_SERVER_ENVIRON = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: docs/decisions.md#one-blas-thread-per-worker. And no OpenGL for MuJoCo: a worker renders
+#: nothing, and ``import mujoco`` otherwise looks for GLFW's library (a search of the
+#: system's libraries) before the fork server can fork the first worker,
+#: docs/decisions.md#calibration-start-up.
+FORK_SERVER_ENVIRON = {
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MUJOCO_GL": "disable",
+}
 
 #: What the fork server imports before it forks a worker, whatever else it is asked to:
 #: the worker's own package. Dask's default list adds every optional package installed

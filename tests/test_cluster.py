@@ -179,7 +179,8 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
 ):
     """In a fresh process without the suite's BLAS setting: the fork server (and so every
     worker forked from it) imports numpy with one OpenBLAS thread, as Dask means its
-    workers to run; the process that started it keeps its own environment."""
+    workers to run, and MuJoCo without OpenGL; the process that started it keeps its own
+    environment."""
     import os
     import subprocess
     import sys
@@ -190,7 +191,9 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
         "import os, pathlib\n"
         "import numpy as np\n"
         "np.linalg.svd(np.ones((64, 8)))\n"  # OpenBLAS is loaded and has run
-        f"pathlib.Path({str(seen)!r}).write_text(os.environ.get('OPENBLAS_NUM_THREADS', ''))\n"
+        "import mujoco\n"
+        f"pathlib.Path({str(seen)!r}).write_text(os.environ.get('OPENBLAS_NUM_THREADS', '')"
+        " + ' ' + str(hasattr(mujoco, 'GLContext')))\n"
     )
     code = (
         "import os\n"
@@ -198,17 +201,15 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
         "start_fork_server(('blas_probe',))\n"
         "print([os.environ.get(k) for k in FORK_SERVER_ENVIRON])\n"
     )
-    env = {
-        k: v
-        for k, v in os.environ.items()
-        if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-    }
+    from parallel.cluster import FORK_SERVER_ENVIRON
+
+    env = {k: v for k, v in os.environ.items() if k not in FORK_SERVER_ENVIRON}
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     )
-    assert out.stdout.strip() == "[None, None, None]"
+    assert out.stdout.strip() == str([None] * len(FORK_SERVER_ENVIRON))
     deadline = time.time() + 30
     while not (seen.exists() and seen.read_text()) and time.time() < deadline:
         time.sleep(0.05)
-    assert seen.read_text() == "1"
+    assert seen.read_text() == "1 False"  # one BLAS thread; MuJoCo without OpenGL

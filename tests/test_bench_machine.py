@@ -158,6 +158,8 @@ def test_the_probe_times_one_process_alone_and_two_at_once():
     assert probe.two_core_realtime_factor == pytest.approx(50.0)
     assert probe.two_core_slowdown == pytest.approx(1.6)
     assert machine.at_once(lambda: 0.25, 2) == [0.25, 0.25]
+    with pytest.raises(RuntimeError, match="probe's process failed: ZeroDivisionError"):
+        machine.at_once(lambda: 1 / 0, 2)
     faster = machine.SpeedProbe.faster(_probe(80.0, 50.0), _probe(70.0, 60.0))
     assert faster == _probe(80.0, 60.0)
 

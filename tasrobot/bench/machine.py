@@ -264,15 +264,21 @@ def at_once(run: Callable[[], float], processes: int = 2) -> list[float]:
     barrier, results = ctx.Barrier(int(processes)), ctx.SimpleQueue()
 
     def child() -> None:
-        barrier.wait()
-        results.put(run())
+        try:
+            barrier.wait(timeout=60.0)
+            results.put(float(run()))
+        except BaseException as exc:  # said to the parent, which waits for every result
+            results.put(f"{type(exc).__name__}: {exc}")
 
     procs = [ctx.Process(target=child, daemon=True) for _ in range(int(processes))]
     for p in procs:
         p.start()
-    out = [float(results.get()) for _ in procs]
+    out = [results.get() for _ in procs]
     for p in procs:
         p.join()
+    failed = [x for x in out if isinstance(x, str)]
+    if failed:
+        raise RuntimeError(f"a speed probe's process failed: {failed[0]}")
     return out
 
 

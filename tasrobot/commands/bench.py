@@ -38,7 +38,8 @@ counts the targets met, missed and not judged. The exit code is 1 only when a ju
 target is missed.
 
 Around each group of wall-time figures (`PROBED`; the calibration's two waits each
-apart) the bench also probes the machine's speed (:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
+apart) the bench also probes the machine's speed
+(:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
 as two processes at once, ``machine.<group>.one_core_realtime_factor`` and
 ``.two_core_realtime_factor``) and reports each wall-time figure scaled to the speed the
 targets were set at beside it (``<name>_at_reference_speed``). A wall-time figure that

@@ -84,9 +84,8 @@ GROUPS = (
 )  # fmt: skip
 
 #: The groups that measure wall-time figures (`tasrobot.bench.machine.SPEED_BOUND`): the
-#: machine's speed is probed before and after each.
-#: The calibration group probes around each of its commands itself
-#: (:func:`tasrobot.bench.calibration.bench_calibration`).
+#: machine's speed is probed before and after each. The calibration group probes around
+#: each of its two waits itself (:func:`tasrobot.bench.calibration.bench_calibration`).
 PROBED = ("identification", "trajectory", "sweep", "interactive", "cli")
 
 

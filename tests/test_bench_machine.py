@@ -150,11 +150,13 @@ def test_every_wall_time_figure_has_a_target_and_its_group_is_probed():
 
 
 def test_the_probe_times_one_process_alone_and_two_at_once():
-    """With a fake run that reports its CPU seconds: alone, and in two forked processes
-    started together (each one's result comes back)."""
-    calls = iter([0.5])
-    probe = machine.probe_speed(40.0, run=lambda: next(calls, 0.8))
-    assert probe.one_core_realtime_factor == pytest.approx(80.0)
+    """With a fake run that reports its CPU seconds: alone on each side of two forked
+    processes started together (each one's result comes back)."""
+    import os
+
+    here, alone = os.getpid(), iter([0.4, 0.6])
+    probe = machine.probe_speed(40.0, run=lambda: next(alone) if os.getpid() == here else 0.8)
+    assert probe.one_core_realtime_factor == pytest.approx(80.0)  # the mean of 0.4 and 0.6
     assert probe.two_core_realtime_factor == pytest.approx(50.0)
     assert probe.two_core_slowdown == pytest.approx(1.6)
     assert machine.at_once(lambda: 0.25, 2) == [0.25, 0.25]

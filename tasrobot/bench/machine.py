@@ -285,7 +285,8 @@ def at_once(run: Callable[[], float], processes: int = 2) -> list[float]:
 def probe_speed(
     sim_seconds: float = PROBE_SIM_S, run: Callable[[], float] | None = None
 ) -> SpeedProbe:
-    """The machine's speed now: bare ``mj_step`` alone, then as two processes at once.
+    """The machine's speed now: bare ``mj_step`` alone, as two processes at once, and
+    alone again (the one-core speed the mean of the two runs alone).
 
     Parameters
     ----------
@@ -299,8 +300,9 @@ def probe_speed(
     SpeedProbe
     """
     run = bare_probe(sim_seconds) if run is None else run
-    alone = run()
+    before = run()
     pair = at_once(run, 2)
+    alone = 0.5 * (before + run())  # on each side of the pair: the speed drifts meanwhile
     return SpeedProbe(sim_seconds / alone, sim_seconds / statistics.mean(pair))
 
 

@@ -71,11 +71,29 @@ def test_the_embedded_clusters_workers_run_without_dasks_profiler():
         dask.config.get(key)
 
 
+def _sigint_and_plugins(dask_worker):
+    import signal
+
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN, sorted(dask_worker.plugins)
+
+
+def test_workers_from_a_fork_server_started_otherwise_are_told_to_ignore_ctrl_c(monkeypatch):
+    """Silent where not needed (a fresh process's own fork server: the next test), the
+    plugin fires where it is: a fork server this module did not start ignoring Ctrl-C."""
+    from parallel import cluster
+
+    monkeypatch.setattr(cluster, "_server_ignores_ctrl_c", False)
+    with cluster.embedded_client(1) as client:
+        ((ignored, plugins),) = client.run(_sigint_and_plugins).values()
+    assert ignored is True and "tasrobot-ignore-ctrl-c" in plugins
+
+
 def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
     """In a fresh process (this one's fork server may run already): started, with the
     modules on its preload list, ignoring Ctrl-C while it imports them (a Ctrl-C among
     its imports printed their traceback); this process still handles Ctrl-C, and has not
-    imported ``distributed`` itself."""
+    imported ``distributed`` itself. A cluster's worker forked from it ignores Ctrl-C
+    without being told by the plugin."""
     import os
     import signal
     import subprocess
@@ -96,14 +114,21 @@ def test_the_fork_server_starts_at_once_with_the_modules_to_preload(tmp_path):
         "handled = signal.getsignal(signal.SIGINT) is signal.default_int_handler\n"
         "print(f._forkserver._forkserver_pid is not None, handled, 'distributed' in sys.modules,"
         " f._forkserver._preload_modules)\n"
+        "from parallel.cluster import embedded_client\n"
+        "from test_cluster import _sigint_and_plugins\n"
+        "if __name__ == '__main__':\n"
+        "    with embedded_client(1) as client:\n"
+        "        print(*client.run(_sigint_and_plugins).values())\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     )
-    started, handled, imported, modules = out.stdout.split(" ", 3)
+    first, worker = out.stdout.splitlines()
+    started, handled, imported, modules = first.split(" ", 3)
     assert started == "True" and handled == "True" and imported == "False"
     assert "'sigint_probe'" in modules
+    assert worker.startswith("(True, ") and "tasrobot-ignore-ctrl-c" not in worker  # inherited
     deadline = time.time() + 30  # the server imports its list after the call returns
     while not seen.exists() and time.time() < deadline:
         time.sleep(0.05)
@@ -154,7 +179,8 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
 ):
     """In a fresh process without the suite's BLAS setting: the fork server (and so every
     worker forked from it) imports numpy with one OpenBLAS thread, as Dask means its
-    workers to run; the process that started it keeps its own environment."""
+    workers to run, and MuJoCo without OpenGL; the process that started it keeps its own
+    environment."""
     import os
     import subprocess
     import sys
@@ -165,7 +191,9 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
         "import os, pathlib\n"
         "import numpy as np\n"
         "np.linalg.svd(np.ones((64, 8)))\n"  # OpenBLAS is loaded and has run
-        f"pathlib.Path({str(seen)!r}).write_text(os.environ.get('OPENBLAS_NUM_THREADS', ''))\n"
+        "import mujoco\n"
+        f"pathlib.Path({str(seen)!r}).write_text(os.environ.get('OPENBLAS_NUM_THREADS', '')"
+        " + ' ' + str(hasattr(mujoco, 'GLContext')))\n"
     )
     code = (
         "import os\n"
@@ -173,17 +201,15 @@ def test_the_fork_server_starts_with_one_blas_thread_and_leaves_this_process_as_
         "start_fork_server(('blas_probe',))\n"
         "print([os.environ.get(k) for k in FORK_SERVER_ENVIRON])\n"
     )
-    env = {
-        k: v
-        for k, v in os.environ.items()
-        if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-    }
+    from parallel.cluster import FORK_SERVER_ENVIRON
+
+    env = {k: v for k, v in os.environ.items() if k not in FORK_SERVER_ENVIRON}
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *sys.path])
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     )
-    assert out.stdout.strip() == "[None, None, None]"
+    assert out.stdout.strip() == str([None] * len(FORK_SERVER_ENVIRON))
     deadline = time.time() + 30
     while not (seen.exists() and seen.read_text()) and time.time() < deadline:
         time.sleep(0.05)
-    assert seen.read_text() == "1"
+    assert seen.read_text() == "1 False"  # one BLAS thread; MuJoCo without OpenGL

@@ -36,12 +36,22 @@ group's figures (``machine.<group>.*``). A figure whose group ran with fewer fre
 than it needs is "not judged", with the reason, instead of failing; the closing line
 counts the targets met, missed and not judged. The exit code is 1 only when a judged
 target is missed.
+
+Around each group of wall-time figures (`PROBED`; the calibration's two waits each
+apart) the bench also probes the machine's speed
+(:func:`tasrobot.bench.machine.probe_speed`: bare ``mj_step`` of the arm alone and
+as two processes at once, ``machine.<group>.one_core_realtime_factor`` and
+``.two_core_realtime_factor``) and reports each wall-time figure scaled to the speed the
+targets were set at beside it (``<name>_at_reference_speed``). A wall-time figure that
+misses its target on a machine slower than that speed, and meets it scaled, is not
+judged, the reason naming the speed (docs/decisions.md#bench-machine-speed).
 """
 
 from __future__ import annotations
 
 import math
 import sys
+from typing import NamedTuple
 
 from tasrobot.output import print_json, progress_enabled
 
@@ -72,6 +82,11 @@ GROUPS = (
     "physical", "full", "identification", "trajectory", "sweep", "interactive", "cli",
     "realtime", "calibration",
 )  # fmt: skip
+
+#: The groups that measure wall-time figures (`tasrobot.bench.machine.SPEED_BOUND`): the
+#: machine's speed is probed before and after each. The calibration group probes around
+#: each of its two waits itself (:func:`tasrobot.bench.calibration.bench_calibration`).
+PROBED = ("identification", "trajectory", "sweep", "interactive", "cli")
 
 
 #: The command's line in ``tasrobot --help``.
@@ -177,8 +192,9 @@ def _realtime() -> dict:
 
 def _calibration() -> dict:
     from tasrobot.bench.calibration import bench_calibration
+    from tasrobot.bench.machine import probe_speed
 
-    return _flat("", bench_calibration())
+    return _flat("", bench_calibration(probe=probe_speed))
 
 
 #: Each group's measurement, in ``GROUPS`` order: a function returning its flat figures.
@@ -201,12 +217,17 @@ def _flat(prefix: str, d: dict) -> dict:
     return out
 
 
-def verdicts(figures: dict, free_cores: dict[str, float] | None = None) -> dict:
+def verdicts(
+    figures: dict,
+    free_cores: dict[str, float] | None = None,
+    speeds: dict[str, float] | None = None,
+) -> dict:
     """Each measured figure that has a target: ``{"target", "verdict", "reason"}``
-    (:func:`tasrobot.bench.machine.judge`; ``free_cores`` per figure, default all judged)."""
+    (:func:`tasrobot.bench.machine.judge`; ``free_cores`` and ``speeds`` per figure,
+    default all judged at face value)."""
     from tasrobot.bench.machine import judge
 
-    return judge(figures, TARGETS, free_cores or {})
+    return judge(figures, TARGETS, free_cores or {}, speeds)
 
 
 def _print_lines(figures: dict, verdict: dict) -> None:
@@ -224,10 +245,70 @@ def _print_lines(figures: dict, verdict: dict) -> None:
         sys.stdout.write(f"{name}: {text}{mark}\n")
 
 
-def _measure_group(group: str, sample) -> tuple[dict, float]:
-    """One group's figures with the machine before and after; and its free cores."""
+class Measured(NamedTuple):
+    """One group's figures, and what the machine gave it: the fewer free cores of its
+    two samples, and the one-core speed each wall-time figure was measured at (by name;
+    a figure not probed is absent)."""
+
+    figures: dict
+    free_cores: float
+    speeds: dict[str, float]
+
+
+def _with_scaled(figures: dict, speeds: dict[str, float]) -> dict:
+    """``figures`` with each probed wall-time figure followed by itself at the reference
+    speed."""
+    from tasrobot.bench.machine import at_reference_speed
+
+    out = {}
+    for name, value in figures.items():
+        out[name] = value
+        if name in speeds:
+            out[f"{name}_at_reference_speed"] = at_reference_speed(name, value, speeds[name])
+    return out
+
+
+def _speeds(figures: dict, group_speed: float | None) -> dict[str, float]:
+    """The one-core speed of each wall-time figure of ``figures``: its own probes'
+    (``machine.<name>.one_core_realtime_factor``, where its group probed around it
+    alone), else its group's."""
+    from tasrobot.bench.machine import SPEED_BOUND
+
+    out = {}
+    for name in (n for n in figures if n in SPEED_BOUND):
+        speed = figures.get(f"machine.{name}.one_core_realtime_factor", group_speed)
+        if isinstance(figures[name], int | float) and speed is not None:
+            out[name] = speed
+    return out
+
+
+def measure_group(group: str, sample, probe=None) -> Measured:
+    """One group's figures with the machine sampled before and after, and its speed
+    probed before and after when it is one of `PROBED`.
+
+    Parameters
+    ----------
+    group
+        One of `GROUPS`.
+    sample
+        ``sample() -> MachineSample`` (:func:`tasrobot.bench.machine.sample_machine`).
+    probe
+        ``probe() -> SpeedProbe`` (:func:`tasrobot.bench.machine.probe_speed`), or None:
+        no probe.
+
+    Returns
+    -------
+    Measured
+        The group's figures, ``machine.<group>.*`` first, each probed wall-time figure
+        followed by the same scaled to the reference speed.
+    """
+    from tasrobot.bench.machine import SpeedProbe, speed_figures
+
+    probed = probe is not None and group in PROBED
     before = sample()
+    probes = [probe()] if probed else []
     figures = MEASURE[group]()
+    probes += [probe()] if probed else []
     after = sample()
     free = min(before.free_cores, after.free_cores)
     machine = {
@@ -235,7 +316,46 @@ def _measure_group(group: str, sample) -> tuple[dict, float]:
         f"machine.{group}.cpus": before.cpus,
         f"machine.{group}.free_cores": round(free, 2),
     }
-    return {**machine, **figures}, free
+    speed = SpeedProbe.faster(*probes) if probes else None
+    if speed is not None:
+        machine.update(speed_figures(group, speed))
+    figures = {**machine, **figures}
+    speeds = _speeds(figures, None if speed is None else speed.one_core_realtime_factor)
+    return Measured(_with_scaled(figures, speeds), free, speeds)
+
+
+def measure(groups, sample=None, probe=None, done=None) -> tuple[dict, dict]:
+    """The figures of ``groups`` (in `GROUPS` order) and their verdicts.
+
+    Parameters
+    ----------
+    groups
+        Names of `GROUPS`.
+    sample, probe
+        As :func:`measure_group` (defaults: the machine's own
+        :func:`~tasrobot.bench.machine.sample_machine` and
+        :func:`~tasrobot.bench.machine.probe_speed`).
+    done
+        ``done()`` after each group (a progress bar's update), or None.
+
+    Returns
+    -------
+    tuple of dict
+        ``(figures, verdicts)``: name -> value, and :func:`verdicts`'s.
+    """
+    from tasrobot.bench.machine import probe_speed, sample_machine
+
+    figures: dict = {}
+    free_cores: dict[str, float] = {}
+    speeds: dict[str, float] = {}
+    for group in (g for g in GROUPS if g in groups):
+        measured = measure_group(group, sample or sample_machine, probe or probe_speed)
+        figures.update(measured.figures)
+        free_cores.update(dict.fromkeys(measured.figures, measured.free_cores))
+        speeds.update(measured.speeds)
+        if done is not None:
+            done()
+    return figures, verdicts(figures, free_cores, speeds)
 
 
 def run(args) -> int:
@@ -245,17 +365,10 @@ def run(args) -> int:
     bad = [g for g in groups if g not in GROUPS]
     if bad or not groups:
         raise ValueError(f"--only must be a comma-separated subset of {GROUPS}, got {args.only!r}")
-    from tasrobot.bench.machine import sample_machine, tally
+    from tasrobot.bench.machine import tally
 
-    figures: dict = {}
-    free_cores: dict[str, float] = {}
     with Progress(len(groups), "bench", enabled=progress_enabled(args)) as bar:
-        for group in (g for g in GROUPS if g in groups):
-            measured, free = _measure_group(group, sample_machine)
-            figures.update(measured)
-            free_cores.update({name: free for name in measured})
-            bar.update()
-    verdict = verdicts(figures, free_cores)
+        figures, verdict = measure(groups, done=bar.update)
     closing = tally(verdict)
     if args.json:
         print_json({"figures": figures, "targets": verdict, "summary": closing})

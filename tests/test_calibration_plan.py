@@ -164,7 +164,7 @@ def test_a_task_is_its_functions_name_imported_where_first_called():
 def test_planning_the_check_imports_no_experiment():
     """In a fresh process: the check's plan made and counted without python-control,
     scipy.signal, the laboratory procedures or the identification (the workers import
-    them); running one of its tasks there imports them."""
+    them); resolving one of its tasks there imports what it runs on."""
     import subprocess
     import sys
 
@@ -179,7 +179,7 @@ def test_planning_the_check_imports_no_experiment():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     planned, ran = out.stdout.splitlines()
-    assert planned == "" and "control" in ran and "identification.workflow" in ran
+    assert planned == "" and "scipy.signal" in ran.split()
 
 
 def test_a_held_result_is_unwrapped_for_the_call_taking_it():

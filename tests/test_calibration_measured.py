@@ -200,3 +200,33 @@ def test_the_example_job_is_taught_once_per_process_and_each_replay_gets_its_cop
     assert a.to_dict() == fresh.to_dict()
     a.start[:] = -1.0
     assert np.array_equal(b.start, fresh.start) and measured.example_job().to_dict() == b.to_dict()
+
+
+@pytest.mark.parametrize("start_v, rest_s", [(0.0, 0.5), (4.5, 1.0)])
+def test_a_step_runs_samples_do_not_depend_on_how_often_the_host_polls(start_v, rest_s) -> None:
+    """The calibration's step runs poll their sweep every `measured.STEP_POLL_S`: the same
+    samples and characteristics, to the bit, as the step test's own 20 ms polling (a short
+    step here; the calibration's are 30 s)."""
+    from lab.steptest import run_step_test
+
+    lag = thesis.LAG_NETWORKS["shoulder"]
+
+    def run(poll_s: float):
+        return run_step_test(
+            measured.fresh_twin(None),
+            joint="shoulder",
+            volts=-5.0,
+            start_v=start_v,
+            duration_s=2.0,
+            gain=thesis.AMPLIFIER_GAIN["shoulder"],
+            lag_s=(lag.t1_s, lag.t2_s),
+            rest_s=rest_s,
+            poll_s=poll_s,
+        )
+
+    often, seldom = run(0.02), run(measured.STEP_POLL_S)
+    assert measured.STEP_POLL_S >= 10 * 0.02
+    assert seldom.times_s == often.times_s and seldom.pot_v == often.pot_v
+    assert len(often.pot_v) == round(2.0 / often.sample_period_s)
+    for name in ("overshoot_pct", "rise_time_s", "steady_state_error_deg", "step_time_s"):
+        assert getattr(seldom, name) == getattr(often, name), name

@@ -47,6 +47,7 @@ import numpy as np
 
 import thesis
 from calibration.figure import Figure, Weights
+from calibration.measured import STEP_POLL_S
 from controllers.compensation.gain import minimum_gain
 from controllers.compensation.loop_sim import LoopOptions, simulate_step
 from controllers.compensation.plants import thesis_joint
@@ -163,6 +164,7 @@ def _step_on(tw, joint: str, volts: float, fixture: bool) -> StepCharacteristics
         lag_s=_WIRE_S,
         fixture=fixture,
         duration_s=DURATION_S,
+        poll_s=STEP_POLL_S,
     )
     c = np.asarray(res.pot_v, dtype=float)
     t = np.concatenate([[0.0], np.asarray(res.times_s, dtype=float)])

@@ -294,10 +294,10 @@ def gravity_figures(model_path: Path | None, joints: tuple[str, ...]) -> list[Fi
 #: Rest at a start point away from mid-range before its step (s): the servo's move there
 #: from home (up to 4.5 V) and its settling.
 START_REST_S = 8.0
-#: How often the host polls a step run's sweep (s): the host only reads the sweep's count
-#: between its two commands, so every sample is the same at any interval; the polls feed a
-#: progress bar and the power stage's peak meter, neither read here
-#: (docs/decisions.md#step-run-polling).
+#: How often the host polls the sweep of a calibration's step run (s; the directional
+#: figures' steps too): the host only reads the sweep's count between its two commands,
+#: so every sample is the same at any interval; the polls feed a progress bar and the
+#: power stage's peak meter, neither read here (docs/decisions.md#step-run-polling).
 STEP_POLL_S = 0.5
 
 

@@ -8,15 +8,17 @@ the weight it has in the one objective and its residual.
 
 #: What every experiment imports, imported once by the cluster's fork server rather than
 #: by each worker at its first task (`parallel.cluster.start_client`): the twin, the
-#: figures' module and the §4.7 experiment, so the workers start in a moment. Each
-#: worker imports the rest (the laboratory's fits and the identification, with SciPy's
-#: optimisation and signal processing; never python-control) at its first task needing
-#: it, while the other works: imported before the fork, they held back both workers'
-#: first tasks (docs/decisions.md#calibration-start-up). Here, where naming them imports
-#: nothing, so a command can start the fork server importing them while it imports the
-#: calibration itself (`parallel.cluster.start_fork_server`).
+#: figures' module, the §4.7 experiment, and SciPy's signal processing and optimisation
+#: (the steps' smoothing, the fits: every worker needs them, and each importing them
+#: cost both busy cores their import). The project's own laboratory and identification
+#: modules are cheap and each worker imports those it needs at its first task; none
+#: needs python-control (docs/decisions.md#calibration-start-up). Here, where naming
+#: them imports nothing, so a command can start the fork server importing them while it
+#: imports the calibration itself (`parallel.cluster.start_fork_server`).
 WORKER_MODULES = (
     "twin.system",
     "calibration.measured",
     "identification.experiment",
+    "scipy.signal",
+    "scipy.optimize",
 )

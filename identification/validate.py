@@ -165,9 +165,9 @@ def filter_from(
     tuple of numpy.ndarray
         The output (one per input sample) and the final state (``n`` values).
     """
-    if _linear_filter is None or not all(map(_is_float_vector, (num, den, x, zi))):
+    if not all(map(_is_float_vector, (num, den, x, zi))):
         return scipy.signal.lfilter(num, den, x, zi=zi)
-    return _linear_filter(num, den, x, -1, zi)
+    return filter_floats(num, den, x, zi)
 
 
 def filter_floats(

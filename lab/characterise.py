@@ -194,7 +194,7 @@ def step_test(
     t0 = arm.time
     t[0], y[0] = 0.0, arm.pot_voltage(i)
     _drive(arm, i, q_v)
-    m = _record_step(arm, i, t, y, t0, stop_v)
+    m = arm.record_pot(i, t, y, t0, stop_v)  # until y passes stop_v or fills
     _drive(arm, i, 0.0)
     t, y = t[: m + 1], y[: m + 1]
     slope, k, t3, t4, td, rms = fit_step(t, y, q_v, fit_dead_time=fit_dead_time)
@@ -229,27 +229,13 @@ def breakaway_voltages(
         placed = arm.snapshot()  # both directions start from the one placement
         for sign in (1, -1):
             arm.restore(placed)
-            s = _breakaway_step(arm, i, sign, dv, n_max)
+            s = arm.ramp_until_moved(i, sign, dv, n_max, float(_BREAKAWAY_MOVE_RAD))
             if s is not None:
                 out[sign][p] = s * dv
             _drive(arm, i, 0.0)
         if progress is not None:
             progress(1)
     return qs, out[1], out[-1]
-
-
-def _breakaway_step(arm: Arm, i: int, sign: int, dv: float, n_max: int) -> int | None:
-    """The timestep of the ramp ``sign·s·dv`` (s = 1, 2, ...) at which joint ``i`` has moved
-    by more than `_BREAKAWAY_MOVE_RAD`, None if not within ``n_max``: one drive level per
-    timestep (`twin.arm.Arm.ramp_until_moved`)."""
-    return arm.ramp_until_moved(i, sign, dv, n_max, float(_BREAKAWAY_MOVE_RAD))
-
-
-def _record_step(arm: Arm, i: int, t: np.ndarray, y: np.ndarray, t0: float, stop_v: float) -> int:
-    """Step the driven arm one timestep at a time, ``t[s]``, ``y[s]`` the time since ``t0``
-    and joint ``i``'s pot voltage after step ``s``, until ``y`` passes ``stop_v`` (signed) or
-    fills ``y``: the last sample's index (`twin.arm.Arm.record_pot`)."""
-    return arm.record_pot(i, t, y, t0, stop_v)
 
 
 def feedback_constant(arm: Arm, joint: str) -> float:

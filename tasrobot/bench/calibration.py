@@ -423,14 +423,10 @@ def bare_cpu_per_s(simulated_s: float = 20.0, repeats: int = 3) -> float:
     float
         CPU seconds per simulated second.
     """
-    from calibration.measured import fresh_twin
-    from twin.cost import BareReference
-    from twin.mjcf.paths import scene_path
+    from tasrobot.bench.machine import bare_probe
 
-    twin = fresh_twin(scene_path())
-    bare = BareReference(twin)
-    n = int(round(simulated_s / twin.arm.dt))
-    return min(bare.seconds(n, time.process_time) for _ in range(repeats)) / simulated_s
+    run = bare_probe(simulated_s)
+    return min(run() for _ in range(repeats)) / simulated_s
 
 
 def physics_floor(joints: tuple[str, ...] | None = None) -> PhysicsFloor:

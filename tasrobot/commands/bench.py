@@ -302,13 +302,13 @@ def measure_group(group: str, sample, probe=None) -> Measured:
         The group's figures, ``machine.<group>.*`` first, each probed wall-time figure
         followed by the same scaled to the reference speed.
     """
-    from tasrobot.bench.machine import SpeedProbe, speed_figures
+    from tasrobot.bench.machine import probed, speed_figures
 
-    probed = probe is not None and group in PROBED
     before = sample()
-    probes = [probe()] if probed else []
-    figures = MEASURE[group]()
-    probes += [probe()] if probed else []
+    if probe is not None and group in PROBED:
+        figures, speed = probed(probe, MEASURE[group])
+    else:
+        figures, speed = MEASURE[group](), None
     after = sample()
     free = min(before.free_cores, after.free_cores)
     machine = {
@@ -316,7 +316,6 @@ def measure_group(group: str, sample, probe=None) -> Measured:
         f"machine.{group}.cpus": before.cpus,
         f"machine.{group}.free_cores": round(free, 2),
     }
-    speed = SpeedProbe.faster(*probes) if probes else None
     if speed is not None:
         machine.update(speed_figures(group, speed))
     figures = {**machine, **figures}
